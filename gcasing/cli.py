@@ -15,6 +15,8 @@ import enum
 import json
 import os
 import sys
+import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -128,64 +130,137 @@ def _load(path: Path) -> Robot:
     return load(path)
 
 
+class _Outcome:
+    """One robot's results as the outputs need them, gathered a block at a time: the
+    tally (summary, exit code, failing rows), every row when an output lists them all,
+    the CSV sections being written, and the values of a map."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        measure: str,
+        margin: float,
+        *,
+        keep_rows: bool,
+        keep_failing: int | None,
+        plot_measure: str | None = None,
+        plot_axes: tuple[str, ...] = (),
+    ) -> None:
+        from gcasing.rows import Tally
+
+        self.robot = robot
+        self.tally = Tally(measure, margin, keep=keep_failing)
+        self.rows: list[Any] | None = [] if keep_rows else None
+        self.csv: list[Any] = []  # CsvSection objects, set by _scan
+        self.plot_measure = plot_measure
+        self.plot_axes = plot_axes
+        self.plot_values: list[Any] = []
+        self.signed = plot_measure is not None and (
+            plot_measure == "det" or plot_measure not in ("sigma_ratio", "condition")
+        )
+        self.singular: list[tuple[float, float]] = []
+
+    @classmethod
+    def of(cls, robot: Robot, results: list[Any], measure: str, margin: float) -> _Outcome:
+        """The outcome of a list of results (``check``), every row kept."""
+        from gcasing.rows import RowBlock
+
+        outcome = cls(robot, measure, margin, keep_rows=True, keep_failing=None)
+        outcome.add(RowBlock.from_rows(results, robot.task))
+        return outcome
+
+    def add(self, block: Any) -> None:
+        self.tally.add(block)
+        if self.rows is not None:
+            self.rows.extend(block.rows())
+        for section in self.csv:
+            section.add(block)
+        if self.plot_measure is not None:
+            values, unsigned = block.plot_values(self.plot_measure)
+            self.plot_values.append(values)
+            self.signed &= not unsigned
+            self.singular += [
+                (r.task[self.plot_axes[0]], r.task[self.plot_axes[1]])
+                for r in block.others.values()
+                if r.kind in ("actuation", "constraint", "leg")
+            ]
+
+    def discard(self) -> None:
+        """Remove the temporary files of unwritten CSV sections."""
+        for section in self.csv:
+            section.discard()
+
+
 def _emit(
     fmt: Format,
-    robots: list[tuple[Robot, list[PoseResult]]],
+    outcomes: list[_Outcome],
     *,
     tolerance: float,
     measure: str,
     margin: float,
     detailed: bool,
     extra: dict[str, Any] | None = None,
+    stdout_csv: int | None = None,
 ) -> None:
+    """Print the results in ``fmt``; ``stdout_csv`` is the index of the CSV section of
+    each outcome that holds its rows for standard output."""
     from gcasing import report
 
     if fmt is Format.json:
         documents = [
             report.document(
-                robot,
-                results,
+                o.robot,
+                o.rows or [],
                 tolerance=tolerance,
                 extra={
                     "margin": margin,
                     "measure": measure,
-                    "summary": report.summary(results, measure),
+                    "summary": o.tally.summary(),
                     **(extra or {}),
                 },
             )
-            for robot, results in robots
+            for o in outcomes
         ]
         payload: Any = documents[0] if len(documents) == 1 else documents
         sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
     elif fmt is Format.github:
-        for robot, results in robots:
-            for line in report.github_lines(robot, results, measure=measure, margin=margin):
+        for o in outcomes:
+            lines = report.github_lines(
+                o.robot,
+                o.tally.failing_rows,
+                o.tally.summary(),
+                measure=measure,
+                margin=margin,
+                n_failing=o.tally.failing,
+            )
+            for line in lines:
                 sys.stdout.write(line + "\n")
     elif fmt is Format.csv:
-        for robot, results in robots:
-            sys.stdout.write(report.csv_text(robot, results))
+        for o in outcomes:
+            if stdout_csv is not None:
+                o.csv[stdout_csv].write_to(sys.stdout)
+            else:
+                sys.stdout.write(report.csv_text(o.robot, o.rows or []))
     else:
         from rich.console import Console
 
         console = Console()
-        for robot, results in robots:
-            shown = results
+        for o in outcomes:
+            shown = o.rows or []
             if not detailed:
                 # A scan: the table lists the poses that fail (the summary counts all).
-                shown = [r for r in results if not r.passes(measure, margin)]
-                if len(shown) > _SCAN_ROWS:
+                shown = o.tally.failing_rows[:_SCAN_ROWS]
+                if o.tally.failing > _SCAN_ROWS:
                     console.print(
-                        f"{len(shown)} poses fail; the first {_SCAN_ROWS} are listed "
+                        f"{o.tally.failing} poses fail; the first {_SCAN_ROWS} are listed "
                         "(--out FILE writes every row)",
                         highlight=False,
                     )
-                    shown = shown[:_SCAN_ROWS]
             if shown:
                 report.print_results(
-                    console, robot, shown, measure=measure, margin=margin, detailed=detailed
+                    console, o.robot, shown, measure=measure, margin=margin, detailed=detailed
                 )
-            s = report.summary(results, measure)
-            console.print(_summary_line(s), highlight=False)
+            console.print(_summary_line(o.tally.summary()), highlight=False)
 
 
 def _summary_line(s: dict[str, Any]) -> str:
@@ -198,9 +273,8 @@ def _summary_line(s: dict[str, Any]) -> str:
     return line
 
 
-def _exit_code(robots: list[tuple[Robot, list[PoseResult]]], measure: str, margin: float) -> int:
-    ok = all(r.passes(measure, margin) for _, results in robots for r in results)
-    return 0 if ok else 1
+def _exit_code(outcomes: list[_Outcome]) -> int:
+    return 0 if all(o.tally.passed for o in outcomes) else 1
 
 
 def _requests(
@@ -273,22 +347,22 @@ def check(
     def body() -> int:
         if fmt is Format.csv:
             raise _fail("--format csv is for scans; use table, json or github")
-        evaluated = []
+        outcomes = []
         for path in robots:
             robot = _load(path)
             results = _evaluate_requests(
                 robot, _requests(robot, pose, poses, actuators), tolerance
             )
-            evaluated.append((robot, results))
+            outcomes.append(_Outcome.of(robot, results, measure.value, margin))
         _emit(
             fmt,
-            evaluated,
+            outcomes,
             tolerance=tolerance,
             measure=measure.value,
             margin=margin,
             detailed=True,
         )
-        return _exit_code(evaluated, measure.value, margin)
+        return _exit_code(outcomes)
 
     _run(debug, body)
 
@@ -352,69 +426,111 @@ def scan(
             raise PoseInputError("scan takes either --range options or --poses FILE")
         if out is not None and out.suffix.lower() not in (".csv", ".json"):
             raise PoseInputError(f"--out {out}: the file name must end in .csv or .json")
-        evaluated = []
+        out_csv = out is not None and out.suffix.lower() == ".csv"
+        csv_dirs = [out.parent] if out is not None and out_csv else []
+        if fmt is Format.csv:
+            csv_dirs.append(Path(tempfile.gettempdir()))
+        outcomes: list[_Outcome] = []
         grids = []
-        for path in robots:
-            robot = _load(path)
-            grid = grid_from_ranges(ranges, robot) if ranges else None
-            if plot is not None and (grid is None or len(grid.axes) != 2):
-                raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
-            items: list[Any] = grid.poses if grid is not None else read_poses(poses, robot)  # type: ignore[arg-type]
-            results = _scan(robot, items, grid, tolerance, progress, workers)
-            evaluated.append((robot, results))
-            grids.append(grid)
-        _emit(
-            fmt,
-            evaluated,
-            tolerance=tolerance,
-            measure=measure.value,
-            margin=margin,
-            detailed=False,
-        )
-        if out is not None:
-            _write_rows(out, evaluated, tolerance, measure.value, margin)
+        try:
+            for path in robots:
+                robot = _load(path)
+                grid = grid_from_ranges(ranges, robot) if ranges else None
+                if plot is not None and (grid is None or len(grid.axes) != 2):
+                    raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
+                outcome = _Outcome(
+                    robot,
+                    measure.value,
+                    margin,
+                    keep_rows=fmt is Format.json or (out is not None and not out_csv),
+                    keep_failing=None if fmt is Format.github else _SCAN_ROWS,
+                    plot_measure=plot_measure if plot is not None else None,
+                    plot_axes=tuple(grid.axes) if grid is not None else (),
+                )
+                outcomes.append(outcome)
+                items = grid if grid is not None else read_poses(poses, robot)  # type: ignore[arg-type]
+                _scan(outcome, items, tolerance, progress, workers, csv_dirs)
+                grids.append(grid)
+            _emit(
+                fmt,
+                outcomes,
+                tolerance=tolerance,
+                measure=measure.value,
+                margin=margin,
+                detailed=False,
+                stdout_csv=len(csv_dirs) - 1 if fmt is Format.csv else None,
+            )
+            if out is not None:
+                _write_rows(out, outcomes, tolerance)
+        finally:
+            for outcome in outcomes:
+                outcome.discard()
         if plot is not None:
+            import numpy as np
+
             from gcasing import report
 
-            for (robot, results), grid in zip(evaluated, grids, strict=True):
+            for outcome, grid in zip(outcomes, grids, strict=True):
                 target = (
                     plot
-                    if len(evaluated) == 1
-                    else plot.with_stem(f"{plot.stem}-{Path(robot.path or robot.name).stem}")
+                    if len(outcomes) == 1
+                    else plot.with_stem(
+                        f"{plot.stem}-{Path(outcome.robot.path or outcome.robot.name).stem}"
+                    )
                 )
                 assert grid is not None
-                report.plot_map(str(target), robot, grid, results, measure=plot_measure)
-        return _exit_code(evaluated, measure.value, margin)
+                report.plot_map(
+                    str(target),
+                    outcome.robot,
+                    grid,
+                    np.concatenate(outcome.plot_values),
+                    measure=plot_measure,
+                    signed=outcome.signed,
+                    singular=outcome.singular,
+                )
+        return _exit_code(outcomes)
 
     _run(debug, body)
 
 
 def _scan(
-    robot: Robot,
-    items: list[Any],
-    grid: Any,
+    outcome: _Outcome,
+    items: Any,
     tolerance: float,
     progress: bool | None,
     workers: int = 0,
-) -> list[Any]:
-    """Rows of a scan: a grid through the batched path, a pose list pose by pose."""
+    csv_dirs: Sequence[Path] = (),
+) -> None:
+    """Scan a grid (batched, a slab at a time) or a pose list (pose by pose) into
+    ``outcome``, with a CSV section in each of ``csv_dirs``."""
     from rich.progress import Progress
 
     from gcasing.analysis import Analyzer
+    from gcasing.poses import Grid
+    from gcasing.rows import CsvSection, RowBlock
     from gcasing.scan import BatchEvaluator, rows_per_pose
 
+    robot = outcome.robot
     show = sys.stderr.isatty() if progress is None else progress
     with Progress(disable=not show, transient=True, console=_stderr_console()) as bar:
-        task = bar.add_task(f"scanning {robot.name}", total=len(items))
+        total = items.size if isinstance(items, Grid) else len(items)
+        task = bar.add_task(f"scanning {robot.name}", total=total)
 
         def advance(n: int) -> None:
             bar.advance(task, n)
 
-        if grid is None:
-            return rows_per_pose(Analyzer(robot, tol=tolerance), items, range(len(items)), advance)
-        count = workers if workers > 0 else (os.cpu_count() or 1)
-        evaluator = BatchEvaluator(robot, tol=tolerance)
-        return evaluator.evaluate_grid(grid, progress=advance, workers=count)
+        if isinstance(items, Grid):
+            count = workers if workers > 0 else (os.cpu_count() or 1)
+            evaluator = BatchEvaluator(robot, tol=tolerance)
+            names: Sequence[str] = evaluator.condition_names
+            blocks: Any = evaluator.blocks(items, progress=advance, workers=count)
+        else:
+            rows = rows_per_pose(Analyzer(robot, tol=tolerance), items, range(len(items)), advance)
+            names = sorted({n for r in rows for n in r.conditions()})
+            blocks = [RowBlock.from_rows(rows, robot.task)]
+        outcome.csv = [CsvSection(robot.task, names, d) for d in csv_dirs]
+        for block in blocks:
+            outcome.add(block)
 
 
 def _stderr_console() -> Any:
@@ -423,28 +539,32 @@ def _stderr_console() -> Any:
     return Console(stderr=True)
 
 
-def _write_rows(
-    out: Path,
-    evaluated: list[tuple[Robot, list[PoseResult]]],
-    tolerance: float,
-    measure: str,
-    margin: float,
-) -> None:
+def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
+    """Every row to ``out`` (CSV or JSON), through a temporary file: nothing partially
+    written."""
     from gcasing import report
 
-    if out.suffix.lower() == ".json":
-        documents = [
-            report.document(
-                r, res, tolerance=tolerance, extra={"summary": report.summary(res, measure)}
-            )
-            for r, res in evaluated
-        ]
-        text = json.dumps(documents[0] if len(documents) == 1 else documents, indent=2) + "\n"
-    else:
-        text = "".join(report.csv_text(r, res) for r, res in evaluated)
     temporary = out.with_name(out.name + ".partial")
-    temporary.write_text(text, encoding="utf-8")
-    temporary.replace(out)  # nothing partially written
+    try:
+        with temporary.open("w", encoding="utf-8", newline="") as f:
+            if out.suffix.lower() == ".json":
+                documents = [
+                    report.document(
+                        o.robot,
+                        o.rows or [],
+                        tolerance=tolerance,
+                        extra={"summary": o.tally.summary()},
+                    )
+                    for o in outcomes
+                ]
+                f.write(json.dumps(documents[0] if len(documents) == 1 else documents, indent=2))
+                f.write("\n")
+            else:
+                for o in outcomes:
+                    o.csv[0].write_to(f)
+        temporary.replace(out)
+    finally:
+        temporary.unlink(missing_ok=True)
 
 
 @app.command()
@@ -494,26 +614,35 @@ def gate(
 
         spec = read_design(design)
         robot = _load(spec.robot)
-        grid = None
+        items: Any
         if spec.ranges:
             from gcasing.poses import grid_from_ranges
 
-            grid = grid_from_ranges(spec.ranges, robot)
-            items: list[Any] = grid.poses
+            items = grid_from_ranges(spec.ranges, robot)
         else:
             items = spec.poses(robot)
-        results = _scan(robot, items, grid, spec.tolerance, None)
-        evaluated = [(robot, results)]
-        _emit(
-            fmt,
-            evaluated,
-            tolerance=spec.tolerance,
-            measure=spec.measure,
-            margin=spec.margin,
-            detailed=False,
-            extra={"design": str(design)},
+        outcome = _Outcome(
+            robot,
+            spec.measure,
+            spec.margin,
+            keep_rows=fmt is Format.json,
+            keep_failing=None if fmt is Format.github else _SCAN_ROWS,
         )
-        return _exit_code(evaluated, spec.measure, spec.margin)
+        try:
+            _scan(outcome, items, spec.tolerance, None, 0, [Path(tempfile.gettempdir())])
+            _emit(
+                fmt,
+                [outcome],
+                tolerance=spec.tolerance,
+                measure=spec.measure,
+                margin=spec.margin,
+                detailed=False,
+                extra={"design": str(design)},
+                stdout_csv=0 if fmt is Format.csv else None,
+            )
+        finally:
+            outcome.discard()
+        return _exit_code([outcome])
 
     _run(debug, body)
 

@@ -10,11 +10,11 @@ and goes on.
 from __future__ import annotations
 
 import csv
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import overload
 
 import numpy as np
 import yaml
@@ -24,11 +24,13 @@ from gcasing.model import Robot
 
 __all__ = [
     "Grid",
+    "GridPoses",
     "PoseInputError",
     "grid_from_ranges",
     "parse_actuators",
     "parse_pose",
     "read_poses",
+    "serpentine",
 ]
 
 
@@ -165,21 +167,69 @@ def _poses_from_yaml(
     return out
 
 
+class GridPoses(Sequence[dict[str, float]]):
+    """The poses of a grid in grid order, made when asked for (a grid may hold 10^7)."""
+
+    def __init__(self, grid: Grid) -> None:
+        self._grid = grid
+
+    def __len__(self) -> int:
+        return self._grid.size
+
+    @overload
+    def __getitem__(self, index: int) -> dict[str, float]: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[dict[str, float]]: ...
+
+    def __getitem__(self, index: int | slice) -> dict[str, float] | list[dict[str, float]]:
+        if isinstance(index, slice):
+            return [self[k] for k in range(*index.indices(len(self)))]
+        if not -len(self) <= index < len(self):
+            raise IndexError(index)
+        values = self._grid.task_values(np.array([index % len(self)]))
+        return {name: float(column[0]) for name, column in values.items()}
+
+
 @dataclass(frozen=True)
 class Grid:
-    """A scan grid: axes (name → values), the poses in grid order, and a walking order.
+    """A scan grid: axes (name → values) over the home pose, in row-major grid order.
 
-    ``order`` visits every pose once moving to a neighbour at each step (a
-    serpentine), so continuation follows one working mode across the grid.
+    ``poses`` gives the pose dictionaries and :meth:`task_values` columns of any
+    indices, both computed on demand. ``order`` visits every pose once moving to a
+    neighbour at each step (a serpentine), so continuation follows one working mode
+    across the grid; each slab of the first axis is one stretch of it.
     """
 
     axes: dict[str, np.ndarray]
-    poses: list[dict[str, float]]
-    order: list[int]
+    home: dict[str, float]
 
     @property
     def shape(self) -> tuple[int, ...]:
         return tuple(len(v) for v in self.axes.values())
+
+    @property
+    def size(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def poses(self) -> GridPoses:
+        return GridPoses(self)
+
+    @property
+    def order(self) -> np.ndarray:
+        return serpentine(self.shape)
+
+    def task_values(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """Task coordinates (robot order, home values off the axes) of grid indices."""
+        cells = np.unravel_index(np.asarray(index, dtype=np.int64), self.shape)
+        axis_of = {name: k for k, name in enumerate(self.axes)}
+        return {
+            name: self.axes[name][cells[axis_of[name]]]
+            if name in axis_of
+            else np.full(len(index), value)
+            for name, value in self.home.items()
+        }
 
 
 def grid_from_ranges(ranges: Sequence[str], robot: Robot) -> Grid:
@@ -189,8 +239,10 @@ def grid_from_ranges(ranges: Sequence[str], robot: Robot) -> Grid:
     --------
     >>> from gcasing.loader import load
     >>> grid = grid_from_ranges(["x=-0.1:0.1:3", "y=0:0.1:2"], load("robots/3-upu.yaml"))
-    >>> grid.shape, grid.order
+    >>> grid.shape, grid.order.tolist()
     ((3, 2), [0, 1, 3, 2, 4, 5])
+    >>> grid.poses[3]
+    {'x': 0.0, 'y': 0.1, 'z': 0.35}
     """
     if not ranges:
         raise PoseInputError("a scan needs at least one --range NAME=START:STOP:COUNT")
@@ -216,24 +268,18 @@ def grid_from_ranges(ranges: Sequence[str], robot: Robot) -> Grid:
         if count < 1:
             raise PoseInputError(f"range {item!r}: count must be at least 1, got {count}")
         axes[name] = np.linspace(start, stop, count)
-    home = robot.home_task()
-    names = list(axes)
-    shape = [len(axes[n]) for n in names]
-    poses = [
-        {**home, **{n: float(axes[n][i]) for n, i in zip(names, index, strict=True)}}
-        for index in itertools.product(*(range(k) for k in shape))
-    ]
-    return Grid(axes, poses, _serpentine(shape))
+    return Grid(axes, robot.home_task())
 
 
-def _serpentine(shape: Sequence[int]) -> list[int]:
-    """Indices (row-major) of a boustrophedon walk through a grid of ``shape``."""
+def serpentine(shape: Sequence[int]) -> np.ndarray:
+    """Indices (row-major) of a boustrophedon walk through a grid of ``shape``.
+
+    >>> serpentine((2, 3)).tolist()
+    [0, 1, 2, 5, 4, 3]
+    """
     if len(shape) == 1:
-        return list(range(shape[0]))
-    inner = _serpentine(shape[1:])
-    size = int(np.prod(shape[1:]))
-    order: list[int] = []
-    for i in range(shape[0]):
-        walk = inner if i % 2 == 0 else inner[::-1]
-        order.extend(i * size + k for k in walk)
-    return order
+        return np.arange(shape[0], dtype=np.int64)
+    inner = serpentine(shape[1:])
+    size = math.prod(shape[1:])
+    walks = np.stack([inner, inner[::-1]])[np.arange(shape[0]) % 2]
+    return (walks + size * np.arange(shape[0], dtype=np.int64)[:, None]).ravel()

@@ -8,12 +8,12 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections import Counter
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gcasing._arrays import FloatArray
 from gcasing.analysis import PoseResult
 from gcasing.gca import SUPERBRACKET_MONOMIALS
 from gcasing.model import Robot
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from rich.console import Console
 
     from gcasing.poses import Grid
-    from gcasing.scan import ScanRow
+    from gcasing.rows import ScanRow
 
     Row = PoseResult | ScanRow
 
@@ -90,22 +90,9 @@ def _task_text(result: Row) -> str:
 
 def summary(results: Sequence[Row], measure: str) -> dict[str, Any]:
     """Counts by kind and the pose of smallest margin."""
-    kinds = Counter(r.kind for r in results)
-    assembled = [
-        r for r in results if r.status == "assembled" and math.isfinite(r.measure(measure))
-    ]
-    smallest = min(assembled, key=lambda r: r.measure(measure)) if assembled else None
-    return {
-        "poses": len(results),
-        "by_kind": dict(sorted(kinds.items())),
-        "singular": sum(n for k, n in kinds.items() if k in ("actuation", "constraint", "leg")),
-        "unreachable": kinds.get("unreachable", 0),
-        "invalid": kinds.get("invalid", 0),
-        "measure": measure,
-        "smallest_margin": None
-        if smallest is None
-        else {"task": smallest.task, "value": smallest.measure(measure), "kind": smallest.kind},
-    }
+    from gcasing.rows import Tally
+
+    return Tally(measure, 0.0).add_rows(results, ()).summary()
 
 
 def print_results(
@@ -162,61 +149,42 @@ def print_results(
                 console.print(f"  uncontrolled motion: {twist.words}", highlight=False)
 
 
-CSV_FIXED = ("status", "kind", "class", "det", "sigma_ratio", "case", "message")
-
-
 def csv_text(robot: Robot, results: Sequence[Row]) -> str:
     """One CSV row per pose: task coordinates, status, kind, class, det, σ-ratio, conditions."""
+    from gcasing.rows import csv_fields, csv_header
+
     names = sorted({n for r in results for n in r.conditions()})
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(
-        [*robot.task, *CSV_FIXED[:5], *names, *(f"{n}_unit" for n in names), *CSV_FIXED[5:]]
-    )
+    writer.writerow(csv_header(robot.task, names))
     for r in results:
-        conditions = r.conditions()
-        det, sigma = r.det, r.sigma_ratio
-        writer.writerow(
-            [
-                *(_csv_number(r.task.get(n)) for n in robot.task),
-                r.status,
-                r.kind,
-                r.klass or "",
-                _csv_number(det),
-                _csv_number(sigma),
-                *(_csv_number(conditions[n][0]) if n in conditions else "" for n in names),
-                *(_csv_number(conditions[n][1]) if n in conditions else "" for n in names),
-                r.case,
-                r.message,
-            ]
-        )
+        writer.writerow(csv_fields(robot.task, r, names))
     return buffer.getvalue()
 
 
-def _csv_number(value: float | None) -> str:
-    if value is None or not math.isfinite(value):
-        return ""
-    return repr(float(value))
-
-
 def github_lines(
-    robot: Robot, results: Sequence[Row], *, measure: str, margin: float
+    robot: Robot,
+    failing: Sequence[Row],
+    counts: dict[str, Any],
+    *,
+    measure: str,
+    margin: float,
+    n_failing: int | None = None,
 ) -> list[str]:
-    """GitHub Actions commands: an ``::error`` per failing pose, a ``::notice`` summary."""
+    """GitHub Actions commands: an ``::error`` per failing pose, a ``::notice`` summary
+    (``counts`` is :func:`summary`'s; ``n_failing`` defaults to ``len(failing)``)."""
     lines = []
-    for r in results:
-        if r.passes(measure, margin):
-            continue
+    for r in failing:
         why = r.reason
         if r.kind == "none":
             why = f"{measure} = {_fmt(r.measure(measure))} is below the margin {margin:g}"
         title = f"{robot.name}: {r.kind} at {_task_text(r)}"
         lines.append(f"::error file={robot.path},title={_escape(title)}::{_escape(why)}")
-    s = summary(results, measure)
     lines.append(
         f"::notice file={robot.path},title={_escape(robot.name)}::"
-        f"{s['poses']} poses, {s['singular']} singular, {s['unreachable']} unreachable, "
-        f"{len(results) - sum(r.passes(measure, margin) for r in results)} failing"
+        f"{counts['poses']} poses, {counts['singular']} singular, "
+        f"{counts['unreachable']} unreachable, "
+        f"{len(failing) if n_failing is None else n_failing} failing"
     )
     return lines
 
@@ -326,12 +294,15 @@ def plot_map(
     path: str,
     robot: Robot,
     grid: Grid,
-    results: Sequence[Row],
+    values: FloatArray,
     *,
     measure: str,
+    signed: bool,
+    singular: Sequence[tuple[float, float]] = (),
 ) -> None:
-    """A singularity map of a 2-D scan: the measure in a diverging colour map, its zero
-    level drawn as singularity curves, unreachable poses grey."""
+    """A singularity map of a 2-D scan: ``values`` (grid order, NaN where unreachable) in
+    a colour map — diverging when ``signed``, its zero level drawn as singularity curves
+    — and the ``singular`` poses (coordinates on the two axes) marked."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -341,18 +312,6 @@ def plot_map(
     names = list(grid.axes)
     if len(names) != 2:
         raise ValueError("a singularity map needs a 2-D scan (two --range options)")
-    signed = measure in ("det",) or measure not in ("sigma_ratio", "condition")
-    values = np.full(len(results), np.nan)
-    for k, r in enumerate(results):
-        if r.status != "assembled":
-            continue
-        if measure == "det" and r.det is not None:
-            values[k] = r.det
-        elif measure in r.conditions():
-            values[k] = r.conditions()[measure][1]
-        else:
-            values[k] = r.measure(measure)
-            signed = False
     field = np.ma.masked_invalid(values.reshape(grid.shape))
     x, y = grid.axes[names[0]], grid.axes[names[1]]
     fig, ax = plt.subplots(figsize=(7.0, 5.6), dpi=120)
@@ -382,11 +341,6 @@ def plot_map(
     )
     if crossing:
         ax.contour(x, y, field.T, levels=[0.0], colors="k", linewidths=1.6)
-    singular = [
-        (r.task[names[0]], r.task[names[1]])
-        for r in results
-        if r.kind in ("actuation", "constraint", "leg")
-    ]
     if singular:
         sx, sy = zip(*singular, strict=True)
         ax.plot(sx, sy, "kx", markersize=5, label="singular pose")

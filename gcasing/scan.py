@@ -20,106 +20,33 @@ zero.
 
 from __future__ import annotations
 
-import itertools
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.analysis import Analyzer, PoseResult, margin_measure, passes_margin
+from gcasing.analysis import Analyzer, PoseResult
 from gcasing.batch import BatchKinematics
 from gcasing.classify import DEFAULT_CASE_TOL, classify
 from gcasing.kinematics import Assembly
 from gcasing.model import Robot
+from gcasing.poses import Grid, serpentine
+from gcasing.rows import RowBlock, ScanRow
 from gcasing.wrenches import _REFERENCE, DEFAULT_LINE_TOL, DEFAULT_SINGULAR_TOL, evaluate
 
-__all__ = ["BatchEvaluator", "ScanRow", "rows_per_pose"]
+__all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
+
+Columns = dict[str, npt.NDArray[Any]]  # named columns of a batch, one row a pose
+Indices = npt.NDArray[Any]
 
 _FALLBACK_SIGMA = 1e-6  # a pose with a smaller σ-ratio is left to the per-pose path
 _CHUNK = 8192  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
-
-
-@dataclass(frozen=True)
-class ScanRow:
-    """One pose of a scan: the fields of its CSV row (and the full result when per-pose)."""
-
-    task: dict[str, float]
-    status: str
-    kind: str
-    klass: str | None
-    det: float | None
-    sigma_ratio: float | None
-    condition_values: dict[str, tuple[float, float]] = field(default_factory=dict)
-    case: str = ""
-    message: str = ""
-    result: PoseResult | None = None
-
-    @property
-    def reason(self) -> str:
-        """Why the verdict holds, or why the pose failed."""
-        if self.message:
-            return self.message
-        return (
-            self.result.reason
-            if self.result is not None
-            else "the governing lines are independent"
-        )
-
-    def conditions(self) -> dict[str, tuple[float, float]]:
-        """Condition name → (raw value, unit value)."""
-        return self.condition_values
-
-    def measure(self, name: str) -> float:
-        """As :meth:`gcasing.analysis.PoseResult.measure`."""
-        return margin_measure(self, name)
-
-    def passes(self, measure: str, margin: float) -> bool:
-        """As :meth:`gcasing.analysis.PoseResult.passes`."""
-        return passes_margin(self, measure, margin)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON record; poses evaluated per pose carry every key of ``docs/cli.md``."""
-        out: dict[str, Any] = self.result.to_dict() if self.result is not None else {}
-        out.update(
-            task=self.task,
-            status=self.status,
-            kind=self.kind,
-            **{"class": self.klass},
-            det=self.det,
-            sigma_ratio=self.sigma_ratio,
-            conditions={n: raw for n, (raw, _) in self.condition_values.items()},
-            conditions_unit={n: unit for n, (_, unit) in self.condition_values.items()},
-            case=self.case,
-            message=self.message,
-        )
-        return out
-
-    @classmethod
-    def from_result(cls, result: PoseResult, flip: float = 1.0) -> ScanRow:
-        """The row of a per-pose result, its constraint rows turned by ``flip`` (±1)."""
-        v = result.verdict
-        conditions = result.conditions()
-        if flip < 0 and "constraint" in conditions and result.klass == "I":
-            raw, unit = conditions["constraint"]
-            conditions["constraint"] = (-raw, -unit)
-        det = v.det if v is not None else None
-        return cls(
-            task=result.task,
-            status=result.status,
-            kind=result.kind,
-            klass=result.klass,
-            det=None if det is None else det * flip,
-            sigma_ratio=v.sigma_ratio if v is not None and v.status == "assembled" else None,
-            condition_values=conditions,
-            case=result.classification.case() if result.classification is not None else "",
-            message=result.message,
-            result=result,
-        )
 
 
 # --- batched screw algebra: gcasing.wrenches on stacks, one LAPACK call per pose ------------
@@ -203,7 +130,7 @@ def _in_coset(w: FloatArray, other: FloatArray | None, couple: bool, scale: floa
     return out
 
 
-def _lines(w: FloatArray, scale: float) -> dict[str, FloatArray]:
+def _lines(w: FloatArray, scale: float) -> Columns:
     """wrenches.governing_line about the platform point: unit screw, type, direction, point."""
     h = _pitch(w, scale)
     couple = np.isinf(h)
@@ -249,7 +176,7 @@ def _triple(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
     return np.asarray(np.einsum("ni,ni->n", np.cross(a, b), c))
 
 
-def _class_three(anchors: list[FloatArray], dirs: list[FloatArray]) -> dict[str, FloatArray]:
+def _class_three(anchors: list[FloatArray], dirs: list[FloatArray]) -> Columns:
     """classify._class_three's conditions on stacks (dimensionless points, unit directions)."""
     dirs = list(dirs)
     for first, second in ((2, 3), (4, 5)):
@@ -430,7 +357,7 @@ class BatchEvaluator:
 
     # --- the batch ----------------------------------------------------------------------
 
-    def _verdicts(self, q: FloatArray, pose: FloatArray) -> dict[str, FloatArray]:
+    def _verdicts(self, q: FloatArray, pose: FloatArray) -> Columns:
         """Everything a scan row needs, for N assembled poses; ``regular`` marks where the
         structure is the home pose's (elsewhere the per-pose path will decide)."""
         plan = self.plan
@@ -502,7 +429,7 @@ class BatchEvaluator:
         sigma = np.linalg.svd(matrix, compute_uv=False)
         ratio = sigma[:, 5] / sigma[:, 0] if sigma.shape[1] >= 6 else np.zeros(N)
         regular &= ratio > _FALLBACK_SIGMA
-        out: dict[str, FloatArray] = {
+        out: Columns = {
             "regular": regular,
             "sigma_ratio": ratio,
             "det": np.linalg.det(matrix) if matrix.shape[1] == 6 else np.full(N, np.nan),
@@ -541,38 +468,151 @@ class BatchEvaluator:
 
     # --- grids --------------------------------------------------------------------------
 
+    @property
+    def condition_names(self) -> tuple[str, ...]:
+        """The conditions of the rows the batch computes (those of the home class)."""
+        if self.plan is None:
+            return tuple(self.home.conditions())
+        return _CONDITIONS.get(self.plan.klass, ())
+
     def evaluate_grid(
         self,
-        grid: Any,
+        grid: Grid,
         *,
         progress: Callable[[int], None] | None = None,
         workers: int = 1,
-    ) -> list[ScanRow]:
-        """Rows for every pose of a :class:`gcasing.poses.Grid`, in grid order.
+    ) -> list[Any]:
+        """Rows for every pose of a :class:`gcasing.poses.Grid`, in grid order (see
+        :meth:`blocks`, which hands them out a slab at a time)."""
+        return [
+            r
+            for block in self.blocks(grid, progress=progress, workers=workers)
+            for r in block.rows()
+        ]
 
-        With ``workers > 1`` (and a robot loaded from a file) each wave of large
-        grids is shared among that many processes; every pose is computed by the
-        same operations as with one, so the rows are the same, in the same order.
+    def blocks(
+        self,
+        grid: Grid,
+        *,
+        progress: Callable[[int], None] | None = None,
+        workers: int = 1,
+    ) -> Iterator[RowBlock]:
+        """The rows of a grid as :class:`gcasing.rows.RowBlock` objects, one a slab of the
+        first axis, in grid order.
+
+        Slab ``i`` starts from slab ``i - 1`` (the neighbour one step back along the
+        first axis); the first slab is solved in waves of equal index sum, each pose
+        from its neighbour one step back along its first non-zero index. With
+        ``workers > 1`` (and a robot loaded from a file) each batch of a large grid
+        is shared among that many processes; every pose is computed by the same
+        operations as with one, so the rows are the same, in the same order.
         """
-        poses = grid.poses
         if not self.supported:
-            return rows_per_pose(self.analyzer, poses, grid.order, progress)
+            yield from per_pose_blocks(self.analyzer, grid, progress)
+            return
         pool = None
-        if workers > 1 and self.robot.path is not None and len(poses) >= _PARALLEL_POSES:
+        if workers > 1 and self.robot.path is not None and grid.size >= _PARALLEL_POSES:
             import multiprocessing
 
             context = multiprocessing.get_context("fork")
             pool = context.Pool(workers, _start_worker, (self.robot.path, self.tol))
         try:
-            return self._evaluate_grid(grid, poses, progress, pool, workers)
+            yield from self._blocks(grid, progress, pool, workers)
         finally:
             if pool is not None:
                 pool.close()
                 pool.join()
 
+    def _blocks(
+        self,
+        grid: Grid,
+        progress: Callable[[int], None] | None,
+        pool: Any,
+        workers: int,
+    ) -> Iterator[RowBlock]:
+        shape = grid.shape
+        size = math.prod(shape[1:])
+        home = self.home.assembly
+        assert home is not None
+        walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
+        walker = _Walker(self)
+        previous: Columns | None = None
+        for i in range(shape[0]):
+            task = grid.task_values(np.arange(i * size, (i + 1) * size))
+            if previous is None:
+                slab = self._first_slab(shape[1:], task, pool, workers)
+            else:
+                usable = previous["ok"][:, None]
+                q0 = np.where(usable, previous["q"], home.q)
+                p0 = np.where(usable, previous["pose"], home.pose)
+                slab = self._close(q0, p0, task, pool, workers)
+            yield walker.block(i * size, task, slab, walk if i % 2 == 0 else walk[::-1])
+            if progress:
+                progress(size)
+            previous = slab
+
+    def _first_slab(
+        self, shape: tuple[int, ...], task: Columns, pool: Any, workers: int
+    ) -> Columns:
+        """The first slab, in waves: every pose starts from its neighbour one step back
+        along its first non-zero index, whose index sum is one less."""
+        home = self.home.assembly
+        assert home is not None
+        n = math.prod(shape)
+        index = (
+            np.stack(np.unravel_index(np.arange(n), shape), axis=1)
+            if shape
+            else np.zeros((1, 0), dtype=np.int64)
+        )
+        strides = np.cumprod((1, *shape[::-1]))[:-1][::-1]
+        first = np.argmax(index > 0, axis=1) if shape else np.zeros(1, dtype=np.int64)
+        has_start = np.any(index > 0, axis=1)
+        start = np.where(has_start, np.arange(n) - strides[first] if shape else 0, -1)
+        depth = index.sum(axis=1)
+        slab: Columns = {
+            "q": np.zeros((n, len(home.q))),
+            "pose": np.zeros((n, 6)),
+            "ok": np.zeros(n, dtype=bool),
+        }
+        for level in range(int(depth.max()) + 1):
+            wave = np.flatnonzero(depth == level)
+            starts = start[wave]
+            usable = ((starts >= 0) & slab["ok"][np.maximum(starts, 0)])[:, None]
+            q0 = np.where(usable, slab["q"][np.maximum(starts, 0)], home.q)
+            p0 = np.where(usable, slab["pose"][np.maximum(starts, 0)], home.pose)
+            part = self._close(q0, p0, {k: v[wave] for k, v in task.items()}, pool, workers)
+            _put(slab, wave, part, n)
+        return slab
+
+    def _close(
+        self,
+        q0: FloatArray,
+        p0: FloatArray,
+        task: Columns,
+        pool: Any,
+        workers: int,
+    ) -> Columns:
+        """Closure and verdict columns of poses started from ``(q0, p0)``, in chunks."""
+        n = len(q0)
+        out: Columns = {
+            "q": np.zeros_like(q0),
+            "pose": np.zeros_like(p0),
+            "ok": np.zeros(n, dtype=bool),
+        }
+        for begin in range(0, n, _CHUNK):
+            part = slice(begin, begin + _CHUNK)
+            q, pose, ok, values = self._solve(
+                pool, workers, q0[part], p0[part], {k: v[part] for k, v in task.items()}
+            )
+            out["q"][part], out["pose"][part], out["ok"][part] = q, pose, ok
+            _put(out, np.flatnonzero(ok) + begin, values, n)
+        regular = out.get("regular", np.zeros(n, dtype=bool))
+        out["regular"] = regular & out["ok"]
+        return out
+
     def _solve(
-        self, pool: Any, workers: int, q0: FloatArray, p0: FloatArray, task: dict[str, FloatArray]
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, FloatArray]]:
+        self, pool: Any, workers: int, q0: FloatArray, p0: FloatArray, task: Columns
+    ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
         """Close and evaluate one batch, shared among the pool's processes when there is one."""
         if pool is None or len(q0) < 2 * _PARALLEL_BATCH:
             return self._solve_part(q0, p0, task)
@@ -582,197 +622,218 @@ class BatchEvaluator:
         q = np.concatenate([r[0] for r in results])
         pose = np.concatenate([r[1] for r in results])
         ok = np.concatenate([r[2] for r in results])
-        residual = np.concatenate([r[3] for r in results])
-        names = {n for r in results for n in r[4]}
-        values = {n: np.concatenate([r[4][n] for r in results if n in r[4]]) for n in names}
-        return q, pose, ok, residual, values
+        names = {n for r in results for n in r[3]}
+        values = {n: np.concatenate([r[3][n] for r in results if n in r[3]]) for n in names}
+        return q, pose, ok, values
 
     def _solve_part(
-        self, q0: FloatArray, p0: FloatArray, task: dict[str, FloatArray]
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, FloatArray]]:
+        self, q0: FloatArray, p0: FloatArray, task: Columns
+    ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
         solution = self.batch.solve(q0, p0, task, tol=1e-9)
-        values: dict[str, FloatArray] = {}
+        values: Columns = {}
         if np.any(solution.ok):
             values = self._verdicts(solution.q[solution.ok], solution.pose[solution.ok])
-        return solution.q, solution.pose, solution.ok, solution.residual, values
+        return solution.q, solution.pose, solution.ok, values
 
-    def _evaluate_grid(
+
+_CONDITIONS = {"I": ("actuation", "constraint"), "III": ("eq27", "N", "tu", "tuba", "tudc")}
+_CASES = {
+    "I": "Fig. 1 (a): regular: (s1 x s2) . s3 and (n1 x n2) . n3 are both non-zero",
+    "III": "regular: Eq. (27) is non-zero",
+}
+
+
+def _put(target: Columns, rows: Indices, source: Columns, n: int) -> None:
+    """Scatter the columns of ``source`` into rows ``rows`` of ``target`` (``n`` rows)."""
+    for name, value in source.items():
+        if name not in target:
+            target[name] = np.zeros((n, *value.shape[1:]), dtype=value.dtype)
+        target[name][rows] = value
+
+
+class _Walker:
+    """Rows of consecutive slabs along the scan's walk.
+
+    Constraint rows are oriented along the walk, as ``evaluate(previous=...)``
+    orients them, so det changes sign only by crossing zero: between two batch
+    poses that follow each other the relative signs are multiplied up at once;
+    a delicate pose is evaluated per pose, continuing from the pose before it.
+    """
+
+    def __init__(self, evaluator: BatchEvaluator) -> None:
+        self.evaluator = evaluator
+        self.robot = evaluator.robot
+        self.scale = evaluator.robot.length_scale
+        assert evaluator.plan is not None
+        self.plan = evaluator.plan
+        self.n_c = sum(leg.constraint for leg in self.plan.legs)
+        # The last batch pose: its raw constraint rows, their signs, origin, q, pose.
+        self.last: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        self.orientation: FloatArray | None = None
+        self.follows = False  # whether the walk's previous pose was that batch pose
+        # The last pose evaluated per pose: aligned rows, origin, assembly.
+        self.previous_rows: FloatArray | None = None
+        self.previous_origin = np.zeros(3)
+        self.previous_assembly: Assembly | None = None
+
+    def block(
         self,
-        grid: Any,
-        poses: Sequence[dict[str, float]],
-        progress: Callable[[int], None] | None,
-        pool: Any,
-        workers: int,
-    ) -> list[ScanRow]:
-        shape = grid.shape
-        index = np.array(list(itertools.product(*(range(n) for n in shape)))).reshape(
-            -1, len(shape)
-        )
-        strides = np.cumprod((1, *shape[::-1]))[:-1][::-1]
-        # Each pose starts from its neighbour one step back along its first non-zero index;
-        # that neighbour's index sum is one less, so poses of equal index sum form a wave.
-        first = np.argmax(index > 0, axis=1)
-        has_start = np.any(index > 0, axis=1)
-        start = np.where(has_start, np.arange(len(poses)) - strides[first], -1)
-        depth = index.sum(axis=1)
-        q = np.zeros((len(poses), self.kinematics.model.nq))
-        pose = np.zeros((len(poses), 6))
-        ok = np.zeros(len(poses), dtype=bool)
-        residual = np.zeros(len(poses))
-        home = self.home.assembly
-        assert home is not None
-        computed: dict[str, FloatArray] = {}
-        for level in range(int(depth.max()) + 1):
-            wave = np.flatnonzero(depth == level)
-            for begin in range(0, len(wave), _CHUNK):
-                part = wave[begin : begin + _CHUNK]
-                starts = start[part]
-                q0 = np.where((starts >= 0)[:, None], q[np.maximum(starts, 0)], home.q)
-                p0 = np.where((starts >= 0)[:, None], pose[np.maximum(starts, 0)], home.pose)
-                usable = (starts < 0) | ok[np.maximum(starts, 0)]
-                q0[~usable], p0[~usable] = home.q, home.pose
-                task = {n: np.array([poses[i][n] for i in part]) for n in self.robot.task}
-                q_p, pose_p, ok_p, residual_p, values = self._solve(pool, workers, q0, p0, task)
-                q[part], pose[part], ok[part], residual[part] = q_p, pose_p, ok_p, residual_p
-                done = part[ok_p]
-                if len(done):
-                    for name, value in values.items():
-                        if name not in computed:
-                            computed[name] = np.zeros(
-                                (len(poses), *value.shape[1:]), dtype=value.dtype
-                            )
-                        computed[name][done] = value
-                if progress:
-                    progress(len(part))
-        regular = ok & computed.get("regular", np.zeros(len(poses), dtype=bool))
-        computed["residual"] = residual
-        computed["ok"] = ok
-        return self._walk(poses, grid.order, q, pose, regular, computed)
-
-    def _walk(
-        self,
-        poses: Sequence[dict[str, float]],
-        order: Sequence[int],
-        q: FloatArray,
-        pose: FloatArray,
-        regular: FloatArray,
-        computed: dict[str, FloatArray],
-    ) -> list[ScanRow]:
-        """Rows in grid order: constraint rows oriented along the walk, delicate poses per pose."""
-        scale = self.robot.length_scale
-        rows: list[ScanRow | None] = [None] * len(poses)
-        lines_all = computed["constraints"]
-        n_c = lines_all.shape[1] if lines_all.ndim == 3 else 0
-        walk = np.asarray(order, dtype=int)
-        # Relative signs of each regular pose's constraint rows to its walk predecessor's,
-        # computed at once (as wrenches._aligned compares them, about the later pose).
-        sgn = np.ones((len(walk), n_c))
-        if len(walk) > 1 and n_c:
-            later, earlier = walk[1:], walk[:-1]
-            moved = lines_all[earlier].copy()
-            offset = pose[later, :3] - pose[earlier, :3]
-            moved[..., 3:] -= np.cross(offset[:, None, :], moved[..., :3])
-            with np.errstate(invalid="ignore", divide="ignore"):  # unassembled rows are zero
-                dots = np.einsum(
-                    "nri,nri->nr", _normalised(lines_all[later], scale), _normalised(moved, scale)
-                )
-            sgn[1:] = np.where(dots >= 0, 1.0, -1.0)
-        orientation: FloatArray | None = None  # signs of the last assembled pose's rows
-        last: int | None = None  # its index, when it came from the batch
-        previous_rows: FloatArray | None = None  # its aligned rows, when it came per pose
-        previous_origin = np.zeros(3)
-        previous_assembly: Assembly | None = None
-        for i, k in enumerate(walk):
-            if regular[k]:
-                if last is not None and i > 0 and walk[i - 1] == last and orientation is not None:
-                    orientation = orientation * sgn[i]
-                else:
-                    anchor = None if last is not None else previous_rows
-                    if last is not None and orientation is not None:
-                        anchor = lines_all[last] * orientation[:, None]
-                        previous_origin = pose[last, :3]
-                    flip, aligned = _orient(
-                        lines_all[k], pose[k, :3], anchor, previous_origin, scale
-                    )
-                    orientation = (
-                        np.where(np.einsum("ri,ri->r", aligned, lines_all[k]) >= 0, 1.0, -1.0)
-                        if n_c
-                        else np.ones(0)
-                    )
-                rows[k] = self._row(poses[k], computed, int(k), float(np.prod(orientation)))
-                last = int(k)
-                continue
-            self.fallbacks += 1
-            if last is not None:
-                previous_assembly = _assembly(q[last], pose[last])
-                if orientation is not None:
-                    previous_rows = lines_all[last] * orientation[:, None]
-                previous_origin = pose[last, :3]
-            assembly = self.kinematics.assemble(poses[k], start=previous_assembly)
-            if not assembly.ok:
-                rows[k] = ScanRow.from_result(
-                    PoseResult(poses[k], "unreachable", assembly, message=assembly.message)
-                )
-                continue
-            verdict = evaluate(self.robot, assembly, tol=self.tol)
-            result = PoseResult(
-                poses[k], "assembled", assembly, verdict, classify(self.robot, verdict)
-            )
-            lines = np.array(
-                [
-                    _about(w.screw, assembly.pose[:3])
-                    for w in verdict.rows
-                    if w.role == "constraint"
-                ]
-            ).reshape(-1, 6)
-            flip, aligned = _orient(
-                lines, assembly.pose[:3], previous_rows, previous_origin, scale
-            )
-            rows[k] = ScanRow.from_result(result, flip)
-            previous_rows, previous_origin, previous_assembly = (
-                aligned,
-                assembly.pose[:3],
-                assembly,
-            )
-            last, orientation = None, None
-        return [r for r in rows if r is not None]
-
-    def _row(
-        self, task: dict[str, float], computed: dict[str, FloatArray], k: int, flip: float
-    ) -> ScanRow:
-        plan = self.plan
-        assert plan is not None
-        conditions: dict[str, tuple[float, float]] = {}
-        case = ""
-        if plan.klass == "I":
-            actuation = float(computed["actuation"][k])
-            constraint = float(computed["constraint"][k]) * flip
+        start: int,
+        task: Columns,
+        slab: Columns,
+        walk: Indices,
+    ) -> RowBlock:
+        n = len(walk)
+        names = self.robot.task
+        regular = slab["regular"]
+        flip = np.ones(n)
+        others: dict[int, Any] = {}
+        on_walk = regular[walk]
+        cuts = np.flatnonzero(np.diff(on_walk.astype(np.int8))) + 1
+        for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
+            if on_walk[a]:
+                flip[walk[a:b]] = self._run(slab, walk[a:b])
+            else:
+                for k in walk[a:b].tolist():
+                    pose = {name: float(task[name][k]) for name in names}
+                    others[k] = self._per_pose(pose)
+        klass = self.plan.klass
+        det = slab.get("det", np.full(n, np.nan)) * flip
+        conditions: dict[str, tuple[FloatArray, FloatArray]] = {}
+        if klass == "I":
+            actuation = slab.get("actuation", np.zeros(n))
+            constraint = slab.get("constraint", np.zeros(n)) * flip
             conditions = {
                 "actuation": (actuation, actuation),
                 "constraint": (constraint, constraint),
             }
-            case = "Fig. 1 (a): regular: (s1 x s2) . s3 and (n1 x n2) . n3 are both non-zero"
-        elif plan.klass == "III":
-            value = {n[4:]: float(v[k]) for n, v in computed.items() if n.startswith("III.")}
+        elif klass == "III":
+
+            def column(name: str) -> FloatArray:
+                return slab.get(f"III.{name}", np.zeros(n))
+
             conditions = {
-                "eq27": (value["eq27"], value["eq27_unit"]),
-                "N": (value["N"], value["N"]),
-                "tu": (value["tu"], value["tu_unit"]),
-                "tuba": (value["tuba"], value["tuba_unit"]),
-                "tudc": (value["tudc"], value["tudc_unit"]),
+                "eq27": (column("eq27"), column("eq27_unit")),
+                "N": (column("N"), column("N")),
+                "tu": (column("tu"), column("tu_unit")),
+                "tuba": (column("tuba"), column("tuba_unit")),
+                "tudc": (column("tudc"), column("tudc_unit")),
             }
-            case = "regular: Eq. (27) is non-zero"
-        det = float(computed["det"][k])
-        return ScanRow(
-            task=dict(task),
-            status="assembled",
-            kind="none",
-            klass=plan.klass,
-            det=det * flip if math.isfinite(det) else None,
-            sigma_ratio=float(computed["sigma_ratio"][k]),
-            condition_values=conditions,
-            case=case,
+        return RowBlock(
+            start=start,
+            task_names=tuple(names),
+            task=np.stack([task[name] for name in names], axis=1),
+            regular=regular.copy(),
+            det=det,
+            sigma_ratio=slab.get("sigma_ratio", np.full(n, np.nan)),
+            conditions=conditions,
+            klass=klass,
+            case=_CASES.get(klass, ""),
+            others=others,
         )
+
+    def _signs(
+        self, lines: FloatArray, origin: FloatArray, before: FloatArray, before_origin: FloatArray
+    ) -> FloatArray:
+        """Signs (n, n_c) of each row against the row before it, as wrenches._aligned
+        compares them (about the later pose)."""
+        moved = before.copy()
+        moved[..., 3:] -= np.cross((origin - before_origin)[:, None, :], moved[..., :3])
+        dots = np.einsum(
+            "nri,nri->nr", _normalised(lines, self.scale), _normalised(moved, self.scale)
+        )
+        return np.where(dots >= 0, 1.0, -1.0)
+
+    def _run(self, slab: Columns, run: Indices) -> FloatArray:
+        """The det factors (±1) of a stretch of batch poses that follow each other."""
+        lines, origin = slab["constraints"][run], slab["pose"][run, :3]
+        m = len(run)
+        if self.n_c == 0:
+            orientation = np.ones((m, 0))
+        else:
+            first = np.ones(self.n_c)
+            if self.follows and self.last is not None and self.orientation is not None:
+                first = (
+                    self.orientation
+                    * self._signs(lines[:1], origin[:1], self.last[0][None], self.last[1][None])[0]
+                )
+            else:
+                anchor, anchor_origin = self.previous_rows, self.previous_origin
+                if self.last is not None and self.orientation is not None:
+                    anchor = self.last[0] * self.orientation[:, None]
+                    anchor_origin = self.last[1]
+                _, aligned = _orient(lines[0], origin[0], anchor, anchor_origin, self.scale)
+                first = np.where(np.einsum("ri,ri->r", aligned, lines[0]) >= 0, 1.0, -1.0)
+            steps = np.ones((m, self.n_c))
+            if m > 1:
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    steps[1:] = self._signs(lines[1:], origin[1:], lines[:-1], origin[:-1])
+            orientation = first * np.cumprod(steps, axis=0)
+        last = run[-1]
+        self.last = (
+            lines[-1].copy(),
+            origin[-1].copy(),
+            slab["q"][last].copy(),
+            slab["pose"][last].copy(),
+        )
+        self.orientation = orientation[-1]
+        self.follows = True
+        return np.asarray(np.prod(orientation, axis=1))
+
+    def _per_pose(self, task: dict[str, float]) -> ScanRow:
+        """A delicate pose, by the per-pose path from the pose before it."""
+        evaluator = self.evaluator
+        evaluator.fallbacks += 1
+        self.follows = False
+        if self.last is not None:
+            self.previous_assembly = _assembly(self.last[2], self.last[3])
+            if self.orientation is not None:
+                self.previous_rows = self.last[0] * self.orientation[:, None]
+            self.previous_origin = self.last[1]
+        assembly = evaluator.kinematics.assemble(task, start=self.previous_assembly)
+        if not assembly.ok:
+            return ScanRow.from_result(
+                PoseResult(task, "unreachable", assembly, message=assembly.message)
+            )
+        verdict = evaluate(self.robot, assembly, tol=evaluator.tol)
+        result = PoseResult(task, "assembled", assembly, verdict, classify(self.robot, verdict))
+        lines = np.array(
+            [_about(w.screw, assembly.pose[:3]) for w in verdict.rows if w.role == "constraint"]
+        ).reshape(-1, 6)
+        flip, aligned = _orient(
+            lines, assembly.pose[:3], self.previous_rows, self.previous_origin, self.scale
+        )
+        self.previous_rows, self.previous_origin, self.previous_assembly = (
+            aligned,
+            assembly.pose[:3],
+            assembly,
+        )
+        self.last, self.orientation = None, None
+        return ScanRow.from_result(result, flip)
+
+
+def per_pose_blocks(
+    analyzer: Analyzer, grid: Grid, progress: Callable[[int], None] | None = None
+) -> Iterator[RowBlock]:
+    """The rows of a grid by the per-pose path along its walk, a slab a block."""
+    shape = grid.shape
+    size = math.prod(shape[1:])
+    walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
+
+    def poses() -> Iterator[dict[str, float]]:
+        for i in range(shape[0]):
+            task = grid.task_values(i * size + (walk if i % 2 == 0 else walk[::-1]))
+            for k in range(size):
+                yield {name: float(column[k]) for name, column in task.items()}
+
+    results = analyzer.along(poses())
+    for i in range(shape[0]):
+        rows: list[Any] = [None] * size
+        for k in (walk if i % 2 == 0 else walk[::-1]).tolist():
+            rows[k] = ScanRow.from_result(next(results))
+        if progress:
+            progress(size)
+        yield RowBlock.from_rows(rows, analyzer.robot.task, start=i * size)
 
 
 def rows_per_pose(
@@ -802,8 +863,8 @@ def _start_worker(path: str, tol: float) -> None:
 
 
 def _worker_solve(
-    q0: FloatArray, p0: FloatArray, task: dict[str, FloatArray]
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, FloatArray]]:
+    q0: FloatArray, p0: FloatArray, task: Columns
+) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
     assert _WORKER is not None
     return _WORKER._solve_part(q0, p0, task)
 

@@ -1,0 +1,435 @@
+"""Scan results as columns: blocks of rows, their tally, and their CSV text.
+
+A scan of 10^7 poses cannot keep a Python object a pose. The batched path
+(:mod:`gcasing.scan`) hands out :class:`RowBlock` objects instead: consecutive
+rows in grid order, the regular ones as numpy columns and the few others (a
+singular pose, an unreachable one) as :class:`ScanRow` objects. Consumers
+reduce each block as it comes — :class:`Tally` keeps the summary, the exit code
+and the failing rows; :class:`CsvSection` writes the rows to a file — so memory
+stays flat however many poses are asked for.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from gcasing._arrays import FloatArray
+from gcasing.analysis import PoseResult, margin_measure, passes_margin
+
+__all__ = ["CSV_FIXED", "CsvSection", "RowBlock", "ScanRow", "Tally", "csv_fields", "csv_header"]
+
+BoolArray = npt.NDArray[np.bool_]
+
+CSV_FIXED = ("status", "kind", "class", "det", "sigma_ratio", "case", "message")
+REGULAR_REASON = "the governing lines are independent"
+
+
+@dataclass(frozen=True)
+class ScanRow:
+    """One pose of a scan: the fields of its CSV row (and the full result when per-pose)."""
+
+    task: dict[str, float]
+    status: str
+    kind: str
+    klass: str | None
+    det: float | None
+    sigma_ratio: float | None
+    condition_values: dict[str, tuple[float, float]] = field(default_factory=dict)
+    case: str = ""
+    message: str = ""
+    result: PoseResult | None = None
+
+    @property
+    def reason(self) -> str:
+        """Why the verdict holds, or why the pose failed."""
+        if self.message:
+            return self.message
+        return self.result.reason if self.result is not None else REGULAR_REASON
+
+    def conditions(self) -> dict[str, tuple[float, float]]:
+        """Condition name → (raw value, unit value)."""
+        return self.condition_values
+
+    def measure(self, name: str) -> float:
+        """As :meth:`gcasing.analysis.PoseResult.measure`."""
+        return margin_measure(self, name)
+
+    def passes(self, measure: str, margin: float) -> bool:
+        """As :meth:`gcasing.analysis.PoseResult.passes`."""
+        return passes_margin(self, measure, margin)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON record; poses evaluated per pose carry every key of ``docs/cli.md``."""
+        out: dict[str, Any] = self.result.to_dict() if self.result is not None else {}
+        out.update(
+            task=self.task,
+            status=self.status,
+            kind=self.kind,
+            **{"class": self.klass},
+            det=self.det,
+            sigma_ratio=self.sigma_ratio,
+            conditions={n: raw for n, (raw, _) in self.condition_values.items()},
+            conditions_unit={n: unit for n, (_, unit) in self.condition_values.items()},
+            case=self.case,
+            message=self.message,
+        )
+        return out
+
+    @classmethod
+    def from_result(cls, result: PoseResult, flip: float = 1.0) -> ScanRow:
+        """The row of a per-pose result, its constraint rows turned by ``flip`` (±1)."""
+        v = result.verdict
+        conditions = result.conditions()
+        if flip < 0 and "constraint" in conditions and result.klass == "I":
+            raw, unit = conditions["constraint"]
+            conditions["constraint"] = (-raw, -unit)
+        det = v.det if v is not None else None
+        return cls(
+            task=result.task,
+            status=result.status,
+            kind=result.kind,
+            klass=result.klass,
+            det=None if det is None else det * flip,
+            sigma_ratio=v.sigma_ratio if v is not None and v.status == "assembled" else None,
+            condition_values=conditions,
+            case=result.classification.case() if result.classification is not None else "",
+            message=result.message,
+            result=result,
+        )
+
+
+@dataclass
+class RowBlock:
+    """Consecutive rows of a scan, in grid order, from grid index ``start``.
+
+    Where ``regular`` is true the row was computed by the batch: status
+    ``assembled``, kind ``none``, class ``klass``, and its values are in the
+    columns. Every other row is in ``others`` (local index → row).
+    """
+
+    start: int
+    task_names: tuple[str, ...]
+    task: FloatArray  # (n, len(task_names))
+    regular: BoolArray
+    det: FloatArray
+    sigma_ratio: FloatArray
+    conditions: dict[str, tuple[FloatArray, FloatArray]]  # name → (raw, unit) columns
+    klass: str | None = None
+    case: str = ""
+    others: dict[int, Any] = field(default_factory=dict)  # ScanRow or PoseResult
+
+    @classmethod
+    def from_rows(cls, rows: Sequence[Any], task_names: Sequence[str], start: int = 0) -> RowBlock:
+        """A block holding ``rows`` as they are (none of them in columns)."""
+        n = len(rows)
+        return cls(
+            start=start,
+            task_names=tuple(task_names),
+            task=np.zeros((n, len(task_names))),
+            regular=np.zeros(n, dtype=bool),
+            det=np.full(n, np.nan),
+            sigma_ratio=np.full(n, np.nan),
+            conditions={},
+            others=dict(enumerate(rows)),
+        )
+
+    def __len__(self) -> int:
+        return len(self.regular)
+
+    def row(self, i: int) -> Any:
+        """Row ``i`` of the block as an object (a :class:`ScanRow` for a regular one)."""
+        if not self.regular[i]:
+            return self.others[i]
+        det = float(self.det[i])
+        return ScanRow(
+            task=dict(zip(self.task_names, self.task[i].tolist(), strict=True)),
+            status="assembled",
+            kind="none",
+            klass=self.klass,
+            det=det if math.isfinite(det) else None,
+            sigma_ratio=float(self.sigma_ratio[i]),
+            condition_values={
+                n: (float(raw[i]), float(unit[i])) for n, (raw, unit) in self.conditions.items()
+            },
+            case=self.case,
+        )
+
+    def rows(self) -> list[Any]:
+        """Every row of the block as an object, in order."""
+        return [self.row(i) for i in range(len(self))]
+
+    def measures(self, name: str) -> FloatArray:
+        """Every row's margin measure (:func:`gcasing.analysis.margin_measure`); NaN where
+        there is none."""
+        out = np.full(len(self), np.nan)
+        reg = self.regular
+        units = {n: np.abs(unit) for n, (_, unit) in self.conditions.items()}
+        if name == "sigma_ratio":
+            out[reg] = self.sigma_ratio[reg]
+        elif name == "det":
+            out[reg] = np.abs(self.det[reg])
+        elif name == "condition":
+            if units:
+                out[reg] = np.min(np.stack(list(units.values())), axis=0)[reg]
+        elif name in units:
+            out[reg] = units[name][reg]
+        for i, r in self.others.items():
+            out[i] = r.measure(name)
+        return out
+
+    def passes(self, measure: str, margin: float) -> BoolArray:
+        """Which rows pass (:func:`gcasing.analysis.passes_margin`)."""
+        ok = self.regular.copy()
+        if margin > 0:
+            value = self.measures(measure)
+            ok &= np.isfinite(value) & (value >= margin)
+        for i, r in self.others.items():
+            ok[i] = r.passes(measure, margin)
+        return ok
+
+    def plot_values(self, measure: str) -> tuple[FloatArray, bool]:
+        """The values a singularity map shows, and whether any of them is unsigned (a
+        measure rather than a signed det or condition)."""
+        out = np.full(len(self), np.nan)
+        reg = self.regular
+        unsigned = False
+        if measure == "det":
+            out[reg] = self.det[reg]
+        elif measure in self.conditions:
+            out[reg] = self.conditions[measure][1][reg]
+        elif np.any(reg):
+            out[reg] = self.measures(measure)[reg]
+            unsigned = True
+        for i, r in self.others.items():
+            if r.status != "assembled":
+                continue
+            if measure == "det" and r.det is not None:
+                out[i] = r.det
+            elif measure in r.conditions():
+                out[i] = r.conditions()[measure][1]
+            else:
+                out[i] = r.measure(measure)
+                unsigned = True
+        return out, unsigned
+
+    def condition_names(self) -> set[str]:
+        """The names of every condition some row of the block has."""
+        names = set(self.conditions) if np.any(self.regular) else set()
+        for r in self.others.values():
+            names.update(r.conditions())
+        return names
+
+    def csv_lines(self, names: Sequence[str]) -> list[str]:
+        """The CSV lines of the block (no header), conditions in the columns ``names``."""
+        lines: list[str] = [""] * len(self)
+        reg = np.flatnonzero(self.regular)
+        if len(reg):
+            empty = [""] * len(reg)
+            columns = [_numbers(self.task[reg, k]) for k in range(len(self.task_names))]
+            columns += [[_quoted(t)] * len(reg) for t in ("assembled", "none", self.klass or "")]
+            columns += [_numbers(self.det[reg]), _numbers(self.sigma_ratio[reg])]
+            for part in (0, 1):
+                columns += [
+                    _numbers(self.conditions[n][part][reg]) if n in self.conditions else empty
+                    for n in names
+                ]
+            columns += [[_quoted(self.case)] * len(reg), [_quoted("")] * len(reg)]
+            for i, line in zip(
+                reg.tolist(), map(",".join, zip(*columns, strict=True)), strict=True
+            ):
+                lines[i] = line
+        for i, r in self.others.items():
+            lines[i] = ",".join(_quoted(f) for f in csv_fields(self.task_names, r, names))
+        return lines
+
+
+def csv_header(task_names: Sequence[str], names: Sequence[str]) -> list[str]:
+    """The CSV header: task coordinates, fixed columns, raw then unit conditions."""
+    return [
+        *task_names,
+        *CSV_FIXED[:5],
+        *names,
+        *(f"{n}_unit" for n in names),
+        *CSV_FIXED[5:],
+    ]
+
+
+def csv_fields(task_names: Sequence[str], r: Any, names: Sequence[str]) -> list[str]:
+    """The CSV fields of one row object."""
+    conditions = r.conditions()
+    return [
+        *(_number(r.task.get(n)) for n in task_names),
+        r.status,
+        r.kind,
+        r.klass or "",
+        _number(r.det),
+        _number(r.sigma_ratio),
+        *(_number(conditions[n][0]) if n in conditions else "" for n in names),
+        *(_number(conditions[n][1]) if n in conditions else "" for n in names),
+        r.case,
+        r.message,
+    ]
+
+
+def _number(value: float | None) -> str:
+    if value is None or not math.isfinite(value):
+        return ""
+    return repr(float(value))
+
+
+def _numbers(column: FloatArray) -> list[str]:
+    """``_number`` of every value of a column (repr: the shortest round-trip text)."""
+    out = list(map(repr, column.tolist()))
+    if not np.all(np.isfinite(column)):
+        for i in np.flatnonzero(~np.isfinite(column)).tolist():
+            out[i] = ""
+    return out
+
+
+def _quoted(text: str) -> str:
+    """One CSV field as :mod:`csv` writes it (quoted only when it must be)."""
+    if not any(c in text for c in ',"\r\n'):
+        return text
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="").writerow([text])
+    return buffer.getvalue()
+
+
+class Tally:
+    """Counts, smallest margin and failing rows of a scan, block by block.
+
+    ``keep`` caps how many failing rows are kept (``None``: all of them).
+    """
+
+    def __init__(self, measure: str, margin: float, keep: int | None = None) -> None:
+        self.measure = measure
+        self.margin = margin
+        self.keep = keep
+        self.poses = 0
+        self.kinds: Counter[str] = Counter()
+        self.failing = 0
+        self.failing_rows: list[Any] = []
+        self._smallest: tuple[float, Any] | None = None
+
+    def add(self, block: RowBlock) -> None:
+        """Count the rows of ``block``."""
+        self.poses += len(block)
+        regular = int(np.count_nonzero(block.regular))
+        if regular:
+            self.kinds["none"] += regular
+        self.kinds.update(r.kind for r in block.others.values())
+        values = block.measures(self.measure)
+        finite = np.isfinite(values)
+        if np.any(finite):
+            i = int(np.argmin(np.where(finite, values, np.inf)))
+            if self._smallest is None or values[i] < self._smallest[0]:
+                self._smallest = (float(values[i]), block.row(i))
+        ok = block.passes(self.measure, self.margin)
+        bad = np.flatnonzero(~ok)
+        self.failing += len(bad)
+        room = len(bad) if self.keep is None else max(0, self.keep - len(self.failing_rows))
+        self.failing_rows += [block.row(int(i)) for i in bad[:room]]
+
+    def add_rows(self, rows: Iterable[Any], task_names: Sequence[str]) -> Tally:
+        """Count row objects; returns the tally."""
+        self.add(RowBlock.from_rows(list(rows), task_names))
+        return self
+
+    @property
+    def passed(self) -> bool:
+        """True when every row passes."""
+        return self.failing == 0
+
+    def summary(self) -> dict[str, Any]:
+        """Counts by kind and the pose of smallest margin (``docs/cli.md``)."""
+        kinds = self.kinds
+        smallest = None
+        if self._smallest is not None:
+            value, row = self._smallest
+            smallest = {"task": row.task, "value": value, "kind": row.kind}
+        return {
+            "poses": self.poses,
+            "by_kind": dict(sorted(kinds.items())),
+            "singular": sum(
+                n for k, n in kinds.items() if k in ("actuation", "constraint", "leg")
+            ),
+            "unreachable": kinds.get("unreachable", 0),
+            "invalid": kinds.get("invalid", 0),
+            "measure": self.measure,
+            "smallest_margin": smallest,
+        }
+
+
+class CsvSection:
+    """One robot's CSV rows, written block by block to a temporary file.
+
+    The header needs every condition name, which the batch knows (``names``) but a
+    row evaluated per pose may add to. Lines go out with ``names``; rows that have
+    others are kept, and :meth:`write_to` then rewrites the lines with the full set.
+    """
+
+    def __init__(self, task_names: Sequence[str], names: Iterable[str], directory: Path) -> None:
+        self.task_names = tuple(task_names)
+        self.names = sorted(set(names))
+        self._extra: dict[int, Any] = {}  # line number → row with conditions beyond names
+        self._lines = 0
+        fd, path = _temporary(directory)
+        self.path = Path(path)
+        self._file: IO[str] = os.fdopen(fd, "w", encoding="utf-8", newline="")
+
+    def add(self, block: RowBlock) -> None:
+        """Write the lines of ``block``."""
+        for i, r in block.others.items():
+            if not set(r.conditions()) <= set(self.names):
+                self._extra[self._lines + i] = r
+        lines = block.csv_lines(self.names)
+        if lines:
+            self._file.write("\n".join(lines) + "\n")
+        self._lines += len(lines)
+
+    def write_to(self, out: IO[str]) -> None:
+        """Write the header and every line to ``out``, and remove the temporary file."""
+        self._file.close()
+        names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
+        writer = csv.writer(out, lineterminator="\n")
+        writer.writerow(csv_header(self.task_names, names))
+        with open(self.path, encoding="utf-8", newline="") as body:
+            if names == self.names:
+                for chunk in iter(lambda: body.read(1 << 20), ""):
+                    out.write(chunk)
+            else:
+                width, old = len(self.task_names) + 5, len(self.names)
+                position = [names.index(n) for n in self.names]
+                for number, fields in enumerate(csv.reader(body)):
+                    if number in self._extra:
+                        writer.writerow(csv_fields(self.task_names, self._extra[number], names))
+                        continue
+                    raw, unit = ([""] * len(names) for _ in range(2))
+                    for k, p in enumerate(position):
+                        raw[p] = fields[width + k]
+                        unit[p] = fields[width + old + k]
+                    writer.writerow([*fields[:width], *raw, *unit, *fields[width + 2 * old :]])
+        self.discard()
+
+    def discard(self) -> None:
+        """Remove the temporary file (after an error, or once written)."""
+        if not self._file.closed:
+            self._file.close()
+        self.path.unlink(missing_ok=True)
+
+
+def _temporary(directory: Path) -> tuple[int, str]:
+    import tempfile
+
+    return tempfile.mkstemp(prefix=".gcasing-", suffix=".csv.part", dir=directory)
