@@ -318,6 +318,21 @@ class BatchKinematics:
                 out[:, qi] += v[:, vi]
         return out
 
+    def extrapolate(self, q1: FloatArray, q2: FloatArray) -> FloatArray:
+        """The linear predictor ``2 q1 - q2`` of configurations one grid step on from
+        ``q1`` (``q2`` one step back), quaternions renormalised."""
+        out = 2.0 * q1 - q2
+        for j in range(1, self.n):
+            if self.kind[j] == _SPHERICAL:
+                qi = self.idx_q[j]
+                a, b = q1[:, qi : qi + 4], q2[:, qi : qi + 4]
+                b = np.where((np.einsum("ni,ni->n", a, b) < 0)[:, None], -b, b)
+                quaternion = 2.0 * a - b
+                out[:, qi : qi + 4] = quaternion / np.linalg.norm(
+                    quaternion, axis=1, keepdims=True
+                )
+        return out
+
     def solve(
         self,
         q: FloatArray,

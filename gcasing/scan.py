@@ -68,6 +68,14 @@ def _orthonormal(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray
     return basis, np.sum(sigma > tol * sigma[:, :1], axis=1)
 
 
+def _rank(rows: FloatArray, scale: float, tol: float) -> FloatArray:
+    """The ranks :func:`_orthonormal` finds, from singular values alone."""
+    d = _scaled(rows, scale)
+    d = d / np.linalg.norm(d, axis=2, keepdims=True)
+    sigma = np.linalg.svd(d, compute_uv=False)
+    return np.sum(sigma > tol * sigma[:, :1], axis=1)
+
+
 def _reciprocal(screws: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
     """screws.reciprocal_basis of every matrix: all six rows of V^T, and the ranks."""
     d = _scaled(screws, scale)
@@ -87,10 +95,33 @@ def _products(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
 
 
 def _least_norm(GT: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Least-norm x with G^T x = target for every matrix, and whether it is exact."""
-    x = np.einsum("nkm,m->nk", np.linalg.pinv(GT), target)
+    """Least-norm x with G^T x = target for every matrix, and whether it is exact.
+
+    One equation (the usual single actuated joint) has the closed form
+    x = t g / |g|^2 — what the pseudo-inverse gives, without an SVD a pose.
+    """
+    if GT.shape[1] == 1:
+        g = GT[:, 0, :]
+        gg = np.einsum("nk,nk->n", g, g)
+        x = g * (target[0] / np.where(gg > 0, gg, 1.0))[:, None]
+        x[gg == 0] = 0.0
+    else:
+        x = np.einsum("nkm,m->nk", np.linalg.pinv(GT), target)
     exact = np.all(np.abs(np.einsum("nmk,nk->nm", GT, x) - target) <= 1e-9, axis=1)
     return x, exact
+
+
+def _null_row(GT: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Singular values of every (a, k) matrix and a unit vector of its null space (the
+    last right singular vector, up to sign); a single row of two in closed form."""
+    if GT.shape[1:] == (1, 2):
+        g = GT[:, 0, :]
+        norm = np.linalg.norm(g, axis=1)
+        null = np.stack([-g[:, 1], g[:, 0]], axis=1) / np.where(norm > 0, norm, 1.0)[:, None]
+        null[norm == 0] = (0.0, 1.0)
+        return norm[:, None], null
+    _, sigma, vt = np.linalg.svd(GT, full_matrices=True)
+    return sigma, vt[:, -1]
 
 
 def _pitch(w: FloatArray, scale: float) -> FloatArray:
@@ -378,7 +409,7 @@ class BatchEvaluator:
             transmitted = []
             for n, k in enumerate(leg.chains):
                 screws = centred[k]
-                _, rank = _orthonormal(screws, scale, tol)
+                rank = _rank(screws, scale, tol)
                 regular &= rank == leg.chain_rank[n]
                 basis, rank = _reciprocal(screws[:, leg.passive[n]], scale, tol)
                 regular &= rank == leg.locked_rank[n]
@@ -397,17 +428,20 @@ class BatchEvaluator:
             system = system[:, : leg.system]
             acting = np.concatenate([centred[k][:, rows] for k, rows in leg.actuated], axis=1)
             GT = np.swapaxes(_products(system, acting), 1, 2)  # (N, n_act, k)
-            _, sg, vtg = np.linalg.svd(GT, full_matrices=True)
+            sg, null = _null_row(GT)
             largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
             regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == leg.system - leg.constraint
             constraint = None
             if leg.constraint:
-                csys = np.einsum("nk,nki->ni", vtg[:, -1], system)[:, None, :]
-                basis, _ = _orthonormal(csys, scale, tol)
-                _, ss, vts = np.linalg.svd(np.swapaxes(basis[:, :, :3], 1, 2), full_matrices=True)
-                regular &= (ss[:, 0] > tol * np.maximum(1.0, ss[:, 0])) != leg.couple
-                # A couple is kept as it is; a line is turned by the sign of that SVD.
-                constraint = basis[:, 0] if leg.couple else vts[:, 0, 0, None] * basis[:, 0]
+                # The constraint screw, normalised as wrenches._orthonormal makes a single
+                # row (its sign is set canonically below, so the SVD's sign is moot).
+                csys = np.einsum("nk,nki->ni", null, system)
+                unit_row = _scaled(csys, scale)
+                unit_row /= np.linalg.norm(unit_row, axis=1, keepdims=True)
+                constraint = unit_row.copy()
+                constraint[:, 3:] *= scale
+                force = np.linalg.norm(unit_row[:, :3], axis=1)
+                regular &= (force > tol * np.maximum(1.0, force)) != leg.couple
                 d = _scaled(constraint, scale)
                 constraint = np.where((d @ _REFERENCE >= 0)[:, None], constraint, -constraint)
                 constraints.append(constraint)
@@ -537,19 +571,28 @@ class BatchEvaluator:
         walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
         walker = _Walker(self)
         previous: Columns | None = None
+        before: Columns | None = None  # the slab before the previous one
         for i in range(shape[0]):
             task = grid.task_values(np.arange(i * size, (i + 1) * size))
             if previous is None:
                 slab = self._first_slab(shape[1:], task, pool, workers)
             else:
+                # Start from the previous slab, or from the line through the two before
+                # it where both closed (a second-order predictor saves a Newton step).
                 usable = previous["ok"][:, None]
                 q0 = np.where(usable, previous["q"], home.q)
                 p0 = np.where(usable, previous["pose"], home.pose)
+                if before is not None:
+                    both = (previous["ok"] & before["ok"])[:, None]
+                    with np.errstate(invalid="ignore", divide="ignore"):
+                        ahead = self.batch.extrapolate(previous["q"], before["q"])
+                    q0 = np.where(both, ahead, q0)
+                    p0 = np.where(both, 2.0 * previous["pose"] - before["pose"], p0)
                 slab = self._close(q0, p0, task, pool, workers)
             yield walker.block(i * size, task, slab, walk if i % 2 == 0 else walk[::-1])
             if progress:
                 progress(size)
-            previous = slab
+            previous, before = slab, previous
 
     def _first_slab(
         self, shape: tuple[int, ...], task: Columns, pool: Any, workers: int
