@@ -64,14 +64,21 @@ def schema() -> dict[str, Any]:
     return result
 
 
+# libyaml's loader where PyYAML was built with it (several times faster), else Python's.
+_YAML_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 class _Source:
     """The parsed file: data, the line of every node, and how to name an element."""
 
     def __init__(self, text: str, file: str) -> None:
         self.file = file
         try:
-            self.data = yaml.safe_load(text)
-            root = yaml.compose(text, Loader=yaml.SafeLoader)
+            try:
+                root = yaml.compose(text, Loader=_YAML_LOADER)
+            except yaml.YAMLError:
+                root = yaml.compose(text, Loader=yaml.SafeLoader)  # for PyYAML's own message
+            self.data = _YAML_LOADER(text).construct_document(root) if root is not None else None
         except yaml.MarkedYAMLError as exc:
             mark = exc.problem_mark or exc.context_mark
             line = mark.line + 1 if mark is not None else None

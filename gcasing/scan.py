@@ -73,7 +73,7 @@ def _rank(rows: FloatArray, scale: float, tol: float) -> FloatArray:
     d = _scaled(rows, scale)
     d = d / np.linalg.norm(d, axis=2, keepdims=True)
     sigma = np.linalg.svd(d, compute_uv=False)
-    return np.sum(sigma > tol * sigma[:, :1], axis=1)
+    return np.asarray(np.sum(sigma > tol * sigma[:, :1], axis=1))
 
 
 def _reciprocal(screws: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
