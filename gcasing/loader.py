@@ -78,7 +78,7 @@ class _Source:
                 root = yaml.compose(text, Loader=_YAML_LOADER)
             except yaml.YAMLError:
                 root = yaml.compose(text, Loader=yaml.SafeLoader)  # for PyYAML's own message
-            self.data = _YAML_LOADER(text).construct_document(root) if root is not None else None
+            self.data: Any = _YAML_LOADER(text).construct_document(root) if root else None
         except yaml.MarkedYAMLError as exc:
             mark = exc.problem_mark or exc.context_mark
             line = mark.line + 1 if mark is not None else None
