@@ -18,9 +18,12 @@ from gcasing._arrays import FloatArray
 from gcasing.kinematics import Kinematics
 from gcasing.model import POSE_COORDINATES
 
-__all__ = ["BatchKinematics", "BatchSolution"]
+__all__ = ["PREDICTORS", "BatchKinematics", "BatchSolution"]
 
 _REVOLUTE, _PRISMATIC, _HELICAL, _SPHERICAL = range(4)
+# Weights of the polynomial predictor through the last n equally spaced solutions.
+PREDICTORS = {2: (2.0, -1.0), 3: (3.0, -3.0, 1.0), 4: (4.0, -6.0, 4.0, -1.0)}
+_STOP = 1e-13  # scaled residual at which a pose stops (as gcasing.kinematics)
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -279,32 +282,54 @@ class BatchKinematics:
             if not tip.spherical:
                 blocks.append(J[:, :3])
         joint_part = np.concatenate(blocks, axis=1) @ self.coupling
-        # Pose columns by central differences with the tips fixed (no kinematics needed).
-        local = [
-            (
-                pos if t.mount == "base" else np.einsum("nji,nj->ni", Rpl, pos - pose[:, :3]),
-                R if t.mount == "base" else np.swapaxes(Rpl, 1, 2) @ R,
-            )
-            for t, (pos, R) in zip(self.tips, frames, strict=True)
-        ]
-        columns = []
-        for k in free_pose:
-            step = 1e-6 * (self.scale if k < 3 else 1.0)
-            values = []
-            for sign in (1.0, -1.0):
-                moved = pose.copy()
-                moved[:, k] += sign * step
-                Rm, pm = _platform(moved)
-                tips = [
-                    (pos, R)
-                    if t.mount == "base"
-                    else (np.einsum("nij,nj->ni", Rm, pos) + pm, Rm @ R)
-                    for t, (pos, R) in zip(self.tips, local, strict=True)
-                ]
-                values.append(self._residual(tips, self._targets(moved)))
-            columns.append((values[0] - values[1]) / (2 * step))
-        pose_part = np.stack(columns, axis=2) if columns else np.zeros((*joint_part.shape[:2], 0))
+        pose_part = self._pose_columns(frames, self._targets(pose), pose, free_pose)
         return joint_part, pose_part
+
+    def _pose_columns(
+        self,
+        frames: list[tuple[FloatArray, FloatArray]],
+        targets: list[tuple[FloatArray, FloatArray]],
+        pose: FloatArray,
+        free_pose: list[int],
+    ) -> FloatArray:
+        """Derivatives (N, rows, len(free_pose)) of the residual by the free pose coordinates.
+
+        A platform-mounted tip moves with the platform and a base-mounted tip's target
+        does: a translation moves the point by e_k; an Euler rate turns both by the world
+        angular velocity omega_k (Rz Ry Rx: omega_rz = e_z, omega_ry = Rz e_y,
+        omega_rx = Rz Ry e_x). The rotation residual log(R tR^T) then moves by
+        J_l^-1(phi) omega (a platform tip, turned on the left) or by -J_r^-1(phi) omega
+        (a moved target, on the right), with the SO(3) Jacobians of Barfoot, "State
+        Estimation for Robotics" (2017), Eq. (7.77a).
+        """
+        N = pose.shape[0]
+        rz, ry = pose[:, 5], pose[:, 4]
+        omega = {
+            3: np.stack([np.cos(rz) * np.cos(ry), np.sin(rz) * np.cos(ry), -np.sin(ry)], axis=1),
+            4: np.stack([-np.sin(rz), np.cos(rz), np.zeros(N)], axis=1),
+            5: np.broadcast_to(np.array([0.0, 0.0, 1.0]), (N, 3)),
+        }
+        blocks = []
+        for tip, (pos, R), (tpos, tR) in zip(self.tips, frames, targets, strict=True):
+            sign = 1.0 if tip.mount == "platform" else -1.0
+            moving = pos if tip.mount == "platform" else tpos
+            arm = moving - pose[:, :3]
+            linear = np.zeros((N, 3, len(free_pose)))
+            angular = np.zeros((N, 3, len(free_pose)))
+            if not tip.spherical:
+                phi = _log3(R @ np.swapaxes(tR, 1, 2))
+                inverse = _left_jacobian_inverse(sign * phi)
+            for c, k in enumerate(free_pose):
+                if k < 3:
+                    linear[:, k, c] = sign / self.scale
+                    continue
+                linear[:, :, c] = sign * _cross(omega[k], arm) / self.scale
+                if not tip.spherical:
+                    angular[:, :, c] = sign * np.einsum("nij,nj->ni", inverse, omega[k])
+            blocks.append(linear)
+            if not tip.spherical:
+                blocks.append(angular)
+        return np.concatenate(blocks, axis=1)
 
     def integrate(self, q: FloatArray, v_model: FloatArray) -> FloatArray:
         """``pin.integrate`` for every row: model velocities (N, n_coordinates)."""
@@ -318,16 +343,22 @@ class BatchKinematics:
                 out[:, qi] += v[:, vi]
         return out
 
-    def extrapolate(self, q1: FloatArray, q2: FloatArray) -> FloatArray:
-        """The linear predictor ``2 q1 - q2`` of configurations one grid step on from
-        ``q1`` (``q2`` one step back), quaternions renormalised."""
-        out = 2.0 * q1 - q2
+    def extrapolate(self, *previous: FloatArray) -> FloatArray:
+        """The polynomial predictor of configurations one grid step on from
+        ``previous`` (newest first, equally spaced): ``2 q1 - q2`` from two,
+        ``3 q1 - 3 q2 + q3`` from three, and so on to four; quaternions renormalised."""
+        weights = PREDICTORS[len(previous)]
+        out = sum(w * q for w, q in zip(weights, previous, strict=True))
+        assert isinstance(out, np.ndarray)
         for j in range(1, self.n):
             if self.kind[j] == _SPHERICAL:
                 qi = self.idx_q[j]
-                a, b = q1[:, qi : qi + 4], q2[:, qi : qi + 4]
-                b = np.where((np.einsum("ni,ni->n", a, b) < 0)[:, None], -b, b)
-                quaternion = 2.0 * a - b
+                first = previous[0][:, qi : qi + 4]
+                quaternion = np.zeros_like(first)
+                for w, q in zip(weights, previous, strict=True):
+                    part = q[:, qi : qi + 4]
+                    same = np.einsum("ni,ni->n", first, part) >= 0  # q and -q: one rotation
+                    quaternion += w * np.where(same[:, None], part, -part)
                 out[:, qi : qi + 4] = quaternion / np.linalg.norm(
                     quaternion, axis=1, keepdims=True
                 )
@@ -353,7 +384,7 @@ class BatchKinematics:
         cost = np.einsum("ni,ni->n", r, r)
         damping = np.full(q.shape[0], 1e-6)
         iterations = 0
-        active = np.max(np.abs(r), axis=1) > 1e-13
+        active = np.max(np.abs(r), axis=1) > _STOP
         while np.any(active) and iterations < max_iterations:
             iterations += 1
             idx = np.flatnonzero(active)
@@ -389,7 +420,7 @@ class BatchKinematics:
             # Stop where converged, where damping has grown hopeless, and, after a few
             # steps, where the residual is still far from zero (out of reach).
             far = (iterations >= 8) & (np.max(np.abs(r), axis=1) > 1e-3)
-            active = (np.max(np.abs(r), axis=1) > 1e-13) & (damping < 1e6) & ~far
+            active = (np.max(np.abs(r), axis=1) > _STOP) & (damping < 1e6) & ~far
         residual = np.max(np.abs(r), axis=1) * self.scale
         return BatchSolution(q, pose, residual, residual <= tol * self.scale, iterations)
 
@@ -414,6 +445,24 @@ class BatchKinematics:
                 rows.append(np.concatenate([eye, _cross(pos[:, None, :], eye)], axis=2))
             out.append(np.concatenate(rows, axis=1))
         return out
+
+
+def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
+    """J_l^-1 of rotation vectors (N, 3): I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2
+    (Barfoot 2017, Eq. (7.77a) inverted in closed form); J_r^-1(phi) = J_l^-1(-phi)."""
+    theta = np.linalg.norm(phi, axis=1)
+    small = theta < 1e-4
+    t = np.where(small, 1.0, theta)
+    coefficient = np.where(
+        small,
+        1.0 / 12.0 + theta**2 / 720.0,
+        1.0 / t**2 - (1.0 + np.cos(t)) / (2.0 * t * np.sin(t)),
+    )
+    x, y, z = phi[:, 0], phi[:, 1], phi[:, 2]
+    zero = np.zeros_like(x)
+    skew = np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=1).reshape(-1, 3, 3)
+    eye = np.broadcast_to(np.eye(3), skew.shape)
+    return np.asarray(eye - 0.5 * skew + coefficient[:, None, None] * (skew @ skew))
 
 
 def _platform(pose: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -30,7 +30,7 @@ import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.analysis import Analyzer, PoseResult
-from gcasing.batch import BatchKinematics
+from gcasing.batch import PREDICTORS, BatchKinematics
 from gcasing.classify import DEFAULT_CASE_TOL, classify
 from gcasing.kinematics import Assembly
 from gcasing.model import Robot
@@ -44,7 +44,7 @@ Columns = dict[str, npt.NDArray[Any]]  # named columns of a batch, one row a pos
 Indices = npt.NDArray[Any]
 
 _FALLBACK_SIGMA = 1e-6  # a pose with a smaller σ-ratio is left to the per-pose path
-_CHUNK = 8192  # poses per batch, so memory stays flat however large the grid
+_CHUNK = 16384  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
 
@@ -76,12 +76,27 @@ def _rank(rows: FloatArray, scale: float, tol: float) -> FloatArray:
     return np.asarray(np.sum(sigma > tol * sigma[:, :1], axis=1))
 
 
-def _reciprocal(screws: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
-    """screws.reciprocal_basis of every matrix: all six rows of V^T, and the ranks."""
+def _reciprocal(
+    screws: FloatArray, scale: float, tol: float, independent: bool = False
+) -> tuple[FloatArray, FloatArray]:
+    """screws.reciprocal_basis of every matrix: six orthonormal rows, the first ``rank``
+    spanning the screws' (swapped) row space and the rest its null space, and the ranks.
+
+    ``independent`` (the k screws were independent at home) takes the rows from a
+    complete QR instead of the SVD: the same null space, and the ranks from the
+    singular values of the k x k triangle, which are the matrix's own.
+    """
     d = _scaled(screws, scale)
     d = d / np.linalg.norm(d, axis=2, keepdims=True)
-    _, sigma, vt = np.linalg.svd(np.concatenate([d[..., 3:], d[..., :3]], axis=2))
-    basis = vt.copy()
+    swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=2)
+    k = swapped.shape[1]
+    if independent and k < 6:
+        q, r = np.linalg.qr(np.swapaxes(swapped, 1, 2), mode="complete")
+        sigma = np.linalg.svd(r[:, :k, :k], compute_uv=False)
+        basis = np.swapaxes(q, 1, 2).copy()
+    else:
+        _, sigma, vt = np.linalg.svd(swapped)
+        basis = vt.copy()
     basis[..., 3:] *= scale
     return basis, np.sum(sigma > tol * sigma[:, :1], axis=1)
 
@@ -411,7 +426,9 @@ class BatchEvaluator:
                 screws = centred[k]
                 rank = _rank(screws, scale, tol)
                 regular &= rank == leg.chain_rank[n]
-                basis, rank = _reciprocal(screws[:, leg.passive[n]], scale, tol)
+                passive = screws[:, leg.passive[n]]
+                independent = leg.locked_rank[n] == passive.shape[1]
+                basis, rank = _reciprocal(passive, scale, tol, independent)
                 regular &= rank == leg.locked_rank[n]
                 locked = basis[:, leg.locked_rank[n] :]
                 transmitted.append(locked)
@@ -570,29 +587,35 @@ class BatchEvaluator:
         assert home is not None
         walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
         walker = _Walker(self)
-        previous: Columns | None = None
-        before: Columns | None = None  # the slab before the previous one
+        history: list[Columns] = []  # the last four slabs, newest first
         for i in range(shape[0]):
             task = grid.task_values(np.arange(i * size, (i + 1) * size))
-            if previous is None:
+            if not history:
                 slab = self._first_slab(shape[1:], task, pool, workers)
             else:
-                # Start from the previous slab, or from the line through the two before
-                # it where both closed (a second-order predictor saves a Newton step).
-                usable = previous["ok"][:, None]
-                q0 = np.where(usable, previous["q"], home.q)
-                p0 = np.where(usable, previous["pose"], home.pose)
-                if before is not None:
-                    both = (previous["ok"] & before["ok"])[:, None]
+                # Start from the previous slab, or from the polynomial through the last
+                # two to four where they all closed: the error of a cubic predictor is
+                # fourth order in the step, so one Newton step usually converges.
+                usable = history[0]["ok"][:, None]
+                q0 = np.where(usable, history[0]["q"], home.q)
+                p0 = np.where(usable, history[0]["pose"], home.pose)
+                for depth in (2, 3, 4):
+                    if len(history) < depth:
+                        break
+                    closed = np.logical_and.reduce([h["ok"] for h in history[:depth]])[:, None]
                     with np.errstate(invalid="ignore", divide="ignore"):
-                        ahead = self.batch.extrapolate(previous["q"], before["q"])
-                    q0 = np.where(both, ahead, q0)
-                    p0 = np.where(both, 2.0 * previous["pose"] - before["pose"], p0)
+                        ahead = self.batch.extrapolate(*(h["q"] for h in history[:depth]))
+                    weights = PREDICTORS[depth]
+                    pose_ahead = sum(
+                        w * h["pose"] for w, h in zip(weights, history[:depth], strict=True)
+                    )
+                    q0 = np.where(closed, ahead, q0)
+                    p0 = np.where(closed, pose_ahead, p0)
                 slab = self._close(q0, p0, task, pool, workers)
             yield walker.block(i * size, task, slab, walk if i % 2 == 0 else walk[::-1])
             if progress:
                 progress(size)
-            previous, before = slab, previous
+            history = [slab, *history[:3]]
 
     def _first_slab(
         self, shape: tuple[int, ...], task: Columns, pool: Any, workers: int
