@@ -59,13 +59,37 @@ def _scaled(rows: FloatArray, scale: float) -> FloatArray:
 
 
 def _orthonormal(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
-    """wrenches._orthonormal of every (k, 6) matrix: all k basis rows, and the ranks."""
+    """wrenches._orthonormal of every (k, 6) matrix: k orthonormal rows (in the scaled
+    metric) whose first ``rank`` span the rows, and the ranks.
+
+    Two rows (the usual leg system) are done in closed form: their singular values
+    are sqrt(1 ± |c|) with c the cosine between them, so the rank is decided as the
+    SVD decides it wherever sigma_2/sigma_1 is not within a factor 2 of ``tol``
+    (there the SVD is called), and Gram–Schmidt gives a basis of the same plane.
+    """
     d = _scaled(rows, scale)
     d = d / np.linalg.norm(d, axis=2, keepdims=True)
-    _, sigma, vt = np.linalg.svd(d, full_matrices=False)
-    basis = vt.copy()
+    if d.shape[1] == 2:
+        c = np.einsum("ni,ni->n", d[:, 0], d[:, 1])
+        second = d[:, 1] - c[:, None] * d[:, 0]
+        second -= np.einsum("ni,ni->n", second, d[:, 0])[:, None] * d[:, 0]  # twice is enough
+        length = np.linalg.norm(second, axis=1)
+        basis = np.stack([d[:, 0], second / np.where(length > 0, length, 1.0)[:, None]], axis=1)
+        # sigma_2 / sigma_1 = sqrt((1 - |c|) / (1 + |c|)) = sin / (1 + |c|), from the
+        # Gram–Schmidt length (accurate for nearly parallel rows, unlike 1 - |c|).
+        ratio = length / (1.0 + np.abs(c))
+        rank = np.where(ratio > tol, 2, 1)
+        unclear = np.flatnonzero((ratio <= 2.0 * tol) & (ratio > 0.5 * tol))
+        if len(unclear):
+            _, sigma, vt = np.linalg.svd(d[unclear], full_matrices=False)
+            basis[unclear] = vt
+            rank[unclear] = np.sum(sigma > tol * sigma[:, :1], axis=1)
+    else:
+        _, sigma, vt = np.linalg.svd(d, full_matrices=False)
+        basis = vt.copy()
+        rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
     basis[..., 3:] *= scale
-    return basis, np.sum(sigma > tol * sigma[:, :1], axis=1)
+    return basis, rank
 
 
 def _rank(rows: FloatArray, scale: float, tol: float) -> FloatArray:
@@ -77,28 +101,58 @@ def _rank(rows: FloatArray, scale: float, tol: float) -> FloatArray:
 
 
 def _reciprocal(
-    screws: FloatArray, scale: float, tol: float, independent: bool = False
-) -> tuple[FloatArray, FloatArray]:
+    screws: FloatArray, scale: float, tol: float, subset: list[int] | None = None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """screws.reciprocal_basis of every matrix: six orthonormal rows, the first ``rank``
-    spanning the screws' (swapped) row space and the rest its null space, and the ranks.
+    spanning the screws' (swapped) row space and the rest its null space; the ranks;
+    and a lower bound of the ``rank``-th singular value of the normalised screws.
 
-    ``independent`` (the k screws were independent at home) takes the rows from a
-    complete QR instead of the SVD: the same null space, and the ranks from the
-    singular values of the k x k triangle, which are the matrix's own.
+    ``subset`` (the rows of a largest independent set at home) takes the rows from a
+    complete QR of those screws instead of the SVD of all: the same null space,
+    and the ranks from the singular values of the triangle, which are the subset's
+    own (a lower bound of the whole matrix's, by interlacing). A screw left out
+    must stay in the span (its null-space part at rounding level); where it does
+    not, the rank is reported one higher, which is never the home structure.
     """
     d = _scaled(screws, scale)
     d = d / np.linalg.norm(d, axis=2, keepdims=True)
     swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=2)
-    k = swapped.shape[1]
-    if independent and k < 6:
-        q, r = np.linalg.qr(np.swapaxes(swapped, 1, 2), mode="complete")
+    if subset is not None and len(subset) < 6:
+        k = len(subset)
+        q, r = np.linalg.qr(np.swapaxes(swapped[:, subset], 1, 2), mode="complete")
         sigma = np.linalg.svd(r[:, :k, :k], compute_uv=False)
         basis = np.swapaxes(q, 1, 2).copy()
+        rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
+        left_out = [i for i in range(swapped.shape[1]) if i not in subset]
+        if left_out:
+            residue = np.einsum("nai,nbi->nab", swapped[:, left_out], basis[:, k:])
+            rank = np.where(np.max(np.abs(residue), axis=(1, 2)) <= 1e-12, rank, rank + 1)
+        smallest = sigma[:, -1]
     else:
         _, sigma, vt = np.linalg.svd(swapped)
         basis = vt.copy()
+        rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
+        smallest = np.zeros(len(sigma))  # no bound used
     basis[..., 3:] *= scale
-    return basis, np.sum(sigma > tol * sigma[:, :1], axis=1)
+    return basis, rank, smallest
+
+
+def _independent_rows(screws: FloatArray, scale: float, tol: float) -> list[int]:
+    """A largest independent subset of (normalised) screw rows, greedily best-conditioned."""
+    d = _scaled(screws, scale)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    chosen: list[int] = []
+    rest = d.copy()
+    for _ in range(len(d)):
+        norms = np.linalg.norm(rest, axis=1)
+        norms[chosen] = -1.0
+        best = int(np.argmax(norms))
+        if norms[best] <= tol:
+            break
+        chosen.append(best)
+        unit_row = rest[best] / norms[best]
+        rest = rest - np.outer(rest @ unit_row, unit_row)
+    return sorted(chosen)
 
 
 def _products(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
@@ -286,6 +340,7 @@ class _LegPlan:
     actuated: list[tuple[int, list[int]]]  # the leg's actuated joints: (chain, rows)
     chain_rank: list[int]
     locked_rank: list[int]
+    independent: list[list[int]]  # per chain, a largest independent set of passive rows
     system: int
     constraint: int
     couple: bool
@@ -334,6 +389,7 @@ class BatchEvaluator:
         if home.kind != "none" or verdict is None or classification is None:
             return None
         assert home.assembly is not None
+        scale = self.robot.length_scale
         if sum(len(lw.constraint) for lw in verdict.legs) != sum(
             w.role == "constraint" for w in verdict.rows
         ):
@@ -370,6 +426,10 @@ class BatchEvaluator:
                     actuated=actuated,
                     chain_rank=[r for _, r, _ in lw.chain_ranks],
                     locked_rank=[6 - n for n in locked],
+                    independent=[
+                        _independent_rows(home.assembly.chains[k].stacked()[rows], scale, 1e-9)
+                        for k, rows in zip(chains, passive, strict=True)
+                    ],
                     system=len(lw.constraint) + len(lw.actuation),
                     constraint=len(lw.constraint),
                     couple=bool(lw.constraint) and lw.constraint[0].type == "couple",
@@ -403,6 +463,39 @@ class BatchEvaluator:
 
     # --- the batch ----------------------------------------------------------------------
 
+    def _chain_rank(
+        self, screws: FloatArray, leg: _LegPlan, n: int, locked: FloatArray, smallest: FloatArray
+    ) -> FloatArray:
+        """Where chain ``n`` of ``leg`` has its home rank, as the SVD of its screws decides.
+
+        With one actuated screw a on passive screws P of rank r (rows normalised), the
+        chain has rank r + 1 exactly when a leaves the span of P, and then
+        sigma_{r+1} >= |a_perp| min(sigma_r(P), 0.73) / 2 while sigma_1 <= sqrt(r + 1);
+        |a_perp| is a's part along the locked wrenches. Where that bound proves the
+        rank (all but a sliver of poses), no SVD is needed; elsewhere it is done.
+        """
+        scale, tol = self.robot.length_scale, self.tol
+        r, acting = leg.locked_rank[n], leg.acting[n]
+        shortcut = (
+            len(acting) == 1
+            and len(acting[0]) == 1
+            and leg.chain_rank[n] == r + 1
+            and len(leg.independent[n]) == r
+        )
+        if not shortcut:
+            return np.asarray(_rank(screws, scale, tol) == leg.chain_rank[n])
+        a = screws[:, acting[0][0]]
+        size = np.linalg.norm(_scaled(a, scale), axis=1)
+        # Reciprocal products of unit locked rows with a: scale |a_scaled| times the
+        # cosine between a (swapped, scaled) and each unit null direction.
+        along = _products(locked, a[:, None, :])[:, :, 0] / (scale * size[:, None])
+        bound = np.linalg.norm(along, axis=1) * np.minimum(smallest, 0.73) / (2 * np.sqrt(r + 1))
+        ok = bound > 10 * tol
+        doubt = np.flatnonzero(~ok)
+        if len(doubt):
+            ok[doubt] = _rank(screws[doubt], scale, tol) == leg.chain_rank[n]
+        return np.asarray(ok)
+
     def _verdicts(self, q: FloatArray, pose: FloatArray) -> Columns:
         """Everything a scan row needs, for N assembled poses; ``regular`` marks where the
         structure is the home pose's (elsewhere the per-pose path will decide)."""
@@ -424,14 +517,13 @@ class BatchEvaluator:
             transmitted = []
             for n, k in enumerate(leg.chains):
                 screws = centred[k]
-                rank = _rank(screws, scale, tol)
-                regular &= rank == leg.chain_rank[n]
-                passive = screws[:, leg.passive[n]]
-                independent = leg.locked_rank[n] == passive.shape[1]
-                basis, rank = _reciprocal(passive, scale, tol, independent)
-                regular &= rank == leg.locked_rank[n]
-                locked = basis[:, leg.locked_rank[n] :]
+                r = leg.locked_rank[n]
+                subset = leg.independent[n] if len(leg.independent[n]) == r else None
+                basis, rank, smallest = _reciprocal(screws[:, leg.passive[n]], scale, tol, subset)
+                regular &= rank == r
+                locked = basis[:, r:]
                 transmitted.append(locked)
+                regular &= self._chain_rank(screws, leg, n, locked, smallest)
                 for m, joint_rows in enumerate(leg.acting[n]):
                     others = [r for o, rr in enumerate(leg.acting[n]) if o != m for r in rr]
                     G = _products(locked, screws[:, joint_rows + others])

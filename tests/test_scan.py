@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from gcasing.analysis import Analyzer
@@ -82,3 +83,86 @@ def test_two_workers_give_the_same_rows_in_the_same_order() -> None:
             b.status, b.kind, b.klass, b.det, b.sigma_ratio,
         )  # fmt: skip
         assert a.conditions() == b.conditions()
+
+
+# --- the closed forms of the batch against the SVDs they stand in for -----------------------
+
+
+def _rows(rng, n, k, near=0.0):  # type: ignore[no-untyped-def]
+    """n stacks of k screw rows; with ``near`` the last row is within ``near`` of the span."""
+    rows = rng.normal(size=(n, k, 6))
+    if near:
+        mix = rng.normal(size=(n, k - 1))
+        rows[:, -1] = np.einsum("nk,nki->ni", mix, rows[:, :-1])
+        rows[:, -1] += near * np.logspace(-14, 0, n)[:, None] * rng.normal(size=(n, 6))
+    return rows
+
+
+def test_two_row_orthonormal_decides_rank_as_the_svd_and_spans_the_rows() -> None:
+    from gcasing.scan import _orthonormal, _scaled
+
+    rng = np.random.default_rng(11)
+    rows = np.concatenate([_rows(rng, 400, 2), _rows(rng, 400, 2, near=1.0)])
+    basis, rank = _orthonormal(rows, 0.3, 1e-9)
+    d = _scaled(rows, 0.3)
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    sigma = np.linalg.svd(d, compute_uv=False)
+    np.testing.assert_array_equal(rank, np.sum(sigma > 1e-9 * sigma[:, :1], axis=1))
+    assert set(rank.tolist()) == {1, 2}
+    unit = _scaled(basis, 0.3)
+    full = rank == 2
+    np.testing.assert_allclose(
+        np.einsum("nai,nbi->nab", unit, unit)[full],
+        np.broadcast_to(np.eye(2), (full.sum(), 2, 2)),
+        atol=1e-12,
+    )
+    # The rows lie in the span of the basis.
+    projected = np.einsum("nai,nbi,nbj->naj", d, unit, unit)
+    np.testing.assert_allclose(projected[full], d[full], atol=1e-9)
+
+
+def test_subset_reciprocal_has_the_svd_null_space_and_rank() -> None:
+    from gcasing.scan import _reciprocal, _scaled
+
+    rng = np.random.default_rng(12)
+    rows = _rows(rng, 300, 6, near=1.0)  # six screws, the last nearly in the span of five
+    basis, rank, smallest = _reciprocal(rows, 0.3, 1e-9, subset=[0, 1, 2, 3, 4])
+    reference, rank_svd, _ = _reciprocal(rows, 0.3, 1e-9)
+    # Where the left-out screw is at rounding level from the span, both find rank 5 and
+    # the same null direction; elsewhere the subset path reports a rank other than 5.
+    five = rank == 5
+    assert five.sum() > 10 and (~five).sum() > 10
+    assert np.all(rank_svd[five] == 5)
+    cosine = np.abs(np.einsum("ni,ni->n", basis[five, 5], reference[five, 5]))
+    cosine /= np.linalg.norm(basis[five, 5], axis=1) * np.linalg.norm(reference[five, 5], axis=1)
+    np.testing.assert_allclose(cosine, 1.0, atol=1e-9)
+    # The bound handed on is the subset's smallest singular value: at most the whole
+    # matrix's fifth (interlacing), of the normalised scaled rows.
+    d = _scaled(rows, 0.3)
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    sigma = np.linalg.svd(d, compute_uv=False)
+    assert np.all(smallest[five] <= sigma[five, 4] * (1 + 1e-12))
+    assert np.all(smallest[five] > 0)
+
+
+def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None:
+    robot = load(ROBOTS_DIR / "3-upu.yaml")
+    evaluator = BatchEvaluator(robot)
+    assert evaluator.plan is not None
+    from gcasing.scan import _rank, _reciprocal
+
+    leg = evaluator.plan.legs[0]
+    home = evaluator.home.assembly
+    assert home is not None
+    screws = np.repeat(home.chains[leg.chains[0]].stacked()[None], 200, axis=0)
+    # Tilt the actuated screw towards the span of the passive ones, down to rounding.
+    passive = screws[:, leg.passive[0]]
+    inside = np.einsum("nk,nki->ni", np.ones((200, passive.shape[1])), passive)
+    acting = leg.acting[0][0][0]
+    t = np.logspace(-16, 0, 200)[:, None]
+    screws[:, acting] = (1 - t) * inside + t * screws[:, acting]
+    basis, rank, smallest = _reciprocal(passive, robot.length_scale, 1e-9, leg.independent[0])
+    got = evaluator._chain_rank(screws, leg, 0, basis[:, leg.locked_rank[0] :], smallest)
+    want = _rank(screws, robot.length_scale, 1e-9) == leg.chain_rank[0]
+    np.testing.assert_array_equal(got, want)
+    assert got.any() and not got.all()
