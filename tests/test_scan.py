@@ -161,7 +161,7 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     acting = leg.acting[0][0][0]
     t = np.logspace(-16, 0, 200)[:, None]
     screws[:, acting] = (1 - t) * inside + t * screws[:, acting]
-    basis, rank, smallest = _reciprocal(passive, robot.length_scale, 1e-9, leg.independent[0])
+    basis, _, smallest = _reciprocal(passive, robot.length_scale, 1e-9, leg.independent[0])
     got = evaluator._chain_rank(screws, leg, 0, basis[:, leg.locked_rank[0] :], smallest)
     want = _rank(screws, robot.length_scale, 1e-9) == leg.chain_rank[0]
     np.testing.assert_array_equal(got, want)
