@@ -120,14 +120,24 @@ def _reciprocal(
     if subset is not None and len(subset) < 6:
         k = len(subset)
         q, r = np.linalg.qr(np.swapaxes(swapped[:, subset], 1, 2), mode="complete")
-        sigma = np.linalg.svd(r[:, :k, :k], compute_uv=False)
         basis = np.swapaxes(q, 1, 2).copy()
-        rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
+        # The triangle's sigma_min/sigma_max is at least 1/(|R|_F |R^-1|_F); where that
+        # proves the rank, no SVD is needed (elsewhere it is done).
+        triangle = r[:, :k, :k]
+        size = np.sqrt(np.einsum("nij,nij->n", triangle, triangle))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inverse = _inverse_size(triangle)
+            smallest = np.where(np.isfinite(inverse), 1.0 / inverse, 0.0)
+        rank = np.where(smallest > tol * size, k, 0)
+        doubt = np.flatnonzero(rank != k)
+        if len(doubt):
+            sigma = np.linalg.svd(triangle[doubt], compute_uv=False)
+            rank[doubt] = np.sum(sigma > tol * sigma[:, :1], axis=1)
+            smallest[doubt] = sigma[:, -1]
         left_out = [i for i in range(swapped.shape[1]) if i not in subset]
         if left_out:
             residue = np.einsum("nai,nbi->nab", swapped[:, left_out], basis[:, k:])
             rank = np.where(np.max(np.abs(residue), axis=(1, 2)) <= 1e-12, rank, rank + 1)
-        smallest = sigma[:, -1]
     else:
         _, sigma, vt = np.linalg.svd(swapped)
         basis = vt.copy()
@@ -135,6 +145,19 @@ def _reciprocal(
         smallest = np.zeros(len(sigma))  # no bound used
     basis[..., 3:] *= scale
     return basis, rank, smallest
+
+
+def _inverse_size(triangle: FloatArray) -> FloatArray:
+    """|R^-1|_F of upper-triangular matrices (N, k, k), by back substitution
+    (inf where a diagonal entry is zero)."""
+    k = triangle.shape[1]
+    X = np.zeros_like(triangle)
+    for j in range(k):
+        X[:, j, j] = 1.0 / triangle[:, j, j]
+        for i in range(j - 1, -1, -1):
+            partial = np.einsum("nl,nl->n", triangle[:, i, i + 1 : j + 1], X[:, i + 1 : j + 1, j])
+            X[:, i, j] = -partial / triangle[:, i, i]
+    return np.asarray(np.sqrt(np.einsum("nij,nij->n", X, X)))
 
 
 def _independent_rows(screws: FloatArray, scale: float, tol: float) -> list[int]:
