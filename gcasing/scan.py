@@ -47,6 +47,7 @@ _FALLBACK_SIGMA = 1e-6  # a pose with a smaller σ-ratio is left to the per-pose
 _CHUNK = 16384  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
+_SLAB_BATCH = 256  # slabs smaller than this are closed here and evaluated several at once
 
 
 # --- batched screw algebra: gcasing.wrenches on stacks, one LAPACK call per pose ------------
@@ -702,68 +703,122 @@ class BatchEvaluator:
         assert home is not None
         walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
         walker = _Walker(self)
-        history: list[Columns] = []  # the last four slabs, newest first
-        for i in range(shape[0]):
-            task = grid.task_values(np.arange(i * size, (i + 1) * size))
-            if not history:
-                slab = self._first_slab(shape[1:], task, pool, workers)
-            else:
-                # Start from the previous slab, or from the polynomial through the last
-                # two to four where they all closed: the error of a cubic predictor is
-                # fourth order in the step, so one Newton step usually converges.
-                usable = history[0]["ok"][:, None]
-                q0 = np.where(usable, history[0]["q"], home.q)
-                p0 = np.where(usable, history[0]["pose"], home.pose)
-                for depth in (2, 3, 4):
-                    if len(history) < depth:
-                        break
-                    closed = np.logical_and.reduce([h["ok"] for h in history[:depth]])[:, None]
-                    with np.errstate(invalid="ignore", divide="ignore"):
-                        ahead = self.batch.extrapolate(*(h["q"] for h in history[:depth]))
-                    weights = PREDICTORS[depth]
-                    pose_ahead = sum(
-                        w * h["pose"] for w, h in zip(weights, history[:depth], strict=True)
+
+        def task_of(i: int) -> Columns:
+            return grid.task_values(np.arange(i * size, (i + 1) * size))
+
+        if size < _SLAB_BATCH:
+            # Small slabs (a line or a thin grid): close slab after slab here, and
+            # compute the verdicts of several slabs at once.
+            group = -(-_SLAB_BATCH // size)
+            slabs = self._solve_slabs(shape, task_of)
+            for begin in range(0, shape[0], group):
+                closed = [next(slabs) for _ in range(begin, min(begin + group, shape[0]))]
+                joined = {k: np.concatenate([c[k] for c in closed]) for k in closed[0]}
+                tasks = {
+                    k: np.concatenate([task_of(i)[k] for i in range(begin, begin + len(closed))])
+                    for k in self.robot.task
+                }
+                columns = self._evaluate_closed(joined, tasks, pool, workers)
+                for j in range(len(closed)):
+                    i = begin + j
+                    part = {k: v[j * size : (j + 1) * size] for k, v in columns.items()}
+                    yield walker.block(
+                        i * size, task_of(i), part, walk if i % 2 == 0 else walk[::-1]
                     )
-                    q0 = np.where(closed, ahead, q0)
-                    p0 = np.where(closed, pose_ahead, p0)
-                slab = self._close(q0, p0, task, pool, workers)
+                    if progress:
+                        progress(size)
+            return
+        task = task_of(0)
+        first = next(self._solve_slabs((1, *shape[1:]), task_of))
+        slab = self._evaluate_closed(first, task, pool, workers)
+        history = [slab]  # the last four slabs, newest first
+        for i in range(shape[0]):
+            # The next slab is sent off before this one's rows are made and written, so
+            # the pool's processes solve while this one writes.
+            collect = None
+            if i + 1 < shape[0]:
+                following = task_of(i + 1)
+                q0, p0 = self._predict(history)
+                collect = self._submit(q0, p0, following, pool, workers)
             yield walker.block(i * size, task, slab, walk if i % 2 == 0 else walk[::-1])
             if progress:
                 progress(size)
-            history = [slab, *history[:3]]
+            if collect is not None:
+                task, slab = following, collect()
+                history = [slab, *history[:3]]
 
-    def _first_slab(
-        self, shape: tuple[int, ...], task: Columns, pool: Any, workers: int
-    ) -> Columns:
-        """The first slab, in waves: every pose starts from its neighbour one step back
-        along its first non-zero index, whose index sum is one less."""
+    def _solve_slabs(
+        self, shape: tuple[int, ...], task_of: Callable[[int], Columns]
+    ) -> Iterator[Columns]:
+        """Closure only (``q``, ``pose``, ``ok``) of the slabs of a grid of ``shape``, in
+        order: slab ``i`` from the predictor through the slabs before it, the first
+        slab the same way one dimension down (a single pose from home)."""
         home = self.home.assembly
         assert home is not None
-        n = math.prod(shape)
-        index = (
-            np.stack(np.unravel_index(np.arange(n), shape), axis=1)
-            if shape
-            else np.zeros((1, 0), dtype=np.int64)
+        size = math.prod(shape[1:])
+        history: list[Columns] = []
+        for i in range(shape[0]):
+            task = task_of(i)
+            if history:
+                q0, p0 = self._predict(history)
+            elif len(shape) > 1:
+                inner = shape[1:]
+                sub = math.prod(inner[1:])
+                parts = list(self._solve_slabs(inner, _slabs_of(task, sub)))
+                closed = {k: np.concatenate([c[k] for c in parts]) for k in parts[0]}
+                history = [closed]
+                yield closed
+                continue
+            else:
+                q0, p0 = home.q[None].copy(), home.pose[None].copy()
+            solution = self.batch.solve(q0, p0, task, tol=1e-9)
+            closed = {"q": solution.q, "pose": solution.pose, "ok": solution.ok}
+            history = [closed, *history[:3]]
+            yield closed
+        del size
+
+    def _evaluate_closed(self, closed: Columns, task: Columns, pool: Any, workers: int) -> Columns:
+        """The verdict columns of closed poses, in large batches, from their solutions
+        (which a Newton start at the solution keeps); poses that did not close stay so."""
+        n = len(closed["ok"])
+        done = np.flatnonzero(closed["ok"])
+        part = self._close(
+            closed["q"][done],
+            closed["pose"][done],
+            {k: v[done] for k, v in task.items()},
+            pool,
+            workers,
         )
-        strides = np.cumprod((1, *shape[::-1]))[:-1][::-1]
-        first = np.argmax(index > 0, axis=1) if shape else np.zeros(1, dtype=np.int64)
-        has_start = np.any(index > 0, axis=1)
-        start = np.where(has_start, np.arange(n) - strides[first] if shape else 0, -1)
-        depth = index.sum(axis=1)
-        slab: Columns = {
-            "q": np.zeros((n, len(home.q))),
-            "pose": np.zeros((n, 6)),
+        out: Columns = {
+            "q": closed["q"].copy(),
+            "pose": closed["pose"].copy(),
             "ok": np.zeros(n, dtype=bool),
         }
-        for level in range(int(depth.max()) + 1):
-            wave = np.flatnonzero(depth == level)
-            starts = start[wave]
-            usable = ((starts >= 0) & slab["ok"][np.maximum(starts, 0)])[:, None]
-            q0 = np.where(usable, slab["q"][np.maximum(starts, 0)], home.q)
-            p0 = np.where(usable, slab["pose"][np.maximum(starts, 0)], home.pose)
-            part = self._close(q0, p0, {k: v[wave] for k, v in task.items()}, pool, workers)
-            _put(slab, wave, part, n)
-        return slab
+        _put(out, done, part, n)
+        out["regular"] = out.get("regular", np.zeros(n, dtype=bool)) & out["ok"]
+        return out
+
+    def _predict(self, history: list[Columns]) -> tuple[FloatArray, FloatArray]:
+        """Starts for the next slab: the previous slab's solutions, or the polynomial
+        through the last two to four where they all closed (the error of a cubic
+        predictor is fourth order in the step, so one Newton step usually converges)."""
+        home = self.home.assembly
+        assert home is not None
+        usable = history[0]["ok"][:, None]
+        q0 = np.where(usable, history[0]["q"], home.q)
+        p0 = np.where(usable, history[0]["pose"], home.pose)
+        for depth in (2, 3, 4):
+            if len(history) < depth:
+                break
+            closed = np.logical_and.reduce([h["ok"] for h in history[:depth]])[:, None]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ahead = self.batch.extrapolate(*(h["q"] for h in history[:depth]))
+            weights = PREDICTORS[depth]
+            pose_ahead = sum(w * h["pose"] for w, h in zip(weights, history[:depth], strict=True))
+            q0 = np.where(closed, ahead, q0)
+            p0 = np.where(closed, pose_ahead, p0)
+        return q0, p0
 
     def _close(
         self,
@@ -774,38 +829,47 @@ class BatchEvaluator:
         workers: int,
     ) -> Columns:
         """Closure and verdict columns of poses started from ``(q0, p0)``, in chunks."""
+        return self._submit(q0, p0, task, pool, workers)()
+
+    def _submit(
+        self,
+        q0: FloatArray,
+        p0: FloatArray,
+        task: Columns,
+        pool: Any,
+        workers: int,
+    ) -> Callable[[], Columns]:
+        """Start :meth:`_close`: with a pool the chunks are sent to its processes at once
+        and the call returned collects them, so this process can work meanwhile."""
         n = len(q0)
-        out: Columns = {
-            "q": np.zeros_like(q0),
-            "pose": np.zeros_like(p0),
-            "ok": np.zeros(n, dtype=bool),
-        }
+        pending: list[tuple[int, Callable[[], list[Any]]]] = []
         for begin in range(0, n, _CHUNK):
             part = slice(begin, begin + _CHUNK)
-            q, pose, ok, values = self._solve(
-                pool, workers, q0[part], p0[part], {k: v[part] for k, v in task.items()}
-            )
-            out["q"][part], out["pose"][part], out["ok"][part] = q, pose, ok
-            _put(out, np.flatnonzero(ok) + begin, values, n)
-        regular = out.get("regular", np.zeros(n, dtype=bool))
-        out["regular"] = regular & out["ok"]
-        return out
+            q, p, t = q0[part], p0[part], {k: v[part] for k, v in task.items()}
+            if pool is None or len(q) < 2 * _PARALLEL_BATCH:
+                pending.append((begin, _done([self._solve_part(q, p, t)])))
+                continue
+            pieces = np.array_split(np.arange(len(q)), workers)
+            jobs = [(q[i], p[i], {k: v[i] for k, v in t.items()}) for i in pieces]
+            pending.append((begin, pool.starmap_async(_worker_solve, jobs).get))
 
-    def _solve(
-        self, pool: Any, workers: int, q0: FloatArray, p0: FloatArray, task: Columns
-    ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
-        """Close and evaluate one batch, shared among the pool's processes when there is one."""
-        if pool is None or len(q0) < 2 * _PARALLEL_BATCH:
-            return self._solve_part(q0, p0, task)
-        pieces = np.array_split(np.arange(len(q0)), workers)
-        jobs = [(q0[i], p0[i], {n: v[i] for n, v in task.items()}) for i in pieces]
-        results = pool.starmap(_worker_solve, jobs)
-        q = np.concatenate([r[0] for r in results])
-        pose = np.concatenate([r[1] for r in results])
-        ok = np.concatenate([r[2] for r in results])
-        names = {n for r in results for n in r[3]}
-        values = {n: np.concatenate([r[3][n] for r in results if n in r[3]]) for n in names}
-        return q, pose, ok, values
+        def collect() -> Columns:
+            out: Columns = {
+                "q": np.zeros_like(q0),
+                "pose": np.zeros_like(p0),
+                "ok": np.zeros(n, dtype=bool),
+            }
+            for begin, get in pending:
+                at = begin
+                for q, pose, ok, values in get():
+                    rows = slice(at, at + len(q))
+                    out["q"][rows], out["pose"][rows], out["ok"][rows] = q, pose, ok
+                    _put(out, np.flatnonzero(ok) + at, values, n)
+                    at += len(q)
+            out["regular"] = out.get("regular", np.zeros(n, dtype=bool)) & out["ok"]
+            return out
+
+        return collect
 
     def _solve_part(
         self, q0: FloatArray, p0: FloatArray, task: Columns
@@ -822,6 +886,20 @@ _CASES = {
     "I": "Fig. 1 (a): regular: (s1 x s2) . s3 and (n1 x n2) . n3 are both non-zero",
     "III": "regular: Eq. (27) is non-zero",
 }
+
+
+def _done(value: list[Any]) -> Callable[[], list[Any]]:
+    """A result already there, collected like a pool's."""
+    return lambda: value
+
+
+def _slabs_of(task: Columns, size: int) -> Callable[[int], Columns]:
+    """Slab ``j`` (``size`` rows) of task columns, as a function of ``j``."""
+
+    def slab(j: int) -> Columns:
+        return {k: v[j * size : (j + 1) * size] for k, v in task.items()}
+
+    return slab
 
 
 def _put(target: Columns, rows: Indices, source: Columns, n: int) -> None:

@@ -35,12 +35,25 @@ def per_pose(robot, grid):  # type: ignore[no-untyped-def]
     return rows
 
 
+_EXPECTED: dict[str, list[ScanRow | None]] = {}
+
+
+@pytest.mark.parametrize("slab_batch", [256, 1], ids=["grouped-slabs", "slab-by-slab"])
 @pytest.mark.parametrize("name", sorted(GRIDS))
-def test_batched_scan_gives_the_per_pose_verdicts(name: str) -> None:
+def test_batched_scan_gives_the_per_pose_verdicts(
+    name: str, slab_batch: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from gcasing import scan
+
+    # Small slabs are closed in the calling process and evaluated in groups; large ones
+    # are closed and evaluated slab by slab (a pool's way): both must agree per pose.
+    monkeypatch.setattr(scan, "_SLAB_BATCH", slab_batch)
     robot = load(ROBOTS_DIR / f"{name}.yaml")
     grid = grid_from_ranges(GRIDS[name], robot)
     batched = BatchEvaluator(robot).evaluate_grid(grid)
-    expected = per_pose(robot, grid)
+    if name not in _EXPECTED:
+        _EXPECTED[name] = per_pose(robot, grid)
+    expected = _EXPECTED[name]
     assert len(batched) == len(expected) == len(grid.poses)
     for got, want in zip(batched, expected, strict=True):
         assert want is not None
