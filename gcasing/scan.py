@@ -1,21 +1,26 @@
 """Fast scans: the verdicts of a whole grid at once, with exactly the per-pose answers.
 
 :class:`BatchEvaluator` runs the pipeline of :func:`gcasing.wrenches.evaluate` and
-:func:`gcasing.classify.classify` on stacks of poses: the same operations in the
-same order, each small SVD the same LAPACK call on the same matrix, so the
-results agree with the per-pose path to rounding. It handles robots whose legs
-each have at most one constraint wrench and that are not overconstrained, whose
-home class is I, III or general (the 3-UPU, Delta-linear, Verne, 3-RPS, 3-PRS,
-Gough–Stewart, Solo-12). Other robots, and any pose whose structure differs
-from the home pose's — a singular pose, a rank change, a line changing type, a
-pose the batch could not close — are evaluated by the per-pose path, which so
-decides every delicate case.
+:func:`gcasing.classify.classify` on stacks of poses. Each step computes the same
+quantity as the per-pose path — the same spans, null spaces, lines and
+normalisations — by the cheapest stable means: closed forms for one-equation least
+norms, two-row bases and single null rows, a complete QR where the home pose's
+screws were independent, and SVDs only where a bound cannot decide a rank. Results
+agree with the per-pose path to rounding. It handles robots whose legs each have
+at most one constraint wrench and that are not overconstrained, whose home class
+is I, III or general (the 3-UPU, Delta-linear, Verne, 3-RPS, 3-PRS,
+Gough–Stewart, Solo-12). Other robots, and any pose whose structure differs from
+the home pose's — a singular pose, a rank change, a line changing type, a pose the
+batch could not close — are evaluated by the per-pose path, which so decides every
+delicate case.
 
-Grid poses are solved in waves: a pose starts from its neighbour one step back
-along the first axis whose index is not zero, so every wave is one large batch.
-Constraint rows are oriented afterwards along the scan's walk, as
-``evaluate(previous=...)`` orients them, so ``det`` changes sign only by crossing
-zero.
+A grid is solved a slab of its first axis at a time, so memory stays flat: slab
+``i`` starts from the cubic through the four slabs before it (one Newton step then
+converges), the first slab the same way one dimension down. Rows leave as
+:class:`gcasing.rows.RowBlock` objects, one a slab, with constraint rows oriented
+along the scan's walk, as ``evaluate(previous=...)`` orients them, so ``det``
+changes sign only by crossing zero. With a process pool the next slab is solved
+while this one's rows are written.
 """
 
 from __future__ import annotations
