@@ -12,17 +12,21 @@ For each of 3-upu, delta-linear and verne, in one run on one machine:
 (c) the per-pose path (``Analyzer.along``: Pinocchio assembly, wrenches, class)
     on a 2 000-pose sample of the same grid, per second;
 
-with the ratios b/a and b/c. Figures vary with the machine's load: compare
-ratios from one run, not absolute numbers from different runs.
+with the ratios b/a and b/c; then (b) once more for the 3-UPU on a 216^3 grid
+(10 077 696 poses) for the peak memory of 10^7 poses. Peak memory is the largest
+sum of resident set sizes of the scan's process and its workers, sampled every
+0.1 s (shared pages counted once per process, so an overestimate). Figures vary
+with the machine's load: compare ratios from one run, not absolute numbers from
+different runs.
 """
 
 from __future__ import annotations
 
 import argparse
-import resource
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -44,7 +48,24 @@ def floor(n: int = 1_000_000) -> float:
     return n / (time.perf_counter() - start)
 
 
+def _tree_rss_kb(pid: int) -> int:
+    """Resident set size (kB) of a process and all its descendants, from /proc."""
+    total, stack = 0, [pid]
+    while stack:
+        p = stack.pop()
+        try:
+            for line in Path(f"/proc/{p}/status").read_text().splitlines():
+                if line.startswith("VmRSS:"):
+                    total += int(line.split()[1])
+            children = Path(f"/proc/{p}/task/{p}/children").read_text().split()
+        except OSError:
+            continue
+        stack += [int(c) for c in children]
+    return total
+
+
 def end_to_end(name: str, side: int) -> tuple[float, float, int]:
+    """Poses per second of ``gcasing scan`` on a side^3 grid, its peak memory (MB), rows."""
     box = ROBOTS[name]
     ranges = [f"{c}={lo}:{hi}:{side}" for c, (lo, hi) in zip("xyz", box, strict=True)]
     with tempfile.TemporaryDirectory() as tmp:
@@ -54,13 +75,23 @@ def end_to_end(name: str, side: int) -> tuple[float, float, int]:
         for r in ranges:
             command += ["--range", r]
         command += ["--out", str(out), "--no-progress"]
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        peak = [0]
         start = time.perf_counter()
-        subprocess.run(command, check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+        def sample() -> None:
+            while process.poll() is None:
+                peak[0] = max(peak[0], _tree_rss_kb(process.pid))
+                time.sleep(0.1)
+
+        sampler = threading.Thread(target=sample)
+        sampler.start()
+        process.wait()
         elapsed = time.perf_counter() - start
-        peak_kb = max(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, before)
-        rows = sum(1 for _ in out.open()) - 1
-    return side**3 / elapsed, peak_kb / 1024.0, rows
+        sampler.join()
+        with out.open() as f:
+            rows = sum(1 for _ in f) - 1
+    return side**3 / elapsed, peak[0] / 1024.0, rows
 
 
 def per_pose(name: str, side: int, sample: int = 2000) -> float:
@@ -84,15 +115,24 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--side", type=int, default=100, help="points per axis (side^3 poses)")
     parser.add_argument("--sample", type=int, default=2000, help="poses of the per-pose sample")
+    parser.add_argument(
+        "--memory-side", type=int, default=216, help="side of the 3-UPU memory run (0: skip)"
+    )
     args = parser.parse_args()
     a = floor()
-    print(f"(a) numpy det of 10^6 6x6 matrices: {a:,.0f} per second")
+    print(f"(a) numpy det of 10^6 6x6 matrices: {a:,.0f} per second", flush=True)
     header = ("robot", "poses", "(b) scan/s", "(c) per-pose/s", "b/a", "b/c", "peak MB")
-    print("{:<14}{:>10}{:>14}{:>16}{:>9}{:>9}{:>9}".format(*header))
+    print("{:<14}{:>10}{:>14}{:>16}{:>9}{:>9}{:>9}".format(*header), flush=True)
     for name in ROBOTS:
         b, peak, rows = end_to_end(name, args.side)
         c = per_pose(name, args.side, args.sample)
-        print(f"{name:<14}{rows:>10}{b:>14,.0f}{c:>16,.0f}{b / a:>9.4f}{b / c:>9.1f}{peak:>9.0f}")
+        print(
+            f"{name:<14}{rows:>10}{b:>14,.0f}{c:>16,.0f}{b / a:>9.4f}{b / c:>9.1f}{peak:>9.0f}",
+            flush=True,
+        )
+    if args.memory_side:
+        b, peak, rows = end_to_end("3-upu", args.memory_side)
+        print(f"3-upu {rows:,} poses: {b:,.0f} per second, peak memory {peak:,.0f} MB", flush=True)
 
 
 if __name__ == "__main__":

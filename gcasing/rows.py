@@ -236,14 +236,20 @@ class RowBlock:
         reg = np.flatnonzero(self.regular)
         if len(reg):
             empty = [""] * len(reg)
-            columns = [_numbers(self.task[reg, k]) for k in range(len(self.task_names))]
+            # Task coordinates repeat across a grid: each distinct value is written once.
+            columns = [_numbers(self.task[reg, k], few=True) for k in range(len(self.task_names))]
             columns += [[_quoted(t)] * len(reg) for t in ("assembled", "none", self.klass or "")]
             columns += [_numbers(self.det[reg]), _numbers(self.sigma_ratio[reg])]
+            written: dict[int, list[str]] = {}  # a column given as both raw and unit
             for part in (0, 1):
-                columns += [
-                    _numbers(self.conditions[n][part][reg]) if n in self.conditions else empty
-                    for n in names
-                ]
+                for n in names:
+                    if n not in self.conditions:
+                        columns.append(empty)
+                        continue
+                    column = self.conditions[n][part]
+                    if id(column) not in written:
+                        written[id(column)] = _numbers(column[reg])
+                    columns.append(written[id(column)])
             columns += [[_quoted(self.case)] * len(reg), [_quoted("")] * len(reg)]
             for i, line in zip(
                 reg.tolist(), map(",".join, zip(*columns, strict=True)), strict=True
@@ -288,8 +294,13 @@ def _number(value: float | None) -> str:
     return repr(float(value))
 
 
-def _numbers(column: FloatArray) -> list[str]:
-    """``_number`` of every value of a column (repr: the shortest round-trip text)."""
+def _numbers(column: FloatArray, few: bool = False) -> list[str]:
+    """``_number`` of every value of a column (repr: the shortest round-trip text);
+    ``few`` when the column has few distinct values, each then formatted once."""
+    if few:
+        values, inverse = np.unique(column, return_inverse=True)
+        text = np.array([_number(v) for v in values.tolist()], dtype=object)
+        return list(text[inverse.ravel()].tolist())
     out = list(map(repr, column.tolist()))
     if not np.all(np.isfinite(column)):
         for i in np.flatnonzero(~np.isfinite(column)).tolist():
