@@ -426,6 +426,8 @@ def scan(
             raise PoseInputError("scan takes either --range options or --poses FILE")
         if out is not None and out.suffix.lower() not in (".csv", ".json"):
             raise PoseInputError(f"--out {out}: the file name must end in .csv or .json")
+        if out is not None and not out.parent.is_dir():
+            raise PoseInputError(f"--out {out}: the directory {out.parent} does not exist")
         out_csv = out is not None and out.suffix.lower() == ".csv"
         csv_dirs = [out.parent] if out is not None and out_csv else []
         if fmt is Format.csv:

@@ -216,6 +216,9 @@ def test_missing_file_and_bad_options_exit_2(tmp_path: Path) -> None:
     assert run("scan", UPU, "--range", "x=0:0.1:3", "--plot", str(tmp_path / "p.png"))[0] == 2
     assert run("scan", UPU, "--range", "x=0:0.1:3", "--out", str(tmp_path / "p.txt"))[0] == 2
     assert not (tmp_path / "p.png").exists() and not (tmp_path / "p.txt").exists()
+    missing = tmp_path / "absent" / "scan.csv"
+    code, _, err = run("scan", UPU, "--range", "x=0:0.1:3", "--out", str(missing))
+    assert code == 2 and "does not exist" in err and len(err.strip().splitlines()) == 1
     assert run("check", UPU, "--poses", str(tmp_path / "absent.csv"))[0] == 2
 
 
