@@ -531,8 +531,12 @@ def _scan(
             names = sorted({n for r in rows for n in r.conditions()})
             blocks = [RowBlock.from_rows(rows, robot.task)]
         outcome.csv = [CsvSection(robot.task, names, d) for d in csv_dirs]
-        for block in blocks:
-            outcome.add(block)
+        try:
+            for block in blocks:
+                outcome.add(block)
+        finally:
+            if hasattr(blocks, "close"):
+                blocks.close()  # a generator stopped early closes its process pool
 
 
 def _stderr_console() -> Any:

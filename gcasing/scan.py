@@ -25,6 +25,7 @@ while this one's rows are written.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -41,7 +42,13 @@ from gcasing.kinematics import Assembly
 from gcasing.model import Robot
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
-from gcasing.wrenches import _REFERENCE, DEFAULT_LINE_TOL, DEFAULT_SINGULAR_TOL, evaluate
+from gcasing.wrenches import (
+    _REFERENCE,
+    DEFAULT_LINE_TOL,
+    DEFAULT_SINGULAR_TOL,
+    Verdict,
+    evaluate,
+)
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
 
@@ -690,6 +697,12 @@ class BatchEvaluator:
             pool = context.Pool(workers, _start_worker, (self.robot.path, self.tol))
         try:
             yield from self._blocks(grid, progress, pool, workers)
+        except BaseException:
+            # Stopped early (an error, Ctrl-C, the consumer closing the generator):
+            # slabs still being solved are not wanted.
+            if pool is not None:
+                pool.terminate()
+            raise
         finally:
             if pool is not None:
                 pool.close()
@@ -918,10 +931,12 @@ def _put(target: Columns, rows: Indices, source: Columns, n: int) -> None:
 class _Walker:
     """Rows of consecutive slabs along the scan's walk.
 
-    Constraint rows are oriented along the walk, as ``evaluate(previous=...)``
-    orients them, so det changes sign only by crossing zero: between two batch
-    poses that follow each other the relative signs are multiplied up at once;
-    a delicate pose is evaluated per pose, continuing from the pose before it.
+    Constraint rows are oriented along the walk exactly as the per-pose path
+    orients them (``evaluate(previous=...)``, leg by leg), so det changes sign only
+    by crossing zero: between two batch poses that follow each other the relative
+    signs are multiplied up at once; a delicate pose is evaluated per pose,
+    continuing from the last assembled pose before it, with that pose's verdict as
+    ``previous``.
     """
 
     def __init__(self, evaluator: BatchEvaluator) -> None:
@@ -931,13 +946,15 @@ class _Walker:
         assert evaluator.plan is not None
         self.plan = evaluator.plan
         self.n_c = sum(leg.constraint for leg in self.plan.legs)
-        # The last batch pose: its raw constraint rows, their signs, origin, q, pose.
-        self.last: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        self.constraint_legs = [leg.name for leg in self.plan.legs if leg.constraint]
+        # The last assembled pose, when it came from the batch: its raw constraint rows
+        # (about its origin), origin, q, pose, task, and the signs that orient its rows.
+        self.last: tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, float]] | None
+        self.last = None
         self.orientation: FloatArray | None = None
-        self.follows = False  # whether the walk's previous pose was that batch pose
-        # The last pose evaluated per pose: aligned rows, origin, assembly.
-        self.previous_rows: FloatArray | None = None
-        self.previous_origin = np.zeros(3)
+        self.last_verdict: Verdict | None = None  # its per-pose verdict, once made
+        # The last assembled pose, when it was evaluated per pose: verdict and assembly.
+        self.previous_verdict: Verdict | None = None
         self.previous_assembly: Assembly | None = None
 
     def block(
@@ -956,7 +973,7 @@ class _Walker:
         cuts = np.flatnonzero(np.diff(on_walk.astype(np.int8))) + 1
         for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
             if on_walk[a]:
-                flip[walk[a:b]] = self._run(slab, walk[a:b])
+                flip[walk[a:b]] = self._run(slab, walk[a:b], task)
             else:
                 for k in walk[a:b].tolist():
                     pose = {name: float(task[name][k]) for name in names}
@@ -1008,7 +1025,7 @@ class _Walker:
         )
         return np.where(dots >= 0, 1.0, -1.0)
 
-    def _run(self, slab: Columns, run: Indices) -> FloatArray:
+    def _run(self, slab: Columns, run: Indices, task: Columns) -> FloatArray:
         """The det factors (±1) of a stretch of batch poses that follow each other."""
         lines, origin = slab["constraints"][run], slab["pose"][run, :3]
         m = len(run)
@@ -1016,64 +1033,86 @@ class _Walker:
             orientation = np.ones((m, 0))
         else:
             first = np.ones(self.n_c)
-            if self.follows and self.last is not None and self.orientation is not None:
+            if self.last is not None and self.orientation is not None:
                 first = (
                     self.orientation
                     * self._signs(lines[:1], origin[:1], self.last[0][None], self.last[1][None])[0]
                 )
-            else:
-                anchor, anchor_origin = self.previous_rows, self.previous_origin
-                if self.last is not None and self.orientation is not None:
-                    anchor = self.last[0] * self.orientation[:, None]
-                    anchor_origin = self.last[1]
-                _, aligned = _orient(lines[0], origin[0], anchor, anchor_origin, self.scale)
-                first = np.where(np.einsum("ri,ri->r", aligned, lines[0]) >= 0, 1.0, -1.0)
+            elif self.previous_verdict is not None:
+                first = self._follow(lines[0], origin[0], self.previous_verdict)
             steps = np.ones((m, self.n_c))
             if m > 1:
                 with np.errstate(invalid="ignore", divide="ignore"):
                     steps[1:] = self._signs(lines[1:], origin[1:], lines[:-1], origin[:-1])
             orientation = first * np.cumprod(steps, axis=0)
-        last = run[-1]
+        k = int(run[-1])
         self.last = (
             lines[-1].copy(),
             origin[-1].copy(),
-            slab["q"][last].copy(),
-            slab["pose"][last].copy(),
+            slab["q"][k].copy(),
+            slab["pose"][k].copy(),
+            {name: float(task[name][k]) for name in self.robot.task},
         )
         self.orientation = orientation[-1]
-        self.follows = True
+        self.last_verdict = None
+        self.previous_verdict = None
         return np.asarray(np.prod(orientation, axis=1))
 
+    def _follow(self, lines: FloatArray, origin: FloatArray, previous: Verdict) -> FloatArray:
+        """Signs turning a batch pose's canonical constraint rows (about ``origin``) as
+        ``evaluate(previous=...)`` turns them: each leg's row follows that leg's row at
+        the previous pose when it had exactly one, and stays canonical otherwise."""
+        signs = np.ones(self.n_c)
+        before = {lw.leg: lw.constraint for lw in previous.legs}
+        for i, name in enumerate(self.constraint_legs):
+            rows = before.get(name, ())
+            if len(rows) != 1:
+                continue
+            old = _about(rows[0].screw, origin)
+            dot = _normalised(lines[i], self.scale) @ _normalised(old, self.scale)
+            signs[i] = 1.0 if dot >= 0 else -1.0
+        return signs
+
+    def _batch_verdict(self) -> Verdict:
+        """The per-pose verdict of the last batch pose, its constraint rows turned as the
+        walk has turned them (what the per-pose path would hold as ``previous``)."""
+        assert self.last is not None and self.orientation is not None
+        if self.last_verdict is None:
+            evaluator = self.evaluator
+            assembly = evaluator.kinematics.assemble(
+                self.last[4], start=_assembly(self.last[2], self.last[3])
+            )
+            verdict = evaluate(self.robot, assembly, tol=evaluator.tol)
+            sign = dict(zip(self.constraint_legs, self.orientation.tolist(), strict=True))
+            legs = []
+            for lw in verdict.legs:
+                if sign.get(lw.leg, 1.0) < 0 and len(lw.constraint) == 1:
+                    w = lw.constraint[0]
+                    flipped = dataclasses.replace(w, screw=-w.screw, direction=-w.direction)
+                    lw = dataclasses.replace(lw, constraint=(flipped,))
+                legs.append(lw)
+            self.last_verdict = dataclasses.replace(verdict, legs=tuple(legs))
+        return self.last_verdict
+
     def _per_pose(self, task: dict[str, float]) -> ScanRow:
-        """A delicate pose, by the per-pose path from the pose before it."""
+        """A delicate pose, by the per-pose path from the last assembled pose before it."""
         evaluator = self.evaluator
         evaluator.fallbacks += 1
-        self.follows = False
         if self.last is not None:
-            self.previous_assembly = _assembly(self.last[2], self.last[3])
-            if self.orientation is not None:
-                self.previous_rows = self.last[0] * self.orientation[:, None]
-            self.previous_origin = self.last[1]
-        assembly = evaluator.kinematics.assemble(task, start=self.previous_assembly)
+            start: Assembly | None = _assembly(self.last[2], self.last[3])
+            previous: Verdict | None = self._batch_verdict()
+        else:
+            start, previous = self.previous_assembly, self.previous_verdict
+        assembly = evaluator.kinematics.assemble(task, start=start)
         if not assembly.ok:
             return ScanRow.from_result(
                 PoseResult(task, "unreachable", assembly, message=assembly.message)
             )
-        verdict = evaluate(self.robot, assembly, tol=evaluator.tol)
+        verdict = evaluate(self.robot, assembly, tol=evaluator.tol, previous=previous)
         result = PoseResult(task, "assembled", assembly, verdict, classify(self.robot, verdict))
-        lines = np.array(
-            [_about(w.screw, assembly.pose[:3]) for w in verdict.rows if w.role == "constraint"]
-        ).reshape(-1, 6)
-        flip, aligned = _orient(
-            lines, assembly.pose[:3], self.previous_rows, self.previous_origin, self.scale
-        )
-        self.previous_rows, self.previous_origin, self.previous_assembly = (
-            aligned,
-            assembly.pose[:3],
-            assembly,
-        )
-        self.last, self.orientation = None, None
-        return ScanRow.from_result(result, flip)
+        self.previous_verdict, self.previous_assembly = verdict, assembly
+        self.last, self.orientation, self.last_verdict = None, None, None
+        return ScanRow.from_result(result)
 
 
 def per_pose_blocks(
@@ -1137,24 +1176,6 @@ def _about(screw: FloatArray, origin: FloatArray) -> FloatArray:
     out = np.array(screw, dtype=float)
     out[3:] -= np.cross(origin, out[:3])
     return out
-
-
-def _orient(
-    lines: FloatArray,
-    origin: FloatArray,
-    previous: FloatArray | None,
-    previous_origin: FloatArray,
-    scale: float,
-) -> tuple[float, FloatArray]:
-    """Signs making ``lines`` follow ``previous`` (as wrenches._aligned does): their product
-    (the factor of det) and the aligned rows."""
-    if previous is None or len(previous) != len(lines) or not len(lines):
-        return 1.0, lines
-    moved = previous.copy()
-    moved[:, 3:] -= np.cross(origin - previous_origin, moved[:, :3])
-    dots = np.einsum("ri,ri->r", _normalised(lines, scale), _normalised(moved, scale))
-    signs = np.where(dots >= 0, 1.0, -1.0)
-    return float(np.prod(signs)), lines * signs[:, None]
 
 
 def _assembly(q: FloatArray, pose: FloatArray) -> Assembly:

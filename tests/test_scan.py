@@ -72,6 +72,29 @@ def test_batched_scan_gives_the_per_pose_verdicts(
         assert got.case == want.case
 
 
+@pytest.mark.parametrize(
+    ("name", "ranges"),
+    [
+        ("3-upu", ["z=0.3:-0.1:41"]),  # a line through the base-plane singularity
+        ("verne", ["y=-0.05:0.3:30"]),  # a line across Eq. (27) = 0 and out of reach
+        ("3-upu", ["x=-0.05:0.05:3", "z=0.1:-0.05:4", "y=-0.02:0.02:3"]),  # three axes
+    ],
+    ids=["3-upu-line", "verne-line", "3-upu-box"],
+)
+def test_lines_and_boxes_give_the_per_pose_verdicts(name: str, ranges: list[str]) -> None:
+    robot = load(ROBOTS_DIR / f"{name}.yaml")
+    grid = grid_from_ranges(ranges, robot)
+    batched = BatchEvaluator(robot).evaluate_grid(grid)
+    expected = per_pose(robot, grid)
+    kinds = {r.kind for r in batched}
+    assert len(kinds) > 1, kinds  # the path crosses a singularity or leaves the workspace
+    for got, want in zip(batched, expected, strict=True):
+        assert want is not None
+        assert (got.status, got.kind, got.klass) == (want.status, want.kind, want.klass), got.task
+        if want.det is not None and got.det is not None:
+            assert got.det == pytest.approx(want.det, rel=1e-9, abs=1e-14)
+
+
 def test_batch_covers_the_paper_robots_and_says_which_it_does_not() -> None:
     supported = {
         name: BatchEvaluator(load(ROBOTS_DIR / f"{name}.yaml")).supported for name in GRIDS
