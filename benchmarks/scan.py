@@ -64,7 +64,7 @@ def _tree_rss_kb(pid: int) -> int:
     return total
 
 
-def end_to_end(name: str, side: int) -> tuple[float, float, int]:
+def end_to_end(name: str, side: int, workers: int = 0) -> tuple[float, float, int]:
     """Poses per second of ``gcasing scan`` on a side^3 grid, its peak memory (MB), rows."""
     box = ROBOTS[name]
     ranges = [f"{c}={lo}:{hi}:{side}" for c, (lo, hi) in zip("xyz", box, strict=True)]
@@ -74,7 +74,7 @@ def end_to_end(name: str, side: int) -> tuple[float, float, int]:
         command = [sys.executable, "-c", "from gcasing.cli import app; app()", "scan", robot]
         for r in ranges:
             command += ["--range", r]
-        command += ["--out", str(out), "--no-progress"]
+        command += ["--out", str(out), "--no-progress", "--workers", str(workers)]
         peak = [0]
         start = time.perf_counter()
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -118,20 +118,24 @@ def main() -> None:
     parser.add_argument(
         "--memory-side", type=int, default=216, help="side of the 3-UPU memory run (0: skip)"
     )
+    parser.add_argument(
+        "--workers", type=int, default=0, help="gcasing scan --workers (default 0: all cores)"
+    )
     args = parser.parse_args()
     a = floor()
     print(f"(a) numpy det of 10^6 6x6 matrices: {a:,.0f} per second", flush=True)
+    print(f"(b) with --workers {args.workers} (0: all cores)", flush=True)
     header = ("robot", "poses", "(b) scan/s", "(c) per-pose/s", "b/a", "b/c", "peak MB")
     print("{:<14}{:>10}{:>14}{:>16}{:>9}{:>9}{:>9}".format(*header), flush=True)
     for name in ROBOTS:
-        b, peak, rows = end_to_end(name, args.side)
+        b, peak, rows = end_to_end(name, args.side, args.workers)
         c = per_pose(name, args.side, args.sample)
         print(
             f"{name:<14}{rows:>10}{b:>14,.0f}{c:>16,.0f}{b / a:>9.4f}{b / c:>9.1f}{peak:>9.0f}",
             flush=True,
         )
     if args.memory_side:
-        b, peak, rows = end_to_end("3-upu", args.memory_side)
+        b, peak, rows = end_to_end("3-upu", args.memory_side, args.workers)
         print(f"3-upu {rows:,} poses: {b:,.0f} per second, peak memory {peak:,.0f} MB", flush=True)
 
 
