@@ -300,7 +300,7 @@ class BatchKinematics:
         omega_rx = Rz Ry e_x). The rotation residual log(R tR^T) then moves by
         J_l^-1(phi) omega (a platform tip, turned on the left) or by -J_r^-1(phi) omega
         (a moved target, on the right), with the SO(3) Jacobians of Barfoot, "State
-        Estimation for Robotics" (2017), Eq. (7.77a).
+        Estimation for Robotics" (2017), ch. 7.
         """
         N = pose.shape[0]
         rz, ry = pose[:, 5], pose[:, 4]
@@ -449,7 +449,7 @@ class BatchKinematics:
 
 def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
     """J_l^-1 of rotation vectors (N, 3): I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2
-    (Barfoot 2017, Eq. (7.77a) inverted in closed form); J_r^-1(phi) = J_l^-1(-phi)."""
+    (Barfoot, "State Estimation for Robotics", 2017, ch. 7); J_r^-1(phi) = J_l^-1(-phi)."""
     theta = np.linalg.norm(phi, axis=1)
     small = theta < 1e-4
     t = np.where(small, 1.0, theta)

@@ -679,12 +679,12 @@ class BatchEvaluator:
         """The rows of a grid as :class:`gcasing.rows.RowBlock` objects, one a slab of the
         first axis, in grid order.
 
-        Slab ``i`` starts from slab ``i - 1`` (the neighbour one step back along the
-        first axis); the first slab is solved in waves of equal index sum, each pose
-        from its neighbour one step back along its first non-zero index. With
-        ``workers > 1`` (and a robot loaded from a file) each batch of a large grid
-        is shared among that many processes; every pose is computed by the same
-        operations as with one, so the rows are the same, in the same order.
+        Slab ``i`` starts from the cubic through the slabs before it (from slab
+        ``i - 1`` alone at first); the first slab is solved the same way one
+        dimension down. With ``workers > 1`` (and a robot loaded from a file) the
+        slabs of a large grid are shared among that many processes; every pose is
+        computed by the same operations as with one, so the rows are the same, in
+        the same order.
         """
         if not self.supported:
             yield from per_pose_blocks(self.analyzer, grid, progress)
