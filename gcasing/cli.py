@@ -507,10 +507,9 @@ def _scan(
     ``outcome``, with a CSV section in each of ``csv_dirs``."""
     from rich.progress import Progress
 
-    from gcasing.analysis import Analyzer
     from gcasing.poses import Grid
-    from gcasing.rows import CsvSection, RowBlock
-    from gcasing.scan import BatchEvaluator, rows_per_pose
+    from gcasing.rows import CsvSection
+    from gcasing.scan import BatchEvaluator
 
     robot = outcome.robot
     show = sys.stderr.isatty() if progress is None else progress
@@ -527,9 +526,9 @@ def _scan(
             names: Sequence[str] = evaluator.condition_names
             blocks: Any = evaluator.blocks(items, progress=advance, workers=count)
         else:
-            rows = rows_per_pose(Analyzer(robot, tol=tolerance), items, range(len(items)), advance)
-            names = sorted({n for r in rows for n in r.conditions()})
-            blocks = [RowBlock.from_rows(rows, robot.task)]
+            evaluator = BatchEvaluator(robot, tol=tolerance)
+            names = evaluator.condition_names
+            blocks = [evaluator.evaluate_list(items, advance)]
         outcome.csv = [CsvSection(robot.task, names, d) for d in csv_dirs]
         try:
             for block in blocks:

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,7 +38,8 @@ from gcasing._arrays import FloatArray
 from gcasing.analysis import Analyzer, PoseResult
 from gcasing.batch import PREDICTORS, BatchKinematics
 from gcasing.classify import DEFAULT_CASE_TOL, classify
-from gcasing.kinematics import Assembly
+from gcasing.errors import GcasingError
+from gcasing.kinematics import Assembly, PoseError
 from gcasing.model import Robot
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
@@ -669,6 +670,62 @@ class BatchEvaluator:
             for r in block.rows()
         ]
 
+    def evaluate_list(
+        self,
+        items: Sequence[Mapping[str, float] | GcasingError],
+        progress: Callable[[int], None] | None = None,
+    ) -> RowBlock:
+        """The rows of a pose list in its order, as :meth:`Analyzer.along` gives them.
+
+        Each pose is assembled by the per-pose solver from the last assembled pose
+        before it (a list's poses may be far apart, so the batch's Newton steps are
+        not trusted to stay on the same working mode); the verdicts are then
+        computed in batches, and delicate poses per pose. An item that is an
+        exception (an unreadable row of a pose file) is an ``invalid`` row.
+        """
+        if not self.supported:
+            rows = rows_per_pose(self.analyzer, items, range(len(items)), progress)
+            return RowBlock.from_rows(rows, self.robot.task)
+        n = len(items)
+        home = self.robot.home_task()
+        given: dict[int, ScanRow] = {}
+        task = {name: np.zeros(n) for name in self.robot.task}
+        closed: Columns = {
+            "q": np.zeros((n, self.kinematics.model.nq)),
+            "pose": np.zeros((n, 6)),
+            "ok": np.zeros(n, dtype=bool),
+        }
+        previous: Assembly | None = None
+        for i, item in enumerate(items):
+            if progress:
+                progress(1)
+            if isinstance(item, GcasingError):
+                given[i] = ScanRow.from_result(PoseResult({}, "invalid", message=str(item)))
+                continue
+            requested = {k: float(v) for k, v in item.items()}
+            try:
+                assembly = self.kinematics.assemble(requested, start=previous)
+            except PoseError as exc:
+                given[i] = ScanRow.from_result(PoseResult(requested, "invalid", message=str(exc)))
+                continue
+            full = {**home, **requested}
+            for name in self.robot.task:
+                task[name][i] = full[name]
+            if not assembly.ok:
+                given[i] = ScanRow.from_result(
+                    PoseResult(full, "unreachable", assembly, message=assembly.message)
+                )
+                continue
+            closed["q"][i], closed["pose"][i], closed["ok"][i] = assembly.q, assembly.pose, True
+            previous = assembly
+        # The verdicts at the per-pose solutions themselves, in chunks.
+        done = np.flatnonzero(closed["ok"])
+        for begin in range(0, len(done), _CHUNK):
+            part = done[begin : begin + _CHUNK]
+            _put(closed, part, self._verdicts(closed["q"][part], closed["pose"][part]), n)
+        closed["regular"] = closed.get("regular", np.zeros(n, dtype=bool)) & closed["ok"]
+        return _Walker(self).block(0, task, closed, np.arange(n), given)
+
     def blocks(
         self,
         grid: Grid,
@@ -963,12 +1020,17 @@ class _Walker:
         task: Columns,
         slab: Columns,
         walk: Indices,
+        given: dict[int, ScanRow] | None = None,
     ) -> RowBlock:
+        """The rows of one slab walked in ``walk`` order; ``given`` rows (poses that are
+        invalid or could not be assembled) are taken as they are and do not move the
+        walk's state."""
         n = len(walk)
         names = self.robot.task
         regular = slab["regular"]
         flip = np.ones(n)
         others: dict[int, Any] = {}
+        given = given or {}
         on_walk = regular[walk]
         cuts = np.flatnonzero(np.diff(on_walk.astype(np.int8))) + 1
         for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
@@ -976,6 +1038,9 @@ class _Walker:
                 flip[walk[a:b]] = self._run(slab, walk[a:b], task)
             else:
                 for k in walk[a:b].tolist():
+                    if k in given:
+                        others[k] = given[k]
+                        continue
                     pose = {name: float(task[name][k]) for name in names}
                     others[k] = self._per_pose(pose)
         klass = self.plan.klass

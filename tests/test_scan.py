@@ -10,7 +10,7 @@ import pytest
 from gcasing.analysis import Analyzer
 from gcasing.loader import load
 from gcasing.poses import grid_from_ranges
-from gcasing.scan import BatchEvaluator, ScanRow
+from gcasing.scan import BatchEvaluator, ScanRow, rows_per_pose
 from tests.robotfiles import ROBOTS_DIR
 
 # Grids that cross each robot's singularities (or reach its workspace boundary).
@@ -202,3 +202,43 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     want = _rank(screws, robot.length_scale, 1e-9) == leg.chain_rank[0]
     np.testing.assert_array_equal(got, want)
     assert got.any() and not got.all()
+
+
+@pytest.mark.parametrize("name", ["3-upu", "verne", "mcgill-smg"])
+def test_pose_lists_give_the_per_pose_rows(name: str) -> None:
+    from gcasing.errors import GcasingError
+
+    robot = load(ROBOTS_DIR / f"{name}.yaml")
+    home = robot.home_task()
+    rng = np.random.default_rng(5)
+    first, second = robot.task[0], robot.task[1]
+    items: list[dict[str, float] | GcasingError] = []
+    for k in range(40):
+        # Jumps of a few centimetres, a stretch through a singular or unreachable
+        # region, a pose outside any reach, and an unreadable row.
+        step = 0.02 * robot.length_scale / 0.3
+        pose = {first: home[first] + step * rng.normal(), second: home[second] + step * k / 8}
+        items.append(pose)
+    items[7] = GcasingError("row 8: 'x' is not a number")
+    items[12] = {first: home[first] + 50.0 * robot.length_scale}
+    items[20] = {"z": 0.0} if name == "3-upu" else items[20]  # legs in the base plane
+    batched = BatchEvaluator(robot).evaluate_list(items).rows()
+    expected = rows_per_pose(Analyzer(robot), items, range(len(items)))
+    statuses = {r.status for r in expected}
+    assert statuses >= {"assembled", "invalid"}
+    assert "unreachable" in statuses or name == "3-upu"  # its prismatic legs reach anywhere
+    if name == "3-upu":
+        assert expected[20].kind == "constraint"
+    for got, want in zip(batched, expected, strict=True):
+        assert (got.status, got.kind, got.klass) == (want.status, want.kind, want.klass)
+        assert got.task == pytest.approx(want.task)
+        if want.det is None or got.det is None:
+            assert got.det is want.det is None
+        else:
+            assert got.det == pytest.approx(want.det, rel=1e-9, abs=1e-14)
+        if want.sigma_ratio is not None and math.isfinite(want.sigma_ratio):
+            assert got.sigma_ratio == pytest.approx(want.sigma_ratio, rel=1e-9, abs=1e-14)
+        for key, (raw, unit) in want.conditions().items():
+            assert got.conditions()[key][0] == pytest.approx(raw, rel=1e-9, abs=1e-13)
+            assert got.conditions()[key][1] == pytest.approx(unit, rel=1e-9, abs=1e-13)
+        assert got.message == want.message
