@@ -35,6 +35,31 @@ def per_pose(robot, grid):  # type: ignore[no-untyped-def]
     return rows
 
 
+def assert_same_row(got: ScanRow, want: ScanRow) -> None:
+    """The batched row equals the per-pose one: status, kind, class, case and message
+    exactly (an unreachable pose's up to its iteration count), det, σ-ratio and
+    conditions to 1e-9 relative."""
+    assert (got.status, got.kind, got.klass) == (want.status, want.kind, want.klass), got.task
+    assert got.task == pytest.approx(want.task)
+    if want.det is None or got.det is None:
+        assert got.det is want.det is None
+    else:
+        assert got.det == pytest.approx(want.det, rel=1e-9, abs=1e-14)
+    if want.sigma_ratio is not None and math.isfinite(want.sigma_ratio):
+        assert got.sigma_ratio == pytest.approx(want.sigma_ratio, rel=1e-9, abs=1e-14)
+    assert set(got.conditions()) == set(want.conditions())
+    for key, (raw, unit) in want.conditions().items():
+        assert got.conditions()[key][0] == pytest.approx(raw, rel=1e-9, abs=1e-13)
+        assert got.conditions()[key][1] == pytest.approx(unit, rel=1e-9, abs=1e-13)
+    assert got.case == want.case
+    if want.status == "unreachable":
+        # A failing solve's iteration count depends on its start to rounding; the
+        # residual it reports does not.
+        assert got.message.split(" after ")[0] == want.message.split(" after ")[0]
+    else:
+        assert got.message == want.message
+
+
 _EXPECTED: dict[str, list[ScanRow | None]] = {}
 
 
@@ -57,19 +82,7 @@ def test_batched_scan_gives_the_per_pose_verdicts(
     assert len(batched) == len(expected) == len(grid.poses)
     for got, want in zip(batched, expected, strict=True):
         assert want is not None
-        assert (got.status, got.kind, got.klass) == (want.status, want.kind, want.klass), got.task
-        assert got.task == pytest.approx(want.task)
-        if want.det is None or got.det is None:
-            assert got.det is want.det is None
-        else:
-            assert got.det == pytest.approx(want.det, rel=1e-9, abs=1e-14)
-        if want.sigma_ratio is not None and math.isfinite(want.sigma_ratio):
-            assert got.sigma_ratio == pytest.approx(want.sigma_ratio, rel=1e-9, abs=1e-14)
-        assert set(got.conditions()) == set(want.conditions())
-        for key, (raw, unit) in want.conditions().items():
-            assert got.conditions()[key][0] == pytest.approx(raw, rel=1e-9, abs=1e-13)
-            assert got.conditions()[key][1] == pytest.approx(unit, rel=1e-9, abs=1e-13)
-        assert got.case == want.case
+        assert_same_row(got, want)
 
 
 @pytest.mark.parametrize(
@@ -90,9 +103,7 @@ def test_lines_and_boxes_give_the_per_pose_verdicts(name: str, ranges: list[str]
     assert len(kinds) > 1, kinds  # the path crosses a singularity or leaves the workspace
     for got, want in zip(batched, expected, strict=True):
         assert want is not None
-        assert (got.status, got.kind, got.klass) == (want.status, want.kind, want.klass), got.task
-        if want.det is not None and got.det is not None:
-            assert got.det == pytest.approx(want.det, rel=1e-9, abs=1e-14)
+        assert_same_row(got, want)
 
 
 def test_batch_covers_the_paper_robots_and_says_which_it_does_not() -> None:
@@ -230,15 +241,4 @@ def test_pose_lists_give_the_per_pose_rows(name: str) -> None:
     if name == "3-upu":
         assert expected[20].kind == "constraint"
     for got, want in zip(batched, expected, strict=True):
-        assert (got.status, got.kind, got.klass) == (want.status, want.kind, want.klass)
-        assert got.task == pytest.approx(want.task)
-        if want.det is None or got.det is None:
-            assert got.det is want.det is None
-        else:
-            assert got.det == pytest.approx(want.det, rel=1e-9, abs=1e-14)
-        if want.sigma_ratio is not None and math.isfinite(want.sigma_ratio):
-            assert got.sigma_ratio == pytest.approx(want.sigma_ratio, rel=1e-9, abs=1e-14)
-        for key, (raw, unit) in want.conditions().items():
-            assert got.conditions()[key][0] == pytest.approx(raw, rel=1e-9, abs=1e-13)
-            assert got.conditions()[key][1] == pytest.approx(unit, rel=1e-9, abs=1e-13)
-        assert got.message == want.message
+        assert_same_row(got, want)
