@@ -858,13 +858,13 @@ class BatchEvaluator:
         (which a Newton start at the solution keeps); poses that did not close stay so."""
         n = len(closed["ok"])
         done = np.flatnonzero(closed["ok"])
-        part = self._close(
+        part = self._submit(
             closed["q"][done],
             closed["pose"][done],
             {k: v[done] for k, v in task.items()},
             pool,
             workers,
-        )
+        )()
         out: Columns = {
             "q": closed["q"].copy(),
             "pose": closed["pose"].copy(),
@@ -895,17 +895,6 @@ class BatchEvaluator:
             p0 = np.where(closed, pose_ahead, p0)
         return q0, p0
 
-    def _close(
-        self,
-        q0: FloatArray,
-        p0: FloatArray,
-        task: Columns,
-        pool: Any,
-        workers: int,
-    ) -> Columns:
-        """Closure and verdict columns of poses started from ``(q0, p0)``, in chunks."""
-        return self._submit(q0, p0, task, pool, workers)()
-
     def _submit(
         self,
         q0: FloatArray,
@@ -914,8 +903,10 @@ class BatchEvaluator:
         pool: Any,
         workers: int,
     ) -> Callable[[], Columns]:
-        """Start :meth:`_close`: with a pool the chunks are sent to its processes at once
-        and the call returned collects them, so this process can work meanwhile."""
+        """Start closing and evaluating poses from ``(q0, p0)``, in chunks: with a pool the
+        chunks are sent to its processes at once and the call returned collects the
+        columns, so this process can work meanwhile (without a pool the work is done
+        here, before returning)."""
         n = len(q0)
         pending: list[tuple[int, Callable[[], list[Any]]]] = []
         for begin in range(0, n, _CHUNK):
