@@ -774,8 +774,6 @@ class BatchEvaluator:
     ) -> Iterator[RowBlock]:
         shape = grid.shape
         size = math.prod(shape[1:])
-        home = self.home.assembly
-        assert home is not None
         walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
         walker = _Walker(self)
 
@@ -790,16 +788,13 @@ class BatchEvaluator:
             for begin in range(0, shape[0], group):
                 closed = [next(slabs) for _ in range(begin, min(begin + group, shape[0]))]
                 joined = {k: np.concatenate([c[k] for c in closed]) for k in closed[0]}
-                tasks = {
-                    k: np.concatenate([task_of(i)[k] for i in range(begin, begin + len(closed))])
-                    for k in self.robot.task
-                }
-                columns = self._evaluate_closed(joined, tasks, pool, workers)
-                for j in range(len(closed)):
+                tasks = [task_of(i) for i in range(begin, begin + len(closed))]
+                task = {k: np.concatenate([t[k] for t in tasks]) for k in self.robot.task}
+                slab_of = _slabs_of(self._evaluate_closed(joined, task, pool, workers), size)
+                for j, slab_task in enumerate(tasks):
                     i = begin + j
-                    part = {k: v[j * size : (j + 1) * size] for k, v in columns.items()}
                     yield walker.block(
-                        i * size, task_of(i), part, walk if i % 2 == 0 else walk[::-1]
+                        i * size, slab_task, slab_of(j), walk if i % 2 == 0 else walk[::-1]
                     )
                     if progress:
                         progress(size)
@@ -831,7 +826,6 @@ class BatchEvaluator:
         slab the same way one dimension down (a single pose from home)."""
         home = self.home.assembly
         assert home is not None
-        size = math.prod(shape[1:])
         history: list[Columns] = []
         for i in range(shape[0]):
             task = task_of(i)
@@ -851,7 +845,6 @@ class BatchEvaluator:
             closed = {"q": solution.q, "pose": solution.pose, "ok": solution.ok}
             history = [closed, *history[:3]]
             yield closed
-        del size
 
     def _evaluate_closed(self, closed: Columns, task: Columns, pool: Any, workers: int) -> Columns:
         """The verdict columns of closed poses, in large batches, from their solutions
@@ -959,11 +952,11 @@ def _done(value: list[Any]) -> Callable[[], list[Any]]:
     return lambda: value
 
 
-def _slabs_of(task: Columns, size: int) -> Callable[[int], Columns]:
-    """Slab ``j`` (``size`` rows) of task columns, as a function of ``j``."""
+def _slabs_of(columns: Columns, size: int) -> Callable[[int], Columns]:
+    """Slab ``j`` (``size`` rows) of named columns, as a function of ``j``."""
 
     def slab(j: int) -> Columns:
-        return {k: v[j * size : (j + 1) * size] for k, v in task.items()}
+        return {k: v[j * size : (j + 1) * size] for k, v in columns.items()}
 
     return slab
 
