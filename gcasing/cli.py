@@ -503,8 +503,8 @@ def _scan(
     workers: int = 0,
     csv_dirs: Sequence[Path] = (),
 ) -> None:
-    """Scan a grid (batched, a slab at a time) or a pose list (pose by pose) into
-    ``outcome``, with a CSV section in each of ``csv_dirs``."""
+    """Scan a grid (batched, a slab at a time) or a pose list (assembled pose by pose,
+    evaluated in batches) into ``outcome``, with a CSV section in each of ``csv_dirs``."""
     from rich.progress import Progress
 
     from gcasing.poses import Grid
@@ -520,16 +520,14 @@ def _scan(
         def advance(n: int) -> None:
             bar.advance(task, n)
 
+        evaluator = BatchEvaluator(robot, tol=tolerance)
+        blocks: Any
         if isinstance(items, Grid):
             count = workers if workers > 0 else (os.cpu_count() or 1)
-            evaluator = BatchEvaluator(robot, tol=tolerance)
-            names: Sequence[str] = evaluator.condition_names
-            blocks: Any = evaluator.blocks(items, progress=advance, workers=count)
+            blocks = evaluator.blocks(items, progress=advance, workers=count)
         else:
-            evaluator = BatchEvaluator(robot, tol=tolerance)
-            names = evaluator.condition_names
             blocks = [evaluator.evaluate_list(items, advance)]
-        outcome.csv = [CsvSection(robot.task, names, d) for d in csv_dirs]
+        outcome.csv = [CsvSection(robot.task, evaluator.condition_names, d) for d in csv_dirs]
         try:
             for block in blocks:
                 outcome.add(block)
