@@ -188,11 +188,12 @@ class RowBlock:
             out[i] = r.measure(name)
         return out
 
-    def passes(self, measure: str, margin: float) -> BoolArray:
-        """Which rows pass (:func:`gcasing.analysis.passes_margin`)."""
+    def passes(self, measure: str, margin: float, values: FloatArray | None = None) -> BoolArray:
+        """Which rows pass (:func:`gcasing.analysis.passes_margin`); ``values`` are
+        :meth:`measures` of ``measure`` when the caller has them already."""
         ok = self.regular.copy()
         if margin > 0:
-            value = self.measures(measure)
+            value = self.measures(measure) if values is None else values
             ok &= np.isfinite(value) & (value >= margin)
         for i, r in self.others.items():
             ok[i] = r.passes(measure, margin)
@@ -346,7 +347,7 @@ class Tally:
             i = int(np.argmin(np.where(finite, values, np.inf)))
             if self._smallest is None or values[i] < self._smallest[0]:
                 self._smallest = (float(values[i]), block.row(i))
-        ok = block.passes(self.measure, self.margin)
+        ok = block.passes(self.measure, self.margin, values)
         bad = np.flatnonzero(~ok)
         self.failing += len(bad)
         room = len(bad) if self.keep is None else max(0, self.keep - len(self.failing_rows))
