@@ -144,7 +144,6 @@ class _Outcome:
         keep_rows: bool,
         keep_failing: int | None,
         plot_measure: str | None = None,
-        plot_axes: tuple[str, ...] = (),
     ) -> None:
         from gcasing.rows import Tally
 
@@ -153,12 +152,7 @@ class _Outcome:
         self.rows: list[Any] | None = [] if keep_rows else None
         self.csv: list[Any] = []  # CsvSection objects, set by _scan
         self.plot_measure = plot_measure
-        self.plot_axes = plot_axes
-        self.plot_values: list[Any] = []
-        self.signed = plot_measure is not None and (
-            plot_measure == "det" or plot_measure not in ("sigma_ratio", "condition")
-        )
-        self.singular: list[tuple[float, float]] = []
+        self.plot_parts: list[Any] = []  # PlotData of each block, when a map is drawn
 
     @classmethod
     def of(cls, robot: Robot, results: list[Any], measure: str, margin: float) -> _Outcome:
@@ -176,14 +170,22 @@ class _Outcome:
         for section in self.csv:
             section.add(block)
         if self.plot_measure is not None:
-            values, unsigned = block.plot_values(self.plot_measure)
-            self.plot_values.append(values)
-            self.signed &= not unsigned
-            self.singular += [
-                (r.task[self.plot_axes[0]], r.task[self.plot_axes[1]])
-                for r in block.others.values()
-                if r.kind in ("actuation", "constraint", "leg")
-            ]
+            self.plot_parts.append(block.plot_data(self.plot_measure))
+
+    def plot_data(self) -> Any:
+        """The PlotData of every row so far, in grid order (a map must be asked for)."""
+        from gcasing.poses import PoseInputError
+        from gcasing.rows import PLOT_MEASURES, PlotData
+
+        assert self.plot_measure is not None
+        data = PlotData.concatenate(self.plot_parts, self.plot_measure)
+        if self.plot_measure not in (*PLOT_MEASURES, *data.conditions):
+            have = ", ".join([*PLOT_MEASURES, *data.conditions])
+            raise PoseInputError(
+                f"--plot-measure {self.plot_measure}: not a measure nor a condition of "
+                f"{self.robot.name}'s rows (expected one of: {have})"
+            )
+        return data
 
     def discard(self) -> None:
         """Remove the temporary files of unwritten CSV sections."""
@@ -392,7 +394,11 @@ def scan(
     plot_measure: Annotated[
         str,
         typer.Option(
-            "--plot-measure", help="What the map shows: det (default) or a condition name."
+            "--plot-measure",
+            help="What the map's colours show: det (signed normalised det), a condition "
+            "name of the robot's class (signed unit value, e.g. constraint), sigma_ratio "
+            "(σmin/σmax), log-sigma (log10 σmin/σmax) or condition (smallest |unit "
+            "condition|). Every condition's zero level is drawn whatever is shown.",
         ),
     ] = "det",
     progress: Annotated[
@@ -447,7 +453,6 @@ def scan(
                     keep_rows=fmt is Format.json or (out is not None and not out_csv),
                     keep_failing=None if fmt is Format.github else _SCAN_ROWS,
                     plot_measure=plot_measure if plot is not None else None,
-                    plot_axes=tuple(grid.axes) if grid is not None else (),
                 )
                 outcomes.append(outcome)
                 items = grid if grid is not None else read_poses(poses, robot)  # type: ignore[arg-type]
@@ -468,8 +473,6 @@ def scan(
             for outcome in outcomes:
                 outcome.discard()
         if plot is not None:
-            import numpy as np
-
             from gcasing import report
 
             for outcome, grid in zip(outcomes, grids, strict=True):
@@ -481,15 +484,7 @@ def scan(
                     )
                 )
                 assert grid is not None
-                report.plot_map(
-                    str(target),
-                    outcome.robot,
-                    grid,
-                    np.concatenate(outcome.plot_values),
-                    measure=plot_measure,
-                    signed=outcome.signed,
-                    singular=outcome.singular,
-                )
+                report.plot_map(str(target), outcome.robot, grid, outcome.plot_data())
         return _exit_code(outcomes)
 
     _run(debug, body)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import textwrap
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -19,14 +20,16 @@ from gcasing.gca import SUPERBRACKET_MONOMIALS
 from gcasing.model import Robot
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
     from rich.console import Console
 
     from gcasing.poses import Grid
-    from gcasing.rows import ScanRow
+    from gcasing.rows import PlotData, ScanRow
 
     Row = PoseResult | ScanRow
 
 __all__ = [
+    "colour_limits",
     "csv_text",
     "document",
     "explain_text",
@@ -34,6 +37,7 @@ __all__ = [
     "json_safe",
     "plot_map",
     "print_results",
+    "singularity_map",
     "summary",
 ]
 
@@ -290,75 +294,211 @@ def _line(w: Any) -> str:
     return text
 
 
-def plot_map(
-    path: str,
-    robot: Robot,
-    grid: Grid,
-    values: FloatArray,
-    *,
-    measure: str,
-    signed: bool,
-    singular: Sequence[tuple[float, float]] = (),
-) -> None:
-    """A singularity map of a 2-D scan: ``values`` (grid order, NaN where unreachable) in
-    a colour map — diverging when ``signed``, its zero level drawn as singularity curves
-    — and the ``singular`` poses (coordinates on the two axes) marked."""
+_MAP_LABELS = {
+    "det": "normalised det",
+    "sigma_ratio": "σmin/σmax",
+    "log-sigma": "log10 σmin/σmax",
+    "condition": "smallest |condition| (unit)",
+}
+# Zero levels: the det's under the conditions' (for class I, det = actuation · constraint,
+# so the det's curve and a condition's coincide and both must stay visible).
+_DET_STYLE: dict[str, Any] = {"colors": "k", "linewidths": 3.0, "linestyles": "solid"}
+_CONDITION_STYLES: dict[str, tuple[str, Any]] = {
+    "actuation": ("tab:green", "dashdot"),
+    "constraint": ("magenta", "dashed"),
+}
+_MORE_STYLES: list[tuple[str, Any]] = [
+    ("tab:orange", "dashed"),
+    ("tab:cyan", "dashdot"),
+    ("tab:olive", "dotted"),
+    ("tab:brown", (0, (6, 2, 1, 2, 1, 2))),
+    ("tab:pink", (0, (1, 1))),
+]
+_KIND_MARKERS = {"actuation": "^", "constraint": "X", "leg": "s"}
+_MORE_MARKERS = ["D", "P", "v", "*"]
+_FAILED_KINDS = ("unreachable", "invalid")
+
+
+def colour_limits(
+    values: FloatArray, *, signed: bool, quantile: float = 0.98
+) -> tuple[float, float, str]:
+    """Limits of a map's colour scale, robust to outliers, and the colour bar's
+    ``extend`` (which ends are clipped: ``"neither"``, ``"min"``, ``"max"``, ``"both"``).
+
+    Signed values get a scale symmetric about zero, to the ``quantile`` of |value|
+    (``"both"`` when some value lies beyond it); others one from the ``1 - quantile``
+    to the ``quantile`` quantile. Quantiles are taken at a value of the data (the
+    ``lower`` one), so that one outlier among a few values is clipped too. NaNs are
+    ignored; with no finite value the scale is [-1, 1] (signed) or [0, 1].
+
+    Examples
+    --------
+    >>> values = np.r_[np.linspace(-1.0, 0.5, 99), 1e6]
+    >>> colour_limits(values, signed=True)
+    (-1.0, 1.0, 'both')
+    >>> colour_limits(np.array([0.2, 0.4, np.nan]), signed=False)
+    (0.2, 0.4, 'neither')
+    """
+    finite = values[np.isfinite(values)]
+    if not finite.size:
+        return (-1.0, 1.0, "neither") if signed else (0.0, 1.0, "neither")
+    if signed:
+        magnitude = np.abs(finite)
+        top = float(magnitude.max())
+        bound = float(np.quantile(magnitude, quantile, method="lower")) or top or 1.0
+        return -bound, bound, "both" if top > bound else "neither"
+    low, high = float(finite.min()), float(finite.max())
+    lo = float(np.quantile(finite, 1.0 - quantile, method="higher"))
+    hi = float(np.quantile(finite, quantile, method="lower"))
+    if hi <= lo:
+        lo, hi = low, high
+    if hi <= lo:
+        lo, hi = lo - 0.5, hi + 0.5
+    extend = {(False, False): "neither", (True, False): "min", (False, True): "max"}
+    return lo, hi, extend.get((low < lo, high > hi), "both")
+
+
+def _changes_sign(values: FloatArray) -> bool:
+    finite = values[np.isfinite(values)]
+    return bool(finite.size and finite.min() < 0.0 < finite.max())
+
+
+def _poses(n: int) -> str:
+    return f"{n} pose" if n == 1 else f"{n} poses"
+
+
+def singularity_map(robot: Robot, grid: Grid, data: PlotData) -> Figure:
+    """The figure of a singularity map of a 2-D scan (:func:`plot_map` saves it).
+
+    The colour field is ``data.measure`` (NaN rows blank) on a scale clipped at the
+    quantiles of :func:`colour_limits`, diverging about zero when signed. Over it: the
+    zero level of the det and of every condition the rows carry (a contour where the
+    field changes sign, in a style of its own, gid ``"zero:det"`` or
+    ``"zero:NAME"``), the singular poses of each kind (their own marker), the
+    unreachable and invalid poses in grey, and a legend naming each. The title says
+    which singular kinds the rows hold and how many poses, and which zero levels cross
+    the window; only when there is neither does it say that no parallel singularity is
+    in the window.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.colors import ListedColormap, Normalize
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
 
     names = list(grid.axes)
     if len(names) != 2:
         raise ValueError("a singularity map needs a 2-D scan (two --range options)")
-    field = np.ma.masked_invalid(values.reshape(grid.shape))
+    if len(data) != grid.size:
+        raise ValueError(f"a map of {grid.size} poses got {len(data)} values")
+    shape = grid.shape
     x, y = grid.axes[names[0]], grid.axes[names[1]]
-    fig, ax = plt.subplots(figsize=(7.0, 5.6), dpi=120)
-    cmap = plt.get_cmap("RdBu_r" if signed else "viridis").with_extremes(bad="0.75")
-    finite = field.compressed()
-    if signed and finite.size:
-        bound = float(np.max(np.abs(finite))) or 1.0
-        norm = TwoSlopeNorm(vcenter=0.0, vmin=-bound, vmax=bound)
-    else:
-        norm = None
-    mesh = ax.pcolormesh(x, y, field.T, cmap=cmap, norm=norm, shading="nearest")
-    label = {
-        "det": "normalised det",
-        "sigma_ratio": "σ_min/σ_max",
-        "condition": "smallest |condition|",
-    }
-    from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+    def field(values: FloatArray) -> np.ma.MaskedArray[Any, Any]:
+        return np.ma.masked_invalid(values.reshape(shape).T)  # rows along the second axis
+
+    fig, ax = plt.subplots(figsize=(7.0, 6.4), dpi=120)
+    cmap = plt.get_cmap("RdBu_r" if data.signed else "viridis").with_extremes(bad="white")
+    lo, hi, extend = colour_limits(data.values, signed=data.signed)
+    mesh = ax.pcolormesh(
+        x, y, field(data.values), cmap=cmap, norm=Normalize(lo, hi), shading="nearest"
+    )
+    kinds = data.kinds
+    failed = np.isin(kinds, _FAILED_KINDS)
+    handles: list[Any] = []
+    if np.any(failed):
+        grey = np.where(failed, 1.0, np.nan)
+        ax.pcolormesh(x, y, field(grey), cmap=ListedColormap(["0.6"]), shading="nearest")
+        handles.append(Patch(color="0.6", label=f"unreachable ({_poses(int(failed.sum()))})"))
+
+    crossed: list[str] = []
+    levels: list[tuple[str, FloatArray, dict[str, Any]]] = []
+    if np.any(np.isfinite(data.det)):
+        levels.append(("det", data.det, _DET_STYLE))
+    more = iter(_MORE_STYLES * (1 + len(data.conditions) // len(_MORE_STYLES)))
+    for name, values in data.conditions.items():
+        colour, style = _CONDITION_STYLES.get(name) or next(more)
+        levels.append((name, values, {"colors": colour, "linewidths": 1.6, "linestyles": style}))
+    for name, values, style in levels:
+        if not _changes_sign(values):
+            continue
+        crossed.append(name)
+        label = "det = 0" if name == "det" else f"{name} condition = 0"
+        if min(shape) > 1:
+            contour = ax.contour(x, y, field(values), levels=[0.0], **style)
+            contour.set_gid(f"zero:{name}")
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color=style["colors"],
+                linewidth=style["linewidths"],
+                linestyle=style["linestyles"],
+                label=label,
+            )
+        )
+
+    singular: list[tuple[str, int]] = []
+    markers = iter(_MORE_MARKERS * (1 + len(set(kinds.tolist())) // len(_MORE_MARKERS)))
+    task = grid.task_values(np.arange(grid.size))
+    for kind in sorted(set(kinds.tolist()) - {"none", *_FAILED_KINDS}):
+        where = kinds == kind
+        count = int(where.sum())
+        singular.append((kind, count))
+        colour = _CONDITION_STYLES.get(kind, ("k", ""))[0]
+        (points,) = ax.plot(
+            task[names[0]][where],
+            task[names[1]][where],
+            linestyle="none",
+            marker=_KIND_MARKERS.get(kind) or next(markers),
+            markersize=6,
+            markerfacecolor=colour,
+            markeredgecolor="k",
+            markeredgewidth=0.6,
+            label=f"{kind} singularity ({_poses(count)})",
+        )
+        points.set_gid(f"singular:{kind}")
+        handles.append(points)
 
     ax.set_aspect("equal" if _unit(robot, names[0]) == _unit(robot, names[1]) else "auto")
-    colour_axis = make_axes_locatable(ax).append_axes("right", size="4%", pad=0.12)
-    fig.colorbar(mesh, cax=colour_axis, label=label.get(measure, f"{measure} (unit)"))
-    crossing = bool(
-        signed
-        and finite.size
-        and np.nanmin(values) < 0 < np.nanmax(values)
-        and min(field.shape) > 1
-    )
-    if crossing:
-        ax.contour(x, y, field.T, levels=[0.0], colors="k", linewidths=1.6)
-    if singular:
-        sx, sy = zip(*singular, strict=True)
-        ax.plot(sx, sy, "kx", markersize=5, label="singular pose")
-        ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel(f"{names[0]} [{_unit(robot, names[0])}]")
     ax.set_ylabel(f"{names[1]} [{_unit(robot, names[1])}]")
-    others = {n: v for n, v in robot.home_task().items() if n not in names}
-    fixed = ", ".join(f"{n}={_fmt(v, 4)}" for n, v in others.items())
-    ax.set_title(
-        f"{robot.name}: singularity map"
-        + (f" ({fixed})" if fixed else "")
-        + (
-            "\nblack curve: zero level (parallel singularity); grey: unreachable"
-            if crossing
-            else "\nno parallel singularity crossed in this window; grey: unreachable"
-        ),
-        fontsize=10,
-    )
-    fig.tight_layout()
-    fig.savefig(path, bbox_inches="tight")
-    plt.close(fig)
+    divider = make_axes_locatable(ax)
+    colour_axis = divider.append_axes("right", size="4%", pad=0.12)
+    label = _MAP_LABELS.get(data.measure, f"{data.measure} condition (unit)")
+    fig.colorbar(mesh, cax=colour_axis, extend=extend, label=label)
+    if handles:
+        # Below the axis label, at a distance in inches whatever the axes' shape.
+        legend_axis = divider.append_axes("bottom", size=0.2 * ((len(handles) + 1) // 2), pad=0.5)
+        legend_axis.axis("off")
+        legend_axis.legend(handles=handles, loc="upper center", ncol=2, fontsize=8, frameon=False)
+    ax.set_title(_map_title(robot, grid, singular, crossed, label), fontsize=10)
+    return fig
+
+
+def _map_title(
+    robot: Robot, grid: Grid, singular: list[tuple[str, int]], crossed: list[str], label: str
+) -> str:
+    fixed = ", ".join(f"{n}={_fmt(v, 4)}" for n, v in grid.home.items() if n not in grid.axes)
+    head = f"{robot.name}: singularity map of the {label}" + (f" ({fixed})" if fixed else "")
+    found = [f"{kind} singularity: {_poses(n)}" for kind, n in singular]
+    if crossed:
+        zero = [n if n == "det" else f"{n} condition" for n in crossed]
+        found.append("crossing zero: " + ", ".join(zero))
+    if not found:
+        found = ["no parallel singularity in this window"]
+    return "\n".join([head, *textwrap.wrap("; ".join(found), 90)])
+
+
+def plot_map(path: str, robot: Robot, grid: Grid, data: PlotData) -> None:
+    """Save the singularity map of :func:`singularity_map` to ``path`` (PNG, SVG, PDF)."""
+    import matplotlib.pyplot as plt
+
+    fig = singularity_map(robot, grid, data)
+    try:
+        fig.savefig(path, bbox_inches="tight")
+    finally:
+        plt.close(fig)

@@ -27,7 +27,17 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.analysis import PoseResult, margin_measure, passes_margin
 
-__all__ = ["CSV_FIXED", "CsvSection", "RowBlock", "ScanRow", "Tally", "csv_fields", "csv_header"]
+__all__ = [
+    "CSV_FIXED",
+    "PLOT_MEASURES",
+    "CsvSection",
+    "PlotData",
+    "RowBlock",
+    "ScanRow",
+    "Tally",
+    "csv_fields",
+    "csv_header",
+]
 
 BoolArray = npt.NDArray[np.bool_]
 
@@ -106,6 +116,59 @@ class ScanRow:
             case=result.classification.case() if result.classification is not None else "",
             message=result.message,
             result=result,
+        )
+
+
+PLOT_MEASURES = ("det", "sigma_ratio", "log-sigma", "condition")
+"""What a map's colour field may show besides a condition's name: the signed normalised
+det, σmin/σmax, log10 σmin/σmax, the smallest |unit condition|."""
+SIGMA_FLOOR = 1e-16  # the σ-ratio a log-sigma map shows at an exactly singular pose
+
+
+@dataclass(frozen=True)
+class PlotData:
+    """What a singularity map of a scan draws, one value per pose in grid order.
+
+    ``values`` is the colour field (``measure``, one of :data:`PLOT_MEASURES` or a
+    condition name; see :meth:`RowBlock.plot_values`), ``det`` the signed normalised
+    det, ``conditions`` each condition's signed unit value (NaN where a row has no such
+    condition or none at all) and ``kinds`` each row's kind (``none``, ``actuation``,
+    ``constraint``, ``leg``, ``unreachable``, ``invalid``). Gathered block by block,
+    it costs a few floats a pose, which a 2-D map can afford.
+    """
+
+    measure: str
+    values: FloatArray
+    det: FloatArray
+    conditions: dict[str, FloatArray]
+    kinds: npt.NDArray[np.object_]
+
+    def __len__(self) -> int:
+        return len(self.values)
+
+    @property
+    def signed(self) -> bool:
+        """True when the colour field is signed (the det or a condition), its zero level
+        a singularity."""
+        return self.measure not in PLOT_MEASURES[1:]
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[PlotData], measure: str) -> PlotData:
+        """The parts one after the other; a condition missing from a part is NaN there."""
+        names = sorted(set().union(*(p.conditions for p in parts)))
+
+        def column(p: PlotData, name: str) -> FloatArray:
+            return p.conditions[name] if name in p.conditions else np.full(len(p), np.nan)
+
+        def joined(arrays: list[Any], dtype: Any = float) -> Any:
+            return np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)
+
+        return cls(
+            measure,
+            joined([p.values for p in parts]),
+            joined([p.det for p in parts]),
+            {n: joined([column(p, n) for p in parts]) for n in names},
+            joined([p.kinds for p in parts], object),
         )
 
 
@@ -199,30 +262,60 @@ class RowBlock:
             ok[i] = r.passes(measure, margin)
         return ok
 
-    def plot_values(self, measure: str) -> tuple[FloatArray, bool]:
-        """The values a singularity map shows, and whether any of them is unsigned (a
-        measure rather than a signed det or condition)."""
+    def plot_values(self, measure: str) -> FloatArray:
+        """The colour field of a singularity map (:data:`PLOT_MEASURES`): the signed
+        normalised det, a condition's signed unit value, σmin/σmax, its log10, or the
+        smallest |unit condition|; NaN where a row has none (unreachable, invalid, or a
+        singular row with no det or no such condition)."""
         out = np.full(len(self), np.nan)
         reg = self.regular
-        unsigned = False
         if measure == "det":
             out[reg] = self.det[reg]
+        elif measure in ("sigma_ratio", "log-sigma"):
+            out[reg] = self.sigma_ratio[reg]
+        elif measure == "condition":
+            out[reg] = self.measures("condition")[reg]
         elif measure in self.conditions:
             out[reg] = self.conditions[measure][1][reg]
-        elif np.any(reg):
-            out[reg] = self.measures(measure)[reg]
-            unsigned = True
         for i, r in self.others.items():
             if r.status != "assembled":
                 continue
-            if measure == "det" and r.det is not None:
-                out[i] = r.det
+            if measure == "det":
+                out[i] = np.nan if r.det is None else r.det
+            elif measure in ("sigma_ratio", "log-sigma"):
+                out[i] = np.nan if r.sigma_ratio is None else r.sigma_ratio
+            elif measure == "condition":
+                out[i] = r.measure("condition")
             elif measure in r.conditions():
                 out[i] = r.conditions()[measure][1]
-            else:
-                out[i] = r.measure(measure)
-                unsigned = True
-        return out, unsigned
+        if measure == "log-sigma":
+            # σmin/σmax = 0 at a singular pose: floored at 1e-16, about the round-off of
+            # a unit-scaled matrix, so that the map stays finite there.
+            out = np.log10(np.maximum(out, SIGMA_FLOOR))
+        return out
+
+    def plot_data(self, measure: str) -> PlotData:
+        """What a singularity map draws of this block's rows (see :class:`PlotData`)."""
+        n = len(self)
+        reg = self.regular
+        det = np.where(reg, self.det, np.nan)
+        names = self.condition_names()
+        conditions = {}
+        for name in names:
+            column = np.full(n, np.nan)
+            if name in self.conditions:
+                column[reg] = self.conditions[name][1][reg]
+            conditions[name] = column
+        kinds = np.full(n, "none", dtype=object)
+        for i, r in self.others.items():
+            kinds[i] = r.kind
+            if r.status != "assembled":
+                continue
+            if r.det is not None:
+                det[i] = r.det
+            for name, (_, unit) in r.conditions().items():
+                conditions[name][i] = unit
+        return PlotData(measure, self.plot_values(measure), det, conditions, kinds)
 
     def condition_names(self) -> set[str]:
         """The names of every condition some row of the block has."""
