@@ -49,6 +49,15 @@ _MAX_ITERATIONS = 200
 _MIN_DAMPING = 1e-9
 _TRUNCATION = 1e-8  # first pass: singular values below this (relative) are not stepped along
 
+RESIDUAL_FLOOR = 1e-15
+"""The smallest closure residual the accuracy model assumes (dimensionless): the
+rounding level of a residual evaluated in double precision."""
+
+_NEAR_SINGULAR = 1e-5  # a closure singular value below this (relative) may be a singular root
+_STRUCTURAL_NULL = 1e-8  # relative singular values below this at the reference are structural
+_SINGULAR_ROOT_TOL = 1e-10  # |J v| accepted at a refined singular root (dimensionless)
+_MAX_REFINE = 12
+
 
 class PoseError(GcasingError, ValueError):
     """A pose request names unknown coordinates or joints, or lacks values."""
@@ -108,6 +117,16 @@ class Assembly:
         Screws of every branch chain, in leg order.
     message
         Why an unreachable pose failed.
+    accuracy
+        Estimated error of the solved unknowns (column-scaled, dimensionless: about
+        radians, or lengths over the length scale) — see ``docs/conventions.md``,
+        "Accuracy of a verdict".
+    nullity
+        At a refined singular root, the dimension of the closure Jacobian's null
+        space beyond the mechanism's structural one (idle motions); 0 otherwise.
+    refinement
+        ``"newton"`` (a regular root polished by Newton steps) or ``"singular root"``
+        (converged on the augmented system of a singular solution).
     """
 
     status: str
@@ -119,6 +138,9 @@ class Assembly:
     joint_values: Mapping[str, tuple[float, ...]]
     chains: tuple[ChainScrews, ...] = field(default=())
     message: str = ""
+    accuracy: float = 0.0
+    nullity: int = 0
+    refinement: str = ""
 
     @property
     def ok(self) -> bool:
@@ -198,6 +220,7 @@ class Kinematics:
         for pj in self.joints:
             self.coupling[np.ix_(pj.v_index, pj.columns)] = pj.coupling
         self.actuated_columns = [pj.columns[0] for pj in self.joints if pj.joint.actuated]
+        self._structural: dict[tuple[tuple[int, ...], tuple[int, ...]], int] = {}
 
     # --- model construction -----------------------------------------------------------
 
@@ -459,7 +482,15 @@ class Kinematics:
         fixed_columns: list[int],
         tol: float = DEFAULT_CLOSURE_TOL,
     ) -> Assembly:
-        """Levenberg–Marquardt on the closure equations from ``(q, pose)``."""
+        """Levenberg–Marquardt on the closure equations from ``(q, pose)``, then refinement.
+
+        A closed assembly is polished by Newton steps; where the closure Jacobian is
+        nearly singular (a constraint or leg singularity given by task coordinates, at
+        which Newton converges only linearly and leaves the solution uncertain at
+        √ε), it is refined on the augmented system of a singular root, which
+        converges quadratically to full precision. The assembly states the accuracy
+        reached (see ``docs/conventions.md``, "Accuracy of a verdict").
+        """
         free_columns = [c for c in range(self.n_coordinates) if c not in set(fixed_columns)]
         start_pose = pose.copy()
         q, pose, iterations = self._levenberg_marquardt(
@@ -475,7 +506,209 @@ class Kinematics:
                 q, pose, free_pose, free_columns, truncate=0.0
             )
             iterations += more
-        return self._result(q, pose, iterations, tol)
+        accuracy, nullity, refinement = float("inf"), 0, ""
+        if self._scaled_residual(q, pose) <= tol:
+            q, pose, accuracy, nullity, refinement = self._refine(
+                q, pose, free_pose, free_columns, fixed_columns
+            )
+        return self._result(q, pose, iterations, tol, accuracy, nullity, refinement)
+
+    # --- refinement and accuracy --------------------------------------------------------
+
+    def structural_nullity(self, free_pose: list[int], fixed_columns: list[int]) -> int:
+        """Null-space dimension of the closure Jacobian at the reference assembly.
+
+        These are the mechanism's idle motions (an SS rod's spin), present at every
+        pose; a singular root has more.
+        """
+        key = (tuple(free_pose), tuple(fixed_columns))
+        if key not in self._structural:
+            free_columns = [c for c in range(self.n_coordinates) if c not in set(fixed_columns)]
+            scaled, _ = self._scaled_jacobian(
+                self.reference_q(), self.robot.reference.copy(), free_pose, free_columns
+            )
+            sigma = _all_singular_values(scaled)
+            self._structural[key] = int(np.sum(sigma <= _STRUCTURAL_NULL * sigma[0]))
+        return self._structural[key]
+
+    def _refine(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        free_pose: list[int],
+        free_columns: list[int],
+        fixed_columns: list[int],
+    ) -> tuple[FloatArray, FloatArray, float, int, str]:
+        """Polish a closed assembly and estimate its accuracy.
+
+        Returns ``(q, pose, accuracy, nullity, refinement)``. The accuracy model: along
+        a right singular direction of the column-scaled closure Jacobian with singular
+        value σ, a residual η leaves the unknowns uncertain by ``min(η / σ, √η)`` (the
+        second is a double root's, with unit curvature in scaled unknowns); ``η`` is the
+        residual, at least ``RESIDUAL_FLOOR``. Structural null directions (idle
+        motions) are left out.
+        """
+        q, pose = self._newton_polish(q, pose, free_pose, free_columns)
+        structural = self.structural_nullity(free_pose, fixed_columns)
+        scaled, _ = self._scaled_jacobian(q, pose, free_pose, free_columns)
+        sigma = _all_singular_values(scaled)
+        active = sigma[: sigma.size - structural]
+        eta = max(self._scaled_residual(q, pose), RESIDUAL_FLOOR)
+        if active.size == 0:
+            return q, pose, eta, 0, "newton"
+        accuracy = float(np.max(np.minimum(eta / np.maximum(active, 1e-300), np.sqrt(eta))))
+        weak = int(np.sum(active < _NEAR_SINGULAR * sigma[0]))
+        if weak == 0 or weak > 3:
+            return q, pose, accuracy, 0, "newton"
+        for k in range(weak, 0, -1):
+            found = self._singular_root(q, pose, free_pose, free_columns, structural + k)
+            if found is None:
+                continue
+            q_s, pose_s, acc_s = found
+            # A singular root is the assembly only if it is as exact a solution as the
+            # polished one and lies within that one's uncertainty: a pose off the
+            # singular set by δ has a singular point at residual ~δ² and distance ~δ.
+            moved = self._distance(q, pose, q_s, pose_s, free_pose, free_columns)
+            if self._scaled_residual(q_s, pose_s) <= 4 * eta and moved <= 10 * accuracy:
+                return q_s, pose_s, acc_s, k, "singular root"
+        return q, pose, accuracy, 0, "newton"
+
+    def _distance(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        q_other: FloatArray,
+        pose_other: FloatArray,
+        free_pose: list[int],
+        free_columns: list[int],
+    ) -> float:
+        """The column-scaled distance between two assemblies (to first order)."""
+        import pinocchio as pin
+
+        _, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
+        v_pin = np.asarray(pin.difference(self.model, q, q_other), dtype=float)
+        v_model, *_ = np.linalg.lstsq(self.coupling, v_pin, rcond=None)
+        step = np.r_[v_model[free_columns], (pose_other - pose)[free_pose]]
+        return float(np.max(np.abs(step * norms), initial=0.0))
+
+    def _newton_polish(
+        self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
+    ) -> tuple[FloatArray, FloatArray]:
+        """Undamped Gauss–Newton steps (well-determined directions only) while they help."""
+        r = self.residual(q, pose)
+        for _ in range(4):
+            scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
+            u, sigma, vt = np.linalg.svd(scaled, full_matrices=False)
+            kept = sigma > _TRUNCATION * (sigma[0] if sigma.size else 0.0)
+            step = -(vt[kept].T / sigma[kept]) @ (u[:, kept].T @ r) / norms
+            q_new, pose_new = self._moved(q, pose, step, free_pose, free_columns)
+            r_new = self.residual(q_new, pose_new)
+            if np.max(np.abs(r_new), initial=0.0) >= np.max(np.abs(r), initial=0.0):
+                break
+            q, pose, r = q_new, pose_new, r_new
+        return q, pose
+
+    def _singular_root(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        free_pose: list[int],
+        free_columns: list[int],
+        k: int,
+    ) -> tuple[FloatArray, FloatArray, float] | None:
+        """Gauss–Newton on the augmented system of a singular root with a k-dimensional
+        null space: ``F(y) = 0``, ``J(y) V = 0``, ``V0ᵀ V = I`` (Griewank–Reddien
+        bordering). At a singular solution of ``F`` this system is regular, so it
+        converges quadratically to full precision where Newton on ``F`` alone converges
+        linearly. ``J V`` is differentiated by central differences of the (analytic)
+        Jacobian: an inexact step changes the rate, not the point converged to.
+
+        Returns ``None`` unless both ``F`` and ``J V`` vanish (the pose is a singular
+        solution to within ``_SINGULAR_ROOT_TOL``).
+        """
+        scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
+        m, n = scaled.shape
+        if k >= n:
+            return None
+        _, _, vt = np.linalg.svd(scaled, full_matrices=True)
+        V = vt[n - k :].T.copy()
+        V0 = V.copy()
+        h = 1e-6
+        identity = np.eye(k)
+
+        # The closure rows are weighted heavily: where the pose is off the singular set
+        # by rounding (a description written to 12 digits), the least-squares point keeps
+        # F at rounding level and leaves |J V| at what the pose allows.
+        weight = 1e3
+
+        def augmented(q_: FloatArray, pose_: FloatArray, V_: FloatArray) -> FloatArray:
+            J_ = self._fixed_scaled_jacobian(q_, pose_, free_pose, free_columns, norms)
+            return np.concatenate(
+                [
+                    weight * self.residual(q_, pose_),
+                    (J_ @ V_).ravel(order="F"),
+                    (V0.T @ V_ - identity).ravel(),
+                ]
+            )
+
+        residual = augmented(q, pose, V)
+        step_norm = float("inf")
+        for _ in range(_MAX_REFINE):
+            J = self._fixed_scaled_jacobian(q, pose, free_pose, free_columns, norms)
+            D = np.zeros((m * k, n))
+            for i in range(n):
+                e = np.zeros(n)
+                e[i] = h
+                q_p, pose_p = self._moved(q, pose, e / norms, free_pose, free_columns)
+                q_m, pose_m = self._moved(q, pose, -e / norms, free_pose, free_columns)
+                J_p = self._fixed_scaled_jacobian(q_p, pose_p, free_pose, free_columns, norms)
+                J_m = self._fixed_scaled_jacobian(q_m, pose_m, free_pose, free_columns, norms)
+                D[:, i] = ((J_p - J_m) @ V).ravel(order="F") / (2 * h)
+            A = np.block(
+                [
+                    [weight * J, np.zeros((m, n * k))],
+                    [D, np.kron(identity, J)],
+                    [np.zeros((k * k, n)), np.kron(identity, V0.T)],
+                ]
+            )
+            # Truncated: where the singular solutions form a family (a finite motion),
+            # the augmented system is itself singular along it; no step is taken there.
+            delta, *_ = np.linalg.lstsq(A, -residual, rcond=1e-10)
+            q_new, pose_new = self._moved(q, pose, delta[:n] / norms, free_pose, free_columns)
+            V_new = V + delta[n:].reshape(n, k, order="F")
+            residual_new = augmented(q_new, pose_new, V_new)
+            if np.linalg.norm(residual_new) >= np.linalg.norm(residual):
+                break  # down to rounding
+            q, pose, V, residual = q_new, pose_new, V_new, residual_new
+            step_norm = float(np.linalg.norm(delta))
+            if step_norm <= 1e-14:
+                break
+        step_norm = 0.0 if step_norm == float("inf") else step_norm
+        J = self._fixed_scaled_jacobian(q, pose, free_pose, free_columns, norms)
+        F_max = self._scaled_residual(q, pose)
+        JV_max = float(np.max(np.abs(J @ V), initial=0.0))
+        if F_max > 10 * _STOP_TOL or JV_max > _SINGULAR_ROOT_TOL:
+            return None
+        # Accuracy: the last step, and along the null directions |J V| itself (with unit
+        # curvature, an error e along v leaves |J v| of about e).
+        eta = max(F_max, RESIDUAL_FLOOR)
+        return q, pose, max(step_norm, eta, 2.0 * JV_max)
+
+    def _fixed_scaled_jacobian(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        free_pose: list[int],
+        free_columns: list[int],
+        norms: FloatArray,
+    ) -> FloatArray:
+        J = np.hstack(
+            [
+                self._joint_jacobian(q, pose)[:, free_columns],
+                self._pose_jacobian(q, pose, free_pose),
+            ]
+        )
+        return np.asarray(J / norms, dtype=float)
 
     def _scaled_jacobian(
         self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
@@ -566,7 +799,7 @@ class Kinematics:
         for _ in range(3):
             scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
             _, sigma, vt = np.linalg.svd(scaled, full_matrices=True)
-            rank = int(np.sum(sigma > _TRUNCATION * (sigma[0] if sigma.size else 0.0)))
+            rank = int(np.sum(sigma > _NEAR_SINGULAR * (sigma[0] if sigma.size else 0.0)))
             null = vt[rank:].T / norms[:, None]  # null-space directions, unscaled unknowns
             pose_part = null[len(free_columns) :]
             wanted = start_pose[free_pose] - pose[free_pose]
@@ -584,7 +817,16 @@ class Kinematics:
             q, pose = q_try, pose_try
         return q, pose, iterations
 
-    def _result(self, q: FloatArray, pose: FloatArray, iterations: int, tol: float) -> Assembly:
+    def _result(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        iterations: int,
+        tol: float,
+        accuracy: float = float("inf"),
+        nullity: int = 0,
+        refinement: str = "",
+    ) -> Assembly:
         scale = self.robot.length_scale
         residual = float(np.max(np.abs(self.residual(q, pose)), initial=0.0)) * scale
         accepted = tol * scale
@@ -604,6 +846,9 @@ class Kinematics:
                 f"closure residual {residual:.3g} {self.robot.units} exceeds "
                 f"{accepted:.3g} {self.robot.units} after {iterations} iterations"
             ),
+            accuracy=accuracy,
+            nullity=nullity,
+            refinement=refinement,
         )
 
     # --- public entry points ----------------------------------------------------------
@@ -721,6 +966,14 @@ class Kinematics:
                 joints.append(JointScrews(f"{tip.branch}:end", "S", False, end))
             out.append(ChainScrews(tip.leg, tip.branch, tuple(joints)))
         return tuple(out)
+
+
+def _all_singular_values(matrix: FloatArray) -> FloatArray:
+    """The singular values of an (m, n) matrix, padded with zeros to n, largest first."""
+    sigma = np.linalg.svd(matrix, compute_uv=False) if matrix.size else np.zeros(0)
+    out = np.zeros(matrix.shape[1])
+    out[: sigma.size] = sigma[: matrix.shape[1]]
+    return out
 
 
 def _screws_from_pinocchio(jacobian: FloatArray) -> FloatArray:

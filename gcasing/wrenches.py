@@ -48,6 +48,13 @@ __all__ = [
 DEFAULT_SINGULAR_TOL = 1e-9
 """A pose is singular when σ_min/σ_max of the normalised wrench matrix is at most this."""
 
+SIGMA_SENSITIVITY = 10.0
+"""The accuracy of a verdict's σ-ratio (and of every rank decision) is this times the
+accuracy of its assembly (:attr:`gcasing.kinematics.Assembly.accuracy`): the rows are
+unit lines and couples whose directions and moments move by about the error of the
+joint values and platform pose (radians, lengths over the length scale); the factor
+leaves a margin of ten over what the reference robots show."""
+
 DEFAULT_LINE_TOL = 1e-6
 """A wrench is written as a line when its pitch is at most this fraction of the length
 scale, and as a couple when its direction part is at most this fraction of its moment
@@ -189,6 +196,13 @@ class Verdict:
         resist (translations first, then rotations), each with its axis and pitch.
     reason
         A sentence saying why the verdict holds.
+    accuracy
+        The accuracy of ``sigma_ratio`` and of every rank decision, from the
+        accuracy of the assembly (``SIGMA_SENSITIVITY`` times it).
+    within_accuracy
+        True when the pose is singular only within that accuracy: the accuracy is
+        coarser than ``tolerance`` even after refinement, so ranks were decided at
+        ``accuracy`` and the pose may be regular by less than it.
     """
 
     status: str
@@ -205,6 +219,8 @@ class Verdict:
     singular_values: FloatArray = field(default_factory=lambda: np.zeros(0))
     uncontrolled: tuple[Twist, ...] = ()
     reason: str = ""
+    accuracy: float = 0.0
+    within_accuracy: bool = False
 
     @property
     def singular(self) -> bool:
@@ -225,6 +241,8 @@ class Verdict:
             "lines": [w.to_dict() for w in self.rows],
             "uncontrolled": [t.to_dict() for t in self.uncontrolled],
             "reason": self.reason,
+            "accuracy": self.accuracy,
+            "within_accuracy": self.within_accuracy,
         }
 
 
@@ -540,32 +558,47 @@ def _moved_leg(leg: LegWrenches, offset: FloatArray) -> LegWrenches:
     )
 
 
-def _orthonormalised(rows: list[Wrench], origin: FloatArray, scale: float) -> list[Wrench]:
-    """Gram-Schmidt of ``rows`` in the dimensionless coordinates (orientation kept)."""
+def _numerical_rank(rows: list[Wrench], scale: float, origin: FloatArray, tol: float) -> int:
+    """Rank of ``rows`` in the dimensionless coordinates (relative tolerance ``tol``)."""
+    if not rows:
+        return 0
+    normalised = normalised_rows(np.array([w.screw for w in rows]), origin, scale)
+    sigma = np.linalg.svd(normalised, compute_uv=False)
+    return int(np.sum(sigma > tol * sigma[0])) if sigma[0] > 0 else 0
+
+
+def _principal_rows(rows: list[Wrench], k: int, origin: FloatArray, scale: float) -> list[Wrench]:
+    """``k`` orthonormal rows spanning the principal k-dimensional subspace of ``rows``.
+
+    In the dimensionless coordinates: the span of the k largest right singular vectors,
+    with the basis obtained by projecting the first independent rows onto it and
+    Gram–Schmidt (orientation kept), so it follows the rows continuously.
+    """
     dimensionless = normalised_rows(np.array([w.screw for w in rows]), origin, scale)
-    q, r = np.linalg.qr(dimensionless.T)
-    q = q * np.sign(np.diag(r))  # positive diagonal: each row keeps its orientation
+    _, _, vt = np.linalg.svd(dimensionless, full_matrices=False)
+    span = vt[:k]
+    chosen: list[int] = []
+    for i in range(len(rows)):
+        trial = dimensionless[[*chosen, i]] @ span.T
+        sigma = np.linalg.svd(trial, compute_uv=False)
+        if sigma[-1] > 1e-6 * sigma[0]:
+            chosen.append(i)
+        if len(chosen) == k:
+            break
+    chosen += [i for i in range(len(rows)) if i not in chosen][: k - len(chosen)]
+    projected = (dimensionless[chosen] @ span.T) @ span
+    q, r = np.linalg.qr(projected.T)
+    q = q * np.where(np.diag(r) < 0, -1.0, 1.0)  # each row keeps its orientation
     out = []
-    for w, column in zip(rows, q.T, strict=True):
+    for i, column in zip(chosen, q.T, strict=True):
         screw = column.copy()
         screw[3:] *= scale
         screw[3:] += np.cross(origin, screw[:3])  # back to moments about the world origin
+        w = rows[i]
         out.append(
             governing_line(screw, leg=w.leg, role=w.role, origin=origin, length_scale=scale)
         )
     return out
-
-
-def _independent(rows: list[Wrench], scale: float, origin: FloatArray, tol: float) -> list[Wrench]:
-    """Greedy independent subset of ``rows`` (keeps the first of dependent ones)."""
-    chosen: list[Wrench] = []
-    for w in rows:
-        trial = np.array([c.screw for c in [*chosen, w]])
-        normalised = normalised_rows(trial, origin, scale)
-        sigma = np.linalg.svd(normalised, compute_uv=False)
-        if sigma[-1] > tol * sigma[0] and len(trial) <= 6:
-            chosen.append(w)
-    return chosen
 
 
 def _twist_words(twist: FloatArray, scale: float) -> Twist:
@@ -628,6 +661,12 @@ def evaluate(
             expected_constraint_rank=expected_constraint,
             reason=assembly.message,
         )
+    # The accuracy model (docs/conventions.md, "Accuracy of a verdict"): every rank is
+    # decided at the tolerance or at the accuracy the assembly allows, whichever is
+    # coarser; a pose singular only at the coarser one is singular within accuracy.
+    accuracy = SIGMA_SENSITIVITY * assembly.accuracy if np.isfinite(assembly.accuracy) else tol
+    requested_tol = tol
+    tol = max(tol, accuracy)
     origin = assembly.pose[:3]
     scale = robot.length_scale
     # Every choice of basis (least-norm solutions, orthonormal bases, line representatives)
@@ -644,12 +683,18 @@ def evaluate(
         centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before)
         legs.append(_moved_leg(centred, origin))
     all_constraints = [w for lw in legs for w in lw.constraint]
-    constraint_rows = _independent(all_constraints, scale, origin, tol)
-    if len(constraint_rows) < len(all_constraints):
-        # Overconstrained (the SMG's four coplanar couples span two dimensions): the span
-        # enters through an orthonormal basis, Gram-Schmidt of the rows kept, so det and
-        # sigma ratio do not depend on which dependent rows were dropped.
-        constraint_rows = _orthonormalised(constraint_rows, origin, scale)
+    # The paper's rows, structurally: as many constraint rows as the task leaves
+    # (6 - len(task)), whatever their numerical rank at this pose, so a constraint
+    # singularity keeps its 6 x 6 with det ~ 0 (Eq. (28): F1 F2 F3 M1 M2 M3).
+    c_rank = _numerical_rank(all_constraints, scale, origin, tol)
+    if len(all_constraints) > expected_constraint:
+        # Overconstrained (the SMG's four coplanar couples span two dimensions): the
+        # constraint span enters through an orthonormal basis of its principal
+        # subspace, oriented by the first rows, so det and sigma ratio do not depend on
+        # which dependent rows were dropped.
+        constraint_rows = _principal_rows(all_constraints, expected_constraint, origin, scale)
+    else:
+        constraint_rows = list(all_constraints)
     actuation_rows = [w for lw in legs for w in lw.actuation]
     rows = tuple(constraint_rows + actuation_rows)
     matrix = normalised_rows(np.array([w.screw for w in rows]).reshape(-1, 6), origin, scale)
@@ -659,7 +704,6 @@ def evaluate(
     sigma_ratio = float(full[5] / full[0]) if full[0] > 0 else 0.0
     rank = int(np.sum(sigma > tol * sigma[0])) if sigma.size else 0
     det = float(np.linalg.det(matrix)) if matrix.shape[0] == 6 else None
-    c_rank = len(constraint_rows)
     uncontrolled: tuple[Twist, ...] = ()
     if any(lw.singular for lw in legs):
         kind = "leg"
@@ -704,13 +748,19 @@ def evaluate(
             world[3:] += np.cross(origin, world[:3])
             twists.append(_twist_words(world, scale))
         uncontrolled = tuple(twists)
+    within = kind not in ("none", "unreachable") and accuracy > requested_tol
+    if within:
+        reason += (
+            f"; singular within accuracy {accuracy:.2g} (the assembly is known to "
+            f"{assembly.accuracy:.2g}; the tolerance {requested_tol:.2g} cannot be resolved)"
+        )
     return Verdict(
         status="assembled",
         kind=kind,
         det=det,
         sigma_ratio=sigma_ratio,
         rank=rank,
-        tolerance=tol,
+        tolerance=requested_tol,
         constraint_rank=c_rank,
         expected_constraint_rank=expected_constraint,
         rows=rows,
@@ -719,4 +769,6 @@ def evaluate(
         singular_values=np.asarray(sigma, dtype=float),
         uncontrolled=uncontrolled,
         reason=reason,
+        accuracy=accuracy,
+        within_accuracy=within,
     )
