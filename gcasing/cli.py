@@ -25,6 +25,7 @@ import typer
 if TYPE_CHECKING:
     from gcasing.analysis import PoseResult
     from gcasing.model import Robot
+    from gcasing.rows import PlotData
 
 app = typer.Typer(
     name="gcasing",
@@ -152,7 +153,7 @@ class _Outcome:
         self.rows: list[Any] | None = [] if keep_rows else None
         self.csv: list[Any] = []  # CsvSection objects, set by _scan
         self.plot_measure = plot_measure
-        self.plot_parts: list[Any] = []  # PlotData of each block, when a map is drawn
+        self.plot_parts: list[PlotData] = []  # of each block, when a map is drawn
 
     @classmethod
     def of(cls, robot: Robot, results: list[Any], measure: str, margin: float) -> _Outcome:
@@ -172,7 +173,7 @@ class _Outcome:
         if self.plot_measure is not None:
             self.plot_parts.append(block.plot_data(self.plot_measure))
 
-    def plot_data(self) -> Any:
+    def plot_data(self) -> PlotData:
         """The PlotData of every row so far, in grid order (a map must be asked for)."""
         from gcasing.poses import PoseInputError
         from gcasing.rows import PLOT_MEASURES, PlotData
