@@ -34,7 +34,8 @@ class PoseResult:
     status
         ``"assembled"``, ``"unreachable"`` or ``"invalid"`` (a malformed request).
     message
-        Why a pose is unreachable or invalid.
+        Why a pose is unreachable or invalid; for an assembled pose, the working-mode
+        note of its assembly (:attr:`gcasing.kinematics.Assembly.working_mode`).
     """
 
     task: dict[str, float]
@@ -74,10 +75,10 @@ class PoseResult:
 
     @property
     def reason(self) -> str:
-        """Why the verdict holds, or why the pose failed."""
-        if self.message:
-            return self.message
-        return self.verdict.reason if self.verdict is not None else ""
+        """Why the verdict holds (and any working-mode note), or why the pose failed."""
+        if self.verdict is None or self.verdict.status != "assembled":
+            return self.message or (self.verdict.reason if self.verdict is not None else "")
+        return "; ".join(text for text in (self.verdict.reason, self.message) if text)
 
     def conditions(self) -> dict[str, tuple[float, float]]:
         """Condition name → (raw value, unit value) of the primary class."""
@@ -219,6 +220,7 @@ class Analyzer:
             assembly,
             verdict,
             classify(self.robot, verdict),
+            message=assembly.working_mode,
             actuators=actuators or {},
         )
 

@@ -57,6 +57,8 @@ _NEAR_SINGULAR = 1e-5  # a closure singular value below this (relative) may be a
 _STRUCTURAL_NULL = 1e-8  # relative singular values below this at the reference are structural
 _SINGULAR_ROOT_TOL = 1e-10  # |J v| accepted at a refined singular root (dimensionless)
 _MAX_REFINE = 12
+_MODE_ACCURACY = 1e-10  # a start known less accurately than this is treated as singular
+_MODE_GAP = 1e-6  # assemblies closer than this (scaled) are one assembly
 
 
 class PoseError(GcasingError, ValueError):
@@ -127,6 +129,10 @@ class Assembly:
     refinement
         ``"newton"`` (a regular root polished by Newton steps) or ``"singular root"``
         (converged on the augmented system of a singular solution).
+    working_mode
+        Empty, or a sentence when this assembly was asked to continue from a singular
+        one and continuation and a solve from the reference disagreed (see
+        :meth:`Kinematics.assemble`).
     """
 
     status: str
@@ -141,6 +147,7 @@ class Assembly:
     accuracy: float = 0.0
     nullity: int = 0
     refinement: str = ""
+    working_mode: str = ""
 
     @property
     def ok(self) -> bool:
@@ -882,7 +889,64 @@ class Kinematics:
         The remaining platform coordinates and every joint value are solved from
         the closure equations, starting from ``start`` (a previous assembly) or
         from the reference assembly.
+
+        Continuation follows one working mode only from a regular ``start``: at a
+        singular root of the closure (``start.nullity > 0``, or an assembly known
+        only coarsely) several branches meet, so the pose is solved from the
+        reference as well. When the two differ, the reference working mode's
+        assembly is returned and ``working_mode`` says so; when only continuation
+        closes, it is returned with a note.
         """
+        continued = self._assemble_from(task, start, tol)
+        if start is None or (start.nullity == 0 and start.accuracy <= _MODE_ACCURACY):
+            return continued
+        fresh = self._assemble_from(task, None, tol)
+        return self._working_mode(continued, fresh)
+
+    def _working_mode(self, continued: Assembly, fresh: Assembly) -> Assembly:
+        """Choose between the assembly continued from a singular one and the one from the
+        reference, with a sentence when they differ."""
+        import dataclasses
+
+        if not fresh.ok:
+            if not continued.ok:
+                return continued
+            note = (
+                "working mode: reached only by continuation through a singular pose; "
+                "from the reference the pose does not assemble"
+            )
+            return dataclasses.replace(continued, working_mode=note)
+        if not continued.ok:
+            return fresh
+        scale = self.robot.length_scale
+        weights = np.r_[np.full(3, 1.0 / scale), np.ones(3)]
+        pose_gap = np.abs(continued.pose - fresh.pose) * weights
+        joint_gap = max(
+            (
+                abs(a - b)
+                for name, values in continued.joint_values.items()
+                for a, b in zip(values, fresh.joint_values[name], strict=True)
+            ),
+            default=0.0,
+        )
+        gap = max(float(np.max(pose_gap)), joint_gap / max(1.0, scale))
+        if gap <= max(_MODE_GAP, 10 * (continued.accuracy + fresh.accuracy)):
+            return continued
+        moved = ", ".join(
+            f"{name} = {continued.pose[i]:.3g}"
+            for i, name in enumerate(POSE_COORDINATES)
+            if pose_gap[i] > _MODE_GAP
+        )
+        note = (
+            "working mode: continuation from the singular pose before reached another "
+            f"assembly ({moved or 'other joint values'}; {gap:.2g} from the reference "
+            "working mode's); reported is the reference working mode's assembly"
+        )
+        return dataclasses.replace(fresh, working_mode=note)
+
+    def _assemble_from(
+        self, task: Mapping[str, float] | None, start: Assembly | None, tol: float
+    ) -> Assembly:
         pose = self._pose_from_task(task or {}, start)
         q = start.q if start is not None else self.reference_q()
         if start is None:

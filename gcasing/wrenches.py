@@ -714,6 +714,14 @@ def evaluate(
             f"the legs' constraint wrenches span {c_rank} dimensions instead of "
             f"{expected_constraint}: the platform gains a motion it should not have"
         )
+        actuation_all = [w for lw in legs for w in lw.actuation]
+        together = _numerical_rank(all_constraints + actuation_all, scale, origin, tol)
+        if together < c_rank + len(actuation_all):
+            # Both at once (the 3-UPU with its legs in the base plane, Fig. 1 (b)+(e)).
+            reason += (
+                f"; the actuation wrenches are dependent too (with the constraints they "
+                f"span {together} dimensions, not {c_rank + len(actuation_all)})"
+            )
     elif c_rank > expected_constraint:
         kind = "constraint"
         reason = (
