@@ -363,6 +363,16 @@ def _changes_sign(values: FloatArray) -> bool:
     return bool(finite.size and finite.min() < 0.0 < finite.max())
 
 
+def _edges(values: FloatArray, width: float) -> FloatArray:
+    """Cell edges around grid values (midway between them); a single value gets a cell
+    a tenth of ``width`` wide."""
+    v = np.asarray(values, dtype=float)
+    if len(v) == 1:
+        return np.array([v[0] - 0.05 * width, v[0] + 0.05 * width])
+    middle = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[2 * v[0] - middle[0]], middle, [2 * v[-1] - middle[-1]]])
+
+
 def _poses(n: int) -> str:
     return f"{n} pose" if n == 1 else f"{n} poses"
 
@@ -396,6 +406,8 @@ def singularity_map(robot: Robot, grid: Grid, data: PlotData) -> Figure:
         raise ValueError(f"a map of {grid.size} poses got {len(data)} values")
     shape = grid.shape
     x, y = grid.axes[names[0]], grid.axes[names[1]]
+    width = max(float(np.ptp(x)), float(np.ptp(y))) or 1.0
+    cells = _edges(x, width), _edges(y, width)  # a cell around each pose
 
     def field(values: FloatArray) -> np.ma.MaskedArray[Any, Any]:
         return np.ma.masked_invalid(values.reshape(shape).T)  # rows along the second axis
@@ -403,15 +415,13 @@ def singularity_map(robot: Robot, grid: Grid, data: PlotData) -> Figure:
     fig, ax = plt.subplots(figsize=(7.0, 6.4), dpi=120)
     cmap = plt.get_cmap("RdBu_r" if data.signed else "viridis").with_extremes(bad="white")
     lo, hi, extend = colour_limits(data.values, signed=data.signed)
-    mesh = ax.pcolormesh(
-        x, y, field(data.values), cmap=cmap, norm=Normalize(lo, hi), shading="nearest"
-    )
+    mesh = ax.pcolormesh(*cells, field(data.values), cmap=cmap, norm=Normalize(lo, hi))
     kinds = data.kinds
     failed = np.isin(kinds, _FAILED_KINDS)
     handles: list[Any] = []
     if np.any(failed):
         grey = np.where(failed, 1.0, np.nan)
-        ax.pcolormesh(x, y, field(grey), cmap=ListedColormap(["0.6"]), shading="nearest")
+        ax.pcolormesh(*cells, field(grey), cmap=ListedColormap(["0.6"]))
         handles.append(Patch(color="0.6", label=f"unreachable ({_poses(int(failed.sum()))})"))
 
     crossed: list[str] = []
@@ -425,11 +435,13 @@ def singularity_map(robot: Robot, grid: Grid, data: PlotData) -> Figure:
     for name, values, style in levels:
         if not _changes_sign(values):
             continue
-        crossed.append(name)
-        label = "det = 0" if name == "det" else f"{name} condition = 0"
-        if min(shape) > 1:
-            contour = ax.contour(x, y, field(values), levels=[0.0], **style)
-            contour.set_gid(f"zero:{name}")
+        crossed.append(name)  # the title says so even where no curve can be drawn
+        if min(shape) < 2:
+            continue  # a contour needs two poses along each axis
+        contour = ax.contour(x, y, field(values), levels=[0.0], **style)
+        contour.set_gid(f"zero:{name}")
+        if not any(np.size(path.vertices) for path in contour.get_paths()):
+            continue  # the sign changes only across poses with no value
         handles.append(
             Line2D(
                 [],
@@ -437,7 +449,7 @@ def singularity_map(robot: Robot, grid: Grid, data: PlotData) -> Figure:
                 color=style["colors"],
                 linewidth=style["linewidths"],
                 linestyle=style["linestyles"],
-                label=label,
+                label="det = 0" if name == "det" else f"{name} condition = 0",
             )
         )
 
@@ -463,7 +475,8 @@ def singularity_map(robot: Robot, grid: Grid, data: PlotData) -> Figure:
         points.set_gid(f"singular:{kind}")
         handles.append(points)
 
-    ax.set_aspect("equal" if _unit(robot, names[0]) == _unit(robot, names[1]) else "auto")
+    same_unit = _unit(robot, names[0]) == _unit(robot, names[1])
+    ax.set_aspect("equal" if same_unit and min(shape) > 1 else "auto")
     ax.set_xlabel(f"{names[0]} [{_unit(robot, names[0])}]")
     ax.set_ylabel(f"{names[1]} [{_unit(robot, names[1])}]")
     divider = make_axes_locatable(ax)
