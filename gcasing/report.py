@@ -508,9 +508,9 @@ def _map_title(
 
 def plot_map(path: str, robot: Robot, grid: Grid, data: PlotData) -> None:
     """Save the singularity map of :func:`singularity_map` to ``path`` (PNG, SVG, PDF)."""
+    fig = singularity_map(robot, grid, data)  # selects the Agg backend
     import matplotlib.pyplot as plt
 
-    fig = singularity_map(robot, grid, data)
     try:
         fig.savefig(path, bbox_inches="tight")
     finally:

@@ -141,6 +141,21 @@ def test_a_window_without_singularity_says_so(
     assert "no parallel singularity in this window" in figure.axes[0].get_title()
 
 
+def test_a_one_pose_axis_is_drawn_and_its_crossing_told(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # One row of poses across the circle: no contour can be drawn, the title says the
+    # det changes sign, and the cells have a height (the map was once blank).
+    figure = draw(tmp_path, monkeypatch, UPU, "--range", "x=-0.4:0.4:21", "--range", "y=0.1:0.1:1")
+    mesh = mesh_of(figure)
+    assert mesh.get_array().count() == 21
+    y0, y1 = figure.axes[0].get_ylim()
+    assert y1 - y0 > 0.01
+    title = figure.axes[0].get_title()
+    assert "crossing zero: det" in title and "no parallel singularity" not in title
+    assert legend_texts(figure) == []
+
+
 def test_log_sigma_map_and_unreachable_poses(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
