@@ -751,7 +751,9 @@ def evaluate(
         basis = _line_basis(null, 1.0, tol) if nullity > 1 else [null[0]]
         twists = []
         for t in basis:
-            world = t.copy()
+            # An SVD's sign is arbitrary: each twist is signed like a constraint wrench,
+            # positive along the fixed generic direction (docs/conventions.md).
+            world = t.copy() if float(t @ _REFERENCE) >= 0 else -t
             world[:3] /= scale  # back to world units, moment about the world origin
             world[3:] += np.cross(origin, world[:3])
             twists.append(_twist_words(world, scale))
