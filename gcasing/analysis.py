@@ -129,6 +129,8 @@ class PoseResult:
             out.update(
                 det=v["det"],
                 sigma_ratio=v["sigma_ratio"],
+                accuracy=v["accuracy"],
+                within_accuracy=v["within_accuracy"],
                 rank=v["rank"],
                 lines=v["lines"],
                 uncontrolled=v["uncontrolled"],
