@@ -447,6 +447,8 @@ def scan(
                 grid = grid_from_ranges(ranges, robot) if ranges else None
                 if plot is not None and (grid is None or len(grid.axes) != 2):
                     raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
+                if plot is not None:
+                    _check_plot_measure(robot, plot_measure)
                 outcome = _Outcome(
                     robot,
                     measure.value,
@@ -489,6 +491,23 @@ def scan(
         return _exit_code(outcomes)
 
     _run(debug, body)
+
+
+def _check_plot_measure(robot: Robot, measure: str) -> None:
+    """Refuse an unknown ``--plot-measure`` before the scan (and before ``--out`` is
+    written): a measure, or a condition of the robot's class (at its home pose)."""
+    from gcasing.analysis import Analyzer
+    from gcasing.poses import PoseInputError
+    from gcasing.rows import PLOT_MEASURES
+
+    if measure in PLOT_MEASURES:
+        return
+    names = list(Analyzer(robot).at_task(robot.home_task()).conditions())
+    if measure not in names:
+        raise PoseInputError(
+            f"--plot-measure {measure}: not a measure nor a condition of {robot.name} "
+            f"(expected one of: {', '.join([*PLOT_MEASURES, *names])})"
+        )
 
 
 def _scan(

@@ -182,6 +182,14 @@ def test_unknown_plot_measure_exits_2(tmp_path: Path) -> None:
     assert result.exit_code == 2
     assert "--plot-measure planes" in result.stderr and "constraint" in result.stderr
     assert not (tmp_path / "m.png").exists()
+    # Refused before the scan: nothing is written with --out either.
+    out = tmp_path / "rows.csv"
+    result = runner.invoke(
+        app,
+        ["scan", UPU, "--range", "x=0:0.1:2", "--range", "y=0:0.1:2", "--no-progress",
+         "--out", str(out), "--plot", str(tmp_path / "m.png"), "--plot-measure", "planes"],
+    )  # fmt: skip
+    assert result.exit_code == 2 and not out.exists()
 
 
 # --- the data behind a map ----------------------------------------------------------------
