@@ -17,7 +17,7 @@ from gcasing.classify import Classification, classify
 from gcasing.errors import GcasingError
 from gcasing.kinematics import Assembly, Kinematics, PoseError
 from gcasing.model import Robot
-from gcasing.wrenches import DEFAULT_SINGULAR_TOL, Verdict, evaluate
+from gcasing.wrenches import DEFAULT_SINGULAR_TOL, Structure, Verdict, evaluate
 
 __all__ = ["Analyzer", "PoseResult", "margin_measure", "passes_margin"]
 
@@ -179,6 +179,18 @@ def passes_margin(row: _Row, measure: str, margin: float) -> bool:
     return bool(np.isfinite(value) and value >= margin) if margin > 0 else True
 
 
+def _structure_poses(robot: Robot) -> Iterator[dict[str, float]]:
+    """The home pose, then seeded poses near it (a structure needs a regular pose)."""
+    home = robot.home_task()
+    yield home
+    rng = np.random.default_rng(0)
+    for _ in range(8):
+        yield {
+            name: value + 0.05 * (robot.length_scale if name in "xyz" else 1.0) * rng.normal()
+            for name, value in home.items()
+        }
+
+
 def _start(previous: PoseResult | None) -> Assembly | None:
     """The assembly a solve continues from: the previous pose's, when it was assembled."""
     if previous is None or previous.status != "assembled":
@@ -202,6 +214,33 @@ class Analyzer:
         self.robot = robot
         self.tol = tol
         self.kinematics = Kinematics(robot)
+        self._structure: Structure | None = None
+
+    @property
+    def structure(self) -> Structure | None:
+        """The robot's wrench structure and class, read once at a regular pose: the
+        home pose, or else the first regular one of a few seeded poses near it."""
+        if self._structure is None:
+            for task in _structure_poses(self.robot):
+                assembly = self.kinematics.assemble(task)
+                if not assembly.ok:
+                    continue
+                verdict = evaluate(self.robot, assembly, tol=self.tol)
+                if verdict.kind == "none":
+                    klass = classify(self.robot, verdict).klass
+                    self._structure = Structure.of(verdict, klass)
+                    break
+        return self._structure
+
+    def evaluate(self, assembly: Assembly, previous: Verdict | None = None) -> Verdict:
+        """The verdict of an assembly, with the robot's structure."""
+        return evaluate(
+            self.robot, assembly, tol=self.tol, previous=previous, structure=self.structure
+        )
+
+    def classify(self, verdict: Verdict) -> Classification:
+        """The class of a verdict, the robot's structural class kept."""
+        return classify(self.robot, verdict, structure=self.structure)
 
     def _finish(
         self,
@@ -215,13 +254,13 @@ class Analyzer:
                 task, "unreachable", assembly, message=assembly.message, actuators=actuators or {}
             )
         before = previous.verdict if previous is not None else None
-        verdict = evaluate(self.robot, assembly, tol=self.tol, previous=before)
+        verdict = self.evaluate(assembly, before)
         return PoseResult(
             task if actuators is None else assembly.task(self.robot),
             "assembled",
             assembly,
             verdict,
-            classify(self.robot, verdict),
+            self.classify(verdict),
             message=assembly.working_mode,
             actuators=actuators or {},
         )

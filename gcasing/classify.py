@@ -40,7 +40,7 @@ from gcasing.gca import (
 )
 from gcasing.model import Robot
 from gcasing.screws import line_from_points
-from gcasing.wrenches import Verdict, Wrench
+from gcasing.wrenches import Structure, Verdict, Wrench
 
 __all__ = [
     "DEFAULT_CASE_TOL",
@@ -598,8 +598,19 @@ def _dimensionless(verdict: Verdict, scale: float) -> Verdict:
     return dataclasses.replace(verdict, rows=move(verdict.rows), legs=legs, origin=np.zeros(3))
 
 
-def classify(robot: Robot, verdict: Verdict, *, tol: float = DEFAULT_CASE_TOL) -> Classification:
-    """Assign the class of Sec. IV and evaluate its conditions at an evaluated pose."""
+def classify(
+    robot: Robot,
+    verdict: Verdict,
+    *,
+    tol: float = DEFAULT_CASE_TOL,
+    structure: Structure | None = None,
+) -> Classification:
+    """Assign the class of Sec. IV and evaluate its conditions at an evaluated pose.
+
+    With the robot's ``structure`` (:class:`gcasing.wrenches.Structure`), the class
+    read at a regular pose is kept where the rows still have its shape, so a
+    singular pose shows which of that class's conditions vanishes.
+    """
     if verdict.status != "assembled" or not verdict.rows:
         return Classification("general", (), ())
     # Work in dimensionless coordinates (centred on the platform point, lengths over the

@@ -59,6 +59,7 @@ _SINGULAR_ROOT_TOL = 1e-10  # |J v| accepted at a refined singular root (dimensi
 _MAX_REFINE = 12
 _MODE_ACCURACY = 1e-10  # a start known less accurately than this is treated as singular
 _MODE_GAP = 1e-6  # assemblies closer than this (scaled) are one assembly
+_HOMOTOPY_STEPS = 8  # steps from home when a solve from the reference fails
 
 
 class PoseError(GcasingError, ValueError):
@@ -803,7 +804,9 @@ class Kinematics:
         nothing moves.
         """
         iterations = 0
-        for _ in range(3):
+        # On a curved family each move is exact to first order only; the gap shrinks
+        # about quadratically, so a few rounds reach rounding.
+        for _ in range(8):
             scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
             _, sigma, vt = np.linalg.svd(scaled, full_matrices=True)
             rank = int(np.sum(sigma > _NEAR_SINGULAR * (sigma[0] if sigma.size else 0.0)))
@@ -956,7 +959,28 @@ class Kinematics:
                 free_start[POSE_COORDINATES.index(name)] = pose[POSE_COORDINATES.index(name)]
             pose = free_start
         free = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
-        return self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol)
+        result = self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol)
+        if result.ok or start is not None:
+            return result
+        return self._homotopy(task or {}, result, tol)
+
+    def _homotopy(self, task: Mapping[str, float], failed: Assembly, tol: float) -> Assembly:
+        """A pose the solve from the reference could not close, reached from the home
+        assembly along the straight task-space path in ``_HOMOTOPY_STEPS`` steps (near a
+        singularity one long Levenberg–Marquardt run can stall where short continued
+        steps do not); ``failed`` is returned if a step does not close."""
+        home = self.robot.home_task()
+        target = {**home, **{k: float(v) for k, v in task.items()}}
+        current = self._assemble_from(home, None, tol) if home != target else failed
+        if not current.ok or home == target:
+            return failed
+        for step in range(1, _HOMOTOPY_STEPS + 1):
+            t = step / _HOMOTOPY_STEPS
+            here = {name: home[name] + t * (target[name] - home[name]) for name in target}
+            current = self._assemble_from(here, current, tol)
+            if not current.ok:
+                return failed
+        return current
 
     def assemble_actuators(
         self,

@@ -37,6 +37,7 @@ __all__ = [
     "DEFAULT_LINE_TOL",
     "DEFAULT_SINGULAR_TOL",
     "LegWrenches",
+    "Structure",
     "Twist",
     "Verdict",
     "Wrench",
@@ -244,6 +245,29 @@ class Verdict:
             "accuracy": self.accuracy,
             "within_accuracy": self.within_accuracy,
         }
+
+
+@dataclass(frozen=True)
+class Structure:
+    """The wrench structure of a robot, read at a regular pose: how many constraint
+    wrenches each leg applies, and the class of its governing lines.
+
+    The rows of the inverse Jacobian and the class are properties of the structure
+    (docs/conventions.md): at a leg singularity a leg's constraint system grows (the
+    Orthoglide's link force turns reciprocal to its slider), and the rows keep the
+    leg's structural number of constraint wrenches; the class is kept too.
+    """
+
+    constraint: tuple[tuple[str, int], ...]
+    klass: str = ""
+
+    @classmethod
+    def of(cls, verdict: Verdict, klass: str = "") -> Structure:
+        """The structure of a regular ``verdict``."""
+        return cls(tuple((lw.leg, len(lw.constraint)) for lw in verdict.legs), klass)
+
+    def constraint_count(self, leg: str) -> int | None:
+        return dict(self.constraint).get(leg)
 
 
 # --- screw helpers ------------------------------------------------------------------
@@ -630,6 +654,7 @@ def evaluate(
     *,
     tol: float = DEFAULT_SINGULAR_TOL,
     previous: Verdict | None = None,
+    structure: Structure | None = None,
 ) -> Verdict:
     """The singularity verdict of an assembled pose.
 
@@ -645,8 +670,11 @@ def evaluate(
     previous
         The verdict at a neighbouring pose of a path: constraint wrenches are then
         oriented to follow it, so that ``det`` changes sign only by crossing zero.
-        Without it, their orientation is that of an SVD (deterministic, but not
-        continuous along a path).
+        Without it, their orientation is canonical (docs/conventions.md).
+    structure
+        The robot's :class:`Structure` (from a regular pose): a leg whose constraint
+        system grew at a leg singularity keeps its structural number of rows (its
+        couples first), so the matrix keeps the paper's rows.
     """
     expected_constraint = 6 - len(robot.task)
     if not assembly.ok:
@@ -681,6 +709,9 @@ def evaluate(
             old = next((lw for lw in previous.legs if lw.leg == leg.name), None)
             before = None if old is None else _moved_leg(old, -origin)
         centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before)
+        count = None if structure is None else structure.constraint_count(leg.name)
+        if count is not None and len(centred.constraint) > count:
+            centred = dataclasses.replace(centred, constraint=centred.constraint[:count])
         legs.append(_moved_leg(centred, origin))
     all_constraints = [w for lw in legs for w in lw.constraint]
     # The paper's rows, structurally: as many constraint rows as the task leaves
