@@ -631,6 +631,33 @@ def classify(
         if len(alternative) == 6:
             representations.append(_arrange("chain forces", alternative, tol))
     named = [r.klass for r in representations if r.klass != "general"]
+    if (
+        structure is not None
+        and structure.klass not in ("", "general")
+        and (structure.klass not in named)
+    ):
+        # The rows have lost the class's shape to the tolerances (a couple tilted into a
+        # screw of tiny pitch by the pose's rounding): read them as the class's kinds.
+        kept = _arrange("governing lines", [_as_class_kind(w) for w in rows], tol)
+        if kept.klass == structure.klass:
+            representations = [kept, *representations[1:]]
+            named = [kept.klass, *named]
     klass = named[0] if named else "general"
     equivalent = tuple(c for c in named[1:] if c != klass) if named else ()
     return Classification(klass, equivalent, tuple(representations))
+
+
+def _as_class_kind(w: Wrench) -> Wrench:
+    """A (dimensionless) row read as the classes read it: a constraint row as a couple
+    about its moment part, an actuation row as the force along its axis."""
+    if w.role == "constraint" and w.type != "couple":
+        n = _unit(w.screw[3:])
+        return dataclasses.replace(
+            w, type="couple", screw=np.r_[np.zeros(3), n], direction=n, point=None
+        )
+    if w.role == "actuation" and w.type == "screw" and w.point is not None:
+        s = _unit(w.screw[:3])
+        return dataclasses.replace(
+            w, type="force", screw=np.r_[s, np.cross(w.point, s)], direction=s, pitch=0.0
+        )
+    return w

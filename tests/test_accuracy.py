@@ -138,3 +138,34 @@ def test_both_conditions_at_z0_are_said(kinematics: Kinematics) -> None:
     assert abs(conditions["actuation"][1]) < 1e-10 and abs(conditions["constraint"][1]) < 1e-10
     assert "the actuation wrenches are dependent too" in result.reason
     assert "Fig. 1 (b)" in result.case and "Fig. 1 (e)" in result.case
+
+
+def test_the_class_is_kept_from_the_structure() -> None:
+    # A constraint couple tilted by rounding into a screw of tiny pitch is no couple to
+    # the class test; the robot's structure (class I at a regular pose) reads it as one.
+    import dataclasses
+
+    from gcasing.classify import classify
+    from gcasing.wrenches import governing_line
+
+    analyzer = Analyzer(load(UPU))
+    assert analyzer.structure is not None and analyzer.structure.klass == "I"
+    result = analyzer.at_task({"x": 0.02, "y": -0.01, "z": 0.3})
+    verdict = result.verdict
+    assert verdict is not None
+    leg = verdict.legs[0]
+    couple = leg.constraint[0]
+    tilted = couple.screw + np.r_[1e-4 * couple.direction, np.zeros(3)]
+    screw = governing_line(
+        tilted, leg=leg.leg, role="constraint", origin=verdict.origin, length_scale=0.3
+    )
+    assert screw.type == "screw"
+    legs = (dataclasses.replace(leg, constraint=(screw,)), *verdict.legs[1:])
+    rows = (screw, *verdict.rows[1:])
+    damaged = dataclasses.replace(verdict, legs=legs, rows=rows)
+    assert classify(analyzer.robot, damaged).klass == "general"
+    kept = analyzer.classify(damaged)
+    assert kept.klass == "I"
+    # Its conditions are those of the undamaged rows to the size of the tilt.
+    for name, condition in result.classification.conditions().items():  # type: ignore[union-attr]
+        assert kept.conditions()[name].unit == pytest.approx(condition.unit, abs=1e-3)
