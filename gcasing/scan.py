@@ -37,7 +37,7 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.analysis import Analyzer, PoseResult
 from gcasing.batch import PREDICTORS, BatchKinematics
-from gcasing.classify import DEFAULT_CASE_TOL, classify
+from gcasing.classify import DEFAULT_CASE_TOL
 from gcasing.errors import GcasingError
 from gcasing.kinematics import Assembly, PoseError
 from gcasing.model import Robot
@@ -48,7 +48,6 @@ from gcasing.wrenches import (
     DEFAULT_LINE_TOL,
     DEFAULT_SINGULAR_TOL,
     Verdict,
-    evaluate,
 )
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
@@ -56,7 +55,19 @@ __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
 Columns = dict[str, npt.NDArray[Any]]  # named columns of a batch, one row a pose
 Indices = npt.NDArray[Any]
 
-_FALLBACK_SIGMA = 1e-6  # a pose with a smaller σ-ratio is left to the per-pose path
+# The batch vouches for a pose only where each of its decisions is clear by a wide margin
+# (docs/conventions.md, "Fast scans"); any other pose is left to the per-pose path. The
+# per-pose path decides ranks at max(tol, its accuracy), up to ~3e-7 near a singularity,
+# and refines nearly singular assemblies: the margins keep the batch well away from both.
+_FALLBACK_SIGMA = 1e-3  # σ-ratio below this: near-singular, evaluated per pose
+_FALLBACK_RANK = 1e-4  # kept relative singular values, root separations, at least this
+_FALLBACK_CONDITION = 1e3 * DEFAULT_CASE_TOL  # unit class conditions, parallel-pair gaps
+_ROUNDING = 1e-10  # what a structural zero may reach (dependent rows, couples' directions;
+# the robot files' 12 digits leave them at 1e-11), a tenth of the smallest per-pose threshold
+_LINE_MARGIN = 1e3  # line types: this far inside DEFAULT_LINE_TOL on either side
+_PARALLEL = 1e-10  # pairs parallel at home stay parallel within this (classes: 1e-7)
+_TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
+_SAME_ASSEMBLY = 1e-6  # joint screws closer than this: one assembly (kinematics: 1e-6 too)
 _CHUNK = 16384  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
@@ -72,17 +83,38 @@ def _scaled(rows: FloatArray, scale: float) -> FloatArray:
     return out
 
 
-def _orthonormal(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
+def _unit_rows(rows: FloatArray, scale: float) -> FloatArray:
+    """Rows scaled (moments over ``scale``) and normalised, as the per-pose ranks see them."""
+    d = _scaled(rows, scale)
+    return np.asarray(d / np.linalg.norm(d, axis=-1, keepdims=True))
+
+
+def _settled(relative: FloatArray, rank: int) -> FloatArray:
+    """Where relative singular values (N, k), largest first, give ``rank`` clearly: the
+    ``rank``-th at least ``_FALLBACK_RANK`` and the next at most ``_ROUNDING`` (a structural
+    zero), so no threshold between them — the per-pose tolerance or its accuracy —
+    decides otherwise."""
+    ok = np.ones(relative.shape[0], dtype=bool)
+    if 0 < rank <= relative.shape[1]:
+        ok &= relative[:, rank - 1] >= _FALLBACK_RANK
+    if rank < relative.shape[1]:
+        ok &= relative[:, rank] <= _ROUNDING
+    return ok
+
+
+def _orthonormal(
+    rows: FloatArray, scale: float, tol: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """wrenches._orthonormal of every (k, 6) matrix: k orthonormal rows (in the scaled
-    metric) whose first ``rank`` span the rows, and the ranks.
+    metric) whose first ``rank`` span the rows, the ranks, and the relative singular
+    values (N, k) of the normalised rows (for :func:`_settled`).
 
     Two rows (the usual leg system) are done in closed form: their singular values
     are sqrt(1 ± |c|) with c the cosine between them, so the rank is decided as the
     SVD decides it wherever sigma_2/sigma_1 is not within a factor 2 of ``tol``
     (there the SVD is called), and Gram–Schmidt gives a basis of the same plane.
     """
-    d = _scaled(rows, scale)
-    d = d / np.linalg.norm(d, axis=2, keepdims=True)
+    d = _unit_rows(rows, scale)
     if d.shape[1] == 2:
         c = np.einsum("ni,ni->n", d[:, 0], d[:, 1])
         second = d[:, 1] - c[:, None] * d[:, 0]
@@ -93,62 +125,66 @@ def _orthonormal(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray
         # Gram–Schmidt length (accurate for nearly parallel rows, unlike 1 - |c|).
         ratio = length / (1.0 + np.abs(c))
         rank = np.where(ratio > tol, 2, 1)
+        relative = np.stack([np.ones_like(ratio), ratio], axis=1)
         unclear = np.flatnonzero((ratio <= 2.0 * tol) & (ratio > 0.5 * tol))
         if len(unclear):
             _, sigma, vt = np.linalg.svd(d[unclear], full_matrices=False)
             basis[unclear] = vt
             rank[unclear] = np.sum(sigma > tol * sigma[:, :1], axis=1)
+            relative[unclear] = sigma / sigma[:, :1]
     else:
         _, sigma, vt = np.linalg.svd(d, full_matrices=False)
         basis = vt.copy()
         rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
+        relative = sigma / sigma[:, :1]
     basis[..., 3:] *= scale
-    return basis, rank
+    return basis, rank, relative
 
 
-def _rank(rows: FloatArray, scale: float, tol: float) -> FloatArray:
-    """The ranks :func:`_orthonormal` finds, from singular values alone."""
-    d = _scaled(rows, scale)
-    d = d / np.linalg.norm(d, axis=2, keepdims=True)
-    sigma = np.linalg.svd(d, compute_uv=False)
-    return np.asarray(np.sum(sigma > tol * sigma[:, :1], axis=1))
+def _rank(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
+    """The ranks :func:`_orthonormal` finds, and the relative singular values, by SVD."""
+    sigma = np.linalg.svd(_unit_rows(rows, scale), compute_uv=False)
+    return np.asarray(np.sum(sigma > tol * sigma[:, :1], axis=1)), sigma / sigma[:, :1]
 
 
 def _reciprocal(
     screws: FloatArray, scale: float, tol: float, subset: list[int] | None = None
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """screws.reciprocal_basis of every matrix: six orthonormal rows, the first ``rank``
     spanning the screws' (swapped) row space and the rest its null space; the ranks;
-    and a lower bound of the ``rank``-th singular value of the normalised screws.
+    a lower bound of the ``rank``-th singular value of the normalised screws; and
+    where that rank is clear (:func:`_settled`: the ``rank``-th relative singular
+    value at least ``_FALLBACK_RANK``, the next one a structural zero).
 
     ``subset`` (the rows of a largest independent set at home) takes the rows from a
     complete QR of those screws instead of the SVD of all: the same null space,
     and the ranks from the singular values of the triangle, which are the subset's
-    own (a lower bound of the whole matrix's, by interlacing). A screw left out
-    must stay in the span (its null-space part at rounding level); where it does
-    not, the rank is reported one higher, which is never the home structure.
+    own (a lower bound of the whole matrix's, by interlacing; the whole matrix's
+    largest is at most sqrt(m) for m unit rows). A screw left out must stay in the
+    span (its null-space part at rounding level); where it does not, the rank is
+    reported one higher, which is never the home structure.
     """
-    d = _scaled(screws, scale)
-    d = d / np.linalg.norm(d, axis=2, keepdims=True)
+    d = _unit_rows(screws, scale)
     swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=2)
     if subset is not None and len(subset) < 6:
-        k = len(subset)
+        k, m = len(subset), swapped.shape[1]
         q, r = np.linalg.qr(np.swapaxes(swapped[:, subset], 1, 2), mode="complete")
         basis = np.swapaxes(q, 1, 2).copy()
         # The triangle's sigma_min/sigma_max is at least 1/(|R|_F |R^-1|_F); where that
-        # proves the rank, no SVD is needed (elsewhere it is done).
+        # proves the rank clear, no SVD is needed (elsewhere it is done).
         triangle = r[:, :k, :k]
         size = np.sqrt(np.einsum("nij,nij->n", triangle, triangle))
         with np.errstate(divide="ignore", invalid="ignore"):
             inverse = _inverse_size(triangle)
             smallest = np.where(np.isfinite(inverse), 1.0 / inverse, 0.0)
         rank = np.where(smallest > tol * size, k, 0)
-        doubt = np.flatnonzero(rank != k)
+        doubt = np.flatnonzero((rank != k) | (smallest < _FALLBACK_RANK * np.sqrt(m)))
         if len(doubt):
             sigma = np.linalg.svd(triangle[doubt], compute_uv=False)
             rank[doubt] = np.sum(sigma > tol * sigma[:, :1], axis=1)
             smallest[doubt] = sigma[:, -1]
-        left_out = [i for i in range(swapped.shape[1]) if i not in subset]
+        clear = (rank == k) & (smallest >= _FALLBACK_RANK * np.sqrt(m))
+        left_out = [i for i in range(m) if i not in subset]
         if left_out:
             residue = np.einsum("nai,nbi->nab", swapped[:, left_out], basis[:, k:])
             rank = np.where(np.max(np.abs(residue), axis=(1, 2)) <= 1e-12, rank, rank + 1)
@@ -157,8 +193,13 @@ def _reciprocal(
         basis = vt.copy()
         rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
         smallest = np.zeros(len(sigma))  # no bound used
+        relative = sigma / sigma[:, :1]
+        clear = np.zeros(len(sigma), dtype=bool)
+        for value in np.unique(rank).tolist():
+            at = rank == value
+            clear[at] = _settled(relative[at], int(value))
     basis[..., 3:] *= scale
-    return basis, rank, smallest
+    return basis, rank, smallest, clear
 
 
 def _inverse_size(triangle: FloatArray) -> FloatArray:
@@ -238,19 +279,27 @@ def _pitch(w: FloatArray, scale: float) -> FloatArray:
     return np.where(couple, np.inf, h)
 
 
-def _in_coset(w: FloatArray, other: FloatArray | None, couple: bool, scale: float) -> FloatArray:
-    """wrenches._line_in_coset with the leg's one constraint screw (or none)."""
+def _in_coset(
+    w: FloatArray, other: FloatArray | None, couple: bool, scale: float
+) -> tuple[FloatArray, FloatArray]:
+    """wrenches._line_in_coset with the leg's one constraint screw (or none), and where
+    its choice is clear: the correction not ill-conditioned (a couple's ``n · s`` or
+    the linear coefficient at least ``_FALLBACK_RANK`` of what they multiply), the quadratic
+    neither near a double root nor near a tie between its two roots."""
     h = _pitch(w, scale)
     done = np.isinf(h) | (np.abs(h) <= DEFAULT_LINE_TOL * scale)
+    clear = np.ones(len(w), dtype=bool)
     if other is None:
-        return w
+        return w, clear
     out = w.copy()
     if couple:
         along = np.einsum("ni,ni->n", other[:, 3:], w[:, :3])
         move = ~done & (along**2 > 0)
         alpha = -np.einsum("ni,ni->n", w[move, :3], w[move, 3:]) * along[move] / along[move] ** 2
         out[move] = w[move] + alpha[:, None] * other[move]
-        return out
+        size = np.linalg.norm(other[:, 3:], axis=1) * np.linalg.norm(w[:, :3], axis=1)
+        clear &= done | (np.abs(along) >= _FALLBACK_RANK * size)
+        return out, clear
     sw, mw, sc, mc = w[:, :3], w[:, 3:], other[:, :3], other[:, 3:]
     a2 = np.einsum("ni,ni->n", sc, mc)
     a1 = np.einsum("ni,ni->n", sw, mc) + np.einsum("ni,ni->n", sc, mw)
@@ -264,14 +313,22 @@ def _in_coset(w: FloatArray, other: FloatArray | None, couple: bool, scale: floa
     lam = np.where(linear, -a0 / np.where(a1 == 0, 1.0, a1), lam)
     usable = ~done & np.where(linear, a1 != 0, disc >= 0)
     out[usable] = w[usable] + lam[usable, None] * other[usable]
-    return out
+    quadratic = (np.abs(disc) >= _FALLBACK_RANK * (a1 * a1 + np.abs(4 * a2 * a0))) & (
+        np.abs(np.abs(first) - np.abs(second)) >= _FALLBACK_RANK * (np.abs(first) + np.abs(second))
+    )
+    clear &= done | np.where(linear, np.abs(a1) >= _FALLBACK_RANK * np.abs(a0), quadratic)
+    return out, clear
 
 
 def _lines(w: FloatArray, scale: float) -> Columns:
-    """wrenches.governing_line about the platform point: unit screw, type, direction, point."""
+    """wrenches.governing_line about the platform point: unit screw, type, direction,
+    point; and ``clear`` where the type is decided by a factor ``_LINE_MARGIN`` on
+    either side of ``DEFAULT_LINE_TOL`` (a couple's direction, a force's pitch at
+    rounding level; a force not nearly at infinity, a screw's pitch not nearly zero)."""
     h = _pitch(w, scale)
     couple = np.isinf(h)
-    unit = w / np.where(couple, 1.0, np.linalg.norm(w[:, :3], axis=1))[:, None]
+    size_s = np.linalg.norm(w[:, :3], axis=1)
+    unit = w / np.where(couple, 1.0, size_s)[:, None]
     s = unit[:, :3]
     hh = np.where(couple, 0.0, h)
     foot = np.cross(s, unit[:, 3:] - hh[:, None] * s)
@@ -279,14 +336,28 @@ def _lines(w: FloatArray, scale: float) -> Columns:
     force = ~couple & (np.abs(h) <= DEFAULT_LINE_TOL * scale)
     screw = unit.copy()
     screw[force, 3:] = np.cross(point[force], s[force])
-    n = w[:, 3:] / np.linalg.norm(w[:, 3:], axis=1, keepdims=True)
+    size_m = np.linalg.norm(w[:, 3:], axis=1)
+    n = w[:, 3:] / np.where(size_m > 0, size_m, 1.0)[:, None]
     screw[couple, :3] = 0.0
     screw[couple, 3:] = n[couple]
+    direction_part = size_s * scale * _LINE_MARGIN
+    pitch = np.abs(hh) * _LINE_MARGIN
+    clear = np.where(
+        couple,
+        direction_part <= DEFAULT_LINE_TOL * size_m,
+        (size_s * scale >= _LINE_MARGIN * DEFAULT_LINE_TOL * size_m)
+        & np.where(
+            force,
+            pitch <= DEFAULT_LINE_TOL * scale,
+            np.abs(hh) >= _LINE_MARGIN * DEFAULT_LINE_TOL * scale,
+        ),
+    )
     return {
         "screw": screw,
         "kind": np.where(couple, 1, np.where(force, 0, 2)),
         "direction": np.where(couple[:, None], n, s),
         "point": point,
+        "clear": clear & np.where(couple, size_m > 0, size_s > 0),
     }
 
 
@@ -381,6 +452,8 @@ class _LegPlan:
     system: int
     constraint: int
     couple: bool
+    chain_forces: int  # how many chain forces the leg has at home
+    chain_span: int  # their rank at home (wrenches: they span when it is ``system``)
 
 
 @dataclass
@@ -388,8 +461,10 @@ class _Plan:
     legs: list[_LegPlan]
     counts: tuple[int, int]  # constraint couples, actuation forces at home
     klass: str
-    three_source: str | None  # "governing lines" or "chain forces"
-    three_order: list[int]
+    # Lines are indexed in one list: every leg's constraint and actuation wrenches, leg
+    # by leg (the governing lines), then every chain force (the chain forces).
+    three_order: list[int] | None  # the class-III representation's rows, in its order
+    six_forces: list[tuple[list[int], frozenset[tuple[int, int]]]]  # see _make_plan
 
 
 class BatchEvaluator:
@@ -470,23 +545,36 @@ class BatchEvaluator:
                     system=len(lw.constraint) + len(lw.actuation),
                     constraint=len(lw.constraint),
                     couple=bool(lw.constraint) and lw.constraint[0].type == "couple",
+                    chain_forces=len(lw.chain_actuation),
+                    chain_span=_home_rank(lw.chain_actuation, home.assembly.pose[:3], scale),
                 )
             )
-        reps = {rep.name: rep for rep in classification.representations}
         if classification.klass not in ("I", "III", "general"):
             return None
-        three_source, three_order = None, []
-        for name, rep in reps.items():
-            if rep.klass == "III":
-                three_source = name
-                source = (
-                    [w for lw in verdict.legs for w in lw.chain_actuation]
-                    if name == "chain forces"
-                    else [w for lw in verdict.legs for w in (*lw.constraint, *lw.actuation)]
+        # One list of lines: the governing lines leg by leg, then the chain forces.
+        source = [w for lw in verdict.legs for w in (*lw.constraint, *lw.actuation)]
+        source += [w for lw in verdict.legs for w in lw.chain_actuation]
+        keys = [(w.leg, w.branch, w.joint, w.role) for w in source]
+        three_order = None
+        six_forces = []
+        for rep in classification.representations:
+            order = [keys.index((w.leg, w.branch, w.joint, w.role)) for w in rep.rows]
+            if rep.klass == "III" and three_order is None:
+                three_order = order
+            if len(rep.rows) == 6 and all(
+                w.type == "force" and w.role == "actuation" for w in rep.rows
+            ):
+                # Six actuation forces are class III wherever two pairs are parallel
+                # (classify, to DEFAULT_CASE_TOL): the pairs parallel at home must stay
+                # so, and no other pair may come near it.
+                pairs = frozenset(
+                    (x, y)
+                    for x in range(6)
+                    for y in range(x + 1, 6)
+                    if np.linalg.norm(np.cross(rep.rows[x].direction, rep.rows[y].direction))
+                    <= DEFAULT_CASE_TOL
                 )
-                keys = [(w.leg, w.branch, w.joint, w.role) for w in source]
-                three_order = [keys.index((w.leg, w.branch, w.joint, w.role)) for w in rep.rows]
-                break
+                six_forces.append(([order[x] for x in range(6)], pairs))
         return _Plan(
             legs=legs,
             counts=(
@@ -494,8 +582,8 @@ class BatchEvaluator:
                 sum(w.role == "actuation" and w.type == "force" for w in verdict.rows),
             ),
             klass=classification.klass,
-            three_source=three_source,
             three_order=three_order,
+            six_forces=six_forces,
         )
 
     # --- the batch ----------------------------------------------------------------------
@@ -503,13 +591,14 @@ class BatchEvaluator:
     def _chain_rank(
         self, screws: FloatArray, leg: _LegPlan, n: int, locked: FloatArray, smallest: FloatArray
     ) -> FloatArray:
-        """Where chain ``n`` of ``leg`` has its home rank, as the SVD of its screws decides.
+        """Where chain ``n`` of ``leg`` has its home rank clearly (:func:`_settled`), as
+        the SVD of its screws would show.
 
         With one actuated screw a on passive screws P of rank r (rows normalised), the
         chain has rank r + 1 exactly when a leaves the span of P, and then
         sigma_{r+1} >= |a_perp| min(sigma_r(P), 0.73) / 2 while sigma_1 <= sqrt(r + 1);
         |a_perp| is a's part along the locked wrenches. Where that bound proves the
-        rank (all but a sliver of poses), no SVD is needed; elsewhere it is done.
+        rank clear (all but a sliver of poses), no SVD is needed; elsewhere it is done.
         """
         scale, tol = self.robot.length_scale, self.tol
         r, acting = leg.locked_rank[n], leg.acting[n]
@@ -520,44 +609,58 @@ class BatchEvaluator:
             and len(leg.independent[n]) == r
         )
         if not shortcut:
-            return np.asarray(_rank(screws, scale, tol) == leg.chain_rank[n])
+            rank, relative = _rank(screws, scale, tol)
+            return np.asarray((rank == leg.chain_rank[n]) & _settled(relative, leg.chain_rank[n]))
         a = screws[:, acting[0][0]]
         size = np.linalg.norm(_scaled(a, scale), axis=1)
         # Reciprocal products of unit locked rows with a: scale |a_scaled| times the
         # cosine between a (swapped, scaled) and each unit null direction.
         along = _products(locked, a[:, None, :])[:, :, 0] / (scale * size[:, None])
         bound = np.linalg.norm(along, axis=1) * np.minimum(smallest, 0.73) / (2 * np.sqrt(r + 1))
-        ok = bound > 10 * tol
+        ok = bound >= _FALLBACK_RANK
         doubt = np.flatnonzero(~ok)
         if len(doubt):
-            ok[doubt] = _rank(screws[doubt], scale, tol) == leg.chain_rank[n]
+            rank, relative = _rank(screws[doubt], scale, tol)
+            ok[doubt] = (rank == leg.chain_rank[n]) & _settled(relative, leg.chain_rank[n])
         return np.asarray(ok)
 
     def _verdicts(self, q: FloatArray, pose: FloatArray) -> Columns:
         """Everything a scan row needs, for N assembled poses; ``regular`` marks where the
-        structure is the home pose's (elsewhere the per-pose path will decide)."""
+        structure is the home pose's and every decision is clear (elsewhere the per-pose
+        path will decide)."""
         plan = self.plan
         assert plan is not None
         scale, tol = self.robot.length_scale, self.tol
         N = q.shape[0]
+        # A pose with non-finite values is not computed on (its row goes per pose): it
+        # would stop every LAPACK call of its batch.
+        finite = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(pose), axis=1)
+        home = self.home.assembly
+        assert home is not None
+        q = np.where(finite[:, None], q, home.q)
+        pose = np.where(finite[:, None], pose, home.pose)
         origin = pose[:, :3]
         centred = []
         for rows in self.batch.screws(q, pose):
             c = rows.copy()
             c[..., 3:] -= np.cross(origin[:, None, :], c[..., :3])
             centred.append(c)
-        regular = np.ones(N, dtype=bool)
+        regular = finite.copy()
         constraints: list[FloatArray] = []
         actuations: list[FloatArray] = []
+        per_leg: list[FloatArray] = []  # every leg's constraint, then actuation wrenches
         chain_forces: list[FloatArray] = []
         for leg in plan.legs:
             transmitted = []
+            first_chain_force = len(chain_forces)
             for n, k in enumerate(leg.chains):
                 screws = centred[k]
                 r = leg.locked_rank[n]
                 subset = leg.independent[n] if len(leg.independent[n]) == r else None
-                basis, rank, smallest = _reciprocal(screws[:, leg.passive[n]], scale, tol, subset)
-                regular &= rank == r
+                basis, rank, smallest, clear = _reciprocal(
+                    screws[:, leg.passive[n]], scale, tol, subset
+                )
+                regular &= (rank == r) & clear
                 locked = basis[:, r:]
                 transmitted.append(locked)
                 regular &= self._chain_rank(screws, leg, n, locked, smallest)
@@ -569,36 +672,50 @@ class BatchEvaluator:
                     coeffs, exact = _least_norm(np.swapaxes(G, 1, 2), target)
                     regular &= exact
                     chain_forces.append(np.einsum("nk,nki->ni", coeffs, locked))
-            system, rank = _orthonormal(np.concatenate(transmitted, axis=1), scale, tol)
-            regular &= rank == leg.system
+            system, rank, relative = _orthonormal(np.concatenate(transmitted, axis=1), scale, tol)
+            regular &= (rank == leg.system) & _settled(relative, leg.system)
             system = system[:, : leg.system]
+            if leg.chain_forces == leg.system:
+                # wrenches: the chain forces are a representation when they span the system.
+                ours = np.stack(chain_forces[first_chain_force:], axis=1)
+                _, rank, relative = _orthonormal(ours, scale, tol)
+                regular &= (rank == leg.chain_span) & _settled(relative, leg.chain_span)
             acting = np.concatenate([centred[k][:, rows] for k, rows in leg.actuated], axis=1)
             GT = np.swapaxes(_products(system, acting), 1, 2)  # (N, n_act, k)
             sg, null = _null_row(GT)
             largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
-            regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == leg.system - leg.constraint
+            kept = leg.system - leg.constraint
+            regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == kept
+            regular &= _settled(sg / largest[:, None], kept)
             constraint = None
             if leg.constraint:
                 # The constraint screw, normalised as wrenches._orthonormal makes a single
                 # row (its sign is set canonically below, so the SVD's sign is moot).
                 csys = np.einsum("nk,nki->ni", null, system)
-                unit_row = _scaled(csys, scale)
-                unit_row /= np.linalg.norm(unit_row, axis=1, keepdims=True)
+                unit_row = _unit_rows(csys, scale)
                 constraint = unit_row.copy()
                 constraint[:, 3:] *= scale
+                # wrenches._line_basis: a couple where the direction part is within the
+                # rank tolerance (the per-pose one, or its accuracy): clearly so, or not.
                 force = np.linalg.norm(unit_row[:, :3], axis=1)
-                regular &= (force > tol * np.maximum(1.0, force)) != leg.couple
+                regular &= (force <= _ROUNDING) if leg.couple else (force >= _FALLBACK_RANK)
                 d = _scaled(constraint, scale)
                 constraint = np.where((d @ _REFERENCE >= 0)[:, None], constraint, -constraint)
                 constraints.append(constraint)
+                per_leg.append(constraint)
             for a in range(len(leg.actuated)):
                 target = np.zeros(len(leg.actuated))
                 target[a] = 1.0
                 coeffs, exact = _least_norm(GT, target)
                 regular &= exact
                 w = np.einsum("nk,nki->ni", coeffs, system)
-                actuations.append(_in_coset(w, constraint, leg.couple, scale))
+                actuation, clear = _in_coset(w, constraint, leg.couple, scale)
+                regular &= clear
+                actuations.append(actuation)
+                per_leg.append(actuation)
         lines = [_lines(w, scale) for w in constraints + actuations]
+        for line in lines:
+            regular &= line["clear"]
         # The class depends on how many actuation forces and constraint couples there are;
         # those counts must be the home pose's (a constraint force may turn into a screw).
         n_c = len(constraints)
@@ -606,13 +723,21 @@ class BatchEvaluator:
         forces = sum((line["kind"] == 0).astype(int) for line in lines[n_c:])
         regular &= (couples == plan.counts[0]) & (forces == plan.counts[1])
         matrix = _normalised(np.stack([line["screw"] for line in lines], axis=1), scale)
+        usable = np.all(np.isfinite(matrix), axis=(1, 2))
+        regular &= usable
+        matrix[~usable] = np.eye(matrix.shape[1], 6)  # a placeholder, never a row's value
         sigma = np.linalg.svd(matrix, compute_uv=False)
         ratio = sigma[:, 5] / sigma[:, 0] if sigma.shape[1] >= 6 else np.zeros(N)
-        regular &= ratio > _FALLBACK_SIGMA
+        det = np.linalg.det(matrix) if matrix.shape[1] == 6 else np.full(N, np.nan)
+        # σ-ratio in [_FALLBACK_SIGMA, 1]; |det| the product of the singular values (both from
+        # the same six rows, so they agree to rounding unless a basis degenerated).
+        regular &= np.isfinite(ratio) & (ratio >= _FALLBACK_SIGMA) & (ratio <= 1.0)
+        if matrix.shape[1] == 6:
+            product = np.prod(sigma, axis=1)
+            regular &= np.isfinite(det) & (np.abs(np.abs(det) - product) <= 1e-8 * product)
         out: Columns = {
-            "regular": regular,
             "sigma_ratio": ratio,
-            "det": np.linalg.det(matrix) if matrix.shape[1] == 6 else np.full(N, np.nan),
+            "det": det,
             "constraints": np.stack([line["screw"] for line in lines[: len(constraints)]], axis=1)
             if constraints
             else np.zeros((N, 0, 6)),
@@ -621,28 +746,48 @@ class BatchEvaluator:
             out["actuation"] = _triple(*[line["direction"] for line in lines[n_c:]])
             out["constraint"] = _triple(*[line["direction"] for line in lines[:n_c]])
             units = np.minimum(np.abs(out["actuation"]), np.abs(out["constraint"]))
-            regular &= units > DEFAULT_CASE_TOL
-        if plan.three_source is not None:
-            source = (
-                [_lines(w, scale) for w in chain_forces]
-                if plan.three_source == "chain forces"
-                else lines
-            )
-            chosen = [source[k] for k in plan.three_order]
-            for line in chosen:
-                regular &= line["kind"] == 0
-            parallel = [
-                np.linalg.norm(np.cross(chosen[x]["direction"], chosen[y]["direction"]), axis=1)
-                for x, y in ((2, 3), (4, 5))
-            ]
-            regular &= (parallel[0] <= 1e-7) & (parallel[1] <= 1e-7)
-            values = _class_three(
-                [line["point"] / scale for line in chosen], [line["direction"] for line in chosen]
-            )
-            out.update({f"III.{name}": value for name, value in values.items()})
-            regular &= np.abs(values["eq27_unit"]) > DEFAULT_CASE_TOL
-            regular &= values["tu_unit"] > DEFAULT_CASE_TOL
-            regular &= values["N"] > DEFAULT_CASE_TOL
+            regular &= units >= _FALLBACK_CONDITION
+        if plan.six_forces or plan.three_order is not None:
+            every = [_lines(w, scale) for w in per_leg] + [_lines(w, scale) for w in chain_forces]
+            for order, pairs in plan.six_forces:
+                for x in range(6):
+                    regular &= (every[order[x]]["kind"] == 0) & every[order[x]]["clear"]
+                    for y in range(x + 1, 6):
+                        gap = np.linalg.norm(
+                            np.cross(every[order[x]]["direction"], every[order[y]]["direction"]),
+                            axis=1,
+                        )
+                        regular &= (
+                            (gap <= _PARALLEL) if (x, y) in pairs else (gap >= _FALLBACK_CONDITION)
+                        )
+            if plan.three_order is not None:
+                chosen = [every[k] for k in plan.three_order]
+                values = _class_three(
+                    [line["point"] / scale for line in chosen],
+                    [line["direction"] for line in chosen],
+                )
+                out.update({f"III.{name}": value for name, value in values.items()})
+                # classify._case_three names the regular case only where none of Fig. 3's
+                # conditions holds: each is kept clearly false.
+                regular &= np.abs(values["eq27_unit"]) >= _FALLBACK_CONDITION
+                regular &= values["tu_unit"] >= _FALLBACK_CONDITION
+                regular &= values["N"] >= _FALLBACK_CONDITION
+                regular &= (
+                    np.maximum(np.abs(values["tuba"]), np.abs(values["tudc"]))
+                    >= _FALLBACK_CONDITION
+                )
+                ab, cd, ef, ij = (chosen[k]["direction"] for k in (0, 1, 2, 4))
+                gap = {
+                    name: np.linalg.norm(np.cross(u, v), axis=1)
+                    for name, (u, v) in {
+                        "ef.cd": (ef, cd),
+                        "ij.ab": (ij, ab),
+                        "ef.ab": (ef, ab),
+                        "ij.cd": (ij, cd),
+                    }.items()
+                }
+                regular &= np.maximum(gap["ef.cd"], gap["ij.ab"]) >= _FALLBACK_CONDITION
+                regular &= np.maximum(gap["ef.ab"], gap["ij.cd"]) >= _FALLBACK_CONDITION
         out["regular"] = regular
         return out
 
@@ -937,6 +1082,10 @@ class BatchEvaluator:
         values: Columns = {}
         if np.any(solution.ok):
             values = self._verdicts(solution.q[solution.ok], solution.pose[solution.ok])
+            # A pose closed short of the Newton stop (a slow, nearly singular solve) is
+            # the per-pose path's to refine.
+            tight = solution.residual[solution.ok] <= _TIGHT * self.robot.length_scale
+            values["regular"] = values["regular"] & tight
         return solution.q, solution.pose, solution.ok, values
 
 
@@ -997,6 +1146,10 @@ class _Walker:
         # The last assembled pose, when it was evaluated per pose: verdict and assembly.
         self.previous_verdict: Verdict | None = None
         self.previous_assembly: Assembly | None = None
+        # After a pose evaluated per pose, the per-pose path may continue on another
+        # working mode than the batch (from a singular pose it takes the reference's):
+        # the walk stays per pose until its assembly is the batch's again.
+        self.checking = False
 
     def block(
         self,
@@ -1011,22 +1164,33 @@ class _Walker:
         walk's state."""
         n = len(walk)
         names = self.robot.task
-        regular = slab["regular"]
+        regular = slab["regular"].copy()  # cleared below where the per-pose row is taken
         flip = np.ones(n)
         others: dict[int, Any] = {}
         given = given or {}
         on_walk = regular[walk]
-        cuts = np.flatnonzero(np.diff(on_walk.astype(np.int8))) + 1
-        for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
-            if on_walk[a]:
-                flip[walk[a:b]] = self._run(slab, walk[a:b], task)
-            else:
-                for k in walk[a:b].tolist():
-                    if k in given:
-                        others[k] = given[k]
-                        continue
-                    pose = {name: float(task[name][k]) for name in names}
-                    others[k] = self._per_pose(pose)
+        at = 0
+        while at < n:
+            if on_walk[at] and not self.checking:
+                end = at + 1
+                while end < n and on_walk[end]:
+                    end += 1
+                flip[walk[at:end]] = self._run(slab, walk[at:end], task)
+                at = end
+                continue
+            k = int(walk[at])
+            if k in given:
+                others[k] = given[k]
+                at += 1
+                continue
+            pose = {name: float(task[name][k]) for name in names}
+            batch = (slab["q"][k], slab["pose"][k]) if on_walk[at] else None
+            row = self._per_pose(pose, batch)
+            if row is None:
+                continue  # the per-pose assembly is the batch's: the batch resumes here
+            others[k] = row
+            regular[k] = False
+            at += 1
         klass = self.plan.klass
         det = slab.get("det", np.full(n, np.nan)) * flip
         conditions: dict[str, tuple[FloatArray, FloatArray]] = {}
@@ -1053,7 +1217,7 @@ class _Walker:
             start=start,
             task_names=tuple(names),
             task=np.stack([task[name] for name in names], axis=1),
-            regular=regular.copy(),
+            regular=regular,
             det=det,
             sigma_ratio=slab.get("sigma_ratio", np.full(n, np.nan)),
             conditions=conditions,
@@ -1131,7 +1295,7 @@ class _Walker:
             assembly = evaluator.kinematics.assemble(
                 self.last[4], start=_assembly(self.last[2], self.last[3])
             )
-            verdict = evaluate(self.robot, assembly, tol=evaluator.tol)
+            verdict = evaluator.analyzer.evaluate(assembly)
             sign = dict(zip(self.constraint_legs, self.orientation.tolist(), strict=True))
             legs = []
             for lw in verdict.legs:
@@ -1143,25 +1307,51 @@ class _Walker:
             self.last_verdict = dataclasses.replace(verdict, legs=tuple(legs))
         return self.last_verdict
 
-    def _per_pose(self, task: dict[str, float]) -> ScanRow:
-        """A delicate pose, by the per-pose path from the last assembled pose before it."""
+    def _per_pose(
+        self, task: dict[str, float], batch: tuple[FloatArray, FloatArray] | None = None
+    ) -> ScanRow | None:
+        """A delicate pose, by the per-pose path from the last assembled pose before it.
+
+        ``batch`` is the batch's own solution ``(q, pose)`` where it vouches for the
+        pose (the walk is checking the working mode after a per-pose pose): when the
+        per-pose assembly has the same joint screws, nothing is evaluated and ``None``
+        says the batch's row stands.
+        """
         evaluator = self.evaluator
-        evaluator.fallbacks += 1
         if self.last is not None:
             start: Assembly | None = _assembly(self.last[2], self.last[3])
             previous: Verdict | None = self._batch_verdict()
         else:
             start, previous = self.previous_assembly, self.previous_verdict
         assembly = evaluator.kinematics.assemble(task, start=start)
-        if not assembly.ok:
-            return ScanRow.from_result(
-                PoseResult(task, "unreachable", assembly, message=assembly.message)
-            )
-        verdict = evaluate(self.robot, assembly, tol=evaluator.tol, previous=previous)
-        result = PoseResult(task, "assembled", assembly, verdict, classify(self.robot, verdict))
-        self.previous_verdict, self.previous_assembly = verdict, assembly
-        self.last, self.orientation, self.last_verdict = None, None, None
+        if (
+            batch is not None
+            and assembly.ok
+            and not assembly.working_mode
+            and self._same_screws(assembly, *batch)
+        ):
+            self.checking = False
+            return None
+        evaluator.fallbacks += 1
+        self.checking = True
+        # The per-pose path's own result (what Analyzer.at_task makes of this assembly).
+        before = None if previous is None else PoseResult(task, "assembled", verdict=previous)
+        result = evaluator.analyzer._finish(task, assembly, before)
+        if result.verdict is not None:
+            self.previous_verdict, self.previous_assembly = result.verdict, assembly
+            self.last, self.orientation, self.last_verdict = None, None, None
         return ScanRow.from_result(result)
+
+    def _same_screws(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
+        """Whether an assembly and a batch solution have the same joint screws (moments
+        over the length scale) to ``_SAME_ASSEMBLY``: the same verdict, whatever an idle
+        rod spin does."""
+        ours = self.evaluator.batch.screws(q[None], pose[None])
+        for chain, rows in zip(assembly.chains, ours, strict=True):
+            gap = _scaled(chain.stacked() - rows[0], self.scale)
+            if not np.max(np.abs(gap), initial=0.0) <= _SAME_ASSEMBLY:
+                return False
+        return True
 
 
 def per_pose_blocks(
@@ -1219,6 +1409,15 @@ def _worker_solve(
 ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
     assert _WORKER is not None
     return _WORKER._solve_part(q0, p0, task)
+
+
+def _home_rank(wrenches: Sequence[Any], origin: FloatArray, scale: float) -> int:
+    """The rank of wrenches (about ``origin``) as the per-pose path decides it at home."""
+    if not wrenches:
+        return 0
+    rows = np.array([_about(w.screw, origin) for w in wrenches])[None]
+    rank, _ = _rank(rows, scale, DEFAULT_SINGULAR_TOL)
+    return int(rank[0])
 
 
 def _about(screw: FloatArray, origin: FloatArray) -> FloatArray:

@@ -150,7 +150,7 @@ def test_two_row_orthonormal_decides_rank_as_the_svd_and_spans_the_rows() -> Non
 
     rng = np.random.default_rng(11)
     rows = np.concatenate([_rows(rng, 400, 2), _rows(rng, 400, 2, near=1.0)])
-    basis, rank = _orthonormal(rows, 0.3, 1e-9)
+    basis, rank, _ = _orthonormal(rows, 0.3, 1e-9)
     d = _scaled(rows, 0.3)
     d /= np.linalg.norm(d, axis=2, keepdims=True)
     sigma = np.linalg.svd(d, compute_uv=False)
@@ -173,8 +173,8 @@ def test_subset_reciprocal_has_the_svd_null_space_and_rank() -> None:
 
     rng = np.random.default_rng(12)
     rows = _rows(rng, 300, 6, near=1.0)  # six screws, the last nearly in the span of five
-    basis, rank, smallest = _reciprocal(rows, 0.3, 1e-9, subset=[0, 1, 2, 3, 4])
-    reference, rank_svd, _ = _reciprocal(rows, 0.3, 1e-9)
+    basis, rank, smallest, _ = _reciprocal(rows, 0.3, 1e-9, subset=[0, 1, 2, 3, 4])
+    reference, rank_svd, _, _ = _reciprocal(rows, 0.3, 1e-9)
     # Where the left-out screw is at rounding level from the span, both find rank 5 and
     # the same null direction; elsewhere the subset path reports a rank other than 5.
     five = rank == 5
@@ -196,7 +196,7 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     evaluator = BatchEvaluator(robot)
     assert evaluator.plan is not None
-    from gcasing.scan import _rank, _reciprocal
+    from gcasing.scan import _FALLBACK_RANK, _rank, _reciprocal, _settled
 
     leg = evaluator.plan.legs[0]
     home = evaluator.home.assembly
@@ -208,11 +208,16 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     acting = leg.acting[0][0][0]
     t = np.logspace(-16, 0, 200)[:, None]
     screws[:, acting] = (1 - t) * inside + t * screws[:, acting]
-    basis, _, smallest = _reciprocal(passive, robot.length_scale, 1e-9, leg.independent[0])
+    basis, _, smallest, _ = _reciprocal(passive, robot.length_scale, 1e-9, leg.independent[0])
     got = evaluator._chain_rank(screws, leg, 0, basis[:, leg.locked_rank[0] :], smallest)
-    want = _rank(screws, robot.length_scale, 1e-9) == leg.chain_rank[0]
+    # The batch vouches for the home rank exactly where the SVD finds it, clearly: its
+    # singular value at least the fallback margin (elsewhere the per-pose path decides).
+    rank, relative = _rank(screws, robot.length_scale, 1e-9)
+    want = (rank == leg.chain_rank[0]) & _settled(relative, leg.chain_rank[0])
     np.testing.assert_array_equal(got, want)
     assert got.any() and not got.all()
+    assert np.all(rank[got] == leg.chain_rank[0])
+    assert np.all(relative[got, leg.chain_rank[0] - 1] >= _FALLBACK_RANK)
 
 
 @pytest.mark.parametrize("name", ["3-upu", "verne", "mcgill-smg"])
