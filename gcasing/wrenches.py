@@ -474,7 +474,9 @@ def _leg_wrenches(
     else:
         constraint_coeffs = np.eye(leg_system.shape[0])
     constraint_system = constraint_coeffs @ leg_system if leg_system.shape[0] else leg_system
-    constraint_lines = [_canonical(c, scale) for c in _line_basis(constraint_system, scale, tol)]
+    constraint_lines = _oriented(
+        [_canonical(c, scale) for c in _line_basis(constraint_system, scale, tol)], scale
+    )
     if previous is not None:
         constraint_lines = _aligned(
             constraint_lines, [w.screw for w in previous.constraint], origin, scale
@@ -522,6 +524,21 @@ def _leg_wrenches(
 _REFERENCE = np.sqrt([1.0, 2.0, 3.0, 5.0, 7.0, 11.0]) / np.sqrt(29.0)
 
 
+def _reference_frame() -> FloatArray:
+    """A fixed generic orthonormal frame of screw space (rows), its first row ``_REFERENCE``:
+    Gram–Schmidt of ``r`` and ``r_i cos(j i)`` (j = 1…5, i = 0…5), with r = (√1, √2, √3, √5,
+    √7, √11)."""
+    r = _REFERENCE * np.sqrt(29.0)
+    seeds = np.array([r, *(r * np.cos(j * np.arange(6.0)) for j in range(1, 6))])
+    q, upper = np.linalg.qr(seeds.T)
+    frame = (q * np.where(np.diag(upper) < 0, -1.0, 1.0)).T
+    frame.setflags(write=False)
+    return np.asarray(frame, dtype=float)
+
+
+_REFERENCE_FRAME = _reference_frame()
+
+
 def _canonical(screw: FloatArray, scale: float) -> FloatArray:
     """``screw`` or its opposite: the one whose dimensionless form has a positive component
     along a fixed generic direction. An SVD's sign can flip under rounding when singular
@@ -531,14 +548,40 @@ def _canonical(screw: FloatArray, scale: float) -> FloatArray:
     return screw if float(d @ _REFERENCE) >= 0 else -screw
 
 
+def _orientation(rows: FloatArray, reference: FloatArray) -> float:
+    """det(rows · referenceᵀ): its sign is the orientation of the span of ``rows`` (k, 6)
+    relative to the k rows of ``reference``; 0 when the two are not transversal."""
+    return float(np.linalg.det(rows @ reference.T)) if rows.shape[0] else 1.0
+
+
+def _oriented(rows: list[FloatArray], scale: float) -> list[FloatArray]:
+    """``rows`` (a basis of one screw system, moments about the platform point) with the
+    canonical orientation: det(C F_kᵀ) ≥ 0, with C the rows in dimensionless form (s, m/L)
+    and F_k the first k rows of ``_REFERENCE_FRAME``. ``det`` sees a system only through
+    its orientation, and the basis a system is computed in (an SVD, line representatives)
+    is not continuous: the orientation, unlike each row's sign, is a property of the
+    system. It is fixed by turning the last row; a single row keeps ``_canonical``."""
+    if len(rows) < 2:
+        return rows
+    d = np.array(rows)
+    d[:, 3:] /= scale
+    if _orientation(d, _REFERENCE_FRAME[: len(rows)]) >= 0:
+        return rows
+    return [*rows[:-1], -rows[-1]]
+
+
 def _aligned(
     rows: list[FloatArray], previous: list[FloatArray], origin: FloatArray, scale: float
 ) -> list[FloatArray]:
     """``rows`` re-oriented to follow ``previous`` (the same leg at a neighbouring pose).
 
     A system of couples only is rotated within itself onto the previous basis
-    (orthogonal Procrustes), so the rows vary continuously along a path; other
-    rows are only flipped in sign, which keeps them lines.
+    (orthogonal Procrustes), so the rows vary continuously along a path. Other rows
+    (lines) are matched to the previous rows of the same type they overlap most (the
+    basis of a system of several lines may come in another order at the next pose) and
+    flipped in sign to follow them, which keeps them lines. Last, the orientation of the
+    system is kept, det(N Oᵀ) > 0 for the new and previous rows in dimensionless form,
+    by turning the least certain row if needed: that is what makes ``det`` continuous.
     """
     if len(rows) != len(previous) or not rows:
         return rows
@@ -547,8 +590,39 @@ def _aligned(
     if np.allclose(new[:, :3], 0.0) and np.allclose(old[:, :3], 0.0) and len(rows) > 1:
         u, _, vt = np.linalg.svd(old @ new.T)
         rotated = (u @ vt) @ new
-        return [np.r_[np.zeros(3), r[3:] / np.linalg.norm(r[3:])] for r in rotated]
-    return [r if float(n @ o) >= 0 else -r for r, n, o in zip(rows, new, old, strict=True)]
+        out = [np.r_[np.zeros(3), r[3:] / np.linalg.norm(r[3:])] for r in rotated]
+    else:
+        order = _matching(new, old)
+        rows = [rows[i] for i in order]
+        new = new[order]
+        out = [r if float(n @ o) >= 0 else -r for r, n, o in zip(rows, new, old, strict=True)]
+    turned = normalised_rows(np.array(out), origin, scale)
+    overlap = turned @ old.T
+    if _orientation(turned, old) < 0:
+        k = int(np.argmin(np.abs(np.diag(overlap))))
+        out[k] = -out[k]
+    return out
+
+
+def _matching(new: FloatArray, old: FloatArray) -> list[int]:
+    """For each previous row, the new row (of the same type: couple or not) it overlaps
+    most, greedily by |overlap|; the identity when the types do not correspond."""
+    couple_new = np.linalg.norm(new[:, :3], axis=1) <= _PITCH_TOL * np.linalg.norm(new, axis=1)
+    couple_old = np.linalg.norm(old[:, :3], axis=1) <= _PITCH_TOL * np.linalg.norm(old, axis=1)
+    identity = list(range(new.shape[0]))
+    if sorted(couple_new.tolist()) != sorted(couple_old.tolist()):
+        return identity
+    overlap = np.abs(old @ new.T)
+    overlap[couple_old[:, None] != couple_new[None, :]] = -1.0
+    order = [-1] * new.shape[0]
+    free_old, free_new = set(identity), set(identity)
+    for flat in np.argsort(-overlap, axis=None, kind="stable"):
+        i, j = divmod(int(flat), new.shape[0])
+        if i in free_old and j in free_new and overlap[i, j] >= 0:
+            order[i] = j
+            free_old.discard(i)
+            free_new.discard(j)
+    return order if not free_old else identity
 
 
 def _moved_screws(screws: FloatArray, offset: FloatArray) -> FloatArray:
@@ -623,6 +697,26 @@ def _principal_rows(rows: list[Wrench], k: int, origin: FloatArray, scale: float
             governing_line(screw, leg=w.leg, role=w.role, origin=origin, length_scale=scale)
         )
     return out
+
+
+def _oriented_rows(
+    rows: list[Wrench], previous: list[Wrench], origin: FloatArray, scale: float
+) -> list[Wrench]:
+    """Constraint rows (world frame) oriented as a whole: det(N Oᵀ) > 0 against the
+    previous pose's rows when there are as many, else det(N F_kᵀ) ≥ 0 (``_oriented``);
+    N, O dimensionless about the platform point. The last row is turned when needed."""
+    if not rows:
+        return rows
+    new = normalised_rows(np.array([w.screw for w in rows]), origin, scale)
+    if len(previous) == len(rows):
+        reference = normalised_rows(np.array([w.screw for w in previous]), origin, scale)
+    else:
+        reference = _REFERENCE_FRAME[: len(rows)]
+    if _orientation(new, reference) >= 0:
+        return rows
+    last = rows[-1]
+    turned = dataclasses.replace(last, screw=-last.screw, direction=-last.direction)
+    return [*rows[:-1], turned]
 
 
 def _twist_words(twist: FloatArray, scale: float) -> Twist:
@@ -721,9 +815,14 @@ def evaluate(
     if len(all_constraints) > expected_constraint:
         # Overconstrained (the SMG's four coplanar couples span two dimensions): the
         # constraint span enters through an orthonormal basis of its principal
-        # subspace, oriented by the first rows, so det and sigma ratio do not depend on
-        # which dependent rows were dropped.
+        # subspace, so det and sigma ratio do not depend on which dependent rows were
+        # dropped.
         constraint_rows = _principal_rows(all_constraints, expected_constraint, origin, scale)
+        # Which rows enter the principal basis, and so its orientation, can change from
+        # one pose to the next: the basis is oriented as a whole, canonically (against
+        # the reference frame) or following the previous pose's constraint rows.
+        followed = [] if previous is None else [w for w in previous.rows if w.role == "constraint"]
+        constraint_rows = _oriented_rows(constraint_rows, followed, origin, scale)
     else:
         constraint_rows = list(all_constraints)
     actuation_rows = [w for lw in legs for w in lw.actuation]

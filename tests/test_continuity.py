@@ -33,7 +33,7 @@ from gcasing.model import Robot
 from gcasing.poses import grid_from_ranges
 from gcasing.scan import BatchEvaluator
 from gcasing.wrenches import evaluate, normalised_rows
-from tests.robotfiles import ROBOT_FILES
+from tests.robotfiles import ROBOT_FILES, ROBOTS_DIR
 
 DATA = Path(__file__).resolve().parent / "data"
 URDF_LOOPS = [DATA / "cassie-knee.yaml", DATA / "cassie-ankle.yaml"]
@@ -149,15 +149,26 @@ def test_paths_are_smooth_and_angle_steps_at_most_a_tenth_of_a_radian() -> None:
                 assert np.max(np.abs(np.diff(values))) <= MAX_ANGLE_STEP, (path.stem, name)
 
 
-@pytest.mark.parametrize("path", ALL_ROBOTS, ids=IDS)
+# Solo-12 on four feet is redundantly actuated: twelve rows, no det to follow (its walk
+# is checked below to have none, rather than skipped).
+SIX_ROWS = [p for p in ALL_ROBOTS if p.stem != "solo12-stance"]
+
+
+def test_a_redundantly_actuated_walk_has_no_det() -> None:
+    path = ROBOTS_DIR / "solo12-stance.yaml"
+    _, results = walk(path, SEEDS[0])
+    assembled = [r for r in results if r.status == "assembled"]
+    assert len(assembled) >= POSES // 2
+    assert all(r.det is None and r.verdict is not None for r in assembled)
+    assert all(len(r.verdict.rows) > 6 for r in assembled)  # type: ignore[union-attr]
+
+
+@pytest.mark.parametrize("path", SIX_ROWS, ids=[p.stem for p in SIX_ROWS])
 def test_det_changes_sign_along_a_walk_only_through_zero(path: Path) -> None:
-    robot = load_cached(path)
     compared = 0
     for seed in SEEDS:
         tasks, results = walk(path, seed)
         dets = [regular_det(r) for r in results]
-        if all(r.det is None for r in results if r.status == "assembled"):
-            pytest.skip(f"{robot.name}: det is None (not exactly six rows)")
         compared += sum(a is not None and b is not None for a, b in itertools.pairwise(dets))
         bad = jumps(dets)
         assert not bad, (seed, bad, tasks)
