@@ -9,10 +9,15 @@ screws were independent, and SVDs only where a bound cannot decide a rank. Resul
 agree with the per-pose path to rounding. It handles robots whose legs each have
 at most one constraint wrench and that are not overconstrained, whose home class
 is I, III or general (the 3-UPU, Delta-linear, Verne, 3-RPS, 3-PRS,
-Gough–Stewart, Solo-12). Other robots, and any pose whose structure differs from
-the home pose's — a singular pose, a rank change, a line changing type, a pose the
-batch could not close — are evaluated by the per-pose path, which so decides every
-delicate case.
+Gough–Stewart, Solo-12). The batch vouches for a pose only where its structure is
+the home pose's and every decision it takes is clear by a wide margin (a σ-ratio of
+at least 1e-3, ranks, line types, roots and class conditions far from their
+thresholds; docs/conventions.md, "Fast scans"). Other robots, and every other pose
+— a singular or near-singular pose, a rank change, a line changing type, a pose the
+batch could not close — are evaluated by the per-pose path
+(:class:`gcasing.analysis.Analyzer`), which so decides every delicate case; after
+such a pose the walk stays per pose until the per-pose assembly is the batch's
+again (from a singular pose the per-pose path may take another working mode).
 
 A grid is solved a slab of its first axis at a time, so memory stays flat: slab
 ``i`` starts from the cubic through the four slabs before it (one Newton step then
@@ -841,6 +846,7 @@ class BatchEvaluator:
             "ok": np.zeros(n, dtype=bool),
         }
         previous: Assembly | None = None
+        noted = np.zeros(n, dtype=bool)
         for i, item in enumerate(items):
             if progress:
                 progress(1)
@@ -862,13 +868,14 @@ class BatchEvaluator:
                 )
                 continue
             closed["q"][i], closed["pose"][i], closed["ok"][i] = assembly.q, assembly.pose, True
+            noted[i] = bool(assembly.working_mode)  # the per-pose row carries the note
             previous = assembly
         # The verdicts at the per-pose solutions themselves, in chunks.
         done = np.flatnonzero(closed["ok"])
         for begin in range(0, len(done), _CHUNK):
             part = done[begin : begin + _CHUNK]
             _put(closed, part, self._verdicts(closed["q"][part], closed["pose"][part]), n)
-        closed["regular"] = closed.get("regular", np.zeros(n, dtype=bool)) & closed["ok"]
+        closed["regular"] = closed.get("regular", np.zeros(n, dtype=bool)) & closed["ok"] & ~noted
         return _Walker(self).block(0, task, closed, np.arange(n), given)
 
     def blocks(
