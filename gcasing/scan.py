@@ -91,7 +91,13 @@ def _scaled(rows: FloatArray, scale: float) -> FloatArray:
 def _unit_rows(rows: FloatArray, scale: float) -> FloatArray:
     """Rows scaled (moments over ``scale``) and normalised, as the per-pose ranks see them."""
     d = _scaled(rows, scale)
-    return np.asarray(d / np.linalg.norm(d, axis=-1, keepdims=True))
+    norm = np.linalg.norm(d, axis=-1, keepdims=True)
+    return np.asarray(d / np.where(norm > 0, norm, 1.0))  # a zero row stays zero (rank drops)
+
+
+def _relative(sigma: FloatArray) -> FloatArray:
+    """Singular values (N, k), largest first, over the largest (0 for a zero matrix)."""
+    return np.asarray(sigma / np.where(sigma[:, :1] > 0, sigma[:, :1], 1.0))
 
 
 def _settled(relative: FloatArray, rank: int) -> FloatArray:
@@ -136,20 +142,20 @@ def _orthonormal(
             _, sigma, vt = np.linalg.svd(d[unclear], full_matrices=False)
             basis[unclear] = vt
             rank[unclear] = np.sum(sigma > tol * sigma[:, :1], axis=1)
-            relative[unclear] = sigma / sigma[:, :1]
+            relative[unclear] = _relative(sigma)
     else:
         _, sigma, vt = np.linalg.svd(d, full_matrices=False)
         basis = vt.copy()
         rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
-        relative = sigma / sigma[:, :1]
+        relative = _relative(sigma)
     basis[..., 3:] *= scale
     return basis, rank, relative
 
 
 def _rank(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
     """The ranks :func:`_orthonormal` finds, and the relative singular values, by SVD."""
-    sigma = np.linalg.svd(_unit_rows(rows, scale), compute_uv=False)
-    return np.asarray(np.sum(sigma > tol * sigma[:, :1], axis=1)), sigma / sigma[:, :1]
+    sigma = np.asarray(np.linalg.svd(_unit_rows(rows, scale), compute_uv=False), dtype=float)
+    return np.asarray(np.sum(sigma > tol * sigma[:, :1], axis=1)), _relative(sigma)
 
 
 def _reciprocal(
@@ -198,7 +204,7 @@ def _reciprocal(
         basis = vt.copy()
         rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
         smallest = np.zeros(len(sigma))  # no bound used
-        relative = sigma / sigma[:, :1]
+        relative = _relative(sigma)
         clear = np.zeros(len(sigma), dtype=bool)
         for value in np.unique(rank).tolist():
             at = rank == value
@@ -371,7 +377,8 @@ def _normalised(rows: FloatArray, scale: float) -> FloatArray:
     out = _scaled(rows, scale)
     s = np.linalg.norm(out[..., :3], axis=-1)
     m = np.linalg.norm(out[..., 3:], axis=-1)
-    return np.asarray(out / np.where(s > 1e-12 * m, s, m)[..., None])
+    size = np.where(s > 1e-12 * m, s, m)
+    return np.asarray(out / np.where(size > 0, size, 1.0)[..., None])  # zero rows stay zero
 
 
 def _bracket(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:

@@ -187,6 +187,15 @@ def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> 
     )
     _, clear = _in_coset(wrenches, np.tile(constraint, (3, 1)), False, 1.0)
     assert clear.tolist() == [False, False, True]
+    # A wrench that vanished (a degenerate least norm) gives no NaN (warnings are
+    # errors here) and is never vouched for.
+    from gcasing.scan import _normalised, _orthonormal
+
+    zero = np.zeros((1, 6))
+    assert not _lines(zero, scale)["clear"][0]
+    assert not np.any(_normalised(zero[:, None], scale))
+    _, rank, relative = _orthonormal(np.stack([wrenches[2:], zero], axis=1), scale, 1e-9)
+    assert rank[0] == 1 and not _settled(relative, 2)[0]
     # Ranks: the kept singular value at least 1e-4 and the next one at most 1e-10.
     relative = np.array([[1.0, 0.3, 1e-13], [1.0, 1e-5, 1e-13], [1.0, 0.3, 1e-8]])
     assert _settled(relative, 2).tolist() == [True, False, False]
