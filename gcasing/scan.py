@@ -1357,14 +1357,31 @@ class _Walker:
         return ScanRow.from_result(result)
 
     def _same_screws(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
-        """Whether an assembly and a batch solution have the same joint screws (moments
-        over the length scale) to ``_SAME_ASSEMBLY``: the same verdict, whatever an idle
-        rod spin does."""
+        """Whether an assembly and a batch solution give the verdict the same input, to
+        ``_SAME_ASSEMBLY`` (lengths over the length scale): the platform pose, every
+        chain's passive span (its projector: an idle rod spin turns a sphere's rows,
+        not their span) and its actuated screws, signed (another working mode may
+        turn an actuator's axis)."""
+        scale = self.scale
+        weights = np.r_[np.full(3, 1.0 / scale), np.ones(3)]
+        if not np.max(np.abs(assembly.pose - pose) * weights) <= _SAME_ASSEMBLY:
+            return False
         ours = self.evaluator.batch.screws(q[None], pose[None])
-        for chain, rows in zip(assembly.chains, ours, strict=True):
-            gap = _scaled(chain.stacked() - rows[0], self.scale)
-            if not np.max(np.abs(gap), initial=0.0) <= _SAME_ASSEMBLY:
-                return False
+        for leg in self.plan.legs:
+            for n, k in enumerate(leg.chains):
+                theirs, mine = assembly.chains[k].stacked(), ours[k][0]
+                acting = [r for rows in leg.acting[n] for r in rows]
+                gap = _scaled(theirs[acting] - mine[acting], scale)
+                if not np.max(np.abs(gap), initial=0.0) <= _SAME_ASSEMBLY:
+                    return False
+                spans = []
+                for rows in (theirs, mine):
+                    d = _unit_rows(rows[leg.passive[n]], scale)
+                    _, _, vt = np.linalg.svd(d, full_matrices=False)
+                    span = vt[: leg.locked_rank[n]]
+                    spans.append(span.T @ span)
+                if not np.max(np.abs(spans[0] - spans[1]), initial=0.0) <= _SAME_ASSEMBLY:
+                    return False
         return True
 
 

@@ -199,3 +199,35 @@ def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> 
     # Ranks: the kept singular value at least 1e-4 and the next one at most 1e-10.
     relative = np.array([[1.0, 0.3, 1e-13], [1.0, 1e-5, 1e-13], [1.0, 0.3, 1e-8]])
     assert _settled(relative, 2).tolist() == [True, False, False]
+
+
+def test_the_working_mode_check_ignores_an_idle_rod_spin() -> None:
+    """After a per-pose pose the walk compares the per-pose assembly with the batch's
+    (scan._Walker._same_screws): the Verne's SS rods spin freely, which turns their
+    spheres' screw rows but not the verdict; a moved platform is another input (another
+    working mode's turned actuator axes: test_scan's 3-UPU grid through z = 0)."""
+    from gcasing import scan
+
+    robot = load(ROBOTS_DIR / "verne.yaml")
+    evaluator = BatchEvaluator(robot)
+    home = evaluator.home.assembly
+    assert home is not None
+    q, pose = home.q[None], home.pose[None]
+    free = [
+        k for k, name in enumerate(("x", "y", "z", "rx", "ry", "rz")) if name not in robot.task
+    ]
+    Jq, Jx = evaluator.batch._jacobian(q, pose, free)
+    _, sigma, vt = np.linalg.svd(np.concatenate([Jq, Jx], axis=2)[0], full_matrices=True)
+    null = vt[int(np.sum(sigma > 1e-9 * sigma[0])) :]
+    assert len(null) == 6  # the six rods' spins, the closure's structural null motions
+    idle = null[0, : Jq.shape[2]]
+    assert np.abs(null[0, Jq.shape[2] :]).max() < 1e-9  # the platform does not move
+    spun = evaluator.batch.integrate(q, 0.5 * idle[None] / np.abs(idle).max())
+    assert np.abs(evaluator.batch.residual(spun, pose)).max() < 1e-12
+    rows = [r[0] for r in evaluator.batch.screws(spun, pose)]
+    assert max(np.abs(c.stacked() - r).max() for c, r in zip(home.chains, rows, strict=True)) > 0.1
+    walker = scan._Walker(evaluator)
+    assert walker._same_screws(home, spun[0], pose[0])
+    moved = pose[0].copy()
+    moved[robot.task.index("x") if "x" in robot.task else 0] += 1e-3
+    assert not walker._same_screws(home, spun[0], moved)
