@@ -218,6 +218,15 @@ def explain_text(robot: Robot, result: PoseResult) -> str:
         )
         + f" (closure residual {_fmt(result.assembly.residual, 3)} {robot.units})"
     )
+    a = result.assembly
+    refined = "refined to a singular root" if a.refinement == "singular root" else "Newton"
+    out.append(
+        f"assembly accuracy: {a.accuracy:.2g} ({refined}"
+        + (f", closure null space +{a.nullity}" if a.nullity else "")
+        + f"); sigma ratio and ranks known to {result.verdict.accuracy:.2g}"
+    )
+    if result.message:
+        out.append(result.message)
     out.append("")
     out.append("Joint screws (world frame, direction; moment):")
     for chain in result.assembly.chains:

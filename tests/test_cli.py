@@ -273,8 +273,17 @@ def test_explain_shows_screws_points_monomials_and_equations() -> None:
         "repeats a point",
         "planes, Eq. (18)",
         "Class II",
+        "assembly accuracy: ",
     ):
         assert text in out, text
+
+
+def test_explain_on_the_singular_set_says_the_assembly_was_refined() -> None:
+    code, out, _ = run("explain", str(ROOT / "robots" / "3-upu.yaml"), "--pose", "0,0.3,0.35")
+    assert code == 1
+    assert "refined to a singular root, closure null space +1" in out
+    assert "Inverse Jacobian: 6 rows, rank 5" in out
+    assert "Verdict: constraint" in out
 
 
 def test_gate_passes_and_fails_by_margin(tmp_path: Path) -> None:
