@@ -87,6 +87,19 @@ def test_81_grid_every_pose_on_the_cylinder_is_a_constraint_singularity(scan_81)
     assert all(kind == "none" for *_, kind in off), [p for p in off if p[2] != "none"]
 
 
+def test_81_grid_no_row_carries_a_det_from_a_degenerate_basis(scan_81) -> None:  # type: ignore[no-untyped-def]
+    """DEPENDS ON THE PER-POSE PATH (every row near the cylinder is its own): in the
+    translational working mode of home the normalised |det| is at most 0.14 over this
+    grid; a det of thousands or millions comes from constraint couples computed as
+    forces far away (an assembly drifted along the uncontrolled rotation, or continued
+    into a tilted working mode near the cylinder)."""
+    _, rows = scan_81
+    largest = max(abs(r.det) for r in rows if r.result is None)  # the batch's own rows
+    assert largest < 0.2
+    wrong = [(r.task["x"], r.task["y"], r.kind, r.det) for r in rows if abs(r.det) > 1.0]
+    assert not wrong, f"rows with a det from a degenerate basis: {wrong}"
+
+
 def test_17_grid_through_the_cylinder_gives_the_per_pose_rows(robot) -> None:  # type: ignore[no-untyped-def]
     # Step 0.05: (±0.3, 0) and (0, ±0.3) are grid poses, (±0.25, 0.15) and the like lie
     # within 0.0016 of the cylinder (σ-ratio ~1e-3): both sides of the fallback margin.
