@@ -259,15 +259,23 @@ class Structure:
     """
 
     constraint: tuple[tuple[str, int], ...]
+    actuation: tuple[tuple[str, tuple[str, ...]], ...] = ()
     klass: str = ""
 
     @classmethod
     def of(cls, verdict: Verdict, klass: str = "") -> Structure:
         """The structure of a regular ``verdict``."""
-        return cls(tuple((lw.leg, len(lw.constraint)) for lw in verdict.legs), klass)
+        return cls(
+            tuple((lw.leg, len(lw.constraint)) for lw in verdict.legs),
+            tuple((lw.leg, tuple(str(w.joint) for w in lw.actuation)) for lw in verdict.legs),
+            klass,
+        )
 
     def constraint_count(self, leg: str) -> int | None:
         return dict(self.constraint).get(leg)
+
+    def actuated(self, leg: str) -> tuple[str, ...]:
+        return dict(self.actuation).get(leg, ())
 
 
 # --- screw helpers ------------------------------------------------------------------
@@ -486,7 +494,16 @@ def _leg_wrenches(
         target = np.zeros(len(names))
         target[a] = 1.0
         coeffs, *_ = np.linalg.lstsq(G.T, target, rcond=None)  # least norm: outside C
-        if leg_system.shape[0] == 0 or not np.allclose(G.T @ coeffs, target, atol=1e-9):
+        # In a chain found singular, an actuation wrench that does work on its joint
+        # only at a thousandth of its size has turned into the constraint system (the
+        # Orthoglide's link force normal to its slider): its sign and size would be
+        # rounding's.
+        degenerate = bool(reasons) and float(np.linalg.norm(coeffs)) > 1e3
+        if (
+            leg_system.shape[0] == 0
+            or degenerate
+            or not np.allclose(G.T @ coeffs, target, atol=1e-9)
+        ):
             reasons.append(
                 f"actuated joint {name!r} of leg {leg_name} can transmit no wrench of its own: "
                 "its actuation wrench is undefined (a leg singularity)"
@@ -518,6 +535,34 @@ def _leg_wrenches(
         singular=bool(reasons),
         reason="; ".join(reasons),
         chain_forces_span=spans,
+    )
+
+
+def _structural_leg(leg: LegWrenches, structure: Structure, scale: float) -> LegWrenches:
+    """``leg`` with its structural rows: at a leg singularity its constraint system grows
+    by the wrenches its undefined actuation wrenches turned into; those surplus wrenches
+    (after the structural number of constraint rows, couples first) stand in as the
+    missing actuation rows, so the matrix keeps six rows."""
+    count = structure.constraint_count(leg.leg)
+    if count is None or len(leg.constraint) <= count:
+        return leg
+    surplus = list(leg.constraint[count:])
+    have = {w.joint for w in leg.actuation}
+    missing = [name for name in structure.actuated(leg.leg) if name not in have]
+    # Such a wrench does no work on its joint: it is signed canonically (positive along
+    # the fixed generic direction, about the platform point: the leg is centred here).
+    filled = [
+        dataclasses.replace(
+            w,
+            role="actuation",
+            joint=name,
+            screw=_canonical(w.screw, scale),
+            direction=w.direction * np.sign(_canonical(w.screw, scale) @ w.screw),
+        )
+        for w, name in zip(surplus, missing, strict=False)
+    ]
+    return dataclasses.replace(
+        leg, constraint=leg.constraint[:count], actuation=(*leg.actuation, *filled)
     )
 
 
@@ -803,9 +848,8 @@ def evaluate(
             old = next((lw for lw in previous.legs if lw.leg == leg.name), None)
             before = None if old is None else _moved_leg(old, -origin)
         centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before)
-        count = None if structure is None else structure.constraint_count(leg.name)
-        if count is not None and len(centred.constraint) > count:
-            centred = dataclasses.replace(centred, constraint=centred.constraint[:count])
+        if structure is not None:
+            centred = _structural_leg(centred, structure, scale)
         legs.append(_moved_leg(centred, origin))
     all_constraints = [w for lw in legs for w in lw.constraint]
     # The paper's rows, structurally: as many constraint rows as the task leaves

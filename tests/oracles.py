@@ -418,7 +418,9 @@ def orthoglide_carriages(p: FloatArray) -> FloatArray:
     """The carriage positions ``q_i`` on the home branch (``q = −(e + L)`` at ``p = 0``)."""
     p = np.asarray(p, dtype=float)
     return np.asarray(
-        ORTHOGLIDE_ACTUATORS @ p - ORTHOGLIDE_OFFSET - np.sqrt(orthoglide_discriminants(p))
+        ORTHOGLIDE_ACTUATORS @ p
+        - ORTHOGLIDE_OFFSET
+        - np.sqrt(np.maximum(orthoglide_discriminants(p), 0.0))
     )
 
 
@@ -426,7 +428,7 @@ def orthoglide_links(p: FloatArray) -> FloatArray:
     """The links ``t_i = (p − (p · a_i) a_i) + √D_i a_i``, shape (3, 3), each of length L."""
     p = np.asarray(p, dtype=float)
     along = ORTHOGLIDE_ACTUATORS @ p
-    roots = np.sqrt(orthoglide_discriminants(p))
+    roots = np.sqrt(np.maximum(orthoglide_discriminants(p), 0.0))
     return np.asarray(
         p - along[:, None] * ORTHOGLIDE_ACTUATORS + roots[:, None] * ORTHOGLIDE_ACTUATORS
     )
@@ -434,7 +436,7 @@ def orthoglide_links(p: FloatArray) -> FloatArray:
 
 def orthoglide_leg_condition(p: FloatArray) -> FloatArray:
     """``t̂_i · a_i = √D_i / L`` per leg: zero at the leg's serial singularity."""
-    return np.asarray(np.sqrt(orthoglide_discriminants(p)) / ORTHOGLIDE_LINK)
+    return np.asarray(np.sqrt(np.maximum(orthoglide_discriminants(p), 0.0)) / ORTHOGLIDE_LINK)
 
 
 def orthoglide_actuation_triple(p: FloatArray) -> float:

@@ -530,15 +530,20 @@ def orthoglide_point(leg: int, angle: float, share: float, radius: float) -> np.
 
 
 def test_orthoglide_leg_boundary() -> None:
-    # Serial singularity of leg i: its link normal to its slider, D_i = 0. The parallel
-    # wrench matrix stays regular there (the link force is still a line), so det is not
-    # asked to vanish; if gcasing gives one, it is that of the link lines.
-    analyzer = Analyzer(load(ORTHOGLIDE_FILE), tol=1e-6)
+    # Serial singularity of leg i: its link normal to its slider, D_i = 0, exactly on the
+    # boundary (to rounding; the singular-root refinement closes it at the default
+    # tolerance) and just inside it. The parallel wrench matrix stays regular there (the
+    # link force is still a line, standing in for the undefined actuation wrench), so
+    # det does not vanish: it is that of the link lines.
+    analyzer = Analyzer(load(ORTHOGLIDE_FILE))
     klass = home_class(analyzer)
     L = oracles.ORTHOGLIDE_LINK
     rng = np.random.default_rng(52)
-    for leg, angle, share in orthoglide_boundary_points(rng, 4):
-        on = orthoglide_point(leg, angle, share, L * (1 - 2e-15))
+    boundary = [
+        (*point, r) for point in orthoglide_boundary_points(rng, 4) for r in (1, 1 - 2e-15)
+    ]
+    for leg, angle, share, ratio in boundary:
+        on = orthoglide_point(leg, angle, share, L * ratio)
         conditions = oracles.orthoglide_leg_condition(on)
         assert conditions[leg] <= 1e-7 and np.delete(conditions, leg).min() > 0.2
         triple = oracles.orthoglide_actuation_triple(on)
@@ -548,7 +553,8 @@ def test_orthoglide_leg_boundary() -> None:
         assert result.kind == "leg", info
         assert ORTHOGLIDE_LEGS[leg] in result.reason, info
         assert result.klass == klass, info
-        assert result.det is None or abs(result.det) == pytest.approx(abs(triple), rel=1e-6), info
+        assert result.det is not None, info
+        assert abs(result.det) == pytest.approx(abs(triple), rel=1e-6), info
         assert carriage_displacements(result)[leg] == pytest.approx(
             oracles.orthoglide_carriages(on)[leg] + L + oracles.ORTHOGLIDE_OFFSET, abs=1e-6
         )
