@@ -20,6 +20,7 @@ working mode by continuation. A pose that cannot be assembled comes back with
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -60,6 +61,7 @@ _MAX_REFINE = 12
 _MODE_ACCURACY = 1e-10  # a start known less accurately than this is treated as singular
 _MODE_GAP = 1e-6  # assemblies closer than this (scaled) are one assembly
 _HOMOTOPY_STEPS = 8  # steps from home when a solve from the reference fails
+_BRANCHES_NEAR = 1e-3  # closure singular values below this (relative): another branch near
 
 
 class PoseError(GcasingError, ValueError):
@@ -134,6 +136,10 @@ class Assembly:
         Empty, or a sentence when this assembly was asked to continue from a singular
         one and continuation and a solve from the reference disagreed (see
         :meth:`Kinematics.assemble`).
+    closure_sigma
+        The smallest singular value of the column-scaled closure Jacobian over its
+        largest (structural null directions left out), before refinement: small near
+        a constraint or leg singularity given by task coordinates.
     """
 
     status: str
@@ -149,6 +155,7 @@ class Assembly:
     nullity: int = 0
     refinement: str = ""
     working_mode: str = ""
+    closure_sigma: float = 1.0
 
     @property
     def ok(self) -> bool:
@@ -514,12 +521,13 @@ class Kinematics:
                 q, pose, free_pose, free_columns, truncate=0.0
             )
             iterations += more
-        accuracy, nullity, refinement = float("inf"), 0, ""
+        accuracy, nullity, refinement, weakest = float("inf"), 0, "", 1.0
         if self._scaled_residual(q, pose) <= tol:
-            q, pose, accuracy, nullity, refinement = self._refine(
+            q, pose, accuracy, nullity, refinement, weakest = self._refine(
                 q, pose, free_pose, free_columns, fixed_columns
             )
-        return self._result(q, pose, iterations, tol, accuracy, nullity, refinement)
+        result = self._result(q, pose, iterations, tol, accuracy, nullity, refinement)
+        return dataclasses.replace(result, closure_sigma=weakest)
 
     # --- refinement and accuracy --------------------------------------------------------
 
@@ -546,15 +554,17 @@ class Kinematics:
         free_pose: list[int],
         free_columns: list[int],
         fixed_columns: list[int],
-    ) -> tuple[FloatArray, FloatArray, float, int, str]:
+    ) -> tuple[FloatArray, FloatArray, float, int, str, float]:
         """Polish a closed assembly and estimate its accuracy.
 
-        Returns ``(q, pose, accuracy, nullity, refinement)``. The accuracy model: along
-        a right singular direction of the column-scaled closure Jacobian with singular
-        value σ, a residual η leaves the unknowns uncertain by ``min(η / σ, √η)`` (the
-        second is a double root's, with unit curvature in scaled unknowns); ``η`` is the
-        residual, at least ``RESIDUAL_FLOOR``. Structural null directions (idle
-        motions) are left out.
+        Returns ``(q, pose, accuracy, nullity, refinement, weakest)``, ``weakest`` the
+        smallest relative singular value of the closure Jacobian before refinement.
+
+        The accuracy model: along a right singular direction of the column-scaled
+        closure Jacobian with singular value σ, a residual η leaves the unknowns
+        uncertain by ``min(η / σ, √η)`` (the second is a double root's, with unit
+        curvature in scaled unknowns); ``η`` is the residual, at least
+        ``RESIDUAL_FLOOR``. Structural null directions (idle motions) are left out.
         """
         q, pose = self._newton_polish(q, pose, free_pose, free_columns)
         structural = self.structural_nullity(free_pose, fixed_columns)
@@ -563,11 +573,12 @@ class Kinematics:
         active = sigma[: sigma.size - structural]
         eta = max(self._scaled_residual(q, pose), RESIDUAL_FLOOR)
         if active.size == 0:
-            return q, pose, eta, 0, "newton"
+            return q, pose, eta, 0, "newton", 1.0
+        weakest = float(active[-1] / sigma[0])
         accuracy = float(np.max(np.minimum(eta / np.maximum(active, 1e-300), np.sqrt(eta))))
         weak = int(np.sum(active < _NEAR_SINGULAR * sigma[0]))
         if weak == 0 or weak > 3:
-            return q, pose, accuracy, 0, "newton"
+            return q, pose, accuracy, 0, "newton", weakest
         for k in range(weak, 0, -1):
             found = self._singular_root(q, pose, free_pose, free_columns, structural + k)
             if found is None:
@@ -578,8 +589,8 @@ class Kinematics:
             # singular set by δ has a singular point at residual ~δ² and distance ~δ.
             moved = self._distance(q, pose, q_s, pose_s, free_pose, free_columns)
             if self._scaled_residual(q_s, pose_s) <= 4 * eta and moved <= 10 * accuracy:
-                return q_s, pose_s, acc_s, k, "singular root"
-        return q, pose, accuracy, 0, "newton"
+                return q_s, pose_s, acc_s, k, "singular root", weakest
+        return q, pose, accuracy, 0, "newton", weakest
 
     def _distance(
         self,
@@ -801,8 +812,14 @@ class Kinematics:
         base plane may turn about the vertical), the solve may land anywhere on a family
         of assemblies; this picks the one nearest the start, so results do not depend on
         the solver's path. At a regular pose the null space holds no platform motion and
-        nothing moves.
+        nothing moves. A starting coordinate within ``_MODE_GAP`` of the reference's is
+        taken at the reference's value, so that drift along such a family (of the size
+        of a near-singular solve's accuracy) does not accumulate along a path.
         """
+        weights = np.r_[np.full(3, 1.0 / self.robot.length_scale), np.ones(3)]
+        reference = self.robot.reference
+        snapped = np.abs(start_pose - reference) * weights <= _MODE_GAP
+        start_pose = np.where(snapped, reference, start_pose)
         iterations = 0
         # On a curved family each move is exact to first order only; the gap shrinks
         # about quadratically, so a few rounds reach rounding.
@@ -909,8 +926,6 @@ class Kinematics:
     def _working_mode(self, continued: Assembly, fresh: Assembly) -> Assembly:
         """Choose between the assembly continued from a singular one and the one from the
         reference, with a sentence when they differ."""
-        import dataclasses
-
         if not fresh.ok:
             if not continued.ok:
                 return continued
@@ -921,18 +936,7 @@ class Kinematics:
             return dataclasses.replace(continued, working_mode=note)
         if not continued.ok:
             return fresh
-        scale = self.robot.length_scale
-        weights = np.r_[np.full(3, 1.0 / scale), np.ones(3)]
-        pose_gap = np.abs(continued.pose - fresh.pose) * weights
-        joint_gap = max(
-            (
-                abs(a - b)
-                for name, values in continued.joint_values.items()
-                for a, b in zip(values, fresh.joint_values[name], strict=True)
-            ),
-            default=0.0,
-        )
-        gap = max(float(np.max(pose_gap)), joint_gap / max(1.0, scale))
+        pose_gap, gap = self._gap(continued, fresh)
         if gap <= max(_MODE_GAP, 10 * (continued.accuracy + fresh.accuracy)):
             return continued
         moved = ", ".join(
@@ -947,10 +951,28 @@ class Kinematics:
         )
         return dataclasses.replace(fresh, working_mode=note)
 
-    def _assemble_from(
-        self, task: Mapping[str, float] | None, start: Assembly | None, tol: float
+    def _gap(self, one: Assembly, other: Assembly) -> tuple[FloatArray, float]:
+        """How far apart two assemblies are: per pose coordinate (lengths over the length
+        scale), and overall (the largest of those and of the joint values' gaps)."""
+        scale = self.robot.length_scale
+        weights = np.r_[np.full(3, 1.0 / scale), np.ones(3)]
+        pose_gap = np.abs(one.pose - other.pose) * weights
+        joint_gap = max(
+            (
+                abs(a - b)
+                for name, values in one.joint_values.items()
+                if name in other.joint_values
+                for a, b in zip(values, other.joint_values[name], strict=True)
+            ),
+            default=0.0,
+        )
+        return pose_gap, max(float(np.max(pose_gap)), joint_gap / max(1.0, scale))
+
+    def _solve_task(
+        self, task: Mapping[str, float], start: Assembly | None, tol: float
     ) -> Assembly:
-        pose = self._pose_from_task(task or {}, start)
+        """One solve at task coordinates, from ``start`` or from the reference."""
+        pose = self._pose_from_task(task, start)
         q = start.q if start is not None else self.reference_q()
         if start is None:
             # Start from the reference pose in the solved coordinates, task values imposed.
@@ -959,10 +981,59 @@ class Kinematics:
                 free_start[POSE_COORDINATES.index(name)] = pose[POSE_COORDINATES.index(name)]
             pose = free_start
         free = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
-        result = self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol)
-        if result.ok or start is not None:
+        return self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol)
+
+    def _assemble_from(
+        self, task: Mapping[str, float] | None, start: Assembly | None, tol: float
+    ) -> Assembly:
+        """A solve at task coordinates with its fallbacks: the path from home for a pose
+        the reference solve cannot close, and, near a singular set, the choice among
+        continued, stepped and fresh assemblies (docs/conventions.md)."""
+        result = self._solve_task(task or {}, start, tol)
+        if start is None:
+            return result if result.ok else self._homotopy(task or {}, result, tol)
+        if result.ok and (
+            result.residual <= 10 * _STOP_TOL * self.robot.length_scale
+            and result.closure_sigma >= _BRANCHES_NEAR
+        ):
             return result
-        return self._homotopy(task or {}, result, tol)
+        # Near a singular set another working mode passes close by: of the assemblies
+        # continued in one step, in short steps, and solved from the reference, the one
+        # whose solved platform coordinates are nearest the start's is this working
+        # mode's (its joint values, when the task fixes the whole pose).
+        candidates = [result, self._substeps(task or {}, start, result, tol)]
+        candidates.append(self._assemble_from(task, None, tol))
+        closed = [c for c in candidates if c.ok]
+        if not closed:
+            return result
+        solved = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
+
+        def distance(c: Assembly) -> float:
+            pose_gap, gap = self._gap(c, start)
+            return float(np.max(pose_gap[solved])) if solved else gap
+
+        return min(closed, key=distance)
+
+    def _substeps(
+        self, task: Mapping[str, float], start: Assembly, direct: Assembly, tol: float
+    ) -> Assembly:
+        """Continuation in ``_HOMOTOPY_STEPS`` steps from ``start`` to ``task``, where one
+        step did not converge or ends near a singular set. Near a constraint singularity
+        another working mode passes within a small rotation of this one (the 3-UPU's
+        turned platforms meet the translational one on its cylinder), and one long
+        Newton step from the start can land on it; short steps are more likely to follow
+        the start's branch. The stepped assembly is returned when it closes, else
+        ``direct``."""
+        begin = start.task(self.robot)
+        target = {**begin, **{k: float(v) for k, v in task.items()}}
+        current = start
+        for step in range(1, _HOMOTOPY_STEPS + 1):
+            t = step / _HOMOTOPY_STEPS
+            here = {name: begin[name] + t * (target[name] - begin[name]) for name in target}
+            current = self._solve_task(here, current, tol)
+            if not current.ok:
+                return direct
+        return current
 
     def _homotopy(self, task: Mapping[str, float], failed: Assembly, tol: float) -> Assembly:
         """A pose the solve from the reference could not close, reached from the home
@@ -971,13 +1042,13 @@ class Kinematics:
         steps do not); ``failed`` is returned if a step does not close."""
         home = self.robot.home_task()
         target = {**home, **{k: float(v) for k, v in task.items()}}
-        current = self._assemble_from(home, None, tol) if home != target else failed
+        current = self._solve_task(home, None, tol) if home != target else failed
         if not current.ok or home == target:
             return failed
         for step in range(1, _HOMOTOPY_STEPS + 1):
             t = step / _HOMOTOPY_STEPS
             here = {name: home[name] + t * (target[name] - home[name]) for name in target}
-            current = self._assemble_from(here, current, tol)
+            current = self._solve_task(here, current, tol)
             if not current.ok:
                 return failed
         return current

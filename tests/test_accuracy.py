@@ -77,7 +77,7 @@ def test_newton_alone_stalls_at_a_double_root_and_the_refinement_does_not(
     start = kinematics._moved(assembly.q, assembly.pose, step, free_pose, columns)
     _, polished = kinematics._newton_polish(*start, free_pose, columns)
     assert 1e-9 < np.max(np.abs(polished[3:])) < 1e-7
-    _, pose, accuracy, nullity, refinement = kinematics._refine(*start, free_pose, columns, [])
+    _, pose, accuracy, nullity, refinement, _ = kinematics._refine(*start, free_pose, columns, [])
     assert (nullity, refinement) == (1, "singular root")
     assert np.max(np.abs(pose[3:])) < 1e-11 and accuracy < 1e-10
 
@@ -111,7 +111,7 @@ def test_within_accuracy_the_verdict_says_so(kinematics: Kinematics) -> None:
         assert verdict.sigma_ratio > verdict.accuracy
 
 
-def test_a_pose_after_a_singular_one_is_in_the_reference_working_mode() -> None:
+def test_the_issues_pair_gives_a_real_assembly() -> None:
     # The legs in the base plane (z = 0) are a singular root of the closure; continuing
     # from it used to land on a platform turned by 1.2e-3 rad, class general, det -1983.
     analyzer = Analyzer(load(UPU))
@@ -124,11 +124,42 @@ def test_a_pose_after_a_singular_one_is_in_the_reference_working_mode() -> None:
     assert np.max(np.abs(second.assembly.pose[3:])) < 1e-11
     assert second.kind == "constraint" and second.klass == "I"
     assert second.det is not None and abs(second.det) < 1e-10
-    assert second.message.startswith("working mode: continuation from the singular pose")
-    assert "reference working mode" in second.reason
     alone = analyzer.at_task({"x": 0.3, "y": 0.0, "z": 0.35})
-    assert alone.message == ""
-    assert np.allclose(alone.assembly.pose, second.assembly.pose, atol=1e-12)  # type: ignore[union-attr]
+    assert alone.assembly is not None
+    assert np.allclose(alone.assembly.pose, second.assembly.pose, atol=1e-12)
+    # Continued (in short steps, as one long step near the cylinder can jump to a turned
+    # working mode) and from the reference, the assembly is the same: nothing to report.
+    assert second.message == ""
+
+
+def test_continuation_near_the_cylinder_keeps_the_translational_mode(
+    kinematics: Kinematics,
+) -> None:
+    # One Newton run from a regular neighbour 0.01 off the cylinder used to end on a
+    # platform turned by ~1e-3 rad (a turned working mode passing nearby).
+    for before, after in [((-0.3, 0.02), (-0.3, 0.01)), ((0.3, 0.01), (0.3, 0.0))]:
+        start = kinematics.assemble({"x": before[0], "y": before[1], "z": 0.35})
+        assembly = kinematics.assemble({"x": after[0], "y": after[1], "z": 0.35}, start=start)
+        assert assembly.ok
+        assert np.max(np.abs(assembly.pose[3:])) < 1e-11, assembly.pose
+
+
+def test_a_change_of_working_mode_after_a_singular_pose_is_reported() -> None:
+    # Through the base plane: continuation turns the legs below it, the reference's
+    # working mode keeps them above with negative strokes; the reference's is reported.
+    analyzer = Analyzer(load(UPU))
+    above, on, below = analyzer.along([{"x": 0.05, "y": 0.0, "z": z} for z in (0.05, 0.0, -0.05)])
+    assert (above.kind, on.kind, below.kind) == ("none", "constraint", "none")
+    assert below.message.startswith("working mode: continuation from the singular pose")
+    assert "reported is the reference working mode's assembly" in below.reason
+    fresh = analyzer.at_task({"x": 0.05, "y": 0.0, "z": -0.05})
+    assert fresh.message == "" and fresh.det == pytest.approx(below.det, rel=1e-9)
+    assert below.assembly is not None and fresh.assembly is not None
+    joints = sorted(fresh.assembly.joint_values)
+    values = [v for name in joints for v in below.assembly.joint_values[name]]
+    assert values == pytest.approx(
+        [v for name in joints for v in fresh.assembly.joint_values[name]]
+    )
 
 
 def test_both_conditions_at_z0_are_said(kinematics: Kinematics) -> None:
