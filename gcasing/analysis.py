@@ -242,13 +242,15 @@ class Analyzer:
         """The class of a verdict, the robot's structural class kept."""
         return classify(self.robot, verdict, structure=self.structure)
 
-    def _finish(
+    def result_of(
         self,
         task: dict[str, float],
         assembly: Assembly,
         previous: PoseResult | None,
         actuators: dict[str, float] | None = None,
     ) -> PoseResult:
+        """The result of an assembly (any status): its verdict with the robot's
+        structure, following ``previous``'s orientation, and its class."""
         if not assembly.ok:
             return PoseResult(
                 task, "unreachable", assembly, message=assembly.message, actuators=actuators or {}
@@ -274,7 +276,7 @@ class Analyzer:
         except PoseError as exc:
             return PoseResult(requested, "invalid", message=str(exc))
         full = {**self.robot.home_task(), **requested}
-        return self._finish(full, assembly, previous)
+        return self.result_of(full, assembly, previous)
 
     def at_actuators(
         self, actuators: Mapping[str, float], previous: PoseResult | None = None
@@ -286,7 +288,7 @@ class Analyzer:
             assembly = self.kinematics.assemble_actuators(values, start=start)
         except PoseError as exc:
             return PoseResult({}, "invalid", message=str(exc), actuators=values)
-        return self._finish({}, assembly, previous, actuators=values)
+        return self.result_of({}, assembly, previous, actuators=values)
 
     def along(self, tasks: Iterable[Mapping[str, float] | GcasingError]) -> Iterator[PoseResult]:
         """Analyse poses in order, each starting from the previous one (continuation).

@@ -33,6 +33,8 @@ from gcasing.model import POSE_COORDINATES, Joint, JointType, Robot, rotation_fr
 
 __all__ = [
     "DEFAULT_CLOSURE_TOL",
+    "RESIDUAL_FLOOR",
+    "SAME_ASSEMBLY_GAP",
     "Assembly",
     "ChainScrews",
     "JointScrews",
@@ -59,7 +61,8 @@ _STRUCTURAL_NULL = 1e-8  # relative singular values below this at the reference 
 _SINGULAR_ROOT_TOL = 1e-10  # |J v| accepted at a refined singular root (dimensionless)
 _MAX_REFINE = 12
 _MODE_ACCURACY = 1e-10  # a start known less accurately than this is treated as singular
-_MODE_GAP = 1e-6  # assemblies closer than this (scaled) are one assembly
+SAME_ASSEMBLY_GAP = 1e-6
+"""Two assemblies closer than this (lengths over the length scale, radians) are one."""
 _HOMOTOPY_STEPS = 8  # steps from home when a solve from the reference fails
 _BRANCHES_NEAR = 1e-3  # closure singular values below this (relative): another branch near
 
@@ -812,13 +815,13 @@ class Kinematics:
         base plane may turn about the vertical), the solve may land anywhere on a family
         of assemblies; this picks the one nearest the start, so results do not depend on
         the solver's path. At a regular pose the null space holds no platform motion and
-        nothing moves. A starting coordinate within ``_MODE_GAP`` of the reference's is
+        nothing moves. A starting coordinate within ``SAME_ASSEMBLY_GAP`` of the reference's is
         taken at the reference's value, so that drift along such a family (of the size
         of a near-singular solve's accuracy) does not accumulate along a path.
         """
         weights = np.r_[np.full(3, 1.0 / self.robot.length_scale), np.ones(3)]
         reference = self.robot.reference
-        snapped = np.abs(start_pose - reference) * weights <= _MODE_GAP
+        snapped = np.abs(start_pose - reference) * weights <= SAME_ASSEMBLY_GAP
         start_pose = np.where(snapped, reference, start_pose)
         iterations = 0
         # On a curved family each move is exact to first order only; the gap shrinks
@@ -937,12 +940,12 @@ class Kinematics:
         if not continued.ok:
             return fresh
         pose_gap, gap = self._gap(continued, fresh)
-        if gap <= max(_MODE_GAP, 10 * (continued.accuracy + fresh.accuracy)):
+        if gap <= max(SAME_ASSEMBLY_GAP, 10 * (continued.accuracy + fresh.accuracy)):
             return continued
         moved = ", ".join(
             f"{name} = {continued.pose[i]:.3g}"
             for i, name in enumerate(POSE_COORDINATES)
-            if pose_gap[i] > _MODE_GAP
+            if pose_gap[i] > SAME_ASSEMBLY_GAP
         )
         note = (
             "working mode: continuation from the singular pose before reached another "

@@ -44,7 +44,7 @@ from gcasing.analysis import Analyzer, PoseResult
 from gcasing.batch import PREDICTORS, BatchKinematics
 from gcasing.classify import DEFAULT_CASE_TOL
 from gcasing.errors import GcasingError
-from gcasing.kinematics import Assembly, PoseError
+from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly, PoseError
 from gcasing.model import Robot
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
@@ -72,7 +72,7 @@ _ROUNDING = 1e-10  # what a structural zero may reach (dependent rows, couples' 
 _LINE_MARGIN = 1e3  # line types: this far inside DEFAULT_LINE_TOL on either side
 _PARALLEL = 1e-10  # pairs parallel at home stay parallel within this (classes: 1e-7)
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
-_SAME_ASSEMBLY = 1e-6  # joint screws closer than this: one assembly (kinematics: 1e-6 too)
+_SAME_ASSEMBLY = SAME_ASSEMBLY_GAP  # joint screws closer than this: one assembly
 _CHUNK = 16384  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
@@ -1350,7 +1350,7 @@ class _Walker:
         self.checking = True
         # The per-pose path's own result (what Analyzer.at_task makes of this assembly).
         before = None if previous is None else PoseResult(task, "assembled", verdict=previous)
-        result = evaluator.analyzer._finish(task, assembly, before)
+        result = evaluator.analyzer.result_of(task, assembly, before)
         if result.verdict is not None:
             self.previous_verdict, self.previous_assembly = result.verdict, assembly
             self.last, self.orientation, self.last_verdict = None, None, None
