@@ -499,6 +499,7 @@ class Kinematics:
         free_pose: list[int],
         fixed_columns: list[int],
         tol: float = DEFAULT_CLOSURE_TOL,
+        refine: bool = True,
     ) -> Assembly:
         """Levenberg–Marquardt on the closure equations from ``(q, pose)``, then refinement.
 
@@ -507,7 +508,9 @@ class Kinematics:
         which Newton converges only linearly and leaves the solution uncertain at
         √ε), it is refined on the augmented system of a singular root, which
         converges quadratically to full precision. The assembly states the accuracy
-        reached (see ``docs/conventions.md``, "Accuracy of a verdict").
+        reached (see ``docs/conventions.md``, "Accuracy of a verdict"). Without
+        ``refine`` (the intermediate steps of a path) the assembly is only closed, and
+        its accuracy is not estimated (``inf``).
         """
         free_columns = [c for c in range(self.n_coordinates) if c not in set(fixed_columns)]
         start_pose = pose.copy()
@@ -525,7 +528,7 @@ class Kinematics:
             )
             iterations += more
         accuracy, nullity, refinement, weakest = float("inf"), 0, "", 1.0
-        if self._scaled_residual(q, pose) <= tol:
+        if refine and self._scaled_residual(q, pose) <= tol:
             q, pose, accuracy, nullity, refinement, weakest = self._refine(
                 q, pose, free_pose, free_columns, fixed_columns
             )
@@ -972,7 +975,11 @@ class Kinematics:
         return pose_gap, max(float(np.max(pose_gap)), joint_gap / max(1.0, scale))
 
     def _solve_task(
-        self, task: Mapping[str, float], start: Assembly | None, tol: float
+        self,
+        task: Mapping[str, float],
+        start: Assembly | None,
+        tol: float,
+        refine: bool = True,
     ) -> Assembly:
         """One solve at task coordinates, from ``start`` or from the reference."""
         pose = self._pose_from_task(task, start)
@@ -984,7 +991,7 @@ class Kinematics:
                 free_start[POSE_COORDINATES.index(name)] = pose[POSE_COORDINATES.index(name)]
             pose = free_start
         free = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
-        return self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol)
+        return self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol, refine=refine)
 
     def _assemble_from(
         self, task: Mapping[str, float] | None, start: Assembly | None, tol: float
@@ -1033,7 +1040,7 @@ class Kinematics:
         for step in range(1, _HOMOTOPY_STEPS + 1):
             t = step / _HOMOTOPY_STEPS
             here = {name: begin[name] + t * (target[name] - begin[name]) for name in target}
-            current = self._solve_task(here, current, tol)
+            current = self._solve_task(here, current, tol, refine=step == _HOMOTOPY_STEPS)
             if not current.ok:
                 return direct
         return current
@@ -1045,13 +1052,13 @@ class Kinematics:
         steps do not); ``failed`` is returned if a step does not close."""
         home = self.robot.home_task()
         target = {**home, **{k: float(v) for k, v in task.items()}}
-        current = self._solve_task(home, None, tol) if home != target else failed
+        current = self._solve_task(home, None, tol, refine=False) if home != target else failed
         if not current.ok or home == target:
             return failed
         for step in range(1, _HOMOTOPY_STEPS + 1):
             t = step / _HOMOTOPY_STEPS
             here = {name: home[name] + t * (target[name] - home[name]) for name in target}
-            current = self._solve_task(here, current, tol)
+            current = self._solve_task(here, current, tol, refine=step == _HOMOTOPY_STEPS)
             if not current.ok:
                 return failed
         return current
