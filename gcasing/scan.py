@@ -67,9 +67,13 @@ Indices = npt.NDArray[Any]
 _FALLBACK_SIGMA = 1e-3  # σ-ratio below this: near-singular, evaluated per pose
 _FALLBACK_RANK = 1e-4  # kept relative singular values, root separations, at least this
 _FALLBACK_CONDITION = 1e3 * DEFAULT_CASE_TOL  # unit class conditions, parallel-pair gaps
+_TIE = 1e-8  # pitch-quadratic roots: double roots and ties in size, relative
 _ROUNDING = 1e-10  # what a structural zero may reach (dependent rows, couples' directions;
 # the robot files' 12 digits leave them at 1e-11), a tenth of the smallest per-pose threshold
-_LINE_MARGIN = 1e3  # line types: this far inside DEFAULT_LINE_TOL on either side
+_LINE_MARGIN = 10.0  # line types: this far inside DEFAULT_LINE_TOL on either side (the
+# per-pose test is at the fixed DEFAULT_LINE_TOL; what may differ is rounding, or ~3e-8 of
+# a near-singular assembly's drift: a factor 10 clears both, where 1e3 kept the Verne's
+# leg-I constraint screw per pose wherever its pitch was below 1e-3 L)
 _PARALLEL = 1e-10  # pairs parallel at home stay parallel within this (classes: 1e-7)
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
 _SAME_ASSEMBLY = SAME_ASSEMBLY_GAP  # joint screws closer than this: one assembly
@@ -296,7 +300,7 @@ def _in_coset(
     """wrenches._line_in_coset with the leg's one constraint screw (or none), and where
     its choice is clear: the correction not ill-conditioned (a couple's ``n · s`` or
     the linear coefficient at least ``_FALLBACK_RANK`` of what they multiply), the quadratic
-    neither near a double root nor near a tie between its two roots."""
+    neither near a double root nor near a tie between its two roots (``_TIE``)."""
     h = _pitch(w, scale)
     done = np.isinf(h) | (np.abs(h) <= DEFAULT_LINE_TOL * scale)
     clear = np.ones(len(w), dtype=bool)
@@ -324,8 +328,12 @@ def _in_coset(
     lam = np.where(linear, -a0 / np.where(a1 == 0, 1.0, a1), lam)
     usable = ~done & np.where(linear, a1 != 0, disc >= 0)
     out[usable] = w[usable] + lam[usable, None] * other[usable]
-    quadratic = (np.abs(disc) >= _FALLBACK_RANK * (a1 * a1 + np.abs(4 * a2 * a0))) & (
-        np.abs(np.abs(first) - np.abs(second)) >= _FALLBACK_RANK * (np.abs(first) + np.abs(second))
+    # A near-double root or a near-tie decides nothing the per-pose path decides at a
+    # tolerance: it only has to be beyond the rounding that tells the two paths' inputs
+    # apart (1e-12 relative), so _TIE, not _FALLBACK_RANK (which kept the Verne's
+    # symmetric plane, where leg I's two roots tie in size, per pose: 2.6 % of a box).
+    quadratic = (np.abs(disc) >= _TIE * (a1 * a1 + np.abs(4 * a2 * a0))) & (
+        np.abs(np.abs(first) - np.abs(second)) >= _TIE * (np.abs(first) + np.abs(second))
     )
     clear &= done | np.where(linear, np.abs(a1) >= _FALLBACK_RANK * np.abs(a0), quadratic)
     return out, clear

@@ -176,16 +176,18 @@ def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> 
     from gcasing.scan import _in_coset, _lines, _settled
 
     scale = 0.3
-    # A force 10 length scales away is clear; 1e4 of them away it is nearly a couple
-    # (DEFAULT_LINE_TOL is 1e-6 of |m| / L): the type is left to the per-pose path.
+    # A force 10 length scales away is clear; 3e5 of them away it is nearly a couple
+    # (DEFAULT_LINE_TOL is 1e-6 of |m| / L, the margin a factor 10): the type is left to
+    # the per-pose path.
     s = np.array([[0.0, 0.0, 1.0]])
-    for distance, clear in [(10.0, True), (1e4, False)]:
+    for distance, clear in [(10.0, True), (3e5, False)]:
         point = np.array([[distance * scale, 0.0, 0.0]])
         w = np.concatenate([s, np.cross(point, s)], axis=1)
         line = _lines(w, scale)
         assert line["kind"][0] == 0 and bool(line["clear"][0]) is clear
-    # A couple whose direction part is at rounding level is clear, at 1e-8 not.
-    for part, clear in [(1e-15, True), (1e-8, False)]:
+    # A couple whose direction part is at rounding level is clear, at 2e-6 (within a
+    # factor 10 of DEFAULT_LINE_TOL with L = 0.3) not.
+    for part, clear in [(1e-15, True), (2e-6, False)]:
         line = _lines(np.array([[part, 0.0, 0.0, 0.0, 0.0, 1.0]]), scale)
         assert line["kind"][0] == 1 and bool(line["clear"][0]) is clear
     # The pitch quadratic with two roots of equal size (a tie: which one the per-pose
