@@ -1034,6 +1034,22 @@ class Kinematics:
         Newton step from the start can land on it; short steps are more likely to follow
         the start's branch. The stepped assembly is returned when it closes, else
         ``direct``."""
+        return self._walk(start, task, tol) or direct
+
+    def _homotopy(self, task: Mapping[str, float], failed: Assembly, tol: float) -> Assembly:
+        """A pose the solve from the reference could not close, reached from the home
+        assembly along the straight task-space path in ``_HOMOTOPY_STEPS`` steps (near a
+        singularity one long Levenberg–Marquardt run can stall where short continued
+        steps do not); ``failed`` is returned if a step does not close."""
+        home = self.robot.home_task()
+        if home == {**home, **task}:
+            return failed
+        start = self._solve_task(home, None, tol, refine=False)
+        return (self._walk(start, task, tol) if start.ok else None) or failed
+
+    def _walk(self, start: Assembly, task: Mapping[str, float], tol: float) -> Assembly | None:
+        """The straight task-space path from ``start`` to ``task`` in ``_HOMOTOPY_STEPS``
+        continued steps, only the last refined; ``None`` if a step does not close."""
         begin = start.task(self.robot)
         target = {**begin, **{k: float(v) for k, v in task.items()}}
         current = start
@@ -1042,25 +1058,7 @@ class Kinematics:
             here = {name: begin[name] + t * (target[name] - begin[name]) for name in target}
             current = self._solve_task(here, current, tol, refine=step == _HOMOTOPY_STEPS)
             if not current.ok:
-                return direct
-        return current
-
-    def _homotopy(self, task: Mapping[str, float], failed: Assembly, tol: float) -> Assembly:
-        """A pose the solve from the reference could not close, reached from the home
-        assembly along the straight task-space path in ``_HOMOTOPY_STEPS`` steps (near a
-        singularity one long Levenberg–Marquardt run can stall where short continued
-        steps do not); ``failed`` is returned if a step does not close."""
-        home = self.robot.home_task()
-        target = {**home, **{k: float(v) for k, v in task.items()}}
-        current = self._solve_task(home, None, tol, refine=False) if home != target else failed
-        if not current.ok or home == target:
-            return failed
-        for step in range(1, _HOMOTOPY_STEPS + 1):
-            t = step / _HOMOTOPY_STEPS
-            here = {name: home[name] + t * (target[name] - home[name]) for name in target}
-            current = self._solve_task(here, current, tol, refine=step == _HOMOTOPY_STEPS)
-            if not current.ok:
-                return failed
+                return None
         return current
 
     def assemble_actuators(
