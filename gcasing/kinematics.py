@@ -1011,8 +1011,10 @@ class Kinematics:
         # continued in one step, in short steps, and solved from the reference, the one
         # whose solved platform coordinates are nearest the start's is this working
         # mode's (its joint values, when the task fixes the whole pose).
-        candidates = [result, self._substeps(task or {}, start, result, tol)]
-        candidates.append(self._assemble_from(task, None, tol))
+        fresh = self._assemble_from(task, None, tol)
+        if result.ok and fresh.ok and self._gap(result, fresh)[1] <= SAME_ASSEMBLY_GAP:
+            return result  # one assembly: no other working mode here
+        candidates = [result, fresh, self._substeps(task or {}, start, result, tol)]
         closed = [c for c in candidates if c.ok]
         if not closed:
             return result
