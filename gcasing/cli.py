@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import enum
 import json
+import math
 import os
 import sys
 import tempfile
@@ -82,10 +83,22 @@ ActuatorsOpt = Annotated[
 FormatOpt = Annotated[
     Format, typer.Option("--format", "-f", help="Output: table, json, csv (scan) or github.")
 ]
+
+
+def _finite(value: float) -> float:
+    """Option callback: a NaN or an infinity is bad input (exit 2), not a silent no-op."""
+    if not math.isfinite(value):
+        raise typer.BadParameter(f"must be a finite number, got {value}")
+    return value
+
+
 MarginOpt = Annotated[
     float,
     typer.Option(
-        "--margin", help="Fail poses whose measure is below this, not only singular ones.", min=0
+        "--margin",
+        help="Fail poses whose measure is below this, not only singular ones.",
+        min=0,
+        callback=_finite,
     ),
 ]
 MeasureOpt = Annotated[
@@ -98,7 +111,9 @@ MeasureOpt = Annotated[
 ]
 ToleranceOpt = Annotated[
     float,
-    typer.Option("--tolerance", help="Singular when σmin/σmax is at most this.", min=0),
+    typer.Option(
+        "--tolerance", help="Singular when σmin/σmax is at most this.", min=0, callback=_finite
+    ),
 ]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
 

@@ -15,6 +15,7 @@ Instead of ``workspace``, ``poses`` lists task-coordinate mappings, or
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -97,6 +98,12 @@ def read_design(path: str | Path) -> Design:
         error = errors[0]
         where = ".".join(str(p) for p in error.absolute_path) or "design"
         raise DescriptionError(error.message, file=str(path), element=where)
+    for key in ("margin", "tolerance"):
+        # The schema's bounds do not catch a NaN (every comparison with it is false).
+        if key in data and not math.isfinite(float(data[key])):
+            raise DescriptionError(
+                f"must be a finite number, got {data[key]}", file=str(path), element=key
+            )
     sources = [k for k in ("workspace", "poses", "poses_file") if k in data]
     if len(sources) != 1:
         raise DescriptionError(

@@ -340,3 +340,25 @@ def test_documented_command_runs_as_shown(
     assert result.exit_code == expected, (page, command, result.stdout, result.stderr)
     if "--format" in args and args[args.index("--format") + 1] == "json":
         json.loads(result.stdout)
+
+
+@pytest.mark.parametrize("option", ["--margin", "--tolerance"])
+@pytest.mark.parametrize("value", ["nan", "inf"])
+def test_a_non_finite_margin_or_tolerance_is_bad_input(option: str, value: str) -> None:
+    # A NaN margin used to be ignored (exit 0), an infinite tolerance made every pose a
+    # rank-0 leg singularity.
+    code, _, err = run("check", str(ROOT / "robots" / "3-upu.yaml"), option, value)
+    assert code == 2
+    assert f"Invalid value for '{option}': must be a finite number, got {value}" in err
+
+
+def test_a_design_with_a_nan_margin_is_bad_input(tmp_path: Path) -> None:
+    robot = ROOT / "robots" / "3-upu.yaml"
+    design = tmp_path / "design.yaml"
+    design.write_text(
+        f"robot: {robot}\nworkspace: {{z: [0.3, 0.4, 3]}}\nmargin: .nan\n", encoding="utf-8"
+    )
+    code, _, err = run("gate", str(design))
+    assert code == 2
+    assert err.strip().endswith("margin: must be a finite number, got nan")
+    assert len(err.strip().splitlines()) == 1
