@@ -20,8 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from gcasing.errors import DescriptionError
 from gcasing.model import Robot
 
@@ -86,12 +84,13 @@ def read_design(path: str | Path) -> Design:
     import jsonschema
 
     path = Path(path)
+    from gcasing import yamlio
+
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise DescriptionError("no such design file", file=str(path)) from None
-    except yaml.YAMLError as exc:
-        raise DescriptionError(f"not valid YAML ({exc})", file=str(path)) from None
+    data = yamlio.load(text, str(path))
     validator = jsonschema.Draft202012Validator(DESIGN_SCHEMA)
     errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
     if errors:

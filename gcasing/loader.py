@@ -1,8 +1,8 @@
 """Robot description files (YAML; legs may come from URDF) → :class:`~gcasing.model.Robot`.
 
 The format is documented in ``docs/robot-format.md`` and fixed by the JSON
-Schema shipped as ``gcasing/schemas/robot.schema.json``. Files are read with
-``yaml.safe_load`` (and composed with the safe loader for line numbers); every
+Schema shipped as ``gcasing/schemas/robot.schema.json``. Files are read by
+:mod:`gcasing.yamlio` (composed for line numbers, then constructed); every
 problem raises a :class:`~gcasing.errors.DescriptionError` subclass whose
 one-line message names the file, the line, the leg/joint and the bad value.
 Nothing is returned until the whole file has been checked.
@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from gcasing import yamlio
 from gcasing._arrays import FloatArray
 from gcasing.errors import (
     BranchError,
@@ -64,29 +65,15 @@ def schema() -> dict[str, Any]:
     return result
 
 
-# libyaml's loader where PyYAML was built with it (several times faster), else Python's.
-_YAML_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-
-
 class _Source:
     """The parsed file: data, the line of every node, and how to name an element."""
 
     def __init__(self, text: str, file: str) -> None:
         self.file = file
-        try:
-            try:
-                root = yaml.compose(text, Loader=_YAML_LOADER)
-            except yaml.YAMLError:
-                root = yaml.compose(text, Loader=yaml.SafeLoader)  # for PyYAML's own message
-            self.data: Any = _YAML_LOADER(text).construct_document(root) if root else None
-        except yaml.MarkedYAMLError as exc:
-            mark = exc.problem_mark or exc.context_mark
-            line = mark.line + 1 if mark is not None else None
-            raise DescriptionError(
-                f"not valid YAML: {exc.problem}", file=file, line=line
-            ) from None
-        except yaml.YAMLError as exc:
-            raise DescriptionError(f"not valid YAML: {exc}", file=file) from None
+        # One reader for every YAML input (gcasing.yamlio): YAML 1.2 numbers, no duplicate
+        # keys, bounded aliases and nesting.
+        root = yamlio.compose(text, file)
+        self.data: Any = yamlio.construct(root, file)
         self.lines: dict[tuple[Any, ...], int] = {}
         self.key_lines: dict[tuple[Any, ...], int] = {}
         if root is not None:

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import overload
 
 import numpy as np
-import yaml
 
 from gcasing.errors import GcasingError
 from gcasing.model import Robot
@@ -137,10 +136,13 @@ def _poses_from_csv(
 def _poses_from_yaml(
     text: str, path: Path, robot: Robot
 ) -> list[dict[str, float] | PoseInputError]:
+    from gcasing import yamlio
+    from gcasing.errors import DescriptionError
+
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise PoseInputError(f"{path}: not valid YAML ({exc})") from None
+        data = yamlio.load(text, str(path))
+    except DescriptionError as exc:
+        raise PoseInputError(str(exc)) from None
     if isinstance(data, dict) and "poses" in data:
         data = data["poses"]
     if not isinstance(data, list):

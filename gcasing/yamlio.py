@@ -1,0 +1,129 @@
+"""Reading YAML input files safely: the one place robot, design and pose files are parsed.
+
+Every YAML file gcasing reads (robot descriptions, design files, ``--poses`` YAML)
+goes through :func:`compose`, which gives what users expect and keeps a hostile
+file bounded:
+
+- numbers as YAML 1.2 writes them: ``3e-1``, ``1E+3`` and ``.5e2`` are floats
+  (PyYAML follows YAML 1.1, which reads them as strings);
+- a key given twice in one mapping is an error (PyYAML silently keeps the last);
+- alias expansion is bounded (``MAX_NODES`` nodes, aliases counted each time they
+  are used, so a "billion laughs" file fails at once);
+- nesting deeper than ``MAX_DEPTH`` is an error, not a RecursionError.
+
+Each problem raises a one-line :class:`~gcasing.errors.DescriptionError` naming the
+file and line.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import yaml
+
+from gcasing.errors import DescriptionError
+
+__all__ = ["MAX_DEPTH", "MAX_NODES", "compose", "construct", "load"]
+
+MAX_NODES = 1_000_000
+"""The most YAML nodes a file may hold, each alias counted every time it is used."""
+
+MAX_DEPTH = 100
+"""The deepest nesting of mappings and sequences a file may have."""
+
+# YAML 1.2's float (JSON-compatible, plus a leading dot): what PyYAML's 1.1 resolver
+# misses is an exponent without a dot (1e-3) or an exponent sign it does not expect.
+_FLOAT_12 = re.compile(
+    r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$",
+)
+
+
+def _loader(base: Any) -> Any:
+    class Loader(base):  # type: ignore[misc]
+        pass
+
+    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+    return Loader
+
+
+# libyaml's loader where PyYAML was built with it (several times faster), else Python's;
+# Python's always for PyYAML's own error messages.
+_FAST: Any = _loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+_SAFE: Any = _loader(yaml.SafeLoader)
+
+
+def _error(exc: yaml.YAMLError, file: str) -> DescriptionError:
+    if isinstance(exc, yaml.MarkedYAMLError):
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else None
+        return DescriptionError(f"not valid YAML: {exc.problem}", file=file, line=line)
+    return DescriptionError(f"not valid YAML: {exc}", file=file)
+
+
+def compose(text: str, file: str) -> yaml.Node | None:
+    """The node graph of a YAML document, checked (see the module docstring)."""
+    try:
+        try:
+            root = yaml.compose(text, Loader=_FAST)
+        except yaml.YAMLError:
+            root = yaml.compose(text, Loader=_SAFE)
+    except yaml.YAMLError as exc:
+        raise _error(exc, file) from None
+    except RecursionError:
+        raise DescriptionError(
+            f"nested too deeply (at most {MAX_DEPTH} levels)", file=file
+        ) from None
+    if root is not None:
+        _check(root, file)
+    return root
+
+
+def construct(root: yaml.Node | None, file: str) -> Any:
+    """The Python data of a checked node graph (an alias is one shared object); a tag
+    the safe loader does not know is a one-line error."""
+    if root is None:
+        return None
+    try:
+        return _FAST("").construct_document(root)
+    except yaml.YAMLError as exc:
+        raise _error(exc, file) from None
+
+
+def load(text: str, file: str) -> Any:
+    """:func:`compose` then :func:`construct`."""
+    return construct(compose(text, file), file)
+
+
+def _check(root: yaml.Node, file: str) -> None:
+    """Count nodes (aliases each time), bound the depth, refuse duplicate keys."""
+    count = 0
+    stack: list[tuple[yaml.Node, int]] = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > MAX_NODES:
+            raise DescriptionError(
+                f"more than {MAX_NODES} YAML nodes once aliases are expanded (an alias bomb?)",
+                file=file,
+                line=node.start_mark.line + 1,
+            )
+        if depth > MAX_DEPTH:
+            raise DescriptionError(
+                f"nested deeper than {MAX_DEPTH} levels", file=file, line=node.start_mark.line + 1
+            )
+        if isinstance(node, yaml.MappingNode):
+            seen: set[str] = set()
+            for key, value in node.value:
+                if isinstance(key, yaml.ScalarNode):
+                    if key.value in seen:
+                        raise DescriptionError(
+                            f"key {key.value!r} given twice in one mapping",
+                            file=file,
+                            line=key.start_mark.line + 1,
+                        )
+                    seen.add(key.value)
+                stack.append((key, depth + 1))
+                stack.append((value, depth + 1))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((item, depth + 1) for item in node.value)
