@@ -84,13 +84,9 @@ def read_design(path: str | Path) -> Design:
     import jsonschema
 
     path = Path(path)
-    from gcasing import yamlio
+    from gcasing import inputs
 
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DescriptionError("no such design file", file=str(path)) from None
-    data = yamlio.load(text, str(path))
+    data = inputs.load(inputs.read_text(path, what="design file"), str(path))
     validator = jsonschema.Draft202012Validator(DESIGN_SCHEMA)
     errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
     if errors:

@@ -2,7 +2,7 @@
 
 The format is documented in ``docs/robot-format.md`` and fixed by the JSON
 Schema shipped as ``gcasing/schemas/robot.schema.json``. Files are read by
-:mod:`gcasing.yamlio` (composed for line numbers, then constructed); every
+:mod:`gcasing.inputs` (composed for line numbers, then constructed); every
 problem raises a :class:`~gcasing.errors.DescriptionError` subclass whose
 one-line message names the file, the line, the leg/joint and the bad value.
 Nothing is returned until the whole file has been checked.
@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from gcasing import yamlio
+from gcasing import inputs
 from gcasing._arrays import FloatArray
 from gcasing.errors import (
     BranchError,
@@ -70,10 +70,10 @@ class _Source:
 
     def __init__(self, text: str, file: str) -> None:
         self.file = file
-        # One reader for every YAML input (gcasing.yamlio): YAML 1.2 numbers, no duplicate
+        # One reader for every YAML input (gcasing.inputs): YAML 1.2 numbers, no duplicate
         # keys, bounded aliases and nesting.
-        root = yamlio.compose(text, file)
-        self.data: Any = yamlio.construct(root, file)
+        root = inputs.compose(text, file)
+        self.data: Any = inputs.construct(root, file)
         self.lines: dict[tuple[Any, ...], int] = {}
         self.key_lines: dict[tuple[Any, ...], int] = {}
         if root is not None:
@@ -508,10 +508,5 @@ def load(path: str | Path) -> Robot:
         and value, for any problem; nothing is partially loaded.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DescriptionError("no such file", file=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DescriptionError(f"cannot read: {exc}", file=str(path)) from None
+    text = inputs.read_text(path, what="robot file")
     return load_text(text, file=str(path), base_dir=path.parent)

@@ -94,11 +94,14 @@ def parse_actuators(text: str, robot: Robot) -> dict[str, float]:
 
 def read_poses(path: str | Path, robot: Robot) -> list[dict[str, float] | PoseInputError]:
     """Poses from a CSV file (header = task coordinate names) or a YAML list of mappings."""
+    from gcasing import inputs
+    from gcasing.errors import DescriptionError
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise PoseInputError(f"{path}: cannot read pose file ({exc.strerror})") from None
+        text = inputs.read_text(path, limit=inputs.MAX_POSE_FILE_BYTES, what="pose file")
+    except DescriptionError as exc:
+        raise PoseInputError(str(exc)) from None
     if path.suffix.lower() in (".yaml", ".yml"):
         return _poses_from_yaml(text, path, robot)
     return _poses_from_csv(text, path, robot)
@@ -136,11 +139,11 @@ def _poses_from_csv(
 def _poses_from_yaml(
     text: str, path: Path, robot: Robot
 ) -> list[dict[str, float] | PoseInputError]:
-    from gcasing import yamlio
+    from gcasing import inputs
     from gcasing.errors import DescriptionError
 
     try:
-        data = yamlio.load(text, str(path))
+        data = inputs.load(text, str(path))
     except DescriptionError as exc:
         raise PoseInputError(str(exc)) from None
     if isinstance(data, dict) and "poses" in data:

@@ -152,7 +152,7 @@ def test_broken_files_give_one_line_errors(
 
 
 def test_missing_file_is_reported() -> None:
-    with pytest.raises(DescriptionError, match=r"no-such-robot\.yaml: no such file"):
+    with pytest.raises(DescriptionError, match=r"no-such-robot\.yaml: no such robot file"):
         load(DATA / "no-such-robot.yaml")
 
 

@@ -1,8 +1,11 @@
-"""Reading YAML input files safely: the one place robot, design and pose files are parsed.
+"""Reading input files safely: the one place robot, design and pose files are read.
 
-Every YAML file gcasing reads (robot descriptions, design files, ``--poses`` YAML)
-goes through :func:`compose`, which gives what users expect and keeps a hostile
-file bounded:
+Every file gcasing reads is read by :func:`read_text`, at most a documented size
+(``MAX_FILE_BYTES`` for robot and design files, ``MAX_POSE_FILE_BYTES`` for pose
+files), as UTF-8 text; ``/dev/zero`` or a directory is a one-line error, not an
+exhausted memory or an exception's name. Every YAML file (robot descriptions,
+design files, ``--poses`` YAML) goes through :func:`compose`, which gives what users
+expect and keeps a hostile file bounded:
 
 - numbers as YAML 1.2 writes them: ``3e-1``, ``1E+3`` and ``.5e2`` are floats
   (PyYAML follows YAML 1.1, which reads them as strings);
@@ -18,13 +21,29 @@ file and line.
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import Any
 
 import yaml
 
 from gcasing.errors import DescriptionError
 
-__all__ = ["MAX_DEPTH", "MAX_NODES", "compose", "construct", "load"]
+__all__ = [
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_NODES",
+    "MAX_POSE_FILE_BYTES",
+    "compose",
+    "construct",
+    "load",
+    "read_text",
+]
+
+MAX_FILE_BYTES = 8 * 1024**2
+"""The largest robot or design file read (8 MiB; the largest in ``robots/`` is 10 kB)."""
+
+MAX_POSE_FILE_BYTES = 256 * 1024**2
+"""The largest pose file read (256 MiB: about ten million poses of CSV)."""
 
 MAX_NODES = 1_000_000
 """The most YAML nodes a file may hold, each alias counted every time it is used."""
@@ -37,6 +56,33 @@ MAX_DEPTH = 100
 _FLOAT_12 = re.compile(
     r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$",
 )
+
+
+def read_text(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "file") -> str:
+    """The text of ``path`` (UTF-8), read at most ``limit`` bytes; a problem is a
+    one-line :class:`DescriptionError` naming the path."""
+    path = Path(path)
+    try:
+        with path.open("rb") as stream:
+            data = stream.read(limit + 1)
+    except FileNotFoundError:
+        raise DescriptionError(f"no such {what}", file=str(path)) from None
+    except IsADirectoryError:
+        raise DescriptionError(f"is a directory, not a {what}", file=str(path)) from None
+    except OSError as exc:
+        raise DescriptionError(
+            f"cannot read the {what} ({exc.strerror or exc})", file=str(path)
+        ) from None
+    if len(data) > limit:
+        raise DescriptionError(
+            f"larger than {limit // 1024**2} MiB: not a {what} gcasing reads", file=str(path)
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DescriptionError(
+            f"not UTF-8 text (byte {exc.start}): not a {what}", file=str(path)
+        ) from None
 
 
 def _loader(base: Any) -> Any:

@@ -1,4 +1,4 @@
-"""One YAML reader for robot, design and pose files (gcasing.yamlio): YAML 1.2 numbers,
+"""One YAML reader for robot, design and pose files (gcasing.inputs): YAML 1.2 numbers,
 duplicate keys, alias bombs and deep nesting, each a one-line error with exit code 2.
 
 The hostile files are generated here, not stored."""
@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from gcasing import yamlio
+from gcasing import inputs
 from gcasing.cli import app
 from gcasing.errors import DescriptionError
 from gcasing.loader import load_text
@@ -37,11 +37,11 @@ def billion_laughs(levels: int = 9) -> str:
     [("3e-1", 0.3), ("1E+3", 1000.0), ("-2.5e-2", -0.025), (".5e1", 5.0), ("1e308", 1e308)],
 )
 def test_scientific_notation_is_a_number(text: str, value: float) -> None:
-    assert yamlio.load(f"x: {text}\n", "f.yaml") == {"x": value}
+    assert inputs.load(f"x: {text}\n", "f.yaml") == {"x": value}
 
 
 def test_strings_and_yaml_11_numbers_are_unchanged() -> None:
-    data = yamlio.load("a: 0.3\nb: 12\nc: e3\nd: 1e\ne: '1e-3'\nf: .inf\n", "f.yaml")
+    data = inputs.load("a: 0.3\nb: 12\nc: e3\nd: 1e\ne: '1e-3'\nf: .inf\n", "f.yaml")
     assert data == {"a": 0.3, "b": 12, "c": "e3", "d": "1e", "e": "1e-3", "f": float("inf")}
 
 
@@ -53,24 +53,24 @@ def test_a_robot_file_may_write_its_numbers_in_scientific_notation() -> None:
 
 def test_a_key_given_twice_is_refused_with_its_line() -> None:
     with pytest.raises(DescriptionError, match=r"^f\.yaml:3: key 'axis' given twice"):
-        yamlio.load("joint:\n  axis: [1, 0, 0]\n  axis: [0, 1, 0]\n", "f.yaml")
+        inputs.load("joint:\n  axis: [1, 0, 0]\n  axis: [0, 1, 0]\n", "f.yaml")
 
 
 def test_an_alias_bomb_fails_fast() -> None:
     start = time.perf_counter()
     with pytest.raises(DescriptionError, match="more than 1000000 YAML nodes"):
-        yamlio.load(billion_laughs(), "bomb.yaml")
+        inputs.load(billion_laughs(), "bomb.yaml")
     assert time.perf_counter() - start < 10.0
     # Aliases used a few times are fine (and constructed as one shared object).
-    data = yamlio.load("a: &p [1, 2, 3]\nb: *p\nc: *p\n", "ok.yaml")
+    data = inputs.load("a: &p [1, 2, 3]\nb: *p\nc: *p\n", "ok.yaml")
     assert data["b"] is data["c"] and data["a"] == [1, 2, 3]
 
 
 def test_deep_nesting_is_one_line() -> None:
     with pytest.raises(DescriptionError, match="nested"):
-        yamlio.load("[" * 1000 + "]" * 1000, "deep.yaml")
-    with pytest.raises(DescriptionError, match=f"nested deeper than {yamlio.MAX_DEPTH}"):
-        yamlio.load("[" * 150 + "]" * 150, "deep.yaml")
+        inputs.load("[" * 1000 + "]" * 1000, "deep.yaml")
+    with pytest.raises(DescriptionError, match=f"nested deeper than {inputs.MAX_DEPTH}"):
+        inputs.load("[" * 150 + "]" * 150, "deep.yaml")
 
 
 @pytest.mark.parametrize(
@@ -124,3 +124,33 @@ def test_an_alias_bomb_stays_within_memory_and_time(tmp_path: Path) -> None:
     assert done.returncode == 2, done.stderr
     assert "more than 1000000 YAML nodes" in done.stderr
     assert time.perf_counter() - start < 30.0
+
+
+@pytest.mark.parametrize(
+    ("path", "message"),
+    [
+        ("/dev/zero", "larger than 8 MiB: not a robot file gcasing reads"),
+        (".", "is a directory, not a robot file"),
+        (sys.executable, "not UTF-8 text"),
+        ("no-such.yaml", "no such robot file"),
+    ],
+)
+def test_unreadable_robot_files_are_one_line(path: str, message: str) -> None:
+    # /dev/zero used to grow check to 11 GB; a binary file named UnicodeDecodeError.
+    start = time.perf_counter()
+    result = runner.invoke(app, ["check", path])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert time.perf_counter() - start < 10.0
+
+
+def test_a_pose_file_is_read_bounded(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["check", str(UPU), "--poses", "/dev/zero"])
+    assert result.exit_code == 2
+    assert result.stderr.strip().endswith("larger than 256 MiB: not a pose file gcasing reads")
+    binary = tmp_path / "poses.csv"
+    binary.write_bytes(b"x,y,z\n\xff\xfe\n")
+    result = runner.invoke(app, ["check", str(UPU), "--poses", str(binary)])
+    assert result.exit_code == 2
+    assert "not UTF-8 text (byte 6): not a pose file" in result.stderr
