@@ -186,7 +186,8 @@ def _structure_poses(robot: Robot) -> Iterator[dict[str, float]]:
     rng = np.random.default_rng(0)
     for _ in range(8):
         yield {
-            name: value + 0.05 * (robot.length_scale if name in "xyz" else 1.0) * rng.normal()
+            name: value
+            + 0.05 * (robot.length_scale if name in ("x", "y", "z") else 1.0) * rng.normal()
             for name, value in home.items()
         }
 

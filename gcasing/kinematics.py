@@ -572,9 +572,8 @@ class Kinematics:
         curvature in scaled unknowns); ``η`` is the residual, at least
         ``RESIDUAL_FLOOR``. Structural null directions (idle motions) are left out.
         """
-        q, pose = self._newton_polish(q, pose, free_pose, free_columns)
+        q, pose, scaled, norms = self._newton_polish(q, pose, free_pose, free_columns)
         structural = self.structural_nullity(free_pose, fixed_columns)
-        scaled, _ = self._scaled_jacobian(q, pose, free_pose, free_columns)
         sigma = _all_singular_values(scaled)
         active = sigma[: sigma.size - structural]
         eta = max(self._scaled_residual(q, pose), RESIDUAL_FLOOR)
@@ -593,7 +592,7 @@ class Kinematics:
             # A singular root is the assembly only if it is as exact a solution as the
             # polished one and lies within that one's uncertainty: a pose off the
             # singular set by δ has a singular point at residual ~δ² and distance ~δ.
-            moved = self._distance(q, pose, q_s, pose_s, free_pose, free_columns)
+            moved = self._distance(q, pose, q_s, pose_s, free_pose, free_columns, norms)
             if self._scaled_residual(q_s, pose_s) <= 4 * eta and moved <= 10 * accuracy:
                 return q_s, pose_s, acc_s, k, "singular root", weakest
         return q, pose, accuracy, 0, "newton", weakest
@@ -606,11 +605,12 @@ class Kinematics:
         pose_other: FloatArray,
         free_pose: list[int],
         free_columns: list[int],
+        norms: FloatArray,
     ) -> float:
-        """The column-scaled distance between two assemblies (to first order)."""
+        """The distance between two assemblies (to first order) in unknowns scaled by the
+        closure Jacobian's column ``norms``."""
         import pinocchio as pin
 
-        _, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
         v_pin = np.asarray(pin.difference(self.model, q, q_other), dtype=float)
         v_model, *_ = np.linalg.lstsq(self.coupling, v_pin, rcond=None)
         step = np.r_[v_model[free_columns], (pose_other - pose)[free_pose]]
@@ -618,8 +618,9 @@ class Kinematics:
 
     def _newton_polish(
         self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
-    ) -> tuple[FloatArray, FloatArray]:
-        """Undamped Gauss–Newton steps (well-determined directions only) while they help."""
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Undamped Gauss–Newton steps (well-determined directions only) while they help;
+        returns ``(q, pose)`` and the scaled Jacobian there with its column norms."""
         r = self.residual(q, pose)
         for _ in range(4):
             scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
@@ -629,9 +630,10 @@ class Kinematics:
             q_new, pose_new = self._moved(q, pose, step, free_pose, free_columns)
             r_new = self.residual(q_new, pose_new)
             if np.max(np.abs(r_new), initial=0.0) >= np.max(np.abs(r), initial=0.0):
-                break
+                return q, pose, scaled, norms  # the Jacobian is the one at (q, pose)
             q, pose, r = q_new, pose_new, r_new
-        return q, pose
+        scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
+        return q, pose, scaled, norms
 
     def _singular_root(
         self,
@@ -667,7 +669,7 @@ class Kinematics:
         weight = 1e3
 
         def augmented(q_: FloatArray, pose_: FloatArray, V_: FloatArray) -> FloatArray:
-            J_ = self._fixed_scaled_jacobian(q_, pose_, free_pose, free_columns, norms)
+            J_ = self._closure_jacobian(q_, pose_, free_pose, free_columns) / norms
             return np.concatenate(
                 [
                     weight * self.residual(q_, pose_),
@@ -679,15 +681,15 @@ class Kinematics:
         residual = augmented(q, pose, V)
         step_norm = float("inf")
         for _ in range(_MAX_REFINE):
-            J = self._fixed_scaled_jacobian(q, pose, free_pose, free_columns, norms)
+            J = self._closure_jacobian(q, pose, free_pose, free_columns) / norms
             D = np.zeros((m * k, n))
             for i in range(n):
                 e = np.zeros(n)
                 e[i] = h
                 q_p, pose_p = self._moved(q, pose, e / norms, free_pose, free_columns)
                 q_m, pose_m = self._moved(q, pose, -e / norms, free_pose, free_columns)
-                J_p = self._fixed_scaled_jacobian(q_p, pose_p, free_pose, free_columns, norms)
-                J_m = self._fixed_scaled_jacobian(q_m, pose_m, free_pose, free_columns, norms)
+                J_p = self._closure_jacobian(q_p, pose_p, free_pose, free_columns) / norms
+                J_m = self._closure_jacobian(q_m, pose_m, free_pose, free_columns) / norms
                 D[:, i] = ((J_p - J_m) @ V).ravel(order="F") / (2 * h)
             A = np.block(
                 [
@@ -709,7 +711,7 @@ class Kinematics:
             if step_norm <= 1e-14:
                 break
         step_norm = 0.0 if step_norm == float("inf") else step_norm
-        J = self._fixed_scaled_jacobian(q, pose, free_pose, free_columns, norms)
+        J = self._closure_jacobian(q, pose, free_pose, free_columns) / norms
         F_max = self._scaled_residual(q, pose)
         JV_max = float(np.max(np.abs(J @ V), initial=0.0))
         if F_max > 10 * _STOP_TOL or JV_max > _SINGULAR_ROOT_TOL:
@@ -719,35 +721,25 @@ class Kinematics:
         eta = max(F_max, RESIDUAL_FLOOR)
         return q, pose, max(step_norm, eta, 2.0 * JV_max)
 
-    def _fixed_scaled_jacobian(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        free_pose: list[int],
-        free_columns: list[int],
-        norms: FloatArray,
-    ) -> FloatArray:
-        J = np.hstack(
-            [
-                self._joint_jacobian(q, pose)[:, free_columns],
-                self._pose_jacobian(q, pose, free_pose),
-            ]
-        )
-        return np.asarray(J / norms, dtype=float)
-
     def _scaled_jacobian(
         self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
     ) -> tuple[FloatArray, FloatArray]:
         """The closure Jacobian in the free unknowns, unit-norm columns, and their norms."""
-        J = np.hstack(
+        J = self._closure_jacobian(q, pose, free_pose, free_columns)
+        norms = np.linalg.norm(J, axis=0)
+        norms[norms == 0] = 1.0
+        return J / norms, norms
+
+    def _closure_jacobian(
+        self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
+    ) -> FloatArray:
+        """d residual / d free unknowns (joint coordinates, then pose coordinates)."""
+        return np.hstack(
             [
                 self._joint_jacobian(q, pose)[:, free_columns],
                 self._pose_jacobian(q, pose, free_pose),
             ]
         )
-        norms = np.linalg.norm(J, axis=0)
-        norms[norms == 0] = 1.0
-        return J / norms, norms
 
     def _moved(
         self,
@@ -822,9 +814,8 @@ class Kinematics:
         taken at the reference's value, so that drift along such a family (of the size
         of a near-singular solve's accuracy) does not accumulate along a path.
         """
-        weights = np.r_[np.full(3, 1.0 / self.robot.length_scale), np.ones(3)]
         reference = self.robot.reference
-        snapped = np.abs(start_pose - reference) * weights <= SAME_ASSEMBLY_GAP
+        snapped = self.pose_gap(start_pose, reference) <= SAME_ASSEMBLY_GAP
         start_pose = np.where(snapped, reference, start_pose)
         iterations = 0
         # On a curved family each move is exact to first order only; the gap shrinks
@@ -923,11 +914,10 @@ class Kinematics:
         assembly is returned and ``working_mode`` says so; when only continuation
         closes, it is returned with a note.
         """
-        continued = self._assemble_from(task, start, tol)
         if start is None or (start.nullity == 0 and start.accuracy <= _MODE_ACCURACY):
-            return continued
+            return self._assemble_from(task, start, tol)
         fresh = self._assemble_from(task, None, tol)
-        return self._working_mode(continued, fresh)
+        return self._working_mode(self._assemble_from(task, start, tol, fresh), fresh)
 
     def _working_mode(self, continued: Assembly, fresh: Assembly) -> Assembly:
         """Choose between the assembly continued from a singular one and the one from the
@@ -957,12 +947,17 @@ class Kinematics:
         )
         return dataclasses.replace(fresh, working_mode=note)
 
+    def pose_gap(self, pose: FloatArray, other: FloatArray) -> FloatArray:
+        """Per coordinate, how far apart two platform poses are: lengths over the length
+        scale, angles in radians (comparable with ``SAME_ASSEMBLY_GAP``)."""
+        weights = np.r_[np.full(3, 1.0 / self.robot.length_scale), np.ones(3)]
+        return np.asarray(np.abs(pose - other) * weights, dtype=float)
+
     def _gap(self, one: Assembly, other: Assembly) -> tuple[FloatArray, float]:
         """How far apart two assemblies are: per pose coordinate (lengths over the length
         scale), and overall (the largest of those and of the joint values' gaps)."""
         scale = self.robot.length_scale
-        weights = np.r_[np.full(3, 1.0 / scale), np.ones(3)]
-        pose_gap = np.abs(one.pose - other.pose) * weights
+        pose_gap = self.pose_gap(one.pose, other.pose)
         joint_gap = max(
             (
                 abs(a - b)
@@ -994,11 +989,16 @@ class Kinematics:
         return self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol, refine=refine)
 
     def _assemble_from(
-        self, task: Mapping[str, float] | None, start: Assembly | None, tol: float
+        self,
+        task: Mapping[str, float] | None,
+        start: Assembly | None,
+        tol: float,
+        fresh: Assembly | None = None,
     ) -> Assembly:
         """A solve at task coordinates with its fallbacks: the path from home for a pose
         the reference solve cannot close, and, near a singular set, the choice among
-        continued, stepped and fresh assemblies (docs/conventions.md)."""
+        continued, stepped and fresh assemblies (docs/conventions.md). ``fresh``, the
+        solve from the reference, when the caller has it already."""
         result = self._solve_task(task or {}, start, tol)
         if start is None:
             return result if result.ok else self._homotopy(task or {}, result, tol)
@@ -1008,13 +1008,18 @@ class Kinematics:
         ):
             return result
         # Near a singular set another working mode passes close by: of the assemblies
-        # continued in one step, in short steps, and solved from the reference, the one
-        # whose solved platform coordinates are nearest the start's is this working
-        # mode's (its joint values, when the task fixes the whole pose).
-        fresh = self._assemble_from(task, None, tol)
+        # continued in one step, solved from the reference, and continued in short steps,
+        # the one whose solved platform coordinates are nearest the start's is this
+        # working mode's (its joint values, when the task fixes the whole pose). One long
+        # Newton step from the start can land on the other mode (the 3-UPU's turned
+        # platforms meet the translational one on its cylinder); short steps are more
+        # likely to follow the start's branch.
+        if fresh is None:
+            fresh = self._assemble_from(task, None, tol)
         if result.ok and fresh.ok and self._gap(result, fresh)[1] <= SAME_ASSEMBLY_GAP:
             return result  # one assembly: no other working mode here
-        candidates = [result, fresh, self._substeps(task or {}, start, result, tol)]
+        stepped = self._walk(start, task or {}, tol) or result
+        candidates = [result, fresh, stepped]
         closed = [c for c in candidates if c.ok]
         if not closed:
             return result
@@ -1025,18 +1030,6 @@ class Kinematics:
             return float(np.max(pose_gap[solved])) if solved else gap
 
         return min(closed, key=distance)
-
-    def _substeps(
-        self, task: Mapping[str, float], start: Assembly, direct: Assembly, tol: float
-    ) -> Assembly:
-        """Continuation in ``_HOMOTOPY_STEPS`` steps from ``start`` to ``task``, where one
-        step did not converge or ends near a singular set. Near a constraint singularity
-        another working mode passes within a small rotation of this one (the 3-UPU's
-        turned platforms meet the translational one on its cylinder), and one long
-        Newton step from the start can land on it; short steps are more likely to follow
-        the start's branch. The stepped assembly is returned when it closes, else
-        ``direct``."""
-        return self._walk(start, task, tol) or direct
 
     def _homotopy(self, task: Mapping[str, float], failed: Assembly, tol: float) -> Assembly:
         """A pose the solve from the reference could not close, reached from the home

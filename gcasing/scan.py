@@ -1371,8 +1371,7 @@ class _Walker:
         not their span) and its actuated screws, signed (another working mode may
         turn an actuator's axis)."""
         scale = self.scale
-        weights = np.r_[np.full(3, 1.0 / scale), np.ones(3)]
-        if not np.max(np.abs(assembly.pose - pose) * weights) <= _SAME_ASSEMBLY:
+        if not np.max(self.evaluator.kinematics.pose_gap(assembly.pose, pose)) <= _SAME_ASSEMBLY:
             return False
         ours = self.evaluator.batch.screws(q[None], pose[None])
         for leg in self.plan.legs:

@@ -551,16 +551,14 @@ def _structural_leg(leg: LegWrenches, structure: Structure, scale: float) -> Leg
     missing = [name for name in structure.actuated(leg.leg) if name not in have]
     # Such a wrench does no work on its joint: it is signed canonically (positive along
     # the fixed generic direction, about the platform point: the leg is centred here).
-    filled = [
-        dataclasses.replace(
-            w,
-            role="actuation",
-            joint=name,
-            screw=_canonical(w.screw, scale),
-            direction=w.direction * np.sign(_canonical(w.screw, scale) @ w.screw),
+    filled = []
+    for w, name in zip(surplus, missing, strict=False):
+        sign = _canonical_sign(w.screw, scale)
+        filled.append(
+            dataclasses.replace(
+                w, role="actuation", joint=name, screw=sign * w.screw, direction=sign * w.direction
+            )
         )
-        for w, name in zip(surplus, missing, strict=False)
-    ]
     return dataclasses.replace(
         leg, constraint=leg.constraint[:count], actuation=(*leg.actuation, *filled)
     )
@@ -588,9 +586,15 @@ def _canonical(screw: FloatArray, scale: float) -> FloatArray:
     """``screw`` or its opposite: the one whose dimensionless form has a positive component
     along a fixed generic direction. An SVD's sign can flip under rounding when singular
     values tie; this choice does not (it fails only for screws normal to that direction)."""
+    return _canonical_sign(screw, scale) * screw
+
+
+def _canonical_sign(screw: FloatArray, scale: float) -> float:
+    """+1 or -1: the sign that makes ``screw``'s dimensionless form point along the fixed
+    generic direction (see :func:`_canonical`)."""
     d = screw.copy()
     d[3:] /= scale
-    return screw if float(d @ _REFERENCE) >= 0 else -screw
+    return 1.0 if float(d @ _REFERENCE) >= 0 else -1.0
 
 
 def _orientation(rows: FloatArray, reference: FloatArray) -> float:
@@ -888,13 +892,12 @@ def evaluate(
             f"the legs' constraint wrenches span {c_rank} dimensions instead of "
             f"{expected_constraint}: the platform gains a motion it should not have"
         )
-        actuation_all = [w for lw in legs for w in lw.actuation]
-        together = _numerical_rank(all_constraints + actuation_all, scale, origin, tol)
-        if together < c_rank + len(actuation_all):
+        together = _numerical_rank(all_constraints + actuation_rows, scale, origin, tol)
+        if together < c_rank + len(actuation_rows):
             # Both at once (the 3-UPU with its legs in the base plane, Fig. 1 (b)+(e)).
             reason += (
                 f"; the actuation wrenches are dependent too (with the constraints they "
-                f"span {together} dimensions, not {c_rank + len(actuation_all)})"
+                f"span {together} dimensions, not {c_rank + len(actuation_rows)})"
             )
     elif c_rank > expected_constraint:
         kind = "constraint"

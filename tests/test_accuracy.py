@@ -75,7 +75,7 @@ def test_newton_alone_stalls_at_a_double_root_and_the_refinement_does_not(
     columns = list(range(kinematics.n_coordinates))
     step = np.r_[np.zeros(len(columns)), 3e-8, -3e-8, 1e-8]
     start = kinematics._moved(assembly.q, assembly.pose, step, free_pose, columns)
-    _, polished = kinematics._newton_polish(*start, free_pose, columns)
+    _, polished, _, _ = kinematics._newton_polish(*start, free_pose, columns)
     assert 1e-9 < np.max(np.abs(polished[3:])) < 1e-7
     _, pose, accuracy, nullity, refinement, _ = kinematics._refine(*start, free_pose, columns, [])
     assert (nullity, refinement) == (1, "singular root")
