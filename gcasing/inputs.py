@@ -20,6 +20,7 @@ file and line.
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -31,11 +32,13 @@ from gcasing.errors import DescriptionError
 __all__ = [
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
+    "MAX_MAGNITUDE",
     "MAX_NODES",
     "MAX_POSE_FILE_BYTES",
     "compose",
     "construct",
     "load",
+    "number",
     "read_text",
 ]
 
@@ -50,6 +53,15 @@ MAX_NODES = 1_000_000
 
 MAX_DEPTH = 100
 """The deepest nesting of mappings and sequences a file may have."""
+
+MAX_MAGNITUDE = 1e9
+"""The largest magnitude of any number gcasing reads (a coordinate, a length, a pose
+value), in the file's units: far beyond any robot, and small enough that products of
+a few of them cannot overflow (1e308 would, in a determinant or an SVD)."""
+
+# A decimal number as people type one: no underscores (Python's float() reads 0_3 as
+# 3), no hexadecimal, no words (nan, inf, infinity).
+_DECIMAL = re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$")
 
 # YAML 1.2's float (JSON-compatible, plus a leading dot): what PyYAML's 1.1 resolver
 # misses is an exponent without a dot (1e-3) or an exponent sign it does not expect.
@@ -83,6 +95,34 @@ def read_text(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "fil
         raise DescriptionError(
             f"not UTF-8 text (byte {exc.start}): not a {what}", file=str(path)
         ) from None
+
+
+def number(value: Any, what: str) -> float:
+    """``value`` (a number, or text such as ``"3e-1"``) as a float, checked: a decimal
+    number, finite, of magnitude at most :data:`MAX_MAGNITUDE`. Otherwise a one-line
+    :class:`ValueError` naming ``what`` and the value (callers raise their own error
+    type with it).
+
+    >>> number("3e-1", "z")
+    0.3
+    >>> number("0_3", "z")
+    Traceback (most recent call last):
+    ValueError: z: '0_3' is not a decimal number
+    """
+    if isinstance(value, str):
+        text = value.strip()
+        if not _DECIMAL.match(text):
+            raise ValueError(f"{what}: {text!r} is not a decimal number")
+        result = float(text)
+    elif isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{what}: expected a number, got {value!r}")
+    else:
+        result = float(value)
+    if not math.isfinite(result):
+        raise ValueError(f"{what}: must be finite, got {value!r}")
+    if abs(result) > MAX_MAGNITUDE:
+        raise ValueError(f"{what}: {value!r} is larger in magnitude than {MAX_MAGNITUDE:g}")
+    return result
 
 
 def _loader(base: Any) -> Any:
