@@ -1,0 +1,362 @@
+"""A corpus of hostile and malformed inputs (issue #11), generated here, not stored.
+
+Every case is a command line a user or an attacker might type, with the files it
+needs written into a temporary folder. All cases run in one subprocess (one import of
+numpy and Pinocchio) under a 3 GB address-space limit, through the installed
+``gcasing`` entry point, each with its own captured stdout and stderr and its wall
+time. Each must exit 2 with exactly one line on stderr, ``gcasing: ...``, naming the
+file, the element and the value (the case's ``says`` fragments, case-insensitive),
+with no traceback, within ``SECONDS`` and without exhausting memory.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import resource
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from tests.robotfiles import ROBOTS_DIR
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).resolve().parent / "data"
+UPU = ROBOTS_DIR / "3-upu.yaml"
+SECONDS = 20.0  # per case; the slowest legitimate refusal (an 8 MiB file) takes ~2 s
+ADDRESS_SPACE = 3 * 1024**3
+
+
+def billion_laughs(levels: int = 9) -> str:
+    """478 bytes that expand to 10^9 strings (nine levels of ten aliases)."""
+    lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for k in range(1, levels + 1):
+        lines.append(f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 10)}]")
+    return "\n".join(lines) + "\n"
+
+
+def upu(old: str, new: str, count: int = 1) -> str:
+    """The 3-UPU's robot file with ``old`` replaced by ``new`` (which must occur)."""
+    text = UPU.read_text(encoding="utf-8")
+    assert old in text, old
+    return text.replace(old, new, count)
+
+
+def many_legs(n: int) -> str:
+    """A robot file of ``n`` copies of the 3-UPU's first leg, renamed."""
+    text = UPU.read_text(encoding="utf-8")
+    head, _, legs = text.partition("legs:\n")
+    first = legs.split("  - name: leg2")[0]
+    names = ("leg1", "U1b", "P1", "U1p")
+    copies = []
+    for k in range(n):
+        leg = first
+        for name in names:
+            leg = leg.replace(name, name.replace("1", f"_{k}_"))
+        copies.append(leg)
+    return head + "legs:\n" + "".join(copies)
+
+
+def delta(old: str, new: str) -> str:
+    """robots/delta-linear.yaml with ``old`` replaced by ``new`` (which must occur)."""
+    text = (ROBOTS_DIR / "delta-linear.yaml").read_text(encoding="utf-8")
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def design(**fields: str) -> str:
+    lines = ["robot: robot.yaml", "workspace:", "  z: [0.3, 0.4, 3]"]
+    lines += [f"{k}: {v}" for k, v in fields.items()]
+    return "\n".join(lines) + "\n"
+
+
+def urdf_robot(old: str, new: str) -> dict[str, str]:
+    """tests/data/upu-urdf.yaml and its URDF files, with ``old`` replaced in upu.urdf."""
+    text = (DATA / "urdf" / "upu.urdf").read_text(encoding="utf-8")
+    assert old in text, old
+    return {
+        "robot.yaml": (DATA / "upu-urdf.yaml").read_text(encoding="utf-8"),
+        "urdf/upu.urdf": text.replace(old, new, 1),
+        "urdf/upu_leg3.urdf": (DATA / "urdf" / "upu_leg3.urdf").read_text(encoding="utf-8"),
+    }
+
+
+@dataclass(frozen=True)
+class Case:
+    id: str
+    args: list[str]  # "{dir}" is the case's folder, "{upu}" robots/3-upu.yaml
+    says: list[str]  # fragments of the one stderr line
+    files: dict[str, str | bytes | Callable[[], str]] = field(default_factory=dict)
+
+
+ROBOT = ["check", "{dir}/robot.yaml"]
+PLOT_2D = ["scan", "{upu}", "--range", "x=0:0.1:3", "--range", "y=0:0.1:3", "--plot"]
+
+CASES = [
+    # --- memory and time -------------------------------------------------------------
+    Case("alias-bomb-robot", ROBOT, ["robot.yaml", "YAML nodes"], {"robot.yaml": billion_laughs}),
+    Case(
+        "alias-bomb-poses",
+        ["check", "{upu}", "--poses", "{dir}/poses.yaml"],
+        ["poses.yaml", "YAML nodes"],
+        {"poses.yaml": billion_laughs},
+    ),
+    Case(
+        "alias-bomb-design",
+        ["gate", "{dir}/d.yaml"],
+        ["d.yaml", "YAML nodes"],
+        {"d.yaml": billion_laughs},
+    ),
+    Case("dev-zero-robot", ["check", "/dev/zero"], ["/dev/zero", "MiB"]),
+    Case("dev-urandom-robot", ["check", "/dev/urandom"], ["/dev/urandom"]),
+    Case("dev-zero-poses", ["check", "{upu}", "--poses", "/dev/zero"], ["/dev/zero", "MiB"]),
+    Case("dev-zero-design", ["gate", "/dev/zero"], ["/dev/zero", "MiB"]),
+    Case("directory-robot", ["check", "{dir}"], ["is a directory"]),
+    Case(
+        "binary-poses",
+        ["check", "{upu}", "--poses", "{dir}/p.csv"],
+        ["p.csv", "UTF-8"],
+        {"p.csv": b"x,y,z\n\xff\xfe\x00\n"},
+    ),
+    Case("deep-nesting", ROBOT, ["robot.yaml", "nested"], {"robot.yaml": "[" * 1000 + "]" * 1000}),
+    Case("many-legs", ROBOT, ["robot.yaml", "legs"], {"robot.yaml": lambda: many_legs(5000)}),
+    # --- numbers in robot files ----------------------------------------------------
+    Case(
+        "duplicate-key",
+        ROBOT,
+        ["robot.yaml:16", "'name' given twice"],
+        {"robot.yaml": lambda: upu("name: 3-UPU (Tsai)\n", "name: 3-UPU (Tsai)\nname: again\n")},
+    ),
+    Case(
+        "length-scale-inf",
+        ROBOT,
+        ["robot.yaml", "length_scale", "inf"],
+        {"robot.yaml": lambda: upu("length_scale: 0.3", "length_scale: .inf")},
+    ),
+    Case(
+        "length-scale-nan",
+        ROBOT,
+        ["robot.yaml", "length_scale", "nan"],
+        {"robot.yaml": lambda: upu("length_scale: 0.3", "length_scale: .nan")},
+    ),
+    Case(
+        "axis-overflow",
+        ROBOT,
+        ["robot.yaml", "leg 'leg1'", "joint 'P1'", "axis", "1e+308"],
+        {
+            "robot.yaml": lambda: upu(
+                "axis: [-0.393919298579, 0, 0.919145030018]", "axis: [1e308, 1e308, 1e308]"
+            )
+        },
+    ),
+    Case(
+        "point-overflow",
+        ROBOT,
+        ["robot.yaml", "leg 'leg1'", "joint 'U1b'", "point", "1e+308"],
+        {"robot.yaml": lambda: upu("point: [0.3, 0, 0]", "point: [1e308, 0, 0]")},
+    ),
+    Case(
+        "home-overflow",
+        ROBOT,
+        ["robot.yaml", "home", "z", "1e+308"],
+        {"robot.yaml": lambda: upu("z: 0.35}", "z: 1e308}")},
+    ),
+    Case(
+        "helical-pitch-nan",
+        ROBOT,
+        ["robot.yaml", "joint 'P1'", "pitch", "nan"],
+        {
+            "robot.yaml": lambda: upu(
+                "type: P, point: [0.3, 0, 0]", "type: H, pitch: .nan, point: [0.3, 0, 0]"
+            )
+        },
+    ),
+    Case(
+        "rod-length-nan",
+        ROBOT,
+        ["robot.yaml", "joint 'SS11'", "length", "nan"],
+        {"robot.yaml": lambda: delta("length: 0.3}", "length: .nan}")},
+    ),
+    Case(
+        "home-nan",
+        ROBOT,
+        ["robot.yaml", "home", "z", "nan"],
+        {"robot.yaml": lambda: upu("z: 0.35}", "z: .nan}")},
+    ),
+    Case(
+        "urdf-origin-overflow",
+        ROBOT,
+        ["upu.urdf", "U1b_1", "origin", "1e309"],
+        urdf_robot('xyz="0.3 0 0"', 'xyz="1e309 0 0"'),
+    ),
+    Case(
+        "urdf-nan-limit",
+        ROBOT,
+        ["upu.urdf", "limit", "nan"],
+        urdf_robot('lower="-0.2"', 'lower="nan"'),
+    ),
+    # --- numbers on the command line and in design files ---------------------------
+    Case("margin-nan", ["check", "{upu}", "--margin", "nan"], ["--margin", "nan"]),
+    Case("margin-word", ["check", "{upu}", "--margin", "abc"], ["--margin", "abc"]),
+    Case("tolerance-inf", ["check", "{upu}", "--tolerance", "inf"], ["--tolerance", "inf"]),
+    Case(
+        "design-margin-nan",
+        ["gate", "{dir}/d.yaml"],
+        ["d.yaml", "margin", "nan"],
+        {"d.yaml": design(margin=".nan"), "robot.yaml": lambda: upu("", "")},
+    ),
+    Case(
+        "design-tolerance-overflow",
+        ["gate", "{dir}/d.yaml"],
+        ["d.yaml", "tolerance", "1e+308"],
+        {"d.yaml": design(tolerance="1e308"), "robot.yaml": lambda: upu("", "")},
+    ),
+    # --- malformed poses -----------------------------------------------------------
+    Case("pose-count", ["check", "{upu}", "--pose", "0.02,-0.01"], ["0.02,-0.01", "2 values"]),
+    Case("pose-nan", ["check", "{upu}", "--pose", "nan,0,0.3"], ["nan"]),
+    Case("pose-words", ["check", "{upu}", "--pose", "a,b,c"], ["'a'"]),
+    Case("pose-name-twice", ["check", "{upu}", "--pose", "x=0.01,x=0.02"], ["x", "twice"]),
+    Case("pose-underscore", ["check", "{upu}", "--pose", "0_3,0,0.3"], ["0_3"]),
+    Case("pose-overflow", ["check", "{upu}", "--pose", "1e308,0,0.3"], ["1e308"]),
+    Case("actuators-count", ["check", "{upu}", "--actuators", "0.1"], ["0.1", "1 values"]),
+    Case("explain-pose-words", ["explain", "{upu}", "--pose", "a,b,c"], ["'a'"]),
+    Case(
+        "poses-unknown-column",
+        ["check", "{upu}", "--poses", "{dir}/p.csv"],
+        ["p.csv", "'w'"],
+        {"p.csv": "x,w\n0,0\n"},
+    ),
+    Case("poses-missing", ["check", "{upu}", "--poses", "{dir}/none.csv"], ["none.csv"]),
+    Case("range-count-word", ["scan", "{upu}", "--range", "z=0.3:0.4:ten"], ["z=0.3:0.4:ten"]),
+    Case("range-count-zero", ["scan", "{upu}", "--range", "z=0.3:0.4:0"], ["z=0.3:0.4:0"]),
+    Case("range-bound-nan", ["scan", "{upu}", "--range", "z=nan:0.4:3"], ["nan"]),
+    # --- outputs -------------------------------------------------------------------
+    Case(
+        "plot-missing-folder",
+        [*PLOT_2D, "{dir}/no/m.png"],
+        ["no/m.png"],
+    ),
+    Case(
+        "plot-extension",
+        [*PLOT_2D, "{dir}/m.txt"],
+        ["m.txt"],
+    ),
+    Case(
+        "plot-measure",
+        [*PLOT_2D, "{dir}/m.png", "--plot-measure", "volume"],
+        ["volume"],
+    ),
+    Case(
+        "plot-one-value-axis",
+        ["scan", "{upu}", "--range", "x=0:0.1:1", "--range", "y=0:0.1:3", "--plot", "{dir}/m.png"],
+        ["x=0:0.1:1"],
+    ),
+    Case(
+        "out-unwritable",
+        ["scan", "{upu}", "--range", "z=0.3:0.4:3", "--out", "/proc/rows.csv"],
+        ["/proc/rows.csv"],
+    ),
+    Case(
+        "out-missing-folder",
+        ["scan", "{upu}", "--range", "z=0.3:0.4:3", "--out", "{dir}/no/r.csv"],
+        ["no/r.csv"],
+    ),
+    Case("unknown-option", ["check", "{upu}", "--frobnicate"], ["--frobnicate"]),
+]
+
+# The subprocess: run each case through the console script's entry point, in-process,
+# and print one JSON line per case.
+DRIVER = r"""
+import contextlib, io, json, resource, sys, time
+from importlib.metadata import entry_points
+
+(entry,) = entry_points(group="console_scripts", name="gcasing")
+main = entry.load()
+for line in sys.stdin:
+    case = json.loads(line)
+    out, err = io.StringIO(), io.StringIO()
+    start = time.perf_counter()
+    sys.argv = ["gcasing", *case["args"]]
+    code = None
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            result = main()
+        code = result if isinstance(result, int) else 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except BaseException as exc:  # recorded, so the test names the case that escaped
+        code = f"{type(exc).__name__}: {exc}"
+    print(json.dumps({
+        "id": case["id"], "code": code, "stderr": err.getvalue(),
+        "seconds": time.perf_counter() - start,
+        "max_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }), flush=True)
+"""
+
+
+def _write(folder: Path, files: dict[str, str | bytes | Callable[[], str]]) -> None:
+    for name, content in files.items():
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        value = content() if callable(content) else content
+        if isinstance(value, bytes):
+            path.write_bytes(value)
+        else:
+            path.write_text(value, encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict[str, object]]:
+    root = tmp_path_factory.mktemp("hostile")
+    requests = []
+    for case in CASES:
+        folder = root / case.id
+        folder.mkdir()
+        _write(folder, case.files)
+        args = [a.replace("{dir}", str(folder)).replace("{upu}", str(UPU)) for a in case.args]
+        requests.append(json.dumps({"id": case.id, "args": args}))
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+
+    done = subprocess.run(
+        [sys.executable, "-c", DRIVER],
+        input="\n".join(requests) + "\n",
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=SECONDS * len(CASES),
+        preexec_fn=limit,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    return {r["id"]: r for r in map(json.loads, done.stdout.splitlines())}
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_hostile_input_is_one_line_and_exit_2(
+    case: Case, outcomes: dict[str, dict[str, object]]
+) -> None:
+    got = outcomes[case.id]
+    stderr = str(got["stderr"])
+    assert got["code"] == 2, (got["code"], stderr)
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("gcasing: "), lines[0]
+    assert "Traceback" not in stderr
+    assert not re.search(r"\b\w+(Error|Exception)\b", lines[0]), lines[0]  # no class names
+    missing = [s for s in case.says if s.lower() not in lines[0].lower()]
+    assert not missing, (missing, lines[0])
+    assert float(str(got["seconds"])) < SECONDS, got["seconds"]
+
+
+def test_the_corpus_stays_within_memory(outcomes: dict[str, dict[str, object]]) -> None:
+    # Every case ran in one process under a 3 GB address-space limit (MemoryError would
+    # have been recorded as its exit code); the peak resident size says how far below.
+    peak = max(float(str(o["max_rss_mb"])) for o in outcomes.values())
+    assert peak < 1500, peak
+    assert set(outcomes) == {c.id for c in CASES}
