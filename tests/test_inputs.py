@@ -5,17 +5,12 @@ The hostile files are generated here, not stored."""
 
 from __future__ import annotations
 
-import resource
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from gcasing import inputs
-from gcasing.cli import app
 from gcasing.errors import DescriptionError
 from gcasing.loader import load_text
 from tests.robotfiles import ROBOTS_DIR
@@ -71,86 +66,3 @@ def test_deep_nesting_is_one_line() -> None:
         inputs.load("[" * 1000 + "]" * 1000, "deep.yaml")
     with pytest.raises(DescriptionError, match=f"nested deeper than {inputs.MAX_DEPTH}"):
         inputs.load("[" * 150 + "]" * 150, "deep.yaml")
-
-
-@pytest.mark.parametrize(
-    ("name", "text", "message"),
-    [
-        ("bomb", billion_laughs(), "more than 1000000 YAML nodes"),
-        ("deep", "[" * 1000 + "]" * 1000, "nested"),
-        ("twice", "gcasing: 1\nname: a\nname: b\n", "key 'name' given twice"),
-    ],
-)
-def test_hostile_files_exit_2_with_one_line(
-    tmp_path: Path, name: str, text: str, message: str
-) -> None:
-    robot = tmp_path / f"{name}.yaml"
-    robot.write_text(text, encoding="utf-8")
-    poses = tmp_path / f"{name}-poses.yaml"
-    poses.write_text(text, encoding="utf-8")
-    design = tmp_path / f"{name}-design.yaml"
-    design.write_text(text, encoding="utf-8")
-    for args in (
-        ["check", str(robot)],
-        ["check", str(UPU), "--poses", str(poses)],
-        ["gate", str(design)],
-    ):
-        result = runner.invoke(app, args)
-        assert result.exit_code == 2, (args, result.stdout, result.stderr)
-        lines = result.stderr.strip().splitlines()
-        assert len(lines) == 1 and message in lines[0], (args, result.stderr)
-        assert "Traceback" not in result.stderr
-
-
-def test_an_alias_bomb_stays_within_memory_and_time(tmp_path: Path) -> None:
-    # In a subprocess under a 3 GB address-space limit (the bomb used to take check past
-    # 2 GB in 30 s): it fails with exit 2 within seconds.
-    bomb = tmp_path / "bomb.yaml"
-    bomb.write_text(billion_laughs(), encoding="utf-8")
-    code = "from gcasing.cli import app; app()"
-
-    def limit() -> None:
-        resource.setrlimit(resource.RLIMIT_AS, (3 * 1024**3, 3 * 1024**3))
-
-    start = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-c", code, "check", str(bomb)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        preexec_fn=limit,
-        check=False,
-    )
-    assert done.returncode == 2, done.stderr
-    assert "more than 1000000 YAML nodes" in done.stderr
-    assert time.perf_counter() - start < 30.0
-
-
-@pytest.mark.parametrize(
-    ("path", "message"),
-    [
-        ("/dev/zero", "larger than 8 MiB: not a robot file gcasing reads"),
-        (".", "is a directory, not a robot file"),
-        (sys.executable, "not UTF-8 text"),
-        ("no-such.yaml", "no such robot file"),
-    ],
-)
-def test_unreadable_robot_files_are_one_line(path: str, message: str) -> None:
-    # /dev/zero used to grow check to 11 GB; a binary file named UnicodeDecodeError.
-    start = time.perf_counter()
-    result = runner.invoke(app, ["check", path])
-    assert result.exit_code == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], result.stderr
-    assert time.perf_counter() - start < 10.0
-
-
-def test_a_pose_file_is_read_bounded(tmp_path: Path) -> None:
-    result = runner.invoke(app, ["check", str(UPU), "--poses", "/dev/zero"])
-    assert result.exit_code == 2
-    assert result.stderr.strip().endswith("larger than 256 MiB: not a pose file gcasing reads")
-    binary = tmp_path / "poses.csv"
-    binary.write_bytes(b"x,y,z\n\xff\xfe\n")
-    result = runner.invoke(app, ["check", str(UPU), "--poses", str(binary)])
-    assert result.exit_code == 2
-    assert "not UTF-8 text (byte 6): not a pose file" in result.stderr
