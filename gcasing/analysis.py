@@ -19,7 +19,27 @@ from gcasing.kinematics import Assembly, Kinematics, PoseError
 from gcasing.model import Robot
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL, Structure, Verdict, evaluate
 
-__all__ = ["Analyzer", "PoseResult", "margin_measure", "passes_margin"]
+__all__ = [
+    "NUMERIC_FAILURES",
+    "POSE_FAILURES",
+    "Analyzer",
+    "PoseResult",
+    "invalid_result",
+    "margin_measure",
+    "passes_margin",
+]
+
+NUMERIC_FAILURES: tuple[type[Exception], ...] = (
+    np.linalg.LinAlgError,
+    FloatingPointError,
+    OverflowError,
+    ZeroDivisionError,
+)
+"""Failures of the numerics at one pose (an SVD that does not converge, an overflow):
+that pose's row is ``invalid`` with the reason, and a batch goes on."""
+
+POSE_FAILURES: tuple[type[Exception], ...] = (PoseError, *NUMERIC_FAILURES)
+"""What makes one pose's result ``invalid`` instead of stopping a batch."""
 
 
 @dataclass(frozen=True)
@@ -192,6 +212,16 @@ def _structure_poses(robot: Robot) -> Iterator[dict[str, float]]:
         }
 
 
+def invalid_result(
+    task: dict[str, float], exc: Exception, actuators: dict[str, float] | None = None
+) -> PoseResult:
+    """The ``invalid`` result of a pose whose request or numerics failed with ``exc``."""
+    message = str(exc)
+    if isinstance(exc, NUMERIC_FAILURES):
+        message = f"the computation failed at this pose ({message or 'numerical failure'})"
+    return PoseResult(task, "invalid", message=message, actuators=actuators or {})
+
+
 def _start(previous: PoseResult | None) -> Assembly | None:
     """The assembly a solve continues from: the previous pose's, when it was assembled."""
     if previous is None or previous.status != "assembled":
@@ -271,25 +301,22 @@ class Analyzer:
     def at_task(self, task: Mapping[str, float], previous: PoseResult | None = None) -> PoseResult:
         """Analyse the pose at task coordinates ``task`` (missing ones: home values)."""
         requested = {k: float(v) for k, v in task.items()}
-        start = _start(previous)
         try:
-            assembly = self.kinematics.assemble(requested, start=start)
-        except PoseError as exc:
-            return PoseResult(requested, "invalid", message=str(exc))
-        full = {**self.robot.home_task(), **requested}
-        return self.result_of(full, assembly, previous)
+            assembly = self.kinematics.assemble(requested, start=_start(previous))
+            return self.result_of({**self.robot.home_task(), **requested}, assembly, previous)
+        except POSE_FAILURES as exc:
+            return invalid_result(requested, exc)
 
     def at_actuators(
         self, actuators: Mapping[str, float], previous: PoseResult | None = None
     ) -> PoseResult:
         """Analyse the pose the actuated joints reach at ``actuators`` (forward kinematics)."""
         values = {k: float(v) for k, v in actuators.items()}
-        start = _start(previous)
         try:
-            assembly = self.kinematics.assemble_actuators(values, start=start)
-        except PoseError as exc:
-            return PoseResult({}, "invalid", message=str(exc), actuators=values)
-        return self.result_of({}, assembly, previous, actuators=values)
+            assembly = self.kinematics.assemble_actuators(values, start=_start(previous))
+            return self.result_of({}, assembly, previous, actuators=values)
+        except POSE_FAILURES as exc:
+            return invalid_result({}, exc, values)
 
     def along(self, tasks: Iterable[Mapping[str, float] | GcasingError]) -> Iterator[PoseResult]:
         """Analyse poses in order, each starting from the previous one (continuation).

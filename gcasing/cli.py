@@ -22,14 +22,67 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+from typer.core import TyperGroup
 
 if TYPE_CHECKING:
     from gcasing.analysis import PoseResult
     from gcasing.model import Robot
     from gcasing.rows import PlotData
 
+# click's usage error (typer 0.28 vendors click, older versions import it): found from
+# typer's public BadParameter, so that every version is caught alike.
+_USAGE_ERROR: type[Exception] = next(
+    c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError"
+)
+
+
+class _UsageLine(typer.BadParameter):
+    """A usage error shown as one line, ``gcasing: COMMAND: problem`` (exit code 2)."""
+
+    def __init__(self, line: str) -> None:
+        super().__init__(line)
+        self.line = line
+
+    def format_message(self) -> str:
+        return self.line
+
+    def show(self, file: Any = None) -> None:
+        typer.echo(f"gcasing: {self.line}", err=True)
+
+
+def _one_line(exc: Exception) -> Exception:
+    """``exc`` (a click usage error) as a :class:`_UsageLine`; a request for help
+    (``gcasing`` alone) is left to print the help."""
+    if isinstance(exc, _UsageLine) or type(exc).__name__ == "NoArgsIsHelpError":
+        return exc
+    ctx = getattr(exc, "ctx", None)
+    problem = exc.format_message()  # type: ignore[attr-defined]
+    if ctx is not None and ctx.parent is not None:
+        problem = f"{ctx.info_name}: {problem}"
+    return _UsageLine(problem)
+
+
+class _Group(TyperGroup):
+    """The command group: every usage error (an unknown option, a value that does not
+    convert, a missing argument) is one line on stderr instead of click's four."""
+
+    def make_context(self, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return super().make_context(*args, **kwargs)
+        except _USAGE_ERROR as exc:
+            raise _one_line(exc) from None
+
+    def invoke(self, ctx: Any) -> Any:
+        try:
+            return super().invoke(ctx)
+        except _USAGE_ERROR as exc:
+            raise _one_line(exc) from None
+
+
 app = typer.Typer(
     name="gcasing",
+    cls=_Group,
+    context_settings={"help_option_names": ["-h", "--help"]},
     help=(
         "Find and explain the singularities of parallel manipulators, lower-mobility "
         "ones included, with the Grassmann-Cayley method of Kanaan, Wenger, Caro and "
@@ -136,8 +189,16 @@ def _run(debug: bool, body: Any) -> None:
     except (OSError, ValueError) as exc:
         if debug:
             raise
-        raise _fail(f"{type(exc).__name__}: {exc}") from None
+        raise _fail(_problem(exc)) from None
     raise typer.Exit(code)
+
+
+def _problem(exc: OSError | ValueError) -> str:
+    """An unexpected OSError or ValueError in words (the file it concerns first)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return f"{where}{exc.strerror.lower()}"
+    return str(exc) or "failed"
 
 
 def _load(path: Path) -> Robot:
@@ -260,9 +321,7 @@ def _emit(
             else:
                 sys.stdout.write(report.csv_text(o.robot, o.rows or []))
     else:
-        from rich.console import Console
-
-        console = Console()
+        console = _stdout_console()
         for o in outcomes:
             shown = o.rows or []
             if not detailed:
@@ -273,12 +332,13 @@ def _emit(
                         f"{o.tally.failing} poses fail; the first {_SCAN_ROWS} are listed "
                         "(--out FILE writes every row)",
                         highlight=False,
+                        markup=False,
                     )
             if shown:
                 report.print_results(
                     console, o.robot, shown, measure=measure, margin=margin, detailed=detailed
                 )
-            console.print(_summary_line(o.tally.summary()), highlight=False)
+            console.print(_summary_line(o.tally.summary()), highlight=False, markup=False)
 
 
 def _summary_line(s: dict[str, Any]) -> str:
@@ -298,23 +358,19 @@ def _exit_code(outcomes: list[_Outcome]) -> int:
 def _requests(
     robot: Robot, poses: list[str] | None, poses_file: Path | None, actuators: list[str] | None
 ) -> list[tuple[str, Any]]:
-    """("task" | "actuators" | "error", value) items in the order given."""
+    """("task" | "actuators" | "error", value) items in the order given. A malformed
+    ``--pose`` or ``--actuators`` is bad input (PoseInputError, exit code 2); a bad row
+    of a pose file is an "error" item, reported on its row."""
     from gcasing.poses import PoseInputError, parse_actuators, parse_pose, read_poses
 
-    items: list[tuple[str, Any]] = []
-    for text in poses or []:
-        try:
-            items.append(("task", parse_pose(text, robot)))
-        except PoseInputError as exc:
-            items.append(("error", exc))
+    items: list[tuple[str, Any]] = [
+        ("task", parse_pose(t, robot, what="--pose")) for t in poses or []
+    ]
     if poses_file is not None:
         for pose in read_poses(poses_file, robot):
             items.append(("error", pose) if isinstance(pose, PoseInputError) else ("task", pose))
     for text in actuators or []:
-        try:
-            items.append(("actuators", parse_actuators(text, robot)))
-        except PoseInputError as exc:
-            items.append(("error", exc))
+        items.append(("actuators", parse_actuators(text, robot, what="--actuators")))
     if not items:
         items.append(("task", robot.home_task()))
     return items
@@ -448,8 +504,10 @@ def scan(
             raise PoseInputError("scan takes either --range options or --poses FILE")
         if out is not None and out.suffix.lower() not in (".csv", ".json"):
             raise PoseInputError(f"--out {out}: the file name must end in .csv or .json")
-        if out is not None and not out.parent.is_dir():
-            raise PoseInputError(f"--out {out}: the directory {out.parent} does not exist")
+        if out is not None:
+            _check_output("--out", out)
+        if plot is not None:
+            _check_plot_file(plot)
         out_csv = out is not None and out.suffix.lower() == ".csv"
         csv_dirs = [out.parent] if out is not None and out_csv else []
         if fmt is Format.csv:
@@ -460,9 +518,8 @@ def scan(
             for path in robots:
                 robot = _load(path)
                 grid = grid_from_ranges(ranges, robot) if ranges else None
-                if plot is not None and (grid is None or len(grid.axes) != 2):
-                    raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
                 if plot is not None:
+                    _check_plot_grid(grid, ranges or [])
                     _check_plot_measure(robot, plot_measure)
                 outcome = _Outcome(
                     robot,
@@ -502,10 +559,75 @@ def scan(
                     )
                 )
                 assert grid is not None
-                report.plot_map(str(target), outcome.robot, grid, outcome.plot_data())
+                data = outcome.plot_data()
+                try:
+                    report.plot_map(str(target), outcome.robot, grid, data)
+                except OSError as exc:
+                    raise PoseInputError(
+                        f"--plot {target}: cannot write it ({_why(exc)})"
+                    ) from None
         return _exit_code(outcomes)
 
     _run(debug, body)
+
+
+def _why(exc: OSError) -> str:
+    return (exc.strerror or str(exc)).lower()
+
+
+def _check_output(option: str, path: Path) -> None:
+    """Refuse, before any work, an output file that cannot be written: a directory, a
+    missing directory, one where no file can be made (each named as the user wrote it)."""
+    from gcasing.poses import PoseInputError
+
+    if path.is_dir():
+        raise PoseInputError(f"{option} {path}: is a directory, not a file")
+    if not path.parent.is_dir():
+        raise PoseInputError(f"{option} {path}: the directory {path.parent} does not exist")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".gcasing-", dir=path.parent)
+    except OSError as exc:
+        raise PoseInputError(
+            f"{option} {path}: cannot write in {path.parent} ({_why(exc)})"
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def _check_plot_file(plot: Path) -> None:
+    """A map's file: a format matplotlib writes, in a directory that can be written."""
+    from gcasing import report
+    from gcasing.poses import PoseInputError
+
+    kind = plot.suffix.lower().lstrip(".")
+    if kind not in report.PLOT_FORMATS:
+        raise PoseInputError(
+            f"--plot {plot}: {plot.suffix or 'no extension'} is not a format a map is drawn "
+            f"in (expected one of: {', '.join(report.PLOT_FORMATS)})"
+        )
+    _check_output("--plot", plot)
+
+
+def _check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
+    """A map needs a 2-D grid (of ``ranges``), each axis of 2 to ``report.MAX_MAP_SIDE``
+    values."""
+    from gcasing import report
+    from gcasing.poses import PoseInputError
+
+    if grid is None or len(grid.shape) != 2:
+        raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
+    names = [item.partition("=")[0].strip() for item in ranges]
+    for name, count in zip(names, grid.shape, strict=True):
+        if count < 2:
+            raise PoseInputError(
+                f"--plot: the --range of {name} has one value; a map needs at least 2 along "
+                "each axis"
+            )
+        if count > report.MAX_MAP_SIDE:
+            raise PoseInputError(
+                f"--plot: the --range of {name} has {count} values; a map draws at most "
+                f"{report.MAX_MAP_SIDE} along each axis (scan without --plot, or use fewer)"
+            )
 
 
 def _check_plot_measure(robot: Robot, measure: str) -> None:
@@ -533,18 +655,19 @@ def _scan(
     workers: int = 0,
     csv_dirs: Sequence[Path] = (),
 ) -> None:
-    """Scan a grid (batched, a slab at a time) or a pose list (assembled pose by pose,
-    evaluated in batches) into ``outcome``, with a CSV section in each of ``csv_dirs``."""
+    """Scan a grid (batched, a slab at a time) or a pose list or stream (assembled pose
+    by pose, evaluated a chunk at a time) into ``outcome``, with a CSV section in each of
+    ``csv_dirs``."""
     from rich.progress import Progress
 
-    from gcasing.poses import Grid
+    from gcasing.poses import Grid, PoseInputError
     from gcasing.rows import CsvSection
     from gcasing.scan import BatchEvaluator
 
     robot = outcome.robot
     show = sys.stderr.isatty() if progress is None else progress
     with Progress(disable=not show, transient=True, console=_stderr_console()) as bar:
-        total = items.size if isinstance(items, Grid) else len(items)
+        total = items.size if isinstance(items, Grid) else None  # a stream: not known
         task = bar.add_task(f"scanning {robot.name}", total=total)
 
         def advance(n: int) -> None:
@@ -556,14 +679,31 @@ def _scan(
             count = workers if workers > 0 else (os.cpu_count() or 1)
             blocks = evaluator.blocks(items, progress=advance, workers=count)
         else:
-            blocks = [evaluator.evaluate_list(items, advance)]
-        outcome.csv = [CsvSection(robot.task, evaluator.condition_names, d) for d in csv_dirs]
+            blocks = evaluator.evaluate_stream(items, advance)
+        for directory in csv_dirs:
+            try:
+                outcome.csv.append(CsvSection(robot.task, evaluator.condition_names, directory))
+            except OSError as exc:
+                raise PoseInputError(
+                    f"cannot make a temporary file for the CSV rows in {directory} ({_why(exc)})"
+                ) from None
         try:
             for block in blocks:
                 outcome.add(block)
         finally:
             if hasattr(blocks, "close"):
                 blocks.close()  # a generator stopped early closes its process pool
+
+
+_PIPE_WIDTH = 10_000  # columns of a table written to a file or a pipe: never cut
+
+
+def _stdout_console() -> Any:
+    """The console of tables: a terminal's width, or (into a file or a pipe) wide
+    enough that no cell is cut to fit 80 columns."""
+    from rich.console import Console
+
+    return Console(width=None if sys.stdout.isatty() else _PIPE_WIDTH)
 
 
 def _stderr_console() -> Any:
@@ -576,6 +716,7 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
     """Every row to ``out`` (CSV or JSON), through a temporary file: nothing partially
     written."""
     from gcasing import report
+    from gcasing.poses import PoseInputError
 
     temporary = out.with_name(out.name + ".partial")
     try:
@@ -596,6 +737,8 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
                 for o in outcomes:
                     o.csv[0].write_to(f)
         temporary.replace(out)
+    except OSError as exc:
+        raise PoseInputError(f"--out {out}: cannot write it ({_why(exc)})") from None
     finally:
         temporary.unlink(missing_ok=True)
 
@@ -680,14 +823,34 @@ def gate(
     _run(debug, body)
 
 
-@app.command()
-def version() -> None:
-    """Print the installed gcasing version."""
+def _print_version() -> None:
     from importlib.metadata import version as dist_version
 
     typer.echo(f"gcasing {dist_version('gcasing')}")
 
 
+@app.command()
+def version() -> None:
+    """Print the installed gcasing version."""
+    _print_version()
+
+
+def _version_option(value: bool) -> None:
+    if value:
+        _print_version()
+        raise typer.Exit(0)
+
+
 @app.callback()
-def main() -> None:
+def main(
+    show_version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            help="Print the installed gcasing version and exit.",
+            callback=_version_option,
+            is_eager=True,
+        ),
+    ] = False,
+) -> None:
     """Singularity analysis of parallel manipulators (gcasing)."""

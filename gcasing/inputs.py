@@ -20,10 +20,13 @@ file and line.
 
 from __future__ import annotations
 
+import itertools
 import math
+import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import yaml
 
@@ -32,6 +35,7 @@ from gcasing.errors import DescriptionError
 __all__ = [
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
+    "MAX_LINE_BYTES",
     "MAX_MAGNITUDE",
     "MAX_NODES",
     "MAX_POSE_FILE_BYTES",
@@ -39,6 +43,7 @@ __all__ = [
     "construct",
     "load",
     "number",
+    "read_lines",
     "read_text",
 ]
 
@@ -47,6 +52,9 @@ MAX_FILE_BYTES = 8 * 1024**2
 
 MAX_POSE_FILE_BYTES = 256 * 1024**2
 """The largest pose file read (256 MiB: about ten million poses of CSV)."""
+
+MAX_LINE_BYTES = 1024**2
+"""The longest line of a pose file read a line at a time (1 MiB; a pose is a few dozen bytes)."""
 
 MAX_NODES = 1_000_000
 """The most YAML nodes a file may hold, each alias counted every time it is used."""
@@ -70,13 +78,10 @@ _FLOAT_12 = re.compile(
 )
 
 
-def read_text(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "file") -> str:
-    """The text of ``path`` (UTF-8), read at most ``limit`` bytes; a problem is a
-    one-line :class:`DescriptionError` naming the path."""
-    path = Path(path)
+def _open(path: Path, what: str) -> BinaryIO:
+    """``path`` opened for reading bytes; a problem is a one-line :class:`DescriptionError`."""
     try:
-        with path.open("rb") as stream:
-            data = stream.read(limit + 1)
+        return path.open("rb")
     except FileNotFoundError:
         raise DescriptionError(f"no such {what}", file=str(path)) from None
     except IsADirectoryError:
@@ -85,16 +90,74 @@ def read_text(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "fil
         raise DescriptionError(
             f"cannot read the {what} ({exc.strerror or exc})", file=str(path)
         ) from None
+
+
+def _too_large(path: Path, limit: int, what: str) -> DescriptionError:
+    return DescriptionError(
+        f"larger than {limit // 1024**2} MiB: not a {what} gcasing reads", file=str(path)
+    )
+
+
+def read_text(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "file") -> str:
+    """The text of ``path`` (UTF-8), read at most ``limit`` bytes; a problem is a
+    one-line :class:`DescriptionError` naming the path."""
+    path = Path(path)
+    with _open(path, what) as stream:
+        try:
+            data = stream.read(limit + 1)
+        except OSError as exc:
+            raise DescriptionError(
+                f"cannot read the {what} ({exc.strerror or exc})", file=str(path)
+            ) from None
     if len(data) > limit:
-        raise DescriptionError(
-            f"larger than {limit // 1024**2} MiB: not a {what} gcasing reads", file=str(path)
-        )
+        raise _too_large(path, limit, what)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise DescriptionError(
             f"not UTF-8 text (byte {exc.start}): not a {what}", file=str(path)
         ) from None
+
+
+def read_lines(
+    path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "file"
+) -> Iterator[str]:
+    """The lines of ``path`` (UTF-8, line ends kept), read one at a time as they are
+    asked for: at most ``limit`` bytes in all and :data:`MAX_LINE_BYTES` a line, so
+    memory stays bounded however large the file. A problem is a one-line
+    :class:`DescriptionError` naming the path (and the line), raised when reached."""
+    path = Path(path)
+    with _open(path, what) as stream:
+        if os.fstat(stream.fileno()).st_size > limit:
+            raise _too_large(path, limit, what)
+        total = 0
+        for line in itertools.count(1):
+            try:
+                raw = stream.readline(MAX_LINE_BYTES + 1)
+            except OSError as exc:
+                raise DescriptionError(
+                    f"cannot read the {what} ({exc.strerror or exc})", file=str(path), line=line
+                ) from None
+            if not raw:
+                return
+            total += len(raw)
+            if total > limit:
+                raise _too_large(path, limit, what)
+            if len(raw) > MAX_LINE_BYTES:
+                raise DescriptionError(
+                    f"a line longer than {MAX_LINE_BYTES // 1024} KiB: not a {what}",
+                    file=str(path),
+                    line=line,
+                )
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise DescriptionError(
+                    f"not UTF-8 text (byte {total - len(raw) + exc.start}): not a {what}",
+                    file=str(path),
+                    line=line,
+                ) from None
+            yield text
 
 
 def number(value: Any, what: str) -> float:

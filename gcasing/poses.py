@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import overload
+from typing import Any, overload
 
 import numpy as np
 
@@ -37,28 +37,38 @@ class PoseInputError(GcasingError, ValueError):
     """A pose, a pose file or a scan range is malformed."""
 
 
-def _number(text: str, what: str) -> float:
+Pose = dict[str, float]
+"""Task coordinate (or actuated joint) name → value."""
+
+
+def _number(value: str | float, what: str) -> float:
+    """:func:`gcasing.inputs.number`, its error a :class:`PoseInputError`."""
+    from gcasing import inputs
+
     try:
-        value = float(text)
-    except ValueError:
-        raise PoseInputError(f"{what}: {text.strip()!r} is not a number") from None
-    if not math.isfinite(value):
-        raise PoseInputError(f"{what}: {text.strip()!r} is not finite")
-    return value
+        return inputs.number(value, what)
+    except ValueError as exc:
+        raise PoseInputError(str(exc)) from None
 
 
-def _values(text: str, names: Sequence[str], what: str) -> dict[str, float]:
-    items = [item.strip() for item in text.split(",") if item.strip()]
-    if not items:
+def _values(text: str, names: Sequence[str], what: str) -> Pose:
+    if not text.strip():
         raise PoseInputError(f"{what} {text!r}: no values")
+    items = [item.strip() for item in text.split(",")]
+    if items[-1] == "" and len(items) > 1:
+        items.pop()  # a trailing comma
+    if "" in items:
+        raise PoseInputError(f"{what} {text!r}: value {items.index('') + 1} is empty")
     if all("=" in item for item in items):
-        out: dict[str, float] = {}
+        out: Pose = {}
         for item in items:
             name, value = (part.strip() for part in item.split("=", 1))
             if name not in names:
                 raise PoseInputError(
                     f"{what} {text!r}: unknown name {name!r} (expected: {', '.join(names)})"
                 )
+            if name in out:
+                raise PoseInputError(f"{what} {text!r}: {name} is given twice")
             out[name] = _number(value, f"{what} {text!r}, {name}")
         return out
     if any("=" in item for item in items):
@@ -71,8 +81,10 @@ def _values(text: str, names: Sequence[str], what: str) -> dict[str, float]:
     return {n: _number(v, f"{what} {text!r}, {n}") for n, v in zip(names, items, strict=True)}
 
 
-def parse_pose(text: str, robot: Robot) -> dict[str, float]:
-    """Task coordinates from ``"0,0,0.35"`` (task order) or ``"x=0.1,z=0.3"``.
+def parse_pose(text: str, robot: Robot, *, what: str = "pose") -> Pose:
+    """Task coordinates from ``"0,0,0.35"`` (task order) or ``"x=0.1,z=0.3"``; every
+    value a decimal number (:func:`gcasing.inputs.number`), each name at most once.
+    ``what`` names the text in an error's message.
 
     Examples
     --------
@@ -82,63 +94,105 @@ def parse_pose(text: str, robot: Robot) -> dict[str, float]:
     {'x': 0.0, 'y': 0.01, 'z': 0.3}
     >>> parse_pose("z=0.3", robot)
     {'z': 0.3}
+    >>> parse_pose("z=0.3,z=0.4", robot)
+    Traceback (most recent call last):
+    gcasing.poses.PoseInputError: pose 'z=0.3,z=0.4': z is given twice
     """
-    return _values(text, robot.task, "pose")
+    return _values(text, robot.task, what)
 
 
-def parse_actuators(text: str, robot: Robot) -> dict[str, float]:
+def parse_actuators(text: str, robot: Robot, *, what: str = "actuators") -> Pose:
     """Actuator values from ``"0.1,0.1,0.1"`` (actuated-joint order) or ``"P1=0.1,..."``."""
     names = [j.name for j in robot.actuated_joints()]
-    return _values(text, names, "actuators")
+    return _values(text, names, what)
 
 
-def read_poses(path: str | Path, robot: Robot) -> list[dict[str, float] | PoseInputError]:
-    """Poses from a CSV file (header = task coordinate names) or a YAML list of mappings."""
+def read_poses(path: str | Path, robot: Robot) -> Iterator[Pose | PoseInputError]:
+    """Poses from a CSV file (header = task coordinate names) or a YAML list of mappings.
+
+    A CSV file is read a line at a time as the poses are asked for, so memory does
+    not grow with the file; a YAML file is read whole (at most
+    :data:`gcasing.inputs.MAX_POSE_FILE_BYTES`). Problems with the whole file (it
+    cannot be read, a column that is not a task coordinate, YAML that is not a list)
+    raise :class:`PoseInputError` here, before any pose; a bad row is a
+    :class:`PoseInputError` item in its place, so a batch reports it and goes on.
+    """
     from gcasing import inputs
     from gcasing.errors import DescriptionError
 
     path = Path(path)
+    if path.suffix.lower() in (".yaml", ".yml"):
+        try:
+            text = inputs.read_text(path, limit=inputs.MAX_POSE_FILE_BYTES, what="pose file")
+        except DescriptionError as exc:
+            raise PoseInputError(str(exc)) from None
+        return iter(_poses_from_yaml(text, path, robot))
+    lines = inputs.read_lines(path, limit=inputs.MAX_POSE_FILE_BYTES, what="pose file")
+    rows = csv.reader(lines)
     try:
-        text = inputs.read_text(path, limit=inputs.MAX_POSE_FILE_BYTES, what="pose file")
+        header = _csv_header(rows, path, robot)
     except DescriptionError as exc:
         raise PoseInputError(str(exc)) from None
-    if path.suffix.lower() in (".yaml", ".yml"):
-        return _poses_from_yaml(text, path, robot)
-    return _poses_from_csv(text, path, robot)
+    return _poses_from_csv(rows, header, path)
 
 
-def _poses_from_csv(
-    text: str, path: Path, robot: Robot
-) -> list[dict[str, float] | PoseInputError]:
-    rows = list(csv.reader(line for line in text.splitlines() if line.strip()))
-    if not rows:
+def _blank(row: list[str]) -> bool:
+    return not row or (len(row) == 1 and not row[0].strip())
+
+
+def _next_row(rows: Iterator[list[str]]) -> list[str] | None:
+    """The next row that is not blank (None at the end)."""
+    for row in rows:
+        if not _blank(row):
+            return row
+    return None
+
+
+def _csv_header(rows: Any, path: Path, robot: Robot) -> list[str]:
+    try:
+        first = _next_row(rows)
+    except csv.Error as exc:
+        raise PoseInputError(f"{path}:{rows.line_num}: not CSV: {exc}") from None
+    if first is None:
         raise PoseInputError(f"{path}: empty pose file")
-    header = [h.strip() for h in rows[0]]
-    unknown = [h for h in header if h not in robot.task]
-    if unknown:
-        raise PoseInputError(
-            f"{path}:1: column {unknown[0]!r} is not a task coordinate of {robot.name} "
-            f"(task coordinates: {', '.join(robot.task)})"
-        )
-    out: list[dict[str, float] | PoseInputError] = []
-    for line, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            out.append(
-                PoseInputError(f"{path}:{line}: {len(row)} values for {len(header)} columns")
+    header = [h.strip() for h in first]
+    where = f"{path}:{rows.line_num}"
+    for column in header:
+        if column not in robot.task:
+            raise PoseInputError(
+                f"{where}: column {column!r} is not a task coordinate of {robot.name} "
+                f"(task coordinates: {', '.join(robot.task)})"
             )
+        if header.count(column) > 1:
+            raise PoseInputError(f"{where}: column {column!r} is given twice")
+    return header
+
+
+def _poses_from_csv(rows: Any, header: list[str], path: Path) -> Iterator[Pose | PoseInputError]:
+    """The rows after the header, one pose (or the error of its row) at a time."""
+    from gcasing.errors import DescriptionError
+
+    while True:
+        try:
+            row = _next_row(rows)
+        except csv.Error as exc:
+            yield PoseInputError(f"{path}:{rows.line_num}: not CSV: {exc}")
+            continue
+        except DescriptionError as exc:  # the file itself (not UTF-8, too large)
+            raise PoseInputError(str(exc)) from None
+        if row is None:
+            return
+        where = f"{path}:{rows.line_num}"
+        if len(row) != len(header):
+            yield PoseInputError(f"{where}: {len(row)} values for {len(header)} columns")
             continue
         try:
-            out.append(
-                {h: _number(v, f"{path}:{line}, {h}") for h, v in zip(header, row, strict=True)}
-            )
+            yield {h: _number(v, f"{where}, {h}") for h, v in zip(header, row, strict=True)}
         except PoseInputError as exc:
-            out.append(exc)
-    return out
+            yield exc
 
 
-def _poses_from_yaml(
-    text: str, path: Path, robot: Robot
-) -> list[dict[str, float] | PoseInputError]:
+def _poses_from_yaml(text: str, path: Path, robot: Robot) -> list[Pose | PoseInputError]:
     from gcasing import inputs
     from gcasing.errors import DescriptionError
 
@@ -150,7 +204,7 @@ def _poses_from_yaml(
         data = data["poses"]
     if not isinstance(data, list):
         raise PoseInputError(f"{path}: expected a list of poses (mappings of task coordinates)")
-    out: list[dict[str, float] | PoseInputError] = []
+    out: list[Pose | PoseInputError] = []
     for index, item in enumerate(data, start=1):
         where = f"{path}: pose #{index}"
         if not isinstance(item, dict):
@@ -166,7 +220,7 @@ def _poses_from_yaml(
             )
             continue
         try:
-            out.append({str(k): _number(str(v), f"{where}, {k}") for k, v in item.items()})
+            out.append({str(k): _number(v, f"{where}, {k}") for k, v in item.items()})
         except PoseInputError as exc:
             out.append(exc)
     return out

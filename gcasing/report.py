@@ -29,6 +29,8 @@ if TYPE_CHECKING:
     Row = PoseResult | ScanRow
 
 __all__ = [
+    "MAX_MAP_SIDE",
+    "PLOT_FORMATS",
     "colour_limits",
     "csv_text",
     "document",
@@ -40,6 +42,14 @@ __all__ = [
     "singularity_map",
     "summary",
 ]
+
+PLOT_FORMATS = ("png", "svg", "pdf", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
+"""The file formats of a singularity map (by the file name's extension), as matplotlib
+writes them."""
+
+MAX_MAP_SIDE = 4096
+"""The most poses a singularity map draws along each axis (a map of 4096 × 4096 cells
+is far beyond what a figure can show, and a few numbers a pose in memory)."""
 
 UNITS = {"x": "length", "y": "length", "z": "length", "rx": "rad", "ry": "rad", "rz": "rad"}
 
@@ -108,14 +118,20 @@ def print_results(
     margin: float,
     detailed: bool,
 ) -> None:
-    """A rich table of the results, and per pose details when ``detailed``."""
+    """A rich table of the results, and per pose details when ``detailed``. A pose that
+    is unreachable or invalid (or changed working mode) says why in a last column."""
+    from rich.markup import escape
     from rich.table import Table
+    from rich.text import Text
 
-    table = Table(title=f"{robot.name} ({robot.path})", title_justify="left")
+    table = Table(title=escape(f"{robot.name} ({robot.path})"), title_justify="left")
     for name in robot.task:
-        table.add_column(f"{name} [{_unit(robot, name)}]", justify="right")
+        table.add_column(escape(f"{name} [{_unit(robot, name)}]"), justify="right")
     for column in ("verdict", "kind", "class", "det", "σ ratio", "conditions (unit)"):
         table.add_column(column)
+    why = any(r.message for r in results)
+    if why:
+        table.add_column("message")
     for r in results:
         verdict = "pass" if r.passes(measure, margin) else "FAIL"
         conditions = ", ".join(f"{n}={_fmt(u)}" for n, (_, u) in r.conditions().items())
@@ -128,6 +144,7 @@ def print_results(
             _fmt(det),
             _fmt(sigma),
             conditions or "-",
+            *([Text(r.message)] if why else []),
         )
     console.print(table)
     if not detailed:
@@ -135,22 +152,28 @@ def print_results(
     for r in results:
         if not isinstance(r, PoseResult):
             continue  # a batched scan row has no details to show
-        console.print(f"[bold]{_task_text(r)}[/bold]: {r.kind}", highlight=False)
+        console.print(f"[bold]{escape(_task_text(r))}[/bold]: {r.kind}", highlight=False)
         if r.message:
-            console.print(f"  {r.message}", highlight=False)
+            console.print(f"  {r.message}", highlight=False, markup=False)
         if r.classification is not None:
             equivalent = ", ".join(r.classification.equivalent_classes)
             line = f"  class {r.klass}" + (f" (equivalent: {equivalent})" if equivalent else "")
-            console.print(line, highlight=False)
+            console.print(line, highlight=False, markup=False)
             for name, (raw, unit) in r.conditions().items():
-                console.print(f"  {name}: {_fmt(raw, 6)} (unit {_fmt(unit, 6)})", highlight=False)
+                console.print(
+                    f"  {name}: {_fmt(raw, 6)} (unit {_fmt(unit, 6)})",
+                    highlight=False,
+                    markup=False,
+                )
             if r.classification.case():
-                console.print(f"  case: {r.classification.case()}", highlight=False)
+                console.print(f"  case: {r.classification.case()}", highlight=False, markup=False)
         if r.verdict is not None:
             if r.verdict.reason:
-                console.print(f"  {r.verdict.reason}", highlight=False)
+                console.print(f"  {r.verdict.reason}", highlight=False, markup=False)
             for twist in r.verdict.uncontrolled:
-                console.print(f"  uncontrolled motion: {twist.words}", highlight=False)
+                console.print(
+                    f"  uncontrolled motion: {twist.words}", highlight=False, markup=False
+                )
 
 
 def csv_text(robot: Robot, results: Sequence[Row]) -> str:

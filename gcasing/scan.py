@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,11 +40,11 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.analysis import Analyzer, PoseResult
+from gcasing.analysis import POSE_FAILURES, Analyzer, PoseResult, invalid_result
 from gcasing.batch import PREDICTORS, BatchKinematics
 from gcasing.classify import DEFAULT_CASE_TOL
 from gcasing.errors import GcasingError
-from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly, PoseError
+from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly
 from gcasing.model import Robot
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
@@ -835,6 +835,35 @@ class BatchEvaluator:
             for r in block.rows()
         ]
 
+    def evaluate_stream(
+        self,
+        items: Iterable[Mapping[str, float] | GcasingError],
+        progress: Callable[[int], None] | None = None,
+        *,
+        chunk: int = _CHUNK,
+    ) -> Iterator[RowBlock]:
+        """The rows of a pose list of any length (a pose file read as it goes), a block
+        of ``chunk`` poses at a time, as :meth:`evaluate_list` gives them for the whole
+        list: each pose assembled from the last assembled one before it, and the rows
+        oriented along the list, across blocks too."""
+        from itertools import islice
+
+        stream = iter(items)
+        offset = 0
+        if not self.supported:
+            results = self.analyzer.along(stream)
+            while rows := [ScanRow.from_result(r) for r in islice(results, chunk)]:
+                if progress:
+                    progress(len(rows))
+                yield RowBlock.from_rows(rows, self.robot.task, offset)
+                offset += len(rows)
+            return
+        walker, start = _Walker(self), None
+        while part := list(islice(stream, chunk)):
+            block, start = self._list_block(part, progress, walker, offset, start)
+            yield block
+            offset += len(part)
+
     def evaluate_list(
         self,
         items: Sequence[Mapping[str, float] | GcasingError],
@@ -851,6 +880,18 @@ class BatchEvaluator:
         if not self.supported:
             rows = rows_per_pose(self.analyzer, items, range(len(items)), progress)
             return RowBlock.from_rows(rows, self.robot.task)
+        return self._list_block(items, progress, _Walker(self), 0, None)[0]
+
+    def _list_block(
+        self,
+        items: Sequence[Mapping[str, float] | GcasingError],
+        progress: Callable[[int], None] | None,
+        walker: _Walker,
+        offset: int,
+        previous: Assembly | None,
+    ) -> tuple[RowBlock, Assembly | None]:
+        """:meth:`evaluate_list`'s block of ``items`` (the list's poses from ``offset``),
+        the first assembled from ``previous``; and the last assembly, to go on from."""
         n = len(items)
         home = self.robot.home_task()
         given: dict[int, ScanRow] = {}
@@ -860,7 +901,6 @@ class BatchEvaluator:
             "pose": np.zeros((n, 6)),
             "ok": np.zeros(n, dtype=bool),
         }
-        previous: Assembly | None = None
         noted = np.zeros(n, dtype=bool)
         for i, item in enumerate(items):
             if progress:
@@ -871,8 +911,8 @@ class BatchEvaluator:
             requested = {k: float(v) for k, v in item.items()}
             try:
                 assembly = self.kinematics.assemble(requested, start=previous)
-            except PoseError as exc:
-                given[i] = ScanRow.from_result(PoseResult(requested, "invalid", message=str(exc)))
+            except POSE_FAILURES as exc:
+                given[i] = ScanRow.from_result(invalid_result(requested, exc))
                 continue
             full = {**home, **requested}
             for name in self.robot.task:
@@ -891,7 +931,7 @@ class BatchEvaluator:
             part = done[begin : begin + _CHUNK]
             _put(closed, part, self._verdicts(closed["q"][part], closed["pose"][part]), n)
         closed["regular"] = closed.get("regular", np.zeros(n, dtype=bool)) & closed["ok"] & ~noted
-        return _Walker(self).block(0, task, closed, np.arange(n), given)
+        return walker.block(offset, task, closed, np.arange(n), given), previous
 
     def blocks(
         self,

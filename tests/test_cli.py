@@ -156,13 +156,12 @@ def test_bad_poses_are_reported_on_their_rows(tmp_path: Path) -> None:
     poses = tmp_path / "poses.csv"
     poses.write_text("x,y,z\n0,0,0\n0,oops,0\n0.5,0,0\n0.01,0,0\n", encoding="utf-8")
     delta = str(ROOT / "robots" / "delta-linear.yaml")
-    code, doc = run_json("check", delta, "--pose", "1,2", "--poses", str(poses))
+    code, doc = run_json("check", delta, "--poses", str(poses))
     assert code == 1
     statuses = [r["status"] for r in doc["results"]]
-    assert statuses == ["invalid", "assembled", "invalid", "unreachable", "assembled"]
-    assert "2 values for 3 coordinates" in doc["results"][0]["message"]
-    assert "'oops' is not a number" in doc["results"][2]["message"]
-    assert "closure residual" in doc["results"][3]["message"]
+    assert statuses == ["assembled", "invalid", "unreachable", "assembled"]
+    assert doc["results"][1]["message"] == f"{poses}:3, y: 'oops' is not a decimal number"
+    assert "closure residual" in doc["results"][2]["message"]
 
 
 def test_yaml_pose_file(tmp_path: Path) -> None:
