@@ -105,6 +105,11 @@ class Format(enum.StrEnum):
     github = "github"
 
 
+class ExplainFormat(enum.StrEnum):
+    table = "table"
+    json = "json"
+
+
 class Measure(enum.StrEnum):
     sigma_ratio = "sigma_ratio"
     det = "det"
@@ -752,6 +757,12 @@ def explain(
     actuators: Annotated[
         str | None, typer.Option("--actuators", help="Actuated joint values instead of a pose.")
     ] = None,
+    fmt: Annotated[
+        ExplainFormat,
+        typer.Option(
+            "--format", "-f", help="Output: table (text) or json (the same as one document)."
+        ),
+    ] = ExplainFormat.table,
     tolerance: ToleranceOpt = 1e-9,
     debug: DebugOpt = False,
 ) -> None:
@@ -770,7 +781,11 @@ def explain(
             robot, [pose] if pose else None, None, [actuators] if actuators else None
         )
         (result,) = _evaluate_requests(robot, items, tolerance)
-        typer.echo(report.explain_text(robot, result))
+        if fmt is ExplainFormat.json:
+            document = report.explain_document(robot, result, tolerance=tolerance)
+            sys.stdout.write(json.dumps(document, indent=2) + "\n")
+        else:
+            typer.echo(report.explain_text(robot, result))
         return 0 if result.passes("sigma_ratio", 0.0) else 1
 
     _run(debug, body)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 import textwrap
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -31,9 +32,11 @@ if TYPE_CHECKING:
 __all__ = [
     "MAX_MAP_SIDE",
     "PLOT_FORMATS",
+    "annotation_path",
     "colour_limits",
     "csv_text",
     "document",
+    "explain_document",
     "explain_text",
     "github_lines",
     "json_safe",
@@ -200,20 +203,36 @@ def github_lines(
 ) -> list[str]:
     """GitHub Actions commands: an ``::error`` per failing pose, a ``::notice`` summary
     (``counts`` is :func:`summary`'s; ``n_failing`` defaults to ``len(failing)``)."""
+    file = _escape(annotation_path(robot.path))
     lines = []
     for r in failing:
         why = r.reason
         if r.kind == "none":
             why = f"{measure} = {_fmt(r.measure(measure))} is below the margin {margin:g}"
         title = f"{robot.name}: {r.kind} at {_task_text(r)}"
-        lines.append(f"::error file={robot.path},title={_escape(title)}::{_escape(why)}")
+        lines.append(f"::error file={file},title={_escape(title)}::{_escape(why)}")
     lines.append(
-        f"::notice file={robot.path},title={_escape(robot.name)}::"
+        f"::notice file={file},title={_escape(robot.name)}::"
         f"{counts['poses']} poses, {counts['singular']} singular, "
         f"{counts['unreachable']} unreachable, "
         f"{len(failing) if n_failing is None else n_failing} failing"
     )
     return lines
+
+
+def annotation_path(path: str | None) -> str:
+    """A file as an annotation names it: normalised (``docs/examples/../../robots/x.yaml``
+    is ``robots/x.yaml``) and relative to the working directory when it lies under it
+    (a workflow runs at the repository's root)."""
+    if not path:
+        return ""
+    normal = os.path.normpath(path)
+    absolute, here = os.path.abspath(normal), os.getcwd()
+    try:
+        inside = os.path.commonpath([absolute, here]) == here
+    except ValueError:  # another drive
+        inside = False
+    return os.path.relpath(absolute, here) if inside else normal
 
 
 def _escape(text: str) -> str:
@@ -311,6 +330,54 @@ def explain_text(robot: Robot, result: PoseResult) -> str:
                 )
             out.append(f"    case: {rep.case}")
     return "\n".join(out)
+
+
+def explain_document(robot: Robot, result: PoseResult, *, tolerance: float) -> dict[str, Any]:
+    """``explain --format json``: the :func:`document` of the pose, and under
+    ``explain`` what :func:`explain_text` shows: the assembly's accuracy, every chain's
+    joint screws, every leg's wrenches, the inverse Jacobian's verdict and the
+    classification (each representation's GCA points, vanishing monomials and
+    conditions with their equations)."""
+    parts: dict[str, Any] = {}
+    a, v = result.assembly, result.verdict
+    if a is not None and v is not None and result.status == "assembled":
+        parts["assembly"] = {
+            "accuracy": a.accuracy,
+            "refinement": a.refinement,
+            "closure_nullity": a.nullity,
+        }
+        parts["joint_screws"] = [
+            {
+                "leg": chain.leg,
+                "branch": chain.branch,
+                "joints": [
+                    {
+                        "joint": j.joint,
+                        "type": j.type,
+                        "actuated": j.actuated,
+                        "screws": j.screws.tolist(),
+                    }
+                    for j in chain.joints
+                ],
+            }
+            for chain in a.chains
+        ]
+        parts["leg_wrenches"] = [
+            {
+                "leg": lw.leg,
+                "reason": lw.reason,
+                "constraint": [w.to_dict() for w in lw.constraint],
+                "actuation": [w.to_dict() for w in lw.actuation],
+                "chain_forces": [w.to_dict() for w in lw.chain_actuation]
+                if lw.chain_forces_span
+                else [],
+            }
+            for lw in v.legs
+        ]
+        parts["inverse_jacobian"] = v.to_dict()
+        if result.classification is not None:
+            parts["classification"] = result.classification.to_dict()
+    return document(robot, [result], tolerance=tolerance, extra={"explain": parts})
 
 
 def _vec(v: np.ndarray) -> str:

@@ -148,7 +148,8 @@ def test_unreadable_robot_files_are_one_line(path: str, message: str) -> None:
 def test_a_pose_file_is_read_bounded(tmp_path: Path) -> None:
     result = runner.invoke(app, ["check", str(UPU), "--poses", "/dev/zero"])
     assert result.exit_code == 2
-    assert result.stderr.strip().endswith("larger than 256 MiB: not a pose file gcasing reads")
+    # Read a line at a time: /dev/zero has no line end within the 1 MiB a line may hold.
+    assert result.stderr.strip().endswith("a line longer than 1024 KiB: not a pose file")
     binary = tmp_path / "poses.csv"
     binary.write_bytes(b"x,y,z\n\xff\xfe\n")
     result = runner.invoke(app, ["check", str(UPU), "--poses", str(binary)])
