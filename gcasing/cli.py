@@ -614,20 +614,19 @@ def _check_plot_file(plot: Path) -> None:
 
 
 def _check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
-    """A map needs a 2-D grid (of ``ranges``), each axis of 2 to ``report.MAX_MAP_SIDE``
-    values."""
+    """A map needs a 2-D grid (of ``ranges``) of more than one pose (one axis of one
+    value draws a strip), at most ``report.MAX_MAP_SIDE`` values along each axis."""
     from gcasing import report
     from gcasing.poses import PoseInputError
 
     if grid is None or len(grid.shape) != 2:
         raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
+    if grid.shape == (1, 1):
+        raise PoseInputError(
+            "--plot: both --range options have one value; a map needs at least 2 along one axis"
+        )
     names = [item.partition("=")[0].strip() for item in ranges]
     for name, count in zip(names, grid.shape, strict=True):
-        if count < 2:
-            raise PoseInputError(
-                f"--plot: the --range of {name} has one value; a map needs at least 2 along "
-                "each axis"
-            )
         if count > report.MAX_MAP_SIDE:
             raise PoseInputError(
                 f"--plot: the --range of {name} has {count} values; a map draws at most "

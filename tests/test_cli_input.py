@@ -272,7 +272,7 @@ def test_a_piped_table_is_not_cut_and_each_row_is_printed_once() -> None:
         (["x=0:0.1:3", "y=0:0.1:3"], "absent/map.png", "the directory {tmp}/absent does not"),
         (["x=0:0.1:3", "y=0:0.1:3"], "map.gif", ".gif is not a format a map is drawn in"),
         (["x=0:0.1:3", "y=0:0.1:3"], "map", "no extension is not a format"),
-        (["x=0:0.1:1", "y=0:0.1:3"], "map.png", "the --range of x has one value"),
+        (["x=0:0.1:1", "y=0:0.1:1"], "map.png", "both --range options have one value"),
         (["x=0:0.1:3", "y=0:0.1:4097"], "map.png", "the --range of y has 4097 values"),
         (["x=0:0.1:3"], "map.png", "--plot needs a 2-D scan"),
     ],
