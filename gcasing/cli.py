@@ -777,7 +777,10 @@ def explain(
             raise PoseInputError("give --pose or --actuators, not both")
         robot = _load(robot_file)
         items = _requests(
-            robot, [pose] if pose else None, None, [actuators] if actuators else None
+            robot,
+            [pose] if pose is not None else None,
+            None,
+            [actuators] if actuators is not None else None,
         )
         (result,) = _evaluate_requests(robot, items, tolerance)
         if fmt is ExplainFormat.json:

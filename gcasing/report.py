@@ -121,8 +121,9 @@ def print_results(
     margin: float,
     detailed: bool,
 ) -> None:
-    """A rich table of the results, and per pose details when ``detailed``. A pose that
-    is unreachable or invalid (or changed working mode) says why in a last column."""
+    """A rich table of the results, and per pose details when ``detailed``. Why a pose
+    is unreachable or invalid (or changed working mode) is in the details, or without
+    them in a last column of the table."""
     from rich.markup import escape
     from rich.table import Table
     from rich.text import Text
@@ -132,7 +133,7 @@ def print_results(
         table.add_column(escape(f"{name} [{_unit(robot, name)}]"), justify="right")
     for column in ("verdict", "kind", "class", "det", "σ ratio", "conditions (unit)"):
         table.add_column(column)
-    why = any(r.message for r in results)
+    why = not detailed and any(r.message for r in results)
     if why:
         table.add_column("message")
     for r in results:

@@ -56,6 +56,7 @@ def one_line_error(*args: str) -> str:
         ("0,inf,0.3", "--pose '0,inf,0.3', y: 'inf' is not a decimal number"),
         ("1e308,0,0.3", "x: '1e308' is larger in magnitude than 1e+09"),
         ("0,,0.3", "--pose '0,,0.3': value 2 is empty"),
+        ("", "--pose '': no values"),  # explain used to take it for the home pose
         ("w=1", "--pose 'w=1': unknown name 'w' (expected: x, y, z)"),
         ("x=0,0,0.3", "mix of positional and name=value items"),
     ],
