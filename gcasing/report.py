@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 import textwrap
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -29,9 +30,13 @@ if TYPE_CHECKING:
     Row = PoseResult | ScanRow
 
 __all__ = [
+    "MAX_MAP_SIDE",
+    "PLOT_FORMATS",
+    "annotation_path",
     "colour_limits",
     "csv_text",
     "document",
+    "explain_document",
     "explain_text",
     "github_lines",
     "json_safe",
@@ -40,6 +45,14 @@ __all__ = [
     "singularity_map",
     "summary",
 ]
+
+PLOT_FORMATS = ("png", "svg", "pdf", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
+"""The file formats of a singularity map (by the file name's extension), as matplotlib
+writes them."""
+
+MAX_MAP_SIDE = 4096
+"""The most poses a singularity map draws along each axis (a map of 4096 × 4096 cells
+is far beyond what a figure can show, and a few numbers a pose in memory)."""
 
 UNITS = {"x": "length", "y": "length", "z": "length", "rx": "rad", "ry": "rad", "rz": "rad"}
 
@@ -108,14 +121,21 @@ def print_results(
     margin: float,
     detailed: bool,
 ) -> None:
-    """A rich table of the results, and per pose details when ``detailed``."""
+    """A rich table of the results, and per pose details when ``detailed``. Why a pose
+    is unreachable or invalid (or changed working mode) is in the details, or without
+    them in a last column of the table."""
+    from rich.markup import escape
     from rich.table import Table
+    from rich.text import Text
 
-    table = Table(title=f"{robot.name} ({robot.path})", title_justify="left")
+    table = Table(title=escape(f"{robot.name} ({robot.path})"), title_justify="left")
     for name in robot.task:
-        table.add_column(f"{name} [{_unit(robot, name)}]", justify="right")
+        table.add_column(escape(f"{name} [{_unit(robot, name)}]"), justify="right")
     for column in ("verdict", "kind", "class", "det", "σ ratio", "conditions (unit)"):
         table.add_column(column)
+    why = not detailed and any(r.message for r in results)
+    if why:
+        table.add_column("message")
     for r in results:
         verdict = "pass" if r.passes(measure, margin) else "FAIL"
         conditions = ", ".join(f"{n}={_fmt(u)}" for n, (_, u) in r.conditions().items())
@@ -128,6 +148,7 @@ def print_results(
             _fmt(det),
             _fmt(sigma),
             conditions or "-",
+            *([Text(r.message)] if why else []),
         )
     console.print(table)
     if not detailed:
@@ -135,22 +156,28 @@ def print_results(
     for r in results:
         if not isinstance(r, PoseResult):
             continue  # a batched scan row has no details to show
-        console.print(f"[bold]{_task_text(r)}[/bold]: {r.kind}", highlight=False)
+        console.print(f"[bold]{escape(_task_text(r))}[/bold]: {r.kind}", highlight=False)
         if r.message:
-            console.print(f"  {r.message}", highlight=False)
+            console.print(f"  {r.message}", highlight=False, markup=False)
         if r.classification is not None:
             equivalent = ", ".join(r.classification.equivalent_classes)
             line = f"  class {r.klass}" + (f" (equivalent: {equivalent})" if equivalent else "")
-            console.print(line, highlight=False)
+            console.print(line, highlight=False, markup=False)
             for name, (raw, unit) in r.conditions().items():
-                console.print(f"  {name}: {_fmt(raw, 6)} (unit {_fmt(unit, 6)})", highlight=False)
+                console.print(
+                    f"  {name}: {_fmt(raw, 6)} (unit {_fmt(unit, 6)})",
+                    highlight=False,
+                    markup=False,
+                )
             if r.classification.case():
-                console.print(f"  case: {r.classification.case()}", highlight=False)
+                console.print(f"  case: {r.classification.case()}", highlight=False, markup=False)
         if r.verdict is not None:
             if r.verdict.reason:
-                console.print(f"  {r.verdict.reason}", highlight=False)
+                console.print(f"  {r.verdict.reason}", highlight=False, markup=False)
             for twist in r.verdict.uncontrolled:
-                console.print(f"  uncontrolled motion: {twist.words}", highlight=False)
+                console.print(
+                    f"  uncontrolled motion: {twist.words}", highlight=False, markup=False
+                )
 
 
 def csv_text(robot: Robot, results: Sequence[Row]) -> str:
@@ -177,20 +204,36 @@ def github_lines(
 ) -> list[str]:
     """GitHub Actions commands: an ``::error`` per failing pose, a ``::notice`` summary
     (``counts`` is :func:`summary`'s; ``n_failing`` defaults to ``len(failing)``)."""
+    file = _escape(annotation_path(robot.path))
     lines = []
     for r in failing:
         why = r.reason
         if r.kind == "none":
             why = f"{measure} = {_fmt(r.measure(measure))} is below the margin {margin:g}"
         title = f"{robot.name}: {r.kind} at {_task_text(r)}"
-        lines.append(f"::error file={robot.path},title={_escape(title)}::{_escape(why)}")
+        lines.append(f"::error file={file},title={_escape(title)}::{_escape(why)}")
     lines.append(
-        f"::notice file={robot.path},title={_escape(robot.name)}::"
+        f"::notice file={file},title={_escape(robot.name)}::"
         f"{counts['poses']} poses, {counts['singular']} singular, "
         f"{counts['unreachable']} unreachable, "
         f"{len(failing) if n_failing is None else n_failing} failing"
     )
     return lines
+
+
+def annotation_path(path: str | None) -> str:
+    """A file as an annotation names it: normalised (``docs/examples/../../robots/x.yaml``
+    is ``robots/x.yaml``) and relative to the working directory when it lies under it
+    (a workflow runs at the repository's root)."""
+    if not path:
+        return ""
+    normal = os.path.normpath(path)
+    absolute, here = os.path.abspath(normal), os.getcwd()
+    try:
+        inside = os.path.commonpath([absolute, here]) == here
+    except ValueError:  # another drive
+        inside = False
+    return os.path.relpath(absolute, here) if inside else normal
 
 
 def _escape(text: str) -> str:
@@ -288,6 +331,54 @@ def explain_text(robot: Robot, result: PoseResult) -> str:
                 )
             out.append(f"    case: {rep.case}")
     return "\n".join(out)
+
+
+def explain_document(robot: Robot, result: PoseResult, *, tolerance: float) -> dict[str, Any]:
+    """``explain --format json``: the :func:`document` of the pose, and under
+    ``explain`` what :func:`explain_text` shows: the assembly's accuracy, every chain's
+    joint screws, every leg's wrenches, the inverse Jacobian's verdict and the
+    classification (each representation's GCA points, vanishing monomials and
+    conditions with their equations)."""
+    parts: dict[str, Any] = {}
+    a, v = result.assembly, result.verdict
+    if a is not None and v is not None and result.status == "assembled":
+        parts["assembly"] = {
+            "accuracy": a.accuracy,
+            "refinement": a.refinement,
+            "closure_nullity": a.nullity,
+        }
+        parts["joint_screws"] = [
+            {
+                "leg": chain.leg,
+                "branch": chain.branch,
+                "joints": [
+                    {
+                        "joint": j.joint,
+                        "type": j.type,
+                        "actuated": j.actuated,
+                        "screws": j.screws.tolist(),
+                    }
+                    for j in chain.joints
+                ],
+            }
+            for chain in a.chains
+        ]
+        parts["leg_wrenches"] = [
+            {
+                "leg": lw.leg,
+                "reason": lw.reason,
+                "constraint": [w.to_dict() for w in lw.constraint],
+                "actuation": [w.to_dict() for w in lw.actuation],
+                "chain_forces": [w.to_dict() for w in lw.chain_actuation]
+                if lw.chain_forces_span
+                else [],
+            }
+            for lw in v.legs
+        ]
+        parts["inverse_jacobian"] = v.to_dict()
+        if result.classification is not None:
+            parts["classification"] = result.classification.to_dict()
+    return document(robot, [result], tolerance=tolerance, extra={"explain": parts})
 
 
 def _vec(v: np.ndarray) -> str:
