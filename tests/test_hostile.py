@@ -113,7 +113,7 @@ CASES = [
     ),
     Case("dev-zero-robot", ["check", "/dev/zero"], ["/dev/zero", "MiB"]),
     Case("dev-urandom-robot", ["check", "/dev/urandom"], ["/dev/urandom"]),
-    Case("dev-zero-poses", ["check", "{upu}", "--poses", "/dev/zero"], ["/dev/zero", "MiB"]),
+    Case("dev-zero-poses", ["check", "{upu}", "--poses", "/dev/zero"], ["/dev/zero", "longer than"]),
     Case("dev-zero-design", ["gate", "/dev/zero"], ["/dev/zero", "MiB"]),
     Case("binary-robot", ["check", sys.executable], [sys.executable, "not UTF-8 text"]),
     Case("missing-robot", ["check", "{dir}/none.yaml"], ["none.yaml", "no such robot file"]),
@@ -253,9 +253,9 @@ CASES = [
         ["volume"],
     ),
     Case(
-        "plot-one-value-axis",
-        ["scan", "{upu}", "--range", "x=0:0.1:1", "--range", "y=0:0.1:3", "--plot", "{dir}/m.png"],
-        ["x=0:0.1:1"],
+        "plot-one-pose",
+        ["scan", "{upu}", "--range", "x=0:0.1:1", "--range", "y=0:0.1:1", "--plot", "{dir}/m.png"],
+        ["--plot", "one value"],
     ),
     Case(
         "out-unwritable",
