@@ -7,8 +7,10 @@ exhausted memory or an exception's name. Every YAML file (robot descriptions,
 design files, ``--poses`` YAML) goes through :func:`compose`, which gives what users
 expect and keeps a hostile file bounded:
 
-- numbers as YAML 1.2 writes them: ``3e-1``, ``1E+3`` and ``.5e2`` are floats
-  (PyYAML follows YAML 1.1, which reads them as strings);
+- scalars as YAML 1.2's core schema reads them: ``3e-1``, ``1E+3`` and ``.5e2`` are
+  floats (PyYAML follows YAML 1.1, which reads them as strings); ``0_3``, ``1:30`` and
+  ``010`` are not the numbers 3, 90 and 8, and ``yes``, ``no``, ``on``, ``off`` are
+  words, not booleans (only ``true`` and ``false`` are);
 - a key given twice in one mapping is an error (PyYAML silently keeps the last);
 - alias expansion is bounded (``MAX_NODES`` nodes, aliases counted each time they
   are used, so a "billion laughs" file fails at once);
@@ -71,11 +73,25 @@ a few of them cannot overflow (1e308 would, in a determinant or an SVD)."""
 # 3), no hexadecimal, no words (nan, inf, infinity).
 _DECIMAL = re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$")
 
-# YAML 1.2's float (JSON-compatible, plus a leading dot): what PyYAML's 1.1 resolver
-# misses is an exponent without a dot (1e-3) or an exponent sign it does not expect.
-_FLOAT_12 = re.compile(
-    r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$",
-)
+# YAML 1.2's core schema (yaml.org/spec/1.2.2, section 10.3.2), in place of PyYAML's
+# YAML 1.1 resolvers for booleans, integers and floats: no underscores, no sexagesimal
+# numbers, no octal without 0o; yes/no/on/off and dates stay strings.
+_CORE_12 = [
+    ("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), "tTfF"),
+    (
+        "tag:yaml.org,2002:int",
+        re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"),
+        "-+0123456789",
+    ),
+    (
+        "tag:yaml.org,2002:float",
+        re.compile(
+            r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+            r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+        ),
+        "-+0123456789.",
+    ),
+]
 
 
 def _open(path: Path, what: str) -> BinaryIO:
@@ -192,8 +208,23 @@ def _loader(base: Any) -> Any:
     class Loader(base):  # type: ignore[misc]
         pass
 
-    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+    replaced = {tag for tag, _, _ in _CORE_12} | {"tag:yaml.org,2002:timestamp"}
+    Loader.yaml_implicit_resolvers = {
+        first: [(tag, rx) for tag, rx in resolvers if tag not in replaced]
+        for first, resolvers in base.yaml_implicit_resolvers.items()
+    }
+    for tag, regexp, first in _CORE_12:
+        Loader.add_implicit_resolver(tag, regexp, list(first))
+    Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
     return Loader
+
+
+def _construct_int(loader: Any, node: yaml.ScalarNode) -> int:
+    """A YAML 1.2 integer: decimal (``010`` is ten), ``0o`` octal or ``0x`` hexadecimal."""
+    text = str(loader.construct_scalar(node))
+    if text[:2] in ("0o", "0x"):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)
 
 
 # libyaml's loader where PyYAML was built with it (several times faster), else Python's;

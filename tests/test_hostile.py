@@ -184,6 +184,12 @@ CASES = [
         {"robot.yaml": lambda: delta("length: 0.3}", "length: .nan}")},
     ),
     Case(
+        "yaml-underscore-number",
+        ROBOT,
+        ["robot.yaml", "length_scale", "0_3"],
+        {"robot.yaml": lambda: upu("length_scale: 0.3", "length_scale: 0_3")},
+    ),
+    Case(
         "home-nan",
         ROBOT,
         ["robot.yaml", "home", "z", "nan"],

@@ -40,6 +40,22 @@ def test_strings_and_yaml_11_numbers_are_unchanged() -> None:
     assert data == {"a": 0.3, "b": 12, "c": "e3", "d": "1e", "e": "1e-3", "f": float("inf")}
 
 
+def test_yaml_11_only_scalars_are_read_as_yaml_12_core_does() -> None:
+    # PyYAML's YAML 1.1 reads these as 3, 90, 8, True, False and a date.
+    text = "a: 0_3\nb: 1:30\nc: 010\nd: yes\ne: off\nf: 2024-01-01\ng: 0o10\nh: 0x1F\ni: TRUE\n"
+    assert inputs.load(text, "f.yaml") == {
+        "a": "0_3",
+        "b": "1:30",
+        "c": 10,
+        "d": "yes",
+        "e": "off",
+        "f": "2024-01-01",
+        "g": 8,
+        "h": 31,
+        "i": True,
+    }
+
+
 def test_a_robot_file_may_write_its_numbers_in_scientific_notation() -> None:
     text = UPU.read_text(encoding="utf-8").replace("length_scale: 0.3", "length_scale: 3e-1")
     assert "3e-1" in text
