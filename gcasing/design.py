@@ -15,7 +15,6 @@ Instead of ``workspace``, ``poses`` lists task-coordinate mappings, or
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -93,12 +92,24 @@ def read_design(path: str | Path) -> Design:
         error = errors[0]
         where = ".".join(str(p) for p in error.absolute_path) or "design"
         raise DescriptionError(error.message, file=str(path), element=where)
-    for key in ("margin", "tolerance"):
-        # The schema's bounds do not catch a NaN (every comparison with it is false).
-        if key in data and not math.isfinite(float(data[key])):
-            raise DescriptionError(
-                f"must be a finite number, got {data[key]}", file=str(path), element=key
-            )
+
+    def number(value: Any, where: str) -> float:
+        # The one check of a number read (the schema's bounds let a NaN through).
+        try:
+            return inputs.number(value, where)
+        except ValueError as exc:
+            raise DescriptionError(str(exc), file=str(path)) from None
+
+    margin = number(data["margin"], "margin") if "margin" in data else 0.0
+    tolerance = number(data["tolerance"], "tolerance") if "tolerance" in data else 1e-9
+    workspace = {
+        name: (number(a, f"workspace.{name}.0"), number(b, f"workspace.{name}.1"), count)
+        for name, (a, b, count) in (data.get("workspace") or {}).items()
+    }
+    pose_list = [
+        {str(k): number(v, f"poses.{i}.{k}") for k, v in p.items()}
+        for i, p in enumerate(data.get("poses", []))
+    ]
     sources = [k for k in ("workspace", "poses", "poses_file") if k in data]
     if len(sources) != 1:
         raise DescriptionError(
@@ -107,14 +118,14 @@ def read_design(path: str | Path) -> Design:
             file=str(path),
         )
     base = path.parent
-    ranges = [f"{n}={a}:{b}:{c}" for n, (a, b, c) in (data.get("workspace") or {}).items()]
+    ranges = [f"{n}={a!r}:{b!r}:{c}" for n, (a, b, c) in workspace.items()]
     return Design(
         path=path,
         robot=base / data["robot"],
         ranges=ranges,
-        pose_list=[{str(k): float(v) for k, v in p.items()} for p in data.get("poses", [])],
+        pose_list=pose_list,
         poses_file=base / data["poses_file"] if "poses_file" in data else None,
-        margin=float(data.get("margin", 0.0)),
+        margin=margin,
         measure=str(data.get("measure", "sigma_ratio")),
-        tolerance=float(data.get("tolerance", 1e-9)),
+        tolerance=tolerance,
     )

@@ -97,9 +97,10 @@ def read_text(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "fil
         ) from None
 
 
-def number(value: Any, what: str) -> float:
+def number(value: Any, what: str, *, bound: float = MAX_MAGNITUDE) -> float:
     """``value`` (a number, or text such as ``"3e-1"``) as a float, checked: a decimal
-    number, finite, of magnitude at most :data:`MAX_MAGNITUDE`. Otherwise a one-line
+    number, finite, of magnitude at most ``bound`` (:data:`MAX_MAGNITUDE`; ``math.inf``
+    for a value only compared, such as a URDF joint limit). Otherwise a one-line
     :class:`ValueError` naming ``what`` and the value (callers raise their own error
     type with it).
 
@@ -120,8 +121,8 @@ def number(value: Any, what: str) -> float:
         result = float(value)
     if not math.isfinite(result):
         raise ValueError(f"{what}: must be finite, got {value!r}")
-    if abs(result) > MAX_MAGNITUDE:
-        raise ValueError(f"{what}: {value!r} is larger in magnitude than {MAX_MAGNITUDE:g}")
+    if abs(result) > bound:
+        raise ValueError(f"{what}: {value!r} is larger in magnitude than {bound:g}")
     return result
 
 

@@ -11,7 +11,6 @@ Nothing is returned until the whole file has been checked.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable, Sequence
 from importlib import resources
 from pathlib import Path
@@ -129,6 +128,18 @@ class _Source:
     ) -> DescriptionError:
         return cls(problem, file=self.file, line=self.line(path), element=self.element(path))
 
+    def number(self, value: Any, path: Sequence[Any]) -> float:
+        """The number at ``path``, through :func:`gcasing.inputs.number` (finite, of
+        magnitude at most ``MAX_MAGNITUDE``): every number of a description is read here."""
+        try:
+            return inputs.number(value, self.element(path))
+        except ValueError as exc:
+            raise InvalidValueError(str(exc), file=self.file, line=self.line(path)) from None
+
+    def vector(self, value: Any, path: Sequence[Any]) -> FloatArray:
+        """The vector at ``path`` (three numbers after the schema), each through :meth:`number`."""
+        return np.array([self.number(x, path) for x in value], dtype=float)
+
 
 def _format_value(value: Any) -> str:
     text = json.dumps(value) if not isinstance(value, str) else repr(value)
@@ -176,9 +187,7 @@ def _validate(source: _Source) -> None:
 
 
 def _vector(source: _Source, value: Any, path: list[Any], *, nonzero: bool = False) -> FloatArray:
-    array = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(array)):
-        raise source.error(InvalidValueError, f"must be finite, got {_format_value(value)}", path)
+    array = source.vector(value, path)
     if nonzero:
         norm = float(np.linalg.norm(array))
         if norm == 0.0:
@@ -189,12 +198,10 @@ def _vector(source: _Source, value: Any, path: list[Any], *, nonzero: bool = Fal
     return array
 
 
-def _pose(source: _Source, value: dict[str, float] | None, path: list[Any]) -> FloatArray:
+def _pose(source: _Source, value: dict[str, Any] | None, path: list[Any]) -> FloatArray:
     pose = np.zeros(6)
     for key, number in (value or {}).items():
-        if not math.isfinite(number):
-            raise source.error(InvalidValueError, f"must be finite, got {number}", [*path, key])
-        pose[POSE_COORDINATES.index(key)] = float(number)
+        pose[POSE_COORDINATES.index(key)] = source.number(number, [*path, key])
     return pose
 
 
@@ -274,9 +281,9 @@ def _joint(source: _Source, raw: dict[str, Any], path: list[Any]) -> Joint:
         type=kind,
         point=point,
         axes=axes,
-        pitch=float(raw.get("pitch", 0.0)),
+        pitch=source.number(raw["pitch"], [*path, "pitch"]) if "pitch" in raw else 0.0,
         link=link,
-        length=float(raw["length"]) if "length" in raw else None,
+        length=source.number(raw["length"], [*path, "length"]) if "length" in raw else None,
         actuated=bool(raw.get("actuated", False)),
         line=source.line(path),
     )
@@ -460,7 +467,11 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
         home=home,
         reference=reference,
         legs=legs,
-        length_scale=float(data.get("length_scale") or _length_scale(legs, reference)),
+        length_scale=(
+            source.number(data["length_scale"], ["length_scale"])
+            if "length_scale" in data
+            else _length_scale(legs, reference)
+        ),
         path=source.file,
     )
     _check_reach(source, robot)

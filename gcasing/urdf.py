@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gcasing import inputs
 from gcasing._arrays import FloatArray
 from gcasing.errors import (
     BranchError,
@@ -81,6 +82,16 @@ _UNSUPPORTED = frozenset({"floating", "planar"})
 _PARALLEL_TOL = 1e-9  # |u1 × u2| (U) or |det(u1, u2, u3)| (S) below this: degenerate merge
 _LIMIT_SLACK = 1e-12  # configuration values may exceed the URDF limits by rounding only
 _LISTED_NAMES = 8  # names listed in a "not found" message
+# The numbers of a URDF joint that gcasing reads, each checked by gcasing.inputs.number
+# (limits are only compared with configuration values: any finite one will do, and some
+# files write -1e16 for "none").
+_NUMBERS = (
+    ("origin", "xyz", inputs.MAX_MAGNITUDE),
+    ("origin", "rpy", inputs.MAX_MAGNITUDE),
+    ("axis", "xyz", inputs.MAX_MAGNITUDE),
+    ("limit", "lower", math.inf),
+    ("limit", "upper", math.inf),
+)
 
 
 _Lookup = Callable[[str, list[Any]], "_UrdfJoint"]
@@ -164,6 +175,15 @@ def _check_elements(data: bytes) -> None:
             element = joint.find(end)
             if element is None or not element.get("link"):
                 raise _ReadError(f"is not a URDF: joint {name!r} has no <{end} link=...>")
+        for tag, attribute, bound in _NUMBERS:
+            element = joint.find(tag)
+            text = None if element is None else element.get(attribute)
+            if text is not None:
+                for word in text.split():
+                    try:
+                        inputs.number(word, f"joint {name!r}, <{tag} {attribute}>", bound=bound)
+                    except ValueError as exc:
+                        raise _ReadError(f"has an unusable number: {exc}") from None
 
 
 def _vector3(value: Any, what: str) -> FloatArray:
@@ -320,13 +340,6 @@ def _suggest(name: str, candidates: Sequence[str]) -> str:
     return f"did you mean {close[0]!r}? " if close else ""
 
 
-def _finite_vector(source: _Source, value: Any, at: list[Any]) -> FloatArray:
-    array = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(array)):
-        raise source.error(InvalidValueError, f"must be finite, got {value}", at)
-    return array
-
-
 def leg_from_urdf(
     source: _Source, raw: dict[str, Any], path: list[Any], base_dir: Path, reference: FloatArray
 ) -> Leg:
@@ -434,11 +447,9 @@ def leg_from_urdf(
     scale = 1000.0 if source.data.get("units") == "mm" else 1.0
     placement = block.get("placement", {})
     frame = np.eye(4)
-    frame[:3, :3] = _rpy(
-        _finite_vector(source, placement.get("rpy", [0, 0, 0]), [*at, "placement", "rpy"])
-    )
-    frame[:3, 3] = _finite_vector(
-        source, placement.get("position", [0, 0, 0]), [*at, "placement", "position"]
+    frame[:3, :3] = _rpy(source.vector(placement.get("rpy", [0, 0, 0]), [*at, "placement", "rpy"]))
+    frame[:3, 3] = source.vector(
+        placement.get("position", [0, 0, 0]), [*at, "placement", "position"]
     )
     origin = frame[:3, 3].copy()
     lines: dict[str, tuple[FloatArray, FloatArray]] = {}
@@ -495,7 +506,7 @@ def leg_from_urdf(
     R_ref, p_ref = rotation_from_pose(reference), reference[:3]
     mount = raw.get("mount", "base")
     if "attachment" in raw:
-        attachment = _finite_vector(source, raw["attachment"], [*path, "attachment"])
+        attachment = source.vector(raw["attachment"], [*path, "attachment"])
     elif mount == "base":
         attachment = R_ref.T @ (tip_point - p_ref)  # platform frame
     else:
@@ -588,9 +599,7 @@ def _configuration(
             raise source.error(
                 InvalidValueError, f"joint {name!r} of {label} is fixed: it takes no value", where
             )
-        number = float(value)
-        if not math.isfinite(number):
-            raise source.error(InvalidValueError, f"must be finite, got {value}", where)
+        number = source.number(value, where)
         low, high = joint.lower, joint.upper
         if (
             joint.type != "continuous"

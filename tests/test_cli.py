@@ -360,5 +360,5 @@ def test_a_design_with_a_nan_margin_is_bad_input(tmp_path: Path) -> None:
     )
     code, _, err = run("gate", str(design))
     assert code == 2
-    assert err.strip().endswith("margin: must be a finite number, got nan")
+    assert err.strip().endswith("margin: must be finite, got nan")
     assert len(err.strip().splitlines()) == 1

@@ -82,7 +82,7 @@ def test_schema_is_valid_and_accepts_every_robot_file() -> None:
         (
             "nan-axis",
             InvalidValueError,
-            r"nan-axis\.yaml:9: leg 'leg1', joint 'R1', axis: must be finite, got \[0, NaN, 1\]",
+            r"nan-axis\.yaml:9: leg 'leg1', joint 'R1', axis: must be finite, got nan",
         ),
         (
             "missing-axis",
@@ -200,3 +200,88 @@ def test_error_lines_shown_in_the_docs_are_what_the_loader_prints() -> None:
         with pytest.raises(DescriptionError) as info:
             load(ROOT / file)
         assert str(info.value).replace(str(ROOT) + "/", "") == line
+
+
+# --- numbers: finite and bounded where they enter ----------------------------------------
+
+NUMBERS = """\
+name: numbers
+source: tests
+units: m
+task: [z]
+home: {z: 0.25}
+length_scale: 0.3
+legs:
+  - name: L1
+    joints:
+      - {name: p1, type: P, axis: [0, 0, 1], point: [0, 0, 0], actuated: true}
+      - {name: h1, type: H, axis: [0, 0, 1], point: [0, 0, 0], pitch: 0.01}
+    branches:
+      - name: rod
+        joints:
+          - {name: s1, type: SS, point: [0.1, 0, 0], length: 0.1}
+        attachment: [0.1, 0, -0.15]
+"""
+
+
+def test_the_numbers_file_loads() -> None:
+    robot = load_text(NUMBERS)
+    assert robot.length_scale == 0.3 and robot.legs[0].joints[1].pitch == 0.01
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("length_scale: 0.3", "length_scale: .inf", r":6: length_scale: must be finite, got inf"),
+        ("length_scale: 0.3", "length_scale: .nan", r":6: length_scale: must be finite, got nan"),
+        ("length_scale: 0.3", "length_scale: 0", r":6: length_scale: 0 is less than or equal"),
+        ("pitch: 0.01", "pitch: .nan", r":11: leg 'L1', joint 'h1', pitch: must be finite"),
+        ("length: 0.1", "length: .nan", r":15: leg 'L1', branch 'rod', joint 's1', length: must"),
+        ("length: 0.1", "length: -0.1", r":15: .* length: -0\.1 is less than or equal to"),
+        (
+            "axis: [0, 0, 1], point: [0, 0, 0], actuated",
+            "axis: [1e308, 1e308, 1e308], point: [0, 0, 0], actuated",
+            r":10: leg 'L1', joint 'p1', axis: 1e\+308 is larger in magnitude than 1e\+09",
+        ),
+        (
+            "point: [0.1, 0, 0]",
+            "point: [1e308, 0, 0]",
+            r":15: leg 'L1', branch 'rod', joint 's1', point: 1e\+308 is larger in magnitude",
+        ),
+        ("home: {z: 0.25}", "home: {z: 1e308}", r":5: home, z: 1e\+308 is larger in magnitude"),
+        ("home: {z: 0.25}", "home: {z: -.inf}", r":5: home, z: must be finite, got -inf"),
+        (
+            "attachment: [0.1, 0, -0.15]",
+            "attachment: [0.1, .nan, -0.15]",
+            r":16: leg 'L1', branch 'rod', attachment: must be finite, got nan",
+        ),
+    ],
+)
+def test_non_finite_and_huge_numbers_are_refused_where_they_enter(
+    old: str, new: str, message: str
+) -> None:
+    assert old in NUMBERS
+    with pytest.raises(InvalidValueError, match=r"^robot\.yaml" + message) as info:
+        load_text(NUMBERS.replace(old, new, 1), file="robot.yaml")
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("workspace: {z: [.nan, 0.4, 3]}", "workspace.z.0: must be finite, got nan"),
+        ("workspace: {z: [0.3, 1e300, 3]}", "workspace.z.1: 1e+300 is larger in magnitude"),
+        ("poses: [{z: 0.3}, {z: .inf}]", "poses.1.z: must be finite, got inf"),
+        ("workspace: {z: [0.3, 0.4, 3]}\ntolerance: .nan", "tolerance: must be finite, got nan"),
+    ],
+)
+def test_design_file_numbers_go_through_the_one_number_check(
+    tmp_path: Path, line: str, message: str
+) -> None:
+    from gcasing.design import read_design
+
+    design = tmp_path / "design.yaml"
+    design.write_text(f"robot: {ROOT / 'robots' / '3-upu.yaml'}\n{line}\n", encoding="utf-8")
+    with pytest.raises(DescriptionError) as info:
+        read_design(design)
+    assert str(info.value).startswith(f"{design}: {message}")

@@ -395,7 +395,8 @@ ERRORS = [
     (
         {"file": "urdf/bad_number.urdf", "base_link": "base", "tip_link": "a"},
         DescriptionError,
-        r"URDF 'urdf/bad_number\.urdf' cannot be read \(ValueError: .*'zero'\)",
+        r"URDF 'urdf/bad_number\.urdf' has an unusable number: joint 'j1', <origin xyz>: "
+        r"'zero' is not a decimal number",
     ),
     (
         chain() | {"base_link": "bsae"},
@@ -590,3 +591,88 @@ def test_example_robot_data_missing(monkeypatch: pytest.MonkeyPatch) -> None:
         rf"'{re.escape(SOLO_URDF)}' not found: example-robot-data is not installed",
     ):
         load_leg(block)
+
+
+# --- numbers of the URDF file and of the urdf block --------------------------------------
+
+
+def chain_urdf_with(tmp_path: Path, old: str, new: str) -> str:
+    """tests/data/urdf/chain.urdf with one attribute changed, written to ``tmp_path``."""
+    text = (DATA / "urdf" / "chain.urdf").read_text(encoding="utf-8")
+    assert text.count(old) == 1
+    path = tmp_path / "changed.urdf"
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "problem"),
+    [
+        (
+            'xyz="0 0.02 0.1"',
+            'xyz="0 1e309 0.1"',
+            "joint 'j2', <origin xyz>: must be finite, got '1e309'",
+        ),
+        (
+            'xyz="0 0.02 0.1"',
+            'xyz="0 nan 0.1"',
+            "joint 'j2', <origin xyz>: 'nan' is not a decimal",
+        ),
+        ('xyz="0 0.02 0.1"', 'xyz="0 1e10 0.1"', "joint 'j2', <origin xyz>: '1e10' is larger in"),
+        (
+            '<origin xyz="0 0 0.1"/>\n    <axis xyz="0 0 1"/>',
+            '<origin xyz="0 0 0.1" rpy="0 inf 0"/>\n    <axis xyz="0 0 1"/>',
+            "joint 'j1', <origin rpy>: 'inf' is not",
+        ),
+        (
+            '<axis xyz="1 0 0"/>',
+            '<axis xyz="1 0 1e400"/>',
+            "joint 'j2', <axis xyz>: must be finite",
+        ),
+        (
+            'lower="-0.1" upper="0.1"',
+            'lower="-0.1" upper="NaN"',
+            "joint 'j3', <limit upper>: 'NaN' is not",
+        ),
+        (
+            'lower="-1" upper="1" effort="1" velocity="1"/>\n  </joint>\n  <joint name="j2"',
+            'lower="-1e999" upper="1" effort="1" velocity="1"/>\n  </joint>\n  <joint name="j2"',
+            "joint 'j1', <limit lower>: must be finite, got '-1e999'",
+        ),
+    ],
+)
+def test_non_finite_urdf_numbers_name_the_file_joint_and_attribute(
+    tmp_path: Path, old: str, new: str, problem: str
+) -> None:
+    file = chain_urdf_with(tmp_path, old, new)
+    with pytest.raises(DescriptionError, match=re.escape(problem)) as info:
+        load_text(describe(chain(file=file)), file=INLINE, base_dir=DATA)
+    message = str(info.value)
+    assert message.startswith(f"{INLINE}:") and "\n" not in message
+    assert f"leg 'L1', urdf, file: URDF '{file}' has an unusable number: {problem}" in message
+
+
+def test_a_huge_urdf_limit_is_no_limit(tmp_path: Path) -> None:
+    # Some files write -1e16 for "no limit" (example-robot-data's iris): only compared.
+    file = chain_urdf_with(tmp_path, 'lower="-0.1" upper="0.1"', 'lower="-1e16" upper="1e16"')
+    robot = load_text(describe(chain(file=file, configuration={"j3": 5.0})), base_dir=DATA)
+    assert robot.legs[0].joints[2].point[2] == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize(
+    ("block", "problem"),
+    [
+        (chain(configuration={"j1": float("nan")}), "configuration, j1: must be finite, got nan"),
+        (chain(configuration={"j2": 1e300}), "configuration, j2: 1e+300 is larger in magnitude"),
+        (chain(placement={"position": [0, float("inf"), 0]}), "placement, position: must be"),
+        (chain(placement={"rpy": [0, 0, -1e308]}), "placement, rpy: -1e+308 is larger"),
+    ],
+)
+def test_non_finite_numbers_of_the_urdf_block_are_refused(
+    block: dict[str, Any], problem: str
+) -> None:
+    with pytest.raises(
+        InvalidValueError, match=rf"^{re.escape(INLINE)}:\d+: leg 'L1', urdf, "
+    ) as info:
+        load_leg(block)
+    assert problem in str(info.value)
