@@ -39,7 +39,16 @@ from gcasing.model import (
     rotation_from_pose,
 )
 
-__all__ = ["SCHEMA", "load", "load_text", "schema"]
+__all__ = [
+    "MAX_BRANCHES",
+    "MAX_CHAIN_JOINTS",
+    "MAX_JOINTS",
+    "MAX_LEGS",
+    "SCHEMA",
+    "load",
+    "load_text",
+    "schema",
+]
 
 SCHEMA = "robot.schema.json"
 """File name of the JSON Schema inside the ``gcasing.schemas`` package data."""
@@ -56,6 +65,30 @@ _AXIS_COUNT = {
 }
 _REACH_TOL = 1e-9  # relative to the robot's length scale: rods must reach their attachment
 
+MAX_LEGS = 64
+"""The most legs a description may have (the largest in ``robots/`` has 6)."""
+
+MAX_BRANCHES = 16
+"""The most branches one leg may have."""
+
+MAX_CHAIN_JOINTS = 32
+"""The most joints of one chain from the mount to the far body: a leg's shared joints
+and one branch's, or the moving joints of a URDF leg (after merges)."""
+
+MAX_JOINTS = 512
+"""The most joints a robot may have."""
+
+# The lists of a description whose length is bounded: (path, limit, what they hold); an
+# int in a path stands for any index.
+_BOUNDED: tuple[tuple[tuple[str | int, ...], int, str], ...] = (
+    (("legs",), MAX_LEGS, "legs"),
+    (("legs", 0, "branches"), MAX_BRANCHES, "branches in one leg"),
+    (("legs", 0, "joints"), MAX_CHAIN_JOINTS, "joints in one chain"),
+    (("legs", 0, "branches", 0, "joints"), MAX_CHAIN_JOINTS, "joints in one chain"),
+)
+# libyaml's event parser where PyYAML has it: counting needs events only.
+_EVENTS: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def schema() -> dict[str, Any]:
     """The JSON Schema of the robot format, as a dict."""
@@ -64,11 +97,76 @@ def schema() -> dict[str, Any]:
     return result
 
 
+def _bound(path: Sequence[Any]) -> tuple[int, str] | None:
+    """The limit on the length of the list at ``path`` and what it holds, if bounded."""
+    for pattern, limit, what in _BOUNDED:
+        if len(pattern) == len(path) and all(
+            isinstance(p, int) if isinstance(q, int) else p == q
+            for p, q in zip(path, pattern, strict=True)
+        ):
+            return limit, what
+    return None
+
+
+def _too_many(what: str, count: str, limit: int, file: str, line: int | None) -> DescriptionError:
+    return DescriptionError(f"too many {what}: {count}, at most {limit}", file=file, line=line)
+
+
+def _check_sizes(text: str, file: str) -> None:
+    """Refuse a description with too many legs, branches or joints while parsing it, at
+    the first item past a limit: a huge file fails before it is composed (the YAML node
+    graph of 8 MiB takes seconds and hundreds of MB). YAML errors are left to compose."""
+    # One frame per open collection: [path (None inside a complex key), is a mapping,
+    # next index (sequence) or current key (mapping), a mapping waits for a key, is a key].
+    stack: list[list[Any]] = []
+    joints = 0
+    try:
+        for event in yaml.parse(text, Loader=_EVENTS):
+            if isinstance(event, yaml.CollectionEndEvent):
+                frame = stack.pop()
+                if stack and stack[-1][1]:
+                    stack[-1][3] = not frame[4]  # after a key its value, after a value a key
+                continue
+            if not isinstance(event, yaml.NodeEvent):
+                continue
+            path: tuple[Any, ...] | None = ()
+            is_key = False
+            if stack:
+                top = stack[-1]
+                if top[1] and top[3]:  # a mapping's key
+                    is_key, path = True, None
+                    if isinstance(event, yaml.ScalarEvent):
+                        top[2], top[3] = event.value, False
+                    else:
+                        top[2], top[3] = None, not isinstance(event, yaml.AliasEvent)
+                elif top[1]:  # a mapping's value
+                    path = None if top[0] is None else (*top[0], top[2])
+                    if not isinstance(event, yaml.CollectionStartEvent):
+                        top[3] = True
+                else:  # an item of a sequence
+                    index = top[2]
+                    top[2] += 1
+                    path = None if top[0] is None else (*top[0], index)
+                    bound = None if top[0] is None else _bound(top[0])
+                    line = event.start_mark.line + 1 if event.start_mark else None
+                    if bound is not None and index >= bound[0]:
+                        raise _too_many(bound[1], f"{bound[0] + 1} or more", bound[0], file, line)
+                    if bound is not None and top[0][-1] == "joints":
+                        joints += 1
+                        if joints > MAX_JOINTS:
+                            raise _too_many("joints", f"{joints} or more", MAX_JOINTS, file, line)
+            if isinstance(event, yaml.CollectionStartEvent):
+                stack.append([path, isinstance(event, yaml.MappingStartEvent), 0, True, is_key])
+    except yaml.YAMLError:
+        return
+
+
 class _Source:
     """The parsed file: data, the line of every node, and how to name an element."""
 
     def __init__(self, text: str, file: str) -> None:
         self.file = file
+        _check_sizes(text, file)
         # One reader for every YAML input (gcasing.inputs): YAML 1.2 numbers, no duplicate
         # keys, bounded aliases and nesting.
         root = inputs.compose(text, file)
@@ -77,6 +175,23 @@ class _Source:
         self.key_lines: dict[tuple[Any, ...], int] = {}
         if root is not None:
             self._index(root, ())
+        self._check_lengths(self.data, ())
+
+    def _check_lengths(self, node: Any, path: tuple[Any, ...]) -> None:
+        """The bounded lists of the data (aliases expanded), exactly: see _check_sizes."""
+        if isinstance(node, list):
+            bound = _bound(path)
+            if bound is not None and len(node) > bound[0]:
+                line = self.line([*path, bound[0]])
+                raise _too_many(bound[1], str(len(node)), bound[0], self.file, line)
+            items: Iterable[tuple[Any, Any]] = enumerate(node)
+        elif isinstance(node, dict):
+            items = node.items()
+        else:
+            return
+        for key, value in items:
+            if isinstance(value, list | dict) and len(path) < 4:
+                self._check_lengths(value, (*path, key))
 
     def _index(self, node: yaml.Node, path: tuple[Any, ...]) -> None:
         self.lines[path] = node.start_mark.line + 1
@@ -410,6 +525,24 @@ def _check_names(source: _Source, robot_legs: Sequence[Leg], raw_legs: list[Any]
             seen_joints.add(joint.name)
 
 
+def _check_joint_counts(source: _Source, legs: Sequence[Leg]) -> None:
+    """No chain has more than MAX_CHAIN_JOINTS joints, the robot no more than MAX_JOINTS."""
+    total = 0
+    for leg in legs:
+        total += len(leg.all_joints())
+        for branch, chain in leg.chains():
+            if len(chain) > MAX_CHAIN_JOINTS:
+                raise DescriptionError(
+                    f"too many joints in one chain: {len(chain)}, at most {MAX_CHAIN_JOINTS}",
+                    file=source.file,
+                    line=branch.line,
+                    element=f"leg {leg.name!r}"
+                    + (f", branch {branch.name!r}" if branch.name != leg.name else ""),
+                )
+    if total > MAX_JOINTS:
+        raise _too_many("joints", str(total), MAX_JOINTS, source.file, source.line(["legs"]))
+
+
 def _check_reach(source: _Source, robot: Robot) -> None:
     """Every rod reaches its attachment at the reference configuration (length check)."""
     R = rotation_from_pose(robot.reference)
@@ -458,6 +591,7 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
         _leg(source, raw, ["legs", i], base_dir, reference) for i, raw in enumerate(raw_legs)
     )
     _check_names(source, legs, raw_legs)
+    _check_joint_counts(source, legs)
     task = tuple(name for name in POSE_COORDINATES if name in data["task"])
     robot = Robot(
         name=data["name"],

@@ -249,10 +249,10 @@ def _cached_tree(path: str, mtime_ns: int, size: int) -> _UrdfTree:
     """The tree of a file, cached by path and modification stamp (legs share files)."""
     del mtime_ns, size  # only part of the cache key
     try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise _ReadError(f"cannot be read ({exc.strerror})") from None
-    return _tree_from_bytes(data)
+        text = inputs.read_text(path, what="URDF file")  # bounded, like every input file
+    except DescriptionError as exc:
+        raise _ReadError(exc.problem) from None
+    return _tree_from_bytes(text.encode("utf-8"))
 
 
 def _read_tree(path: Path) -> _UrdfTree:

@@ -19,7 +19,7 @@ from gcasing.errors import (
     UnknownJointTypeError,
     UnknownKeyError,
 )
-from gcasing.loader import load, load_text, schema
+from gcasing.loader import MAX_BRANCHES, MAX_CHAIN_JOINTS, MAX_LEGS, load, load_text, schema
 from gcasing.model import JointType
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -285,3 +285,111 @@ def test_design_file_numbers_go_through_the_one_number_check(
     with pytest.raises(DescriptionError) as info:
         read_design(design)
     assert str(info.value).startswith(f"{design}: {message}")
+
+
+# --- limits on the size of a description ---------------------------------------------------
+
+HEAD = "name: big\nsource: tests\nunits: m\ntask: [z]\nlegs:\n"
+
+
+def slider_leg(i: int, joints: int = 1) -> str:
+    """A leg of ``joints`` sliders along z (its first actuated), as YAML lines."""
+    lines = [f"  - name: L{i}\n    joints:\n"]
+    lines += [
+        f"      - {{name: p{i}_{k}, type: P, axis: [0, 0, 1], point: [0, 0, {k}]}}\n"
+        for k in range(joints)
+    ]
+    return "".join(lines) + "    attachment: [0, 0, 0]\n"
+
+
+def test_a_description_at_the_limits_loads() -> None:
+    robot = load_text(HEAD + "".join(slider_leg(i) for i in range(MAX_LEGS)))
+    assert len(robot.legs) == MAX_LEGS
+    robot = load_text(HEAD + slider_leg(0, MAX_CHAIN_JOINTS))
+    assert len(robot.joints()) == MAX_CHAIN_JOINTS
+
+
+def branched_leg(branches: int, shared: int, own: int) -> str:
+    lines = ["  - name: L\n    joints:\n"]
+    lines += [
+        f"      - {{name: s{k}, type: R, axis: [0, 0, 1], point: [0, 0, 0]}}\n"
+        for k in range(shared)
+    ]
+    lines.append("    branches:\n")
+    for b in range(branches):
+        lines.append(f"      - name: b{b}\n        attachment: [0, 0, 0]\n        joints:\n")
+        lines += [
+            f"          - {{name: j{b}_{k}, type: R, axis: [1, 0, 0], point: [0, 0, 0]}}\n"
+            for k in range(own)
+        ]
+    return "".join(lines)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            HEAD + "".join(slider_leg(i) for i in range(MAX_LEGS + 1)),
+            r":262: too many legs: 65 or more, at most 64$",
+        ),
+        (
+            HEAD + slider_leg(0, MAX_CHAIN_JOINTS + 1),
+            r":40: too many joints in one chain: 33 or more, at most 32$",
+        ),
+        (
+            HEAD + "".join(slider_leg(i, 31) for i in range(17)),
+            r":568: too many joints: 513 or more, at most 512$",
+        ),
+        (
+            HEAD + branched_leg(MAX_BRANCHES + 1, 0, 1),
+            r":73: too many branches in one leg: 17 or more, at most 16$",
+        ),
+        # Each chain is short, but the shared joints and a branch's make 33.
+        (
+            HEAD + branched_leg(1, 20, 13),
+            r":29: leg 'L', branch 'b0': too many joints in one chain: 33, at most 32$",
+        ),
+        # A list given by an alias: counted once expanded.
+        (
+            HEAD.replace("legs:\n", "defs: &many [" + ", ".join(["{name: L}"] * 70) + "]\n")
+            + "legs: *many\n",
+            r":5: too many legs: 70, at most 64$",  # where the 65th is written
+        ),
+    ],
+)
+def test_too_many_legs_branches_or_joints_is_one_line(text: str, message: str) -> None:
+    with pytest.raises(DescriptionError, match=r"^big\.yaml" + message):
+        load_text(text, file="big.yaml")
+
+
+def test_a_maximal_file_of_many_legs_is_refused_within_memory_and_time(tmp_path: Path) -> None:
+    # Just under the 8 MiB read limit: about 60 000 legs. Before the leg count, composing
+    # its YAML took 12 s and 600 MB before the node limit refused it; the count stops at
+    # the 65th leg, as the file is parsed. In a subprocess under a 3 GB address-space limit.
+    import resource
+    import subprocess
+    import sys
+
+    from gcasing.inputs import MAX_FILE_BYTES
+
+    parts, size, i = [HEAD], len(HEAD), 0
+    while size + len(leg := slider_leg(i)) <= MAX_FILE_BYTES:
+        parts.append(leg)
+        size, i = size + len(leg), i + 1
+    big = tmp_path / "big.yaml"
+    big.write_text("".join(parts), encoding="utf-8")
+    assert i > 50_000 and big.stat().st_size <= MAX_FILE_BYTES
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (3 * 1024**3, 3 * 1024**3))
+
+    done = subprocess.run(
+        [sys.executable, "-c", "from gcasing.cli import app; app()", "check", str(big)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        preexec_fn=limit,
+        check=False,
+    )
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip() == f"gcasing: {big}:262: too many legs: 65 or more, at most 64"
