@@ -439,7 +439,8 @@ def _branch(
 
 def _leg(
     source: _Source, raw: dict[str, Any], path: list[Any], base_dir: Path, reference: FloatArray
-) -> Leg:
+) -> tuple[Leg, FloatArray | None]:
+    """The leg at ``path``, and for a URDF leg where its chain puts the attachment."""
     mount = raw.get("mount", "base")
     if "urdf" in raw:
         from gcasing.urdf import leg_from_urdf
@@ -490,7 +491,7 @@ def _leg(
         )
     if not shared and not any(b.joints for b in branches):
         raise source.error(BranchError, "a leg needs at least one joint", path)
-    return Leg(
+    leg = Leg(
         name=raw["name"],
         joints=shared,
         branches=branches,
@@ -498,6 +499,7 @@ def _leg(
         source=raw.get("source"),
         line=source.line(path),
     )
+    return leg, None
 
 
 def _check_names(source: _Source, robot_legs: Sequence[Leg], raw_legs: list[Any]) -> None:
@@ -569,6 +571,30 @@ def _check_reach(source: _Source, robot: Robot) -> None:
                 )
 
 
+def _check_urdf_closure(source: _Source, robot: Robot, tips: Sequence[FloatArray | None]) -> None:
+    """Every URDF leg, posed at its configuration, reaches its attachment at the reference
+    pose: an attachment given beside a configuration that does not close would silently
+    stretch the tip link to it (another mechanism)."""
+    R = rotation_from_pose(robot.reference)
+    p = robot.reference[:3]
+    for index, (leg, tip) in enumerate(zip(robot.legs, tips, strict=True)):
+        if tip is None:
+            continue
+        (branch,) = leg.branches
+        far = R @ branch.attachment + p if leg.mount == "base" else R.T @ (branch.attachment - p)
+        gap = float(np.linalg.norm(far - tip))
+        tolerance = _REACH_TOL * robot.length_scale
+        if gap > tolerance:
+            block = source.data["legs"][index]["urdf"]
+            raise source.error(
+                BranchError,
+                f"the leg does not reach it at the reference: URDF {block['file']!r} posed "
+                f"at its configuration puts {block['tip_link']!r} {gap:.9g} {robot.units} "
+                f"away (tolerance {tolerance:.3g} {robot.units})",
+                ["legs", index, "attachment"],
+            )
+
+
 def _length_scale(legs: Sequence[Leg], reference: FloatArray) -> float:
     """Largest distance from the reference platform point to a joint point or attachment."""
     R, p = rotation_from_pose(reference), reference[:3]
@@ -587,9 +613,8 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
     home = _pose(source, data.get("home"), ["home"])
     reference = _pose(source, data["reference"], ["reference"]) if "reference" in data else home
     raw_legs = data["legs"]
-    legs = tuple(
-        _leg(source, raw, ["legs", i], base_dir, reference) for i, raw in enumerate(raw_legs)
-    )
+    built = [_leg(source, raw, ["legs", i], base_dir, reference) for i, raw in enumerate(raw_legs)]
+    legs = tuple(leg for leg, _ in built)
     _check_names(source, legs, raw_legs)
     _check_joint_counts(source, legs)
     task = tuple(name for name in POSE_COORDINATES if name in data["task"])
@@ -609,6 +634,7 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
         path=source.file,
     )
     _check_reach(source, robot)
+    _check_urdf_closure(source, robot, [tip for _, tip in built])
     return robot
 
 

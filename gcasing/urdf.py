@@ -342,7 +342,7 @@ def _suggest(name: str, candidates: Sequence[str]) -> str:
 
 def leg_from_urdf(
     source: _Source, raw: dict[str, Any], path: list[Any], base_dir: Path, reference: FloatArray
-) -> Leg:
+) -> tuple[Leg, FloatArray]:
     """Build a leg from the ``urdf:`` block of a leg description.
 
     Parameters
@@ -364,6 +364,10 @@ def leg_from_urdf(
     Leg
         One branch, named after the leg, with every joint shared; joint values
         are zero at the block's ``configuration``.
+    FloatArray
+        Shape (3,): where the chain posed at ``configuration`` puts the point of
+        ``tip_link`` that meets the far body (``tip_point``), in the mount frame. The
+        loader checks that it is the attachment (the leg closes at the reference).
 
     Raises
     ------
@@ -472,7 +476,9 @@ def leg_from_urdf(
         else:
             motion[:3, :3] = _rotation(local, values.get(joint.name, 0.0))
         frame = frame @ motion
-    tip_point = frame[:3, 3].copy()
+    # The point of tip_link that meets the far body (its origin unless tip_point says).
+    tip_local = source.vector(block.get("tip_point", [0, 0, 0]), [*at, "tip_point"])
+    tip_point = frame[:3, :3] @ (tip_local * scale) + frame[:3, 3]
     extent = max(
         [float(np.linalg.norm(p - origin)) for p, _ in lines.values()]
         + [float(np.linalg.norm(tip_point - origin))]
@@ -518,7 +524,7 @@ def leg_from_urdf(
         spherical_end=raw.get("end", "rigid") == "spherical",
         line=source.line(path),
     )
-    return Leg(
+    leg = Leg(
         name=raw["name"],
         joints=tuple(joints),
         branches=(branch,),
@@ -526,6 +532,7 @@ def leg_from_urdf(
         source=raw.get("source") or f"{spec}, {base} to {tip}",
         line=source.line(path),
     )
+    return leg, tip_point
 
 
 def _chain(

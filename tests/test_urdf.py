@@ -276,7 +276,7 @@ def test_merge_into_s_spans_the_same_screws_as_the_unmerged_revolutes() -> None:
 
 
 def test_continuous_joint_is_a_revolute_with_one_coordinate() -> None:
-    robot = load_leg(chain(configuration={"j2": 4.0}), attachment=[0, 0, 0])
+    robot = load_leg(chain(configuration={"j2": 4.0}))
     leg = robot.legs[0]
     assert [(j.name, j.type) for j in leg.joints] == [
         ("j1", JointType.R),
@@ -292,7 +292,7 @@ def test_continuous_joint_is_a_revolute_with_one_coordinate() -> None:
 
 
 def test_configuration_poses_the_chain_in_the_mount_frame() -> None:
-    robot = load_leg(chain(configuration={"j1": 0.5, "j3": 0.05}), attachment=[0, 0, 0])
+    robot = load_leg(chain(configuration={"j1": 0.5, "j3": 0.05}))
     j1, j2, j3, j4 = robot.legs[0].joints
     c, s = np.cos(0.5), np.sin(0.5)
     np.testing.assert_allclose(j1.point, [0, 0, 0.1])
@@ -305,8 +305,8 @@ def test_configuration_poses_the_chain_in_the_mount_frame() -> None:
 
 def test_placement_puts_base_link_in_the_mount_frame() -> None:
     placement = {"position": [0.1, -0.2, 0.3], "rpy": [0.3, -0.2, 1.1]}
-    plain = load_leg(chain(), attachment=[0, 0, 0])
-    placed = load_leg(chain(placement=placement), attachment=[0, 0, 0])
+    plain = load_leg(chain())
+    placed = load_leg(chain(placement=placement))
     # URDF rpy is Rz(yaw) Ry(pitch) Rx(roll), the same composition as a pose's angles.
     R = rotation_from_pose(np.array([0, 0, 0, *placement["rpy"]]))
     for a, b in zip(plain.legs[0].joints, placed.legs[0].joints, strict=True):
@@ -323,23 +323,26 @@ def test_default_attachment_is_the_tip_in_the_far_body_frame() -> None:
     np.testing.assert_allclose(on_base.legs[0].branches[0].attachment, R.T @ (tip - p))
     on_platform = load_leg(chain(), mount="platform", reference=reference, home=reference)
     np.testing.assert_allclose(on_platform.legs[0].branches[0].attachment, R @ tip + p)
-    given = load_leg(chain(), attachment=[1, 2, 3], end="spherical")
-    np.testing.assert_array_equal(given.legs[0].branches[0].attachment, [1, 2, 3])
+    given = load_leg(chain(), attachment=tip.tolist(), end="spherical")
+    np.testing.assert_array_equal(given.legs[0].branches[0].attachment, tip)
     assert given.legs[0].branches[0].spherical_end
     assert not on_base.legs[0].branches[0].spherical_end
     assert assembled(on_base).iterations == 0
 
 
 def test_urdf_metres_become_millimetres() -> None:
-    metres = load_leg(chain(configuration={"j3": 0.05}), attachment=[0, 0, 0])
-    millimetres = load_leg(chain(configuration={"j3": 0.05}), attachment=[0, 0, 0], units="mm")
+    block = chain(configuration={"j3": 0.05}, tip_point=[0.01, 0, 0.02])  # tip_point: URDF m
+    metres = load_leg(block)
+    millimetres = load_leg(block, units="mm")
     for a, b in zip(metres.legs[0].joints, millimetres.legs[0].joints, strict=True):
         np.testing.assert_allclose(b.point, 1000 * a.point, atol=1e-12)
         np.testing.assert_array_equal(b.axes, a.axes)
+    (a,), (b,) = metres.legs[0].branches, millimetres.legs[0].branches
+    np.testing.assert_allclose(b.attachment, 1000 * a.attachment, atol=1e-12)
 
 
 def test_actuated_joints_are_marked() -> None:
-    robot = load_leg(chain(actuated=["j3", "j1"]), attachment=[0, 0, 0])
+    robot = load_leg(chain(actuated=["j3", "j1"]))
     assert [j.name for j in robot.actuated_joints()] == ["j1", "j3"]
 
 
@@ -676,3 +679,48 @@ def test_non_finite_numbers_of_the_urdf_block_are_refused(
     ) as info:
         load_leg(block)
     assert problem in str(info.value)
+
+
+# --- closure at the reference -------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("angle", "slide"), [(-0.40489178628508343, 0.1), (-0.3, 0.0807886552931954)]
+)
+def test_a_urdf_leg_that_does_not_reach_its_attachment_is_refused_with_the_gap(
+    angle: float, slide: float
+) -> None:
+    text = (DATA / "upu-urdf.yaml").read_text(encoding="utf-8")
+    old = "configuration: {U1b_1: -0.40489178628508343, P1: 0.0807886552931954}"
+    assert text.count(old) == 1
+    changed = text.replace(old, f"configuration: {{U1b_1: {angle!r}, P1: {slide!r}}}")
+    # Forward kinematics of urdf/upu.urdf's leg 1 by hand: U1b_1 at (0.3, 0, 0) turns about
+    # y, P1 slides along the turned z, the fixed rod1 adds 0.3 along it; the tip is there.
+    tip = np.array([0.3, 0, 0]) + (0.3 + slide) * np.array([np.sin(angle), 0, np.cos(angle)])
+    gap = float(np.linalg.norm(tip - np.array([0.15, 0, 0.35])))  # attachment, at home
+    assert gap > 1e-3
+    with pytest.raises(BranchError) as info:
+        load_text(changed, file=str(DATA / "upu-urdf.yaml"), base_dir=DATA)
+    message = str(info.value)
+    assert message.startswith(
+        f"{DATA / 'upu-urdf.yaml'}:14: leg 'leg1', attachment: the leg does not reach it at "
+        "the reference: URDF 'urdf/upu.urdf' posed at its configuration puts 'L1_tip' "
+    )
+    reported = float(re.search(r"'L1_tip' (\S+) m away", message).group(1))  # type: ignore[union-attr]
+    assert reported == pytest.approx(gap, rel=1e-8)
+
+
+def test_a_urdf_leg_on_the_platform_is_checked_in_the_world() -> None:
+    # Leg 3 hangs from the platform: its attachment is on the ground (world frame); moving
+    # it by d along y leaves it d from the chain's end.
+    text = (DATA / "upu-urdf.yaml").read_text(encoding="utf-8")
+    old = "attachment: [-0.15, -0.2598076211353315, 0]"
+    assert text.count(old) == 1
+    changed = text.replace(old, "attachment: [-0.15, -0.26, 0]")
+    gap = 0.26 - 0.2598076211353315
+    with pytest.raises(BranchError) as info:
+        load_text(changed, file="upu.yaml", base_dir=DATA)
+    message = str(info.value)
+    assert message.startswith("upu.yaml:37: leg 'leg3', attachment: the leg does not reach it")
+    reported = float(re.search(r"'L3_ground' (\S+) m away", message).group(1))  # type: ignore[union-attr]
+    assert reported == pytest.approx(gap, rel=1e-8)

@@ -32,6 +32,7 @@ legs:
       file: example-parallel-robots/cassie_like/robot.urdf
       base_link: tarsus
       tip_link: servo_gauche_int2_1
+      tip_point: [0, 0, -0.35]  # the far ball centre, along the rod: 0.35 m below servo_gauche_int2_1's origin
       configuration: {servo_gauche_half_planta_rode_rev0: -1.6315866958990828, servo_gauche_half_planta_rode_rev1: 0.8260248265579776}
       actuated: [motor_ankle]
       merge:

@@ -34,6 +34,7 @@ legs:
       file: example-parallel-robots/cassie_like/robot.urdf
       base_link: tigh
       tip_link: tigh_int2_4
+      tip_point: [0, 0, -0.502]  # the far ball centre, along the rod: 0.502 m below tigh_int2_4's origin
       configuration: {tigh_half_hachil_rode_2_rev0: 1.4402666406040734, tigh_half_hachil_rode_2_rev1: -0.7867251260562893}
       merge:
         - {name: achilles_U, type: U, joints: [tigh_half_hachil_rode_2_rev0, tigh_half_hachil_rode_2_rev1]}
