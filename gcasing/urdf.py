@@ -82,6 +82,7 @@ _UNSUPPORTED = frozenset({"floating", "planar"})
 _PARALLEL_TOL = 1e-9  # |u1 × u2| (U) or |det(u1, u2, u3)| (S) below this: degenerate merge
 _LIMIT_SLACK = 1e-12  # configuration values may exceed the URDF limits by rounding only
 _LISTED_NAMES = 8  # names listed in a "not found" message
+_QUOTED = 200  # characters of a file name shown in a message
 # The numbers of a URDF joint that gcasing reads, each checked by gcasing.inputs.number
 # (limits are only compared with configuration values: any finite one will do, and some
 # files write -1e16 for "none").
@@ -286,17 +287,28 @@ def _resolve(source: _Source, spec: str, base_dir: Path, at: list[Any]) -> Path:
         if robots is None:
             raise source.error(
                 BrokenReferenceError,
-                f"URDF file {spec!r} not found: example-robot-data is not installed",
+                f"URDF file {_quoted(spec)} not found: example-robot-data is not installed",
                 at,
             )
         path = robots / relative
     else:
         path = base_dir / spec
-    if not path.is_file():
+    try:
+        found = path.is_file()
+    except OSError as exc:  # a name too long for the file system
         raise source.error(
-            BrokenReferenceError, f"URDF file {spec!r} not found (looked for {path})", at
+            BrokenReferenceError, f"URDF file {_quoted(spec)} cannot be read ({exc.strerror})", at
+        ) from None
+    if not found:
+        raise source.error(
+            BrokenReferenceError, f"URDF file {_quoted(spec)} not found (looked for {path})", at
         )
     return path
+
+
+def _quoted(text: str) -> str:
+    """``text`` quoted for a message, a long one cut."""
+    return repr(text) if len(text) <= _QUOTED else repr(text[: _QUOTED - 3]) + "..."
 
 
 # --- geometry ----------------------------------------------------------------------------
@@ -387,7 +399,7 @@ def leg_from_urdf(
     at = [*path, "urdf"]
     block: dict[str, Any] = raw["urdf"]
     spec: str = block["file"]
-    label = f"URDF {spec!r}"
+    label = f"URDF {_quoted(spec)}"
     file = _resolve(source, spec, base_dir, [*at, "file"])
     try:
         tree = _read_tree(file)
