@@ -724,3 +724,14 @@ def test_a_urdf_leg_on_the_platform_is_checked_in_the_world() -> None:
     assert message.startswith("upu.yaml:37: leg 'leg3', attachment: the leg does not reach it")
     reported = float(re.search(r"'L3_ground' (\S+) m away", message).group(1))  # type: ignore[union-attr]
     assert reported == pytest.approx(gap, rel=1e-8)
+
+
+def test_a_urdf_file_name_too_long_for_the_file_system_is_one_short_line() -> None:
+    # The mutation test found it: Path.is_file raised OSError (File name too long).
+    with pytest.raises(BrokenReferenceError) as info:
+        load_leg(chain(file="x" * 100_000))
+    message = str(info.value)
+    assert "\n" not in message and len(message) < 400
+    assert re.search(
+        r"urdf, file: URDF file 'x+'\.\.\. cannot be read \(File name too long\)$", message
+    )
