@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -112,20 +113,30 @@ def _too_many(what: str, count: str, limit: int, file: str, line: int | None) ->
     return DescriptionError(f"too many {what}: {count}, at most {limit}", file=file, line=line)
 
 
+@dataclass
+class _Open:
+    """A collection open while :func:`_check_sizes` walks the YAML events."""
+
+    path: tuple[Any, ...] | None  # None inside a complex (collection) key
+    mapping: bool
+    is_key: bool  # the collection is itself a mapping key
+    items: int = 0  # a sequence's items so far
+    key: Any = None  # a mapping's current key
+    wants_key: bool = True  # a mapping's next node is a key
+
+
 def _check_sizes(text: str, file: str) -> None:
     """Refuse a description with too many legs, branches or joints while parsing it, at
     the first item past a limit: a huge file fails before it is composed (the YAML node
     graph of 8 MiB takes seconds and hundreds of MB). YAML errors are left to compose."""
-    # One frame per open collection: [path (None inside a complex key), is a mapping,
-    # next index (sequence) or current key (mapping), a mapping waits for a key, is a key].
-    stack: list[list[Any]] = []
+    stack: list[_Open] = []
     joints = 0
     try:
         for event in yaml.parse(text, Loader=_EVENTS):
             if isinstance(event, yaml.CollectionEndEvent):
-                frame = stack.pop()
-                if stack and stack[-1][1]:
-                    stack[-1][3] = not frame[4]  # after a key its value, after a value a key
+                closed = stack.pop()
+                if stack and stack[-1].mapping:
+                    stack[-1].wants_key = not closed.is_key  # a key's value, or the next key
                 continue
             if not isinstance(event, yaml.NodeEvent):
                 continue
@@ -133,30 +144,27 @@ def _check_sizes(text: str, file: str) -> None:
             is_key = False
             if stack:
                 top = stack[-1]
-                if top[1] and top[3]:  # a mapping's key
+                if top.mapping and top.wants_key:
                     is_key, path = True, None
-                    if isinstance(event, yaml.ScalarEvent):
-                        top[2], top[3] = event.value, False
-                    else:
-                        top[2], top[3] = None, not isinstance(event, yaml.AliasEvent)
-                elif top[1]:  # a mapping's value
-                    path = None if top[0] is None else (*top[0], top[2])
-                    if not isinstance(event, yaml.CollectionStartEvent):
-                        top[3] = True
-                else:  # an item of a sequence
-                    index = top[2]
-                    top[2] += 1
-                    path = None if top[0] is None else (*top[0], index)
-                    bound = None if top[0] is None else _bound(top[0])
+                    top.key = event.value if isinstance(event, yaml.ScalarEvent) else None
+                    # A collection key keeps the mapping waiting until the key closes.
+                    top.wants_key = isinstance(event, yaml.CollectionStartEvent)
+                elif top.mapping:
+                    path = None if top.path is None else (*top.path, top.key)
+                    top.wants_key = not isinstance(event, yaml.CollectionStartEvent)
+                else:
+                    index, top.items = top.items, top.items + 1
+                    path = None if top.path is None else (*top.path, index)
+                    bound = None if top.path is None else _bound(top.path)
                     line = event.start_mark.line + 1 if event.start_mark else None
                     if bound is not None and index >= bound[0]:
                         raise _too_many(bound[1], f"{bound[0] + 1} or more", bound[0], file, line)
-                    if bound is not None and top[0][-1] == "joints":
+                    if bound is not None and path is not None and path[-2] == "joints":
                         joints += 1
                         if joints > MAX_JOINTS:
                             raise _too_many("joints", f"{joints} or more", MAX_JOINTS, file, line)
             if isinstance(event, yaml.CollectionStartEvent):
-                stack.append([path, isinstance(event, yaml.MappingStartEvent), 0, True, is_key])
+                stack.append(_Open(path, isinstance(event, yaml.MappingStartEvent), is_key))
     except yaml.YAMLError:
         return
 
@@ -190,7 +198,7 @@ class _Source:
         else:
             return
         for key, value in items:
-            if isinstance(value, list | dict) and len(path) < 4:
+            if isinstance(value, list | dict) and len(path) < 5:  # the deepest bound list
                 self._check_lengths(value, (*path, key))
 
     def _index(self, node: yaml.Node, path: tuple[Any, ...]) -> None:

@@ -355,6 +355,11 @@ def branched_leg(branches: int, shared: int, own: int) -> str:
             + "legs: *many\n",
             r":5: too many legs: 70, at most 64$",  # where the 65th is written
         ),
+        (
+            HEAD.replace("legs:\n", "defs: &many [" + ", ".join(["{name: j}"] * 33) + "]\n")
+            + "legs: [{name: L, branches: [{name: b, attachment: [0, 0, 0], joints: *many}]}]\n",
+            r":5: too many joints in one chain: 33, at most 32$",
+        ),
     ],
 )
 def test_too_many_legs_branches_or_joints_is_one_line(text: str, message: str) -> None:
