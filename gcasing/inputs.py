@@ -10,8 +10,10 @@ expect and keeps a hostile file bounded:
 - numbers as YAML 1.2 writes them: ``3e-1``, ``1E+3`` and ``.5e2`` are floats
   (PyYAML follows YAML 1.1, which reads them as strings);
 - a key given twice in one mapping is an error (PyYAML silently keeps the last);
-- alias expansion is bounded (``MAX_NODES`` nodes, aliases counted each time they
-  are used, so a "billion laughs" file fails at once);
+- a document holds at most ``MAX_NODES`` nodes: counted on the parse events before
+  the node graph is built (8 MiB of numbers fails in seconds, not after 1.5 GB), then
+  with aliases counted each time they are used, so a "billion laughs" file fails at
+  once;
 - nesting deeper than ``MAX_DEPTH`` is an error, not a RecursionError.
 
 Each problem raises a one-line :class:`~gcasing.errors.DescriptionError` naming the
@@ -148,8 +150,30 @@ def _error(exc: yaml.YAMLError, file: str) -> DescriptionError:
     return DescriptionError(f"not valid YAML: {exc}", file=file)
 
 
+def _count_nodes(text: str, file: str) -> None:
+    """Refuse a document of more than ``MAX_NODES`` nodes before it is composed (its
+    node graph takes about 8 µs and 400 bytes a node), counting parse events; aliases
+    are counted once here, every time they are used by :func:`_check`. A YAML error
+    stops the count: :func:`compose` reports it."""
+    count = 0
+    try:
+        for event in yaml.parse(text, Loader=_FAST):
+            if isinstance(event, yaml.NodeEvent):
+                count += 1
+                if count > MAX_NODES:
+                    mark = event.start_mark
+                    raise DescriptionError(
+                        f"more than {MAX_NODES} YAML nodes",
+                        file=file,
+                        line=mark.line + 1 if mark is not None else None,
+                    )
+    except yaml.YAMLError:
+        return
+
+
 def compose(text: str, file: str) -> yaml.Node | None:
     """The node graph of a YAML document, checked (see the module docstring)."""
+    _count_nodes(text, file)
     try:
         try:
             root = yaml.compose(text, Loader=_FAST)

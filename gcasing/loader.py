@@ -120,6 +120,7 @@ class _Open:
     path: tuple[Any, ...] | None  # None inside a complex (collection) key
     mapping: bool
     is_key: bool  # the collection is itself a mapping key
+    bound: tuple[int, str] | None = None  # a bounded sequence's limit (see _BOUNDED)
     items: int = 0  # a sequence's items so far
     key: Any = None  # a mapping's current key
     wants_key: bool = True  # a mapping's next node is a key
@@ -132,7 +133,9 @@ def _check_sizes(text: str, file: str) -> None:
     stack: list[_Open] = []
     joints = 0
     try:
-        for event in yaml.parse(text, Loader=_EVENTS):
+        for count, event in enumerate(yaml.parse(text, Loader=_EVENTS)):
+            if count > inputs.MAX_NODES:
+                return  # too many nodes in any case: gcasing.inputs refuses the file
             if isinstance(event, yaml.CollectionEndEvent):
                 closed = stack.pop()
                 if stack and stack[-1].mapping:
@@ -140,31 +143,38 @@ def _check_sizes(text: str, file: str) -> None:
                 continue
             if not isinstance(event, yaml.NodeEvent):
                 continue
-            path: tuple[Any, ...] | None = ()
+            opens = isinstance(event, yaml.CollectionStartEvent)
+            step: Any = None  # the key or index of the node, when it opens a collection
             is_key = False
             if stack:
                 top = stack[-1]
                 if top.mapping and top.wants_key:
-                    is_key, path = True, None
+                    is_key = True
                     top.key = event.value if isinstance(event, yaml.ScalarEvent) else None
-                    # A collection key keeps the mapping waiting until the key closes.
-                    top.wants_key = isinstance(event, yaml.CollectionStartEvent)
+                    top.wants_key = opens  # a collection key: wait until it closes
                 elif top.mapping:
-                    path = None if top.path is None else (*top.path, top.key)
-                    top.wants_key = not isinstance(event, yaml.CollectionStartEvent)
+                    step, top.wants_key = top.key, not opens
                 else:
-                    index, top.items = top.items, top.items + 1
-                    path = None if top.path is None else (*top.path, index)
-                    bound = None if top.path is None else _bound(top.path)
-                    line = event.start_mark.line + 1 if event.start_mark else None
-                    if bound is not None and index >= bound[0]:
-                        raise _too_many(bound[1], f"{bound[0] + 1} or more", bound[0], file, line)
-                    if bound is not None and path is not None and path[-2] == "joints":
-                        joints += 1
-                        if joints > MAX_JOINTS:
-                            raise _too_many("joints", f"{joints} or more", MAX_JOINTS, file, line)
-            if isinstance(event, yaml.CollectionStartEvent):
-                stack.append(_Open(path, isinstance(event, yaml.MappingStartEvent), is_key))
+                    step, top.items = top.items, top.items + 1
+                    if top.bound is not None:
+                        line = event.start_mark.line + 1 if event.start_mark else None
+                        limit, what = top.bound
+                        if step >= limit:
+                            raise _too_many(what, f"{limit + 1} or more", limit, file, line)
+                        if what.startswith("joints"):
+                            joints += 1
+                            if joints > MAX_JOINTS:
+                                raise _too_many(
+                                    "joints", f"{joints} or more", MAX_JOINTS, file, line
+                                )
+            if opens:
+                parent = stack[-1].path if stack else None
+                path: tuple[Any, ...] | None = (
+                    () if not stack else None if is_key or parent is None else (*parent, step)
+                )
+                mapping = isinstance(event, yaml.MappingStartEvent)
+                bound = None if path is None or mapping else _bound(path)
+                stack.append(_Open(path, mapping, is_key, bound))
     except yaml.YAMLError:
         return
 

@@ -367,23 +367,39 @@ def test_too_many_legs_branches_or_joints_is_one_line(text: str, message: str) -
         load_text(text, file="big.yaml")
 
 
-def test_a_maximal_file_of_many_legs_is_refused_within_memory_and_time(tmp_path: Path) -> None:
-    # Just under the 8 MiB read limit: about 60 000 legs. Before the leg count, composing
-    # its YAML took 12 s and 600 MB before the node limit refused it; the count stops at
-    # the 65th leg, as the file is parsed. In a subprocess under a 3 GB address-space limit.
+def maximal_files() -> dict[str, tuple[str, str]]:
+    """Files just under the 8 MiB read limit: (text, the end of the error line)."""
+    from gcasing.inputs import MAX_FILE_BYTES
+
+    # About 60 000 legs. Composing its YAML took 12 s and 600 MB before the node limit
+    # refused it; the count stops at the 65th leg as the file is parsed.
+    parts, size, i = [HEAD], len(HEAD), 0
+    while size + len(leg := slider_leg(i)) <= MAX_FILE_BYTES:
+        parts.append(leg)
+        size, i = size + len(leg), i + 1
+    legs = "".join(parts)
+    # One leg and four million numbers: 40 s and 1.5 GB before the node count was made
+    # on the parse events, before the node graph is composed.
+    dense = HEAD + slider_leg(0) + "notes: [" + "0," * ((MAX_FILE_BYTES - 300) // 2) + "0]\n"
+    return {
+        "legs": (legs, ":262: too many legs: 65 or more, at most 64"),
+        "numbers": (dense, ":10: more than 1000000 YAML nodes"),
+    }
+
+
+@pytest.mark.parametrize("kind", ["legs", "numbers"])
+def test_a_maximal_file_is_refused_within_memory_and_time(tmp_path: Path, kind: str) -> None:
+    # In a subprocess under a 3 GB address-space limit.
     import resource
     import subprocess
     import sys
 
     from gcasing.inputs import MAX_FILE_BYTES
 
-    parts, size, i = [HEAD], len(HEAD), 0
-    while size + len(leg := slider_leg(i)) <= MAX_FILE_BYTES:
-        parts.append(leg)
-        size, i = size + len(leg), i + 1
+    text, end = maximal_files()[kind]
     big = tmp_path / "big.yaml"
-    big.write_text("".join(parts), encoding="utf-8")
-    assert i > 50_000 and big.stat().st_size <= MAX_FILE_BYTES
+    big.write_text(text, encoding="utf-8")
+    assert MAX_FILE_BYTES - 1000 < big.stat().st_size <= MAX_FILE_BYTES
 
     def limit() -> None:
         resource.setrlimit(resource.RLIMIT_AS, (3 * 1024**3, 3 * 1024**3))
@@ -397,4 +413,4 @@ def test_a_maximal_file_of_many_legs_is_refused_within_memory_and_time(tmp_path:
         check=False,
     )
     assert done.returncode == 2, done.stderr
-    assert done.stderr.strip() == f"gcasing: {big}:262: too many legs: 65 or more, at most 64"
+    assert done.stderr.strip() == f"gcasing: {big}{end}"
