@@ -11,8 +11,8 @@ Nothing is returned until the whole file has been checked.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -40,7 +40,16 @@ from gcasing.model import (
     rotation_from_pose,
 )
 
-__all__ = ["SCHEMA", "load", "load_text", "schema"]
+__all__ = [
+    "MAX_BRANCHES",
+    "MAX_CHAIN_JOINTS",
+    "MAX_JOINTS",
+    "MAX_LEGS",
+    "SCHEMA",
+    "load",
+    "load_text",
+    "schema",
+]
 
 SCHEMA = "robot.schema.json"
 """File name of the JSON Schema inside the ``gcasing.schemas`` package data."""
@@ -57,6 +66,30 @@ _AXIS_COUNT = {
 }
 _REACH_TOL = 1e-9  # relative to the robot's length scale: rods must reach their attachment
 
+MAX_LEGS = 64
+"""The most legs a description may have (the largest in ``robots/`` has 6)."""
+
+MAX_BRANCHES = 16
+"""The most branches one leg may have."""
+
+MAX_CHAIN_JOINTS = 32
+"""The most joints of one chain from the mount to the far body: a leg's shared joints
+and one branch's, or the moving joints of a URDF leg (after merges)."""
+
+MAX_JOINTS = 512
+"""The most joints a robot may have."""
+
+# The lists of a description whose length is bounded: (path, limit, what they hold); an
+# int in a path stands for any index.
+_BOUNDED: tuple[tuple[tuple[str | int, ...], int, str], ...] = (
+    (("legs",), MAX_LEGS, "legs"),
+    (("legs", 0, "branches"), MAX_BRANCHES, "branches in one leg"),
+    (("legs", 0, "joints"), MAX_CHAIN_JOINTS, "joints in one chain"),
+    (("legs", 0, "branches", 0, "joints"), MAX_CHAIN_JOINTS, "joints in one chain"),
+)
+# libyaml's event parser where PyYAML has it: counting needs events only.
+_EVENTS: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def schema() -> dict[str, Any]:
     """The JSON Schema of the robot format, as a dict."""
@@ -65,11 +98,93 @@ def schema() -> dict[str, Any]:
     return result
 
 
+def _bound(path: Sequence[Any]) -> tuple[int, str] | None:
+    """The limit on the length of the list at ``path`` and what it holds, if bounded."""
+    for pattern, limit, what in _BOUNDED:
+        if len(pattern) == len(path) and all(
+            isinstance(p, int) if isinstance(q, int) else p == q
+            for p, q in zip(path, pattern, strict=True)
+        ):
+            return limit, what
+    return None
+
+
+def _too_many(what: str, count: str, limit: int, file: str, line: int | None) -> DescriptionError:
+    return DescriptionError(f"too many {what}: {count}, at most {limit}", file=file, line=line)
+
+
+@dataclass
+class _Open:
+    """A collection open while :func:`_check_sizes` walks the YAML events."""
+
+    path: tuple[Any, ...] | None  # None inside a complex (collection) key
+    mapping: bool
+    is_key: bool  # the collection is itself a mapping key
+    bound: tuple[int, str] | None = None  # a bounded sequence's limit (see _BOUNDED)
+    items: int = 0  # a sequence's items so far
+    key: Any = None  # a mapping's current key
+    wants_key: bool = True  # a mapping's next node is a key
+
+
+def _check_sizes(text: str, file: str) -> None:
+    """Refuse a description with too many legs, branches or joints while parsing it, at
+    the first item past a limit: a huge file fails before it is composed (the YAML node
+    graph of 8 MiB takes seconds and hundreds of MB). YAML errors are left to compose."""
+    stack: list[_Open] = []
+    joints = 0
+    try:
+        for count, event in enumerate(yaml.parse(text, Loader=_EVENTS)):
+            if count > inputs.MAX_NODES:
+                return  # too many nodes in any case: gcasing.inputs refuses the file
+            if isinstance(event, yaml.CollectionEndEvent):
+                closed = stack.pop()
+                if stack and stack[-1].mapping:
+                    stack[-1].wants_key = not closed.is_key  # a key's value, or the next key
+                continue
+            if not isinstance(event, yaml.NodeEvent):
+                continue
+            opens = isinstance(event, yaml.CollectionStartEvent)
+            step: Any = None  # the key or index of the node, when it opens a collection
+            is_key = False
+            if stack:
+                top = stack[-1]
+                if top.mapping and top.wants_key:
+                    is_key = True
+                    top.key = event.value if isinstance(event, yaml.ScalarEvent) else None
+                    top.wants_key = opens  # a collection key: wait until it closes
+                elif top.mapping:
+                    step, top.wants_key = top.key, not opens
+                else:
+                    step, top.items = top.items, top.items + 1
+                    if top.bound is not None:
+                        line = event.start_mark.line + 1 if event.start_mark else None
+                        limit, what = top.bound
+                        if step >= limit:
+                            raise _too_many(what, f"{limit + 1} or more", limit, file, line)
+                        if what.startswith("joints"):
+                            joints += 1
+                            if joints > MAX_JOINTS:
+                                raise _too_many(
+                                    "joints", f"{joints} or more", MAX_JOINTS, file, line
+                                )
+            if opens:
+                parent = stack[-1].path if stack else None
+                path: tuple[Any, ...] | None = (
+                    () if not stack else None if is_key or parent is None else (*parent, step)
+                )
+                mapping = isinstance(event, yaml.MappingStartEvent)
+                bound = None if path is None or mapping else _bound(path)
+                stack.append(_Open(path, mapping, is_key, bound))
+    except yaml.YAMLError:
+        return
+
+
 class _Source:
     """The parsed file: data, the line of every node, and how to name an element."""
 
     def __init__(self, text: str, file: str) -> None:
         self.file = file
+        _check_sizes(text, file)
         # One reader for every YAML input (gcasing.inputs): YAML 1.2 numbers, no duplicate
         # keys, bounded aliases and nesting.
         root = inputs.compose(text, file)
@@ -78,6 +193,23 @@ class _Source:
         self.key_lines: dict[tuple[Any, ...], int] = {}
         if root is not None:
             self._index(root, ())
+        self._check_lengths(self.data, ())
+
+    def _check_lengths(self, node: Any, path: tuple[Any, ...]) -> None:
+        """The bounded lists of the data (aliases expanded), exactly: see _check_sizes."""
+        if isinstance(node, list):
+            bound = _bound(path)
+            if bound is not None and len(node) > bound[0]:
+                line = self.line([*path, bound[0]])
+                raise _too_many(bound[1], str(len(node)), bound[0], self.file, line)
+            items: Iterable[tuple[Any, Any]] = enumerate(node)
+        elif isinstance(node, dict):
+            items = node.items()
+        else:
+            return
+        for key, value in items:
+            if isinstance(value, list | dict) and len(path) < 5:  # the deepest bound list
+                self._check_lengths(value, (*path, key))
 
     def _index(self, node: yaml.Node, path: tuple[Any, ...]) -> None:
         self.lines[path] = node.start_mark.line + 1
@@ -129,6 +261,18 @@ class _Source:
     ) -> DescriptionError:
         return cls(problem, file=self.file, line=self.line(path), element=self.element(path))
 
+    def number(self, value: Any, path: Sequence[Any]) -> float:
+        """The number at ``path``, through :func:`gcasing.inputs.number` (finite, of
+        magnitude at most ``MAX_MAGNITUDE``): every number of a description is read here."""
+        try:
+            return inputs.number(value, self.element(path))
+        except ValueError as exc:
+            raise InvalidValueError(str(exc), file=self.file, line=self.line(path)) from None
+
+    def vector(self, value: Any, path: Sequence[Any]) -> FloatArray:
+        """The vector at ``path`` (three numbers after the schema), each through :meth:`number`."""
+        return np.array([self.number(x, path) for x in value], dtype=float)
+
 
 def _format_value(value: Any) -> str:
     text = json.dumps(value) if not isinstance(value, str) else repr(value)
@@ -176,9 +320,7 @@ def _validate(source: _Source) -> None:
 
 
 def _vector(source: _Source, value: Any, path: list[Any], *, nonzero: bool = False) -> FloatArray:
-    array = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(array)):
-        raise source.error(InvalidValueError, f"must be finite, got {_format_value(value)}", path)
+    array = source.vector(value, path)
     if nonzero:
         norm = float(np.linalg.norm(array))
         if norm == 0.0:
@@ -189,12 +331,10 @@ def _vector(source: _Source, value: Any, path: list[Any], *, nonzero: bool = Fal
     return array
 
 
-def _pose(source: _Source, value: dict[str, float] | None, path: list[Any]) -> FloatArray:
+def _pose(source: _Source, value: dict[str, Any] | None, path: list[Any]) -> FloatArray:
     pose = np.zeros(6)
     for key, number in (value or {}).items():
-        if not math.isfinite(number):
-            raise source.error(InvalidValueError, f"must be finite, got {number}", [*path, key])
-        pose[POSE_COORDINATES.index(key)] = float(number)
+        pose[POSE_COORDINATES.index(key)] = source.number(number, [*path, key])
     return pose
 
 
@@ -274,9 +414,9 @@ def _joint(source: _Source, raw: dict[str, Any], path: list[Any]) -> Joint:
         type=kind,
         point=point,
         axes=axes,
-        pitch=float(raw.get("pitch", 0.0)),
+        pitch=source.number(raw["pitch"], [*path, "pitch"]) if "pitch" in raw else 0.0,
         link=link,
-        length=float(raw["length"]) if "length" in raw else None,
+        length=source.number(raw["length"], [*path, "length"]) if "length" in raw else None,
         actuated=bool(raw.get("actuated", False)),
         line=source.line(path),
     )
@@ -317,7 +457,8 @@ def _branch(
 
 def _leg(
     source: _Source, raw: dict[str, Any], path: list[Any], base_dir: Path, reference: FloatArray
-) -> Leg:
+) -> tuple[Leg, FloatArray | None]:
+    """The leg at ``path``, and for a URDF leg where its chain puts the attachment."""
     mount = raw.get("mount", "base")
     if "urdf" in raw:
         from gcasing.urdf import leg_from_urdf
@@ -368,7 +509,7 @@ def _leg(
         )
     if not shared and not any(b.joints for b in branches):
         raise source.error(BranchError, "a leg needs at least one joint", path)
-    return Leg(
+    leg = Leg(
         name=raw["name"],
         joints=shared,
         branches=branches,
@@ -376,6 +517,7 @@ def _leg(
         source=raw.get("source"),
         line=source.line(path),
     )
+    return leg, None
 
 
 def _check_names(source: _Source, robot_legs: Sequence[Leg], raw_legs: list[Any]) -> None:
@@ -401,6 +543,24 @@ def _check_names(source: _Source, robot_legs: Sequence[Leg], raw_legs: list[Any]
                     element=f"leg {leg.name!r}, joint {joint.name!r}",
                 )
             seen_joints.add(joint.name)
+
+
+def _check_joint_counts(source: _Source, legs: Sequence[Leg]) -> None:
+    """No chain has more than MAX_CHAIN_JOINTS joints, the robot no more than MAX_JOINTS."""
+    total = 0
+    for leg in legs:
+        total += len(leg.all_joints())
+        for branch, chain in leg.chains():
+            if len(chain) > MAX_CHAIN_JOINTS:
+                raise DescriptionError(
+                    f"too many joints in one chain: {len(chain)}, at most {MAX_CHAIN_JOINTS}",
+                    file=source.file,
+                    line=branch.line,
+                    element=f"leg {leg.name!r}"
+                    + (f", branch {branch.name!r}" if branch.name != leg.name else ""),
+                )
+    if total > MAX_JOINTS:
+        raise _too_many("joints", str(total), MAX_JOINTS, source.file, source.line(["legs"]))
 
 
 def _check_reach(source: _Source, robot: Robot) -> None:
@@ -429,6 +589,30 @@ def _check_reach(source: _Source, robot: Robot) -> None:
                 )
 
 
+def _check_urdf_closure(source: _Source, robot: Robot, tips: Sequence[FloatArray | None]) -> None:
+    """Every URDF leg, posed at its configuration, reaches its attachment at the reference
+    pose: an attachment given beside a configuration that does not close would silently
+    stretch the tip link to it (another mechanism)."""
+    R = rotation_from_pose(robot.reference)
+    p = robot.reference[:3]
+    for index, (leg, tip) in enumerate(zip(robot.legs, tips, strict=True)):
+        if tip is None:
+            continue
+        (branch,) = leg.branches
+        far = R @ branch.attachment + p if leg.mount == "base" else R.T @ (branch.attachment - p)
+        gap = float(np.linalg.norm(far - tip))
+        tolerance = _REACH_TOL * robot.length_scale
+        if gap > tolerance:
+            block = source.data["legs"][index]["urdf"]
+            raise source.error(
+                BranchError,
+                f"the leg does not reach it at the reference: URDF {block['file']!r} posed "
+                f"at its configuration puts {block['tip_link']!r} {gap:.9g} {robot.units} "
+                f"away (tolerance {tolerance:.3g} {robot.units})",
+                ["legs", index, "attachment"],
+            )
+
+
 def _length_scale(legs: Sequence[Leg], reference: FloatArray) -> float:
     """Largest distance from the reference platform point to a joint point or attachment."""
     R, p = rotation_from_pose(reference), reference[:3]
@@ -447,10 +631,10 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
     home = _pose(source, data.get("home"), ["home"])
     reference = _pose(source, data["reference"], ["reference"]) if "reference" in data else home
     raw_legs = data["legs"]
-    legs = tuple(
-        _leg(source, raw, ["legs", i], base_dir, reference) for i, raw in enumerate(raw_legs)
-    )
+    built = [_leg(source, raw, ["legs", i], base_dir, reference) for i, raw in enumerate(raw_legs)]
+    legs = tuple(leg for leg, _ in built)
     _check_names(source, legs, raw_legs)
+    _check_joint_counts(source, legs)
     task = tuple(name for name in POSE_COORDINATES if name in data["task"])
     robot = Robot(
         name=data["name"],
@@ -460,10 +644,15 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
         home=home,
         reference=reference,
         legs=legs,
-        length_scale=float(data.get("length_scale") or _length_scale(legs, reference)),
+        length_scale=(
+            source.number(data["length_scale"], ["length_scale"])
+            if "length_scale" in data
+            else _length_scale(legs, reference)
+        ),
         path=source.file,
     )
     _check_reach(source, robot)
+    _check_urdf_closure(source, robot, [tip for _, tip in built])
     return robot
 
 

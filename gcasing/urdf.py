@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gcasing import inputs
 from gcasing._arrays import FloatArray
 from gcasing.errors import (
     BranchError,
@@ -81,6 +82,17 @@ _UNSUPPORTED = frozenset({"floating", "planar"})
 _PARALLEL_TOL = 1e-9  # |u1 × u2| (U) or |det(u1, u2, u3)| (S) below this: degenerate merge
 _LIMIT_SLACK = 1e-12  # configuration values may exceed the URDF limits by rounding only
 _LISTED_NAMES = 8  # names listed in a "not found" message
+_QUOTED = 200  # characters of a file name shown in a message
+# The numbers of a URDF joint that gcasing reads, each checked by gcasing.inputs.number
+# (limits are only compared with configuration values: any finite one will do, and some
+# files write -1e16 for "none").
+_NUMBERS = (
+    ("origin", "xyz", inputs.MAX_MAGNITUDE),
+    ("origin", "rpy", inputs.MAX_MAGNITUDE),
+    ("axis", "xyz", inputs.MAX_MAGNITUDE),
+    ("limit", "lower", math.inf),
+    ("limit", "upper", math.inf),
+)
 
 
 _Lookup = Callable[[str, list[Any]], "_UrdfJoint"]
@@ -164,6 +176,15 @@ def _check_elements(data: bytes) -> None:
             element = joint.find(end)
             if element is None or not element.get("link"):
                 raise _ReadError(f"is not a URDF: joint {name!r} has no <{end} link=...>")
+        for tag, attribute, bound in _NUMBERS:
+            element = joint.find(tag)
+            text = None if element is None else element.get(attribute)
+            if text is not None:
+                for word in text.split():
+                    try:
+                        inputs.number(word, f"joint {name!r}, <{tag} {attribute}>", bound=bound)
+                    except ValueError as exc:
+                        raise _ReadError(f"has an unusable number: {exc}") from None
 
 
 def _vector3(value: Any, what: str) -> FloatArray:
@@ -229,10 +250,10 @@ def _cached_tree(path: str, mtime_ns: int, size: int) -> _UrdfTree:
     """The tree of a file, cached by path and modification stamp (legs share files)."""
     del mtime_ns, size  # only part of the cache key
     try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise _ReadError(f"cannot be read ({exc.strerror})") from None
-    return _tree_from_bytes(data)
+        text = inputs.read_text(path, what="URDF file")  # bounded, like every input file
+    except DescriptionError as exc:
+        raise _ReadError(exc.problem) from None
+    return _tree_from_bytes(text.encode("utf-8"))
 
 
 def _read_tree(path: Path) -> _UrdfTree:
@@ -266,17 +287,28 @@ def _resolve(source: _Source, spec: str, base_dir: Path, at: list[Any]) -> Path:
         if robots is None:
             raise source.error(
                 BrokenReferenceError,
-                f"URDF file {spec!r} not found: example-robot-data is not installed",
+                f"URDF file {_quoted(spec)} not found: example-robot-data is not installed",
                 at,
             )
         path = robots / relative
     else:
         path = base_dir / spec
-    if not path.is_file():
+    try:
+        found = path.is_file()
+    except OSError as exc:  # a name too long for the file system
         raise source.error(
-            BrokenReferenceError, f"URDF file {spec!r} not found (looked for {path})", at
+            BrokenReferenceError, f"URDF file {_quoted(spec)} cannot be read ({exc.strerror})", at
+        ) from None
+    if not found:
+        raise source.error(
+            BrokenReferenceError, f"URDF file {_quoted(spec)} not found (looked for {path})", at
         )
     return path
+
+
+def _quoted(text: str) -> str:
+    """``text`` quoted for a message, a long one cut."""
+    return repr(text) if len(text) <= _QUOTED else repr(text[: _QUOTED - 3]) + "..."
 
 
 # --- geometry ----------------------------------------------------------------------------
@@ -320,16 +352,9 @@ def _suggest(name: str, candidates: Sequence[str]) -> str:
     return f"did you mean {close[0]!r}? " if close else ""
 
 
-def _finite_vector(source: _Source, value: Any, at: list[Any]) -> FloatArray:
-    array = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(array)):
-        raise source.error(InvalidValueError, f"must be finite, got {value}", at)
-    return array
-
-
 def leg_from_urdf(
     source: _Source, raw: dict[str, Any], path: list[Any], base_dir: Path, reference: FloatArray
-) -> Leg:
+) -> tuple[Leg, FloatArray]:
     """Build a leg from the ``urdf:`` block of a leg description.
 
     Parameters
@@ -351,6 +376,10 @@ def leg_from_urdf(
     Leg
         One branch, named after the leg, with every joint shared; joint values
         are zero at the block's ``configuration``.
+    FloatArray
+        Shape (3,): where the chain posed at ``configuration`` puts the point of
+        ``tip_link`` that meets the far body (``tip_point``), in the mount frame. The
+        loader checks that it is the attachment (the leg closes at the reference).
 
     Raises
     ------
@@ -370,7 +399,7 @@ def leg_from_urdf(
     at = [*path, "urdf"]
     block: dict[str, Any] = raw["urdf"]
     spec: str = block["file"]
-    label = f"URDF {spec!r}"
+    label = f"URDF {_quoted(spec)}"
     file = _resolve(source, spec, base_dir, [*at, "file"])
     try:
         tree = _read_tree(file)
@@ -434,11 +463,9 @@ def leg_from_urdf(
     scale = 1000.0 if source.data.get("units") == "mm" else 1.0
     placement = block.get("placement", {})
     frame = np.eye(4)
-    frame[:3, :3] = _rpy(
-        _finite_vector(source, placement.get("rpy", [0, 0, 0]), [*at, "placement", "rpy"])
-    )
-    frame[:3, 3] = _finite_vector(
-        source, placement.get("position", [0, 0, 0]), [*at, "placement", "position"]
+    frame[:3, :3] = _rpy(source.vector(placement.get("rpy", [0, 0, 0]), [*at, "placement", "rpy"]))
+    frame[:3, 3] = source.vector(
+        placement.get("position", [0, 0, 0]), [*at, "placement", "position"]
     )
     origin = frame[:3, 3].copy()
     lines: dict[str, tuple[FloatArray, FloatArray]] = {}
@@ -461,7 +488,9 @@ def leg_from_urdf(
         else:
             motion[:3, :3] = _rotation(local, values.get(joint.name, 0.0))
         frame = frame @ motion
-    tip_point = frame[:3, 3].copy()
+    # The point of tip_link that meets the far body (its origin unless tip_point says).
+    tip_local = source.vector(block.get("tip_point", [0, 0, 0]), [*at, "tip_point"])
+    tip_point = frame[:3, :3] @ (tip_local * scale) + frame[:3, 3]
     extent = max(
         [float(np.linalg.norm(p - origin)) for p, _ in lines.values()]
         + [float(np.linalg.norm(tip_point - origin))]
@@ -495,7 +524,7 @@ def leg_from_urdf(
     R_ref, p_ref = rotation_from_pose(reference), reference[:3]
     mount = raw.get("mount", "base")
     if "attachment" in raw:
-        attachment = _finite_vector(source, raw["attachment"], [*path, "attachment"])
+        attachment = source.vector(raw["attachment"], [*path, "attachment"])
     elif mount == "base":
         attachment = R_ref.T @ (tip_point - p_ref)  # platform frame
     else:
@@ -507,7 +536,7 @@ def leg_from_urdf(
         spherical_end=raw.get("end", "rigid") == "spherical",
         line=source.line(path),
     )
-    return Leg(
+    leg = Leg(
         name=raw["name"],
         joints=tuple(joints),
         branches=(branch,),
@@ -515,6 +544,7 @@ def leg_from_urdf(
         source=raw.get("source") or f"{spec}, {base} to {tip}",
         line=source.line(path),
     )
+    return leg, tip_point
 
 
 def _chain(
@@ -588,9 +618,7 @@ def _configuration(
             raise source.error(
                 InvalidValueError, f"joint {name!r} of {label} is fixed: it takes no value", where
             )
-        number = float(value)
-        if not math.isfinite(number):
-            raise source.error(InvalidValueError, f"must be finite, got {value}", where)
+        number = source.number(value, where)
         low, high = joint.lower, joint.upper
         if (
             joint.type != "continuous"

@@ -113,7 +113,9 @@ CASES = [
     ),
     Case("dev-zero-robot", ["check", "/dev/zero"], ["/dev/zero", "MiB"]),
     Case("dev-urandom-robot", ["check", "/dev/urandom"], ["/dev/urandom"]),
-    Case("dev-zero-poses", ["check", "{upu}", "--poses", "/dev/zero"], ["/dev/zero", "longer than"]),
+    Case(
+        "dev-zero-poses", ["check", "{upu}", "--poses", "/dev/zero"], ["/dev/zero", "longer than"]
+    ),
     Case("dev-zero-design", ["gate", "/dev/zero"], ["/dev/zero", "MiB"]),
     Case("binary-robot", ["check", sys.executable], [sys.executable, "not UTF-8 text"]),
     Case("missing-robot", ["check", "{dir}/none.yaml"], ["none.yaml", "no such robot file"]),
