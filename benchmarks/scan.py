@@ -103,7 +103,7 @@ def per_pose(name: str, side: int, sample: int = 2000) -> float:
     box = ROBOTS[name]
     ranges = [f"{c}={lo}:{hi}:{side}" for c, (lo, hi) in zip("xyz", box, strict=True)]
     grid = grid_from_ranges(ranges, robot)
-    poses = [grid.poses[k] for k in grid.order[:sample]]
+    poses = [grid.poses[k] for k in grid.walk(0, sample)]
     analyzer = Analyzer(robot)
     start = time.perf_counter()
     for _ in analyzer.along(poses):

@@ -173,7 +173,7 @@ def _poses_from_yaml(
 
 
 class GridPoses(Sequence[dict[str, float]]):
-    """The poses of a grid in grid order, made when asked for (a grid may hold 10^7)."""
+    """The poses of a grid in grid order, made when asked for (a grid may hold 10^9)."""
 
     def __init__(self, grid: Grid) -> None:
         self._grid = grid
@@ -198,24 +198,31 @@ class GridPoses(Sequence[dict[str, float]]):
 
 @dataclass(frozen=True)
 class Grid:
-    """A scan grid: axes (name → values) over the home pose, in row-major grid order.
+    """A scan grid: axes (name → ``(start, stop, count)``) over the home pose, in
+    row-major grid order.
 
-    ``poses`` gives the pose dictionaries and :meth:`task_values` columns of any
-    indices, both computed on demand. ``order`` visits every pose once moving to a
-    neighbour at each step (a serpentine), so continuation follows one working mode
-    across the grid; each slab of the first axis is one stretch of it.
+    Nothing of the size of the grid is stored: :meth:`task_values` computes the
+    coordinates of any indices from the indices (the values ``np.linspace`` gives),
+    ``poses`` the pose dictionaries, and :meth:`walk` any stretch of a serpentine
+    that visits every pose once moving to a neighbour at each step, so continuation
+    follows one working mode across the grid.
     """
 
-    axes: dict[str, np.ndarray]
+    ranges: dict[str, tuple[float, float, int]]
     home: dict[str, float]
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return tuple(len(v) for v in self.axes.values())
+        return tuple(count for _, _, count in self.ranges.values())
 
     @property
     def size(self) -> int:
         return math.prod(self.shape)
+
+    @property
+    def axes(self) -> dict[str, np.ndarray]:
+        """Every axis's values (made here: for grids small enough to draw)."""
+        return {name: self.axis(name, np.arange(spec[2])) for name, spec in self.ranges.items()}
 
     @property
     def poses(self) -> GridPoses:
@@ -223,22 +230,50 @@ class Grid:
 
     @property
     def order(self) -> np.ndarray:
-        return serpentine(self.shape)
+        """The whole serpentine (for small grids; :meth:`walk` gives a stretch)."""
+        return self.walk(0, self.size)
+
+    def walk(self, begin: int, end: int) -> np.ndarray:
+        """Positions ``begin`` to ``end`` of the serpentine: :func:`serpentine`."""
+        return serpentine(self.shape, begin, end)
+
+    def axis(self, name: str, index: np.ndarray) -> np.ndarray:
+        """Values of axis ``name`` at ``index``, as ``np.linspace`` computes them."""
+        start, stop, count = self.ranges[name]
+        i = np.asarray(index, dtype=np.int64)
+        div = count - 1
+        y = i.astype(float)
+        if div > 0:
+            step = (stop - start) / div
+            y = y / div * (stop - start) if step == 0 else y * step
+        else:
+            y = y * (stop - start)
+        y = y + start
+        if div > 0:
+            y[i == div] = stop
+        return y
 
     def task_values(self, index: np.ndarray) -> dict[str, np.ndarray]:
         """Task coordinates (robot order, home values off the axes) of grid indices."""
-        cells = np.unravel_index(np.asarray(index, dtype=np.int64), self.shape)
-        axis_of = {name: k for k, name in enumerate(self.axes)}
+        index = np.asarray(index, dtype=np.int64)
+        cells = np.unravel_index(index, self.shape)
+        axis_of = {name: k for k, name in enumerate(self.ranges)}
         return {
-            name: self.axes[name][cells[axis_of[name]]]
+            name: self.axis(name, cells[axis_of[name]])
             if name in axis_of
             else np.full(len(index), value)
             for name, value in self.home.items()
         }
 
 
+MAX_POSES = 10**15  # poses of a grid (grid indices stay 64-bit integers)
+
+
 def grid_from_ranges(ranges: Sequence[str], robot: Robot) -> Grid:
     """A grid from ``NAME=START:STOP:COUNT`` items; other task coordinates at home values.
+
+    ``COUNT`` is written in digits (no sign, exponent or underscore); the grid holds
+    at most ``MAX_POSES`` poses.
 
     Examples
     --------
@@ -251,7 +286,7 @@ def grid_from_ranges(ranges: Sequence[str], robot: Robot) -> Grid:
     """
     if not ranges:
         raise PoseInputError("a scan needs at least one --range NAME=START:STOP:COUNT")
-    axes: dict[str, np.ndarray] = {}
+    axes: dict[str, tuple[float, float, int]] = {}
     for item in ranges:
         name, _, spec = item.partition("=")
         name = name.strip()
@@ -266,25 +301,44 @@ def grid_from_ranges(ranges: Sequence[str], robot: Robot) -> Grid:
         if name in axes:
             raise PoseInputError(f"range {item!r}: {name} is given twice")
         start, stop = _number(parts[0], f"range {item!r}"), _number(parts[1], f"range {item!r}")
-        try:
-            count = int(parts[2])
-        except ValueError:
-            raise PoseInputError(f"range {item!r}: count {parts[2]!r} is not an integer") from None
+        digits = parts[2].strip()
+        if not (digits.isascii() and digits.isdigit()):
+            raise PoseInputError(
+                f"range {item!r}: count {parts[2]!r} is not a whole number written in digits"
+            )
+        count = int(digits) if len(digits) <= 17 else MAX_POSES + 1
         if count < 1:
             raise PoseInputError(f"range {item!r}: count must be at least 1, got {count}")
-        axes[name] = np.linspace(start, stop, count)
+        axes[name] = (start, stop, count)
+        if math.prod(c for _, _, c in axes.values()) > MAX_POSES:
+            raise PoseInputError(
+                f"range {item!r}: the grid would hold more than {MAX_POSES:.0e} poses"
+            )
     return Grid(axes, robot.home_task())
 
 
-def serpentine(shape: Sequence[int]) -> np.ndarray:
-    """Indices (row-major) of a boustrophedon walk through a grid of ``shape``.
+def serpentine(shape: Sequence[int], begin: int = 0, end: int | None = None) -> np.ndarray:
+    """Indices (row-major) of positions ``begin`` to ``end`` (default: all) of a
+    boustrophedon walk through a grid of ``shape``.
+
+    The walk runs along the last axis, forwards or backwards, stepping the axes before
+    it as a serpentine of one dimension less: axis ``j`` runs backwards where the
+    position counted in whole passes over axes ``j`` onwards is odd. So any stretch is
+    computed from its positions alone, in memory of its length.
 
     >>> serpentine((2, 3)).tolist()
     [0, 1, 2, 5, 4, 3]
+    >>> serpentine((2, 3), 2, 5).tolist()
+    [2, 5, 4]
     """
-    if len(shape) == 1:
-        return np.arange(shape[0], dtype=np.int64)
-    inner = serpentine(shape[1:])
-    size = math.prod(shape[1:])
-    walks = np.stack([inner, inner[::-1]])[np.arange(shape[0]) % 2]
-    return (walks + size * np.arange(shape[0], dtype=np.int64)[:, None]).ravel()
+    size = math.prod(shape)
+    end = size if end is None else min(end, size)
+    position = np.arange(begin, max(begin, end), dtype=np.int64)
+    index = np.zeros_like(position)
+    after = size  # poses in one pass over axes j onwards
+    for n in shape:
+        passes = position // after
+        after //= n
+        digit = (position // after) % n
+        index = index * n + np.where(passes % 2 == 0, digit, n - 1 - digit)
+    return index
