@@ -30,6 +30,7 @@ while this one's rows are written.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -81,6 +82,7 @@ _CHUNK = 16384  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
 _SLAB_BATCH = 256  # slabs smaller than this are closed here and evaluated several at once
+_SLAB_POSES = 1 << 16  # a slab of more poses is cut (a slab of the axes after the first few)
 
 
 # --- batched screw algebra: gcasing.wrenches on stacks, one LAPACK call per pose ------------
@@ -941,49 +943,100 @@ class BatchEvaluator:
     ) -> Iterator[RowBlock]:
         shape = grid.shape
         size = math.prod(shape[1:])
+        if size >= _SLAB_BATCH or size > _SLAB_POSES:
+            # Large slabs of the first axis are cut (slabs of the axes after a few).
+            depth = _depth(shape) if size > _SLAB_POSES else 1
+            yield from self._comb(grid, depth, progress, pool, workers)
+            return
         walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
         walker = _Walker(self)
 
         def task_of(i: int) -> Columns:
             return grid.task_values(np.arange(i * size, (i + 1) * size))
 
-        if size < _SLAB_BATCH:
-            # Small slabs (a line or a thin grid): close slab after slab here, and
-            # compute the verdicts of several slabs at once.
-            group = -(-_SLAB_BATCH // size)
-            slabs = self._solve_slabs(shape, task_of)
-            for begin in range(0, shape[0], group):
-                closed = [next(slabs) for _ in range(begin, min(begin + group, shape[0]))]
-                joined = {k: np.concatenate([c[k] for c in closed]) for k in closed[0]}
-                tasks = [task_of(i) for i in range(begin, begin + len(closed))]
-                task = {k: np.concatenate([t[k] for t in tasks]) for k in self.robot.task}
-                slab_of = _slabs_of(self._evaluate_closed(joined, task, pool, workers), size)
-                for j, slab_task in enumerate(tasks):
-                    i = begin + j
-                    yield walker.block(
-                        i * size, slab_task, slab_of(j), walk if i % 2 == 0 else walk[::-1]
-                    )
-                    if progress:
-                        progress(size)
-            return
+        # Small slabs (a line or a thin grid): close slab after slab here, and
+        # compute the verdicts of several slabs at once.
+        group = -(-_SLAB_BATCH // size)
+        slabs = self._solve_slabs(shape, task_of)
+        for begin in range(0, shape[0], group):
+            closed = [next(slabs) for _ in range(begin, min(begin + group, shape[0]))]
+            joined = {k: np.concatenate([c[k] for c in closed]) for k in closed[0]}
+            tasks = [task_of(i) for i in range(begin, begin + len(closed))]
+            task = {k: np.concatenate([t[k] for t in tasks]) for k in self.robot.task}
+            slab_of = _slabs_of(self._evaluate_closed(joined, task, pool, workers), size)
+            for j, slab_task in enumerate(tasks):
+                i = begin + j
+                yield walker.block(
+                    i * size, slab_task, slab_of(j), walk if i % 2 == 0 else walk[::-1]
+                )
+                if progress:
+                    progress(size)
+
+    def _comb(
+        self,
+        grid: Grid,
+        depth: int,
+        progress: Callable[[int], None] | None,
+        pool: Any,
+        workers: int,
+    ) -> Iterator[RowBlock]:
+        """The rows of a grid a slab of its axes from ``depth`` on at a time, in grid
+        order (``depth`` 1: a slab of the first axis).
+
+        The slabs form a comb: each is solved from the slabs before it along the last
+        axis of the prefix that steps to it (the predictor of :meth:`_predict`), and
+        walked from the pose next to where that slab's walk ended (the serpentine of
+        the slab forwards or backwards), with the walk's state as it was there. For
+        ``depth`` 1 this is the serpentine through the whole grid.
+        """
+        shape = grid.shape
+        prefix, inner = shape[:depth], shape[depth:]
+        size = math.prod(inner)
+        walk = serpentine(inner) if inner else np.zeros(1, dtype=np.int64)
+
+        def task_of(b: int) -> Columns:
+            return grid.task_values(np.arange(b * size, (b + 1) * size))
+
+        def step_of(b: int) -> tuple[int, bool]:
+            """The prefix axis that steps to slab ``b`` (-1 for the first) and whether
+            its walk runs backwards."""
+            digits = [int(d) for d in np.unravel_index(b, prefix)]
+            moved = max((k for k, d in enumerate(digits) if d), default=-1)
+            return moved, sum(digits) % 2 == 1
+
         task = task_of(0)
-        first = next(self._solve_slabs((1, *shape[1:]), task_of))
+        first = next(self._solve_slabs((1, *inner), task_of))
         slab = self._evaluate_closed(first, task, pool, workers)
-        history = [slab]  # the last four slabs, newest first
-        for i in range(shape[0]):
+        # Per prefix axis, the last four closed slabs along it, newest first (only what
+        # the predictor reads), and the walk's state after the newest.
+        history: list[list[Columns]] = [[] for _ in prefix]
+        state: list[_Walker] = [_Walker(self) for _ in prefix]
+        walker = state[-1]
+        for b in range(math.prod(prefix)):
+            moved, backwards = step_of(b)
+            closed = {k: slab[k] for k in ("q", "pose", "ok")}
+            if moved < 0:
+                history = [[closed] for _ in prefix]
+            else:
+                history[moved] = [closed, *history[moved][:3]]
+                history[moved + 1 :] = [[closed] for _ in prefix[moved + 1 :]]
+                if moved < depth - 1:
+                    walker = copy.copy(state[moved])
             # The next slab is sent off before this one's rows are made and written, so
             # the pool's processes solve while this one writes.
             collect = None
-            if i + 1 < shape[0]:
-                following = task_of(i + 1)
-                q0, p0 = self._predict(history)
+            if b + 1 < math.prod(prefix):
+                following = task_of(b + 1)
+                q0, p0 = self._predict(history[step_of(b + 1)[0]])
                 collect = self._submit(q0, p0, following, pool, workers)
-            yield walker.block(i * size, task, slab, walk if i % 2 == 0 else walk[::-1])
+            yield walker.block(b * size, task, slab, walk[::-1] if backwards else walk)
             if progress:
                 progress(size)
+            start = max(moved, 0)
+            state[start:-1] = [copy.copy(walker) for _ in prefix[start:-1]]
+            state[-1] = walker
             if collect is not None:
                 task, slab = following, collect()
-                history = [slab, *history[:3]]
 
     def _solve_slabs(
         self, shape: tuple[int, ...], task_of: Callable[[int], Columns]
@@ -1116,6 +1169,15 @@ _CASES = {
     "I": "Fig. 1 (a): regular: (s1 x s2) . s3 and (n1 x n2) . n3 are both non-zero",
     "III": "regular: Eq. (27) is non-zero",
 }
+
+
+def _depth(shape: Sequence[int]) -> int:
+    """How many leading axes a grid's slabs fix: the fewest (at least one) leaving a
+    slab of at most ``_SLAB_POSES`` poses."""
+    depth = 1
+    while depth < len(shape) and math.prod(shape[depth:]) > _SLAB_POSES:
+        depth += 1
+    return depth
 
 
 def _done(value: list[Any]) -> Callable[[], list[Any]]:
@@ -1395,25 +1457,34 @@ class _Walker:
 def per_pose_blocks(
     analyzer: Analyzer, grid: Grid, progress: Callable[[int], None] | None = None
 ) -> Iterator[RowBlock]:
-    """The rows of a grid by the per-pose path along its walk, a slab a block."""
+    """The rows of a grid by the per-pose path along the walk of
+    :meth:`BatchEvaluator.blocks` (the comb of slabs), a slab a block."""
     shape = grid.shape
-    size = math.prod(shape[1:])
-    walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
-
-    def poses() -> Iterator[dict[str, float]]:
-        for i in range(shape[0]):
-            task = grid.task_values(i * size + (walk if i % 2 == 0 else walk[::-1]))
-            for k in range(size):
-                yield {name: float(column[k]) for name, column in task.items()}
-
-    results = analyzer.along(poses())
-    for i in range(shape[0]):
+    depth = _depth(shape) if math.prod(shape[1:]) > _SLAB_POSES else 1
+    prefix, inner = shape[:depth], shape[depth:]
+    size = math.prod(inner)
+    walk = serpentine(inner) if inner else np.zeros(1, dtype=np.int64)
+    # Per prefix axis, the last assembled result of the walk after the newest slab
+    # whose digits after that axis are zero (where the next slab along it starts).
+    state: list[PoseResult | None] = [None for _ in prefix]
+    previous: PoseResult | None = None
+    for b in range(math.prod(prefix)):
+        digits = [int(d) for d in np.unravel_index(b, prefix)]
+        moved = max((k for k, d in enumerate(digits) if d), default=-1)
+        if 0 <= moved < depth - 1:
+            previous = state[moved]
+        task = grid.task_values(b * size + np.arange(size))
+        order = (walk[::-1] if sum(digits) % 2 else walk).tolist()
         rows: list[Any] = [None] * size
-        for k in (walk if i % 2 == 0 else walk[::-1]).tolist():
-            rows[k] = ScanRow.from_result(next(results))
+        for k in order:
+            result = analyzer.at_task({name: float(c[k]) for name, c in task.items()}, previous)
+            if result.status == "assembled":
+                previous = result
+            rows[k] = ScanRow.from_result(result)
+        state[max(moved, 0) :] = [previous for _ in prefix[max(moved, 0) :]]
         if progress:
             progress(size)
-        yield RowBlock.from_rows(rows, analyzer.robot.task, start=i * size)
+        yield RowBlock.from_rows(rows, analyzer.robot.task, start=b * size)
 
 
 def rows_per_pose(
