@@ -43,6 +43,7 @@ app = typer.Typer(
 
 
 _SCAN_ROWS = 20  # failing poses listed by a scan's table
+_JSON_ROWS = 10**6  # rows of a grid scan's JSON output (the document is made in memory)
 
 
 class Format(enum.StrEnum):
@@ -124,11 +125,25 @@ def _fail(message: str) -> typer.Exit:
 
 
 def _run(debug: bool, body: Any) -> None:
-    """Run ``body``; a GcasingError becomes one stderr line and exit code 2."""
+    """Run ``body``; a GcasingError becomes one stderr line and exit code 2, Ctrl-C one
+    line and exit code 130, and a reader closing standard output early exit code 141
+    (as a process stopped by SIGPIPE)."""
     from gcasing.errors import GcasingError
 
     try:
         code = body()
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        typer.echo("gcasing: interrupted", err=True)
+        raise typer.Exit(130) from None
+    except BrokenPipeError:
+        # Nothing more can reach the reader; what is still buffered would fail again
+        # when Python flushes standard output at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        raise typer.Exit(141) from None
     except GcasingError as exc:
         if debug:
             raise
@@ -464,11 +479,17 @@ def scan(
                     raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
                 if plot is not None:
                     _check_plot_measure(robot, plot_measure)
+                keep_rows = fmt is Format.json or (out is not None and not out_csv)
+                if keep_rows and grid is not None and grid.size > _JSON_ROWS:
+                    raise PoseInputError(
+                        f"a grid of {grid.size} poses is too large for JSON output "
+                        f"(at most {_JSON_ROWS} rows): use --out FILE.csv"
+                    )
                 outcome = _Outcome(
                     robot,
                     measure.value,
                     margin,
-                    keep_rows=fmt is Format.json or (out is not None and not out_csv),
+                    keep_rows=keep_rows,
                     keep_failing=None if fmt is Format.github else _SCAN_ROWS,
                     plot_measure=plot_measure if plot is not None else None,
                 )

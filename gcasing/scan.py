@@ -1507,8 +1507,12 @@ _WORKER: BatchEvaluator | None = None
 
 def _start_worker(path: str, tol: float) -> None:
     """Process-pool initializer: every worker builds its own evaluator from the file."""
+    import signal
+
     from gcasing.loader import load
 
+    # Ctrl-C reaches the whole process group: the scan's process stops the pool.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     global _WORKER
     _WORKER = BatchEvaluator(load(path), tol=tol)
 

@@ -247,3 +247,105 @@ def test_pose_lists_give_the_per_pose_rows(name: str) -> None:
         assert expected[20].kind == "constraint"
     for got, want in zip(batched, expected, strict=True):
         assert_same_row(got, want)
+
+
+def _serpentine_reference(shape: tuple[int, ...]) -> list[int]:
+    """The boustrophedon walk built recursively: slab after slab of the first axis,
+    every other one walked backwards."""
+    if len(shape) == 1:
+        return list(range(shape[0]))
+    inner, size = _serpentine_reference(shape[1:]), math.prod(shape[1:])
+    return [
+        i * size + k for i in range(shape[0]) for k in (inner if i % 2 == 0 else inner[::-1])
+    ]
+
+
+def test_serpentine_stretches_are_the_recursive_walk() -> None:
+    from gcasing.poses import serpentine
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        shape = tuple(int(n) for n in rng.integers(1, 6, size=rng.integers(1, 5)))
+        walk = _serpentine_reference(shape)
+        assert serpentine(shape).tolist() == walk
+        begin = int(rng.integers(0, len(walk) + 1))
+        end = int(rng.integers(begin, len(walk) + 1))
+        assert serpentine(shape, begin, end).tolist() == walk[begin:end]
+        cells = np.array(np.unravel_index(walk, shape)).T
+        assert np.all(np.abs(np.diff(cells, axis=0)).sum(axis=1) == 1)  # neighbours
+
+
+def test_grid_values_are_linspace_without_making_the_axes() -> None:
+    robot = load(ROBOTS_DIR / "3-upu.yaml")
+    rng = np.random.default_rng(12)
+    for _ in range(50):
+        start, stop = (float(v) for v in rng.normal(size=2))
+        count = int(rng.integers(1, 40))
+        grid = grid_from_ranges([f"x={start!r}:{stop!r}:{count}", "z=0.3:0.3:2"], robot)
+        values = grid.task_values(np.arange(grid.size))
+        np.testing.assert_array_equal(values["x"], np.repeat(np.linspace(start, stop, count), 2))
+        np.testing.assert_array_equal(values["z"], 0.3)
+    huge = grid_from_ranges(["z=0.3:0.4:1000000000", "x=-0.1:0.1:10000"], robot)
+    assert huge.size == 10**13
+    assert huge.poses[-1] == pytest.approx({"x": 0.1, "y": 0.0, "z": 0.4})
+    # The last slab (odd, 10^9 - 1) is walked backwards: it ends at its first pose.
+    assert huge.walk(10**13 - 2, 10**13).tolist() == [10**13 - 10**4 + 1, 10**13 - 10**4]
+
+
+@pytest.mark.parametrize("count", ["1e9", "10_000", "-3", "+5", "2.0", "0x10", "", "٣"])
+def test_a_range_count_is_digits(count: str) -> None:
+    from gcasing.poses import PoseInputError
+
+    robot = load(ROBOTS_DIR / "3-upu.yaml")
+    with pytest.raises(PoseInputError, match=r"count .* is not a whole number written in digits"):
+        grid_from_ranges([f"z=0.3:0.4:{count}"], robot)
+
+
+def test_a_grid_beyond_max_poses_is_refused() -> None:
+    from gcasing.poses import MAX_POSES, PoseInputError
+
+    robot = load(ROBOTS_DIR / "3-upu.yaml")
+    grid_from_ranges([f"z=0.3:0.4:{MAX_POSES}"], robot)  # at the bound: a grid
+    with pytest.raises(PoseInputError, match=r"more than 1e\+15 poses"):
+        grid_from_ranges([f"z=0.3:0.4:{10**8}", f"x=0:0.1:{10**8}"], robot)
+    with pytest.raises(PoseInputError, match=r"more than 1e\+15 poses"):
+        grid_from_ranges(["z=0.3:0.4:" + "9" * 5000], robot)
+
+
+@pytest.mark.parametrize(
+    ("name", "ranges"),
+    [
+        ("3-upu", ["z=0.2:-0.05:6", "x=-0.05:0.05:5", "y=-0.02:0.02:3"]),
+        ("3-upu", ["y=-0.02:0.02:3", "z=0.2:-0.05:6", "x=-0.05:0.05:5"]),
+        ("3-upu", ["x=-0.05:0.05:5", "y=-0.02:0.02:3", "z=0.2:-0.05:6"]),
+        ("verne", ["y=-0.05:0.3:8", "x=-0.05:0.05:5"]),
+        ("mcgill-smg", ["x=0.15:0.3:6", "y=0.25:0.35:3"]),  # the per-pose path
+    ],
+    ids=["3-upu-zxy", "3-upu-yzx", "3-upu-xyz", "verne-yx", "mcgill-smg"],
+)
+@pytest.mark.parametrize("cap", [1, 4])
+def test_cut_slabs_give_the_per_pose_rows_along_their_walk(
+    name: str, ranges: list[str], cap: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Slabs cut to ``cap`` poses (a comb of slabs) give the per-pose path's rows along
+    the same walk, and the verdicts of whole slabs in the same order (det up to its
+    sign: past a singular pose the sign follows the walk)."""
+    from gcasing import scan
+
+    robot = load(ROBOTS_DIR / f"{name}.yaml")
+    grid = grid_from_ranges(ranges, robot)
+    whole = BatchEvaluator(robot).evaluate_grid(grid)
+    monkeypatch.setattr(scan, "_SLAB_POSES", cap)
+    monkeypatch.setattr(scan, "_SLAB_BATCH", 1)
+    assert scan._depth(grid.shape) > 1
+    cut = BatchEvaluator(robot).evaluate_grid(grid)
+    walked = [r for block in scan.per_pose_blocks(Analyzer(robot), grid) for r in block.rows()]
+    assert len(cut) == len(walked) == len(whole) == grid.size
+    signs = {r.det > 0 for r in whole if r.det}
+    kinds = {r.kind for r in whole} | {r.status for r in whole}
+    assert len(kinds) > 2 or len(signs) == 2  # the grid crosses something
+    for got, want, other in zip(cut, walked, whole, strict=True):
+        assert_same_row(got, want)
+        assert (got.status, got.kind, got.klass) == (other.status, other.kind, other.klass)
+        if other.det is not None:
+            assert abs(got.det) == pytest.approx(abs(other.det), rel=1e-9, abs=1e-14)
