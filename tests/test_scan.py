@@ -255,9 +255,7 @@ def _serpentine_reference(shape: tuple[int, ...]) -> list[int]:
     if len(shape) == 1:
         return list(range(shape[0]))
     inner, size = _serpentine_reference(shape[1:]), math.prod(shape[1:])
-    return [
-        i * size + k for i in range(shape[0]) for k in (inner if i % 2 == 0 else inner[::-1])
-    ]
+    return [i * size + k for i in range(shape[0]) for k in (inner if i % 2 == 0 else inner[::-1])]
 
 
 def test_serpentine_stretches_are_the_recursive_walk() -> None:
