@@ -21,7 +21,9 @@ again (from a singular pose the per-pose path may take another working mode).
 
 A grid is solved a slab of its first axis at a time, so memory stays flat: slab
 ``i`` starts from the cubic through the four slabs before it (one Newton step then
-converges), the first slab the same way one dimension down. Rows leave as
+converges), the first slab the same way one dimension down; a slab of more than
+``_SLAB_POSES`` poses is cut into slabs of the later axes, walked as a comb
+(:meth:`BatchEvaluator._comb`). Rows leave as
 :class:`gcasing.rows.RowBlock` objects, one a slab, with constraint rows oriented
 along the scan's walk, as ``evaluate(previous=...)`` orients them, so ``det``
 changes sign only by crossing zero. With a process pool the next slab is solved
