@@ -121,7 +121,7 @@ def test_ctrl_c_stops_the_workers_and_leaves_nothing(tmp_path: Path) -> None:
     time.sleep(4.0)
     assert process.poll() is None
     assert len(_session(process.pid)) == 3  # the scan and its two workers
-    assert [p.name for p in out.iterdir()][0].endswith(".csv.part")  # being written
+    assert [p.name.endswith(".csv.part") for p in out.iterdir()] == [True]  # being written
     os.killpg(process.pid, signal.SIGINT)
     stdout, err = process.communicate(timeout=120)
     assert (process.returncode, err, stdout) == (130, "gcasing: interrupted\n", "")
