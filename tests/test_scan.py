@@ -317,7 +317,7 @@ def test_a_grid_beyond_max_poses_is_refused() -> None:
         ("3-upu", ["y=-0.02:0.02:3", "z=0.2:-0.05:6", "x=-0.05:0.05:5"]),
         ("3-upu", ["x=-0.05:0.05:5", "y=-0.02:0.02:3", "z=0.2:-0.05:6"]),
         ("verne", ["y=-0.05:0.3:8", "x=-0.05:0.05:5"]),
-        ("mcgill-smg", ["x=0.15:0.3:6", "y=0.25:0.35:3"]),  # the per-pose path
+        ("mcgill-smg", ["x=0.15:0.3:6", "y=0.25:0.35:5"]),  # the per-pose path
     ],
     ids=["3-upu-zxy", "3-upu-yzx", "3-upu-xyz", "verne-yx", "mcgill-smg"],
 )
