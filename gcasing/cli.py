@@ -728,7 +728,13 @@ def _stdout_console() -> Any:
     enough that no cell is cut to fit 80 columns."""
     from rich.console import Console
 
-    return Console(width=None if sys.stdout.isatty() else _PIPE_WIDTH)
+    class _Console(Console):
+        def on_broken_pipe(self) -> None:
+            # rich exits 1 here; _run ends as every other output does (exit 141).
+            self.quiet = True
+            raise BrokenPipeError
+
+    return _Console(width=None if sys.stdout.isatty() else _PIPE_WIDTH)
 
 
 def _stderr_console() -> Any:

@@ -157,8 +157,10 @@ def test_ctrl_c_while_the_file_is_written_removes_the_partial_file(tmp_path: Pat
         ["scan", UPU, "--range", "z=0.3:0.4:50", "--format", "csv"],
         ["scan", UPU, "--range", "z=0.3:0.4:50", "--format", "json"],
         ["check", UPU, "--pose", "0,0,0.35", "--format", "json"],
+        ["check", UPU, "--pose", "0,0,0.35"],
+        ["scan", UPU, "--range", "z=0.3:0.4:50", "--margin", "0.99"],
     ],
-    ids=["scan-csv", "scan-json", "check-json"],
+    ids=["scan-csv", "scan-json", "check-json", "check-table", "scan-table"],
 )
 def test_a_closed_pipe_ends_quietly(args: list[str]) -> None:
     """The reader has gone before anything is written (``| head`` done): exit 141, as a
