@@ -15,6 +15,7 @@ Instead of ``workspace``, ``poses`` lists task-coordinate mappings, or
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -69,13 +70,14 @@ class Design:
     measure: str = "sigma_ratio"
     tolerance: float = 1e-9
 
-    def poses(self, robot: Robot) -> list[Any]:
-        """The poses to check (a grid is built by the caller from ``ranges``)."""
+    def poses(self, robot: Robot) -> Iterator[Any]:
+        """The poses to check, as :func:`gcasing.poses.read_poses` gives them (a pose
+        file is streamed); a grid is built by the caller from ``ranges``."""
         from gcasing.poses import read_poses
 
         if self.poses_file is not None:
-            return list(read_poses(self.poses_file, robot))
-        return list(self.pose_list)
+            return read_poses(self.poses_file, robot)
+        return iter(self.pose_list)
 
 
 def read_design(path: str | Path) -> Design:

@@ -299,6 +299,18 @@ def test_gate_passes_and_fails_by_margin(tmp_path: Path) -> None:
     assert code == 1 and "::error" in out
 
 
+def test_gate_streams_its_pose_file_and_reports_a_bad_row_on_its_row(tmp_path: Path) -> None:
+    (tmp_path / "poses.csv").write_text("x,y,z\n0,0,0.35\n0,0,nan\n0.01,0,0.33\n")
+    design = tmp_path / "design.yaml"
+    design.write_text(f"robot: {ROOT / 'robots' / '3-upu.yaml'}\nposes_file: poses.csv\n")
+    code, out, err = run("gate", str(design), "--format", "json")
+    assert code == 1 and err == ""
+    rows = json.loads(out)["results"]
+    assert [r["status"] for r in rows] == ["assembled", "invalid", "assembled"]
+    assert "poses.csv:3" in rows[1]["message"] and "nan" in rows[1]["message"]
+    assert rows[2]["task"] == {"x": 0.01, "y": 0.0, "z": 0.33}
+
+
 def test_gate_rejects_a_bad_design(tmp_path: Path) -> None:
     design = tmp_path / "design.yaml"
     design.write_text("robot: x.yaml\nmargin: -1\n", encoding="utf-8")
