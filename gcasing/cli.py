@@ -47,7 +47,7 @@ class _UsageLine(typer.BadParameter):
         return self.line
 
     def show(self, file: Any = None) -> None:
-        typer.echo(f"gcasing: {self.line}", err=True)
+        _say(self.line)
 
 
 def _one_line(exc: Exception) -> Exception:
@@ -177,8 +177,22 @@ ToleranceOpt = Annotated[
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
 
 
+_LONGEST_MESSAGE = 500  # characters of an error line; a 100 kB value is cut in the middle
+
+
+def _say(message: str) -> None:
+    """``gcasing: message`` on stderr as one line: line breaks become spaces, and a
+    message that quotes a huge value is cut in the middle (its start names the file and
+    the element, its end the problem)."""
+    line = " ".join(message.split())
+    if len(line) > _LONGEST_MESSAGE:
+        half = (_LONGEST_MESSAGE - 5) // 2
+        line = f"{line[:half]} […] {line[-half:]}"
+    typer.echo(f"gcasing: {line}", err=True)
+
+
 def _fail(message: str) -> typer.Exit:
-    typer.echo(f"gcasing: {message}", err=True)
+    _say(message)
     return typer.Exit(2)
 
 
@@ -193,7 +207,7 @@ def _run(debug: bool, body: Any) -> None:
     except KeyboardInterrupt:
         if debug:
             raise
-        typer.echo("gcasing: interrupted", err=True)
+        _say("interrupted")
         raise typer.Exit(130) from None
     except BrokenPipeError:
         # Nothing more can reach the reader; what is still buffered would fail again

@@ -275,6 +275,17 @@ CASES = [
         ["scan", "{upu}", "--range", "z=0.3:0.4:3", "--out", "{dir}/no/r.csv"],
         ["no/r.csv"],
     ),
+    Case(
+        "huge-value-in-message",
+        ROBOT,
+        ["robot.yaml", "name", "expected string", "..."],
+        {"robot.yaml": lambda: upu("name: 3-UPU (Tsai)", "name: [" + "1, " * 50_000 + "1]")},
+    ),
+    Case(
+        "huge-range-count",
+        ["scan", "{upu}", "--range", "z=0.3:0.4:" + "9" * 5000],
+        ["range", "[…]", "more than 1e+15 poses"],
+    ),
     Case("unknown-option", ["check", "{upu}", "--frobnicate"], ["--frobnicate"]),
 ]
 
