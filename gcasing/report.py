@@ -50,9 +50,10 @@ PLOT_FORMATS = ("png", "svg", "pdf", "eps", "ps", "jpg", "jpeg", "tif", "tiff", 
 """The file formats of a singularity map (by the file name's extension), as matplotlib
 writes them."""
 
-MAX_MAP_SIDE = 4096
-"""The most poses a singularity map draws along each axis (a map of 4096 × 4096 cells
-is far beyond what a figure can show, and a few numbers a pose in memory)."""
+MAX_MAP_SIDE = 2048
+"""The most poses a singularity map draws along each axis (a map of 2048 × 2048 cells
+is beyond what a figure shows; its values, a few numbers a pose, are kept for the
+drawing, so this bounds the memory of a map to a few hundred MB)."""
 
 UNITS = {"x": "length", "y": "length", "z": "length", "rx": "rad", "ry": "rad", "rz": "rad"}
 

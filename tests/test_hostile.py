@@ -266,6 +266,20 @@ CASES = [
         ["--plot", "one value"],
     ),
     Case(
+        "plot-too-large",
+        [
+            "scan",
+            "{upu}",
+            "--range",
+            "x=0:0.1:2049",
+            "--range",
+            "y=0:0.1:3",
+            "--plot",
+            "{dir}/m.png",
+        ],
+        ["--plot", "2049 values", "at most 2048"],
+    ),
+    Case(
         "out-unwritable",
         ["scan", "{upu}", "--range", "z=0.3:0.4:3", "--out", "/proc/rows.csv"],
         ["/proc/rows.csv"],
