@@ -618,16 +618,16 @@ def _why(exc: OSError) -> str:
 def _check_output(option: str, path: Path) -> None:
     """Refuse, before any work, an output file that cannot be written: a directory, a
     missing directory, one where no file can be made (each named as the user wrote it)."""
-    from gcasing.poses import PoseInputError
+    from gcasing.errors import OutputError
 
     if path.is_dir():
-        raise PoseInputError(f"{option} {path}: is a directory, not a file")
+        raise OutputError(f"{option} {path}: is a directory, not a file")
     if not path.parent.is_dir():
-        raise PoseInputError(f"{option} {path}: the directory {path.parent} does not exist")
+        raise OutputError(f"{option} {path}: the directory {path.parent} does not exist")
     try:
         fd, probe = tempfile.mkstemp(prefix=".gcasing-", dir=path.parent)
     except OSError as exc:
-        raise PoseInputError(
+        raise OutputError(
             f"{option} {path}: cannot write in {path.parent} ({_why(exc)})"
         ) from None
     os.close(fd)
@@ -637,11 +637,11 @@ def _check_output(option: str, path: Path) -> None:
 def _check_plot_file(plot: Path) -> None:
     """A map's file: a format matplotlib writes, in a directory that can be written."""
     from gcasing import report
-    from gcasing.poses import PoseInputError
+    from gcasing.errors import OutputError
 
     kind = plot.suffix.lower().lstrip(".")
     if kind not in report.PLOT_FORMATS:
-        raise PoseInputError(
+        raise OutputError(
             f"--plot {plot}: {plot.suffix or 'no extension'} is not a format a map is drawn "
             f"in (expected one of: {', '.join(report.PLOT_FORMATS)})"
         )
@@ -761,7 +761,7 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
     """Every row to ``out`` (CSV or JSON), through a temporary file: nothing partially
     written."""
     from gcasing import report
-    from gcasing.poses import PoseInputError
+    from gcasing.errors import OutputError
 
     temporary = out.with_name(out.name + ".partial")
     try:
@@ -783,7 +783,7 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
                     o.csv[0].write_to(f)
         temporary.replace(out)
     except OSError as exc:
-        raise PoseInputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+        raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
     finally:
         temporary.unlink(missing_ok=True)
 

@@ -15,6 +15,7 @@ __all__ = [
     "GeometryError",
     "InvalidValueError",
     "MissingFieldError",
+    "OutputError",
     "URDFChainError",
     "UnknownJointTypeError",
     "UnknownKeyError",
@@ -24,6 +25,10 @@ __all__ = [
 
 class GcasingError(Exception):
     """Base class of every error gcasing raises on purpose."""
+
+
+class OutputError(GcasingError):
+    """An output file (``--out``, ``--plot``) cannot be written where the user asked."""
 
 
 class GeometryError(GcasingError, ValueError):
