@@ -118,7 +118,10 @@ class Measure(enum.StrEnum):
 
 
 RobotsArg = Annotated[
-    list[Path], typer.Argument(help="Robot description files (YAML).", show_default=False)
+    list[Path],
+    typer.Argument(
+        help="Robot description files (YAML).", show_default=False, metavar="ROBOT_FILE..."
+    ),
 ]
 PoseOpt = Annotated[
     list[str] | None,
@@ -790,7 +793,9 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
 
 @app.command()
 def explain(
-    robot_file: Annotated[Path, typer.Argument(help="Robot description file (YAML).")],
+    robot_file: Annotated[
+        Path, typer.Argument(help="Robot description file (YAML).", metavar="ROBOT_FILE")
+    ],
     pose: Annotated[
         str | None, typer.Option("--pose", help="Task coordinates (default: home).")
     ] = None,
@@ -836,7 +841,12 @@ def explain(
 
 @app.command()
 def gate(
-    design: Annotated[Path, typer.Argument(help="Design file (YAML): robot, workspace, margin.")],
+    design: Annotated[
+        Path,
+        typer.Argument(
+            help="Design file (YAML): robot, workspace, margin.", metavar="DESIGN_FILE"
+        ),
+    ],
     fmt: FormatOpt = Format.table,
     debug: DebugOpt = False,
 ) -> None:
