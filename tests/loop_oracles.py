@@ -515,3 +515,190 @@ def fivebar_conditions(bar: FiveBar, angles: Mapping[str, float]) -> tuple[float
         (c - e) / leg.distal for c, e, leg in zip(state.tips, state.elbows, bar.legs, strict=True)
     ]
     return cross2(w[0], w[1]), cross2(v[0], w[0]), cross2(v[1], w[1])
+
+
+def _actuators(bar: FiveBar, elbows: tuple[FloatArray, FloatArray]) -> tuple[float, float]:
+    """Motor values (URDF) putting the elbows at ``elbows``."""
+    values = [
+        _wrap(leg.signs[0] * (_angle(elbow - leg.pivot) - leg.theta0))
+        for leg, elbow in zip(bar.legs, elbows, strict=True)
+    ]
+    return values[0], values[1]
+
+
+def _branch_of(elbows: tuple[FloatArray, FloatArray], cut: FloatArray) -> int:
+    return 1 if cross2(elbows[1] - elbows[0], cut - elbows[0]) >= 0 else -1
+
+
+def _place(
+    bar: FiveBar, kind: str, t: float, d: float, branch: int, folded: bool, solution: int
+) -> tuple[float, float]:
+    """Actuators of a configuration ``d`` (radians) off the set ``kind`` at parameter ``t``.
+
+    parallel: ``w1 = (cos t, sin t)``, ``w2 = ∓Rot(−branch d) w1`` (``−`` for the distal
+    links on either side of the cut point, ``+`` with ``folded``), so
+    ``cross(w1, w2) = branch sin d`` (resp. ``−branch sin d``, folded). The elbows
+    ``E2 = E1 + r1 w1 − r2 w2`` and ``E1`` on the circles about ``P1`` (radius ``l1``)
+    and ``P2 − (r1 w1 − r2 w2)`` (``l2``), side ``solution``.
+    serialK: leg K's proximal direction ``v = (cos t, sin t)``, its distal
+    ``w = ±Rot(d) v`` (``−`` with ``folded``): condition ``±sin d``; the other elbow on
+    the circles about its pivot and about the cut point, the side (``solution``
+    first) whose assembly branch is ``branch``.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"kind {kind!r} not one of {KINDS}")
+    leg1, leg2 = bar.legs
+    if kind == "parallel":
+        if folded and abs(leg1.distal - leg2.distal) <= 1e-9 * (leg1.distal + leg2.distal):
+            raise ValueError("equal distal links: the folded parallel set has the elbows coincide")
+        w1 = _direction(t)
+        w2 = (1.0 if folded else -1.0) * _direction(t - branch * d)
+        reach = leg1.distal * w1 - leg2.distal * w2
+        e1 = circle_intersection(
+            leg1.pivot, leg1.proximal, leg2.pivot - reach, leg2.proximal, solution
+        )
+        elbows = (e1, e1 + reach)
+        cut = e1 + leg1.distal * w1
+        if d != 0.0 and _branch_of(elbows, cut) != branch:
+            raise ValueError("internal: parallel offset on the wrong branch")
+        return _actuators(bar, elbows)
+    own, other = (0, 1) if kind == "serial1" else (1, 0)
+    leg, far = bar.legs[own], bar.legs[other]
+    v = _direction(t)
+    w = (-1.0 if folded else 1.0) * _direction(t + d)
+    elbow = leg.pivot + leg.proximal * v
+    cut = elbow + leg.distal * w
+    for side in (solution, -solution):
+        far_elbow = circle_intersection(far.pivot, far.proximal, cut, far.distal, side)
+        elbows = (elbow, far_elbow) if own == 0 else (far_elbow, elbow)
+        if _branch_of(elbows, cut) == branch:
+            return _actuators(bar, elbows)
+    raise ValueError(f"no {kind} point on branch {branch} at t = {t}")
+
+
+def fivebar_singular_actuators(
+    bar: FiveBar,
+    kind: str,
+    t: float,
+    branch: int = +1,
+    *,
+    folded: bool = False,
+    solution: int = +1,
+) -> tuple[float, float]:
+    """Actuators ``(mot1, mot2)`` of a point of the singular set ``kind`` at parameter ``t``.
+
+    ``kind``: ``"parallel"`` (distal links aligned; ``t`` the planar angle of ``w1``),
+    ``"serial1"``/``"serial2"`` (leg 1/2 stretched, or folded with ``folded``; ``t``
+    the planar angle of that leg's proximal link). ``fivebar_closed_configuration``
+    of the result on ``branch`` is that point. ``folded`` picks the set's other
+    component, ``solution`` (±1) the other of the two auxiliary circle intersections
+    (see ``_place``). Raises ValueError where the set has no point at ``t`` (links
+    cannot reach, or, serial, no such point on ``branch``).
+    """
+    return _place(bar, kind, t, 0.0, branch, folded, solution)
+
+
+def fivebar_offset(
+    bar: FiveBar,
+    kind: str,
+    t: float,
+    d: float,
+    branch: int = +1,
+    *,
+    folded: bool = False,
+    solution: int = +1,
+) -> tuple[float, float]:
+    """Actuators of the configuration turned ``d`` (radians) off the set ``kind`` at ``t``.
+
+    The angle whose sine is the vanishing condition is set to ``d`` (parallel: between
+    the distal links; serial: between the leg's proximal and distal links), so that
+    condition of ``fivebar_closed_configuration(bar, *result, branch)`` is ``± sin d``
+    exactly, the sign fixed by ``kind``, ``branch`` and ``folded``. Same parameters
+    and errors as :func:`fivebar_singular_actuators`; at ``d = 0`` the two agree.
+    """
+    return _place(bar, kind, t, d, branch, folded, solution)
+
+
+# --------------------------------------------------------------------------- 4-bar
+
+
+@dataclass(frozen=True)
+class FourBar:
+    """A planar 4-bar by its lengths: ground ``O2 O4``, crank ``O2 A``, coupler ``A B``,
+    rocker ``O4 B``. The input angle ``θ`` is the crank's angle from ``O2 → O4``; the
+    output angle ``ψ`` the rocker's (``O4 → B``), from the same direction.
+    """
+
+    ground: float
+    crank: float
+    coupler: float
+    rocker: float
+
+
+def fourbar_from_fivebar(bar: FiveBar, mot1: float) -> tuple[FourBar, float]:
+    """The 4-bar left when ``mot1`` is locked, driven by ``mot2``.
+
+    Ground ``P2 → E1`` (elbow 1 fixed), crank proximal 2, coupler distal 2, rocker
+    distal 1. Returns the 4-bar and the offset ``θ = σ2 mot2 + offset`` (radians)
+    between ``mot2`` and the input angle. Its transmission angle is the angle between
+    the distal links, so its dead points are the 5-bar's parallel set at that ``mot1``.
+    """
+    leg1, leg2 = bar.legs
+    e1 = fivebar_state(bar, {leg1.motor: mot1}).elbows[0]
+    ground = e1 - leg2.pivot
+    offset = leg2.theta0 - _angle(ground)
+    four = FourBar(float(np.hypot(*ground)), leg2.proximal, leg2.distal, leg1.distal)
+    return four, offset
+
+
+def _diagonal(bar: FourBar, theta: float) -> float:
+    """``|O4 A|`` at input angle ``θ``: ``f² = a² + b² − 2ab cos θ`` (law of cosines)."""
+    a, b = bar.ground, bar.crank
+    return math.sqrt(max(a * a + b * b - 2.0 * a * b * math.cos(theta), 0.0))
+
+
+def fourbar_transmission(bar: FourBar, theta: float) -> float:
+    """The transmission angle ``μ`` ∈ [0, π] between coupler and rocker at input ``θ``.
+
+    ``cos μ = (c² + d² − f²) / (2cd)``, ``f`` the diagonal (:func:`_diagonal`), the
+    same on both assembly branches (Uicker, Pennock, Shigley, transmission angle).
+    ``μ`` = 0 or π at a dead point. Raises ValueError when the 4-bar does not close.
+    """
+    c, d = bar.coupler, bar.rocker
+    f = _diagonal(bar, theta)
+    cos_mu = (c * c + d * d - f * f) / (2.0 * c * d)
+    if abs(cos_mu) > 1.0 + 1e-12:
+        raise ValueError(f"the 4-bar does not close at θ = {theta}")
+    return math.acos(min(max(cos_mu, -1.0), 1.0))
+
+
+def fourbar_output(bar: FourBar, theta: float, branch: int = +1) -> float:
+    """The output angle ``ψ`` at input ``θ``: ``B`` on the circles about ``A`` (radius
+    ``c``) and ``O4`` (radius ``d``), on side ``branch`` of ``A → O4``."""
+    crank_pin = bar.crank * _direction(theta)
+    pivot = np.array([bar.ground, 0.0])
+    joint = circle_intersection(crank_pin, bar.coupler, pivot, bar.rocker, branch)
+    return _angle(joint - pivot)
+
+
+def fourbar_dead_points(bar: FourBar) -> FloatArray:
+    """Input angles in [−π, π) at which ``μ`` = 0 or π, sorted (may be empty).
+
+    There ``f = c + d`` or ``f = |c − d|``, so ``cos θ = (a² + b² − f²) / (2ab)``: each
+    of the two values of ``f`` with ``|cos θ| ≤ 1`` gives ``±θ``. A Grashof linkage
+    whose crank is the shortest link has none (:func:`fourbar_grashof`).
+    """
+    a, b, c, d = bar.ground, bar.crank, bar.coupler, bar.rocker
+    angles: list[float] = []
+    for f in (c + d, abs(c - d)):
+        cos_theta = (a * a + b * b - f * f) / (2.0 * a * b)
+        if abs(cos_theta) <= 1.0:
+            theta = math.acos(cos_theta)
+            angles.extend({_wrap(theta), _wrap(-theta)})
+    return np.array(sorted(angles))
+
+
+def fourbar_grashof(bar: FourBar) -> bool:
+    """Grashof's condition ``s + l ≤ p + q`` (shortest plus longest link)."""
+    lengths = sorted((bar.ground, bar.crank, bar.coupler, bar.rocker))
+    return lengths[0] + lengths[3] <= lengths[1] + lengths[2]
