@@ -13,8 +13,8 @@ Tolerances
 - ``CLOSED`` = 1e-9 (metres, and on rotation matrix entries): the closed form is
   exact, the FK composes six 4×4 products; measured ≤ 1e-15.
 - ``ON_SET`` = 1e-10 on the unit conditions at points placed on a set (measured
-  ≤ 1e-15); on the parallel set the cut point is a double root (tangent circles),
-  so a point there is only known to ``√ε`` ≈ 1e-8 after a round trip through the
+  ≤ 1e-13); on the parallel set the cut point is a double root (tangent circles),
+  so a point there is only known to ``√ε`` ≈ 1e-8 (measured 5e-8) after a round trip through the
   actuators (checked to 1e-6).
 - ``SPREAD`` = 1e-3: over d = 1e-3, 1e-4, 1e-5 the ratio condition / d is
   ``sin d / d`` (varies by 2e-7); the closure's rounding adds ≤ 1e-15 / 1e-5.
