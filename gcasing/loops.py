@@ -1,0 +1,541 @@
+"""Closed-loop mechanisms as the ecosystem writes them: reading, loop kinematics, mounting.
+
+Two input forms, read unchanged:
+
+- a URDF tree with a loop sidecar ``robot.yaml`` beside it (Gepetto's
+  example-parallel-robots / toolbox-parallel-robots, arXiv 2504.04767): ``closed_loop``
+  (pairs of frame names), ``type`` (``3d``: the two frames' origins coincide; ``6d``:
+  the two frames coincide), ``name_mot`` (the actuated joints), optional ``joint_type``;
+- an MJCF file whose ``<equality>`` holds ``connect`` (point) and ``weld`` (frame)
+  constraints, built by Pinocchio's MJCF parser (actuated joints: those of
+  ``<actuator>``'s ``joint=`` attributes).
+
+Both become one :class:`LoopModel`: a Pinocchio model, its loops as pairs of frames,
+the actuated joints. Its :meth:`LoopModel.residual` and :meth:`LoopModel.jacobian`
+are the one implementation of the closure equations; :func:`mount` solves them for
+the closed configuration nearest a given one.
+"""
+
+from __future__ import annotations
+
+import difflib
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcasing import inputs
+from gcasing._arrays import FloatArray
+from gcasing.errors import BrokenReferenceError, DescriptionError, GcasingError, InvalidValueError
+
+__all__ = [
+    "CLOSURE_TOL",
+    "LOOP_SUFFIXES",
+    "Loop",
+    "LoopModel",
+    "Mounting",
+    "MountingError",
+    "mount",
+    "read_loop_model",
+]
+
+LOOP_SUFFIXES = (".urdf", ".xml", ".xacro")
+"""File suffixes read as closed-loop mechanisms (URDF + sidecar, MJCF, xacro refused)."""
+
+CLOSURE_TOL = 1e-10
+"""A configuration is closed when every loop's residual is at most this: positions in
+units of the model's length scale (:attr:`LoopModel.length_scale`), angles in radians."""
+
+_MAX_ITERATIONS = 100
+_SIDECAR_KEYS = ("closed_loop", "type", "name_mot", "joint_type")
+_LOCKED_JOINTS = ("JointModelFreeFlyer", "JointModelPlanar")
+
+
+class MountingError(GcasingError):
+    """No closed configuration was found near the one asked for."""
+
+
+@dataclass(frozen=True)
+class Loop:
+    """One loop closure: two frames of the tree that the mechanism joins.
+
+    ``kind`` is ``"6d"`` (the frames coincide: 6 equations, position then rotation) or
+    ``"3d"`` (their origins coincide: 3 equations).
+    """
+
+    name: str
+    kind: str
+    frame_a: str
+    frame_b: str
+
+    @property
+    def rows(self) -> int:
+        return 6 if self.kind == "6d" else 3
+
+
+@dataclass
+class LoopModel:
+    """A closed-loop mechanism: a Pinocchio tree, its loops and its actuated joints.
+
+    ``joints`` lists the movable joints whose velocities are the columns of the closure
+    Jacobian (a free-flyer or planar root is held fixed: the loops are internal);
+    ``columns[name]`` is that joint's velocity index range in Pinocchio's ``v``.
+    """
+
+    path: str
+    model: Any
+    loops: tuple[Loop, ...]
+    actuated: tuple[str, ...]
+    source: str  # "urdf+sidecar" or "mjcf"
+    sidecar: str | None = None
+    data: Any = field(init=False, repr=False)
+    frame_ids: dict[str, int] = field(init=False, repr=False)
+    joints: tuple[str, ...] = field(init=False)
+    columns: dict[str, tuple[int, int]] = field(init=False)
+    length_scale: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        import pinocchio as pin
+
+        m = self.model
+        self.data = m.createData()
+        self.frame_ids = {}
+        for loop in self.loops:
+            for name in (loop.frame_a, loop.frame_b):
+                self.frame_ids[name] = int(m.getFrameId(name))
+        joints, columns = [], {}
+        for jid in range(1, m.njoints):
+            joint = m.joints[jid]
+            if joint.nv == 0 or joint.shortname() in _LOCKED_JOINTS:
+                continue
+            name = str(m.names[jid])
+            joints.append(name)
+            columns[name] = (int(joint.idx_v), int(joint.idx_v + joint.nv))
+        self.joints = tuple(joints)
+        self.columns = columns
+        q = self.neutral()
+        pin.forwardKinematics(m, self.data, q)
+        origins = np.array([self.data.oMi[j].translation for j in range(1, m.njoints)])
+        spread = float(np.max(np.linalg.norm(origins - origins.mean(axis=0), axis=1)))
+        self.length_scale = spread if spread > 1e-9 else 1.0
+
+    @property
+    def name(self) -> str:
+        return str(self.model.name) or Path(self.path).stem
+
+    @property
+    def rows(self) -> int:
+        return sum(loop.rows for loop in self.loops)
+
+    def dofs(self, names: Sequence[str] | None = None) -> list[int]:
+        """Velocity indices of ``names`` (default: every joint of :attr:`joints`)."""
+        out: list[int] = []
+        for name in self.joints if names is None else names:
+            start, stop = self.columns[name]
+            out.extend(range(start, stop))
+        return out
+
+    def neutral(self) -> FloatArray:
+        import pinocchio as pin
+
+        return np.asarray(pin.neutral(self.model), dtype=float)
+
+    def configuration(
+        self, values: Mapping[str, float], q: FloatArray | None = None
+    ) -> FloatArray:
+        """``q`` (default neutral) with one-coordinate joints set to ``values`` (radians
+        or metres, as Pinocchio reads the joint)."""
+        q = (self.neutral() if q is None else q).copy()
+        for name, value in values.items():
+            joint = self.model.joints[self.model.getJointId(name)]
+            if joint.nq == 1:
+                q[joint.idx_q] = value
+            elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
+                q[joint.idx_q : joint.idx_q + 2] = [np.cos(value), np.sin(value)]
+            else:
+                raise InvalidValueError(
+                    f"joint {name!r} has {joint.nv} velocity coordinates: only one-coordinate "
+                    "joints take a value",
+                    file=self.path,
+                )
+        return q
+
+    def joint_values(self, q: FloatArray, names: Sequence[str]) -> dict[str, float]:
+        """The value of each one-coordinate joint of ``names`` at ``q``."""
+        out = {}
+        for name in names:
+            joint = self.model.joints[self.model.getJointId(name)]
+            if joint.nq == 2 and joint.nv == 1:
+                out[name] = float(np.arctan2(q[joint.idx_q + 1], q[joint.idx_q]))
+            else:
+                out[name] = float(q[joint.idx_q])
+        return out
+
+    def _update(self, q: FloatArray) -> None:
+        import pinocchio as pin
+
+        pin.computeJointJacobians(self.model, self.data, q)  # WORLD screws, (v; ω) order
+        pin.updateFramePlacements(self.model, self.data)
+
+    def residual(self, q: FloatArray) -> FloatArray:
+        """The closure residual, shape ``(rows,)``: per loop ``p_b − p_a`` (world, in
+        metres) then, for ``6d``, ``log3(R_aᵀ R_b)`` (radians)."""
+        import pinocchio as pin
+
+        self._update(q)
+        parts = []
+        for loop in self.loops:
+            a = self.data.oMf[self.frame_ids[loop.frame_a]]
+            b = self.data.oMf[self.frame_ids[loop.frame_b]]
+            parts.append(b.translation - a.translation)
+            if loop.kind == "6d":
+                parts.append(pin.log3(a.rotation.T @ b.rotation))
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """The closure Jacobian ``K = ∂residual/∂v``, shape ``(rows, model.nv)`` (the
+        columns of held joints are zero): the derivative of :meth:`residual` along
+        ``pin.integrate``.
+
+        Position rows: ``J_b − J_a`` (linear parts, LOCAL_WORLD_ALIGNED). Rotation rows:
+        ``Jlog3(R_aᵀR_b) R_bᵀ (J_b − J_a)`` (angular parts), the exact derivative of
+        ``log3`` (so that a finite difference of :meth:`residual` checks it).
+        """
+        import pinocchio as pin
+
+        self._update(q)
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        blocks = []
+        for loop in self.loops:
+            fa, fb = self.frame_ids[loop.frame_a], self.frame_ids[loop.frame_b]
+            J_a = pin.getFrameJacobian(self.model, self.data, fa, world)
+            J_b = pin.getFrameJacobian(self.model, self.data, fb, world)
+            blocks.append(J_b[:3] - J_a[:3])
+            if loop.kind == "6d":
+                R_a, R_b = self.data.oMf[fa].rotation, self.data.oMf[fb].rotation
+                blocks.append(pin.Jlog3(R_a.T @ R_b) @ R_b.T @ (J_b[3:] - J_a[3:]))
+        K = np.vstack(blocks) if blocks else np.zeros((0, self.model.nv))
+        held = [k for k in range(self.model.nv) if k not in set(self.dofs())]
+        K[:, held] = 0.0
+        return np.asarray(K, dtype=float)
+
+    def scaled(self, residual: FloatArray) -> FloatArray:
+        """``residual`` with its position rows divided by :attr:`length_scale`."""
+        out = residual.copy()
+        row = 0
+        for loop in self.loops:
+            out[row : row + 3] /= self.length_scale
+            row += loop.rows
+        return out
+
+    def body_twists(self, q: FloatArray) -> dict[str, FloatArray]:
+        """Each joint's child body twist map (world frame, (v; ω)), shape ``(6, nv)``:
+        the columns of ``data.J`` of the joints that support it (after :meth:`_update`)."""
+        self._update(q)
+        out = {}
+        for jid in range(1, self.model.njoints):
+            support = [s for s in self.model.supports[jid] if s > 0]
+            J = np.zeros((6, self.model.nv))
+            for s in support:
+                joint = self.model.joints[s]
+                cols = slice(joint.idx_v, joint.idx_v + joint.nv)
+                J[:, cols] = self.data.J[:, cols]
+            out[str(self.model.names[jid])] = J
+        return out
+
+
+# --- reading -----------------------------------------------------------------------------
+
+
+def _suggest(name: str, candidates: Sequence[str]) -> str:
+    close = difflib.get_close_matches(name, list(candidates), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def read_loop_model(path: str | Path, loops_file: str | Path | None = None) -> LoopModel:
+    """Read a closed-loop mechanism: ``.urdf`` (with ``loops_file`` or the ``robot.yaml``
+    / ``<stem>.yaml`` beside it) or ``.xml`` (MJCF); a ``.xacro`` file is refused."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".xacro":
+        raise DescriptionError(
+            f"a xacro file: expand it first (xacro {path.name} > {path.stem}.urdf) and check "
+            "the URDF",
+            file=str(path),
+        )
+    text = inputs.read_text(path, what="robot file")
+    if suffix == ".xml":
+        if loops_file is not None:
+            raise DescriptionError(
+                "--loops is for a URDF; an MJCF file holds its loops (<equality>)", file=str(path)
+            )
+        return _read_mjcf(path, text)
+    if suffix != ".urdf":
+        raise DescriptionError(
+            f"{path.suffix or 'no suffix'}: not a closed-loop file (.urdf or .xml)", file=str(path)
+        )
+    if loops_file is None:
+        for candidate in (path.with_name("robot.yaml"), path.with_suffix(".yaml")):
+            if candidate.is_file():
+                loops_file = candidate
+                break
+        else:
+            raise DescriptionError(
+                f"no loop sidecar: neither {path.with_name('robot.yaml').name} nor "
+                f"{path.with_suffix('.yaml').name} is beside it (give --loops FILE)",
+                file=str(path),
+            )
+    return _read_urdf(path, text, Path(loops_file))
+
+
+def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
+    import pinocchio as pin
+
+    from gcasing.urdf import _check_elements, _ReadError
+
+    try:
+        _check_elements(text.encode("utf-8"))
+    except _ReadError as exc:
+        raise DescriptionError(str(exc), file=str(path)) from None
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as exc:
+        raise DescriptionError(f"Pinocchio cannot build it ({exc})", file=str(path)) from None
+    raw = inputs.load(inputs.read_text(sidecar, what="loop sidecar"), str(sidecar))
+    where = str(sidecar)
+    if not isinstance(raw, dict):
+        raise InvalidValueError(
+            f"a loop sidecar is a mapping ({', '.join(_SIDECAR_KEYS)}), got {type(raw).__name__}",
+            file=where,
+        )
+    for key in raw:
+        if key not in _SIDECAR_KEYS:
+            raise DescriptionError(
+                f"unknown key {key!r}{_suggest(str(key), _SIDECAR_KEYS)} "
+                f"(keys: {', '.join(_SIDECAR_KEYS)})",
+                file=where,
+            )
+    pairs = raw.get("closed_loop")
+    if not isinstance(pairs, list) or not pairs:
+        raise InvalidValueError(
+            f"a non-empty list of [frame, frame] pairs, got {pairs!r}",
+            file=where,
+            element="closed_loop",
+        )
+    kinds = raw.get("type", ["6d"] * len(pairs))
+    if not isinstance(kinds, list) or len(kinds) != len(pairs):
+        raise InvalidValueError(
+            f"one of 3d, 6d per loop ({len(pairs)} loops), got {kinds!r}",
+            file=where,
+            element="type",
+        )
+    frames = [str(f.name) for f in model.frames]
+    loops = []
+    for k, (pair, kind) in enumerate(zip(pairs, kinds, strict=True), start=1):
+        element = f"closed_loop[{k}]"
+        if (
+            not isinstance(pair, list)
+            or len(pair) != 2
+            or not all(isinstance(n, str) for n in pair)
+        ):
+            raise InvalidValueError(
+                f"expected [frame, frame], got {pair!r}", file=where, element=element
+            )
+        if kind not in ("3d", "6d"):
+            raise InvalidValueError(
+                f"expected 3d or 6d, got {kind!r}", file=where, element=f"type[{k}]"
+            )
+        for name in pair:
+            if not model.existFrame(name):
+                raise BrokenReferenceError(
+                    f"no frame {name!r} in {path.name}{_suggest(name, frames)}",
+                    file=where,
+                    element=element,
+                )
+        loops.append(Loop(f"loop{k}", str(kind), pair[0], pair[1]))
+    motors = raw.get("name_mot", [])
+    if not isinstance(motors, list) or not all(isinstance(n, str) for n in motors):
+        raise InvalidValueError(
+            f"a list of joint names, got {motors!r}", file=where, element="name_mot"
+        )
+    joint_type = raw.get("joint_type")
+    if joint_type is not None and not isinstance(joint_type, list):
+        raise InvalidValueError(f"a list, got {joint_type!r}", file=where, element="joint_type")
+    result = LoopModel(str(path), model, tuple(loops), tuple(motors), "urdf+sidecar", where)
+    _check_actuated(result, where, "name_mot")
+    return result
+
+
+def _check_actuated(result: LoopModel, where: str, element: str) -> None:
+    seen: set[str] = set()
+    for name in result.actuated:
+        if name not in result.columns:
+            model_names = [str(n) for n in result.model.names]
+            why = (
+                "is not a movable joint"
+                if name in model_names
+                else f"no joint {name!r}{_suggest(name, result.joints)}"
+            )
+            raise BrokenReferenceError(
+                f"{why if why.startswith('no') else f'joint {name!r} ' + why} in {Path(result.path).name}",
+                file=where,
+                element=element,
+            )
+        if name in seen:
+            raise InvalidValueError(f"joint {name!r} is given twice", file=where, element=element)
+        seen.add(name)
+
+
+_MJCF_ACTUATORS = ("motor", "position", "velocity", "general", "intvelocity", "damper", "cylinder")
+
+
+def _read_mjcf(path: Path, text: str) -> LoopModel:
+    import pinocchio as pin
+
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
+    if root.tag != "mujoco":
+        raise DescriptionError(
+            f"is not MJCF: its root element is <{root.tag}>, not <mujoco>", file=str(path)
+        )
+    if root.find(".//include") is not None:
+        raise DescriptionError(
+            "<include> is not read: merge the included files first", file=str(path)
+        )
+    try:
+        model, points, frames = pin.buildModelAndConstraintsFromMJCF(str(path))
+    except (RuntimeError, ValueError) as exc:
+        raise DescriptionError(f"Pinocchio cannot build it ({exc})", file=str(path)) from None
+    loops = []
+    for kind, constraints in (("3d", points), ("6d", frames)):
+        for c in constraints:
+            k = len(loops) + 1
+            ends = []
+            for side, jid, placement in (
+                ("a", c.joint1_id, c.joint1_placement),
+                ("b", c.joint2_id, c.joint2_placement),
+            ):
+                # One frame per constraint end, on the joint the constraint names.
+                frame_name = f"loop{k}_{side}"
+                model.addFrame(
+                    pin.Frame(
+                        frame_name,
+                        int(jid),
+                        pin.SE3(placement),
+                        pin.FrameType.OP_FRAME,
+                    )
+                )
+                ends.append(frame_name)
+            loops.append(Loop(str(c.name) or f"loop{k}", kind, ends[0], ends[1]))
+    if not loops:
+        raise DescriptionError("no <equality> connect or weld constraint: no loop", file=str(path))
+    motors = []
+    actuator = root.find("actuator")
+    if actuator is not None:
+        for element in actuator:
+            if element.tag in _MJCF_ACTUATORS and element.get("joint"):
+                motors.append(str(element.get("joint")))
+    result = LoopModel(str(path), model, tuple(loops), tuple(motors), "mjcf")
+    _check_actuated(result, str(path), "<actuator>")
+    return result
+
+
+# --- mounting ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Mounting:
+    """A closed configuration and how it was found.
+
+    ``initial_gap`` and ``residual`` are the closure residual's largest position error
+    (metres) and largest rotation error (radians) at the start and at ``q``.
+    """
+
+    q: FloatArray
+    initial_gap: tuple[float, float]
+    residual: tuple[float, float]
+    iterations: int
+    fixed: dict[str, float]
+
+
+def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
+    position, rotation = 0.0, 0.0
+    row = 0
+    for loop in lm.loops:
+        position = max(position, float(np.linalg.norm(residual[row : row + 3])))
+        if loop.kind == "6d":
+            rotation = max(rotation, float(np.linalg.norm(residual[row + 3 : row + 6])))
+        row += loop.rows
+    return position, rotation
+
+
+def mount(
+    lm: LoopModel,
+    q0: FloatArray,
+    fixed: Mapping[str, float] | None = None,
+    *,
+    tol: float = CLOSURE_TOL,
+    max_iterations: int = _MAX_ITERATIONS,
+) -> Mounting:
+    """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values).
+
+    Minimum-norm Gauss–Newton steps ``δv = −K⁺ r`` on the scaled residual (the
+    Moore–Penrose solution moves ``q`` as little as the linearised closure allows, so the
+    result is, to first order, the closed configuration nearest ``q0``), with a
+    backtracking line search on ``‖r‖``; steps through ``pin.integrate``. Raises
+    :class:`MountingError` when the residual stays above ``tol`` after
+    ``max_iterations`` steps.
+    """
+    import pinocchio as pin
+
+    fixed = dict(fixed or {})
+    q = lm.configuration(fixed, q0)
+    held = set(fixed)
+    free = lm.dofs([j for j in lm.joints if j not in held])
+    r = lm.scaled(lm.residual(q))
+    initial = _gaps(lm, lm.residual(q))
+    norm = float(np.linalg.norm(r))
+    iterations = 0
+    while norm > tol and iterations < max_iterations:
+        iterations += 1
+        K = _scaled_rows(lm, lm.jacobian(q))[:, free]
+        step = np.linalg.lstsq(K, -r, rcond=1e-12)[0]
+        largest = float(np.max(np.abs(step))) if step.size else 0.0
+        if largest > 0.5:  # radians (or scaled lengths): keep Newton in its basin
+            step *= 0.5 / largest
+        alpha = 1.0
+        while True:
+            v = np.zeros(lm.model.nv)
+            v[free] = alpha * step
+            trial = np.asarray(pin.integrate(lm.model, q, v), dtype=float)
+            r_trial = lm.scaled(lm.residual(trial))
+            n_trial = float(np.linalg.norm(r_trial))
+            if n_trial < norm or alpha < 1e-4:
+                break
+            alpha /= 2
+        if n_trial >= norm:
+            break  # a local minimum of ‖r‖ that is not closed
+        q, r, norm = trial, r_trial, n_trial
+    final = _gaps(lm, lm.residual(q))
+    if norm > tol:
+        what = f" with {', '.join(f'{k}={v:.6g}' for k, v in fixed.items())} held" if fixed else ""
+        raise MountingError(
+            f"{lm.path}: no closed configuration found{what}: residual "
+            f"{final[0]:.3g} m, {final[1]:.3g} rad after {iterations} steps from a gap of "
+            f"{initial[0]:.3g} m, {initial[1]:.3g} rad (tolerance {tol:g})"
+        )
+    return Mounting(q, initial, final, iterations, fixed)
+
+
+def _scaled_rows(lm: LoopModel, K: FloatArray) -> FloatArray:
+    out = K.copy()
+    row = 0
+    for loop in lm.loops:
+        out[row : row + 3] /= lm.length_scale
+        row += loop.rows
+    return out
