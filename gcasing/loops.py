@@ -373,14 +373,14 @@ def _check_actuated(result: LoopModel, where: str, element: str) -> None:
     seen: set[str] = set()
     for name in result.actuated:
         if name not in result.columns:
-            model_names = [str(n) for n in result.model.names]
-            why = (
-                "is not a movable joint"
-                if name in model_names
-                else f"no joint {name!r}{_suggest(name, result.joints)}"
+            file_name = Path(result.path).name
+            problem = (
+                f"joint {name!r} of {file_name} is not a movable joint"
+                if name in [str(n) for n in result.model.names]
+                else f"no joint {name!r} in {file_name}{_suggest(name, result.joints)}"
             )
             raise BrokenReferenceError(
-                f"{why if why.startswith('no') else f'joint {name!r} ' + why} in {Path(result.path).name}",
+                problem,
                 file=where,
                 element=element,
             )
@@ -411,7 +411,7 @@ def _read_mjcf(path: Path, text: str) -> LoopModel:
         model, points, frames = pin.buildModelAndConstraintsFromMJCF(str(path))
     except (RuntimeError, ValueError) as exc:
         raise DescriptionError(f"Pinocchio cannot build it ({exc})", file=str(path)) from None
-    loops = []
+    loops: list[Loop] = []
     for kind, constraints in (("3d", points), ("6d", frames)):
         for c in constraints:
             k = len(loops) + 1

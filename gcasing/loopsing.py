@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.loops import LoopModel, mount
+from gcasing.loops import LoopModel, MountingError, mount
 
 __all__ = [
     "DEFAULT_LOOP_TOL",
@@ -222,7 +222,7 @@ def generic_ranks(
         v[c["cols"]] = step / c["norms"]
         try:
             near = mount(lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float)).q
-        except Exception:  # noqa: BLE001 - a sample that does not close is skipped
+        except MountingError:  # a sample that does not close is skipped
             continue
         counts = _counts(lm, near, tol)
         mobility = min(mobility, counts["mobility"])
