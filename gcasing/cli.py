@@ -118,7 +118,12 @@ class Measure(enum.StrEnum):
 
 
 RobotsArg = Annotated[
-    list[Path], typer.Argument(help="Robot description files (YAML).", show_default=False)
+    list[Path],
+    typer.Argument(
+        help="Robot description files (YAML), or closed-loop files (.urdf + loop sidecar, "
+        "MJCF .xml).",
+        show_default=False,
+    ),
 ]
 PoseOpt = Annotated[
     list[str] | None,
@@ -175,6 +180,22 @@ ToleranceOpt = Annotated[
     ),
 ]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
+LoopsOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--loops",
+        help="Loop sidecar of a .urdf (closed_loop, type, name_mot); default: robot.yaml "
+        "or <stem>.yaml beside it.",
+    ),
+]
+ConfigurationOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--configuration",
+        help="Closed-loop files: joint values name=value,... to mount nearest (default: "
+        "the file's neutral configuration).",
+    ),
+]
 
 
 _LONGEST_MESSAGE = 500  # characters of an error line; a 100 kB value is cut in the middle
@@ -237,8 +258,173 @@ def _problem(exc: OSError | ValueError) -> str:
 
 def _load(path: Path) -> Robot:
     from gcasing.loader import load
+    from gcasing.loops import LOOP_SUFFIXES
 
+    if path.suffix.lower() in LOOP_SUFFIXES:
+        from gcasing.errors import DescriptionError
+
+        raise DescriptionError(
+            "a closed-loop file (URDF + sidecar or MJCF): check, scan and explain read it, "
+            "not this command",
+            file=str(path),
+        )
     return load(path)
+
+
+def _is_loop_file(path: Path) -> bool:
+    from gcasing.loops import LOOP_SUFFIXES
+
+    return path.suffix.lower() in LOOP_SUFFIXES
+
+
+def _loop_session(
+    path: Path, loops: Path | None, configuration: str | None, tolerance: float
+) -> Any:
+    """A closed-loop file read (:mod:`gcasing.loops`) and mounted nearest its
+    configuration (``--configuration``), with its generic ranks."""
+    from gcasing.loops import read_loop_model
+    from gcasing.loopsing import LoopSession
+    from gcasing.poses import _values
+
+    lm = read_loop_model(path, loops)
+    q0 = None
+    if configuration is not None:
+        names = [j for j in lm.joints if len(lm.dofs([j])) == 1]
+        q0 = lm.configuration(_values(configuration, names, "--configuration"))
+    return LoopSession.open(lm, q0, tol=tolerance)
+
+
+def _loop_options(
+    command: str, pose: Any = None, poses: Any = None, loops: Path | None = None, **more: Any
+) -> None:
+    """Refuse options a closed-loop file does not take (and --loops for a YAML file)."""
+    from gcasing.poses import PoseInputError
+
+    if pose or poses is not None:
+        raise PoseInputError(
+            f"{command}: a closed-loop file takes --actuators (actuated joint values), "
+            "not --pose/--poses"
+        )
+    for option, value in more.items():
+        if value:
+            raise PoseInputError(f"{command}: {option} is not available for closed-loop files")
+
+
+def _loop_files_only(paths: list[Path]) -> None:
+    from gcasing.poses import PoseInputError
+
+    if not all(_is_loop_file(p) for p in paths):
+        raise PoseInputError(
+            "closed-loop files (.urdf, .xml) and robot descriptions (.yaml) go to separate "
+            "commands"
+        )
+
+
+def _yaml_options(loops: Path | None, configuration: str | None) -> None:
+    from gcasing.poses import PoseInputError
+
+    if loops is not None or configuration is not None:
+        raise PoseInputError("--loops and --configuration are for closed-loop files (.urdf, .xml)")
+
+
+def _loop_check(
+    paths: list[Path],
+    actuators: list[str] | None,
+    loops: Path | None,
+    configuration: str | None,
+    fmt: Format,
+    margin: float,
+    tolerance: float,
+    detailed: bool = True,
+) -> int:
+    """``check`` of closed-loop files: the mounted configuration, or each
+    ``--actuators`` value mounted nearest the previous one."""
+    from gcasing.loopsing import session_document, session_lines
+    from gcasing.poses import _values
+
+    if fmt is Format.github:
+        raise _fail("--format github is not available for closed-loop files; use table or json")
+    documents, passed = [], True
+    for path in paths:
+        session = _loop_session(path, loops, configuration, tolerance)
+        names = list(session.model.actuated)
+        requests = [_values(text, names, "--actuators") for text in actuators or []] or [{}]
+        poses = session.walk(requests)
+        for pose in poses:
+            if pose.status != "closed":
+                from gcasing.loops import MountingError
+
+                raise MountingError(pose.message)
+        passed = passed and all(p.passes(margin) for p in poses)
+        if fmt is Format.json:
+            documents.append(session_document(session, poses))
+        else:
+            for line in session_lines(session, poses, detailed=detailed):
+                typer.echo(line)
+    if fmt is Format.json:
+        from gcasing import report
+
+        payload = documents[0] if len(documents) == 1 else documents
+        sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
+    return 0 if passed else 1
+
+
+def _loop_scan(
+    paths: list[Path],
+    ranges: list[str],
+    loops: Path | None,
+    configuration: str | None,
+    fmt: Format,
+    margin: float,
+    tolerance: float,
+) -> int:
+    """``scan`` of closed-loop files over a grid of actuator values, each pose mounted
+    nearest its neighbour on the grid's serpentine (continuation)."""
+    from typing import cast
+
+    from gcasing import report
+    from gcasing.loopsing import pose_row, session_document
+    from gcasing.poses import grid_from_ranges
+
+    if fmt in (Format.github, Format.csv):
+        raise _fail(
+            f"--format {fmt.value} is not available for closed-loop files; use table or json"
+        )
+    documents, passed = [], True
+    for path in paths:
+        session = _loop_session(path, loops, configuration, tolerance)
+        lm = session.model
+
+        grid = grid_from_ranges(ranges, cast("Robot", session.actuator_space()))
+        if grid.size > 10_000:
+            from gcasing.poses import PoseInputError
+
+            raise PoseInputError(
+                f"a closed-loop scan of {grid.size} poses: at most 10000 (each is a solve)"
+            )
+        order = [int(i) for i in grid.order]
+        found = session.walk([grid.poses[i] for i in order])
+        poses = [p for _, p in sorted(zip(order, found, strict=True), key=lambda t: t[0])]
+        passed = passed and all(p.passes(margin) for p in poses)
+        if fmt is Format.json:
+            documents.append(session_document(session, poses))
+            continue
+        kinds: dict[str, int] = {}
+        for p in poses:
+            key = p.verdict.kind if p.verdict is not None else p.status
+            kinds[key] = kinds.get(key, 0) + 1
+        closed = [p for p in poses if p.verdict is not None]
+        line = f"{lm.name}: {len(poses)} poses: " + ", ".join(f"{k} {n}" for k, n in kinds.items())
+        if closed:
+            worst = min(closed, key=lambda p: p.verdict.measure if p.verdict else 1.0)
+            assert worst.verdict is not None
+            where = ", ".join(f"{k}={v:.6g}" for k, v in pose_row(worst)["actuators"].items())
+            line += f"; smallest sigma {worst.verdict.measure:.3g} at {where}"
+        typer.echo(line)
+    if fmt is Format.json:
+        payload = documents[0] if len(documents) == 1 else documents
+        sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
+    return 0 if passed else 1
 
 
 class _Outcome:
@@ -443,18 +629,26 @@ def check(
     margin: MarginOpt = 0.0,
     measure: MeasureOpt = Measure.sigma_ratio,
     tolerance: ToleranceOpt = 1e-9,
+    loops: LoopsOpt = None,
+    configuration: ConfigurationOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Check poses (default: the home pose) for singularity, and say which kind and why.
 
     Per pose: verdict, kind, class (and equivalent classes), normalised det, σ ratio,
     the class's conditions (raw and unit), the geometric case and, at a singularity,
-    the uncontrolled motion.
+    the uncontrolled motion. A closed-loop file (.urdf with its loop sidecar, MJCF .xml)
+    is mounted and judged from its closure Jacobian (docs/closed-loops.md).
     """
 
     def body() -> int:
         if fmt is Format.csv:
             raise _fail("--format csv is for scans; use table, json or github")
+        if any(_is_loop_file(p) for p in robots):
+            _loop_files_only(robots)
+            _loop_options("check", pose, poses)
+            return _loop_check(robots, actuators, loops, configuration, fmt, margin, tolerance)
+        _yaml_options(loops, configuration)
         outcomes = []
         for path in robots:
             robot = _load(path)
@@ -523,6 +717,8 @@ def scan(
         ),
     ] = 0,
     tolerance: ToleranceOpt = 1e-9,
+    loops: LoopsOpt = None,
+    configuration: ConfigurationOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Scan a grid of task coordinates (or a pose file), following one working mode.
@@ -534,6 +730,13 @@ def scan(
     def body() -> int:
         from gcasing.poses import PoseInputError, grid_from_ranges, read_poses
 
+        if any(_is_loop_file(p) for p in robots):
+            _loop_files_only(robots)
+            _loop_options("scan", None, poses, **{"--out": out, "--plot": plot})
+            if not ranges:
+                raise PoseInputError("scan of a closed-loop file takes --range ACTUATOR=A:B:N")
+            return _loop_scan(robots, ranges, loops, configuration, fmt, margin, tolerance)
+        _yaml_options(loops, configuration)
         if bool(ranges) == (poses is not None):
             raise PoseInputError("scan takes either --range options or --poses FILE")
         if out is not None and out.suffix.lower() not in (".csv", ".json"):
@@ -790,7 +993,9 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
 
 @app.command()
 def explain(
-    robot_file: Annotated[Path, typer.Argument(help="Robot description file (YAML).")],
+    robot_file: Annotated[
+        Path, typer.Argument(help="Robot description file (YAML) or closed-loop file.")
+    ],
     pose: Annotated[
         str | None, typer.Option("--pose", help="Task coordinates (default: home).")
     ] = None,
@@ -804,6 +1009,8 @@ def explain(
         ),
     ] = ExplainFormat.table,
     tolerance: ToleranceOpt = 1e-9,
+    loops: LoopsOpt = None,
+    configuration: ConfigurationOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Explain one pose in full: every leg's joint screws and wrenches, the governing
@@ -816,6 +1023,18 @@ def explain(
 
         if pose is not None and actuators is not None:
             raise PoseInputError("give --pose or --actuators, not both")
+        if _is_loop_file(robot_file):
+            _loop_options("explain", pose)
+            return _loop_check(
+                [robot_file],
+                [actuators] if actuators is not None else None,
+                loops,
+                configuration,
+                Format.json if fmt is ExplainFormat.json else Format.table,
+                0.0,
+                tolerance,
+            )
+        _yaml_options(loops, configuration)
         robot = _load(robot_file)
         items = _requests(
             robot,

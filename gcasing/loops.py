@@ -143,12 +143,20 @@ class LoopModel:
 
         return np.asarray(pin.neutral(self.model), dtype=float)
 
+    def file_configuration(self) -> FloatArray:
+        """The file's own configuration: MJCF's ``qpos0`` (the joints' ``ref`` values)
+        where Pinocchio keeps one, else the neutral configuration (URDF: all zero)."""
+        for entry in self.model.referenceConfigurations:
+            if entry.key() == "qpos0":
+                return np.asarray(entry.data(), dtype=float).copy()
+        return self.neutral()
+
     def configuration(
         self, values: Mapping[str, float], q: FloatArray | None = None
     ) -> FloatArray:
-        """``q`` (default neutral) with one-coordinate joints set to ``values`` (radians
-        or metres, as Pinocchio reads the joint)."""
-        q = (self.neutral() if q is None else q).copy()
+        """``q`` (default the file's configuration) with one-coordinate joints set to
+        ``values`` (radians or metres, as Pinocchio reads the joint)."""
+        q = (self.file_configuration() if q is None else q).copy()
         for name, value in values.items():
             joint = self.model.joints[self.model.getJointId(name)]
             if joint.nq == 1:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.loops import LoopModel, MountingError, mount
+from gcasing.loops import CLOSURE_TOL, LoopModel, MountingError, mount
 
 __all__ = [
     "DEFAULT_LOOP_TOL",
@@ -329,3 +329,213 @@ def loop_verdict(
         uncontrolled=uncontrolled,
         blocked=blocked,
     )
+
+
+# --- poses: actuator values, continuation ------------------------------------------------
+
+GCA_NOTE = (
+    "closure-Jacobian verdict only: the Grassmann-Cayley classes need a platform and its "
+    "legs, which this file does not name (the next part of issue #12)"
+)
+
+
+@dataclass(frozen=True)
+class LoopPose:
+    """One analysed configuration: the actuator values asked (empty: the mounted
+    configuration), ``status`` ``"closed"`` or ``"unreachable"`` (no closure found; then
+    ``message`` says why), the mounting, the verdict and the actuator values at ``q``."""
+
+    request: dict[str, float]
+    status: str
+    mounting: Any = None
+    verdict: LoopVerdict | None = None
+    actuators: dict[str, float] = field(default_factory=dict)
+    message: str = ""
+
+    def passes(self, margin: float = 0.0) -> bool:
+        return (
+            self.status == "closed"
+            and self.verdict is not None
+            and not self.verdict.singular
+            and self.verdict.measure >= margin
+        )
+
+
+@dataclass(frozen=True)
+class ActuatorSpace:
+    """Actuated joints as the task coordinates of a scan grid
+    (:func:`gcasing.poses.grid_from_ranges` reads ``name``, ``task``, ``home_task()``)."""
+
+    name: str
+    task: list[str]
+    home: dict[str, float]
+
+    def home_task(self) -> dict[str, float]:
+        return dict(self.home)
+
+
+@dataclass
+class LoopSession:
+    """A loop model mounted at its file's configuration, with its generic ranks: the
+    start of every pose's continuation."""
+
+    model: LoopModel
+    start: Any  # Mounting at the file's configuration
+    generic: GenericRanks
+    tol: float
+
+    @classmethod
+    def open(
+        cls, lm: LoopModel, q0: FloatArray | None = None, *, tol: float = DEFAULT_LOOP_TOL
+    ) -> LoopSession:
+        """Mount ``lm`` nearest ``q0`` (default the file's configuration); a failure is a
+        :class:`~gcasing.loops.MountingError` (bad input)."""
+        start = mount(lm, lm.file_configuration() if q0 is None else q0)
+        return cls(lm, start, generic_ranks(lm, start.q, tol), tol)
+
+    def at(self, values: dict[str, float], previous: FloatArray | None = None) -> LoopPose:
+        """The configuration with the actuators at ``values``, mounted nearest
+        ``previous`` (default the file's closed configuration)."""
+        lm = self.model
+        q0 = self.start.q if previous is None else previous
+        if values:
+            try:
+                mounting = mount(lm, q0, values)
+            except MountingError as exc:
+                return LoopPose(dict(values), "unreachable", message=str(exc))
+        else:
+            mounting = self.start
+        verdict = loop_verdict(lm, mounting.q, self.generic, tol=self.tol)
+        return LoopPose(
+            dict(values),
+            "closed",
+            mounting,
+            verdict,
+            lm.joint_values(mounting.q, lm.actuated),
+        )
+
+    def actuator_space(self) -> ActuatorSpace:
+        """The actuators as a scan's coordinates (their mounted values as home)."""
+        lm = self.model
+        return ActuatorSpace(
+            lm.name, list(lm.actuated), lm.joint_values(self.start.q, lm.actuated)
+        )
+
+    def walk(self, requests: list[dict[str, float]]) -> list[LoopPose]:
+        """Each request mounted nearest the previous closed configuration."""
+        out: list[LoopPose] = []
+        previous: FloatArray | None = None
+        for values in requests:
+            pose = self.at(values, previous)
+            out.append(pose)
+            if pose.status == "closed":
+                previous = pose.mounting.q
+        return out
+
+
+def _round(value: float) -> float:
+    return float(f"{value:.12g}")
+
+
+def pose_row(pose: LoopPose) -> dict[str, Any]:
+    """One pose as JSON data."""
+    row: dict[str, Any] = {
+        "actuators": {k: _round(v) for k, v in (pose.actuators or pose.request).items()},
+        "status": pose.status,
+    }
+    if pose.status != "closed" or pose.verdict is None:
+        row["message"] = pose.message
+        return row
+    v, m = pose.verdict, pose.mounting
+    row.update(
+        verdict="singular" if v.singular else "regular",
+        kind=v.kind,
+        actuation=v.actuation,
+        mobility=v.mobility,
+        actuated_rank=v.actuated_rank,
+        idle=v.idle,
+        idle_motions=v.idle_motions,
+        sigma_parallel=v.sigma_parallel,
+        sigma_input=v.sigma_input,
+        measure=v.measure,
+        uncontrolled=v.uncontrolled,
+        blocked=v.blocked,
+        residual={"position_m": m.residual[0], "rotation_rad": m.residual[1]},
+        iterations=m.iterations,
+    )
+    return row
+
+
+def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, Any]:
+    """The JSON document of a session's poses."""
+    lm, start, g = session.model, session.start, session.generic
+    return {
+        "robot": lm.name,
+        "file": lm.path,
+        "source": lm.source,
+        "sidecar": lm.sidecar,
+        "loops": [
+            {"name": loop.name, "type": loop.kind, "frames": [loop.frame_a, loop.frame_b]}
+            for loop in lm.loops
+        ],
+        "actuated": list(lm.actuated),
+        "tolerance": session.tol,
+        "mounting": {
+            "initial_gap": {
+                "position_m": start.initial_gap[0],
+                "rotation_rad": start.initial_gap[1],
+            },
+            "residual": {"position_m": start.residual[0], "rotation_rad": start.residual[1]},
+            "iterations": start.iterations,
+            "closure_tolerance": CLOSURE_TOL,
+            "length_scale_m": lm.length_scale,
+        },
+        "generic": {
+            "mobility": g.mobility,
+            "actuated_rank": g.actuated_rank,
+            "samples": g.samples,
+        },
+        "note": GCA_NOTE,
+        "poses": [pose_row(p) for p in poses],
+    }
+
+
+def _motion(values: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:+.3g}" for k, v in values.items()) or "-"
+
+
+def session_lines(session: LoopSession, poses: list[LoopPose], *, detailed: bool) -> list[str]:
+    """A session as text lines (the table of ``check``; ``detailed``: idle motions too)."""
+    lm, start, g = session.model, session.start, session.generic
+    lines = [
+        f"{lm.name} ({lm.path}; {lm.source}): {len(lm.loops)} loops "
+        f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
+        f"{len(lm.actuated)} actuators ({', '.join(lm.actuated) or 'none declared'})",
+        f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
+        f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
+        f"{start.residual[1]:.2g} rad in {start.iterations} steps",
+        f"generic mobility {g.mobility}, actuated rank {g.actuated_rank} "
+        f"({g.samples} closed configurations); tolerance {session.tol:g}",
+    ]
+    for pose in poses:
+        where = ", ".join(f"{k}={v:.6g}" for k, v in (pose.actuators or pose.request).items())
+        if pose.status != "closed" or pose.verdict is None:
+            lines.append(f"[{where}] unreachable: {pose.message}")
+            continue
+        v = pose.verdict
+        verdict = "SINGULAR " + v.kind if v.singular else "regular"
+        lines.append(
+            f"[{where}] {verdict}; {v.actuation}-actuated, mobility {v.mobility}, "
+            f"actuated rank {v.actuated_rank}, idle {v.idle}; sigma parallel "
+            f"{v.sigma_parallel:.3g}, input {v.sigma_input:.3g}; residual "
+            f"{pose.mounting.residual[0]:.2g} m"
+        )
+        if v.uncontrolled:
+            lines.append(f"  uncontrolled with the actuators locked: {_motion(v.uncontrolled)}")
+        if v.blocked:
+            lines.append(f"  actuator rates no motion produces: {_motion(v.blocked)}")
+        if detailed:
+            for k, motion in enumerate(v.idle_motions, start=1):
+                lines.append(f"  idle motion {k} (not a singularity): {_motion(motion)}")
+    lines.append(f"note: {GCA_NOTE}")
+    return lines
