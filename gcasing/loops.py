@@ -138,6 +138,16 @@ class LoopModel:
             out.extend(range(start, stop))
         return out
 
+    def velocity(self, by_name: Mapping[str, float]) -> FloatArray:
+        """A velocity ``v`` (shape ``(model.nv,)``) from joint rates by name (``name`` for
+        a one-coordinate joint, ``name[i]`` for coordinate ``i`` of a joint of several)."""
+        v = np.zeros(self.model.nv)
+        for key, value in by_name.items():
+            name, _, index = key.partition("[")
+            start, _ = self.columns[name]
+            v[start + (int(index.rstrip("]")) if index else 0)] = value
+        return v
+
     def neutral(self) -> FloatArray:
         import pinocchio as pin
 

@@ -3,21 +3,29 @@
 Zlatanov, Fenton and Benhabib (ZFB), "A unifying framework for classification and
 interpretation of mechanism singularities", ASME J. Mech. Des. 117(4), 1995, classify
 a configuration by the velocity equation ``K q̇ = 0`` split into actuated and passive
-coordinates, ``K = [K_a  K_p]`` (:meth:`gcasing.loops.LoopModel.jacobian`):
+coordinates, ``K = [K_a  K_p]`` (:meth:`gcasing.loops.LoopModel.jacobian`), and the
+output velocity. Here the output is the loops' cut frames (where the branches of the
+tree meet; for the 5-bar the end point), as no platform is named:
 
-- *idle* motions are null-space motions that move no body of the mechanism but the
-  cut bodies (see :func:`idle_basis`); they exist everywhere (a revolute joint written
-  on both sides of a ``6d`` cut, a rod's spin) and are never a singularity;
+- *idle* motions are null-space motions that move no link but the cut bodies (see
+  :func:`idle_basis`); they exist everywhere (a revolute joint written on both sides of
+  a ``6d`` cut, a rod's spin) and are never a singularity;
 - *mobility* ``m = dim null(K) − idle``; ``r`` the rank of the actuated coordinates
   over ``null(K)`` (how many actuators can be moved independently);
-- *parallel* (actuation-loss) singularity: with ``q̇_a = 0`` a non-idle motion remains
-  beyond the mechanism's generic one: ``m − r > m_g − r_g``;
-- *input* (serial-type) singularity: the actuators can no longer be moved
-  independently: ``r < r_g``.
+- *parallel* (actuation-loss, ZFB's redundant passive motion) singularity: with
+  ``q̇_a = 0`` a non-idle motion remains beyond the mechanism's generic one:
+  ``m − r > m_g − r_g``. By rank–nullity ``m − r`` is also the deficiency of the
+  actuators' independence, so "the actuators can no longer be moved independently"
+  (``r < r_g``, with ``m ≥ m_g``) is a case of it: the verdict reports the blocked
+  actuator combination with it;
+- *serial* (input-type, ZFB's redundant input) singularity: a non-idle motion of
+  ``null(K)`` keeps every cut frame still (a branch moves with its ends held), beyond
+  the generic number (Gosselin and Angeles's type I for the 5-bar: a leg stretched
+  or folded).
 
-``m_g`` and ``r_g`` are the generic mobility and actuated rank, read at closed
-configurations near the first one analysed (:func:`generic_ranks`); ``m_g ≠ n_a`` is
-reported as under- or over-actuation, not as a singularity.
+``m_g``, ``r_g`` and the generic serial count are read at closed configurations near the
+first one analysed (:func:`generic_ranks`); ``m_g ≠ n_a`` is reported as under- or
+over-actuation, not as a singularity.
 """
 
 from __future__ import annotations
@@ -54,6 +62,7 @@ class GenericRanks:
 
     mobility: int
     actuated_rank: int
+    serial: int
     samples: int
 
 
@@ -61,13 +70,15 @@ class GenericRanks:
 class LoopVerdict:
     """The closure-Jacobian verdict of one closed configuration.
 
-    ``kind`` is ``"none"``, ``"parallel"``, ``"input"`` or ``"parallel+input"``;
+    ``kind`` is ``"none"``, ``"parallel"``, ``"serial"`` or ``"parallel+serial"``;
     ``actuation`` is ``"full"``, ``"under"`` or ``"over"`` (generic mobility against the
     number of actuators). ``uncontrolled`` (at a parallel singularity) is the passive
-    joint motion left with the actuators locked, ``blocked`` (at an input singularity)
-    the actuator rate combination no motion of the mechanism produces, each of unit
-    norm by joint name. ``sigma_parallel`` and ``sigma_input`` are the relative singular
-    values that vanish at each kind (``measure`` the smaller).
+    joint motion left with the actuators locked, ``blocked`` (when the actuators are not
+    independent) the actuator rate combination no motion of the mechanism produces,
+    ``held`` (at a serial singularity) the joint motion that keeps every cut frame still,
+    each of unit norm by joint name (``name[i]`` for the i-th velocity coordinate of a
+    joint of several, as :meth:`~gcasing.loops.LoopModel.velocity` reads them). ``sigma_parallel`` and ``sigma_serial`` are the
+    relative singular values that vanish at each kind (``measure`` the smaller).
     """
 
     kind: str
@@ -79,14 +90,15 @@ class LoopVerdict:
     idle_motions: list[dict[str, float]]
     actuators: tuple[str, ...]
     sigma_parallel: float
-    sigma_input: float
+    sigma_serial: float
     tolerance: float
     uncontrolled: dict[str, float] = field(default_factory=dict)
     blocked: dict[str, float] = field(default_factory=dict)
+    held: dict[str, float] = field(default_factory=dict)
 
     @property
     def measure(self) -> float:
-        return min(self.sigma_parallel, self.sigma_input)
+        return min(self.sigma_parallel, self.sigma_serial)
 
     @property
     def singular(self) -> bool:
@@ -149,16 +161,13 @@ def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[
     return K / norms, norms, cols
 
 
-def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> FloatArray:
-    """An orthonormal basis of the idle motions at ``q`` (in column-normalised
-    coordinates over :meth:`LoopModel.dofs`): ``K q̇ = 0`` and every link that is not a
-    cut body (:func:`cut_joints`) nor a virtual link keeps a zero twist (its world
-    twist from the supporting joint screws, ``data.J``)."""
-    K, norms, cols = _scaled(lm, q)
+def _body_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) -> FloatArray:
+    """The world twists (from the supporting joint screws, ``data.J``) of every link
+    that is not a cut body nor a virtual link, stacked, in the scaled coordinates."""
     cut = cut_joints(lm)
     m = lm.model
-    rows = [K]
     twists = lm.body_twists(q)
+    rows = [np.zeros((0, len(cols)))]
     for jid in range(1, m.njoints):
         name = str(m.names[jid])
         if name in cut or name not in lm.columns or _virtual(lm, jid):
@@ -166,16 +175,49 @@ def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> F
         T = twists[name][:, cols] / norms
         T[:3] /= lm.length_scale
         rows.append(T)
-    stacked = np.vstack(rows)
-    return _null(stacked, tol, float(np.linalg.svd(K, compute_uv=False)[0]))
+    return np.vstack(rows)
+
+
+def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) -> FloatArray:
+    """The twist of each loop's first cut frame (LOCAL_WORLD_ALIGNED frame Jacobian;
+    a ``3d`` loop: its origin's velocity), stacked, in the scaled coordinates (the
+    closure makes the second frame's the same)."""
+    import pinocchio as pin
+
+    lm.residual(q)  # updates the Jacobians and frame placements at q
+    world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    rows = []
+    for loop in lm.loops:
+        J = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids[loop.frame_a], world)
+        J = J[:, cols] / norms
+        J[:3] /= lm.length_scale
+        rows.append(J if loop.kind == "6d" else J[:3])
+    return np.vstack(rows)
+
+
+def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> FloatArray:
+    """An orthonormal basis of the idle motions at ``q`` (in column-normalised
+    coordinates over :meth:`LoopModel.dofs`): ``K q̇ = 0`` and every link that is not a
+    cut body (:func:`cut_joints`) nor a virtual link keeps a zero twist."""
+    K, norms, cols = _scaled(lm, q)
+    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    return _null(np.vstack([K, _body_rows(lm, q, norms, cols)]), tol, top)
+
+
+def _singular_values(matrix: FloatArray) -> FloatArray:
+    """All ``matrix.shape[1]`` singular values, descending (zeros for missing rows)."""
+    s = np.linalg.svd(matrix, compute_uv=False)
+    return np.concatenate([s, np.zeros(matrix.shape[1] - s.size)])
 
 
 def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     K, norms, cols = _scaled(lm, q)
-    sigma_top = float(np.linalg.svd(K, compute_uv=False)[0])
-    N = _null(K, tol, sigma_top)
-    idle = idle_basis(lm, q, tol)
-    # The non-idle part of null(K): null(K) ∩ idle^⊥.
+    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    B = _body_rows(lm, q, norms, cols)
+    C = _cut_rows(lm, q, norms, cols)
+    N = _null(K, tol, top)
+    idle = _null(np.vstack([K, B]), tol, top)
+    # The non-idle part of null(K): null(K) ∩ idle^⊥ (idle ⊂ null(K)).
     if idle.shape[1]:
         P = N - idle @ (idle.T @ N)
         u, s, _ = np.linalg.svd(P, full_matrices=False)
@@ -185,41 +227,48 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     act = [cols.index(k) for k in lm.dofs(lm.actuated)]
     A = M[act] if act else np.zeros((0, M.shape[1]))
     s_a = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
-    rank = int(np.sum(s_a > tol)) if s_a.size else 0  # M orthonormal: σ ≤ 1
+    # Motions holding every cut frame still: null([K; C]), less the idle ones among them.
+    H = np.vstack([K, C])
+    s_h = _singular_values(H)
+    idle_held = _null(np.vstack([H, B]), tol, top).shape[1]
     return {
         "K": K,
+        "H": H,
+        "s_h": s_h,
+        "idle_held": idle_held,
+        "serial": int(np.sum(s_h <= tol * top)) - idle_held,
         "norms": norms,
         "cols": cols,
         "idle": idle,
         "motions": M,
         "act": act,
+        "A": A,
+        "s_a": s_a,
         "mobility": M.shape[1],
-        "rank": rank,
-        "sigma_top": sigma_top,
+        "rank": int(np.sum(s_a > tol)),  # M orthonormal: σ ≤ 1
+        "top": top,
     }
 
 
 def generic_ranks(
     lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL, *, samples: int = 3
 ) -> GenericRanks:
-    """Generic mobility and actuated rank: the smallest mobility and the largest
-    actuated rank at ``q`` and at ``samples`` closed configurations a random step
-    (0.2 rad along the closure's tangent space, seeded) away, each closed again
-    with :func:`mount` (singular configurations have more mobility or less rank)."""
+    """Generic mobility, actuated rank and serial count: the smallest mobility and
+    serial count and the largest actuated rank at ``q`` and at ``samples`` closed
+    configurations a random step (0.2 rad along the closure's tangent space, seeded)
+    away, each closed again with :func:`mount` (at a singular configuration mobility
+    and the serial count rise, the rank falls)."""
     import pinocchio as pin
 
     rng = np.random.default_rng(20251216)
-    first = _counts(lm, q, tol)
-    mobility, rank, seen = first["mobility"], first["rank"], 1
-    for _ in range(samples):
-        c = _counts(lm, q, tol)
-        tangent = _null(c["K"], tol, c["sigma_top"])
-        if tangent.shape[1] == 0:
-            break
+    c = _counts(lm, q, tol)
+    mobility, rank, serial, seen = c["mobility"], c["rank"], c["serial"], 1
+    tangent = _null(c["K"], tol, c["top"])
+    for _ in range(samples if tangent.shape[1] else 0):
         step = tangent @ rng.normal(size=tangent.shape[1])
-        step *= 0.2 / float(np.max(np.abs(step / c["norms"])))
+        step = step / c["norms"]
         v = np.zeros(lm.model.nv)
-        v[c["cols"]] = step / c["norms"]
+        v[c["cols"]] = 0.2 * step / float(np.max(np.abs(step)))
         try:
             near = mount(lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float)).q
         except MountingError:  # a sample that does not close is skipped
@@ -227,8 +276,9 @@ def generic_ranks(
         counts = _counts(lm, near, tol)
         mobility = min(mobility, counts["mobility"])
         rank = max(rank, counts["rank"])
+        serial = min(serial, counts["serial"])
         seen += 1
-    return GenericRanks(mobility, rank, seen)
+    return GenericRanks(mobility, rank, serial, seen)
 
 
 def _by_name(lm: LoopModel, cols: list[int], vector: FloatArray) -> dict[str, float]:
@@ -244,7 +294,10 @@ def _by_name(lm: LoopModel, cols: list[int], vector: FloatArray) -> dict[str, fl
         idx = [cols.index(k) for k in lm.dofs([name])]
         value = vector[idx]
         if float(np.max(np.abs(value))) > 1e-6:
-            out[name] = float(value[0]) if value.size == 1 else float(np.linalg.norm(value))
+            if value.size == 1:
+                out[name] = float(value[0])
+            else:  # a spherical joint: its velocity coordinates name[0], name[1], ...
+                out.update({f"{name}[{i}]": float(x) for i, x in enumerate(value)})
     return out
 
 
@@ -258,60 +311,52 @@ def loop_verdict(
     """ZFB's velocity-equation verdict at the closed configuration ``q`` (module
     docstring), against the generic ranks ``generic`` (:func:`generic_ranks`)."""
     c = _counts(lm, q, tol)
-    M, act, cols = c["motions"], c["act"], c["cols"]
-    n_act = len(act)
+    M, act, cols, A = c["motions"], c["act"], c["cols"], c["A"]
     m, r = c["mobility"], c["rank"]
     locked_generic = generic.mobility - generic.actuated_rank
-    # Input measure: the actuated projection's r_g-th singular value (M orthonormal).
-    A = M[act] if n_act else np.zeros((0, M.shape[1]))
-    s_a = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
-    k = generic.actuated_rank
-    sigma_input = float(s_a[k - 1]) if 0 < k <= s_a.size else (1.0 if k == 0 else 0.0)
     # Parallel measure: K_p (column-normalised) on the complement of the idle motions;
-    # the singular value after the generic locked motions (ZFB's "K_p rank" condition).
+    # its singular value after the generic locked motions (ZFB: rank of K_p).
     passive = [i for i in range(len(cols)) if i not in set(act)]
     K_p = c["K"][:, passive]
     idle_p = c["idle"][passive]
     if idle_p.shape[1]:
         u, s, _ = np.linalg.svd(idle_p, full_matrices=True)
-        rank_idle = int(np.sum(s > 1e-9))
-        Q = u[:, rank_idle:]
+        Q = u[:, int(np.sum(s > 1e-9)) :]
     else:
         Q = np.eye(len(passive))
-    s_p = np.linalg.svd(K_p @ Q, compute_uv=False) if Q.size else np.zeros(0)
+    s_p = _singular_values(K_p @ Q) if Q.size else np.zeros(0)
     count = Q.shape[1] - locked_generic
-    sigma_parallel = float(s_p[count - 1] / c["sigma_top"]) if 0 < count <= s_p.size else 1.0
+    sigma_parallel = float(s_p[count - 1] / c["top"]) if 0 < count <= s_p.size else 1.0
+    # Serial measure: [K; C]'s singular value after its generic null space.
+    s_h = c["s_h"]
+    count = s_h.size - c["idle_held"] - generic.serial
+    sigma_serial = float(s_h[count - 1] / c["top"]) if 0 < count <= s_h.size else 1.0
     parallel = (m - r) > locked_generic
-    input_ = r < generic.actuated_rank
+    serial = c["serial"] > generic.serial
     uncontrolled: dict[str, float] = {}
     blocked: dict[str, float] = {}
+    held: dict[str, float] = {}
     if parallel:
         # A motion of null(K) with the actuators still: the last right singular vector
         # of the actuated projection within the non-idle motions.
-        _, _, vt = np.linalg.svd(A if n_act else np.zeros((1, M.shape[1])))
-        motion = M @ vt[-1]
-        uncontrolled = _by_name(lm, cols, motion / c["norms"])
-    if input_:
-        u, _, _ = np.linalg.svd(A)
-        combo = np.zeros(len(cols))
-        combo[act] = u[:, -1]
-        blocked = _by_name(lm, cols, combo)
-    kind = (
-        "parallel+input"
-        if parallel and input_
-        else "parallel"
-        if parallel
-        else "input"
-        if input_
-        else "none"
-    )
-    actuation = (
-        "full"
-        if generic.mobility == n_act == generic.actuated_rank
-        else "under"
-        if generic.mobility > n_act
-        else "over"
-    )
+        _, _, vt = np.linalg.svd(A if act else np.zeros((1, M.shape[1])))
+        uncontrolled = _by_name(lm, cols, (M @ vt[-1]) / c["norms"])
+        if r < generic.actuated_rank:
+            u, _, _ = np.linalg.svd(A)
+            combo = np.zeros(len(cols))
+            combo[act] = u[:, -1]
+            blocked = _by_name(lm, cols, combo)
+    if serial:
+        _, _, vt = np.linalg.svd(c["H"])
+        held = _by_name(lm, cols, vt[-1 - c["idle_held"] - generic.serial] / c["norms"])
+    kind = "+".join(k for k, on in (("parallel", parallel), ("serial", serial)) if on) or "none"
+    n_act = len(act)
+    if generic.mobility == n_act == generic.actuated_rank:
+        actuation = "full"
+    elif generic.mobility > n_act:
+        actuation = "under"
+    else:
+        actuation = "over"
     idle = c["idle"]
     motions = [_by_name(lm, cols, idle[:, j] / c["norms"]) for j in range(idle.shape[1])]
     return LoopVerdict(
@@ -324,10 +369,11 @@ def loop_verdict(
         idle_motions=motions,
         actuators=lm.actuated,
         sigma_parallel=sigma_parallel,
-        sigma_input=sigma_input,
+        sigma_serial=sigma_serial,
         tolerance=tol,
         uncontrolled=uncontrolled,
         blocked=blocked,
+        held=held,
     )
 
 
@@ -456,10 +502,11 @@ def pose_row(pose: LoopPose) -> dict[str, Any]:
         idle=v.idle,
         idle_motions=v.idle_motions,
         sigma_parallel=v.sigma_parallel,
-        sigma_input=v.sigma_input,
+        sigma_serial=v.sigma_serial,
         measure=v.measure,
         uncontrolled=v.uncontrolled,
         blocked=v.blocked,
+        held=v.held,
         residual={"position_m": m.residual[0], "rotation_rad": m.residual[1]},
         iterations=m.iterations,
     )
@@ -514,7 +561,7 @@ def session_lines(session: LoopSession, poses: list[LoopPose], *, detailed: bool
         f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
         f"{start.residual[1]:.2g} rad in {start.iterations} steps",
-        f"generic mobility {g.mobility}, actuated rank {g.actuated_rank} "
+        f"generic mobility {g.mobility}, actuated rank {g.actuated_rank}, serial {g.serial} "
         f"({g.samples} closed configurations); tolerance {session.tol:g}",
     ]
     for pose in poses:
@@ -527,13 +574,15 @@ def session_lines(session: LoopSession, poses: list[LoopPose], *, detailed: bool
         lines.append(
             f"[{where}] {verdict}; {v.actuation}-actuated, mobility {v.mobility}, "
             f"actuated rank {v.actuated_rank}, idle {v.idle}; sigma parallel "
-            f"{v.sigma_parallel:.3g}, input {v.sigma_input:.3g}; residual "
+            f"{v.sigma_parallel:.3g}, serial {v.sigma_serial:.3g}; residual "
             f"{pose.mounting.residual[0]:.2g} m"
         )
         if v.uncontrolled:
             lines.append(f"  uncontrolled with the actuators locked: {_motion(v.uncontrolled)}")
         if v.blocked:
             lines.append(f"  actuator rates no motion produces: {_motion(v.blocked)}")
+        if v.held:
+            lines.append(f"  moves with every cut frame still: {_motion(v.held)}")
         if detailed:
             for k, motion in enumerate(v.idle_motions, start=1):
                 lines.append(f"  idle motion {k} (not a singularity): {_motion(motion)}")

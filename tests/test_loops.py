@@ -1,0 +1,374 @@
+"""Closed-loop files read as the ecosystem writes them: URDF + loop sidecar, MJCF.
+
+Every peer file (tests/data/example-parallel-robots, tests/data/pinocchio; sources and
+licences beside them) loads unchanged, mounts, and gets a verdict. Independent checks:
+the closure Jacobian against a central difference of the residual and against
+Pinocchio's own constraint Jacobian (MJCF); idle motions against a finite difference of
+the link placements; the 5-bar's singular sets against the closed forms of
+tests/loop_oracles.py (copied from the wt-e worktree: Gosselin and Angeles 1990's
+five-bar, circle intersections), at generic points and at a distance d off them.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from gcasing.cli import app
+from gcasing.errors import BrokenReferenceError, DescriptionError
+from gcasing.loops import MountingError, mount, read_loop_model
+from gcasing.loopsing import LoopSession, cut_joints, loop_verdict
+from tests import loop_oracles as oracles
+
+DATA = Path(__file__).resolve().parent / "data"
+EPR = DATA / "example-parallel-robots"
+URDF_PEERS = ["5bar_linkage", "5bar_linkage_iso6d", "cassie_like", "digit_like", "robot_delta"]
+FIVEBAR = EPR / "5bar_linkage" / "robot.urdf"
+MJCF = DATA / "pinocchio" / "closed_chain.xml"
+PEERS = [EPR / r / "robot.urdf" for r in URDF_PEERS] + [MJCF]
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def sessions() -> dict[str, LoopSession]:
+    return {str(p): LoopSession.open(read_loop_model(p)) for p in PEERS}
+
+
+def _fd_jacobian(lm, q, h=1e-6):  # type: ignore[no-untyped-def]
+    import pinocchio as pin
+
+    K = np.zeros((lm.rows, lm.model.nv))
+    for k in lm.dofs():
+        v = np.zeros(lm.model.nv)
+        v[k] = h
+        plus = lm.residual(np.asarray(pin.integrate(lm.model, q, v)))
+        minus = lm.residual(np.asarray(pin.integrate(lm.model, q, -v)))
+        K[:, k] = (plus - minus) / (2 * h)
+    return K
+
+
+@pytest.mark.parametrize("path", PEERS, ids=lambda p: p.parent.name)
+def test_peer_mounts_and_gets_a_verdict(path: Path, sessions: dict[str, LoopSession]) -> None:
+    s = sessions[str(path)]
+    lm = s.model
+    # The files are not closed as given (gaps measured), and close to roundoff.
+    assert max(s.start.residual) < 1e-9
+    assert np.linalg.norm(lm.residual(s.start.q)[:3]) < 1e-9
+    verdict = loop_verdict(lm, s.start.q, s.generic)
+    if lm.source == "urdf+sidecar":
+        # Every URDF peer is regular and fully actuated at its mounted configuration:
+        # its generic mobility is its number of motors (name_mot).
+        assert verdict.kind == "none", verdict
+        assert verdict.actuation == "full"
+        assert verdict.mobility == len(lm.actuated)
+    else:
+        # No <actuator> in the MJCF file: under-actuated, the achilles rods' spins idle.
+        assert lm.actuated == ()
+        assert verdict.actuation == "under"
+        assert verdict.idle == 2
+
+
+@pytest.mark.parametrize("path", PEERS, ids=lambda p: p.parent.name)
+def test_closure_jacobian_is_the_residual_derivative(
+    path: Path, sessions: dict[str, LoopSession]
+) -> None:
+    import pinocchio as pin
+
+    lm = sessions[str(path)].model
+    rng = np.random.default_rng(3)
+    closed = sessions[str(path)].start.q
+    v = np.zeros(lm.model.nv)
+    v[lm.dofs()] = rng.uniform(-0.3, 0.3, len(lm.dofs()))
+    for q in (closed, np.asarray(pin.integrate(lm.model, closed, v))):  # closed, and open
+        K = lm.jacobian(q)
+        assert np.max(np.abs(K - _fd_jacobian(lm, q))) < 1e-7
+
+
+def test_mjcf_jacobian_matches_pinocchio_constraints(sessions: dict[str, LoopSession]) -> None:
+    """Pinocchio's own point-anchor constraint Jacobians (after ``calc``) give the same
+    velocity of every loop's gap (up to the frame they are written in)."""
+    import pinocchio as pin
+
+    lm = sessions[str(MJCF)].model
+    q = sessions[str(MJCF)].start.q
+    model, points, frames = pin.buildModelAndConstraintsFromMJCF(str(MJCF))
+    assert len(points) == 4 and len(frames) == 0
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    K = lm.jacobian(q)
+    V = np.random.default_rng(0).normal(size=(model.nv, 6))
+    V[:6] = 0.0  # the free flyer is held (the loops are internal)
+    for k, constraint in enumerate(points):
+        cdata = constraint.createData()
+        constraint.calc(model, data, cdata)
+        J = constraint.jacobian(model, data, cdata)
+        ours = np.linalg.norm(K[3 * k : 3 * k + 3] @ V, axis=0)
+        assert np.allclose(np.linalg.norm(J @ V, axis=0), ours, atol=1e-12, rtol=1e-9)
+
+
+@pytest.mark.parametrize("path", PEERS, ids=lambda p: p.parent.name)
+def test_idle_motions_move_only_cut_bodies(path: Path, sessions: dict[str, LoopSession]) -> None:
+    """Each idle motion: a finite step along it keeps the loops closed (to second order)
+    and moves no massive link but the cut bodies (link placements, not ``data.J``)."""
+    import pinocchio as pin
+
+    s = sessions[str(path)]
+    lm, q = s.model, s.start.q
+    verdict = loop_verdict(lm, q, s.generic)
+    cut = cut_joints(lm)
+    data = lm.model.createData()
+    pin.forwardKinematics(lm.model, data, q)
+    before = [data.oMi[j].copy() for j in range(lm.model.njoints)]
+    for motion in verdict.idle_motions:
+        assert {key.partition("[")[0] for key in motion} <= cut
+        v = lm.velocity(motion)
+        h = 1e-5
+        stepped = np.asarray(pin.integrate(lm.model, q, h * v))
+        assert np.linalg.norm(lm.residual(stepped)) < 1e-8
+        pin.forwardKinematics(lm.model, data, stepped)
+        for j in range(1, lm.model.njoints):
+            name = str(lm.model.names[j])
+            if name in cut or lm.model.inertias[j].mass == 0:
+                continue
+            moved = pin.log6(before[j].inverse() * data.oMi[j]).vector
+            assert np.linalg.norm(moved) < 1e-9, name
+
+
+def test_fivebar_idle_cut_pin_is_not_a_singularity(sessions: dict[str, LoopSession]) -> None:
+    """The 6d cut duplicates the end pin on both sides: K_p always has a null vector
+    (the two cut joints counter-rotating), so a plain rank test of K_p would call every
+    pose singular; the idle rule does not."""
+    s = sessions[str(FIVEBAR)]
+    lm, q = s.model, s.start.q
+    K = lm.jacobian(q)
+    passive = lm.dofs([j for j in lm.joints if j not in lm.actuated])
+    sigma = np.linalg.svd(K[:, passive], compute_uv=False)
+    assert sigma[-1] < 1e-12 * sigma[0]  # the naive test: singular
+    verdict = loop_verdict(lm, q, s.generic)
+    assert verdict.kind == "none" and verdict.idle == 1
+    assert set(verdict.idle_motions[0]) == {"closedloop1_A", "closedloop1_B"}
+
+
+# --- the planar 5-bar against closed forms -----------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def fivebar() -> tuple[oracles.FiveBar, LoopSession]:
+    return oracles.fivebar_from_urdf(FIVEBAR), LoopSession.open(read_loop_model(FIVEBAR))
+
+
+def _verdict_at(bar, session, mot, branch, tol):  # type: ignore[no-untyped-def]
+    angles = oracles.fivebar_closed_configuration(bar, *mot, branch)
+    q = session.model.configuration(angles)
+    assert np.linalg.norm(session.model.residual(q)) < 1e-12  # the oracle closes our loop
+    return loop_verdict(session.model, q, session.generic, tol=tol), angles
+
+
+SETS = [
+    ("parallel", -1.0, 1),
+    ("parallel", -0.6, 1),
+    ("serial1", -1.0, 1),
+    ("serial1", -0.3, 1),
+    ("serial2", 0.3, 1),
+    ("serial2", 2.0, 1),
+]
+
+
+@pytest.mark.parametrize(("kind", "t", "branch"), SETS)
+def test_fivebar_singular_sets(kind: str, t: float, branch: int, fivebar) -> None:  # type: ignore[no-untyped-def]
+    """On the set (d = 0) the verdict is that kind; d = 1e-3 and 1e-4 off it, regular,
+    the vanishing measure ∝ d. The oracle's points on the parallel set are tangent
+    circle intersections, accurate to ~1e-8 (the square root of roundoff): the tolerance
+    is 1e-6 here, far below the measure at d = 1e-4 (~1e-5)."""
+    bar, session = fivebar
+    expected = "parallel" if kind == "parallel" else "serial"
+    tol = 1e-6
+    on, angles = _verdict_at(
+        bar, session, oracles.fivebar_singular_actuators(bar, kind, t, branch), branch, tol
+    )
+    conditions = oracles.fivebar_conditions(bar, angles)
+    assert abs(conditions[{"parallel": 0, "serial1": 1, "serial2": 2}[kind]]) < 1e-7
+    assert on.kind == expected, on
+    measures = []
+    for d in (1e-3, 1e-4):
+        off, _ = _verdict_at(
+            bar, session, oracles.fivebar_offset(bar, kind, t, d, branch), branch, tol
+        )
+        assert off.kind == "none", (d, off)
+        measures.append(off.sigma_parallel if kind == "parallel" else off.sigma_serial)
+    assert 8.0 < measures[0] / measures[1] < 12.0  # linear in d
+    if kind == "parallel":
+        # Actuators locked: the uncontrolled motion is passive (elbows and cut joints).
+        assert on.uncontrolled and not set(on.uncontrolled) & {"mot1", "mot2"}
+    else:
+        # The stretched/folded leg moves alone with the cut frame still.
+        leg = bar.legs[0] if kind == "serial1" else bar.legs[1]
+        other = bar.legs[1] if kind == "serial1" else bar.legs[0]
+        assert {leg.motor, leg.elbow} <= set(on.held)
+        assert not {other.motor, other.elbow} & set(on.held)
+
+
+def test_fivebar_locked_motor_dead_points_are_parallel(fivebar) -> None:  # type: ignore[no-untyped-def]
+    """With mot1 locked the 5-bar is a 4-bar driven by mot2; its dead points
+    (transmission angle 0 or π: Uicker, Pennock, Shigley) are on the parallel set."""
+    bar, session = fivebar
+    mot1 = -0.2
+    four, offset = oracles.fourbar_from_fivebar(bar, mot1)
+    dead = oracles.fourbar_dead_points(four)
+    assert dead.size
+    sign = bar.legs[1].signs[0]
+    found = 0
+    for theta in dead:
+        mot2 = sign * (theta - offset)
+        for branch in (1, -1):
+            try:
+                verdict, angles = _verdict_at(bar, session, (mot1, mot2), branch, 1e-6)
+            except ValueError:
+                continue
+            assert abs(oracles.fivebar_conditions(bar, angles)[0]) < 1e-6
+            assert "parallel" in verdict.kind
+            found += 1
+            break
+    assert found
+
+
+# --- mounting and scans ------------------------------------------------------------------
+
+
+def test_mounting_with_actuators_matches_the_closed_form(fivebar) -> None:  # type: ignore[no-untyped-def]
+    """Mounting nearest the file's configuration with the motors held gives the closed
+    form's joint values (on the branch it lands on)."""
+    bar, session = fivebar
+    lm = session.model
+    pose = session.at({"mot1": 0.3, "mot2": -0.2})
+    assert pose.status == "closed"
+    got = lm.joint_values(pose.mounting.q, [bar.legs[0].elbow, bar.legs[1].elbow])
+    best = min(
+        abs(
+            got[bar.legs[0].elbow]
+            - oracles.fivebar_closed_configuration(bar, 0.3, -0.2, b)[bar.legs[0].elbow]
+        )
+        for b in (1, -1)
+    )
+    assert best < 1e-9
+
+
+def test_unreachable_actuators_refused(fivebar) -> None:  # type: ignore[no-untyped-def]
+    _, session = fivebar
+    with pytest.raises(MountingError, match=r"no closed configuration found with mot1=1\.5"):
+        mount(session.model, session.start.q, {"mot1": 1.5, "mot2": -1.5})
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    result = runner.invoke(app, [str(a) for a in args])
+    return result.exit_code, result.stdout, result.stderr
+
+
+@pytest.mark.parametrize("path", PEERS, ids=lambda p: p.parent.name)
+def test_cli_check_and_scan_every_peer(path: Path, sessions: dict[str, LoopSession]) -> None:
+    code, out, err = run("check", path, "--format", "json")
+    document = json.loads(out)
+    assert document["mounting"]["residual"]["position_m"] < 1e-9
+    assert "Grassmann-Cayley" in document["note"]
+    (row,) = document["poses"]
+    assert code == (0 if row["verdict"] == "regular" else 1)
+    actuators = sessions[str(path)].model.actuated
+    if not actuators:
+        return
+    start = row["actuators"]
+    ranges = [f"--range={a}={start[a] - 0.05}:{start[a] + 0.05}:2" for a in actuators[:2]]
+    code, out, _ = run("scan", path, *ranges, "--format", "json")
+    rows = json.loads(out)["poses"]
+    assert len(rows) == 4 and all(r["status"] == "closed" for r in rows)
+    assert code == (0 if all(r["verdict"] == "regular" for r in rows) else 1)
+
+
+def test_cli_table_and_actuators() -> None:
+    code, out, _ = run("check", FIVEBAR, "--actuators", "mot1=0.3,mot2=-0.2")
+    assert code == 0
+    assert "[mot1=0.3, mot2=-0.2] regular" in out
+    assert "idle motion 1 (not a singularity): closedloop1_A" in out
+
+
+def _one_line(*args: object) -> str:
+    code, out, err = run(*[str(a) for a in args])
+    assert code == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err
+    return lines[0]
+
+
+def _copy_fivebar(tmp_path: Path, sidecar: str) -> Path:
+    shutil.copy(FIVEBAR, tmp_path / "robot.urdf")
+    (tmp_path / "robot.yaml").write_text(sidecar)
+    return tmp_path / "robot.urdf"
+
+
+def test_bad_sidecar_frame(tmp_path: Path) -> None:
+    urdf = _copy_fivebar(
+        tmp_path,
+        "closed_loop: [['closedloop1_A', 'closedloop_B']]\n"
+        "type: ['6d']\nname_mot: ['mot1', 'mot2']\n",
+    )
+    line = _one_line("check", urdf)
+    assert (
+        "closed_loop[1]: no frame 'closedloop_B'" in line
+        and "did you mean 'closedloop1_B'" in line
+    )
+    with pytest.raises(BrokenReferenceError):
+        read_loop_model(urdf)
+
+
+def test_bad_sidecar_actuator(tmp_path: Path) -> None:
+    urdf = _copy_fivebar(
+        tmp_path,
+        "closed_loop: [['closedloop1_A', 'closedloop1_B']]\n"
+        "type: ['6d']\nname_mot: ['mot1', 'mot3']\n",
+    )
+    line = _one_line("check", urdf)
+    assert "name_mot: no joint 'mot3'" in line and "did you mean" in line
+
+
+def test_bad_sidecar_key_and_type(tmp_path: Path) -> None:
+    urdf = _copy_fivebar(tmp_path, "closed_loops: []\n")
+    assert "unknown key 'closed_loops'" in _one_line("check", urdf)
+    urdf = _copy_fivebar(
+        tmp_path, "closed_loop: [['closedloop1_A', 'closedloop1_B']]\ntype: ['7d']\n"
+    )
+    assert "type[1]: expected 3d or 6d, got '7d'" in _one_line("check", urdf)
+
+
+def test_missing_sidecar(tmp_path: Path) -> None:
+    shutil.copy(FIVEBAR, tmp_path / "arm.urdf")
+    assert "no loop sidecar" in _one_line("check", tmp_path / "arm.urdf")
+    # --loops names one elsewhere.
+    code, _, _ = run(
+        "check", tmp_path / "arm.urdf", "--loops", EPR / "5bar_linkage" / "robot.yaml"
+    )
+    assert code == 0
+
+
+def test_xacro_refused(tmp_path: Path) -> None:
+    xacro = tmp_path / "model.xacro"
+    xacro.write_text("<robot/>")
+    assert "expand it first (xacro model.xacro > model.urdf)" in _one_line("check", xacro)
+    with pytest.raises(DescriptionError, match="xacro"):
+        read_loop_model(xacro)
+
+
+def test_non_closable_configuration() -> None:
+    line = _one_line("check", FIVEBAR, "--actuators", "mot1=1.5,mot2=-1.5")
+    assert "no closed configuration found with mot1=1.5, mot2=-1.5 held" in line
+
+
+def test_pose_options_refused() -> None:
+    assert "takes --actuators" in _one_line("check", FIVEBAR, "--pose", "0,0,0")
+    assert "--loops and --configuration are for closed-loop files" in _one_line(
+        "check", "robots/3-upu.yaml", "--configuration", "a=1"
+    )
