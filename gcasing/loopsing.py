@@ -77,8 +77,9 @@ class LoopVerdict:
     independent) the actuator rate combination no motion of the mechanism produces,
     ``held`` (at a serial singularity) the joint motion that keeps every cut frame still,
     each of unit norm by joint name (``name[i]`` for the i-th velocity coordinate of a
-    joint of several, as :meth:`~gcasing.loops.LoopModel.velocity` reads them). ``sigma_parallel`` and ``sigma_serial`` are the
-    relative singular values that vanish at each kind (``measure`` the smaller).
+    joint of several, as :meth:`~gcasing.loops.LoopModel.velocity` reads them).
+    ``sigma_parallel`` and ``sigma_serial`` are the relative singular values that vanish
+    at each kind (``measure`` the smaller).
     """
 
     kind: str

@@ -272,7 +272,7 @@ def run(*args: str) -> tuple[int, str, str]:
 
 @pytest.mark.parametrize("path", PEERS, ids=lambda p: p.parent.name)
 def test_cli_check_and_scan_every_peer(path: Path, sessions: dict[str, LoopSession]) -> None:
-    code, out, err = run("check", path, "--format", "json")
+    code, out, _ = run("check", path, "--format", "json")
     document = json.loads(out)
     assert document["mounting"]["residual"]["position_m"] < 1e-9
     assert "Grassmann-Cayley" in document["note"]
