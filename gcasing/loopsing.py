@@ -548,6 +548,9 @@ def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, A
     }
 
 
+_ACTUATION = {"full": "fully actuated", "under": "under-actuated", "over": "over-actuated"}
+
+
 def _motion(values: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:+.3g}" for k, v in values.items()) or "-"
 
@@ -573,7 +576,7 @@ def session_lines(session: LoopSession, poses: list[LoopPose], *, detailed: bool
         v = pose.verdict
         verdict = "SINGULAR " + v.kind if v.singular else "regular"
         lines.append(
-            f"[{where}] {verdict}; {v.actuation}-actuated, mobility {v.mobility}, "
+            f"[{where}] {verdict}; {_ACTUATION[v.actuation]}, mobility {v.mobility}, "
             f"actuated rank {v.actuated_rank}, idle {v.idle}; sigma parallel "
             f"{v.sigma_parallel:.3g}, serial {v.sigma_serial:.3g}; residual "
             f"{pose.mounting.residual[0]:.2g} m"
