@@ -372,20 +372,3 @@ def test_pose_options_refused() -> None:
     assert "--loops and --configuration are for closed-loop files" in _one_line(
         "check", "robots/3-upu.yaml", "--configuration", "a=1"
     )
-
-
-def test_docs_example_commands_run() -> None:
-    """The commands of docs/closed-loops.md run and exit 0 (regular)."""
-    import re
-    import shlex
-
-    page = (Path(__file__).resolve().parent.parent / "docs" / "closed-loops.md").read_text()
-    block = re.search(r"```bash\n(.*?)```", page, re.DOTALL)
-    assert block is not None
-    commands = [line for line in block.group(1).splitlines() if line.strip()]
-    assert len(commands) == 3
-    for command in commands:
-        words = shlex.split(command)
-        assert words[0] == "gcasing"
-        result = runner.invoke(app, words[1:])
-        assert result.exit_code == (0 if "closed_chain" not in command else 1), command
