@@ -372,3 +372,27 @@ def test_pose_options_refused() -> None:
     assert "--loops and --configuration are for closed-loop files" in _one_line(
         "check", "robots/3-upu.yaml", "--configuration", "a=1"
     )
+
+
+def test_not_mjcf_and_bad_options(tmp_path: Path) -> None:
+    xml = tmp_path / "model.xml"
+    xml.write_text("<robot name='x'/>")
+    assert "is not MJCF: its root element is <robot>" in _one_line("check", xml)
+    xml.write_text(
+        "<mujoco><worldbody><body name='a'><joint name='j' type='hinge'/>"
+        "<geom size='0.1'/></body></worldbody></mujoco>"
+    )
+    assert "no <equality> connect or weld constraint" in _one_line("check", xml)
+    assert "unknown name 'mot3'" in _one_line("check", FIVEBAR, "--actuators", "mot3=0.1")
+    assert "--configuration" in _one_line("check", FIVEBAR, "--configuration", "nope=1")
+
+
+def test_configuration_option_starts_the_mounting_elsewhere() -> None:
+    """Mounting from mot1 = 0.4 ends nearer 0.4 than mounting from the file's
+    configuration does (mot1 = -0.034 there)."""
+    code, out, _ = run("check", FIVEBAR, "--configuration", "mot1=0.4", "--format", "json")
+    assert code == 0
+    (row,) = json.loads(out)["poses"]
+    _, out, _ = run("check", FIVEBAR, "--format", "json")
+    (start,) = json.loads(out)["poses"]
+    assert abs(row["actuators"]["mot1"] - 0.4) < abs(start["actuators"]["mot1"] - 0.4) - 0.1
