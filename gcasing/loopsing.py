@@ -1,0 +1,594 @@
+"""The closure-Jacobian verdict of a closed-loop mechanism (no platform needed).
+
+Zlatanov, Fenton and Benhabib (ZFB), "A unifying framework for classification and
+interpretation of mechanism singularities", ASME J. Mech. Des. 117(4), 1995, classify
+a configuration by the velocity equation ``K q̇ = 0`` split into actuated and passive
+coordinates, ``K = [K_a  K_p]`` (:meth:`gcasing.loops.LoopModel.jacobian`), and the
+output velocity. Here the output is the loops' cut frames (where the branches of the
+tree meet; for the 5-bar the end point), as no platform is named:
+
+- *idle* motions are null-space motions that move no link but the cut bodies (see
+  :func:`idle_basis`); they exist everywhere (a revolute joint written on both sides of
+  a ``6d`` cut, a rod's spin) and are never a singularity;
+- *mobility* ``m = dim null(K) − idle``; ``r`` the rank of the actuated coordinates
+  over ``null(K)`` (how many actuators can be moved independently);
+- *parallel* (actuation-loss, ZFB's redundant passive motion) singularity: with
+  ``q̇_a = 0`` a non-idle motion remains beyond the mechanism's generic one:
+  ``m − r > m_g − r_g``. By rank–nullity ``m − r`` is also the deficiency of the
+  actuators' independence, so "the actuators can no longer be moved independently"
+  (``r < r_g``, with ``m ≥ m_g``) is a case of it: the verdict reports the blocked
+  actuator combination with it;
+- *serial* (input-type, ZFB's redundant input) singularity: a non-idle motion of
+  ``null(K)`` keeps every cut frame still (a branch moves with its ends held), beyond
+  the generic number (Gosselin and Angeles's type I for the 5-bar: a leg stretched
+  or folded).
+
+``m_g``, ``r_g`` and the generic serial count are read at closed configurations near the
+first one analysed (:func:`generic_ranks`); ``m_g ≠ n_a`` is reported as under- or
+over-actuation, not as a singularity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.loops import CLOSURE_TOL, LoopModel, MountingError, mount
+
+__all__ = [
+    "DEFAULT_LOOP_TOL",
+    "GenericRanks",
+    "LoopVerdict",
+    "cut_joints",
+    "generic_ranks",
+    "idle_basis",
+    "loop_verdict",
+]
+
+DEFAULT_LOOP_TOL = 1e-9
+"""Singular when a relative singular value (σ/σ_max of the column-normalised matrix)
+is at most this (the ``--tolerance`` of ``check``)."""
+
+_VIRTUAL_MASS = 1e-12  # kg: a link lighter than this carries nothing
+
+
+@dataclass(frozen=True)
+class GenericRanks:
+    """Generic mobility ``mobility`` and actuated rank ``actuated_rank`` (and at how
+    many nearby closed configurations they were read)."""
+
+    mobility: int
+    actuated_rank: int
+    serial: int
+    samples: int
+
+
+@dataclass(frozen=True)
+class LoopVerdict:
+    """The closure-Jacobian verdict of one closed configuration.
+
+    ``kind`` is ``"none"``, ``"parallel"``, ``"serial"`` or ``"parallel+serial"``;
+    ``actuation`` is ``"full"``, ``"under"`` or ``"over"`` (generic mobility against the
+    number of actuators). ``uncontrolled`` (at a parallel singularity) is the passive
+    joint motion left with the actuators locked, ``blocked`` (when the actuators are not
+    independent) the actuator rate combination no motion of the mechanism produces,
+    ``held`` (at a serial singularity) the joint motion that keeps every cut frame still,
+    each of unit norm by joint name (``name[i]`` for the i-th velocity coordinate of a
+    joint of several, as :meth:`~gcasing.loops.LoopModel.velocity` reads them).
+    ``sigma_parallel`` and ``sigma_serial`` are the relative singular values that vanish
+    at each kind (``measure`` the smaller).
+    """
+
+    kind: str
+    actuation: str
+    mobility: int
+    generic: GenericRanks
+    actuated_rank: int
+    idle: int
+    idle_motions: list[dict[str, float]]
+    actuators: tuple[str, ...]
+    sigma_parallel: float
+    sigma_serial: float
+    tolerance: float
+    uncontrolled: dict[str, float] = field(default_factory=dict)
+    blocked: dict[str, float] = field(default_factory=dict)
+    held: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def measure(self) -> float:
+        return min(self.sigma_parallel, self.sigma_serial)
+
+    @property
+    def singular(self) -> bool:
+        return self.kind != "none"
+
+
+def _null(matrix: FloatArray, tol: float, scale: float | None = None) -> FloatArray:
+    """An orthonormal basis (columns) of the null space: singular values at most
+    ``tol`` times ``scale`` (default the largest) count as zero."""
+    n = matrix.shape[1]
+    if matrix.shape[0] == 0:
+        return np.eye(n)
+    _, sigma, vt = np.linalg.svd(matrix)
+    top = float(sigma[0]) if sigma.size else 0.0
+    top = top if scale is None else scale
+    rank = int(np.sum(sigma > tol * top)) if top > 0 else 0
+    return np.asarray(vt[rank:].T, dtype=float)
+
+
+def _virtual(lm: LoopModel, jid: int) -> bool:
+    """A massless link between two joints whose origins coincide: an intermediate link
+    by which a spherical or universal joint is written as revolutes."""
+    m = lm.model
+    children = [j for j in range(1, m.njoints) if m.parents[j] == jid]
+    if m.inertias[jid].mass > _VIRTUAL_MASS or len(children) != 1:
+        return False
+    return bool(np.linalg.norm(m.jointPlacements[children[0]].translation) < 1e-12)
+
+
+def cut_joints(lm: LoopModel) -> set[str]:
+    """Joints whose child link exists only to carry a loop frame (a *cut body*): a
+    leaf of the tree (no child joint) holding a loop frame, and the virtual links
+    (:func:`_virtual`) above it; with the actuated joints left out."""
+    m = lm.model
+    carriers = {int(m.frames[f].parentJoint) for f in lm.frame_ids.values()}
+    out: set[str] = set()
+    for jid in carriers:
+        if any(m.parents[j] == jid for j in range(1, m.njoints)):
+            continue
+        out.add(str(m.names[jid]))
+        parent = int(m.parents[jid])
+        while parent > 0 and _virtual(lm, parent):
+            out.add(str(m.names[parent]))
+            parent = int(m.parents[parent])
+    return out - set(lm.actuated)
+
+
+def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[int]]:
+    """The column-normalised closure Jacobian over the free joints' velocities, the
+    column norms, and those velocity indices."""
+    from gcasing.loops import _scaled_rows
+
+    cols = lm.dofs()
+    K = _scaled_rows(lm, lm.jacobian(q))[:, cols]
+    norms = np.linalg.norm(K, axis=0)
+    # A joint that moves both ends of every loop alike (a serial joint above the loops)
+    # has a zero column: it is not normalised (its roundoff would become O(1)).
+    top = float(np.max(norms)) if norms.size else 0.0
+    norms[norms <= 1e-9 * top] = 1.0
+    return K / norms, norms, cols
+
+
+def _body_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) -> FloatArray:
+    """The world twists (from the supporting joint screws, ``data.J``) of every link
+    that is not a cut body nor a virtual link, stacked, in the scaled coordinates."""
+    cut = cut_joints(lm)
+    m = lm.model
+    twists = lm.body_twists(q)
+    rows = [np.zeros((0, len(cols)))]
+    for jid in range(1, m.njoints):
+        name = str(m.names[jid])
+        if name in cut or name not in lm.columns or _virtual(lm, jid):
+            continue
+        T = twists[name][:, cols] / norms
+        T[:3] /= lm.length_scale
+        rows.append(T)
+    return np.vstack(rows)
+
+
+def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) -> FloatArray:
+    """The twist of each loop's first cut frame (LOCAL_WORLD_ALIGNED frame Jacobian;
+    a ``3d`` loop: its origin's velocity), stacked, in the scaled coordinates (the
+    closure makes the second frame's the same)."""
+    import pinocchio as pin
+
+    lm.residual(q)  # updates the Jacobians and frame placements at q
+    world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    rows = []
+    for loop in lm.loops:
+        J = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids[loop.frame_a], world)
+        J = J[:, cols] / norms
+        J[:3] /= lm.length_scale
+        rows.append(J if loop.kind == "6d" else J[:3])
+    return np.vstack(rows)
+
+
+def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> FloatArray:
+    """An orthonormal basis of the idle motions at ``q`` (in column-normalised
+    coordinates over :meth:`LoopModel.dofs`): ``K q̇ = 0`` and every link that is not a
+    cut body (:func:`cut_joints`) nor a virtual link keeps a zero twist."""
+    K, norms, cols = _scaled(lm, q)
+    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    return _null(np.vstack([K, _body_rows(lm, q, norms, cols)]), tol, top)
+
+
+def _singular_values(matrix: FloatArray) -> FloatArray:
+    """All ``matrix.shape[1]`` singular values, descending (zeros for missing rows)."""
+    s = np.linalg.svd(matrix, compute_uv=False)
+    return np.concatenate([s, np.zeros(matrix.shape[1] - s.size)])
+
+
+def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
+    K, norms, cols = _scaled(lm, q)
+    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    B = _body_rows(lm, q, norms, cols)
+    C = _cut_rows(lm, q, norms, cols)
+    N = _null(K, tol, top)
+    idle = _null(np.vstack([K, B]), tol, top)
+    # The non-idle part of null(K): null(K) ∩ idle^⊥ (idle ⊂ null(K)).
+    if idle.shape[1]:
+        P = N - idle @ (idle.T @ N)
+        u, s, _ = np.linalg.svd(P, full_matrices=False)
+        M = u[:, : int(np.sum(s > 0.5))]
+    else:
+        M = N
+    act = [cols.index(k) for k in lm.dofs(lm.actuated)]
+    A = M[act] if act else np.zeros((0, M.shape[1]))
+    s_a = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
+    # Motions holding every cut frame still: null([K; C]), less the idle ones among them.
+    H = np.vstack([K, C])
+    s_h = _singular_values(H)
+    idle_held = _null(np.vstack([H, B]), tol, top).shape[1]
+    return {
+        "K": K,
+        "H": H,
+        "s_h": s_h,
+        "idle_held": idle_held,
+        "serial": int(np.sum(s_h <= tol * top)) - idle_held,
+        "norms": norms,
+        "cols": cols,
+        "idle": idle,
+        "motions": M,
+        "act": act,
+        "A": A,
+        "s_a": s_a,
+        "mobility": M.shape[1],
+        "rank": int(np.sum(s_a > tol)),  # M orthonormal: σ ≤ 1
+        "top": top,
+    }
+
+
+def generic_ranks(
+    lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL, *, samples: int = 3
+) -> GenericRanks:
+    """Generic mobility, actuated rank and serial count: the smallest mobility and
+    serial count and the largest actuated rank at ``q`` and at ``samples`` closed
+    configurations a random step (0.2 rad along the closure's tangent space, seeded)
+    away, each closed again with :func:`mount` (at a singular configuration mobility
+    and the serial count rise, the rank falls)."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(20251216)
+    c = _counts(lm, q, tol)
+    mobility, rank, serial, seen = c["mobility"], c["rank"], c["serial"], 1
+    tangent = _null(c["K"], tol, c["top"])
+    for _ in range(samples if tangent.shape[1] else 0):
+        step = tangent @ rng.normal(size=tangent.shape[1])
+        step = step / c["norms"]
+        v = np.zeros(lm.model.nv)
+        v[c["cols"]] = 0.2 * step / float(np.max(np.abs(step)))
+        try:
+            near = mount(lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float)).q
+        except MountingError:  # a sample that does not close is skipped
+            continue
+        counts = _counts(lm, near, tol)
+        mobility = min(mobility, counts["mobility"])
+        rank = max(rank, counts["rank"])
+        serial = min(serial, counts["serial"])
+        seen += 1
+    return GenericRanks(mobility, rank, serial, seen)
+
+
+def _by_name(lm: LoopModel, cols: list[int], vector: FloatArray) -> dict[str, float]:
+    """A velocity vector (over ``cols``) by joint name, unit norm, small entries dropped."""
+    norm = float(np.linalg.norm(vector))
+    if norm == 0:
+        return {}
+    vector = vector / norm
+    if vector[int(np.argmax(np.abs(vector)))] < 0:
+        vector = -vector
+    out = {}
+    for name in lm.joints:
+        idx = [cols.index(k) for k in lm.dofs([name])]
+        value = vector[idx]
+        if float(np.max(np.abs(value))) > 1e-6:
+            if value.size == 1:
+                out[name] = float(value[0])
+            else:  # a spherical joint: its velocity coordinates name[0], name[1], ...
+                out.update({f"{name}[{i}]": float(x) for i, x in enumerate(value)})
+    return out
+
+
+def loop_verdict(
+    lm: LoopModel,
+    q: FloatArray,
+    generic: GenericRanks,
+    *,
+    tol: float = DEFAULT_LOOP_TOL,
+) -> LoopVerdict:
+    """ZFB's velocity-equation verdict at the closed configuration ``q`` (module
+    docstring), against the generic ranks ``generic`` (:func:`generic_ranks`)."""
+    c = _counts(lm, q, tol)
+    M, act, cols, A = c["motions"], c["act"], c["cols"], c["A"]
+    m, r = c["mobility"], c["rank"]
+    locked_generic = generic.mobility - generic.actuated_rank
+    # Parallel measure: K_p (column-normalised) on the complement of the idle motions;
+    # its singular value after the generic locked motions (ZFB: rank of K_p).
+    passive = [i for i in range(len(cols)) if i not in set(act)]
+    K_p = c["K"][:, passive]
+    idle_p = c["idle"][passive]
+    if idle_p.shape[1]:
+        u, s, _ = np.linalg.svd(idle_p, full_matrices=True)
+        Q = u[:, int(np.sum(s > 1e-9)) :]
+    else:
+        Q = np.eye(len(passive))
+    s_p = _singular_values(K_p @ Q) if Q.size else np.zeros(0)
+    count = Q.shape[1] - locked_generic
+    sigma_parallel = float(s_p[count - 1] / c["top"]) if 0 < count <= s_p.size else 1.0
+    # Serial measure: [K; C]'s singular value after its generic null space.
+    s_h = c["s_h"]
+    count = s_h.size - c["idle_held"] - generic.serial
+    sigma_serial = float(s_h[count - 1] / c["top"]) if 0 < count <= s_h.size else 1.0
+    parallel = (m - r) > locked_generic
+    serial = c["serial"] > generic.serial
+    uncontrolled: dict[str, float] = {}
+    blocked: dict[str, float] = {}
+    held: dict[str, float] = {}
+    if parallel:
+        # A motion of null(K) with the actuators still: the last right singular vector
+        # of the actuated projection within the non-idle motions.
+        _, _, vt = np.linalg.svd(A if act else np.zeros((1, M.shape[1])))
+        uncontrolled = _by_name(lm, cols, (M @ vt[-1]) / c["norms"])
+        if r < generic.actuated_rank:
+            u, _, _ = np.linalg.svd(A)
+            combo = np.zeros(len(cols))
+            combo[act] = u[:, -1]
+            blocked = _by_name(lm, cols, combo)
+    if serial:
+        _, _, vt = np.linalg.svd(c["H"])
+        held = _by_name(lm, cols, vt[-1 - c["idle_held"] - generic.serial] / c["norms"])
+    kind = "+".join(k for k, on in (("parallel", parallel), ("serial", serial)) if on) or "none"
+    n_act = len(act)
+    if generic.mobility == n_act == generic.actuated_rank:
+        actuation = "full"
+    elif generic.mobility > n_act:
+        actuation = "under"
+    else:
+        actuation = "over"
+    idle = c["idle"]
+    motions = [_by_name(lm, cols, idle[:, j] / c["norms"]) for j in range(idle.shape[1])]
+    return LoopVerdict(
+        kind=kind,
+        actuation=actuation,
+        mobility=m,
+        generic=generic,
+        actuated_rank=r,
+        idle=idle.shape[1],
+        idle_motions=motions,
+        actuators=lm.actuated,
+        sigma_parallel=sigma_parallel,
+        sigma_serial=sigma_serial,
+        tolerance=tol,
+        uncontrolled=uncontrolled,
+        blocked=blocked,
+        held=held,
+    )
+
+
+# --- poses: actuator values, continuation ------------------------------------------------
+
+GCA_NOTE = (
+    "closure-Jacobian verdict only: the Grassmann-Cayley classes need a platform and its "
+    "legs, which this file does not name (the next part of issue #12)"
+)
+
+
+@dataclass(frozen=True)
+class LoopPose:
+    """One analysed configuration: the actuator values asked (empty: the mounted
+    configuration), ``status`` ``"closed"`` or ``"unreachable"`` (no closure found; then
+    ``message`` says why), the mounting, the verdict and the actuator values at ``q``."""
+
+    request: dict[str, float]
+    status: str
+    mounting: Any = None
+    verdict: LoopVerdict | None = None
+    actuators: dict[str, float] = field(default_factory=dict)
+    message: str = ""
+
+    def passes(self, margin: float = 0.0) -> bool:
+        return (
+            self.status == "closed"
+            and self.verdict is not None
+            and not self.verdict.singular
+            and self.verdict.measure >= margin
+        )
+
+
+@dataclass(frozen=True)
+class ActuatorSpace:
+    """Actuated joints as the task coordinates of a scan grid
+    (:func:`gcasing.poses.grid_from_ranges` reads ``name``, ``task``, ``home_task()``)."""
+
+    name: str
+    task: list[str]
+    home: dict[str, float]
+
+    def home_task(self) -> dict[str, float]:
+        return dict(self.home)
+
+
+@dataclass
+class LoopSession:
+    """A loop model mounted at its file's configuration, with its generic ranks: the
+    start of every pose's continuation."""
+
+    model: LoopModel
+    start: Any  # Mounting at the file's configuration
+    generic: GenericRanks
+    tol: float
+
+    @classmethod
+    def open(
+        cls, lm: LoopModel, q0: FloatArray | None = None, *, tol: float = DEFAULT_LOOP_TOL
+    ) -> LoopSession:
+        """Mount ``lm`` nearest ``q0`` (default the file's configuration); a failure is a
+        :class:`~gcasing.loops.MountingError` (bad input)."""
+        start = mount(lm, lm.file_configuration() if q0 is None else q0)
+        return cls(lm, start, generic_ranks(lm, start.q, tol), tol)
+
+    def at(self, values: dict[str, float], previous: FloatArray | None = None) -> LoopPose:
+        """The configuration with the actuators at ``values``, mounted nearest
+        ``previous`` (default the file's closed configuration)."""
+        lm = self.model
+        q0 = self.start.q if previous is None else previous
+        if values:
+            try:
+                mounting = mount(lm, q0, values)
+            except MountingError as exc:
+                return LoopPose(dict(values), "unreachable", message=str(exc))
+        else:
+            mounting = self.start
+        verdict = loop_verdict(lm, mounting.q, self.generic, tol=self.tol)
+        return LoopPose(
+            dict(values),
+            "closed",
+            mounting,
+            verdict,
+            lm.joint_values(mounting.q, lm.actuated),
+        )
+
+    def actuator_space(self) -> ActuatorSpace:
+        """The actuators as a scan's coordinates (their mounted values as home)."""
+        lm = self.model
+        return ActuatorSpace(
+            lm.name, list(lm.actuated), lm.joint_values(self.start.q, lm.actuated)
+        )
+
+    def walk(self, requests: list[dict[str, float]]) -> list[LoopPose]:
+        """Each request mounted nearest the previous closed configuration."""
+        out: list[LoopPose] = []
+        previous: FloatArray | None = None
+        for values in requests:
+            pose = self.at(values, previous)
+            out.append(pose)
+            if pose.status == "closed":
+                previous = pose.mounting.q
+        return out
+
+
+def _round(value: float) -> float:
+    return float(f"{value:.12g}")
+
+
+def pose_row(pose: LoopPose) -> dict[str, Any]:
+    """One pose as JSON data."""
+    row: dict[str, Any] = {
+        "actuators": {k: _round(v) for k, v in (pose.actuators or pose.request).items()},
+        "status": pose.status,
+    }
+    if pose.status != "closed" or pose.verdict is None:
+        row["message"] = pose.message
+        return row
+    v, m = pose.verdict, pose.mounting
+    row.update(
+        verdict="singular" if v.singular else "regular",
+        kind=v.kind,
+        actuation=v.actuation,
+        mobility=v.mobility,
+        actuated_rank=v.actuated_rank,
+        idle=v.idle,
+        idle_motions=v.idle_motions,
+        sigma_parallel=v.sigma_parallel,
+        sigma_serial=v.sigma_serial,
+        measure=v.measure,
+        uncontrolled=v.uncontrolled,
+        blocked=v.blocked,
+        held=v.held,
+        residual={"position_m": m.residual[0], "rotation_rad": m.residual[1]},
+        iterations=m.iterations,
+    )
+    return row
+
+
+def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, Any]:
+    """The JSON document of a session's poses."""
+    lm, start, g = session.model, session.start, session.generic
+    return {
+        "robot": lm.name,
+        "file": lm.path,
+        "source": lm.source,
+        "sidecar": lm.sidecar,
+        "loops": [
+            {"name": loop.name, "type": loop.kind, "frames": [loop.frame_a, loop.frame_b]}
+            for loop in lm.loops
+        ],
+        "actuated": list(lm.actuated),
+        "tolerance": session.tol,
+        "mounting": {
+            "initial_gap": {
+                "position_m": start.initial_gap[0],
+                "rotation_rad": start.initial_gap[1],
+            },
+            "residual": {"position_m": start.residual[0], "rotation_rad": start.residual[1]},
+            "iterations": start.iterations,
+            "closure_tolerance": CLOSURE_TOL,
+            "length_scale_m": lm.length_scale,
+        },
+        "generic": {
+            "mobility": g.mobility,
+            "actuated_rank": g.actuated_rank,
+            "samples": g.samples,
+        },
+        "note": GCA_NOTE,
+        "poses": [pose_row(p) for p in poses],
+    }
+
+
+_ACTUATION = {"full": "fully actuated", "under": "under-actuated", "over": "over-actuated"}
+
+
+def _motion(values: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:+.3g}" for k, v in values.items()) or "-"
+
+
+def session_lines(session: LoopSession, poses: list[LoopPose], *, detailed: bool) -> list[str]:
+    """A session as text lines (the table of ``check``; ``detailed``: idle motions too)."""
+    lm, start, g = session.model, session.start, session.generic
+    lines = [
+        f"{lm.name} ({lm.path}; {lm.source}): {len(lm.loops)} loops "
+        f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
+        f"{len(lm.actuated)} actuators ({', '.join(lm.actuated) or 'none declared'})",
+        f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
+        f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
+        f"{start.residual[1]:.2g} rad in {start.iterations} steps",
+        f"generic mobility {g.mobility}, actuated rank {g.actuated_rank}, serial {g.serial} "
+        f"({g.samples} closed configurations); tolerance {session.tol:g}",
+    ]
+    for pose in poses:
+        where = ", ".join(f"{k}={v:.6g}" for k, v in (pose.actuators or pose.request).items())
+        if pose.status != "closed" or pose.verdict is None:
+            lines.append(f"[{where}] unreachable: {pose.message}")
+            continue
+        v = pose.verdict
+        verdict = "SINGULAR " + v.kind if v.singular else "regular"
+        lines.append(
+            f"[{where}] {verdict}; {_ACTUATION[v.actuation]}, mobility {v.mobility}, "
+            f"actuated rank {v.actuated_rank}, idle {v.idle}; sigma parallel "
+            f"{v.sigma_parallel:.3g}, serial {v.sigma_serial:.3g}; residual "
+            f"{pose.mounting.residual[0]:.2g} m"
+        )
+        if v.uncontrolled:
+            lines.append(f"  uncontrolled with the actuators locked: {_motion(v.uncontrolled)}")
+        if v.blocked:
+            lines.append(f"  actuator rates no motion produces: {_motion(v.blocked)}")
+        if v.held:
+            lines.append(f"  moves with every cut frame still: {_motion(v.held)}")
+        if detailed:
+            for k, motion in enumerate(v.idle_motions, start=1):
+                lines.append(f"  idle motion {k} (not a singularity): {_motion(motion)}")
+    lines.append(f"note: {GCA_NOTE}")
+    return lines
