@@ -197,6 +197,24 @@ ConfigurationOpt = Annotated[
         "the file's neutral configuration).",
     ),
 ]
+BaseOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--base",
+        help="Closed-loop files: the link that is the base of the Grassmann-Cayley analysis "
+        "(default: the root).",
+        metavar="LINK",
+    ),
+]
+PlatformOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--platform",
+        help="Closed-loop files: the link that is the platform (default: the body every loop "
+        "closes onto, if there is one).",
+        metavar="LINK",
+    ),
+]
 
 
 _LONGEST_MESSAGE = 500  # characters of an error line; a 100 kB value is cut in the middle
@@ -321,11 +339,67 @@ def _loop_files_only(paths: list[Path]) -> None:
         )
 
 
-def _yaml_options(loops: Path | None, configuration: str | None) -> None:
+def _yaml_options(loops: Path | None, configuration: str | None, *names: str | None) -> None:
     from gcasing.poses import PoseInputError
 
-    if loops is not None or configuration is not None:
-        raise PoseInputError("--loops and --configuration are for closed-loop files (.urdf, .xml)")
+    if loops is not None or configuration is not None or any(n is not None for n in names):
+        raise PoseInputError(
+            "--loops, --configuration, --base and --platform are for closed-loop files "
+            "(.urdf, .xml)"
+        )
+
+
+def _loop_topology(session: Any, base: str | None, platform: str | None) -> tuple[Any, str]:
+    """The base/platform/legs of a closed-loop file (:mod:`gcasing.topology`), or None and
+    the note saying why there is none (an error when --base or --platform was given)."""
+    from gcasing.topology import TopologyError, find_topology
+
+    try:
+        return find_topology(session.model, base, platform), ""
+    except TopologyError as exc:
+        if base is not None or platform is not None:
+            raise
+        return None, (
+            "closure-Jacobian verdict only: the Grassmann-Cayley classes need a platform "
+            f"and its legs: {exc.problem}"
+        )
+
+
+def _topology_lines(topo: Any, first: Any) -> list[str]:
+    d = first.derived
+    how = "found: every loop closes onto it" if topo.automatic else "named"
+    lines = [
+        f"Grassmann-Cayley analysis: base {topo.base}, platform {topo.platform} ({how}"
+        + (f"; {', '.join(topo.alternatives)} would do too" if topo.alternatives else "")
+        + f"); {len(d.robot.legs)} legs:"
+    ]
+    lines += [f"  leg {text}" for text in d.legs]
+    lines += [f"  left out: {text}" for text in d.left_out]
+    lines += [f"  loop {text} not counted" for text in topo.ignored]
+    choice = d.task
+    others = [c for c in choice.moving if c not in choice.task]
+    aligned = (
+        "the other coordinates stay still"
+        if choice.aligned
+        else f"{', '.join(others)} follow them: the motion is not along base axes alone"
+    )
+    lines.append(
+        f"  task [{', '.join(choice.task)}] ({choice.degrees} degree(s) of freedom with "
+        f"the actuators free; {aligned})"
+    )
+    return lines
+
+
+def _gca_line(result: Any) -> str:
+    if result.status != "assembled":
+        return f"  GCA: {result.status}: {result.message}"
+    verdict = "SINGULAR " + result.kind if result.kind != "none" else "regular"
+    conditions = ", ".join(f"{k} {v[1]:.3g}" for k, v in result.conditions().items())
+    det = "-" if result.det is None else f"{result.det:.6g}"
+    return (
+        f"  GCA: {verdict}; class {result.klass}; det {det}; sigma ratio "
+        f"{result.sigma_ratio:.3g}" + (f"; conditions {conditions}" if conditions else "")
+    )
 
 
 def _loop_check(
@@ -337,11 +411,16 @@ def _loop_check(
     margin: float,
     tolerance: float,
     detailed: bool = True,
+    base: str | None = None,
+    platform: str | None = None,
 ) -> int:
     """``check`` of closed-loop files: the mounted configuration, or each
-    ``--actuators`` value mounted nearest the previous one."""
-    from gcasing.loopsing import session_document, session_lines
+    ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
+    verdict, and the Grassmann-Cayley result of the derived robot when the file has a
+    platform (:mod:`gcasing.topology`)."""
+    from gcasing.loopsing import GCA_NOTE, session_document, session_lines
     from gcasing.poses import _values
+    from gcasing.topology import gca_walk
 
     if fmt is Format.github:
         raise _fail("--format github is not available for closed-loop files; use table or json")
@@ -357,17 +436,57 @@ def _loop_check(
 
                 raise MountingError(pose.message)
         passed = passed and all(p.passes(margin) for p in poses)
+        topo, note = _loop_topology(session, base, platform)
+        gca = (
+            gca_walk(session.model, topo, [p.mounting.q for p in poses], tol=tolerance)
+            if topo is not None
+            else []
+        )
+        passed = passed and all(g.result.passes("sigma_ratio", margin) for g in gca)
         if fmt is Format.json:
-            documents.append(session_document(session, poses))
+            document = session_document(session, poses)
+            document["note"] = note or "closure-Jacobian verdict and Grassmann-Cayley result"
+            if gca:
+                document["topology"] = _topology_document(topo, gca[0])
+                for row, g in zip(document["poses"], gca, strict=True):
+                    row["gca"] = g.result.to_dict()
+            documents.append(document)
+            continue
+        lines = [x for x in session_lines(session, poses, detailed=detailed)]
+        lines = [x for x in lines if x != f"note: {GCA_NOTE}"]
+        if gca:
+            out = _topology_lines(topo, gca[0])
+            pose_lines = [i for i, x in enumerate(lines) if x.startswith("[")]
+            for k, i in enumerate(pose_lines):
+                lines[i] += "\n" + _gca_line(gca[k].result)
+            lines = lines[:3] + out + lines[3:]
         else:
-            for line in session_lines(session, poses, detailed=detailed):
-                typer.echo(line)
+            lines.append(f"note: {note}")
+        for line in lines:
+            typer.echo(line)
     if fmt is Format.json:
         from gcasing import report
 
         payload = documents[0] if len(documents) == 1 else documents
         sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
     return 0 if passed else 1
+
+
+def _topology_document(topo: Any, first: Any) -> dict[str, Any]:
+    d = first.derived
+    return {
+        "base": topo.base,
+        "platform": topo.platform,
+        "automatic": topo.automatic,
+        "alternatives": list(topo.alternatives),
+        "legs": list(d.legs),
+        "left_out": list(d.left_out),
+        "ignored_loops": list(topo.ignored),
+        "task": list(d.task.task),
+        "moving": list(d.task.moving),
+        "degrees_of_freedom": d.task.degrees,
+        "length_scale_m": d.robot.length_scale,
+    }
 
 
 def _loop_scan(
@@ -378,9 +497,12 @@ def _loop_scan(
     fmt: Format,
     margin: float,
     tolerance: float,
+    base: str | None = None,
+    platform: str | None = None,
 ) -> int:
     """``scan`` of closed-loop files over a grid of actuator values, each pose mounted
-    nearest its neighbour on the grid's serpentine (continuation)."""
+    nearest its neighbour on the grid's serpentine (continuation); with a platform, the
+    derived robot's Grassmann-Cayley result at each closed pose too."""
     from typing import cast
 
     from gcasing import report
@@ -407,8 +529,24 @@ def _loop_scan(
         found = session.walk([grid.poses[i] for i in order])
         poses = [p for _, p in sorted(zip(order, found, strict=True), key=lambda t: t[0])]
         passed = passed and all(p.passes(margin) for p in poses)
+        topo, note = _loop_topology(session, base, platform)
+        gca: dict[int, Any] = {}
+        if topo is not None:
+            from gcasing.topology import gca_walk
+
+            closed_order = [i for i, p in zip(order, found, strict=True) if p.status == "closed"]
+            walked = gca_walk(lm, topo, [poses[i].mounting.q for i in closed_order], tol=tolerance)
+            gca = dict(zip(closed_order, walked, strict=True))
+            passed = passed and all(g.result.passes("sigma_ratio", margin) for g in walked)
         if fmt is Format.json:
-            documents.append(session_document(session, poses))
+            document = session_document(session, poses)
+            document["note"] = note or "closure-Jacobian verdict and Grassmann-Cayley result"
+            if gca:
+                document["topology"] = _topology_document(topo, next(iter(gca.values())))
+                for i, row in enumerate(document["poses"]):
+                    if i in gca:
+                        row["gca"] = gca[i].result.to_dict()
+            documents.append(document)
             continue
         kinds: dict[str, int] = {}
         for p in poses:
@@ -422,6 +560,24 @@ def _loop_scan(
             where = ", ".join(f"{k}={v:.6g}" for k, v in pose_row(worst)["actuators"].items())
             line += f"; smallest sigma {worst.verdict.measure:.3g} at {where}"
         typer.echo(line)
+        if gca:
+            first = next(iter(gca.values()))
+            counts: dict[str, int] = {}
+            for g in gca.values():
+                counts[g.result.kind] = counts.get(g.result.kind, 0) + 1
+            least = min(gca, key=lambda i: gca[i].result.sigma_ratio)
+            where = ", ".join(
+                f"{k}={v:.6g}" for k, v in pose_row(poses[least])["actuators"].items()
+            )
+            for text in _topology_lines(topo, first):
+                typer.echo(text)
+            typer.echo(
+                "  GCA: "
+                + ", ".join(f"{k} {n}" for k, n in counts.items())
+                + f"; smallest sigma ratio {gca[least].result.sigma_ratio:.3g} at {where}"
+            )
+        else:
+            typer.echo(f"note: {note}")
     if fmt is Format.json:
         payload = documents[0] if len(documents) == 1 else documents
         sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
@@ -632,6 +788,8 @@ def check(
     tolerance: ToleranceOpt = 1e-9,
     loops: LoopsOpt = None,
     configuration: ConfigurationOpt = None,
+    base: BaseOpt = None,
+    platform: PlatformOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Check poses (default: the home pose) for singularity, and say which kind and why.
@@ -648,8 +806,18 @@ def check(
         if any(_is_loop_file(p) for p in robots):
             _loop_files_only(robots)
             _loop_options("check", pose, poses)
-            return _loop_check(robots, actuators, loops, configuration, fmt, margin, tolerance)
-        _yaml_options(loops, configuration)
+            return _loop_check(
+                robots,
+                actuators,
+                loops,
+                configuration,
+                fmt,
+                margin,
+                tolerance,
+                base=base,
+                platform=platform,
+            )
+        _yaml_options(loops, configuration, base, platform)
         outcomes = []
         for path in robots:
             robot = _load(path)
@@ -720,6 +888,8 @@ def scan(
     tolerance: ToleranceOpt = 1e-9,
     loops: LoopsOpt = None,
     configuration: ConfigurationOpt = None,
+    base: BaseOpt = None,
+    platform: PlatformOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Scan a grid of task coordinates (or a pose file), following one working mode.
@@ -736,8 +906,10 @@ def scan(
             _loop_options("scan", None, poses, **{"--out": out, "--plot": plot})
             if not ranges:
                 raise PoseInputError("scan of a closed-loop file takes --range ACTUATOR=A:B:N")
-            return _loop_scan(robots, ranges, loops, configuration, fmt, margin, tolerance)
-        _yaml_options(loops, configuration)
+            return _loop_scan(
+                robots, ranges, loops, configuration, fmt, margin, tolerance, base, platform
+            )
+        _yaml_options(loops, configuration, base, platform)
         if bool(ranges) == (poses is not None):
             raise PoseInputError("scan takes either --range options or --poses FILE")
         if out is not None and out.suffix.lower() not in (".csv", ".json"):
@@ -1015,6 +1187,8 @@ def explain(
     tolerance: ToleranceOpt = 1e-9,
     loops: LoopsOpt = None,
     configuration: ConfigurationOpt = None,
+    base: BaseOpt = None,
+    platform: PlatformOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Explain one pose in full: every leg's joint screws and wrenches, the governing
@@ -1037,8 +1211,10 @@ def explain(
                 Format.json if fmt is ExplainFormat.json else Format.table,
                 0.0,
                 tolerance,
+                base=base,
+                platform=platform,
             )
-        _yaml_options(loops, configuration)
+        _yaml_options(loops, configuration, base, platform)
         robot = _load(robot_file)
         items = _requests(
             robot,

@@ -1,0 +1,670 @@
+"""From a closed-loop file's tree and cuts to a base, a platform and legs: a :class:`Robot`.
+
+A closed-loop file (:mod:`gcasing.loops`) is a tree with cut loops; the
+Grassmann–Cayley analysis (Sec. V of the paper: the legs' governing lines from
+serial chains between a base and a platform) needs the mechanism as a base, a
+platform and legs. The rules (``docs/closed-loops.md``, "Topology"):
+
+- the *side body* of a loop end is the body carrying its frame, less the cut bodies
+  and virtual links above it (:func:`gcasing.loopsing.cut_joints`): the body that
+  cut is idly attached to;
+- the *platform* is a body that is a side body of every loop (the first loop's side
+  ``a`` when both qualify), or the one named (``--platform LINK``); the *base* the
+  root body, or the one named (``--base LINK``); only the loops closing onto the
+  platform from below the base count, the other joints are held where they are;
+- the legs: the tree path from the base to the platform (rigid end), then one per
+  loop: from the base down to the cut, through it, and up to the platform (the joints
+  above the platform-side cut, traversed towards the platform, turned round). A
+  ``6d`` cut whose two sides end with the same revolute axis is one revolute at the
+  cut (the other one is its duplicate, left out); a ``3d`` cut is a spherical joint
+  at the cut point;
+- consecutive revolutes whose axes meet in one point merge into a U (two) or an S
+  (three); a revolute whose axis goes through the meeting points of the groups on
+  both of its sides is a rod's idle spin, left out; a ball at the platform end of a
+  leg (three axes, or two and a spin through it) is a spherical end there.
+
+The robot's world is the base frame, its platform frame the platform link's frame,
+its reference and home the closed configuration given (every joint value 0 there);
+it is built by :func:`gcasing.loader.load_text` from a description (one loader).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.errors import DescriptionError
+from gcasing.loops import Loop, LoopModel
+from gcasing.model import POSE_COORDINATES, Robot
+from gcasing.urdf import CONCURRENCY_TOL, _meeting_point
+
+__all__ = [
+    "Derived",
+    "TaskChoice",
+    "Topology",
+    "TopologyError",
+    "derive",
+    "find_topology",
+    "pose_of",
+    "task_choice",
+]
+
+_PARALLEL_TOL = 1e-9  # |u1 × u2| below this: parallel axes (never concurrent)
+_RANK_TOL = 1e-9  # relative singular value: a platform twist direction
+
+
+class TopologyError(DescriptionError):
+    """No base/platform/legs decomposition of a closed-loop file (one line)."""
+
+
+@dataclass(frozen=True)
+class Topology:
+    """A base, a platform and the loops that close onto it.
+
+    ``base`` and ``platform`` are link (body frame) names, ``base_joint`` and
+    ``platform_joint`` their Pinocchio joint ids (0: the root); ``loops`` the loops
+    that give legs; ``ignored`` the other loops with the reason; ``automatic`` when
+    the platform was found rather than named; ``alternatives`` other bodies that would
+    do as platform.
+    """
+
+    base: str
+    platform: str
+    base_joint: int
+    platform_joint: int
+    loops: tuple[Loop, ...]
+    ignored: tuple[str, ...]
+    automatic: bool
+    alternatives: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class _Line:
+    """One joint of a leg at the closed configuration, in the base frame."""
+
+    name: str
+    type: str  # "R", "P" or "S"
+    point: FloatArray
+    axis: FloatArray
+    actuated: bool
+
+
+@dataclass(frozen=True)
+class TaskChoice:
+    """Task coordinates read from the platform's twists (see :func:`task_choice`).
+
+    ``moving`` lists every pose coordinate whose rate is not zero over the platform's
+    motions; ``aligned`` is true when these are exactly the chosen ones.
+    """
+
+    task: tuple[str, ...]
+    moving: tuple[str, ...]
+    degrees: int
+
+    @property
+    def aligned(self) -> bool:
+        return self.moving == self.task
+
+
+@dataclass(frozen=True)
+class Derived:
+    """The robot of a topology at one closed configuration, and how it was made."""
+
+    robot: Robot
+    topology: Topology
+    task: TaskChoice
+    legs: tuple[str, ...]  # one line per leg: its joints and end
+    left_out: tuple[str, ...]  # joints left out, with why
+    description: dict[str, Any] = field(repr=False)
+
+
+# --- the tree ----------------------------------------------------------------------------
+
+
+def _body_frame(lm: LoopModel, link: str, option: str) -> int:
+    import pinocchio as pin
+
+    m = lm.model
+    bodies = [str(f.name) for f in m.frames if f.type == pin.FrameType.BODY]
+    if link not in bodies:
+        import difflib
+
+        close = difflib.get_close_matches(link, bodies, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise TopologyError(f"{option}: no link {link!r}{hint}", file=lm.path)
+    return int(m.getFrameId(link, pin.FrameType.BODY))
+
+
+def _link_of(lm: LoopModel, joint: int) -> str:
+    import pinocchio as pin
+
+    for f in lm.model.frames:
+        if f.type == pin.FrameType.BODY and int(f.parentJoint) == joint:
+            return str(f.name)
+    return str(lm.model.names[joint])
+
+
+def _ancestors(lm: LoopModel, joint: int) -> list[int]:
+    """``joint`` and its ancestors up to the root (0), in that order."""
+    out = [joint]
+    while out[-1] != 0:
+        out.append(int(lm.model.parents[out[-1]]))
+    return out
+
+
+def _below(lm: LoopModel, joint: int, top: int) -> bool:
+    """``joint``'s body is ``top``'s or below it."""
+    return top in _ancestors(lm, joint)
+
+
+def _side_body(lm: LoopModel, frame: str, cut: set[str]) -> int:
+    body = int(lm.model.frames[lm.frame_ids[frame]].parentJoint)
+    while body != 0 and str(lm.model.names[body]) in cut:
+        body = int(lm.model.parents[body])
+    return body
+
+
+def _sides(lm: LoopModel) -> list[tuple[int, int]]:
+    from gcasing.loopsing import cut_joints
+
+    cut = cut_joints(lm)
+    return [(_side_body(lm, x.frame_a, cut), _side_body(lm, x.frame_b, cut)) for x in lm.loops]
+
+
+def candidates(lm: LoopModel) -> list[str]:
+    """The links on one side of a loop (less cut bodies): where a platform can be."""
+    out: list[str] = []
+    for pair in _sides(lm):
+        for body in pair:
+            name = _link_of(lm, body)
+            if body != 0 and name not in out:
+                out.append(name)
+    return out
+
+
+def _refusal(lm: LoopModel, why: str) -> TopologyError:
+    return TopologyError(
+        f"{why}: name one with --platform LINK; candidate bodies: {', '.join(candidates(lm))}",
+        file=lm.path,
+    )
+
+
+def find_topology(lm: LoopModel, base: str | None = None, platform: str | None = None) -> Topology:
+    """The base, the platform and the loops that close onto it (module docstring).
+
+    Raises :class:`TopologyError` (one line) when no platform is found or the named
+    one does not make legs.
+    """
+    m = lm.model
+    base_joint = 0 if base is None else int(m.frames[_body_frame(lm, base, "--base")].parentJoint)
+    base_name = _link_of(lm, 0) if base is None else base
+    sides = _sides(lm)
+    automatic = platform is None
+    alternatives: list[str] = []
+    if platform is None:
+        common = set(sides[0])
+        for pair in sides[1:]:
+            common &= set(pair)
+        common = {b for b in common if b != base_joint and _below(lm, b, base_joint)}
+        if not common:
+            raise _refusal(lm, "no body is on one side of every loop (no platform)")
+        order = [b for b in sides[0] if b in common]
+        platform_joint = order[0]
+        platform_name = _link_of(lm, platform_joint)
+        alternatives = [_link_of(lm, b) for b in order[1:]]
+    else:
+        frame = _body_frame(lm, platform, "--platform")
+        platform_joint = int(m.frames[frame].parentJoint)
+        platform_name = platform
+    if platform_joint == base_joint or not _below(lm, platform_joint, base_joint):
+        raise _refusal(lm, f"platform {platform_name!r} is not below base {base_name!r}")
+    used, ignored = [], []
+    for loop, (a, b) in zip(lm.loops, sides, strict=True):
+        ends = [x for x in (a, b) if _below(lm, x, base_joint)]
+        on_platform = [x for x in ends if _below(lm, x, platform_joint)]
+        if len(ends) < 2:
+            ignored.append(f"{loop.name} (outside the mechanism below {base_name!r})")
+        elif len(on_platform) == 2:
+            ignored.append(f"{loop.name} (beyond the platform)")
+        elif not on_platform:
+            raise _refusal(
+                lm,
+                f"{loop.name} ties {_link_of(lm, a)!r} to {_link_of(lm, b)!r}, not to "
+                f"platform {platform_name!r}",
+            )
+        else:
+            used.append(loop)
+    return Topology(
+        base_name,
+        platform_name,
+        base_joint,
+        platform_joint,
+        tuple(used),
+        tuple(ignored),
+        automatic,
+        tuple(alternatives),
+    )
+
+
+# --- the legs ----------------------------------------------------------------------------
+
+
+class _Geometry:
+    """Joint lines and frame placements at one closed configuration, in the base frame."""
+
+    def __init__(self, lm: LoopModel, topo: Topology, q: FloatArray) -> None:
+        import pinocchio as pin
+
+        m = lm.model
+        self.lm, self.data = lm, m.createData()
+        pin.computeJointJacobians(m, self.data, q)  # WORLD: (v at the origin; ω)
+        pin.updateFramePlacements(m, self.data)
+        if topo.base == _link_of(lm, 0) and topo.base_joint == 0:
+            self.R, self.p = np.eye(3), np.zeros(3)
+        else:
+            placement = self.data.oMf[m.getFrameId(topo.base, pin.FrameType.BODY)]
+            self.R, self.p = placement.rotation.copy(), placement.translation.copy()
+
+    def point(self, world: FloatArray) -> FloatArray:
+        return np.asarray(self.R.T @ (world - self.p), dtype=float)
+
+    def frame(self, name: str) -> tuple[FloatArray, FloatArray]:
+        """A frame's rotation and origin in the base frame."""
+        placement = self.data.oMf[self.lm.model.getFrameId(name)]
+        return self.R.T @ placement.rotation, self.point(placement.translation)
+
+    def line(self, joint: int, reverse: bool) -> _Line:
+        m, lm = self.lm.model, self.lm
+        name = str(m.names[joint])
+        model = m.joints[joint]
+        point = self.point(self.data.oMi[joint].translation)
+        if model.shortname() == "JointModelSpherical":
+            return _Line(name, "S", point, np.zeros(3), name in lm.actuated)
+        if model.nv != 1:
+            raise TopologyError(
+                f"joint {name!r} ({model.shortname()}) cannot be on a leg: one-coordinate "
+                "joints and ball joints only",
+                file=lm.path,
+            )
+        column = self.data.J[:, model.idx_v]
+        omega, v = column[3:], column[:3]
+        kind, axis = ("R", omega) if float(np.linalg.norm(omega)) > 0.5 else ("P", v)
+        axis = self.R.T @ axis
+        return _Line(name, kind, point, -axis if reverse else axis, name in lm.actuated)
+
+
+def _path(lm: LoopModel, top: int, body: int) -> list[int]:
+    """The joints from ``top``'s body down to ``body`` (tree order)."""
+    chain = _ancestors(lm, body)
+    return list(reversed(chain[: chain.index(top)]))
+
+
+def _coaxial(a: _Line, b: _Line, tol: float) -> bool:
+    if a.type != "R" or b.type != "R":
+        return False
+    if float(np.linalg.norm(np.cross(a.axis, b.axis))) > _PARALLEL_TOL:
+        return False
+    gap = b.point - a.point
+    return float(np.linalg.norm(gap - (gap @ a.axis) * a.axis)) <= tol
+
+
+def _through(line: _Line, point: FloatArray, tol: float) -> bool:
+    gap = point - line.point
+    return float(np.linalg.norm(gap - (gap @ line.axis) * line.axis)) <= tol
+
+
+def _groups(lines: list[_Line], tol: float) -> list[tuple[list[_Line], FloatArray | None]]:
+    """Consecutive revolutes meeting in one point (at most three), with that point."""
+    out: list[tuple[list[_Line], FloatArray | None]] = []
+    for line in lines:
+        if line.type == "R" and out and out[-1][0][-1].type == "R" and len(out[-1][0]) < 3:
+            group = out[-1][0]
+            members = [*group, line]
+            axes = np.array([x.axis for x in members])
+            independent = (
+                float(np.linalg.norm(np.cross(axes[0], axes[1]))) > _PARALLEL_TOL
+                if len(members) == 2
+                else abs(float(np.linalg.det(axes))) > _PARALLEL_TOL
+            )
+            if independent:
+                meet, miss = _meeting_point(np.array([x.point for x in members]), axes)
+                if miss <= tol:
+                    out[-1] = (members, meet)
+                    continue
+        out.append(([line], line.point if line.type == "S" else None))
+    return out
+
+
+def _leg(
+    name: str, lines: list[_Line], end_point: FloatArray, spherical: bool, tol: float
+) -> tuple[dict[str, Any], list[str], str]:
+    """A leg description from its joint lines (base to platform) and its end."""
+    left: list[str] = []
+    groups = _groups(lines, tol)
+    spins: list[FloatArray] = []  # the meeting points a removed spin went through
+    for k in range(len(groups) - 1):
+        (g1, c1), (g2, c2) = groups[k], groups[k + 1]
+        if c1 is None or c2 is None or float(np.linalg.norm(c1 - c2)) <= tol:
+            continue
+        for group in (g1, g2):
+            for line in list(group):
+                if len(group) >= 2 and _through(line, c1, tol) and _through(line, c2, tol):
+                    group.remove(line)
+                    spins += [c1, c2]
+                    left.append(f"{line.name} (the idle spin of the rod between two balls)")
+    if not spherical and groups:
+        group, centre = groups[-1]
+        ball = len(group) == 3 or (
+            len(group) == 2
+            and centre is not None
+            and any(float(np.linalg.norm(centre - s)) <= tol for s in spins)
+        )
+        if centre is not None and (ball or group[0].type == "S"):
+            spherical, end_point = True, centre
+            groups = groups[:-1]
+    joints: list[dict[str, Any]] = []
+    for group, centre in groups:
+        if any(x.actuated for x in group) and len(group) > 1:
+            raise TopologyError(
+                f"leg {name!r}: actuated joint merged into a ball: "
+                f"{', '.join(x.name for x in group)}"
+            )
+        first = group[0]
+        entry: dict[str, Any] = {
+            "name": "+".join(x.name for x in group),
+            "point": [float(c) for c in (first.point if centre is None else centre)],
+        }
+        if len(group) == 1 and first.type != "S":
+            entry.update(type=first.type, axis=[float(c) for c in first.axis])
+        elif len(group) == 2:
+            entry.update(type="U", axes=[[float(c) for c in x.axis] for x in group])
+        else:
+            entry["type"] = "S"
+        if first.actuated:
+            entry["actuated"] = True
+        joints.append(entry)
+    if not joints:
+        raise TopologyError(f"leg {name!r} has no joint from the base to the platform")
+    summary = (
+        f"{name}: {' '.join(str(j['type']) for j in joints)} "
+        f"({', '.join(str(j['name']) for j in joints)}), "
+        f"{'spherical' if spherical else 'rigid'} end"
+    )
+    return (
+        {
+            "name": name,
+            "joints": joints,
+            "end": "spherical" if spherical else "rigid",
+            "attachment": end_point,
+        },
+        left,
+        summary,
+    )
+
+
+# --- task coordinates --------------------------------------------------------------------
+
+
+def _angle_rates(R: FloatArray) -> FloatArray:
+    """``E`` with ``ω = E (ṙx, ṙy, ṙz)`` for ``R = Rz Ry Rx`` (base-frame ω)."""
+    rz, ry, _ = _zyx(R)
+    cz, sz, cy, sy = np.cos(rz), np.sin(rz), np.cos(ry), np.sin(ry)
+    ex = np.array([cz * cy, sz * cy, -sy])  # Rz Ry e_x
+    ey = np.array([-sz, cz, 0.0])  # Rz e_y
+    return np.column_stack([ex, ey, [0.0, 0.0, 1.0]])
+
+
+def _zyx(R: FloatArray) -> tuple[float, float, float]:
+    """(rz, ry, rx) of ``R = Rz(rz) Ry(ry) Rx(rx)``."""
+    ry = float(np.arctan2(-R[2, 0], np.hypot(R[2, 1], R[2, 2])))
+    return float(np.arctan2(R[1, 0], R[0, 0])), ry, float(np.arctan2(R[2, 1], R[2, 2]))
+
+
+def pose_of(lm: LoopModel, topo: Topology, q: FloatArray) -> FloatArray:
+    """The platform pose (x, y, z, rx, ry, rz) in the base frame at ``q``."""
+    R, p = _Geometry(lm, topo, q).frame(_platform_frame(lm, topo))
+    rz, ry, rx = _zyx(R)
+    return np.array([*p, rx, ry, rz])
+
+
+def _platform_frame(lm: LoopModel, topo: Topology) -> str:
+    return topo.platform
+
+
+def _pivots(matrix: FloatArray, count: int) -> list[int]:
+    """The first ``count`` pivot columns of a column-pivoted QR of ``matrix`` (Businger
+    and Golub 1965): at each step the column of largest norm orthogonal to those chosen."""
+    rest = matrix.astype(float).copy()
+    chosen: list[int] = []
+    for _ in range(count):
+        norms = np.linalg.norm(rest, axis=0)
+        norms[chosen] = -1.0
+        k = int(np.argmax(norms))
+        chosen.append(k)
+        u = rest[:, k] / norms[k]
+        rest -= np.outer(u, u @ rest)
+    return chosen
+
+
+def task_choice(lm: LoopModel, topo: Topology, q: FloatArray, scale: float) -> TaskChoice:
+    """The task coordinates: the platform's pose-coordinate rates over the motions of
+    the mechanism below the base with the actuators free (the null space of the
+    counted loops' closure Jacobian; idle motions do not move the platform, which is
+    no cut body), positions over ``scale``; the independent subset of
+    (x, y, z, rx, ry, rz) that spans them best, by column-pivoted QR of their basis."""
+    import pinocchio as pin
+
+    m = lm.model
+    K_all = lm.jacobian(q)
+    rows: list[int] = []
+    start = 0
+    for loop in lm.loops:
+        if loop in topo.loops:
+            rows.extend(range(start, start + loop.rows))
+        start += loop.rows
+    below = [
+        j
+        for j in lm.joints
+        if int(m.getJointId(j)) != topo.base_joint
+        and _below(lm, int(m.getJointId(j)), topo.base_joint)
+    ]
+    cols = lm.dofs(below)
+    from gcasing.loops import _scaled_rows
+
+    K = (
+        _scaled_rows(lm, K_all)[np.ix_(np.array(rows, dtype=int), np.array(cols, dtype=int))]
+        if rows
+        else np.zeros((0, len(cols)))
+    )
+    _, s, vt = np.linalg.svd(K) if K.size else (None, np.zeros(0), np.eye(len(cols)))
+    rank = int(np.sum(s > _RANK_TOL * s[0])) if s.size and s[0] > 0 else 0
+    N = vt[rank:].T
+    geometry = _Geometry(lm, topo, q)
+    fid = m.getFrameId(_platform_frame(lm, topo))
+    J = pin.getFrameJacobian(m, geometry.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    T = J[:, cols] @ N
+    v, omega = geometry.R.T @ T[:3], geometry.R.T @ T[3:]
+    R, _ = geometry.frame(_platform_frame(lm, topo))
+    rates = np.vstack([v / scale, np.linalg.solve(_angle_rates(R), omega)])
+    u, s2, _ = np.linalg.svd(rates, full_matrices=False)
+    degrees = int(np.sum(s2 > _RANK_TOL * s2[0])) if s2.size and s2[0] > 0 else 0
+    if degrees == 0:
+        raise TopologyError(
+            f"platform {topo.platform!r} does not move with the loops closed", file=lm.path
+        )
+    basis = u[:, :degrees]  # orthonormal: the platform's coordinate-rate space
+    chosen = sorted(_pivots(basis.T, degrees))
+    top = float(np.max(np.abs(basis)))
+    moving = [k for k in range(6) if float(np.max(np.abs(basis[k]))) > 1e-9 * top]
+    return TaskChoice(
+        tuple(POSE_COORDINATES[k] for k in chosen),
+        tuple(POSE_COORDINATES[k] for k in moving),
+        degrees,
+    )
+
+
+# --- the robot ---------------------------------------------------------------------------
+
+
+def derive(
+    lm: LoopModel,
+    topo: Topology,
+    q: FloatArray,
+    *,
+    length_scale: float | None = None,
+    task: Sequence[str] | None = None,
+) -> Derived:
+    """The robot of ``topo`` at the closed configuration ``q`` (reference = home = ``q``),
+    built by :func:`gcasing.loader.load_text`; ``length_scale`` and ``task`` as given
+    (to keep one robot's along a path), else the loader's default and
+    :func:`task_choice`'s."""
+    from gcasing.loader import load_text
+
+    m = lm.model
+    geometry = _Geometry(lm, topo, q)
+    platform_frame = _platform_frame(lm, topo)
+    R_p, p_p = geometry.frame(platform_frame)
+    size = max(
+        float(np.linalg.norm(geometry.point(geometry.data.oMi[j].translation) - p_p))
+        for j in range(1, m.njoints)
+    )
+    tol = CONCURRENCY_TOL * max(size, 1e-9)
+
+    def local(point: FloatArray) -> list[float]:
+        return [float(c) for c in R_p.T @ (point - p_p)]
+
+    legs: list[dict[str, Any]] = []
+    left: list[str] = []
+    summaries: list[str] = []
+    tree = [geometry.line(j, False) for j in _path(lm, topo.base_joint, topo.platform_joint)]
+    spec, out, summary = _leg(f"{topo.base}-{topo.platform}", tree, p_p, False, tol)
+    legs.append(spec)
+    left += out
+    summaries.append(summary)
+    used = {x.name for x in tree}
+    for loop in topo.loops:
+        a = int(m.frames[lm.frame_ids[loop.frame_a]].parentJoint)
+        b = int(m.frames[lm.frame_ids[loop.frame_b]].parentJoint)
+        up, down = (a, b) if _below(lm, a, topo.platform_joint) else (b, a)
+        cut_frame = loop.frame_a if up == a else loop.frame_b
+        down_lines = [geometry.line(j, False) for j in _path(lm, topo.base_joint, down)]
+        up_lines = [geometry.line(j, True) for j in reversed(_path(lm, topo.platform_joint, up))]
+        shared = used & {x.name for x in down_lines}
+        if shared:
+            raise TopologyError(
+                f"{loop.name}: its leg shares joints {', '.join(sorted(shared))} with another "
+                "leg (branched legs are not derived)",
+                file=lm.path,
+            )
+        used |= {x.name for x in down_lines + up_lines}
+        _, cut_point = geometry.frame(cut_frame)
+        lines = list(down_lines)
+        if loop.kind == "6d":
+            if down_lines and up_lines and _coaxial(down_lines[-1], up_lines[0], tol):
+                left.append(
+                    f"{up_lines[0].name} (on cut {loop.name}: the same axis as "
+                    f"{down_lines[-1].name})"
+                )
+                up_lines = up_lines[1:]
+        else:
+            lines.append(_Line(f"{loop.name}_ball", "S", cut_point, np.zeros(3), False))
+        lines += up_lines
+        spherical = bool(lines and lines[-1].type == "S" and not up_lines)
+        end = cut_point if spherical else p_p
+        if spherical:
+            lines = lines[:-1]
+        spec, out, summary = _leg(loop.name, lines, end, spherical, tol)
+        legs.append(spec)
+        left += out
+        summaries.append(summary)
+    for spec in legs:
+        spec["attachment"] = local(np.asarray(spec["attachment"], dtype=float))
+    rz, ry, rx = _zyx(R_p)
+    pose = [*map(float, p_p), rx, ry, rz]
+    scale = length_scale
+    if task is None:
+        choice = task_choice(lm, topo, q, scale or lm.length_scale)
+    else:
+        choice = TaskChoice(tuple(task), tuple(task), len(task))
+    description: dict[str, Any] = {
+        "gcasing": 1,
+        "name": f"{lm.name} ({topo.base} to {topo.platform})",
+        "source": f"derived by gcasing.topology from {lm.path}",
+        "units": "m",
+        "task": list(choice.task),
+        "home": dict(zip(POSE_COORDINATES, pose, strict=True)),
+        "legs": legs,
+    }
+    if scale is not None:
+        description["length_scale"] = scale
+    robot = load_text(json.dumps(description), file=f"{lm.path} (derived)")
+    return Derived(robot, topo, choice, tuple(summaries), tuple(left), description)
+
+
+# --- the Grassmann–Cayley analysis along closed configurations ---------------------------
+
+
+@dataclass(frozen=True)
+class GcaPose:
+    """The derived robot at one closed configuration and its GCA result there."""
+
+    derived: Derived
+    result: Any  # gcasing.analysis.PoseResult at the robot's home (= this configuration)
+
+
+def gca_walk(
+    lm: LoopModel,
+    topo: Topology,
+    configurations: Sequence[FloatArray],
+    *,
+    tol: float,
+) -> list[GcaPose]:
+    """The GCA result at each closed configuration: the robot derived there (the first
+    one's length scale and task kept, so that det and σ ratio compare along the walk),
+    analysed at its home, each verdict oriented after the previous one and judged with
+    the first robot's structure (its wrench structure and class, read at a regular pose).
+    No assembly is solved: the reference of each robot is the configuration itself."""
+    from gcasing.analysis import Analyzer
+
+    out: list[GcaPose] = []
+    first: Any = None
+    previous: Any = None
+    for q in configurations:
+        if first is None:
+            derived = derive(lm, topo, q)
+        else:
+            derived = derive(
+                lm,
+                topo,
+                q,
+                length_scale=first.derived.robot.length_scale,
+                task=first.derived.task.task,
+            )
+        analyzer = Analyzer(derived.robot, tol=tol)
+        if first is not None:
+            # The mechanism's structure, read once (Analyzer.structure) on the first robot.
+            analyzer._structure = first.structure
+        assembly = analyzer.kinematics.assemble(derived.robot.home_task())
+        result = analyzer.result_of(derived.robot.home_task(), assembly, previous)
+        pose = GcaPose(derived, result)
+        if first is None:
+            first = _First(pose, analyzer.structure)
+        if result.status == "assembled":
+            previous = result
+        out.append(pose)
+    return out
+
+
+@dataclass(frozen=True)
+class _First:
+    pose: GcaPose
+    structure: Any
+
+    @property
+    def derived(self) -> Derived:
+        return self.pose.derived
