@@ -342,11 +342,10 @@ def _loop_files_only(paths: list[Path]) -> None:
 def _yaml_options(loops: Path | None, configuration: str | None, *names: str | None) -> None:
     from gcasing.poses import PoseInputError
 
-    if loops is not None or configuration is not None or any(n is not None for n in names):
-        raise PoseInputError(
-            "--loops, --configuration, --base and --platform are for closed-loop files "
-            "(.urdf, .xml)"
-        )
+    if loops is not None or configuration is not None:
+        raise PoseInputError("--loops and --configuration are for closed-loop files (.urdf, .xml)")
+    if any(n is not None for n in names):
+        raise PoseInputError("--base and --platform are for closed-loop files (.urdf, .xml)")
 
 
 def _loop_topology(session: Any, base: str | None, platform: str | None) -> tuple[Any, str]:

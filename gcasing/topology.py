@@ -588,7 +588,9 @@ def derive(
     pose = [*map(float, p_p), rx, ry, rz]
     scale = length_scale
     if task is None:
-        choice = task_choice(lm, topo, q, scale or lm.length_scale)
+        # Positions over the mechanism's size: a rotation about any of its joints then
+        # moves the platform point by at most its angle (a tie goes to the rotation).
+        choice = task_choice(lm, topo, q, scale or max(size, 1e-9))
     else:
         choice = TaskChoice(tuple(task), tuple(task), len(task))
     description: dict[str, Any] = {
