@@ -12,7 +12,7 @@ import pytest
 
 from gcasing.analysis import Analyzer
 from gcasing.loader import load
-from gcasing.loops import read_loop_model, mount
+from gcasing.loops import mount, read_loop_model
 from gcasing.loopsing import LoopSession, loop_verdict
 from gcasing.topology import TopologyError, find_topology, gca_walk, pose_of
 from tests import loop_oracles as oracles
