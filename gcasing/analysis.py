@@ -241,11 +241,19 @@ class Analyzer:
     ('assembled', 'none', 'I')
     """
 
-    def __init__(self, robot: Robot, *, tol: float = DEFAULT_SINGULAR_TOL) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        tol: float = DEFAULT_SINGULAR_TOL,
+        structure: Structure | None = None,
+    ) -> None:
+        """``structure``: the wrench structure when the caller has read it already (a
+        mechanism derived anew at each pose keeps the first pose's)."""
         self.robot = robot
         self.tol = tol
         self.kinematics = Kinematics(robot)
-        self._structure: Structure | None = None
+        self._structure: Structure | None = structure
 
     @property
     def structure(self) -> Structure | None:

@@ -436,18 +436,26 @@ def _platform_frame(lm: LoopModel, topo: Topology) -> str:
     return topo.platform
 
 
-def _pivots(matrix: FloatArray, count: int) -> list[int]:
-    """The first ``count`` pivot columns of a column-pivoted QR of ``matrix`` (Businger
-    and Golub 1965): at each step the column of largest norm orthogonal to those chosen."""
+def _pivots(matrix: FloatArray, count: int, groups: Sequence[Sequence[int]]) -> list[int]:
+    """``count`` pivot columns of a column-pivoted QR of ``matrix`` (Businger and Golub
+    1965: at each step the column of largest norm orthogonal to those chosen), taken
+    from the ``groups`` of columns in turn: a later group only once no column of the
+    earlier ones adds a direction (relative norm above ``_RANK_TOL``)."""
     rest = matrix.astype(float).copy()
+    floor = _RANK_TOL * float(np.max(np.linalg.norm(rest, axis=0)))
     chosen: list[int] = []
-    for _ in range(count):
-        norms = np.linalg.norm(rest, axis=0)
-        norms[chosen] = -1.0
-        k = int(np.argmax(norms))
-        chosen.append(k)
-        u = rest[:, k] / norms[k]
-        rest -= np.outer(u, u @ rest)
+    for group in groups:
+        while len(chosen) < count:
+            norms = np.linalg.norm(rest, axis=0)
+            candidates = [k for k in group if k not in chosen]
+            if not candidates:
+                break
+            k = max(candidates, key=lambda c: float(norms[c]))
+            if norms[k] <= floor:
+                break
+            chosen.append(k)
+            u = rest[:, k] / norms[k]
+            rest -= np.outer(u, u @ rest)
     return chosen
 
 
@@ -456,7 +464,11 @@ def task_choice(lm: LoopModel, topo: Topology, q: FloatArray, scale: float) -> T
     the mechanism below the base with the actuators free (the null space of the
     counted loops' closure Jacobian; idle motions do not move the platform, which is
     no cut body), positions over ``scale``; the independent subset of
-    (x, y, z, rx, ry, rz) that spans them best, by column-pivoted QR of their basis."""
+    (x, y, z, rx, ry, rz) that spans them, by column-pivoted QR of their basis: the
+    rotations first, as many as the platform has rotational freedoms, then the
+    translations (a platform turning about a fixed axis gets its angle, not the
+    coordinates its origin sweeps; the paper's 3-RPS gets z, rx, ry; a translational
+    robot x, y, z)."""
     import pinocchio as pin
 
     m = lm.model
@@ -498,7 +510,7 @@ def task_choice(lm: LoopModel, topo: Topology, q: FloatArray, scale: float) -> T
             f"platform {topo.platform!r} does not move with the loops closed", file=lm.path
         )
     basis = u[:, :degrees]  # orthonormal: the platform's coordinate-rate space
-    chosen = sorted(_pivots(basis.T, degrees))
+    chosen = sorted(_pivots(basis.T, degrees, [(3, 4, 5), (0, 1, 2)]))
     top = float(np.max(np.abs(basis)))
     moving = [k for k in range(6) if float(np.max(np.abs(basis[k]))) > 1e-9 * top]
     return TaskChoice(
@@ -647,10 +659,10 @@ def gca_walk(
                 length_scale=first.derived.robot.length_scale,
                 task=first.derived.task.task,
             )
-        analyzer = Analyzer(derived.robot, tol=tol)
-        if first is not None:
-            # The mechanism's structure, read once (Analyzer.structure) on the first robot.
-            analyzer._structure = first.structure
+        # The mechanism's structure is read once (Analyzer.structure), on the first robot.
+        analyzer = Analyzer(
+            derived.robot, tol=tol, structure=first.structure if first is not None else None
+        )
         assembly = analyzer.kinematics.assemble(derived.robot.home_task())
         result = analyzer.result_of(derived.robot.home_task(), assembly, previous)
         pose = GcaPose(derived, result)

@@ -57,11 +57,10 @@ def test_cassie_knee_matches_the_hand_conversion(cassie) -> None:  # type: ignor
     walked = gca_walk(lm, topo, configurations, tol=1e-9)
     derived = walked[0].derived
     hand = load("tests/data/cassie-knee.yaml")
-    # One degree of freedom; the choice among the moving x, y, rz is the best-conditioned
-    # one (y here: the tarsus origin moves faster than it turns); the verdict needs only
-    # their number, and the hand file's rz is among them.
-    assert derived.task.degrees == 1 and len(derived.task.task) == 1
-    assert set(derived.task.moving) == {"x", "y", "rz"} and hand.task == ("rz",)
+    # One degree of freedom, a turn about the knee axis (x and y of the tarsus origin
+    # follow it): rotations are chosen first, so the task is the hand file's rz.
+    assert derived.task.degrees == 1 and derived.task.task == hand.task == ("rz",)
+    assert set(derived.task.moving) == {"x", "y", "rz"}
     assert [[j.type.value for j in leg.joints] for leg in derived.robot.legs] == [
         ["R", "R"],
         ["U"],
