@@ -33,7 +33,10 @@ from gcasing.errors import BrokenReferenceError, DescriptionError, GcasingError,
 
 __all__ = [
     "CLOSURE_TOL",
+    "LOOP_ALIASES",
+    "LOOP_KINDS",
     "LOOP_SUFFIXES",
+    "MAX_LOOPS",
     "Loop",
     "LoopModel",
     "Mounting",
@@ -49,6 +52,22 @@ CLOSURE_TOL = 1e-10
 """A configuration is closed when every loop's residual is at most this: positions in
 units of the model's length scale (:attr:`LoopModel.length_scale`), angles in radians."""
 
+LOOP_KINDS: dict[str, tuple[int, int]] = {
+    "6d": (3, 3),
+    "3d": (3, 0),
+    "5d": (3, 2),
+    "cylindrical": (2, 2),
+    "planar": (1, 2),
+}
+"""Closure types by sidecar ``type``: (position equations, rotation equations)."""
+
+LOOP_ALIASES = {"revolute": "5d"}
+"""Other sidecar ``type`` spellings."""
+
+MAX_LOOPS = 256
+"""At most this many loops in one file (the peer files have 1 to 4): the verdict's
+dense linear algebra grows with the cube of the closure rows."""
+
 _MAX_ITERATIONS = 100
 _SIDECAR_KEYS = ("closed_loop", "type", "name_mot", "joint_type")
 _LOCKED_JOINTS = ("JointModelFreeFlyer", "JointModelPlanar")
@@ -62,8 +81,9 @@ class MountingError(GcasingError):
 class Loop:
     """One loop closure: two frames of the tree that the mechanism joins.
 
-    ``kind`` is ``"6d"`` (the frames coincide: 6 equations, position then rotation) or
-    ``"3d"`` (their origins coincide: 3 equations).
+    ``kind`` is one of :data:`LOOP_KINDS` (``"revolute"`` is read as ``"5d"``): its
+    equations are ``position_rows`` position equations (metres) then
+    ``rows - position_rows`` rotation equations (radians, or sines of angles).
     """
 
     name: str
@@ -73,7 +93,11 @@ class Loop:
 
     @property
     def rows(self) -> int:
-        return 6 if self.kind == "6d" else 3
+        return sum(LOOP_KINDS[self.kind])
+
+    @property
+    def position_rows(self) -> int:
+        return LOOP_KINDS[self.kind][0]
 
 
 @dataclass
@@ -199,8 +223,18 @@ class LoopModel:
         pin.updateFramePlacements(self.model, self.data)
 
     def residual(self, q: FloatArray) -> FloatArray:
-        """The closure residual, shape ``(rows,)``: per loop ``p_b − p_a`` (world, in
-        metres) then, for ``6d``, ``log3(R_aᵀ R_b)`` (radians)."""
+        """The closure residual, shape ``(rows,)``, per loop (frame ``a``'s axes
+        ``x_a, y_a, z_a``, ``d = p_b − p_a`` in world coordinates, metres):
+
+        - ``6d``: ``d``, then ``log3(R_aᵀ R_b)`` (radians);
+        - ``3d``: ``d``;
+        - ``5d`` (a revolute joint about the frames' common z axis): ``d``, then
+          ``(x_a·z_b, y_a·z_b)`` (the sines of z_b's tilt from z_a);
+        - ``cylindrical`` (z axes on one line): ``(x_a·d, y_a·d)``, then
+          ``(x_a·z_b, y_a·z_b)``;
+        - ``planar`` (the z axes are the normals of one plane): ``z_a·d``, then
+          ``(x_a·z_b, y_a·z_b)``.
+        """
         import pinocchio as pin
 
         self._update(q)
@@ -208,19 +242,33 @@ class LoopModel:
         for loop in self.loops:
             a = self.data.oMf[self.frame_ids[loop.frame_a]]
             b = self.data.oMf[self.frame_ids[loop.frame_b]]
-            parts.append(b.translation - a.translation)
+            d = b.translation - a.translation
+            R_a = a.rotation
+            if loop.kind in ("6d", "3d", "5d"):
+                parts.append(d)
+            elif loop.kind == "cylindrical":
+                parts.append(R_a[:, :2].T @ d)
+            else:  # planar
+                parts.append(R_a[:, 2:].T @ d)
             if loop.kind == "6d":
-                parts.append(pin.log3(a.rotation.T @ b.rotation))
+                parts.append(pin.log3(R_a.T @ b.rotation))
+            elif loop.kind in ("5d", "cylindrical", "planar"):
+                parts.append(R_a[:, :2].T @ b.rotation[:, 2])
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def jacobian(self, q: FloatArray) -> FloatArray:
         """The closure Jacobian ``K = ∂residual/∂v``, shape ``(rows, model.nv)`` (the
-        columns of held joints are zero): the derivative of :meth:`residual` along
-        ``pin.integrate``.
+        columns of held joints are zero): the exact derivative of :meth:`residual`
+        along ``pin.integrate`` (so that a finite difference of it checks it).
 
-        Position rows: ``J_b − J_a`` (linear parts, LOCAL_WORLD_ALIGNED). Rotation rows:
-        ``Jlog3(R_aᵀR_b) R_bᵀ (J_b − J_a)`` (angular parts), the exact derivative of
-        ``log3`` (so that a finite difference of :meth:`residual` checks it).
+        With ``J_a``, ``J_b`` the frames' LOCAL_WORLD_ALIGNED Jacobians (linear rows
+        ``v``, the frame origin's velocity, then angular rows ``ω``; Pinocchio's
+        order), ``Δv = v_b − v_a``, ``Δω = ω_b − ω_a``, and ``ṫ = ω × t`` for a unit
+        vector ``t`` carried by a frame:
+
+        - ``d``: ``Δv``; ``log3(R_aᵀR_b)``: ``Jlog3(R_aᵀR_b) R_bᵀ Δω``;
+        - ``t_a·z_b`` (``t`` = x, y): ``(z_b × t_a)·Δω``;
+        - ``t_a·d`` (``t`` = x, y, z): ``t_a·Δv + (t_a × d)·ω_a``.
         """
         import pinocchio as pin
 
@@ -231,21 +279,47 @@ class LoopModel:
             fa, fb = self.frame_ids[loop.frame_a], self.frame_ids[loop.frame_b]
             J_a = pin.getFrameJacobian(self.model, self.data, fa, world)
             J_b = pin.getFrameJacobian(self.model, self.data, fb, world)
-            blocks.append(J_b[:3] - J_a[:3])
+            dv, dw = J_b[:3] - J_a[:3], J_b[3:] - J_a[3:]
+            R_a, R_b = self.data.oMf[fa].rotation, self.data.oMf[fb].rotation
+            d = self.data.oMf[fb].translation - self.data.oMf[fa].translation
+            if loop.kind in ("6d", "3d", "5d"):
+                blocks.append(dv)
+            else:
+                axes = R_a[:, :2] if loop.kind == "cylindrical" else R_a[:, 2:]
+                blocks.append(axes.T @ dv + np.cross(axes.T, d) @ J_a[3:])
             if loop.kind == "6d":
-                R_a, R_b = self.data.oMf[fa].rotation, self.data.oMf[fb].rotation
-                blocks.append(pin.Jlog3(R_a.T @ R_b) @ R_b.T @ (J_b[3:] - J_a[3:]))
+                blocks.append(pin.Jlog3(R_a.T @ R_b) @ R_b.T @ dw)
+            elif loop.kind in ("5d", "cylindrical", "planar"):
+                blocks.append(np.cross(R_b[:, 2], R_a[:, :2].T) @ dw)
         K = np.vstack(blocks) if blocks else np.zeros((0, self.model.nv))
         held = [k for k in range(self.model.nv) if k not in set(self.dofs())]
         K[:, held] = 0.0
         return np.asarray(K, dtype=float)
+
+    def transmitted(self, loop: Loop, J: FloatArray) -> FloatArray:
+        """The rows of a twist map ``J`` (6 × n, LOCAL_WORLD_ALIGNED, of frame ``a`` of
+        ``loop``) that ``loop`` makes the same on both sides at a closed
+        configuration: all six for ``6d``, the origin's velocity for ``3d``, and for
+        the other kinds the rates of their equations with frame ``b`` held (the
+        velocity along the axes of the position equations, ``ω`` about ``x_a``,
+        ``y_a``)."""
+        if loop.kind == "6d":
+            return J
+        if loop.kind == "3d":
+            return J[:3]
+        R_a = self.data.oMf[self.frame_ids[loop.frame_a]].rotation
+        tilt = R_a[:, :2].T @ J[3:]
+        if loop.kind == "5d":
+            return np.vstack([J[:3], tilt])
+        axes = R_a[:, :2] if loop.kind == "cylindrical" else R_a[:, 2:]
+        return np.vstack([axes.T @ J[:3], tilt])
 
     def scaled(self, residual: FloatArray) -> FloatArray:
         """``residual`` with its position rows divided by :attr:`length_scale`."""
         out = residual.copy()
         row = 0
         for loop in self.loops:
-            out[row : row + 3] /= self.length_scale
+            out[row : row + loop.position_rows] /= self.length_scale
             row += loop.rows
         return out
 
@@ -318,6 +392,7 @@ def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
         _check_elements(text.encode("utf-8"))
     except _ReadError as exc:
         raise DescriptionError(str(exc), file=str(path)) from None
+    _check_numbers(path, ET.fromstring(text), _URDF_NUMBERS)
     try:
         model = pin.buildModelFromXML(text)
     except (RuntimeError, ValueError) as exc:
@@ -343,10 +418,15 @@ def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
             file=where,
             element="closed_loop",
         )
+    if len(pairs) > MAX_LOOPS:
+        raise InvalidValueError(
+            f"{len(pairs)} loops: at most {MAX_LOOPS}", file=where, element="closed_loop"
+        )
+    names = ", ".join([*LOOP_KINDS, *LOOP_ALIASES])
     kinds = raw.get("type", ["6d"] * len(pairs))
     if not isinstance(kinds, list) or len(kinds) != len(pairs):
         raise InvalidValueError(
-            f"one of 3d, 6d per loop ({len(pairs)} loops), got {kinds!r}",
+            f"one of {names} per loop ({len(pairs)} loops), got {kinds!r}",
             file=where,
             element="type",
         )
@@ -362,9 +442,10 @@ def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
             raise InvalidValueError(
                 f"expected [frame, frame], got {pair!r}", file=where, element=element
             )
-        if kind not in ("3d", "6d"):
+        kind = LOOP_ALIASES.get(kind, kind) if isinstance(kind, str) else kind
+        if kind not in LOOP_KINDS:
             raise InvalidValueError(
-                f"expected 3d or 6d, got {kind!r}", file=where, element=f"type[{k}]"
+                f"expected one of {names}, got {kind!r}", file=where, element=f"type[{k}]"
             )
         for name in pair:
             if not model.existFrame(name):
@@ -385,6 +466,47 @@ def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
     result = LoopModel(str(path), model, tuple(loops), tuple(motors), "urdf+sidecar", where)
     _check_actuated(result, where, "name_mot")
     return result
+
+
+# Numeric attributes Pinocchio reads that gcasing.urdf's checks (joints only) leave out:
+# (element tag, attributes). Each word must be a finite decimal number.
+_URDF_NUMBERS: dict[str, tuple[str, ...]] = {
+    "origin": ("xyz", "rpy"),
+    "axis": ("xyz",),
+    "mass": ("value",),
+    "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+    "limit": ("effort", "velocity"),
+    "dynamics": ("damping", "friction"),
+    "mimic": ("multiplier", "offset"),
+}
+_MJCF_NUMBERS: dict[str, tuple[str, ...]] = {
+    tag: ("pos", "quat", "axisangle", "euler", "xyaxes", "zaxis", "mass", "diaginertia")
+    for tag in ("body", "inertial", "site", "geom", "frame")
+} | {
+    "joint": ("pos", "axis", "range", "ref", "springref"),
+    "connect": ("anchor",),
+    "weld": ("relpose", "anchor", "torquescale"),
+}
+
+
+def _check_numbers(path: Path, root: ET.Element, spec: Mapping[str, tuple[str, ...]]) -> None:
+    """Every numeric attribute of ``spec`` under ``root`` is made of finite decimal
+    numbers of magnitude at most :data:`gcasing.inputs.MAX_MAGNITUDE` (Pinocchio would
+    read ``nan`` or ``1e308`` and carry it into every placement)."""
+    for element in root.iter():
+        for attribute in spec.get(str(element.tag), ()):
+            text = element.get(attribute)
+            if text is None:
+                continue
+            owner = element.get("name")
+            what = f"<{element.tag}{f' name={owner!r}' if owner else ''} {attribute}>"
+            for word in text.split():
+                try:
+                    inputs.number(word, what)
+                except ValueError as exc:
+                    raise DescriptionError(
+                        f"has an unusable number: {exc}", file=str(path)
+                    ) from None
 
 
 def _check_actuated(result: LoopModel, where: str, element: str) -> None:
@@ -424,6 +546,13 @@ def _read_mjcf(path: Path, text: str) -> LoopModel:
     if root.find(".//include") is not None:
         raise DescriptionError(
             "<include> is not read: merge the included files first", file=str(path)
+        )
+    _check_numbers(path, root, _MJCF_NUMBERS)
+    equality = root.findall("equality/*")
+    if len(equality) > MAX_LOOPS:
+        raise DescriptionError(
+            f"<equality> holds {len(equality)} constraints: at most {MAX_LOOPS} loops",
+            file=str(path),
         )
     try:
         model, points, frames = pin.buildModelAndConstraintsFromMJCF(str(path))
@@ -485,9 +614,9 @@ def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
     position, rotation = 0.0, 0.0
     row = 0
     for loop in lm.loops:
-        position = max(position, float(np.linalg.norm(residual[row : row + 3])))
-        if loop.kind == "6d":
-            rotation = max(rotation, float(np.linalg.norm(residual[row + 3 : row + 6])))
+        split = row + loop.position_rows
+        position = max(position, float(np.linalg.norm(residual[row:split])))
+        rotation = max(rotation, float(np.linalg.norm(residual[split : row + loop.rows])))
         row += loop.rows
     return position, rotation
 
@@ -554,6 +683,6 @@ def _scaled_rows(lm: LoopModel, K: FloatArray) -> FloatArray:
     out = K.copy()
     row = 0
     for loop in lm.loops:
-        out[row : row + 3] /= lm.length_scale
+        out[row : row + loop.position_rows] /= lm.length_scale
         row += loop.rows
     return out

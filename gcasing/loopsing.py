@@ -112,6 +112,8 @@ def _null(matrix: FloatArray, tol: float, scale: float | None = None) -> FloatAr
     n = matrix.shape[1]
     if matrix.shape[0] == 0:
         return np.eye(n)
+    if matrix.shape[0] > n:  # same singular values and right vectors, n × n memory
+        matrix = np.linalg.qr(matrix, mode="r")
     _, sigma, vt = np.linalg.svd(matrix)
     top = float(sigma[0]) if sigma.size else 0.0
     top = top if scale is None else scale
@@ -180,9 +182,10 @@ def _body_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int])
 
 
 def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) -> FloatArray:
-    """The twist of each loop's first cut frame (LOCAL_WORLD_ALIGNED frame Jacobian;
-    a ``3d`` loop: its origin's velocity), stacked, in the scaled coordinates (the
-    closure makes the second frame's the same)."""
+    """The twist of each loop's first cut frame (LOCAL_WORLD_ALIGNED frame Jacobian),
+    the rows the loop transmits (:meth:`LoopModel.transmitted`; a ``3d`` loop: its
+    origin's velocity), stacked, in the scaled coordinates (the closure makes the
+    second frame's the same)."""
     import pinocchio as pin
 
     lm.residual(q)  # updates the Jacobians and frame placements at q
@@ -192,7 +195,7 @@ def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) 
         J = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids[loop.frame_a], world)
         J = J[:, cols] / norms
         J[:3] /= lm.length_scale
-        rows.append(J if loop.kind == "6d" else J[:3])
+        rows.append(lm.transmitted(loop, J))
     return np.vstack(rows)
 
 
@@ -348,7 +351,8 @@ def loop_verdict(
             combo[act] = u[:, -1]
             blocked = _by_name(lm, cols, combo)
     if serial:
-        _, _, vt = np.linalg.svd(c["H"])
+        H = c["H"]
+        _, _, vt = np.linalg.svd(np.linalg.qr(H, mode="r") if H.shape[0] > H.shape[1] else H)
         held = _by_name(lm, cols, vt[-1 - c["idle_held"] - generic.serial] / c["norms"])
     kind = "+".join(k for k, on in (("parallel", parallel), ("serial", serial)) if on) or "none"
     n_act = len(act)

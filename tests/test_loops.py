@@ -341,7 +341,9 @@ def test_bad_sidecar_key_and_type(tmp_path: Path) -> None:
     urdf = _copy_fivebar(
         tmp_path, "closed_loop: [['closedloop1_A', 'closedloop1_B']]\ntype: ['7d']\n"
     )
-    assert "type[1]: expected 3d or 6d, got '7d'" in _one_line("check", urdf)
+    assert "type[1]: expected one of 6d, 3d, 5d, cylindrical, planar, revolute, got '7d'" in (
+        _one_line("check", urdf)
+    )
 
 
 def test_missing_sidecar(tmp_path: Path) -> None:
