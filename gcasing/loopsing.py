@@ -106,15 +106,22 @@ class LoopVerdict:
         return self.kind != "none"
 
 
+def _short(matrix: FloatArray) -> FloatArray:
+    """``matrix`` with no more rows than columns and the same singular values and right
+    singular vectors (the ``R`` of its QR factorisation when it is taller), so that a
+    full SVD of it needs ``n × n`` memory, not ``rows × rows``."""
+    if matrix.shape[0] <= matrix.shape[1]:
+        return matrix
+    return np.asarray(np.linalg.qr(matrix, mode="r"), dtype=float)
+
+
 def _null(matrix: FloatArray, tol: float, scale: float | None = None) -> FloatArray:
     """An orthonormal basis (columns) of the null space: singular values at most
     ``tol`` times ``scale`` (default the largest) count as zero."""
     n = matrix.shape[1]
     if matrix.shape[0] == 0:
         return np.eye(n)
-    if matrix.shape[0] > n:  # same singular values and right vectors, n × n memory
-        matrix = np.linalg.qr(matrix, mode="r")
-    _, sigma, vt = np.linalg.svd(matrix)
+    _, sigma, vt = np.linalg.svd(_short(matrix))
     top = float(sigma[0]) if sigma.size else 0.0
     top = top if scale is None else scale
     rank = int(np.sum(sigma > tol * top)) if top > 0 else 0
@@ -351,8 +358,7 @@ def loop_verdict(
             combo[act] = u[:, -1]
             blocked = _by_name(lm, cols, combo)
     if serial:
-        H = c["H"]
-        _, _, vt = np.linalg.svd(np.linalg.qr(H, mode="r") if H.shape[0] > H.shape[1] else H)
+        _, _, vt = np.linalg.svd(_short(c["H"]))
         held = _by_name(lm, cols, vt[-1 - c["idle_held"] - generic.serial] / c["norms"])
     kind = "+".join(k for k, on in (("parallel", parallel), ("serial", serial)) if on) or "none"
     n_act = len(act)

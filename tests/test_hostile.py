@@ -303,6 +303,134 @@ CASES = [
     Case("unknown-option", ["check", "{upu}", "--frobnicate"], ["--frobnicate"]),
 ]
 
+# --- closed-loop files (URDF + loop sidecar, MJCF; issue #12) ------------------------
+FIVEBAR = ROOT / "docs" / "examples" / "5bar_linkage"
+MJCF = DATA / "pinocchio" / "closed_chain.xml"
+LOOP = ["check", "{dir}/robot.urdf"]
+
+
+def fivebar(sidecar: str | None = None, old: str = "", new: str = "") -> dict[str, str]:
+    """Gepetto's 5-bar (URDF with ``old`` replaced by ``new``) and its sidecar (or
+    ``sidecar``)."""
+    text = (FIVEBAR / "robot.urdf").read_text(encoding="utf-8")
+    assert old in text, old
+    return {
+        "robot.urdf": text.replace(old, new, 1) if old else text,
+        "robot.yaml": sidecar or (FIVEBAR / "robot.yaml").read_text(encoding="utf-8"),
+    }
+
+
+def mjcf(old: str, new: str) -> str:
+    text = MJCF.read_text(encoding="utf-8")
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+SIDE = "closed_loop: [['closedloop1_A', 'closedloop1_B']]\nname_mot: ['mot1', 'mot2']\n"
+
+CASES += [
+    Case("loop-sidecar-alias-bomb", LOOP, ["robot.yaml", "YAML nodes"], fivebar(billion_laughs())),
+    Case(
+        "loop-sidecar-nan-type",
+        LOOP,
+        ["robot.yaml", "type[1]", "nan"],
+        fivebar(SIDE + "type: [.nan]\n"),
+    ),
+    Case(
+        "loop-sidecar-huge-frame",
+        LOOP,
+        ["robot.yaml", "closed_loop[1]", "1e+308"],
+        fivebar("closed_loop: [['closedloop1_A', 1e308]]\n"),
+    ),
+    Case(
+        "loop-sidecar-100000-loops",
+        LOOP,
+        ["robot.yaml", "closed_loop", "100000 loops", "at most 256"],
+        fivebar(
+            "closed_loop: [" + ", ".join(["[closedloop1_A, closedloop1_B]"] * 100_000) + "]\n"
+        ),
+    ),
+    Case(
+        "loop-urdf-nan-joint-origin",
+        LOOP,
+        ["robot.urdf", "closedloop1_A", "origin", "nan"],
+        fivebar(None, '<origin xyz="2.7755575615628913511e-17 -0.46', '<origin xyz="nan -0.46'),
+    ),
+    Case(
+        "loop-urdf-nan-inertial-origin",
+        LOOP,
+        ["robot.urdf", "<origin xyz>", "nan"],
+        fivebar(None, 'xyz="0.050000000000000009714', 'xyz="nan'),
+    ),
+    Case(
+        "loop-urdf-huge-mass",
+        LOOP,
+        ["robot.urdf", "<mass value>", "1e308"],
+        fivebar(None, '<mass value="90.55799165500025083"', '<mass value="1e308"'),
+    ),
+    Case("loop-mjcf-empty", ["check", "{dir}/m.xml"], ["m.xml", "not valid XML"], {"m.xml": ""}),
+    Case(
+        "loop-mjcf-binary",
+        ["check", "{dir}/m.xml"],
+        ["m.xml", "not UTF-8"],
+        {"m.xml": bytes(range(256)) * 64},
+    ),
+    Case(
+        "loop-mjcf-huge",
+        ["check", "{dir}/m.xml"],
+        ["m.xml", "MiB"],
+        {"m.xml": lambda: "<mujoco>" + " " * (9 * 1024 * 1024) + "</mujoco>"},
+    ),
+    Case(
+        "loop-mjcf-nan-pos",
+        ["check", "{dir}/m.xml"],
+        ["m.xml", "<body", "pos", "nan"],
+        {"m.xml": lambda: mjcf('pos="', 'pos="nan ')},
+    ),
+    Case(
+        "loop-xacro",
+        ["check", "{dir}/robot.xacro"],
+        ["robot.xacro", "xacro"],
+        {"robot.xacro": "<robot name='r'/>"},
+    ),
+    Case(
+        "loop-sidecar-is-a-directory",
+        [*LOOP, "--loops", "{dir}"],
+        ["is a directory", "loop sidecar"],
+        fivebar(),
+    ),
+    Case(
+        "loop-configuration-nan",
+        [*LOOP, "--configuration", "mot1=nan"],
+        ["--configuration", "mot1", "nan"],
+        fivebar(),
+    ),
+    Case(
+        "loop-configuration-unknown-joint",
+        [*LOOP, "--configuration", "a=1"],
+        ["--configuration", "unknown name 'a'"],
+        fivebar(),
+    ),
+    Case(
+        "loop-configuration-twice",
+        [*LOOP, "--configuration", "mot1=0.1,mot1=0.2"],
+        ["--configuration", "mot1", "twice"],
+        fivebar(),
+    ),
+    Case(
+        "loop-actuators-unknown",
+        [*LOOP, "--actuators", "mot3=0.1"],
+        ["--actuators", "unknown name 'mot3'", "mot1, mot2"],
+        fivebar(),
+    ),
+    Case(
+        "loop-actuators-not-closing",
+        [*LOOP, "--actuators", "mot1=1.5,mot2=-1.5"],
+        ["robot.urdf", "no closed configuration", "mot1=1.5"],
+        fivebar(),
+    ),
+]
+
 # The subprocess: run each case through the console script's entry point, in-process,
 # and print one JSON line per case.
 DRIVER = r"""
