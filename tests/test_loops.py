@@ -398,3 +398,136 @@ def test_configuration_option_starts_the_mounting_elsewhere() -> None:
     _, out, _ = run("check", FIVEBAR, "--format", "json")
     (start,) = json.loads(out)["poses"]
     assert abs(row["actuators"]["mot1"] - 0.4) < abs(start["actuators"]["mot1"] - 0.4) - 0.1
+
+
+# --- closure types: 5d (revolute), cylindrical, planar ---------------------------------
+
+# (dim null(K) of a free 6-joint chain closed on a fixed frame, the relative twist of
+# frame b (v at its origin; ω) that each leaves: which components stay free).
+FREE_MOTIONS = {"6d": 0, "3d": 3, "5d": 1, "cylindrical": 2, "planar": 3}
+
+
+def _chain_urdf(tmp_path: Path, kind: str) -> Path:
+    """A 6-joint chain (prismatic x, y, z, then revolutes x, y, z about one point, every
+    link with mass) from the base to frame ``b``, and frame ``a`` fixed on the base
+    (tilted), with a sidecar joining them by ``kind``."""
+    links, joints = ['<link name="base"/>'], []
+    parent = "base"
+    inertial = (
+        '<inertial><mass value="1"/>'
+        '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>'
+    )
+    for k, (kind_j, axis) in enumerate(
+        [
+            ("prismatic", "1 0 0"),
+            ("prismatic", "0 1 0"),
+            ("prismatic", "0 0 1"),
+            ("revolute", "1 0 0"),
+            ("revolute", "0 1 0"),
+            ("revolute", "0 0 1"),
+        ]
+    ):
+        child = f"l{k}"
+        links.append(f'<link name="{child}">{inertial}</link>')
+        joints.append(
+            f'<joint name="j{k}" type="{kind_j}"><parent link="{parent}"/>'
+            f'<child link="{child}"/><origin xyz="0.1 0.05 0" rpy="0 0 0"/>'
+            f'<axis xyz="{axis}"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+        )
+        parent = child
+    for name, on, xyz, rpy in (
+        ("a", "base", "0.5 0.3 0.2", "0.3 -0.4 0.7"),
+        ("b", parent, "0.05 -0.02 0.1", "-0.2 0.5 0.1"),
+    ):
+        links.append(f'<link name="{name}_link"/>')
+        joints.append(
+            f'<joint name="{name}" type="fixed"><parent link="{on}"/>'
+            f'<child link="{name}_link"/><origin xyz="{xyz}" rpy="{rpy}"/></joint>'
+        )
+    urdf = tmp_path / f"chain_{kind}.urdf"
+    urdf.write_text('<robot name="chain">' + "".join(links + joints) + "</robot>")
+    (tmp_path / f"chain_{kind}.yaml").write_text(
+        f"closed_loop: [[a, b]]\ntype: [{kind}]\nname_mot: []\n"
+    )
+    return urdf
+
+
+@pytest.mark.parametrize("kind", list(FREE_MOTIONS) + ["revolute"])
+def test_closure_types_jacobian_and_free_motions(tmp_path: Path, kind: str) -> None:
+    """Each closure type: ``K`` is the central difference of the residual (closed and
+    open configurations), and at a closed configuration it leaves the relative
+    motions the joint allows: 5d (a revolute about z_a) one rotation about z_a,
+    cylindrical that and a translation along z_a, planar a rotation about z_a and
+    translations across it, by the relative twist of frame b (Pinocchio's frame
+    Jacobian, not ``K``)."""
+    import pinocchio as pin
+
+    lm = read_loop_model(_chain_urdf(tmp_path, kind))
+    rng = np.random.default_rng(11)
+    q_open = rng.uniform(-0.6, 0.6, lm.model.nq)
+    closed = mount(lm, q_open)
+    assert np.max(np.abs(lm.scaled(lm.residual(closed.q)))) < 1e-10
+    for q in (q_open, closed.q):
+        assert np.max(np.abs(lm.jacobian(q) - _fd_jacobian(lm, q))) < 1e-7
+    K = lm.jacobian(closed.q)
+    kind = {"revolute": "5d"}.get(kind, kind)
+    _, s, vt = np.linalg.svd(K)
+    assert s[-1] > 1e-6  # the rows are independent
+    null = vt[lm.rows :].T
+    assert null.shape[1] == FREE_MOTIONS[kind]
+    world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    lm.residual(closed.q)
+    J_b = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids["b"], world)
+    z = lm.data.oMf[lm.frame_ids["a"]].rotation[:, 2]
+    twists = J_b @ null  # frame a is fixed: b's twist is the relative one
+    v, w = twists[:3], twists[3:]
+    if kind == "3d":  # a spherical joint: any rotation about b's origin
+        assert np.allclose(v, 0, atol=1e-9)
+    elif null.shape[1]:
+        # rotation only about z_a
+        assert np.allclose(w - np.outer(z, z @ w), 0, atol=1e-9)
+        along = np.outer(z, z @ v)
+        if kind == "5d":
+            assert np.allclose(v, 0, atol=1e-9)
+        if kind == "cylindrical":
+            assert np.allclose(v - along, 0, atol=1e-9)
+        if kind == "planar":
+            assert np.allclose(along, 0, atol=1e-9)
+    # and each free motion of the joint is there (rank of the twists)
+    assert np.linalg.matrix_rank(twists, tol=1e-9) == FREE_MOTIONS[kind]
+
+
+def test_fivebar_5d_end_frees_the_knee(tmp_path: Path) -> None:
+    """Gepetto's 5-bar with its two cut revolutes made fixed: a ``6d`` loop locks the
+    end joint (mobility 1: a four-bar), a ``5d`` loop about the frames' z axis (the
+    axis of the removed revolutes) restores it (mobility 2, as the original file, no
+    idle motion left), and closes at the same end point for the same actuators."""
+    text = FIVEBAR.read_text(encoding="utf-8")
+    for joint in ("closedloop1_A", "closedloop1_B"):
+        old = f'<joint name="{joint}" type="revolute">'
+        assert old in text
+        text = text.replace(old, f'<joint name="{joint}" type="fixed">')
+    urdf = tmp_path / "five.urdf"
+    urdf.write_text(text)
+    original = LoopSession.open(read_loop_model(FIVEBAR))
+    mobility = {}
+    for kind in ("6d", "5d"):
+        (tmp_path / "five.yaml").write_text(
+            f"closed_loop: [[closedloop1_A, closedloop1_B]]\ntype: [{kind}]\n"
+            "name_mot: [mot1, mot2]\n"
+        )
+        s = LoopSession.open(read_loop_model(urdf))
+        mobility[kind] = s.generic.mobility
+        if kind == "5d":
+            pose = s.at({"mot1": 0.3, "mot2": -0.2})
+            ref = original.at({"mot1": 0.3, "mot2": -0.2})
+            assert pose.verdict is not None and pose.verdict.kind == "none"
+            assert pose.verdict.idle == 0 and ref.verdict is not None and ref.verdict.idle == 1
+            lm, lm0 = s.model, original.model
+            lm.residual(pose.mounting.q)
+            lm0.residual(ref.mounting.q)
+            p = lm.data.oMf[lm.frame_ids["closedloop1_A"]].translation
+            p0 = lm0.data.oMf[lm0.frame_ids["closedloop1_A"]].translation
+            assert np.linalg.norm(p - p0) < 1e-9
+    assert mobility == {"6d": 1, "5d": 2}
+    assert original.generic.mobility == 2
