@@ -19,6 +19,7 @@ the closed configuration nearest a given one.
 from __future__ import annotations
 
 import difflib
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -41,6 +42,7 @@ __all__ = [
     "LoopModel",
     "Mounting",
     "MountingError",
+    "distance",
     "mount",
     "read_loop_model",
 ]
@@ -600,7 +602,11 @@ class Mounting:
     """A closed configuration and how it was found.
 
     ``initial_gap`` and ``residual`` are the closure residual's largest position error
-    (metres) and largest rotation error (radians) at the start and at ``q``.
+    (metres) and largest rotation error (radians) at the start and at ``q``;
+    ``distance`` is how far ``q`` is from the start (:func:`distance`), ``pulls`` the
+    number of pull-back steps taken toward the start within the closed set, and
+    ``stationarity`` the norm of the distance's gradient along the closed set at ``q``
+    (zero at a nearest point; NaN when no pull-back was asked).
     """
 
     q: FloatArray
@@ -608,6 +614,9 @@ class Mounting:
     residual: tuple[float, float]
     iterations: int
     fixed: dict[str, float]
+    distance: float = math.nan
+    pulls: int = 0
+    stationarity: float = math.nan
 
 
 def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
@@ -621,31 +630,36 @@ def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
     return position, rotation
 
 
-def mount(
-    lm: LoopModel,
-    q0: FloatArray,
-    fixed: Mapping[str, float] | None = None,
-    *,
-    tol: float = CLOSURE_TOL,
-    max_iterations: int = _MAX_ITERATIONS,
-) -> Mounting:
-    """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values).
+_TRANSLATIONS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 
-    Minimum-norm Gauss–Newton steps ``δv = −K⁺ r`` on the scaled residual (the
-    Moore–Penrose solution moves ``q`` as little as the linearised closure allows, so the
-    result is, to first order, the closed configuration nearest ``q0``), with a
-    backtracking line search on ``‖r‖``; steps through ``pin.integrate``. Raises
-    :class:`MountingError` when the residual stays above ``tol`` after
-    ``max_iterations`` steps.
-    """
+
+def _weights(lm: LoopModel) -> FloatArray:
+    """Per velocity coordinate, the unit of :func:`distance`: 1 for a rotation (radian),
+    ``1 / length_scale`` for a prismatic joint's translation."""
+    w = np.ones(lm.model.nv)
+    for name, (start, stop) in lm.columns.items():
+        if lm.model.joints[lm.model.getJointId(name)].shortname() in _TRANSLATIONS:
+            w[start:stop] = 1.0 / lm.length_scale
+    return w
+
+
+def distance(lm: LoopModel, q0: FloatArray, q: FloatArray) -> float:
+    """``‖W (q ⊖ q0)‖``: the norm of ``pin.difference(q0, q)`` (the velocity that takes
+    ``q0`` to ``q`` in unit time) with translations divided by the length scale
+    (:func:`_weights`) — radians for revolute joints, scaled lengths for prismatic ones."""
     import pinocchio as pin
 
-    fixed = dict(fixed or {})
-    q = lm.configuration(fixed, q0)
-    held = set(fixed)
-    free = lm.dofs([j for j in lm.joints if j not in held])
+    return float(np.linalg.norm(_weights(lm) * pin.difference(lm.model, q0, q)))
+
+
+def _close(
+    lm: LoopModel, q: FloatArray, free: list[int], tol: float, max_iterations: int
+) -> tuple[FloatArray, float, int]:
+    """Gauss–Newton on the scaled residual from ``q`` (free velocity coordinates
+    ``free``): ``(q, ‖r‖, steps)``."""
+    import pinocchio as pin
+
     r = lm.scaled(lm.residual(q))
-    initial = _gaps(lm, lm.residual(q))
     norm = float(np.linalg.norm(r))
     iterations = 0
     while norm > tol and iterations < max_iterations:
@@ -668,15 +682,99 @@ def mount(
         if n_trial >= norm:
             break  # a local minimum of ‖r‖ that is not closed
         q, r, norm = trial, r_trial, n_trial
-    final = _gaps(lm, lm.residual(q))
+    return q, norm, iterations
+
+
+_MAX_PULLS = 50
+_NULL_RCOND = 1e-9  # relative singular value below which a direction of K is free
+
+
+def _pull_back(
+    lm: LoopModel, q: FloatArray, q0: FloatArray, free: list[int], tol: float
+) -> tuple[FloatArray, int, float]:
+    """From the closed ``q``, steps that shorten :func:`distance` to ``q0`` along the
+    closed set: the Gauss–Newton step of ``½‖W (q ⊖ q0)‖²`` restricted to the
+    closure's tangent space ``null(K)`` (``pin.dDifference`` is the exact derivative
+    of ``q ⊖ q0``), then closed again (:func:`_close`), halved until the distance
+    falls. Stops when the gradient along ``null(K)`` is at roundoff or no step
+    shortens the distance. Returns ``(q, steps, gradient norm along null(K))``."""
+    import pinocchio as pin
+
+    w = _weights(lm)[free]
+    steps, gradient = 0, math.nan
+    here = distance(lm, q0, q)
+    for _ in range(_MAX_PULLS):
+        K = _scaled_rows(lm, lm.jacobian(q))[:, free]
+        _, sigma, vt = np.linalg.svd(K) if K.size else (None, np.zeros(0), np.eye(len(free)))
+        rank = int(np.sum(sigma > _NULL_RCOND * sigma[0])) if sigma.size and sigma[0] > 0 else 0
+        N = vt[rank:].T  # free velocity coordinates
+        if N.shape[1] == 0:
+            return q, steps, 0.0
+        e = w * np.asarray(pin.difference(lm.model, q0, q), dtype=float)[free]
+        D = w[:, None] * np.asarray(pin.dDifference(lm.model, q0, q, pin.ARG1))[np.ix_(free, free)]
+        A = D @ N
+        g = A.T @ e
+        gradient = float(np.linalg.norm(g))
+        if gradient <= 1e-12 * max(1.0, here):
+            break
+        y = np.linalg.lstsq(A, -e, rcond=1e-12)[0]
+        alpha, moved = 1.0, False
+        while alpha >= 1.0 / 64:
+            v = np.zeros(lm.model.nv)
+            v[free] = alpha * (N @ y)
+            trial, norm, _ = _close(
+                lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float), free, tol, 20
+            )
+            there = distance(lm, q0, trial)
+            if norm <= tol and there < here:
+                q, here, moved = trial, there, True
+                break
+            alpha /= 2
+        if not moved:
+            break
+        steps += 1
+    return q, steps, gradient
+
+
+def mount(
+    lm: LoopModel,
+    q0: FloatArray,
+    fixed: Mapping[str, float] | None = None,
+    *,
+    tol: float = CLOSURE_TOL,
+    max_iterations: int = _MAX_ITERATIONS,
+    nearest: bool = True,
+) -> Mounting:
+    """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values).
+
+    First minimum-norm Gauss–Newton steps ``δv = −K⁺ r`` on the scaled residual (the
+    Moore–Penrose step moves ``q`` as little as the linearised closure allows: to first
+    order, the nearest), with a backtracking line search on ``‖r‖``, steps through
+    ``pin.integrate``; then (``nearest``) :func:`_pull_back` toward ``q0`` within the
+    closed set, to a configuration where the :func:`distance` to ``q0`` is stationary
+    along the closure's tangent space (a local minimum: a step along it and a new
+    closure does not shorten the distance). Raises :class:`MountingError` when the
+    residual stays above ``tol`` after ``max_iterations`` steps.
+    """
+    fixed = dict(fixed or {})
+    start = lm.configuration(fixed, q0)
+    held = set(fixed)
+    free = lm.dofs([j for j in lm.joints if j not in held])
+    initial = _gaps(lm, lm.residual(start))
+    q, norm, iterations = _close(lm, start, free, tol, max_iterations)
     if norm > tol:
+        final = _gaps(lm, lm.residual(q))
         what = f" with {', '.join(f'{k}={v:.6g}' for k, v in fixed.items())} held" if fixed else ""
         raise MountingError(
             f"{lm.path}: no closed configuration found{what}: residual "
             f"{final[0]:.3g} m, {final[1]:.3g} rad after {iterations} steps from a gap of "
             f"{initial[0]:.3g} m, {initial[1]:.3g} rad (tolerance {tol:g})"
         )
-    return Mounting(q, initial, final, iterations, fixed)
+    pulls, gradient = 0, math.nan
+    if nearest:
+        q, pulls, gradient = _pull_back(lm, q, start, free, tol)
+    final = _gaps(lm, lm.residual(q))
+    return Mounting(q, initial, final, iterations, fixed, distance(lm, start, q), pulls, gradient)
 
 
 def _scaled_rows(lm: LoopModel, K: FloatArray) -> FloatArray:

@@ -281,7 +281,9 @@ def generic_ranks(
         v = np.zeros(lm.model.nv)
         v[c["cols"]] = 0.2 * step / float(np.max(np.abs(step)))
         try:
-            near = mount(lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float)).q
+            near = mount(
+                lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float), nearest=False
+            ).q
         except MountingError:  # a sample that does not close is skipped
             continue
         counts = _counts(lm, near, tol)
@@ -431,6 +433,29 @@ class ActuatorSpace:
         return dict(self.home)
 
 
+_HALVINGS = 4  # levels of halfway actuator values tried before a pose is unreachable
+
+
+def _approach(lm: LoopModel, q0: FloatArray, values: dict[str, float], depth: int) -> Any:
+    """:func:`mount` with ``values`` held, nearest ``q0``; when Gauss–Newton does not
+    close from ``q0`` (a step too long near a singularity), the actuators are first
+    moved halfway from their values at ``q0`` and the rest approached from there, at
+    most ``depth`` levels deep (the error of the direct attempt is raised)."""
+    try:
+        return mount(lm, q0, values)
+    except MountingError as exc:
+        if depth == 0:
+            raise
+        direct = exc
+    here = lm.joint_values(q0, list(values))
+    middle = {k: (here[k] + v) / 2 for k, v in values.items()}
+    try:
+        halfway = _approach(lm, q0, middle, depth - 1)
+        return _approach(lm, halfway.q, values, depth - 1)
+    except MountingError:
+        raise direct from None
+
+
 @dataclass
 class LoopSession:
     """A loop model mounted at its file's configuration, with its generic ranks: the
@@ -452,12 +477,13 @@ class LoopSession:
 
     def at(self, values: dict[str, float], previous: FloatArray | None = None) -> LoopPose:
         """The configuration with the actuators at ``values``, mounted nearest
-        ``previous`` (default the file's closed configuration)."""
+        ``previous`` (default the file's closed configuration); when it does not close
+        from there, approached through the actuator values halfway (:func:`_approach`)."""
         lm = self.model
         q0 = self.start.q if previous is None else previous
         if values:
             try:
-                mounting = mount(lm, q0, values)
+                mounting = _approach(lm, q0, values, _HALVINGS)
             except MountingError as exc:
                 return LoopPose(dict(values), "unreachable", message=str(exc))
         else:

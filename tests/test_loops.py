@@ -531,3 +531,39 @@ def test_fivebar_5d_end_frees_the_knee(tmp_path: Path) -> None:
             assert np.linalg.norm(p - p0) < 1e-9
     assert mobility == {"6d": 1, "5d": 2}
     assert original.generic.mobility == 2
+
+
+# --- mounting: the nearest closed configuration ------------------------------------
+
+
+@pytest.mark.parametrize("name", ["5bar_linkage", "robot_delta", "cassie_like"])
+def test_mounting_is_a_local_minimum_of_the_distance(name: str) -> None:
+    """The mounted configuration is closed to the stated accuracy, and no nearby closed
+    configuration is nearer the file's: steps of 1e-3 and 1e-2 along each direction of
+    null(K) (± each basis vector and random combinations), closed again without the
+    pull-back, never shorten :func:`distance` (beyond roundoff). The plain Gauss–Newton
+    closure (first-order nearest) is never nearer."""
+    import pinocchio as pin
+
+    from gcasing.loops import CLOSURE_TOL, distance
+
+    lm = read_loop_model(EPR / name / "robot.urdf")
+    q0 = lm.file_configuration()
+    m = mount(lm, q0)
+    assert np.max(np.abs(lm.scaled(lm.residual(m.q)))) <= CLOSURE_TOL
+    assert m.distance == pytest.approx(distance(lm, q0, m.q), rel=1e-12)
+    assert m.distance <= mount(lm, q0, nearest=False).distance + 1e-12
+    from gcasing.loops import _scaled_rows
+
+    free = lm.dofs()
+    K = _scaled_rows(lm, lm.jacobian(m.q))[:, free]
+    _, s, vt = np.linalg.svd(K)
+    N = vt[int(np.sum(s > 1e-9 * s[0])) :].T
+    rng = np.random.default_rng(5)
+    directions = [*N.T, *(-N.T), *(N @ rng.normal(size=(N.shape[1], 6))).T]
+    for h in (1e-3, 1e-2):
+        for d in directions:
+            v = np.zeros(lm.model.nv)
+            v[free] = h * d / np.linalg.norm(d)
+            near = mount(lm, np.asarray(pin.integrate(lm.model, m.q, v)), nearest=False)
+            assert distance(lm, q0, near.q) >= m.distance - 1e-9
