@@ -452,7 +452,7 @@ def _chain_urdf(tmp_path: Path, kind: str) -> Path:
     return urdf
 
 
-@pytest.mark.parametrize("kind", list(FREE_MOTIONS) + ["revolute"])
+@pytest.mark.parametrize("kind", [*FREE_MOTIONS, "revolute"])
 def test_closure_types_jacobian_and_free_motions(tmp_path: Path, kind: str) -> None:
     """Each closure type: ``K`` is the central difference of the residual (closed and
     open configurations), and at a closed configuration it leaves the relative
