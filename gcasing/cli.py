@@ -17,6 +17,7 @@ import math
 import os
 import sys
 import tempfile
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -344,7 +345,17 @@ def _loop_check(
     from gcasing.poses import _values
 
     if fmt is Format.github:
-        raise _fail("--format github is not available for closed-loop files; use table or json")
+        return _loop_scan(
+            paths,
+            ranges=None,
+            actuator_texts=actuators or [],
+            loops=loops,
+            configuration=configuration,
+            fmt=fmt,
+            margin=margin,
+            tolerance=tolerance,
+            progress=False,
+        )
     documents, passed = [], True
     for path in paths:
         session = _loop_session(path, loops, configuration, tolerance)
@@ -372,59 +383,153 @@ def _loop_check(
 
 def _loop_scan(
     paths: list[Path],
-    ranges: list[str],
-    loops: Path | None,
-    configuration: str | None,
-    fmt: Format,
-    margin: float,
-    tolerance: float,
+    *,
+    ranges: list[str] | None,
+    pose_list: list[dict[str, float]] | None = None,
+    actuator_texts: list[str] | None = None,
+    where: str = "pose",
+    loops: Path | None = None,
+    configuration: str | None = None,
+    fmt: Format = Format.table,
+    margin: float = 0.0,
+    measure: str = "sigma_ratio",
+    tolerance: float = 1e-9,
+    out: Path | None = None,
+    progress: bool | None = None,
+    extra: dict[str, Any] | None = None,
 ) -> int:
-    """``scan`` of closed-loop files over a grid of actuator values, each pose mounted
-    nearest its neighbour on the grid's serpentine (continuation)."""
+    """A scan of closed-loop files over a grid of actuator values (``ranges``) or a list
+    of them (``pose_list``), each pose mounted nearest a neighbour solved before it
+    (:func:`gcasing.loopsing.grid_poses`), streamed: the rows go to temporary files as
+    they come (standard output's in the temporary folder, ``--out``'s beside it), which
+    are copied or renamed once every pose is done — nothing partially written, and
+    memory does not grow with the grid."""
+    import csv
     from typing import cast
 
-    from gcasing import report
-    from gcasing.loopsing import pose_row, session_document
-    from gcasing.poses import grid_from_ranges
+    from rich.progress import Progress
 
-    if fmt in (Format.github, Format.csv):
-        raise _fail(
-            f"--format {fmt.value} is not available for closed-loop files; use table or json"
+    from gcasing import loopsing, report
+    from gcasing.errors import OutputError
+    from gcasing.poses import PoseInputError, _values, grid_from_ranges
+
+    if measure not in loopsing.LOOP_MEASURES:
+        raise PoseInputError(
+            f"--measure {measure}: a closed-loop file has sigma_ratio only (the smaller "
+            "relative singular value of the closure verdict; det and condition need the "
+            "Grassmann-Cayley class)"
         )
-    documents, passed = [], True
-    for path in paths:
-        session = _loop_session(path, loops, configuration, tolerance)
-        lm = session.model
-
-        grid = grid_from_ranges(ranges, cast("Robot", session.actuator_space()))
-        if grid.size > 10_000:
-            from gcasing.poses import PoseInputError
-
-            raise PoseInputError(
-                f"a closed-loop scan of {grid.size} poses: at most 10000 (each is a solve)"
+    if out is not None:
+        if out.suffix.lower() not in (".csv", ".json"):
+            raise PoseInputError(f"--out {out}: the file name must end in .csv or .json")
+        _check_output("--out", out)
+    sinks: list[tuple[str, Any]] = []  # (kind, open file)
+    stdout_file = None
+    if fmt in (Format.json, Format.csv, Format.github):
+        stdout_file = tempfile.TemporaryFile("w+", encoding="utf-8", newline="")  # noqa: SIM115 (closed below)
+        sinks.append((fmt.value, stdout_file))
+    partial = None
+    if out is not None:
+        partial = out.with_name(out.name + ".partial")
+        try:
+            sinks.append((out.suffix.lower().lstrip("."), partial.open("w", encoding="utf-8")))
+        except OSError as exc:
+            raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+    passed = True
+    try:
+        for k, path in enumerate(paths):
+            session = _loop_session(path, loops, configuration, tolerance)
+            space = session.actuator_space()
+            grid = grid_from_ranges(ranges, cast("Robot", space)) if ranges else None
+            if actuator_texts is not None:
+                pose_list = [_values(t, space.task, "--actuators") for t in actuator_texts] or [{}]
+            for i, request in enumerate(pose_list or []):
+                unknown = [name for name in request if name not in space.task]
+                if unknown:
+                    raise PoseInputError(
+                        f"{where}.{i}: {unknown[0]!r} is not an actuator of "
+                        f"{path.name} (actuators: {', '.join(space.task) or 'none'})"
+                    )
+            poses: Any = (
+                (p for _, p in loopsing.grid_poses(session, grid))
+                if grid is not None
+                else loopsing.list_poses(session, pose_list or [])
             )
-        order = [int(i) for i in grid.order]
-        found = session.walk([grid.poses[i] for i in order])
-        poses = [p for _, p in sorted(zip(order, found, strict=True), key=lambda t: t[0])]
-        passed = passed and all(p.passes(margin) for p in poses)
-        if fmt is Format.json:
-            documents.append(session_document(session, poses))
-            continue
-        kinds: dict[str, int] = {}
-        for p in poses:
-            key = p.verdict.kind if p.verdict is not None else p.status
-            kinds[key] = kinds.get(key, 0) + 1
-        closed = [p for p in poses if p.verdict is not None]
-        line = f"{lm.name}: {len(poses)} poses: " + ", ".join(f"{k} {n}" for k, n in kinds.items())
-        if closed:
-            worst = min(closed, key=lambda p: p.verdict.measure if p.verdict else 1.0)
-            assert worst.verdict is not None
-            where = ", ".join(f"{k}={v:.6g}" for k, v in pose_row(worst)["actuators"].items())
-            line += f"; smallest sigma {worst.verdict.measure:.3g} at {where}"
-        typer.echo(line)
-    if fmt is Format.json:
-        payload = documents[0] if len(documents) == 1 else documents
-        sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
+            tally = loopsing.LoopTally(margin, _SCAN_ROWS)
+            file = report.annotation_path(session.model.path)
+            writers = {}
+            for kind, f in sinks:
+                if kind == "json":
+                    head = loopsing.document_head(session)
+                    head.update(margin=margin, measure=measure, **(extra or {}))
+                    text = json.dumps(report.json_safe(head), indent=2)
+                    f.write(("[\n" if k == 0 else ",\n") if len(paths) > 1 else "")
+                    f.write(text[: -len("\n}")] + ',\n  "poses": [')
+                elif kind == "csv":
+                    writers[id(f)] = csv.writer(f, lineterminator="\n")
+                    writers[id(f)].writerow(loopsing.csv_header(session))
+            show = sys.stderr.isatty() if progress is None else progress
+            with Progress(disable=not show, transient=True, console=_stderr_console()) as bar:
+                task = bar.add_task(
+                    f"scanning {session.model.name}", total=grid.size if grid else None
+                )
+                for n, pose in enumerate(poses):
+                    ok = tally.add(pose)
+                    for kind, f in sinks:
+                        if kind == "json":
+                            row = json.dumps(report.json_safe(loopsing.pose_row(pose)), indent=2)
+                            f.write(("\n" if n == 0 else ",\n") + textwrap.indent(row, "    "))
+                        elif kind == "csv":
+                            writers[id(f)].writerow(loopsing.csv_fields(session, pose))
+                        elif not ok:  # github
+                            f.write(loopsing.github_line(session, pose, margin, file) + "\n")
+                    bar.advance(task)
+            passed = passed and tally.failing == 0
+            summary = tally.summary()
+            for kind, f in sinks:
+                if kind == "json":
+                    f.write("\n  ]" if tally.poses else "]")
+                    f.write(',\n  "summary": ' + json.dumps(report.json_safe(summary)) + "\n}")
+                    f.write(("\n]\n" if k == len(paths) - 1 else "") if len(paths) > 1 else "\n")
+                elif kind == "github":
+                    f.write(
+                        f"::notice file={report._escape(file)},"
+                        f"title={report._escape(session.model.name)}::"
+                        f"{summary['poses']} poses, {summary['singular']} singular, "
+                        f"{summary['unreachable']} unreachable, {tally.failing} failing\n"
+                    )
+            if fmt is Format.table:
+                typer.echo(tally.line(session.model.name))
+                if tally.failing > _SCAN_ROWS:
+                    typer.echo(
+                        f"{tally.failing} poses fail; the first {_SCAN_ROWS} are listed "
+                        "(--out FILE writes every row)"
+                    )
+                for pose in tally.failing_poses:
+                    for line in loopsing.pose_lines(pose, detailed=False):
+                        typer.echo(line)
+                    if pose.verdict is not None and not pose.verdict.singular:
+                        typer.echo(
+                            f"  below the margin {margin:g}: sigma_ratio "
+                            f"{pose.verdict.measure:.4g}"
+                        )
+        for _, f in sinks:
+            f.flush()
+        if partial is not None and out is not None:
+            sinks[-1][1].close()
+            try:
+                partial.replace(out)
+            except OSError as exc:
+                raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+        if stdout_file is not None:
+            stdout_file.seek(0)
+            for chunk in iter(lambda: stdout_file.read(1 << 20), ""):
+                sys.stdout.write(chunk)
+    finally:
+        for _, f in sinks:
+            f.close()
+        if partial is not None:
+            partial.unlink(missing_ok=True)
     return 0 if passed else 1
 
 
@@ -733,10 +838,27 @@ def scan(
 
         if any(_is_loop_file(p) for p in robots):
             _loop_files_only(robots)
-            _loop_options("scan", None, poses, **{"--out": out, "--plot": plot})
+            _loop_options("scan", None, poses)
+            if plot is not None:
+                raise PoseInputError(
+                    "--plot is not available for closed-loop files: the map is drawn over "
+                    "task coordinates, not actuator values (write the rows with --out "
+                    "FILE.csv and plot its columns)"
+                )
             if not ranges:
                 raise PoseInputError("scan of a closed-loop file takes --range ACTUATOR=A:B:N")
-            return _loop_scan(robots, ranges, loops, configuration, fmt, margin, tolerance)
+            return _loop_scan(
+                robots,
+                ranges=ranges,
+                loops=loops,
+                configuration=configuration,
+                fmt=fmt,
+                margin=margin,
+                measure=measure.value,
+                tolerance=tolerance,
+                out=out,
+                progress=progress,
+            )
         _yaml_options(loops, configuration)
         if bool(ranges) == (poses is not None):
             raise PoseInputError("scan takes either --range options or --poses FILE")
@@ -1075,6 +1197,26 @@ def gate(
         from gcasing.design import read_design
 
         spec = read_design(design)
+        if _is_loop_file(spec.robot):
+            from gcasing.poses import PoseInputError
+
+            if spec.poses_file is not None:
+                raise PoseInputError(
+                    f"{design}: poses_file is not read for a closed-loop robot; give "
+                    "workspace (actuator ranges) or poses (actuator values)"
+                )
+            return _loop_scan(
+                [spec.robot],
+                ranges=spec.ranges or None,
+                pose_list=spec.pose_list,
+                where=f"{design}: poses",
+                fmt=fmt,
+                margin=spec.margin,
+                measure=spec.measure,
+                tolerance=spec.tolerance,
+                progress=False,
+                extra={"design": str(design)},
+            )
         robot = _load(spec.robot)
         items: Any
         if spec.ranges:

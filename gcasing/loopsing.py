@@ -30,6 +30,8 @@ over-actuation, not as a singularity.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -591,40 +593,242 @@ def _motion(values: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:+.3g}" for k, v in values.items()) or "-"
 
 
-def session_lines(session: LoopSession, poses: list[LoopPose], *, detailed: bool) -> list[str]:
-    """A session as text lines (the table of ``check``; ``detailed``: idle motions too)."""
+def session_header(session: LoopSession) -> list[str]:
+    """The first lines of a session's table: the file, its mounting, its generic ranks."""
     lm, start, g = session.model, session.start, session.generic
-    lines = [
+    return [
         f"{lm.name} ({lm.path}; {lm.source}): {len(lm.loops)} loops "
         f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
         f"{len(lm.actuated)} actuators ({', '.join(lm.actuated) or 'none declared'})",
         f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
-        f"{start.residual[1]:.2g} rad in {start.iterations} steps",
+        f"{start.residual[1]:.2g} rad in {start.iterations} steps; moved "
+        f"{start.distance:.4g} (|q - q_file|, rad and scaled lengths) in {start.pulls} "
+        "pull-back steps",
         f"generic mobility {g.mobility}, actuated rank {g.actuated_rank}, serial {g.serial} "
         f"({g.samples} closed configurations); tolerance {session.tol:g}",
     ]
+
+
+def pose_lines(pose: LoopPose, *, detailed: bool) -> list[str]:
+    """One pose as text lines (``detailed``: its idle motions too)."""
+    where = ", ".join(f"{k}={v:.6g}" for k, v in (pose.actuators or pose.request).items())
+    if pose.status != "closed" or pose.verdict is None:
+        return [f"[{where}] unreachable: {pose.message}"]
+    v = pose.verdict
+    verdict = "SINGULAR " + v.kind if v.singular else "regular"
+    lines = [
+        f"[{where}] {verdict}; {_ACTUATION[v.actuation]}, mobility {v.mobility}, "
+        f"actuated rank {v.actuated_rank}, idle {v.idle}; sigma parallel "
+        f"{v.sigma_parallel:.3g}, serial {v.sigma_serial:.3g}; residual "
+        f"{pose.mounting.residual[0]:.2g} m"
+    ]
+    if v.uncontrolled:
+        lines.append(f"  uncontrolled with the actuators locked: {_motion(v.uncontrolled)}")
+    if v.blocked:
+        lines.append(f"  actuator rates no motion produces: {_motion(v.blocked)}")
+    if v.held:
+        lines.append(f"  moves with every cut frame still: {_motion(v.held)}")
+    if detailed:
+        for k, motion in enumerate(v.idle_motions, start=1):
+            lines.append(f"  idle motion {k} (not a singularity): {_motion(motion)}")
+    return lines
+
+
+def session_lines(session: LoopSession, poses: list[LoopPose], *, detailed: bool) -> list[str]:
+    """A session as text lines (the table of ``check``; ``detailed``: idle motions too)."""
+    lines = session_header(session)
     for pose in poses:
-        where = ", ".join(f"{k}={v:.6g}" for k, v in (pose.actuators or pose.request).items())
-        if pose.status != "closed" or pose.verdict is None:
-            lines.append(f"[{where}] unreachable: {pose.message}")
-            continue
-        v = pose.verdict
-        verdict = "SINGULAR " + v.kind if v.singular else "regular"
-        lines.append(
-            f"[{where}] {verdict}; {_ACTUATION[v.actuation]}, mobility {v.mobility}, "
-            f"actuated rank {v.actuated_rank}, idle {v.idle}; sigma parallel "
-            f"{v.sigma_parallel:.3g}, serial {v.sigma_serial:.3g}; residual "
-            f"{pose.mounting.residual[0]:.2g} m"
-        )
-        if v.uncontrolled:
-            lines.append(f"  uncontrolled with the actuators locked: {_motion(v.uncontrolled)}")
-        if v.blocked:
-            lines.append(f"  actuator rates no motion produces: {_motion(v.blocked)}")
-        if v.held:
-            lines.append(f"  moves with every cut frame still: {_motion(v.held)}")
-        if detailed:
-            for k, motion in enumerate(v.idle_motions, start=1):
-                lines.append(f"  idle motion {k} (not a singularity): {_motion(motion)}")
+        lines.extend(pose_lines(pose, detailed=detailed))
     lines.append(f"note: {GCA_NOTE}")
     return lines
+
+
+# --- scans: poses streamed in grid order, rows, tally -----------------------------------
+
+LOOP_MEASURES = ("sigma_ratio",)
+"""The margin measures of a closed-loop file: ``sigma_ratio`` is
+:attr:`LoopVerdict.measure`, the smaller of the parallel and serial relative singular
+values (the ``det`` and ``condition`` measures of robot files need the
+Grassmann–Cayley class, which these files do not name)."""
+
+
+def grid_poses(session: LoopSession, grid: Any) -> Iterator[tuple[int, LoopPose]]:
+    """Every pose of ``grid`` (a :class:`gcasing.poses.Grid` over the actuators), in grid
+    order, each mounted nearest a grid neighbour solved before it: the previous pose
+    along the last axis, or at the start of a line the pose one step back along the
+    axis that advanced (the first of the previous line). Only one configuration per
+    axis is kept, so memory does not grow with the grid."""
+    shape = grid.shape
+    anchors: list[FloatArray | None] = [None] * len(shape)
+    previous: FloatArray | None = None
+    for index in range(grid.size):
+        cell = np.unravel_index(index, shape)
+        if cell[-1] > 0:
+            start = previous
+        else:
+            stepped = [k for k in range(len(shape)) if cell[k] > 0]
+            start = anchors[stepped[-1]] if stepped else None
+        values = {k: float(c[0]) for k, c in grid.task_values(np.array([index])).items()}
+        pose = session.at(values, start)
+        q = pose.mounting.q if pose.status == "closed" else start
+        for k in range(len(shape)):
+            if all(c == 0 for c in cell[k + 1 :]):
+                anchors[k] = q
+        previous = q
+        yield index, pose
+
+
+def list_poses(session: LoopSession, requests: Iterable[dict[str, float]]) -> Iterator[LoopPose]:
+    """Each request mounted nearest the previous closed configuration (streamed)."""
+    previous: FloatArray | None = None
+    for values in requests:
+        pose = session.at(values, previous)
+        if pose.status == "closed":
+            previous = pose.mounting.q
+        yield pose
+
+
+CSV_COLUMNS = (
+    "status",
+    "kind",
+    "actuation",
+    "mobility",
+    "actuated_rank",
+    "idle",
+    "sigma_parallel",
+    "sigma_serial",
+    "measure",
+    "residual_m",
+    "residual_rad",
+    "distance",
+    "uncontrolled",
+    "blocked",
+    "held",
+    "message",
+)
+
+
+def csv_header(session: LoopSession) -> list[str]:
+    """The CSV header of a session's rows: its actuators, then :data:`CSV_COLUMNS`."""
+    return [*session.model.actuated, *CSV_COLUMNS]
+
+
+def _motion_field(values: dict[str, float]) -> str:
+    return " ".join(f"{k}:{v!r}" for k, v in values.items())
+
+
+def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
+    """One pose as CSV fields (numbers in full precision; motions ``name:rate ...``)."""
+    where = pose.actuators or pose.request
+    head = [repr(float(where[a])) if a in where else "" for a in session.model.actuated]
+    v, m = pose.verdict, pose.mounting
+    if pose.status != "closed" or v is None:
+        return [*head, pose.status, "unreachable", *[""] * 13, pose.message]
+    return [
+        *head,
+        pose.status,
+        v.kind,
+        v.actuation,
+        str(v.mobility),
+        str(v.actuated_rank),
+        str(v.idle),
+        repr(v.sigma_parallel),
+        repr(v.sigma_serial),
+        repr(v.measure),
+        repr(m.residual[0]),
+        repr(m.residual[1]),
+        repr(m.distance),
+        _motion_field(v.uncontrolled),
+        _motion_field(v.blocked),
+        _motion_field(v.held),
+        "",
+    ]
+
+
+def document_head(session: LoopSession) -> dict[str, Any]:
+    """The JSON document of a session without its poses (a scan streams them)."""
+    head = session_document(session, [])
+    head.pop("poses")
+    start = session.start
+    head["mounting"].update(
+        distance=start.distance, pull_back_steps=start.pulls, stationarity=start.stationarity
+    )
+    return head
+
+
+class LoopTally:
+    """A scan's summary, kept pose by pose: counts by kind, failing poses (the first
+    ``keep``), and the pose of smallest measure."""
+
+    def __init__(self, margin: float, keep: int) -> None:
+        self.margin = margin
+        self.keep = keep
+        self.poses = 0
+        self.kinds: dict[str, int] = {}
+        self.failing = 0
+        self.failing_poses: list[LoopPose] = []
+        self.worst: LoopPose | None = None
+
+    def add(self, pose: LoopPose) -> bool:
+        """Count ``pose``; True when it passes (closed, regular, measure ≥ margin)."""
+        self.poses += 1
+        v = pose.verdict
+        key = v.kind if v is not None else pose.status
+        self.kinds[key] = self.kinds.get(key, 0) + 1
+        if v is not None and (self.worst is None or v.measure < self.worst_measure):
+            self.worst = pose
+        ok = pose.passes(self.margin)
+        if not ok:
+            self.failing += 1
+            if len(self.failing_poses) < self.keep:
+                self.failing_poses.append(pose)
+        return ok
+
+    @property
+    def worst_measure(self) -> float:
+        v = self.worst.verdict if self.worst is not None else None
+        return v.measure if v is not None else math.nan
+
+    def summary(self) -> dict[str, Any]:
+        worst = self.worst
+        return {
+            "poses": self.poses,
+            "kinds": dict(self.kinds),
+            "singular": sum(n for k, n in self.kinds.items() if k not in ("none", "unreachable")),
+            "unreachable": self.kinds.get("unreachable", 0),
+            "failing": self.failing,
+            "margin": self.margin,
+            "measure": "sigma_ratio",
+            "smallest_measure": None if worst is None else self.worst_measure,
+            "smallest_at": None
+            if worst is None
+            else {k: _round(x) for k, x in worst.actuators.items()},
+        }
+
+    def line(self, name: str) -> str:
+        """The summary in one line (the table of a scan)."""
+        text = f"{name}: {self.poses} poses: " + ", ".join(
+            f"{k} {n}" for k, n in self.kinds.items()
+        )
+        if self.worst is not None:
+            where = ", ".join(f"{k}={v:.6g}" for k, v in self.worst.actuators.items())
+            text += f"; smallest sigma {self.worst_measure:.3g} at {where}"
+        return text + f"; failing {self.failing}"
+
+
+def github_line(session: LoopSession, pose: LoopPose, margin: float, file: str) -> str:
+    """A GitHub Actions ``::error`` command for a failing pose (the escapes of
+    :func:`gcasing.report.github_lines`)."""
+    from gcasing.report import _escape
+
+    where = ", ".join(f"{k}={v:.6g}" for k, v in (pose.actuators or pose.request).items())
+    v = pose.verdict
+    if v is None:
+        kind, why = "unreachable", pose.message
+    elif v.singular:
+        kind, why = v.kind, pose_lines(pose, detailed=False)[0]
+    else:
+        kind, why = "none", f"sigma_ratio = {v.measure:.4g} is below the margin {margin:g}"
+    title = f"{session.model.name}: {kind} at {where}"
+    return f"::error file={_escape(file)},title={_escape(title)}::{_escape(why)}"
