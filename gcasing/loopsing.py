@@ -436,6 +436,48 @@ class ActuatorSpace:
 
 
 _HALVINGS = 4  # levels of halfway actuator values tried before a pose is unreachable
+MAX_ACTUATOR_STEP = 0.1
+"""Continuation moves the actuators at most this far per closure (radians, or lengths
+over the model's length scale), so that it follows one assembly mode."""
+
+
+def _follow(lm: LoopModel, q0: FloatArray, values: dict[str, float]) -> Any:
+    """The closed configuration with ``values`` held, reached from ``q0`` along the
+    straight line of actuator values in steps of at most :data:`MAX_ACTUATOR_STEP`,
+    each mounted nearest the previous (:func:`_approach`); its ``distance`` is from
+    ``q0`` (with ``values`` set)."""
+    import dataclasses
+
+    from gcasing.loops import _weights, distance
+
+    here = lm.joint_values(q0, list(values))
+    weights = _weights(lm)
+    scale = {k: float(weights[lm.columns[k][0]]) for k in values}
+    span = max((abs(v - here[k]) * scale[k] for k, v in values.items()), default=0.0)
+    steps = max(1, math.ceil(span / MAX_ACTUATOR_STEP - 1e-12))
+    q = q0
+    mounting = None
+    for i in range(1, steps + 1):
+        t = i / steps
+        target = (
+            values if i == steps else {k: here[k] + t * (v - here[k]) for k, v in values.items()}
+        )
+        try:
+            mounting = _approach(lm, q, target, _HALVINGS)
+        except MountingError as exc:
+            asked = ", ".join(f"{k}={v:.6g}" for k, v in values.items())
+            reached = lm.joint_values(q, list(values))
+            last = ", ".join(f"{k}={v:.6g}" for k, v in reached.items())
+            detail = str(exc).split(" held: ", 1)[-1]
+            raise MountingError(
+                f"{lm.path}: no closed configuration found with {asked} held (closed up "
+                f"to {last}, then {detail})"
+            ) from None
+        q = mounting.q
+    assert mounting is not None
+    if steps == 1:
+        return mounting
+    return dataclasses.replace(mounting, distance=distance(lm, lm.configuration(values, q0), q))
 
 
 def _approach(lm: LoopModel, q0: FloatArray, values: dict[str, float], depth: int) -> Any:
@@ -485,7 +527,7 @@ class LoopSession:
         q0 = self.start.q if previous is None else previous
         if values:
             try:
-                mounting = _approach(lm, q0, values, _HALVINGS)
+                mounting = _follow(lm, q0, values)
             except MountingError as exc:
                 return LoopPose(dict(values), "unreachable", message=str(exc))
         else:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -567,3 +568,120 @@ def test_mounting_is_a_local_minimum_of_the_distance(name: str) -> None:
             v[free] = h * d / np.linalg.norm(d)
             near = mount(lm, np.asarray(pin.integrate(lm.model, m.q, v)), nearest=False)
             assert distance(lm, q0, near.q) >= m.distance - 1e-9
+
+
+# --- scans: outputs at parity with robot files --------------------------------------
+
+# A regular region of the 5-bar (relative σ 0.047 to 0.1): one assembly mode throughout.
+SCAN = ["--range", "mot1=0.2:0.5:4", "--range", "mot2=-0.4:-0.1:3"]
+
+
+def _csv_rows(text: str) -> list[dict[str, str]]:
+    import csv
+    import io
+
+    return list(csv.DictReader(io.StringIO(text)))
+
+
+def test_scan_rows_csv_json_and_stdout_agree_in_grid_order(tmp_path: Path) -> None:
+    """``--out rows.csv``, ``--out rows.json`` and ``--format csv|json`` hold the same
+    rows, in row-major grid order (the actuator values np.linspace gives), and each
+    row's measure is the one a pose mounted on its own from the file's closed
+    configuration gets (the continuation keeps the assembly mode)."""
+    code, _, _ = run("scan", FIVEBAR, *SCAN, "--out", tmp_path / "rows.csv")
+    assert code == 0
+    rows = _csv_rows((tmp_path / "rows.csv").read_text())
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "csv")
+    assert code == 0 and _csv_rows(out) == rows
+    assert run("scan", FIVEBAR, *SCAN, "--out", tmp_path / "rows.json")[0] == 0
+    document = json.loads((tmp_path / "rows.json").read_text())
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "json")
+    assert json.loads(out)["poses"] == document["poses"]
+    assert document["summary"]["poses"] == 12 and document["summary"]["failing"] == 0
+    grid = [(a, b) for a in np.linspace(0.2, 0.5, 4) for b in np.linspace(-0.4, -0.1, 3)]
+    assert [(float(r["mot1"]), float(r["mot2"])) for r in rows] == grid
+    session = LoopSession.open(read_loop_model(FIVEBAR))
+    for row, pose in zip(rows, document["poses"], strict=True):
+        assert pose["actuators"] == {"mot1": float(row["mot1"]), "mot2": float(row["mot2"])}
+        alone = session.at({"mot1": float(row["mot1"]), "mot2": float(row["mot2"])})
+        assert alone.verdict is not None
+        assert float(row["measure"]) == pytest.approx(alone.verdict.measure, rel=1e-6)
+        assert float(row["residual_m"]) < 1e-9
+
+
+def test_scan_margin_github_and_exit_code(tmp_path: Path) -> None:
+    """``--margin``: the poses whose sigma_ratio (the CSV's measure column) is below it
+    fail, one ``::error`` each, exit 1; the table lists them."""
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "csv")
+    measures = [float(r["measure"]) for r in _csv_rows(out)]
+    margin = float(np.median(measures))
+    below = sum(m < margin for m in measures)
+    assert 0 < below < len(measures)
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--margin", str(margin), "--format", "github")
+    assert code == 1
+    errors = [line for line in out.splitlines() if line.startswith("::error")]
+    assert len(errors) == below and all("below the margin" in e for e in errors)
+    assert out.splitlines()[-1].startswith("::notice") and f"{below} failing" in out
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--margin", str(margin))
+    assert code == 1 and f"failing {below}" in out and out.count("below the margin") == below
+    assert run("scan", FIVEBAR, *SCAN)[0] == 0
+    code, out, _ = run("check", FIVEBAR, "--actuators", "mot1=0.3,mot2=-0.2", "-f", "github")
+    assert code == 0 and out.startswith("::notice") and "1 poses" in out
+
+
+def test_scan_out_is_written_whole_or_not_at_all(tmp_path: Path) -> None:
+    """A scan that fails on its second file leaves an existing ``--out`` as it was and
+    no partial file."""
+    rows = tmp_path / "rows.csv"
+    rows.write_text("old\n")
+    bad = _copy_fivebar(tmp_path, "closed_loop: [[closedloop1_A, nowhere]]\n")
+    code, _, err = run("scan", FIVEBAR, bad, "--range", "mot1=0:0.1:2", "--out", rows)
+    assert code == 2 and "nowhere" in err
+    assert rows.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.urdf", "robot.yaml", "rows.csv"]
+
+
+def test_scan_refusals() -> None:
+    assert "sigma_ratio only" in _one_line("scan", FIVEBAR, *SCAN, "--measure", "det")
+    assert "--plot is not available" in _one_line("scan", FIVEBAR, *SCAN, "--plot", "m.png")
+    assert "must end in .csv or .json" in _one_line("scan", FIVEBAR, *SCAN, "--out", "r.txt")
+
+
+def test_grid_poses_stream() -> None:
+    """A grid of 10^12 poses is walked lazily (no limit on the count; memory per axis)."""
+    import itertools
+    from typing import cast
+
+    from gcasing.loopsing import grid_poses
+    from gcasing.poses import grid_from_ranges
+
+    session = LoopSession.open(read_loop_model(FIVEBAR))
+    ranges = ["mot1=-0.1:0.1:1000000", "mot2=-0.1:0.1:1000000"]
+    grid = grid_from_ranges(ranges, cast("Any", session.actuator_space()))
+    first = list(itertools.islice(grid_poses(session, grid), 3))
+    assert [i for i, _ in first] == [0, 1, 2]
+    assert all(p.status == "closed" for _, p in first)
+
+
+def test_gate_of_a_closed_loop_design(tmp_path: Path) -> None:
+    """``gate`` of a design whose robot is a closed-loop file: its workspace is the
+    actuator ranges, and it fails the poses a scan with the same margin fails."""
+    shutil.copy(FIVEBAR, tmp_path / "robot.urdf")
+    shutil.copy(FIVEBAR.with_suffix(".yaml"), tmp_path / "robot.yaml")
+    _, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "csv")
+    measures = [float(r["measure"]) for r in _csv_rows(out)]
+    margin = float(np.median(measures))
+    design = tmp_path / "d.yaml"
+    design.write_text(
+        "robot: robot.urdf\nworkspace:\n  mot1: [0.2, 0.5, 4]\n  mot2: [-0.4, -0.1, 3]\n"
+        f"margin: {margin!r}\n"
+    )
+    code, out, _ = run("gate", design, "--format", "json")
+    assert code == 1
+    document = json.loads(out)
+    assert document["summary"]["failing"] == sum(m < margin for m in measures)
+    assert document["design"] == str(design)
+    design.write_text("robot: robot.urdf\nposes:\n  - {mot1: 0.1, mot2: 0.2}\n")
+    assert run("gate", design)[0] == 0
+    design.write_text("robot: robot.urdf\nposes:\n  - {mot3: 0.1}\n")
+    assert "poses.0: 'mot3' is not an actuator" in _one_line("gate", design)
