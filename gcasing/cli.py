@@ -782,8 +782,9 @@ def scan(
         list[str] | None,
         typer.Option(
             "--range",
-            help="NAME=START:STOP:COUNT for a task coordinate; repeat for a grid. "
-            "Other task coordinates stay at their home values.",
+            help="NAME=START:STOP:COUNT for a task coordinate (an actuated joint of a "
+            "closed-loop file); repeat for a grid. Other coordinates stay at their home "
+            "values.",
         ),
     ] = None,
     poses: PosesOpt = None,

@@ -5,7 +5,9 @@ Two input forms, read unchanged:
 - a URDF tree with a loop sidecar ``robot.yaml`` beside it (Gepetto's
   example-parallel-robots / toolbox-parallel-robots, arXiv 2504.04767): ``closed_loop``
   (pairs of frame names), ``type`` (``3d``: the two frames' origins coincide; ``6d``:
-  the two frames coincide), ``name_mot`` (the actuated joints), optional ``joint_type``;
+  the two frames coincide; gcasing's additions ``5d``/``revolute``, ``cylindrical``,
+  ``planar`` about the frames' z axes: :data:`LOOP_KINDS`), ``name_mot`` (the actuated
+  joints), optional ``joint_type``;
 - an MJCF file whose ``<equality>`` holds ``connect`` (point) and ``weld`` (frame)
   constraints, built by Pinocchio's MJCF parser (actuated joints: those of
   ``<actuator>``'s ``joint=`` attributes).
