@@ -45,11 +45,13 @@ from gcasing.urdf import CONCURRENCY_TOL, _meeting_point
 
 __all__ = [
     "Derived",
+    "GcaWalk",
     "TaskChoice",
     "Topology",
     "TopologyError",
     "derive",
     "find_topology",
+    "gca_walk",
     "pose_of",
     "task_choice",
 ]
@@ -631,6 +633,49 @@ class GcaPose:
     result: Any  # gcasing.analysis.PoseResult at the robot's home (= this configuration)
 
 
+class GcaWalk:
+    """The GCA result at closed configurations given one after the other (a walk): the
+    robot derived at each (the first one's length scale and task kept, so that det and
+    σ ratio compare along the walk), analysed at its home, each verdict oriented after
+    the previous one and judged with the first robot's structure (its wrench structure
+    and class, read at a regular pose). No assembly is solved: the reference of each
+    robot is the configuration itself."""
+
+    def __init__(self, lm: LoopModel, topo: Topology, *, tol: float) -> None:
+        self.lm = lm
+        self.topo = topo
+        self.tol = tol
+        self.first: _First | None = None
+        self._previous: Any = None
+
+    def step(self, q: FloatArray) -> GcaPose:
+        from gcasing.analysis import Analyzer
+
+        first = self.first
+        if first is None:
+            derived = derive(self.lm, self.topo, q)
+        else:
+            derived = derive(
+                self.lm,
+                self.topo,
+                q,
+                length_scale=first.derived.robot.length_scale,
+                task=first.derived.task.task,
+            )
+        # The mechanism's structure is read once (Analyzer.structure), on the first robot.
+        analyzer = Analyzer(
+            derived.robot, tol=self.tol, structure=first.structure if first is not None else None
+        )
+        assembly = analyzer.kinematics.assemble(derived.robot.home_task())
+        result = analyzer.result_of(derived.robot.home_task(), assembly, self._previous)
+        pose = GcaPose(derived, result)
+        if first is None:
+            self.first = _First(pose, analyzer.structure)
+        if result.status == "assembled":
+            self._previous = result
+        return pose
+
+
 def gca_walk(
     lm: LoopModel,
     topo: Topology,
@@ -638,40 +683,9 @@ def gca_walk(
     *,
     tol: float,
 ) -> list[GcaPose]:
-    """The GCA result at each closed configuration: the robot derived there (the first
-    one's length scale and task kept, so that det and σ ratio compare along the walk),
-    analysed at its home, each verdict oriented after the previous one and judged with
-    the first robot's structure (its wrench structure and class, read at a regular pose).
-    No assembly is solved: the reference of each robot is the configuration itself."""
-    from gcasing.analysis import Analyzer
-
-    out: list[GcaPose] = []
-    first: Any = None
-    previous: Any = None
-    for q in configurations:
-        if first is None:
-            derived = derive(lm, topo, q)
-        else:
-            derived = derive(
-                lm,
-                topo,
-                q,
-                length_scale=first.derived.robot.length_scale,
-                task=first.derived.task.task,
-            )
-        # The mechanism's structure is read once (Analyzer.structure), on the first robot.
-        analyzer = Analyzer(
-            derived.robot, tol=tol, structure=first.structure if first is not None else None
-        )
-        assembly = analyzer.kinematics.assemble(derived.robot.home_task())
-        result = analyzer.result_of(derived.robot.home_task(), assembly, previous)
-        pose = GcaPose(derived, result)
-        if first is None:
-            first = _First(pose, analyzer.structure)
-        if result.status == "assembled":
-            previous = result
-        out.append(pose)
-    return out
+    """:class:`GcaWalk` along ``configurations``."""
+    walk = GcaWalk(lm, topo, tol=tol)
+    return [walk.step(q) for q in configurations]
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -341,7 +342,9 @@ def test_bad_sidecar_key_and_type(tmp_path: Path) -> None:
     urdf = _copy_fivebar(
         tmp_path, "closed_loop: [['closedloop1_A', 'closedloop1_B']]\ntype: ['7d']\n"
     )
-    assert "type[1]: expected 3d or 6d, got '7d'" in _one_line("check", urdf)
+    assert "type[1]: expected one of 6d, 3d, 5d, cylindrical, planar, revolute, got '7d'" in (
+        _one_line("check", urdf)
+    )
 
 
 def test_missing_sidecar(tmp_path: Path) -> None:
@@ -396,3 +399,289 @@ def test_configuration_option_starts_the_mounting_elsewhere() -> None:
     _, out, _ = run("check", FIVEBAR, "--format", "json")
     (start,) = json.loads(out)["poses"]
     assert abs(row["actuators"]["mot1"] - 0.4) < abs(start["actuators"]["mot1"] - 0.4) - 0.1
+
+
+# --- closure types: 5d (revolute), cylindrical, planar ---------------------------------
+
+# (dim null(K) of a free 6-joint chain closed on a fixed frame, the relative twist of
+# frame b (v at its origin; ω) that each leaves: which components stay free).
+FREE_MOTIONS = {"6d": 0, "3d": 3, "5d": 1, "cylindrical": 2, "planar": 3}
+
+
+def _chain_urdf(tmp_path: Path, kind: str) -> Path:
+    """A 6-joint chain (prismatic x, y, z, then revolutes x, y, z about one point, every
+    link with mass) from the base to frame ``b``, and frame ``a`` fixed on the base
+    (tilted), with a sidecar joining them by ``kind``."""
+    links, joints = ['<link name="base"/>'], []
+    parent = "base"
+    inertial = (
+        '<inertial><mass value="1"/>'
+        '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>'
+    )
+    for k, (kind_j, axis) in enumerate(
+        [
+            ("prismatic", "1 0 0"),
+            ("prismatic", "0 1 0"),
+            ("prismatic", "0 0 1"),
+            ("revolute", "1 0 0"),
+            ("revolute", "0 1 0"),
+            ("revolute", "0 0 1"),
+        ]
+    ):
+        child = f"l{k}"
+        links.append(f'<link name="{child}">{inertial}</link>')
+        joints.append(
+            f'<joint name="j{k}" type="{kind_j}"><parent link="{parent}"/>'
+            f'<child link="{child}"/><origin xyz="0.1 0.05 0" rpy="0 0 0"/>'
+            f'<axis xyz="{axis}"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+        )
+        parent = child
+    for name, on, xyz, rpy in (
+        ("a", "base", "0.5 0.3 0.2", "0.3 -0.4 0.7"),
+        ("b", parent, "0.05 -0.02 0.1", "-0.2 0.5 0.1"),
+    ):
+        links.append(f'<link name="{name}_link"/>')
+        joints.append(
+            f'<joint name="{name}" type="fixed"><parent link="{on}"/>'
+            f'<child link="{name}_link"/><origin xyz="{xyz}" rpy="{rpy}"/></joint>'
+        )
+    urdf = tmp_path / f"chain_{kind}.urdf"
+    urdf.write_text('<robot name="chain">' + "".join(links + joints) + "</robot>")
+    (tmp_path / f"chain_{kind}.yaml").write_text(
+        f"closed_loop: [[a, b]]\ntype: [{kind}]\nname_mot: []\n"
+    )
+    return urdf
+
+
+@pytest.mark.parametrize("kind", [*FREE_MOTIONS, "revolute"])
+def test_closure_types_jacobian_and_free_motions(tmp_path: Path, kind: str) -> None:
+    """Each closure type: ``K`` is the central difference of the residual (closed and
+    open configurations), and at a closed configuration it leaves the relative
+    motions the joint allows: 5d (a revolute about z_a) one rotation about z_a,
+    cylindrical that and a translation along z_a, planar a rotation about z_a and
+    translations across it, by the relative twist of frame b (Pinocchio's frame
+    Jacobian, not ``K``)."""
+    import pinocchio as pin
+
+    lm = read_loop_model(_chain_urdf(tmp_path, kind))
+    rng = np.random.default_rng(11)
+    q_open = rng.uniform(-0.6, 0.6, lm.model.nq)
+    closed = mount(lm, q_open)
+    assert np.max(np.abs(lm.scaled(lm.residual(closed.q)))) < 1e-10
+    for q in (q_open, closed.q):
+        assert np.max(np.abs(lm.jacobian(q) - _fd_jacobian(lm, q))) < 1e-7
+    K = lm.jacobian(closed.q)
+    kind = {"revolute": "5d"}.get(kind, kind)
+    _, s, vt = np.linalg.svd(K)
+    assert s[-1] > 1e-6  # the rows are independent
+    null = vt[lm.rows :].T
+    assert null.shape[1] == FREE_MOTIONS[kind]
+    world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    lm.residual(closed.q)
+    J_b = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids["b"], world)
+    z = lm.data.oMf[lm.frame_ids["a"]].rotation[:, 2]
+    twists = J_b @ null  # frame a is fixed: b's twist is the relative one
+    v, w = twists[:3], twists[3:]
+    if kind == "3d":  # a spherical joint: any rotation about b's origin
+        assert np.allclose(v, 0, atol=1e-9)
+    elif null.shape[1]:
+        # rotation only about z_a
+        assert np.allclose(w - np.outer(z, z @ w), 0, atol=1e-9)
+        along = np.outer(z, z @ v)
+        if kind == "5d":
+            assert np.allclose(v, 0, atol=1e-9)
+        if kind == "cylindrical":
+            assert np.allclose(v - along, 0, atol=1e-9)
+        if kind == "planar":
+            assert np.allclose(along, 0, atol=1e-9)
+    # and each free motion of the joint is there (rank of the twists)
+    assert np.linalg.matrix_rank(twists, tol=1e-9) == FREE_MOTIONS[kind]
+
+
+def test_fivebar_5d_end_frees_the_knee(tmp_path: Path) -> None:
+    """Gepetto's 5-bar with its two cut revolutes made fixed: a ``6d`` loop locks the
+    end joint (mobility 1: a four-bar), a ``5d`` loop about the frames' z axis (the
+    axis of the removed revolutes) restores it (mobility 2, as the original file, no
+    idle motion left), and closes at the same end point for the same actuators."""
+    text = FIVEBAR.read_text(encoding="utf-8")
+    for joint in ("closedloop1_A", "closedloop1_B"):
+        old = f'<joint name="{joint}" type="revolute">'
+        assert old in text
+        text = text.replace(old, f'<joint name="{joint}" type="fixed">')
+    urdf = tmp_path / "five.urdf"
+    urdf.write_text(text)
+    original = LoopSession.open(read_loop_model(FIVEBAR))
+    mobility = {}
+    for kind in ("6d", "5d"):
+        (tmp_path / "five.yaml").write_text(
+            f"closed_loop: [[closedloop1_A, closedloop1_B]]\ntype: [{kind}]\n"
+            "name_mot: [mot1, mot2]\n"
+        )
+        s = LoopSession.open(read_loop_model(urdf))
+        mobility[kind] = s.generic.mobility
+        if kind == "5d":
+            pose = s.at({"mot1": 0.3, "mot2": -0.2})
+            ref = original.at({"mot1": 0.3, "mot2": -0.2})
+            assert pose.verdict is not None and pose.verdict.kind == "none"
+            assert pose.verdict.idle == 0 and ref.verdict is not None and ref.verdict.idle == 1
+            lm, lm0 = s.model, original.model
+            lm.residual(pose.mounting.q)
+            lm0.residual(ref.mounting.q)
+            p = lm.data.oMf[lm.frame_ids["closedloop1_A"]].translation
+            p0 = lm0.data.oMf[lm0.frame_ids["closedloop1_A"]].translation
+            assert np.linalg.norm(p - p0) < 1e-9
+    assert mobility == {"6d": 1, "5d": 2}
+    assert original.generic.mobility == 2
+
+
+# --- mounting: the nearest closed configuration ------------------------------------
+
+
+@pytest.mark.parametrize("name", ["5bar_linkage", "robot_delta", "cassie_like"])
+def test_mounting_is_a_local_minimum_of_the_distance(name: str) -> None:
+    """The mounted configuration is closed to the stated accuracy, and no nearby closed
+    configuration is nearer the file's: steps of 1e-3 and 1e-2 along each direction of
+    null(K) (± each basis vector and random combinations), closed again without the
+    pull-back, never shorten :func:`distance` (beyond roundoff). The plain Gauss–Newton
+    closure (first-order nearest) is never nearer."""
+    import pinocchio as pin
+
+    from gcasing.loops import CLOSURE_TOL, distance
+
+    lm = read_loop_model(EPR / name / "robot.urdf")
+    q0 = lm.file_configuration()
+    m = mount(lm, q0)
+    assert np.max(np.abs(lm.scaled(lm.residual(m.q)))) <= CLOSURE_TOL
+    assert m.distance == pytest.approx(distance(lm, q0, m.q), rel=1e-12)
+    assert m.distance <= mount(lm, q0, nearest=False).distance + 1e-12
+    from gcasing.loops import _scaled_rows
+
+    free = lm.dofs()
+    K = _scaled_rows(lm, lm.jacobian(m.q))[:, free]
+    _, s, vt = np.linalg.svd(K)
+    N = vt[int(np.sum(s > 1e-9 * s[0])) :].T
+    rng = np.random.default_rng(5)
+    directions = [*N.T, *(-N.T), *(N @ rng.normal(size=(N.shape[1], 6))).T]
+    for h in (1e-3, 1e-2):
+        for d in directions:
+            v = np.zeros(lm.model.nv)
+            v[free] = h * d / np.linalg.norm(d)
+            near = mount(lm, np.asarray(pin.integrate(lm.model, m.q, v)), nearest=False)
+            assert distance(lm, q0, near.q) >= m.distance - 1e-9
+
+
+# --- scans: outputs at parity with robot files --------------------------------------
+
+# A regular region of the 5-bar (relative σ 0.047 to 0.1): one assembly mode throughout.
+SCAN = ["--range", "mot1=0.2:0.5:4", "--range", "mot2=-0.4:-0.1:3"]
+
+
+def _csv_rows(text: str) -> list[dict[str, str]]:
+    import csv
+    import io
+
+    return list(csv.DictReader(io.StringIO(text)))
+
+
+def test_scan_rows_csv_json_and_stdout_agree_in_grid_order(tmp_path: Path) -> None:
+    """``--out rows.csv``, ``--out rows.json`` and ``--format csv|json`` hold the same
+    rows, in row-major grid order (the actuator values np.linspace gives), and each
+    row's measure is the one a pose mounted on its own from the file's closed
+    configuration gets (the continuation keeps the assembly mode)."""
+    code, _, _ = run("scan", FIVEBAR, *SCAN, "--out", tmp_path / "rows.csv")
+    assert code == 0
+    rows = _csv_rows((tmp_path / "rows.csv").read_text())
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "csv")
+    assert code == 0 and _csv_rows(out) == rows
+    assert run("scan", FIVEBAR, *SCAN, "--out", tmp_path / "rows.json")[0] == 0
+    document = json.loads((tmp_path / "rows.json").read_text())
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "json")
+    assert json.loads(out)["poses"] == document["poses"]
+    assert document["summary"]["poses"] == 12 and document["summary"]["failing"] == 0
+    grid = [(a, b) for a in np.linspace(0.2, 0.5, 4) for b in np.linspace(-0.4, -0.1, 3)]
+    assert [(float(r["mot1"]), float(r["mot2"])) for r in rows] == grid
+    session = LoopSession.open(read_loop_model(FIVEBAR))
+    for row, pose in zip(rows, document["poses"], strict=True):
+        assert pose["actuators"] == {"mot1": float(row["mot1"]), "mot2": float(row["mot2"])}
+        alone = session.at({"mot1": float(row["mot1"]), "mot2": float(row["mot2"])})
+        assert alone.verdict is not None
+        assert float(row["measure"]) == pytest.approx(alone.verdict.measure, rel=1e-6)
+        assert float(row["residual_m"]) < 1e-9
+
+
+def test_scan_margin_github_and_exit_code(tmp_path: Path) -> None:
+    """``--margin``: the poses whose sigma_ratio (the CSV's measure column) is below it
+    fail, one ``::error`` each, exit 1; the table lists them."""
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "csv")
+    measures = [float(r["measure"]) for r in _csv_rows(out)]
+    margin = float(np.median(measures))
+    below = sum(m < margin for m in measures)
+    assert 0 < below < len(measures)
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--margin", str(margin), "--format", "github")
+    assert code == 1
+    errors = [line for line in out.splitlines() if line.startswith("::error")]
+    assert len(errors) == below and all("below the margin" in e for e in errors)
+    assert out.splitlines()[-1].startswith("::notice") and f"{below} failing" in out
+    code, out, _ = run("scan", FIVEBAR, *SCAN, "--margin", str(margin))
+    assert code == 1 and f"failing {below}" in out and out.count("below the margin") == below
+    assert run("scan", FIVEBAR, *SCAN)[0] == 0
+    code, out, _ = run("check", FIVEBAR, "--actuators", "mot1=0.3,mot2=-0.2", "-f", "github")
+    assert code == 0 and out.startswith("::notice") and "1 poses" in out
+
+
+def test_scan_out_is_written_whole_or_not_at_all(tmp_path: Path) -> None:
+    """A scan that fails on its second file leaves an existing ``--out`` as it was and
+    no partial file."""
+    rows = tmp_path / "rows.csv"
+    rows.write_text("old\n")
+    bad = _copy_fivebar(tmp_path, "closed_loop: [[closedloop1_A, nowhere]]\n")
+    code, _, err = run("scan", FIVEBAR, bad, "--range", "mot1=0:0.1:2", "--out", rows)
+    assert code == 2 and "nowhere" in err
+    assert rows.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.urdf", "robot.yaml", "rows.csv"]
+
+
+def test_scan_refusals() -> None:
+    assert "sigma_ratio only" in _one_line("scan", FIVEBAR, *SCAN, "--measure", "det")
+    assert "--plot is not available" in _one_line("scan", FIVEBAR, *SCAN, "--plot", "m.png")
+    assert "must end in .csv or .json" in _one_line("scan", FIVEBAR, *SCAN, "--out", "r.txt")
+
+
+def test_grid_poses_stream() -> None:
+    """A grid of 10^12 poses is walked lazily (no limit on the count; memory per axis)."""
+    import itertools
+    from typing import cast
+
+    from gcasing.loopsing import grid_poses
+    from gcasing.poses import grid_from_ranges
+
+    session = LoopSession.open(read_loop_model(FIVEBAR))
+    ranges = ["mot1=-0.1:0.1:1000000", "mot2=-0.1:0.1:1000000"]
+    grid = grid_from_ranges(ranges, cast("Any", session.actuator_space()))
+    first = list(itertools.islice(grid_poses(session, grid), 3))
+    assert [i for i, _ in first] == [0, 1, 2]
+    assert all(p.status == "closed" for _, p in first)
+
+
+def test_gate_of_a_closed_loop_design(tmp_path: Path) -> None:
+    """``gate`` of a design whose robot is a closed-loop file: its workspace is the
+    actuator ranges, and it fails the poses a scan with the same margin fails."""
+    shutil.copy(FIVEBAR, tmp_path / "robot.urdf")
+    shutil.copy(FIVEBAR.with_suffix(".yaml"), tmp_path / "robot.yaml")
+    _, out, _ = run("scan", FIVEBAR, *SCAN, "--format", "csv")
+    measures = [float(r["measure"]) for r in _csv_rows(out)]
+    margin = float(np.median(measures))
+    design = tmp_path / "d.yaml"
+    design.write_text(
+        "robot: robot.urdf\nworkspace:\n  mot1: [0.2, 0.5, 4]\n  mot2: [-0.4, -0.1, 3]\n"
+        f"margin: {margin!r}\n"
+    )
+    code, out, _ = run("gate", design, "--format", "json")
+    assert code == 1
+    document = json.loads(out)
+    assert document["summary"]["failing"] == sum(m < margin for m in measures)
+    assert document["design"] == str(design)
+    design.write_text("robot: robot.urdf\nposes:\n  - {mot1: 0.1, mot2: 0.2}\n")
+    assert run("gate", design)[0] == 0
+    design.write_text("robot: robot.urdf\nposes:\n  - {mot3: 0.1}\n")
+    assert "poses.0: 'mot3' is not an actuator" in _one_line("gate", design)
