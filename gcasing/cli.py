@@ -448,7 +448,13 @@ def _loop_check(
         passed = passed and all(p.passes(margin) for p in poses)
         topo, note = _loop_topology(session, base, platform)
         gca = (
-            gca_walk(session.model, topo, [p.mounting.q for p in poses], tol=tolerance)
+            gca_walk(
+                session.model,
+                topo,
+                [p.mounting.q for p in poses],
+                tol=tolerance,
+                reference=session.start.q,
+            )
             if topo is not None
             else []
         )
@@ -579,7 +585,11 @@ def _loop_scan(
                 else loopsing.list_poses(session, pose_list or [])
             )
             topo, note = _loop_topology(session, base, platform)
-            walker = GcaWalk(session.model, topo, tol=tolerance) if topo is not None else None
+            walker = (
+                GcaWalk(session.model, topo, tol=tolerance, reference=session.start.q)
+                if topo is not None
+                else None
+            )
             gca_kinds: dict[str, int] = {}
             gca_least: tuple[float, dict[str, float]] | None = None
             tally = loopsing.LoopTally(margin, _SCAN_ROWS)

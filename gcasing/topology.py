@@ -641,12 +641,19 @@ class GcaWalk:
     and class, read at a regular pose). No assembly is solved: the reference of each
     robot is the configuration itself."""
 
-    def __init__(self, lm: LoopModel, topo: Topology, *, tol: float) -> None:
+    def __init__(
+        self, lm: LoopModel, topo: Topology, *, tol: float, reference: FloatArray | None = None
+    ) -> None:
+        """``reference``: the mechanism's own configuration (the mounted one), where the
+        length scale, the task and the structure are read and the walk starts, so that
+        a pose's numbers do not depend on which pose a command met first."""
         self.lm = lm
         self.topo = topo
         self.tol = tol
         self.first: _First | None = None
         self._previous: Any = None
+        if reference is not None:
+            self.step(reference)
 
     def step(self, q: FloatArray) -> GcaPose:
         from gcasing.analysis import Analyzer
@@ -682,9 +689,10 @@ def gca_walk(
     configurations: Sequence[FloatArray],
     *,
     tol: float,
+    reference: FloatArray | None = None,
 ) -> list[GcaPose]:
-    """:class:`GcaWalk` along ``configurations``."""
-    walk = GcaWalk(lm, topo, tol=tol)
+    """:class:`GcaWalk` along ``configurations`` (from ``reference`` when given)."""
+    walk = GcaWalk(lm, topo, tol=tol, reference=reference)
     return [walk.step(q) for q in configurations]
 
 

@@ -213,3 +213,34 @@ def test_cli_gives_both_verdicts() -> None:
     assert "Grassmann-Cayley analysis: base built, platform rod_2" in run.stdout
     assert "  GCA: regular; class general; det " in run.stdout
     assert "sigma parallel 0.259" in run.stdout
+
+
+def test_a_closed_loop_scan_streams_the_gca_result_of_each_closed_row() -> None:
+    # The scan's rows carry the derived robot's result; at each pose it is the one a
+    # check of that pose alone gives (the same walk from the mounted configuration).
+    import json
+
+    scan = _cli("scan", FIVEBAR, "--range", "mot1=-0.2:0.2:3", "--range", "mot2=0:0.1:2")
+    assert scan.returncode == 0, scan.stderr
+    assert "Grassmann-Cayley analysis: base built, platform rod_2" in scan.stdout
+    assert "  GCA: none 6; smallest sigma ratio" in scan.stdout
+    rows = json.loads(
+        _cli(
+            "scan",
+            FIVEBAR,
+            "--range",
+            "mot1=-0.2:0.2:3",
+            "--range",
+            "mot2=0:0.1:2",
+            "--format",
+            "json",
+        ).stdout
+    )["poses"]
+    assert len(rows) == 6 and all(r["gca"]["class"] == "general" for r in rows)
+    one = json.loads(
+        _cli("check", FIVEBAR, "--actuators", "mot1=0.2,mot2=0.1", "--format", "json").stdout
+    )
+    (last,) = [r for r in rows if r["actuators"] == {"mot1": 0.2, "mot2": 0.1}]
+    theirs = one["poses"][0]["gca"]
+    assert abs(abs(last["gca"]["det"]) - abs(theirs["det"])) < 1e-9
+    assert abs(last["gca"]["sigma_ratio"] - theirs["sigma_ratio"]) < 1e-9
