@@ -319,7 +319,8 @@ class LoopModel:
         return np.vstack([axes.T @ J[:3], tilt])
 
     def scaled(self, residual: FloatArray) -> FloatArray:
-        """``residual`` with its position rows divided by :attr:`length_scale`."""
+        """``residual`` (or a Jacobian: its rows) with its position rows divided by
+        :attr:`length_scale`."""
         out = residual.copy()
         row = 0
         for loop in self.loops:
@@ -666,7 +667,7 @@ def _close(
     iterations = 0
     while norm > tol and iterations < max_iterations:
         iterations += 1
-        K = _scaled_rows(lm, lm.jacobian(q))[:, free]
+        K = lm.scaled(lm.jacobian(q))[:, free]
         step = np.linalg.lstsq(K, -r, rcond=1e-12)[0]
         largest = float(np.max(np.abs(step))) if step.size else 0.0
         if largest > 0.5:  # radians (or scaled lengths): keep Newton in its basin
@@ -706,7 +707,7 @@ def _pull_back(
     steps, gradient = 0, math.nan
     here = distance(lm, q0, q)
     for _ in range(_MAX_PULLS):
-        K = _scaled_rows(lm, lm.jacobian(q))[:, free]
+        K = lm.scaled(lm.jacobian(q))[:, free]
         _, sigma, vt = np.linalg.svd(K) if K.size else (None, np.zeros(0), np.eye(len(free)))
         rank = int(np.sum(sigma > _NULL_RCOND * sigma[0])) if sigma.size and sigma[0] > 0 else 0
         N = vt[rank:].T  # free velocity coordinates
@@ -777,12 +778,3 @@ def mount(
         q, pulls, gradient = _pull_back(lm, q, start, free, tol)
     final = _gaps(lm, lm.residual(q))
     return Mounting(q, initial, final, iterations, fixed, distance(lm, start, q), pulls, gradient)
-
-
-def _scaled_rows(lm: LoopModel, K: FloatArray) -> FloatArray:
-    out = K.copy()
-    row = 0
-    for loop in lm.loops:
-        out[row : row + loop.position_rows] /= lm.length_scale
-        row += loop.rows
-    return out

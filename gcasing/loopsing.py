@@ -161,10 +161,9 @@ def cut_joints(lm: LoopModel) -> set[str]:
 def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[int]]:
     """The column-normalised closure Jacobian over the free joints' velocities, the
     column norms, and those velocity indices."""
-    from gcasing.loops import _scaled_rows
 
     cols = lm.dofs()
-    K = _scaled_rows(lm, lm.jacobian(q))[:, cols]
+    K = lm.scaled(lm.jacobian(q))[:, cols]
     norms = np.linalg.norm(K, axis=0)
     # A joint that moves both ends of every loop alike (a serial joint above the loops)
     # has a zero column: it is not normalised (its roundoff would become O(1)).

@@ -488,10 +488,9 @@ def task_choice(lm: LoopModel, topo: Topology, q: FloatArray, scale: float) -> T
         and _below(lm, int(m.getJointId(j)), topo.base_joint)
     ]
     cols = lm.dofs(below)
-    from gcasing.loops import _scaled_rows
 
     K = (
-        _scaled_rows(lm, K_all)[np.ix_(np.array(rows, dtype=int), np.array(cols, dtype=int))]
+        lm.scaled(K_all)[np.ix_(np.array(rows, dtype=int), np.array(cols, dtype=int))]
         if rows
         else np.zeros((0, len(cols)))
     )

@@ -554,10 +554,9 @@ def test_mounting_is_a_local_minimum_of_the_distance(name: str) -> None:
     assert np.max(np.abs(lm.scaled(lm.residual(m.q)))) <= CLOSURE_TOL
     assert m.distance == pytest.approx(distance(lm, q0, m.q), rel=1e-12)
     assert m.distance <= mount(lm, q0, nearest=False).distance + 1e-12
-    from gcasing.loops import _scaled_rows
 
     free = lm.dofs()
-    K = _scaled_rows(lm, lm.jacobian(m.q))[:, free]
+    K = lm.scaled(lm.jacobian(m.q))[:, free]
     _, s, vt = np.linalg.svd(K)
     N = vt[int(np.sum(s > 1e-9 * s[0])) :].T
     rng = np.random.default_rng(5)
