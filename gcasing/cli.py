@@ -207,6 +207,15 @@ BaseOpt = Annotated[
         metavar="LINK",
     ),
 ]
+ActuatedOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--actuated",
+        help="Closed-loop files with --base/--platform: the sub-mechanism's actuated joints "
+        "JOINT,... (default: the file's actuated joints on its legs).",
+        metavar="JOINTS",
+    ),
+]
 PlatformOpt = Annotated[
     str | None,
     typer.Option(
@@ -298,20 +307,36 @@ def _is_loop_file(path: Path) -> bool:
 
 
 def _loop_session(
-    path: Path, loops: Path | None, configuration: str | None, tolerance: float
+    path: Path,
+    loops: Path | None,
+    configuration: str | None,
+    tolerance: float,
+    base: str | None = None,
+    platform: str | None = None,
+    actuated: str | None = None,
 ) -> Any:
     """A closed-loop file read (:mod:`gcasing.loops`) and mounted nearest its
-    configuration (``--configuration``), with its generic ranks."""
+    configuration (``--configuration``), with its generic ranks; with ``--base`` or
+    ``--platform`` named, the sub-mechanism of that base and platform alone
+    (:func:`gcasing.topology.sub_mechanism`, actuated by ``--actuated`` when given)."""
     from gcasing.loops import read_loop_model
     from gcasing.loopsing import LoopSession
-    from gcasing.poses import _values
+    from gcasing.poses import PoseInputError, _values
+    from gcasing.topology import find_topology, sub_mechanism
 
     lm = read_loop_model(path, loops)
     q0 = None
     if configuration is not None:
         names = [j for j in lm.joints if len(lm.dofs([j])) == 1]
         q0 = lm.configuration(_values(configuration, names, "--configuration"))
-    return LoopSession.open(lm, q0, tol=tolerance)
+    session = LoopSession.open(lm, q0, tol=tolerance)
+    if base is None and platform is None:
+        if actuated is not None:
+            raise PoseInputError("--actuated names a sub-mechanism's actuators: give --base")
+        return session
+    topo = find_topology(lm, base, platform)
+    chosen = None if actuated is None else [x.strip() for x in actuated.split(",") if x.strip()]
+    return LoopSession.open(sub_mechanism(lm, topo, chosen), session.start.q, tol=tolerance)
 
 
 def _loop_options(
@@ -413,6 +438,7 @@ def _loop_check(
     detailed: bool = True,
     base: str | None = None,
     platform: str | None = None,
+    actuated: str | None = None,
 ) -> int:
     """``check`` of closed-loop files: the mounted configuration, or each
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
@@ -436,7 +462,7 @@ def _loop_check(
         )
     documents, passed = [], True
     for path in paths:
-        session = _loop_session(path, loops, configuration, tolerance)
+        session = _loop_session(path, loops, configuration, tolerance, base, platform, actuated)
         names = list(session.model.actuated)
         requests = [_values(text, names, "--actuators") for text in actuators or []] or [{}]
         poses = session.walk(requests)
@@ -567,7 +593,7 @@ def _loop_scan(
     passed = True
     try:
         for k, path in enumerate(paths):
-            session = _loop_session(path, loops, configuration, tolerance)
+            session = _loop_session(path, loops, configuration, tolerance, base, platform)
             space = session.actuator_space()
             grid = grid_from_ranges(ranges, cast("Robot", space)) if ranges else None
             if actuator_texts is not None:
@@ -905,6 +931,7 @@ def check(
     configuration: ConfigurationOpt = None,
     base: BaseOpt = None,
     platform: PlatformOpt = None,
+    actuated: ActuatedOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Check poses (default: the home pose) for singularity, and say which kind and why.
@@ -931,8 +958,9 @@ def check(
                 tolerance,
                 base=base,
                 platform=platform,
+                actuated=actuated,
             )
-        _yaml_options(loops, configuration, base, platform)
+        _yaml_options(loops, configuration, base, platform, actuated)
         outcomes = []
         for path in robots:
             robot = _load(path)

@@ -47,6 +47,7 @@ __all__ = [
     "distance",
     "mount",
     "read_loop_model",
+    "sub_model",
 ]
 
 LOOP_SUFFIXES = (".urdf", ".xml", ".xacro")
@@ -109,7 +110,8 @@ class LoopModel:
     """A closed-loop mechanism: a Pinocchio tree, its loops and its actuated joints.
 
     ``joints`` lists the movable joints whose velocities are the columns of the closure
-    Jacobian (a free-flyer or planar root is held fixed: the loops are internal);
+    Jacobian (a free-flyer or planar root is held fixed: the loops are internal; so is
+    each joint of ``held``, e.g. the joints outside a sub-mechanism);
     ``columns[name]`` is that joint's velocity index range in Pinocchio's ``v``.
     """
 
@@ -119,6 +121,8 @@ class LoopModel:
     actuated: tuple[str, ...]
     source: str  # "urdf+sidecar" or "mjcf"
     sidecar: str | None = None
+    springs: tuple[str, ...] = ()  # MJCF joints with a stiffness: held in a sub-mechanism
+    held: tuple[str, ...] = ()  # movable joints held where they are (not in ``joints``)
     data: Any = field(init=False, repr=False)
     frame_ids: dict[str, int] = field(init=False, repr=False)
     joints: tuple[str, ...] = field(init=False)
@@ -137,9 +141,9 @@ class LoopModel:
         joints, columns = [], {}
         for jid in range(1, m.njoints):
             joint = m.joints[jid]
-            if joint.nv == 0 or joint.shortname() in _LOCKED_JOINTS:
-                continue
             name = str(m.names[jid])
+            if joint.nv == 0 or joint.shortname() in _LOCKED_JOINTS or name in self.held:
+                continue
             joints.append(name)
             columns[name] = (int(joint.idx_v), int(joint.idx_v + joint.nv))
         self.joints = tuple(joints)
@@ -591,8 +595,34 @@ def _read_mjcf(path: Path, text: str) -> LoopModel:
         for element in actuator:
             if element.tag in _MJCF_ACTUATORS and element.get("joint"):
                 motors.append(str(element.get("joint")))
-    result = LoopModel(str(path), model, tuple(loops), tuple(motors), "mjcf")
+    springs = tuple(
+        str(j.get("name"))
+        for j in root.iter("joint")
+        if j.get("name") and float(j.get("stiffness", "0")) > 0
+    )
+    result = LoopModel(str(path), model, tuple(loops), tuple(motors), "mjcf", springs=springs)
     _check_actuated(result, str(path), "<actuator>")
+    return result
+
+
+def sub_model(
+    lm: LoopModel, joints: Sequence[str], loops: Sequence[Loop], actuated: Sequence[str]
+) -> LoopModel:
+    """The mechanism of ``joints`` and ``loops`` alone, actuated by ``actuated`` (each one
+    of ``joints``): the same tree, every other joint held (:attr:`LoopModel.held`: no
+    column of the closure Jacobian, so mounting and the verdicts keep its value)."""
+    held = tuple(j for j in lm.joints if j not in joints)
+    result = LoopModel(
+        lm.path,
+        lm.model,
+        tuple(loops),
+        tuple(actuated),
+        lm.source,
+        lm.sidecar,
+        lm.springs,
+        (*lm.held, *held),
+    )
+    _check_actuated(result, lm.path, "--actuated")
     return result
 
 

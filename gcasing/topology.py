@@ -53,6 +53,7 @@ __all__ = [
     "find_topology",
     "gca_walk",
     "pose_of",
+    "sub_mechanism",
     "task_choice",
 ]
 
@@ -277,7 +278,7 @@ class _Geometry:
 
     def frame(self, name: str) -> tuple[FloatArray, FloatArray]:
         """A frame's rotation and origin in the base frame."""
-        placement = self.data.oMf[self.lm.model.getFrameId(name)]
+        placement = self.data.oMf[_frame_id(self.lm, name)]
         return self.R.T @ placement.rotation, self.point(placement.translation)
 
     def line(self, joint: int, reverse: bool) -> _Line:
@@ -304,6 +305,11 @@ def _path(lm: LoopModel, top: int, body: int) -> list[int]:
     """The joints from ``top``'s body down to ``body`` (tree order)."""
     chain = _ancestors(lm, body)
     return list(reversed(chain[: chain.index(top)]))
+
+
+def _moving(lm: LoopModel, path: list[int]) -> list[int]:
+    """The joints of ``path`` that move (held ones are rigid, :attr:`LoopModel.held`)."""
+    return [j for j in path if str(lm.model.names[j]) in lm.columns]
 
 
 def _coaxial(a: _Line, b: _Line, tol: float) -> bool:
@@ -359,6 +365,19 @@ def _leg(
                     group.remove(line)
                     spins += [c1, c2]
                     left.append(f"{line.name} (the idle spin of the rod between two balls)")
+    if spherical and groups and len(groups[-1][0]) == 1 and groups[-1][0][0].type == "S":
+        # A ball, then the spherical end: a rod between two balls. Its spin about the
+        # rod is idle; the ball is a U of two axes across the rod (any two: the leg's
+        # wrench is the force along the rod).
+        ball = groups[-1][0][0]
+        rod = end_point - ball.point
+        if float(np.linalg.norm(rod)) > tol:
+            u = rod / np.linalg.norm(rod)
+            a = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
+            a /= np.linalg.norm(a)
+            pair = [_Line(ball.name, "R", ball.point, x, False) for x in (a, np.cross(u, a))]
+            groups[-1] = (pair, ball.point)
+            left.append(f"{ball.name}'s spin (the idle spin of the rod between two balls)")
     if not spherical and groups:
         group, centre = groups[-1]
         ball = len(group) == 3 or (
@@ -378,7 +397,7 @@ def _leg(
             )
         first = group[0]
         entry: dict[str, Any] = {
-            "name": "+".join(x.name for x in group),
+            "name": "+".join(dict.fromkeys(x.name for x in group)),
             "point": [float(c) for c in (first.point if centre is None else centre)],
         }
         if len(group) == 1 and first.type != "S":
@@ -436,6 +455,39 @@ def pose_of(lm: LoopModel, topo: Topology, q: FloatArray) -> FloatArray:
 
 def _platform_frame(lm: LoopModel, topo: Topology) -> str:
     return topo.platform
+
+
+def _frame_id(lm: LoopModel, name: str) -> int:
+    """A loop frame's id, else the body frame's (an MJCF joint frame shares its body's
+    name)."""
+    import pinocchio as pin
+
+    if name in lm.frame_ids:
+        return lm.frame_ids[name]
+    return int(lm.model.getFrameId(name, pin.FrameType.BODY))
+
+
+def sub_mechanism(
+    lm: LoopModel, topo: Topology, actuated: Sequence[str] | None = None
+) -> LoopModel:
+    """The mechanism of ``topo`` alone (:func:`gcasing.loops.sub_model`): the joints on
+    its legs (the tree path from the base to the platform, and each counted loop's
+    paths to its cut) less the springs (:attr:`LoopModel.springs`: the real robot's
+    stiff springs, rigid where they are), its counted loops; every other joint held.
+    ``actuated`` (default: the file's actuated joints on the legs)."""
+    from gcasing.loops import sub_model
+
+    m = lm.model
+    chains = [_path(lm, topo.base_joint, topo.platform_joint)]
+    for loop in topo.loops:
+        for frame in (loop.frame_a, loop.frame_b):
+            body = int(m.frames[lm.frame_ids[frame]].parentJoint)
+            top = topo.platform_joint if _below(lm, body, topo.platform_joint) else topo.base_joint
+            chains.append(_path(lm, top, body))
+    names = [str(m.names[j]) for chain in chains for j in chain]
+    joints = [j for j in lm.joints if j in names and j not in lm.springs]
+    chosen = [j for j in lm.actuated if j in joints] if actuated is None else list(actuated)
+    return sub_model(lm, joints, topo.loops, chosen)
 
 
 def _pivots(matrix: FloatArray, count: int, groups: Sequence[Sequence[int]]) -> list[int]:
@@ -499,7 +551,7 @@ def task_choice(lm: LoopModel, topo: Topology, q: FloatArray, scale: float) -> T
     rank = int(np.sum(s > _RANK_TOL * s[0])) if s.size and s[0] > 0 else 0
     N = vt[rank:].T
     geometry = _Geometry(lm, topo, q)
-    fid = m.getFrameId(_platform_frame(lm, topo))
+    fid = _frame_id(lm, _platform_frame(lm, topo))
     J = pin.getFrameJacobian(m, geometry.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
     T = J[:, cols] @ N
     v, omega = geometry.R.T @ T[:3], geometry.R.T @ T[3:]
@@ -555,7 +607,10 @@ def derive(
     legs: list[dict[str, Any]] = []
     left: list[str] = []
     summaries: list[str] = []
-    tree = [geometry.line(j, False) for j in _path(lm, topo.base_joint, topo.platform_joint)]
+    tree = [
+        geometry.line(j, False)
+        for j in _moving(lm, _path(lm, topo.base_joint, topo.platform_joint))
+    ]
     spec, out, summary = _leg(f"{topo.base}-{topo.platform}", tree, p_p, False, tol)
     legs.append(spec)
     left += out
@@ -566,8 +621,13 @@ def derive(
         b = int(m.frames[lm.frame_ids[loop.frame_b]].parentJoint)
         up, down = (a, b) if _below(lm, a, topo.platform_joint) else (b, a)
         cut_frame = loop.frame_a if up == a else loop.frame_b
-        down_lines = [geometry.line(j, False) for j in _path(lm, topo.base_joint, down)]
-        up_lines = [geometry.line(j, True) for j in reversed(_path(lm, topo.platform_joint, up))]
+        down_lines = [
+            geometry.line(j, False) for j in _moving(lm, _path(lm, topo.base_joint, down))
+        ]
+        up_lines = [
+            geometry.line(j, True)
+            for j in reversed(_moving(lm, _path(lm, topo.platform_joint, up)))
+        ]
         shared = used & {x.name for x in down_lines}
         if shared:
             raise TopologyError(
