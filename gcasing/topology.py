@@ -172,10 +172,11 @@ def _side_body(lm: LoopModel, frame: str, cut: set[str]) -> int:
     return body
 
 
-def _sides(lm: LoopModel) -> list[tuple[int, int]]:
+def _sides(lm: LoopModel, named: int = 0) -> list[tuple[int, int]]:
+    """Each loop's side bodies; a ``named`` (platform) body is never a cut body."""
     from gcasing.loopsing import cut_joints
 
-    cut = cut_joints(lm)
+    cut = cut_joints(lm) - {str(lm.model.names[named])}
     return [(_side_body(lm, x.frame_a, cut), _side_body(lm, x.frame_b, cut)) for x in lm.loops]
 
 
@@ -206,7 +207,10 @@ def find_topology(lm: LoopModel, base: str | None = None, platform: str | None =
     m = lm.model
     base_joint = 0 if base is None else int(m.frames[_body_frame(lm, base, "--base")].parentJoint)
     base_name = _link_of(lm, 0) if base is None else base
-    sides = _sides(lm)
+    named = 0
+    if platform is not None:
+        named = int(m.frames[_body_frame(lm, platform, "--platform")].parentJoint)
+    sides = _sides(lm, named)
     automatic = platform is None
     alternatives: list[str] = []
     if platform is None:
@@ -365,11 +369,12 @@ def _leg(
                     group.remove(line)
                     spins += [c1, c2]
                     left.append(f"{line.name} (the idle spin of the rod between two balls)")
-    if spherical and groups and len(groups[-1][0]) == 1 and groups[-1][0][0].type == "S":
+    last = groups[-1][0] if groups else []
+    if spherical and ((len(last) == 1 and last[0].type == "S") or len(last) == 3):
         # A ball, then the spherical end: a rod between two balls. Its spin about the
         # rod is idle; the ball is a U of two axes across the rod (any two: the leg's
         # wrench is the force along the rod).
-        ball = groups[-1][0][0]
+        ball = _Line("+".join(x.name for x in last), "S", groups[-1][1], np.zeros(3), False)
         rod = end_point - ball.point
         if float(np.linalg.norm(rod)) > tol:
             u = rod / np.linalg.norm(rod)
