@@ -370,19 +370,21 @@ def _leg(
                     spins += [c1, c2]
                     left.append(f"{line.name} (the idle spin of the rod between two balls)")
     last = groups[-1][0] if groups else []
-    if spherical and ((len(last) == 1 and last[0].type == "S") or len(last) == 3):
+    centre_of_last = groups[-1][1] if groups else None
+    is_ball = (len(last) == 1 and last[0].type == "S") or len(last) == 3
+    if spherical and is_ball and centre_of_last is not None:
         # A ball, then the spherical end: a rod between two balls. Its spin about the
         # rod is idle; the ball is a U of two axes across the rod (any two: the leg's
         # wrench is the force along the rod).
-        ball = _Line("+".join(x.name for x in last), "S", groups[-1][1], np.zeros(3), False)
-        rod = end_point - ball.point
+        names = "+".join(x.name for x in last)
+        rod = end_point - centre_of_last
         if float(np.linalg.norm(rod)) > tol:
             u = rod / np.linalg.norm(rod)
             a = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
             a /= np.linalg.norm(a)
-            pair = [_Line(ball.name, "R", ball.point, x, False) for x in (a, np.cross(u, a))]
-            groups[-1] = (pair, ball.point)
-            left.append(f"{ball.name}'s spin (the idle spin of the rod between two balls)")
+            pair = [_Line(names, "R", centre_of_last, x, False) for x in (a, np.cross(u, a))]
+            groups[-1] = (pair, centre_of_last)
+            left.append(f"{names}'s spin (the idle spin of the rod between two balls)")
     if not spherical and groups:
         group, centre = groups[-1]
         ball = len(group) == 3 or (
