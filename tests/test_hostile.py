@@ -94,6 +94,8 @@ class Case:
 
 
 ROBOT = ["check", "{dir}/robot.yaml"]
+MJCF_KNEE = ["check", "tests/data/pinocchio/closed_chain.xml", "--base", "left-hip-pitch"]
+MJCF_KNEE += ["--platform", "left-tarsus"]
 PLOT_2D = ["scan", "{upu}", "--range", "x=0:0.1:3", "--range", "y=0:0.1:3", "--plot"]
 
 CASES = [
@@ -299,6 +301,16 @@ CASES = [
         "huge-range-count",
         ["scan", "{upu}", "--range", "z=0.3:0.4:" + "9" * 5000],
         ["range", "[…]", "more than 1e+15 poses"],
+    ),
+    Case(
+        "actuated-without-base",
+        ["check", "tests/data/pinocchio/closed_chain.xml", "--actuated", "left-knee"],
+        ["--actuated", "--base"],
+    ),
+    Case(
+        "actuated-unknown-joint",
+        [*MJCF_KNEE, "--actuated", "nope"],
+        ["closed_chain.xml", "--actuated", "'nope'"],
     ),
     Case("unknown-option", ["check", "{upu}", "--frobnicate"], ["--frobnicate"]),
 ]
