@@ -536,6 +536,7 @@ def _loop_scan(
     *,
     ranges: list[str] | None,
     pose_list: list[dict[str, float]] | None = None,
+    poses_file: Path | None = None,
     actuator_texts: list[str] | None = None,
     where: str = "pose",
     loops: Path | None = None,
@@ -605,10 +606,16 @@ def _loop_scan(
                         f"{where}.{i}: {unknown[0]!r} is not an actuator of "
                         f"{path.name} (actuators: {', '.join(space.task) or 'none'})"
                     )
+            requests: Any = pose_list or []
+            if poses_file is not None:
+                from gcasing.poses import read_poses
+
+                # Streamed; its columns must be actuators; a bad row is an invalid pose.
+                requests = read_poses(poses_file, cast("Robot", space))
             poses: Any = (
                 (p for _, p in loopsing.grid_poses(session, grid))
                 if grid is not None
-                else loopsing.list_poses(session, pose_list or [])
+                else loopsing.list_poses(session, requests)
             )
             topo, note = _loop_topology(session, base, platform)
             walker = (
@@ -1047,18 +1054,21 @@ def scan(
 
         if any(_is_loop_file(p) for p in robots):
             _loop_files_only(robots)
-            _loop_options("scan", None, poses)
             if plot is not None:
                 raise PoseInputError(
                     "--plot is not available for closed-loop files: the map is drawn over "
                     "task coordinates, not actuator values (write the rows with --out "
                     "FILE.csv and plot its columns)"
                 )
-            if not ranges:
-                raise PoseInputError("scan of a closed-loop file takes --range ACTUATOR=A:B:N")
+            if bool(ranges) == (poses is not None):
+                raise PoseInputError(
+                    "scan of a closed-loop file takes either --range ACTUATOR=A:B:N options "
+                    "or --poses FILE (columns: actuators)"
+                )
             return _loop_scan(
                 robots,
                 ranges=ranges,
+                poses_file=poses,
                 loops=loops,
                 configuration=configuration,
                 fmt=fmt,
@@ -1413,17 +1423,11 @@ def gate(
 
         spec = read_design(design)
         if _is_loop_file(spec.robot):
-            from gcasing.poses import PoseInputError
-
-            if spec.poses_file is not None:
-                raise PoseInputError(
-                    f"{design}: poses_file is not read for a closed-loop robot; give "
-                    "workspace (actuator ranges) or poses (actuator values)"
-                )
             return _loop_scan(
                 [spec.robot],
                 ranges=spec.ranges or None,
                 pose_list=spec.pose_list,
+                poses_file=spec.poses_file,
                 where=f"{design}: poses",
                 fmt=fmt,
                 margin=spec.margin,

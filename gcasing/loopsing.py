@@ -402,8 +402,9 @@ GCA_NOTE = (
 @dataclass(frozen=True)
 class LoopPose:
     """One analysed configuration: the actuator values asked (empty: the mounted
-    configuration), ``status`` ``"closed"`` or ``"unreachable"`` (no closure found; then
-    ``message`` says why), the mounting, the verdict and the actuator values at ``q``."""
+    configuration), ``status`` ``"closed"``, ``"unreachable"`` (no closure found) or
+    ``"invalid"`` (a malformed row of a pose file; then ``message`` says why), the
+    mounting, the verdict and the actuator values at ``q``."""
 
     request: dict[str, float]
     status: str
@@ -655,7 +656,7 @@ def pose_lines(pose: LoopPose, *, detailed: bool) -> list[str]:
     """One pose as text lines (``detailed``: its idle motions too)."""
     where = ", ".join(f"{k}={v:.6g}" for k, v in (pose.actuators or pose.request).items())
     if pose.status != "closed" or pose.verdict is None:
-        return [f"[{where}] unreachable: {pose.message}"]
+        return [f"[{where}] {pose.status}: {pose.message}"]
     v = pose.verdict
     verdict = "SINGULAR " + v.kind if v.singular else "regular"
     lines = [
@@ -720,10 +721,16 @@ def grid_poses(session: LoopSession, grid: Any) -> Iterator[tuple[int, LoopPose]
         yield index, pose
 
 
-def list_poses(session: LoopSession, requests: Iterable[dict[str, float]]) -> Iterator[LoopPose]:
-    """Each request mounted nearest the previous closed configuration (streamed)."""
+def list_poses(
+    session: LoopSession, requests: Iterable[dict[str, float] | Exception]
+) -> Iterator[LoopPose]:
+    """Each request mounted nearest the previous closed configuration (streamed); an
+    exception in place of a request (a bad row of a pose file) is an invalid pose."""
     previous: FloatArray | None = None
     for values in requests:
+        if isinstance(values, Exception):
+            yield LoopPose({}, "invalid", message=str(values))
+            continue
         pose = session.at(values, previous)
         if pose.status == "closed":
             previous = pose.mounting.q
@@ -765,7 +772,7 @@ def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
     head = [repr(float(where[a])) if a in where else "" for a in session.model.actuated]
     v, m = pose.verdict, pose.mounting
     if pose.status != "closed" or v is None:
-        return [*head, pose.status, "unreachable", *[""] * 13, pose.message]
+        return [*head, pose.status, pose.status, *[""] * 13, pose.message]
     return [
         *head,
         pose.status,
@@ -836,8 +843,11 @@ class LoopTally:
         return {
             "poses": self.poses,
             "kinds": dict(self.kinds),
-            "singular": sum(n for k, n in self.kinds.items() if k not in ("none", "unreachable")),
+            "singular": sum(
+                n for k, n in self.kinds.items() if k not in ("none", "unreachable", "invalid")
+            ),
             "unreachable": self.kinds.get("unreachable", 0),
+            "invalid": self.kinds.get("invalid", 0),
             "failing": self.failing,
             "margin": self.margin,
             "measure": "sigma_ratio",
@@ -866,7 +876,7 @@ def github_line(session: LoopSession, pose: LoopPose, margin: float, file: str) 
     where = ", ".join(f"{k}={v:.6g}" for k, v in (pose.actuators or pose.request).items())
     v = pose.verdict
     if v is None:
-        kind, why = "unreachable", pose.message
+        kind, why = pose.status, pose.message
     elif v.singular:
         kind, why = v.kind, pose_lines(pose, detailed=False)[0]
     else:

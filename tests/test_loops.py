@@ -684,3 +684,43 @@ def test_gate_of_a_closed_loop_design(tmp_path: Path) -> None:
     assert run("gate", design)[0] == 0
     design.write_text("robot: robot.urdf\nposes:\n  - {mot3: 0.1}\n")
     assert "poses.0: 'mot3' is not an actuator" in _one_line("gate", design)
+
+
+def test_a_pose_file_of_actuator_values_is_streamed_and_a_bad_row_is_invalid(
+    tmp_path: Path,
+) -> None:
+    # scan --poses and a gate's poses_file take closed-loop robots too: each row mounted
+    # nearest the previous closed one, as a list of --actuators values would be.
+    poses = tmp_path / "poses.csv"
+    poses.write_text("mot1,mot2\n0.1,0.2\nnan,0\n0.2,0.1\n", encoding="utf-8")
+    result = runner.invoke(app, ["scan", str(FIVEBAR), "--poses", str(poses), "-f", "json"])
+    assert result.exit_code == 1, result.stderr  # the invalid row fails
+    rows = json.loads(result.stdout)["poses"]
+    assert [r["status"] for r in rows] == ["closed", "invalid", "closed"]
+    assert "poses.csv:3, mot1: 'nan'" in rows[1]["message"]
+    listed = runner.invoke(
+        app,
+        [
+            "check",
+            str(FIVEBAR),
+            "--actuators",
+            "mot1=0.1,mot2=0.2",
+            "--actuators",
+            "mot1=0.2,mot2=0.1",
+            "-f",
+            "json",
+        ],
+    )
+    expected = [r for r in json.loads(listed.stdout)["poses"]]
+    for got, want in zip([rows[0], rows[2]], expected, strict=True):
+        assert got["actuators"] == want["actuators"]
+        assert got["sigma_parallel"] == pytest.approx(want["sigma_parallel"], abs=1e-12)
+    design = tmp_path / "design.yaml"
+    design.write_text(f"robot: {FIVEBAR}\nposes_file: poses.csv\n", encoding="utf-8")
+    gated = runner.invoke(app, ["gate", str(design), "-f", "json"])
+    assert gated.exit_code == 1
+    assert [r["status"] for r in json.loads(gated.stdout)["poses"]] == [
+        "closed",
+        "invalid",
+        "closed",
+    ]
