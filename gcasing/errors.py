@@ -7,6 +7,9 @@ say what kind of input was wrong, and their messages name the offending value.
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
 __all__ = [
     "BranchError",
     "BrokenReferenceError",
@@ -20,7 +23,19 @@ __all__ = [
     "UnknownJointTypeError",
     "UnknownKeyError",
     "UnsupportedJointError",
+    "did_you_mean",
 ]
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+    """``did you mean 'X'?`` for the candidate nearest a mistyped ``name``, or ``""``
+    (the hint of every "no such link/joint/frame/key" message).
+
+    >>> did_you_mean("FL_FOT", ["FL_FOOT", "FR_FOOT"])
+    "did you mean 'FL_FOOT'?"
+    """
+    close = difflib.get_close_matches(name, list(candidates), n=1)
+    return f"did you mean {close[0]!r}?" if close else ""
 
 
 class GcasingError(Exception):

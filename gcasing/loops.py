@@ -20,10 +20,9 @@ the closed configuration nearest a given one.
 
 from __future__ import annotations
 
-import difflib
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,7 +31,13 @@ import numpy as np
 
 from gcasing import inputs
 from gcasing._arrays import FloatArray
-from gcasing.errors import BrokenReferenceError, DescriptionError, GcasingError, InvalidValueError
+from gcasing.errors import (
+    BrokenReferenceError,
+    DescriptionError,
+    GcasingError,
+    InvalidValueError,
+    did_you_mean,
+)
 
 __all__ = [
     "CLOSURE_TOL",
@@ -351,9 +356,9 @@ class LoopModel:
 # --- reading -----------------------------------------------------------------------------
 
 
-def _suggest(name: str, candidates: Sequence[str]) -> str:
-    close = difflib.get_close_matches(name, list(candidates), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+def _suggest(name: str, candidates: Iterable[str]) -> str:
+    hint = did_you_mean(name, candidates)
+    return f" ({hint})" if hint else ""
 
 
 def read_loop_model(path: str | Path, loops_file: str | Path | None = None) -> LoopModel:

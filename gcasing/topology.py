@@ -135,11 +135,9 @@ def _body_frame(lm: LoopModel, link: str, option: str) -> int:
     m = lm.model
     bodies = [str(f.name) for f in m.frames if f.type == pin.FrameType.BODY]
     if link not in bodies:
-        import difflib
+        from gcasing.loops import _suggest
 
-        close = difflib.get_close_matches(link, bodies, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise TopologyError(f"{option}: no link {link!r}{hint}", file=lm.path)
+        raise TopologyError(f"{option}: no link {link!r}{_suggest(link, bodies)}", file=lm.path)
     return int(m.getFrameId(link, pin.FrameType.BODY))
 
 
@@ -553,9 +551,9 @@ def task_choice(lm: LoopModel, topo: Topology, q: FloatArray, scale: float) -> T
         if rows
         else np.zeros((0, len(cols)))
     )
-    _, s, vt = np.linalg.svd(K) if K.size else (None, np.zeros(0), np.eye(len(cols)))
-    rank = int(np.sum(s > _RANK_TOL * s[0])) if s.size and s[0] > 0 else 0
-    N = vt[rank:].T
+    from gcasing.loopsing import _null
+
+    N = _null(K, _RANK_TOL)
     geometry = _Geometry(lm, topo, q)
     fid = _frame_id(lm, _platform_frame(lm, topo))
     J = pin.getFrameJacobian(m, geometry.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)

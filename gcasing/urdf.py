@@ -38,7 +38,6 @@ The file is parsed with yourdfpy (imported only when a URDF leg is loaded).
 from __future__ import annotations
 
 import contextlib
-import difflib
 import functools
 import importlib.metadata
 import io
@@ -61,6 +60,7 @@ from gcasing.errors import (
     InvalidValueError,
     UnsupportedJointError,
     URDFChainError,
+    did_you_mean,
 )
 from gcasing.model import Branch, Joint, JointType, Leg, rotation_from_pose
 
@@ -348,8 +348,8 @@ def _names(names: Sequence[str]) -> str:
 
 
 def _suggest(name: str, candidates: Sequence[str]) -> str:
-    close = difflib.get_close_matches(name, candidates, n=1)
-    return f"did you mean {close[0]!r}? " if close else ""
+    hint = did_you_mean(name, candidates)
+    return f"{hint} " if hint else ""
 
 
 def leg_from_urdf(
