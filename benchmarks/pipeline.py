@@ -10,14 +10,20 @@ For the 3-UPU, the Delta-linear and the Orthoglide, on one machine in one run:
 (b) the hand-written numpy baseline (benchmarks/baselines.py: closed-form inverse
     kinematics, the six rows, batched ``det`` and SVD, no file output) in poses per
     second on the side^3 grid of x, y, z, in this process (median of 3; numpy imported,
-    the numbers read, so no start-up);
+    the numbers read, so no start-up); and the same script also writing its rows as a
+    user would, ``np.savetxt`` of x, y, z, det and the sigma ratio (``%.17g``, the
+    digits that read back exactly) to a CSV file ("numpy+CSV");
 (c) ``gcasing scan ROBOT --range ... --out FILE.csv`` end to end, a fresh process each,
     with ``--workers 1`` and ``--workers 2``: poses per second of wall time, start-up
     included; the start-up alone is timed as a one-pose scan (median of 3), and the
     rate net of it is printed too. The Orthoglide is overconstrained, which gcasing
     scans pose by pose (docs/conventions.md), so it gets a smaller grid
     (``--orthoglide-side``); the ratios are of rates;
-(d) ``gcasing check robots/3-upu.yaml`` wall time, median of 5 after one warm-up;
+(d) ``gcasing check robots/3-upu.yaml`` wall time, median of 5 after one warm-up, with
+    Python's bytecode cache allowed (a user's installation keeps compiled modules; the
+    warm-up writes them even where ``PYTHONDONTWRITEBYTECODE`` is set, as on the
+    project's machines) and, for comparison, without it (every module compiled at
+    each start);
 
 then the ratios issue #14 names (scan/baseline, scan/det-rate, 2 workers/1 worker) and
 a cProfile of one in-process ``--workers 1`` scan per robot (``--profile-side`` grid),
@@ -88,6 +94,22 @@ def baseline_rate(name: str, side: int, repeats: int = 3) -> float:
     return side**3 / statistics.median(times)
 
 
+def baseline_csv_rate(name: str, side: int, repeats: int = 3) -> float:
+    """:func:`baseline_rate` with the rows written to a CSV file by ``np.savetxt``."""
+    g = baselines.geometry(name)
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "baseline.csv"
+        for _ in range(repeats):
+            start = time.perf_counter()
+            poses = baselines.grid(baselines.BOXES[name], side)
+            det, sigma = baselines.baseline(name, g, poses)
+            rows = np.column_stack([poses, det, sigma])
+            np.savetxt(out, rows, fmt="%.17g", delimiter=",", header="x,y,z,det,sigma_ratio")
+            times.append(time.perf_counter() - start)
+    return side**3 / statistics.median(times)
+
+
 def scan_args(name: str, side: int, out: Path, workers: int) -> list[str]:
     args = ["scan", str(ROOT / "robots" / f"{name}.yaml")]
     for c, (lo, hi) in zip("xyz", baselines.BOXES[name], strict=True):
@@ -114,13 +136,22 @@ def scan_seconds(name: str, side: int, workers: int) -> float:
     return elapsed
 
 
-def check_seconds(repeats: int = 5) -> list[float]:
+def check_seconds(repeats: int = 5, *, bytecode: bool = True) -> list[float]:
+    """Wall times of ``gcasing check robots/3-upu.yaml``, with Python's bytecode cache
+    allowed (``bytecode``) or not."""
+    import os
+
+    env = dict(os.environ)
+    if bytecode:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+    else:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
     command = [*_gcasing(), "check", str(ROOT / "robots" / "3-upu.yaml")]
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)  # warm-up
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)  # warm-up
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
         times.append(time.perf_counter() - start)
     return times
 
@@ -190,36 +221,40 @@ def main() -> None:
     print(f"(a) numpy batched det of 10^6 random 6x6: {a:,.0f} per second", flush=True)
     print(f"    numpy batched singular values of 6x6: {svd:,.0f} per second", flush=True)
     header = (
-        "robot", "poses", "(b) numpy/s", "(c) 1w/s", "(c) 2w/s", "start s", "net 1w/s",
-        "net 2w/s",
+        "robot", "poses", "(b) numpy/s", "numpy+CSV/s", "(c) 1w/s", "(c) 2w/s", "start s",
+        "net 1w/s", "net 2w/s",
     )  # fmt: skip
-    print("{:<13}{:>8}{:>13}{:>11}{:>11}{:>9}{:>10}{:>10}".format(*header), flush=True)
+    print("{:<13}{:>8}{:>13}{:>13}{:>11}{:>11}{:>9}{:>10}{:>10}".format(*header), flush=True)
     results = {}
     for name, side in sides.items():
         b = baseline_rate(name, args.side)
+        b_csv = baseline_csv_rate(name, args.side)
         start_up = statistics.median(scan_seconds(name, 1, 1) for _ in range(3))
         one = scan_seconds(name, side, 1)
         two = scan_seconds(name, side, 2)
         n = side**3
-        results[name] = (b, n / one, n / two)
+        results[name] = (b, b_csv, n / one, n / two)
         print(
-            f"{name:<13}{n:>8}{b:>13,.0f}{n / one:>11,.0f}{n / two:>11,.0f}{start_up:>9.2f}"
+            f"{name:<13}{n:>8}{b:>13,.0f}{b_csv:>13,.0f}{n / one:>11,.0f}{n / two:>11,.0f}"
+            f"{start_up:>9.2f}"
             f"{n / (one - start_up):>10,.0f}{n / (two - start_up):>10,.0f}",
             flush=True,
         )
-    check = check_seconds()
-    print(
-        f"(d) gcasing check robots/3-upu.yaml: median {statistics.median(check):.3f} s "
-        f"(runs {', '.join(f'{t:.3f}' for t in check)})",
-        flush=True,
-    )
-    print("ratios (targets: scan/numpy >= 2, scan/det >= 0.20 (0.05 Verne), 2w/1w >= 1.8)")
-    print("{:<13}{:>13}{:>13}{:>11}{:>11}{:>9}".format(
-        "robot", "1w/numpy", "2w/numpy", "1w/det", "2w/det", "2w/1w"))  # fmt: skip
-    for name, (b, one, two) in results.items():
+    for bytecode in (True, False):
+        check = check_seconds(bytecode=bytecode)
+        cache = "bytecode cached" if bytecode else "no bytecode cache"
         print(
-            f"{name:<13}{one / b:>13.5f}{two / b:>13.5f}{one / a:>11.5f}{two / a:>11.5f}"
-            f"{two / one:>9.2f}",
+            f"(d) gcasing check robots/3-upu.yaml ({cache}): median "
+            f"{statistics.median(check):.3f} s (runs {', '.join(f'{t:.3f}' for t in check)})",
+            flush=True,
+        )
+    print("ratios (targets: scan/numpy >= 2, scan/det >= 0.20 (0.05 Verne), 2w/1w >= 1.8)")
+    print("{:<13}{:>13}{:>13}{:>13}{:>11}{:>11}{:>9}".format(
+        "robot", "1w/numpy", "2w/numpy", "2w/numpy+CSV", "1w/det", "2w/det", "2w/1w"))  # fmt: skip
+    for name, (b, b_csv, one, two) in results.items():
+        print(
+            f"{name:<13}{one / b:>13.5f}{two / b:>13.5f}{two / b_csv:>13.5f}{one / a:>11.5f}"
+            f"{two / a:>11.5f}{two / one:>9.2f}",
             flush=True,
         )
     print(f"profile of one --workers 1 scan (in process, files in {args.profile_dir})")
