@@ -14,7 +14,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from gcasing.classify import Classification, classify
-from gcasing.errors import GcasingError
+from gcasing.errors import DescriptionError, GcasingError
 from gcasing.kinematics import Assembly, Kinematics, PoseError
 from gcasing.model import Robot
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL, Structure, Verdict, evaluate
@@ -37,6 +37,8 @@ NUMERIC_FAILURES: tuple[type[Exception], ...] = (
 )
 """Failures of the numerics at one pose (an SVD that does not converge, an overflow):
 that pose's row is ``invalid`` with the reason, and a batch goes on."""
+
+_MOTION_RANK_TOL = 1e-6  # relative singular value of the couple axes counted in their rank
 
 POSE_FAILURES: tuple[type[Exception], ...] = (PoseError, *NUMERIC_FAILURES)
 """What makes one pose's result ``invalid`` instead of stopping a batch."""
@@ -212,6 +214,41 @@ def _structure_poses(robot: Robot) -> Iterator[dict[str, float]]:
         }
 
 
+def check_motion(robot: Robot, verdict: Verdict) -> None:
+    """Check a robot's declared ``motion`` against the verdict of its home assembly.
+
+    ``motion: translational`` holds when the legs' constraint wrenches are couples only
+    and span all three (Sec. III of Kanaan et al.: a couple [0; n] forbids rotation
+    about n): nothing lets the platform rotate, and no constraint force hinders a
+    translation.
+
+    Raises
+    ------
+    gcasing.errors.DescriptionError
+        naming the file, the ``motion`` key and what the wrenches are.
+    """
+    if robot.motion != "translational":
+        return
+    constraint = [w for leg in verdict.legs for w in leg.constraint]
+    kinds = {
+        kind: sum(w.type == kind for w in constraint) for kind in ("couple", "force", "screw")
+    }
+    couples = np.array([w.direction for w in constraint if w.type == "couple"]).reshape(-1, 3)
+    sigma = np.linalg.svd(couples, compute_uv=False) if len(couples) else np.zeros(0)
+    rank = int(np.sum(sigma > _MOTION_RANK_TOL * max(1.0, float(sigma[0]) if sigma.size else 0.0)))
+    if rank == 3 and kinds["force"] == kinds["screw"] == 0:
+        return
+    found = ", ".join(f"{n} {kind}{'s' if n != 1 else ''}" for kind, n in kinds.items() if n)
+    raise DescriptionError(
+        f"'translational', but at the home assembly the legs' constraint wrenches are "
+        f"{found or 'none'} (couples of rank {rank}; translational needs couples of rank 3 "
+        "and no force)",
+        file=robot.path,
+        line=robot.motion_line,
+        element="motion",
+    )
+
+
 def invalid_result(
     task: dict[str, float], exc: Exception, actuators: dict[str, float] | None = None
 ) -> PoseResult:
@@ -254,6 +291,9 @@ class Analyzer:
         self.tol = tol
         self.kinematics = Kinematics(robot)
         self._structure: Structure | None = structure
+        self._motion_checked = robot.motion == "general"
+        if not self._motion_checked:
+            _ = self.structure  # a declared motion is checked at once, at the home assembly
 
     @property
     def structure(self) -> Structure | None:
@@ -265,6 +305,9 @@ class Analyzer:
                 if not assembly.ok:
                     continue
                 verdict = evaluate(self.robot, assembly, tol=self.tol)
+                if not self._motion_checked:
+                    check_motion(self.robot, verdict)
+                    self._motion_checked = True
                 if verdict.kind == "none":
                     klass = classify(self.robot, verdict).klass
                     self._structure = Structure.of(verdict, klass)

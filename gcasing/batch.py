@@ -360,7 +360,9 @@ class BatchKinematics:
         pose = pose.copy()
         for name, values in task.items():
             pose[:, POSE_COORDINATES.index(name)] = values
-        free = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+        if self.kin.legs is not None:
+            return self._solve_closed(q, pose, tol)
+        free = robot.free_pose()
         q = q.copy()
         r = self.residual(q, pose)
         cost = np.einsum("ni,ni->n", r, r)
@@ -405,6 +407,19 @@ class BatchKinematics:
             active = (np.max(np.abs(r), axis=1) > _STOP) & (damping < 1e6) & ~far
         residual = np.max(np.abs(r), axis=1) * self.scale
         return BatchSolution(q, pose, residual, residual <= tol * self.scale, iterations)
+
+    def _solve_closed(self, q: FloatArray, pose: FloatArray, tol: float) -> BatchSolution:
+        """Poses the task fixes, by the legs' closed forms (:mod:`gcasing.legs`), each leg
+        in the working mode nearest ``q``'s; ``ok`` where every leg reaches and the
+        closure residual (of this tree) is within ``tol``."""
+        assert self.kin.legs is not None
+        robot = self.kin.robot
+        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+        pose[:, fixed] = robot.reference[fixed]  # declared motion: reference orientation
+        q, reached = self.kin.legs.solve(pose, q)
+        residual = np.max(np.abs(self.residual(q, pose)), axis=1) * self.scale
+        ok = np.all(reached, axis=1) & (residual <= tol * self.scale)
+        return BatchSolution(q, pose, residual, ok, 0)
 
     def screws(self, q: FloatArray, pose: FloatArray) -> list[FloatArray]:
         """Per branch chain, its screws (N, n_rows, 6) in the rows of :meth:`Kinematics.screws`."""

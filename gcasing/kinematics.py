@@ -27,8 +27,10 @@ from typing import Any
 
 import numpy as np
 
+from gcasing import legs
 from gcasing._arrays import FloatArray
 from gcasing.errors import GcasingError
+from gcasing.legs import ClosedForm
 from gcasing.model import POSE_COORDINATES, Joint, JointType, Robot, rotation_from_pose
 
 __all__ = [
@@ -219,7 +221,9 @@ class Kinematics:
     ('assembled', True)
     """
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, *, closed_form: bool = True) -> None:
+        """``closed_form``: use the legs' closed forms (:mod:`gcasing.legs`) where they
+        apply; ``False`` forces the numeric solve (the reference they are tested against)."""
         import pinocchio as pin
 
         self.robot = robot
@@ -239,6 +243,11 @@ class Kinematics:
             self.coupling[np.ix_(pj.v_index, pj.columns)] = pj.coupling
         self.actuated_columns = [pj.columns[0] for pj in self.joints if pj.joint.actuated]
         self._structural: dict[tuple[tuple[int, ...], tuple[int, ...]], int] = {}
+        self.legs: ClosedForm | None = None
+        """The legs' closed forms, when every leg has one and the task and the declared
+        motion fix the whole pose; then poses are assembled without closure iterations."""
+        if closed_form and not robot.free_pose():
+            self.legs = legs.closed_form(self)
 
     # --- model construction -----------------------------------------------------------
 
@@ -914,10 +923,38 @@ class Kinematics:
         assembly is returned and ``working_mode`` says so; when only continuation
         closes, it is returned with a note.
         """
+        if self.legs is not None:
+            return self._assemble_closed(task or {}, start, tol)
         if start is None or (start.nullity == 0 and start.accuracy <= _MODE_ACCURACY):
             return self._assemble_from(task, start, tol)
         fresh = self._assemble_from(task, None, tol)
         return self._working_mode(self._assemble_from(task, start, tol, fresh), fresh)
+
+    def _assemble_closed(
+        self, task: Mapping[str, float], start: Assembly | None, tol: float
+    ) -> Assembly:
+        """The assembly at a pose the task fixes, by the legs' closed forms (each leg in
+        the working mode nearest ``start``'s, or the reference's): no closure iterations;
+        then polished, refined and its accuracy estimated as a solved assembly's."""
+        pose = self._pose_from_task(task, start)
+        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
+        pose[fixed] = self.robot.reference[fixed]  # declared motion: reference orientation
+        q0 = start.q if start is not None else self.reference_q()
+        assert self.legs is not None
+        q, ok = self.legs.solve(pose[None], q0[None])
+        if not np.all(ok):
+            leg = self.robot.legs[int(np.argmin(ok[0]))].name
+            return Assembly(
+                status="unreachable",
+                pose=pose,
+                q=q0,
+                residual=float("inf"),
+                tolerance=tol * self.robot.length_scale,
+                iterations=0,
+                joint_values=self.joint_values(q0),
+                message=f"leg {leg!r} does not reach this pose (no real closed-form solution)",
+            )
+        return self.solve(q[0], pose, free_pose=[], fixed_columns=[], tol=tol)
 
     def _working_mode(self, continued: Assembly, fresh: Assembly) -> Assembly:
         """Choose between the assembly continued from a singular one and the one from the
@@ -985,8 +1022,9 @@ class Kinematics:
             for name in self.robot.task:
                 free_start[POSE_COORDINATES.index(name)] = pose[POSE_COORDINATES.index(name)]
             pose = free_start
-        free = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
-        return self.solve(q, pose, free_pose=free, fixed_columns=[], tol=tol, refine=refine)
+        return self.solve(
+            q, pose, free_pose=self.robot.free_pose(), fixed_columns=[], tol=tol, refine=refine
+        )
 
     def _assemble_from(
         self,
@@ -1023,7 +1061,7 @@ class Kinematics:
         closed = [c for c in candidates if c.ok]
         if not closed:
             return result
-        solved = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
+        solved = self.robot.free_pose()
 
         def distance(c: Assembly) -> float:
             pose_gap, gap = self._gap(c, start)

@@ -663,6 +663,8 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
             else _length_scale(legs, reference)
         ),
         path=source.file,
+        motion=str(data.get("motion", "general")),
+        motion_line=source.line(["motion"]) if "motion" in data else None,
     )
     _check_reach(source, robot)
     _check_urdf_closure(source, robot, [tip for _, tip in built])

@@ -204,6 +204,13 @@ class Robot:
         divided to make screws dimensionless.
     path
         The description file, when loaded from one.
+    motion
+        The declared platform motion: ``"general"`` (none declared), or
+        ``"translational"`` (the platform keeps its reference orientation, so the
+        task's translations fix the whole pose; checked at the home assembly by
+        :class:`gcasing.analysis.Analyzer`).
+    motion_line
+        Line of the ``motion`` key in the description file, when known.
     """
 
     name: str
@@ -215,6 +222,15 @@ class Robot:
     legs: tuple[Leg, ...]
     length_scale: float
     path: str | None = None
+    motion: str = "general"
+    motion_line: int | None = None
+
+    def free_pose(self) -> list[int]:
+        """Indices in :data:`POSE_COORDINATES` of the pose coordinates the closure solves:
+        neither task coordinates nor fixed by the declared ``motion`` (a translational
+        platform keeps the reference orientation)."""
+        fixed = set(self.task) | ({"rx", "ry", "rz"} if self.motion == "translational" else set())
+        return [k for k, name in enumerate(POSE_COORDINATES) if name not in fixed]
 
     def joints(self) -> tuple[Joint, ...]:
         """Every joint of the robot once, leg by leg."""

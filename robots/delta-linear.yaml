@@ -29,6 +29,7 @@ name: Delta-linear
 source: "Kanaan et al., Sec. V.B, Fig. 5; dimensions chosen"
 units: m
 task: [x, y, z]
+motion: translational         # the platform keeps its orientation (checked at load)
 parameters:
   R: {value: 0.25, unit: m, notes: rail radius}
   r: {value: 0.05, unit: m, notes: platform attachment radius}

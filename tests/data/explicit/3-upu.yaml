@@ -16,6 +16,7 @@ name: 3-UPU (Tsai)
 source: "Tsai 1996; Kanaan et al., Sec. V.A, Fig. 4"
 units: m
 task: [x, y, z]
+motion: translational
 home: {x: 0, y: 0, z: 0.35}
 length_scale: 0.3
 legs:

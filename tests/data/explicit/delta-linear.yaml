@@ -27,6 +27,7 @@ name: Delta-linear
 source: "Kanaan et al., Sec. V.B, Fig. 5; dimensions chosen"
 units: m
 task: [x, y, z]
+motion: translational
 home: {x: 0, y: 0, z: 0}
 legs:
   - name: leg1

@@ -35,6 +35,7 @@ name: Orthoglide
 source: "Chablat and Wenger, IEEE Trans. Robot. Autom. 19(3) 2003; platform offset chosen"
 units: m
 task: [x, y, z]
+motion: translational
 home: {x: 0, y: 0, z: 0}
 legs:
   - name: legx

@@ -1,0 +1,306 @@
+"""Closed-form legs (gcasing/legs.py) against the numeric closure solve.
+
+Every bundled robot whose legs have closed forms and whose pose the task fixes — the
+3-UPU, Delta-linear and Orthoglide (declared ``motion: translational``) and the
+Gough–Stewart platform (task of all six coordinates) — is loaded with random
+dimensions (parameter overrides) and assembled at random reachable poses twice: by
+the closed forms and by the numeric solve (``Kinematics(robot, closed_form=False)``,
+Levenberg–Marquardt with refinement). Joint values (mod 2π; an SS rod's spin aside:
+its screws are compared as a span), the joint screws and the verdicts must agree;
+every working mode of every leg is reached by the closed form from a start in that
+mode and equals the numeric solve from the same start. Poses beyond reach, by a bound
+derived here from the geometry (not by the closed form), fail in both.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gcasing.analysis import Analyzer
+from gcasing.batch import BatchKinematics
+from gcasing.errors import DescriptionError
+from gcasing.kinematics import Assembly, Kinematics
+from gcasing.legs import ClosedForm
+from gcasing.loader import load, load_text
+from gcasing.model import POSE_COORDINATES, JointType, Robot
+from gcasing.poses import grid_from_ranges
+from gcasing.scan import BatchEvaluator
+from tests.robotfiles import ROBOTS_DIR
+from tests.test_scan import assert_same_row
+
+TOL = 1e-9
+
+
+def random_dimensions(name: str, rng: np.random.Generator) -> dict[str, float]:
+    """Random parameter overrides of a robot file, well inside its valid designs."""
+    u = rng.uniform
+    if name == "3-upu":
+        return {"a": u(0.25, 0.4), "b": u(0.08, 0.18), "h": u(0.25, 0.45)}
+    if name == "delta-linear":
+        return {"R": u(0.22, 0.3), "r": u(0.03, 0.08), "L": u(0.28, 0.36), "d": u(0.04, 0.08)}
+    if name == "orthoglide":
+        return {"L": u(0.25, 0.4), "e": u(0.03, 0.08)}
+    assert name == "gough-stewart"
+    return {
+        "rb": u(0.4, 0.6),
+        "ab": u(10, 20),
+        "rp": u(0.25, 0.35),
+        "ap": u(8, 14),
+        "z0": u(0.4, 0.6),
+    }
+
+
+def random_task(robot: Robot, rng: np.random.Generator) -> dict[str, float]:
+    """A random pose near home (well inside the workspace, away from singular sets)."""
+    step = {"3-UPU": 0.15, "Delta-linear": 0.12, "Orthoglide": 0.25, "Gough-Stewart": 0.06}
+    size = next(v for k, v in step.items() if robot.name.startswith(k)) * robot.length_scale
+    home = robot.home_task()
+    return {
+        k: home[k] + rng.uniform(-1, 1) * (size if k in ("x", "y", "z") else 0.12)
+        for k in robot.task
+    }
+
+
+NAMES = ["3-upu", "delta-linear", "orthoglide", "gough-stewart"]
+
+
+def _non_spheres(assembly: Assembly, robot: Robot) -> dict[str, tuple[float, ...]]:
+    spheres = {j.name for j in robot.joints() if j.type in (JointType.S, JointType.SS)}
+    return {k: v for k, v in assembly.joint_values.items() if k not in spheres}
+
+
+def assert_same_assembly(got: Assembly, want: Assembly, robot: Robot) -> None:
+    """Same pose, joint values (angles mod 2π), and every joint's screws as a span."""
+    assert got.ok and want.ok, (got.message, want.message)
+    assert np.allclose(got.pose, want.pose, atol=TOL * robot.length_scale)
+    got_values, want_values = _non_spheres(got, robot), _non_spheres(want, robot)
+    for name, values in want_values.items():
+        gap = np.array(got_values[name]) - np.array(values)
+        gap = (gap + np.pi) % (2 * np.pi) - np.pi  # lengths are far below π here
+        assert np.max(np.abs(gap)) <= TOL, (name, got_values[name], values)
+    for chain_got, chain_want in zip(got.chains, want.chains, strict=True):
+        for a, b in zip(chain_got.joints, chain_want.joints, strict=True):
+            # Projectors onto the span of the joint's screws (an SS sphere's basis turns
+            # with its idle spin; its span does not).
+            pa = np.linalg.pinv(a.screws) @ a.screws
+            pb = np.linalg.pinv(b.screws) @ b.screws
+            assert np.max(np.abs(pa - pb)) <= TOL, (chain_got.branch, a.joint)
+
+
+def assert_same_verdict(robot: Robot, got: Assembly, want: Assembly) -> None:
+    one, other = Analyzer(robot), Analyzer(robot)
+    v1, v2 = one.evaluate(got), other.evaluate(want)
+    assert v1.kind == v2.kind
+    assert v1.sigma_ratio == pytest.approx(v2.sigma_ratio, rel=TOL, abs=1e-13)
+    assert v1.det is not None and v2.det is not None
+    assert v1.det == pytest.approx(v2.det, rel=TOL, abs=1e-13)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_closed_form_equals_the_numeric_solve_at_random_poses(name: str) -> None:
+    rng = np.random.default_rng(sum(map(ord, name)))
+    for _ in range(3):
+        robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=random_dimensions(name, rng))
+        closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+        assert closed.legs is not None and numeric.legs is None
+        for _ in range(4):
+            task = random_task(robot, rng)
+            got, want = closed.assemble(task), numeric.assemble(task)
+            assert got.iterations == 0 and want.iterations > 0
+            # Closed at rounding, by the tree's own residual; the accuracy as a solve's.
+            assert got.residual <= 1e-13 * robot.length_scale
+            assert got.accuracy <= 1e-12
+            assert_same_assembly(got, want, robot)
+            assert_same_verdict(robot, got, want)
+
+
+def _modes(legs: ClosedForm, pose: np.ndarray, start: np.ndarray) -> list[list[np.ndarray]]:
+    """Per leg, the configuration of each of its closed-form solutions at ``pose`` (the
+    other legs as ``start``'s)."""
+    from gcasing.legs import _Platform, _rotations
+    from gcasing.model import rotation_from_pose
+
+    robot = legs.robot
+    platform = _Platform(
+        _rotations(pose[None]) @ rotation_from_pose(robot.reference).T,
+        pose[None, :3],
+        robot.reference[:3],
+    )
+    out = []
+    for solver in legs.solvers:
+        configurations = []
+        for values, ok in solver.candidates(platform):
+            assert ok[0]
+            q = start[None].copy()
+            for columns, value in legs._written(values, start[None]):
+                q[:, columns] = value
+            configurations.append(q[0])
+        out.append(configurations)
+    return out
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -> None:
+    """From a start near each solution of each leg (the others at the reference mode),
+    the closed form picks that solution, and the numeric solve from the same start
+    converges to it."""
+    rng = np.random.default_rng(7 + sum(map(ord, name)))
+    robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=random_dimensions(name, rng))
+    closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+    assert closed.legs is not None
+    task = random_task(robot, rng)
+    base = closed.assemble(task)
+    pose = base.pose
+    modes = _modes(closed.legs, pose, base.q)
+    assert [len(m) for m in modes] == [
+        4 if [j.type for j in leg.all_joints()][-2:] == [JointType.PA, JointType.R] else 2
+        for leg in robot.legs
+    ]
+    tried = 0
+    for leg_modes in modes:
+        for q_mode in leg_modes:
+            # A start near the mode: its joint coordinates moved by up to 0.02 (rad or
+            # length over the length scale).
+            kick = rng.uniform(-0.02, 0.02, closed.n_coordinates)
+            kick[
+                [c for pj in closed.joints if pj.joint.type is JointType.P for c in pj.columns]
+            ] *= robot.length_scale
+            start = closed._integrate(q_mode, kick)
+            q, ok = closed.legs.solve(pose[None], start[None])
+            assert np.all(ok)
+            got = closed.solve(q[0], pose, free_pose=[], fixed_columns=[])
+            want = numeric.solve(start, pose, free_pose=[], fixed_columns=[])
+            assert got.iterations == 0
+            assert_same_assembly(got, want, robot)
+            # ... and that is the mode started near (not another one).
+            got_mode = Assembly(
+                "assembled", pose, q_mode, 0.0, 0.0, 0, closed.joint_values(q_mode)
+            )
+            assert (
+                max(
+                    abs(((a - b) + np.pi) % (2 * np.pi) - np.pi)
+                    for k, v in _non_spheres(got_mode, robot).items()
+                    for a, b in zip(v, got.joint_values[k], strict=True)
+                )
+                <= 1e-12
+            )
+            tried += 1
+    assert tried == sum(len(m) for m in modes)
+
+
+def test_delta_linear_is_unreachable_exactly_beyond_its_rods() -> None:
+    """Leg 1's rail is vertical at (R, 0): its rods reach the platform joints iff their
+    horizontal distance to the rail's line, sqrt((R − r − x)² + y²) at y = 0, is at most
+    L, i.e. x ≥ R − r − L. Just inside both solves assemble; just outside both fail."""
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        dims = random_dimensions("delta-linear", rng)
+        robot = load(ROBOTS_DIR / "delta-linear.yaml", overrides=dims)
+        closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+        bound = dims["R"] - dims["r"] - dims["L"]
+        for factor, reachable in ((0.97, True), (1.03, False)):
+            task = {"x": bound * factor, "y": 0.0, "z": 0.0}
+            got, want = closed.assemble(task), numeric.assemble(task)
+            assert got.ok is want.ok is reachable, (task, got.message, want.message)
+            if reachable:
+                assert_same_assembly(got, want, robot)
+            else:
+                assert "leg 'leg1'" in got.message
+
+
+def test_orthoglide_is_unreachable_exactly_beyond_its_links() -> None:
+    """Leg x slides along x: its parallelogram (links of length L from the carriage to
+    the platform's R axis, which moves with p) reaches iff y² + z² ≤ L²."""
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        dims = random_dimensions("orthoglide", rng)
+        robot = load(ROBOTS_DIR / "orthoglide.yaml", overrides=dims)
+        closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+        angle = rng.uniform(0.2, 0.6)  # in the y-z plane, away from the axes
+        for factor, reachable in ((0.97, True), (1.03, False)):
+            radius = dims["L"] * factor
+            task = {"x": 0.0, "y": radius * np.cos(angle), "z": radius * np.sin(angle)}
+            got, want = closed.assemble(task), numeric.assemble(task)
+            assert got.ok is want.ok is reachable, (task, got.message, want.message)
+            if reachable:
+                assert_same_assembly(got, want, robot)
+
+
+def test_batched_closed_form_is_the_per_pose_one_and_iterates_nothing() -> None:
+    rng = np.random.default_rng(5)
+    for name in NAMES:
+        robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=random_dimensions(name, rng))
+        kin = Kinematics(robot)
+        batch = BatchKinematics(kin)
+        tasks = [random_task(robot, rng) for _ in range(6)]
+        n = len(tasks)
+        columns = {k: np.array([t[k] for t in tasks]) for k in robot.task}
+        q0 = np.repeat(kin.reference_q()[None], n, axis=0)
+        p0 = np.repeat(robot.reference[None], n, axis=0)
+        solution = batch.solve(q0, p0, columns, tol=1e-9)
+        assert solution.iterations == 0 and np.all(solution.ok)
+        assert np.all(solution.residual <= 1e-13 * robot.length_scale)
+        for k, task in enumerate(tasks):
+            one = kin.assemble(task)
+            assert np.allclose(solution.pose[k], one.pose, atol=1e-15)
+            assert np.allclose(solution.q[k], one.q, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["3-rps", "3-prs"])
+def test_a_false_translational_declaration_is_refused(name: str) -> None:
+    """The 3-RPS and 3-PRS legs apply constraint forces, not couples: their platforms
+    turn (and move parasitically), so ``motion: translational`` is refused at load of
+    the analysis, one line naming the file, the key and what the wrenches are."""
+    text = (ROBOTS_DIR / f"{name}.yaml").read_text(encoding="utf-8")
+    text = text.replace("task: [z, rx, ry]\n", "task: [z, rx, ry]\nmotion: translational\n", 1)
+    robot = load_text(text, file=f"{name}-moved.yaml", base_dir=ROBOTS_DIR)
+    assert robot.motion == "translational" and robot.motion_line is not None
+    with pytest.raises(DescriptionError) as info:
+        Analyzer(robot)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{name}-moved.yaml:{robot.motion_line}: motion: ")
+    assert "3 forces" in message
+
+
+def test_a_true_declaration_is_accepted_and_fixes_the_orientation() -> None:
+    """Without the declaration the 3-UPU's numeric solve finds the orientation (0, as
+    Tsai's design keeps it); with it the orientation is not an unknown at all."""
+    text = (ROBOTS_DIR / "3-upu.yaml").read_text(encoding="utf-8")
+    assert "motion: translational" in text
+    undeclared = load_text(
+        text.replace("motion: translational", "", 1), file="3-upu.yaml", base_dir=ROBOTS_DIR
+    )
+    declared = load(ROBOTS_DIR / "3-upu.yaml")
+    assert declared.free_pose() == [] and undeclared.free_pose() == [3, 4, 5]
+    Analyzer(declared)  # accepted
+    task = {"x": 0.05, "y": -0.04, "z": 0.33}
+    got = Kinematics(declared).assemble(task)
+    want = Kinematics(undeclared).assemble(task)
+    assert np.max(np.abs(want.pose[3:])) <= 1e-12
+    assert_same_assembly(got, want, declared)
+
+
+def test_scan_rows_across_the_3_upu_cylinder_equal_the_numeric_solve() -> None:
+    """A grid crossing the constraint cylinder x² + y² = 0.3² (tests/test_scan_singular.py)
+    gives the same rows by the closed form as by the numeric solve."""
+    robot = load(ROBOTS_DIR / "3-upu.yaml")
+    grid = grid_from_ranges(["x=-0.4:0.4:9", "y=-0.4:0.4:9"], robot)  # step 0.1
+    closed = BatchEvaluator(robot)
+    numeric = BatchEvaluator(robot)
+    numeric.kinematics.legs = None  # the numeric solve, batched and per pose
+    assert closed.kinematics.legs is not None
+    got, want = closed.evaluate_grid(grid), numeric.evaluate_grid(grid)
+    singular = 0
+    for a, b in zip(got, want, strict=True):
+        assert_same_row(a, b)
+        singular += b.kind == "constraint"
+    assert singular >= 4  # (±0.3, 0) and (0, ±0.3) at least
+
+
+def test_free_pose_coordinates_follow_task_and_motion() -> None:
+    robot = load(ROBOTS_DIR / "3-rps.yaml")
+    assert robot.motion == "general"
+    assert robot.free_pose() == [POSE_COORDINATES.index(k) for k in ("x", "y", "rz")]
+    assert Kinematics(robot).legs is None  # the pose is not fixed by the task
