@@ -777,6 +777,31 @@ CASES += [
     ),
 ]
 
+
+def declared(name: str, motion: str) -> str:
+    """The explicit ``name`` robot file with ``motion: <motion>`` after its task."""
+    text = (EXPLICIT / f"{name}.yaml").read_text(encoding="utf-8")
+    head, task, rest = text.partition("\ntask:")
+    line, newline, tail = rest.partition("\n")
+    return head + task + line + newline + f"motion: {motion}\n" + tail
+
+
+CASES += [
+    # A declared motion the legs do not allow (3-RPS: constraint forces, not couples).
+    Case(
+        "motion-false-translational",
+        ROBOT,
+        ["robot.yaml", "motion", "translational", "3 forces"],
+        {"robot.yaml": declared("3-rps", "translational")},
+    ),
+    Case(
+        "motion-unknown-kind",
+        ROBOT,
+        ["robot.yaml", "motion", "rotational"],
+        {"robot.yaml": declared("gough-stewart", "rotational")},
+    ),
+]
+
 # The subprocess: run each case through the console script's entry point, in-process,
 # and print one JSON line per case.
 DRIVER = r"""
