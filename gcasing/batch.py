@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcasing._arrays import FloatArray
+from gcasing._arrays import cross as _cross
 from gcasing.kinematics import Kinematics
 from gcasing.model import POSE_COORDINATES, rotations_about
 
@@ -24,13 +25,6 @@ _REVOLUTE, _PRISMATIC, _HELICAL, _SPHERICAL = range(4)
 # Weights of the polynomial predictor through the last n equally spaced solutions.
 PREDICTORS = {2: (2.0, -1.0), 3: (3.0, -3.0, 1.0), 4: (4.0, -6.0, 4.0, -1.0)}
 _STOP = 1e-13  # scaled residual at which a pose stops (as gcasing.kinematics)
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Cross products along the last axis (numpy.cross without its axis bookkeeping)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _rotation_from_quaternion(q: FloatArray) -> FloatArray:

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from gcasing._arrays import FloatArray
+from gcasing._arrays import FloatArray, cross
 from gcasing.model import Joint, JointType, Leg, Robot, rotation_from_pose, rotations_about
 
 if TYPE_CHECKING:
@@ -50,8 +50,9 @@ _GEOMETRY_TOL = 1e-9  # relative to the length scale (points) or absolute (unit 
 _ROOT_TOL = 1e-12  # a discriminant above -this (relative) is a double root, not none
 
 BoolArray = npt.NDArray[np.bool_]
-Candidate = tuple[dict[str, FloatArray], BoolArray]
-"""Joint name → model coordinates (N, k) (quaternions (N, 4) for spheres), and ``ok`` (N,)."""
+Candidates = tuple[dict[str, FloatArray], BoolArray]
+"""A leg's K solutions at N poses: joint name → model coordinates (K, N, k)
+(quaternions (K, N, 4) for spheres), and ``ok`` (K, N)."""
 
 
 def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -64,16 +65,16 @@ def _subproblem1(axis: FloatArray, u: FloatArray, v: FloatArray) -> FloatArray:
     θ = atan2(ω · (u' × v'), u' · v'), u', v' the projections normal to ω."""
     u_p = u - _dot(u, axis)[..., None] * axis
     v_p = v - _dot(v, axis)[..., None] * axis
-    return np.asarray(np.arctan2(_dot(axis, np.cross(u_p, v_p)), _dot(u_p, v_p)), dtype=float)
+    return np.asarray(np.arctan2(_dot(axis, cross(u_p, v_p)), _dot(u_p, v_p)), dtype=float)
 
 
 def _subproblem2(
     first: FloatArray, second: FloatArray, p: FloatArray, q: FloatArray
-) -> list[tuple[FloatArray, FloatArray, BoolArray]]:
-    """The two solutions ``(θ1, θ2, ok)`` of ``Rot(first, θ1) Rot(second, θ2) p = q`` for
-    unit axes through one point (p, q (N, 3) relative to it): Paden–Kahan subproblem 2,
-    Murray, Li, Sastry (1994), §3.3.1 — through the intermediate point
-    z = α ω1 + β ω2 ± γ (ω1 × ω2) with
+) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """The two solutions ``(θ1, θ2, ok)``, each of shape (2, ...), of
+    ``Rot(first, θ1) Rot(second, θ2) p = q`` for unit axes through one point (p, q of
+    shape (..., 3), relative to it): Paden–Kahan subproblem 2, Murray, Li, Sastry
+    (1994), §3.3.1 — through the intermediate point z = α ω1 + β ω2 ± γ (ω1 × ω2) with
 
     α = ((ω1·ω2)(ω2·p) − ω1·q) / ((ω1·ω2)² − 1),
     β = ((ω1·ω2)(ω1·q) − ω2·p) / ((ω1·ω2)² − 1),
@@ -82,37 +83,33 @@ def _subproblem2(
     then θ2 from ``Rot(ω2, θ2) p = z`` and θ1 from ``Rot(ω1, θ1) z = q`` (subproblem 1).
     ``ok`` is false where γ² < 0 (no real solution)."""
     c = float(first @ second)
-    normal = np.cross(first, second)
+    normal = cross(first, second)
     den = c * c - 1.0
     alpha = (c * _dot(second, p) - _dot(first, q)) / den
     beta = (c * _dot(first, q) - _dot(second, p)) / den
     gamma2 = (_dot(p, p) - alpha**2 - beta**2 - 2 * alpha * beta * c) / float(normal @ normal)
     ok = gamma2 >= -_ROOT_TOL * np.maximum(_dot(p, p), 1.0)
-    gamma = np.sqrt(np.maximum(gamma2, 0.0))
-    out = []
-    for sign in (1.0, -1.0):
-        z = (
-            alpha[..., None] * first
-            + beta[..., None] * second
-            + (sign * gamma)[..., None] * normal
-        )
-        out.append((_subproblem1(first, z, q), _subproblem1(second, p, z), ok))
-    return out
+    gamma = np.sqrt(np.maximum(gamma2, 0.0)) * np.array([1.0, -1.0]).reshape(
+        (2,) + (1,) * gamma2.ndim
+    )
+    z = alpha[..., None] * first + beta[..., None] * second + gamma[..., None] * normal
+    return _subproblem1(first, z, q), _subproblem1(second, p, z), np.broadcast_to(ok, gamma.shape)
 
 
 def _slider_under_sphere(
     axis: FloatArray, offset: FloatArray, length: float
-) -> list[tuple[FloatArray, BoolArray]]:
-    """The two slider values ``s`` (with ``ok``) at which ``|offset − s·axis| = length``:
-    the intersection of the slider's line with the sphere of radius ``length`` about the
-    target, s = a·D ± √((a·D)² − |D|² + L²), ``offset`` = D (N, 3) from the slider's
-    point at s = 0 to the target. ``ok`` is false where the discriminant is negative
-    (the target is farther than ``length`` from the line)."""
+) -> tuple[FloatArray, BoolArray]:
+    """The two slider values ``s`` (shape (2, ...), with ``ok``) at which
+    ``|offset − s·axis| = length``: the intersection of the slider's line with the
+    sphere of radius ``length`` about the target, s = a·D ± √((a·D)² − |D|² + L²),
+    ``offset`` = D (..., 3) from the slider's point at s = 0 to the target. ``ok`` is
+    false where the discriminant is negative (the target is farther than ``length``
+    from the line)."""
     along = _dot(offset, axis)
     disc = along**2 - _dot(offset, offset) + length**2
     ok = disc >= -_ROOT_TOL * length**2
     root = np.sqrt(np.maximum(disc, 0.0))
-    return [(along + root, ok), (along - root, ok)]
+    return np.stack([along + root, along - root]), np.stack([ok, ok])
 
 
 def _quaternion_between(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -121,7 +118,7 @@ def _quaternion_between(a: FloatArray, b: FloatArray) -> FloatArray:
     an SS rod's idle spin, docs/conventions.md)."""
     q = np.concatenate(
         [
-            np.cross(a, b),
+            cross(a, b),
             (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1) + _dot(a, b))[..., None],
         ],
         axis=-1,
@@ -134,9 +131,9 @@ def _rotation_angle_about(axis: FloatArray, rotation: FloatArray) -> FloatArray:
     vector normal to the axis (exact when the rotation is about ``axis``; otherwise the
     closure residual says it is not)."""
     helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
-    x = np.cross(axis, helper)
+    x = cross(axis, helper)
     x = x / np.linalg.norm(x)
-    return _subproblem1(axis, np.broadcast_to(x, rotation.shape[:-1]), rotation @ x)
+    return _subproblem1(axis, x, rotation @ x)
 
 
 @dataclass(frozen=True)
@@ -149,6 +146,11 @@ class _Platform:
 
     def point(self, x: FloatArray) -> FloatArray:
         return np.asarray(self.relative @ (x - self.reference) + self.position, dtype=float)
+
+
+def _turns(axis: FloatArray, angle: FloatArray) -> FloatArray:
+    """:func:`gcasing.model.rotations_about` for angles of any shape: (..., 3, 3)."""
+    return rotations_about(axis, angle.ravel()).reshape(*angle.shape, 3, 3)
 
 
 def _rotations(pose: FloatArray) -> FloatArray:
@@ -167,7 +169,7 @@ class _LegSolver:
     """One leg's closed form: ``candidates(platform)`` lists its solutions."""
 
     leg: Leg
-    candidates: Callable[[_Platform], list[Candidate]]
+    candidates: Callable[[_Platform], Candidates]
 
 
 def _close(a: FloatArray, b: FloatArray, tol: float) -> bool:
@@ -207,30 +209,27 @@ def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     direction0 = arm / length0
     sense = float(u @ direction0)  # ±1: the slider extends or shortens the leg
 
-    def candidates(platform: _Platform) -> list[Candidate]:
+    def candidates(platform: _Platform) -> Candidates:
         v = platform.point(centre) - base.point
         length = np.linalg.norm(v, axis=1)
         ok_length = length > tol
         s = (length - length0) * sense  # |arm + s u| = |v| along the leg line
         unit = v / np.where(ok_length, length, 1.0)[:, None]
-        out: list[Candidate] = []
-        for t1, t2, ok in _subproblem2(a1, a2, np.broadcast_to(direction0, v.shape), unit):
-            values = {base.name: np.stack([t1, t2], axis=1), slider.name: s[:, None]}
-            if wrist is not None:
-                # Rot(b1, θ3) Rot(b2, θ4) = (Rot(a1, θ1) Rot(a2, θ2))ᵀ R_rel: θ3 from the
-                # image of b2 (which Rot(b2) keeps), θ4 from that of b1 (subproblem 1).
-                b1, b2 = wrist.axes[0], wrist.axes[1]
-                R12 = rotations_about(a1, t1) @ rotations_about(a2, t2)
-                M = np.swapaxes(R12, 1, 2) @ platform.relative
-                t3 = _subproblem1(b1, np.broadcast_to(b2, v.shape), M @ b2)
-                t4 = _subproblem1(
-                    b2,
-                    np.broadcast_to(b1, v.shape),
-                    np.einsum("nji,nj->ni", rotations_about(b1, t3), M @ b1),
-                )
-                values[wrist.name] = np.stack([t3, t4], axis=1)
-            out.append((values, ok & ok_length))
-        return out
+        t1, t2, ok = _subproblem2(a1, a2, direction0, unit)  # (2, N) each
+        values = {
+            base.name: np.stack([t1, t2], axis=-1),
+            slider.name: np.broadcast_to(s[:, None], (2, *s.shape, 1)),
+        }
+        if wrist is not None:
+            # Rot(b1, θ3) Rot(b2, θ4) = (Rot(a1, θ1) Rot(a2, θ2))ᵀ R_rel: θ3 from the
+            # image of b2 (which Rot(b2) keeps), θ4 from that of b1 (subproblem 1).
+            b1, b2 = wrist.axes[0], wrist.axes[1]
+            M = np.swapaxes(_turns(a1, t1) @ _turns(a2, t2), -1, -2) @ platform.relative
+            t3 = _subproblem1(b1, b2, M @ b2)
+            back = np.swapaxes(_turns(b1, t3), -1, -2)
+            t4 = _subproblem1(b2, b1, np.einsum("...ij,...j->...i", back, M @ b1))
+            values[wrist.name] = np.stack([t3, t4], axis=-1)
+        return values, ok & ok_length
 
     return _LegSolver(leg, candidates)
 
@@ -248,22 +247,18 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
     R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
     rods = [(b.joints[0], R_ref @ b.attachment + p_ref) for b in leg.branches]
 
-    def candidates(platform: _Platform) -> list[Candidate]:
+    def candidates(platform: _Platform) -> Candidates:
         first, far0 = rods[0]
         rod0 = far0 - first.point
-        out: list[Candidate] = []
-        for s, ok in _slider_under_sphere(
+        s, ok = _slider_under_sphere(
             u, platform.point(far0) - first.point, float(np.linalg.norm(rod0))
-        ):
-            values = {slider.name: s[:, None]}
-            for rod, far in rods:
-                # The rod from its first sphere (moved with the slider) to its far one.
-                now = platform.point(far) - rod.point - s[:, None] * u
-                values[rod.name] = _quaternion_between(
-                    np.broadcast_to(far - rod.point, now.shape), now
-                )
-            out.append((values, ok))
-        return out
+        )  # (2, N)
+        values = {slider.name: s[..., None]}
+        for rod, far in rods:
+            # The rod from its first sphere (moved with the slider) to its far one.
+            now = platform.point(far) - rod.point - s[..., None] * u
+            values[rod.name] = _quaternion_between(far - rod.point, now)
+        return values, ok
 
     return _LegSolver(leg, candidates)
 
@@ -284,33 +279,48 @@ def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
     u = slider.axes[0]
     if not _on_line(pa.point, first.point, w, tol) or not _close(last.point, pa.point + link, tol):
         return None  # the R axes do not pass through the parallelogram's pivots
-    if abs(float(np.cross(w, v) @ np.cross(w, v))) <= _GEOMETRY_TOL:
+    if abs(float(cross(w, v) @ cross(w, v))) <= _GEOMETRY_TOL:
         return None  # parallel axes: not a two-axis subproblem
     centre = last.point  # the child pivot, on the last R axis
 
-    def candidates(platform: _Platform) -> list[Candidate]:
+    def candidates(platform: _Platform) -> Candidates:
         offset = platform.point(centre) - pa.point
-        out: list[Candidate] = []
-        for s, ok_s in _slider_under_sphere(u, offset, float(np.linalg.norm(link))):
-            # Rot(w, θ) Rot(v, φ) link = offset − s u: the R then the parallelogram's turn
-            # (its child pivot turns back by −φ, so the link only translates).
-            y = offset - s[:, None] * u
-            for theta, phi, ok in _subproblem2(w, v, np.broadcast_to(link, y.shape), y):
-                # Rot(w, θ) Rot(w_last, θ_last) = R_rel: the last R's angle.
-                rest = np.swapaxes(rotations_about(w, theta), 1, 2) @ platform.relative
-                values = {
-                    slider.name: s[:, None],
-                    first.name: theta[:, None],
-                    pa.name: phi[:, None],
-                    last.name: _rotation_angle_about(w_last, rest)[:, None],
-                }
-                out.append((values, ok & ok_s))
-        return out
+        s, ok_s = _slider_under_sphere(u, offset, float(np.linalg.norm(link)))  # (2, N)
+        # Rot(w, θ) Rot(v, φ) link = offset − s u: the R then the parallelogram's turn
+        # (its child pivot turns back by −φ, so the link only translates).
+        y = offset - s[..., None] * u
+        theta, phi, ok = _subproblem2(w, v, link, y)  # (2, 2, N): sign of γ, then root
+        # Rot(w, θ) Rot(w_last, θ_last) = R_rel: the last R's angle.
+        rest = np.swapaxes(_turns(w, theta), -1, -2) @ platform.relative
+        n = offset.shape[0]
+        values = {
+            slider.name: np.broadcast_to(s, (2, 2, n)).reshape(4, n, 1),
+            first.name: theta.reshape(4, n, 1),
+            pa.name: phi.reshape(4, n, 1),
+            last.name: _rotation_angle_about(w_last, rest).reshape(4, n, 1),
+        }
+        return values, (ok & ok_s).reshape(4, n)
 
     return _LegSolver(leg, candidates)
 
 
 _RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram)
+
+
+@dataclass(frozen=True)
+class _Columns:
+    """Where one leg's candidate values go in the configuration vector: the values of
+    its joints, concatenated in the order ``candidates`` gives them, become
+    ``q[:, index] = values[:, source] * sign`` (a parallelogram's second pivot is its
+    first's opposite); ``angular`` columns are angles (compared mod 2π), ``weight``
+    is each column's share of the distance to the start (0 for sphere quaternions and
+    a parallelogram's second pivot)."""
+
+    index: npt.NDArray[np.intp]
+    source: npt.NDArray[np.intp]
+    sign: FloatArray
+    angular: BoolArray
+    weight: FloatArray
 
 
 class ClosedForm:
@@ -324,6 +334,49 @@ class ClosedForm:
         self.robot = kinematics.robot
         self.solvers = solvers
         self._layout = {pj.joint.name: pj for pj in kinematics.joints}
+        self._columns: dict[tuple[str, ...], _Columns] = {}
+
+    def _columns_of(self, names: tuple[str, ...]) -> _Columns:
+        if names not in self._columns:
+            index: list[int] = []
+            source: list[int] = []
+            sign: list[float] = []
+            angular: list[bool] = []
+            weight: list[float] = []
+            at = 0
+            for name in names:
+                pj = self._layout[name]
+                kind = pj.joint.type
+                if kind in (JointType.S, JointType.SS):
+                    index += pj.q_index
+                    source += range(at, at + 4)
+                    sign += [1.0] * 4
+                    angular += [False] * 4
+                    weight += [0.0] * 4
+                    at += 4
+                    continue
+                coordinates = pj.joint.coordinates
+                for row, column in enumerate(pj.q_index):
+                    # Pinocchio columns of the joint: v_pin = coupling @ v_model.
+                    (model,) = np.flatnonzero(pj.coupling[row])
+                    index.append(column)
+                    source.append(at + int(model))
+                    sign.append(float(pj.coupling[row, model]))
+                    is_angle = kind is not JointType.P and not (kind is JointType.C and model == 1)
+                    angular.append(is_angle)
+                    first = row == model  # a Pa's second pivot repeats its first
+                    weight.append(
+                        (1.0 if is_angle else 1.0 / self.robot.length_scale) if first else 0.0
+                    )
+                at += coordinates
+            self._columns[names] = _Columns(
+                np.array(index, dtype=np.intp),
+                np.array(source, dtype=np.intp),
+                np.array(sign),
+                np.array(angular, dtype=bool),
+                np.array(weight),
+            )
+        return self._columns[names]
 
     def solve(self, pose: FloatArray, start: FloatArray) -> tuple[FloatArray, BoolArray]:
         """Configurations (N, nq) at full platform poses (N, 6), each leg in the working
@@ -341,66 +394,31 @@ class ClosedForm:
         )
         q = start.copy()
         n = pose.shape[0]
+        rows = np.arange(n)
         ok_legs = np.zeros((n, len(self.solvers)), dtype=bool)
         for index, solver in enumerate(self.solvers):
-            options = solver.candidates(platform)
-            written = [self._written(values, start) for values, _ in options]
-            cost = np.stack(
-                [np.where(ok, self._moved(values, start), np.inf) for (values, ok) in options],
-                axis=1,
-            )
-            best = np.argmin(cost, axis=1)
-            found = np.isfinite(cost[np.arange(n), best])
+            columns, block, cost = self.modes(solver, platform, start)
+            best = np.argmin(cost, axis=0)
+            found = np.isfinite(cost[best, rows])
             ok_legs[:, index] = found
-            for k, columns in enumerate(written):
-                rows = found & (best == k)
-                for idx, value in columns:
-                    q[np.ix_(rows, idx)] = value[rows]
+            q[np.ix_(found, columns)] = block[best, rows][found]
         return q, ok_legs
 
-    def _written(
-        self, values: dict[str, FloatArray], start: FloatArray
-    ) -> list[tuple[list[int], FloatArray]]:
-        """Configuration columns and values (N, len(columns)) of one candidate."""
-        out = []
-        for name, value in values.items():
-            pj = self._layout[name]
-            kind = pj.joint.type
-            if kind in (JointType.S, JointType.SS):
-                out.append((pj.q_index, value))
-                continue
-            model = value
-            if kind is JointType.PA:
-                model = value @ pj.coupling.T  # both pivots: [φ, −φ]
-            near = start[:, pj.q_index]
-            angular = self._angular(pj.joint, len(pj.q_index))
-            wrapped = near + (model - near + np.pi) % (2 * np.pi) - np.pi
-            out.append((pj.q_index, np.where(angular, wrapped, model)))
-        return out
-
-    def _moved(self, values: dict[str, FloatArray], start: FloatArray) -> FloatArray:
-        """How far a candidate is from ``start`` (N,): angles mod 2π, lengths / length scale."""
-        total = np.zeros(start.shape[0])
-        for name, value in values.items():
-            pj = self._layout[name]
-            if pj.joint.type in (JointType.S, JointType.SS):
-                continue  # spheres follow the other joints
-            columns = pj.q_index[: pj.joint.coordinates]
-            gap = value - start[:, columns]
-            angular = self._angular(pj.joint, len(columns))
-            wrapped = np.abs((gap + np.pi) % (2 * np.pi) - np.pi)
-            length = np.abs(gap) / self.robot.length_scale
-            total += np.sum(np.where(angular, wrapped, length), axis=1)
-        return total
-
-    @staticmethod
-    def _angular(joint: Joint, columns: int) -> BoolArray:
-        """Which of a joint's configuration columns are angles."""
-        if joint.type is JointType.P:
-            return np.zeros(columns, dtype=bool)
-        if joint.type is JointType.C:
-            return np.array([True, False][:columns])
-        return np.ones(columns, dtype=bool)
+    def modes(
+        self, solver: _LegSolver, platform: _Platform, start: FloatArray
+    ) -> tuple[npt.NDArray[np.intp], FloatArray, FloatArray]:
+        """Every solution of one leg: its configuration columns, their values
+        (K, N, columns) (angles nearest ``start``'s mod 2π), and each solution's distance
+        from ``start`` (K, N) (``inf`` where it is not real)."""
+        values, ok = solver.candidates(platform)
+        columns = self._columns_of(tuple(values))
+        near = start[:, columns.index]
+        raw = np.concatenate([np.asarray(v, dtype=float) for v in values.values()], axis=-1)
+        block = raw[..., columns.source] * columns.sign  # (K, N, columns)
+        wrapped = near + (block - near + np.pi) % (2 * np.pi) - np.pi
+        block = np.where(columns.angular, wrapped, block)
+        cost = np.where(ok, np.abs(block - near) @ columns.weight, np.inf)  # (K, N)
+        return columns.index, block, cost
 
 
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:

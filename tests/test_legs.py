@@ -129,13 +129,13 @@ def _modes(legs: ClosedForm, pose: np.ndarray, start: np.ndarray) -> list[list[n
     )
     out = []
     for solver in legs.solvers:
+        columns, block, cost = legs.modes(solver, platform, start[None])
+        assert np.all(np.isfinite(cost))
         configurations = []
-        for values, ok in solver.candidates(platform):
-            assert ok[0]
-            q = start[None].copy()
-            for columns, value in legs._written(values, start[None]):
-                q[:, columns] = value
-            configurations.append(q[0])
+        for k in range(block.shape[0]):
+            q = start.copy()
+            q[columns] = block[k, 0]
+            configurations.append(q)
         out.append(configurations)
     return out
 
