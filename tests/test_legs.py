@@ -304,3 +304,25 @@ def test_free_pose_coordinates_follow_task_and_motion() -> None:
     assert robot.motion == "general"
     assert robot.free_pose() == [POSE_COORDINATES.index(k) for k in ("x", "y", "rz")]
     assert Kinematics(robot).legs is None  # the pose is not fixed by the task
+
+
+def test_on_the_3_upu_cylinder_the_closed_form_is_exact_and_singular() -> None:
+    """On the constraint cylinder (x² + y² = a², here (0.18, 0.24)) the closed form
+    gives the translational assembly with no iteration, accurate to rounding (no
+    √ε drift along the platform's turning), and the verdict is the constraint
+    singularity the numeric solve of the undeclared robot (rotations solved) finds."""
+    robot = load(ROBOTS_DIR / "3-upu.yaml")
+    text = (ROBOTS_DIR / "3-upu.yaml").read_text(encoding="utf-8")
+    undeclared = load_text(
+        text.replace("motion: translational", "", 1), file="3-upu.yaml", base_dir=ROBOTS_DIR
+    )
+    task = {"x": 0.18, "y": 0.24, "z": 0.35}
+    got = Analyzer(robot).at_task(task)
+    want = Analyzer(undeclared).at_task(task)
+    assert got.assembly is not None and want.assembly is not None
+    assert got.assembly.iterations == 0 and want.assembly.iterations > 0
+    assert np.all(got.assembly.pose[3:] == 0.0)
+    assert got.assembly.accuracy <= 1e-13
+    assert got.kind == want.kind == "constraint"
+    assert got.verdict is not None and got.verdict.det is not None
+    assert abs(got.verdict.det) <= 1e-12
