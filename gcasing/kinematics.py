@@ -14,8 +14,9 @@ they become gcasing screws (direction; moment) — see ``docs/conventions.md``.
 
 Solving is damped least squares (Levenberg–Marquardt) from the reference
 assembly, or from a previous :class:`Assembly` so that scans follow one
-working mode by continuation. A pose that cannot be assembled comes back with
-``status == "unreachable"``; it never raises.
+working mode by continuation — or, for a pose the task fixes and legs with
+closed forms, not solved at all (:mod:`gcasing.legs`). A pose that cannot be
+assembled comes back with ``status == "unreachable"``; it never raises.
 """
 
 from __future__ import annotations
@@ -914,7 +915,10 @@ class Kinematics:
 
         The remaining platform coordinates and every joint value are solved from
         the closure equations, starting from ``start`` (a previous assembly) or
-        from the reference assembly.
+        from the reference assembly. Where the task (with the declared ``motion``)
+        fixes the whole pose and every leg has a closed form (``self.legs``,
+        :mod:`gcasing.legs`), the joint values are computed instead, each leg in the
+        working mode nearest ``start``'s, and the assembly refined as a solved one.
 
         Continuation follows one working mode only from a regular ``start``: at a
         singular root of the closure (``start.nullity > 0``, or an assembly known

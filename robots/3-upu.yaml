@@ -18,7 +18,6 @@ name: 3-UPU (Tsai)
 source: "Tsai 1996; Kanaan et al., Sec. V.A, Fig. 4"
 units: m
 task: [x, y, z]
-motion: translational         # the platform keeps its orientation (checked at load)
 parameters:
   a: {value: 0.30, unit: m, notes: base joint circle radius}
   b: {value: 0.15, unit: m, notes: platform joint circle radius}
@@ -40,3 +39,4 @@ legs:
           - {name: "P{i}", type: P, point: A, axis: s, actuated: true}
           - {name: "U{i}p", type: U, point: B, axes: [u2, u1]}
         attachment: [b, 0, 0]
+motion: translational           # the platform keeps its orientation (checked at load)

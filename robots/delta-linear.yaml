@@ -29,7 +29,6 @@ name: Delta-linear
 source: "Kanaan et al., Sec. V.B, Fig. 5; dimensions chosen"
 units: m
 task: [x, y, z]
-motion: translational         # the platform keeps its orientation (checked at load)
 parameters:
   R: {value: 0.25, unit: m, notes: rail radius}
   r: {value: 0.05, unit: m, notes: platform attachment radius}
@@ -53,3 +52,4 @@ legs:
             joints:
               - {name: "SS{i}2", type: SS, point: [R, d/2, h], length: L}
             attachment: [r, d/2, 0]
+motion: translational           # the platform keeps its orientation (checked at load)

@@ -37,7 +37,6 @@ name: Orthoglide
 source: "Chablat and Wenger, IEEE Trans. Robot. Autom. 19(3) 2003; platform offset chosen"
 units: m
 task: [x, y, z]
-motion: translational         # the platform keeps its orientation (checked at load)
 parameters:
   L: {value: 0.31, unit: m, notes: parallelogram link length}
   e: {value: 0.05, unit: m, notes: platform offset from the tool centre point}
@@ -60,3 +59,4 @@ legs:
           - {name: "Pa{i}", type: Pa, point: A, axis: v, link: L * a}
           - {name: "R{i}b", type: R, point: B, axis: w}
         attachment: B
+motion: translational           # the platform keeps its orientation (checked at load)

@@ -16,7 +16,6 @@ name: 3-UPU (Tsai)
 source: "Tsai 1996; Kanaan et al., Sec. V.A, Fig. 4"
 units: m
 task: [x, y, z]
-motion: translational
 home: {x: 0, y: 0, z: 0.35}
 length_scale: 0.3
 legs:
@@ -38,3 +37,4 @@ legs:
       - {name: P3, type: P, point: [-0.15, -0.259807621135, 0], axis: [0.19695964929, 0.341144119611, 0.919145030018], actuated: true}
       - {name: U3p, type: U, point: [-0.075, -0.129903810568, 0.35], axes: [[-0.459572515009, -0.796002945758, 0.393919298579], [0.866025403784, -0.5, 0]]}
     attachment: [-0.075, -0.129903810568, 0]
+motion: translational

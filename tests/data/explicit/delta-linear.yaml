@@ -27,7 +27,6 @@ name: Delta-linear
 source: "Kanaan et al., Sec. V.B, Fig. 5; dimensions chosen"
 units: m
 task: [x, y, z]
-motion: translational
 home: {x: 0, y: 0, z: 0}
 legs:
   - name: leg1
@@ -66,3 +65,4 @@ legs:
         joints:
           - {name: SS32, type: SS, point: [-0.0990192378865, -0.231506350946, 0.22360679775], length: 0.3}
         attachment: [0.000980762113533, -0.0583012701892, 0]
+motion: translational

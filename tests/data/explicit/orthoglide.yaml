@@ -35,7 +35,6 @@ name: Orthoglide
 source: "Chablat and Wenger, IEEE Trans. Robot. Autom. 19(3) 2003; platform offset chosen"
 units: m
 task: [x, y, z]
-motion: translational
 home: {x: 0, y: 0, z: 0}
 legs:
   - name: legx
@@ -59,3 +58,4 @@ legs:
       - {name: Pa3, type: Pa, point: [0, 0, -0.36], axis: [0, -1, 0], link: [0, 0, 0.31]}
       - {name: R3b, type: R, point: [0, 0, -0.05], axis: [1, 0, 0]}
     attachment: [0, 0, -0.05]
+motion: translational
