@@ -8,7 +8,7 @@ leg, with no closure iterations. :class:`gcasing.kinematics.Kinematics` and
 their numeric solves (which stay the reference the closed forms are tested
 against).
 
-Recognised legs (joints from the base; geometry read at the reference
+Recognised legs (geometry read at the reference
 configuration, where every frame is world-aligned, so a chain's motion is the
 product of exponentials of its reference twists, Murray, Li, Sastry, "A
 Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
@@ -19,7 +19,9 @@ Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
 - ``P`` then branches that are each one ``SS`` rod (Delta-linear, VERNE): the
   slider under the rods;
 - ``P R Pa R`` (Orthoglide): the first R axis through the parallelogram's
-  parent pivot, the last R axis through its child pivot.
+  parent pivot, the last R axis through its child pivot;
+- ``R R R`` to a spherical end, the first two axes meeting (a quadruped's leg to
+  its foot contact, Solo-12), on the base or on the platform.
 
 A leg with several solutions (slider above or below, the two solutions of a
 two-axis subproblem) takes, pose by pose, the one nearest a start configuration
@@ -96,6 +98,28 @@ def _subproblem2(
     return _subproblem1(first, z, q), _subproblem1(second, p, z), np.broadcast_to(ok, gamma.shape)
 
 
+def _subproblem3(
+    axis: FloatArray, point: FloatArray, p: FloatArray, q: FloatArray, distance: FloatArray
+) -> tuple[FloatArray, BoolArray]:
+    """The two angles θ (2, N) (with ``ok``) at which the point ``p`` (3,), turned about
+    the axis through ``point``, is at ``distance`` (N,) from ``q`` (3,): Paden–Kahan
+    subproblem 3, Murray, Li, Sastry (1994), §3.3.1: with u = p − r, v = q − r and u',
+    v' their projections normal to ω, δ'² = δ² − (ω·(p − q))²,
+
+    θ = atan2(ω · (u' × v'), u' · v') ± acos((|u'|² + |v'|² − δ'²) / (2 |u'| |v'|)).
+
+    ``ok`` is false where the cosine is beyond ±1 (the distance is not reached)."""
+    u, v = p - point, q - point
+    u_p, v_p = u - (u @ axis) * axis, v - (v @ axis) * axis
+    theta0 = float(np.arctan2(axis @ cross(u_p, v_p), u_p @ v_p))
+    reduced = distance**2 - float(axis @ (p - q)) ** 2
+    nu, nv = float(np.linalg.norm(u_p)), float(np.linalg.norm(v_p))
+    cosine = (nu**2 + nv**2 - reduced) / (2 * nu * nv)
+    ok = np.abs(cosine) <= 1.0 + _ROOT_TOL
+    spread = np.arccos(np.clip(cosine, -1.0, 1.0))
+    return np.stack([theta0 + spread, theta0 - spread]), np.stack([ok, ok])
+
+
 def _slider_under_sphere(
     axis: FloatArray, offset: FloatArray, length: float
 ) -> tuple[FloatArray, BoolArray]:
@@ -138,14 +162,28 @@ def _rotation_angle_about(axis: FloatArray, rotation: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True)
 class _Platform:
-    """Where reference points go for a stack of poses: x ↦ R_rel (x − p_ref) + p."""
+    """A stack of platform poses: ``rotation`` R(pose) and ``position`` p (N, 3), and
+    ``relative`` = R(pose) R(reference)ᵀ."""
 
-    relative: FloatArray  # (N, 3, 3): R(pose) R(reference)ᵀ
+    rotation: FloatArray  # (N, 3, 3)
     position: FloatArray  # (N, 3)
-    reference: FloatArray  # (3,)
+    relative: FloatArray  # (N, 3, 3)
+    reference: FloatArray  # (3,): the reference pose's position
+
+    @classmethod
+    def of(cls, pose: FloatArray, reference: FloatArray) -> _Platform:
+        """Poses (N, 6) and the reference pose (6,)."""
+        R = _rotations(pose)
+        return cls(R, pose[:, :3].copy(), R @ rotation_from_pose(reference).T, reference[:3])
 
     def point(self, x: FloatArray) -> FloatArray:
+        """Where a world point ``x`` of the platform at the reference goes:
+        R_rel (x − p_ref) + p (N, 3)."""
         return np.asarray(self.relative @ (x - self.reference) + self.position, dtype=float)
+
+    def local(self, x: FloatArray) -> FloatArray:
+        """A world point ``x`` (3,) in the platform frame: R(pose)ᵀ (x − p) (N, 3)."""
+        return np.asarray(np.einsum("nji,nj->ni", self.rotation, x - self.position), dtype=float)
 
 
 def _turns(axis: FloatArray, angle: FloatArray) -> FloatArray:
@@ -183,6 +221,8 @@ def _on_line(point: FloatArray, line_point: FloatArray, axis: FloatArray, tol: f
 
 def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``U P`` to a sphere, or ``U P U`` to the platform frame (UPS, UPU)."""
+    if leg.mount != "base":
+        return None
     if len(leg.branches) != 1:
         return None
     ((branch, chain),) = leg.chains()
@@ -236,6 +276,8 @@ def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
 
 def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``P`` then branches of one ``SS`` rod each (Delta-linear, VERNE)."""
+    if leg.mount != "base":
+        return None
     if [j.type for j in leg.joints] != [JointType.P] or not leg.branches:
         return None
     if any(
@@ -265,6 +307,8 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``P R Pa R`` to the platform frame (Orthoglide)."""
+    if leg.mount != "base":
+        return None
     if len(leg.branches) != 1:
         return None
     ((branch, chain),) = leg.chains()
@@ -304,7 +348,65 @@ def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
     return _LegSolver(leg, candidates)
 
 
-_RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram)
+def _axes_meet(
+    p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray, tol: float
+) -> FloatArray | None:
+    """The point where two non-parallel axis lines meet (within ``tol``), or ``None``."""
+    normal = cross(a1, a2)
+    if float(normal @ normal) <= _GEOMETRY_TOL:
+        return None
+    # p1 + t1 a1 = p2 + t2 a2 in the least-squares sense.
+    (t1, t2), *_ = np.linalg.lstsq(np.column_stack([a1, -a2]), p2 - p1, rcond=None)
+    meet1, meet2 = p1 + t1 * a1, p2 + t2 * a2
+    return 0.5 * (meet1 + meet2) if _close(meet1, meet2, tol) else None
+
+
+def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``R R R`` to a spherical end, the first two axes meeting at a point (a quadruped's
+    hip abduction, hip flexion and knee to its foot contact, Solo-12); on the base or
+    on the platform."""
+    if len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    if [j.type for j in chain] != [JointType.R] * 3 or not branch.spherical_end:
+        return None
+    first, second, third = chain
+    tol = _GEOMETRY_TOL * robot.length_scale
+    a1, a2, a3 = first.axes[0], second.axes[0], third.axes[0]
+    hip = _axes_meet(first.point, a1, second.point, a2, tol)
+    if hip is None:
+        return None
+    R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
+    on_platform = leg.mount == "platform"
+    # The far point at the reference, in the chain's frame (the world, or the platform's).
+    foot0 = (
+        R_ref.T @ (branch.attachment - p_ref) if on_platform else R_ref @ branch.attachment + p_ref
+    )
+    third_on_hip = _on_line(hip, third.point, a3, tol)
+    if third_on_hip:
+        return None  # the knee turns about the hip: no distance fixes it
+
+    def candidates(platform: _Platform) -> Candidates:
+        target = platform.local(branch.attachment) if on_platform else platform.point(foot0)
+        reach = np.linalg.norm(target - hip, axis=1)
+        # The knee sets the distance from the hip (which the first two turns keep).
+        knee, ok_knee = _subproblem3(a3, third.point, foot0, hip, reach)  # (2, N)
+        turned = third.point + np.einsum(
+            "...ij,j->...i", _turns(a3, knee), foot0 - third.point
+        )  # (2, N, 3)
+        t1, t2, ok = _subproblem2(a1, a2, turned - hip, target - hip)  # (2, 2, N)
+        n = target.shape[0]
+        values = {
+            first.name: t1.reshape(4, n, 1),
+            second.name: t2.reshape(4, n, 1),
+            third.name: np.broadcast_to(knee, (2, 2, n)).reshape(4, n, 1),
+        }
+        return values, (ok & ok_knee).reshape(4, n)
+
+    return _LegSolver(leg, candidates)
+
+
+_RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram, _rrr_to_point)
 
 
 @dataclass(frozen=True)
@@ -388,10 +490,7 @@ class ClosedForm:
         an angle is written as the start's plus the wrapped difference, so that joint
         values are continuous along a path.
         """
-        R_ref = rotation_from_pose(self.robot.reference)
-        platform = _Platform(
-            _rotations(pose) @ R_ref.T, pose[:, :3].copy(), self.robot.reference[:3]
-        )
+        platform = _Platform.of(pose, self.robot.reference)
         q = start.copy()
         n = pose.shape[0]
         rows = np.arange(n)
@@ -423,11 +522,9 @@ class ClosedForm:
 
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:
     """The closed form of every leg of ``kinematics.robot``, or ``None`` when some leg is
-    not of a recognised kind (module docstring) or is mounted on the platform."""
+    not of a recognised kind (module docstring)."""
     solvers: list[_LegSolver] = []
     for leg in kinematics.robot.legs:
-        if leg.mount != "base":
-            return None
         solver = next(
             (s for s in (r(leg, kinematics.robot) for r in _RECOGNISERS) if s is not None), None
         )

@@ -162,7 +162,8 @@ def test_bad_poses_are_reported_on_their_rows(tmp_path: Path) -> None:
     statuses = [r["status"] for r in doc["results"]]
     assert statuses == ["assembled", "invalid", "unreachable", "assembled"]
     assert doc["results"][1]["message"] == f"{poses}:3, y: 'oops' is not a decimal number"
-    assert "closure residual" in doc["results"][2]["message"]
+    # Delta-linear poses are closed-form (gcasing.legs): the message names the leg.
+    assert "leg 'leg2' does not reach this pose" in doc["results"][2]["message"]
 
 
 def test_yaml_pose_file(tmp_path: Path) -> None:

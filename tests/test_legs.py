@@ -1,9 +1,10 @@
 """Closed-form legs (gcasing/legs.py) against the numeric closure solve.
 
 Every bundled robot whose legs have closed forms and whose pose the task fixes — the
-3-UPU, Delta-linear and Orthoglide (declared ``motion: translational``) and the
-Gough–Stewart platform (task of all six coordinates) — is loaded with random
-dimensions (parameter overrides) and assembled at random reachable poses twice: by
+3-UPU, Delta-linear and Orthoglide (declared ``motion: translational``), the
+Gough–Stewart platform and the Solo-12 standing on its feet (tasks of all six
+coordinates) — is loaded with random dimensions (parameter overrides; the Solo-12's
+URDF legs have none) and assembled at random reachable poses twice: by
 the closed forms and by the numeric solve (``Kinematics(robot, closed_form=False)``,
 Levenberg–Marquardt with refinement). Joint values (mod 2π; an SS rod's spin aside:
 its screws are compared as a span), the joint screws and the verdicts must agree;
@@ -41,6 +42,8 @@ def random_dimensions(name: str, rng: np.random.Generator) -> dict[str, float]:
         return {"R": u(0.22, 0.3), "r": u(0.03, 0.08), "L": u(0.28, 0.36), "d": u(0.04, 0.08)}
     if name == "orthoglide":
         return {"L": u(0.25, 0.4), "e": u(0.03, 0.08)}
+    if name == "solo12-stance":
+        return {}  # URDF legs, no parameters: the poses alone are random
     assert name == "gough-stewart"
     return {
         "rb": u(0.4, 0.6),
@@ -54,6 +57,7 @@ def random_dimensions(name: str, rng: np.random.Generator) -> dict[str, float]:
 def random_task(robot: Robot, rng: np.random.Generator) -> dict[str, float]:
     """A random pose near home (well inside the workspace, away from singular sets)."""
     step = {"3-UPU": 0.15, "Delta-linear": 0.12, "Orthoglide": 0.25, "Gough-Stewart": 0.06}
+    step["Solo-12"] = 0.1
     size = next(v for k, v in step.items() if robot.name.startswith(k)) * robot.length_scale
     home = robot.home_task()
     return {
@@ -62,7 +66,7 @@ def random_task(robot: Robot, rng: np.random.Generator) -> dict[str, float]:
     }
 
 
-NAMES = ["3-upu", "delta-linear", "orthoglide", "gough-stewart"]
+NAMES = ["3-upu", "delta-linear", "orthoglide", "gough-stewart", "solo12-stance"]
 
 
 def _non_spheres(assembly: Assembly, robot: Robot) -> dict[str, tuple[float, ...]]:
@@ -93,8 +97,10 @@ def assert_same_verdict(robot: Robot, got: Assembly, want: Assembly) -> None:
     v1, v2 = one.evaluate(got), other.evaluate(want)
     assert v1.kind == v2.kind
     assert v1.sigma_ratio == pytest.approx(v2.sigma_ratio, rel=TOL, abs=1e-13)
-    assert v1.det is not None and v2.det is not None
-    assert v1.det == pytest.approx(v2.det, rel=TOL, abs=1e-13)
+    if v2.det is None:  # more than six governing lines (the Solo-12's twelve): no det
+        assert v1.det is None and v1.rank == v2.rank
+    else:
+        assert v1.det == pytest.approx(v2.det, rel=TOL, abs=1e-13)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -118,15 +124,10 @@ def test_closed_form_equals_the_numeric_solve_at_random_poses(name: str) -> None
 def _modes(legs: ClosedForm, pose: np.ndarray, start: np.ndarray) -> list[list[np.ndarray]]:
     """Per leg, the configuration of each of its closed-form solutions at ``pose`` (the
     other legs as ``start``'s)."""
-    from gcasing.legs import _Platform, _rotations
-    from gcasing.model import rotation_from_pose
+    from gcasing.legs import _Platform
 
     robot = legs.robot
-    platform = _Platform(
-        _rotations(pose[None]) @ rotation_from_pose(robot.reference).T,
-        pose[None, :3],
-        robot.reference[:3],
-    )
+    platform = _Platform.of(pose[None], robot.reference)
     out = []
     for solver in legs.solvers:
         columns, block, cost = legs.modes(solver, platform, start[None])
@@ -153,9 +154,9 @@ def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -
     base = closed.assemble(task)
     pose = base.pose
     modes = _modes(closed.legs, pose, base.q)
+    four = ([JointType.P, JointType.R, JointType.PA, JointType.R], [JointType.R] * 3)
     assert [len(m) for m in modes] == [
-        4 if [j.type for j in leg.all_joints()][-2:] == [JointType.PA, JointType.R] else 2
-        for leg in robot.legs
+        4 if [j.type for j in leg.all_joints()] in four else 2 for leg in robot.legs
     ]
     tried = 0
     for leg_modes in modes:
@@ -326,3 +327,27 @@ def test_on_the_3_upu_cylinder_the_closed_form_is_exact_and_singular() -> None:
     assert got.kind == want.kind == "constraint"
     assert got.verdict is not None and got.verdict.det is not None
     assert abs(got.verdict.det) <= 1e-12
+
+
+def test_solo12_feet_beyond_the_legs_reach_are_unreachable() -> None:
+    """A foot farther from its hip (where the abduction and flexion axes meet) than the
+    hip-to-knee-axis plus knee-axis-to-foot distances (the triangle inequality; both
+    stay fixed as the leg turns) cannot be reached: raising the body past that fails
+    in both solves, and a little below it both assemble."""
+    robot = load(ROBOTS_DIR / "solo12-stance.yaml")
+    closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+    leg = robot.legs[0]
+    hip_abduction, _, knee = leg.joints + leg.branches[0].joints
+    hip = hip_abduction.point  # on the flexion axis too (checked by the closed form)
+    foot = leg.branches[0].attachment - robot.reference[:3]  # platform frame, level body
+    reach = float(np.linalg.norm(knee.point - hip) + np.linalg.norm(foot - knee.point))
+    # Raise the level body by dz: the foot is then at foot - dz e_z from the hip's view.
+    horizontal = float(np.hypot(*(foot - hip)[:2]))
+    depth = float(hip[2] - foot[2])
+    limit = float(np.sqrt(reach**2 - horizontal**2)) - depth  # |foot - hip| = reach
+    home = robot.home_task()
+    got = closed.assemble({**home, "z": home["z"] + 1.05 * limit})
+    want = numeric.assemble({**home, "z": home["z"] + 1.05 * limit})
+    assert not got.ok and not want.ok
+    inside = {**home, "z": home["z"] + 0.5 * limit}
+    assert_same_assembly(closed.assemble(inside), numeric.assemble(inside), robot)
