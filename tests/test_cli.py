@@ -279,11 +279,22 @@ def test_explain_shows_screws_points_monomials_and_equations() -> None:
         assert text in out, text
 
 
-def test_explain_on_the_singular_set_says_the_assembly_was_refined() -> None:
-    code, out, _ = run("explain", str(ROOT / "robots" / "3-upu.yaml"), "--pose", "0,0.3,0.35")
+def test_explain_on_the_singular_set_says_the_assembly_was_refined(tmp_path: Path) -> None:
+    # Without its declared translational motion the 3-UPU's rotations are unknowns of
+    # the closure, which has a singular root on the constraint cylinder.
+    shipped = ROOT / "robots" / "3-upu.yaml"
+    text = shipped.read_text(encoding="utf-8")
+    undeclared = tmp_path / "3-upu.yaml"
+    undeclared.write_text(text.replace("\nmotion: translational", "\n", 1), encoding="utf-8")
+    code, out, _ = run("explain", str(undeclared), "--pose", "0,0.3,0.35")
     assert code == 1
     assert "refined to a singular root, closure null space +1" in out
     assert "Inverse Jacobian: 6 rows, rank 5" in out
+    assert "Verdict: constraint" in out
+    # Declared, the pose fixes the assembly (closed-form legs): a regular root.
+    code, out, _ = run("explain", str(shipped), "--pose", "0,0.3,0.35")
+    assert code == 1
+    assert "(Newton)" in out and "singular root" not in out
     assert "Verdict: constraint" in out
 
 
