@@ -34,6 +34,15 @@ def load_description(data: dict[str, Any], path: Path) -> Robot:
     return load_text(yaml.safe_dump(data), file=str(path), base_dir=path.parent)
 
 
+def load_undeclared(path: Path) -> Robot:
+    """The robot file at ``path`` without its declared ``motion``: every pose coordinate
+    the task leaves free is then an unknown of the numeric closure solve (and no leg is
+    solved in closed form, docs/conventions.md, "Closed-form legs")."""
+    data = expand(path)
+    assert data.pop("motion", None) is not None, f"{path} declares no motion"
+    return load_description(data, path)
+
+
 def euler_zyx_from_rotation(rotation: np.ndarray) -> tuple[float, float, float]:
     """Angles (rx, ry, rz) with ``Rz(rz) Ry(ry) Rx(rx) = rotation`` (away from gimbal lock)."""
     ry = float(np.arcsin(-np.clip(rotation[2, 0], -1.0, 1.0)))

@@ -5,6 +5,9 @@ The 3-UPU of ``robots/3-upu.yaml`` (base radius a = 0.3, platform radius b = 0.1
 constraint-singular on the cylinder x² + y² = 4 (a − b)² at every height: there its
 translational assembly (platform parallel to the base) is a double root of the closure
 equations with the task coordinates given, where Newton converges only linearly.
+These tests are of the numeric solve, so the 3-UPU is loaded without its declared
+``motion: translational`` (its rotations are then unknowns; declared, the closed-form
+legs give the cylinder's poses as regular roots, tests/test_legs.py).
 """
 
 from __future__ import annotations
@@ -15,9 +18,8 @@ import pytest
 from gcasing.analysis import Analyzer
 from gcasing.closure import closure_check
 from gcasing.kinematics import Kinematics
-from gcasing.loader import load
 from gcasing.wrenches import SIGMA_SENSITIVITY, evaluate
-from tests.robotfiles import ROBOTS_DIR
+from tests.robotfiles import ROBOTS_DIR, load_undeclared
 
 UPU = ROBOTS_DIR / "3-upu.yaml"
 RADIUS = 2 * (0.3 - 0.15)  # 4 (a - b)^2 = RADIUS^2
@@ -30,7 +32,7 @@ def on_cylinder(theta: float, z: float, offset: float = 0.0) -> dict[str, float]
 
 @pytest.fixture(scope="module")
 def kinematics() -> Kinematics:
-    return Kinematics(load(UPU))
+    return Kinematics(load_undeclared(UPU))
 
 
 def test_a_regular_assembly_is_polished_to_rounding(kinematics: Kinematics) -> None:
@@ -114,7 +116,7 @@ def test_within_accuracy_the_verdict_says_so(kinematics: Kinematics) -> None:
 def test_the_issues_pair_gives_a_real_assembly() -> None:
     # The legs in the base plane (z = 0) are a singular root of the closure; continuing
     # from it used to land on a platform turned by 1.2e-3 rad, class general, det -1983.
-    analyzer = Analyzer(load(UPU))
+    analyzer = Analyzer(load_undeclared(UPU))
     first, second = analyzer.along(
         [{"x": 0.02, "y": -0.01, "z": 0.0}, {"x": 0.3, "y": 0.0, "z": 0.35}]
     )
@@ -147,7 +149,7 @@ def test_continuation_near_the_cylinder_keeps_the_translational_mode(
 def test_a_change_of_working_mode_after_a_singular_pose_is_reported() -> None:
     # Through the base plane: continuation turns the legs below it, the reference's
     # working mode keeps them above with negative strokes; the reference's is reported.
-    analyzer = Analyzer(load(UPU))
+    analyzer = Analyzer(load_undeclared(UPU))
     above, on, below = analyzer.along([{"x": 0.05, "y": 0.0, "z": z} for z in (0.05, 0.0, -0.05)])
     assert (above.kind, on.kind, below.kind) == ("none", "constraint", "none")
     assert below.message.startswith("working mode: continuation from the singular pose")
@@ -179,7 +181,7 @@ def test_the_class_is_kept_from_the_structure() -> None:
     from gcasing.classify import classify
     from gcasing.wrenches import governing_line
 
-    analyzer = Analyzer(load(UPU))
+    analyzer = Analyzer(load_undeclared(UPU))
     assert analyzer.structure is not None and analyzer.structure.klass == "I"
     result = analyzer.at_task({"x": 0.02, "y": -0.01, "z": 0.3})
     verdict = result.verdict

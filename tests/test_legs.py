@@ -27,7 +27,7 @@ from gcasing.loader import load, load_text
 from gcasing.model import POSE_COORDINATES, JointType, Robot
 from gcasing.poses import grid_from_ranges
 from gcasing.scan import BatchEvaluator
-from tests.robotfiles import ROBOTS_DIR
+from tests.robotfiles import ROBOTS_DIR, load_undeclared
 from tests.test_scan import assert_same_row
 
 TOL = 1e-9
@@ -268,11 +268,7 @@ def test_a_false_translational_declaration_is_refused(name: str) -> None:
 def test_a_true_declaration_is_accepted_and_fixes_the_orientation() -> None:
     """Without the declaration the 3-UPU's numeric solve finds the orientation (0, as
     Tsai's design keeps it); with it the orientation is not an unknown at all."""
-    text = (ROBOTS_DIR / "3-upu.yaml").read_text(encoding="utf-8")
-    assert "motion: translational" in text
-    undeclared = load_text(
-        text.replace("motion: translational", "", 1), file="3-upu.yaml", base_dir=ROBOTS_DIR
-    )
+    undeclared = load_undeclared(ROBOTS_DIR / "3-upu.yaml")
     declared = load(ROBOTS_DIR / "3-upu.yaml")
     assert declared.free_pose() == [] and undeclared.free_pose() == [3, 4, 5]
     Analyzer(declared)  # accepted
@@ -313,10 +309,7 @@ def test_on_the_3_upu_cylinder_the_closed_form_is_exact_and_singular() -> None:
     √ε drift along the platform's turning), and the verdict is the constraint
     singularity the numeric solve of the undeclared robot (rotations solved) finds."""
     robot = load(ROBOTS_DIR / "3-upu.yaml")
-    text = (ROBOTS_DIR / "3-upu.yaml").read_text(encoding="utf-8")
-    undeclared = load_text(
-        text.replace("motion: translational", "", 1), file="3-upu.yaml", base_dir=ROBOTS_DIR
-    )
+    undeclared = load_undeclared(ROBOTS_DIR / "3-upu.yaml")
     task = {"x": 0.18, "y": 0.24, "z": 0.35}
     got = Analyzer(robot).at_task(task)
     want = Analyzer(undeclared).at_task(task)
