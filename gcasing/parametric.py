@@ -608,7 +608,10 @@ def _rotate_leg(
         if v is not None:
             holder[key] = [float(x) for x in how(v)]
 
-    branches = [b for b in leg.get("branches") or [] if isinstance(b, dict)]
+    raw_branches = leg.get("branches")
+    branches = (
+        [b for b in raw_branches if isinstance(b, dict)] if isinstance(raw_branches, list) else []
+    )
     chains = [leg.get("joints"), *(b.get("joints") for b in branches)]
     for chain in chains:
         for joint in chain if isinstance(chain, list) else []:

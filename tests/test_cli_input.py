@@ -244,14 +244,15 @@ def test_tables_say_why_a_pose_is_invalid_or_unreachable(tmp_path: Path) -> None
         code, out, _ = run(command, DELTA, "--poses", str(poses))
         assert code == 1
         assert f"{poses}:2, y: 'oops' is not a decimal number" in out
-        assert "closure residual" in out  # the unreachable pose's message
+        # The unreachable pose's message (the Delta-linear's legs are closed-form).
+        assert "leg 'leg2' does not reach this pose" in out
 
 
 def test_gate_table_says_why(tmp_path: Path) -> None:
     design = tmp_path / "design.yaml"
     design.write_text(f"robot: {DELTA}\nposes:\n  - {{x: 0.5, y: 0, z: 0}}\n", encoding="utf-8")
     code, out, _ = run("gate", str(design))
-    assert code == 1 and "closure residual" in out
+    assert code == 1 and "leg 'leg2' does not reach this pose" in out
 
 
 def test_a_piped_table_is_not_cut_and_each_row_is_printed_once() -> None:
