@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcasing._arrays import FloatArray
+from gcasing._arrays import cross as _cross
 from gcasing.kinematics import Kinematics
 from gcasing.model import POSE_COORDINATES, rotations_about
 
@@ -24,13 +25,6 @@ _REVOLUTE, _PRISMATIC, _HELICAL, _SPHERICAL = range(4)
 # Weights of the polynomial predictor through the last n equally spaced solutions.
 PREDICTORS = {2: (2.0, -1.0), 3: (3.0, -3.0, 1.0), 4: (4.0, -6.0, 4.0, -1.0)}
 _STOP = 1e-13  # scaled residual at which a pose stops (as gcasing.kinematics)
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Cross products along the last axis (numpy.cross without its axis bookkeeping)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _rotation_from_quaternion(q: FloatArray) -> FloatArray:
@@ -360,7 +354,9 @@ class BatchKinematics:
         pose = pose.copy()
         for name, values in task.items():
             pose[:, POSE_COORDINATES.index(name)] = values
-        free = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+        if self.kin.legs is not None:
+            return self._solve_closed(q, pose, tol)
+        free = robot.free_pose()
         q = q.copy()
         r = self.residual(q, pose)
         cost = np.einsum("ni,ni->n", r, r)
@@ -405,6 +401,19 @@ class BatchKinematics:
             active = (np.max(np.abs(r), axis=1) > _STOP) & (damping < 1e6) & ~far
         residual = np.max(np.abs(r), axis=1) * self.scale
         return BatchSolution(q, pose, residual, residual <= tol * self.scale, iterations)
+
+    def _solve_closed(self, q: FloatArray, pose: FloatArray, tol: float) -> BatchSolution:
+        """Poses the task fixes, by the legs' closed forms (:mod:`gcasing.legs`), each leg
+        in the working mode nearest ``q``'s; ``ok`` where every leg reaches and the
+        closure residual (of this tree) is within ``tol``."""
+        assert self.kin.legs is not None
+        robot = self.kin.robot
+        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+        pose[:, fixed] = robot.reference[fixed]  # declared motion: reference orientation
+        q, reached = self.kin.legs.solve(pose, q)
+        residual = np.max(np.abs(self.residual(q, pose)), axis=1) * self.scale
+        ok = np.all(reached, axis=1) & (residual <= tol * self.scale)
+        return BatchSolution(q, pose, residual, ok, 0)
 
     def screws(self, q: FloatArray, pose: FloatArray) -> list[FloatArray]:
         """Per branch chain, its screws (N, n_rows, 6) in the rows of :meth:`Kinematics.screws`."""

@@ -39,3 +39,4 @@ legs:
           - {name: "P{i}", type: P, point: A, axis: s, actuated: true}
           - {name: "U{i}p", type: U, point: B, axes: [u2, u1]}
         attachment: [b, 0, 0]
+motion: translational           # the platform keeps its orientation (checked at load)

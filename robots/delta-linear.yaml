@@ -52,3 +52,4 @@ legs:
             joints:
               - {name: "SS{i}2", type: SS, point: [R, d/2, h], length: L}
             attachment: [r, d/2, 0]
+motion: translational           # the platform keeps its orientation (checked at load)

@@ -59,3 +59,4 @@ legs:
           - {name: "Pa{i}", type: Pa, point: A, axis: v, link: L * a}
           - {name: "R{i}b", type: R, point: B, axis: w}
         attachment: B
+motion: translational           # the platform keeps its orientation (checked at load)

@@ -65,3 +65,4 @@ legs:
         joints:
           - {name: SS32, type: SS, point: [-0.0990192378865, -0.231506350946, 0.22360679775], length: 0.3}
         attachment: [0.000980762113533, -0.0583012701892, 0]
+motion: translational

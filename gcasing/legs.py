@@ -1,0 +1,534 @@
+"""Closed-form inverse kinematics of standard legs, for stacks of full platform poses.
+
+When every leg of a robot is of a kind recognised here and the platform pose is
+fully determined (a task of all six coordinates, or a declared ``motion:
+translational``), the joint values of a pose follow from the pose alone, leg by
+leg, with no closure iterations. :class:`gcasing.kinematics.Kinematics` and
+:class:`gcasing.batch.BatchKinematics` then use :class:`ClosedForm` instead of
+their numeric solves (which stay the reference the closed forms are tested
+against).
+
+Recognised legs (geometry read at the reference
+configuration, where every frame is world-aligned, so a chain's motion is the
+product of exponentials of its reference twists, Murray, Li, Sastry, "A
+Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
+
+- ``U P`` with a spherical end, and ``U P U`` (UPS of the Gough–Stewart
+  platform, UPU of the 3-UPU): the prismatic axis on the line from the base U
+  centre to the wrist centre (the platform sphere, or the platform U centre);
+- ``P`` then branches that are each one ``SS`` rod (Delta-linear, VERNE): the
+  slider under the rods;
+- ``P R Pa R`` (Orthoglide): the first R axis through the parallelogram's
+  parent pivot, the last R axis through its child pivot;
+- ``R R R`` to a spherical end, the first two axes meeting (a quadruped's leg to
+  its foot contact, Solo-12), on the base or on the platform.
+
+A leg with several solutions (slider above or below, the two solutions of a
+two-axis subproblem) takes, pose by pose, the one nearest a start configuration
+(the previous pose, or the reference), so that a scan keeps one working mode.
+An SS rod's first sphere turns by the minimal rotation that carries the rod from
+its reference direction to its current one (no spin about the rod); see
+``docs/conventions.md``, "Closed-form legs".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from gcasing._arrays import FloatArray, cross
+from gcasing.model import Joint, JointType, Leg, Robot, rotation_from_pose, rotations_about
+
+if TYPE_CHECKING:
+    from gcasing.kinematics import Kinematics
+
+__all__ = ["ClosedForm", "closed_form"]
+
+_GEOMETRY_TOL = 1e-9  # relative to the length scale (points) or absolute (unit vectors)
+_ROOT_TOL = 1e-12  # a discriminant above -this (relative) is a double root, not none
+
+BoolArray = npt.NDArray[np.bool_]
+Candidates = tuple[dict[str, FloatArray], BoolArray]
+"""A leg's K solutions at N poses: joint name → model coordinates (K, N, k)
+(quaternions (K, N, 4) for spheres), and ``ok`` (K, N)."""
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.asarray(np.einsum("...i,...i->...", a, b), dtype=float)
+
+
+def _subproblem1(axis: FloatArray, u: FloatArray, v: FloatArray) -> FloatArray:
+    """Angles θ (N,) with ``Rot(axis, θ) u = v`` (u, v (N, 3), relative to a point of the
+    axis): Paden–Kahan subproblem 1, Murray, Li, Sastry (1994), §3.3.1:
+    θ = atan2(ω · (u' × v'), u' · v'), u', v' the projections normal to ω."""
+    u_p = u - _dot(u, axis)[..., None] * axis
+    v_p = v - _dot(v, axis)[..., None] * axis
+    return np.asarray(np.arctan2(_dot(axis, cross(u_p, v_p)), _dot(u_p, v_p)), dtype=float)
+
+
+def _subproblem2(
+    first: FloatArray, second: FloatArray, p: FloatArray, q: FloatArray
+) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """The two solutions ``(θ1, θ2, ok)``, each of shape (2, ...), of
+    ``Rot(first, θ1) Rot(second, θ2) p = q`` for unit axes through one point (p, q of
+    shape (..., 3), relative to it): Paden–Kahan subproblem 2, Murray, Li, Sastry
+    (1994), §3.3.1 — through the intermediate point z = α ω1 + β ω2 ± γ (ω1 × ω2) with
+
+    α = ((ω1·ω2)(ω2·p) − ω1·q) / ((ω1·ω2)² − 1),
+    β = ((ω1·ω2)(ω1·q) − ω2·p) / ((ω1·ω2)² − 1),
+    γ² = (|p|² − α² − β² − 2αβ (ω1·ω2)) / |ω1 × ω2|²;
+
+    then θ2 from ``Rot(ω2, θ2) p = z`` and θ1 from ``Rot(ω1, θ1) z = q`` (subproblem 1).
+    ``ok`` is false where γ² < 0 (no real solution)."""
+    c = float(first @ second)
+    normal = cross(first, second)
+    den = c * c - 1.0
+    alpha = (c * _dot(second, p) - _dot(first, q)) / den
+    beta = (c * _dot(first, q) - _dot(second, p)) / den
+    gamma2 = (_dot(p, p) - alpha**2 - beta**2 - 2 * alpha * beta * c) / float(normal @ normal)
+    ok = gamma2 >= -_ROOT_TOL * np.maximum(_dot(p, p), 1.0)
+    gamma = np.sqrt(np.maximum(gamma2, 0.0)) * np.array([1.0, -1.0]).reshape(
+        (2,) + (1,) * gamma2.ndim
+    )
+    z = alpha[..., None] * first + beta[..., None] * second + gamma[..., None] * normal
+    return _subproblem1(first, z, q), _subproblem1(second, p, z), np.broadcast_to(ok, gamma.shape)
+
+
+def _subproblem3(
+    axis: FloatArray, point: FloatArray, p: FloatArray, q: FloatArray, distance: FloatArray
+) -> tuple[FloatArray, BoolArray]:
+    """The two angles θ (2, N) (with ``ok``) at which the point ``p`` (3,), turned about
+    the axis through ``point``, is at ``distance`` (N,) from ``q`` (3,): Paden–Kahan
+    subproblem 3, Murray, Li, Sastry (1994), §3.3.1: with u = p − r, v = q − r and u',
+    v' their projections normal to ω, δ'² = δ² − (ω·(p − q))²,
+
+    θ = atan2(ω · (u' × v'), u' · v') ± acos((|u'|² + |v'|² − δ'²) / (2 |u'| |v'|)).
+
+    ``ok`` is false where the cosine is beyond ±1 (the distance is not reached)."""
+    u, v = p - point, q - point
+    u_p, v_p = u - (u @ axis) * axis, v - (v @ axis) * axis
+    theta0 = float(np.arctan2(axis @ cross(u_p, v_p), u_p @ v_p))
+    reduced = distance**2 - float(axis @ (p - q)) ** 2
+    nu, nv = float(np.linalg.norm(u_p)), float(np.linalg.norm(v_p))
+    cosine = (nu**2 + nv**2 - reduced) / (2 * nu * nv)
+    ok = np.abs(cosine) <= 1.0 + _ROOT_TOL
+    spread = np.arccos(np.clip(cosine, -1.0, 1.0))
+    return np.stack([theta0 + spread, theta0 - spread]), np.stack([ok, ok])
+
+
+def _slider_under_sphere(
+    axis: FloatArray, offset: FloatArray, length: float
+) -> tuple[FloatArray, BoolArray]:
+    """The two slider values ``s`` (shape (2, ...), with ``ok``) at which
+    ``|offset − s·axis| = length``: the intersection of the slider's line with the
+    sphere of radius ``length`` about the target, s = a·D ± √((a·D)² − |D|² + L²),
+    ``offset`` = D (..., 3) from the slider's point at s = 0 to the target. ``ok`` is
+    false where the discriminant is negative (the target is farther than ``length``
+    from the line)."""
+    along = _dot(offset, axis)
+    disc = along**2 - _dot(offset, offset) + length**2
+    ok = disc >= -_ROOT_TOL * length**2
+    root = np.sqrt(np.maximum(disc, 0.0))
+    return np.stack([along + root, along - root]), np.stack([ok, ok])
+
+
+def _quaternion_between(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The minimal rotation taking directions ``a`` to ``b`` (N, 3), as quaternions (N, 4),
+    Pinocchio's (x, y, z, w) order: q ∝ (a × b, |a||b| + a·b) (about a × b; the rule for
+    an SS rod's idle spin, docs/conventions.md)."""
+    q = np.concatenate(
+        [
+            cross(a, b),
+            (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1) + _dot(a, b))[..., None],
+        ],
+        axis=-1,
+    )
+    return np.asarray(q / np.linalg.norm(q, axis=-1, keepdims=True), dtype=float)
+
+
+def _rotation_angle_about(axis: FloatArray, rotation: FloatArray) -> FloatArray:
+    """The angle θ (N,) of rotations (N, 3, 3) taken as ``Rot(axis, θ)``: subproblem 1 on a
+    vector normal to the axis (exact when the rotation is about ``axis``; otherwise the
+    closure residual says it is not)."""
+    helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
+    x = cross(axis, helper)
+    x = x / np.linalg.norm(x)
+    return _subproblem1(axis, x, rotation @ x)
+
+
+@dataclass(frozen=True)
+class _Platform:
+    """A stack of platform poses: ``rotation`` R(pose) and ``position`` p (N, 3), and
+    ``relative`` = R(pose) R(reference)ᵀ."""
+
+    rotation: FloatArray  # (N, 3, 3)
+    position: FloatArray  # (N, 3)
+    relative: FloatArray  # (N, 3, 3)
+    reference: FloatArray  # (3,): the reference pose's position
+
+    @classmethod
+    def of(cls, pose: FloatArray, reference: FloatArray) -> _Platform:
+        """Poses (N, 6) and the reference pose (6,)."""
+        R = _rotations(pose)
+        return cls(R, pose[:, :3].copy(), R @ rotation_from_pose(reference).T, reference[:3])
+
+    def point(self, x: FloatArray) -> FloatArray:
+        """Where a world point ``x`` of the platform at the reference goes:
+        R_rel (x − p_ref) + p (N, 3)."""
+        return np.asarray(self.relative @ (x - self.reference) + self.position, dtype=float)
+
+    def local(self, x: FloatArray) -> FloatArray:
+        """A world point ``x`` (3,) in the platform frame: R(pose)ᵀ (x − p) (N, 3)."""
+        return np.asarray(np.einsum("nji,nj->ni", self.rotation, x - self.position), dtype=float)
+
+
+def _turns(axis: FloatArray, angle: FloatArray) -> FloatArray:
+    """:func:`gcasing.model.rotations_about` for angles of any shape: (..., 3, 3)."""
+    return rotations_about(axis, angle.ravel()).reshape(*angle.shape, 3, 3)
+
+
+def _rotations(pose: FloatArray) -> FloatArray:
+    """Rz(rz) Ry(ry) Rx(rx) of poses (N, 6), as :func:`gcasing.model.rotation_from_pose`."""
+    e = np.eye(3)
+    return np.asarray(
+        rotations_about(e[2], pose[:, 5])
+        @ rotations_about(e[1], pose[:, 4])
+        @ rotations_about(e[0], pose[:, 3]),
+        dtype=float,
+    )
+
+
+@dataclass(frozen=True)
+class _LegSolver:
+    """One leg's closed form: ``candidates(platform)`` lists its solutions."""
+
+    leg: Leg
+    candidates: Callable[[_Platform], Candidates]
+
+
+def _close(a: FloatArray, b: FloatArray, tol: float) -> bool:
+    return bool(np.linalg.norm(np.asarray(a) - np.asarray(b)) <= tol)
+
+
+def _on_line(point: FloatArray, line_point: FloatArray, axis: FloatArray, tol: float) -> bool:
+    d = point - line_point
+    return bool(np.linalg.norm(d - (d @ axis) * axis) <= tol)
+
+
+def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``U P`` to a sphere, or ``U P U`` to the platform frame (UPS, UPU)."""
+    if leg.mount != "base":
+        return None
+    if len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    types = [j.type for j in chain]
+    tol = _GEOMETRY_TOL * robot.length_scale
+    R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
+    if types == [JointType.U, JointType.P] and branch.spherical_end:
+        base, slider = chain
+        wrist: Joint | None = None
+        centre = R_ref @ branch.attachment + p_ref
+    elif types == [JointType.U, JointType.P, JointType.U] and not branch.spherical_end:
+        base, slider, wrist = chain
+        centre = wrist.point
+    else:
+        return None
+    a1, a2 = base.axes[0], base.axes[1]
+    u = slider.axes[0]
+    arm = centre - base.point
+    length0 = float(np.linalg.norm(arm))
+    if length0 <= tol or not _on_line(centre, base.point, u, tol):
+        return None  # the slider is not on the line of the two centres
+    if not _on_line(slider.point, base.point, u, tol):
+        return None
+    direction0 = arm / length0
+    sense = float(u @ direction0)  # ±1: the slider extends or shortens the leg
+
+    def candidates(platform: _Platform) -> Candidates:
+        v = platform.point(centre) - base.point
+        length = np.linalg.norm(v, axis=1)
+        ok_length = length > tol
+        s = (length - length0) * sense  # |arm + s u| = |v| along the leg line
+        unit = v / np.where(ok_length, length, 1.0)[:, None]
+        t1, t2, ok = _subproblem2(a1, a2, direction0, unit)  # (2, N) each
+        values = {
+            base.name: np.stack([t1, t2], axis=-1),
+            slider.name: np.broadcast_to(s[:, None], (2, *s.shape, 1)),
+        }
+        if wrist is not None:
+            # Rot(b1, θ3) Rot(b2, θ4) = (Rot(a1, θ1) Rot(a2, θ2))ᵀ R_rel: θ3 from the
+            # image of b2 (which Rot(b2) keeps), θ4 from that of b1 (subproblem 1).
+            b1, b2 = wrist.axes[0], wrist.axes[1]
+            M = np.swapaxes(_turns(a1, t1) @ _turns(a2, t2), -1, -2) @ platform.relative
+            t3 = _subproblem1(b1, b2, M @ b2)
+            back = np.swapaxes(_turns(b1, t3), -1, -2)
+            t4 = _subproblem1(b2, b1, np.einsum("...ij,...j->...i", back, M @ b1))
+            values[wrist.name] = np.stack([t3, t4], axis=-1)
+        return values, ok & ok_length
+
+    return _LegSolver(leg, candidates)
+
+
+def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``P`` then branches of one ``SS`` rod each (Delta-linear, VERNE)."""
+    if leg.mount != "base":
+        return None
+    if [j.type for j in leg.joints] != [JointType.P] or not leg.branches:
+        return None
+    if any(
+        [j.type for j in b.joints] != [JointType.SS] or not b.spherical_end for b in leg.branches
+    ):
+        return None
+    (slider,) = leg.joints
+    u = slider.axes[0]
+    R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
+    rods = [(b.joints[0], R_ref @ b.attachment + p_ref) for b in leg.branches]
+
+    def candidates(platform: _Platform) -> Candidates:
+        first, far0 = rods[0]
+        rod0 = far0 - first.point
+        s, ok = _slider_under_sphere(
+            u, platform.point(far0) - first.point, float(np.linalg.norm(rod0))
+        )  # (2, N)
+        values = {slider.name: s[..., None]}
+        for rod, far in rods:
+            # The rod from its first sphere (moved with the slider) to its far one.
+            now = platform.point(far) - rod.point - s[..., None] * u
+            values[rod.name] = _quaternion_between(far - rod.point, now)
+        return values, ok
+
+    return _LegSolver(leg, candidates)
+
+
+def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``P R Pa R`` to the platform frame (Orthoglide)."""
+    if leg.mount != "base":
+        return None
+    if len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    if [j.type for j in chain] != [JointType.P, JointType.R, JointType.PA, JointType.R]:
+        return None
+    if branch.spherical_end:
+        return None
+    slider, first, pa, last = chain
+    assert pa.link is not None  # guaranteed by the loader
+    tol = _GEOMETRY_TOL * robot.length_scale
+    w, v, link, w_last = first.axes[0], pa.axes[0], pa.link, last.axes[0]
+    u = slider.axes[0]
+    if not _on_line(pa.point, first.point, w, tol) or not _close(last.point, pa.point + link, tol):
+        return None  # the R axes do not pass through the parallelogram's pivots
+    if abs(float(cross(w, v) @ cross(w, v))) <= _GEOMETRY_TOL:
+        return None  # parallel axes: not a two-axis subproblem
+    centre = last.point  # the child pivot, on the last R axis
+
+    def candidates(platform: _Platform) -> Candidates:
+        offset = platform.point(centre) - pa.point
+        s, ok_s = _slider_under_sphere(u, offset, float(np.linalg.norm(link)))  # (2, N)
+        # Rot(w, θ) Rot(v, φ) link = offset − s u: the R then the parallelogram's turn
+        # (its child pivot turns back by −φ, so the link only translates).
+        y = offset - s[..., None] * u
+        theta, phi, ok = _subproblem2(w, v, link, y)  # (2, 2, N): sign of γ, then root
+        # Rot(w, θ) Rot(w_last, θ_last) = R_rel: the last R's angle.
+        rest = np.swapaxes(_turns(w, theta), -1, -2) @ platform.relative
+        n = offset.shape[0]
+        values = {
+            slider.name: np.broadcast_to(s, (2, 2, n)).reshape(4, n, 1),
+            first.name: theta.reshape(4, n, 1),
+            pa.name: phi.reshape(4, n, 1),
+            last.name: _rotation_angle_about(w_last, rest).reshape(4, n, 1),
+        }
+        return values, (ok & ok_s).reshape(4, n)
+
+    return _LegSolver(leg, candidates)
+
+
+def _axes_meet(
+    p1: FloatArray, a1: FloatArray, p2: FloatArray, a2: FloatArray, tol: float
+) -> FloatArray | None:
+    """The point where two non-parallel axis lines meet (within ``tol``), or ``None``."""
+    normal = cross(a1, a2)
+    if float(normal @ normal) <= _GEOMETRY_TOL:
+        return None
+    # p1 + t1 a1 = p2 + t2 a2 in the least-squares sense.
+    (t1, t2), *_ = np.linalg.lstsq(np.column_stack([a1, -a2]), p2 - p1, rcond=None)
+    meet1, meet2 = p1 + t1 * a1, p2 + t2 * a2
+    return 0.5 * (meet1 + meet2) if _close(meet1, meet2, tol) else None
+
+
+def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``R R R`` to a spherical end, the first two axes meeting at a point (a quadruped's
+    hip abduction, hip flexion and knee to its foot contact, Solo-12); on the base or
+    on the platform."""
+    if len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    if [j.type for j in chain] != [JointType.R] * 3 or not branch.spherical_end:
+        return None
+    first, second, third = chain
+    tol = _GEOMETRY_TOL * robot.length_scale
+    a1, a2, a3 = first.axes[0], second.axes[0], third.axes[0]
+    hip = _axes_meet(first.point, a1, second.point, a2, tol)
+    if hip is None:
+        return None
+    R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
+    on_platform = leg.mount == "platform"
+    # The far point at the reference, in the chain's frame (the world, or the platform's).
+    foot0 = (
+        R_ref.T @ (branch.attachment - p_ref) if on_platform else R_ref @ branch.attachment + p_ref
+    )
+    third_on_hip = _on_line(hip, third.point, a3, tol)
+    if third_on_hip:
+        return None  # the knee turns about the hip: no distance fixes it
+
+    def candidates(platform: _Platform) -> Candidates:
+        target = platform.local(branch.attachment) if on_platform else platform.point(foot0)
+        reach = np.linalg.norm(target - hip, axis=1)
+        # The knee sets the distance from the hip (which the first two turns keep).
+        knee, ok_knee = _subproblem3(a3, third.point, foot0, hip, reach)  # (2, N)
+        turned = third.point + np.einsum(
+            "...ij,j->...i", _turns(a3, knee), foot0 - third.point
+        )  # (2, N, 3)
+        t1, t2, ok = _subproblem2(a1, a2, turned - hip, target - hip)  # (2, 2, N)
+        n = target.shape[0]
+        values = {
+            first.name: t1.reshape(4, n, 1),
+            second.name: t2.reshape(4, n, 1),
+            third.name: np.broadcast_to(knee, (2, 2, n)).reshape(4, n, 1),
+        }
+        return values, (ok & ok_knee).reshape(4, n)
+
+    return _LegSolver(leg, candidates)
+
+
+_RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram, _rrr_to_point)
+
+
+@dataclass(frozen=True)
+class _Columns:
+    """Where one leg's candidate values go in the configuration vector: the values of
+    its joints, concatenated in the order ``candidates`` gives them, become
+    ``q[:, index] = values[:, source] * sign`` (a parallelogram's second pivot is its
+    first's opposite); ``angular`` columns are angles (compared mod 2π), ``weight``
+    is each column's share of the distance to the start (0 for sphere quaternions and
+    a parallelogram's second pivot)."""
+
+    index: npt.NDArray[np.intp]
+    source: npt.NDArray[np.intp]
+    sign: FloatArray
+    angular: BoolArray
+    weight: FloatArray
+
+
+class ClosedForm:
+    """Closed-form inverse kinematics of every leg of a robot, on stacks of poses.
+
+    Built by :func:`closed_form`; :meth:`solve` gives the configurations (the
+    layout of :class:`gcasing.kinematics.Kinematics`) of full platform poses.
+    """
+
+    def __init__(self, kinematics: Kinematics, solvers: list[_LegSolver]) -> None:
+        self.robot = kinematics.robot
+        self.solvers = solvers
+        self._layout = {pj.joint.name: pj for pj in kinematics.joints}
+        self._columns: dict[tuple[str, ...], _Columns] = {}
+
+    def _columns_of(self, names: tuple[str, ...]) -> _Columns:
+        if names not in self._columns:
+            index: list[int] = []
+            source: list[int] = []
+            sign: list[float] = []
+            angular: list[bool] = []
+            weight: list[float] = []
+            at = 0
+            for name in names:
+                pj = self._layout[name]
+                kind = pj.joint.type
+                if kind in (JointType.S, JointType.SS):
+                    index += pj.q_index
+                    source += range(at, at + 4)
+                    sign += [1.0] * 4
+                    angular += [False] * 4
+                    weight += [0.0] * 4
+                    at += 4
+                    continue
+                coordinates = pj.joint.coordinates
+                for row, column in enumerate(pj.q_index):
+                    # Pinocchio columns of the joint: v_pin = coupling @ v_model.
+                    (model,) = np.flatnonzero(pj.coupling[row])
+                    index.append(column)
+                    source.append(at + int(model))
+                    sign.append(float(pj.coupling[row, model]))
+                    is_angle = kind is not JointType.P and not (kind is JointType.C and model == 1)
+                    angular.append(is_angle)
+                    first = row == model  # a Pa's second pivot repeats its first
+                    weight.append(
+                        (1.0 if is_angle else 1.0 / self.robot.length_scale) if first else 0.0
+                    )
+                at += coordinates
+            self._columns[names] = _Columns(
+                np.array(index, dtype=np.intp),
+                np.array(source, dtype=np.intp),
+                np.array(sign),
+                np.array(angular, dtype=bool),
+                np.array(weight),
+            )
+        return self._columns[names]
+
+    def solve(self, pose: FloatArray, start: FloatArray) -> tuple[FloatArray, BoolArray]:
+        """Configurations (N, nq) at full platform poses (N, 6), each leg in the working
+        mode nearest ``start`` (N, nq); and ``ok`` (N, legs): false where a leg has no
+        real solution (its row of the configuration is then ``start``'s).
+
+        Nearest: the smallest sum over the leg's R, U, Pa, C angles of the angle moved
+        (mod 2π) and over its slider values of the length moved over the length scale;
+        an angle is written as the start's plus the wrapped difference, so that joint
+        values are continuous along a path.
+        """
+        platform = _Platform.of(pose, self.robot.reference)
+        q = start.copy()
+        n = pose.shape[0]
+        rows = np.arange(n)
+        ok_legs = np.zeros((n, len(self.solvers)), dtype=bool)
+        for index, solver in enumerate(self.solvers):
+            columns, block, cost = self.modes(solver, platform, start)
+            best = np.argmin(cost, axis=0)
+            found = np.isfinite(cost[best, rows])
+            ok_legs[:, index] = found
+            q[np.ix_(found, columns)] = block[best, rows][found]
+        return q, ok_legs
+
+    def modes(
+        self, solver: _LegSolver, platform: _Platform, start: FloatArray
+    ) -> tuple[npt.NDArray[np.intp], FloatArray, FloatArray]:
+        """Every solution of one leg: its configuration columns, their values
+        (K, N, columns) (angles nearest ``start``'s mod 2π), and each solution's distance
+        from ``start`` (K, N) (``inf`` where it is not real)."""
+        values, ok = solver.candidates(platform)
+        columns = self._columns_of(tuple(values))
+        near = start[:, columns.index]
+        raw = np.concatenate([np.asarray(v, dtype=float) for v in values.values()], axis=-1)
+        block = raw[..., columns.source] * columns.sign  # (K, N, columns)
+        wrapped = near + (block - near + np.pi) % (2 * np.pi) - np.pi
+        block = np.where(columns.angular, wrapped, block)
+        cost = np.where(ok, np.abs(block - near) @ columns.weight, np.inf)  # (K, N)
+        return columns.index, block, cost
+
+
+def closed_form(kinematics: Kinematics) -> ClosedForm | None:
+    """The closed form of every leg of ``kinematics.robot``, or ``None`` when some leg is
+    not of a recognised kind (module docstring)."""
+    solvers: list[_LegSolver] = []
+    for leg in kinematics.robot.legs:
+        solver = next(
+            (s for s in (r(leg, kinematics.robot) for r in _RECOGNISERS) if s is not None), None
+        )
+        if solver is None:
+            return None
+        solvers.append(solver)
+    return ClosedForm(kinematics, solvers)
