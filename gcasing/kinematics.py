@@ -1,16 +1,13 @@
-"""Assembly of a parallel manipulator at a pose, and its joint screws (Pinocchio).
+"""Assembly of a parallel manipulator at a pose, and its joint screws.
 
-All legs of a robot become one Pinocchio kinematic tree: every joint frame is
-aligned with the world at the reference configuration and sits at the joint's
-point, so a joint's value is its displacement from the reference. A branch ends
-in a frame at its attachment; closure asks that frame to coincide with the
-attachment frame on the other body (position only for a spherical end). Legs
-mounted on the platform are modelled in the platform frame and carried by the
-platform pose.
-
-Pinocchio's WORLD-frame Jacobian columns are spatial velocities in
-(linear; angular) order; :func:`_screws_from_pinocchio` is the one place where
-they become gcasing screws (direction; moment) — see ``docs/conventions.md``.
+All legs of a robot form one kinematic tree (:class:`gcasing.tree.Tree`): every
+joint frame is aligned with the world at the reference configuration and sits at
+the joint's point, so a joint's value is its displacement from the reference. A
+branch ends in a frame at its attachment; closure asks that frame to coincide
+with the attachment frame on the other body (position only for a spherical end).
+Legs mounted on the platform are modelled in the platform frame and carried by
+the platform pose. The tree's functions work on stacks of poses; this module
+calls them on stacks of one, and :mod:`gcasing.batch` on many.
 
 Solving is damped least squares (Levenberg–Marquardt) from the reference
 assembly, or from a previous :class:`Assembly` so that scans follow one
@@ -29,7 +26,8 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.errors import GcasingError
-from gcasing.model import POSE_COORDINATES, Joint, JointType, Robot, rotation_from_pose
+from gcasing.model import POSE_COORDINATES, Robot
+from gcasing.tree import Tree
 
 __all__ = [
     "DEFAULT_CLOSURE_TOL",
@@ -110,7 +108,8 @@ class Assembly:
     pose
         Shape (6,): platform pose (x, y, z, rx, ry, rz) found (or last tried).
     q
-        Pinocchio configuration of the whole tree.
+        Configuration of the whole tree (:class:`gcasing.tree.Tree`: quaternions
+        (x, y, z, w) for spheres).
     residual
         Closure residual: the largest position error over the branches, or
         length scale × rotation error, in the robot's length unit.
@@ -170,44 +169,8 @@ class Assembly:
         return {name: float(self.pose[POSE_COORDINATES.index(name)]) for name in robot.task}
 
 
-@dataclass
-class _PinJoint:
-    """How one model joint maps to Pinocchio velocity coordinates."""
-
-    joint: Joint
-    leg_mount: str
-    v_index: list[int]  # Pinocchio velocity indices of the joint's pin joints
-    q_index: list[int]  # Pinocchio configuration indices
-    coupling: FloatArray  # (len(v_index), coordinates): v_pin = coupling @ v_model
-    columns: list[int] = field(default_factory=list)  # model velocity columns
-
-
-@dataclass
-class _Tip:
-    leg: str
-    branch: str
-    mount: str
-    frame_id: int
-    spherical: bool
-    target_local: FloatArray  # attachment position on the far body (its frame)
-    target_rotation: FloatArray  # attachment orientation on the far body (its frame)
-    joints: list[_PinJoint]
-
-
-def _se3(rotation: FloatArray, translation: FloatArray) -> Any:
-    import pinocchio as pin
-
-    return pin.SE3(np.asarray(rotation, dtype=float), np.asarray(translation, dtype=float))
-
-
-def _log3(rotation: FloatArray) -> FloatArray:
-    import pinocchio as pin
-
-    return np.asarray(pin.log3(np.asarray(rotation, dtype=float)), dtype=float)
-
-
 class Kinematics:
-    """The Pinocchio model of a robot, built once and reused for every pose.
+    """The kinematic tree of a robot, built once and reused for every pose.
 
     Examples
     --------
@@ -220,163 +183,33 @@ class Kinematics:
     """
 
     def __init__(self, robot: Robot) -> None:
-        import pinocchio as pin
-
         self.robot = robot
-        self.model = pin.Model()
-        self.model.name = robot.name
-        self.joints: list[_PinJoint] = []
-        self.tips: list[_Tip] = []
-        self._build(pin)
-        self.data = self.model.createData()
-        self.n_coordinates = sum(j.joint.coordinates for j in self.joints)
-        column = 0
-        for pj in self.joints:
-            pj.columns = list(range(column, column + pj.joint.coordinates))
-            column += pj.joint.coordinates
-        self.coupling = np.zeros((self.model.nv, self.n_coordinates))
-        for pj in self.joints:
-            self.coupling[np.ix_(pj.v_index, pj.columns)] = pj.coupling
-        self.actuated_columns = [pj.columns[0] for pj in self.joints if pj.joint.actuated]
+        self.tree = Tree(robot)
+        self.joints = self.tree.joints
+        self.tips = self.tree.tips
+        self.nq, self.nv = self.tree.nq, self.tree.nv
+        self.n_coordinates = self.tree.n_coordinates
+        self.coupling = self.tree.coupling
+        self.actuated_columns = self.tree.actuated_columns
         self._structural: dict[tuple[tuple[int, ...], tuple[int, ...]], int] = {}
-
-    # --- model construction -----------------------------------------------------------
-
-    def _add(
-        self,
-        pin: Any,
-        parent: int,
-        parent_point: FloatArray,
-        name: str,
-        jm: Any,
-        point: FloatArray,
-    ) -> int:
-        placement = _se3(np.eye(3), point - parent_point)
-        return int(self.model.addJoint(parent, jm, placement, name))
-
-    def _add_joint(
-        self, pin: Any, joint: Joint, parent: int, parent_point: FloatArray, mount: str
-    ) -> tuple[int, FloatArray]:
-        """Add the Pinocchio joints of ``joint``; return the last pin joint and its point."""
-        kind, p = joint.type, joint.point
-        axes = joint.axes
-        pieces: list[tuple[str, Any, FloatArray]]
-        coupling: FloatArray
-        if kind is JointType.R:
-            pieces = [("", pin.JointModelRevoluteUnaligned(axes[0]), p)]
-            coupling = np.eye(1)
-        elif kind is JointType.P:
-            pieces = [("", pin.JointModelPrismaticUnaligned(axes[0]), p)]
-            coupling = np.eye(1)
-        elif kind is JointType.H:
-            pieces = [("", pin.JointModelHelicalUnaligned(axes[0], joint.pitch), p)]
-            coupling = np.eye(1)
-        elif kind is JointType.C:
-            pieces = [
-                (":R", pin.JointModelRevoluteUnaligned(axes[0]), p),
-                (":P", pin.JointModelPrismaticUnaligned(axes[0]), p),
-            ]
-            coupling = np.eye(2)
-        elif kind is JointType.U:
-            pieces = [
-                (":1", pin.JointModelRevoluteUnaligned(axes[0]), p),
-                (":2", pin.JointModelRevoluteUnaligned(axes[1]), p),
-            ]
-            coupling = np.eye(2)
-        elif kind in (JointType.S, JointType.SS):
-            pieces = [("", pin.JointModelSpherical(), p)]
-            coupling = np.eye(3)
-        elif kind is JointType.PA:
-            assert joint.link is not None  # guaranteed by the loader
-            # Pa: a revolute at the parent pivot and one at the child pivot, turning by
-            # opposite angles, so the output link translates (Sec. V.C).
-            pieces = [
-                (":parent", pin.JointModelRevoluteUnaligned(axes[0]), p),
-                (":child", pin.JointModelRevoluteUnaligned(axes[0]), p + joint.link),
-            ]
-            coupling = np.array([[1.0], [-1.0]])
-        else:  # pragma: no cover - JointType is exhaustive
-            raise GcasingError(f"joint type {kind} has no Pinocchio model")
-        v_index: list[int] = []
-        q_index: list[int] = []
-        for suffix, jm, point in pieces:
-            parent = self._add(pin, parent, parent_point, joint.name + suffix, jm, point)
-            parent_point = point
-            jmodel = self.model.joints[parent]
-            v_index.extend(range(jmodel.idx_v, jmodel.idx_v + jmodel.nv))
-            q_index.extend(range(jmodel.idx_q, jmodel.idx_q + jmodel.nq))
-        self.joints.append(_PinJoint(joint, mount, v_index, q_index, coupling))
-        return parent, parent_point
-
-    def _build(self, pin: Any) -> None:
-        robot = self.robot
-        R_ref = rotation_from_pose(robot.reference)
-        p_ref = robot.reference[:3]
-        for leg in robot.legs:
-            parent, parent_point = 0, np.zeros(3)
-            shared: list[_PinJoint] = []
-            for joint in leg.joints:
-                parent, parent_point = self._add_joint(pin, joint, parent, parent_point, leg.mount)
-                shared.append(self.joints[-1])
-            for branch in leg.branches:
-                b_parent, b_point = parent, parent_point
-                own: list[_PinJoint] = []
-                for joint in branch.joints:
-                    b_parent, b_point = self._add_joint(pin, joint, b_parent, b_point, leg.mount)
-                    own.append(self.joints[-1])
-                if leg.mount == "base":
-                    tip_point = R_ref @ branch.attachment + p_ref  # world, at the reference
-                    target_rotation = R_ref.T  # tip frame is world-aligned at the reference
-                else:
-                    tip_point = R_ref.T @ (branch.attachment - p_ref)  # platform frame
-                    target_rotation = R_ref
-                frame = pin.Frame(
-                    f"{leg.name}/{branch.name}",
-                    b_parent,
-                    _se3(np.eye(3), tip_point - b_point),
-                    pin.FrameType.OP_FRAME,
-                )
-                frame_id = int(self.model.addFrame(frame))
-                self.tips.append(
-                    _Tip(
-                        leg=leg.name,
-                        branch=branch.name,
-                        mount=leg.mount,
-                        frame_id=frame_id,
-                        spherical=branch.spherical_end,
-                        target_local=branch.attachment.copy(),
-                        target_rotation=target_rotation,
-                        joints=shared + own,
-                    )
-                )
 
     # --- configuration helpers --------------------------------------------------------
 
     def reference_q(self) -> FloatArray:
         """The configuration of the reference assembly (every joint value zero)."""
-        import pinocchio as pin
-
-        return np.asarray(pin.neutral(self.model), dtype=float)
+        return self.tree.neutral()
 
     def _integrate(self, q: FloatArray, v_model: FloatArray) -> FloatArray:
-        import pinocchio as pin
-
-        return np.asarray(pin.integrate(self.model, q, self.coupling @ v_model), dtype=float)
+        return _one(self.tree.integrate(q[None], v_model[None]))
 
     def joint_values(self, q: FloatArray) -> dict[str, tuple[float, ...]]:
-        """Coordinates of every model joint relative to the reference."""
-        import pinocchio as pin
-
-        values: dict[str, tuple[float, ...]] = {}
-        for pj in self.joints:
-            if pj.joint.type in (JointType.S, JointType.SS):
-                quat = pin.Quaternion(np.asarray(q[pj.q_index], dtype=float)).matrix()
-                values[pj.joint.name] = tuple(float(x) for x in _log3(quat))
-            else:
-                # Pa reports its first pin joint's angle; the second is its opposite.
-                coords = q[pj.q_index][: pj.joint.coordinates]
-                values[pj.joint.name] = tuple(float(x) for x in coords)
-        return values
+        """Coordinates of every model joint relative to the reference (an S joint's: its
+        rotation vector; a Pa's: its first revolute's angle, the second's is opposite)."""
+        values = self.tree.joint_values(q[None])
+        return {
+            mj.joint.name: tuple(float(x) for x in value[0])
+            for mj, value in zip(self.joints, values, strict=True)
+        }
 
     def with_actuators(self, q: FloatArray, values: Mapping[str, float]) -> FloatArray:
         """``q`` with the named actuated joints set to ``values`` (relative to the reference)."""
@@ -389,107 +222,28 @@ class Kinematics:
 
     # --- closure ----------------------------------------------------------------------
 
-    def _platform(self, pose: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return rotation_from_pose(pose), pose[:3]
-
     def _targets(self, pose: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         """World position and orientation of every branch's attachment."""
-        R, p = self._platform(pose)
-        out = []
-        for tip in self.tips:
-            if tip.mount == "base":
-                out.append((R @ tip.target_local + p, R @ tip.target_rotation))
-            else:
-                out.append((tip.target_local, tip.target_rotation))
-        return out
+        return [(p[0], R[0]) for p, R in self.tree.targets(pose[None])]
 
     def tip_placements(
         self, q: FloatArray, pose: FloatArray
     ) -> list[tuple[FloatArray, FloatArray]]:
         """World position and orientation of every branch's end frame at ``q`` and ``pose``."""
-        import pinocchio as pin
-
-        pin.framesForwardKinematics(self.model, self.data, q)
-        R, p = self._platform(pose)
-        out = []
-        for tip in self.tips:
-            placement = self.data.oMf[tip.frame_id]
-            rot, pos = np.array(placement.rotation), np.array(placement.translation)
-            if tip.mount == "platform":
-                rot, pos = R @ rot, R @ pos + p
-            out.append((pos, rot))
-        return out
-
-    def _residual_rows(
-        self,
-        tips: list[tuple[FloatArray, FloatArray]],
-        targets: list[tuple[FloatArray, FloatArray]],
-    ) -> FloatArray:
-        rows: list[FloatArray] = []
-        scale = self.robot.length_scale
-        for tip, (pos, rot), (t_pos, t_rot) in zip(self.tips, tips, targets, strict=True):
-            rows.append((pos - t_pos) / scale)
-            if not tip.spherical:
-                rows.append(_log3(rot @ t_rot.T))
-        return np.concatenate(rows) if rows else np.zeros(0)
+        frames = self.tree.frames(*self.tree.placements(q[None]))
+        return [(p[0], R[0]) for p, R in self.tree.tip_frames(frames, pose[None])]
 
     def residual(self, q: FloatArray, pose: FloatArray) -> FloatArray:
         """Dimensionless closure residual (positions over the length scale, rotations in rad)."""
-        return self._residual_rows(self.tip_placements(q, pose), self._targets(pose))
+        return _one(self.tree.residual(q[None], pose[None]))
 
     def _joint_jacobian(self, q: FloatArray, pose: FloatArray) -> FloatArray:
         """d residual / d model coordinates (first order in the rotation error)."""
-        import pinocchio as pin
-
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        R, _ = self._platform(pose)
-        blocks: list[FloatArray] = []
-        for tip in self.tips:
-            J = np.asarray(
-                pin.getFrameJacobian(
-                    self.model, self.data, tip.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-                ),
-                dtype=float,
-            ).reshape(6, self.model.nv)
-            if tip.mount == "platform":
-                J = np.vstack([R @ J[:3], R @ J[3:]])
-            J = J @ self.coupling
-            blocks.append(J[:3] / self.robot.length_scale)
-            if not tip.spherical:
-                blocks.append(J[3:])
-        return np.vstack(blocks)
+        return _one(self.tree.jacobian(q[None], pose[None], [])[0])
 
     def _pose_jacobian(self, q: FloatArray, pose: FloatArray, free: list[int]) -> FloatArray:
-        """d residual / d free pose coordinates, by central differences (cheap: no FK)."""
-        import pinocchio as pin
-
-        pin.framesForwardKinematics(self.model, self.data, q)
-        local = [
-            (
-                np.array(self.data.oMf[t.frame_id].translation),
-                np.array(self.data.oMf[t.frame_id].rotation),
-            )
-            for t in self.tips
-        ]
-
-        def residual_at(pose_: FloatArray) -> FloatArray:
-            R, p = self._platform(pose_)
-            tips = [
-                (R @ pos + p, R @ rot) if t.mount == "platform" else (pos, rot)
-                for t, (pos, rot) in zip(self.tips, local, strict=True)
-            ]
-            return self._residual_rows(tips, self._targets(pose_))
-
-        columns = []
-        for k in free:
-            step = 1e-6 * (self.robot.length_scale if k < 3 else 1.0)
-            plus, minus = pose.copy(), pose.copy()
-            plus[k] += step
-            minus[k] -= step
-            columns.append((residual_at(plus) - residual_at(minus)) / (2 * step))
-        n_rows = sum(3 if t.spherical else 6 for t in self.tips)
-        return np.column_stack(columns) if columns else np.zeros((n_rows, 0))
+        """d residual / d free pose coordinates (analytic: :meth:`Tree.jacobian`)."""
+        return _one(self.tree.jacobian(q[None], pose[None], free)[1])
 
     def solve(
         self,
@@ -609,10 +363,8 @@ class Kinematics:
     ) -> float:
         """The distance between two assemblies (to first order) in unknowns scaled by the
         closure Jacobian's column ``norms``."""
-        import pinocchio as pin
-
-        v_pin = np.asarray(pin.difference(self.model, q, q_other), dtype=float)
-        v_model, *_ = np.linalg.lstsq(self.coupling, v_pin, rcond=None)
+        v_tree = self.tree.difference(q[None], q_other[None])[0]
+        v_model, *_ = np.linalg.lstsq(self.coupling, v_tree, rcond=None)
         step = np.r_[v_model[free_columns], (pose_other - pose)[free_pose]]
         return float(np.max(np.abs(step * norms), initial=0.0))
 
@@ -734,12 +486,8 @@ class Kinematics:
         self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
     ) -> FloatArray:
         """d residual / d free unknowns (joint coordinates, then pose coordinates)."""
-        return np.hstack(
-            [
-                self._joint_jacobian(q, pose)[:, free_columns],
-                self._pose_jacobian(q, pose, free_pose),
-            ]
-        )
+        joint_part, pose_part = self.tree.jacobian(q[None], pose[None], free_pose)
+        return np.hstack([joint_part[0][:, free_columns], pose_part[0]])
 
     def _moved(
         self,
@@ -1096,38 +844,28 @@ class Kinematics:
 
     def screws(self, q: FloatArray, pose: FloatArray) -> tuple[ChainScrews, ...]:
         """Every branch chain's joint screws at ``(q, pose)``, world frame, direction first."""
-        import pinocchio as pin
-
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        R, p = self._platform(pose)
-        adjoint = np.zeros((6, 6))
-        adjoint[:3, :3] = adjoint[3:, 3:] = R
-        p_cross = np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
-        adjoint[3:, :3] = p_cross @ R
         out = []
-        for tip, (tip_pos, _) in zip(self.tips, self.tip_placements(q, pose), strict=True):
-            J = np.asarray(
-                pin.getFrameJacobian(
-                    self.model, self.data, tip.frame_id, pin.ReferenceFrame.WORLD
-                ),
-                dtype=float,
-            ).reshape(6, self.model.nv)
-            screws = _screws_from_pinocchio(J @ self.coupling)
-            if tip.mount == "platform":
-                screws = screws @ adjoint.T
-            joints = [
-                JointScrews(
-                    pj.joint.name, pj.joint.type.value, pj.joint.actuated, screws[pj.columns]
+        for tip, rows in zip(self.tips, self.tree.screws(q[None], pose[None]), strict=True):
+            joints, start = [], 0
+            for mj in tip.joints:
+                end = start + len(mj.columns)
+                joints.append(
+                    JointScrews(
+                        mj.joint.name, mj.joint.type.value, mj.joint.actuated, rows[0, start:end]
+                    )
                 )
-                for pj in tip.joints
-            ]
+                start = end
             if tip.spherical:
                 # The sphere at the attachment: rotations about three axes through it.
-                end = np.array([np.concatenate([e, np.cross(tip_pos, e)]) for e in np.eye(3)])
-                joints.append(JointScrews(f"{tip.branch}:end", "S", False, end))
+                joints.append(JointScrews(f"{tip.branch}:end", "S", False, rows[0, start:]))
             out.append(ChainScrews(tip.leg, tip.branch, tuple(joints)))
         return tuple(out)
+
+
+def _one(stack: FloatArray) -> FloatArray:
+    """The only element of a stack of one."""
+    out: FloatArray = stack[0]
+    return out
 
 
 def _all_singular_values(matrix: FloatArray) -> FloatArray:
@@ -1136,14 +874,6 @@ def _all_singular_values(matrix: FloatArray) -> FloatArray:
     out = np.zeros(matrix.shape[1])
     out[: sigma.size] = sigma[: matrix.shape[1]]
     return out
-
-
-def _screws_from_pinocchio(jacobian: FloatArray) -> FloatArray:
-    """Columns of a WORLD Jacobian (linear; angular) → rows of screws (direction; moment).
-
-    This is the single conversion between Pinocchio's order and gcasing's.
-    """
-    return np.asarray(np.hstack([jacobian[3:].T, jacobian[:3].T]), dtype=float)
 
 
 def assemble(robot: Robot, task: Mapping[str, float] | None = None, **kwargs: Any) -> Assembly:

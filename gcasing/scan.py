@@ -901,7 +901,7 @@ class BatchEvaluator:
         given: dict[int, ScanRow] = {}
         task = {name: np.zeros(n) for name in self.robot.task}
         closed: Columns = {
-            "q": np.zeros((n, self.kinematics.model.nq)),
+            "q": np.zeros((n, self.kinematics.nq)),
             "pose": np.zeros((n, 6)),
             "ok": np.zeros(n, dtype=bool),
         }

@@ -1,14 +1,17 @@
-"""The batched kinematics against Pinocchio (gcasing.kinematics), on every robot."""
+"""The batched kinematics (gcasing.batch) on every robot: its Jacobian against central
+differences, its solve against the per-pose assembly, its predictor on polynomials."""
 
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from gcasing.batch import BatchKinematics
 from gcasing.kinematics import Kinematics
 from gcasing.loader import load
 from gcasing.model import POSE_COORDINATES
+from gcasing.tree import SPHERICAL
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS
 
 
@@ -18,32 +21,55 @@ def pair(request: pytest.FixtureRequest) -> tuple[Kinematics, BatchKinematics]:
     return kinematics, BatchKinematics(kinematics)
 
 
-def test_residual_screws_and_jacobians_match_pinocchio(pair) -> None:  # type: ignore[no-untyped-def]
+def test_jacobian_matches_central_differences(pair) -> None:  # type: ignore[no-untyped-def]
+    """The closure Jacobian's joint columns (world angular velocities in the rotation rows)
+    and its analytic pose columns (SO(3) Jacobians) against central differences of the
+    residual.
+    (The tree's residual and screws are checked against Pinocchio in
+    test_tree_vs_pinocchio.py.)"""
     kinematics, batch = pair
     robot = kinematics.robot
     rng = np.random.default_rng(4)
-    qs = [
-        kinematics._integrate(
-            kinematics.reference_q(), 0.1 * rng.normal(size=kinematics.n_coordinates)
-        )
-        for _ in range(3)
-    ]
-    poses = np.array([robot.home + 0.01 * rng.normal(size=6) for _ in range(3)])
-    Q = np.array(qs)
-    np.testing.assert_allclose(
-        batch.residual(Q, poses),
-        [kinematics.residual(q, p) for q, p in zip(qs, poses, strict=True)],
-        atol=1e-14,
+    Q = np.array(
+        [
+            kinematics._integrate(
+                kinematics.reference_q(), 0.1 * rng.normal(size=kinematics.n_coordinates)
+            )
+            for _ in range(3)
+        ]
     )
+    poses = np.array([robot.home + 0.01 * rng.normal(size=6) for _ in range(3)])
     free = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
     Jq, Jx = batch._jacobian(Q, poses, free)
-    for n, (q, p) in enumerate(zip(qs, poses, strict=True)):
-        np.testing.assert_allclose(Jq[n], kinematics._joint_jacobian(q, p), atol=1e-13)
-        # Analytic pose columns (SO(3) Jacobians) against Pinocchio and central differences.
-        np.testing.assert_allclose(Jx[n], kinematics._pose_jacobian(q, p, free), atol=1e-8)
-        chains = kinematics.screws(q, p)
-        for c, rows in enumerate(batch.screws(Q, poses)):
-            np.testing.assert_allclose(rows[n], chains[c].stacked(), atol=1e-13)
+    # The joint rows of a rotation residual phi = log(E) are the world angular velocity w;
+    # the residual moves by Jlog3(E) E^T w (E turned on the left), Pinocchio's Jlog3.
+    r = batch.residual(Q, poses)
+    moved_by = np.broadcast_to(np.eye(r.shape[1]), (3, r.shape[1], r.shape[1])).copy()
+    row = 0
+    for tip in batch.tree.tips:
+        row += 3
+        if not tip.spherical:
+            for n in range(3):
+                E = pin.exp3(r[n, row : row + 3])
+                moved_by[n, row : row + 3, row : row + 3] = pin.Jlog3(E) @ E.T
+            row += 3
+    h = 1e-6
+    for c in range(kinematics.n_coordinates):
+        e = np.zeros((3, kinematics.n_coordinates))
+        e[:, c] = h
+        plus = batch.residual(batch.integrate(Q, e), poses)
+        minus = batch.residual(batch.integrate(Q, -e), poses)
+        np.testing.assert_allclose(
+            np.einsum("nij,nj->ni", moved_by, Jq[:, :, c]), (plus - minus) / (2 * h), atol=1e-8
+        )
+    for c, k in enumerate(free):
+        step = h * (robot.length_scale if k < 3 else 1.0)
+        moved = poses.copy()
+        moved[:, k] += step
+        plus = batch.residual(Q, moved)
+        moved[:, k] -= 2 * step
+        minus = batch.residual(Q, moved)
+        np.testing.assert_allclose(Jx[:, :, c], (plus - minus) / (2 * step), atol=1e-8)
 
 
 def test_batched_solve_matches_the_per_pose_assembly(pair) -> None:  # type: ignore[no-untyped-def]
@@ -70,7 +96,8 @@ def test_predictor_is_exact_on_polynomials_and_keeps_quaternions_unit(pair) -> N
     velocity = 0.05 * rng.normal(size=(4, batch.coupling.shape[1]))
     # Four equally spaced samples of a cubic in the step (positions; spheres turn along it).
     samples = [batch.integrate(base, velocity * t + 0.3 * velocity * t**3) for t in (3, 2, 1, 0)]
-    spheres = [batch.idx_q[j] for j in range(1, batch.n) if batch.kind[j] == 3]
+    tree = batch.tree
+    spheres = [tree.idx_q[j] for j in range(1, tree.n) if tree.kind[j] == SPHERICAL]
     for depth in (2, 3, 4):
         ahead = batch.extrapolate(*samples[:depth])
         for qi in spheres:

@@ -84,6 +84,46 @@ def test_cli_import_loads_no_heavy_module() -> None:
     assert out.stdout.strip() == ""
 
 
+_RUN_AND_LIST_PINOCCHIO = (
+    "import sys\n"
+    "from gcasing.cli import app\n"
+    "try:\n"
+    "    app(sys.argv[1:], standalone_mode=False)\n"
+    "finally:\n"
+    "    print('pinocchio' in sys.modules, file=sys.stderr)\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("args", "loaded"),
+    [
+        (["check", UPU], "False"),
+        (["scan", UPU, "--range", "x=-0.02:0.02:3", "--range", "z=0.3:0.4:3"], "False"),
+        (["check", SMG, "--format", "json"], "False"),
+        (
+            [
+                *("check", str(DATA / "pinocchio" / "closed_chain.xml")),
+                *("--base", "left-hip-pitch", "--platform", "left-tarsus"),
+            ],
+            "True",
+        ),
+    ],
+    ids=["check", "scan", "check-json", "closed-loop"],
+)
+def test_robot_files_run_without_pinocchio(args: list[str], loaded: str) -> None:
+    """Robot files are solved by gcasing's own tree (gcasing.tree); Pinocchio is imported
+    only by the closed-loop file path, which still works."""
+    out = subprocess.run(
+        [sys.executable, "-c", _RUN_AND_LIST_PINOCCHIO, *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip()
+    assert out.stderr.strip().splitlines()[-1] == loaded
+
+
 # --- check --------------------------------------------------------------------------------
 
 

@@ -288,7 +288,7 @@ def test_continuous_joint_is_a_revolute_with_one_coordinate() -> None:
     # j2 at 4 rad (beyond ±π: a continuous joint has no limits) turns j4's axis about x.
     np.testing.assert_allclose(leg.joints[3].axes[0], [0.0, np.cos(4.0), np.sin(4.0)], atol=1e-15)
     kinematics = Kinematics(robot)
-    assert kinematics.model.nq == kinematics.model.nv == 4
+    assert kinematics.nq == kinematics.nv == 4
 
 
 def test_configuration_poses_the_chain_in_the_mount_frame() -> None:
