@@ -224,14 +224,16 @@ class Kinematics:
 
     def _targets(self, pose: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         """World position and orientation of every branch's attachment."""
-        return [(p[0], R[0]) for p, R in self.tree.targets(pose[None])]
+        positions, rotations = self.tree.targets(pose[None])
+        return list(zip(positions[0], rotations[0], strict=True))
 
     def tip_placements(
         self, q: FloatArray, pose: FloatArray
     ) -> list[tuple[FloatArray, FloatArray]]:
         """World position and orientation of every branch's end frame at ``q`` and ``pose``."""
         frames = self.tree.frames(*self.tree.placements(q[None]))
-        return [(p[0], R[0]) for p, R in self.tree.tip_frames(frames, pose[None])]
+        positions, rotations = self.tree.tip_frames(frames, pose[None])
+        return list(zip(positions[0], rotations[0], strict=True))
 
     def residual(self, q: FloatArray, pose: FloatArray) -> FloatArray:
         """Dimensionless closure residual (positions over the length scale, rotations in rad)."""

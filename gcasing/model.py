@@ -32,6 +32,7 @@ __all__ = [
     "angles_from_rotation",
     "rotation_from_pose",
     "rotations_about",
+    "skews",
 ]
 
 POSE_COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
@@ -247,8 +248,8 @@ def rotation_from_pose(pose: FloatArray) -> FloatArray:
 
 
 def rotations_about(axis: FloatArray, angle: FloatArray) -> FloatArray:
-    """Rotations about one unit ``axis`` (shape (3,)) by ``angle`` (shape (N,)), by
-    Rodrigues' formula: shape (N, 3, 3).
+    """Rotations about unit axes ``axis`` (shape (..., 3)) by ``angle`` (shape (...)),
+    broadcast against each other, by Rodrigues' formula: shape (..., 3, 3).
 
     Examples
     --------
@@ -256,20 +257,27 @@ def rotations_about(axis: FloatArray, angle: FloatArray) -> FloatArray:
     >>> np.round(R @ [1, 0, 0], 12).tolist()
     [0.0, 1.0, 0.0]
     """
-    x, y, z = axis
-    c, s = np.cos(angle), np.sin(angle)
-    C = 1.0 - c
-    R = np.empty((angle.shape[0], 3, 3))
-    R[:, 0, 0] = c + x * x * C
-    R[:, 0, 1] = x * y * C - z * s
-    R[:, 0, 2] = x * z * C + y * s
-    R[:, 1, 0] = y * x * C + z * s
-    R[:, 1, 1] = c + y * y * C
-    R[:, 1, 2] = y * z * C - x * s
-    R[:, 2, 0] = z * x * C - y * s
-    R[:, 2, 1] = z * y * C + x * s
-    R[:, 2, 2] = c + z * z * C
-    return R
+    # R = cos θ I + sin θ [a]x + (1 - cos θ) a aᵀ, a few array operations on whole stacks.
+    c, s = np.cos(angle)[..., None, None], np.sin(angle)[..., None, None]
+    skew = skews(axis)
+    outer = axis[..., :, None] * axis[..., None, :]
+    return np.asarray(c * _EYE + s * skew + (1.0 - c) * outer, dtype=float)
+
+
+def skews(vectors: FloatArray) -> FloatArray:
+    """Cross-product matrices ``[v]x`` (..., 3, 3) of vectors (..., 3): ``[v]x u = v × u``.
+
+    Examples
+    --------
+    >>> skews(np.array([1.0, 2.0, 3.0])) @ [0.0, 0.0, 1.0]
+    array([ 2., -1.,  0.])
+    """
+    return np.asarray(vectors[..., _SKEW_INDEX] * _SKEW_SIGN, dtype=float)
+
+
+_SKEW_INDEX = np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])
+_SKEW_SIGN = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])
+_EYE = np.eye(3)
 
 
 def angles_from_rotation(R: FloatArray) -> tuple[float, float, float]:

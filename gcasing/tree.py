@@ -29,7 +29,7 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.errors import GcasingError
-from gcasing.model import Joint, JointType, Robot, rotation_from_pose, rotations_about
+from gcasing.model import Joint, JointType, Robot, rotation_from_pose, rotations_about, skews
 
 __all__ = [
     "HELICAL",
@@ -118,6 +118,7 @@ class Tree:
         ]
         self._neutral = np.zeros(self.nq)
         self._neutral[[qi + 3 for qi, _ in self._spheres]] = 1.0
+        self._precompute()
 
     # --- construction -------------------------------------------------------------------
 
@@ -244,8 +245,8 @@ class Tree:
         v = v_model @ self.coupling.T
         out = q.copy()
         out[:, self._scalar_q] += v[:, self._scalar_v]
-        for qi, vi in self._spheres:
-            out[:, qi : qi + 4] = _quaternion_step(q[:, qi : qi + 4], v[:, vi : vi + 3])
+        if self._spheres:
+            out[:, self._sphere_q] = _quaternion_step(q[:, self._sphere_q], v[:, self._sphere_v])
         return out
 
     def difference(self, q: FloatArray, other: FloatArray) -> FloatArray:
@@ -275,114 +276,166 @@ class Tree:
 
     # --- forward kinematics -------------------------------------------------------------
 
-    def placements(self, q: FloatArray) -> tuple[list[FloatArray], list[FloatArray]]:
-        """World rotations (N, 3, 3) and origins (N, 3) of every joint frame (the
-        platform frame for a leg on the platform)."""
-        N = q.shape[0]
-        rotations: list[FloatArray] = [np.broadcast_to(np.eye(3), (N, 3, 3))]
-        origins: list[FloatArray] = [np.zeros((N, 3))]
+    def _precompute(self) -> None:
+        """Per-joint and per-tip arrays, so that every function below is a few array
+        operations on all joints (or all tips) at once, looping only over tree depth."""
+        kind = np.array(self.kind)
+        self._axes = np.array(self.axis)
+        self._offsets = np.array(self.offset)
+        scalar = np.flatnonzero((kind >= 0) & (kind != SPHERICAL))
+        self._scalar_j = scalar
+        self._scalar_q_array = np.array([self.idx_q[j] for j in scalar], dtype=int)
+        self._scalar_v_array = np.array([self.idx_v[j] for j in scalar], dtype=int)
+        self._turns = np.isin(kind[scalar], (REVOLUTE, HELICAL)).astype(float)
+        pitch = np.array(self.pitch)
+        self._slides = np.where(kind[scalar] == PRISMATIC, 1.0, pitch[scalar])  # per unit q
+        self._prismatic = kind[scalar] == PRISMATIC
+        self._helix = pitch[scalar]
+        spheres = np.flatnonzero(kind == SPHERICAL)
+        self._sphere_j = spheres
+        self._sphere_q = np.array([self.idx_q[j] for j in spheres], dtype=int)[
+            :, None
+        ] + np.arange(4)
+        self._sphere_v = np.array([self.idx_v[j] for j in spheres], dtype=int)[
+            :, None
+        ] + np.arange(3)
+        depth = [0] * self.n
         for j in range(1, self.n):
-            Rp, tp = rotations[self.parent[j]], origins[self.parent[j]]
-            kind, qi = self.kind[j], self.idx_q[j]
-            offset = self.offset[j]
-            if kind == SPHERICAL:
-                R = Rp @ rotation_from_quaternion(q[:, qi : qi + 4])
-                t = tp + Rp @ offset
-            elif kind == PRISMATIC:
-                R = Rp
-                t = tp + np.einsum("nij,nj->ni", Rp, offset + np.outer(q[:, qi], self.axis[j]))
-            else:
-                R = Rp @ rotations_about(self.axis[j], q[:, qi])
-                local = offset + np.outer(q[:, qi] * self.pitch[j], self.axis[j])
-                t = tp + np.einsum("nij,nj->ni", Rp, local)
-            rotations.append(R)
-            origins.append(t)
-        return rotations, origins
-
-    def frames(
-        self, rotations: list[FloatArray], origins: list[FloatArray]
-    ) -> list[tuple[FloatArray, FloatArray]]:
-        """Position (N, 3) and rotation (N, 3, 3) of every tip frame in the tree's frame
-        (the world's, or the platform's for a leg on the platform)."""
-        return [
-            (origins[tip.parent] + rotations[tip.parent] @ tip.offset, rotations[tip.parent])
-            for tip in self.tips
+            depth[j] = depth[self.parent[j]] + 1
+        self._levels = [
+            (np.array(level), np.array([self.parent[j] for j in level]))
+            for d in range(1, max(depth, default=0) + 1)
+            if (level := [j for j in range(self.n) if depth[j] == d])
         ]
+        tips = self.tips
+        self._tip_parent = np.array([t.parent for t in tips], dtype=int)
+        self._tip_offset = np.array([t.offset for t in tips]).reshape(-1, 3)
+        self._on_platform = np.array([t.mount == "platform" for t in tips], dtype=bool)
+        self._sign = np.where(self._on_platform, 1.0, -1.0)
+        self._oriented = np.array([not t.spherical for t in tips], dtype=bool)
+        self._target_local = np.array([t.target_local for t in tips]).reshape(-1, 3)
+        self._target_rotation = np.array([t.target_rotation for t in tips]).reshape(-1, 3, 3)
+        self._tip_mask = np.zeros((len(tips), self.nv))
+        for k, tip in enumerate(tips):
+            for j in tip.path:
+                nv = 3 if self.kind[j] == SPHERICAL else 1
+                self._tip_mask[k, self.idx_v[j] : self.idx_v[j] + nv] = 1.0
+        # Residual rows: per tip, 3 position rows, then 3 rotation rows unless it ends in
+        # a sphere; ``_rows`` picks them from a (tips, 6) layout.
+        self._rows = np.array(
+            [6 * k + i for k, tip in enumerate(tips) for i in range(3 if tip.spherical else 6)],
+            dtype=int,
+        )
+
+    def placements(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """World rotations (N, n, 3, 3) and origins (N, n, 3) of every joint frame (in the
+        platform frame for a leg on the platform); index 0 is the world."""
+        N = q.shape[0]
+        # Each joint's motion in its parent's frame, homogeneous (N, n, 4, 4): rotation
+        # about its axis (or by its quaternion), translation offset + slide along the axis.
+        local = np.zeros((N, self.n, 4, 4))
+        local[:, :, 3, 3] = 1.0
+        rotation, translation = local[..., :3, :3], local[..., :3, 3]  # views
+        rotation[:, 0] = _EYE
+        values = q[:, self._scalar_q_array]
+        scalar = self._scalar_j
+        rotation[:, scalar] = rotations_about(self._axes[scalar], values * self._turns)
+        if self._sphere_j.size:
+            rotation[:, self._sphere_j] = rotation_from_quaternion(q[:, self._sphere_q])
+        translation[:] = self._offsets
+        translation[:, scalar] += self._axes[scalar] * (values * self._slides)[..., None]
+        world = local  # the world's (index 0) is the identity; deeper ones composed in place
+        for joints, parents in self._levels:  # one depth of the tree at a time
+            world[:, joints] = world[:, parents] @ local[:, joints]
+        return world[:, :, :3, :3], world[:, :, :3, 3]
+
+    def frames(self, rotations: FloatArray, origins: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Positions (N, K, 3) and rotations (N, K, 3, 3) of the K tip frames in the tree's
+        frame (the world's, or the platform's for a leg on the platform)."""
+        R = rotations[:, self._tip_parent]
+        return origins[:, self._tip_parent] + (R @ self._tip_offset[:, :, None])[..., 0], R
 
     def tip_frames(
-        self, frames: list[tuple[FloatArray, FloatArray]], pose: FloatArray
-    ) -> list[tuple[FloatArray, FloatArray]]:
-        """World position (N, 3) and rotation (N, 3, 3) of every tip frame: ``frames``
+        self, frames: tuple[FloatArray, FloatArray], pose: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """World positions (N, K, 3) and rotations (N, K, 3, 3) of the tip frames: ``frames``
         of the tree, those on the platform carried by ``pose`` (N, 6)."""
+        pos, R = frames
+        if not self._on_platform.any():
+            return pos, R
         Rpl, ppl = platform_placements(pose)
-        out = []
-        for tip, (pos, R) in zip(self.tips, frames, strict=True):
-            if tip.mount == "platform":
-                pos = np.einsum("nij,nj->ni", Rpl, pos) + ppl
-                R = Rpl @ R
-            out.append((pos, R))
+        m = self._on_platform
+        pos, R = pos.copy(), R.copy()
+        pos[:, m] = (Rpl[:, None] @ pos[:, m, :, None])[..., 0] + ppl[:, None]
+        R[:, m] = Rpl[:, None] @ R[:, m]
+        return pos, R
+
+    def twists(self, rotations: FloatArray, origins: FloatArray) -> FloatArray:
+        """The twist (N, nv, 6) of every velocity coordinate, tree frame: (ω; velocity of
+        the point at the origin); a revolute's ``[a; t × a]``, a helical's ``[a; t × a +
+        h a]``, a prismatic's ``[0; a]``, a sphere's three rotations about its centre."""
+        N = rotations.shape[0]
+        out = np.zeros((N, self.nv, 6))
+        j = self._scalar_j
+        a = (rotations[:, j] @ self._axes[j][:, :, None])[..., 0]  # (N, S, 3)
+        moment = _cross(origins[:, j], a) + self._helix[:, None] * a
+        out[:, self._scalar_v_array, :3] = np.where(self._prismatic[:, None], 0.0, a)
+        out[:, self._scalar_v_array, 3:] = np.where(self._prismatic[:, None], a, moment)
+        if self._sphere_j.size:
+            columns = np.swapaxes(rotations[:, self._sphere_j], -1, -2)  # (N, s, 3, 3)
+            out[:, self._sphere_v, :3] = columns
+            out[:, self._sphere_v, 3:] = _cross(origins[:, self._sphere_j, None, :], columns)
         return out
 
-    def world_jacobian(
-        self, rotations: list[FloatArray], origins: list[FloatArray], tip: int
-    ) -> FloatArray:
-        """Columns (N, 6, nv) of ``tip``'s WORLD Jacobian in the tree's frame: the twist
-        (ω; velocity of the point at the origin) of each elementary joint on its path."""
-        N = rotations[0].shape[0]
-        J = np.zeros((N, 6, self.nv))
-        for j in self.tips[tip].path:
-            R, t, v = rotations[j], origins[j], self.idx_v[j]
-            if self.kind[j] == SPHERICAL:
-                J[:, :3, v : v + 3] = R
-                J[:, 3:, v : v + 3] = _cross(t[:, None, :], np.swapaxes(R, 1, 2)).swapaxes(1, 2)
-            elif self.kind[j] == PRISMATIC:
-                J[:, 3:, v] = R @ self.axis[j]
-            else:
-                a = R @ self.axis[j]
-                J[:, :3, v] = a
-                J[:, 3:, v] = _cross(t, a) + self.pitch[j] * a
-        return J
+    def world_jacobians(self, rotations: FloatArray, origins: FloatArray) -> FloatArray:
+        """Columns (N, K, 6, nv) of every tip's WORLD Jacobian in the tree's frame: the
+        twists of the velocity coordinates on its path, (ω; velocity of the point at the
+        origin)."""
+        twists = np.swapaxes(self.twists(rotations, origins), 1, 2)  # (N, 6, nv)
+        return twists[:, None] * self._tip_mask[None, :, None, :]
 
-    def frame_jacobian(self, world: FloatArray, position: FloatArray) -> FloatArray:
-        """A WORLD Jacobian (N, 6, k) turned LOCAL_WORLD_ALIGNED: (ω; velocity of the
-        point at ``position`` (N, 3)), ``v0 + ω × p``."""
-        linear = world[:, 3:] + _cross(
-            np.swapaxes(world[:, :3], 1, 2), position[:, None, :]
-        ).swapaxes(1, 2)
-        return np.concatenate([world[:, :3], linear], axis=1)
+    @staticmethod
+    def frame_jacobians(world: FloatArray, positions: FloatArray) -> FloatArray:
+        """WORLD Jacobians (N, K, 6, m) turned LOCAL_WORLD_ALIGNED: (ω; velocity of the
+        point at ``positions`` (N, K, 3)), ``v0 + ω × p``."""
+        omega = world[:, :, :3]
+        linear = world[:, :, 3:] + np.swapaxes(
+            _cross(np.swapaxes(omega, -1, -2), positions[:, :, None, :]), -1, -2
+        )
+        return np.concatenate([omega, linear], axis=2)
 
     # --- closure ------------------------------------------------------------------------
 
-    def targets(self, pose: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
-        """World position (N, 3) and rotation (N, 3, 3) of every branch's attachment."""
-        R, p = platform_placements(pose)
-        N = pose.shape[0]
-        out = []
-        for tip in self.tips:
-            if tip.mount == "base":
-                out.append((R @ tip.target_local + p, R @ tip.target_rotation))
-            else:
-                out.append(
-                    (
-                        np.broadcast_to(tip.target_local, (N, 3)),
-                        np.broadcast_to(tip.target_rotation, (N, 3, 3)),
-                    )
-                )
-        return out
+    def targets(self, pose: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """World positions (N, K, 3) and rotations (N, K, 3, 3) of the attachments: on the
+        platform for a leg on the base (carried by ``pose``), fixed otherwise."""
+        Rpl, ppl = platform_placements(pose)
+        pos = (Rpl[:, None] @ self._target_local[:, :, None])[..., 0] + ppl[:, None]
+        R = Rpl[:, None] @ self._target_rotation
+        if self._on_platform.any():
+            fixed = self._on_platform[:, None]
+            pos = np.where(fixed, self._target_local, pos)
+            R = np.where(fixed[..., None], self._target_rotation, R)
+        return pos, R
+
+    def _rotation_errors(
+        self, tips: tuple[FloatArray, FloatArray], targets: tuple[FloatArray, FloatArray]
+    ) -> FloatArray:
+        """``log(R Rtᵀ)`` (N, K', 3) of the K' tips that do not end in a sphere."""
+        R = tips[1][:, self._oriented]
+        E = R @ np.swapaxes(targets[1][:, self._oriented], -1, -2)
+        return log3(E.reshape(-1, 3, 3)).reshape(R.shape[0], -1, 3)
 
     def residual_rows(
-        self,
-        tips: list[tuple[FloatArray, FloatArray]],
-        targets: list[tuple[FloatArray, FloatArray]],
+        self, tips: tuple[FloatArray, FloatArray], targets: tuple[FloatArray, FloatArray]
     ) -> FloatArray:
         """Dimensionless closure residual (N, rows): per tip, its position error over the
         length scale, then (unless it ends in a sphere) ``log(R Rtᵀ)``."""
-        rows = []
-        for tip, (pos, R), (tpos, tR) in zip(self.tips, tips, targets, strict=True):
-            rows.append((pos - tpos) / self.scale)
-            if not tip.spherical:
-                rows.append(log3(R @ np.swapaxes(tR, 1, 2)))
-        return np.concatenate(rows, axis=1)
+        N = tips[0].shape[0]
+        rows = np.zeros((N, len(self.tips), 6))
+        rows[:, :, :3] = (tips[0] - targets[0]) / self.scale
+        rows[:, self._oriented, 3:] = self._rotation_errors(tips, targets)
+        return rows.reshape(N, -1)[:, self._rows]
 
     def residual(self, q: FloatArray, pose: FloatArray) -> FloatArray:
         """Closure residual (N, rows) at configurations (N, nq) and poses (N, 6)."""
@@ -393,30 +446,28 @@ class Tree:
         self, q: FloatArray, pose: FloatArray, free_pose: list[int]
     ) -> tuple[FloatArray, FloatArray]:
         """Derivatives of the residual by the model coordinates (N, rows, n_coordinates)
-        and by the free pose coordinates (N, rows, len(free_pose)), to first order in
-        the rotation error for the joint part."""
+        and by the free pose coordinates (N, rows, len(free_pose)); in the rotation rows
+        the joint part is the world angular velocity (first order in the rotation error)."""
         rotations, origins = self.placements(q)
         frames = self.frames(rotations, origins)
-        world = self.tip_frames(frames, pose)
-        Rpl, _ = platform_placements(pose)
-        blocks = []
-        for index, tip in enumerate(self.tips):
-            J = self.frame_jacobian(
-                self.world_jacobian(rotations, origins, index), frames[index][0]
-            )
-            if tip.mount == "platform":
-                J = np.concatenate([Rpl @ J[:, :3], Rpl @ J[:, 3:]], axis=1)
-            blocks.append(J[:, 3:] / self.scale)
-            if not tip.spherical:
-                blocks.append(J[:, :3])
-        joint_part = np.concatenate(blocks, axis=1) @ self.coupling
-        pose_part = self._pose_columns(world, self.targets(pose), pose, free_pose)
+        J = self.frame_jacobians(self.world_jacobians(rotations, origins), frames[0])
+        m = self._on_platform
+        if m.any():
+            Rpl, _ = platform_placements(pose)
+            J[:, m, :3] = Rpl[:, None] @ J[:, m, :3]
+            J[:, m, 3:] = Rpl[:, None] @ J[:, m, 3:]
+        N = q.shape[0]
+        rows = np.concatenate([J[:, :, 3:] / self.scale, J[:, :, :3]], axis=2)
+        joint_part = rows.reshape(N, -1, self.nv)[:, self._rows] @ self.coupling
+        pose_part = self._pose_columns(
+            self.tip_frames(frames, pose), self.targets(pose), pose, free_pose
+        )
         return joint_part, pose_part
 
     def _pose_columns(
         self,
-        frames: list[tuple[FloatArray, FloatArray]],
-        targets: list[tuple[FloatArray, FloatArray]],
+        tips: tuple[FloatArray, FloatArray],
+        targets: tuple[FloatArray, FloatArray],
         pose: FloatArray,
         free_pose: list[int],
     ) -> FloatArray:
@@ -430,34 +481,37 @@ class Tree:
         (a moved target, on the right), with the SO(3) Jacobians of Barfoot, "State
         Estimation for Robotics" (2017), ch. 7.
         """
-        N = pose.shape[0]
-        rz, ry = pose[:, 5], pose[:, 4]
-        omega = {
-            3: np.stack([np.cos(rz) * np.cos(ry), np.sin(rz) * np.cos(ry), -np.sin(ry)], axis=1),
-            4: np.stack([-np.sin(rz), np.cos(rz), np.zeros(N)], axis=1),
-            5: np.broadcast_to(np.array([0.0, 0.0, 1.0]), (N, 3)),
-        }
-        blocks = []
-        for tip, (pos, R), (tpos, tR) in zip(self.tips, frames, targets, strict=True):
-            sign = 1.0 if tip.mount == "platform" else -1.0
-            moving = pos if tip.mount == "platform" else tpos
-            arm = moving - pose[:, :3]
-            linear = np.zeros((N, 3, len(free_pose)))
-            angular = np.zeros((N, 3, len(free_pose)))
-            if not tip.spherical:
-                phi = log3(R @ np.swapaxes(tR, 1, 2))
-                inverse = _left_jacobian_inverse(sign * phi)
-            for c, k in enumerate(free_pose):
-                if k < 3:
-                    linear[:, k, c] = sign / self.scale
-                    continue
-                linear[:, :, c] = sign * _cross(omega[k], arm) / self.scale
-                if not tip.spherical:
-                    angular[:, :, c] = sign * np.einsum("nij,nj->ni", inverse, omega[k])
-            blocks.append(linear)
-            if not tip.spherical:
-                blocks.append(angular)
-        return np.concatenate(blocks, axis=1)
+        N, F = pose.shape[0], len(free_pose)
+        K, oriented = len(self.tips), self._oriented
+        sign = self._sign
+        out = np.zeros((N, K, 6, F))
+        translations = [c for c, k in enumerate(free_pose) if k < 3]
+        for c in translations:
+            out[:, :, free_pose[c], c] = sign / self.scale
+        turns = [c for c, k in enumerate(free_pose) if k >= 3]
+        if turns:
+            cz, sz = np.cos(pose[:, 5]), np.sin(pose[:, 5])
+            cy, sy = np.cos(pose[:, 4]), np.sin(pose[:, 4])
+            zero, one = np.zeros(N), np.ones(N)
+            omega = {
+                3: np.stack([cz * cy, sz * cy, -sy], axis=1),
+                4: np.stack([-sz, cz, zero], axis=1),
+                5: np.stack([zero, zero, one], axis=1),
+            }
+            Omega = np.stack([omega[free_pose[c]] for c in turns], axis=1)  # (N, T, 3)
+            moving = np.where(self._on_platform[:, None], tips[0], targets[0])
+            arm = moving - pose[:, None, :3]  # (N, K, 3)
+            linear = _cross(Omega[:, None, :, :], arm[:, :, None, :])  # (N, K, T, 3)
+            out[:, :, :3, turns] = np.swapaxes(linear, -1, -2) * (sign / self.scale)[:, None, None]
+            if oriented.any():
+                phi = self._rotation_errors(tips, targets)  # (N, K', 3)
+                signed = (sign[oriented][:, None] * phi).reshape(-1, 3)
+                inverse = _left_jacobian_inverse(signed).reshape(N, -1, 3, 3)
+                turned = inverse @ np.swapaxes(Omega, 1, 2)[:, None]  # (N, K', 3, T)
+                angular = out[:, oriented]  # a copy (boolean index): written back below
+                angular[:, :, 3:, turns] = turned * sign[oriented][:, None, None]
+                out[:, oriented] = angular
+        return out.reshape(N, 6 * K, F)[:, self._rows]
 
     # --- screws -------------------------------------------------------------------------
 
@@ -466,24 +520,27 @@ class Tree:
         per model coordinate of each joint from the base, then, for a spherical end,
         three rotations about the world axes through the attachment point."""
         rotations, origins = self.placements(q)
-        frames = self.tip_frames(self.frames(rotations, origins), pose)
-        Rpl, ppl = platform_placements(pose)
+        positions, _ = self.tip_frames(self.frames(rotations, origins), pose)
+        J = self.world_jacobians(rotations, origins) @ self.coupling  # (N, K, 6, ncoord)
+        m = self._on_platform
+        if m.any():
+            # The adjoint of the platform pose: ω' = R ω, v' = R v + p × ω'.
+            Rpl, ppl = platform_placements(pose)
+            omega = Rpl[:, None] @ J[:, m, :3]
+            moment = Rpl[:, None] @ J[:, m, 3:] + np.swapaxes(
+                _cross(ppl[:, None, None, :], np.swapaxes(omega, -1, -2)), -1, -2
+            )
+            J[:, m] = np.concatenate([omega, moment], axis=2)
         out = []
-        for index, tip in enumerate(self.tips):
-            J = self.world_jacobian(rotations, origins, index) @ self.coupling  # (N, 6, ncoord)
-            if tip.mount == "platform":
-                # The adjoint of the platform pose: ω' = R ω, v' = R v + p × ω'.
-                omega = Rpl @ J[:, :3]
-                v = Rpl @ J[:, 3:] + _cross(ppl[:, None, :], np.swapaxes(omega, 1, 2)).swapaxes(
-                    1, 2
-                )
-                J = np.concatenate([omega, v], axis=1)
-            rows = [np.swapaxes(J[:, :, mj.columns], 1, 2) for mj in tip.joints]
+        for k, tip in enumerate(self.tips):
+            columns = [c for mj in tip.joints for c in mj.columns]
+            rows = np.swapaxes(J[:, k][:, :, columns], 1, 2)
             if tip.spherical:
-                pos = frames[index][0]
+                pos = positions[:, k]
                 eye = np.broadcast_to(np.eye(3), (pos.shape[0], 3, 3))
-                rows.append(np.concatenate([eye, _cross(pos[:, None, :], eye)], axis=2))
-            out.append(np.concatenate(rows, axis=1))
+                end = np.concatenate([eye, _cross(pos[:, None, :], eye)], axis=2)
+                rows = np.concatenate([rows, end], axis=1)
+            out.append(rows)
         return out
 
 
@@ -495,30 +552,29 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def rotation_from_quaternion(q: FloatArray) -> FloatArray:
-    """Unit quaternions (N, 4) in (x, y, z, w) order → rotations (N, 3, 3)."""
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty((q.shape[0], 3, 3))
-    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    R[:, 0, 1] = 2 * (x * y - z * w)
-    R[:, 0, 2] = 2 * (x * z + y * w)
-    R[:, 1, 0] = 2 * (x * y + z * w)
-    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    R[:, 1, 2] = 2 * (y * z - x * w)
-    R[:, 2, 0] = 2 * (x * z - y * w)
-    R[:, 2, 1] = 2 * (y * z + x * w)
-    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    """Unit quaternions (..., 4) in (x, y, z, w) order → rotations (..., 3, 3):
+    ``(w² - |v|²) I + 2 v vᵀ + 2 w [v]x``."""
+    v, w = q[..., :3], q[..., 3, None, None]
+    R = 2.0 * v[..., :, None] * v[..., None, :]
+    R += (w * w - 0.5 * np.trace(R, axis1=-2, axis2=-1)[..., None, None]) * _EYE
+    R += 2.0 * w * skews(v)
+    return np.asarray(R, dtype=float)
+
+
+_EYE = np.eye(3)
 
 
 def _quaternion_step(q: FloatArray, omega: FloatArray) -> FloatArray:
-    """``q ⊗ exp(ω / 2)``: a local angular increment ω (N, 3), renormalised."""
-    angle = np.linalg.norm(omega, axis=1)
+    """``q ⊗ exp(ω / 2)``: local angular increments ω (..., 3) of quaternions (..., 4),
+    renormalised."""
+    angle = np.sqrt(np.sum(omega * omega, axis=-1))
     half = 0.5 * angle
     small = angle < 1e-12
     factor = np.where(small, 0.5 - angle**2 / 48.0, np.sin(half) / np.where(small, 1.0, angle))
-    dx, dy, dz = (omega * factor[:, None]).T
+    d = omega * factor[..., None]
+    dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
     dw = np.cos(half)
-    x, y, z, w = q.T
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     out = np.stack(
         [
             w * dx + x * dw + y * dz - z * dy,
@@ -526,9 +582,9 @@ def _quaternion_step(q: FloatArray, omega: FloatArray) -> FloatArray:
             w * dz + x * dy - y * dx + z * dw,
             w * dw - x * dx - y * dy - z * dz,
         ],
-        axis=1,
+        axis=-1,
     )
-    return np.asarray(out / np.linalg.norm(out, axis=1, keepdims=True), dtype=float)
+    return np.asarray(out / np.sqrt(np.sum(out * out, axis=-1))[..., None], dtype=float)
 
 
 def log3(R: FloatArray) -> FloatArray:
@@ -580,17 +636,22 @@ def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
 
 def platform_placements(pose: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Rotations (N, 3, 3) Rz Ry Rx and positions (N, 3) of platform poses (N, 6)."""
-    cx, sx = np.cos(pose[:, 3]), np.sin(pose[:, 3])
-    cy, sy = np.cos(pose[:, 4]), np.sin(pose[:, 4])
-    cz, sz = np.cos(pose[:, 5]), np.sin(pose[:, 5])
-    R = np.empty((pose.shape[0], 3, 3))
-    R[:, 0, 0] = cz * cy
-    R[:, 0, 1] = cz * sy * sx - sz * cx
-    R[:, 0, 2] = cz * sy * cx + sz * sx
-    R[:, 1, 0] = sz * cy
-    R[:, 1, 1] = sz * sy * sx + cz * cx
-    R[:, 1, 2] = sz * sy * cx - cz * sx
-    R[:, 2, 0] = -sy
-    R[:, 2, 1] = cy * sx
-    R[:, 2, 2] = cy * cx
+    c, s = np.cos(pose[:, 3:]), np.sin(pose[:, 3:])
+    cx, cy, cz = c[:, 0], c[:, 1], c[:, 2]
+    sx, sy, sz = s[:, 0], s[:, 1], s[:, 2]
+    szsy, czsy = sz * sy, cz * sy
+    R = np.stack(
+        [
+            cz * cy,
+            czsy * sx - sz * cx,
+            czsy * cx + sz * sx,
+            sz * cy,
+            szsy * sx + cz * cx,
+            szsy * cx - cz * sx,
+            -sy,
+            cy * sx,
+            cy * cx,
+        ],
+        axis=1,
+    ).reshape(-1, 3, 3)
     return R, pose[:, :3]

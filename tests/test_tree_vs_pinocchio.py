@@ -121,17 +121,19 @@ def test_frames_and_jacobians_match_pinocchio(pair: tuple[Tree, PinReference]) -
     tree, reference = pair
     Q, _, _ = _stack(tree, reference, 1)
     rotations, origins = tree.placements(Q)
-    frames = tree.frames(rotations, origins)
+    positions, frame_rotations = tree.frames(rotations, origins)
+    jacobians = tree.frame_jacobians(tree.world_jacobians(rotations, origins), positions)
     for n, q in enumerate(Q):
         expected = reference.frames(q)
-        jacobians = reference.frame_jacobians(q)
-        for k, ((pos, rot), (pin_pos, pin_rot)) in enumerate(zip(frames, expected, strict=True)):
-            np.testing.assert_allclose(pos[n], pin_pos, atol=TOL * tree.scale)
-            np.testing.assert_allclose(rot[n], pin_rot, atol=TOL)
-            ours = tree.frame_jacobian(tree.world_jacobian(rotations, origins, k), pos)[n]
-            theirs = np.vstack([jacobians[k][3:], jacobians[k][:3]])  # (angular; linear)
+        pin_jacobians = reference.frame_jacobians(q)
+        for k, (pin_pos, pin_rot) in enumerate(expected):
+            np.testing.assert_allclose(positions[n, k], pin_pos, atol=TOL * tree.scale)
+            np.testing.assert_allclose(frame_rotations[n, k], pin_rot, atol=TOL)
+            theirs = np.vstack([pin_jacobians[k][3:], pin_jacobians[k][:3]])  # (angular; linear)
             np.testing.assert_allclose(
-                ours @ tree.coupling, theirs @ reference.coupling, atol=TOL * tree.scale
+                jacobians[n, k] @ tree.coupling,
+                theirs @ reference.coupling,
+                atol=TOL * tree.scale,
             )
 
 
@@ -199,18 +201,18 @@ def test_a_mutated_axis_is_caught(pair: tuple[Tree, PinReference]) -> None:
     j = next(j for j in range(1, tree.n) if tree.kind[j] != SPHERICAL)
     q = _stack(tree, reference, 5)[0][:1]
     q[0, tree.idx_q[j]] = 0.7 if tree.kind[j] != PRISMATIC else 0.2 * tree.scale
-    saved = tree.axis[j]
-    tree.axis[j] = -saved
+    saved = tree._axes[j].copy()
+    tree._axes[j] = -saved
     try:
-        frames = tree.frames(*tree.placements(q))
+        positions, rotations = tree.frames(*tree.placements(q))
     finally:
-        tree.axis[j] = saved
+        tree._axes[j] = saved
     gap = max(
         max(
-            float(np.abs(pos[0] - pin_pos).max()) / tree.scale,
-            float(np.abs(rot[0] - pin_rot).max()),
+            float(np.abs(positions[0, k] - pin_pos).max()) / tree.scale,
+            float(np.abs(rotations[0, k] - pin_rot).max()),
         )
-        for (pos, rot), (pin_pos, pin_rot) in zip(frames, reference.frames(q[0]), strict=True)
+        for k, (pin_pos, pin_rot) in enumerate(reference.frames(q[0]))
     )
     assert gap > 0.1
 
