@@ -27,7 +27,7 @@ import numpy as np
 from gcasing._arrays import FloatArray
 from gcasing.errors import GcasingError
 from gcasing.model import POSE_COORDINATES, Robot
-from gcasing.tree import Tree
+from gcasing.tree import Tree, platform_placements
 
 __all__ = [
     "DEFAULT_CLOSURE_TOL",
@@ -224,7 +224,7 @@ class Kinematics:
 
     def _targets(self, pose: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         """World position and orientation of every branch's attachment."""
-        positions, rotations = self.tree.targets(pose[None])
+        positions, rotations = self.tree.targets(platform_placements(pose[None]))
         return list(zip(positions[0], rotations[0], strict=True))
 
     def tip_placements(
@@ -232,7 +232,7 @@ class Kinematics:
     ) -> list[tuple[FloatArray, FloatArray]]:
         """World position and orientation of every branch's end frame at ``q`` and ``pose``."""
         frames = self.tree.frames(*self.tree.placements(q[None]))
-        positions, rotations = self.tree.tip_frames(frames, pose[None])
+        positions, rotations = self.tree.tip_frames(frames, platform_placements(pose[None]))
         return list(zip(positions[0], rotations[0], strict=True))
 
     def residual(self, q: FloatArray, pose: FloatArray) -> FloatArray:

@@ -32,6 +32,7 @@ __all__ = [
     "angles_from_rotation",
     "rotation_from_pose",
     "rotations_about",
+    "rotations_from_poses",
     "skews",
 ]
 
@@ -239,12 +240,21 @@ def rotation_from_pose(pose: FloatArray) -> FloatArray:
     >>> np.round(R @ [1, 0, 0], 12).tolist()
     [0.0, 1.0, 0.0]
     """
-    rx, ry, rz = pose[3], pose[4], pose[5]
-    cx, sx, cy, sy, cz, sz = np.cos(rx), np.sin(rx), np.cos(ry), np.sin(ry), np.cos(rz), np.sin(rz)
-    rot_x = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
-    rot_y = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
-    rot_z = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
-    return np.asarray(rot_z @ rot_y @ rot_x, dtype=float)
+    rotation: FloatArray = rotations_from_poses(np.asarray(pose, dtype=float)[None])[0]
+    return rotation
+
+
+def rotations_from_poses(poses: FloatArray) -> FloatArray:
+    """Rotations ``Rz(rz) · Ry(ry) · Rx(rx)`` (N, 3, 3) of poses (N, 6).
+
+    Examples
+    --------
+    >>> R = rotations_from_poses(np.array([[0, 0, 0, 0, 0, np.pi / 2]]))[0]
+    >>> np.round(R @ [1, 0, 0], 12).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    about = rotations_about(_EYE, poses[:, 3:])  # (N, 3, 3, 3): Rx(rx), Ry(ry), Rz(rz)
+    return np.asarray(about[:, 2] @ about[:, 1] @ about[:, 0], dtype=float)
 
 
 def rotations_about(axis: FloatArray, angle: FloatArray) -> FloatArray:

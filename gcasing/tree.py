@@ -29,7 +29,15 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.errors import GcasingError
-from gcasing.model import Joint, JointType, Robot, rotation_from_pose, rotations_about, skews
+from gcasing.model import (
+    Joint,
+    JointType,
+    Robot,
+    rotation_from_pose,
+    rotations_about,
+    rotations_from_poses,
+    skews,
+)
 
 __all__ = [
     "HELICAL",
@@ -299,14 +307,23 @@ class Tree:
         self._sphere_v = np.array([self.idx_v[j] for j in spheres], dtype=int)[
             :, None
         ] + np.arange(3)
+        self._local_template = np.zeros((1, self.n, 4, 4))
+        self._local_template[0] = np.eye(4)
+        self._local_template[0, :, :3, 3] = self._offsets
         depth = [0] * self.n
         for j in range(1, self.n):
             depth[j] = depth[self.parent[j]] + 1
-        self._levels = [
-            (np.array(level), np.array([self.parent[j] for j in level]))
-            for d in range(1, max(depth, default=0) + 1)
-            if (level := [j for j in range(self.n) if depth[j] == d])
-        ]
+        # Placements compose local motions root to tip by a prefix scan over the tree
+        # (Hillis–Steele): at step s every joint deeper than 2^s is premultiplied by the
+        # product held at its 2^s-th ancestor, so log2(depth) steps compose every path.
+        self._jumps: list[tuple[FloatArray, FloatArray]] = []
+        ancestor = list(self.parent)  # the 2^s-th ancestor of each joint (0: the world)
+        span = 1
+        while span < max(depth, default=0):
+            joints = [j for j in range(1, self.n) if depth[j] > span]
+            self._jumps.append((np.array(joints), np.array([ancestor[j] for j in joints])))
+            ancestor = [ancestor[a] for a in ancestor]
+            span *= 2
         tips = self.tips
         self._tip_parent = np.array([t.parent for t in tips], dtype=int)
         self._tip_offset = np.array([t.offset for t in tips]).reshape(-1, 3)
@@ -333,20 +350,18 @@ class Tree:
         N = q.shape[0]
         # Each joint's motion in its parent's frame, homogeneous (N, n, 4, 4): rotation
         # about its axis (or by its quaternion), translation offset + slide along the axis.
-        local = np.zeros((N, self.n, 4, 4))
-        local[:, :, 3, 3] = 1.0
+        local = np.repeat(self._local_template, N, axis=0)  # offsets, identity rotations
         rotation, translation = local[..., :3, :3], local[..., :3, 3]  # views
-        rotation[:, 0] = _EYE
         values = q[:, self._scalar_q_array]
         scalar = self._scalar_j
         rotation[:, scalar] = rotations_about(self._axes[scalar], values * self._turns)
         if self._sphere_j.size:
             rotation[:, self._sphere_j] = rotation_from_quaternion(q[:, self._sphere_q])
-        translation[:] = self._offsets
-        translation[:, scalar] += self._axes[scalar] * (values * self._slides)[..., None]
-        world = local  # the world's (index 0) is the identity; deeper ones composed in place
-        for joints, parents in self._levels:  # one depth of the tree at a time
-            world[:, joints] = world[:, parents] @ local[:, joints]
+        slide = self._axes[scalar] * (values * self._slides)[..., None]
+        translation[:, scalar] = self._offsets[scalar] + slide
+        world = local  # composed in place; each step reads its operands before writing
+        for joints, ancestors in self._jumps:
+            world[:, joints] = world[:, ancestors] @ world[:, joints]
         return world[:, :, :3, :3], world[:, :, :3, 3]
 
     def frames(self, rotations: FloatArray, origins: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -356,18 +371,21 @@ class Tree:
         return origins[:, self._tip_parent] + (R @ self._tip_offset[:, :, None])[..., 0], R
 
     def tip_frames(
-        self, frames: tuple[FloatArray, FloatArray], pose: FloatArray
+        self, frames: tuple[FloatArray, FloatArray], platform: tuple[FloatArray, FloatArray]
     ) -> tuple[FloatArray, FloatArray]:
         """World positions (N, K, 3) and rotations (N, K, 3, 3) of the tip frames: ``frames``
-        of the tree, those on the platform carried by ``pose`` (N, 6)."""
+        of the tree, those on the platform carried by its placements ``platform``
+        (:func:`platform_placements`)."""
         pos, R = frames
-        if not self._on_platform.any():
-            return pos, R
-        Rpl, ppl = platform_placements(pose)
         m = self._on_platform
+        if not m.any():
+            return pos, R
+        Rpl, ppl = platform[0][:, None], platform[1][:, None]
+        if m.all():
+            return (Rpl @ pos[..., None])[..., 0] + ppl, Rpl @ R
         pos, R = pos.copy(), R.copy()
-        pos[:, m] = (Rpl[:, None] @ pos[:, m, :, None])[..., 0] + ppl[:, None]
-        R[:, m] = Rpl[:, None] @ R[:, m]
+        pos[:, m] = (Rpl @ pos[:, m, :, None])[..., 0] + ppl
+        R[:, m] = Rpl @ R[:, m]
         return pos, R
 
     def twists(self, rotations: FloatArray, origins: FloatArray) -> FloatArray:
@@ -378,13 +396,14 @@ class Tree:
         out = np.zeros((N, self.nv, 6))
         j = self._scalar_j
         a = (rotations[:, j] @ self._axes[j][:, :, None])[..., 0]  # (N, S, 3)
-        moment = _cross(origins[:, j], a) + self._helix[:, None] * a
+        moment = (skews(origins[:, j]) @ a[..., None])[..., 0] + self._helix[:, None] * a
         out[:, self._scalar_v_array, :3] = np.where(self._prismatic[:, None], 0.0, a)
         out[:, self._scalar_v_array, 3:] = np.where(self._prismatic[:, None], a, moment)
         if self._sphere_j.size:
-            columns = np.swapaxes(rotations[:, self._sphere_j], -1, -2)  # (N, s, 3, 3)
-            out[:, self._sphere_v, :3] = columns
-            out[:, self._sphere_v, 3:] = _cross(origins[:, self._sphere_j, None, :], columns)
+            R = rotations[:, self._sphere_j]  # its columns turn about the sphere's centre t
+            out[:, self._sphere_v, :3] = np.swapaxes(R, -1, -2)
+            moments = skews(origins[:, self._sphere_j]) @ R  # columns t × R e_k
+            out[:, self._sphere_v, 3:] = np.swapaxes(moments, -1, -2)
         return out
 
     def world_jacobians(self, rotations: FloatArray, origins: FloatArray) -> FloatArray:
@@ -397,25 +416,30 @@ class Tree:
     @staticmethod
     def frame_jacobians(world: FloatArray, positions: FloatArray) -> FloatArray:
         """WORLD Jacobians (N, K, 6, m) turned LOCAL_WORLD_ALIGNED: (ω; velocity of the
-        point at ``positions`` (N, K, 3)), ``v0 + ω × p``."""
+        point at ``positions`` (N, K, 3)), ``v0 + ω × p = v0 - [p]x ω``."""
         omega = world[:, :, :3]
-        linear = world[:, :, 3:] + np.swapaxes(
-            _cross(np.swapaxes(omega, -1, -2), positions[:, :, None, :]), -1, -2
-        )
+        linear = world[:, :, 3:] - skews(positions) @ omega
         return np.concatenate([omega, linear], axis=2)
 
     # --- closure ------------------------------------------------------------------------
 
-    def targets(self, pose: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def targets(self, platform: tuple[FloatArray, FloatArray]) -> tuple[FloatArray, FloatArray]:
         """World positions (N, K, 3) and rotations (N, K, 3, 3) of the attachments: on the
-        platform for a leg on the base (carried by ``pose``), fixed otherwise."""
-        Rpl, ppl = platform_placements(pose)
-        pos = (Rpl[:, None] @ self._target_local[:, :, None])[..., 0] + ppl[:, None]
-        R = Rpl[:, None] @ self._target_rotation
-        if self._on_platform.any():
-            fixed = self._on_platform[:, None]
-            pos = np.where(fixed, self._target_local, pos)
-            R = np.where(fixed[..., None], self._target_rotation, R)
+        platform (placements ``platform``, :func:`platform_placements`) for a leg on the
+        base, fixed for a leg on the platform."""
+        Rpl, ppl = platform[0][:, None], platform[1][:, None]
+        m = self._on_platform
+        if m.all():
+            N = Rpl.shape[0]
+            return (
+                np.broadcast_to(self._target_local, (N, *self._target_local.shape)),
+                np.broadcast_to(self._target_rotation, (N, *self._target_rotation.shape)),
+            )
+        pos = (Rpl @ self._target_local[:, :, None])[..., 0] + ppl
+        R = Rpl @ self._target_rotation
+        if m.any():
+            pos = np.where(m[:, None], self._target_local, pos)
+            R = np.where(m[:, None, None], self._target_rotation, R)
         return pos, R
 
     def _rotation_errors(
@@ -434,13 +458,15 @@ class Tree:
         N = tips[0].shape[0]
         rows = np.zeros((N, len(self.tips), 6))
         rows[:, :, :3] = (tips[0] - targets[0]) / self.scale
-        rows[:, self._oriented, 3:] = self._rotation_errors(tips, targets)
+        if self._oriented.any():
+            rows[:, self._oriented, 3:] = self._rotation_errors(tips, targets)
         return rows.reshape(N, -1)[:, self._rows]
 
     def residual(self, q: FloatArray, pose: FloatArray) -> FloatArray:
         """Closure residual (N, rows) at configurations (N, nq) and poses (N, 6)."""
         frames = self.frames(*self.placements(q))
-        return self.residual_rows(self.tip_frames(frames, pose), self.targets(pose))
+        platform = platform_placements(pose)
+        return self.residual_rows(self.tip_frames(frames, platform), self.targets(platform))
 
     def jacobian(
         self, q: FloatArray, pose: FloatArray, free_pose: list[int]
@@ -451,16 +477,17 @@ class Tree:
         rotations, origins = self.placements(q)
         frames = self.frames(rotations, origins)
         J = self.frame_jacobians(self.world_jacobians(rotations, origins), frames[0])
+        platform = platform_placements(pose)
         m = self._on_platform
         if m.any():
-            Rpl, _ = platform_placements(pose)
-            J[:, m, :3] = Rpl[:, None] @ J[:, m, :3]
-            J[:, m, 3:] = Rpl[:, None] @ J[:, m, 3:]
+            Rpl = platform[0][:, None]
+            J[:, m, :3] = Rpl @ J[:, m, :3]
+            J[:, m, 3:] = Rpl @ J[:, m, 3:]
         N = q.shape[0]
         rows = np.concatenate([J[:, :, 3:] / self.scale, J[:, :, :3]], axis=2)
         joint_part = rows.reshape(N, -1, self.nv)[:, self._rows] @ self.coupling
         pose_part = self._pose_columns(
-            self.tip_frames(frames, pose), self.targets(pose), pose, free_pose
+            self.tip_frames(frames, platform), self.targets(platform), pose, free_pose
         )
         return joint_part, pose_part
 
@@ -501,8 +528,8 @@ class Tree:
             Omega = np.stack([omega[free_pose[c]] for c in turns], axis=1)  # (N, T, 3)
             moving = np.where(self._on_platform[:, None], tips[0], targets[0])
             arm = moving - pose[:, None, :3]  # (N, K, 3)
-            linear = _cross(Omega[:, None, :, :], arm[:, :, None, :])  # (N, K, T, 3)
-            out[:, :, :3, turns] = np.swapaxes(linear, -1, -2) * (sign / self.scale)[:, None, None]
+            linear = -skews(arm) @ np.swapaxes(Omega, 1, 2)[:, None]  # ω × arm: (N, K, 3, T)
+            out[:, :, :3, turns] = linear * (sign / self.scale)[:, None, None]
             if oriented.any():
                 phi = self._rotation_errors(tips, targets)  # (N, K', 3)
                 signed = (sign[oriented][:, None] * phi).reshape(-1, 3)
@@ -520,16 +547,15 @@ class Tree:
         per model coordinate of each joint from the base, then, for a spherical end,
         three rotations about the world axes through the attachment point."""
         rotations, origins = self.placements(q)
-        positions, _ = self.tip_frames(self.frames(rotations, origins), pose)
+        platform = platform_placements(pose)
+        positions, _ = self.tip_frames(self.frames(rotations, origins), platform)
         J = self.world_jacobians(rotations, origins) @ self.coupling  # (N, K, 6, ncoord)
         m = self._on_platform
         if m.any():
             # The adjoint of the platform pose: ω' = R ω, v' = R v + p × ω'.
-            Rpl, ppl = platform_placements(pose)
+            Rpl, ppl = platform
             omega = Rpl[:, None] @ J[:, m, :3]
-            moment = Rpl[:, None] @ J[:, m, 3:] + np.swapaxes(
-                _cross(ppl[:, None, None, :], np.swapaxes(omega, -1, -2)), -1, -2
-            )
+            moment = Rpl[:, None] @ J[:, m, 3:] + skews(ppl)[:, None] @ omega
             J[:, m] = np.concatenate([omega, moment], axis=2)
         out = []
         for k, tip in enumerate(self.tips):
@@ -537,18 +563,11 @@ class Tree:
             rows = np.swapaxes(J[:, k][:, :, columns], 1, 2)
             if tip.spherical:
                 pos = positions[:, k]
-                eye = np.broadcast_to(np.eye(3), (pos.shape[0], 3, 3))
-                end = np.concatenate([eye, _cross(pos[:, None, :], eye)], axis=2)
+                eye = np.broadcast_to(_EYE, (pos.shape[0], 3, 3))
+                end = np.concatenate([eye, np.swapaxes(skews(pos), 1, 2)], axis=2)  # p × e_k
                 rows = np.concatenate([rows, end], axis=1)
             out.append(rows)
         return out
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Cross products along the last axis (numpy.cross without its axis bookkeeping)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def rotation_from_quaternion(q: FloatArray) -> FloatArray:
@@ -562,6 +581,7 @@ def rotation_from_quaternion(q: FloatArray) -> FloatArray:
 
 
 _EYE = np.eye(3)
+_VEE_ROWS, _VEE_COLUMNS = np.array([2, 0, 1]), np.array([1, 2, 0])  # R32, R13, R21
 
 
 def _quaternion_step(q: FloatArray, omega: FloatArray) -> FloatArray:
@@ -594,15 +614,12 @@ def log3(R: FloatArray) -> FloatArray:
     axis is ``vee(R) / sin θ`` except near π, where it comes from the symmetric part,
     ``(R + Rᵀ) / 2 - cos θ I = (1 - cos θ) a aᵀ``, its sign from ``vee(R)``.
     """
-    cosine = 0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0)
-    vee = 0.5 * np.stack(
-        [R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1
-    )
-    sine = np.sqrt(np.einsum("ni,ni->n", vee, vee))
+    cosine = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)
+    vee = 0.5 * (R[:, _VEE_ROWS, _VEE_COLUMNS] - R[:, _VEE_COLUMNS, _VEE_ROWS])
+    sine = np.sqrt(np.sum(vee * vee, axis=1))
     angle = np.arctan2(sine, cosine)
-    small = angle < 1e-6
-    factor = np.where(small, 1.0 + angle**2 / 6.0, angle / np.where(small, 1.0, sine))
-    out = vee * factor[:, None]
+    # angle / sin θ, accurate down to the smallest angles (atan2 is); 0 at the identity.
+    out = vee * (angle / np.where(sine > 0.0, sine, 1.0))[:, None]
     near_pi = cosine < -0.9
     if np.any(near_pi):
         c = cosine[near_pi]
@@ -618,40 +635,23 @@ def log3(R: FloatArray) -> FloatArray:
 
 def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
     """J_l^-1 of rotation vectors (N, 3): I - [phi]/2 + (1/t^2 - (1 + cos t)/(2 t sin t)) [phi]^2
-    (Barfoot, "State Estimation for Robotics", 2017, ch. 7); J_r^-1(phi) = J_l^-1(-phi)."""
-    theta = np.linalg.norm(phi, axis=1)
+    (Barfoot, "State Estimation for Robotics", 2017, ch. 7); J_r^-1(phi) = J_l^-1(-phi).
+    Evaluated with ``[phi]^2 = phi phiᵀ - t² I``."""
+    theta2 = np.sum(phi * phi, axis=1)
+    theta = np.sqrt(theta2)
     small = theta < 1e-4
     t = np.where(small, 1.0, theta)
     coefficient = np.where(
         small,
-        1.0 / 12.0 + theta**2 / 720.0,
+        1.0 / 12.0 + theta2 / 720.0,
         1.0 / t**2 - (1.0 + np.cos(t)) / (2.0 * t * np.sin(t)),
+    )[:, None, None]
+    outer = phi[:, :, None] * phi[:, None, :]
+    return np.asarray(
+        (1.0 - coefficient * theta2[:, None, None]) * _EYE - 0.5 * skews(phi) + coefficient * outer
     )
-    x, y, z = phi[:, 0], phi[:, 1], phi[:, 2]
-    zero = np.zeros_like(x)
-    skew = np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=1).reshape(-1, 3, 3)
-    eye = np.broadcast_to(np.eye(3), skew.shape)
-    return np.asarray(eye - 0.5 * skew + coefficient[:, None, None] * (skew @ skew))
 
 
 def platform_placements(pose: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Rotations (N, 3, 3) Rz Ry Rx and positions (N, 3) of platform poses (N, 6)."""
-    c, s = np.cos(pose[:, 3:]), np.sin(pose[:, 3:])
-    cx, cy, cz = c[:, 0], c[:, 1], c[:, 2]
-    sx, sy, sz = s[:, 0], s[:, 1], s[:, 2]
-    szsy, czsy = sz * sy, cz * sy
-    R = np.stack(
-        [
-            cz * cy,
-            czsy * sx - sz * cx,
-            czsy * cx + sz * sx,
-            sz * cy,
-            szsy * sx + cz * cx,
-            szsy * cx - cz * sx,
-            -sy,
-            cy * sx,
-            cy * cx,
-        ],
-        axis=1,
-    ).reshape(-1, 3, 3)
-    return R, pose[:, :3]
+    return rotations_from_poses(pose), pose[:, :3]
