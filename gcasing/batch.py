@@ -16,7 +16,6 @@ import numpy as np
 from gcasing._arrays import FloatArray
 from gcasing.kinematics import Kinematics
 from gcasing.model import POSE_COORDINATES
-from gcasing.tree import SPHERICAL
 
 __all__ = ["PREDICTORS", "BatchKinematics", "BatchSolution"]
 
@@ -65,19 +64,14 @@ class BatchKinematics:
         weights = PREDICTORS[len(previous)]
         out = sum(w * q for w, q in zip(weights, previous, strict=True))
         assert isinstance(out, np.ndarray)
-        tree = self.tree
-        for j in range(1, tree.n):
-            if tree.kind[j] == SPHERICAL:
-                qi = tree.idx_q[j]
-                first = previous[0][:, qi : qi + 4]
-                quaternion = np.zeros_like(first)
-                for w, q in zip(weights, previous, strict=True):
-                    part = q[:, qi : qi + 4]
-                    same = np.einsum("ni,ni->n", first, part) >= 0  # q and -q: one rotation
-                    quaternion += w * np.where(same[:, None], part, -part)
-                out[:, qi : qi + 4] = quaternion / np.linalg.norm(
-                    quaternion, axis=1, keepdims=True
-                )
+        for block in self.tree.sphere_q:  # each sphere's quaternion indices
+            first = previous[0][:, block]
+            quaternion = np.zeros_like(first)
+            for w, q in zip(weights, previous, strict=True):
+                part = q[:, block]
+                same = np.einsum("ni,ni->n", first, part) >= 0  # q and -q: one rotation
+                quaternion += w * np.where(same[:, None], part, -part)
+            out[:, block] = quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)
         return out
 
     def solve(

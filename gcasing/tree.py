@@ -24,6 +24,7 @@ direction (angular) first, then moment (linear) — see ``docs/conventions.md``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -86,10 +87,12 @@ class Tip:
 class Tree:
     """The kinematic tree of ``robot``: elementary joints, tips and the coupling.
 
-    Index 0 of the per-joint lists is the world (no joint). ``kind[j]``, ``axis[j]``,
-    ``pitch[j]``, ``parent[j]`` and ``offset[j]`` (its frame's origin in the parent's
-    at the reference) describe elementary joint ``j``; ``idx_q[j]`` and ``idx_v[j]``
-    are its first configuration and velocity index.
+    Index 0 of the per-joint arrays and lists is the world (no joint). ``kind[j]``,
+    ``axis[j]``, ``pitch[j]``, ``parent[j]`` and ``offset[j]`` (its frame's origin in
+    the parent's at the reference) describe elementary joint ``j``; ``idx_q[j]`` and
+    ``idx_v[j]`` are its first configuration and velocity index, ``names[j]`` its name
+    (the model joint's, with a suffix for a piece of C, U or Pa). ``sphere_q`` (s, 4)
+    holds the configuration indices of each sphere's quaternion.
     """
 
     def __init__(self, robot: Robot) -> None:
@@ -97,10 +100,11 @@ class Tree:
         self.scale = robot.length_scale
         self.names: list[str] = ["universe"]
         self.parent: list[int] = [0]
-        self.offset: list[FloatArray] = [np.zeros(3)]
-        self.kind: list[int] = [-1]
-        self.axis: list[FloatArray] = [np.zeros(3)]
-        self.pitch: list[float] = [0.0]
+        # Built as lists, then arrays (``_precompute``).
+        self.offset: Any = [np.zeros(3)]
+        self.kind: Any = [-1]
+        self.axis: Any = [np.zeros(3)]
+        self.pitch: Any = [0.0]
         self.idx_q: list[int] = [0]
         self.idx_v: list[int] = [0]
         self.nq = 0
@@ -118,14 +122,6 @@ class Tree:
         for mj in self.joints:
             self.coupling[np.ix_(mj.v_index, mj.columns)] = mj.coupling
         self.actuated_columns = [mj.columns[0] for mj in self.joints if mj.joint.actuated]
-        scalar = [j for j in range(1, self.n) if self.kind[j] != SPHERICAL]
-        self._scalar_q = [self.idx_q[j] for j in scalar]
-        self._scalar_v = [self.idx_v[j] for j in scalar]
-        self._spheres = [
-            (self.idx_q[j], self.idx_v[j]) for j in range(1, self.n) if j not in scalar
-        ]
-        self._neutral = np.zeros(self.nq)
-        self._neutral[[qi + 3 for qi, _ in self._spheres]] = 1.0
         self._precompute()
 
     # --- construction -------------------------------------------------------------------
@@ -253,22 +249,20 @@ class Tree:
         v = v_model @ self.coupling.T
         out = q.copy()
         out[:, self._scalar_q] += v[:, self._scalar_v]
-        if self._spheres:
-            out[:, self._sphere_q] = _quaternion_step(q[:, self._sphere_q], v[:, self._sphere_v])
+        if self.sphere_q.size:
+            out[:, self.sphere_q] = _quaternion_step(q[:, self.sphere_q], v[:, self._sphere_v])
         return out
 
     def difference(self, q: FloatArray, other: FloatArray) -> FloatArray:
         """Tree velocities (N, nv) ``v`` with ``integrate``-ing ``q`` by ``v`` giving
         ``other``: scalar differences, and ``log(R(q)ᵀ R(other))`` for a sphere."""
         v = np.zeros((q.shape[0], self.nv))
-        for j in range(1, self.n):
-            qi, vi = self.idx_q[j], self.idx_v[j]
-            if self.kind[j] == SPHERICAL:
-                R0 = rotation_from_quaternion(q[:, qi : qi + 4])
-                R1 = rotation_from_quaternion(other[:, qi : qi + 4])
-                v[:, vi : vi + 3] = log3(np.swapaxes(R0, 1, 2) @ R1)
-            else:
-                v[:, vi] = other[:, qi] - q[:, qi]
+        v[:, self._scalar_v] = other[:, self._scalar_q] - q[:, self._scalar_q]
+        if self.sphere_q.size:
+            R0 = rotation_from_quaternion(q[:, self.sphere_q])
+            R1 = rotation_from_quaternion(other[:, self.sphere_q])
+            turns = np.swapaxes(R0, -1, -2) @ R1  # (N, s, 3, 3)
+            v[:, self._sphere_v] = log3(turns.reshape(-1, 3, 3)).reshape(q.shape[0], -1, 3)
         return v
 
     def joint_values(self, q: FloatArray) -> list[FloatArray]:
@@ -287,29 +281,30 @@ class Tree:
     def _precompute(self) -> None:
         """Per-joint and per-tip arrays, so that every function below is a few array
         operations on all joints (or all tips) at once, looping only over tree depth."""
-        kind = np.array(self.kind)
-        self._axes = np.array(self.axis)
-        self._offsets = np.array(self.offset)
+        self.kind = np.array(self.kind)
+        self.axis = np.array(self.axis)
+        self.offset = np.array(self.offset)
+        self.pitch = np.array(self.pitch)
+        kind = self.kind
         scalar = np.flatnonzero((kind >= 0) & (kind != SPHERICAL))
         self._scalar_j = scalar
-        self._scalar_q_array = np.array([self.idx_q[j] for j in scalar], dtype=int)
-        self._scalar_v_array = np.array([self.idx_v[j] for j in scalar], dtype=int)
+        self._scalar_q = np.array([self.idx_q[j] for j in scalar], dtype=int)
+        self._scalar_v = np.array([self.idx_v[j] for j in scalar], dtype=int)
         self._turns = np.isin(kind[scalar], (REVOLUTE, HELICAL)).astype(float)
-        pitch = np.array(self.pitch)
-        self._slides = np.where(kind[scalar] == PRISMATIC, 1.0, pitch[scalar])  # per unit q
+        self._slides = np.where(kind[scalar] == PRISMATIC, 1.0, self.pitch[scalar])  # per unit q
         self._prismatic = kind[scalar] == PRISMATIC
-        self._helix = pitch[scalar]
+        self._helix = self.pitch[scalar]
         spheres = np.flatnonzero(kind == SPHERICAL)
         self._sphere_j = spheres
-        self._sphere_q = np.array([self.idx_q[j] for j in spheres], dtype=int)[
-            :, None
-        ] + np.arange(4)
-        self._sphere_v = np.array([self.idx_v[j] for j in spheres], dtype=int)[
-            :, None
-        ] + np.arange(3)
+        self.sphere_q = np.array([self.idx_q[j] for j in spheres], dtype=int).reshape(-1, 1)
+        self.sphere_q = self.sphere_q + np.arange(4)  # (s, 4): each sphere's quaternion
+        self._sphere_v = np.array([self.idx_v[j] for j in spheres], dtype=int).reshape(-1, 1)
+        self._sphere_v = self._sphere_v + np.arange(3)
+        self._neutral = np.zeros(self.nq)
+        self._neutral[self.sphere_q[:, 3]] = 1.0  # w = 1
         self._local_template = np.zeros((1, self.n, 4, 4))
         self._local_template[0] = np.eye(4)
-        self._local_template[0, :, :3, 3] = self._offsets
+        self._local_template[0, :, :3, 3] = self.offset
         depth = [0] * self.n
         for j in range(1, self.n):
             depth[j] = depth[self.parent[j]] + 1
@@ -352,13 +347,13 @@ class Tree:
         # about its axis (or by its quaternion), translation offset + slide along the axis.
         local = np.repeat(self._local_template, N, axis=0)  # offsets, identity rotations
         rotation, translation = local[..., :3, :3], local[..., :3, 3]  # views
-        values = q[:, self._scalar_q_array]
+        values = q[:, self._scalar_q]
         scalar = self._scalar_j
-        rotation[:, scalar] = rotations_about(self._axes[scalar], values * self._turns)
+        rotation[:, scalar] = rotations_about(self.axis[scalar], values * self._turns)
         if self._sphere_j.size:
-            rotation[:, self._sphere_j] = rotation_from_quaternion(q[:, self._sphere_q])
-        slide = self._axes[scalar] * (values * self._slides)[..., None]
-        translation[:, scalar] = self._offsets[scalar] + slide
+            rotation[:, self._sphere_j] = rotation_from_quaternion(q[:, self.sphere_q])
+        slide = self.axis[scalar] * (values * self._slides)[..., None]
+        translation[:, scalar] = self.offset[scalar] + slide
         world = local  # composed in place; each step reads its operands before writing
         for joints, ancestors in self._jumps:
             world[:, joints] = world[:, ancestors] @ world[:, joints]
@@ -395,10 +390,10 @@ class Tree:
         N = rotations.shape[0]
         out = np.zeros((N, self.nv, 6))
         j = self._scalar_j
-        a = (rotations[:, j] @ self._axes[j][:, :, None])[..., 0]  # (N, S, 3)
+        a = (rotations[:, j] @ self.axis[j][:, :, None])[..., 0]  # (N, S, 3)
         moment = (skews(origins[:, j]) @ a[..., None])[..., 0] + self._helix[:, None] * a
-        out[:, self._scalar_v_array, :3] = np.where(self._prismatic[:, None], 0.0, a)
-        out[:, self._scalar_v_array, 3:] = np.where(self._prismatic[:, None], a, moment)
+        out[:, self._scalar_v, :3] = np.where(self._prismatic[:, None], 0.0, a)
+        out[:, self._scalar_v, 3:] = np.where(self._prismatic[:, None], a, moment)
         if self._sphere_j.size:
             R = rotations[:, self._sphere_j]  # its columns turn about the sphere's centre t
             out[:, self._sphere_v, :3] = np.swapaxes(R, -1, -2)

@@ -11,7 +11,6 @@ from gcasing.batch import BatchKinematics
 from gcasing.kinematics import Kinematics
 from gcasing.loader import load
 from gcasing.model import POSE_COORDINATES
-from gcasing.tree import SPHERICAL
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS
 
 
@@ -96,8 +95,7 @@ def test_predictor_is_exact_on_polynomials_and_keeps_quaternions_unit(pair) -> N
     velocity = 0.05 * rng.normal(size=(4, batch.coupling.shape[1]))
     # Four equally spaced samples of a cubic in the step (positions; spheres turn along it).
     samples = [batch.integrate(base, velocity * t + 0.3 * velocity * t**3) for t in (3, 2, 1, 0)]
-    tree = batch.tree
-    spheres = [tree.idx_q[j] for j in range(1, tree.n) if tree.kind[j] == SPHERICAL]
+    spheres = [int(block[0]) for block in batch.tree.sphere_q]
     for depth in (2, 3, 4):
         ahead = batch.extrapolate(*samples[:depth])
         for qi in spheres:

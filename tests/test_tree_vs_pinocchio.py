@@ -201,12 +201,12 @@ def test_a_mutated_axis_is_caught(pair: tuple[Tree, PinReference]) -> None:
     j = next(j for j in range(1, tree.n) if tree.kind[j] != SPHERICAL)
     q = _stack(tree, reference, 5)[0][:1]
     q[0, tree.idx_q[j]] = 0.7 if tree.kind[j] != PRISMATIC else 0.2 * tree.scale
-    saved = tree._axes[j].copy()
-    tree._axes[j] = -saved
+    saved = tree.axis[j].copy()
+    tree.axis[j] = -saved
     try:
         positions, rotations = tree.frames(*tree.placements(q))
     finally:
-        tree._axes[j] = saved
+        tree.axis[j] = saved
     gap = max(
         max(
             float(np.abs(positions[0, k] - pin_pos).max()) / tree.scale,
