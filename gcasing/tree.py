@@ -302,23 +302,18 @@ class Tree:
         self._sphere_v = self._sphere_v + np.arange(3)
         self._neutral = np.zeros(self.nq)
         self._neutral[self.sphere_q[:, 3]] = 1.0  # w = 1
-        self._local_template = np.zeros((1, self.n, 4, 4))
-        self._local_template[0] = np.eye(4)
-        self._local_template[0, :, :3, 3] = self.offset
+        self._local_template = np.zeros((self.n, 1, 4, 4))
+        self._local_template[:, 0] = np.eye(4)
+        self._local_template[:, 0, :3, 3] = self.offset
         depth = [0] * self.n
         for j in range(1, self.n):
             depth[j] = depth[self.parent[j]] + 1
-        # Placements compose local motions root to tip by a prefix scan over the tree
-        # (Hillis–Steele): at step s every joint deeper than 2^s is premultiplied by the
-        # product held at its 2^s-th ancestor, so log2(depth) steps compose every path.
-        self._jumps: list[tuple[FloatArray, FloatArray]] = []
-        ancestor = list(self.parent)  # the 2^s-th ancestor of each joint (0: the world)
-        span = 1
-        while span < max(depth, default=0):
-            joints = [j for j in range(1, self.n) if depth[j] > span]
-            self._jumps.append((np.array(joints), np.array([ancestor[j] for j in joints])))
-            ancestor = [ancestor[a] for a in ancestor]
-            span *= 2
+        # Placements compose local motions root to tip, one depth of the tree at a time.
+        self._levels = [
+            (np.array(level), np.array([self.parent[j] for j in level]))
+            for d in range(1, max(depth, default=0) + 1)
+            if (level := [j for j in range(1, self.n) if depth[j] == d])
+        ]
         tips = self.tips
         self._tip_parent = np.array([t.parent for t in tips], dtype=int)
         self._tip_offset = np.array([t.offset for t in tips]).reshape(-1, 3)
@@ -343,21 +338,24 @@ class Tree:
         """World rotations (N, n, 3, 3) and origins (N, n, 3) of every joint frame (in the
         platform frame for a leg on the platform); index 0 is the world."""
         N = q.shape[0]
-        # Each joint's motion in its parent's frame, homogeneous (N, n, 4, 4): rotation
-        # about its axis (or by its quaternion), translation offset + slide along the axis.
-        local = np.repeat(self._local_template, N, axis=0)  # offsets, identity rotations
+        # Each joint's motion in its parent's frame, homogeneous (n, N, 4, 4), joints first
+        # (each joint's stack contiguous): rotation about its axis (or by its quaternion),
+        # translation offset + slide along the axis.
+        local = np.repeat(self._local_template, N, axis=1)  # offsets, identity rotations
         rotation, translation = local[..., :3, :3], local[..., :3, 3]  # views
-        values = q[:, self._scalar_q]
+        values = q[:, self._scalar_q].T  # (S, N)
         scalar = self._scalar_j
-        rotation[:, scalar] = rotations_about(self.axis[scalar], values * self._turns)
+        rotation[scalar] = rotations_about(self.axis[scalar, None], values * self._turns[:, None])
         if self._sphere_j.size:
-            rotation[:, self._sphere_j] = rotation_from_quaternion(q[:, self.sphere_q])
-        slide = self.axis[scalar] * (values * self._slides)[..., None]
-        translation[:, scalar] = self.offset[scalar] + slide
-        world = local  # composed in place; each step reads its operands before writing
-        for joints, ancestors in self._jumps:
-            world[:, joints] = world[:, ancestors] @ world[:, joints]
-        return world[:, :, :3, :3], world[:, :, :3, 3]
+            quaternions = np.swapaxes(q[:, self.sphere_q], 0, 1)  # (s, N, 4)
+            rotation[self._sphere_j] = rotation_from_quaternion(quaternions)
+        slide = self.axis[scalar, None] * (values * self._slides[:, None])[..., None]
+        translation[scalar] = self.offset[scalar, None] + slide
+        world = local  # composed in place, parents before children
+        for joints, parents in self._levels:
+            world[joints] = world[parents] @ local[joints]
+        world = np.swapaxes(world, 0, 1)  # (N, n, 4, 4), a view
+        return world[..., :3, :3], world[..., :3, 3]
 
     def frames(self, rotations: FloatArray, origins: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Positions (N, K, 3) and rotations (N, K, 3, 3) of the K tip frames in the tree's
@@ -480,7 +478,10 @@ class Tree:
             J[:, m, 3:] = Rpl @ J[:, m, 3:]
         N = q.shape[0]
         rows = np.concatenate([J[:, :, 3:] / self.scale, J[:, :, :3]], axis=2)
-        joint_part = rows.reshape(N, -1, self.nv)[:, self._rows] @ self.coupling
+        picked = rows.reshape(N, -1, self.nv)[:, self._rows]
+        joint_part = (picked.reshape(-1, self.nv) @ self.coupling).reshape(
+            N, -1, self.n_coordinates
+        )
         pose_part = self._pose_columns(
             self.tip_frames(frames, platform), self.targets(platform), pose, free_pose
         )
@@ -544,7 +545,8 @@ class Tree:
         rotations, origins = self.placements(q)
         platform = platform_placements(pose)
         positions, _ = self.tip_frames(self.frames(rotations, origins), platform)
-        J = self.world_jacobians(rotations, origins) @ self.coupling  # (N, K, 6, ncoord)
+        world = self.world_jacobians(rotations, origins)
+        J = (world.reshape(-1, self.nv) @ self.coupling).reshape(*world.shape[:3], -1)
         m = self._on_platform
         if m.any():
             # The adjoint of the platform pose: ω' = R ω, v' = R v + p × ω'.
