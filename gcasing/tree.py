@@ -23,8 +23,10 @@ direction (angular) first, then moment (linear) — see ``docs/conventions.md``.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -54,6 +56,35 @@ __all__ = [
 
 REVOLUTE, PRISMATIC, HELICAL, SPHERICAL = range(4)
 """Kinds of elementary joint (``Tree.kind``)."""
+
+CHUNK = 1024
+"""Poses evaluated at a time by :meth:`Tree.residual`, :meth:`Tree.jacobian` and
+:meth:`Tree.screws`: their intermediate arrays (N × joints × 4 × 4, N × tips × 6 × nv)
+then stay in cache however many poses are asked for."""
+
+_Result = TypeVar("_Result")
+
+
+def _in_chunks(
+    method: Callable[..., _Result],
+) -> Callable[..., _Result]:
+    """``method(self, q, pose, *rest)`` on stacks of at most ``CHUNK`` poses, the results
+    (an array, or a tuple or list of arrays) joined along the stack."""
+
+    @functools.wraps(method)
+    def chunked(self: Tree, q: FloatArray, pose: FloatArray, *rest: Any) -> _Result:
+        if q.shape[0] <= CHUNK:
+            return method(self, q, pose, *rest)
+        parts: list[Any] = [
+            method(self, q[i : i + CHUNK], pose[i : i + CHUNK], *rest)
+            for i in range(0, q.shape[0], CHUNK)
+        ]
+        if isinstance(parts[0], np.ndarray):
+            return cast(_Result, np.concatenate(parts))
+        joined = [np.concatenate(group) for group in zip(*parts, strict=True)]
+        return cast(_Result, type(parts[0])(joined))
+
+    return chunked
 
 
 @dataclass
@@ -455,12 +486,14 @@ class Tree:
             rows[:, self._oriented, 3:] = self._rotation_errors(tips, targets)
         return rows.reshape(N, -1)[:, self._rows]
 
+    @_in_chunks
     def residual(self, q: FloatArray, pose: FloatArray) -> FloatArray:
         """Closure residual (N, rows) at configurations (N, nq) and poses (N, 6)."""
         frames = self.frames(*self.placements(q))
         platform = platform_placements(pose)
         return self.residual_rows(self.tip_frames(frames, platform), self.targets(platform))
 
+    @_in_chunks
     def jacobian(
         self, q: FloatArray, pose: FloatArray, free_pose: list[int]
     ) -> tuple[FloatArray, FloatArray]:
@@ -538,6 +571,7 @@ class Tree:
 
     # --- screws -------------------------------------------------------------------------
 
+    @_in_chunks
     def screws(self, q: FloatArray, pose: FloatArray) -> list[FloatArray]:
         """Per branch chain, its screws (N, rows, 6), world frame, direction first: one row
         per model coordinate of each joint from the base, then, for a spherical end,

@@ -105,3 +105,41 @@ def test_predictor_is_exact_on_polynomials_and_keeps_quaternions_unit(pair) -> N
     np.testing.assert_allclose(
         batch.extrapolate(*samples)[:, scalar], exact[:, scalar], atol=1e-12
     )
+
+
+def test_large_stacks_are_evaluated_in_chunks_with_the_same_results(
+    pair,  # type: ignore[no-untyped-def]
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Stacks beyond ``gcasing.tree.CHUNK`` poses are cut and joined: every row equals the
+    pose evaluated alone (residual, both Jacobian parts, every chain's screws)."""
+    from gcasing import tree
+
+    kinematics, batch = pair
+    robot = kinematics.robot
+    rng = np.random.default_rng(9)
+    Q = np.array(
+        [
+            kinematics._integrate(
+                kinematics.reference_q(), 0.1 * rng.normal(size=kinematics.n_coordinates)
+            )
+            for _ in range(5)
+        ]
+    )
+    poses = robot.home + 0.01 * rng.normal(size=(5, 6))
+    free = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+    monkeypatch.setattr(tree, "CHUNK", 2)
+    residual, (Jq, Jx), screws = (
+        batch.residual(Q, poses),
+        batch._jacobian(Q, poses, free),
+        batch.screws(Q, poses),
+    )
+    assert residual.shape[0] == Jq.shape[0] == Jx.shape[0] == screws[0].shape[0] == 5
+    for n in range(5):
+        one = slice(n, n + 1)
+        np.testing.assert_allclose(residual[n], batch.residual(Q[one], poses[one])[0], atol=1e-14)
+        Jq1, Jx1 = batch._jacobian(Q[one], poses[one], free)
+        np.testing.assert_allclose(Jq[n], Jq1[0], atol=1e-14)
+        np.testing.assert_allclose(Jx[n], Jx1[0], atol=1e-14)
+        for rows, alone in zip(screws, batch.screws(Q[one], poses[one]), strict=True):
+            np.testing.assert_allclose(rows[n], alone[0], atol=1e-14)
