@@ -41,7 +41,15 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.model import Joint, JointType, Leg, Robot, rotation_from_pose, rotations_about
+from gcasing.model import (
+    Joint,
+    JointType,
+    Leg,
+    Robot,
+    rotation_from_pose,
+    rotations_about,
+    rotations_from_poses,
+)
 
 if TYPE_CHECKING:
     from gcasing.kinematics import Kinematics
@@ -173,7 +181,7 @@ class _Platform:
     @classmethod
     def of(cls, pose: FloatArray, reference: FloatArray) -> _Platform:
         """Poses (N, 6) and the reference pose (6,)."""
-        R = _rotations(pose)
+        R = rotations_from_poses(pose)
         return cls(R, pose[:, :3].copy(), R @ rotation_from_pose(reference).T, reference[:3])
 
     def point(self, x: FloatArray) -> FloatArray:
@@ -184,22 +192,6 @@ class _Platform:
     def local(self, x: FloatArray) -> FloatArray:
         """A world point ``x`` (3,) in the platform frame: R(pose)ᵀ (x − p) (N, 3)."""
         return np.asarray(np.einsum("nji,nj->ni", self.rotation, x - self.position), dtype=float)
-
-
-def _turns(axis: FloatArray, angle: FloatArray) -> FloatArray:
-    """:func:`gcasing.model.rotations_about` for angles of any shape: (..., 3, 3)."""
-    return rotations_about(axis, angle.ravel()).reshape(*angle.shape, 3, 3)
-
-
-def _rotations(pose: FloatArray) -> FloatArray:
-    """Rz(rz) Ry(ry) Rx(rx) of poses (N, 6), as :func:`gcasing.model.rotation_from_pose`."""
-    e = np.eye(3)
-    return np.asarray(
-        rotations_about(e[2], pose[:, 5])
-        @ rotations_about(e[1], pose[:, 4])
-        @ rotations_about(e[0], pose[:, 3]),
-        dtype=float,
-    )
 
 
 @dataclass(frozen=True)
@@ -264,9 +256,12 @@ def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
             # Rot(b1, θ3) Rot(b2, θ4) = (Rot(a1, θ1) Rot(a2, θ2))ᵀ R_rel: θ3 from the
             # image of b2 (which Rot(b2) keeps), θ4 from that of b1 (subproblem 1).
             b1, b2 = wrist.axes[0], wrist.axes[1]
-            M = np.swapaxes(_turns(a1, t1) @ _turns(a2, t2), -1, -2) @ platform.relative
+            M = (
+                np.swapaxes(rotations_about(a1, t1) @ rotations_about(a2, t2), -1, -2)
+                @ platform.relative
+            )
             t3 = _subproblem1(b1, b2, M @ b2)
-            back = np.swapaxes(_turns(b1, t3), -1, -2)
+            back = np.swapaxes(rotations_about(b1, t3), -1, -2)
             t4 = _subproblem1(b2, b1, np.einsum("...ij,...j->...i", back, M @ b1))
             values[wrist.name] = np.stack([t3, t4], axis=-1)
         return values, ok & ok_length
@@ -335,7 +330,7 @@ def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
         y = offset - s[..., None] * u
         theta, phi, ok = _subproblem2(w, v, link, y)  # (2, 2, N): sign of γ, then root
         # Rot(w, θ) Rot(w_last, θ_last) = R_rel: the last R's angle.
-        rest = np.swapaxes(_turns(w, theta), -1, -2) @ platform.relative
+        rest = np.swapaxes(rotations_about(w, theta), -1, -2) @ platform.relative
         n = offset.shape[0]
         values = {
             slider.name: np.broadcast_to(s, (2, 2, n)).reshape(4, n, 1),
@@ -392,7 +387,7 @@ def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
         # The knee sets the distance from the hip (which the first two turns keep).
         knee, ok_knee = _subproblem3(a3, third.point, foot0, hip, reach)  # (2, N)
         turned = third.point + np.einsum(
-            "...ij,j->...i", _turns(a3, knee), foot0 - third.point
+            "...ij,j->...i", rotations_about(a3, knee), foot0 - third.point
         )  # (2, N, 3)
         t1, t2, ok = _subproblem2(a1, a2, turned - hip, target - hip)  # (2, 2, N)
         n = target.shape[0]
