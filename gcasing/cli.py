@@ -335,8 +335,8 @@ def _no_set(settings: Sequence[str] | None, paths: Sequence[Path]) -> None:
 
 
 def _load(path: Path, overrides: Mapping[str, float] | None = None) -> Robot:
+    from gcasing.inputs import LOOP_SUFFIXES
     from gcasing.loader import load
-    from gcasing.loops import LOOP_SUFFIXES
 
     if path.suffix.lower() in LOOP_SUFFIXES:
         from gcasing.errors import DescriptionError
@@ -352,7 +352,7 @@ def _load(path: Path, overrides: Mapping[str, float] | None = None) -> Robot:
 def _is_loop_file(path: Path) -> bool:
     """A closed-loop file (.urdf, .xml, .xacro) or a mechanism file naming one
     (:mod:`gcasing.mechanism`)."""
-    from gcasing.loops import LOOP_SUFFIXES
+    from gcasing.inputs import LOOP_SUFFIXES
     from gcasing.mechanism import is_mechanism_file
 
     return path.suffix.lower() in LOOP_SUFFIXES or is_mechanism_file(path)

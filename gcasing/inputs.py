@@ -37,6 +37,7 @@ import yaml
 from gcasing.errors import DescriptionError
 
 __all__ = [
+    "LOOP_SUFFIXES",
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
     "MAX_LINE_BYTES",
@@ -50,6 +51,10 @@ __all__ = [
     "read_lines",
     "read_text",
 ]
+
+LOOP_SUFFIXES = (".urdf", ".xml", ".xacro")
+"""File suffixes read as closed-loop mechanisms (URDF + sidecar, MJCF, xacro refused)
+by :mod:`gcasing.loops`; here so that telling a file's kind imports nothing more."""
 
 MAX_FILE_BYTES = 8 * 1024**2
 """The largest robot or design file read (8 MiB; the largest in ``robots/`` is 10 kB)."""

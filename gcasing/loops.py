@@ -39,6 +39,7 @@ from gcasing.errors import (
     InvalidValueError,
     did_you_mean,
 )
+from gcasing.inputs import LOOP_SUFFIXES
 
 __all__ = [
     "CLOSURE_TOL",
@@ -56,8 +57,6 @@ __all__ = [
     "sub_model",
 ]
 
-LOOP_SUFFIXES = (".urdf", ".xml", ".xacro")
-"""File suffixes read as closed-loop mechanisms (URDF + sidecar, MJCF, xacro refused)."""
 
 CLOSURE_TOL = 1e-10
 """A configuration is closed when every loop's residual is at most this: positions in
