@@ -20,6 +20,25 @@ def pair(request: pytest.FixtureRequest) -> tuple[Kinematics, BatchKinematics]:
     return kinematics, BatchKinematics(kinematics)
 
 
+def _random_states(
+    kinematics: Kinematics, rng: np.random.Generator, n: int
+) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """``n`` random configurations (0.1 from the reference), poses (0.01 from home) and
+    the robot's free pose coordinates."""
+    robot = kinematics.robot
+    Q = np.array(
+        [
+            kinematics._integrate(
+                kinematics.reference_q(), 0.1 * rng.normal(size=kinematics.n_coordinates)
+            )
+            for _ in range(n)
+        ]
+    )
+    poses = robot.home + 0.01 * rng.normal(size=(n, 6))
+    free = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+    return Q, poses, free
+
+
 def test_jacobian_matches_central_differences(pair) -> None:  # type: ignore[no-untyped-def]
     """The closure Jacobian's joint columns (world angular velocities in the rotation rows)
     and its analytic pose columns (SO(3) Jacobians) against central differences of the
@@ -28,17 +47,7 @@ def test_jacobian_matches_central_differences(pair) -> None:  # type: ignore[no-
     test_tree_vs_pinocchio.py.)"""
     kinematics, batch = pair
     robot = kinematics.robot
-    rng = np.random.default_rng(4)
-    Q = np.array(
-        [
-            kinematics._integrate(
-                kinematics.reference_q(), 0.1 * rng.normal(size=kinematics.n_coordinates)
-            )
-            for _ in range(3)
-        ]
-    )
-    poses = np.array([robot.home + 0.01 * rng.normal(size=6) for _ in range(3)])
-    free = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+    Q, poses, free = _random_states(kinematics, np.random.default_rng(4), 3)
     Jq, Jx = batch._jacobian(Q, poses, free)
     # The joint rows of a rotation residual phi = log(E) are the world angular velocity w;
     # the residual moves by Jlog3(E) E^T w (E turned on the left), Pinocchio's Jlog3.
@@ -116,18 +125,7 @@ def test_large_stacks_are_evaluated_in_chunks_with_the_same_results(
     from gcasing import tree
 
     kinematics, batch = pair
-    robot = kinematics.robot
-    rng = np.random.default_rng(9)
-    Q = np.array(
-        [
-            kinematics._integrate(
-                kinematics.reference_q(), 0.1 * rng.normal(size=kinematics.n_coordinates)
-            )
-            for _ in range(5)
-        ]
-    )
-    poses = robot.home + 0.01 * rng.normal(size=(5, 6))
-    free = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
+    Q, poses, free = _random_states(kinematics, np.random.default_rng(9), 5)
     monkeypatch.setattr(tree, "CHUNK", 2)
     residual, (Jq, Jx), screws = (
         batch.residual(Q, poses),
