@@ -51,11 +51,26 @@ from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly
 from gcasing.model import Robot
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
+from gcasing.screws import (
+    combine,
+    least_norm,
+    null_space_rows,
+    orthonormal_rows,
+    reciprocal_products,
+    reciprocal_rows,
+    relative_singular_values,
+    scaled_rows,
+    unit_rows,
+)
 from gcasing.wrenches import (
     _REFERENCE,
-    DEFAULT_LINE_TOL,
+    CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
     Verdict,
+    governing_lines,
+    lines_in_coset,
+    matrix_verdict,
+    normalised,
 )
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
@@ -68,15 +83,10 @@ Indices = npt.NDArray[Any]
 # per-pose path decides ranks at max(tol, its accuracy), up to ~3e-7 near a singularity,
 # and refines nearly singular assemblies: the margins keep the batch well away from both.
 _FALLBACK_SIGMA = 1e-3  # σ-ratio below this: near-singular, evaluated per pose
-_FALLBACK_RANK = 1e-4  # kept relative singular values, root separations, at least this
+_FALLBACK_RANK = CLEAR_RANK  # kept relative singular values, root separations, at least this
 _FALLBACK_CONDITION = 1e3 * DEFAULT_CASE_TOL  # unit class conditions, parallel-pair gaps
-_TIE = 1e-8  # pitch-quadratic roots: double roots and ties in size, relative
 _ROUNDING = 1e-10  # what a structural zero may reach (dependent rows, couples' directions;
 # the robot files' 12 digits leave them at 1e-11), a tenth of the smallest per-pose threshold
-_LINE_MARGIN = 10.0  # line types: this far inside DEFAULT_LINE_TOL on either side (the
-# per-pose test is at the fixed DEFAULT_LINE_TOL; what may differ is rounding, or ~3e-8 of
-# a near-singular assembly's drift: a factor 10 clears both, where 1e3 kept the Verne's
-# leg-I constraint screw per pose wherever its pitch was below 1e-3 L)
 _PARALLEL = 1e-10  # pairs parallel at home stay parallel within this (classes: 1e-7)
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
 _SAME_ASSEMBLY = SAME_ASSEMBLY_GAP  # joint screws closer than this: one assembly
@@ -87,25 +97,7 @@ _SLAB_BATCH = 256  # slabs smaller than this are closed here and evaluated sever
 _SLAB_POSES = 1 << 16  # a slab of more poses is cut (a slab of the axes after the first few)
 
 
-# --- batched screw algebra: gcasing.wrenches on stacks, one LAPACK call per pose ------------
-
-
-def _scaled(rows: FloatArray, scale: float) -> FloatArray:
-    out = rows.copy()
-    out[..., 3:] /= scale
-    return out
-
-
-def _unit_rows(rows: FloatArray, scale: float) -> FloatArray:
-    """Rows scaled (moments over ``scale``) and normalised, as the per-pose ranks see them."""
-    d = _scaled(rows, scale)
-    norm = np.linalg.norm(d, axis=-1, keepdims=True)
-    return np.asarray(d / np.where(norm > 0, norm, 1.0))  # a zero row stays zero (rank drops)
-
-
-def _relative(sigma: FloatArray) -> FloatArray:
-    """Singular values (N, k), largest first, over the largest (0 for a zero matrix)."""
-    return np.asarray(sigma / np.where(sigma[:, :1] > 0, sigma[:, :1], 1.0))
+# --- the batch's own decisions: where the shared kernels' answers are clear -----------------
 
 
 def _settled(relative: FloatArray, rank: int) -> FloatArray:
@@ -119,278 +111,6 @@ def _settled(relative: FloatArray, rank: int) -> FloatArray:
     if rank < relative.shape[1]:
         ok &= relative[:, rank] <= _ROUNDING
     return ok
-
-
-def _orthonormal(
-    rows: FloatArray, scale: float, tol: float
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """wrenches._orthonormal of every (k, 6) matrix: k orthonormal rows (in the scaled
-    metric) whose first ``rank`` span the rows, the ranks, and the relative singular
-    values (N, k) of the normalised rows (for :func:`_settled`).
-
-    Two rows (the usual leg system) are done in closed form: their singular values
-    are sqrt(1 ± |c|) with c the cosine between them, so the rank is decided as the
-    SVD decides it wherever sigma_2/sigma_1 is not within a factor 2 of ``tol``
-    (there the SVD is called), and Gram–Schmidt gives a basis of the same plane.
-    """
-    d = _unit_rows(rows, scale)
-    if d.shape[1] == 2:
-        c = np.einsum("ni,ni->n", d[:, 0], d[:, 1])
-        second = d[:, 1] - c[:, None] * d[:, 0]
-        second -= np.einsum("ni,ni->n", second, d[:, 0])[:, None] * d[:, 0]  # twice is enough
-        length = np.linalg.norm(second, axis=1)
-        basis = np.stack([d[:, 0], second / np.where(length > 0, length, 1.0)[:, None]], axis=1)
-        # sigma_2 / sigma_1 = sqrt((1 - |c|) / (1 + |c|)) = sin / (1 + |c|), from the
-        # Gram–Schmidt length (accurate for nearly parallel rows, unlike 1 - |c|).
-        ratio = length / (1.0 + np.abs(c))
-        rank = np.where(ratio > tol, 2, 1)
-        relative = np.stack([np.ones_like(ratio), ratio], axis=1)
-        unclear = np.flatnonzero((ratio <= 2.0 * tol) & (ratio > 0.5 * tol))
-        if len(unclear):
-            _, sigma, vt = np.linalg.svd(d[unclear], full_matrices=False)
-            basis[unclear] = vt
-            rank[unclear] = np.sum(sigma > tol * sigma[:, :1], axis=1)
-            relative[unclear] = _relative(sigma)
-    else:
-        _, sigma, vt = np.linalg.svd(d, full_matrices=False)
-        basis = vt.copy()
-        rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
-        relative = _relative(sigma)
-    basis[..., 3:] *= scale
-    return basis, rank, relative
-
-
-def _rank(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray, FloatArray]:
-    """The ranks :func:`_orthonormal` finds, and the relative singular values, by SVD."""
-    sigma = np.asarray(np.linalg.svd(_unit_rows(rows, scale), compute_uv=False), dtype=float)
-    return np.asarray(np.sum(sigma > tol * sigma[:, :1], axis=1)), _relative(sigma)
-
-
-def _reciprocal(
-    screws: FloatArray, scale: float, tol: float, subset: list[int] | None = None
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """screws.reciprocal_basis of every matrix: six orthonormal rows, the first ``rank``
-    spanning the screws' (swapped) row space and the rest its null space; the ranks;
-    a lower bound of the ``rank``-th singular value of the normalised screws; and
-    where that rank is clear (:func:`_settled`: the ``rank``-th relative singular
-    value at least ``_FALLBACK_RANK``, the next one a structural zero).
-
-    ``subset`` (the rows of a largest independent set at home) takes the rows from a
-    complete QR of those screws instead of the SVD of all: the same null space,
-    and the ranks from the singular values of the triangle, which are the subset's
-    own (a lower bound of the whole matrix's, by interlacing; the whole matrix's
-    largest is at most sqrt(m) for m unit rows). A screw left out must stay in the
-    span (its null-space part at rounding level); where it does not, the rank is
-    reported one higher, which is never the home structure.
-    """
-    d = _unit_rows(screws, scale)
-    swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=2)
-    if subset is not None and len(subset) < 6:
-        k, m = len(subset), swapped.shape[1]
-        q, r = np.linalg.qr(np.swapaxes(swapped[:, subset], 1, 2), mode="complete")
-        basis = np.swapaxes(q, 1, 2).copy()
-        # The triangle's sigma_min/sigma_max is at least 1/(|R|_F |R^-1|_F); where that
-        # proves the rank clear, no SVD is needed (elsewhere it is done).
-        triangle = r[:, :k, :k]
-        size = np.sqrt(np.einsum("nij,nij->n", triangle, triangle))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inverse = _inverse_size(triangle)
-            smallest = np.where(np.isfinite(inverse), 1.0 / inverse, 0.0)
-        rank = np.where(smallest > tol * size, k, 0)
-        doubt = np.flatnonzero((rank != k) | (smallest < _FALLBACK_RANK * np.sqrt(m)))
-        if len(doubt):
-            sigma = np.linalg.svd(triangle[doubt], compute_uv=False)
-            rank[doubt] = np.sum(sigma > tol * sigma[:, :1], axis=1)
-            smallest[doubt] = sigma[:, -1]
-        clear = (rank == k) & (smallest >= _FALLBACK_RANK * np.sqrt(m))
-        left_out = [i for i in range(m) if i not in subset]
-        if left_out:
-            residue = np.einsum("nai,nbi->nab", swapped[:, left_out], basis[:, k:])
-            rank = np.where(np.max(np.abs(residue), axis=(1, 2)) <= 1e-12, rank, rank + 1)
-    else:
-        _, sigma, vt = np.linalg.svd(swapped)
-        basis = vt.copy()
-        rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
-        smallest = np.zeros(len(sigma))  # no bound used
-        relative = _relative(sigma)
-        clear = np.zeros(len(sigma), dtype=bool)
-        for value in np.unique(rank).tolist():
-            at = rank == value
-            clear[at] = _settled(relative[at], int(value))
-    basis[..., 3:] *= scale
-    return basis, rank, smallest, clear
-
-
-def _inverse_size(triangle: FloatArray) -> FloatArray:
-    """|R^-1|_F of upper-triangular matrices (N, k, k), by back substitution
-    (inf where a diagonal entry is zero)."""
-    k = triangle.shape[1]
-    X = np.zeros_like(triangle)
-    for j in range(k):
-        X[:, j, j] = 1.0 / triangle[:, j, j]
-        for i in range(j - 1, -1, -1):
-            partial = np.einsum("nl,nl->n", triangle[:, i, i + 1 : j + 1], X[:, i + 1 : j + 1, j])
-            X[:, i, j] = -partial / triangle[:, i, i]
-    return np.asarray(np.sqrt(np.einsum("nij,nij->n", X, X)))
-
-
-def _independent_rows(screws: FloatArray, scale: float, tol: float) -> list[int]:
-    """A largest independent subset of (normalised) screw rows, greedily best-conditioned."""
-    d = _scaled(screws, scale)
-    d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    chosen: list[int] = []
-    rest = d.copy()
-    for _ in range(len(d)):
-        norms = np.linalg.norm(rest, axis=1)
-        norms[chosen] = -1.0
-        best = int(np.argmax(norms))
-        if norms[best] <= tol:
-            break
-        chosen.append(best)
-        unit_row = rest[best] / norms[best]
-        rest = rest - np.outer(rest @ unit_row, unit_row)
-    return sorted(chosen)
-
-
-def _products(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
-    """(N, a, 6) wrenches and (N, b, 6) twists → (N, a, b) reciprocal products."""
-    return np.asarray(
-        np.einsum("nai,nbi->nab", wrenches[..., :3], twists[..., 3:])
-        + np.einsum("nai,nbi->nab", wrenches[..., 3:], twists[..., :3])
-    )
-
-
-def _least_norm(GT: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Least-norm x with G^T x = target for every matrix, and whether it is exact.
-
-    One equation (the usual single actuated joint) has the closed form
-    x = t g / |g|^2 — what the pseudo-inverse gives, without an SVD a pose.
-    """
-    if GT.shape[1] == 1:
-        g = GT[:, 0, :]
-        gg = np.einsum("nk,nk->n", g, g)
-        x = g * (target[0] / np.where(gg > 0, gg, 1.0))[:, None]
-        x[gg == 0] = 0.0
-    else:
-        x = np.einsum("nkm,m->nk", np.linalg.pinv(GT), target)
-    exact = np.all(np.abs(np.einsum("nmk,nk->nm", GT, x) - target) <= 1e-9, axis=1)
-    return x, exact
-
-
-def _null_row(GT: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Singular values of every (a, k) matrix and a unit vector of its null space (the
-    last right singular vector, up to sign); a single row of two in closed form."""
-    if GT.shape[1:] == (1, 2):
-        g = GT[:, 0, :]
-        norm = np.linalg.norm(g, axis=1)
-        null = np.stack([-g[:, 1], g[:, 0]], axis=1) / np.where(norm > 0, norm, 1.0)[:, None]
-        null[norm == 0] = (0.0, 1.0)
-        return norm[:, None], null
-    _, sigma, vt = np.linalg.svd(GT, full_matrices=True)
-    return sigma, vt[:, -1]
-
-
-def _pitch(w: FloatArray, scale: float) -> FloatArray:
-    s, m = w[:, :3], w[:, 3:]
-    couple = np.linalg.norm(s, axis=1) * scale <= DEFAULT_LINE_TOL * np.linalg.norm(m, axis=1)
-    ss = np.einsum("ni,ni->n", s, s)
-    h = np.einsum("ni,ni->n", s, m) / np.where(ss > 0, ss, 1.0)
-    return np.where(couple, np.inf, h)
-
-
-def _in_coset(
-    w: FloatArray, other: FloatArray | None, couple: bool, scale: float
-) -> tuple[FloatArray, FloatArray]:
-    """wrenches._line_in_coset with the leg's one constraint screw (or none), and where
-    its choice is clear: the correction not ill-conditioned (a couple's ``n · s`` or
-    the linear coefficient at least ``_FALLBACK_RANK`` of what they multiply), the quadratic
-    neither near a double root nor near a tie between its two roots (``_TIE``)."""
-    h = _pitch(w, scale)
-    done = np.isinf(h) | (np.abs(h) <= DEFAULT_LINE_TOL * scale)
-    clear = np.ones(len(w), dtype=bool)
-    if other is None:
-        return w, clear
-    out = w.copy()
-    if couple:
-        along = np.einsum("ni,ni->n", other[:, 3:], w[:, :3])
-        move = ~done & (along**2 > 0)
-        alpha = -np.einsum("ni,ni->n", w[move, :3], w[move, 3:]) * along[move] / along[move] ** 2
-        out[move] = w[move] + alpha[:, None] * other[move]
-        size = np.linalg.norm(other[:, 3:], axis=1) * np.linalg.norm(w[:, :3], axis=1)
-        clear &= done | (np.abs(along) >= _FALLBACK_RANK * size)
-        return out, clear
-    sw, mw, sc, mc = w[:, :3], w[:, 3:], other[:, :3], other[:, 3:]
-    a2 = np.einsum("ni,ni->n", sc, mc)
-    a1 = np.einsum("ni,ni->n", sw, mc) + np.einsum("ni,ni->n", sc, mw)
-    a0 = np.einsum("ni,ni->n", sw, mw)
-    linear = np.abs(a2) <= 1e-14 * (np.abs(a1) + np.abs(a0))
-    disc = a1 * a1 - 4 * a2 * a0
-    root = np.sqrt(np.maximum(disc, 0.0))
-    safe = np.where(a2 == 0, 1.0, a2)
-    first, second = (-a1 + root) / (2 * safe), (-a1 - root) / (2 * safe)
-    lam = np.where(np.abs(second) < np.abs(first), second, first)
-    lam = np.where(linear, -a0 / np.where(a1 == 0, 1.0, a1), lam)
-    usable = ~done & np.where(linear, a1 != 0, disc >= 0)
-    out[usable] = w[usable] + lam[usable, None] * other[usable]
-    # A near-double root or a near-tie decides nothing the per-pose path decides at a
-    # tolerance: it only has to be beyond the rounding that tells the two paths' inputs
-    # apart (1e-12 relative), so _TIE, not _FALLBACK_RANK (which kept the Verne's
-    # symmetric plane, where leg I's two roots tie in size, per pose: 2.6 % of a box).
-    quadratic = (np.abs(disc) >= _TIE * (a1 * a1 + np.abs(4 * a2 * a0))) & (
-        np.abs(np.abs(first) - np.abs(second)) >= _TIE * (np.abs(first) + np.abs(second))
-    )
-    clear &= done | np.where(linear, np.abs(a1) >= _FALLBACK_RANK * np.abs(a0), quadratic)
-    return out, clear
-
-
-def _lines(w: FloatArray, scale: float) -> Columns:
-    """wrenches.governing_line about the platform point: unit screw, type, direction,
-    point; and ``clear`` where the type is decided by a factor ``_LINE_MARGIN`` on
-    either side of ``DEFAULT_LINE_TOL`` (a couple's direction, a force's pitch at
-    rounding level; a force not nearly at infinity, a screw's pitch not nearly zero)."""
-    h = _pitch(w, scale)
-    couple = np.isinf(h)
-    size_s = np.linalg.norm(w[:, :3], axis=1)
-    unit = w / np.where(couple, 1.0, size_s)[:, None]
-    s = unit[:, :3]
-    hh = np.where(couple, 0.0, h)
-    foot = np.cross(s, unit[:, 3:] - hh[:, None] * s)
-    point = foot - s * np.einsum("ni,ni->n", foot, s)[:, None]
-    force = ~couple & (np.abs(h) <= DEFAULT_LINE_TOL * scale)
-    screw = unit.copy()
-    screw[force, 3:] = np.cross(point[force], s[force])
-    size_m = np.linalg.norm(w[:, 3:], axis=1)
-    n = w[:, 3:] / np.where(size_m > 0, size_m, 1.0)[:, None]
-    screw[couple, :3] = 0.0
-    screw[couple, 3:] = n[couple]
-    direction_part = size_s * scale * _LINE_MARGIN
-    pitch = np.abs(hh) * _LINE_MARGIN
-    clear = np.where(
-        couple,
-        direction_part <= DEFAULT_LINE_TOL * size_m,
-        (size_s * scale >= _LINE_MARGIN * DEFAULT_LINE_TOL * size_m)
-        & np.where(
-            force,
-            pitch <= DEFAULT_LINE_TOL * scale,
-            np.abs(hh) >= _LINE_MARGIN * DEFAULT_LINE_TOL * scale,
-        ),
-    )
-    return {
-        "screw": screw,
-        "kind": np.where(couple, 1, np.where(force, 0, 2)),
-        "direction": np.where(couple[:, None], n, s),
-        "point": point,
-        "clear": clear & np.where(couple, size_m > 0, size_s > 0),
-    }
-
-
-def _normalised(rows: FloatArray, scale: float) -> FloatArray:
-    """wrenches.normalised_rows for rows already about the platform point."""
-    out = _scaled(rows, scale)
-    s = np.linalg.norm(out[..., :3], axis=-1)
-    m = np.linalg.norm(out[..., 3:], axis=-1)
-    size = np.where(s > 1e-12 * m, s, m)
-    return np.asarray(out / np.where(size > 0, size, 1.0)[..., None])  # zero rows stay zero
 
 
 def _bracket(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
@@ -472,7 +192,6 @@ class _LegPlan:
     actuated: list[tuple[int, list[int]]]  # the leg's actuated joints: (chain, rows)
     chain_rank: list[int]
     locked_rank: list[int]
-    independent: list[list[int]]  # per chain, a largest independent set of passive rows
     system: int
     constraint: int
     couple: bool
@@ -562,10 +281,6 @@ class BatchEvaluator:
                     actuated=actuated,
                     chain_rank=[r for _, r, _ in lw.chain_ranks],
                     locked_rank=[6 - n for n in locked],
-                    independent=[
-                        _independent_rows(home.assembly.chains[k].stacked()[rows], scale, 1e-9)
-                        for k, rows in zip(chains, passive, strict=True)
-                    ],
                     system=len(lw.constraint) + len(lw.actuation),
                     constraint=len(lw.constraint),
                     couple=bool(lw.constraint) and lw.constraint[0].type == "couple",
@@ -616,35 +331,31 @@ class BatchEvaluator:
         self, screws: FloatArray, leg: _LegPlan, n: int, locked: FloatArray, smallest: FloatArray
     ) -> FloatArray:
         """Where chain ``n`` of ``leg`` has its home rank clearly (:func:`_settled`), as
-        the SVD of its screws would show.
+        the per-pose path's :func:`gcasing.screws.orthonormal_rows` of its screws shows.
 
         With one actuated screw a on passive screws P of rank r (rows normalised), the
         chain has rank r + 1 exactly when a leaves the span of P, and then
         sigma_{r+1} >= |a_perp| min(sigma_r(P), 0.73) / 2 while sigma_1 <= sqrt(r + 1);
-        |a_perp| is a's part along the locked wrenches. Where that bound proves the
-        rank clear (all but a sliver of poses), no SVD is needed; elsewhere it is done.
+        |a_perp| is a's part along the locked wrenches, ``smallest`` is sigma_r(P).
+        Where that bound proves the rank clear (all but a sliver of poses), no SVD is
+        needed; elsewhere it is done.
         """
         scale, tol = self.robot.length_scale, self.tol
         r, acting = leg.locked_rank[n], leg.acting[n]
-        shortcut = (
-            len(acting) == 1
-            and len(acting[0]) == 1
-            and leg.chain_rank[n] == r + 1
-            and len(leg.independent[n]) == r
-        )
+        shortcut = len(acting) == 1 and len(acting[0]) == 1 and leg.chain_rank[n] == r + 1
         if not shortcut:
-            rank, relative = _rank(screws, scale, tol)
+            _, rank, relative = orthonormal_rows(screws, scale, tol)
             return np.asarray((rank == leg.chain_rank[n]) & _settled(relative, leg.chain_rank[n]))
         a = screws[:, acting[0][0]]
-        size = np.linalg.norm(_scaled(a, scale), axis=1)
+        size = np.linalg.norm(scaled_rows(a, scale), axis=1)
         # Reciprocal products of unit locked rows with a: scale |a_scaled| times the
         # cosine between a (swapped, scaled) and each unit null direction.
-        along = _products(locked, a[:, None, :])[:, :, 0] / (scale * size[:, None])
+        along = reciprocal_products(locked, a[:, None, :])[:, :, 0] / (scale * size[:, None])
         bound = np.linalg.norm(along, axis=1) * np.minimum(smallest, 0.73) / (2 * np.sqrt(r + 1))
         ok = bound >= _FALLBACK_RANK
         doubt = np.flatnonzero(~ok)
         if len(doubt):
-            rank, relative = _rank(screws[doubt], scale, tol)
+            _, rank, relative = orthonormal_rows(screws[doubt], scale, tol)
             ok[doubt] = (rank == leg.chain_rank[n]) & _settled(relative, leg.chain_rank[n])
         return np.asarray(ok)
 
@@ -674,70 +385,73 @@ class BatchEvaluator:
         actuations: list[FloatArray] = []
         per_leg: list[FloatArray] = []  # every leg's constraint, then actuation wrenches
         chain_forces: list[FloatArray] = []
+        # Each leg by the kernels gcasing.wrenches._leg_wrenches runs, in its order, on
+        # the stack of poses with the home structure (the plan's ranks); ``regular`` keeps
+        # the poses where every rank and choice is the home's, clearly.
         for leg in plan.legs:
             transmitted = []
             first_chain_force = len(chain_forces)
             for n, k in enumerate(leg.chains):
                 screws = centred[k]
                 r = leg.locked_rank[n]
-                subset = leg.independent[n] if len(leg.independent[n]) == r else None
-                basis, rank, smallest, clear = _reciprocal(
-                    screws[:, leg.passive[n]], scale, tol, subset
-                )
-                regular &= (rank == r) & clear
+                basis, rank, sigma = reciprocal_rows(screws[:, leg.passive[n]], scale, tol)
+                relative = relative_singular_values(sigma)
+                regular &= (rank == r) & _settled(relative, r)
                 locked = basis[:, r:]
                 transmitted.append(locked)
+                smallest = sigma[:, r - 1] if r > 0 else np.ones(N)
                 regular &= self._chain_rank(screws, leg, n, locked, smallest)
                 for m, joint_rows in enumerate(leg.acting[n]):
                     others = [r for o, rr in enumerate(leg.acting[n]) if o != m for r in rr]
-                    G = _products(locked, screws[:, joint_rows + others])
+                    G = reciprocal_products(locked, screws[:, joint_rows + others])
                     target = np.zeros(G.shape[2])
                     target[0] = 1.0
-                    coeffs, exact = _least_norm(np.swapaxes(G, 1, 2), target)
+                    coeffs, exact = least_norm(np.swapaxes(G, 1, 2), target)
                     regular &= exact
-                    chain_forces.append(np.einsum("nk,nki->ni", coeffs, locked))
-            system, rank, relative = _orthonormal(np.concatenate(transmitted, axis=1), scale, tol)
+                    chain_forces.append(combine(coeffs[:, None], locked)[:, 0])
+            system, rank, relative = orthonormal_rows(
+                np.concatenate(transmitted, axis=1), scale, tol
+            )
             regular &= (rank == leg.system) & _settled(relative, leg.system)
             system = system[:, : leg.system]
             if leg.chain_forces == leg.system:
                 # wrenches: the chain forces are a representation when they span the system.
                 ours = np.stack(chain_forces[first_chain_force:], axis=1)
-                _, rank, relative = _orthonormal(ours, scale, tol)
+                _, rank, relative = orthonormal_rows(ours, scale, tol)
                 regular &= (rank == leg.chain_span) & _settled(relative, leg.chain_span)
             acting = np.concatenate([centred[k][:, rows] for k, rows in leg.actuated], axis=1)
-            GT = np.swapaxes(_products(system, acting), 1, 2)  # (N, n_act, k)
-            sg, null = _null_row(GT)
+            GT = np.swapaxes(reciprocal_products(system, acting), 1, 2)  # (N, n_act, k)
             largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
             kept = leg.system - leg.constraint
-            regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == kept
-            regular &= _settled(sg / largest[:, None], kept)
-            constraint = None
+            constraint = np.zeros((N, 0, 6))
             if leg.constraint:
-                # The constraint screw, normalised as wrenches._orthonormal makes a single
-                # row (its sign is set canonically below, so the SVD's sign is moot).
-                csys = np.einsum("nk,nki->ni", null, system)
-                unit_row = _unit_rows(csys, scale)
-                constraint = unit_row.copy()
-                constraint[:, 3:] *= scale
-                # wrenches._line_basis: a couple where the direction part is within the
-                # rank tolerance (the per-pose one, or its accuracy): clearly so, or not.
-                force = np.linalg.norm(unit_row[:, :3], axis=1)
+                sg, vt = null_space_rows(GT)
+                regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == kept
+                regular &= _settled(sg / largest[:, None], kept)
+                # The constraint screw as wrenches._line_basis makes a single row (its
+                # own unit row), signed canonically (wrenches._canonical).
+                one, _, _ = orthonormal_rows(combine(vt[:, kept:], system), scale, tol)
+                row = one[:, 0]
+                # A couple where the direction part is within the rank tolerance (the
+                # per-pose one, or its accuracy): clearly so, or not.
+                force = np.linalg.norm(unit_rows(row, scale)[:, :3], axis=1)
                 regular &= (force <= _ROUNDING) if leg.couple else (force >= _FALLBACK_RANK)
-                d = _scaled(constraint, scale)
-                constraint = np.where((d @ _REFERENCE >= 0)[:, None], constraint, -constraint)
-                constraints.append(constraint)
-                per_leg.append(constraint)
+                d = scaled_rows(row, scale)
+                row = np.where((d @ _REFERENCE >= 0)[:, None], row, -row)
+                constraints.append(row)
+                per_leg.append(row)
+                constraint = row[:, None]
             for a in range(len(leg.actuated)):
                 target = np.zeros(len(leg.actuated))
                 target[a] = 1.0
-                coeffs, exact = _least_norm(GT, target)
+                coeffs, exact = least_norm(GT, target)
                 regular &= exact
-                w = np.einsum("nk,nki->ni", coeffs, system)
-                actuation, clear = _in_coset(w, constraint, leg.couple, scale)
+                w = combine(coeffs[:, None], system)[:, 0]
+                actuation, clear = lines_in_coset(w, constraint, scale)
                 regular &= clear
                 actuations.append(actuation)
                 per_leg.append(actuation)
-        lines = [_lines(w, scale) for w in constraints + actuations]
+        lines = [governing_lines(w, scale) for w in constraints + actuations]
         for line in lines:
             regular &= line["clear"]
         # The class depends on how many actuation forces and constraint couples there are;
@@ -746,13 +460,11 @@ class BatchEvaluator:
         couples = sum((line["kind"] == 1).astype(int) for line in lines[:n_c]) if n_c else 0
         forces = sum((line["kind"] == 0).astype(int) for line in lines[n_c:])
         regular &= (couples == plan.counts[0]) & (forces == plan.counts[1])
-        matrix = _normalised(np.stack([line["screw"] for line in lines], axis=1), scale)
+        matrix = normalised(np.stack([line["screw"] for line in lines], axis=1), scale)
         usable = np.all(np.isfinite(matrix), axis=(1, 2))
         regular &= usable
         matrix[~usable] = np.eye(matrix.shape[1], 6)  # a placeholder, never a row's value
-        sigma = np.linalg.svd(matrix, compute_uv=False)
-        ratio = sigma[:, 5] / sigma[:, 0] if sigma.shape[1] >= 6 else np.zeros(N)
-        det = np.linalg.det(matrix) if matrix.shape[1] == 6 else np.full(N, np.nan)
+        sigma, ratio, _, det = matrix_verdict(matrix, tol)
         # σ-ratio in [_FALLBACK_SIGMA, 1]; |det| the product of the singular values (both from
         # the same six rows, so they agree to rounding unless a basis degenerated).
         regular &= np.isfinite(ratio) & (ratio >= _FALLBACK_SIGMA) & (ratio <= 1.0)
@@ -772,7 +484,7 @@ class BatchEvaluator:
             units = np.minimum(np.abs(out["actuation"]), np.abs(out["constraint"]))
             regular &= units >= _FALLBACK_CONDITION
         if plan.six_forces or plan.three_order is not None:
-            every = [_lines(w, scale) for w in per_leg] + [_lines(w, scale) for w in chain_forces]
+            every = [governing_lines(w, scale) for w in per_leg + chain_forces]
             for order, pairs in plan.six_forces:
                 for x in range(6):
                     regular &= (every[order[x]]["kind"] == 0) & every[order[x]]["clear"]
@@ -1377,7 +1089,7 @@ class _Walker:
         moved = before.copy()
         moved[..., 3:] -= np.cross((origin - before_origin)[:, None, :], moved[..., :3])
         dots = np.einsum(
-            "nri,nri->nr", _normalised(lines, self.scale), _normalised(moved, self.scale)
+            "nri,nri->nr", normalised(lines, self.scale), normalised(moved, self.scale)
         )
         return np.where(dots >= 0, 1.0, -1.0)
 
@@ -1425,7 +1137,7 @@ class _Walker:
             if len(rows) != 1:
                 continue
             old = _about(rows[0].screw, origin)
-            dot = _normalised(lines[i], self.scale) @ _normalised(old, self.scale)
+            dot = normalised(lines[i], self.scale) @ normalised(old, self.scale)
             signs[i] = 1.0 if dot >= 0 else -1.0
         return signs
 
@@ -1499,12 +1211,12 @@ class _Walker:
             for n, k in enumerate(leg.chains):
                 theirs, mine = assembly.chains[k].stacked(), ours[k][0]
                 acting = [r for rows in leg.acting[n] for r in rows]
-                gap = _scaled(theirs[acting] - mine[acting], scale)
+                gap = scaled_rows(theirs[acting] - mine[acting], scale)
                 if not np.max(np.abs(gap), initial=0.0) <= _SAME_ASSEMBLY:
                     return False
                 spans = []
                 for rows in (theirs, mine):
-                    d = _unit_rows(rows[leg.passive[n]], scale)
+                    d = unit_rows(rows[leg.passive[n]], scale)
                     _, _, vt = np.linalg.svd(d, full_matrices=False)
                     span = vt[: leg.locked_rank[n]]
                     spans.append(span.T @ span)
@@ -1586,7 +1298,7 @@ def _home_rank(wrenches: Sequence[Any], origin: FloatArray, scale: float) -> int
     if not wrenches:
         return 0
     rows = np.array([_about(w.screw, origin) for w in wrenches])[None]
-    rank, _ = _rank(rows, scale, DEFAULT_SINGULAR_TOL)
+    _, rank, _ = orthonormal_rows(rows, scale, DEFAULT_SINGULAR_TOL)
     return int(rank[0])
 
 

@@ -383,11 +383,159 @@ def reciprocal_basis(
     True
     """
     scaled, scale = _dimensionless(screws, length_scale)
-    swapped = np.hstack([scaled[:, 3:], scaled[:, :3]])  # rows t with t·(w_s, w_m) swapped
-    if swapped.shape[0] == 0:
-        return np.eye(6)
+    scaled[:, 3:] *= scale  # the unit rows, moments back in length units
+    basis, r, _ = reciprocal_rows(scaled[None], scale, tol)
+    return np.asarray(basis[0, int(r[0]) :])
+
+
+# --- screw algebra on stacks ------------------------------------------------------------
+#
+# The kernels below take stacks of screw matrices, shape (N, k, 6), and are the one
+# implementation of each computation: the per-pose verdict (gcasing.wrenches.evaluate)
+# calls them with N = 1, the batched scan (gcasing.scan.BatchEvaluator) with N poses.
+# Ranks are relative to the largest singular value of the dimensionless, row-normalised
+# matrix (moments over ``scale``, each row of unit norm; a zero row stays zero).
+
+
+def scaled_rows(rows: FloatArray, scale: float) -> FloatArray:
+    """``rows`` (..., 6) with moments divided by ``scale``."""
+    out = np.array(rows, dtype=float, copy=True)
+    out[..., 3:] /= scale
+    return out
+
+
+def unit_rows(rows: FloatArray, scale: float) -> FloatArray:
+    """``rows`` (..., 6) scaled (moments over ``scale``) and normalised to unit norm; a
+    zero row stays zero (the rank drops)."""
+    d = scaled_rows(rows, scale)
+    norm = np.linalg.norm(d, axis=-1, keepdims=True)
+    return np.asarray(d / np.where(norm > 0, norm, 1.0))
+
+
+def relative_singular_values(sigma: FloatArray) -> FloatArray:
+    """Singular values (N, k), largest first, over the largest (0 for a zero matrix)."""
+    return np.asarray(sigma / np.where(sigma[:, :1] > 0, sigma[:, :1], 1.0))
+
+
+def reciprocal_products(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
+    """(N, a, 6) wrenches and (N, b, 6) twists → (N, a, b) reciprocal products
+    ``w_s · t_m + w_m · t_s``."""
+    return np.asarray(
+        np.einsum("nai,nbi->nab", wrenches[..., :3], twists[..., 3:])
+        + np.einsum("nai,nbi->nab", wrenches[..., 3:], twists[..., :3])
+    )
+
+
+def orthonormal_rows(
+    rows: FloatArray, scale: float, tol: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """An orthonormal basis of the span of every (k, 6) matrix of ``rows`` (N, k, 6).
+
+    Returns the basis (N, k, 6), orthonormal in the coordinates (s, m / scale), moments
+    multiplied back by ``scale``: its first ``rank`` rows span the rows, largest
+    singular direction first; the ranks (N,) (relative singular values above ``tol``);
+    and the relative singular values (N, k) of the unit rows (:func:`unit_rows`).
+
+    One row is its own unit row. Two unit rows d0, d1 with cosine c are done in closed
+    form, as their SVD: singular vectors (d0 ± d1)/|d0 ± d1| (sign of c first) with
+    singular values |d0 ± d1|/√2, so σ2/σ1 = |d0 - sgn(c) d1| / |d0 + sgn(c) d1|,
+    accurate for nearly parallel rows (no 1 - |c| cancels); the second is made
+    orthogonal to the first to rounding. More rows: the SVD.
+    """
+    n, k = rows.shape[:2]
+    d = unit_rows(rows, scale)
+    if k == 0:
+        return np.zeros((n, 0, 6)), np.zeros(n, dtype=int), np.zeros((n, 0))
+    if k == 1:
+        size = np.linalg.norm(d[:, 0], axis=1)
+        basis = d.copy()
+        relative = np.ones((n, 1))
+        rank = (size > 0).astype(int)
+    elif k == 2:
+        sign = np.where(np.einsum("ni,ni->n", d[:, 0], d[:, 1]) >= 0, 1.0, -1.0)[:, None]
+        plus, minus = d[:, 0] + sign * d[:, 1], d[:, 0] - sign * d[:, 1]
+        big = np.linalg.norm(plus, axis=1)
+        first = plus / np.where(big > 0, big, 1.0)[:, None]
+        # (d0 + d1)·(d0 - d1) = |d0|² - |d1|² is zero only to rounding, which a small
+        # |d0 - d1| would amplify: its rounding-level part along the first row is removed.
+        for _ in range(2):
+            minus -= np.einsum("ni,ni->n", minus, first)[:, None] * first
+        small = np.linalg.norm(minus, axis=1)
+        basis = np.stack([first, minus / np.where(small > 0, small, 1.0)[:, None]], axis=1)
+        ratio = small / np.where(big > 0, big, 1.0)
+        relative = np.stack([np.where(big > 0, 1.0, 0.0), ratio], axis=1)
+        rank = np.where(big > 0, 1 + (ratio > tol), 0)
+    else:
+        _, sigma, vt = np.linalg.svd(d, full_matrices=False)
+        basis = vt.copy()
+        relative = relative_singular_values(sigma)
+        rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
+    basis[..., 3:] *= scale
+    return basis, np.asarray(rank), relative
+
+
+def reciprocal_rows(
+    screws: FloatArray, scale: float, tol: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The screw systems reciprocal to every (k, 6) matrix of ``screws`` (N, k, 6).
+
+    Returns six orthonormal rows (N, 6, 6) (coordinates (s, m / scale), moments
+    multiplied back), of which the first ``rank`` span the (s, m)-swapped unit screws
+    and the rest, rows ``rank:``, the reciprocal system; the ranks (N,); and the
+    singular values (N, min(k, 6)) of the unit screws, largest first. By SVD: a
+    complete QR of an independent subset is cheaper but not accurate where that subset
+    turns dependent, which is where users look (leg singularities).
+    """
+    n, k = screws.shape[:2]
+    if k == 0:
+        return np.broadcast_to(np.eye(6), (n, 6, 6)).copy(), np.zeros(n, dtype=int), np.zeros(
+            (n, 0)
+        )
+    d = unit_rows(screws, scale)
+    swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=-1)
     _, sigma, vt = np.linalg.svd(swapped)
-    r = int(np.sum(sigma > tol * sigma[0]))
-    basis = vt[r:].copy()
-    basis[:, 3:] *= scale
-    return basis
+    basis = vt.copy()
+    basis[..., 3:] *= scale
+    rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
+    return basis, np.asarray(rank), np.asarray(sigma)
+
+
+def least_norm(GT: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Least-norm x with ``GT x = target`` for every matrix GT (N, m, k), and whether the
+    solution is exact (residual at most 1e-9 in every equation).
+
+    One equation (one actuated joint) has the closed form x = t g / |g|² — the
+    pseudo-inverse's value, exact on the singular set too; more equations: the
+    pseudo-inverse (SVD).
+    """
+    if GT.shape[2] == 0:
+        x = np.zeros(GT.shape[::2])
+    elif GT.shape[1] == 1:
+        g = GT[:, 0, :]
+        gg = np.einsum("nk,nk->n", g, g)
+        x = g * (target[0] / np.where(gg > 0, gg, 1.0))[:, None]
+        x[gg == 0] = 0.0
+    else:
+        x = np.einsum("nkm,m->nk", np.linalg.pinv(GT), target)
+    exact = np.all(np.abs(np.einsum("nmk,nk->nm", GT, x) - target) <= 1e-9, axis=1)
+    return np.asarray(x), np.asarray(exact)
+
+
+def null_space_rows(GT: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Singular values (N, min(a, k)) and right singular vectors (N, k, k) of every
+    matrix GT (N, a, k): rows past the rank span its null space. A single row of two
+    in closed form: g/|g| and (-g2, g1)/|g|, singular value |g|."""
+    if GT.shape[1:] == (1, 2):
+        g = GT[:, 0, :]
+        norm = np.linalg.norm(g, axis=1)
+        safe = np.where(norm > 0, norm, 1.0)[:, None]
+        first = np.where((norm > 0)[:, None], g / safe, np.array([1.0, 0.0]))
+        null = np.stack([-first[:, 1], first[:, 0]], axis=1)
+        return norm[:, None], np.stack([first, null], axis=1)
+    _, sigma, vt = np.linalg.svd(GT, full_matrices=True)
+    return np.asarray(sigma), np.asarray(vt)
+
+
+def combine(coefficients: FloatArray, basis: FloatArray) -> FloatArray:
+    """Combinations (N, c, 6) of basis rows (N, k, 6) with coefficients (N, c, k)."""
+    return np.asarray(np.einsum("nck,nki->nci", coefficients, basis))

@@ -27,11 +27,20 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.kinematics import Assembly, ChainScrews
 from gcasing.model import Robot
-from gcasing.screws import reciprocal_basis
+from gcasing.screws import (
+    combine,
+    least_norm,
+    null_space_rows,
+    orthonormal_rows,
+    reciprocal_products,
+    reciprocal_rows,
+    scaled_rows,
+)
 
 __all__ = [
     "DEFAULT_LINE_TOL",
@@ -278,36 +287,211 @@ class Structure:
         return dict(self.actuation).get(leg, ())
 
 
-# --- screw helpers ------------------------------------------------------------------
+# --- governing lines and the verdict on stacks -------------------------------------------
+#
+# One implementation of each computation, on stacks (N, ...): the per-pose verdict
+# (:func:`evaluate`) calls these with N = 1, the batched scan (gcasing.scan) with N poses.
+# Besides its values each returns where its decision is *clear*: far enough from its
+# threshold that no other threshold (the per-pose tolerance or its accuracy) or rounding
+# of the inputs decides otherwise (docs/conventions.md, "Fast scans"). The batch vouches
+# for a pose only where every decision is clear; the per-pose path ignores the masks.
+
+CLEAR_RANK = 1e-4
+"""Kept relative singular values, root separations and ill-conditioned corrections: a
+decision is clear when what it divides by is at least this (relative)."""
+_TIE = 1e-8  # pitch-quadratic roots: double roots and ties in size, relative
+_LINE_MARGIN = 10.0  # line types: this far inside DEFAULT_LINE_TOL on either side (the
+# test is at the fixed DEFAULT_LINE_TOL; what may differ is rounding, or ~3e-8 of a
+# near-singular assembly's drift: a factor 10 clears both, where 1e3 kept the Verne's
+# leg-I constraint screw per pose wherever its pitch was below 1e-3 L)
+
+SIGMA_GRAM_GUARD = 1e-3
+"""Below this σ-ratio the singular values of a 6 × 6 matrix are the SVD's, above it the
+square roots of the eigenvalues of its Gram matrix (:func:`matrix_verdict`)."""
 
 
-def _reciprocal_matrix(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
-    """Entry (i, j): reciprocal product of wrench i with twist j."""
-    return np.asarray(wrenches[:, :3] @ twists[:, 3:].T + wrenches[:, 3:] @ twists[:, :3].T)
+def pitches(w: FloatArray, scale: float) -> FloatArray:
+    """Pitches (N,) of screws (N, 6): ``inf`` for a couple (direction part at most
+    ``DEFAULT_LINE_TOL`` of the moment over ``scale``), else s·m / s·s."""
+    s, m = w[:, :3], w[:, 3:]
+    couple = np.linalg.norm(s, axis=1) * scale <= _PITCH_TOL * np.linalg.norm(m, axis=1)
+    ss = np.einsum("ni,ni->n", s, s)
+    h = np.einsum("ni,ni->n", s, m) / np.where(ss > 0, ss, 1.0)
+    return np.asarray(np.where(couple, np.inf, h))
+
+
+def governing_lines(w: FloatArray, scale: float) -> dict[str, FloatArray]:
+    """Screws (N, 6), moments about the platform point, as forces, couples or screws.
+
+    Returns the unit screw (a force rewritten ``[s; p × s]``, a couple ``[0; n]``),
+    ``kind`` (0 force, 1 couple, 2 screw), the unit direction, the axis point nearest
+    the platform point, the pitch (0 for forces, inf for couples) and ``clear``: the
+    type is decided by a factor ``_LINE_MARGIN`` on either side of ``DEFAULT_LINE_TOL``
+    (a couple's direction, a force's pitch at rounding level; a force not nearly at
+    infinity, a screw's pitch not nearly zero).
+    """
+    h = pitches(w, scale)
+    couple = np.isinf(h)
+    size_s = np.linalg.norm(w[:, :3], axis=1)
+    unit = w / np.where(couple | (size_s == 0), 1.0, size_s)[:, None]
+    s = unit[:, :3]
+    hh = np.where(couple, 0.0, h)
+    foot = np.cross(s, unit[:, 3:] - hh[:, None] * s)
+    point = foot - s * np.einsum("ni,ni->n", foot, s)[:, None]
+    force = ~couple & (np.abs(h) <= _PITCH_TOL * scale)
+    screw = unit.copy()
+    screw[force, 3:] = np.cross(point[force], s[force])
+    size_m = np.linalg.norm(w[:, 3:], axis=1)
+    n = w[:, 3:] / np.where(size_m > 0, size_m, 1.0)[:, None]
+    screw[couple, :3] = 0.0
+    screw[couple, 3:] = n[couple]
+    clear = np.where(
+        couple,
+        size_s * scale * _LINE_MARGIN <= _PITCH_TOL * size_m,
+        (size_s * scale >= _LINE_MARGIN * _PITCH_TOL * size_m)
+        & np.where(
+            force,
+            np.abs(hh) * _LINE_MARGIN <= _PITCH_TOL * scale,
+            np.abs(hh) >= _LINE_MARGIN * _PITCH_TOL * scale,
+        ),
+    )
+    return {
+        "screw": screw,
+        "kind": np.where(couple, 1, np.where(force, 0, 2)),
+        "direction": np.where(couple[:, None], n, s),
+        "point": point,
+        "pitch": np.where(force, 0.0, h),
+        "clear": clear & np.where(couple, size_m > 0, size_s > 0),
+    }
+
+
+def lines_in_coset(
+    w: FloatArray, others: FloatArray, scale: float
+) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    """An element of ``w + span(others)`` of zero pitch near ``w``, for stacks w (N, 6),
+    others (N, k, 6); ``w`` itself where it is a line or a couple already, or where none
+    is found. And ``clear`` (N,): where the choice is far from degenerate.
+
+    Where ``others`` hold couples ``[0; n]``, adding them changes only the moment:
+    s·(m + Σ α_j n_j) = 0 is linear in α, and its least-norm solution is the smallest
+    change that makes ``w`` a line. Otherwise each other screw c is tried alone: the
+    pitch condition ``(s_w + λ s_c)·(m_w + λ m_c) = 0`` is a quadratic in λ; the
+    smallest real root wins (the first on a tie). Clear, for one other screw: the
+    correction not ill-conditioned (a couple's ``n · s`` or the linear coefficient at
+    least ``CLEAR_RANK`` of what they multiply), the quadratic neither near a double
+    root nor near a tie between its roots (``_TIE``: the two paths' inputs differ by
+    rounding only); with several, only a ``w`` that needed nothing is clear.
+    """
+    n_poses, k = others.shape[:2]
+    h = pitches(w, scale)
+    done = np.isinf(h) | (np.abs(h) <= _PITCH_TOL * scale)
+    out = np.array(w, dtype=float, copy=True)
+    if k == 0:
+        return out, np.ones(n_poses, dtype=bool)
+    flat = others.reshape(-1, 6)
+    couple = np.isinf(pitches(flat, scale)).reshape(n_poses, k)
+    sw, mw = w[:, :3], w[:, 3:]
+    along = np.einsum("nki,ni->nk", others[..., 3:], sw) * couple
+    size = np.einsum("nk,nk->n", along, along)
+    by_couples = ~done & couple.any(axis=1) & (size > 0)
+    if by_couples.any():
+        at = np.flatnonzero(by_couples)
+        alpha = -np.einsum("ni,ni->n", sw[at], mw[at])[:, None] * along[at] / size[at, None]
+        out[at] = w[at] + np.einsum("nk,nki->ni", alpha, others[at] * couple[at, :, None])
+    sc, mc = others[..., :3], others[..., 3:]
+    a2 = np.einsum("nki,nki->nk", sc, mc)
+    a1 = np.einsum("ni,nki->nk", sw, mc) + np.einsum("nki,ni->nk", sc, mw)
+    a0 = np.broadcast_to(np.einsum("ni,ni->n", sw, mw)[:, None], a2.shape)
+    linear = np.abs(a2) <= 1e-14 * (np.abs(a1) + np.abs(a0))
+    disc = a1 * a1 - 4 * a2 * a0
+    root = np.sqrt(np.maximum(disc, 0.0))
+    safe = np.where(linear, 1.0, a2)
+    lam = np.stack([(-a1 + root) / (2 * safe), (-a1 - root) / (2 * safe)], axis=2)
+    lam[..., 0] = np.where(linear, -a0 / np.where(a1 == 0, 1.0, a1), lam[..., 0])
+    valid = np.stack([np.where(linear, a1 != 0, disc >= 0), ~linear & (disc >= 0)], axis=2)
+    candidates = w[:, None, None, :] + lam[..., None] * others[:, :, None, :]
+    valid &= np.linalg.norm(candidates[..., :3], axis=-1) > 0
+    size_lam = np.where(valid, np.abs(lam), np.inf).reshape(n_poses, -1)
+    best = np.argmin(size_lam, axis=1)
+    found = np.isfinite(size_lam[np.arange(n_poses), best])
+    by_roots = ~done & ~by_couples & found
+    chosen = candidates.reshape(n_poses, -1, 6)[np.arange(n_poses), best]
+    out[by_roots] = chosen[by_roots]
+    if k > 1:
+        return out, done
+    first, second = lam[:, 0, 0], lam[:, 0, 1]
+    b1, b0, b2, dd = a1[:, 0], a0[:, 0], a2[:, 0], disc[:, 0]
+    quadratic = (np.abs(dd) >= _TIE * (b1 * b1 + np.abs(4 * b2 * b0))) & (
+        np.abs(np.abs(first) - np.abs(second)) >= _TIE * (np.abs(first) + np.abs(second))
+    )
+    conditioned = np.where(
+        couple[:, 0],
+        np.abs(along[:, 0])
+        >= CLEAR_RANK * np.linalg.norm(others[:, 0, 3:], axis=1) * np.linalg.norm(sw, axis=1),
+        np.where(linear[:, 0], np.abs(b1) >= CLEAR_RANK * np.abs(b0), quadratic),
+    )
+    return out, done | conditioned
+
+
+def normalised(rows: FloatArray, scale: float) -> FloatArray:
+    """Rows (..., 6), moments already about the platform point, made dimensionless: moments
+    over ``scale``, each row divided by the norm of its direction part (of its moment
+    part for couples), so forces and couples become unit lines; zero rows stay zero."""
+    out = scaled_rows(rows, scale)
+    s = np.linalg.norm(out[..., :3], axis=-1)
+    m = np.linalg.norm(out[..., 3:], axis=-1)
+    size = np.where(s > 1e-12 * m, s, m)
+    return np.asarray(out / np.where(size > 0, size, 1.0)[..., None])
+
+
+def matrix_verdict(
+    matrix: FloatArray, tol: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Singular values (N, min(k, 6)), largest first, σ-ratio σ6/σ1 (N,) (0 with fewer
+    than six rows or a zero matrix), rank (N,) (relative tolerance ``tol``) and
+    determinant (N,) (NaN unless k = 6) of normalised matrices (N, k, 6).
+
+    For 6 × 6 matrices the singular values are the square roots of the eigenvalues of
+    the Gram matrix M Mᵀ (``eigvalsh``, cheaper than an SVD): they square the condition
+    number, so σ6 carries a relative error of about ε (σ1/σ6)², 2e-10 at the guard
+    ``SIGMA_GRAM_GUARD`` = 1e-3 (an absolute error of 2e-13 in the σ-ratio). Below the
+    guard — near-singular and singular poses, where users read the σ-ratio at the 1e-9
+    threshold — the SVD's values are taken.
+    """
+    n, k = matrix.shape[:2]
+    if k == 0:
+        return np.zeros((n, 0)), np.zeros(n), np.zeros(n, dtype=int), np.full(n, np.nan)
+    if k == 6:
+        gram = matrix @ np.swapaxes(matrix, 1, 2)
+        sigma = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, ::-1], 0.0))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = sigma[:, 5] / sigma[:, 0]
+        low = np.flatnonzero(~(ratio >= SIGMA_GRAM_GUARD))
+        if len(low):
+            sigma[low] = np.linalg.svd(matrix[low], compute_uv=False)
+        det = np.linalg.det(matrix)
+    else:
+        sigma = np.linalg.svd(matrix, compute_uv=False)
+        det = np.full(n, np.nan)
+    top = sigma[:, 0]
+    ratio = (
+        sigma[:, 5] / np.where(top > 0, top, 1.0) if sigma.shape[1] >= 6 else np.zeros(n)
+    )
+    rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
+    return np.asarray(sigma), np.asarray(ratio), np.asarray(rank), np.asarray(det)
+
+
+# --- per-pose helpers (stacks of one) -------------------------------------------------
 
 
 def _orthonormal(rows: FloatArray, scale: float, tol: float) -> FloatArray:
     """An orthonormal basis (in coordinates (s, m/scale)) of the span of ``rows``."""
-    if rows.shape[0] == 0:
-        return np.zeros((0, 6))
-    d = rows.copy()
-    d[:, 3:] /= scale
-    norms = np.linalg.norm(d, axis=1)
-    d = d[norms > 0] / norms[norms > 0, None]
-    if d.shape[0] == 0:
-        return np.zeros((0, 6))
-    _, sigma, vt = np.linalg.svd(d, full_matrices=False)
-    r = int(np.sum(sigma > tol * sigma[0]))
-    basis = vt[:r].copy()
-    basis[:, 3:] *= scale
-    return basis
+    basis, rank, _ = orthonormal_rows(rows[None], scale, tol)
+    return np.asarray(basis[0, : int(rank[0])])
 
 
 def _pitch(screw: FloatArray, scale: float) -> float:
-    s, m = screw[:3], screw[3:]
-    if np.linalg.norm(s) * scale <= _PITCH_TOL * np.linalg.norm(m):
-        return float("inf")
-    return float(s @ m / (s @ s))
+    return float(pitches(screw[None], scale)[0])
 
 
 def governing_line(
@@ -320,65 +504,30 @@ def governing_line(
     joint: str | None = None,
     branch: str | None = None,
 ) -> Wrench:
-    """Describe a wrench as a force, a couple or a general screw (normalised)."""
-    h = _pitch(screw, length_scale)
-    if h == float("inf"):
-        n = screw[3:] / np.linalg.norm(screw[3:])
-        return Wrench(leg, role, np.r_[np.zeros(3), n], "couple", n, None, h, joint, branch)
-    norm = float(np.linalg.norm(screw[:3]))
-    unit = screw / norm
-    s = unit[:3]
-    # The axis point nearest the platform reference point.
-    foot = np.cross(s, unit[3:] - h * s)
-    point = foot + s * ((origin - foot) @ s)
-    kind = "force" if abs(h) <= _PITCH_TOL * length_scale else "screw"
-    if kind == "force":
-        unit = np.r_[s, np.cross(point, s)]
-        h = 0.0
-    return Wrench(leg, role, unit, kind, s.copy(), point, h, joint, branch)
+    """Describe a wrench as a force, a couple or a general screw (normalised), its point
+    the one nearest ``origin`` (:func:`governing_lines` on a stack of one)."""
+    moved = bool(np.any(origin))
+    about = _moved_screws(screw, -origin) if moved else screw
+    line = {key: value[0] for key, value in governing_lines(about[None], length_scale).items()}
+    kind = ("force", "couple", "screw")[int(line["kind"])]
+    unit = _moved_screws(line["screw"], origin) if moved else line["screw"]
+    point = None if kind == "couple" else line["point"] + origin
+    return Wrench(
+        leg, role, unit, kind, line["direction"], point, float(line["pitch"]), joint, branch
+    )
 
 
 def _line_in_coset(w: FloatArray, others: FloatArray, scale: float) -> FloatArray:
-    """An element of ``w + span(others)`` of zero pitch if one is found near ``w``, else ``w``.
-
-    Each direction of ``others`` is tried alone: the pitch condition
-    ``(s_w + λ s_c)·(m_w + λ m_c) = 0`` is a quadratic in λ; the smallest real root wins.
-    """
-    if abs(_pitch(w, scale)) <= _PITCH_TOL * scale or _pitch(w, scale) == float("inf"):
-        return w
-    couples = [c for c in others if _pitch(c, scale) == float("inf")]
-    if couples:
-        # Adding couples [0; n] changes only the moment: s·(m + Σ α_k n_k) = 0 is linear
-        # in α; its least-norm solution is the smallest change that makes w a line.
-        normals = np.array([c[3:] for c in couples])
-        along = normals @ w[:3]
-        if float(along @ along) > 0:
-            alpha = -(w[:3] @ w[3:]) * along / float(along @ along)
-            return np.asarray(w + alpha @ np.array(couples), dtype=float)
-    best: tuple[float, FloatArray] | None = None
-    for c in others:
-        sw, mw, sc, mc = w[:3], w[3:], c[:3], c[3:]
-        a2, a1, a0 = sc @ mc, sw @ mc + sc @ mw, sw @ mw
-        roots: list[float]
-        if abs(a2) <= 1e-14 * (abs(a1) + abs(a0)):
-            roots = [-a0 / a1] if abs(a1) > 0 else []
-        else:
-            disc = a1 * a1 - 4 * a2 * a0
-            roots = [] if disc < 0 else [(-a1 + sg * np.sqrt(disc)) / (2 * a2) for sg in (1, -1)]
-        for lam in roots:
-            candidate = w + lam * c
-            if np.linalg.norm(candidate[:3]) == 0:
-                continue
-            if best is None or abs(lam) < abs(best[0]):
-                best = (lam, candidate)
-    return w if best is None else best[1]
+    """An element of ``w + span(others)`` of zero pitch if one is found near ``w``, else ``w``
+    (:func:`lines_in_coset` on a stack of one)."""
+    return np.asarray(lines_in_coset(w[None], others.reshape(1, -1, 6), scale)[0][0])
 
 
 def _line_basis(system: FloatArray, scale: float, tol: float) -> list[FloatArray]:
     """A basis of a screw system preferring lines: couples first, then zero-pitch screws."""
     basis = _orthonormal(system, scale, tol)
-    if basis.shape[0] == 0:
-        return []
+    if basis.shape[0] <= 1:
+        return list(basis)  # one row: its own line (signed canonically by the caller)
     # Couples: combinations with zero direction part.
     _, sigma, vt = np.linalg.svd(basis[:, :3].T, full_matrices=True)
     rank_s = int(np.sum(sigma > tol * max(1.0, sigma[0] if sigma.size else 0.0)))
@@ -403,15 +552,9 @@ def normalised_rows(rows: FloatArray, origin: FloatArray, length_scale: float) -
     """Rows made dimensionless: moments about ``origin`` over ``length_scale``, unit norm.
 
     Each row is divided by the norm of its direction part (the norm of its moment
-    part for couples), so forces and couples become unit lines.
+    part for couples), so forces and couples become unit lines (:func:`normalised`).
     """
-    out = rows.copy()
-    out[:, 3:] -= np.cross(origin, out[:, :3])  # moment about the platform reference point
-    out[:, 3:] /= length_scale
-    s_norm = np.linalg.norm(out[:, :3], axis=1)
-    m_norm = np.linalg.norm(out[:, 3:], axis=1)
-    denominator = np.where(s_norm > 1e-12 * m_norm, s_norm, m_norm)
-    return np.asarray(out / denominator[:, None], dtype=float)
+    return normalised(_moved_screws(rows, -origin), length_scale)
 
 
 # --- per leg --------------------------------------------------------------------------
@@ -425,6 +568,9 @@ def _leg_wrenches(
     tol: float,
     previous: LegWrenches | None = None,
 ) -> LegWrenches:
+    """One leg's wrench systems at a pose: the stack kernels (gcasing.screws, and
+    :func:`lines_in_coset`, :func:`governing_lines` here) on stacks of one, in the order
+    gcasing.scan.BatchEvaluator runs them on stacks of poses."""
     scale = robot.length_scale
     transmitted: list[FloatArray] = []
     chain_ranks: list[tuple[str, int, int]] = []
@@ -438,26 +584,27 @@ def _leg_wrenches(
         )
         rods = sum(1 for j in chain.joints if j.type == "SS")
         generic = min(6, all_twists.shape[0] - rods)
-        r = _orthonormal(all_twists, scale, tol).shape[0]
+        r = int(orthonormal_rows(all_twists[None], scale, tol)[1][0])
         chain_ranks.append((chain.branch, r, generic))
         if r < generic:
             reasons.append(
                 f"the joint screws of chain {leg_name}/{chain.branch} have rank {r} instead of "
                 f"{generic} (a leg singularity)"
             )
-        locked = reciprocal_basis(passive, tol=tol, length_scale=scale)
-        transmitted.append(locked)
+        basis, locked_rank, _ = reciprocal_rows(passive[None], scale, tol)
+        locked = basis[:, int(locked_rank[0]) :]  # (1, 6 - r, 6)
+        transmitted.append(locked[0])
         for j in chain.joints:
             if j.actuated:
                 actuated.setdefault(j.joint, j.screws)
                 # Per-chain actuation force: what this chain transmits that works on j only.
                 others = [k.screws for k in chain.joints if k.actuated and k.joint != j.joint]
-                G = _reciprocal_matrix(locked, np.vstack([j.screws, *others]))
-                target = np.zeros(G.shape[1])
+                G = reciprocal_products(locked, np.vstack([j.screws, *others])[None])
+                target = np.zeros(G.shape[2])
                 target[0] = 1.0
-                coeffs, *_ = np.linalg.lstsq(G.T, target, rcond=None)
-                if locked.shape[0] and np.allclose(G.T @ coeffs, target, atol=1e-9):
-                    w = _line_in_coset(coeffs @ locked, np.zeros((0, 6)), scale)
+                coeffs, exact = least_norm(np.swapaxes(G, 1, 2), target)
+                if locked.shape[1] and exact[0]:
+                    w = combine(coeffs[:, None], locked)[0, 0]
                     chain_actuation.append(
                         governing_line(
                             w,
@@ -469,19 +616,20 @@ def _leg_wrenches(
                             branch=chain.branch,
                         )
                     )
-    leg_system = _orthonormal(np.vstack(transmitted), scale, tol)
+    basis, system_rank, _ = orthonormal_rows(np.vstack(transmitted)[None], scale, tol)
+    system = basis[:, : int(system_rank[0])]  # (1, k, 6)
+    leg_system = system[0]
     names = list(actuated)
     act_twists = np.vstack([actuated[n] for n in names]) if names else np.zeros((0, 6))
-    G = _reciprocal_matrix(leg_system, act_twists)  # (k, n_act)
+    GT = np.swapaxes(reciprocal_products(system, act_twists[None]), 1, 2)  # (1, n_act, k)
     # Constraint: combinations doing no work on any actuated joint.
-    if G.shape[1]:
-        _, sigma, vt = np.linalg.svd(G.T, full_matrices=True)
-        scale_g = max(1.0, float(np.max(np.abs(G), initial=0.0)))
-        r_g = int(np.sum(sigma > 1e-9 * scale_g))
-        constraint_coeffs = vt[r_g:]
+    if GT.shape[1] and GT.shape[2]:
+        sigma, vt = null_space_rows(GT)
+        scale_g = max(1.0, float(np.max(np.abs(GT), initial=0.0)))
+        r_g = int(np.sum(sigma[0] > 1e-9 * scale_g))
+        constraint_system = combine(vt[:, r_g:], system)[0]
     else:
-        constraint_coeffs = np.eye(leg_system.shape[0])
-    constraint_system = constraint_coeffs @ leg_system if leg_system.shape[0] else leg_system
+        constraint_system = leg_system
     constraint_lines = _oriented(
         [_canonical(c, scale) for c in _line_basis(constraint_system, scale, tol)], scale
     )
@@ -493,23 +641,20 @@ def _leg_wrenches(
     for a, name in enumerate(names):
         target = np.zeros(len(names))
         target[a] = 1.0
-        coeffs, *_ = np.linalg.lstsq(G.T, target, rcond=None)  # least norm: outside C
+        coeffs, exact = least_norm(GT, target)  # least norm: outside C
         # In a chain found singular, an actuation wrench that does work on its joint
         # only at a thousandth of its size has turned into the constraint system (the
         # Orthoglide's link force normal to its slider): its sign and size would be
         # rounding's.
-        degenerate = bool(reasons) and float(np.linalg.norm(coeffs)) > 1e3
-        if (
-            leg_system.shape[0] == 0
-            or degenerate
-            or not np.allclose(G.T @ coeffs, target, atol=1e-9)
-        ):
+        degenerate = bool(reasons) and float(np.linalg.norm(coeffs[0])) > 1e3
+        if leg_system.shape[0] == 0 or degenerate or not exact[0]:
             reasons.append(
                 f"actuated joint {name!r} of leg {leg_name} can transmit no wrench of its own: "
                 "its actuation wrench is undefined (a leg singularity)"
             )
             continue
-        w = _line_in_coset(coeffs @ leg_system, np.array(constraint_lines).reshape(-1, 6), scale)
+        w = combine(coeffs[:, None], system)[0, 0]
+        w = _line_in_coset(w, np.array(constraint_lines).reshape(-1, 6), scale)
         actuation.append(
             governing_line(
                 w, leg=leg_name, role="actuation", origin=origin, length_scale=scale, joint=name
@@ -844,7 +989,7 @@ def evaluate(
     # is made in coordinates centred on the platform reference point, with moments over the
     # length scale, so the verdict does not depend on where the world origin is or on units.
     centre = np.zeros(3)
-    legs = []
+    centred_legs = []
     for leg in robot.legs:
         chains = [_centred_chain(c, origin) for c in assembly.chains if c.leg == leg.name]
         before = None
@@ -854,34 +999,41 @@ def evaluate(
         centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before)
         if structure is not None:
             centred = _structural_leg(centred, structure, scale)
-        legs.append(_moved_leg(centred, origin))
-    all_constraints = [w for lw in legs for w in lw.constraint]
+        centred_legs.append(centred)
+    all_constraints = [w for lw in centred_legs for w in lw.constraint]
     # The paper's rows, structurally: as many constraint rows as the task leaves
     # (6 - len(task)), whatever their numerical rank at this pose, so a constraint
     # singularity keeps its 6 x 6 with det ~ 0 (Eq. (28): F1 F2 F3 M1 M2 M3).
-    c_rank = _numerical_rank(all_constraints, scale, origin, tol)
+    c_rank = _numerical_rank(all_constraints, scale, centre, tol)
     if len(all_constraints) > expected_constraint:
         # Overconstrained (the SMG's four coplanar couples span two dimensions): the
         # constraint span enters through an orthonormal basis of its principal
         # subspace, so det and sigma ratio do not depend on which dependent rows were
         # dropped.
-        constraint_rows = _principal_rows(all_constraints, expected_constraint, origin, scale)
+        constraint_rows = _principal_rows(all_constraints, expected_constraint, centre, scale)
         # Which rows enter the principal basis, and so its orientation, can change from
         # one pose to the next: the basis is oriented as a whole, canonically (against
         # the reference frame) or following the previous pose's constraint rows.
-        followed = [] if previous is None else [w for w in previous.rows if w.role == "constraint"]
-        constraint_rows = _oriented_rows(constraint_rows, followed, origin, scale)
+        followed = (
+            []
+            if previous is None
+            else [_moved_wrench(w, -origin) for w in previous.rows if w.role == "constraint"]
+        )
+        constraint_rows = _oriented_rows(constraint_rows, followed, centre, scale)
     else:
         constraint_rows = list(all_constraints)
-    actuation_rows = [w for lw in legs for w in lw.actuation]
-    rows = tuple(constraint_rows + actuation_rows)
-    matrix = normalised_rows(np.array([w.screw for w in rows]).reshape(-1, 6), origin, scale)
-    sigma = np.linalg.svd(matrix, compute_uv=False) if matrix.shape[0] else np.zeros(0)
-    full = np.zeros(6)
-    full[: min(6, sigma.size)] = sigma[:6]
-    sigma_ratio = float(full[5] / full[0]) if full[0] > 0 else 0.0
-    rank = int(np.sum(sigma > tol * sigma[0])) if sigma.size else 0
-    det = float(np.linalg.det(matrix)) if matrix.shape[0] == 6 else None
+    actuation_rows = [w for lw in centred_legs for w in lw.actuation]
+    centred_rows = constraint_rows + actuation_rows
+    # The matrix of the rows about the platform point, as the batch makes it.
+    matrix = normalised(np.array([w.screw for w in centred_rows]).reshape(1, -1, 6), scale)
+    sigmas, ratios, ranks, dets = matrix_verdict(matrix, tol)
+    matrix = matrix[0]
+    sigma = sigmas[0]
+    sigma_ratio = float(ratios[0])
+    rank = int(ranks[0])
+    det = float(dets[0]) if matrix.shape[0] == 6 else None
+    legs = [_moved_leg(lw, origin) for lw in centred_legs]
+    rows = tuple(_moved_wrench(w, origin) for w in centred_rows)
     uncontrolled: tuple[Twist, ...] = ()
     if any(lw.singular for lw in legs):
         kind = "leg"
@@ -892,7 +1044,7 @@ def evaluate(
             f"the legs' constraint wrenches span {c_rank} dimensions instead of "
             f"{expected_constraint}: the platform gains a motion it should not have"
         )
-        together = _numerical_rank(all_constraints + actuation_rows, scale, origin, tol)
+        together = _numerical_rank(all_constraints + actuation_rows, scale, centre, tol)
         if together < c_rank + len(actuation_rows):
             # Both at once (the 3-UPU with its legs in the base plane, Fig. 1 (b)+(e)).
             reason += (

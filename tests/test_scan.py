@@ -146,17 +146,19 @@ def _rows(rng, n, k, near=0.0):  # type: ignore[no-untyped-def]
 
 
 def test_two_row_orthonormal_decides_rank_as_the_svd_and_spans_the_rows() -> None:
-    from gcasing.scan import _orthonormal, _scaled
+    from gcasing.screws import orthonormal_rows, scaled_rows
 
     rng = np.random.default_rng(11)
     rows = np.concatenate([_rows(rng, 400, 2), _rows(rng, 400, 2, near=1.0)])
-    basis, rank, _ = _orthonormal(rows, 0.3, 1e-9)
-    d = _scaled(rows, 0.3)
+    basis, rank, relative = orthonormal_rows(rows, 0.3, 1e-9)
+    d = scaled_rows(rows, 0.3)
     d /= np.linalg.norm(d, axis=2, keepdims=True)
     sigma = np.linalg.svd(d, compute_uv=False)
     np.testing.assert_array_equal(rank, np.sum(sigma > 1e-9 * sigma[:, :1], axis=1))
     assert set(rank.tolist()) == {1, 2}
-    unit = _scaled(basis, 0.3)
+    # The closed form's singular-value ratio is the SVD's, to rounding of the larger one.
+    np.testing.assert_allclose(relative[:, 1], sigma[:, 1] / sigma[:, 0], rtol=1e-6, atol=1e-15)
+    unit = scaled_rows(basis, 0.3)
     full = rank == 2
     np.testing.assert_allclose(
         np.einsum("nai,nbi->nab", unit, unit)[full],
@@ -168,35 +170,34 @@ def test_two_row_orthonormal_decides_rank_as_the_svd_and_spans_the_rows() -> Non
     np.testing.assert_allclose(projected[full], d[full], atol=1e-9)
 
 
-def test_subset_reciprocal_has_the_svd_null_space_and_rank() -> None:
-    from gcasing.scan import _reciprocal, _scaled
+def test_reciprocal_rows_are_reciprocal_and_rank_is_the_svds() -> None:
+    from gcasing.screws import reciprocal_products, reciprocal_rows, scaled_rows
 
     rng = np.random.default_rng(12)
-    rows = _rows(rng, 300, 6, near=1.0)  # six screws, the last nearly in the span of five
-    basis, rank, smallest, _ = _reciprocal(rows, 0.3, 1e-9, subset=[0, 1, 2, 3, 4])
-    reference, rank_svd, _, _ = _reciprocal(rows, 0.3, 1e-9)
-    # Where the left-out screw is at rounding level from the span, both find rank 5 and
-    # the same null direction; elsewhere the subset path reports a rank other than 5.
-    five = rank == 5
-    assert five.sum() > 10 and (~five).sum() > 10
-    assert np.all(rank_svd[five] == 5)
-    cosine = np.abs(np.einsum("ni,ni->n", basis[five, 5], reference[five, 5]))
-    cosine /= np.linalg.norm(basis[five, 5], axis=1) * np.linalg.norm(reference[five, 5], axis=1)
-    np.testing.assert_allclose(cosine, 1.0, atol=1e-9)
-    # The bound handed on is the subset's smallest singular value: at most the whole
-    # matrix's fifth (interlacing), of the normalised scaled rows.
-    d = _scaled(rows, 0.3)
+    rows = _rows(rng, 300, 5, near=1.0)  # five screws, the last nearly in the span of four
+    basis, rank, sigma = reciprocal_rows(rows, 0.3, 1e-9)
+    d = scaled_rows(rows, 0.3)
     d /= np.linalg.norm(d, axis=2, keepdims=True)
-    sigma = np.linalg.svd(d, compute_uv=False)
-    assert np.all(smallest[five] <= sigma[five, 4] * (1 + 1e-12))
-    assert np.all(smallest[five] > 0)
+    reference = np.linalg.svd(d, compute_uv=False)
+    np.testing.assert_allclose(sigma, reference, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(rank, np.sum(reference > 1e-9 * reference[:, :1], axis=1))
+    assert set(rank.tolist()) == {4, 5}
+    # Rows past the rank are reciprocal to every unit screw (scaled metric) up to the
+    # singular values dropped, and orthonormal.
+    for n in range(len(rows)):
+        unit = scaled_rows(basis[n, rank[n] :], 0.3)
+        products = reciprocal_products(unit[None], d[n][None])[0]
+        dropped = sigma[n, rank[n]] if rank[n] < 5 else 0.0
+        assert np.abs(products).max() <= dropped + 1e-12
+        np.testing.assert_allclose(unit @ unit.T, np.eye(len(unit)), atol=1e-12)
 
 
 def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None:
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     evaluator = BatchEvaluator(robot)
     assert evaluator.plan is not None
-    from gcasing.scan import _FALLBACK_RANK, _rank, _reciprocal, _settled
+    from gcasing.scan import _FALLBACK_RANK, _settled
+    from gcasing.screws import orthonormal_rows, reciprocal_rows
 
     leg = evaluator.plan.legs[0]
     home = evaluator.home.assembly
@@ -208,11 +209,12 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     acting = leg.acting[0][0][0]
     t = np.logspace(-16, 0, 200)[:, None]
     screws[:, acting] = (1 - t) * inside + t * screws[:, acting]
-    basis, _, smallest, _ = _reciprocal(passive, robot.length_scale, 1e-9, leg.independent[0])
-    got = evaluator._chain_rank(screws, leg, 0, basis[:, leg.locked_rank[0] :], smallest)
+    r = leg.locked_rank[0]
+    basis, _, sigma = reciprocal_rows(passive, robot.length_scale, 1e-9)
+    got = evaluator._chain_rank(screws, leg, 0, basis[:, r:], sigma[:, r - 1])
     # The batch vouches for the home rank exactly where the SVD finds it, clearly: its
     # singular value at least the fallback margin (elsewhere the per-pose path decides).
-    rank, relative = _rank(screws, robot.length_scale, 1e-9)
+    _, rank, relative = orthonormal_rows(screws, robot.length_scale, 1e-9)
     want = (rank == leg.chain_rank[0]) & _settled(relative, leg.chain_rank[0])
     np.testing.assert_array_equal(got, want)
     assert got.any() and not got.all()

@@ -173,7 +173,9 @@ def test_batch_leaves_a_non_finite_pose_to_the_per_pose_path(robot) -> None:  # 
 
 
 def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> None:
-    from gcasing.scan import _in_coset, _lines, _settled
+    from gcasing.scan import _settled
+    from gcasing.wrenches import governing_lines as _lines
+    from gcasing.wrenches import lines_in_coset
 
     scale = 0.3
     # A force 10 length scales away is clear; 3e5 of them away it is nearly a couple
@@ -200,11 +202,12 @@ def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> 
             [0.0, 1.0, 0.0, 0.5, -1.0, 0.0],  # a1 = 0.5, a0 = -1: roots 0.78, -1.28
         ]
     )
-    _, clear = _in_coset(wrenches, np.tile(constraint, (3, 1)), False, 1.0)
+    _, clear = lines_in_coset(wrenches, np.tile(constraint, (3, 1, 1)), 1.0)
     assert clear.tolist() == [False, False, True]
     # A wrench that vanished (a degenerate least norm) gives no NaN (warnings are
     # errors here) and is never vouched for.
-    from gcasing.scan import _normalised, _orthonormal
+    from gcasing.screws import orthonormal_rows as _orthonormal
+    from gcasing.wrenches import normalised as _normalised
 
     zero = np.zeros((1, 6))
     assert not _lines(zero, scale)["clear"][0]
