@@ -33,8 +33,6 @@ import numpy as np
 from gcasing._arrays import FloatArray
 from gcasing.gca import (
     SUPERBRACKET_MONOMIALS,
-    eq12,
-    meet_planes_of_points,
     superbracket,
     superbracket_terms,
 )
@@ -169,6 +167,104 @@ class Classification:
         }
 
 
+# --- the class conditions on stacks -----------------------------------------------------
+#
+# One implementation of each condition: the per-pose classification below evaluates
+# them on stacks of one, the batched scan (gcasing.scan) on stacks of poses.
+
+
+def _brackets(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
+    """Eq. (1) on stacks: det of the homogeneous points (N, 4) a, b, c, d as columns."""
+    return np.asarray(np.linalg.det(np.stack([a, b, c, d], axis=2)))
+
+
+def _joins(p: FloatArray, q: FloatArray) -> FloatArray:
+    """screws.line_from_points of homogeneous points (N, 4): the lines pq (N, 6)."""
+    return np.concatenate(
+        [p[:, 3:] * q[:, :3] - q[:, 3:] * p[:, :3], np.cross(p[:, :3], q[:, :3])], axis=1
+    )
+
+
+def _triples(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
+    """(a × b) · c of vectors (N, 3)."""
+    return np.asarray(np.einsum("ni,ni->n", np.cross(a, b), c))
+
+
+def class_one_conditions(
+    forces: Sequence[FloatArray], couples: Sequence[FloatArray]
+) -> dict[str, FloatArray]:
+    """Class I's conditions for stacks of the three actuation forces' unit directions
+    s_k (N, 3) and the three constraint couples' axes n_k (N, 3): ``actuation`` =
+    (s1 × s2) · s3, Eq. (15a), and ``constraint`` = (n1 × n2) · n3, Eq. (15b)."""
+    return {
+        "actuation": _triples(forces[0], forces[1], forces[2]),  # Eq. (15a)
+        "constraint": _triples(couples[0], couples[1], couples[2]),  # Eq. (15b)
+    }
+
+
+def class_three_conditions(
+    anchors: Sequence[FloatArray], directions: Sequence[FloatArray]
+) -> dict[str, FloatArray]:
+    """Class III's conditions for stacks of its six lines ab, cd, ef, gh, ij, kl (ef ∥ gh,
+    ij ∥ kl): points (N, 3) and unit directions (N, 3), dimensionless (about the platform
+    point, over the length scale). Each parallel pair is oriented alike first.
+
+    Returns Eq. (27)'s value and its value over the product of the six lines' norms,
+    |N| (N = ef × ij, Eq. (26)), |tu| (Eq. (24): the line common to the planes of legs
+    II and III, by Eq. (8)) and the sine between those planes, Eq. (24a)/(24b)'s
+    [tuba], [tudc] (by Eq. (12)) and each over max(1, |tu|).
+    """
+    dirs = list(directions)
+    for first, second in ((2, 3), (4, 5)):
+        flip = np.einsum("ni,ni->n", dirs[first], dirs[second]) < 0
+        dirs[second] = np.where(flip[:, None], -dirs[second], dirs[second])
+    pts = []
+    for p, sv in zip(anchors, dirs, strict=True):
+        pts += [p, p + sv]
+    one = np.ones((len(pts[0]), 1))
+    homogeneous = [np.concatenate([x, one], axis=1) for x in pts]
+    a, b, c, d, e, f, g, _h, i, j, k, _l = homogeneous
+    matrix = np.stack(
+        [_joins(homogeneous[2 * m], homogeneous[2 * m + 1]) for m in range(6)], axis=1
+    )
+    # Eq. (19): ef || gh and ij || kl; with unit directions o = f - e = h - g, p = j - i.
+    N = np.cross(f[:, :3] - e[:, :3], j[:, :3] - i[:, :3])  # N = ef x ij
+    tu = (  # Eq. (8): (ijk) ∧ (feg) = [ifeg] jk - [jfeg] ik - [kfeg] ji
+        _brackets(i, f, e, g)[:, None] * _joins(j, k)
+        - _brackets(j, f, e, g)[:, None] * _joins(i, k)
+        - _brackets(k, f, e, g)[:, None] * _joins(j, i)
+    )
+
+    def eq12(p: list[FloatArray]) -> FloatArray:  # Eq. (12): [defg][habc] - [defh][gabc]
+        a_, b_, c_, d_, e_, f_, g_, h_ = p
+        return _brackets(d_, e_, f_, g_) * _brackets(h_, a_, b_, c_) - _brackets(
+            d_, e_, f_, h_
+        ) * _brackets(g_, a_, b_, c_)
+
+    tuba = eq12([i, j, k, f, e, g, b, a])  # Eq. (24a)
+    tudc = eq12([i, j, k, f, e, g, d, c])  # Eq. (24b)
+    feqr = np.einsum("ni,ni->n", d[:, :3] - c[:, :3], N)  # Eq. (25)
+    feqs = np.einsum("ni,ni->n", b[:, :3] - a[:, :3], N)
+    value = feqr * tuba - feqs * tudc  # Eq. (26) = Eq. (27)
+    norms = np.prod(np.linalg.norm(matrix, axis=2), axis=1)
+    plane_two = np.cross(f[:, :3] - e[:, :3], g[:, :3] - e[:, :3])
+    plane_three = np.cross(j[:, :3] - i[:, :3], k[:, :3] - i[:, :3])
+    plane_two /= np.linalg.norm(plane_two, axis=1, keepdims=True)
+    plane_three /= np.linalg.norm(plane_three, axis=1, keepdims=True)
+    tu_norm = np.maximum(1.0, np.linalg.norm(tu, axis=1))
+    return {
+        "eq27": value,
+        "eq27_unit": value / norms,
+        "N": np.linalg.norm(N, axis=1),
+        "tu": np.linalg.norm(tu[:, :3], axis=1),
+        "tu_unit": np.linalg.norm(np.cross(plane_two, plane_three), axis=1),
+        "tuba": tuba,
+        "tuba_unit": tuba / tu_norm,
+        "tudc": tudc,
+        "tudc_unit": tudc / tu_norm,
+    }
+
+
 # --- helpers --------------------------------------------------------------------------
 
 
@@ -264,8 +360,8 @@ def _class_one(
         + [np.r_[np.zeros(3), ni] for ni in n]
     )
     # Eq. (14): the superbracket of these points is [abdf][cghi][eghi] (tests check it).
-    actuation = _triple(s[0], s[1], s[2])  # Eq. (15a)
-    constraint = _triple(n[0], n[1], n[2])  # Eq. (15b)
+    values = class_one_conditions([x[None] for x in s], [x[None] for x in n])
+    actuation, constraint = float(values["actuation"][0]), float(values["constraint"][0])
     # det [F1 F2 F3 M1 M2 M3] = actuation · constraint; for the Delta-linear seen as class I
     # this product is Eq. (31), s11 · (s21 × s31) times (n2 × n3) · n1, up to sign.
     conditions = {
@@ -466,52 +562,35 @@ def _class_three(name: str, lines: list[Wrench], tol: float) -> Representation:
     pts = []
     for p, sv in zip(anchors, dirs, strict=True):
         pts += [p, p + sv]
-    a, b, c, d, e, f, g, _h, i, j, k, _l = pts
     points = np.array([_finite(x) for x in pts])
     matrix = np.array([line_from_points(points[2 * m], points[2 * m + 1]) for m in range(6)])
-    # Eq. (19): ef || gh and ij || kl; with unit directions o = f - e = h - g, p = j - i = l - k.
-    N = np.cross(f - e, j - i)  # N = ef x ij
-    tu = meet_planes_of_points(
-        _finite(i), _finite(j), _finite(k), _finite(f), _finite(e), _finite(g)
-    )
-    tuba = eq12(np.array([_finite(x) for x in (i, j, k, f, e, g, b, a)]))  # Eq. (24a)
-    tudc = eq12(np.array([_finite(x) for x in (i, j, k, f, e, g, d, c)]))  # Eq. (24b)
-    feqr, feqs = float((d - c) @ N), float((b - a) @ N)  # Eq. (25)
-    value = feqr * tuba - feqs * tudc  # Eq. (26) = Eq. (27)
-    norms = float(np.prod(np.linalg.norm(matrix, axis=1)))
-    tu_direction = float(np.linalg.norm(tu[:3]))
-    plane_two, plane_three = np.cross(f - e, g - e), np.cross(j - i, k - i)
-    tu_unit = float(np.linalg.norm(np.cross(_unit(plane_two), _unit(plane_three))))
+    # Eqs. (8), (12), (24)-(27) on a stack of one (class_three_conditions).
+    v = {
+        key: float(x[0])
+        for key, x in class_three_conditions(
+            [x[None] for x in anchors], [x[None] for x in dirs]
+        ).items()
+    }
     conditions = {
         "eq27": Condition(
-            "eq27", "(27)", value, value / norms, "[cd.N][tu.(ub x ab)] - [ab.N][tu.(ud x cd)]"
+            "eq27",
+            "(27)",
+            v["eq27"],
+            v["eq27_unit"],
+            "[cd.N][tu.(ub x ab)] - [ab.N][tu.(ud x cd)]",
         ),
-        "N": Condition(
-            "N", "(26)", float(np.linalg.norm(N)), float(np.linalg.norm(N)), "|N|, N = ef x ij"
-        ),
+        "N": Condition("N", "(26)", v["N"], v["N"], "|N|, N = ef x ij"),
         "tu": Condition(
             "tu",
             "(24)",
-            tu_direction,
-            tu_unit,
+            v["tu"],
+            v["tu_unit"],
             "|tu|: line common to the planes of legs II and III",
         ),
-        "tuba": Condition(
-            "tuba",
-            "(24a)",
-            tuba,
-            tuba / max(1.0, float(np.linalg.norm(tu))),
-            "[tuba] = (ijk ^ feg) ^ ba",
-        ),
-        "tudc": Condition(
-            "tudc",
-            "(24b)",
-            tudc,
-            tudc / max(1.0, float(np.linalg.norm(tu))),
-            "[tudc] = (ijk ^ feg) ^ dc",
-        ),
+        "tuba": Condition("tuba", "(24a)", v["tuba"], v["tuba_unit"], "[tuba] = (ijk ^ feg) ^ ba"),
+        "tudc": Condition("tudc", "(24b)", v["tudc"], v["tudc_unit"], "[tudc] = (ijk ^ feg) ^ dc"),
     }
-    case = _case_three(dirs, value / norms, tu_unit, float(np.linalg.norm(N)), tuba, tudc, tol)
+    case = _case_three(dirs, v["eq27_unit"], v["tu_unit"], v["N"], v["tuba"], v["tudc"], tol)
     return _named(name, "III", tuple(lines), matrix, points, conditions, case, "abcdefghijkl")
 
 

@@ -1,12 +1,14 @@
 """Fast scans: the verdicts of a whole grid at once, with exactly the per-pose answers.
 
-:class:`BatchEvaluator` runs the pipeline of :func:`gcasing.wrenches.evaluate` and
-:func:`gcasing.classify.classify` on stacks of poses. Each step computes the same
-quantity as the per-pose path — the same spans, null spaces, lines and
-normalisations — by the cheapest stable means: closed forms for one-equation least
-norms, two-row bases and single null rows, a complete QR where the home pose's
-screws were independent, and SVDs only where a bound cannot decide a rank. Results
-agree with the per-pose path to rounding. It handles robots whose legs each have
+:class:`BatchEvaluator` runs the pipeline of :func:`gcasing.wrenches.evaluate` on
+stacks of poses with the very kernels the per-pose path runs on stacks of one
+(:mod:`gcasing.screws`' ``orthonormal_rows``, ``reciprocal_rows``, ``least_norm``,
+``null_space_rows``; :mod:`gcasing.wrenches`' ``lines_in_coset``,
+``governing_lines``, ``matrix_verdict``), in the same order, so on the same joint
+screws its numbers are the per-pose ones (docs/conventions.md, "One verdict, on
+stacks"). What is its own is the *plan* (the home pose's ranks, which it assumes)
+and the ``regular`` mask of poses where every decision is the home's by a margin.
+It handles robots whose legs each have
 at most one constraint wrench and that are not overconstrained, whose home class
 is I, III or general (the 3-UPU, Delta-linear, Verne, 3-RPS, 3-PRS,
 Gough–Stewart, Solo-12). The batch vouches for a pose only where its structure is
@@ -45,7 +47,7 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.analysis import POSE_FAILURES, Analyzer, PoseResult, invalid_result
 from gcasing.batch import PREDICTORS, BatchKinematics
-from gcasing.classify import DEFAULT_CASE_TOL
+from gcasing.classify import DEFAULT_CASE_TOL, class_one_conditions, class_three_conditions
 from gcasing.errors import GcasingError
 from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly
 from gcasing.model import Robot
@@ -111,73 +113,6 @@ def _settled(relative: FloatArray, rank: int) -> FloatArray:
     if rank < relative.shape[1]:
         ok &= relative[:, rank] <= _ROUNDING
     return ok
-
-
-def _bracket(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
-    return np.asarray(np.linalg.det(np.stack([a, b, c, d], axis=2)))
-
-
-def _join(p: FloatArray, q: FloatArray) -> FloatArray:
-    """screws.line_from_points of homogeneous points (N, 4)."""
-    return np.concatenate(
-        [p[:, 3:] * q[:, :3] - q[:, 3:] * p[:, :3], np.cross(p[:, :3], q[:, :3])], axis=1
-    )
-
-
-def _triple(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
-    return np.asarray(np.einsum("ni,ni->n", np.cross(a, b), c))
-
-
-def _class_three(anchors: list[FloatArray], dirs: list[FloatArray]) -> Columns:
-    """classify._class_three's conditions on stacks (dimensionless points, unit directions)."""
-    dirs = list(dirs)
-    for first, second in ((2, 3), (4, 5)):
-        flip = np.einsum("ni,ni->n", dirs[first], dirs[second]) < 0
-        dirs[second] = np.where(flip[:, None], -dirs[second], dirs[second])
-    pts = []
-    for p, sv in zip(anchors, dirs, strict=True):
-        pts += [p, p + sv]
-    one = np.ones((len(pts[0]), 1))
-    a, b, c, d, e, f, g, _h, i, j, k, _l = (np.concatenate([x, one], axis=1) for x in pts)
-    homogeneous = [a, b, c, d, e, f, g, _h, i, j, k, _l]
-    matrix = np.stack(
-        [_join(homogeneous[2 * m], homogeneous[2 * m + 1]) for m in range(6)], axis=1
-    )
-    N = np.cross(f[:, :3] - e[:, :3], j[:, :3] - i[:, :3])
-    tu = (
-        _bracket(i, f, e, g)[:, None] * _join(j, k)
-        - _bracket(j, f, e, g)[:, None] * _join(i, k)
-        - _bracket(k, f, e, g)[:, None] * _join(j, i)
-    )
-
-    def eq12(p: list[FloatArray]) -> FloatArray:
-        a_, b_, c_, d_, e_, f_, g_, h_ = p
-        return _bracket(d_, e_, f_, g_) * _bracket(h_, a_, b_, c_) - _bracket(
-            d_, e_, f_, h_
-        ) * _bracket(g_, a_, b_, c_)
-
-    tuba = eq12([i, j, k, f, e, g, b, a])
-    tudc = eq12([i, j, k, f, e, g, d, c])
-    feqr = np.einsum("ni,ni->n", d[:, :3] - c[:, :3], N)
-    feqs = np.einsum("ni,ni->n", b[:, :3] - a[:, :3], N)
-    value = feqr * tuba - feqs * tudc
-    norms = np.prod(np.linalg.norm(matrix, axis=2), axis=1)
-    plane_two = np.cross(f[:, :3] - e[:, :3], g[:, :3] - e[:, :3])
-    plane_three = np.cross(j[:, :3] - i[:, :3], k[:, :3] - i[:, :3])
-    plane_two /= np.linalg.norm(plane_two, axis=1, keepdims=True)
-    plane_three /= np.linalg.norm(plane_three, axis=1, keepdims=True)
-    tu_norm = np.maximum(1.0, np.linalg.norm(tu, axis=1))
-    return {
-        "eq27": value,
-        "eq27_unit": value / norms,
-        "N": np.linalg.norm(N, axis=1),
-        "tu": np.linalg.norm(tu[:, :3], axis=1),
-        "tu_unit": np.linalg.norm(np.cross(plane_two, plane_three), axis=1),
-        "tuba": tuba,
-        "tuba_unit": tuba / tu_norm,
-        "tudc": tudc,
-        "tudc_unit": tudc / tu_norm,
-    }
 
 
 # --- the plan: the structure of the home verdict, which the batch must reproduce ------------
@@ -479,8 +414,12 @@ class BatchEvaluator:
             else np.zeros((N, 0, 6)),
         }
         if plan.klass == "I":
-            out["actuation"] = _triple(*[line["direction"] for line in lines[n_c:]])
-            out["constraint"] = _triple(*[line["direction"] for line in lines[:n_c]])
+            out.update(
+                class_one_conditions(
+                    [line["direction"] for line in lines[n_c:]],
+                    [line["direction"] for line in lines[:n_c]],
+                )
+            )
             units = np.minimum(np.abs(out["actuation"]), np.abs(out["constraint"]))
             regular &= units >= _FALLBACK_CONDITION
         if plan.six_forces or plan.three_order is not None:
@@ -498,7 +437,7 @@ class BatchEvaluator:
                         )
             if plan.three_order is not None:
                 chosen = [every[k] for k in plan.three_order]
-                values = _class_three(
+                values = class_three_conditions(
                     [line["point"] / scale for line in chosen],
                     [line["direction"] for line in chosen],
                 )

@@ -488,8 +488,10 @@ def reciprocal_rows(
     """
     n, k = screws.shape[:2]
     if k == 0:
-        return np.broadcast_to(np.eye(6), (n, 6, 6)).copy(), np.zeros(n, dtype=int), np.zeros(
-            (n, 0)
+        return (
+            np.broadcast_to(np.eye(6), (n, 6, 6)).copy(),
+            np.zeros(n, dtype=int),
+            np.zeros((n, 0)),
         )
     d = unit_rows(screws, scale)
     swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=-1)

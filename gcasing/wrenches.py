@@ -474,9 +474,7 @@ def matrix_verdict(
         sigma = np.linalg.svd(matrix, compute_uv=False)
         det = np.full(n, np.nan)
     top = sigma[:, 0]
-    ratio = (
-        sigma[:, 5] / np.where(top > 0, top, 1.0) if sigma.shape[1] >= 6 else np.zeros(n)
-    )
+    ratio = sigma[:, 5] / np.where(top > 0, top, 1.0) if sigma.shape[1] >= 6 else np.zeros(n)
     rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
     return np.asarray(sigma), np.asarray(ratio), np.asarray(rank), np.asarray(det)
 

@@ -95,10 +95,22 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(name: str) -> None:
             np.testing.assert_allclose(centred, columns["constraints"][n], rtol=0, atol=1e-14)
         # And the class conditions the batch computes are the per-pose classification's.
         conditions = evaluator.analyzer.classify(verdict).conditions()
-        if evaluator.plan is not None and evaluator.plan.klass == "I":
-            for name in ("actuation", "constraint"):
+        # (The same formulas; the per-pose lines are moved to the world frame and back,
+        # so they agree to rounding; signs follow orientations, which the scan's walk
+        # sets.)
+        assert evaluator.plan is not None
+        if evaluator.plan.klass == "I":
+            for key in ("actuation", "constraint"):
                 np.testing.assert_allclose(
-                    abs(conditions[name].value), abs(columns[name][n]), rtol=1e-12, atol=1e-15
+                    abs(conditions[key].value), abs(columns[key][n]), rtol=1e-12, atol=1e-15
+                )
+        if evaluator.plan.klass == "III":
+            for key in ("eq27", "N", "tu", "tuba", "tudc"):
+                np.testing.assert_allclose(
+                    abs(conditions[key].value),
+                    abs(columns[f"III.{key}"][n]),
+                    rtol=1e-9,
+                    atol=1e-13,
                 )
     # A sub-stack (what the walk sends back, or a worker's share) gives the same columns.
     part = np.flatnonzero(np.arange(len(q)) % 3 == 1)
