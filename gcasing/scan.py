@@ -65,10 +65,10 @@ from gcasing.screws import (
     unit_rows,
 )
 from gcasing.wrenches import (
-    _REFERENCE,
     CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
     Verdict,
+    canonical_signs,
     governing_lines,
     lines_in_coset,
     matrix_verdict,
@@ -371,8 +371,7 @@ class BatchEvaluator:
                 # per-pose one, or its accuracy): clearly so, or not.
                 force = np.linalg.norm(unit_rows(row, scale)[:, :3], axis=1)
                 regular &= (force <= _ROUNDING) if leg.couple else (force >= _FALLBACK_RANK)
-                d = scaled_rows(row, scale)
-                row = np.where((d @ _REFERENCE >= 0)[:, None], row, -row)
+                row = canonical_signs(row, scale)[:, None] * row  # wrenches._canonical
                 constraints.append(row)
                 per_leg.append(row)
                 constraint = row[:, None]

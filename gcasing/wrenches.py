@@ -732,12 +732,15 @@ def _canonical(screw: FloatArray, scale: float) -> FloatArray:
     return _canonical_sign(screw, scale) * screw
 
 
+def canonical_signs(screws: FloatArray, scale: float) -> FloatArray:
+    """+1 or -1 for each screw (N, 6): the sign that makes its dimensionless form point
+    along the fixed generic direction ``_REFERENCE`` (see :func:`_canonical`)."""
+    return np.where(scaled_rows(screws, scale) @ _REFERENCE >= 0, 1.0, -1.0)
+
+
 def _canonical_sign(screw: FloatArray, scale: float) -> float:
-    """+1 or -1: the sign that makes ``screw``'s dimensionless form point along the fixed
-    generic direction (see :func:`_canonical`)."""
-    d = screw.copy()
-    d[3:] /= scale
-    return 1.0 if float(d @ _REFERENCE) >= 0 else -1.0
+    """:func:`canonical_signs` of one screw."""
+    return float(canonical_signs(screw[None], scale)[0])
 
 
 def _orientation(rows: FloatArray, reference: FloatArray) -> float:
