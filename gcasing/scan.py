@@ -60,7 +60,6 @@ from gcasing.screws import (
     orthonormal_rows,
     reciprocal_products,
     reciprocal_rows,
-    relative_singular_values,
     scaled_rows,
     unit_rows,
 )
@@ -329,13 +328,15 @@ class BatchEvaluator:
             for n, k in enumerate(leg.chains):
                 screws = centred[k]
                 r = leg.locked_rank[n]
-                basis, rank, sigma = reciprocal_rows(screws[:, leg.passive[n]], scale, tol)
-                relative = relative_singular_values(sigma)
-                regular &= (rank == r) & _settled(relative, r)
+                basis, rank, floor, beyond = reciprocal_rows(screws[:, leg.passive[n]], scale, tol)
+                # The rank clear (as _settled: the kept relative singular value at least
+                # _FALLBACK_RANK, the next a structural zero), by the kernel's bounds.
+                regular &= (rank == r) & (floor >= _FALLBACK_RANK) & (beyond <= _ROUNDING)
                 locked = basis[:, r:]
                 transmitted.append(locked)
-                smallest = sigma[:, r - 1] if r > 0 else np.ones(N)
-                regular &= self._chain_rank(screws, leg, n, locked, smallest)
+                # floor bounds sigma_r / sigma_1 from below, and sigma_1 >= 1 (unit rows):
+                # a lower bound of sigma_r itself.
+                regular &= self._chain_rank(screws, leg, n, locked, floor)
                 for m, joint_rows in enumerate(leg.acting[n]):
                     others = [r for o, rr in enumerate(leg.acting[n]) if o != m for r in rr]
                     G = reciprocal_products(locked, screws[:, joint_rows + others])

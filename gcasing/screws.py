@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, as_rows, as_vector, unit
 from gcasing.errors import GeometryError
@@ -384,7 +385,7 @@ def reciprocal_basis(
     """
     scaled, scale = _dimensionless(screws, length_scale)
     scaled[:, 3:] *= scale  # the unit rows, moments back in length units
-    basis, r, _ = reciprocal_rows(scaled[None], scale, tol)
+    basis, r, _, _ = reciprocal_rows(scaled[None], scale, tol)
     return np.asarray(basis[0, int(r[0]) :])
 
 
@@ -476,30 +477,110 @@ def orthonormal_rows(
 
 def reciprocal_rows(
     screws: FloatArray, scale: float, tol: float
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """The screw systems reciprocal to every (k, 6) matrix of ``screws`` (N, k, 6).
 
     Returns six orthonormal rows (N, 6, 6) (coordinates (s, m / scale), moments
     multiplied back), of which the first ``rank`` span the (s, m)-swapped unit screws
-    and the rest, rows ``rank:``, the reciprocal system; the ranks (N,); and the
-    singular values (N, min(k, 6)) of the unit screws, largest first. By SVD: a
-    complete QR of an independent subset is cheaper but not accurate where that subset
-    turns dependent, which is where users look (leg singularities).
+    and the rest, rows ``rank:``, the reciprocal system; the ranks (N,) (relative
+    singular values of the unit screws above ``tol``, as an SVD decides them); a lower
+    bound of σ_rank/σ_1 and an upper bound of σ_{rank+1}/σ_1 (0 when rank = k) of
+    the unit screws, exact where the SVD was taken.
+
+    The rows are taken in greedy pivot order (each step the row farthest from the span
+    of those before it); the first m of them whose distance exceeds 1e-12 are
+    factorised by a complete QR, whose last 6 - m rows are the reciprocal system.
+    That is the SVD's answer, as accurately (Householder QR is backward stable, as the
+    SVD), wherever the rank is proved m: the triangle's σ_min ≥ 1/|R⁻¹|_F exceeds
+    ``tol`` √k (σ_m of the whole matrix is at least the subset's, by interlacing; its
+    σ_1 at most √k for k unit rows), and the rows left out are within 1e-12 of the
+    span (|residue|_F bounds σ_{m+1}, and σ_1 ≥ 1). Elsewhere — a rank not proved,
+    a leg singularity — the SVD decides and its basis is taken.
     """
     n, k = screws.shape[:2]
     if k == 0:
-        return (
-            np.broadcast_to(np.eye(6), (n, 6, 6)).copy(),
-            np.zeros(n, dtype=int),
-            np.zeros((n, 0)),
-        )
+        eye = np.broadcast_to(np.eye(6), (n, 6, 6)).copy()
+        return eye, np.zeros(n, dtype=int), np.ones(n), np.zeros(n)
     d = unit_rows(screws, scale)
     swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=-1)
-    _, sigma, vt = np.linalg.svd(swapped)
-    basis = vt.copy()
+    order, distance = _pivots(swapped)  # order: integer indices
+    size = np.sum(distance > 1e-12, axis=1)
+    basis = np.zeros((n, 6, 6))
+    rank = np.zeros(n, dtype=int)
+    floor = np.zeros(n)
+    beyond = np.zeros(n)
+    proved = np.zeros(n, dtype=bool)
+    for m in np.unique(size).tolist():
+        at = np.flatnonzero(size == m)
+        if m == 0:
+            continue
+        chosen = np.take_along_axis(swapped[at], order[at, :m, None], axis=1)  # (n_m, m, 6)
+        q, r = np.linalg.qr(np.swapaxes(chosen, 1, 2), mode="complete")
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inverse = _inverse_size(r[:, :m, :m])
+            smallest = np.where(np.isfinite(inverse), 1.0 / inverse, 0.0)
+        left = order[at, m:]
+        if left.shape[1]:
+            rest = np.take_along_axis(swapped[at], left[..., None], axis=1)
+            residue = np.einsum("nai,nbi->nab", rest, np.swapaxes(q, 1, 2)[:, m:])
+            gap = np.sqrt(np.einsum("nab,nab->n", residue, residue))
+        else:
+            gap = np.zeros(len(at))
+        ok = (smallest > tol * np.sqrt(k)) & (gap <= 1e-12)
+        basis[at] = np.swapaxes(q, 1, 2)
+        rank[at] = m
+        floor[at] = smallest / np.sqrt(k)
+        beyond[at] = gap
+        proved[at] = ok
+    doubt = np.flatnonzero(~proved)
+    if len(doubt):
+        _, sigma, vt = np.linalg.svd(swapped[doubt])
+        relative = relative_singular_values(sigma)
+        rank[doubt] = np.sum(sigma > tol * sigma[:, :1], axis=1)
+        basis[doubt] = vt
+        padded = np.concatenate([np.ones((len(doubt), 1)), relative, np.zeros((len(doubt), 1))], 1)
+        rows = np.arange(len(doubt))
+        floor[doubt] = padded[rows, rank[doubt]]
+        beyond[doubt] = padded[rows, rank[doubt] + 1]
     basis[..., 3:] *= scale
-    rank = np.sum(sigma > tol * sigma[:, :1], axis=1)
-    return basis, np.asarray(rank), np.asarray(sigma)
+    return basis, rank, floor, beyond
+
+
+def _pivots(rows: FloatArray) -> tuple[npt.NDArray[np.intp], FloatArray]:
+    """Greedy pivot order of the rows of every matrix (N, k, 6): each step the row of
+    largest distance from the span of those taken (modified Gram–Schmidt; the first on a
+    tie), and that distance; the rows past six (or past a zero distance) follow in order."""
+    n, k = rows.shape[:2]
+    rest = rows.copy()
+    taken = np.zeros((n, k), dtype=bool)
+    order = np.zeros((n, k), dtype=np.intp)
+    distance = np.zeros((n, k))
+    every = np.arange(n)
+    for step in range(k):
+        norms = np.linalg.norm(rest, axis=2)
+        norms[taken] = -1.0
+        best = np.argmax(norms, axis=1)
+        value = norms[every, best]
+        order[:, step], distance[:, step] = best, value
+        taken[every, best] = True
+        if step < min(k, 6) - 1:
+            unit = rest[every, best] / np.where(value > 0, value, 1.0)[:, None]
+            rest -= np.einsum("nk,ni->nki", np.einsum("nki,ni->nk", rest, unit), unit)
+    distance[:, 6:] = 0.0  # at most six independent rows
+    return order, distance
+
+
+def _inverse_size(triangle: FloatArray) -> FloatArray:
+    """|R⁻¹|_F of upper-triangular matrices (N, k, k), by back substitution (inf where a
+    diagonal entry is zero)."""
+    k = triangle.shape[1]
+    X = np.zeros_like(triangle)
+    for j in range(k):
+        X[:, j, j] = 1.0 / triangle[:, j, j]
+        for i in range(j - 1, -1, -1):
+            partial = np.einsum("nl,nl->n", triangle[:, i, i + 1 : j + 1], X[:, i + 1 : j + 1, j])
+            X[:, i, j] = -partial / triangle[:, i, i]
+    return np.asarray(np.sqrt(np.einsum("nij,nij->n", X, X)))
 
 
 def least_norm(GT: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -589,7 +589,7 @@ def _leg_wrenches(
                 f"the joint screws of chain {leg_name}/{chain.branch} have rank {r} instead of "
                 f"{generic} (a leg singularity)"
             )
-        basis, locked_rank, _ = reciprocal_rows(passive[None], scale, tol)
+        basis, locked_rank, _, _ = reciprocal_rows(passive[None], scale, tol)
         locked = basis[:, int(locked_rank[0]) :]  # (1, 6 - r, 6)
         transmitted.append(locked[0])
         for j in chain.joints:

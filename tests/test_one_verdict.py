@@ -79,14 +79,14 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(name: str) -> None:
             continue
         verdict = evaluator.analyzer.evaluate(_with_screws(assembly, screws, n))
         assert verdict.kind == "none"
-        # The same operations on the same inputs: equal to the last bits (the six-row
-        # robots bit for bit; the Solo-12's twelve rows of three-actuator legs within
-        # an ulp at some poses).
+        # The same operations on the same inputs: equal to rounding of one LAPACK call
+        # on a stack against one on a stack of one (bit for bit in practice for the
+        # SVDs; the complete QRs of the reciprocal systems may differ in the last bit).
         if verdict.det is None:  # not six rows (the Solo-12's twelve)
             assert np.isnan(columns["det"][n])
         else:
-            assert abs(verdict.det - columns["det"][n]) <= 1e-15 * abs(verdict.det)
-        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 1e-15 * verdict.sigma_ratio
+            assert abs(verdict.det - columns["det"][n]) <= 1e-15 * max(1.0, abs(verdict.det))
+        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 1e-15
         origin = pose[n, :3]
         rows = [w.screw for w in verdict.rows if w.role == "constraint"]
         if rows:

@@ -170,25 +170,36 @@ def test_two_row_orthonormal_decides_rank_as_the_svd_and_spans_the_rows() -> Non
     np.testing.assert_allclose(projected[full], d[full], atol=1e-9)
 
 
-def test_reciprocal_rows_are_reciprocal_and_rank_is_the_svds() -> None:
+@pytest.mark.parametrize("k", [4, 5, 6])
+def test_reciprocal_rows_are_reciprocal_and_rank_is_the_svds(k: int) -> None:
+    """The pivoted QR (and the SVD where it cannot prove the rank) against numpy's SVD of
+    the unit screws: the same rank, bounds that hold, a reciprocal orthonormal system;
+    screws from independent to dependent down to rounding, and structurally dependent
+    ones (a repeated row, as a rod's idle spin repeats a sphere's)."""
     from gcasing.screws import reciprocal_products, reciprocal_rows, scaled_rows
 
     rng = np.random.default_rng(12)
-    rows = _rows(rng, 300, 5, near=1.0)  # five screws, the last nearly in the span of four
-    basis, rank, sigma = reciprocal_rows(rows, 0.3, 1e-9)
+    rows = _rows(rng, 300, k, near=1.0)  # the last row nearly in the span of the others
+    rows[:40, -1] = rows[:40, 0] * 2.0  # structurally dependent: a repeated line
+    basis, rank, floor, beyond = reciprocal_rows(rows, 0.3, 1e-9)
     d = scaled_rows(rows, 0.3)
     d /= np.linalg.norm(d, axis=2, keepdims=True)
     reference = np.linalg.svd(d, compute_uv=False)
-    np.testing.assert_allclose(sigma, reference, rtol=1e-12, atol=1e-15)
+    relative = reference / reference[:, :1]
     np.testing.assert_array_equal(rank, np.sum(reference > 1e-9 * reference[:, :1], axis=1))
-    assert set(rank.tolist()) == {4, 5}
+    assert len(set(rank.tolist())) == 2
+    every = np.arange(len(rows))
+    padded = np.concatenate([np.ones((len(rows), 1)), relative, np.zeros((len(rows), 1))], 1)
+    assert np.all(floor <= padded[every, rank] * (1 + 1e-12) + 1e-15)
+    assert np.all(beyond >= padded[every, rank + 1] * (1 - 1e-9) - 1e-15)
+    assert np.all(floor[:40] > 0.0) and np.all(beyond[:40] <= 1e-12)
     # Rows past the rank are reciprocal to every unit screw (scaled metric) up to the
     # singular values dropped, and orthonormal.
     for n in range(len(rows)):
         unit = scaled_rows(basis[n, rank[n] :], 0.3)
         products = reciprocal_products(unit[None], d[n][None])[0]
-        dropped = sigma[n, rank[n]] if rank[n] < 5 else 0.0
-        assert np.abs(products).max() <= dropped + 1e-12
+        dropped = reference[n, rank[n]] if rank[n] < min(k, 6) else 0.0
+        assert np.abs(products).max(initial=0.0) <= dropped + 1e-12
         np.testing.assert_allclose(unit @ unit.T, np.eye(len(unit)), atol=1e-12)
 
 
@@ -210,8 +221,8 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     t = np.logspace(-16, 0, 200)[:, None]
     screws[:, acting] = (1 - t) * inside + t * screws[:, acting]
     r = leg.locked_rank[0]
-    basis, _, sigma = reciprocal_rows(passive, robot.length_scale, 1e-9)
-    got = evaluator._chain_rank(screws, leg, 0, basis[:, r:], sigma[:, r - 1])
+    basis, _, floor, _ = reciprocal_rows(passive, robot.length_scale, 1e-9)
+    got = evaluator._chain_rank(screws, leg, 0, basis[:, r:], floor)
     # The batch vouches for the home rank exactly where the SVD finds it, clearly: its
     # singular value at least the fallback margin (elsewhere the per-pose path decides).
     _, rank, relative = orthonormal_rows(screws, robot.length_scale, 1e-9)
