@@ -79,14 +79,17 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(name: str) -> None:
             continue
         verdict = evaluator.analyzer.evaluate(_with_screws(assembly, screws, n))
         assert verdict.kind == "none"
-        # The same operations on the same inputs: equal to rounding of one LAPACK call
-        # on a stack against one on a stack of one (bit for bit in practice for the
-        # SVDs; the complete QRs of the reciprocal systems may differ in the last bit).
+        # The same operations on the same inputs: equal to the last bits. The 3-UPU's
+        # are bit for bit; elsewhere some poses differ by an ulp or a few (LAPACK on a
+        # stack against a stack of one; 1.4e-15 at worst over 40 poses of each robot).
         if verdict.det is None:  # not six rows (the Solo-12's twelve)
             assert np.isnan(columns["det"][n])
         else:
-            assert abs(verdict.det - columns["det"][n]) <= 1e-15 * max(1.0, abs(verdict.det))
-        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 1e-15
+            assert abs(verdict.det - columns["det"][n]) <= 4e-15 * max(1.0, abs(verdict.det))
+        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 4e-15
+        if name == "3-upu":
+            assert verdict.det == columns["det"][n]
+            assert verdict.sigma_ratio == columns["sigma_ratio"][n]
         origin = pose[n, :3]
         rows = [w.screw for w in verdict.rows if w.role == "constraint"]
         if rows:
