@@ -126,6 +126,7 @@ class _LegPlan:
     actuated: list[tuple[int, list[int]]]  # the leg's actuated joints: (chain, rows)
     chain_rank: list[int]
     locked_rank: list[int]
+    subsets: list[tuple[int, ...] | None]  # per chain, the structure's independent rows
     system: int
     constraint: int
     couple: bool
@@ -184,9 +185,12 @@ class BatchEvaluator:
         ):
             return None  # overconstrained: the per-pose path orthonormalises the span
         legs = []
+        structure = self.analyzer.structure
         for leg, lw in zip(self.robot.legs, verdict.legs, strict=True):
             if len(lw.constraint) > 1 or lw.singular:
                 return None
+            # The per-pose path's QR rows (evaluate takes them from the structure).
+            hints = None if structure is None else structure.subsets_of(leg.name)
             chains = [k for k, tip in enumerate(self.kinematics.tips) if tip.leg == leg.name]
             passive, acting, actuated, seen = [], [], [], set()
             for k in chains:
@@ -215,6 +219,7 @@ class BatchEvaluator:
                     actuated=actuated,
                     chain_rank=[r for _, r, _ in lw.chain_ranks],
                     locked_rank=[6 - n for n in locked],
+                    subsets=[None] * len(chains) if hints is None else list(hints),
                     system=len(lw.constraint) + len(lw.actuation),
                     constraint=len(lw.constraint),
                     couple=bool(lw.constraint) and lw.constraint[0].type == "couple",
@@ -328,7 +333,9 @@ class BatchEvaluator:
             for n, k in enumerate(leg.chains):
                 screws = centred[k]
                 r = leg.locked_rank[n]
-                basis, rank, floor, beyond = reciprocal_rows(screws[:, leg.passive[n]], scale, tol)
+                basis, rank, floor, beyond = reciprocal_rows(
+                    screws[:, leg.passive[n]], scale, tol, leg.subsets[n]
+                )
                 # The rank clear (as _settled: the kept relative singular value at least
                 # _FALLBACK_RANK, the next a structural zero), by the kernel's bounds.
                 regular &= (rank == r) & (floor >= _FALLBACK_RANK) & (beyond <= _ROUNDING)

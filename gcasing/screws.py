@@ -14,6 +14,7 @@ the same mechanism in metres and in millimetres gives the same answer.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -476,7 +477,7 @@ def orthonormal_rows(
 
 
 def reciprocal_rows(
-    screws: FloatArray, scale: float, tol: float
+    screws: FloatArray, scale: float, tol: float, subset: Sequence[int] | None = None
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """The screw systems reciprocal to every (k, 6) matrix of ``screws`` (N, k, 6).
 
@@ -495,7 +496,9 @@ def reciprocal_rows(
     ``tol`` √k (σ_m of the whole matrix is at least the subset's, by interlacing; its
     σ_1 at most √k for k unit rows), and the rows left out are within 1e-12 of the
     span (|residue|_F bounds σ_{m+1}, and σ_1 ≥ 1). Elsewhere — a rank not proved,
-    a leg singularity — the SVD decides and its basis is taken.
+    a leg singularity — the SVD decides and its basis is taken. ``subset`` (the rows
+    :func:`independent_rows` chose at the robot's structure pose) replaces the pivots:
+    the same proof, then, decides where it still serves.
     """
     n, k = screws.shape[:2]
     if k == 0:
@@ -503,8 +506,13 @@ def reciprocal_rows(
         return eye, np.zeros(n, dtype=int), np.ones(n), np.zeros(n)
     d = unit_rows(screws, scale)
     swapped = np.concatenate([d[..., 3:], d[..., :3]], axis=-1)
-    order, distance = _pivots(swapped)  # order: integer indices
-    size = np.sum(distance > 1e-12, axis=1)
+    if subset is None:
+        order, distance = _pivots(swapped)
+        size = np.sum(distance > 1e-12, axis=1)
+    else:
+        others = [i for i in range(k) if i not in subset]
+        order = np.broadcast_to(np.array([*subset, *others], dtype=np.intp), (n, k))
+        size = np.full(n, len(subset))
     basis = np.zeros((n, 6, 6))
     rank = np.zeros(n, dtype=int)
     floor = np.zeros(n)
@@ -544,6 +552,14 @@ def reciprocal_rows(
         beyond[doubt] = padded[rows, rank[doubt] + 1]
     basis[..., 3:] *= scale
     return basis, rank, floor, beyond
+
+
+def independent_rows(screws: FloatArray, scale: float) -> tuple[int, ...]:
+    """The rows of one screw matrix (k, 6) that :func:`reciprocal_rows` factorises: the
+    first in greedy pivot order at distance above 1e-12 from the span of those before."""
+    d = unit_rows(screws[None], scale)
+    order, distance = _pivots(np.concatenate([d[..., 3:], d[..., :3]], axis=-1))
+    return tuple(int(i) for i in order[0, : int(np.sum(distance[0] > 1e-12))])
 
 
 def _pivots(rows: FloatArray) -> tuple[npt.NDArray[np.intp], FloatArray]:

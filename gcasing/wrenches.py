@@ -34,6 +34,7 @@ from gcasing.kinematics import Assembly, ChainScrews
 from gcasing.model import Robot
 from gcasing.screws import (
     combine,
+    independent_rows,
     least_norm,
     null_space_rows,
     orthonormal_rows,
@@ -149,6 +150,9 @@ class LegWrenches:
     singular: bool
     reason: str = ""
     chain_forces_span: bool = False
+    subsets: tuple[tuple[int, ...], ...] = ()
+    """Per chain, the passive rows whose QR gave its reciprocal system
+    (:func:`gcasing.screws.independent_rows`)."""
 
 
 @dataclass(frozen=True)
@@ -270,6 +274,7 @@ class Structure:
     constraint: tuple[tuple[str, int], ...]
     actuation: tuple[tuple[str, tuple[str, ...]], ...] = ()
     klass: str = ""
+    subsets: tuple[tuple[str, tuple[tuple[int, ...], ...]], ...] = ()
 
     @classmethod
     def of(cls, verdict: Verdict, klass: str = "") -> Structure:
@@ -278,7 +283,12 @@ class Structure:
             tuple((lw.leg, len(lw.constraint)) for lw in verdict.legs),
             tuple((lw.leg, tuple(str(w.joint) for w in lw.actuation)) for lw in verdict.legs),
             klass,
+            tuple((lw.leg, lw.subsets) for lw in verdict.legs),
         )
+
+    def subsets_of(self, leg: str) -> tuple[tuple[int, ...], ...] | None:
+        """Per chain of ``leg``, its independent passive rows at the structure pose."""
+        return dict(self.subsets).get(leg)
 
     def constraint_count(self, leg: str) -> int | None:
         return dict(self.constraint).get(leg)
@@ -565,6 +575,7 @@ def _leg_wrenches(
     origin: FloatArray,
     tol: float,
     previous: LegWrenches | None = None,
+    subsets: tuple[tuple[int, ...], ...] | None = None,
 ) -> LegWrenches:
     """One leg's wrench systems at a pose: the stack kernels (gcasing.screws, and
     :func:`lines_in_coset`, :func:`governing_lines` here) on stacks of one, in the order
@@ -575,7 +586,8 @@ def _leg_wrenches(
     actuated: dict[str, FloatArray] = {}
     reasons: list[str] = []
     chain_actuation: list[Wrench] = []
-    for chain in chains:
+    used: list[tuple[int, ...]] = []
+    for c, chain in enumerate(chains):
         all_twists = chain.stacked()
         passive = np.vstack(
             [j.screws for j in chain.joints if not j.actuated] or [np.zeros((0, 6))]
@@ -589,7 +601,15 @@ def _leg_wrenches(
                 f"the joint screws of chain {leg_name}/{chain.branch} have rank {r} instead of "
                 f"{generic} (a leg singularity)"
             )
-        basis, locked_rank, _, _ = reciprocal_rows(passive[None], scale, tol)
+        # The structure's independent rows (as the batched scan takes them), else this
+        # pose's own.
+        subset = (
+            subsets[c]
+            if subsets is not None and len(subsets) == len(chains)
+            else independent_rows(passive, scale)
+        )
+        used.append(subset)
+        basis, locked_rank, _, _ = reciprocal_rows(passive[None], scale, tol, subset)
         locked = basis[:, int(locked_rank[0]) :]  # (1, 6 - r, 6)
         transmitted.append(locked[0])
         for j in chain.joints:
@@ -678,6 +698,7 @@ def _leg_wrenches(
         singular=bool(reasons),
         reason="; ".join(reasons),
         chain_forces_span=spans,
+        subsets=tuple(used),
     )
 
 
@@ -997,7 +1018,8 @@ def evaluate(
         if previous is not None:
             old = next((lw for lw in previous.legs if lw.leg == leg.name), None)
             before = None if old is None else _moved_leg(old, -origin)
-        centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before)
+        hints = None if structure is None else structure.subsets_of(leg.name)
+        centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before, hints)
         if structure is not None:
             centred = _structural_leg(centred, structure, scale)
         centred_legs.append(centred)
