@@ -41,3 +41,12 @@ def unit(value: Any, name: str) -> FloatArray:
     if norm == 0.0:
         raise GeometryError(f"{name} must be non-zero, got {vector.tolist()}")
     return vector / norm
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.cross`` of vectors along the last axis (broadcast), by its own operations
+    (the same products and differences, so the same bits) without its axis handling,
+    which costs more than the arithmetic on a few vectors."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)

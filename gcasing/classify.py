@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from gcasing._arrays import FloatArray
+from gcasing._arrays import FloatArray, cross
 from gcasing.gca import (
     SUPERBRACKET_MONOMIALS,
     superbracket,
@@ -181,13 +181,13 @@ def _brackets(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> Flo
 def _joins(p: FloatArray, q: FloatArray) -> FloatArray:
     """screws.line_from_points of homogeneous points (N, 4): the lines pq (N, 6)."""
     return np.concatenate(
-        [p[:, 3:] * q[:, :3] - q[:, 3:] * p[:, :3], np.cross(p[:, :3], q[:, :3])], axis=1
+        [p[:, 3:] * q[:, :3] - q[:, 3:] * p[:, :3], cross(p[:, :3], q[:, :3])], axis=1
     )
 
 
 def _triples(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
     """(a × b) · c of vectors (N, 3)."""
-    return np.asarray(np.einsum("ni,ni->n", np.cross(a, b), c))
+    return np.asarray(np.einsum("ni,ni->n", cross(a, b), c))
 
 
 def class_one_conditions(
@@ -228,7 +228,7 @@ def class_three_conditions(
         [_joins(homogeneous[2 * m], homogeneous[2 * m + 1]) for m in range(6)], axis=1
     )
     # Eq. (19): ef || gh and ij || kl; with unit directions o = f - e = h - g, p = j - i.
-    N = np.cross(f[:, :3] - e[:, :3], j[:, :3] - i[:, :3])  # N = ef x ij
+    N = cross(f[:, :3] - e[:, :3], j[:, :3] - i[:, :3])  # N = ef x ij
     tu = (  # Eq. (8): (ijk) ∧ (feg) = [ifeg] jk - [jfeg] ik - [kfeg] ji
         _brackets(i, f, e, g)[:, None] * _joins(j, k)
         - _brackets(j, f, e, g)[:, None] * _joins(i, k)
@@ -247,8 +247,8 @@ def class_three_conditions(
     feqs = np.einsum("ni,ni->n", b[:, :3] - a[:, :3], N)
     value = feqr * tuba - feqs * tudc  # Eq. (26) = Eq. (27)
     norms = np.prod(np.linalg.norm(matrix, axis=2), axis=1)
-    plane_two = np.cross(f[:, :3] - e[:, :3], g[:, :3] - e[:, :3])
-    plane_three = np.cross(j[:, :3] - i[:, :3], k[:, :3] - i[:, :3])
+    plane_two = cross(f[:, :3] - e[:, :3], g[:, :3] - e[:, :3])
+    plane_three = cross(j[:, :3] - i[:, :3], k[:, :3] - i[:, :3])
     plane_two /= np.linalg.norm(plane_two, axis=1, keepdims=True)
     plane_three /= np.linalg.norm(plane_three, axis=1, keepdims=True)
     tu_norm = np.maximum(1.0, np.linalg.norm(tu, axis=1))
@@ -257,7 +257,7 @@ def class_three_conditions(
         "eq27_unit": value / norms,
         "N": np.linalg.norm(N, axis=1),
         "tu": np.linalg.norm(tu[:, :3], axis=1),
-        "tu_unit": np.linalg.norm(np.cross(plane_two, plane_three), axis=1),
+        "tu_unit": np.linalg.norm(cross(plane_two, plane_three), axis=1),
         "tuba": tuba,
         "tuba_unit": tuba / tu_norm,
         "tudc": tudc,
@@ -274,7 +274,7 @@ def _unit(v: FloatArray) -> FloatArray:
 
 
 def _triple(a: FloatArray, b: FloatArray, c: FloatArray) -> float:
-    return float(np.cross(a, b) @ c)
+    return float(cross(a, b) @ c)
 
 
 def _finite(x: FloatArray) -> FloatArray:
@@ -316,7 +316,7 @@ def _vanishing(points: FloatArray, tol: float) -> tuple[tuple[int, str], ...]:
 
 
 def _parallel(a: FloatArray, b: FloatArray, tol: float) -> bool:
-    return float(np.linalg.norm(np.cross(_unit(a), _unit(b)))) <= tol
+    return float(np.linalg.norm(cross(_unit(a), _unit(b)))) <= tol
 
 
 # --- class I ----------------------------------------------------------------------------
@@ -330,7 +330,7 @@ def _class_one(
     n = [c.direction for c in couples]
     # Sec. IV.B: a, c, e on the forces; b, d, f their points at infinity; g, h, i at infinity
     # with gh, gi, hi the three couples.
-    g, h, i = np.cross(n[0], n[1]), np.cross(n[0], n[2]), np.cross(n[1], n[2])
+    g, h, i = cross(n[0], n[1]), cross(n[0], n[2]), cross(n[1], n[2])
     a, b, c, d, e, f = (
         _finite(r[0]),
         _infinite(s[0]),
@@ -356,7 +356,7 @@ def _class_one(
         ]
     )
     matrix = np.array(
-        [np.r_[si, np.cross(ri, si)] for si, ri in zip(s, r, strict=True)]
+        [np.r_[si, cross(ri, si)] for si, ri in zip(s, r, strict=True)]
         + [np.r_[np.zeros(3), ni] for ni in n]
     )
     # Eq. (14): the superbracket of these points is [abdf][cghi][eghi] (tests check it).
@@ -439,14 +439,14 @@ def _case_one(
 def _meet_point(f1: Wrench, f2: Wrench, tol: float) -> FloatArray | None:
     """The common point of two intersecting (non-parallel) force lines, else None."""
     p1, p2, s1, s2 = _point(f1), _point(f2), f1.direction, f2.direction
-    cross = np.cross(s1, s2)
-    if np.linalg.norm(cross) <= tol:
+    normal = cross(s1, s2)
+    if np.linalg.norm(normal) <= tol:
         return None
     # Lines meet when (p2 − p1) · (s1 × s2) = 0.
     scale = max(1.0, float(np.linalg.norm(p2 - p1)))
-    if abs((p2 - p1) @ _unit(cross)) > 1e-7 * scale:
+    if abs((p2 - p1) @ _unit(normal)) > 1e-7 * scale:
         return None
-    t = np.cross(p2 - p1, s2) @ cross / (cross @ cross)
+    t = cross(p2 - p1, s2) @ normal / (normal @ normal)
     return np.asarray(p1 + t * s1, dtype=float)
 
 
@@ -470,7 +470,7 @@ def _meeting_pair(
     if not np.allclose(system @ alpha, [0.0, -mismatch], atol=1e-12):
         return None
     moved = f1.screw + np.r_[np.zeros(3), alpha @ normals]
-    p1 = np.cross(s1, moved[3:])  # the moved line's point nearest the world origin
+    p1 = cross(s1, moved[3:])  # the moved line's point nearest the world origin
     point_near = p1 + s1 * ((_point(f1) - p1) @ s1)
     shifted = Wrench(f1.leg, f1.role, moved, "force", s1, point_near, 0.0, f1.joint, f1.branch)
     point = _meet_point(shifted, f2, tol)
@@ -488,8 +488,8 @@ def _class_two(
     s11, s12, s21, s22 = f11.direction, f12.direction, f21.direction, f22.direction
     n1, n2 = couples[0].direction, couples[1].direction
     # Sec. IV.C: lines ab, cb, de, fe; couples gh, ih with h = n1 x n2 at infinity.
-    hvec = np.cross(n1, n2)
-    gvec, ivec = np.cross(n1, hvec), np.cross(n2, hvec)
+    hvec = cross(n1, n2)
+    gvec, ivec = cross(n1, hvec), cross(n2, hvec)
     a, c, d, f = b + s11, b + s12, e + s21, e + s22
     points = np.array(
         [
@@ -508,13 +508,13 @@ def _class_two(
         ]
     )
     matrix = np.array(
-        [np.r_[sv, np.cross(p, sv)] for sv, p in ((s11, b), (s12, b), (s21, e), (s22, e))]
+        [np.r_[sv, cross(p, sv)] for sv, p in ((s11, b), (s12, b), (s21, e), (s22, e))]
         + [np.r_[np.zeros(3), n1], np.r_[np.zeros(3), n2]]
     )
     # Eq. (16) is the superbracket of these points; Eq. (17) writes it as the meet of the
     # planes (abc), (dfe), (beh) and the plane at infinity (gih), with normals m1, m2, m3.
-    m1, m2 = np.cross(s11, s12), np.cross(s21, s22)  # normals of planes (abc), (dfe)
-    m3 = np.cross(e - b, hvec)  # normal of plane (beh)
+    m1, m2 = cross(s11, s12), cross(s21, s22)  # normals of planes (abc), (dfe)
+    m3 = cross(e - b, hvec)  # normal of plane (beh)
     planes = _triple(m1, m2, m3)  # Eq. (18)
     unit = _triple(_unit(m1), _unit(m2), _unit(m3))
     degenerate = float(
@@ -652,7 +652,7 @@ def _arrange(name: str, rows: Sequence[Wrench], tol: float) -> Representation:
 
 def _dimensionless_wrench(w: Wrench, origin: FloatArray, scale: float) -> Wrench:
     screw = w.screw.copy()
-    screw[3:] = (screw[3:] - np.cross(origin, screw[:3])) / scale
+    screw[3:] = (screw[3:] - cross(origin, screw[:3])) / scale
     if w.type == "couple":
         screw[3:] = w.direction
     point = None if w.point is None else (w.point - origin) / scale
@@ -737,6 +737,6 @@ def _as_class_kind(w: Wrench) -> Wrench:
     if w.role == "actuation" and w.type == "screw" and w.point is not None:
         s = _unit(w.screw[:3])
         return dataclasses.replace(
-            w, type="force", screw=np.r_[s, np.cross(w.point, s)], direction=s, pitch=0.0
+            w, type="force", screw=np.r_[s, cross(w.point, s)], direction=s, pitch=0.0
         )
     return w

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gcasing._arrays import FloatArray
+from gcasing._arrays import FloatArray, cross
 from gcasing.kinematics import Assembly, ChainScrews
 from gcasing.model import Robot
 from gcasing.screws import (
@@ -346,11 +346,11 @@ def governing_lines(w: FloatArray, scale: float) -> dict[str, FloatArray]:
     unit = w / np.where(couple | (size_s == 0), 1.0, size_s)[:, None]
     s = unit[:, :3]
     hh = np.where(couple, 0.0, h)
-    foot = np.cross(s, unit[:, 3:] - hh[:, None] * s)
+    foot = cross(s, unit[:, 3:] - hh[:, None] * s)
     point = foot - s * np.einsum("ni,ni->n", foot, s)[:, None]
     force = ~couple & (np.abs(h) <= _PITCH_TOL * scale)
     screw = unit.copy()
-    screw[force, 3:] = np.cross(point[force], s[force])
+    screw[force, 3:] = cross(point[force], s[force])
     size_m = np.linalg.norm(w[:, 3:], axis=1)
     n = w[:, 3:] / np.where(size_m > 0, size_m, 1.0)[:, None]
     screw[couple, :3] = 0.0
@@ -844,7 +844,7 @@ def _matching(new: FloatArray, old: FloatArray) -> list[int]:
 def _moved_screws(screws: FloatArray, offset: FloatArray) -> FloatArray:
     """Screws (rows) expressed with the origin moved by ``-offset``: m ↦ m + offset × s."""
     out = np.array(screws, dtype=float, copy=True)
-    out[..., 3:] += np.cross(offset, out[..., :3])
+    out[..., 3:] += cross(offset, out[..., :3])
     return out
 
 
@@ -907,7 +907,7 @@ def _principal_rows(rows: list[Wrench], k: int, origin: FloatArray, scale: float
     for i, column in zip(chosen, q.T, strict=True):
         screw = column.copy()
         screw[3:] *= scale
-        screw[3:] += np.cross(origin, screw[:3])  # back to moments about the world origin
+        screw[3:] += cross(origin, screw[:3])  # back to moments about the world origin
         w = rows[i]
         out.append(
             governing_line(screw, leg=w.leg, role=w.role, origin=origin, length_scale=scale)
@@ -944,7 +944,7 @@ def _twist_words(twist: FloatArray, scale: float) -> Twist:
     unit = twist / norm
     u = unit[:3]
     h = float(u @ unit[3:])
-    point = np.cross(u, unit[3:])  # axis point nearest the origin
+    point = cross(u, unit[3:])  # axis point nearest the origin
     if abs(h) <= 1e-9 * scale:
         words = f"rotation about the axis through {_fmt(point)} along {_fmt(u)}"
     else:
@@ -1107,7 +1107,7 @@ def evaluate(
             # positive along the fixed generic direction (docs/conventions.md).
             world = t.copy() if float(t @ _REFERENCE) >= 0 else -t
             world[:3] /= scale  # back to world units, moment about the world origin
-            world[3:] += np.cross(origin, world[:3])
+            world[3:] += cross(origin, world[:3])
             twists.append(_twist_words(world, scale))
         uncontrolled = tuple(twists)
     within = kind not in ("none", "unreachable") and accuracy > requested_tol

@@ -160,3 +160,14 @@ def test_orthonormal_rows_of_one_pose_are_its_rows_in_a_stack() -> None:
             np.testing.assert_array_equal(one[0][0], basis[n])
             assert one[1][0] == rank[n]
             np.testing.assert_array_equal(one[2][0], relative[n])
+
+
+def test_cross_is_numpys_bit_for_bit() -> None:
+    """gcasing._arrays.cross stands in for np.cross in the verdict's kernels (for speed
+    on stacks of one): the same operations, so the same bits, broadcast alike."""
+    from gcasing._arrays import cross
+
+    rng = np.random.default_rng(2)
+    for left, right in [((3,), (3,)), ((40, 3), (40, 3)), ((8, 1, 3), (8, 5, 3)), ((3,), (9, 3))]:
+        a, b = rng.normal(size=left), rng.normal(size=right)
+        np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
