@@ -23,6 +23,7 @@ the determinant of the rows it is computed from (see ``docs/conventions.md``):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -113,10 +114,16 @@ class Representation:
     matrix: FloatArray
     points: FloatArray
     superbracket: float | None
-    vanishing: tuple[tuple[int, str], ...]
     conditions: dict[str, Condition] = field(default_factory=dict)
     case: str = ""
     labels: str = ""
+
+    @functools.cached_property
+    def vanishing(self) -> tuple[tuple[int, str], ...]:
+        """Indices (1-based, ``y1 … y24``) of the monomials that vanish, with a reason
+        each: words for ``explain`` and JSON, computed when first asked for (a scan's
+        rows never are)."""
+        return _vanishing(self.points, 1e-12) if len(self.points) else ()
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -393,7 +400,6 @@ def _named(
         matrix,
         points,
         superbracket(points),
-        _vanishing(points, 1e-12),
         conditions,
         case,
         labels=labels,
@@ -647,7 +653,7 @@ def _arrange(name: str, rows: Sequence[Wrench], tol: float) -> Representation:
                 arranged = [rest[0], rest[1], p1, p2, p3, p4]
                 return _class_three(name, [forces[k] for k in arranged], tol)
     matrix = np.array([w.screw for w in rows]).reshape(-1, 6)
-    return Representation(name, "general", tuple(rows), matrix, np.zeros((0, 4)), None, ())
+    return Representation(name, "general", tuple(rows), matrix, np.zeros((0, 4)), None)
 
 
 def _dimensionless_wrench(w: Wrench, origin: FloatArray, scale: float) -> Wrench:
