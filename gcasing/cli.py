@@ -26,6 +26,13 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 from typer.core import TyperGroup
 
+# One BLAS thread a process unless the user says otherwise (read when numpy is first
+# imported, which the commands do later): gcasing's linear algebra is on stacks of
+# tiny matrices, where OpenBLAS's threads bring no speed-up, and with --workers they
+# oversubscribe the cores (docs/performance.md, "BLAS threads").
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
 if TYPE_CHECKING:
     from gcasing.analysis import PoseResult
     from gcasing.model import Robot

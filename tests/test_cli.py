@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import re
 import shlex
 import subprocess
@@ -82,6 +83,24 @@ def test_cli_import_loads_no_heavy_module() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+@pytest.mark.parametrize(("given", "expected"), [(None, "1"), ("3", "3")])
+def test_cli_runs_one_blas_thread_unless_told(given: str | None, expected: str) -> None:
+    """The command line asks OpenBLAS (and OpenMP, MKL) for one thread before numpy is
+    imported, unless the user set the variable: with --workers, threads oversubscribe
+    the cores (docs/performance.md, "BLAS threads")."""
+    code = (
+        "import os, gcasing.cli, numpy; "
+        "print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])"
+    )
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = env["OMP_NUM_THREADS"] = given
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.split() == [expected, expected]
 
 
 _RUN_AND_LIST_PINOCCHIO = (
