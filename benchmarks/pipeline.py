@@ -22,8 +22,8 @@ For the 3-UPU, the Delta-linear and the Orthoglide, on one machine in one run:
 (d) ``gcasing check robots/3-upu.yaml`` wall time, median of 5 after one warm-up, with
     Python's bytecode cache allowed (a user's installation keeps compiled modules; the
     warm-up writes them even where ``PYTHONDONTWRITEBYTECODE`` is set, as on the
-    project's machines) and, for comparison, without it (every module compiled at
-    each start);
+    project's machines) and, for comparison, with none (every module compiled at each
+    start: an empty ``PYTHONPYCACHEPREFIX``);
 
 then the ratios issue #14 names (scan/baseline, scan/det-rate, 2 workers/1 worker) and
 a cProfile of one in-process ``--workers 1`` scan per robot (``--profile-side`` grid),
@@ -142,17 +142,22 @@ def check_seconds(repeats: int = 5, *, bytecode: bool = True) -> list[float]:
     import os
 
     env = dict(os.environ)
-    if bytecode:
-        env.pop("PYTHONDONTWRITEBYTECODE", None)
-    else:
-        env["PYTHONDONTWRITEBYTECODE"] = "1"
-    command = [*_gcasing(), "check", str(ROOT / "robots" / "3-upu.yaml")]
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)  # warm-up
     times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
-        times.append(time.perf_counter() - start)
+    with tempfile.TemporaryDirectory() as empty:
+        if bytecode:
+            env.pop("PYTHONDONTWRITEBYTECODE", None)
+        else:
+            # Compiled modules are looked for in an empty folder and never written, so
+            # every module is compiled at each start (PYTHONDONTWRITEBYTECODE alone
+            # still reads the caches the warm-up wrote).
+            env["PYTHONDONTWRITEBYTECODE"] = "1"
+            env["PYTHONPYCACHEPREFIX"] = empty
+        command = [*_gcasing(), "check", str(ROOT / "robots" / "3-upu.yaml")]
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)  # warm-up
+        for _ in range(repeats):
+            start = time.perf_counter()
+            subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
+            times.append(time.perf_counter() - start)
     return times
 
 

@@ -34,11 +34,13 @@ import numpy as np
 from gcasing._arrays import FloatArray, cross
 from gcasing.gca import (
     SUPERBRACKET_MONOMIALS,
+    eq12s,
+    meets_of_planes,
     superbracket,
     superbracket_terms,
 )
 from gcasing.model import Robot
-from gcasing.screws import line_from_points
+from gcasing.screws import line_from_points, lines_from_points
 from gcasing.wrenches import Structure, Verdict, Wrench
 
 __all__ = [
@@ -180,18 +182,6 @@ class Classification:
 # them on stacks of one, the batched scan (gcasing.scan) on stacks of poses.
 
 
-def _brackets(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
-    """Eq. (1) on stacks: det of the homogeneous points (N, 4) a, b, c, d as columns."""
-    return np.asarray(np.linalg.det(np.stack([a, b, c, d], axis=2)))
-
-
-def _joins(p: FloatArray, q: FloatArray) -> FloatArray:
-    """screws.line_from_points of homogeneous points (N, 4): the lines pq (N, 6)."""
-    return np.concatenate(
-        [p[:, 3:] * q[:, :3] - q[:, 3:] * p[:, :3], cross(p[:, :3], q[:, :3])], axis=1
-    )
-
-
 def _triples(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
     """(a × b) · c of vectors (N, 3)."""
     return np.asarray(np.einsum("ni,ni->n", cross(a, b), c))
@@ -232,24 +222,13 @@ def class_three_conditions(
     homogeneous = [np.concatenate([x, one], axis=1) for x in pts]
     a, b, c, d, e, f, g, _h, i, j, k, _l = homogeneous
     matrix = np.stack(
-        [_joins(homogeneous[2 * m], homogeneous[2 * m + 1]) for m in range(6)], axis=1
+        [lines_from_points(homogeneous[2 * m], homogeneous[2 * m + 1]) for m in range(6)], axis=1
     )
     # Eq. (19): ef || gh and ij || kl; with unit directions o = f - e = h - g, p = j - i.
     N = cross(f[:, :3] - e[:, :3], j[:, :3] - i[:, :3])  # N = ef x ij
-    tu = (  # Eq. (8): (ijk) ∧ (feg) = [ifeg] jk - [jfeg] ik - [kfeg] ji
-        _brackets(i, f, e, g)[:, None] * _joins(j, k)
-        - _brackets(j, f, e, g)[:, None] * _joins(i, k)
-        - _brackets(k, f, e, g)[:, None] * _joins(j, i)
-    )
-
-    def eq12(p: list[FloatArray]) -> FloatArray:  # Eq. (12): [defg][habc] - [defh][gabc]
-        a_, b_, c_, d_, e_, f_, g_, h_ = p
-        return _brackets(d_, e_, f_, g_) * _brackets(h_, a_, b_, c_) - _brackets(
-            d_, e_, f_, h_
-        ) * _brackets(g_, a_, b_, c_)
-
-    tuba = eq12([i, j, k, f, e, g, b, a])  # Eq. (24a)
-    tudc = eq12([i, j, k, f, e, g, d, c])  # Eq. (24b)
+    tu = meets_of_planes(i, j, k, f, e, g)  # Eq. (8): (ijk) ∧ (feg)
+    tuba = eq12s(i, j, k, f, e, g, b, a)  # Eq. (24a)
+    tudc = eq12s(i, j, k, f, e, g, d, c)  # Eq. (24b)
     feqr = np.einsum("ni,ni->n", d[:, :3] - c[:, :3], N)  # Eq. (25)
     feqs = np.einsum("ni,ni->n", b[:, :3] - a[:, :3], N)
     value = feqr * tuba - feqs * tudc  # Eq. (26) = Eq. (27)

@@ -24,7 +24,7 @@ import numpy as np
 
 from gcasing._arrays import FloatArray, as_rows, as_vector
 from gcasing.errors import GeometryError
-from gcasing.screws import line_from_points, reciprocal_product
+from gcasing.screws import lines_from_points, reciprocal_product
 
 __all__ = [
     "DEFAULT_INCIDENCE_TOL",
@@ -33,13 +33,16 @@ __all__ = [
     "are_concurrent",
     "are_coplanar",
     "bracket",
+    "brackets",
     "eq12",
+    "eq12s",
     "four_planes_meet",
     "line_from_planes",
     "lines_meet",
     "meet_four_planes",
     "meet_line_plane",
     "meet_planes_of_points",
+    "meets_of_planes",
     "plane_from_points",
     "superbracket",
     "superbracket_terms",
@@ -110,10 +113,13 @@ def bracket(a: Any, b: Any, c: Any, d: Any) -> float:
     >>> bracket([0, 0, 0, 1], [1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1])
     -1.0
     """
-    columns = np.column_stack(
-        [as_vector(x, 4, f"point {n}") for x, n in zip((a, b, c, d), "abcd", strict=True)]
-    )
-    return float(np.linalg.det(columns))
+    points = [as_vector(x, 4, f"point {n}") for x, n in zip((a, b, c, d), "abcd", strict=True)]
+    return float(brackets(*points))
+
+
+def brackets(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
+    """:func:`bracket` on stacks: homogeneous points (..., 4), brackets (...), Eq. (1)."""
+    return np.asarray(np.linalg.det(np.stack([a, b, c, d], axis=-1)))
 
 
 def plane_from_points(a: Any, b: Any, c: Any) -> FloatArray:
@@ -160,10 +166,20 @@ def meet_planes_of_points(a: Any, b: Any, c: Any, d: Any, e: Any, f: Any) -> Flo
     points being :func:`~gcasing.screws.line_from_points`. It is the line of the
     two planes, with the scale the algebra gives it.
     """
-    return (
-        bracket(a, d, e, f) * line_from_points(b, c)  # Eq. (8)
-        - bracket(b, d, e, f) * line_from_points(a, c)
-        - bracket(c, d, e, f) * line_from_points(b, a)
+    points = [
+        as_vector(x, 4, f"point {n}") for x, n in zip((a, b, c, d, e, f), "abcdef", strict=True)
+    ]
+    return np.asarray(meets_of_planes(*points), dtype=float)
+
+
+def meets_of_planes(
+    a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray, e: FloatArray, f: FloatArray
+) -> FloatArray:
+    """:func:`meet_planes_of_points` on stacks: points (..., 4), lines (..., 6)."""
+    return np.asarray(
+        brackets(a, d, e, f)[..., None] * lines_from_points(b, c)  # Eq. (8)
+        - brackets(b, d, e, f)[..., None] * lines_from_points(a, c)
+        - brackets(c, d, e, f)[..., None] * lines_from_points(b, a)
     )
 
 
@@ -245,9 +261,22 @@ def eq12(points: Any) -> float:
     pts = as_rows(points, 4, "points")
     if pts.shape[0] != 8:
         raise GeometryError(f"eq12 needs 8 points, got {pts.shape[0]}")
-    a, b, c, d, e, f, g, h = pts
-    return bracket(d, e, f, g) * bracket(h, a, b, c) - bracket(d, e, f, h) * bracket(
-        g, a, b, c
+    return float(eq12s(*pts))
+
+
+def eq12s(
+    a: FloatArray,
+    b: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    e: FloatArray,
+    f: FloatArray,
+    g: FloatArray,
+    h: FloatArray,
+) -> FloatArray:
+    """:func:`eq12` on stacks of the eight points (..., 4): values (...)."""
+    return np.asarray(
+        brackets(d, e, f, g) * brackets(h, a, b, c) - brackets(d, e, f, h) * brackets(g, a, b, c)
     )  # Eq. (12)
 
 

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gcasing._arrays import FloatArray, as_rows, as_vector, unit
+from gcasing._arrays import FloatArray, as_rows, as_vector, cross, unit
 from gcasing.errors import GeometryError
 
 __all__ = [
@@ -35,6 +35,7 @@ __all__ = [
     "is_line",
     "line_from_point_direction",
     "line_from_points",
+    "lines_from_points",
     "pitch",
     "prismatic_twist",
     "rank",
@@ -84,11 +85,13 @@ def line_from_points(p: Any, q: Any) -> FloatArray:
     >>> line_from_points([0, 1, 0, 1], [0, 0, 1, 0]).tolist()  # through (0, 1, 0) along z
     [0.0, 0.0, 1.0, 1.0, 0.0, 0.0]
     """
-    p = as_vector(p, 4, "point p")
-    q = as_vector(q, 4, "point q")
-    direction = p[3] * q[:3] - q[3] * p[:3]
-    moment = np.cross(p[:3], q[:3])
-    return np.concatenate([direction, moment])
+    return lines_from_points(as_vector(p, 4, "point p"), as_vector(q, 4, "point q"))
+
+
+def lines_from_points(p: FloatArray, q: FloatArray) -> FloatArray:
+    """:func:`line_from_points` on stacks: homogeneous points (..., 4), lines (..., 6)."""
+    direction = p[..., 3:] * q[..., :3] - q[..., 3:] * p[..., :3]
+    return np.concatenate([direction, cross(p[..., :3], q[..., :3])], axis=-1)
 
 
 def line_from_point_direction(point: Any, direction: Any) -> FloatArray:

@@ -306,3 +306,24 @@ def test_eq14_class_one_identity(seed: int) -> None:
 def test_superbracket_rejects_wrong_point_count() -> None:
     with pytest.raises(GeometryError, match="needs 12 points"):
         superbracket(np.ones((11, 4)))
+
+
+def test_stacked_forms_equal_the_single_ones_row_by_row() -> None:
+    """brackets, meets_of_planes, eq12s and lines_from_points (what the class conditions
+    use on stacks) give, row by row of a stack, what bracket, meet_planes_of_points, eq12
+    and line_from_points give for one set of points (points at infinity included)."""
+    from gcasing.gca import brackets, eq12s, meets_of_planes
+    from gcasing.screws import lines_from_points
+
+    rng = np.random.default_rng(12)
+    stack = rng.normal(size=(8, 7, 4))  # eight points a ... h, seven rows
+    stack[3, 2, 3] = stack[5, 4, 3] = 0.0  # two points at infinity
+    rows = [stack[:, n] for n in range(stack.shape[1])]
+    np.testing.assert_array_equal(brackets(*stack[:4]), [bracket(*r[:4]) for r in rows])
+    np.testing.assert_array_equal(
+        meets_of_planes(*stack[:6]), [meet_planes_of_points(*r[:6]) for r in rows]
+    )
+    np.testing.assert_array_equal(eq12s(*stack), [eq12(r) for r in rows])
+    np.testing.assert_array_equal(
+        lines_from_points(stack[0], stack[1]), [line_from_points(r[0], r[1]) for r in rows]
+    )
