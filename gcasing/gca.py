@@ -428,6 +428,7 @@ def superbracket(points: Any) -> float:
 
     Examples
     --------
+    >>> from gcasing.screws import line_from_points
     >>> rng = np.random.default_rng(1)
     >>> P = rng.normal(size=(12, 4))
     >>> rows = [line_from_points(P[2 * k], P[2 * k + 1]) for k in range(6)]

@@ -55,11 +55,9 @@ from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
 from gcasing.screws import (
     combine,
-    least_norm,
     null_space_rows,
     orthonormal_rows,
     reciprocal_products,
-    reciprocal_rows,
     scaled_rows,
     unit_rows,
 )
@@ -68,7 +66,9 @@ from gcasing.wrenches import (
     DEFAULT_SINGULAR_TOL,
     Verdict,
     canonical_signs,
+    chain_transmission,
     governing_lines,
+    leg_system,
     lines_in_coset,
     matrix_verdict,
     normalised,
@@ -333,37 +333,29 @@ class BatchEvaluator:
             for n, k in enumerate(leg.chains):
                 screws = centred[k]
                 r = leg.locked_rank[n]
-                basis, rank, floor, beyond = reciprocal_rows(
-                    screws[:, leg.passive[n]], scale, tol, leg.subsets[n]
+                locked, rank, floor, beyond, forces, exact = chain_transmission(
+                    screws, leg.passive[n], leg.acting[n], scale, tol, leg.subsets[n], r
                 )
                 # The rank clear (as _settled: the kept relative singular value at least
                 # _FALLBACK_RANK, the next a structural zero), by the kernel's bounds.
                 regular &= (rank == r) & (floor >= _FALLBACK_RANK) & (beyond <= _ROUNDING)
-                locked = basis[:, r:]
                 transmitted.append(locked)
                 # floor bounds sigma_r / sigma_1 from below, and sigma_1 >= 1 (unit rows):
                 # a lower bound of sigma_r itself.
                 regular &= self._chain_rank(screws, leg, n, locked, floor)
-                for m, joint_rows in enumerate(leg.acting[n]):
-                    others = [r for o, rr in enumerate(leg.acting[n]) if o != m for r in rr]
-                    G = reciprocal_products(locked, screws[:, joint_rows + others])
-                    target = np.zeros(G.shape[2])
-                    target[0] = 1.0
-                    coeffs, exact = least_norm(np.swapaxes(G, 1, 2), target)
-                    regular &= exact
-                    chain_forces.append(combine(coeffs[:, None], locked)[:, 0])
-            system, rank, relative = orthonormal_rows(
-                np.concatenate(transmitted, axis=1), scale, tol
+                for force, solved in zip(forces, exact, strict=True):
+                    regular &= solved
+                    chain_forces.append(force)
+            acting = np.concatenate([centred[k][:, rows] for k, rows in leg.actuated], axis=1)
+            system, rank, relative, GT, wrenches, exact, _ = leg_system(
+                transmitted, acting, scale, tol, leg.system
             )
             regular &= (rank == leg.system) & _settled(relative, leg.system)
-            system = system[:, : leg.system]
             if leg.chain_forces == leg.system:
                 # wrenches: the chain forces are a representation when they span the system.
                 ours = np.stack(chain_forces[first_chain_force:], axis=1)
                 _, rank, relative = orthonormal_rows(ours, scale, tol)
                 regular &= (rank == leg.chain_span) & _settled(relative, leg.chain_span)
-            acting = np.concatenate([centred[k][:, rows] for k, rows in leg.actuated], axis=1)
-            GT = np.swapaxes(reciprocal_products(system, acting), 1, 2)  # (N, n_act, k)
             largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
             kept = leg.system - leg.constraint
             constraint = np.zeros((N, 0, 6))
@@ -383,12 +375,8 @@ class BatchEvaluator:
                 constraints.append(row)
                 per_leg.append(row)
                 constraint = row[:, None]
-            for a in range(len(leg.actuated)):
-                target = np.zeros(len(leg.actuated))
-                target[a] = 1.0
-                coeffs, exact = least_norm(GT, target)
-                regular &= exact
-                w = combine(coeffs[:, None], system)[:, 0]
+            for w, solved in zip(wrenches, exact, strict=True):
+                regular &= solved
                 actuation, clear = lines_in_coset(w, constraint, scale)
                 regular &= clear
                 actuations.append(actuation)

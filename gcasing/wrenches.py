@@ -51,8 +51,10 @@ __all__ = [
     "Twist",
     "Verdict",
     "Wrench",
+    "chain_transmission",
     "evaluate",
     "governing_line",
+    "leg_system",
     "normalised_rows",
 ]
 
@@ -568,6 +570,84 @@ def normalised_rows(rows: FloatArray, origin: FloatArray, length_scale: float) -
 # --- per leg --------------------------------------------------------------------------
 
 
+def chain_transmission(
+    screws: FloatArray,
+    passive: Sequence[int],
+    acting: Sequence[Sequence[int]],
+    scale: float,
+    tol: float,
+    subset: tuple[int, ...] | None,
+    locked_rank: int | None = None,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, list[FloatArray], list[FloatArray]]:
+    """What one chain transmits with its actuators locked, on a stack of poses.
+
+    ``screws`` (N, rows, 6) are the chain's joint screws (moments about the platform
+    point); ``passive`` the rows of its passive joints, ``acting`` the rows of each
+    actuated joint. The wrenches reciprocal to the passive screws are the chain's
+    locked wrenches (:func:`gcasing.screws.reciprocal_rows` on ``subset``, the
+    structure's independent rows); ``locked_rank`` is the passive screws' rank the
+    caller expects (a scan's home rank), or ``None`` for the stack's own (one pose).
+    Per actuated joint, its chain force is the least-norm locked wrench doing unit work
+    on that joint and none on the chain's other actuated joints (Sec. III.B).
+
+    Returns the locked wrenches (N, 6 - r, 6), the rank, its lower bound and the part
+    beyond it (``reciprocal_rows``), the chain forces (N, 6) and whether each solves
+    its equations exactly (N,).
+    """
+    basis, rank, floor, beyond = reciprocal_rows(screws[:, list(passive)], scale, tol, subset)
+    locked = basis[:, (int(rank[0]) if locked_rank is None else locked_rank) :]
+    forces, exact = [], []
+    for m, rows in enumerate(acting):
+        others = [row for o, joint in enumerate(acting) if o != m for row in joint]
+        G = reciprocal_products(locked, screws[:, [*rows, *others]])
+        target = np.zeros(G.shape[2])
+        target[0] = 1.0
+        coeffs, solved = least_norm(np.swapaxes(G, 1, 2), target)
+        forces.append(combine(coeffs[:, None], locked)[:, 0])
+        exact.append(solved)
+    return locked, rank, floor, beyond, forces, exact
+
+
+def leg_system(
+    transmitted: Sequence[FloatArray],
+    actuated: FloatArray,
+    scale: float,
+    tol: float,
+    system_rank: int | None = None,
+) -> tuple[
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    list[FloatArray],
+    list[FloatArray],
+    list[FloatArray],
+]:
+    """A leg's wrench system and its actuation wrenches, on a stack of poses.
+
+    ``transmitted``: every chain's locked wrenches (:func:`chain_transmission`), whose
+    span is the leg's system (an orthonormal basis, :func:`gcasing.screws.orthonormal_rows`;
+    ``system_rank`` as for ``locked_rank`` there); ``actuated`` (N, a, 6): the leg's
+    actuated joint screws. Returns the system (N, k, 6), its rank and relative singular
+    values, G^T (N, a, k) (the reciprocal products of the actuated screws with the
+    system), and per actuated joint the least-norm wrench of the system doing unit work
+    on it and none on the others — outside the constraint system, Sec. III.B — with
+    whether it solves its equations exactly and the size of its coefficients.
+    """
+    basis, rank, relative = orthonormal_rows(np.concatenate(list(transmitted), axis=1), scale, tol)
+    system = basis[:, : (int(rank[0]) if system_rank is None else system_rank)]
+    GT = np.swapaxes(reciprocal_products(system, actuated), 1, 2)
+    wrenches, exact, sizes = [], [], []
+    for a in range(GT.shape[1]):
+        target = np.zeros(GT.shape[1])
+        target[a] = 1.0
+        coeffs, solved = least_norm(GT, target)  # least norm: outside the constraints
+        wrenches.append(combine(coeffs[:, None], system)[:, 0])
+        exact.append(solved)
+        sizes.append(np.linalg.norm(coeffs, axis=1))
+    return system, rank, relative, GT, wrenches, exact, sizes
+
+
 def _leg_wrenches(
     robot: Robot,
     leg_name: str,
@@ -589,9 +669,12 @@ def _leg_wrenches(
     used: list[tuple[int, ...]] = []
     for c, chain in enumerate(chains):
         all_twists = chain.stacked()
-        passive = np.vstack(
-            [j.screws for j in chain.joints if not j.actuated] or [np.zeros((0, 6))]
-        )
+        bounds = np.cumsum([0] + [j.screws.shape[0] for j in chain.joints])
+        rows = [list(range(bounds[n], bounds[n + 1])) for n in range(len(chain.joints))]
+        passive = [
+            r for j, jr in zip(chain.joints, rows, strict=True) if not j.actuated for r in jr
+        ]
+        acting = [jr for j, jr in zip(chain.joints, rows, strict=True) if j.actuated]
         rods = sum(1 for j in chain.joints if j.type == "SS")
         generic = min(6, all_twists.shape[0] - rods)
         r = int(orthonormal_rows(all_twists[None], scale, tol)[1][0])
@@ -606,40 +689,35 @@ def _leg_wrenches(
         subset = (
             subsets[c]
             if subsets is not None and len(subsets) == len(chains)
-            else independent_rows(passive, scale)
+            else independent_rows(all_twists[passive], scale)
         )
         used.append(subset)
-        basis, locked_rank, _, _ = reciprocal_rows(passive[None], scale, tol, subset)
-        locked = basis[:, int(locked_rank[0]) :]  # (1, 6 - r, 6)
-        transmitted.append(locked[0])
-        for j in chain.joints:
-            if j.actuated:
-                actuated.setdefault(j.joint, j.screws)
-                # Per-chain actuation force: what this chain transmits that works on j only.
-                others = [k.screws for k in chain.joints if k.actuated and k.joint != j.joint]
-                G = reciprocal_products(locked, np.vstack([j.screws, *others])[None])
-                target = np.zeros(G.shape[2])
-                target[0] = 1.0
-                coeffs, exact = least_norm(np.swapaxes(G, 1, 2), target)
-                if locked.shape[1] and exact[0]:
-                    w = combine(coeffs[:, None], locked)[0, 0]
-                    chain_actuation.append(
-                        governing_line(
-                            w,
-                            leg=leg_name,
-                            role="actuation",
-                            origin=origin,
-                            length_scale=scale,
-                            joint=j.joint,
-                            branch=chain.branch,
-                        )
+        locked, _, _, _, forces, exact = chain_transmission(
+            all_twists[None], passive, acting, scale, tol, subset
+        )
+        transmitted.append(locked)
+        for j, force, solved in zip(
+            [j for j in chain.joints if j.actuated], forces, exact, strict=True
+        ):
+            actuated.setdefault(j.joint, j.screws)
+            if locked.shape[1] and solved[0]:
+                chain_actuation.append(
+                    governing_line(
+                        force[0],
+                        leg=leg_name,
+                        role="actuation",
+                        origin=origin,
+                        length_scale=scale,
+                        joint=j.joint,
+                        branch=chain.branch,
                     )
-    basis, system_rank, _ = orthonormal_rows(np.vstack(transmitted)[None], scale, tol)
-    system = basis[:, : int(system_rank[0])]  # (1, k, 6)
-    leg_system = system[0]
+                )
     names = list(actuated)
     act_twists = np.vstack([actuated[n] for n in names]) if names else np.zeros((0, 6))
-    GT = np.swapaxes(reciprocal_products(system, act_twists[None]), 1, 2)  # (1, n_act, k)
+    system, _, _, GT, wrenches, exact, sizes = leg_system(
+        transmitted, act_twists[None], scale, tol
+    )
+    leg_system_rows = system[0]
     # Constraint: combinations doing no work on any actuated joint.
     if GT.shape[1] and GT.shape[2]:
         sigma, vt = null_space_rows(GT)
@@ -647,7 +725,7 @@ def _leg_wrenches(
         r_g = int(np.sum(sigma[0] > 1e-9 * scale_g))
         constraint_system = combine(vt[:, r_g:], system)[0]
     else:
-        constraint_system = leg_system
+        constraint_system = leg_system_rows
     constraint_lines = _oriented(
         [_canonical(c, scale) for c in _line_basis(constraint_system, scale, tol)], scale
     )
@@ -656,26 +734,22 @@ def _leg_wrenches(
             constraint_lines, [w.screw for w in previous.constraint], origin, scale
         )
     actuation: list[Wrench] = []
-    for a, name in enumerate(names):
-        target = np.zeros(len(names))
-        target[a] = 1.0
-        coeffs, exact = least_norm(GT, target)  # least norm: outside C
+    for name, w, solved, size in zip(names, wrenches, exact, sizes, strict=True):
         # In a chain found singular, an actuation wrench that does work on its joint
         # only at a thousandth of its size has turned into the constraint system (the
         # Orthoglide's link force normal to its slider): its sign and size would be
         # rounding's.
-        degenerate = bool(reasons) and float(np.linalg.norm(coeffs[0])) > 1e3
-        if leg_system.shape[0] == 0 or degenerate or not exact[0]:
+        degenerate = bool(reasons) and float(size[0]) > 1e3
+        if leg_system_rows.shape[0] == 0 or degenerate or not solved[0]:
             reasons.append(
                 f"actuated joint {name!r} of leg {leg_name} can transmit no wrench of its own: "
                 "its actuation wrench is undefined (a leg singularity)"
             )
             continue
-        w = combine(coeffs[:, None], system)[0, 0]
-        w = _line_in_coset(w, np.array(constraint_lines).reshape(-1, 6), scale)
+        line = _line_in_coset(w[0], np.array(constraint_lines).reshape(-1, 6), scale)
         actuation.append(
             governing_line(
-                w, leg=leg_name, role="actuation", origin=origin, length_scale=scale, joint=name
+                line, leg=leg_name, role="actuation", origin=origin, length_scale=scale, joint=name
             )
         )
     constraint = tuple(
@@ -683,11 +757,11 @@ def _leg_wrenches(
         for c in constraint_lines
     )
     spans = False
-    if chain_actuation and leg_system.shape[0]:
+    if chain_actuation and leg_system_rows.shape[0]:
         stacked = np.array([w.screw for w in chain_actuation])
         spans = (
-            len(chain_actuation) == leg_system.shape[0]
-            and _orthonormal(stacked, scale, tol).shape[0] == leg_system.shape[0]
+            len(chain_actuation) == leg_system_rows.shape[0]
+            and _orthonormal(stacked, scale, tol).shape[0] == leg_system_rows.shape[0]
         )
     return LegWrenches(
         leg=leg_name,
