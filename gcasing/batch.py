@@ -141,9 +141,7 @@ class BatchKinematics:
         in the working mode nearest ``q``'s; ``ok`` where every leg reaches and the
         closure residual (of this tree) is within ``tol``."""
         assert self.kin.legs is not None
-        robot = self.kin.robot
-        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in robot.task]
-        pose[:, fixed] = robot.reference[fixed]  # declared motion: reference orientation
+        pose = self.kin.legs.task_pose(pose)
         q, reached = self.kin.legs.solve(pose, q)
         residual = np.max(np.abs(self.residual(q, pose)), axis=1) * self.scale
         ok = np.all(reached, axis=1) & (residual <= tol * self.scale)

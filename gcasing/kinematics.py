@@ -253,10 +253,6 @@ class Kinematics:
         """d residual / d model coordinates (first order in the rotation error)."""
         return _one(self.tree.jacobian(q[None], pose[None], [])[0])
 
-    def _pose_jacobian(self, q: FloatArray, pose: FloatArray, free: list[int]) -> FloatArray:
-        """d residual / d free pose coordinates (analytic: :meth:`Tree.jacobian`)."""
-        return _one(self.tree.jacobian(q[None], pose[None], free)[1])
-
     def solve(
         self,
         q: FloatArray,
@@ -690,11 +686,9 @@ class Kinematics:
         """The assembly at a pose the task fixes, by the legs' closed forms (each leg in
         the working mode nearest ``start``'s, or the reference's): no closure iterations;
         then polished, refined and its accuracy estimated as a solved assembly's."""
-        pose = self._pose_from_task(task, start)
-        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
-        pose[fixed] = self.robot.reference[fixed]  # declared motion: reference orientation
-        q0 = start.q if start is not None else self.reference_q()
         assert self.legs is not None
+        pose = self.legs.task_pose(self._pose_from_task(task, start)[None])[0]
+        q0 = start.q if start is not None else self.reference_q()
         q, ok = self.legs.solve(pose[None], q0[None])
         if not np.all(ok):
             leg = self.robot.legs[int(np.argmin(ok[0]))].name

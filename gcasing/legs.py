@@ -42,6 +42,7 @@ import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
 from gcasing.model import (
+    POSE_COORDINATES,
     Joint,
     JointType,
     Leg,
@@ -119,7 +120,7 @@ def _subproblem3(
     ``ok`` is false where the cosine is beyond ±1 (the distance is not reached)."""
     u, v = p - point, q - point
     u_p, v_p = u - (u @ axis) * axis, v - (v @ axis) * axis
-    theta0 = float(np.arctan2(axis @ cross(u_p, v_p), u_p @ v_p))
+    theta0 = float(_subproblem1(axis, u, v))  # the angle taking u' to v'
     reduced = distance**2 - float(axis @ (p - q)) ** 2
     nu, nv = float(np.linalg.norm(u_p)), float(np.linalg.norm(v_p))
     cosine = (nu**2 + nv**2 - reduced) / (2 * nu * nv)
@@ -202,6 +203,11 @@ class _LegSolver:
     candidates: Callable[[_Platform], Candidates]
 
 
+def _at_reference(robot: Robot, x: FloatArray) -> FloatArray:
+    """A point ``x`` of the platform frame in the world at the reference pose."""
+    return np.asarray(rotation_from_pose(robot.reference) @ x + robot.reference[:3], dtype=float)
+
+
 def _close(a: FloatArray, b: FloatArray, tol: float) -> bool:
     return bool(np.linalg.norm(np.asarray(a) - np.asarray(b)) <= tol)
 
@@ -220,11 +226,10 @@ def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     ((branch, chain),) = leg.chains()
     types = [j.type for j in chain]
     tol = _GEOMETRY_TOL * robot.length_scale
-    R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
     if types == [JointType.U, JointType.P] and branch.spherical_end:
         base, slider = chain
         wrist: Joint | None = None
-        centre = R_ref @ branch.attachment + p_ref
+        centre = _at_reference(robot, branch.attachment)
     elif types == [JointType.U, JointType.P, JointType.U] and not branch.spherical_end:
         base, slider, wrist = chain
         centre = wrist.point
@@ -281,8 +286,7 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
         return None
     (slider,) = leg.joints
     u = slider.axes[0]
-    R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
-    rods = [(b.joints[0], R_ref @ b.attachment + p_ref) for b in leg.branches]
+    rods = [(b.joints[0], _at_reference(robot, b.attachment)) for b in leg.branches]
 
     def candidates(platform: _Platform) -> Candidates:
         first, far0 = rods[0]
@@ -375,7 +379,9 @@ def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
     on_platform = leg.mount == "platform"
     # The far point at the reference, in the chain's frame (the world, or the platform's).
     foot0 = (
-        R_ref.T @ (branch.attachment - p_ref) if on_platform else R_ref @ branch.attachment + p_ref
+        R_ref.T @ (branch.attachment - p_ref)
+        if on_platform
+        else _at_reference(robot, branch.attachment)
     )
     third_on_hip = _on_line(hip, third.point, a3, tol)
     if third_on_hip:
@@ -474,6 +480,14 @@ class ClosedForm:
                 np.array(weight),
             )
         return self._columns[names]
+
+    def task_pose(self, pose: FloatArray) -> FloatArray:
+        """Poses (N, 6) with the coordinates the task leaves free set as the declared
+        motion keeps them (a translational platform: the reference orientation)."""
+        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
+        out = pose.copy()
+        out[:, fixed] = self.robot.reference[fixed]
+        return out
 
     def solve(self, pose: FloatArray, start: FloatArray) -> tuple[FloatArray, BoolArray]:
         """Configurations (N, nq) at full platform poses (N, 6), each leg in the working
