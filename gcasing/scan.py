@@ -65,6 +65,7 @@ from gcasing.wrenches import (
     CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
     Verdict,
+    _moved_screws,
     canonical_signs,
     chain_transmission,
     governing_lines,
@@ -314,11 +315,7 @@ class BatchEvaluator:
         q = np.where(finite[:, None], q, home.q)
         pose = np.where(finite[:, None], pose, home.pose)
         origin = pose[:, :3]
-        centred = []
-        for rows in self.batch.screws(q, pose):
-            c = rows.copy()
-            c[..., 3:] -= np.cross(origin[:, None, :], c[..., :3])
-            centred.append(c)
+        centred = [_moved_screws(rows, -origin[:, None, :]) for rows in self.batch.screws(q, pose)]
         regular = finite.copy()
         constraints: list[FloatArray] = []
         actuations: list[FloatArray] = []
@@ -1070,7 +1067,7 @@ class _Walker:
             rows = before.get(name, ())
             if len(rows) != 1:
                 continue
-            old = _about(rows[0].screw, origin)
+            old = _moved_screws(rows[0].screw, -origin)
             dot = normalised(lines[i], self.scale) @ normalised(old, self.scale)
             signs[i] = 1.0 if dot >= 0 else -1.0
         return signs
@@ -1231,15 +1228,9 @@ def _home_rank(wrenches: Sequence[Any], origin: FloatArray, scale: float) -> int
     """The rank of wrenches (about ``origin``) as the per-pose path decides it at home."""
     if not wrenches:
         return 0
-    rows = np.array([_about(w.screw, origin) for w in wrenches])[None]
+    rows = np.array([_moved_screws(w.screw, -origin) for w in wrenches])[None]
     _, rank, _ = orthonormal_rows(rows, scale, DEFAULT_SINGULAR_TOL)
     return int(rank[0])
-
-
-def _about(screw: FloatArray, origin: FloatArray) -> FloatArray:
-    out = np.array(screw, dtype=float)
-    out[3:] -= np.cross(origin, out[:3])
-    return out
 
 
 def _assembly(q: FloatArray, pose: FloatArray) -> Assembly:

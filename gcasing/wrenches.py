@@ -500,10 +500,6 @@ def _orthonormal(rows: FloatArray, scale: float, tol: float) -> FloatArray:
     return np.asarray(basis[0, : int(rank[0])])
 
 
-def _pitch(screw: FloatArray, scale: float) -> float:
-    return float(pitches(screw[None], scale)[0])
-
-
 def governing_line(
     screw: FloatArray,
     *,
