@@ -260,7 +260,8 @@ def _unit(v: FloatArray) -> FloatArray:
 
 
 def _triple(a: FloatArray, b: FloatArray, c: FloatArray) -> float:
-    return float(cross(a, b) @ c)
+    """(a × b) · c of three vectors (3,): :func:`_triples` on a stack of one."""
+    return float(_triples(a[None], b[None], c[None])[0])
 
 
 def _finite(x: FloatArray) -> FloatArray:
