@@ -317,6 +317,11 @@ _LINE_MARGIN = 10.0  # line types: this far inside DEFAULT_LINE_TOL on either si
 # near-singular assembly's drift: a factor 10 clears both, where 1e3 kept the Verne's
 # leg-I constraint screw per pose wherever its pitch was below 1e-3 L)
 
+ROUNDING = 1e-10
+"""What a structural zero may reach: a dependent row's relative singular value, a
+couple's direction part (relative). A rank is *settled* where the kept relative singular
+value is at least ``CLEAR_RANK`` and the next at most this (:func:`settled`)."""
+
 SIGMA_GRAM_GUARD = 1e-3
 """Below this σ-ratio the singular values of a 6 × 6 matrix are the SVD's, above it the
 square roots of the eigenvalues of its Gram matrix (:func:`matrix_verdict`)."""
@@ -445,6 +450,154 @@ def lines_in_coset(
     return out, done | conditioned
 
 
+def settled(relative: FloatArray, rank: int) -> npt.NDArray[np.bool_]:
+    """Where relative singular values (N, k), largest first, give ``rank`` clearly: the
+    ``rank``-th at least ``CLEAR_RANK`` and the next at most ``ROUNDING`` (a structural
+    zero), so no threshold between them (a tolerance or its accuracy) decides otherwise."""
+    ok = np.ones(relative.shape[0], dtype=bool)
+    if 0 < rank <= relative.shape[1]:
+        ok &= relative[:, rank - 1] >= CLEAR_RANK
+    if rank < relative.shape[1]:
+        ok &= relative[:, rank] <= ROUNDING
+    return ok
+
+
+def orientation_signs(rows: FloatArray, reference: FloatArray) -> FloatArray:
+    """+1 where det(rows · referenceᵀ) ≥ 0, else -1, for stacks of k rows (N, k, 6)
+    against ``reference`` (N, k, 6) or (k, 6): the orientation of the span of each
+    stack relative to the reference rows (+1 for k = 0)."""
+    n, k = rows.shape[:2]
+    if k == 0:
+        return np.ones(n)
+    if k == 1:
+        ref = reference[..., 0, :] if reference.ndim == 3 else reference[0]
+        value = np.einsum("ni,ni->n", rows[:, 0], np.broadcast_to(ref, rows[:, 0].shape))
+    else:
+        value = np.linalg.det(rows @ np.swapaxes(reference, -1, -2))
+    return np.where(value >= 0, 1.0, -1.0)
+
+
+def constraint_lines(
+    system: FloatArray,
+    scale: float,
+    tol: float,
+    rank: int | None = None,
+    direction_rank: int | None = None,
+) -> tuple[FloatArray, int, int, npt.NDArray[np.bool_]]:
+    """A basis of each screw system (N, k, 6) preferring lines, in its canonical form.
+
+    An orthonormal basis of the system (:func:`gcasing.screws.orthonormal_rows`); with
+    two rows or more, its couples first (the combinations with no direction part, from
+    the SVD of the direction parts), then each remaining screw replaced by a zero-pitch
+    element of its coset (:func:`lines_in_coset`, against the rows after it and the
+    lines found). Each row is signed canonically (:func:`canonical_signs`), and the
+    basis oriented canonically (det(C F_rᵀ) ≥ 0, C the rows in coordinates (s, m/L),
+    F_r the first rows of a fixed generic frame; the last row turned if needed).
+
+    ``rank`` and ``direction_rank`` (of the system and of its direction part) are the
+    structure's where given (a stack of poses of one structure); else each is decided
+    at ``tol`` for a stack of one (a single pose). Returns the lines (N, rank, 6), the
+    two ranks and where every decision is clear (ranks :func:`settled`, each coset's
+    line found clearly).
+    """
+    n = system.shape[0]
+    basis, ranks, relative = orthonormal_rows(system, scale, tol)
+    clear = np.ones(n, dtype=bool)
+    if rank is None:
+        rank = int(ranks[0]) if n else 0
+    else:
+        clear &= (ranks == rank) & settled(relative, rank)
+    basis = basis[:, :rank]
+    if rank < 2:
+        lines = basis  # one row: its own line
+        direction_rank = rank if direction_rank is None else direction_rank
+    else:
+        # Couples: combinations with zero direction part (right singular vectors of the
+        # direction parts beyond their rank).
+        _, sigma, vt = np.linalg.svd(np.swapaxes(basis[..., :3], 1, 2), full_matrices=True)
+        top = np.maximum(1.0, sigma[:, :1])
+        if direction_rank is None:
+            direction_rank = int(np.sum(sigma[0] > tol * top[0])) if n else 0
+        else:
+            clear &= settled(sigma / top, direction_rank)
+        if direction_rank == 0:
+            # A system of couples only: kept as it is (an SVD of the rounding noise in its
+            # direction part would only turn it arbitrarily).
+            lines = basis
+        else:
+            found = list(np.swapaxes(vt[:, direction_rank:] @ basis, 0, 1))
+            rest = list(np.swapaxes(vt[:, :direction_rank] @ basis, 0, 1))
+            while rest:
+                w = rest.pop(0)
+                others = rest + found
+                stacked = np.stack(others, axis=1) if others else np.zeros((n, 0, 6))
+                line, ok = lines_in_coset(w, stacked, scale)
+                clear &= ok
+                found.append(line)
+            lines = np.stack(found, axis=1)
+    lines = lines * canonical_signs(lines.reshape(-1, 6), scale).reshape(n, rank)[..., None]
+    if rank >= 2:
+        turn = orientation_signs(scaled_rows(lines, scale), _REFERENCE_FRAME[:rank])
+        lines[:, -1] *= turn[:, None]
+    return lines, rank, int(direction_rank), clear
+
+
+def principal_rows(
+    rows: FloatArray, k: int, scale: float, chosen: Sequence[int] | None = None
+) -> tuple[FloatArray, FloatArray, list[int], npt.NDArray[np.bool_]]:
+    """``k`` orthonormal rows spanning the principal k-dimensional subspace of each stack
+    of rows (N, m, 6) (moments about the platform point).
+
+    In the dimensionless coordinates (:func:`normalised`): the span of the k largest
+    right singular vectors, its basis obtained by projecting the first independent rows
+    onto it and Gram–Schmidt (QR, each row keeping its orientation), so it follows the
+    rows continuously. A row is independent of the ones chosen before it where the
+    projections' smallest singular value exceeds 1e-6 of the largest.
+
+    ``chosen`` (the rows a structure chooses) is given for a stack of poses; else it is
+    decided for a stack of one. Returns the rows (N, k, 6) (moments times ``scale``),
+    the relative singular values (N, min(m, 6)) of all the rows, the chosen rows and
+    where the choice is clear (every row tried a factor 10 from the 1e-6 threshold).
+    """
+    n, m = rows.shape[:2]
+    dimensionless = normalised(rows, scale)
+    _, sigma, vt = np.linalg.svd(dimensionless, full_matrices=False)
+    top = sigma[:, :1]
+    relative = sigma / np.where(top > 0, top, 1.0)
+    span = vt[:, :k]
+    clear = np.ones(n, dtype=bool)
+
+    def independence(picked: list[int]) -> FloatArray:
+        trial = dimensionless[:, picked] @ np.swapaxes(span, 1, 2)
+        s = np.linalg.svd(trial, compute_uv=False)
+        return np.asarray(s[:, -1] / np.where(s[:, 0] > 0, s[:, 0], 1.0))
+
+    if chosen is None:
+        chosen = []
+        for i in range(m):
+            if float(independence([*chosen, i])[0]) > 1e-6:
+                chosen.append(i)
+            if len(chosen) == k:
+                break
+        chosen += [i for i in range(m) if i not in chosen][: k - len(chosen)]
+    else:
+        picked: list[int] = []
+        for i in range(max(chosen) + 1):
+            ratio = independence([*picked, i])
+            if i in chosen:
+                clear &= ratio >= 1e-5
+                picked.append(i)
+            else:
+                clear &= ratio <= 1e-7
+    chosen = list(chosen)
+    projected = (dimensionless[:, chosen] @ np.swapaxes(span, 1, 2)) @ span
+    q, r = np.linalg.qr(np.swapaxes(projected, 1, 2))
+    q = q * np.where(np.diagonal(r, axis1=1, axis2=2) < 0, -1.0, 1.0)[:, None, :]
+    out = np.swapaxes(q, 1, 2).copy()
+    out[..., 3:] *= scale
+    return out, relative, chosen, clear
+
+
 def normalised(rows: FloatArray, scale: float) -> FloatArray:
     """Rows (..., 6), moments already about the platform point, made dimensionless: moments
     over ``scale``, each row divided by the norm of its direction part (of its moment
@@ -527,31 +680,6 @@ def _line_in_coset(w: FloatArray, others: FloatArray, scale: float) -> FloatArra
     """An element of ``w + span(others)`` of zero pitch if one is found near ``w``, else ``w``
     (:func:`lines_in_coset` on a stack of one)."""
     return np.asarray(lines_in_coset(w[None], others.reshape(1, -1, 6), scale)[0][0])
-
-
-def _line_basis(system: FloatArray, scale: float, tol: float) -> list[FloatArray]:
-    """A basis of a screw system preferring lines: couples first, then zero-pitch screws."""
-    basis = _orthonormal(system, scale, tol)
-    if basis.shape[0] <= 1:
-        return list(basis)  # one row: its own line (signed canonically by the caller)
-    # Couples: combinations with zero direction part.
-    _, sigma, vt = np.linalg.svd(basis[:, :3].T, full_matrices=True)
-    rank_s = int(np.sum(sigma > tol * max(1.0, sigma[0] if sigma.size else 0.0)))
-    if rank_s == 0:
-        # A system of couples only: keep the basis as it is (an SVD of the rounding noise
-        # in its direction part would only turn it arbitrarily).
-        return list(basis)
-    couple_coeffs = vt[rank_s:]
-    out: list[FloatArray] = [c @ basis for c in couple_coeffs]
-    rest = [c @ basis for c in vt[:rank_s]]
-    # Zero-pitch elements: pair the remaining screws and solve the pitch quadratic.
-    while rest:
-        w = rest.pop(0)
-        line = _line_in_coset(
-            w, np.array(rest + out) if (rest or out) else np.zeros((0, 6)), scale
-        )
-        out.append(line)
-    return out
 
 
 def normalised_rows(rows: FloatArray, origin: FloatArray, length_scale: float) -> FloatArray:
@@ -722,13 +850,9 @@ def _leg_wrenches(
         constraint_system = combine(vt[:, r_g:], system)[0]
     else:
         constraint_system = leg_system_rows
-    constraint_lines = _oriented(
-        [_canonical(c, scale) for c in _line_basis(constraint_system, scale, tol)], scale
-    )
+    lines: list[FloatArray] = list(constraint_lines(constraint_system[None], scale, tol)[0][0])
     if previous is not None:
-        constraint_lines = _aligned(
-            constraint_lines, [w.screw for w in previous.constraint], origin, scale
-        )
+        lines = _aligned(lines, [w.screw for w in previous.constraint], origin, scale)
     actuation: list[Wrench] = []
     for name, w, solved, size in zip(names, wrenches, exact, sizes, strict=True):
         # In a chain found singular, an actuation wrench that does work on its joint
@@ -742,7 +866,7 @@ def _leg_wrenches(
                 "its actuation wrench is undefined (a leg singularity)"
             )
             continue
-        line = _line_in_coset(w[0], np.array(constraint_lines).reshape(-1, 6), scale)
+        line = _line_in_coset(w[0], np.array(lines).reshape(-1, 6), scale)
         actuation.append(
             governing_line(
                 line, leg=leg_name, role="actuation", origin=origin, length_scale=scale, joint=name
@@ -750,7 +874,7 @@ def _leg_wrenches(
         )
     constraint = tuple(
         governing_line(c, leg=leg_name, role="constraint", origin=origin, length_scale=scale)
-        for c in constraint_lines
+        for c in lines
     )
     spans = False
     if chain_actuation and leg_system_rows.shape[0]:
@@ -816,44 +940,17 @@ def _reference_frame() -> FloatArray:
 _REFERENCE_FRAME = _reference_frame()
 
 
-def _canonical(screw: FloatArray, scale: float) -> FloatArray:
-    """``screw`` or its opposite: the one whose dimensionless form has a positive component
-    along a fixed generic direction. An SVD's sign can flip under rounding when singular
-    values tie; this choice does not (it fails only for screws normal to that direction)."""
-    return _canonical_sign(screw, scale) * screw
-
-
 def canonical_signs(screws: FloatArray, scale: float) -> FloatArray:
     """+1 or -1 for each screw (N, 6): the sign that makes its dimensionless form point
-    along the fixed generic direction ``_REFERENCE`` (see :func:`_canonical`)."""
+    along the fixed generic direction ``_REFERENCE``. An SVD's sign can flip under
+    rounding when singular values tie; this choice does not (it fails only for screws
+    normal to that direction)."""
     return np.where(scaled_rows(screws, scale) @ _REFERENCE >= 0, 1.0, -1.0)
 
 
 def _canonical_sign(screw: FloatArray, scale: float) -> float:
     """:func:`canonical_signs` of one screw."""
     return float(canonical_signs(screw[None], scale)[0])
-
-
-def _orientation(rows: FloatArray, reference: FloatArray) -> float:
-    """det(rows · referenceᵀ): its sign is the orientation of the span of ``rows`` (k, 6)
-    relative to the k rows of ``reference``; 0 when the two are not transversal."""
-    return float(np.linalg.det(rows @ reference.T)) if rows.shape[0] else 1.0
-
-
-def _oriented(rows: list[FloatArray], scale: float) -> list[FloatArray]:
-    """``rows`` (a basis of one screw system, moments about the platform point) with the
-    canonical orientation: det(C F_kᵀ) ≥ 0, with C the rows in dimensionless form (s, m/L)
-    and F_k the first k rows of ``_REFERENCE_FRAME``. ``det`` sees a system only through
-    its orientation, and the basis a system is computed in (an SVD, line representatives)
-    is not continuous: the orientation, unlike each row's sign, is a property of the
-    system. It is fixed by turning the last row; a single row keeps ``_canonical``."""
-    if len(rows) < 2:
-        return rows
-    d = np.array(rows)
-    d[:, 3:] /= scale
-    if _orientation(d, _REFERENCE_FRAME[: len(rows)]) >= 0:
-        return rows
-    return [*rows[:-1], -rows[-1]]
 
 
 def _aligned(
@@ -884,7 +981,7 @@ def _aligned(
         out = [r if float(n @ o) >= 0 else -r for r, n, o in zip(rows, new, old, strict=True)]
     turned = normalised_rows(np.array(out), origin, scale)
     overlap = turned @ old.T
-    if _orientation(turned, old) < 0:
+    if orientation_signs(turned[None], old)[0] < 0:
         k = int(np.argmin(np.abs(np.diag(overlap))))
         out[k] = -out[k]
     return out
@@ -952,37 +1049,19 @@ def _numerical_rank(rows: list[Wrench], scale: float, origin: FloatArray, tol: f
 
 
 def _principal_rows(rows: list[Wrench], k: int, origin: FloatArray, scale: float) -> list[Wrench]:
-    """``k`` orthonormal rows spanning the principal k-dimensional subspace of ``rows``.
-
-    In the dimensionless coordinates: the span of the k largest right singular vectors,
-    with the basis obtained by projecting the first independent rows onto it and
-    Gram–Schmidt (orientation kept), so it follows the rows continuously.
-    """
-    dimensionless = normalised_rows(np.array([w.screw for w in rows]), origin, scale)
-    _, _, vt = np.linalg.svd(dimensionless, full_matrices=False)
-    span = vt[:k]
-    chosen: list[int] = []
-    for i in range(len(rows)):
-        trial = dimensionless[[*chosen, i]] @ span.T
-        sigma = np.linalg.svd(trial, compute_uv=False)
-        if sigma[-1] > 1e-6 * sigma[0]:
-            chosen.append(i)
-        if len(chosen) == k:
-            break
-    chosen += [i for i in range(len(rows)) if i not in chosen][: k - len(chosen)]
-    projected = (dimensionless[chosen] @ span.T) @ span
-    q, r = np.linalg.qr(projected.T)
-    q = q * np.where(np.diag(r) < 0, -1.0, 1.0)  # each row keeps its orientation
-    out = []
-    for i, column in zip(chosen, q.T, strict=True):
-        screw = column.copy()
-        screw[3:] *= scale
-        screw[3:] += cross(origin, screw[:3])  # back to moments about the world origin
-        w = rows[i]
-        out.append(
-            governing_line(screw, leg=w.leg, role=w.role, origin=origin, length_scale=scale)
+    """:func:`principal_rows` of ``rows`` (about ``origin``) on a stack of one, as wrenches."""
+    about = np.array([_moved_screws(w.screw, -origin) for w in rows])[None]
+    basis, _, chosen, _ = principal_rows(about, k, scale)
+    return [
+        governing_line(
+            _moved_screws(screw, origin),
+            leg=rows[i].leg,
+            role=rows[i].role,
+            origin=origin,
+            length_scale=scale,
         )
-    return out
+        for screw, i in zip(basis[0], chosen, strict=True)
+    ]
 
 
 def _oriented_rows(
@@ -998,7 +1077,7 @@ def _oriented_rows(
         reference = normalised_rows(np.array([w.screw for w in previous]), origin, scale)
     else:
         reference = _REFERENCE_FRAME[: len(rows)]
-    if _orientation(new, reference) >= 0:
+    if orientation_signs(new[None], reference)[0] >= 0:
         return rows
     last = rows[-1]
     turned = dataclasses.replace(last, screw=-last.screw, direction=-last.direction)
@@ -1170,7 +1249,7 @@ def evaluate(
         null = vt[6 - nullity :]
         # In these coordinates a twist is (L ω, v at the platform point): translations are
         # the "couples" and rotations the "lines" of the same pitch algebra.
-        basis = _line_basis(null, 1.0, tol) if nullity > 1 else [null[0]]
+        basis = list(constraint_lines(null[None], 1.0, tol)[0][0]) if nullity > 1 else [null[0]]
         twists = []
         for t in basis:
             # An SVD's sign is arbitrary: each twist is signed like a constraint wrench,
