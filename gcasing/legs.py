@@ -518,15 +518,45 @@ class ClosedForm:
         """Every solution of one leg: its configuration columns, their values
         (K, N, columns) (angles nearest ``start``'s mod 2π), and each solution's distance
         from ``start`` (K, N) (``inf`` where it is not real)."""
+        columns, block, ok = self._solutions(solver, platform)
+        block, cost = self._nearest(columns, block, ok, start)
+        return columns.index, block, cost
+
+    def _solutions(
+        self, solver: _LegSolver, platform: _Platform
+    ) -> tuple[_Columns, FloatArray, BoolArray]:
+        """One leg's solutions: its columns, their values (K, N, columns) and ``ok`` (K, N)."""
         values, ok = solver.candidates(platform)
         columns = self._columns_of(tuple(values))
-        near = start[:, columns.index]
         raw = np.concatenate([np.asarray(v, dtype=float) for v in values.values()], axis=-1)
-        block = raw[..., columns.source] * columns.sign  # (K, N, columns)
+        return columns, raw[..., columns.source] * columns.sign, ok
+
+    @staticmethod
+    def _nearest(
+        columns: _Columns, block: FloatArray, ok: BoolArray, start: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Candidate values (K, N, columns) with their angles nearest ``start``'s mod 2π, and
+        each candidate's distance from ``start`` (K, N) (``inf`` where not real)."""
+        near = start[:, columns.index]
         wrapped = near + (block - near + np.pi) % (2 * np.pi) - np.pi
         block = np.where(columns.angular, wrapped, block)
         cost = np.where(ok, np.abs(block - near) @ columns.weight, np.inf)  # (K, N)
-        return columns.index, block, cost
+        return block, cost
+
+    def follows(self, pose: FloatArray, q: FloatArray, start: FloatArray) -> BoolArray:
+        """Where configurations ``q`` (N, nq), solutions at full poses ``pose`` (N, 6), are
+        what :meth:`solve` from ``start`` (N, nq) gives: every leg in the working mode
+        nearest ``start``'s (its values within 1e-9 of ``q``'s, angles mod 2π, in the
+        distance :meth:`solve` minimises)."""
+        platform = _Platform.of(pose, self.robot.reference)
+        rows = np.arange(pose.shape[0])
+        same = np.ones(pose.shape[0], dtype=bool)
+        for solver in self.solvers:
+            columns, block, ok = self._solutions(solver, platform)
+            best = np.argmin(self._nearest(columns, block, ok, start)[1], axis=0)
+            # The chosen solution's distance from q itself.
+            same &= self._nearest(columns, block, ok, q)[1][best, rows] <= 1e-9
+        return same
 
 
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:

@@ -62,23 +62,29 @@ from gcasing.screws import (
     unit_rows,
 )
 from gcasing.wrenches import (
+    _REFERENCE_FRAME,
     CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
+    ROUNDING,
     Verdict,
     _moved_screws,
-    canonical_signs,
     chain_transmission,
+    constraint_lines,
     governing_lines,
     leg_system,
     lines_in_coset,
     matrix_verdict,
     normalised,
+    orientation_signs,
+    principal_rows,
+    settled,
 )
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
 
 Columns = dict[str, npt.NDArray[Any]]  # named columns of a batch, one row a pose
 Indices = npt.NDArray[Any]
+BoolArray = npt.NDArray[np.bool_]
 
 # The batch vouches for a pose only where each of its decisions is clear by a wide margin
 # (docs/conventions.md, "Fast scans"); any other pose is left to the per-pose path. The
@@ -87,7 +93,7 @@ Indices = npt.NDArray[Any]
 _FALLBACK_SIGMA = 1e-3  # σ-ratio below this: near-singular, evaluated per pose
 _FALLBACK_RANK = CLEAR_RANK  # kept relative singular values, root separations, at least this
 _FALLBACK_CONDITION = 1e3 * DEFAULT_CASE_TOL  # unit class conditions, parallel-pair gaps
-_ROUNDING = 1e-10  # what a structural zero may reach (dependent rows, couples' directions;
+_ROUNDING = ROUNDING  # what a structural zero may reach (dependent rows, couples' directions;
 # the robot files' 12 digits leave them at 1e-11), a tenth of the smallest per-pose threshold
 _PARALLEL = 1e-10  # pairs parallel at home stay parallel within this (classes: 1e-7)
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
@@ -100,19 +106,6 @@ _SLAB_POSES = 1 << 16  # a slab of more poses is cut (a slab of the axes after t
 
 
 # --- the batch's own decisions: where the shared kernels' answers are clear -----------------
-
-
-def _settled(relative: FloatArray, rank: int) -> FloatArray:
-    """Where relative singular values (N, k), largest first, give ``rank`` clearly: the
-    ``rank``-th at least ``_FALLBACK_RANK`` and the next at most ``_ROUNDING`` (a structural
-    zero), so no threshold between them — the per-pose tolerance or its accuracy —
-    decides otherwise."""
-    ok = np.ones(relative.shape[0], dtype=bool)
-    if 0 < rank <= relative.shape[1]:
-        ok &= relative[:, rank - 1] >= _FALLBACK_RANK
-    if rank < relative.shape[1]:
-        ok &= relative[:, rank] <= _ROUNDING
-    return ok
 
 
 # --- the plan: the structure of the home verdict, which the batch must reproduce ------------
@@ -129,8 +122,9 @@ class _LegPlan:
     locked_rank: list[int]
     subsets: list[tuple[int, ...] | None]  # per chain, the structure's independent rows
     system: int
-    constraint: int
-    couple: bool
+    constraint: int  # the rank of its constraint system
+    direction_rank: int  # of the constraint system's direction part
+    couples: list[bool]  # per constraint row: a couple (else a force or a screw)
     chain_forces: int  # how many chain forces the leg has at home
     chain_span: int  # their rank at home (wrenches: they span when it is ``system``)
 
@@ -144,6 +138,12 @@ class _Plan:
     # by leg (the governing lines), then every chain force (the chain forces).
     three_order: list[int] | None  # the class-III representation's rows, in its order
     six_forces: list[tuple[list[int], frozenset[tuple[int, int]]]]  # see _make_plan
+    # Overconstrained: the constraint rows (legs' rows, in order) the principal basis of
+    # their span is built from (wrenches.principal_rows); None otherwise.
+    principal: list[int] | None
+    # The constraint rows of the matrix in groups oriented as a whole along the walk:
+    # (leg, rows) per leg with constraints, or (None, rows) for the principal basis.
+    groups: list[tuple[str | None, list[int]]]
 
 
 class BatchEvaluator:
@@ -181,14 +181,26 @@ class BatchEvaluator:
             return None
         assert home.assembly is not None
         scale = self.robot.length_scale
-        if sum(len(lw.constraint) for lw in verdict.legs) != sum(
-            w.role == "constraint" for w in verdict.rows
-        ):
-            return None  # overconstrained: the per-pose path orthonormalises the span
+        origin = home.assembly.pose[:3]
+        every_constraint = [w for lw in verdict.legs for w in lw.constraint]
+        expected = 6 - len(self.robot.task)
+        principal = None
+        if len(every_constraint) > expected:
+            # Overconstrained: the matrix takes an orthonormal basis of the constraints'
+            # principal span (wrenches.principal_rows). The batch follows it where that
+            # span is of couples (any orthonormal basis of it gives the same |det|, and
+            # the walk sets its orientation) and its rows are chosen clearly at home.
+            if not all(w.type == "couple" for w in verdict.rows if w.role == "constraint"):
+                return None
+            about = np.array([_moved_screws(w.screw, -origin) for w in every_constraint])[None]
+            chosen = principal_rows(about, expected, scale)[2]
+            if not principal_rows(about, expected, scale, chosen)[3][0]:
+                return None
+            principal = chosen
         legs = []
         structure = self.analyzer.structure
         for leg, lw in zip(self.robot.legs, verdict.legs, strict=True):
-            if len(lw.constraint) > 1 or lw.singular:
+            if lw.singular:
                 return None
             # The per-pose path's QR rows (evaluate takes them from the structure).
             hints = None if structure is None else structure.subsets_of(leg.name)
@@ -223,7 +235,14 @@ class BatchEvaluator:
                     subsets=[None] * len(chains) if hints is None else list(hints),
                     system=len(lw.constraint) + len(lw.actuation),
                     constraint=len(lw.constraint),
-                    couple=bool(lw.constraint) and lw.constraint[0].type == "couple",
+                    direction_rank=constraint_lines(
+                        np.array([_moved_screws(w.screw, -origin) for w in lw.constraint])[None]
+                        if lw.constraint
+                        else np.zeros((1, 0, 6)),
+                        scale,
+                        DEFAULT_SINGULAR_TOL,
+                    )[2],
+                    couples=[w.type == "couple" for w in lw.constraint],
                     chain_forces=len(lw.chain_actuation),
                     chain_span=_home_rank(lw.chain_actuation, home.assembly.pose[:3], scale),
                 )
@@ -237,6 +256,10 @@ class BatchEvaluator:
         three_order = None
         six_forces = []
         for rep in classification.representations:
+            if rep.klass != "III" and not all(w.type == "force" for w in rep.rows):
+                continue
+            if any(keys.count((w.leg, w.branch, w.joint, w.role)) != 1 for w in rep.rows):
+                return None  # a leg's constraint rows are not told apart by their keys
             order = [keys.index((w.leg, w.branch, w.joint, w.role)) for w in rep.rows]
             if rep.klass == "III" and three_order is None:
                 three_order = order
@@ -254,6 +277,14 @@ class BatchEvaluator:
                     <= DEFAULT_CASE_TOL
                 )
                 six_forces.append(([order[x] for x in range(6)], pairs))
+        if principal is not None:
+            groups: list[tuple[str | None, list[int]]] = [(None, list(range(expected)))]
+        else:
+            groups, at = [], 0
+            for lp in legs:
+                if lp.constraint:
+                    groups.append((lp.name, list(range(at, at + lp.constraint))))
+                    at += lp.constraint
         return _Plan(
             legs=legs,
             counts=(
@@ -263,6 +294,8 @@ class BatchEvaluator:
             klass=classification.klass,
             three_order=three_order,
             six_forces=six_forces,
+            principal=principal,
+            groups=groups,
         )
 
     # --- the batch ----------------------------------------------------------------------
@@ -285,7 +318,7 @@ class BatchEvaluator:
         shortcut = len(acting) == 1 and len(acting[0]) == 1 and leg.chain_rank[n] == r + 1
         if not shortcut:
             _, rank, relative = orthonormal_rows(screws, scale, tol)
-            return np.asarray((rank == leg.chain_rank[n]) & _settled(relative, leg.chain_rank[n]))
+            return np.asarray((rank == leg.chain_rank[n]) & settled(relative, leg.chain_rank[n]))
         a = screws[:, acting[0][0]]
         size = np.linalg.norm(scaled_rows(a, scale), axis=1)
         # Reciprocal products of unit locked rows with a: scale |a_scaled| times the
@@ -296,7 +329,7 @@ class BatchEvaluator:
         doubt = np.flatnonzero(~ok)
         if len(doubt):
             _, rank, relative = orthonormal_rows(screws[doubt], scale, tol)
-            ok[doubt] = (rank == leg.chain_rank[n]) & _settled(relative, leg.chain_rank[n])
+            ok[doubt] = (rank == leg.chain_rank[n]) & settled(relative, leg.chain_rank[n])
         return np.asarray(ok)
 
     def _verdicts(self, q: FloatArray, pose: FloatArray) -> Columns:
@@ -343,44 +376,71 @@ class BatchEvaluator:
                 for force, solved in zip(forces, exact, strict=True):
                     regular &= solved
                     chain_forces.append(force)
-            acting = np.concatenate([centred[k][:, rows] for k, rows in leg.actuated], axis=1)
+            acting = np.concatenate(
+                [np.zeros((N, 0, 6))] + [centred[k][:, rows] for k, rows in leg.actuated], axis=1
+            )
             system, rank, relative, GT, wrenches, exact, _ = leg_system(
                 transmitted, acting, scale, tol, leg.system
             )
-            regular &= (rank == leg.system) & _settled(relative, leg.system)
+            regular &= (rank == leg.system) & settled(relative, leg.system)
             if leg.chain_forces == leg.system:
                 # wrenches: the chain forces are a representation when they span the system.
                 ours = np.stack(chain_forces[first_chain_force:], axis=1)
                 _, rank, relative = orthonormal_rows(ours, scale, tol)
-                regular &= (rank == leg.chain_span) & _settled(relative, leg.chain_span)
-            largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
+                regular &= (rank == leg.chain_span) & settled(relative, leg.chain_span)
             kept = leg.system - leg.constraint
             constraint = np.zeros((N, 0, 6))
             if leg.constraint:
-                sg, vt = null_space_rows(GT)
-                regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == kept
-                regular &= _settled(sg / largest[:, None], kept)
-                # The constraint screw as wrenches._line_basis makes a single row (its
-                # own unit row), signed canonically (wrenches._canonical).
-                one, _, _ = orthonormal_rows(combine(vt[:, kept:], system), scale, tol)
-                row = one[:, 0]
-                # A couple where the direction part is within the rank tolerance (the
-                # per-pose one, or its accuracy): clearly so, or not.
-                force = np.linalg.norm(unit_rows(row, scale)[:, :3], axis=1)
-                regular &= (force <= _ROUNDING) if leg.couple else (force >= _FALLBACK_RANK)
-                row = canonical_signs(row, scale)[:, None] * row  # wrenches._canonical
-                constraints.append(row)
-                per_leg.append(row)
-                constraint = row[:, None]
+                source = system  # a leg with no actuated joint: its whole system
+                if GT.shape[1] and GT.shape[2]:
+                    largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
+                    sg, vt = null_space_rows(GT)
+                    regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == kept
+                    regular &= settled(sg / largest[:, None], kept)
+                    source = combine(vt[:, kept:], system)
+                # The leg's constraint lines as the per-pose path makes them, with the
+                # structure's ranks (wrenches.constraint_lines).
+                constraint, _, _, clear = constraint_lines(
+                    source, scale, tol, leg.constraint, leg.direction_rank
+                )
+                regular &= clear
+                # Each row a couple where its direction part is within the rank tolerance
+                # (the per-pose one, or its accuracy), as at home: clearly so, or not.
+                force = np.linalg.norm(unit_rows(constraint, scale)[..., :3], axis=2)
+                for i, couple in enumerate(leg.couples):
+                    regular &= (
+                        (force[:, i] <= _ROUNDING) if couple else (force[:, i] >= _FALLBACK_RANK)
+                    )
+                rows = [constraint[:, i] for i in range(leg.constraint)]
+                constraints.extend(rows)
+                per_leg.extend(rows)
             for w, solved in zip(wrenches, exact, strict=True):
                 regular &= solved
                 actuation, clear = lines_in_coset(w, constraint, scale)
                 regular &= clear
                 actuations.append(actuation)
                 per_leg.append(actuation)
+        if plan.principal is not None:
+            # Overconstrained: an orthonormal basis of the constraints' principal span
+            # (wrenches.principal_rows), its orientation canonical (wrenches._oriented_rows).
+            k = len(plan.groups[0][1])
+            basis, relative, _, clear = principal_rows(
+                np.stack(constraints, axis=1), k, scale, plan.principal
+            )
+            regular &= clear & settled(relative, k)
+            constraints = [basis[:, i] for i in range(k)]
         lines = [governing_lines(w, scale) for w in constraints + actuations]
         for line in lines:
             regular &= line["clear"]
+        if plan.principal is not None:
+            k = len(constraints)
+            turn = orientation_signs(
+                normalised(np.stack([line["screw"] for line in lines[:k]], axis=1), scale),
+                _REFERENCE_FRAME[:k],
+            )
+            last = lines[k - 1]
+            last["screw"] = last["screw"] * turn[:, None]
+            last["direction"] = last["direction"] * turn[:, None]
         # The class depends on how many actuation forces and constraint couples there are;
         # those counts must be the home pose's (a constraint force may turn into a screw).
         n_c = len(constraints)
@@ -921,8 +981,8 @@ class _Walker:
         self.scale = evaluator.robot.length_scale
         assert evaluator.plan is not None
         self.plan = evaluator.plan
-        self.n_c = sum(leg.constraint for leg in self.plan.legs)
-        self.constraint_legs = [leg.name for leg in self.plan.legs if leg.constraint]
+        self.groups = self.plan.groups
+        self.n_c = len(self.groups)  # the orientations the walk follows
         # The last assembled pose, when it came from the batch: its raw constraint rows
         # (about its origin), origin, q, pose, task, and the signs that orient its rows.
         self.last: tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, float]] | None
@@ -954,7 +1014,7 @@ class _Walker:
         flip = np.ones(n)
         others: dict[int, Any] = {}
         given = given or {}
-        on_walk = regular[walk]
+        on_walk = regular[walk] & self._continues(slab, walk, given)
         at = 0
         while at < n:
             if on_walk[at] and not self.checking:
@@ -1012,17 +1072,46 @@ class _Walker:
             others=others,
         )
 
+    def _continues(self, slab: Columns, walk: Indices, given: dict[int, ScanRow]) -> BoolArray:
+        """Where each batch pose of the walk is the continuation of the assembled pose
+        before it (the walk's state before the slab for the first): what the per-pose
+        path, assembling from that pose, gives. Closed-form legs choose each leg's working
+        mode nearest a start (gcasing.legs.ClosedForm.follows); the batch's start is a
+        predictor along the comb, which may lie nearer another mode (a coarse grid, or a
+        walk around a leg singularity), and such a pose goes per pose."""
+        legs = self.evaluator.kinematics.legs
+        out = np.ones(len(walk), dtype=bool)
+        if legs is None or not len(walk):
+            return out
+        if self.last is not None:
+            before = self.last[2]
+        elif self.previous_assembly is not None:
+            before = self.previous_assembly.q
+        else:
+            before = self.evaluator.kinematics.reference_q()
+        # The poses the batch assembled (the others do not move the walk's state).
+        closed = slab["ok"][walk] & ~np.isin(walk, np.array(list(given), dtype=np.intp))
+        at = np.flatnonzero(closed)
+        if not len(at):
+            return out
+        q = slab["q"][walk[at]]
+        start = np.concatenate([before[None], q[:-1]])
+        out[at] = legs.follows(slab["pose"][walk[at]], q, start)
+        return out
+
     def _signs(
         self, lines: FloatArray, origin: FloatArray, before: FloatArray, before_origin: FloatArray
     ) -> FloatArray:
-        """Signs (n, n_c) of each row against the row before it, as wrenches._aligned
-        compares them (about the later pose)."""
+        """Signs (n, groups) of each group of constraint rows against the rows before it:
+        the orientation of the one relative to the other, as wrenches._aligned (a leg's
+        rows) and wrenches._oriented_rows (the principal basis) compare them (in
+        dimensionless form, about the later pose)."""
         moved = before.copy()
         moved[..., 3:] -= np.cross((origin - before_origin)[:, None, :], moved[..., :3])
-        dots = np.einsum(
-            "nri,nri->nr", normalised(lines, self.scale), normalised(moved, self.scale)
-        )
-        return np.where(dots >= 0, 1.0, -1.0)
+        new, old = normalised(lines, self.scale), normalised(moved, self.scale)
+        return np.stack(
+            [orientation_signs(new[:, rows], old[:, rows]) for _, rows in self.groups], axis=1
+        ).reshape(len(lines), self.n_c)
 
     def _run(self, slab: Columns, run: Indices, task: Columns) -> FloatArray:
         """The det factors (±1) of a stretch of batch poses that follow each other."""
@@ -1059,17 +1148,21 @@ class _Walker:
 
     def _follow(self, lines: FloatArray, origin: FloatArray, previous: Verdict) -> FloatArray:
         """Signs turning a batch pose's canonical constraint rows (about ``origin``) as
-        ``evaluate(previous=...)`` turns them: each leg's row follows that leg's row at
-        the previous pose when it had exactly one, and stays canonical otherwise."""
+        ``evaluate(previous=...)`` turns them: each group follows the previous pose's
+        rows of that group (a leg's constraint rows, or the matrix's constraint rows)
+        when there are as many, and stays canonical otherwise."""
         signs = np.ones(self.n_c)
-        before = {lw.leg: lw.constraint for lw in previous.legs}
-        for i, name in enumerate(self.constraint_legs):
-            rows = before.get(name, ())
-            if len(rows) != 1:
+        for g, (leg, rows) in enumerate(self.groups):
+            if leg is None:
+                before = [w for w in previous.rows if w.role == "constraint"]
+            else:
+                before = next((list(lw.constraint) for lw in previous.legs if lw.leg == leg), [])
+            if len(before) != len(rows):
                 continue
-            old = _moved_screws(rows[0].screw, -origin)
-            dot = normalised(lines[i], self.scale) @ normalised(old, self.scale)
-            signs[i] = 1.0 if dot >= 0 else -1.0
+            old = np.array([_moved_screws(w.screw, -origin) for w in before])
+            signs[g] = orientation_signs(
+                normalised(lines[rows], self.scale)[None], normalised(old, self.scale)
+            )[0]
         return signs
 
     def _batch_verdict(self) -> Verdict:
@@ -1082,15 +1175,22 @@ class _Walker:
                 self.last[4], start=_assembly(self.last[2], self.last[3])
             )
             verdict = evaluator.analyzer.evaluate(assembly)
-            sign = dict(zip(self.constraint_legs, self.orientation.tolist(), strict=True))
+            # Each group turned by its last row, as the walk turned it.
+            sign = {
+                leg: s for (leg, _), s in zip(self.groups, self.orientation.tolist(), strict=True)
+            }
             legs = []
             for lw in verdict.legs:
-                if sign.get(lw.leg, 1.0) < 0 and len(lw.constraint) == 1:
-                    w = lw.constraint[0]
-                    flipped = dataclasses.replace(w, screw=-w.screw, direction=-w.direction)
-                    lw = dataclasses.replace(lw, constraint=(flipped,))
+                if sign.get(lw.leg, 1.0) < 0 and lw.constraint:
+                    lw = dataclasses.replace(
+                        lw, constraint=(*lw.constraint[:-1], _turned(lw.constraint[-1]))
+                    )
                 legs.append(lw)
-            self.last_verdict = dataclasses.replace(verdict, legs=tuple(legs))
+            rows = list(verdict.rows)
+            if sign.get(None, 1.0) < 0:
+                last = max(i for i, w in enumerate(rows) if w.role == "constraint")
+                rows[last] = _turned(rows[last])
+            self.last_verdict = dataclasses.replace(verdict, legs=tuple(legs), rows=tuple(rows))
         return self.last_verdict
 
     def _per_pose(
@@ -1115,6 +1215,7 @@ class _Walker:
             and assembly.ok
             and not assembly.working_mode
             and self._same_screws(assembly, *batch)
+            and self._same_modes(assembly, *batch)
         ):
             self.checking = False
             return None
@@ -1127,6 +1228,13 @@ class _Walker:
             self.previous_verdict, self.previous_assembly = result.verdict, assembly
             self.last, self.orientation, self.last_verdict = None, None, None
         return ScanRow.from_result(result)
+
+    def _same_modes(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
+        """Whether, for closed-form legs, a batch solution has every leg in the working mode
+        of ``assembly``: two modes can give one pose the same screws and the next ones
+        different verdicts, so the walk goes on from the batch's only when they agree."""
+        legs = self.evaluator.kinematics.legs
+        return legs is None or bool(legs.follows(pose[None], q[None], assembly.q[None])[0])
 
     def _same_screws(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
         """Whether an assembly and a batch solution give the verdict the same input, to
@@ -1231,6 +1339,11 @@ def _home_rank(wrenches: Sequence[Any], origin: FloatArray, scale: float) -> int
     rows = np.array([_moved_screws(w.screw, -origin) for w in wrenches])[None]
     _, rank, _ = orthonormal_rows(rows, scale, DEFAULT_SINGULAR_TOL)
     return int(rank[0])
+
+
+def _turned(w: Any) -> Any:
+    """A wrench with its sign turned."""
+    return dataclasses.replace(w, screw=-w.screw, direction=-w.direction)
 
 
 def _assembly(q: FloatArray, pose: FloatArray) -> Assembly:

@@ -393,11 +393,12 @@ def lines_in_coset(
     s·(m + Σ α_j n_j) = 0 is linear in α, and its least-norm solution is the smallest
     change that makes ``w`` a line. Otherwise each other screw c is tried alone: the
     pitch condition ``(s_w + λ s_c)·(m_w + λ m_c) = 0`` is a quadratic in λ; the
-    smallest real root wins (the first on a tie). Clear, for one other screw: the
-    correction not ill-conditioned (a couple's ``n · s`` or the linear coefficient at
-    least ``CLEAR_RANK`` of what they multiply), the quadratic neither near a double
-    root nor near a tie between its roots (``_TIE``: the two paths' inputs differ by
-    rounding only); with several, only a ``w`` that needed nothing is clear.
+    smallest real root wins (the first on a tie). Clear, for couples (one or several,
+    orthonormal, so the correction does not depend on their basis): |(n_j · s)_j| at least
+    ``CLEAR_RANK`` of |s| |n|; for one other screw: the linear coefficient at least
+    ``CLEAR_RANK`` of what it multiplies, the quadratic neither near a double root nor
+    near a tie between its roots (``_TIE``: the two paths' inputs differ by rounding
+    only); with several screws not all couples, only a ``w`` that needed nothing is clear.
     """
     n_poses, k = others.shape[:2]
     h = pitches(w, scale)
@@ -434,8 +435,12 @@ def lines_in_coset(
     by_roots = ~done & ~by_couples & found
     chosen = candidates.reshape(n_poses, -1, 6)[np.arange(n_poses), best]
     out[by_roots] = chosen[by_roots]
+    # Couples only: the correction divides by |along|, which must not be small.
+    by_couples_clear = np.sqrt(size) >= CLEAR_RANK * np.max(
+        np.linalg.norm(others[..., 3:], axis=2), axis=1
+    ) * np.linalg.norm(sw, axis=1)
     if k > 1:
-        return out, done
+        return out, done | (couple.all(axis=1) & by_couples_clear)
     first, second = lam[:, 0, 0], lam[:, 0, 1]
     b1, b0, b2, dd = a1[:, 0], a0[:, 0], a2[:, 0], disc[:, 0]
     quadratic = (np.abs(dd) >= _TIE * (b1 * b1 + np.abs(4 * b2 * b0))) & (
@@ -443,8 +448,7 @@ def lines_in_coset(
     )
     conditioned = np.where(
         couple[:, 0],
-        np.abs(along[:, 0])
-        >= CLEAR_RANK * np.linalg.norm(others[:, 0, 3:], axis=1) * np.linalg.norm(sw, axis=1),
+        by_couples_clear,
         np.where(linear[:, 0], np.abs(b1) >= CLEAR_RANK * np.abs(b0), quadratic),
     )
     return out, done | conditioned

@@ -18,8 +18,17 @@ from gcasing.screws import orthonormal_rows
 from gcasing.wrenches import matrix_verdict
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS, ROBOTS_DIR
 
-# The robots the batch covers (the others, overconstrained, are scanned pose by pose).
-BATCHED = ["3-prs", "3-rps", "3-upu", "delta-linear", "gough-stewart", "solo12-stance", "verne"]
+# The robots the batch covers (the SMG, of class II, is scanned pose by pose).
+BATCHED = [
+    "3-prs",
+    "3-rps",
+    "3-upu",
+    "delta-linear",
+    "gough-stewart",
+    "orthoglide",
+    "solo12-stance",
+    "verne",
+]
 
 
 def _with_screws(assembly: Assembly, screws: list[np.ndarray], n: int) -> Assembly:
@@ -58,7 +67,7 @@ def _generic_poses(evaluator: BatchEvaluator, count: int, seed: int) -> list[Ass
 
 
 @pytest.mark.parametrize("path", ROBOT_FILES, ids=ROBOT_IDS)
-def test_the_batch_covers_every_robot_but_the_overconstrained(path: Path) -> None:
+def test_the_batch_covers_every_robot_but_the_smg(path: Path) -> None:
     robot = load(path)
     assert BatchEvaluator(robot).supported is (path.stem in BATCHED)
 

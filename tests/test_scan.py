@@ -111,8 +111,9 @@ def test_batch_covers_the_paper_robots_and_says_which_it_does_not() -> None:
         name: BatchEvaluator(load(ROBOTS_DIR / f"{name}.yaml")).supported for name in GRIDS
     }
     assert supported["3-upu"] and supported["delta-linear"] and supported["verne"]
-    # Overconstrained robots (couple systems of dimension two) are evaluated per pose.
-    assert not supported["mcgill-smg"] and not supported["orthoglide"]
+    # The overconstrained Orthoglide (six constraint couples spanning three) is batched;
+    # the SMG's class II conditions are evaluated per pose.
+    assert supported["orthoglide"] and not supported["mcgill-smg"]
 
 
 def test_two_workers_give_the_same_rows_in_the_same_order() -> None:
@@ -207,8 +208,9 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     evaluator = BatchEvaluator(robot)
     assert evaluator.plan is not None
-    from gcasing.scan import _FALLBACK_RANK, _settled
+    from gcasing.scan import _FALLBACK_RANK
     from gcasing.screws import orthonormal_rows, reciprocal_rows
+    from gcasing.wrenches import settled as _settled
 
     leg = evaluator.plan.legs[0]
     home = evaluator.home.assembly
