@@ -180,3 +180,124 @@ def test_cross_is_numpys_bit_for_bit() -> None:
     for left, right in [((3,), (3,)), ((40, 3), (40, 3)), ((8, 1, 3), (8, 5, 3)), ((3,), (9, 3))]:
         a, b = rng.normal(size=left), rng.normal(size=right)
         np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
+
+
+# --- the constraint-line stage on stacks ---------------------------------------------------
+
+
+def _projector(rows: np.ndarray, scale: float) -> np.ndarray:
+    """The orthogonal projector onto the span of screw rows (k, 6), coordinates (s, m/L)."""
+    d = rows.copy()
+    d[:, 3:] /= scale
+    _, sigma, vt = np.linalg.svd(d, full_matrices=False)
+    span = vt[sigma > 1e-9 * sigma[0]]
+    return np.asarray(span.T @ span)
+
+
+def _systems(rng: np.random.Generator, n: int, couples: int, lines: int, scale: float):  # type: ignore[no-untyped-def]
+    """n screw systems, each spanned by ``couples`` random couples and ``lines`` random
+    lines (points within 2 L), given as random invertible mixtures of them (so no row
+    is a line or a couple)."""
+    out = []
+    for _ in range(n):
+        rows = []
+        for _ in range(couples):
+            rows.append(np.r_[np.zeros(3), scale * oracles_unit(rng.normal(size=3))])
+        for _ in range(lines):
+            s = oracles_unit(rng.normal(size=3))
+            rows.append(np.r_[s, np.cross(2 * scale * rng.uniform(-1, 1, 3), s)])
+        k = len(rows)
+        mix = rng.normal(size=(k, k)) + 2 * np.eye(k)
+        out.append(mix @ np.array(rows))
+    return np.array(out)
+
+
+def oracles_unit(v: np.ndarray) -> np.ndarray:
+    return np.asarray(v / np.linalg.norm(v))
+
+
+@pytest.mark.parametrize(("couples", "lines"), [(2, 0), (0, 2), (1, 1), (2, 1), (1, 2), (3, 0)])
+def test_constraint_lines_span_the_system_as_couples_then_lines(couples: int, lines: int) -> None:
+    """wrenches.constraint_lines (the per-pose path's with N = 1, the batch's on stacks):
+    the rows span the system (projectors equal), its couples first, then zero-pitch lines,
+    the orientation canonical; a stack gives what each system alone gives, bit for bit."""
+    from gcasing.wrenches import _REFERENCE_FRAME, constraint_lines, pitches
+
+    scale = 0.4
+    rng = np.random.default_rng(couples * 10 + lines)
+    systems = _systems(rng, 30, couples, lines, scale)
+    r = couples + lines
+    stacked, rank, direction_rank, clear = constraint_lines(systems, scale, 1e-9, r, lines)
+    assert stacked.shape == (30, r, 6) and (rank, direction_rank) == (r, lines)
+    if lines >= 2 and r >= 3:
+        # A line found in a coset of several screws not all couples: never vouched for
+        # (lines_in_coset; the per-pose path decides these systems).
+        assert not clear.any()
+    else:
+        assert clear.sum() >= 25  # random systems: nearly all clear
+    for n in range(30):
+        alone, rank_n, direction_n, _ = constraint_lines(systems[n : n + 1], scale, 1e-9)
+        assert (rank_n, direction_n) == (r, min(lines, 3))
+        np.testing.assert_array_equal(alone[0], stacked[n])
+        np.testing.assert_allclose(
+            _projector(stacked[n], scale), _projector(systems[n], scale), atol=1e-10
+        )
+        h = pitches(stacked[n], scale)
+        assert np.all(np.isinf(h[:couples]))  # the couples first
+        if clear[n]:
+            assert np.all(np.abs(h[couples:]) <= 1e-9 * scale)  # then lines
+        d = stacked[n].copy()
+        d[:, 3:] /= scale
+        if r >= 2:
+            assert np.linalg.det(d @ _REFERENCE_FRAME[:r].T) >= 0
+        else:
+            assert d[0] @ _REFERENCE_FRAME[0] >= 0
+
+
+def test_constraint_lines_are_not_clear_where_the_rank_is_not_settled() -> None:
+    """A system whose second row is within 1e-7 of the first's span: its structural rank 2
+    is not vouched for (the per-pose path, at its tolerance or accuracy, may see 1)."""
+    from gcasing.wrenches import constraint_lines
+
+    scale = 0.4
+    rng = np.random.default_rng(5)
+    systems = _systems(rng, 4, 0, 2, scale)
+    near = systems.copy()
+    near[:, 1] = near[:, 0] + 1e-7 * near[:, 1]
+    _, _, _, clear = constraint_lines(systems, scale, 1e-9, 2, 2)
+    _, _, _, doubt = constraint_lines(near, scale, 1e-9, 2, 2)
+    assert clear.all() and not doubt.any()
+
+
+def test_principal_rows_are_an_orthonormal_basis_of_the_principal_span() -> None:
+    """wrenches.principal_rows: orthonormal rows (dimensionless) spanning the k leading
+    right singular vectors of the rows; the same on a stack as alone; for couples, |det|
+    of a matrix built with them does not depend on the order of the rows given."""
+    from gcasing.wrenches import normalised, principal_rows
+
+    scale = 0.3
+    rng = np.random.default_rng(9)
+    n, k = 20, 3
+    # Six couples spanning three dimensions (the Orthoglide's constraint rows), with a
+    # rounding-level direction part.
+    normals = rng.normal(size=(n, 6, 3))
+    couples = np.concatenate([1e-17 * rng.normal(size=(n, 6, 3)), scale * normals], axis=2)
+    basis, relative, chosen, clear = principal_rows(couples, k, scale)
+    assert chosen == [0, 1, 2] and clear.all()
+    again, _, _, clear_again = principal_rows(couples, k, scale, chosen)
+    np.testing.assert_array_equal(again, basis)
+    assert clear_again.all()
+    forces = rng.normal(size=(n, 3, 6))
+    for i in range(n):
+        d = normalised(basis[i : i + 1], scale)[0]
+        np.testing.assert_allclose(d @ d.T, np.eye(k), atol=1e-12)
+        alone = principal_rows(couples[i : i + 1], k, scale)[0][0]
+        np.testing.assert_array_equal(alone, basis[i])
+        rows = normalised(couples[i : i + 1], scale)[0]
+        _, _, vt = np.linalg.svd(rows)
+        np.testing.assert_allclose(d.T @ d, vt[:k].T @ vt[:k], atol=1e-12)
+        assert relative[i, k] <= 1e-15
+        shuffled = principal_rows(couples[i : i + 1, ::-1], k, scale)[0][0]
+        one = np.linalg.det(normalised(np.concatenate([basis[i], forces[i]])[None], scale)[0])
+        two = np.linalg.det(normalised(np.concatenate([shuffled, forces[i]])[None], scale)[0])
+        assert abs(one) == pytest.approx(abs(two), rel=1e-12)

@@ -106,6 +106,36 @@ def test_lines_and_boxes_give_the_per_pose_verdicts(name: str, ranges: list[str]
         assert_same_row(got, want)
 
 
+@pytest.mark.parametrize(
+    ("name", "ranges"),
+    [
+        # Steps of a third of the reach, in and out of the workspace: the comb's predictor
+        # (the slab before) lies nearer another working mode than the walk's last pose.
+        ("delta-linear", ["x=-0.3:0.3:5", "y=-0.3:0.3:5", "z=-0.3:0.5:5"]),
+        # Two working modes of the Orthoglide's z leg give the poses x = y = 0 the same
+        # screws and the next poses different verdicts: the walk must keep its own mode.
+        ("orthoglide", ["x=-0.3:0.3:9", "y=-0.3:0.3:9", "z=-0.3:0.3:5"]),
+    ],
+    ids=["delta-linear", "orthoglide"],
+)
+def test_coarse_grids_keep_the_walks_working_modes(name: str, ranges: list[str]) -> None:
+    """Closed-form legs take each leg's working mode nearest a start: a batch pose whose
+    mode is not the one nearest the walk's last pose (ClosedForm.follows), or whose
+    assembly equals the per-pose one only in its screws, goes per pose, so the rows are
+    the per-pose walk's (before, 2 of these 125 Delta-linear rows and 9 of these 405
+    Orthoglide rows differed: det off by up to a factor 46)."""
+    robot = load(ROBOTS_DIR / f"{name}.yaml")
+    grid = grid_from_ranges(ranges, robot)
+    evaluator = BatchEvaluator(robot)
+    batched = evaluator.evaluate_grid(grid)
+    expected = per_pose(robot, grid)
+    assert {r.status for r in batched} == {"assembled", "unreachable"}
+    assert 0 < evaluator.fallbacks < len(batched)  # some poses are the batch's
+    for got, want in zip(batched, expected, strict=True):
+        assert want is not None
+        assert_same_row(got, want)
+
+
 def test_batch_covers_the_paper_robots_and_says_which_it_does_not() -> None:
     supported = {
         name: BatchEvaluator(load(ROBOTS_DIR / f"{name}.yaml")).supported for name in GRIDS

@@ -27,6 +27,7 @@ Tolerances
 
 from __future__ import annotations
 
+import itertools
 import json
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -590,6 +591,45 @@ def test_orthoglide_parallel_singularity() -> None:
         assert_on_set(analyzer.at_task(xyz(on)), "actuation", klass, ["actuation"])
         off = [analyzer.at_task(xyz((s - d) * direction)) for d in DISTANCES]
         assert_off_set(off, klass, ["actuation"])
+
+
+def test_orthoglide_batched_scan_across_its_parallel_singularity() -> None:
+    """The batched scan of the overconstrained Orthoglide (its six constraint couples
+    enter as an orthonormal basis of their span, wrenches.principal_rows on stacks) on
+    rays crossing the parallel singular set at generic points, at the distances d off it
+    and far from it: every row is the per-pose path's; |det| is the oracle's link
+    triple |det[t̂_x; t̂_y; t̂_z]| (unit link forces, orthonormal couples) at every pose;
+    det changes sign once along each ray, through the singular pose."""
+    from gcasing.scan import BatchEvaluator
+
+    robot = load(ORTHOGLIDE_FILE)
+    evaluator = BatchEvaluator(robot)
+    assert evaluator.supported
+    rng = np.random.default_rng(54)
+    for _ in range(3):
+        direction = oracles.unit(-np.ones(3) / np.sqrt(3) + 0.3 * rng.normal(size=3))
+        s = oracles.orthoglide_singular_distance(direction, 0.3)
+        distances = sorted(
+            {*np.linspace(0.2 * s, 1.04 * s, 12), s, *(s - d for d in DISTANCES)}
+            | {s + d for d in DISTANCES}
+        )
+        poses = [xyz(t * direction) for t in distances]
+        rows = evaluator.evaluate_list(poses).rows()
+        expected = list(Analyzer(robot).along(poses))
+        assert [r.kind for r in rows] == [r.kind for r in expected]
+        assert rows[distances.index(s)].kind == "actuation"
+        signs = []
+        for t, row, want in zip(distances, rows, expected, strict=True):
+            assert row.status == "assembled" and want.det is not None, describe(want)
+            assert row.det == pytest.approx(want.det, rel=1e-9, abs=1e-14)
+            assert row.sigma_ratio == pytest.approx(want.sigma_ratio, rel=1e-9, abs=1e-14)
+            triple = abs(oracles.orthoglide_actuation_triple(t * direction))
+            assert abs(row.det) == pytest.approx(triple, rel=1e-6, abs=1e-12)
+            if t != s:
+                signs.append(np.sign(row.det))
+        assert sum(a != b for a, b in itertools.pairwise(signs)) == 1
+    # The batch vouched for the poses far from the set (the others went per pose).
+    assert 0 < evaluator.fallbacks < 3 * 12
 
 
 def test_orthoglide_boundary_through_the_command_line() -> None:
