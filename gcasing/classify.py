@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
 from gcasing.gca import (
@@ -41,7 +42,7 @@ from gcasing.gca import (
 )
 from gcasing.model import Robot
 from gcasing.screws import line_from_points, lines_from_points
-from gcasing.wrenches import Structure, Verdict, Wrench
+from gcasing.wrenches import CLEAR_RANK, Structure, Verdict, Wrench
 
 __all__ = [
     "DEFAULT_CASE_TOL",
@@ -199,6 +200,112 @@ def class_one_conditions(
     }
 
 
+MEET_GAP = 1e-7
+"""Two force lines meet where the distance between them is at most this (relative to
+max(1, the distance between their points))."""
+
+
+def meets(
+    p1: FloatArray, s1: FloatArray, p2: FloatArray, s2: FloatArray, tol: float
+) -> tuple[FloatArray, npt.NDArray[np.bool_], FloatArray, FloatArray]:
+    """Where stacks of two lines (points p, directions s (N, 3)) meet: their common point
+    (N, 3), ``ok`` (not parallel to ``tol``: |s1 × s2| > tol, and at most ``MEET_GAP``
+    apart), the distance between the lines over max(1, |p2 - p1|), and |s1 × s2|."""
+    normal = cross(s1, s2)
+    size = np.linalg.norm(normal, axis=1)
+    d = p2 - p1
+    safe = np.where(size > 0, size, 1.0)
+    # The lines meet when (p2 - p1) · (s1 × s2) = 0.
+    gap = (
+        np.abs(np.einsum("ni,ni->n", d, normal))
+        / safe
+        / np.maximum(1.0, np.linalg.norm(d, axis=1))
+    )
+    t = np.einsum("ni,ni->n", cross(d, s2), normal) / (safe * safe)
+    ok = (size > tol) & (gap <= MEET_GAP)
+    return p1 + t[:, None] * s1, ok, gap, size
+
+
+def meeting_pairs(
+    first: tuple[FloatArray, FloatArray, FloatArray],
+    second: tuple[FloatArray, FloatArray, FloatArray],
+    normals: FloatArray,
+    tol: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    """Two stacks of force lines ``(s, m, point)`` (each (N, 3)) made to intersect, the
+    first moved by the couples of axes ``normals`` (N, k, 3) where they do not meet.
+
+    Adding a couple row to a force row changes neither the span nor the determinant; a
+    couple ``[0; n]`` with ``n ⟂ s1`` translates the line of ``f1``: that is how the paper
+    takes both forces of an SMG leg through one point (Sec. V.C). The couples' weights α
+    solve n·s1 = 0 and Σ α n·s2 = -(s1·m2 + s2·m1) (the lines' reciprocal product) in
+    least squares (exactly, or not at all).
+
+    Returns the first line's moment and its point (N, 3) (moved or not), the common
+    point (N, 3), where
+    one is found, and where each decision is clear: a meeting (or not) a factor 100 from
+    ``MEET_GAP``, the lines a factor 10 from parallel to ``tol``, the couples' equations
+    solvable with σ_min/σ_max at least ``CLEAR_RANK`` (or not needed).
+    """
+    s1, m1, p1 = first
+    s2, m2, p2 = second
+    point, direct, gap, size = meets(p1, s1, p2, s2, tol)
+    clear = ((gap <= MEET_GAP / 100) | (gap >= MEET_GAP * 100)) & (size >= 10 * tol)
+    mismatch = np.einsum("ni,ni->n", s1, m2) + np.einsum("ni,ni->n", s2, m1)
+    system = np.stack(
+        [np.einsum("nki,ni->nk", normals, s1), np.einsum("nki,ni->nk", normals, s2)], axis=1
+    )  # (N, 2, k): n·s1 = 0, n·s2 = -mismatch
+    target = np.stack([np.zeros_like(mismatch), -mismatch], axis=1)
+    alpha = np.einsum("nkj,nj->nk", np.linalg.pinv(system), target)
+    solvable = np.all(
+        np.abs(np.einsum("njk,nk->nj", system, alpha) - target) <= 1e-12 + 1e-5 * np.abs(target),
+        axis=1,
+    )
+    moved = m1 + np.einsum("nk,nki->ni", alpha, normals)
+    near = cross(s1, moved)  # the moved line's point nearest the origin
+    near = near + s1 * np.einsum("ni,ni->n", p1 - near, s1)[:, None]
+    shifted, ok, gap2, _ = meets(near, s1, p2, s2, tol)
+    sigma = np.linalg.svd(system, compute_uv=False)
+    conditioned = sigma[:, -1] >= CLEAR_RANK * np.maximum(sigma[:, 0], 1e-300)
+    moving = ~direct
+    clear &= ~moving | (conditioned & solvable & (gap2 <= MEET_GAP / 100))
+    found = direct | (solvable & ok)
+    moment = np.where(moving[:, None], moved, m1)
+    anchor = np.where(moving[:, None], near, p1)
+    return moment, anchor, np.where(moving[:, None], shifted, point), found, clear
+
+
+def class_two_conditions(
+    b: FloatArray, e: FloatArray, forces: Sequence[FloatArray], couples: Sequence[FloatArray]
+) -> dict[str, FloatArray]:
+    """Class II's conditions for stacks of the two legs' meeting points b, e (N, 3), the
+    unit directions of their forces s11, s12, s21, s22 and the couples' axes n1, n2
+    (N, 3), dimensionless. Eq. (17) writes the superbracket as the meet of the planes
+    (abc), (dfe), (beh) and the plane at infinity (gih), of normals m1 = s11 × s12,
+    m2 = s21 × s22, m3 = (e - b) × h with h = n1 × n2: ``planes`` = (m1 × m2) · m3
+    (Eq. (18)) and over the normals' norms; ``degenerate_plane`` = |h| |m1| |m2| |m3|
+    and over max(1, |e - b|)."""
+    s11, s12, s21, s22 = forces
+    h = cross(couples[0], couples[1])
+    m1, m2 = cross(s11, s12), cross(s21, s22)
+    m3 = cross(e - b, h)
+    planes = _triples(m1, m2, m3)  # Eq. (18)
+    norms = [np.linalg.norm(m, axis=1) for m in (m1, m2, m3)]
+    unit = planes / np.where(
+        norms[0] * norms[1] * norms[2] > 0, norms[0] * norms[1] * norms[2], 1.0
+    )
+    degenerate = np.linalg.norm(h, axis=1) * norms[0] * norms[1] * norms[2]
+    return {
+        "planes": planes,
+        "planes_unit": unit,
+        "degenerate_plane": degenerate,
+        "degenerate_plane_unit": degenerate / np.maximum(1.0, np.linalg.norm(e - b, axis=1)),
+        "m1": m1,
+        "m2": m2,
+        "m3": m3,
+    }
+
+
 def class_three_conditions(
     anchors: Sequence[FloatArray], directions: Sequence[FloatArray]
 ) -> dict[str, FloatArray]:
@@ -257,11 +364,6 @@ def class_three_conditions(
 def _unit(v: FloatArray) -> FloatArray:
     n = float(np.linalg.norm(v))
     return v / n if n > 0 else v
-
-
-def _triple(a: FloatArray, b: FloatArray, c: FloatArray) -> float:
-    """(a × b) · c of three vectors (3,): :func:`_triples` on a stack of one."""
-    return float(_triples(a[None], b[None], c[None])[0])
 
 
 def _finite(x: FloatArray) -> FloatArray:
@@ -422,45 +524,27 @@ def _case_one(
 # --- class II ---------------------------------------------------------------------------
 
 
-def _meet_point(f1: Wrench, f2: Wrench, tol: float) -> FloatArray | None:
-    """The common point of two intersecting (non-parallel) force lines, else None."""
-    p1, p2, s1, s2 = _point(f1), _point(f2), f1.direction, f2.direction
-    normal = cross(s1, s2)
-    if np.linalg.norm(normal) <= tol:
-        return None
-    # Lines meet when (p2 − p1) · (s1 × s2) = 0.
-    scale = max(1.0, float(np.linalg.norm(p2 - p1)))
-    if abs((p2 - p1) @ _unit(normal)) > 1e-7 * scale:
-        return None
-    t = cross(p2 - p1, s2) @ normal / (normal @ normal)
-    return np.asarray(p1 + t * s1, dtype=float)
-
-
 def _meeting_pair(
     f1: Wrench, f2: Wrench, couples: list[Wrench], tol: float
 ) -> tuple[Wrench, Wrench, FloatArray] | None:
-    """Two forces made to intersect, moving ``f1`` by the representation's couples.
-
-    Adding a couple row to a force row changes neither the span nor the
-    determinant; a couple ``[0; n]`` with ``n ⟂ s1`` translates the line of ``f1``.
-    This is how the paper takes both forces of an SMG leg through one point (Sec. V.C).
-    """
-    point = _meet_point(f1, f2, tol)
-    if point is not None:
-        return f1, f2, point
-    s1, s2 = f1.direction, f2.direction
-    normals = np.array([c.direction for c in couples])  # (k, 3)
-    mismatch = float(f1.screw[:3] @ f2.screw[3:] + f2.screw[:3] @ f1.screw[3:])
-    system = np.array([normals @ s1, normals @ s2])  # rows: n·s1 = 0, n·s2 = -mismatch
-    alpha, *_ = np.linalg.lstsq(system, np.array([0.0, -mismatch]), rcond=None)
-    if not np.allclose(system @ alpha, [0.0, -mismatch], atol=1e-12):
+    """Two forces made to intersect, moving ``f1`` by the representation's couples
+    (:func:`meeting_pairs` on a stack of one); None where they cannot be."""
+    normals = np.array([c.direction for c in couples]).reshape(1, -1, 3)
+    moment, anchor, point, found, _ = meeting_pairs(
+        (f1.direction[None], f1.screw[None, 3:], _point(f1)[None]),
+        (f2.direction[None], f2.screw[None, 3:], _point(f2)[None]),
+        normals,
+        tol,
+    )
+    if not found[0]:
         return None
-    moved = f1.screw + np.r_[np.zeros(3), alpha @ normals]
-    p1 = cross(s1, moved[3:])  # the moved line's point nearest the world origin
-    point_near = p1 + s1 * ((_point(f1) - p1) @ s1)
-    shifted = Wrench(f1.leg, f1.role, moved, "force", s1, point_near, 0.0, f1.joint, f1.branch)
-    point = _meet_point(shifted, f2, tol)
-    return None if point is None else (shifted, f2, point)
+    if np.array_equal(moment[0], f1.screw[3:]):
+        return f1, f2, point[0]
+    screw = np.r_[f1.screw[:3], moment[0]]
+    shifted = Wrench(
+        f1.leg, f1.role, screw, "force", f1.direction, anchor[0], 0.0, f1.joint, f1.branch
+    )
+    return shifted, f2, point[0]
 
 
 def _class_two(
@@ -499,13 +583,15 @@ def _class_two(
     )
     # Eq. (16) is the superbracket of these points; Eq. (17) writes it as the meet of the
     # planes (abc), (dfe), (beh) and the plane at infinity (gih), with normals m1, m2, m3.
-    m1, m2 = cross(s11, s12), cross(s21, s22)  # normals of planes (abc), (dfe)
-    m3 = cross(e - b, hvec)  # normal of plane (beh)
-    planes = _triple(m1, m2, m3)  # Eq. (18)
-    unit = _triple(_unit(m1), _unit(m2), _unit(m3))
-    degenerate = float(
-        np.linalg.norm(hvec) * np.linalg.norm(m1) * np.linalg.norm(m2) * np.linalg.norm(m3)
-    )
+    values = {
+        key: value[0]
+        for key, value in class_two_conditions(
+            b[None], e[None], [s11[None], s12[None], s21[None], s22[None]], [n1[None], n2[None]]
+        ).items()
+    }
+    m1, m2, m3 = values["m1"], values["m2"], values["m3"]
+    planes, unit = float(values["planes"]), float(values["planes_unit"])
+    degenerate = float(values["degenerate_plane"])
     conditions = {
         "planes": Condition(
             "planes", "(18)", planes, unit, "(m1 x m2) . m3, m3 = (e - b) x (n1 x n2)"
@@ -514,7 +600,7 @@ def _class_two(
             "degenerate_plane",
             "(17)",
             degenerate,
-            degenerate / max(1.0, float(np.linalg.norm(e - b))),
+            float(values["degenerate_plane_unit"]),
             "|n1 x n2| |m1| |m2| |m3|",
         ),
     }
