@@ -47,10 +47,16 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.analysis import POSE_FAILURES, Analyzer, PoseResult, invalid_result
 from gcasing.batch import PREDICTORS, BatchKinematics
-from gcasing.classify import DEFAULT_CASE_TOL, class_one_conditions, class_three_conditions
+from gcasing.classify import (
+    DEFAULT_CASE_TOL,
+    class_one_conditions,
+    class_three_conditions,
+    class_two_conditions,
+    meeting_pairs,
+)
 from gcasing.errors import GcasingError
 from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly
-from gcasing.model import Robot
+from gcasing.model import POSE_COORDINATES, JointType, Robot
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
 from gcasing.screws import (
@@ -247,8 +253,17 @@ class BatchEvaluator:
                     chain_span=_home_rank(lw.chain_actuation, home.assembly.pose[:3], scale),
                 )
             )
-        if classification.klass not in ("I", "III", "general"):
+        if classification.klass not in ("I", "II", "III", "general"):
             return None
+        if classification.klass == "II":
+            # The batch takes the legs' forces in pairs as they come (f11 f12, f21 f22:
+            # the first arrangement classify tries); another pairing at home is refused.
+            forces = [w for w in verdict.rows if w.type == "force" and w.role == "actuation"]
+            primary = classification.representations[0]
+            if primary.klass != "II" or [(w.leg, w.joint) for w in primary.rows[:4]] != [
+                (w.leg, w.joint) for w in forces
+            ]:
+                return None
         # One list of lines: the governing lines leg by leg, then the chain forces.
         source = [w for lw in verdict.legs for w in (*lw.constraint, *lw.actuation)]
         source += [w for lw in verdict.legs for w in lw.chain_actuation]
@@ -474,6 +489,32 @@ class BatchEvaluator:
             )
             units = np.minimum(np.abs(out["actuation"]), np.abs(out["constraint"]))
             regular &= units >= _FALLBACK_CONDITION
+        if plan.klass == "II":
+            # classify._arrange's class II on stacks, dimensionless (about the platform
+            # point, over the length scale): each leg's two forces made to meet.
+            f = lines[n_c:]
+            normals = np.stack([line["direction"] for line in lines[:n_c]], axis=1)
+            met = []
+            for one, two in ((f[0], f[1]), (f[2], f[3])):
+                _, _, point, found, clear = meeting_pairs(
+                    (one["direction"], one["screw"][:, 3:] / scale, one["point"] / scale),
+                    (two["direction"], two["screw"][:, 3:] / scale, two["point"] / scale),
+                    normals,
+                    DEFAULT_CASE_TOL,
+                )
+                regular &= found & clear
+                met.append(point)
+            values = class_two_conditions(
+                met[0],
+                met[1],
+                [line["direction"] for line in f],
+                [line["direction"] for line in lines[:n_c]],
+            )
+            out.update({f"II.{name}": values[name] for name in _TWO})
+            # classify._class_two names the regular case only where neither Fig. 2 (i) nor
+            # (ii) holds: both kept clearly false.
+            regular &= values["degenerate_plane"] >= _FALLBACK_CONDITION
+            regular &= np.abs(values["planes_unit"]) >= _FALLBACK_CONDITION
         if plan.six_forces or plan.three_order is not None:
             every = [governing_lines(w, scale) for w in per_leg + chain_forces]
             for order, pairs in plan.six_forces:
@@ -926,9 +967,15 @@ class BatchEvaluator:
         return solution.q, solution.pose, solution.ok, values
 
 
-_CONDITIONS = {"I": ("actuation", "constraint"), "III": ("eq27", "N", "tu", "tuba", "tudc")}
+_CONDITIONS = {
+    "I": ("actuation", "constraint"),
+    "II": ("planes", "degenerate_plane"),
+    "III": ("eq27", "N", "tu", "tuba", "tudc"),
+}
+_TWO = ("planes", "planes_unit", "degenerate_plane", "degenerate_plane_unit")
 _CASES = {
     "I": "Fig. 1 (a): regular: (s1 x s2) . s3 and (n1 x n2) . n3 are both non-zero",
+    "II": "regular: the four planes of Eq. (17) have no common point",
     "III": "regular: Eq. (27) is non-zero",
 }
 
@@ -996,6 +1043,22 @@ class _Walker:
         # working mode than the batch (from a singular pose it takes the reference's):
         # the walk stays per pose until its assembly is the batch's again.
         self.checking = False
+        # The tree's velocity columns whose values an assembly determines (all but the
+        # idle spins of SS rods), which are angles, and each one's weight (lengths over
+        # the length scale): two solutions of one working mode agree in these.
+        determined, angular, weight = [], [], []
+        for mj in evaluator.kinematics.joints:
+            kind = mj.joint.type
+            if kind is JointType.SS:
+                continue
+            for i, v in enumerate(mj.v_index):
+                turns = kind not in (JointType.P,) and not (kind is JointType.C and i == 1)
+                determined.append(v)
+                angular.append(turns)
+                weight.append(1.0 if turns else 1.0 / self.scale)
+        self._determined = np.array(determined, dtype=np.intp)
+        self._angular = np.array(angular, dtype=bool)
+        self._weight = np.array(weight)
 
     def block(
         self,
@@ -1047,6 +1110,16 @@ class _Walker:
                 "actuation": (actuation, actuation),
                 "constraint": (constraint, constraint),
             }
+        elif klass == "II":
+            planes = slab.get("II.planes", np.zeros(n)) * flip
+            unit = slab.get("II.planes_unit", np.zeros(n)) * flip
+            conditions = {
+                "planes": (planes, unit),
+                "degenerate_plane": (
+                    slab.get("II.degenerate_plane", np.zeros(n)),
+                    slab.get("II.degenerate_plane_unit", np.zeros(n)),
+                ),
+            }
         elif klass == "III":
 
             def column(name: str) -> FloatArray:
@@ -1075,13 +1148,15 @@ class _Walker:
     def _continues(self, slab: Columns, walk: Indices, given: dict[int, ScanRow]) -> BoolArray:
         """Where each batch pose of the walk is the continuation of the assembled pose
         before it (the walk's state before the slab for the first): what the per-pose
-        path, assembling from that pose, gives. Closed-form legs choose each leg's working
-        mode nearest a start (gcasing.legs.ClosedForm.follows); the batch's start is a
-        predictor along the comb, which may lie nearer another mode (a coarse grid, or a
-        walk around a leg singularity), and such a pose goes per pose."""
+        path, assembling from that pose, gives. The batch's start is a predictor along
+        the comb, which may lie nearer another working mode (a coarse grid, or a walk
+        around a leg singularity); such a pose goes per pose. Closed-form legs choose
+        each leg's mode nearest a start (gcasing.legs.ClosedForm.follows); a numeric
+        solve is run again from the walk's last pose and must reach the same input of
+        the verdict (:meth:`_same_inputs`)."""
         legs = self.evaluator.kinematics.legs
         out = np.ones(len(walk), dtype=bool)
-        if legs is None or not len(walk):
+        if not len(walk):
             return out
         if self.last is not None:
             before = self.last[2]
@@ -1094,10 +1169,29 @@ class _Walker:
         at = np.flatnonzero(closed)
         if not len(at):
             return out
-        q = slab["q"][walk[at]]
+        q, pose = slab["q"][walk[at]], slab["pose"][walk[at]]
         start = np.concatenate([before[None], q[:-1]])
-        out[at] = legs.follows(slab["pose"][walk[at]], q, start)
+        if legs is not None:
+            out[at] = legs.follows(pose, q, start)
+            return out
+        # A numeric solve: the batch's Newton from the walk's last pose must reach the
+        # same assembly (the per-pose solve continues from there; a grid's step may
+        # carry the predictor into another working mode).
+        task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
+        previous = np.concatenate([self._state_pose()[None], pose[:-1]])
+        again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
+        out[at] = np.asarray(again.ok, dtype=bool) & self._same_inputs(
+            again.q, again.pose, q, pose
+        )
         return out
+
+    def _state_pose(self) -> FloatArray:
+        """The platform pose of the walk's last assembled pose (the reference's before any)."""
+        if self.last is not None:
+            return self.last[3]
+        if self.previous_assembly is not None:
+            return self.previous_assembly.pose
+        return np.asarray(self.robot.reference, dtype=float)
 
     def _signs(
         self, lines: FloatArray, origin: FloatArray, before: FloatArray, before_origin: FloatArray
@@ -1237,31 +1331,43 @@ class _Walker:
         return legs is None or bool(legs.follows(pose[None], q[None], assembly.q[None])[0])
 
     def _same_screws(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
-        """Whether an assembly and a batch solution give the verdict the same input, to
-        ``_SAME_ASSEMBLY`` (lengths over the length scale): the platform pose, every
-        chain's passive span (its projector: an idle rod spin turns a sphere's rows,
-        not their span) and its actuated screws, signed (another working mode may
-        turn an actuator's axis)."""
+        """Whether an assembly and a batch solution give the verdict the same input
+        (:meth:`_same_inputs` on a stack of one)."""
+        return bool(
+            self._same_inputs(assembly.q[None], assembly.pose[None], q[None], pose[None])[0]
+        )
+
+    def _same_inputs(
+        self, q: FloatArray, pose: FloatArray, q2: FloatArray, pose2: FloatArray
+    ) -> BoolArray:
+        """Where two stacks of solutions are one assembly, to ``_SAME_ASSEMBLY`` (lengths
+        over the length scale): the platform pose, every joint value but the idle spins
+        of SS rods (two working modes may give one pose the same screws and the next
+        poses different verdicts), every chain's passive span (its projector: an idle
+        rod spin turns a sphere's rows, not their span) and its actuated screws, signed
+        (another working mode may turn an actuator's axis)."""
         scale = self.scale
-        if not np.max(self.evaluator.kinematics.pose_gap(assembly.pose, pose)) <= _SAME_ASSEMBLY:
-            return False
-        ours = self.evaluator.batch.screws(q[None], pose[None])
+        kinematics = self.evaluator.kinematics
+        same = np.max(kinematics.pose_gap(pose, pose2), axis=1) <= _SAME_ASSEMBLY
+        step = kinematics.tree.difference(q, q2)[:, self._determined]
+        step = np.where(self._angular, (step + np.pi) % (2 * np.pi) - np.pi, step)
+        same &= np.max(np.abs(step) * self._weight, axis=1, initial=0.0) <= _SAME_ASSEMBLY
+        theirs, ours = self.evaluator.batch.screws(q, pose), self.evaluator.batch.screws(q2, pose2)
         for leg in self.plan.legs:
             for n, k in enumerate(leg.chains):
-                theirs, mine = assembly.chains[k].stacked(), ours[k][0]
                 acting = [r for rows in leg.acting[n] for r in rows]
-                gap = scaled_rows(theirs[acting] - mine[acting], scale)
-                if not np.max(np.abs(gap), initial=0.0) <= _SAME_ASSEMBLY:
-                    return False
+                gap = scaled_rows(theirs[k][:, acting] - ours[k][:, acting], scale)
+                same &= np.max(np.abs(gap), axis=(1, 2), initial=0.0) <= _SAME_ASSEMBLY
                 spans = []
-                for rows in (theirs, mine):
-                    d = unit_rows(rows[leg.passive[n]], scale)
+                for rows in (theirs[k], ours[k]):
+                    d = unit_rows(rows[:, leg.passive[n]], scale)
                     _, _, vt = np.linalg.svd(d, full_matrices=False)
-                    span = vt[: leg.locked_rank[n]]
-                    spans.append(span.T @ span)
-                if not np.max(np.abs(spans[0] - spans[1]), initial=0.0) <= _SAME_ASSEMBLY:
-                    return False
-        return True
+                    span = vt[:, : leg.locked_rank[n]]
+                    spans.append(np.swapaxes(span, 1, 2) @ span)
+                same &= np.max(np.abs(spans[0] - spans[1]), axis=(1, 2), initial=0.0) <= (
+                    _SAME_ASSEMBLY
+                )
+        return np.asarray(same)
 
 
 def per_pose_blocks(

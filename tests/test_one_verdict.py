@@ -18,13 +18,14 @@ from gcasing.screws import orthonormal_rows
 from gcasing.wrenches import matrix_verdict
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS, ROBOTS_DIR
 
-# The robots the batch covers (the SMG, of class II, is scanned pose by pose).
+# The batch covers every bundled robot.
 BATCHED = [
     "3-prs",
     "3-rps",
     "3-upu",
     "delta-linear",
     "gough-stewart",
+    "mcgill-smg",
     "orthoglide",
     "solo12-stance",
     "verne",
@@ -67,7 +68,7 @@ def _generic_poses(evaluator: BatchEvaluator, count: int, seed: int) -> list[Ass
 
 
 @pytest.mark.parametrize("path", ROBOT_FILES, ids=ROBOT_IDS)
-def test_the_batch_covers_every_robot_but_the_smg(path: Path) -> None:
+def test_the_batch_covers_every_bundled_robot(path: Path) -> None:
     robot = load(path)
     assert BatchEvaluator(robot).supported is (path.stem in BATCHED)
 
@@ -117,6 +118,13 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(name: str) -> None:
                 np.testing.assert_allclose(
                     abs(conditions[key].value), abs(columns[key][n]), rtol=1e-12, atol=1e-15
                 )
+        if evaluator.plan.klass == "II":
+            for key in ("planes", "degenerate_plane"):
+                for got, want in (
+                    (columns[f"II.{key}"][n], conditions[key].value),
+                    (columns[f"II.{key}_unit"][n], conditions[key].unit),
+                ):
+                    np.testing.assert_allclose(abs(want), abs(got), rtol=1e-9, atol=1e-13)
         if evaluator.plan.klass == "III":
             for key in ("eq27", "N", "tu", "tuba", "tudc"):
                 np.testing.assert_allclose(

@@ -141,9 +141,9 @@ def test_batch_covers_the_paper_robots_and_says_which_it_does_not() -> None:
         name: BatchEvaluator(load(ROBOTS_DIR / f"{name}.yaml")).supported for name in GRIDS
     }
     assert supported["3-upu"] and supported["delta-linear"] and supported["verne"]
-    # The overconstrained Orthoglide (six constraint couples spanning three) is batched;
-    # the SMG's class II conditions are evaluated per pose.
-    assert supported["orthoglide"] and not supported["mcgill-smg"]
+    # So are the overconstrained ones (the Orthoglide's six constraint couples span
+    # three, the SMG's four span two), every robot of the paper.
+    assert supported["orthoglide"] and supported["mcgill-smg"]
 
 
 def test_two_workers_give_the_same_rows_in_the_same_order() -> None:
