@@ -1152,8 +1152,8 @@ class _Walker:
         the comb, which may lie nearer another working mode (a coarse grid, or a walk
         around a leg singularity); such a pose goes per pose. Closed-form legs choose
         each leg's mode nearest a start (gcasing.legs.ClosedForm.follows); a numeric
-        solve is run again from the walk's last pose and must reach the same input of
-        the verdict (:meth:`_same_inputs`)."""
+        solve is run again from the walk's last pose and must reach the same assembly
+        (:meth:`_same_joints`)."""
         legs = self.evaluator.kinematics.legs
         out = np.ones(len(walk), dtype=bool)
         if not len(walk):
@@ -1180,7 +1180,7 @@ class _Walker:
         task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
         previous = np.concatenate([self._state_pose()[None], pose[:-1]])
         again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
-        out[at] = np.asarray(again.ok, dtype=bool) & self._same_inputs(
+        out[at] = np.asarray(again.ok, dtype=bool) & self._same_joints(
             again.q, again.pose, q, pose
         )
         return out
@@ -1337,6 +1337,20 @@ class _Walker:
             self._same_inputs(assembly.q[None], assembly.pose[None], q[None], pose[None])[0]
         )
 
+    def _same_joints(
+        self, q: FloatArray, pose: FloatArray, q2: FloatArray, pose2: FloatArray
+    ) -> BoolArray:
+        """Where two stacks of solutions have the same platform pose and joint values, to
+        ``_SAME_ASSEMBLY`` (lengths over the length scale, angles mod 2π), the idle spins
+        of SS rods aside (a rod's direction follows from its two ends)."""
+        kinematics = self.evaluator.kinematics
+        same = np.max(kinematics.pose_gap(pose, pose2), axis=1) <= _SAME_ASSEMBLY
+        step = kinematics.tree.difference(q, q2)[:, self._determined]
+        step = np.where(self._angular, (step + np.pi) % (2 * np.pi) - np.pi, step)
+        return np.asarray(
+            same & (np.max(np.abs(step) * self._weight, axis=1, initial=0.0) <= _SAME_ASSEMBLY)
+        )
+
     def _same_inputs(
         self, q: FloatArray, pose: FloatArray, q2: FloatArray, pose2: FloatArray
     ) -> BoolArray:
@@ -1347,11 +1361,7 @@ class _Walker:
         rod spin turns a sphere's rows, not their span) and its actuated screws, signed
         (another working mode may turn an actuator's axis)."""
         scale = self.scale
-        kinematics = self.evaluator.kinematics
-        same = np.max(kinematics.pose_gap(pose, pose2), axis=1) <= _SAME_ASSEMBLY
-        step = kinematics.tree.difference(q, q2)[:, self._determined]
-        step = np.where(self._angular, (step + np.pi) % (2 * np.pi) - np.pi, step)
-        same &= np.max(np.abs(step) * self._weight, axis=1, initial=0.0) <= _SAME_ASSEMBLY
+        same = self._same_joints(q, pose, q2, pose2)
         theirs, ours = self.evaluator.batch.screws(q, pose), self.evaluator.batch.screws(q2, pose2)
         for leg in self.plan.legs:
             for n, k in enumerate(leg.chains):
