@@ -37,7 +37,6 @@ from gcasing.model import (
     JointType,
     Robot,
     rotation_from_pose,
-    rotations_about,
     rotations_from_poses,
     skews,
 )
@@ -68,17 +67,27 @@ _Result = TypeVar("_Result")
 def _in_chunks(
     method: Callable[..., _Result],
 ) -> Callable[..., _Result]:
-    """``method(self, q, pose, *rest)`` on stacks of at most ``CHUNK`` poses, the results
-    (an array, or a tuple or list of arrays) joined along the stack."""
+    """``method(self, q, *rest)`` on stacks of at most ``CHUNK`` poses: ``q`` and every
+    argument that is a stack of as many (an array, or a tuple of arrays) are cut, the
+    results (an array, or a tuple or list of arrays) joined along the stack."""
 
     @functools.wraps(method)
-    def chunked(self: Tree, q: FloatArray, pose: FloatArray, *rest: Any) -> _Result:
-        if q.shape[0] <= CHUNK:
-            return method(self, q, pose, *rest)
-        parts: list[Any] = [
-            method(self, q[i : i + CHUNK], pose[i : i + CHUNK], *rest)
-            for i in range(0, q.shape[0], CHUNK)
-        ]
+    def chunked(self: Tree, q: FloatArray, *rest: Any) -> _Result:
+        N = q.shape[0]
+        if N <= CHUNK:
+            return method(self, q, *rest)
+
+        def cut(value: Any, part: slice) -> Any:
+            if isinstance(value, np.ndarray) and value.ndim and value.shape[0] == N:
+                return value[part]
+            if isinstance(value, tuple) and all(isinstance(v, np.ndarray) for v in value):
+                return tuple(cut(v, part) for v in value)
+            return value
+
+        parts: list[Any] = []
+        for i in range(0, N, CHUNK):
+            part = slice(i, i + CHUNK)
+            parts.append(method(self, q[part], *(cut(value, part) for value in rest)))
         if isinstance(parts[0], np.ndarray):
             return cast(_Result, np.concatenate(parts))
         joined = [np.concatenate(group) for group in zip(*parts, strict=True)]
@@ -333,16 +342,14 @@ class Tree:
         self._sphere_v = self._sphere_v + np.arange(3)
         self._neutral = np.zeros(self.nq)
         self._neutral[self.sphere_q[:, 3]] = 1.0  # w = 1
-        self._local_template = np.zeros((self.n, 1, 4, 4))
-        self._local_template[:, 0] = np.eye(4)
-        self._local_template[:, 0, :3, 3] = self.offset
         depth = [0] * self.n
         for j in range(1, self.n):
             depth[j] = depth[self.parent[j]] + 1
-        # Placements compose local motions root to tip, one depth of the tree at a time.
+        # Placements compose local motions root to tip, one depth of the tree at a time;
+        # the joints on the world (depth 1) are placed by their local motion alone.
         self._levels = [
             (np.array(level), np.array([self.parent[j] for j in level]))
-            for d in range(1, max(depth, default=0) + 1)
+            for d in range(2, max(depth, default=0) + 1)
             if (level := [j for j in range(1, self.n) if depth[j] == d])
         ]
         tips = self.tips
@@ -353,46 +360,74 @@ class Tree:
         self._oriented = np.array([not t.spherical for t in tips], dtype=bool)
         self._target_local = np.array([t.target_local for t in tips]).reshape(-1, 3)
         self._target_rotation = np.array([t.target_rotation for t in tips]).reshape(-1, 3, 3)
-        self._tip_mask = np.zeros((len(tips), self.nv))
-        for k, tip in enumerate(tips):
-            for j in tip.path:
-                nv = 3 if self.kind[j] == SPHERICAL else 1
-                self._tip_mask[k, self.idx_v[j] : self.idx_v[j] + nv] = 1.0
+        # Model columns of the joints of legs on the platform (their twists are turned
+        # into the world by the platform's pose).
+        self._platform_columns = np.array(
+            [c for mj in self.joints if mj.leg_mount == "platform" for c in mj.columns], dtype=int
+        )
+        self._tip_columns = [
+            np.array([c for mj in tip.joints for c in mj.columns], dtype=int) for tip in tips
+        ]
         # Residual rows: per tip, 3 position rows, then 3 rotation rows unless it ends in
         # a sphere; ``_rows`` picks them from a (tips, 6) layout.
         self._rows = np.array(
             [6 * k + i for k, tip in enumerate(tips) for i in range(3 if tip.spherical else 6)],
             dtype=int,
         )
+        # The joint part of the residual's Jacobian is non-zero only at (tip, model column)
+        # pairs with the column's joint on the tip's path: ``_pair_tip`` and
+        # ``_pair_column`` list them; of their six values each (position rows, then
+        # rotation rows), ``_pair_picked`` are residual rows, at ``_pair_at`` in the
+        # flattened (rows, n_coordinates) block.
+        pairs = [(k, c) for k, columns in enumerate(self._tip_columns) for c in columns]
+        self._pair_tip = np.array([k for k, _ in pairs], dtype=int)
+        self._pair_column = np.array([c for _, c in pairs], dtype=int)
+        self._pair_on_platform = self._on_platform[self._pair_tip]
+        row_of = np.full(6 * len(tips), -1)
+        row_of[self._rows] = np.arange(len(self._rows))
+        rows = row_of[6 * self._pair_tip[:, None] + np.arange(6)]  # (pairs, 6)
+        self._pair_picked = np.flatnonzero(rows.reshape(-1) >= 0)
+        at = rows * self.n_coordinates + self._pair_column[:, None]
+        self._pair_at = at.reshape(-1)[self._pair_picked]
 
+    @_in_chunks
     def placements(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """World rotations (N, n, 3, 3) and origins (N, n, 3) of every joint frame (in the
-        platform frame for a leg on the platform); index 0 is the world."""
+        platform frame for a leg on the platform); index 0 is the world. Both are views
+        of one array stored pose-last (n, 3, 4, N)."""
         N = q.shape[0]
-        # Each joint's motion in its parent's frame, homogeneous (n, N, 4, 4), joints first
-        # (each joint's stack contiguous): rotation about its axis (or by its quaternion),
-        # translation offset + slide along the axis.
-        local = np.repeat(self._local_template, N, axis=1)  # offsets, identity rotations
-        rotation, translation = local[..., :3, :3], local[..., :3, 3]  # views
+        # Each joint's motion in its parent's frame, a 3 × 4 block [rotation | translation]
+        # (n, 3, 4, N): rotation about its axis (or by its quaternion), translation offset
+        # + slide along the axis.
+        local = np.empty((self.n, 3, 4, N))
+        local[0] = _IDENTITY_BLOCK[..., None]
         values = q[:, self._scalar_q].T  # (S, N)
         scalar = self._scalar_j
-        rotation[scalar] = rotations_about(self.axis[scalar, None], values * self._turns[:, None])
+        axis = self.axis[scalar]  # (S, 3)
+        angle = values * self._turns[:, None]
+        c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
+        outer = (axis[:, :, None] * axis[:, None, :])[..., None]
+        # Rodrigues' formula, cos θ I + sin θ [a]x + (1 - cos θ) a aᵀ, as a aᵀ + cos θ
+        # (I - a aᵀ) + sin θ [a]x.
+        local[scalar, :, :3] = outer + c * (_EYE[..., None] - outer) + s * skews(axis)[..., None]
+        slide = axis[:, :, None] * (values * self._slides[:, None])[:, None]
+        local[scalar, :, 3] = self.offset[scalar, :, None] + slide
         if self._sphere_j.size:
-            quaternions = np.swapaxes(q[:, self.sphere_q], 0, 1)  # (s, N, 4)
-            rotation[self._sphere_j] = rotation_from_quaternion(quaternions)
-        slide = self.axis[scalar, None] * (values * self._slides[:, None])[..., None]
-        translation[scalar] = self.offset[scalar, None] + slide
+            turns = rotation_from_quaternion(q[:, self.sphere_q])  # (N, s, 3, 3)
+            local[self._sphere_j, :, :3] = _last(turns)
+            local[self._sphere_j, :, 3] = self.offset[self._sphere_j, :, None]
         world = local  # composed in place, parents before children
         for joints, parents in self._levels:
-            world[joints] = world[parents] @ local[joints]
-        world = np.swapaxes(world, 0, 1)  # (N, n, 4, 4), a view
-        return world[..., :3, :3], world[..., :3, 3]
+            world[joints] = _compose(world[parents], local[joints])
+        world = _first(world)  # (N, n, 3, 4), a view
+        return world[..., :3], world[..., 3]
 
     def frames(self, rotations: FloatArray, origins: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Positions (N, K, 3) and rotations (N, K, 3, 3) of the K tip frames in the tree's
         frame (the world's, or the platform's for a leg on the platform)."""
-        R = rotations[:, self._tip_parent]
-        return origins[:, self._tip_parent] + (R @ self._tip_offset[:, :, None])[..., 0], R
+        R = _last(rotations)[self._tip_parent]  # (K, 3, 3, N)
+        position = _last(origins)[self._tip_parent] + _turn(R, self._tip_offset[..., None])
+        return _first(position), _first(R)
 
     def tip_frames(
         self, frames: tuple[FloatArray, FloatArray], platform: tuple[FloatArray, FloatArray]
@@ -400,50 +435,57 @@ class Tree:
         """World positions (N, K, 3) and rotations (N, K, 3, 3) of the tip frames: ``frames``
         of the tree, those on the platform carried by its placements ``platform``
         (:func:`platform_placements`)."""
-        pos, R = frames
         m = self._on_platform
         if not m.any():
-            return pos, R
-        Rpl, ppl = platform[0][:, None], platform[1][:, None]
+            return frames
+        Rpl, ppl = _last(platform[0])[None], _last(platform[1])[None]
+        pos, R = _last(frames[0]), _last(frames[1])
         if m.all():
-            return (Rpl @ pos[..., None])[..., 0] + ppl, Rpl @ R
+            return _first(_turn(Rpl, pos) + ppl), _first(_compose(Rpl, R))
         pos, R = pos.copy(), R.copy()
-        pos[:, m] = (Rpl @ pos[:, m, :, None])[..., 0] + ppl
-        R[:, m] = Rpl @ R[:, m]
-        return pos, R
+        pos[m] = _turn(Rpl, pos[m]) + ppl
+        R[m] = _compose(Rpl, R[m])
+        return _first(pos), _first(R)
 
     def twists(self, rotations: FloatArray, origins: FloatArray) -> FloatArray:
-        """The twist (N, nv, 6) of every velocity coordinate, tree frame: (ω; velocity of
-        the point at the origin); a revolute's ``[a; t × a]``, a helical's ``[a; t × a +
-        h a]``, a prismatic's ``[0; a]``, a sphere's three rotations about its centre."""
-        N = rotations.shape[0]
-        out = np.zeros((N, self.nv, 6))
+        """The twist (N, n_coordinates, 6) of every model coordinate, tree frame: (ω;
+        velocity of the point at the origin), ``Tree.coupling`` applied to the twists of
+        the velocity coordinates: a revolute's ``[a; t × a]``, a helical's ``[a; t × a +
+        h a]``, a prismatic's ``[0; a]``, a sphere's three rotations about its centre.
+        A view of an array stored (6, n_coordinates, N)."""
+        R, t = _last(rotations), _last(origins)  # (n, 3, 3, N), (n, 3, N)
+        out = np.zeros((6, self.nv, R.shape[-1]))
         j = self._scalar_j
-        a = (rotations[:, j] @ self.axis[j][:, :, None])[..., 0]  # (N, S, 3)
-        moment = (skews(origins[:, j]) @ a[..., None])[..., 0] + self._helix[:, None] * a
-        out[:, self._scalar_v, :3] = np.where(self._prismatic[:, None], 0.0, a)
-        out[:, self._scalar_v, 3:] = np.where(self._prismatic[:, None], a, moment)
+        a = _turn(R[j], self.axis[j][..., None])  # (S, 3, N)
+        moment = _cross(t[j], a) + self._helix[:, None, None] * a
+        out[:3, self._scalar_v] = np.swapaxes(a * self._turns[:, None, None], 0, 1)
+        out[3:, self._scalar_v] = np.swapaxes(
+            np.where(self._prismatic[:, None, None], a, moment), 0, 1
+        )
         if self._sphere_j.size:
-            R = rotations[:, self._sphere_j]  # its columns turn about the sphere's centre t
-            out[:, self._sphere_v, :3] = np.swapaxes(R, -1, -2)
-            moments = skews(origins[:, self._sphere_j]) @ R  # columns t × R e_k
-            out[:, self._sphere_v, 3:] = np.swapaxes(moments, -1, -2)
-        return out
+            turns = R[self._sphere_j]  # (s, 3, 3, N): column k turns about the centre
+            out[:3, self._sphere_v] = np.moveaxis(turns, 1, 0)
+            columns = np.swapaxes(turns, 1, 2)  # (s, k, 3, N)
+            moments = _cross(t[self._sphere_j][:, None], columns)  # t × R e_k
+            out[3:, self._sphere_v] = np.moveaxis(moments, 2, 0)
+        coupled = self.coupling.T @ out  # (6, n_coordinates, N); entries 0 and ±1: exact
+        return _first(coupled).swapaxes(1, 2)
 
-    def world_jacobians(self, rotations: FloatArray, origins: FloatArray) -> FloatArray:
-        """Columns (N, K, 6, nv) of every tip's WORLD Jacobian in the tree's frame: the
-        twists of the velocity coordinates on its path, (ω; velocity of the point at the
-        origin)."""
-        twists = np.swapaxes(self.twists(rotations, origins), 1, 2)  # (N, 6, nv)
-        return twists[:, None] * self._tip_mask[None, :, None, :]
-
-    @staticmethod
-    def frame_jacobians(world: FloatArray, positions: FloatArray) -> FloatArray:
-        """WORLD Jacobians (N, K, 6, m) turned LOCAL_WORLD_ALIGNED: (ω; velocity of the
-        point at ``positions`` (N, K, 3)), ``v0 + ω × p = v0 - [p]x ω``."""
-        omega = world[:, :, :3]
-        linear = world[:, :, 3:] - skews(positions) @ omega
-        return np.concatenate([omega, linear], axis=2)
+    def _world_twists(
+        self, rotations: FloatArray, origins: FloatArray, platform: tuple[FloatArray, FloatArray]
+    ) -> FloatArray:
+        """:meth:`twists` in the world frame, pose-last (n_coordinates, 6, N): the twists of
+        legs on the platform moved by the adjoint of its pose, ``ω' = R ω``,
+        ``v' = R v + p × ω'``."""
+        T = _last(self.twists(rotations, origins))
+        c = self._platform_columns
+        if c.size:
+            Rpl, ppl = _last(platform[0])[None], _last(platform[1])[None]
+            omega = _turn(Rpl, T[c, :3])
+            T = T.copy()
+            T[c, 3:] = _turn(Rpl, T[c, 3:]) + _cross(ppl, omega)
+            T[c, :3] = omega
+        return T
 
     # --- closure ------------------------------------------------------------------------
 
@@ -451,28 +493,29 @@ class Tree:
         """World positions (N, K, 3) and rotations (N, K, 3, 3) of the attachments: on the
         platform (placements ``platform``, :func:`platform_placements`) for a leg on the
         base, fixed for a leg on the platform."""
-        Rpl, ppl = platform[0][:, None], platform[1][:, None]
         m = self._on_platform
         if m.all():
-            N = Rpl.shape[0]
+            N = platform[0].shape[0]
             return (
                 np.broadcast_to(self._target_local, (N, *self._target_local.shape)),
                 np.broadcast_to(self._target_rotation, (N, *self._target_rotation.shape)),
             )
-        pos = (Rpl @ self._target_local[:, :, None])[..., 0] + ppl
-        R = Rpl @ self._target_rotation
+        Rpl, ppl = _last(platform[0])[None], _last(platform[1])[None]
+        local, rotation = self._target_local[..., None], self._target_rotation[..., None]
+        pos = _turn(Rpl, local) + ppl  # (K, 3, N)
+        R = _compose(Rpl, rotation)
         if m.any():
-            pos = np.where(m[:, None], self._target_local, pos)
-            R = np.where(m[:, None, None], self._target_rotation, R)
-        return pos, R
+            pos = np.where(m[:, None, None], local, pos)
+            R = np.where(m[:, None, None, None], rotation, R)
+        return _first(pos), _first(R)
 
     def _rotation_errors(
         self, tips: tuple[FloatArray, FloatArray], targets: tuple[FloatArray, FloatArray]
     ) -> FloatArray:
         """``log(R Rtᵀ)`` (N, K', 3) of the K' tips that do not end in a sphere."""
-        R = tips[1][:, self._oriented]
-        E = R @ np.swapaxes(targets[1][:, self._oriented], -1, -2)
-        return log3(E.reshape(-1, 3, 3)).reshape(R.shape[0], -1, 3)
+        R = _last(tips[1])[self._oriented]
+        E = _first(_compose(R, np.swapaxes(_last(targets[1])[self._oriented], 1, 2)))
+        return log3(E.reshape(-1, 3, 3)).reshape(E.shape[0], -1, 3)
 
     def residual_rows(
         self, tips: tuple[FloatArray, FloatArray], targets: tuple[FloatArray, FloatArray]
@@ -487,9 +530,15 @@ class Tree:
         return rows.reshape(N, -1)[:, self._rows]
 
     @_in_chunks
-    def residual(self, q: FloatArray, pose: FloatArray) -> FloatArray:
-        """Closure residual (N, rows) at configurations (N, nq) and poses (N, 6)."""
-        frames = self.frames(*self.placements(q))
+    def residual(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        placements: tuple[FloatArray, FloatArray] | None = None,
+    ) -> FloatArray:
+        """Closure residual (N, rows) at configurations (N, nq) and poses (N, 6);
+        ``placements``, if given, are :meth:`placements` of ``q`` (not computed again)."""
+        frames = self.frames(*(placements or self.placements(q)))
         platform = platform_placements(pose)
         return self.residual_rows(self.tip_frames(frames, platform), self.targets(platform))
 
@@ -499,26 +548,30 @@ class Tree:
     ) -> tuple[FloatArray, FloatArray]:
         """Derivatives of the residual by the model coordinates (N, rows, n_coordinates)
         and by the free pose coordinates (N, rows, len(free_pose)); in the rotation rows
-        the joint part is the world angular velocity (first order in the rotation error)."""
+        the joint part is the world angular velocity (first order in the rotation error).
+
+        A tip's column is its joint's twist (ω; v) taken LOCAL_WORLD_ALIGNED at the tip's
+        position p, ``(ω; v + ω × p)``, turned into the world by the platform for a leg
+        on the platform; it is filled only where the joint is on the tip's path."""
         rotations, origins = self.placements(q)
         frames = self.frames(rotations, origins)
-        J = self.frame_jacobians(self.world_jacobians(rotations, origins), frames[0])
+        twists = _last(self.twists(rotations, origins))[self._pair_column]  # (pairs, 6, N)
+        omega = twists[:, :3]
+        linear = twists[:, 3:] - _cross(_last(frames[0])[self._pair_tip], omega)
         platform = platform_placements(pose)
-        m = self._on_platform
+        m = self._pair_on_platform
         if m.any():
-            Rpl = platform[0][:, None]
-            J[:, m, :3] = Rpl @ J[:, m, :3]
-            J[:, m, 3:] = Rpl @ J[:, m, 3:]
+            Rpl = _last(platform[0])[None]
+            omega, linear = omega.copy(), linear.copy()
+            omega[m], linear[m] = _turn(Rpl, omega[m]), _turn(Rpl, linear[m])
         N = q.shape[0]
-        rows = np.concatenate([J[:, :, 3:] / self.scale, J[:, :, :3]], axis=2)
-        picked = rows.reshape(N, -1, self.nv)[:, self._rows]
-        joint_part = (picked.reshape(-1, self.nv) @ self.coupling).reshape(
-            N, -1, self.n_coordinates
-        )
+        values = np.concatenate([linear / self.scale, omega], axis=1).reshape(-1, N)
+        joint_part = np.zeros((len(self._rows) * self.n_coordinates, N))
+        joint_part[self._pair_at] = values[self._pair_picked]
         pose_part = self._pose_columns(
             self.tip_frames(frames, platform), self.targets(platform), pose, free_pose
         )
-        return joint_part, pose_part
+        return _first(joint_part.reshape(-1, self.n_coordinates, N)), pose_part
 
     def _pose_columns(
         self,
@@ -572,33 +625,76 @@ class Tree:
     # --- screws -------------------------------------------------------------------------
 
     @_in_chunks
-    def screws(self, q: FloatArray, pose: FloatArray) -> list[FloatArray]:
+    def screws(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        placements: tuple[FloatArray, FloatArray] | None = None,
+    ) -> list[FloatArray]:
         """Per branch chain, its screws (N, rows, 6), world frame, direction first: one row
         per model coordinate of each joint from the base, then, for a spherical end,
-        three rotations about the world axes through the attachment point."""
-        rotations, origins = self.placements(q)
+        three rotations about the world axes through the attachment point.
+        ``placements``, if given, are :meth:`placements` of ``q`` (not computed again)."""
+        rotations, origins = placements or self.placements(q)
         platform = platform_placements(pose)
-        positions, _ = self.tip_frames(self.frames(rotations, origins), platform)
-        world = self.world_jacobians(rotations, origins)
-        J = (world.reshape(-1, self.nv) @ self.coupling).reshape(*world.shape[:3], -1)
-        m = self._on_platform
-        if m.any():
-            # The adjoint of the platform pose: ω' = R ω, v' = R v + p × ω'.
-            Rpl, ppl = platform
-            omega = Rpl[:, None] @ J[:, m, :3]
-            moment = Rpl[:, None] @ J[:, m, 3:] + skews(ppl)[:, None] @ omega
-            J[:, m] = np.concatenate([omega, moment], axis=2)
+        positions = _last(self.tip_frames(self.frames(rotations, origins), platform)[0])
+        twists = self._world_twists(rotations, origins, platform)  # (n_coordinates, 6, N)
         out = []
         for k, tip in enumerate(self.tips):
-            columns = [c for mj in tip.joints for c in mj.columns]
-            rows = np.swapaxes(J[:, k][:, :, columns], 1, 2)
+            rows = twists[self._tip_columns[k]]
             if tip.spherical:
-                pos = positions[:, k]
-                eye = np.broadcast_to(_EYE, (pos.shape[0], 3, 3))
-                end = np.concatenate([eye, np.swapaxes(skews(pos), 1, 2)], axis=2)  # p × e_k
-                rows = np.concatenate([rows, end], axis=1)
-            out.append(rows)
+                end = np.zeros((3, 6, rows.shape[-1]))
+                end[[0, 1, 2], [0, 1, 2]] = 1.0
+                end[:, 3:] = _cross(positions[k][None], _EYE[..., None])  # p × e_k
+                rows = np.concatenate([rows, end])
+            out.append(np.ascontiguousarray(_first(rows)))
         return out
+
+
+def _last(a: FloatArray) -> FloatArray:
+    """The view (..., N) of a stack (N, ...): the pose axis last, where every elementwise
+    operation below runs along it (numpy's loops over the tiny trailing axes of (N, 3, 3)
+    stacks cost several times more)."""
+    return a.transpose(_POSE_LAST[a.ndim])
+
+
+def _first(a: FloatArray) -> FloatArray:
+    """The view (N, ...) of a pose-last array (..., N)."""
+    return a.transpose(_POSE_FIRST[a.ndim])
+
+
+# Axis orders of _last and _first by number of dimensions (np.moveaxis costs more).
+_POSE_LAST = [(), (0,), *[(*range(1, n), 0) for n in range(2, 7)]]
+_POSE_FIRST = [(), (0,), *[(n - 1, *range(n - 1)) for n in range(2, 7)]]
+
+
+def _turn(R: FloatArray, v: FloatArray) -> FloatArray:
+    """``R v`` for rotations (..., 3, 3, N) and vectors (..., 3, N), pose-last, broadcast:
+    a sum of the columns."""
+    return np.asarray(
+        R[..., 0, :] * v[..., 0, None, :]
+        + R[..., 1, :] * v[..., 1, None, :]
+        + R[..., 2, :] * v[..., 2, None, :]
+    )
+
+
+def _compose(A: FloatArray, B: FloatArray) -> FloatArray:
+    """``A B`` for blocks (..., 3, 3, N) or (..., 3, 4, N), pose-last, broadcast; a 3 × 4
+    block ``[R | t]`` is the motion ``x -> R x + t``, so ``[Ra | ta] [Rb | tb]`` is
+    ``[Ra Rb | Ra tb + ta]``."""
+    C = A[..., :, 0, None, :] * B[..., 0, None, :, :]
+    C += A[..., :, 1, None, :] * B[..., 1, None, :, :]
+    C += A[..., :, 2, None, :] * B[..., 2, None, :, :]
+    if A.shape[-2] == 4:
+        C[..., 3, :] += A[..., 3, :]
+    return np.asarray(C)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a × b`` of vectors (..., 3, N), pose-last, broadcast."""
+    a0, a1, a2 = a[..., 0, :], a[..., 1, :], a[..., 2, :]
+    b0, b1, b2 = b[..., 0, :], b[..., 1, :], b[..., 2, :]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-2)
 
 
 def rotation_from_quaternion(q: FloatArray) -> FloatArray:
@@ -612,6 +708,7 @@ def rotation_from_quaternion(q: FloatArray) -> FloatArray:
 
 
 _EYE = np.eye(3)
+_IDENTITY_BLOCK = np.eye(3, 4)  # [I | 0]: no motion, as a 3 × 4 block
 _VEE_ROWS, _VEE_COLUMNS = np.array([2, 0, 1]), np.array([1, 2, 0])  # R32, R13, R21
 
 

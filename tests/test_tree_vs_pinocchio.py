@@ -118,23 +118,29 @@ def test_layout_matches_pinocchio(pair: tuple[Tree, PinReference]) -> None:
 
 
 def test_frames_and_jacobians_match_pinocchio(pair: tuple[Tree, PinReference]) -> None:
+    """Tip frames, and the residual's joint Jacobian against Pinocchio's tip frame
+    Jacobians (LOCAL_WORLD_ALIGNED, with the coupling): per tip, its position rows (over
+    the length scale), then its rotation rows unless it ends in a sphere, turned by the
+    platform's rotation (Pinocchio's rpyToMatrix) for a leg on the platform."""
     tree, reference = pair
-    Q, _, _ = _stack(tree, reference, 1)
-    rotations, origins = tree.placements(Q)
-    positions, frame_rotations = tree.frames(rotations, origins)
-    jacobians = tree.frame_jacobians(tree.world_jacobians(rotations, origins), positions)
+    Q, poses, _ = _stack(tree, reference, 1)
+    positions, frame_rotations = tree.frames(*tree.placements(Q))
+    joint_part, _ = tree.jacobian(Q, poses, [])
     for n, q in enumerate(Q):
         expected = reference.frames(q)
         pin_jacobians = reference.frame_jacobians(q)
+        turn = pin.rpy.rpyToMatrix(*poses[n, 3:])
+        rows = []
         for k, (pin_pos, pin_rot) in enumerate(expected):
             np.testing.assert_allclose(positions[n, k], pin_pos, atol=TOL * tree.scale)
             np.testing.assert_allclose(frame_rotations[n, k], pin_rot, atol=TOL)
-            theirs = np.vstack([pin_jacobians[k][3:], pin_jacobians[k][:3]])  # (angular; linear)
-            np.testing.assert_allclose(
-                jacobians[n, k] @ tree.coupling,
-                theirs @ reference.coupling,
-                atol=TOL * tree.scale,
-            )
+            J = pin_jacobians[k] @ reference.coupling  # (linear; angular)
+            if tree.tips[k].mount == "platform":
+                J = np.vstack([turn @ J[:3], turn @ J[3:]])
+            rows.append(J[:3] / tree.scale)
+            if not tree.tips[k].spherical:
+                rows.append(J[3:])
+        np.testing.assert_allclose(joint_part[n], np.vstack(rows), atol=TOL)
 
 
 def test_integrate_difference_and_joint_values_match_pinocchio(
