@@ -16,6 +16,7 @@ import numpy as np
 from gcasing._arrays import FloatArray
 from gcasing.kinematics import Kinematics
 from gcasing.model import POSE_COORDINATES
+from gcasing.tree import placements_at
 
 __all__ = ["PREDICTORS", "BatchKinematics", "BatchSolution"]
 
@@ -33,6 +34,13 @@ class BatchSolution:
     residual: FloatArray  # (N,), in the robot's length unit
     ok: FloatArray  # (N,) bool
     iterations: int
+    # Tree.placements of q where the solve computed them (the closed forms' residual
+    # check), for the joint screws of the same poses (BatchKinematics.screws).
+    placements: tuple[FloatArray, FloatArray] | None = None
+
+    def placements_at(self, rows: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+        """:attr:`placements` of the poses ``rows`` (a mask or indices), or None."""
+        return None if self.placements is None else placements_at(self.placements, rows)
 
 
 class BatchKinematics:
@@ -143,10 +151,18 @@ class BatchKinematics:
         assert self.kin.legs is not None
         pose = self.kin.legs.task_pose(pose)
         q, reached = self.kin.legs.solve(pose, q)
-        residual = np.max(np.abs(self.residual(q, pose)), axis=1) * self.scale
+        placements = self.tree.placements(q)
+        residual = np.max(np.abs(self.tree.residual(q, pose, placements)), axis=1) * self.scale
         ok = np.all(reached, axis=1) & (residual <= tol * self.scale)
-        return BatchSolution(q, pose, residual, ok, 0)
+        return BatchSolution(q, pose, residual, ok, 0, placements)
 
-    def screws(self, q: FloatArray, pose: FloatArray) -> list[FloatArray]:
-        """Per branch chain, its screws (N, n_rows, 6) in the rows of :meth:`Kinematics.screws`."""
-        return self.tree.screws(q, pose)
+    def screws(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        placements: tuple[FloatArray, FloatArray] | None = None,
+    ) -> list[FloatArray]:
+        """Per branch chain, its screws (N, n_rows, 6) in the rows of :meth:`Kinematics.screws`;
+        ``placements``: the tree's placements of ``q`` if already computed
+        (:attr:`BatchSolution.placements`)."""
+        return self.tree.screws(q, pose, placements)

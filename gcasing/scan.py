@@ -299,10 +299,16 @@ class BatchEvaluator:
             ok[doubt] = (rank == leg.chain_rank[n]) & _settled(relative, leg.chain_rank[n])
         return np.asarray(ok)
 
-    def _verdicts(self, q: FloatArray, pose: FloatArray) -> Columns:
+    def _verdicts(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        placements: tuple[FloatArray, FloatArray] | None = None,
+    ) -> Columns:
         """Everything a scan row needs, for N assembled poses; ``regular`` marks where the
         structure is the home pose's and every decision is clear (elsewhere the per-pose
-        path will decide)."""
+        path will decide). ``placements``: the tree's placements of ``q``, if the solve
+        computed them (:attr:`gcasing.batch.BatchSolution.placements`)."""
         plan = self.plan
         assert plan is not None
         scale, tol = self.robot.length_scale, self.tol
@@ -315,7 +321,10 @@ class BatchEvaluator:
         q = np.where(finite[:, None], q, home.q)
         pose = np.where(finite[:, None], pose, home.pose)
         origin = pose[:, :3]
-        centred = [_moved_screws(rows, -origin[:, None, :]) for rows in self.batch.screws(q, pose)]
+        known = placements if np.all(finite) else None  # those of q as given
+        centred = [
+            _moved_screws(rows, -origin[:, None, :]) for rows in self.batch.screws(q, pose, known)
+        ]
         regular = finite.copy()
         constraints: list[FloatArray] = []
         actuations: list[FloatArray] = []
@@ -858,7 +867,8 @@ class BatchEvaluator:
         solution = self.batch.solve(q0, p0, task, tol=1e-9)
         values: Columns = {}
         if np.any(solution.ok):
-            values = self._verdicts(solution.q[solution.ok], solution.pose[solution.ok])
+            ok = solution.ok
+            values = self._verdicts(solution.q[ok], solution.pose[ok], solution.placements_at(ok))
             # A pose closed short of the Newton stop (a slow, nearly singular solve) is
             # the per-pose path's to refine.
             tight = solution.residual[solution.ok] <= _TIGHT * self.robot.length_scale

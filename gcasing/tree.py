@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.errors import GcasingError
@@ -50,6 +51,7 @@ __all__ = [
     "Tip",
     "Tree",
     "log3",
+    "placements_at",
     "platform_placements",
 ]
 
@@ -58,8 +60,8 @@ REVOLUTE, PRISMATIC, HELICAL, SPHERICAL = range(4)
 
 CHUNK = 1024
 """Poses evaluated at a time by :meth:`Tree.residual`, :meth:`Tree.jacobian` and
-:meth:`Tree.screws`: their intermediate arrays (N × joints × 4 × 4, N × tips × 6 × nv)
-then stay in cache however many poses are asked for."""
+:meth:`Tree.screws`: their intermediate arrays (joints × 3 × 4 × N, rows ×
+n_coordinates × N) then stay in cache however many poses are asked for."""
 
 _Result = TypeVar("_Result")
 
@@ -390,11 +392,11 @@ class Tree:
         at = rows * self.n_coordinates + self._pair_column[:, None]
         self._pair_at = at.reshape(-1)[self._pair_picked]
 
-    @_in_chunks
     def placements(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """World rotations (N, n, 3, 3) and origins (N, n, 3) of every joint frame (in the
         platform frame for a leg on the platform); index 0 is the world. Both are views
-        of one array stored pose-last (n, 3, 4, N)."""
+        of one array stored pose-last (n, 3, 4, N). Not cut in chunks: a caller keeping
+        them for :meth:`residual` and :meth:`screws` (which are) holds N of them."""
         N = q.shape[0]
         # Each joint's motion in its parent's frame, a 3 × 4 block [rotation | translation]
         # (n, 3, 4, N): rotation about its axis (or by its quaternion), translation offset
@@ -783,3 +785,12 @@ def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
 def platform_placements(pose: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Rotations (N, 3, 3) Rz Ry Rx and positions (N, 3) of platform poses (N, 6)."""
     return rotations_from_poses(pose), pose[:, :3]
+
+
+def placements_at(
+    placements: tuple[FloatArray, FloatArray], rows: npt.NDArray[Any]
+) -> tuple[FloatArray, FloatArray]:
+    """The placements (:meth:`Tree.placements`) of the poses ``rows`` (indices or a mask)
+    of a stack, stored pose-last as :meth:`Tree.placements` stores them."""
+    rotations, origins = placements
+    return _first(_last(rotations)[..., rows]), _first(_last(origins)[..., rows])

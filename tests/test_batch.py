@@ -141,3 +141,68 @@ def test_large_stacks_are_evaluated_in_chunks_with_the_same_results(
         np.testing.assert_allclose(Jx[n], Jx1[0], atol=1e-14)
         for rows, alone in zip(screws, batch.screws(Q[one], poses[one]), strict=True):
             np.testing.assert_allclose(rows[n], alone[0], atol=1e-14)
+
+
+def test_placements_given_give_what_placements_computed_afresh_give(
+    pair,  # type: ignore[no-untyped-def]
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Residual and screws from placements computed once for a stack (as the closed
+    forms' solve keeps them, BatchSolution.placements) are, bit for bit, those the tree
+    computes afresh: for the whole stack, for a sub-stack (placements_at), across chunks."""
+    from gcasing import tree
+
+    kinematics, batch = pair
+    Q, poses, _ = _random_states(kinematics, np.random.default_rng(10), 5)
+    monkeypatch.setattr(tree, "CHUNK", 2)
+    placements = batch.tree.placements(Q)
+    np.testing.assert_array_equal(
+        batch.tree.residual(Q, poses, placements), batch.residual(Q, poses)
+    )
+    for rows in (np.array([True, False, True, True, False]), np.array([4, 1])):
+        sub = tree.placements_at(placements, rows)
+        given = batch.screws(Q[rows], poses[rows], sub)
+        for ours, fresh in zip(given, batch.screws(Q[rows], poses[rows]), strict=True):
+            np.testing.assert_array_equal(ours, fresh)
+
+
+def test_closed_form_verdicts_take_the_placements_of_the_residual_check(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A batch of 3-UPU poses (closed-form legs) in the scan: the tree's placements are
+    computed once, by the closed form's residual check, and the verdict columns from them
+    equal those from placements computed afresh."""
+    from gcasing import tree as tree_module
+    from gcasing.scan import BatchEvaluator
+    from tests.robotfiles import ROBOTS_DIR
+
+    evaluator = BatchEvaluator(load(ROBOTS_DIR / "3-upu.yaml"))
+    robot = evaluator.robot
+    home = evaluator.home.assembly
+    assert home is not None and evaluator.kinematics.legs is not None
+    N = 40
+    rng = np.random.default_rng(12)
+    task = {
+        name: value + 0.02 * robot.length_scale * rng.uniform(-1, 1, N)
+        for name, value in robot.home_task().items()
+    }
+    monkeypatch.setattr(tree_module, "CHUNK", 16)  # the given placements cut in chunks too
+    tree = evaluator.batch.tree
+    original = tree.placements
+    calls: list[int] = []
+
+    def counted(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        calls.append(len(q))
+        return original(q)
+
+    monkeypatch.setattr(tree, "placements", counted)
+    q, pose, ok, values = evaluator._solve_part(
+        np.tile(home.q, (N, 1)), np.tile(home.pose, (N, 1)), task
+    )
+    assert ok.all() and calls == [N]
+    fresh = evaluator._verdicts(q, pose)
+    assert calls == [N, 16, 16, 8]  # screws computed their own placements, chunk by chunk
+    assert values["regular"].sum() >= N // 2
+    for key, column in fresh.items():
+        if key != "regular":  # (the solve's ``regular`` also asks for a tight residual)
+            np.testing.assert_array_equal(values[key], column, err_msg=key)
