@@ -362,6 +362,8 @@ class Tree:
         self._oriented = np.array([not t.spherical for t in tips], dtype=bool)
         self._target_local = np.array([t.target_local for t in tips]).reshape(-1, 3)
         self._target_rotation = np.array([t.target_rotation for t in tips]).reshape(-1, 3, 3)
+        blocks = np.concatenate([self._target_rotation, self._target_local[:, :, None]], axis=2)
+        self._target_blocks = blocks.transpose(1, 0, 2).reshape(3, -1)  # (3, K · 4)
         # Model columns of the joints of legs on the platform (their twists are turned
         # into the world by the platform's pose).
         self._platform_columns = np.array(
@@ -460,16 +462,16 @@ class Tree:
         j = self._scalar_j
         a = _turn(R[j], self.axis[j][..., None])  # (S, 3, N)
         moment = _cross(t[j], a) + self._helix[:, None, None] * a
-        out[:3, self._scalar_v] = np.swapaxes(a * self._turns[:, None, None], 0, 1)
-        out[3:, self._scalar_v] = np.swapaxes(
-            np.where(self._prismatic[:, None, None], a, moment), 0, 1
+        out[:3, self._scalar_v] = (a * self._turns[:, None, None]).swapaxes(0, 1)
+        out[3:, self._scalar_v] = np.where(self._prismatic[:, None, None], a, moment).swapaxes(
+            0, 1
         )
         if self._sphere_j.size:
             turns = R[self._sphere_j]  # (s, 3, 3, N): column k turns about the centre
-            out[:3, self._sphere_v] = np.moveaxis(turns, 1, 0)
-            columns = np.swapaxes(turns, 1, 2)  # (s, k, 3, N)
+            out[:3, self._sphere_v] = turns.transpose(1, 0, 2, 3)
+            columns = turns.swapaxes(1, 2)  # (s, k, 3, N)
             moments = _cross(t[self._sphere_j][:, None], columns)  # t × R e_k
-            out[3:, self._sphere_v] = np.moveaxis(moments, 2, 0)
+            out[3:, self._sphere_v] = moments.transpose(2, 0, 1, 3)
         coupled = self.coupling.T @ out  # (6, n_coordinates, N); entries 0 and ±1: exact
         return _first(coupled).swapaxes(1, 2)
 
@@ -502,21 +504,23 @@ class Tree:
                 np.broadcast_to(self._target_local, (N, *self._target_local.shape)),
                 np.broadcast_to(self._target_rotation, (N, *self._target_rotation.shape)),
             )
-        Rpl, ppl = _last(platform[0])[None], _last(platform[1])[None]
-        local, rotation = self._target_local[..., None], self._target_rotation[..., None]
-        pos = _turn(Rpl, local) + ppl  # (K, 3, N)
-        R = _compose(Rpl, rotation)
+        Rpl, ppl = platform
+        N = Rpl.shape[0]
+        # One product turns every attachment's block [R_t | p_t] (side by side, 3 × 4K).
+        moved = (Rpl.reshape(3 * N, 3) @ self._target_blocks).reshape(N, 3, -1, 4)
+        moved = moved.transpose(0, 2, 1, 3)  # (N, K, 3, 4)
+        pos, R = moved[..., 3] + ppl[:, None], moved[..., :3]
         if m.any():
-            pos = np.where(m[:, None, None], local, pos)
-            R = np.where(m[:, None, None, None], rotation, R)
-        return _first(pos), _first(R)
+            pos = np.where(m[:, None], self._target_local, pos)
+            R = np.where(m[:, None, None], self._target_rotation, R)
+        return pos, R
 
     def _rotation_errors(
         self, tips: tuple[FloatArray, FloatArray], targets: tuple[FloatArray, FloatArray]
     ) -> FloatArray:
         """``log(R Rtᵀ)`` (N, K', 3) of the K' tips that do not end in a sphere."""
         R = _last(tips[1])[self._oriented]
-        E = _first(_compose(R, np.swapaxes(_last(targets[1])[self._oriented], 1, 2)))
+        E = _first(_compose(R, _last(targets[1])[self._oriented].swapaxes(1, 2)))
         return log3(E.reshape(-1, 3, 3)).reshape(E.shape[0], -1, 3)
 
     def residual_rows(
@@ -693,10 +697,12 @@ def _compose(A: FloatArray, B: FloatArray) -> FloatArray:
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """``a × b`` of vectors (..., 3, N), pose-last, broadcast."""
-    a0, a1, a2 = a[..., 0, :], a[..., 1, :], a[..., 2, :]
-    b0, b1, b2 = b[..., 0, :], b[..., 1, :], b[..., 2, :]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-2)
+    """``a × b`` of vectors (..., 3, N), pose-last, broadcast: ``(a × b)_i = a_(i+1)
+    b_(i+2) - a_(i+2) b_(i+1)``, indices mod 3."""
+    return np.asarray(a[..., _NEXT, :] * b[..., _AFTER, :] - a[..., _AFTER, :] * b[..., _NEXT, :])
+
+
+_NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def rotation_from_quaternion(q: FloatArray) -> FloatArray:
