@@ -616,8 +616,10 @@ class Tree:
             Omega = np.stack([omega[free_pose[c]] for c in turns], axis=1)  # (N, T, 3)
             moving = np.where(self._on_platform[:, None], tips[0], targets[0])
             arm = moving - pose[:, None, :3]  # (N, K, 3)
-            linear = -skews(arm) @ np.swapaxes(Omega, 1, 2)[:, None]  # ω × arm: (N, K, 3, T)
-            out[:, :, :3, turns] = linear * (sign / self.scale)[:, None, None]
+            linear = _cross(_last(Omega)[None], _last(arm)[:, None])  # ω × arm: (K, T, 3, N)
+            out[:, :, :3, turns] = (
+                linear.transpose(3, 0, 2, 1) * (sign / self.scale)[:, None, None]
+            )
             if oriented.any():
                 phi = self._rotation_errors(tips, targets)  # (N, K', 3)
                 signed = (sign[oriented][:, None] * phi).reshape(-1, 3)
