@@ -364,6 +364,15 @@ class Tree:
         self._target_rotation = np.array([t.target_rotation for t in tips]).reshape(-1, 3, 3)
         blocks = np.concatenate([self._target_rotation, self._target_local[:, :, None]], axis=2)
         self._target_blocks = blocks.transpose(1, 0, 2).reshape(3, -1)  # (3, K · 4)
+        # The velocity coordinate of each model coordinate that is one (``_mixed``: the
+        # others), for :meth:`twists`.
+        single = [
+            np.flatnonzero(column).tolist() == [int(np.argmax(column))] and column.max() == 1.0
+            for column in self.coupling.T
+        ]
+        self._coupled_v = np.argmax(self.coupling != 0, axis=0)
+        self._mixed = np.flatnonzero(~np.array(single, dtype=bool))
+        self._uncoupled = bool(np.array_equal(self.coupling, np.eye(self.nv)))
         # Model columns of the joints of legs on the platform (their twists are turned
         # into the world by the platform's pose).
         self._platform_columns = np.array(
@@ -456,24 +465,28 @@ class Tree:
         velocity of the point at the origin), ``Tree.coupling`` applied to the twists of
         the velocity coordinates: a revolute's ``[a; t × a]``, a helical's ``[a; t × a +
         h a]``, a prismatic's ``[0; a]``, a sphere's three rotations about its centre.
-        A view of an array stored (6, n_coordinates, N)."""
+        A view of an array stored (n_coordinates, 6, N)."""
         R, t = _last(rotations), _last(origins)  # (n, 3, 3, N), (n, 3, N)
-        out = np.zeros((6, self.nv, R.shape[-1]))
+        N = R.shape[-1]
+        out = np.empty((self.nv, 6, N))
         j = self._scalar_j
         a = _turn(R[j], self.axis[j][..., None])  # (S, 3, N)
         moment = _cross(t[j], a) + self._helix[:, None, None] * a
-        out[:3, self._scalar_v] = (a * self._turns[:, None, None]).swapaxes(0, 1)
-        out[3:, self._scalar_v] = np.where(self._prismatic[:, None, None], a, moment).swapaxes(
-            0, 1
-        )
+        out[self._scalar_v, :3] = a * self._turns[:, None, None]
+        out[self._scalar_v, 3:] = np.where(self._prismatic[:, None, None], a, moment)
         if self._sphere_j.size:
-            turns = R[self._sphere_j]  # (s, 3, 3, N): column k turns about the centre
-            out[:3, self._sphere_v] = turns.transpose(1, 0, 2, 3)
-            columns = turns.swapaxes(1, 2)  # (s, k, 3, N)
-            moments = _cross(t[self._sphere_j][:, None], columns)  # t × R e_k
-            out[3:, self._sphere_v] = moments.transpose(2, 0, 1, 3)
-        coupled = self.coupling.T @ out  # (6, n_coordinates, N); entries 0 and ±1: exact
-        return _first(coupled).swapaxes(1, 2)
+            columns = R[self._sphere_j].swapaxes(1, 2).copy()  # (s, k, 3, N): R e_k turns about t
+            out[self._sphere_v, :3] = columns
+            out[self._sphere_v, 3:] = _cross(t[self._sphere_j][:, None], columns)  # t × R e_k
+        # The coupling: most model coordinates are one velocity coordinate; the others (a
+        # Pa's, two revolutes by opposite angles) by their column (entries ±1: exact).
+        if self._uncoupled:
+            return _first(out)
+        coupled = out[self._coupled_v]
+        if self._mixed.size:
+            mixed = self.coupling[:, self._mixed].T @ out.reshape(self.nv, -1)
+            coupled[self._mixed] = mixed.reshape(-1, 6, N)
+        return _first(coupled)
 
     def _world_twists(
         self, rotations: FloatArray, origins: FloatArray, platform: tuple[FloatArray, FloatArray]
