@@ -17,8 +17,12 @@ degree of freedom of a model joint; ``Tree.n_coordinates``) map to velocities by
 
 Every function takes stacks: configurations (N, nq), poses (N, 6), and returns
 (N, ...) arrays; the per-pose solver (:class:`gcasing.kinematics.Kinematics`)
-calls them on stacks of one. Jacobian columns and screws are in gcasing's order,
-direction (angular) first, then moment (linear) — see ``docs/conventions.md``.
+calls them on stacks of one. Inside, arrays are stored pose-last (..., N), and the
+(N, ...) results are views of them: every elementwise operation (Rodrigues' formula,
+the composition of placements, cross products) then runs along the stack rather than
+along a trailing axis of 3, which costs numpy several times more on large stacks.
+Jacobian columns and screws are in gcasing's order, direction (angular) first, then
+moment (linear) — see ``docs/conventions.md``.
 """
 
 from __future__ import annotations
@@ -690,19 +694,19 @@ _POSE_FIRST = [(), (0,), *[(n - 1, *range(n - 1)) for n in range(2, 7)]]
 
 
 def _turn(R: FloatArray, v: FloatArray) -> FloatArray:
-    """``R v`` for rotations (..., 3, 3, N) and vectors (..., 3, N), pose-last, broadcast:
-    a sum of the columns."""
-    return np.asarray(
-        R[..., 0, :] * v[..., 0, None, :]
-        + R[..., 1, :] * v[..., 1, None, :]
-        + R[..., 2, :] * v[..., 2, None, :]
-    )
+    """``R v`` for rotations (..., 3, 3, N) and vectors (..., 3, N), pose-last, broadcast
+    (N may be 1 in either): a sum of the columns, elementwise, so that a pose's bits do
+    not depend on the stack it is in (``np.einsum`` sums differently at N = 1)."""
+    out = R[..., 0, :] * v[..., 0, None, :]
+    out += R[..., 1, :] * v[..., 1, None, :]
+    out += R[..., 2, :] * v[..., 2, None, :]
+    return np.asarray(out)
 
 
 def _compose(A: FloatArray, B: FloatArray) -> FloatArray:
-    """``A B`` for blocks (..., 3, 3, N) or (..., 3, 4, N), pose-last, broadcast; a 3 × 4
-    block ``[R | t]`` is the motion ``x -> R x + t``, so ``[Ra | ta] [Rb | tb]`` is
-    ``[Ra Rb | Ra tb + ta]``."""
+    """``A B`` for blocks (..., 3, 3, N) or (..., 3, 4, N), pose-last, broadcast,
+    elementwise as :func:`_turn`; a 3 × 4 block ``[R | t]`` is the motion
+    ``x -> R x + t``, so ``[Ra | ta] [Rb | tb]`` is ``[Ra Rb | Ra tb + ta]``."""
     C = A[..., :, 0, None, :] * B[..., 0, None, :, :]
     C += A[..., :, 1, None, :] * B[..., 1, None, :, :]
     C += A[..., :, 2, None, :] * B[..., 2, None, :, :]
@@ -714,7 +718,9 @@ def _compose(A: FloatArray, B: FloatArray) -> FloatArray:
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     """``a × b`` of vectors (..., 3, N), pose-last, broadcast: ``(a × b)_i = a_(i+1)
     b_(i+2) - a_(i+2) b_(i+1)``, indices mod 3."""
-    return np.asarray(a[..., _NEXT, :] * b[..., _AFTER, :] - a[..., _AFTER, :] * b[..., _NEXT, :])
+    out = a[..., _NEXT, :] * b[..., _AFTER, :]
+    out -= a[..., _AFTER, :] * b[..., _NEXT, :]
+    return np.asarray(out)
 
 
 _NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])
