@@ -707,9 +707,9 @@ def _compose(A: FloatArray, B: FloatArray) -> FloatArray:
     """``A B`` for blocks (..., 3, 3, N) or (..., 3, 4, N), pose-last, broadcast,
     elementwise as :func:`_turn`; a 3 × 4 block ``[R | t]`` is the motion
     ``x -> R x + t``, so ``[Ra | ta] [Rb | tb]`` is ``[Ra Rb | Ra tb + ta]``."""
-    C = A[..., :, 0, None, :] * B[..., 0, None, :, :]
-    C += A[..., :, 1, None, :] * B[..., 1, None, :, :]
-    C += A[..., :, 2, None, :] * B[..., 2, None, :, :]
+    # The three products side by side (..., 3, 3, b, N), summed in order: one call fewer
+    # per product than adding them one by one, the same bits.
+    C = (A[..., :, :3, None, :] * B[..., None, :, :, :]).sum(axis=-3)
     if A.shape[-2] == 4:
         C[..., 3, :] += A[..., 3, :]
     return np.asarray(C)
