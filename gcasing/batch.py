@@ -83,14 +83,37 @@ class BatchKinematics:
         tol: float,
         max_iterations: int = 30,
     ) -> BatchSolution:
-        """Damped Newton from ``(q, pose)`` with the task coordinates set to ``task``."""
-        robot = self.kin.robot
+        """Damped Newton from ``(q, pose)`` with the task coordinates set to ``task``; by
+        the legs' closed forms where :attr:`Kinematics.legs` has them (poses whose free
+        coordinates did not settle, or where a leg does not reach, solved by Newton)."""
         pose = pose.copy()
         for name, values in task.items():
             pose[:, POSE_COORDINATES.index(name)] = values
-        if self.kin.legs is not None:
-            return self._solve_closed(q, pose, tol)
-        free = robot.free_pose()
+        if self.kin.legs is None:
+            return self._newton(q, pose, tol, max_iterations)
+        closed = self._solve_closed(q, pose, tol)
+        retry = (
+            np.flatnonzero(np.logical_not(closed.ok))
+            if self.kin.legs.free
+            else np.zeros(0, dtype=int)
+        )
+        if retry.size == 0:
+            return closed
+        numeric = self._newton(q[retry], pose[retry], tol, max_iterations)
+        q, pose, residual, ok = closed.q, closed.pose, closed.residual, closed.ok
+        q[retry], pose[retry], residual[retry], ok[retry] = (
+            numeric.q,
+            numeric.pose,
+            numeric.residual,
+            numeric.ok,
+        )
+        return BatchSolution(q, pose, residual, ok, numeric.iterations)
+
+    def _newton(
+        self, q: FloatArray, pose: FloatArray, tol: float, max_iterations: int
+    ) -> BatchSolution:
+        """The damped Newton solve of :meth:`solve` (``pose`` with the task set)."""
+        free = self.kin.robot.free_pose()
         q = q.copy()
         r = self.residual(q, pose)
         cost = np.einsum("ni,ni->n", r, r)
@@ -137,14 +160,15 @@ class BatchKinematics:
         return BatchSolution(q, pose, residual, residual <= tol * self.scale, iterations)
 
     def _solve_closed(self, q: FloatArray, pose: FloatArray, tol: float) -> BatchSolution:
-        """Poses the task fixes, by the legs' closed forms (:mod:`gcasing.legs`), each leg
-        in the working mode nearest ``q``'s; ``ok`` where every leg reaches and the
-        closure residual (of this tree) is within ``tol``."""
+        """Poses by the legs' closed forms (:mod:`gcasing.legs`; free coordinates by its
+        small solve from ``pose``'s), each leg in the working mode nearest ``q``'s;
+        ``ok`` where the free coordinates settled, every leg reaches and the closure
+        residual (of this tree) is within ``tol``."""
         assert self.kin.legs is not None
         pose = self.kin.legs.task_pose(pose)
-        q, reached = self.kin.legs.solve(pose, q)
+        q, pose, reached, settled = self.kin.legs.solve(pose, q)
         residual = np.max(np.abs(self.residual(q, pose)), axis=1) * self.scale
-        ok = np.all(reached, axis=1) & (residual <= tol * self.scale)
+        ok = settled & np.all(reached, axis=1) & (residual <= tol * self.scale)
         return BatchSolution(q, pose, residual, ok, 0)
 
     def screws(self, q: FloatArray, pose: FloatArray) -> list[FloatArray]:

@@ -199,8 +199,10 @@ class Kinematics:
         self._structural: dict[tuple[tuple[int, ...], tuple[int, ...]], int] = {}
         self.legs: ClosedForm | None = None
         """The legs' closed forms, when every leg has one and the task and the declared
-        motion fix the whole pose; then poses are assembled without closure iterations."""
-        if closed_form and not robot.free_pose():
+        motion fix the whole pose, or the legs' conditions fix the free coordinates
+        (:meth:`ClosedForm.free_coordinates`); then poses are assembled without closure
+        iterations."""
+        if closed_form:
             self.legs = legs.closed_form(self)
 
     # --- configuration helpers --------------------------------------------------------
@@ -674,7 +676,9 @@ class Kinematics:
         closes, it is returned with a note.
         """
         if self.legs is not None:
-            return self._assemble_closed(task or {}, start, tol)
+            closed = self._assemble_closed(task or {}, start, tol)
+            if closed is not None:
+                return closed
         if start is None or (start.nullity == 0 and start.accuracy <= _MODE_ACCURACY):
             return self._assemble_from(task, start, tol)
         fresh = self._assemble_from(task, None, tol)
@@ -682,14 +686,18 @@ class Kinematics:
 
     def _assemble_closed(
         self, task: Mapping[str, float], start: Assembly | None, tol: float
-    ) -> Assembly:
-        """The assembly at a pose the task fixes, by the legs' closed forms (each leg in
-        the working mode nearest ``start``'s, or the reference's): no closure iterations;
-        then polished, refined and its accuracy estimated as a solved assembly's."""
+    ) -> Assembly | None:
+        """The assembly by the legs' closed forms (each leg in the working mode nearest
+        ``start``'s, or the reference's; free pose coordinates by the small solve from
+        ``start``'s, or home's): no closure iterations; then polished, refined and its
+        accuracy estimated as a solved assembly's. ``None`` where free coordinates did
+        not settle or a leg has no real solution: the numeric solve's to try."""
         assert self.legs is not None
         pose = self.legs.task_pose(self._pose_from_task(task, start)[None])[0]
         q0 = start.q if start is not None else self.reference_q()
-        q, ok = self.legs.solve(pose[None], q0[None])
+        q, solved, ok, settled = self.legs.solve(pose[None], q0[None])
+        if self.legs.free and not (settled[0] and np.all(ok)):
+            return None
         if not np.all(ok):
             leg = self.robot.legs[int(np.argmin(ok[0]))].name
             return Assembly(
@@ -702,7 +710,7 @@ class Kinematics:
                 joint_values=self.joint_values(q0),
                 message=f"leg {leg!r} does not reach this pose (no real closed-form solution)",
             )
-        return self.solve(q[0], pose, free_pose=[], fixed_columns=[], tol=tol)
+        return self.solve(q[0], solved[0], free_pose=self.legs.free, fixed_columns=[], tol=tol)
 
     def _working_mode(self, continued: Assembly, fresh: Assembly) -> Assembly:
         """Choose between the assembly continued from a singular one and the one from the

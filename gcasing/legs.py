@@ -59,6 +59,14 @@ __all__ = ["ClosedForm", "closed_form"]
 
 _GEOMETRY_TOL = 1e-9  # relative to the length scale (points) or absolute (unit vectors)
 _ROOT_TOL = 1e-12  # a discriminant above -this (relative) is a double root, not none
+CONDITION_TOL = 1e-13
+"""The small solve of the free pose coordinates stops where every leg's condition is
+within this (dimensionless: lengths over the length scale)."""
+CONDITION_SINGULAR = 1e-5
+"""Where the conditions' Jacobian (scaled unknowns) has σmin/σmax below this, the small
+solve gives the pose up (a constraint singularity near): the numeric solve takes it."""
+_MAX_STEPS = 16  # Newton steps of the small solve
+_DIFFERENCE = 1e-5  # central-difference step of its Jacobian (scaled unknowns)
 
 BoolArray = npt.NDArray[np.bool_]
 Candidates = tuple[dict[str, FloatArray], BoolArray]
@@ -130,14 +138,14 @@ def _subproblem3(
 
 
 def _slider_under_sphere(
-    axis: FloatArray, offset: FloatArray, length: float
+    axis: FloatArray, offset: FloatArray, length: float | FloatArray
 ) -> tuple[FloatArray, BoolArray]:
     """The two slider values ``s`` (shape (2, ...), with ``ok``) at which
     ``|offset − s·axis| = length``: the intersection of the slider's line with the
     sphere of radius ``length`` about the target, s = a·D ± √((a·D)² − |D|² + L²),
     ``offset`` = D (..., 3) from the slider's point at s = 0 to the target. ``ok`` is
     false where the discriminant is negative (the target is farther than ``length``
-    from the line)."""
+    from the line). ``length`` is a number or one per pose (N,)."""
     along = _dot(offset, axis)
     disc = along**2 - _dot(offset, offset) + length**2
     ok = disc >= -_ROOT_TOL * length**2
@@ -197,10 +205,20 @@ class _Platform:
 
 @dataclass(frozen=True)
 class _LegSolver:
-    """One leg's closed form: ``candidates(platform)`` lists its solutions."""
+    """One leg's closed form: ``candidates(platform)`` lists its solutions.
+
+    ``conditions(platform)`` (shape (K, N, m), or (1, N, m) when they are the same for
+    every solution), for a leg that reaches a platform pose only where ``m`` scalar
+    conditions hold, gives them for each of the K solutions of ``candidates``
+    (dimensionless: lengths over the length scale); they vanish where the solution
+    reaches the pose. ``None`` for a leg whose conditions are not written here (its
+    closed form is then used only where the task fixes the pose).
+    """
 
     leg: Leg
     candidates: Callable[[_Platform], Candidates]
+    conditions: Callable[[_Platform], FloatArray] | None = None
+    n_conditions: int = 0
 
 
 def _at_reference(robot: Robot, x: FloatArray) -> FloatArray:
@@ -287,21 +305,38 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
     (slider,) = leg.joints
     u = slider.axes[0]
     rods = [(b.joints[0], _at_reference(robot, b.attachment)) for b in leg.branches]
+    lengths = [float(np.linalg.norm(far - rod.point)) for rod, far in rods]
+
+    def slider_value(platform: _Platform) -> tuple[FloatArray, BoolArray]:
+        """The slider's two values (2, N) under the first rod."""
+        first, far0 = rods[0]
+        return _slider_under_sphere(u, platform.point(far0) - first.point, lengths[0])
+
+    def rod_vectors(platform: _Platform, s: FloatArray) -> list[FloatArray]:
+        """Each rod from its first sphere (moved with the slider) to its far one (2, N, 3)."""
+        return [platform.point(far) - rod.point - s[..., None] * u for rod, far in rods]
 
     def candidates(platform: _Platform) -> Candidates:
-        first, far0 = rods[0]
-        rod0 = far0 - first.point
-        s, ok = _slider_under_sphere(
-            u, platform.point(far0) - first.point, float(np.linalg.norm(rod0))
-        )  # (2, N)
+        s, ok = slider_value(platform)  # (2, N)
         values = {slider.name: s[..., None]}
-        for rod, far in rods:
-            # The rod from its first sphere (moved with the slider) to its far one.
-            now = platform.point(far) - rod.point - s[..., None] * u
+        for (rod, far), now in zip(rods, rod_vectors(platform, s), strict=True):
             values[rod.name] = _quaternion_between(far - rod.point, now)
         return values, ok
 
-    return _LegSolver(leg, candidates)
+    def conditions(platform: _Platform) -> FloatArray:
+        # The other rods' lengths with the slider where the first rod puts it:
+        # (|B_k − A_k(s)| − L_k) / length scale, one per rod after the first.
+        s, _ = slider_value(platform)
+        now = rod_vectors(platform, s)[1:]
+        return np.stack(
+            [
+                (np.linalg.norm(v, axis=-1) - length) / robot.length_scale
+                for v, length in zip(now, lengths[1:], strict=True)
+            ],
+            axis=-1,
+        )
+
+    return _LegSolver(leg, candidates, conditions, len(rods) - 1)
 
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -407,7 +442,83 @@ def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
     return _LegSolver(leg, candidates)
 
 
-_RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram, _rrr_to_point)
+def _plane_condition(
+    axis: FloatArray, point: FloatArray, centre: FloatArray, scale: float
+) -> Callable[[_Platform], FloatArray]:
+    """The condition of a leg whose sphere centre turns about one R axis (``axis``
+    through ``point``) and otherwise moves normal to it: the centre stays in its plane
+    normal to the axis, ω · (B − A) − ω · (B0 − A) = 0 (over the length scale; shape
+    (1, N, 1), the same for every solution)."""
+    offset = float(axis @ (centre - point))
+
+    def conditions(platform: _Platform) -> FloatArray:
+        now = _dot(platform.point(centre) - point, axis) - offset
+        return np.asarray(now / scale, dtype=float)[None, :, None]
+
+    return conditions
+
+
+def _rps_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``R P`` to a spherical end on the base, the slider normal to the R axis (3-RPS)."""
+    if leg.mount != "base" or len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    if [j.type for j in chain] != [JointType.R, JointType.P] or not branch.spherical_end:
+        return None
+    pivot, slider = chain
+    w, u = pivot.axes[0], slider.axes[0]
+    if abs(float(w @ u)) > _GEOMETRY_TOL:
+        return None  # the slider leaves the plane normal to the R axis
+    centre = _at_reference(robot, branch.attachment)
+    arm = centre - pivot.point
+    arm_p = arm - (arm @ w) * w  # B0 − A normal to the R axis
+
+    def candidates(platform: _Platform) -> Candidates:
+        # B = A + Rot(ω, θ) (B0 − A + s u) (product of exponentials, R then P): in the
+        # plane normal to ω, |(B0 − A)' + s u| = |(B − A)'| (the slider's line meets the
+        # circle of radius |(B − A)'| about the axis), then θ by subproblem 1.
+        now = platform.point(centre) - pivot.point
+        now_p = now - _dot(now, w)[:, None] * w
+        s, ok = _slider_under_sphere(
+            u, np.broadcast_to(-arm_p, now.shape), np.linalg.norm(now_p, axis=1)
+        )  # (2, N)
+        theta = _subproblem1(w, arm_p + s[..., None] * u, now_p)
+        return {pivot.name: theta[..., None], slider.name: s[..., None]}, ok
+
+    conditions = _plane_condition(w, pivot.point, centre, robot.length_scale)
+    return _LegSolver(leg, candidates, conditions, 1)
+
+
+def _prs_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``P R`` to a spherical end on the base, the slider normal to the R axis (3-PRS)."""
+    if leg.mount != "base" or len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    if [j.type for j in chain] != [JointType.P, JointType.R] or not branch.spherical_end:
+        return None
+    slider, pivot = chain
+    u, w = slider.axes[0], pivot.axes[0]
+    if abs(float(w @ u)) > _GEOMETRY_TOL:
+        return None  # the slider leaves the plane normal to the R axis
+    centre = _at_reference(robot, branch.attachment)
+    arm = centre - pivot.point
+    reach = float(np.linalg.norm(arm - (arm @ w) * w))  # the link normal to the R axis
+
+    def candidates(platform: _Platform) -> Candidates:
+        # B = A + s u + Rot(ω, θ) (B0 − A) (P then R): in the plane normal to ω the
+        # slider's line meets the circle of the link's length about B, then θ by
+        # subproblem 1 from B0 − A to B − A − s u.
+        now = platform.point(centre) - pivot.point
+        now_p = now - _dot(now, w)[:, None] * w
+        s, ok = _slider_under_sphere(u, now_p, reach)  # (2, N)
+        theta = _subproblem1(w, arm, now - s[..., None] * u)
+        return {slider.name: s[..., None], pivot.name: theta[..., None]}, ok
+
+    conditions = _plane_condition(w, pivot.point, centre, robot.length_scale)
+    return _LegSolver(leg, candidates, conditions, 1)
+
+
+_RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram, _rrr_to_point, _rps_leg, _prs_leg)
 
 
 @dataclass(frozen=True)
@@ -436,6 +547,9 @@ class ClosedForm:
     def __init__(self, kinematics: Kinematics, solvers: list[_LegSolver]) -> None:
         self.robot = kinematics.robot
         self.solvers = solvers
+        self.free = self.robot.free_pose()
+        """The pose coordinates solved by the small solve (:meth:`free_coordinates`)."""
+        self._units = np.where(np.array(self.free) < 3, self.robot.length_scale, 1.0)
         self._layout = {pj.joint.name: pj for pj in kinematics.joints}
         self._columns: dict[tuple[str, ...], _Columns] = {}
 
@@ -489,16 +603,22 @@ class ClosedForm:
         out[:, fixed] = self.robot.reference[fixed]
         return out
 
-    def solve(self, pose: FloatArray, start: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """Configurations (N, nq) at full platform poses (N, 6), each leg in the working
-        mode nearest ``start`` (N, nq); and ``ok`` (N, legs): false where a leg has no
-        real solution (its row of the configuration is then ``start``'s).
+    def solve(
+        self, pose: FloatArray, start: FloatArray
+    ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
+        """Configurations (N, nq) at platform poses (N, 6), each leg in the working mode
+        nearest ``start`` (N, nq), after the free pose coordinates are solved
+        (:meth:`free_coordinates`, from ``pose``'s). Returns ``(q, pose, ok, settled)``:
+        the poses solved, ``ok`` (N, legs) false where a leg has no real solution (its
+        row of the configuration is then ``start``'s), ``settled`` (N,) false where the
+        small solve did not settle (then nothing here is an assembly).
 
         Nearest: the smallest sum over the leg's R, U, Pa, C angles of the angle moved
         (mod 2π) and over its slider values of the length moved over the length scale;
         an angle is written as the start's plus the wrapped difference, so that joint
         values are continuous along a path.
         """
+        pose, settled = self.free_coordinates(pose, start)
         platform = _Platform.of(pose, self.robot.reference)
         q = start.copy()
         n = pose.shape[0]
@@ -510,7 +630,79 @@ class ClosedForm:
             found = np.isfinite(cost[best, rows])
             ok_legs[:, index] = found
             q[np.ix_(found, columns)] = block[best, rows][found]
-        return q, ok_legs
+        return q, pose, ok_legs, settled
+
+    def free_coordinates(
+        self, pose: FloatArray, start: FloatArray
+    ) -> tuple[FloatArray, BoolArray]:
+        """The free pose coordinates (``self.free``; none when the task fixes the pose) of
+        poses (N, 6), solved from theirs so that every leg's conditions vanish, each leg
+        in the working mode nearest ``start`` (N, nq). Returns the poses and ``settled``
+        (N,).
+
+        Newton's method on the m = len(free) conditions (:class:`_LegSolver`) in the
+        free coordinates (lengths over the length scale, angles), the Jacobian by central
+        differences (step ``_DIFFERENCE``; its error changes the rate, not the root). A
+        pose settles where every condition is within ``CONDITION_TOL`` and the
+        Jacobian's σmin/σmax is at least ``CONDITION_SINGULAR``; it does not where a leg
+        has no real solution, the Jacobian is that ill-conditioned, or ``_MAX_STEPS``
+        steps do not reach the tolerance.
+        """
+        n = pose.shape[0]
+        if not self.free:
+            return pose, np.ones(n, dtype=bool)
+        pose = pose.copy()
+        settled = np.zeros(n, dtype=bool)
+        active = np.arange(n)
+        for _ in range(_MAX_STEPS + 1):
+            c, J, real = self._conditions(pose[active], start[active])
+            sigma = np.linalg.svd(J, compute_uv=False)  # (n, m), largest first
+            regular = real & (sigma[:, -1] >= CONDITION_SINGULAR * sigma[:, 0])
+            done = np.max(np.abs(c), axis=1) <= CONDITION_TOL
+            settled[active[done & regular]] = True
+            go = ~done & regular
+            if not np.any(go):
+                break
+            active = active[go]
+            step = np.linalg.solve(J[go], -c[go][..., None])[..., 0]
+            pose[np.ix_(active, self.free)] += step * self._units
+        return pose, settled
+
+    def _conditions(
+        self, pose: FloatArray, start: FloatArray
+    ) -> tuple[FloatArray, FloatArray, BoolArray]:
+        """Every leg's conditions at poses (N, 6), each leg's solution nearest ``start``'s:
+        the values (N, m), their Jacobian (N, m, m) in the scaled free coordinates by
+        central differences (the solution chosen at ``pose`` held), and ``real`` (N,),
+        false where a leg has no real solution."""
+        platform = _Platform.of(pose, self.robot.reference)
+        rows = np.arange(pose.shape[0])
+        real = np.ones(pose.shape[0], dtype=bool)
+        chosen = []
+        for solver in self.solvers:
+            _, _, cost = self.modes(solver, platform, start)
+            best = np.argmin(cost, axis=0)
+            real &= np.isfinite(cost[best, rows])
+            chosen.append(best)
+
+        def values(platform: _Platform) -> FloatArray:
+            parts = []
+            for solver, best in zip(self.solvers, chosen, strict=True):
+                assert solver.conditions is not None  # closed_form checks
+                c = solver.conditions(platform)
+                parts.append(c[np.minimum(best, c.shape[0] - 1), rows])
+            return np.concatenate(parts, axis=-1)
+
+        jacobian = np.empty((pose.shape[0], len(self.free), len(self.free)))
+        for column, (coordinate, unit) in enumerate(zip(self.free, self._units, strict=True)):
+            ahead, behind = pose.copy(), pose.copy()
+            ahead[:, coordinate] += _DIFFERENCE * unit
+            behind[:, coordinate] -= _DIFFERENCE * unit
+            jacobian[:, :, column] = (
+                values(_Platform.of(ahead, self.robot.reference))
+                - values(_Platform.of(behind, self.robot.reference))
+            ) / (2 * _DIFFERENCE)
+        return values(platform), jacobian, real
 
     def modes(
         self, solver: _LegSolver, platform: _Platform, start: FloatArray
@@ -531,7 +723,9 @@ class ClosedForm:
 
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:
     """The closed form of every leg of ``kinematics.robot``, or ``None`` when some leg is
-    not of a recognised kind (module docstring)."""
+    not of a recognised kind (module docstring), or when the task leaves pose
+    coordinates free and the legs' conditions are not written or are not as many as
+    the free coordinates."""
     solvers: list[_LegSolver] = []
     for leg in kinematics.robot.legs:
         solver = next(
@@ -540,4 +734,10 @@ def closed_form(kinematics: Kinematics) -> ClosedForm | None:
         if solver is None:
             return None
         solvers.append(solver)
+    free = kinematics.robot.free_pose()
+    if free and (
+        any(s.conditions is None for s in solvers)
+        or sum(s.n_conditions for s in solvers) != len(free)
+    ):
+        return None
     return ClosedForm(kinematics, solvers)
