@@ -168,8 +168,8 @@ def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -
                 [c for pj in closed.joints if pj.joint.type is JointType.P for c in pj.columns]
             ] *= robot.length_scale
             start = closed._integrate(q_mode, kick)
-            q, ok = closed.legs.solve(pose[None], start[None])
-            assert np.all(ok)
+            q, _, ok, settled = closed.legs.solve(pose[None], start[None])
+            assert np.all(ok) and np.all(settled)
             got = closed.solve(q[0], pose, free_pose=[], fixed_columns=[])
             want = numeric.solve(start, pose, free_pose=[], fixed_columns=[])
             assert got.iterations == 0
@@ -300,7 +300,10 @@ def test_free_pose_coordinates_follow_task_and_motion() -> None:
     robot = load(ROBOTS_DIR / "3-rps.yaml")
     assert robot.motion == "general"
     assert robot.free_pose() == [POSE_COORDINATES.index(k) for k in ("x", "y", "rz")]
-    assert Kinematics(robot).legs is None  # the pose is not fixed by the task
+    legs = Kinematics(robot).legs  # the task does not fix the pose: the small solve
+    assert legs is not None and legs.free == robot.free_pose()
+    # The SMG's R Pa Pa R legs have no closed form here.
+    assert Kinematics(load(ROBOTS_DIR / "mcgill-smg.yaml")).legs is None
 
 
 def test_on_the_3_upu_cylinder_the_closed_form_is_exact_and_singular() -> None:
@@ -344,3 +347,321 @@ def test_solo12_feet_beyond_the_legs_reach_are_unreachable() -> None:
     assert not got.ok and not want.ok
     inside = {**home, "z": home["z"] + 0.5 * limit}
     assert_same_assembly(closed.assemble(inside), numeric.assemble(inside), robot)
+
+
+# --- Robots with parasitic motions: closed-form legs and the small solve -------------
+#
+# The 3-RPS, 3-PRS (task z, rx, ry; x, y, rz parasitic) and VERNE (task x, y, z; the
+# rotations parasitic) are assembled by their legs' closed forms once the free pose
+# coordinates are solved from the legs' conditions (gcasing/legs.py,
+# ClosedForm.free_coordinates); the reference is the numeric closure solve of all
+# unknowns at once (Kinematics(robot, closed_form=False)).
+
+PARASITIC = ["3-rps", "3-prs", "verne"]
+
+
+def parasitic_dimensions(name: str, rng: np.random.Generator) -> dict[str, float]:
+    """Random parameter overrides (VERNE's file has none: its poses alone are random)."""
+    u = rng.uniform
+    if name == "3-rps":
+        return {"ra": u(0.25, 0.4), "rb": u(0.08, 0.2), "z0": u(0.3, 0.5)}
+    if name == "3-prs":
+        rg, rp = u(0.2, 0.3), u(0.06, 0.14)
+        return {"Rg": rg, "rp": rp, "Lk": u(rg - rp + 0.1, rg - rp + 0.25), "zh": u(0.25, 0.4)}
+    assert name == "verne"
+    return {}
+
+
+def parasitic_task(robot: Robot, rng: np.random.Generator) -> dict[str, float]:
+    """A random pose well inside the workspace: tilts up to 0.25 rad (3-RPS, 3-PRS),
+    translations up to 0.06 (VERNE's reach in x is about ±0.105)."""
+    home = robot.home_task()
+    size = {"x": 0.06, "y": 0.1, "z": 0.05, "rx": 0.25, "ry": 0.25}
+    return {k: home[k] + rng.uniform(-1, 1) * size[k] for k in robot.task}
+
+
+def rps_variant(
+    radii: list[float], offsets: list[float], ra: float = 0.3, z0: float = 0.4
+) -> Robot:
+    """A 3-RPS with R joints at ra e_i (axes w_i tangent, t_i = 0, 120, 240 degrees) and
+    leg i's sphere at radii[i] e_i + offsets[i] w_i in the platform frame (home level
+    at height z0): each leg its own platform radius, the sphere off the slider's
+    line by ``offsets[i]`` along the R axis; the slider along the projection of
+    B_i − A_i normal to w_i (so the leg is an RPS leg of the kind recognised)."""
+    legs = []
+    for i, (r, h) in enumerate(zip(radii, offsets, strict=True)):
+        t = 2 * np.pi * i / 3
+        e, w = np.array([np.cos(t), np.sin(t), 0.0]), np.array([-np.sin(t), np.cos(t), 0.0])
+        a = ra * e
+        along = r * e + np.array([0.0, 0.0, z0]) - a
+        legs.append(
+            {
+                "name": f"leg{i + 1}",
+                "joints": [
+                    {"name": f"R{i + 1}", "type": "R", "point": a.tolist(), "axis": w.tolist()},
+                    {
+                        "name": f"P{i + 1}",
+                        "type": "P",
+                        "point": a.tolist(),
+                        "axis": (along / np.linalg.norm(along)).tolist(),
+                        "actuated": True,
+                    },
+                ],
+                "attachment": (r * e + h * w).tolist(),
+                "end": "spherical",
+            }
+        )
+    data = {
+        "gcasing": 1,
+        "name": "3-RPS variant",
+        "source": "tests/test_legs.py (a 3-RPS of robots/3-rps.yaml with other platform radii)",
+        "units": "m",
+        "task": ["z", "rx", "ry"],
+        "home": {"z": z0, "rx": 0.0, "ry": 0.0},
+        "legs": legs,
+    }
+    import yaml
+
+    return load_text(yaml.safe_dump(data), file="3-rps-variant.yaml")
+
+
+def _parasitic_robot(name: str, rng: np.random.Generator) -> Robot:
+    if name == "3-rps-offset":
+        # Unequal platform radii and spheres off the sliders' lines: ω·(B0 − A) ≠ 0.
+        return rps_variant(
+            list(rng.uniform(0.1, 0.2, 3)),
+            list(rng.uniform(-0.04, 0.04, 3)),
+            ra=rng.uniform(0.25, 0.35),
+        )
+    return load(ROBOTS_DIR / f"{name}.yaml", overrides=parasitic_dimensions(name, rng))
+
+
+@pytest.mark.parametrize("name", [*PARASITIC, "3-rps-offset"])
+def test_small_solve_equals_the_numeric_solve_at_random_poses(name: str) -> None:
+    """Closed forms with the small solve give the numeric solve's pose, joint values,
+    screws and verdict at random poses of random designs, with no closure iteration,
+    closed at rounding by the tree's own residual; the parasitic motion is real."""
+    rng = np.random.default_rng(11 + sum(map(ord, name)))
+    parasitic = 0.0
+    for _ in range(3):
+        robot = _parasitic_robot(name, rng)
+        closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+        assert closed.legs is not None and closed.legs.free == robot.free_pose()
+        assert numeric.legs is None
+        for _ in range(3):
+            task = parasitic_task(robot, rng)
+            got, want = closed.assemble(task), numeric.assemble(task)
+            assert got.iterations == 0 and want.iterations > 0, (got.iterations, task)
+            assert got.residual <= 1e-13 * robot.length_scale
+            assert got.accuracy <= 1e-12
+            assert_same_assembly(got, want, robot)
+            assert_same_verdict(robot, got, want)
+            free = robot.free_pose()
+            parasitic = max(
+                parasitic, float(np.max(np.abs(want.pose[free] - robot.reference[free])))
+            )
+    assert parasitic > 1e-3  # the free coordinates did move
+
+
+def _mode_of(legs: ClosedForm, leg: int, q: np.ndarray, pose: np.ndarray) -> int:
+    """Which of leg ``leg``'s closed-form solutions at ``pose`` the configuration ``q`` is."""
+    modes = _modes(legs, pose, q)[leg]
+    gaps = [np.max(np.abs(((m - q) + np.pi) % (2 * np.pi) - np.pi)) for m in modes]
+    assert min(gaps) <= 1e-9, gaps
+    return int(np.argmin(gaps))
+
+
+# Legs flipped together into their other solution. VERNE's parallelograms (legs II,
+# III) are flipped together: one alone (its carriage below the platform) makes its
+# rods' plane normal, b × d (b the rod spacing along y, d the rod), parallel to the
+# other's, so the two forbid the same rotation — a constraint singularity at home.
+FLIPS = {"3-rps": [[0], [1], [2]], "3-prs": [[0], [1], [2]], "verne": [[0], [1, 2]]}
+
+
+@pytest.mark.parametrize("name", PARASITIC)
+def test_small_solve_keeps_the_start_working_mode_as_the_numeric_solve(name: str) -> None:
+    """From a start with legs in their other solution (an RPS slider through its R
+    joint, a PRS or VERNE carriage on the far side), the closed form with the small
+    solve stays in that mode and equals the numeric solve from the same start."""
+    rng = np.random.default_rng(5 + sum(map(ord, name)))
+    robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=parasitic_dimensions(name, rng))
+    closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+    assert closed.legs is not None
+    home = closed.assemble(robot.home_task())
+    for flipped in FLIPS[name]:
+        q_start = home.q.copy()
+        wanted = {}
+        for leg in flipped:
+            modes = _modes(closed.legs, home.pose, home.q)[leg]
+            assert len(modes) == 2
+            wanted[leg] = 1 - _mode_of(closed.legs, leg, home.q, home.pose)
+            changed = np.flatnonzero(modes[wanted[leg]] != home.q)
+            q_start[changed] = modes[wanted[leg]][changed]
+        # The start: that mode, the free coordinates solved for it (VERNE's move).
+        q, pose, ok, settled = closed.legs.solve(home.pose[None], q_start[None])
+        assert np.all(ok) and np.all(settled)
+        start = closed.solve(q[0], pose[0], free_pose=robot.free_pose(), fixed_columns=[])
+        assert start.ok and start.iterations == 0
+        for _ in range(2):
+            task = parasitic_task(robot, rng)
+            got = closed.assemble(task, start=start)
+            want = numeric.assemble(task, start=start)
+            assert got.iterations == 0
+            assert_same_assembly(got, want, robot)
+            assert_same_verdict(robot, got, want)
+            for leg, mode in wanted.items():
+                assert _mode_of(closed.legs, leg, got.q, got.pose) == mode
+    if name == "verne":
+        modes = _modes(closed.legs, home.pose, home.q)[1]
+        other = modes[1 - _mode_of(closed.legs, 1, home.q, home.pose)]
+        *_, settled = closed.legs.solve(home.pose[None], other[None])
+        assert not settled[0]
+
+
+def test_verne_beyond_its_rods_falls_back_and_fails_as_the_numeric_solve() -> None:
+    """Leg III's rods reach the platform only while |x| + G − bp cos ry ≤ L (its guide
+    at x = −G; the file's header): at x = 0.12 > 0.105 no carriage height closes them,
+    the small solve finds no real solution and both solves report the pose unreachable;
+    at x = 0.09 both assemble, the same assembly."""
+    robot = load(ROBOTS_DIR / "verne.yaml")
+    closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+    far = {"x": 0.12, "y": 0.0, "z": 0.0}
+    assert closed.legs is not None
+    pose = robot.home.copy()
+    pose[0] = far["x"]
+    *_, settled = closed.legs.solve(pose[None], closed.reference_q()[None])
+    assert not settled[0]
+    got, want = closed.assemble(far), numeric.assemble(far)
+    assert not got.ok and not want.ok
+    near = {"x": 0.09, "y": 0.0, "z": 0.0}
+    got, want = closed.assemble(near), numeric.assemble(near)
+    assert got.iterations == 0
+    assert_same_assembly(got, want, robot)
+
+
+# A 3-RPS near a constraint singularity at home. With the R axes w_i tangent (t_i = 0,
+# 120, 240 degrees) and the spheres at r_i e_i, a sphere centre stays in the radial
+# plane of its leg, so its horizontal position is ρ_i e_i with ρ_i = e_i · B_i, and the
+# parasitic motions (x, y, rz) are fixed unless the three constraint lines (through B_i
+# along w_i) meet in a point of the horizontal plane: e_i · c = ρ_i for one c, i.e.
+# det[e_i | ρ_i] = (√3/2) Σ ρ_i = 0; with Σ e_i · p = 0 the condition is
+# Σ_i r_i e_iᵀ R e_i = 0, at the level home Σ r_i = 0. Radii summing to 1e-6 put home
+# that close to it (the conditions' σmin/σmax about 1e-6); a tilt θ moves the sum by
+# about r θ², so at θ = 0.3 rad it is far.
+NEAR_SINGULAR_RADII = [0.15, 0.15, -0.3 + 1e-6]
+
+
+def _concurrency(pose: np.ndarray) -> float:
+    """Σ_i r_i e_iᵀ R e_i at ``pose`` (zero on the constraint singularity)."""
+    from gcasing.model import rotation_from_pose
+
+    R = rotation_from_pose(pose)
+    total = 0.0
+    for i, r in enumerate(NEAR_SINGULAR_RADII):
+        t = 2 * np.pi * i / 3
+        e = np.array([np.cos(t), np.sin(t), 0.0])
+        total += r * float(e @ R @ e)
+    return total
+
+
+def _tilted(t: float) -> dict[str, float]:
+    """A tilt by about t about a horizontal direction (between e_1 and e_2)."""
+    return {"z": 0.4, "rx": 0.6 * t, "ry": 0.8 * t}
+
+
+def test_near_a_constraint_singularity_the_small_solve_hands_over_to_the_numeric_one() -> None:
+    """Where the constraint lines nearly meet in a point (Σ r_i e_iᵀ R e_i ≈ 0, by the
+    geometry above, not by the code) the small solve does not settle and the assembly
+    is the numeric solve's, the same verdict; farther off the closed form takes the
+    pose again, equal to the numeric one."""
+    robot = rps_variant(NEAR_SINGULAR_RADII, [0.0, 0.0, 0.0])
+    closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+    assert closed.legs is not None
+    for t in (1e-5, 1e-4):
+        want = numeric.assemble(_tilted(t))
+        assert abs(_concurrency(want.pose)) <= 2e-6
+        assert want.closure_sigma <= 1e-5
+        *_, settled = closed.legs.solve(want.pose[None], want.q[None])
+        assert not settled[0]
+        got = closed.assemble(_tilted(t))
+        assert got.iterations == want.iterations > 0
+        assert_same_assembly(got, want, robot)
+        assert_same_verdict(robot, got, want)
+    # A little farther the numeric solve does not close (the parasitic motions are
+    # that sensitive): nor does the closed form's fallback, with the same message.
+    got, want = closed.assemble(_tilted(1e-3)), numeric.assemble(_tilted(1e-3))
+    assert not got.ok and not want.ok and got.message == want.message
+    want = numeric.assemble(_tilted(0.3))
+    assert abs(_concurrency(want.pose)) >= 1e-3
+    got = closed.assemble(_tilted(0.3))
+    assert got.iterations == 0
+    assert_same_assembly(got, want, robot)
+    assert_same_verdict(robot, got, want)
+
+
+def test_batched_small_solve_is_the_per_pose_one_and_falls_back_per_pose() -> None:
+    """The batched closed forms with the small solve give the per-pose assemblies with
+    no Newton iteration; a batch that also holds poses beyond reach and on the
+    constraint singularity solves those (only) by the batched Newton, as the numeric
+    batch does."""
+    rng = np.random.default_rng(8)
+    for name in PARASITIC:
+        robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=parasitic_dimensions(name, rng))
+        kin = Kinematics(robot)
+        batch = BatchKinematics(kin)
+        tasks = [parasitic_task(robot, rng) for _ in range(6)]
+        columns = {k: np.array([t[k] for t in tasks]) for k in robot.task}
+        q0 = np.repeat(kin.reference_q()[None], len(tasks), axis=0)
+        p0 = np.repeat(robot.reference[None], len(tasks), axis=0)
+        solution = batch.solve(q0, p0, columns, tol=1e-9)
+        assert solution.iterations == 0 and np.all(solution.ok)
+        assert np.all(solution.residual <= 1e-13 * robot.length_scale)
+        for k, task in enumerate(tasks):
+            one = kin.assemble(task)
+            assert np.allclose(solution.pose[k], one.pose, atol=1e-14)
+            assert np.allclose(solution.q[k], one.q, atol=1e-12)
+    # Near the singularity (1e-4 rad), regular (0.3, 0.2), and beyond the legs' reach
+    # (VERNE at x = 0.12, the test above): here the variant's tilts, by the numeric
+    # batch and by the closed forms with their Newton fallback.
+    robot = rps_variant(NEAR_SINGULAR_RADII, [0.0, 0.0, 0.0])
+    kin, reference = Kinematics(robot), Kinematics(robot, closed_form=False)
+    tilts = np.array([0.3, 1e-4, 0.2])
+    columns = {k: np.array([_tilted(t)[k] for t in tilts]) for k in robot.task}
+    q0 = np.repeat(kin.reference_q()[None], 3, axis=0)
+    p0 = np.repeat(robot.reference[None], 3, axis=0)
+    got = BatchKinematics(kin).solve(q0, p0, columns, tol=1e-9)
+    want = BatchKinematics(reference).solve(q0, p0, columns, tol=1e-9)
+    assert got.iterations > 0 and np.all(got.ok) and np.all(want.ok)
+    assert np.allclose(got.pose, want.pose, atol=1e-9)
+    solved = kin.legs
+    assert solved is not None
+    *_, settled = solved.solve(got.pose, got.q)
+    assert settled.tolist() == [True, False, True]
+    robot = load(ROBOTS_DIR / "verne.yaml")
+    kin, reference = Kinematics(robot), Kinematics(robot, closed_form=False)
+    columns = {"x": np.array([0.05, 0.12]), "y": np.zeros(2), "z": np.zeros(2)}
+    q0 = np.repeat(kin.reference_q()[None], 2, axis=0)
+    p0 = np.repeat(robot.reference[None], 2, axis=0)
+    got = BatchKinematics(kin).solve(q0, p0, columns, tol=1e-9)
+    want = BatchKinematics(reference).solve(q0, p0, columns, tol=1e-9)
+    assert got.ok.tolist() == want.ok.tolist() == [True, False]
+    assert np.allclose(got.pose[0], want.pose[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", PARASITIC)
+def test_scan_rows_of_robots_with_parasitic_motions_equal_the_numeric_solve(name: str) -> None:
+    """A grid over the task gives the same rows by the closed forms with the small solve
+    as by the numeric solve (batched and per pose)."""
+    robot = load(ROBOTS_DIR / f"{name}.yaml")
+    ranges = {
+        "3-rps": ["z=0.35:0.45:3", "rx=-0.3:0.3:5", "ry=-0.3:0.3:5"],
+        "3-prs": ["z=0.27:0.33:3", "rx=-0.3:0.3:5", "ry=-0.3:0.3:5"],
+        "verne": ["x=-0.1:0.1:5", "y=-0.1:0.25:8", "z=0:0.02:2"],
+    }[name]
+    grid = grid_from_ranges(ranges, robot)
+    closed, numeric = BatchEvaluator(robot), BatchEvaluator(robot)
+    numeric.kinematics.legs = None
+    assert closed.kinematics.legs is not None
+    got, want = closed.evaluate_grid(grid), numeric.evaluate_grid(grid)
+    for a, b in zip(got, want, strict=True):
+        assert_same_row(a, b)
