@@ -3,10 +3,15 @@
 When every leg of a robot is of a kind recognised here and the platform pose is
 fully determined (a task of all six coordinates, or a declared ``motion:
 translational``), the joint values of a pose follow from the pose alone, leg by
-leg, with no closure iterations. :class:`gcasing.kinematics.Kinematics` and
-:class:`gcasing.batch.BatchKinematics` then use :class:`ClosedForm` instead of
-their numeric solves (which stay the reference the closed forms are tested
-against).
+leg, with no closure iterations. Where the task leaves pose coordinates free
+(the parasitic motions of the 3-RPS, 3-PRS, VERNE), each leg reaches a full pose
+only where a few scalar conditions hold; when they are as many as the free
+coordinates, these are solved first by a small Newton solve on stacks
+(:meth:`ClosedForm.free_coordinates`), then the legs' closed forms apply.
+:class:`gcasing.kinematics.Kinematics` and :class:`gcasing.batch.BatchKinematics`
+then use :class:`ClosedForm` instead of their numeric solves (which stay the
+reference the closed forms are tested against, and solve the poses the small
+solve does not settle).
 
 Recognised legs (geometry read at the reference
 configuration, where every frame is world-aligned, so a chain's motion is the
@@ -21,7 +26,9 @@ Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
 - ``P R Pa R`` (Orthoglide): the first R axis through the parallelogram's
   parent pivot, the last R axis through its child pivot;
 - ``R R R`` to a spherical end, the first two axes meeting (a quadruped's leg to
-  its foot contact, Solo-12), on the base or on the platform.
+  its foot contact, Solo-12), on the base or on the platform;
+- ``R P`` and ``P R`` to a spherical end on the base, the slider normal to the R
+  axis (3-RPS, 3-PRS).
 
 A leg with several solutions (slider above or below, the two solutions of a
 two-axis subproblem) takes, pose by pose, the one nearest a start configuration
