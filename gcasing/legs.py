@@ -73,7 +73,6 @@ CONDITION_SINGULAR = 1e-5
 """Where the conditions' Jacobian (scaled unknowns) has σmin/σmax below this, the small
 solve gives the pose up (a constraint singularity near): the numeric solve takes it."""
 _MAX_STEPS = 16  # Newton steps of the small solve
-_DIFFERENCE = 1e-5  # central-difference step of its Jacobian (scaled unknowns)
 
 BoolArray = npt.NDArray[np.bool_]
 Candidates = tuple[dict[str, FloatArray], BoolArray]
@@ -193,17 +192,38 @@ class _Platform:
     position: FloatArray  # (N, 3)
     relative: FloatArray  # (N, 3, 3)
     reference: FloatArray  # (3,): the reference pose's position
+    angles: FloatArray  # (N, 3): rx, ry, rz
 
     @classmethod
     def of(cls, pose: FloatArray, reference: FloatArray) -> _Platform:
         """Poses (N, 6) and the reference pose (6,)."""
         R = rotations_from_poses(pose)
-        return cls(R, pose[:, :3].copy(), R @ rotation_from_pose(reference).T, reference[:3])
+        relative = R @ rotation_from_pose(reference).T
+        return cls(R, pose[:, :3].copy(), relative, reference[:3], pose[:, 3:].copy())
 
     def point(self, x: FloatArray) -> FloatArray:
         """Where a world point ``x`` of the platform at the reference goes:
         R_rel (x − p_ref) + p (N, 3)."""
         return np.asarray(self.relative @ (x - self.reference) + self.position, dtype=float)
+
+    def motion(self, moved: FloatArray) -> FloatArray:
+        """The derivative (N, 6, 3) of platform points now at ``moved`` (N, 3) with
+        respect to the pose coordinates (x, y, z, rx, ry, rz): the unit vectors, then
+        a_k × (B − p) with a_k the axis each angle of R = Rz Ry Rx turns about in the
+        world, a_rx = Rz Ry e_x, a_ry = Rz e_y, a_rz = e_z (∂R/∂r_k = [a_k]× R)."""
+        _, ry, rz = self.angles.T
+        cy, sy, cz, sz = np.cos(ry), np.sin(ry), np.cos(rz), np.sin(rz)
+        zero, one = np.zeros_like(rz), np.ones_like(rz)
+        axes = np.stack(
+            [
+                np.stack([cz * cy, sz * cy, -sy], axis=-1),
+                np.stack([-sz, cz, zero], axis=-1),
+                np.stack([zero, zero, one], axis=-1),
+            ],
+            axis=1,
+        )  # (N, 3, 3)
+        turned = cross(axes, (moved - self.position)[:, None, :])
+        return np.concatenate([np.broadcast_to(np.eye(3), turned.shape), turned], axis=1)
 
     def local(self, x: FloatArray) -> FloatArray:
         """A world point ``x`` (3,) in the platform frame: R(pose)ᵀ (x − p) (N, 3)."""
@@ -214,17 +234,18 @@ class _Platform:
 class _LegSolver:
     """One leg's closed form: ``candidates(platform)`` lists its solutions.
 
-    ``conditions(platform)`` (shape (K, N, m), or (1, N, m) when they are the same for
-    every solution), for a leg that reaches a platform pose only where ``m`` scalar
-    conditions hold, gives them for each of the K solutions of ``candidates``
-    (dimensionless: lengths over the length scale); they vanish where the solution
-    reaches the pose. ``None`` for a leg whose conditions are not written here (its
-    closed form is then used only where the task fixes the pose).
+    ``conditions(platform)``, for a leg that reaches a platform pose only where ``m``
+    scalar conditions hold, gives them for each of the K solutions of ``candidates``
+    (dimensionless: lengths over the length scale; shape (K, N, m), or (1, N, m) when
+    they are the same for every solution), and their derivatives with respect to the
+    six pose coordinates (K or 1, N, m, 6); they vanish where the solution reaches the
+    pose. ``None`` for a leg whose conditions are not written here (its closed form is
+    then used only where the task fixes the pose).
     """
 
     leg: Leg
     candidates: Callable[[_Platform], Candidates]
-    conditions: Callable[[_Platform], FloatArray] | None = None
+    conditions: Callable[[_Platform], tuple[FloatArray, FloatArray]] | None = None
     n_conditions: int = 0
 
 
@@ -330,18 +351,26 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
             values[rod.name] = _quaternion_between(far - rod.point, now)
         return values, ok
 
-    def conditions(platform: _Platform) -> FloatArray:
+    def conditions(platform: _Platform) -> tuple[FloatArray, FloatArray]:
         # The other rods' lengths with the slider where the first rod puts it:
-        # (|B_k − A_k(s)| − L_k) / length scale, one per rod after the first.
+        # c_k = (|v_k| − L_k) / length scale, v_k = B_k − A_k − s u, one per rod after
+        # the first. Derivatives: |v_0| = L_0 gives ds = v_0 · dB_0 / (v_0 · u), and
+        # dc_k = v_k · (dB_k − u ds) / (|v_k| length scale).
         s, _ = slider_value(platform)
-        now = rod_vectors(platform, s)[1:]
-        return np.stack(
-            [
-                (np.linalg.norm(v, axis=-1) - length) / robot.length_scale
-                for v, length in zip(now, lengths[1:], strict=True)
-            ],
-            axis=-1,
-        )
+        vectors = rod_vectors(platform, s)  # (2, N, 3) each
+        motions = [platform.motion(platform.point(far)) for _, far in rods]  # (N, 6, 3)
+        v0 = vectors[0]
+        values, gradients = [], []
+        # A first rod normal to the slider (beyond reach, clipped there): not finite,
+        # which the small solve does not step on.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ds = np.einsum("kni,nji->knj", v0, motions[0]) / _dot(v0, u)[..., None]  # (2, N, 6)
+            for v, length, motion in zip(vectors[1:], lengths[1:], motions[1:], strict=True):
+                norm = np.linalg.norm(v, axis=-1)
+                values.append((norm - length) / robot.length_scale)
+                moved = np.einsum("kni,nji->knj", v, motion) - _dot(v, u)[..., None] * ds
+                gradients.append(moved / (norm * robot.length_scale)[..., None])
+        return np.stack(values, axis=-1), np.stack(gradients, axis=-2)
 
     return _LegSolver(leg, candidates, conditions, len(rods) - 1)
 
@@ -451,16 +480,18 @@ def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
 
 def _plane_condition(
     axis: FloatArray, point: FloatArray, centre: FloatArray, scale: float
-) -> Callable[[_Platform], FloatArray]:
+) -> Callable[[_Platform], tuple[FloatArray, FloatArray]]:
     """The condition of a leg whose sphere centre turns about one R axis (``axis``
     through ``point``) and otherwise moves normal to it: the centre stays in its plane
     normal to the axis, ω · (B − A) − ω · (B0 − A) = 0 (over the length scale; shape
-    (1, N, 1), the same for every solution)."""
+    (1, N, 1), the same for every solution), and its derivative ω · ∂B/∂pose."""
     offset = float(axis @ (centre - point))
 
-    def conditions(platform: _Platform) -> FloatArray:
-        now = _dot(platform.point(centre) - point, axis) - offset
-        return np.asarray(now / scale, dtype=float)[None, :, None]
+    def conditions(platform: _Platform) -> tuple[FloatArray, FloatArray]:
+        moved = platform.point(centre)
+        now = (_dot(moved - point, axis) - offset) / scale
+        gradient = platform.motion(moved) @ axis / scale  # ω · dB
+        return now[None, :, None], gradient[None, :, None, :]
 
     return conditions
 
@@ -644,27 +675,31 @@ class ClosedForm:
     ) -> tuple[FloatArray, BoolArray]:
         """The free pose coordinates (``self.free``; none when the task fixes the pose) of
         poses (N, 6), solved from theirs so that every leg's conditions vanish, each leg
-        in the working mode nearest ``start`` (N, nq). Returns the poses and ``settled``
-        (N,).
+        in the working mode nearest ``start`` (N, nq) at the starting pose. Returns the
+        poses and ``settled`` (N,).
 
         Newton's method on the m = len(free) conditions (:class:`_LegSolver`) in the
-        free coordinates (lengths over the length scale, angles), the Jacobian by central
-        differences (step ``_DIFFERENCE``; its error changes the rate, not the root). A
-        pose settles where every condition is within ``CONDITION_TOL`` and the
-        Jacobian's σmin/σmax is at least ``CONDITION_SINGULAR``; it does not where a leg
-        has no real solution, the Jacobian is that ill-conditioned, or ``_MAX_STEPS``
-        steps do not reach the tolerance.
+        free coordinates (lengths over the length scale, angles), with their analytic
+        Jacobian. A pose settles where every condition is within ``CONDITION_TOL`` with
+        the Jacobian's σmin/σmax at least ``CONDITION_SINGULAR`` at every iterate; it
+        does not where that is ill-conditioned, or ``_MAX_STEPS`` steps do not reach
+        the tolerance (a leg with no real solution is found by :meth:`solve`).
         """
         n = pose.shape[0]
         if not self.free:
             return pose, np.ones(n, dtype=bool)
         pose = pose.copy()
+        platform = _Platform.of(pose, self.robot.reference)
+        rows = np.arange(n)
+        chosen = [np.argmin(self.modes(s, platform, start)[2], axis=0) for s in self.solvers]
         settled = np.zeros(n, dtype=bool)
-        active = np.arange(n)
+        active = rows
         for _ in range(_MAX_STEPS + 1):
-            c, J, real = self._conditions(pose[active], start[active])
+            c, J = self.conditions(pose[active], [best[active] for best in chosen])
+            finite = np.all(np.isfinite(J), axis=(1, 2)) & np.all(np.isfinite(c), axis=1)
+            J[~finite] = np.eye(len(self.free))
             sigma = np.linalg.svd(J, compute_uv=False)  # (n, m), largest first
-            regular = real & (sigma[:, -1] >= CONDITION_SINGULAR * sigma[:, 0])
+            regular = finite & (sigma[:, -1] >= CONDITION_SINGULAR * sigma[:, 0])
             done = np.max(np.abs(c), axis=1) <= CONDITION_TOL
             settled[active[done & regular]] = True
             go = ~done & regular
@@ -675,41 +710,23 @@ class ClosedForm:
             pose[np.ix_(active, self.free)] += step * self._units
         return pose, settled
 
-    def _conditions(
-        self, pose: FloatArray, start: FloatArray
-    ) -> tuple[FloatArray, FloatArray, BoolArray]:
-        """Every leg's conditions at poses (N, 6), each leg's solution nearest ``start``'s:
-        the values (N, m), their Jacobian (N, m, m) in the scaled free coordinates by
-        central differences (the solution chosen at ``pose`` held), and ``real`` (N,),
-        false where a leg has no real solution."""
+    def conditions(
+        self, pose: FloatArray, chosen: list[npt.NDArray[np.intp]]
+    ) -> tuple[FloatArray, FloatArray]:
+        """Every leg's conditions at poses (N, 6), leg i in its solution ``chosen[i]``
+        (N,): the values (N, m) and their Jacobian (N, m, m) in the free coordinates
+        (lengths over the length scale, angles)."""
         platform = _Platform.of(pose, self.robot.reference)
         rows = np.arange(pose.shape[0])
-        real = np.ones(pose.shape[0], dtype=bool)
-        chosen = []
-        for solver in self.solvers:
-            _, _, cost = self.modes(solver, platform, start)
-            best = np.argmin(cost, axis=0)
-            real &= np.isfinite(cost[best, rows])
-            chosen.append(best)
-
-        def values(platform: _Platform) -> FloatArray:
-            parts = []
-            for solver, best in zip(self.solvers, chosen, strict=True):
-                assert solver.conditions is not None  # closed_form checks
-                c = solver.conditions(platform)
-                parts.append(c[np.minimum(best, c.shape[0] - 1), rows])
-            return np.concatenate(parts, axis=-1)
-
-        jacobian = np.empty((pose.shape[0], len(self.free), len(self.free)))
-        for column, (coordinate, unit) in enumerate(zip(self.free, self._units, strict=True)):
-            ahead, behind = pose.copy(), pose.copy()
-            ahead[:, coordinate] += _DIFFERENCE * unit
-            behind[:, coordinate] -= _DIFFERENCE * unit
-            jacobian[:, :, column] = (
-                values(_Platform.of(ahead, self.robot.reference))
-                - values(_Platform.of(behind, self.robot.reference))
-            ) / (2 * _DIFFERENCE)
-        return values(platform), jacobian, real
+        values, gradients = [], []
+        for solver, best in zip(self.solvers, chosen, strict=True):
+            assert solver.conditions is not None  # closed_form checks
+            c, dc = solver.conditions(platform)
+            k = np.minimum(best, c.shape[0] - 1)
+            values.append(c[k, rows])
+            gradients.append(dc[k, rows])
+        jacobian = np.concatenate(gradients, axis=1)[:, :, self.free] * self._units
+        return np.concatenate(values, axis=-1), jacobian
 
     def modes(
         self, solver: _LegSolver, platform: _Platform, start: FloatArray

@@ -665,3 +665,34 @@ def test_scan_rows_of_robots_with_parasitic_motions_equal_the_numeric_solve(name
     got, want = closed.evaluate_grid(grid), numeric.evaluate_grid(grid)
     for a, b in zip(got, want, strict=True):
         assert_same_row(a, b)
+
+
+@pytest.mark.parametrize("name", [*PARASITIC, "3-rps-offset"])
+def test_conditions_jacobian_is_their_central_difference(name: str) -> None:
+    """The analytic Jacobian of the legs' conditions (platform point derivatives
+    a_k × (B − p), the slider's ds = v_0 · dB_0 / (v_0 · u)) equals central differences
+    of the conditions in the free coordinates, at random poses, in both solutions."""
+    rng = np.random.default_rng(21 + sum(map(ord, name)))
+    robot = _parasitic_robot(name, rng)
+    legs = Kinematics(robot).legs
+    assert legs is not None
+    free, h = legs.free, 1e-6
+    units = np.where(np.array(free) < 3, robot.length_scale, 1.0)
+    for _ in range(3):
+        pose = (
+            robot.reference
+            + rng.uniform(-0.05, 0.05, 6) * np.r_[[robot.length_scale] * 3, [2] * 3]
+        )
+        for mode in (0, 1):
+            chosen = [np.array([mode]) for _ in legs.solvers]
+            _, J = legs.conditions(pose[None], chosen)
+            numeric = np.empty_like(J[0])
+            for j, (k, unit) in enumerate(zip(free, units, strict=True)):
+                ahead, behind = pose.copy(), pose.copy()
+                ahead[k] += h * unit
+                behind[k] -= h * unit
+                numeric[:, j] = (
+                    legs.conditions(ahead[None], chosen)[0][0]
+                    - legs.conditions(behind[None], chosen)[0][0]
+                ) / (2 * h)
+            assert np.max(np.abs(J[0] - numeric)) <= 1e-7 * max(1.0, np.max(np.abs(J[0])))
