@@ -163,12 +163,21 @@ class BatchKinematics:
         """Poses by the legs' closed forms (:mod:`gcasing.legs`; free coordinates by its
         small solve from ``pose``'s), each leg in the working mode nearest ``q``'s;
         ``ok`` where the free coordinates settled, every leg reaches and the closure
-        residual (of this tree) is within ``tol``."""
+        residual (of this tree) is within ``tol``. A start that closes already (within
+        the Newton stop; the scan's second pass, at its solutions) is kept, as the
+        Newton solve keeps it."""
         assert self.kin.legs is not None
         pose = self.kin.legs.task_pose(pose)
-        q, pose, reached, settled = self.kin.legs.solve(pose, q)
-        residual = np.max(np.abs(self.residual(q, pose)), axis=1) * self.scale
-        ok = settled & np.all(reached, axis=1) & (residual <= tol * self.scale)
+        residual = np.max(np.abs(self.residual(q, pose)), axis=1)
+        ok = np.ones(len(q), dtype=bool)
+        open_ = np.flatnonzero(residual > _STOP)
+        if open_.size:
+            q = q.copy()
+            q[open_], pose[open_], reached, settled = self.kin.legs.solve(pose[open_], q[open_])
+            residual[open_] = np.max(np.abs(self.residual(q[open_], pose[open_])), axis=1)
+            ok[open_] = settled & np.all(reached, axis=1)
+        residual *= self.scale
+        ok &= residual <= tol * self.scale
         return BatchSolution(q, pose, residual, ok, 0)
 
     def screws(self, q: FloatArray, pose: FloatArray) -> list[FloatArray]:

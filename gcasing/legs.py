@@ -634,9 +634,14 @@ class ClosedForm:
         return self._columns[names]
 
     def task_pose(self, pose: FloatArray) -> FloatArray:
-        """Poses (N, 6) with the coordinates the task leaves free set as the declared
-        motion keeps them (a translational platform: the reference orientation)."""
-        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
+        """Poses (N, 6) with the coordinates neither the task nor the small solve sets
+        (``self.free``) as the declared motion keeps them (a translational platform:
+        the reference orientation); the free ones stay, the small solve's start."""
+        fixed = [
+            k
+            for k, name in enumerate(POSE_COORDINATES)
+            if name not in self.robot.task and k not in self.free
+        ]
         out = pose.copy()
         out[:, fixed] = self.robot.reference[fixed]
         return out

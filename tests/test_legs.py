@@ -696,3 +696,21 @@ def test_conditions_jacobian_is_their_central_difference(name: str) -> None:
                     - legs.conditions(behind[None], chosen)[0][0]
                 ) / (2 * h)
             assert np.max(np.abs(J[0] - numeric)) <= 1e-7 * max(1.0, np.max(np.abs(J[0])))
+
+
+def test_the_small_solve_starts_from_the_start_pose() -> None:
+    """The free coordinates of the pose handed in are the small solve's start (a scan's
+    previous pose or predictor), not the reference's: at a settled pose nothing moves,
+    bit for bit; a declared translational robot's rotations are still the reference's."""
+    robot = load(ROBOTS_DIR / "3-rps.yaml")
+    kin = Kinematics(robot)
+    assert kin.legs is not None
+    got = kin.assemble({"z": 0.42, "rx": 0.2, "ry": -0.15})
+    assert np.max(np.abs(got.pose[robot.free_pose()])) > 1e-3
+    assert np.array_equal(kin.legs.task_pose(got.pose[None])[0], got.pose)
+    pose, settled = kin.legs.free_coordinates(got.pose[None], got.q[None])
+    assert settled[0] and np.array_equal(pose[0], got.pose)
+    upu = Kinematics(load(ROBOTS_DIR / "3-upu.yaml")).legs
+    assert upu is not None and upu.free == []
+    turned = np.array([[0.01, 0.02, 0.35, 0.1, 0.2, 0.3]])
+    assert np.array_equal(upu.task_pose(turned)[0], np.r_[turned[0, :3], 0.0, 0.0, 0.0])
