@@ -42,6 +42,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -206,23 +207,22 @@ class _Platform:
         R_rel (x − p_ref) + p (N, 3)."""
         return np.asarray(self.relative @ (x - self.reference) + self.position, dtype=float)
 
+    @cached_property
+    def turning(self) -> FloatArray:
+        """The world axes (N, 3, 3), one a row, each angle of R = Rz Ry Rx turns about:
+        a_rx = Rz Ry e_x (R's first column), a_ry = Rz e_y, a_rz = e_z (∂R/∂r_k =
+        [a_k]× R)."""
+        rz = self.angles[:, 2]
+        zero = np.zeros_like(rz)
+        a_ry = np.stack([-np.sin(rz), np.cos(rz), zero], axis=-1)
+        a_rz = np.stack([zero, zero, zero + 1.0], axis=-1)
+        return np.stack([self.rotation[:, :, 0], a_ry, a_rz], axis=1)
+
     def motion(self, moved: FloatArray) -> FloatArray:
         """The derivative (N, 6, 3) of platform points now at ``moved`` (N, 3) with
         respect to the pose coordinates (x, y, z, rx, ry, rz): the unit vectors, then
-        a_k × (B − p) with a_k the axis each angle of R = Rz Ry Rx turns about in the
-        world, a_rx = Rz Ry e_x, a_ry = Rz e_y, a_rz = e_z (∂R/∂r_k = [a_k]× R)."""
-        _, ry, rz = self.angles.T
-        cy, sy, cz, sz = np.cos(ry), np.sin(ry), np.cos(rz), np.sin(rz)
-        zero, one = np.zeros_like(rz), np.ones_like(rz)
-        axes = np.stack(
-            [
-                np.stack([cz * cy, sz * cy, -sy], axis=-1),
-                np.stack([-sz, cz, zero], axis=-1),
-                np.stack([zero, zero, one], axis=-1),
-            ],
-            axis=1,
-        )  # (N, 3, 3)
-        turned = cross(axes, (moved - self.position)[:, None, :])
+        a_k × (B − p) (:attr:`turning`)."""
+        turned = cross(self.turning, (moved - self.position)[:, None, :])
         return np.concatenate([np.broadcast_to(np.eye(3), turned.shape), turned], axis=1)
 
     def local(self, x: FloatArray) -> FloatArray:
@@ -247,6 +247,7 @@ class _LegSolver:
     candidates: Callable[[_Platform], Candidates]
     conditions: Callable[[_Platform], tuple[FloatArray, FloatArray]] | None = None
     n_conditions: int = 0
+    per_solution: bool = False  # the conditions differ between solutions (K, not 1)
 
 
 def _at_reference(robot: Robot, x: FloatArray) -> FloatArray:
@@ -372,7 +373,7 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
                 gradients.append(moved / (norm * robot.length_scale)[..., None])
         return np.stack(values, axis=-1), np.stack(gradients, axis=-2)
 
-    return _LegSolver(leg, candidates, conditions, len(rods) - 1)
+    return _LegSolver(leg, candidates, conditions, len(rods) - 1, per_solution=True)
 
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -696,11 +697,16 @@ class ClosedForm:
         pose = pose.copy()
         platform = _Platform.of(pose, self.robot.reference)
         rows = np.arange(n)
-        chosen = [np.argmin(self.modes(s, platform, start)[2], axis=0) for s in self.solvers]
+        chosen = [
+            np.argmin(self.modes(s, platform, start)[2], axis=0)
+            if s.per_solution
+            else np.zeros(n, dtype=np.intp)
+            for s in self.solvers
+        ]
         settled = np.zeros(n, dtype=bool)
         active = rows
         for _ in range(_MAX_STEPS + 1):
-            c, J = self.conditions(pose[active], [best[active] for best in chosen])
+            c, J = self.conditions(platform, [best[active] for best in chosen])
             finite = np.all(np.isfinite(J), axis=(1, 2)) & np.all(np.isfinite(c), axis=1)
             J[~finite] = np.eye(len(self.free))
             sigma = np.linalg.svd(J, compute_uv=False)  # (n, m), largest first
@@ -713,16 +719,16 @@ class ClosedForm:
             active = active[go]
             step = np.linalg.solve(J[go], -c[go][..., None])[..., 0]
             pose[np.ix_(active, self.free)] += step * self._units
+            platform = _Platform.of(pose[active], self.robot.reference)
         return pose, settled
 
     def conditions(
-        self, pose: FloatArray, chosen: list[npt.NDArray[np.intp]]
+        self, platform: _Platform, chosen: list[npt.NDArray[np.intp]]
     ) -> tuple[FloatArray, FloatArray]:
-        """Every leg's conditions at poses (N, 6), leg i in its solution ``chosen[i]``
-        (N,): the values (N, m) and their Jacobian (N, m, m) in the free coordinates
-        (lengths over the length scale, angles)."""
-        platform = _Platform.of(pose, self.robot.reference)
-        rows = np.arange(pose.shape[0])
+        """Every leg's conditions at platform poses (N), leg i in its solution
+        ``chosen[i]`` (N,): the values (N, m) and their Jacobian (N, m, m) in the free
+        coordinates (lengths over the length scale, angles)."""
+        rows = np.arange(platform.position.shape[0])
         values, gradients = [], []
         for solver, best in zip(self.solvers, chosen, strict=True):
             assert solver.conditions is not None  # closed_form checks

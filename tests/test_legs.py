@@ -676,6 +676,11 @@ def test_conditions_jacobian_is_their_central_difference(name: str) -> None:
     robot = _parasitic_robot(name, rng)
     legs = Kinematics(robot).legs
     assert legs is not None
+    from gcasing.legs import _Platform
+
+    def at(pose: np.ndarray) -> _Platform:
+        return _Platform.of(pose[None], robot.reference)
+
     free, h = legs.free, 1e-6
     units = np.where(np.array(free) < 3, robot.length_scale, 1.0)
     for _ in range(3):
@@ -685,15 +690,15 @@ def test_conditions_jacobian_is_their_central_difference(name: str) -> None:
         )
         for mode in (0, 1):
             chosen = [np.array([mode]) for _ in legs.solvers]
-            _, J = legs.conditions(pose[None], chosen)
+            _, J = legs.conditions(at(pose), chosen)
             numeric = np.empty_like(J[0])
             for j, (k, unit) in enumerate(zip(free, units, strict=True)):
                 ahead, behind = pose.copy(), pose.copy()
                 ahead[k] += h * unit
                 behind[k] -= h * unit
                 numeric[:, j] = (
-                    legs.conditions(ahead[None], chosen)[0][0]
-                    - legs.conditions(behind[None], chosen)[0][0]
+                    legs.conditions(at(ahead), chosen)[0][0]
+                    - legs.conditions(at(behind), chosen)[0][0]
                 ) / (2 * h)
             assert np.max(np.abs(J[0] - numeric)) <= 1e-7 * max(1.0, np.max(np.abs(J[0])))
 
