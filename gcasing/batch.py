@@ -171,8 +171,8 @@ class BatchKinematics:
         residual = np.max(np.abs(self.residual(q, pose)), axis=1)
         ok = np.ones(len(q), dtype=bool)
         open_ = np.flatnonzero(residual > _STOP)
+        q = q.copy()
         if open_.size:
-            q = q.copy()
             q[open_], pose[open_], reached, settled = self.kin.legs.solve(pose[open_], q[open_])
             residual[open_] = np.max(np.abs(self.residual(q[open_], pose[open_])), axis=1)
             ok[open_] = settled & np.all(reached, axis=1)
