@@ -580,7 +580,9 @@ class ClosedForm:
     """Closed-form inverse kinematics of every leg of a robot, on stacks of poses.
 
     Built by :func:`closed_form`; :meth:`solve` gives the configurations (the
-    layout of :class:`gcasing.kinematics.Kinematics`) of full platform poses.
+    layout of :class:`gcasing.kinematics.Kinematics`) of platform poses, their free
+    coordinates (``free``, where the task leaves some) first solved by
+    :meth:`free_coordinates`.
     """
 
     def __init__(self, kinematics: Kinematics, solvers: list[_LegSolver]) -> None:
