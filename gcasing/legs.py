@@ -3,10 +3,15 @@
 When every leg of a robot is of a kind recognised here and the platform pose is
 fully determined (a task of all six coordinates, or a declared ``motion:
 translational``), the joint values of a pose follow from the pose alone, leg by
-leg, with no closure iterations. :class:`gcasing.kinematics.Kinematics` and
-:class:`gcasing.batch.BatchKinematics` then use :class:`ClosedForm` instead of
-their numeric solves (which stay the reference the closed forms are tested
-against).
+leg, with no closure iterations. Where the task leaves pose coordinates free
+(the parasitic motions of the 3-RPS, 3-PRS, VERNE), each leg reaches a full pose
+only where a few scalar conditions hold; when they are as many as the free
+coordinates, these are solved first by a small Newton solve on stacks
+(:meth:`ClosedForm.free_coordinates`), then the legs' closed forms apply.
+:class:`gcasing.kinematics.Kinematics` and :class:`gcasing.batch.BatchKinematics`
+then use :class:`ClosedForm` instead of their numeric solves (which stay the
+reference the closed forms are tested against, and solve the poses the small
+solve does not settle).
 
 Recognised legs (geometry read at the reference
 configuration, where every frame is world-aligned, so a chain's motion is the
@@ -21,7 +26,9 @@ Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
 - ``P R Pa R`` (Orthoglide): the first R axis through the parallelogram's
   parent pivot, the last R axis through its child pivot;
 - ``R R R`` to a spherical end, the first two axes meeting (a quadruped's leg to
-  its foot contact, Solo-12), on the base or on the platform.
+  its foot contact, Solo-12), on the base or on the platform;
+- ``R P`` and ``P R`` to a spherical end on the base, the slider normal to the R
+  axis (3-RPS, 3-PRS).
 
 A leg with several solutions (slider above or below, the two solutions of a
 two-axis subproblem) takes, pose by pose, the one nearest a start configuration
@@ -35,6 +42,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -59,6 +67,13 @@ __all__ = ["ClosedForm", "closed_form"]
 
 _GEOMETRY_TOL = 1e-9  # relative to the length scale (points) or absolute (unit vectors)
 _ROOT_TOL = 1e-12  # a discriminant above -this (relative) is a double root, not none
+CONDITION_TOL = 1e-13
+"""The small solve of the free pose coordinates stops where every leg's condition is
+within this (dimensionless: lengths over the length scale)."""
+CONDITION_SINGULAR = 1e-5
+"""Where the conditions' Jacobian (scaled unknowns) has σmin/σmax below this, the small
+solve gives the pose up (a constraint singularity near): the numeric solve takes it."""
+_MAX_STEPS = 16  # Newton steps of the small solve
 
 BoolArray = npt.NDArray[np.bool_]
 Candidates = tuple[dict[str, FloatArray], BoolArray]
@@ -130,14 +145,14 @@ def _subproblem3(
 
 
 def _slider_under_sphere(
-    axis: FloatArray, offset: FloatArray, length: float
+    axis: FloatArray, offset: FloatArray, length: float | FloatArray
 ) -> tuple[FloatArray, BoolArray]:
     """The two slider values ``s`` (shape (2, ...), with ``ok``) at which
     ``|offset − s·axis| = length``: the intersection of the slider's line with the
     sphere of radius ``length`` about the target, s = a·D ± √((a·D)² − |D|² + L²),
     ``offset`` = D (..., 3) from the slider's point at s = 0 to the target. ``ok`` is
     false where the discriminant is negative (the target is farther than ``length``
-    from the line)."""
+    from the line). ``length`` is a number or one per pose (N,)."""
     along = _dot(offset, axis)
     disc = along**2 - _dot(offset, offset) + length**2
     ok = disc >= -_ROOT_TOL * length**2
@@ -178,17 +193,37 @@ class _Platform:
     position: FloatArray  # (N, 3)
     relative: FloatArray  # (N, 3, 3)
     reference: FloatArray  # (3,): the reference pose's position
+    angles: FloatArray  # (N, 3): rx, ry, rz
 
     @classmethod
     def of(cls, pose: FloatArray, reference: FloatArray) -> _Platform:
         """Poses (N, 6) and the reference pose (6,)."""
         R = rotations_from_poses(pose)
-        return cls(R, pose[:, :3].copy(), R @ rotation_from_pose(reference).T, reference[:3])
+        relative = R @ rotation_from_pose(reference).T
+        return cls(R, pose[:, :3].copy(), relative, reference[:3], pose[:, 3:].copy())
 
     def point(self, x: FloatArray) -> FloatArray:
         """Where a world point ``x`` of the platform at the reference goes:
         R_rel (x − p_ref) + p (N, 3)."""
         return np.asarray(self.relative @ (x - self.reference) + self.position, dtype=float)
+
+    @cached_property
+    def turning(self) -> FloatArray:
+        """The world axes (N, 3, 3), one a row, each angle of R = Rz Ry Rx turns about:
+        a_rx = Rz Ry e_x (R's first column), a_ry = Rz e_y, a_rz = e_z (∂R/∂r_k =
+        [a_k]× R)."""
+        rz = self.angles[:, 2]
+        zero = np.zeros_like(rz)
+        a_ry = np.stack([-np.sin(rz), np.cos(rz), zero], axis=-1)
+        a_rz = np.stack([zero, zero, zero + 1.0], axis=-1)
+        return np.stack([self.rotation[:, :, 0], a_ry, a_rz], axis=1)
+
+    def motion(self, moved: FloatArray) -> FloatArray:
+        """The derivative (N, 6, 3) of platform points now at ``moved`` (N, 3) with
+        respect to the pose coordinates (x, y, z, rx, ry, rz): the unit vectors, then
+        a_k × (B − p) (:attr:`turning`)."""
+        turned = cross(self.turning, (moved - self.position)[:, None, :])
+        return np.concatenate([np.broadcast_to(np.eye(3), turned.shape), turned], axis=1)
 
     def local(self, x: FloatArray) -> FloatArray:
         """A world point ``x`` (3,) in the platform frame: R(pose)ᵀ (x − p) (N, 3)."""
@@ -197,10 +232,22 @@ class _Platform:
 
 @dataclass(frozen=True)
 class _LegSolver:
-    """One leg's closed form: ``candidates(platform)`` lists its solutions."""
+    """One leg's closed form: ``candidates(platform)`` lists its solutions.
+
+    ``conditions(platform)``, for a leg that reaches a platform pose only where ``m``
+    scalar conditions hold, gives them for each of the K solutions of ``candidates``
+    (dimensionless: lengths over the length scale; shape (K, N, m), or (1, N, m) when
+    they are the same for every solution), and their derivatives with respect to the
+    six pose coordinates (K or 1, N, m, 6); they vanish where the solution reaches the
+    pose. ``None`` for a leg whose conditions are not written here (its closed form is
+    then used only where the task fixes the pose).
+    """
 
     leg: Leg
     candidates: Callable[[_Platform], Candidates]
+    conditions: Callable[[_Platform], tuple[FloatArray, FloatArray]] | None = None
+    n_conditions: int = 0
+    per_solution: bool = False  # the conditions differ between solutions (K, not 1)
 
 
 def _at_reference(robot: Robot, x: FloatArray) -> FloatArray:
@@ -287,21 +334,46 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
     (slider,) = leg.joints
     u = slider.axes[0]
     rods = [(b.joints[0], _at_reference(robot, b.attachment)) for b in leg.branches]
+    lengths = [float(np.linalg.norm(far - rod.point)) for rod, far in rods]
+
+    def slider_value(platform: _Platform) -> tuple[FloatArray, BoolArray]:
+        """The slider's two values (2, N) under the first rod."""
+        first, far0 = rods[0]
+        return _slider_under_sphere(u, platform.point(far0) - first.point, lengths[0])
+
+    def rod_vectors(platform: _Platform, s: FloatArray) -> list[FloatArray]:
+        """Each rod from its first sphere (moved with the slider) to its far one (2, N, 3)."""
+        return [platform.point(far) - rod.point - s[..., None] * u for rod, far in rods]
 
     def candidates(platform: _Platform) -> Candidates:
-        first, far0 = rods[0]
-        rod0 = far0 - first.point
-        s, ok = _slider_under_sphere(
-            u, platform.point(far0) - first.point, float(np.linalg.norm(rod0))
-        )  # (2, N)
+        s, ok = slider_value(platform)  # (2, N)
         values = {slider.name: s[..., None]}
-        for rod, far in rods:
-            # The rod from its first sphere (moved with the slider) to its far one.
-            now = platform.point(far) - rod.point - s[..., None] * u
+        for (rod, far), now in zip(rods, rod_vectors(platform, s), strict=True):
             values[rod.name] = _quaternion_between(far - rod.point, now)
         return values, ok
 
-    return _LegSolver(leg, candidates)
+    def conditions(platform: _Platform) -> tuple[FloatArray, FloatArray]:
+        # The other rods' lengths with the slider where the first rod puts it:
+        # c_k = (|v_k| − L_k) / length scale, v_k = B_k − A_k − s u, one per rod after
+        # the first. Derivatives: |v_0| = L_0 gives ds = v_0 · dB_0 / (v_0 · u), and
+        # dc_k = v_k · (dB_k − u ds) / (|v_k| length scale).
+        s, _ = slider_value(platform)
+        vectors = rod_vectors(platform, s)  # (2, N, 3) each
+        motions = [platform.motion(platform.point(far)) for _, far in rods]  # (N, 6, 3)
+        v0 = vectors[0]
+        values, gradients = [], []
+        # A first rod normal to the slider (beyond reach, clipped there): not finite,
+        # which the small solve does not step on.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ds = np.einsum("kni,nji->knj", v0, motions[0]) / _dot(v0, u)[..., None]  # (2, N, 6)
+            for v, length, motion in zip(vectors[1:], lengths[1:], motions[1:], strict=True):
+                norm = np.linalg.norm(v, axis=-1)
+                values.append((norm - length) / robot.length_scale)
+                moved = np.einsum("kni,nji->knj", v, motion) - _dot(v, u)[..., None] * ds
+                gradients.append(moved / (norm * robot.length_scale)[..., None])
+        return np.stack(values, axis=-1), np.stack(gradients, axis=-2)
+
+    return _LegSolver(leg, candidates, conditions, len(rods) - 1, per_solution=True)
 
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -407,7 +479,85 @@ def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
     return _LegSolver(leg, candidates)
 
 
-_RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram, _rrr_to_point)
+def _plane_condition(
+    axis: FloatArray, point: FloatArray, centre: FloatArray, scale: float
+) -> Callable[[_Platform], tuple[FloatArray, FloatArray]]:
+    """The condition of a leg whose sphere centre turns about one R axis (``axis``
+    through ``point``) and otherwise moves normal to it: the centre stays in its plane
+    normal to the axis, ω · (B − A) − ω · (B0 − A) = 0 (over the length scale; shape
+    (1, N, 1), the same for every solution), and its derivative ω · ∂B/∂pose."""
+    offset = float(axis @ (centre - point))
+
+    def conditions(platform: _Platform) -> tuple[FloatArray, FloatArray]:
+        moved = platform.point(centre)
+        now = (_dot(moved - point, axis) - offset) / scale
+        gradient = platform.motion(moved) @ axis / scale  # ω · dB
+        return now[None, :, None], gradient[None, :, None, :]
+
+    return conditions
+
+
+def _rps_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``R P`` to a spherical end on the base, the slider normal to the R axis (3-RPS)."""
+    if leg.mount != "base" or len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    if [j.type for j in chain] != [JointType.R, JointType.P] or not branch.spherical_end:
+        return None
+    pivot, slider = chain
+    w, u = pivot.axes[0], slider.axes[0]
+    if abs(float(w @ u)) > _GEOMETRY_TOL:
+        return None  # the slider leaves the plane normal to the R axis
+    centre = _at_reference(robot, branch.attachment)
+    arm = centre - pivot.point
+    arm_p = arm - (arm @ w) * w  # B0 − A normal to the R axis
+
+    def candidates(platform: _Platform) -> Candidates:
+        # B = A + Rot(ω, θ) (B0 − A + s u) (product of exponentials, R then P): in the
+        # plane normal to ω, |(B0 − A)' + s u| = |(B − A)'| (the slider's line meets the
+        # circle of radius |(B − A)'| about the axis), then θ by subproblem 1.
+        now = platform.point(centre) - pivot.point
+        now_p = now - _dot(now, w)[:, None] * w
+        s, ok = _slider_under_sphere(
+            u, np.broadcast_to(-arm_p, now.shape), np.linalg.norm(now_p, axis=1)
+        )  # (2, N)
+        theta = _subproblem1(w, arm_p + s[..., None] * u, now_p)
+        return {pivot.name: theta[..., None], slider.name: s[..., None]}, ok
+
+    conditions = _plane_condition(w, pivot.point, centre, robot.length_scale)
+    return _LegSolver(leg, candidates, conditions, 1)
+
+
+def _prs_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``P R`` to a spherical end on the base, the slider normal to the R axis (3-PRS)."""
+    if leg.mount != "base" or len(leg.branches) != 1:
+        return None
+    ((branch, chain),) = leg.chains()
+    if [j.type for j in chain] != [JointType.P, JointType.R] or not branch.spherical_end:
+        return None
+    slider, pivot = chain
+    u, w = slider.axes[0], pivot.axes[0]
+    if abs(float(w @ u)) > _GEOMETRY_TOL:
+        return None  # the slider leaves the plane normal to the R axis
+    centre = _at_reference(robot, branch.attachment)
+    arm = centre - pivot.point
+    reach = float(np.linalg.norm(arm - (arm @ w) * w))  # the link normal to the R axis
+
+    def candidates(platform: _Platform) -> Candidates:
+        # B = A + s u + Rot(ω, θ) (B0 − A) (P then R): in the plane normal to ω the
+        # slider's line meets the circle of the link's length about B, then θ by
+        # subproblem 1 from B0 − A to B − A − s u.
+        now = platform.point(centre) - pivot.point
+        now_p = now - _dot(now, w)[:, None] * w
+        s, ok = _slider_under_sphere(u, now_p, reach)  # (2, N)
+        theta = _subproblem1(w, arm, now - s[..., None] * u)
+        return {slider.name: s[..., None], pivot.name: theta[..., None]}, ok
+
+    conditions = _plane_condition(w, pivot.point, centre, robot.length_scale)
+    return _LegSolver(leg, candidates, conditions, 1)
+
+
+_RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram, _rrr_to_point, _rps_leg, _prs_leg)
 
 
 @dataclass(frozen=True)
@@ -430,12 +580,17 @@ class ClosedForm:
     """Closed-form inverse kinematics of every leg of a robot, on stacks of poses.
 
     Built by :func:`closed_form`; :meth:`solve` gives the configurations (the
-    layout of :class:`gcasing.kinematics.Kinematics`) of full platform poses.
+    layout of :class:`gcasing.kinematics.Kinematics`) of platform poses, their free
+    coordinates (``free``, where the task leaves some) first solved by
+    :meth:`free_coordinates`.
     """
 
     def __init__(self, kinematics: Kinematics, solvers: list[_LegSolver]) -> None:
         self.robot = kinematics.robot
         self.solvers = solvers
+        self.free = self.robot.free_pose()
+        """The pose coordinates solved by the small solve (:meth:`free_coordinates`)."""
+        self._units = np.where(np.array(self.free) < 3, self.robot.length_scale, 1.0)
         self._layout = {pj.joint.name: pj for pj in kinematics.joints}
         self._columns: dict[tuple[str, ...], _Columns] = {}
 
@@ -482,23 +637,34 @@ class ClosedForm:
         return self._columns[names]
 
     def task_pose(self, pose: FloatArray) -> FloatArray:
-        """Poses (N, 6) with the coordinates the task leaves free set as the declared
-        motion keeps them (a translational platform: the reference orientation)."""
-        fixed = [k for k, name in enumerate(POSE_COORDINATES) if name not in self.robot.task]
+        """Poses (N, 6) with the coordinates neither the task nor the small solve sets
+        (``self.free``) as the declared motion keeps them (a translational platform:
+        the reference orientation); the free ones stay, the small solve's start."""
+        fixed = [
+            k
+            for k, name in enumerate(POSE_COORDINATES)
+            if name not in self.robot.task and k not in self.free
+        ]
         out = pose.copy()
         out[:, fixed] = self.robot.reference[fixed]
         return out
 
-    def solve(self, pose: FloatArray, start: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """Configurations (N, nq) at full platform poses (N, 6), each leg in the working
-        mode nearest ``start`` (N, nq); and ``ok`` (N, legs): false where a leg has no
-        real solution (its row of the configuration is then ``start``'s).
+    def solve(
+        self, pose: FloatArray, start: FloatArray
+    ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
+        """Configurations (N, nq) at platform poses (N, 6), each leg in the working mode
+        nearest ``start`` (N, nq), after the free pose coordinates are solved
+        (:meth:`free_coordinates`, from ``pose``'s). Returns ``(q, pose, ok, settled)``:
+        the poses solved, ``ok`` (N, legs) false where a leg has no real solution (its
+        row of the configuration is then ``start``'s), ``settled`` (N,) false where the
+        small solve did not settle (then nothing here is an assembly).
 
         Nearest: the smallest sum over the leg's R, U, Pa, C angles of the angle moved
         (mod 2π) and over its slider values of the length moved over the length scale;
         an angle is written as the start's plus the wrapped difference, so that joint
         values are continuous along a path.
         """
+        pose, settled = self.free_coordinates(pose, start)
         platform = _Platform.of(pose, self.robot.reference)
         q = start.copy()
         n = pose.shape[0]
@@ -510,7 +676,70 @@ class ClosedForm:
             found = np.isfinite(cost[best, rows])
             ok_legs[:, index] = found
             q[np.ix_(found, columns)] = block[best, rows][found]
-        return q, ok_legs
+        return q, pose, ok_legs, settled
+
+    def free_coordinates(
+        self, pose: FloatArray, start: FloatArray
+    ) -> tuple[FloatArray, BoolArray]:
+        """The free pose coordinates (``self.free``; none when the task fixes the pose) of
+        poses (N, 6), solved from theirs so that every leg's conditions vanish, each leg
+        in the working mode nearest ``start`` (N, nq) at the starting pose. Returns the
+        poses and ``settled`` (N,).
+
+        Newton's method on the m = len(free) conditions (:class:`_LegSolver`) in the
+        free coordinates (lengths over the length scale, angles), with their analytic
+        Jacobian. A pose settles where every condition is within ``CONDITION_TOL`` with
+        the Jacobian's σmin/σmax at least ``CONDITION_SINGULAR`` at every iterate; it
+        does not where that is ill-conditioned, or ``_MAX_STEPS`` steps do not reach
+        the tolerance (a leg with no real solution is found by :meth:`solve`).
+        """
+        n = pose.shape[0]
+        if not self.free:
+            return pose, np.ones(n, dtype=bool)
+        pose = pose.copy()
+        platform = _Platform.of(pose, self.robot.reference)
+        rows = np.arange(n)
+        chosen = [
+            np.argmin(self.modes(s, platform, start)[2], axis=0)
+            if s.per_solution
+            else np.zeros(n, dtype=np.intp)
+            for s in self.solvers
+        ]
+        settled = np.zeros(n, dtype=bool)
+        active = rows
+        for _ in range(_MAX_STEPS + 1):
+            c, J = self.conditions(platform, [best[active] for best in chosen])
+            finite = np.all(np.isfinite(J), axis=(1, 2)) & np.all(np.isfinite(c), axis=1)
+            J[~finite] = np.eye(len(self.free))
+            sigma = np.linalg.svd(J, compute_uv=False)  # (n, m), largest first
+            regular = finite & (sigma[:, -1] >= CONDITION_SINGULAR * sigma[:, 0])
+            done = np.max(np.abs(c), axis=1) <= CONDITION_TOL
+            settled[active[done & regular]] = True
+            go = ~done & regular
+            if not np.any(go):
+                break
+            active = active[go]
+            step = np.linalg.solve(J[go], -c[go][..., None])[..., 0]
+            pose[np.ix_(active, self.free)] += step * self._units
+            platform = _Platform.of(pose[active], self.robot.reference)
+        return pose, settled
+
+    def conditions(
+        self, platform: _Platform, chosen: list[npt.NDArray[np.intp]]
+    ) -> tuple[FloatArray, FloatArray]:
+        """Every leg's conditions at platform poses (N), leg i in its solution
+        ``chosen[i]`` (N,): the values (N, m) and their Jacobian (N, m, m) in the free
+        coordinates (lengths over the length scale, angles)."""
+        rows = np.arange(platform.position.shape[0])
+        values, gradients = [], []
+        for solver, best in zip(self.solvers, chosen, strict=True):
+            assert solver.conditions is not None  # closed_form checks
+            c, dc = solver.conditions(platform)
+            k = np.minimum(best, c.shape[0] - 1)
+            values.append(c[k, rows])
+            gradients.append(dc[k, rows])
+        jacobian = np.concatenate(gradients, axis=1)[:, :, self.free] * self._units
+        return np.concatenate(values, axis=-1), jacobian
 
     def modes(
         self, solver: _LegSolver, platform: _Platform, start: FloatArray
@@ -561,7 +790,9 @@ class ClosedForm:
 
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:
     """The closed form of every leg of ``kinematics.robot``, or ``None`` when some leg is
-    not of a recognised kind (module docstring)."""
+    not of a recognised kind (module docstring), or when the task leaves pose
+    coordinates free and the legs' conditions are not written or are not as many as
+    the free coordinates."""
     solvers: list[_LegSolver] = []
     for leg in kinematics.robot.legs:
         solver = next(
@@ -570,4 +801,10 @@ def closed_form(kinematics: Kinematics) -> ClosedForm | None:
         if solver is None:
             return None
         solvers.append(solver)
+    free = kinematics.robot.free_pose()
+    if free and (
+        any(s.conditions is None for s in solvers)
+        or sum(s.n_conditions for s in solvers) != len(free)
+    ):
+        return None
     return ClosedForm(kinematics, solvers)

@@ -1160,10 +1160,10 @@ class _Walker:
         before it (the walk's state before the slab for the first): what the per-pose
         path, assembling from that pose, gives. The batch's start is a predictor along
         the comb, which may lie nearer another working mode (a coarse grid, or a walk
-        around a leg singularity); such a pose goes per pose. Closed-form legs choose
-        each leg's mode nearest a start (gcasing.legs.ClosedForm.follows); a numeric
-        solve is run again from the walk's last pose and must reach the same assembly
-        (:meth:`_same_joints`)."""
+        around a leg singularity); such a pose goes per pose. Closed-form legs at poses
+        the task fixes choose each leg's mode nearest a start
+        (gcasing.legs.ClosedForm.follows); any other solve is run again from the walk's
+        last pose and must reach the same assembly (:meth:`_same_joints`)."""
         legs = self.evaluator.kinematics.legs
         out = np.ones(len(walk), dtype=bool)
         if not len(walk):
@@ -1181,12 +1181,13 @@ class _Walker:
             return out
         q, pose = slab["q"][walk[at]], slab["pose"][walk[at]]
         start = np.concatenate([before[None], q[:-1]])
-        if legs is not None:
+        if legs is not None and not legs.free:
             out[at] = legs.follows(pose, q, start)
             return out
-        # A numeric solve: the batch's Newton from the walk's last pose must reach the
-        # same assembly (the per-pose solve continues from there; a grid's step may
-        # carry the predictor into another working mode).
+        # A solve (numeric, or the closed forms' small solve of the free coordinates): the
+        # batch's from the walk's last pose must reach the same assembly (the per-pose
+        # solve continues from there; a grid's step may carry the predictor into another
+        # working mode).
         task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
         previous = np.concatenate([self._state_pose()[None], pose[:-1]])
         again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
