@@ -463,13 +463,15 @@ class Kinematics:
             # Truncated: where the singular solutions form a family (a finite motion),
             # the augmented system is itself singular along it; no step is taken there.
             delta, *_ = np.linalg.lstsq(A, -residual, rcond=1e-10)
+            # The Newton correction at (q, pose): where it is not taken (no longer
+            # helping, down to rounding), it is that point's distance from the root.
+            step_norm = float(np.linalg.norm(delta))
             q_new, pose_new = self._moved(q, pose, delta[:n] / norms, free_pose, free_columns)
             V_new = V + delta[n:].reshape(n, k, order="F")
             residual_new = augmented(q_new, pose_new, V_new)
             if np.linalg.norm(residual_new) >= np.linalg.norm(residual):
                 break  # down to rounding
             q, pose, V, residual = q_new, pose_new, V_new, residual_new
-            step_norm = float(np.linalg.norm(delta))
             if step_norm <= 1e-14:
                 break
         step_norm = 0.0 if step_norm == float("inf") else step_norm
@@ -478,8 +480,9 @@ class Kinematics:
         JV_max = float(np.max(np.abs(J @ V), initial=0.0))
         if F_max > 10 * _STOP_TOL or JV_max > _SINGULAR_ROOT_TOL:
             return None
-        # Accuracy: the last step, and along the null directions |J V| itself (with unit
-        # curvature, an error e along v leaves |J v| of about e).
+        # Accuracy: the last step (the correction not taken, where the iteration stopped
+        # at rounding), and along the null directions |J V| itself (with unit curvature,
+        # an error e along v leaves |J v| of about e).
         eta = max(F_max, RESIDUAL_FLOOR)
         return q, pose, max(step_norm, eta, 2.0 * JV_max)
 
