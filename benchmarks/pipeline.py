@@ -1,7 +1,7 @@
 """The measurement baseline of issue #14, in one run (not a test; it prints tables).
 
-    python benchmarks/pipeline.py                   # 60^3 grids (Orthoglide 12^3): ~5 minutes
-    python benchmarks/pipeline.py --side 40 --orthoglide-side 8 --profile-side 30   # quicker
+    python benchmarks/pipeline.py                   # 60^3 grids: ~5 minutes
+    python benchmarks/pipeline.py --side 40 --profile-side 30   # quicker
 
 For the 3-UPU, the Delta-linear and the Orthoglide, on one machine in one run:
 
@@ -16,9 +16,8 @@ For the 3-UPU, the Delta-linear and the Orthoglide, on one machine in one run:
 (c) ``gcasing scan ROBOT --range ... --out FILE.csv`` end to end, a fresh process each,
     with ``--workers 1`` and ``--workers 2``: poses per second of wall time, start-up
     included; the start-up alone is timed as a one-pose scan (median of 3), and the
-    rate net of it is printed too. The Orthoglide is overconstrained, which gcasing
-    scans pose by pose (docs/conventions.md), so it gets a smaller grid
-    (``--orthoglide-side``); the ratios are of rates;
+    rate net of it is printed too (``--orthoglide-side`` gives the Orthoglide another
+    grid; by default it has ``--side``'s); the ratios are of rates;
 (d) ``gcasing check robots/3-upu.yaml`` wall time, median of 5 after one warm-up, with
     Python's bytecode cache allowed (a user's installation keeps compiled modules; the
     warm-up writes them even where ``PYTHONDONTWRITEBYTECODE`` is set, as on the
@@ -214,12 +213,14 @@ def profile(name: str, side: int, path: Path) -> tuple[float, dict[str, float]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--side", type=int, default=60, help="points per axis (side^3 poses)")
-    parser.add_argument("--orthoglide-side", type=int, default=12, help="the Orthoglide's side")
+    parser.add_argument(
+        "--orthoglide-side", type=int, default=None, help="the Orthoglide's side (--side's)"
+    )
     parser.add_argument("--profile-side", type=int, default=40, help="side of the profiled scans")
     parser.add_argument("--profile-dir", type=Path, default=Path(tempfile.gettempdir()))
     args = parser.parse_args()
     sides = {name: args.side for name in baselines.BOXES}
-    sides["orthoglide"] = args.orthoglide_side
+    sides["orthoglide"] = args.orthoglide_side or args.side
 
     a = det_rate()
     svd = svd_rate()

@@ -171,16 +171,23 @@ class BatchKinematics:
         """Poses by the legs' closed forms (:mod:`gcasing.legs`; free coordinates by its
         small solve from ``pose``'s), each leg in the working mode nearest ``q``'s;
         ``ok`` where the free coordinates settled, every leg reaches and the closure
-        residual (of this tree) is within ``tol``. A start that closes already (within
-        the Newton stop; the scan's second pass, at its solutions) is kept, as the
-        Newton solve keeps it."""
+        residual (of this tree) is within ``tol``. Where coordinates are free, a start
+        that closes already (within the Newton stop; the scan's second pass, at its
+        solutions) is kept, as the Newton solve keeps it; where the task fixes the pose,
+        a closing start is its own nearest solution."""
         assert self.kin.legs is not None
         pose = self.kin.legs.task_pose(pose)
-        placements = self.tree.placements(q)
-        residual = np.max(np.abs(self.tree.residual(q, pose, placements)), axis=1)
         ok = np.ones(len(q), dtype=bool)
-        open_ = np.flatnonzero(residual > _STOP)
         q = q.copy()
+        if self.kin.legs.free:
+            placements = self.tree.placements(q)
+            residual = np.max(np.abs(self.tree.residual(q, pose, placements)), axis=1)
+            open_ = np.flatnonzero(residual > _STOP)
+        else:
+            # The task fixes the pose: a closing start is its own nearest solution, so
+            # every pose is solved (and the tree placed once).
+            residual = np.full(len(q), np.inf)
+            open_ = np.arange(len(q))
         if open_.size:
             q[open_], pose[open_], reached, settled = self.kin.legs.solve(pose[open_], q[open_])
             placements = self.tree.placements(q)
@@ -188,6 +195,8 @@ class BatchKinematics:
                 np.abs(self.tree.residual(q, pose, placements)[open_]), axis=1
             )
             ok[open_] = settled & np.all(reached, axis=1)
+        else:
+            placements = self.tree.placements(q)  # nothing solved here (an empty stack)
         residual *= self.scale
         ok &= residual <= tol * self.scale
         return BatchSolution(q, pose, residual, ok, 0, placements)

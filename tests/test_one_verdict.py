@@ -90,14 +90,14 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(name: str) -> None:
         verdict = evaluator.analyzer.evaluate(_with_screws(assembly, screws, n))
         assert verdict.kind == "none"
         # The same operations on the same inputs: equal to the last bits. Bit for bit
-        # on the robots below; on the 3-PRS, 3-RPS and Solo-12 some poses differ by an
-        # ulp or a few (LAPACK on a stack against a stack of one; 1e-15 at worst over
-        # 40 poses of each).
+        # on the robots below; on the 3-PRS, 3-RPS, Solo-12 and SMG some poses differ by
+        # an ulp or a few (LAPACK on a stack against a stack of one; 4.4e-15 at worst
+        # over 12 poses of each).
         if verdict.det is None:  # not six rows (the Solo-12's twelve)
             assert np.isnan(columns["det"][n])
         else:
-            assert abs(verdict.det - columns["det"][n]) <= 4e-15 * max(1.0, abs(verdict.det))
-        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 4e-15
+            assert abs(verdict.det - columns["det"][n]) <= 1e-14 * max(1.0, abs(verdict.det))
+        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 1e-14
         if name in ("3-upu", "delta-linear", "gough-stewart", "verne"):
             assert verdict.det == columns["det"][n]
             assert verdict.sigma_ratio == columns["sigma_ratio"][n]
