@@ -228,24 +228,30 @@ def test_orthoglide_is_unreachable_exactly_beyond_its_links() -> None:
                 assert_same_assembly(got, want, robot)
 
 
+def assert_batched_is_per_pose(
+    kin: Kinematics, tasks: list[dict[str, float]], atol: float
+) -> None:
+    """The batched closed forms from the reference give each task's per-pose assembly
+    (pose to ``atol``, joint values to 1e-12), with no Newton iteration."""
+    robot = kin.robot
+    columns = {k: np.array([t[k] for t in tasks]) for k in robot.task}
+    q0 = np.repeat(kin.reference_q()[None], len(tasks), axis=0)
+    p0 = np.repeat(robot.reference[None], len(tasks), axis=0)
+    solution = BatchKinematics(kin).solve(q0, p0, columns, tol=1e-9)
+    assert solution.iterations == 0 and np.all(solution.ok)
+    assert np.all(solution.residual <= 1e-13 * robot.length_scale)
+    for k, task in enumerate(tasks):
+        one = kin.assemble(task)
+        assert np.allclose(solution.pose[k], one.pose, atol=atol)
+        assert np.allclose(solution.q[k], one.q, atol=1e-12)
+
+
 def test_batched_closed_form_is_the_per_pose_one_and_iterates_nothing() -> None:
     rng = np.random.default_rng(5)
     for name in NAMES:
         robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=random_dimensions(name, rng))
         kin = Kinematics(robot)
-        batch = BatchKinematics(kin)
-        tasks = [random_task(robot, rng) for _ in range(6)]
-        n = len(tasks)
-        columns = {k: np.array([t[k] for t in tasks]) for k in robot.task}
-        q0 = np.repeat(kin.reference_q()[None], n, axis=0)
-        p0 = np.repeat(robot.reference[None], n, axis=0)
-        solution = batch.solve(q0, p0, columns, tol=1e-9)
-        assert solution.iterations == 0 and np.all(solution.ok)
-        assert np.all(solution.residual <= 1e-13 * robot.length_scale)
-        for k, task in enumerate(tasks):
-            one = kin.assemble(task)
-            assert np.allclose(solution.pose[k], one.pose, atol=1e-15)
-            assert np.allclose(solution.q[k], one.q, atol=1e-12)
+        assert_batched_is_per_pose(kin, [random_task(robot, rng) for _ in range(6)], 1e-15)
 
 
 @pytest.mark.parametrize("name", ["3-rps", "3-prs"])
@@ -608,18 +614,7 @@ def test_batched_small_solve_is_the_per_pose_one_and_falls_back_per_pose() -> No
     for name in PARASITIC:
         robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=parasitic_dimensions(name, rng))
         kin = Kinematics(robot)
-        batch = BatchKinematics(kin)
-        tasks = [parasitic_task(robot, rng) for _ in range(6)]
-        columns = {k: np.array([t[k] for t in tasks]) for k in robot.task}
-        q0 = np.repeat(kin.reference_q()[None], len(tasks), axis=0)
-        p0 = np.repeat(robot.reference[None], len(tasks), axis=0)
-        solution = batch.solve(q0, p0, columns, tol=1e-9)
-        assert solution.iterations == 0 and np.all(solution.ok)
-        assert np.all(solution.residual <= 1e-13 * robot.length_scale)
-        for k, task in enumerate(tasks):
-            one = kin.assemble(task)
-            assert np.allclose(solution.pose[k], one.pose, atol=1e-14)
-            assert np.allclose(solution.q[k], one.q, atol=1e-12)
+        assert_batched_is_per_pose(kin, [parasitic_task(robot, rng) for _ in range(6)], 1e-14)
     # Near the singularity (1e-4 rad), regular (0.3, 0.2), and beyond the legs' reach
     # (VERNE at x = 0.12, the test above): here the variant's tilts, by the numeric
     # batch and by the closed forms with their Newton fallback.
