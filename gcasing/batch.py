@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.kinematics import Kinematics
@@ -37,6 +38,9 @@ class BatchSolution:
     # Tree.placements of q where the solve computed them (the closed forms' residual
     # check), for the joint screws of the same poses (BatchKinematics.screws).
     placements: tuple[FloatArray, FloatArray] | None = None
+    # Each leg's closed-form solutions at every pose, where the task fixes the pose
+    # (legs.ClosedForm.solve), for the walk's working-mode check (ClosedForm.follows).
+    solutions: list[tuple[FloatArray, npt.NDArray[np.bool_]]] | None = None
 
     def placements_at(self, rows: FloatArray) -> tuple[FloatArray, FloatArray] | None:
         """:attr:`placements` of the poses ``rows`` (a mask or indices), or None."""
@@ -179,6 +183,7 @@ class BatchKinematics:
         pose = self.kin.legs.task_pose(pose)
         ok = np.ones(len(q), dtype=bool)
         q = q.copy()
+        solutions: list[tuple[FloatArray, npt.NDArray[np.bool_]]] | None = None
         if self.kin.legs.free:
             placements = self.tree.placements(q)
             residual = np.max(np.abs(self.tree.residual(q, pose, placements)), axis=1)
@@ -188,8 +193,11 @@ class BatchKinematics:
             # every pose is solved (and the tree placed once).
             residual = np.full(len(q), np.inf)
             open_ = np.arange(len(q))
+            solutions = []
         if open_.size:
-            q[open_], pose[open_], reached, settled = self.kin.legs.solve(pose[open_], q[open_])
+            q[open_], pose[open_], reached, settled = self.kin.legs.solve(
+                pose[open_], q[open_], solutions
+            )
             placements = self.tree.placements(q)
             residual[open_] = np.max(
                 np.abs(self.tree.residual(q, pose, placements)[open_]), axis=1
@@ -199,7 +207,7 @@ class BatchKinematics:
             placements = self.tree.placements(q)  # nothing solved here (an empty stack)
         residual *= self.scale
         ok &= residual <= tol * self.scale
-        return BatchSolution(q, pose, residual, ok, 0, placements)
+        return BatchSolution(q, pose, residual, ok, 0, placements, solutions or None)
 
     def screws(
         self,

@@ -593,6 +593,7 @@ class ClosedForm:
         self._units = np.where(np.array(self.free) < 3, self.robot.length_scale, 1.0)
         self._layout = {pj.joint.name: pj for pj in kinematics.joints}
         self._columns: dict[tuple[str, ...], _Columns] = {}
+        self._leg_columns: dict[int, _Columns] = {}  # each solver's, once it has solved
 
     def _columns_of(self, names: tuple[str, ...]) -> _Columns:
         if names not in self._columns:
@@ -650,14 +651,19 @@ class ClosedForm:
         return out
 
     def solve(
-        self, pose: FloatArray, start: FloatArray
+        self,
+        pose: FloatArray,
+        start: FloatArray,
+        solutions: list[tuple[FloatArray, BoolArray]] | None = None,
     ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
         """Configurations (N, nq) at platform poses (N, 6), each leg in the working mode
         nearest ``start`` (N, nq), after the free pose coordinates are solved
         (:meth:`free_coordinates`, from ``pose``'s). Returns ``(q, pose, ok, settled)``:
         the poses solved, ``ok`` (N, legs) false where a leg has no real solution (its
         row of the configuration is then ``start``'s), ``settled`` (N,) false where the
-        small solve did not settle (then nothing here is an assembly).
+        small solve did not settle (then nothing here is an assembly). A ``solutions``
+        list given receives each leg's solutions at the poses solved (values
+        (K, N, columns), ``ok`` (K, N)), for :meth:`follows`.
 
         Nearest: the smallest sum over the leg's R, U, Pa, C angles of the angle moved
         (mod 2π) and over its slider values of the length moved over the length scale;
@@ -671,11 +677,14 @@ class ClosedForm:
         rows = np.arange(n)
         ok_legs = np.zeros((n, len(self.solvers)), dtype=bool)
         for index, solver in enumerate(self.solvers):
-            columns, block, cost = self.modes(solver, platform, start)
+            columns, raw, real = self._solutions(solver, platform)
+            if solutions is not None:
+                solutions.append((raw, real))
+            block, cost = self._nearest(columns, raw, real, start)
             best = np.argmin(cost, axis=0)
             found = np.isfinite(cost[best, rows])
             ok_legs[:, index] = found
-            q[np.ix_(found, columns)] = block[best, rows][found]
+            q[np.ix_(found, columns.index)] = block[best, rows][found]
         return q, pose, ok_legs, settled
 
     def free_coordinates(
@@ -757,6 +766,7 @@ class ClosedForm:
         """One leg's solutions: its columns, their values (K, N, columns) and ``ok`` (K, N)."""
         values, ok = solver.candidates(platform)
         columns = self._columns_of(tuple(values))
+        self._leg_columns[id(solver)] = columns
         raw = np.concatenate([np.asarray(v, dtype=float) for v in values.values()], axis=-1)
         return columns, raw[..., columns.source] * columns.sign, ok
 
@@ -772,16 +782,28 @@ class ClosedForm:
         cost = np.where(ok, np.abs(block - near) @ columns.weight, np.inf)  # (K, N)
         return block, cost
 
-    def follows(self, pose: FloatArray, q: FloatArray, start: FloatArray) -> BoolArray:
+    def follows(
+        self,
+        pose: FloatArray,
+        q: FloatArray,
+        start: FloatArray,
+        solutions: list[tuple[FloatArray, BoolArray]] | None = None,
+    ) -> BoolArray:
         """Where configurations ``q`` (N, nq), solutions at full poses ``pose`` (N, 6), are
         what :meth:`solve` from ``start`` (N, nq) gives: every leg in the working mode
         nearest ``start``'s (its values within 1e-9 of ``q``'s, angles mod 2π, in the
-        distance :meth:`solve` minimises)."""
-        platform = _Platform.of(pose, self.robot.reference)
+        distance :meth:`solve` minimises). ``solutions``: the legs' solutions at these
+        poses as :meth:`solve` gave them (else they are computed)."""
+        platform = None if solutions is not None else _Platform.of(pose, self.robot.reference)
         rows = np.arange(pose.shape[0])
         same = np.ones(pose.shape[0], dtype=bool)
-        for solver in self.solvers:
-            columns, block, ok = self._solutions(solver, platform)
+        for index, solver in enumerate(self.solvers):
+            if solutions is None:
+                assert platform is not None
+                columns, block, ok = self._solutions(solver, platform)
+            else:
+                columns = self._leg_columns[id(solver)]
+                block, ok = solutions[index]
             best = np.argmin(self._nearest(columns, block, ok, start)[1], axis=0)
             # The chosen solution's distance from q itself.
             same &= self._nearest(columns, block, ok, q)[1][best, rows] <= 1e-9

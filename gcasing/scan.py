@@ -974,6 +974,10 @@ class BatchEvaluator:
             # the per-pose path's to refine.
             tight = solution.residual[solution.ok] <= _TIGHT * self.robot.length_scale
             values["regular"] = values["regular"] & tight
+            for i, (block, real) in enumerate(solution.solutions or []):
+                # Each leg's solutions, pose first, for the walk's check (_continues).
+                values[f"solutions.{i}"] = np.moveaxis(block, 0, 1)[solution.ok]
+                values[f"solutions_ok.{i}"] = real.T[solution.ok]
         return solution.q, solution.pose, solution.ok, values
 
 
@@ -1182,7 +1186,20 @@ class _Walker:
         q, pose = slab["q"][walk[at]], slab["pose"][walk[at]]
         start = np.concatenate([before[None], q[:-1]])
         if legs is not None and not legs.free:
-            out[at] = legs.follows(pose, q, start)
+            # The solve's own solutions where the slab carries them (not computed again).
+            rows = walk[at]
+            kept = (
+                [
+                    (
+                        np.moveaxis(slab[f"solutions.{i}"][rows], 0, 1),
+                        slab[f"solutions_ok.{i}"][rows].T,
+                    )
+                    for i in range(len(legs.solvers))
+                ]
+                if "solutions.0" in slab
+                else None
+            )
+            out[at] = legs.follows(pose, q, start, kept)
             return out
         # A solve (numeric, or the closed forms' small solve of the free coordinates): the
         # batch's from the walk's last pose must reach the same assembly (the per-pose

@@ -714,3 +714,43 @@ def test_the_small_solve_starts_from_the_start_pose() -> None:
     assert upu is not None and upu.free == []
     turned = np.array([[0.01, 0.02, 0.35, 0.1, 0.2, 0.3]])
     assert np.array_equal(upu.task_pose(turned)[0], np.r_[turned[0, :3], 0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_follows_tells_the_mode_nearest_a_start_with_or_without_the_solves_solutions(
+    name: str,
+) -> None:
+    """ClosedForm.follows: true where a configuration is what solve from a start gives,
+    false where the start lies nearer another working mode (solved from a start in
+    each leg's other mode); the same answers from the solutions solve kept as from
+    solutions computed afresh."""
+    rng = np.random.default_rng(17)
+    robot = load(ROBOTS_DIR / f"{name}.yaml")
+    kin = Kinematics(robot)
+    legs = kin.legs
+    assert legs is not None
+    tasks = [random_task(robot, rng) for _ in range(8)]
+    poses = legs.task_pose(np.array([kin.assemble(t).pose for t in tasks]))
+    start = np.repeat(kin.reference_q()[None], len(tasks), axis=0)
+    kept: list[tuple[np.ndarray, np.ndarray]] = []
+    q, _, ok, _ = legs.solve(poses, start, kept)
+    assert ok.all()
+    assert legs.follows(poses, q, start, kept).all() and legs.follows(poses, q, start).all()
+    # Every leg's farthest solution from the reference: a start in another mode.
+    other = start.copy()
+    platform_q = q.copy()
+    for solver in legs.solvers:
+        index, block, cost = legs.modes(solver, _platform(legs, poses), start)
+        far = np.argmax(np.where(np.isfinite(cost), cost, -1.0), axis=0)
+        other[:, index] = block[far, np.arange(len(tasks))]
+    moved = ~np.all(np.isclose(other, platform_q), axis=1)
+    assert moved.any()
+    fresh, kept_answer = legs.follows(poses, q, other), legs.follows(poses, q, other, kept)
+    np.testing.assert_array_equal(fresh, kept_answer)
+    assert not fresh[moved].any()
+
+
+def _platform(legs: ClosedForm, poses: np.ndarray):  # type: ignore[no-untyped-def]
+    from gcasing.legs import _Platform
+
+    return _Platform.of(poses, legs.robot.reference)
