@@ -1207,6 +1207,15 @@ class _Walker:
         # working mode).
         task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
         previous = np.concatenate([self._state_pose()[None], pose[:-1]])
+        if legs is not None:
+            # The closed forms' small solve from the last pose (what the batch's solve
+            # runs; its residual check is the batch's own, already passed).
+            fixed = [POSE_COORDINATES.index(name) for name in self.robot.task]
+            previous[:, fixed] = pose[:, fixed]
+            q2, pose2, reached, settled = legs.solve(legs.task_pose(previous), start)
+            same = self._same_joints(q2, pose2, q, pose)
+            out[at] = settled & np.all(reached, axis=1) & same
+            return out
         again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
         out[at] = np.asarray(again.ok, dtype=bool) & self._same_joints(
             again.q, again.pose, q, pose
