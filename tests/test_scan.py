@@ -122,8 +122,9 @@ def test_coarse_grids_keep_the_walks_working_modes(name: str, ranges: list[str])
     """Closed-form legs take each leg's working mode nearest a start: a batch pose whose
     mode is not the one nearest the walk's last pose (ClosedForm.follows), or whose
     assembly equals the per-pose one only in its screws, goes per pose, so the rows are
-    the per-pose walk's (before, 2 of these 125 Delta-linear rows and 9 of these 405
-    Orthoglide rows differed: det off by up to a factor 46)."""
+    the per-pose walk's (before, 2 of these 125 Delta-linear rows differed, and 9 of
+    these 405 Orthoglide rows without the check on joint values, det off by up to a
+    factor 46)."""
     robot = load(ROBOTS_DIR / f"{name}.yaml")
     grid = grid_from_ranges(ranges, robot)
     evaluator = BatchEvaluator(robot)
