@@ -55,6 +55,7 @@ from gcasing.model import (
     JointType,
     Leg,
     Robot,
+    is_angle,
     rotation_from_pose,
     rotations_about,
     rotations_from_poses,
@@ -621,11 +622,11 @@ class ClosedForm:
                     index.append(column)
                     source.append(at + int(model))
                     sign.append(float(pj.coupling[row, model]))
-                    is_angle = kind is not JointType.P and not (kind is JointType.C and model == 1)
-                    angular.append(is_angle)
+                    turns = is_angle(kind, int(model))
+                    angular.append(turns)
                     first = row == model  # a Pa's second pivot repeats its first
                     weight.append(
-                        (1.0 if is_angle else 1.0 / self.robot.length_scale) if first else 0.0
+                        (1.0 if turns else 1.0 / self.robot.length_scale) if first else 0.0
                     )
                 at += coordinates
             self._columns[names] = _Columns(

@@ -30,6 +30,7 @@ __all__ = [
     "Leg",
     "Robot",
     "angles_from_rotation",
+    "is_angle",
     "rotation_from_pose",
     "rotations_about",
     "rotations_from_poses",
@@ -84,6 +85,13 @@ JOINT_COORDINATES = {
 An SS rod has three (the sphere at its first end; the spin about the rod is
 one of them and is idle); the sphere at its far end is the branch's spherical
 attachment, which adds three twists but no coordinate."""
+
+
+def is_angle(kind: JointType, coordinate: int) -> bool:
+    """Whether velocity coordinate ``coordinate`` of a joint of type ``kind`` turns (radians)
+    rather than slides: all but a prismatic joint's and a cylindrical joint's second (R
+    then P)."""
+    return kind is not JointType.P and not (kind is JointType.C and coordinate == 1)
 
 
 @dataclass(frozen=True)

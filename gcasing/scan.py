@@ -56,7 +56,7 @@ from gcasing.classify import (
 )
 from gcasing.errors import GcasingError
 from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly
-from gcasing.model import POSE_COORDINATES, JointType, Robot
+from gcasing.model import POSE_COORDINATES, JointType, Robot, is_angle
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
 from gcasing.screws import (
@@ -199,10 +199,9 @@ class BatchEvaluator:
             if not all(w.type == "couple" for w in verdict.rows if w.role == "constraint"):
                 return None
             about = np.array([_moved_screws(w.screw, -origin) for w in every_constraint])[None]
-            chosen = principal_rows(about, expected, scale)[2]
-            if not principal_rows(about, expected, scale, chosen)[3][0]:
+            _, _, principal, clear = principal_rows(about, expected, scale)
+            if not clear[0]:
                 return None
-            principal = chosen
         legs = []
         structure = self.analyzer.structure
         for leg, lw in zip(self.robot.legs, verdict.legs, strict=True):
@@ -1066,7 +1065,7 @@ class _Walker:
             if kind is JointType.SS:
                 continue
             for i, v in enumerate(mj.v_index):
-                turns = kind not in (JointType.P,) and not (kind is JointType.C and i == 1)
+                turns = is_angle(kind, i)
                 determined.append(v)
                 angular.append(turns)
                 weight.append(1.0 if turns else 1.0 / self.scale)
@@ -1205,7 +1204,6 @@ class _Walker:
         # batch's from the walk's last pose must reach the same assembly (the per-pose
         # solve continues from there; a grid's step may carry the predictor into another
         # working mode).
-        task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
         previous = np.concatenate([self._state_pose()[None], pose[:-1]])
         if legs is not None:
             # The closed forms' small solve from the last pose (what the batch's solve
@@ -1216,6 +1214,7 @@ class _Walker:
             same = self._same_joints(q2, pose2, q, pose)
             out[at] = settled & np.all(reached, axis=1) & same
             return out
+        task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
         again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
         out[at] = np.asarray(again.ok, dtype=bool) & self._same_joints(
             again.q, again.pose, q, pose
@@ -1346,7 +1345,6 @@ class _Walker:
             and assembly.ok
             and not assembly.working_mode
             and self._same_screws(assembly, *batch)
-            and self._same_modes(assembly, *batch)
         ):
             self.checking = False
             return None
@@ -1359,13 +1357,6 @@ class _Walker:
             self.previous_verdict, self.previous_assembly = result.verdict, assembly
             self.last, self.orientation, self.last_verdict = None, None, None
         return ScanRow.from_result(result)
-
-    def _same_modes(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
-        """Whether, for closed-form legs, a batch solution has every leg in the working mode
-        of ``assembly``: two modes can give one pose the same screws and the next ones
-        different verdicts, so the walk goes on from the batch's only when they agree."""
-        legs = self.evaluator.kinematics.legs
-        return legs is None or bool(legs.follows(pose[None], q[None], assembly.q[None])[0])
 
     def _same_screws(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
         """Whether an assembly and a batch solution give the verdict the same input

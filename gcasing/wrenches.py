@@ -473,11 +473,7 @@ def orientation_signs(rows: FloatArray, reference: FloatArray) -> FloatArray:
     n, k = rows.shape[:2]
     if k == 0:
         return np.ones(n)
-    if k == 1:
-        ref = reference[..., 0, :] if reference.ndim == 3 else reference[0]
-        value = np.einsum("ni,ni->n", rows[:, 0], np.broadcast_to(ref, rows[:, 0].shape))
-    else:
-        value = np.linalg.det(rows @ np.swapaxes(reference, -1, -2))
+    value = np.linalg.det(rows @ np.swapaxes(reference, -1, -2))
     return np.where(value >= 0, 1.0, -1.0)
 
 
@@ -561,7 +557,8 @@ def principal_rows(
     ``chosen`` (the rows a structure chooses) is given for a stack of poses; else it is
     decided for a stack of one. Returns the rows (N, k, 6) (moments times ``scale``),
     the relative singular values (N, min(m, 6)) of all the rows, the chosen rows and
-    where the choice is clear (every row tried a factor 10 from the 1e-6 threshold).
+    where the choice is clear (every row tried a factor 10 from the 1e-6 threshold, and
+    k rows found independent).
     """
     n, m = rows.shape[:2]
     dimensionless = normalised(rows, scale)
@@ -576,24 +573,19 @@ def principal_rows(
         s = np.linalg.svd(trial, compute_uv=False)
         return np.asarray(s[:, -1] / np.where(s[:, 0] > 0, s[:, 0], 1.0))
 
-    if chosen is None:
-        chosen = []
-        for i in range(m):
-            if float(independence([*chosen, i])[0]) > 1e-6:
-                chosen.append(i)
-            if len(chosen) == k:
-                break
-        chosen += [i for i in range(m) if i not in chosen][: k - len(chosen)]
-    else:
-        picked: list[int] = []
-        for i in range(max(chosen) + 1):
-            ratio = independence([*picked, i])
-            if i in chosen:
-                clear &= ratio >= 1e-5
-                picked.append(i)
-            else:
-                clear &= ratio <= 1e-7
-    chosen = list(chosen)
+    picked: list[int] = []
+    for i in range(m):
+        if len(picked) == k:
+            break
+        ratio = independence([*picked, i])
+        take = float(ratio[0]) > 1e-6 if chosen is None else i in chosen
+        clear &= (ratio >= 1e-5) if take else (ratio <= 1e-7)
+        if take:
+            picked.append(i)
+    if len(picked) < k:
+        clear[:] = False  # fewer independent rows than k: the rest fill the basis
+        picked += [i for i in range(m) if i not in picked][: k - len(picked)]
+    chosen = picked
     projected = (dimensionless[:, chosen] @ np.swapaxes(span, 1, 2)) @ span
     q, r = np.linalg.qr(np.swapaxes(projected, 1, 2))
     q = q * np.where(np.diagonal(r, axis1=1, axis2=2) < 0, -1.0, 1.0)[:, None, :]
