@@ -242,10 +242,10 @@ def meeting_pairs(
     least squares (exactly, or not at all).
 
     Returns the first line's moment and its point (N, 3) (moved or not), the common
-    point (N, 3), where
-    one is found, and where each decision is clear: a meeting (or not) a factor 100 from
-    ``MEET_GAP``, the lines a factor 10 from parallel to ``tol``, the couples' equations
-    solvable with σ_min/σ_max at least ``CLEAR_RANK`` (or not needed).
+    point (N, 3), where one is found, and where each decision is clear: a meeting (or
+    not) a factor 100 from ``MEET_GAP``, the lines a factor 10 from parallel to
+    ``tol``, the couples' equations solvable with σ_min/σ_max at least ``CLEAR_RANK``
+    (or not needed).
     """
     s1, m1, p1 = first
     s2, m2, p2 = second
