@@ -521,7 +521,7 @@ def reciprocal_rows(
     floor = np.zeros(n)
     beyond = np.zeros(n)
     proved = np.zeros(n, dtype=bool)
-    for m in np.unique(size).tolist():
+    for m in sorted(set(size.tolist())):  # (np.unique would import numpy.ma)
         at = np.flatnonzero(size == m)
         if m == 0:
             continue
