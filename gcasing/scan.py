@@ -1,25 +1,23 @@
 """Fast scans: the verdicts of a whole grid at once, with exactly the per-pose answers.
 
 :class:`BatchEvaluator` runs the pipeline of :func:`gcasing.wrenches.evaluate` on
-stacks of poses with the very kernels the per-pose path runs on stacks of one
-(:mod:`gcasing.screws`' ``orthonormal_rows``, ``reciprocal_rows``, ``least_norm``,
-``null_space_rows``; :mod:`gcasing.wrenches`' ``lines_in_coset``,
-``governing_lines``, ``matrix_verdict``), in the same order, so on the same joint
-screws its numbers are the per-pose ones (docs/conventions.md, "One verdict, on
-stacks"). What is its own is the *plan* (the home pose's ranks, which it assumes)
-and the ``regular`` mask of poses where every decision is the home's by a margin.
-It handles robots whose legs each have
-at most one constraint wrench and that are not overconstrained, whose home class
-is I, III or general (the 3-UPU, Delta-linear, Verne, 3-RPS, 3-PRS,
-Gough–Stewart, Solo-12). The batch vouches for a pose only where its structure is
-the home pose's and every decision it takes is clear by a wide margin (a σ-ratio of
-at least 1e-3, ranks, line types, roots and class conditions far from their
-thresholds; docs/conventions.md, "Fast scans"). Other robots, and every other pose
-— a singular or near-singular pose, a rank change, a line changing type, a pose the
-batch could not close — are evaluated by the per-pose path
-(:class:`gcasing.analysis.Analyzer`), which so decides every delicate case; after
-such a pose the walk stays per pose until the per-pose assembly is the batch's
-again (from a singular pose the per-pose path may take another working mode).
+stacks of poses with the very functions the per-pose path runs on stacks of one
+(a leg by :func:`gcasing.wrenches.leg_stack`; :mod:`gcasing.wrenches`'
+``principal_rows``, ``governing_lines``, ``matrix_verdict``; :mod:`gcasing.classify`'s
+class conditions), in the same order, so on the same joint screws its numbers are
+the per-pose ones (docs/conventions.md, "One verdict, on stacks"). What is its own
+is the *plan* (the home pose's ranks, which it assumes) and the ``regular`` mask of
+poses where every decision is the home's by a margin. It takes every robot whose
+home pose is regular and whose home verdict it can follow (every bundled robot);
+any other robot goes pose by pose. The batch vouches for a pose only where its
+structure is the home pose's and every decision it takes is clear by a wide margin
+(a σ-ratio of at least 1e-3, ranks, line types, roots and class conditions far from
+their thresholds; docs/conventions.md, "Fast scans"). Every other pose — a singular
+or near-singular pose, a rank change, a line changing type, a pose the batch could
+not close — is evaluated by the per-pose path (:class:`gcasing.analysis.Analyzer`),
+which so decides every delicate case; after such a pose the walk stays per pose
+until the per-pose assembly is the batch's again (from a singular pose the per-pose
+path may take another working mode).
 
 A grid is solved a slab of its first axis at a time, so memory stays flat: slab
 ``i`` starts from the cubic through the four slabs before it (one Newton step then
@@ -59,26 +57,19 @@ from gcasing.kinematics import SAME_ASSEMBLY_GAP, Assembly
 from gcasing.model import POSE_COORDINATES, JointType, Robot, is_angle
 from gcasing.poses import Grid, serpentine
 from gcasing.rows import RowBlock, ScanRow
-from gcasing.screws import (
-    combine,
-    null_space_rows,
-    orthonormal_rows,
-    reciprocal_products,
-    scaled_rows,
-    unit_rows,
-)
+from gcasing.screws import scaled_rows, unit_rows
 from gcasing.wrenches import (
     _REFERENCE_FRAME,
     CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
     ROUNDING,
+    LegLayout,
+    LegRanks,
     Verdict,
+    _centred_chain,
     _moved_screws,
-    chain_transmission,
-    constraint_lines,
     governing_lines,
-    leg_system,
-    lines_in_coset,
+    leg_stack,
     matrix_verdict,
     normalised,
     orientation_signs,
@@ -120,19 +111,10 @@ _SLAB_POSES = 1 << 16  # a slab of more poses is cut (a slab of the axes after t
 @dataclass
 class _LegPlan:
     name: str
-    chains: list[int]
-    passive: list[list[int]]  # per chain, its passive screw rows
-    acting: list[list[list[int]]]  # per chain, the rows of each actuated joint in it
-    actuated: list[tuple[int, list[int]]]  # the leg's actuated joints: (chain, rows)
-    chain_rank: list[int]
-    locked_rank: list[int]
+    chains: list[int]  # the leg's chains among the kinematics' tips
+    layout: LegLayout
     subsets: list[tuple[int, ...] | None]  # per chain, the structure's independent rows
-    system: int
-    constraint: int  # the rank of its constraint system
-    direction_rank: int  # of the constraint system's direction part
-    couples: list[bool]  # per constraint row: a couple (else a force or a screw)
-    chain_forces: int  # how many chain forces the leg has at home
-    chain_span: int  # their rank at home (wrenches: they span when it is ``system``)
+    ranks: LegRanks  # as the home pose decides them (wrenches.leg_stack)
 
 
 @dataclass
@@ -210,48 +192,16 @@ class BatchEvaluator:
             # The per-pose path's QR rows (evaluate takes them from the structure).
             hints = None if structure is None else structure.subsets_of(leg.name)
             chains = [k for k, tip in enumerate(self.kinematics.tips) if tip.leg == leg.name]
-            passive, acting, actuated, seen = [], [], [], set()
-            for k in chains:
-                chain = home.assembly.chains[k]
-                bounds = np.cumsum([0] + [j.screws.shape[0] for j in chain.joints])
-                rows = {
-                    j.joint: list(range(bounds[n], bounds[n + 1]))
-                    for n, j in enumerate(chain.joints)
-                }
-                passive.append([r for j in chain.joints if not j.actuated for r in rows[j.joint]])
-                acting.append([rows[j.joint] for j in chain.joints if j.actuated])
-                for j in chain.joints:
-                    if j.actuated and j.joint not in seen:
-                        seen.add(j.joint)
-                        actuated.append((k, rows[j.joint]))
-            locked = [
-                6 - int(np.linalg.matrix_rank(home.assembly.chains[k].stacked()[rows], tol=1e-9))
-                for k, rows in zip(chains, passive, strict=True)
-            ]
-            legs.append(
-                _LegPlan(
-                    name=leg.name,
-                    chains=chains,
-                    passive=passive,
-                    acting=acting,
-                    actuated=actuated,
-                    chain_rank=[r for _, r, _ in lw.chain_ranks],
-                    locked_rank=[6 - n for n in locked],
-                    subsets=[None] * len(chains) if hints is None else list(hints),
-                    system=len(lw.constraint) + len(lw.actuation),
-                    constraint=len(lw.constraint),
-                    direction_rank=constraint_lines(
-                        np.array([_moved_screws(w.screw, -origin) for w in lw.constraint])[None]
-                        if lw.constraint
-                        else np.zeros((1, 0, 6)),
-                        scale,
-                        DEFAULT_SINGULAR_TOL,
-                    )[2],
-                    couples=[w.type == "couple" for w in lw.constraint],
-                    chain_forces=len(lw.chain_actuation),
-                    chain_span=_home_rank(lw.chain_actuation, home.assembly.pose[:3], scale),
-                )
+            on_leg = [_centred_chain(home.assembly.chains[k], origin) for k in chains]
+            layout = LegLayout.of(on_leg)
+            subsets: list[tuple[int, ...] | None] = (
+                [None] * len(chains) if hints is None else list(hints)
             )
+            # The ranks the home pose decides, which the batch assumes.
+            home_ranks = leg_stack(
+                [c.stacked()[None] for c in on_leg], layout, scale, self.tol, subsets
+            ).ranks
+            legs.append(_LegPlan(leg.name, chains, layout, subsets, home_ranks))
         if classification.klass not in ("I", "II", "III", "general"):
             return None
         if classification.klass == "II":
@@ -296,9 +246,9 @@ class BatchEvaluator:
         else:
             groups, at = [], 0
             for lp in legs:
-                if lp.constraint:
-                    groups.append((lp.name, list(range(at, at + lp.constraint))))
-                    at += lp.constraint
+                if lp.ranks.constraint:
+                    groups.append((lp.name, list(range(at, at + lp.ranks.constraint))))
+                    at += lp.ranks.constraint
         return _Plan(
             legs=legs,
             counts=(
@@ -313,38 +263,6 @@ class BatchEvaluator:
         )
 
     # --- the batch ----------------------------------------------------------------------
-
-    def _chain_rank(
-        self, screws: FloatArray, leg: _LegPlan, n: int, locked: FloatArray, smallest: FloatArray
-    ) -> FloatArray:
-        """Where chain ``n`` of ``leg`` has its home rank clearly (:func:`_settled`), as
-        the per-pose path's :func:`gcasing.screws.orthonormal_rows` of its screws shows.
-
-        With one actuated screw a on passive screws P of rank r (rows normalised), the
-        chain has rank r + 1 exactly when a leaves the span of P, and then
-        sigma_{r+1} >= |a_perp| min(sigma_r(P), 0.73) / 2 while sigma_1 <= sqrt(r + 1);
-        |a_perp| is a's part along the locked wrenches, ``smallest`` is sigma_r(P).
-        Where that bound proves the rank clear (all but a sliver of poses), no SVD is
-        needed; elsewhere it is done.
-        """
-        scale, tol = self.robot.length_scale, self.tol
-        r, acting = leg.locked_rank[n], leg.acting[n]
-        shortcut = len(acting) == 1 and len(acting[0]) == 1 and leg.chain_rank[n] == r + 1
-        if not shortcut:
-            _, rank, relative = orthonormal_rows(screws, scale, tol)
-            return np.asarray((rank == leg.chain_rank[n]) & settled(relative, leg.chain_rank[n]))
-        a = screws[:, acting[0][0]]
-        size = np.linalg.norm(scaled_rows(a, scale), axis=1)
-        # Reciprocal products of unit locked rows with a: scale |a_scaled| times the
-        # cosine between a (swapped, scaled) and each unit null direction.
-        along = reciprocal_products(locked, a[:, None, :])[:, :, 0] / (scale * size[:, None])
-        bound = np.linalg.norm(along, axis=1) * np.minimum(smallest, 0.73) / (2 * np.sqrt(r + 1))
-        ok = bound >= _FALLBACK_RANK
-        doubt = np.flatnonzero(~ok)
-        if len(doubt):
-            _, rank, relative = orthonormal_rows(screws[doubt], scale, tol)
-            ok[doubt] = (rank == leg.chain_rank[n]) & settled(relative, leg.chain_rank[n])
-        return np.asarray(ok)
 
     def _verdicts(
         self,
@@ -377,72 +295,19 @@ class BatchEvaluator:
         actuations: list[FloatArray] = []
         per_leg: list[FloatArray] = []  # every leg's constraint, then actuation wrenches
         chain_forces: list[FloatArray] = []
-        # Each leg by the kernels gcasing.wrenches._leg_wrenches runs, in its order, on
-        # the stack of poses with the home structure (the plan's ranks); ``regular`` keeps
-        # the poses where every rank and choice is the home's, clearly.
+        # Each leg by wrenches.leg_stack, as the per-pose path runs it, on the stack of
+        # poses with the home structure (the plan's ranks); ``regular`` keeps the poses
+        # where every rank and choice is the home's, clearly.
         for leg in plan.legs:
-            transmitted = []
-            first_chain_force = len(chain_forces)
-            for n, k in enumerate(leg.chains):
-                screws = centred[k]
-                r = leg.locked_rank[n]
-                locked, rank, floor, beyond, forces, exact = chain_transmission(
-                    screws, leg.passive[n], leg.acting[n], scale, tol, leg.subsets[n], r
-                )
-                # The rank clear (as _settled: the kept relative singular value at least
-                # _FALLBACK_RANK, the next a structural zero), by the kernel's bounds.
-                regular &= (rank == r) & (floor >= _FALLBACK_RANK) & (beyond <= _ROUNDING)
-                transmitted.append(locked)
-                # floor bounds sigma_r / sigma_1 from below, and sigma_1 >= 1 (unit rows):
-                # a lower bound of sigma_r itself.
-                regular &= self._chain_rank(screws, leg, n, locked, floor)
-                for force, solved in zip(forces, exact, strict=True):
-                    regular &= solved
-                    chain_forces.append(force)
-            acting = np.concatenate(
-                [np.zeros((N, 0, 6))] + [centred[k][:, rows] for k, rows in leg.actuated], axis=1
+            stack = leg_stack(
+                [centred[k] for k in leg.chains], leg.layout, scale, tol, leg.subsets, leg.ranks
             )
-            system, rank, relative, GT, wrenches, exact, _ = leg_system(
-                transmitted, acting, scale, tol, leg.system
-            )
-            regular &= (rank == leg.system) & settled(relative, leg.system)
-            if leg.chain_forces == leg.system:
-                # wrenches: the chain forces are a representation when they span the system.
-                ours = np.stack(chain_forces[first_chain_force:], axis=1)
-                _, rank, relative = orthonormal_rows(ours, scale, tol)
-                regular &= (rank == leg.chain_span) & settled(relative, leg.chain_span)
-            kept = leg.system - leg.constraint
-            constraint = np.zeros((N, 0, 6))
-            if leg.constraint:
-                source = system  # a leg with no actuated joint: its whole system
-                if GT.shape[1] and GT.shape[2]:
-                    largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
-                    sg, vt = null_space_rows(GT)
-                    regular &= np.sum(sg > 1e-9 * largest[:, None], axis=1) == kept
-                    regular &= settled(sg / largest[:, None], kept)
-                    source = combine(vt[:, kept:], system)
-                # The leg's constraint lines as the per-pose path makes them, with the
-                # structure's ranks (wrenches.constraint_lines).
-                constraint, _, _, clear = constraint_lines(
-                    source, scale, tol, leg.constraint, leg.direction_rank
-                )
-                regular &= clear
-                # Each row a couple where its direction part is within the rank tolerance
-                # (the per-pose one, or its accuracy), as at home: clearly so, or not.
-                force = np.linalg.norm(unit_rows(constraint, scale)[..., :3], axis=2)
-                for i, couple in enumerate(leg.couples):
-                    regular &= (
-                        (force[:, i] <= _ROUNDING) if couple else (force[:, i] >= _FALLBACK_RANK)
-                    )
-                rows = [constraint[:, i] for i in range(leg.constraint)]
-                constraints.extend(rows)
-                per_leg.extend(rows)
-            for w, solved in zip(wrenches, exact, strict=True):
-                regular &= solved
-                actuation, clear = lines_in_coset(w, constraint, scale)
-                regular &= clear
-                actuations.append(actuation)
-                per_leg.append(actuation)
+            regular &= stack.clear
+            chain_forces.extend(stack.chain_forces)
+            rows = [stack.constraint[:, i] for i in range(stack.constraint.shape[1])]
+            constraints.extend(rows)
+            actuations.extend(stack.actuation)
+            per_leg.extend([*rows, *stack.actuation])
         if plan.principal is not None:
             # Overconstrained: an orthonormal basis of the constraints' principal span
             # (wrenches.principal_rows), its orientation canonical (wrenches._oriented_rows).
@@ -1393,14 +1258,14 @@ class _Walker:
         theirs, ours = self.evaluator.batch.screws(q, pose), self.evaluator.batch.screws(q2, pose2)
         for leg in self.plan.legs:
             for n, k in enumerate(leg.chains):
-                acting = [r for rows in leg.acting[n] for r in rows]
+                acting = [r for rows in leg.layout.acting[n] for r in rows]
                 gap = scaled_rows(theirs[k][:, acting] - ours[k][:, acting], scale)
                 same &= np.max(np.abs(gap), axis=(1, 2), initial=0.0) <= _SAME_ASSEMBLY
                 spans = []
                 for rows in (theirs[k], ours[k]):
-                    d = unit_rows(rows[:, leg.passive[n]], scale)
+                    d = unit_rows(rows[:, list(leg.layout.passive[n])], scale)
                     _, _, vt = np.linalg.svd(d, full_matrices=False)
-                    span = vt[:, : leg.locked_rank[n]]
+                    span = vt[:, : leg.ranks.locked[n]]
                     spans.append(np.swapaxes(span, 1, 2) @ span)
                 same &= np.max(np.abs(spans[0] - spans[1]), axis=(1, 2), initial=0.0) <= (
                     _SAME_ASSEMBLY
@@ -1474,15 +1339,6 @@ def _worker_solve(
 ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
     assert _WORKER is not None
     return _WORKER._solve_part(q0, p0, task)
-
-
-def _home_rank(wrenches: Sequence[Any], origin: FloatArray, scale: float) -> int:
-    """The rank of wrenches (about ``origin``) as the per-pose path decides it at home."""
-    if not wrenches:
-        return 0
-    rows = np.array([_moved_screws(w.screw, -origin) for w in wrenches])[None]
-    _, rank, _ = orthonormal_rows(rows, scale, DEFAULT_SINGULAR_TOL)
-    return int(rank[0])
 
 
 def _turned(w: Any) -> Any:

@@ -41,6 +41,7 @@ from gcasing.screws import (
     reciprocal_products,
     reciprocal_rows,
     scaled_rows,
+    unit_rows,
 )
 
 __all__ = [
@@ -768,6 +769,242 @@ def leg_system(
     return system, rank, relative, GT, wrenches, exact, sizes
 
 
+@dataclass(frozen=True)
+class LegLayout:
+    """Where a leg's joints sit in the screw rows of its chains (a chain's rows are its
+    joints' screws in order, :meth:`gcasing.kinematics.ChainScrews.stacked`)."""
+
+    passive: tuple[tuple[int, ...], ...]  # per chain, the rows of its passive joints
+    acting: tuple[tuple[tuple[int, ...], ...], ...]  # per chain, each actuated joint's rows
+    acting_names: tuple[tuple[str, ...], ...]  # per chain, those joints' names
+    actuated: tuple[tuple[int, tuple[int, ...]], ...]  # the leg's actuated joints: (chain, rows)
+    names: tuple[str, ...]  # their names, in that order
+    generic: tuple[int, ...]  # per chain, its generic rank (SS rods count one row less)
+
+    @classmethod
+    def of(cls, chains: Sequence[ChainScrews]) -> LegLayout:
+        passive, acting, acting_names, actuated, names, generic = [], [], [], [], [], []
+        for c, chain in enumerate(chains):
+            bounds = np.cumsum([0] + [j.screws.shape[0] for j in chain.joints]).tolist()
+            rows = [tuple(range(bounds[n], bounds[n + 1])) for n in range(len(chain.joints))]
+            passive.append(
+                tuple(
+                    r
+                    for j, jr in zip(chain.joints, rows, strict=True)
+                    if not j.actuated
+                    for r in jr
+                )
+            )
+            acting.append(
+                tuple(jr for j, jr in zip(chain.joints, rows, strict=True) if j.actuated)
+            )
+            acting_names.append(tuple(j.joint for j in chain.joints if j.actuated))
+            for j, jr in zip(chain.joints, rows, strict=True):
+                if j.actuated and j.joint not in names:
+                    names.append(j.joint)
+                    actuated.append((c, jr))
+            rods = sum(1 for j in chain.joints if j.type == "SS")
+            generic.append(min(6, bounds[-1] - rods))
+        return cls(
+            tuple(passive),
+            tuple(acting),
+            tuple(acting_names),
+            tuple(actuated),
+            tuple(names),
+            tuple(generic),
+        )
+
+
+@dataclass(frozen=True)
+class LegRanks:
+    """The ranks and choices of a leg's wrench systems, as one pose decides them: a scan
+    takes the home pose's for every pose (:func:`leg_stack`)."""
+
+    chains: tuple[int, ...]  # each chain's joint screws
+    locked: tuple[int, ...]  # each chain's passive screws
+    system: int  # the leg's wrench system
+    constraint: int  # its constraint system
+    direction: int  # the constraint system's direction part
+    couples: tuple[bool, ...]  # per constraint line: a couple (else a force or a screw)
+    chain_span: int  # the chain forces that solved their equations
+
+
+@dataclass
+class LegStack:
+    """One leg's wrench systems on a stack of N poses (:func:`leg_stack`)."""
+
+    constraint: FloatArray  # (N, c, 6): the constraint lines (constraint_lines)
+    actuation: list[FloatArray]  # per actuated joint (N, 6): its actuation line
+    solved: list[npt.NDArray[Any]]  # (N,) bool: where its equations were solved exactly
+    sizes: list[FloatArray]  # the size of its coefficients in the system
+    chain_forces: list[FloatArray]  # per chain and actuated joint in it (N, 6)
+    chain_solved: list[npt.NDArray[Any]]
+    ranks: LegRanks  # as given, or as the pose decided them (a stack of one)
+    clear: npt.NDArray[np.bool_]  # (N,): every rank and choice the given ranks', clearly
+
+
+def _chain_rank_clear(
+    screws: FloatArray,
+    layout: LegLayout,
+    c: int,
+    ranks: LegRanks,
+    locked: FloatArray,
+    smallest: FloatArray,
+    scale: float,
+    tol: float,
+) -> npt.NDArray[np.bool_]:
+    """Where chain ``c`` has the rank ``ranks.chains[c]`` clearly (:func:`settled`), as
+    :func:`gcasing.screws.orthonormal_rows` of its screws shows.
+
+    With one actuated screw a on passive screws P of rank r (rows normalised), the
+    chain has rank r + 1 exactly when a leaves the span of P, and then
+    sigma_{r+1} >= |a_perp| min(sigma_r(P), 0.73) / 2 while sigma_1 <= sqrt(r + 1);
+    |a_perp| is a's part along the locked wrenches, ``smallest`` is sigma_r(P).
+    Where that bound proves the rank clear (all but a sliver of poses), no SVD is
+    needed; elsewhere it is done.
+    """
+    r, acting, rank = ranks.locked[c], layout.acting[c], ranks.chains[c]
+    if not (len(acting) == 1 and len(acting[0]) == 1 and rank == r + 1):
+        _, found, relative = orthonormal_rows(screws, scale, tol)
+        return np.asarray((found == rank) & settled(relative, rank))
+    a = screws[:, acting[0][0]]
+    size = np.linalg.norm(scaled_rows(a, scale), axis=1)
+    # Reciprocal products of unit locked rows with a: scale |a_scaled| times the
+    # cosine between a (swapped, scaled) and each unit null direction.
+    along = reciprocal_products(locked, a[:, None, :])[:, :, 0] / (scale * size[:, None])
+    bound = np.linalg.norm(along, axis=1) * np.minimum(smallest, 0.73) / (2 * np.sqrt(r + 1))
+    ok = bound >= CLEAR_RANK
+    doubt = np.flatnonzero(~ok)
+    if len(doubt):
+        _, found, relative = orthonormal_rows(screws[doubt], scale, tol)
+        ok[doubt] = (found == rank) & settled(relative, rank)
+    return np.asarray(ok)
+
+
+def leg_stack(
+    screws: Sequence[FloatArray],
+    layout: LegLayout,
+    scale: float,
+    tol: float,
+    subsets: Sequence[tuple[int, ...] | None],
+    ranks: LegRanks | None = None,
+) -> LegStack:
+    """One leg's wrench systems on a stack of poses: Sec. III.B's construction, the one
+    implementation the per-pose verdict runs on a stack of one and a scan on N poses.
+
+    ``screws``: each chain's joint screws (N, rows, 6), moments about the platform
+    point; ``subsets``: per chain, the passive rows whose QR gives its locked wrenches
+    (:func:`gcasing.screws.reciprocal_rows`; ``None`` for its own pivots). Per chain,
+    its locked wrenches and, per actuated joint in it, its chain force
+    (:func:`chain_transmission`); their span is the leg's wrench system, and per
+    actuated joint the least-norm wrench of it doing unit work on that joint only
+    (:func:`leg_system`); the constraint system, the combinations doing no work on any
+    actuated joint, as lines (:func:`constraint_lines`); each actuation wrench made a
+    line in its coset of the constraint system (:func:`lines_in_coset`).
+
+    ``ranks`` (a structure's, for a stack of poses) fixes every rank; ``clear`` then
+    marks the poses where each is the pose's own clearly (:func:`settled`, the kernels'
+    bounds), each choice too. Without ``ranks`` (a stack of one) the pose decides them
+    at ``tol`` and returns them.
+    """
+    n = screws[0].shape[0] if screws else 1
+    clear = np.ones(n, dtype=bool)
+    decide = ranks is None
+    chain_ranks, locked_ranks = [], []
+    transmitted, chain_forces, chain_solved = [], [], []
+    for c, rows in enumerate(screws):
+        expected = None if ranks is None else ranks.locked[c]
+        locked, rank, floor, beyond, forces, exact = chain_transmission(
+            rows, layout.passive[c], layout.acting[c], scale, tol, subsets[c], expected
+        )
+        transmitted.append(locked)
+        chain_forces.extend(forces)
+        chain_solved.extend(exact)
+        if ranks is None:
+            chain_ranks.append(int(orthonormal_rows(rows, scale, tol)[1][0]))
+            locked_ranks.append(int(rank[0]))
+        else:
+            # The rank clear (the kept relative singular value at least CLEAR_RANK, the
+            # next a structural zero), by the kernel's bounds; floor bounds sigma_r /
+            # sigma_1 from below, and sigma_1 >= 1 (unit rows): a bound of sigma_r itself.
+            clear &= (rank == expected) & (floor >= CLEAR_RANK) & (beyond <= ROUNDING)
+            clear &= _chain_rank_clear(rows, layout, c, ranks, locked, floor, scale, tol)
+            for solved in exact:
+                clear &= solved
+    acting = np.concatenate(
+        [np.zeros((n, 0, 6))] + [screws[c][:, list(rows)] for c, rows in layout.actuated], axis=1
+    )
+    system, rank, relative, GT, wrenches, exact, sizes = leg_system(
+        transmitted, acting, scale, tol, None if ranks is None else ranks.system
+    )
+    system_rank = int(rank[0]) if ranks is None else ranks.system
+    if ranks is not None:
+        clear &= (rank == system_rank) & settled(relative, system_rank)
+    solved_forces = [f for f, ok in zip(chain_forces, chain_solved, strict=True) if ok[0]]
+    if ranks is None:
+        chain_span = (
+            int(orthonormal_rows(np.stack(solved_forces, axis=1), scale, tol)[1][0])
+            if solved_forces
+            else 0
+        )
+    else:
+        chain_span = ranks.chain_span
+        if len(chain_forces) == system_rank:
+            # The chain forces are a representation where they span the system.
+            _, found, relative = orthonormal_rows(np.stack(chain_forces, axis=1), scale, tol)
+            clear &= (found == chain_span) & settled(relative, chain_span)
+    # Constraint: combinations doing no work on any actuated joint.
+    source = system  # a leg with no actuated joint: its whole system
+    if GT.shape[1] and GT.shape[2]:
+        largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
+        sg, vt = null_space_rows(GT)
+        found = np.sum(sg > 1e-9 * largest[:, None], axis=1)
+        kept = int(found[0]) if ranks is None else system_rank - ranks.constraint
+        if ranks is not None:
+            clear &= (found == kept) & settled(sg / largest[:, None], kept)
+        source = combine(vt[:, kept:], system)
+    constraint, count, direction, lines_clear = constraint_lines(
+        source,
+        scale,
+        tol,
+        None if ranks is None else ranks.constraint,
+        None if ranks is None else ranks.direction,
+    )
+    if ranks is None:
+        couples = tuple(bool(x) for x in np.isinf(pitches(constraint[0], scale)))
+    else:
+        clear &= lines_clear
+        couples = ranks.couples
+        # Each line a couple where its direction part is within the rank tolerance (the
+        # per-pose one, or its accuracy), as the structure has it: clearly so, or not.
+        force = np.linalg.norm(unit_rows(constraint, scale)[..., :3], axis=2)
+        for i, couple in enumerate(couples):
+            clear &= (force[:, i] <= ROUNDING) if couple else (force[:, i] >= CLEAR_RANK)
+    actuation = []
+    for w, solved in zip(wrenches, exact, strict=True):
+        line, ok = lines_in_coset(w, constraint, scale)
+        actuation.append(line)
+        if ranks is not None:
+            clear &= ok & solved.astype(bool)
+    decided = (
+        LegRanks(
+            chains=tuple(chain_ranks),
+            locked=tuple(locked_ranks),
+            system=system_rank,
+            constraint=count,
+            direction=direction,
+            couples=couples,
+            chain_span=chain_span,
+        )
+        if decide
+        else ranks
+    )
+    assert decided is not None
+    return LegStack(
+        constraint, actuation, exact, sizes, chain_forces, chain_solved, decided, clear
+    )
+
+
 def _leg_wrenches(
     robot: Robot,
     leg_name: str,
@@ -777,50 +1014,39 @@ def _leg_wrenches(
     previous: LegWrenches | None = None,
     subsets: tuple[tuple[int, ...], ...] | None = None,
 ) -> LegWrenches:
-    """One leg's wrench systems at a pose: the stack kernels (gcasing.screws, and
-    :func:`lines_in_coset`, :func:`governing_lines` here) on stacks of one, in the order
-    gcasing.scan.BatchEvaluator runs them on stacks of poses."""
+    """One leg's wrench systems at a pose: :func:`leg_stack` on a stack of one, its
+    ranks the pose's own, described in words (a leg singularity where a chain's rank
+    or an actuation wrench fails)."""
     scale = robot.length_scale
-    transmitted: list[FloatArray] = []
-    chain_ranks: list[tuple[str, int, int]] = []
-    actuated: dict[str, FloatArray] = {}
-    reasons: list[str] = []
-    chain_actuation: list[Wrench] = []
-    used: list[tuple[int, ...]] = []
-    for c, chain in enumerate(chains):
-        all_twists = chain.stacked()
-        bounds = np.cumsum([0] + [j.screws.shape[0] for j in chain.joints])
-        rows = [list(range(bounds[n], bounds[n + 1])) for n in range(len(chain.joints))]
-        passive = [
-            r for j, jr in zip(chain.joints, rows, strict=True) if not j.actuated for r in jr
+    layout = LegLayout.of(chains)
+    every = [chain.stacked() for chain in chains]
+    # The structure's independent rows (as the batched scan takes them), else this
+    # pose's own.
+    used = (
+        list(subsets)
+        if subsets is not None and len(subsets) == len(chains)
+        else [
+            independent_rows(rows[list(p)], scale)
+            for rows, p in zip(every, layout.passive, strict=True)
         ]
-        acting = [jr for j, jr in zip(chain.joints, rows, strict=True) if j.actuated]
-        rods = sum(1 for j in chain.joints if j.type == "SS")
-        generic = min(6, all_twists.shape[0] - rods)
-        r = int(orthonormal_rows(all_twists[None], scale, tol)[1][0])
+    )
+    stack = leg_stack([rows[None] for rows in every], layout, scale, tol, used)
+    ranks = stack.ranks
+    reasons: list[str] = []
+    chain_ranks = []
+    for chain, r, generic in zip(chains, ranks.chains, layout.generic, strict=True):
         chain_ranks.append((chain.branch, r, generic))
         if r < generic:
             reasons.append(
                 f"the joint screws of chain {leg_name}/{chain.branch} have rank {r} instead of "
                 f"{generic} (a leg singularity)"
             )
-        # The structure's independent rows (as the batched scan takes them), else this
-        # pose's own.
-        subset = (
-            subsets[c]
-            if subsets is not None and len(subsets) == len(chains)
-            else independent_rows(all_twists[passive], scale)
-        )
-        used.append(subset)
-        locked, _, _, _, forces, exact = chain_transmission(
-            all_twists[None], passive, acting, scale, tol, subset
-        )
-        transmitted.append(locked)
-        for j, force, solved in zip(
-            [j for j in chain.joints if j.actuated], forces, exact, strict=True
-        ):
-            actuated.setdefault(j.joint, j.screws)
-            if locked.shape[1] and solved[0]:
+    chain_actuation: list[Wrench] = []
+    forces = iter(zip(stack.chain_forces, stack.chain_solved, strict=True))
+    for c, chain in enumerate(chains):
+        for name in layout.acting_names[c]:
+            force, solved = next(forces)
+            if ranks.locked[c] < 6 and solved[0]:
                 chain_actuation.append(
                     governing_line(
                         force[0],
@@ -828,57 +1054,42 @@ def _leg_wrenches(
                         role="actuation",
                         origin=origin,
                         length_scale=scale,
-                        joint=j.joint,
+                        joint=name,
                         branch=chain.branch,
                     )
                 )
-    names = list(actuated)
-    act_twists = np.vstack([actuated[n] for n in names]) if names else np.zeros((0, 6))
-    system, _, _, GT, wrenches, exact, sizes = leg_system(
-        transmitted, act_twists[None], scale, tol
-    )
-    leg_system_rows = system[0]
-    # Constraint: combinations doing no work on any actuated joint.
-    if GT.shape[1] and GT.shape[2]:
-        sigma, vt = null_space_rows(GT)
-        scale_g = max(1.0, float(np.max(np.abs(GT), initial=0.0)))
-        r_g = int(np.sum(sigma[0] > 1e-9 * scale_g))
-        constraint_system = combine(vt[:, r_g:], system)[0]
-    else:
-        constraint_system = leg_system_rows
-    lines: list[FloatArray] = list(constraint_lines(constraint_system[None], scale, tol)[0][0])
+    lines: list[FloatArray] = list(stack.constraint[0])
     if previous is not None:
         lines = _aligned(lines, [w.screw for w in previous.constraint], origin, scale)
     actuation: list[Wrench] = []
-    for name, w, solved, size in zip(names, wrenches, exact, sizes, strict=True):
+    for name, line, solved, size in zip(
+        layout.names, stack.actuation, stack.solved, stack.sizes, strict=True
+    ):
         # In a chain found singular, an actuation wrench that does work on its joint
         # only at a thousandth of its size has turned into the constraint system (the
         # Orthoglide's link force normal to its slider): its sign and size would be
         # rounding's.
         degenerate = bool(reasons) and float(size[0]) > 1e3
-        if leg_system_rows.shape[0] == 0 or degenerate or not solved[0]:
+        if ranks.system == 0 or degenerate or not solved[0]:
             reasons.append(
                 f"actuated joint {name!r} of leg {leg_name} can transmit no wrench of its own: "
                 "its actuation wrench is undefined (a leg singularity)"
             )
             continue
-        line = _line_in_coset(w[0], np.array(lines).reshape(-1, 6), scale)
         actuation.append(
             governing_line(
-                line, leg=leg_name, role="actuation", origin=origin, length_scale=scale, joint=name
+                line[0],
+                leg=leg_name,
+                role="actuation",
+                origin=origin,
+                length_scale=scale,
+                joint=name,
             )
         )
     constraint = tuple(
         governing_line(c, leg=leg_name, role="constraint", origin=origin, length_scale=scale)
         for c in lines
     )
-    spans = False
-    if chain_actuation and leg_system_rows.shape[0]:
-        stacked = np.array([w.screw for w in chain_actuation])
-        spans = (
-            len(chain_actuation) == leg_system_rows.shape[0]
-            and _orthonormal(stacked, scale, tol).shape[0] == leg_system_rows.shape[0]
-        )
     return LegWrenches(
         leg=leg_name,
         constraint=constraint,
@@ -887,7 +1098,8 @@ def _leg_wrenches(
         chain_ranks=tuple(chain_ranks),
         singular=bool(reasons),
         reason="; ".join(reasons),
-        chain_forces_span=spans,
+        chain_forces_span=len(chain_actuation) == ranks.system > 0
+        and ranks.chain_span == ranks.system,
         subsets=tuple(used),
     )
 

@@ -241,6 +241,7 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     assert evaluator.plan is not None
     from gcasing.scan import _FALLBACK_RANK
     from gcasing.screws import orthonormal_rows, reciprocal_rows
+    from gcasing.wrenches import _chain_rank_clear
     from gcasing.wrenches import settled as _settled
 
     leg = evaluator.plan.legs[0]
@@ -248,22 +249,23 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     assert home is not None
     screws = np.repeat(home.chains[leg.chains[0]].stacked()[None], 200, axis=0)
     # Tilt the actuated screw towards the span of the passive ones, down to rounding.
-    passive = screws[:, leg.passive[0]]
+    passive = screws[:, list(leg.layout.passive[0])]
     inside = np.einsum("nk,nki->ni", np.ones((200, passive.shape[1])), passive)
-    acting = leg.acting[0][0][0]
+    acting = leg.layout.acting[0][0][0]
     t = np.logspace(-16, 0, 200)[:, None]
     screws[:, acting] = (1 - t) * inside + t * screws[:, acting]
-    r = leg.locked_rank[0]
-    basis, _, floor, _ = reciprocal_rows(passive, robot.length_scale, 1e-9)
-    got = evaluator._chain_rank(screws, leg, 0, basis[:, r:], floor)
+    r, chain_rank = leg.ranks.locked[0], leg.ranks.chains[0]
+    scale = robot.length_scale
+    basis, _, floor, _ = reciprocal_rows(passive, scale, 1e-9)
+    got = _chain_rank_clear(screws, leg.layout, 0, leg.ranks, basis[:, r:], floor, scale, 1e-9)
     # The batch vouches for the home rank exactly where the SVD finds it, clearly: its
     # singular value at least the fallback margin (elsewhere the per-pose path decides).
-    _, rank, relative = orthonormal_rows(screws, robot.length_scale, 1e-9)
-    want = (rank == leg.chain_rank[0]) & _settled(relative, leg.chain_rank[0])
+    _, rank, relative = orthonormal_rows(screws, scale, 1e-9)
+    want = (rank == chain_rank) & _settled(relative, chain_rank)
     np.testing.assert_array_equal(got, want)
     assert got.any() and not got.all()
-    assert np.all(rank[got] == leg.chain_rank[0])
-    assert np.all(relative[got, leg.chain_rank[0] - 1] >= _FALLBACK_RANK)
+    assert np.all(rank[got] == chain_rank)
+    assert np.all(relative[got, chain_rank - 1] >= _FALLBACK_RANK)
 
 
 @pytest.mark.parametrize("name", ["3-upu", "verne", "mcgill-smg"])
