@@ -309,3 +309,87 @@ def test_principal_rows_are_an_orthonormal_basis_of_the_principal_span() -> None
         one = np.linalg.det(normalised(np.concatenate([basis[i], forces[i]])[None], scale)[0])
         two = np.linalg.det(normalised(np.concatenate([shuffled, forces[i]])[None], scale)[0])
         assert abs(one) == pytest.approx(abs(two), rel=1e-12)
+
+
+def _leg_screws(evaluator: BatchEvaluator, q: np.ndarray, pose: np.ndarray) -> list[np.ndarray]:
+    """Every chain's joint screws (N, rows, 6), moments about the platform point."""
+    origin = pose[:, None, :3]
+    out = []
+    for rows in evaluator.batch.screws(q, pose):
+        moved = rows.copy()
+        moved[..., 3:] += np.cross(-origin, moved[..., :3])
+        out.append(moved)
+    return out
+
+
+def _assert_stage_vouches_only_for_its_own_ranks(
+    evaluator: BatchEvaluator, screws: list[np.ndarray], leg_index: int
+) -> np.ndarray:
+    """leg_stack on the stack with the home ranks is clear only at poses whose own ranks
+    (leg_stack on each pose alone) are the home ones; there its lines are the pose's.
+    Returns the clear mask."""
+    from gcasing.wrenches import leg_stack
+
+    assert evaluator.plan is not None
+    leg = evaluator.plan.legs[leg_index]
+    scale, tol = evaluator.robot.length_scale, evaluator.tol
+    on_leg = [screws[k] for k in leg.chains]
+    stack = leg_stack(on_leg, leg.layout, scale, tol, leg.subsets, leg.ranks)
+    for n in range(len(stack.clear)):
+        alone = leg_stack([s[n : n + 1] for s in on_leg], leg.layout, scale, tol, leg.subsets)
+        if not stack.clear[n]:
+            continue
+        assert alone.ranks == leg.ranks, n
+        np.testing.assert_allclose(alone.constraint[0], stack.constraint[n], rtol=0, atol=1e-14)
+        for mine, theirs in zip(alone.actuation, stack.actuation, strict=True):
+            np.testing.assert_allclose(mine[0], theirs[n], rtol=0, atol=1e-14)
+    return stack.clear
+
+
+@pytest.mark.parametrize("name", BATCHED)
+def test_leg_stack_assumes_the_home_ranks_only_where_they_are_the_poses_own(name: str) -> None:
+    evaluator = BatchEvaluator(load(ROBOTS_DIR / f"{name}.yaml"))
+    assemblies = _generic_poses(evaluator, 8, seed=11)
+    q = np.array([a.q for a in assemblies])
+    pose = np.array([a.pose for a in assemblies])
+    screws = _leg_screws(evaluator, q, pose)
+    assert evaluator.plan is not None
+    for leg_index in range(len(evaluator.plan.legs)):
+        clear = _assert_stage_vouches_only_for_its_own_ranks(evaluator, screws, leg_index)
+        assert clear.sum() >= len(clear) // 2  # generic poses near home: mostly clear
+
+
+@pytest.mark.parametrize("name", ["3-upu", "3-rps", "verne", "mcgill-smg"])
+def test_leg_stack_is_not_clear_where_a_chain_degenerates(name: str) -> None:
+    # One leg's first actuated screw slid into the span of its chain's passive screws,
+    # from a random direction (t = 1) down to rounding (t = 1e-16): the chain's rank drops
+    # at the tolerance; the stage must stop vouching before its own decision changes.
+    evaluator = BatchEvaluator(load(ROBOTS_DIR / f"{name}.yaml"))
+    assert evaluator.plan is not None
+    home = evaluator.home.assembly
+    assert home is not None
+    rng = np.random.default_rng(3)
+    leg_index = int(rng.integers(len(evaluator.plan.legs)))
+    leg = evaluator.plan.legs[leg_index]
+    c = next(c for c, acting in enumerate(leg.layout.acting) if acting)
+    screws = [
+        np.repeat(s, 120, axis=0) for s in _leg_screws(evaluator, home.q[None], home.pose[None])
+    ]
+    rows = screws[leg.chains[c]]
+    passive = rows[:, list(leg.layout.passive[c])]
+    inside = np.einsum("k,nki->ni", rng.normal(size=passive.shape[1]), passive)
+    acting = leg.layout.acting[c][0][0]
+    t = np.logspace(-16, 0, 120)[:, None]
+    rows[:, acting] = (1 - t) * inside + t * rows[:, acting]
+    clear = _assert_stage_vouches_only_for_its_own_ranks(evaluator, screws, leg_index)
+    from gcasing.wrenches import leg_stack
+
+    on_leg = [screws[k] for k in leg.chains]
+    scale, tol = evaluator.robot.length_scale, evaluator.tol
+    own = [
+        leg_stack([s[n : n + 1] for s in on_leg], leg.layout, scale, tol, leg.subsets).ranks
+        for n in range(120)
+    ]
+    # Both sides of the change are reached: ranks of their own below, clear above.
+    assert any(r != leg.ranks for r in own)
+    assert clear.any() and not clear.all()
