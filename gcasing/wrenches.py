@@ -22,6 +22,7 @@ couple), or else a general screw with its pitch.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -1041,6 +1042,7 @@ def _leg_wrenches(
                 f"the joint screws of chain {leg_name}/{chain.branch} have rank {r} instead of "
                 f"{generic} (a leg singularity)"
             )
+    line_of = functools.partial(governing_line, leg=leg_name, origin=origin, length_scale=scale)
     chain_actuation: list[Wrench] = []
     forces = iter(zip(stack.chain_forces, stack.chain_solved, strict=True))
     for c, chain in enumerate(chains):
@@ -1048,15 +1050,7 @@ def _leg_wrenches(
             force, solved = next(forces)
             if ranks.locked[c] < 6 and solved[0]:
                 chain_actuation.append(
-                    governing_line(
-                        force[0],
-                        leg=leg_name,
-                        role="actuation",
-                        origin=origin,
-                        length_scale=scale,
-                        joint=name,
-                        branch=chain.branch,
-                    )
+                    line_of(force[0], role="actuation", joint=name, branch=chain.branch)
                 )
     lines: list[FloatArray] = list(stack.constraint[0])
     if previous is not None:
@@ -1076,20 +1070,8 @@ def _leg_wrenches(
                 "its actuation wrench is undefined (a leg singularity)"
             )
             continue
-        actuation.append(
-            governing_line(
-                line[0],
-                leg=leg_name,
-                role="actuation",
-                origin=origin,
-                length_scale=scale,
-                joint=name,
-            )
-        )
-    constraint = tuple(
-        governing_line(c, leg=leg_name, role="constraint", origin=origin, length_scale=scale)
-        for c in lines
-    )
+        actuation.append(line_of(line[0], role="actuation", joint=name))
+    constraint = tuple(line_of(c, role="constraint") for c in lines)
     return LegWrenches(
         leg=leg_name,
         constraint=constraint,
