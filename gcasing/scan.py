@@ -62,7 +62,6 @@ from gcasing.wrenches import (
     _REFERENCE_FRAME,
     CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
-    ROUNDING,
     LegLayout,
     LegRanks,
     Verdict,
@@ -88,10 +87,7 @@ BoolArray = npt.NDArray[np.bool_]
 # per-pose path decides ranks at max(tol, its accuracy), up to ~3e-7 near a singularity,
 # and refines nearly singular assemblies: the margins keep the batch well away from both.
 _FALLBACK_SIGMA = 1e-3  # σ-ratio below this: near-singular, evaluated per pose
-_FALLBACK_RANK = CLEAR_RANK  # kept relative singular values, root separations, at least this
 _FALLBACK_CONDITION = 1e3 * DEFAULT_CASE_TOL  # unit class conditions, parallel-pair gaps
-_ROUNDING = ROUNDING  # what a structural zero may reach (dependent rows, couples' directions;
-# the robot files' 12 digits leave them at 1e-11), a tenth of the smallest per-pose threshold
 _PARALLEL = 1e-10  # pairs parallel at home stay parallel within this (classes: 1e-7)
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
 _SAME_ASSEMBLY = SAME_ASSEMBLY_GAP  # joint screws closer than this: one assembly

@@ -239,9 +239,8 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     evaluator = BatchEvaluator(robot)
     assert evaluator.plan is not None
-    from gcasing.scan import _FALLBACK_RANK
     from gcasing.screws import orthonormal_rows, reciprocal_rows
-    from gcasing.wrenches import _chain_rank_clear
+    from gcasing.wrenches import CLEAR_RANK, _chain_rank_clear
     from gcasing.wrenches import settled as _settled
 
     leg = evaluator.plan.legs[0]
@@ -265,7 +264,7 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     np.testing.assert_array_equal(got, want)
     assert got.any() and not got.all()
     assert np.all(rank[got] == chain_rank)
-    assert np.all(relative[got, chain_rank - 1] >= _FALLBACK_RANK)
+    assert np.all(relative[got, chain_rank - 1] >= CLEAR_RANK)
 
 
 @pytest.mark.parametrize("name", ["3-upu", "verne", "mcgill-smg"])
