@@ -60,7 +60,6 @@ from gcasing.rows import RowBlock, ScanRow
 from gcasing.screws import scaled_rows, unit_rows
 from gcasing.wrenches import (
     _REFERENCE_FRAME,
-    CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
     LegLayout,
     LegRanks,
