@@ -217,17 +217,20 @@ def _structure_poses(robot: Robot) -> Iterator[dict[str, float]]:
 def check_motion(robot: Robot, verdict: Verdict) -> None:
     """Check a robot's declared ``motion`` against the verdict of its home assembly.
 
-    ``motion: translational`` holds when the legs' constraint wrenches are couples only
-    and span all three (Sec. III of Kanaan et al.: a couple [0; n] forbids rotation
-    about n): nothing lets the platform rotate, and no constraint force hinders a
-    translation.
+    A couple [0; n] forbids rotation about n, a constraint force translation along
+    it (Sec. III of Kanaan et al.). ``motion: translational`` holds when the legs'
+    constraint wrenches are couples only and span all three: nothing lets the
+    platform rotate, and no constraint force hinders a translation.
+    ``motion: schoenflies`` holds when they are couples only, of rank 2 and every
+    one normal to the base z axis: the platform can turn about z and about no other
+    axis, and translate freely.
 
     Raises
     ------
     gcasing.errors.DescriptionError
         naming the file, the ``motion`` key and what the wrenches are.
     """
-    if robot.motion != "translational":
+    if robot.motion == "general":
         return
     constraint = [w for leg in verdict.legs for w in leg.constraint]
     kinds = {
@@ -236,13 +239,24 @@ def check_motion(robot: Robot, verdict: Verdict) -> None:
     couples = np.array([w.direction for w in constraint if w.type == "couple"]).reshape(-1, 3)
     sigma = np.linalg.svd(couples, compute_uv=False) if len(couples) else np.zeros(0)
     rank = int(np.sum(sigma > _MOTION_RANK_TOL * max(1.0, float(sigma[0]) if sigma.size else 0.0)))
-    if rank == 3 and kinds["force"] == kinds["screw"] == 0:
-        return
     found = ", ".join(f"{n} {kind}{'s' if n != 1 else ''}" for kind, n in kinds.items() if n)
+    lines = kinds["force"] == kinds["screw"] == 0
+    if robot.motion == "translational":
+        if rank == 3 and lines:
+            return
+        detail = f"couples of rank {rank}; translational needs couples of rank 3 and no force"
+    else:
+        # Unit axes: one tilted out of the base plane turns the platform about x or y.
+        tilted = int(np.sum(np.abs(couples[:, 2]) > _MOTION_RANK_TOL))
+        if rank == 2 and tilted == 0 and lines:
+            return
+        detail = (
+            f"couples of rank {rank}, {tilted} not normal to z; schoenflies needs couples "
+            "of rank 2, all normal to z, and no force"
+        )
     raise DescriptionError(
-        f"'translational', but at the home assembly the legs' constraint wrenches are "
-        f"{found or 'none'} (couples of rank {rank}; translational needs couples of rank 3 "
-        "and no force)",
+        f"{robot.motion!r}, but at the home assembly the legs' constraint wrenches are "
+        f"{found or 'none'} ({detail})",
         file=robot.path,
         line=robot.motion_line,
         element="motion",

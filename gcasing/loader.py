@@ -31,6 +31,7 @@ from gcasing.errors import (
     UnknownKeyError,
 )
 from gcasing.model import (
+    MOTION_FIXES,
     POSE_COORDINATES,
     Branch,
     Joint,
@@ -573,6 +574,30 @@ def _check_joint_counts(source: _Source, legs: Sequence[Leg]) -> None:
         raise _too_many("joints", str(total), MAX_JOINTS, source.file, source.line(["legs"]))
 
 
+def _check_motion(source: _Source, robot: Robot) -> None:
+    """A declared ``motion`` keeps some pose coordinates at the reference's
+    (:data:`gcasing.model.MOTION_FIXES`): the task may not list them, and the home
+    pose gives them the reference's values."""
+    fixed = MOTION_FIXES[robot.motion]
+    listed = [name for name in robot.task if name in fixed]
+    if listed:
+        raise source.error(
+            InvalidValueError,
+            f"lists {listed[0]!r}, which motion {robot.motion!r} keeps at the reference's "
+            f"(a {robot.motion} task leaves out {', '.join(fixed)})",
+            ["task"],
+        )
+    for name in fixed:
+        k = POSE_COORDINATES.index(name)
+        if robot.home[k] != robot.reference[k]:
+            raise source.error(
+                InvalidValueError,
+                f"{robot.home[k]:g}, but motion {robot.motion!r} keeps {name} at the "
+                f"reference's {robot.reference[k]:g}",
+                ["home", name] if name in (source.data.get("home") or {}) else ["home"],
+            )
+
+
 def _check_reach(source: _Source, robot: Robot) -> None:
     """Every rod reaches its attachment at the reference configuration (length check)."""
     R = rotation_from_pose(robot.reference)
@@ -666,6 +691,7 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
         motion=str(data.get("motion", "general")),
         motion_line=source.line(["motion"]) if "motion" in data else None,
     )
+    _check_motion(source, robot)
     _check_reach(source, robot)
     _check_urdf_closure(source, robot, [tip for _, tip in built])
     return robot

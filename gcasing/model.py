@@ -23,6 +23,7 @@ from gcasing._arrays import FloatArray
 
 __all__ = [
     "JOINT_COORDINATES",
+    "MOTION_FIXES",
     "POSE_COORDINATES",
     "Branch",
     "Joint",
@@ -41,6 +42,15 @@ POSE_COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
 """Platform pose coordinates: position of the platform reference point and ZYX angles.
 
 The orientation is ``R = Rz(rz) · Ry(ry) · Rx(rx)`` (radians)."""
+
+MOTION_FIXES: dict[str, tuple[str, ...]] = {
+    "general": (),
+    "translational": ("rx", "ry", "rz"),
+    "schoenflies": ("rx", "ry"),
+}
+"""The pose coordinates each declared ``motion`` keeps at the reference's. With ``rx``
+and ``ry`` fixed at ``rx0``, ``ry0``, ``R = Rz(rz) · Ry(ry0) · Rx(rx0)``: a Schönflies
+platform turns about the base z axis only."""
 
 
 class JointType(enum.StrEnum):
@@ -215,10 +225,12 @@ class Robot:
     path
         The description file, when loaded from one.
     motion
-        The declared platform motion: ``"general"`` (none declared), or
+        The declared platform motion: ``"general"`` (none declared),
         ``"translational"`` (the platform keeps its reference orientation, so the
-        task's translations fix the whole pose; checked at the home assembly by
-        :class:`gcasing.analysis.Analyzer`).
+        task's translations fix the whole pose) or ``"schoenflies"`` (it translates
+        and turns about the base z axis only: ``rx`` and ``ry`` keep their reference
+        values, :data:`MOTION_FIXES`); checked at the home assembly by
+        :class:`gcasing.analysis.Analyzer`.
     motion_line
         Line of the ``motion`` key in the description file, when known.
     """
@@ -237,9 +249,10 @@ class Robot:
 
     def free_pose(self) -> list[int]:
         """Indices in :data:`POSE_COORDINATES` of the pose coordinates the closure solves:
-        neither task coordinates nor fixed by the declared ``motion`` (a translational
-        platform keeps the reference orientation)."""
-        fixed = set(self.task) | ({"rx", "ry", "rz"} if self.motion == "translational" else set())
+        neither task coordinates nor fixed by the declared ``motion``
+        (:data:`MOTION_FIXES`: a translational platform keeps the reference
+        orientation, a Schönflies one its reference ``rx`` and ``ry``)."""
+        fixed = set(self.task) | set(MOTION_FIXES[self.motion])
         return [k for k, name in enumerate(POSE_COORDINATES) if name not in fixed]
 
     def joints(self) -> tuple[Joint, ...]:

@@ -41,6 +41,7 @@ source: "Angeles et al. 2006; Kanaan et al., Sec. V.C, Fig. 6; dimensions chosen
 units: m
 task: [x, y, z, rz]
 home: {x: 0, y: 0.3, z: 0.1, rz: 0}
+motion: schoenflies             # the platform turns about z only, rx = ry = 0 (checked at load)
 legs:
   - name: leg1
     joints:

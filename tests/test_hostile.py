@@ -786,13 +786,66 @@ def declared(name: str, motion: str) -> str:
     return head + task + line + newline + f"motion: {motion}\n" + tail
 
 
+def redeclared(text: str, old: str, new: str) -> str:
+    """``text`` with its first ``old`` replaced by ``new`` (which must be there)."""
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+SMG = (ROBOTS_DIR / "mcgill-smg.yaml").read_text(encoding="utf-8")  # an explicit file
+
 CASES += [
-    # A declared motion the legs do not allow (3-RPS: constraint forces, not couples).
+    # A declared motion the legs do not allow: the Gough–Stewart's UPS legs constrain
+    # nothing; the 3-UPU's three couples leave no rotation about z.
     Case(
         "motion-false-translational",
         ROBOT,
-        ["robot.yaml", "motion", "translational", "3 forces"],
+        ["robot.yaml", "motion", "translational", "none", "couples of rank 0"],
+        {
+            "robot.yaml": redeclared(
+                declared("gough-stewart", "translational"),
+                "task: [x, y, z, rx, ry, rz]",
+                "task: [x, y, z]",
+            )
+        },
+    ),
+    Case(
+        "motion-false-schoenflies",
+        ROBOT,
+        ["robot.yaml", "motion", "schoenflies", "3 couples", "couples of rank 3"],
+        {
+            "robot.yaml": redeclared(
+                (EXPLICIT / "3-upu.yaml").read_text(encoding="utf-8"),
+                "motion: translational",
+                "motion: schoenflies",
+            )
+        },
+    ),
+    # A task listing what the declared motion keeps at the reference's (the 3-RPS's
+    # tilts; the SMG's turn about z), a home pose moving it.
+    Case(
+        "motion-task-conflict",
+        ROBOT,
+        ["robot.yaml", "task", "'rx'", "'translational'"],
         {"robot.yaml": declared("3-rps", "translational")},
+    ),
+    Case(
+        "motion-task-conflict-rz",
+        ROBOT,
+        ["robot.yaml", "task", "'rz'", "'translational'"],
+        {"robot.yaml": redeclared(SMG, "motion: schoenflies", "motion: translational")},
+    ),
+    Case(
+        "motion-home-conflict",
+        ROBOT,
+        ["robot.yaml", "home, rx", "0.1", "'schoenflies'", "reference's 0"],
+        {
+            "robot.yaml": redeclared(
+                SMG,
+                "home: {x: 0, y: 0.3, z: 0.1, rz: 0}",
+                "home: {x: 0, y: 0.3, z: 0.1, rx: 0.1, rz: 0}\nreference: {x: 0, y: 0.3, z: 0.1}",
+            )
+        },
     ),
     Case(
         "motion-unknown-kind",

@@ -23,11 +23,11 @@ from gcasing.batch import BatchKinematics
 from gcasing.errors import DescriptionError
 from gcasing.kinematics import Assembly, Kinematics
 from gcasing.legs import ClosedForm
-from gcasing.loader import load, load_text
+from gcasing.loader import expand, load, load_text
 from gcasing.model import POSE_COORDINATES, JointType, Robot
 from gcasing.poses import grid_from_ranges
 from gcasing.scan import BatchEvaluator
-from tests.robotfiles import ROBOTS_DIR, load_undeclared
+from tests.robotfiles import ROBOTS_DIR, load_description, load_undeclared, moved_description
 from tests.test_scan import assert_same_row
 
 TOL = 1e-9
@@ -254,21 +254,88 @@ def test_batched_closed_form_is_the_per_pose_one_and_iterates_nothing() -> None:
         assert_batched_is_per_pose(kin, [random_task(robot, rng) for _ in range(6)], 1e-15)
 
 
-@pytest.mark.parametrize("name", ["3-rps", "3-prs"])
-def test_a_false_translational_declaration_is_refused(name: str) -> None:
-    """The 3-RPS and 3-PRS legs apply constraint forces, not couples: their platforms
-    turn (and move parasitically), so ``motion: translational`` is refused at load of
-    the analysis, one line naming the file, the key and what the wrenches are."""
-    text = (ROBOTS_DIR / f"{name}.yaml").read_text(encoding="utf-8")
-    text = text.replace("task: [z, rx, ry]\n", "task: [z, rx, ry]\nmotion: translational\n", 1)
-    robot = load_text(text, file=f"{name}-moved.yaml", base_dir=ROBOTS_DIR)
-    assert robot.motion == "translational" and robot.motion_line is not None
+@pytest.mark.parametrize(
+    ("name", "motion", "found"),
+    [
+        # The Verne's legs: two couples and a force (its platform turns about one axis
+        # coupled to its translation, and that force hinders a translation).
+        ("verne", "translational", "2 couples, 1 force (couples of rank 2;"),
+        ("verne", "schoenflies", "2 couples, 1 force (couples of rank 2, 2 not normal"),
+        # Three couples leave no rotation at all; the Orthoglide's six span three.
+        ("3-upu", "schoenflies", "3 couples (couples of rank 3,"),
+        ("delta-linear", "schoenflies", "(couples of rank 3,"),
+        ("orthoglide", "schoenflies", "6 couples (couples of rank 3,"),
+    ],
+)
+def test_a_false_declaration_is_refused(name: str, motion: str, found: str) -> None:
+    """A declared motion the legs' constraint wrenches do not give is refused when the
+    analysis starts, in one line naming the file, the key and what the wrenches are."""
+    data = expand(ROBOTS_DIR / f"{name}.yaml")
+    data["motion"] = motion
+    robot = load_description(data, ROBOTS_DIR / f"{name}-moved.yaml")
+    assert robot.motion == motion
     with pytest.raises(DescriptionError) as info:
         Analyzer(robot)
     message = str(info.value)
     assert "\n" not in message
-    assert message.startswith(f"{name}-moved.yaml:{robot.motion_line}: motion: ")
-    assert "3 forces" in message
+    path = ROBOTS_DIR / f"{name}-moved.yaml"
+    assert message.startswith(f"{path}:{robot.motion_line}: motion: '{motion}', but "), message
+    assert found in message, message
+
+
+@pytest.mark.parametrize(
+    ("name", "motion"), [("3-rps", "translational"), ("3-prs", "schoenflies")]
+)
+def test_a_declared_motion_refuses_a_task_listing_what_it_keeps(name: str, motion: str) -> None:
+    """The 3-RPS and 3-PRS tasks list the tilts rx and ry, which either motion keeps at
+    the reference's: the file contradicts itself, and is refused at load."""
+    data = expand(ROBOTS_DIR / f"{name}.yaml")
+    data["motion"] = motion
+    with pytest.raises(DescriptionError, match=f"task: lists 'rx', which motion '{motion}'"):
+        load_description(data, ROBOTS_DIR / f"{name}-moved.yaml")
+
+
+def test_a_tilted_smg_is_refused_as_schoenflies_about_z() -> None:
+    """The SMG tilted by 0.3 rad about x turns about its tilted axis: its four couples
+    (rank 2) are normal to that axis, not to z, so Schönflies motion about the base z
+    axis is refused; the untilted file is accepted (the next test)."""
+    c, s = np.cos(0.3), np.sin(0.3)
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    data = moved_description(expand(ROBOTS_DIR / "mcgill-smg.yaml"), tilt, np.zeros(3))
+    robot = load_description(data, ROBOTS_DIR / "mcgill-smg-tilted.yaml")
+    with pytest.raises(
+        DescriptionError, match=r"4 couples \(couples of rank 2, 4 not normal to z"
+    ):
+        Analyzer(robot)
+
+
+def test_the_smg_declared_schoenflies_keeps_rx_and_ry_and_moves_no_row() -> None:
+    """The McGill SMG's legs apply couples normal to z only (Sec. V.C): its declared
+    Schönflies motion is accepted, rx and ry are no unknowns, and assemblies and verdicts
+    at random poses are those of the numeric solve that has them as unknowns."""
+    declared = load(ROBOTS_DIR / "mcgill-smg.yaml")
+    undeclared = load_undeclared(ROBOTS_DIR / "mcgill-smg.yaml")
+    assert declared.motion == "schoenflies"
+    assert declared.free_pose() == [] and undeclared.free_pose() == [3, 4]
+    Analyzer(declared)  # accepted
+    rng = np.random.default_rng(17)
+    home = declared.home_task()
+    one, other = Kinematics(declared), Kinematics(undeclared)
+    compared = 0
+    for _ in range(8):
+        task = {
+            name: value + (0.05 if name != "rz" else 0.3) * float(rng.uniform(-1, 1))
+            for name, value in home.items()
+        }
+        got, want = one.assemble(task), other.assemble(task)
+        if not want.ok:
+            continue
+        assert np.all(got.pose[3:5] == declared.reference[3:5])  # kept, exactly
+        assert np.max(np.abs(want.pose[3:5])) <= 1e-12  # solved: zero to rounding
+        assert_same_assembly(got, want, declared)
+        assert_same_verdict(declared, got, want)
+        compared += 1
+    assert compared >= 6
 
 
 def test_a_true_declaration_is_accepted_and_fixes_the_orientation() -> None:
