@@ -645,12 +645,6 @@ def matrix_verdict(
 # --- per-pose helpers (stacks of one) -------------------------------------------------
 
 
-def _orthonormal(rows: FloatArray, scale: float, tol: float) -> FloatArray:
-    """An orthonormal basis (in coordinates (s, m/scale)) of the span of ``rows``."""
-    basis, rank, _ = orthonormal_rows(rows[None], scale, tol)
-    return np.asarray(basis[0, : int(rank[0])])
-
-
 def governing_line(
     screw: FloatArray,
     *,
@@ -672,12 +666,6 @@ def governing_line(
     return Wrench(
         leg, role, unit, kind, line["direction"], point, float(line["pitch"]), joint, branch
     )
-
-
-def _line_in_coset(w: FloatArray, others: FloatArray, scale: float) -> FloatArray:
-    """An element of ``w + span(others)`` of zero pitch if one is found near ``w``, else ``w``
-    (:func:`lines_in_coset` on a stack of one)."""
-    return np.asarray(lines_in_coset(w[None], others.reshape(1, -1, 6), scale)[0][0])
 
 
 def normalised_rows(rows: FloatArray, origin: FloatArray, length_scale: float) -> FloatArray:
