@@ -1,8 +1,8 @@
 """Closed-form inverse kinematics of standard legs, for stacks of full platform poses.
 
 When every leg of a robot is of a kind recognised here and the platform pose is
-fully determined (a task of all six coordinates, or a declared ``motion:
-translational``), the joint values of a pose follow from the pose alone, leg by
+fully determined (a task of all six coordinates, or those a declared ``motion``
+leaves), the joint values of a pose follow from the pose alone, leg by
 leg, with no closure iterations. Where the task leaves pose coordinates free
 (the parasitic motions of the 3-RPS, 3-PRS, VERNE), each leg reaches a full pose
 only where a few scalar conditions hold; when they are as many as the free
@@ -51,6 +51,7 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray, cross
 from gcasing.model import (
     POSE_COORDINATES,
+    Branch,
     Joint,
     JointType,
     Leg,
@@ -265,21 +266,29 @@ def _on_line(point: FloatArray, line_point: FloatArray, axis: FloatArray, tol: f
     return bool(np.linalg.norm(d - (d @ axis) * axis) <= tol)
 
 
-def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
-    """``U P`` to a sphere, or ``U P U`` to the platform frame (UPS, UPU)."""
-    if leg.mount != "base":
-        return None
-    if len(leg.branches) != 1:
+def _one_chain(
+    leg: Leg, types: list[JointType], spherical_end: bool, *, base_only: bool = True
+) -> tuple[Branch, tuple[Joint, ...]] | None:
+    """The branch and chain of a leg that is one chain of joints of ``types``, ending in
+    a sphere (``spherical_end``) or on the other body's frame, mounted on the base
+    (either body unless ``base_only``); None for any other leg."""
+    if (base_only and leg.mount != "base") or len(leg.branches) != 1:
         return None
     ((branch, chain),) = leg.chains()
-    types = [j.type for j in chain]
+    if [j.type for j in chain] != types or branch.spherical_end != spherical_end:
+        return None
+    return branch, chain
+
+
+def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``U P`` to a sphere, or ``U P U`` to the platform frame (UPS, UPU)."""
     tol = _GEOMETRY_TOL * robot.length_scale
-    if types == [JointType.U, JointType.P] and branch.spherical_end:
-        base, slider = chain
+    if ups := _one_chain(leg, [JointType.U, JointType.P], True):
+        branch, (base, slider) = ups
         wrist: Joint | None = None
         centre = _at_reference(robot, branch.attachment)
-    elif types == [JointType.U, JointType.P, JointType.U] and not branch.spherical_end:
-        base, slider, wrist = chain
+    elif upu := _one_chain(leg, [JointType.U, JointType.P, JointType.U], False):
+        _, (base, slider, wrist) = upu
         centre = wrist.point
     else:
         return None
@@ -379,16 +388,10 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``P R Pa R`` to the platform frame (Orthoglide)."""
-    if leg.mount != "base":
+    found = _one_chain(leg, [JointType.P, JointType.R, JointType.PA, JointType.R], False)
+    if found is None:
         return None
-    if len(leg.branches) != 1:
-        return None
-    ((branch, chain),) = leg.chains()
-    if [j.type for j in chain] != [JointType.P, JointType.R, JointType.PA, JointType.R]:
-        return None
-    if branch.spherical_end:
-        return None
-    slider, first, pa, last = chain
+    _, (slider, first, pa, last) = found
     assert pa.link is not None  # guaranteed by the loader
     tol = _GEOMETRY_TOL * robot.length_scale
     w, v, link, w_last = first.axes[0], pa.axes[0], pa.link, last.axes[0]
@@ -437,12 +440,10 @@ def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``R R R`` to a spherical end, the first two axes meeting at a point (a quadruped's
     hip abduction, hip flexion and knee to its foot contact, Solo-12); on the base or
     on the platform."""
-    if len(leg.branches) != 1:
+    found = _one_chain(leg, [JointType.R] * 3, True, base_only=False)
+    if found is None:
         return None
-    ((branch, chain),) = leg.chains()
-    if [j.type for j in chain] != [JointType.R] * 3 or not branch.spherical_end:
-        return None
-    first, second, third = chain
+    branch, (first, second, third) = found
     tol = _GEOMETRY_TOL * robot.length_scale
     a1, a2, a3 = first.axes[0], second.axes[0], third.axes[0]
     hip = _axes_meet(first.point, a1, second.point, a2, tol)
@@ -500,12 +501,10 @@ def _plane_condition(
 
 def _rps_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``R P`` to a spherical end on the base, the slider normal to the R axis (3-RPS)."""
-    if leg.mount != "base" or len(leg.branches) != 1:
+    found = _one_chain(leg, [JointType.R, JointType.P], True)
+    if found is None:
         return None
-    ((branch, chain),) = leg.chains()
-    if [j.type for j in chain] != [JointType.R, JointType.P] or not branch.spherical_end:
-        return None
-    pivot, slider = chain
+    branch, (pivot, slider) = found
     w, u = pivot.axes[0], slider.axes[0]
     if abs(float(w @ u)) > _GEOMETRY_TOL:
         return None  # the slider leaves the plane normal to the R axis
@@ -531,12 +530,10 @@ def _rps_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
 
 def _prs_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``P R`` to a spherical end on the base, the slider normal to the R axis (3-PRS)."""
-    if leg.mount != "base" or len(leg.branches) != 1:
+    found = _one_chain(leg, [JointType.P, JointType.R], True)
+    if found is None:
         return None
-    ((branch, chain),) = leg.chains()
-    if [j.type for j in chain] != [JointType.P, JointType.R] or not branch.spherical_end:
-        return None
-    slider, pivot = chain
+    branch, (slider, pivot) = found
     u, w = slider.axes[0], pivot.axes[0]
     if abs(float(w @ u)) > _GEOMETRY_TOL:
         return None  # the slider leaves the plane normal to the R axis
