@@ -428,7 +428,21 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
     from gcasing.topology import find_topology, sub_mechanism
 
     lm = read_loop_model(args.file, args.loops)
+    for warning in lm.warnings:
+        _say(f"warning: {warning}")
     base, platform, actuated = args.base, args.platform, args.actuated
+    if base is None and platform is None and actuated is not None:
+        # The whole mechanism, actuated by --actuated: only for a file that declares none.
+        if lm.actuated:
+            raise PoseInputError(
+                "--actuated names a sub-mechanism's actuators, or those of a file that "
+                f"declares none ({args.file.name} declares {', '.join(lm.actuated)}): give --base"
+            )
+        from gcasing.loops import sub_model
+
+        lm = sub_model(
+            lm, lm.joints, lm.loops, [x.strip() for x in actuated.split(",") if x.strip()]
+        )
     q0 = None
     configuration = args.configuration
     if configuration is not None:
@@ -450,8 +464,6 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
         q0 = lm.configuration(values)
     session = LoopSession.open(lm, q0, tol=tolerance)
     if base is None and platform is None:
-        if actuated is not None:
-            raise PoseInputError("--actuated names a sub-mechanism's actuators: give --base")
         return session
     topo = find_topology(lm, base, platform)
     chosen = None if actuated is None else [x.strip() for x in actuated.split(",") if x.strip()]

@@ -1,14 +1,19 @@
 """Closed-loop mechanisms as the ecosystem writes them: reading, loop kinematics, mounting.
 
-Two input forms, read unchanged:
+Input forms, read unchanged:
 
-- a URDF tree with a loop sidecar ``robot.yaml`` beside it (Gepetto's
+- a URDF tree with a loop sidecar beside it (``robot.yaml``, ``<stem>.yaml`` or the one
+  YAML file with a ``closed_loop`` key: :func:`find_sidecar`; Gepetto's
   example-parallel-robots / toolbox-parallel-robots, arXiv 2504.04767): ``closed_loop``
   (pairs of frame names), ``type`` (``3d``: the two frames' origins coincide; ``6d``:
-  the two frames coincide; gcasing's additions ``5d``/``revolute``, ``cylindrical``,
-  ``planar`` about the frames' z axes: :data:`LOOP_KINDS`), ``name_mot`` (the actuated
-  joints), optional ``joint_name``/``joint_type`` (a revolute standing in for a ball,
-  a universal joint or a rigid link: :data:`JOINT_TYPES`);
+  the two frames coincide, in any case; gcasing's additions ``5d``/``revolute``,
+  ``cylindrical``, ``planar`` about the frames' z axes: :data:`LOOP_KINDS`),
+  ``name_mot`` (the actuated joints), optional ``joint_name``/``joint_type`` (a
+  revolute standing in for a ball, a universal joint or a rigid link:
+  :data:`JOINT_TYPES`);
+- a URDF tree without a sidecar whose frames follow onshape-to-robot's
+  ``closing_NAME_1`` / ``closing_NAME_2`` convention (:func:`closing_loops`; actuated
+  joints: its ``<transmission>`` joints, else none declared);
 - an MJCF file whose ``<equality>`` holds ``connect`` (point) and ``weld`` (frame)
   constraints, built by Pinocchio's MJCF parser (actuated joints: those of
   ``<actuator>``'s ``joint=`` attributes).
@@ -21,9 +26,14 @@ the closed configuration nearest a given one.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import re
+import sys
+import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,12 +56,18 @@ __all__ = [
     "LOOP_ALIASES",
     "LOOP_KINDS",
     "LOOP_SUFFIXES",
+    "MAX_LINKS",
     "MAX_LOOPS",
+    "MAX_VELOCITIES",
     "Loop",
     "LoopModel",
     "Mounting",
     "MountingError",
+    "check_loop_ends",
+    "check_urdf_tree",
+    "closing_loops",
     "distance",
+    "find_sidecar",
     "mount",
     "read_loop_model",
     "sub_model",
@@ -124,15 +140,17 @@ class LoopModel:
     model: Any
     loops: tuple[Loop, ...]
     actuated: tuple[str, ...]
-    source: str  # "urdf+sidecar" or "mjcf"
+    source: str  # "urdf+sidecar", "urdf+closing" (closing_* frames) or "mjcf"
     sidecar: str | None = None
     springs: tuple[str, ...] = ()  # MJCF joints with a stiffness: held in a sub-mechanism
     held: tuple[str, ...] = ()  # movable joints held where they are (not in ``joints``)
+    warnings: tuple[str, ...] = ()  # one line each, for the reader (e.g. a sidecar typo)
     data: Any = field(init=False, repr=False)
     frame_ids: dict[str, int] = field(init=False, repr=False)
     joints: tuple[str, ...] = field(init=False)
     columns: dict[str, tuple[int, int]] = field(init=False)
     length_scale: float = field(init=False)
+    _held_columns: list[int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         import pinocchio as pin
@@ -153,6 +171,8 @@ class LoopModel:
             columns[name] = (int(joint.idx_v), int(joint.idx_v + joint.nv))
         self.joints = tuple(joints)
         self.columns = columns
+        free = set(self.dofs())
+        self._held_columns = [k for k in range(m.nv) if k not in free]
         q = self.neutral()
         pin.forwardKinematics(m, self.data, q)
         origins = np.array([self.data.oMi[j].translation for j in range(1, m.njoints)])
@@ -166,6 +186,12 @@ class LoopModel:
     @property
     def rows(self) -> int:
         return sum(loop.rows for loop in self.loops)
+
+    @property
+    def source_label(self) -> str:
+        """:attr:`source`, with the sidecar's file name when one was read (it may differ
+        from the URDF's stem: :func:`find_sidecar`)."""
+        return f"{self.source} {Path(self.sidecar).name}" if self.sidecar else self.source
 
     def dofs(self, names: Sequence[str] | None = None) -> list[int]:
         """Velocity indices of ``names`` (default: every joint of :attr:`joints`)."""
@@ -311,8 +337,7 @@ class LoopModel:
             elif loop.kind in ("5d", "cylindrical", "planar"):
                 blocks.append(np.cross(R_b[:, 2], R_a[:, :2].T) @ dw)
         K = np.vstack(blocks) if blocks else np.zeros((0, self.model.nv))
-        held = [k for k in range(self.model.nv) if k not in set(self.dofs())]
-        K[:, held] = 0.0
+        K[:, self._held_columns] = 0.0
         return np.asarray(K, dtype=float)
 
     def transmitted(self, loop: Loop, J: FloatArray) -> FloatArray:
@@ -368,8 +393,10 @@ def _suggest(name: str, candidates: Iterable[str]) -> str:
 
 
 def read_loop_model(path: str | Path, loops_file: str | Path | None = None) -> LoopModel:
-    """Read a closed-loop mechanism: ``.urdf`` (with ``loops_file`` or the ``robot.yaml``
-    / ``<stem>.yaml`` beside it) or ``.xml`` (MJCF); a ``.xacro`` file is refused."""
+    """Read a closed-loop mechanism: ``.urdf`` (with ``loops_file``, else the sidecar
+    :func:`find_sidecar` finds beside it, else the ``closing_*`` frames of the
+    onshape-to-robot / PlaCo convention: :func:`closing_loops`) or ``.xml`` (MJCF); a
+    ``.xacro`` file is refused."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".xacro":
@@ -389,21 +416,157 @@ def read_loop_model(path: str | Path, loops_file: str | Path | None = None) -> L
         raise DescriptionError(
             f"{path.suffix or 'no suffix'}: not a closed-loop file (.urdf or .xml)", file=str(path)
         )
-    if loops_file is None:
-        for candidate in (path.with_name("robot.yaml"), path.with_suffix(".yaml")):
-            if candidate.is_file():
-                loops_file = candidate
-                break
-        else:
+    sidecar = Path(loops_file) if loops_file is not None else find_sidecar(path)
+    return _read_urdf(path, text, sidecar)
+
+
+_SIDECAR_KEY = re.compile(r"^closed_loop\s*:", re.MULTILINE)
+_MAX_DIRECTORY_ENTRIES = 1024  # entries of a URDF's folder looked at for its sidecar
+_MAX_SIDECAR_BYTES = 1024**2
+
+
+def find_sidecar(path: Path) -> Path | None:
+    """The loop sidecar of the URDF ``path``: ``robot.yaml`` beside it, else
+    ``<stem>.yaml``, else the one YAML file (``.yaml``, ``.yml``) of its folder with a
+    top-level ``closed_loop:`` key (Gepetto's loader takes the sidecar's name from its
+    robot list, e.g. ``true_talos_2_legs``: ``talos_full_v2.urdf`` + ``robot.yaml``);
+    ``None`` when there is none. Several such YAML files are a one-line error."""
+    for candidate in (path.with_name("robot.yaml"), path.with_suffix(".yaml")):
+        if candidate.is_file():
+            return candidate
+    found: list[Path] = []
+    try:
+        with os.scandir(path.parent) as entries:
+            for k, entry in enumerate(entries):
+                if k >= _MAX_DIRECTORY_ENTRIES:
+                    break
+                name = entry.name
+                if not name.lower().endswith((".yaml", ".yml")) or not entry.is_file():
+                    continue
+                if entry.stat().st_size > _MAX_SIDECAR_BYTES:
+                    continue
+                text = inputs.read_text(entry.path, limit=_MAX_SIDECAR_BYTES, what="YAML file")
+                if _SIDECAR_KEY.search(text):
+                    found.append(Path(entry.path))
+    except OSError:
+        return None
+    if len(found) > 1:
+        names = ", ".join(sorted(p.name for p in found))
+        raise DescriptionError(
+            f"several loop sidecars beside it ({names}): give one with --loops FILE",
+            file=str(path),
+        )
+    return found[0] if found else None
+
+
+MAX_VELOCITIES = 200
+"""At most this many velocity coordinates in a URDF closed-loop file (revolute,
+continuous, prismatic joints 1, planar 3, floating 6, counted on the XML before
+Pinocchio reads it): Pinocchio 4.1's ``Data`` holds second-order derivative tensors of
+``nv × nv × nv`` numbers (0.5 GB at ``nv = 200``, 1.1 GB at 256, growing as ``nv³``)."""
+
+MAX_LINKS = 1024
+"""At most this many links in a URDF closed-loop file (links on fixed joints become
+Pinocchio frames, which cost little)."""
+
+_URDF_VELOCITIES = {"revolute": 1, "continuous": 1, "prismatic": 1, "planar": 3, "floating": 6}
+
+
+def check_urdf_tree(path: Path, root: ET.Element) -> None:
+    """The URDF ``root`` is one tree, within the size limits, before Pinocchio reads it
+    (its parser, urdfdom, reports a broken tree on the C++ standard error stream, and
+    takes a link that is the child of two joints as two bodies): unique link and joint
+    names, every joint's links exist, no link is the child of two joints, one root,
+    every link reached from it; at most :data:`MAX_LINKS` links and
+    :data:`MAX_VELOCITIES` velocity coordinates."""
+    where = str(path)
+    links = [str(link.get("name")) for link in root.findall("link")]
+    if len(links) > MAX_LINKS:
+        raise DescriptionError(f"{len(links)} links: at most {MAX_LINKS}", file=where)
+    joints = root.findall("joint")
+    velocities = sum(_URDF_VELOCITIES.get(str(j.get("type")), 0) for j in joints)
+    if velocities > MAX_VELOCITIES:
+        raise DescriptionError(
+            f"{velocities} joint velocity coordinates ({len(joints)} joints): at most "
+            f"{MAX_VELOCITIES} (loops.MAX_VELOCITIES)",
+            file=where,
+        )
+    known: set[str] = set()
+    for name in links:
+        if name in known:
+            raise DescriptionError(f"link {name!r} is defined twice", file=where)
+        known.add(name)
+    parent_of: dict[str, str] = {}
+    children: dict[str, list[str]] = {}
+    names: set[str] = set()
+    for joint in joints:
+        name = str(joint.get("name"))
+        if name in names:
+            raise DescriptionError(f"joint {name!r} is defined twice", file=where)
+        names.add(name)
+        ends = []
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            link = str(element.get("link")) if element is not None else ""
+            if link not in known:
+                raise BrokenReferenceError(
+                    f"joint {name!r}: no {end} link {link!r}{_suggest(link, known)}", file=where
+                )
+            ends.append(link)
+        parent, child = ends
+        if child in parent_of:
             raise DescriptionError(
-                f"no loop sidecar: neither {path.with_name('robot.yaml').name} nor "
-                f"{path.with_suffix('.yaml').name} is beside it (give --loops FILE)",
-                file=str(path),
+                f"link {child!r} is the child of two joints ({parent_of[child]!r} and "
+                f"{name!r}): a URDF is a tree; close a loop with a sidecar or closing_* frames",
+                file=where,
             )
-    return _read_urdf(path, text, Path(loops_file))
+        parent_of[child] = name
+        children.setdefault(parent, []).append(child)
+    roots = [link for link in links if link not in parent_of]
+    if len(roots) != 1:
+        what = ", ".join(repr(r) for r in roots[:4]) if roots else "none (a cycle)"
+        raise DescriptionError(f"a URDF tree has one root link, found {what}", file=where)
+    reached, stack = {roots[0]}, [roots[0]]
+    while stack:
+        for child in children.get(stack.pop(), []):
+            if child not in reached:
+                reached.add(child)
+                stack.append(child)
+    if len(reached) != len(links):
+        cut = sorted(set(links) - reached)[0]
+        raise DescriptionError(
+            f"link {cut!r} is on a cycle of joints, not reached from the root {roots[0]!r}",
+            file=where,
+        )
 
 
-def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[list[str]]:
+    """Capture what C++ code writes on file descriptor 2 (urdfdom's console messages)
+    into the yielded list, instead of the terminal."""
+    lines: list[str] = []
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stderr (captured in tests)
+        fd = 2
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), fd)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read(64 * 1024).decode("utf-8", "replace")
+            lines.extend(line.strip() for line in text.splitlines() if line.strip())
+
+
+def _build_urdf(path: Path, text: str) -> Any:
+    """Pinocchio's model of the URDF ``text``, after gcasing's checks of the XML
+    (elements, numbers, the tree and its size); urdfdom's console output is captured
+    and, when it fails, its first line is the error's."""
     import pinocchio as pin
 
     from gcasing.urdf import _check_elements, _ReadError
@@ -412,11 +575,107 @@ def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
         _check_elements(text.encode("utf-8"))
     except _ReadError as exc:
         raise DescriptionError(str(exc), file=str(path)) from None
-    _check_numbers(path, ET.fromstring(text), _URDF_NUMBERS)
-    try:
-        model = pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as exc:
-        raise DescriptionError(f"Pinocchio cannot build it ({exc})", file=str(path)) from None
+    root = ET.fromstring(text)
+    _check_numbers(path, root, _URDF_NUMBERS)
+    check_urdf_tree(path, root)
+    with _captured_stderr() as said:
+        try:
+            return pin.buildModelFromXML(text)
+        except (RuntimeError, ValueError) as exc:
+            problem = str(exc)
+    why = f"{said[0]}; " if said else ""
+    raise DescriptionError(f"Pinocchio cannot build it ({why}{problem})", file=str(path))
+
+
+def _transmission_joints(root: ET.Element) -> list[str]:
+    """The joints of the URDF's ``<transmission>`` elements (ROS's actuator list)."""
+    out: list[str] = []
+    for transmission in root.findall("transmission"):
+        for joint in transmission.findall("joint"):
+            name = joint.get("name")
+            if name and name not in out:
+                out.append(str(name))
+    return out
+
+
+_CLOSING = re.compile(r"^closing_(.+)_([12])(_z)?$")
+
+
+def closing_loops(model: Any, path: Path) -> list[Loop]:
+    """The loops of the onshape-to-robot convention (``assembly.py``: a mate named
+    ``closing_NAME`` becomes frames ``closing_NAME_1`` and ``closing_NAME_2`` at the mate
+    connector on its two parts, a URDF dummy link each; a revolute mate adds
+    ``closing_NAME_1_z`` and ``closing_NAME_2_z``, 0.1 m along each connector's z axis):
+    each pair is a ``3d`` loop (the two points coincide, as PlaCo's relative-position
+    task and the MuJoCo ``connect`` the exporter writes; a URDF does not say whether
+    the mate was fastened or a ball), a pair with its ``_z`` points a ``5d`` loop (a
+    revolute about the connectors' common z axis), or two ``3d`` loops when the ``_z``
+    points are not on their connector's z axis."""
+    frames = {str(f.name): k for k, f in enumerate(model.frames)}
+    found: dict[str, set[str]] = {}
+    for name in frames:
+        match = _CLOSING.match(name)
+        if match:
+            found.setdefault(match.group(1), set()).add(match.group(2) + (match.group(3) or ""))
+    loops: list[Loop] = []
+    for stem in sorted(found):
+        ends = found[stem]
+        a, b = f"closing_{stem}_1", f"closing_{stem}_2"
+        if not {"1", "2"} <= ends:
+            have = next(iter(sorted(ends)))
+            raise BrokenReferenceError(
+                f"frame closing_{stem}_{have} has no partner "
+                f"closing_{stem}_{'2' if have.startswith('1') else '1'}{have[1:]}",
+                file=str(path),
+            )
+        if {"1_z", "2_z"} <= ends:
+            if all(
+                _on_z_axis(model, frames[f"closing_{stem}_{k}"], frames[f"closing_{stem}_{k}_z"])
+                for k in (1, 2)
+            ):
+                loops.append(Loop(f"closing_{stem}", "5d", a, b))
+            else:
+                loops.append(Loop(f"closing_{stem}", "3d", a, b))
+                loops.append(Loop(f"closing_{stem}_z", "3d", f"{a}_z", f"{b}_z"))
+        else:
+            loops.append(Loop(f"closing_{stem}", "3d", a, b))
+    return loops
+
+
+def _on_z_axis(model: Any, frame: int, point: int) -> bool:
+    """Whether frame ``point``'s origin is on frame ``frame``'s positive z axis (the two
+    on one body): the ``_z`` point of a revolute closing."""
+    f, p = model.frames[frame], model.frames[point]
+    if int(f.parentJoint) != int(p.parentJoint):
+        return False
+    # Frame placements are in their parent joint's frame.
+    offset = np.asarray(f.placement.actInv(p.placement.translation), dtype=float)
+    return bool(offset[2] > 0 and np.linalg.norm(offset[:2]) <= 1e-6 * offset[2])
+
+
+def _no_loops(path: Path) -> str:
+    """What was looked for, when a URDF has neither a sidecar nor closing frames."""
+    names = dict.fromkeys(["robot.yaml", path.with_suffix(".yaml").name])
+    return (
+        f"no loop found: no loop sidecar ({', '.join(names)}, or the one YAML file with a "
+        "closed_loop key beside it) and no closing_NAME_1 / closing_NAME_2 frames "
+        "(onshape-to-robot): give --loops FILE"
+    )
+
+
+def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
+    model = _build_urdf(path, text)
+    if sidecar is None:
+        loops = closing_loops(model, path)
+        if not loops:
+            raise DescriptionError(_no_loops(path), file=str(path))
+        if len(loops) > MAX_LOOPS:
+            raise DescriptionError(f"{len(loops)} loops: at most {MAX_LOOPS}", file=str(path))
+        motors = _transmission_joints(ET.fromstring(text))
+        check_loop_ends(model, loops, str(path))
+        result = LoopModel(str(path), model, tuple(loops), tuple(motors), "urdf+closing")
+        _check_actuated(result, str(path), "<transmission>")
+        return result
     raw = inputs.load(inputs.read_text(sidecar, what="loop sidecar"), str(sidecar))
     where = str(sidecar)
     if not isinstance(raw, dict):
@@ -462,10 +721,14 @@ def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
             raise InvalidValueError(
                 f"expected [frame, frame], got {pair!r}", file=where, element=element
             )
+        # Upstream reads '3D' and '3d' as a point loop (any other value as 6D).
+        kind = kind.lower() if isinstance(kind, str) else kind
         kind = LOOP_ALIASES.get(kind, kind) if isinstance(kind, str) else kind
         if kind not in LOOP_KINDS:
             raise InvalidValueError(
-                f"expected one of {names}, got {kind!r}", file=where, element=f"type[{k}]"
+                f"expected one of {names}, got {kind!r} (in any case)",
+                file=where,
+                element=f"type[{k}]",
             )
         for name in pair:
             if not model.existFrame(name):
@@ -480,24 +743,60 @@ def _read_urdf(path: Path, text: str, sidecar: Path) -> LoopModel:
         raise InvalidValueError(
             f"a list of joint names, got {motors!r}", file=where, element="name_mot"
         )
-    model = _retyped(model, raw, path, where)
-    result = LoopModel(str(path), model, tuple(loops), tuple(motors), "urdf+sidecar", where)
+    model, warnings = _retyped(model, raw, path, where)
+    check_loop_ends(model, loops, where)
+    result = LoopModel(
+        str(path), model, tuple(loops), tuple(motors), "urdf+sidecar", where, warnings=warnings
+    )
     _check_actuated(result, where, "name_mot")
     return result
 
 
-JOINT_TYPES = ("SPHERICAL", "CARDAN", "FIXED")
+def check_loop_ends(model: Any, loops: Sequence[Loop], where: str) -> None:
+    """Each loop joins two frames on two bodies: a loop of a frame to itself, or of two
+    frames on one body (one Pinocchio joint: links welded by fixed joints are one
+    body), constrains nothing and is refused."""
+    for k, loop in enumerate(loops, start=1):
+        element = f"loop {k} ({loop.name})"
+        if loop.frame_a == loop.frame_b:
+            raise InvalidValueError(
+                f"joins frame {loop.frame_a!r} to itself: a loop joins two bodies",
+                file=where,
+                element=element,
+            )
+        ja = int(model.frames[int(model.getFrameId(loop.frame_a))].parentJoint)
+        jb = int(model.frames[int(model.getFrameId(loop.frame_b))].parentJoint)
+        if ja == jb:
+            raise InvalidValueError(
+                f"frames {loop.frame_a!r} and {loop.frame_b!r} are on one body (joint "
+                f"{str(model.names[ja])!r}): a loop joins two bodies",
+                file=where,
+                element=element,
+            )
+
+
+UJOINT_TYPES = tuple(f"UJOINT_{a}{b}" for a in "XYZ" for b in "XYZ" if a != b)
+"""``UJOINT_AB``: a universal joint, a revolute about the joint frame's ``A`` axis then
+one about the (moved) ``B`` axis (Gepetto's loader reads the last two letters:
+``loader_tools.py``, ``ujoints_type[joint_type[-2]]`` then ``[-1]``)."""
+
+JOINT_TYPES = ("SPHERICAL", "CARDAN", "FIXED", *UJOINT_TYPES)
 """What a sidecar's ``joint_type`` may make of a joint named in ``joint_name`` (the
 convention of Gepetto's example-parallel-robots loader: a URDF has no ball or
-universal joint, so a revolute stands in for one)."""
+universal joint, so a revolute stands in for one). ``CARDAN`` is the loader's older
+name of ``UJOINT_XY`` (commit c725d36, replaced by ``UJOINT_*`` in 751f2b8)."""
 
 
-def _retyped(model: Any, raw: Mapping[str, Any], path: Path, where: str) -> Any:
-    """The model with the sidecar's ``joint_name`` joints turned into ``joint_type``:
-    ``SPHERICAL`` a ball at the joint's placement; ``CARDAN`` two revolutes, about the
-    joint frame's x then y (named ``NAME_X``, ``NAME_Y``; the child body and frames
-    follow ``NAME_Y``); ``FIXED`` locked at its neutral value. Every frame keeps its
-    name and placement."""
+def _retyped(
+    model: Any, raw: Mapping[str, Any], path: Path, where: str
+) -> tuple[Any, tuple[str, ...]]:
+    """The model with the sidecar's ``joint_name`` joints turned into ``joint_type``, and
+    the warnings: ``SPHERICAL`` a ball at the joint's placement; ``UJOINT_AB`` (and
+    ``CARDAN`` = ``UJOINT_XY``) two revolutes, about the joint frame's ``A`` axis then
+    ``B`` (named ``NAME_A``, ``NAME_B``, with a joint frame each; the child body and
+    frames follow ``NAME_B``); ``FIXED`` locked at its neutral value. Every frame keeps
+    its name and placement. A named joint the URDF lacks is a warning naming the
+    nearest joint (Gepetto's loader ignores it)."""
     import pinocchio as pin
 
     names = raw.get("joint_name", [])
@@ -511,50 +810,58 @@ def _retyped(model: Any, raw: Mapping[str, Any], path: Path, where: str) -> Any:
             file=where,
             element="joint_type",
         )
-    if not names:
-        return model
     joints = [str(n) for n in model.names]
     retype: dict[str, str] = {}
+    warnings: list[str] = []
     for k, (name, kind) in enumerate(zip(names, types, strict=True), start=1):
-        if name not in joints[1:]:
-            raise BrokenReferenceError(
-                f"no joint {name!r} in {path.name}{_suggest(name, joints[1:])}",
-                file=where,
-                element=f"joint_name[{k}]",
-            )
         if kind.upper() not in JOINT_TYPES:
             raise InvalidValueError(
                 f"expected one of {', '.join(JOINT_TYPES)}, got {kind!r}",
                 file=where,
                 element=f"joint_type[{k}]",
             )
+        if name not in joints[1:]:
+            warnings.append(
+                f"{where}: joint_name[{k}]: no joint {name!r} in {path.name}"
+                f"{_suggest(name, joints[1:])}: ignored, as Gepetto's loader does"
+            )
+            continue
         if name in retype:
             raise InvalidValueError(
                 f"joint {name!r} is named twice", file=where, element=f"joint_name[{k}]"
             )
-        retype[name] = kind.upper()
+        upper = kind.upper()
+        retype[name] = "UJOINT_XY" if upper == "CARDAN" else upper
         if name in raw.get("name_mot", []):
             raise InvalidValueError(
-                f"joint {name!r} is actuated (name_mot): it cannot be made {retype[name]}",
+                f"joint {name!r} is actuated (name_mot): it cannot be made {upper}",
                 file=where,
                 element=f"joint_type[{k}]",
             )
+    if not retype:
+        return model, tuple(warnings)
+    axes = {"X": pin.JointModelRX, "Y": pin.JointModelRY, "Z": pin.JointModelRZ}
     new = pin.Model()
     new.name = model.name
     ends: dict[int, int] = {0: 0}  # old joint id -> the new joint its body hangs on
     fixed: list[str] = []
+    split: list[tuple[str, int]] = []  # (name, new joint id) of each universal joint's halves
     for j in range(1, model.njoints):
         name, parent = joints[j], ends[int(model.parents[j])]
         placement, joint = model.jointPlacements[j], model.joints[j]
         kind = retype.get(name)
         if kind == "SPHERICAL":
             joint = pin.JointModelSpherical()
-        elif kind == "CARDAN":
-            parent = new.addJoint(parent, pin.JointModelRX(), placement, f"{name}_X")
-            joint, placement, name = pin.JointModelRY(), pin.SE3.Identity(), f"{name}_Y"
+        elif kind is not None and kind.startswith("UJOINT_"):
+            first, second = kind[-2], kind[-1]
+            parent = new.addJoint(parent, axes[first](), placement, f"{name}_{first}")
+            split.append((f"{name}_{first}", parent))
+            joint, placement, name = axes[second](), pin.SE3.Identity(), f"{name}_{second}"
         elif kind == "FIXED":
             fixed.append(name)
         ends[j] = new.addJoint(parent, joint, placement, name)
+        if kind is not None and kind.startswith("UJOINT_"):
+            split.append((name, ends[j]))
         new.appendBodyToJoint(ends[j], model.inertias[j], pin.SE3.Identity())
     for frame in list(model.frames)[1:]:  # the universe frame is already there
         parent_frame = str(model.frames[int(frame.parentFrame)].name)
@@ -569,10 +876,13 @@ def _retyped(model: Any, raw: Mapping[str, Any], path: Path, where: str) -> Any:
             ),
             False,
         )
+    for name, jid in split:  # as Gepetto's loader: a joint frame for each half
+        if not new.existFrame(name):
+            new.addFrame(pin.Frame(name, jid, 0, pin.SE3.Identity(), pin.FrameType.JOINT), False)
     if fixed:
         ids = [int(new.getJointId(n)) for n in fixed]
         new = pin.buildReducedModel(new, ids, pin.neutral(new))
-    return new
+    return new, tuple(warnings)
 
 
 # Numeric attributes Pinocchio reads that gcasing.urdf's checks (joints only) leave out:
@@ -720,6 +1030,7 @@ def sub_model(
         lm.sidecar,
         lm.springs,
         (*lm.held, *held),
+        lm.warnings,
     )
     _check_actuated(result, lm.path, "--actuated")
     return result

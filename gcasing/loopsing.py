@@ -646,7 +646,7 @@ def session_header(session: LoopSession) -> list[str]:
     """The first lines of a session's table: the file, its mounting, its generic ranks."""
     lm, start, g = session.model, session.start, session.generic
     return [
-        f"{lm.name} ({lm.path}; {lm.source}): {len(lm.loops)} loops "
+        f"{lm.name} ({lm.path}; {lm.source_label}): {len(lm.loops)} loops "
         f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
         f"{len(lm.actuated)} actuators ({', '.join(lm.actuated) or 'none declared'})",
         f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "

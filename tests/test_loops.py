@@ -732,47 +732,73 @@ SIDE = (
 )
 
 
-def test_sidecar_joint_types_rebuild_the_tree(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "universal", ["CARDAN", "UJOINT_XY", "UJOINT_ZY", "UJOINT_YZ", "ujoint_zx"]
+)
+def test_sidecar_joint_types_rebuild_the_tree(universal: str, tmp_path: Path) -> None:
     """``joint_name``/``joint_type`` (example-parallel-robots' loader convention): at
     the neutral configuration every frame of the rebuilt tree is where the URDF's is;
-    a SPHERICAL joint has three rates (a ball at the joint's origin), a CARDAN joint is
-    two revolutes about its frame's x and y (both through its origin), a FIXED one is
-    gone. Checked against Pinocchio's own model of the unchanged URDF."""
+    a SPHERICAL joint has three rates (a ball at the joint's origin), a ``UJOINT_AB``
+    joint (``CARDAN``: the older ``UJOINT_XY``) is two revolutes about its frame's A
+    then B axis (both through its origin; the loader takes ``joint_type[-2]`` then
+    ``[-1]``), with a joint frame each; a FIXED one is gone. Checked against
+    Pinocchio's own model of the unchanged URDF."""
     import pinocchio as pin
 
     urdf = _copy_fivebar(
         tmp_path,
         SIDE + "joint_name: [closedloop1_A, free1, free2]\n"
-        "joint_type: [SPHERICAL, CARDAN, fixed]\n",
+        f"joint_type: [SPHERICAL, {universal}, fixed]\n",
     )
     old, new = read_loop_model(FIVEBAR).model, read_loop_model(urdf).model
     d_old, d_new = old.createData(), new.createData()
     pin.framesForwardKinematics(old, d_old, pin.neutral(old))
     pin.computeJointJacobians(new, d_new, pin.neutral(new))
     pin.updateFramePlacements(new, d_new)
-    for frame in new.frames:
-        name = str(frame.name)
-        placement = d_old.oMf[old.getFrameId(name)].homogeneous
+    letters = "XY" if universal == "CARDAN" else universal[-2:].upper()
+    halves = [f"free1_{letter}" for letter in letters]
+    frame = d_old.oMi[old.getJointId("free1")]
+    for f in new.frames:
+        name = str(f.name)
+        placement = frame if name in halves else d_old.oMf[old.getFrameId(name)]
         np.testing.assert_allclose(
-            d_new.oMf[new.getFrameId(name)].homogeneous, placement, atol=1e-12
+            d_new.oMf[new.getFrameId(name)].homogeneous, placement.homogeneous, atol=1e-12
         )
     names = [str(n) for n in new.names]
-    assert "free2" not in names and {"free1_X", "free1_Y"} <= set(names)
+    assert "free2" not in names and set(halves) <= set(names)
     assert new.joints[new.getJointId("closedloop1_A")].nv == 3
-    frame = d_old.oMi[old.getJointId("free1")]
-    for suffix, column in (("_X", 0), ("_Y", 1)):
-        joint = new.joints[new.getJointId("free1" + suffix)]
+    assert [new.existFrame(h) for h in halves] == [True, True]
+    assert new.parents[new.getJointId(halves[1])] == new.getJointId(halves[0])
+    for half, letter in zip(halves, letters, strict=True):
+        joint = new.joints[new.getJointId(half)]
         twist = d_new.J[:, joint.idx_v]  # WORLD: (v at the origin; w)
-        np.testing.assert_allclose(twist[3:], frame.rotation[:, column], atol=1e-12)
+        np.testing.assert_allclose(twist[3:], frame.rotation[:, "XYZ".index(letter)], atol=1e-12)
         # the axis passes through the joint's origin: v = -w x origin
         np.testing.assert_allclose(twist[:3], -np.cross(twist[3:], frame.translation), atol=1e-12)
-    assert new.nv == old.nv - 1 + 2 + 1  # free2 gone, the ball +2, the cardan +1
+    assert new.nv == old.nv - 1 + 2 + 1  # free2 gone, the ball +2, the universal joint +1
+
+
+def test_sidecar_joint_the_urdf_lacks_is_a_warning(tmp_path: Path) -> None:
+    """A ``joint_name`` the URDF lacks (disney_robot's ``left_spherical_free_foot``
+    for ``left_sĥerical_free_foot``): ignored, as Gepetto's loader does, with one
+    warning line on stderr naming the nearest joint; the analysis goes on."""
+    urdf = _copy_fivebar(
+        tmp_path, SIDE + "joint_name: [fre1, free2]\njoint_type: [SPHERICAL, FIXED]\n"
+    )
+    lm = read_loop_model(urdf)
+    assert len(lm.warnings) == 1
+    assert "joint_name[1]: no joint 'fre1'" in lm.warnings[0]
+    assert "did you mean 'free1'" in lm.warnings[0]
+    assert "free2" not in [str(n) for n in lm.model.names]  # the rest is applied
+    result = runner.invoke(app, ["check", str(urdf)])
+    assert result.exit_code == 0, result.output
+    warned = [line for line in result.stderr.splitlines() if "warning" in line]
+    assert len(warned) == 1 and "'fre1'" in warned[0], result.stderr
 
 
 @pytest.mark.parametrize(
     ("extra", "says"),
     [
-        ("joint_name: [free9]\njoint_type: [FIXED]\n", "joint_name[1]: no joint 'free9'"),
         ("joint_name: [free1]\njoint_type: [BALL]\n", "joint_type[1]: expected one of"),
         ("joint_name: [free1, free2]\njoint_type: [FIXED]\n", "one type per joint"),
         ("joint_name: [mot1]\njoint_type: [FIXED]\n", "'mot1' is actuated (name_mot)"),
