@@ -312,8 +312,9 @@ CASES = [
     ),
     Case(
         "actuated-without-base",
-        ["check", "tests/data/pinocchio/closed_chain.xml", "--actuated", "left-knee"],
-        ["--actuated", "--base"],
+        # Without --base, --actuated is only for a file that declares no actuators.
+        ["check", "docs/examples/5bar_linkage/robot.urdf", "--actuated", "mot1"],
+        ["--actuated", "declares mot1, mot2", "--base"],
     ),
     Case(
         "actuated-unknown-joint",

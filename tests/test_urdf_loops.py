@@ -1,0 +1,368 @@
+"""URDF closed-loop files as the ecosystem writes them (issue #22): the whole Gepetto
+sidecar vocabulary, a sidecar under another name, onshape-to-robot ``closing_*``
+frames, degenerate loops and trees refused in one line, the size limit, and the
+closure Jacobian's rank against Pinocchio's own constraint models
+(``tests/pin_constraints_oracle.py``) on every example-parallel-robots file here."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from gcasing.cli import app
+from gcasing.errors import DescriptionError
+from gcasing.loops import MAX_VELOCITIES, mount, read_loop_model
+from tests import pin_constraints_oracle as oracle
+
+ROOT = Path(__file__).resolve().parent.parent
+EPR = ROOT / "tests" / "data" / "example-parallel-robots"
+FIVEBAR = EPR / "5bar_linkage" / "robot.urdf"
+EPR_FILES = sorted(EPR.glob("*/robot.urdf"))
+runner = CliRunner()
+
+
+def _one_line(*args: object) -> str:
+    result = runner.invoke(app, [str(a) for a in args])
+    assert result.exit_code == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    return lines[0]
+
+
+# --- the closure Jacobian's rank against Pinocchio's constraint models -------------------
+
+
+@pytest.mark.parametrize("urdf", EPR_FILES, ids=lambda p: p.parent.name)
+def test_closure_rank_equals_pinocchio_constraint_models(urdf: Path) -> None:
+    """At the mounted configuration, gcasing's closure Jacobian and the stack of
+    Pinocchio's ``getConstraintJacobian`` for the loops as Gepetto's loader builds them
+    (``RigidConstraintModel`` 3D/6D between the frames' joints) have the same rank and
+    the same row space (stacked, the rank does not grow), hence the same null space:
+    the same mobility, joint by joint (columns matched by joint name)."""
+    lm = read_loop_model(urdf)
+    q = mount(lm, lm.file_configuration()).q
+    K = lm.scaled(lm.jacobian(q))
+    check = oracle.Oracle(urdf, urdf.with_name("robot.yaml"))
+    J = check.jacobian_at(oracle.joint_coordinates(lm.model, q))[:, check.columns_for(lm.model)]
+    J[:, [k for k in range(lm.model.nv) if k not in lm.dofs()]] = 0.0  # a fixed root
+    rank = oracle.rank(K)
+    assert rank == oracle.rank(J)
+    J *= np.linalg.norm(K, 2) / np.linalg.norm(J, 2)  # the same largest singular value
+    assert oracle.rank(np.vstack([K, J])) == rank
+
+
+def test_digit_like_2legs_reads_its_universal_joints() -> None:
+    """The peer file with the current vocabulary (``UJOINT_XY``, ``SPHERICAL``): every
+    ``UJOINT_XY`` joint becomes its ``_X`` and ``_Y`` halves, and it mounts."""
+    urdf = EPR / "digit_like_2legs" / "robot.urdf"
+    lm = read_loop_model(urdf)
+    names = {str(n) for n in lm.model.names}
+    import yaml
+
+    raw = yaml.safe_load(urdf.with_name("robot.yaml").read_text(encoding="utf-8"))
+    universal = [
+        n for n, t in zip(raw["joint_name"], raw["joint_type"], strict=True) if "UJOINT" in t
+    ]
+    assert universal
+    for name in universal:
+        assert {f"{name}_X", f"{name}_Y"} <= names and name not in names
+
+
+# --- the sidecar vocabulary and its discovery -------------------------------------------
+
+
+SIDE = "closed_loop: [['closedloop1_A', 'closedloop1_B']]\nname_mot: ['mot1', 'mot2']\n"
+
+
+@pytest.mark.parametrize(("written", "read"), [("6D", "6d"), ("3D", "3d"), ("Revolute", "5d")])
+def test_loop_types_in_any_case(written: str, read: str, tmp_path: Path) -> None:
+    shutil.copy(FIVEBAR, tmp_path / "robot.urdf")
+    (tmp_path / "robot.yaml").write_text(SIDE + f"type: ['{written}']\n")
+    assert [x.kind for x in read_loop_model(tmp_path / "robot.urdf").loops] == [read]
+
+
+def test_sidecar_under_another_name(tmp_path: Path) -> None:
+    """No robot.yaml nor <stem>.yaml: the one YAML file with a closed_loop key is the
+    sidecar (a YAML file without one is not), and the output names it."""
+    shutil.copy(FIVEBAR, tmp_path / "fivebar.urdf")
+    (tmp_path / "loops.yaml").write_text(SIDE)
+    (tmp_path / "notes.yaml").write_text("name: a five-bar\n")
+    lm = read_loop_model(tmp_path / "fivebar.urdf")
+    assert lm.sidecar == str(tmp_path / "loops.yaml") and lm.actuated == ("mot1", "mot2")
+    result = runner.invoke(app, ["check", str(tmp_path / "fivebar.urdf")])
+    assert result.exit_code == 0, result.stderr
+    assert "urdf+sidecar loops.yaml" in result.stdout.splitlines()[0]
+    (tmp_path / "more.yml").write_text(SIDE)
+    line = _one_line("check", tmp_path / "fivebar.urdf")
+    assert "several loop sidecars beside it (loops.yaml, more.yml)" in line
+
+
+def test_no_loops_says_what_was_looked_for(tmp_path: Path) -> None:
+    shutil.copy(FIVEBAR, tmp_path / "fivebar.urdf")
+    line = _one_line("check", tmp_path / "fivebar.urdf")
+    assert "no loop sidecar (robot.yaml, fivebar.yaml, or the one YAML file" in line
+    assert "closing_NAME_1 / closing_NAME_2 frames" in line
+
+
+# --- onshape-to-robot closing_* frames ---------------------------------------------------
+
+
+def _inertial() -> str:
+    return (
+        '<inertial><mass value="1"/>'
+        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>'
+    )
+
+
+def _dummy(name: str, parent: str, xyz: np.ndarray) -> str:
+    """A frame as onshape-to-robot writes one in a URDF: a dummy link on a fixed joint."""
+    x, y, z = xyz
+    return (
+        f'<link name="{name}"/><joint name="{name}_frame" type="fixed">'
+        f'<origin xyz="{x:.15g} {y:.15g} {z:.15g}" rpy="0 0 0"/>'
+        f'<parent link="{parent}"/><child link="{name}"/></joint>'
+    )
+
+
+def _closed_chain(
+    path: Path, *, z_points: str = "none", partner: bool = True, transmission: bool = False
+) -> Path:
+    """A spatial chain of 6 revolutes (seeded axes) closed to its base by frames
+    ``closing_tip_1`` (on the last link) and ``closing_tip_2`` (on the base, where
+    ``_1`` is at q = 0: every rpy is zero, so the chain's frames are translations);
+    ``z_points``: ``"on_axis"`` adds ``closing_tip_1_z``/``_2_z`` 0.1 m along z (a
+    revolute closing), ``"off_axis"`` puts them off the z axis."""
+    rng = np.random.default_rng(7)
+    parts = ['<robot name="chain">', '<link name="base"/>']
+    end = np.zeros(3)
+    parent = "base"
+    for k in range(1, 7):
+        offset = rng.uniform(-0.3, 0.3, 3) if k > 1 else np.zeros(3)
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        end = end + offset
+        parts.append(f'<link name="l{k}">{_inertial()}</link>')
+        parts.append(
+            f'<joint name="j{k}" type="revolute"><parent link="{parent}"/><child link="l{k}"/>'
+            f'<origin xyz="{offset[0]:.15g} {offset[1]:.15g} {offset[2]:.15g}" rpy="0 0 0"/>'
+            f'<axis xyz="{axis[0]:.15g} {axis[1]:.15g} {axis[2]:.15g}"/>'
+            '<limit effort="1" velocity="1" lower="-3" upper="3"/></joint>'
+        )
+        parent = f"l{k}"
+    tip = np.array([0.1, 0.05, 0.0])
+    parts.append(_dummy("closing_tip_1", "l6", tip))
+    if partner:
+        parts.append(_dummy("closing_tip_2", "base", end + tip))
+    if z_points != "none":
+        up = np.array([0.0, 0.0, 0.1]) if z_points == "on_axis" else np.array([0.02, 0.0, 0.1])
+        parts.append(_dummy("closing_tip_1_z", "l6", tip + up))
+        parts.append(_dummy("closing_tip_2_z", "base", end + tip + up))
+    if transmission:
+        parts.append('<transmission name="t1"><joint name="j1"/></transmission>')
+    parts.append("</robot>")
+    path.write_text("\n".join(parts), encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("z_points", "kinds", "rank"),
+    [("none", ["3d"], 3), ("on_axis", ["5d"], 5), ("off_axis", ["3d", "3d"], 5)],
+)
+def test_closing_frames_are_loops(
+    z_points: str, kinds: list[str], rank: int, tmp_path: Path
+) -> None:
+    """``closing_NAME_1``/``_2`` without a sidecar: a point loop; with their ``_z``
+    points on the connectors' z axes (a revolute mate), a ``5d`` loop; with ``_z``
+    points elsewhere, two point loops (a revolute about the line through the two
+    points). The closure Jacobian's rank at q = 0 (closed by construction) equals
+    Pinocchio's CONTACT_3D models (two for a revolute mate, as onshape-to-robot's MuJoCo
+    export writes two ``connect``); with 6 generic joints a revolute closing leaves 1
+    motion, the point closing 3."""
+    urdf = _closed_chain(tmp_path / "robot.urdf", z_points=z_points)
+    lm = read_loop_model(urdf)
+    assert lm.source == "urdf+closing" and [x.kind for x in lm.loops] == kinds
+    q = lm.neutral()
+    assert np.max(np.abs(lm.residual(q))) < 1e-12
+    got = oracle.rank(lm.jacobian(q)[:, lm.dofs()])
+    check = oracle.Oracle(urdf)
+    assert check.rank_at(oracle.joint_coordinates(lm.model, q)) == got == rank
+    assert lm.actuated == ()
+
+
+def test_closing_frames_actuators_from_transmissions_or_the_command_line(tmp_path: Path) -> None:
+    urdf = _closed_chain(tmp_path / "robot.urdf", z_points="on_axis", transmission=True)
+    assert read_loop_model(urdf).actuated == ("j1",)
+    bare = _closed_chain(tmp_path / "bare.urdf", z_points="on_axis")
+    result = runner.invoke(app, ["check", str(bare), "--actuated", "j1", "-f", "json"])
+    assert json.loads(result.stdout)["actuated"] == ["j1"], result.stderr
+    line = _one_line("check", urdf, "--actuated", "j2")
+    assert "declares j1" in line and "give --base" in line
+
+
+def test_closing_frame_without_partner(tmp_path: Path) -> None:
+    line = _one_line("check", _closed_chain(tmp_path / "robot.urdf", partner=False))
+    assert "frame closing_tip_1 has no partner closing_tip_2" in line
+
+
+# --- degenerate loops and trees ----------------------------------------------------------
+
+
+def test_loop_of_a_frame_to_itself_or_one_body(tmp_path: Path) -> None:
+    shutil.copy(FIVEBAR, tmp_path / "robot.urdf")
+    (tmp_path / "robot.yaml").write_text(
+        "closed_loop: [['closedloop1_A', 'closedloop1_A']]\nname_mot: ['mot1', 'mot2']\n"
+    )
+    line = _one_line("check", tmp_path / "robot.urdf")
+    assert "loop 1 (loop1): joins frame 'closedloop1_A' to itself" in line
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(FIVEBAR))
+    owner = model.frames[model.getFrameId("closedloop1_A")].parentJoint
+    other = next(
+        str(f.name)
+        for f in model.frames
+        if f.parentJoint == owner and str(f.name) != "closedloop1_A"
+    )
+    (tmp_path / "robot.yaml").write_text(
+        f"closed_loop: [['closedloop1_A', '{other}']]\nname_mot: ['mot1', 'mot2']\n"
+    )
+    line = _one_line("check", tmp_path / "robot.urdf")
+    assert f"frames 'closedloop1_A' and '{other}' are on one body" in line
+
+
+_LIMIT = '<limit effort="1" velocity="1" lower="-1" upper="1"/>'
+
+
+def _tree(joints: list[tuple[str, str, str, str]], links: list[str]) -> str:
+    body = "".join(f'<link name="{n}"/>' for n in links)
+    for name, kind, parent, child in joints:
+        body += (
+            f'<joint name="{name}" type="{kind}"><parent link="{parent}"/>'
+            f'<child link="{child}"/><axis xyz="0 0 1"/>{_LIMIT}</joint>'
+        )
+    return f'<robot name="t">{body}</robot>'
+
+
+@pytest.mark.parametrize(
+    ("joints", "links", "says"),
+    [
+        (
+            [
+                ("j1", "revolute", "a", "b"),
+                ("j2", "revolute", "b", "c"),
+                ("j3", "revolute", "a", "c"),
+            ],
+            ["a", "b", "c"],
+            "link 'c' is the child of two joints ('j2' and 'j3')",
+        ),
+        (
+            [("j1", "revolute", "b", "c"), ("j2", "revolute", "c", "b")],
+            ["a", "b", "c"],
+            "link 'b' is on a cycle of joints, not reached from the root 'a'",
+        ),
+        ([("j1", "revolute", "a", "b")], ["a", "b", "c"], "one root link, found 'a', 'c'"),
+        ([("j1", "revolute", "a", "z")], ["a", "b"], "joint 'j1': no child link 'z'"),
+        ([("j1", "rotary", "a", "b")], ["a", "b"], "Joint [j1] has no known type [rotary]"),
+    ],
+)
+def test_broken_tree_is_one_line_without_console_noise(
+    joints: list[tuple[str, str, str, str]],
+    links: list[str],
+    says: str,
+    tmp_path: Path,
+    capfd: pytest.CaptureFixture[str],
+) -> None:
+    """A URDF that is not one tree is refused before Pinocchio reads it, and what
+    urdfdom writes on the C++ standard error stream (file descriptor 2) is captured
+    into the one line."""
+    (tmp_path / "robot.urdf").write_text(_tree(joints, links))
+    (tmp_path / "robot.yaml").write_text("closed_loop: [['a', 'b']]\n")
+    capfd.readouterr()
+    line = _one_line("check", tmp_path / "robot.urdf")
+    assert says in line
+    assert capfd.readouterr().err == ""
+
+
+# --- size ----------------------------------------------------------------------------------
+
+
+_PROBE = """
+import resource, sys
+from gcasing.errors import GcasingError
+from gcasing.loops import read_loop_model
+from gcasing.loopsing import LoopSession
+try:
+    session = LoopSession.open(read_loop_model(sys.argv[1]))
+    print(session.generic.mobility)
+except GcasingError as exc:
+    print(exc)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+"""
+
+
+def _planar_ring(path: Path, n: int) -> Path:
+    """A planar ring of ``n`` revolutes (a regular polygon, closed at q = 0 by a point
+    loop from the last link's tip to the base)."""
+    step = 2 * np.pi / n
+    side = 2 * np.sin(step / 2)
+    parts = ['<robot name="ring">', '<link name="l0"/>']
+    for k in range(1, n + 1):
+        xyz, rpy = ("0 0 0", "0 0 0") if k == 1 else (f"{side:.15g} 0 0", f"0 0 {step:.15g}")
+        parts.append(f'<link name="l{k}">{_inertial()}</link>')
+        parts.append(
+            f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
+            f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="0 0 1"/>{_LIMIT}</joint>'
+        )
+    parts.append(
+        f'<link name="tip"/><joint name="tip_frame" type="fixed"><parent link="l{n}"/>'
+        f'<child link="tip"/><origin xyz="{side:.15g} 0 0"/></joint></robot>'
+    )
+    path.write_text("\n".join(parts), encoding="utf-8")
+    path.with_name("robot.yaml").write_text("closed_loop: [['tip', 'l0']]\ntype: ['3d']\n")
+    return path
+
+
+def _probe(urdf: Path) -> tuple[str, int]:
+    done = subprocess.run(
+        [sys.executable, "-c", _PROBE, str(urdf)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+        check=True,
+    )
+    result, peak = done.stdout.strip().splitlines()
+    return result, int(peak)
+
+
+def test_size_limit_and_a_200_joint_mechanism(tmp_path: Path) -> None:
+    """A ring of 400 revolutes is refused on the XML, in one line and little memory
+    (Pinocchio's Data alone would be 4 GB: nv³ tensors); a ring of 200 mounts and
+    gives its mobility in bounded memory: Grübler's planar count for one loop of
+    N = 201 revolute pairs (the point loop is a pin in the plane), N − 3 = 198."""
+    (tmp_path / "big").mkdir()
+    message, peak = _probe(_planar_ring(tmp_path / "big" / "robot.urdf", 400))
+    assert f"400 joint velocity coordinates (401 joints): at most {MAX_VELOCITIES}" in message
+    assert peak < 400  # MB
+    (tmp_path / "ring").mkdir()
+    mobility, peak = _probe(_planar_ring(tmp_path / "ring" / "robot.urdf", 200))
+    assert mobility == "198"
+    assert peak < 1000  # MB: Pinocchio's Data is 0.5 GB at nv = 200
+
+
+def test_size_limit_counts_velocities(tmp_path: Path) -> None:
+    (tmp_path / "robot.urdf").write_text(
+        _tree(
+            [(f"j{k}", "floating", "a", f"b{k}") for k in range(40)],
+            ["a"] + [f"b{k}" for k in range(40)],
+        )
+    )
+    with pytest.raises(DescriptionError, match="240 joint velocity coordinates"):
+        read_loop_model(tmp_path / "robot.urdf", tmp_path / "none.yaml")
