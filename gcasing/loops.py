@@ -32,6 +32,7 @@ import os
 import re
 import sys
 import tempfile
+import weakref
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -99,6 +100,20 @@ _SIDECAR_KEYS = ("closed_loop", "type", "name_mot", "joint_name", "joint_type")
 _LOCKED_JOINTS = ("JointModelFreeFlyer", "JointModelPlanar")
 
 
+_DATAS: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
+
+
+def _data_of(model: Any) -> Any:
+    """The one Pinocchio ``Data`` of ``model``, shared by every :class:`LoopModel` of it
+    (a sub-mechanism's too): Pinocchio 4.1's ``Data`` holds ``nv × nv × nv`` tensors
+    (0.5 GB at ``nv = 200``). Every computation sets it from its own ``q`` first
+    (:meth:`LoopModel._update`), so what it holds depends on ``q`` alone."""
+    data = _DATAS.get(model)
+    if data is None:
+        data = _DATAS[model] = model.createData()
+    return data
+
+
 class MountingError(GcasingError):
     """No closed configuration was found near the one asked for."""
 
@@ -156,7 +171,7 @@ class LoopModel:
         import pinocchio as pin
 
         m = self.model
-        self.data = m.createData()
+        self.data = _data_of(m)
         self.frame_ids = {}
         for loop in self.loops:
             for name in (loop.frame_a, loop.frame_b):
@@ -445,7 +460,10 @@ def find_sidecar(path: Path) -> Path | None:
                     continue
                 if entry.stat().st_size > _MAX_SIDECAR_BYTES:
                     continue
-                text = inputs.read_text(entry.path, limit=_MAX_SIDECAR_BYTES, what="YAML file")
+                try:
+                    text = inputs.read_text(entry.path, limit=_MAX_SIDECAR_BYTES, what="YAML file")
+                except DescriptionError:  # not UTF-8, unreadable: not a sidecar
+                    continue
                 if _SIDECAR_KEY.search(text):
                     found.append(Path(entry.path))
     except OSError:
