@@ -210,8 +210,8 @@ LoopsOpt = Annotated[
     Path | None,
     typer.Option(
         "--loops",
-        help="Loop sidecar of a .urdf (closed_loop, type, name_mot); default: robot.yaml "
-        "or <stem>.yaml beside it.",
+        help="Loop sidecar of a .urdf (closed_loop, type, name_mot); default: robot.yaml, "
+        "<stem>.yaml or the one YAML file with closed_loop beside it, else closing_* frames.",
     ),
 ]
 ConfigurationOpt = Annotated[
@@ -236,7 +236,8 @@ ActuatedOpt = Annotated[
     typer.Option(
         "--actuated",
         help="Closed-loop files with --base/--platform: the sub-mechanism's actuated joints "
-        "JOINT,... (default: the file's actuated joints on its legs).",
+        "JOINT,... (default: the file's actuated joints on its legs); alone, for a file "
+        "that declares none.",
         metavar="JOINTS",
     ),
 ]
