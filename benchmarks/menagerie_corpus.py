@@ -10,8 +10,8 @@ file (its ``<include>`` files expanded), **every** model that has an ``<equality
 constraint (connect, weld, joint, tendon, flex …) or a tendon actuator (an actuator
 element with a ``tendon=`` attribute); a model file is an ``.xml`` file directly in a
 model folder that is not a ``scene*.xml`` (unless the folder has no other model), is
-not ``<include>``d by another file of the folder, and has a body in its
-``<worldbody>``.
+not ``<include>``d by another file of the folder that is not a scene, and has a body in
+its ``<worldbody>``.
 
 For each selected file it reports (a) gcasing's reader and closure verdict at the file's
 configuration (``gcasing.loops.read_loop_model``, ``gcasing.loopsing.LoopSession``,
@@ -78,10 +78,16 @@ def _expand_into(element: ET.Element, folder: Path, depth: int) -> None:
             _expand_into(child, folder, depth)
 
 
+SCENES = ("scene", "mjx_scene")
+
+
 def included_files(folder: Path) -> set[Path]:
-    """The files that some ``.xml`` file of ``folder`` (any depth) includes."""
+    """The files that some ``.xml`` file of ``folder`` (any depth) includes, a scene's
+    includes left out (a scene includes the model it shows)."""
     out: set[Path] = set()
     for xml in folder.rglob("*.xml"):
+        if xml.name.startswith(SCENES):
+            continue
         try:
             root = ET.parse(xml).getroot()
         except ET.ParseError:
@@ -122,7 +128,7 @@ def model_files(folder: Path) -> list[Path]:
             child.tag == "body" for wb in root.iter("worldbody") for child in wb
         ):
             files.append(xml)
-    models = [f for f in files if not f.name.startswith(("scene", "mjx_scene"))]
+    models = [f for f in files if not f.name.startswith(SCENES)]
     return models or files
 
 
