@@ -205,7 +205,7 @@ def gcasing_row(path: Path) -> dict[str, Any]:
     return {
         "mobility": v.mobility,
         "idle": v.idle,
-        "actuators": len(lm.actuated),
+        "actuators": len(v.actuators),  # the verdict's actuators, as check reports them
         "loops": len(lm.loops),
         "kind": v.kind,
         "seconds": time.perf_counter() - start,
