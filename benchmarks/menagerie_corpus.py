@@ -181,6 +181,7 @@ def oracle_row(path: Path, keyframe: str | None = None) -> dict[str, Any]:
         "free": len(r.free_columns),
         "gap": r.gap,
         "residual_file": r.residual_file,
+        "residual": r.residual,
         "inactive": list(r.inactive),
         "equalities": r.equalities,
     }
@@ -282,12 +283,27 @@ def _cell_gcasing(g: dict[str, Any]) -> tuple[str, str, str]:
     return f"{kind}: {text[:110]}".replace("|", "/"), "-", "-"
 
 
+def oracle_note(o: dict[str, Any]) -> str:
+    """What to know about the oracle's count: a configuration it had to close, one it
+    could not close, a rank decision near its tolerance, inactive equalities."""
+    notes = []
+    if o.get("residual_file", 0.0) > 1e-10:
+        notes.append(f"file configuration open by {o['residual_file']:.1e}")
+    if o.get("residual", 0.0) > 1e-10:
+        notes.append(f"closed only to {o['residual']:.1e}")
+    if o.get("gap", float("inf")) < 1e6:
+        notes.append(f"rank gap {o['gap']:.1e}")
+    if o.get("inactive"):
+        notes.append(f"{len(o['inactive'])} inactive equalities")
+    return "; ".join(notes)
+
+
 def table(rows: list[dict[str, Any]]) -> str:
     head = (
         "| model | file | read | gcasing mobility + idle | oracle nullity | "
-        "gcasing actuators | MuJoCo nu | agree | check s (exit) |"
+        "gcasing actuators | MuJoCo nu | agree | check s (exit) | oracle note |"
     )
-    lines = [head, "|" + "---|" * 9]
+    lines = [head, "|" + "---|" * 10]
     for row in rows:
         g, o = row["gcasing"], row["oracle"]
         read, mob, act = _cell_gcasing(g)
@@ -297,7 +313,7 @@ def table(rows: list[dict[str, Any]]) -> str:
         timing = f"{t[0]:.2f} ({t[1]})" if t else "-"
         lines.append(
             f"| {row['model']} | {row['file']} | {read} | {mob} | {null} | {act} | {nu} | "
-            f"{'yes' if agree(g, o) else 'NO'} | {timing} |"
+            f"{'yes' if agree(g, o) else 'NO'} | {timing} | {oracle_note(o)} |"
         )
     return "\n".join(lines)
 
