@@ -9,12 +9,13 @@ Two input forms, read unchanged:
   ``planar`` about the frames' z axes: :data:`LOOP_KINDS`), ``name_mot`` (the actuated
   joints), optional ``joint_name``/``joint_type`` (a revolute standing in for a ball,
   a universal joint or a rigid link: :data:`JOINT_TYPES`);
-- an MJCF file whose ``<equality>`` holds ``connect`` (point) and ``weld`` (frame)
-  constraints, built by Pinocchio's MJCF parser (actuated joints: those of
-  ``<actuator>``'s ``joint=`` attributes).
+- an MJCF file, compiled by MuJoCo and rebuilt as a Pinocchio model
+  (:mod:`gcasing.mjcf`): ``connect`` and ``weld`` equalities are loops, ``joint`` and
+  ``tendon`` equalities couplings (:class:`Coupling`), actuators as MuJoCo counts them
+  (:class:`Actuator`: a joint, or a fixed tendon's combination of joints).
 
 Both become one :class:`LoopModel`: a Pinocchio model, its loops as pairs of frames,
-the actuated joints. Its :meth:`LoopModel.residual` and :meth:`LoopModel.jacobian`
+its couplings, the actuators. Its :meth:`LoopModel.residual` and :meth:`LoopModel.jacobian`
 are the one implementation of the closure equations; :func:`mount` solves them for
 the closed configuration nearest a given one.
 """
@@ -47,6 +48,8 @@ __all__ = [
     "LOOP_KINDS",
     "LOOP_SUFFIXES",
     "MAX_LOOPS",
+    "Actuator",
+    "Coupling",
     "Loop",
     "LoopModel",
     "Mounting",
@@ -110,6 +113,42 @@ class Loop:
         return LOOP_KINDS[self.kind][0]
 
 
+@dataclass(frozen=True)
+class Coupling:
+    """A scalar equality between joint values (MuJoCo's ``<equality><joint>`` and
+    ``<equality><tendon>`` between fixed tendons).
+
+    With ``x = Σ c·q`` over ``first`` and ``y = Σ c·q`` over ``second`` (a joint
+    equality: one joint, coefficient 1; a fixed tendon: its joints and coefficients; q
+    the Pinocchio value, which is MuJoCo's ``qpos``), the equation is MuJoCo's
+
+    .. math:: (x - x_0) - \\sum_{k=0}^{4} c_k (y - y_0)^k = 0
+
+    with ``x_0``, ``y_0`` (``refs``) the values at MuJoCo's ``qpos0`` and ``c``
+    (``polycoef``) the constraint's ``eq_data[0:5]``; without ``second`` it is
+    ``x - x_0 - c_0 = 0`` (MuJoCo's ``engine_core_constraint.c``, ``mjEQ_JOINT`` /
+    ``mjEQ_TENDON``). Its residual row is in the joints' units (radians or metres).
+    """
+
+    name: str
+    kind: str  # "joint" or "tendon"
+    first: tuple[tuple[str, float], ...]
+    second: tuple[tuple[str, float], ...]
+    refs: tuple[float, float]
+    polycoef: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """An actuator as a linear form on the joint rates: ``rate = Σ c·q̇`` over
+    ``joints`` (a joint actuator: one joint, coefficient 1; a fixed-tendon actuator: the
+    tendon's joints and coefficients)."""
+
+    name: str
+    joints: tuple[tuple[str, float], ...]
+    transmission: str = "joint"  # "joint" or "tendon"
+
+
 @dataclass
 class LoopModel:
     """A closed-loop mechanism: a Pinocchio tree, its loops and its actuated joints.
@@ -118,6 +157,16 @@ class LoopModel:
     Jacobian (a free-flyer or planar root is held fixed: the loops are internal; so is
     each joint of ``held``, e.g. the joints outside a sub-mechanism);
     ``columns[name]`` is that joint's velocity index range in Pinocchio's ``v``.
+
+    ``couplings`` are scalar equations between joint values (their rows follow the
+    loops' in :meth:`residual` and :meth:`jacobian`); ``actuators`` the actuators as
+    linear forms on the joint rates (empty: one per joint of ``actuated``, which is
+    then the whole list; an MJCF file gives them as MuJoCo counts them, ``actuated``
+    then naming the joints that a joint actuator drives); ``keyframes`` named
+    configurations (Pinocchio ``q``); ``notes`` what the reader left out or found
+    (inactive constraints, transmissions not counted), one line each; ``ranges`` the
+    joint ranges ``(lower, upper)`` of one-coordinate joints, from the Pinocchio
+    model's position limits where they are finite and ``lower < upper``.
     """
 
     path: str
@@ -128,11 +177,17 @@ class LoopModel:
     sidecar: str | None = None
     springs: tuple[str, ...] = ()  # MJCF joints with a stiffness: held in a sub-mechanism
     held: tuple[str, ...] = ()  # movable joints held where they are (not in ``joints``)
+    couplings: tuple[Coupling, ...] = ()
+    actuators: tuple[Actuator, ...] = ()
+    keyframes: dict[str, FloatArray] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
     data: Any = field(init=False, repr=False)
     frame_ids: dict[str, int] = field(init=False, repr=False)
     joints: tuple[str, ...] = field(init=False)
     columns: dict[str, tuple[int, int]] = field(init=False)
     length_scale: float = field(init=False)
+    ranges: dict[str, tuple[float, float]] = field(init=False)
+    _scalar: dict[str, tuple[int, int]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         import pinocchio as pin
@@ -153,6 +208,16 @@ class LoopModel:
             columns[name] = (int(joint.idx_v), int(joint.idx_v + joint.nv))
         self.joints = tuple(joints)
         self.columns = columns
+        self._scalar, self.ranges = {}, {}
+        for jid in range(1, m.njoints):
+            joint = m.joints[jid]
+            if joint.nq == 1 and joint.nv == 1:
+                name = str(m.names[jid])
+                self._scalar[name] = (int(joint.idx_q), int(joint.idx_v))
+                low = float(m.lowerPositionLimit[joint.idx_q])
+                high = float(m.upperPositionLimit[joint.idx_q])
+                if low < high and max(abs(low), abs(high)) < 1e300:
+                    self.ranges[name] = (low, high)
         q = self.neutral()
         pin.forwardKinematics(m, self.data, q)
         origins = np.array([self.data.oMi[j].translation for j in range(1, m.njoints)])
@@ -165,7 +230,59 @@ class LoopModel:
 
     @property
     def rows(self) -> int:
-        return sum(loop.rows for loop in self.loops)
+        return sum(loop.rows for loop in self.loops) + len(self.couplings)
+
+    @property
+    def actuator_names(self) -> tuple[str, ...]:
+        """The actuators' names (:attr:`actuators`, else :attr:`actuated`)."""
+        return tuple(a.name for a in self.actuators) if self.actuators else self.actuated
+
+    def actuated_joints(self) -> tuple[str, ...]:
+        """Every joint an actuator drives (a joint actuator's, a tendon's joints)."""
+        if not self.actuators:
+            return self.actuated
+        out = dict.fromkeys(j for a in self.actuators for j, c in a.joints if c != 0)
+        return tuple(out)
+
+    def actuator_rows(self) -> FloatArray:
+        """The actuators as rows on Pinocchio's ``v``, shape ``(actuators, model.nv)``:
+        actuator ``k``'s rate is ``rows[k] @ v`` (a joint actuator: a unit row)."""
+        pairs = (
+            [a.joints for a in self.actuators]
+            if self.actuators
+            else [((name, 1.0),) for name in self.actuated]
+        )
+        out = np.zeros((len(pairs), self.model.nv))
+        for k, joints in enumerate(pairs):
+            for name, coefficient in joints:
+                out[k, self.columns[name][0]] += coefficient
+        return out
+
+    def out_of_range(
+        self, q: FloatArray, tol: float = 1e-9
+    ) -> dict[str, tuple[float, float, float]]:
+        """The joints of :attr:`joints` whose value at ``q`` is outside their range
+        (:attr:`ranges`, widened by ``tol``): ``name: (value, lower, upper)``."""
+        out = {}
+        for name, (low, high) in self.ranges.items():
+            if name in self.columns:
+                value = float(q[self._scalar[name][0]])
+                if value < low - tol or value > high + tol:
+                    out[name] = (value, low, high)
+        return out
+
+    def keyframe(self, name: str) -> FloatArray:
+        """The configuration of keyframe ``name`` (:attr:`keyframes`); an unknown name is
+        a one-line error listing the keyframes."""
+        if name not in self.keyframes:
+            have = ", ".join(self.keyframes) or "none"
+            raise InvalidValueError(
+                f"no keyframe {name!r} in {Path(self.path).name}{_suggest(name, self.keyframes)}"
+                f" (keyframes: {have})",
+                file=self.path,
+                element="--keyframe",
+            )
+        return self.keyframes[name].copy()
 
     def dofs(self, names: Sequence[str] | None = None) -> list[int]:
         """Velocity indices of ``names`` (default: every joint of :attr:`joints`)."""
@@ -252,7 +369,9 @@ class LoopModel:
         - ``cylindrical`` (z axes on one line): ``(x_a·d, y_a·d)``, then
           ``(x_a·z_b, y_a·z_b)``;
         - ``planar`` (the z axes are the normals of one plane): ``z_a·d``, then
-          ``(x_a·z_b, y_a·z_b)``.
+          ``(x_a·z_b, y_a·z_b)``;
+
+        then one row per coupling (:class:`Coupling`), in the joints' units.
         """
         import pinocchio as pin
 
@@ -273,7 +392,34 @@ class LoopModel:
                 parts.append(pin.log3(R_a.T @ b.rotation))
             elif loop.kind in ("5d", "cylindrical", "planar"):
                 parts.append(R_a[:, :2].T @ b.rotation[:, 2])
+        if self.couplings:
+            parts.append(np.array([self._coupling(c, q)[0] for c in self.couplings]))
         return np.concatenate(parts) if parts else np.zeros(0)
+
+    def _coupling(self, c: Coupling, q: FloatArray) -> tuple[float, FloatArray]:
+        """Coupling ``c``'s residual at ``q`` and its row of the Jacobian on ``v``
+        (:class:`Coupling`: ``∂/∂q̇ = Σ c·e_first − p'(y − y_0) Σ c·e_second``)."""
+        row = np.zeros(self.model.nv)
+        x = 0.0
+        for name, coefficient in c.first:
+            iq, iv = self._scalar[name]
+            x += coefficient * float(q[iq])
+            row[iv] += coefficient
+        value = x - c.refs[0]
+        if c.second:
+            y = 0.0
+            second = np.zeros(self.model.nv)
+            for name, coefficient in c.second:
+                iq, iv = self._scalar[name]
+                y += coefficient * float(q[iq])
+                second[iv] += coefficient
+            dif = y - c.refs[1]
+            value -= sum(a * dif**k for k, a in enumerate(c.polycoef))
+            slope = sum(k * a * dif ** (k - 1) for k, a in enumerate(c.polycoef) if k > 0)
+            row -= slope * second
+        else:
+            value -= c.polycoef[0]
+        return value, row
 
     def jacobian(self, q: FloatArray) -> FloatArray:
         """The closure Jacobian ``K = ∂residual/∂v``, shape ``(rows, model.nv)`` (the
@@ -287,7 +433,8 @@ class LoopModel:
 
         - ``d``: ``Δv``; ``log3(R_aᵀR_b)``: ``Jlog3(R_aᵀR_b) R_bᵀ Δω``;
         - ``t_a·z_b`` (``t`` = x, y): ``(z_b × t_a)·Δω``;
-        - ``t_a·d`` (``t`` = x, y, z): ``t_a·Δv + (t_a × d)·ω_a``.
+        - ``t_a·d`` (``t`` = x, y, z): ``t_a·Δv + (t_a × d)·ω_a``;
+        - a coupling (:class:`Coupling`): its row, after the loops'.
         """
         import pinocchio as pin
 
@@ -310,8 +457,11 @@ class LoopModel:
                 blocks.append(pin.Jlog3(R_a.T @ R_b) @ R_b.T @ dw)
             elif loop.kind in ("5d", "cylindrical", "planar"):
                 blocks.append(np.cross(R_b[:, 2], R_a[:, :2].T) @ dw)
+        for c in self.couplings:
+            blocks.append(self._coupling(c, q)[1][None, :])
         K = np.vstack(blocks) if blocks else np.zeros((0, self.model.nv))
-        held = [k for k in range(self.model.nv) if k not in set(self.dofs())]
+        free = set(self.dofs())
+        held = [k for k in range(self.model.nv) if k not in free]
         K[:, held] = 0.0
         return np.asarray(K, dtype=float)
 
@@ -636,70 +786,12 @@ def _check_actuated(result: LoopModel, where: str, element: str) -> None:
         seen.add(name)
 
 
-_MJCF_ACTUATORS = ("motor", "position", "velocity", "general", "intvelocity", "damper", "cylinder")
-
-
 def _read_mjcf(path: Path, text: str) -> LoopModel:
-    import pinocchio as pin
+    """An MJCF file compiled by MuJoCo and rebuilt as a :class:`LoopModel`
+    (:func:`gcasing.mjcf.read_mjcf`)."""
+    from gcasing.mjcf import read_mjcf
 
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
-    if root.tag != "mujoco":
-        raise DescriptionError(
-            f"is not MJCF: its root element is <{root.tag}>, not <mujoco>", file=str(path)
-        )
-    if root.find(".//include") is not None:
-        raise DescriptionError(
-            "<include> is not read: merge the included files first", file=str(path)
-        )
-    _check_numbers(path, root, _MJCF_NUMBERS)
-    equality = root.findall("equality/*")
-    if len(equality) > MAX_LOOPS:
-        raise DescriptionError(
-            f"<equality> holds {len(equality)} constraints: at most {MAX_LOOPS} loops",
-            file=str(path),
-        )
-    try:
-        model, points, frames = pin.buildModelAndConstraintsFromMJCF(str(path))
-    except (RuntimeError, ValueError) as exc:
-        raise DescriptionError(f"Pinocchio cannot build it ({exc})", file=str(path)) from None
-    loops: list[Loop] = []
-    for kind, constraints in (("3d", points), ("6d", frames)):
-        for c in constraints:
-            k = len(loops) + 1
-            ends = []
-            for side, jid, placement in (
-                ("a", c.joint1_id, c.joint1_placement),
-                ("b", c.joint2_id, c.joint2_placement),
-            ):
-                # One frame per constraint end, on the joint the constraint names.
-                frame_name = f"loop{k}_{side}"
-                model.addFrame(
-                    pin.Frame(
-                        frame_name,
-                        int(jid),
-                        pin.SE3(placement),
-                        pin.FrameType.OP_FRAME,
-                    )
-                )
-                ends.append(frame_name)
-            loops.append(Loop(str(c.name) or f"loop{k}", kind, ends[0], ends[1]))
-    if not loops:
-        raise DescriptionError("no <equality> connect or weld constraint: no loop", file=str(path))
-    motors = []
-    actuator = root.find("actuator")
-    if actuator is not None:
-        for element in actuator:
-            if element.tag in _MJCF_ACTUATORS and element.get("joint"):
-                motors.append(str(element.get("joint")))
-    springs = tuple(
-        str(j.get("name"))
-        for j in root.iter("joint")
-        if j.get("name") and float(j.get("stiffness", "0")) > 0
-    )
-    result = LoopModel(str(path), model, tuple(loops), tuple(motors), "mjcf", springs=springs)
+    result = read_mjcf(path, text)
     _check_actuated(result, str(path), "<actuator>")
     return result
 
@@ -709,8 +801,23 @@ def sub_model(
 ) -> LoopModel:
     """The mechanism of ``joints`` and ``loops`` alone, actuated by ``actuated`` (each one
     of ``joints``): the same tree, every other joint held (:attr:`LoopModel.held`: no
-    column of the closure Jacobian, so mounting and the verdicts keep its value)."""
+    column of the closure Jacobian, so mounting and the verdicts keep its value). The
+    couplings stay (a coupling with a held joint holds the other); of the file's
+    :attr:`LoopModel.actuators`, those on ``joints`` alone stay."""
     held = tuple(j for j in lm.joints if j not in joints)
+    actuators: tuple[Actuator, ...] = ()
+    if lm.actuators:
+        # The file's actuators within ``joints`` (a joint actuator: on a joint of
+        # ``actuated``), and a joint actuator for each other joint of ``actuated``.
+        kept = [
+            a
+            for a in lm.actuators
+            if all(j in joints for j, _ in a.joints)
+            and (a.transmission != "joint" or a.joints[0][0] in actuated)
+        ]
+        driven = {a.joints[0][0] for a in kept if a.transmission == "joint"}
+        kept += [Actuator(j, ((j, 1.0),)) for j in actuated if j not in driven]
+        actuators = tuple(kept)
     result = LoopModel(
         lm.path,
         lm.model,
@@ -720,6 +827,10 @@ def sub_model(
         lm.sidecar,
         lm.springs,
         (*lm.held, *held),
+        lm.couplings,
+        actuators,
+        lm.keyframes,
+        lm.notes,
     )
     _check_actuated(result, lm.path, "--actuated")
     return result
@@ -758,6 +869,8 @@ def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
         position = max(position, float(np.linalg.norm(residual[row:split])))
         rotation = max(rotation, float(np.linalg.norm(residual[split : row + loop.rows])))
         row += loop.rows
+    if residual.size > row:  # the couplings' rows (radians, or metres of a slide)
+        rotation = max(rotation, float(np.max(np.abs(residual[row:]))))
     return position, rotation
 
 

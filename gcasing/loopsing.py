@@ -155,7 +155,30 @@ def cut_joints(lm: LoopModel) -> set[str]:
         while parent > 0 and _virtual(lm, parent):
             out.add(str(m.names[parent]))
             parent = int(m.parents[parent])
-    return out - set(lm.actuated)
+    return out - set(lm.actuated_joints())
+
+
+def _actuator_split(
+    lm: LoopModel, cols: list[int], norms: FloatArray
+) -> tuple[FloatArray, FloatArray, list[int] | None]:
+    """The actuators in the column-normalised coordinates of :func:`_scaled`: their
+    rows ``R`` (one per actuator, :meth:`LoopModel.actuator_rows`, each of unit norm; a
+    joint actuator is a unit coordinate row), an orthonormal basis ``P`` (columns) of
+    the passive motions ``R y = 0``, and, when every actuator is a joint of its own,
+    their column indices (``P`` is then exactly the other columns of the identity, as
+    ZFB split ``K = [K_a K_p]``)."""
+    rows = lm.actuator_rows()[:, cols] / norms
+    n = len(cols)
+    if rows.shape[0] == 0:
+        return np.zeros((0, n)), np.eye(n), []
+    rows = rows / np.linalg.norm(rows, axis=1, keepdims=True)
+    nonzero = [np.flatnonzero(r) for r in rows]
+    if all(len(z) == 1 for z in nonzero) and len({int(z[0]) for z in nonzero}) == len(nonzero):
+        act = [int(z[0]) for z in nonzero]
+        rows = np.eye(n)[act]
+        passive = [i for i in range(n) if i not in set(act)]
+        return rows, np.eye(n)[:, passive], act
+    return rows, _null(rows, 1e-12), None
 
 
 def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[int]]:
@@ -236,8 +259,8 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
         M = u[:, : int(np.sum(s > 0.5))]
     else:
         M = N
-    act = [cols.index(k) for k in lm.dofs(lm.actuated)]
-    A = M[act] if act else np.zeros((0, M.shape[1]))
+    rows, passive, act = _actuator_split(lm, cols, norms)
+    A = rows @ M
     s_a = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
     # Motions holding every cut frame still: null([K; C]), less the idle ones among them.
     H = np.vstack([K, C])
@@ -254,6 +277,8 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
         "idle": idle,
         "motions": M,
         "act": act,
+        "actuator_rows": rows,
+        "passive": passive,
         "A": A,
         "s_a": s_a,
         "mobility": M.shape[1],
@@ -315,6 +340,18 @@ def _by_name(lm: LoopModel, cols: list[int], vector: FloatArray) -> dict[str, fl
     return out
 
 
+def _by_actuator(names: tuple[str, ...], vector: FloatArray) -> dict[str, float]:
+    """An actuator-rate vector by actuator name, as :func:`_by_name` writes joint rates
+    (unit norm, its largest entry positive, entries below 1e-6 dropped)."""
+    norm = float(np.linalg.norm(vector))
+    if norm == 0:
+        return {}
+    vector = vector / norm
+    if vector[int(np.argmax(np.abs(vector)))] < 0:
+        vector = -vector
+    return {n: float(x) for n, x in zip(names, vector, strict=True) if abs(x) > 1e-6}
+
+
 def loop_verdict(
     lm: LoopModel,
     q: FloatArray,
@@ -329,15 +366,17 @@ def loop_verdict(
     m, r = c["mobility"], c["rank"]
     locked_generic = generic.mobility - generic.actuated_rank
     # Parallel measure: K_p (column-normalised) on the complement of the idle motions;
-    # its singular value after the generic locked motions (ZFB: rank of K_p).
-    passive = [i for i in range(len(cols)) if i not in set(act)]
-    K_p = c["K"][:, passive]
-    idle_p = c["idle"][passive]
+    # its singular value after the generic locked motions (ZFB: rank of K_p). K_p is K
+    # on the passive motions (the actuators' rates zero: :func:`_actuator_split`).
+    # (For joint actuators P is columns of the identity: these are K's passive columns.)
+    passive = c["passive"]
+    K_p = c["K"] @ passive
+    idle_p = passive.T @ c["idle"]
     if idle_p.shape[1]:
         u, s, _ = np.linalg.svd(idle_p, full_matrices=True)
         Q = u[:, int(np.sum(s > 1e-9)) :]
     else:
-        Q = np.eye(len(passive))
+        Q = np.eye(passive.shape[1])
     s_p = _singular_values(K_p @ Q) if Q.size else np.zeros(0)
     count = Q.shape[1] - locked_generic
     sigma_parallel = float(s_p[count - 1] / c["top"]) if 0 < count <= s_p.size else 1.0
@@ -353,18 +392,21 @@ def loop_verdict(
     if parallel:
         # A motion of null(K) with the actuators still: the last right singular vector
         # of the actuated projection within the non-idle motions.
-        _, _, vt = np.linalg.svd(A if act else np.zeros((1, M.shape[1])))
+        _, _, vt = np.linalg.svd(A if A.shape[0] else np.zeros((1, M.shape[1])))
         uncontrolled = _by_name(lm, cols, (M @ vt[-1]) / c["norms"])
         if r < generic.actuated_rank:
             u, _, _ = np.linalg.svd(A)
-            combo = np.zeros(len(cols))
-            combo[act] = u[:, -1]
-            blocked = _by_name(lm, cols, combo)
+            if act is not None:
+                combo = np.zeros(len(cols))
+                combo[act] = u[:, -1]
+                blocked = _by_name(lm, cols, combo)
+            else:
+                blocked = _by_actuator(lm.actuator_names, u[:, -1])
     if serial:
         _, _, vt = np.linalg.svd(_short(c["H"]))
         held = _by_name(lm, cols, vt[-1 - c["idle_held"] - generic.serial] / c["norms"])
     kind = "+".join(k for k, on in (("parallel", parallel), ("serial", serial)) if on) or "none"
-    n_act = len(act)
+    n_act = A.shape[0]
     if generic.mobility == n_act == generic.actuated_rank:
         actuation = "full"
     elif generic.mobility > n_act:
@@ -381,7 +423,7 @@ def loop_verdict(
         actuated_rank=r,
         idle=idle.shape[1],
         idle_motions=motions,
-        actuators=lm.actuated,
+        actuators=lm.actuator_names,
         sigma_parallel=sigma_parallel,
         sigma_serial=sigma_serial,
         tolerance=tol,
@@ -648,7 +690,7 @@ def session_header(session: LoopSession) -> list[str]:
     return [
         f"{lm.name} ({lm.path}; {lm.source}): {len(lm.loops)} loops "
         f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
-        f"{len(lm.actuated)} actuators ({', '.join(lm.actuated) or 'none declared'})",
+        f"{len(lm.actuator_names)} actuators ({', '.join(lm.actuator_names) or 'none declared'})",
         f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
         f"{start.residual[1]:.2g} rad in {start.iterations} steps; moved "

@@ -92,7 +92,10 @@ def test_closure_jacobian_is_the_residual_derivative(
 
 def test_mjcf_jacobian_matches_pinocchio_constraints(sessions: dict[str, LoopSession]) -> None:
     """Pinocchio's own point-anchor constraint Jacobians (after ``calc``) give the same
-    velocity of every loop's gap (up to the frame they are written in)."""
+    velocity of every loop's gap (up to the frame they are written in). (gcasing reads
+    the file with MuJoCo's compiler and rebuilds the tree, :mod:`gcasing.mjcf`: the same
+    joints in the same order on this file; Pinocchio lists the constraints in another
+    order, so each is matched to the loop joining the same two joints.)"""
     import pinocchio as pin
 
     lm = sessions[str(MJCF)].model
@@ -105,7 +108,16 @@ def test_mjcf_jacobian_matches_pinocchio_constraints(sessions: dict[str, LoopSes
     K = lm.jacobian(q)
     V = np.random.default_rng(0).normal(size=(model.nv, 6))
     V[:6] = 0.0  # the free flyer is held (the loops are internal)
-    for k, constraint in enumerate(points):
+    ends = [
+        (
+            int(lm.model.frames[lm.frame_ids[x.frame_a]].parentJoint),
+            int(lm.model.frames[lm.frame_ids[x.frame_b]].parentJoint),
+        )
+        for x in lm.loops
+    ]
+    assert list(model.names) == list(lm.model.names)
+    for constraint in points:
+        k = ends.index((int(constraint.joint1_id), int(constraint.joint2_id)))
         cdata = constraint.createData()
         constraint.calc(model, data, cdata)
         J = constraint.jacobian(model, data, cdata)
@@ -385,7 +397,7 @@ def test_not_mjcf_and_bad_options(tmp_path: Path) -> None:
         "<mujoco><worldbody><body name='a'><joint name='j' type='hinge'/>"
         "<geom size='0.1'/></body></worldbody></mujoco>"
     )
-    assert "no <equality> connect or weld constraint" in _one_line("check", xml)
+    assert "no <equality> connect, weld, joint or tendon constraint" in _one_line("check", xml)
     assert "unknown name 'mot3'" in _one_line("check", FIVEBAR, "--actuators", "mot3=0.1")
     assert "--configuration" in _one_line("check", FIVEBAR, "--configuration", "nope=1")
 

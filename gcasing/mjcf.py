@@ -1,0 +1,581 @@
+"""MJCF closed-loop files: compiled by MuJoCo, rebuilt as gcasing's one internal model.
+
+The file is compiled by MuJoCo's own compiler (``mujoco.MjSpec``), so that defaults,
+``childclass``, angle units, ``ref``, frames and the anchors of equality constraints
+mean what they mean to MuJoCo; meshes, height fields, textures and skins are not read
+(the kinematics does not need them; Menagerie's files are used without their mesh
+files): each mesh, height-field or SDF geom becomes a 1 mm sphere before compiling, so
+that names that refer to it still resolve. From the compiled ``mjModel`` a Pinocchio
+model is built joint by joint (:func:`pinocchio_from_mujoco`) and put in a
+:class:`gcasing.loops.LoopModel` with the equality constraints as loops and couplings
+and the actuators as MuJoCo counts them (:func:`read_mjcf`).
+
+**Configurations.** Pinocchio's ``q`` of a hinge or a slide is MuJoCo's ``qpos`` of
+that joint (the same number: a hinge's angle is measured as MuJoCo measures it, and the
+body is where the file draws it at ``qpos = ref``: the joint placement carries a turn
+of ``-ref`` about the axis, a slide a shift of ``-ref`` along it); a ball's and a free
+joint's quaternion is MuJoCo's ``(w, x, y, z)`` written in Pinocchio's order
+``(x, y, z, w)``. :class:`QposMap` is that mapping, in one place.
+
+References: MuJoCo documentation, "XML Reference" (``equality``, ``tendon``,
+``actuator``) and "Computation" (kinematics: ``mj_kinematics`` turns a hinge about its
+anchor by ``qpos − qpos0``); the equality equations as ``engine_core_constraint.c``
+(``mj_instantiateEquality``) writes them.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.errors import DescriptionError
+from gcasing.loops import (
+    _MJCF_NUMBERS,
+    MAX_LOOPS,
+    Actuator,
+    Coupling,
+    Loop,
+    LoopModel,
+    _check_numbers,
+)
+
+__all__ = ["MAX_BODIES", "MAX_JOINTS", "QposMap", "compile_mjcf", "read_mjcf"]
+
+MAX_BODIES = 1024
+"""At most this many ``<body>`` elements in an MJCF file (counted in the XML before
+compiling, ``<replicate>`` counts multiplied)."""
+
+MAX_JOINTS = 256
+"""At most this many joints in an MJCF file (``<joint>`` and ``<freejoint>`` of the
+bodies, counted as :data:`MAX_BODIES`): the verdict's dense linear algebra grows with
+the cube of the joints (a 300-joint chain used to take gigabytes)."""
+
+# MuJoCo's mjtJoint values (mjFREE 0, mjBALL 1, mjSLIDE 2, mjHINGE 3: mjmodel.h).
+_FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
+_SCALAR = (_SLIDE, _HINGE)
+
+_REFUSED = {
+    "include": "<include> is not read: merge the included files first",
+    "attach": "<attach> is not read: merge the attached model first",
+}
+
+
+@dataclass(frozen=True)
+class QposMap:
+    """MuJoCo's ``qpos`` and Pinocchio's ``q``, joint by joint: for each MuJoCo joint,
+    its type (``free``, ``ball``, ``slide``, ``hinge``), ``qpos`` address, Pinocchio
+    ``idx_q``, MuJoCo ``dof`` address and Pinocchio ``idx_v``."""
+
+    joints: tuple[tuple[str, int, int, int, int], ...]
+    nq: int
+
+    def q_from_qpos(self, qpos: FloatArray) -> FloatArray:
+        """Pinocchio's ``q`` (shape ``(nq,)``) of MuJoCo's ``qpos``."""
+        q = np.zeros(self.nq)
+        for kind, adr, iq, _, _ in self.joints:
+            if kind == "free":
+                q[iq : iq + 3] = qpos[adr : adr + 3]
+                q[iq + 3 : iq + 6], q[iq + 6] = qpos[adr + 4 : adr + 7], qpos[adr + 3]
+            elif kind == "ball":
+                q[iq : iq + 3], q[iq + 3] = qpos[adr + 1 : adr + 4], qpos[adr]
+            else:
+                q[iq] = qpos[adr]
+        return q
+
+    def qpos_from_q(self, q: FloatArray, qpos: FloatArray) -> FloatArray:
+        """MuJoCo's ``qpos`` of Pinocchio's ``q`` (``qpos`` a template of the right
+        size: MuJoCo's own ``qpos0``)."""
+        out = np.array(qpos, dtype=float)
+        for kind, adr, iq, _, _ in self.joints:
+            if kind == "free":
+                out[adr : adr + 3] = q[iq : iq + 3]
+                out[adr + 3], out[adr + 4 : adr + 7] = q[iq + 6], q[iq + 3 : iq + 6]
+            elif kind == "ball":
+                out[adr], out[adr + 1 : adr + 4] = q[iq + 3], q[iq : iq + 3]
+            else:
+                out[adr] = q[iq]
+        return out
+
+
+# --- the XML: refusals and bounds before MuJoCo reads it --------------------------------
+
+
+def _count(element: ET.Element, multiplier: int = 1) -> Iterator[tuple[str, int]]:
+    """(tag, count) of the bodies and joints below ``element``, ``<replicate>`` counts
+    multiplied."""
+    for child in element:
+        factor = multiplier
+        if child.tag == "replicate":
+            try:
+                factor *= max(1, int(str(child.get("count", "1")).strip()))
+            except ValueError:
+                factor *= 1
+        if child.tag in ("body", "joint", "freejoint"):
+            yield str(child.tag), multiplier
+        yield from _count(child, min(factor, 10**9))
+
+
+def _check_xml(path: Path, root: ET.Element) -> None:
+    """The refusals and bounds of :func:`read_mjcf` on the XML, before MuJoCo reads it."""
+    if root.tag != "mujoco":
+        raise DescriptionError(
+            f"is not MJCF: its root element is <{root.tag}>, not <mujoco>", file=str(path)
+        )
+    for tag, message in _REFUSED.items():
+        if root.find(f".//{tag}") is not None:
+            raise DescriptionError(message, file=str(path))
+    for asset in root.iter("model"):
+        raise DescriptionError(
+            f"<asset><model> {asset.get('name', '')!r} is not read: merge the model first",
+            file=str(path),
+        )
+    bodies = joints = 0
+    for world in root.iter("worldbody"):
+        for tag, n in _count(world):
+            if tag == "body":
+                bodies += n
+            else:
+                joints += n
+    if bodies > MAX_BODIES:
+        raise DescriptionError(
+            f"{bodies} bodies: at most {MAX_BODIES} (gcasing.mjcf.MAX_BODIES)", file=str(path)
+        )
+    if joints > MAX_JOINTS:
+        raise DescriptionError(
+            f"{joints} joints: at most {MAX_JOINTS} (gcasing.mjcf.MAX_JOINTS)", file=str(path)
+        )
+    _check_numbers(path, root, _MJCF_NUMBERS)
+    equality = root.findall("equality/*")
+    if len(equality) > MAX_LOOPS:
+        raise DescriptionError(
+            f"<equality> holds {len(equality)} constraints: at most {MAX_LOOPS} loops",
+            file=str(path),
+        )
+
+
+def _one_line(exc: BaseException) -> str:
+    return "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+
+
+def compile_mjcf(path: Path, text: str) -> Any:
+    """The ``mujoco.MjModel`` of the MJCF ``text`` (read from ``path``), compiled by
+    MuJoCo without reading any other file: mesh, height-field and SDF geoms become
+    1 mm spheres and the mesh, height-field, texture and skin assets are removed
+    before compiling. A MuJoCo error is one :class:`DescriptionError` line."""
+    import mujoco
+
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
+    _check_xml(path, root)
+    try:
+        spec = mujoco.MjSpec.from_string(text)
+        shapes = (
+            mujoco.mjtGeom.mjGEOM_MESH,
+            mujoco.mjtGeom.mjGEOM_HFIELD,
+            mujoco.mjtGeom.mjGEOM_SDF,
+        )
+        for geom in spec.geoms:
+            if geom.type in shapes:
+                geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
+                geom.size = np.array([1e-3, 0.0, 0.0])
+                geom.meshname = ""
+                geom.hfieldname = ""
+                geom.plugin.active = False
+        for assets in (spec.meshes, spec.hfields, spec.textures, spec.skins):
+            for asset in list(assets):
+                spec.delete(asset)
+        for material in spec.materials:
+            material.textures = [""] * len(material.textures)
+        return spec.compile()
+    except (ValueError, RuntimeError) as exc:
+        raise DescriptionError(
+            f"MuJoCo cannot compile it: {_one_line(exc)}", file=str(path)
+        ) from None
+
+
+# --- the Pinocchio model ------------------------------------------------------------------
+
+
+def _se3(rotation: FloatArray, translation: FloatArray) -> Any:
+    import pinocchio as pin
+
+    return pin.SE3(np.asarray(rotation, dtype=float), np.asarray(translation, dtype=float))
+
+
+def _rotation(quat: FloatArray) -> FloatArray:
+    """The rotation matrix of a MuJoCo quaternion ``(w, x, y, z)`` (normalised)."""
+    import mujoco
+
+    q = np.asarray(quat, dtype=float)
+    q = q / np.linalg.norm(q)
+    out = np.zeros(9)
+    mujoco.mju_quat2Mat(out, q)
+    return out.reshape(3, 3)
+
+
+def _axis_joint(kind: str, axis: FloatArray) -> Any:
+    """A Pinocchio revolute or prismatic joint about ``axis`` (the aligned model when
+    ``axis`` is a coordinate axis)."""
+    import pinocchio as pin
+
+    for k, letter in enumerate("XYZ"):
+        if np.array_equal(axis, np.eye(3)[k]):
+            return getattr(pin, f"JointModel{'R' if kind == 'hinge' else 'P'}{letter}")()
+    if kind == "hinge":
+        return pin.JointModelRevoluteUnaligned(axis)
+    return pin.JointModelPrismaticUnaligned(axis)
+
+
+def _name(model: Any, kind: Any, index: int) -> str:
+    import mujoco
+
+    return str(mujoco.mj_id2name(model, kind, index) or "")
+
+
+def _joint_names(mj: Any) -> list[str]:
+    """Each MuJoCo joint's name; an unnamed one ``BODY_free`` (a free joint) or
+    ``BODY_jointK`` (the K-th joint of its body), as Pinocchio's MJCF parser names a
+    free joint; never two alike."""
+    import mujoco
+
+    names = [_name(mj, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(mj.njnt)]
+    taken = set(names)
+    for j, name in enumerate(names):
+        if name:
+            continue
+        body = _body_names(mj)[int(mj.jnt_bodyid[j])]
+        k = j - int(mj.body_jntadr[mj.jnt_bodyid[j]])
+        base = f"{body}_free" if int(mj.jnt_type[j]) == _FREE else f"{body}_joint{k}"
+        candidate, n = base, 1
+        while candidate in taken:
+            n += 1
+            candidate = f"{base}{n}"
+        names[j] = candidate
+        taken.add(candidate)
+    return names
+
+
+def _body_names(mj: Any) -> list[str]:
+    import mujoco
+
+    names = [_name(mj, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(mj.nbody)]
+    return [name or f"body{b}" for b, name in enumerate(names)]
+
+
+@dataclass
+class _Built:
+    model: Any  # pin.Model
+    joint_names: list[str]
+    body_joint: list[int]  # per MuJoCo body, the Pinocchio joint it hangs on
+    body_frame: list[Any]  # per MuJoCo body, its frame in that joint's frame (SE3)
+    qpos_map: QposMap
+
+
+def pinocchio_from_mujoco(mj: Any, path: Path, name: str) -> _Built:
+    """The Pinocchio model of the compiled MuJoCo model ``mj``.
+
+    Per body (MuJoCo orders parents first): its placement ``body_pos``/``body_quat`` in
+    its parent's frame; each of its joints, in MuJoCo's order, becomes a Pinocchio joint
+    of MuJoCo's name (hinge: revolute about ``jnt_axis`` through ``jnt_pos``; slide:
+    prismatic along ``jnt_axis``; ball: spherical at ``jnt_pos``; free: a free-flyer on
+    the world), several joints of one body chained through massless intermediate
+    bodies; a hinge's placement turned by ``-ref`` about its axis and a slide's
+    shifted by ``-ref`` along it, so that Pinocchio's value is MuJoCo's ``qpos``
+    (module docstring). A body without a joint is rigidly fixed to the joint its
+    parent hangs on. Each body's inertia (``body_mass``, ``body_ipos``,
+    ``body_iquat``, ``body_inertia``) goes to the last joint of its chain; a ``BODY``
+    frame per body and an ``OP_FRAME`` per named site carry their names. Joint ranges
+    (``jnt_range`` where ``jnt_limited``) are the position limits; the others are
+    unbounded.
+    """
+    import mujoco
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.name = name
+    bodies = _body_names(mj)
+    names = _joint_names(mj)
+    body_joint = [0] * mj.nbody
+    body_frame = [pin.SE3.Identity()] * mj.nbody
+    frame_of = [0] * mj.nbody  # the Pinocchio frame id of each body's BODY frame
+    entries: list[tuple[str, int, int, int, int]] = []
+    limits: list[tuple[int, float, float]] = []
+    for b in range(1, mj.nbody):
+        parent = int(mj.body_parentid[b])
+        joint = body_joint[parent]
+        offset = body_frame[parent] * _se3(_rotation(mj.body_quat[b]), mj.body_pos[b])
+        for j in range(int(mj.body_jntadr[b]), int(mj.body_jntadr[b] + mj.body_jntnum[b])):
+            kind = int(mj.jnt_type[j])
+            anchor, axis = np.array(mj.jnt_pos[j]), np.array(mj.jnt_axis[j])
+            ref = float(mj.qpos0[mj.jnt_qposadr[j]])
+            if kind == _FREE:
+                if parent != 0:
+                    raise DescriptionError(
+                        f"free joint {names[j]!r} of body {bodies[b]!r} is not on a top-level "
+                        "body: not supported",
+                        file=str(path),
+                    )
+                placement, model_j = pin.SE3.Identity(), pin.JointModelFreeFlyer()
+                offset, tag = pin.SE3.Identity(), "free"
+            elif kind == _BALL:
+                placement = offset * _se3(np.eye(3), anchor)
+                model_j, tag = pin.JointModelSpherical(), "ball"
+                offset = _se3(np.eye(3), -anchor)
+            elif kind == _HINGE:
+                turn = pin.AngleAxis(-ref, axis).matrix()
+                placement = offset * _se3(np.eye(3), anchor) * _se3(turn, np.zeros(3))
+                model_j, tag = _axis_joint("hinge", axis), "hinge"
+                offset = _se3(np.eye(3), -anchor)
+            else:  # slide
+                placement = offset * _se3(np.eye(3), anchor - ref * axis)
+                model_j, tag = _axis_joint("slide", axis), "slide"
+                offset = _se3(np.eye(3), -anchor)
+            joint = int(model.addJoint(joint, model_j, placement, names[j]))
+            model.addJointFrame(joint, -1)
+            entries.append(
+                (
+                    tag,
+                    int(mj.jnt_qposadr[j]),
+                    int(model.joints[joint].idx_q),
+                    int(mj.jnt_dofadr[j]),
+                    int(model.joints[joint].idx_v),
+                )
+            )
+            if tag in ("hinge", "slide") and mj.jnt_limited[j]:
+                low, high = (float(x) for x in mj.jnt_range[j])
+                limits.append((int(model.joints[joint].idx_q), low, high))
+        body_joint[b], body_frame[b] = joint, offset
+        inertia = pin.Inertia(
+            float(mj.body_mass[b]),
+            np.array(mj.body_ipos[b]),
+            _rotation(mj.body_iquat[b])
+            @ np.diag(mj.body_inertia[b])
+            @ _rotation(mj.body_iquat[b]).T,
+        )
+        model.appendBodyToJoint(joint, inertia, offset)
+        parent_frame = frame_of[parent] if parent else 0
+        frame_of[b] = int(
+            model.addFrame(
+                pin.Frame(bodies[b], joint, parent_frame, offset, pin.FrameType.BODY), False
+            )
+        )
+    for s in range(mj.nsite):
+        site = _name(mj, mujoco.mjtObj.mjOBJ_SITE, s)
+        b = int(mj.site_bodyid[s])
+        if site:
+            placement = body_frame[b] * _se3(_rotation(mj.site_quat[s]), mj.site_pos[s])
+            model.addFrame(
+                pin.Frame(site, body_joint[b], frame_of[b], placement, pin.FrameType.OP_FRAME),
+                False,
+            )
+    for iq, low, high in limits:
+        model.lowerPositionLimit[iq] = low
+        model.upperPositionLimit[iq] = high
+    qpos_map = QposMap(tuple(entries), int(model.nq))
+    model.referenceConfigurations["qpos0"] = qpos_map.q_from_qpos(np.array(mj.qpos0))
+    return _Built(model, names, body_joint, body_frame, qpos_map)
+
+
+# --- equality constraints, tendons, actuators ---------------------------------------------
+
+
+def _fixed_tendon(
+    mj: Any, names: list[str], t: int, path: Path, what: str
+) -> tuple[tuple[str, float], ...]:
+    """A fixed tendon's joints and coefficients (its length is ``Σ coef·qpos``); a
+    spatial tendon is a one-line error naming ``what`` uses it."""
+    import mujoco
+
+    tendon = _name(mj, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
+    start, count = int(mj.tendon_adr[t]), int(mj.tendon_num[t])
+    out = []
+    for w in range(start, start + count):
+        if int(mj.wrap_type[w]) != int(mujoco.mjtWrap.mjWRAP_JOINT):
+            raise DescriptionError(
+                f"{what}: tendon {tendon!r} is a spatial tendon: only fixed tendons (a "
+                "combination of joint values) are read",
+                file=str(path),
+            )
+        out.append((names[int(mj.wrap_objid[w])], float(mj.wrap_prm[w])))
+    return tuple(out)
+
+
+def _equalities(
+    mj: Any, built: _Built, path: Path
+) -> tuple[list[Loop], list[Coupling], list[str]]:
+    """The loops (``connect``: ``3d``, ``weld``: ``6d``) and couplings (``joint``,
+    ``tendon``) of the compiled equality constraints, each loop end a frame added to
+    ``built.model``: a body ``connect`` at ``eq_data[0:3]`` in body1's frame and
+    ``eq_data[3:6]`` in body2's (as compiled: the two points coincide at ``qpos0``), a
+    body ``weld`` at ``eq_data[3:6]`` turned by the ``relpose`` quaternion
+    ``eq_data[6:10]`` on body1 and at the anchor ``eq_data[0:3]`` on body2, a site
+    constraint at its sites. Inactive constraints (``eq_active0 = 0``) are left out and
+    listed in the notes."""
+    import mujoco
+    import pinocchio as pin
+
+    model, names = built.model, built.joint_names
+    bodies = _body_names(mj)
+    loops: list[Loop] = []
+    couplings: list[Coupling] = []
+    notes: list[str] = []
+    kinds = {
+        int(mujoco.mjtEq.mjEQ_CONNECT): "connect",
+        int(mujoco.mjtEq.mjEQ_WELD): "weld",
+        int(mujoco.mjtEq.mjEQ_JOINT): "joint",
+        int(mujoco.mjtEq.mjEQ_TENDON): "tendon",
+    }
+    for e in range(mj.neq):
+        kind = kinds.get(int(mj.eq_type[e]))
+        label = _name(mj, mujoco.mjtObj.mjOBJ_EQUALITY, e)
+        what = f"<equality> {kind or 'constraint'} {label or e + 1}"
+        if kind is None:
+            raise DescriptionError(
+                f"{what}: equality type {int(mj.eq_type[e])} (flex) is not read", file=str(path)
+            )
+        if not mj.eq_active0[e]:
+            notes.append(
+                f"{what} is inactive in the file (eq active=false): not a constraint here"
+            )
+            continue
+        data = np.array(mj.eq_data[e], dtype=float)
+        one, two = int(mj.eq_obj1id[e]), int(mj.eq_obj2id[e])
+        if kind in ("joint", "tendon"):
+            first: tuple[tuple[str, float], ...]
+            second: tuple[tuple[str, float], ...]
+            if kind == "joint":
+                first = ((names[one], 1.0),)
+                second = ((names[two], 1.0),) if two >= 0 else ()
+                refs = (
+                    float(mj.qpos0[mj.jnt_qposadr[one]]),
+                    float(mj.qpos0[mj.jnt_qposadr[two]]) if two >= 0 else 0.0,
+                )
+                for j in (one, two):
+                    if j >= 0 and int(mj.jnt_type[j]) not in _SCALAR:
+                        raise DescriptionError(
+                            f"{what}: joint {names[j]!r} is not a hinge or a slide", file=str(path)
+                        )
+            else:
+                first = _fixed_tendon(mj, names, one, path, what)
+                second = _fixed_tendon(mj, names, two, path, what) if two >= 0 else ()
+                refs = (
+                    float(mj.tendon_length0[one]),
+                    float(mj.tendon_length0[two]) if two >= 0 else 0.0,
+                )
+            if second and {n for n, _ in first} == {n for n, _ in second} and kind == "joint":
+                raise DescriptionError(
+                    f"{what}: couples joint {first[0][0]!r} to itself", file=str(path)
+                )
+            couplings.append(
+                Coupling(label or f"{kind}{e + 1}", kind, first, second, refs, tuple(data[:5]))
+            )
+            continue
+        k = len(loops) + 1
+        if int(mj.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
+            sites = (one, two)
+            owners = [int(mj.site_bodyid[s]) for s in sites]
+            placements = [
+                built.body_frame[b] * _se3(_rotation(mj.site_quat[s]), mj.site_pos[s])
+                for b, s in zip(owners, sites, strict=True)
+            ]
+        else:
+            owners = [one, two]
+            if kind == "connect":
+                placements = [
+                    built.body_frame[one] * _se3(np.eye(3), data[0:3]),
+                    built.body_frame[two] * _se3(np.eye(3), data[3:6]),
+                ]
+            else:
+                placements = [
+                    built.body_frame[one] * _se3(_rotation(data[6:10]), data[3:6]),
+                    built.body_frame[two] * _se3(np.eye(3), data[0:3]),
+                ]
+        if owners[0] == owners[1]:
+            raise DescriptionError(
+                f"{what}: body {bodies[owners[0]]!r} is connected to itself (a constraint "
+                "between two points of one body)",
+                file=str(path),
+            )
+        ends = []
+        for side, body, placement in zip("ab", owners, placements, strict=True):
+            frame = f"loop{k}_{side}"
+            model.addFrame(
+                pin.Frame(frame, built.body_joint[body], placement, pin.FrameType.OP_FRAME), False
+            )
+            ends.append(frame)
+        loops.append(Loop(label or f"loop{k}", "3d" if kind == "connect" else "6d", *ends))
+    return loops, couplings, notes
+
+
+def _actuators(mj: Any, names: list[str], path: Path) -> tuple[list[Actuator], list[str]]:
+    """The actuators as MuJoCo counts them (``nu``): a joint transmission (``joint``,
+    ``jointinparent``) on a hinge or slide drives that joint; a tendon transmission on a
+    fixed tendon drives its combination of joints (``Σ coef·q̇``). Other transmissions
+    (site, slider-crank, body; a ball joint's) are listed in the notes, not counted."""
+    import mujoco
+
+    out: list[Actuator] = []
+    notes: list[str] = []
+    joint_kinds = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
+    for a in range(mj.nu):
+        name = _name(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator{a}"
+        trn, target = int(mj.actuator_trntype[a]), int(mj.actuator_trnid[a, 0])
+        if trn in joint_kinds and int(mj.jnt_type[target]) in _SCALAR:
+            out.append(Actuator(name, ((names[target], 1.0),), "joint"))
+        elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
+            joints = _fixed_tendon(mj, names, target, path, f"<actuator> {name!r}")
+            out.append(Actuator(name, joints, "tendon"))
+        else:
+            how = mujoco.mjtTrn(trn).name.removeprefix("mjTRN_").lower()
+            notes.append(f"actuator {name!r} ({how} transmission) is not counted: not read")
+    return out, notes
+
+
+def read_mjcf(path: Path, text: str) -> LoopModel:
+    """The :class:`~gcasing.loops.LoopModel` of an MJCF file compiled by MuJoCo
+    (:func:`compile_mjcf`, :func:`pinocchio_from_mujoco`): loops and couplings from its
+    equality constraints, actuators as MuJoCo counts them, springs (joints with a
+    ``stiffness``), keyframes (``key_qpos`` as Pinocchio ``q``), ``qpos0`` as the file's
+    configuration."""
+    import mujoco
+
+    mj = compile_mjcf(path, text)
+    if mj.nbody - 1 > MAX_BODIES or mj.njnt > MAX_JOINTS:
+        raise DescriptionError(
+            f"{mj.nbody - 1} bodies, {mj.njnt} joints: at most {MAX_BODIES} and {MAX_JOINTS}",
+            file=str(path),
+        )
+    model_name = bytes(mj.names).split(b"\0", 1)[0].decode("utf-8", "replace")
+    built = pinocchio_from_mujoco(mj, path, model_name or path.stem)
+    loops, couplings, notes = _equalities(mj, built, path)
+    if not loops and not couplings:
+        raise DescriptionError(
+            "no <equality> connect, weld, joint or tendon constraint: no loop", file=str(path)
+        )
+    actuators, more = _actuators(mj, built.joint_names, path)
+    actuated = tuple(dict.fromkeys(a.joints[0][0] for a in actuators if a.transmission == "joint"))
+    springs = tuple(built.joint_names[j] for j in range(mj.njnt) if float(mj.jnt_stiffness[j]) > 0)
+    keyframes = {}
+    for k in range(mj.nkey):
+        key = _name(mj, mujoco.mjtObj.mjOBJ_KEY, k) or f"key{k}"
+        keyframes[key] = built.qpos_map.q_from_qpos(np.array(mj.key_qpos[k]))
+    return LoopModel(
+        str(path),
+        built.model,
+        tuple(loops),
+        actuated,
+        "mjcf",
+        springs=springs,
+        couplings=tuple(couplings),
+        actuators=tuple(actuators),
+        keyframes=keyframes,
+        notes=(*notes, *more),
+    )
