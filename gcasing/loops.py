@@ -233,29 +233,29 @@ class LoopModel:
         return sum(loop.rows for loop in self.loops) + len(self.couplings)
 
     @property
+    def actuator_forms(self) -> tuple[Actuator, ...]:
+        """The actuators (:attr:`actuators`, else one joint actuator per joint of
+        :attr:`actuated`)."""
+        return self.actuators or tuple(Actuator(j, ((j, 1.0),)) for j in self.actuated)
+
+    @property
     def actuator_names(self) -> tuple[str, ...]:
-        """The actuators' names (:attr:`actuators`, else :attr:`actuated`)."""
-        return tuple(a.name for a in self.actuators) if self.actuators else self.actuated
+        """The actuators' names (a URDF's: its actuated joints)."""
+        return tuple(a.name for a in self.actuator_forms)
 
     def actuated_joints(self) -> tuple[str, ...]:
         """Every joint an actuator drives (a joint actuator's, a tendon's joints)."""
-        if not self.actuators:
-            return self.actuated
-        out = dict.fromkeys(j for a in self.actuators for j, c in a.joints if c != 0)
-        return tuple(out)
+        forms = self.actuator_forms
+        return tuple(dict.fromkeys(j for a in forms for j, c in a.joints if c != 0))
 
     def actuator_rows(self) -> FloatArray:
         """The actuators as rows on Pinocchio's ``v``, shape ``(actuators, model.nv)``:
         actuator ``k``'s rate is ``rows[k] @ v`` (a joint actuator: a unit row)."""
-        pairs = (
-            [a.joints for a in self.actuators]
-            if self.actuators
-            else [((name, 1.0),) for name in self.actuated]
-        )
-        out = np.zeros((len(pairs), self.model.nv))
-        for k, joints in enumerate(pairs):
-            for name, coefficient in joints:
-                out[k, self.columns[name][0]] += coefficient
+        forms = self.actuator_forms
+        out = np.zeros((len(forms), self.model.nv))
+        for k, actuator in enumerate(forms):
+            for name, coefficient in actuator.joints:
+                out[k, self._scalar[name][1]] += coefficient
         return out
 
     def out_of_range(

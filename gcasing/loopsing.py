@@ -454,6 +454,7 @@ class LoopPose:
     verdict: LoopVerdict | None = None
     actuators: dict[str, float] = field(default_factory=dict)
     message: str = ""
+    out_of_range: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
     def passes(self, margin: float = 0.0) -> bool:
         return (
@@ -582,6 +583,7 @@ class LoopSession:
             mounting,
             verdict,
             lm.joint_values(mounting.q, lm.actuated),
+            out_of_range=lm.out_of_range(mounting.q),
         )
 
     def actuator_space(self) -> ActuatorSpace:
@@ -636,6 +638,10 @@ def pose_row(pose: LoopPose) -> dict[str, Any]:
         held=v.held,
         residual={"position_m": m.residual[0], "rotation_rad": m.residual[1]},
         iterations=m.iterations,
+        out_of_range={
+            k: {"value": value, "range": [low, high]}
+            for k, (value, low, high) in pose.out_of_range.items()
+        },
     )
     return row
 
@@ -653,6 +659,21 @@ def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, A
             for loop in lm.loops
         ],
         "actuated": list(lm.actuated),
+        "actuators": [
+            {"name": a.name, "joints": dict(a.joints), "transmission": a.transmission}
+            for a in lm.actuator_forms
+        ],
+        "couplings": [
+            {
+                "name": c.name,
+                "type": c.kind,
+                "first": dict(c.first),
+                "second": dict(c.second),
+                "polycoef": list(c.polycoef),
+            }
+            for c in lm.couplings
+        ],
+        "file_notes": list(lm.notes),
         "tolerance": session.tol,
         "mounting": {
             "initial_gap": {
@@ -690,7 +711,13 @@ def session_header(session: LoopSession) -> list[str]:
     return [
         f"{lm.name} ({lm.path}; {lm.source}): {len(lm.loops)} loops "
         f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
-        f"{len(lm.actuator_names)} actuators ({', '.join(lm.actuator_names) or 'none declared'})",
+        + (
+            f"{len(lm.couplings)} couplings ({', '.join(c.name for c in lm.couplings)}), "
+            if lm.couplings
+            else ""
+        )
+        + f"{len(lm.actuator_names)} actuators "
+        f"({', '.join(lm.actuator_names) or 'none declared'})",
         f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
         f"{start.residual[1]:.2g} rad in {start.iterations} steps; moved "
@@ -698,6 +725,7 @@ def session_header(session: LoopSession) -> list[str]:
         "pull-back steps",
         f"generic mobility {g.mobility}, actuated rank {g.actuated_rank}, serial {g.serial} "
         f"({g.samples} closed configurations); tolerance {session.tol:g}",
+        *(f"file note: {note}" for note in lm.notes),
     ]
 
 
@@ -720,6 +748,12 @@ def pose_lines(pose: LoopPose, *, detailed: bool) -> list[str]:
         lines.append(f"  actuator rates no motion produces: {_motion(v.blocked)}")
     if v.held:
         lines.append(f"  moves with every cut frame still: {_motion(v.held)}")
+    if pose.out_of_range:
+        outside = ", ".join(
+            f"{k}={x:.6g} (range {lo:.6g}..{hi:.6g})"
+            for k, (x, lo, hi) in pose.out_of_range.items()
+        )
+        lines.append(f"  outside the joint ranges: {outside}")
     if detailed:
         for k, motion in enumerate(v.idle_motions, start=1):
             lines.append(f"  idle motion {k} (not a singularity): {_motion(motion)}")
@@ -845,6 +879,7 @@ CSV_COLUMNS = (
     "blocked",
     "held",
     "message",
+    "out_of_range",
 )
 
 
@@ -887,7 +922,7 @@ def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
     head = [repr(float(where[a])) if a in where else "" for a in session.model.actuated]
     v, m = pose.verdict, pose.mounting
     if pose.status != "closed" or v is None:
-        return [*head, pose.status, pose.status, *[""] * 13, pose.message]
+        return [*head, pose.status, pose.status, *[""] * 13, pose.message, ""]
     return [
         *head,
         pose.status,
@@ -906,6 +941,7 @@ def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
         _motion_field(v.blocked),
         _motion_field(v.held),
         "",
+        " ".join(f"{k}:{x!r}" for k, (x, _, _) in pose.out_of_range.items()),
     ]
 
 

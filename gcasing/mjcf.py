@@ -561,6 +561,23 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
             "no <equality> connect, weld, joint or tendon constraint: no loop", file=str(path)
         )
     actuators, more = _actuators(mj, built.joint_names, path)
+    coupled = {
+        int(mj.eq_obj1id[e])
+        for e in range(mj.neq)
+        if int(mj.eq_type[e]) == int(mujoco.mjtEq.mjEQ_TENDON)
+    } | {
+        int(mj.eq_obj2id[e])
+        for e in range(mj.neq)
+        if int(mj.eq_type[e]) == int(mujoco.mjtEq.mjEQ_TENDON)
+    }
+    for t in range(mj.ntendon):
+        if mj.tendon_limited[t] and t not in coupled:
+            label = _name(mj, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
+            low, high = (float(x) for x in mj.tendon_range[t])
+            more.append(
+                f"tendon {label!r} has a range [{low:g}, {high:g}] (a limit, not an "
+                "equality): not a constraint here"
+            )
     actuated = tuple(dict.fromkeys(a.joints[0][0] for a in actuators if a.transmission == "joint"))
     springs = tuple(built.joint_names[j] for j in range(mj.njnt) if float(mj.jnt_stiffness[j]) > 0)
     keyframes = {}

@@ -1,0 +1,351 @@
+"""MJCF files compiled by MuJoCo and rebuilt as gcasing's model (gcasing/mjcf.py),
+checked against MuJoCo's own computations:
+
+- kinematics: every body's and site's world pose (MuJoCo's ``mj_kinematics``:
+  ``xpos``/``xmat``, ``site_xpos``/``site_xmat``) equals the Pinocchio frame's, at the
+  file's configuration and at random ones (``ref`` offsets, ``<default>`` joint
+  positions, several joints on a body, ball and free joints, the ``qpos`` mapping);
+- loop points: each ``connect``'s two anchor points as MuJoCo places them
+  (``xpos + xmat @ eq_data``, or the sites) equal gcasing's loop frames' origins;
+- the constraint Jacobian: MuJoCo's equality rows of ``efc_J`` (after ``mj_forward``,
+  contacts disabled), the free joints' columns removed as gcasing holds them, have the
+  nullity of gcasing's closure Jacobian at the mounted configuration (mobility + idle,
+  couplings included), with a clear gap in the singular values, and MuJoCo's
+  ``efc_pos`` vanishes there (the equations are MuJoCo's);
+- actuators as MuJoCo counts them (``nu``), the coupling rows' Jacobian against a
+  central difference of the residual, and bad input as one line.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gcasing.errors import DescriptionError
+from gcasing.loops import LoopModel, mount, read_loop_model
+from gcasing.loopsing import LoopSession, generic_ranks, loop_verdict
+from gcasing.mjcf import MAX_BODIES, compile_mjcf
+from tests.test_loops import _fd_jacobian
+
+DATA = Path(__file__).parent / "data"
+ROOT = Path(__file__).parent.parent
+MENAGERIE = DATA / "menagerie"
+FILES = sorted(
+    {
+        *(p for p in DATA.rglob("*.xml")),
+        *(p for p in (ROOT / "docs").rglob("*.xml")),
+    }
+)
+ROBOTIQ = MENAGERIE / "robotiq_2f85" / "2f85.xml"
+CASSIE = MENAGERIE / "agility_cassie" / "cassie.xml"
+TODDLERBOT = MENAGERIE / "toddlerbot_2xc" / "toddlerbot_2xc.xml"
+# ToddlerBot's site pairs close only to the file's printed digits (about 2e-8 m): it is
+# mounted to that precision here, and ranks are read at that relative tolerance (the
+# redundant rows of its cut revolutes hold to 3e-8 only; the precision of files is
+# another part of issue #22).
+CLOSURE = {TODDLERBOT.name: 1e-6}
+RANK_TOL = {TODDLERBOT.name: 1e-6}
+
+
+def _mujoco(path: Path) -> Any:
+    import mujoco
+
+    mj = compile_mjcf(path, path.read_text(encoding="utf-8"))
+    mj.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    mj.opt.jacobian = int(mujoco.mjtJacobian.mjJAC_DENSE)
+    return mj
+
+
+def _qpos(mj: Any, lm: LoopModel, q: np.ndarray) -> np.ndarray:
+    """MuJoCo's qpos of gcasing's q, by joint name (written here from the two
+    conventions: MuJoCo's quaternions (w, x, y, z), Pinocchio's (x, y, z, w))."""
+    import mujoco
+
+    qpos = np.array(mj.qpos0)
+    for j in range(mj.njnt):
+        name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_JOINT, j)
+        body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, int(mj.jnt_bodyid[j]))
+        jid = lm.model.getJointId(name or f"{body}_free")
+        iq, adr = int(lm.model.joints[jid].idx_q), int(mj.jnt_qposadr[j])
+        kind = int(mj.jnt_type[j])
+        if kind == int(mujoco.mjtJoint.mjJNT_FREE):
+            qpos[adr : adr + 3] = q[iq : iq + 3]
+            qpos[adr + 3] = q[iq + 6]
+            qpos[adr + 4 : adr + 7] = q[iq + 3 : iq + 6]
+        elif kind == int(mujoco.mjtJoint.mjJNT_BALL):
+            qpos[adr] = q[iq + 3]
+            qpos[adr + 1 : adr + 4] = q[iq : iq + 3]
+        else:
+            qpos[adr] = q[iq]
+    return qpos
+
+
+def _random_q(lm: LoopModel, seed: int) -> np.ndarray:
+    import pinocchio as pin
+
+    rng = np.random.default_rng(seed)
+    v = np.zeros(lm.model.nv)
+    v[lm.dofs()] = rng.uniform(-0.5, 0.5, size=len(lm.dofs()))
+    return np.asarray(pin.integrate(lm.model, lm.file_configuration(), v), dtype=float)
+
+
+def test_the_files_are_the_peers() -> None:
+    peers = Path("/work/shared/peers/menagerie")
+    assert {ROBOTIQ, CASSIE, TODDLERBOT} <= set(FILES)
+    if peers.is_dir():  # the copies are unchanged
+        for path in (ROBOTIQ, CASSIE, TODDLERBOT):
+            assert path.read_bytes() == (peers / path.parent.name / path.name).read_bytes()
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_kinematics_match_mujoco(path: Path) -> None:
+    import mujoco
+    import pinocchio as pin
+
+    lm = read_loop_model(path)
+    mj = _mujoco(path)
+    data = mujoco.MjData(mj)
+    for seed in (None, 1, 2):
+        q = lm.file_configuration() if seed is None else _random_q(lm, seed)
+        data.qpos[:] = _qpos(mj, lm, q)
+        mujoco.mj_kinematics(mj, data)
+        pin.framesForwardKinematics(lm.model, lm.data, q)
+        for b in range(1, mj.nbody):
+            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b)
+            frame = lm.data.oMf[lm.model.getFrameId(name, pin.FrameType.BODY)]
+            assert np.allclose(frame.translation, data.xpos[b], atol=1e-12), name
+            assert np.allclose(frame.rotation, data.xmat[b].reshape(3, 3), atol=1e-12), name
+        for s in range(mj.nsite):
+            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_SITE, s)
+            if name:
+                frame = lm.data.oMf[lm.model.getFrameId(name, pin.FrameType.OP_FRAME)]
+                assert np.allclose(frame.translation, data.site_xpos[s], atol=1e-12), name
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_loop_points_are_mujocos_anchors(path: Path) -> None:
+    """Each ``connect``'s two points where MuJoCo puts them (body semantic: body1's
+    point ``eq_data[0:3]``, body2's ``eq_data[3:6]``; site semantic: the sites), at a
+    random configuration (not closed: each side's point moves with its own body)."""
+    import mujoco
+    import pinocchio as pin
+
+    lm = read_loop_model(path)
+    mj = _mujoco(path)
+    data = mujoco.MjData(mj)
+    q = _random_q(lm, 3)
+    data.qpos[:] = _qpos(mj, lm, q)
+    mujoco.mj_kinematics(mj, data)
+    pin.framesForwardKinematics(lm.model, lm.data, q)
+    connects = [e for e in range(mj.neq) if int(mj.eq_type[e]) == int(mujoco.mjtEq.mjEQ_CONNECT)]
+    assert len(connects) == sum(x.kind == "3d" for x in lm.loops) > 0
+    for loop, e in zip([x for x in lm.loops if x.kind == "3d"], connects, strict=True):
+        one, two = int(mj.eq_obj1id[e]), int(mj.eq_obj2id[e])
+        if int(mj.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
+            points = [data.site_xpos[one], data.site_xpos[two]]
+        else:
+            d = mj.eq_data[e]
+            points = [
+                data.xpos[one] + data.xmat[one].reshape(3, 3) @ d[0:3],
+                data.xpos[two] + data.xmat[two].reshape(3, 3) @ d[3:6],
+            ]
+        for frame, point in zip((loop.frame_a, loop.frame_b), points, strict=True):
+            assert np.allclose(lm.data.oMf[lm.frame_ids[frame]].translation, point, atol=1e-12)
+
+
+def test_robotiq_loop_points_are_placed_right() -> None:
+    """The 2F-85's followers carry a joint ``pos`` from their ``<default>`` class; the
+    connect anchor is in body1's frame: at the file's configuration both anchors of each
+    loop coincide (Pinocchio's parser put them 22.5 mm apart), and at the world position
+    MuJoCo's ``xpos + xmat @ anchor`` gives."""
+    import mujoco
+    import pinocchio as pin
+
+    lm = read_loop_model(ROBOTIQ)
+    mj = _mujoco(ROBOTIQ)
+    data = mujoco.MjData(mj)
+    mujoco.mj_kinematics(mj, data)
+    pin.framesForwardKinematics(lm.model, lm.data, lm.file_configuration())
+    follower = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "right_follower")
+    expected = data.xpos[follower] + data.xmat[follower].reshape(3, 3) @ mj.eq_data[0, 0:3]
+    a, b = (lm.data.oMf[lm.frame_ids[f]].translation for f in ("loop1_a", "loop1_b"))
+    assert np.allclose(a, expected, atol=1e-12)
+    assert np.linalg.norm(a - b) < 1e-12
+    assert np.linalg.norm(lm.residual(lm.file_configuration())) < 1e-12
+
+
+def _gcasing_nullity(lm: LoopModel, q: np.ndarray, tol: float) -> tuple[int, int, int]:
+    generic = generic_ranks(lm, q, tol, samples=0)
+    v = loop_verdict(lm, q, generic, tol=tol)
+    return v.mobility + v.idle, v.mobility, v.idle
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_nullity_matches_mujocos_equality_jacobian(path: Path) -> None:
+    import mujoco
+
+    lm = read_loop_model(path)
+    start = mount(lm, lm.file_configuration(), tol=CLOSURE.get(path.name, 1e-10))
+    q = start.q
+    mj = _mujoco(path)
+    data = mujoco.MjData(mj)
+    data.qpos[:] = _qpos(mj, lm, q)
+    mujoco.mj_forward(mj, data)
+    rows = np.flatnonzero(data.efc_type == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY))
+    assert rows.size == lm.rows  # every active equality, as many rows as gcasing's
+    J = data.efc_J.reshape(data.nefc, mj.nv)[rows]
+    free = [
+        int(mj.jnt_dofadr[j]) + k
+        for j in range(mj.njnt)
+        if int(mj.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_FREE)
+        for k in range(6)
+    ]
+    J = np.delete(J, free, axis=1)
+    assert np.max(np.abs(data.efc_pos[rows])) < 10 * CLOSURE.get(path.name, 1e-10)
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    s = np.linalg.svd(J / norms, compute_uv=False)
+    s = np.concatenate([s, np.zeros(J.shape[1] - s.size)])
+    tol = RANK_TOL.get(path.name, 1e-9)
+    nullity, _, _ = _gcasing_nullity(lm, q, tol)
+    rank = J.shape[1] - nullity
+    assert J.shape[1] == len(lm.dofs())
+    # MuJoCo's rank is gcasing's, with a gap about the tolerance.
+    assert s[rank - 1] > 100 * tol * s[0], (path.name, s[rank - 3 : rank + 3])
+    assert rank == J.shape[1] or s[rank] < tol / 10 * s[0], (path.name, s[rank - 3 : rank + 3])
+
+
+def test_actuators_as_mujoco_counts_them() -> None:
+    """The 2F-85's one tendon actuator drives both drivers (coef 0.5 each): one actuator,
+    of actuated rank 1 (it used to read 0 actuators); Cassie's and ToddlerBot's as
+    many as MuJoCo's ``nu``."""
+    lm = read_loop_model(ROBOTIQ)
+    assert lm.actuator_names == ("fingers_actuator",)
+    rows = lm.actuator_rows()
+    a, b = (lm.columns[j][0] for j in ("right_driver_joint", "left_driver_joint"))
+    assert rows.shape == (1, lm.model.nv) and rows[0, a] == rows[0, b] == 0.5
+    session = LoopSession.open(lm)
+    v = session.at({}).verdict
+    assert v is not None
+    assert (v.mobility, v.actuated_rank, v.actuation) == (3, 1, "under")
+    for path in (CASSIE, TODDLERBOT):
+        assert len(read_loop_model(path).actuator_names) == _mujoco(path).nu
+
+
+def test_coupling_rows_are_the_residual_derivative() -> None:
+    """The joint-equality and tendon-coupling rows (ToddlerBot, the 2F-85) against a
+    central difference of the residual, at random configurations."""
+    for path in (ROBOTIQ, TODDLERBOT):
+        lm = read_loop_model(path)
+        assert lm.couplings
+        for seed in (4, 5):
+            q = _random_q(lm, seed)
+            K = lm.jacobian(q)
+            assert np.max(np.abs(K - _fd_jacobian(lm, q))) < 1e-7
+
+
+def _xml(body: str, equality: str) -> str:
+    return f"<mujoco><worldbody>{body}</worldbody><equality>{equality}</equality></mujoco>"
+
+
+def test_several_joints_on_one_body_keep_their_names(tmp_path: Path) -> None:
+    """A body with a hinge and a slide: two Pinocchio joints of MuJoCo's names, chained
+    (Pinocchio's parser merged them into one ``Composite_*``), an actuator on each."""
+    path = tmp_path / "two.xml"
+    path.write_text(
+        "<mujoco><worldbody>"
+        "<body name='a'><joint name='ja' axis='0 0 1'/><geom size='.1'/>"
+        "<body name='b' pos='1 0 0'><joint name='h' axis='0 1 1' pos='0.1 0 0' ref='0.3'/>"
+        "<joint name='s' type='slide' axis='1 0 0'/><geom size='.1'/>"
+        "<site name='tip' pos='1 0 0'/></body></body>"
+        "<body name='c' pos='2 0.5 0'><joint name='jc' axis='0 0 1'/><geom size='.1'/></body>"
+        "</worldbody><equality><connect body1='a' body2='c' anchor='0 0 0' active='false'/>"
+        "<connect body1='b' body2='c' anchor='1 0 0'/></equality>"
+        "<actuator><motor joint='h'/><position joint='s'/><motor joint='h'/></actuator>"
+        "</mujoco>"
+    )
+    lm = read_loop_model(path)
+    assert list(lm.model.names)[1:] == ["ja", "h", "s", "jc"]
+    assert lm.actuated == ("h", "s") and len(lm.actuator_names) == 3
+    assert lm.notes and "inactive" in lm.notes[0]
+    assert len(lm.loops) == 1
+    test_kinematics_match_mujoco(path)
+    test_nullity_matches_mujocos_equality_jacobian(path)
+
+
+def _one_line(*args: str | Path) -> str:
+    from typer.testing import CliRunner
+
+    from gcasing.cli import app
+
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1, result.output
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("xml", "says"),
+    [
+        (
+            _xml(
+                "<body name='a'><joint/><geom size='.1'/></body>",
+                "<connect body1='a' body2='a' anchor='0 0 0'/>",
+            ),
+            "repeated in equality constraint",
+        ),
+        (
+            _xml(
+                "<body name='a'><joint/><geom size='.1'/><site name='p'/>"
+                "<site name='r' pos='1 0 0'/></body>",
+                "<weld site1='p' site2='r'/>",
+            ),
+            "body 'a' is connected to itself",
+        ),
+        (
+            _xml("<body childclass='nope'><joint/><geom size='.1'/></body>", ""),
+            "unknown default childclass",
+        ),
+        (
+            _xml("<body pos='0 0'><joint/><geom size='.1'/></body>", ""),
+            "'pos' does not have enough data",
+        ),
+        (
+            _xml(
+                "<body name='a'><joint/><geom type='sdf' size='.1'/></body>"
+                "<body name='b'><joint/><geom size='.1'/></body>",
+                "",
+            ),
+            "no <equality> connect, weld, joint or tendon constraint",
+        ),
+        ("<mujoco><include file='other.xml'/></mujoco>", "<include> is not read"),
+    ],
+)
+def test_bad_mjcf_is_one_line(xml: str, says: str, tmp_path: Path) -> None:
+    path = tmp_path / "m.xml"
+    path.write_text(xml)
+    line = _one_line("check", path)
+    assert "m.xml" in line and says in line
+
+
+def test_too_many_bodies_fail_fast(tmp_path: Path) -> None:
+    """300 nested bodies (45 kB; it used to take 3.6 GB) and a replicated body are
+    refused from the XML, before compiling."""
+    nested = "".join(
+        f"<body name='b{k}' pos='0 0 0.1'><joint/><geom size='.01'/>" for k in range(300)
+    )
+    path = tmp_path / "deep.xml"
+    path.write_text(_xml(nested + "</body>" * 300, ""))
+    begin = time.perf_counter()
+    with pytest.raises(DescriptionError, match="300 joints: at most 256"):
+        read_loop_model(path)
+    wide = "<replicate count='2000' offset='0 0 0.1'><body><geom size='.01'/></body></replicate>"
+    path.write_text(_xml(wide, ""))
+    with pytest.raises(DescriptionError, match=f"2000 bodies: at most {MAX_BODIES}"):
+        read_loop_model(path)
+    assert time.perf_counter() - begin < 1.0
