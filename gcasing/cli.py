@@ -222,6 +222,15 @@ ConfigurationOpt = Annotated[
         "the file's neutral configuration).",
     ),
 ]
+KeyframeOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--keyframe",
+        help="MJCF closed-loop files: mount nearest this <keyframe> (its qpos; default: "
+        "the file's qpos0); --configuration values are set on top of it.",
+        metavar="NAME",
+    ),
+]
 BaseOpt = Annotated[
     str | None,
     typer.Option(
@@ -381,6 +390,7 @@ class _LoopArgs:
     margin: float = 0.0
     notes: str = ""
     mechanism: Path | None = None
+    keyframe: str | None = None
 
 
 def _loop_args(
@@ -391,6 +401,7 @@ def _loop_args(
     platform: str | None = None,
     actuated: str | None = None,
     margin: float | None = None,
+    keyframe: str | None = None,
 ) -> _LoopArgs:
     """The options for one closed-loop file, read with its mechanism file if it is one
     (a ``margin`` of None: not given on the command line)."""
@@ -398,7 +409,18 @@ def _loop_args(
 
     if not is_mechanism_file(path):
         given = 0.0 if margin is None else margin
-        return _LoopArgs(path, loops, configuration, base, platform, None, actuated, None, given)
+        return _LoopArgs(
+            path,
+            loops,
+            configuration,
+            base,
+            platform,
+            None,
+            actuated,
+            None,
+            given,
+            keyframe=keyframe,
+        )
     spec = read_mechanism(path)
     return _LoopArgs(
         file=spec.file,
@@ -414,6 +436,7 @@ def _loop_args(
         margin=margin if margin is not None else (spec.margin or 0.0),
         notes=spec.notes,
         mechanism=path,
+        keyframe=keyframe if keyframe is not None else spec.keyframe,
     )
 
 
@@ -429,10 +452,11 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
 
     lm = read_loop_model(args.file, args.loops)
     base, platform, actuated = args.base, args.platform, args.actuated
-    q0 = None
+    q0 = None if args.keyframe is None else lm.keyframe(args.keyframe)
+    origin = "the file's configuration" if q0 is None else f"keyframe {args.keyframe!r}"
     configuration = args.configuration
     if configuration is not None:
-        names = [j for j in lm.joints if len(lm.dofs([j])) == 1]
+        names = lm.configuration_names()
         if isinstance(configuration, str):
             values = _values(configuration, names, "--configuration")
         else:
@@ -441,14 +465,14 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
             for name in configuration:
                 if name not in names:
                     raise DescriptionError(
-                        f"no one-coordinate joint {name!r} in {args.file.name}"
+                        f"no joint coordinate {name!r} in {args.file.name}"
                         + did_you_mean(name, names),
                         file=str(args.mechanism),
                         element=f"configuration.{name}",
                     )
             values = configuration
-        q0 = lm.configuration(values)
-    session = LoopSession.open(lm, q0, tol=tolerance)
+        q0 = lm.configuration(values, q0)
+    session = LoopSession.open(lm, q0, tol=tolerance, origin=origin)
     if base is None and platform is None:
         if actuated is not None:
             raise PoseInputError("--actuated names a sub-mechanism's actuators: give --base")
@@ -457,7 +481,9 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
     chosen = None if actuated is None else [x.strip() for x in actuated.split(",") if x.strip()]
     if chosen is not None and not chosen:
         raise PoseInputError(f"--actuated {actuated!r}: names no joint")
-    return LoopSession.open(sub_mechanism(lm, topo, chosen), session.start.q, tol=tolerance)
+    return LoopSession.open(
+        sub_mechanism(lm, topo, chosen), session.start.q, tol=tolerance, origin=origin
+    )
 
 
 def _loop_options(
@@ -492,10 +518,13 @@ def _yaml_options(
     base: str | None,
     platform: str | None,
     actuated: str | None = None,
+    keyframe: str | None = None,
 ) -> None:
     """Refuse the options of closed-loop files for a robot description (.yaml)."""
     from gcasing.poses import PoseInputError
 
+    if keyframe is not None:
+        raise PoseInputError("--keyframe is for MJCF closed-loop files (.xml)")
     if loops is not None or configuration is not None:
         raise PoseInputError("--loops and --configuration are for closed-loop files (.urdf, .xml)")
     if base is not None or platform is not None:
@@ -589,6 +618,7 @@ def _loop_check(
     base: str | None = None,
     platform: str | None = None,
     actuated: str | None = None,
+    keyframe: str | None = None,
 ) -> int:
     """``check`` of closed-loop files: the mounted configuration, or each
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
@@ -612,10 +642,13 @@ def _loop_check(
             base=base,
             platform=platform,
             actuated=actuated,
+            keyframe=keyframe,
         )
     documents, passed = [], True
     for path in paths:
-        args = _loop_args(path, loops, configuration, base, platform, actuated, margin)
+        args = _loop_args(
+            path, loops, configuration, base, platform, actuated, margin, keyframe=keyframe
+        )
         margin_here = args.margin
         session = _loop_session(args, tolerance)
         names = list(session.model.actuated)
@@ -725,6 +758,7 @@ def _loop_scan(
     actuated: str | None = None,
     plot: Path | None = None,
     plot_measure: str | None = None,
+    keyframe: str | None = None,
 ) -> int:
     """A scan of closed-loop files over a grid of actuator values (``ranges``) or a list
     of them (``pose_list``), each pose mounted nearest a neighbour solved before it
@@ -774,7 +808,16 @@ def _loop_scan(
     asked_margin = margin
     try:
         for k, path in enumerate(paths):
-            args = _loop_args(path, loops, configuration, base, platform, actuated, asked_margin)
+            args = _loop_args(
+                path,
+                loops,
+                configuration,
+                base,
+                platform,
+                actuated,
+                asked_margin,
+                keyframe=keyframe,
+            )
             margin = args.margin
             session = _loop_session(args, tolerance)
             space = session.actuator_space()
@@ -1212,6 +1255,7 @@ def check(
     tolerance: ToleranceOpt = 1e-9,
     loops: LoopsOpt = None,
     configuration: ConfigurationOpt = None,
+    keyframe: KeyframeOpt = None,
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
@@ -1244,8 +1288,9 @@ def check(
                 base=base,
                 platform=platform,
                 actuated=actuated,
+                keyframe=keyframe,
             )
-        _yaml_options(loops, configuration, base, platform, actuated)
+        _yaml_options(loops, configuration, base, platform, actuated, keyframe)
         overrides = _overrides(settings)
         outcomes = []
         margin_value = 0.0 if margin is None else margin
@@ -1320,6 +1365,7 @@ def scan(
     tolerance: ToleranceOpt = 1e-9,
     loops: LoopsOpt = None,
     configuration: ConfigurationOpt = None,
+    keyframe: KeyframeOpt = None,
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
@@ -1360,8 +1406,9 @@ def scan(
                 actuated=actuated,
                 plot=plot,
                 plot_measure=plot_measure,
+                keyframe=keyframe,
             )
-        _yaml_options(loops, configuration, base, platform, actuated)
+        _yaml_options(loops, configuration, base, platform, actuated, keyframe)
         overrides = _overrides(settings)
         margin_value = 0.0 if margin is None else margin
         measure_shown = plot_measure or "det"
@@ -1700,6 +1747,7 @@ def explain(
     tolerance: ToleranceOpt = 1e-9,
     loops: LoopsOpt = None,
     configuration: ConfigurationOpt = None,
+    keyframe: KeyframeOpt = None,
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
@@ -1730,8 +1778,9 @@ def explain(
                 base=base,
                 platform=platform,
                 actuated=actuated,
+                keyframe=keyframe,
             )
-        _yaml_options(loops, configuration, base, platform, actuated)
+        _yaml_options(loops, configuration, base, platform, actuated, keyframe)
         robot = _load(robot_file, _overrides(settings))
         items = _requests(
             robot,

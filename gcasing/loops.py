@@ -321,24 +321,68 @@ class LoopModel:
                 return np.asarray(entry.data(), dtype=float).copy()
         return self.neutral()
 
+    def configuration_names(self) -> list[str]:
+        """The names :meth:`configuration` takes: each one-coordinate joint of
+        :attr:`joints`, ``NAME[0]``..``NAME[2]`` for a ball joint (its rotation vector)
+        and ``NAME[0]``..``NAME[5]`` for a free joint (its position, then its rotation
+        vector), held or not."""
+        out = []
+        for jid in range(1, self.model.njoints):
+            name, joint = str(self.model.names[jid]), self.model.joints[jid]
+            if joint.nv == 1 and name in self.columns:
+                out.append(name)
+            elif joint.shortname() in _ROTATIONS:
+                out.extend(f"{name}[{i}]" for i in range(_ROTATIONS[joint.shortname()]))
+        return out
+
     def configuration(
         self, values: Mapping[str, float], q: FloatArray | None = None
     ) -> FloatArray:
-        """``q`` (default the file's configuration) with one-coordinate joints set to
-        ``values`` (radians or metres, as Pinocchio reads the joint)."""
+        """``q`` (default the file's configuration) with joints set to ``values``:
+        a one-coordinate joint by name (radians or metres, as Pinocchio reads the
+        joint); a ball joint by ``NAME[i]``, ``i`` = 0, 1, 2, the components of its
+        rotation vector (axis times angle, radians: ``R = exp(r)``, the child's
+        orientation in the joint frame; components not given keep their values at
+        ``q``); a free joint by ``NAME[0..2]``, its position (metres), and
+        ``NAME[3..5]``, its rotation vector."""
+        import pinocchio as pin
+
         q = (self.file_configuration() if q is None else q).copy()
-        for name, value in values.items():
+        vectors: dict[str, dict[int, float]] = {}
+        for key, value in values.items():
+            name, bracket, index = key.partition("[")
             joint = self.model.joints[self.model.getJointId(name)]
-            if joint.nq == 1:
+            if bracket:
+                vectors.setdefault(name, {})[int(index.rstrip("]"))] = value
+            elif joint.nq == 1:
                 q[joint.idx_q] = value
             elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
                 q[joint.idx_q : joint.idx_q + 2] = [np.cos(value), np.sin(value)]
             else:
                 raise InvalidValueError(
-                    f"joint {name!r} has {joint.nv} velocity coordinates: only one-coordinate "
-                    "joints take a value",
+                    f"joint {name!r} has {joint.nv} velocity coordinates: give "
+                    f"{name}[0]..{name}[{_ROTATIONS.get(joint.shortname(), joint.nv) - 1}]",
                     file=self.path,
                 )
+        for name, given in vectors.items():
+            joint = self.model.joints[self.model.getJointId(name)]
+            start = int(joint.idx_q)
+            free = joint.shortname() == "JointModelFreeFlyer"
+            quat = start + 3 if free else start  # (x, y, z, w) in Pinocchio's order
+            rotation = pin.Quaternion(q[quat + 3], *q[quat : quat + 3]).normalized().matrix()
+            current = [*(q[start : start + 3] if free else []), *pin.log3(rotation)]
+            for i, value in given.items():
+                if not 0 <= i < len(current):
+                    raise InvalidValueError(
+                        f"{name}[{i}]: a {'free' if free else 'ball'} joint takes "
+                        f"{name}[0]..{name}[{len(current) - 1}]",
+                        file=self.path,
+                    )
+                current[i] = value
+            if free:
+                q[start : start + 3] = current[:3]
+            r = pin.Quaternion(pin.exp3(np.array(current[-3:], dtype=float)))
+            q[quat : quat + 4] = [r.x, r.y, r.z, r.w]
         return q
 
     def joint_values(self, q: FloatArray, names: Sequence[str]) -> dict[str, float]:
@@ -873,6 +917,9 @@ def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
         rotation = max(rotation, float(np.max(np.abs(residual[row:]))))
     return position, rotation
 
+
+_ROTATIONS = {"JointModelSpherical": 3, "JointModelFreeFlyer": 6}
+"""Joints that :meth:`LoopModel.configuration` sets by ``NAME[i]``: how many."""
 
 _TRANSLATIONS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 

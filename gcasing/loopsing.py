@@ -553,15 +553,22 @@ class LoopSession:
     start: Any  # Mounting at the file's configuration
     generic: GenericRanks
     tol: float
+    origin: str = "the file's configuration"  # what ``start`` was mounted nearest
 
     @classmethod
     def open(
-        cls, lm: LoopModel, q0: FloatArray | None = None, *, tol: float = DEFAULT_LOOP_TOL
+        cls,
+        lm: LoopModel,
+        q0: FloatArray | None = None,
+        *,
+        tol: float = DEFAULT_LOOP_TOL,
+        origin: str = "the file's configuration",
     ) -> LoopSession:
-        """Mount ``lm`` nearest ``q0`` (default the file's configuration); a failure is a
+        """Mount ``lm`` nearest ``q0`` (default the file's configuration; ``origin`` says
+        what ``q0`` is, e.g. ``keyframe 'home'``); a failure is a
         :class:`~gcasing.loops.MountingError` (bad input)."""
         start = mount(lm, lm.file_configuration() if q0 is None else q0)
-        return cls(lm, start, generic_ranks(lm, start.q, tol), tol)
+        return cls(lm, start, generic_ranks(lm, start.q, tol), tol, origin)
 
     def at(self, values: dict[str, float], previous: FloatArray | None = None) -> LoopPose:
         """The configuration with the actuators at ``values``, mounted nearest
@@ -686,6 +693,7 @@ def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, A
             "pull_back_steps": start.pulls,
             "stationarity": start.stationarity,
             "closure_tolerance": CLOSURE_TOL,
+            "from": session.origin,
             "length_scale_m": lm.length_scale,
         },
         "generic": {
@@ -718,7 +726,7 @@ def session_header(session: LoopSession) -> list[str]:
         )
         + f"{len(lm.actuator_names)} actuators "
         f"({', '.join(lm.actuator_names) or 'none declared'})",
-        f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
+        f"mounted nearest {session.origin}: gap {start.initial_gap[0]:.3g} m, "
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
         f"{start.residual[1]:.2g} rad in {start.iterations} steps; moved "
         f"{start.distance:.4g} (|q - q_file|, rad and scaled lengths) in {start.pulls} "

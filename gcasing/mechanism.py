@@ -53,6 +53,7 @@ MECHANISM_SCHEMA: dict[str, Any] = {
             "maxProperties": 512,
             "additionalProperties": {"type": "number"},
         },
+        "keyframe": _NAME,
         "base": _NAME,
         "platform": _NAME,
         "platform_point": _NAME,
@@ -92,6 +93,7 @@ class Mechanism:
     tolerance: float | None = None
     name: str | None = None
     notes: str = ""
+    keyframe: str | None = None
 
 
 def is_mechanism_file(path: str | Path) -> bool:
@@ -167,4 +169,5 @@ def read_mechanism(path: str | Path) -> Mechanism:
         tolerance=number(data["tolerance"], "tolerance") if "tolerance" in data else None,
         name=data.get("name"),
         notes=str(data.get("notes", "")),
+        keyframe=data.get("keyframe"),
     )

@@ -717,7 +717,7 @@ CASES += [
     Case(
         "mechanism-configuration-unknown-joint",
         MECH,
-        ["m.yaml", "configuration.mot3", "no one-coordinate joint 'mot3'", "did you mean"],
+        ["m.yaml", "configuration.mot3", "no joint coordinate 'mot3'", "did you mean"],
         mechanism("configuration: {mot3: 0.1}\n"),
     ),
     Case(

@@ -349,3 +349,99 @@ def test_too_many_bodies_fail_fast(tmp_path: Path) -> None:
     with pytest.raises(DescriptionError, match=f"2000 bodies: at most {MAX_BODIES}"):
         read_loop_model(path)
     assert time.perf_counter() - begin < 1.0
+
+
+def _run(*args: str | Path) -> tuple[int, str]:
+    from typer.testing import CliRunner
+
+    from gcasing.cli import app
+
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    return result.exit_code, result.output
+
+
+def _degrees_range(path: Path, joint: str) -> tuple[float, float]:
+    """A joint's ``range`` as the file writes it (degrees: MuJoCo's default angle unit)."""
+    import xml.etree.ElementTree as ET
+
+    for element in ET.parse(path).getroot().iter("joint"):
+        if element.get("name") == joint:
+            low, high = (float(x) for x in str(element.get("range")).split())
+            return np.radians(low), np.radians(high)
+    raise AssertionError(joint)
+
+
+def test_cassie_home_keyframe_is_regular_and_qpos0_is_out_of_range(tmp_path: Path) -> None:
+    """docs/closed-loops.md: the Menagerie Cassie's qpos0 is a dead point of its foot
+    four-bars with the cranks at 0, outside their range; its ``home`` keyframe is
+    regular and within every range."""
+    import json
+
+    code, out = _run("check", CASSIE, "--keyframe", "home", "-f", "json")
+    assert code == 0, out
+    doc = json.loads(out)
+    (pose,) = doc["poses"]
+    assert pose["verdict"] == "regular" and pose["out_of_range"] == {}
+    assert doc["mounting"]["from"] == "keyframe 'home'"
+    code, out = _run("check", CASSIE, "-f", "json")
+    assert code == 1
+    (pose,) = json.loads(out)["poses"]
+    assert pose["kind"] == "parallel+serial"
+    low, high = _degrees_range(CASSIE, "left-foot-crank")
+    assert pose["out_of_range"]["left-foot-crank"] == {"value": 0.0, "range": [low, high]}
+    assert set(pose["out_of_range"]) == {
+        f"{side}-{joint}" for side in ("left", "right") for joint in ("foot-crank", "foot")
+    }
+    line = _one_line("check", CASSIE, "--keyframe", "hom")
+    assert "no keyframe 'hom' in cassie.xml (did you mean 'home'?) (keyframes: home)" in line
+    mechanism = tmp_path / "cassie.yaml"
+    mechanism.write_text(f"gcasing: 1\nmjcf: {CASSIE}\nkeyframe: home\n")
+    assert _run("check", mechanism)[0] == 0
+
+
+def test_a_scan_row_outside_a_range_is_marked(tmp_path: Path) -> None:
+    """The knee loop of Pinocchio's MJCF Cassie scanned past the knee's lower limit
+    (−164°): that row's ``out_of_range`` names the knee (and the tarsus, which leaves
+    its 50°–170° there), the others' is empty."""
+    import csv
+
+    out = tmp_path / "rows.csv"
+    path = DATA / "pinocchio" / "closed_chain.xml"
+    code, text = _run(
+        "scan", path, "--base", "left-hip-pitch", "--platform", "left-tarsus",
+        "--actuated", "left-knee", "--range", "left-knee=-2.9:-1.75:2", "--out", out,
+    )  # fmt: skip
+    assert code == 0, text
+    with out.open(encoding="utf-8", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    low, _ = _degrees_range(path, "left-knee")
+    assert -2.9 < low < -1.75
+    assert rows[0]["out_of_range"].split()[0] == "left-knee:-2.9"
+    assert rows[1]["out_of_range"] == ""
+
+
+def test_ball_and_free_joints_in_configuration() -> None:
+    """``NAME[i]`` sets a ball joint's rotation vector (the others kept) and a free
+    joint's position and rotation vector: the quaternion MuJoCo's ``mju_axisAngle2Quat``
+    gives for that axis and angle."""
+    import mujoco
+
+    lm = read_loop_model(DATA / "pinocchio" / "closed_chain.xml")
+    r = np.array([0.0, 0.3, -0.2])
+    q = lm.configuration({"left-achilles-rod[1]": 0.3, "left-achilles-rod[2]": -0.2})
+    expected = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(expected, r / np.linalg.norm(r), float(np.linalg.norm(r)))
+    joint = lm.model.joints[lm.model.getJointId("left-achilles-rod")]
+    xyzw = q[joint.idx_q : joint.idx_q + 4]
+    assert np.allclose([xyzw[3], *xyzw[:3]], expected, atol=1e-15)
+    q = lm.configuration({"cassie-pelvis_free[2]": 0.5, "cassie-pelvis_free[3]": 0.1})
+    assert np.allclose(q[:7], [0, 0, 0.5, np.sin(0.05), 0, 0, np.cos(0.05)], atol=1e-15)
+    code, out = _run(
+        "check", DATA / "pinocchio" / "closed_chain.xml",
+        "--configuration", "left-achilles-rod[0]=0.2,left-knee=-0.9",
+    )  # fmt: skip
+    assert code in (0, 1) and "mounted nearest" in out
+    assert "left-achilles-rod[3]" in _one_line(
+        "check", DATA / "pinocchio" / "closed_chain.xml",
+        "--configuration", "left-achilles-rod[3]=0.2",
+    )  # fmt: skip
