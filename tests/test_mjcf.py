@@ -84,12 +84,12 @@ def _qpos(mj: Any, lm: LoopModel, q: np.ndarray) -> np.ndarray:
     return qpos
 
 
-def _random_q(lm: LoopModel, seed: int) -> np.ndarray:
+def _random_q(lm: LoopModel, seed: int, spread: float = 0.5) -> np.ndarray:
     import pinocchio as pin
 
     rng = np.random.default_rng(seed)
     v = np.zeros(lm.model.nv)
-    v[lm.dofs()] = rng.uniform(-0.5, 0.5, size=len(lm.dofs()))
+    v[lm.dofs()] = rng.uniform(-spread, spread, size=len(lm.dofs()))
     return np.asarray(pin.integrate(lm.model, lm.file_configuration(), v), dtype=float)
 
 
@@ -217,6 +217,20 @@ def test_nullity_matches_mujocos_equality_jacobian(path: Path) -> None:
     # MuJoCo's rank is gcasing's, with a gap about the tolerance.
     assert s[rank - 1] > 100 * tol * s[0], (path.name, s[rank - 3 : rank + 3])
     assert rank == J.shape[1] or s[rank] < tol / 10 * s[0], (path.name, s[rank - 3 : rank + 3])
+    # Away from qpos0 (where every equation holds by construction): closed from a random
+    # configuration, MuJoCo's own equality residuals vanish too.
+    far = mount(lm, _random_q(lm, 6, 0.2), tol=CLOSURE.get(path.name, 1e-10), nearest=False).q
+    assert distance_moved(lm, far) > 0.1
+    data.qpos[:] = _qpos(mj, lm, far)
+    mujoco.mj_forward(mj, data)
+    rows = np.flatnonzero(data.efc_type == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY))
+    assert np.max(np.abs(data.efc_pos[rows])) < 10 * CLOSURE.get(path.name, 1e-10)
+
+
+def distance_moved(lm: LoopModel, q: np.ndarray) -> float:
+    from gcasing.loops import distance
+
+    return distance(lm, lm.file_configuration(), q)
 
 
 def test_actuators_as_mujoco_counts_them() -> None:
