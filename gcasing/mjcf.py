@@ -270,6 +270,32 @@ def _body_names(mj: Any) -> list[str]:
     return [name or f"body{b}" for b, name in enumerate(names)]
 
 
+def _joint_step(mj: Any, j: int, offset: Any) -> tuple[Any, Any, str, Any]:
+    """MuJoCo joint ``j`` as a Pinocchio joint after the placement ``offset`` (of its
+    body, or from the previous joint of the body): ``(placement, joint model, type,
+    the offset after it)``. A hinge's placement is ``offset · T(pos) · R(axis, −ref)``
+    and the body follows at ``T(−pos)``, so that the joint turns the body about its
+    anchor by ``qpos − ref`` as ``mj_kinematics`` does; a slide's is shifted by
+    ``−ref·axis``; a ball turns about its anchor; a free joint places the body in the
+    world (MuJoCo's free-joint ``qpos`` is the body's world pose)."""
+    import pinocchio as pin
+
+    kind = int(mj.jnt_type[j])
+    anchor, axis = np.array(mj.jnt_pos[j]), np.array(mj.jnt_axis[j])
+    ref = float(mj.qpos0[mj.jnt_qposadr[j]])
+    if kind == _FREE:
+        return pin.SE3.Identity(), pin.JointModelFreeFlyer(), "free", pin.SE3.Identity()
+    after = _se3(np.eye(3), -anchor)
+    if kind == _BALL:
+        return offset * _se3(np.eye(3), anchor), pin.JointModelSpherical(), "ball", after
+    if kind == _HINGE:
+        turn = pin.AngleAxis(-ref, axis).matrix()
+        placement = offset * _se3(np.eye(3), anchor) * _se3(turn, np.zeros(3))
+        return placement, _axis_joint("hinge", axis), "hinge", after
+    placement = offset * _se3(np.eye(3), anchor - ref * axis)
+    return placement, _axis_joint("slide", axis), "slide", after
+
+
 @dataclass
 class _Built:
     model: Any  # pin.Model
@@ -313,31 +339,13 @@ def pinocchio_from_mujoco(mj: Any, path: Path, name: str) -> _Built:
         joint = body_joint[parent]
         offset = body_frame[parent] * _se3(_rotation(mj.body_quat[b]), mj.body_pos[b])
         for j in range(int(mj.body_jntadr[b]), int(mj.body_jntadr[b] + mj.body_jntnum[b])):
-            kind = int(mj.jnt_type[j])
-            anchor, axis = np.array(mj.jnt_pos[j]), np.array(mj.jnt_axis[j])
-            ref = float(mj.qpos0[mj.jnt_qposadr[j]])
-            if kind == _FREE:
-                if parent != 0:
-                    raise DescriptionError(
-                        f"free joint {names[j]!r} of body {bodies[b]!r} is not on a top-level "
-                        "body: not supported",
-                        file=str(path),
-                    )
-                placement, model_j = pin.SE3.Identity(), pin.JointModelFreeFlyer()
-                offset, tag = pin.SE3.Identity(), "free"
-            elif kind == _BALL:
-                placement = offset * _se3(np.eye(3), anchor)
-                model_j, tag = pin.JointModelSpherical(), "ball"
-                offset = _se3(np.eye(3), -anchor)
-            elif kind == _HINGE:
-                turn = pin.AngleAxis(-ref, axis).matrix()
-                placement = offset * _se3(np.eye(3), anchor) * _se3(turn, np.zeros(3))
-                model_j, tag = _axis_joint("hinge", axis), "hinge"
-                offset = _se3(np.eye(3), -anchor)
-            else:  # slide
-                placement = offset * _se3(np.eye(3), anchor - ref * axis)
-                model_j, tag = _axis_joint("slide", axis), "slide"
-                offset = _se3(np.eye(3), -anchor)
+            if int(mj.jnt_type[j]) == _FREE and parent != 0:
+                raise DescriptionError(
+                    f"free joint {names[j]!r} of body {bodies[b]!r} is not on a top-level "
+                    "body: not supported",
+                    file=str(path),
+                )
+            placement, model_j, tag, offset = _joint_step(mj, j, offset)
             joint = int(model.addJoint(joint, model_j, placement, names[j]))
             model.addJointFrame(joint, -1)
             entries.append(
@@ -408,21 +416,84 @@ def _fixed_tendon(
     return tuple(out)
 
 
+def _coupling(
+    mj: Any, e: int, kind: str, label: str, what: str, names: list[str], path: Path
+) -> Coupling:
+    """Equality ``e`` (``joint`` or ``tendon``) as a :class:`~gcasing.loops.Coupling`:
+    its objects' joints and coefficients, their values at ``qpos0`` (a joint's
+    ``qpos0``, a tendon's ``tendon_length0``) and ``polycoef`` (``eq_data[0:5]``)."""
+    one, two = int(mj.eq_obj1id[e]), int(mj.eq_obj2id[e])
+    first: tuple[tuple[str, float], ...]
+    second: tuple[tuple[str, float], ...]
+    if kind == "joint":
+        for j in (one, two):
+            if j >= 0 and int(mj.jnt_type[j]) not in _SCALAR:
+                raise DescriptionError(
+                    f"{what}: joint {names[j]!r} is not a hinge or a slide", file=str(path)
+                )
+        first = ((names[one], 1.0),)
+        second = ((names[two], 1.0),) if two >= 0 else ()
+        refs = (
+            float(mj.qpos0[mj.jnt_qposadr[one]]),
+            float(mj.qpos0[mj.jnt_qposadr[two]]) if two >= 0 else 0.0,
+        )
+    else:
+        first = _fixed_tendon(mj, names, one, path, what)
+        second = _fixed_tendon(mj, names, two, path, what) if two >= 0 else ()
+        refs = (
+            float(mj.tendon_length0[one]),
+            float(mj.tendon_length0[two]) if two >= 0 else 0.0,
+        )
+    if kind == "joint" and one == two:
+        raise DescriptionError(f"{what}: couples joint {names[one]!r} to itself", file=str(path))
+    polycoef = tuple(float(x) for x in mj.eq_data[e][:5])
+    return Coupling(label or f"{kind}{e + 1}", kind, first, second, refs, polycoef)
+
+
+def _loop_ends(mj: Any, e: int, kind: str, built: _Built) -> tuple[list[int], list[Any]]:
+    """The bodies and placements (in their joints' frames) of the two ends of
+    ``connect`` or ``weld`` ``e``: a body ``connect`` at ``eq_data[0:3]`` in body1's
+    frame and ``eq_data[3:6]`` in body2's (as compiled: the two points coincide at
+    ``qpos0``); a body ``weld`` on body1 at ``eq_data[3:6]`` turned by the ``relpose``
+    quaternion ``eq_data[6:10]``, on body2 at the anchor ``eq_data[0:3]`` (MuJoCo holds
+    body2's orientation at body1's times ``relpose``); a site constraint at its two
+    sites' frames."""
+    import mujoco
+
+    one, two = int(mj.eq_obj1id[e]), int(mj.eq_obj2id[e])
+    data = np.array(mj.eq_data[e], dtype=float)
+    if int(mj.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
+        owners = [int(mj.site_bodyid[s]) for s in (one, two)]
+        placements = [
+            built.body_frame[b] * _se3(_rotation(mj.site_quat[s]), mj.site_pos[s])
+            for b, s in zip(owners, (one, two), strict=True)
+        ]
+    elif kind == "connect":
+        owners = [one, two]
+        placements = [
+            built.body_frame[one] * _se3(np.eye(3), data[0:3]),
+            built.body_frame[two] * _se3(np.eye(3), data[3:6]),
+        ]
+    else:
+        owners = [one, two]
+        placements = [
+            built.body_frame[one] * _se3(_rotation(data[6:10]), data[3:6]),
+            built.body_frame[two] * _se3(np.eye(3), data[0:3]),
+        ]
+    return owners, placements
+
+
 def _equalities(
     mj: Any, built: _Built, path: Path
 ) -> tuple[list[Loop], list[Coupling], list[str]]:
-    """The loops (``connect``: ``3d``, ``weld``: ``6d``) and couplings (``joint``,
-    ``tendon``) of the compiled equality constraints, each loop end a frame added to
-    ``built.model``: a body ``connect`` at ``eq_data[0:3]`` in body1's frame and
-    ``eq_data[3:6]`` in body2's (as compiled: the two points coincide at ``qpos0``), a
-    body ``weld`` at ``eq_data[3:6]`` turned by the ``relpose`` quaternion
-    ``eq_data[6:10]`` on body1 and at the anchor ``eq_data[0:3]`` on body2, a site
-    constraint at its sites. Inactive constraints (``eq_active0 = 0``) are left out and
-    listed in the notes."""
+    """The loops (``connect``: ``3d``, ``weld``: ``6d``, each end a frame ``loopK_a``,
+    ``loopK_b`` added to ``built.model``: :func:`_loop_ends`) and couplings (``joint``,
+    ``tendon``: :func:`_coupling`) of the compiled equality constraints. Inactive
+    constraints (``eq_active0 = 0``) are left out and listed in the notes; a loop
+    between two points of one body is an error."""
     import mujoco
     import pinocchio as pin
 
-    model, names = built.model, built.joint_names
     bodies = _body_names(mj)
     loops: list[Loop] = []
     couplings: list[Coupling] = []
@@ -445,73 +516,24 @@ def _equalities(
             notes.append(
                 f"{what} is inactive in the file (eq active=false): not a constraint here"
             )
-            continue
-        data = np.array(mj.eq_data[e], dtype=float)
-        one, two = int(mj.eq_obj1id[e]), int(mj.eq_obj2id[e])
-        if kind in ("joint", "tendon"):
-            first: tuple[tuple[str, float], ...]
-            second: tuple[tuple[str, float], ...]
-            if kind == "joint":
-                first = ((names[one], 1.0),)
-                second = ((names[two], 1.0),) if two >= 0 else ()
-                refs = (
-                    float(mj.qpos0[mj.jnt_qposadr[one]]),
-                    float(mj.qpos0[mj.jnt_qposadr[two]]) if two >= 0 else 0.0,
-                )
-                for j in (one, two):
-                    if j >= 0 and int(mj.jnt_type[j]) not in _SCALAR:
-                        raise DescriptionError(
-                            f"{what}: joint {names[j]!r} is not a hinge or a slide", file=str(path)
-                        )
-            else:
-                first = _fixed_tendon(mj, names, one, path, what)
-                second = _fixed_tendon(mj, names, two, path, what) if two >= 0 else ()
-                refs = (
-                    float(mj.tendon_length0[one]),
-                    float(mj.tendon_length0[two]) if two >= 0 else 0.0,
-                )
-            if second and {n for n, _ in first} == {n for n, _ in second} and kind == "joint":
-                raise DescriptionError(
-                    f"{what}: couples joint {first[0][0]!r} to itself", file=str(path)
-                )
-            couplings.append(
-                Coupling(label or f"{kind}{e + 1}", kind, first, second, refs, tuple(data[:5]))
-            )
-            continue
-        k = len(loops) + 1
-        if int(mj.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
-            sites = (one, two)
-            owners = [int(mj.site_bodyid[s]) for s in sites]
-            placements = [
-                built.body_frame[b] * _se3(_rotation(mj.site_quat[s]), mj.site_pos[s])
-                for b, s in zip(owners, sites, strict=True)
-            ]
+        elif kind in ("joint", "tendon"):
+            couplings.append(_coupling(mj, e, kind, label, what, built.joint_names, path))
         else:
-            owners = [one, two]
-            if kind == "connect":
-                placements = [
-                    built.body_frame[one] * _se3(np.eye(3), data[0:3]),
-                    built.body_frame[two] * _se3(np.eye(3), data[3:6]),
-                ]
-            else:
-                placements = [
-                    built.body_frame[one] * _se3(_rotation(data[6:10]), data[3:6]),
-                    built.body_frame[two] * _se3(np.eye(3), data[0:3]),
-                ]
-        if owners[0] == owners[1]:
-            raise DescriptionError(
-                f"{what}: body {bodies[owners[0]]!r} is connected to itself (a constraint "
-                "between two points of one body)",
-                file=str(path),
-            )
-        ends = []
-        for side, body, placement in zip("ab", owners, placements, strict=True):
-            frame = f"loop{k}_{side}"
-            model.addFrame(
-                pin.Frame(frame, built.body_joint[body], placement, pin.FrameType.OP_FRAME), False
-            )
-            ends.append(frame)
-        loops.append(Loop(label or f"loop{k}", "3d" if kind == "connect" else "6d", *ends))
+            owners, placements = _loop_ends(mj, e, kind, built)
+            if owners[0] == owners[1]:
+                raise DescriptionError(
+                    f"{what}: body {bodies[owners[0]]!r} is connected to itself (a "
+                    "constraint between two points of one body)",
+                    file=str(path),
+                )
+            k = len(loops) + 1
+            for side, body, placement in zip("ab", owners, placements, strict=True):
+                frame = pin.Frame(
+                    f"loop{k}_{side}", built.body_joint[body], placement, pin.FrameType.OP_FRAME
+                )
+                built.model.addFrame(frame, False)
+            kind_of = "3d" if kind == "connect" else "6d"
+            loops.append(Loop(label or f"loop{k}", kind_of, f"loop{k}_a", f"loop{k}_b"))
     return loops, couplings, notes
 
 

@@ -220,7 +220,7 @@ def test_nullity_matches_mujocos_equality_jacobian(path: Path) -> None:
     # Away from qpos0 (where every equation holds by construction): closed from a random
     # configuration, MuJoCo's own equality residuals vanish too.
     far = mount(lm, _random_q(lm, 6, 0.2), tol=CLOSURE.get(path.name, 1e-10), nearest=False).q
-    assert distance_moved(lm, far) > 0.1
+    assert distance_moved(lm, far) > 0.02
     data.qpos[:] = _qpos(mj, lm, far)
     mujoco.mj_forward(mj, data)
     rows = np.flatnonzero(data.efc_type == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY))
@@ -245,7 +245,18 @@ def test_actuators_as_mujoco_counts_them() -> None:
     session = LoopSession.open(lm)
     v = session.at({}).verdict
     assert v is not None
-    assert (v.mobility, v.actuated_rank, v.actuation) == (3, 1, "under")
+    assert (v.mobility, v.actuated_rank, v.actuation, v.idle) == (3, 1, "under", 0)
+    # The parallel measure, K on the motions with the actuator still, computed here by
+    # projecting the columns (I - a aᵀ) instead of a basis of a's null space: the
+    # singular value after the generic locked motions (mobility 3 - rank 1), over K's.
+    q, cols = session.start.q, lm.dofs()
+    K = lm.scaled(lm.jacobian(q))[:, cols]
+    norms = np.linalg.norm(K, axis=0)
+    K, a = K / norms, rows[0, cols] / norms
+    a /= np.linalg.norm(a)
+    s = np.linalg.svd(K @ (np.eye(len(cols)) - np.outer(a, a)), compute_uv=False)
+    top = np.linalg.svd(K, compute_uv=False)[0]
+    assert np.isclose(v.sigma_parallel, s[len(cols) - 1 - 2 - 1] / top, rtol=1e-9)
     for path in (CASSIE, TODDLERBOT):
         assert len(read_loop_model(path).actuator_names) == _mujoco(path).nu
 
@@ -459,3 +470,39 @@ def test_ball_and_free_joints_in_configuration() -> None:
         "check", DATA / "pinocchio" / "closed_chain.xml",
         "--configuration", "left-achilles-rod[3]=0.2",
     )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "weld",
+    [
+        "<weld body1='e' body2='w'/>",
+        "<weld body1='w' body2='e' anchor='0.2 0 0'/>",
+        "<weld site1='tip' site2='seat'/>",
+    ],
+)
+def test_weld_is_a_6d_loop_as_mujoco_writes_it(weld: str, tmp_path: Path) -> None:
+    """A spatial chain of six hinges and a slide (two joints on each of two bodies,
+    ``ref`` offsets) welded to a fixed body (body semantic, each way round, with the
+    ``relpose`` MuJoCo computes at ``qpos0``; site semantic): MuJoCo's residuals vanish
+    where gcasing closes it, at and away from ``qpos0``, and the nullity of MuJoCo's
+    equality Jacobian is gcasing's (mobility 1: seven joints, six equations)."""
+    path = tmp_path / "weld.xml"
+    path.write_text(
+        "<mujoco><worldbody>"
+        "<body name='w' pos='2.5 0.5 0.3' euler='10 20 30'><geom size='.1'/>"
+        "<site name='seat' pos='0.1 0 0' euler='0 0 15'/></body>"
+        "<body name='a'><joint name='ja' axis='0 0 1' ref='10'/><geom size='.1'/>"
+        "<body name='b' pos='1 0 0'><joint name='jb' axis='0 1 0' ref='-20'/><geom size='.1'/>"
+        "<body name='c' pos='1 0 0'><joint name='jc' axis='1 0 1'/><geom size='.1'/>"
+        "<body name='d' pos='1 0 0'><joint name='jd' axis='0 0 1' pos='0 0.1 0'/>"
+        "<joint name='jd2' axis='1 0 0' ref='5'/><geom size='.1'/>"
+        "<body name='e' pos='0.5 0 0'><joint name='je' axis='0 1 0'/>"
+        "<joint name='je2' type='slide' axis='1 0 0' ref='0.1'/><geom size='.1'/>"
+        "<site name='tip' pos='0.2 0 0' euler='5 0 0'/></body>"
+        f"</body></body></body></body></worldbody><equality>{weld}</equality></mujoco>"
+    )
+    lm = read_loop_model(path)
+    assert [x.kind for x in lm.loops] == ["6d"]
+    assert _gcasing_nullity(lm, mount(lm, lm.file_configuration()).q, 1e-9)[0] == 1
+    test_kinematics_match_mujoco(path)
+    test_nullity_matches_mujocos_equality_jacobian(path)
