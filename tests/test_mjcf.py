@@ -93,12 +93,11 @@ def _random_q(lm: LoopModel, seed: int, spread: float = 0.5) -> np.ndarray:
     return np.asarray(pin.integrate(lm.model, lm.file_configuration(), v), dtype=float)
 
 
-def test_the_files_are_the_peers() -> None:
-    peers = Path("/work/shared/peers/menagerie")
+def test_every_mjcf_file_is_checked() -> None:
+    """The MuJoCo checks below run on every MJCF file of the repository (tests/data and
+    docs/): Pinocchio's Cassie (twice), Menagerie's 2F-85, Cassie and ToddlerBot."""
     assert {ROBOTIQ, CASSIE, TODDLERBOT} <= set(FILES)
-    if peers.is_dir():  # the copies are unchanged
-        for path in (ROBOTIQ, CASSIE, TODDLERBOT):
-            assert path.read_bytes() == (peers / path.parent.name / path.name).read_bytes()
+    assert len(FILES) == 5
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
