@@ -17,6 +17,9 @@ of ``-ref`` about the axis, a slide a shift of ``-ref`` along it); a ball's and 
 joint's quaternion is MuJoCo's ``(w, x, y, z)`` written in Pinocchio's order
 ``(x, y, z, w)``. :class:`QposMap` is that mapping, in one place.
 
+(Over 600 lines: the compile, the builder and the constraints read one compiled model
+and share its helpers; splitting them would spread one mapping over several modules.)
+
 References: MuJoCo documentation, "XML Reference" (``equality``, ``tendon``,
 ``actuator``) and "Computation" (kinematics: ``mj_kinematics`` turns a hinge about its
 anchor by ``qpos − qpos0``); the equality equations as ``engine_core_constraint.c``
