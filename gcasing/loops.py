@@ -14,12 +14,13 @@ Input forms, read unchanged:
 - a URDF tree without a sidecar whose frames follow onshape-to-robot's
   ``closing_NAME_1`` / ``closing_NAME_2`` convention (:func:`closing_loops`; actuated
   joints: its ``<transmission>`` joints, else none declared);
-- an MJCF file whose ``<equality>`` holds ``connect`` (point) and ``weld`` (frame)
-  constraints, built by Pinocchio's MJCF parser (actuated joints: those of
-  ``<actuator>``'s ``joint=`` attributes).
+- an MJCF file, compiled by MuJoCo and rebuilt as a Pinocchio model
+  (:mod:`gcasing.mjcf`): ``connect`` and ``weld`` equalities are loops, ``joint`` and
+  ``tendon`` equalities couplings (:class:`Coupling`), actuators as MuJoCo counts them
+  (:class:`Actuator`: a joint, or a fixed tendon's combination of joints).
 
 Both become one :class:`LoopModel`: a Pinocchio model, its loops as pairs of frames,
-the actuated joints. Its :meth:`LoopModel.residual` and :meth:`LoopModel.jacobian`
+its couplings, the actuators. Its :meth:`LoopModel.residual` and :meth:`LoopModel.jacobian`
 are the one implementation of the closure equations; :func:`mount` solves them for
 the closed configuration nearest a given one.
 """
@@ -60,6 +61,8 @@ __all__ = [
     "MAX_LINKS",
     "MAX_LOOPS",
     "MAX_VELOCITIES",
+    "Actuator",
+    "Coupling",
     "Loop",
     "LoopModel",
     "Mounting",
@@ -141,6 +144,42 @@ class Loop:
         return LOOP_KINDS[self.kind][0]
 
 
+@dataclass(frozen=True)
+class Coupling:
+    """A scalar equality between joint values (MuJoCo's ``<equality><joint>`` and
+    ``<equality><tendon>`` between fixed tendons).
+
+    With ``x = Σ c·q`` over ``first`` and ``y = Σ c·q`` over ``second`` (a joint
+    equality: one joint, coefficient 1; a fixed tendon: its joints and coefficients; q
+    the Pinocchio value, which is MuJoCo's ``qpos``), the equation is MuJoCo's
+
+    .. math:: (x - x_0) - \\sum_{k=0}^{4} c_k (y - y_0)^k = 0
+
+    with ``x_0``, ``y_0`` (``refs``) the values at MuJoCo's ``qpos0`` and ``c``
+    (``polycoef``) the constraint's ``eq_data[0:5]``; without ``second`` it is
+    ``x - x_0 - c_0 = 0`` (MuJoCo's ``engine_core_constraint.c``, ``mjEQ_JOINT`` /
+    ``mjEQ_TENDON``). Its residual row is in the joints' units (radians or metres).
+    """
+
+    name: str
+    kind: str  # "joint" or "tendon"
+    first: tuple[tuple[str, float], ...]
+    second: tuple[tuple[str, float], ...]
+    refs: tuple[float, float]
+    polycoef: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """An actuator as a linear form on the joint rates: ``rate = Σ c·q̇`` over
+    ``joints`` (a joint actuator: one joint, coefficient 1; a fixed-tendon actuator: the
+    tendon's joints and coefficients)."""
+
+    name: str
+    joints: tuple[tuple[str, float], ...]
+    transmission: str = "joint"  # "joint" or "tendon"
+
+
 @dataclass
 class LoopModel:
     """A closed-loop mechanism: a Pinocchio tree, its loops and its actuated joints.
@@ -149,6 +188,16 @@ class LoopModel:
     Jacobian (a free-flyer or planar root is held fixed: the loops are internal; so is
     each joint of ``held``, e.g. the joints outside a sub-mechanism);
     ``columns[name]`` is that joint's velocity index range in Pinocchio's ``v``.
+
+    ``couplings`` are scalar equations between joint values (their rows follow the
+    loops' in :meth:`residual` and :meth:`jacobian`); ``actuators`` the actuators as
+    linear forms on the joint rates (empty: one per joint of ``actuated``, which is
+    then the whole list; an MJCF file gives them as MuJoCo counts them, ``actuated``
+    then naming the joints that a joint actuator drives); ``keyframes`` named
+    configurations (Pinocchio ``q``); ``notes`` what the reader left out or found
+    (inactive constraints, transmissions not counted), one line each; ``ranges`` the
+    joint ranges ``(lower, upper)`` of one-coordinate joints, from the Pinocchio
+    model's position limits where they are finite and ``lower < upper``.
     """
 
     path: str
@@ -160,12 +209,18 @@ class LoopModel:
     springs: tuple[str, ...] = ()  # MJCF joints with a stiffness: held in a sub-mechanism
     held: tuple[str, ...] = ()  # movable joints held where they are (not in ``joints``)
     warnings: tuple[str, ...] = ()  # one line each, for the reader (e.g. a sidecar typo)
+    couplings: tuple[Coupling, ...] = ()
+    actuators: tuple[Actuator, ...] = ()
+    keyframes: dict[str, FloatArray] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
     data: Any = field(init=False, repr=False)
     frame_ids: dict[str, int] = field(init=False, repr=False)
     joints: tuple[str, ...] = field(init=False)
     columns: dict[str, tuple[int, int]] = field(init=False)
     length_scale: float = field(init=False)
     _held_columns: list[int] = field(init=False, repr=False)
+    ranges: dict[str, tuple[float, float]] = field(init=False)
+    _scalar: dict[str, tuple[int, int]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         import pinocchio as pin
@@ -188,6 +243,16 @@ class LoopModel:
         self.columns = columns
         free = set(self.dofs())
         self._held_columns = [k for k in range(m.nv) if k not in free]
+        self._scalar, self.ranges = {}, {}
+        for jid in range(1, m.njoints):
+            joint = m.joints[jid]
+            if joint.nq == 1 and joint.nv == 1:
+                name = str(m.names[jid])
+                self._scalar[name] = (int(joint.idx_q), int(joint.idx_v))
+                low = float(m.lowerPositionLimit[joint.idx_q])
+                high = float(m.upperPositionLimit[joint.idx_q])
+                if low < high and max(abs(low), abs(high)) < 1e300:
+                    self.ranges[name] = (low, high)
         q = self.neutral()
         pin.forwardKinematics(m, self.data, q)
         origins = np.array([self.data.oMi[j].translation for j in range(1, m.njoints)])
@@ -200,7 +265,59 @@ class LoopModel:
 
     @property
     def rows(self) -> int:
-        return sum(loop.rows for loop in self.loops)
+        return sum(loop.rows for loop in self.loops) + len(self.couplings)
+
+    @property
+    def actuator_forms(self) -> tuple[Actuator, ...]:
+        """The actuators (:attr:`actuators`, else one joint actuator per joint of
+        :attr:`actuated`)."""
+        return self.actuators or tuple(Actuator(j, ((j, 1.0),)) for j in self.actuated)
+
+    @property
+    def actuator_names(self) -> tuple[str, ...]:
+        """The actuators' names (a URDF's: its actuated joints)."""
+        return tuple(a.name for a in self.actuator_forms)
+
+    def actuated_joints(self) -> tuple[str, ...]:
+        """Every joint an actuator drives (a joint actuator's, a tendon's joints)."""
+        forms = self.actuator_forms
+        return tuple(dict.fromkeys(j for a in forms for j, c in a.joints if c != 0))
+
+    def actuator_rows(self) -> FloatArray:
+        """The actuators as rows on Pinocchio's ``v``, shape ``(actuators, model.nv)``:
+        actuator ``k``'s rate is ``rows[k] @ v`` (a joint actuator: a unit row)."""
+        forms = self.actuator_forms
+        out = np.zeros((len(forms), self.model.nv))
+        for k, actuator in enumerate(forms):
+            for name, coefficient in actuator.joints:
+                out[k, self._scalar[name][1]] += coefficient
+        return out
+
+    def out_of_range(
+        self, q: FloatArray, tol: float = 1e-9
+    ) -> dict[str, tuple[float, float, float]]:
+        """The joints of :attr:`joints` whose value at ``q`` is outside their range
+        (:attr:`ranges`, widened by ``tol``): ``name: (value, lower, upper)``."""
+        out = {}
+        for name, (low, high) in self.ranges.items():
+            if name in self.columns:
+                value = float(q[self._scalar[name][0]])
+                if value < low - tol or value > high + tol:
+                    out[name] = (value, low, high)
+        return out
+
+    def keyframe(self, name: str) -> FloatArray:
+        """The configuration of keyframe ``name`` (:attr:`keyframes`); an unknown name is
+        a one-line error listing the keyframes."""
+        if name not in self.keyframes:
+            have = ", ".join(self.keyframes) or "none"
+            raise InvalidValueError(
+                f"no keyframe {name!r} in {Path(self.path).name}{_suggest(name, self.keyframes)}"
+                f" (keyframes: {have})",
+                file=self.path,
+                element="--keyframe",
+            )
+        return self.keyframes[name].copy()
 
     @property
     def source_label(self) -> str:
@@ -245,24 +362,68 @@ class LoopModel:
                 return np.asarray(entry.data(), dtype=float).copy()
         return self.neutral()
 
+    def configuration_names(self) -> list[str]:
+        """The names :meth:`configuration` takes: each one-coordinate joint of
+        :attr:`joints`, ``NAME[0]``..``NAME[2]`` for a ball joint (its rotation vector)
+        and ``NAME[0]``..``NAME[5]`` for a free joint (its position, then its rotation
+        vector), held or not."""
+        out = []
+        for jid in range(1, self.model.njoints):
+            name, joint = str(self.model.names[jid]), self.model.joints[jid]
+            if joint.nv == 1 and name in self.columns:
+                out.append(name)
+            elif joint.shortname() in _ROTATIONS:
+                out.extend(f"{name}[{i}]" for i in range(_ROTATIONS[joint.shortname()]))
+        return out
+
     def configuration(
         self, values: Mapping[str, float], q: FloatArray | None = None
     ) -> FloatArray:
-        """``q`` (default the file's configuration) with one-coordinate joints set to
-        ``values`` (radians or metres, as Pinocchio reads the joint)."""
+        """``q`` (default the file's configuration) with joints set to ``values``:
+        a one-coordinate joint by name (radians or metres, as Pinocchio reads the
+        joint); a ball joint by ``NAME[i]``, ``i`` = 0, 1, 2, the components of its
+        rotation vector (axis times angle, radians: ``R = exp(r)``, the child's
+        orientation in the joint frame; components not given keep their values at
+        ``q``); a free joint by ``NAME[0..2]``, its position (metres), and
+        ``NAME[3..5]``, its rotation vector."""
+        import pinocchio as pin
+
         q = (self.file_configuration() if q is None else q).copy()
-        for name, value in values.items():
+        vectors: dict[str, dict[int, float]] = {}
+        for key, value in values.items():
+            name, bracket, index = key.partition("[")
             joint = self.model.joints[self.model.getJointId(name)]
-            if joint.nq == 1:
+            if bracket:
+                vectors.setdefault(name, {})[int(index.rstrip("]"))] = value
+            elif joint.nq == 1:
                 q[joint.idx_q] = value
             elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
                 q[joint.idx_q : joint.idx_q + 2] = [np.cos(value), np.sin(value)]
             else:
                 raise InvalidValueError(
-                    f"joint {name!r} has {joint.nv} velocity coordinates: only one-coordinate "
-                    "joints take a value",
+                    f"joint {name!r} has {joint.nv} velocity coordinates: give "
+                    f"{name}[0]..{name}[{_ROTATIONS.get(joint.shortname(), joint.nv) - 1}]",
                     file=self.path,
                 )
+        for name, given in vectors.items():
+            joint = self.model.joints[self.model.getJointId(name)]
+            start = int(joint.idx_q)
+            free = joint.shortname() == "JointModelFreeFlyer"
+            quat = start + 3 if free else start  # (x, y, z, w) in Pinocchio's order
+            rotation = pin.Quaternion(q[quat + 3], *q[quat : quat + 3]).normalized().matrix()
+            current = [*(q[start : start + 3] if free else []), *pin.log3(rotation)]
+            for i, value in given.items():
+                if not 0 <= i < len(current):
+                    raise InvalidValueError(
+                        f"{name}[{i}]: a {'free' if free else 'ball'} joint takes "
+                        f"{name}[0]..{name}[{len(current) - 1}]",
+                        file=self.path,
+                    )
+                current[i] = value
+            if free:
+                q[start : start + 3] = current[:3]
+            r = pin.Quaternion(pin.exp3(np.array(current[-3:], dtype=float)))
+            q[quat : quat + 4] = [r.x, r.y, r.z, r.w]
         return q
 
     def joint_values(self, q: FloatArray, names: Sequence[str]) -> dict[str, float]:
@@ -293,7 +454,9 @@ class LoopModel:
         - ``cylindrical`` (z axes on one line): ``(x_a·d, y_a·d)``, then
           ``(x_a·z_b, y_a·z_b)``;
         - ``planar`` (the z axes are the normals of one plane): ``z_a·d``, then
-          ``(x_a·z_b, y_a·z_b)``.
+          ``(x_a·z_b, y_a·z_b)``;
+
+        then one row per coupling (:class:`Coupling`), in the joints' units.
         """
         import pinocchio as pin
 
@@ -314,7 +477,34 @@ class LoopModel:
                 parts.append(pin.log3(R_a.T @ b.rotation))
             elif loop.kind in ("5d", "cylindrical", "planar"):
                 parts.append(R_a[:, :2].T @ b.rotation[:, 2])
+        if self.couplings:
+            parts.append(np.array([self._coupling(c, q)[0] for c in self.couplings]))
         return np.concatenate(parts) if parts else np.zeros(0)
+
+    def _coupling(self, c: Coupling, q: FloatArray) -> tuple[float, FloatArray]:
+        """Coupling ``c``'s residual at ``q`` and its row of the Jacobian on ``v``
+        (:class:`Coupling`: ``∂/∂q̇ = Σ c·e_first − p'(y − y_0) Σ c·e_second``)."""
+        row = np.zeros(self.model.nv)
+        x = 0.0
+        for name, coefficient in c.first:
+            iq, iv = self._scalar[name]
+            x += coefficient * float(q[iq])
+            row[iv] += coefficient
+        value = x - c.refs[0]
+        if c.second:
+            y = 0.0
+            second = np.zeros(self.model.nv)
+            for name, coefficient in c.second:
+                iq, iv = self._scalar[name]
+                y += coefficient * float(q[iq])
+                second[iv] += coefficient
+            dif = y - c.refs[1]
+            value -= sum(a * dif**k for k, a in enumerate(c.polycoef))
+            slope = sum(k * a * dif ** (k - 1) for k, a in enumerate(c.polycoef) if k > 0)
+            row -= slope * second
+        else:
+            value -= c.polycoef[0]
+        return value, row
 
     def jacobian(self, q: FloatArray) -> FloatArray:
         """The closure Jacobian ``K = ∂residual/∂v``, shape ``(rows, model.nv)`` (the
@@ -328,7 +518,8 @@ class LoopModel:
 
         - ``d``: ``Δv``; ``log3(R_aᵀR_b)``: ``Jlog3(R_aᵀR_b) R_bᵀ Δω``;
         - ``t_a·z_b`` (``t`` = x, y): ``(z_b × t_a)·Δω``;
-        - ``t_a·d`` (``t`` = x, y, z): ``t_a·Δv + (t_a × d)·ω_a``.
+        - ``t_a·d`` (``t`` = x, y, z): ``t_a·Δv + (t_a × d)·ω_a``;
+        - a coupling (:class:`Coupling`): its row, after the loops'.
         """
         import pinocchio as pin
 
@@ -351,6 +542,8 @@ class LoopModel:
                 blocks.append(pin.Jlog3(R_a.T @ R_b) @ R_b.T @ dw)
             elif loop.kind in ("5d", "cylindrical", "planar"):
                 blocks.append(np.cross(R_b[:, 2], R_a[:, :2].T) @ dw)
+        for c in self.couplings:
+            blocks.append(self._coupling(c, q)[1][None, :])
         K = np.vstack(blocks) if blocks else np.zeros((0, self.model.nv))
         K[:, self._held_columns] = 0.0
         return np.asarray(K, dtype=float)
@@ -964,70 +1157,12 @@ def _check_actuated(result: LoopModel, where: str, element: str) -> None:
         seen.add(name)
 
 
-_MJCF_ACTUATORS = ("motor", "position", "velocity", "general", "intvelocity", "damper", "cylinder")
-
-
 def _read_mjcf(path: Path, text: str) -> LoopModel:
-    import pinocchio as pin
+    """An MJCF file compiled by MuJoCo and rebuilt as a :class:`LoopModel`
+    (:func:`gcasing.mjcf.read_mjcf`)."""
+    from gcasing.mjcf import read_mjcf
 
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
-    if root.tag != "mujoco":
-        raise DescriptionError(
-            f"is not MJCF: its root element is <{root.tag}>, not <mujoco>", file=str(path)
-        )
-    if root.find(".//include") is not None:
-        raise DescriptionError(
-            "<include> is not read: merge the included files first", file=str(path)
-        )
-    _check_numbers(path, root, _MJCF_NUMBERS)
-    equality = root.findall("equality/*")
-    if len(equality) > MAX_LOOPS:
-        raise DescriptionError(
-            f"<equality> holds {len(equality)} constraints: at most {MAX_LOOPS} loops",
-            file=str(path),
-        )
-    try:
-        model, points, frames = pin.buildModelAndConstraintsFromMJCF(str(path))
-    except (RuntimeError, ValueError) as exc:
-        raise DescriptionError(f"Pinocchio cannot build it ({exc})", file=str(path)) from None
-    loops: list[Loop] = []
-    for kind, constraints in (("3d", points), ("6d", frames)):
-        for c in constraints:
-            k = len(loops) + 1
-            ends = []
-            for side, jid, placement in (
-                ("a", c.joint1_id, c.joint1_placement),
-                ("b", c.joint2_id, c.joint2_placement),
-            ):
-                # One frame per constraint end, on the joint the constraint names.
-                frame_name = f"loop{k}_{side}"
-                model.addFrame(
-                    pin.Frame(
-                        frame_name,
-                        int(jid),
-                        pin.SE3(placement),
-                        pin.FrameType.OP_FRAME,
-                    )
-                )
-                ends.append(frame_name)
-            loops.append(Loop(str(c.name) or f"loop{k}", kind, ends[0], ends[1]))
-    if not loops:
-        raise DescriptionError("no <equality> connect or weld constraint: no loop", file=str(path))
-    motors = []
-    actuator = root.find("actuator")
-    if actuator is not None:
-        for element in actuator:
-            if element.tag in _MJCF_ACTUATORS and element.get("joint"):
-                motors.append(str(element.get("joint")))
-    springs = tuple(
-        str(j.get("name"))
-        for j in root.iter("joint")
-        if j.get("name") and float(j.get("stiffness", "0")) > 0
-    )
-    result = LoopModel(str(path), model, tuple(loops), tuple(motors), "mjcf", springs=springs)
+    result = read_mjcf(path, text)
     _check_actuated(result, str(path), "<actuator>")
     return result
 
@@ -1037,8 +1172,23 @@ def sub_model(
 ) -> LoopModel:
     """The mechanism of ``joints`` and ``loops`` alone, actuated by ``actuated`` (each one
     of ``joints``): the same tree, every other joint held (:attr:`LoopModel.held`: no
-    column of the closure Jacobian, so mounting and the verdicts keep its value)."""
+    column of the closure Jacobian, so mounting and the verdicts keep its value). The
+    couplings stay (a coupling with a held joint holds the other); of the file's
+    :attr:`LoopModel.actuators`, those on ``joints`` alone stay."""
     held = tuple(j for j in lm.joints if j not in joints)
+    actuators: tuple[Actuator, ...] = ()
+    if lm.actuators:
+        # The file's actuators within ``joints`` (a joint actuator: on a joint of
+        # ``actuated``), and a joint actuator for each other joint of ``actuated``.
+        kept = [
+            a
+            for a in lm.actuators
+            if all(j in joints for j, _ in a.joints)
+            and (a.transmission != "joint" or a.joints[0][0] in actuated)
+        ]
+        driven = {a.joints[0][0] for a in kept if a.transmission == "joint"}
+        kept += [Actuator(j, ((j, 1.0),)) for j in actuated if j not in driven]
+        actuators = tuple(kept)
     result = LoopModel(
         lm.path,
         lm.model,
@@ -1049,6 +1199,10 @@ def sub_model(
         lm.springs,
         (*lm.held, *held),
         lm.warnings,
+        lm.couplings,
+        actuators,
+        lm.keyframes,
+        lm.notes,
     )
     _check_actuated(result, lm.path, "--actuated")
     return result
@@ -1087,8 +1241,13 @@ def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
         position = max(position, float(np.linalg.norm(residual[row:split])))
         rotation = max(rotation, float(np.linalg.norm(residual[split : row + loop.rows])))
         row += loop.rows
+    if residual.size > row:  # the couplings' rows (radians, or metres of a slide)
+        rotation = max(rotation, float(np.max(np.abs(residual[row:]))))
     return position, rotation
 
+
+_ROTATIONS = {"JointModelSpherical": 3, "JointModelFreeFlyer": 6}
+"""Joints that :meth:`LoopModel.configuration` sets by ``NAME[i]``: how many."""
 
 _TRANSLATIONS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 
