@@ -460,7 +460,8 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
         if lm.actuator_names:
             raise PoseInputError(
                 "--actuated names a sub-mechanism's actuators, or those of a file that "
-                f"declares none ({args.file.name} declares {', '.join(lm.actuator_names)}): give --base"
+                f"declares none ({args.file.name} declares "
+                f"{', '.join(lm.actuator_names)}): give --base"
             )
         from gcasing.loops import sub_model
 

@@ -317,7 +317,7 @@ class Grid:
         y = y + start
         if div > 0:
             y[i == div] = stop
-        return y
+        return np.asarray(y, dtype=float)
 
     def task_values(self, index: np.ndarray) -> dict[str, np.ndarray]:
         """Task coordinates (robot order, home values off the axes) of grid indices."""

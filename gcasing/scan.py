@@ -827,16 +827,18 @@ class BatchEvaluator:
         solution = self.batch.solve(q0, p0, task, tol=1e-9)
         values: Columns = {}
         if np.any(solution.ok):
-            ok = solution.ok
-            values = self._verdicts(solution.q[ok], solution.pose[ok], solution.placements_at(ok))
+            ok = solution.ok.astype(bool)
+            values = self._verdicts(
+                solution.q[ok], solution.pose[ok], solution.placements_at(solution.ok)
+            )
             # A pose closed short of the Newton stop (a slow, nearly singular solve) is
             # the per-pose path's to refine.
-            tight = solution.residual[solution.ok] <= _TIGHT * self.robot.length_scale
+            tight = solution.residual[ok] <= _TIGHT * self.robot.length_scale
             values["regular"] = values["regular"] & tight
             for i, (block, real) in enumerate(solution.solutions or []):
                 # Each leg's solutions, pose first, for the walk's check (_continues).
-                values[f"solutions.{i}"] = np.moveaxis(block, 0, 1)[solution.ok]
-                values[f"solutions_ok.{i}"] = real.T[solution.ok]
+                values[f"solutions.{i}"] = np.moveaxis(block, 0, 1)[ok]
+                values[f"solutions_ok.{i}"] = real.T[ok]
         return solution.q, solution.pose, solution.ok, values
 
 
