@@ -753,12 +753,15 @@ def _loop_scan(
             "relative singular value of the closure verdict; det and condition need the "
             "Grassmann-Cayley class)"
         )
-    if out is not None:
-        _check_out(out, parquet_refused_by="a closed-loop scan")
+    parquet = out is not None and _check_out(out) == ".parquet"
+    if parquet:
+        assert out is not None
+        _check_parquet(out, paths[:1])  # pyarrow; several files go in one table
     if plot is not None:
         _check_plot_file(plot)
     maps: list[tuple[str, Any, Any, dict[str, str]]] = []  # (name, grid, data, units)
     sinks: list[tuple[str, Any]] = []  # (kind, open file)
+    sections: list[tuple[str, Any]] = []  # (file, ParquetRows) of --out FILE.parquet
     stdout_file = None
     if fmt in (Format.json, Format.csv, Format.github):
         stdout_file = tempfile.TemporaryFile("w+", encoding="utf-8", newline="")  # noqa: SIM115 (closed below)
@@ -767,7 +770,9 @@ def _loop_scan(
     if out is not None:
         partial = out.with_name(out.name + ".partial")
         try:
-            sinks.append((out.suffix.lower().lstrip("."), partial.open("w", encoding="utf-8")))
+            if not parquet:  # Parquet rows go to their sections (_loop_parquet_rows)
+                handle = partial.open("w", encoding="utf-8")
+                sinks.append((out.suffix.lower().lstrip("."), handle))
         except OSError as exc:
             raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
     passed = True
@@ -846,6 +851,8 @@ def _loop_scan(
                 elif kind == "csv":
                     writers[id(f)] = csv.writer(f, lineterminator="\n")
                     writers[id(f)].writerow(loopsing.csv_header(session))
+            if parquet:
+                sections.append((session.model.path, _loop_parquet_rows(session, out)))
             show = sys.stderr.isatty() if progress is None else progress
             with Progress(disable=not show, transient=True, console=_stderr_console()) as bar:
                 task = bar.add_task(
@@ -884,6 +891,8 @@ def _loop_scan(
                             writers[id(f)].writerow(loopsing.csv_fields(session, pose))
                         elif not ok:  # github
                             f.write(loopsing.github_line(session, pose, margin, file) + "\n")
+                    if parquet:
+                        sections[-1][1].add_row(loopsing.typed_fields(session, pose))
                     if plot is not None:
                         map_rows.append(loopsing.map_row(pose, gca))
                         if len(map_rows) == _MAP_BLOCK:
@@ -946,8 +955,13 @@ def _loop_scan(
         for _, f in sinks:
             f.flush()
         if partial is not None and out is not None:
-            sinks[-1][1].close()
             try:
+                if parquet:
+                    from gcasing.parquet import write_sections
+
+                    write_sections(sections, partial, "file")
+                else:
+                    sinks[-1][1].close()
                 partial.replace(out)
             except OSError as exc:
                 raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
@@ -958,6 +972,8 @@ def _loop_scan(
     finally:
         for _, f in sinks:
             f.close()
+        for _, rows in sections:
+            rows.discard()
         if partial is not None:
             partial.unlink(missing_ok=True)
     for (name, grid, data, units), path in zip(maps, paths, strict=True) if maps else ():
@@ -971,6 +987,24 @@ def _loop_scan(
 
 
 _MAP_BLOCK = 4096  # poses of a closed-loop scan turned into map data at a time
+
+
+def _loop_parquet_rows(session: Any, out: Path | None) -> Any:
+    """The Parquet rows of one closed-loop file's scan (:class:`gcasing.parquet.ParquetRows`
+    with the CSV's columns, typed: :func:`gcasing.loopsing.column_types`), in a
+    temporary file beside ``out``."""
+    from gcasing import loopsing
+    from gcasing.errors import OutputError
+    from gcasing.parquet import ParquetRows
+
+    assert out is not None
+    try:
+        return ParquetRows(loopsing.column_types(session), out.parent)
+    except OSError as exc:
+        raise OutputError(
+            f"--out {out}: cannot make a temporary file for the Parquet rows in "
+            f"{out.parent} ({_why(exc)})"
+        ) from None
 
 
 def _map_part(rows: list[Any], space: Any, plot_measure: str | None) -> Any:

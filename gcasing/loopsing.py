@@ -867,6 +867,47 @@ def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
     ]
 
 
+CSV_KINDS = {
+    "status": "text",
+    "kind": "text",
+    "actuation": "text",
+    "mobility": "int",
+    "actuated_rank": "int",
+    "idle": "int",
+    "sigma_parallel": "float",
+    "sigma_serial": "float",
+    "measure": "float",
+    "residual_m": "float",
+    "residual_rad": "float",
+    "distance": "float",
+    "uncontrolled": "text",
+    "blocked": "text",
+    "held": "text",
+    "message": "text",
+}
+"""The kind of each of :data:`CSV_COLUMNS` (:data:`gcasing.parquet.KINDS`); the
+actuator columns are floats."""
+
+
+def column_types(session: LoopSession) -> list[tuple[str, str]]:
+    """The columns of :func:`csv_header`, each with its kind: the actuators ``float``,
+    the others as :data:`CSV_KINDS` says (the schema of a scan's Parquet rows)."""
+    width = len(session.model.actuated)
+    header = csv_header(session)
+    return [(name, "float" if k < width else CSV_KINDS[name]) for k, name in enumerate(header)]
+
+
+def typed_fields(session: LoopSession, pose: LoopPose) -> list[Any]:
+    """:func:`csv_fields` parsed by :func:`column_types` (an empty field ``None``): the
+    Parquet row of a pose is its CSV row, typed."""
+    kinds = [kind for _, kind in column_types(session)]
+    parse = {"float": float, "int": int, "text": str}
+    return [
+        None if text == "" else parse[kind](text)
+        for text, kind in zip(csv_fields(session, pose), kinds, strict=True)
+    ]
+
+
 def document_head(session: LoopSession) -> dict[str, Any]:
     """The JSON document of a session without its poses (a scan streams them)."""
     head = session_document(session, [])

@@ -608,7 +608,8 @@ def _temporary(directory: Path, suffix: str = ".csv.part") -> tuple[int, str]:
 
 
 class ParquetSection:
-    """One robot's rows as a Parquet file, written block by block to a temporary file.
+    """One robot's rows as a Parquet file, written block by block to a temporary file
+    (:class:`gcasing.parquet.ParquetRows`, the one Parquet writer).
 
     The columns and their order are the CSV's (:func:`column_types`): floats as
     float64, text as strings, an empty CSV field a null. As for :class:`CsvSection`,
@@ -624,52 +625,30 @@ class ParquetSection:
         directory: Path,
         group_rows: int = 1 << 17,
     ) -> None:
-        import pyarrow.parquet as pq
+        from gcasing.parquet import ParquetRows
 
         self.task_names = tuple(task_names)
         self.names = sorted(set(names))
         self.group_rows = group_rows
         self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
-        self._rows = 0
-        self._pending: list[Any] = []  # record batches not yet written
-        self._pending_rows = 0
-        fd, path = _temporary(directory, ".parquet.part")
-        os.close(fd)
-        self.path = Path(path)
-        self._schema = parquet_schema(self.task_names, self.names)
-        self._writer: Any = pq.ParquetWriter(self.path, self._schema)
+        self._rows = ParquetRows(column_types(self.task_names, self.names), directory, group_rows)
+        self.path = self._rows.path
 
     def add(self, block: RowBlock) -> None:
         """Write the rows of ``block`` (once a row group's worth is gathered)."""
-        import pyarrow as pa
-
         for i, r in block.others.items():
             if not set(r.conditions()) <= set(self.names):
-                self._extra[self._rows + i] = r
+                self._extra[self._rows.rows + i] = r
         if not len(block):
             return
-        arrays = [_arrow(c) for c in block.columns(self.names)]
-        self._pending.append(pa.RecordBatch.from_arrays(arrays, schema=self._schema))
-        self._pending_rows += len(block)
-        self._rows += len(block)
-        if self._pending_rows >= self.group_rows:
-            self._flush()
-
-    def _flush(self) -> None:
-        import pyarrow as pa
-
-        if self._pending:
-            table = pa.Table.from_batches(self._pending, schema=self._schema)
-            self._writer.write_table(table, row_group_size=max(len(table), 1))
-        self._pending, self._pending_rows = [], 0
+        self._rows.add([_arrow(c) for c in block.columns(self.names)])
 
     def write_to(self, out: Path) -> None:
         """Write the whole file to ``out`` (a new file, renamed into place by the caller)
         and remove the temporary file."""
         import pyarrow.parquet as pq
 
-        self._flush()
-        self._writer.close()
+        self._rows.close()
         names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
         if names == self.names:
             self.path.replace(out)
@@ -705,17 +684,14 @@ class ParquetSection:
 
     def discard(self) -> None:
         """Remove the temporary file (after an error, or once written)."""
-        if self._writer.is_open:
-            self._writer.close()
-        self.path.unlink(missing_ok=True)
+        self._rows.discard()
 
 
 def parquet_schema(task_names: Sequence[str], names: Sequence[str]) -> Any:
     """The Parquet schema of :func:`column_types`: float64 and string columns."""
-    import pyarrow as pa
+    from gcasing.parquet import schema
 
-    kinds = {"float": pa.float64(), "text": pa.string()}
-    return pa.schema([(name, kinds[kind]) for name, kind in column_types(task_names, names)])
+    return schema(column_types(task_names, names))
 
 
 def _arrow(column: npt.NDArray[Any]) -> Any:

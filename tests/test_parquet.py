@@ -16,7 +16,6 @@ from gcasing.rows import CsvSection, ParquetSection, RowBlock, ScanRow, column_t
 ROOT = Path(__file__).resolve().parent.parent
 UPU = str(ROOT / "robots" / "3-upu.yaml")
 SMG = str(ROOT / "robots" / "mcgill-smg.yaml")
-FIVEBAR = ROOT / "tests" / "data" / "example-parallel-robots" / "5bar_linkage" / "robot.urdf"
 runner = CliRunner()
 
 
@@ -181,11 +180,10 @@ def test_nothing_is_left_behind_after_an_error(
 @pytest.mark.parametrize(
     "args",
     [
-        ["scan", str(FIVEBAR), "--range", "q0=0:0.1:3"],
         ["sweep", str(ROOT / "docs" / "examples" / "3-upu-sweep.yaml")],
         ["scan", UPU, SMG, "--range", "x=0:0.1:3"],
     ],
-    ids=["closed-loop", "sweep", "two-robots"],
+    ids=["sweep", "two-robots"],  # closed-loop scans write it: tests/test_loop_outputs.py
 )
 def test_parquet_is_refused_where_it_is_not_written(tmp_path: Path, args: list[str]) -> None:
     code, _, err = run(*args, "--out", str(tmp_path / "rows.parquet"))
