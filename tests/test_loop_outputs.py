@@ -201,3 +201,35 @@ def test_without_pyarrow_parquet_is_a_one_line_error(
         f"gcasing: --out {out}: Parquet output needs pyarrow: pip install 'gcasing[parquet]'"
     )
     assert list(tmp_path.iterdir()) == []
+
+
+def test_sections_of_other_columns_are_one_table_with_nulls(tmp_path: Path) -> None:
+    """:func:`gcasing.parquet.write_sections`: the union of the sections' columns in
+    the order they first appear, null where a section has no such column; the label
+    column renamed when a section has a column of its name; row groups of 2 rows."""
+    from gcasing.parquet import ParquetRows, write_sections
+
+    a = ParquetRows([("file", "float"), ("n", "int"), ("word", "text")], tmp_path, 2)
+    b = ParquetRows([("x", "float"), ("word", "text")], tmp_path, 2)
+    for row in ([1.5, 2, "one"], [None, None, None], [-0.0, -3, "three"]):
+        a.add_row(row)
+    b.add_row([1e-300, "b"])
+    out = tmp_path / "out.parquet"
+    write_sections([("A", a), ("B", b)], out, "file")
+    table = pq.read_table(out)
+    assert table.column_names == ["_file", "file", "n", "word", "x"]
+    assert [str(t) for t in table.schema.types] == [
+        "string",
+        "double",
+        "int64",
+        "string",
+        "double",
+    ]
+    assert table.to_pylist() == [
+        {"_file": "A", "file": 1.5, "n": 2, "word": "one", "x": None},
+        {"_file": "A", "file": None, "n": None, "word": None, "x": None},
+        {"_file": "A", "file": -0.0, "n": -3, "word": "three", "x": None},
+        {"_file": "B", "file": None, "n": None, "word": "b", "x": 1e-300},
+    ]
+    assert pq.ParquetFile(out).metadata.num_rows == 4
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.parquet"]  # no temporary left
