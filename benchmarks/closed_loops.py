@@ -87,21 +87,28 @@ def _environment() -> dict[str, str]:
     return env
 
 
-def time_check(path: Path, runs: int) -> tuple[int, list[float], str]:
-    """Exit code, wall times of ``runs`` fresh ``gcasing check`` processes (after one
-    warm-up, which writes the bytecode cache) and the last stderr line."""
+def time_check(path: Path, runs: int) -> tuple[int, list[float], list[float], str]:
+    """Exit code, wall times and CPU times (user + system, of the process and its
+    children) of ``runs`` fresh ``gcasing check`` processes (after one warm-up, which
+    writes the bytecode cache), and the last stderr line. On a shared machine the CPU
+    time is the steadier figure: other processes lengthen the wall time, not it."""
+    import resource
+
     command = [sys.executable, "-c", _CLI, str(ROOT), "check", str(path)]
-    times, code, err = [], 0, ""
+    times, cpu, code, err = [], [], 0, ""
     for k in range(runs + 1):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         done = subprocess.run(
             command, capture_output=True, text=True, check=False, env=_environment()
         )
         elapsed = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         code, err = done.returncode, (done.stderr.strip().splitlines() or [""])[-1]
         if k:
             times.append(elapsed)
-    return code, times, err
+            cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return code, times, cpu, err
 
 
 class _Phases:
@@ -121,7 +128,7 @@ class _Phases:
         if nested:
             yield
             return
-        frame = [name, time.perf_counter(), 0.0]
+        frame: list[Any] = [name, time.perf_counter(), 0.0]
         self._stack.append(frame)
         try:
             yield
@@ -194,7 +201,11 @@ def profile(path: Path, top: int = 10) -> str:
         "print(s.getvalue())\n"
     )
     done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=False
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=False,
+        env=_environment(),
     )
     return done.stdout
 
@@ -216,10 +227,11 @@ def main() -> None:
         f"after a warm-up; target: under {TARGET_S:g} s on 2 cores"
     )
     width = max(len(_shown(f)) for f in files)
-    print(f"{'file':<{width}}  exit  median s  slowest s")
-    results = []
+    print(f"load average {_load()} at the start")
+    print(f"{'file':<{width}}  exit  median s  slowest s  median CPU s")
+    results: list[dict[str, Any]] = []
     for f in files:
-        code, times, err = time_check(f, options.runs)
+        code, times, cpu, err = time_check(f, options.runs)
         median = statistics.median(times)
         results.append(
             {
@@ -227,16 +239,23 @@ def main() -> None:
                 "exit": code,
                 "median_s": median,
                 "slowest_s": max(times),
+                "median_cpu_s": statistics.median(cpu),
                 "stderr": err if code == 2 else "",
             }
         )
         note = f"  ({err})" if code == 2 else ""
-        print(f"{_shown(f):<{width}}  {code:>4}  {median:8.3f}  {max(times):9.3f}{note}")
+        print(
+            f"{_shown(f):<{width}}  {code:>4}  {median:8.3f}  {max(times):9.3f}  "
+            f"{statistics.median(cpu):12.3f}{note}"
+        )
     over = [r for r in results if r["median_s"] >= TARGET_S]
     slowest = max(results, key=lambda r: r["median_s"])
+    busiest = max(results, key=lambda r: r["median_cpu_s"])
+    print(f"load average {_load()} at the end")
     print(
         f"slowest: {slowest['file']} {slowest['median_s']:.3f} s (median); "
-        f"{len(over)} of {len(results)} at or over {TARGET_S:g} s"
+        f"{len(over)} of {len(results)} at or over {TARGET_S:g} s; most CPU: "
+        f"{busiest['file']} {busiest['median_cpu_s']:.3f} s"
     )
     path = next(f for f in files if _shown(f) == slowest["file"])
     done = subprocess.run(
@@ -254,6 +273,10 @@ def main() -> None:
     print(profile(path))
     if options.json is not None:
         options.json.write_text(json.dumps({"files": results, "split": parts}, indent=2))
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def _shown(path: Path) -> str:
