@@ -210,6 +210,24 @@ def profile(path: Path, top: int = 10) -> str:
     return done.stdout
 
 
+def import_split(path: Path, top: int = 8) -> list[tuple[str, float]]:
+    """Seconds of import of a ``check`` of ``path`` by top-level package (``-X
+    importtime``: each module's own time, wherever it was imported from), the ``top``
+    largest."""
+    command = [sys.executable, "-X", "importtime", "-c", _CLI, str(ROOT), "check", str(path)]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, env=_environment())
+    seconds: dict[str, float] = {}
+    for line in done.stderr.splitlines():
+        if not line.startswith("import time:") or line.count("|") != 2:
+            continue
+        own, _, name = line.removeprefix("import time:").split("|")
+        if not own.strip().isdigit():
+            continue  # the header line
+        package = name.strip().split(".")[0]
+        seconds[package] = seconds.get(package, 0.0) + int(own) * 1e-6
+    return sorted(seconds.items(), key=lambda item: -item[1])[:top]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("directories", nargs="*", type=Path, help="more files to time")
@@ -270,6 +288,8 @@ def main() -> None:
     for name in ("import", "read", "mount", "generic ranks", "verdict", "topology", "rest"):
         print(f"  {name:<14} {parts.get(name, 0.0):7.3f} s")
     print(f"  {'total':<14} {parts['total']:7.3f} s")
+    print("imports of one check by package (-X importtime, each module's own time):")
+    print("  " + ", ".join(f"{name} {t:.3f} s" for name, t in import_split(path)))
     print(profile(path))
     if options.json is not None:
         options.json.write_text(json.dumps({"files": results, "split": parts}, indent=2))
