@@ -644,7 +644,9 @@ def test_scan_refusals() -> None:
     assert "sigma_ratio only" in _one_line("scan", FIVEBAR, *SCAN, "--measure", "det")
     one_axis = ["--range", "mot1=0:0.1:3", "--plot", "m.png"]
     assert "--plot needs a 2-D scan" in _one_line("scan", FIVEBAR, *one_axis)
-    assert "must end in .csv or .json" in _one_line("scan", FIVEBAR, *SCAN, "--out", "r.txt")
+    assert "must end in .csv, .json or .parquet" in _one_line(
+        "scan", FIVEBAR, *SCAN, "--out", "r.txt"
+    )
 
 
 def test_grid_poses_stream() -> None:
