@@ -190,6 +190,18 @@ ToleranceOpt = Annotated[
         "--tolerance", help="Singular when σmin/σmax is at most this.", min=0, callback=_finite
     ),
 ]
+ClosureToleranceOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--closure-tolerance",
+        help="Closed-loop files: a configuration is closed when every loop's residual is at "
+        "most this many metres and radians (default: what the file's printed digits allow; "
+        "docs/closed-loops.md).",
+        min=0,
+        callback=_finite,
+        metavar="T",
+    ),
+]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
 ProgressOpt = Annotated[
     bool | None,
@@ -417,14 +429,19 @@ def _loop_args(
     )
 
 
-def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
+def _loop_session(
+    args: _LoopArgs, tolerance: float, closure_tolerance: float | None = None
+) -> Any:
     """A closed-loop file read (:mod:`gcasing.loops`) and mounted nearest its
-    configuration (``--configuration``), with its generic ranks; with ``--base`` or
-    ``--platform`` named, the sub-mechanism of that base and platform alone
-    (:func:`gcasing.topology.sub_mechanism`, actuated by ``--actuated`` when given)."""
+    configuration (``--configuration``) to ``--closure-tolerance`` (default: the file's
+    printed precision, :mod:`gcasing.precision`), with its generic ranks; with
+    ``--base`` or ``--platform`` named, the sub-mechanism of that base and platform
+    alone (:func:`gcasing.topology.sub_mechanism`, actuated by ``--actuated`` when
+    given)."""
     from gcasing.loops import read_loop_model
     from gcasing.loopsing import LoopSession
     from gcasing.poses import PoseInputError, _values
+    from gcasing.precision import closure_tolerance as tolerance_of
     from gcasing.topology import find_topology, sub_mechanism
 
     lm = read_loop_model(args.file, args.loops)
@@ -448,7 +465,8 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
                     )
             values = configuration
         q0 = lm.configuration(values)
-    session = LoopSession.open(lm, q0, tol=tolerance)
+    closure = tolerance_of(lm, closure_tolerance)
+    session = LoopSession.open(lm, q0, tol=tolerance, closure=closure)
     if base is None and platform is None:
         if actuated is not None:
             raise PoseInputError("--actuated names a sub-mechanism's actuators: give --base")
@@ -457,7 +475,9 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
     chosen = None if actuated is None else [x.strip() for x in actuated.split(",") if x.strip()]
     if chosen is not None and not chosen:
         raise PoseInputError(f"--actuated {actuated!r}: names no joint")
-    return LoopSession.open(sub_mechanism(lm, topo, chosen), session.start.q, tol=tolerance)
+    return LoopSession.open(
+        sub_mechanism(lm, topo, chosen), session.start.q, tol=tolerance, closure=closure
+    )
 
 
 def _loop_options(
@@ -492,9 +512,13 @@ def _yaml_options(
     base: str | None,
     platform: str | None,
     actuated: str | None = None,
+    closure_tolerance: float | None = None,
 ) -> None:
     """Refuse the options of closed-loop files for a robot description (.yaml)."""
     from gcasing.poses import PoseInputError
+
+    if closure_tolerance is not None:
+        raise PoseInputError("--closure-tolerance is for closed-loop files (.urdf, .xml)")
 
     if loops is not None or configuration is not None:
         raise PoseInputError("--loops and --configuration are for closed-loop files (.urdf, .xml)")
@@ -589,6 +613,7 @@ def _loop_check(
     base: str | None = None,
     platform: str | None = None,
     actuated: str | None = None,
+    closure_tolerance: float | None = None,
 ) -> int:
     """``check`` of closed-loop files: the mounted configuration, or each
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
@@ -612,12 +637,13 @@ def _loop_check(
             base=base,
             platform=platform,
             actuated=actuated,
+            closure_tolerance=closure_tolerance,
         )
     documents, passed = [], True
     for path in paths:
         args = _loop_args(path, loops, configuration, base, platform, actuated, margin)
         margin_here = args.margin
-        session = _loop_session(args, tolerance)
+        session = _loop_session(args, tolerance, closure_tolerance)
         names = list(session.model.actuated)
         requests = [_values(text, names, "--actuators") for text in actuators or []] or [{}]
         poses = session.walk(requests)
@@ -725,6 +751,7 @@ def _loop_scan(
     actuated: str | None = None,
     plot: Path | None = None,
     plot_measure: str | None = None,
+    closure_tolerance: float | None = None,
 ) -> int:
     """A scan of closed-loop files over a grid of actuator values (``ranges``) or a list
     of them (``pose_list``), each pose mounted nearest a neighbour solved before it
@@ -776,7 +803,7 @@ def _loop_scan(
         for k, path in enumerate(paths):
             args = _loop_args(path, loops, configuration, base, platform, actuated, asked_margin)
             margin = args.margin
-            session = _loop_session(args, tolerance)
+            session = _loop_session(args, tolerance, closure_tolerance)
             space = session.actuator_space()
             grid = grid_from_ranges(ranges, cast("Robot", space)) if ranges else None
             if plot is not None:
@@ -1215,6 +1242,7 @@ def check(
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
+    closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1244,8 +1272,9 @@ def check(
                 base=base,
                 platform=platform,
                 actuated=actuated,
+                closure_tolerance=closure_tolerance,
             )
-        _yaml_options(loops, configuration, base, platform, actuated)
+        _yaml_options(loops, configuration, base, platform, actuated, closure_tolerance)
         overrides = _overrides(settings)
         outcomes = []
         margin_value = 0.0 if margin is None else margin
@@ -1323,6 +1352,7 @@ def scan(
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
+    closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1358,10 +1388,11 @@ def scan(
                 base=base,
                 platform=platform,
                 actuated=actuated,
+                closure_tolerance=closure_tolerance,
                 plot=plot,
                 plot_measure=plot_measure,
             )
-        _yaml_options(loops, configuration, base, platform, actuated)
+        _yaml_options(loops, configuration, base, platform, actuated, closure_tolerance)
         overrides = _overrides(settings)
         margin_value = 0.0 if margin is None else margin
         measure_shown = plot_measure or "det"
@@ -1703,6 +1734,7 @@ def explain(
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
+    closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1730,8 +1762,9 @@ def explain(
                 base=base,
                 platform=platform,
                 actuated=actuated,
+                closure_tolerance=closure_tolerance,
             )
-        _yaml_options(loops, configuration, base, platform, actuated)
+        _yaml_options(loops, configuration, base, platform, actuated, closure_tolerance)
         robot = _load(robot_file, _overrides(settings))
         items = _requests(
             robot,

@@ -26,7 +26,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,6 +40,9 @@ from gcasing.errors import (
     did_you_mean,
 )
 from gcasing.inputs import LOOP_SUFFIXES
+
+if TYPE_CHECKING:
+    from gcasing.precision import ClosureTolerance
 
 __all__ = [
     "CLOSURE_TOL",
@@ -737,7 +740,13 @@ class Mounting:
     ``distance`` is how far ``q`` is from the start (:func:`distance`), ``pulls`` the
     number of pull-back steps taken toward the start within the closed set, and
     ``stationarity`` the norm of the distance's gradient along the closed set at ``q``
-    (zero at a nearest point; NaN when no pull-back was asked).
+    (zero at a nearest point; NaN when no pull-back was asked). ``tolerance`` is the
+    largest position error (metres) and rotation error (radians) that counted as
+    closed, from ``tolerance_source`` (:data:`gcasing.precision.SOURCES`: the file's
+    printed precision, ``--closure-tolerance``, or the default :data:`CLOSURE_TOL`);
+    ``relative_residual`` the norm of the scaled residual at ``q``
+    (:meth:`LoopModel.scaled`), from which the verdict's rank tolerance follows
+    (:func:`gcasing.precision.rank_tolerance`).
     """
 
     q: FloatArray
@@ -748,6 +757,9 @@ class Mounting:
     distance: float = math.nan
     pulls: int = 0
     stationarity: float = math.nan
+    tolerance: tuple[float, float] = (math.nan, math.nan)
+    tolerance_source: str = "default"
+    relative_residual: float = 0.0
 
 
 def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
@@ -783,36 +795,100 @@ def distance(lm: LoopModel, q0: FloatArray, q: FloatArray) -> float:
     return float(np.linalg.norm(_weights(lm) * pin.difference(lm.model, q0, q)))
 
 
-def _close(
-    lm: LoopModel, q: FloatArray, free: list[int], tol: float, max_iterations: int
-) -> tuple[FloatArray, float, int]:
-    """Gauss–Newton on the scaled residual from ``q`` (free velocity coordinates
-    ``free``): ``(q, ‖r‖, steps)``."""
+_STEP_BOUND = 0.5  # radians (or scaled lengths): the largest Gauss–Newton step
+_STALLED = 0.5  # a step that keeps more than this fraction of ‖r‖ is slow progress
+_STATIONARY = 1e-6  # a step that removes less than this fraction of ‖r‖ is none
+
+
+def _within(gaps: tuple[float, float], limits: tuple[float, float] | None) -> bool:
+    return limits is not None and gaps[0] <= limits[0] and gaps[1] <= limits[1]
+
+
+def _search(
+    lm: LoopModel, q: FloatArray, free: list[int], step: FloatArray, norm: float
+) -> tuple[FloatArray, FloatArray, float]:
+    """The backtracking line search along ``step`` (at most :data:`_STEP_BOUND`): the
+    first of the steps ``α step`` (α = 1, 1/2, ... down to 1e-4) that lowers the scaled
+    residual below ``norm``, else the last tried: ``(q, r, ‖r‖)``."""
     import pinocchio as pin
 
+    largest = float(np.max(np.abs(step))) if step.size else 0.0
+    if largest > _STEP_BOUND:  # keep Newton in its basin
+        step = step * (_STEP_BOUND / largest)
+    alpha = 1.0
+    while True:
+        v = np.zeros(lm.model.nv)
+        v[free] = alpha * step
+        trial = np.asarray(pin.integrate(lm.model, q, v), dtype=float)
+        r_trial = lm.scaled(lm.residual(trial))
+        n_trial = float(np.linalg.norm(r_trial))
+        if n_trial < norm or alpha < 1e-4:
+            return trial, r_trial, n_trial
+        alpha /= 2
+
+
+def _pinv_step(c: FloatArray, sigma: FloatArray, vt: FloatArray, cut: float) -> FloatArray:
+    """``V Σ⁺ c`` over the singular values above ``cut`` (``c = Uᵀ(−r)``)."""
+    keep = sigma > cut
+    return np.asarray(vt[keep].T @ (c[keep] / sigma[keep]), dtype=float)
+
+
+def _close(
+    lm: LoopModel,
+    q: FloatArray,
+    free: list[int],
+    tol: float,
+    max_iterations: int,
+    limits: tuple[float, float] | None = None,
+) -> tuple[FloatArray, float, int]:
+    """Gauss–Newton on the scaled residual from ``q`` (free velocity coordinates
+    ``free``) to ``‖r‖ ≤ tol`` or a stationary residual: ``(q, ‖r‖, steps)``.
+
+    Minimum-norm steps ``δv = −K⁺ r`` (singular values below 1e-12 of the largest
+    dropped), at most :data:`_STEP_BOUND`, with a backtracking line search
+    (:func:`_search`). A file rounded to its printed digits has directions along which
+    ``K`` is of the rounding's order (the mechanism's motions, which a redundant closure
+    holds only to the rounding): the Gauss–Newton step along them is huge and useless.
+    So, given ``limits`` (metres, radians: the file's precision,
+    :class:`gcasing.precision.ClosureTolerance`), a step that does not halve the
+    residual is tried again without the singular values at most ``limits`` relative to
+    the length scale, and the better of the two is taken; once the residual is within
+    ``limits``, only that truncated step is taken, also without the singular values at
+    most ``‖r‖ / _STEP_BOUND`` (a direction along which a step of the bound changes the
+    residual by less than the residual itself cannot close it near here): Gauss–Newton
+    then converges to the least-squares point across the closure instead of wandering
+    along it. Stops when a step removes less than :data:`_STATIONARY` of ``‖r‖``.
+    """
     r = lm.scaled(lm.residual(q))
     norm = float(np.linalg.norm(r))
     iterations = 0
+    precision = 0.0 if limits is None else limits[0] / lm.length_scale
     while norm > tol and iterations < max_iterations:
         iterations += 1
         K = lm.scaled(lm.jacobian(q))[:, free]
-        step = np.linalg.lstsq(K, -r, rcond=1e-12)[0]
-        largest = float(np.max(np.abs(step))) if step.size else 0.0
-        if largest > 0.5:  # radians (or scaled lengths): keep Newton in its basin
-            step *= 0.5 / largest
-        alpha = 1.0
-        while True:
-            v = np.zeros(lm.model.nv)
-            v[free] = alpha * step
-            trial = np.asarray(pin.integrate(lm.model, q, v), dtype=float)
-            r_trial = lm.scaled(lm.residual(trial))
-            n_trial = float(np.linalg.norm(r_trial))
-            if n_trial < norm or alpha < 1e-4:
-                break
-            alpha /= 2
+        if K.size == 0:
+            break
+        u, sigma, vt = np.linalg.svd(K, full_matrices=False)
+        top = float(sigma[0]) if sigma.size else 0.0
+        c = u.T @ -r
+        exact = 1e-12 * top
+        cut = max(exact, precision * top)
+        if precision > 0 and _within(_gaps(lm, lm.residual(q)), limits):
+            # Closed to the file's precision: no chase along the closure.
+            step = _pinv_step(c, sigma, vt, max(cut, norm / _STEP_BOUND))
+            trial, r_trial, n_trial = _search(lm, q, free, step, norm)
+        else:
+            trial, r_trial, n_trial = _search(lm, q, free, _pinv_step(c, sigma, vt, exact), norm)
+            if n_trial > _STALLED * norm and cut > exact:
+                other = _search(lm, q, free, _pinv_step(c, sigma, vt, cut), norm)
+                if other[2] < n_trial:
+                    trial, r_trial, n_trial = other
         if n_trial >= norm:
-            break  # a local minimum of ‖r‖ that is not closed
+            break  # a local minimum of ‖r‖
+        stationary = n_trial > (1 - _STATIONARY) * norm
         q, r, norm = trial, r_trial, n_trial
+        if stationary:
+            break
     return q, norm, iterations
 
 
@@ -821,23 +897,37 @@ _NULL_RCOND = 1e-9  # relative singular value below which a direction of K is fr
 
 
 def _pull_back(
-    lm: LoopModel, q: FloatArray, q0: FloatArray, free: list[int], tol: float
+    lm: LoopModel,
+    q: FloatArray,
+    q0: FloatArray,
+    free: list[int],
+    tol: float,
+    limits: tuple[float, float] | None = None,
 ) -> tuple[FloatArray, int, float]:
     """From the closed ``q``, steps that shorten :func:`distance` to ``q0`` along the
     closed set: the Gauss–Newton step of ``½‖W (q ⊖ q0)‖²`` restricted to the
     closure's tangent space ``null(K)`` (``pin.dDifference`` is the exact derivative
     of ``q ⊖ q0``), then closed again (:func:`_close`), halved until the distance
     falls. Stops when the gradient along ``null(K)`` is at roundoff or no step
-    shortens the distance. Returns ``(q, steps, gradient norm along null(K))``."""
+    shortens the distance. Returns ``(q, steps, gradient norm along null(K))``.
+
+    ``null(K)`` counts singular values up to the rank tolerance of the residual at ``q``
+    (:func:`gcasing.precision.rank_tolerance` of :data:`_NULL_RCOND`); a step is closed
+    when its residual is within ``limits`` (metres, radians; default ``tol`` on the
+    scaled residual)."""
     import pinocchio as pin
+
+    from gcasing.precision import rank_tolerance
 
     w = _weights(lm)[free]
     steps, gradient = 0, math.nan
     here = distance(lm, q0, q)
     for _ in range(_MAX_PULLS):
+        r = lm.scaled(lm.residual(q))
+        rcond = rank_tolerance(_NULL_RCOND, float(np.linalg.norm(r)))
         K = lm.scaled(lm.jacobian(q))[:, free]
         _, sigma, vt = np.linalg.svd(K) if K.size else (None, np.zeros(0), np.eye(len(free)))
-        rank = int(np.sum(sigma > _NULL_RCOND * sigma[0])) if sigma.size and sigma[0] > 0 else 0
+        rank = int(np.sum(sigma > rcond * sigma[0])) if sigma.size and sigma[0] > 0 else 0
         N = vt[rank:].T  # free velocity coordinates
         if N.shape[1] == 0:
             return q, steps, 0.0
@@ -854,10 +944,13 @@ def _pull_back(
             v = np.zeros(lm.model.nv)
             v[free] = alpha * (N @ y)
             trial, norm, _ = _close(
-                lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float), free, tol, 20
+                lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float), free, tol, 20, limits
+            )
+            closed = (
+                norm <= tol if limits is None else _within(_gaps(lm, lm.residual(trial)), limits)
             )
             there = distance(lm, q0, trial)
-            if norm <= tol and there < here:
+            if closed and there < here:
                 q, here, moved = trial, there, True
                 break
             alpha /= 2
@@ -875,34 +968,58 @@ def mount(
     tol: float = CLOSURE_TOL,
     max_iterations: int = _MAX_ITERATIONS,
     nearest: bool = True,
+    closure: ClosureTolerance | None = None,
 ) -> Mounting:
     """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values).
 
     First minimum-norm Gauss–Newton steps ``δv = −K⁺ r`` on the scaled residual (the
     Moore–Penrose step moves ``q`` as little as the linearised closure allows: to first
     order, the nearest), with a backtracking line search on ``‖r‖``, steps through
-    ``pin.integrate``; then (``nearest``) :func:`_pull_back` toward ``q0`` within the
-    closed set, to a configuration where the :func:`distance` to ``q0`` is stationary
-    along the closure's tangent space (a local minimum: a step along it and a new
-    closure does not shorten the distance). Raises :class:`MountingError` when the
-    residual stays above ``tol`` after ``max_iterations`` steps.
+    ``pin.integrate``, to ``‖r‖ ≤ tol`` or, for a file closed only to its printed
+    precision, the least-squares point across the closure (:func:`_close`); then
+    (``nearest``) :func:`_pull_back` toward ``q0`` within the closed set, to a
+    configuration where the :func:`distance` to ``q0`` is stationary along the closure's
+    tangent space (a local minimum: a step along it and a new closure does not shorten
+    the distance).
+
+    ``closure`` (:class:`gcasing.precision.ClosureTolerance`; default: ``tol`` length
+    scales and radians, an exact closure) says which residual counts as closed, by
+    :meth:`~gcasing.precision.ClosureTolerance.limits` at the configuration reached.
+    Raises :class:`MountingError` when the residual is above it, naming both.
     """
+    from gcasing.precision import ClosureTolerance
+
+    closure = closure or ClosureTolerance()
     fixed = dict(fixed or {})
     start = lm.configuration(fixed, q0)
     held = set(fixed)
     free = lm.dofs([j for j in lm.joints if j not in held])
     initial = _gaps(lm, lm.residual(start))
-    q, norm, iterations = _close(lm, start, free, tol, max_iterations)
-    if norm > tol:
-        final = _gaps(lm, lm.residual(q))
+    limits = closure.limits(lm, start)
+    q, norm, iterations = _close(lm, start, free, tol, max_iterations, limits)
+    final = _gaps(lm, lm.residual(q))
+    limits = closure.limits(lm, q)
+    if norm > tol and not _within(final, limits):
         what = f" with {', '.join(f'{k}={v:.6g}' for k, v in fixed.items())} held" if fixed else ""
         raise MountingError(
             f"{lm.path}: no closed configuration found{what}: residual "
             f"{final[0]:.3g} m, {final[1]:.3g} rad after {iterations} steps from a gap of "
-            f"{initial[0]:.3g} m, {initial[1]:.3g} rad (tolerance {tol:g})"
+            f"{initial[0]:.3g} m, {initial[1]:.3g} rad (tolerance {closure.describe(limits)})"
         )
     pulls, gradient = 0, math.nan
     if nearest:
-        q, pulls, gradient = _pull_back(lm, q, start, free, tol)
-    final = _gaps(lm, lm.residual(q))
-    return Mounting(q, initial, final, iterations, fixed, distance(lm, start, q), pulls, gradient)
+        q, pulls, gradient = _pull_back(lm, q, start, free, tol, limits)
+    r = lm.scaled(lm.residual(q))
+    return Mounting(
+        q,
+        initial,
+        _gaps(lm, lm.residual(q)),
+        iterations,
+        fixed,
+        distance(lm, start, q),
+        pulls,
+        gradient,
+        limits,
+        closure.source,
+        float(np.linalg.norm(r)),
+    )

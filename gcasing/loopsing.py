@@ -39,6 +39,7 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.loops import CLOSURE_TOL, LoopModel, MountingError, mount
+from gcasing.precision import RANK_FACTOR, ClosureTolerance, closure_tolerance, rank_tolerance
 
 __all__ = [
     "DEFAULT_LOOP_TOL",
@@ -158,7 +159,9 @@ def cut_joints(lm: LoopModel) -> set[str]:
     return out - set(lm.actuated)
 
 
-def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[int]]:
+def _scaled(
+    lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL
+) -> tuple[FloatArray, FloatArray, list[int]]:
     """The column-normalised closure Jacobian over the free joints' velocities, the
     column norms, and those velocity indices."""
 
@@ -166,9 +169,11 @@ def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[
     K = lm.scaled(lm.jacobian(q))[:, cols]
     norms = np.linalg.norm(K, axis=0)
     # A joint that moves both ends of every loop alike (a serial joint above the loops)
-    # has a zero column: it is not normalised (its roundoff would become O(1)).
+    # has a zero column: it is not normalised (its roundoff would become O(1)); nor is
+    # a column within the rank tolerance ``tol`` of zero (in a file closed to its printed
+    # precision, such a joint moves the two ends apart by the residual's order only).
     top = float(np.max(norms)) if norms.size else 0.0
-    norms[norms <= 1e-9 * top] = 1.0
+    norms[norms <= max(tol, 1e-9) * top] = 1.0
     return K / norms, norms, cols
 
 
@@ -211,7 +216,7 @@ def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> F
     """An orthonormal basis of the idle motions at ``q`` (in column-normalised
     coordinates over :meth:`LoopModel.dofs`): ``K q̇ = 0`` and every link that is not a
     cut body (:func:`cut_joints`) nor a virtual link keeps a zero twist."""
-    K, norms, cols = _scaled(lm, q)
+    K, norms, cols = _scaled(lm, q, tol)
     top = float(np.linalg.svd(K, compute_uv=False)[0])
     return _null(np.vstack([K, _body_rows(lm, q, norms, cols)]), tol, top)
 
@@ -223,7 +228,7 @@ def _singular_values(matrix: FloatArray) -> FloatArray:
 
 
 def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
-    K, norms, cols = _scaled(lm, q)
+    K, norms, cols = _scaled(lm, q, tol)
     top = float(np.linalg.svd(K, compute_uv=False)[0])
     B = _body_rows(lm, q, norms, cols)
     C = _cut_rows(lm, q, norms, cols)
@@ -263,13 +268,18 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
 
 
 def generic_ranks(
-    lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL, *, samples: int = 3
+    lm: LoopModel,
+    q: FloatArray,
+    tol: float = DEFAULT_LOOP_TOL,
+    *,
+    samples: int = 3,
+    closure: ClosureTolerance | None = None,
 ) -> GenericRanks:
     """Generic mobility, actuated rank and serial count: the smallest mobility and
     serial count and the largest actuated rank at ``q`` and at ``samples`` closed
     configurations a random step (0.2 rad along the closure's tangent space, seeded)
-    away, each closed again with :func:`mount` (at a singular configuration mobility
-    and the serial count rise, the rank falls)."""
+    away, each closed again with :func:`mount` to ``closure`` (at a singular
+    configuration mobility and the serial count rise, the rank falls)."""
     import pinocchio as pin
 
     rng = np.random.default_rng(20251216)
@@ -283,7 +293,10 @@ def generic_ranks(
         v[c["cols"]] = 0.2 * step / float(np.max(np.abs(step)))
         try:
             near = mount(
-                lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float), nearest=False
+                lm,
+                np.asarray(pin.integrate(lm.model, q, v), dtype=float),
+                nearest=False,
+                closure=closure,
             ).q
         except MountingError:  # a sample that does not close is skipped
             continue
@@ -442,7 +455,12 @@ MAX_ACTUATOR_STEP = 0.1
 over the model's length scale), so that it follows one assembly mode."""
 
 
-def _follow(lm: LoopModel, q0: FloatArray, values: dict[str, float]) -> Any:
+def _follow(
+    lm: LoopModel,
+    q0: FloatArray,
+    values: dict[str, float],
+    closure: ClosureTolerance | None = None,
+) -> Any:
     """The closed configuration with ``values`` held, reached from ``q0`` along the
     straight line of actuator values in steps of at most :data:`MAX_ACTUATOR_STEP`,
     each mounted nearest the previous (:func:`_approach`); its ``distance`` is from
@@ -464,7 +482,7 @@ def _follow(lm: LoopModel, q0: FloatArray, values: dict[str, float]) -> Any:
             values if i == steps else {k: here[k] + t * (v - here[k]) for k, v in values.items()}
         )
         try:
-            mounting = _approach(lm, q, target, _HALVINGS)
+            mounting = _approach(lm, q, target, _HALVINGS, closure)
         except MountingError as exc:
             asked = ", ".join(f"{k}={v:.6g}" for k, v in values.items())
             reached = lm.joint_values(q, list(values))
@@ -481,13 +499,19 @@ def _follow(lm: LoopModel, q0: FloatArray, values: dict[str, float]) -> Any:
     return dataclasses.replace(mounting, distance=distance(lm, lm.configuration(values, q0), q))
 
 
-def _approach(lm: LoopModel, q0: FloatArray, values: dict[str, float], depth: int) -> Any:
+def _approach(
+    lm: LoopModel,
+    q0: FloatArray,
+    values: dict[str, float],
+    depth: int,
+    closure: ClosureTolerance | None = None,
+) -> Any:
     """:func:`mount` with ``values`` held, nearest ``q0``; when Gauss–Newton does not
     close from ``q0`` (a step too long near a singularity), the actuators are first
     moved halfway from their values at ``q0`` and the rest approached from there, at
     most ``depth`` levels deep (the error of the direct attempt is raised)."""
     try:
-        return mount(lm, q0, values)
+        return mount(lm, q0, values, closure=closure)
     except MountingError as exc:
         if depth == 0:
             raise
@@ -495,8 +519,8 @@ def _approach(lm: LoopModel, q0: FloatArray, values: dict[str, float], depth: in
     here = lm.joint_values(q0, list(values))
     middle = {k: (here[k] + v) / 2 for k, v in values.items()}
     try:
-        halfway = _approach(lm, q0, middle, depth - 1)
-        return _approach(lm, halfway.q, values, depth - 1)
+        halfway = _approach(lm, q0, middle, depth - 1, closure)
+        return _approach(lm, halfway.q, values, depth - 1, closure)
     except MountingError:
         raise direct from None
 
@@ -504,21 +528,36 @@ def _approach(lm: LoopModel, q0: FloatArray, values: dict[str, float], depth: in
 @dataclass
 class LoopSession:
     """A loop model mounted at its file's configuration, with its generic ranks: the
-    start of every pose's continuation."""
+    start of every pose's continuation. ``closure`` is the closure tolerance every pose
+    is mounted to; ``tol`` the verdict's relative rank tolerance, ``requested_tol`` (the
+    ``--tolerance``) raised to the mounted residual's
+    (:func:`gcasing.precision.rank_tolerance`)."""
 
     model: LoopModel
     start: Any  # Mounting at the file's configuration
     generic: GenericRanks
     tol: float
+    closure: ClosureTolerance = field(default_factory=ClosureTolerance)
+    requested_tol: float = DEFAULT_LOOP_TOL
 
     @classmethod
     def open(
-        cls, lm: LoopModel, q0: FloatArray | None = None, *, tol: float = DEFAULT_LOOP_TOL
+        cls,
+        lm: LoopModel,
+        q0: FloatArray | None = None,
+        *,
+        tol: float = DEFAULT_LOOP_TOL,
+        closure: ClosureTolerance | None = None,
     ) -> LoopSession:
-        """Mount ``lm`` nearest ``q0`` (default the file's configuration); a failure is a
+        """Mount ``lm`` nearest ``q0`` (default the file's configuration) to ``closure``
+        (default: the file's printed precision,
+        :func:`gcasing.precision.closure_tolerance`); a failure is a
         :class:`~gcasing.loops.MountingError` (bad input)."""
-        start = mount(lm, lm.file_configuration() if q0 is None else q0)
-        return cls(lm, start, generic_ranks(lm, start.q, tol), tol)
+        closure = closure_tolerance(lm) if closure is None else closure
+        start = mount(lm, lm.file_configuration() if q0 is None else q0, closure=closure)
+        rank = rank_tolerance(tol, start.relative_residual)
+        generic = generic_ranks(lm, start.q, rank, closure=closure)
+        return cls(lm, start, generic, rank, closure, tol)
 
     def at(self, values: dict[str, float], previous: FloatArray | None = None) -> LoopPose:
         """The configuration with the actuators at ``values``, mounted nearest
@@ -528,7 +567,7 @@ class LoopSession:
         q0 = self.start.q if previous is None else previous
         if values:
             try:
-                mounting = _follow(lm, q0, values)
+                mounting = _follow(lm, q0, values, self.closure)
             except MountingError as exc:
                 return LoopPose(dict(values), "unreachable", message=str(exc))
         else:
@@ -612,6 +651,7 @@ def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, A
         ],
         "actuated": list(lm.actuated),
         "tolerance": session.tol,
+        "requested_tolerance": session.requested_tol,
         "mounting": {
             "initial_gap": {
                 "position_m": start.initial_gap[0],
@@ -623,6 +663,9 @@ def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, A
             "pull_back_steps": start.pulls,
             "stationarity": start.stationarity,
             "closure_tolerance": CLOSURE_TOL,
+            "tolerance": {"position_m": start.tolerance[0], "rotation_rad": start.tolerance[1]},
+            "tolerance_source": start.tolerance_source,
+            "relative_residual": start.relative_residual,
             "length_scale_m": lm.length_scale,
         },
         "generic": {
@@ -651,12 +694,24 @@ def session_header(session: LoopSession) -> list[str]:
         f"{len(lm.actuated)} actuators ({', '.join(lm.actuated) or 'none declared'})",
         f"mounted nearest the file's configuration: gap {start.initial_gap[0]:.3g} m, "
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
-        f"{start.residual[1]:.2g} rad in {start.iterations} steps; moved "
+        f"{start.residual[1]:.2g} rad in {start.iterations} steps (tolerance "
+        f"{session.closure.describe(start.tolerance)}); moved "
         f"{start.distance:.4g} (|q - q_file|, rad and scaled lengths) in {start.pulls} "
         "pull-back steps",
         f"generic mobility {g.mobility}, actuated rank {g.actuated_rank}, serial {g.serial} "
-        f"({g.samples} closed configurations); tolerance {session.tol:g}",
+        f"({g.samples} closed configurations); tolerance {session.tol:g}{_raised(session)}",
     ]
+
+
+def _raised(session: LoopSession) -> str:
+    """Why the rank tolerance is above ``--tolerance`` (empty when it is not)."""
+    if session.tol <= session.requested_tol:
+        return ""
+    return (
+        f" ({RANK_FACTOR:g} x the relative closure residual "
+        f"{session.start.relative_residual:.2g}: singular values of that order are zero "
+        "to the file's precision)"
+    )
 
 
 def pose_lines(pose: LoopPose, *, detailed: bool) -> list[str]:

@@ -1,0 +1,245 @@
+"""How closed a closed-loop file can be: the precision its numbers are printed to.
+
+Exporters (onshape-to-robot, PlaCo, MuJoCo Menagerie's converters) round every
+coordinate to 6–8 digits and write a cut revolute as two point constraints, so a
+parallelogram or a spherical mechanism written by them has no exact closure: the best
+configuration leaves a residual of the size of the rounding (ToddlerBot's neck 1e-8 m,
+PlaCo's SPM 3e-7 m). :func:`gcasing.loops.mount` closes such a file to its
+least-squares configuration and accepts it when the residual is within what the
+printed digits allow (:class:`ClosureTolerance`):
+
+- **File precision** (:func:`file_precision`): each placement number of the file (URDF
+  joint ``origin``/``axis``; MJCF ``pos``, ``quat``, ``axisangle``, ``euler``,
+  ``xyaxes``, ``zaxis``, ``axis`` of bodies, joints, sites and frames, ``connect``
+  anchors, ``weld`` poses) is taken as rounded to ``S`` significant digits, ``S`` the
+  most any number of its class (lengths; rotations) shows: an exporter drops trailing
+  zeros, so a shorter number is one the rounding left exact. The rounding unit ``u`` of
+  a class is half a unit in the last place of the largest number printed with ``S``
+  digits (the coarsest last place: for a ``%g`` exporter the largest number's, for a
+  fixed-decimals one every full number's).
+- **Propagation** (:meth:`ClosureTolerance.limits`): rounding a placement on a loop by
+  ``δp`` (``|δp| ≤ √3 u_len``) and ``δθ`` (``|δθ| ≤ k u_rot``) moves the loop's end
+  by at most ``|δp| + |δθ| ρ`` (``ρ`` the placement's distance from the end at the
+  closed configuration) and turns it by ``|δθ|``; the placements common to both sides
+  of a loop move both ends alike and do not count. Summed over the placements of both
+  sides (joints and the two loop frames), doubled (:data:`COMPOSED`: a model placement
+  may compose two printed ones, an MJCF body's and its joint's), this bounds the
+  residual the rounded file has at the design's closed configuration, hence its
+  least-squares residual, to first order. ``k`` (:data:`ROTATION_FACTOR`) bounds a
+  rotation written by rounded numbers: 4 for a quaternion (``2‖δq‖``, ``‖δq‖ ≤ 2u``),
+  3 for roll–pitch–yaw, and a joint axis rounded by ``√3 u`` turning a joint by up to
+  π radians adds ``√3 π``.
+- **--closure-tolerance T**: T metres and T radians, given by the user.
+- **Default** (a file whose numbers cannot be read): ``loops.CLOSURE_TOL`` length scales
+  and radians, the exact closure.
+
+A redundant constraint that holds only to the file's precision is redundant, not
+rigidifying: the closure Jacobian's singular values that vanish in the design are
+perturbed by the rounding, to the size of the residual. :func:`rank_tolerance` makes
+the verdict's relative rank tolerance ``max(tol, RANK_FACTOR · ε)``, ``ε`` the mounted
+residual relative to the length scale (docs/closed-loops.md, "Files closed to their
+printed precision").
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gcasing import inputs
+
+if TYPE_CHECKING:
+    from gcasing._arrays import FloatArray
+    from gcasing.loops import LoopModel
+
+__all__ = [
+    "COMPOSED",
+    "RANK_FACTOR",
+    "ROTATION_FACTOR",
+    "ClosureTolerance",
+    "FilePrecision",
+    "closure_tolerance",
+    "file_precision",
+    "rank_tolerance",
+]
+
+COMPOSED = 2.0
+"""Printed placements per placement of the model (an MJCF body's and its joint's; a
+URDF joint's origin and axis)."""
+
+ROTATION_FACTOR = 4.0 + math.sqrt(3.0) * math.pi
+"""Radians of rotation per rounding unit of the rotation numbers (module docstring)."""
+
+RANK_FACTOR = 100.0
+"""The verdict's relative rank tolerance is at least this times the mounted residual
+(relative to the length scale): singular values that vanish in the design come out of
+the order of the residual (measured: 0.04–0.1 of it on PlaCo's SPM, ToddlerBot's neck
+and the synthetic parallelograms of the tests), so 100 keeps them zero with a margin of
+about 1000 while a rank tolerance of 1e-4 still separates a residual of 1e-6 from a
+singular value of a regular pose (at least 1e-3 on every peer file)."""
+
+SOURCES = ("file precision", "--closure-tolerance", "default")
+
+# Placement numbers by format: element tag -> (length attributes, rotation attributes).
+_MJCF_PLACEMENTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    tag: (("pos",), ("quat", "axisangle", "euler", "xyaxes", "zaxis", "axis"))
+    for tag in ("body", "joint", "site", "frame")
+} | {"connect": (("anchor",), ()), "weld": (("relpose",), ())}
+_URDF_PLACEMENTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "origin": (("xyz",), ("rpy",)),
+    "axis": ((), ("xyz",)),
+}
+
+
+@dataclass(frozen=True)
+class FilePrecision:
+    """The rounding of a file's placement numbers: ``length_m`` (metres) and
+    ``rotation_rad`` (radians, or the unit of quaternion and axis components), half a
+    unit in the last place of the largest number printed with ``digits`` significant
+    digits (lengths, rotations)."""
+
+    length_m: float
+    rotation_rad: float
+    digits: tuple[int, int]
+
+
+def _digits(word: str) -> tuple[int, int] | None:
+    """(significant digits, decimal exponent of the leading digit) of a printed number;
+    None for zero or a word that is not a number."""
+    try:
+        value = Decimal(word)
+    except InvalidOperation:
+        return None
+    if not value.is_finite() or value == 0:
+        return None
+    _, digits, exponent = value.as_tuple()
+    assert isinstance(exponent, int)  # finite
+    return len(digits), len(digits) + exponent - 1
+
+
+def _unit(words: list[tuple[int, int]]) -> tuple[float, int]:
+    """Half a unit in the last place of the largest number printed with the most
+    significant digits, and those digits (0.0, 0 for no number)."""
+    if not words:
+        return 0.0, 0
+    most = max(s for s, _ in words)
+    top = max(e for s, e in words if s == most)
+    return 0.5 * 10.0 ** (top - most + 1), most
+
+
+def file_precision(path: str | Path) -> FilePrecision | None:
+    """The printed precision of a URDF (``.urdf``) or MJCF (``.xml``) file's placement
+    numbers (module docstring); None when the file has none or cannot be read as XML
+    (the reader reports that)."""
+    path = Path(path)
+    try:
+        root = ET.fromstring(inputs.read_text(path, what="robot file"))
+    except ET.ParseError:
+        return None
+    if root.tag == "mujoco":
+        spec = _MJCF_PLACEMENTS
+        compiler = root.find("compiler")
+        degrees = compiler is None or compiler.get("angle", "degree") == "degree"
+        elements = list(root.iter())
+    elif root.tag == "robot":  # the joints' placements (not visuals, collisions, inertias)
+        spec, degrees = _URDF_PLACEMENTS, False
+        elements = [child for joint in root.iter("joint") for child in joint]
+    else:
+        return None
+    lengths: list[tuple[int, int]] = []
+    rotations: list[tuple[int, int]] = []
+    angle_words: list[tuple[int, int]] = []  # MJCF euler angles: degrees by default
+    for element in elements:
+        lengths_of, rotations_of = spec.get(str(element.tag), ((), ()))
+        for attributes, out in ((lengths_of, lengths), (rotations_of, rotations)):
+            for attribute in attributes:
+                text = element.get(attribute)
+                if text is None:
+                    continue
+                target = angle_words if attribute == "euler" and degrees else out
+                target.extend(d for d in map(_digits, text.split()) if d is not None)
+    length, length_digits = _unit(lengths)
+    rotation, rotation_digits = _unit(rotations)
+    angle, angle_digits = _unit(angle_words)
+    if not lengths and not rotations and not angle_words:
+        return None
+    rotation = max(rotation, math.radians(angle))
+    return FilePrecision(length, rotation, (length_digits, max(rotation_digits, angle_digits)))
+
+
+@dataclass(frozen=True)
+class ClosureTolerance:
+    """How closed a configuration must be: ``source`` is ``"file precision"``
+    (``precision`` the file's, :func:`file_precision`), ``"--closure-tolerance"``
+    (``given`` metres and radians) or ``"default"`` (``loops.CLOSURE_TOL``)."""
+
+    source: str = "default"
+    given: float | None = None
+    precision: FilePrecision | None = None
+
+    def limits(self, lm: LoopModel, q: FloatArray) -> tuple[float, float]:
+        """The largest loop position error (metres) and rotation error (radians) that
+        count as closed at the configuration ``q`` (module docstring: the rounding's
+        first-order bound over every loop; never below ``loops.CLOSURE_TOL``)."""
+        from gcasing.loops import CLOSURE_TOL
+
+        floor = (CLOSURE_TOL * lm.length_scale, CLOSURE_TOL)
+        if self.given is not None:
+            return max(self.given, floor[0]), max(self.given, floor[1])
+        if self.precision is None:
+            return floor
+        u_len, u_rot = self.precision.length_m, self.precision.rotation_rad
+        turn = ROTATION_FACTOR * u_rot
+        model, data = lm.model, lm.data
+        lm.residual(q)  # frame and joint placements at q
+        position, rotation = 0.0, 0.0
+        for loop in lm.loops:
+            ends = []
+            for name in (loop.frame_a, loop.frame_b):
+                fid = lm.frame_ids[name]
+                joint = int(model.frames[fid].parentJoint)
+                ends.append((set(int(j) for j in model.supports[joint]) - {0}, fid))
+            (side_a, fa), (side_b, fb) = ends
+            bound = 2 * math.sqrt(3.0) * u_len  # the two loop frames' own placements
+            count = 2
+            for side, fid in ((side_a - side_b, fa), (side_b - side_a, fb)):
+                end = data.oMf[fid].translation
+                for j in side:
+                    lever = float(np.linalg.norm(end - data.oMi[j].translation))
+                    bound += math.sqrt(3.0) * u_len + turn * lever
+                    count += 1
+            position = max(position, COMPOSED * bound)
+            rotation = max(rotation, COMPOSED * count * turn)
+        return max(position, floor[0]), max(rotation, floor[1])
+
+    def describe(self, limits: tuple[float, float]) -> str:
+        """``"3.1e-06 m, 2.4e-05 rad (file precision: 6 digits)"``."""
+        text = f"{limits[0]:.2g} m, {limits[1]:.2g} rad ({self.source}"
+        if self.precision is not None and self.source == "file precision":
+            digits = self.precision.digits
+            text += f": {digits[0]} and {digits[1]} significant digits"
+        return text + ")"
+
+
+def closure_tolerance(lm: LoopModel, given: float | None = None) -> ClosureTolerance:
+    """The closure tolerance of ``lm``: ``given`` (``--closure-tolerance``, metres and
+    radians) when not None, else its file's printed precision, else the default."""
+    if given is not None:
+        return ClosureTolerance("--closure-tolerance", given=given)
+    precision = file_precision(lm.path)
+    if precision is None:
+        return ClosureTolerance()
+    return ClosureTolerance("file precision", precision=precision)
+
+
+def rank_tolerance(tol: float, residual: float) -> float:
+    """The verdict's relative rank tolerance: ``max(tol, RANK_FACTOR · residual)``,
+    ``residual`` the mounted closure residual relative to the length scale (the norm of
+    :meth:`gcasing.loops.LoopModel.scaled` residual)."""
+    return max(tol, RANK_FACTOR * residual)
