@@ -1,0 +1,151 @@
+"""Write the closed-to-printed-precision test files of this folder (run from the root:
+``python tests/data/precision/generate.py``).
+
+A planar double parallelogram in a tilted plane, as an exporter writes it: three equal
+cranks ``j_a``, ``j_b``, ``j_c`` on the base 0.1 m apart, a coupler on crank ``a``'s
+end (``j_coupler``), and each of the coupler's two other pins (on cranks ``b`` and
+``c``) cut as two point constraints 0.05 m apart along the pin's axis (``3d`` loops in
+``robot.yaml``; onshape-to-robot's ``closing_*`` and ``closing_*_z`` convention). Every
+joint and cut frame has an orientation of its own, ``R0 Rz(ψ)``, ``R0`` the plane's
+tilt; the design is closed at q = 0. Its mobility is 1 (a parallelogram: the second
+crank's loop repeats the first's in the plane, and each cut's second point repeats its
+first), where four joints and four in-plane equations of a generic planar linkage
+would be rigid.
+
+- ``exact.urdf``: every number in full (``repr``): closes exactly at q = 0.
+- ``rounded.urdf``: every number printed to 6 significant digits (``%.6g``, as PlaCo's
+  exports): the axes are no longer parallel nor the parallelograms exact, so no
+  configuration closes exactly (the least-squares residual is about 1e-7 m:
+  ``tests/precision_oracle.py``).
+- ``gap-1e-06.urdf``, ``gap-0.001.urdf``: ``rounded.urdf`` with the cut frame
+  ``cut_b_1z`` moved by that many metres along its pin's axis, out of the plane where
+  no joint can take it back.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+SPACING = 0.1  # m between the cranks' pivots
+CRANK = 0.08  # m
+ANGLE = 1.1  # rad: the cranks' direction at the design configuration
+HEIGHT = 0.05  # m between a cut's two points, along its axis
+TILT = (0.3, -0.5, 0.7)  # roll, pitch, yaw of the plane
+
+
+def rotation(rpy: tuple[float, float, float]) -> np.ndarray:
+    """URDF's roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = rpy
+    cx, sx, cy, sy, cz, sz = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def rpy_from(R: np.ndarray) -> tuple[float, float, float]:
+    """The roll-pitch-yaw of a rotation (away from pitch ±π/2)."""
+    return (
+        math.atan2(R[2, 1], R[2, 2]),
+        math.asin(-R[2, 0]),
+        math.atan2(R[1, 0], R[0, 0]),
+    )
+
+
+def frames() -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
+    """Each link's world frame at the design configuration: name -> (parent, R, p)."""
+    R0 = rotation(TILT)
+    n = R0[:, 2]
+
+    def at(x: float, y: float) -> np.ndarray:
+        return R0 @ np.array([x, y, 0.0]) + np.array([0.01, -0.02, 0.03])
+
+    def turned(psi: float) -> np.ndarray:
+        return R0 @ rotation((0.0, 0.0, psi))
+
+    end = CRANK * np.array([math.cos(ANGLE), math.sin(ANGLE)])
+    out: dict[str, tuple[str, np.ndarray, np.ndarray]] = {
+        "base_link": ("", np.eye(3), np.zeros(3))
+    }
+    for k, (name, psi) in enumerate((("a", 0.37), ("b", -1.21), ("c", 2.03))):
+        out[f"crank_{name}"] = ("base_link", turned(psi), at(k * SPACING, 0.0))
+    out["coupler"] = ("crank_a", turned(0.81), at(*end))
+    for k, name in ((1, "b"), (2, "c")):
+        pin = at(k * SPACING + end[0], end[1])
+        for side, parent, psi in ((1, "coupler", -0.42 * k), (2, f"crank_{name}", 0.93 * k)):
+            out[f"cut_{name}_{side}"] = (parent, turned(psi), pin)
+            out[f"cut_{name}_{side}z"] = (parent, turned(psi), pin + HEIGHT * n)
+    return out
+
+
+def urdf(number: str, moved: float = 0.0) -> str:
+    """The URDF text, each number written with the format ``number``; ``moved`` metres
+    added along the axis of frame ``cut_b_1z``."""
+    world = frames()
+
+    def fmt(values: tuple[float, ...] | np.ndarray) -> str:
+        return " ".join(number % (float(v) + 0.0) for v in values)
+
+    lines = ['<?xml version="1.0"?>', '<robot name="double_parallelogram">']
+    for name in world:
+        if name.startswith("cut_"):  # a frame: a massless link on a fixed joint
+            lines.append(f'  <link name="{name}"/>')
+            continue
+        lines.append(
+            f'  <link name="{name}"><inertial><mass value="0.1"/>'
+            '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
+        )
+    for name, (parent, R, p) in world.items():
+        if not parent:
+            continue
+        Rp, pp = world[parent][1], world[parent][2]
+        R_rel = Rp.T @ R
+        p_rel = Rp.T @ (p - pp)
+        if name == "cut_b_1z":
+            p_rel = p_rel + moved * R_rel[:, 2]
+        kind = "fixed" if name.startswith("cut_") else "revolute"
+        joint = f"j_{name.split('_', 1)[1]}" if name.startswith("crank_") else f"j_{name}"
+        lines.append(f'  <joint name="{joint}" type="{kind}">')
+        lines.append(f'    <parent link="{parent}"/><child link="{name}"/>')
+        lines.append(f'    <origin xyz="{fmt(p_rel)}" rpy="{fmt(rpy_from(R_rel))}"/>')
+        if kind == "revolute":
+            lines.append('    <axis xyz="0 0 1"/>')
+            lines.append('    <limit lower="-3.14" upper="3.14" effort="1" velocity="1"/>')
+        lines.append("  </joint>")
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"
+
+
+SIDECAR = """\
+# Each cut revolute of the double parallelogram as two point constraints (generate.py)
+closed_loop:
+  - [cut_b_1, cut_b_2]
+  - [cut_b_1z, cut_b_2z]
+  - [cut_c_1, cut_c_2]
+  - [cut_c_1z, cut_c_2z]
+type: [3d, 3d, 3d, 3d]
+name_mot: [j_a]
+"""
+
+
+def main() -> None:
+    (HERE / "exact.urdf").write_text(urdf("%r"), encoding="utf-8")
+    (HERE / "rounded.urdf").write_text(urdf("%.6g"), encoding="utf-8")
+    for moved in (1e-6, 1e-3):
+        (HERE / f"gap-{moved:g}.urdf").write_text(urdf("%.6g", moved), encoding="utf-8")
+    (HERE / "robot.yaml").write_text(SIDECAR, encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()

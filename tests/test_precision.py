@@ -1,0 +1,200 @@
+"""Files closed only to their printed precision (gcasing/precision.py, loops.mount).
+
+The double parallelogram of tests/data/precision/ (generate.py) is written twice: in
+full (it closes exactly) and to 6 significant digits, as exporters write it (no exact
+closure: the oracle's least-squares residual is about 2e-7 m). The rounded file must
+mount to the least-squares closure, say so, and have the design's mobility; a file 1 mm
+open must still be refused. The reference values come from ``tests/precision_oracle.py``
+(numpy forward kinematics of the URDF text, no Pinocchio, no gcasing).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from gcasing.cli import app
+from gcasing.loops import CLOSURE_TOL, MountingError, mount, read_loop_model, sub_model
+from gcasing.loopsing import (
+    LoopSession,
+    generic_ranks,
+    session_document,
+    session_header,
+)
+from gcasing.precision import (
+    RANK_FACTOR,
+    ClosureTolerance,
+    closure_tolerance,
+    file_precision,
+    rank_tolerance,
+)
+from tests.precision_oracle import Oracle
+
+DATA = Path(__file__).resolve().parent / "data" / "precision"
+SIDECAR = DATA / "robot.yaml"
+runner = CliRunner()
+
+
+def oracle(name: str) -> Oracle:
+    return Oracle(DATA / f"{name}.urdf", SIDECAR)
+
+
+def test_the_rounded_file_has_no_exact_closure_and_the_exact_one_has() -> None:
+    q = np.zeros(4)
+    _, exact = oracle("exact").least_squares(q)
+    _, rounded = oracle("rounded").least_squares(q)
+    assert exact < 1e-14
+    assert 5e-8 < rounded < 1e-6  # the rounding's order: no closure to better than this
+    assert oracle("exact").mobility(q) == 1  # the design: one degree of freedom
+
+
+def _lengths(path: Path) -> list[float]:
+    root = ET.parse(path).getroot()
+    return [float(w) for o in root.iter("origin") for w in o.get("xyz", "").split()]
+
+
+def test_file_precision_bounds_the_rounding_the_file_carries() -> None:
+    """The rounding unit read from the digits bounds every length's actual rounding
+    (the full numbers of exact.urdf against their 6-digit prints) and is not loose by
+    more than the last digit's ten."""
+    precision = file_precision(DATA / "rounded.urdf")
+    assert precision is not None
+    assert precision.digits == (6, 6)
+    errors = np.abs(np.subtract(_lengths(DATA / "exact.urdf"), _lengths(DATA / "rounded.urdf")))
+    assert float(np.max(errors)) <= precision.length_m
+    assert float(np.max(errors)) > precision.length_m / 10
+    full = file_precision(DATA / "exact.urdf")
+    assert full is not None and full.length_m < 1e-15
+
+
+def test_the_rounded_file_mounts_to_its_least_squares_closure_with_the_design_mobility() -> None:
+    lm = read_loop_model(DATA / "rounded.urdf")
+    session = LoopSession.open(lm)
+    start = session.start
+    _, least = oracle("rounded").least_squares(np.zeros(4))
+    assert start.tolerance_source == "file precision"
+    assert least <= start.residual[0] <= 1.2 * least  # the least-squares point, to 20%
+    assert start.residual[0] < start.tolerance[0]
+    pose = session.at({})
+    assert pose.verdict is not None
+    design = LoopSession.open(read_loop_model(DATA / "exact.urdf"))
+    assert design.start.residual[0] < 1e-14 and design.start.tolerance_source == "file precision"
+    assert (
+        pose.verdict.mobility == design.generic.mobility == oracle("exact").mobility(np.zeros(4))
+    )
+    assert session.generic.mobility == 1 and pose.verdict.actuation == "full"
+    # The rank tolerance follows the residual; at --tolerance alone the redundant
+    # closure would read rigidifying (mobility 0): the rule is what makes it 1.
+    assert session.tol == pytest.approx(RANK_FACTOR * start.relative_residual)
+    assert generic_ranks(lm, start.q, 1e-9, closure=session.closure).mobility == 0
+    # Closed to its precision already: mounting does not wander along the closure.
+    assert start.distance < 1e-4
+    # Continuation mounts each step to the same precision (the crank turned 0.3 rad).
+    turned = session.at({"j_a": 0.3})
+    assert turned.status == "closed" and turned.verdict is not None
+    assert turned.mounting.residual[0] < turned.mounting.tolerance[0]
+    assert turned.verdict.mobility == 1 and not turned.verdict.singular
+
+
+def test_the_outputs_state_the_residual_and_the_tolerance() -> None:
+    session = LoopSession.open(read_loop_model(DATA / "rounded.urdf"))
+    header = "\n".join(session_header(session))
+    start = session.start
+    assert f"residual {start.residual[0]:.2g} m" in header
+    assert (
+        f"(tolerance {start.tolerance[0]:.2g} m, {start.tolerance[1]:.2g} rad (file precision"
+        in header
+    )
+    assert f"tolerance {session.tol:g} ({RANK_FACTOR:g} x the relative closure residual" in header
+    mounting = json.loads(json.dumps(session_document(session, [])))["mounting"]
+    assert mounting["tolerance_source"] == "file precision"
+    assert mounting["tolerance"]["position_m"] == start.tolerance[0]
+    assert mounting["residual"]["position_m"] == start.residual[0]
+
+
+@pytest.mark.parametrize("gap", [1e-6, 1e-3])
+def test_a_file_open_by_a_distance_is_mounted_to_it_or_refused(gap: float) -> None:
+    """cut_b_1z moved out of the plane by ``gap``: no joint takes it back, so the
+    least-squares residual is ``gap`` to the rounding's order (the oracle's too); 1e-6 m
+    is within the file's precision, 1e-3 m is not."""
+    name = f"gap-{gap:g}"
+    _, least = oracle(name).least_squares(np.zeros(4))
+    assert abs(least - gap) < 3e-7
+    lm = read_loop_model(DATA / f"{name}.urdf", SIDECAR)
+    if gap < 1e-4:
+        start = LoopSession.open(lm).start
+        assert abs(start.residual[0] - least) < 2e-7
+        return
+    with pytest.raises(MountingError, match=r"residual 0\.001 m, 0 rad .*\(tolerance [0-9.e-]+ m"):
+        LoopSession.open(lm)
+    result = runner.invoke(app, ["check", str(DATA / f"{name}.urdf")])
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "(file precision: 6 and 6 significant digits)" in lines[0]
+
+
+def test_closure_tolerance_overrides_the_file_precision() -> None:
+    rounded = str(DATA / "rounded.urdf")
+    result = runner.invoke(app, ["check", rounded, "--closure-tolerance", "1e-8"])
+    assert result.exit_code == 2
+    assert re.search(
+        r"residual 1\.\d+e-07 m, 0 rad .*\(tolerance 1e-08 m, 1e-08 rad \(--closure-tolerance\)\)",
+        result.output,
+    )
+    lm = read_loop_model(DATA / "gap-0.001.urdf", SIDECAR)
+    session = LoopSession.open(lm, closure=closure_tolerance(lm, 0.01))
+    assert session.start.tolerance == (0.01, 0.01)
+    assert session.start.tolerance_source == "--closure-tolerance"
+    assert abs(session.start.residual[0] - 1e-3) < 3e-7
+
+
+def test_closure_tolerance_is_for_closed_loop_files() -> None:
+    result = runner.invoke(
+        app,
+        [
+            "check",
+            str(Path(__file__).resolve().parent.parent / "robots" / "3-upu.yaml"),
+            "--closure-tolerance",
+            "1e-6",
+        ],
+    )
+    assert result.exit_code == 2
+    assert "--closure-tolerance is for closed-loop files" in result.output
+
+
+def test_the_default_is_the_exact_closure() -> None:
+    lm = read_loop_model(DATA / "rounded.urdf")
+    default = ClosureTolerance()
+    assert default.limits(lm, lm.neutral()) == (CLOSURE_TOL * lm.length_scale, CLOSURE_TOL)
+    with pytest.raises(MountingError, match=r"tolerance [0-9.e-]+ m, 1e-10 rad \(default\)"):
+        mount(lm, lm.neutral())
+    assert rank_tolerance(1e-9, 1e-14) == 1e-9
+
+
+def test_toddlerbot_neck_is_a_parallelogram_to_its_printed_precision() -> None:
+    """ToddlerBot 2XC's neck (an onshape-to-robot export, tests/data/precision/
+    toddlerbot_2xc: its two rods' cut revolutes as ``connect`` pairs, 8 decimals): the
+    design is a parallelogram with one motor, neck_pitch_act, so mobility 1, fully
+    actuated; read to 1e-9 its redundant closure would make it rigid."""
+    lm = read_loop_model(DATA / "toddlerbot_2xc" / "toddlerbot_2xc.xml")
+    whole = LoopSession.open(lm)
+    assert whole.start.tolerance_source == "file precision"
+    assert 1e-9 < whole.start.residual[0] < whole.start.tolerance[0] < 1e-6
+    neck = ["neck_pitch", "neck_pitch_act", "neck_pitch_front", "neck_pitch_back"]
+    session = LoopSession.open(sub_model(lm, neck, lm.loops, ["neck_pitch_act"]))
+    pose = session.at({})
+    assert pose.verdict is not None
+    assert (pose.verdict.mobility, pose.verdict.actuation) == (1, "full")
+    assert (
+        generic_ranks(session.model, session.start.q, 1e-9, closure=session.closure).mobility == 0
+    )
+    # With the neck's yaw free too: it turns the whole loop, both ends alike (its column
+    # of K is of the residual's order only), so one more motion, not one more constraint.
+    yawing = sub_model(lm, [*neck, "neck_yaw_driven"], lm.loops, ["neck_pitch_act"])
+    assert LoopSession.open(yawing).generic.mobility == 2
