@@ -78,11 +78,13 @@ ROTATION_FACTOR = 4.0 + math.sqrt(3.0) * math.pi
 
 RANK_FACTOR = 100.0
 """The verdict's relative rank tolerance is at least this times the mounted residual
-(relative to the length scale): singular values that vanish in the design come out of
-the order of the residual (measured: 0.04–0.1 of it on PlaCo's SPM, ToddlerBot's neck
-and the synthetic parallelograms of the tests), so 100 keeps them zero with a margin of
-about 1000 while a rank tolerance of 1e-4 still separates a residual of 1e-6 from a
-singular value of a regular pose (at least 1e-3 on every peer file)."""
+(relative to the length scale). Rounding a design by δ perturbs the closure Jacobian by
+O(δ) (Weyl: each singular value moves by at most the perturbation's norm) and leaves a
+residual of O(δ): the singular values that vanish in the design come out of the
+residual's order. Measured (σ/σ_max over the relative residual): 0.04–0.08 on PlaCo's
+SPM, 0.11 on the rounded double parallelogram of the tests, 0.88 on ToddlerBot's neck;
+100 keeps them zero with a margin of 100 or more, and with a residual of 1e-7 to 1e-5
+the tolerance stays at 1e-5 to 1e-3, below the measures of regular poses."""
 
 SOURCES = ("file precision", "--closure-tolerance", "default")
 
@@ -219,7 +221,8 @@ class ClosureTolerance:
         return max(position, floor[0]), max(rotation, floor[1])
 
     def describe(self, limits: tuple[float, float]) -> str:
-        """``"3.1e-06 m, 2.4e-05 rad (file precision: 6 digits)"``."""
+        """``limits`` and where they come from, e.g. ``"1.9e-05 m, 6.6e-05 rad (file
+        precision: 6 and 6 significant digits)"`` (the lengths' and the rotations')."""
         text = f"{limits[0]:.2g} m, {limits[1]:.2g} rad ({self.source}"
         if self.precision is not None and self.source == "file precision":
             digits = self.precision.digits
@@ -241,5 +244,13 @@ def closure_tolerance(lm: LoopModel, given: float | None = None) -> ClosureToler
 def rank_tolerance(tol: float, residual: float) -> float:
     """The verdict's relative rank tolerance: ``max(tol, RANK_FACTOR · residual)``,
     ``residual`` the mounted closure residual relative to the length scale (the norm of
-    :meth:`gcasing.loops.LoopModel.scaled` residual)."""
+    :meth:`gcasing.loops.LoopModel.scaled` residual).
+
+    Examples
+    --------
+    >>> rank_tolerance(1e-9, 1e-14)  # an exact closure: --tolerance
+    1e-09
+    >>> rank_tolerance(1e-9, 6e-6)  # PlaCo's SPM, closed to 6 digits
+    0.0006
+    """
     return max(tol, RANK_FACTOR * residual)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from gcasing import classify, closure, gca, kinematics, legs, screws, wrenches
+from gcasing import classify, closure, gca, kinematics, legs, precision, screws, wrenches
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -39,6 +39,8 @@ def test_conventions_page_states_every_default_tolerance() -> None:
         (classify, "DEFAULT_CASE_TOL"),
         (legs, "CONDITION_TOL"),
         (legs, "CONDITION_SINGULAR"),
+        (precision, "RANK_FACTOR"),
+        (precision, "COMPOSED"),
     ):
         key = f"{module.__name__.split('.')[-1]}.{name}"
         row = re.search(rf"^\| `{re.escape(key)}` \| ([^|]+) \|", page, re.MULTILINE)
