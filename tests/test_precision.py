@@ -14,6 +14,7 @@ import json
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -198,3 +199,30 @@ def test_toddlerbot_neck_is_a_parallelogram_to_its_printed_precision() -> None:
     # of K is of the residual's order only), so one more motion, not one more constraint.
     yawing = sub_model(lm, [*neck, "neck_yaw_driven"], lm.loops, ["neck_pitch_act"])
     assert LoopSession.open(yawing).generic.mobility == 2
+
+
+def _generator() -> ModuleType:
+    """tests/data/precision/generate.py, the files' writer."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("precision_generate", DATA / "generate.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("fraction", [0.5, 2.0])
+def test_the_decision_is_the_tolerance_itself(tmp_path: Path, fraction: float) -> None:
+    """A 6-digit file open by half its own tolerance mounts, by twice it is refused."""
+    tolerance = LoopSession.open(read_loop_model(DATA / "rounded.urdf")).start.tolerance[0]
+    path = tmp_path / "open.urdf"
+    path.write_text(_generator().urdf("%.6g", fraction * tolerance), encoding="utf-8")
+    lm = read_loop_model(path, SIDECAR)
+    if fraction < 1:
+        start = LoopSession.open(lm).start
+        assert abs(start.residual[0] - fraction * tolerance) < 1e-6
+        assert start.residual[0] <= start.tolerance[0]
+        return
+    with pytest.raises(MountingError, match="no closed configuration found"):
+        LoopSession.open(lm)
