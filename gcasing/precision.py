@@ -83,8 +83,9 @@ O(δ) (Weyl: each singular value moves by at most the perturbation's norm) and l
 residual of O(δ): the singular values that vanish in the design come out of the
 residual's order. Measured (σ/σ_max over the relative residual): 0.04–0.08 on PlaCo's
 SPM, 0.11 on the rounded double parallelogram of the tests, 0.88 on ToddlerBot's neck;
-100 keeps them zero with a margin of 100 or more, and with a residual of 1e-7 to 1e-5
-the tolerance stays at 1e-5 to 1e-3, below the measures of regular poses."""
+100 keeps them zero with a margin of 100 or more. A residual of 1e-7 to 1e-5 makes the
+tolerance 1e-5 to 1e-3: a pose whose measure is below it is singular to the file's
+precision. A configuration closed to ``loops.CLOSURE_TOL`` keeps ``--tolerance``."""
 
 SOURCES = ("file precision", "--closure-tolerance", "default")
 
@@ -244,7 +245,8 @@ def closure_tolerance(lm: LoopModel, given: float | None = None) -> ClosureToler
 def rank_tolerance(tol: float, residual: float) -> float:
     """The verdict's relative rank tolerance: ``max(tol, RANK_FACTOR · residual)``,
     ``residual`` the mounted closure residual relative to the length scale (the norm of
-    :meth:`gcasing.loops.LoopModel.scaled` residual).
+    :meth:`gcasing.loops.LoopModel.scaled` residual); ``tol`` for a configuration that
+    closes (a residual at most ``loops.CLOSURE_TOL``).
 
     Examples
     --------
@@ -253,4 +255,6 @@ def rank_tolerance(tol: float, residual: float) -> float:
     >>> rank_tolerance(1e-9, 6e-6)  # PlaCo's SPM, closed to 6 digits
     0.0006
     """
-    return max(tol, RANK_FACTOR * residual)
+    from gcasing.loops import CLOSURE_TOL
+
+    return tol if residual <= CLOSURE_TOL else max(tol, RANK_FACTOR * residual)
