@@ -138,9 +138,11 @@ def _unit(words: list[tuple[int, int]]) -> tuple[float, int]:
 
 def file_precision(path: str | Path) -> FilePrecision | None:
     """The printed precision of a URDF (``.urdf``) or MJCF (``.xml``) file's placement
-    numbers (module docstring); None when the file has none or cannot be read as XML
-    (the reader reports that)."""
+    numbers (module docstring); None when there is no such file, it has no placement
+    number or it is not XML (the reader reports that)."""
     path = Path(path)
+    if not path.is_file():  # a model built in memory: nothing printed
+        return None
     try:
         root = ET.fromstring(inputs.read_text(path, what="robot file"))
     except ET.ParseError:

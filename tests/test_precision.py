@@ -176,6 +176,8 @@ def test_the_default_is_the_exact_closure() -> None:
     with pytest.raises(MountingError, match=r"tolerance [0-9.e-]+ m, 1e-10 rad \(default\)"):
         mount(lm, lm.neutral())
     assert rank_tolerance(1e-9, 1e-14) == 1e-9
+    assert file_precision(DATA / "no-such.urdf") is None
+    assert file_precision(SIDECAR) is None  # not XML
 
 
 def test_toddlerbot_neck_is_a_parallelogram_to_its_printed_precision() -> None:
