@@ -12,8 +12,9 @@ printed digits allow (:class:`ClosureTolerance`):
   joint ``origin``/``axis``; MJCF ``pos``, ``quat``, ``axisangle``, ``euler``,
   ``xyaxes``, ``zaxis``, ``axis`` of bodies, joints, sites and frames, ``connect``
   anchors, ``weld`` poses) is taken as rounded to ``S`` significant digits, ``S`` the
-  most any number of its class (lengths; rotations) shows: an exporter drops trailing
-  zeros, so a shorter number is one the rounding left exact. The rounding unit ``u`` of
+  most any number of its class (lengths; rotations) shows, at least :data:`MIN_DIGITS`:
+  an exporter drops trailing zeros, so a shorter number is one the rounding left exact
+  (and a file of short numbers only is written by hand). The rounding unit ``u`` of
   a class is half a unit in the last place of the largest number printed with ``S``
   digits (the coarsest last place: for a ``%g`` exporter the largest number's, for a
   fixed-decimals one every full number's).
@@ -60,6 +61,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COMPOSED",
+    "MIN_DIGITS",
     "RANK_FACTOR",
     "ROTATION_FACTOR",
     "ClosureTolerance",
@@ -86,6 +88,11 @@ SPM, 0.11 on the rounded double parallelogram of the tests, 0.88 on ToddlerBot's
 100 keeps them zero with a margin of 100 or more. A residual of 1e-7 to 1e-5 makes the
 tolerance 1e-5 to 1e-3: a pose whose measure is below it is singular to the file's
 precision. A configuration closed to ``loops.CLOSURE_TOL`` keeps ``--tolerance``."""
+
+MIN_DIGITS = 6
+"""The fewest significant digits a file is taken to be printed to: no exporter prints
+fewer (``%g``'s default is 6), so a file whose placement numbers are all shorter is
+written by hand, its numbers exact to at least that."""
 
 SOURCES = ("file precision", "--closure-tolerance", "default")
 
@@ -128,10 +135,13 @@ def _digits(word: str) -> tuple[int, int] | None:
 
 def _unit(words: list[tuple[int, int]]) -> tuple[float, int]:
     """Half a unit in the last place of the largest number printed with the most
-    significant digits, and those digits (0.0, 0 for no number)."""
+    significant digits, and those digits (0.0, 0 for no number); with fewer than
+    :data:`MIN_DIGITS` digits, of the largest number printed with that many."""
     if not words:
         return 0.0, 0
     most = max(s for s, _ in words)
+    if most < MIN_DIGITS:
+        return 0.5 * 10.0 ** (max(e for _, e in words) - MIN_DIGITS + 1), MIN_DIGITS
     top = max(e for s, e in words if s == most)
     return 0.5 * 10.0 ** (top - most + 1), most
 

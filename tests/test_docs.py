@@ -41,6 +41,7 @@ def test_conventions_page_states_every_default_tolerance() -> None:
         (legs, "CONDITION_SINGULAR"),
         (precision, "RANK_FACTOR"),
         (precision, "COMPOSED"),
+        (precision, "MIN_DIGITS"),
     ):
         key = f"{module.__name__.split('.')[-1]}.{name}"
         row = re.search(rf"^\| `{re.escape(key)}` \| ([^|]+) \|", page, re.MULTILINE)

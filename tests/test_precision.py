@@ -29,6 +29,7 @@ from gcasing.loopsing import (
     session_header,
 )
 from gcasing.precision import (
+    MIN_DIGITS,
     RANK_FACTOR,
     ClosureTolerance,
     closure_tolerance,
@@ -72,6 +73,22 @@ def test_file_precision_bounds_the_rounding_the_file_carries() -> None:
     assert float(np.max(errors)) > precision.length_m / 10
     full = file_precision(DATA / "exact.urdf")
     assert full is not None and full.length_m < 1e-15
+
+
+def test_a_file_of_short_numbers_is_taken_as_exact_to_six_digits(tmp_path: Path) -> None:
+    """Hand-written numbers ("0.25") are exact: the precision is at least MIN_DIGITS."""
+    path = tmp_path / "hand.urdf"
+    path.write_text(
+        '<robot name="hand"><link name="a"/><link name="b"/>'
+        '<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+        '<origin xyz="0.25 0 0.1" rpy="0 0.5 0"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>',
+        encoding="utf-8",
+    )
+    precision = file_precision(path)
+    assert precision is not None
+    assert precision.digits == (MIN_DIGITS, MIN_DIGITS)
+    assert precision.length_m == pytest.approx(0.5 * 10.0 ** (-1 - MIN_DIGITS + 1))
 
 
 def test_the_rounded_file_mounts_to_its_least_squares_closure_with_the_design_mobility() -> None:
@@ -148,6 +165,9 @@ def test_closure_tolerance_overrides_the_file_precision() -> None:
         r"residual 1\.\d+e-07 m, 0 rad .*\(tolerance 1e-08 m, 1e-08 rad \(--closure-tolerance\)\)",
         result.output,
     )
+    for command in (["scan", rounded, "--range", "j_a=0:0.2:3"], ["explain", rounded]):
+        result = runner.invoke(app, [*command, "--closure-tolerance", "1e-8"])
+        assert result.exit_code == 2 and "(--closure-tolerance))" in result.output, command
     lm = read_loop_model(DATA / "gap-0.001.urdf", SIDECAR)
     session = LoopSession.open(lm, closure=closure_tolerance(lm, 0.01))
     assert session.start.tolerance == (0.01, 0.01)
