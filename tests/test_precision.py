@@ -248,3 +248,24 @@ def test_the_decision_is_the_tolerance_itself(tmp_path: Path, fraction: float) -
         return
     with pytest.raises(MountingError, match="no closed configuration found"):
         LoopSession.open(lm)
+
+
+def test_a_spherical_four_bar_rounded_to_six_digits_keeps_its_one_motion() -> None:
+    """tests/data/precision/spherical (generate.py): rounded, the four axes no longer
+    meet in one point and a spatial 4R loop is rigid, so the file has no exact closure
+    (the oracle's least-squares residual, about 1e-7 m); it mounts to that residual with
+    the spherical design's mobility 1 (the oracle's of the full file; 0 at 1e-9)."""
+    folder = DATA / "spherical"
+    exact = Oracle(folder / "exact.urdf", folder / "robot.yaml")
+    rounded = Oracle(folder / "rounded.urdf", folder / "robot.yaml")
+    q = np.zeros(3)
+    assert exact.least_squares(q)[1] < 1e-14
+    _, least = rounded.least_squares(q)
+    assert 1e-8 < least < 1e-6
+    lm = read_loop_model(folder / "rounded.urdf")
+    session = LoopSession.open(lm)
+    assert least <= session.start.residual[0] <= 1.2 * least
+    pose = session.at({})
+    assert pose.verdict is not None
+    assert pose.verdict.mobility == exact.mobility(q) == 1
+    assert generic_ranks(lm, session.start.q, 1e-9, closure=session.closure).mobility == 0

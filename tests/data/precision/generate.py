@@ -20,6 +20,10 @@ would be rigid.
 - ``gap-1e-06.urdf``, ``gap-0.001.urdf``: ``rounded.urdf`` with the cut frame
   ``cut_b_1z`` moved by that many metres along its pin's axis, out of the plane where
   no joint can take it back.
+- ``spherical/exact.urdf``, ``spherical/rounded.urdf``: a spherical 4-bar
+  (:func:`spherical_frames`), its cut revolute as two point constraints, in full and to
+  6 digits: rounded, its four axes no longer meet in one point, and a spatial 4R loop
+  is rigid (mobility 1 only to the file's precision).
 """
 
 from __future__ import annotations
@@ -139,12 +143,108 @@ name_mot: [j_a]
 """
 
 
+def _frame(z: np.ndarray, twist: float) -> np.ndarray:
+    """A rotation whose z axis is the unit vector ``z``, turned by ``twist`` about it."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    R = np.column_stack([x, np.cross(z, x), z])
+    return R @ rotation((0.0, 0.0, twist))
+
+
+def _unit(v: tuple[float, float, float]) -> np.ndarray:
+    a = np.array(v)
+    return a / np.linalg.norm(a)
+
+
+CENTRE = np.array([0.05, 0.02, 0.1])  # m: where the spherical 4-bar's four axes meet
+
+
+def spherical_frames() -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
+    """A spherical 4-bar (four revolute axes through :data:`CENTRE`): ``j1`` (base,
+    axis ``u1``) carries the crank, ``j2`` (``u2``) the coupler, ``j4`` (base, ``u4``)
+    the follower; the coupler–follower revolute about ``u3`` is the cut, two points 0.05
+    m apart on its axis. Each joint's frame has the axis as z, origin 0.06 m from the
+    centre along it."""
+    axes = {
+        "1": _unit((0.2, -0.3, 1.0)),
+        "2": _unit((0.9, 0.1, 0.6)),
+        "3": _unit((0.4, 0.8, 0.5)),
+        "4": _unit((-0.5, 0.6, 0.7)),
+    }
+
+    def on(axis: str, r: float) -> np.ndarray:
+        return np.asarray(CENTRE + r * axes[axis])
+
+    out: dict[str, tuple[str, np.ndarray, np.ndarray]] = {
+        "base_link": ("", np.eye(3), np.zeros(3))
+    }
+    out["crank"] = ("base_link", _frame(axes["1"], 0.4), on("1", 0.06))
+    out["coupler"] = ("crank", _frame(axes["2"], -0.7), on("2", 0.06))
+    out["follower"] = ("base_link", _frame(axes["4"], 1.3), on("4", 0.06))
+    for side, parent, twist in ((1, "coupler", 0.2), (2, "follower", -1.1)):
+        out[f"cut_{side}"] = (parent, _frame(axes["3"], twist), on("3", 0.06))
+        out[f"cut_{side}z"] = (parent, _frame(axes["3"], twist), on("3", 0.06 + HEIGHT))
+    return out
+
+
+SPHERICAL_JOINTS = {"crank": "j1", "coupler": "j2", "follower": "j4"}
+
+SPHERICAL_SIDECAR = """\
+# The spherical 4-bar's cut revolute as two point constraints (../generate.py)
+closed_loop:
+  - [cut_1, cut_2]
+  - [cut_1z, cut_2z]
+type: [3d, 3d]
+name_mot: [j1]
+"""
+
+
+def spherical_urdf(number: str) -> str:
+    """The spherical 4-bar's URDF, each number written with the format ``number``."""
+    world = spherical_frames()
+
+    def fmt(values: tuple[float, ...] | np.ndarray) -> str:
+        return " ".join(number % (float(v) + 0.0) for v in values)
+
+    lines = ['<?xml version="1.0"?>', '<robot name="spherical_four_bar">']
+    for name in world:
+        if name.startswith("cut_"):
+            lines.append(f'  <link name="{name}"/>')
+            continue
+        lines.append(
+            f'  <link name="{name}"><inertial><mass value="0.1"/>'
+            '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
+        )
+    for name, (parent, R, p) in world.items():
+        if not parent:
+            continue
+        Rp, pp = world[parent][1], world[parent][2]
+        R_rel, p_rel = Rp.T @ R, Rp.T @ (p - pp)
+        joint = SPHERICAL_JOINTS.get(name, f"j_{name}")
+        kind = "revolute" if name in SPHERICAL_JOINTS else "fixed"
+        lines.append(f'  <joint name="{joint}" type="{kind}">')
+        lines.append(f'    <parent link="{parent}"/><child link="{name}"/>')
+        lines.append(f'    <origin xyz="{fmt(p_rel)}" rpy="{fmt(rpy_from(R_rel))}"/>')
+        if kind == "revolute":
+            lines.append('    <axis xyz="0 0 1"/>')
+            lines.append('    <limit lower="-3.14" upper="3.14" effort="1" velocity="1"/>')
+        lines.append("  </joint>")
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     (HERE / "exact.urdf").write_text(urdf("%r"), encoding="utf-8")
     (HERE / "rounded.urdf").write_text(urdf("%.6g"), encoding="utf-8")
     for moved in (1e-6, 1e-3):
         (HERE / f"gap-{moved:g}.urdf").write_text(urdf("%.6g", moved), encoding="utf-8")
     (HERE / "robot.yaml").write_text(SIDECAR, encoding="utf-8")
+    spherical = HERE / "spherical"
+    spherical.mkdir(exist_ok=True)
+    (spherical / "exact.urdf").write_text(spherical_urdf("%r"), encoding="utf-8")
+    (spherical / "rounded.urdf").write_text(spherical_urdf("%.6g"), encoding="utf-8")
+    (spherical / "robot.yaml").write_text(SPHERICAL_SIDECAR, encoding="utf-8")
 
 
 if __name__ == "__main__":
