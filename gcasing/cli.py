@@ -190,6 +190,18 @@ ToleranceOpt = Annotated[
         "--tolerance", help="Singular when σmin/σmax is at most this.", min=0, callback=_finite
     ),
 ]
+ClosureToleranceOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--closure-tolerance",
+        help="Closed-loop files: a configuration is closed when every loop's residual is at "
+        "most this many metres and radians (default: what the file's printed digits allow; "
+        "docs/closed-loops.md).",
+        min=0,
+        callback=_finite,
+        metavar="T",
+    ),
+]
 DebugOpt = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
 ProgressOpt = Annotated[
     bool | None,
@@ -441,14 +453,19 @@ def _loop_args(
     )
 
 
-def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
+def _loop_session(
+    args: _LoopArgs, tolerance: float, closure_tolerance: float | None = None
+) -> Any:
     """A closed-loop file read (:mod:`gcasing.loops`) and mounted nearest its
-    configuration (``--configuration``), with its generic ranks; with ``--base`` or
-    ``--platform`` named, the sub-mechanism of that base and platform alone
-    (:func:`gcasing.topology.sub_mechanism`, actuated by ``--actuated`` when given)."""
+    configuration (``--configuration``) to ``--closure-tolerance`` (default: the file's
+    printed precision, :mod:`gcasing.precision`), with its generic ranks; with
+    ``--base`` or ``--platform`` named, the sub-mechanism of that base and platform
+    alone (:func:`gcasing.topology.sub_mechanism`, actuated by ``--actuated`` when
+    given)."""
     from gcasing.loops import read_loop_model
     from gcasing.loopsing import LoopSession
     from gcasing.poses import PoseInputError, _values
+    from gcasing.precision import closure_tolerance as tolerance_of
     from gcasing.topology import find_topology, sub_mechanism
 
     lm = read_loop_model(args.file, args.loops)
@@ -488,7 +505,8 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
                     )
             values = configuration
         q0 = lm.configuration(values, q0)
-    session = LoopSession.open(lm, q0, tol=tolerance, origin=origin)
+    closure = tolerance_of(lm, closure_tolerance)
+    session = LoopSession.open(lm, q0, tol=tolerance, origin=origin, closure=closure)
     if base is None and platform is None:
         return session
     topo = find_topology(lm, base, platform)
@@ -496,7 +514,11 @@ def _loop_session(args: _LoopArgs, tolerance: float) -> Any:
     if chosen is not None and not chosen:
         raise PoseInputError(f"--actuated {actuated!r}: names no joint")
     return LoopSession.open(
-        sub_mechanism(lm, topo, chosen), session.start.q, tol=tolerance, origin=origin
+        sub_mechanism(lm, topo, chosen),
+        session.start.q,
+        tol=tolerance,
+        origin=origin,
+        closure=closure,
     )
 
 
@@ -533,12 +555,16 @@ def _yaml_options(
     platform: str | None,
     actuated: str | None = None,
     keyframe: str | None = None,
+    closure_tolerance: float | None = None,
 ) -> None:
     """Refuse the options of closed-loop files for a robot description (.yaml)."""
     from gcasing.poses import PoseInputError
 
     if keyframe is not None:
         raise PoseInputError("--keyframe is for MJCF closed-loop files (.xml)")
+    if closure_tolerance is not None:
+        raise PoseInputError("--closure-tolerance is for closed-loop files (.urdf, .xml)")
+
     if loops is not None or configuration is not None:
         raise PoseInputError("--loops and --configuration are for closed-loop files (.urdf, .xml)")
     if base is not None or platform is not None:
@@ -633,6 +659,7 @@ def _loop_check(
     platform: str | None = None,
     actuated: str | None = None,
     keyframe: str | None = None,
+    closure_tolerance: float | None = None,
 ) -> int:
     """``check`` of closed-loop files: the mounted configuration, or each
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
@@ -657,6 +684,7 @@ def _loop_check(
             platform=platform,
             actuated=actuated,
             keyframe=keyframe,
+            closure_tolerance=closure_tolerance,
         )
     documents, passed = [], True
     for path in paths:
@@ -664,7 +692,7 @@ def _loop_check(
             path, loops, configuration, base, platform, actuated, margin, keyframe=keyframe
         )
         margin_here = args.margin
-        session = _loop_session(args, tolerance)
+        session = _loop_session(args, tolerance, closure_tolerance)
         names = list(session.model.actuated)
         requests = [_values(text, names, "--actuators") for text in actuators or []] or [{}]
         poses = session.walk(requests)
@@ -773,6 +801,7 @@ def _loop_scan(
     plot: Path | None = None,
     plot_measure: str | None = None,
     keyframe: str | None = None,
+    closure_tolerance: float | None = None,
 ) -> int:
     """A scan of closed-loop files over a grid of actuator values (``ranges``) or a list
     of them (``pose_list``), each pose mounted nearest a neighbour solved before it
@@ -838,7 +867,7 @@ def _loop_scan(
                 keyframe=keyframe,
             )
             margin = args.margin
-            session = _loop_session(args, tolerance)
+            session = _loop_session(args, tolerance, closure_tolerance)
             space = session.actuator_space()
             grid = grid_from_ranges(ranges, cast("Robot", space)) if ranges else None
             if plot is not None:
@@ -1307,6 +1336,7 @@ def check(
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
+    closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1337,8 +1367,9 @@ def check(
                 platform=platform,
                 actuated=actuated,
                 keyframe=keyframe,
+                closure_tolerance=closure_tolerance,
             )
-        _yaml_options(loops, configuration, base, platform, actuated, keyframe)
+        _yaml_options(loops, configuration, base, platform, actuated, keyframe, closure_tolerance)
         overrides = _overrides(settings)
         outcomes = []
         margin_value = 0.0 if margin is None else margin
@@ -1417,6 +1448,7 @@ def scan(
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
+    closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1452,11 +1484,12 @@ def scan(
                 base=base,
                 platform=platform,
                 actuated=actuated,
+                closure_tolerance=closure_tolerance,
                 plot=plot,
                 plot_measure=plot_measure,
                 keyframe=keyframe,
             )
-        _yaml_options(loops, configuration, base, platform, actuated, keyframe)
+        _yaml_options(loops, configuration, base, platform, actuated, keyframe, closure_tolerance)
         overrides = _overrides(settings)
         margin_value = 0.0 if margin is None else margin
         measure_shown = plot_measure or "det"
@@ -1799,6 +1832,7 @@ def explain(
     base: BaseOpt = None,
     platform: PlatformOpt = None,
     actuated: ActuatedOpt = None,
+    closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1827,8 +1861,9 @@ def explain(
                 platform=platform,
                 actuated=actuated,
                 keyframe=keyframe,
+                closure_tolerance=closure_tolerance,
             )
-        _yaml_options(loops, configuration, base, platform, actuated, keyframe)
+        _yaml_options(loops, configuration, base, platform, actuated, keyframe, closure_tolerance)
         robot = _load(robot_file, _overrides(settings))
         items = _requests(
             robot,
