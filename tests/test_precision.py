@@ -201,11 +201,11 @@ def test_the_default_is_the_exact_closure() -> None:
 
 
 def test_toddlerbot_neck_is_a_parallelogram_to_its_printed_precision() -> None:
-    """ToddlerBot 2XC's neck (an onshape-to-robot export, tests/data/precision/
+    """ToddlerBot 2XC's neck (an onshape-to-robot export, tests/data/menagerie/
     toddlerbot_2xc: its two rods' cut revolutes as ``connect`` pairs, 8 decimals): the
     design is a parallelogram with one motor, neck_pitch_act, so mobility 1, fully
     actuated; read to 1e-9 its redundant closure would make it rigid."""
-    lm = read_loop_model(DATA / "toddlerbot_2xc" / "toddlerbot_2xc.xml")
+    lm = read_loop_model(DATA.parent / "menagerie" / "toddlerbot_2xc" / "toddlerbot_2xc.xml")
     whole = LoopSession.open(lm)
     assert whole.start.tolerance_source == "file precision"
     assert 1e-9 < whole.start.residual[0] < whole.start.tolerance[0] < 1e-6
@@ -219,7 +219,12 @@ def test_toddlerbot_neck_is_a_parallelogram_to_its_printed_precision() -> None:
     )
     # With the neck's yaw free too: it turns the whole loop, both ends alike (its column
     # of K is of the residual's order only), so one more motion, not one more constraint.
-    yawing = sub_model(lm, [*neck, "neck_yaw_driven"], lm.loops, ["neck_pitch_act"])
+    # The file couples neck_yaw_driven to neck_yaw_drive (a <joint> equality): held, the
+    # drive locks it; free, the coupled pair is that one more motion.
+    yaw = ["neck_yaw_driven", "neck_yaw_drive"]
+    locked = sub_model(lm, [*neck, yaw[0]], lm.loops, ["neck_pitch_act"])
+    assert LoopSession.open(locked).generic.mobility == 1
+    yawing = sub_model(lm, [*neck, *yaw], lm.loops, ["neck_pitch_act"])
     assert LoopSession.open(yawing).generic.mobility == 2
 
 
