@@ -294,7 +294,7 @@ def test_broken_tree_is_one_line_without_console_noise(
 
 
 _PROBE = """
-import resource, sys
+import sys
 from gcasing.errors import GcasingError
 from gcasing.loops import read_loop_model
 from gcasing.loopsing import LoopSession
@@ -303,7 +303,9 @@ try:
     print(session.generic.mobility)
 except GcasingError as exc:
     print(exc)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+# VmHWM is this process image's own peak (ru_maxrss would carry the forking pytest's).
+peak = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")]
+print(int(peak[0].split()[1]) // 1024)
 """
 
 
