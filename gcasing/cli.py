@@ -525,6 +525,39 @@ def _loop_topology(session: Any, args: _LoopArgs) -> tuple[Any, str]:
         )
 
 
+def _loop_walker(
+    session: Any, topo: Any, args: _LoopArgs, tolerance: float, note: str
+) -> tuple[Any, str]:
+    """The Grassmann-Cayley walk of ``topo`` (:class:`gcasing.topology.GcaWalk`, its
+    robot derived at the mounted configuration), or None and the one line saying why
+    no robot can be derived (``note`` when there is no ``topo``): the closure verdict
+    stands alone then, and the exit code follows it. A task or reference point the
+    user gave that does not fit the mechanism stays an error (bad input)."""
+    from gcasing.errors import GcasingError
+    from gcasing.topology import GcaWalk
+
+    if topo is None:
+        return None, note
+    try:
+        walker = GcaWalk(
+            session.model, topo, tol=tolerance, reference=session.start.q, task=args.task
+        )
+    except GcasingError as exc:
+        if getattr(exc, "element", "") in ("task", "platform_point"):
+            raise
+        return None, (
+            "closure-Jacobian verdict only: no Grassmann-Cayley robot derived with base "
+            f"{topo.base} and platform {topo.platform}: {getattr(exc, 'problem', exc)}"
+        )
+    return walker, ""
+
+
+def _gca_passes(result: Any, margin: float) -> bool:
+    """A derived robot's result passes, or there is none at this pose (status
+    ``invalid``: its robot could not be derived there; the closure verdict decides)."""
+    return bool(result.status == "invalid" or result.passes("sigma_ratio", margin))
+
+
 def _topology_lines(topo: Any, first: Any) -> list[str]:
     d = first.derived
     how = "found: every loop closes onto it" if topo.automatic else "named"
@@ -596,7 +629,6 @@ def _loop_check(
     platform (:mod:`gcasing.topology`)."""
     from gcasing.loopsing import GCA_NOTE, session_document, session_lines
     from gcasing.poses import _values
-    from gcasing.topology import gca_walk
 
     if fmt is Format.github:
         return _loop_scan(
@@ -628,33 +660,23 @@ def _loop_check(
                 raise MountingError(pose.message)
         passed = passed and all(p.passes(margin_here) for p in poses)
         topo, note = _loop_topology(session, args)
-        gca = (
-            gca_walk(
-                session.model,
-                topo,
-                [p.mounting.q for p in poses],
-                tol=tolerance,
-                reference=session.start.q,
-                task=args.task,
-            )
-            if topo is not None
-            else []
-        )
-        passed = passed and all(g.result.passes("sigma_ratio", margin_here) for g in gca)
+        walker, note = _loop_walker(session, topo, args, tolerance, note)
+        gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []
+        passed = passed and all(_gca_passes(g.result, margin_here) for g in gca)
         if fmt is Format.json:
             document = session_document(session, poses)
             document["note"] = note or "closure-Jacobian verdict and Grassmann-Cayley result"
             document.update(_mechanism_document(args))
-            if gca:
-                document["topology"] = _topology_document(topo, gca[0])
+            if walker is not None and walker.first is not None:
+                document["topology"] = _topology_document(topo, walker.first)
                 for row, g in zip(document["poses"], gca, strict=True):
                     row["gca"] = _gca_record(g)
             documents.append(document)
             continue
         lines = [x for x in session_lines(session, poses, detailed=detailed)]
         lines = [x for x in lines if x != f"note: {GCA_NOTE}"]
-        if gca:
-            out = _topology_lines(topo, gca[0])
+        if walker is not None and walker.first is not None:
+            out = _topology_lines(topo, walker.first)
             pose_lines = [i for i, x in enumerate(lines) if x.startswith("[")]
             for k, i in enumerate(pose_lines):
                 lines[i] += "\n" + _gca_line(gca[k].result, gca[k].task_determined)
@@ -745,7 +767,6 @@ def _loop_scan(
     from gcasing import loopsing, report
     from gcasing.errors import OutputError
     from gcasing.poses import PoseInputError, _values, grid_from_ranges
-    from gcasing.topology import GcaWalk
 
     if measure not in loopsing.LOOP_MEASURES:
         raise PoseInputError(
@@ -806,17 +827,7 @@ def _loop_scan(
             # start: the det's sign would flip there).
             oriented = loopsing.GridAnchors(grid.shape) if grid is not None else None
             topo, note = _loop_topology(session, args)
-            walker = (
-                GcaWalk(
-                    session.model,
-                    topo,
-                    tol=tolerance,
-                    reference=session.start.q,
-                    task=args.task,
-                )
-                if topo is not None
-                else None
-            )
+            walker, note = _loop_walker(session, topo, args, tolerance, note)
             if plot is not None:
                 _check_loop_plot_measure(session, walker, plot_measure or "sigma_ratio")
             map_rows: list[Any] = []  # of the block being gathered
@@ -832,7 +843,7 @@ def _loop_scan(
                     head = loopsing.document_head(session)
                     head.update(margin=margin, measure=measure, **(extra or {}))
                     head.update(_mechanism_document(args))
-                    if topo is not None:
+                    if walker is not None:
                         head["note"] = (
                             "closure-Jacobian verdict, and in each closed row's gca the "
                             f"Grassmann-Cayley result of the robot derived with base "
@@ -875,7 +886,7 @@ def _loop_scan(
                             gca_least is None or gca.sigma_ratio < gca_least[0]
                         ):
                             gca_least = (gca.sigma_ratio, record["actuators"])
-                        passed = passed and gca.passes("sigma_ratio", margin)
+                        passed = passed and _gca_passes(gca, margin)
                     for kind, f in sinks:
                         if kind == "json":
                             row = json.dumps(report.json_safe(record), indent=2)

@@ -142,13 +142,19 @@ def _virtual(lm: LoopModel, jid: int) -> bool:
 
 def cut_joints(lm: LoopModel) -> set[str]:
     """Joints whose child link exists only to carry a loop frame (a *cut body*): a
-    leaf of the tree (no child joint) holding a loop frame, and the virtual links
-    (:func:`_virtual`) above it; with the actuated joints left out."""
+    leaf of the tree (no child joint) holding a frame of one loop, and the virtual
+    links (:func:`_virtual`) above it; with the actuated joints left out. A leaf that
+    holds frames of two loops or more is held by them: a body of the mechanism (the
+    platform of PlaCo's Orbita, where two cuts end), never a cut body."""
     m = lm.model
-    carriers = {int(m.frames[f].parentJoint) for f in lm.frame_ids.values()}
+    loops_on: dict[int, set[str]] = {}
+    for loop in lm.loops:
+        for frame in (loop.frame_a, loop.frame_b):
+            jid = int(m.frames[lm.frame_ids[frame]].parentJoint)
+            loops_on.setdefault(jid, set()).add(loop.name)
     out: set[str] = set()
-    for jid in carriers:
-        if any(m.parents[j] == jid for j in range(1, m.njoints)):
+    for jid, names in loops_on.items():
+        if len(names) > 1 or any(m.parents[j] == jid for j in range(1, m.njoints)):
             continue
         out.add(str(m.names[jid]))
         parent = int(m.parents[jid])

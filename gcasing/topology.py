@@ -9,7 +9,8 @@ platform and legs. The rules (``docs/closed-loops.md``, "Topology"):
   and virtual links above it (:func:`gcasing.loopsing.cut_joints`): the body that
   cut is idly attached to;
 - the *platform* is a body that is a side body of every loop (the first loop's side
-  ``a`` when both qualify), or the one named (``--platform LINK``); the *base* the
+  ``a`` when both qualify) and no input link (one that the actuators alone place: a
+  crank; :func:`_input_link`), or the one named (``--platform LINK``); the *base* the
   root body, or the one named (``--base LINK``); only the loops closing onto the
   platform from below the base count, the other joints are held where they are;
 - the legs: the tree path from the base to the platform (rigid end), then one per
@@ -192,6 +193,17 @@ def candidates(lm: LoopModel) -> list[str]:
     return out
 
 
+def _input_link(lm: LoopModel, base_joint: int, body: int) -> bool:
+    """Whether ``body`` is an input link: every joint that moves between the base and
+    it is actuated, so the actuators alone place it (a crank of the planar 5-bar),
+    whatever the loops do. The platform is what the loops close onto, the output of
+    the mechanism: an input link is never chosen as one (a 5-bar whose tree ends its
+    loop on a crank had a derived leg of the motor alone, and a false ``leg``
+    singularity at every pose)."""
+    moving = _moving(lm, _path(lm, base_joint, body))
+    return bool(moving) and all(str(lm.model.names[j]) in lm.actuated for j in moving)
+
+
 def _refusal(lm: LoopModel, why: str) -> TopologyError:
     return TopologyError(
         f"{why}: name one with --platform LINK; candidate bodies: {', '.join(candidates(lm))}",
@@ -225,8 +237,14 @@ def find_topology(
         for pair in sides[1:]:
             common &= set(pair)
         common = {b for b in common if b != base_joint and _below(lm, b, base_joint)}
-        if not common:
-            raise _refusal(lm, "no body is on one side of every loop (no platform)")
+        cranks = {b for b in common if _input_link(lm, base_joint, b)}
+        if not common - cranks:
+            why = "no body is on one side of every loop (no platform)"
+            if cranks:
+                names = ", ".join(sorted(_link_of(lm, b) for b in cranks))
+                why += f"; {names} only follow the actuators (an input link is no platform)"
+            raise _refusal(lm, why)
+        common -= cranks
         order = [b for b in sides[0] if b in common]
         platform_joint = order[0]
         platform_name = _link_of(lm, platform_joint)
@@ -397,10 +415,20 @@ def _through(line: _Line, point: FloatArray, tol: float) -> bool:
 
 
 def _groups(lines: list[_Line], tol: float) -> list[tuple[list[_Line], FloatArray | None]]:
-    """Consecutive revolutes meeting in one point (at most three), with that point."""
+    """Consecutive passive revolutes meeting in one point (at most three), with that
+    point. An actuated revolute is a group of its own: a motor is never merged into a
+    passive U or ball (the TALOS-like hip's three motors meet in one point; a U or S
+    of the derived robot carries no actuator), it stays an actuated R."""
     out: list[tuple[list[_Line], FloatArray | None]] = []
     for line in lines:
-        if line.type == "R" and out and out[-1][0][-1].type == "R" and len(out[-1][0]) < 3:
+        if (
+            line.type == "R"
+            and not line.actuated
+            and out
+            and out[-1][0][-1].type == "R"
+            and not any(x.actuated for x in out[-1][0])
+            and len(out[-1][0]) < 3
+        ):
             group = out[-1][0]
             members = [*group, line]
             axes = np.array([x.axis for x in members])
@@ -419,9 +447,10 @@ def _groups(lines: list[_Line], tol: float) -> list[tuple[list[_Line], FloatArra
 
 
 def _leg(
-    name: str, lines: list[_Line], end_point: FloatArray, spherical: bool, tol: float
+    name: str, lines: list[_Line], end_point: FloatArray, spherical: bool, tol: float, file: str
 ) -> tuple[dict[str, Any], list[str], str]:
-    """A leg description from its joint lines (base to platform) and its end."""
+    """A leg description from its joint lines (base to platform) and its end (a
+    :class:`TopologyError` naming ``file`` when there is none)."""
     left: list[str] = []
     groups = _groups(lines, tol)
     spins: list[FloatArray] = []  # the meeting points a removed spin went through
@@ -435,6 +464,18 @@ def _leg(
                     group.remove(line)
                     spins += [c1, c2]
                     left.append(f"{line.name} (the idle spin of the rod between two balls)")
+    if not spherical and groups:
+        group, centre = groups[-1]
+        ball = len(group) == 3 or (
+            len(group) == 2
+            and centre is not None
+            and any(float(np.linalg.norm(centre - s)) <= tol for s in spins)
+        )
+        if centre is not None and (ball or group[0].type == "S"):
+            spherical, end_point = True, centre
+            groups = groups[:-1]
+    # (after the end is known: a ball then a ball at the end, in either order of
+    # derivation, e.g. a 3d cut on the base and the rod's top ball on the platform)
     last = groups[-1][0] if groups else []
     centre_of_last = groups[-1][1] if groups else None
     is_ball = (len(last) == 1 and last[0].type == "S") or len(last) == 3
@@ -451,23 +492,8 @@ def _leg(
             pair = [_Line(names, "R", centre_of_last, x, False) for x in (a, np.cross(u, a))]
             groups[-1] = (pair, centre_of_last)
             left.append(f"{names}'s spin (the idle spin of the rod between two balls)")
-    if not spherical and groups:
-        group, centre = groups[-1]
-        ball = len(group) == 3 or (
-            len(group) == 2
-            and centre is not None
-            and any(float(np.linalg.norm(centre - s)) <= tol for s in spins)
-        )
-        if centre is not None and (ball or group[0].type == "S"):
-            spherical, end_point = True, centre
-            groups = groups[:-1]
     joints: list[dict[str, Any]] = []
     for group, centre in groups:
-        if any(x.actuated for x in group) and len(group) > 1:
-            raise TopologyError(
-                f"leg {name!r}: actuated joint merged into a ball: "
-                f"{', '.join(x.name for x in group)}"
-            )
         first = group[0]
         entry: dict[str, Any] = {
             "name": "+".join(dict.fromkeys(x.name for x in group)),
@@ -483,7 +509,7 @@ def _leg(
             entry["actuated"] = True
         joints.append(entry)
     if not joints:
-        raise TopologyError(f"leg {name!r} has no joint from the base to the platform")
+        raise TopologyError(f"leg {name!r} has no joint from the base to the platform", file=file)
     summary = (
         f"{name}: {' '.join(str(j['type']) for j in joints)} "
         f"({', '.join(str(j['name']) for j in joints)}), "
@@ -728,7 +754,7 @@ def derive(
         geometry.line(j, False)
         for j in _moving(lm, _path(lm, topo.base_joint, topo.platform_joint))
     ]
-    spec, out, summary = _leg(f"{topo.base}-{topo.platform}", tree, p_p, False, tol)
+    spec, out, summary = _leg(f"{topo.base}-{topo.platform}", tree, p_p, False, tol, lm.path)
     legs.append(spec)
     left += out
     summaries.append(summary)
@@ -769,7 +795,7 @@ def derive(
         end = cut_point if spherical else p_p
         if spherical:
             lines = lines[:-1]
-        spec, out, summary = _leg(loop.name, lines, end, spherical, tol)
+        spec, out, summary = _leg(loop.name, lines, end, spherical, tol, lm.path)
         legs.append(spec)
         left += out
         summaries.append(summary)
@@ -851,13 +877,21 @@ class GcaWalk:
         if first is None:
             derived = derive(self.lm, self.topo, q, task=self.task)
         else:
-            derived = derive(
-                self.lm,
-                self.topo,
-                q,
-                length_scale=first.derived.robot.length_scale,
-                task=first.derived.task,
-            )
+            try:
+                derived = derive(
+                    self.lm,
+                    self.topo,
+                    q,
+                    length_scale=first.derived.robot.length_scale,
+                    task=first.derived.task,
+                )
+            except TopologyError as exc:
+                # The robot of the first pose was derived; this pose's is not (its legs
+                # meet differently here): no GCA result here, the closure verdict stands.
+                from gcasing.analysis import PoseResult
+
+                why = f"no derived robot at this configuration: {exc.problem}"
+                return GcaPose(first.derived, PoseResult({}, "invalid", message=why))
         # The mechanism's structure is read once (Analyzer.structure), on the first robot.
         analyzer = Analyzer(
             derived.robot, tol=self.tol, structure=first.structure if first is not None else None
@@ -868,9 +902,12 @@ class GcaWalk:
             assembly,
             self._previous if previous is None else previous,
         )
-        determined = first is None or task_determined(
-            self.lm, self.topo, q, derived.robot.length_scale, derived.task.task
-        )
+        try:
+            determined = first is None or task_determined(
+                self.lm, self.topo, q, derived.robot.length_scale, derived.task.task
+            )
+        except TopologyError:  # the platform does not move here: no task determines it
+            determined = False
         pose = GcaPose(derived, result, determined)
         if first is None:
             self.first = _First(pose, analyzer.structure)

@@ -1,0 +1,175 @@
+"""The derived robot never aborts the check (issue #22, item 6): actuated concurrent
+revolutes stay actuated revolutes, a crank is never the platform, and a file whose
+robot cannot be derived gets its closure verdict, a one-line reason and the closure
+verdict's exit code. Files: tests/data/synthetic-loops (tests/data/synthetic-loops/README.md)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from gcasing.cli import app
+from gcasing.loops import mount, read_loop_model
+from gcasing.loopsing import LoopSession, loop_verdict
+from gcasing.topology import GcaWalk, find_topology
+
+SYNTHETIC = "tests/data/synthetic-loops"
+CRANK_5BAR = f"{SYNTHETIC}/crank_5bar.urdf"
+HIP = f"{SYNTHETIC}/actuated_hip.urdf"
+BRANCHED = f"{SYNTHETIC}/branched_knee.urdf"
+GEPETTO = "tests/data/example-parallel-robots"
+runner = CliRunner()
+
+
+def _check(*args: str) -> tuple[int, str, str]:
+    result = runner.invoke(app, ["check", *args])
+    return result.exit_code, result.stdout, result.stderr
+
+
+def _walk_kinds(path: str, poses: list[dict[str, float]]) -> list[tuple[str, str]]:
+    """(closure kind, GCA kind) at each pose, walked from the mounted configuration."""
+    lm = read_loop_model(path)
+    session = LoopSession.open(lm)
+    walk = GcaWalk(lm, find_topology(lm), tol=1e-9, reference=session.start.q)
+    out = []
+    for pose in session.walk(poses):
+        assert pose.status == "closed", pose.message
+        assert pose.verdict is not None
+        out.append((pose.verdict.kind, walk.step(pose.mounting.q).result.kind))
+    return out
+
+
+def test_a_crank_is_never_the_platform() -> None:
+    """The 5-bar whose loop is listed from crank2's tip: crank2 is a side of the loop
+    but the motor alone places it; the platform is the distal link, and the derived
+    robot agrees with the closure verdict (regular) instead of a leg singularity of a
+    one-motor leg at every pose."""
+    lm = read_loop_model(CRANK_5BAR)
+    topo = find_topology(lm)
+    assert topo.platform == "distal2" and topo.alternatives == ()
+    poses = [{}, {"mot1": 0.2, "mot2": -0.1}, {"mot1": -0.3, "mot2": 0.25}]
+    assert _walk_kinds(CRANK_5BAR, poses) == [("none", "none")] * 3
+    code, out, _ = _check(CRANK_5BAR, "--actuators", "mot1=0.2,mot2=-0.1")
+    assert code == 0 and "leg base-distal2: R R R (mot1, free1, free_end)" in out
+
+
+@pytest.mark.parametrize("robot", ["5bar_linkage", "5bar_linkage_iso6d"])
+def test_the_gepetto_5bar_platform_is_a_distal_link(robot: str) -> None:
+    """Gepetto's 5-bars: the platform's tree path from the base holds a passive joint
+    (read from the Pinocchio model's supports, not from the topology's own path)."""
+    lm = read_loop_model(f"{GEPETTO}/{robot}/robot.urdf")
+    topo = find_topology(lm)
+    m = lm.model
+    support = [str(m.names[j]) for j in m.supports[topo.platform_joint] if j > 0]
+    assert any(name not in lm.actuated for name in support), support
+    for name in topo.alternatives:
+        joint = int(m.frames[m.getFrameId(name)].parentJoint)
+        assert any(str(m.names[j]) not in lm.actuated for j in m.supports[joint] if j > 0)
+
+
+def _hip_singular(lm, session):  # type: ignore[no-untyped-def]
+    """A closed configuration (mot_z = 0) where the rod's line meets the passive axis
+    free_y (the rod gives no moment about it: the platform turns with the motors
+    locked, a fold of mot_x, so the passive free_y is walked from the mount, mot_x
+    following), then bisection of the coplanarity (B − O)·(a × (T − B)) read from
+    Pinocchio's frames."""
+    import pinocchio as pin
+
+    m = lm.model
+
+    def side(value: float, q0: np.ndarray) -> tuple[float, np.ndarray]:
+        q = mount(lm, q0, {"mot_z": 0.0, "free_y": value}).q
+        data = m.createData()
+        pin.forwardKinematics(m, data, q)
+        pin.updateFramePlacements(m, data)
+        free_y = data.oMi[m.getJointId("free_y")]
+        o, a = free_y.translation, free_y.rotation[:, 1]
+        t = data.oMi[m.getJointId("top_x")].translation
+        b = data.oMf[m.getFrameId("closing_a")].translation
+        return float((b - o) @ np.cross(a, t - b)), q
+
+    for direction in (1.0, -1.0):
+        start = lm.joint_values(session.start.q, ["free_y"])["free_y"]
+        lo, (f_lo, q) = start, side(start, session.start.q)
+        for k in range(1, 40):
+            hi = start + direction * 0.05 * k
+            f_hi, q_hi = side(hi, q)
+            if np.sign(f_hi) != np.sign(f_lo):
+                for _ in range(45):
+                    mid = (lo + hi) / 2
+                    f_mid, q_mid = side(mid, q)
+                    if np.sign(f_mid) == np.sign(f_lo):
+                        lo, f_lo, q = mid, f_mid, q_mid
+                    else:
+                        hi = mid
+                return q
+            lo, f_lo, q = hi, f_hi, q_hi
+    pytest.fail("no crossing of the rod's line and the free_y axis")
+
+
+def test_an_actuated_concurrent_hip_stays_actuated_revolutes() -> None:
+    """Two motors and a passive revolute meeting at one point: three revolutes (two
+    actuated), not a passive ball; the derived robot's verdict is the closure
+    verdict's at generic poses and on the parallel set found by a closed form."""
+    code, out, err = _check(HIP)
+    assert code == 0, err
+    assert "leg base-platform: R R R (mot_z, mot_x, free_y), rigid end" in out
+    lm = read_loop_model(HIP)
+    session = LoopSession.open(lm)
+    topo = find_topology(lm)
+    walk = GcaWalk(lm, topo, tol=1e-9, reference=session.start.q)
+    actuated = [j for leg in walk.first.derived.robot.legs for j in leg.joints if j.actuated]
+    assert len(actuated) == 2
+    assert (
+        _walk_kinds(HIP, [{"mot_z": 0.3, "mot_x": 0.2}, {"mot_z": -0.2, "mot_x": -0.4}])
+        == [("none", "none")] * 2
+    )
+    q = _hip_singular(lm, session)
+    value = lm.joint_values(q, ["mot_x"])["mot_x"]
+    closure = loop_verdict(lm, q, session.generic)
+    assert closure.kind == "parallel"
+    assert walk.step(q).result.kind == "actuation"
+    # A fold of mot_x: 0.02 rad of free_y to either side is regular for both.
+    free_y = lm.joint_values(q, ["free_y"])["free_y"]
+    for offset in (-0.02, 0.02):
+        off = mount(lm, q, {"mot_z": 0.0, "free_y": free_y + offset}).q
+        assert loop_verdict(lm, off, session.generic).kind == "none"
+        assert walk.step(off).result.kind == "none"
+    assert abs(value) > 0.1  # not the mounted configuration
+
+
+def test_no_derived_robot_is_one_line_and_the_closure_exit_code() -> None:
+    """A leg whose knee loop shares the hip motor with the tree leg (the TALOS-like
+    class): no derived robot, said in one line naming the base and platform; the
+    closure verdict (regular) decides the exit code; JSON says it too."""
+    code, out, err = _check(BRANCHED)
+    assert code == 0 and err == "", err
+    notes = [line for line in out.splitlines() if line.startswith("note:")]
+    assert notes == [
+        "note: closure-Jacobian verdict only: no Grassmann-Cayley robot derived with base "
+        "base and platform shank: loop1: its leg shares joints mot_hip with another leg "
+        "(branched legs are not derived)"
+    ]
+    assert "<robot>" not in out + err
+    code, out, _ = _check(BRANCHED, "--format", "json")
+    document = json.loads(out)
+    assert code == 0 and "no Grassmann-Cayley robot derived" in document["note"]
+    assert "topology" not in document
+    result = runner.invoke(
+        app, ["scan", BRANCHED, "--range", "mot_knee=-0.2:0.2:3", "--range", "mot_hip=0:0.1:2"]
+    )
+    assert result.exit_code == 0 and "no Grassmann-Cayley robot derived" in result.stdout
+
+
+def test_a_derivation_error_names_the_file() -> None:
+    """Every error of the derivation names the file (it said ``<robot>``)."""
+    from gcasing.topology import TopologyError, derive
+
+    lm = read_loop_model(BRANCHED)
+    session = LoopSession.open(lm)
+    with pytest.raises(TopologyError) as info:
+        derive(lm, find_topology(lm), session.start.q)
+    assert str(info.value).startswith(f"{BRANCHED}: ")
