@@ -20,6 +20,7 @@ SYNTHETIC = "tests/data/synthetic-loops"
 CRANK_5BAR = f"{SYNTHETIC}/crank_5bar.urdf"
 HIP = f"{SYNTHETIC}/actuated_hip.urdf"
 BRANCHED = f"{SYNTHETIC}/branched_knee.urdf"
+LEAF_5BAR = f"{SYNTHETIC}/leaf_5bar.urdf"
 GEPETTO = "tests/data/example-parallel-robots"
 runner = CliRunner()
 
@@ -54,6 +55,16 @@ def test_a_crank_is_never_the_platform() -> None:
     assert _walk_kinds(CRANK_5BAR, poses) == [("none", "none")] * 3
     code, out, _ = _check(CRANK_5BAR, "--actuators", "mot1=0.2,mot2=-0.1")
     assert code == 0 and "leg base-distal2: R R R (mot1, free1, free_end)" in out
+
+
+def test_a_5bar_with_leaf_distal_links_has_a_distal_platform() -> None:
+    """Both distal links are leaves carrying the cut (cut bodies), so both sides of the
+    loop are cranks (PlaCo's planar-2dof): the platform is the distal link beyond the
+    crank."""
+    lm = read_loop_model(LEAF_5BAR)
+    topo = find_topology(lm)
+    assert (topo.platform, topo.alternatives) == ("distal1", ("distal2",))
+    assert _walk_kinds(LEAF_5BAR, [{"mot1": 0.2, "mot2": -0.1}]) == [("none", "none")]
 
 
 @pytest.mark.parametrize("robot", ["5bar_linkage", "5bar_linkage_iso6d"])
