@@ -7,9 +7,11 @@ coordinates, ``K = [K_a  K_p]`` (:meth:`gcasing.loops.LoopModel.jacobian`), and 
 output velocity. Here the output is the loops' cut frames (where the branches of the
 tree meet; for the 5-bar the end point), as no platform is named:
 
-- *idle* motions are null-space motions that move no link but the cut bodies (see
-  :func:`idle_basis`); they exist everywhere (a revolute joint written on both sides of
-  a ``6d`` cut, a rod's spin) and are never a singularity;
+- *idle* motions are null-space motions that move no body, or only spin a cluster of
+  bodies held by two joints about a line through them (see :func:`idle_basis`); they
+  exist everywhere (a revolute joint written on both sides of a ``6d`` cut, a rod's
+  spin, a universal joint's cross between a ball and a revolute through its centre)
+  and are never a singularity;
 - *mobility* ``m = dim null(K) − idle``; ``r`` the rank of the actuated coordinates
   over ``null(K)`` (how many actuators can be moved independently);
 - *parallel* (actuation-loss, ZFB's redundant passive motion) singularity: with
@@ -141,27 +143,49 @@ def _virtual(lm: LoopModel, jid: int) -> bool:
 
 
 def cut_joints(lm: LoopModel) -> set[str]:
-    """Joints whose child link exists only to carry a loop frame (a *cut body*): a
-    leaf of the tree (no child joint) holding a frame of one loop, and the virtual
-    links (:func:`_virtual`) above it; with the actuated joints left out. A leaf that
-    holds frames of two loops or more is held by them: a body of the mechanism (the
-    platform of PlaCo's Orbita, where two cuts end), never a cut body."""
+    """Joints whose child link exists only to carry a loop frame (a *cut body*, which
+    :mod:`gcasing.topology` sees through to the body it hangs on): a leaf of the tree
+    (no child joint) holding a frame of one loop and hanging idly from its parent body,
+    by a ball (revolutes through one point: the virtual links (:func:`_virtual`) above
+    it; a rod split in two halves at the cut) or by one revolute whose axis passes
+    through its loop frame's origin (a cut pin written on both sides of a ``6d``
+    cut); no joint of it actuated. A leaf held otherwise is a body of the mechanism
+    (the coupler of a four-bar on its pin, a 5-bar's distal link as PlaCo exports it),
+    as is a leaf holding frames of two loops or more (the platform of PlaCo's
+    Orbita)."""
+    import pinocchio as pin
+
     m = lm.model
-    loops_on: dict[int, set[str]] = {}
+    frames: dict[int, list[int]] = {}
     for loop in lm.loops:
         for frame in (loop.frame_a, loop.frame_b):
-            jid = int(m.frames[lm.frame_ids[frame]].parentJoint)
-            loops_on.setdefault(jid, set()).add(loop.name)
+            fid = lm.frame_ids[frame]
+            frames.setdefault(int(m.frames[fid].parentJoint), []).append(fid)
+    data = None
     out: set[str] = set()
-    for jid, names in loops_on.items():
-        if len(names) > 1 or any(m.parents[j] == jid for j in range(1, m.njoints)):
+    for jid, fids in frames.items():
+        if len(fids) > 1 or any(m.parents[j] == jid for j in range(1, m.njoints)):
             continue
-        out.add(str(m.names[jid]))
-        parent = int(m.parents[jid])
-        while parent > 0 and _virtual(lm, parent):
-            out.add(str(m.names[parent]))
-            parent = int(m.parents[parent])
-    return out - set(lm.actuated)
+        chain = [jid]
+        while chain[-1] > 0 and _virtual(lm, int(m.parents[chain[-1]])):
+            chain.append(int(m.parents[chain[-1]]))
+        names = {str(m.names[j]) for j in chain if j > 0}
+        if names & set(lm.actuated):
+            continue
+        if len(chain) == 1 and m.joints[jid].shortname() != "JointModelSpherical":
+            if data is None:
+                data = m.createData()
+                pin.computeJointJacobians(m, data, lm.neutral())
+                pin.updateFramePlacements(m, data)
+            joint = m.joints[jid]
+            omega = data.J[3:, joint.idx_v] if joint.nv == 1 else np.zeros(3)
+            norm = float(np.linalg.norm(omega))
+            gap = data.oMf[fids[0]].translation - data.oMi[jid].translation
+            off = gap - (gap @ omega) * omega / norm**2 if norm > 0.5 else gap
+            if float(np.linalg.norm(off)) > 1e-6 * lm.length_scale:
+                continue  # a revolute that does not turn about the loop's point
+        out |= names
+    return out
 
 
 def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[int]]:
@@ -178,18 +202,31 @@ def _scaled(lm: LoopModel, q: FloatArray) -> tuple[FloatArray, FloatArray, list[
     return K / norms, norms, cols
 
 
+def _bodies(lm: LoopModel) -> list[int]:
+    """The links that count as bodies (joint ids): every link of a moving joint
+    (:attr:`LoopModel.columns`) with mass, or massless but neither a virtual link
+    (:func:`_virtual`) nor a leaf (a massless leaf carries a loop frame and nothing
+    else: part of the joint at the cut)."""
+    m = lm.model
+    out = []
+    for jid in range(1, m.njoints):
+        if str(m.names[jid]) not in lm.columns or _virtual(lm, jid):
+            continue
+        leaf = not any(m.parents[j] == jid for j in range(1, m.njoints))
+        if m.inertias[jid].mass > _VIRTUAL_MASS or not leaf:
+            out.append(jid)
+    return out
+
+
 def _body_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) -> FloatArray:
-    """The world twists (from the supporting joint screws, ``data.J``) of every link
-    that is not a cut body nor a virtual link, stacked, in the scaled coordinates."""
-    cut = cut_joints(lm)
+    """The world twists (from the supporting joint screws, ``data.J``) of every body
+    (:func:`_bodies`), stacked (6 rows each, in :func:`_bodies`' order), in the scaled
+    coordinates."""
     m = lm.model
     twists = lm.body_twists(q)
     rows = [np.zeros((0, len(cols)))]
-    for jid in range(1, m.njoints):
-        name = str(m.names[jid])
-        if name in cut or name not in lm.columns or _virtual(lm, jid):
-            continue
-        T = twists[name][:, cols] / norms
+    for jid in _bodies(lm):
+        T = twists[str(m.names[jid])][:, cols] / norms
         T[:3] /= lm.length_scale
         rows.append(T)
     return np.vstack(rows)
@@ -213,13 +250,108 @@ def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) 
     return np.vstack(rows)
 
 
+_MAX_CLUSTER = 3  # bodies of a spinning cluster (a rod split in two halves and its pin)
+_PITCH_TOL = 1e-6  # |ω·v| / |ω|² over the length scale: a pure rotation
+
+
+def _clusters(lm: LoopModel, bodies: list[int]) -> list[tuple[tuple[int, ...], int]]:
+    """Every connected set of at most :data:`_MAX_CLUSTER` bodies that is held by two
+    joints or more, with that number. The graph: a node per body and one for the
+    ground (the root and everything rigid with it); an edge per joint (a tree joint,
+    with the virtual links and held joints of its chain, between the bodies it joins)
+    and per loop (between the bodies carrying its two frames)."""
+    m = lm.model
+    counted = set(bodies)
+
+    def owner(jid: int) -> int:
+        while jid != 0 and jid not in counted:
+            jid = int(m.parents[jid])
+        return jid
+
+    edges: list[tuple[int, int]] = [(owner(int(m.parents[b])), b) for b in bodies]
+    for loop in lm.loops:
+        a = owner(int(m.frames[lm.frame_ids[loop.frame_a]].parentJoint))
+        b = owner(int(m.frames[lm.frame_ids[loop.frame_b]].parentJoint))
+        if a != b:
+            edges.append((a, b))
+    neighbours: dict[int, set[int]] = {b: set() for b in [0, *bodies]}
+    for a, b in edges:
+        neighbours[a].add(b)
+        neighbours[b].add(a)
+    found: set[frozenset[int]] = set()
+    frontier = [frozenset([b]) for b in bodies]
+    while frontier:
+        found.update(frontier)
+        grown = {
+            c | {n}
+            for c in frontier
+            if len(c) < _MAX_CLUSTER
+            for b in c
+            for n in neighbours[b]
+            if n != 0 and n not in c
+        }
+        frontier = [c for c in grown if c not in found]
+    out = []
+    for cluster in sorted(found, key=lambda c: (len(c), sorted(c))):
+        holds = sum((a in cluster) != (b in cluster) for a, b in edges)
+        if holds >= 2:
+            out.append((tuple(sorted(cluster)), holds))
+    return out
+
+
+def _spins(
+    lm: LoopModel, N: FloatArray, B: FloatArray, bodies: list[int], cols: list[int], tol: float
+) -> list[FloatArray]:
+    """The spins among the motions ``N`` (an orthonormal basis of null(K), columns):
+    for each cluster of bodies held by two joints or more (:func:`_clusters`), the
+    motion in which it turns as one rigid body about a line, every other body still,
+    when there is exactly one such motion and its twist is a pure rotation. Its line
+    then passes through every point where the cluster is held (a ball's centre lies
+    on it, a revolute's axis is it, since every neighbour is still): the spin of a rod
+    between two balls, or of a universal joint's cross between a ball and a revolute
+    through its centre). A body held by one joint (a pendulum, a crank) is no spin:
+    its motion is a degree of freedom of the mechanism; nor is a motion that moves an
+    actuated joint (a wheel its motor turns)."""
+    if N.shape[1] == 0:
+        return []
+    rows = {b: B[6 * k : 6 * k + 6] @ N for k, b in enumerate(bodies)}
+    motors = N[[cols.index(k) for k in lm.dofs(lm.actuated)]]
+    out = []
+    for cluster, _ in _clusters(lm, bodies):
+        first = rows[cluster[0]]
+        others = [rows[b] for b in bodies if b not in cluster]
+        same = [rows[b] - first for b in cluster[1:]]
+        S = _null(np.vstack([motors, *others, *same]), tol, 1.0)
+        if S.shape[1] == 0:
+            continue
+        W = first @ S  # the cluster's twists over those motions
+        u, sigma, vt = np.linalg.svd(W)
+        if int(np.sum(sigma > tol)) != 1:
+            continue
+        v, omega = u[:3, 0], u[3:, 0]
+        w2 = float(omega @ omega)
+        if w2 <= tol or abs(float(omega @ v)) > _PITCH_TOL * w2:
+            continue
+        out.append(N @ (S @ vt[0]))
+    return out
+
+
 def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> FloatArray:
     """An orthonormal basis of the idle motions at ``q`` (in column-normalised
-    coordinates over :meth:`LoopModel.dofs`): ``K q̇ = 0`` and every link that is not a
-    cut body (:func:`cut_joints`) nor a virtual link keeps a zero twist."""
+    coordinates over :meth:`LoopModel.dofs`): the motions of ``K q̇ = 0`` in which
+    every body (:func:`_bodies`) keeps a zero twist (only massless links move: the
+    revolute joint written on both sides of a ``6d`` cut), and the spins
+    (:func:`_spins`: a cluster of bodies held by two joints or more turning about a
+    line, all else still)."""
     K, norms, cols = _scaled(lm, q)
     top = float(np.linalg.svd(K, compute_uv=False)[0])
-    return _null(np.vstack([K, _body_rows(lm, q, norms, cols)]), tol, top)
+    B = _body_rows(lm, q, norms, cols)
+    still = _null(np.vstack([K, B]), tol, top)
+    spins = _spins(lm, _null(K, tol, top), B, _bodies(lm), cols, tol)
+    if not spins:
+        return still
+    u, sigma, _ = np.linalg.svd(np.column_stack([still, *spins]), full_matrices=False)
+    return np.asarray(u[:, : int(np.sum(sigma > 1e-6 * sigma[0]))], dtype=float)
 
 
 def _singular_values(matrix: FloatArray) -> FloatArray:
@@ -231,10 +363,9 @@ def _singular_values(matrix: FloatArray) -> FloatArray:
 def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     K, norms, cols = _scaled(lm, q)
     top = float(np.linalg.svd(K, compute_uv=False)[0])
-    B = _body_rows(lm, q, norms, cols)
     C = _cut_rows(lm, q, norms, cols)
     N = _null(K, tol, top)
-    idle = _null(np.vstack([K, B]), tol, top)
+    idle = idle_basis(lm, q, tol)
     # The non-idle part of null(K): null(K) ∩ idle^⊥ (idle ⊂ null(K)).
     if idle.shape[1]:
         P = N - idle @ (idle.T @ N)
@@ -248,7 +379,9 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     # Motions holding every cut frame still: null([K; C]), less the idle ones among them.
     H = np.vstack([K, C])
     s_h = _singular_values(H)
-    idle_held = _null(np.vstack([H, B]), tol, top).shape[1]
+    # The idle motions that hold every cut frame still: idle ∩ null(C) (idle ⊂ null(K)).
+    s_ci = _singular_values(C @ idle) if idle.shape[1] and C.size else np.zeros(0)
+    idle_held = idle.shape[1] - int(np.sum(s_ci > tol))
     return {
         "K": K,
         "H": H,

@@ -212,28 +212,6 @@ def _common(lm: LoopModel, sides: list[tuple[int, int]], base_joint: int) -> set
     return {b for b in common if b != base_joint and _below(lm, b, base_joint)}
 
 
-def _beyond_inputs(lm: LoopModel, base_joint: int) -> list[tuple[int, int]]:
-    """Each loop's side bodies, an input link (:func:`_input_link`) replaced by the first
-    body with mass below it on the way to the body carrying the loop's frame (the cut
-    body that carries it: the distal link of a 5-bar whose distal links are leaves,
-    PlaCo's planar-2dof)."""
-    from gcasing.loopsing import _virtual, cut_joints
-
-    cut = cut_joints(lm)
-    out: list[tuple[int, int]] = []
-    for loop in lm.loops:
-        pair = []
-        for frame in (loop.frame_a, loop.frame_b):
-            carrier = int(lm.model.frames[lm.frame_ids[frame]].parentJoint)
-            body = _side_body(lm, frame, cut)
-            if body != carrier and _input_link(lm, base_joint, body):
-                below = _path(lm, body, carrier)
-                body = next((j for j in below if not _virtual(lm, j)), carrier)
-            pair.append(body)
-        out.append((pair[0], pair[1]))
-    return out
-
-
 def _refusal(lm: LoopModel, why: str) -> TopologyError:
     return TopologyError(
         f"{why}: name one with --platform LINK; candidate bodies: {', '.join(candidates(lm))}",
@@ -265,27 +243,17 @@ def find_topology(
     if platform is None:
         common = _common(lm, sides, base_joint)
         cranks = {b for b in common if _input_link(lm, base_joint, b)}
-        order_sides = sides
         if not common - cranks:
-            # Both sides of a loop inputs (a 5-bar whose distal links are leaves that
-            # carry the cut: cut bodies, so the cranks are the sides): the platform is
-            # beyond the inputs, on the far side of the loop.
-            order_sides = _beyond_inputs(lm, base_joint)
-            far = _common(lm, order_sides, base_joint)
-            far = {b for b in far if not _input_link(lm, base_joint, b)}
-            if not far:
-                why = "no body is on one side of every loop (no platform)"
-                if cranks:
-                    names = ", ".join(sorted(_link_of(lm, b) for b in cranks))
-                    why += f"; {names} only follow the actuators (an input link is no platform)"
-                raise _refusal(lm, why)
-            common = far
+            why = "no body is on one side of every loop (no platform)"
+            if cranks:
+                names = ", ".join(sorted(_link_of(lm, b) for b in cranks))
+                why += f"; {names} only follow the actuators (an input link is no platform)"
+            raise _refusal(lm, why)
         common -= cranks
-        order = [b for b in order_sides[0] if b in common]
+        order = [b for b in sides[0] if b in common]
         platform_joint = order[0]
         platform_name = _link_of(lm, platform_joint)
         alternatives = [_link_of(lm, b) for b in order[1:]]
-        sides = _sides(lm, platform_joint)  # the platform is never a cut body
     else:
         frame = _body_frame(lm, platform, "--platform")
         platform_joint = int(m.frames[frame].parentJoint)

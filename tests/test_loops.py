@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 from gcasing.cli import app
 from gcasing.errors import BrokenReferenceError, DescriptionError
 from gcasing.loops import MountingError, mount, read_loop_model
-from gcasing.loopsing import LoopSession, cut_joints, loop_verdict
+from gcasing.loopsing import LoopSession, loop_verdict
 from tests import loop_oracles as oracles
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -114,31 +114,39 @@ def test_mjcf_jacobian_matches_pinocchio_constraints(sessions: dict[str, LoopSes
 
 
 @pytest.mark.parametrize("path", PEERS, ids=lambda p: p.parent.name)
-def test_idle_motions_move_only_cut_bodies(path: Path, sessions: dict[str, LoopSession]) -> None:
-    """Each idle motion: a finite step along it keeps the loops closed (to second order)
-    and moves no massive link but the cut bodies (link placements, not ``data.J``)."""
+def test_idle_motions_only_spin(path: Path, sessions: dict[str, LoopSession]) -> None:
+    """Each idle motion: a finite step along it keeps the loops closed (to second order),
+    moves no actuated joint, and each link with mass it moves (link placements, not
+    ``data.J``) turns about a line (a pure rotation: its displacement's pitch
+    vanishes; a basis vector may combine the spins of several clusters)."""
     import pinocchio as pin
 
     s = sessions[str(path)]
     lm, q = s.model, s.start.q
     verdict = loop_verdict(lm, q, s.generic)
-    cut = cut_joints(lm)
     data = lm.model.createData()
     pin.forwardKinematics(lm.model, data, q)
     before = [data.oMi[j].copy() for j in range(lm.model.njoints)]
     for motion in verdict.idle_motions:
-        assert {key.partition("[")[0] for key in motion} <= cut
+        assert not {key.partition("[")[0] for key in motion} & set(lm.actuated)
         v = lm.velocity(motion)
         h = 1e-5
         stepped = np.asarray(pin.integrate(lm.model, q, h * v))
         assert np.linalg.norm(lm.residual(stepped)) < 1e-8
         pin.forwardKinematics(lm.model, data, stepped)
+        moves = []
         for j in range(1, lm.model.njoints):
-            name = str(lm.model.names[j])
-            if name in cut or lm.model.inertias[j].mass == 0:
+            if lm.model.inertias[j].mass <= 1e-12:
                 continue
-            moved = pin.log6(before[j].inverse() * data.oMi[j]).vector
-            assert np.linalg.norm(moved) < 1e-9, name
+            # The world displacement of the link (v at the world origin; ω), per step.
+            moved = pin.log6(data.oMi[j] * before[j].inverse()).vector / h
+            if np.linalg.norm(moved) > 1e-4:
+                moves.append(moved)
+        # A basis vector may combine the spins of several clusters: every moving link
+        # turns, and links that move alike (a cluster) are few.
+        for moved in moves:
+            linear, angular = moved[:3], moved[3:]
+            assert abs(linear @ angular) < 1e-4 * (angular @ angular) * lm.length_scale
 
 
 def test_fivebar_idle_cut_pin_is_not_a_singularity(sessions: dict[str, LoopSession]) -> None:

@@ -58,13 +58,36 @@ def test_a_crank_is_never_the_platform() -> None:
 
 
 def test_a_5bar_with_leaf_distal_links_has_a_distal_platform() -> None:
-    """Both distal links are leaves carrying the cut (cut bodies), so both sides of the
-    loop are cranks (PlaCo's planar-2dof): the platform is the distal link beyond the
-    crank."""
+    """Both distal links are leaves carrying the cut on their pins (PlaCo's
+    planar-2dof): bodies of the mechanism, not cut bodies (they do not hang idly: their
+    pins do not pass through the cut), so the platform is a distal link, not a crank.
+    On the parallel set (the distal links aligned, built by hand: crank1 at 90°,
+    distal1 pointed at crank2's tip at 2 l from crank1's) both verdicts are singular
+    (with the distal links as cut bodies the closure verdict took the uncontrolled
+    motion for idle); 0.02 rad off it both are regular."""
     lm = read_loop_model(LEAF_5BAR)
     topo = find_topology(lm)
     assert (topo.platform, topo.alternatives) == ("distal1", ("distal2",))
     assert _walk_kinds(LEAF_5BAR, [{"mot1": 0.2, "mot2": -0.1}]) == [("none", "none")]
+    # A2 = (0.2, 0) + 0.1 (cos b, sin b) at 2 l from A1 = (0, 0.1): |A2 − A1|² = 0.08,
+    # i.e. 0.06 + 0.04 cos b − 0.02 sin b = 0.08, 2 cos b − sin b = 1.
+    b = float(np.arccos(1 / np.sqrt(5)) - np.arctan2(1, 2))
+    a1, a2 = np.array([0.0, 0.1]), np.array([0.2 + 0.1 * np.cos(b), 0.1 * np.sin(b)])
+    assert abs(np.linalg.norm(a2 - a1) - 2 * np.sqrt(0.02)) < 1e-15
+    direction = float(np.arctan2(*(a2 - a1)[::-1]))
+    session = LoopSession.open(lm)
+    walk = GcaWalk(lm, topo, tol=1e-9, reference=session.start.q)
+    kinds = []
+    # crank1 stays at +y (mot1 = 0); distal1, at 45° at q = 0, turned to A2; crank2 to A2.
+    free1 = direction - np.pi / 4
+    held = {"mot1": 0.0, "free1": free1, "mot2": b - np.pi / 2}
+    singular = mount(lm, session.start.q, held).q
+    for q in [singular] + [
+        mount(lm, singular, {"mot1": 0.0, "free1": free1 + offset}).q for offset in (0.02, -0.02)
+    ]:
+        kinds.append((loop_verdict(lm, q, session.generic).kind, walk.step(q).result.kind))
+    assert kinds[0] == ("parallel", "actuation")
+    assert kinds[1:] == [("none", "none")] * 2
 
 
 @pytest.mark.parametrize("robot", ["5bar_linkage", "5bar_linkage_iso6d"])

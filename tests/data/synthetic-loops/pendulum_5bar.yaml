@@ -1,0 +1,3 @@
+closed_loop: [[closing_a, closing_b]]
+type: [6d]
+name_mot: [mot1, mot2]
