@@ -552,6 +552,127 @@ def _loop_walker(
     return walker, ""
 
 
+@dataclass
+class _GroupResult:
+    """One independent loop group of a closed-loop file
+    (:func:`gcasing.topology.loop_groups`) analysed alone: its closure verdict at each
+    pose, and its derived robot's GCA result where it has one (else ``note``)."""
+
+    index: int
+    count: int
+    group: Any  # gcasing.topology.LoopGroup
+    session: Any  # LoopSession of its sub-mechanism
+    poses: list[Any]  # LoopPose of the sub-mechanism at each pose's configuration
+    topo: Any
+    walker: Any
+    gca: list[Any]
+    note: str
+
+    def passes(self, margin: float) -> bool:
+        return all(p.passes(margin) for p in self.poses) and all(
+            _gca_passes(g.result, margin) for g in self.gca
+        )
+
+    def _title(self) -> str:
+        g, lm = self.group, self.session.model
+        return (
+            f"sub-mechanism {self.index} of {self.count} (loops "
+            f"{', '.join(x.name for x in g.loops)}; base {g.base}; actuators "
+            f"{', '.join(lm.actuated) or 'none'})"
+        )
+
+    def lines(self, detailed: bool) -> list[str]:
+        from gcasing.loopsing import pose_lines
+
+        gen = self.session.generic
+        out = [
+            f"{self._title()}: generic mobility {gen.mobility}, actuated rank "
+            f"{gen.actuated_rank}, serial {gen.serial}"
+        ]
+        if self.walker is not None and self.walker.first is not None:
+            out += ["  " + x for x in _topology_lines(self.topo, self.walker.first)]
+        for k, pose in enumerate(self.poses):
+            text = pose_lines(pose, detailed=detailed)
+            if self.gca:
+                text.insert(1, _gca_line(self.gca[k].result, self.gca[k].task_determined))
+            out += ["  " + x for x in text]
+        if self.note:
+            out.append(f"  note: {self.note}")
+        return out
+
+    def document(self) -> dict[str, Any]:
+        from gcasing.loopsing import pose_row
+
+        gen, g = self.session.generic, self.group
+        rows = [pose_row(p) for p in self.poses]
+        for row, walked in zip(rows, self.gca, strict=False):
+            row["gca"] = _gca_record(walked)
+        out: dict[str, Any] = {
+            "loops": [x.name for x in g.loops],
+            "base": g.base,
+            "joints": list(g.joints),
+            "actuated": list(self.session.model.actuated),
+            "generic": {
+                "mobility": gen.mobility,
+                "actuated_rank": gen.actuated_rank,
+                "serial": gen.serial,
+                "samples": gen.samples,
+            },
+            "poses": rows,
+            "note": self.note or "closure-Jacobian verdict and Grassmann-Cayley result",
+        }
+        if self.walker is not None and self.walker.first is not None:
+            out["topology"] = _topology_document(self.topo, self.walker.first)
+        return out
+
+
+def _loop_groups(
+    session: Any, poses: list[Any], args: _LoopArgs, tolerance: float, underived: bool
+) -> list[_GroupResult]:
+    """Each independent loop group analysed alone (:func:`gcasing.topology.loop_groups`,
+    :func:`gcasing.topology.group_model`: its base the lowest body above its loops),
+    at the configurations of ``poses``: when the file has several groups, or one whose
+    base is not the root and the whole file gave no derived robot (``underived``).
+    None when ``--base`` or ``--platform`` names one sub-mechanism."""
+    import dataclasses
+
+    from gcasing.loopsing import LoopPose, LoopSession, generic_ranks, loop_verdict
+    from gcasing.topology import TopologyError, find_topology, group_model, loop_groups
+
+    if args.base is not None or args.platform is not None:
+        return []
+    lm = session.model
+    groups = loop_groups(lm)
+    if len(groups) < 2 and not (underived and groups and groups[0].base_joint != 0):
+        return []
+    own = dataclasses.replace(args, task=None, point=None)  # the file's task is the whole's
+    out = []
+    for k, group in enumerate(groups, start=1):
+        sub = group_model(lm, group)
+        generic = generic_ranks(sub, session.start.q, tolerance)
+        sub_session = LoopSession(sub, session.start, generic, tolerance)
+        rows = []
+        for pose in poses:
+            q = pose.mounting.q
+            verdict = loop_verdict(sub, q, generic, tol=tolerance)
+            values = sub.joint_values(q, sub.actuated)
+            rows.append(LoopPose(pose.request, "closed", pose.mounting, verdict, values))
+        try:
+            topo, note = find_topology(sub, group.base), ""
+        except TopologyError as exc:
+            topo, note = (
+                None,
+                (
+                    "closure-Jacobian verdict only: the Grassmann-Cayley classes need a "
+                    f"platform and its legs: {exc.problem}"
+                ),
+            )
+        walker, note = _loop_walker(sub_session, topo, own, tolerance, note)
+        gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []
+        out.append(_GroupResult(k, len(groups), group, sub_session, rows, topo, walker, gca, note))
+    return out
+
+
 def _gca_passes(result: Any, margin: float) -> bool:
     """A derived robot's result passes, or there is none at this pose (status
     ``invalid``: its robot could not be derived there; the closure verdict decides)."""
@@ -663,6 +784,8 @@ def _loop_check(
         walker, note = _loop_walker(session, topo, args, tolerance, note)
         gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []
         passed = passed and all(_gca_passes(g.result, margin_here) for g in gca)
+        groups = _loop_groups(session, poses, args, tolerance, walker is None)
+        passed = passed and all(g.passes(margin_here) for g in groups)
         if fmt is Format.json:
             document = session_document(session, poses)
             document["note"] = note or "closure-Jacobian verdict and Grassmann-Cayley result"
@@ -671,6 +794,8 @@ def _loop_check(
                 document["topology"] = _topology_document(topo, walker.first)
                 for row, g in zip(document["poses"], gca, strict=True):
                     row["gca"] = _gca_record(g)
+            if groups:
+                document["sub_mechanisms"] = [g.document() for g in groups]
             documents.append(document)
             continue
         lines = [x for x in session_lines(session, poses, detailed=detailed)]
@@ -683,6 +808,8 @@ def _loop_check(
             lines = lines[:3] + out + lines[3:]
         else:
             lines.append(f"note: {note}")
+        for group in groups:
+            lines += group.lines(detailed)
         lines[1:1] = _mechanism_lines(args)
         for line in lines:
             typer.echo(line)

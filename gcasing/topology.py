@@ -47,12 +47,15 @@ from gcasing.urdf import CONCURRENCY_TOL, _meeting_point
 __all__ = [
     "Derived",
     "GcaWalk",
+    "LoopGroup",
     "TaskChoice",
     "Topology",
     "TopologyError",
     "derive",
     "find_topology",
     "gca_walk",
+    "group_model",
+    "loop_groups",
     "pose_of",
     "sub_mechanism",
     "task_choice",
@@ -314,6 +317,88 @@ def _point_joints(lm: LoopModel, point: str, platform_joint: int, platform: str)
             element="platform_point",
         )
     return _path(lm, platform_joint, joint)
+
+
+# --- independent loop groups -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LoopGroup:
+    """Loops that share moving joints, and the body they all hang below.
+
+    ``loops`` the group's loops; ``base`` and ``base_joint`` the lowest body above
+    every one of them (the common ancestor of their frames' bodies: a biped's ankle
+    group hangs below its tarsus); ``joints`` the moving joints between it and the
+    loops' frames (the group's own mechanism)."""
+
+    loops: tuple[Loop, ...]
+    base: str
+    base_joint: int
+    joints: tuple[str, ...]
+
+
+def _loop_chain(lm: LoopModel, loop: Loop) -> tuple[int, list[int]]:
+    """The lowest body above both frames of ``loop``, and the moving joints from it down
+    to each frame's body."""
+    m = lm.model
+    a = int(m.frames[lm.frame_ids[loop.frame_a]].parentJoint)
+    b = int(m.frames[lm.frame_ids[loop.frame_b]].parentJoint)
+    above_b = _ancestors(lm, b)
+    top = next(x for x in _ancestors(lm, a) if x in above_b)
+    return top, _moving(lm, _path(lm, top, a)) + _moving(lm, _path(lm, top, b))
+
+
+def loop_groups(lm: LoopModel) -> list[LoopGroup]:
+    """The independent sub-mechanisms of a closed-loop file: loops whose chains (the
+    moving joints from the lowest body above a loop's two frames down to them) share a
+    joint are in one group (transitively); loops that share none, the two fingers of a
+    hand or the two ankles of a biped, are in separate groups, each of which can be
+    analysed alone. In file order of their first loop."""
+    chains = [_loop_chain(lm, loop) for loop in lm.loops]
+    group = list(range(len(chains)))
+
+    def root(i: int) -> int:
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    for i in range(len(chains)):
+        for j in range(i):
+            if set(chains[i][1]) & set(chains[j][1]):
+                group[root(i)] = root(j)
+    members: dict[int, list[int]] = {}
+    for i in range(len(chains)):
+        members.setdefault(root(i), []).append(i)
+    out = []
+    for indices in members.values():
+        tops = [chains[i][0] for i in indices]
+        common = _ancestors(lm, tops[0])
+        for top in tops[1:]:
+            above = _ancestors(lm, top)
+            common = [x for x in common if x in above]
+        base = common[0]
+        joints = {str(lm.model.names[j]) for i in indices for j in chains[i][1]}
+        for top in tops:  # the joints between the group's base and each loop's top
+            joints |= {str(lm.model.names[j]) for j in _moving(lm, _path(lm, base, top))}
+        out.append(
+            LoopGroup(
+                tuple(lm.loops[i] for i in indices),
+                _link_of(lm, base),
+                base,
+                tuple(j for j in lm.joints if j in joints),
+            )
+        )
+    return out
+
+
+def group_model(lm: LoopModel, group: LoopGroup) -> LoopModel:
+    """The mechanism of ``group`` alone (:func:`gcasing.loops.sub_model`): its joints
+    less the springs, its loops, the file's actuated joints among its joints; every
+    other joint held where it is."""
+    from gcasing.loops import sub_model
+
+    joints = [j for j in group.joints if j not in lm.springs]
+    return sub_model(lm, joints, group.loops, [j for j in lm.actuated if j in joints])
 
 
 # --- the legs ----------------------------------------------------------------------------

@@ -1,0 +1,144 @@
+"""Independent loop groups analysed alone (issue #22, item 7): loops that share no
+moving joint form separate groups (gcasing.topology.loop_groups), each with its
+closure verdict and, where it has a platform, its derived robot's GCA result; checked
+against the named sub-mechanism (--base/--platform), a mobility count over the tree,
+and a closed-form singular set (tests/data/synthetic-loops/README.md)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from typer.testing import CliRunner
+
+from gcasing.cli import app
+from gcasing.loops import MountingError, mount, read_loop_model
+from gcasing.loopsing import LoopSession, generic_ranks
+from gcasing.topology import group_model, loop_groups
+
+GEPETTO = "tests/data/example-parallel-robots"
+CASSIE = f"{GEPETTO}/cassie_like/robot.urdf"
+DIGIT = f"{GEPETTO}/digit_like/robot.urdf"
+BRANCHED = "tests/data/synthetic-loops/branched_knee.urdf"
+runner = CliRunner()
+
+
+def _json(*args: str) -> tuple[int, dict]:  # type: ignore[type-arg]
+    result = runner.invoke(app, ["check", *args, "--format", "json"])
+    return result.exit_code, json.loads(result.stdout)
+
+
+def test_the_groups_of_cassie_and_digit() -> None:
+    """cassie_like's ankle loop hangs below the tarsus, its knee loop below the thigh;
+    digit_like's two toe loops share the tarsus joints, its knee loop is alone."""
+    groups = loop_groups(read_loop_model(CASSIE))
+    assert [([x.name for x in g.loops], g.base) for g in groups] == [
+        (["loop1"], "tarsus"),
+        (["loop2"], "tigh"),
+    ]
+    groups = loop_groups(read_loop_model(DIGIT))
+    assert [([x.name for x in g.loops], g.base) for g in groups] == [
+        (["loop1"], "hip_x"),
+        (["loop2", "loop3"], "tarsus"),
+    ]
+
+
+def test_the_groups_and_the_serial_joints_make_the_whole_mobility() -> None:
+    """The whole file's generic mobility is the sum of the groups' and one per moving
+    joint in no group's chains (a serial joint above the loops, free with them)."""
+    for path in (CASSIE, DIGIT):
+        lm = read_loop_model(path)
+        session = LoopSession.open(lm)
+        groups = loop_groups(lm)
+        inside = {j for g in groups for j in g.joints}
+        serial = [j for j in lm.joints if j not in inside]
+        total = sum(generic_ranks(group_model(lm, g), session.start.q).mobility for g in groups)
+        assert session.generic.mobility == total + len(serial), (path, serial)
+
+
+def test_a_group_gives_the_named_sub_mechanism_result() -> None:
+    """cassie_like's knee group: its derived robot and verdicts are those of
+    ``--base tigh --platform tarsus`` (the documented sub-mechanism)."""
+    code, whole = _json(CASSIE)
+    assert code == 0
+    knee = whole["sub_mechanisms"][1]
+    assert knee["loops"] == ["loop2"] and knee["topology"]["platform"] == "tarsus"
+    code, named = _json(CASSIE, "--base", "tigh", "--platform", "tarsus")
+    assert code == 0 and "sub_mechanisms" not in named
+    mine, theirs = knee["poses"][0], named["poses"][0]
+    for key in ("mobility", "actuated_rank", "idle", "kind"):
+        assert mine[key] == theirs[key], key
+    assert abs(mine["gca"]["det"] - theirs["gca"]["det"]) < 1e-9
+    assert abs(mine["gca"]["sigma_ratio"] - theirs["gca"]["sigma_ratio"]) < 1e-9
+    assert knee["generic"]["mobility"] == named["generic"]["mobility"] == 1
+
+
+def test_one_group_files_are_unchanged() -> None:
+    code, document = _json(f"{GEPETTO}/5bar_linkage/robot.urdf")
+    assert code == 0 and "sub_mechanisms" not in document and "topology" in document
+
+
+def test_a_knee_four_bar_below_a_hip_motor() -> None:
+    """branched_knee (the TALOS-like class): the whole file has no derived robot (its
+    legs share the hip motor), the knee group, below the thigh, has one; on the knee's
+    parallel set (the rod's line meeting the knee axis: the shank turns with the
+    crank locked; found by bisection of the coplanarity read from Pinocchio's
+    frames along the passive knee) both the group's verdicts are singular."""
+    import pinocchio as pin
+
+    from gcasing.loopsing import loop_verdict
+    from gcasing.topology import GcaWalk, find_topology
+
+    result = runner.invoke(app, ["check", BRANCHED])
+    assert result.exit_code == 0
+    assert "sub-mechanism 1 of 1 (loops loop1; base thigh; actuators mot_knee)" in result.stdout
+    assert "    GCA: regular; class general" in result.stdout
+    lm = read_loop_model(BRANCHED)
+    session = LoopSession.open(lm)
+    (group,) = loop_groups(lm)
+    sub = group_model(lm, group)
+    generic = generic_ranks(sub, session.start.q)
+    walk = GcaWalk(sub, find_topology(sub, group.base), tol=1e-9, reference=session.start.q)
+    m = sub.model
+
+    def side(knee: float, q0: np.ndarray) -> tuple[float, np.ndarray]:
+        q = mount(sub, q0, {"free_knee": knee}).q
+        data = m.createData()
+        pin.forwardKinematics(m, data, q)
+        pin.updateFramePlacements(m, data)
+        axis = data.oMi[m.getJointId("free_knee")]
+        o, a = axis.translation, axis.rotation[:, 1]
+        c = data.oMi[m.getJointId("ball_x")].translation
+        s = data.oMf[m.getFrameId("closing_a")].translation
+        return float((s - o) @ np.cross(a, c - s)), q
+
+    def crossing(direction: float) -> tuple[float, float, float, np.ndarray] | None:
+        lo, (f_lo, q) = 0.0, side(0.0, session.start.q)
+        for k in range(1, 40):
+            hi = direction * 0.05 * k
+            try:
+                f_hi, q_hi = side(hi, q)
+            except MountingError:
+                return None
+            if np.sign(f_hi) != np.sign(f_lo):
+                return lo, hi, f_lo, q
+            lo, f_lo, q = hi, f_hi, q_hi
+        return None
+
+    found = crossing(1.0) or crossing(-1.0)
+    assert found is not None, "no crossing of the rod's line and the knee axis"
+    lo, hi, f_lo, q = found
+    for _ in range(45):
+        mid = (lo + hi) / 2
+        f_mid, q_mid = side(mid, q)
+        if np.sign(f_mid) == np.sign(f_lo):
+            lo, f_lo, q = mid, f_mid, q_mid
+        else:
+            hi = mid
+    assert loop_verdict(sub, q, generic).kind == "parallel"
+    assert walk.step(q).result.kind == "actuation"
+    knee = sub.joint_values(q, ["free_knee"])["free_knee"]
+    for offset in (-0.02, 0.02):
+        off = mount(sub, q, {"free_knee": knee + offset}).q
+        assert loop_verdict(sub, off, generic).kind == "none"
+        assert walk.step(off).result.kind == "none"
