@@ -254,12 +254,13 @@ _MAX_CLUSTER = 3  # bodies of a spinning cluster (a rod split in two halves and 
 _PITCH_TOL = 1e-6  # |ω·v| / |ω|² over the length scale: a pure rotation
 
 
-def _clusters(lm: LoopModel, bodies: list[int]) -> list[tuple[tuple[int, ...], int]]:
+def _clusters(lm: LoopModel, bodies: list[int]) -> list[tuple[tuple[int, ...], list[str]]]:
     """Every connected set of at most :data:`_MAX_CLUSTER` bodies that is held by two
-    joints or more, with that number. The graph: a node per body and one for the
-    ground (the root and everything rigid with it); an edge per joint (a tree joint,
-    with the virtual links and held joints of its chain, between the bodies it joins)
-    and per loop (between the bodies carrying its two frames)."""
+    joints or more, with the joints that can move when only it moves (those of the
+    chains that hold it and of the chains that hang from it). The graph: a node per
+    body and one for the ground (the root and everything rigid with it); an edge per
+    joint (a tree joint, with the virtual links and held joints of its chain, between
+    the bodies it joins) and per loop (between the bodies carrying its two frames)."""
     m = lm.model
     counted = set(bodies)
 
@@ -278,6 +279,9 @@ def _clusters(lm: LoopModel, bodies: list[int]) -> list[tuple[tuple[int, ...], i
     for a, b in edges:
         neighbours[a].add(b)
         neighbours[b].add(a)
+    hanging: dict[int, list[int]] = {}  # body -> the joints whose parent it owns
+    for j in range(1, m.njoints):
+        hanging.setdefault(owner(int(m.parents[j])), []).append(j)
     found: set[frozenset[int]] = set()
     frontier = [frozenset([b]) for b in bodies]
     while frontier:
@@ -293,35 +297,50 @@ def _clusters(lm: LoopModel, bodies: list[int]) -> list[tuple[tuple[int, ...], i
         frontier = [c for c in grown if c not in found]
     out = []
     for cluster in sorted(found, key=lambda c: (len(c), sorted(c))):
-        holds = sum((a in cluster) != (b in cluster) for a, b in edges)
-        if holds >= 2:
-            out.append((tuple(sorted(cluster)), holds))
+        if sum((a in cluster) != (b in cluster) for a, b in edges) < 2:
+            continue
+        joints: set[int] = set()
+        for b in cluster:
+            joints.update(hanging.get(b, []))
+            j = b  # the chain that holds it, up to the body above
+            while j != 0:
+                joints.add(j)
+                j = int(m.parents[j])
+                if j in counted:
+                    break
+        names = [str(m.names[j]) for j in sorted(joints) if str(m.names[j]) in lm.columns]
+        out.append((tuple(sorted(cluster)), names))
     return out
 
 
 def _spins(
-    lm: LoopModel, N: FloatArray, B: FloatArray, bodies: list[int], cols: list[int], tol: float
+    lm: LoopModel, K: FloatArray, B: FloatArray, bodies: list[int], cols: list[int], tol: float
 ) -> list[FloatArray]:
-    """The spins among the motions ``N`` (an orthonormal basis of null(K), columns):
-    for each cluster of bodies held by two joints or more (:func:`_clusters`), the
-    motion in which it turns as one rigid body about a line, every other body still,
-    when there is exactly one such motion and its twist is a pure rotation. Its line
-    then passes through every point where the cluster is held (a ball's centre lies
-    on it, a revolute's axis is it, since every neighbour is still): the spin of a rod
-    between two balls, or of a universal joint's cross between a ball and a revolute
-    through its centre). A body held by one joint (a pendulum, a crank) is no spin:
-    its motion is a degree of freedom of the mechanism; nor is a motion that moves an
-    actuated joint (a wheel its motor turns)."""
-    if N.shape[1] == 0:
-        return []
-    rows = {b: B[6 * k : 6 * k + 6] @ N for k, b in enumerate(bodies)}
-    motors = N[[cols.index(k) for k in lm.dofs(lm.actuated)]]
+    """The spins among the motions of ``K`` (column-normalised, over ``cols``): for each
+    cluster of bodies held by two joints or more (:func:`_clusters`), the motion in
+    which it turns as one rigid body about a line, every other body still, when there
+    is exactly one such motion and its twist is a pure rotation. Its line then passes
+    through every point where the cluster is held (a ball's centre lies on it, a
+    revolute's axis is it, since every neighbour is still): the spin of a rod between
+    two balls, or of a universal joint's cross between a ball and a revolute through
+    its centre. A body held by one joint (a pendulum, a crank) is no spin: its motion
+    is a degree of freedom of the mechanism; nor is a motion that moves an actuated
+    joint (a wheel its motor turns). Only the joints of the cluster's chains can move
+    in it (a joint between two still bodies moves no body), so each cluster's motions
+    are solved over those columns alone. ``K``'s rows are scaled to its largest
+    singular value ``tol`` is relative to (``B`` likewise)."""
+    motors = set(lm.actuated)
     out = []
-    for cluster, _ in _clusters(lm, bodies):
+    for cluster, names in _clusters(lm, bodies):
+        free = [j for j in names if j not in motors]
+        if not free:
+            continue
+        idx = [cols.index(k) for k in lm.dofs(free)]
+        rows = {b: B[6 * k : 6 * k + 6][:, idx] for k, b in enumerate(bodies)}
         first = rows[cluster[0]]
         others = [rows[b] for b in bodies if b not in cluster]
         same = [rows[b] - first for b in cluster[1:]]
-        S = _null(np.vstack([motors, *others, *same]), tol, 1.0)
+        S = _null(np.vstack([K[:, idx], *others, *same]), tol, 1.0)
         if S.shape[1] == 0:
             continue
         W = first @ S  # the cluster's twists over those motions
@@ -332,7 +351,9 @@ def _spins(
         w2 = float(omega @ omega)
         if w2 <= tol or abs(float(omega @ v)) > _PITCH_TOL * w2:
             continue
-        out.append(N @ (S @ vt[0]))
+        motion = np.zeros(len(cols))
+        motion[idx] = S @ vt[0]
+        out.append(motion / np.linalg.norm(motion))
     return out
 
 
@@ -347,7 +368,7 @@ def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> F
     top = float(np.linalg.svd(K, compute_uv=False)[0])
     B = _body_rows(lm, q, norms, cols)
     still = _null(np.vstack([K, B]), tol, top)
-    spins = _spins(lm, _null(K, tol, top), B, _bodies(lm), cols, tol)
+    spins = _spins(lm, K / top, B, _bodies(lm), cols, tol) if top > 0 else []
     if not spins:
         return still
     u, sigma, _ = np.linalg.svd(np.column_stack([still, *spins]), full_matrices=False)
