@@ -538,6 +538,12 @@ def _loop_walker(
 
     if topo is None:
         return None, note
+    if not session.model.actuated:
+        return None, (
+            "closure-Jacobian verdict only: the Grassmann-Cayley classes need actuated "
+            f"joints, and the mechanism with base {topo.base} and platform {topo.platform} "
+            "declares none (name them with --base and --actuated)"
+        )
     try:
         walker = GcaWalk(
             session.model, topo, tol=tolerance, reference=session.start.q, task=args.task

@@ -142,3 +142,23 @@ def test_a_knee_four_bar_below_a_hip_motor() -> None:
         off = mount(sub, q, {"free_knee": knee + offset}).q
         assert loop_verdict(sub, off, generic).kind == "none"
         assert walk.step(off).result.kind == "none"
+
+
+def test_a_group_without_actuators_has_no_gca_verdict() -> None:
+    """The MJCF Cassie declares no actuators: each of its four loop groups gets its
+    closure verdict and a note that the classes need actuated joints, never a
+    ``GCA: SINGULAR actuation`` of a robot with no motor (exit 1 comes from the whole
+    file's serial singularity at its qpos0, docs/closed-loops.md)."""
+    code, document = _json("tests/data/pinocchio/closed_chain.xml")
+    groups = document["sub_mechanisms"]
+    assert [g["base"] for g in groups] == [
+        "left-hip-pitch",
+        "left-tarsus",
+        "right-hip-pitch",
+        "right-tarsus",
+    ]
+    for group in groups:
+        assert group["actuated"] == [] and "topology" not in group
+        assert "need actuated joints" in group["note"]
+        assert all("gca" not in row for row in group["poses"])
+    assert code == 1 and document["poses"][0]["kind"] == "serial"
