@@ -207,3 +207,25 @@ def test_a_derivation_error_names_the_file() -> None:
     with pytest.raises(TopologyError) as info:
         derive(lm, find_topology(lm), session.start.q)
     assert str(info.value).startswith(f"{BRANCHED}: ")
+
+
+def test_a_later_pose_without_a_derived_robot_does_not_fail(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Where the robot of the mounted configuration is derived but a later pose's is not
+    (its legs would meet differently there), that pose's GCA line says so and the
+    exit code stays the closure verdict's (forced here: derive fails after its first
+    call)."""
+    import gcasing.topology as topology
+
+    real = topology.derive
+    calls = []
+
+    def failing(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        if len(calls) > 1:
+            raise topology.TopologyError("legs meet differently", file="x.urdf")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(topology, "derive", failing)
+    code, out, _ = _check(CRANK_5BAR, "--actuators", "mot1=0.1,mot2=0.0")
+    assert code == 0, out
+    assert "  GCA: invalid: no derived robot at this configuration: legs meet differently" in out
