@@ -151,11 +151,13 @@ def test_a_group_without_actuators_has_no_gca_verdict() -> None:
     file's serial singularity at its qpos0, docs/closed-loops.md)."""
     code, document = _json("tests/data/pinocchio/closed_chain.xml")
     groups = document["sub_mechanisms"]
+    # In the file's order of its <equality> connects: left foot, left knee, right foot,
+    # right knee (the foot loop's base is the tarsus, the knee loop's the hip pitch).
     assert [g["base"] for g in groups] == [
-        "left-hip-pitch",
         "left-tarsus",
-        "right-hip-pitch",
+        "left-hip-pitch",
         "right-tarsus",
+        "right-hip-pitch",
     ]
     for group in groups:
         assert group["actuated"] == [] and "topology" not in group
