@@ -493,14 +493,21 @@ def generic_ranks(
     return GenericRanks(mobility, rank, serial, seen)
 
 
-def _by_name(lm: LoopModel, cols: list[int], vector: FloatArray) -> dict[str, float]:
-    """A velocity vector (over ``cols``) by joint name, unit norm, small entries dropped."""
+def _signed_unit(vector: FloatArray) -> FloatArray | None:
+    """``vector`` of unit norm with its largest entry positive (None for zero)."""
     norm = float(np.linalg.norm(vector))
     if norm == 0:
-        return {}
+        return None
     vector = vector / norm
-    if vector[int(np.argmax(np.abs(vector)))] < 0:
-        vector = -vector
+    return -vector if vector[int(np.argmax(np.abs(vector)))] < 0 else vector
+
+
+def _by_name(lm: LoopModel, cols: list[int], vector: FloatArray) -> dict[str, float]:
+    """A velocity vector (over ``cols``) by joint name, unit norm, small entries dropped."""
+    unit = _signed_unit(vector)
+    if unit is None:
+        return {}
+    vector = unit
     out = {}
     for name in lm.joints:
         idx = [cols.index(k) for k in lm.dofs([name])]
@@ -516,13 +523,10 @@ def _by_name(lm: LoopModel, cols: list[int], vector: FloatArray) -> dict[str, fl
 def _by_actuator(names: tuple[str, ...], vector: FloatArray) -> dict[str, float]:
     """An actuator-rate vector by actuator name, as :func:`_by_name` writes joint rates
     (unit norm, its largest entry positive, entries below 1e-6 dropped)."""
-    norm = float(np.linalg.norm(vector))
-    if norm == 0:
+    unit = _signed_unit(vector)
+    if unit is None:
         return {}
-    vector = vector / norm
-    if vector[int(np.argmax(np.abs(vector)))] < 0:
-        vector = -vector
-    return {n: float(x) for n, x in zip(names, vector, strict=True) if abs(x) > 1e-6}
+    return {n: float(x) for n, x in zip(names, unit, strict=True) if abs(x) > 1e-6}
 
 
 def loop_verdict(
