@@ -93,15 +93,23 @@ def frames() -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
     return out
 
 
-def urdf(number: str, moved: float = 0.0) -> str:
-    """The URDF text, each number written with the format ``number``; ``moved`` metres
-    added along the axis of frame ``cut_b_1z``."""
-    world = frames()
+def _urdf_text(
+    robot: str,
+    world: dict[str, tuple[str, np.ndarray, np.ndarray]],
+    joint_of: dict[str, tuple[str, str]],
+    number: str,
+    moved: tuple[str, float] = ("", 0.0),
+) -> str:
+    """A URDF of the links of ``world`` (name -> (parent, R, p) in world coordinates;
+    names ``cut_*`` massless frames), each link hung on the joint ``joint_of[name]``
+    (joint name, type: revolute about its z axis, or fixed), each number written with the
+    format ``number``; ``moved = (link, d)`` moves that link's origin ``d`` metres along
+    its own z axis."""
 
     def fmt(values: tuple[float, ...] | np.ndarray) -> str:
         return " ".join(number % (float(v) + 0.0) for v in values)
 
-    lines = ['<?xml version="1.0"?>', '<robot name="double_parallelogram">']
+    lines = ['<?xml version="1.0"?>', f'<robot name="{robot}">']
     for name in world:
         if name.startswith("cut_"):  # a frame: a massless link on a fixed joint
             lines.append(f'  <link name="{name}"/>')
@@ -114,12 +122,10 @@ def urdf(number: str, moved: float = 0.0) -> str:
         if not parent:
             continue
         Rp, pp = world[parent][1], world[parent][2]
-        R_rel = Rp.T @ R
-        p_rel = Rp.T @ (p - pp)
-        if name == "cut_b_1z":
-            p_rel = p_rel + moved * R_rel[:, 2]
-        kind = "fixed" if name.startswith("cut_") else "revolute"
-        joint = f"j_{name.split('_', 1)[1]}" if name.startswith("crank_") else f"j_{name}"
+        R_rel, p_rel = Rp.T @ R, Rp.T @ (p - pp)
+        if name == moved[0]:
+            p_rel = p_rel + moved[1] * R_rel[:, 2]
+        joint, kind = joint_of[name]
         lines.append(f'  <joint name="{joint}" type="{kind}">')
         lines.append(f'    <parent link="{parent}"/><child link="{name}"/>')
         lines.append(f'    <origin xyz="{fmt(p_rel)}" rpy="{fmt(rpy_from(R_rel))}"/>')
@@ -129,6 +135,20 @@ def urdf(number: str, moved: float = 0.0) -> str:
         lines.append("  </joint>")
     lines.append("</robot>")
     return "\n".join(lines) + "\n"
+
+
+def urdf(number: str, moved: float = 0.0) -> str:
+    """The URDF text, each number written with the format ``number``; ``moved`` metres
+    added along the axis of frame ``cut_b_1z``."""
+    world = frames()
+    joint_of = {
+        name: (
+            f"j_{name.split('_', 1)[1]}" if name.startswith("crank_") else f"j_{name}",
+            "fixed" if name.startswith("cut_") else "revolute",
+        )
+        for name in world
+    }
+    return _urdf_text("double_parallelogram", world, joint_of, number, ("cut_b_1z", moved))
 
 
 SIDECAR = """\
@@ -203,35 +223,14 @@ name_mot: [j1]
 def spherical_urdf(number: str) -> str:
     """The spherical 4-bar's URDF, each number written with the format ``number``."""
     world = spherical_frames()
-
-    def fmt(values: tuple[float, ...] | np.ndarray) -> str:
-        return " ".join(number % (float(v) + 0.0) for v in values)
-
-    lines = ['<?xml version="1.0"?>', '<robot name="spherical_four_bar">']
-    for name in world:
-        if name.startswith("cut_"):
-            lines.append(f'  <link name="{name}"/>')
-            continue
-        lines.append(
-            f'  <link name="{name}"><inertial><mass value="0.1"/>'
-            '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
+    joint_of = {
+        name: (
+            SPHERICAL_JOINTS.get(name, f"j_{name}"),
+            "revolute" if name in SPHERICAL_JOINTS else "fixed",
         )
-    for name, (parent, R, p) in world.items():
-        if not parent:
-            continue
-        Rp, pp = world[parent][1], world[parent][2]
-        R_rel, p_rel = Rp.T @ R, Rp.T @ (p - pp)
-        joint = SPHERICAL_JOINTS.get(name, f"j_{name}")
-        kind = "revolute" if name in SPHERICAL_JOINTS else "fixed"
-        lines.append(f'  <joint name="{joint}" type="{kind}">')
-        lines.append(f'    <parent link="{parent}"/><child link="{name}"/>')
-        lines.append(f'    <origin xyz="{fmt(p_rel)}" rpy="{fmt(rpy_from(R_rel))}"/>')
-        if kind == "revolute":
-            lines.append('    <axis xyz="0 0 1"/>')
-            lines.append('    <limit lower="-3.14" upper="3.14" effort="1" velocity="1"/>')
-        lines.append("  </joint>")
-    lines.append("</robot>")
-    return "\n".join(lines) + "\n"
+        for name in world
+    }
+    return _urdf_text("spherical_four_bar", world, joint_of, number)
 
 
 def main() -> None:
