@@ -165,7 +165,7 @@ class Coupling:
     """
 
     name: str
-    kind: str  # "joint" or "tendon"
+    kind: str  # "joint", "tendon" (MJCF) or "mimic" (URDF)
     first: tuple[tuple[str, float], ...]
     second: tuple[tuple[str, float], ...]
     refs: tuple[float, float]
@@ -877,6 +877,40 @@ def _no_loops(path: Path) -> str:
     )
 
 
+def mimic_couplings(path: Path, text: str, model: Any) -> tuple[Coupling, ...]:
+    """A URDF's ``<mimic joint="J" multiplier="m" offset="o"/>`` joints as couplings:
+    ``q = m·q_J + o`` (the URDF specification's ``value = multiplier * other_joint_value
+    + offset``), i.e. the :class:`Coupling` ``first`` = the mimicking joint, ``second``
+    = J, ``refs`` 0, ``polycoef`` (o, m). Pinocchio's parser reads a mimic joint as an
+    independent one; without this row the mechanism would gain a motion it does not
+    have. Both joints must be one-coordinate joints of the model (a continuous joint,
+    or one a sidecar retyped, is refused in one line)."""
+    out = []
+    names = [str(n) for n in model.names]
+    for element in ET.fromstring(text).iter("joint"):
+        mimic = element.find("mimic")
+        if mimic is None:
+            continue
+        name, other = str(element.get("name")), mimic.get("joint")
+        what = f"<joint name={name!r}> <mimic joint={other!r}>"
+        for joint in (name, other):
+            jid = int(model.getJointId(joint)) if joint in names else 0
+            if jid == 0 or model.joints[jid].nq != 1 or model.joints[jid].nv != 1:
+                raise DescriptionError(
+                    f"{what}: {joint!r} is not a one-coordinate joint of the model "
+                    "(a mimic joint couples two revolute or prismatic joints)",
+                    file=str(path),
+                )
+        try:
+            factor = inputs.number(mimic.get("multiplier", "1"), f"{what} multiplier")
+            offset = inputs.number(mimic.get("offset", "0"), f"{what} offset")
+        except ValueError as exc:
+            raise DescriptionError(str(exc), file=str(path)) from None
+        first, second = ((name, 1.0),), ((str(other), 1.0),)
+        out.append(Coupling(f"mimic {name}", "mimic", first, second, (0.0, 0.0), (offset, factor)))
+    return tuple(out)
+
+
 def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
     model = _build_urdf(path, text)
     if sidecar is None:
@@ -887,7 +921,14 @@ def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
             raise DescriptionError(f"{len(loops)} loops: at most {MAX_LOOPS}", file=str(path))
         motors = _transmission_joints(ET.fromstring(text))
         check_loop_ends(model, loops, str(path))
-        result = LoopModel(str(path), model, tuple(loops), tuple(motors), "urdf+closing")
+        result = LoopModel(
+            str(path),
+            model,
+            tuple(loops),
+            tuple(motors),
+            "urdf+closing",
+            couplings=mimic_couplings(path, text, model),
+        )
         _check_actuated(result, str(path), "<transmission>")
         return result
     raw = inputs.load(inputs.read_text(sidecar, what="loop sidecar"), str(sidecar))
@@ -960,7 +1001,14 @@ def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
     model, warnings = _retyped(model, raw, path, where)
     check_loop_ends(model, loops, where)
     result = LoopModel(
-        str(path), model, tuple(loops), tuple(motors), "urdf+sidecar", where, warnings=warnings
+        str(path),
+        model,
+        tuple(loops),
+        tuple(motors),
+        "urdf+sidecar",
+        where,
+        warnings=warnings,
+        couplings=mimic_couplings(path, text, model),
     )
     _check_actuated(result, where, "name_mot")
     return result

@@ -368,3 +368,53 @@ def test_size_limit_counts_velocities(tmp_path: Path) -> None:
     )
     with pytest.raises(DescriptionError, match="240 joint velocity coordinates"):
         read_loop_model(tmp_path / "robot.urdf", tmp_path / "none.yaml")
+
+
+def _five_bar_with_mimic(tmp_path: Path, mimic: str) -> Path:
+    """Gepetto's 5-bar with ``mimic`` (a ``<mimic …/>`` element) added to joint free1."""
+    source = ROOT / "tests" / "data" / "example-parallel-robots" / "5bar_linkage"
+    text = (source / "robot.urdf").read_text(encoding="utf-8")
+    head, tail = text.split('<joint name="free1" type="revolute">', 1)
+    tmp_path.mkdir(exist_ok=True)
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_text(f'{head}<joint name="free1" type="revolute">{mimic}{tail}', encoding="utf-8")
+    shutil.copy(source / "robot.yaml", tmp_path / "robot.yaml")
+    return urdf
+
+
+def test_a_mimic_joint_is_a_coupling_not_a_free_joint(tmp_path: Path) -> None:
+    """A URDF ``<mimic>`` is a constraint of the mechanism (Pinocchio's parser alone
+    reads it as an independent joint): the 5-bar's two motions become one with
+    free1 = 0.5·mot1 + 0.1. Checked against Pinocchio's own constraint models of the
+    loop stacked with the mimic's row (e_free1 − 0.5 e_mot1), built here, and the
+    mounted values satisfy the URDF's equation."""
+    from gcasing.loopsing import LoopSession
+
+    urdf = _five_bar_with_mimic(tmp_path, '<mimic joint="mot1" multiplier="0.5" offset="0.1"/>')
+    lm = read_loop_model(urdf)
+    assert [c.kind for c in lm.couplings] == ["mimic"]
+    session = LoopSession.open(lm)
+    values = lm.joint_values(session.start.q, ["free1", "mot1"])
+    assert values["free1"] == pytest.approx(0.5 * values["mot1"] + 0.1, abs=1e-9)
+    check = oracle.Oracle(urdf, urdf.with_name("robot.yaml"))
+    q = session.start.q
+    J = check.jacobian_at(oracle.joint_coordinates(lm.model, q))[:, check.columns_for(lm.model)]
+    row = np.zeros(lm.model.nv)
+    row[lm.dofs(["free1"])], row[lm.dofs(["mot1"])] = 1.0, -0.5
+    nullity = lm.model.nv - oracle.rank(np.vstack([J, row]))
+    pose = session.at({})
+    assert pose.verdict is not None
+    assert (pose.verdict.mobility, pose.verdict.idle) == (1, 1)  # idle: the cut pin
+    assert pose.verdict.mobility + pose.verdict.idle == nullity
+    assert (
+        LoopSession.open(
+            read_loop_model(_five_bar_with_mimic(tmp_path / "no", ""))
+        ).generic.mobility
+        == 2
+    )
+
+
+def test_a_mimic_of_an_unknown_joint_is_one_line(tmp_path: Path) -> None:
+    urdf = _five_bar_with_mimic(tmp_path, '<mimic joint="mot9"/>')
+    with pytest.raises(DescriptionError, match=r"'mot9' is not a one-coordinate joint"):
+        read_loop_model(urdf)
