@@ -226,7 +226,7 @@ def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) 
 
     lm.residual(q)  # updates the Jacobians and frame placements at q
     world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    rows = []
+    rows = [np.zeros((0, len(cols)))]  # a mechanism of couplings alone has no cut frame
     for loop in lm.loops:
         J = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids[loop.frame_a], world)
         J = J[:, cols] / norms
@@ -235,12 +235,19 @@ def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) 
     return np.vstack(rows)
 
 
+def _top(K: FloatArray) -> float:
+    """The largest singular value of the column-normalised ``K``: the scale of its rank
+    tolerance; 1 (a unit column's) when ``K`` has no rows (a mechanism whose only
+    coupling is by tendon actuators has no closure row)."""
+    return float(np.linalg.svd(K, compute_uv=False)[0]) if K.shape[0] else 1.0
+
+
 def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> FloatArray:
     """An orthonormal basis of the idle motions at ``q`` (in column-normalised
     coordinates over :meth:`LoopModel.dofs`): ``K q̇ = 0`` and every link that is not a
     cut body (:func:`cut_joints`) nor a virtual link keeps a zero twist."""
     K, norms, cols = _scaled(lm, q, tol)
-    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    top = _top(K)
     return _null(np.vstack([K, _body_rows(lm, q, norms, cols)]), tol, top)
 
 
@@ -252,7 +259,7 @@ def _singular_values(matrix: FloatArray) -> FloatArray:
 
 def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     K, norms, cols = _scaled(lm, q, tol)
-    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    top = _top(K)
     B = _body_rows(lm, q, norms, cols)
     C = _cut_rows(lm, q, norms, cols)
     N = _null(K, tol, top)
@@ -276,7 +283,8 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
         "H": H,
         "s_h": s_h,
         "idle_held": idle_held,
-        "serial": int(np.sum(s_h <= tol * top)) - idle_held,
+        # Without a loop there is no cut frame to hold still: no serial singularity.
+        "serial": int(np.sum(s_h <= tol * top)) - idle_held if lm.loops else 0,
         "norms": norms,
         "cols": cols,
         "idle": idle,
@@ -396,7 +404,7 @@ def loop_verdict(
     # Serial measure: [K; C]'s singular value after its generic null space.
     s_h = c["s_h"]
     count = s_h.size - c["idle_held"] - generic.serial
-    sigma_serial = float(s_h[count - 1] / c["top"]) if 0 < count <= s_h.size else 1.0
+    sigma_serial = float(s_h[count - 1] / c["top"]) if 0 < count <= s_h.size and lm.loops else 1.0
     parallel = (m - r) > locked_generic
     serial = c["serial"] > generic.serial
     uncontrolled: dict[str, float] = {}
@@ -755,8 +763,13 @@ def session_header(session: LoopSession) -> list[str]:
     """The first lines of a session's table: the file, its mounting, its generic ranks."""
     lm, start, g = session.model, session.start, session.generic
     return [
-        f"{lm.name} ({lm.path}; {lm.source_label}): {len(lm.loops)} loops "
-        f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
+        f"{lm.name} ({lm.path}; {lm.source_label}): {len(lm.loops)} loops"
+        + (
+            f" ({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)})"
+            if lm.loops
+            else ""
+        )
+        + ", "
         + (
             f"{len(lm.couplings)} couplings ({', '.join(c.name for c in lm.couplings)}), "
             if lm.couplings

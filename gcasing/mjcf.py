@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from gcasing import inputs
 from gcasing._arrays import FloatArray
 from gcasing.errors import DescriptionError
 from gcasing.loops import (
@@ -59,14 +60,25 @@ MAX_JOINTS = 256
 bodies, counted as :data:`MAX_BODIES`): the verdict's dense linear algebra grows with
 the cube of the joints (a 300-joint chain used to take gigabytes)."""
 
+MIN_INERTIA = 1e-12
+"""The lower bound (kg m², MuJoCo's ``compiler boundinertia``) on each body's principal
+inertias when the file's own bound is lower: a 1 mm sphere of density 1000 has about
+``1.7e-12``, so the bound changes the inertia of nothing but degenerate bodies."""
+
 # MuJoCo's mjtJoint values (mjFREE 0, mjBALL 1, mjSLIDE 2, mjHINGE 3: mjmodel.h).
 _FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
 _SCALAR = (_SLIDE, _HINGE)
 
 _REFUSED = {
-    "include": "<include> is not read: merge the included files first",
     "attach": "<attach> is not read: merge the attached model first",
 }
+
+MAX_INCLUDES = 64
+"""At most this many ``<include>`` elements read for one MJCF file (Menagerie's
+MS-Human-700 has 22), nested at most :data:`MAX_INCLUDE_DEPTH` deep, and at most
+``gcasing.inputs.MAX_FILE_BYTES`` of text in all."""
+
+MAX_INCLUDE_DEPTH = 8
 
 
 @dataclass(frozen=True)
@@ -124,6 +136,106 @@ def _count(element: ET.Element, multiplier: int = 1) -> Iterator[tuple[str, int]
         yield from _count(child, min(factor, 10**9))
 
 
+def _parse(path: Path, text: str) -> ET.Element:
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
+
+
+@dataclass
+class _Includes:
+    """The state of one expansion: the model file's folder (every included file is in
+    its tree), the files read and the bytes read so far."""
+
+    top: Path
+    count: int = 0
+    size: int = 0
+
+
+def _included(including: Path, element: ET.Element, state: _Includes) -> Path:
+    """The file an ``<include file=...>`` of ``including`` names: a relative path,
+    resolved from the including file's folder (as MuJoCo resolves it), inside the model
+    file's folder tree once links are followed; anything else is a one-line error
+    naming the including file and the element."""
+    name = str(element.get("file", ""))
+    what = f"<include file={name!r}>"
+    if not name.strip():
+        raise DescriptionError(f"{what}: no file named", file=str(including))
+    if Path(name).is_absolute() or name.startswith(("/", "\\")) or ":" in name:
+        raise DescriptionError(
+            f"{what}: an absolute path is not read (only a path relative to the model "
+            "file's folder)",
+            file=str(including),
+        )
+    target = (including.parent / name).resolve()
+    if not target.is_relative_to(state.top):
+        raise DescriptionError(
+            f"{what}: leads out of the model file's folder {str(state.top)!r}: not read",
+            file=str(including),
+        )
+    return target
+
+
+def _expand(path: Path, root: ET.Element, state: _Includes, stack: tuple[Path, ...]) -> None:
+    """Replace each ``<include>`` below ``root`` (of the file ``path``) by the children of
+    the included file's ``<mujoco>`` root, recursively (:func:`expand_includes`)."""
+    for parent in list(root.iter()):
+        for index, child in reversed(list(enumerate(parent))):
+            if child.tag != "include":
+                continue
+            target = _included(path, child, state)
+            what = f"<include file={child.get('file')!r}>"
+            if target in stack:
+                raise DescriptionError(f"{what}: includes itself (a cycle)", file=str(path))
+            if len(stack) > MAX_INCLUDE_DEPTH:
+                raise DescriptionError(
+                    f"{what}: includes nested deeper than {MAX_INCLUDE_DEPTH} "
+                    "(gcasing.mjcf.MAX_INCLUDE_DEPTH)",
+                    file=str(path),
+                )
+            state.count += 1
+            if state.count > MAX_INCLUDES:
+                raise DescriptionError(
+                    f"{what}: more than {MAX_INCLUDES} includes (gcasing.mjcf.MAX_INCLUDES)",
+                    file=str(path),
+                )
+            text = inputs.read_text(target, what="included MJCF file")
+            state.size += len(text)
+            if state.size > inputs.MAX_FILE_BYTES:
+                raise DescriptionError(
+                    f"{what}: the included files exceed "
+                    f"{inputs.MAX_FILE_BYTES // 1024**2} MiB in all",
+                    file=str(path),
+                )
+            included = _parse(target, text)
+            if included.tag != "mujoco":
+                raise DescriptionError(
+                    f"is not MJCF: its root element is <{included.tag}>, not <mujoco> "
+                    f"(included by {path.name})",
+                    file=str(target),
+                )
+            _expand(target, included, state, (*stack, target))
+            parent.remove(child)
+            for k, grandchild in enumerate(list(included)):
+                parent.insert(index + k, grandchild)
+
+
+def expand_includes(path: Path, text: str) -> ET.Element:
+    """The root of the MJCF ``text`` (of the file ``path``) with every ``<include
+    file=...>`` replaced by the children of the included file's ``<mujoco>`` root, as
+    MuJoCo does (the file named relative to the including file's folder). Only files
+    inside ``path``'s folder tree are read (a relative path without an escaping
+    ``..``, and no link leading out), each through ``gcasing.inputs.read_text``; at
+    most :data:`MAX_INCLUDES` files, :data:`MAX_INCLUDE_DEPTH` deep, no cycle."""
+    root = _parse(path, text)
+    if root.find(".//include") is None:
+        return root
+    top = path.resolve().parent
+    _expand(path, root, _Includes(top), (path.resolve(),))
+    return root
+
+
 def _check_xml(path: Path, root: ET.Element) -> None:
     """The refusals and bounds of :func:`read_mjcf` on the XML, before MuJoCo reads it."""
     if root.tag != "mujoco":
@@ -173,20 +285,19 @@ def compile_mjcf(path: Path, text: str) -> Any:
     before compiling. A MuJoCo error is one :class:`DescriptionError` line."""
     import mujoco
 
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
+    root = expand_includes(path, text)
     _check_xml(path, root)
     try:
-        spec = mujoco.MjSpec.from_string(text)
+        spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
         shapes = (
             mujoco.mjtGeom.mjGEOM_MESH,
             mujoco.mjtGeom.mjGEOM_HFIELD,
             mujoco.mjtGeom.mjGEOM_SDF,
         )
         for geom in spec.geoms:
-            if geom.type in shapes:
+            # A geom naming a mesh or a height field takes its shape from it, whatever
+            # its type says (a default class may give the type, or none).
+            if geom.type in shapes or geom.meshname or geom.hfieldname:
                 geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
                 geom.size = np.array([1e-3, 0.0, 0.0])
                 geom.meshname = ""
@@ -197,6 +308,11 @@ def compile_mjcf(path: Path, text: str) -> Any:
                 spec.delete(asset)
         for material in spec.materials:
             material.textures = [""] * len(material.textures)
+        # Small spheres in place of meshes can leave a light body (a fly's head: three
+        # co-located spheres, centimetre units) with an inertia MuJoCo rejects as
+        # degenerate; a lower bound on the principal inertias keeps it compilable and
+        # changes no mass (only a mass of zero or not matters here: idle motions).
+        spec.compiler.boundinertia = max(float(spec.compiler.boundinertia), MIN_INERTIA)
         return spec.compile()
     except (ValueError, RuntimeError) as exc:
         raise DescriptionError(
@@ -581,9 +697,14 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
     model_name = bytes(mj.names).split(b"\0", 1)[0].decode("utf-8", "replace")
     built = pinocchio_from_mujoco(mj, path, model_name or path.stem)
     loops, couplings, notes = _equalities(mj, built, path)
-    if not loops and not couplings:
+    tendon_driven = any(
+        int(mj.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON) for a in range(mj.nu)
+    )
+    if not loops and not couplings and not tendon_driven:
         raise DescriptionError(
-            "no <equality> connect, weld, joint or tendon constraint: no loop", file=str(path)
+            "no <equality> constraint and no tendon actuator: a tree, not a closed-loop "
+            "file (nothing couples its joints)",
+            file=str(path),
         )
     actuators, more = _actuators(mj, built.joint_names, path)
     coupled = {

@@ -212,6 +212,12 @@ def find_topology(
     one does not make legs.
     """
     m = lm.model
+    if not lm.loops:
+        raise TopologyError(
+            "no loop closes onto a platform (its constraints are couplings of joint "
+            "values alone, or none)",
+            file=lm.path,
+        )
     base_joint = 0 if base is None else int(m.frames[_body_frame(lm, base, "--base")].parentJoint)
     base_name = _link_of(lm, 0) if base is None else base
     named = 0
