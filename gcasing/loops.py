@@ -38,7 +38,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -172,15 +172,30 @@ class Coupling:
     polycoef: tuple[float, ...]
 
 
+class TendonPath(Protocol):
+    """The straight segments of a spatial tendon at a configuration (MJCF: a
+    ``gcasing.mjcf.SpatialPath``): per segment ``(joint0, point0, joint1, point1,
+    weight)``, each end a point fixed in a Pinocchio joint's frame at ``q`` (a site, or
+    where the tendon leaves a wrapping geom), ``weight`` one over the divisor of the
+    branch it is on (1 before any pulley)."""
+
+    def segments(self, q: FloatArray) -> list[tuple[int, FloatArray, int, FloatArray, float]]:
+        """The segments at ``q`` (Pinocchio's configuration)."""
+        ...
+
+
 @dataclass(frozen=True)
 class Actuator:
     """An actuator as a linear form on the joint rates: ``rate = Σ c·q̇`` over
     ``joints`` (a joint actuator: one joint, coefficient 1; a fixed-tendon actuator: the
-    tendon's joints and coefficients)."""
+    tendon's joints and coefficients; a spatial-tendon actuator: ``path``, its rate
+    depending on the configuration (:meth:`LoopModel.actuator_rows`), ``joints`` its
+    coefficients at the file's configuration, for display)."""
 
     name: str
     joints: tuple[tuple[str, float], ...]
-    transmission: str = "joint"  # "joint" or "tendon"
+    transmission: str = "joint"  # "joint", "tendon" (fixed) or "spatial"
+    path: TendonPath | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass
@@ -286,14 +301,50 @@ class LoopModel:
         forms = self.actuator_forms
         return tuple(dict.fromkeys(j for a in forms for j, c in a.joints if c != 0))
 
-    def actuator_rows(self) -> FloatArray:
-        """The actuators as rows on Pinocchio's ``v``, shape ``(actuators, model.nv)``:
-        actuator ``k``'s rate is ``rows[k] @ v`` (a joint actuator: a unit row)."""
+    def actuator_rows(self, q: FloatArray | None = None) -> FloatArray:
+        """The actuators as rows on Pinocchio's ``v`` at the configuration ``q``, shape
+        ``(actuators, model.nv)``: actuator ``k``'s rate is ``rows[k] @ v`` (a joint
+        actuator: a unit row; a fixed tendon: its coefficients, whatever ``q``).
+
+        A spatial tendon (:attr:`Actuator.path`) is the sum of its straight segments'
+        lengths ``Σ w |p₁ − p₀|`` (an arc on a wrapping geom moves with the geom: by
+        the envelope theorem, the tangent points being where the length is least, it
+        adds nothing to the rate), so its row is ``Σ w u·(J₁ − J₀)`` with ``u`` the
+        segment's unit vector and ``J`` each end's point Jacobian (world frame,
+        ``J_lin − [p]ₓ J_ang`` of its joint's ``data.J``). MuJoCo's ``mj_tendon``
+        computes ``ten_J`` the same way ("Computation: tendons"); ``q`` is required
+        then (default: the file's configuration)."""
+        import pinocchio as pin
+
         forms = self.actuator_forms
         out = np.zeros((len(forms), self.model.nv))
+        jacobians: dict[int, FloatArray] = {}  # per joint, at q
+        if any(a.path is not None for a in forms):
+            q = self.file_configuration() if q is None else q
+            self._update(q)
         for k, actuator in enumerate(forms):
-            for name, coefficient in actuator.joints:
-                out[k, self._scalar[name][1]] += coefficient
+            if actuator.path is None:
+                for name, coefficient in actuator.joints:
+                    out[k, self._scalar[name][1]] += coefficient
+                continue
+            assert q is not None  # set above for a spatial tendon
+            for j0, p0, j1, p1, weight in actuator.path.segments(q):
+                ends = []
+                for joint, point in ((j0, p0), (j1, p1)):
+                    placement = self.data.oMi[joint]
+                    world_point = placement.rotation @ point + placement.translation
+                    if joint not in jacobians:
+                        jacobians[joint] = np.asarray(
+                            pin.getJointJacobian(
+                                self.model, self.data, joint, pin.ReferenceFrame.WORLD
+                            )
+                        )
+                    J = jacobians[joint]
+                    ends.append((world_point, J[:3] - np.cross(world_point, J[3:].T).T))
+                (a, J_a), (b, J_b) = ends
+                length = float(np.linalg.norm(b - a))
+                if length > 0:
+                    out[k] += weight * ((b - a) / length) @ (J_b - J_a)
         return out
 
     def out_of_range(

@@ -160,7 +160,7 @@ def cut_joints(lm: LoopModel) -> set[str]:
 
 
 def _actuator_split(
-    lm: LoopModel, cols: list[int], norms: FloatArray
+    lm: LoopModel, q: FloatArray, cols: list[int], norms: FloatArray
 ) -> tuple[FloatArray, FloatArray, list[int] | None]:
     """The actuators in the column-normalised coordinates of :func:`_scaled`: their
     rows ``R`` (one per actuator, :meth:`LoopModel.actuator_rows`, each of unit norm; a
@@ -168,7 +168,7 @@ def _actuator_split(
     the passive motions ``R y = 0``, and, when every actuator is a joint of its own,
     their column indices (``P`` is then exactly the other columns of the identity, as
     ZFB split ``K = [K_a K_p]``)."""
-    rows = lm.actuator_rows()[:, cols] / norms
+    rows = lm.actuator_rows(q)[:, cols] / norms
     n = len(cols)
     if rows.shape[0] == 0:
         return np.zeros((0, n)), np.eye(n), []
@@ -271,7 +271,7 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
         M = u[:, : int(np.sum(s > 0.5))]
     else:
         M = N
-    rows, passive, act = _actuator_split(lm, cols, norms)
+    rows, passive, act = _actuator_split(lm, q, cols, norms)
     A = rows @ M
     s_a = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
     # Motions holding every cut frame still: null([K; C]), less the idle ones among them.

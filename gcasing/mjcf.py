@@ -28,6 +28,8 @@ anchor by ``qpos − qpos0``); the equality equations as ``engine_core_constrain
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -200,7 +202,10 @@ def _expand(path: Path, root: ET.Element, state: _Includes, stack: tuple[Path, .
                     f"{what}: more than {MAX_INCLUDES} includes (gcasing.mjcf.MAX_INCLUDES)",
                     file=str(path),
                 )
-            text = inputs.read_text(target, what="included MJCF file")
+            try:
+                text = inputs.read_text(target, what="included MJCF file")
+            except DescriptionError as exc:
+                raise DescriptionError(f"{what}: {exc.problem}", file=str(path)) from None
             state.size += len(text)
             if state.size > inputs.MAX_FILE_BYTES:
                 raise DescriptionError(
@@ -535,6 +540,120 @@ def _fixed_tendon(
     return tuple(out)
 
 
+@dataclass
+class _Wrapped:
+    """One ``MjData`` for every spatial tendon of a model (an ``MjData`` of a 700-muscle
+    model is large), with MuJoCo's tendon paths at the last ``qpos`` asked."""
+
+    mj: Any
+    data: Any = None
+    qpos: FloatArray | None = None
+
+    def at(self, qpos: FloatArray) -> Any:
+        """The ``MjData`` after ``mj_kinematics``, ``mj_comPos`` and ``mj_tendon`` at
+        ``qpos`` (computed once per configuration)."""
+        import mujoco
+
+        if self.data is None:
+            self.data = mujoco.MjData(self.mj)
+        if self.qpos is None or not np.array_equal(self.qpos, qpos):
+            self.data.qpos[:] = qpos
+            mujoco.mj_kinematics(self.mj, self.data)
+            mujoco.mj_comPos(self.mj, self.data)
+            mujoco.mj_tendon(self.mj, self.data)
+            self.qpos = np.array(qpos)
+        return self.data
+
+
+@dataclass
+class SpatialPath:
+    """A spatial tendon's straight segments at a configuration
+    (:class:`gcasing.loops.TendonPath`), its path as MuJoCo's ``mj_tendon`` lays it.
+
+    The wrap objects (``tendon_adr``, ``tendon_num``, ``wrap_type``, ``wrap_objid``,
+    ``wrap_prm``) in order: a site is a point of its body; a pulley starts a branch
+    whose lengths count ``1 / divisor``; a wrapping geom (sphere, cylinder) adds the
+    two points where the path touches it, or none when the straight path misses it
+    (MuJoCo's ``wrap_xpos``, ``wrap_obj`` at that configuration: the one thing taken
+    from MuJoCo at run time, and only for a tendon that has a wrapping geom; the arc
+    between the two points is not a segment). Each point is given in the frame of the
+    Pinocchio joint its body hangs on (:func:`pinocchio_from_mujoco`)."""
+
+    mj: Any
+    tendon: int
+    built: _Built
+    wraps: bool
+    state: _Wrapped
+
+    def _local(self, body: int, point: FloatArray) -> FloatArray:
+        """A point of MuJoCo body ``body`` (in the body's frame) in its joint's frame."""
+        frame = self.built.body_frame[body]
+        return np.asarray(frame.rotation @ point + frame.translation, dtype=float)
+
+    def _points(self, q: FloatArray) -> list[tuple[str, int, FloatArray, float]]:
+        """The path's points in order: ``(kind, body, point in the body's frame,
+        divisor)``, ``kind`` ``"site"``, ``"geom"`` or ``"pulley"``."""
+        import mujoco
+
+        mj = self.mj
+        start, count = int(mj.tendon_adr[self.tendon]), int(mj.tendon_num[self.tendon])
+        objects = [
+            (int(mj.wrap_type[w]), int(mj.wrap_objid[w]), float(mj.wrap_prm[w]))
+            for w in range(start, start + count)
+        ]
+        site, pulley = int(mujoco.mjtWrap.mjWRAP_SITE), int(mujoco.mjtWrap.mjWRAP_PULLEY)
+        if not self.wraps:
+            out: list[tuple[str, int, FloatArray, float]] = []
+            for kind, obj, prm in objects:
+                if kind == site:
+                    out.append(("site", int(mj.site_bodyid[obj]), np.array(mj.site_pos[obj]), 0))
+                else:
+                    out.append(("pulley", 0, np.zeros(3), prm))
+            return out
+        data = self.state.at(self.built.qpos_map.qpos_from_q(q, np.array(mj.qpos0)))
+        adr, num = int(data.ten_wrapadr[self.tendon]), int(data.ten_wrapnum[self.tendon])
+        ids = np.asarray(data.wrap_obj).ravel()[adr : adr + num]
+        where = np.asarray(data.wrap_xpos).reshape(-1, 3)[adr : adr + num]
+        out, k = [], 0
+        for kind, obj, prm in objects:
+            if kind == site:
+                out.append(("site", int(mj.site_bodyid[obj]), np.array(mj.site_pos[obj]), 0))
+                k += 1
+            elif kind == pulley:
+                out.append(("pulley", 0, np.zeros(3), prm))
+                k += 1
+            elif k + 1 < num and ids[k] == obj and ids[k + 1] == obj:
+                body = int(mj.geom_bodyid[obj])
+                rotation = np.array(data.xmat[body]).reshape(3, 3)
+                for point in where[k : k + 2]:
+                    local = rotation.T @ (point - np.array(data.xpos[body]))
+                    out.append(("geom", body, local, float(obj)))
+                k += 2
+        return out
+
+    def segments(self, q: FloatArray) -> list[tuple[int, FloatArray, int, FloatArray, float]]:
+        """The straight segments at ``q`` (:class:`gcasing.loops.TendonPath`)."""
+        points = self._points(q)
+        out = []
+        weight = 1.0
+        for (k0, b0, p0, x0), (k1, b1, p1, x1) in itertools.pairwise(points):
+            if k0 == "pulley":
+                weight = 1.0 / x0
+                continue
+            if k1 == "pulley" or (k0 == k1 == "geom" and x0 == x1):
+                continue  # a branch's end, or the arc on a wrapping geom
+            out.append(
+                (
+                    self.built.body_joint[b0],
+                    self._local(b0, p0),
+                    self.built.body_joint[b1],
+                    self._local(b1, p1),
+                    weight,
+                )
+            )
+        return out
+
+
 def _coupling(
     mj: Any, e: int, kind: str, label: str, what: str, names: list[str], path: Path
 ) -> Coupling:
@@ -656,7 +775,36 @@ def _equalities(
     return loops, couplings, notes
 
 
-def _actuators(mj: Any, names: list[str], path: Path) -> tuple[list[Actuator], list[str]]:
+def _is_spatial(mj: Any, t: int) -> bool:
+    import mujoco
+
+    start = int(mj.tendon_adr[t])
+    return int(mj.wrap_type[start]) != int(mujoco.mjtWrap.mjWRAP_JOINT)
+
+
+def _spatial_actuator(
+    mj: Any, built: _Built, t: int, name: str, path: Path, state: _Wrapped
+) -> Actuator:
+    """The actuator of spatial tendon ``t`` (:class:`SpatialPath`); a wrap object other
+    than a site, a pulley, a sphere or a cylinder is a one-line error."""
+    import mujoco
+
+    start, count = int(mj.tendon_adr[t]), int(mj.tendon_num[t])
+    kinds = {int(mj.wrap_type[w]) for w in range(start, start + count)}
+    geoms = {int(mujoco.mjtWrap.mjWRAP_SPHERE), int(mujoco.mjtWrap.mjWRAP_CYLINDER)}
+    known = geoms | {int(mujoco.mjtWrap.mjWRAP_SITE), int(mujoco.mjtWrap.mjWRAP_PULLEY)}
+    if not kinds <= known:
+        tendon = _name(mj, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
+        raise DescriptionError(
+            f"<actuator> {name!r}: spatial tendon {tendon!r} has a wrap object that is not "
+            "a site, a pulley, a sphere or a cylinder: not read",
+            file=str(path),
+        )
+    route = SpatialPath(mj, t, built, bool(kinds & geoms), state)
+    return Actuator(name, (), "spatial", route)  # ``joints``: :func:`read_mjcf`
+
+
+def _actuators(mj: Any, built: _Built, path: Path) -> tuple[list[Actuator], list[str]]:
     """The actuators as MuJoCo counts them (``nu``): a joint transmission (``joint``,
     ``jointinparent``) on a hinge or slide drives that joint; a tendon transmission on a
     fixed tendon drives its combination of joints (``Σ coef·q̇``). Other transmissions
@@ -664,13 +812,17 @@ def _actuators(mj: Any, names: list[str], path: Path) -> tuple[list[Actuator], l
     import mujoco
 
     out: list[Actuator] = []
+    state = _Wrapped(mj)
     notes: list[str] = []
     joint_kinds = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
     for a in range(mj.nu):
         name = _name(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator{a}"
         trn, target = int(mj.actuator_trntype[a]), int(mj.actuator_trnid[a, 0])
+        names = built.joint_names
         if trn in joint_kinds and int(mj.jnt_type[target]) in _SCALAR:
             out.append(Actuator(name, ((names[target], 1.0),), "joint"))
+        elif trn == int(mujoco.mjtTrn.mjTRN_TENDON) and _is_spatial(mj, target):
+            out.append(_spatial_actuator(mj, built, target, name, path, state))
         elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
             joints = _fixed_tendon(mj, names, target, path, f"<actuator> {name!r}")
             out.append(Actuator(name, joints, "tendon"))
@@ -706,7 +858,7 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
             "file (nothing couples its joints)",
             file=str(path),
         )
-    actuators, more = _actuators(mj, built.joint_names, path)
+    actuators, more = _actuators(mj, built, path)
     coupled = {
         int(mj.eq_obj1id[e])
         for e in range(mj.neq)
@@ -730,7 +882,7 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
     for k in range(mj.nkey):
         key = _name(mj, mujoco.mjtObj.mjOBJ_KEY, k) or f"key{k}"
         keyframes[key] = built.qpos_map.q_from_qpos(np.array(mj.key_qpos[k]))
-    return LoopModel(
+    result = LoopModel(
         str(path),
         built.model,
         tuple(loops),
@@ -742,3 +894,22 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
         keyframes=keyframes,
         notes=(*notes, *more),
     )
+    if any(a.transmission == "spatial" for a in actuators):
+        # A spatial tendon's joints: the coefficients of its row at qpos0 (what it drives
+        # there: LoopModel.actuated_joints, sub_model; the rows themselves depend on q).
+        rows = result.actuator_rows(result.file_configuration())
+        result.actuators = tuple(
+            dataclasses.replace(
+                a,
+                joints=tuple(
+                    (name, float(rows[k, result.columns[name][0]]))
+                    for name in result.joints
+                    if result.columns[name][1] - result.columns[name][0] == 1
+                    and abs(float(rows[k, result.columns[name][0]])) > 1e-12
+                ),
+            )
+            if a.transmission == "spatial"
+            else a
+            for k, a in enumerate(actuators)
+        )
+    return result

@@ -397,7 +397,7 @@ def test_not_mjcf_and_bad_options(tmp_path: Path) -> None:
         "<mujoco><worldbody><body name='a'><joint name='j' type='hinge'/>"
         "<geom size='0.1'/></body></worldbody></mujoco>"
     )
-    assert "no <equality> connect, weld, joint or tendon constraint" in _one_line("check", xml)
+    assert "no <equality> constraint and no tendon actuator: a tree" in _one_line("check", xml)
     assert "unknown name 'mot3'" in _one_line("check", FIVEBAR, "--actuators", "mot3=0.1")
     assert "--configuration" in _one_line("check", FIVEBAR, "--configuration", "nope=1")
 

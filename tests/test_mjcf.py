@@ -345,9 +345,12 @@ def _one_line(*args: str | Path) -> str:
                 "<body name='b'><joint/><geom size='.1'/></body>",
                 "",
             ),
-            "no <equality> connect, weld, joint or tendon constraint",
+            "no <equality> constraint and no tendon actuator: a tree",
         ),
-        ("<mujoco><include file='other.xml'/></mujoco>", "<include> is not read"),
+        (
+            "<mujoco><include file='other.xml'/></mujoco>",
+            "<include file='other.xml'>: no such included",
+        ),
     ],
 )
 def test_bad_mjcf_is_one_line(xml: str, says: str, tmp_path: Path) -> None:
