@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gcasing import inputs
+from gcasing.errors import GcasingError
 
 if TYPE_CHECKING:
     from gcasing._arrays import FloatArray
@@ -153,11 +154,18 @@ def file_precision(path: str | Path) -> FilePrecision | None:
     path = Path(path)
     if not path.is_file():  # a model built in memory: nothing printed
         return None
+    text = inputs.read_text(path, what="robot file")
     try:
-        root = ET.fromstring(inputs.read_text(path, what="robot file"))
+        root = ET.fromstring(text)
     except ET.ParseError:
         return None
     if root.tag == "mujoco":
+        from gcasing.mjcf import expand_includes
+
+        try:  # the placements of its included files too (the reader has checked them)
+            root = expand_includes(path, text)
+        except GcasingError:
+            return None
         spec = _MJCF_PLACEMENTS
         compiler = root.find("compiler")
         degrees = compiler is None or compiler.get("angle", "degree") == "degree"
@@ -174,11 +182,11 @@ def file_precision(path: str | Path) -> FilePrecision | None:
         lengths_of, rotations_of = spec.get(str(element.tag), ((), ()))
         for attributes, out in ((lengths_of, lengths), (rotations_of, rotations)):
             for attribute in attributes:
-                text = element.get(attribute)
-                if text is None:
+                words = element.get(attribute)
+                if words is None:
                     continue
                 target = angle_words if attribute == "euler" and degrees else out
-                target.extend(d for d in map(_digits, text.split()) if d is not None)
+                target.extend(d for d in map(_digits, words.split()) if d is not None)
     length, length_digits = _unit(lengths)
     rotation, rotation_digits = _unit(rotations)
     angle, angle_digits = _unit(angle_words)
