@@ -693,7 +693,7 @@ def _loop_check(
         )
         margin_here = args.margin
         session = _loop_session(args, tolerance, closure_tolerance)
-        names = list(session.model.actuated)
+        names = list(session.model.coordinates())
         requests = [_values(text, names, "--actuators") for text in actuators or []] or [{}]
         poses = session.walk(requests)
         for pose in poses:

@@ -28,6 +28,7 @@ the closed configuration nearest a given one.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 import re
@@ -389,9 +390,33 @@ class LoopModel:
 
     def unit(self, name: str) -> str:
         """The unit of joint ``name``'s value: ``m`` for a prismatic joint, ``rad`` for
-        the others (revolute and continuous)."""
+        the others (revolute and continuous); of a held tendon (:meth:`held_tendons`),
+        ``m`` when one of its joints is prismatic, else ``rad``."""
+        tendon = self.held_tendons().get(name)
+        if tendon is not None:
+            units = {self.unit(joint) for joint, _ in tendon.joints}
+            return "m" if "m" in units else "rad"
         shortname = self.model.joints[self.model.getJointId(name)].shortname()
         return "m" if shortname in _TRANSLATIONS else "rad"
+
+    def held_tendons(self) -> dict[str, Actuator]:
+        """The fixed-tendon actuators that a configuration can be asked at, by name (an
+        ``--actuators NAME=value`` or a scan coordinate: the tendon's length
+        ``Σ coef·q`` held at the value while mounting, :func:`mount`); those named like a
+        joint are left out (the joint is meant)."""
+        joints = {str(n) for n in self.model.names}
+        return {
+            a.name: a
+            for a in self.actuators
+            if a.transmission == "tendon"
+            and a.name not in joints
+            and all(j in self.columns for j, _ in a.joints)
+        }
+
+    def coordinates(self) -> tuple[str, ...]:
+        """The actuators' coordinates of a configuration: the actuated joints, then the
+        held tendons (:meth:`held_tendons`)."""
+        return (*self.actuated, *self.held_tendons())
 
     def velocity(self, by_name: Mapping[str, float]) -> FloatArray:
         """A velocity ``v`` (shape ``(model.nv,)``) from joint rates by name (``name`` for
@@ -481,9 +506,14 @@ class LoopModel:
         return q
 
     def joint_values(self, q: FloatArray, names: Sequence[str]) -> dict[str, float]:
-        """The value of each one-coordinate joint of ``names`` at ``q``."""
+        """The value of each one-coordinate joint of ``names`` at ``q``, and of each held
+        tendon's length ``Σ coef·q`` (:meth:`held_tendons`)."""
         out = {}
+        tendons = self.held_tendons()
         for name in names:
+            if name in tendons:
+                out[name] = sum(c * float(q[self._scalar[j][0]]) for j, c in tendons[name].joints)
+                continue
             joint = self.model.joints[self.model.getJointId(name)]
             if joint.nq == 2 and joint.nv == 1:
                 out[name] = float(np.arctan2(q[joint.idx_q + 1], q[joint.idx_q]))
@@ -1509,7 +1539,9 @@ def mount(
     nearest: bool = True,
     closure: ClosureTolerance | None = None,
 ) -> Mounting:
-    """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values).
+    """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values;
+    a held tendon of ``fixed``, :meth:`LoopModel.held_tendons`, held at its length by
+    one more row ``Σ coef·q − value``, a coupling of the mounting alone).
 
     First minimum-norm Gauss–Newton steps ``δv = −K⁺ r`` on the scaled residual (the
     Moore–Penrose step moves ``q`` as little as the linearised closure allows: to first
@@ -1530,8 +1562,16 @@ def mount(
 
     closure = closure or ClosureTolerance()
     fixed = dict(fixed or {})
-    start = lm.configuration(fixed, q0)
-    held = set(fixed)
+    tendons = lm.held_tendons()
+    lengths = {k: v for k, v in fixed.items() if k in tendons}
+    if lengths:  # each held tendon: one more row, its length less the value asked
+        holds = tuple(
+            Coupling(f"{k} held", "tendon", tendons[k].joints, (), (0.0, 0.0), (v, 0, 0, 0, 0))
+            for k, v in lengths.items()
+        )
+        lm = dataclasses.replace(lm, couplings=(*lm.couplings, *holds))
+    start = lm.configuration({k: v for k, v in fixed.items() if k not in lengths}, q0)
+    held = set(fixed) - set(lengths)
     free = lm.dofs([j for j in lm.joints if j not in held])
     initial = _gaps(lm, lm.residual(start))
     limits = closure.limits(lm, start)

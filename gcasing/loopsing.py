@@ -518,11 +518,10 @@ def _follow(
     ``q0`` (with ``values`` set)."""
     import dataclasses
 
-    from gcasing.loops import _weights, distance
+    from gcasing.loops import distance
 
     here = lm.joint_values(q0, list(values))
-    weights = _weights(lm)
-    scale = {k: float(weights[lm.columns[k][0]]) for k in values}
+    scale = {k: 1.0 / lm.length_scale if lm.unit(k) == "m" else 1.0 for k in values}
     span = max((abs(v - here[k]) * scale[k] for k, v in values.items()), default=0.0)
     steps = max(1, math.ceil(span / MAX_ACTUATOR_STEP - 1e-12))
     q = q0
@@ -547,7 +546,8 @@ def _follow(
     assert mounting is not None
     if steps == 1:
         return mounting
-    return dataclasses.replace(mounting, distance=distance(lm, lm.configuration(values, q0), q))
+    joints = {k: v for k, v in values.items() if k not in lm.held_tendons()}
+    return dataclasses.replace(mounting, distance=distance(lm, lm.configuration(joints, q0), q))
 
 
 def _approach(
@@ -631,18 +631,20 @@ class LoopSession:
             "closed",
             mounting,
             verdict,
-            lm.joint_values(mounting.q, lm.actuated),
+            lm.joint_values(mounting.q, lm.coordinates()),
             out_of_range=lm.out_of_range(mounting.q),
         )
 
     def actuator_space(self) -> ActuatorSpace:
-        """The actuators as a scan's coordinates (their mounted values as home)."""
+        """The actuators as a scan's coordinates (their mounted values as home): the
+        actuated joints and the fixed-tendon actuators (:meth:`LoopModel.coordinates`)."""
         lm = self.model
+        names = lm.coordinates()
         return ActuatorSpace(
             lm.name,
-            list(lm.actuated),
-            lm.joint_values(self.start.q, lm.actuated),
-            {name: lm.unit(name) for name in lm.actuated},
+            list(names),
+            lm.joint_values(self.start.q, names),
+            {name: lm.unit(name) for name in names},
         )
 
     def walk(self, requests: list[dict[str, float]]) -> list[LoopPose]:
@@ -980,7 +982,7 @@ def map_row(pose: LoopPose, gca: Any = None) -> Any:
 
 def csv_header(session: LoopSession) -> list[str]:
     """The CSV header of a session's rows: its actuators, then :data:`CSV_COLUMNS`."""
-    return [*session.model.actuated, *CSV_COLUMNS]
+    return [*session.model.coordinates(), *CSV_COLUMNS]
 
 
 def _motion_field(values: dict[str, float]) -> str:
@@ -990,7 +992,7 @@ def _motion_field(values: dict[str, float]) -> str:
 def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
     """One pose as CSV fields (numbers in full precision; motions ``name:rate ...``)."""
     where = pose.actuators or pose.request
-    head = [repr(float(where[a])) if a in where else "" for a in session.model.actuated]
+    head = [repr(float(where[a])) if a in where else "" for a in session.model.coordinates()]
     v, m = pose.verdict, pose.mounting
     if pose.status != "closed" or v is None:
         return [*head, pose.status, pose.status, *[""] * 13, pose.message, ""]
@@ -1042,7 +1044,7 @@ actuator columns are floats."""
 def column_types(session: LoopSession) -> list[tuple[str, str]]:
     """The columns of :func:`csv_header`, each with its kind: the actuators ``float``,
     the others as :data:`CSV_KINDS` says (the schema of a scan's Parquet rows)."""
-    width = len(session.model.actuated)
+    width = len(session.model.coordinates())
     header = csv_header(session)
     return [(name, "float" if k < width else CSV_KINDS[name]) for k, name in enumerate(header)]
 

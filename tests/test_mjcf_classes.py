@@ -331,3 +331,43 @@ def test_spatial_tendon_rows_are_mujocos(tmp_path: Path) -> None:
         wrapped += int(data.ten_wrapnum[1]) > 3  # the path touched a geom
         assert np.abs(rows).max() > 1e-3
     assert wrapped >= 2  # the wrapping was exercised, not only the straight path
+
+
+ROBOTIQ = Path(__file__).parent / "data" / "menagerie" / "robotiq_2f85" / "2f85.xml"
+
+
+def test_fixed_tendon_actuator_as_a_coordinate() -> None:
+    """The 2F-85's one actuator drives the fixed tendon ``split`` (0.5 of each driver):
+    ``--actuators fingers_actuator=v`` mounts with the tendon held at ``v``. Checked
+    with MuJoCo: its ``ten_length`` of ``split`` at the mounted configuration is ``v``
+    and its equality residuals vanish there; a scan's rows are at the values asked."""
+    import mujoco
+    from typer.testing import CliRunner
+
+    from gcasing.cli import app
+    from tests.test_mjcf import _mujoco, _qpos
+
+    lm = read_loop_model(ROBOTIQ)
+    session = LoopSession.open(lm)
+    space = session.actuator_space()
+    assert space.task == ["fingers_actuator"] and space.units == {"fingers_actuator": "rad"}
+    mj = _mujoco(ROBOTIQ)
+    data = mujoco.MjData(mj)
+    tendon = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_TENDON, "split")
+    for value in (0.1, 0.4, 0.7):
+        pose = session.at({"fingers_actuator": value})
+        assert pose.status == "closed" and pose.verdict is not None
+        data.qpos[:] = _qpos(mj, lm, pose.mounting.q)
+        mujoco.mj_forward(mj, data)
+        assert abs(data.ten_length[tendon] - value) < 1e-9
+        rows = data.efc_type == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        assert np.abs(data.efc_pos[rows]).max() < 1e-9
+        assert abs(pose.actuators["fingers_actuator"] - value) < 1e-9
+        assert pose.verdict.mobility == 3
+    result = CliRunner().invoke(
+        app, ["scan", str(ROBOTIQ), "--range", "fingers_actuator=0.1:0.7:3", "--format", "csv"]
+    )
+    assert result.exit_code == 0, result.output
+    lines = [line.split(",") for line in result.output.splitlines() if line and line[0] != "#"]
+    assert lines[0][0] == "fingers_actuator"
+    assert [round(float(row[0]), 9) for row in lines[1:]] == [0.1, 0.4, 0.7]
