@@ -2,13 +2,15 @@
 
 The file is compiled by MuJoCo's own compiler (``mujoco.MjSpec``), so that defaults,
 ``childclass``, angle units, ``ref``, frames and the anchors of equality constraints
-mean what they mean to MuJoCo; meshes, height fields, textures and skins are not read
-(the kinematics does not need them; Menagerie's files are used without their mesh
-files): each mesh, height-field or SDF geom becomes a 1 mm sphere before compiling, so
-that names that refer to it still resolve. From the compiled ``mjModel`` a Pinocchio
-model is built joint by joint (:func:`pinocchio_from_mujoco`) and put in a
-:class:`gcasing.loops.LoopModel` with the equality constraints as loops and couplings
-and the actuators as MuJoCo counts them (:func:`read_mjcf`).
+mean what they mean to MuJoCo; its ``<include>`` files are expanded first, read only
+from inside its folder (:func:`expand_includes`); meshes, height fields, textures and
+skins are not read (the kinematics does not need them; Menagerie's files are used
+without their mesh files): each geom that is or names a mesh, height field or SDF
+becomes a 1 mm sphere before compiling, so that names that refer to it still resolve.
+From the compiled ``mjModel`` a Pinocchio model is built joint by joint
+(:func:`pinocchio_from_mujoco`) and put in a :class:`gcasing.loops.LoopModel` with the
+equality constraints as loops and couplings and the actuators as MuJoCo counts them
+(:func:`read_mjcf`; a spatial tendon's path: :class:`SpatialPath`).
 
 **Configurations.** Pinocchio's ``q`` of a hinge or a slide is MuJoCo's ``qpos`` of
 that joint (the same number: a hinge's angle is measured as MuJoCo measures it, and the
@@ -17,8 +19,9 @@ of ``-ref`` about the axis, a slide a shift of ``-ref`` along it); a ball's and 
 joint's quaternion is MuJoCo's ``(w, x, y, z)`` written in Pinocchio's order
 ``(x, y, z, w)``. :class:`QposMap` is that mapping, in one place.
 
-(Over 600 lines: the compile, the builder and the constraints read one compiled model
-and share its helpers; splitting them would spread one mapping over several modules.)
+(Over 600 lines: the includes, the compile, the builder, the constraints and the
+spatial tendons' paths read one compiled model and share its helpers; splitting them
+would spread one mapping over several modules.)
 
 References: MuJoCo documentation, "XML Reference" (``equality``, ``tendon``,
 ``actuator``) and "Computation" (kinematics: ``mj_kinematics`` turns a hinge about its
