@@ -28,6 +28,7 @@ the closed configuration nearest a given one.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 import re
@@ -38,7 +39,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -172,15 +173,30 @@ class Coupling:
     polycoef: tuple[float, ...]
 
 
+class TendonPath(Protocol):
+    """The straight segments of a spatial tendon at a configuration (MJCF: a
+    ``gcasing.mjcf.SpatialPath``): per segment ``(joint0, point0, joint1, point1,
+    weight)``, each end a point fixed in a Pinocchio joint's frame at ``q`` (a site, or
+    where the tendon leaves a wrapping geom), ``weight`` one over the divisor of the
+    branch it is on (1 before any pulley)."""
+
+    def segments(self, q: FloatArray) -> list[tuple[int, FloatArray, int, FloatArray, float]]:
+        """The segments at ``q`` (Pinocchio's configuration)."""
+        ...
+
+
 @dataclass(frozen=True)
 class Actuator:
     """An actuator as a linear form on the joint rates: ``rate = Σ c·q̇`` over
     ``joints`` (a joint actuator: one joint, coefficient 1; a fixed-tendon actuator: the
-    tendon's joints and coefficients)."""
+    tendon's joints and coefficients; a spatial-tendon actuator: ``path``, its rate
+    depending on the configuration (:meth:`LoopModel.actuator_rows`), ``joints`` its
+    coefficients at the file's configuration, for display)."""
 
     name: str
     joints: tuple[tuple[str, float], ...]
-    transmission: str = "joint"  # "joint" or "tendon"
+    transmission: str = "joint"  # "joint", "tendon" (fixed) or "spatial"
+    path: TendonPath | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass
@@ -286,14 +302,50 @@ class LoopModel:
         forms = self.actuator_forms
         return tuple(dict.fromkeys(j for a in forms for j, c in a.joints if c != 0))
 
-    def actuator_rows(self) -> FloatArray:
-        """The actuators as rows on Pinocchio's ``v``, shape ``(actuators, model.nv)``:
-        actuator ``k``'s rate is ``rows[k] @ v`` (a joint actuator: a unit row)."""
+    def actuator_rows(self, q: FloatArray | None = None) -> FloatArray:
+        """The actuators as rows on Pinocchio's ``v`` at the configuration ``q``, shape
+        ``(actuators, model.nv)``: actuator ``k``'s rate is ``rows[k] @ v`` (a joint
+        actuator: a unit row; a fixed tendon: its coefficients, whatever ``q``).
+
+        A spatial tendon (:attr:`Actuator.path`) is the sum of its straight segments'
+        lengths ``Σ w |p₁ − p₀|`` (an arc on a wrapping geom moves with the geom: by
+        the envelope theorem, the tangent points being where the length is least, it
+        adds nothing to the rate), so its row is ``Σ w u·(J₁ − J₀)`` with ``u`` the
+        segment's unit vector and ``J`` each end's point Jacobian (world frame,
+        ``J_lin − [p]ₓ J_ang`` of its joint's ``data.J``). MuJoCo's ``mj_tendon``
+        computes ``ten_J`` the same way ("Computation: tendons"); ``q`` is required
+        then (default: the file's configuration)."""
+        import pinocchio as pin
+
         forms = self.actuator_forms
         out = np.zeros((len(forms), self.model.nv))
+        jacobians: dict[int, FloatArray] = {}  # per joint, at q
+        if any(a.path is not None for a in forms):
+            q = self.file_configuration() if q is None else q
+            self._update(q)
         for k, actuator in enumerate(forms):
-            for name, coefficient in actuator.joints:
-                out[k, self._scalar[name][1]] += coefficient
+            if actuator.path is None:
+                for name, coefficient in actuator.joints:
+                    out[k, self._scalar[name][1]] += coefficient
+                continue
+            assert q is not None  # set above for a spatial tendon
+            for j0, p0, j1, p1, weight in actuator.path.segments(q):
+                ends = []
+                for joint, point in ((j0, p0), (j1, p1)):
+                    placement = self.data.oMi[joint]
+                    world_point = placement.rotation @ point + placement.translation
+                    if joint not in jacobians:
+                        jacobians[joint] = np.asarray(
+                            pin.getJointJacobian(
+                                self.model, self.data, joint, pin.ReferenceFrame.WORLD
+                            )
+                        )
+                    J = jacobians[joint]
+                    ends.append((world_point, J[:3] - np.cross(world_point, J[3:].T).T))
+                (a, J_a), (b, J_b) = ends
+                length = float(np.linalg.norm(b - a))
+                if length > 0:
+                    out[k] += weight * ((b - a) / length) @ (J_b - J_a)
         return out
 
     def out_of_range(
@@ -338,9 +390,33 @@ class LoopModel:
 
     def unit(self, name: str) -> str:
         """The unit of joint ``name``'s value: ``m`` for a prismatic joint, ``rad`` for
-        the others (revolute and continuous)."""
+        the others (revolute and continuous); of a held tendon (:meth:`held_tendons`),
+        ``m`` when one of its joints is prismatic, else ``rad``."""
+        tendon = self.held_tendons().get(name)
+        if tendon is not None:
+            units = {self.unit(joint) for joint, _ in tendon.joints}
+            return "m" if "m" in units else "rad"
         shortname = self.model.joints[self.model.getJointId(name)].shortname()
         return "m" if shortname in _TRANSLATIONS else "rad"
+
+    def held_tendons(self) -> dict[str, Actuator]:
+        """The fixed-tendon actuators that a configuration can be asked at, by name (an
+        ``--actuators NAME=value`` or a scan coordinate: the tendon's length
+        ``Σ coef·q`` held at the value while mounting, :func:`mount`); those named like a
+        joint are left out (the joint is meant)."""
+        joints = {str(n) for n in self.model.names}
+        return {
+            a.name: a
+            for a in self.actuators
+            if a.transmission == "tendon"
+            and a.name not in joints
+            and all(j in self.columns for j, _ in a.joints)
+        }
+
+    def coordinates(self) -> tuple[str, ...]:
+        """The actuators' coordinates of a configuration: the actuated joints, then the
+        held tendons (:meth:`held_tendons`)."""
+        return (*self.actuated, *self.held_tendons())
 
     def velocity(self, by_name: Mapping[str, float]) -> FloatArray:
         """A velocity ``v`` (shape ``(model.nv,)``) from joint rates by name (``name`` for
@@ -430,9 +506,14 @@ class LoopModel:
         return q
 
     def joint_values(self, q: FloatArray, names: Sequence[str]) -> dict[str, float]:
-        """The value of each one-coordinate joint of ``names`` at ``q``."""
+        """The value of each one-coordinate joint of ``names`` at ``q``, and of each held
+        tendon's length ``Σ coef·q`` (:meth:`held_tendons`)."""
         out = {}
+        tendons = self.held_tendons()
         for name in names:
+            if name in tendons:
+                out[name] = sum(c * float(q[self._scalar[j][0]]) for j, c in tendons[name].joints)
+                continue
             joint = self.model.joints[self.model.getJointId(name)]
             if joint.nq == 2 and joint.nv == 1:
                 out[name] = float(np.arctan2(q[joint.idx_q + 1], q[joint.idx_q]))
@@ -1506,7 +1587,9 @@ def mount(
     nearest: bool = True,
     closure: ClosureTolerance | None = None,
 ) -> Mounting:
-    """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values).
+    """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values;
+    a held tendon of ``fixed``, :meth:`LoopModel.held_tendons`, held at its length by
+    one more row ``Σ coef·q − value``, a coupling of the mounting alone).
 
     First minimum-norm Gauss–Newton steps ``δv = −K⁺ r`` on the scaled residual (the
     Moore–Penrose step moves ``q`` as little as the linearised closure allows: to first
@@ -1527,8 +1610,16 @@ def mount(
 
     closure = closure or ClosureTolerance()
     fixed = dict(fixed or {})
-    start = lm.configuration(fixed, q0)
-    held = set(fixed)
+    tendons = lm.held_tendons()
+    lengths = {k: v for k, v in fixed.items() if k in tendons}
+    if lengths:  # each held tendon: one more row, its length less the value asked
+        holds = tuple(
+            Coupling(f"{k} held", "tendon", tendons[k].joints, (), (0.0, 0.0), (v, 0, 0, 0, 0))
+            for k, v in lengths.items()
+        )
+        lm = dataclasses.replace(lm, couplings=(*lm.couplings, *holds))
+    start = lm.configuration({k: v for k, v in fixed.items() if k not in lengths}, q0)
+    held = set(fixed) - set(lengths)
     free = lm.dofs([j for j in lm.joints if j not in held])
     initial = _gaps(lm, lm.residual(start))
     limits = closure.limits(lm, start)

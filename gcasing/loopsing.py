@@ -190,7 +190,7 @@ def cut_joints(lm: LoopModel) -> set[str]:
 
 
 def _actuator_split(
-    lm: LoopModel, cols: list[int], norms: FloatArray
+    lm: LoopModel, q: FloatArray, cols: list[int], norms: FloatArray
 ) -> tuple[FloatArray, FloatArray, list[int] | None]:
     """The actuators in the column-normalised coordinates of :func:`_scaled`: their
     rows ``R`` (one per actuator, :meth:`LoopModel.actuator_rows`, each of unit norm; a
@@ -198,7 +198,7 @@ def _actuator_split(
     the passive motions ``R y = 0``, and, when every actuator is a joint of its own,
     their column indices (``P`` is then exactly the other columns of the identity, as
     ZFB split ``K = [K_a K_p]``)."""
-    rows = lm.actuator_rows()[:, cols] / norms
+    rows = lm.actuator_rows(q)[:, cols] / norms
     n = len(cols)
     if rows.shape[0] == 0:
         return np.zeros((0, n)), np.eye(n), []
@@ -269,7 +269,7 @@ def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) 
 
     lm.residual(q)  # updates the Jacobians and frame placements at q
     world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    rows = []
+    rows = [np.zeros((0, len(cols)))]  # a mechanism of couplings alone has no cut frame
     for loop in lm.loops:
         J = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids[loop.frame_a], world)
         J = J[:, cols] / norms
@@ -385,6 +385,13 @@ def _spins(
     return out
 
 
+def _top(K: FloatArray) -> float:
+    """The largest singular value of the column-normalised ``K``: the scale of its rank
+    tolerance; 1 (a unit column's) when ``K`` has no rows (a mechanism whose only
+    coupling is by tendon actuators has no closure row)."""
+    return float(np.linalg.svd(K, compute_uv=False)[0]) if K.shape[0] else 1.0
+
+
 def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> FloatArray:
     """An orthonormal basis of the idle motions at ``q`` (in column-normalised
     coordinates over :meth:`LoopModel.dofs`): the motions of ``K q̇ = 0`` in which
@@ -393,7 +400,7 @@ def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> F
     (:func:`_spins`: a cluster of bodies held by two joints or more turning about a
     line, all else still)."""
     K, norms, cols = _scaled(lm, q, tol)
-    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    top = _top(K)
     B = _body_rows(lm, q, norms, cols)
     still = _null(np.vstack([K, B]), tol, top)
     spins = _spins(lm, K / top, B, _bodies(lm), cols, tol) if top > 0 else []
@@ -411,7 +418,7 @@ def _singular_values(matrix: FloatArray) -> FloatArray:
 
 def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     K, norms, cols = _scaled(lm, q, tol)
-    top = float(np.linalg.svd(K, compute_uv=False)[0])
+    top = _top(K)
     C = _cut_rows(lm, q, norms, cols)
     N = _null(K, tol, top)
     idle = idle_basis(lm, q, tol)
@@ -422,7 +429,7 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
         M = u[:, : int(np.sum(s > 0.5))]
     else:
         M = N
-    rows, passive, act = _actuator_split(lm, cols, norms)
+    rows, passive, act = _actuator_split(lm, q, cols, norms)
     A = rows @ M
     s_a = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
     # Motions holding every cut frame still: null([K; C]), less the idle ones among them.
@@ -436,7 +443,8 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
         "H": H,
         "s_h": s_h,
         "idle_held": idle_held,
-        "serial": int(np.sum(s_h <= tol * top)) - idle_held,
+        # Without a loop there is no cut frame to hold still: no serial singularity.
+        "serial": int(np.sum(s_h <= tol * top)) - idle_held if lm.loops else 0,
         "norms": norms,
         "cols": cols,
         "idle": idle,
@@ -560,7 +568,7 @@ def loop_verdict(
     # Serial measure: [K; C]'s singular value after its generic null space.
     s_h = c["s_h"]
     count = s_h.size - c["idle_held"] - generic.serial
-    sigma_serial = float(s_h[count - 1] / c["top"]) if 0 < count <= s_h.size else 1.0
+    sigma_serial = float(s_h[count - 1] / c["top"]) if 0 < count <= s_h.size and lm.loops else 1.0
     parallel = (m - r) > locked_generic
     serial = c["serial"] > generic.serial
     uncontrolled: dict[str, float] = {}
@@ -674,11 +682,10 @@ def _follow(
     ``q0`` (with ``values`` set)."""
     import dataclasses
 
-    from gcasing.loops import _weights, distance
+    from gcasing.loops import distance
 
     here = lm.joint_values(q0, list(values))
-    weights = _weights(lm)
-    scale = {k: float(weights[lm.columns[k][0]]) for k in values}
+    scale = {k: 1.0 / lm.length_scale if lm.unit(k) == "m" else 1.0 for k in values}
     span = max((abs(v - here[k]) * scale[k] for k, v in values.items()), default=0.0)
     steps = max(1, math.ceil(span / MAX_ACTUATOR_STEP - 1e-12))
     q = q0
@@ -703,7 +710,8 @@ def _follow(
     assert mounting is not None
     if steps == 1:
         return mounting
-    return dataclasses.replace(mounting, distance=distance(lm, lm.configuration(values, q0), q))
+    joints = {k: v for k, v in values.items() if k not in lm.held_tendons()}
+    return dataclasses.replace(mounting, distance=distance(lm, lm.configuration(joints, q0), q))
 
 
 def _approach(
@@ -787,18 +795,20 @@ class LoopSession:
             "closed",
             mounting,
             verdict,
-            lm.joint_values(mounting.q, lm.actuated),
+            lm.joint_values(mounting.q, lm.coordinates()),
             out_of_range=lm.out_of_range(mounting.q),
         )
 
     def actuator_space(self) -> ActuatorSpace:
-        """The actuators as a scan's coordinates (their mounted values as home)."""
+        """The actuators as a scan's coordinates (their mounted values as home): the
+        actuated joints and the fixed-tendon actuators (:meth:`LoopModel.coordinates`)."""
         lm = self.model
+        names = lm.coordinates()
         return ActuatorSpace(
             lm.name,
-            list(lm.actuated),
-            lm.joint_values(self.start.q, lm.actuated),
-            {name: lm.unit(name) for name in lm.actuated},
+            list(names),
+            lm.joint_values(self.start.q, names),
+            {name: lm.unit(name) for name in names},
         )
 
     def walk(self, requests: list[dict[str, float]]) -> list[LoopPose]:
@@ -919,8 +929,13 @@ def session_header(session: LoopSession) -> list[str]:
     """The first lines of a session's table: the file, its mounting, its generic ranks."""
     lm, start, g = session.model, session.start, session.generic
     return [
-        f"{lm.name} ({lm.path}; {lm.source_label}): {len(lm.loops)} loops "
-        f"({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)}), "
+        f"{lm.name} ({lm.path}; {lm.source_label}): {len(lm.loops)} loops"
+        + (
+            f" ({', '.join(f'{x.kind} {x.frame_a}~{x.frame_b}' for x in lm.loops)})"
+            if lm.loops
+            else ""
+        )
+        + ", "
         + (
             f"{len(lm.couplings)} couplings ({', '.join(c.name for c in lm.couplings)}), "
             if lm.couplings
@@ -1131,7 +1146,7 @@ def map_row(pose: LoopPose, gca: Any = None) -> Any:
 
 def csv_header(session: LoopSession) -> list[str]:
     """The CSV header of a session's rows: its actuators, then :data:`CSV_COLUMNS`."""
-    return [*session.model.actuated, *CSV_COLUMNS]
+    return [*session.model.coordinates(), *CSV_COLUMNS]
 
 
 def _motion_field(values: dict[str, float]) -> str:
@@ -1141,7 +1156,7 @@ def _motion_field(values: dict[str, float]) -> str:
 def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
     """One pose as CSV fields (numbers in full precision; motions ``name:rate ...``)."""
     where = pose.actuators or pose.request
-    head = [repr(float(where[a])) if a in where else "" for a in session.model.actuated]
+    head = [repr(float(where[a])) if a in where else "" for a in session.model.coordinates()]
     v, m = pose.verdict, pose.mounting
     if pose.status != "closed" or v is None:
         return [*head, pose.status, pose.status, *[""] * 13, pose.message, ""]
@@ -1193,7 +1208,7 @@ actuator columns are floats."""
 def column_types(session: LoopSession) -> list[tuple[str, str]]:
     """The columns of :func:`csv_header`, each with its kind: the actuators ``float``,
     the others as :data:`CSV_KINDS` says (the schema of a scan's Parquet rows)."""
-    width = len(session.model.actuated)
+    width = len(session.model.coordinates())
     header = csv_header(session)
     return [(name, "float" if k < width else CSV_KINDS[name]) for k, name in enumerate(header)]
 

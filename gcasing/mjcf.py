@@ -2,13 +2,15 @@
 
 The file is compiled by MuJoCo's own compiler (``mujoco.MjSpec``), so that defaults,
 ``childclass``, angle units, ``ref``, frames and the anchors of equality constraints
-mean what they mean to MuJoCo; meshes, height fields, textures and skins are not read
-(the kinematics does not need them; Menagerie's files are used without their mesh
-files): each mesh, height-field or SDF geom becomes a 1 mm sphere before compiling, so
-that names that refer to it still resolve. From the compiled ``mjModel`` a Pinocchio
-model is built joint by joint (:func:`pinocchio_from_mujoco`) and put in a
-:class:`gcasing.loops.LoopModel` with the equality constraints as loops and couplings
-and the actuators as MuJoCo counts them (:func:`read_mjcf`).
+mean what they mean to MuJoCo; its ``<include>`` files are expanded first, read only
+from inside its folder (:func:`expand_includes`); meshes, height fields, textures and
+skins are not read (the kinematics does not need them; Menagerie's files are used
+without their mesh files): each geom that is or names a mesh, height field or SDF
+becomes a 1 mm sphere before compiling, so that names that refer to it still resolve.
+From the compiled ``mjModel`` a Pinocchio model is built joint by joint
+(:func:`pinocchio_from_mujoco`) and put in a :class:`gcasing.loops.LoopModel` with the
+equality constraints as loops and couplings and the actuators as MuJoCo counts them
+(:func:`read_mjcf`; a spatial tendon's path: :class:`SpatialPath`).
 
 **Configurations.** Pinocchio's ``q`` of a hinge or a slide is MuJoCo's ``qpos`` of
 that joint (the same number: a hinge's angle is measured as MuJoCo measures it, and the
@@ -17,8 +19,9 @@ of ``-ref`` about the axis, a slide a shift of ``-ref`` along it); a ball's and 
 joint's quaternion is MuJoCo's ``(w, x, y, z)`` written in Pinocchio's order
 ``(x, y, z, w)``. :class:`QposMap` is that mapping, in one place.
 
-(Over 600 lines: the compile, the builder and the constraints read one compiled model
-and share its helpers; splitting them would spread one mapping over several modules.)
+(Over 600 lines: the includes, the compile, the builder, the constraints and the
+spatial tendons' paths read one compiled model and share its helpers; splitting them
+would spread one mapping over several modules.)
 
 References: MuJoCo documentation, "XML Reference" (``equality``, ``tendon``,
 ``actuator``) and "Computation" (kinematics: ``mj_kinematics`` turns a hinge about its
@@ -28,6 +31,8 @@ anchor by ``qpos − qpos0``); the equality equations as ``engine_core_constrain
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -36,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from gcasing import inputs
 from gcasing._arrays import FloatArray
 from gcasing.errors import DescriptionError
 from gcasing.loops import (
@@ -59,14 +65,25 @@ MAX_JOINTS = 256
 bodies, counted as :data:`MAX_BODIES`): the verdict's dense linear algebra grows with
 the cube of the joints (a 300-joint chain used to take gigabytes)."""
 
+MIN_INERTIA = 1e-12
+"""The lower bound (kg m², MuJoCo's ``compiler boundinertia``) on each body's principal
+inertias when the file's own bound is lower: a 1 mm sphere of density 1000 has about
+``1.7e-12``, so the bound changes the inertia of nothing but degenerate bodies."""
+
 # MuJoCo's mjtJoint values (mjFREE 0, mjBALL 1, mjSLIDE 2, mjHINGE 3: mjmodel.h).
 _FREE, _BALL, _SLIDE, _HINGE = 0, 1, 2, 3
 _SCALAR = (_SLIDE, _HINGE)
 
 _REFUSED = {
-    "include": "<include> is not read: merge the included files first",
     "attach": "<attach> is not read: merge the attached model first",
 }
+
+MAX_INCLUDES = 64
+"""At most this many ``<include>`` elements read for one MJCF file (Menagerie's
+MS-Human-700 has 22), nested at most :data:`MAX_INCLUDE_DEPTH` deep, and at most
+``gcasing.inputs.MAX_FILE_BYTES`` of text in all."""
+
+MAX_INCLUDE_DEPTH = 8
 
 
 @dataclass(frozen=True)
@@ -124,6 +141,109 @@ def _count(element: ET.Element, multiplier: int = 1) -> Iterator[tuple[str, int]
         yield from _count(child, min(factor, 10**9))
 
 
+def _parse(path: Path, text: str) -> ET.Element:
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
+
+
+@dataclass
+class _Includes:
+    """The state of one expansion: the model file's folder (every included file is in
+    its tree), the files read and the bytes read so far."""
+
+    top: Path
+    count: int = 0
+    size: int = 0
+
+
+def _included(including: Path, element: ET.Element, state: _Includes) -> Path:
+    """The file an ``<include file=...>`` of ``including`` names: a relative path,
+    resolved from the including file's folder (as MuJoCo resolves it), inside the model
+    file's folder tree once links are followed; anything else is a one-line error
+    naming the including file and the element."""
+    name = str(element.get("file", ""))
+    what = f"<include file={name!r}>"
+    if not name.strip():
+        raise DescriptionError(f"{what}: no file named", file=str(including))
+    if Path(name).is_absolute() or name.startswith(("/", "\\")) or ":" in name:
+        raise DescriptionError(
+            f"{what}: an absolute path is not read (only a path relative to the model "
+            "file's folder)",
+            file=str(including),
+        )
+    target = (including.parent / name).resolve()
+    if not target.is_relative_to(state.top):
+        raise DescriptionError(
+            f"{what}: leads out of the model file's folder {str(state.top)!r}: not read",
+            file=str(including),
+        )
+    return target
+
+
+def _expand(path: Path, root: ET.Element, state: _Includes, stack: tuple[Path, ...]) -> None:
+    """Replace each ``<include>`` below ``root`` (of the file ``path``) by the children of
+    the included file's ``<mujoco>`` root, recursively (:func:`expand_includes`)."""
+    for parent in list(root.iter()):
+        for index, child in reversed(list(enumerate(parent))):
+            if child.tag != "include":
+                continue
+            target = _included(path, child, state)
+            what = f"<include file={child.get('file')!r}>"
+            if target in stack:
+                raise DescriptionError(f"{what}: includes itself (a cycle)", file=str(path))
+            if len(stack) > MAX_INCLUDE_DEPTH:
+                raise DescriptionError(
+                    f"{what}: includes nested deeper than {MAX_INCLUDE_DEPTH} "
+                    "(gcasing.mjcf.MAX_INCLUDE_DEPTH)",
+                    file=str(path),
+                )
+            state.count += 1
+            if state.count > MAX_INCLUDES:
+                raise DescriptionError(
+                    f"{what}: more than {MAX_INCLUDES} includes (gcasing.mjcf.MAX_INCLUDES)",
+                    file=str(path),
+                )
+            try:
+                text = inputs.read_text(target, what="included MJCF file")
+            except DescriptionError as exc:
+                raise DescriptionError(f"{what}: {exc.problem}", file=str(path)) from None
+            state.size += len(text)
+            if state.size > inputs.MAX_FILE_BYTES:
+                raise DescriptionError(
+                    f"{what}: the included files exceed "
+                    f"{inputs.MAX_FILE_BYTES // 1024**2} MiB in all",
+                    file=str(path),
+                )
+            included = _parse(target, text)
+            if included.tag != "mujoco":
+                raise DescriptionError(
+                    f"is not MJCF: its root element is <{included.tag}>, not <mujoco> "
+                    f"(included by {path.name})",
+                    file=str(target),
+                )
+            _expand(target, included, state, (*stack, target))
+            parent.remove(child)
+            for k, grandchild in enumerate(list(included)):
+                parent.insert(index + k, grandchild)
+
+
+def expand_includes(path: Path, text: str) -> ET.Element:
+    """The root of the MJCF ``text`` (of the file ``path``) with every ``<include
+    file=...>`` replaced by the children of the included file's ``<mujoco>`` root, as
+    MuJoCo does (the file named relative to the including file's folder). Only files
+    inside ``path``'s folder tree are read (a relative path without an escaping
+    ``..``, and no link leading out), each through ``gcasing.inputs.read_text``; at
+    most :data:`MAX_INCLUDES` files, :data:`MAX_INCLUDE_DEPTH` deep, no cycle."""
+    root = _parse(path, text)
+    if root.find(".//include") is None:
+        return root
+    top = path.resolve().parent
+    _expand(path, root, _Includes(top), (path.resolve(),))
+    return root
+
+
 def _check_xml(path: Path, root: ET.Element) -> None:
     """The refusals and bounds of :func:`read_mjcf` on the XML, before MuJoCo reads it."""
     if root.tag != "mujoco":
@@ -173,20 +293,19 @@ def compile_mjcf(path: Path, text: str) -> Any:
     before compiling. A MuJoCo error is one :class:`DescriptionError` line."""
     import mujoco
 
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise DescriptionError(f"is not valid XML ({exc})", file=str(path)) from None
+    root = expand_includes(path, text)
     _check_xml(path, root)
     try:
-        spec = mujoco.MjSpec.from_string(text)
+        spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
         shapes = (
             mujoco.mjtGeom.mjGEOM_MESH,
             mujoco.mjtGeom.mjGEOM_HFIELD,
             mujoco.mjtGeom.mjGEOM_SDF,
         )
         for geom in spec.geoms:
-            if geom.type in shapes:
+            # A geom naming a mesh or a height field takes its shape from it, whatever
+            # its type says (a default class may give the type, or none).
+            if geom.type in shapes or geom.meshname or geom.hfieldname:
                 geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
                 geom.size = np.array([1e-3, 0.0, 0.0])
                 geom.meshname = ""
@@ -197,6 +316,11 @@ def compile_mjcf(path: Path, text: str) -> Any:
                 spec.delete(asset)
         for material in spec.materials:
             material.textures = [""] * len(material.textures)
+        # Small spheres in place of meshes can leave a light body (a fly's head: three
+        # co-located spheres, centimetre units) with an inertia MuJoCo rejects as
+        # degenerate; a lower bound on the principal inertias keeps it compilable and
+        # changes no mass (only a mass of zero or not matters here: idle motions).
+        spec.compiler.boundinertia = max(float(spec.compiler.boundinertia), MIN_INERTIA)
         return spec.compile()
     except (ValueError, RuntimeError) as exc:
         raise DescriptionError(
@@ -419,6 +543,120 @@ def _fixed_tendon(
     return tuple(out)
 
 
+@dataclass
+class _Wrapped:
+    """One ``MjData`` for every spatial tendon of a model (an ``MjData`` of a 700-muscle
+    model is large), with MuJoCo's tendon paths at the last ``qpos`` asked."""
+
+    mj: Any
+    data: Any = None
+    qpos: FloatArray | None = None
+
+    def at(self, qpos: FloatArray) -> Any:
+        """The ``MjData`` after ``mj_kinematics``, ``mj_comPos`` and ``mj_tendon`` at
+        ``qpos`` (computed once per configuration)."""
+        import mujoco
+
+        if self.data is None:
+            self.data = mujoco.MjData(self.mj)
+        if self.qpos is None or not np.array_equal(self.qpos, qpos):
+            self.data.qpos[:] = qpos
+            mujoco.mj_kinematics(self.mj, self.data)
+            mujoco.mj_comPos(self.mj, self.data)
+            mujoco.mj_tendon(self.mj, self.data)
+            self.qpos = np.array(qpos)
+        return self.data
+
+
+@dataclass
+class SpatialPath:
+    """A spatial tendon's straight segments at a configuration
+    (:class:`gcasing.loops.TendonPath`), its path as MuJoCo's ``mj_tendon`` lays it.
+
+    The wrap objects (``tendon_adr``, ``tendon_num``, ``wrap_type``, ``wrap_objid``,
+    ``wrap_prm``) in order: a site is a point of its body; a pulley starts a branch
+    whose lengths count ``1 / divisor``; a wrapping geom (sphere, cylinder) adds the
+    two points where the path touches it, or none when the straight path misses it
+    (MuJoCo's ``wrap_xpos``, ``wrap_obj`` at that configuration: the one thing taken
+    from MuJoCo at run time, and only for a tendon that has a wrapping geom; the arc
+    between the two points is not a segment). Each point is given in the frame of the
+    Pinocchio joint its body hangs on (:func:`pinocchio_from_mujoco`)."""
+
+    mj: Any
+    tendon: int
+    built: _Built
+    wraps: bool
+    state: _Wrapped
+
+    def _local(self, body: int, point: FloatArray) -> FloatArray:
+        """A point of MuJoCo body ``body`` (in the body's frame) in its joint's frame."""
+        frame = self.built.body_frame[body]
+        return np.asarray(frame.rotation @ point + frame.translation, dtype=float)
+
+    def _points(self, q: FloatArray) -> list[tuple[str, int, FloatArray, float]]:
+        """The path's points in order: ``(kind, body, point in the body's frame,
+        divisor)``, ``kind`` ``"site"``, ``"geom"`` or ``"pulley"``."""
+        import mujoco
+
+        mj = self.mj
+        start, count = int(mj.tendon_adr[self.tendon]), int(mj.tendon_num[self.tendon])
+        objects = [
+            (int(mj.wrap_type[w]), int(mj.wrap_objid[w]), float(mj.wrap_prm[w]))
+            for w in range(start, start + count)
+        ]
+        site, pulley = int(mujoco.mjtWrap.mjWRAP_SITE), int(mujoco.mjtWrap.mjWRAP_PULLEY)
+        if not self.wraps:
+            out: list[tuple[str, int, FloatArray, float]] = []
+            for kind, obj, prm in objects:
+                if kind == site:
+                    out.append(("site", int(mj.site_bodyid[obj]), np.array(mj.site_pos[obj]), 0))
+                else:
+                    out.append(("pulley", 0, np.zeros(3), prm))
+            return out
+        data = self.state.at(self.built.qpos_map.qpos_from_q(q, np.array(mj.qpos0)))
+        adr, num = int(data.ten_wrapadr[self.tendon]), int(data.ten_wrapnum[self.tendon])
+        ids = np.asarray(data.wrap_obj).ravel()[adr : adr + num]
+        where = np.asarray(data.wrap_xpos).reshape(-1, 3)[adr : adr + num]
+        out, k = [], 0
+        for kind, obj, prm in objects:
+            if kind == site:
+                out.append(("site", int(mj.site_bodyid[obj]), np.array(mj.site_pos[obj]), 0))
+                k += 1
+            elif kind == pulley:
+                out.append(("pulley", 0, np.zeros(3), prm))
+                k += 1
+            elif k + 1 < num and ids[k] == obj and ids[k + 1] == obj:
+                body = int(mj.geom_bodyid[obj])
+                rotation = np.array(data.xmat[body]).reshape(3, 3)
+                for point in where[k : k + 2]:
+                    local = rotation.T @ (point - np.array(data.xpos[body]))
+                    out.append(("geom", body, local, float(obj)))
+                k += 2
+        return out
+
+    def segments(self, q: FloatArray) -> list[tuple[int, FloatArray, int, FloatArray, float]]:
+        """The straight segments at ``q`` (:class:`gcasing.loops.TendonPath`)."""
+        points = self._points(q)
+        out = []
+        weight = 1.0
+        for (k0, b0, p0, x0), (k1, b1, p1, x1) in itertools.pairwise(points):
+            if k0 == "pulley":
+                weight = 1.0 / x0
+                continue
+            if k1 == "pulley" or (k0 == k1 == "geom" and x0 == x1):
+                continue  # a branch's end, or the arc on a wrapping geom
+            out.append(
+                (
+                    self.built.body_joint[b0],
+                    self._local(b0, p0),
+                    self.built.body_joint[b1],
+                    self._local(b1, p1),
+                    weight,
+                )
+            )
+        return out
+
+
 def _coupling(
     mj: Any, e: int, kind: str, label: str, what: str, names: list[str], path: Path
 ) -> Coupling:
@@ -540,7 +778,36 @@ def _equalities(
     return loops, couplings, notes
 
 
-def _actuators(mj: Any, names: list[str], path: Path) -> tuple[list[Actuator], list[str]]:
+def _is_spatial(mj: Any, t: int) -> bool:
+    import mujoco
+
+    start = int(mj.tendon_adr[t])
+    return int(mj.wrap_type[start]) != int(mujoco.mjtWrap.mjWRAP_JOINT)
+
+
+def _spatial_actuator(
+    mj: Any, built: _Built, t: int, name: str, path: Path, state: _Wrapped
+) -> Actuator:
+    """The actuator of spatial tendon ``t`` (:class:`SpatialPath`); a wrap object other
+    than a site, a pulley, a sphere or a cylinder is a one-line error."""
+    import mujoco
+
+    start, count = int(mj.tendon_adr[t]), int(mj.tendon_num[t])
+    kinds = {int(mj.wrap_type[w]) for w in range(start, start + count)}
+    geoms = {int(mujoco.mjtWrap.mjWRAP_SPHERE), int(mujoco.mjtWrap.mjWRAP_CYLINDER)}
+    known = geoms | {int(mujoco.mjtWrap.mjWRAP_SITE), int(mujoco.mjtWrap.mjWRAP_PULLEY)}
+    if not kinds <= known:
+        tendon = _name(mj, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
+        raise DescriptionError(
+            f"<actuator> {name!r}: spatial tendon {tendon!r} has a wrap object that is not "
+            "a site, a pulley, a sphere or a cylinder: not read",
+            file=str(path),
+        )
+    route = SpatialPath(mj, t, built, bool(kinds & geoms), state)
+    return Actuator(name, (), "spatial", route)  # ``joints``: :func:`read_mjcf`
+
+
+def _actuators(mj: Any, built: _Built, path: Path) -> tuple[list[Actuator], list[str]]:
     """The actuators as MuJoCo counts them (``nu``): a joint transmission (``joint``,
     ``jointinparent``) on a hinge or slide drives that joint; a tendon transmission on a
     fixed tendon drives its combination of joints (``Σ coef·q̇``). Other transmissions
@@ -548,13 +815,17 @@ def _actuators(mj: Any, names: list[str], path: Path) -> tuple[list[Actuator], l
     import mujoco
 
     out: list[Actuator] = []
+    state = _Wrapped(mj)
     notes: list[str] = []
     joint_kinds = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
     for a in range(mj.nu):
         name = _name(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator{a}"
         trn, target = int(mj.actuator_trntype[a]), int(mj.actuator_trnid[a, 0])
+        names = built.joint_names
         if trn in joint_kinds and int(mj.jnt_type[target]) in _SCALAR:
             out.append(Actuator(name, ((names[target], 1.0),), "joint"))
+        elif trn == int(mujoco.mjtTrn.mjTRN_TENDON) and _is_spatial(mj, target):
+            out.append(_spatial_actuator(mj, built, target, name, path, state))
         elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
             joints = _fixed_tendon(mj, names, target, path, f"<actuator> {name!r}")
             out.append(Actuator(name, joints, "tendon"))
@@ -581,11 +852,16 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
     model_name = bytes(mj.names).split(b"\0", 1)[0].decode("utf-8", "replace")
     built = pinocchio_from_mujoco(mj, path, model_name or path.stem)
     loops, couplings, notes = _equalities(mj, built, path)
-    if not loops and not couplings:
+    tendon_driven = any(
+        int(mj.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON) for a in range(mj.nu)
+    )
+    if not loops and not couplings and not tendon_driven:
         raise DescriptionError(
-            "no <equality> connect, weld, joint or tendon constraint: no loop", file=str(path)
+            "no <equality> constraint and no tendon actuator: a tree, not a closed-loop "
+            "file (nothing couples its joints)",
+            file=str(path),
         )
-    actuators, more = _actuators(mj, built.joint_names, path)
+    actuators, more = _actuators(mj, built, path)
     coupled = {
         int(mj.eq_obj1id[e])
         for e in range(mj.neq)
@@ -609,7 +885,7 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
     for k in range(mj.nkey):
         key = _name(mj, mujoco.mjtObj.mjOBJ_KEY, k) or f"key{k}"
         keyframes[key] = built.qpos_map.q_from_qpos(np.array(mj.key_qpos[k]))
-    return LoopModel(
+    result = LoopModel(
         str(path),
         built.model,
         tuple(loops),
@@ -621,3 +897,22 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
         keyframes=keyframes,
         notes=(*notes, *more),
     )
+    if any(a.transmission == "spatial" for a in actuators):
+        # A spatial tendon's joints: the coefficients of its row at qpos0 (what it drives
+        # there: LoopModel.actuated_joints, sub_model; the rows themselves depend on q).
+        rows = result.actuator_rows(result.file_configuration())
+        result.actuators = tuple(
+            dataclasses.replace(
+                a,
+                joints=tuple(
+                    (name, float(rows[k, result.columns[name][0]]))
+                    for name in result.joints
+                    if result.columns[name][1] - result.columns[name][0] == 1
+                    and abs(float(rows[k, result.columns[name][0]])) > 1e-12
+                ),
+            )
+            if a.transmission == "spatial"
+            else a
+            for k, a in enumerate(actuators)
+        )
+    return result
