@@ -531,8 +531,9 @@ class LoopModel:
         blocks = []
         for loop in self.loops:
             fa, fb = self.frame_ids[loop.frame_a], self.frame_ids[loop.frame_b]
-            J_a = pin.getFrameJacobian(self.model, self.data, fa, world)
-            J_b = pin.getFrameJacobian(self.model, self.data, fb, world)
+            # (6, nv) also at nv = 1 (Pinocchio then returns a vector of 6)
+            J_a = np.reshape(pin.getFrameJacobian(self.model, self.data, fa, world), (6, -1))
+            J_b = np.reshape(pin.getFrameJacobian(self.model, self.data, fb, world), (6, -1))
             dv, dw = J_b[:3] - J_a[:3], J_b[3:] - J_a[3:]
             R_a, R_b = self.data.oMf[fa].rotation, self.data.oMf[fb].rotation
             d = self.data.oMf[fb].translation - self.data.oMf[fa].translation
@@ -1293,14 +1294,28 @@ class Mounting:
     relative_residual: float = 0.0
 
 
-def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
-    position, rotation = 0.0, 0.0
+def _loop_gaps(lm: LoopModel, residual: FloatArray) -> list[tuple[float, float]]:
+    """Per loop of ``lm``, the norm of its position rows (metres) and of its rotation
+    rows (radians) in ``residual`` (:meth:`LoopModel.residual`)."""
+    out = []
     row = 0
     for loop in lm.loops:
         split = row + loop.position_rows
-        position = max(position, float(np.linalg.norm(residual[row:split])))
-        rotation = max(rotation, float(np.linalg.norm(residual[split : row + loop.rows])))
+        out.append(
+            (
+                float(np.linalg.norm(residual[row:split])),
+                float(np.linalg.norm(residual[split : row + loop.rows])),
+            )
+        )
         row += loop.rows
+    return out
+
+
+def _gaps(lm: LoopModel, residual: FloatArray) -> tuple[float, float]:
+    per_loop = _loop_gaps(lm, residual)
+    position = max((p for p, _ in per_loop), default=0.0)
+    rotation = max((r for _, r in per_loop), default=0.0)
+    row = sum(loop.rows for loop in lm.loops)
     if residual.size > row:  # the couplings' rows (radians, or metres of a slide)
         rotation = max(rotation, float(np.max(np.abs(residual[row:]))))
     return position, rotation
@@ -1496,6 +1511,72 @@ def _pull_back(
     return q, steps, gradient
 
 
+_NAMED_OPEN = 3  # the open loops a failed mounting names
+_ALONE_CHECKS = 32  # the open loops (the widest first) it tries to close alone
+
+
+def _open_loops(
+    lm: LoopModel,
+    q: FloatArray,
+    free: list[int],
+    tol: float,
+    limits: tuple[float, float],
+    held: bool = False,
+) -> str:
+    """Where a failed mounting stays open, for its error line, e.g. ``"; 5 of 11 loops
+    stay open even alone (check their type and frames): closedloop10_A~closedloop10_B
+    0.0205 m, 0.0508 rad; ...; 2 more"`` (example-parallel-robots' kangaroo_like).
+
+    Each loop open at ``q`` (the closest configuration found: gap above ``limits``) is
+    closed again alone, every other loop and coupling removed, the same joints free,
+    from ``q`` (:func:`_close`; the :data:`_ALONE_CHECKS` widest open). A loop that stays
+    open alone cannot be met by the joints between its two frames near there, whatever
+    the rest of the mechanism does: its type (a ``6d`` weld where the joints leave
+    fewer than six motions between the frames) or its frames are the place to look;
+    those are named, with their gap alone, the widest first (position over the length
+    scale plus rotation). When every open loop closes alone, the loops conflict with one
+    another, and the widest open at ``q`` are named. With joints ``held`` (not in
+    ``free``), a loop open alone may be open only because of them: the line says so
+    instead of pointing at the file. Couplings are not named (their gap is in the
+    residual's radians)."""
+    from dataclasses import replace
+
+    def width(gap: tuple[float, float]) -> float:
+        return gap[0] / lm.length_scale + gap[1]
+
+    gaps = _loop_gaps(lm, lm.residual(q))
+    open_ = sorted(
+        (k for k, gap in enumerate(gaps) if not _within(gap, limits)),
+        key=lambda k: -width(gaps[k]),
+    )
+    if not open_:
+        return ""
+    alone_open = []
+    for k in open_[:_ALONE_CHECKS]:
+        alone = replace(lm, loops=(lm.loops[k],), couplings=())
+        closed, norm, _ = _close(alone, q, free, tol, _MAX_ITERATIONS, limits)
+        gap = _gaps(alone, alone.residual(closed))
+        if norm > tol and not _within(gap, limits):
+            alone_open.append((k, gap))
+    if alone_open:
+        alone_open.sort(key=lambda item: -width(item[1]))
+        named = alone_open
+        why = "with those joints held" if held else "(check their type and frames)"
+        head = f"{len(alone_open)} of {len(lm.loops)} loops stay open even alone {why}"
+    else:
+        named = [(k, gaps[k]) for k in open_]
+        head = f"{len(open_)} of {len(lm.loops)} loops open, each closes alone (they conflict)"
+    parts = []
+    for k, gap in named[:_NAMED_OPEN]:
+        loop = lm.loops[k]
+        text = f"{loop.frame_a}~{loop.frame_b} {gap[0]:.3g} m"
+        if loop.rows > loop.position_rows:
+            text += f", {gap[1]:.3g} rad"
+        parts.append(text)
+    more = f"; {len(named) - _NAMED_OPEN} more" if len(named) > _NAMED_OPEN else ""
+    return f"; {head}: {'; '.join(parts)}{more}"
+
+
 def mount(
     lm: LoopModel,
     q0: FloatArray,
@@ -1541,6 +1622,7 @@ def mount(
             f"{lm.path}: no closed configuration found{what}: residual "
             f"{final[0]:.3g} m, {final[1]:.3g} rad after {iterations} steps from a gap of "
             f"{initial[0]:.3g} m, {initial[1]:.3g} rad (tolerance {closure.describe(limits)})"
+            f"{_open_loops(lm, q, free, tol, limits, bool(fixed))}"
         )
     pulls, gradient = 0, math.nan
     if nearest:

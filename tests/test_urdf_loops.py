@@ -7,6 +7,7 @@ closure Jacobian's rank against Pinocchio's own constraint models
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -418,3 +419,79 @@ def test_a_mimic_of_an_unknown_joint_is_one_line(tmp_path: Path) -> None:
     urdf = _five_bar_with_mimic(tmp_path, '<mimic joint="mot9"/>')
     with pytest.raises(DescriptionError, match=r"'mot9' is not a one-coordinate joint"):
         read_loop_model(urdf)
+
+
+# --- a file that cannot close: the error line names the loops to look at ----------------
+
+
+def _revolute(name: str, parent: str, child: str, xyz: str = "0 0 0") -> str:
+    return (
+        f'<link name="{child}">{_inertial()}</link>'
+        f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="0 0 1"/>'
+        '<limit effort="1" velocity="1" lower="-3" upper="3"/></joint>'
+    )
+
+
+def _frame(name: str, parent: str, xyz: str, rpy: str = "0 0 0") -> str:
+    return (
+        f'<link name="{name}"/><joint name="{name}_frame" type="fixed">'
+        f'<origin xyz="{xyz}" rpy="{rpy}"/><parent link="{parent}"/><child link="{name}"/></joint>'
+    )
+
+
+def test_an_inconsistent_file_names_the_loops_open_even_alone(tmp_path: Path) -> None:
+    """The two defects of example-parallel-robots' kangaroo files (docs/closed-loops.md),
+    each on its own branch of one base, beside a loop that closes:
+
+    - ``far~tip`` (as kangaroo_like_2legs' point loops): a point loop whose rod is too
+      short: ``tip`` 1 m from the axis of ``j1``, ``far`` 3 m from it, so
+      ``|tip − far| ≥ 3 − 1 = 2 m`` at every angle (the triangle inequality);
+    - ``weld_a~weld_b`` (as kangaroo_like's ``6d`` loops): a ``6d`` weld across two
+      revolutes about z whose frames' z axes are 0.3 rad apart (``weld_b``'s rpy
+      ``0.3 0 0``): a turn about z on either side keeps the angle between the z axes, so
+      the rotation gap is at least 0.3 rad, reached with the position closed (q = 0);
+    - ``ok_a~ok_b`` closes (at ``j4 = π/2``).
+
+    The line names the first two with those gaps and not the third."""
+    parts = ['<robot name="inconsistent">', '<link name="base"/>']
+    parts += [_revolute("j1", "base", "l1"), _frame("tip", "l1", "1 0 0")]
+    parts.append(_frame("far", "base", "3 0 0"))
+    parts += [_revolute("j2", "base", "l2", "0 -5 0"), _revolute("j3", "l2", "l3", "1 0 0")]
+    parts += [_frame("weld_b", "l3", "1 0 0", "0.3 0 0"), _frame("weld_a", "base", "2 -5 0")]
+    parts += [_revolute("j4", "base", "l4", "0 5 0"), _frame("ok_b", "l4", "1 0 0")]
+    parts += [_frame("ok_a", "base", "0 6 0"), "</robot>"]
+    (tmp_path / "robot.urdf").write_text("\n".join(parts), encoding="utf-8")
+    (tmp_path / "robot.yaml").write_text(
+        "closed_loop: [['far', 'tip'], ['weld_a', 'weld_b'], ['ok_a', 'ok_b']]\n"
+        "type: ['3d', '6d', '3d']\nname_mot: ['j1']\n"
+    )
+    line = _one_line("check", tmp_path / "robot.urdf")
+    assert "no closed configuration found" in line
+    assert "2 of 3 loops stay open even alone (check their type and frames)" in line
+    assert "ok_a" not in line
+    far = re.search(r"far~tip ([-+.e0-9]+) m[;)]?", line)
+    weld = re.search(r"weld_a~weld_b ([-+.e0-9]+) m, ([-+.e0-9]+) rad", line)
+    assert far is not None and weld is not None, line
+    # the line gives 3 significant digits
+    assert abs(float(far.group(1)) - 2.0) <= 0.005
+    assert float(weld.group(1)) < 1e-9 and abs(float(weld.group(2)) - 0.3) <= 0.0005
+
+
+def test_loops_that_close_alone_but_not_together_are_named_as_conflicting(
+    tmp_path: Path,
+) -> None:
+    """One link turning about z at the origin carries ``t1`` and ``t2`` at (1, 0, 0);
+    point loops hold them at ``a1`` = (0, 1, 0) and ``a2`` = (0, −1, 0): each closes
+    alone (the link at ±π/2), not both (one point cannot be at two places). (One
+    joint: the closure Jacobian is (rows, 1), Pinocchio's frame Jacobian a vector.)"""
+    parts = ['<robot name="conflict">', '<link name="base"/>', _revolute("j1", "base", "l1")]
+    parts += [_frame("t1", "l1", "1 0 0"), _frame("t2", "l1", "1 0 0")]
+    parts += [_frame("a1", "base", "0 1 0"), _frame("a2", "base", "0 -1 0"), "</robot>"]
+    (tmp_path / "robot.urdf").write_text("\n".join(parts), encoding="utf-8")
+    (tmp_path / "robot.yaml").write_text(
+        "closed_loop: [['a1', 't1'], ['a2', 't2']]\ntype: ['3d', '3d']\nname_mot: ['j1']\n"
+    )
+    line = _one_line("check", tmp_path / "robot.urdf")
+    assert "2 of 2 loops open, each closes alone (they conflict): a" in line
+    assert "a1~t1" in line and "a2~t2" in line and "even alone" not in line
