@@ -868,13 +868,45 @@ def _on_z_axis(model: Any, frame: int, point: int) -> bool:
     return bool(offset[2] > 0 and np.linalg.norm(offset[:2]) <= 1e-6 * offset[2])
 
 
-def _no_loops(path: Path) -> str:
-    """What was looked for, when a URDF has neither a sidecar nor closing frames."""
+_GEPETTO_FRAME = re.compile(r"closedloop(\d+)_([AB])(_\w*)?")
+"""A loop frame as example-parallel-robots names them (``closedloop3_A``,
+``closedloop3_B_6D``; not the frame of its fixed joint, ``closedloop3_A_frame``, as
+upstream's ``getNameFrameConstraint`` skips it): its loader reads them only through a
+sidecar."""
+
+
+def _no_loops(path: Path, model: Any) -> str:
+    """What was looked for, when a URDF has neither a sidecar nor closing frames; and,
+    when its frames are named as example-parallel-robots names its loop frames
+    (``closedloopK_A`` / ``closedloopK_B``, kangaroo_like_2leg's ``closedloop3_A_6D``),
+    the pairs found: upstream's loader reads them only from a sidecar's
+    ``closed_loop`` and ``type`` (``completeRobotLoader``; ``getNameFrameConstraint``,
+    which pairs them by name, is deprecated and makes every loop ``6d``), so gcasing
+    does not guess their types either."""
     names = dict.fromkeys(["robot.yaml", path.with_suffix(".yaml").name])
+    pairs: dict[str, dict[str, str]] = {}
+    for frame in model.frames:
+        match = _GEPETTO_FRAME.fullmatch(str(frame.name))
+        if match and "frame" not in str(frame.name):  # not the fixed joint's frame
+            pairs.setdefault(match.group(1), {})[match.group(2)] = str(frame.name)
+    found = [
+        (p["A"], p["B"])
+        for _, p in sorted(pairs.items(), key=lambda kv: int(kv[0]))
+        if len(p) == 2
+    ]
+    hint = ""
+    if found:
+        first = f"{found[0][0]}~{found[0][1]}"
+        hint = (
+            f"; its frames name {len(found)} loop{'s' if len(found) > 1 else ''} as "
+            "example-parallel-robots does "
+            f"({first}{', ...' if len(found) > 1 else ''}), which upstream reads only from "
+            "a sidecar (closed_loop, type 3d/6d)"
+        )
     return (
         f"no loop found: no loop sidecar ({', '.join(names)}, or the one YAML file with a "
         "closed_loop key beside it) and no closing_NAME_1 / closing_NAME_2 frames "
-        "(onshape-to-robot): give --loops FILE"
+        f"(onshape-to-robot): give --loops FILE{hint}"
     )
 
 
@@ -917,7 +949,7 @@ def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
     if sidecar is None:
         loops = closing_loops(model, path)
         if not loops:
-            raise DescriptionError(_no_loops(path), file=str(path))
+            raise DescriptionError(_no_loops(path, model), file=str(path))
         if len(loops) > MAX_LOOPS:
             raise DescriptionError(f"{len(loops)} loops: at most {MAX_LOOPS}", file=str(path))
         motors = _transmission_joints(ET.fromstring(text))

@@ -110,6 +110,15 @@ def test_no_loops_says_what_was_looked_for(tmp_path: Path) -> None:
     line = _one_line("check", tmp_path / "fivebar.urdf")
     assert "no loop sidecar (robot.yaml, fivebar.yaml, or the one YAML file" in line
     assert "closing_NAME_1 / closing_NAME_2 frames" in line
+    # Gepetto's loop frames, named but without their sidecar (kangaroo_like_2leg)
+    assert line.endswith(
+        "its frames name 1 loop as example-parallel-robots does "
+        "(closedloop1_A~closedloop1_B), which upstream reads only from a sidecar "
+        "(closed_loop, type 3d/6d)"
+    )
+    lone = FIVEBAR.read_text(encoding="utf-8").replace("closedloop1_B", "tip_B")
+    (tmp_path / "fivebar.urdf").write_text(lone, encoding="utf-8")
+    assert "example-parallel-robots" not in _one_line("check", tmp_path / "fivebar.urdf")
 
 
 # --- onshape-to-robot closing_* frames ---------------------------------------------------
