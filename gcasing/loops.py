@@ -335,10 +335,11 @@ class LoopModel:
                     placement = self.data.oMi[joint]
                     world_point = placement.rotation @ point + placement.translation
                     if joint not in jacobians:
-                        jacobians[joint] = np.asarray(
+                        jacobians[joint] = np.reshape(
                             pin.getJointJacobian(
                                 self.model, self.data, joint, pin.ReferenceFrame.WORLD
-                            )
+                            ),
+                            (6, -1),
                         )
                     J = jacobians[joint]
                     ends.append((world_point, J[:3] - np.cross(world_point, J[3:].T).T))
@@ -665,6 +666,7 @@ class LoopModel:
         """Each joint's child body twist map (world frame, (v; ω)), shape ``(6, nv)``:
         the columns of ``data.J`` of the joints that support it (after :meth:`_update`)."""
         self._update(q)
+        screws = np.reshape(self.data.J, (6, -1))  # a vector when nv = 1
         out = {}
         for jid in range(1, self.model.njoints):
             support = [s for s in self.model.supports[jid] if s > 0]
@@ -672,7 +674,7 @@ class LoopModel:
             for s in support:
                 joint = self.model.joints[s]
                 cols = slice(joint.idx_v, joint.idx_v + joint.nv)
-                J[:, cols] = self.data.J[:, cols]
+                J[:, cols] = screws[:, cols]
             out[str(self.model.names[jid])] = J
         return out
 

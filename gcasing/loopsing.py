@@ -179,7 +179,8 @@ def cut_joints(lm: LoopModel) -> set[str]:
                 pin.computeJointJacobians(m, data, lm.neutral())
                 pin.updateFramePlacements(m, data)
             joint = m.joints[jid]
-            omega = data.J[3:, joint.idx_v] if joint.nv == 1 else np.zeros(3)
+            screws = np.reshape(data.J, (6, -1))  # a vector when nv = 1
+            omega = screws[3:, joint.idx_v] if joint.nv == 1 else np.zeros(3)
             norm = float(np.linalg.norm(omega))
             gap = data.oMf[fids[0]].translation - data.oMi[jid].translation
             off = gap - (gap @ omega) * omega / norm**2 if norm > 0.5 else gap
@@ -272,6 +273,7 @@ def _cut_rows(lm: LoopModel, q: FloatArray, norms: FloatArray, cols: list[int]) 
     rows = [np.zeros((0, len(cols)))]  # a mechanism of couplings alone has no cut frame
     for loop in lm.loops:
         J = pin.getFrameJacobian(lm.model, lm.data, lm.frame_ids[loop.frame_a], world)
+        J = np.reshape(J, (6, -1))  # a vector when nv = 1
         J = J[:, cols] / norms
         J[:3] /= lm.length_scale
         rows.append(lm.transmitted(loop, J))
@@ -388,8 +390,11 @@ def _spins(
 def _top(K: FloatArray) -> float:
     """The largest singular value of the column-normalised ``K``: the scale of its rank
     tolerance; 1 (a unit column's) when ``K`` has no rows (a mechanism whose only
-    coupling is by tendon actuators has no closure row)."""
-    return float(np.linalg.svd(K, compute_uv=False)[0]) if K.shape[0] else 1.0
+    coupling is by tendon actuators has no closure row) or is zero (every loop
+    redundant: a point held on its link's axis). A zero scale would make every motion
+    null, a motor's turn of a massive link an "idle" one."""
+    top = float(np.linalg.svd(K, compute_uv=False)[0]) if K.shape[0] else 0.0
+    return top if top > 0 else 1.0
 
 
 def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> FloatArray:

@@ -469,7 +469,7 @@ class _Geometry:
                 "joints and ball joints only",
                 file=lm.path,
             )
-        column = self.data.J[:, model.idx_v]
+        column = np.reshape(self.data.J, (6, -1))[:, model.idx_v]  # a vector when nv = 1
         omega, v = column[3:], column[:3]
         kind, axis = ("R", omega) if float(np.linalg.norm(omega)) > 0.5 else ("P", v)
         axis = self.R.T @ axis
@@ -734,6 +734,7 @@ def _platform_rates(
     geometry = _Geometry(lm, topo, q)
     fid = _frame_id(lm, topo.platform)
     J = pin.getFrameJacobian(m, geometry.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    J = np.reshape(J, (6, -1))  # a vector when nv = 1
     T = J[:, cols] @ N
     v, omega = geometry.R.T @ T[:3], geometry.R.T @ T[3:]
     R, origin = geometry.frame(topo.platform)

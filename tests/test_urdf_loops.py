@@ -504,3 +504,20 @@ def test_loops_that_close_alone_but_not_together_are_named_as_conflicting(
     line = _one_line("check", tmp_path / "robot.urdf")
     assert "2 of 2 loops open, each closes alone (they conflict): a" in line
     assert "a1~t1" in line and "a2~t2" in line and "even alone" not in line
+
+
+def test_a_one_joint_mechanism_is_judged_whole(tmp_path: Path) -> None:
+    """One actuated link turning about z, its point (0, 0, 1) on the axis held by a point
+    loop: the loop never opens, so the link keeps its one motion (mobility 1, fully
+    actuated), by the whole pipeline (mounting, verdict, cut rows, topology) on a model
+    whose frame Jacobians Pinocchio returns as vectors (nv = 1)."""
+    parts = ['<robot name="pinned">', '<link name="base"/>', _revolute("j1", "base", "l1")]
+    parts += [_frame("t1", "l1", "0 0 1"), _frame("a1", "base", "0 0 1"), "</robot>"]
+    (tmp_path / "robot.urdf").write_text("\n".join(parts), encoding="utf-8")
+    (tmp_path / "robot.yaml").write_text(
+        "closed_loop: [['a1', 't1']]\ntype: ['3d']\nname_mot: ['j1']\n"
+    )
+    result = CliRunner().invoke(app, ["check", str(tmp_path / "robot.urdf"), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    pose = json.loads(result.output)["poses"][0]
+    assert (pose["mobility"], pose["actuation"]) == (1, "full")
