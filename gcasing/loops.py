@@ -302,6 +302,26 @@ class LoopModel:
         forms = self.actuator_forms
         return tuple(dict.fromkeys(j for a in forms for j, c in a.joints if c != 0))
 
+    def coupled(self, joints: Iterable[str]) -> set[str]:
+        """``joints`` with every joint a coupling ties to them, transitively (a coupling
+        between two joints, or between tendons: all their joints)."""
+        out = set(joints)
+        grown = True
+        while grown:
+            grown = False
+            for c in self.couplings:
+                names = {j for j, _ in (*c.first, *c.second)}
+                if names & out and not names <= out:
+                    out |= names
+                    grown = True
+        return out
+
+    def driven_joints(self) -> set[str]:
+        """The joints the actuators move: :meth:`actuated_joints` and every joint a
+        coupling ties to one (:meth:`coupled`: ToddlerBot's ``neck_yaw_driven``, a
+        ``<joint>`` equality's follower of the motor ``neck_yaw_drive``)."""
+        return self.coupled(self.actuated_joints())
+
     def actuator_rows(self, q: FloatArray | None = None) -> FloatArray:
         """The actuators as rows on Pinocchio's ``v`` at the configuration ``q``, shape
         ``(actuators, model.nv)``: actuator ``k``'s rate is ``rows[k] @ v`` (a joint

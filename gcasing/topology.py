@@ -418,6 +418,7 @@ class _Geometry:
 
         m = lm.model
         self.lm, self.data = lm, m.createData()
+        self.driven = lm.driven_joints()  # a leg's joint is actuated when a motor moves it
         pin.computeJointJacobians(m, self.data, q)  # WORLD: (v at the origin; ω)
         pin.updateFramePlacements(m, self.data)
         if topo.base == _link_of(lm, 0) and topo.base_joint == 0:
@@ -462,7 +463,7 @@ class _Geometry:
         model = m.joints[joint]
         point = self.point(self.data.oMi[joint].translation)
         if model.shortname() == "JointModelSpherical":
-            return _Line(name, "S", point, np.zeros(3), name in lm.actuated)
+            return _Line(name, "S", point, np.zeros(3), name in self.driven)
         if model.nv != 1:
             raise TopologyError(
                 f"joint {name!r} ({model.shortname()}) cannot be on a leg: one-coordinate "
@@ -473,7 +474,7 @@ class _Geometry:
         omega, v = column[3:], column[:3]
         kind, axis = ("R", omega) if float(np.linalg.norm(omega)) > 0.5 else ("P", v)
         axis = self.R.T @ axis
-        return _Line(name, kind, point, -axis if reverse else axis, name in lm.actuated)
+        return _Line(name, kind, point, -axis if reverse else axis, name in self.driven)
 
 
 def _size(geometry: _Geometry, centre: FloatArray) -> float:
@@ -670,7 +671,9 @@ def sub_mechanism(
             body = int(m.frames[lm.frame_ids[frame]].parentJoint)
             top = topo.platform_joint if _below(lm, body, topo.platform_joint) else topo.base_joint
             chains.append(_path(lm, top, body))
-    names = [str(m.names[j]) for chain in chains for j in chain]
+    names = lm.coupled(str(m.names[j]) for chain in chains for j in chain)
+    # A joint coupled to one of the legs' joints stays free with it: held, it would lock
+    # its partner (ToddlerBot's neck yaw follows its motor through a <joint> equality).
     joints = [j for j in lm.joints if j in names and j not in lm.springs]
     chosen = [j for j in lm.actuated if j in joints] if actuated is None else list(actuated)
     return sub_model(lm, joints, topo.loops, chosen)

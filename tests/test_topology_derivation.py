@@ -229,3 +229,27 @@ def test_a_later_pose_without_a_derived_robot_does_not_fail(monkeypatch) -> None
     code, out, _ = _check(CRANK_5BAR, "--actuators", "mot1=0.1,mot2=0.0")
     assert code == 0, out
     assert "  GCA: invalid: no derived robot at this configuration: legs meet differently" in out
+
+
+def test_a_joint_a_coupling_ties_to_a_motor_is_actuated_on_its_leg() -> None:
+    """ToddlerBot 2XC (tests/data/menagerie): its platform neck_yaw_link hangs on
+    neck_yaw_driven, which a <joint> equality ties to the motor neck_yaw_drive off the
+    leg. The derived robot's leg R (neck_yaw_driven) is actuated through the coupling
+    (it read ``GCA: SINGULAR actuation``, exit 1, at a regular pose), and the
+    sub-mechanism keeps the motor free beside it: its own closure verdict (the
+    independent check) is one motion, actuated, as the coupled pair has."""
+    from gcasing.topology import sub_mechanism
+
+    path = "tests/data/menagerie/toddlerbot_2xc/toddlerbot_2xc.xml"
+    code, out, _ = _check(path)
+    assert code == 0, out
+    assert "leg universe-neck_yaw_link: R (neck_yaw_driven)" in out
+    assert "GCA: regular" in out
+    lm = read_loop_model(path)
+    assert {"neck_yaw_driven", "neck_yaw_drive"} <= lm.driven_joints()
+    sub = sub_mechanism(lm, find_topology(lm))
+    assert "neck_yaw_drive" in sub.joints and "neck_yaw_drive" in sub.actuated
+    session = LoopSession.open(sub)
+    verdict = session.at({}).verdict
+    assert verdict is not None
+    assert (verdict.mobility, verdict.actuated_rank, verdict.actuation) == (1, 1, "full")
