@@ -360,17 +360,19 @@ def _spins(
     are solved over those columns alone. ``K``'s rows are scaled to its largest
     singular value ``tol`` is relative to (``B`` likewise)."""
     motors = set(lm.actuated)
+    position = {b: k for k, b in enumerate(bodies)}
     out = []
     for cluster, names in _clusters(lm, bodies):
         free = [j for j in names if j not in motors]
         if not free:
             continue
         idx = [cols.index(k) for k in lm.dofs(free)]
-        rows = {b: B[6 * k : 6 * k + 6][:, idx] for k, b in enumerate(bodies)}
-        first = rows[cluster[0]]
-        others = [rows[b] for b in bodies if b not in cluster]
-        same = [rows[b] - first for b in cluster[1:]]
-        S = _null(np.vstack([K[:, idx], *others, *same]), tol, 1.0)
+        blocks = B[:, idx].reshape(len(bodies), 6, len(idx))  # each body's twist rows
+        inside = [position[b] for b in cluster]
+        first = blocks[inside[0]]
+        others = np.delete(blocks, inside, axis=0).reshape(-1, len(idx))
+        same = [blocks[k] - first for k in inside[1:]]
+        S = _null(np.vstack([K[:, idx], others, *same]), tol, 1.0)
         if S.shape[1] == 0:
             continue
         W = first @ S  # the cluster's twists over those motions
