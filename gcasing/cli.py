@@ -577,181 +577,69 @@ def _yaml_options(
 
 
 def _loop_topology(session: Any, args: _LoopArgs) -> tuple[Any, str]:
-    """The base/platform/legs of a closed-loop file (:mod:`gcasing.topology`), or None and
-    the note saying why there is none (an error when a base, platform, reference point
-    or task was asked for)."""
-    from gcasing.topology import TopologyError, find_topology
+    """The base/platform/legs of a closed-loop file, or None and the note saying why
+    (:func:`gcasing.loopgroups.topology_or_note`; an error when a base, platform,
+    reference point or task was asked for)."""
+    from gcasing.loopgroups import topology_or_note
 
-    try:
-        return find_topology(session.model, args.base, args.platform, args.point), ""
-    except TopologyError as exc:
-        asked = (args.base, args.platform, args.point, args.task)
-        if any(x is not None for x in asked):
-            raise
-        return None, (
-            "closure-Jacobian verdict only: the Grassmann-Cayley classes need a platform "
-            f"and its legs: {exc.problem}"
-        )
+    asked = (args.base, args.platform, args.point, args.task)
+    return topology_or_note(
+        session.model,
+        args.base,
+        args.platform,
+        args.point,
+        strict=any(x is not None for x in asked),
+    )
 
 
-def _loop_walker(
-    session: Any, topo: Any, args: _LoopArgs, tolerance: float, note: str
-) -> tuple[Any, str]:
-    """The Grassmann-Cayley walk of ``topo`` (:class:`gcasing.topology.GcaWalk`, its
-    robot derived at the mounted configuration), or None and the one line saying why
-    no robot can be derived (``note`` when there is no ``topo``): the closure verdict
-    stands alone then, and the exit code follows it. A task or reference point the
-    user gave that does not fit the mechanism stays an error (bad input)."""
-    from gcasing.errors import GcasingError
-    from gcasing.topology import GcaWalk
+def _group_lines(result: Any, detailed: bool) -> list[str]:
+    """The text of one loop group analysed alone (:class:`gcasing.loopgroups.GroupResult`)."""
+    from gcasing.loopsing import pose_lines
 
-    if topo is None:
-        return None, note
-    if not session.model.actuated:
-        return None, (
-            "closure-Jacobian verdict only: the Grassmann-Cayley classes need actuated "
-            f"joints, and the mechanism with base {topo.base} and platform {topo.platform} "
-            "declares none (name them with --base and --actuated)"
-        )
-    try:
-        walker = GcaWalk(
-            session.model, topo, tol=tolerance, reference=session.start.q, task=args.task
-        )
-    except GcasingError as exc:
-        if getattr(exc, "element", "") in ("task", "platform_point"):
-            raise
-        return None, (
-            "closure-Jacobian verdict only: no Grassmann-Cayley robot derived with base "
-            f"{topo.base} and platform {topo.platform}: {getattr(exc, 'problem', exc)}"
-        )
-    return walker, ""
-
-
-@dataclass
-class _GroupResult:
-    """One independent loop group of a closed-loop file
-    (:func:`gcasing.topology.loop_groups`) analysed alone: its closure verdict at each
-    pose, and its derived robot's GCA result where it has one (else ``note``)."""
-
-    index: int
-    count: int
-    group: Any  # gcasing.topology.LoopGroup
-    session: Any  # LoopSession of its sub-mechanism
-    poses: list[Any]  # LoopPose of the sub-mechanism at each pose's configuration
-    topo: Any
-    walker: Any
-    gca: list[Any]
-    note: str
-
-    def passes(self, margin: float) -> bool:
-        return all(p.passes(margin) for p in self.poses) and all(
-            _gca_passes(g.result, margin) for g in self.gca
-        )
-
-    def _title(self) -> str:
-        g, lm = self.group, self.session.model
-        return (
-            f"sub-mechanism {self.index} of {self.count} (loops "
-            f"{', '.join(x.name for x in g.loops)}; base {g.base}; actuators "
-            f"{', '.join(lm.actuated) or 'none'})"
-        )
-
-    def lines(self, detailed: bool) -> list[str]:
-        from gcasing.loopsing import pose_lines
-
-        gen = self.session.generic
-        out = [
-            f"{self._title()}: generic mobility {gen.mobility}, actuated rank "
-            f"{gen.actuated_rank}, serial {gen.serial}"
-        ]
-        if self.walker is not None and self.walker.first is not None:
-            out += ["  " + x for x in _topology_lines(self.topo, self.walker.first)]
-        for k, pose in enumerate(self.poses):
-            text = pose_lines(pose, detailed=detailed)
-            if self.gca:
-                text.insert(1, _gca_line(self.gca[k].result, self.gca[k].task_determined))
-            out += ["  " + x for x in text]
-        if self.note:
-            out.append(f"  note: {self.note}")
-        return out
-
-    def document(self) -> dict[str, Any]:
-        from gcasing.loopsing import pose_row
-
-        gen, g = self.session.generic, self.group
-        rows = [pose_row(p) for p in self.poses]
-        for row, walked in zip(rows, self.gca, strict=False):
-            row["gca"] = _gca_record(walked)
-        out: dict[str, Any] = {
-            "loops": [x.name for x in g.loops],
-            "base": g.base,
-            "joints": list(g.joints),
-            "actuated": list(self.session.model.actuated),
-            "generic": {
-                "mobility": gen.mobility,
-                "actuated_rank": gen.actuated_rank,
-                "serial": gen.serial,
-                "samples": gen.samples,
-            },
-            "poses": rows,
-            "note": self.note or "closure-Jacobian verdict and Grassmann-Cayley result",
-        }
-        if self.walker is not None and self.walker.first is not None:
-            out["topology"] = _topology_document(self.topo, self.walker.first)
-        return out
-
-
-def _loop_groups(
-    session: Any, poses: list[Any], args: _LoopArgs, tolerance: float, underived: bool
-) -> list[_GroupResult]:
-    """Each independent loop group analysed alone (:func:`gcasing.topology.loop_groups`,
-    :func:`gcasing.topology.group_model`: its base the lowest body above its loops),
-    at the configurations of ``poses``: when the file has several groups, or one whose
-    base is not the root and the whole file gave no derived robot (``underived``).
-    None when ``--base`` or ``--platform`` names one sub-mechanism."""
-    import dataclasses
-
-    from gcasing.loopsing import LoopPose, LoopSession, generic_ranks, loop_verdict
-    from gcasing.topology import TopologyError, find_topology, group_model, loop_groups
-
-    if args.base is not None or args.platform is not None:
-        return []
-    lm = session.model
-    groups = loop_groups(lm)
-    if len(groups) < 2 and not (underived and groups and groups[0].base_joint != 0):
-        return []
-    own = dataclasses.replace(args, task=None, point=None)  # the file's task is the whole's
-    out = []
-    for k, group in enumerate(groups, start=1):
-        sub = group_model(lm, group)
-        generic = generic_ranks(sub, session.start.q, tolerance)
-        sub_session = LoopSession(sub, session.start, generic, tolerance)
-        rows = []
-        for pose in poses:
-            q = pose.mounting.q
-            verdict = loop_verdict(sub, q, generic, tol=tolerance)
-            values = sub.joint_values(q, sub.actuated)
-            rows.append(LoopPose(pose.request, "closed", pose.mounting, verdict, values))
-        try:
-            topo, note = find_topology(sub, group.base), ""
-        except TopologyError as exc:
-            topo, note = (
-                None,
-                (
-                    "closure-Jacobian verdict only: the Grassmann-Cayley classes need a "
-                    f"platform and its legs: {exc.problem}"
-                ),
-            )
-        walker, note = _loop_walker(sub_session, topo, own, tolerance, note)
-        gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []
-        out.append(_GroupResult(k, len(groups), group, sub_session, rows, topo, walker, gca, note))
+    g, lm, gen = result.group, result.session.model, result.session.generic
+    out = [
+        f"sub-mechanism {result.index} of {result.count} (loops "
+        f"{', '.join(x.name for x in g.loops)}; base {g.base}; actuators "
+        f"{', '.join(lm.actuated) or 'none'}): generic mobility {gen.mobility}, actuated "
+        f"rank {gen.actuated_rank}, serial {gen.serial}"
+    ]
+    if result.first is not None:
+        out += ["  " + x for x in _topology_lines(result.topo, result.first)]
+    for k, pose in enumerate(result.poses):
+        text = pose_lines(pose, detailed=detailed)
+        if result.gca:
+            text.insert(1, _gca_line(result.gca[k].result, result.gca[k].task_determined))
+        out += ["  " + x for x in text]
+    if result.note:
+        out.append(f"  note: {result.note}")
     return out
 
 
-def _gca_passes(result: Any, margin: float) -> bool:
-    """A derived robot's result passes, or there is none at this pose (status
-    ``invalid``: its robot could not be derived there; the closure verdict decides)."""
-    return bool(result.status == "invalid" or result.passes("sigma_ratio", margin))
+def _group_document(result: Any) -> dict[str, Any]:
+    """One loop group analysed alone as a JSON document's ``sub_mechanisms`` item."""
+    from gcasing.loopsing import pose_row
+
+    gen, g = result.session.generic, result.group
+    rows = [pose_row(p) for p in result.poses]
+    for row, walked in zip(rows, result.gca, strict=False):
+        row["gca"] = _gca_record(walked)
+    out: dict[str, Any] = {
+        "loops": [x.name for x in g.loops],
+        "base": g.base,
+        "joints": list(g.joints),
+        "actuated": list(result.session.model.actuated),
+        "generic": {
+            "mobility": gen.mobility,
+            "actuated_rank": gen.actuated_rank,
+            "serial": gen.serial,
+            "samples": gen.samples,
+        },
+        "poses": rows,
+        "note": result.note or "closure-Jacobian verdict and Grassmann-Cayley result",
+    }
+    if result.first is not None:
+        out["topology"] = _topology_document(result.topo, result.first)
+    return out
 
 
 def _topology_lines(topo: Any, first: Any) -> list[str]:
@@ -825,6 +713,7 @@ def _loop_check(
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
     verdict, and the Grassmann-Cayley result of the derived robot when the file has a
     platform (:mod:`gcasing.topology`)."""
+    from gcasing.loopgroups import analyse_groups, gca_passes, gca_walker
     from gcasing.loopsing import GCA_NOTE, session_document, session_lines
     from gcasing.poses import _values
 
@@ -862,10 +751,15 @@ def _loop_check(
                 raise MountingError(pose.message)
         passed = passed and all(p.passes(margin_here) for p in poses)
         topo, note = _loop_topology(session, args)
-        walker, note = _loop_walker(session, topo, args, tolerance, note)
+        walker, note = gca_walker(session, topo, tol=tolerance, task=args.task, note=note)
         gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []
-        passed = passed and all(_gca_passes(g.result, margin_here) for g in gca)
-        groups = _loop_groups(session, poses, args, tolerance, walker is None)
+        passed = passed and all(gca_passes(g.result, margin_here) for g in gca)
+        whole = args.base is None and args.platform is None  # else one sub-mechanism named
+        groups = (
+            analyse_groups(session, poses, tol=tolerance, underived=walker is None)
+            if whole
+            else []
+        )
         passed = passed and all(g.passes(margin_here) for g in groups)
         if fmt is Format.json:
             document = session_document(session, poses)
@@ -876,7 +770,7 @@ def _loop_check(
                 for row, g in zip(document["poses"], gca, strict=True):
                     row["gca"] = _gca_record(g)
             if groups:
-                document["sub_mechanisms"] = [g.document() for g in groups]
+                document["sub_mechanisms"] = [_group_document(g) for g in groups]
             documents.append(document)
             continue
         lines = [x for x in session_lines(session, poses, detailed=detailed)]
@@ -890,7 +784,7 @@ def _loop_check(
         else:
             lines.append(f"note: {note}")
         for group in groups:
-            lines += group.lines(detailed)
+            lines += _group_lines(group, detailed)
         lines[1:1] = _mechanism_lines(args)
         for line in lines:
             typer.echo(line)
@@ -976,6 +870,7 @@ def _loop_scan(
 
     from gcasing import loopsing, report
     from gcasing.errors import OutputError
+    from gcasing.loopgroups import gca_passes, gca_walker
     from gcasing.poses import PoseInputError, _values, grid_from_ranges
 
     if measure not in loopsing.LOOP_MEASURES:
@@ -1051,7 +946,7 @@ def _loop_scan(
             # start: the det's sign would flip there).
             oriented = loopsing.GridAnchors(grid.shape) if grid is not None else None
             topo, note = _loop_topology(session, args)
-            walker, note = _loop_walker(session, topo, args, tolerance, note)
+            walker, note = gca_walker(session, topo, tol=tolerance, task=args.task, note=note)
             if plot is not None:
                 _check_loop_plot_measure(session, walker, plot_measure or "sigma_ratio")
             map_rows: list[Any] = []  # of the block being gathered
@@ -1112,7 +1007,7 @@ def _loop_scan(
                             gca_least is None or gca.sigma_ratio < gca_least[0]
                         ):
                             gca_least = (gca.sigma_ratio, record["actuators"])
-                        passed = passed and _gca_passes(gca, margin)
+                        passed = passed and gca_passes(gca, margin)
                     for kind, f in sinks:
                         if kind == "json":
                             row = json.dumps(report.json_safe(record), indent=2)
