@@ -713,8 +713,8 @@ def _loop_check(
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
     verdict, and the Grassmann-Cayley result of the derived robot when the file has a
     platform (:mod:`gcasing.topology`)."""
-    from gcasing.loopgroups import analyse_groups, gca_passes, gca_walker
-    from gcasing.loopsing import GCA_NOTE, session_document, session_lines
+    from gcasing.loopgroups import check_session
+    from gcasing.loopsing import GCA_NOTE, session_lines
     from gcasing.poses import _values
 
     if fmt is Format.github:
@@ -739,51 +739,34 @@ def _loop_check(
         args = _loop_args(
             path, loops, configuration, base, platform, actuated, margin, keyframe=keyframe
         )
-        margin_here = args.margin
         session = _loop_session(args, tolerance, closure_tolerance)
         names = list(session.model.actuated)
         requests = [_values(text, names, "--actuators") for text in actuators or []] or [{}]
-        poses = session.walk(requests)
-        for pose in poses:
-            if pose.status != "closed":
-                from gcasing.loops import MountingError
-
-                raise MountingError(pose.message)
-        passed = passed and all(p.passes(margin_here) for p in poses)
-        topo, note = _loop_topology(session, args)
-        walker, note = gca_walker(session, topo, tol=tolerance, task=args.task, note=note)
-        gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []
-        passed = passed and all(gca_passes(g.result, margin_here) for g in gca)
-        whole = args.base is None and args.platform is None  # else one sub-mechanism named
-        groups = (
-            analyse_groups(session, poses, tol=tolerance, underived=walker is None)
-            if whole
-            else []
+        result = check_session(
+            session,
+            requests,
+            tol=tolerance,
+            base=args.base,
+            platform=args.platform,
+            point=args.point,
+            task=args.task,
         )
-        passed = passed and all(g.passes(margin_here) for g in groups)
+        passed = passed and result.passes(args.margin)
         if fmt is Format.json:
-            document = session_document(session, poses)
-            document["note"] = note or "closure-Jacobian verdict and Grassmann-Cayley result"
-            document.update(_mechanism_document(args))
-            if walker is not None and walker.first is not None:
-                document["topology"] = _topology_document(topo, walker.first)
-                for row, g in zip(document["poses"], gca, strict=True):
-                    row["gca"] = _gca_record(g)
-            if groups:
-                document["sub_mechanisms"] = [_group_document(g) for g in groups]
-            documents.append(document)
+            documents.append(_check_document(args, result))
             continue
-        lines = [x for x in session_lines(session, poses, detailed=detailed)]
+        lines = session_lines(session, list(result.poses), detailed=detailed)
         lines = [x for x in lines if x != f"note: {GCA_NOTE}"]
-        if walker is not None and walker.first is not None:
-            out = _topology_lines(topo, walker.first)
+        if result.first is not None:
+            out = _topology_lines(result.topo, result.first)
             pose_lines = [i for i, x in enumerate(lines) if x.startswith("[")]
             for k, i in enumerate(pose_lines):
-                lines[i] += "\n" + _gca_line(gca[k].result, gca[k].task_determined)
+                gca = result.gca[k]
+                lines[i] += "\n" + _gca_line(gca.result, gca.task_determined)
             lines = lines[:3] + out + lines[3:]
         else:
-            lines.append(f"note: {note}")
-        for group in groups:
+            lines.append(f"note: {result.note}")
+        for group in result.groups:
             lines += _group_lines(group, detailed)
         lines[1:1] = _mechanism_lines(args)
         for line in lines:
@@ -794,6 +777,23 @@ def _loop_check(
         payload = documents[0] if len(documents) == 1 else documents
         sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
     return 0 if passed else 1
+
+
+def _check_document(args: _LoopArgs, result: Any) -> dict[str, Any]:
+    """``check --format json`` of one closed-loop file
+    (:class:`gcasing.loopgroups.LoopCheck`)."""
+    from gcasing.loopsing import session_document
+
+    document = session_document(result.session, list(result.poses))
+    document["note"] = result.note or "closure-Jacobian verdict and Grassmann-Cayley result"
+    document.update(_mechanism_document(args))
+    if result.first is not None:
+        document["topology"] = _topology_document(result.topo, result.first)
+        for row, g in zip(document["poses"], result.gca, strict=True):
+            row["gca"] = _gca_record(g)
+    if result.groups:
+        document["sub_mechanisms"] = [_group_document(g) for g in result.groups]
+    return document
 
 
 def _mechanism_document(args: _LoopArgs) -> dict[str, Any]:

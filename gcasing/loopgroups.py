@@ -7,6 +7,10 @@ derived from them with actuated joints (:class:`gcasing.topology.GcaWalk`). Wher
 none is, this module says why in one line (a *note*), and the closure verdict stands
 alone (``docs/closed-loops.md``, "Topology").
 
+:func:`check_session` puts it together for a list of actuator values: the poses
+mounted one after the other, the closure verdict at each, the derived robot's result
+at each, and the loop groups alone.
+
 A file whose loops fall into independent groups (:func:`gcasing.topology.loop_groups`:
 the two ankles of a biped, the two fingers of a hand) has each group analysed alone
 too (:func:`analyse_groups`): the group's own mechanism
@@ -32,7 +36,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "GroupResult",
+    "LoopCheck",
     "analyse_groups",
+    "check_session",
     "gca_passes",
     "gca_walker",
     "topology_or_note",
@@ -227,9 +233,11 @@ class GroupResult:
 
     def passes(self, margin: float) -> bool:
         """Every pose's closure verdict and every derived result pass ``margin``."""
-        return all(p.passes(margin) for p in self.poses) and all(
-            gca_passes(g.result, margin) for g in self.gca
-        )
+        return _passes(self.poses, self.gca, margin)
+
+
+def _passes(poses: Sequence[LoopPose], gca: Sequence[GcaPose], margin: float) -> bool:
+    return all(p.passes(margin) for p in poses) and all(gca_passes(g.result, margin) for g in gca)
 
 
 def analyse_groups(
@@ -299,3 +307,112 @@ def analyse_groups(
             )
         )
     return out
+
+
+@dataclass(frozen=True)
+class LoopCheck:
+    """A closed-loop file checked at a list of actuator values (:func:`check_session`).
+
+    Attributes
+    ----------
+    session : LoopSession
+        The mounted mechanism.
+    poses : tuple of LoopPose
+        Each request mounted nearest the previous one (every one closed), with its
+        closure verdict.
+    topo : Topology or None
+        The base, platform and legs, or None.
+    first : GcaPose or None
+        The derived robot at the mounted configuration, or None when there is none.
+    gca : tuple of GcaPose
+        The derived robot's result at each pose (empty without a robot).
+    note : str
+        Why there is no Grassmann–Cayley result (:func:`gca_walker`), else empty.
+    groups : tuple of GroupResult
+        The independent loop groups analysed alone (:func:`analyse_groups`); empty
+        when a base or a platform names one sub-mechanism.
+    """
+
+    session: LoopSession
+    poses: tuple[LoopPose, ...]
+    topo: Topology | None
+    first: GcaPose | None
+    gca: tuple[GcaPose, ...]
+    note: str
+    groups: tuple[GroupResult, ...]
+
+    def passes(self, margin: float) -> bool:
+        """Every pose, every derived result and every group pass ``margin``."""
+        return _passes(self.poses, self.gca, margin) and all(g.passes(margin) for g in self.groups)
+
+
+def check_session(
+    session: LoopSession,
+    requests: Sequence[dict[str, float]],
+    *,
+    tol: float,
+    base: str | None = None,
+    platform: str | None = None,
+    point: str | None = None,
+    task: Sequence[str] | None = None,
+) -> LoopCheck:
+    """The closure verdict and the Grassmann–Cayley result at each of ``requests``.
+
+    Parameters
+    ----------
+    session : LoopSession
+        The mounted mechanism (with ``base`` or ``platform`` named, the
+        sub-mechanism between them, :func:`gcasing.topology.sub_mechanism`).
+    requests : sequence of dict
+        Actuator values (joint name to value, in the joint's unit); ``{}`` the mounted
+        configuration. Each is mounted nearest the previous closed one
+        (:meth:`gcasing.loopsing.LoopSession.walk`).
+    tol : float
+        The relative rank tolerance (``--tolerance``).
+    base, platform, point : str or None
+        The base and platform links and the platform's reference frame
+        (:func:`topology_or_note`).
+    task : sequence of str or None
+        The task coordinates (default: the automatic choice).
+
+    Returns
+    -------
+    LoopCheck
+        The poses, the derived robot's results (with the note saying why there are
+        none) and the loop groups alone.
+
+    Raises
+    ------
+    MountingError
+        A request that does not close.
+    TopologyError, GcasingError
+        When a base, platform, reference point or task was named and gives no derived
+        robot (:func:`topology_or_note`, :func:`gca_walker`).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import gcasing
+    >>> from gcasing.loops import read_loop_model
+    >>> data = Path(gcasing.__file__).parents[1] / "tests" / "data"
+    >>> lm = read_loop_model(data / "example-parallel-robots" / "5bar_linkage" / "robot.urdf")
+    >>> check = check_session(LoopSession.open(lm), [{}], tol=1e-9)
+    >>> check.first.derived.robot.name is not None, len(check.gca), check.groups
+    (True, 1, ())
+    """
+    from gcasing.loops import MountingError
+
+    poses = session.walk(list(requests))
+    for pose in poses:
+        if pose.status != "closed":
+            raise MountingError(pose.message)
+    asked = (base, platform, point, task)
+    topo, note = topology_or_note(
+        session.model, base, platform, point, strict=any(x is not None for x in asked)
+    )
+    walker, note = gca_walker(session, topo, tol=tol, task=task, note=note)
+    gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []
+    whole = base is None and platform is None  # else one sub-mechanism is named
+    groups = analyse_groups(session, poses, tol=tol, underived=walker is None) if whole else []
+    first = walker.first.pose if walker is not None and walker.first is not None else None
+    return LoopCheck(session, tuple(poses), topo, first, tuple(gca), note, tuple(groups))
