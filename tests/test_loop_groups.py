@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
@@ -164,3 +165,34 @@ def test_a_group_without_actuators_has_no_gca_verdict() -> None:
         assert "need actuated joints" in group["note"]
         assert all("gca" not in row for row in group["poses"])
     assert code == 1 and document["poses"][0]["kind"] == "serial"
+
+
+def test_when_the_groups_are_analysed_alone() -> None:
+    """The rule of docs/closed-loops.md, at the library (gcasing.loopgroups): one group
+    is analysed alone only when the whole file has no derived robot and the group's
+    base is not the root (branched_knee's knee, below the thigh; never the 5-bar,
+    whose loop hangs from the root); a named sub-mechanism has no groups."""
+    from gcasing.loopgroups import analyse_groups, check_session
+    from gcasing.topology import TopologyError, find_topology, sub_mechanism
+
+    five = LoopSession.open(read_loop_model(f"{GEPETTO}/5bar_linkage/robot.urdf"))
+    assert analyse_groups(five, five.walk([{}]), tol=1e-9, underived=True) == []
+    branched = LoopSession.open(read_loop_model(BRANCHED))
+    poses = branched.walk([{}])
+    assert analyse_groups(branched, poses, tol=1e-9, underived=False) == []
+    (knee,) = analyse_groups(branched, poses, tol=1e-9, underived=True)
+    assert knee.group.base == "thigh" and knee.first is not None and knee.passes(0.0)
+    whole = check_session(branched, [{}], tol=1e-9)
+    assert whole.first is None and whole.gca == ()
+    assert whole.note.startswith("closure-Jacobian verdict only: ")
+    assert [g.group.base for g in whole.groups] == ["thigh"]
+    assert whole.passes(0.0) and not whole.passes(2.0)  # a σ ratio is at most 1
+    lm = read_loop_model(CASSIE)
+    cassie = LoopSession.open(lm)
+    assert len(check_session(cassie, [{}], tol=1e-9).groups) == 2
+    with pytest.raises(TopologyError, match="no platform"):  # named: no note, an error
+        check_session(cassie, [{}], tol=1e-9, base="tigh")
+    sub = sub_mechanism(lm, find_topology(lm, "tigh", "tarsus"))
+    named = LoopSession.open(sub, cassie.start.q)
+    knee_alone = check_session(named, [{}], tol=1e-9, base="tigh", platform="tarsus")
+    assert knee_alone.groups == () and knee_alone.first is not None
