@@ -7,6 +7,9 @@ Exit codes follow the ruff/mypy convention: 0 when every pose passes, 1 when a
 pose is singular, within the margin, unreachable or invalid, 2 on bad input or
 usage. Every :class:`~gcasing.errors.GcasingError` becomes one line on stderr
 (``--debug`` shows the traceback).
+
+(Over 600 lines: every command's options and rendering; business logic still here (the
+sweeps, the scans' plumbing) moves to the library in issue #25.)
 """
 
 from __future__ import annotations

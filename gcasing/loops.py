@@ -23,6 +23,11 @@ Both become one :class:`LoopModel`: a Pinocchio model, its loops as pairs of fra
 its couplings, the actuators. Its :meth:`LoopModel.residual` and :meth:`LoopModel.jacobian`
 are the one implementation of the closure equations; :func:`mount` solves them for
 the closed configuration nearest a given one.
+
+(Over 600 lines: the closed-loop model, its two URDF readers (sidecar and closing
+frames) and the mounting: three layers (model/, io/, kinematics/ in the style guide's
+terms) kept in one module until issue #25's restructuring splits the flat package; each
+part is delimited by a ``# --- …`` banner.)
 """
 
 from __future__ import annotations

@@ -28,6 +28,10 @@ tree meet; for the 5-bar the end point), as no platform is named:
 ``m_g``, ``r_g`` and the generic serial count are read at closed configurations near the
 first one analysed (:func:`generic_ranks`); ``m_g ≠ n_a`` is reported as under- or
 over-actuation, not as a singularity.
+
+(Over 600 lines: the closure verdict (ZFB counts, idle motions and spins), the walk of a
+check or scan and its rows and documents; the rows and documents go to the io layer in
+issue #25's restructuring.)
 """
 
 from __future__ import annotations

@@ -27,6 +27,10 @@ platform and legs. The rules (``docs/closed-loops.md``, "Topology"):
 The robot's world is the base frame, its platform frame the platform link's frame,
 its reference and home the closed configuration given (every joint value 0 there);
 it is built by :func:`gcasing.loader.load_text` from a description (one loader).
+
+(Over 600 lines: the base/platform/legs decomposition, the loop groups and the derived
+robot's description and task; one concept (the topology of a closed-loop file) whose
+parts share private helpers; to be split by issue #25's restructuring.)
 """
 
 from __future__ import annotations
