@@ -900,6 +900,7 @@ def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, A
             for c in lm.couplings
         ],
         "file_notes": list(lm.notes),
+        "warnings": list(lm.warnings),
         "tolerance": session.tol,
         "requested_tolerance": session.requested_tol,
         "mounting": {

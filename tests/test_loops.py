@@ -816,6 +816,8 @@ def test_sidecar_joint_the_urdf_lacks_is_a_warning(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     warned = [line for line in result.stderr.splitlines() if "warning" in line]
     assert len(warned) == 1 and "'fre1'" in warned[0], result.stderr
+    document = json.loads(runner.invoke(app, ["check", str(urdf), "--format", "json"]).stdout)
+    assert document["warnings"] == list(lm.warnings)
 
 
 @pytest.mark.parametrize(
