@@ -1262,7 +1262,23 @@ def _retyped(
             joint, placement, name = axes[second](), pin.SE3.Identity(), f"{name}_{second}"
         elif kind == "FIXED":
             fixed.append(name)
-        ends[j] = new.addJoint(parent, joint, placement, name)
+        if kind is None:  # kept as it is: with its URDF limits (joint ranges are checked)
+            q, v = (
+                slice(joint.idx_q, joint.idx_q + joint.nq),
+                slice(joint.idx_v, joint.idx_v + joint.nv),
+            )
+            ends[j] = new.addJoint(
+                parent,
+                joint,
+                placement,
+                name,
+                model.effortLimit[v],
+                model.velocityLimit[v],
+                model.lowerPositionLimit[q],
+                model.upperPositionLimit[q],
+            )
+        else:
+            ends[j] = new.addJoint(parent, joint, placement, name)
         if kind is not None and kind.startswith("UJOINT_"):
             split.append((name, ends[j]))
         new.appendBodyToJoint(ends[j], model.inertias[j], pin.SE3.Identity())

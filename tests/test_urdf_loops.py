@@ -521,3 +521,19 @@ def test_a_one_joint_mechanism_is_judged_whole(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     pose = json.loads(result.output)["poses"][0]
     assert (pose["mobility"], pose["actuation"]) == (1, "full")
+
+
+def test_a_sidecar_retyping_keeps_the_other_joints_limits(tmp_path: Path) -> None:
+    """Rebuilding the model for ``joint_type`` keeps every other joint's URDF limits
+    (its joint range is checked, ``LoopModel.ranges``), as the URDF read alone gives
+    them; the retyped joint has none (a ball)."""
+    parts = ['<robot name="chain">', '<link name="base"/>', _revolute("j1", "base", "l1")]
+    parts += [_revolute("j2", "l1", "l2", "1 0 0"), _frame("tip", "l2", "1 0 0")]
+    parts += [_frame("anchor", "base", "2 0 0"), "</robot>"]
+    (tmp_path / "robot.urdf").write_text("\n".join(parts), encoding="utf-8")
+    sidecar = "closed_loop: [['anchor', 'tip']]\ntype: ['3d']\nname_mot: ['j1']\n"
+    (tmp_path / "robot.yaml").write_text(sidecar)
+    plain = read_loop_model(tmp_path / "robot.urdf").ranges
+    assert plain == {"j1": (-3.0, 3.0), "j2": (-3.0, 3.0)}
+    (tmp_path / "robot.yaml").write_text(sidecar + "joint_name: [j2]\njoint_type: [SPHERICAL]\n")
+    assert read_loop_model(tmp_path / "robot.urdf").ranges == {"j1": (-3.0, 3.0)}
