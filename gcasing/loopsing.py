@@ -959,7 +959,7 @@ def session_header(session: LoopSession) -> list[str]:
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
         f"{start.residual[1]:.2g} rad in {start.iterations} steps (tolerance "
         f"{session.closure.describe(start.tolerance)}); moved "
-        f"{start.distance:.4g} (|q - q_file|, rad and scaled lengths) in {start.pulls} "
+        f"{start.distance:.4g} (|q - q0| from it, rad and scaled lengths) in {start.pulls} "
         "pull-back steps",
         f"generic mobility {g.mobility}, actuated rank {g.actuated_rank}, serial {g.serial} "
         f"({g.samples} closed configurations); tolerance {session.tol:g}{_raised(session)}",
