@@ -358,13 +358,34 @@ def _loop_chain(lm: LoopModel, loop: Loop) -> tuple[int, list[int]]:
     return top, _moving(lm, _path(lm, top, a)) + _moving(lm, _path(lm, top, b))
 
 
+def _tied(lm: LoopModel, names: set[str]) -> set[str]:
+    """``names`` with every joint a coupling or a multi-joint actuator (a fixed or
+    spatial tendon's) ties to them, transitively: joints that cannot move apart, or
+    that one actuator drives together."""
+    out = set(names)
+    while True:
+        grown = lm.coupled(out)
+        for actuator in lm.actuator_forms:
+            driven = {j for j, _ in actuator.joints}
+            if len(driven) > 1 and driven & grown:
+                grown |= driven
+        if grown == out:
+            return out
+        out = grown
+
+
 def loop_groups(lm: LoopModel) -> list[LoopGroup]:
     """The independent sub-mechanisms of a closed-loop file: loops whose chains (the
     moving joints from the lowest body above a loop's two frames down to them) share a
-    joint are in one group (transitively); loops that share none, the two fingers of a
-    hand or the two ankles of a biped, are in separate groups, each of which can be
-    analysed alone. In file order of their first loop."""
+    joint, or are tied by a coupling or one actuator (:func:`_tied`: the 2F-85's two
+    fingers, coupled by a ``<joint>`` equality and driven by one tendon), are in one
+    group (transitively); loops that share none, the two ankles of a biped, are in
+    separate groups, each of which can be analysed alone. In file order of their first
+    loop. A group's joints include every joint tied to them (held, a coupling would
+    lock its partner)."""
+    names = lm.model.names
     chains = [_loop_chain(lm, loop) for loop in lm.loops]
+    tied = [_tied(lm, {str(names[j]) for j in chain}) for _, chain in chains]
     group = list(range(len(chains)))
 
     def root(i: int) -> int:
@@ -374,7 +395,7 @@ def loop_groups(lm: LoopModel) -> list[LoopGroup]:
 
     for i in range(len(chains)):
         for j in range(i):
-            if set(chains[i][1]) & set(chains[j][1]):
+            if tied[i] & tied[j]:
                 group[root(i)] = root(j)
     members: dict[int, list[int]] = {}
     for i in range(len(chains)):
@@ -390,6 +411,7 @@ def loop_groups(lm: LoopModel) -> list[LoopGroup]:
         joints = {str(lm.model.names[j]) for i in indices for j in chains[i][1]}
         for top in tops:  # the joints between the group's base and each loop's top
             joints |= {str(lm.model.names[j]) for j in _moving(lm, _path(lm, base, top))}
+        joints = _tied(lm, joints)
         out.append(
             LoopGroup(
                 tuple(lm.loops[i] for i in indices),
@@ -403,8 +425,9 @@ def loop_groups(lm: LoopModel) -> list[LoopGroup]:
 
 def group_model(lm: LoopModel, group: LoopGroup) -> LoopModel:
     """The mechanism of ``group`` alone (:func:`gcasing.loops.sub_model`): its joints
-    less the springs, its loops, the file's actuated joints among its joints; every
-    other joint held where it is."""
+    less the springs (held rigid, as in a sub-mechanism named with ``--base``:
+    :func:`sub_mechanism`), its loops, the file's actuated joints among its joints;
+    every other joint held where it is."""
     from gcasing.loops import sub_model
 
     joints = [j for j in group.joints if j not in lm.springs]

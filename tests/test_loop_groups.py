@@ -21,6 +21,7 @@ GEPETTO = "tests/data/example-parallel-robots"
 CASSIE = f"{GEPETTO}/cassie_like/robot.urdf"
 DIGIT = f"{GEPETTO}/digit_like/robot.urdf"
 BRANCHED = "tests/data/synthetic-loops/branched_knee.urdf"
+ROBOTIQ = "tests/data/menagerie/robotiq_2f85/2f85.xml"
 runner = CliRunner()
 
 
@@ -46,7 +47,19 @@ def test_the_groups_of_cassie_and_digit() -> None:
 
 def test_the_groups_and_the_serial_joints_make_the_whole_mobility() -> None:
     """The whole file's generic mobility is the sum of the groups' and one per moving
-    joint in no group's chains (a serial joint above the loops, free with them)."""
+    joint in no group's chains (a serial joint above the loops, free with them): also
+    for the 2F-85, whose two finger loops a <joint> equality and one tendon tie into
+    one group (apart, each finger's driver held by the coupling read mobility 0).
+    A file with springs (joints of a stiffness) adds up less its springs: a group holds
+    them."""
+    gripper = read_loop_model(ROBOTIQ)
+    (fingers,) = loop_groups(gripper)
+    assert [x.name for x in fingers.loops] == ["loop1", "loop2"]
+    # Its two spring links held (gripper.springs), the fingers close as one motion,
+    # which the tendon drives: the whole file's 3 less the two springs.
+    start = LoopSession.open(gripper).start.q
+    ranks = generic_ranks(group_model(gripper, fingers), start)
+    assert len(gripper.springs) == 2 and (ranks.mobility, ranks.actuated_rank) == (1, 1)
     for path in (CASSIE, DIGIT):
         lm = read_loop_model(path)
         session = LoopSession.open(lm)
