@@ -537,3 +537,50 @@ def test_a_sidecar_retyping_keeps_the_other_joints_limits(tmp_path: Path) -> Non
     assert plain == {"j1": (-3.0, 3.0), "j2": (-3.0, 3.0)}
     (tmp_path / "robot.yaml").write_text(sidecar + "joint_name: [j2]\njoint_type: [SPHERICAL]\n")
     assert read_loop_model(tmp_path / "robot.urdf").ranges == {"j1": (-3.0, 3.0)}
+
+
+def test_a_body_free_to_turn_three_ways_is_no_spin(tmp_path: Path) -> None:
+    """A massive body on a ball whose centre a point loop also holds (the loop is
+    redundant): it is held twice, like a spinning rod, but it can turn about any line
+    through the centre, three motions, so none of them is an idle spin (the spin rule
+    takes a cluster's motion only when it is the only one): mobility 3, idle 0, as the
+    spherical pendulum it is."""
+    parts = ['<robot name="ball">', '<link name="base"/>', _revolute("ball", "base", "body")]
+    parts += [_frame("on_body", "body", "0 0 0"), _frame("on_base", "base", "0 0 0")]
+    parts += [_frame("tip", "body", "1 0 0"), "</robot>"]
+    (tmp_path / "robot.urdf").write_text("\n".join(parts), encoding="utf-8")
+    (tmp_path / "robot.yaml").write_text(
+        "closed_loop: [['on_base', 'on_body']]\ntype: ['3d']\n"
+        "joint_name: [ball]\njoint_type: [SPHERICAL]\n"
+    )
+    result = CliRunner().invoke(app, ["check", str(tmp_path / "robot.urdf"), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    pose = json.loads(result.output)["poses"][0]
+    assert (pose["mobility"], pose["idle"]) == (3, 0)
+
+
+def test_a_screw_motion_is_no_spin(tmp_path: Path) -> None:
+    """A massive nut on a slider along z and a revolute about z that a <mimic> ties to
+    it (turn = 5·lift: a screw), its axis also held by a redundant cylindrical loop: it
+    is held twice and has one motion, but a helical one (pitch 1/5 m per radian), not a
+    turn about a line, so it is a degree of freedom, not an idle spin: mobility 1."""
+    limit = '<limit effort="1" velocity="1" lower="-1" upper="1"/>'
+    parts = ['<robot name="screw">', '<link name="base"/>', '<link name="slider"/>']
+    parts += [
+        '<joint name="lift" type="prismatic"><parent link="base"/><child link="slider"/>'
+        f'<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>{limit}</joint>',
+        f'<link name="nut">{_inertial()}</link>',
+        '<joint name="turn" type="revolute"><parent link="slider"/><child link="nut"/>'
+        '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>'
+        f'<mimic joint="lift" multiplier="5" offset="0"/>{limit}</joint>',
+    ]
+    parts += [_frame("on_nut", "nut", "0 0 0.5"), _frame("on_base", "base", "0 0 0.5")]
+    parts += [_frame("tip", "nut", "1 0 0"), "</robot>"]
+    (tmp_path / "robot.urdf").write_text("\n".join(parts), encoding="utf-8")
+    (tmp_path / "robot.yaml").write_text(
+        "closed_loop: [['on_base', 'on_nut']]\ntype: ['cylindrical']\n"
+    )
+    result = CliRunner().invoke(app, ["check", str(tmp_path / "robot.urdf"), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    pose = json.loads(result.output)["poses"][0]
+    assert (pose["mobility"], pose["idle"]) == (1, 0)
