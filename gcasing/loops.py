@@ -60,7 +60,7 @@ from gcasing.errors import (
 from gcasing.inputs import LOOP_SUFFIXES
 
 if TYPE_CHECKING:
-    from gcasing.precision import ClosureTolerance
+    from gcasing.precision import ClosureTolerance, FilePrecision
 
 __all__ = [
     "CLOSURE_TOL",
@@ -219,7 +219,10 @@ class LoopModel:
     then the whole list; an MJCF file gives them as MuJoCo counts them, ``actuated``
     then naming the joints that a joint actuator drives); ``keyframes`` named
     configurations (Pinocchio ``q``); ``notes`` what the reader left out or found
-    (inactive constraints, transmissions not counted), one line each; ``ranges`` the
+    (inactive constraints, transmissions not counted), one line each; ``precision`` the
+    printed precision of the file's placement numbers
+    (:func:`gcasing.precision.precision_of` of the XML the reader parsed; None for a
+    model built in memory); ``ranges`` the
     joint ranges ``(lower, upper)`` of one-coordinate joints, from the Pinocchio
     model's position limits where they are finite and ``lower < upper``.
     """
@@ -237,6 +240,7 @@ class LoopModel:
     actuators: tuple[Actuator, ...] = ()
     keyframes: dict[str, FloatArray] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    precision: FilePrecision | None = None  # the file's printed precision, as read
     data: Any = field(init=False, repr=False)
     frame_ids: dict[str, int] = field(init=False, repr=False)
     joints: tuple[str, ...] = field(init=False)
@@ -886,10 +890,10 @@ def _captured_stderr() -> Iterator[list[str]]:
             lines.extend(line.strip() for line in text.splitlines() if line.strip())
 
 
-def _build_urdf(path: Path, text: str) -> Any:
+def _build_urdf(path: Path, text: str) -> tuple[Any, ET.Element]:
     """Pinocchio's model of the URDF ``text``, after gcasing's checks of the XML
-    (elements, numbers, the tree and its size); urdfdom's console output is captured
-    and, when it fails, its first line is the error's."""
+    (elements, numbers, the tree and its size), and the parsed XML; urdfdom's console
+    output is captured and, when it fails, its first line is the error's."""
     import pinocchio as pin
 
     from gcasing.urdf import _check_elements, _ReadError
@@ -903,7 +907,7 @@ def _build_urdf(path: Path, text: str) -> Any:
     check_urdf_tree(path, root)
     with _captured_stderr() as said:
         try:
-            return pin.buildModelFromXML(text)
+            return pin.buildModelFromXML(text), root
         except (RuntimeError, ValueError) as exc:
             problem = str(exc)
     why = f"{said[0]}; " if said else ""
@@ -1018,7 +1022,7 @@ def _no_loops(path: Path, model: Any) -> str:
     )
 
 
-def mimic_couplings(path: Path, text: str, model: Any) -> tuple[Coupling, ...]:
+def mimic_couplings(path: Path, root: ET.Element, model: Any) -> tuple[Coupling, ...]:
     """A URDF's ``<mimic joint="J" multiplier="m" offset="o"/>`` joints as couplings:
     ``q = m·q_J + o`` (the URDF specification's ``value = multiplier * other_joint_value
     + offset``), i.e. the :class:`Coupling` ``first`` = the mimicking joint, ``second``
@@ -1028,7 +1032,7 @@ def mimic_couplings(path: Path, text: str, model: Any) -> tuple[Coupling, ...]:
     or one a sidecar retyped, is refused in one line)."""
     out = []
     names = [str(n) for n in model.names]
-    for element in ET.fromstring(text).iter("joint"):
+    for element in root.iter("joint"):
         mimic = element.find("mimic")
         if mimic is None:
             continue
@@ -1053,14 +1057,17 @@ def mimic_couplings(path: Path, text: str, model: Any) -> tuple[Coupling, ...]:
 
 
 def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
-    model = _build_urdf(path, text)
+    from gcasing.precision import precision_of
+
+    model, root = _build_urdf(path, text)
+    precision = precision_of(root)
     if sidecar is None:
         loops = closing_loops(model, path)
         if not loops:
             raise DescriptionError(_no_loops(path, model), file=str(path))
         if len(loops) > MAX_LOOPS:
             raise DescriptionError(f"{len(loops)} loops: at most {MAX_LOOPS}", file=str(path))
-        motors = _transmission_joints(ET.fromstring(text))
+        motors = _transmission_joints(root)
         check_loop_ends(model, loops, str(path))
         result = LoopModel(
             str(path),
@@ -1068,7 +1075,8 @@ def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
             tuple(loops),
             tuple(motors),
             "urdf+closing",
-            couplings=mimic_couplings(path, text, model),
+            couplings=mimic_couplings(path, root, model),
+            precision=precision,
         )
         _check_actuated(result, str(path), "<transmission>")
         return result
@@ -1149,7 +1157,8 @@ def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
         "urdf+sidecar",
         where,
         warnings=warnings,
-        couplings=mimic_couplings(path, text, model),
+        couplings=mimic_couplings(path, root, model),
+        precision=precision,
     )
     _check_actuated(result, where, "name_mot")
     return result
@@ -1411,6 +1420,7 @@ def sub_model(
         actuators,
         lm.keyframes,
         lm.notes,
+        lm.precision,
     )
     _check_actuated(result, lm.path, "--actuated")
     return result

@@ -288,12 +288,17 @@ def _one_line(exc: BaseException) -> str:
 
 def compile_mjcf(path: Path, text: str) -> Any:
     """The ``mujoco.MjModel`` of the MJCF ``text`` (read from ``path``), compiled by
-    MuJoCo without reading any other file: mesh, height-field and SDF geoms become
-    1 mm spheres and the mesh, height-field, texture and skin assets are removed
-    before compiling. A MuJoCo error is one :class:`DescriptionError` line."""
+    MuJoCo without reading any other file but its includes (:func:`expand_includes`):
+    mesh, height-field and SDF geoms become 1 mm spheres and the mesh, height-field,
+    texture and skin assets are removed before compiling. A MuJoCo error is one
+    :class:`DescriptionError` line."""
+    return _compile_root(path, expand_includes(path, text))
+
+
+def _compile_root(path: Path, root: ET.Element) -> Any:
+    """:func:`compile_mjcf` of the parsed document ``root``, its includes expanded."""
     import mujoco
 
-    root = expand_includes(path, text)
     _check_xml(path, root)
     try:
         spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
@@ -843,7 +848,10 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
     configuration."""
     import mujoco
 
-    mj = compile_mjcf(path, text)
+    from gcasing.precision import precision_of
+
+    root = expand_includes(path, text)
+    mj = _compile_root(path, root)
     if mj.nbody - 1 > MAX_BODIES or mj.njnt > MAX_JOINTS:
         raise DescriptionError(
             f"{mj.nbody - 1} bodies, {mj.njnt} joints: at most {MAX_BODIES} and {MAX_JOINTS}",
@@ -896,6 +904,7 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
         actuators=tuple(actuators),
         keyframes=keyframes,
         notes=(*notes, *more),
+        precision=precision_of(root),
     )
     if any(a.transmission == "spatial" for a in actuators):
         # A spatial tendon's joints: the coefficients of its row at qpos0 (what it drives

@@ -69,6 +69,7 @@ __all__ = [
     "FilePrecision",
     "closure_tolerance",
     "file_precision",
+    "precision_of",
     "rank_tolerance",
 ]
 
@@ -149,8 +150,9 @@ def _unit(words: list[tuple[int, int]]) -> tuple[float, int]:
 
 def file_precision(path: str | Path) -> FilePrecision | None:
     """The printed precision of a URDF (``.urdf``) or MJCF (``.xml``) file's placement
-    numbers (module docstring); None when there is no such file, it has no placement
-    number or it is not XML (the reader reports that)."""
+    numbers (module docstring, :func:`precision_of`); None when there is no such file,
+    it has no placement number or it is not XML (the reader reports that). The readers
+    take it from the XML they have parsed (:attr:`gcasing.loops.LoopModel.precision`)."""
     path = Path(path)
     if not path.is_file():  # a model built in memory: nothing printed
         return None
@@ -166,6 +168,14 @@ def file_precision(path: str | Path) -> FilePrecision | None:
             root = expand_includes(path, text)
         except GcasingError:
             return None
+    return precision_of(root)
+
+
+def precision_of(root: ET.Element) -> FilePrecision | None:
+    """The printed precision of the placement numbers of a parsed URDF (``<robot>``) or
+    MJCF (``<mujoco>``, its includes expanded) document (module docstring); None when it
+    has none."""
+    if root.tag == "mujoco":
         spec = _MJCF_PLACEMENTS
         compiler = root.find("compiler")
         degrees = compiler is None or compiler.get("angle", "degree") == "degree"
@@ -199,7 +209,7 @@ def file_precision(path: str | Path) -> FilePrecision | None:
 @dataclass(frozen=True)
 class ClosureTolerance:
     """How closed a configuration must be: ``source`` is ``"file precision"``
-    (``precision`` the file's, :func:`file_precision`), ``"--closure-tolerance"``
+    (``precision`` the file's, :func:`precision_of`), ``"--closure-tolerance"``
     (``given`` metres and radians) or ``"default"`` (``loops.CLOSURE_TOL``)."""
 
     source: str = "default"
@@ -253,10 +263,11 @@ class ClosureTolerance:
 
 def closure_tolerance(lm: LoopModel, given: float | None = None) -> ClosureTolerance:
     """The closure tolerance of ``lm``: ``given`` (``--closure-tolerance``, metres and
-    radians) when not None, else its file's printed precision, else the default."""
+    radians) when not None, else its file's printed precision (read with the file:
+    :attr:`gcasing.loops.LoopModel.precision`), else the default."""
     if given is not None:
         return ClosureTolerance("--closure-tolerance", given=given)
-    precision = file_precision(lm.path)
+    precision = lm.precision
     if precision is None:
         return ClosureTolerance()
     return ClosureTolerance("file precision", precision=precision)
