@@ -1523,10 +1523,11 @@ def _within(gaps: tuple[float, float], limits: tuple[float, float] | None) -> bo
 
 def _search(
     lm: LoopModel, q: FloatArray, free: list[int], step: FloatArray, norm: float
-) -> tuple[FloatArray, FloatArray, float]:
+) -> tuple[FloatArray, FloatArray, FloatArray, float]:
     """The backtracking line search along ``step`` (at most :data:`_STEP_BOUND`): the
     first of the steps ``α step`` (α = 1, 1/2, ... down to 1e-4) that lowers the scaled
-    residual below ``norm``, else the last tried: ``(q, r, ‖r‖)``."""
+    residual below ``norm``, else the last tried: ``(q, residual, r, ‖r‖)`` (the
+    residual, :meth:`LoopModel.residual`, and ``r`` it scaled)."""
     import pinocchio as pin
 
     largest = float(np.max(np.abs(step))) if step.size else 0.0
@@ -1537,10 +1538,11 @@ def _search(
         v = np.zeros(lm.model.nv)
         v[free] = alpha * step
         trial = np.asarray(pin.integrate(lm.model, q, v), dtype=float)
-        r_trial = lm.scaled(lm.residual(trial))
+        raw = lm.residual(trial)
+        r_trial = lm.scaled(raw)
         n_trial = float(np.linalg.norm(r_trial))
         if n_trial < norm or alpha < 1e-4:
-            return trial, r_trial, n_trial
+            return trial, raw, r_trial, n_trial
         alpha /= 2
 
 
@@ -1557,9 +1559,10 @@ def _close(
     tol: float,
     max_iterations: int,
     limits: tuple[float, float] | None = None,
-) -> tuple[FloatArray, float, int]:
+) -> tuple[FloatArray, FloatArray, float, int]:
     """Gauss–Newton on the scaled residual from ``q`` (free velocity coordinates
-    ``free``) to ``‖r‖ ≤ tol`` or a stationary residual: ``(q, ‖r‖, steps)``.
+    ``free``) to ``‖r‖ ≤ tol`` or a stationary residual: ``(q, residual, ‖r‖, steps)``
+    (the residual at ``q``, :meth:`LoopModel.residual`, unscaled).
 
     Minimum-norm steps ``δv = −K⁺ r`` (singular values below 1e-12 of the largest
     dropped), at most :data:`_STEP_BOUND`, with a backtracking line search
@@ -1576,7 +1579,8 @@ def _close(
     then converges to the least-squares point across the closure instead of wandering
     along it. Stops when a step removes less than :data:`_STATIONARY` of ``‖r‖``.
     """
-    r = lm.scaled(lm.residual(q))
+    raw = lm.residual(q)
+    r = lm.scaled(raw)
     norm = float(np.linalg.norm(r))
     iterations = 0
     precision = 0.0 if limits is None else limits[0] / lm.length_scale
@@ -1590,23 +1594,24 @@ def _close(
         c = u.T @ -r
         exact = 1e-12 * top
         cut = max(exact, precision * top)
-        if precision > 0 and _within(_gaps(lm, lm.residual(q)), limits):
+        if precision > 0 and _within(_gaps(lm, raw), limits):
             # Closed to the file's precision: no chase along the closure.
             step = _pinv_step(c, sigma, vt, max(cut, norm / _STEP_BOUND))
-            trial, r_trial, n_trial = _search(lm, q, free, step, norm)
+            found = _search(lm, q, free, step, norm)
         else:
-            trial, r_trial, n_trial = _search(lm, q, free, _pinv_step(c, sigma, vt, exact), norm)
-            if n_trial > _STALLED * norm and cut > exact:
+            found = _search(lm, q, free, _pinv_step(c, sigma, vt, exact), norm)
+            if found[3] > _STALLED * norm and cut > exact:
                 other = _search(lm, q, free, _pinv_step(c, sigma, vt, cut), norm)
-                if other[2] < n_trial:
-                    trial, r_trial, n_trial = other
+                if other[3] < found[3]:
+                    found = other
+        trial, raw_trial, r_trial, n_trial = found
         if n_trial >= norm:
             break  # a local minimum of ‖r‖
         stationary = n_trial > (1 - _STATIONARY) * norm
-        q, r, norm = trial, r_trial, n_trial
+        q, raw, r, norm = trial, raw_trial, r_trial, n_trial
         if stationary:
             break
-    return q, norm, iterations
+    return q, raw, norm, iterations
 
 
 _MAX_PULLS = 50
@@ -1660,12 +1665,10 @@ def _pull_back(
         while alpha >= 1.0 / 64:
             v = np.zeros(lm.model.nv)
             v[free] = alpha * (N @ y)
-            trial, norm, _ = _close(
+            trial, residual, norm, _ = _close(
                 lm, np.asarray(pin.integrate(lm.model, q, v), dtype=float), free, tol, 20, limits
             )
-            closed = (
-                norm <= tol if limits is None else _within(_gaps(lm, lm.residual(trial)), limits)
-            )
+            closed = norm <= tol if limits is None else _within(_gaps(lm, residual), limits)
             there = distance(lm, q0, trial)
             if closed and there < here:
                 q, here, moved = trial, there, True
@@ -1720,8 +1723,8 @@ def _open_loops(
     alone_open = []
     for k in open_[:_ALONE_CHECKS]:
         alone = replace(lm, loops=(lm.loops[k],), couplings=())
-        closed, norm, _ = _close(alone, q, free, tol, _MAX_ITERATIONS, limits)
-        gap = _gaps(alone, alone.residual(closed))
+        _, residual, norm, _ = _close(alone, q, free, tol, _MAX_ITERATIONS, limits)
+        gap = _gaps(alone, residual)
         if norm > tol and not _within(gap, limits):
             alone_open.append((k, gap))
     if alone_open:
@@ -1789,8 +1792,8 @@ def mount(
     free = lm.dofs([j for j in lm.joints if j not in held])
     initial = _gaps(lm, lm.residual(start))
     limits = closure.limits(lm, start)
-    q, norm, iterations = _close(lm, start, free, tol, max_iterations, limits)
-    final = _gaps(lm, lm.residual(q))
+    q, residual, norm, iterations = _close(lm, start, free, tol, max_iterations, limits)
+    final = _gaps(lm, residual)
     limits = closure.limits(lm, q)
     if norm > tol and not _within(final, limits):
         what = f" with {', '.join(f'{k}={v:.6g}' for k, v in fixed.items())} held" if fixed else ""
@@ -1803,11 +1806,11 @@ def mount(
     pulls, gradient = 0, math.nan
     if nearest:
         q, pulls, gradient = _pull_back(lm, q, start, free, tol, limits)
-    r = lm.scaled(lm.residual(q))
+        residual = lm.residual(q)
     return Mounting(
         q,
         initial,
-        _gaps(lm, lm.residual(q)),
+        _gaps(lm, residual),
         iterations,
         fixed,
         distance(lm, start, q),
@@ -1815,5 +1818,5 @@ def mount(
         gradient,
         limits,
         closure.source,
-        float(np.linalg.norm(r)),
+        float(np.linalg.norm(lm.scaled(residual))),
     )
