@@ -411,10 +411,23 @@ def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> F
     (:func:`_spins`: a cluster of bodies held by two joints or more turning about a
     line, all else still)."""
     K, norms, cols = _scaled(lm, q, tol)
-    top = _top(K)
+    return _idle(lm, q, K, norms, cols, _top(K), tol)
+
+
+def _idle(
+    lm: LoopModel,
+    q: FloatArray,
+    K: FloatArray,
+    norms: FloatArray,
+    cols: list[int],
+    top: float,
+    tol: float,
+) -> FloatArray:
+    """:func:`idle_basis` from the column-normalised closure Jacobian at ``q``
+    (:func:`_scaled`) and its scale (:func:`_top`)."""
     B = _body_rows(lm, q, norms, cols)
     still = _null(np.vstack([K, B]), tol, top)
-    spins = _spins(lm, K / top, B, _bodies(lm), cols, tol) if top > 0 else []
+    spins = _spins(lm, K / top, B, _bodies(lm), cols, tol)
     if not spins:
         return still
     u, sigma, _ = np.linalg.svd(np.column_stack([still, *spins]), full_matrices=False)
@@ -432,7 +445,7 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     top = _top(K)
     C = _cut_rows(lm, q, norms, cols)
     N = _null(K, tol, top)
-    idle = idle_basis(lm, q, tol)
+    idle = _idle(lm, q, K, norms, cols, top, tol)
     # The non-idle part of null(K): null(K) ∩ idle^⊥ (idle ⊂ null(K)).
     if idle.shape[1]:
         P = N - idle @ (idle.T @ N)
