@@ -279,7 +279,7 @@ def analyse_groups(
     >>> [(g.index, g.count, g.group.base) for g in groups]
     [(1, 2, 'tarsus'), (2, 2, 'tigh')]
     """
-    from gcasing.loopsing import generic_ranks, loop_verdict
+    from gcasing.loopsing import generic_ranks
     from gcasing.topology import group_model, loop_groups
 
     lm = session.model
@@ -291,12 +291,7 @@ def analyse_groups(
         sub = group_model(lm, group)
         generic = generic_ranks(sub, session.start.q, tol)
         sub_session = LoopSession(sub, session.start, generic, tol)
-        rows = []
-        for pose in poses:
-            q = pose.mounting.q
-            verdict = loop_verdict(sub, q, generic, tol=tol)
-            values = sub.joint_values(q, sub.actuated)
-            rows.append(LoopPose(pose.request, "closed", pose.mounting, verdict, values))
+        rows = [sub_session.judged(pose.request, pose.mounting) for pose in poses]
         topo, note = topology_or_note(sub, group.base)
         walker, note = gca_walker(sub_session, topo, tol=tol, note=note)
         gca = [walker.step(p.mounting.q) for p in poses] if walker is not None else []

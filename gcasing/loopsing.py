@@ -813,9 +813,17 @@ class LoopSession:
                 return LoopPose(dict(values), "unreachable", message=str(exc))
         else:
             mounting = self.start
+        return self.judged(values, mounting)
+
+    def judged(self, request: dict[str, float], mounting: Any) -> LoopPose:
+        """The closed pose of ``mounting`` (asked as ``request``) with this session's
+        verdict (:func:`loop_verdict` against its generic ranks), its coordinates'
+        values and the joints outside their ranges: :meth:`at`'s, and a loop group's at
+        the whole file's configurations (:func:`gcasing.loopgroups.analyse_groups`)."""
+        lm = self.model
         verdict = loop_verdict(lm, mounting.q, self.generic, tol=self.tol)
         return LoopPose(
-            dict(values),
+            dict(request),
             "closed",
             mounting,
             verdict,

@@ -209,3 +209,25 @@ def test_when_the_groups_are_analysed_alone() -> None:
     named = LoopSession.open(sub, cassie.start.q)
     knee_alone = check_session(named, [{}], tol=1e-9, base="tigh", platform="tarsus")
     assert knee_alone.groups == () and knee_alone.first is not None
+
+
+def test_a_group_marks_its_joints_outside_their_ranges() -> None:
+    """Menagerie's Cassie at qpos0 (its foot cranks at 0, outside −140°..−30°): each
+    foot group's row marks its own crank and foot out of range, as the whole file's row
+    does, and the knee groups none (a group's row is the session's one judgement,
+    :meth:`LoopSession.judged`)."""
+    _, document = _json("tests/data/menagerie/agility_cassie/cassie.xml")
+    whole = document["poses"][0]["out_of_range"]
+    assert sorted(whole) == ["left-foot", "left-foot-crank", "right-foot", "right-foot-crank"]
+    by_base = {
+        g["base"]: sorted(g["poses"][0]["out_of_range"]) for g in document["sub_mechanisms"]
+    }
+    assert by_base == {
+        "left-tarsus": ["left-foot", "left-foot-crank"],
+        "left-hip-pitch": [],
+        "right-tarsus": ["right-foot", "right-foot-crank"],
+        "right-hip-pitch": [],
+    }
+    for group in document["sub_mechanisms"]:
+        for name, entry in group["poses"][0]["out_of_range"].items():
+            assert entry == whole[name]
