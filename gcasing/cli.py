@@ -624,8 +624,6 @@ def _group_document(result: Any) -> dict[str, Any]:
 
     gen, g = result.session.generic, result.group
     rows = [pose_row(p) for p in result.poses]
-    for row, walked in zip(rows, result.gca, strict=False):
-        row["gca"] = _gca_record(walked)
     out: dict[str, Any] = {
         "loops": [x.name for x in g.loops],
         "base": g.base,
@@ -640,9 +638,19 @@ def _group_document(result: Any) -> dict[str, Any]:
         "poses": rows,
         "note": result.note or "closure-Jacobian verdict and Grassmann-Cayley result",
     }
-    if result.first is not None:
-        out["topology"] = _topology_document(result.topo, result.first)
+    _attach_gca(out, result)
     return out
+
+
+def _attach_gca(document: dict[str, Any], result: Any) -> None:
+    """The derived robot's part of a closed-loop document: its ``topology`` and each
+    pose row's ``gca`` record (a :class:`gcasing.loopgroups.LoopCheck` or
+    ``GroupResult``; nothing without a derived robot)."""
+    if result.first is None:
+        return
+    document["topology"] = _topology_document(result.topo, result.first)
+    for row, walked in zip(document["poses"], result.gca, strict=True):
+        row["gca"] = _gca_record(walked)
 
 
 def _topology_lines(topo: Any, first: Any) -> list[str]:
@@ -790,10 +798,7 @@ def _check_document(args: _LoopArgs, result: Any) -> dict[str, Any]:
     document = session_document(result.session, list(result.poses))
     document["note"] = result.note or "closure-Jacobian verdict and Grassmann-Cayley result"
     document.update(_mechanism_document(args))
-    if result.first is not None:
-        document["topology"] = _topology_document(result.topo, result.first)
-        for row, g in zip(document["poses"], result.gca, strict=True):
-            row["gca"] = _gca_record(g)
+    _attach_gca(document, result)
     if result.groups:
         document["sub_mechanisms"] = [_group_document(g) for g in result.groups]
     return document
