@@ -380,10 +380,11 @@ def _joint_names(mj: Any) -> list[str]:
 
     names = [_name(mj, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(mj.njnt)]
     taken = set(names)
+    bodies = _body_names(mj) if not all(names) else []
     for j, name in enumerate(names):
         if name:
             continue
-        body = _body_names(mj)[int(mj.jnt_bodyid[j])]
+        body = bodies[int(mj.jnt_bodyid[j])]
         k = j - int(mj.body_jntadr[mj.jnt_bodyid[j]])
         base = f"{body}_free" if int(mj.jnt_type[j]) == _FREE else f"{body}_joint{k}"
         candidate, n = base, 1
@@ -610,19 +611,14 @@ class SpatialPath:
             for w in range(start, start + count)
         ]
         site, pulley = int(mujoco.mjtWrap.mjWRAP_SITE), int(mujoco.mjtWrap.mjWRAP_PULLEY)
-        if not self.wraps:
-            out: list[tuple[str, int, FloatArray, float]] = []
-            for kind, obj, prm in objects:
-                if kind == site:
-                    out.append(("site", int(mj.site_bodyid[obj]), np.array(mj.site_pos[obj]), 0))
-                else:
-                    out.append(("pulley", 0, np.zeros(3), prm))
-            return out
-        data = self.state.at(self.built.qpos_map.qpos_from_q(q, np.array(mj.qpos0)))
-        adr, num = int(data.ten_wrapadr[self.tendon]), int(data.ten_wrapnum[self.tendon])
-        ids = np.asarray(data.wrap_obj).ravel()[adr : adr + num]
-        where = np.asarray(data.wrap_xpos).reshape(-1, 3)[adr : adr + num]
-        out, k = [], 0
+        data, num = None, 0  # MuJoCo's path at q: only for a tendon with a wrapping geom
+        if self.wraps:
+            data = self.state.at(self.built.qpos_map.qpos_from_q(q, np.array(mj.qpos0)))
+            adr, num = int(data.ten_wrapadr[self.tendon]), int(data.ten_wrapnum[self.tendon])
+            ids = np.asarray(data.wrap_obj).ravel()[adr : adr + num]
+            where = np.asarray(data.wrap_xpos).reshape(-1, 3)[adr : adr + num]
+        out: list[tuple[str, int, FloatArray, float]] = []
+        k = 0
         for kind, obj, prm in objects:
             if kind == site:
                 out.append(("site", int(mj.site_bodyid[obj]), np.array(mj.site_pos[obj]), 0))
@@ -630,7 +626,7 @@ class SpatialPath:
             elif kind == pulley:
                 out.append(("pulley", 0, np.zeros(3), prm))
                 k += 1
-            elif k + 1 < num and ids[k] == obj and ids[k + 1] == obj:
+            elif data is not None and k + 1 < num and ids[k] == obj and ids[k + 1] == obj:
                 body = int(mj.geom_bodyid[obj])
                 rotation = np.array(data.xmat[body]).reshape(3, 3)
                 for point in where[k : k + 2]:
