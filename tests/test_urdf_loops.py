@@ -506,6 +506,14 @@ def test_loops_that_close_alone_but_not_together_are_named_as_conflicting(
     assert "a1~t1" in line and "a2~t2" in line and "even alone" not in line
 
 
+def _regular_pose(urdf: Path) -> dict:  # type: ignore[type-arg]
+    """``check --format json`` of ``urdf`` at its mounted configuration, which must pass
+    (exit 0): its one pose row."""
+    result = CliRunner().invoke(app, ["check", str(urdf), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    return json.loads(result.output)["poses"][0]  # type: ignore[no-any-return]
+
+
 def test_a_one_joint_mechanism_is_judged_whole(tmp_path: Path) -> None:
     """One actuated link turning about z, its point (0, 0, 1) on the axis held by a point
     loop: the loop never opens, so the link keeps its one motion (mobility 1, fully
@@ -517,9 +525,7 @@ def test_a_one_joint_mechanism_is_judged_whole(tmp_path: Path) -> None:
     (tmp_path / "robot.yaml").write_text(
         "closed_loop: [['a1', 't1']]\ntype: ['3d']\nname_mot: ['j1']\n"
     )
-    result = CliRunner().invoke(app, ["check", str(tmp_path / "robot.urdf"), "--format", "json"])
-    assert result.exit_code == 0, result.output
-    pose = json.loads(result.output)["poses"][0]
+    pose = _regular_pose(tmp_path / "robot.urdf")
     assert (pose["mobility"], pose["actuation"]) == (1, "full")
 
 
@@ -553,9 +559,7 @@ def test_a_body_free_to_turn_three_ways_is_no_spin(tmp_path: Path) -> None:
         "closed_loop: [['on_base', 'on_body']]\ntype: ['3d']\n"
         "joint_name: [ball]\njoint_type: [SPHERICAL]\n"
     )
-    result = CliRunner().invoke(app, ["check", str(tmp_path / "robot.urdf"), "--format", "json"])
-    assert result.exit_code == 0, result.output
-    pose = json.loads(result.output)["poses"][0]
+    pose = _regular_pose(tmp_path / "robot.urdf")
     assert (pose["mobility"], pose["idle"]) == (3, 0)
 
 
@@ -580,7 +584,5 @@ def test_a_screw_motion_is_no_spin(tmp_path: Path) -> None:
     (tmp_path / "robot.yaml").write_text(
         "closed_loop: [['on_base', 'on_nut']]\ntype: ['cylindrical']\n"
     )
-    result = CliRunner().invoke(app, ["check", str(tmp_path / "robot.urdf"), "--format", "json"])
-    assert result.exit_code == 0, result.output
-    pose = json.loads(result.output)["poses"][0]
+    pose = _regular_pose(tmp_path / "robot.urdf")
     assert (pose["mobility"], pose["idle"]) == (1, 0)
