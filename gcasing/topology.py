@@ -408,9 +408,9 @@ def loop_groups(lm: LoopModel) -> list[LoopGroup]:
             above = _ancestors(lm, top)
             common = [x for x in common if x in above]
         base = common[0]
-        joints = {str(lm.model.names[j]) for i in indices for j in chains[i][1]}
+        joints = {str(names[j]) for i in indices for j in chains[i][1]}
         for top in tops:  # the joints between the group's base and each loop's top
-            joints |= {str(lm.model.names[j]) for j in _moving(lm, _path(lm, base, top))}
+            joints |= {str(names[j]) for j in _moving(lm, _path(lm, base, top))}
         joints = _tied(lm, joints)
         out.append(
             LoopGroup(
