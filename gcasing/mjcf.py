@@ -295,11 +295,38 @@ def compile_mjcf(path: Path, text: str) -> Any:
     return _compile_root(path, expand_includes(path, text))
 
 
+_SDF_PLUGIN = "mujoco.sdf."
+
+
+def _drop_sdf_plugins(root: ET.Element) -> None:
+    """Remove the signed-distance-field plugins (``<extension><plugin
+    plugin="mujoco.sdf.…">``, which MuJoCo loads from a library at parse time, and each
+    geom's or mesh's ``<plugin>`` using one): their geoms become small spheres like the
+    mesh geoms (:func:`_compile_root`), and no other plugin is touched (an actuator's
+    plugin is an actuator)."""
+    instances: set[str] = set()
+    for extension in root.iter("extension"):
+        for plugin in list(extension.findall("plugin")):
+            if str(plugin.get("plugin", "")).startswith(_SDF_PLUGIN):
+                instances |= {str(i.get("name")) for i in plugin.iter("instance")}
+                extension.remove(plugin)
+    for parent in root.iter():
+        if parent.tag not in ("geom", "mesh"):
+            continue
+        for child in list(parent.findall("plugin")):
+            if child.get("instance") in instances or str(child.get("plugin", "")).startswith(
+                _SDF_PLUGIN
+            ):
+                parent.remove(child)
+
+
 def _compile_root(path: Path, root: ET.Element) -> Any:
-    """:func:`compile_mjcf` of the parsed document ``root``, its includes expanded."""
+    """:func:`compile_mjcf` of the parsed document ``root``, its includes expanded (its
+    SDF plugins removed in place: :func:`_drop_sdf_plugins`)."""
     import mujoco
 
     _check_xml(path, root)
+    _drop_sdf_plugins(root)
     try:
         spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
         shapes = (

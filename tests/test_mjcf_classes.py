@@ -371,3 +371,33 @@ def test_fixed_tendon_actuator_as_a_coordinate() -> None:
     lines = [line.split(",") for line in result.output.splitlines() if line and line[0] != "#"]
     assert lines[0][0] == "fingers_actuator"
     assert [round(float(row[0]), 9) for row in lines[1:]] == [0.1, 0.4, 0.7]
+
+
+SDF_PLUGIN = """  <extension>
+    <plugin plugin="mujoco.sdf.sdflib"><instance name="sdf"><config key="aabb" value="0"/>
+    </instance></plugin>
+  </extension>
+  <asset><mesh name="shell" file="shell.stl"/></asset>
+"""
+
+
+def test_sdf_plugin_geoms(tmp_path: Path) -> None:
+    """An onshape-to-robot export's SDF geoms (orbita_mujoco: ``type="sdf"`` with a
+    ``mujoco.sdf.sdflib`` plugin instance, which MuJoCo loads from a library when it
+    parses the file): read without the plugin and the mesh file, with the mechanism of
+    the same file without them (the oracle's count of that file)."""
+    plain = tmp_path / "plain.xml"
+    plain.write_text(ARM)
+    sdf = ARM.replace("<worldbody>", SDF_PLUGIN + "  <worldbody>", 1).replace(
+        '<geom size=".05"/>',
+        '<geom size=".05"/><geom type="sdf" mesh="shell"><plugin instance="sdf"/></geom>',
+        1,
+    )
+    assert sdf.count("sdf") > 3
+    path = tmp_path / "sdf.xml"
+    path.write_text(sdf)
+    lm = read_loop_model(path)
+    v = LoopSession.open(lm).at({}).verdict
+    assert v is not None
+    oracle = mo.nullity(plain)
+    assert (v.mobility + v.idle, len(v.actuators)) == (oracle.nullity, oracle.nu)
