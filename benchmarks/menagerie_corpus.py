@@ -206,7 +206,8 @@ def gcasing_row(path: Path) -> dict[str, Any]:
     return {
         "mobility": v.mobility,
         "idle": v.idle,
-        "actuators": len(v.actuators),  # the verdict's actuators, as check reports them
+        # the verdict's actuators and those acting through contacts, as check reports them
+        "actuators": len(v.actuators) + len(lm.contact_actuators),
         "loops": len(lm.loops),
         "kind": v.kind,
         "seconds": time.perf_counter() - start,

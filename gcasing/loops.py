@@ -219,7 +219,11 @@ class LoopModel:
     then the whole list; an MJCF file gives them as MuJoCo counts them, ``actuated``
     then naming the joints that a joint actuator drives); ``keyframes`` named
     configurations (Pinocchio ``q``); ``notes`` what the reader left out or found
-    (inactive constraints, transmissions not counted), one line each; ``precision`` the
+    (inactive constraints, transmissions not counted), one line each;
+    ``contact_actuators`` the names of actuators that act through contacts only (MuJoCo's
+    adhesion actuators, a body transmission): MuJoCo counts them in ``nu``, but they drive
+    no joint rate, so they are reported apart and are not in ``actuators`` or the verdict;
+    ``precision`` the
     printed precision of the file's placement numbers
     (:func:`gcasing.precision.precision_of` of the XML the reader parsed; None for a
     model built in memory); ``ranges`` the
@@ -241,6 +245,7 @@ class LoopModel:
     keyframes: dict[str, FloatArray] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
     precision: FilePrecision | None = None  # the file's printed precision, as read
+    contact_actuators: tuple[str, ...] = ()  # MJCF adhesion actuators: act through contacts
     data: Any = field(init=False, repr=False)
     frame_ids: dict[str, int] = field(init=False, repr=False)
     joints: tuple[str, ...] = field(init=False)

@@ -910,6 +910,7 @@ def session_document(session: LoopSession, poses: list[LoopPose]) -> dict[str, A
             {"name": a.name, "joints": dict(a.joints), "transmission": a.transmission}
             for a in lm.actuator_forms
         ],
+        "contact_actuators": list(lm.contact_actuators),
         "couplings": [
             {
                 "name": c.name,
@@ -975,7 +976,13 @@ def session_header(session: LoopSession) -> list[str]:
             else ""
         )
         + f"{len(lm.actuator_names)} actuators "
-        f"({', '.join(lm.actuator_names) or 'none declared'})",
+        f"({', '.join(lm.actuator_names) or 'none declared'})"
+        + (
+            f"; {len(lm.contact_actuators)} more act through contacts, on no joint, and are "
+            f"not in the verdict ({', '.join(lm.contact_actuators)})"
+            if lm.contact_actuators
+            else ""
+        ),
         f"mounted nearest {session.origin}: gap {start.initial_gap[0]:.3g} m, "
         f"{start.initial_gap[1]:.3g} rad -> residual {start.residual[0]:.2g} m, "
         f"{start.residual[1]:.2g} rad in {start.iterations} steps (tolerance "

@@ -835,14 +835,20 @@ def _spatial_actuator(
     return Actuator(name, (), "spatial", route)  # ``joints``: :func:`read_mjcf`
 
 
-def _actuators(mj: Any, built: _Built, path: Path) -> tuple[list[Actuator], list[str]]:
+def _actuators(
+    mj: Any, built: _Built, path: Path
+) -> tuple[list[Actuator], list[str], list[str]]:
     """The actuators as MuJoCo counts them (``nu``): a joint transmission (``joint``,
     ``jointinparent``) on a hinge or slide drives that joint; a tendon transmission on a
-    fixed tendon drives its combination of joints (``Σ coef·q̇``). Other transmissions
-    (site, slider-crank, body; a ball joint's) are listed in the notes, not counted."""
+    fixed tendon drives its combination of joints (``Σ coef·q̇``). A body transmission
+    (an ``<adhesion>`` actuator) acts through the body's contacts and drives no joint
+    rate: its name goes to the third list (:attr:`LoopModel.contact_actuators`). Other
+    transmissions (site, slider-crank; a ball joint's) are listed in the notes, not
+    counted."""
     import mujoco
 
     out: list[Actuator] = []
+    contact: list[str] = []
     state = _Wrapped(mj)
     notes: list[str] = []
     joint_kinds = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
@@ -857,10 +863,12 @@ def _actuators(mj: Any, built: _Built, path: Path) -> tuple[list[Actuator], list
         elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
             joints = _fixed_tendon(mj, names, target, path, f"<actuator> {name!r}")
             out.append(Actuator(name, joints, "tendon"))
+        elif trn == int(mujoco.mjtTrn.mjTRN_BODY):
+            contact.append(name)
         else:
             how = mujoco.mjtTrn(trn).name.removeprefix("mjTRN_").lower()
             notes.append(f"actuator {name!r} ({how} transmission) is not counted: not read")
-    return out, notes
+    return out, contact, notes
 
 
 def read_mjcf(path: Path, text: str) -> LoopModel:
@@ -892,7 +900,7 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
             "file (nothing couples its joints)",
             file=str(path),
         )
-    actuators, more = _actuators(mj, built, path)
+    actuators, contact, more = _actuators(mj, built, path)
     coupled = {
         int(mj.eq_obj1id[e])
         for e in range(mj.neq)
@@ -928,6 +936,7 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
         keyframes=keyframes,
         notes=(*notes, *more),
         precision=precision_of(root),
+        contact_actuators=tuple(contact),
     )
     if any(a.transmission == "spatial" for a in actuators):
         # A spatial tendon's joints: the coefficients of its row at qpos0 (what it drives

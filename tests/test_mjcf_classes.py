@@ -38,7 +38,8 @@ def _agree(path: Path) -> tuple[LoopModel, Any]:
     v = LoopSession.open(lm).at({}).verdict
     assert v is not None
     oracle = mo.nullity(path)
-    assert (v.mobility + v.idle, len(v.actuators)) == (oracle.nullity, oracle.nu)
+    counted = len(v.actuators) + len(lm.contact_actuators)
+    assert (v.mobility + v.idle, counted) == (oracle.nullity, oracle.nu)
     return lm, v
 
 
@@ -85,6 +86,41 @@ def test_couplings_only_arm(tmp_path: Path) -> None:
     # Away from qpos0 (j2 = 0.4, the coupling's slope -0.5 + 0.4 · 0.4): still 3.
     q = LoopSession.open(lm, lm.configuration({"j2": 0.4})).start.q
     assert abs(lm.residual(q)).max() < 1e-10 and abs(q[lm.columns["j2"][0]] - 0.4) < 0.4
+
+
+def test_adhesion_actuators_counted_apart(tmp_path: Path) -> None:
+    """Two adhesion actuators (body transmissions, as the fruit fly's feet): MuJoCo's
+    ``nu`` counts them (5 = 3 + 2); they drive no joint rate (their ``actuator_moment``
+    rows are zero), so the verdict is the arm's own (3 actuators, fully actuated) and the
+    two are named apart, in the header and in JSON."""
+    import json
+
+    import mujoco
+    from typer.testing import CliRunner
+
+    from gcasing.cli import app
+
+    text = ARM.replace(
+        "</actuator>", '<adhesion name="grip1" body="f1" ctrlrange="0 1"/>'
+        '<adhesion name="grip2" body="f2" ctrlrange="0 1"/></actuator>'
+    )
+    path = tmp_path / "arm.xml"
+    path.write_text(text)
+    lm, v = _agree(path)
+    assert lm.contact_actuators == ("grip1", "grip2")
+    assert (len(v.actuators), v.actuation) == (3, "full")
+    model = mo.compile_without_files(path)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    moment = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(
+        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+    )
+    assert np.all(moment[3:] == 0) and np.all(np.abs(moment[:3]).sum(axis=1) > 0)
+    result = CliRunner().invoke(app, ["check", str(path)])
+    assert "2 more act through contacts, on no joint" in result.output, result.output
+    result = CliRunner().invoke(app, ["check", str(path), "--format", "json"])
+    assert json.loads(result.output)["contact_actuators"] == ["grip1", "grip2"]
 
 
 def _tree(root: Path) -> Path:
