@@ -346,42 +346,60 @@ class LoopModel:
         the envelope theorem, the tangent points being where the length is least, it
         adds nothing to the rate), so its row is ``Σ w u·(J₁ − J₀)`` with ``u`` the
         segment's unit vector and ``J`` each end's point Jacobian (world frame,
-        ``J_lin − [p]ₓ J_ang`` of its joint's ``data.J``). MuJoCo's ``mj_tendon``
+        ``J_lin − [p]ₓ J_ang`` of its joint's ``data.J``), computed as
+        ``u·J = u·J_lin − (u × p)·J_ang`` (the triple product; :meth:`_segment_rows`).
+        MuJoCo's ``mj_tendon``
         computes ``ten_J`` the same way ("Computation: tendons"); ``q`` is required
         then (default: the file's configuration)."""
-        import pinocchio as pin
-
         forms = self.actuator_forms
         out = np.zeros((len(forms), self.model.nv))
-        jacobians: dict[int, FloatArray] = {}  # per joint, at q
-        if any(a.path is not None for a in forms):
-            q = self.file_configuration() if q is None else q
-            self._update(q)
+        spatial = []  # (actuator, joint₀, point₀, joint₁, point₁, weight) per segment
         for k, actuator in enumerate(forms):
             if actuator.path is None:
                 for name, coefficient in actuator.joints:
                     out[k, self._scalar[name][1]] += coefficient
                 continue
+            q = self.file_configuration() if q is None else q
+            spatial += [(k, *segment) for segment in actuator.path.segments(q)]
+        if spatial:
             assert q is not None  # set above for a spatial tendon
-            for j0, p0, j1, p1, weight in actuator.path.segments(q):
-                ends = []
-                for joint, point in ((j0, p0), (j1, p1)):
-                    placement = self.data.oMi[joint]
-                    world_point = placement.rotation @ point + placement.translation
-                    if joint not in jacobians:
-                        jacobians[joint] = np.reshape(
-                            pin.getJointJacobian(
-                                self.model, self.data, joint, pin.ReferenceFrame.WORLD
-                            ),
-                            (6, -1),
-                        )
-                    J = jacobians[joint]
-                    ends.append((world_point, J[:3] - np.cross(world_point, J[3:].T).T))
-                (a, J_a), (b, J_b) = ends
-                length = float(np.linalg.norm(b - a))
-                if length > 0:
-                    out[k] += weight * ((b - a) / length) @ (J_b - J_a)
+            self._update(q)
+            out += self._segment_rows(len(forms), spatial)
         return out
+
+    def _segment_rows(
+        self, count: int, segments: list[tuple[int, int, FloatArray, int, FloatArray, float]]
+    ) -> FloatArray:
+        """:meth:`actuator_rows`' spatial-tendon part, every segment at once (after
+        :meth:`_update`): row ``k`` gathers ``w (c_b·J_b − c_a·J_a)``, ``c = (u, −u × p)``
+        the 6-vector that takes a joint's WORLD ``(v; ω)`` Jacobian to the point rate
+        along ``u``, summed per (actuator, joint) before one product with the Jacobians."""
+        import pinocchio as pin
+
+        k, j0, p0, j1, p1, weight = (np.array(column) for column in zip(*segments, strict=True))
+        used = np.unique(np.concatenate([j0, j1]))
+        slot = np.searchsorted(used, np.concatenate([j0, j1]))
+        placements = [self.data.oMi[int(j)] for j in used]
+        R = np.array([m.rotation for m in placements])
+        t = np.array([m.translation for m in placements])
+        ends = np.einsum("sij,sj->si", R[slot], np.concatenate([p0, p1])) + t[slot]
+        a, b = ends[: len(k)], ends[len(k) :]
+        length = np.linalg.norm(b - a, axis=1)
+        moving = length > 0
+        u = np.zeros_like(a)
+        u[moving] = (b - a)[moving] / length[moving, None]
+        coefficient = np.zeros((count, len(used), 6))
+        for sign, point, part in ((1.0, b, slot[len(k) :]), (-1.0, a, slot[: len(k)])):
+            c = np.hstack([u, -np.cross(u, point)]) * (sign * weight)[:, None]
+            np.add.at(coefficient, (k, part), c)
+        J = np.array(
+            [
+                pin.getJointJacobian(self.model, self.data, int(j), pin.ReferenceFrame.WORLD)
+                for j in used
+            ]
+        )
+        rows: FloatArray = np.einsum("kjc,jcn->kn", coefficient, J)
+        return rows
 
     def out_of_range(
         self, q: FloatArray, tol: float = 1e-9

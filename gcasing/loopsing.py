@@ -207,7 +207,11 @@ def _actuator_split(
     n = len(cols)
     if rows.shape[0] == 0:
         return np.zeros((0, n)), np.eye(n), []
-    rows = rows / np.linalg.norm(rows, axis=1, keepdims=True)
+    # A row that is zero at q (a muscle whose path crosses no free joint there) stays
+    # zero: normalised, its roundoff would become a unit direction it does not drive.
+    scale = np.linalg.norm(rows, axis=1, keepdims=True)
+    scale[scale <= 1e-12 * max(float(scale.max()), 1.0)] = 1.0
+    rows = rows / scale
     nonzero = [np.flatnonzero(r) for r in rows]
     if all(len(z) == 1 for z in nonzero) and len({int(z[0]) for z in nonzero}) == len(nonzero):
         act = [int(z[0]) for z in nonzero]

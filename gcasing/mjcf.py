@@ -35,7 +35,7 @@ import dataclasses
 import itertools
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -320,13 +320,28 @@ def _drop_sdf_plugins(root: ET.Element) -> None:
                 parent.remove(child)
 
 
+_FILE_ASSETS = ("mesh", "hfield", "texture", "skin")  # the assets that read a file
+
+
+def _drop_file_assets(root: ET.Element) -> None:
+    """Remove the assets that read a file (meshes, height fields, textures, skins) from
+    the document before MuJoCo parses it: deleting them from the spec afterwards costs a
+    search of the whole spec per asset (2.8 s for MS-Human-700's 190 meshes)."""
+    for parent in root.iter():
+        if parent.tag in ("asset", "deformable"):
+            for child in [c for c in parent if c.tag in _FILE_ASSETS]:
+                parent.remove(child)
+
+
 def _compile_root(path: Path, root: ET.Element) -> Any:
     """:func:`compile_mjcf` of the parsed document ``root``, its includes expanded (its
-    SDF plugins removed in place: :func:`_drop_sdf_plugins`)."""
+    SDF plugins and file assets removed in place: :func:`_drop_sdf_plugins`,
+    :func:`_drop_file_assets`)."""
     import mujoco
 
     _check_xml(path, root)
     _drop_sdf_plugins(root)
+    _drop_file_assets(root)
     try:
         spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
         shapes = (
@@ -620,6 +635,9 @@ class SpatialPath:
     built: _Built
     wraps: bool
     state: _Wrapped
+    _fixed: list[tuple[int, FloatArray, int, FloatArray, float]] | None = field(
+        default=None, init=False, repr=False
+    )
 
     def _local(self, body: int, point: FloatArray) -> FloatArray:
         """A point of MuJoCo body ``body`` (in the body's frame) in its joint's frame."""
@@ -663,7 +681,17 @@ class SpatialPath:
         return out
 
     def segments(self, q: FloatArray) -> list[tuple[int, FloatArray, int, FloatArray, float]]:
-        """The straight segments at ``q`` (:class:`gcasing.loops.TendonPath`)."""
+        """The straight segments at ``q`` (:class:`gcasing.loops.TendonPath`); a path
+        without a wrapping geom has the same segments at every ``q`` (sites and pulleys
+        are fixed in their bodies): they are laid once."""
+        if not self.wraps and self._fixed is not None:
+            return self._fixed
+        out = self._segments(q)
+        if not self.wraps:
+            self._fixed = out
+        return out
+
+    def _segments(self, q: FloatArray) -> list[tuple[int, FloatArray, int, FloatArray, float]]:
         points = self._points(q)
         out = []
         weight = 1.0
@@ -835,9 +863,7 @@ def _spatial_actuator(
     return Actuator(name, (), "spatial", route)  # ``joints``: :func:`read_mjcf`
 
 
-def _actuators(
-    mj: Any, built: _Built, path: Path
-) -> tuple[list[Actuator], list[str], list[str]]:
+def _actuators(mj: Any, built: _Built, path: Path) -> tuple[list[Actuator], list[str], list[str]]:
     """The actuators as MuJoCo counts them (``nu``): a joint transmission (``joint``,
     ``jointinparent``) on a hinge or slide drives that joint; a tendon transmission on a
     fixed tendon drives its combination of joints (``Σ coef·q̇``). A body transmission
