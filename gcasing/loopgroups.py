@@ -133,7 +133,8 @@ def gca_walker(
     topo : Topology or None
         Its base, platform and legs (:func:`topology_or_note`), or None.
     tol : float
-        The relative rank tolerance of the Grassmann–Cayley analysis (``--tolerance``).
+        The relative rank tolerance of the Grassmann–Cayley analysis (``--tolerance``;
+        the session's, :attr:`LoopSession.tol`, where the file's precision raised it).
     task : sequence of str or None
         The user's task coordinates (default: the automatic choice,
         :func:`gcasing.topology.task_choice`).
@@ -164,7 +165,11 @@ def gca_walker(
             "declares none (name them with --base and --actuated)"
         )
     try:
-        walker = GcaWalk(session.model, topo, tol=tol, reference=session.start.q, task=task)
+        # The session's rank tolerance when the file's precision raised it (a file
+        # closed to its printed digits: its derived robot's screws are no closer).
+        walker = GcaWalk(
+            session.model, topo, tol=max(tol, session.tol), reference=session.start.q, task=task
+        )
     except GcasingError as exc:
         if getattr(exc, "element", "") in ("task", "platform_point"):
             raise

@@ -730,11 +730,13 @@ def _pivots(matrix: FloatArray, count: int, groups: Sequence[Sequence[int]]) -> 
 
 
 def _platform_rates(
-    lm: LoopModel, topo: Topology, q: FloatArray, scale: float
+    lm: LoopModel, topo: Topology, q: FloatArray, scale: float, tol: float = _RANK_TOL
 ) -> tuple[FloatArray, int]:
     """An orthonormal basis (6 x degrees) of the platform's pose-coordinate rates over
     the mechanism's motions at ``q`` with the actuators free (positions over ``scale``),
-    and their number, the platform's degrees of freedom (see :func:`task_choice`)."""
+    and their number, the platform's degrees of freedom (see :func:`task_choice`);
+    ``tol`` the relative rank tolerance of the closure Jacobian and of the rates (the
+    session's: raised to a file's printed precision, :attr:`LoopSession.tol`)."""
     import pinocchio as pin
 
     m = lm.model
@@ -760,7 +762,7 @@ def _platform_rates(
     )
     from gcasing.loopsing import _null
 
-    N = _null(K, _RANK_TOL)
+    N = _null(K, tol)
     geometry = _Geometry(lm, topo, q)
     fid = _frame_id(lm, topo.platform)
     J = pin.getFrameJacobian(m, geometry.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
@@ -772,7 +774,7 @@ def _platform_rates(
     v = v + np.cross(omega.T, point - origin).T  # the reference point's velocity
     rates = np.vstack([v / scale, np.linalg.solve(_angle_rates(R), omega)])
     u, s2, _ = np.linalg.svd(rates, full_matrices=False)
-    degrees = int(np.sum(s2 > _RANK_TOL * s2[0])) if s2.size and s2[0] > 0 else 0
+    degrees = int(np.sum(s2 > tol * s2[0])) if s2.size and s2[0] > 0 else 0
     if degrees == 0:
         raise TopologyError(
             f"platform {topo.platform!r} does not move with the loops closed", file=lm.path
@@ -791,12 +793,17 @@ def _determines(basis: FloatArray, degrees: int, chosen: Sequence[int]) -> bool:
 
 
 def task_determined(
-    lm: LoopModel, topo: Topology, q: FloatArray, scale: float, task: Sequence[str]
+    lm: LoopModel,
+    topo: Topology,
+    q: FloatArray,
+    scale: float,
+    task: Sequence[str],
+    tol: float = _RANK_TOL,
 ) -> bool:
     """Whether ``task`` still determines the platform's motion at ``q`` (it can stop
     doing so at a pose: the planar 5-bar's cut point on a leg's serial set, where the
     platform turns about the point while its coordinates stay still)."""
-    basis, degrees = _platform_rates(lm, topo, q, scale)
+    basis, degrees = _platform_rates(lm, topo, q, scale, tol)
     return _determines(basis, degrees, [POSE_COORDINATES.index(c) for c in task])
 
 
@@ -806,6 +813,7 @@ def task_choice(
     q: FloatArray,
     scale: float,
     wanted: Sequence[str] | None = None,
+    tol: float = _RANK_TOL,
 ) -> TaskChoice:
     """The task coordinates: the platform's pose-coordinate rates over the motions of
     the mechanism below the base with the actuators free (the null space of the
@@ -820,7 +828,7 @@ def task_choice(
     ``wanted`` (the user's task) is checked instead of chosen: as many coordinates as
     the platform has degrees of freedom, spanning its motions, else a one-line
     :class:`TopologyError`."""
-    basis, degrees = _platform_rates(lm, topo, q, scale)
+    basis, degrees = _platform_rates(lm, topo, q, scale, tol)
     top = float(np.max(np.abs(basis)))
     moving = [k for k in range(6) if float(np.max(np.abs(basis[k]))) > 1e-9 * top]
     # A named reference point is there for its coordinates: translations first then.
@@ -856,13 +864,15 @@ def derive(
     *,
     length_scale: float | None = None,
     task: Sequence[str] | TaskChoice | None = None,
+    rank_tol: float = _RANK_TOL,
 ) -> Derived:
     """The robot of ``topo`` at the closed configuration ``q`` (reference = home = ``q``),
     built by :func:`gcasing.loader.load_text`; ``length_scale`` and ``task`` as given
     (to keep one robot's along a path), else the loader's default and
     :func:`task_choice`'s. A ``task`` of coordinate names is checked against the
     platform's motions at ``q`` (:func:`task_choice`); a :class:`TaskChoice` (the
-    walk's first one) is kept as it is."""
+    walk's first one) is kept as it is. ``rank_tol``: the relative rank tolerance of
+    the platform's motions (:func:`task_choice`; the walk's, :class:`GcaWalk`)."""
     from gcasing.loader import load_text
 
     m = lm.model
@@ -936,7 +946,7 @@ def derive(
     else:
         # Positions over the mechanism's size: a rotation about any of its joints then
         # moves the platform point by at most its angle (a tie goes to the rotation).
-        choice = task_choice(lm, topo, q, scale or max(size, 1e-9), task)
+        choice = task_choice(lm, topo, q, scale or max(size, 1e-9), task, rank_tol)
     description: dict[str, Any] = {
         "gcasing": 1,
         "name": f"{lm.name} ({topo.base} to {topo.platform})",
@@ -1002,7 +1012,7 @@ class GcaWalk:
 
         first = self.first
         if first is None:
-            derived = derive(self.lm, self.topo, q, task=self.task)
+            derived = derive(self.lm, self.topo, q, task=self.task, rank_tol=self.tol)
         else:
             try:
                 derived = derive(
@@ -1011,6 +1021,7 @@ class GcaWalk:
                     q,
                     length_scale=first.derived.robot.length_scale,
                     task=first.derived.task,
+                    rank_tol=self.tol,
                 )
             except TopologyError as exc:
                 # The robot of the first pose was derived; this pose's is not (its legs
@@ -1031,7 +1042,7 @@ class GcaWalk:
         )
         try:
             determined = first is None or task_determined(
-                self.lm, self.topo, q, derived.robot.length_scale, derived.task.task
+                self.lm, self.topo, q, derived.robot.length_scale, derived.task.task, self.tol
             )
         except TopologyError:  # the platform does not move here: no task determines it
             determined = False

@@ -274,3 +274,32 @@ def test_a_spherical_four_bar_rounded_to_six_digits_keeps_its_one_motion() -> No
     assert pose.verdict is not None
     assert pose.verdict.mobility == exact.mobility(q) == 1
     assert generic_ranks(lm, session.start.q, 1e-9, closure=session.closure).mobility == 0
+
+
+def test_a_spherical_parallel_manipulator_rounded_keeps_its_three_rotations() -> None:
+    """tests/data/precision/spm (generate.py): a 3-RRR spherical parallel manipulator
+    whose legs 2 and 3 end on a ball, as onshape-to-robot writes the Orbita. Rounded to
+    6 digits its axes miss the centre by ~1e-7 m: the closure verdict (mobility 3, the
+    oracle's of the exact file) and the derived robot both take the rank tolerance the
+    file's precision sets, so the platform keeps its three rotations (task rx, ry, rz)
+    and the Grassmann-Cayley determinant is the exact file's to the file's precision.
+    With the derived robot's rank tolerance left at 1e-9, the rounded file's platform
+    had one rotation, and no determinant."""
+    folder = DATA / "spm"
+    exact = Oracle(folder / "exact.urdf", folder / "robot.yaml")
+    documents = {}
+    for name in ("exact", "rounded"):
+        result = CliRunner().invoke(
+            app, ["check", str(folder / f"{name}.urdf"), "--format", "json"]
+        )
+        assert result.exit_code == 0, result.output
+        documents[name] = json.loads(result.output)
+    rounded = documents["rounded"]
+    assert rounded["tolerance"] > 1e3 * rounded["requested_tolerance"]  # raised by precision
+    for document in documents.values():
+        pose = document["poses"][0]
+        assert (pose["mobility"], pose["verdict"]) == (exact.mobility(np.zeros(7)), "regular")
+        assert document["topology"]["task"] == ["rx", "ry", "rz"]
+        assert pose["gca"]["kind"] == "none"
+    det = [documents[name]["poses"][0]["gca"]["det"] for name in ("exact", "rounded")]
+    assert abs(det[0]) > 0.1 and abs(det[1] - det[0]) < 1e-4 * abs(det[0])

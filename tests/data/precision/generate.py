@@ -24,6 +24,8 @@ would be rigid.
   (:func:`spherical_frames`), its cut revolute as two point constraints, in full and to
   6 digits: rounded, its four axes no longer meet in one point, and a spatial 4R loop
   is rigid (mobility 1 only to the file's precision).
+- ``spm/exact.urdf``, ``spm/rounded.urdf``: a 3-RRR spherical parallel manipulator
+  (:func:`spm_frames`), in full and to 6 digits.
 """
 
 from __future__ import annotations
@@ -233,6 +235,68 @@ def spherical_urdf(number: str) -> str:
     return _urdf_text("spherical_four_bar", world, joint_of, number)
 
 
+SPM_AXES = {  # unit axes through CENTRE at the design configuration (generic)
+    "m1": (0.1, 0.2, 1.0),
+    "m2": (0.9, -0.3, 0.4),
+    "m3": (-0.4, 0.9, 0.3),
+    "d1": (0.8, 0.5, 0.6),
+    "d2": (0.3, -0.9, 0.5),
+    "d3": (-0.9, 0.2, 0.6),
+    "p1": (0.6, 0.9, -0.1),
+    "p2": (0.7, 0.1, -0.6),
+    "p3": (-0.2, -0.6, -0.8),
+}
+
+
+def spm_frames() -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
+    """A spherical parallel manipulator as onshape-to-robot writes the Orbita: three
+    legs R R R about axes through :data:`CENTRE` (motor ``m_i`` on the base, ``d_i``,
+    platform ``p_i``); leg 1 carries the platform, legs 2 and 3 end on it through a
+    point constraint (``3d``) at a point of ``p_i`` 0.07 m from the centre, the cut
+    revolute written as a ball. Each link's frame has its joint's axis as z, origin
+    0.05 m from the centre along it. Mobility 3 (the platform turns about the centre);
+    each 3d loop's three equations have rank 2 (its two axes meet the ball's line to
+    the centre), exactly in full and only to the printed precision when rounded."""
+    axes = {name: _unit(v) for name, v in SPM_AXES.items()}
+
+    def on(axis: str, r: float) -> np.ndarray:
+        return np.asarray(CENTRE + r * axes[axis])
+
+    out: dict[str, tuple[str, np.ndarray, np.ndarray]] = {
+        "base_link": ("", np.eye(3), np.zeros(3))
+    }
+    for i, twist in ((1, 0.3), (2, -0.8), (3, 1.7)):
+        out[f"prox{i}"] = ("base_link", _frame(axes[f"m{i}"], twist), on(f"m{i}", 0.05))
+        out[f"dist{i}"] = (f"prox{i}", _frame(axes[f"d{i}"], -twist), on(f"d{i}", 0.05))
+    out["platform"] = ("dist1", _frame(axes["p1"], 0.5), on("p1", 0.05))
+    for i in (2, 3):
+        out[f"cut_{i}_1"] = ("platform", _frame(axes[f"p{i}"], 0.1 * i), on(f"p{i}", 0.07))
+        out[f"cut_{i}_2"] = (f"dist{i}", _frame(axes[f"p{i}"], -0.2 * i), on(f"p{i}", 0.07))
+    return out
+
+
+SPM_SIDECAR = """\
+# The spherical parallel manipulator's legs 2 and 3 end on a ball (../generate.py)
+closed_loop:
+  - [cut_2_1, cut_2_2]
+  - [cut_3_1, cut_3_2]
+type: [3d, 3d]
+name_mot: [m1, m2, m3]
+"""
+
+
+def spm_urdf(number: str) -> str:
+    """The spherical parallel manipulator's URDF, each number written with ``number``."""
+    world = spm_frames()
+    joint_of = {
+        "platform": ("p1", "revolute"),
+        **{f"prox{i}": (f"m{i}", "revolute") for i in (1, 2, 3)},
+        **{f"dist{i}": (f"d{i}", "revolute") for i in (1, 2, 3)},
+        **{name: (f"j_{name}", "fixed") for name in world if name.startswith("cut_")},
+    }
+    return _urdf_text("spherical_parallel", world, joint_of, number)
+
+
 def main() -> None:
     (HERE / "exact.urdf").write_text(urdf("%r"), encoding="utf-8")
     (HERE / "rounded.urdf").write_text(urdf("%.6g"), encoding="utf-8")
@@ -244,6 +308,11 @@ def main() -> None:
     (spherical / "exact.urdf").write_text(spherical_urdf("%r"), encoding="utf-8")
     (spherical / "rounded.urdf").write_text(spherical_urdf("%.6g"), encoding="utf-8")
     (spherical / "robot.yaml").write_text(SPHERICAL_SIDECAR, encoding="utf-8")
+    spm = HERE / "spm"
+    spm.mkdir(exist_ok=True)
+    (spm / "exact.urdf").write_text(spm_urdf("%r"), encoding="utf-8")
+    (spm / "rounded.urdf").write_text(spm_urdf("%.6g"), encoding="utf-8")
+    (spm / "robot.yaml").write_text(SPM_SIDECAR, encoding="utf-8")
 
 
 if __name__ == "__main__":
