@@ -101,8 +101,9 @@ def test_adhesion_actuators_counted_apart(tmp_path: Path) -> None:
     from gcasing.cli import app
 
     text = ARM.replace(
-        "</actuator>", '<adhesion name="grip1" body="f1" ctrlrange="0 1"/>'
-        '<adhesion name="grip2" body="f2" ctrlrange="0 1"/></actuator>'
+        "</actuator>",
+        '<adhesion name="grip1" body="f1" ctrlrange="0 1"/>'
+        '<adhesion name="grip2" body="f2" ctrlrange="0 1"/></actuator>',
     )
     path = tmp_path / "arm.xml"
     path.write_text(text)
@@ -298,6 +299,44 @@ def test_tendon_only_hand(tmp_path: Path) -> None:
     assert lm.rows == 0
     assert (v.mobility, v.actuated_rank, v.actuation) == (5, 3, "under")
     assert [a.transmission for a in lm.actuators] == ["tendon", "tendon", "joint"]
+
+
+def test_a_tendon_that_crosses_no_joint_adds_no_actuated_motion(tmp_path: Path) -> None:
+    """A spatial tendon between two sites of one body (a muscle of MS-Human-700 crossing
+    no joint): MuJoCo's row is zero, so the hand's actuated rank stays the rank of
+    MuJoCo's ``actuator_moment`` (3 of its 4 actuators); a roundoff row normalised to
+    unit length would add a fourth direction."""
+    import mujoco
+
+    text = (
+        HAND.replace(
+            '<geom size=".01"/>\n          </body>',
+            '<geom size=".01"/><site name="s1" pos=".01 0 0"/><site name="s2" pos="0 .01 .02"/>'
+            "\n          </body>",
+        )
+        .replace(
+            "</tendon>",
+            '<spatial name="idle"><site site="s1"/><site site="s2"/></spatial></tendon>',
+        )
+        .replace("</actuator>", '<motor tendon="idle"/></actuator>')
+    )
+    path = tmp_path / "hand.xml"
+    path.write_text(text)
+    lm, v = _agree(path)
+    model = mo.compile_without_files(path)
+    data = mujoco.MjData(model)
+    data.qpos[:] = [0.3, -0.7, 0.4, 1.1, -0.2]
+    mujoco.mj_forward(model, data)
+    moment = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(
+        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+    )
+    assert (model.nu, np.linalg.matrix_rank(moment)) == (4, 3)
+    q = lm.configuration({"a1": 0.3, "a2": -0.7, "b1": 0.4, "b2": 1.1, "b3": -0.2})
+    pose = LoopSession.open(lm, q).at({})
+    assert pose.verdict is not None
+    assert (pose.verdict.mobility, pose.verdict.actuated_rank) == (5, 3)
+    assert np.abs(lm.actuator_rows(q)[3]).max() < 1e-15
 
 
 SPATIAL = """<mujoco>
