@@ -322,7 +322,7 @@ def test_a_tendon_that_crosses_no_joint_adds_no_actuated_motion(tmp_path: Path) 
     )
     path = tmp_path / "hand.xml"
     path.write_text(text)
-    lm, v = _agree(path)
+    lm, _ = _agree(path)
     model = mo.compile_without_files(path)
     data = mujoco.MjData(model)
     data.qpos[:] = [0.3, -0.7, 0.4, 1.1, -0.2]
