@@ -19,7 +19,10 @@ This module is written from that description, not from gcasing's loader
 (three massless concurrent axis-aligned revolutes merged into a ball) is left out: it
 keeps the rank wherever the three axes are independent. gcasing's additions to the
 loop types (``5d``, ``cylindrical``, ``planar``) have no Pinocchio constraint model and
-are refused here; an onshape-to-robot ``closing_*`` revolute (two points, ``_1``/``_2``
+are refused here. A URDF ``<mimic>`` (the follower's ``q = multiplier · q_leader +
+offset``, URDF's joint specification) is one more row, ``e_follower − multiplier ·
+e_leader``, read from the XML here (Pinocchio's constraint models have no mimic); an
+onshape-to-robot ``closing_*`` revolute (two points, ``_1``/``_2``
 and ``_1_z``/``_2_z``) is two ``CONTACT_3D`` models, as its MuJoCo exporter writes two
 ``connect`` constraints.
 """
@@ -149,6 +152,7 @@ class Oracle:
                     partner = name[:-2] + "_2" if name.endswith("_1") else name[:-4] + "_2_z"
                     self.pairs.append((name, partner, "3d"))
         self.constraints = constraint_models(self.model, self.pairs)
+        self.mimics = _mimics(urdf)
 
     def configuration(self, values: Mapping[str, np.ndarray]) -> np.ndarray:
         """The oracle model's ``q`` from each joint's coordinates by name (missing: neutral)."""
@@ -165,7 +169,12 @@ class Oracle:
     def jacobian_at(self, values: Mapping[str, np.ndarray]) -> np.ndarray:
         """The stacked constraint Jacobian at the configuration ``values`` (by joint
         name), columns in this model's velocity order."""
-        return constraints_jacobian(self.model, self.constraints, self.configuration(values))
+        loops = constraints_jacobian(self.model, self.constraints, self.configuration(values))
+        rows = np.zeros((len(self.mimics), self.model.nv))
+        for k, (follower, leader, multiplier) in enumerate(self.mimics):
+            for name, coefficient in ((follower, 1.0), (leader, -multiplier)):
+                rows[k, self.model.joints[self.model.getJointId(name)].idx_v] += coefficient
+        return np.vstack([loops, rows])
 
     def rank_at(self, values: Mapping[str, np.ndarray]) -> int:
         return rank(self.jacobian_at(values))
@@ -184,6 +193,19 @@ class Oracle:
             assert nv == joint.nv, str(model.names[jid])
             out.extend(range(start, start + nv))
         return out
+
+
+def _mimics(urdf: Path) -> list[tuple[str, str, float]]:
+    """Each ``<joint>``'s ``<mimic>``: (follower, leader, multiplier, default 1)."""
+    import xml.etree.ElementTree as ET
+
+    out = []
+    for joint in ET.parse(urdf).getroot().iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            multiplier = float(mimic.get("multiplier", "1"))
+            out.append((str(joint.get("name")), str(mimic.get("joint")), multiplier))
+    return out
 
 
 def joint_coordinates(model: Any, q: np.ndarray) -> dict[str, np.ndarray]:

@@ -396,8 +396,8 @@ def test_a_mimic_joint_is_a_coupling_not_a_free_joint(tmp_path: Path) -> None:
     """A URDF ``<mimic>`` is a constraint of the mechanism (Pinocchio's parser alone
     reads it as an independent joint): the 5-bar's two motions become one with
     free1 = 0.5·mot1 + 0.1. Checked against Pinocchio's own constraint models of the
-    loop stacked with the mimic's row (e_free1 − 0.5 e_mot1), built here, and the
-    mounted values satisfy the URDF's equation."""
+    loop stacked with the mimic's row (e_free1 − 0.5 e_mot1, which the oracle reads from
+    the XML itself), and the mounted values satisfy the URDF's equation."""
     from gcasing.loopsing import LoopSession
 
     urdf = _five_bar_with_mimic(tmp_path, '<mimic joint="mot1" multiplier="0.5" offset="0.1"/>')
@@ -408,10 +408,9 @@ def test_a_mimic_joint_is_a_coupling_not_a_free_joint(tmp_path: Path) -> None:
     assert values["free1"] == pytest.approx(0.5 * values["mot1"] + 0.1, abs=1e-9)
     check = oracle.Oracle(urdf, urdf.with_name("robot.yaml"))
     q = session.start.q
+    assert check.mimics == [("free1", "mot1", 0.5)]
     J = check.jacobian_at(oracle.joint_coordinates(lm.model, q))[:, check.columns_for(lm.model)]
-    row = np.zeros(lm.model.nv)
-    row[lm.dofs(["free1"])], row[lm.dofs(["mot1"])] = 1.0, -0.5
-    nullity = lm.model.nv - oracle.rank(np.vstack([J, row]))
+    nullity = lm.model.nv - oracle.rank(J)
     pose = session.at({})
     assert pose.verdict is not None
     assert (pose.verdict.mobility, pose.verdict.idle) == (1, 1)  # idle: the cut pin
