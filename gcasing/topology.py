@@ -1001,15 +1001,20 @@ class GcaWalk:
         self.task = None if task is None else tuple(task)
         self.first: _First | None = None
         self._previous: Any = None
+        self._last: tuple[FloatArray, GcaPose] | None = None  # the last step's q and pose
         if reference is not None:
             self.step(reference)
 
     def step(self, q: FloatArray, previous: Any = None) -> GcaPose:
         """The GCA result at ``q``, oriented after ``previous`` (a result of this walk at
         a neighbouring configuration, e.g. a grid neighbour) or by default the last
-        assembled one."""
+        assembled one. A step at the last step's configuration (the mounted one, which
+        the walk starts from, met again as a command's first pose) is that step's pose:
+        derived again and oriented after it, it would be the same."""
         from gcasing.analysis import Analyzer
 
+        if self._last is not None and previous is None and np.array_equal(self._last[0], q):
+            return self._last[1]
         first = self.first
         if first is None:
             derived = derive(self.lm, self.topo, q, task=self.task, rank_tol=self.tol)
@@ -1051,6 +1056,7 @@ class GcaWalk:
             self.first = _First(pose, analyzer.structure)
         if result.status == "assembled":
             self._previous = result
+        self._last = (np.array(q, dtype=float), pose)
         return pose
 
 
