@@ -443,8 +443,12 @@ class _Geometry:
     def __init__(self, lm: LoopModel, topo: Topology, q: FloatArray) -> None:
         import pinocchio as pin
 
+        from gcasing.loops import _data_of
+
         m = lm.model
-        self.lm, self.data = lm, m.createData()
+        # The model's one Data (its nv³ tensors are 0.5 GB at nv = 200), set from q here
+        # as every computation sets it: read before any computation at another q.
+        self.lm, self.data = lm, _data_of(m)
         self.driven = lm.driven_joints()  # a leg's joint is actuated when a motor moves it
         pin.computeJointJacobians(m, self.data, q)  # WORLD: (v at the origin; ω)
         pin.updateFramePlacements(m, self.data)
