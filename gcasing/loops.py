@@ -500,7 +500,9 @@ class LoopModel:
         q = (self.file_configuration() if q is None else q).copy()
         vectors: dict[str, dict[int, float]] = {}
         for key, value in values.items():
-            name, bracket, index = key.partition("[")
+            # A joint whose own name holds a "[" is that joint, not a component of one.
+            whole = self.model.existJointName(key)
+            name, bracket, index = (key, "", "") if whole else key.partition("[")
             joint = self.model.joints[self.model.getJointId(name)]
             if bracket:
                 vectors.setdefault(name, {})[int(index.rstrip("]"))] = value
