@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 from typer.core import TyperGroup
 
+from gcasing.text import shown
+
 # One BLAS thread a process unless the user says otherwise (read when numpy is first
 # imported, which the commands do later): gcasing's linear algebra is on stacks of
 # tiny matrices, where OpenBLAS's threads bring no speed-up, and with --workers they
@@ -280,14 +282,21 @@ _LONGEST_MESSAGE = 500  # characters of an error line; a 100 kB value is cut in 
 
 
 def _say(message: str) -> None:
-    """``gcasing: message`` on stderr as one line: line breaks become spaces, and a
-    message that quotes a huge value is cut in the middle (its start names the file and
-    the element, its end the problem)."""
-    line = " ".join(message.split())
+    """``gcasing: message`` on stderr as one line, through the text sink
+    (:func:`gcasing.text.shown`: a line break, a control or bidi character of a name
+    or a value in it is escaped visibly), and a message that quotes a huge value cut in
+    the middle (its start names the file and the element, its end the problem)."""
+    line = shown(message.strip())
     if len(line) > _LONGEST_MESSAGE:
         half = (_LONGEST_MESSAGE - 5) // 2
         line = f"{line[:half]} […] {line[-half:]}"
     typer.echo(f"gcasing: {line}", err=True)
+
+
+def _echo(line: str) -> None:
+    """One line of text on stdout, through the text sink (:func:`gcasing.text.shown`):
+    every line of the text output that may hold a name, a note or a path from a file."""
+    typer.echo(shown(line))
 
 
 def _fail(message: str) -> typer.Exit:
@@ -771,9 +780,9 @@ def _loop_check(
         if result.first is not None:
             out = _topology_lines(result.topo, result.first)
             pose_lines = [i for i, x in enumerate(lines) if x.startswith("[")]
-            for k, i in enumerate(pose_lines):
+            for k, i in reversed(list(enumerate(pose_lines))):
                 gca = result.gca[k]
-                lines[i] += "\n" + _gca_line(gca.result, gca.task_determined)
+                lines.insert(i + 1, _gca_line(gca.result, gca.task_determined))
             lines = lines[:3] + out + lines[3:]
         else:
             lines.append(f"note: {result.note}")
@@ -781,7 +790,7 @@ def _loop_check(
             lines += _group_lines(group, detailed)
         lines[1:1] = _mechanism_lines(args)
         for line in lines:
-            typer.echo(line)
+            _echo(line)
     if fmt is Format.json:
         from gcasing import report
 
@@ -874,6 +883,7 @@ def _loop_scan(
     import csv
     from typing import cast
 
+    from rich.markup import escape
     from rich.progress import Progress
 
     from gcasing import loopsing, report
@@ -989,7 +999,8 @@ def _loop_scan(
             show = sys.stderr.isatty() if progress is None else progress
             with Progress(disable=not show, transient=True, console=_stderr_console()) as bar:
                 task = bar.add_task(
-                    f"scanning {session.model.name}", total=grid.size if grid else None
+                    f"scanning {escape(shown(session.model.name))}",
+                    total=grid.size if grid else None,
                 )
                 for n, pose in enumerate(poses):
                     ok = tally.add(pose)
@@ -1053,12 +1064,12 @@ def _loop_scan(
                         f"{summary['unreachable']} unreachable, {tally.failing} failing\n"
                     )
             if fmt is Format.table:
-                typer.echo(tally.line(session.model.name))
+                _echo(tally.line(session.model.name))
                 for text in _mechanism_lines(args):
-                    typer.echo(text)
+                    _echo(text)
                 if walker is not None and walker.first is not None:
                     for text in _topology_lines(topo, walker.first):
-                        typer.echo(text)
+                        _echo(text)
                     least = ""
                     if gca_least is not None:
                         at = ", ".join(f"{k}={v:.6g}" for k, v in gca_least[1].items())
@@ -1069,19 +1080,19 @@ def _loop_scan(
                             f"; at {undetermined} poses the task does not determine the "
                             "platform's motion"
                         )
-                    typer.echo(f"  GCA: {kinds}{least}")
+                    _echo(f"  GCA: {kinds}{least}")
                 elif note:
-                    typer.echo(f"note: {note}")
+                    _echo(f"note: {note}")
                 if tally.failing > _SCAN_ROWS:
-                    typer.echo(
+                    _echo(
                         f"{tally.failing} poses fail; the first {_SCAN_ROWS} are listed "
                         "(--out FILE writes every row)"
                     )
                 for pose in tally.failing_poses:
                     for line in loopsing.pose_lines(pose, detailed=False):
-                        typer.echo(line)
+                        _echo(line)
                     if pose.verdict is not None and not pose.verdict.singular:
-                        typer.echo(
+                        _echo(
                             f"  below the margin {margin:g}: sigma_ratio "
                             f"{pose.verdict.measure:.4g}"
                         )
@@ -1291,10 +1302,10 @@ def _emit(
     else:
         console = _stdout_console()
         for o in outcomes:
-            shown = o.rows or []
+            listed = o.rows or []
             if not detailed:
                 # A scan: the table lists the poses that fail (the summary counts all).
-                shown = o.tally.failing_rows[:_SCAN_ROWS]
+                listed = o.tally.failing_rows[:_SCAN_ROWS]
                 if o.tally.failing > _SCAN_ROWS:
                     console.print(
                         f"{o.tally.failing} poses fail; the first {_SCAN_ROWS} are listed "
@@ -1302,11 +1313,11 @@ def _emit(
                         highlight=False,
                         markup=False,
                     )
-            if shown:
+            if listed:
                 report.print_results(
-                    console, o.robot, shown, measure=measure, margin=margin, detailed=detailed
+                    console, o.robot, listed, measure=measure, margin=margin, detailed=detailed
                 )
-            console.print(_summary_line(o.tally.summary()), highlight=False, markup=False)
+            console.print(shown(_summary_line(o.tally.summary())), highlight=False, markup=False)
 
 
 def _summary_line(s: dict[str, Any]) -> str:
@@ -1750,6 +1761,7 @@ def _scan(
     """Scan a grid (batched, a slab at a time) or a pose list or stream (assembled pose
     by pose, evaluated a chunk at a time) into ``outcome``, with a CSV section in each of
     ``csv_dirs`` and a Parquet section in ``parquet_dir``."""
+    from rich.markup import escape
     from rich.progress import Progress
 
     from gcasing.poses import Grid, PoseInputError
@@ -1760,7 +1772,7 @@ def _scan(
     show = sys.stderr.isatty() if progress is None else progress
     with Progress(disable=not show, transient=True, console=_stderr_console()) as bar:
         total = items.size if isinstance(items, Grid) else None  # a stream: not known
-        task = bar.add_task(f"scanning {robot.name}", total=total)
+        task = bar.add_task(f"scanning {escape(shown(robot.name))}", total=total)
 
         def advance(n: int) -> None:
             bar.advance(task, n)
@@ -1798,7 +1810,9 @@ _PIPE_WIDTH = 10_000  # columns of a table written to a file or a pipe: never cu
 
 def _stdout_console() -> Any:
     """The console of tables: a terminal's width, or (into a file or a pipe) wide
-    enough that no cell is cut to fit 80 columns."""
+    enough that no cell is cut to fit 80 columns. No emoji codes are replaced and
+    nothing is highlighted: text from a file (a name ``:warning:``) is printed as it
+    is, through :func:`gcasing.text.shown` (rich markup is escaped where it is used)."""
     from rich.console import Console
 
     class _Console(Console):
@@ -1807,13 +1821,15 @@ def _stdout_console() -> Any:
             self.quiet = True
             raise BrokenPipeError
 
-    return _Console(width=None if sys.stdout.isatty() else _PIPE_WIDTH)
+    return _Console(
+        width=None if sys.stdout.isatty() else _PIPE_WIDTH, emoji=False, highlight=False
+    )
 
 
 def _stderr_console() -> Any:
     from rich.console import Console
 
-    return Console(stderr=True)
+    return Console(stderr=True, emoji=False, highlight=False)
 
 
 def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
@@ -2313,7 +2329,7 @@ def sweep(
                 line += f"; best design {top.index} ({values})"
                 if math.isfinite(top.score()):
                     line += f": smallest {settings.measure} {top.score():.4g}"
-            console.print(line, highlight=False, markup=False)
+            console.print(shown(line), highlight=False, markup=False)
         if axes is not None and plot is not None:
             data = np.array([p[:3] for p in plotted], dtype=float).reshape(-1, 3)
             try:

@@ -46,6 +46,7 @@ import numpy as np
 from gcasing._arrays import FloatArray
 from gcasing.loops import CLOSURE_TOL, LoopModel, MountingError, mount
 from gcasing.precision import RANK_FACTOR, ClosureTolerance, closure_tolerance, rank_tolerance
+from gcasing.text import shown
 
 __all__ = [
     "DEFAULT_LOOP_TOL",
@@ -1179,20 +1180,21 @@ def map_row(pose: LoopPose, gca: Any = None) -> Any:
 
 def csv_header(session: LoopSession) -> list[str]:
     """The CSV header of a session's rows: its actuators, then :data:`CSV_COLUMNS`."""
-    return [*session.model.coordinates(), *CSV_COLUMNS]
+    return [*map(shown, session.model.coordinates()), *CSV_COLUMNS]
 
 
 def _motion_field(values: dict[str, float]) -> str:
-    return " ".join(f"{k}:{v!r}" for k, v in values.items())
+    return shown(" ".join(f"{k}:{v!r}" for k, v in values.items()))
 
 
 def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
-    """One pose as CSV fields (numbers in full precision; motions ``name:rate ...``)."""
+    """One pose as CSV fields (numbers in full precision; motions ``name:rate ...``; text
+    through :func:`gcasing.text.shown`, as every text output)."""
     where = pose.actuators or pose.request
     head = [repr(float(where[a])) if a in where else "" for a in session.model.coordinates()]
     v, m = pose.verdict, pose.mounting
     if pose.status != "closed" or v is None:
-        return [*head, pose.status, pose.status, *[""] * 13, pose.message, ""]
+        return [*head, pose.status, pose.status, *[""] * 13, shown(pose.message), ""]
     return [
         *head,
         pose.status,
@@ -1211,7 +1213,7 @@ def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
         _motion_field(v.blocked),
         _motion_field(v.held),
         "",
-        " ".join(f"{k}:{x!r}" for k, (x, _, _) in pose.out_of_range.items()),
+        shown(" ".join(f"{k}:{x!r}" for k, (x, _, _) in pose.out_of_range.items())),
     ]
 
 

@@ -19,10 +19,12 @@ from gcasing._arrays import FloatArray
 from gcasing.analysis import PoseResult
 from gcasing.gca import SUPERBRACKET_MONOMIALS
 from gcasing.model import Robot
+from gcasing.text import shown
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from rich.console import Console
+    from rich.text import Text
 
     from gcasing.poses import Grid
     from gcasing.rows import PlotData, ScanRow
@@ -123,6 +125,15 @@ def summary(results: Sequence[Row], measure: str) -> dict[str, Any]:
     return Tally(measure, 0.0).add_rows(results, ()).summary()
 
 
+def _title(text: str) -> Text:
+    """A table's title: through the text sink (:func:`gcasing.text.shown`), as text,
+    never markup, and on one line (rich wraps a title to the table's width, and a line
+    it wraps could start with a workflow command's ``::`` from a name)."""
+    from rich.text import Text
+
+    return Text(shown(text), no_wrap=True, overflow="ignore")
+
+
 def print_results(
     console: Console,
     robot: Robot,
@@ -139,9 +150,9 @@ def print_results(
     from rich.table import Table
     from rich.text import Text
 
-    table = Table(title=escape(f"{robot.name} ({robot.path})"), title_justify="left")
+    table = Table(title=_title(f"{robot.name} ({robot.path})"), title_justify="left")
     for name in robot.task:
-        table.add_column(escape(f"{name} [{_unit(robot, name)}]"), justify="right")
+        table.add_column(escape(shown(f"{name} [{_unit(robot, name)}]")), justify="right")
     for column in ("verdict", "kind", "class", "det", "σ ratio", "conditions (unit)"):
         table.add_column(column)
     why = not detailed and any(r.message for r in results)
@@ -159,7 +170,7 @@ def print_results(
             _fmt(det),
             _fmt(sigma),
             conditions or "-",
-            *([Text(r.message)] if why else []),
+            *([Text(shown(r.message))] if why else []),
         )
     console.print(table)
     if not detailed:
@@ -167,13 +178,13 @@ def print_results(
     for r in results:
         if not isinstance(r, PoseResult):
             continue  # a batched scan row has no details to show
-        console.print(f"[bold]{escape(_task_text(r))}[/bold]: {r.kind}", highlight=False)
+        console.print(f"[bold]{escape(_task_text(r))}[/bold]: {escape(r.kind)}", highlight=False)
         if r.message:
-            console.print(f"  {r.message}", highlight=False, markup=False)
+            console.print(shown(f"  {r.message}"), highlight=False, markup=False)
         if r.classification is not None:
             equivalent = ", ".join(r.classification.equivalent_classes)
             line = f"  class {r.klass}" + (f" (equivalent: {equivalent})" if equivalent else "")
-            console.print(line, highlight=False, markup=False)
+            console.print(shown(line), highlight=False, markup=False)
             for name, (raw, unit) in r.conditions().items():
                 console.print(
                     f"  {name}: {_fmt(raw, 6)} (unit {_fmt(unit, 6)})",
@@ -181,13 +192,15 @@ def print_results(
                     markup=False,
                 )
             if r.classification.case():
-                console.print(f"  case: {r.classification.case()}", highlight=False, markup=False)
+                console.print(
+                    shown(f"  case: {r.classification.case()}"), highlight=False, markup=False
+                )
         if r.verdict is not None:
             if r.verdict.reason:
-                console.print(f"  {r.verdict.reason}", highlight=False, markup=False)
+                console.print(shown(f"  {r.verdict.reason}"), highlight=False, markup=False)
             for twist in r.verdict.uncontrolled:
                 console.print(
-                    f"  uncontrolled motion: {twist.words}", highlight=False, markup=False
+                    shown(f"  uncontrolled motion: {twist.words}"), highlight=False, markup=False
                 )
 
 
@@ -248,8 +261,12 @@ def annotation_path(path: str | None) -> str:
 
 
 def _escape(text: str) -> str:
+    """``text`` in a workflow command's property or message: through the text sink
+    (:func:`gcasing.text.shown`: control and bidi characters visible), then
+    percent-encoded as GitHub Actions decodes it."""
     return (
-        text.replace("%", "%25")
+        shown(text)
+        .replace("%", "%25")
         .replace("\r", "%0D")
         .replace("\n", "%0A")
         .replace(",", "%2C")
@@ -262,7 +279,7 @@ def explain_text(robot: Robot, result: PoseResult) -> str:
     out = [f"{robot.name} ({robot.path}) at {_task_text(result)}: {result.status}"]
     if result.assembly is None or result.verdict is None or result.status != "assembled":
         out.append(f"  {result.message}")
-        return "\n".join(out)
+        return "\n".join(map(shown, out))
     pose = result.assembly.pose
     out.append(
         "platform pose: "
@@ -341,7 +358,7 @@ def explain_text(robot: Robot, result: PoseResult) -> str:
                     f"(unit {_fmt(cond.unit, 6)})"
                 )
             out.append(f"    case: {rep.case}")
-    return "\n".join(out)
+    return "\n".join(map(shown, out))  # each line through the text sink
 
 
 def explain_document(robot: Robot, result: PoseResult, *, tolerance: float) -> dict[str, Any]:
@@ -494,6 +511,13 @@ def _edges(values: FloatArray, width: float) -> FloatArray:
     return np.concatenate([[2 * v[0] - middle[0]], middle, [2 * v[-1] - middle[-1]]])
 
 
+def _plot_text(text: str) -> str:
+    """``text`` (a name from a file) in a plot's title or label: through the text sink
+    (:func:`gcasing.text.shown`), and a ``$`` escaped so that matplotlib does not read
+    it as mathtext (a name ``$\\frac$`` is not a formula to parse)."""
+    return shown(text).replace("$", "\\$")
+
+
 def _poses(n: int) -> str:
     return f"{n} pose" if n == 1 else f"{n} poses"
 
@@ -605,8 +629,8 @@ def singularity_map(
 
     same_unit = units[names[0]] == units[names[1]]
     ax.set_aspect("equal" if same_unit and min(shape) > 1 else "auto")
-    ax.set_xlabel(f"{names[0]} [{units[names[0]]}]")
-    ax.set_ylabel(f"{names[1]} [{units[names[1]]}]")
+    ax.set_xlabel(_plot_text(f"{names[0]} [{units[names[0]]}]"))
+    ax.set_ylabel(_plot_text(f"{names[1]} [{units[names[1]]}]"))
     divider = make_axes_locatable(ax)
     colour_axis = divider.append_axes("right", size="4%", pad=0.12)
     label = _MAP_LABELS.get(data.measure, f"{data.measure} condition (unit)")
@@ -624,7 +648,7 @@ def _map_title(
     name: str, grid: Grid, singular: list[tuple[str, int]], crossed: list[str], label: str
 ) -> str:
     fixed = ", ".join(f"{n}={_fmt(v, 4)}" for n, v in grid.home.items() if n not in grid.axes)
-    head = f"{name}: singularity map of the {label}" + (f" ({fixed})" if fixed else "")
+    head = _plot_text(f"{name}: singularity map of the {label}" + (f" ({fixed})" if fixed else ""))
     found = [f"{kind} singularity: {_poses(n)}" for kind, n in singular]
     if crossed:
         zero = [n if n == "det" else f"{n} condition" for n in crossed]
@@ -673,9 +697,9 @@ def print_sweep(
 
     from gcasing.sweep import KINDS
 
-    table = Table(title=escape(title), title_justify="left")
+    table = Table(title=_title(title), title_justify="left")
     for column in ("rank", "design", *names, "verdict", "reachable", *KINDS):
-        table.add_column(escape(column), justify="right")
+        table.add_column(escape(shown(column)), justify="right")
     table.add_column("min σ ratio", justify="right")
     table.add_column("min |condition|", justify="right")
     table.add_column(escape(f"at (min {measure})"))
@@ -695,7 +719,7 @@ def print_sweep(
             _fmt(r.smallest["sigma_ratio"].value if "sigma_ratio" in r.smallest else None),
             _fmt(r.smallest["condition"].value if "condition" in r.smallest else None),
             ", ".join(f"{k}={_fmt(v, 6)}" for k, v in at.task.items()) if at else "-",
-            *([Text(r.message)] if why else []),
+            *([Text(shown(r.message))] if why else []),
         )
     console.print(table)
 
@@ -751,9 +775,9 @@ def design_map(
     )
     crosses.set_gid("failing")
     fig.colorbar(dots, ax=ax, extend=extend, label=f"smallest {_MAP_LABELS.get(measure, measure)}")
-    ax.set_xlabel(names[0])
-    ax.set_ylabel(names[1])
-    ax.set_title(title, fontsize=10)
+    ax.set_xlabel(_plot_text(names[0]))
+    ax.set_ylabel(_plot_text(names[1]))
+    ax.set_title(_plot_text(title), fontsize=10)
     if failing.any() or (~finite).any():
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     return fig

@@ -26,6 +26,7 @@ import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.analysis import PoseResult, margin_measure, passes_margin
+from gcasing.text import shown
 
 __all__ = [
     "CSV_FIXED",
@@ -401,8 +402,8 @@ class RowBlock:
             floats(self.sigma_ratio, lambda r: r.sigma_ratio),
             *(condition(name, 0) for name in names),
             *(condition(name, 1) for name in names),
-            texts(self.case, lambda r: r.case),
-            texts("", lambda r: r.message),
+            texts(self.case, lambda r: shown(r.case)),
+            texts("", lambda r: shown(r.message)),
         ]
 
 
@@ -433,7 +434,8 @@ def column_types(task_names: Sequence[str], names: Sequence[str]) -> list[tuple[
 
 
 def csv_fields(task_names: Sequence[str], r: Any, names: Sequence[str]) -> list[str]:
-    """The CSV fields of one row object."""
+    """The CSV fields of one row object (its text through :func:`gcasing.text.shown`:
+    a name from a file in a message is escaped, as in every text output)."""
     conditions = r.conditions()
     return [
         *(_number(r.task.get(n)) for n in task_names),
@@ -444,8 +446,8 @@ def csv_fields(task_names: Sequence[str], r: Any, names: Sequence[str]) -> list[
         _number(r.sigma_ratio),
         *(_number(conditions[n][0]) if n in conditions else "" for n in names),
         *(_number(conditions[n][1]) if n in conditions else "" for n in names),
-        r.case,
-        r.message,
+        shown(r.case),
+        shown(r.message),
     ]
 
 

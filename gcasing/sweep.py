@@ -45,6 +45,7 @@ from gcasing.design import (
 )
 from gcasing.errors import DescriptionError, GcasingError
 from gcasing.model import Robot
+from gcasing.text import shown
 
 __all__ = [
     "MAX_DESIGNS",
@@ -384,7 +385,7 @@ def csv_header(names: Sequence[str], task: Sequence[str]) -> list[str]:
     """The columns of a sweep's CSV (``docs/sweeps.md``)."""
     return [
         "design",
-        *names,
+        *map(shown, names),
         "status",
         "passed",
         "poses",
@@ -421,7 +422,7 @@ def csv_fields(row: DesignRow, names: Sequence[str], task: Sequence[str]) -> lis
         s = row.smallest.get(m)
         fields.append(_number(s.value if s is not None else None))
         fields += [_number(s.task.get(t) if s is not None else None) for t in task]
-    fields.append(row.message)
+    fields.append(shown(row.message))  # the text sink, as every text output
     return fields
 
 

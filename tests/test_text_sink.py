@@ -1,0 +1,374 @@
+"""The one text sink for untrusted strings (issue #23 item 1).
+
+First :func:`gcasing.text.shown` itself, with Hypothesis over every code point; then a
+corpus generated here: bundled robots (a YAML robot, a URDF closed-loop file with its
+loop sidecar and a mechanism file, an MJCF closed-loop file) whose names, notes and
+file names carry hostile text (line breaks followed by forged workflow commands, ESC
+and an OSC-8 hyperlink, bidi overrides, U+2028, rich markup, emoji codes, mathtext),
+run through every command and format in-process. No output line, on stdout or stderr,
+may hold a raw non-printable character or start with ``::`` or ``##[``, except
+gcasing's own annotation lines of ``--format github``, whose fields carry the text
+escaped; JSON must parse and give the true names back; the table shows the name as
+:func:`shown` spells it (no markup or emoji interpreted).
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import re
+import shutil
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from gcasing.cli import app
+from gcasing.text import shown
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "tests" / "data"
+PREFIXES = ("::", "##[")
+
+# --- the function ------------------------------------------------------------------------
+
+EVERY_CODE_POINT = st.characters(exclude_categories=())  # surrogates included
+PRINTABLE = st.characters(exclude_categories=("C", "Z")) | st.just(" ")
+
+
+def _one_printable_line(text: str) -> None:
+    assert text.isprintable(), repr(text)
+    assert len(text.splitlines()) <= 1, repr(text)
+    assert not text.startswith(PREFIXES), repr(text)
+
+
+@given(st.text(EVERY_CODE_POINT))
+def test_shown_is_one_printable_line(value: str) -> None:
+    _one_printable_line(shown(value))
+
+
+@given(st.text(EVERY_CODE_POINT), st.integers(min_value=1, max_value=40))
+def test_shown_cut_is_one_printable_line_of_at_most_limit(value: str, limit: int) -> None:
+    text = shown(value, limit=limit)
+    _one_printable_line(text)
+    assert len(text) <= limit
+    if len(shown(value)) <= limit:
+        assert text == shown(value)
+    else:
+        assert text.endswith("…") and shown(value).startswith(text[:-1])
+
+
+@given(st.text(PRINTABLE))
+def test_shown_leaves_printable_text_as_it_is(value: str) -> None:
+    if value.startswith(PREFIXES):
+        assert shown(value)[0] == "\\" and shown(value)[4:] == value[1:]
+    else:
+        assert shown(value) == value
+
+
+@given(st.text(EVERY_CODE_POINT.filter(lambda c: c != "\\")))
+def test_shown_escapes_as_a_python_literal_spells_it(value: str) -> None:
+    # Visible and exact: without backslashes in the value, the escaped text read as a
+    # Python string literal is the value again (a defused prefix included).
+    literal = '"' + shown(value).replace('"', '\\"') + '"'
+    assert ast.literal_eval(literal) == value
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        ("leg1\n::error::forged", "leg1\\n::error::forged"),
+        ("::stop-commands::tok", "\\x3a:stop-commands::tok"),
+        ("##[error]x", "\\x23#[error]x"),
+        ("\x1b[31mred", "\\x1b[31mred"),
+        ("\x1b]8;;http://x\x1b\\", "\\x1b]8;;http://x\\x1b\\"),
+        ("a\u202eb\u2066c", "a\\u202eb\\u2066c"),
+        ("a\u2028b\u2029c\x85d", "a\\u2028b\\u2029c\\x85d"),
+        ("\x00\x7f\t\r", "\\x00\\x7f\\t\\r"),
+        ("\ud800", "\\ud800"),
+        ("\U000e0041", "\\U000e0041"),
+        (Path("a\nb.yaml"), "a\\nb.yaml"),
+        ("plain name (3-UPU) [m]", "plain name (3-UPU) [m]"),
+    ],
+)
+def test_shown_examples(value: Any, expected: str) -> None:
+    assert shown(value) == expected
+
+
+# --- the corpus --------------------------------------------------------------------------
+
+# A name from a file that tries everything: forged commands after line breaks (\n, \r,
+# U+2028, U+0085), ESC (colour, OSC-8 link), bidi overrides and isolates, DEL, rich
+# markup, an emoji code, matplotlib mathtext.
+HOSTILE = (
+    "H\n::error::forged\n::stop-commands::tok\r##[error]az \x1b[31mred\x1b[0m "
+    "\x1b]8;;http://x\x1b\\link\x1b]8;;\x1b\\ \u202eevil\u2066i\u2069 \u2028::error::ls"
+    "\x85::error::nel\x7f [bold]b[/bold] [link=http://x]l[/link] :warning: $\\frac$"
+    " ::error::wrapped"
+)
+# XML 1.0 allows no ESC, no NUL and no other C0 character but tab and line breaks.
+HOSTILE_XML = (
+    "X\n::error::forged\n::stop-commands::tok\r##[error]az \u202eevil\u2066i\u2069 "
+    "\u2028::error::ls\x85::error::nel\x7f [bold]b[/bold] :warning: $\\frac$ ::error::wrapped"
+)
+# A file name: no NUL, no slash.
+HOSTILE_FILE = "f\n::error::file\x1b[31m\u202e\u2028[bold]b[red]r"
+GITHUB = re.compile(r"::(error|notice) file=[^:\n]*,title=[^:\n]*::[^:\n]*")
+
+
+def _xml(value: str) -> str:
+    """``value`` as an XML attribute's text (line breaks as character references, which
+    the parser keeps)."""
+    out = value.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;")
+    return out.replace("\n", "&#10;").replace("\r", "&#13;").replace("\x85", "&#133;")
+
+
+def _yaml(value: str) -> str:
+    """``value`` as a YAML double-quoted scalar (JSON's escapes are YAML's)."""
+    return json.dumps(value)
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The hostile files, in a folder of their own."""
+    here = tmp_path_factory.mktemp("sink") / HOSTILE_FILE
+    here.mkdir()
+    files: dict[str, Path] = {}
+
+    # A YAML robot (Tsai's 3-UPU, explicit): its name, a leg's name and its file name.
+    text = (DATA / "explicit" / "3-upu.yaml").read_text(encoding="utf-8")
+    text = text.replace("name: 3-UPU (Tsai)", f"name: {_yaml(HOSTILE)}", 1)
+    text = text.replace("name: leg1", f"name: {_yaml('leg1' + HOSTILE)}", 1)
+    files["robot"] = here / f"{HOSTILE_FILE}.yaml"
+    files["robot"].write_text(text, encoding="utf-8")
+    files["design"] = here / f"gate{HOSTILE_FILE}.yaml"
+    files["design"].write_text(
+        f"robot: {_yaml(files['robot'].name)}\n"
+        "workspace: {x: [-0.05, 0.05, 3], y: [0, 0, 1], z: [0, 0.35, 2]}\n"
+        f"margin: 0.05\nnotes: {_yaml(HOSTILE)}\n",
+        encoding="utf-8",
+    )
+    # A parametric robot for a sweep (its name; the sweep's file name).
+    text = (ROOT / "robots" / "3-upu.yaml").read_text(encoding="utf-8")
+    text = text.replace("name: 3-UPU (Tsai)", f"name: {_yaml(HOSTILE)}", 1)
+    (here / f"param{HOSTILE_FILE}.yaml").write_text(text, encoding="utf-8")
+    files["sweep"] = here / f"sweep{HOSTILE_FILE}.yaml"
+    files["sweep"].write_text(
+        f"robot: {_yaml(f'param{HOSTILE_FILE}.yaml')}\n"
+        "parameters: {a: [0.2, 0.3, 2], b: [0.15, 0.15, 1]}\n"
+        "workspace: {x: [0.0, 0.3, 3]}\nmargin: 0.004\n",
+        encoding="utf-8",
+    )
+
+    # A URDF closed-loop file: <robot name>, an actuated joint's name, its file name; the
+    # loop sidecar names the joint; a mechanism file adds a name and notes.
+    loops = DATA / "synthetic-loops"
+    motor = "mot1" + HOSTILE_XML
+    urdf = (loops / "crank_5bar.urdf").read_text(encoding="utf-8")
+    urdf = urdf.replace('<robot name="crank_5bar">', f'<robot name="{_xml(HOSTILE_XML)}">')
+    urdf = urdf.replace('joint name="mot1"', f'joint name="{_xml(motor)}"')
+    assert urdf.count(_xml(motor)) == 1
+    files["urdf"] = here / f"{HOSTILE_FILE}.urdf"
+    files["urdf"].write_text(urdf, encoding="utf-8")
+    sidecar = (loops / "crank_5bar.yaml").read_text(encoding="utf-8")
+    (here / f"{HOSTILE_FILE}.yaml.loops").write_text(
+        sidecar.replace("mot1", _yaml(motor)), encoding="utf-8"
+    )
+    files["motor"] = Path(motor)
+    files["mechanism"] = here / f"mech{HOSTILE_FILE}.yaml"
+    files["mechanism"].write_text(
+        f"gcasing: 1\nname: {_yaml(HOSTILE)}\nurdf: {_yaml(files['urdf'].name)}\n"
+        f"loops: {_yaml(f'{HOSTILE_FILE}.yaml.loops')}\nnotes: {_yaml(HOSTILE)}\n",
+        encoding="utf-8",
+    )
+    files["loop_design"] = here / f"loopgate{HOSTILE_FILE}.yaml"
+    files["loop_design"].write_text(
+        f"robot: {_yaml(files['mechanism'].name)}\n"
+        f"workspace: {{{_yaml(motor)}: [-0.2, 0.2, 3]}}\nmargin: 0.5\n",
+        encoding="utf-8",
+    )
+
+    # An MJCF closed-loop file: its model's name and its file name.
+    mjcf = (ROOT / "docs" / "examples" / "cassie-mjcf" / "closed_chain.xml").read_text(
+        encoding="utf-8"
+    )
+    files["mjcf"] = here / f"{HOSTILE_FILE}.xml"
+    files["mjcf"].write_text(
+        mjcf.replace('model="cassie"', f'model="{_xml(HOSTILE_XML)}"', 1), encoding="utf-8"
+    )
+    for extra in (ROOT / "docs" / "examples" / "cassie-mjcf").iterdir():
+        if extra.is_dir():
+            shutil.copytree(extra, here / extra.name)
+
+    # Bad input whose error line quotes text from the file.
+    files["bad_key"] = here / f"badkey{HOSTILE_FILE}.yaml"
+    files["bad_key"].write_text(
+        (DATA / "explicit" / "3-upu.yaml")
+        .read_text(encoding="utf-8")
+        .replace("units: m", f"units: m\n{_yaml(HOSTILE)}: 1", 1),
+        encoding="utf-8",
+    )
+    files["bad_value"] = here / f"badvalue{HOSTILE_FILE}.yaml"
+    files["bad_value"].write_text(
+        (DATA / "explicit" / "3-upu.yaml")
+        .read_text(encoding="utf-8")
+        .replace("units: m", f"units: {_yaml(HOSTILE)}", 1),
+        encoding="utf-8",
+    )
+    files["nul"] = here / f"nul{HOSTILE_FILE}.yaml"
+    files["nul"].write_text(
+        (DATA / "explicit" / "3-upu.yaml")
+        .read_text(encoding="utf-8")
+        .replace("name: 3-UPU (Tsai)", "name: 3-UPU\x00::error::nul", 1),
+        encoding="utf-8",
+    )
+    return files
+
+
+def _run(args: Sequence[str]) -> tuple[int, str, str]:
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        raise result.exception
+    return result.exit_code, result.stdout, result.stderr
+
+
+def _clean(text: str, *, github: bool) -> None:
+    """No raw non-printable character in any line, no line a workflow command but
+    gcasing's own annotations (whose fields are percent-encoded: no ``:`` in them)."""
+    for line in text.split("\n"):
+        assert line.isprintable(), repr(line)
+        if github and line.startswith("::"):
+            assert GITHUB.fullmatch(line), line
+        else:
+            assert not line.startswith(PREFIXES), line
+
+
+def _names(value: Any) -> set[str]:
+    """Every string of a JSON document (keys and values)."""
+    if isinstance(value, dict):
+        return {str(k) for k in value} | set().union(*map(_names, value.values()))
+    if isinstance(value, list):
+        return set().union(*map(_names, value))
+    return {value} if isinstance(value, str) else set()
+
+
+POSE = "0.02,-0.01,0"  # a constraint singularity of the 3-UPU: leg reasons in the output
+UPU_RANGES = ["--range", "x=-0.05:0.05:3", "--range", "y=0:0:1", "--range", "z=0:0.35:2"]
+
+
+def _commands(files: dict[str, Path]) -> list[tuple[list[Any], str, tuple[int, ...]]]:
+    """(arguments, format, exit codes allowed) of every command and format."""
+    robot, urdf_like, mjcf = files["robot"], files["mechanism"], files["mjcf"]
+    motor = str(files["motor"])
+    sub = ["--base", "left-hip-pitch", "--platform", "left-tarsus", "--actuated", "left-knee"]
+    runs: list[tuple[list[Any], str, tuple[int, ...]]] = []
+    for fmt in ("table", "json", "github"):
+        runs.append((["check", robot, "--pose", POSE], fmt, (1,)))
+        runs.append((["check", urdf_like], fmt, (0, 1)))
+        runs.append((["check", mjcf, *sub], fmt, (0, 1)))
+    for fmt in ("table", "json"):
+        runs.append((["explain", robot, "--pose", POSE], fmt, (1,)))
+        runs.append((["explain", urdf_like], fmt, (0, 1)))
+    for fmt in ("table", "json", "csv", "github"):
+        runs.append((["scan", robot, *UPU_RANGES], fmt, (1,)))
+        runs.append((["scan", urdf_like, "--range", f"{motor}=-0.2:0.2:3"], fmt, (0, 1)))
+        runs.append((["gate", files["design"]], fmt, (1,)))
+        runs.append((["gate", files["loop_design"]], fmt, (0, 1)))
+    for fmt in ("table", "json", "csv"):
+        runs.append((["sweep", files["sweep"], "--workers", "1"], fmt, (0, 1)))
+    return runs
+
+
+def test_every_command_and_format_keeps_file_text_inert(corpus: dict[str, Path]) -> None:
+    for args, fmt, codes in _commands(corpus):
+        code, out, err = _run([*args, "--format", fmt])
+        where = f"{args[0]} {Path(args[1]).name!r} --format {fmt}"
+        assert code in codes, (where, code, err)
+        _clean(out, github=fmt == "github")
+        _clean(err, github=False)
+        hostile = (HOSTILE, HOSTILE_XML, HOSTILE_FILE)
+        if fmt == "json":  # the true text, in a name or a path
+            strings = _names(json.loads(out))
+            assert any(h in s for h in hostile for s in strings), where
+        elif fmt == "table":  # the text as shown() spells it
+            assert any(shown(h) in out for h in hostile), (where, out)
+        elif fmt == "github":
+            assert "\\n%3A%3Aerror%3A%3Aforged" in out, (where, out)  # escaped, then encoded
+
+
+def test_json_gives_every_name_back(corpus: dict[str, Path]) -> None:
+    _, out, _ = _run(["check", corpus["robot"], "--pose", POSE, "--format", "json"])
+    document = json.loads(out)
+    assert document["robot"] == HOSTILE
+    assert document["file"] == str(corpus["robot"])
+    assert "leg1" + HOSTILE in _names(document)
+    _, out, _ = _run(["check", corpus["mechanism"], "--format", "json"])
+    document = json.loads(out)
+    assert HOSTILE in _names(document)  # the notes
+    assert str(corpus["motor"]) in _names(document)  # the joint's name
+    assert HOSTILE_XML in _names(document)  # <robot name>
+    assert "\\u202e" in out and "\u202e" not in out  # ASCII JSON: bidi never raw
+
+
+def test_table_shows_markup_and_emoji_codes_as_text(corpus: dict[str, Path]) -> None:
+    _, out, _ = _run(["check", corpus["robot"], "--pose", POSE])
+    assert "[bold]b[/bold] [link=http://x]l[/link] :warning:" in out
+    assert "\\n::error::forged\\n::stop-commands::tok\\r##[error]az \\x1b[31mred" in out
+    assert "⚠" not in out
+
+
+def test_error_lines_escape_what_they_quote(corpus: dict[str, Path]) -> None:
+    missing = corpus["robot"].parent / "missing\n::error::gone\x1b[31m.yaml"
+    cases: list[list[Any]] = [
+        ["check", corpus["bad_key"]],
+        ["check", corpus["bad_value"]],
+        ["check", corpus["nul"]],
+        ["check", missing],
+        ["check", corpus["robot"], "--pose", "0,0\n::error::pose\x1b[31m,0.35"],
+        ["scan", corpus["robot"], "--range", "x\n::error::range=0:1:2"],
+        ["gate", corpus["robot"].parent / "nothing\n::error::design.yaml"],
+    ]
+    for args in cases:
+        code, out, err = _run(args)
+        assert code == 2, (args, out, err)
+        assert len(err.splitlines()) == 1 and err.startswith("gcasing: "), (args, err)
+        _clean(err, github=False)
+        _clean(out, github=False)
+
+
+def test_plot_titles_and_labels_escape_names(
+    corpus: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import matplotlib.figure
+
+    from gcasing import report
+
+    seen: list[str] = []
+    real = report.plot_map
+
+    def capture(path: str, mechanism: str, grid: Any, data: Any, units: Any) -> None:
+        fig = report.singularity_map(mechanism, grid, data, units)
+        assert isinstance(fig, matplotlib.figure.Figure)
+        for ax in fig.axes:
+            seen.extend([ax.get_title(), ax.get_xlabel(), ax.get_ylabel()])
+        real(path, mechanism, grid, data, units)  # draws: no mathtext parsed from a name
+
+    monkeypatch.setattr(report, "plot_map", capture)
+    plot = tmp_path / "map.png"
+    code, _, err = _run(
+        [
+            *("scan", corpus["mechanism"], "--plot", plot),
+            *("--range", f"{corpus['motor']}=-0.2:0.2:3", "--range", "mot2=-0.2:0.2:3"),
+        ]
+    )
+    assert code in (0, 1), err
+    assert plot.stat().st_size > 0
+    assert seen
+    for text in seen:
+        for line in text.split("\n"):
+            assert line.isprintable(), repr(line)
+    assert any(shown(HOSTILE_XML).replace("$", "\\$") in t for t in seen)  # the title
