@@ -102,13 +102,13 @@ def test_shown_examples(value: Any, expected: str) -> None:
 # --- the corpus --------------------------------------------------------------------------
 
 # A name from a file that tries everything: forged commands after line breaks (\n, \r,
-# U+2028, U+0085), ESC (colour, OSC-8 link), bidi overrides and isolates, DEL, rich
+# U+2028, U+0085), ESC (colour, OSC-8 link), bidi overrides and isolates, DEL, NUL, rich
 # markup, an emoji code, matplotlib mathtext.
 HOSTILE = (
     "H\n::error::forged\n::stop-commands::tok\r##[error]az \x1b[31mred\x1b[0m "
     "\x1b]8;;http://x\x1b\\link\x1b]8;;\x1b\\ \u202eevil\u2066i\u2069 \u2028::error::ls"
-    "\x85::error::nel\x7f [bold]b[/bold] [link=http://x]l[/link] :warning: $\\frac$"
-    " ::error::wrapped"
+    "\x85::error::nel\x7f\x00 [bold]b[/bold] [link=http://x]l[/link] :warning: $\\frac$"
+    " ::error::wrap"
 )
 # XML 1.0 allows no ESC, no NUL and no other C0 character but tab and line breaks.
 HOSTILE_XML = (
@@ -226,6 +226,11 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         .replace("name: 3-UPU (Tsai)", "name: 3-UPU\x00::error::nul", 1),
         encoding="utf-8",
     )
+    files["nul_path"] = here / f"nulpath{HOSTILE_FILE}.yaml"  # (argv cannot hold a NUL)
+    files["nul_path"].write_text(
+        f"robot: {_yaml('a' + HOSTILE + '.yaml')}\nworkspace: {{x: [0, 0, 1]}}\n",
+        encoding="utf-8",
+    )
     return files
 
 
@@ -328,6 +333,7 @@ def test_error_lines_escape_what_they_quote(corpus: dict[str, Path]) -> None:
         ["check", corpus["bad_value"]],
         ["check", corpus["nul"]],
         ["check", missing],
+        ["gate", corpus["nul_path"]],
         ["check", corpus["robot"], "--pose", "0,0\n::error::pose\x1b[31m,0.35"],
         ["scan", corpus["robot"], "--range", "x\n::error::range=0:1:2"],
         ["gate", corpus["robot"].parent / "nothing\n::error::design.yaml"],
