@@ -15,7 +15,6 @@ sweeps, the scans' plumbing) moves to the library in issue #25.)
 from __future__ import annotations
 
 import enum
-import json
 import math
 import os
 import sys
@@ -29,7 +28,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 from typer.core import TyperGroup
 
-from gcasing.text import shown
+from gcasing.text import json_text, shown
 
 # One BLAS thread a process unless the user says otherwise (read when numpy is first
 # imported, which the commands do later): gcasing's linear algebra is on stacks of
@@ -795,7 +794,7 @@ def _loop_check(
         from gcasing import report
 
         payload = documents[0] if len(documents) == 1 else documents
-        sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
+        sys.stdout.write(json_text(report.json_safe(payload), indent=2) + "\n")
     return 0 if passed else 1
 
 
@@ -988,7 +987,7 @@ def _loop_scan(
                         )
                     elif note:
                         head["note"] = note
-                    text = json.dumps(report.json_safe(head), indent=2)
+                    text = json_text(report.json_safe(head), indent=2)
                     f.write(("[\n" if k == 0 else ",\n") if len(paths) > 1 else "")
                     f.write(text[: -len("\n}")] + ',\n  "poses": [')
                 elif kind == "csv":
@@ -1029,7 +1028,7 @@ def _loop_scan(
                         passed = passed and gca_passes(gca, margin)
                     for kind, f in sinks:
                         if kind == "json":
-                            row = json.dumps(report.json_safe(record), indent=2)
+                            row = json_text(report.json_safe(record), indent=2)
                             f.write(("\n" if n == 0 else ",\n") + textwrap.indent(row, "    "))
                         elif kind == "csv":
                             writers[id(f)].writerow(loopsing.csv_fields(session, pose))
@@ -1054,7 +1053,7 @@ def _loop_scan(
             for kind, f in sinks:
                 if kind == "json":
                     f.write("\n  ]" if tally.poses else "]")
-                    f.write(',\n  "summary": ' + json.dumps(report.json_safe(summary)) + "\n}")
+                    f.write(',\n  "summary": ' + json_text(report.json_safe(summary)) + "\n}")
                     f.write(("\n]\n" if k == len(paths) - 1 else "") if len(paths) > 1 else "\n")
                 elif kind == "github":
                     f.write(
@@ -1280,7 +1279,7 @@ def _emit(
             for o in outcomes
         ]
         payload: Any = documents[0] if len(documents) == 1 else documents
-        sys.stdout.write(json.dumps(report.json_safe(payload), indent=2) + "\n")
+        sys.stdout.write(json_text(report.json_safe(payload), indent=2) + "\n")
     elif fmt is Format.github:
         for o in outcomes:
             lines = report.github_lines(
@@ -1856,7 +1855,7 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
                     )
                     for o in outcomes
                 ]
-                f.write(json.dumps(documents[0] if len(documents) == 1 else documents, indent=2))
+                f.write(json_text(documents[0] if len(documents) == 1 else documents, indent=2))
                 f.write("\n")
             else:
                 for o in outcomes:
@@ -1937,7 +1936,7 @@ def explain(
         (result,) = _evaluate_requests(robot, items, tolerance)
         if fmt is ExplainFormat.json:
             document = report.explain_document(robot, result, tolerance=tolerance)
-            sys.stdout.write(json.dumps(document, indent=2) + "\n")
+            sys.stdout.write(json_text(document, indent=2) + "\n")
         else:
             typer.echo(report.explain_text(robot, result))
         return 0 if result.passes("sigma_ratio", 0.0) else 1
@@ -2280,7 +2279,7 @@ def sweep(
                     "summary": summary,
                     "designs": [r.to_dict() for r in kept],
                 }
-                text = json.dumps(report.json_safe(document), indent=2) + "\n"
+                text = json_text(report.json_safe(document), indent=2) + "\n"
                 if out is not None and not csv_out and partial is not None:
                     try:
                         partial.write_text(text, encoding="utf-8")

@@ -32,7 +32,14 @@ from gcasing.text import shown
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
-PREFIXES = ("::", "##[")
+# A workflow command as the runners read a line: "::" starting it after spaces (GitHub
+# Actions), "##[" (its first form) or "##vso[" (Azure Pipelines) anywhere in it.
+ANYWHERE = re.compile(r"##(\[|vso\[)", re.IGNORECASE)
+
+
+def _command(line: str) -> bool:
+    return line.lstrip(" ").startswith("::") or ANYWHERE.search(line) is not None
+
 
 # --- the function ------------------------------------------------------------------------
 
@@ -43,7 +50,7 @@ PRINTABLE = st.characters(exclude_categories=("C", "Z")) | st.just(" ")
 def _one_printable_line(text: str) -> None:
     assert text.isprintable(), repr(text)
     assert len(text.splitlines()) <= 1, repr(text)
-    assert not text.startswith(PREFIXES), repr(text)
+    assert not _command(text), repr(text)
 
 
 @given(st.text(EVERY_CODE_POINT))
@@ -62,10 +69,10 @@ def test_shown_cut_is_one_printable_line_of_at_most_limit(value: str, limit: int
         assert text.endswith("…") and shown(value).startswith(text[:-1])
 
 
-@given(st.text(PRINTABLE))
+@given(st.lists(PRINTABLE | st.sampled_from(["::", "##[", "##vso[", "#"])).map("".join))
 def test_shown_leaves_printable_text_as_it_is(value: str) -> None:
-    if value.startswith(PREFIXES):
-        assert shown(value)[0] == "\\" and shown(value)[4:] == value[1:]
+    if _command(value):
+        assert shown(value) != value
     else:
         assert shown(value) == value
 
@@ -83,7 +90,11 @@ def test_shown_escapes_as_a_python_literal_spells_it(value: str) -> None:
     [
         ("leg1\n::error::forged", "leg1\\n::error::forged"),
         ("::stop-commands::tok", "\\x3a:stop-commands::tok"),
+        ("  ::error::x", "  \\x3a:error::x"),
+        ("a ::error::x", "a ::error::x"),
         ("##[error]x", "\\x23#[error]x"),
+        ("ok ###[error] ##VSO[task.setvariable]", "ok #\\x23#[error] \\x23#VSO[task.setvariable]"),
+        ("## [x] #[y]", "## [x] #[y]"),
         ("\x1b[31mred", "\\x1b[31mred"),
         ("\x1b]8;;http://x\x1b\\", "\\x1b]8;;http://x\\x1b\\"),
         ("a\u202eb\u2066c", "a\\u202eb\\u2066c"),
@@ -105,14 +116,14 @@ def test_shown_examples(value: Any, expected: str) -> None:
 # U+2028, U+0085), ESC (colour, OSC-8 link), bidi overrides and isolates, DEL, NUL, rich
 # markup, an emoji code, matplotlib mathtext.
 HOSTILE = (
-    "H\n::error::forged\n::stop-commands::tok\r##[error]az \x1b[31mred\x1b[0m "
-    "\x1b]8;;http://x\x1b\\link\x1b]8;;\x1b\\ \u202eevil\u2066i\u2069 \u2028::error::ls"
+    "H\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v "
+    "\x1b[31mr \x1b]8;;http://x\x1b\\l\x1b]8;;\x1b\\ \u202ee\u2066i\u2069 \u2028::error::ls"
     "\x85::error::nel\x7f\x00 [bold]b[/bold] [link=http://x]l[/link] :warning: $\\frac$"
     " ::error::wrap"
 )
 # XML 1.0 allows no ESC, no NUL and no other C0 character but tab and line breaks.
 HOSTILE_XML = (
-    "X\n::error::forged\n::stop-commands::tok\r##[error]az \u202eevil\u2066i\u2069 "
+    "X\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v \u202eevil\u2066i\u2069 "
     "\u2028::error::ls\x85::error::nel\x7f [bold]b[/bold] :warning: $\\frac$ ::error::wrapped"
 )
 # A file name: no NUL, no slash.
@@ -247,9 +258,9 @@ def _clean(text: str, *, github: bool) -> None:
     for line in text.split("\n"):
         assert line.isprintable(), repr(line)
         if github and line.startswith("::"):
-            assert GITHUB.fullmatch(line), line
+            assert GITHUB.fullmatch(line) and not ANYWHERE.search(line), line
         else:
-            assert not line.startswith(PREFIXES), line
+            assert not _command(line), line
 
 
 def _names(value: Any) -> set[str]:
@@ -317,12 +328,13 @@ def test_json_gives_every_name_back(corpus: dict[str, Path]) -> None:
     assert str(corpus["motor"]) in _names(document)  # the joint's name
     assert HOSTILE_XML in _names(document)  # <robot name>
     assert "\\u202e" in out and "\u202e" not in out  # ASCII JSON: bidi never raw
+    assert "\\u0023#[error]az" in out and "##[" not in out
 
 
 def test_table_shows_markup_and_emoji_codes_as_text(corpus: dict[str, Path]) -> None:
     _, out, _ = _run(["check", corpus["robot"], "--pose", POSE])
     assert "[bold]b[/bold] [link=http://x]l[/link] :warning:" in out
-    assert "\\n::error::forged\\n::stop-commands::tok\\r##[error]az \\x1b[31mred" in out
+    assert "\\n::error::forged\\n  ::stop-commands::tok\\r\\x23#[error]az \\x23#vso[x]v" in out
     assert "⚠" not in out
 
 
@@ -378,3 +390,20 @@ def test_plot_titles_and_labels_escape_names(
         for line in text.split("\n"):
             assert line.isprintable(), repr(line)
     assert any(shown(HOSTILE_XML).replace("$", "\\$") in t for t in seen)  # the title
+
+
+def test_design_map_title_and_labels_escape_names(tmp_path: Path) -> None:
+    import numpy as np
+
+    from gcasing import report
+
+    points = np.array([[0.2, 0.1], [0.3, 0.1], [0.2, 0.2], [0.3, 0.2]])
+    args = ((HOSTILE, "b" + HOSTILE), points, np.array([0.1, 0.2, np.nan, 0.3]))
+    kwargs: dict[str, Any] = {"measure": "sigma_ratio", "margin": 0.15, "title": HOSTILE}
+    fig = report.design_map(*args, np.array([True, True, False, False]), **kwargs)
+    (ax, *_) = fig.axes
+    for text in (ax.get_title(), ax.get_xlabel(), ax.get_ylabel()):
+        assert text.isprintable() and "\\x1b[31m" in text, repr(text)
+    assert ax.get_title() == shown(HOSTILE).replace("$", "\\$")
+    report.plot_design_map(str(tmp_path / "designs.png"), *args, np.ones(4, bool), **kwargs)
+    assert (tmp_path / "designs.png").stat().st_size > 0  # a "$" is not mathtext
