@@ -112,18 +112,19 @@ def test_shown_examples(value: Any, expected: str) -> None:
 
 # --- the corpus --------------------------------------------------------------------------
 
-# A name from a file that tries everything: forged commands after line breaks (\n, \r,
+# A name from a file that tries everything: forged commands at its start after spaces
+# (the runner trims a line), inside it ("##[", "##vso["), after line breaks (\n, \r,
 # U+2028, U+0085), ESC (colour, OSC-8 link), bidi overrides and isolates, DEL, NUL, rich
 # markup, an emoji code, matplotlib mathtext.
 HOSTILE = (
-    "H\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v "
-    "\x1b[31mr \x1b]8;;http://x\x1b\\l\x1b]8;;\x1b\\ \u202ee\u2066i\u2069 \u2028::error::ls"
+    "  ::e\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v "
+    "\x1b[31m \x1b]8;;http://x\x1b\\l\x1b]8;;\x1b\\ \u202e\u2066\u2069 \u2028::error::ls"
     "\x85::error::nel\x7f\x00 [bold]b[/bold] [link=http://x]l[/link] :warning: $\\frac$"
     " ::error::wrap"
 )
 # XML 1.0 allows no ESC, no NUL and no other C0 character but tab and line breaks.
 HOSTILE_XML = (
-    "X\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v \u202eevil\u2066i\u2069 "
+    "  ::x\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v \u202eevil\u2066i\u2069 "
     "\u2028::error::ls\x85::error::nel\x7f [bold]b[/bold] :warning: $\\frac$ ::error::wrapped"
 )
 # A file name: no NUL, no slash.
