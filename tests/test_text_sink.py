@@ -124,7 +124,7 @@ HOSTILE = (
 )
 # XML 1.0 allows no ESC, no NUL and no other C0 character but tab and line breaks.
 HOSTILE_XML = (
-    "  ::x\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v \u202eevil\u2066i\u2069 "
+    "  ::x\n::error::forged\n  ::stop-commands::tok\r##[error]az ##vso[x]v \u202ee\u2066i\u2069 "
     "\u2028::error::ls\x85::error::nel\x7f [bold]b[/bold] :warning: $\\frac$ ::error::wrapped"
 )
 # A file name: no NUL, no slash.
@@ -164,6 +164,10 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         f"margin: 0.05\nnotes: {_yaml(HOSTILE)}\n",
         encoding="utf-8",
     )
+    # A pose file whose bad row quotes file text in its message (a row of the batch).
+    files["poses"] = here / f"poses{HOSTILE_FILE}.csv"
+    bad = HOSTILE.replace("\n", " ").replace("\r", " ").replace(",", " ").replace("\x00", "")
+    files["poses"].write_text(f"x,y,z\n0,0,0.35\n{bad},0,0.35\n", encoding="utf-8")
     # A parametric robot for a sweep (its name; the sweep's file name).
     text = (ROOT / "robots" / "3-upu.yaml").read_text(encoding="utf-8")
     text = text.replace("name: 3-UPU (Tsai)", f"name: {_yaml(HOSTILE)}", 1)
@@ -183,6 +187,10 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     urdf = (loops / "crank_5bar.urdf").read_text(encoding="utf-8")
     urdf = urdf.replace('<robot name="crank_5bar">', f'<robot name="{_xml(HOSTILE_XML)}">')
     urdf = urdf.replace('joint name="mot1"', f'joint name="{_xml(motor)}"')
+    # Its range narrower than the scans': the joint's name in "outside the joint ranges".
+    head, joint, tail = urdf.partition(f'joint name="{_xml(motor)}"')
+    limit = 'lower="-3.14" upper="3.14"'
+    urdf = head + joint + tail.replace(limit, 'lower="-0.1" upper="0.1"', 1)
     assert urdf.count(_xml(motor)) == 1
     files["urdf"] = here / f"{HOSTILE_FILE}.urdf"
     files["urdf"].write_text(urdf, encoding="utf-8")
@@ -292,6 +300,7 @@ def _commands(files: dict[str, Path]) -> list[tuple[list[Any], str, tuple[int, .
         runs.append((["explain", urdf_like], fmt, (0, 1)))
     for fmt in ("table", "json", "csv", "github"):
         runs.append((["scan", robot, *UPU_RANGES], fmt, (1,)))
+        runs.append((["scan", robot, "--poses", files["poses"]], fmt, (1,)))
         runs.append((["scan", urdf_like, "--range", f"{motor}=-0.2:0.2:3"], fmt, (0, 1)))
         runs.append((["gate", files["design"]], fmt, (1,)))
         runs.append((["gate", files["loop_design"]], fmt, (0, 1)))
