@@ -994,7 +994,7 @@ def _loop_scan(
                     writers[id(f)] = csv.writer(f, lineterminator="\n")
                     writers[id(f)].writerow(loopsing.csv_header(session))
             if parquet:
-                sections.append((session.model.path, _loop_parquet_rows(session, out)))
+                sections.append((shown(session.model.path), _loop_parquet_rows(session, out)))
             show = sys.stderr.isatty() if progress is None else progress
             with Progress(disable=not show, transient=True, console=_stderr_console()) as bar:
                 task = bar.add_task(

@@ -68,8 +68,8 @@ def _escaped(ch: str) -> str:
 
 def shown(value: object, limit: int | None = None) -> str:
     """``value`` (a string, a path, or anything with ``str``) as one line of printable
-    text: non-printable characters escaped, a leading workflow-command prefix defused,
-    cut to ``limit`` characters when given (see the module's docstring)."""
+    text: non-printable characters escaped, workflow commands defused, cut to
+    ``limit`` characters when given (see the module's docstring)."""
     text = os.fspath(value) if isinstance(value, os.PathLike) else str(value)
     if isinstance(text, bytes):
         text = text.decode("utf-8", "surrogateescape")
