@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.text import shown
+from gcasing.text import json_text, shown
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
@@ -71,18 +71,36 @@ def test_shown_cut_is_one_printable_line_of_at_most_limit(value: str, limit: int
 
 @given(st.lists(PRINTABLE | st.sampled_from(["::", "##[", "##vso[", "#"])).map("".join))
 def test_shown_leaves_printable_text_as_it_is(value: str) -> None:
-    if _command(value):
-        assert shown(value) != value
-    else:
-        assert shown(value) == value
+    text = shown(value)
+    assert not _command(text)
+    if not _command(value):
+        assert text == value
+    elif "\\" not in value:
+        assert _literal(text) == value  # a defused command: the same text, made inert
+
+
+def _literal(text: str) -> Any:
+    """``text`` read as a Python string literal's body."""
+    return ast.literal_eval('"' + text.replace('"', '\\"') + '"')
 
 
 @given(st.text(EVERY_CODE_POINT.filter(lambda c: c != "\\")))
 def test_shown_escapes_as_a_python_literal_spells_it(value: str) -> None:
     # Visible and exact: without backslashes in the value, the escaped text read as a
     # Python string literal is the value again (a defused prefix included).
-    literal = '"' + shown(value).replace('"', '\\"') + '"'
-    assert ast.literal_eval(literal) == value
+    assert _literal(shown(value)) == value
+
+
+COMMANDS = st.sampled_from(["::", "##[", "##vso[", "##VSO[", "#", "\n"])
+
+
+@given(st.lists(EVERY_CODE_POINT | COMMANDS).map("".join))
+def test_json_text_gives_the_string_back_and_holds_no_command(value: str) -> None:
+    text = json_text({"name": value, "names": [value, "x" + value]}, indent=2)
+    assert json.loads(text) == {"name": value, "names": [value, "x" + value]}
+    assert text.isascii()
+    for line in text.split("\n"):
+        assert line.isprintable() and not _command(line), line
 
 
 @pytest.mark.parametrize(
