@@ -142,45 +142,83 @@ def read_text(path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "fil
         ) from None
 
 
+_BOM = b"\xef\xbb\xbf"  # the UTF-8 byte order mark Excel's "CSV UTF-8" writes first
+
+
 def read_lines(
     path: str | Path, *, limit: int = MAX_FILE_BYTES, what: str = "file"
-) -> Iterator[str]:
+) -> Iterator[str | DescriptionError]:
     """The lines of ``path`` (UTF-8, line ends kept), read one at a time as they are
     asked for: at most ``limit`` bytes in all and :data:`MAX_LINE_BYTES` a line, so
-    memory stays bounded however large the file. A problem is a one-line
-    :class:`DescriptionError` naming the path (and the line), raised when reached."""
+    memory stays bounded however large the file. One item per physical line, so item
+    ``k`` is line ``k``; a leading UTF-8 byte order mark is dropped.
+
+    A line that is not UTF-8 or longer than :data:`MAX_LINE_BYTES` is a one-line
+    :class:`DescriptionError` naming the path and the line, given in the line's place
+    (the reading goes on at the next line: a caller reports it and keeps the others);
+    a problem with the whole file (it cannot be read, it is larger than ``limit``) is
+    raised when reached."""
     path = Path(path)
     with _open(path, what) as stream:
         if os.fstat(stream.fileno()).st_size > limit:
             raise _too_large(path, limit, what)
         total = 0
         for line in itertools.count(1):
-            try:
-                raw = stream.readline(MAX_LINE_BYTES + 1)
-            except OSError as exc:
-                raise DescriptionError(
-                    f"cannot read the {what} ({exc.strerror or exc})", file=str(path), line=line
-                ) from None
+            raw = _read_line(stream, path, what, line)
             if not raw:
                 return
             total += len(raw)
             if total > limit:
                 raise _too_large(path, limit, what)
             if len(raw) > MAX_LINE_BYTES:
-                raise DescriptionError(
-                    f"a line longer than {MAX_LINE_BYTES // 1024} KiB: not a {what}",
+                yield DescriptionError(
+                    f"a line longer than {MAX_LINE_BYTES // 1024} KiB: not a line of a {what}",
                     file=str(path),
                     line=line,
                 )
-            try:
-                text = raw.decode("utf-8")
-            except UnicodeDecodeError as exc:
-                raise DescriptionError(
-                    f"not UTF-8 text (byte {total - len(raw) + exc.start}): not a {what}",
-                    file=str(path),
-                    line=line,
-                ) from None
-            yield text
+                if not raw.endswith(b"\n"):  # the rest of the line, when the next is asked for
+                    total += _skip_line(stream, path, what, line, limit - total)
+                if total > limit:
+                    raise _too_large(path, limit, what)
+                continue
+            yield _decoded(
+                raw[len(_BOM) :] if line == 1 and raw.startswith(_BOM) else raw, path, line
+            )
+
+
+def _read_line(stream: BinaryIO, path: Path, what: str, line: int) -> bytes:
+    """At most :data:`MAX_LINE_BYTES` + 1 bytes of ``stream``'s next line."""
+    try:
+        return stream.readline(MAX_LINE_BYTES + 1)
+    except OSError as exc:
+        raise DescriptionError(
+            f"cannot read the {what} ({exc.strerror or exc})", file=str(path), line=line
+        ) from None
+
+
+def _skip_line(stream: BinaryIO, path: Path, what: str, line: int, budget: int) -> int:
+    """The rest of a line too long to read skipped, in pieces (memory stays bounded),
+    stopping past ``budget`` bytes (a file without line ends, ``/dev/zero``); returns
+    the bytes skipped."""
+    skipped = 0
+    while skipped <= budget:
+        piece = _read_line(stream, path, what, line)
+        skipped += len(piece)
+        if not piece or piece.endswith(b"\n"):
+            break
+    return skipped
+
+
+def _decoded(raw: bytes, path: Path, line: int) -> str | DescriptionError:
+    """A line's text, or the error naming the first byte (of the line) that is not UTF-8."""
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        return DescriptionError(
+            f"not UTF-8 text (byte {exc.start + 1} of the line, 0x{raw[exc.start]:02x})",
+            file=str(path),
+            line=line,
+        )
 
 
 def number(value: Any, what: str, *, bound: float = MAX_MAGNITUDE) -> float:

@@ -10,11 +10,12 @@ and goes on.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, overload
+from typing import overload
 
 import numpy as np
 
@@ -114,9 +115,12 @@ def read_poses(path: str | Path, robot: Robot) -> Iterator[Pose | PoseInputError
     A CSV file is read a line at a time as the poses are asked for, so memory does
     not grow with the file; a YAML file is read whole (at most
     :data:`gcasing.inputs.MAX_POSE_FILE_BYTES`). Problems with the whole file (it
-    cannot be read, a column that is not a task coordinate, YAML that is not a list)
-    raise :class:`PoseInputError` here, before any pose; a bad row is a
-    :class:`PoseInputError` item in its place, so a batch reports it and goes on.
+    cannot be read, a column that is not a task coordinate, YAML that is not a list,
+    no pose at all) raise :class:`PoseInputError` here, before any pose; a bad row is
+    a :class:`PoseInputError` item in its place, naming its line, so a batch reports
+    it and goes on. A CSV line is a row: each physical line is parsed on its own, so
+    a bad line (not UTF-8, too long, a quote left open, a wrong number of values) is
+    one bad row and never takes the rows after it.
     """
     from gcasing import inputs
     from gcasing.errors import DescriptionError
@@ -127,37 +131,69 @@ def read_poses(path: str | Path, robot: Robot) -> Iterator[Pose | PoseInputError
             text = inputs.read_text(path, limit=inputs.MAX_POSE_FILE_BYTES, what="pose file")
         except DescriptionError as exc:
             raise PoseInputError(str(exc)) from None
-        return iter(_poses_from_yaml(text, path, robot))
-    lines = inputs.read_lines(path, limit=inputs.MAX_POSE_FILE_BYTES, what="pose file")
-    rows = csv.reader(lines)
+        poses = _poses_from_yaml(text, path, robot)
+        if not poses:
+            raise PoseInputError(f"{path}: no poses: the list is empty")
+        return iter(poses)
     try:
-        header = _csv_header(rows, path, robot)
+        lines = inputs.read_lines(path, limit=inputs.MAX_POSE_FILE_BYTES, what="pose file")
+        rows = _csv_rows(lines, path)
+        header, where = _csv_header(rows, path, robot)
+        first = next(rows, None)
     except DescriptionError as exc:
         raise PoseInputError(str(exc)) from None
-    return _poses_from_csv(rows, header, path)
+    if first is None:
+        raise PoseInputError(f"{where}: no poses after the header")
+    return _poses_from_csv(itertools.chain([first], rows), header, path)
+
+
+_REASON_CHARS = 300  # the longest reason of a bad row (its value excerpt cut short)
+
+
+def _bad_row(message: str) -> PoseInputError:
+    """The error item of a bad row: its message made one printable line
+    (:func:`gcasing.text.shown`), cut to :data:`_REASON_CHARS`."""
+    from gcasing.text import shown
+
+    return PoseInputError(shown(message, limit=_REASON_CHARS))
+
+
+def _csv_rows(
+    lines: Iterator[str | Exception], path: Path
+) -> Iterator[tuple[int, list[str] | PoseInputError]]:
+    """(line number, fields) of each line that is not blank, every physical line parsed
+    on its own (quoting cannot join lines: a quote left open is that line's error); a
+    line that cannot be read or parsed gives its error in place of its fields."""
+    for number, line in enumerate(lines, start=1):
+        if isinstance(line, Exception):  # not UTF-8, too long (gcasing.inputs.read_lines)
+            yield number, _bad_row(str(line))
+            continue
+        text = line.removesuffix("\n").removesuffix("\r")
+        try:
+            row = next(csv.reader([text], strict=True), [])
+        except csv.Error as exc:
+            yield number, _bad_row(f"{path}:{number}: not CSV: {exc}")
+            continue
+        if not _blank(row):
+            yield number, row
 
 
 def _blank(row: list[str]) -> bool:
     return not row or (len(row) == 1 and not row[0].strip())
 
 
-def _next_row(rows: Iterator[list[str]]) -> list[str] | None:
-    """The next row that is not blank (None at the end)."""
-    for row in rows:
-        if not _blank(row):
-            return row
-    return None
-
-
-def _csv_header(rows: Any, path: Path, robot: Robot) -> list[str]:
-    try:
-        first = _next_row(rows)
-    except csv.Error as exc:
-        raise PoseInputError(f"{path}:{rows.line_num}: not CSV: {exc}") from None
+def _csv_header(
+    rows: Iterator[tuple[int, list[str] | PoseInputError]], path: Path, robot: Robot
+) -> tuple[list[str], str]:
+    """The header's columns and where it is (``path:line``)."""
+    first = next(rows, None)
     if first is None:
         raise PoseInputError(f"{path}: empty pose file")
-    header = [h.strip() for h in first]
-    where = f"{path}:{rows.line_num}"
+    number, fields = first
+    if isinstance(fields, PoseInputError):
+        raise fields
+    header = [h.strip() for h in fields]
+    where = f"{path}:{number}"
     for column in header:
         if column not in robot.task:
             raise PoseInputError(
@@ -166,31 +202,33 @@ def _csv_header(rows: Any, path: Path, robot: Robot) -> list[str]:
             )
         if header.count(column) > 1:
             raise PoseInputError(f"{where}: column {column!r} is given twice")
-    return header
+    return header, where
 
 
-def _poses_from_csv(rows: Any, header: list[str], path: Path) -> Iterator[Pose | PoseInputError]:
+def _poses_from_csv(
+    rows: Iterator[tuple[int, list[str] | PoseInputError]], header: list[str], path: Path
+) -> Iterator[Pose | PoseInputError]:
     """The rows after the header, one pose (or the error of its row) at a time."""
     from gcasing.errors import DescriptionError
 
-    while True:
-        try:
-            row = _next_row(rows)
-        except csv.Error as exc:
-            yield PoseInputError(f"{path}:{rows.line_num}: not CSV: {exc}")
-            continue
-        except DescriptionError as exc:  # the file itself (not UTF-8, too large)
-            raise PoseInputError(str(exc)) from None
-        if row is None:
-            return
-        where = f"{path}:{rows.line_num}"
-        if len(row) != len(header):
-            yield PoseInputError(f"{where}: {len(row)} values for {len(header)} columns")
-            continue
-        try:
-            yield {h: _number(v, f"{where}, {h}") for h, v in zip(header, row, strict=True)}
-        except PoseInputError as exc:
-            yield exc
+    try:
+        for number, row in rows:
+            if isinstance(row, PoseInputError):
+                yield row
+                continue
+            yield _csv_pose(row, header, f"{path}:{number}")
+    except DescriptionError as exc:  # the file itself (too large, cannot be read)
+        raise PoseInputError(str(exc)) from None
+
+
+def _csv_pose(row: list[str], header: list[str], where: str) -> Pose | PoseInputError:
+    """The pose of one row, or its error."""
+    if len(row) != len(header):
+        return _bad_row(f"{where}: {len(row)} values for {len(header)} columns")
+    try:
+        return {h: _number(v, f"{where}, {h}") for h, v in zip(header, row, strict=True)}
+    except PoseInputError as exc:
+        return _bad_row(str(exc))
 
 
 def _poses_from_yaml(text: str, path: Path, robot: Robot) -> list[Pose | PoseInputError]:

@@ -133,8 +133,10 @@ CASES = [
     Case(
         "binary-poses",
         ["check", "{upu}", "--poses", "{dir}/p.csv"],
-        ["p.csv", "not UTF-8 text (byte 6)"],
-        {"p.csv": b"x,y,z\n\xff\xfe\x00\n"},
+        ["p.csv:1", "not UTF-8 text (byte 5 of the line, 0xff)"],
+        # In the header: the whole file is refused. (A bad row is an invalid row, the
+        # others analysed: tests/test_batch_rows.py.)
+        {"p.csv": b"x,y,\xff\xfe\x00\n0,0,0.35\n"},
     ),
     Case("deep-nesting", ROBOT, ["robot.yaml", "nested"], {"robot.yaml": "[" * 1000 + "]" * 1000}),
     Case("many-legs", ROBOT, ["robot.yaml", "legs"], {"robot.yaml": lambda: many_legs(5000)}),
