@@ -2167,10 +2167,10 @@ def sweep(
         if address is not None and workers:
             raise PoseInputError("give --workers (local processes) or --cluster, not both")
         factory = sweeping.RobotText.read(spec.robot)
-        # The first design is built here: a file that cannot be loaded, a parameter it
-        # does not have, a workspace that does not fit it, are bad input (exit 2); a later
-        # design that cannot be built is an invalid row.
-        first = factory(spec.design(0))
+        # The file is built here with its own values: a file that cannot be loaded, a
+        # parameter it does not have, a workspace that does not fit it, are bad input
+        # (exit 2); a design that cannot be built, the first included, is an invalid row.
+        first = factory.nominal(spec.names)
         items = spec.workspace.items(first)
         if not isinstance(items, Grid):
             next(iter(items), None)  # a pose file's header

@@ -374,6 +374,20 @@ class RobotText:
 
         return cls(inputs.read_text(path, what="robot file"), str(path), str(path.parent))
 
+    def nominal(self, names: Sequence[str]) -> Robot:
+        """The robot of the file's own parameter values, built before a sweep starts (its
+        task coordinates, the workspace checked against them), with the sweep's ``names``
+        checked: a name the file's ``parameters:`` block lacks (every name, for a file
+        without one) is set, so that the loader refuses it with its own message. A
+        design's values are not used: a design that cannot be built, the first as any
+        other, is an ``invalid`` row (:func:`evaluate_design`)."""
+        from gcasing import inputs
+
+        data = inputs.load(self.text, self.file)
+        block = data.get("parameters") if isinstance(data, dict) else None
+        known = block if isinstance(block, dict) else {}
+        return self({name: 0.0 for name in names if name not in known})
+
     def __call__(self, values: Mapping[str, float]) -> Robot:
         from gcasing.loader import load_text
 
