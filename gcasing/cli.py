@@ -2335,22 +2335,11 @@ def sweep(
 
 
 def _cluster_client(address: str) -> Any:
-    """A ``dask.distributed.Client`` of the scheduler at ``address`` (imported here: Dask
-    is the optional extra ``gcasing[cluster]``)."""
-    from gcasing.poses import PoseInputError
+    """A ``dask.distributed.Client`` of the scheduler at ``address``:
+    :func:`gcasing.cluster.connect` (the address checked first; one line on failure)."""
+    from gcasing.cluster import connect
 
-    try:
-        from distributed import Client
-    except ImportError:
-        raise PoseInputError(
-            f"--cluster {address}: dask.distributed is not installed: install 'gcasing[cluster]'"
-        ) from None
-    try:
-        return Client(address, timeout=10, set_as_default=False)  # type: ignore[no-untyped-call]
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise PoseInputError(
-            f"--cluster {address}: cannot connect to a Dask scheduler ({exc})"
-        ) from None
+    return connect(address)
 
 
 def _print_version() -> None:
