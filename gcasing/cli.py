@@ -2123,6 +2123,10 @@ def sweep(
         from gcasing.poses import Grid, PoseInputError
 
         address = cluster or None  # GCASING_CLUSTER set but empty: local
+        if address is not None:
+            from gcasing.cluster import parse_address
+
+            parse_address(address)  # a malformed address before any work
         spec = sweeping.read_sweep(design)
         if _is_loop_file(spec.robot):
             raise PoseInputError(
