@@ -466,7 +466,10 @@ def evaluate_design(
             for tally in others.values():
                 tally.add(block)
     except GcasingError as exc:
-        return DesignRow(index, values, "invalid", measure=settings.measure, message=str(exc))
+        from gcasing.text import shown
+
+        # The loader's one-line message, escaped (it may quote the robot file's text).
+        return DesignRow(index, values, "invalid", measure=settings.measure, message=shown(exc))
     smallest = {}
     for m in MEASURES:
         found = (gate if m == settings.measure else others[m]).summary()["smallest_margin"]
