@@ -2138,6 +2138,10 @@ def sweep(
         from gcasing.poses import Grid, PoseInputError
 
         address = cluster or None  # GCASING_CLUSTER set but empty: local
+        if address is not None:
+            from gcasing.cluster import parse_address
+
+            parse_address(address)  # a malformed address before any work
         spec = sweeping.read_sweep(design)
         if _is_loop_file(spec.robot):
             raise PoseInputError(
@@ -2182,10 +2186,10 @@ def sweep(
         if address is not None and workers:
             raise PoseInputError("give --workers (local processes) or --cluster, not both")
         factory = sweeping.RobotText.read(spec.robot)
-        # The first design is built here: a file that cannot be loaded, a parameter it
-        # does not have, a workspace that does not fit it, are bad input (exit 2); a later
-        # design that cannot be built is an invalid row.
-        first = factory(spec.design(0))
+        # The file is built here with its own values: a file that cannot be loaded, a
+        # parameter it does not have, a workspace that does not fit it, are bad input
+        # (exit 2); a design that cannot be built, the first included, is an invalid row.
+        first = factory.nominal(spec.names)
         items = spec.workspace.items(first)
         if not isinstance(items, Grid):
             next(iter(items), None)  # a pose file's header
@@ -2350,22 +2354,11 @@ def sweep(
 
 
 def _cluster_client(address: str) -> Any:
-    """A ``dask.distributed.Client`` of the scheduler at ``address`` (imported here: Dask
-    is the optional extra ``gcasing[cluster]``)."""
-    from gcasing.poses import PoseInputError
+    """A ``dask.distributed.Client`` of the scheduler at ``address``:
+    :func:`gcasing.cluster.connect` (the address checked first; one line on failure)."""
+    from gcasing.cluster import connect
 
-    try:
-        from distributed import Client
-    except ImportError:
-        raise PoseInputError(
-            f"--cluster {address}: dask.distributed is not installed: install 'gcasing[cluster]'"
-        ) from None
-    try:
-        return Client(address, timeout=10, set_as_default=False)  # type: ignore[no-untyped-call]
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise PoseInputError(
-            f"--cluster {address}: cannot connect to a Dask scheduler ({exc})"
-        ) from None
+    return connect(address)
 
 
 def _print_version() -> None:
