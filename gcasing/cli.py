@@ -297,9 +297,18 @@ def _fail(message: str) -> typer.Exit:
 
 def _run(debug: bool, body: Any) -> None:
     """Run ``body``; a GcasingError becomes one stderr line and exit code 2, Ctrl-C one
-    line and exit code 130, and a reader closing standard output early exit code 141
-    (as a process stopped by SIGPIPE)."""
+    line and exit code 130, SIGTERM one line and exit code 143, and a reader closing
+    standard output early exit code 141 (as a process stopped by SIGPIPE). However it
+    ends, its temporary files are removed (:func:`gcasing.outputs.session`)."""
+    from gcasing import outputs
+
+    with outputs.session():
+        _run_body(debug, body)
+
+
+def _run_body(debug: bool, body: Any) -> None:
     from gcasing.errors import GcasingError
+    from gcasing.outputs import Terminated
 
     try:
         code = body()
@@ -308,6 +317,11 @@ def _run(debug: bool, body: Any) -> None:
             raise
         _say("interrupted")
         raise typer.Exit(130) from None
+    except Terminated:
+        if debug:
+            raise
+        _say("terminated")
+        raise typer.Exit(143) from None
     except BrokenPipeError:
         # Nothing more can reach the reader; what is still buffered would fail again
         # when Python flushes standard output at exit.
@@ -876,7 +890,7 @@ def _loop_scan(
 
     from rich.progress import Progress
 
-    from gcasing import loopsing, report
+    from gcasing import loopsing, outputs, report
     from gcasing.errors import OutputError
     from gcasing.loopgroups import gca_passes, gca_walker
     from gcasing.poses import PoseInputError, _values, grid_from_ranges
@@ -887,12 +901,13 @@ def _loop_scan(
             "relative singular value of the closure verdict; det and condition need the "
             "Grassmann-Cayley class)"
         )
-    parquet = out is not None and _check_out(out) == ".parquet"
+    inputs = [*paths, poses_file, loops]
+    parquet = out is not None and _check_out(out, inputs=inputs) == ".parquet"
     if parquet:
         assert out is not None
         _check_parquet(out, paths[:1])  # pyarrow; several files go in one table
     if plot is not None:
-        _check_plot_file(plot)
+        _check_plot_file(plot, inputs)
     maps: list[tuple[str, Any, Any, dict[str, str]]] = []  # (name, grid, data, units)
     sinks: list[tuple[str, Any]] = []  # (kind, open file)
     sections: list[tuple[str, Any]] = []  # (file, ParquetRows) of --out FILE.parquet
@@ -901,14 +916,13 @@ def _loop_scan(
         stdout_file = tempfile.TemporaryFile("w+", encoding="utf-8", newline="")  # noqa: SIM115 (closed below)
         sinks.append((fmt.value, stdout_file))
     partial = None
-    if out is not None:
-        partial = out.with_name(out.name + ".partial")
+    if out is not None and not parquet:  # Parquet rows go to their sections
         try:
-            if not parquet:  # Parquet rows go to their sections (_loop_parquet_rows)
-                handle = partial.open("w", encoding="utf-8")
-                sinks.append((out.suffix.lower().lstrip("."), handle))
+            fd, partial = outputs.temporary(out.parent)
         except OSError as exc:
             raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+        handle = os.fdopen(fd, "w", encoding="utf-8")
+        sinks.append((out.suffix.lower().lstrip("."), handle))
     passed = True
     asked_margin = margin
     try:
@@ -1087,17 +1101,18 @@ def _loop_scan(
                         )
         for _, f in sinks:
             f.flush()
-        if partial is not None and out is not None:
+        if out is not None:
             try:
                 if parquet:
                     from gcasing.parquet import write_sections
 
-                    write_sections(sections, partial, "file")
+                    partial = write_sections(sections, out.parent, "file")
                 else:
                     sinks[-1][1].close()
-                partial.replace(out)
             except OSError as exc:
                 raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+            assert partial is not None
+            outputs.commit("--out", partial, out)
         if stdout_file is not None:
             stdout_file.seek(0)
             for chunk in iter(lambda: stdout_file.read(1 << 20), ""):
@@ -1108,15 +1123,24 @@ def _loop_scan(
         for _, rows in sections:
             rows.discard()
         if partial is not None:
-            partial.unlink(missing_ok=True)
+            outputs.discard(partial)
     for (name, grid, data, units), path in zip(maps, paths, strict=True) if maps else ():
         assert plot is not None
         target = plot if len(paths) == 1 else plot.with_stem(f"{plot.stem}-{path.stem}")
-        try:
-            report.plot_map(str(target), name, grid, data, units)
-        except OSError as exc:
-            raise PoseInputError(f"--plot {target}: cannot write it ({_why(exc)})") from None
+        _write_plot(target, report.plot_map, name, grid, data, units)
     return 0 if passed else 1
+
+
+def _write_plot(target: Path, draw: Any, *args: Any, **kwargs: Any) -> None:
+    """``--plot``'s map drawn by ``draw`` (:func:`gcasing.report.plot_map` or
+    :func:`~gcasing.report.plot_design_map`) to ``target``, whole or not at all
+    (:func:`gcasing.outputs.write`)."""
+    from gcasing import outputs
+
+    kind = target.suffix.lower().lstrip(".")
+    outputs.write(
+        "--plot", target, lambda f: draw(f, *args, format=kind, **kwargs), suffix=".part"
+    )
 
 
 _MAP_BLOCK = 4096  # poses of a closed-loop scan turned into map data at a time
@@ -1542,11 +1566,12 @@ def scan(
         measure_shown = plot_measure or "det"
         if bool(ranges) == (poses is not None):
             raise PoseInputError("scan takes either --range options or --poses FILE")
-        suffix = _check_out(out) if out is not None else None
+        inputs = [*robots, poses]
+        suffix = _check_out(out, inputs=inputs) if out is not None else None
         if out is not None and suffix == ".parquet":
             _check_parquet(out, robots)
         if plot is not None:
-            _check_plot_file(plot)
+            _check_plot_file(plot, inputs)
         out_csv = suffix == ".csv"
         csv_dirs = [out.parent] if out is not None and out_csv else []
         if fmt is Format.csv:
@@ -1613,13 +1638,8 @@ def scan(
                 )
                 assert grid is not None
                 data = outcome.plot_data()
-                try:
-                    units = report.task_units(outcome.robot)
-                    report.plot_map(str(target), outcome.robot.name, grid, data, units)
-                except OSError as exc:
-                    raise PoseInputError(
-                        f"--plot {target}: cannot write it ({_why(exc)})"
-                    ) from None
+                units = report.task_units(outcome.robot)
+                _write_plot(target, report.plot_map, outcome.robot.name, grid, data, units)
         return _exit_code(outcomes)
 
     _run(debug, body)
@@ -1647,10 +1667,13 @@ def _why(exc: OSError) -> str:
     return (exc.strerror or str(exc)).lower()
 
 
-def _check_out(out: Path, *, parquet_refused_by: str | None = None) -> str:
+def _check_out(
+    out: Path, *, parquet_refused_by: str | None = None, inputs: Sequence[Path | None] = ()
+) -> str:
     """Refuse, before any work, an ``--out`` the command cannot write: its suffix (.csv,
     .json, and .parquet unless ``parquet_refused_by`` names who writes CSV/JSON only),
-    then the file itself (:func:`_check_output`). Returns the suffix, lower case."""
+    then the file itself (:func:`_check_output`, not one of ``inputs``). Returns the
+    suffix, lower case."""
     from gcasing.poses import PoseInputError
 
     suffix = out.suffix.lower()
@@ -1663,30 +1686,21 @@ def _check_out(out: Path, *, parquet_refused_by: str | None = None) -> str:
     if suffix not in kinds:
         names = ".csv or .json" if len(kinds) == 2 else ".csv, .json or .parquet"
         raise PoseInputError(f"--out {out}: the file name must end in {names}")
-    _check_output("--out", out)
+    _check_output("--out", out, inputs)
     return suffix
 
 
-def _check_output(option: str, path: Path) -> None:
-    """Refuse, before any work, an output file that cannot be written: a directory, a
-    missing directory, one where no file can be made (each named as the user wrote it)."""
-    from gcasing.errors import OutputError
+def _check_output(option: str, path: Path, inputs: Sequence[Path | None] = ()) -> None:
+    """Refuse, before any work, an output file that cannot be written (a directory, a
+    missing directory, one where no file can be made, each named as the user wrote
+    it), that is one of ``inputs``, or that another run is writing; else hold it for
+    this run (:func:`gcasing.outputs.claim`)."""
+    from gcasing import outputs
 
-    if path.is_dir():
-        raise OutputError(f"{option} {path}: is a directory, not a file")
-    if not path.parent.is_dir():
-        raise OutputError(f"{option} {path}: the directory {path.parent} does not exist")
-    try:
-        fd, probe = tempfile.mkstemp(prefix=".gcasing-", dir=path.parent)
-    except OSError as exc:
-        raise OutputError(
-            f"{option} {path}: cannot write in {path.parent} ({_why(exc)})"
-        ) from None
-    os.close(fd)
-    os.unlink(probe)
+    outputs.claim(option, path, [p for p in inputs if p is not None])
 
 
-def _check_plot_file(plot: Path) -> None:
+def _check_plot_file(plot: Path, inputs: Sequence[Path | None] = ()) -> None:
     """A map's file: a format matplotlib writes, in a directory that can be written."""
     from gcasing import report
     from gcasing.errors import OutputError
@@ -1697,7 +1711,7 @@ def _check_plot_file(plot: Path) -> None:
             f"--plot {plot}: {plot.suffix or 'no extension'} is not a format a map is drawn "
             f"in (expected one of: {', '.join(report.PLOT_FORMATS)})"
         )
-    _check_output("--plot", plot)
+    _check_output("--plot", plot, inputs)
 
 
 def _check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
@@ -1818,18 +1832,24 @@ def _stderr_console() -> Any:
 
 def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
     """Every row to ``out`` (CSV, JSON or Parquet), through a temporary file: nothing
-    partially written."""
-    from gcasing import report
+    partially written (:mod:`gcasing.outputs`)."""
+    import io
+
+    from gcasing import outputs, report
     from gcasing.errors import OutputError
 
-    temporary = out.with_name(out.name + ".partial")
-    try:
-        if out.suffix.lower() == ".parquet":
-            (o,) = outcomes  # one robot file (_check_parquet)
-            o.parquet.write_to(temporary)
-            temporary.replace(out)
-            return
-        with temporary.open("w", encoding="utf-8", newline="") as f:
+    if out.suffix.lower() == ".parquet":
+        (o,) = outcomes  # one robot file (_check_parquet)
+        try:
+            finished = o.parquet.finish()
+        except OSError as exc:
+            raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+        outputs.commit("--out", finished, out)
+        return
+
+    def fill(binary: Any) -> None:
+        f = io.TextIOWrapper(binary, encoding="utf-8", newline="")
+        try:
             if out.suffix.lower() == ".json":
                 documents = [
                     report.document(
@@ -1845,11 +1865,10 @@ def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
             else:
                 for o in outcomes:
                     o.csv[0].write_to(f)
-        temporary.replace(out)
-    except OSError as exc:
-        raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
-    finally:
-        temporary.unlink(missing_ok=True)
+        finally:
+            f.detach()  # flushed; outputs.write closes the file
+
+    outputs.write("--out", out, fill)
 
 
 @app.command()
@@ -2117,7 +2136,7 @@ def sweep(
         import numpy as np
         from rich.progress import Progress
 
-        from gcasing import report
+        from gcasing import outputs, report
         from gcasing import sweep as sweeping
         from gcasing.errors import OutputError
         from gcasing.poses import Grid, PoseInputError
@@ -2129,11 +2148,12 @@ def sweep(
                 f"{design}: robot {spec.robot}: a sweep reads robot description files "
                 "(.yaml), not closed-loop files"
             )
+        inputs = [design, spec.robot]
         if out is not None:
-            _check_out(out, parquet_refused_by="a sweep")
+            _check_out(out, parquet_refused_by="a sweep", inputs=inputs)
         axes: tuple[str, str] | None = None
         if plot is not None:
-            _check_plot_file(plot)
+            _check_plot_file(plot, inputs)
             chosen = (
                 [n.strip() for n in plot_parameters.split(",")]
                 if plot_parameters is not None
@@ -2180,7 +2200,7 @@ def sweep(
         count = workers if workers > 0 else (os.cpu_count() or 1)
 
         csv_out = out is not None and out.suffix.lower() == ".csv"
-        partial = out.with_name(out.name + ".partial") if out is not None else None
+        partial = None
         sinks: list[Any] = []
         best: list[Any] = []
         kept: list[Any] = []
@@ -2188,11 +2208,14 @@ def sweep(
         passed = failed = invalid = 0
         header = sweeping.csv_header(spec.names, task)
         try:
-            if csv_out and partial is not None:
+            if out is not None:
                 try:
-                    sinks.append(partial.open("w", encoding="utf-8", newline=""))
+                    fd, partial = outputs.temporary(out.parent)
                 except OSError as exc:
                     raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+                handle = os.fdopen(fd, "w", encoding="utf-8", newline="")
+                if csv_out:
+                    sinks.append(handle)
             if fmt is SweepFormat.csv:
                 sinks.append(sys.stdout)
             writers = [csv.writer(f, lineterminator="\n") for f in sinks]
@@ -2265,9 +2288,9 @@ def sweep(
                     "designs": [r.to_dict() for r in kept],
                 }
                 text = json.dumps(report.json_safe(document), indent=2) + "\n"
-                if out is not None and not csv_out and partial is not None:
+                if out is not None and not csv_out:
                     try:
-                        partial.write_text(text, encoding="utf-8")
+                        handle.write(text)
                     except OSError as exc:
                         raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
                 if fmt is SweepFormat.json:
@@ -2275,18 +2298,15 @@ def sweep(
             for f in sinks:
                 f.flush()
             if partial is not None and out is not None:
-                if sinks and sinks[0] is not sys.stdout:
-                    sinks[0].close()
                 try:
-                    partial.replace(out)
+                    handle.close()
                 except OSError as exc:
                     raise OutputError(f"--out {out}: cannot write it ({_why(exc)})") from None
+                outputs.commit("--out", partial, out)
         finally:
-            for f in sinks:
-                if f is not sys.stdout:
-                    f.close()
             if partial is not None:
-                partial.unlink(missing_ok=True)
+                handle.close()
+                outputs.discard(partial)
             if client is not None:
                 client.close()
         if fmt is SweepFormat.table:
@@ -2316,19 +2336,17 @@ def sweep(
             console.print(line, highlight=False, markup=False)
         if axes is not None and plot is not None:
             data = np.array([p[:3] for p in plotted], dtype=float).reshape(-1, 3)
-            try:
-                report.plot_design_map(
-                    str(plot),
-                    axes,
-                    data[:, :2],
-                    data[:, 2],
-                    np.array([p[3] for p in plotted], dtype=bool),
-                    measure=settings.measure,
-                    margin=settings.margin,
-                    title=f"{spec.robot.name}, {design.name}: {len(spec)} designs, {passed} pass",
-                )
-            except OSError as exc:
-                raise PoseInputError(f"--plot {plot}: cannot write it ({_why(exc)})") from None
+            _write_plot(
+                plot,
+                report.plot_design_map,
+                axes,
+                data[:, :2],
+                data[:, 2],
+                np.array([p[3] for p in plotted], dtype=bool),
+                measure=settings.measure,
+                margin=settings.margin,
+                title=f"{spec.robot.name}, {design.name}: {len(spec)} designs, {passed} pass",
+            )
         return 0 if failed == 0 else 1
 
     _run(debug, body)

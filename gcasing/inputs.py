@@ -35,6 +35,7 @@ from typing import Any, BinaryIO
 import yaml
 
 from gcasing.errors import DescriptionError
+from gcasing.outputs import note_input
 
 __all__ = [
     "LOOP_SUFFIXES",
@@ -104,7 +105,9 @@ _CORE_12 = [
 def _open(path: Path, what: str) -> BinaryIO:
     """``path`` opened for reading bytes; a problem is a one-line :class:`DescriptionError`."""
     try:
-        return path.open("rb")
+        stream = path.open("rb")
+        note_input(stream.fileno(), path)  # no output of the run may replace it
+        return stream
     except FileNotFoundError:
         raise DescriptionError(f"no such {what}", file=str(path)) from None
     except IsADirectoryError:

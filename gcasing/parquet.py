@@ -5,18 +5,21 @@ One writer for every scan that writes Parquet: the rows of a robot file
 of closed-loop files (:func:`gcasing.loopsing.typed_fields`, one file a section). The
 columns are ``(name, kind)`` pairs, the kinds of the CSV fields they hold: ``float``
 (float64), ``int`` (int64) and ``text`` (string); an empty CSV field is a null.
-Rows go to a ``mkstemp`` file in the destination's folder as they come, gathered into
+Rows go to a temporary file in the destination's folder as they come
+(:func:`gcasing.outputs.temporary`, written through its descriptor), gathered into
 row groups of about ``group_rows`` rows, so memory stays flat; the caller renames the
-finished file into place (nothing is ever partially written at the destination).
+finished file into place (:func:`gcasing.outputs.commit`: nothing is ever partially
+written at the destination).
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from gcasing import outputs
 
 __all__ = ["KINDS", "ParquetRows", "schema", "write_sections"]
 
@@ -48,10 +51,13 @@ class ParquetRows:
         self._pending: list[Any] = []  # record batches not yet written
         self._pending_rows = 0
         self._values: list[Sequence[Any]] = []  # rows of Python values not yet a batch
-        fd, path = tempfile.mkstemp(prefix=".gcasing-", suffix=".parquet.part", dir=directory)
-        os.close(fd)
-        self.path = Path(path)
-        self._writer: Any = pq.ParquetWriter(self.path, self.schema)
+        fd, self.path = outputs.temporary(directory, ".parquet.part")
+        self._file = os.fdopen(fd, "wb")
+        try:
+            self._writer: Any = pq.ParquetWriter(self._file, self.schema)
+        except BaseException:
+            self.discard()
+            raise
 
     def add(self, arrays: Sequence[Any]) -> None:
         """Add a batch given as Arrow arrays, one per column, of the schema's types."""
@@ -103,18 +109,25 @@ class ParquetRows:
         self._flush()
         if self._writer.is_open:
             self._writer.close()
+        self._file.close()
         return self.path
 
     def discard(self) -> None:
         """Remove the temporary file (after an error, or once written)."""
-        if self._writer.is_open:
-            self._writer.close()
-        self.path.unlink(missing_ok=True)
+        writer = getattr(self, "_writer", None)
+        if writer is not None and writer.is_open:
+            writer.close()
+        self._file.close()
+        outputs.discard(self.path)
 
 
-def write_sections(sections: Sequence[tuple[str, ParquetRows]], out: Path, label: str) -> None:
-    """Write ``sections`` (each ``(name, rows)``) to the new file ``out`` and remove
-    their temporary files. One section is its file, renamed. Several are one table:
+def write_sections(
+    sections: Sequence[tuple[str, ParquetRows]], directory: Path, label: str
+) -> Path:
+    """The file of ``sections`` (each ``(name, rows)``): a finished temporary file in
+    ``directory`` (:func:`gcasing.outputs.temporary`) for the caller to rename into place
+    (:func:`gcasing.outputs.commit`); the sections' other temporary files are removed.
+    One section is its file. Several are one table:
     first a ``label`` text column (the section's name; ``_label`` if a section has a
     column of that name, and so on), then every column of the
     sections in the order they first appear (a column a section lacks is null in its
@@ -122,10 +135,10 @@ def write_sections(sections: Sequence[tuple[str, ParquetRows]], out: Path, label
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    if len(sections) == 1:
+        return sections[0][1].close()
+    fd, out = outputs.temporary(directory, ".parquet.part")
     try:
-        if len(sections) == 1:
-            sections[0][1].close().replace(out)
-            return
         while any(label == name for _, rows in sections for name, _ in rows.columns):
             label = "_" + label
         columns: dict[str, str] = {label: "text"}
@@ -133,7 +146,7 @@ def write_sections(sections: Sequence[tuple[str, ParquetRows]], out: Path, label
             for name, kind in rows.columns:
                 columns.setdefault(name, kind)
         whole = schema(list(columns.items()))
-        with pq.ParquetWriter(out, whole) as writer:
+        with os.fdopen(fd, "wb") as f, pq.ParquetWriter(f, whole) as writer:
             for name, rows in sections:
                 for batch in pq.ParquetFile(rows.close()).iter_batches(batch_size=rows.group_rows):
                     n = batch.num_rows
@@ -146,6 +159,10 @@ def write_sections(sections: Sequence[tuple[str, ParquetRows]], out: Path, label
                         for field in whole
                     ]
                     writer.write_batch(pa.RecordBatch.from_arrays(arrays, schema=whole))
+    except BaseException:
+        outputs.discard(out)
+        raise
     finally:
         for _, rows in sections:
             rows.discard()
+    return out

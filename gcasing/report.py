@@ -11,7 +11,7 @@ import math
 import os
 import textwrap
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -635,14 +635,20 @@ def _map_title(
 
 
 def plot_map(
-    path: str, mechanism: str, grid: Grid, data: PlotData, units: Mapping[str, str]
+    path: str | IO[bytes],
+    mechanism: str,
+    grid: Grid,
+    data: PlotData,
+    units: Mapping[str, str],
+    format: str | None = None,
 ) -> None:
-    """Save the singularity map of :func:`singularity_map` to ``path`` (PNG, SVG, PDF)."""
+    """Save the singularity map of :func:`singularity_map` to ``path`` (PNG, SVG, PDF),
+    a file name or a binary file (then ``format``, one of :data:`PLOT_FORMATS`)."""
     fig = singularity_map(mechanism, grid, data, units)  # selects the Agg backend
     import matplotlib.pyplot as plt
 
     try:
-        fig.savefig(path, bbox_inches="tight")
+        fig.savefig(path, format=format, bbox_inches="tight")
     finally:
         plt.close(fig)
 
@@ -759,12 +765,18 @@ def design_map(
     return fig
 
 
-def plot_design_map(path: str, *args: Any, **kwargs: Any) -> None:
-    """Save the map of :func:`design_map` to ``path`` (PNG, SVG, PDF, …)."""
+def plot_design_map(
+    path: str | IO[bytes],
+    *args: Any,
+    format: str | None = None,
+    **kwargs: Any,
+) -> None:
+    """Save the map of :func:`design_map` to ``path`` (PNG, SVG, PDF, …), a file name or
+    a binary file (then ``format``, one of :data:`PLOT_FORMATS`)."""
     fig = design_map(*args, **kwargs)  # selects the Agg backend
     import matplotlib.pyplot as plt
 
     try:
-        fig.savefig(path, bbox_inches="tight")
+        fig.savefig(path, format=format, bbox_inches="tight")
     finally:
         plt.close(fig)

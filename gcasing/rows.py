@@ -24,6 +24,7 @@ from typing import IO, Any
 import numpy as np
 import numpy.typing as npt
 
+from gcasing import outputs
 from gcasing._arrays import FloatArray
 from gcasing.analysis import PoseResult, margin_measure, passes_margin
 
@@ -556,8 +557,7 @@ class CsvSection:
         self.names = sorted(set(names))
         self._extra: dict[int, Any] = {}  # line number → row with conditions beyond names
         self._lines = 0
-        fd, path = _temporary(directory)
-        self.path = Path(path)
+        fd, self.path = outputs.temporary(directory, ".csv.part")
         self._file: IO[str] = os.fdopen(fd, "w", encoding="utf-8", newline="")
 
     def add(self, block: RowBlock) -> None:
@@ -598,13 +598,7 @@ class CsvSection:
         """Remove the temporary file (after an error, or once written)."""
         if not self._file.closed:
             self._file.close()
-        self.path.unlink(missing_ok=True)
-
-
-def _temporary(directory: Path, suffix: str = ".csv.part") -> tuple[int, str]:
-    import tempfile
-
-    return tempfile.mkstemp(prefix=".gcasing-", suffix=suffix, dir=directory)
+        outputs.discard(self.path)
 
 
 class ParquetSection:
@@ -643,25 +637,32 @@ class ParquetSection:
             return
         self._rows.add([_arrow(c) for c in block.columns(self.names)])
 
-    def write_to(self, out: Path) -> None:
-        """Write the whole file to ``out`` (a new file, renamed into place by the caller)
-        and remove the temporary file."""
+    def finish(self) -> Path:
+        """The whole file, finished: a temporary file in the section's folder
+        (:func:`gcasing.outputs.temporary`), for the caller to rename into place
+        (:func:`gcasing.outputs.commit`); the section's other temporary file is removed."""
         import pyarrow.parquet as pq
 
         self._rows.close()
         names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
         if names == self.names:
-            self.path.replace(out)
-            return
+            return self.path
         # Conditions beyond the batch's: the new columns are added, null but in the
         # rows that have them, a row group at a time.
         schema = parquet_schema(self.task_names, names)
-        with pq.ParquetWriter(out, schema) as writer:
-            start = 0
-            for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
-                writer.write_batch(self._widened(batch, start, names, schema))
-                start += batch.num_rows
-        self.discard()
+        fd, wider = outputs.temporary(self.path.parent, ".parquet.part")
+        try:
+            with os.fdopen(fd, "wb") as f, pq.ParquetWriter(f, schema) as writer:
+                start = 0
+                for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
+                    writer.write_batch(self._widened(batch, start, names, schema))
+                    start += batch.num_rows
+        except BaseException:
+            outputs.discard(wider)
+            raise
+        finally:
+            self.discard()
+        return wider
 
     def _widened(self, batch: Any, start: int, names: list[str], schema: Any) -> Any:
         import pyarrow as pa

@@ -1327,6 +1327,7 @@ def _start_worker(robot: Robot, tol: float) -> None:
 
     # Ctrl-C reaches the whole process group: the scan's process stops the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the scan's handler (gcasing.outputs)
     global _WORKER
     _WORKER = BatchEvaluator(robot, tol=tol)
 

@@ -553,6 +553,7 @@ def _start_process(factory: RobotFactory, workspace: Workspace, settings: Settin
 
     # Ctrl-C reaches the whole process group: the sweep's process stops the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the sweep's handler (gcasing.outputs)
     global _JOB
     _JOB = (factory, workspace, settings)
 

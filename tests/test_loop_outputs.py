@@ -215,7 +215,7 @@ def test_sections_of_other_columns_are_one_table_with_nulls(tmp_path: Path) -> N
         a.add_row(row)
     b.add_row([1e-300, "b"])
     out = tmp_path / "out.parquet"
-    write_sections([("A", a), ("B", b)], out, "file")
+    write_sections([("A", a), ("B", b)], tmp_path, "file").replace(out)
     table = pq.read_table(out)
     assert table.column_names == ["_file", "file", "n", "word", "x"]
     assert [str(t) for t in table.schema.types] == [

@@ -108,7 +108,7 @@ def test_conditions_beyond_the_batch_are_added_as_in_the_csv(tmp_path: Path) -> 
             section.add(block)
     with (tmp_path / "rows.csv").open("w", encoding="utf-8", newline="") as f:
         sections[0].write_to(f)
-    sections[1].write_to(tmp_path / "rows.parquet")
+    sections[1].finish().replace(tmp_path / "rows.parquet")
     rows = assert_same_rows(tmp_path / "rows.csv", tmp_path / "rows.parquet")
     assert [r["b"] for r in rows] == ["", "", "-1e-300"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rows.csv", "rows.parquet"]

@@ -121,7 +121,8 @@ def test_ctrl_c_stops_the_workers_and_leaves_nothing(tmp_path: Path) -> None:
     time.sleep(4.0)
     assert process.poll() is None
     assert len(_session(process.pid)) == 3  # the scan and its two workers
-    assert [p.name.endswith(".csv.part") for p in out.iterdir()] == [True]  # being written
+    # Being written: the rows, and the marker holding rows.csv for this run.
+    assert sorted(p.suffix for p in out.iterdir()) == [".lock", ".part"]
     os.killpg(process.pid, signal.SIGINT)
     stdout, err = process.communicate(timeout=120)
     assert (process.returncode, err, stdout) == (130, "gcasing: interrupted\n", "")
@@ -131,11 +132,11 @@ def test_ctrl_c_stops_the_workers_and_leaves_nothing(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_while_the_file_is_written_removes_the_partial_file(tmp_path: Path) -> None:
-    """An interrupt while ``--out`` is being written: the ``.partial`` file goes too."""
+    """An interrupt while ``--out`` is being written: its temporary file goes too."""
     from gcasing.rows import CsvSection
 
     def interrupted(self: CsvSection, out: object) -> None:
-        assert any(p.name.endswith(".partial") for p in tmp_path.iterdir())
+        assert any(p.name.endswith(".part") for p in tmp_path.iterdir())
         raise KeyboardInterrupt
 
     target = tmp_path / "rows.csv"
