@@ -74,6 +74,9 @@ class Terminated(BaseException):
 
 
 def _on_sigterm(signum: int, frame: Any) -> None:
+    # Once: a second SIGTERM while the run unwinds does not break its cleaning up
+    # (the session restores the handler it found).
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise Terminated
 
 
@@ -111,7 +114,7 @@ def session() -> Iterator[None]:
             _explicit.clear()
             _read.clear()
             if main:
-                signal.signal(signal.SIGTERM, previous)
+                signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 
 def note_input(fd: int, path: str | os.PathLike[str]) -> None:
