@@ -124,6 +124,7 @@ def test_committed_links_are_never_followed(tmp_path: Path, kind: str) -> None:
 def test_plot_through_a_link_replaces_the_link(tmp_path: Path, command: str) -> None:
     victim = _traps(tmp_path, "map.png")
     plot = tmp_path / "map.png"
+    args: list[str | Path]
     if command == "scan":
         args = ["scan", UPU, "--range", "x=-0.1:0.1:3", "--range", "y=-0.1:0.1:3"]
     else:
@@ -272,6 +273,7 @@ def test_two_runs_with_one_out_leave_one_whole_file(tmp_path: Path) -> None:
     file can be written again."""
     out = tmp_path / "rows.csv"
     first = _scan_process(out, 30)
+    second = None
     try:
         _wait_for(lambda: any(p.suffix == ".lock" for p in tmp_path.iterdir()))
         first.send_signal(signal.SIGSTOP)
@@ -280,7 +282,10 @@ def test_two_runs_with_one_out_leave_one_whole_file(tmp_path: Path) -> None:
         first.send_signal(signal.SIGCONT)
         _, first_err = first.communicate(timeout=60)
     finally:
-        first.kill()
+        for process in (first, second):
+            if process is not None:
+                process.send_signal(signal.SIGCONT)
+                process.kill()
     assert (second.returncode, err) == (
         2,
         f"gcasing: --out {out}: is being written by another gcasing run\n",
@@ -293,3 +298,22 @@ def test_two_runs_with_one_out_leave_one_whole_file(tmp_path: Path) -> None:
     code, err = _run("scan", UPU, "--range", "x=-0.1:0.1:3", "--out", out)  # released
     assert code == 0, err
     assert len(out.read_text().splitlines()) == 4
+
+
+def test_a_dead_runs_marker_does_not_hold_the_file(tmp_path: Path) -> None:
+    """A marker no live run holds (left by a killed run, or committed), and a FIFO of a
+    marker's name: the run writes the file, and leaves them as they are."""
+    out = tmp_path / "rows.csv"
+    stale = tmp_path / f"{_marker_prefix(out.name)}stale.lock"
+    stale.write_text("left by a killed run\n")
+    fifo = tmp_path / f"{_marker_prefix(out.name)}fifo.lock"
+    os.mkfifo(fifo)
+    process = _scan_process(out, 3)
+    try:
+        _, err = process.communicate(timeout=60)  # a FIFO opened for reading would block
+    finally:
+        process.kill()
+    assert process.returncode == 0, err
+    assert len(out.read_text().splitlines()) == 10
+    assert stale.read_text() == "left by a killed run\n" and stat.S_ISFIFO(fifo.stat().st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([out.name, stale.name, fifo.name])
