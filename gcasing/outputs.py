@@ -28,6 +28,19 @@ untrusted files") states:
   thread, as Python turns SIGINT into ``KeyboardInterrupt``, so a run stopped either
   way unwinds as on an error; when the session ends, every temporary file still
   registered is removed and every claim released.
+
+>>> import pathlib, tempfile
+>>> folder = pathlib.Path(tempfile.mkdtemp())
+>>> (folder / "victim").write_text("precious")
+8
+>>> (folder / "rows.csv").symlink_to("victim")
+>>> with session():
+...     claim("--out", folder / "rows.csv")
+...     write("--out", folder / "rows.csv", lambda f: f.write(b"x,y\\n"))
+>>> (folder / "rows.csv").read_text(), (folder / "victim").read_text()
+('x,y\\n', 'precious')
+>>> sorted(p.name for p in folder.iterdir())  # the link replaced, nothing left
+['rows.csv', 'victim']
 """
 
 from __future__ import annotations
