@@ -939,6 +939,7 @@ def _loop_scan(
             )
             margin = args.margin
             session = _loop_session(args, tolerance, closure_tolerance)
+            outputs.check_claims()  # a sidecar found beside the file is an input too
             space = session.actuator_space()
             grid = grid_from_ranges(ranges, cast("Robot", space)) if ranges else None
             if plot is not None:
@@ -1530,6 +1531,7 @@ def scan(
     """
 
     def body() -> int:
+        from gcasing import outputs
         from gcasing.poses import PoseInputError, grid_from_ranges, read_poses
 
         if any(_is_loop_file(p) for p in robots):
@@ -1581,6 +1583,7 @@ def scan(
         try:
             for path in robots:
                 robot = _load(path, overrides)
+                outputs.check_claims()  # any file the robot's reading opened is an input too
                 grid = grid_from_ranges(ranges, robot) if ranges else None
                 if plot is not None:
                     _check_plot_grid(grid, ranges or [])

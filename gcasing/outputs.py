@@ -62,6 +62,7 @@ from gcasing.text import shown
 __all__ = [
     "PREFIX",
     "Terminated",
+    "check_claims",
     "claim",
     "commit",
     "discard",
@@ -77,7 +78,8 @@ PREFIX = ".gcasing-"
 _SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 _temporaries: set[str] = set()  # temporary files made and not yet renamed or removed
-_claims: dict[tuple[int, int, str], tuple[int, str]] = {}  # (dev, ino of dir, name) → (fd, marker)
+# (dev, ino of the folder, name) → (the marker's descriptor, option, path as given)
+_claims: dict[tuple[int, int, str], tuple[int, str, Path]] = {}
 _explicit: dict[tuple[int, int, str], list[Path]] = {}  # a claim → inputs named by the command
 _read: dict[tuple[int, int], str] = {}  # (dev, ino) → path of every input file opened
 
@@ -121,7 +123,7 @@ def session() -> Iterator[None]:
                 with contextlib.suppress(OSError):
                     os.unlink(name)
             _temporaries.clear()
-            for fd, _marker in _claims.values():
+            for fd, _option, _path in _claims.values():
                 os.close(fd)
             _claims.clear()
             _explicit.clear()
@@ -196,7 +198,8 @@ def claim(option: str, path: Path, inputs: Iterable[Path] = ()) -> None:
     """Check, before any work, that ``path`` (given as ``option``) can be the run's
     output, and hold it for the run: see the module's docstring. A problem is an
     :class:`~gcasing.errors.OutputError` naming ``option`` and ``path`` as given.
-    Claiming a path the run holds already only checks ``inputs`` again."""
+    Claiming a path the run holds already only checks it again (against ``inputs`` and
+    every file read so far)."""
     if path.is_dir():
         raise OutputError(f"{option} {shown(path)}: is a directory, not a file")
     if not path.parent.is_dir():
@@ -217,14 +220,22 @@ def claim(option: str, path: Path, inputs: Iterable[Path] = ()) -> None:
     if key in _claims:
         return
     try:
-        _claims[key] = _lock(option, path)
+        _claims[key] = (_lock(option, path), option, path)
     except OSError as exc:
         raise OutputError(
             f"{option} {shown(path)}: cannot write in {shown(path.parent)} ({_why(exc)})"
         ) from None
 
 
-def _lock(option: str, path: Path) -> tuple[int, str]:
+def check_claims() -> None:
+    """Check every destination claimed so far against the inputs read so far (a
+    sidecar, a design's pose file, an MJCF include, found once the inputs are
+    loaded), so that such an output is refused before the work, not after it."""
+    for _fd, option, path in list(_claims.values()):
+        _check_not_input(option, path, _explicit.get(_key(path), []))
+
+
+def _lock(option: str, path: Path) -> int:
     """A locked marker for ``path``: a ``mkstemp`` file beside it whose name starts
     with the hash of ``path``'s name, made after checking, under a lock of the folder,
     that no live run holds a marker of that name."""
@@ -241,9 +252,9 @@ def _lock(option: str, path: Path) -> tuple[int, str]:
                 raise OutputError(
                     f"{option} {shown(path)}: is being written by another gcasing run"
                 )
-        fd, marker = temporary(path.parent, suffix=".lock", prefix=prefix)
+        fd, _ = temporary(path.parent, suffix=".lock", prefix=prefix)
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # a new file: nobody else holds it
-        return fd, os.fspath(marker)
+        return fd
     finally:
         os.close(folder)  # releases the folder's lock
 
@@ -275,8 +286,7 @@ def commit(option: str, temporary_file: Path, path: Path) -> None:
     naming ``option`` and ``path``; the temporary file is then removed."""
     done = False
     try:
-        claim(option, path)
-        _check_not_input(option, path, _explicit.get(_key(path), []))
+        claim(option, path)  # claimed now if not yet, checked again against every input read
         fd = os.open(temporary_file, os.O_RDONLY | os.O_NOFOLLOW)
         try:
             os.fchmod(fd, 0o666 & ~_umask())  # as open() makes a file, not mkstemp's 0600

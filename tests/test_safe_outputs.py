@@ -79,13 +79,15 @@ def _leftovers(folder: Path) -> list[str]:
     )
 
 
-def _sweep_file(folder: Path) -> Path:
+def _sweep_file(folder: Path, poses: str | None = None) -> Path:
+    """A sweep of four designs of the 3-UPU over three poses (a workspace, or the pose
+    file ``poses``)."""
     path = folder / "sweep.yaml"
+    where = f"poses_file: {poses}\n" if poses else "workspace:\n  x: [0.0, 0.3, 3]\n"
     path.write_text(
         f"robot: {UPU}\n"
         "parameters:\n  a: [0.2, 0.4, 2]\n  b: [0.05, 0.25, 2]\n"
-        "workspace:\n  x: [0.0, 0.3, 3]\n"
-        "margin: 0.004\nmeasure: sigma_ratio\n"
+        f"{where}margin: 0.004\nmeasure: sigma_ratio\n"
     )
     return path
 
@@ -161,6 +163,7 @@ def _inputs(tmp_path: Path) -> dict[str, Path]:
         ("sidecar by a symbolic link", "--out"),
         ("sweep file by a symbolic link", "--out"),
         ("sweep file by a symbolic link", "--plot"),
+        ("sweep's pose file by a hard link", "--out"),
     ],
 )
 def test_an_output_never_names_an_input(tmp_path: Path, case: str, option: str) -> None:
@@ -188,6 +191,11 @@ def test_an_output_never_names_an_input(tmp_path: Path, case: str, option: str) 
         target.symlink_to("robot.yaml")
         urdf = files["sidecar"].parent / "robot.urdf"
         args = ["scan", urdf, "--range", "mot1=-0.5:0.5:3"]
+    elif case == "sweep's pose file by a hard link":
+        sweep = _sweep_file(tmp_path, poses=files["poses"].name)
+        target = tmp_path / "rows.csv"
+        os.link(files["poses"], target)
+        args = ["sweep", sweep, "--workers", "1"]
     else:
         sweep = _sweep_file(tmp_path)
         before[sweep] = sweep.read_bytes()
@@ -195,9 +203,11 @@ def test_an_output_never_names_an_input(tmp_path: Path, case: str, option: str) 
         target.symlink_to(sweep.name)
         args = ["sweep", sweep, "--workers", "1"]
     args += [option, target]
-    code, err = _run(*args)
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    code, err = result.exit_code, result.stderr
     line = _one_line(err)
     assert code == 2, err
+    assert result.stdout == ""  # refused before the work, not after it
     assert line.startswith(f"gcasing: {option} {target}: is an input of this run ("), line
     assert {p: p.read_bytes() for p in before} == before
     assert _leftovers(tmp_path) == [] and _leftovers(files["sidecar"].parent) == []
