@@ -396,12 +396,14 @@ def test_plot_titles_and_labels_escape_names(
     seen: list[str] = []
     real = report.plot_map
 
-    def capture(path: str, mechanism: str, grid: Any, data: Any, units: Any) -> None:
+    def capture(
+        path: Any, mechanism: str, grid: Any, data: Any, units: Any, format: str | None = None
+    ) -> None:
         fig = report.singularity_map(mechanism, grid, data, units)
         assert isinstance(fig, matplotlib.figure.Figure)
         for ax in fig.axes:
             seen.extend([ax.get_title(), ax.get_xlabel(), ax.get_ylabel()])
-        real(path, mechanism, grid, data, units)  # draws: no mathtext parsed from a name
+        real(path, mechanism, grid, data, units, format)  # draws: no mathtext from a name
 
     monkeypatch.setattr(report, "plot_map", capture)
     plot = tmp_path / "map.png"
