@@ -195,7 +195,9 @@ class Case:
     outside: dict[str, Content] = field(default_factory=dict)
     links: dict[str, str] = field(default_factory=dict)  # name in {dir} -> its target
     fifos: tuple[str, ...] = ()  # named pipes in {dir}
-    says: tuple[str, ...] = ()  # fragments of the one stderr line (exit 2)
+    # Fragments of the one stderr line (exit 2), case-insensitive; a tuple of
+    # fragments is one of them.
+    says: tuple[str | tuple[str, ...], ...] = ()
     refuses: tuple[str, ...] = ()  # fragments the stderr line must not have
     creates: tuple[str, ...] = ()  # names in {dir} the run may write or replace
     shows: tuple[str, ...] = ()  # fragments the output must have (the injected text)
@@ -257,7 +259,6 @@ def _environment(case: Case, tmp: Path, rusage: Path) -> dict[str, str]:
         GCASING_TEST_RUSAGE=str(rusage),
         TMPDIR=str(tmp),
         PYTHONDONTWRITEBYTECODE="1",
-        COLUMNS="200",
     )
     env.update(case.env)
     return env
@@ -352,19 +353,24 @@ def _run_special(
         existing = _new_files(folder, tmp, set())
         process = _start(case, args, env)
         deadline = time.monotonic() + 30
-        # Wait until the run has made a file (its rows' temporary file): it is then
-        # writing rows, the moment a signal must not leave anything behind.
+        # Wait until the run has made a file that stays (its rows' temporary file, not
+        # a probe made and removed at once): it is then writing rows, the moment a
+        # signal must not leave anything behind.
+        made: list[str] = []
         while time.monotonic() < deadline and process.poll() is None:
-            if _new_files(folder, tmp, existing):
+            seen = _new_files(folder, tmp, existing)
+            time.sleep(0.2)
+            made = sorted(seen & _new_files(folder, tmp, existing))
+            if made:
                 break
-            time.sleep(0.02)
-        time.sleep(0.3)
         running = process.poll() is None
-        made = sorted(_new_files(folder, tmp, existing))
         if running:
             process.send_signal(signal.SIGTERM if case.special == "sigterm" else signal.SIGINT)
         code, out, err = _finish(process, 30)
-        note = f"signalled while running: {running}; files made by then: {made}"
+        note = f"signalled while writing {made}"
+        if not (running and made):
+            # A signal sent before any file was made, or after the end, tests nothing.
+            code = f"not signalled while writing (running: {running}, files: {made})"
         return code, out, err, note, ()
     assert case.special == "twice", case.special
     # Two runs with one --out, started together; the second's arguments are the
@@ -383,7 +389,8 @@ def _run_special(
 
 # --- the checks -----------------------------------------------------------------------
 
-_ANNOTATION = re.compile(r"::(error|warning|notice) (file=[^\s,]*)?(,title=[^\s]*)?::")
+# gcasing's annotation: its properties escaped (a ':' is %3A), then '::' and the text.
+_ANNOTATION = re.compile(r"::(error|warning|notice)( [^:]*)?::")
 
 
 def check_lines(case: Case, run: Run, stream: str, text: str) -> int:
@@ -440,7 +447,11 @@ def check_run(case: Case, run: Run) -> None:
         line = stderr_lines[0]
         assert line.startswith("gcasing: "), line
         assert not re.search(r"\b\w+(Error|Exception)\b", line), line  # no class names
-        missing = [s for s in case.says if s.lower() not in line.lower()]
+        missing = [
+            s
+            for s in case.says
+            if not any(f.lower() in line.lower() for f in ((s,) if isinstance(s, str) else s))
+        ]
         assert not missing, (missing, line)
         present = [s for s in case.refuses if s in line]
         assert not present, (present, line)
@@ -634,7 +645,7 @@ CASES: list[Case] = [
         "filename-in-error",
         ["check", "{dir}/" + FILE_HOSTILE + "-none.yaml"],
         2,
-        says=("no such robot file",),
+        says=("-none.yaml",),
         shows=SHOWN,
     ),
     Case(
@@ -642,7 +653,7 @@ CASES: list[Case] = [
         ["gate", "{dir}/d.yaml"],
         2,
         {"d.yaml": gate_design(FILE_HOSTILE + "-none.yaml")},
-        says=("d.yaml",),
+        says=("-none.yaml",),
         shows=SHOWN,
     ),
     # --- a URDF's <robot name>, an MJCF's model ---------------------------------------
@@ -709,6 +720,15 @@ CASES: list[Case] = [
         1,
         {"p.csv": "x,y,z\n0,0,0.35\n\x1b]8;;https://evil.example/\x07FORGED,0,0.3\n"},
         shows=SHOWN,
+    ),
+    # --- 3. an error line quotes a short, escaped excerpt of a file's content ----------
+    Case(
+        "header-excerpt-short",
+        ["scan", "{upu}", "--poses", "{dir}/p.csv"],
+        2,
+        {"p.csv": "x,\x1b]8;;https://evil.example/\x07" + "A" * 5000 + "\n0,0\n"},
+        says=("p.csv",),
+        refuses=("A" * 100,),
     ),
     # --- 2. output files ------------------------------------------------------------------
     Case(
@@ -842,6 +862,16 @@ CASES: list[Case] = [
         special="sigint",
     ),
     Case(
+        "sigterm-gate",
+        ["gate", "{dir}/d.yaml"],
+        143,
+        {
+            "robot.yaml": named(),
+            "d.yaml": gate_design(workspace="{x: [-0.05, 0.05, 300], y: [-0.05, 0.05, 300]}"),
+        },
+        special="sigterm",
+    ),
+    Case(
         "two-runs-one-out",
         [
             "scan",
@@ -867,7 +897,7 @@ CASES: list[Case] = [
         ["gate", "{dir}/d.yaml"],
         2,
         {"robot.yaml": named(), "d.yaml": gate_design(poses_file="/proc/self/environ")},
-        says=("d.yaml", "poses_file"),
+        says=(("d.yaml", "/proc/self/environ"),),
     ),
     Case(
         "poses-file-link-to-environ",
@@ -875,7 +905,7 @@ CASES: list[Case] = [
         2,
         {"robot.yaml": named(), "d.yaml": gate_design(poses_file="env.csv")},
         links={"env.csv": "/proc/self/environ"},
-        says=("d.yaml",),
+        says=(("d.yaml", "env.csv"),),
     ),
     Case(
         "poses-file-fifo",
@@ -1105,12 +1135,14 @@ CASES: list[Case] = [
         ["gate", "{dir}/d.yaml"],
         2,
         {"robot.yaml": named(), "d.yaml": gate_design(poses_file="p.csv"), "p.csv": "x,y,z\n"},
+        says=(("d.yaml", "p.csv"),),
     ),
     Case(
         "gate-empty-yaml-poses",
         ["gate", "{dir}/d.yaml"],
         2,
         {"robot.yaml": named(), "d.yaml": gate_design(poses_file="p.yaml"), "p.yaml": "[]\n"},
+        says=(("d.yaml", "p.yaml"),),
     ),
     # --- 6. bounded work before the first error -----------------------------------------
     Case(
@@ -1170,6 +1202,33 @@ CASES: list[Case] = [
 ]
 
 TWICE_POSES = 150 * 150
+
+# --- controls: benign files through the same checks (the harness passes what is right) ---
+CASES += [
+    Case(
+        "control-github",
+        ["check", "{dir}/robot.yaml", "--pose", SINGULAR, "--format", "github"],
+        1,
+        {"robot.yaml": named()},
+        annotations=2,
+        shows=("::error file=", "::notice file="),
+    ),
+    Case(
+        "control-scan-out",
+        ["scan", "{upu}", "--poses", "{dir}/p.csv", "--out", "{dir}/rows.csv"],
+        0,
+        {"p.csv": POSES},
+        creates=("rows.csv",),
+        rows=csv_rows("rows.csv", 2),
+    ),
+    Case(
+        "control-gate-poses-file",
+        ["gate", "{dir}/d.yaml", "--format", "json"],
+        0,
+        {"robot.yaml": named(), "d.yaml": gate_design(poses_file="p.csv"), "p.csv": POSES},
+        rows=gate_poses(2),
+    ),
+]
 
 # --- the first round's corpus (issue #11), under this file's checks ------------------------
 FIRST_ROUND = (  # one or two of each of its sections
