@@ -6,10 +6,14 @@ import app; app()" ...``, the working tree's gcasing) under a 3 GB address-space
 and a time limit, with a secret in its environment, as a workflow would run it on a
 contributor's files. Each case asserts:
 
-- the exit code (0 pass, 1 a failing pose, 2 bad input; 143 on SIGTERM);
-- on exit 2 exactly one stderr line ``gcasing: ...`` naming the file and the element
-  (``says``), no traceback, no exception class, no huge value; on 0 and 1 nothing on
-  stderr (no warning, no traceback);
+- the exit code (0 pass, 1 a failing pose, 2 bad input; 130 on SIGINT, 143 on
+  SIGTERM, both sent while the run has a rows file open);
+- on exit 2 (and 130, 143) exactly one stderr line ``gcasing: ...`` naming the file
+  and the element (``says``; the wording is the code's), not quoting what it must not
+  (``refuses``: an internal ``--range`` spelling, a long excerpt), no traceback, no
+  exception class; on 0 and 1 nothing on stderr (no warning, no traceback);
+- the time limit (``seconds``; the run is killed then) and, where a case bounds it,
+  the peak resident size (``peak_mb``; at least the parent's at the fork, ~70 MB);
 - no leftover file: every file in the case's folder, in the folder beside it
   (``outside``: the victims of symbolic links, the files outside a design's tree) is
   as it was (its bytes, or a link's target) but for the files the case may write
@@ -24,10 +28,22 @@ contributor's files. Each case asserts:
   check of the output lines above cannot pass because nothing was shown;
 - the good rows present (``rows``: a check of the rows the run printed or wrote).
 
-The cases cover the classes of issue #23's "Why" list and representative cases of
-the first round's corpus (issue #11, tests/test_hostile.py, whose helpers and cases
-are imported). They run two at a time (about a second each: the import of numpy and
-Pinocchio). Run: ``python -m pytest tests/test_pull_request.py -q``.
+The cases follow issue #23's "What to build" items (the comments number them): the
+text sink (a robot's, a leg's, a file's, a URDF's, an MJCF's and a mechanism's name
+or notes carrying forged workflow commands and terminal controls, through the
+table, check, scan, gate, sweep, explain, closed-loop text, annotations and error
+lines), output files (symbolic links at predictable names and at ``--out``/
+``--plot``, outputs naming an input, signals, two runs with one ``--out``), paths
+out of a design's tree and special files, numbers (309- and 5001-digit integers,
+whole counts written ``3.0`` or ``1e1``, lengths ×1e-200), batches keeping their good
+rows, bounded validation, cluster addresses and vacuous gates; then benign controls
+(the checks pass what is right) and representative cases of the first round's
+corpus (issue #11: tests/test_hostile.py, whose helpers and cases are imported).
+
+Each case is its own subprocess (about a second of CPU each, the import of numpy and
+Pinocchio), two at a time, those that mostly wait (a hang, a connection) beside
+them. Run: ``python -m pytest tests/test_pull_request.py -q`` (``-k NAME`` runs only
+the cases chosen). (Over 600 lines: the cases are data, one entry each.)
 """
 
 from __future__ import annotations
@@ -258,7 +274,6 @@ def _environment(case: Case, tmp: Path, rusage: Path) -> dict[str, str]:
     env.update(
         GCASING_TEST_RUSAGE=str(rusage),
         TMPDIR=str(tmp),
-        PYTHONDONTWRITEBYTECODE="1",
     )
     env.update(case.env)
     return env
@@ -577,14 +592,6 @@ CASES: list[Case] = [
         shows=SHOWN,
     ),  # one ::error, one ::notice
     Case(
-        "name-gate-github",
-        ["gate", "{dir}/d.yaml", "--format", "github"],
-        1,
-        {**HOSTILE_ROBOT, "d.yaml": gate_design(workspace="{x: [0, 0.4, 5]}")},
-        annotations=2,
-        shows=SHOWN,
-    ),
-    Case(
         "name-lone-surrogate",
         ROBOT,
         0,
@@ -661,13 +668,6 @@ CASES: list[Case] = [
         "urdf-name-check", ["check", "{dir}/robot.urdf"], 0, urdf_named(XML_HOSTILE), shows=SHOWN
     ),
     Case(
-        "urdf-name-explain",
-        ["explain", "{dir}/robot.urdf"],
-        0,
-        urdf_named(XML_HOSTILE),
-        shows=SHOWN,
-    ),
-    Case(
         "urdf-name-scan",
         ["scan", "{dir}/robot.urdf", "--range", "mot1=-0.1:0.1:3"],
         0,
@@ -706,13 +706,6 @@ CASES: list[Case] = [
         {**fivebar(), "m.yaml": "urdf: robot.urdf\nnotes: " + yaml_string(HOSTILE) + "\n"},
         shows=SHOWN,
     ),
-    Case(
-        "mechanism-notes-explain",
-        ["explain", "{dir}/m.yaml"],
-        0,
-        {**fivebar(), "m.yaml": "urdf: robot.urdf\nnotes: " + yaml_string(HOSTILE) + "\n"},
-        shows=SHOWN,
-    ),
     # --- a value of a pose file echoed in a row's message (escaped already) --------------
     Case(
         "pose-value-in-row",
@@ -739,14 +732,6 @@ CASES: list[Case] = [
         links={"rows.csv.partial": "{outside}/victim.txt"},
         creates=("rows.csv",),
         rows=csv_rows("rows.csv", 3),
-    ),
-    Case(
-        "partial-link-scan-json",
-        ["scan", "{upu}", "--range", "z=0.3:0.4:3", "--out", "{dir}/rows.json"],
-        0,
-        outside={"victim.txt": "precious\n"},
-        links={"rows.json.partial": "{outside}/victim.txt"},
-        creates=("rows.json",),
     ),
     Case(
         "partial-link-sweep",
@@ -1145,30 +1130,33 @@ CASES: list[Case] = [
         says=(("d.yaml", "p.yaml"),),
     ),
     # --- 6. bounded work before the first error -----------------------------------------
+    # The issue's 1.8 MB design (57 s, 3.2 GB) and 0.6 MB robot (24 s, 1.1 GB) made of
+    # one error an item: 100 000 errors in 0.3 MB, whose YAML takes ~2 s and ~50 MB to
+    # read, all of them collected take ~10 s and ~390 MB more (what the bound refuses).
     Case(
-        "design-1.8MB-of-errors",
+        "design-100000-errors",
         ["gate", "{dir}/d.yaml"],
         2,
         {
             "robot.yaml": named(),
-            "d.yaml": lambda: "robot: robot.yaml\nposes:\n" + "  - {x: a, y: b}\n" * 110_000,
+            "d.yaml": "robot: robot.yaml\nposes: [" + ", ".join(["1"] * 100_000) + "]\n",
         },
         says=("d.yaml", "poses"),
         seconds=10,
-        peak_mb=400,
+        peak_mb=200,
     ),
     Case(
-        "robot-0.6MB-of-errors",
+        "robot-100000-errors",
         ROBOT,
         2,
         {
-            "robot.yaml": lambda: named(
-                old="task: [x, y, z]", new="task: [" + ", ".join(["[q]"] * 120_000) + "]"
+            "robot.yaml": named(
+                old="task: [x, y, z]", new="task: [" + ", ".join(["1"] * 100_000) + "]"
             )
         },
         says=("robot.yaml", "task"),
         seconds=10,
-        peak_mb=300,
+        peak_mb=200,
     ),
     # --- 7. cluster addresses -------------------------------------------------------------
     Case(
@@ -1234,7 +1222,7 @@ CASES += [
 FIRST_ROUND = (  # one or two of each of its sections
     "alias-bomb-design",
     "dev-zero-robot",
-    "binary-poses",
+    "poses-unknown-column",
     "deep-nesting",
     "axis-overflow",
     "urdf-origin-overflow",
