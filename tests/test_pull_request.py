@@ -388,18 +388,36 @@ def _run_special(
             code = f"not signalled while writing (running: {running}, files: {made})"
         return code, out, err, note, ()
     assert case.special == "twice", case.special
-    # Two runs with one --out, started together; the second's arguments are the
-    # first's with their grid shifted (its rows are told apart by their x values).
-    second = [a.replace("x=0:", "x=-1:") for a in args]
+    # Two runs with one --out: the first stopped (SIGSTOP) once its rows file is open
+    # (a file that stays in the folder), the second run whole meanwhile, then the
+    # first let go. The second's grid is the first's shifted: its rows have x < 0.
+    second = [a.replace("x=0:0.05:", "x=-0.06:-0.01:") for a in args]
     assert second != args
     first_env = {**env, "GCASING_TEST_RUSAGE": str(base / "rusage")}
     second_env = {**env, "GCASING_TEST_RUSAGE": str(base / "rusage-2")}
+    existing = set(os.listdir(folder))
     a = _start(case, args, first_env)
+    stopped = False
+    deadline = time.monotonic() + case.seconds
+    while a.poll() is None and time.monotonic() < deadline:
+        new = set(os.listdir(folder)) - existing
+        if new:
+            time.sleep(0.03)  # not a probe made and removed at once
+            if set(os.listdir(folder)) & new:
+                a.send_signal(signal.SIGSTOP)
+                stopped = True
+                break
+        time.sleep(0.005)
     b = _start(case, second, second_env)
     code_b, out_b, err_b = _finish(b, case.seconds)
+    if stopped:
+        a.send_signal(signal.SIGCONT)
     code, out, err = _finish(a, case.seconds)
     other = Run(code_b, _text(out_b), _text(err_b), 0.0, None, folder, {}, {}, [])
-    return code, out, err, "", (other,)
+    # Without the stop (the first run wrote its file in less than the poll), the runs
+    # only overlapped by chance: the end state is checked all the same.
+    note = "first run stopped with its rows file open" if stopped else "first run not caught"
+    return code, out, err, note, (other,)
 
 
 # --- the checks -----------------------------------------------------------------------
@@ -538,13 +556,19 @@ def one_complete_file(run: Run) -> None:
     reported success; the other either succeeded too or failed in one line."""
     (other,) = run.others
     assert other.code in (0, 2), (other.code, other.stderr[-2000:])
+    for stream, text in (("stdout", other.stdout), ("stderr", other.stderr)):
+        assert SECRET not in text
+        check_lines(Case("other", [], 0), other, stream, text)
     assert "Traceback" not in other.stderr
     if other.code == 2:
         assert len(other.stderr.strip().splitlines()) == 1, other.stderr
-    path = run.folder / "rows.csv"
-    rows = list(csv.DictReader(io.StringIO(path.read_text(encoding="utf-8"))))
+    text = (run.folder / "rows.json").read_text(encoding="utf-8")
+    try:
+        rows = json.loads(text)["results"]
+    except ValueError:
+        raise AssertionError(f"rows.json is not one JSON document: {text[-200:]!r}") from None
     assert len(rows) == TWICE_POSES, len(rows)
-    signs = {float(r["x"]) >= 0 for r in rows}
+    signs = {r["task"]["x"] >= 0 for r in rows}
     assert len(signs) == 1, "the rows of both runs are mixed"
     winner = run if signs == {True} else other
     assert winner.code == 0, "the file holds the rows of a run that failed"
@@ -862,16 +886,16 @@ CASES: list[Case] = [
             "scan",
             "{upu}",
             "--range",
-            "x=0:0.05:150",
+            "x=0:0.05:80",
             "--range",
-            "y=-0.05:0.05:150",
+            "y=-0.05:0.05:80",
             "--workers",
             "1",
             "--out",
-            "{dir}/rows.csv",
+            "{dir}/rows.json",
         ],
         0,
-        creates=("rows.csv",),
+        creates=("rows.json",),
         special="twice",
         rows=one_complete_file,
         seconds=60,
@@ -1189,7 +1213,7 @@ CASES: list[Case] = [
     ),
 ]
 
-TWICE_POSES = 150 * 150
+TWICE_POSES = 80 * 80
 
 # --- controls: benign files through the same checks (the harness passes what is right) ---
 CASES += [
