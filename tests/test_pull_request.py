@@ -1136,7 +1136,10 @@ CASES: list[Case] = [
                 "workspace: {z: [0.3, 0.4, 2]}\n"
             ),
         },
-        rows=designs(["invalid", "evaluated", "evaluated", "evaluated"]),
+        # a = b = 0.15 makes the legs vertical, h = 0 lays them in the base plane: each
+        # a constraint singularity at home (the 3-UPU's constraint moments n_i, normal
+        # to the legs, of rank < 3); only a = 0.3, h = 0.35 (the robot's own) is built.
+        rows=designs(["invalid", "invalid", "invalid", "evaluated"]),
     ),
     # --- 8. a vacuous gate fails ----------------------------------------------------------
     Case(
