@@ -212,6 +212,18 @@ ProgressOpt = Annotated[
         "--progress/--no-progress", help="Progress bar on stderr (default: if a terminal)."
     ),
 ]
+RootOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--root",
+        help="A directory the paths written in the files read may lead into (robot, "
+        "poses_file, urdf, loops); by default each stays inside its file's folder.",
+        metavar="DIR",
+        exists=True,
+        file_okay=False,
+        dir_okay=True,
+    ),
+]
 SetOpt = Annotated[
     list[str] | None,
     typer.Option(
@@ -295,14 +307,17 @@ def _fail(message: str) -> typer.Exit:
     return typer.Exit(2)
 
 
-def _run(debug: bool, body: Any) -> None:
+def _run(debug: bool, body: Any, root: Path | None = None) -> None:
     """Run ``body``; a GcasingError becomes one stderr line and exit code 2, Ctrl-C one
     line and exit code 130, and a reader closing standard output early exit code 141
-    (as a process stopped by SIGPIPE)."""
+    (as a process stopped by SIGPIPE). Paths written in files may lead into ``root``
+    (``--root``: :func:`gcasing.inputs.rooted`)."""
+    from gcasing import inputs
     from gcasing.errors import GcasingError
 
     try:
-        code = body()
+        with inputs.rooted(root):
+            code = body()
     except KeyboardInterrupt:
         if debug:
             raise
@@ -1385,6 +1400,7 @@ def check(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Check poses (default: the home pose) for singularity, and say which kind and why.
@@ -1436,7 +1452,7 @@ def check(
         )
         return _exit_code(outcomes)
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 @app.command()
@@ -1497,6 +1513,7 @@ def scan(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Scan a grid of task coordinates (or a pose file), following one working mode.
@@ -1622,7 +1639,7 @@ def scan(
                     ) from None
         return _exit_code(outcomes)
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 def _check_parquet(out: Path, robots: Sequence[Path]) -> None:
@@ -1939,6 +1956,7 @@ def gate(
     ],
     fmt: FormatOpt = Format.table,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Gate a robot design in CI from one file: robot, workspace box or pose list,
@@ -1979,7 +1997,7 @@ def gate(
             outcome.discard()
         return _exit_code([outcome])
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 def _design_keys(spec: Any) -> None:
@@ -2104,6 +2122,7 @@ def sweep(
         ),
     ] = None,
     progress: ProgressOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Sweep a robot's design parameters: one gate per design (a grid of designs or a
@@ -2331,7 +2350,7 @@ def sweep(
                 raise PoseInputError(f"--plot {plot}: cannot write it ({_why(exc)})") from None
         return 0 if failed == 0 else 1
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 def _cluster_client(address: str) -> Any:

@@ -20,7 +20,7 @@ list of joints, for files that declare none).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,7 @@ __all__ = [
     "SETTING_PROPERTIES",
     "WORKSPACE_PROPERTIES",
     "Design",
+    "Located",
     "Settings",
     "Workspace",
     "check_schema",
@@ -47,7 +48,7 @@ WORKSPACE_PROPERTIES: dict[str, Any] = {
         "minProperties": 1,
         "additionalProperties": {
             "type": "array",
-            "prefixItems": [{"type": "number"}, {"type": "number"}, {"type": "integer"}],
+            "prefixItems": [{"type": "number"}, {"type": "number"}, {"type": "number"}],
             "minItems": 3,
             "maxItems": 3,
         },
@@ -140,65 +141,133 @@ class Settings:
     tolerance: float = 1e-9
 
 
+@dataclass(frozen=True)
+class Located:
+    """A design (or sweep) file's data and the line of each of its elements
+    (:func:`gcasing.inputs.load_located`): every error it raises names the file, the line
+    and the key (``workspace.z.2``)."""
+
+    path: Path
+    data: Any
+    lines: dict[tuple[Any, ...], int] = field(default_factory=dict)
+
+    @classmethod
+    def read(cls, path: Path, what: str) -> Located:
+        from gcasing import inputs
+
+        data, lines = inputs.load_located(inputs.read_text(path, what=what), str(path))
+        return cls(path, data, lines)
+
+    def line(self, at: tuple[Any, ...]) -> int | None:
+        while at and at not in self.lines:
+            at = at[:-1]
+        return self.lines.get(at)
+
+    def error(self, problem: str, at: tuple[Any, ...] = (), whole: str = "") -> DescriptionError:
+        from gcasing.text import shown
+
+        element = ".".join(shown(p, limit=40) for p in at) or whole
+        return DescriptionError(problem, file=str(self.path), line=self.line(at), element=element)
+
+    def number(self, value: Any, at: tuple[Any, ...]) -> float:
+        """The one check of a number (the schema's bounds let a NaN through):
+        :func:`gcasing.inputs.number`."""
+        from gcasing import inputs
+
+        try:
+            return inputs.number(value, "value")
+        except ValueError as exc:
+            raise self.error(str(exc).removeprefix("value: "), at) from None
+
+    def count(self, value: Any, at: tuple[Any, ...], least: int = 1) -> int:
+        """A count (grid points, designs): :func:`gcasing.inputs.count` (``3``, ``3.0``
+        and ``1e1`` when whole), at least ``least``."""
+        from gcasing import inputs
+
+        try:
+            return inputs.count(value, "value", least=least)
+        except ValueError as exc:
+            raise self.error(str(exc).removeprefix("value: "), at) from None
+
+    def path_at(self, key: str) -> Path:
+        """The file the path under ``key`` names: :func:`gcasing.inputs.referenced`."""
+        from gcasing import inputs
+
+        return inputs.referenced(
+            str(self.data[key]), file=self.path, key=key, line=self.line((key,))
+        )
+
+    def check_schema(self, schema: dict[str, Any], whole: str = "design") -> None:
+        """The first schema error (:func:`gcasing.schemas.first_errors`, bounded) as a
+        one-line DescriptionError naming its line and element (``whole`` for the mapping
+        itself)."""
+        from gcasing.schemas import first_errors
+        from gcasing.text import shown
+
+        errors = first_errors(schema, self.data)
+        if not errors:
+            return
+        error = min(errors, key=lambda e: (self.line(tuple(e.absolute_path)) or 0, e.path))
+        at = tuple(error.absolute_path)
+        if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+            allowed = sorted(error.schema.get("properties", {}))
+            extra = next(k for k in error.instance if k not in allowed)
+            raise self.error(
+                f"unknown key {shown(extra, limit=40)!r}"
+                + (f" (expected one of: {', '.join(allowed)})" if allowed else ""),
+                (*at, extra),
+                whole,
+            )
+        raise self.error(shown(error.message, limit=200), at, whole)
+
+
 def check_schema(data: Any, schema: dict[str, Any], path: Path, whole: str = "design") -> None:
     """The first schema error of ``data`` as a one-line DescriptionError naming its element
-    (``whole`` for the mapping itself)."""
-    import jsonschema
-
-    validator = jsonschema.Draft202012Validator(schema)
-    errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
-    if errors:
-        error = errors[0]
-        where = ".".join(str(p) for p in error.absolute_path) or whole
-        raise DescriptionError(error.message, file=str(path), element=where)
+    (``whole`` for the mapping itself): :meth:`Located.check_schema` without lines."""
+    Located(path, data).check_schema(schema, whole)
 
 
-def number_reader(path: Path) -> Callable[[Any, str], float]:
-    """The one check of a number read from ``path`` (the schema's bounds let a NaN
-    through): :func:`gcasing.inputs.number`, its error naming the file."""
-    from gcasing import inputs
-
-    def number(value: Any, where: str) -> float:
-        try:
-            return inputs.number(value, where)
-        except ValueError as exc:
-            raise DescriptionError(str(exc), file=str(path)) from None
-
-    return number
-
-
-def read_workspace(data: dict[str, Any], path: Path) -> Workspace:
-    """The workspace of a validated design (or sweep) mapping read from ``path``."""
-    number = number_reader(path)
+def read_workspace(file: Located) -> Workspace:
+    """The workspace of a validated design (or sweep) file: counts whole (``3``, ``3.0``,
+    ``1e1``), numbers checked, the pose file inside the file's tree."""
+    data = file.data
     workspace = {
-        name: (number(a, f"workspace.{name}.0"), number(b, f"workspace.{name}.1"), count)
+        name: (
+            file.number(a, ("workspace", name, 0)),
+            file.number(b, ("workspace", name, 1)),
+            file.count(count, ("workspace", name, 2)),
+        )
         for name, (a, b, count) in (data.get("workspace") or {}).items()
     }
     pose_list = [
-        {str(k): number(v, f"poses.{i}.{k}") for k, v in p.items()}
+        {str(k): file.number(v, ("poses", i, k)) for k, v in p.items()}
         for i, p in enumerate(data.get("poses", []))
     ]
+    from gcasing.poses import MAX_POSES
+
+    if math.prod(c for _, _, c in workspace.values()) > MAX_POSES:
+        raise file.error(f"the grid would hold more than {MAX_POSES:.0e} poses", ("workspace",))
     sources = [k for k in ("workspace", "poses", "poses_file") if k in data]
     if len(sources) != 1:
-        raise DescriptionError(
+        raise file.error(
             "give exactly one of workspace, poses, poses_file"
             + (f" (got {', '.join(sources)})" if sources else ""),
-            file=str(path),
+            (sources[1],) if len(sources) > 1 else (),
         )
     return Workspace(
         ranges=[f"{n}={a!r}:{b!r}:{c}" for n, (a, b, c) in workspace.items()],
         pose_list=pose_list,
-        poses_file=path.parent / data["poses_file"] if "poses_file" in data else None,
+        poses_file=file.path_at("poses_file") if "poses_file" in data else None,
     )
 
 
-def read_settings(data: dict[str, Any], path: Path) -> Settings:
-    """The margin, measure and tolerance of a validated design (or sweep) mapping."""
-    number = number_reader(path)
+def read_settings(file: Located) -> Settings:
+    """The margin, measure and tolerance of a validated design (or sweep) file."""
+    data = file.data
     return Settings(
-        margin=number(data["margin"], "margin") if "margin" in data else 0.0,
+        margin=file.number(data["margin"], ("margin",)) if "margin" in data else 0.0,
         measure=str(data.get("measure", "sigma_ratio")),
-        tolerance=number(data["tolerance"], "tolerance") if "tolerance" in data else 1e-9,
+        tolerance=file.number(data["tolerance"], ("tolerance",)) if "tolerance" in data else 1e-9,
     )
 
 
@@ -231,17 +300,17 @@ class Design:
 
 
 def read_design(path: str | Path) -> Design:
-    """Read and validate a design file; a problem raises a one-line DescriptionError."""
-    path = Path(path)
-    from gcasing import inputs
-
-    data = inputs.load(inputs.read_text(path, what="design file"), str(path))
-    check_schema(data, DESIGN_SCHEMA, path)
-    settings = read_settings(data, path)
-    workspace = read_workspace(data, path)
+    """Read and validate a design file; a problem raises a one-line DescriptionError
+    naming the file, the line and the key. The paths it names stay inside its folder's
+    tree (or ``--root``: :func:`gcasing.inputs.referenced`)."""
+    file = Located.read(Path(path), "design file")
+    file.check_schema(DESIGN_SCHEMA)
+    data = file.data
+    settings = read_settings(file)
+    workspace = read_workspace(file)
     return Design(
-        path=path,
-        robot=path.parent / data["robot"],
+        path=file.path,
+        robot=file.path_at("robot"),
         ranges=workspace.ranges,
         pose_list=workspace.pose_list,
         poses_file=workspace.poses_file,
@@ -251,7 +320,5 @@ def read_design(path: str | Path) -> Design:
         base=data.get("base"),
         platform=data.get("platform"),
         actuated=tuple(data["actuated"]) if "actuated" in data else None,
-        overrides={
-            str(k): number_reader(path)(v, f"set.{k}") for k, v in (data.get("set") or {}).items()
-        },
+        overrides={str(k): file.number(v, ("set", k)) for k, v in (data.get("set") or {}).items()},
     )

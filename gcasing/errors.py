@@ -19,6 +19,7 @@ __all__ = [
     "InvalidValueError",
     "MissingFieldError",
     "OutputError",
+    "RefusedPathError",
     "URDFChainError",
     "UnknownJointTypeError",
     "UnknownKeyError",
@@ -103,3 +104,8 @@ class URDFChainError(DescriptionError):
 
 class UnsupportedJointError(DescriptionError):
     """A URDF joint type gcasing cannot model (floating, planar)."""
+
+
+class RefusedPathError(DescriptionError):
+    """A path written in a file is refused: absolute, leading out of the file's folder
+    tree (or of ``--root``), or naming a special file (``/proc``, a device, a FIFO)."""

@@ -16,7 +16,16 @@ expect and keeps a hostile file bounded:
   the node graph is built (8 MiB of numbers fails in seconds, not after 1.5 GB), then
   with aliases counted each time they are used, so a "billion laughs" file fails at
   once;
-- nesting deeper than ``MAX_DEPTH`` is an error, not a RecursionError.
+- nesting deeper than ``MAX_DEPTH`` is an error, not a RecursionError;
+- an integer too large for a float (more than ``MAX_INTEGER_DIGITS`` digits, or
+  above 1.8e308) is an error naming its key, not an ``OverflowError`` or Python's
+  int-digits limit.
+
+A path written in a file (a design's ``robot`` and ``poses_file``, a mechanism's
+``urdf`` and ``loops``, a robot's URDF legs) is resolved by :func:`referenced`: relative
+to the file, inside its folder's tree (or the root :func:`rooted` sets, ``--root``), to
+a regular file: an absolute path, a ``..`` or a link leading out, ``/proc``, a device
+or a FIFO are refused before anything is opened.
 
 Each problem raises a one-line :class:`~gcasing.errors.DescriptionError` naming the
 file and line.
@@ -24,32 +33,44 @@ file and line.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import itertools
 import math
 import os
 import re
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, BinaryIO
 
 import yaml
 
-from gcasing.errors import DescriptionError
+from gcasing.errors import DescriptionError, RefusedPathError
+from gcasing.text import shown
 
 __all__ = [
     "LOOP_SUFFIXES",
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
+    "MAX_INTEGER_DIGITS",
     "MAX_LINE_BYTES",
     "MAX_MAGNITUDE",
     "MAX_NODES",
     "MAX_POSE_FILE_BYTES",
     "compose",
     "construct",
+    "count",
+    "excerpt",
+    "integer",
     "load",
+    "load_located",
     "number",
     "read_lines",
     "read_text",
+    "referenced",
+    "root",
+    "rooted",
 ]
 
 LOOP_SUFFIXES = (".urdf", ".xml", ".xacro")
@@ -75,6 +96,13 @@ MAX_MAGNITUDE = 1e9
 """The largest magnitude of any number gcasing reads (a coordinate, a length, a pose
 value), in the file's units: far beyond any robot, and small enough that products of
 a few of them cannot overflow (1e308 would, in a determinant or an SVD)."""
+
+MAX_INTEGER_DIGITS = 309
+"""The most digits of an integer read (1.8e308, the largest float, has 309): beyond it a
+number is refused before Python converts it (its int-digits limit is 4300)."""
+
+_INT_TAG = "tag:yaml.org,2002:int"
+_EXCERPT = 40  # characters of a value echoed in an error line
 
 # A decimal number as people type one: no underscores (Python's float() reads 0_3 as
 # 3), no hexadecimal, no words (nan, inf, infinity).
@@ -102,9 +130,19 @@ _CORE_12 = [
 
 
 def _open(path: Path, what: str) -> BinaryIO:
-    """``path`` opened for reading bytes; a problem is a one-line :class:`DescriptionError`."""
+    """``path`` opened for reading bytes; a problem is a one-line :class:`DescriptionError`.
+    Opened without blocking (then read blocking): a FIFO without a writer reads as empty
+    instead of hanging the run."""
     try:
-        return path.open("rb")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        try:
+            if stat.S_ISDIR(os.fstat(fd).st_mode):
+                raise IsADirectoryError
+            os.set_blocking(fd, True)
+            return os.fdopen(fd, "rb")
+        except BaseException:
+            os.close(fd)
+            raise
     except FileNotFoundError:
         raise DescriptionError(f"no such {what}", file=str(path)) from None
     except IsADirectoryError:
@@ -183,12 +221,54 @@ def read_lines(
             yield text
 
 
+def excerpt(value: Any) -> str:
+    """A value as an error line echoes it: its ``repr`` (an integer of hundreds of digits
+    by its size), escaped and cut to a few dozen characters by :func:`gcasing.text.shown`.
+
+    >>> excerpt("1" * 100)
+    "'11111111111111111111111111111111111111…"
+    """
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 1024:
+        return f"an integer of about {int(value.bit_length() * math.log10(2))} digits"
+    return shown(repr(value), limit=_EXCERPT)
+
+
+def integer(text: str) -> int:
+    """The integer a YAML 1.2 integer literal spells (decimal, ``0o`` octal, ``0x``
+    hexadecimal), if a float can hold it: at most :data:`MAX_INTEGER_DIGITS` digits
+    and at most 1.8e308. Otherwise a one-line :class:`ValueError` with the value cut
+    short (callers raise their own error type with it).
+
+    >>> integer("010"), integer("0x1f")
+    (10, 31)
+    >>> integer("9" * 400)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ValueError: integer 9...… (400 digits): too large for a number (a float holds at most
+    1.8e308)
+    """
+    body = text.lstrip("+-")
+    base = {"0o": 8, "0x": 16}.get(body[:2], 10)
+    digits = body[2:] if base != 10 else body
+    too_large = ValueError(
+        f"integer {shown(text, limit=_EXCERPT)} ({len(digits)} digits): too large for a "
+        "number (a float holds at most 1.8e308)"
+    )
+    if len(digits.lstrip("0")) > (MAX_INTEGER_DIGITS if base == 10 else 256):
+        raise too_large
+    value = int(digits, base) * (-1 if text.startswith("-") else 1)
+    try:
+        float(value)
+    except OverflowError:
+        raise too_large from None
+    return value
+
+
 def number(value: Any, what: str, *, bound: float = MAX_MAGNITUDE) -> float:
     """``value`` (a number, or text such as ``"3e-1"``) as a float, checked: a decimal
     number, finite, of magnitude at most ``bound`` (:data:`MAX_MAGNITUDE`; ``math.inf``
     for a value only compared, such as a URDF joint limit). Otherwise a one-line
-    :class:`ValueError` naming ``what`` and the value (callers raise their own error
-    type with it).
+    :class:`ValueError` naming ``what`` and the value, cut short (callers raise their
+    own error type with it).
 
     >>> number("3e-1", "z")
     0.3
@@ -199,17 +279,136 @@ def number(value: Any, what: str, *, bound: float = MAX_MAGNITUDE) -> float:
     if isinstance(value, str):
         text = value.strip()
         if not _DECIMAL.match(text):
-            raise ValueError(f"{what}: {text!r} is not a decimal number")
-        result = float(text)
+            raise ValueError(f"{what}: {excerpt(text)} is not a decimal number")
+        result = float(text)  # never inf or nan from _DECIMAL's text but by overflow
+        if not math.isfinite(result):
+            raise ValueError(f"{what}: {excerpt(text)} is larger in magnitude than {bound:g}")
     elif isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{what}: expected a number, got {value!r}")
+        raise ValueError(f"{what}: expected a number, got {excerpt(value)}")
     else:
-        result = float(value)
+        try:
+            result = float(value)
+        except OverflowError:
+            raise ValueError(
+                f"{what}: {excerpt(value)} is larger in magnitude than {bound:g}"
+            ) from None
     if not math.isfinite(result):
-        raise ValueError(f"{what}: must be finite, got {value!r}")
+        raise ValueError(f"{what}: must be finite, got {excerpt(value)}")
     if abs(result) > bound:
-        raise ValueError(f"{what}: {value!r} is larger in magnitude than {bound:g}")
+        raise ValueError(f"{what}: {excerpt(value)} is larger in magnitude than {bound:g}")
     return result
+
+
+def count(value: Any, what: str, *, least: int = 1) -> int:
+    """A count written in a file (a grid's number of points, a sample's size): an integer,
+    or a float that is whole (``3.0``, ``1e1``), at least ``least``. Otherwise a one-line
+    :class:`ValueError` naming ``what`` and the value.
+
+    >>> count(3, "n"), count(3.0, "n"), count(1e1, "n")
+    (3, 3, 10)
+    >>> count(3.5, "z")
+    Traceback (most recent call last):
+    ValueError: z: a count is a whole number, got 3.5
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{what}: a count is a whole number, got {excerpt(value)}")
+    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+        raise ValueError(f"{what}: a count is a whole number, got {excerpt(value)}")
+    if value < least:
+        raise ValueError(f"{what}: a count is at least {least}, got {excerpt(value)}")
+    return int(value)
+
+
+_ROOT: contextvars.ContextVar[Path | None] = contextvars.ContextVar("gcasing_root", default=None)
+_SPECIAL = (Path("/proc"), Path("/sys"), Path("/dev"))  # files that stat as regular ones
+_KINDS = {
+    stat.S_IFDIR: "a directory",
+    stat.S_IFIFO: "a FIFO",
+    stat.S_IFSOCK: "a socket",
+    stat.S_IFCHR: "a character device",
+    stat.S_IFBLK: "a block device",
+}
+
+
+def root() -> Path | None:
+    """The root the paths written in files may reach (``--root``), or ``None``."""
+    return _ROOT.get()
+
+
+@contextlib.contextmanager
+def rooted(directory: str | Path | None) -> Iterator[None]:
+    """Within the block, a path written in a file may lead anywhere inside ``directory``
+    (besides its file's own folder tree, always allowed): ``--root DIR``. ``None``
+    changes nothing."""
+    if directory is None:
+        yield
+        return
+    token = _ROOT.set(Path(directory).resolve())
+    try:
+        yield
+    finally:
+        _ROOT.reset(token)
+
+
+def referenced(
+    value: str,
+    *,
+    file: str | Path,
+    key: str,
+    what: str = "file",
+    line: int | None = None,
+    folder: str | Path | None = None,
+) -> Path:
+    """The file the path ``value``, written under ``key`` in ``file``, names: relative to
+    ``file``'s folder and inside that folder's tree, or inside :func:`root` when one is
+    set, once links are resolved; a regular file (or none yet: reading it says so).
+    ``folder`` is the file's folder when ``file`` is only a name (text loaded from a
+    string). An absolute path is refused, unless a root is set and it leads inside it.
+    Otherwise a one-line :class:`~gcasing.errors.RefusedPathError` naming the file (and
+    ``line``), the key and the path, raised before anything is opened (a FIFO does not
+    block, a file of ``/proc`` is not read).
+
+    >>> referenced("../../etc/passwd", file="docs/examples/gate.yaml", key="robot")
+    ... # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    gcasing.errors.RefusedPathError: docs/examples/gate.yaml: robot: '../../etc/passwd'
+    leads out of the folder 'docs/examples' (paths in a file stay inside its folder; ...)
+    """
+    file = Path(file)
+    quoted = "'" + shown(value, limit=120) + "'"
+
+    def refused(problem: str) -> RefusedPathError:
+        return RefusedPathError(f"{quoted} {problem}", file=str(file), line=line, element=key)
+
+    here = Path(folder) if folder is not None else file.parent
+    top = root()
+    allowed = f"the folder '{shown(here)}'" + ("" if top is None else f" or '{shown(top)}'")
+    hint = "" if top is not None else "; --root DIR allows a parent"
+    absolute = os.path.isabs(value) or value.startswith(("/", "\\"))
+    if "\x00" in value or (absolute and top is None):
+        raise refused(f"is an absolute path (paths in a file are relative to its folder{hint})")
+    candidate = here / value  # an absolute value: itself, allowed only inside the root
+    try:
+        resolved = candidate.resolve()
+        inside = [here.resolve()] + ([top] if top is not None else [])
+    except (OSError, RuntimeError) as exc:  # a loop of links, a name too long
+        raise refused(f"cannot be resolved ({exc})") from None
+    if not any(resolved.is_relative_to(t) for t in inside):
+        raise refused(f"leads out of {allowed} (paths in a file stay inside its folder{hint})")
+    if absolute and not resolved.is_relative_to(top):  # type: ignore[arg-type]
+        raise refused(f"leads out of the root '{shown(top)}'")
+    if any(resolved.is_relative_to(t) for t in _SPECIAL):
+        raise refused(f"is a special file ({shown(resolved)}): not a {what}")
+    try:
+        mode = os.stat(resolved).st_mode
+    except FileNotFoundError:
+        return candidate  # reading it says "no such ..."
+    except OSError as exc:
+        raise refused(f"cannot be read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(mode):
+        kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
+        raise refused(f"is {kind}, not a regular {what}")
+    return candidate
 
 
 def _loader(base: Any) -> Any:
@@ -230,9 +429,10 @@ def _loader(base: Any) -> Any:
 def _construct_int(loader: Any, node: yaml.ScalarNode) -> int:
     """A YAML 1.2 integer: decimal (``010`` is ten), ``0o`` octal or ``0x`` hexadecimal."""
     text = str(loader.construct_scalar(node))
-    if text[:2] in ("0o", "0x"):
-        return int(text[2:], 8 if text[1] == "o" else 16)
-    return int(text, 10)
+    try:
+        return integer(text)
+    except ValueError as exc:  # refused by _check first, with its key, on compose's graph
+        raise yaml.constructor.ConstructorError(None, None, str(exc), node.start_mark) from None
 
 
 # libyaml's loader where PyYAML was built with it (several times faster), else Python's;
@@ -306,11 +506,12 @@ def load(text: str, file: str) -> Any:
 
 
 def _check(root: yaml.Node, file: str) -> None:
-    """Count nodes (aliases each time), bound the depth, refuse duplicate keys."""
+    """Count nodes (aliases each time), bound the depth, refuse duplicate keys and
+    integers a float cannot hold (:func:`integer`)."""
     count = 0
-    stack: list[tuple[yaml.Node, int]] = [(root, 1)]
+    stack: list[tuple[yaml.Node, int, tuple[Any, ...]]] = [(root, 1, ())]
     while stack:
-        node, depth = stack.pop()
+        node, depth, path = stack.pop()
         count += 1
         if count > MAX_NODES:
             raise DescriptionError(
@@ -328,12 +529,51 @@ def _check(root: yaml.Node, file: str) -> None:
                 if isinstance(key, yaml.ScalarNode):
                     if key.value in seen:
                         raise DescriptionError(
-                            f"key {key.value!r} given twice in one mapping",
+                            f"key {shown(key.value, limit=_EXCERPT)!r} given twice in one mapping",
                             file=file,
                             line=key.start_mark.line + 1,
                         )
                     seen.add(key.value)
-                stack.append((key, depth + 1))
-                stack.append((value, depth + 1))
+                stack.append((key, depth + 1, path))
+                stack.append((value, depth + 1, (*path, key.value)))
         elif isinstance(node, yaml.SequenceNode):
-            stack.extend((item, depth + 1) for item in node.value)
+            stack.extend((item, depth + 1, (*path, i)) for i, item in enumerate(node.value))
+        elif node.tag == _INT_TAG:
+            try:
+                integer(node.value)
+            except ValueError as exc:
+                raise DescriptionError(
+                    str(exc),
+                    file=file,
+                    line=node.start_mark.line + 1,
+                    element=".".join(shown(p, limit=_EXCERPT) for p in path) or "document",
+                ) from None
+
+
+def load_located(text: str, file: str) -> tuple[Any, dict[tuple[Any, ...], int]]:
+    """:func:`load`, with the line of every node: (data, path → line), a path being the
+    keys and indices from the document's root (``("workspace", "z", 2)``), a mapping
+    value's line that of its key."""
+    root = compose(text, file)
+    lines: dict[tuple[Any, ...], int] = {}
+    stack: list[tuple[yaml.Node, tuple[Any, ...], int]] = []
+    if root is not None:
+        stack.append((root, (), root.start_mark.line + 1))
+    while stack:
+        node, path, line = stack.pop()
+        if path in lines:
+            continue  # an alias used again
+        lines[path] = line
+        if isinstance(node, yaml.MappingNode):
+            stack.extend(
+                (
+                    (v, (*path, k.value), k.start_mark.line + 1)
+                    for k, v in node.value
+                    if isinstance(k, yaml.ScalarNode)
+                )
+            )
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend(
+                ((v, (*path, i), v.start_mark.line + 1) for i, v in enumerate(node.value))
+            )
+    return construct(root, file), lines

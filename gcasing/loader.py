@@ -11,6 +11,7 @@ Nothing is returned until the whole file has been checked.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -40,12 +41,15 @@ from gcasing.model import (
     Robot,
     rotation_from_pose,
 )
+from gcasing.text import shown
 
 __all__ = [
     "MAX_BRANCHES",
     "MAX_CHAIN_JOINTS",
     "MAX_JOINTS",
     "MAX_LEGS",
+    "MAX_LENGTH_SCALE",
+    "MIN_LENGTH_SCALE",
     "SCHEMA",
     "expand",
     "load",
@@ -80,6 +84,16 @@ and one branch's, or the moving joints of a URDF leg (after merges)."""
 
 MAX_JOINTS = 512
 """The most joints a robot may have."""
+
+MIN_LENGTH_SCALE = 1e-6
+"""The smallest length scale of a robot (its largest distance from the platform's
+reference point, or ``length_scale``), in its units: below, squared lengths underflow
+and absolute tolerances of 1e-12 are no longer small (docs/robot-format.md)."""
+
+MAX_LENGTH_SCALE = 1e4
+"""The largest length scale of a robot, in its units (a 10 m robot in mm): above,
+the classification of wrenches loses its tolerances (a delta ×5e4 misread its
+constraint couples)."""
 
 # The lists of a description whose length is bounded: (path, limit, what they hold); an
 # int in a path stands for any index.
@@ -293,8 +307,9 @@ def _format_value(value: Any) -> str:
 def _validate(source: _Source) -> None:
     import jsonschema
 
-    validator = jsonschema.Draft202012Validator(schema())
-    errors = list(validator.iter_errors(source.data))
+    from gcasing.schemas import first_errors
+
+    errors = first_errors(schema(), source.data)  # bounded: see gcasing.schemas
     if not errors:
         return
 
@@ -327,7 +342,7 @@ def _validate(source: _Source) -> None:
             f"expected {error.validator_value}, got {_format_value(error.instance)}",
             path,
         )
-    raise source.error(InvalidValueError, error.message, path)
+    raise source.error(InvalidValueError, shown(error.message, limit=200), path)
 
 
 def _vector(source: _Source, value: Any, path: list[Any], *, nonzero: bool = False) -> FloatArray:
@@ -657,8 +672,33 @@ def _length_scale(legs: Sequence[Leg], reference: FloatArray) -> float:
             points.append(joint.point if leg.mount == "base" else R @ joint.point + p)
         for branch in leg.branches:
             points.append(R @ branch.attachment + p if leg.mount == "base" else branch.attachment)
-    distances = [float(np.linalg.norm(q - p)) for q in points]
+    distances = [math.hypot(*(q - p)) for q in points]  # no underflow, unlike a sum of squares
     return max(distances, default=1.0) or 1.0
+
+
+def _check_scale(source: _Source, legs: Sequence[Leg], reference: FloatArray) -> float:
+    """The robot's length scale (``length_scale``, else :func:`_length_scale`), refused
+    unless it and the geometry's scale lie within [MIN_LENGTH_SCALE, MAX_LENGTH_SCALE]:
+    outside, products of lengths underflow or overflow and the tolerances of the
+    analysis (relative to 1 in places) stop meaning what they say, so a regular pose
+    would read unreachable or singular (every length ×1e-200 did)."""
+    geometric = _length_scale(legs, reference)
+    units = source.data["units"]
+    where = f"{units} from the platform's reference point"
+    scales = [(f"joints and attachments up to {geometric:.3g} {where}", geometric, ["legs"])]
+    if "length_scale" in source.data:
+        declared = source.number(source.data["length_scale"], ["length_scale"])
+        scales.insert(0, (f"{declared:.3g} {units}", declared, ["length_scale"]))
+    for what, scale, path in scales:
+        if not MIN_LENGTH_SCALE <= scale <= MAX_LENGTH_SCALE:
+            raise source.error(
+                InvalidValueError,
+                f"{what}: the analysis holds for a robot whose length scale is between "
+                f"{MIN_LENGTH_SCALE:g} and {MAX_LENGTH_SCALE:g} {units} (give the lengths in "
+                "other units)",
+                path,
+            )
+    return scales[0][1]
 
 
 def _robot(source: _Source, base_dir: Path) -> Robot:
@@ -671,6 +711,7 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
     _check_names(source, legs, raw_legs)
     _check_joint_counts(source, legs)
     task = tuple(name for name in POSE_COORDINATES if name in data["task"])
+    length_scale = _check_scale(source, legs, reference)
     name = str(data["name"])
     if source.overrides:  # a variant of the file: say which, wherever the name is shown
         name += " [" + ", ".join(f"{k}={v:g}" for k, v in source.overrides.items()) + "]"
@@ -682,11 +723,7 @@ def _robot(source: _Source, base_dir: Path) -> Robot:
         home=home,
         reference=reference,
         legs=legs,
-        length_scale=(
-            source.number(data["length_scale"], ["length_scale"])
-            if "length_scale" in data
-            else _length_scale(legs, reference)
-        ),
+        length_scale=length_scale,
         path=source.file,
         motion=str(data.get("motion", "general")),
         motion_line=source.line(["motion"]) if "motion" in data else None,

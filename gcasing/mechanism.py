@@ -119,16 +119,16 @@ def is_mechanism_file(path: str | Path) -> bool:
 def read_mechanism(path: str | Path) -> Mechanism:
     """Read and validate a mechanism file; a problem raises a one-line
     :class:`~gcasing.errors.DescriptionError` naming the file and key."""
-    import jsonschema
+    from gcasing.schemas import first_errors
+    from gcasing.text import shown
 
     path = Path(path)
-    data = inputs.load(inputs.read_text(path, what="mechanism file"), str(path))
-    validator = jsonschema.Draft202012Validator(MECHANISM_SCHEMA)
-    errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
+    data, lines = inputs.load_located(inputs.read_text(path, what="mechanism file"), str(path))
+    errors = sorted(first_errors(MECHANISM_SCHEMA, data), key=lambda e: list(e.absolute_path))
     if errors:
         error = errors[0]
-        where = ".".join(str(p) for p in error.absolute_path) or "mechanism"
-        message = error.message
+        where = ".".join(shown(p, limit=40) for p in error.absolute_path) or "mechanism"
+        message = shown(error.message, limit=200)
         if error.validator == "oneOf":
             message = "give exactly one of urdf (with its loop sidecar) and mjcf"
         raise DescriptionError(message, file=str(path), element=where)
@@ -151,12 +151,14 @@ def read_mechanism(path: str | Path) -> Mechanism:
         except ValueError as exc:
             raise DescriptionError(str(exc), file=str(path), element=where) from None
 
-    base = path.parent
+    def referenced(name: str) -> Path:
+        return inputs.referenced(str(data[name]), file=path, key=name, line=lines.get((name,)))
+
     configuration = data.get("configuration")
     return Mechanism(
         path=path,
-        file=base / str(data[key]),
-        loops=base / data["loops"] if "loops" in data else None,
+        file=referenced(key),
+        loops=referenced("loops") if "loops" in data else None,
         configuration=None
         if configuration is None
         else {str(k): number(v, f"configuration.{k}") for k, v in configuration.items()},

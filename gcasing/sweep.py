@@ -36,14 +36,13 @@ import numpy as np
 from gcasing.design import (
     SETTING_PROPERTIES,
     WORKSPACE_PROPERTIES,
+    Located,
     Settings,
     Workspace,
-    check_schema,
-    number_reader,
     read_settings,
     read_workspace,
 )
-from gcasing.errors import DescriptionError, GcasingError
+from gcasing.errors import GcasingError
 from gcasing.model import Robot
 
 __all__ = [
@@ -97,8 +96,8 @@ SWEEP_SCHEMA: dict[str, Any] = {
             "required": ["method", "count", "seed"],
             "properties": {
                 "method": {"enum": ["random", "lhs"]},
-                "count": {"type": "integer", "minimum": 1, "maximum": MAX_DESIGNS},
-                "seed": {"type": "integer", "minimum": 0},
+                "count": {"type": "number", "minimum": 1, "maximum": MAX_DESIGNS},
+                "seed": {"type": "number", "minimum": 0},
             },
         },
         **WORKSPACE_PROPERTIES,
@@ -194,79 +193,68 @@ class Sweep:
 
 def read_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; a problem raises a one-line DescriptionError
-    naming the file, the element and the value."""
-    from gcasing import inputs
-
-    path = Path(path)
-    data = inputs.load(inputs.read_text(path, what="sweep file"), str(path))
-    check_schema(data, SWEEP_SCHEMA, path, whole="sweep")
-    number = number_reader(path)
-    settings = read_settings(data, path)
-    workspace = read_workspace(data, path)
+    naming the file, the line, the element and the value. The paths it names stay
+    inside its folder's tree (or ``--root``: :func:`gcasing.inputs.referenced`)."""
+    file = Located.read(Path(path), "sweep file")
+    file.check_schema(SWEEP_SCHEMA, whole="sweep")
+    data = file.data
+    settings = read_settings(file)
+    workspace = read_workspace(file)
     names = tuple(data["parameters"])
     sample = data.get("sample")
     box: list[tuple[float, float]] = []
     ranges: dict[str, tuple[float, float, int]] = {}
     for name, spec in data["parameters"].items():
-        where = f"parameters.{name}"
+        at = ("parameters", name)
         if sample is None:
-            if len(spec) != 3 or not _whole(spec[2]):
-                raise DescriptionError(
-                    f"a grid of designs takes [start, stop, count] (or give sample: to "
-                    f"sample [low, high]), got {spec}",
-                    file=str(path),
-                    element=where,
+            if len(spec) != 3:
+                raise file.error(
+                    "a grid of designs takes [start, stop, count] (or give sample: to "
+                    f"sample [low, high]), got {len(spec)} values",
+                    at,
                 )
-            if spec[2] < 1:
-                raise DescriptionError(
-                    f"count must be at least 1, got {spec[2]}", file=str(path), element=where
-                )
-            ranges[name] = (number(spec[0], f"{where}.0"), number(spec[1], f"{where}.1"), spec[2])
+            ranges[name] = (
+                file.number(spec[0], (*at, 0)),
+                file.number(spec[1], (*at, 1)),
+                file.count(spec[2], (*at, 2)),
+            )
             continue
         if len(spec) != 2:
-            raise DescriptionError(
-                f"a sampled parameter takes [low, high], got {spec}", file=str(path), element=where
-            )
-        low, high = number(spec[0], f"{where}.0"), number(spec[1], f"{where}.1")
+            raise file.error(f"a sampled parameter takes [low, high], got {len(spec)} values", at)
+        low, high = file.number(spec[0], (*at, 0)), file.number(spec[1], (*at, 1))
         if low > high:
-            raise DescriptionError(
-                f"low {low!r} is above high {high!r}", file=str(path), element=where
-            )
+            raise file.error(f"low {low!r} is above high {high!r}", at)
         box.append((low, high))
     if sample is None:
         count = math.prod(c for _, _, c in ranges.values())
         if count > MAX_DESIGNS:
-            raise DescriptionError(
+            raise file.error(
                 f"a grid of {count} designs: at most {MAX_DESIGNS} (sample some with "
                 "sample: {method: lhs, count: N, seed: S})",
-                file=str(path),
-                element="parameters",
+                ("parameters",),
             )
         values = grid_designs(ranges)
         sampling: dict[str, Any] = {"method": "grid"}
     else:
         sampler = lhs_designs if sample["method"] == "lhs" else random_designs
-        values = sampler(box, int(sample["count"]), int(sample["seed"]))
-        sampling = dict(sample)
+        size = file.count(sample["count"], ("sample", "count"))
+        seed = file.count(sample["seed"], ("sample", "seed"), least=0)
+        values = sampler(box, size, seed)
+        sampling = {**sample, "count": size, "seed": seed}
     poses = workspace.size()
     if poses is not None and poses * len(values) > MAX_SWEEP_POSES:
-        raise DescriptionError(
-            f"{len(values)} designs × {poses} poses: at most {MAX_SWEEP_POSES:.0e} poses in all",
-            file=str(path),
+        raise file.error(
+            f"{len(values)} designs × {poses} poses: at most {MAX_SWEEP_POSES:.0e} poses in all"
         )
     return Sweep(
-        path=path,
-        robot=path.parent / data["robot"],
+        path=file.path,
+        robot=file.path_at("robot"),
         names=names,
         values=values,
         workspace=workspace,
         settings=settings,
         sampling=sampling,
     )
-
-
-def _whole(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
 
 
 # --- one design -------------------------------------------------------------------------
@@ -367,17 +355,22 @@ class RobotText:
     text: str
     file: str
     base_dir: str
+    root: str | None = None  # --root, for a cluster's workers (gcasing.inputs.rooted)
 
     @classmethod
     def read(cls, path: Path) -> RobotText:
         from gcasing import inputs
 
-        return cls(inputs.read_text(path, what="robot file"), str(path), str(path.parent))
+        root = inputs.root()
+        text = inputs.read_text(path, what="robot file")
+        return cls(text, str(path), str(path.parent), None if root is None else str(root))
 
     def __call__(self, values: Mapping[str, float]) -> Robot:
+        from gcasing import inputs
         from gcasing.loader import load_text
 
-        return load_text(self.text, file=self.file, base_dir=self.base_dir, overrides=values)
+        with inputs.rooted(self.root):
+            return load_text(self.text, file=self.file, base_dir=self.base_dir, overrides=values)
 
 
 def csv_header(names: Sequence[str], task: Sequence[str]) -> list[str]:

@@ -58,6 +58,7 @@ from gcasing.errors import (
     BrokenReferenceError,
     DescriptionError,
     InvalidValueError,
+    RefusedPathError,
     UnsupportedJointError,
     URDFChainError,
     did_you_mean,
@@ -292,7 +293,12 @@ def _resolve(source: _Source, spec: str, base_dir: Path, at: list[Any]) -> Path:
             )
         path = robots / relative
     else:
-        path = base_dir / spec
+        try:
+            path = inputs.referenced(
+                spec, file=source.file, key="file", what="URDF file", folder=base_dir
+            )
+        except RefusedPathError as exc:
+            raise source.error(RefusedPathError, f"URDF {exc.problem}", at) from None
     try:
         found = path.is_file()
     except OSError as exc:  # a name too long for the file system

@@ -8,6 +8,7 @@ import json
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -359,7 +360,9 @@ def test_explain_on_the_singular_set_says_the_assembly_was_refined(tmp_path: Pat
 
 def test_gate_passes_and_fails_by_margin(tmp_path: Path) -> None:
     design = ROOT / "docs" / "examples" / "gate.yaml"
-    assert run("gate", str(design))[0] == 0
+    # its robot is ../../robots/3-upu.yaml: outside its folder, inside the repository
+    assert run("gate", str(design))[0] == 2
+    assert run("gate", str(design), "--root", str(ROOT))[0] == 0
     strict = tmp_path / "strict.yaml"
     strict.write_text(
         design.read_text(encoding="utf-8")
@@ -367,14 +370,15 @@ def test_gate_passes_and_fails_by_margin(tmp_path: Path) -> None:
         .replace("margin: 0.05", "margin: 0.5"),
         encoding="utf-8",
     )
-    code, out, _ = run("gate", str(strict), "--format", "github")
+    code, out, _ = run("gate", str(strict), "--format", "github", "--root", str(ROOT))
     assert code == 1 and "::error" in out
 
 
 def test_gate_streams_its_pose_file_and_reports_a_bad_row_on_its_row(tmp_path: Path) -> None:
     (tmp_path / "poses.csv").write_text("x,y,z\n0,0,0.35\n0,0,nan\n0.01,0,0.33\n")
     design = tmp_path / "design.yaml"
-    design.write_text(f"robot: {ROOT / 'robots' / '3-upu.yaml'}\nposes_file: poses.csv\n")
+    shutil.copy(UPU, tmp_path)  # the paths in a design file stay inside its folder
+    design.write_text("robot: 3-upu.yaml\nposes_file: poses.csv\n")
     code, out, err = run("gate", str(design), "--format", "json")
     assert code == 1 and err == ""
     rows = json.loads(out)["results"]
@@ -415,8 +419,8 @@ def documented_commands() -> list[tuple[str, str, int]]:
 def test_documented_command_runs_as_shown(
     page: str, command: str, expected: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    for name in ("robots", "docs"):
-        (tmp_path / name).symlink_to(ROOT / name)
+    for name in ("robots", "docs"):  # copies: a link would lead out of --root .
+        shutil.copytree(ROOT / name, tmp_path / name)
     monkeypatch.chdir(tmp_path)
     args = shlex.split(command)[1:]
     result = runner.invoke(app, args)
@@ -436,10 +440,11 @@ def test_a_non_finite_margin_or_tolerance_is_bad_input(option: str, value: str) 
 
 
 def test_a_design_with_a_nan_margin_is_bad_input(tmp_path: Path) -> None:
-    robot = ROOT / "robots" / "3-upu.yaml"
+    robot = shutil.copy(UPU, tmp_path)  # the paths in a design file stay inside its folder
     design = tmp_path / "design.yaml"
     design.write_text(
-        f"robot: {robot}\nworkspace: {{z: [0.3, 0.4, 3]}}\nmargin: .nan\n", encoding="utf-8"
+        f"robot: {Path(robot).name}\nworkspace: {{z: [0.3, 0.4, 3]}}\nmargin: .nan\n",
+        encoding="utf-8",
     )
     code, _, err = run("gate", str(design))
     assert code == 2

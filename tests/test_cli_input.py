@@ -7,6 +7,7 @@ exactly one line on stderr naming the value, option or file, and no traceback.
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -250,7 +251,8 @@ def test_tables_say_why_a_pose_is_invalid_or_unreachable(tmp_path: Path) -> None
 
 def test_gate_table_says_why(tmp_path: Path) -> None:
     design = tmp_path / "design.yaml"
-    design.write_text(f"robot: {DELTA}\nposes:\n  - {{x: 0.5, y: 0, z: 0}}\n", encoding="utf-8")
+    robot = Path(shutil.copy(DELTA, tmp_path)).name  # a design's paths stay inside its folder
+    design.write_text(f"robot: {robot}\nposes:\n  - {{x: 0.5, y: 0, z: 0}}\n", encoding="utf-8")
     code, out, _ = run("gate", str(design))
     assert code == 1 and "leg 'leg2' does not reach this pose" in out
 
@@ -390,12 +392,12 @@ def test_github_annotations_name_the_file_normalised(
 ) -> None:
     design = tmp_path / "docs" / "gate.yaml"
     design.parent.mkdir()
-    (tmp_path / "robots").symlink_to(ROOT / "robots")
+    shutil.copytree(ROOT / "robots", tmp_path / "robots")  # a link would lead out of the tree
     design.write_text(
         "robot: ../robots/3-upu.yaml\nposes:\n  - {x: 0.02, y: -0.01, z: 0}\n", encoding="utf-8"
     )
     monkeypatch.chdir(tmp_path)
-    code, out, _ = run("gate", "docs/gate.yaml", "--format", "github")
+    code, out, _ = run("gate", "docs/gate.yaml", "--format", "github", "--root", ".")
     assert code == 1
     files = {line.split("file=")[1].split(",")[0] for line in out.splitlines()}
     assert files == {"robots/3-upu.yaml"}  # not docs/../robots/3-upu.yaml

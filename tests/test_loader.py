@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from gcasing import inputs
 from gcasing.errors import (
     BranchError,
     DescriptionError,
@@ -294,9 +295,10 @@ def test_design_file_numbers_go_through_the_one_number_check(
 
     design = tmp_path / "design.yaml"
     design.write_text(f"robot: {ROOT / 'robots' / '3-upu.yaml'}\n{line}\n", encoding="utf-8")
-    with pytest.raises(DescriptionError) as info:
+    with pytest.raises(DescriptionError) as info, inputs.rooted(ROOT):  # the robot's path
         read_design(design)
-    assert str(info.value).startswith(f"{design}: {message}")
+    # its line, since issue #23: the line the value is written on
+    assert str(info.value).startswith(f"{design}:{1 + line.count(chr(10)) + 1}: {message}")
 
 
 # --- limits on the size of a description ---------------------------------------------------

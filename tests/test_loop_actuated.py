@@ -129,5 +129,5 @@ def test_actuated_is_refused_for_robot_files(tmp_path: Path) -> None:
         assert "--actuated P1" in line and "closed-loop files" in line
     design = tmp_path / "d.yaml"
     design.write_text(f"robot: {upu}\nactuated: [P1]\nworkspace: {{z: [0.3, 0.4, 2]}}\n")
-    line = _one_line("gate", design)
+    line = _one_line("gate", design, "--root", ROOT)  # the robot's absolute path: inside
     assert "d.yaml: actuated: is for closed-loop robot files" in line

@@ -740,7 +740,7 @@ def test_a_pose_file_of_actuator_values_is_streamed_and_a_bad_row_is_invalid(
         assert got["sigma_parallel"] == pytest.approx(want["sigma_parallel"], abs=1e-12)
     design = tmp_path / "design.yaml"
     design.write_text(f"robot: {FIVEBAR}\nposes_file: poses.csv\n", encoding="utf-8")
-    gated = runner.invoke(app, ["gate", str(design), "-f", "json"])
+    gated = runner.invoke(app, ["gate", str(design), "-f", "json", "--root", str(EPR)])
     assert gated.exit_code == 1
     assert [r["status"] for r in json.loads(gated.stdout)["poses"]] == [
         "closed",

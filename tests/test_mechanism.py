@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -73,9 +74,9 @@ def test_check_of_a_mechanism_file_is_its_closed_loop_file_with_its_keys() -> No
 
 
 def test_a_mechanism_files_margin_is_the_default(tmp_path: Path) -> None:
-    path = tmp_path / "m.yaml"
-    urdf = (EXAMPLE.parent / "robot.urdf").resolve()
-    path.write_text(f"urdf: {urdf}\nmargin: 0.9\n")
+    shutil.copytree(EXAMPLE.parent, tmp_path / "5bar")  # the paths in it stay inside
+    path = tmp_path / "5bar" / "m.yaml"
+    path.write_text("urdf: robot.urdf\nmargin: 0.9\n")
     assert _cli("check", str(path)).returncode == 1  # every sigma is below 0.9
     assert _cli("check", str(path), "--margin", "0.001").returncode == 0  # the option wins
     assert _cli("check", str(path), "--margin", "0").returncode == 0  # even a zero one

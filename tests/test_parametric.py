@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -245,8 +246,8 @@ def test_scan_workers_use_the_overridden_robot(
 
 def test_a_design_file_sets_parameters(tmp_path: Path) -> None:
     design = tmp_path / "gate.yaml"
-    robot = ROBOTS / "3-upu.yaml"
-    body = f"robot: {robot}\nposes: [{{x: 0.6, y: 0, z: 0.3}}]\n"
+    robot = shutil.copy(ROBOTS / "3-upu.yaml", tmp_path)  # a design's paths stay inside
+    body = f"robot: {Path(robot).name}\nposes: [{{x: 0.6, y: 0, z: 0.3}}]\n"
     design.write_text(body, encoding="utf-8")
     assert runner.invoke(app, ["gate", str(design)]).exit_code == 0
     design.write_text(body + "set: {a: 0.4, b: 0.1, h: 0.3}\n", encoding="utf-8")

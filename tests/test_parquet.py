@@ -180,7 +180,7 @@ def test_nothing_is_left_behind_after_an_error(
 @pytest.mark.parametrize(
     "args",
     [
-        ["sweep", str(ROOT / "docs" / "examples" / "3-upu-sweep.yaml")],
+        ["sweep", str(ROOT / "docs" / "examples" / "3-upu-sweep.yaml"), "--root", str(ROOT)],
         ["scan", UPU, SMG, "--range", "x=0:0.1:3"],
     ],
     ids=["sweep", "two-robots"],  # closed-loop scans write it: tests/test_loop_outputs.py

@@ -14,6 +14,7 @@ import csv
 import io
 import itertools
 import json
+import shutil
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -217,8 +218,9 @@ def test_a_design_row_equals_a_separate_gate_run(tmp_path: Path, measure: str) -
 
 
 def sweep_file(tmp_path: Path, **fields: Any) -> Path:
+    shutil.copy(ROOT / "robots" / "3-upu.yaml", tmp_path)  # a sweep's paths stay inside
     data = {
-        "robot": str(ROOT / "robots" / "3-upu.yaml"),
+        "robot": "3-upu.yaml",
         "parameters": {"a": [0.20, 0.36], "b": [0.06, 0.18]},
         "sample": {"method": "lhs", "count": 6, "seed": 4},
         "workspace": {"x": [0.0, W, 7]},
@@ -338,7 +340,7 @@ def test_sweep_of_a_file_without_parameters_says_so(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("fields", "message"),
     [
-        ({"parameters": {}}, r"sweep\.yaml: parameters: \{\} should be non-empty"),
+        ({"parameters": {}}, r"sweep\.yaml:\d+: parameters: \{\} should be non-empty"),
         (
             {"parameters": {"a": [0.2, 0.4]}, "sample": None},
             r"parameters\.a: a grid of designs takes \[start, stop, count\]",
@@ -355,7 +357,7 @@ def test_sweep_of_a_file_without_parameters_says_so(tmp_path: Path) -> None:
         ),
         ({"parameters": {"a": [".nan", 0.4]}}, r"parameters\.a\.0"),
         ({"poses": [{"x": 0.1}]}, r"give exactly one of workspace, poses, poses_file"),
-        ({"margins": 0.1}, r"sweep: Additional properties are not allowed \('margins'"),
+        ({"margins": 0.1}, r"sweep\.yaml:\d+: margins: unknown key 'margins' \(expected one of"),
         ({"parameters": {"2a": [0.2, 0.4]}}, r"parameters: '2a' does not match"),
     ],
 )
@@ -410,7 +412,7 @@ def test_a_sweep_row_equals_gate_with_set_on_the_parametric_file(tmp_path: Path)
     gate.write_text(
         yaml.safe_dump(
             {
-                "robot": str(ROOT / "robots" / "3-upu.yaml"),
+                "robot": "3-upu.yaml",  # copied beside it by sweep_file
                 "workspace": workspace,
                 "margin": CLI_MARGIN,
             }

@@ -2,7 +2,7 @@
 # gated over the radial segment 0 <= x <= 0.3 (y = 0, z = 0.35). The constraint-singular
 # cylinder has radius 2|a - b| (tests/oracles.py), so the safe designs are those with
 # 2|a - b| > 0.3 (plus a band of about 0.01 that the margin adds): the line a - b = 0.15.
-# Run: gcasing sweep docs/examples/3-upu-sweep.yaml --out designs.csv --plot designs.png
+# Run: gcasing sweep docs/examples/3-upu-sweep.yaml --root . --out designs.csv --plot designs.png
 # robots/3-upu.yaml is parametric (docs/parameters.md): its parameters a, b (and h) are
 # set for each design.
 robot: ../../robots/3-upu.yaml
