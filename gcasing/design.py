@@ -46,17 +46,21 @@ WORKSPACE_PROPERTIES: dict[str, Any] = {
     "workspace": {
         "type": "object",
         "minProperties": 1,
-        "additionalProperties": {
-            "type": "array",
-            "prefixItems": [{"type": "number"}, {"type": "number"}, {"type": "number"}],
-            "minItems": 3,
-            "maxItems": 3,
+        # patternProperties, not additionalProperties: jsonschema checks those in a
+        # set's order, so the first of many errors would change from run to run
+        "patternProperties": {
+            "": {
+                "type": "array",
+                "prefixItems": [{"type": "number"}, {"type": "number"}, {"type": "number"}],
+                "minItems": 3,
+                "maxItems": 3,
+            }
         },
     },
     "poses": {
         "type": "array",
         "minItems": 1,
-        "items": {"type": "object", "additionalProperties": {"type": "number"}},
+        "items": {"type": "object", "patternProperties": {"": {"type": "number"}}},
     },
     "poses_file": {"type": "string", "minLength": 1},
 }
@@ -92,7 +96,7 @@ DESIGN_SCHEMA: dict[str, Any] = {
         "set": {
             "description": "Parameters of a parametric robot file for this gate.",
             "type": "object",
-            "additionalProperties": {"type": "number"},
+            "patternProperties": {"": {"type": "number"}},
         },
     },
 }
@@ -143,25 +147,25 @@ class Settings:
 
 @dataclass(frozen=True)
 class Located:
-    """A design (or sweep) file's data and the line of each of its elements
-    (:func:`gcasing.inputs.load_located`): every error it raises names the file, the line
-    and the key (``workspace.z.2``)."""
+    """A design (or sweep) file's data and its node graph, where the line of each
+    element is found (:func:`gcasing.inputs.line_of`): every error it raises names the
+    file, the line and the key (``workspace.z.2``)."""
 
     path: Path
     data: Any
-    lines: dict[tuple[Any, ...], int] = field(default_factory=dict)
+    root: Any = None  # the YAML node graph (gcasing.inputs.line_of), None: no lines
 
     @classmethod
     def read(cls, path: Path, what: str) -> Located:
         from gcasing import inputs
 
-        data, lines = inputs.load_located(inputs.read_text(path, what=what), str(path))
-        return cls(path, data, lines)
+        data, root = inputs.load_located(inputs.read_text(path, what=what), str(path))
+        return cls(path, data, root)
 
     def line(self, at: tuple[Any, ...]) -> int | None:
-        while at and at not in self.lines:
-            at = at[:-1]
-        return self.lines.get(at)
+        from gcasing import inputs
+
+        return inputs.line_of(self.root, at)
 
     def error(self, problem: str, at: tuple[Any, ...] = (), whole: str = "") -> DescriptionError:
         from gcasing.text import shown

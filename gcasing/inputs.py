@@ -40,7 +40,7 @@ import math
 import os
 import re
 import stat
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -63,6 +63,7 @@ __all__ = [
     "count",
     "excerpt",
     "integer",
+    "line_of",
     "load",
     "load_located",
     "number",
@@ -228,7 +229,7 @@ def excerpt(value: Any) -> str:
     >>> excerpt("1" * 100)
     "'11111111111111111111111111111111111111…"
     """
-    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 1024:
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 10_000:
         return f"an integer of about {int(value.bit_length() * math.log10(2))} digits"
     return shown(repr(value), limit=_EXCERPT)
 
@@ -280,9 +281,7 @@ def number(value: Any, what: str, *, bound: float = MAX_MAGNITUDE) -> float:
         text = value.strip()
         if not _DECIMAL.match(text):
             raise ValueError(f"{what}: {excerpt(text)} is not a decimal number")
-        result = float(text)  # never inf or nan from _DECIMAL's text but by overflow
-        if not math.isfinite(result):
-            raise ValueError(f"{what}: {excerpt(text)} is larger in magnitude than {bound:g}")
+        result = float(text)  # inf by overflow: "must be finite", below
     elif isinstance(value, bool) or not isinstance(value, int | float):
         raise ValueError(f"{what}: expected a number, got {excerpt(value)}")
     else:
@@ -401,10 +400,8 @@ def referenced(
         raise refused(f"is a special file ({shown(resolved)}): not a {what}")
     try:
         mode = os.stat(resolved).st_mode
-    except FileNotFoundError:
-        return candidate  # reading it says "no such ..."
-    except OSError as exc:
-        raise refused(f"cannot be read ({exc.strerror or exc})") from None
+    except OSError:  # missing, a name too long: opening it fails the same way, and says so
+        return candidate
     if not stat.S_ISREG(mode):
         kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
         raise refused(f"is {kind}, not a regular {what}")
@@ -470,12 +467,30 @@ def _count_nodes(text: str, file: str) -> None:
         return
 
 
+@contextlib.contextmanager
+def _collector_paused() -> Iterator[None]:
+    """The cyclic garbage collector paused while a node graph or its data is built: it
+    traverses every live object each time it runs, and runs every few hundred objects
+    made, so a graph of 450 000 nodes took 16 s to compose instead of 3 (a 1.8 MB
+    design file). A node graph has no cycles the collector is needed for meanwhile."""
+    import gc
+
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def compose(text: str, file: str) -> yaml.Node | None:
     """The node graph of a YAML document, checked (see the module docstring)."""
     _count_nodes(text, file)
     try:
         try:
-            root = yaml.compose(text, Loader=_FAST)
+            with _collector_paused():
+                root = yaml.compose(text, Loader=_FAST)
         except yaml.YAMLError:
             root = yaml.compose(text, Loader=_SAFE)
     except yaml.YAMLError as exc:
@@ -485,7 +500,8 @@ def compose(text: str, file: str) -> yaml.Node | None:
             f"nested too deeply (at most {MAX_DEPTH} levels)", file=file
         ) from None
     if root is not None:
-        _check(root, file)
+        with _collector_paused():
+            _check(root, file)
     return root
 
 
@@ -495,7 +511,8 @@ def construct(root: yaml.Node | None, file: str) -> Any:
     if root is None:
         return None
     try:
-        return _FAST("").construct_document(root)
+        with _collector_paused():
+            return _FAST("").construct_document(root)
     except yaml.YAMLError as exc:
         raise _error(exc, file) from None
 
@@ -550,30 +567,39 @@ def _check(root: yaml.Node, file: str) -> None:
                 ) from None
 
 
-def load_located(text: str, file: str) -> tuple[Any, dict[tuple[Any, ...], int]]:
-    """:func:`load`, with the line of every node: (data, path → line), a path being the
-    keys and indices from the document's root (``("workspace", "z", 2)``), a mapping
-    value's line that of its key."""
+def load_located(text: str, file: str) -> tuple[Any, yaml.Node | None]:
+    """:func:`load`, and the checked node graph it was built from, where
+    :func:`line_of` finds the line of an element when an error needs it."""
     root = compose(text, file)
-    lines: dict[tuple[Any, ...], int] = {}
-    stack: list[tuple[yaml.Node, tuple[Any, ...], int]] = []
-    if root is not None:
-        stack.append((root, (), root.start_mark.line + 1))
-    while stack:
-        node, path, line = stack.pop()
-        if path in lines:
-            continue  # an alias used again
-        lines[path] = line
+    return construct(root, file), root
+
+
+def line_of(root: yaml.Node | None, path: Sequence[Any]) -> int | None:
+    """The line of the element at ``path`` (keys and indices from the document's root,
+    ``("workspace", "z", 2)``) in the node graph ``root``: a mapping value's is its
+    key's; the nearest enclosing element's when the path goes no further."""
+    if root is None:
+        return None
+    node, line = root, root.start_mark.line + 1
+    for step in path:
         if isinstance(node, yaml.MappingNode):
-            stack.extend(
+            found = next(
                 (
-                    (v, (*path, k.value), k.start_mark.line + 1)
+                    (k, v)
                     for k, v in node.value
                     if isinstance(k, yaml.ScalarNode)
-                )
+                    and (k.value == step or str(k.value) == str(step))
+                ),
+                None,
             )
-        elif isinstance(node, yaml.SequenceNode):
-            stack.extend(
-                ((v, (*path, i), v.start_mark.line + 1) for i, v in enumerate(node.value))
-            )
-    return construct(root, file), lines
+            if found is None:
+                break
+            node, line = found[1], found[0].start_mark.line + 1
+        elif isinstance(node, yaml.SequenceNode) and isinstance(step, int):
+            if not 0 <= step < len(node.value):
+                break
+            node = node.value[step]
+            line = node.start_mark.line + 1
+        else:
+            break
+    return line

@@ -51,7 +51,7 @@ MECHANISM_SCHEMA: dict[str, Any] = {
             "type": "object",
             "minProperties": 1,
             "maxProperties": 512,
-            "additionalProperties": {"type": "number"},
+            "patternProperties": {"": {"type": "number"}},
         },
         "keyframe": _NAME,
         "base": _NAME,
@@ -123,7 +123,7 @@ def read_mechanism(path: str | Path) -> Mechanism:
     from gcasing.text import shown
 
     path = Path(path)
-    data, lines = inputs.load_located(inputs.read_text(path, what="mechanism file"), str(path))
+    data, root = inputs.load_located(inputs.read_text(path, what="mechanism file"), str(path))
     errors = sorted(first_errors(MECHANISM_SCHEMA, data), key=lambda e: list(e.absolute_path))
     if errors:
         error = errors[0]
@@ -152,7 +152,8 @@ def read_mechanism(path: str | Path) -> Mechanism:
             raise DescriptionError(str(exc), file=str(path), element=where) from None
 
     def referenced(name: str) -> Path:
-        return inputs.referenced(str(data[name]), file=path, key=name, line=lines.get((name,)))
+        line = inputs.line_of(root, (name,))
+        return inputs.referenced(str(data[name]), file=path, key=name, line=line)
 
     configuration = data.get("configuration")
     return Mechanism(

@@ -83,11 +83,8 @@ SWEEP_SCHEMA: dict[str, Any] = {
             "type": "object",
             "minProperties": 1,
             "propertyNames": {"pattern": "^[A-Za-z_][A-Za-z0-9_]*$"},
-            "additionalProperties": {
-                "type": "array",
-                "items": {"type": "number"},
-                "minItems": 2,
-                "maxItems": 3,
+            "patternProperties": {  # not additionalProperties: see design.py
+                "": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 3}
             },
         },
         "sample": {

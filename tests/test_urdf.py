@@ -600,12 +600,13 @@ def test_example_robot_data_missing(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def chain_urdf_with(tmp_path: Path, old: str, new: str) -> str:
-    """tests/data/urdf/chain.urdf with one attribute changed, written to ``tmp_path``."""
+    """tests/data/urdf/chain.urdf with one attribute changed, written to ``tmp_path``: its
+    name there (a description's URDF path stays inside its folder, here ``tmp_path``)."""
     text = (DATA / "urdf" / "chain.urdf").read_text(encoding="utf-8")
     assert text.count(old) == 1
     path = tmp_path / "changed.urdf"
     path.write_text(text.replace(old, new), encoding="utf-8")
-    return str(path)
+    return path.name
 
 
 @pytest.mark.parametrize(
@@ -649,7 +650,7 @@ def test_non_finite_urdf_numbers_name_the_file_joint_and_attribute(
 ) -> None:
     file = chain_urdf_with(tmp_path, old, new)
     with pytest.raises(DescriptionError, match=re.escape(problem)) as info:
-        load_text(describe(chain(file=file)), file=INLINE, base_dir=DATA)
+        load_text(describe(chain(file=file)), file=INLINE, base_dir=tmp_path)
     message = str(info.value)
     assert message.startswith(f"{INLINE}:") and "\n" not in message
     assert f"leg 'L1', urdf, file: URDF '{file}' has an unusable number: {problem}" in message
@@ -658,7 +659,7 @@ def test_non_finite_urdf_numbers_name_the_file_joint_and_attribute(
 def test_a_huge_urdf_limit_is_no_limit(tmp_path: Path) -> None:
     # Some files write -1e16 for "no limit" (example-robot-data's iris): only compared.
     file = chain_urdf_with(tmp_path, 'lower="-0.1" upper="0.1"', 'lower="-1e16" upper="1e16"')
-    robot = load_text(describe(chain(file=file, configuration={"j3": 5.0})), base_dir=DATA)
+    robot = load_text(describe(chain(file=file, configuration={"j3": 5.0})), base_dir=tmp_path)
     assert robot.legs[0].joints[2].point[2] == pytest.approx(0.25)
 
 
