@@ -754,8 +754,12 @@ def find_sidecar(path: Path) -> Path | None:
     ``<stem>.yaml``, else the one YAML file (``.yaml``, ``.yml``) of its folder with a
     top-level ``closed_loop:`` key (Gepetto's loader takes the sidecar's name from its
     robot list, e.g. ``true_talos_2_legs``: ``talos_full_v2.urdf`` + ``robot.yaml``);
-    ``None`` when there is none. Several such YAML files are a one-line error."""
+    ``None`` when there is none. Several such YAML files are a one-line error. Each is
+    a file of the URDF's folder tree (:func:`gcasing.inputs.referenced`): a link leading
+    out of it, a FIFO or a device named like a sidecar is refused."""
     for candidate in (path.with_name("robot.yaml"), path.with_suffix(".yaml")):
+        if os.path.lexists(candidate):
+            inputs.referenced(candidate.name, file=path, key="loop sidecar", what="sidecar")
         if candidate.is_file():
             return candidate
     found: list[Path] = []
@@ -766,6 +770,10 @@ def find_sidecar(path: Path) -> Path | None:
                     break
                 name = entry.name
                 if not name.lower().endswith((".yaml", ".yml")) or not entry.is_file():
+                    continue
+                try:
+                    inputs.referenced(name, file=path, key="loop sidecar")
+                except DescriptionError:  # a link out of the folder: not its sidecar
                     continue
                 if entry.stat().st_size > _MAX_SIDECAR_BYTES:
                     continue

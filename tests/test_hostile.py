@@ -588,6 +588,9 @@ LOOP_GRID = ["scan", "{dir}/robot.urdf", "--range", "mot1=0:0.1:3"]
 KNEE_SCAN = ["scan", str(KNEE_XML), *KNEE_OPTIONS, "--range", "left-knee=-1:-0.9:2"]
 
 
+ROOTED = ["--root", str(ROOT)]  # the designs below name files of the repository by absolute path
+
+
 def knee_design(**fields: str) -> str:
     lines = [f"robot: {KNEE_XML}", "workspace:", "  left-knee: [-1.2, -0.6, 3]"]
     lines += [f"{k}: {v}" for k, v in fields.items()]
@@ -641,7 +644,7 @@ CASES += [
     ),
     Case(
         "loop-gate-actuated-unknown",
-        ["gate", "{dir}/d.yaml"],
+        ["gate", "{dir}/d.yaml", *ROOTED],
         ["d.yaml", "actuated", "'nope'", "closed_chain.xml"],
         {
             "d.yaml": lambda: knee_design(
@@ -651,19 +654,19 @@ CASES += [
     ),
     Case(
         "loop-gate-actuated-not-a-list",
-        ["gate", "{dir}/d.yaml"],
+        ["gate", "{dir}/d.yaml", *ROOTED],
         ["d.yaml", "actuated", "not of type 'array'"],
         {"d.yaml": lambda: knee_design(base="left-hip-pitch", actuated="left-knee")},
     ),
     Case(
         "loop-gate-platform-unknown",
-        ["gate", "{dir}/d.yaml"],
+        ["gate", "{dir}/d.yaml", *ROOTED],
         ["d.yaml", "platform", "no link 'left-tarsu'", "did you mean 'left-tarsus'"],
         {"d.yaml": lambda: knee_design(platform="left-tarsu", actuated="[left-knee]")},
     ),
     Case(
         "robot-gate-actuated",
-        ["gate", "{dir}/d.yaml"],
+        ["gate", "{dir}/d.yaml", *ROOTED],
         ["d.yaml", "actuated", "closed-loop robot files"],
         {"d.yaml": lambda: f"robot: {UPU}\nactuated: [P1]\nworkspace: {{z: [0.3, 0.4, 2]}}\n"},
     ),
@@ -736,7 +739,7 @@ CASES += [
 ]
 
 # --- design sweeps (issue #13) ---------------------------------------------------------
-SWEEP = ["sweep", "{dir}/s.yaml", "--workers", "1"]
+SWEEP = ["sweep", "{dir}/s.yaml", "--workers", "1", *ROOTED]
 
 
 def sweep(body: str) -> dict[str, str]:

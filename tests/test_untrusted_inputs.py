@@ -309,3 +309,13 @@ def test_a_robot_with_an_error_in_every_item_stops_after_a_few(
     with pytest.raises(InvalidValueError, match=r"task, item #1: invalid value 'q0'"):
         load_text(text, file="r.yaml")
     assert counted_errors == [schemas.MAX_ERRORS]
+
+
+def test_a_loop_sidecar_linked_out_of_the_urdfs_folder_is_refused(tmp_path: Path) -> None:
+    shutil.copytree(FIVEBAR, tmp_path / "5bar")
+    sidecar = tmp_path / "5bar" / "robot.yaml"
+    sidecar.unlink()
+    sidecar.symlink_to(FIVEBAR / "robot.yaml")  # the same text, outside the folder
+    line = one_line("check", tmp_path / "5bar" / "robot.urdf")
+    assert "robot.urdf: loop sidecar: 'robot.yaml' leads out of the folder" in line
+    assert run("check", tmp_path / "5bar" / "robot.urdf", "--root", FIVEBAR)[0] == 0
