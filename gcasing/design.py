@@ -110,6 +110,8 @@ class Workspace:
     ranges: list[str] = field(default_factory=list)
     pose_list: list[dict[str, float]] = field(default_factory=list)
     poses_file: Path | None = None
+    origin: dict[str, tuple[str, int | None]] = field(default_factory=dict, compare=False)
+    """Where each grid coordinate is written (file, line), for its errors."""
 
     def poses(self, robot: Robot) -> Iterator[Any]:
         """The poses of a list or a pose file, as :func:`gcasing.poses.read_poses` gives
@@ -126,6 +128,15 @@ class Workspace:
         if self.ranges:
             from gcasing.poses import grid_from_ranges
 
+            for name, (file, line) in self.origin.items():
+                if name not in robot.task:  # in the file's words, not a --range's
+                    raise DescriptionError(
+                        f"{name!r} is not a task coordinate of {robot.name} "
+                        f"(task coordinates: {', '.join(robot.task)})",
+                        file=file,
+                        line=line,
+                        element=f"workspace.{name}",
+                    )
             return grid_from_ranges(self.ranges, robot)
         return self.poses(robot)
 
@@ -262,6 +273,7 @@ def read_workspace(file: Located) -> Workspace:
         ranges=[f"{n}={a!r}:{b!r}:{c}" for n, (a, b, c) in workspace.items()],
         pose_list=pose_list,
         poses_file=file.path_at("poses_file") if "poses_file" in data else None,
+        origin={n: (str(file.path), file.line(("workspace", n))) for n in workspace},
     )
 
 
@@ -292,10 +304,12 @@ class Design:
     actuated: tuple[str, ...] | None = None
     overrides: dict[str, float] = field(default_factory=dict)
     """Parameters of the robot file set for this gate (``set``; docs/parameters.md)."""
+    origin: dict[str, tuple[str, int | None]] = field(default_factory=dict, compare=False)
+    """Where each grid coordinate is written (:attr:`Workspace.origin`)."""
 
     @property
     def workspace(self) -> Workspace:
-        return Workspace(self.ranges, self.pose_list, self.poses_file)
+        return Workspace(self.ranges, self.pose_list, self.poses_file, self.origin)
 
     def poses(self, robot: Robot) -> Iterator[Any]:
         """The poses to check, as :func:`gcasing.poses.read_poses` gives them (a pose
@@ -325,4 +339,5 @@ def read_design(path: str | Path) -> Design:
         platform=data.get("platform"),
         actuated=tuple(data["actuated"]) if "actuated" in data else None,
         overrides={str(k): file.number(v, ("set", k)) for k, v in (data.get("set") or {}).items()},
+        origin=workspace.origin,
     )

@@ -319,3 +319,10 @@ def test_a_loop_sidecar_linked_out_of_the_urdfs_folder_is_refused(tmp_path: Path
     line = one_line("check", tmp_path / "5bar" / "robot.urdf")
     assert "robot.urdf: loop sidecar: 'robot.yaml' leads out of the folder" in line
     assert run("check", tmp_path / "5bar" / "robot.urdf", "--root", FIVEBAR)[0] == 0
+
+
+def test_a_workspace_coordinate_the_robot_lacks_names_the_line_not_a_range(repo: Path) -> None:
+    path = design(repo, "robot: upu.yaml\nworkspace:\n  z: [0.3, 0.4, 2]\n  q: [0, 1, 1e1]\n")
+    line = one_line("gate", path)
+    assert line.startswith(f"gcasing: {path}:4: workspace.q: 'q' is not a task coordinate")
+    assert "range" not in line and "1e1" not in line and "10" not in line
