@@ -1898,6 +1898,7 @@ def explain(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Explain one pose in full: every leg's joint screws and wrenches, the governing
@@ -1943,7 +1944,7 @@ def explain(
             typer.echo(report.explain_text(robot, result))
         return 0 if result.passes("sigma_ratio", 0.0) else 1
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 @app.command()

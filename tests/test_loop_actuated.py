@@ -115,7 +115,7 @@ def test_a_wrong_joint_or_link_is_one_line_with_a_suggestion(tmp_path: Path) -> 
         (unnamed, "d.yaml: actuated: names a sub-mechanism's actuators: give its base"),
     ]:
         design.write_text(written, encoding="utf-8")
-        assert says in _one_line("gate", design)
+        assert says in _one_line("gate", design, "--root", ROOT)  # absolute paths inside
 
 
 def test_actuated_is_refused_for_robot_files(tmp_path: Path) -> None:
