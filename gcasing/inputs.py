@@ -384,14 +384,16 @@ def referenced(
     allowed = f"the folder '{shown(here)}'" + ("" if top is None else f" or '{shown(top)}'")
     hint = "" if top is not None else "; --root DIR allows a parent"
     absolute = os.path.isabs(value) or value.startswith(("/", "\\"))
-    if "\x00" in value or (absolute and top is None):
+    if "\x00" in value:
+        raise refused("holds a NUL character: not a path")
+    if absolute and top is None:
         raise refused(f"is an absolute path (paths in a file are relative to its folder{hint})")
     candidate = here / value  # an absolute value: itself, allowed only inside the root
     try:
         resolved = candidate.resolve()
         inside = [here.resolve()] + ([top] if top is not None else [])
     except (OSError, RuntimeError) as exc:  # a loop of links, a name too long
-        raise refused(f"cannot be resolved ({exc})") from None
+        raise refused(f"cannot be resolved ({shown(exc, limit=120)})") from None
     if not any(resolved.is_relative_to(t) for t in inside):
         raise refused(f"leads out of {allowed} (paths in a file stay inside its folder{hint})")
     if absolute and not resolved.is_relative_to(top):  # type: ignore[arg-type]
