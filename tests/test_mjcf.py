@@ -423,7 +423,7 @@ def test_cassie_home_keyframe_is_regular_and_qpos0_is_out_of_range(tmp_path: Pat
     assert "no keyframe 'hom' in cassie.xml (did you mean 'home'?) (keyframes: home)" in line
     mechanism = tmp_path / "cassie.yaml"
     mechanism.write_text(f"gcasing: 1\nmjcf: {CASSIE}\nkeyframe: home\n")
-    assert _run("check", mechanism)[0] == 0
+    assert _run("check", str(mechanism), "--root", str(MENAGERIE))[0] == 0  # its absolute path
 
 
 def test_a_scan_row_outside_a_range_is_marked(tmp_path: Path) -> None:
