@@ -213,6 +213,18 @@ ProgressOpt = Annotated[
         "--progress/--no-progress", help="Progress bar on stderr (default: if a terminal)."
     ),
 ]
+RootOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--root",
+        help="A directory the paths written in the files read may lead into (robot, "
+        "poses_file, urdf, loops); by default each stays inside its file's folder.",
+        metavar="DIR",
+        exists=True,
+        file_okay=False,
+        dir_okay=True,
+    ),
+]
 SetOpt = Annotated[
     list[str] | None,
     typer.Option(
@@ -303,23 +315,26 @@ def _fail(message: str) -> typer.Exit:
     return typer.Exit(2)
 
 
-def _run(debug: bool, body: Any) -> None:
+def _run(debug: bool, body: Any, root: Path | None = None) -> None:
     """Run ``body``; a GcasingError becomes one stderr line and exit code 2, Ctrl-C one
     line and exit code 130, SIGTERM one line and exit code 143, and a reader closing
     standard output early exit code 141 (as a process stopped by SIGPIPE). However it
-    ends, its temporary files are removed (:func:`gcasing.outputs.session`)."""
+    ends, its temporary files are removed (:func:`gcasing.outputs.session`). Paths
+    written in files may lead into ``root`` (``--root``: :func:`gcasing.inputs.rooted`)."""
     from gcasing import outputs
 
     with outputs.session():
-        _run_body(debug, body)
+        _run_body(debug, body, root)
 
 
-def _run_body(debug: bool, body: Any) -> None:
+def _run_body(debug: bool, body: Any, root: Path | None = None) -> None:
+    from gcasing import inputs
     from gcasing.errors import GcasingError
     from gcasing.outputs import Terminated
 
     try:
-        code = body()
+        with inputs.rooted(root):
+            code = body()
     except KeyboardInterrupt:
         if debug:
             raise
@@ -1420,6 +1435,7 @@ def check(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Check poses (default: the home pose) for singularity, and say which kind and why.
@@ -1471,7 +1487,7 @@ def check(
         )
         return _exit_code(outcomes)
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 @app.command()
@@ -1532,6 +1548,7 @@ def scan(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Scan a grid of task coordinates (or a pose file), following one working mode.
@@ -1655,7 +1672,7 @@ def scan(
                 _write_plot(target, report.plot_map, outcome.robot.name, grid, data, units)
         return _exit_code(outcomes)
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 def _check_parquet(out: Path, robots: Sequence[Path]) -> None:
@@ -1918,6 +1935,7 @@ def explain(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Explain one pose in full: every leg's joint screws and wrenches, the governing
@@ -1963,7 +1981,7 @@ def explain(
             typer.echo(report.explain_text(robot, result))
         return 0 if result.passes("sigma_ratio", 0.0) else 1
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 @app.command()
@@ -1976,6 +1994,7 @@ def gate(
     ],
     fmt: FormatOpt = Format.table,
     settings: SetOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Gate a robot design in CI from one file: robot, workspace box or pose list,
@@ -2016,7 +2035,7 @@ def gate(
             outcome.discard()
         return _exit_code([outcome])
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 def _design_keys(spec: Any) -> None:
@@ -2141,6 +2160,7 @@ def sweep(
         ),
     ] = None,
     progress: ProgressOpt = None,
+    root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
     """Sweep a robot's design parameters: one gate per design (a grid of designs or a
@@ -2371,7 +2391,7 @@ def sweep(
             )
         return 0 if failed == 0 else 1
 
-    _run(debug, body)
+    _run(debug, body, root)
 
 
 def _cluster_client(address: str) -> Any:

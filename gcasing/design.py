@@ -20,7 +20,7 @@ list of joints, for files that declare none).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,7 @@ __all__ = [
     "SETTING_PROPERTIES",
     "WORKSPACE_PROPERTIES",
     "Design",
+    "Located",
     "Settings",
     "Workspace",
     "check_schema",
@@ -45,17 +46,21 @@ WORKSPACE_PROPERTIES: dict[str, Any] = {
     "workspace": {
         "type": "object",
         "minProperties": 1,
-        "additionalProperties": {
-            "type": "array",
-            "prefixItems": [{"type": "number"}, {"type": "number"}, {"type": "integer"}],
-            "minItems": 3,
-            "maxItems": 3,
+        # patternProperties, not additionalProperties: jsonschema checks those in a
+        # set's order, so the first of many errors would change from run to run
+        "patternProperties": {
+            "": {
+                "type": "array",
+                "prefixItems": [{"type": "number"}, {"type": "number"}, {"type": "number"}],
+                "minItems": 3,
+                "maxItems": 3,
+            }
         },
     },
     "poses": {
         "type": "array",
         "minItems": 1,
-        "items": {"type": "object", "additionalProperties": {"type": "number"}},
+        "items": {"type": "object", "patternProperties": {"": {"type": "number"}}},
     },
     "poses_file": {"type": "string", "minLength": 1},
 }
@@ -91,7 +96,7 @@ DESIGN_SCHEMA: dict[str, Any] = {
         "set": {
             "description": "Parameters of a parametric robot file for this gate.",
             "type": "object",
-            "additionalProperties": {"type": "number"},
+            "patternProperties": {"": {"type": "number"}},
         },
     },
 }
@@ -105,6 +110,8 @@ class Workspace:
     ranges: list[str] = field(default_factory=list)
     pose_list: list[dict[str, float]] = field(default_factory=list)
     poses_file: Path | None = None
+    origin: dict[str, tuple[str, int | None]] = field(default_factory=dict, compare=False)
+    """Where each grid coordinate is written (file, line), for its errors."""
 
     def poses(self, robot: Robot) -> Iterator[Any]:
         """The poses of a list or a pose file, as :func:`gcasing.poses.read_poses` gives
@@ -121,6 +128,15 @@ class Workspace:
         if self.ranges:
             from gcasing.poses import grid_from_ranges
 
+            for name, (file, line) in self.origin.items():
+                if name not in robot.task:  # in the file's words, not a --range's
+                    raise DescriptionError(
+                        f"{name!r} is not a task coordinate of {robot.name} "
+                        f"(task coordinates: {', '.join(robot.task)})",
+                        file=file,
+                        line=line,
+                        element=f"workspace.{name}",
+                    )
             return grid_from_ranges(self.ranges, robot)
         return self.poses(robot)
 
@@ -140,65 +156,134 @@ class Settings:
     tolerance: float = 1e-9
 
 
+@dataclass(frozen=True)
+class Located:
+    """A design (or sweep) file's data and its node graph, where the line of each
+    element is found (:func:`gcasing.inputs.line_of`): every error it raises names the
+    file, the line and the key (``workspace.z.2``)."""
+
+    path: Path
+    data: Any
+    root: Any = None  # the YAML node graph (gcasing.inputs.line_of), None: no lines
+
+    @classmethod
+    def read(cls, path: Path, what: str) -> Located:
+        from gcasing import inputs
+
+        data, root = inputs.load_located(inputs.read_text(path, what=what), str(path))
+        return cls(path, data, root)
+
+    def line(self, at: tuple[Any, ...]) -> int | None:
+        from gcasing import inputs
+
+        return inputs.line_of(self.root, at)
+
+    def error(self, problem: str, at: tuple[Any, ...] = (), whole: str = "") -> DescriptionError:
+        from gcasing.text import shown
+
+        element = ".".join(shown(p, limit=40) for p in at) or whole
+        return DescriptionError(problem, file=str(self.path), line=self.line(at), element=element)
+
+    def number(self, value: Any, at: tuple[Any, ...]) -> float:
+        """The one check of a number (the schema's bounds let a NaN through):
+        :func:`gcasing.inputs.number`."""
+        from gcasing import inputs
+
+        try:
+            return inputs.number(value, "value")
+        except ValueError as exc:
+            raise self.error(str(exc).removeprefix("value: "), at) from None
+
+    def count(self, value: Any, at: tuple[Any, ...], least: int = 1) -> int:
+        """A count (grid points, designs): :func:`gcasing.inputs.count` (``3``, ``3.0``
+        and ``1e1`` when whole), at least ``least``."""
+        from gcasing import inputs
+
+        try:
+            return inputs.count(value, "value", least=least)
+        except ValueError as exc:
+            raise self.error(str(exc).removeprefix("value: "), at) from None
+
+    def path_at(self, key: str) -> Path:
+        """The file the path under ``key`` names: :func:`gcasing.inputs.referenced`."""
+        from gcasing import inputs
+
+        return inputs.referenced(
+            str(self.data[key]), file=self.path, key=key, line=self.line((key,))
+        )
+
+    def check_schema(self, schema: dict[str, Any], whole: str = "design") -> None:
+        """The first schema error (:func:`gcasing.schemas.first_errors`, bounded) as a
+        one-line DescriptionError naming its line and element (``whole`` for the mapping
+        itself)."""
+        from gcasing.schemas import first_errors
+        from gcasing.text import shown
+
+        errors = first_errors(schema, self.data)
+        if not errors:
+            return
+        error = min(errors, key=lambda e: (self.line(tuple(e.absolute_path)) or 0, e.path))
+        at = tuple(error.absolute_path)
+        if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+            allowed = sorted(error.schema.get("properties", {}))
+            extra = next(k for k in error.instance if k not in allowed)
+            raise self.error(
+                f"unknown key {shown(extra, limit=40)!r}"
+                + (f" (expected one of: {', '.join(allowed)})" if allowed else ""),
+                (*at, extra),
+                whole,
+            )
+        raise self.error(shown(error.message, limit=200), at, whole)
+
+
 def check_schema(data: Any, schema: dict[str, Any], path: Path, whole: str = "design") -> None:
     """The first schema error of ``data`` as a one-line DescriptionError naming its element
-    (``whole`` for the mapping itself)."""
-    import jsonschema
-
-    validator = jsonschema.Draft202012Validator(schema)
-    errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
-    if errors:
-        error = errors[0]
-        where = ".".join(str(p) for p in error.absolute_path) or whole
-        raise DescriptionError(error.message, file=str(path), element=where)
+    (``whole`` for the mapping itself): :meth:`Located.check_schema` without lines."""
+    Located(path, data).check_schema(schema, whole)
 
 
-def number_reader(path: Path) -> Callable[[Any, str], float]:
-    """The one check of a number read from ``path`` (the schema's bounds let a NaN
-    through): :func:`gcasing.inputs.number`, its error naming the file."""
-    from gcasing import inputs
-
-    def number(value: Any, where: str) -> float:
-        try:
-            return inputs.number(value, where)
-        except ValueError as exc:
-            raise DescriptionError(str(exc), file=str(path)) from None
-
-    return number
-
-
-def read_workspace(data: dict[str, Any], path: Path) -> Workspace:
-    """The workspace of a validated design (or sweep) mapping read from ``path``."""
-    number = number_reader(path)
+def read_workspace(file: Located) -> Workspace:
+    """The workspace of a validated design (or sweep) file: counts whole (``3``, ``3.0``,
+    ``1e1``), numbers checked, the pose file inside the file's tree."""
+    data = file.data
     workspace = {
-        name: (number(a, f"workspace.{name}.0"), number(b, f"workspace.{name}.1"), count)
+        name: (
+            file.number(a, ("workspace", name, 0)),
+            file.number(b, ("workspace", name, 1)),
+            file.count(count, ("workspace", name, 2)),
+        )
         for name, (a, b, count) in (data.get("workspace") or {}).items()
     }
     pose_list = [
-        {str(k): number(v, f"poses.{i}.{k}") for k, v in p.items()}
+        {str(k): file.number(v, ("poses", i, k)) for k, v in p.items()}
         for i, p in enumerate(data.get("poses", []))
     ]
+    from gcasing.poses import MAX_POSES
+
+    if math.prod(c for _, _, c in workspace.values()) > MAX_POSES:
+        raise file.error(f"the grid would hold more than {MAX_POSES:.0e} poses", ("workspace",))
     sources = [k for k in ("workspace", "poses", "poses_file") if k in data]
     if len(sources) != 1:
-        raise DescriptionError(
+        raise file.error(
             "give exactly one of workspace, poses, poses_file"
             + (f" (got {', '.join(sources)})" if sources else ""),
-            file=str(path),
+            (sources[1],) if len(sources) > 1 else (),
         )
     return Workspace(
         ranges=[f"{n}={a!r}:{b!r}:{c}" for n, (a, b, c) in workspace.items()],
         pose_list=pose_list,
-        poses_file=path.parent / data["poses_file"] if "poses_file" in data else None,
+        poses_file=file.path_at("poses_file") if "poses_file" in data else None,
+        origin={n: (str(file.path), file.line(("workspace", n))) for n in workspace},
     )
 
 
-def read_settings(data: dict[str, Any], path: Path) -> Settings:
-    """The margin, measure and tolerance of a validated design (or sweep) mapping."""
-    number = number_reader(path)
+def read_settings(file: Located) -> Settings:
+    """The margin, measure and tolerance of a validated design (or sweep) file."""
+    data = file.data
     return Settings(
-        margin=number(data["margin"], "margin") if "margin" in data else 0.0,
+        margin=file.number(data["margin"], ("margin",)) if "margin" in data else 0.0,
         measure=str(data.get("measure", "sigma_ratio")),
-        tolerance=number(data["tolerance"], "tolerance") if "tolerance" in data else 1e-9,
+        tolerance=file.number(data["tolerance"], ("tolerance",)) if "tolerance" in data else 1e-9,
     )
 
 
@@ -219,10 +304,12 @@ class Design:
     actuated: tuple[str, ...] | None = None
     overrides: dict[str, float] = field(default_factory=dict)
     """Parameters of the robot file set for this gate (``set``; docs/parameters.md)."""
+    origin: dict[str, tuple[str, int | None]] = field(default_factory=dict, compare=False)
+    """Where each grid coordinate is written (:attr:`Workspace.origin`)."""
 
     @property
     def workspace(self) -> Workspace:
-        return Workspace(self.ranges, self.pose_list, self.poses_file)
+        return Workspace(self.ranges, self.pose_list, self.poses_file, self.origin)
 
     def poses(self, robot: Robot) -> Iterator[Any]:
         """The poses to check, as :func:`gcasing.poses.read_poses` gives them (a pose
@@ -231,17 +318,17 @@ class Design:
 
 
 def read_design(path: str | Path) -> Design:
-    """Read and validate a design file; a problem raises a one-line DescriptionError."""
-    path = Path(path)
-    from gcasing import inputs
-
-    data = inputs.load(inputs.read_text(path, what="design file"), str(path))
-    check_schema(data, DESIGN_SCHEMA, path)
-    settings = read_settings(data, path)
-    workspace = read_workspace(data, path)
+    """Read and validate a design file; a problem raises a one-line DescriptionError
+    naming the file, the line and the key. The paths it names stay inside its folder's
+    tree (or ``--root``: :func:`gcasing.inputs.referenced`)."""
+    file = Located.read(Path(path), "design file")
+    file.check_schema(DESIGN_SCHEMA)
+    data = file.data
+    settings = read_settings(file)
+    workspace = read_workspace(file)
     return Design(
-        path=path,
-        robot=path.parent / data["robot"],
+        path=file.path,
+        robot=file.path_at("robot"),
         ranges=workspace.ranges,
         pose_list=workspace.pose_list,
         poses_file=workspace.poses_file,
@@ -251,7 +338,6 @@ def read_design(path: str | Path) -> Design:
         base=data.get("base"),
         platform=data.get("platform"),
         actuated=tuple(data["actuated"]) if "actuated" in data else None,
-        overrides={
-            str(k): number_reader(path)(v, f"set.{k}") for k, v in (data.get("set") or {}).items()
-        },
+        overrides={str(k): file.number(v, ("set", k)) for k, v in (data.get("set") or {}).items()},
+        origin=workspace.origin,
     )

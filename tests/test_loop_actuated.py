@@ -115,7 +115,7 @@ def test_a_wrong_joint_or_link_is_one_line_with_a_suggestion(tmp_path: Path) -> 
         (unnamed, "d.yaml: actuated: names a sub-mechanism's actuators: give its base"),
     ]:
         design.write_text(written, encoding="utf-8")
-        assert says in _one_line("gate", design)
+        assert says in _one_line("gate", design, "--root", ROOT)  # absolute paths inside
 
 
 def test_actuated_is_refused_for_robot_files(tmp_path: Path) -> None:
@@ -129,5 +129,5 @@ def test_actuated_is_refused_for_robot_files(tmp_path: Path) -> None:
         assert "--actuated P1" in line and "closed-loop files" in line
     design = tmp_path / "d.yaml"
     design.write_text(f"robot: {upu}\nactuated: [P1]\nworkspace: {{z: [0.3, 0.4, 2]}}\n")
-    line = _one_line("gate", design)
+    line = _one_line("gate", design, "--root", ROOT)  # the robot's absolute path: inside
     assert "d.yaml: actuated: is for closed-loop robot files" in line
