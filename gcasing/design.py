@@ -130,8 +130,10 @@ class Workspace:
 
             for name, (file, line) in self.origin.items():
                 if name not in robot.task:  # in the file's words, not a --range's
+                    from gcasing.inputs import excerpt
+
                     raise DescriptionError(
-                        f"{name!r} is not a task coordinate of {robot.name} "
+                        f"{excerpt(name)} is not a task coordinate of {robot.name} "
                         f"(task coordinates: {', '.join(robot.task)})",
                         file=file,
                         line=line,

@@ -20,6 +20,7 @@ from typing import overload
 import numpy as np
 
 from gcasing.errors import GcasingError
+from gcasing.inputs import excerpt
 from gcasing.model import Robot
 
 __all__ = [
@@ -197,11 +198,11 @@ def _csv_header(
     for column in header:
         if column not in robot.task:
             raise PoseInputError(
-                f"{where}: column {column!r} is not a task coordinate of {robot.name} "
+                f"{where}: column {excerpt(column)} is not a task coordinate of {robot.name} "
                 f"(task coordinates: {', '.join(robot.task)})"
             )
         if header.count(column) > 1:
-            raise PoseInputError(f"{where}: column {column!r} is given twice")
+            raise PoseInputError(f"{where}: column {excerpt(column)} is given twice")
     return header, where
 
 
@@ -247,13 +248,13 @@ def _poses_from_yaml(text: str, path: Path, robot: Robot) -> list[Pose | PoseInp
     for index, item in enumerate(data, start=1):
         where = f"{path}: pose #{index}"
         if not isinstance(item, dict):
-            out.append(PoseInputError(f"{where}: expected a mapping, got {item!r}"))
+            out.append(PoseInputError(f"{where}: expected a mapping, got {excerpt(item)}"))
             continue
         unknown = [k for k in item if k not in robot.task]
         if unknown:
             out.append(
                 PoseInputError(
-                    f"{where}: {unknown[0]!r} is not a task coordinate "
+                    f"{where}: {excerpt(unknown[0])} is not a task coordinate "
                     f"(task coordinates: {', '.join(robot.task)})"
                 )
             )

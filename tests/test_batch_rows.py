@@ -43,7 +43,10 @@ BAD = {
 
 
 def run(*args: str) -> tuple[int, str, str]:
-    result = runner.invoke(app, list(args))
+    """An in-process run; a gate or sweep may read the repository's robots (``--root``:
+    its design files here are written in tmp_path, naming them by absolute path)."""
+    rooted = ["--root", str(ROOT)] if args and args[0] in ("gate", "sweep") else []
+    result = runner.invoke(app, [*args, *rooted])
     return result.exit_code, result.stdout, result.stderr
 
 
@@ -227,7 +230,10 @@ def test_a_cluster_that_cannot_be_used_is_one_line_exit_2_and_quick(tmp_path: Pa
     begin = time.monotonic()
     started = {
         address: subprocess.Popen(
-            [sys.executable, "-c", "from gcasing.cli import app; app()", "sweep", str(design)],
+            [
+                *(sys.executable, "-c", "from gcasing.cli import app; app()"),
+                *("sweep", str(design), "--root", str(ROOT)),
+            ],
             cwd=ROOT,
             env={**os.environ, "GCASING_CLUSTER": address},
             stdout=subprocess.PIPE,
@@ -297,4 +303,4 @@ def test_a_gate_over_an_empty_grid_exits_2(tmp_path: Path) -> None:
     design = tmp_path / "gate.yaml"
     design.write_text(f"robot: {UPU}\nworkspace:\n  x: [0, 0.1, 0]\n", encoding="utf-8")
     code, out, err = run("gate", str(design))
-    assert (code, out) == (2, "") and "count must be at least 1" in err
+    assert (code, out) == (2, "") and "workspace.x.2: a count is at least 1, got 0" in err

@@ -735,7 +735,7 @@ CASES: list[Case] = [
         "pose-value-in-row",
         ["scan", "{upu}", "--poses", "{dir}/p.csv"],
         1,
-        {"p.csv": "x,y,z\n0,0,0.35\n\x1b]8;;https://evil.example/\x07FORGED,0,0.3\n"},
+        {"p.csv": "x,y,z\n0,0,0.35\nFORGED\x1b]8;;https://evil.example/\x07,0,0.3\n"},
         shows=SHOWN,
     ),
     # --- 3. an error line quotes a short, escaped excerpt of a file's content ----------

@@ -37,8 +37,10 @@ GCASING = [sys.executable, "-c", "from gcasing.cli import app; app()"]
 
 
 def _run(*args: str | Path) -> tuple[int, str]:
-    """Exit code and standard error of an in-process run."""
-    result = CliRunner().invoke(app, [str(a) for a in args])
+    """Exit code and standard error of an in-process run (a sweep may read the
+    repository's robot: ``--root``, its files here naming it by absolute path)."""
+    rooted = ["--root", str(ROOT)] if args and args[0] == "sweep" else []
+    result = CliRunner().invoke(app, [*(str(a) for a in args), *rooted])
     return result.exit_code, result.stderr
 
 
@@ -202,7 +204,7 @@ def test_an_output_never_names_an_input(tmp_path: Path, case: str, option: str) 
         target = tmp_path / f"sweep{suffix}"
         target.symlink_to(sweep.name)
         args = ["sweep", sweep, "--workers", "1"]
-    args += [option, target]
+    args += [option, target, *(["--root", ROOT] if args[0] == "sweep" else [])]
     result = CliRunner().invoke(app, [str(a) for a in args])
     code, err = result.exit_code, result.stderr
     line = _one_line(err)
