@@ -1283,7 +1283,8 @@ def runs(
     chosen = {
         item.callspec.params["case"].id
         for item in request.session.items
-        if hasattr(item, "callspec") and "case" in item.callspec.params
+        if hasattr(item, "callspec")
+        and isinstance(item.callspec.params.get("case"), Case)  # this module's cases
     }
     cases = sorted((c for c in CASES if c.id in chosen), key=lambda c: -c.seconds)
     root = tmp_path_factory.mktemp("pull-request")
