@@ -243,27 +243,14 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
             shutil.copytree(extra, here / extra.name)
 
     # Bad input whose error line quotes text from the file.
-    files["bad_key"] = here / f"badkey{HOSTILE_FILE}.yaml"
-    files["bad_key"].write_text(
-        (DATA / "explicit" / "3-upu.yaml")
-        .read_text(encoding="utf-8")
-        .replace("units: m", f"units: m\n{_yaml(HOSTILE)}: 1", 1),
-        encoding="utf-8",
-    )
-    files["bad_value"] = here / f"badvalue{HOSTILE_FILE}.yaml"
-    files["bad_value"].write_text(
-        (DATA / "explicit" / "3-upu.yaml")
-        .read_text(encoding="utf-8")
-        .replace("units: m", f"units: {_yaml(HOSTILE)}", 1),
-        encoding="utf-8",
-    )
-    files["nul"] = here / f"nul{HOSTILE_FILE}.yaml"
-    files["nul"].write_text(
-        (DATA / "explicit" / "3-upu.yaml")
-        .read_text(encoding="utf-8")
-        .replace("name: 3-UPU (Tsai)", "name: 3-UPU\x00::error::nul", 1),
-        encoding="utf-8",
-    )
+    upu = (DATA / "explicit" / "3-upu.yaml").read_text(encoding="utf-8")
+    for key, old, new in (
+        ("bad_key", "units: m", f"units: m\n{_yaml(HOSTILE)}: 1"),
+        ("bad_value", "units: m", f"units: {_yaml(HOSTILE)}"),
+        ("nul", "name: 3-UPU (Tsai)", "name: 3-UPU\x00::error::nul"),
+    ):
+        files[key] = here / f"{key.replace('_', '')}{HOSTILE_FILE}.yaml"
+        files[key].write_text(upu.replace(old, new, 1), encoding="utf-8")
     files["nul_path"] = here / f"nulpath{HOSTILE_FILE}.yaml"  # (argv cannot hold a NUL)
     files["nul_path"].write_text(
         f"robot: {_yaml('a' + HOSTILE + '.yaml')}\nworkspace: {{x: [0, 0, 1]}}\n",
