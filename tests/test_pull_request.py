@@ -13,7 +13,7 @@ contributor's files. Each case asserts:
   (``refuses``: an internal ``--range`` spelling, a long excerpt), no traceback, no
   exception class; on 0 and 1 nothing on stderr (no warning, no traceback);
 - the time limit (``seconds``; the run is killed then) and, where a case bounds it,
-  the peak resident size (``peak_mb``; at least the parent's at the fork, ~70 MB);
+  the peak resident size (``peak_mb``, the process image's own ``VmHWM``);
 - no leftover file: every file in the case's folder, in the folder beside it
   (``outside``: the victims of symbolic links, the files outside a design's tree) is
   as it was (its bytes, or a link's target) but for the files the case may write
@@ -80,9 +80,12 @@ SECRET = f"gcasing-secret-{secrets.token_hex(16)}"
 LAUNCHER = f"""
 import atexit, os, resource, sys
 resource.setrlimit(resource.RLIMIT_AS, ({ADDRESS_SPACE}, {ADDRESS_SPACE}))
-def _peak():
+def _peak():  # VmHWM, this process image's own peak (kB): ru_maxrss would carry the
+    # forking pytest's resident size, hundreds of MB late in the suite
+    with open("/proc/self/status") as status:
+        peak = next(line.split()[1] for line in status if line.startswith("VmHWM:"))
     with open(os.environ["GCASING_TEST_RUSAGE"], "w") as f:
-        f.write(str(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss))
+        f.write(peak)
 atexit.register(_peak)
 from gcasing.cli import app
 app()
