@@ -896,6 +896,7 @@ def _loop_scan(
     plot_measure: str | None = None,
     keyframe: str | None = None,
     closure_tolerance: float | None = None,
+    workspace: Any = None,
 ) -> int:
     """A scan of closed-loop files over a grid of actuator values (``ranges``) or a list
     of them (``pose_list``), each pose mounted nearest a neighbour solved before it
@@ -965,6 +966,8 @@ def _loop_scan(
             session = _loop_session(args, tolerance, closure_tolerance)
             outputs.check_claims()  # a sidecar found beside the file is an input too
             space = session.actuator_space()
+            if workspace is not None:  # a design's grid: its errors in the file's words
+                workspace.check_coordinates(space)
             grid = grid_from_ranges(ranges, cast("Robot", space)) if ranges else None
             if plot is not None:
                 _check_plot_grid(grid, ranges or [])
@@ -2070,6 +2073,7 @@ def _loop_gate(spec: Any, fmt: Format) -> int:
     try:
         return _loop_scan(
             [spec.robot],
+            workspace=spec.workspace,
             ranges=spec.ranges or None,
             pose_list=spec.pose_list,
             poses_file=spec.poses_file,

@@ -128,19 +128,25 @@ class Workspace:
         if self.ranges:
             from gcasing.poses import grid_from_ranges
 
-            for name, (file, line) in self.origin.items():
-                if name not in robot.task:  # in the file's words, not a --range's
-                    from gcasing.inputs import excerpt
-
-                    raise DescriptionError(
-                        f"{excerpt(name)} is not a task coordinate of {robot.name} "
-                        f"(task coordinates: {', '.join(robot.task)})",
-                        file=file,
-                        line=line,
-                        element=f"workspace.{name}",
-                    )
+            self.check_coordinates(robot)
             return grid_from_ranges(self.ranges, robot)
         return self.poses(robot)
+
+    def check_coordinates(self, robot: Any) -> None:
+        """Each grid coordinate is one of ``robot.task`` (a robot's task coordinates, a
+        closed-loop file's actuators: :class:`gcasing.loopsing.ActuatorSpace`), else a
+        one-line error in the file's words (its file, line and key), not a ``--range``'s."""
+        from gcasing.inputs import excerpt
+
+        for name, (file, line) in self.origin.items():
+            if name not in robot.task:
+                raise DescriptionError(
+                    f"{excerpt(name)} is not a task coordinate of {robot.name} "
+                    f"(task coordinates: {', '.join(robot.task)})",
+                    file=file,
+                    line=line,
+                    element=f"workspace.{name}",
+                )
 
     def size(self) -> int | None:
         """The number of poses (``None`` for a pose file, read as it goes)."""

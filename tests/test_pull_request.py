@@ -1058,6 +1058,18 @@ CASES: list[Case] = [
         says=("d.yaml", "workspace.z"),
         refuses=("--range", "z=0.3"),
     ),
+    Case(  # a closed-loop file's design: its grid names its actuators
+        "loop-gate-unknown-actuator",
+        ["gate", "{dir}/d.yaml"],
+        2,
+        {
+            **fivebar(),
+            "d.yaml": "robot: robot.urdf\nworkspace:\n  mot1: [-0.2, 0.2, 3]\n"
+            "  motX: [-0.2, 0.2, 3]\n",
+        },
+        says=("d.yaml:4", "workspace.motX"),
+        refuses=("range", "motX=-0.2"),
+    ),
     Case(
         "sweep-count-3.0",
         ["sweep", "{dir}/s.yaml", "--workers", "1", "--format", "json"],
