@@ -397,12 +397,16 @@ def referenced(
     what: str = "file",
     line: int | None = None,
     folder: str | Path | None = None,
+    tree: str | Path | None = None,
 ) -> Path:
     """The file the path ``value``, written under ``key`` in ``file``, names: relative to
     ``file``'s folder and inside that folder's tree, or inside :func:`root` when one is
     set, once links are resolved; a regular file (or none yet: reading it says so).
     ``folder`` is the file's folder when ``file`` is only a name (text loaded from a
-    string). An absolute path is refused, unless a root is set and it leads inside it.
+    string); ``tree`` the folder whose tree the path must stay in when it is not the
+    file's own (an MJCF ``<include>`` of an included file: the model file's folder, as
+    MuJoCo resolves it). An absolute path is refused, unless a root is set and it leads
+    inside it.
     Otherwise a one-line :class:`~gcasing.errors.RefusedPathError` naming the file (and
     ``line``), the key and the path, raised before anything is opened (a FIFO does not
     block, a file of ``/proc`` is not read).
@@ -420,8 +424,9 @@ def referenced(
         return RefusedPathError(f"{quoted} {problem}", file=str(file), line=line, element=key)
 
     here = Path(folder) if folder is not None else file.parent
+    within = Path(tree) if tree is not None else here
     top = root()
-    allowed = f"the folder '{shown(here)}'" + ("" if top is None else f" or '{shown(top)}'")
+    allowed = f"the folder '{shown(within)}'" + ("" if top is None else f" or '{shown(top)}'")
     hint = "" if top is not None else "; --root DIR allows a parent"
     absolute = os.path.isabs(value) or value.startswith(("/", "\\"))
     if "\x00" in value:
@@ -431,7 +436,7 @@ def referenced(
     candidate = here / value  # an absolute value: itself, allowed only inside the root
     try:
         resolved = candidate.resolve()
-        inside = [here.resolve()] + ([top] if top is not None else [])
+        inside = [within.resolve()] + ([top] if top is not None else [])
     except (OSError, RuntimeError) as exc:  # a loop of links, a name too long
         raise refused(f"cannot be resolved ({shown(exc, limit=120)})") from None
     if not any(resolved.is_relative_to(t) for t in inside):

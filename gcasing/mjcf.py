@@ -161,25 +161,24 @@ class _Includes:
 def _included(including: Path, element: ET.Element, state: _Includes) -> Path:
     """The file an ``<include file=...>`` of ``including`` names: a relative path,
     resolved from the including file's folder (as MuJoCo resolves it), inside the model
-    file's folder tree once links are followed; anything else is a one-line error
-    naming the including file and the element."""
+    file's folder tree once links are followed, a regular file
+    (:func:`gcasing.inputs.referenced`, the one resolver of paths written in files);
+    anything else is a one-line error naming the including file and the element."""
+    from gcasing import inputs
+
     name = str(element.get("file", ""))
     what = f"<include file={name!r}>"
     if not name.strip():
         raise DescriptionError(f"{what}: no file named", file=str(including))
-    if Path(name).is_absolute() or name.startswith(("/", "\\")) or ":" in name:
+    if ":" in name:  # a drive or a URL: not a path relative to the model's folder
         raise DescriptionError(
             f"{what}: an absolute path is not read (only a path relative to the model "
             "file's folder)",
             file=str(including),
         )
-    target = (including.parent / name).resolve()
-    if not target.is_relative_to(state.top):
-        raise DescriptionError(
-            f"{what}: leads out of the model file's folder {str(state.top)!r}: not read",
-            file=str(including),
-        )
-    return target
+    return inputs.referenced(
+        name, file=including, key="<include file>", what="MJCF file", tree=state.top
+    )
 
 
 def _expand(path: Path, root: ET.Element, state: _Includes, stack: tuple[Path, ...]) -> None:

@@ -159,8 +159,9 @@ def test_include_tree_as_mujoco_reads_it(tmp_path: Path) -> None:
 
 
 def test_hostile_includes_are_one_line(tmp_path: Path) -> None:
-    """Includes that leave the model's folder, cycles and too many: refused in one line
-    naming the including file and the element, before anything is read."""
+    """Includes that leave the model's folder, a FIFO, cycles and too many: refused in
+    one line naming the including file and the element, before anything is read
+    (paths through :func:`gcasing.inputs.referenced`, as every path written in a file)."""
     import gcasing.mjcf
 
     inside = tmp_path / "model"
@@ -168,14 +169,16 @@ def test_hostile_includes_are_one_line(tmp_path: Path) -> None:
     (tmp_path / "outside.xml").write_text("<mujoco><worldbody/></mujoco>")
     main = inside / "m.xml"
     cases = {
-        "<include file='../outside.xml'/>": "<include file='../outside.xml'>: leads out of",
-        f"<include file='{tmp_path / 'outside.xml'}'/>": "an absolute path is not read",
-        "<include file='link.xml'/>": "<include file='link.xml'>: leads out of",
+        "<include file='../outside.xml'/>": "<include file>: '../outside.xml' leads out of",
+        f"<include file='{tmp_path / 'outside.xml'}'/>": "is an absolute path",
+        "<include file='link.xml'/>": "<include file>: 'link.xml' leads out of",
+        "<include file='fifo.xml'/>": "<include file>: 'fifo.xml' is a FIFO",  # not opened
         "<include file='m.xml'/>": "<include file='m.xml'>: includes itself",
         "<include file='none.xml'/>": "<include file='none.xml'>: no such included MJCF",
         "<include file='notmjcf.xml'/>": "its root element is <robot>, not <mujoco>",
     }
     os.symlink(tmp_path / "outside.xml", inside / "link.xml")
+    os.mkfifo(inside / "fifo.xml")
     (inside / "notmjcf.xml").write_text("<robot/>")
     for include, says in cases.items():
         main.write_text(f"<mujoco>{include}<worldbody/></mujoco>")
