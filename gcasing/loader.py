@@ -53,6 +53,7 @@ __all__ = [
     "SCHEMA",
     "expand",
     "load",
+    "load_description",
     "load_text",
     "schema",
 ]
@@ -198,13 +199,22 @@ def _check_sizes(text: str, file: str) -> None:
 class _Source:
     """The parsed file: data, the line of every node, and how to name an element."""
 
-    def __init__(self, text: str, file: str, overrides: Mapping[str, float] | None = None) -> None:
+    def __init__(
+        self,
+        text: str | None,
+        file: str,
+        overrides: Mapping[str, float] | None = None,
+        data: Any = None,
+    ) -> None:
         self.file = file
-        _check_sizes(text, file)
-        # One reader for every YAML input (gcasing.inputs): YAML 1.2 numbers, no duplicate
-        # keys, bounded aliases and nesting.
-        root = inputs.compose(text, file)
-        self.data: Any = inputs.construct(root, file)
+        root = None
+        if text is not None:
+            _check_sizes(text, file)
+            # One reader for every YAML input (gcasing.inputs): YAML 1.2 numbers, no
+            # duplicate keys, bounded aliases and nesting.
+            root = inputs.compose(text, file)
+            data = inputs.construct(root, file)
+        self.data: Any = data  # ``data``: a description gcasing wrote (no lines then)
         self.lines: dict[tuple[Any, ...], int] = {}
         self.key_lines: dict[tuple[Any, ...], int] = {}
         # ("legs", n) of the expanded description -> where that leg is written in the
@@ -783,6 +793,17 @@ def load_text(
         raise DescriptionError("a robot description is a YAML mapping", file=file, line=1)
     _validate(source)
     return _robot(source, Path(base_dir))
+
+
+def load_description(description: Mapping[str, Any], *, file: str) -> Robot:
+    """The robot of a description gcasing wrote itself (the Grassmann–Cayley robot
+    derived from a closed-loop file: :func:`gcasing.topology.derive`), built as
+    :func:`load_text` builds a file's (every number, size and geometry check), without
+    the YAML text and the schema check that a file from outside needs
+    (``tests/test_topology_derivation.py`` checks derived descriptions against the
+    schema)."""
+    data = json.loads(json.dumps(description))  # plain JSON types, as a file's would be
+    return _robot(_Source(None, file, data=data), Path("."))
 
 
 def load(path: str | Path, *, overrides: Mapping[str, float] | None = None) -> Robot:

@@ -26,7 +26,7 @@ platform and legs. The rules (``docs/closed-loops.md``, "Topology"):
 
 The robot's world is the base frame, its platform frame the platform link's frame,
 its reference and home the closed configuration given (every joint value 0 there);
-it is built by :func:`gcasing.loader.load_text` from a description (one loader).
+it is built by :func:`gcasing.loader.load_description` from a description (one loader).
 
 (Over 600 lines: the base/platform/legs decomposition, the loop groups and the derived
 robot's description and task; one concept (the topology of a closed-loop file) whose
@@ -35,7 +35,6 @@ parts share private helpers; to be split by issue #25's restructuring.)
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -871,13 +870,13 @@ def derive(
     rank_tol: float = _RANK_TOL,
 ) -> Derived:
     """The robot of ``topo`` at the closed configuration ``q`` (reference = home = ``q``),
-    built by :func:`gcasing.loader.load_text`; ``length_scale`` and ``task`` as given
+    built by :func:`gcasing.loader.load_description`; ``length_scale`` and ``task`` as given
     (to keep one robot's along a path), else the loader's default and
     :func:`task_choice`'s. A ``task`` of coordinate names is checked against the
     platform's motions at ``q`` (:func:`task_choice`); a :class:`TaskChoice` (the
     walk's first one) is kept as it is. ``rank_tol``: the relative rank tolerance of
     the platform's motions (:func:`task_choice`; the walk's, :class:`GcaWalk`)."""
-    from gcasing.loader import load_text
+    from gcasing.loader import load_description
 
     m = lm.model
     geometry = _Geometry(lm, topo, q)
@@ -962,7 +961,7 @@ def derive(
     }
     if scale is not None:
         description["length_scale"] = scale
-    robot = load_text(json.dumps(description), file=f"{lm.path} (derived)")
+    robot = load_description(description, file=f"{lm.path} (derived)")
     return Derived(robot, topo, choice, tuple(summaries), tuple(left), description)
 
 

@@ -253,3 +253,38 @@ def test_a_joint_a_coupling_ties_to_a_motor_is_actuated_on_its_leg() -> None:
     verdict = session.at({}).verdict
     assert verdict is not None
     assert (verdict.mobility, verdict.actuated_rank, verdict.actuation) == (1, 1, "full")
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        HIP,
+        f"{SYNTHETIC}/crank_5bar.urdf",
+        f"{SYNTHETIC}/cross_4bar_offset.urdf",
+        f"{SYNTHETIC}/pendulum_5bar.urdf",
+        f"{GEPETTO}/5bar_linkage_iso6d/robot.urdf",
+        "tests/data/precision/spm/rounded.urdf",
+    ],
+)
+def test_derived_descriptions_are_valid_robot_files(path: str) -> None:
+    """``gcasing.loader.load_description`` builds a derived robot without the schema
+    check a file from outside gets: every description ``derive`` writes satisfies the
+    shipped JSON Schema (checked here with jsonschema itself), and loaded as a robot
+    file it is the same robot."""
+    import jsonschema
+
+    from gcasing.loader import load_text, schema
+
+    lm = read_loop_model(path)
+    session = LoopSession.open(lm)
+    topo = find_topology(lm)
+    walk = GcaWalk(lm, topo, tol=1e-9, reference=session.start.q)
+    assert walk.first is not None
+    derived = walk.first.derived
+    jsonschema.Draft202012Validator(schema()).validate(derived.description)
+    again = load_text(json.dumps(derived.description), file="derived.yaml")
+    assert again.task == derived.robot.task
+    assert [leg.name for leg in again.legs] == [leg.name for leg in derived.robot.legs]
+    for mine, theirs in zip(derived.robot.legs, again.legs, strict=True):
+        for a, b in zip(mine.joints, theirs.joints, strict=True):
+            assert (a.name, a.type, a.actuated) == (b.name, b.type, b.actuated)
