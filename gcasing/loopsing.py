@@ -364,7 +364,8 @@ def _spins(
     two balls, or of a universal joint's cross between a ball and a revolute through
     its centre. A body held by one joint (a pendulum, a crank) is no spin: its motion
     is a degree of freedom of the mechanism; nor is a motion that moves an actuated
-    joint (a wheel its motor turns). Only the joints of the cluster's chains can move
+    joint (a wheel its motor turns) or changes an actuator's rate (``K`` holds the
+    actuators' rows too: :func:`_idle`). Only the joints of the cluster's chains can move
     in it (a joint between two still bodies moves no body), so each cluster's motions
     are solved over those columns alone. ``K``'s rows are scaled to its largest
     singular value ``tol`` is relative to (``B`` likewise)."""
@@ -431,8 +432,12 @@ def _idle(
     """:func:`idle_basis` from the column-normalised closure Jacobian at ``q``
     (:func:`_scaled`) and its scale (:func:`_top`)."""
     B = _body_rows(lm, q, norms, cols)
-    still = _null(np.vstack([K, B]), tol, top)
-    spins = _spins(lm, K / top, B, _bodies(lm), cols, tol)
+    # An idle motion changes no actuator's rate either (a tendon that crosses a
+    # massless link's joint, or a muscle attached off a spinning rod's axis, drives
+    # that motion): the actuators' rows join the conditions, scaled as K's.
+    R = _actuator_split(lm, q, cols, norms)[0] * top
+    still = _null(np.vstack([K, B, R]), tol, top)
+    spins = _spins(lm, np.vstack([K, R]) / top, B, _bodies(lm), cols, tol)
     if not spins:
         return still
     u, sigma, _ = np.linalg.svd(np.column_stack([still, *spins]), full_matrices=False)

@@ -108,3 +108,52 @@ def test_the_gepetto_files_keep_their_design_mobility(robot: str) -> None:
     lm = read_loop_model(f"{GEPETTO}/{robot}/robot.urdf")
     g = LoopSession.open(lm).generic
     assert g.mobility == g.actuated_rank == len(lm.actuated)
+
+
+SPIN_ROD = """<mujoco model="spin">
+  <worldbody>
+    <site name="s0" pos=".2 .2 .3"/>
+    <body name="crank"><joint name="crank" axis="0 0 1"/>
+      <geom type="capsule" size=".01" fromto="0 0 0 .1 0 0"/>
+      <body name="rod" pos=".1 0 0"><joint name="ball" type="ball"/>
+        <geom type="capsule" size=".01" fromto="0 0 0 0 .2 .1"/>
+        <site name="off" pos=".02 .1 .05"/><site name="on" pos="0 .1 .05"/>
+      </body>
+    </body>
+  </worldbody>
+  <equality><connect body1="rod" body2="world" anchor="0 .2 .1"/></equality>
+  <tendon><spatial name="t"><site site="s0"/><site site="SITE"/></spatial></tendon>
+  <actuator><motor joint="crank"/><motor tendon="t"/></actuator>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize(("site", "driven"), [("off", True), ("on", False)])
+def test_a_spin_a_tendon_drives_is_no_idle_motion(tmp_path, site: str, driven: bool) -> None:  # type: ignore[no-untyped-def]
+    """A rod between a ball (on a crank the pin locks) and a pin to the ground spins
+    about the line through both centres: one motion (MuJoCo's nullity of its equality
+    rows). A muscle from the ground to a site on the rod off that line changes length
+    as it spins (MuJoCo's own ``actuator_moment`` row against the spin's ``qvel`` is not
+    zero), so the spin is a motion the tendon drives, not an idle one; from a site on
+    the line it is idle. Both read idle 1 when only joint actuators counted."""
+    import mujoco
+
+    from tests import mujoco_oracle as mo
+
+    path = tmp_path / "rod.xml"
+    path.write_text(SPIN_ROD.replace("SITE", site))
+    model = mo.compile_without_files(path)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    moment = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(
+        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+    )
+    axis = np.array([0.0, 0.2, 0.1]) / np.linalg.norm([0.0, 0.2, 0.1])
+    spin = np.concatenate([[0.0], axis])  # qvel: the crank still, the ball turning about it
+    assert (abs(float(moment[1] @ spin)) > 1e-3) is driven
+    assert mo.nullity(path).nullity == 1
+    lm = read_loop_model(path)
+    verdict = LoopSession.open(lm).at({}).verdict
+    assert verdict is not None
+    assert (verdict.mobility, verdict.idle) == ((1, 0) if driven else (0, 1))
