@@ -124,6 +124,18 @@ def compile_without_files(path: str | Path) -> Any:
     return model
 
 
+def actuator_moment(model: Any, data: Any) -> np.ndarray:
+    """MuJoCo's ``actuator_moment`` (each actuator's row on ``qvel``, after
+    ``mj_forward``) as a dense (nu, nv) array."""
+    import mujoco
+
+    moment = np.zeros((int(model.nu), int(model.nv)))
+    mujoco.mju_sparse2dense(
+        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+    )
+    return moment
+
+
 def dense_jacobian(model: Any, data: Any) -> np.ndarray:
     """``efc_J`` as a dense (nefc, nv) array, from the sparse layout when MuJoCo used it
     (``efc_J_rownnz``, ``efc_J_rowadr``, ``efc_J_colind``)."""

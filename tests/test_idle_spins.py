@@ -145,10 +145,7 @@ def test_a_spin_a_tendon_drives_is_no_idle_motion(tmp_path, site: str, driven: b
     model = mo.compile_without_files(path)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
-    moment = np.zeros((model.nu, model.nv))
-    mujoco.mju_sparse2dense(
-        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
-    )
+    moment = mo.actuator_moment(model, data)
     axis = np.array([0.0, 0.2, 0.1]) / np.linalg.norm([0.0, 0.2, 0.1])
     spin = np.concatenate([[0.0], axis])  # qvel: the crank still, the ball turning about it
     assert (abs(float(moment[1] @ spin)) > 1e-3) is driven

@@ -113,10 +113,7 @@ def test_adhesion_actuators_counted_apart(tmp_path: Path) -> None:
     model = mo.compile_without_files(path)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
-    moment = np.zeros((model.nu, model.nv))
-    mujoco.mju_sparse2dense(
-        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
-    )
+    moment = mo.actuator_moment(model, data)
     assert np.all(moment[3:] == 0) and np.all(np.abs(moment[:3]).sum(axis=1) > 0)
     result = CliRunner().invoke(app, ["check", str(path)])
     assert "2 more act through contacts, on no joint" in result.output, result.output
@@ -330,10 +327,7 @@ def test_a_tendon_that_crosses_no_joint_adds_no_actuated_motion(tmp_path: Path) 
     data = mujoco.MjData(model)
     data.qpos[:] = [0.3, -0.7, 0.4, 1.1, -0.2]
     mujoco.mj_forward(model, data)
-    moment = np.zeros((model.nu, model.nv))
-    mujoco.mju_sparse2dense(
-        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
-    )
+    moment = mo.actuator_moment(model, data)
     assert (model.nu, np.linalg.matrix_rank(moment)) == (4, 3)
     q = lm.configuration({"a1": 0.3, "a2": -0.7, "b1": 0.4, "b2": 1.1, "b3": -0.2})
     pose = LoopSession.open(lm, q).at({})
@@ -393,14 +387,7 @@ def test_spatial_tendon_rows_are_mujocos(tmp_path: Path) -> None:
             q[lm.model.joints[lm.model.getJointId(name)].idx_q] = qpos[mj.jnt_qposadr[j]]
         data.qpos[:] = qpos
         mujoco.mj_forward(mj, data)
-        moment = np.zeros((mj.nu, mj.nv))
-        mujoco.mju_sparse2dense(
-            moment,
-            data.actuator_moment,
-            data.moment_rownnz,
-            data.moment_rowadr,
-            data.moment_colind,
-        )
+        moment = mo.actuator_moment(mj, data)
         rows = lm.actuator_rows(q)
         for j in range(mj.njnt):
             name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_JOINT, j)
