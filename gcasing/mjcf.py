@@ -357,9 +357,6 @@ def _compile_root(path: Path, root: ET.Element) -> Any:
                 geom.meshname = ""
                 geom.hfieldname = ""
                 geom.plugin.active = False
-        for assets in (spec.meshes, spec.hfields, spec.textures, spec.skins):
-            for asset in list(assets):
-                spec.delete(asset)
         for material in spec.materials:
             material.textures = [""] * len(material.textures)
         # Small spheres in place of meshes can leave a light body (a fly's head: three
