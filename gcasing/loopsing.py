@@ -417,7 +417,8 @@ def idle_basis(lm: LoopModel, q: FloatArray, tol: float = DEFAULT_LOOP_TOL) -> F
     (:func:`_spins`: a cluster of bodies held by two joints or more turning about a
     line, all else still)."""
     K, norms, cols = _scaled(lm, q, tol)
-    return _idle(lm, q, K, norms, cols, _top(K), tol)
+    rows = _actuator_split(lm, q, cols, norms)[0]
+    return _idle(lm, q, K, norms, cols, _top(K), tol, rows)
 
 
 def _idle(
@@ -428,14 +429,16 @@ def _idle(
     cols: list[int],
     top: float,
     tol: float,
+    rows: FloatArray,
 ) -> FloatArray:
     """:func:`idle_basis` from the column-normalised closure Jacobian at ``q``
-    (:func:`_scaled`) and its scale (:func:`_top`)."""
+    (:func:`_scaled`), its scale (:func:`_top`) and the actuators' unit rows in the
+    same coordinates (:func:`_actuator_split`)."""
     B = _body_rows(lm, q, norms, cols)
     # An idle motion changes no actuator's rate either (a tendon that crosses a
     # massless link's joint, or a muscle attached off a spinning rod's axis, drives
     # that motion): the actuators' rows join the conditions, scaled as K's.
-    R = _actuator_split(lm, q, cols, norms)[0] * top
+    R = rows * top
     still = _null(np.vstack([K, B, R]), tol, top)
     spins = _spins(lm, np.vstack([K, R]) / top, B, _bodies(lm), cols, tol)
     if not spins:
@@ -455,7 +458,8 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
     top = _top(K)
     C = _cut_rows(lm, q, norms, cols)
     N = _null(K, tol, top)
-    idle = _idle(lm, q, K, norms, cols, top, tol)
+    rows, passive, act = _actuator_split(lm, q, cols, norms)
+    idle = _idle(lm, q, K, norms, cols, top, tol, rows)
     # The non-idle part of null(K): null(K) ∩ idle^⊥ (idle ⊂ null(K)).
     if idle.shape[1]:
         P = N - idle @ (idle.T @ N)
@@ -463,7 +467,6 @@ def _counts(lm: LoopModel, q: FloatArray, tol: float) -> dict[str, Any]:
         M = u[:, : int(np.sum(s > 0.5))]
     else:
         M = N
-    rows, passive, act = _actuator_split(lm, q, cols, norms)
     A = rows @ M
     s_a = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
     # Motions holding every cut frame still: null([K; C]), less the idle ones among them.
