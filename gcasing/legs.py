@@ -31,8 +31,11 @@ Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
   axis (3-RPS, 3-PRS).
 
 A leg with several solutions (slider above or below, the two solutions of a
-two-axis subproblem) takes, pose by pose, the one nearest a start configuration
-(the previous pose, or the reference), so that a scan keeps one working mode.
+two-axis subproblem) names each (``_LegSolver.modes``: its working modes, Chablat
+and Wenger, "Working modes and aspects in fully parallel manipulators", ICRA 1998),
+and is solved in one of them at every pose: the description's ``mode`` of the leg,
+or the reference configuration's (:attr:`ClosedForm.mode`). A pose has one answer
+per working mode, the same from a single solve and from a scan.
 An SS rod's first sphere turns by the minimal rotation that carries the rod from
 its reference direction to its current one (no spin about the rod); see
 ``docs/conventions.md``, "Closed-form legs".
@@ -49,6 +52,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
+from gcasing.errors import InvalidValueError
 from gcasing.model import (
     POSE_COORDINATES,
     Branch,
@@ -61,6 +65,7 @@ from gcasing.model import (
     rotations_about,
     rotations_from_poses,
 )
+from gcasing.text import shown
 
 if TYPE_CHECKING:
     from gcasing.kinematics import Kinematics
@@ -247,9 +252,24 @@ class _LegSolver:
 
     leg: Leg
     candidates: Callable[[_Platform], Candidates]
+    modes: tuple[str, ...]
+    """The name of each of the K solutions of ``candidates``, in their order: the leg's
+    working modes (docs/conventions.md, "Working modes")."""
     conditions: Callable[[_Platform], tuple[FloatArray, FloatArray]] | None = None
     n_conditions: int = 0
     per_solution: bool = False  # the conditions differ between solutions (K, not 1)
+
+
+_SLIDER_MODES = ("slider+", "slider-")
+"""A slider under a sphere (or a circle): the larger root ``s = a·D + √…`` first."""
+_U_MODES = ("U+", "U-")
+"""A base U: the intermediate direction of subproblem 2 on the + side of ω1 × ω2 first."""
+
+
+def _product_modes(first: str, second: str) -> tuple[str, str, str, str]:
+    """The names of four solutions indexed ``2 i + j`` (``i``: the sign of ``first``'s
+    choice, ``j``: of ``second``'s), e.g. ``elbow+/slider-`` for (0, 1)."""
+    return tuple(f"{first}{a}/{second}{b}" for a in "+-" for b in "+-")  # type: ignore[return-value]
 
 
 def _at_reference(robot: Robot, x: FloatArray) -> FloatArray:
@@ -328,7 +348,7 @@ def _up_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
             values[wrist.name] = np.stack([t3, t4], axis=-1)
         return values, ok & ok_length
 
-    return _LegSolver(leg, candidates)
+    return _LegSolver(leg, candidates, _U_MODES)
 
 
 def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -383,7 +403,9 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
                 gradients.append(moved / (norm * robot.length_scale)[..., None])
         return np.stack(values, axis=-1), np.stack(gradients, axis=-2)
 
-    return _LegSolver(leg, candidates, conditions, len(rods) - 1, per_solution=True)
+    return _LegSolver(
+        leg, candidates, _SLIDER_MODES, conditions, len(rods) - 1, per_solution=True
+    )
 
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -420,7 +442,7 @@ def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
         }
         return values, (ok & ok_s).reshape(4, n)
 
-    return _LegSolver(leg, candidates)
+    return _LegSolver(leg, candidates, _product_modes("elbow", "slider"))
 
 
 def _axes_meet(
@@ -478,7 +500,7 @@ def _rrr_to_point(leg: Leg, robot: Robot) -> _LegSolver | None:
         }
         return values, (ok & ok_knee).reshape(4, n)
 
-    return _LegSolver(leg, candidates)
+    return _LegSolver(leg, candidates, _product_modes("hip", "knee"))
 
 
 def _plane_condition(
@@ -525,7 +547,7 @@ def _rps_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
         return {pivot.name: theta[..., None], slider.name: s[..., None]}, ok
 
     conditions = _plane_condition(w, pivot.point, centre, robot.length_scale)
-    return _LegSolver(leg, candidates, conditions, 1)
+    return _LegSolver(leg, candidates, _SLIDER_MODES, conditions, 1)
 
 
 def _prs_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -552,7 +574,7 @@ def _prs_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
         return {slider.name: s[..., None], pivot.name: theta[..., None]}, ok
 
     conditions = _plane_condition(w, pivot.point, centre, robot.length_scale)
-    return _LegSolver(leg, candidates, conditions, 1)
+    return _LegSolver(leg, candidates, _SLIDER_MODES, conditions, 1)
 
 
 _RECOGNISERS = (_up_leg, _slider_rods, _slider_parallelogram, _rrr_to_point, _rps_leg, _prs_leg)
@@ -592,6 +614,62 @@ class ClosedForm:
         self._layout = {pj.joint.name: pj for pj in kinematics.joints}
         self._columns: dict[tuple[str, ...], _Columns] = {}
         self._leg_columns: dict[int, _Columns] = {}  # each solver's, once it has solved
+        self.reference_modes = self._reference_modes(kinematics.reference_q())
+        """Each solver's solution (an index into its ``modes``) that is the reference
+        configuration at the reference pose: its working mode there."""
+        self.mode = np.array(
+            [
+                self._declared(solver, k)
+                for solver, k in zip(self.solvers, self.reference_modes, strict=True)
+            ],
+            dtype=np.intp,
+        )
+        """The working mode each solver's leg is solved in: the description's ``mode``
+        of the leg, or the reference's (:attr:`reference_modes`)."""
+
+    def _reference_modes(self, q_ref: FloatArray) -> tuple[int, ...]:
+        platform = _Platform.of(self.robot.reference[None], self.robot.reference)
+        found = []
+        for solver in self.solvers:
+            columns, block, ok = self._solutions(solver, platform)
+            cost = self._nearest(columns, block, ok, q_ref[None])[1][:, 0]
+            found.append(int(np.argmin(cost)))
+        return tuple(found)
+
+    def _declared(self, solver: _LegSolver, reference: int) -> int:
+        """The index of the leg's declared working mode (``Leg.mode``), else ``reference``."""
+        leg = solver.leg
+        if leg.mode is None:
+            return reference
+        if leg.mode not in solver.modes:
+            where = f"{self.robot.path}:{leg.line}: " if self.robot.path and leg.line else ""
+            raise InvalidValueError(
+                f"{where}leg {shown(leg.name)!r}, mode: unknown working mode "
+                f"{shown(leg.mode)!r} (this leg's working modes: {', '.join(solver.modes)})"
+            )
+        return solver.modes.index(leg.mode)
+
+    def mode_names(self, index: npt.NDArray[np.intp] | None = None) -> tuple[str, ...]:
+        """The name of each solver's working mode ``index`` (default: :attr:`mode`)."""
+        chosen = self.mode if index is None else index
+        return tuple(s.modes[int(k)] for s, k in zip(self.solvers, chosen, strict=True))
+
+    def identify(self, pose: FloatArray, q: FloatArray) -> tuple[npt.NDArray[np.intp], FloatArray]:
+        """Which working mode each solver's leg is in at configurations ``q`` (N, nq) of
+        full platform poses ``pose`` (N, 6): the index (N, solvers) of the solution nearest
+        ``q`` (angles mod 2π), and that solution's distance from ``q`` (N, solvers), in
+        the distance :meth:`solve` uses (about 0 where ``q`` is that solution; ``inf``
+        where no solution is real)."""
+        platform = _Platform.of(pose, self.robot.reference)
+        rows = np.arange(pose.shape[0])
+        index = np.zeros((pose.shape[0], len(self.solvers)), dtype=np.intp)
+        gap = np.zeros((pose.shape[0], len(self.solvers)))
+        for i, solver in enumerate(self.solvers):
+            columns, block, ok = self._solutions(solver, platform)
+            cost = self._nearest(columns, block, ok, q)[1]
+            index[:, i] = np.argmin(cost, axis=0)
+            gap[:, i] = cost[index[:, i], rows]
+        return index, gap
 
     def _columns_of(self, names: tuple[str, ...]) -> _Columns:
         if names not in self._columns:
@@ -653,22 +731,23 @@ class ClosedForm:
         pose: FloatArray,
         start: FloatArray,
         solutions: list[tuple[FloatArray, BoolArray]] | None = None,
+        modes: npt.NDArray[np.intp] | None = None,
     ) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
-        """Configurations (N, nq) at platform poses (N, 6), each leg in the working mode
-        nearest ``start`` (N, nq), after the free pose coordinates are solved
-        (:meth:`free_coordinates`, from ``pose``'s). Returns ``(q, pose, ok, settled)``:
+        """Configurations (N, nq) at platform poses (N, 6), each leg in its working mode
+        (:attr:`mode`, or ``modes`` (N, solvers) given), after the free pose coordinates
+        are solved (:meth:`free_coordinates`, from ``pose``'s). The mode is chosen by its
+        name, never by nearness to ``start``: a pose has one answer per working mode,
+        whatever the path to it. Returns ``(q, pose, ok, settled)``:
         the poses solved, ``ok`` (N, legs) false where a leg has no real solution (its
         row of the configuration is then ``start``'s), ``settled`` (N,) false where the
         small solve did not settle (then nothing here is an assembly). A ``solutions``
         list given receives each leg's solutions at the poses solved (values
         (K, N, columns), ``ok`` (K, N)), for :meth:`follows`.
 
-        Nearest: the smallest sum over the leg's R, U, Pa, C angles of the angle moved
-        (mod 2π) and over its slider values of the length moved over the length scale;
-        an angle is written as the start's plus the wrapped difference, so that joint
-        values are continuous along a path.
+        An angle is written as ``start``'s plus the wrapped difference (mod 2π), so that
+        joint values are continuous along a path.
         """
-        pose, settled = self.free_coordinates(pose, start)
+        pose, settled = self.free_coordinates(pose, start, modes)
         platform = _Platform.of(pose, self.robot.reference)
         q = start.copy()
         n = pose.shape[0]
@@ -679,19 +758,20 @@ class ClosedForm:
             if solutions is not None:
                 solutions.append((raw, real))
             block, cost = self._nearest(columns, raw, real, start)
-            best = np.argmin(cost, axis=0)
+            best = np.broadcast_to(self.mode[index], (n,)) if modes is None else modes[:, index]
             found = np.isfinite(cost[best, rows])
             ok_legs[:, index] = found
             q[np.ix_(found, columns.index)] = block[best, rows][found]
         return q, pose, ok_legs, settled
 
     def free_coordinates(
-        self, pose: FloatArray, start: FloatArray
+        self, pose: FloatArray, start: FloatArray, modes: npt.NDArray[np.intp] | None = None
     ) -> tuple[FloatArray, BoolArray]:
         """The free pose coordinates (``self.free``; none when the task fixes the pose) of
         poses (N, 6), solved from theirs so that every leg's conditions vanish, each leg
-        in the working mode nearest ``start`` (N, nq) at the starting pose. Returns the
-        poses and ``settled`` (N,).
+        in its working mode (:attr:`mode`, or ``modes`` (N, solvers)). Returns the poses
+        and ``settled`` (N,); ``start`` (N, nq) is not used (the signature of
+        :meth:`solve`).
 
         Newton's method on the m = len(free) conditions (:class:`_LegSolver`) in the
         free coordinates (lengths over the length scale, angles), with their analytic
@@ -707,10 +787,10 @@ class ClosedForm:
         platform = _Platform.of(pose, self.robot.reference)
         rows = np.arange(n)
         chosen = [
-            np.argmin(self.modes(s, platform, start)[2], axis=0)
+            (np.broadcast_to(self.mode[i], (n,)) if modes is None else modes[:, i]).copy()
             if s.per_solution
             else np.zeros(n, dtype=np.intp)
-            for s in self.solvers
+            for i, s in enumerate(self.solvers)
         ]
         settled = np.zeros(n, dtype=bool)
         active = rows
@@ -748,7 +828,7 @@ class ClosedForm:
         jacobian = np.concatenate(gradients, axis=1)[:, :, self.free] * self._units
         return np.concatenate(values, axis=-1), jacobian
 
-    def modes(
+    def ranked(
         self, solver: _LegSolver, platform: _Platform, start: FloatArray
     ) -> tuple[npt.NDArray[np.intp], FloatArray, FloatArray]:
         """Every solution of one leg: its configuration columns, their values
@@ -788,10 +868,10 @@ class ClosedForm:
         solutions: list[tuple[FloatArray, BoolArray]] | None = None,
     ) -> BoolArray:
         """Where configurations ``q`` (N, nq), solutions at full poses ``pose`` (N, 6), are
-        what :meth:`solve` from ``start`` (N, nq) gives: every leg in the working mode
-        nearest ``start``'s (its values within 1e-9 of ``q``'s, angles mod 2π, in the
-        distance :meth:`solve` minimises). ``solutions``: the legs' solutions at these
-        poses as :meth:`solve` gave them (else they are computed)."""
+        what :meth:`solve` from ``start`` (N, nq) gives: every leg in its working mode
+        (:attr:`mode`; its values within 1e-9 of ``q``'s, angles mod 2π, in the distance
+        of :meth:`identify`). ``solutions``: the legs' solutions at these poses as
+        :meth:`solve` gave them (else they are computed)."""
         platform = None if solutions is not None else _Platform.of(pose, self.robot.reference)
         rows = np.arange(pose.shape[0])
         same = np.ones(pose.shape[0], dtype=bool)
@@ -802,7 +882,7 @@ class ClosedForm:
             else:
                 columns = self._leg_columns[id(solver)]
                 block, ok = solutions[index]
-            best = np.argmin(self._nearest(columns, block, ok, start)[1], axis=0)
+            best = np.broadcast_to(self.mode[index], rows.shape)
             # The chosen solution's distance from q itself.
             same &= self._nearest(columns, block, ok, q)[1][best, rows] <= 1e-9
         return same

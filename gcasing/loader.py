@@ -552,6 +552,7 @@ def _leg(
         mount=mount,
         source=raw.get("source"),
         line=source.line(path),
+        mode=raw.get("mode"),
     )
     return leg, None
 

@@ -188,6 +188,9 @@ class Leg:
     mount: str = "base"
     source: str | None = None
     line: int | None = None
+    mode: str | None = None
+    """The working mode the description declares for this leg (a label of its closed
+    form, :mod:`gcasing.legs`), or ``None``: the reference configuration's."""
 
     def chains(self) -> tuple[tuple[Branch, tuple[Joint, ...]], ...]:
         """Each branch with its serial chain (shared joints, then the branch's own)."""

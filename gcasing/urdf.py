@@ -549,6 +549,7 @@ def leg_from_urdf(
         mount=mount,
         source=raw.get("source") or f"{spec}, {base} to {tip}",
         line=source.line(path),
+        mode=raw.get("mode"),
     )
     return leg, tip_point
 

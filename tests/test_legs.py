@@ -15,6 +15,8 @@ derived here from the geometry (not by the closed form), fail in both.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -130,7 +132,7 @@ def _modes(legs: ClosedForm, pose: np.ndarray, start: np.ndarray) -> list[list[n
     platform = _Platform.of(pose[None], robot.reference)
     out = []
     for solver in legs.solvers:
-        columns, block, cost = legs.modes(solver, platform, start[None])
+        columns, block, cost = legs.ranked(solver, platform, start[None])
         assert np.all(np.isfinite(cost))
         configurations = []
         for k in range(block.shape[0]):
@@ -143,9 +145,8 @@ def _modes(legs: ClosedForm, pose: np.ndarray, start: np.ndarray) -> list[list[n
 
 @pytest.mark.parametrize("name", NAMES)
 def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -> None:
-    """From a start near each solution of each leg (the others at the reference mode),
-    the closed form picks that solution, and the numeric solve from the same start
-    converges to it."""
+    """Each solution of each leg (the others in their reference mode), asked for by its
+    working mode, is what the numeric solve from a start near it converges to."""
     rng = np.random.default_rng(7 + sum(map(ord, name)))
     robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=random_dimensions(name, rng))
     closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
@@ -159,8 +160,8 @@ def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -
         4 if [j.type for j in leg.all_joints()] in four else 2 for leg in robot.legs
     ]
     tried = 0
-    for leg_modes in modes:
-        for q_mode in leg_modes:
+    for i, leg_modes in enumerate(modes):
+        for k, q_mode in enumerate(leg_modes):
             # A start near the mode: its joint coordinates moved by up to 0.02 (rad or
             # length over the length scale).
             kick = rng.uniform(-0.02, 0.02, closed.n_coordinates)
@@ -168,7 +169,9 @@ def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -
                 [c for pj in closed.joints if pj.joint.type is JointType.P for c in pj.columns]
             ] *= robot.length_scale
             start = closed._integrate(q_mode, kick)
-            q, _, ok, settled = closed.legs.solve(pose[None], start[None])
+            asked = closed.legs.mode.copy()
+            asked[i] = k
+            q, _, ok, settled = closed.legs.solve(pose[None], start[None], modes=asked[None])
             assert np.all(ok) and np.all(settled)
             got = closed.solve(q[0], pose, free_pose=[], fixed_columns=[])
             want = numeric.solve(start, pose, free_pose=[], fixed_columns=[])
@@ -553,42 +556,51 @@ FLIPS = {"3-rps": [[0], [1], [2]], "3-prs": [[0], [1], [2]], "verne": [[0], [1, 
 
 @pytest.mark.parametrize("name", PARASITIC)
 def test_small_solve_keeps_the_start_working_mode_as_the_numeric_solve(name: str) -> None:
-    """From a start with legs in their other solution (an RPS slider through its R
-    joint, a PRS or VERNE carriage on the far side), the closed form with the small
-    solve stays in that mode and equals the numeric solve from the same start."""
+    """With legs declared in their other solution (an RPS slider through its R joint, a
+    PRS or VERNE carriage on the far side), the closed form with the small solve stays
+    in that mode and equals the numeric solve started in it."""
     rng = np.random.default_rng(5 + sum(map(ord, name)))
     robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=parasitic_dimensions(name, rng))
     closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
     assert closed.legs is not None
     home = closed.assemble(robot.home_task())
     for flipped in FLIPS[name]:
-        q_start = home.q.copy()
-        wanted = {}
-        for leg in flipped:
-            modes = _modes(closed.legs, home.pose, home.q)[leg]
-            assert len(modes) == 2
-            wanted[leg] = 1 - _mode_of(closed.legs, leg, home.q, home.pose)
-            changed = np.flatnonzero(modes[wanted[leg]] != home.q)
-            q_start[changed] = modes[wanted[leg]][changed]
+        wanted = {leg: 1 - int(closed.legs.mode[leg]) for leg in flipped}
+        declared = Kinematics(with_modes(robot, closed.legs, wanted))
+        assert declared.legs is not None
         # The start: that mode, the free coordinates solved for it (VERNE's move).
-        q, pose, ok, settled = closed.legs.solve(home.pose[None], q_start[None])
+        q, pose, ok, settled = declared.legs.solve(home.pose[None], home.q[None])
         assert np.all(ok) and np.all(settled)
-        start = closed.solve(q[0], pose[0], free_pose=robot.free_pose(), fixed_columns=[])
+        start = declared.solve(q[0], pose[0], free_pose=robot.free_pose(), fixed_columns=[])
         assert start.ok and start.iterations == 0
         for _ in range(2):
             task = parasitic_task(robot, rng)
-            got = closed.assemble(task, start=start)
+            got = declared.assemble(task, start=start)
             want = numeric.assemble(task, start=start)
             assert got.iterations == 0
             assert_same_assembly(got, want, robot)
             assert_same_verdict(robot, got, want)
             for leg, mode in wanted.items():
                 assert _mode_of(closed.legs, leg, got.q, got.pose) == mode
+            # ... and the same from no start at all: the mode is the declared one.
+            alone = declared.assemble(task)
+            assert_same_assembly(alone, got, robot)
     if name == "verne":
-        modes = _modes(closed.legs, home.pose, home.q)[1]
-        other = modes[1 - _mode_of(closed.legs, 1, home.q, home.pose)]
-        *_, settled = closed.legs.solve(home.pose[None], other[None])
+        asked = closed.legs.mode.copy()
+        asked[1] = 1 - asked[1]
+        *_, settled = closed.legs.solve(home.pose[None], home.q[None], modes=asked[None])
         assert not settled[0]
+
+
+def with_modes(robot: Robot, legs: ClosedForm, wanted: dict[int, int]) -> Robot:
+    """``robot`` with legs ``wanted`` (index → solution) declaring that working mode."""
+    return dataclasses.replace(
+        robot,
+        legs=tuple(
+            dataclasses.replace(leg, mode=legs.solvers[i].modes[wanted[i]]) if i in wanted else leg
+            for i, leg in enumerate(robot.legs)
+        ),
+    )
 
 
 def test_verne_beyond_its_rods_falls_back_and_fails_as_the_numeric_solve() -> None:
@@ -784,13 +796,13 @@ def test_the_small_solve_starts_from_the_start_pose() -> None:
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_follows_tells_the_mode_nearest_a_start_with_or_without_the_solves_solutions(
+def test_follows_tells_the_declared_working_mode_with_or_without_the_solves_solutions(
     name: str,
 ) -> None:
-    """ClosedForm.follows: true where a configuration is what solve from a start gives,
-    false where the start lies nearer another working mode (solved from a start in
-    each leg's other mode); the same answers from the solutions solve kept as from
-    solutions computed afresh."""
+    """ClosedForm.follows: true where a configuration is what solve gives (every leg in
+    its declared mode), false where a leg is in another working mode, whatever the
+    start; the same answers from the solutions solve kept as from solutions computed
+    afresh."""
     rng = np.random.default_rng(17)
     robot = load(ROBOTS_DIR / f"{name}.yaml")
     kin = Kinematics(robot)
@@ -807,12 +819,14 @@ def test_follows_tells_the_mode_nearest_a_start_with_or_without_the_solves_solut
     other = start.copy()
     platform_q = q.copy()
     for solver in legs.solvers:
-        index, block, cost = legs.modes(solver, _platform(legs, poses), start)
+        index, block, cost = legs.ranked(solver, _platform(legs, poses), start)
         far = np.argmax(np.where(np.isfinite(cost), cost, -1.0), axis=0)
         other[:, index] = block[far, np.arange(len(tasks))]
     moved = ~np.all(np.isclose(other, platform_q), axis=1)
     assert moved.any()
-    fresh, kept_answer = legs.follows(poses, q, other), legs.follows(poses, q, other, kept)
+    # From any start, q is the declared mode's; the other mode's configurations are not.
+    assert legs.follows(poses, q, other).all() and legs.follows(poses, q, other, kept).all()
+    fresh, kept_answer = legs.follows(poses, other, start), legs.follows(poses, other, start, kept)
     np.testing.assert_array_equal(fresh, kept_answer)
     assert not fresh[moved].any()
 
