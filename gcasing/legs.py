@@ -64,6 +64,7 @@ from gcasing.model import (
     rotation_from_pose,
     rotations_about,
     rotations_from_poses,
+    turning_axes,
 )
 from gcasing.text import shown
 
@@ -218,12 +219,8 @@ class _Platform:
     def turning(self) -> FloatArray:
         """The world axes (N, 3, 3), one a row, each angle of R = Rz Ry Rx turns about:
         a_rx = Rz Ry e_x (R's first column), a_ry = Rz e_y, a_rz = e_z (∂R/∂r_k =
-        [a_k]× R)."""
-        rz = self.angles[:, 2]
-        zero = np.zeros_like(rz)
-        a_ry = np.stack([-np.sin(rz), np.cos(rz), zero], axis=-1)
-        a_rz = np.stack([zero, zero, zero + 1.0], axis=-1)
-        return np.stack([self.rotation[:, :, 0], a_ry, a_rz], axis=1)
+        [a_k]× R; :func:`gcasing.model.turning_axes`)."""
+        return turning_axes(self.rotation, self.angles[:, 2])
 
     def motion(self, moved: FloatArray) -> FloatArray:
         """The derivative (N, 6, 3) of platform points now at ``moved`` (N, 3) with
@@ -403,9 +400,7 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
                 gradients.append(moved / (norm * robot.length_scale)[..., None])
         return np.stack(values, axis=-1), np.stack(gradients, axis=-2)
 
-    return _LegSolver(
-        leg, candidates, _SLIDER_MODES, conditions, len(rods) - 1, per_solution=True
-    )
+    return _LegSolver(leg, candidates, _SLIDER_MODES, conditions, len(rods) - 1, per_solution=True)
 
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:

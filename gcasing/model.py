@@ -36,6 +36,7 @@ __all__ = [
     "rotations_about",
     "rotations_from_poses",
     "skews",
+    "turning_axes",
 ]
 
 POSE_COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
@@ -47,10 +48,13 @@ MOTION_FIXES: dict[str, tuple[str, ...]] = {
     "general": (),
     "translational": ("rx", "ry", "rz"),
     "schoenflies": ("rx", "ry"),
+    "planar": ("z", "rx", "ry"),
+    "spherical": ("x", "y", "z"),
 }
 """The pose coordinates each declared ``motion`` keeps at the reference's. With ``rx``
 and ``ry`` fixed at ``rx0``, ``ry0``, ``R = Rz(rz) · Ry(ry0) · Rx(rx0)``: a Schönflies
-platform turns about the base z axis only."""
+platform turns about the base z axis only, a planar one (``z`` fixed too) moves in
+the base xy plane; a spherical one keeps its reference point, turning about it."""
 
 
 class JointType(enum.StrEnum):
@@ -230,10 +234,12 @@ class Robot:
     motion
         The declared platform motion: ``"general"`` (none declared),
         ``"translational"`` (the platform keeps its reference orientation, so the
-        task's translations fix the whole pose) or ``"schoenflies"`` (it translates
+        task's translations fix the whole pose), ``"schoenflies"`` (it translates
         and turns about the base z axis only: ``rx`` and ``ry`` keep their reference
-        values, :data:`MOTION_FIXES`); checked at the home assembly by
-        :class:`gcasing.analysis.Analyzer`.
+        values), ``"planar"`` (it moves in the base xy plane: ``z``, ``rx``, ``ry``
+        keep theirs) or ``"spherical"`` (it turns about its reference point: ``x``,
+        ``y``, ``z`` keep theirs), :data:`MOTION_FIXES`; checked at the home assembly
+        by :class:`gcasing.analysis.Analyzer` (:func:`gcasing.analysis.check_motion`).
     motion_line
         Line of the ``motion`` key in the description file, when known.
     """
@@ -254,7 +260,8 @@ class Robot:
         """Indices in :data:`POSE_COORDINATES` of the pose coordinates the closure solves:
         neither task coordinates nor fixed by the declared ``motion``
         (:data:`MOTION_FIXES`: a translational platform keeps the reference
-        orientation, a Schönflies one its reference ``rx`` and ``ry``)."""
+        orientation, a Schönflies one its reference ``rx`` and ``ry``, a planar one
+        ``z``, ``rx``, ``ry``, a spherical one its reference point)."""
         fixed = set(self.task) | set(MOTION_FIXES[self.motion])
         return [k for k, name in enumerate(POSE_COORDINATES) if name not in fixed]
 
@@ -295,6 +302,23 @@ def rotations_from_poses(poses: FloatArray) -> FloatArray:
     """
     about = rotations_about(_EYE, poses[:, 3:])  # (N, 3, 3, 3): Rx(rx), Ry(ry), Rz(rz)
     return np.asarray(about[:, 2] @ about[:, 1] @ about[:, 0], dtype=float)
+
+
+def turning_axes(rotations: FloatArray, rz: FloatArray) -> FloatArray:
+    """The world axes (N, 3, 3), one a row, each pose angle of ``R = Rz Ry Rx`` turns
+    about, for rotations (N, 3, 3) and their ``rz`` (N,): a_rx = Rz Ry e_x (R's first
+    column), a_ry = Rz e_y, a_rz = e_z (∂R/∂r_k = [a_k]× R).
+
+    Examples
+    --------
+    >>> R = rotations_from_poses(np.array([[0, 0, 0, 0, 0, np.pi / 2]]))
+    >>> np.round(turning_axes(R, np.array([np.pi / 2]))[0], 12).tolist()
+    [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    """
+    zero = np.zeros_like(rz)
+    a_ry = np.stack([-np.sin(rz), np.cos(rz), zero], axis=-1)
+    a_rz = np.stack([zero, zero, zero + 1.0], axis=-1)
+    return np.stack([rotations[:, :, 0], a_ry, a_rz], axis=1)
 
 
 def rotations_about(axis: FloatArray, angle: FloatArray) -> FloatArray:
