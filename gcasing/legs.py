@@ -28,7 +28,9 @@ Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
 - ``R R R`` to a spherical end, the first two axes meeting (a quadruped's leg to
   its foot contact, Solo-12), on the base or on the platform;
 - ``R P`` and ``P R`` to a spherical end on the base, the slider normal to the R
-  axis (3-RPS, 3-PRS).
+  axis (3-RPS, 3-PRS);
+- planar ``R P R``, ``R R R``, ``R R`` and spherical ``R R R`` legs
+  (:mod:`gcasing.legs_planar`).
 
 A leg with several solutions (slider above or below, the two solutions of a
 two-axis subproblem) names each (``_LegSolver.modes``: its working modes, Chablat
@@ -888,10 +890,18 @@ def closed_form(kinematics: Kinematics) -> ClosedForm | None:
     not of a recognised kind (module docstring), or when the task leaves pose
     coordinates free and the legs' conditions are not written or are not as many as
     the free coordinates."""
+    # Planar and spherical legs (gcasing.legs_planar) build on this module's helpers.
+    from gcasing.legs_planar import RECOGNISERS
+
     solvers: list[_LegSolver] = []
     for leg in kinematics.robot.legs:
         solver = next(
-            (s for s in (r(leg, kinematics.robot) for r in _RECOGNISERS) if s is not None), None
+            (
+                s
+                for s in (r(leg, kinematics.robot) for r in (*_RECOGNISERS, *RECOGNISERS))
+                if s is not None
+            ),
+            None,
         )
         if solver is None:
             return None
