@@ -203,7 +203,9 @@ class _Arm:
     def solve(self, target: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray, FloatArray]:
         """Angles ``(θ1, θ2)`` (2, N) putting the tip at ``target`` (N, 3) (the elbow angle
         by subproblem 3, the distance |C − A|, then θ1 by subproblem 1), ``ok`` (2, N), and
-        the elbow point B (2, N, 3)."""
+        the elbow point B (2, N, 3). The target is taken in the tip's plane (normal to
+        ω): the arm reaches nothing else, and the angles do not depend on its height."""
+        target = target - _dot(target - self.tip, self.axis)[..., None] * self.axis
         reach = np.linalg.norm(target - self.base, axis=1)
         t2, ok = _subproblem3(self.second, self.elbow, self.tip, self.base, reach)
         turned = self.elbow + np.einsum(

@@ -6,7 +6,8 @@
 # Dimensions chosen, not symmetric (radians): the platform's reference point at O =
 # (ox, oy, oz); leg i's base axis u_i = Rz(pu_i) Ry(tu_i) e_z, elbow axis v_i = Rz(pv_i)
 # Ry(tv_i) e_z, platform axis w_i = Rz(pw_i) Ry(tw_i) e_z, at the reference pose
-# (rx0, ry0, rz0). Declared motion spherical: x, y, z stay at O; task [rx, ry, rz].
+# (rx0, ry0, rz0); the angles between each leg's axes are 55-100 degrees (away from the
+# legs' stretched and folded singularities). Declared motion spherical: x, y, z stay at O; task [rx, ry, rz].
 gcasing: 1
 name: spherical 3-RRR (test)
 source: "Gosselin and Angeles 1989, Fig. 1; axis directions chosen"
@@ -18,24 +19,24 @@ parameters:
   ox: 0.05
   oy: -0.02
   oz: 0.3
-  pu1: 0.0
-  tu1: 2.5
-  pv1: 0.5
-  tv1: 1.9
-  pw1: 0.9
-  tw1: 1.2
-  pu2: 2.1
-  tu2: 2.6
-  pv2: 2.7
-  tv2: 1.8
-  pw2: 3.1
-  tw2: 1.1
-  pu3: 4.2
-  tu3: 2.4
-  pv3: 4.6
-  tv3: 2.0
-  pw3: 5.3
-  tw3: 1.3
+  pu1: -0.13
+  tu1: 2.01
+  pv1: -1.04
+  tv1: 1.12
+  pw1: 0.74
+  tw1: 0.45
+  pu2: 2.22
+  tu2: 2.34
+  pv2: 2.78
+  tv2: 1.01
+  pw2: 1.21
+  tw2: 1.23
+  pu3: 4.01
+  tu3: 2.3
+  pv3: 2.61
+  tv3: 1.95
+  pw3: 3.06
+  tw3: 0.92
   rx0: 0.05
   ry0: -0.08
   rz0: 0.3

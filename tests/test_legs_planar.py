@@ -1,0 +1,344 @@
+"""Closed-form planar and spherical legs (gcasing/legs_planar.py) against the numeric
+closure solve, their working modes against the geometric sign that names them, and the
+declared motions ``planar`` and ``spherical`` (gcasing/analysis.py ``check_motion``).
+
+The robots are tests/data/legs_planar/ (a planar 3-RPR, a planar 3-RRR, a five-bar and a
+spherical 3-RRR), loaded with random dimensions (every parameter moved). At random poses,
+every working mode of every leg (the others in their reference mode), asked for by its
+index, is what the numeric solve (``Kinematics(robot, closed_form=False)``) started near
+it converges to; the mode's name is the sign of its geometric formula evaluated on the
+numeric assembly's joint screws (the axis lines at the pose), not on the closed form's
+internals.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from gcasing.analysis import Analyzer, feasible_twists, motion_twists
+from gcasing.errors import DescriptionError
+from gcasing.kinematics import Assembly, Kinematics
+from gcasing.legs import ClosedForm, _Platform, closed_form
+from gcasing.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS
+from gcasing.loader import expand, load
+from gcasing.model import JointType, Robot
+from gcasing.wrenches import evaluate
+from tests.robotfiles import load_description
+from tests.test_legs import assert_same_assembly, assert_same_verdict
+
+DATA = Path(__file__).parent / "data" / "legs_planar"
+NAMES = ["3-rpr", "3-rrr", "five-bar", "spherical-3rrr"]
+
+
+def _parameters(name: str) -> dict[str, float]:
+    data = yaml.safe_load((DATA / f"{name}.yaml").read_text(encoding="utf-8"))
+    return {
+        k: float(v["value"] if isinstance(v, dict) else v) for k, v in data["parameters"].items()
+    }
+
+
+def random_robot(name: str, rng: np.random.Generator) -> Robot:
+    """The robot with every parameter moved at random (lengths by up to 0.02 m, the
+    spherical robot's axis angles by up to 0.1 rad): generic dimensions."""
+    overrides = {}
+    for key, value in _parameters(name).items():
+        size = 0.1 if name == "spherical-3rrr" and not key.startswith("o") else 0.02
+        overrides[key] = value + float(rng.uniform(-size, size))
+    return load(DATA / f"{name}.yaml", overrides=overrides)
+
+
+def random_task(robot: Robot, rng: np.random.Generator) -> dict[str, float]:
+    home = robot.home_task()
+    return {
+        k: v + float(rng.uniform(-1, 1)) * (0.03 if k in "xyz" else 0.12) for k, v in home.items()
+    }
+
+
+def _point(screw: np.ndarray) -> np.ndarray:
+    """The point of a unit revolute screw's axis nearest the origin: ω × (r × ω)."""
+    return np.cross(screw[:3], screw[3:])
+
+
+def geometric_modes(robot: Robot, assembly: Assembly) -> list[str]:
+    """Each leg's working mode named from the sign of its formula (module docstring of
+    gcasing/legs_planar.py), evaluated on the assembly's joint screws at the pose."""
+    names = []
+    for leg, chain in zip(robot.legs, assembly.chains, strict=True):
+        types = [j.type for j in leg.joints]
+        screws = [j.screws[0] for j in chain.joints]
+        if types == [JointType.R, JointType.P, JointType.R]:
+            # The leg length: along the slider's current direction, base axis to top axis.
+            length = (_point(screws[2]) - _point(screws[0])) @ screws[1][3:]
+            names.append(LENGTH_MODES[0 if length > 0 else 1])
+            continue
+        axes = [s[:3] for s in screws]
+        if len(types) == 3 and abs(axes[0] @ axes[1]) < 1 - 1e-9:  # spherical
+            sign = np.linalg.det(np.array(axes))
+        else:
+            a, b = _point(screws[0]), _point(screws[1])
+            c = _point(screws[2]) if len(screws) == 3 else assembly.pose[:3]
+            sign = axes[0] @ np.cross(b - a, c - b)
+        names.append(ELBOW_MODES[0 if sign > 0 else 1])
+    return names
+
+
+def _kick(kin: Kinematics, q: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``q`` moved by up to 0.02 in every joint coordinate (rad, or over the length scale)."""
+    kick = rng.uniform(-0.02, 0.02, kin.n_coordinates)
+    sliders = [c for pj in kin.joints if pj.joint.type is JointType.P for c in pj.columns]
+    kick[sliders] *= kin.robot.length_scale
+    return kin._integrate(q, kick)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -> None:
+    """Each of the two solutions of each leg, asked for by its mode index, equals the
+    numeric solve (with the free coordinates as unknowns: the five-bar's rz) from a start
+    near it, and is named by the sign of its geometric formula at that assembly."""
+    rng = np.random.default_rng(11 + sum(map(ord, name)))
+    tried = 0
+    for _ in range(2):
+        robot = random_robot(name, rng)
+        closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+        legs = closed.legs
+        assert legs is not None and numeric.legs is None
+        assert [len(s.modes) for s in legs.solvers] == [2] * len(robot.legs)
+        home = closed.assemble(robot.home_task())
+        assert home.ok and home.iterations == 0
+        assert geometric_modes(robot, home) == list(legs.mode_names(legs.reference_modes))
+        for _ in range(2):
+            pose = legs.task_pose(home.pose[None])[0]
+            for k, value in random_task(robot, rng).items():
+                pose[["x", "y", "z", "rx", "ry", "rz"].index(k)] = value
+            for i in range(len(robot.legs)):
+                for k in (0, 1):
+                    asked = legs.mode.copy()
+                    asked[i] = k
+                    q, solved, ok, settled = legs.solve(
+                        pose[None], home.q[None], modes=asked[None]
+                    )
+                    assert np.all(ok) and np.all(settled)
+                    got = closed.solve(q[0], solved[0], free_pose=[], fixed_columns=[])
+                    assert got.ok and got.iterations == 0
+                    assert got.residual <= 1e-13 * robot.length_scale
+                    start_pose = solved[0].copy()
+                    start_pose[robot.free_pose()] += 0.01  # the five-bar's rz: solved
+                    want = numeric.solve(
+                        _kick(closed, q[0], rng),
+                        start_pose,
+                        free_pose=robot.free_pose(),
+                        fixed_columns=[],
+                    )
+                    assert want.iterations > 0
+                    assert_same_assembly(got, want, robot)
+                    assert_same_verdict(robot, got, want)
+                    # The mode asked for, by its geometric sign on the numeric assembly,
+                    # and as the closed forms tell it.
+                    assert geometric_modes(robot, want) == list(legs.mode_names(asked))
+                    index, gap = legs.identify(want.pose[None], want.q[None])
+                    assert np.array_equal(index[0], asked) and np.max(gap) <= 1e-9
+                    tried += 1
+    assert tried == 2 * 2 * 2 * {"five-bar": 2}.get(name, 3)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_closed_form_assembles_as_the_numeric_solve_at_random_poses(name: str) -> None:
+    """``assemble`` at random tasks (the reference working modes): no closure iteration,
+    the numeric solve's assembly and verdict."""
+    rng = np.random.default_rng(3 + sum(map(ord, name)))
+    robot = random_robot(name, rng)
+    closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+    for _ in range(4):
+        task = random_task(robot, rng)
+        got, want = closed.assemble(task), numeric.assemble(task)
+        assert got.iterations == 0 and want.iterations > 0
+        assert got.residual <= 1e-13 * robot.length_scale
+        assert_same_assembly(got, want, robot)
+        assert_same_verdict(robot, got, want)
+
+
+def test_the_spherical_modes_are_the_sign_of_the_subproblem_2_intermediate() -> None:
+    """det[u, v, w] = γ |u × v0|² (legs_planar: v = Rot(u, θ1) v0, w = Rot(u, θ1) z, z the
+    subproblem's intermediate point): checked on the closed form's own solutions at random
+    orientations, the first solution's determinant positive, the second's negative."""
+    rng = np.random.default_rng(5)
+    robot = random_robot("spherical-3rrr", rng)
+    legs = Kinematics(robot).legs
+    assert legs is not None
+    poses = np.repeat(robot.reference[None], 20, axis=0)
+    poses[:, 3:] += rng.uniform(-0.4, 0.4, (20, 3))
+    platform = _Platform.of(poses, robot.reference)
+    for solver, leg in zip(legs.solvers, robot.legs, strict=True):
+        values, ok = solver.candidates(platform)
+        assert np.all(ok)
+        a1, a2, a3 = (j.axes[0] for j in leg.joints)
+        t1 = values[leg.joints[0].name][..., 0]
+        from gcasing.model import rotations_about
+
+        R1 = rotations_about(a1, t1)
+        v = np.einsum("knij,j->kni", R1, a2)
+        w = np.einsum("nij,j->ni", platform.relative, a3)
+        det = np.einsum("i,kni->kn", a1, np.cross(v, w[None]))
+        assert np.all(det[0] > 0) and np.all(det[1] < 0)
+
+
+def test_the_five_bar_condition_jacobian_is_its_central_difference() -> None:
+    """Leg 1's condition (the platform's turn minus its distal link's) has the analytic
+    derivative in the six pose coordinates: central differences, in both solutions; leg 2
+    has no condition (m = 0 blocks), and the conditions' Jacobian in rz is 1 × 1."""
+    rng = np.random.default_rng(9)
+    robot = random_robot("five-bar", rng)
+    legs = Kinematics(robot).legs
+    assert legs is not None and legs.free == [5]
+    assert [s.n_conditions for s in legs.solvers] == [1, 0]
+    h = 1e-6
+    for _ in range(3):
+        pose = robot.reference.copy()
+        pose[[0, 1]] += rng.uniform(-0.03, 0.03, 2)
+        pose[5] += rng.uniform(-0.3, 0.3)
+        for k in (0, 1):
+            chosen = [np.array([k]), np.array([0])]
+            c, J = legs.conditions(_Platform.of(pose[None], robot.reference), chosen)
+            assert c.shape == (1, 1) and J.shape == (1, 1, 1)
+            solver = legs.solvers[0]
+            assert solver.conditions is not None
+            _, full = solver.conditions(_Platform.of(pose[None], robot.reference))
+            for j in range(6):
+                ahead, behind = pose.copy(), pose.copy()
+                unit = robot.length_scale if j < 3 else 1.0
+                ahead[j] += h * unit
+                behind[j] -= h * unit
+                diff = (
+                    solver.conditions(_Platform.of(ahead[None], robot.reference))[0]
+                    - solver.conditions(_Platform.of(behind[None], robot.reference))[0]
+                )[k, 0, 0] / (2 * h * unit)
+                assert full[k, 0, 0, j] == pytest.approx(diff, abs=1e-6 / unit)
+            empty_c, empty_J = legs.solvers[1].conditions(  # type: ignore[misc]
+                _Platform.of(pose[None], robot.reference)
+            )
+            assert empty_c.shape == (1, 1, 0) and empty_J.shape == (1, 1, 0, 6)
+
+
+def test_the_five_bar_small_solve_turns_the_platform_with_its_distal_link() -> None:
+    """The five-bar's rz is leg 1's distal link angle: solved from any start rz, it is the
+    angle of P − B1 (the elbow from the numeric assembly's screw) plus the reference's
+    offset, in both modes of leg 1."""
+    robot = load(DATA / "five-bar.yaml")
+    kin = Kinematics(robot)
+    legs = kin.legs
+    assert legs is not None
+    offset = robot.reference[5] - np.arctan2(
+        *(robot.reference[:2] - robot.legs[0].joints[1].point[:2])[::-1]
+    )
+    for k in (0, 1):
+        asked = legs.mode.copy()
+        asked[0] = k
+        pose = robot.reference.copy()
+        pose[[0, 1, 5]] += [0.02, -0.01, 0.7]  # rz far from the answer: the start only
+        q, solved, ok, settled = legs.solve(pose[None], kin.reference_q()[None], modes=asked[None])
+        assert ok.all() and settled.all()
+        got = kin.solve(q[0], solved[0], free_pose=[], fixed_columns=[])
+        elbow = _point(got.chains[0].joints[1].screws[0])
+        link = np.arctan2(*(solved[0, :2] - elbow[:2])[::-1])
+        gap = (solved[0, 5] - link - offset + np.pi) % (2 * np.pi) - np.pi
+        assert abs(gap) <= 1e-12
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_declared_motions_are_accepted_and_the_five_bar_is_inside_planar(name: str) -> None:
+    """The four robots' declared motions hold: their feasible twists lie in the motion's
+    space, the whole of it but for the five-bar, whose platform has two (x, y with its
+    turn tied to them) of the three planar twists."""
+    robot = load(DATA / f"{name}.yaml")
+    analyzer = Analyzer(robot)  # accepted
+    verdict = evaluate(robot, analyzer.kinematics.assemble(robot.home_task()))
+    allowed, feasible = motion_twists(robot), feasible_twists(verdict, robot.length_scale)
+    assert len(allowed) == 3 and len(feasible) == (2 if name == "five-bar" else 3)
+    outside = feasible - feasible @ allowed.T @ allowed
+    assert np.max(np.abs(outside)) <= 1e-9
+
+
+@pytest.mark.parametrize(
+    ("name", "motion", "task", "needs"),
+    [
+        # A 3-RPR's platform moves in its plane, not about a point.
+        ("3-rpr", "spherical", "[rz]", "a rotation about the platform's reference point"),
+        # A spherical 3-RRR turns about tilted axes and moves its off-centre points.
+        ("spherical-3rrr", "planar", "[rz]", "with ωx = ωy = vz = 0"),
+    ],
+)
+def test_a_false_planar_or_spherical_declaration_is_refused(
+    name: str, motion: str, task: str, needs: str
+) -> None:
+    """One line naming the file, the ``motion`` key's line, what the wrenches are and a
+    feasible twist outside the declared motion."""
+    data = expand(DATA / f"{name}.yaml")
+    data["motion"] = motion
+    data["task"] = yaml.safe_load(task)  # home is the reference: it keeps what is fixed
+    path = DATA / f"{name}-as-{motion}.yaml"
+    robot = load_description(data, path)
+    with pytest.raises(DescriptionError) as info:
+        Analyzer(robot)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}:{robot.motion_line}: motion: '{motion}', but "), message
+    assert "they let the platform move by ω = (" in message and needs in message, message
+
+
+def test_the_recognisers_refuse_what_they_do_not_cover() -> None:
+    """Planar legs without ``motion: planar`` (the 3-RRR with its motion taken away and a
+    task of all six coordinates), a slider out of the plane, a spherical leg whose last
+    axis misses the centre, a 2R arm whose end point is on its elbow axis: no closed form
+    (the recognisers return None), and the numeric solve assembles them."""
+    data = expand(DATA / "3-rrr.yaml")
+    del data["motion"]
+    data["task"] = ["x", "y", "z", "rx", "ry", "rz"]
+    general = load_description(data, DATA / "3-rrr-general.yaml")
+    assert all(r(leg, general) is None for leg in general.legs for r in RECOGNISERS)
+    assert Kinematics(general).legs is None
+
+    data = expand(DATA / "3-rpr.yaml")
+    data["legs"][0]["joints"][1]["axis"] = [0.6, 0.0, 0.8]  # the slider tilted out of z = 0
+    tilted = load_description(data, DATA / "3-rpr-tilted.yaml")
+    assert all(r(tilted.legs[0], tilted) is None for r in RECOGNISERS)
+    assert all(r(leg, tilted) is not None for leg in tilted.legs[1:] for r in RECOGNISERS[:1])
+
+    data = expand(DATA / "spherical-3rrr.yaml")
+    x, y, z = (float(c) for c in data["legs"][0]["joints"][2]["point"])
+    data["legs"][0]["joints"][2]["point"] = [x + 0.01, y, z]
+    data["legs"][0]["joints"][2]["axis"] = [0.0, 0.0, 1.0]  # the off-centre line misses O
+    missed = load_description(data, DATA / "spherical-missed.yaml")
+    assert all(r(missed.legs[0], missed) is None for r in RECOGNISERS)
+
+    data = expand(DATA / "five-bar.yaml")
+    data["legs"][0]["joints"][1]["point"] = [data["home"]["x"], data["home"]["y"], 0.0]
+    on_axis = load_description(data, DATA / "five-bar-on-axis.yaml")
+    assert all(r(on_axis.legs[0], on_axis) is None for r in RECOGNISERS)
+
+
+def test_zero_condition_legs_count_with_the_conditioned_ones() -> None:
+    """``closed_form``: the five-bar's legs give 1 + 0 conditions for its one free
+    coordinate; the 3-RRR's declared mode of a leg is solved in that mode."""
+    robot = load(DATA / "five-bar.yaml")
+    kin = Kinematics(robot, closed_form=False)
+    legs = closed_form(kin)
+    assert isinstance(legs, ClosedForm) and legs.free == [5]
+    three = load(DATA / "3-rrr.yaml")
+    reference = Kinematics(three).legs
+    assert reference is not None
+    flipped = dataclasses.replace(
+        three,
+        legs=(
+            dataclasses.replace(three.legs[0], mode=ELBOW_MODES[1 - reference.mode[0]]),
+            *three.legs[1:],
+        ),
+    )
+    kin3 = Kinematics(flipped)
+    assert kin3.legs is not None and kin3.legs.mode[0] == 1 - reference.mode[0]
+    got = kin3.assemble(three.home_task())
+    assert got.ok and geometric_modes(three, got)[0] == ELBOW_MODES[1 - reference.mode[0]]
