@@ -19,7 +19,7 @@ assembled comes back with ``status == "unreachable"``; it never raises.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,9 +27,10 @@ import numpy as np
 
 from gcasing import legs
 from gcasing._arrays import FloatArray
-from gcasing.errors import GcasingError
+from gcasing.errors import DescriptionError, GcasingError
 from gcasing.legs import ClosedForm
 from gcasing.model import POSE_COORDINATES, Robot
+from gcasing.text import shown
 from gcasing.tree import Tree, platform_placements
 
 __all__ = [
@@ -66,6 +67,7 @@ SAME_ASSEMBLY_GAP = 1e-6
 """Two assemblies closer than this (lengths over the length scale, radians) are one."""
 _HOMOTOPY_STEPS = 8  # steps from home when a solve from the reference fails
 _BRANCHES_NEAR = 1e-3  # closure singular values below this (relative): another branch near
+_MODE_GAP = 1e-6  # a configuration this near a closed-form solution is in its working mode
 
 
 class PoseError(GcasingError, ValueError):
@@ -145,6 +147,10 @@ class Assembly:
         The smallest singular value of the column-scaled closure Jacobian over its
         largest (structural null directions left out), before refinement: small near
         a constraint or leg singularity given by task coordinates.
+    modes
+        Per leg, the working mode the assembly is in (a name of its closed form's
+        solutions, :mod:`gcasing.legs`); ``None`` for a leg without a closed form.
+        Empty when not assembled by :meth:`Kinematics.assemble`.
     """
 
     status: str
@@ -161,6 +167,7 @@ class Assembly:
     refinement: str = ""
     working_mode: str = ""
     closure_sigma: float = 1.0
+    modes: tuple[str | None, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -204,6 +211,102 @@ class Kinematics:
         iterations."""
         if closed_form:
             self.legs = legs.closed_form(self)
+        self.leg_modes = legs.leg_modes(self)
+        """The closed forms of the legs that have one (``self.legs`` when every leg has):
+        they name each assembly's working modes (:attr:`Assembly.modes`)."""
+        self._mode_legs = self._mode_layout()
+        self.declared_modes: tuple[str | None, ...] = self._modes_by_leg(
+            None if self.leg_modes is None else self.leg_modes.mode_names()
+        )
+        """Per leg, the working mode it is solved in (the description's ``mode``, else
+        the reference configuration's); ``None`` for a leg without a closed form."""
+
+    # --- working modes ------------------------------------------------------------------
+
+    def _mode_layout(self) -> list[int]:
+        """The robot leg of each solver of ``self.leg_modes``; a leg declaring a ``mode``
+        without a closed form is an error (it has no named working modes)."""
+        solved = [] if self.leg_modes is None else [s.leg.name for s in self.leg_modes.solvers]
+        for leg in self.robot.legs:
+            if leg.mode is not None and leg.name not in solved:
+                path, line = self.robot.path, leg.line
+                where = f"{path}:{line}: " if path and line else ""
+                raise DescriptionError(
+                    f"{where}leg {shown(leg.name)!r}, mode: {shown(leg.mode)!r} names a working "
+                    "mode, but this leg has no closed-form inverse kinematics, whose solutions "
+                    'the modes name (docs/conventions.md, "Closed-form legs")'
+                )
+        names = [leg.name for leg in self.robot.legs]
+        return [names.index(n) for n in solved]
+
+    def _modes_by_leg(self, labels: Sequence[str | None] | None) -> tuple[str | None, ...]:
+        out: list[str | None] = [None] * len(self.robot.legs)
+        for leg, label in zip(self._mode_legs, labels or (), strict=False):
+            out[leg] = label
+        return tuple(out)
+
+    def modes_of(self, pose: FloatArray, q: FloatArray) -> tuple[str | None, ...]:
+        """Per leg, the working mode configuration ``q`` is in at the full platform pose
+        ``pose`` (the name of the closed-form solution it is, to 1e-6 in the distance of
+        :meth:`gcasing.legs.ClosedForm.identify`); ``None`` for a leg without a closed
+        form, or where ``q`` is none of its solutions."""
+        if self.leg_modes is None:
+            return self._modes_by_leg(None)
+        index, gap = self.leg_modes.identify(pose[None], q[None])
+        labels = self.leg_modes.mode_names(index[0])
+        return self._modes_by_leg(
+            tuple(
+                label if g <= _MODE_GAP else None for label, g in zip(labels, gap[0], strict=True)
+            )
+        )
+
+    def _in_mode(self, result: Assembly, tol: float) -> Assembly:
+        """``result`` (a numeric solve) with its working modes named; where a leg is in
+        another mode than its declared one, solved again from that leg's declared-mode
+        configuration at the same pose. Reported unreachable when the declared mode has
+        no real solution there; kept, with a note, when the solve from it does not stay
+        in it."""
+        if not result.ok:
+            return result
+        if self.leg_modes is None:
+            return dataclasses.replace(result, modes=self.declared_modes)
+        modes = self.modes_of(result.pose, result.q)
+        off = [i for i, m in enumerate(modes) if m != self.declared_modes[i]]
+        if not off:
+            return dataclasses.replace(result, modes=modes)
+        q, reached = self.leg_modes.place(result.pose[None], result.q[None])
+        solver_of = {leg: k for k, leg in enumerate(self._mode_legs)}
+        missing = [i for i in off if not reached[0, solver_of[i]]]
+        if missing:
+            leg = self.robot.legs[missing[0]]
+            return dataclasses.replace(
+                result,
+                status="unreachable",
+                chains=(),
+                modes=modes,
+                message=(
+                    f"leg {shown(leg.name)!r} does not reach this pose in its working mode "
+                    f"{self.declared_modes[missing[0]]} (it does in "
+                    f"{modes[missing[0]] or 'another'})"
+                ),
+            )
+        again = self.solve(
+            q[0], result.pose, free_pose=self.robot.free_pose(), fixed_columns=[], tol=tol
+        )
+        if again.ok:
+            now = self.modes_of(again.pose, again.q)
+            if now == self.declared_modes:
+                return dataclasses.replace(again, modes=now)
+        legs_off = ", ".join(
+            f"leg {shown(self.robot.legs[i].name)!r} in {modes[i] or 'none of its modes'} "
+            f"(declared {self.declared_modes[i]})"
+            for i in off
+        )
+        note = (
+            f"working mode: assembled with {legs_off}: the solve from the declared modes "
+            "does not stay in them"
+        )
+        return dataclasses.replace(result, modes=modes, working_mode=note)
 
     # --- configuration helpers --------------------------------------------------------
 
@@ -681,11 +784,13 @@ class Kinematics:
         if self.legs is not None:
             closed = self._assemble_closed(task or {}, start, tol)
             if closed is not None:
-                return closed
+                return dataclasses.replace(closed, modes=self.declared_modes)
         if start is None or (start.nullity == 0 and start.accuracy <= _MODE_ACCURACY):
-            return self._assemble_from(task, start, tol)
+            return self._in_mode(self._assemble_from(task, start, tol), tol)
         fresh = self._assemble_from(task, None, tol)
-        return self._working_mode(self._assemble_from(task, start, tol, fresh), fresh)
+        return self._in_mode(
+            self._working_mode(self._assemble_from(task, start, tol, fresh), fresh), tol
+        )
 
     def _assemble_closed(
         self, task: Mapping[str, float], start: Assembly | None, tol: float

@@ -70,7 +70,7 @@ from gcasing.text import shown
 if TYPE_CHECKING:
     from gcasing.kinematics import Kinematics
 
-__all__ = ["ClosedForm", "closed_form"]
+__all__ = ["ClosedForm", "closed_form", "leg_modes"]
 
 _GEOMETRY_TOL = 1e-9  # relative to the length scale (points) or absolute (unit vectors)
 _ROOT_TOL = 1e-12  # a discriminant above -this (relative) is a double root, not none
@@ -403,9 +403,7 @@ def _slider_rods(leg: Leg, robot: Robot) -> _LegSolver | None:
                 gradients.append(moved / (norm * robot.length_scale)[..., None])
         return np.stack(values, axis=-1), np.stack(gradients, axis=-2)
 
-    return _LegSolver(
-        leg, candidates, _SLIDER_MODES, conditions, len(rods) - 1, per_solution=True
-    )
+    return _LegSolver(leg, candidates, _SLIDER_MODES, conditions, len(rods) - 1, per_solution=True)
 
 
 def _slider_parallelogram(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -748,6 +746,19 @@ class ClosedForm:
         joint values are continuous along a path.
         """
         pose, settled = self.free_coordinates(pose, start, modes)
+        q, ok_legs = self.place(pose, start, solutions, modes)
+        return q, pose, ok_legs, settled
+
+    def place(
+        self,
+        pose: FloatArray,
+        start: FloatArray,
+        solutions: list[tuple[FloatArray, BoolArray]] | None = None,
+        modes: npt.NDArray[np.intp] | None = None,
+    ) -> tuple[FloatArray, BoolArray]:
+        """``start`` (N, nq) with each solver's leg placed in its working mode at full
+        platform poses ``pose`` (N, 6) (:meth:`solve` without the small solve): the
+        configurations and ``ok`` (N, solvers)."""
         platform = _Platform.of(pose, self.robot.reference)
         q = start.copy()
         n = pose.shape[0]
@@ -762,7 +773,7 @@ class ClosedForm:
             found = np.isfinite(cost[best, rows])
             ok_legs[:, index] = found
             q[np.ix_(found, columns.index)] = block[best, rows][found]
-        return q, pose, ok_legs, settled
+        return q, ok_legs
 
     def free_coordinates(
         self, pose: FloatArray, start: FloatArray, modes: npt.NDArray[np.intp] | None = None
@@ -888,6 +899,21 @@ class ClosedForm:
         return same
 
 
+def leg_modes(kinematics: Kinematics) -> ClosedForm | None:
+    """The closed forms of the legs of ``kinematics.robot`` that have one (its
+    :attr:`Kinematics.legs` when every leg has), to name the working modes of
+    assemblies however solved; ``None`` when no leg has one."""
+    if kinematics.legs is not None:
+        return kinematics.legs
+    robot = kinematics.robot
+    solvers = [s for s in (_recognised(leg, robot) for leg in robot.legs) if s is not None]
+    return ClosedForm(kinematics, solvers) if solvers else None
+
+
+def _recognised(leg: Leg, robot: Robot) -> _LegSolver | None:
+    return next((s for s in (r(leg, robot) for r in _RECOGNISERS) if s is not None), None)
+
+
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:
     """The closed form of every leg of ``kinematics.robot``, or ``None`` when some leg is
     not of a recognised kind (module docstring), or when the task leaves pose
@@ -895,9 +921,7 @@ def closed_form(kinematics: Kinematics) -> ClosedForm | None:
     the free coordinates."""
     solvers: list[_LegSolver] = []
     for leg in kinematics.robot.legs:
-        solver = next(
-            (s for s in (r(leg, kinematics.robot) for r in _RECOGNISERS) if s is not None), None
-        )
+        solver = _recognised(leg, kinematics.robot)
         if solver is None:
             return None
         solvers.append(solver)
