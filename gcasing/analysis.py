@@ -7,6 +7,7 @@ instead of raising, so a batch never stops on one bad pose.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -26,6 +27,7 @@ __all__ = [
     "PoseResult",
     "invalid_result",
     "margin_measure",
+    "modes_text",
     "passes_margin",
 ]
 
@@ -58,6 +60,12 @@ class PoseResult:
     message
         Why a pose is unreachable or invalid; for an assembled pose, the working-mode
         note of its assembly (:attr:`gcasing.kinematics.Assembly.working_mode`).
+    modes
+        Leg name → the working mode the result is in (assembled), or was asked in (not
+        assembled); ``None`` for a leg without named modes (docs/robot-format.md,
+        "Working and assembly modes").
+    asked_modes
+        Leg → the working mode the pose was asked in (the declared ones).
     """
 
     task: dict[str, float]
@@ -67,6 +75,14 @@ class PoseResult:
     classification: Classification | None = None
     message: str = ""
     actuators: dict[str, float] = field(default_factory=dict)
+    modes: dict[str, str | None] = field(default_factory=dict)
+    asked_modes: dict[str, str | None] = field(default_factory=dict)
+
+    @property
+    def modes_text(self) -> str:
+        """The working modes as one CSV field: ``leg=mode`` joined by ``;`` (legs without
+        a named mode left out; empty when no leg has one)."""
+        return modes_text(self.modes)
 
     @property
     def kind(self) -> str:
@@ -138,6 +154,7 @@ class PoseResult:
             "lines": [],
             "uncontrolled": [],
             "message": self.message,
+            "modes": dict(self.modes),
         }
         if self.actuators:
             out["actuators"] = self.actuators
@@ -177,6 +194,12 @@ class _Row(Protocol):
     def sigma_ratio(self) -> float | None: ...
     def conditions(self) -> dict[str, tuple[float, float]]: ...
     def measure(self, name: str) -> float: ...
+
+
+def modes_text(modes: Mapping[str, str | None]) -> str:
+    """Working modes as one CSV field: ``leg=mode`` joined by ``;``, legs without a named
+    mode left out (see :attr:`PoseResult.modes`)."""
+    return ";".join(f"{leg}={mode}" for leg, mode in modes.items() if mode is not None)
 
 
 def margin_measure(row: _Row, name: str) -> float:
@@ -347,9 +370,16 @@ class Analyzer:
     ) -> PoseResult:
         """The result of an assembly (any status): its verdict with the robot's
         structure, following ``previous``'s orientation, and its class."""
+        modes = self.modes_of(assembly)
         if not assembly.ok:
             return PoseResult(
-                task, "unreachable", assembly, message=assembly.message, actuators=actuators or {}
+                task,
+                "unreachable",
+                assembly,
+                message=assembly.message,
+                actuators=actuators or {},
+                modes=modes,
+                asked_modes=self.modes_of(),
             )
         before = previous.verdict if previous is not None else None
         verdict = self.evaluate(assembly, before)
@@ -361,7 +391,16 @@ class Analyzer:
             self.classify(verdict),
             message=assembly.working_mode,
             actuators=actuators or {},
+            modes=modes,
+            asked_modes=self.modes_of(),
         )
+
+    def modes_of(self, assembly: Assembly | None = None) -> dict[str, str | None]:
+        """Leg name → working mode of ``assembly`` (its own where named, else the
+        declared one: the mode it was solved, or failed, in)."""
+        named = assembly.modes if assembly is not None and assembly.modes else ()
+        chosen = named or self.kinematics.declared_modes
+        return {leg.name: m for leg, m in zip(self.robot.legs, chosen, strict=True)}
 
     def at_task(self, task: Mapping[str, float], previous: PoseResult | None = None) -> PoseResult:
         """Analyse the pose at task coordinates ``task`` (missing ones: home values)."""
@@ -370,7 +409,10 @@ class Analyzer:
             assembly = self.kinematics.assemble(requested, start=_start(previous))
             return self.result_of({**self.robot.home_task(), **requested}, assembly, previous)
         except POSE_FAILURES as exc:
-            return invalid_result(requested, exc)
+            asked = self.modes_of()
+            return dataclasses.replace(
+                invalid_result(requested, exc), modes=asked, asked_modes=asked
+            )
 
     def at_actuators(
         self, actuators: Mapping[str, float], previous: PoseResult | None = None

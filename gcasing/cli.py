@@ -234,6 +234,24 @@ SetOpt = Annotated[
         metavar="NAME=VALUE",
     ),
 ]
+ModeOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--mode",
+        help="LEG=MODE: solve that leg in that working mode (a name of its closed-form "
+        "solutions, e.g. elbow-; docs/robot-format.md, Working and assembly modes) "
+        "instead of the file's; repeat it or separate by commas.",
+        metavar="LEG=MODE",
+    ),
+]
+AllModesOpt = Annotated[
+    bool,
+    typer.Option(
+        "--all-modes",
+        help="Evaluate every pose in every combination of the legs' working modes (the "
+        "file's first), one result each, naming its modes.",
+    ),
+]
 LoopsOpt = Annotated[
     Path | None,
     typer.Option(
@@ -400,6 +418,16 @@ def _no_set(settings: Sequence[str] | None, paths: Sequence[Path]) -> None:
             f"--set: {paths[0]} is a closed-loop file (URDF + sidecar, MJCF, or a mechanism "
             "file naming one), which has no parameters; --set applies to parametric robot "
             "files (docs/parameters.md)"
+        )
+
+
+def _no_modes(mode: Sequence[str] | None, all_modes: bool = False) -> None:
+    """Refuse --mode and --all-modes for a closed-loop file (its legs have no named modes)."""
+    if mode or all_modes:
+        option = "--mode" if mode else "--all-modes"
+        raise _fail(
+            f"{option} is for robot descriptions (.yaml), whose closed-form legs name their "
+            "working modes; a closed-loop file's assembly follows its configuration"
         )
 
 
@@ -1397,17 +1425,43 @@ def _requests(
     return items
 
 
-def _evaluate_requests(
-    robot: Robot, items: list[tuple[str, Any]], tolerance: float
-) -> list[PoseResult]:
-    from gcasing.analysis import Analyzer, PoseResult
+def _with_modes(robot: Robot, mode: Sequence[str] | None) -> Robot:
+    """``robot`` with ``--mode LEG=MODE`` applied (bad input: exit 2)."""
+    from gcasing.modes import parse_modes, with_modes
 
-    analyzer = Analyzer(robot, tol=tolerance)
+    return with_modes(robot, parse_modes(mode))
+
+
+def _evaluate_requests(
+    robot: Robot, items: list[tuple[str, Any]], tolerance: float, all_modes: bool = False
+) -> list[PoseResult]:
+    """The results of the requests in order; with ``all_modes``, each request's in every
+    combination of the legs' working modes (the robot's own first)."""
+    from gcasing.analysis import Analyzer
+    from gcasing.modes import every_mode, with_modes
+
+    if not all_modes:
+        return _evaluate_in_mode(Analyzer(robot, tol=tolerance), items)
+    first = Analyzer(robot, tol=tolerance)
+    per_mode = [
+        _evaluate_in_mode(
+            Analyzer(with_modes(robot, modes), tol=tolerance, structure=first.structure), items
+        )
+        for modes in every_mode(robot)
+    ]
+    return [results[i] for i in range(len(items)) for results in per_mode]
+
+
+def _evaluate_in_mode(analyzer: Any, items: list[tuple[str, Any]]) -> list[PoseResult]:
+    from gcasing.analysis import PoseResult
+
     results: list[PoseResult] = []
     previous = None
     for kind, value in items:
         if kind == "error":
-            results.append(PoseResult({}, "invalid", message=str(value)))
+            results.append(
+                PoseResult({}, "invalid", message=str(value), modes=analyzer.modes_of())
+            )
             continue
         result = (
             analyzer.at_task(value, previous)
@@ -1438,6 +1492,8 @@ def check(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    mode: ModeOpt = None,
+    all_modes: AllModesOpt = False,
     root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1455,6 +1511,7 @@ def check(
         if any(_is_loop_file(p) for p in robots):
             _loop_files_only(robots)
             _no_set(settings, robots)
+            _no_modes(mode, all_modes)
             _loop_options("check", pose, poses)
             return _loop_check(
                 robots,
@@ -1474,10 +1531,12 @@ def check(
         overrides = _overrides(settings)
         outcomes = []
         margin_value = 0.0 if margin is None else margin
+        if mode and all_modes:
+            raise _fail("--mode and --all-modes: give one (--all-modes tries every mode)")
         for path in robots:
-            robot = _load(path, overrides)
+            robot = _with_modes(_load(path, overrides), mode)
             results = _evaluate_requests(
-                robot, _requests(robot, pose, poses, actuators), tolerance
+                robot, _requests(robot, pose, poses, actuators), tolerance, all_modes
             )
             outcomes.append(_Outcome.of(robot, results, measure.value, margin_value))
         _emit(

@@ -990,8 +990,14 @@ class Kinematics:
                 raise PoseError(f"{self.robot.name}: actuator {name} must be finite, got {value}")
         q = self.with_actuators(start.q if start is not None else self.reference_q(), actuators)
         pose = (start.pose if start is not None else self.robot.reference).copy()
-        return self.solve(
+        found = self.solve(
             q, pose, free_pose=list(range(6)), fixed_columns=self.actuated_columns, tol=tol
+        )
+        # The forward problem: the modes are whatever the solve reached, named.
+        return (
+            dataclasses.replace(found, modes=self.modes_of(found.pose, found.q))
+            if found.ok
+            else found
         )
 
     # --- screws -----------------------------------------------------------------------

@@ -52,7 +52,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.errors import InvalidValueError
+from gcasing.errors import GcasingError, InvalidValueError
 from gcasing.model import (
     POSE_COORDINATES,
     Branch,
@@ -640,10 +640,14 @@ class ClosedForm:
         if leg.mode is None:
             return reference
         if leg.mode not in solver.modes:
-            where = f"{self.robot.path}:{leg.line}: " if self.robot.path and leg.line else ""
-            raise InvalidValueError(
-                f"{where}leg {shown(leg.name)!r}, mode: unknown working mode "
-                f"{shown(leg.mode)!r} (this leg's working modes: {', '.join(solver.modes)})"
+            known = f"(this leg's working modes: {', '.join(solver.modes)})"
+            if self.robot.path and leg.line:
+                raise InvalidValueError(
+                    f"{self.robot.path}:{leg.line}: leg {shown(leg.name)!r}, mode: unknown "
+                    f"working mode {shown(leg.mode)!r} {known}"
+                )
+            raise GcasingError(  # set for one run (--mode)
+                f"--mode {shown(leg.name)}={shown(leg.mode)}: unknown working mode {known}"
             )
         return solver.modes.index(leg.mode)
 

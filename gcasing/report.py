@@ -155,6 +155,9 @@ def print_results(
         table.add_column(escape(shown(f"{name} [{_unit(robot, name)}]")), justify="right")
     for column in ("verdict", "kind", "class", "det", "σ ratio", "conditions (unit)"):
         table.add_column(column)
+    named = [leg.name for leg in robot.legs if any(_modes(r).get(leg.name) for r in results)]
+    if named:
+        table.add_column(escape(shown(f"modes ({', '.join(named)})")))
     why = not detailed and any(r.message for r in results)
     if why:
         table.add_column("message")
@@ -170,6 +173,7 @@ def print_results(
             _fmt(det),
             _fmt(sigma),
             conditions or "-",
+            *([Text(shown(" ".join(_modes(r).get(n) or "-" for n in named)))] if named else []),
             *([Text(shown(r.message))] if why else []),
         )
     console.print(table)
@@ -202,6 +206,11 @@ def print_results(
                 console.print(
                     shown(f"  uncontrolled motion: {twist.words}"), highlight=False, markup=False
                 )
+
+
+def _modes(row: Row) -> dict[str, str | None]:
+    """A row's working modes (leg → mode)."""
+    return dict(getattr(row, "modes", None) or {})
 
 
 def csv_text(robot: Robot, results: Sequence[Row]) -> str:

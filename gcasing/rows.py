@@ -26,7 +26,7 @@ import numpy.typing as npt
 
 from gcasing import outputs
 from gcasing._arrays import FloatArray
-from gcasing.analysis import PoseResult, margin_measure, passes_margin
+from gcasing.analysis import PoseResult, margin_measure, modes_text, passes_margin
 from gcasing.text import shown
 
 __all__ = [
@@ -45,7 +45,7 @@ __all__ = [
 
 BoolArray = npt.NDArray[np.bool_]
 
-CSV_FIXED = ("status", "kind", "class", "det", "sigma_ratio", "case", "message")
+CSV_FIXED = ("status", "kind", "class", "det", "sigma_ratio", "case", "message", "modes")
 REGULAR_REASON = "the governing lines are independent"
 
 
@@ -63,6 +63,7 @@ class ScanRow:
     case: str = ""
     message: str = ""
     result: PoseResult | None = None
+    modes: dict[str, str | None] = field(default_factory=dict)
 
     @property
     def reason(self) -> str:
@@ -97,6 +98,7 @@ class ScanRow:
             conditions_unit={n: unit for n, (_, unit) in self.condition_values.items()},
             case=self.case,
             message=self.message,
+            modes=dict(self.modes),
         )
         return out
 
@@ -120,6 +122,7 @@ class ScanRow:
             case=result.classification.case() if result.classification is not None else "",
             message=result.message,
             result=result,
+            modes=dict(result.modes),
         )
 
 
@@ -195,12 +198,21 @@ class RowBlock:
     klass: str | None = None
     case: str = ""
     others: dict[int, Any] = field(default_factory=dict)  # ScanRow or PoseResult
+    modes: dict[str, str | None] = field(default_factory=dict)  # the regular rows' modes
 
     @classmethod
-    def from_rows(cls, rows: Sequence[Any], task_names: Sequence[str], start: int = 0) -> RowBlock:
-        """A block holding ``rows`` as they are (none of them in columns)."""
+    def from_rows(
+        cls,
+        rows: Sequence[Any],
+        task_names: Sequence[str],
+        start: int = 0,
+        modes: dict[str, str | None] | None = None,
+    ) -> RowBlock:
+        """A block holding ``rows`` as they are (none of them in columns); ``modes``: the
+        working modes asked for (leg → mode)."""
         n = len(rows)
         return cls(
+            modes=dict(modes or {}),
             start=start,
             task_names=tuple(task_names),
             task=np.zeros((n, len(task_names))),
@@ -230,6 +242,7 @@ class RowBlock:
                 n: (float(raw[i]), float(unit[i])) for n, (raw, unit) in self.conditions.items()
             },
             case=self.case,
+            modes=dict(self.modes),
         )
 
     def rows(self) -> list[Any]:
@@ -349,6 +362,7 @@ class RowBlock:
                         written[id(column)] = _numbers(column[reg])
                     columns.append(written[id(column)])
             columns += [[_quoted(self.case)] * len(reg), [_quoted("")] * len(reg)]
+            columns.append([_quoted(shown(modes_text(self.modes)))] * len(reg))
             for i, line in zip(
                 reg.tolist(), map(",".join, zip(*columns, strict=True)), strict=True
             ):
@@ -405,10 +419,11 @@ class RowBlock:
             *(condition(name, 1) for name in names),
             texts(self.case, lambda r: shown(r.case)),
             texts("", lambda r: shown(r.message)),
+            texts(shown(modes_text(self.modes)), lambda r: shown(modes_text(r.modes))),
         ]
 
 
-TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message"))
+TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message", "modes"))
 """The fixed columns of text; every other column of a row is a number."""
 
 
@@ -449,6 +464,7 @@ def csv_fields(task_names: Sequence[str], r: Any, names: Sequence[str]) -> list[
         *(_number(conditions[n][1]) if n in conditions else "" for n in names),
         shown(r.case),
         shown(r.message),
+        shown(modes_text(getattr(r, "modes", {}))),
     ]
 
 
@@ -496,6 +512,8 @@ class Tally:
         self.failing = 0
         self.failing_rows: list[Any] = []
         self._smallest: tuple[float, Any] | None = None
+        self.mode_changes = 0
+        """Assembled rows in other working modes than the ones asked for."""
 
     def add(self, block: RowBlock) -> None:
         """Count the rows of ``block``."""
@@ -504,6 +522,16 @@ class Tally:
         if regular:
             self.kinds["none"] += regular
         self.kinds.update(r.kind for r in block.others.values())
+        self.mode_changes += sum(
+            1
+            for r in block.others.values()
+            if r.status == "assembled"
+            and any(
+                r.modes.get(leg) != m
+                for leg, m in (getattr(r, "asked_modes", None) or block.modes).items()
+                if m is not None
+            )
+        )
         values = block.measures(self.measure)
         finite = np.isfinite(values)
         if np.any(finite):
@@ -543,6 +571,7 @@ class Tally:
             "invalid": kinds.get("invalid", 0),
             "measure": self.measure,
             "smallest_margin": smallest,
+            "mode_changes": self.mode_changes,
         }
 
 

@@ -148,6 +148,8 @@ class BatchEvaluator:
         self.tol = tol
         self.analyzer = Analyzer(robot, tol=tol)
         self.kinematics = self.analyzer.kinematics
+        self.declared_modes = self.analyzer.modes_of()
+        """Leg → the working mode every batch row is solved in (``None``: not named)."""
         self.batch = BatchKinematics(self.kinematics)
         self.home = self.analyzer.at_task(robot.home_task())
         self.plan = self._make_plan()
@@ -1018,6 +1020,7 @@ class _Walker:
             klass=klass,
             case=_CASES.get(klass, ""),
             others=others,
+            modes=self.evaluator.declared_modes,
         )
 
     def _continues(self, slab: Columns, walk: Indices, given: dict[int, ScanRow]) -> BoolArray:
@@ -1078,10 +1081,23 @@ class _Walker:
             return out
         task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
         again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
-        out[at] = np.asarray(again.ok, dtype=bool) & self._same_joints(
-            again.q, again.pose, q, pose
+        out[at] = (
+            np.asarray(again.ok, dtype=bool)
+            & self._same_joints(again.q, again.pose, q, pose)
+            & self._in_declared_modes(q, pose)
         )
         return out
+
+    def _in_declared_modes(self, q: FloatArray, pose: FloatArray) -> BoolArray:
+        """Where configurations ``q`` (N, nq) at poses ``pose`` (N, 6) have every leg that
+        names its working modes in its declared one (a numeric solve can reach another:
+        such a pose goes per pose, which solves it in the declared mode or says why not)."""
+        kinematics = self.evaluator.kinematics
+        forms = kinematics.leg_modes
+        if forms is None:
+            return np.ones(len(q), dtype=bool)
+        index, gap = forms.identify(pose, q)
+        return np.asarray(np.all((index == forms.mode) & (gap <= 1e-6), axis=1), dtype=bool)
 
     def _state_pose(self) -> FloatArray:
         """The platform pose of the walk's last assembled pose (the reference's before any)."""
@@ -1300,7 +1316,9 @@ def per_pose_blocks(
         state[max(moved, 0) :] = [previous for _ in prefix[max(moved, 0) :]]
         if progress:
             progress(size)
-        yield RowBlock.from_rows(rows, analyzer.robot.task, start=b * size)
+        yield RowBlock.from_rows(
+            rows, analyzer.robot.task, start=b * size, modes=analyzer.modes_of()
+        )
 
 
 def rows_per_pose(

@@ -128,6 +128,7 @@ def test_the_schema_is_the_csv_header_typed() -> None:
         "a_unit",
         "case",
         "message",
+        "modes",
     ]
     # A task coordinate is a number whatever its name.
     assert [kind for _, kind in columns][:3] == ["float", "float", "text"]
