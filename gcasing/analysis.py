@@ -14,10 +14,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from gcasing._arrays import FloatArray
 from gcasing.classify import Classification, classify
 from gcasing.errors import DescriptionError, GcasingError
 from gcasing.kinematics import Assembly, Kinematics, PoseError
-from gcasing.model import Robot
+from gcasing.model import POSE_COORDINATES, Robot, rotations_about
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL, Structure, Verdict, evaluate
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "POSE_FAILURES",
     "Analyzer",
     "PoseResult",
+    "aspect_sign",
     "invalid_result",
     "margin_measure",
     "modes_text",
@@ -66,6 +68,12 @@ class PoseResult:
         "Working and assembly modes").
     asked_modes
         Leg → the working mode the pose was asked in (the declared ones).
+    assembly_mode
+        ``"reference"`` when the pose is in the reference pose's aspect of its working
+        modes (the sign of det ∂q_a/∂task, :func:`aspect_sign`, is the reference's),
+        ``"other"`` when it is in the other one (reached from the reference only across
+        an actuation singularity), ``None`` where the sign is not defined (a
+        singularity, or as many actuators as task coordinates not given).
     """
 
     task: dict[str, float]
@@ -77,6 +85,7 @@ class PoseResult:
     actuators: dict[str, float] = field(default_factory=dict)
     modes: dict[str, str | None] = field(default_factory=dict)
     asked_modes: dict[str, str | None] = field(default_factory=dict)
+    assembly_mode: str | None = None
 
     @property
     def modes_text(self) -> str:
@@ -155,6 +164,7 @@ class PoseResult:
             "uncontrolled": [],
             "message": self.message,
             "modes": dict(self.modes),
+            "assembly": self.assembly_mode,
         }
         if self.actuators:
             out["actuators"] = self.actuators
@@ -200,6 +210,99 @@ def modes_text(modes: Mapping[str, str | None]) -> str:
     """Working modes as one CSV field: ``leg=mode`` joined by ``;``, legs without a named
     mode left out (see :attr:`PoseResult.modes`)."""
     return ";".join(f"{leg}={mode}" for leg, mode in modes.items() if mode is not None)
+
+
+_ASPECT_TOL = 1e-9  # |det| of the scaled actuation matrices below this: no sign
+
+
+def task_twists(robot: Robot, pose: FloatArray) -> FloatArray:
+    """The platform twists (6, 6) (direction; moment, about the world origin) of unit
+    rates of the pose coordinates x, y, z, rx, ry, rz at ``pose``: a translation
+    ``(0; e)``, a rotation ``(ω; p × ω)`` about the platform point p, with ω of the ZYX
+    angles, R = Rz(rz) Ry(ry) Rx(rx): ω = ṙx Rz Ry e_x + ṙy Rz e_y + ṙz e_z."""
+    p = pose[:3]
+    rz = rotations_about(np.array([0.0, 0.0, 1.0]), np.array([pose[5]]))[0]
+    ry = rotations_about(np.array([0.0, 1.0, 0.0]), np.array([pose[4]]))[0]
+    omegas = [rz @ ry @ np.array([1.0, 0.0, 0.0]), rz @ np.array([0.0, 1.0, 0.0]), np.eye(3)[2]]
+    out = np.zeros((6, 6))
+    out[:3, 3:] = np.eye(3)
+    for k, w in enumerate(omegas):
+        out[3 + k] = np.r_[w, np.cross(p, w)]
+    return out
+
+
+def _reciprocal(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
+    """Reciprocal products (W, T) of wrenches (W, 6) and twists (T, 6), direction first:
+    f · m_t + m_w · ω."""
+    return np.asarray(wrenches[:, :3] @ twists[:, 3:].T + wrenches[:, 3:] @ twists[:, :3].T)
+
+
+def aspect_sign(robot: Robot, assembly: Assembly, verdict: Verdict) -> int:
+    """The sign (±1; 0 where it is not defined) of det(∂q_a/∂task), the Jacobian of the
+    actuated joint values with respect to the task coordinates at an assembled pose:
+    which aspect of its working mode the pose is in, i.e. which assembly mode (Chablat
+    and Wenger, ICRA 1998, A t + B q̇ = 0: ∂q/∂task = −B⁻¹ A, up to the sign of −1ⁿ).
+
+    With the actuation wrenches W_k (every leg's) and the platform twists t_j of unit
+    task rates (the coordinates the task leaves free solved so that every constraint
+    wrench does no work, the ones the declared motion keeps still): A_kj = W_k ∘ t_j
+    and, leg by leg, B_kl = W_k ∘ $_l over the leg's actuated joint screws $_l. A
+    wrench's sign and its mix with the leg's others cancel in det A / det B. 0 where
+    the actuators are not as many as the task coordinates, a joint is not one screw,
+    or |det A| or |det B| (scaled) is below 1e-9 (a singularity: no sign)."""
+    actuated = [j.name for j in robot.actuated_joints()]
+    if len(actuated) != len(robot.task) or not verdict.legs:
+        return 0
+    screws: dict[str, FloatArray] = {}
+    for chain in assembly.chains:
+        for js in chain.joints:
+            if js.actuated and js.screws.shape[0] == 1:
+                screws.setdefault(js.joint, js.screws[0])
+    if set(screws) != set(actuated):
+        return 0
+    twists = task_twists(robot, assembly.pose)
+    index = {name: k for k, name in enumerate(("x", "y", "z", "rx", "ry", "rz"))}
+    task = twists[[index[n] for n in robot.task]]
+    free = robot.free_pose()
+    constraint = np.array([w.screw for leg in verdict.legs for w in leg.constraint]).reshape(-1, 6)
+    if free:
+        if not len(constraint):
+            return 0
+        # t_j = T_task e_j + T_free c_j with every constraint wrench's work zero.
+        lhs = _reciprocal(constraint, twists[free])
+        rhs = -_reciprocal(constraint, task)
+        c, *_ = np.linalg.lstsq(lhs, rhs, rcond=None)
+        if np.max(np.abs(lhs @ c - rhs), initial=0.0) > 1e-9 * max(
+            1.0, float(np.max(np.abs(rhs)))
+        ):
+            return 0
+        task = task + c.T @ twists[free]
+    rows: list[FloatArray] = []
+    blocks: list[FloatArray] = []
+    for leg in verdict.legs:
+        legs_actuated = [w.joint for w in leg.actuation if w.joint is not None]
+        if not leg.actuation:
+            continue
+        w = np.array([a.screw for a in leg.actuation])
+        joints = sorted(set(legs_actuated), key=actuated.index)
+        if len(joints) != len(w):
+            return 0
+        rows.append(w)
+        blocks.append(_reciprocal(w, np.array([screws[j] for j in joints])))
+    if sum(len(r) for r in rows) != len(actuated):
+        return 0
+    a = _reciprocal(np.vstack(rows), task)
+    # Each row scaled by its largest entry (a positive factor: the sign stays).
+    a = a / np.maximum(np.max(np.abs(a), axis=1, keepdims=True), 1e-300)
+    det_a = float(np.linalg.det(a))
+    det_b = 1.0
+    for b in blocks:
+        b = b / np.maximum(np.max(np.abs(b), axis=1, keepdims=True), 1e-300)
+        det_b *= float(np.linalg.det(b))
+    if abs(det_a) <= _ASPECT_TOL or abs(det_b) <= _ASPECT_TOL:
+        return 0
+    # B is block diagonal: rows leg by leg, columns the robot's actuated joints (leg by leg).
+    return int(np.sign(det_a) * np.sign(det_b))
 
 
 def margin_measure(row: _Row, name: str) -> float:
@@ -328,6 +431,7 @@ class Analyzer:
         self.tol = tol
         self.kinematics = Kinematics(robot)
         self._structure: Structure | None = structure
+        self._reference_aspect: int | None = None
         self._motion_checked = robot.motion == "general"
         if not self._motion_checked:
             _ = self.structure  # a declared motion is checked at once, at the home assembly
@@ -393,7 +497,28 @@ class Analyzer:
             actuators=actuators or {},
             modes=modes,
             asked_modes=self.modes_of(),
+            assembly_mode=self._assembly_mode(assembly, verdict),
         )
+
+    @property
+    def reference_aspect(self) -> int:
+        """:func:`aspect_sign` at the reference pose, in this robot's working modes (0 where
+        it is singular there, or not defined)."""
+        if self._reference_aspect is None:
+            self._reference_aspect = 0
+            at = self.robot.reference
+            task = {n: float(at[POSE_COORDINATES.index(n)]) for n in self.robot.task}
+            assembly = self.kinematics.assemble(task)
+            if assembly.ok:
+                verdict = self.evaluate(assembly)
+                self._reference_aspect = aspect_sign(self.robot, assembly, verdict)
+        return self._reference_aspect
+
+    def _assembly_mode(self, assembly: Assembly, verdict: Verdict) -> str | None:
+        sign = aspect_sign(self.robot, assembly, verdict)
+        if sign == 0 or self.reference_aspect == 0:
+            return None
+        return "reference" if sign == self.reference_aspect else "other"
 
     def modes_of(self, assembly: Assembly | None = None) -> dict[str, str | None]:
         """Leg name → working mode of ``assembly`` (its own where named, else the
