@@ -1610,10 +1610,11 @@ def scan(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    mode: ModeOpt = None,
     root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
-    """Scan a grid of task coordinates (or a pose file), following one working mode.
+    """Scan a grid of task coordinates (or a pose file), in one working mode.
 
     Prints a summary (poses, singular count by kind, unreachable count, the pose of
     smallest margin) and writes the rows with --out and a map with --plot.
@@ -1626,6 +1627,7 @@ def scan(
         if any(_is_loop_file(p) for p in robots):
             _loop_files_only(robots)
             _no_set(settings, robots)
+            _no_modes(mode)
             if bool(ranges) == (poses is not None):
                 raise PoseInputError(
                     "scan of a closed-loop file takes either --range ACTUATOR=A:B:N options "
@@ -1671,7 +1673,7 @@ def scan(
         grids = []
         try:
             for path in robots:
-                robot = _load(path, overrides)
+                robot = _with_modes(_load(path, overrides), mode)
                 outputs.check_claims()  # any file the robot's reading opened is an input too
                 grid = grid_from_ranges(ranges, robot) if ranges else None
                 if plot is not None:
@@ -1997,6 +1999,7 @@ def explain(
     actuated: ActuatedOpt = None,
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
+    mode: ModeOpt = None,
     root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -2012,6 +2015,7 @@ def explain(
             raise PoseInputError("give --pose or --actuators, not both")
         if _is_loop_file(robot_file):
             _no_set(settings, [robot_file])
+            _no_modes(mode)
             _loop_options("explain", pose)
             return _loop_check(
                 [robot_file],
@@ -2028,7 +2032,7 @@ def explain(
                 closure_tolerance=closure_tolerance,
             )
         _yaml_options(loops, configuration, base, platform, actuated, keyframe, closure_tolerance)
-        robot = _load(robot_file, _overrides(settings))
+        robot = _with_modes(_load(robot_file, _overrides(settings)), mode)
         items = _requests(
             robot,
             [pose] if pose is not None else None,

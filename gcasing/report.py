@@ -213,6 +213,27 @@ def _modes(row: Row) -> dict[str, str | None]:
     return dict(getattr(row, "modes", None) or {})
 
 
+def _mode_lines(robot: Robot, result: PoseResult) -> list[str]:
+    """What ``explain`` says of the working and assembly modes of a result."""
+    declared = {leg.name: leg.mode for leg in robot.legs}
+    named = [
+        f"{leg} {mode} ("
+        + ("declared" if declared.get(leg) else "the reference configuration's")
+        + ("" if result.asked_modes.get(leg) in (None, mode) else ", not the one asked")
+        + ")"
+        for leg, mode in result.modes.items()
+        if mode is not None
+    ]
+    if not named:
+        return ["working modes: not named (no leg has a closed-form inverse kinematics)"]
+    aspect = {
+        "reference": "the reference pose's (same sign of det dq_a/dtask)",
+        "other": "not the reference pose's (the other sign of det dq_a/dtask)",
+        None: "not defined here (a singularity, or not as many actuators as task coordinates)",
+    }[result.assembly_mode]
+    return [f"working modes: {', '.join(named)}", f"assembly mode: {aspect}"]
+
+
 def csv_text(robot: Robot, results: Sequence[Row]) -> str:
     """One CSV row per pose: task coordinates, status, kind, class, det, σ-ratio, conditions."""
     from gcasing.rows import csv_fields, csv_header
@@ -305,6 +326,7 @@ def explain_text(robot: Robot, result: PoseResult) -> str:
         + (f", closure null space +{a.nullity}" if a.nullity else "")
         + f"); sigma ratio and ranks known to {result.verdict.accuracy:.2g}"
     )
+    out.extend(_mode_lines(robot, result))
     if result.message:
         out.append(result.message)
     out.append("")
@@ -383,6 +405,9 @@ def explain_document(robot: Robot, result: PoseResult, *, tolerance: float) -> d
             "accuracy": a.accuracy,
             "refinement": a.refinement,
             "closure_nullity": a.nullity,
+            "modes": dict(result.modes),
+            "modes_declared": {leg.name: leg.mode for leg in robot.legs if leg.mode},
+            "assembly_mode": result.assembly_mode,
         }
         parts["joint_screws"] = [
             {
