@@ -8,11 +8,12 @@ instead of raising, so a batch never stops on one bad pose.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.classify import Classification, classify
@@ -27,6 +28,7 @@ __all__ = [
     "Analyzer",
     "PoseResult",
     "aspect_sign",
+    "aspect_signs",
     "invalid_result",
     "margin_measure",
     "modes_text",
@@ -215,94 +217,127 @@ def modes_text(modes: Mapping[str, str | None]) -> str:
 _ASPECT_TOL = 1e-9  # |det| of the scaled actuation matrices below this: no sign
 
 
-def task_twists(robot: Robot, pose: FloatArray) -> FloatArray:
-    """The platform twists (6, 6) (direction; moment, about the world origin) of unit
-    rates of the pose coordinates x, y, z, rx, ry, rz at ``pose``: a translation
-    ``(0; e)``, a rotation ``(ω; p × ω)`` about the platform point p, with ω of the ZYX
-    angles, R = Rz(rz) Ry(ry) Rx(rx): ω = ṙx Rz Ry e_x + ṙy Rz e_y + ṙz e_z."""
-    p = pose[:3]
-    rz = rotations_about(np.array([0.0, 0.0, 1.0]), np.array([pose[5]]))[0]
-    ry = rotations_about(np.array([0.0, 1.0, 0.0]), np.array([pose[4]]))[0]
-    omegas = [rz @ ry @ np.array([1.0, 0.0, 0.0]), rz @ np.array([0.0, 1.0, 0.0]), np.eye(3)[2]]
-    out = np.zeros((6, 6))
-    out[:3, 3:] = np.eye(3)
-    for k, w in enumerate(omegas):
-        out[3 + k] = np.r_[w, np.cross(p, w)]
+def task_twists(pose: FloatArray, origin: FloatArray) -> FloatArray:
+    """The platform twists (N, 6, 6) (direction; moment about ``origin`` (N, 3)) of unit
+    rates of the pose coordinates x, y, z, rx, ry, rz at poses (N, 6): a translation
+    ``(0; e)``, a rotation ``(ω; (p − o) × ω)`` about the platform point p, with ω of the
+    ZYX angles, R = Rz(rz) Ry(ry) Rx(rx): ω = ṙx Rz Ry e_x + ṙy Rz e_y + ṙz e_z."""
+    n = pose.shape[0]
+    rz = rotations_about(np.array([0.0, 0.0, 1.0]), pose[:, 5])
+    ry = rotations_about(np.array([0.0, 1.0, 0.0]), pose[:, 4])
+    omegas = np.stack(
+        [
+            np.einsum("nij,njk,k->ni", rz, ry, np.array([1.0, 0.0, 0.0])),
+            rz[:, :, 1],
+            np.broadcast_to(np.array([0.0, 0.0, 1.0]), (n, 3)),
+        ],
+        axis=1,
+    )  # (N, 3, 3): ω of rx, ry, rz
+    out = np.zeros((n, 6, 6))
+    out[:, :3, 3:] = np.eye(3)
+    out[:, 3:, :3] = omegas
+    out[:, 3:, 3:] = np.cross((pose[:, :3] - origin)[:, None, :], omegas)
     return out
 
 
 def _reciprocal(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
-    """Reciprocal products (W, T) of wrenches (W, 6) and twists (T, 6), direction first:
-    f · m_t + m_w · ω."""
-    return np.asarray(wrenches[:, :3] @ twists[:, 3:].T + wrenches[:, 3:] @ twists[:, :3].T)
+    """Reciprocal products (N, W, T) of wrenches (N, W, 6) and twists (N, T, 6), direction
+    first: f · m_t + m_w · ω."""
+    return np.asarray(
+        np.einsum("nwi,nti->nwt", wrenches[..., :3], twists[..., 3:])
+        + np.einsum("nwi,nti->nwt", wrenches[..., 3:], twists[..., :3])
+    )
+
+
+def _row_scaled_det(m: FloatArray) -> FloatArray:
+    """det of square matrices (N, k, k) with each row scaled by its largest |entry| (a
+    positive factor: the sign stays); 1 for k = 0."""
+    if m.shape[-1] == 0:
+        return np.ones(m.shape[0])
+    size = np.max(np.abs(m), axis=-1, keepdims=True)
+    return np.asarray(np.linalg.det(m / np.where(size > 0, size, 1.0)))
+
+
+def aspect_signs(
+    robot: Robot,
+    pose: FloatArray,
+    origin: FloatArray,
+    actuation: FloatArray,
+    joint_screws: FloatArray,
+    legs: Sequence[int],
+    constraint: FloatArray,
+) -> npt.NDArray[np.int8]:
+    """The sign (N,) (±1; 0 where it is not defined) of det(∂q_a/∂task), the Jacobian of
+    the actuated joint values with respect to the task coordinates, at N assembled poses:
+    which aspect of their working modes the poses are in, i.e. which assembly mode
+    (Chablat and Wenger, ICRA 1998: A t + B q̇ = 0, so ∂q/∂task = −B⁻¹ A).
+
+    ``actuation`` (N, n, 6): every actuation wrench, one per actuated joint, with that
+    joint's screw in ``joint_screws`` (N, n, 6) and its leg's index in ``legs`` (n,),
+    leg by leg in the robot's order of actuated joints; ``constraint`` (N, c, 6): every
+    constraint wrench; moments about ``origin`` (N, 3). With t_j the platform twists of
+    unit task rates (a coordinate the task leaves free solved so that no constraint
+    wrench does work; one the declared motion keeps, still), A_kj = W_k ∘ t_j and, leg by
+    leg, B_kl = W_k ∘ $_l: a wrench's sign, and any mix of a leg's actuation wrenches,
+    cancel in sign(det A) · sign(det B). 0 where the actuated joints are not as many as
+    the task coordinates, or |det| of A or of B (rows scaled) is below 1e-9."""
+    n = pose.shape[0]
+    if actuation.shape[1] != len(robot.task) or not len(robot.task):
+        return np.zeros(n, dtype=np.int8)
+    twists = task_twists(pose, origin)
+    task = twists[:, [POSE_COORDINATES.index(c) for c in robot.task]]
+    ok = np.ones(n, dtype=bool)
+    free = robot.free_pose()
+    if free:
+        if not constraint.shape[1]:
+            return np.zeros(n, dtype=np.int8)
+        # t_j = T_task e_j + T_free c_j with no constraint wrench doing work.
+        lhs = _reciprocal(constraint, twists[:, free])  # (N, c, f)
+        rhs = -_reciprocal(constraint, task)  # (N, c, task)
+        c = np.linalg.pinv(lhs) @ rhs  # (N, f, task)
+        ok &= np.max(np.abs(lhs @ c - rhs), axis=(1, 2)) <= 1e-9 * np.maximum(
+            1.0, np.max(np.abs(rhs), axis=(1, 2))
+        )
+        task = task + np.einsum("nft,nfi->nti", c, twists[:, free])
+    det_a = _row_scaled_det(_reciprocal(actuation, task))
+    det_b = np.ones(n)
+    leg_of = np.asarray(legs)
+    for leg in np.unique(leg_of):
+        rows = np.flatnonzero(leg_of == leg)
+        det_b = det_b * _row_scaled_det(_reciprocal(actuation[:, rows], joint_screws[:, rows]))
+    ok &= (np.abs(det_a) > _ASPECT_TOL) & (np.abs(det_b) > _ASPECT_TOL)
+    return np.where(ok, np.sign(det_a) * np.sign(det_b), 0).astype(np.int8)
 
 
 def aspect_sign(robot: Robot, assembly: Assembly, verdict: Verdict) -> int:
-    """The sign (±1; 0 where it is not defined) of det(∂q_a/∂task), the Jacobian of the
-    actuated joint values with respect to the task coordinates at an assembled pose:
-    which aspect of its working mode the pose is in, i.e. which assembly mode (Chablat
-    and Wenger, ICRA 1998, A t + B q̇ = 0: ∂q/∂task = −B⁻¹ A, up to the sign of −1ⁿ).
-
-    With the actuation wrenches W_k (every leg's) and the platform twists t_j of unit
-    task rates (the coordinates the task leaves free solved so that every constraint
-    wrench does no work, the ones the declared motion keeps still): A_kj = W_k ∘ t_j
-    and, leg by leg, B_kl = W_k ∘ $_l over the leg's actuated joint screws $_l. A
-    wrench's sign and its mix with the leg's others cancel in det A / det B. 0 where
-    the actuators are not as many as the task coordinates, a joint is not one screw,
-    or |det A| or |det B| (scaled) is below 1e-9 (a singularity: no sign)."""
+    """:func:`aspect_signs` of one assembled pose, from its verdict's actuation and
+    constraint wrenches and its chains' actuated joint screws (0 where an actuated joint
+    is not one screw)."""
     actuated = [j.name for j in robot.actuated_joints()]
-    if len(actuated) != len(robot.task) or not verdict.legs:
-        return 0
     screws: dict[str, FloatArray] = {}
     for chain in assembly.chains:
         for js in chain.joints:
             if js.actuated and js.screws.shape[0] == 1:
                 screws.setdefault(js.joint, js.screws[0])
-    if set(screws) != set(actuated):
+    wrench: dict[str, tuple[int, FloatArray]] = {}
+    for k, leg in enumerate(verdict.legs):
+        for w in leg.actuation:
+            if w.joint is not None:
+                wrench[w.joint] = (k, w.screw)
+    if set(screws) != set(actuated) or set(wrench) != set(actuated):
         return 0
-    twists = task_twists(robot, assembly.pose)
-    index = {name: k for k, name in enumerate(("x", "y", "z", "rx", "ry", "rz"))}
-    task = twists[[index[n] for n in robot.task]]
-    free = robot.free_pose()
-    constraint = np.array([w.screw for leg in verdict.legs for w in leg.constraint]).reshape(-1, 6)
-    if free:
-        if not len(constraint):
-            return 0
-        # t_j = T_task e_j + T_free c_j with every constraint wrench's work zero.
-        lhs = _reciprocal(constraint, twists[free])
-        rhs = -_reciprocal(constraint, task)
-        c, *_ = np.linalg.lstsq(lhs, rhs, rcond=None)
-        if np.max(np.abs(lhs @ c - rhs), initial=0.0) > 1e-9 * max(
-            1.0, float(np.max(np.abs(rhs)))
-        ):
-            return 0
-        task = task + c.T @ twists[free]
-    rows: list[FloatArray] = []
-    blocks: list[FloatArray] = []
-    for leg in verdict.legs:
-        legs_actuated = [w.joint for w in leg.actuation if w.joint is not None]
-        if not leg.actuation:
-            continue
-        w = np.array([a.screw for a in leg.actuation])
-        joints = sorted(set(legs_actuated), key=actuated.index)
-        if len(joints) != len(w):
-            return 0
-        rows.append(w)
-        blocks.append(_reciprocal(w, np.array([screws[j] for j in joints])))
-    if sum(len(r) for r in rows) != len(actuated):
-        return 0
-    a = _reciprocal(np.vstack(rows), task)
-    # Each row scaled by its largest entry (a positive factor: the sign stays).
-    a = a / np.maximum(np.max(np.abs(a), axis=1, keepdims=True), 1e-300)
-    det_a = float(np.linalg.det(a))
-    det_b = 1.0
-    for b in blocks:
-        b = b / np.maximum(np.max(np.abs(b), axis=1, keepdims=True), 1e-300)
-        det_b *= float(np.linalg.det(b))
-    if abs(det_a) <= _ASPECT_TOL or abs(det_b) <= _ASPECT_TOL:
-        return 0
-    # B is block diagonal: rows leg by leg, columns the robot's actuated joints (leg by leg).
-    return int(np.sign(det_a) * np.sign(det_b))
+    constraint = np.array([w.screw for leg in verdict.legs for w in leg.constraint])
+    return int(
+        aspect_signs(
+            robot,
+            assembly.pose[None],
+            np.zeros((1, 3)),
+            np.array([wrench[j][1] for j in actuated])[None],
+            np.array([screws[j] for j in actuated])[None],
+            [wrench[j][0] for j in actuated],
+            constraint.reshape(1, -1, 6),
+        )[0]
+    )
 
 
 def margin_measure(row: _Row, name: str) -> float:

@@ -158,6 +158,7 @@ def print_results(
     named = [leg.name for leg in robot.legs if any(_modes(r).get(leg.name) for r in results)]
     if named:
         table.add_column(escape(shown(f"modes ({', '.join(named)})")))
+        table.add_column("assembly")
     why = not detailed and any(r.message for r in results)
     if why:
         table.add_column("message")
@@ -173,7 +174,14 @@ def print_results(
             _fmt(det),
             _fmt(sigma),
             conditions or "-",
-            *([Text(shown(" ".join(_modes(r).get(n) or "-" for n in named)))] if named else []),
+            *(
+                [
+                    Text(shown(" ".join(_modes(r).get(n) or "-" for n in named))),
+                    getattr(r, "assembly_mode", None) or "-",
+                ]
+                if named
+                else []
+            ),
             *([Text(shown(r.message))] if why else []),
         )
     console.print(table)

@@ -45,7 +45,20 @@ __all__ = [
 
 BoolArray = npt.NDArray[np.bool_]
 
-CSV_FIXED = ("status", "kind", "class", "det", "sigma_ratio", "case", "message", "modes")
+CSV_FIXED = (
+    "status",
+    "kind",
+    "class",
+    "det",
+    "sigma_ratio",
+    "case",
+    "message",
+    "modes",
+    "assembly",
+)
+ASSEMBLY_MODES = {1: "reference", -1: "other"}
+"""A row's ``assembly`` field by the sign of its aspect against the reference pose's
+(:func:`gcasing.analysis.aspect_signs`); none where it is 0."""
 REGULAR_REASON = "the governing lines are independent"
 
 
@@ -64,6 +77,7 @@ class ScanRow:
     message: str = ""
     result: PoseResult | None = None
     modes: dict[str, str | None] = field(default_factory=dict)
+    assembly_mode: str | None = None
 
     @property
     def reason(self) -> str:
@@ -99,6 +113,7 @@ class ScanRow:
             case=self.case,
             message=self.message,
             modes=dict(self.modes),
+            assembly=self.assembly_mode,
         )
         return out
 
@@ -123,6 +138,7 @@ class ScanRow:
             message=result.message,
             result=result,
             modes=dict(result.modes),
+            assembly_mode=result.assembly_mode,
         )
 
 
@@ -199,6 +215,7 @@ class RowBlock:
     case: str = ""
     others: dict[int, Any] = field(default_factory=dict)  # ScanRow or PoseResult
     modes: dict[str, str | None] = field(default_factory=dict)  # the regular rows' modes
+    aspect: FloatArray | None = None  # the regular rows' assembly modes (ASSEMBLY_MODES)
 
     @classmethod
     def from_rows(
@@ -243,7 +260,11 @@ class RowBlock:
             },
             case=self.case,
             modes=dict(self.modes),
+            assembly_mode=self._assembly(i),
         )
+
+    def _assembly(self, i: int) -> str | None:
+        return None if self.aspect is None else ASSEMBLY_MODES.get(int(self.aspect[i]))
 
     def rows(self) -> list[Any]:
         """Every row of the block as an object, in order."""
@@ -363,6 +384,7 @@ class RowBlock:
                     columns.append(written[id(column)])
             columns += [[_quoted(self.case)] * len(reg), [_quoted("")] * len(reg)]
             columns.append([_quoted(shown(modes_text(self.modes)))] * len(reg))
+            columns.append([self._assembly(i) or "" for i in reg.tolist()])
             for i, line in zip(
                 reg.tolist(), map(",".join, zip(*columns, strict=True)), strict=True
             ):
@@ -395,6 +417,11 @@ class RowBlock:
             return out
 
         conditions = {i: r.conditions() for i, r in others}
+        assembly = np.array(
+            [self._assembly(i) if reg[i] else None for i in range(n)], dtype=object
+        )
+        for i, r in others:
+            assembly[i] = getattr(r, "assembly_mode", None)
 
         def condition(name: str, part: int) -> FloatArray:
             column = self.conditions[name][part] if name in self.conditions else None
@@ -420,10 +447,11 @@ class RowBlock:
             texts(self.case, lambda r: shown(r.case)),
             texts("", lambda r: shown(r.message)),
             texts(shown(modes_text(self.modes)), lambda r: shown(modes_text(r.modes))),
+            assembly,
         ]
 
 
-TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message", "modes"))
+TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message", "modes", "assembly"))
 """The fixed columns of text; every other column of a row is a number."""
 
 
@@ -465,6 +493,7 @@ def csv_fields(task_names: Sequence[str], r: Any, names: Sequence[str]) -> list[
         shown(r.case),
         shown(r.message),
         shown(modes_text(getattr(r, "modes", {}))),
+        getattr(r, "assembly_mode", None) or "",
     ]
 
 

@@ -43,7 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.analysis import POSE_FAILURES, Analyzer, PoseResult, invalid_result
+from gcasing.analysis import POSE_FAILURES, Analyzer, PoseResult, aspect_signs, invalid_result
 from gcasing.batch import PREDICTORS, BatchKinematics
 from gcasing.classify import (
     DEFAULT_CASE_TOL,
@@ -292,6 +292,7 @@ class BatchEvaluator:
         actuations: list[FloatArray] = []
         per_leg: list[FloatArray] = []  # every leg's constraint, then actuation wrenches
         chain_forces: list[FloatArray] = []
+        acting: dict[str, tuple[FloatArray, FloatArray]] = {}  # actuated joint: wrench, screw
         # Each leg by wrenches.leg_stack, as the per-pose path runs it, on the stack of
         # poses with the home structure (the plan's ranks); ``regular`` keeps the poses
         # where every rank and choice is the home's, clearly.
@@ -305,6 +306,14 @@ class BatchEvaluator:
             constraints.extend(rows)
             actuations.extend(stack.actuation)
             per_leg.extend([*rows, *stack.actuation])
+            for name, (chain, joint_rows), wrench in zip(
+                leg.layout.names, leg.layout.actuated, stack.actuation, strict=True
+            ):
+                if len(joint_rows) == 1:
+                    acting[name] = (
+                        wrench,
+                        centred[leg.chains[chain]][:, joint_rows[0]],
+                    )
         if plan.principal is not None:
             # Overconstrained: an orthonormal basis of the constraints' principal span
             # (wrenches.principal_rows), its orientation canonical (wrenches._oriented_rows).
@@ -344,6 +353,7 @@ class BatchEvaluator:
             product = np.prod(sigma, axis=1)
             regular &= np.isfinite(det) & (np.abs(np.abs(det) - product) <= 1e-8 * product)
         out: Columns = {
+            "aspect": self._aspects(pose, acting, constraints),
             "sigma_ratio": ratio,
             "det": det,
             "constraints": np.stack([line["screw"] for line in lines[: len(constraints)]], axis=1)
@@ -428,6 +438,32 @@ class BatchEvaluator:
                 regular &= np.maximum(gap["ef.ab"], gap["ij.cd"]) >= _FALLBACK_CONDITION
         out["regular"] = regular
         return out
+
+    def _aspects(
+        self,
+        pose: FloatArray,
+        acting: dict[str, tuple[FloatArray, FloatArray]],
+        constraints: list[FloatArray],
+    ) -> FloatArray:
+        """Each pose's assembly mode against the reference pose's: +1 the reference's, -1
+        the other, 0 not defined (gcasing.analysis.aspect_signs, as the per-pose path)."""
+        n = pose.shape[0]
+        actuated = [j.name for j in self.robot.actuated_joints()]
+        reference = self.analyzer.reference_aspect
+        if reference == 0 or set(acting) != set(actuated):
+            return np.zeros(n)
+        legs_of = {leg.name: k for k, leg in enumerate(self.robot.legs)}
+        owner = {j.name: legs_of[leg.name] for leg in self.robot.legs for j in leg.all_joints()}
+        signs = aspect_signs(
+            self.robot,
+            pose,
+            pose[:, :3],
+            np.stack([acting[j][0] for j in actuated], axis=1),
+            np.stack([acting[j][1] for j in actuated], axis=1),
+            [owner[j] for j in actuated],
+            np.stack(constraints, axis=1) if constraints else np.zeros((n, 0, 6)),
+        )
+        return np.asarray(signs * reference, dtype=float)
 
     # --- grids --------------------------------------------------------------------------
 
@@ -1021,6 +1057,7 @@ class _Walker:
             case=_CASES.get(klass, ""),
             others=others,
             modes=self.evaluator.declared_modes,
+            aspect=slab.get("aspect"),
         )
 
     def _continues(self, slab: Columns, walk: Indices, given: dict[int, ScanRow]) -> BoolArray:

@@ -152,3 +152,49 @@ def test_a_mode_the_leg_does_not_have_is_one_line_exit_2() -> None:
     assert unknown.returncode == 2 and "no leg 'leg9'" in unknown.stderr
     none = _cli("check", str(ROBOTS / "mcgill-smg.yaml"), "--all-modes")
     assert none.returncode == 2 and "closed-form" in none.stderr
+
+
+def test_the_mirrored_3upu_is_the_other_assembly_mode_in_check_and_scan() -> None:
+    """Tsai's 3-UPU has its base and platform joints in the planes z = 0 of their frames,
+    so the translated platform at (x, y, z) and at (x, y, −z) has the same leg lengths:
+    two solutions of the forward problem, separated by the actuation singularity z = 0.
+    At random (x, y, |z|), check says `reference` above and `other` below, the actuated
+    joint values are equal, and a scan along z gives the same labels row by row."""
+    robot = load(ROBOTS / "3-upu.yaml")
+    analyzer = Analyzer(robot)
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        x, y = rng.uniform(-0.05, 0.05, 2)
+        z = float(rng.uniform(0.15, 0.4))
+        up = analyzer.at_task({"x": x, "y": y, "z": z})
+        down = analyzer.at_task({"x": x, "y": y, "z": -z})
+        assert (up.assembly_mode, down.assembly_mode) == ("reference", "other")
+        np.testing.assert_allclose(
+            _actuated(analyzer, {"x": x, "y": y, "z": z}),
+            _actuated(analyzer, {"x": x, "y": y, "z": -z}),
+            atol=1e-12,
+        )
+    scanned = _cli(
+        "scan",
+        str(ROBOTS / "3-upu.yaml"),
+        "--range",
+        "x=0.013:0.013:1",
+        "--range",
+        "y=-0.021:-0.021:1",
+        "--range",
+        "z=-0.35:0.35:8",
+        "--format",
+        "json",
+    )
+    assert scanned.returncode == 0, scanned.stderr
+    rows = json.loads(scanned.stdout)["results"]
+    for row in rows:
+        alone = analyzer.at_task(row["task"])
+        assert (
+            row["assembly"]
+            == alone.assembly_mode
+            == ("reference" if row["task"]["z"] > 0 else "other")
+        )
+        # A scan orients its rows to follow the walk (docs/conventions.md, "Fast scans"):
+        # the det's sign may differ from a lone pose's canonical one, never its size.
+        assert abs(abs(row["det"]) - abs(alone.det)) <= 1e-9

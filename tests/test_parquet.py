@@ -129,6 +129,7 @@ def test_the_schema_is_the_csv_header_typed() -> None:
         "case",
         "message",
         "modes",
+        "assembly",
     ]
     # A task coordinate is a number whatever its name.
     assert [kind for _, kind in columns][:3] == ["float", "float", "text"]
