@@ -7,11 +7,13 @@ instead of raising, so a batch never stops on one bad pose.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping
+import dataclasses
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.classify import Classification, classify
@@ -22,6 +24,7 @@ from gcasing.model import (
     POSE_COORDINATES,
     Robot,
     rotation_from_pose,
+    rotations_about,
     turning_axes,
 )
 from gcasing.wrenches import (
@@ -38,10 +41,13 @@ __all__ = [
     "POSE_FAILURES",
     "Analyzer",
     "PoseResult",
+    "aspect_sign",
+    "aspect_signs",
     "check_motion",
     "feasible_twists",
     "invalid_result",
     "margin_measure",
+    "modes_text",
     "motion_twists",
     "passes_margin",
 ]
@@ -75,6 +81,18 @@ class PoseResult:
     message
         Why a pose is unreachable or invalid; for an assembled pose, the working-mode
         note of its assembly (:attr:`gcasing.kinematics.Assembly.working_mode`).
+    modes
+        Leg name → the working mode the result is in (assembled), or was asked in (not
+        assembled); ``None`` for a leg without named modes (docs/robot-format.md,
+        "Working and assembly modes").
+    asked_modes
+        Leg → the working mode the pose was asked in (the declared ones).
+    assembly_mode
+        ``"reference"`` when the pose is in the reference pose's aspect of its working
+        modes (the sign of det ∂q_a/∂task, :func:`aspect_sign`, is the reference's),
+        ``"other"`` when it is in the other one (reached from the reference only across
+        an actuation singularity), ``None`` where the sign is not defined (a
+        singularity, or as many actuators as task coordinates not given).
     """
 
     task: dict[str, float]
@@ -84,6 +102,15 @@ class PoseResult:
     classification: Classification | None = None
     message: str = ""
     actuators: dict[str, float] = field(default_factory=dict)
+    modes: dict[str, str | None] = field(default_factory=dict)
+    asked_modes: dict[str, str | None] = field(default_factory=dict)
+    assembly_mode: str | None = None
+
+    @property
+    def modes_text(self) -> str:
+        """The working modes as one CSV field: ``leg=mode`` joined by ``;`` (legs without
+        a named mode left out; empty when no leg has one)."""
+        return modes_text(self.modes)
 
     @property
     def kind(self) -> str:
@@ -155,6 +182,8 @@ class PoseResult:
             "lines": [],
             "uncontrolled": [],
             "message": self.message,
+            "modes": dict(self.modes),
+            "assembly": self.assembly_mode,
         }
         if self.actuators:
             out["actuators"] = self.actuators
@@ -194,6 +223,138 @@ class _Row(Protocol):
     def sigma_ratio(self) -> float | None: ...
     def conditions(self) -> dict[str, tuple[float, float]]: ...
     def measure(self, name: str) -> float: ...
+
+
+def modes_text(modes: Mapping[str, str | None]) -> str:
+    """Working modes as one CSV field: ``leg=mode`` joined by ``;``, legs without a named
+    mode left out (see :attr:`PoseResult.modes`)."""
+    return ";".join(f"{leg}={mode}" for leg, mode in modes.items() if mode is not None)
+
+
+_ASPECT_TOL = 1e-9  # |det| of the scaled actuation matrices below this: no sign
+
+
+def task_twists(pose: FloatArray, origin: FloatArray) -> FloatArray:
+    """The platform twists (N, 6, 6) (direction; moment about ``origin`` (N, 3)) of unit
+    rates of the pose coordinates x, y, z, rx, ry, rz at poses (N, 6): a translation
+    ``(0; e)``, a rotation ``(ω; (p − o) × ω)`` about the platform point p, with ω of the
+    ZYX angles, R = Rz(rz) Ry(ry) Rx(rx): ω = ṙx Rz Ry e_x + ṙy Rz e_y + ṙz e_z."""
+    n = pose.shape[0]
+    rz = rotations_about(np.array([0.0, 0.0, 1.0]), pose[:, 5])
+    ry = rotations_about(np.array([0.0, 1.0, 0.0]), pose[:, 4])
+    omegas = np.stack(
+        [
+            np.einsum("nij,njk,k->ni", rz, ry, np.array([1.0, 0.0, 0.0])),
+            rz[:, :, 1],
+            np.broadcast_to(np.array([0.0, 0.0, 1.0]), (n, 3)),
+        ],
+        axis=1,
+    )  # (N, 3, 3): ω of rx, ry, rz
+    out = np.zeros((n, 6, 6))
+    out[:, :3, 3:] = np.eye(3)
+    out[:, 3:, :3] = omegas
+    out[:, 3:, 3:] = np.cross((pose[:, :3] - origin)[:, None, :], omegas)
+    return out
+
+
+def _reciprocal(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
+    """Reciprocal products (N, W, T) of wrenches (N, W, 6) and twists (N, T, 6), direction
+    first: f · m_t + m_w · ω."""
+    return np.asarray(
+        np.einsum("nwi,nti->nwt", wrenches[..., :3], twists[..., 3:])
+        + np.einsum("nwi,nti->nwt", wrenches[..., 3:], twists[..., :3])
+    )
+
+
+def _row_scaled_det(m: FloatArray) -> FloatArray:
+    """det of square matrices (N, k, k) with each row scaled by its largest |entry| (a
+    positive factor: the sign stays); 1 for k = 0."""
+    if m.shape[-1] == 0:
+        return np.ones(m.shape[0])
+    size = np.max(np.abs(m), axis=-1, keepdims=True)
+    return np.asarray(np.linalg.det(m / np.where(size > 0, size, 1.0)))
+
+
+def aspect_signs(
+    robot: Robot,
+    pose: FloatArray,
+    origin: FloatArray,
+    actuation: FloatArray,
+    joint_screws: FloatArray,
+    legs: Sequence[int],
+    constraint: FloatArray,
+) -> npt.NDArray[np.int8]:
+    """The sign (N,) (±1; 0 where it is not defined) of det(∂q_a/∂task), the Jacobian of
+    the actuated joint values with respect to the task coordinates, at N assembled poses:
+    which aspect of their working modes the poses are in, i.e. which assembly mode
+    (Chablat and Wenger, ICRA 1998: A t + B q̇ = 0, so ∂q/∂task = −B⁻¹ A).
+
+    ``actuation`` (N, n, 6): every actuation wrench, one per actuated joint, with that
+    joint's screw in ``joint_screws`` (N, n, 6) and its leg's index in ``legs`` (n,),
+    leg by leg in the robot's order of actuated joints; ``constraint`` (N, c, 6): every
+    constraint wrench; moments about ``origin`` (N, 3). With t_j the platform twists of
+    unit task rates (a coordinate the task leaves free solved so that no constraint
+    wrench does work; one the declared motion keeps, still), A_kj = W_k ∘ t_j and, leg by
+    leg, B_kl = W_k ∘ $_l: a wrench's sign, and any mix of a leg's actuation wrenches,
+    cancel in sign(det A) · sign(det B). 0 where the actuated joints are not as many as
+    the task coordinates, or |det| of A or of B (rows scaled) is below 1e-9."""
+    n = pose.shape[0]
+    if actuation.shape[1] != len(robot.task) or not len(robot.task):
+        return np.zeros(n, dtype=np.int8)
+    twists = task_twists(pose, origin)
+    task = twists[:, [POSE_COORDINATES.index(c) for c in robot.task]]
+    ok = np.ones(n, dtype=bool)
+    free = robot.free_pose()
+    if free:
+        if not constraint.shape[1]:
+            return np.zeros(n, dtype=np.int8)
+        # t_j = T_task e_j + T_free c_j with no constraint wrench doing work.
+        lhs = _reciprocal(constraint, twists[:, free])  # (N, c, f)
+        rhs = -_reciprocal(constraint, task)  # (N, c, task)
+        c = np.linalg.pinv(lhs) @ rhs  # (N, f, task)
+        ok &= np.max(np.abs(lhs @ c - rhs), axis=(1, 2)) <= 1e-9 * np.maximum(
+            1.0, np.max(np.abs(rhs), axis=(1, 2))
+        )
+        task = task + np.einsum("nft,nfi->nti", c, twists[:, free])
+    det_a = _row_scaled_det(_reciprocal(actuation, task))
+    det_b = np.ones(n)
+    leg_of = np.asarray(legs)
+    for leg in np.unique(leg_of):
+        rows = np.flatnonzero(leg_of == leg)
+        det_b = det_b * _row_scaled_det(_reciprocal(actuation[:, rows], joint_screws[:, rows]))
+    ok &= (np.abs(det_a) > _ASPECT_TOL) & (np.abs(det_b) > _ASPECT_TOL)
+    return np.where(ok, np.sign(det_a) * np.sign(det_b), 0).astype(np.int8)
+
+
+def aspect_sign(robot: Robot, assembly: Assembly, verdict: Verdict) -> int:
+    """:func:`aspect_signs` of one assembled pose, from its verdict's actuation and
+    constraint wrenches and its chains' actuated joint screws (0 where an actuated joint
+    is not one screw)."""
+    actuated = [j.name for j in robot.actuated_joints()]
+    screws: dict[str, FloatArray] = {}
+    for chain in assembly.chains:
+        for js in chain.joints:
+            if js.actuated and js.screws.shape[0] == 1:
+                screws.setdefault(js.joint, js.screws[0])
+    wrench: dict[str, tuple[int, FloatArray]] = {}
+    for k, leg in enumerate(verdict.legs):
+        for w in leg.actuation:
+            if w.joint is not None:
+                wrench[w.joint] = (k, w.screw)
+    if set(screws) != set(actuated) or set(wrench) != set(actuated):
+        return 0
+    constraint = np.array([w.screw for leg in verdict.legs for w in leg.constraint])
+    return int(
+        aspect_signs(
+            robot,
+            assembly.pose[None],
+            np.zeros((1, 3)),
+            np.array([wrench[j][1] for j in actuated])[None],
+            np.array([screws[j] for j in actuated])[None],
+            [wrench[j][0] for j in actuated],
+            constraint.reshape(1, -1, 6),
+        )[0]
+    )
 
 
 def margin_measure(row: _Row, name: str) -> float:
@@ -388,6 +549,7 @@ class Analyzer:
         self.tol = tol
         self.kinematics = Kinematics(robot)
         self._structure: Structure | None = structure
+        self._reference_aspect: int | None = None
         self._motion_checked = robot.motion == "general"
         if not self._motion_checked:
             _ = self.structure  # a declared motion is checked at once, at the home assembly
@@ -430,9 +592,16 @@ class Analyzer:
     ) -> PoseResult:
         """The result of an assembly (any status): its verdict with the robot's
         structure, following ``previous``'s orientation, and its class."""
+        modes = self.modes_of(assembly)
         if not assembly.ok:
             return PoseResult(
-                task, "unreachable", assembly, message=assembly.message, actuators=actuators or {}
+                task,
+                "unreachable",
+                assembly,
+                message=assembly.message,
+                actuators=actuators or {},
+                modes=modes,
+                asked_modes=self.modes_of(),
             )
         before = previous.verdict if previous is not None else None
         verdict = self.evaluate(assembly, before)
@@ -444,7 +613,37 @@ class Analyzer:
             self.classify(verdict),
             message=assembly.working_mode,
             actuators=actuators or {},
+            modes=modes,
+            asked_modes=self.modes_of(),
+            assembly_mode=self._assembly_mode(assembly, verdict),
         )
+
+    @property
+    def reference_aspect(self) -> int:
+        """:func:`aspect_sign` at the reference pose, in this robot's working modes (0 where
+        it is singular there, or not defined)."""
+        if self._reference_aspect is None:
+            self._reference_aspect = 0
+            at = self.robot.reference
+            task = {n: float(at[POSE_COORDINATES.index(n)]) for n in self.robot.task}
+            assembly = self.kinematics.assemble(task)
+            if assembly.ok:
+                verdict = self.evaluate(assembly)
+                self._reference_aspect = aspect_sign(self.robot, assembly, verdict)
+        return self._reference_aspect
+
+    def _assembly_mode(self, assembly: Assembly, verdict: Verdict) -> str | None:
+        sign = aspect_sign(self.robot, assembly, verdict)
+        if sign == 0 or self.reference_aspect == 0:
+            return None
+        return "reference" if sign == self.reference_aspect else "other"
+
+    def modes_of(self, assembly: Assembly | None = None) -> dict[str, str | None]:
+        """Leg name → working mode of ``assembly`` (its own where named, else the
+        declared one: the mode it was solved, or failed, in)."""
+        named = assembly.modes if assembly is not None and assembly.modes else ()
+        chosen = named or self.kinematics.declared_modes
+        return {leg.name: m for leg, m in zip(self.robot.legs, chosen, strict=True)}
 
     def at_task(self, task: Mapping[str, float], previous: PoseResult | None = None) -> PoseResult:
         """Analyse the pose at task coordinates ``task`` (missing ones: home values)."""
@@ -453,7 +652,10 @@ class Analyzer:
             assembly = self.kinematics.assemble(requested, start=_start(previous))
             return self.result_of({**self.robot.home_task(), **requested}, assembly, previous)
         except POSE_FAILURES as exc:
-            return invalid_result(requested, exc)
+            asked = self.modes_of()
+            return dataclasses.replace(
+                invalid_result(requested, exc), modes=asked, asked_modes=asked
+            )
 
     def at_actuators(
         self, actuators: Mapping[str, float], previous: PoseResult | None = None

@@ -54,7 +54,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.errors import InvalidValueError
+from gcasing.errors import GcasingError, InvalidValueError
 from gcasing.model import (
     POSE_COORDINATES,
     Branch,
@@ -73,7 +73,7 @@ from gcasing.text import shown
 if TYPE_CHECKING:
     from gcasing.kinematics import Kinematics
 
-__all__ = ["ClosedForm", "closed_form"]
+__all__ = ["ClosedForm", "closed_form", "leg_modes"]
 
 _GEOMETRY_TOL = 1e-9  # relative to the length scale (points) or absolute (unit vectors)
 _ROOT_TOL = 1e-12  # a discriminant above -this (relative) is a double root, not none
@@ -639,10 +639,14 @@ class ClosedForm:
         if leg.mode is None:
             return reference
         if leg.mode not in solver.modes:
-            where = f"{self.robot.path}:{leg.line}: " if self.robot.path and leg.line else ""
-            raise InvalidValueError(
-                f"{where}leg {shown(leg.name)!r}, mode: unknown working mode "
-                f"{shown(leg.mode)!r} (this leg's working modes: {', '.join(solver.modes)})"
+            known = f"(this leg's working modes: {', '.join(solver.modes)})"
+            if self.robot.path and leg.line:
+                raise InvalidValueError(
+                    f"{self.robot.path}:{leg.line}: leg {shown(leg.name)!r}, mode: unknown "
+                    f"working mode {shown(leg.mode)!r} {known}"
+                )
+            raise GcasingError(  # set for one run (--mode)
+                f"--mode {shown(leg.name)}={shown(leg.mode)}: unknown working mode {known}"
             )
         return solver.modes.index(leg.mode)
 
@@ -745,6 +749,19 @@ class ClosedForm:
         joint values are continuous along a path.
         """
         pose, settled = self.free_coordinates(pose, start, modes)
+        q, ok_legs = self.place(pose, start, solutions, modes)
+        return q, pose, ok_legs, settled
+
+    def place(
+        self,
+        pose: FloatArray,
+        start: FloatArray,
+        solutions: list[tuple[FloatArray, BoolArray]] | None = None,
+        modes: npt.NDArray[np.intp] | None = None,
+    ) -> tuple[FloatArray, BoolArray]:
+        """``start`` (N, nq) with each solver's leg placed in its working mode at full
+        platform poses ``pose`` (N, 6) (:meth:`solve` without the small solve): the
+        configurations and ``ok`` (N, solvers)."""
         platform = _Platform.of(pose, self.robot.reference)
         q = start.copy()
         n = pose.shape[0]
@@ -759,7 +776,7 @@ class ClosedForm:
             found = np.isfinite(cost[best, rows])
             ok_legs[:, index] = found
             q[np.ix_(found, columns.index)] = block[best, rows][found]
-        return q, pose, ok_legs, settled
+        return q, ok_legs
 
     def free_coordinates(
         self, pose: FloatArray, start: FloatArray, modes: npt.NDArray[np.intp] | None = None
@@ -885,24 +902,33 @@ class ClosedForm:
         return same
 
 
+def leg_modes(kinematics: Kinematics) -> ClosedForm | None:
+    """The closed forms of the legs of ``kinematics.robot`` that have one (its
+    :attr:`Kinematics.legs` when every leg has), to name the working modes of
+    assemblies however solved; ``None`` when no leg has one."""
+    if kinematics.legs is not None:
+        return kinematics.legs
+    robot = kinematics.robot
+    solvers = [s for s in (_recognised(leg, robot) for leg in robot.legs) if s is not None]
+    return ClosedForm(kinematics, solvers) if solvers else None
+
+
+def _recognised(leg: Leg, robot: Robot) -> _LegSolver | None:
+    # Planar and spherical legs (gcasing.legs_planar) build on this module's helpers.
+    from gcasing.legs_planar import RECOGNISERS
+
+    found = (r(leg, robot) for r in (*_RECOGNISERS, *RECOGNISERS))
+    return next((s for s in found if s is not None), None)
+
+
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:
     """The closed form of every leg of ``kinematics.robot``, or ``None`` when some leg is
     not of a recognised kind (module docstring), or when the task leaves pose
     coordinates free and the legs' conditions are not written or are not as many as
     the free coordinates."""
-    # Planar and spherical legs (gcasing.legs_planar) build on this module's helpers.
-    from gcasing.legs_planar import RECOGNISERS
-
     solvers: list[_LegSolver] = []
     for leg in kinematics.robot.legs:
-        solver = next(
-            (
-                s
-                for s in (r(leg, kinematics.robot) for r in (*_RECOGNISERS, *RECOGNISERS))
-                if s is not None
-            ),
-            None,
-        )
+        solver = _recognised(leg, kinematics.robot)
         if solver is None:
             return None
         solvers.append(solver)

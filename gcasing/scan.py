@@ -43,7 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.analysis import POSE_FAILURES, Analyzer, PoseResult, invalid_result
+from gcasing.analysis import POSE_FAILURES, Analyzer, PoseResult, aspect_signs, invalid_result
 from gcasing.batch import PREDICTORS, BatchKinematics
 from gcasing.classify import (
     DEFAULT_CASE_TOL,
@@ -148,6 +148,8 @@ class BatchEvaluator:
         self.tol = tol
         self.analyzer = Analyzer(robot, tol=tol)
         self.kinematics = self.analyzer.kinematics
+        self.declared_modes = self.analyzer.modes_of()
+        """Leg → the working mode every batch row is solved in (``None``: not named)."""
         self.batch = BatchKinematics(self.kinematics)
         self.home = self.analyzer.at_task(robot.home_task())
         self.plan = self._make_plan()
@@ -290,6 +292,7 @@ class BatchEvaluator:
         actuations: list[FloatArray] = []
         per_leg: list[FloatArray] = []  # every leg's constraint, then actuation wrenches
         chain_forces: list[FloatArray] = []
+        acting: dict[str, tuple[FloatArray, FloatArray]] = {}  # actuated joint: wrench, screw
         # Each leg by wrenches.leg_stack, as the per-pose path runs it, on the stack of
         # poses with the home structure (the plan's ranks); ``regular`` keeps the poses
         # where every rank and choice is the home's, clearly.
@@ -303,6 +306,14 @@ class BatchEvaluator:
             constraints.extend(rows)
             actuations.extend(stack.actuation)
             per_leg.extend([*rows, *stack.actuation])
+            for name, (chain, joint_rows), wrench in zip(
+                leg.layout.names, leg.layout.actuated, stack.actuation, strict=True
+            ):
+                if len(joint_rows) == 1:
+                    acting[name] = (
+                        wrench,
+                        centred[leg.chains[chain]][:, joint_rows[0]],
+                    )
         if plan.principal is not None:
             # Overconstrained: an orthonormal basis of the constraints' principal span
             # (wrenches.principal_rows), its orientation canonical (wrenches._oriented_rows).
@@ -342,6 +353,7 @@ class BatchEvaluator:
             product = np.prod(sigma, axis=1)
             regular &= np.isfinite(det) & (np.abs(np.abs(det) - product) <= 1e-8 * product)
         out: Columns = {
+            "aspect": self._aspects(pose, acting, constraints),
             "sigma_ratio": ratio,
             "det": det,
             "constraints": np.stack([line["screw"] for line in lines[: len(constraints)]], axis=1)
@@ -426,6 +438,32 @@ class BatchEvaluator:
                 regular &= np.maximum(gap["ef.ab"], gap["ij.cd"]) >= _FALLBACK_CONDITION
         out["regular"] = regular
         return out
+
+    def _aspects(
+        self,
+        pose: FloatArray,
+        acting: dict[str, tuple[FloatArray, FloatArray]],
+        constraints: list[FloatArray],
+    ) -> FloatArray:
+        """Each pose's assembly mode against the reference pose's: +1 the reference's, -1
+        the other, 0 not defined (gcasing.analysis.aspect_signs, as the per-pose path)."""
+        n = pose.shape[0]
+        actuated = [j.name for j in self.robot.actuated_joints()]
+        reference = self.analyzer.reference_aspect
+        if reference == 0 or set(acting) != set(actuated):
+            return np.zeros(n)
+        legs_of = {leg.name: k for k, leg in enumerate(self.robot.legs)}
+        owner = {j.name: legs_of[leg.name] for leg in self.robot.legs for j in leg.all_joints()}
+        signs = aspect_signs(
+            self.robot,
+            pose,
+            pose[:, :3],
+            np.stack([acting[j][0] for j in actuated], axis=1),
+            np.stack([acting[j][1] for j in actuated], axis=1),
+            [owner[j] for j in actuated],
+            np.stack(constraints, axis=1) if constraints else np.zeros((n, 0, 6)),
+        )
+        return np.asarray(signs * reference, dtype=float)
 
     # --- grids --------------------------------------------------------------------------
 
@@ -1018,6 +1056,8 @@ class _Walker:
             klass=klass,
             case=_CASES.get(klass, ""),
             others=others,
+            modes=self.evaluator.declared_modes,
+            aspect=slab.get("aspect"),
         )
 
     def _continues(self, slab: Columns, walk: Indices, given: dict[int, ScanRow]) -> BoolArray:
@@ -1078,10 +1118,23 @@ class _Walker:
             return out
         task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
         again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
-        out[at] = np.asarray(again.ok, dtype=bool) & self._same_joints(
-            again.q, again.pose, q, pose
+        out[at] = (
+            np.asarray(again.ok, dtype=bool)
+            & self._same_joints(again.q, again.pose, q, pose)
+            & self._in_declared_modes(q, pose)
         )
         return out
+
+    def _in_declared_modes(self, q: FloatArray, pose: FloatArray) -> BoolArray:
+        """Where configurations ``q`` (N, nq) at poses ``pose`` (N, 6) have every leg that
+        names its working modes in its declared one (a numeric solve can reach another:
+        such a pose goes per pose, which solves it in the declared mode or says why not)."""
+        kinematics = self.evaluator.kinematics
+        forms = kinematics.leg_modes
+        if forms is None:
+            return np.ones(len(q), dtype=bool)
+        index, gap = forms.identify(pose, q)
+        return np.asarray(np.all((index == forms.mode) & (gap <= 1e-6), axis=1), dtype=bool)
 
     def _state_pose(self) -> FloatArray:
         """The platform pose of the walk's last assembled pose (the reference's before any)."""
@@ -1300,7 +1353,9 @@ def per_pose_blocks(
         state[max(moved, 0) :] = [previous for _ in prefix[max(moved, 0) :]]
         if progress:
             progress(size)
-        yield RowBlock.from_rows(rows, analyzer.robot.task, start=b * size)
+        yield RowBlock.from_rows(
+            rows, analyzer.robot.task, start=b * size, modes=analyzer.modes_of()
+        )
 
 
 def rows_per_pose(
