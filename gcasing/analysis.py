@@ -23,9 +23,7 @@ from gcasing.model import (
     MOTION_FIXES,
     POSE_COORDINATES,
     Robot,
-    rotation_from_pose,
     rotations_about,
-    turning_axes,
 )
 from gcasing.wrenches import (
     DEFAULT_SINGULAR_TOL,
@@ -395,23 +393,17 @@ def _structure_poses(robot: Robot) -> Iterator[dict[str, float]]:
 def motion_twists(robot: Robot) -> FloatArray:
     """An orthonormal basis (d, 6) of the platform twists the declared ``motion`` allows,
     in the coordinates (L ω, v) with v the velocity of the platform's reference point
-    and L the length scale: the rates of the pose coordinates the motion leaves
-    (:data:`gcasing.model.MOTION_FIXES`), each a translation (0, e_i) or a turn
-    (L a_k, 0) about the axis its angle turns about at the reference orientation
-    (:func:`gcasing.model.turning_axes`). Planar: ωx = ωy = v_z = 0; spherical: v = 0."""
+    and L the length scale: the twists of unit rates of the pose coordinates the motion
+    leaves (:data:`gcasing.model.MOTION_FIXES`) at the reference pose
+    (:func:`task_twists`: a translation (0, e_i), a turn about the axis its angle turns
+    about). Planar: ωx = ωy = v_z = 0; spherical: v = 0."""
     fixed = MOTION_FIXES[robot.motion]
-    R = rotation_from_pose(robot.reference)
-    turning = turning_axes(R[None], robot.reference[5:6])[0]
-    columns = [
-        np.concatenate([np.zeros(3), np.eye(3)[k]])
-        if k < 3
-        else np.concatenate([turning[k - 3], np.zeros(3)])
-        for k, name in enumerate(POSE_COORDINATES)
-        if name not in fixed
-    ]
-    if not columns:
+    twists = task_twists(robot.reference[None], robot.reference[None, :3])[0]  # (ω; v at p)
+    rows = [k for k, name in enumerate(POSE_COORDINATES) if name not in fixed]
+    if not rows:
         return np.zeros((0, 6))
-    basis, _ = np.linalg.qr(np.array(columns).T)
+    scaled = np.concatenate([twists[rows, :3] * robot.length_scale, twists[rows, 3:]], axis=1)
+    basis, _ = np.linalg.qr(scaled.T)
     return np.asarray(basis.T, dtype=float)
 
 
