@@ -5,26 +5,26 @@ Recognised legs, each mounted on the base and ending on the platform frame (geom
 read at the reference configuration, to ``1e-9`` of the length scale, as in
 :mod:`gcasing.legs`):
 
-- ``R P R``, the R axes along the base z axis and the slider normal to them, in a
-  robot declaring ``motion: planar`` (a planar 3-RPR leg, Merlet, "Parallel Robots",
-  2006, §3.1; Gosselin, Sefrioui, Richard, "Solutions polynomiales au problème de la
-  cinématique directe des manipulateurs parallèles plans à trois degrés de liberté",
-  Mech. Mach. Theory 27(2), 1992);
+- ``R P R``, the R axes parallel and the slider normal to them (a planar 3-RPR leg,
+  Merlet, "Parallel Robots", 2006, §3.1; Gosselin, Sefrioui, Richard, "Solutions
+  polynomiales au problème de la cinématique directe des manipulateurs parallèles
+  plans à trois degrés de liberté", Mech. Mach. Theory 27(2), 1992);
 - ``R R R`` with the three axes through one point (a spherical 3-RRR leg, Gosselin and
   Angeles, "The optimum kinematic design of a spherical three-degree-of-freedom
   parallel manipulator", J. Mech. Transm. Autom. Des. 111(2), 1989; the Agile Eye);
-- ``R R R`` with the three axes along the base z axis, ``motion: planar`` (a planar
-  3-RRR leg; the five-bar's second leg);
-- ``R R`` with the two axes along the base z axis, ``motion: planar``: a 2R arm whose
-  distal link is the platform (the five-bar's first leg), with the platform's
-  reference point as its end point.
+- ``R R R`` with the three axes parallel (a planar 3-RRR leg; the five-bar's second
+  leg);
+- ``R R`` with the two axes parallel: a 2R arm whose distal link is the platform (the
+  five-bar's first leg), with the platform's reference point as its end point.
 
-A planar leg is recognised only where the declared motion keeps it in its plane
-(``z``, ``rx``, ``ry`` at the reference's, the axes along z): then the 3-DOF legs
-reach every pose the closure looks at (no condition), and the 2R arm one condition,
-the platform's turn equal to its distal link's. A spherical leg needs no condition
-where ``motion: spherical`` keeps the platform's reference point at the axes' common
-point, three (that point stays) otherwise.
+A planar leg reaches only the poses of its plane. Where the declared motion keeps it
+there (``motion: planar``, the axes along the base z axis: ``z``, ``rx``, ``ry`` at the
+reference's), the 3-DOF legs reach every pose the closure looks at (no condition), and
+the 2R arm has one condition, the platform's turn equal to its distal link's; without
+that declaration their conditions are not written (the closed form serves where the
+task fixes the pose, and names the modes of a numeric solve, ``legs.leg_modes``). A
+spherical leg has no condition where ``motion: spherical`` keeps the platform's
+reference point at the axes' common point, three (that point stays) otherwise.
 
 Working modes (``_LegSolver.modes``, two per leg; docs/conventions.md,
 "Closed-form legs"):
@@ -78,12 +78,15 @@ _Z = np.array([0.0, 0.0, 1.0])
 Conditions = Callable[[_Platform], tuple[FloatArray, FloatArray]]
 
 
-def _planar(robot: Robot, axes: list[FloatArray]) -> bool:
-    """Whether the declared motion keeps a leg of these R axes in its plane: ``motion:
-    planar`` (z, rx, ry at the reference's) and every axis along the base z axis."""
-    return robot.motion == "planar" and all(
-        float(np.linalg.norm(cross(a, _Z))) <= _GEOMETRY_TOL for a in axes
-    )
+def _parallel(axes: list[FloatArray]) -> bool:
+    """Whether the axes are parallel (to ``1e-9``, either sense)."""
+    return all(float(np.linalg.norm(cross(a, axes[0]))) <= _GEOMETRY_TOL for a in axes)
+
+
+def _kept_planar(robot: Robot, axis: FloatArray) -> bool:
+    """Whether the declared motion keeps a leg of parallel R axes along ``axis`` in its
+    plane: ``motion: planar`` (z, rx, ry at the reference's), the axes along base z."""
+    return robot.motion == "planar" and float(np.linalg.norm(cross(axis, _Z))) <= _GEOMETRY_TOL
 
 
 def _no_conditions(platform: _Platform) -> tuple[FloatArray, FloatArray]:
@@ -105,8 +108,8 @@ def _rpr_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
         return None
     _, (base, slider, top) = found
     w, u, w_top = base.axes[0], slider.axes[0], top.axes[0]
-    if not _planar(robot, [w, w_top]) or abs(float(w @ u)) > _GEOMETRY_TOL:
-        return None  # not in the plane, or the slider leaves it
+    if not _parallel([w, w_top]) or abs(float(w @ u)) > _GEOMETRY_TOL:
+        return None  # not a plane's leg, or the slider leaves the plane
     arm_p = _normal(top.point - base.point, w)  # C0 − A in the plane
 
     def candidates(platform: _Platform) -> Candidates:
@@ -128,7 +131,7 @@ def _rpr_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
         }
         return values, ok
 
-    return _LegSolver(leg, candidates, LENGTH_MODES, _no_conditions, 0)
+    return _LegSolver(leg, candidates, LENGTH_MODES, *_planar_conditions(robot, w))
 
 
 def _spherical_rrr_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -224,15 +227,18 @@ class _Arm:
 
 
 def _planar_arm(leg: Leg, robot: Robot, types: list[JointType]) -> tuple[Joint, ...] | None:
-    """The joints of a leg of ``types`` (all R) to the platform frame in the plane, with
-    each axis point off the previous axis (a distance then fixes the elbow)."""
+    """The joints of a leg of ``types`` (all R) to the platform frame, its axes parallel."""
     found = _one_chain(leg, types, False)
     if found is None:
         return None
     _, joints = found
-    if not _planar(robot, [j.axes[0] for j in joints]):
-        return None
-    return joints
+    return joints if _parallel([j.axes[0] for j in joints]) else None
+
+
+def _planar_conditions(robot: Robot, axis: FloatArray) -> tuple[Conditions | None, int]:
+    """A 3-DOF planar leg's conditions: none where the declared motion keeps it in its
+    plane, not written otherwise."""
+    return (_no_conditions, 0) if _kept_planar(robot, axis) else (None, 0)
 
 
 def _rrr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -262,7 +268,7 @@ def _rrr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
         }
         return values, ok
 
-    return _LegSolver(leg, candidates, ELBOW_MODES, _no_conditions, 0)
+    return _LegSolver(leg, candidates, ELBOW_MODES, *_planar_conditions(robot, w))
 
 
 def _rr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
@@ -303,6 +309,8 @@ def _rr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
             dphi = np.einsum("kni,nji->knj", u, motion) / _dot(w, cross(v, u))[..., None]
         return values[..., None], (turns - dphi)[:, :, None, :]
 
+    if not _kept_planar(robot, w):
+        return _LegSolver(leg, candidates, ELBOW_MODES)
     return _LegSolver(leg, candidates, ELBOW_MODES, conditions, 1, per_solution=True)
 
 

@@ -291,16 +291,29 @@ def test_a_false_planar_or_spherical_declaration_is_refused(
 
 
 def test_the_recognisers_refuse_what_they_do_not_cover() -> None:
-    """Planar legs without ``motion: planar`` (the 3-RRR with its motion taken away and a
-    task of all six coordinates), a slider out of the plane, a spherical leg whose last
-    axis misses the centre, a 2R arm whose end point is on its elbow axis: no closed form
-    (the recognisers return None), and the numeric solve assembles them."""
+    """A slider out of the plane, a spherical leg whose last axis misses the centre, a 2R
+    arm whose end point is on its elbow axis: the recognisers return None. Planar legs
+    without ``motion: planar`` (the 3-RRR with its motion taken away, rz, rx, ry then
+    free) are recognised without written conditions: no closed form of the robot, the
+    numeric solve's assemblies, whose working modes the legs' closed forms still name."""
     data = expand(DATA / "3-rrr.yaml")
     del data["motion"]
-    data["task"] = ["x", "y", "z", "rx", "ry", "rz"]
     general = load_description(data, DATA / "3-rrr-general.yaml")
-    assert all(r(leg, general) is None for leg in general.legs for r in RECOGNISERS)
-    assert Kinematics(general).legs is None
+    assert general.free_pose() == [2, 3, 4]
+    assert all(
+        r(leg, general) is None or r(leg, general).conditions is None  # type: ignore[union-attr]
+        for leg in general.legs
+        for r in RECOGNISERS
+    )
+    kin = Kinematics(general)
+    assert kin.legs is None and kin.leg_modes is not None
+    declared = Kinematics(load(DATA / "3-rrr.yaml"))
+    task = general.home_task() | {"x": general.home[0] + 0.02, "rz": general.home[5] - 0.05}
+    got, want = kin.assemble(task), declared.assemble(task)
+    assert got.iterations > 0 and want.iterations == 0
+    assert_same_assembly(got, want, general)
+    assert kin.modes_of(got.pose, got.q) == declared.modes_of(want.pose, want.q)
+    assert geometric_modes(general, got) == list(kin.modes_of(got.pose, got.q))
 
     data = expand(DATA / "3-rpr.yaml")
     data["legs"][0]["joints"][1]["axis"] = [0.6, 0.0, 0.8]  # the slider tilted out of z = 0
