@@ -16,6 +16,11 @@ read at the reference configuration, to ``1e-9`` of the length scale, as in
   leg);
 - ``R R`` with the two axes parallel: a 2R arm whose distal link is the platform (the
   five-bar's first leg), with the platform's reference point as its end point.
+- ``R Pa Pa R`` (McGill SMG, Angeles et al. 2006; Kanaan et al., Sec. V.C): a column
+  about the base z axis, two parallelograms of one horizontal axis u hung one from the
+  other (arm, forearm) and an R about z on the platform, in a robot declaring
+  ``motion: schoenflies`` (no condition; without it, none is written and the leg has
+  no closed form: four conditions on the two free tilts).
 
 A planar leg reaches only the poses of its plane. Where the declared motion keeps it
 there (``motion: planar``, the axes along the base z axis: ``z``, ``rx``, ``ry`` at the
@@ -38,6 +43,11 @@ Working modes (``_LegSolver.modes``, two per leg; docs/conventions.md,
 - planar ``R R R`` and ``R R``: ``elbow+`` / ``elbow-``, the sign of
   ω · ((B − A) × (C − B)), A, B, C the points of the three axes (for ``R R``, C the
   platform's reference point) and ω the first axis's direction.
+- ``R Pa Pa R``: ``elbow+`` / ``elbow-``, the sign of u · (t1 × t2), u the
+  parallelograms' axis direction as the column turned it, t1 and t2 the arm's and the
+  forearm's link vectors at the pose (the two-link arm in the leg's vertical plane).
+  The column faces the platform pivot on the reference's side (the arm reaching over
+  the column is no solution here).
 """
 
 from __future__ import annotations
@@ -49,6 +59,7 @@ import numpy as np
 from gcasing._arrays import FloatArray, cross
 from gcasing.legs import (
     _GEOMETRY_TOL,
+    _ROOT_TOL,
     BoolArray,
     Candidates,
     _axes_meet,
@@ -314,6 +325,88 @@ def _rr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     return _LegSolver(leg, candidates, ELBOW_MODES, conditions, 1, per_solution=True)
 
 
-RECOGNISERS = (_rpr_leg, _spherical_rrr_leg, _rrr_planar_leg, _rr_planar_leg)
+def _smg_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``R Pa Pa R`` to the platform frame (McGill SMG): both R axes along the base z axis,
+    the two parallelograms of one axis u normal to z, hung one from the other (the
+    second's parent pivot the first's child pivot, the first's parent pivot on the
+    column's axis, the last R through the second's child pivot), in a robot declaring
+    ``motion: schoenflies`` (rx, ry at the reference's: the leg reaches every such pose)."""
+    types = [JointType.R, JointType.PA, JointType.PA, JointType.R]
+    found = _one_chain(leg, types, False)
+    if found is None or robot.motion != "schoenflies":
+        return None
+    _, (column, arm, forearm, top) = found
+    assert arm.link is not None and forearm.link is not None  # guaranteed by the loader
+    tol = _GEOMETRY_TOL * robot.length_scale
+    w, u = column.axes[0], arm.axes[0]
+    t1, t2 = arm.link, forearm.link
+    if not (_parallel([w, top.axes[0], _Z]) and _parallel([u, forearm.axes[0]])):
+        return None
+    if abs(float(u @ w)) > _GEOMETRY_TOL or max(abs(float(t1 @ u)), abs(float(t2 @ u))) > tol:
+        return None  # the arms leave the leg's vertical plane
+    top_point = top.point
+    if not (
+        _on_line(arm.point, column.point, w, tol)
+        and _close(forearm.point, arm.point + t1, tol)
+        and _close(forearm.point + t2, top_point, tol)
+    ):
+        return None
+    # A point X of the last axis moves to C = B + Rot(ω, θ)(X − B + R1 t1 − t1 + R2 t2 − t2)
+    # (R_k = Rot(u, φ_k): the parallelograms translate their output links on circles):
+    # with t_k = t_k' + (t_k·u) u, C − B = Rot(ω, θ)(c + R1 t1' + R2 t2'), c = X − t1 − t2
+    # − B + ((t1 + t2)·u) u fixed (every term exact, whatever the file's rounding).
+    offset = top_point - arm.link - forearm.link - column.point
+    offset = offset + float((t1 + t2) @ u) * u
+    u_h = _normal(u, w)
+    side = cross(w, u_h)  # the leg plane's horizontal direction, on the reference's reach
+    side = side if float(side @ (top_point - column.point)) > 0 else -side
+    if float(np.linalg.norm(_normal(top_point - column.point, w))) <= tol:
+        return None  # the platform pivot on the column's axis: no turn of it fixed
+    lengths = float(np.linalg.norm(_normal(t1, u))), float(np.linalg.norm(_normal(t2, u)))
+
+    def candidates(platform: _Platform) -> Candidates:
+        # The column turns u to be normal to Rot(ω, θ)ᵀ(C − B) − c: (Rot(ω, θ) u)·g = u·c,
+        # g = C − B, two turns θ0 ± acos(k) about the direction of g', the one whose reach
+        # (``side``) faces g' taken. In the leg's plane D = Rot(ω, θ)ᵀ g − c = R1 t1' + R2
+        # t2': the elbow E = a D̂ ∓ h (u × D̂), a = (L1² − L2² + d²) / 2d, h = √(L1² − a²),
+        # d = |D|; u · (t1 × t2) = −h'd for E = a D̂ + h'(u × D̂), so −h first is elbow+.
+        # Then φ1, φ2 by subproblem 1, and the last R from Rot(ω, θ) Rot(ω_top, θ_top) = R_rel.
+        g = platform.point(top_point) - column.point
+        g_h = _normal(g, w)
+        norm_h = np.linalg.norm(g_h, axis=1)
+        k = (float(u @ offset) - float(u @ w) * _dot(g, w)) / (
+            float(np.linalg.norm(u_h)) * np.where(norm_h > 0, norm_h, 1.0)
+        )
+        ok_turn = (np.abs(k) <= 1.0) & (norm_h > 0)
+        spread = np.arccos(np.clip(k, -1.0, 1.0))
+        theta0 = _subproblem1(w, np.broadcast_to(u_h, g.shape), g_h)
+        turns = np.stack([theta0 + spread, theta0 - spread])  # (2, N)
+        facing = _dot(np.einsum("knij,j->kni", rotations_about(w, turns), side), g_h[None])
+        theta = np.where(facing[0] >= facing[1], turns[0], turns[1])  # (N,)
+        back = np.swapaxes(rotations_about(w, theta), -1, -2)
+        D = _normal(np.einsum("nij,nj->ni", back, g) - offset, u)
+        d = np.linalg.norm(D, axis=1)
+        safe = np.where(d > 0, d, 1.0)
+        along = (lengths[0] ** 2 - lengths[1] ** 2 + d**2) / (2 * safe)
+        h2 = lengths[0] ** 2 - along**2
+        ok = (h2 >= -_ROOT_TOL * lengths[0] ** 2) & (d > 0) & ok_turn
+        h = np.sqrt(np.maximum(h2, 0.0)) * np.array([-1.0, 1.0])[:, None]  # (2, N)
+        unit = D / safe[:, None]
+        elbow = along[:, None] * unit + h[..., None] * cross(u, unit)  # (2, N, 3)
+        phi1 = _subproblem1(u, np.broadcast_to(t1, elbow.shape), elbow)
+        phi2 = _subproblem1(u, np.broadcast_to(t2, elbow.shape), D - elbow)
+        last = _rotation_angle_about(top.axes[0], back @ platform.relative)
+        values = {
+            column.name: np.broadcast_to(theta, (2, theta.shape[0]))[..., None],
+            arm.name: phi1[..., None],
+            forearm.name: phi2[..., None],
+            top.name: np.broadcast_to(last, (2, last.shape[0]))[..., None],
+        }
+        return values, np.stack([ok, ok])
+
+    return _LegSolver(leg, candidates, ELBOW_MODES, _no_conditions, 0)
+
+
+RECOGNISERS = (_rpr_leg, _spherical_rrr_leg, _rrr_planar_leg, _rr_planar_leg, _smg_leg)
 """This module's recognisers, in the order :func:`gcasing.legs.closed_form` tries them
 (after those of :mod:`gcasing.legs`)."""

@@ -378,8 +378,12 @@ def test_free_pose_coordinates_follow_task_and_motion() -> None:
     assert robot.free_pose() == [POSE_COORDINATES.index(k) for k in ("x", "y", "rz")]
     legs = Kinematics(robot).legs  # the task does not fix the pose: the small solve
     assert legs is not None and legs.free == robot.free_pose()
-    # The SMG's R Pa Pa R legs have no closed form here.
-    assert Kinematics(load(ROBOTS_DIR / "mcgill-smg.yaml")).legs is None
+    # The SMG's R Pa Pa R legs have a closed form where its declared Schönflies motion
+    # fixes rx and ry (gcasing.legs_planar), none without it (four conditions on the two
+    # free tilts).
+    smg = Kinematics(load(ROBOTS_DIR / "mcgill-smg.yaml")).legs
+    assert smg is not None and smg.free == []
+    assert Kinematics(load_undeclared(ROBOTS_DIR / "mcgill-smg.yaml")).legs is None
 
 
 def test_on_the_3_upu_cylinder_the_closed_form_is_exact_and_singular() -> None:

@@ -26,13 +26,13 @@ from gcasing.kinematics import Assembly, Kinematics
 from gcasing.legs import ClosedForm, _Platform, closed_form
 from gcasing.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS
 from gcasing.loader import expand, load
-from gcasing.model import JointType, Robot
+from gcasing.model import JointType, Robot, rotations_about
 from gcasing.wrenches import evaluate
-from tests.robotfiles import load_description
+from tests.robotfiles import ROBOTS_DIR, load_description
 from tests.test_legs import assert_same_assembly, assert_same_verdict
 
 DATA = Path(__file__).parent / "data" / "legs_planar"
-NAMES = ["3-rpr", "3-rrr", "five-bar", "spherical-3rrr"]
+NAMES = ["3-rpr", "3-rrr", "five-bar", "spherical-3rrr", "mcgill-smg"]
 
 
 def _parameters(name: str) -> dict[str, float]:
@@ -44,7 +44,10 @@ def _parameters(name: str) -> dict[str, float]:
 
 def random_robot(name: str, rng: np.random.Generator) -> Robot:
     """The robot with every parameter moved at random (lengths by up to 0.02 m, the
-    spherical robot's axis angles by up to 0.1 rad): generic dimensions."""
+    spherical robot's axis angles by up to 0.1 rad): generic dimensions. The McGill SMG
+    (robots/mcgill-smg.yaml, an explicit file) as it is."""
+    if name == "mcgill-smg":
+        return load(ROBOTS_DIR / "mcgill-smg.yaml")
     overrides = {}
     for key, value in _parameters(name).items():
         size = 0.1 if name == "spherical-3rrr" and not key.startswith("o") else 0.02
@@ -75,6 +78,15 @@ def geometric_modes(robot: Robot, assembly: Assembly) -> list[str]:
             # The leg length: along the slider's current direction, base axis to top axis.
             length = (_point(screws[2]) - _point(screws[0])) @ screws[1][3:]
             names.append(LENGTH_MODES[0 if length > 0 else 1])
+            continue
+        if types == [JointType.R, JointType.PA, JointType.PA, JointType.R]:
+            # A parallelogram's screw is (0; u × t): (u × t1) × (u × t2) = u · (t1 × t2) u,
+            # u the parallelograms' axis as the column turned it.
+            column, arm = leg.joints[0], leg.joints[1]
+            turn = assembly.joint_values[column.name][0]
+            u = rotations_about(column.axes[0], np.array(turn)) @ arm.axes[0]
+            sign = u @ np.cross(screws[1][3:], screws[2][3:])
+            names.append(ELBOW_MODES[0 if sign > 0 else 1])
             continue
         axes = [s[:3] for s in screws]
         if len(types) == 3 and abs(axes[0] @ axes[1]) < 1 - 1e-9:  # spherical
@@ -143,7 +155,7 @@ def test_every_working_mode_is_the_numeric_solve_from_a_start_in_it(name: str) -
                     index, gap = legs.identify(want.pose[None], want.q[None])
                     assert np.array_equal(index[0], asked) and np.max(gap) <= 1e-9
                     tried += 1
-    assert tried == 2 * 2 * 2 * {"five-bar": 2}.get(name, 3)
+    assert tried == 2 * 2 * 2 * len(robot.legs)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -178,8 +190,6 @@ def test_the_spherical_modes_are_the_sign_of_the_subproblem_2_intermediate() -> 
         assert np.all(ok)
         a1, a2, a3 = (j.axes[0] for j in leg.joints)
         t1 = values[leg.joints[0].name][..., 0]
-        from gcasing.model import rotations_about
-
         R1 = rotations_about(a1, t1)
         v = np.einsum("knij,j->kni", R1, a2)
         w = np.einsum("nij,j->ni", platform.relative, a3)
@@ -249,7 +259,7 @@ def test_the_five_bar_small_solve_turns_the_platform_with_its_distal_link() -> N
         assert abs(gap) <= 1e-12
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", NAMES[:4])
 def test_declared_motions_are_accepted_and_the_five_bar_is_inside_planar(name: str) -> None:
     """The four robots' declared motions hold: their feasible twists lie in the motion's
     space, the whole of it but for the five-bar, whose platform has two (x, y with its

@@ -144,13 +144,21 @@ def test_check_and_scan_agree_in_a_declared_mode() -> None:
     assert document["summary"]["mode_changes"] == 0
 
 
-def test_a_mode_the_leg_does_not_have_is_one_line_exit_2() -> None:
+def test_a_mode_the_leg_does_not_have_is_one_line_exit_2(tmp_path: Path) -> None:
     bad = _cli("check", str(ROBOTS / "3-rps.yaml"), "--mode", "leg1=elbow+")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
     assert "slider+, slider-" in bad.stderr
     unknown = _cli("check", str(ROBOTS / "3-rps.yaml"), "--mode", "leg9=slider+")
     assert unknown.returncode == 2 and "no leg 'leg9'" in unknown.stderr
-    none = _cli("check", str(ROBOTS / "mcgill-smg.yaml"), "--all-modes")
+    # The SMG without its declared Schönflies motion: its R Pa Pa R legs have no closed
+    # form then (gcasing.legs_planar covers them only where rx and ry are kept).
+    text = (ROBOTS / "mcgill-smg.yaml").read_text(encoding="utf-8")
+    undeclared = tmp_path / "smg-undeclared.yaml"
+    undeclared.write_text(
+        "\n".join(x for x in text.splitlines() if not x.startswith("motion:")) + "\n",
+        encoding="utf-8",
+    )
+    none = _cli("check", str(undeclared), "--all-modes")
     assert none.returncode == 2 and "closed-form" in none.stderr
 
 
