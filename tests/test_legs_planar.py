@@ -365,3 +365,33 @@ def test_zero_condition_legs_count_with_the_conditioned_ones() -> None:
     assert kin3.legs is not None and kin3.legs.mode[0] == 1 - reference.mode[0]
     got = kin3.assemble(three.home_task())
     assert got.ok and geometric_modes(three, got)[0] == ELBOW_MODES[1 - reference.mode[0]]
+
+
+def test_a_spherical_leg_off_its_motion_has_the_centre_conditions() -> None:
+    """Without ``motion: spherical`` a spherical leg's conditions are that its centre
+    stays, (B − O)/L = 0, with the derivative ∂B/∂pose / L: zero at the robot's poses
+    (O is the platform's reference point, which the legs hold), and the central
+    difference of the values at a moved pose."""
+    data = expand(DATA / "spherical-3rrr.yaml")
+    del data["motion"]
+    robot = load_description(data, DATA / "spherical-general.yaml")
+    solvers = [r(leg, robot) for leg in robot.legs for r in RECOGNISERS[1:2]]
+    assert all(s is not None and s.n_conditions == 3 for s in solvers)
+    assert Kinematics(robot).legs is None  # nine conditions for three free coordinates
+    solver = solvers[0]
+    assert solver is not None and solver.conditions is not None
+    pose = robot.reference + np.array([0.0, 0.0, 0.0, 0.2, -0.1, 0.3])
+    c, _ = solver.conditions(_Platform.of(pose[None], robot.reference))
+    assert np.max(np.abs(c)) <= 1e-15
+    moved = pose + np.array([0.01, -0.02, 0.005, 0.1, 0.05, -0.2])
+    _, J = solver.conditions(_Platform.of(moved[None], robot.reference))
+    h = 1e-6
+    for j in range(6):
+        ahead, behind = moved.copy(), moved.copy()
+        ahead[j] += h
+        behind[j] -= h
+        diff = (
+            solver.conditions(_Platform.of(ahead[None], robot.reference))[0]
+            - solver.conditions(_Platform.of(behind[None], robot.reference))[0]
+        ) / (2 * h)
+        assert np.max(np.abs(J[0, 0, :, j] - diff[0, 0])) <= 1e-8
