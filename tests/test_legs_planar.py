@@ -395,3 +395,26 @@ def test_a_spherical_leg_off_its_motion_has_the_centre_conditions() -> None:
             - solver.conditions(_Platform.of(behind[None], robot.reference))[0]
         ) / (2 * h)
         assert np.max(np.abs(J[0, 0, :, j] - diff[0, 0])) <= 1e-8
+
+
+def test_a_spherical_robot_whose_reference_point_is_off_its_centre_is_refused() -> None:
+    """The spherical 3-RRR with its platform's reference point 0.05 m beside the axes'
+    common point O: the platform turns about O, so its reference point moves (v = ω × (p −
+    O) ≠ 0), and ``motion: spherical`` (which keeps x, y, z) is refused in one line; the
+    legs' closed forms then keep the centre conditions (none is dropped for the motion)."""
+    data = expand(DATA / "spherical-3rrr.yaml")
+    data["home"]["x"] = float(data["home"]["x"]) + 0.05
+    path = DATA / "spherical-off-centre.yaml"
+    robot = load_description(data, path)
+    assert all(s.n_conditions == 3 for s in (_spherical(leg, robot) for leg in robot.legs))
+    with pytest.raises(DescriptionError) as info:
+        Analyzer(robot)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{path}:{robot.motion_line}: motion: ")
+    assert "a rotation about the platform's reference point" in message, message
+
+
+def _spherical(leg, robot):  # type: ignore[no-untyped-def]
+    solver = RECOGNISERS[1](leg, robot)
+    assert solver is not None
+    return solver
