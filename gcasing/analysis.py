@@ -461,8 +461,10 @@ def check_motion(robot: Robot, verdict: Verdict) -> None:
     if exact:
         detail = _couples_detail(robot.motion, constraint)
     else:
-        # The witness: the feasible twist farthest from the motion's, at the reference point.
+        # The witness: the feasible twist farthest from the motion's, at the reference point
+        # (unit in (L ω, v); components below the rank tolerance shown as 0).
         worst = feasible[int(np.argmax(gaps))]
+        worst = np.where(np.abs(worst) > _MOTION_RANK_TOL, worst, 0.0) + 0.0
         omega, v = worst[:3] / robot.length_scale, worst[3:]
         needs = (
             "every feasible twist with ωx = ωy = vz = 0"
