@@ -418,3 +418,39 @@ def _spherical(leg, robot):  # type: ignore[no-untyped-def]
     solver = RECOGNISERS[1](leg, robot)
     assert solver is not None
     return solver
+
+
+def test_check_names_the_modes_and_refuses_a_false_motion_in_one_line(tmp_path: Path) -> None:
+    """``check --all-modes`` on the 3-RPR: eight results, every combination of the legs'
+    ``length±`` named in JSON; the file declaring ``motion: spherical`` (task [rz]) exits 2
+    with one ``gcasing:`` line naming the file, the line of ``motion`` and the witness."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from gcasing.cli import app
+
+    runner = CliRunner()
+    done = runner.invoke(
+        app, ["check", str(DATA / "3-rpr.yaml"), "--all-modes", "--format", "json"]
+    )
+    assert done.exit_code == 0, done.stderr
+    data = json.loads(done.stdout)
+    results = data["results"] if isinstance(data, dict) else data
+    combos = {tuple(r["modes"][leg] for leg in ("leg1", "leg2", "leg3")) for r in results}
+    assert combos == {(a, b, c) for a in LENGTH_MODES for b in LENGTH_MODES for c in LENGTH_MODES}
+    text = (DATA / "3-rpr.yaml").read_text(encoding="utf-8")
+    false = tmp_path / "3-rpr-spherical.yaml"
+    false.write_text(
+        text.replace("task: [x, y, rz]", "task: [rz]").replace(
+            "motion: planar", "motion: spherical"
+        ),
+        encoding="utf-8",
+    )
+    line = next(i for i, x in enumerate(text.splitlines(), 1) if x.startswith("motion:"))
+    bad = runner.invoke(app, ["check", str(false)])
+    assert bad.exit_code == 2 and bad.stdout == ""
+    assert bad.stderr.count("\n") == 1
+    assert bad.stderr.startswith(f"gcasing: {false}:{line}: motion: 'spherical', but "), bad.stderr
+    assert "they let the platform move by ω = (" in bad.stderr
+    assert "spherical needs every feasible twist a rotation about" in bad.stderr
