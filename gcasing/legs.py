@@ -29,8 +29,8 @@ Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
   its foot contact, Solo-12), on the base or on the platform;
 - ``R P`` and ``P R`` to a spherical end on the base, the slider normal to the R
   axis (3-RPS, 3-PRS);
-- planar ``R P R``, ``R R R``, ``R R`` and spherical ``R R R`` legs
-  (:mod:`gcasing.legs_planar`).
+- planar ``R P R``, ``R R R``, ``R R``, spherical ``R R R`` and the McGill SMG's
+  ``R Pa Pa R`` legs (:mod:`gcasing.legs_planar`).
 
 A leg with several solutions (slider above or below, the two solutions of a
 two-axis subproblem) names each (``_LegSolver.modes``: its working modes, Chablat

@@ -29,7 +29,7 @@ from gcasing.loader import expand, load
 from gcasing.model import JointType, Robot, rotations_about
 from gcasing.wrenches import evaluate
 from tests.robotfiles import ROBOTS_DIR, load_description
-from tests.test_legs import assert_same_assembly, assert_same_verdict
+from tests.test_legs import assert_batched_is_per_pose, assert_same_assembly, assert_same_verdict
 
 DATA = Path(__file__).parent / "data" / "legs_planar"
 NAMES = ["3-rpr", "3-rrr", "five-bar", "spherical-3rrr", "mcgill-smg"]
@@ -454,3 +454,14 @@ def test_check_names_the_modes_and_refuses_a_false_motion_in_one_line(tmp_path: 
     assert bad.stderr.startswith(f"gcasing: {false}:{line}: motion: 'spherical', but "), bad.stderr
     assert "they let the platform move by ω = (" in bad.stderr
     assert "spherical needs every feasible twist a rotation about" in bad.stderr
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_batched_closed_forms_are_the_per_pose_ones(name: str) -> None:
+    """On a stack of poses (``BatchKinematics``, the scans' path) the closed forms give
+    each pose's per-pose assembly, with no Newton iteration (the five-bar's rz by the
+    batched small solve)."""
+    rng = np.random.default_rng(13 + sum(map(ord, name)))
+    robot = random_robot(name, rng)
+    kin = Kinematics(robot)
+    assert_batched_is_per_pose(kin, [random_task(robot, rng) for _ in range(7)], 1e-12)
