@@ -82,8 +82,8 @@ __all__ = ["ELBOW_MODES", "LENGTH_MODES", "RECOGNISERS"]
 LENGTH_MODES = ("length+", "length-")
 """An ``R P R`` leg: the signed leg length ℓ = (C − A) · u positive, then negative."""
 ELBOW_MODES = ("elbow+", "elbow-")
-"""A spherical ``R R R`` (det[u, v, w]) or planar ``R R R``, ``R R`` leg
-(ω · ((B − A) × (C − B))): the sign positive, then negative."""
+"""A spherical ``R R R`` (det[u, v, w]), planar ``R R R``, ``R R`` (ω · ((B − A) ×
+(C − B))) or ``R Pa Pa R`` leg (u · (t1 × t2)): the sign positive, then negative."""
 
 _Z = np.array([0.0, 0.0, 1.0])
 Conditions = Callable[[_Platform], tuple[FloatArray, FloatArray]]
