@@ -1397,6 +1397,12 @@ def _summary_line(s: dict[str, Any]) -> str:
     if smallest is not None:
         task = ", ".join(f"{k}={v:.6g}" for k, v in smallest["task"].items())
         line += f"; smallest {s['measure']} {smallest['value']:.4g} at {task}"
+    if s.get("crossings"):
+        line += f"; det changes sign between {s['crossings']} pairs of neighbouring poses"
+    if s.get("assembly_changes"):
+        line += f"; the assembly mode changes between {s['assembly_changes']} pairs"
+    if s.get("mode_changes"):
+        line += f"; {s['mode_changes']} poses in another working mode than asked"
     return line
 
 
@@ -1875,6 +1881,9 @@ def _scan(
             bar.advance(task, n)
 
         evaluator = BatchEvaluator(robot, tol=tolerance)
+        if isinstance(items, Grid):
+            # Neighbours along the last axis of more than one value: the crossings counted.
+            outcome.tally.line = next((k for k in reversed(items.shape) if k > 1), 1)
         count = workers if workers > 0 else (os.cpu_count() or 1)
         blocks = evaluator.workspace_blocks(items, progress=advance, workers=count)
         for directory in csv_dirs:

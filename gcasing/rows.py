@@ -526,6 +526,21 @@ def _quoted(text: str) -> str:
     return buffer.getvalue()
 
 
+def block_task(
+    block: RowBlock,
+    i: int,
+    previous: tuple[int, float, str | None, dict[str, float]] | None = None,
+) -> dict[str, float]:
+    """Row ``i``'s task coordinates (``i = -1``: the row before the block, ``previous``'s)."""
+    if i < 0:
+        assert previous is not None
+        return previous[3]
+    row = block.others.get(i) if not block.regular[i] else None
+    if row is not None:
+        return dict(row.task)
+    return dict(zip(block.task_names, block.task[i].tolist(), strict=True))
+
+
 class Tally:
     """Counts, smallest margin and failing rows of a scan, block by block.
 
@@ -543,6 +558,18 @@ class Tally:
         self._smallest: tuple[float, Any] | None = None
         self.mode_changes = 0
         """Assembled rows in other working modes than the ones asked for."""
+        self.line: int | None = None
+        """The length of a grid's last axis of more than one value: rows ``i`` and
+        ``i + 1`` of one such line are neighbours (set by a grid scan; ``None``: no
+        neighbours, no crossings counted)."""
+        self.crossings = 0
+        """Neighbouring rows along a grid's last axis whose det has opposite signs: a
+        singular set crossed between them."""
+        self.assembly_changes = 0
+        """Neighbouring rows (as for ``crossings``) in the reference and the other
+        assembly mode: an actuation singularity crossed between them."""
+        self.crossed: list[tuple[dict[str, float], dict[str, float]]] = []
+        self._last: tuple[int, float, str | None, dict[str, float]] | None = None
 
     def add(self, block: RowBlock) -> None:
         """Count the rows of ``block``."""
@@ -561,6 +588,8 @@ class Tally:
                 if m is not None
             )
         )
+        if self.line is not None:
+            self._cross(block)
         values = block.measures(self.measure)
         finite = np.isfinite(values)
         if np.any(finite):
@@ -572,6 +601,48 @@ class Tally:
         self.failing += len(bad)
         room = len(bad) if self.keep is None else max(0, self.keep - len(self.failing_rows))
         self.failing_rows += [block.row(int(i)) for i in bad[:room]]
+
+    def _cross(self, block: RowBlock) -> None:
+        """Count the neighbouring pairs of ``block`` (and of its first row with the row
+        before it) across which det or the assembly mode changes sign."""
+        assert self.line is not None
+        n = len(block)
+        det = np.where(block.regular, block.det, np.nan)
+        assembly: list[str | None] = [
+            block._assembly(i) if block.regular[i] else None for i in range(n)
+        ]
+        for i, r in block.others.items():
+            if r.status == "assembled" and r.det is not None:
+                det[i] = r.det
+            assembly[i] = getattr(r, "assembly_mode", None)
+        previous = self._last
+        for i in range(n):
+            index = block.start + i
+            here: tuple[int, float, str | None, dict[str, float]] = (
+                index,
+                float(det[i]),
+                assembly[i],
+                {},
+            )
+            if previous is not None and previous[0] == index - 1 and index % self.line:
+                a, b = previous[1], here[1]
+                if np.isfinite(a) and np.isfinite(b) and a * b < 0:
+                    self.crossings += 1
+                    if len(self.crossed) < 10:
+                        self.crossed.append(
+                            (block_task(block, i - 1, previous), block_task(block, i))
+                        )
+                if {previous[2], here[2]} == {"reference", "other"}:
+                    self.assembly_changes += 1
+            previous = here
+        if n:
+            last = n - 1
+            self._last = (
+                block.start + last,
+                float(det[last]),
+                assembly[last],
+                block_task(block, last),
+            )
 
     def add_rows(self, rows: Iterable[Any], task_names: Sequence[str]) -> Tally:
         """Count row objects; returns the tally."""
@@ -601,6 +672,15 @@ class Tally:
             "measure": self.measure,
             "smallest_margin": smallest,
             "mode_changes": self.mode_changes,
+            **(
+                {
+                    "crossings": self.crossings,
+                    "assembly_changes": self.assembly_changes,
+                    "crossed": [{"from": a, "to": b} for a, b in self.crossed],
+                }
+                if self.line is not None
+                else {}
+            ),
         }
 
 

@@ -198,3 +198,34 @@ def test_the_mirrored_3upu_is_the_other_assembly_mode_in_check_and_scan() -> Non
         # A scan orients its rows to follow the walk (docs/conventions.md, "Fast scans"):
         # the det's sign may differ from a lone pose's canonical one, never its size.
         assert abs(abs(row["det"]) - abs(alone.det)) <= 1e-9
+
+
+def test_a_scan_reports_each_crossing_of_the_3upu_constraint_cylinder() -> None:
+    """Tsai's 3-UPU (the bundled dimensions) is constraint-singular on the cylinder
+    x² + y² = 0.3² (the README; Kanaan et al., Fig. 1 (e)), where det has a simple zero
+    across which it changes sign along a walk. A grid of lines along y at several x
+    crosses it twice on every line with |x| < 0.3 and never on the others: the summary
+    counts exactly those crossings, each pair of poses reported brackets the circle, and
+    the working modes stay the declared ones."""
+    xs = np.linspace(-0.37, 0.37, 7)
+    scanned = _cli(
+        "scan",
+        str(ROBOTS / "3-upu.yaml"),
+        "--range",
+        "x=-0.37:0.37:7",
+        "--range",
+        "y=-0.41:0.43:29",
+        "--range",
+        "z=0.3:0.3:1",
+        "--format",
+        "json",
+    )
+    assert scanned.returncode == 0, scanned.stderr
+    summary = json.loads(scanned.stdout)["summary"]
+    assert summary["crossings"] == 2 * int(np.sum(np.abs(xs) < 0.3))
+    assert summary["mode_changes"] == 0
+    for pair in summary["crossed"]:
+        radii = [np.hypot(pair[k]["x"], pair[k]["y"]) for k in ("from", "to")]
+        assert min(radii) < 0.3 < max(radii)
+    modes = {r["modes"]["leg1"] for r in json.loads(scanned.stdout)["results"]}
+    assert modes == {"U-"}
