@@ -18,8 +18,8 @@ import pytest
 
 from gcasing.analysis import Analyzer, aspect_sign
 from gcasing.loader import load
-from gcasing.modes import every_mode, with_modes
 from gcasing.model import POSE_COORDINATES
+from gcasing.modes import every_mode, with_modes
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 
