@@ -67,6 +67,7 @@ from gcasing.wrenches import (
     _centred_chain,
     _moved_screws,
     governing_lines,
+    leg_pivots,
     leg_stack,
     matrix_verdict,
     normalised,
@@ -181,7 +182,8 @@ class BatchEvaluator:
                 return None
         legs = []
         structure = self.analyzer.structure
-        for leg, lw in zip(self.robot.legs, verdict.legs, strict=True):
+        pivots = leg_pivots(self.robot, home.assembly.pose[None])[0]
+        for leg, lw, pivot in zip(self.robot.legs, verdict.legs, pivots, strict=True):
             if lw.singular:
                 return None
             # The per-pose path's QR rows (evaluate takes them from the structure).
@@ -194,7 +196,12 @@ class BatchEvaluator:
             )
             # The ranks the home pose decides, which the batch assumes.
             home_ranks = leg_stack(
-                [c.stacked()[None] for c in on_leg], layout, scale, self.tol, subsets
+                [c.stacked()[None] for c in on_leg],
+                layout,
+                scale,
+                self.tol,
+                subsets,
+                pivot=pivot[None],
             ).ranks
             legs.append(_LegPlan(leg.name, chains, layout, subsets, home_ranks))
         if classification.klass not in ("I", "II", "III", "general"):
@@ -293,9 +300,16 @@ class BatchEvaluator:
         # Each leg by wrenches.leg_stack, as the per-pose path runs it, on the stack of
         # poses with the home structure (the plan's ranks); ``regular`` keeps the poses
         # where every rank and choice is the home's, clearly.
-        for leg in plan.legs:
+        pivots = leg_pivots(self.robot, pose)
+        for i, leg in enumerate(plan.legs):
             stack = leg_stack(
-                [centred[k] for k in leg.chains], leg.layout, scale, tol, leg.subsets, leg.ranks
+                [centred[k] for k in leg.chains],
+                leg.layout,
+                scale,
+                tol,
+                leg.subsets,
+                leg.ranks,
+                pivots[:, i],
             )
             regular &= stack.clear
             chain_forces.extend(stack.chain_forces)

@@ -32,7 +32,7 @@ import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
 from gcasing.kinematics import Assembly, ChainScrews
-from gcasing.model import Robot
+from gcasing.model import Robot, rotations_from_poses
 from gcasing.screws import (
     combine,
     independent_rows,
@@ -56,6 +56,7 @@ __all__ = [
     "chain_transmission",
     "evaluate",
     "governing_line",
+    "leg_pivots",
     "leg_system",
     "normalised_rows",
 ]
@@ -385,11 +386,17 @@ def governing_lines(w: FloatArray, scale: float) -> dict[str, FloatArray]:
 
 
 def lines_in_coset(
-    w: FloatArray, others: FloatArray, scale: float
+    w: FloatArray, others: FloatArray, scale: float, pivot: FloatArray | None = None
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     """An element of ``w + span(others)`` of zero pitch near ``w``, for stacks w (N, 6),
     others (N, k, 6); ``w`` itself where it is a line or a couple already, or where none
     is found. And ``clear`` (N,): where the choice is far from degenerate.
+
+    With ``pivot`` (N, 3), a point (about the same origin as the moments), ``w`` is first
+    moved by the couples among ``others`` to the element of its coset whose moment about
+    the pivot is least: the line through the pivot where the coset has one (an actuation
+    force through its leg's platform pivot, :func:`leg_pivots`), whatever the couples'
+    angle to ``w``'s direction; the rules below then apply to that element.
 
     Where ``others`` hold couples ``[0; n]``, adding them changes only the moment:
     s·(m + Σ α_j n_j) = 0 is linear in α, and its least-norm solution is the smallest
@@ -403,13 +410,15 @@ def lines_in_coset(
     only); with several screws not all couples, only a ``w`` that needed nothing is clear.
     """
     n_poses, k = others.shape[:2]
+    if k == 0:
+        return np.array(w, dtype=float, copy=True), np.ones(n_poses, dtype=bool)
+    flat = others.reshape(-1, 6)
+    couple = np.isinf(pitches(flat, scale)).reshape(n_poses, k)
+    if pivot is not None:
+        w = _through_pivot(w, others * couple[..., None], pivot, scale)
     h = pitches(w, scale)
     done = np.isinf(h) | (np.abs(h) <= _PITCH_TOL * scale)
     out = np.array(w, dtype=float, copy=True)
-    if k == 0:
-        return out, np.ones(n_poses, dtype=bool)
-    flat = others.reshape(-1, 6)
-    couple = np.isinf(pitches(flat, scale)).reshape(n_poses, k)
     sw, mw = w[:, :3], w[:, 3:]
     along = np.einsum("nki,ni->nk", others[..., 3:], sw) * couple
     size = np.einsum("nk,nk->n", along, along)
@@ -454,6 +463,24 @@ def lines_in_coset(
         np.where(linear[:, 0], np.abs(b1) >= CLEAR_RANK * np.abs(b0), quadratic),
     )
     return out, done | conditioned
+
+
+def _through_pivot(
+    w: FloatArray, couples: FloatArray, pivot: FloatArray, scale: float
+) -> FloatArray:
+    """``w + Σ α_j c_j`` (N, 6) for the couples ``c`` (N, k, 6; zero rows are no couple)
+    whose moment about ``pivot`` (N, 3) is least: ``m + Σ α_j n_j`` nearest ``pivot × s``
+    in least squares (the couples' moments, SVD-based ``pinv``: well conditioned, the
+    couples of a system being independent). Where the coset has a line through the pivot
+    this is that line to rounding, also where every couple is nearly normal to ``s``
+    (there the pitch alone would move the line far away: the SMG's forearm force near
+    vertical). Couples (``w``'s direction part at most ``DEFAULT_LINE_TOL``) are kept."""
+    s, m = w[:, :3], w[:, 3:]
+    axes = np.swapaxes(couples[..., 3:], 1, 2)  # (N, 3, k): the couples' moments
+    alpha = np.einsum("nki,ni->nk", np.linalg.pinv(axes), cross(pivot, s) - m)
+    moved = w + np.einsum("nk,nki->ni", alpha, couples)
+    keep = np.isinf(pitches(w, scale))
+    return np.asarray(np.where(keep[:, None], w, moved))
 
 
 def settled(relative: FloatArray, rank: int) -> npt.NDArray[np.bool_]:
@@ -677,6 +704,28 @@ def normalised_rows(rows: FloatArray, origin: FloatArray, length_scale: float) -
     return normalised(_moved_screws(rows, -origin), length_scale)
 
 
+def leg_pivots(robot: Robot, poses: FloatArray) -> FloatArray:
+    """Each leg's platform pivot (N, legs, 3) at poses (N, 6), about the platform point:
+    where the leg meets the far body, the mean of its branches' attachments (for a leg
+    mounted on the base, on the platform: ``R a``; for one mounted on the platform, on
+    the base: ``a - p``).
+
+    An actuation force is reciprocal to the leg's joints at that end, so it meets their
+    axes; where the constraint couples leave it free to move, its line is taken through
+    the pivot (:func:`lines_in_coset`), as the paper draws both forces of an SMG leg
+    through ``r_i2``, its platform R joint's point (Sec. V.C, Eq. (32)).
+    """
+    rotations = rotations_from_poses(poses)
+    out = np.zeros((poses.shape[0], len(robot.legs), 3))
+    for i, leg in enumerate(robot.legs):
+        attachment = np.mean([b.attachment for b in leg.branches], axis=0)
+        if leg.mount == "platform":
+            out[:, i] = attachment - poses[:, :3]
+        else:
+            out[:, i] = rotations @ attachment
+    return out
+
+
 # --- per leg --------------------------------------------------------------------------
 
 
@@ -877,6 +926,7 @@ def leg_stack(
     tol: float,
     subsets: Sequence[tuple[int, ...] | None],
     ranks: LegRanks | None = None,
+    pivot: FloatArray | None = None,
 ) -> LegStack:
     """One leg's wrench systems on a stack of poses: Sec. III.B's construction, the one
     implementation the per-pose verdict runs on a stack of one and a scan on N poses.
@@ -889,7 +939,8 @@ def leg_stack(
     actuated joint the least-norm wrench of it doing unit work on that joint only
     (:func:`leg_system`); the constraint system, the combinations doing no work on any
     actuated joint, as lines (:func:`constraint_lines`); each actuation wrench made a
-    line in its coset of the constraint system (:func:`lines_in_coset`).
+    line in its coset of the constraint system (:func:`lines_in_coset`), through the
+    leg's platform ``pivot`` (N, 3) where the coset has such a line (:func:`leg_pivots`).
 
     ``ranks`` (a structure's, for a stack of poses) fixes every rank; ``clear`` then
     marks the poses where each is the pose's own clearly (:func:`settled`, the kernels'
@@ -971,7 +1022,7 @@ def leg_stack(
             clear &= (force[:, i] <= ROUNDING) if couple else (force[:, i] >= CLEAR_RANK)
     actuation = []
     for w, solved in zip(wrenches, exact, strict=True):
-        line, ok = lines_in_coset(w, constraint, scale)
+        line, ok = lines_in_coset(w, constraint, scale, pivot)
         actuation.append(line)
         if ranks is not None:
             clear &= ok & solved.astype(bool)
@@ -1002,6 +1053,7 @@ def _leg_wrenches(
     tol: float,
     previous: LegWrenches | None = None,
     subsets: tuple[tuple[int, ...], ...] | None = None,
+    pivot: FloatArray | None = None,
 ) -> LegWrenches:
     """One leg's wrench systems at a pose: :func:`leg_stack` on a stack of one, its
     ranks the pose's own, described in words (a leg singularity where a chain's rank
@@ -1019,7 +1071,14 @@ def _leg_wrenches(
             for rows, p in zip(every, layout.passive, strict=True)
         ]
     )
-    stack = leg_stack([rows[None] for rows in every], layout, scale, tol, used)
+    stack = leg_stack(
+        [rows[None] for rows in every],
+        layout,
+        scale,
+        tol,
+        used,
+        pivot=None if pivot is None else pivot[None],
+    )
     ranks = stack.ranks
     reasons: list[str] = []
     chain_ranks = []
@@ -1339,14 +1398,15 @@ def evaluate(
     # length scale, so the verdict does not depend on where the world origin is or on units.
     centre = np.zeros(3)
     centred_legs = []
-    for leg in robot.legs:
+    pivots = leg_pivots(robot, assembly.pose[None])[0]
+    for leg, pivot in zip(robot.legs, pivots, strict=True):
         chains = [_centred_chain(c, origin) for c in assembly.chains if c.leg == leg.name]
         before = None
         if previous is not None:
             old = next((lw for lw in previous.legs if lw.leg == leg.name), None)
             before = None if old is None else _moved_leg(old, -origin)
         hints = None if structure is None else structure.subsets_of(leg.name)
-        centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before, hints)
+        centred = _leg_wrenches(robot, leg.name, chains, centre, tol, before, hints, pivot)
         if structure is not None:
             centred = _structural_leg(centred, structure, scale)
         centred_legs.append(centred)
