@@ -14,10 +14,17 @@ from typing import Any, Protocol
 import numpy as np
 
 from gcasing.classify import Classification, classify
+from gcasing.continua import free_motions
 from gcasing.errors import DescriptionError, GcasingError
 from gcasing.kinematics import Assembly, Kinematics, PoseError
 from gcasing.model import Robot
-from gcasing.wrenches import DEFAULT_SINGULAR_TOL, Structure, Verdict, evaluate
+from gcasing.wrenches import (
+    DEFAULT_SINGULAR_TOL,
+    Structure,
+    Verdict,
+    evaluate,
+    with_free_motions,
+)
 
 __all__ = [
     "NUMERIC_FAILURES",
@@ -158,6 +165,8 @@ class PoseResult:
                 uncontrolled=v["uncontrolled"],
                 reason=v["reason"],
             )
+            if v["free_motions"]:  # a continuum of assemblies (det and sigma_ratio null)
+                out["free_motions"] = v["free_motions"]
         if self.classification is not None:
             conditions = self.conditions()
             out["conditions"] = {n: raw for n, (raw, _) in conditions.items()}
@@ -329,10 +338,16 @@ class Analyzer:
         return self._structure
 
     def evaluate(self, assembly: Assembly, previous: Verdict | None = None) -> Verdict:
-        """The verdict of an assembly, with the robot's structure."""
-        return evaluate(
+        """The verdict of an assembly, with the robot's structure; at a leg singularity
+        where a leg moves along a finite family with the platform fixed, the verdict of
+        a continuum of assemblies (:func:`gcasing.wrenches.with_free_motions`)."""
+        verdict = evaluate(
             self.robot, assembly, tol=self.tol, previous=previous, structure=self.structure
         )
+        if verdict.kind != "leg":
+            return verdict
+        tol = max(verdict.tolerance, verdict.accuracy)
+        return with_free_motions(verdict, free_motions(self.kinematics, assembly, tol))
 
     def classify(self, verdict: Verdict) -> Classification:
         """The class of a verdict, the robot's structural class kept."""

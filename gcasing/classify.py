@@ -147,12 +147,15 @@ class Classification:
 
     ``klass`` is the class of the first representation that belongs to one (the
     governing lines first); ``equivalent_classes`` are the classes of the other
-    representations, which must give the same verdict (Sec. V.B).
+    representations, which must give the same verdict (Sec. V.B). At a continuum of
+    assemblies there are no representations (their lines are one member's of the
+    family) and ``continuum`` says so: it is the case.
     """
 
     klass: str
     equivalent_classes: tuple[str, ...]
     representations: tuple[Representation, ...]
+    continuum: str = ""
 
     @property
     def primary(self) -> Representation | None:
@@ -167,7 +170,7 @@ class Classification:
 
     def case(self) -> str:
         rep = self.primary
-        return "" if rep is None else rep.case
+        return self.continuum if rep is None else rep.case
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -795,6 +798,11 @@ def classify(
             named = [kept.klass, *named]
     klass = named[0] if named else "general"
     equivalent = tuple(c for c in named[1:] if c != klass) if named else ()
+    if verdict.free_motions:
+        # A continuum of assemblies: the lines, and so every condition, are one member's
+        # of the family (wrenches.with_free_motions); the class is the structure's.
+        words = "; ".join(m.words for m in verdict.free_motions)
+        return Classification(klass, equivalent, (), f"a continuum of assemblies: {words}")
     return Classification(klass, equivalent, tuple(representations))
 
 

@@ -31,6 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
+from gcasing.continua import FreeMotion
 from gcasing.kinematics import Assembly, ChainScrews
 from gcasing.model import Robot, rotations_from_poses
 from gcasing.screws import (
@@ -59,6 +60,7 @@ __all__ = [
     "leg_pivots",
     "leg_system",
     "normalised_rows",
+    "with_free_motions",
 ]
 
 DEFAULT_SINGULAR_TOL = 1e-9
@@ -222,6 +224,10 @@ class Verdict:
         True when the pose is singular only within that accuracy: the accuracy is
         coarser than ``tolerance`` even after refinement, so ranks were decided at
         ``accuracy`` and the pose may be regular by less than it.
+    free_motions
+        At a continuum of assemblies (:func:`with_free_motions`), the legs that move
+        with the platform fixed; ``det`` is then ``None`` and ``sigma_ratio`` NaN:
+        neither is a function of the pose there.
     """
 
     status: str
@@ -240,6 +246,7 @@ class Verdict:
     reason: str = ""
     accuracy: float = 0.0
     within_accuracy: bool = False
+    free_motions: tuple[FreeMotion, ...] = ()
 
     @property
     def singular(self) -> bool:
@@ -262,7 +269,32 @@ class Verdict:
             "reason": self.reason,
             "accuracy": self.accuracy,
             "within_accuracy": self.within_accuracy,
+            "free_motions": [m.to_dict() for m in self.free_motions],
         }
+
+
+def with_free_motions(verdict: Verdict, motions: Sequence[FreeMotion]) -> Verdict:
+    """The verdict at a continuum of assemblies (:mod:`gcasing.continua`): a leg
+    singularity whose legs ``motions`` move with the platform fixed. Along such a
+    family every wrench of the moving leg turns, so ``det`` and ``sigma_ratio`` are one
+    member's (the one the solve found): they are stated as no number (``None``, NaN),
+    and the reason says why. ``verdict`` itself where ``motions`` is empty."""
+    if not motions:
+        return verdict
+    words = "; ".join(m.words for m in motions)
+    reason = (
+        f"a continuum of assemblies: {words}; det and sigma ratio are not functions of "
+        "the pose here (each assembly of the family has its own; the lines shown are "
+        "the solved one's)"
+    )
+    return dataclasses.replace(
+        verdict,
+        kind="leg",
+        det=None,
+        sigma_ratio=float("nan"),
+        reason="; ".join(text for text in (reason, verdict.reason) if text),
+        free_motions=tuple(motions),
+    )
 
 
 @dataclass(frozen=True)
