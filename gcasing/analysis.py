@@ -565,6 +565,8 @@ class Analyzer:
         return self._reference_aspect
 
     def _assembly_mode(self, assembly: Assembly, verdict: Verdict) -> str | None:
+        if verdict.free_motions:
+            return None  # a continuum of assemblies: each member has its own sign
         sign = aspect_sign(self.robot, assembly, verdict)
         if sign == 0 or self.reference_aspect == 0:
             return None

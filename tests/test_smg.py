@@ -234,6 +234,7 @@ def test_a_platform_pivot_on_its_base_axis_is_a_continuum_of_assemblies() -> Non
         assert record["det"] is None and record["sigma_ratio"] is None
         assert record["conditions"] == {} and record["free_motions"][0]["joints"] == ["R1b", "R1p"]
         assert "not functions of the pose" in record["reason"]
+        assert record["assembly"] is None  # each member its own (0.4, 1.3 rad: "other")
         assert result.case.startswith("a continuum of assemblies: leg1 turns freely")
         # The family exhibited: R1b turned by several angles (the other actuators kept),
         # re-closed by forward kinematics: the platform does not move, R1p turns back,
@@ -249,9 +250,10 @@ def test_a_platform_pivot_on_its_base_axis_is_a_continuum_of_assemblies() -> Non
             np.testing.assert_allclose(moved.pose, start.pose, atol=1e-9)
             turned = moved.joint_values["R1p"][0] - start.joint_values["R1p"][0]
             assert np.cos(turned + angle) == pytest.approx(1.0, abs=1e-9)
-            member = analyzer.evaluate(moved)
+            member = analyzer.result_of(result.task, moved, None)
             assert member.kind == "leg" and member.det is None
-            assert [m.words for m in member.free_motions] == [motion.words]
+            assert member.to_dict()["assembly"] is None and member.verdict is not None
+            assert [m.words for m in member.verdict.free_motions] == [motion.words]
             raw = evaluate(robot, moved, structure=analyzer.structure)  # this member
             assert raw.det is not None
             dets.append(raw.det)
