@@ -375,14 +375,18 @@ def _smg_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
         g_h = _normal(g, w)
         norm_h = np.linalg.norm(g_h, axis=1)
         k = (float(u @ offset) - float(u @ w) * _dot(g, w)) / (
-            float(np.linalg.norm(u_h)) * np.where(norm_h > 0, norm_h, 1.0)
+            float(np.linalg.norm(u_h)) * np.where(norm_h > tol, norm_h, 1.0)
         )
-        ok_turn = (np.abs(k) <= 1.0) & (norm_h > 0)
+        # The platform pivot on the column's axis (within 1e-9 of the length scale): every
+        # turn of the column reaches it, a continuum of assemblies (gcasing.continua);
+        # the reference's turn, 0, is the one given.
+        on_axis = norm_h <= tol
+        ok_turn = (np.abs(k) <= 1.0) | on_axis
         spread = np.arccos(np.clip(k, -1.0, 1.0))
         theta0 = _subproblem1(w, np.broadcast_to(u_h, g.shape), g_h)
         turns = np.stack([theta0 + spread, theta0 - spread])  # (2, N)
         facing = _dot(np.einsum("knij,j->kni", rotations_about(w, turns), side), g_h[None])
-        theta = np.where(facing[0] >= facing[1], turns[0], turns[1])  # (N,)
+        theta = np.where(on_axis, 0.0, np.where(facing[0] >= facing[1], turns[0], turns[1]))
         back = np.swapaxes(rotations_about(w, theta), -1, -2)
         D = _normal(np.einsum("nij,nj->ni", back, g) - offset, u)
         d = np.linalg.norm(D, axis=1)
