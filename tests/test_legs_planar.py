@@ -28,10 +28,11 @@ from gcasing.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS
 from gcasing.loader import expand, load
 from gcasing.model import JointType, Robot, rotations_about
 from gcasing.wrenches import evaluate
-from tests.robotfiles import ROBOTS_DIR, load_description
+from tests.robotfiles import load_description
 from tests.test_legs import assert_batched_is_per_pose, assert_same_assembly, assert_same_verdict
 
 DATA = Path(__file__).parent / "data" / "legs_planar"
+SMG = Path(__file__).parent / "data" / "mcgill-smg-parametric.yaml"
 NAMES = ["3-rpr", "3-rrr", "five-bar", "spherical-3rrr", "mcgill-smg"]
 
 
@@ -45,9 +46,12 @@ def _parameters(name: str) -> dict[str, float]:
 def random_robot(name: str, rng: np.random.Generator) -> Robot:
     """The robot with every parameter moved at random (lengths by up to 0.02 m, the
     spherical robot's axis angles by up to 0.1 rad): generic dimensions. The McGill SMG
-    (robots/mcgill-smg.yaml, an explicit file) as it is."""
+    from tests/data/mcgill-smg-parametric.yaml (robots/mcgill-smg.yaml's design), its
+    link lengths unequal."""
     if name == "mcgill-smg":
-        return load(ROBOTS_DIR / "mcgill-smg.yaml")
+        design = {"b": 0.2, "h0": 0.15, "L1": 0.3, "L2": 0.3, "c": 0.05}
+        moved = {k: v + float(rng.uniform(-0.02, 0.02)) for k, v in design.items()}
+        return load(SMG, overrides=moved)
     overrides = {}
     for key, value in _parameters(name).items():
         size = 0.1 if name == "spherical-3rrr" and not key.startswith("o") else 0.02
