@@ -565,12 +565,13 @@ def test_small_solve_keeps_the_start_working_mode_as_the_numeric_solve(name: str
     in that mode and equals the numeric solve started in it."""
     rng = np.random.default_rng(5 + sum(map(ord, name)))
     robot = load(ROBOTS_DIR / f"{name}.yaml", overrides=parasitic_dimensions(name, rng))
-    closed, numeric = Kinematics(robot), Kinematics(robot, closed_form=False)
+    closed = Kinematics(robot)
     assert closed.legs is not None
     home = closed.assemble(robot.home_task())
     for flipped in FLIPS[name]:
         wanted = {leg: 1 - int(closed.legs.mode[leg]) for leg in flipped}
         declared = Kinematics(with_modes(robot, closed.legs, wanted))
+        numeric = Kinematics(with_modes(robot, closed.legs, wanted), closed_form=False)
         assert declared.legs is not None
         # The start: that mode, the free coordinates solved for it (VERNE's move).
         q, pose, ok, settled = declared.legs.solve(home.pose[None], home.q[None])
