@@ -146,22 +146,33 @@ def test_continuation_near_the_cylinder_keeps_the_translational_mode(
         assert np.max(np.abs(assembly.pose[3:])) < 1e-11, assembly.pose
 
 
-def test_a_change_of_working_mode_after_a_singular_pose_is_reported() -> None:
-    # Through the base plane: continuation turns the legs below it, the reference's
-    # working mode keeps them above with negative strokes; the reference's is reported.
+def test_after_a_singular_pose_the_declared_working_mode_is_kept() -> None:
+    # Through the base plane: continuation turns the legs below it, and a solve from the
+    # reference reaches negative strokes (each leg through its base U), which is none of
+    # a UPU leg's named working modes; either way the pose is solved in the declared
+    # modes (docs/conventions.md, "Working modes of a numeric solve"): the same assembly
+    # after the singular pose as alone, with no working-mode note.
     analyzer = Analyzer(load_undeclared(UPU))
     above, on, below = analyzer.along([{"x": 0.05, "y": 0.0, "z": z} for z in (0.05, 0.0, -0.05)])
     assert (above.kind, on.kind, below.kind) == ("none", "constraint", "none")
-    assert below.message.startswith("working mode: continuation from the singular pose")
-    assert "reported is the reference working mode's assembly" in below.reason
+    declared = analyzer.modes_of()
     fresh = analyzer.at_task({"x": 0.05, "y": 0.0, "z": -0.05})
-    assert fresh.message == "" and fresh.det == pytest.approx(below.det, rel=1e-9)
+    assert below.modes == fresh.modes == declared and below.message == fresh.message == ""
+    assert abs(fresh.det or 0.0) == pytest.approx(abs(below.det or 0.0), rel=1e-9)
     assert below.assembly is not None and fresh.assembly is not None
     joints = sorted(fresh.assembly.joint_values)
-    values = [v for name in joints for v in below.assembly.joint_values[name]]
-    assert values == pytest.approx(
-        [v for name in joints for v in fresh.assembly.joint_values[name]]
-    )
+    wrapped = [
+        (a - b + np.pi) % (2 * np.pi) - np.pi
+        for name in joints
+        for a, b in zip(
+            below.assembly.joint_values[name], fresh.assembly.joint_values[name], strict=True
+        )
+    ]
+    assert np.max(np.abs(wrapped)) <= 1e-9
+    # ... and the reference solve's own answer (negative strokes) is named by no mode.
+    kinematics = analyzer.kinematics
+    reached = kinematics._assemble_from({"x": 0.05, "y": 0.0, "z": -0.05}, None, 1e-9)
+    assert reached.ok and None in kinematics.modes_of(reached.pose, reached.q)
 
 
 def test_both_conditions_at_z0_are_said(kinematics: Kinematics) -> None:
