@@ -13,9 +13,9 @@ attachments, rod and link lengths) and the rows follow docs/conventions.md:
   robot's ``length_scale`` ``L``; its default is the largest distance from the home
   platform point to a joint point or attachment, docs/robot-format.md);
 - a leg's actuation wrench is the element of the wrench system its chains transmit
-  (actuators locked) that does unit work on its actuator and is orthogonal, in those
-  dimensionless coordinates, to the leg's constraint wrenches (the least-norm
-  solution), then moved by the least change of constraint couples to zero pitch.
+  (actuators locked) that does unit work on its actuator, moved by the leg's
+  constraint couples so that its line passes through the leg's platform pivot (the
+  mean of its attachments; docs/conventions.md, "the line through the platform pivot").
 
 Only ``|det|`` is compared (its sign is fixed by an orientation rule that a baseline
 need not copy). ``tests/test_benchmark_baselines.py`` checks every baseline against
@@ -141,8 +141,7 @@ def delta_matrices(g: dict[str, Any], p: FloatArray) -> FloatArray:
     ``p + b_1`` with length ``ℓ``: ``|g + q a|² = ℓ²`` with ``g = A - p - b_1``, the
     root that is 0 at home. Both rods are parallel (unit ``s``); the leg's wrench
     system is the two rod forces, i.e. the couple about ``n ∝ (b_1 - b_2) × s`` and
-    the force along ``s`` through the rods' midpoint, which is moved by the couple
-    to be orthogonal to it (moment ``m - (m · n) n``; still a line since ``n ⊥ s``).
+    the force along ``s`` through the rods' midpoint, the leg's platform pivot.
     """
     gap = g["top1"] - p[:, None, :] - g["attach1"]  # (N, 3, 3)
     ga = _dot(gap, g["axis"])
@@ -150,7 +149,6 @@ def delta_matrices(g: dict[str, Any], p: FloatArray) -> FloatArray:
     s = _unit(gap + q[..., None] * g["axis"])
     n = _unit(np.cross(g["attach1"] - g["attach2"], s))
     m = np.cross(0.5 * (g["attach1"] + g["attach2"]), s)
-    m = m - _dot(m, n)[..., None] * n
     return np.concatenate([_couple(n), _force(s, m, g["L"])], axis=1)
 
 
@@ -177,18 +175,14 @@ def orthoglide_matrices(g: dict[str, Any], p: FloatArray) -> FloatArray:
     with ``g = p + b - A``, the root 0 at home. Each leg transmits the two couples normal
     to ``w`` and the force along ``t`` through ``B`` (it meets both R axes); the six
     couples span all couples, entered as an orthonormal basis (``det`` and ``σ`` do not
-    depend on which). The actuation force orthogonal to the couples normal to ``w`` has
-    its moment along ``w``: ``m = (m₀ · w) w``; the least change by those couples to zero
-    pitch is ``m - (t̂ · m) t⊥ / |t⊥|²``, ``t⊥`` the part of ``t̂`` normal to ``w``.
+    depend on which). The actuation force is the one along ``t`` through ``B``, the leg's
+    platform pivot.
     """
     gap = p[:, None, :] + g["attach"] - g["carriage"]
     ga = _dot(gap, g["axis"])
     q = ga - np.sqrt(ga**2 - _dot(gap, gap) + g["link"] ** 2)
     t = _unit(gap - q[..., None] * g["axis"])
-    w = g["w"]
-    m = _dot(np.cross(g["attach"], t), w)[..., None] * w
-    normal = t - _dot(t, w)[..., None] * w
-    m = m - (_dot(t, m) / _dot(normal, normal))[..., None] * normal
+    m = np.cross(g["attach"], t)
     couples = np.broadcast_to(_couple(np.eye(3)), (len(p), 3, 6))
     return np.concatenate([couples, _force(t, m, g["L"])], axis=1)
 

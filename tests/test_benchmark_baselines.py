@@ -93,19 +93,25 @@ def _upu_unscaled(g: dict[str, Any], p: Any) -> Any:
     return B.upu_matrices({**g, "L": 1.0}, p)
 
 
-def _delta_midpoint(g: dict[str, Any], p: Any) -> Any:
-    """The Delta-linear's actuation force through the rods' midpoint, not orthogonalised."""
+def _delta_orthogonal(g: dict[str, Any], p: Any) -> Any:
+    """The Delta-linear's actuation force moved by its couple to be orthogonal to it (the
+    least-norm line gcasing took before its lines went through the platform pivot)."""
     matrices = B.delta_matrices(g, p)
-    s = matrices[:, 3:, :3]
-    matrices[:, 3:, 3:] = np.cross(0.5 * (g["attach1"] + g["attach2"]), s) / g["L"]
+    m, n = matrices[:, 3:, 3:], matrices[:, :3, 3:]
+    matrices[:, 3:, 3:] = m - np.einsum("nki,nki->nk", m, n)[..., None] * n
     return matrices
 
 
-def _orthoglide_through_b(g: dict[str, Any], p: Any) -> Any:
-    """The Orthoglide's actuation force through ``B`` (a line, but not gcasing's choice)."""
+def _orthoglide_least_change(g: dict[str, Any], p: Any) -> Any:
+    """The Orthoglide's actuation force by the least change of its couples to zero pitch
+    (a line, but not through the platform pivot B)."""
     matrices = B.orthoglide_matrices(g, p)
     t = matrices[:, 3:, :3]
-    matrices[:, 3:, 3:] = np.cross(g["attach"], t) / g["L"]
+    w = B._unit(g["w"])
+    m = np.einsum("nki,ki->nk", matrices[:, 3:, 3:], w)[..., None] * w
+    normal = t - np.einsum("nki,ki->nk", t, w)[..., None] * w
+    scale = np.einsum("nki,nki->nk", t, m) / np.einsum("nki,nki->nk", normal, normal)
+    matrices[:, 3:, 3:] = m - scale[..., None] * normal
     return matrices
 
 
@@ -113,8 +119,8 @@ def _orthoglide_through_b(g: dict[str, Any], p: Any) -> Any:
     ("name", "wrong"),
     [
         ("3-upu", _upu_unscaled),
-        ("delta-linear", _delta_midpoint),
-        ("orthoglide", _orthoglide_through_b),
+        ("delta-linear", _delta_orthogonal),
+        ("orthoglide", _orthoglide_least_change),
     ],
 )
 def test_the_comparison_catches_a_wrong_row(name: str, wrong: Any) -> None:
