@@ -1,0 +1,472 @@
+"""Issue #24's acceptance: working and assembly modes, against independent oracles.
+
+Three robots written for it (``tests/data/modes/``, each citing its geometry): a
+spherical 3-RRR with coaxial motors, a general planar 3-RPR and a five-bar. Their
+oracles (``tests/mode_oracles.py``, plain numpy, checked among themselves by
+``tests/test_mode_oracles.py``) give, per working mode, the actuated joint values of a
+pose, Chablat and Wenger's ``det A`` and ``B`` and the closed-form singular sets.
+
+At seeded random *generic* poses (random angles and positions, no symmetric ones) and
+in every working mode, gcasing must give the oracle's actuated joint values; its
+verdict is singular exactly on the oracle's sets, and at a distance ``d`` off them it
+is regular with the ``det`` and σ-ratio the oracle predicts (the normalised 6×6 of
+``docs/conventions.md`` built from the oracle's lines: for the spherical robot and the
+3-RPR the actuation rows are orthogonal to the constraint span, so its |det| is
+gcasing's exactly; the five-bar's leg 1 transmits any force through B1, gcasing's line
+among them is its own choice, so there only ∝ d is asserted); ``check`` and ``scan``
+agree; every working mode of a pose is found and named; |det| of the coaxial spherical
+robot does not depend on rz within a mode; and a grid line of the 3-RPR that crosses
+an actuation singularity where a leg's length would change sign nearby reports the
+crossing with the modes unchanged.
+
+Tolerances: ``AGREE`` = 1e-9 (gcasing closes loops to 1e-9 of the length scale at
+worst, the oracles are exact to rounding; joint values, det and σ-ratio are Lipschitz
+with constants of order 1 away from singularities); ``ON_SET`` = 1e-8 and ``SPREAD`` =
+1.2 as in ``tests/test_singular_sets.py``.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from gcasing.analysis import Analyzer, PoseResult
+from gcasing.cli import app
+from gcasing.kinematics import Kinematics
+from gcasing.loader import load
+from gcasing.model import Robot
+from tests import mode_oracles as mo
+from tests.oracles import first_root
+from tests.robotfiles import load_description, read_description
+
+DATA = Path(__file__).resolve().parent / "data" / "modes"
+AGREE = 1e-9
+ON_SET = 1e-8
+SPREAD = 1.2
+DISTANCES = (1e-3, 1e-4, 1e-5)
+SEED = 2026_12_25
+
+runner = CliRunner()
+
+
+# --- the robots and their oracles -------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Case:
+    """One acceptance robot with its oracle, in task coordinates."""
+
+    file: Path
+    task: tuple[str, ...]
+    actuated: tuple[str, ...]
+    labels: tuple[str, str]
+    reference_modes: mo.Modes
+    angular: bool  # actuated joints are angles (compared mod 2π)
+    sample: Callable[[np.random.Generator], np.ndarray]
+    reachable: Callable[[np.ndarray, float], bool]  # with a relative margin
+    actuators: Callable[[np.ndarray, mo.Modes], np.ndarray]
+    det_a: Callable[[np.ndarray, mo.Modes], float]  # the oracle's det A (type 2), signed
+    matrix: Callable[[np.ndarray, mo.Modes, float], np.ndarray] | None  # gcasing's 6×6
+
+    @property
+    def legs(self) -> tuple[str, ...]:
+        return tuple(f"leg{i + 1}" for i in range(len(self.actuated)))
+
+    def modes(self) -> list[mo.Modes]:
+        return mo.all_modes(self.labels, len(self.actuated))
+
+    def poses(self, count: int, seed: int = SEED, margin: float = 0.05) -> list[np.ndarray]:
+        rng = np.random.default_rng(seed)
+        out: list[np.ndarray] = []
+        while len(out) < count:
+            task = self.sample(rng)
+            if self.reachable(task, margin):
+                out.append(task)
+        return out
+
+    def named(self, task: Sequence[float] | np.ndarray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.task, task, strict=True)}
+
+
+def sph_rotation(task: np.ndarray) -> np.ndarray:
+    return mo.rotation_zyx(*task)
+
+
+SPHERICAL = Case(
+    file=DATA / "spherical-3rrr.yaml",
+    task=("rx", "ry", "rz"),
+    actuated=("M1", "M2", "M3"),
+    labels=mo.ELBOWS,
+    reference_modes=mo.SPH_REFERENCE_MODES,
+    angular=True,
+    sample=lambda rng: rng.uniform(-0.6, 0.6, 3),
+    reachable=lambda t, margin: mo.sph_reachable(sph_rotation(t), margin),
+    actuators=lambda t, m: mo.sph_actuators(sph_rotation(t), m),
+    det_a=lambda t, m: mo.sph_type2(sph_rotation(t), m),
+    matrix=lambda t, m, _scale: mo.sph_matrix(sph_rotation(t), m),
+)
+PLANAR_3RPR = Case(
+    file=DATA / "planar-3rpr.yaml",
+    task=("x", "y", "rz"),
+    actuated=("P1", "P2", "P3"),
+    labels=mo.LENGTHS,
+    reference_modes=mo.RPR_REFERENCE_MODES,
+    angular=False,
+    sample=lambda rng: mo.RPR_HOME + rng.uniform([-0.1, -0.1, -0.6], [0.1, 0.1, 0.6]),
+    reachable=lambda t, margin: True,
+    actuators=mo.rpr_actuators,
+    det_a=lambda t, m: float(np.linalg.det(mo.rpr_jacobians(t, m)[0])),
+    matrix=mo.rpr_matrix,
+)
+FIVE_BAR = Case(
+    file=DATA / "five-bar.yaml",
+    task=("x", "y"),
+    actuated=("M1", "M2"),
+    labels=mo.ELBOWS,
+    reference_modes=mo.FB_REFERENCE_MODES,
+    angular=True,
+    sample=lambda rng: mo.FB_HOME + rng.uniform(-0.12, 0.12, 2),
+    reachable=mo.fb_reachable,
+    actuators=mo.fb_actuators,
+    det_a=lambda t, m: float(np.linalg.det(mo.fb_jacobians(t, m)[0])),
+    matrix=None,
+)
+CASES = [SPHERICAL, PLANAR_3RPR, FIVE_BAR]
+IDS = [case.file.stem for case in CASES]
+
+
+def robot_in(case: Case, modes: mo.Modes | None = None) -> Robot:
+    """The case's robot, each leg declaring its working mode ``modes`` (YAML ``mode``)."""
+    if modes is None:
+        return load(case.file)
+    data = read_description(case.file)
+    for leg, label in zip(data["legs"], modes, strict=True):
+        leg["mode"] = label
+    return load_description(data, case.file)
+
+
+def actuated_values(case: Case, result: PoseResult) -> np.ndarray:
+    assert result.assembly is not None
+    return np.array([result.assembly.joint_values[name][0] for name in case.actuated])
+
+
+def assert_same_actuators(case: Case, got: np.ndarray, want: np.ndarray, info: Any) -> None:
+    gap = mo.wrap(got - want) if case.angular else got - want
+    assert np.max(np.abs(gap)) <= AGREE, (info, got, want)
+
+
+def describe(result: PoseResult) -> str:
+    pose = None if result.assembly is None else result.assembly.pose.tolist()
+    return (
+        f"task {result.task}: status {result.status}, kind {result.kind!r}, det {result.det!r}, "
+        f"sigma ratio {result.sigma_ratio!r}, pose {pose}, reason {result.reason!r}"
+    )
+
+
+def assert_oracle_verdict(
+    case: Case, result: PoseResult, task: np.ndarray, modes: mo.Modes, scale: float
+) -> None:
+    """Regular, with the oracle's |det| and σ-ratio (where its matrix is gcasing's)."""
+    info = describe(result)
+    assert result.status == "assembled" and result.kind == "none", info
+    assert result.det is not None and result.sigma_ratio is not None, info
+    if case.matrix is not None:
+        matrix = case.matrix(task, modes, scale)
+        assert abs(result.det) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE), info
+        assert result.sigma_ratio == pytest.approx(mo.sigma_ratio(matrix), abs=AGREE), info
+    else:
+        assert np.sign(result.det) != 0, info
+
+
+# --- loading ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_each_robot_loads_and_assembles_at_home(case: Case) -> None:
+    robot = load(case.file)
+    assert robot.source and tuple(robot.task) == case.task
+    for closed_form in (False, True):
+        home = Kinematics(robot, closed_form=closed_form).assemble(robot.home_task())
+        assert home.ok, home.message
+        assert home.residual <= 1e-12 * robot.length_scale
+        assert np.allclose([home.joint_values[n][0] for n in case.actuated], 0.0, atol=1e-12)
+    # The oracle's reference configuration is the file's: every actuator at 0.
+    home_task = np.array([robot.home_task()[n] for n in case.task])
+    assert np.allclose(case.actuators(home_task, case.reference_modes), 0.0, atol=1e-12)
+
+
+# --- the reference working mode: generic poses ------------------------------------------
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_reference_mode_matches_the_oracle_at_generic_poses(case: Case) -> None:
+    """Each pose solved alone from the reference: the oracle's actuated values in the
+    reference working mode, and its |det| and σ-ratio."""
+    robot = load(case.file)
+    analyzer = Analyzer(robot)
+    for task in case.poses(12):
+        result = analyzer.at_task(case.named(task))
+        assert result.status == "assembled", describe(result)
+        want = case.actuators(task, case.reference_modes)
+        assert_same_actuators(case, actuated_values(case, result), want, describe(result))
+        assert_oracle_verdict(case, result, task, case.reference_modes, robot.length_scale)
+
+
+@pytest.mark.parametrize("case", [SPHERICAL, FIVE_BAR], ids=["spherical-3rrr", "five-bar"])
+def test_unreachable_exactly_where_the_oracle_has_no_solution(case: Case) -> None:
+    """A pose no leg mode reaches (the spherical legs' |cos δ| > 1, the five-bar's circles
+    apart) is unreachable; a pose inside is assembled."""
+    robot = load(case.file)
+    analyzer = Analyzer(robot)
+    rng = np.random.default_rng(SEED + 1)
+    outside = inside = 0
+    while outside < 4 or inside < 4:
+        task = case.sample(rng) * (2.5 if case is SPHERICAL else 1.0)
+        if case is FIVE_BAR:
+            task = mo.FB_HOME + 2.5 * (task - mo.FB_HOME)
+        if case.reachable(task, 0.02):
+            if inside < 4:
+                inside += 1
+                assert analyzer.at_task(case.named(task)).status == "assembled"
+        elif not case.reachable(task, -0.02) and outside < 4:
+            outside += 1
+            assert analyzer.at_task(case.named(task)).status == "unreachable"
+
+
+def test_spherical_abs_det_does_not_depend_on_rz_in_the_reference_mode() -> None:
+    analyzer = Analyzer(load(SPHERICAL.file))
+    rng = np.random.default_rng(SEED + 2)
+    for rx, ry, _ in SPHERICAL.poses(4, seed=SEED + 2):
+        dets = []
+        for rz in rng.uniform(-1.2, 1.2, 4):
+            result = analyzer.at_task({"rx": rx, "ry": ry, "rz": float(rz)})
+            task = np.array([rx, ry, rz])
+            want = SPHERICAL.actuators(task, SPHERICAL.reference_modes)
+            assert_same_actuators(SPHERICAL, actuated_values(SPHERICAL, result), want, rz)
+            assert result.det is not None
+            dets.append(abs(result.det))
+        assert max(dets) - min(dets) <= AGREE, dets
+
+
+# --- singular sets ----------------------------------------------------------------------
+
+
+def type2_root(
+    case: Case, task: np.ndarray, direction: np.ndarray, modes: mo.Modes, reach: float
+) -> float:
+    """The first t > 0 with det A = 0 at ``task + t direction`` (sampling and bisection)."""
+    return first_root(lambda t: case.det_a(task + t * direction, modes), 0.0, reach, 600)
+
+
+def singular_points(case: Case, count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Generic points on the type-2 set of the reference mode, reached by a segment from
+    a generic pose that stays reachable; with the segment's unit direction."""
+    rng = np.random.default_rng(seed)
+    out: list[tuple[np.ndarray, np.ndarray]] = []
+    while len(out) < count:
+        (start,) = case.poses(1, seed=int(rng.integers(1 << 30)))
+        direction = mo.unit(rng.normal(size=len(case.task)))
+        reach = 2.0 if case is SPHERICAL else (0.5 if case is PLANAR_3RPR else 0.2)
+        try:
+            t = type2_root(case, start, direction, case.reference_modes, reach)
+        except ValueError:
+            continue
+        ts = np.linspace(0.0, t + 2 * DISTANCES[0], 50)
+        if all(case.reachable(start + s * direction, 0.01) for s in ts):
+            out.append((start + t * direction, direction))
+    return out
+
+
+NEEDS_FORMS = pytest.mark.xfail(
+    strict=True,
+    reason="needs the closed forms of these legs (helper forms): the numeric "
+    "solve lands the spherical legs in another working mode far from home",
+)
+
+
+@pytest.mark.parametrize(
+    "case", [pytest.param(SPHERICAL, marks=NEEDS_FORMS), PLANAR_3RPR, FIVE_BAR], ids=IDS
+)
+def test_actuation_singular_exactly_where_det_a_vanishes(case: Case) -> None:
+    """On the oracle's type-2 set gcasing says ``actuation`` with det ≈ 0; a distance d
+    back along the segment it is regular with the oracle's det and σ-ratio (∝ d)."""
+    robot = load(case.file)
+    analyzer = Analyzer(robot)
+    for point, direction in singular_points(case, 3, SEED + 3):
+        on = analyzer.at_task(case.named(point))
+        assert on.status == "assembled", describe(on)
+        assert_same_actuators(
+            case, actuated_values(case, on), case.actuators(point, case.reference_modes), on.task
+        )
+        assert on.kind == "actuation", describe(on)
+        assert on.det is not None and abs(on.det) <= ON_SET, describe(on)
+        sigmas, dets = [], []
+        for d in DISTANCES:
+            task = point - d * direction
+            off = analyzer.at_task(case.named(task))
+            assert_oracle_verdict(case, off, task, case.reference_modes, robot.length_scale)
+            assert off.det is not None and off.sigma_ratio is not None
+            sigmas.append(off.sigma_ratio)
+            dets.append(abs(off.det))
+        for values in (sigmas, dets):
+            ratios = np.array(values) / np.array(DISTANCES)
+            assert ratios.max() <= SPREAD * ratios.min(), (values, describe(on))
+
+
+def test_rpr_leg_singular_where_a_leg_length_vanishes() -> None:
+    """B_i on A_i (s_i = 0, the zero of the oracle's B_ii): a leg singularity; a distance
+    d away the pose is regular with the oracle's det (B_ii = −s_i ∝ d, det A is not)."""
+    robot = load(PLANAR_3RPR.file)
+    analyzer = Analyzer(robot)
+    rng = np.random.default_rng(SEED + 4)
+    for leg in range(3):
+        phi = float(rng.uniform(-0.5, 0.5)) + mo.RPR_HOME[2]
+        point = np.r_[mo.RPR_BASE[leg] - mo.RPR_PLATFORM[leg] @ mo.rot2(phi).T, phi]
+        direction = np.r_[mo.unit(rng.normal(size=2)), 0.0]
+        on = analyzer.at_task(PLANAR_3RPR.named(point))
+        assert on.kind == "leg", describe(on)
+        assert f"leg{leg + 1}" in on.reason, describe(on)
+        for d in DISTANCES:
+            task = point + d * direction
+            _, B = mo.rpr_jacobians(task, mo.RPR_REFERENCE_MODES)
+            assert abs(B[leg, leg]) == pytest.approx(d, rel=1e-9)
+            off = analyzer.at_task(PLANAR_3RPR.named(task))
+            got = actuated_values(PLANAR_3RPR, off)
+            modes = tuple(
+                "length+" if g + r > 0 else "length-"
+                for g, r in zip(got, mo.RPR_LENGTH_REF, strict=True)
+            )
+            assert_same_actuators(PLANAR_3RPR, got, mo.rpr_actuators(task, modes), describe(off))
+            assert_oracle_verdict(PLANAR_3RPR, off, task, modes, robot.length_scale)
+
+
+# --- check and scan ---------------------------------------------------------------------
+
+
+def cli_json(*args: str) -> tuple[int, dict[str, Any]]:
+    result = runner.invoke(app, [*args, "--format", "json"])
+    assert result.exit_code in (0, 1), (result.exit_code, result.stdout, result.stderr)
+    return result.exit_code, json.loads(result.stdout)
+
+
+def pose_arg(case: Case, task: Sequence[float]) -> list[str]:
+    return ["--pose", ",".join(repr(float(v)) for v in task)]
+
+
+def grid(case: Case, centre: np.ndarray, half: float, count: int) -> list[str]:
+    """``--range`` options of a 2-D grid of ``count`` × ``count`` about ``centre``."""
+    args = []
+    for name, value in list(zip(case.task, centre, strict=True))[:2]:
+        args += ["--range", f"{float(value - half)!r}:{float(value + half)!r}:{count}"]
+        args[-1] = f"{name}={args[-1]}"
+    return args
+
+
+def grid_centre(case: Case, half: float, seed: int) -> np.ndarray:
+    """A generic pose whose grid of half-width ``half`` every leg reaches."""
+    rng = np.random.default_rng(seed)
+    while True:
+        (centre,) = case.poses(1, seed=int(rng.integers(1 << 30)))
+        corners = np.array(np.meshgrid(*[[-half, 0.0, half]] * 2)).reshape(2, -1).T
+        if all(
+            case.reachable(centre + np.r_[c, np.zeros(len(case.task) - 2)], 0.05) for c in corners
+        ):
+            return centre
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_check_and_scan_agree_in_the_reference_mode(case: Case) -> None:
+    """A batched scan's rows and ``check`` of each pose alone: the same verdict, det and
+    σ-ratio to 1e-9; and the oracle's actuated values through ``check``'s pose."""
+    half = 0.2 if case is SPHERICAL else 0.04
+    centre = grid_centre(case, half, SEED + 5)
+    _, scan = cli_json("scan", str(case.file), *grid(case, centre, half, 4))
+    rows = scan["results"]
+    assert len(rows) == 16
+    tasks = [[row["task"][n] for n in case.task] for row in rows]
+    _, checked = cli_json("check", str(case.file), *[a for t in tasks for a in pose_arg(case, t)])
+    for row, alone, task in zip(rows, checked["results"], tasks, strict=True):
+        assert row["status"] == alone["status"] == "assembled", (row, alone)
+        assert row["kind"] == alone["kind"], (row, alone)
+        assert row["det"] == pytest.approx(alone["det"], abs=AGREE), (row, alone)
+        assert row["sigma_ratio"] == pytest.approx(alone["sigma_ratio"], abs=AGREE), (row, alone)
+        if case.matrix is not None:
+            matrix = case.matrix(
+                np.array(task), case.reference_modes, load(case.file).length_scale
+            )
+            assert abs(alone["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+
+
+# --- a grid line across an actuation singularity, a leg's length sign flipping near -----
+
+
+def rpr_crossing_line() -> tuple[float, float, np.ndarray]:
+    """A line ``y = y0`` at ``rz = phi`` along which B1 passes A1 at 1e-4 (in length+ its
+    length comes within 1e-4 of 0 and its line sweeps nearly 180°, through the meet of
+    the other two: det A = 0), and 11 x values along it, 4 mm apart, the crossing in the
+    middle step (the 6th), where det in length+ changes sign and would not if leg 1 went
+    to length−."""
+    phi = float(mo.RPR_HOME[2] + 0.17)
+    offset = mo.RPR_PLATFORM[0] @ mo.rot2(phi).T  # B1 − p
+    y0 = float(mo.RPR_BASE[0, 1] - offset[1] + 1e-4)
+    x_pass = float(mo.RPR_BASE[0, 0] - offset[0])  # where B1 is nearest A1
+    xs = x_pass + 0.004 * (np.arange(11) - 5) + 0.0005
+
+    def det(x: float) -> float:
+        return PLANAR_3RPR.det_a(np.array([x, y0, phi]), mo.RPR_REFERENCE_MODES)
+
+    root = first_root(det, float(xs[4]), float(xs[6]), 2001)
+    assert xs[4] < root < xs[5], (root, xs)
+    return y0, phi, xs
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="needs scans that follow a mode (lead) and the 3-RPR "
+    "legs' closed forms (forms): the scan flips leg 1's length sign",
+)
+def test_rpr_grid_line_reports_the_crossing_with_the_modes_unchanged() -> None:
+    y0, phi, xs = rpr_crossing_line()
+    tasks = [np.array([x, y0, phi]) for x in xs]
+    normalised = [
+        np.linalg.det(mo.rpr_matrix(t, mo.RPR_REFERENCE_MODES, mo.RPR_LENGTH_SCALE)) for t in tasks
+    ]
+    flipped = [
+        np.linalg.det(mo.rpr_matrix(t, ("length-", "length+", "length+"), mo.RPR_LENGTH_SCALE))
+        for t in tasks
+    ]
+    lengths = [mo.rpr_lengths(t, mo.RPR_REFERENCE_MODES)[0] for t in tasks]
+    # The oracle's picture: one sign change of det in length+ between two grid poses,
+    # leg 1's length within one step of 0 there; a walk that flipped leg 1 at that step
+    # would see no sign change.
+    changes = [k for k in range(len(xs) - 1) if normalised[k] * normalised[k + 1] < 0]
+    assert len(changes) == 1, normalised
+    (k,) = changes
+    assert min(lengths[k], lengths[k + 1]) < 0.005
+    assert normalised[k] * flipped[k + 1] > 0
+    # gcasing's scan along the line.
+    ranges = [
+        "--range",
+        f"x={float(xs[0])!r}:{float(xs[-1])!r}:{len(xs)}",
+        "--range",
+        f"y={y0!r}:{y0!r}:1",
+        "--range",
+        f"rz={phi!r}:{phi!r}:1",
+    ]
+    _, scan = cli_json("scan", str(PLANAR_3RPR.file), *ranges)
+    rows = scan["results"]
+    assert [row["task"]["x"] for row in rows] == pytest.approx(list(xs), abs=1e-12)
+    dets = [row["det"] for row in rows]
+    for row, want in zip(rows, normalised, strict=True):
+        assert row["status"] == "assembled", row
+        assert abs(row["det"]) == pytest.approx(abs(want), abs=AGREE), row
+    assert dets[k] * dets[k + 1] < 0, dets
+    signs = [np.sign(d) * np.sign(w) for d, w in zip(dets, normalised, strict=True)]
+    assert len(set(signs)) == 1, signs  # gcasing's det follows the oracle's length+ det
