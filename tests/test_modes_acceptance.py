@@ -55,6 +55,12 @@ SEED = 2026_12_25
 
 runner = CliRunner()
 
+NEEDS_MODES = pytest.mark.xfail(
+    strict=True,
+    reason="needs the closed forms of planar RPR/RRR/RR and spherical RRR legs and "
+    "motion: planar|spherical (helper forms, not on main yet)",
+)
+
 
 # --- the robots and their oracles -------------------------------------------------------
 
@@ -284,15 +290,8 @@ def singular_points(case: Case, count: int, seed: int) -> list[tuple[np.ndarray,
     return out
 
 
-NEEDS_FORMS = pytest.mark.xfail(
-    strict=True,
-    reason="needs the closed forms of these legs (helper forms): the numeric "
-    "solve lands the spherical legs in another working mode far from home",
-)
-
-
 @pytest.mark.parametrize(
-    "case", [pytest.param(SPHERICAL, marks=NEEDS_FORMS), PLANAR_3RPR, FIVE_BAR], ids=IDS
+    "case", [pytest.param(SPHERICAL, marks=NEEDS_MODES), PLANAR_3RPR, FIVE_BAR], ids=IDS
 )
 def test_actuation_singular_exactly_where_det_a_vanishes(case: Case) -> None:
     """On the oracle's type-2 set gcasing says ``actuation`` with det ≈ 0; a distance d
@@ -427,11 +426,7 @@ def rpr_crossing_line() -> tuple[float, float, np.ndarray]:
     return y0, phi, xs
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="needs scans that follow a mode (lead) and the 3-RPR "
-    "legs' closed forms (forms): the scan flips leg 1's length sign",
-)
+@NEEDS_MODES
 def test_rpr_grid_line_reports_the_crossing_with_the_modes_unchanged() -> None:
     y0, phi, xs = rpr_crossing_line()
     tasks = [np.array([x, y0, phi]) for x in xs]
@@ -467,6 +462,195 @@ def test_rpr_grid_line_reports_the_crossing_with_the_modes_unchanged() -> None:
     for row, want in zip(rows, normalised, strict=True):
         assert row["status"] == "assembled", row
         assert abs(row["det"]) == pytest.approx(abs(want), abs=AGREE), row
-    assert dets[k] * dets[k + 1] < 0, dets
+    assert dets[k] * dets[k + 1] < 0, dets  # the crossing is there (the map's det = 0 line)
+    reference = dict(zip(PLANAR_3RPR.legs, mo.RPR_REFERENCE_MODES, strict=True))
+    assert all(row["modes"] == reference for row in rows), [row["modes"] for row in rows]
+    assert scan["summary"]["mode_changes"] == 0, scan["summary"]
     signs = [np.sign(d) * np.sign(w) for d, w in zip(dets, normalised, strict=True)]
     assert len(set(signs)) == 1, signs  # gcasing's det follows the oracle's length+ det
+
+
+# --- every working mode -----------------------------------------------------------------
+
+
+def aspect(case: Case, task: np.ndarray, modes: mo.Modes) -> float:
+    """The oracle's sign of det(∂q_a/∂task) = det(−B⁻¹ A) (the spherical task's ZYX rates
+    map to ω by a matrix of determinant cos ry > 0): which assembly mode."""
+    if case is SPHERICAL:
+        A, B = mo.sph_jacobians(sph_rotation(task), modes)
+    elif case is PLANAR_3RPR:
+        A, B = mo.rpr_jacobians(task, modes)
+    else:
+        A, B = mo.fb_jacobians(task, modes)
+    return float(np.sign(np.linalg.det(-np.linalg.solve(B, A))))
+
+
+def home_of(case: Case) -> np.ndarray:
+    robot = load(case.file)
+    return np.array([robot.home_task()[n] for n in case.task])
+
+
+def oracle_assembly(case: Case, task: np.ndarray, modes: mo.Modes) -> str:
+    """``reference`` where the pose is in the reference pose's aspect of its working mode."""
+    same = aspect(case, task, modes) == aspect(case, home_of(case), modes)
+    return "reference" if same else "other"
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_reference_modes_are_the_oracle_s(case: Case) -> None:
+    kinematics = Kinematics(load(case.file))
+    assert kinematics.legs is not None
+    assert kinematics.legs.mode_names() == case.reference_modes
+    assert kinematics.declared_modes == case.reference_modes
+    for solver in kinematics.legs.solvers:
+        assert set(solver.modes) == set(case.labels)
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_every_working_mode_matches_the_oracle(case: Case) -> None:
+    """Each leg declaring its mode (YAML ``mode``): the oracle's actuated values, modes
+    named, |det| and σ-ratio, and the assembly mode (the oracle's aspect sign)."""
+    tasks = case.poses(4, seed=SEED + 6)
+    for modes in case.modes():
+        robot = robot_in(case, modes)
+        analyzer = Analyzer(robot)
+        for task in tasks:
+            result = analyzer.at_task(case.named(task))
+            info = (modes, describe(result))
+            assert result.status == "assembled", info
+            assert result.modes == dict(zip(case.legs, modes, strict=True)), info
+            assert result.assembly is not None
+            assert result.assembly.modes == modes, info
+            assert_same_actuators(
+                case, actuated_values(case, result), case.actuators(task, modes), info
+            )
+            if result.kind == "none":
+                assert_oracle_verdict(case, result, task, modes, robot.length_scale)
+            assert result.assembly_mode == oracle_assembly(case, task, modes), info
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_closed_form_solve_gives_every_mode(case: Case) -> None:
+    """``ClosedForm.solve(pose, start, modes=...)`` in each mode, one stack: the oracle's
+    actuated values; ``identify`` names the mode back."""
+    kinematics = Kinematics(load(case.file))
+    forms = kinematics.legs
+    assert forms is not None
+    tasks = case.poses(3, seed=SEED + 7)
+    combos = case.modes()
+    poses = np.zeros((len(tasks) * len(combos), 6))
+    index = np.zeros((len(poses), len(case.legs)), dtype=np.intp)
+    columns = [list(("x", "y", "z", "rx", "ry", "rz")).index(n) for n in case.task]
+    for k, (task, modes) in enumerate((t, m) for t in tasks for m in combos):
+        poses[k] = kinematics.robot.home
+        poses[k, columns] = task
+        index[k] = [solver.modes.index(m) for solver, m in zip(forms.solvers, modes, strict=True)]
+    poses = forms.task_pose(poses)
+    start = np.tile(kinematics.reference_q(), (len(poses), 1))
+    q, solved, ok, settled = forms.solve(poses, start, modes=index)
+    assert np.all(ok) and np.all(settled)
+    found, gap = forms.identify(solved, q)
+    assert np.array_equal(found, index) and np.all(gap <= 1e-9)
+    for k, (task, modes) in enumerate((t, m) for t in tasks for m in combos):
+        values = kinematics.joint_values(q[k])
+        got = np.array([values[n][0] for n in case.actuated])
+        assert_same_actuators(case, got, case.actuators(task, modes), (task, modes))
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_check_all_modes_finds_and_names_every_mode(case: Case) -> None:
+    """``check --all-modes`` at generic poses: one record per working mode, every mode
+    once, the robot's own first, each with the oracle's det and σ (``--mode`` of that
+    mode gives the same record)."""
+    tasks = case.poses(2, seed=SEED + 8)
+    scale = load(case.file).length_scale
+    _, document = cli_json(
+        "check", str(case.file), "--all-modes", *[a for t in tasks for a in pose_arg(case, t)]
+    )
+    rows = document["results"]
+    combos = case.modes()
+    assert len(rows) == len(tasks) * len(combos)
+    for k, task in enumerate(tasks):
+        block = rows[k * len(combos) : (k + 1) * len(combos)]
+        named = [tuple(row["modes"][leg] for leg in case.legs) for row in block]
+        assert named[0] == case.reference_modes
+        assert sorted(named) == sorted(combos)
+        for row, modes in zip(block, named, strict=True):
+            assert row["status"] == "assembled", row
+            assert row["task"] == pytest.approx(case.named(task)), row
+            assert row["assembly"] == oracle_assembly(case, task, modes), (modes, row)
+            if case.matrix is not None and row["kind"] == "none":
+                matrix = case.matrix(task, modes, scale)
+                assert abs(row["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+                assert row["sigma_ratio"] == pytest.approx(mo.sigma_ratio(matrix), abs=AGREE)
+        # --mode of one of them: the same record.
+        modes = named[-1]
+        asked = [
+            a for leg, m in zip(case.legs, modes, strict=True) for a in ("--mode", f"{leg}={m}")
+        ]
+        _, alone = cli_json("check", str(case.file), *asked, *pose_arg(case, task))
+        (row,) = alone["results"]
+        assert row["modes"] == block[-1]["modes"]
+        assert row["det"] == pytest.approx(block[-1]["det"], abs=AGREE)
+        assert row["sigma_ratio"] == pytest.approx(block[-1]["sigma_ratio"], abs=AGREE)
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_check_and_scan_agree_in_every_mode(case: Case) -> None:
+    """A scan with ``--mode`` (every leg) and ``check`` with the same ``--mode`` of each of
+    its poses: the same verdict, det and σ-ratio to 1e-9; the CSV column ``modes`` names
+    the mode asked on every row and the summary counts no mode change."""
+    half = 0.2 if case is SPHERICAL else 0.04
+    centre = grid_centre(case, half, SEED + 9)
+    for modes in case.modes():
+        asked = [
+            a for leg, m in zip(case.legs, modes, strict=True) for a in ("--mode", f"{leg}={m}")
+        ]
+        _, scan = cli_json("scan", str(case.file), *asked, *grid(case, centre, half, 3))
+        rows = scan["results"]
+        assert scan["summary"]["mode_changes"] == 0, (modes, scan["summary"])
+        tasks = [[row["task"][n] for n in case.task] for row in rows]
+        _, checked = cli_json(
+            "check", str(case.file), *asked, *[a for t in tasks for a in pose_arg(case, t)]
+        )
+        for row, alone, task in zip(rows, checked["results"], tasks, strict=True):
+            assert row["status"] == alone["status"] == "assembled", (modes, row, alone)
+            assert alone["modes"] == dict(zip(case.legs, modes, strict=True))
+            assert row["kind"] == alone["kind"], (modes, row, alone)
+            assert row["det"] == pytest.approx(alone["det"], abs=AGREE), (modes, row, alone)
+            assert row["sigma_ratio"] == pytest.approx(alone["sigma_ratio"], abs=AGREE)
+            if case.matrix is not None and alone["kind"] == "none":
+                matrix = case.matrix(np.array(task), modes, load(case.file).length_scale)
+                assert abs(alone["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+        csv = runner.invoke(
+            app, ["scan", str(case.file), *asked, *grid(case, centre, half, 3), "--format", "csv"]
+        )
+        assert csv.exit_code in (0, 1), csv.stderr
+        header, *lines = csv.stdout.splitlines()
+        column = header.split(",").index("modes")
+        want = ";".join(f"{leg}={m}" for leg, m in zip(case.legs, modes, strict=True))
+        assert len(lines) == 9
+        assert all(line.split(",")[column] == want for line in lines), (want, lines[:2])
+
+
+@NEEDS_MODES
+def test_spherical_abs_det_does_not_depend_on_rz_in_any_mode() -> None:
+    rng = np.random.default_rng(SEED + 10)
+    tasks = SPHERICAL.poses(2, seed=SEED + 10)
+    for modes in SPHERICAL.modes():
+        analyzer = Analyzer(robot_in(SPHERICAL, modes))
+        for rx, ry, _ in tasks:
+            dets = []
+            for rz in rng.uniform(-np.pi, np.pi, 3):
+                result = analyzer.at_task({"rx": rx, "ry": ry, "rz": float(rz)})
+                assert result.modes == dict(zip(SPHERICAL.legs, modes, strict=True))
+                assert result.det is not None, describe(result)
+                dets.append(abs(result.det))
+            assert max(dets) - min(dets) <= AGREE, (modes, dets)
+            want = abs(SPHERICAL.det_a(np.array([rx, ry, 0.0]), modes))
+            assert dets[0] == pytest.approx(want, abs=AGREE)
