@@ -654,3 +654,68 @@ def test_spherical_abs_det_does_not_depend_on_rz_in_any_mode() -> None:
             assert max(dets) - min(dets) <= AGREE, (modes, dets)
             want = abs(SPHERICAL.det_a(np.array([rx, ry, 0.0]), modes))
             assert dets[0] == pytest.approx(want, abs=AGREE)
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_assembly_mode_changes_across_an_actuation_singularity(case: Case) -> None:
+    """Either side of the oracle's type-2 set, in the reference working mode: gcasing's
+    ``assembly`` is the oracle's (the sign of det(−B⁻¹ A) against home's), and differs
+    between the two sides."""
+    analyzer = Analyzer(load(case.file))
+    for point, direction in singular_points(case, 2, SEED + 11):
+        sides = []
+        for d in (-0.01, 0.01):
+            task = point + d * direction
+            result = analyzer.at_task(case.named(task))
+            assert result.modes == dict(zip(case.legs, case.reference_modes, strict=True))
+            want = oracle_assembly(case, task, case.reference_modes)
+            assert result.assembly_mode == want, (d, describe(result))
+            sides.append(want)
+        assert sides[0] != sides[1]
+
+
+@NEEDS_MODES
+def test_five_bar_both_assembly_modes_of_the_motors() -> None:
+    """The two end points of generic motor angles (the oracle's forward kinematics): each,
+    solved in its own working modes, gives the motors back and gcasing's assembly is the
+    oracle's; ``check --actuators`` reaches one of the two."""
+    rng = np.random.default_rng(SEED + 12)
+    seen = set()
+    for _ in range(4):
+        motors = rng.uniform(-0.3, 0.3, 2)
+        ends = mo.fb_forward(motors)
+        assert len(ends) == 2
+        for point in ends.values():
+            modes = mo.fb_mode_of(point, motors)
+            result = Analyzer(robot_in(FIVE_BAR, modes)).at_task(FIVE_BAR.named(point))
+            assert result.status == "assembled", describe(result)
+            assert_same_actuators(FIVE_BAR, actuated_values(FIVE_BAR, result), motors, modes)
+            want = oracle_assembly(FIVE_BAR, point, modes)
+            assert result.assembly_mode == want, (modes, describe(result))
+            seen.add(want)
+        reached = Analyzer(load(FIVE_BAR.file)).at_actuators(
+            {"M1": float(motors[0]), "M2": float(motors[1])}
+        )
+        assert reached.assembly is not None
+        p = reached.assembly.pose[:2]
+        assert min(np.linalg.norm(p - e) for e in ends.values()) <= AGREE
+    assert seen == {"reference", "other"}
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_numeric_solve_keeps_the_declared_mode(case: Case) -> None:
+    """Without the closed forms (``closed_form=False``, the numeric solve they are tested
+    against), each leg is solved in its declared working mode at poses every mode
+    reaches: the oracle's actuated values, the modes named, no note."""
+    tasks = case.poses(3, seed=SEED + 13)
+    for modes in case.modes():
+        kinematics = Kinematics(robot_in(case, modes), closed_form=False)
+        for task in tasks:
+            assembly = kinematics.assemble(case.named(task))
+            info = (modes, task, assembly.status, assembly.modes, assembly.message)
+            assert assembly.ok and not assembly.working_mode, info
+            assert assembly.modes == modes, info
+            got = np.array([assembly.joint_values[n][0] for n in case.actuated])
+            assert_same_actuators(case, got, case.actuators(task, modes), info)
