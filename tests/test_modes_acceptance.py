@@ -43,7 +43,7 @@ from gcasing.kinematics import Kinematics
 from gcasing.loader import load
 from gcasing.model import Robot
 from tests import mode_oracles as mo
-from tests.oracles import first_root
+from tests.oracles import bisect, first_root
 from tests.robotfiles import load_description, read_description
 
 DATA = Path(__file__).resolve().parent / "data" / "modes"
@@ -264,29 +264,29 @@ def test_spherical_abs_det_does_not_depend_on_rz_in_the_reference_mode() -> None
 # --- singular sets ----------------------------------------------------------------------
 
 
-def type2_root(
-    case: Case, task: np.ndarray, direction: np.ndarray, modes: mo.Modes, reach: float
-) -> float:
-    """The first t > 0 with det A = 0 at ``task + t direction`` (sampling and bisection)."""
-    return first_root(lambda t: case.det_a(task + t * direction, modes), 0.0, reach, 600)
-
-
 def singular_points(case: Case, count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Generic points on the type-2 set of the reference mode, reached by a segment from
-    a generic pose that stays reachable; with the segment's unit direction."""
+    """Generic points on the type-2 set of the reference mode, each reached by a segment
+    from a generic pose that every mode reaches all along (walked in steps of 1/200 of
+    its reach to the first sign change of det A, then bisected); with the segment's unit
+    direction."""
     rng = np.random.default_rng(seed)
+    reach = 2.0 if case is SPHERICAL else (0.5 if case is PLANAR_3RPR else 0.2)
     out: list[tuple[np.ndarray, np.ndarray]] = []
     while len(out) < count:
         (start,) = case.poses(1, seed=int(rng.integers(1 << 30)))
         direction = mo.unit(rng.normal(size=len(case.task)))
-        reach = 2.0 if case is SPHERICAL else (0.5 if case is PLANAR_3RPR else 0.2)
-        try:
-            t = type2_root(case, start, direction, case.reference_modes, reach)
-        except ValueError:
-            continue
-        ts = np.linspace(0.0, t + 2 * DISTANCES[0], 50)
-        if all(case.reachable(start + s * direction, 0.01) for s in ts):
-            out.append((start + t * direction, direction))
+
+        def det(t: float, start: np.ndarray = start, direction: np.ndarray = direction) -> float:
+            return case.det_a(start + t * direction, case.reference_modes)
+
+        before = det(0.0)
+        for t in np.linspace(0.0, reach, 201)[1:]:
+            if not case.reachable(start + (t + 2 * DISTANCES[0]) * direction, 0.01):
+                break
+            if det(t) * before < 0:
+                root = bisect(det, float(t - reach / 200), float(t))
+                out.append((start + root * direction, direction))
+                break
     return out
 
 
