@@ -719,3 +719,88 @@ def test_numeric_solve_keeps_the_declared_mode(case: Case) -> None:
             assert assembly.modes == modes, info
             got = np.array([assembly.joint_values[n][0] for n in case.actuated])
             assert_same_actuators(case, got, case.actuators(task, modes), info)
+
+
+def fold_points(
+    case: Case, count: int, seed: int, leg: int | None = None
+) -> list[tuple[np.ndarray, np.ndarray, int]]:
+    """Generic points where a leg reaches no farther (its two modes meet: the zero of the
+    oracle's B entry, ``det[u, v, w] = 0`` or A, B, P aligned), bisected to the last bit
+    on the reachable side along a segment from a generic pose; with the segment's unit
+    direction and the leg (only ``leg``'s boundary when given)."""
+    rng = np.random.default_rng(seed)
+    out: list[tuple[np.ndarray, np.ndarray, int]] = []
+
+    def excess(task: np.ndarray) -> np.ndarray:
+        if case is SPHERICAL:
+            return np.abs(mo.sph_cosines(sph_rotation(task))) - 1.0
+        return -mo.fb_discriminants(task) / mo.FB_PROXIMAL**2
+
+    while len(out) < count:
+        (start,) = case.poses(1, seed=int(rng.integers(1 << 30)))
+        direction = mo.unit(rng.normal(size=len(case.task)))
+        reach = 2.0 if case is SPHERICAL else 0.3
+        ts = np.linspace(0.0, reach, 201)
+        outside = [k for k, t in enumerate(ts) if np.max(excess(start + t * direction)) > 0]
+        if not outside:
+            continue
+        k = outside[0]
+
+        def edge(t: float, start: np.ndarray = start, direction: np.ndarray = direction) -> float:
+            return float(np.max(excess(start + t * direction)))
+
+        t = bisect(edge, float(ts[k - 1]), float(ts[k]))
+        if edge(t) > 0:
+            t = float(np.nextafter(t, 0.0))
+        limit = int(np.argmax(excess(start + t * direction)))
+        if leg is None or limit == leg:
+            out.append((start + t * direction, direction, limit))
+    return out
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize(
+    ("case", "leg"),
+    [(SPHERICAL, None), (FIVE_BAR, 0), (FIVE_BAR, 1)],
+    ids=["spherical-3rrr", "five-bar-leg1", "five-bar-leg2"],
+)
+def test_leg_singular_where_a_leg_reaches_no_farther(case: Case, leg: int | None) -> None:
+    """On the boundary of a leg's reach (its serial singularity, where its B entry and the
+    difference of its two modes vanish) gcasing says ``leg``, naming it; a distance d
+    inside it is regular with the oracle's actuated values (and |det|, σ where the
+    oracle's matrix is gcasing's), the B entry ∝ √d (a fold); d outside, unreachable."""
+    robot = load(case.file)
+    analyzer = Analyzer(robot)
+    # On the boundary to rounding of the leg's discriminant (~1e-17) the leg is √1e-17
+    # ≈ 3e-9 off its singular configuration, above the default rank tolerance 1e-9: the
+    # pose on it is judged with tol = 1e-6 (as tests/test_singular_sets.py does the
+    # Orthoglide's boundary), the oracle's entry there being below 1e-7.
+    loose = Analyzer(robot, tol=1e-6)
+    for point, direction, limit in fold_points(case, 3, SEED + 14, leg):
+        if case is SPHERICAL:
+            entry = mo.sph_serial(sph_rotation(point), case.reference_modes)[limit]
+        else:
+            entry = mo.fb_serial(point, case.reference_modes)[limit]
+        assert abs(entry) <= 1e-7, entry
+        on = loose.at_task(case.named(point))
+        assert on.status == "assembled" and on.kind == "leg", describe(on)
+        assert f"chain leg{limit + 1}/" in on.reason, (limit, describe(on))
+        entries = []
+        for d in (1e-10, 1e-8, 1e-6):
+            task = point - d * direction
+            inside = analyzer.at_task(case.named(task))
+            assert_same_actuators(
+                case,
+                actuated_values(case, inside),
+                case.actuators(task, case.reference_modes),
+                describe(inside),
+            )
+            assert_oracle_verdict(case, inside, task, case.reference_modes, robot.length_scale)
+            if case is SPHERICAL:
+                entries.append(mo.sph_serial(sph_rotation(task), case.reference_modes)[limit])
+            else:
+                entries.append(mo.fb_serial(task, case.reference_modes)[limit])
+            outside = analyzer.at_task(case.named(point + d * direction))
+            assert outside.status == "unreachable", describe(outside)
+        ratios = np.array(entries) ** 2 / np.array([1e-10, 1e-8, 1e-6])
+        assert ratios.max() <= SPREAD * ratios.min(), entries
