@@ -465,7 +465,15 @@ def test_rpr_grid_line_reports_the_crossing_with_the_modes_unchanged() -> None:
     assert dets[k] * dets[k + 1] < 0, dets  # the crossing is there (the map's det = 0 line)
     reference = dict(zip(PLANAR_3RPR.legs, mo.RPR_REFERENCE_MODES, strict=True))
     assert all(row["modes"] == reference for row in rows), [row["modes"] for row in rows]
-    assert scan["summary"]["mode_changes"] == 0, scan["summary"]
+    summary = scan["summary"]
+    assert summary["mode_changes"] == 0, summary
+    # The scan's own report of the crossing: one pair, these two poses, an actuation
+    # singularity (the reference and the other assembly mode either side).
+    assert summary["crossings"] == 1 and summary["assembly_changes"] == 1, summary
+    (crossed,) = summary["crossed"]
+    assert crossed["from"]["x"] == pytest.approx(xs[k]), crossed
+    assert crossed["to"]["x"] == pytest.approx(xs[k + 1]), crossed
+    assert rows[k]["assembly"] != rows[k + 1]["assembly"], (rows[k], rows[k + 1])
     signs = [np.sign(d) * np.sign(w) for d, w in zip(dets, normalised, strict=True)]
     assert len(set(signs)) == 1, signs  # gcasing's det follows the oracle's length+ det
 
@@ -624,6 +632,11 @@ def test_check_and_scan_agree_in_every_mode(case: Case) -> None:
             assert row["kind"] == alone["kind"], (modes, row, alone)
             assert row["det"] == pytest.approx(alone["det"], abs=AGREE), (modes, row, alone)
             assert row["sigma_ratio"] == pytest.approx(alone["sigma_ratio"], abs=AGREE)
+            assert (
+                row["assembly"]
+                == alone["assembly"]
+                == oracle_assembly(case, np.array(task), modes)
+            ), (modes, row, alone)
             if case.matrix is not None and alone["kind"] == "none":
                 matrix = case.matrix(np.array(task), modes, load(case.file).length_scale)
                 assert abs(alone["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
