@@ -380,27 +380,67 @@ def grid_centre(case: Case, half: float, seed: int) -> np.ndarray:
             return centre
 
 
+def solved_alone(robot: Robot, case: Case, tasks: Sequence[Sequence[float]]) -> list[PoseResult]:
+    """Each pose solved alone, as ``check --pose`` of that one pose solves it (no
+    previous pose to continue from or to orient det by)."""
+    analyzer = Analyzer(robot)
+    return [analyzer.at_task(case.named(task)) for task in tasks]
+
+
+def assert_scan_row_is_the_pose_alone(row: dict[str, Any], alone: PoseResult, info: Any) -> None:
+    assert row["status"] == alone.status, (info, row, describe(alone))
+    if alone.status != "assembled":
+        return
+    assert row["kind"] == alone.kind, (info, row, describe(alone))
+    assert row["modes"] == alone.modes, (info, row, describe(alone))
+    assert alone.det is not None and alone.sigma_ratio is not None
+    assert row["det"] == pytest.approx(alone.det, abs=AGREE), (info, row, describe(alone))
+    assert row["sigma_ratio"] == pytest.approx(alone.sigma_ratio, abs=AGREE), (info, row)
+
+
+WIDE_GRIDS = {  # a 6 × 6 grid over much of each robot's workspace (the third coordinate fixed)
+    "spherical-3rrr": [
+        "--range",
+        "rx=-0.6:0.6:6",
+        "--range",
+        "ry=-0.6:0.6:6",
+        "--range",
+        "rz=0.37:0.37:1",
+    ],
+    "planar-3rpr": [
+        "--range",
+        "x=0.12:0.32:6",
+        "--range",
+        "y=0.07:0.27:6",
+        "--range",
+        "rz=0.1:0.1:1",
+    ],
+    "five-bar": ["--range", "x=-0.02:0.22:6", "--range", "y=0.18:0.42:6"],
+}
+
+
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_check_and_scan_agree_in_the_reference_mode(case: Case) -> None:
-    """A batched scan's rows and ``check`` of each pose alone: the same verdict, det and
-    σ-ratio to 1e-9; and the oracle's actuated values through ``check``'s pose."""
-    half = 0.2 if case is SPHERICAL else 0.04
-    centre = grid_centre(case, half, SEED + 5)
-    _, scan = cli_json("scan", str(case.file), *grid(case, centre, half, 4))
+    """A batched scan's rows over much of the workspace and each pose solved alone (as
+    ``check --pose`` of it; the CLI's own for two of them): the same status, verdict,
+    modes, det and σ-ratio to 1e-9; and the oracle's |det| where its matrix is gcasing's."""
+    robot = load(case.file)
+    _, scan = cli_json("scan", str(case.file), *WIDE_GRIDS[case.file.stem])
     rows = scan["results"]
-    assert len(rows) == 16
+    assert len(rows) == 36
     tasks = [[row["task"][n] for n in case.task] for row in rows]
-    _, checked = cli_json("check", str(case.file), *[a for t in tasks for a in pose_arg(case, t)])
-    for row, alone, task in zip(rows, checked["results"], tasks, strict=True):
-        assert row["status"] == alone["status"] == "assembled", (row, alone)
-        assert row["kind"] == alone["kind"], (row, alone)
-        assert row["det"] == pytest.approx(alone["det"], abs=AGREE), (row, alone)
-        assert row["sigma_ratio"] == pytest.approx(alone["sigma_ratio"], abs=AGREE), (row, alone)
-        if case.matrix is not None:
-            matrix = case.matrix(
-                np.array(task), case.reference_modes, load(case.file).length_scale
-            )
-            assert abs(alone["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+    alone = solved_alone(robot, case, tasks)
+    assert sum(r.status == "assembled" for r in alone) >= 24
+    for row, result, task in zip(rows, alone, tasks, strict=True):
+        assert_scan_row_is_the_pose_alone(row, result, task)
+        if case.matrix is not None and result.kind == "none":
+            matrix = case.matrix(np.array(task), case.reference_modes, robot.length_scale)
+            assert abs(row["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+    for k in (0, len(rows) - 1):
+        _, checked = cli_json("check", str(case.file), *pose_arg(case, tasks[k]))
+        (record,) = checked["results"]
+        assert record["status"] == alone[k].status
+        assert record["det"] == alone[k].det and record["sigma_ratio"] == alone[k].sigma_ratio
 
 
 # --- a grid line across an actuation singularity, a leg's length sign flipping near -----
@@ -609,46 +649,43 @@ def test_check_all_modes_finds_and_names_every_mode(case: Case) -> None:
 
 @NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
-def test_check_and_scan_agree_in_every_mode(case: Case) -> None:
-    """A scan with ``--mode`` (every leg) and ``check`` with the same ``--mode`` of each of
-    its poses: the same verdict, det and σ-ratio to 1e-9; the CSV column ``modes`` names
-    the mode asked on every row and the summary counts no mode change."""
-    half = 0.2 if case is SPHERICAL else 0.04
-    centre = grid_centre(case, half, SEED + 9)
+def test_check_and_scan_agree_in_every_mode(case: Case, tmp_path: Path) -> None:
+    """In each working mode (``--mode`` for every leg), a scan over much of the workspace
+    and each of its poses solved alone in that mode: the same status, verdict, det and
+    σ-ratio to 1e-9, the mode asked named on every assembled row (JSON ``modes``, CSV
+    ``modes``), no mode change counted, and the oracle's assembly mode."""
     for modes in case.modes():
         asked = [
             a for leg, m in zip(case.legs, modes, strict=True) for a in ("--mode", f"{leg}={m}")
         ]
-        _, scan = cli_json("scan", str(case.file), *asked, *grid(case, centre, half, 3))
+        robot = robot_in(case, modes)
+        out = tmp_path / f"{'_'.join(modes)}.csv"
+        _, scan = cli_json(
+            "scan", str(case.file), *asked, *WIDE_GRIDS[case.file.stem], "--out", str(out)
+        )
         rows = scan["results"]
         assert scan["summary"]["mode_changes"] == 0, (modes, scan["summary"])
         tasks = [[row["task"][n] for n in case.task] for row in rows]
-        _, checked = cli_json(
-            "check", str(case.file), *asked, *[a for t in tasks for a in pose_arg(case, t)]
-        )
-        for row, alone, task in zip(rows, checked["results"], tasks, strict=True):
-            assert row["status"] == alone["status"] == "assembled", (modes, row, alone)
-            assert alone["modes"] == dict(zip(case.legs, modes, strict=True))
-            assert row["kind"] == alone["kind"], (modes, row, alone)
-            assert row["det"] == pytest.approx(alone["det"], abs=AGREE), (modes, row, alone)
-            assert row["sigma_ratio"] == pytest.approx(alone["sigma_ratio"], abs=AGREE)
-            assert (
-                row["assembly"]
-                == alone["assembly"]
-                == oracle_assembly(case, np.array(task), modes)
-            ), (modes, row, alone)
-            if case.matrix is not None and alone["kind"] == "none":
-                matrix = case.matrix(np.array(task), modes, load(case.file).length_scale)
-                assert abs(alone["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
-        csv = runner.invoke(
-            app, ["scan", str(case.file), *asked, *grid(case, centre, half, 3), "--format", "csv"]
-        )
-        assert csv.exit_code in (0, 1), csv.stderr
-        header, *lines = csv.stdout.splitlines()
-        column = header.split(",").index("modes")
+        named = dict(zip(case.legs, modes, strict=True))
+        for row, alone, task in zip(rows, solved_alone(robot, case, tasks), tasks, strict=True):
+            assert_scan_row_is_the_pose_alone(row, alone, modes)
+            if alone.status != "assembled":
+                continue
+            assert row["modes"] == named, (modes, row)
+            if alone.kind == "none":
+                want = oracle_assembly(case, np.array(task), modes)
+                assert row["assembly"] == alone.assembly_mode == want, (modes, row)
+            if case.matrix is not None and alone.kind == "none":
+                matrix = case.matrix(np.array(task), modes, robot.length_scale)
+                assert abs(row["det"]) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+        header, *lines = out.read_text().splitlines()
+        columns = header.split(",")
         want = ";".join(f"{leg}={m}" for leg, m in zip(case.legs, modes, strict=True))
-        assert len(lines) == 9
-        assert all(line.split(",")[column] == want for line in lines), (want, lines[:2])
+        assert len(lines) == len(rows)
+        for line, row in zip(lines, rows, strict=True):
+            fields = dict(zip(columns, line.split(","), strict=True))
+            if row["status"] == "assembled":
+                assert fields["modes"] == want, (want, line)
 
 
 @NEEDS_MODES
