@@ -158,6 +158,11 @@ def robot_in(case: Case, modes: mo.Modes | None = None) -> Robot:
     return load_description(data, case.file)
 
 
+def home_of(case: Case) -> np.ndarray:
+    robot = load(case.file)
+    return np.array([robot.home_task()[n] for n in case.task])
+
+
 def actuated_values(case: Case, result: PoseResult) -> np.ndarray:
     assert result.assembly is not None
     return np.array([result.assembly.joint_values[name][0] for name in case.actuated])
@@ -232,18 +237,17 @@ def test_unreachable_exactly_where_the_oracle_has_no_solution(case: Case) -> Non
     robot = load(case.file)
     analyzer = Analyzer(robot)
     rng = np.random.default_rng(SEED + 1)
+    home = home_of(case)
     outside = inside = 0
     while outside < 4 or inside < 4:
-        task = case.sample(rng) * (2.5 if case is SPHERICAL else 1.0)
-        if case is FIVE_BAR:
-            task = mo.FB_HOME + 2.5 * (task - mo.FB_HOME)
-        if case.reachable(task, 0.02):
-            if inside < 4:
-                inside += 1
-                assert analyzer.at_task(case.named(task)).status == "assembled"
+        task = home + 2.5 * (case.sample(rng) - home)  # 2.5 times as far from home
+        if case.reachable(task, 0.02) and inside < 4:
+            inside += 1
+            assert analyzer.at_task(case.named(task)).status == "assembled"
         elif not case.reachable(task, -0.02) and outside < 4:
             outside += 1
-            assert analyzer.at_task(case.named(task)).status == "unreachable"
+            result = analyzer.at_task(case.named(task))
+            assert result.status == "unreachable", describe(result)
 
 
 def test_spherical_abs_det_does_not_depend_on_rz_in_the_reference_mode() -> None:
@@ -531,11 +535,6 @@ def aspect(case: Case, task: np.ndarray, modes: mo.Modes) -> float:
     else:
         A, B = mo.fb_jacobians(task, modes)
     return float(np.sign(np.linalg.det(-np.linalg.solve(B, A))))
-
-
-def home_of(case: Case) -> np.ndarray:
-    robot = load(case.file)
-    return np.array([robot.home_task()[n] for n in case.task])
 
 
 def oracle_assembly(case: Case, task: np.ndarray, modes: mo.Modes) -> str:
