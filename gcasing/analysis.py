@@ -17,10 +17,17 @@ import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.classify import Classification, classify
+from gcasing.continua import free_motions
 from gcasing.errors import DescriptionError, GcasingError
 from gcasing.kinematics import Assembly, Kinematics, PoseError
 from gcasing.model import POSE_COORDINATES, Robot, rotations_about
-from gcasing.wrenches import DEFAULT_SINGULAR_TOL, Structure, Verdict, evaluate
+from gcasing.wrenches import (
+    DEFAULT_SINGULAR_TOL,
+    Structure,
+    Verdict,
+    evaluate,
+    with_free_motions,
+)
 
 __all__ = [
     "NUMERIC_FAILURES",
@@ -187,6 +194,8 @@ class PoseResult:
                 uncontrolled=v["uncontrolled"],
                 reason=v["reason"],
             )
+            if v["free_motions"]:  # a continuum of assemblies (det and sigma_ratio null)
+                out["free_motions"] = v["free_motions"]
         if self.classification is not None:
             conditions = self.conditions()
             out["conditions"] = {n: raw for n, (raw, _) in conditions.items()}
@@ -491,10 +500,16 @@ class Analyzer:
         return self._structure
 
     def evaluate(self, assembly: Assembly, previous: Verdict | None = None) -> Verdict:
-        """The verdict of an assembly, with the robot's structure."""
-        return evaluate(
+        """The verdict of an assembly, with the robot's structure; at a leg singularity
+        where a leg moves along a finite family with the platform fixed, the verdict of
+        a continuum of assemblies (:func:`gcasing.wrenches.with_free_motions`)."""
+        verdict = evaluate(
             self.robot, assembly, tol=self.tol, previous=previous, structure=self.structure
         )
+        if verdict.kind != "leg":
+            return verdict
+        tol = max(verdict.tolerance, verdict.accuracy)
+        return with_free_motions(verdict, free_motions(self.kinematics, assembly, tol))
 
     def classify(self, verdict: Verdict) -> Classification:
         """The class of a verdict, the robot's structural class kept."""
@@ -550,6 +565,8 @@ class Analyzer:
         return self._reference_aspect
 
     def _assembly_mode(self, assembly: Assembly, verdict: Verdict) -> str | None:
+        if verdict.free_motions:
+            return None  # a continuum of assemblies: each member has its own sign
         sign = aspect_sign(self.robot, assembly, verdict)
         if sign == 0 or self.reference_aspect == 0:
             return None
