@@ -359,7 +359,7 @@ def cli_json(*args: str) -> tuple[int, dict[str, Any]]:
     return result.exit_code, json.loads(result.stdout)
 
 
-def pose_arg(case: Case, task: Sequence[float]) -> list[str]:
+def pose_arg(case: Case, task: Sequence[float] | np.ndarray) -> list[str]:
     return ["--pose", ",".join(repr(float(v)) for v in task)]
 
 
@@ -782,8 +782,8 @@ def fold_points(
 
     def excess(task: np.ndarray) -> np.ndarray:
         if case is SPHERICAL:
-            return np.abs(mo.sph_cosines(sph_rotation(task))) - 1.0
-        return -mo.fb_discriminants(task) / mo.FB_PROXIMAL**2
+            return np.asarray(np.abs(mo.sph_cosines(sph_rotation(task))) - 1.0)
+        return np.asarray(-mo.fb_discriminants(task) / mo.FB_PROXIMAL**2)
 
     while len(out) < count:
         (start,) = case.poses(1, seed=int(rng.integers(1 << 30)))
