@@ -853,3 +853,34 @@ def test_leg_singular_where_a_leg_reaches_no_farther(case: Case, leg: int | None
             assert outside.status == "unreachable", describe(outside)
         ratios = np.array(entries) ** 2 / np.array([1e-10, 1e-8, 1e-6])
         assert ratios.max() <= SPREAD * ratios.min(), entries
+
+
+@NEEDS_MODES
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_explain_states_the_modes(case: Case) -> None:
+    """``explain`` with one leg's mode asked: every leg's mode (the asked one, the others
+    the reference configuration's), which legs were declared, and the oracle's assembly
+    mode."""
+    (task,) = case.poses(1, seed=SEED + 15)
+    other = "elbow+" if case.reference_modes[-1] == "elbow-" else "elbow-"
+    if case is PLANAR_3RPR:
+        other = "length-"
+    modes = (*case.reference_modes[:-1], other)
+    leg = case.legs[-1]
+    result = runner.invoke(
+        app,
+        [
+            "explain",
+            str(case.file),
+            *pose_arg(case, task),
+            "--mode",
+            f"{leg}={other}",
+            "--format",
+            "json",
+        ],
+    )
+    assert result.exit_code in (0, 1), result.stderr
+    assembly = json.loads(result.stdout)["explain"]["assembly"]
+    assert assembly["modes"] == dict(zip(case.legs, modes, strict=True))
+    assert assembly["modes_declared"] == {leg: other}
+    assert assembly["assembly_mode"] == oracle_assembly(case, task, modes)
