@@ -28,7 +28,9 @@ Mathematical Introduction to Robotic Manipulation", 1994, §3.2):
 - ``R R R`` to a spherical end, the first two axes meeting (a quadruped's leg to
   its foot contact, Solo-12), on the base or on the platform;
 - ``R P`` and ``P R`` to a spherical end on the base, the slider normal to the R
-  axis (3-RPS, 3-PRS).
+  axis (3-RPS, 3-PRS);
+- planar ``R P R``, ``R R R``, ``R R``, spherical ``R R R`` and the McGill SMG's
+  ``R Pa Pa R`` legs (:mod:`gcasing.legs_planar`).
 
 A leg with several solutions (slider above or below, the two solutions of a
 two-axis subproblem) names each (``_LegSolver.modes``: its working modes, Chablat
@@ -64,6 +66,7 @@ from gcasing.model import (
     rotation_from_pose,
     rotations_about,
     rotations_from_poses,
+    turning_axes,
 )
 from gcasing.text import shown
 
@@ -218,12 +221,8 @@ class _Platform:
     def turning(self) -> FloatArray:
         """The world axes (N, 3, 3), one a row, each angle of R = Rz Ry Rx turns about:
         a_rx = Rz Ry e_x (R's first column), a_ry = Rz e_y, a_rz = e_z (∂R/∂r_k =
-        [a_k]× R)."""
-        rz = self.angles[:, 2]
-        zero = np.zeros_like(rz)
-        a_ry = np.stack([-np.sin(rz), np.cos(rz), zero], axis=-1)
-        a_rz = np.stack([zero, zero, zero + 1.0], axis=-1)
-        return np.stack([self.rotation[:, :, 0], a_ry, a_rz], axis=1)
+        [a_k]× R; :func:`gcasing.model.turning_axes`)."""
+        return turning_axes(self.rotation, self.angles[:, 2])
 
     def motion(self, moved: FloatArray) -> FloatArray:
         """The derivative (N, 6, 3) of platform points now at ``moved`` (N, 3) with
@@ -915,7 +914,11 @@ def leg_modes(kinematics: Kinematics) -> ClosedForm | None:
 
 
 def _recognised(leg: Leg, robot: Robot) -> _LegSolver | None:
-    return next((s for s in (r(leg, robot) for r in _RECOGNISERS) if s is not None), None)
+    # Planar and spherical legs (gcasing.legs_planar) build on this module's helpers.
+    from gcasing.legs_planar import RECOGNISERS
+
+    found = (r(leg, robot) for r in (*_RECOGNISERS, *RECOGNISERS))
+    return next((s for s in found if s is not None), None)
 
 
 def closed_form(kinematics: Kinematics) -> ClosedForm | None:
