@@ -55,12 +55,6 @@ SEED = 2026_12_25
 
 runner = CliRunner()
 
-NEEDS_MODES = pytest.mark.xfail(
-    strict=True,
-    reason="needs the closed forms of planar RPR/RRR/RR and spherical RRR legs and "
-    "motion: planar|spherical (helper forms, not on main yet)",
-)
-
 
 # --- the robots and their oracles -------------------------------------------------------
 
@@ -294,9 +288,7 @@ def singular_points(case: Case, count: int, seed: int) -> list[tuple[np.ndarray,
     return out
 
 
-@pytest.mark.parametrize(
-    "case", [pytest.param(SPHERICAL, marks=NEEDS_MODES), PLANAR_3RPR, FIVE_BAR], ids=IDS
-)
+@pytest.mark.parametrize("case", [SPHERICAL, PLANAR_3RPR, FIVE_BAR], ids=IDS)
 def test_actuation_singular_exactly_where_det_a_vanishes(case: Case) -> None:
     """On the oracle's type-2 set gcasing says ``actuation`` with det ≈ 0; a distance d
     back along the segment it is regular with the oracle's det and σ-ratio (∝ d)."""
@@ -470,7 +462,6 @@ def rpr_crossing_line() -> tuple[float, float, np.ndarray]:
     return y0, phi, xs
 
 
-@NEEDS_MODES
 def test_rpr_grid_line_reports_the_crossing_with_the_modes_unchanged() -> None:
     y0, phi, xs = rpr_crossing_line()
     tasks = [np.array([x, y0, phi]) for x in xs]
@@ -543,7 +534,6 @@ def oracle_assembly(case: Case, task: np.ndarray, modes: mo.Modes) -> str:
     return "reference" if same else "other"
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_reference_modes_are_the_oracle_s(case: Case) -> None:
     kinematics = Kinematics(load(case.file))
@@ -554,7 +544,6 @@ def test_reference_modes_are_the_oracle_s(case: Case) -> None:
         assert set(solver.modes) == set(case.labels)
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_every_working_mode_matches_the_oracle(case: Case) -> None:
     """Each leg declaring its mode (YAML ``mode``): the oracle's actuated values, modes
@@ -578,7 +567,6 @@ def test_every_working_mode_matches_the_oracle(case: Case) -> None:
             assert result.assembly_mode == oracle_assembly(case, task, modes), info
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_closed_form_solve_gives_every_mode(case: Case) -> None:
     """``ClosedForm.solve(pose, start, modes=...)`` in each mode, one stack: the oracle's
@@ -607,7 +595,6 @@ def test_closed_form_solve_gives_every_mode(case: Case) -> None:
         assert_same_actuators(case, got, case.actuators(task, modes), (task, modes))
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_check_all_modes_finds_and_names_every_mode(case: Case) -> None:
     """``check --all-modes`` at generic poses: one record per working mode, every mode
@@ -646,7 +633,6 @@ def test_check_all_modes_finds_and_names_every_mode(case: Case) -> None:
         assert row["sigma_ratio"] == pytest.approx(block[-1]["sigma_ratio"], abs=AGREE)
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_check_and_scan_agree_in_every_mode(case: Case, tmp_path: Path) -> None:
     """In each working mode (``--mode`` for every leg), a scan over much of the workspace
@@ -687,7 +673,6 @@ def test_check_and_scan_agree_in_every_mode(case: Case, tmp_path: Path) -> None:
                 assert fields["modes"] == want, (want, line)
 
 
-@NEEDS_MODES
 def test_spherical_abs_det_does_not_depend_on_rz_in_any_mode() -> None:
     rng = np.random.default_rng(SEED + 10)
     tasks = SPHERICAL.poses(2, seed=SEED + 10)
@@ -705,7 +690,6 @@ def test_spherical_abs_det_does_not_depend_on_rz_in_any_mode() -> None:
             assert dets[0] == pytest.approx(want, abs=AGREE)
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_assembly_mode_changes_across_an_actuation_singularity(case: Case) -> None:
     """Either side of the oracle's type-2 set, in the reference working mode: gcasing's
@@ -724,7 +708,6 @@ def test_assembly_mode_changes_across_an_actuation_singularity(case: Case) -> No
         assert sides[0] != sides[1]
 
 
-@NEEDS_MODES
 def test_five_bar_both_assembly_modes_of_the_motors() -> None:
     """The two end points of generic motor angles (the oracle's forward kinematics): each,
     solved in its own working modes, gives the motors back and gcasing's assembly is the
@@ -752,7 +735,6 @@ def test_five_bar_both_assembly_modes_of_the_motors() -> None:
     assert seen == {"reference", "other"}
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_numeric_solve_keeps_the_declared_mode(case: Case) -> None:
     """Without the closed forms (``closed_form=False``, the numeric solve they are tested
@@ -807,7 +789,6 @@ def fold_points(
     return out
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize(
     ("case", "leg"),
     [(SPHERICAL, None), (FIVE_BAR, 0), (FIVE_BAR, 1)],
@@ -855,7 +836,6 @@ def test_leg_singular_where_a_leg_reaches_no_farther(case: Case, leg: int | None
         assert ratios.max() <= SPREAD * ratios.min(), entries
 
 
-@NEEDS_MODES
 @pytest.mark.parametrize("case", CASES, ids=IDS)
 def test_explain_states_the_modes(case: Case) -> None:
     """``explain`` with one leg's mode asked: every leg's mode (the asked one, the others

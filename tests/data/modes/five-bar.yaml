@@ -53,3 +53,4 @@ legs:
       - {name: E2, type: R, point: B2, axis: z}
       - {name: T2, type: R, point: P, axis: z}
     attachment: [0, 0, 0]
+motion: planar                 # z, rx, ry keep the reference's

@@ -55,3 +55,4 @@ legs:
       - {name: P3, type: P, point: A3, axis: normalize(B3 - A3), actuated: true}
       - {name: S3, type: R, point: B3, axis: z}
     attachment: b3
+motion: planar                 # z, rx, ry keep the reference's

@@ -42,3 +42,4 @@ legs:
           - {name: "V{i}", type: R, point: r * v, axis: v}
           - {name: "W{i}", type: R, point: r * w, axis: w}
         attachment: r * w
+motion: spherical              # the platform only turns about O (x, y, z stay 0)
