@@ -54,6 +54,8 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -224,74 +226,104 @@ def sph_matrix(rotation: FloatArray, modes: Modes) -> FloatArray:
 
 # --- planar 3-RPR -----------------------------------------------------------------------
 
-RPR_BASE = np.array([[0.0, 0.0], [0.50, 0.05], [0.15, 0.45]])  # A_i
-RPR_PLATFORM = np.array([[-0.08, -0.05], [0.12, -0.03], [0.01, 0.10]])  # b_i, platform frame
-RPR_HOME = np.array([0.22, 0.17, 0.3])  # x, y, rz
-RPR_REFERENCE_MODES: Modes = ("length+",) * 3
-
 
 def rot2(phi: float) -> FloatArray:
     c, s = np.cos(phi), np.sin(phi)
     return np.array([[c, -s], [s, c]])
 
 
-def rpr_pivots(pose: FloatArray) -> FloatArray:
-    """``B_i = p + Rz(φ) b_i``, shape (3, 2), at ``pose = (x, y, φ)``."""
-    x, y, phi = np.asarray(pose, dtype=float)
-    return np.asarray(np.array([x, y]) + RPR_PLATFORM @ rot2(phi).T)
+@dataclass(frozen=True)
+class RprGeometry:
+    """A planar 3-RPR: base pivots ``A_i`` (3, 2), platform pivots ``b_i`` (3, 2) in the
+    platform frame, and the home (reference) pose ``(x, y, φ)``."""
+
+    base: FloatArray
+    platform: FloatArray
+    home: FloatArray
+
+    def pivots(self, pose: FloatArray) -> FloatArray:
+        """``B_i = p + Rz(φ) b_i``, shape (3, 2), at ``pose = (x, y, φ)``."""
+        x, y, phi = np.asarray(pose, dtype=float)
+        return np.asarray(np.array([x, y]) + self.platform @ rot2(phi).T)
+
+    @property
+    def length_ref(self) -> FloatArray:
+        """The leg lengths at the reference, ``|B_i − A_i|``."""
+        return np.asarray(np.linalg.norm(self.pivots(self.home) - self.base, axis=1))
+
+    @property
+    def length_scale(self) -> float:
+        """The default length scale (docs/robot-format.md): the largest distance from
+        the reference platform point to a joint point (A_i or B_i) or attachment (b_i)."""
+        points = np.vstack([self.base, self.pivots(self.home)])
+        return float(
+            max(
+                np.max(np.linalg.norm(points - self.home[:2], axis=1)),
+                np.max(np.linalg.norm(self.platform, axis=1)),
+            )
+        )
 
 
-RPR_LENGTH_REF = np.linalg.norm(rpr_pivots(RPR_HOME) - RPR_BASE, axis=1)
-RPR_LENGTH_SCALE = float(
-    max(
-        np.max(np.linalg.norm(RPR_BASE - RPR_HOME[:2], axis=1)),
-        np.max(np.linalg.norm(RPR_PLATFORM, axis=1)),
-    )
+RPR = RprGeometry(
+    base=np.array([[0.0, 0.0], [0.50, 0.05], [0.15, 0.45]]),
+    platform=np.array([[-0.08, -0.05], [0.12, -0.03], [0.01, 0.10]]),
+    home=np.array([0.22, 0.17, 0.3]),
 )
-"""The robot's default length scale (docs/robot-format.md): the largest distance from the
-reference platform point to a joint point (A_i; the B_i are nearer) or attachment."""
+"""The geometry of ``planar-3rpr.yaml``."""
+RPR_BASE, RPR_PLATFORM, RPR_HOME = RPR.base, RPR.platform, RPR.home
+RPR_LENGTH_REF = RPR.length_ref
+RPR_LENGTH_SCALE = RPR.length_scale
+RPR_REFERENCE_MODES: Modes = ("length+",) * 3
 
 
-def rpr_lengths(pose: FloatArray, modes: Modes) -> FloatArray:
+def rpr_pivots(pose: FloatArray, geometry: RprGeometry = RPR) -> FloatArray:
+    return geometry.pivots(pose)
+
+
+def rpr_lengths(pose: FloatArray, modes: Modes, geometry: RprGeometry = RPR) -> FloatArray:
     """The signed leg lengths ``s_i = σ_i |B_i − A_i|``."""
     sigma = np.array([SIGN[m] for m in modes])
-    return np.asarray(sigma * np.linalg.norm(rpr_pivots(pose) - RPR_BASE, axis=1))
+    return np.asarray(sigma * np.linalg.norm(geometry.pivots(pose) - geometry.base, axis=1))
 
 
-def rpr_actuators(pose: FloatArray, modes: Modes) -> FloatArray:
+def rpr_actuators(pose: FloatArray, modes: Modes, geometry: RprGeometry = RPR) -> FloatArray:
     """The slider values (relative to the reference): ``s_i − |B_i − A_i|_ref``."""
-    return np.asarray(rpr_lengths(pose, modes) - RPR_LENGTH_REF)
+    return np.asarray(rpr_lengths(pose, modes, geometry) - geometry.length_ref)
 
 
-def rpr_jacobians(pose: FloatArray, modes: Modes) -> tuple[FloatArray, FloatArray]:
+def rpr_jacobians(
+    pose: FloatArray, modes: Modes, geometry: RprGeometry = RPR
+) -> tuple[FloatArray, FloatArray]:
     """``A`` (rows ``(d_x, d_y, (r_i × d_i)_z)``) and ``B = −diag(s_i)``: ``A t + B ṡ = 0``
     with ``t = (ẋ, ẏ, φ̇)``."""
-    pivots = rpr_pivots(pose)
-    d = pivots - RPR_BASE
+    pivots = geometry.pivots(pose)
+    d = pivots - geometry.base
     r = pivots - np.asarray(pose, dtype=float)[:2]
-    return np.c_[d, cross2(r, d)], -np.diag(rpr_lengths(pose, modes))
+    return np.c_[d, cross2(r, d)], -np.diag(rpr_lengths(pose, modes, geometry))
 
 
-def rpr_lines(pose: FloatArray) -> FloatArray:
+def rpr_lines(pose: FloatArray, geometry: RprGeometry = RPR) -> FloatArray:
     """The leg lines in homogeneous coordinates, ``(A_i, 1) × (B_i, 1)``, shape (3, 3)."""
     ones = np.ones((3, 1))
-    return np.cross(np.hstack([RPR_BASE, ones]), np.hstack([rpr_pivots(pose), ones]))
+    return np.cross(np.hstack([geometry.base, ones]), np.hstack([geometry.pivots(pose), ones]))
 
 
-def rpr_concurrency(pose: FloatArray) -> float:
+def rpr_concurrency(pose: FloatArray, geometry: RprGeometry = RPR) -> float:
     """``det[l̂_1; l̂_2; l̂_3]`` of the leg lines with unit normals: zero where the three
     are concurrent (or parallel: they meet at infinity)."""
-    lines = rpr_lines(pose)
+    lines = rpr_lines(pose, geometry)
     return float(np.linalg.det(lines / np.linalg.norm(lines[:, :2], axis=1, keepdims=True)))
 
 
-def rpr_matrix(pose: FloatArray, modes: Modes, length_scale: float) -> FloatArray:
+def rpr_matrix(
+    pose: FloatArray, modes: Modes, length_scale: float, geometry: RprGeometry = RPR
+) -> FloatArray:
     """The normalised 6×6: the constraint wrenches of a planar leg (a force along z and
     the couples about x and y, the same for every leg), and each leg's actuation force
     along ``e_i = d_i / s_i`` through ``B_i`` (moment about the platform point over
     ``length_scale``)."""
-    pivots = rpr_pivots(pose)
-    e = (pivots - RPR_BASE) / rpr_lengths(pose, modes)[:, None]
+    pivots = geometry.pivots(pose)
+    e = (pivots - geometry.base) / rpr_lengths(pose, modes, geometry)[:, None]
     r = pivots - np.asarray(pose, dtype=float)[:2]
     constraint = np.zeros((3, 6))
     constraint[0, 2] = constraint[1, 3] = constraint[2, 4] = 1.0
@@ -299,6 +331,55 @@ def rpr_matrix(pose: FloatArray, modes: Modes, length_scale: float) -> FloatArra
     actuation[:, :2] = e
     actuation[:, 5] = cross2(r, e) / length_scale
     return normalised_matrix(constraint, actuation)
+
+
+def rpr_description(geometry: RprGeometry, modes: Modes | None = None) -> dict[str, Any]:
+    """An explicit gcasing description of the 3-RPR ``geometry`` (the layout of
+    ``planar-3rpr.yaml``: R at A_i, the slider along A_i → B_i at home, R at B_i, rigid
+    end at b_i, ``motion: planar``), each leg in ``modes`` when given."""
+    pivots = geometry.pivots(geometry.home)
+    legs = []
+    for i in range(3):
+        a, b = np.r_[geometry.base[i], 0.0], np.r_[pivots[i], 0.0]
+        k = i + 1
+        leg: dict[str, Any] = {
+            "name": f"leg{k}",
+            "joints": [
+                {"name": f"R{k}", "type": "R", "point": a.tolist(), "axis": Z.tolist()},
+                {
+                    "name": f"P{k}",
+                    "type": "P",
+                    "point": a.tolist(),
+                    "axis": unit(b - a).tolist(),
+                    "actuated": True,
+                },
+                {"name": f"S{k}", "type": "R", "point": b.tolist(), "axis": Z.tolist()},
+            ],
+            "attachment": [*geometry.platform[i].tolist(), 0.0],
+        }
+        if modes is not None:
+            leg["mode"] = modes[i]
+        legs.append(leg)
+    x, y, phi = (float(v) for v in geometry.home)
+    return {
+        "gcasing": 1,
+        "name": "planar 3-RPR (random geometry)",
+        "source": "tests/mode_oracles.py, rpr_description",
+        "units": "m",
+        "task": ["x", "y", "rz"],
+        "home": {"x": x, "y": y, "rz": phi},
+        "motion": "planar",
+        "legs": legs,
+    }
+
+
+def random_rpr(rng: np.random.Generator) -> RprGeometry:
+    """A random generic 3-RPR: base pivots in a 0.6 m square, platform pivots within 0.15 m
+    of its point, home at a random pose inside the base triangle's box."""
+    base = rng.uniform(-0.3, 0.3, (3, 2))
+    platform = rng.uniform(-0.15, 0.15, (3, 2))
+    home = np.r_[rng.uniform(-0.1, 0.1, 2), rng.uniform(-np.pi, np.pi)]
+    return RprGeometry(base, platform, home)
 
 
 # --- five-bar ---------------------------------------------------------------------------

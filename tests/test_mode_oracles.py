@@ -4,11 +4,14 @@ Each robot's inverse kinematics closes its legs in every working mode and names 
 the sign the mode is defined by; the five-bar's forward kinematics gives back the end
 point its inverse kinematics started from (in one of its two assembly modes); each
 Jacobian pair ``A t + B q̇ = 0`` holds for finite differences of the inverse
-kinematics; the closed-form singular sets agree with ``det A`` and ``B``. No gcasing
-code is used here.
+kinematics; the closed-form singular sets agree with ``det A`` and ``B``; the 3-RPR
+oracle's description of its geometry is the robot file. No gcasing code is used here
+but the loader's expansion of that file.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -229,3 +232,25 @@ def test_fb_jacobians_against_finite_differences(k: int) -> None:
             rel=1e-12,
         )
         assert np.allclose(-np.diag(B), mo.fb_serial(point, modes) * mo.FB_PROXIMAL * mo.FB_DISTAL)
+
+
+def test_rpr_description_is_the_file() -> None:
+    """The oracle's description of its own geometry is ``planar-3rpr.yaml`` expanded."""
+    from tests.robotfiles import read_description
+
+    path = mo_path("planar-3rpr.yaml")
+    theirs = read_description(path)
+    ours = mo.rpr_description(mo.RPR)
+    assert theirs["motion"] == ours["motion"] and theirs["task"] == ours["task"]
+    assert theirs["home"] == pytest.approx(ours["home"])
+    for mine, file_leg in zip(ours["legs"], theirs["legs"], strict=True):
+        np.testing.assert_allclose(mine["attachment"], file_leg["attachment"], atol=1e-12)
+        for joint, file_joint in zip(mine["joints"], file_leg["joints"], strict=True):
+            assert (joint["name"], joint["type"]) == (file_joint["name"], file_joint["type"])
+            assert joint.get("actuated", False) == file_joint.get("actuated", False)
+            np.testing.assert_allclose(joint["point"], file_joint["point"], atol=1e-12)
+            np.testing.assert_allclose(joint["axis"], file_joint["axis"], atol=1e-12)
+
+
+def mo_path(name: str) -> Path:
+    return Path(__file__).resolve().parent / "data" / "modes" / name

@@ -864,3 +864,45 @@ def test_explain_states_the_modes(case: Case) -> None:
     assert assembly["modes"] == dict(zip(case.legs, modes, strict=True))
     assert assembly["modes_declared"] == {leg: other}
     assert assembly["assembly_mode"] == oracle_assembly(case, task, modes)
+
+
+def random_rpr_robots(count: int, seed: int) -> list[mo.RprGeometry]:
+    """Random generic 3-RPR geometries whose home is well away from every singularity
+    (leg lengths above 0.05 m, the oracle's σ-ratio above 0.05)."""
+    rng = np.random.default_rng(seed)
+    out: list[mo.RprGeometry] = []
+    while len(out) < count:
+        geometry = mo.random_rpr(rng)
+        matrix = mo.rpr_matrix(geometry.home, mo.RPR_REFERENCE_MODES, 1.0, geometry)
+        if np.min(geometry.length_ref) > 0.05 and mo.sigma_ratio(matrix) > 0.05:
+            out.append(geometry)
+    return out
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_random_3rpr_geometries_in_every_mode(k: int) -> None:
+    """Random 3-RPR geometries (``mo.random_rpr``), every working mode declared in the
+    description, at random poses near home: the oracle's slider values, modes, |det| and
+    σ-ratio."""
+    geometry = random_rpr_robots(3, SEED + 16)[k]
+    rng = np.random.default_rng(SEED + 17 + k)
+    poses = [
+        geometry.home + rng.uniform([-0.05, -0.05, -0.3], [0.05, 0.05, 0.3]) for _ in range(3)
+    ]
+    for modes in mo.all_modes(mo.LENGTHS, 3):
+        robot = load_description(mo.rpr_description(geometry, modes), PLANAR_3RPR.file)
+        assert robot.length_scale == pytest.approx(geometry.length_scale)
+        analyzer = Analyzer(robot)
+        for pose in poses:
+            result = analyzer.at_task(PLANAR_3RPR.named(pose))
+            info = (modes, describe(result))
+            assert result.status == "assembled", info
+            assert result.modes == dict(zip(PLANAR_3RPR.legs, modes, strict=True)), info
+            want = mo.rpr_actuators(pose, modes, geometry)
+            assert_same_actuators(PLANAR_3RPR, actuated_values(PLANAR_3RPR, result), want, info)
+            matrix = mo.rpr_matrix(pose, modes, robot.length_scale, geometry)
+            if mo.sigma_ratio(matrix) > 1e-6:
+                assert result.kind == "none", info
+                assert result.det is not None and result.sigma_ratio is not None
+                assert abs(result.det) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+                assert result.sigma_ratio == pytest.approx(mo.sigma_ratio(matrix), abs=AGREE)
