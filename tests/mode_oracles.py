@@ -121,6 +121,47 @@ def sigma_ratio(matrix: FloatArray) -> float:
 
 # --- spherical 3-RRR, coaxial motors -----------------------------------------------------
 
+
+@dataclass(frozen=True)
+class SphGeometry:
+    """A spherical 3-RRR with coaxial motors (``u = z``): per leg the link angles
+    ``alpha1`` (u to v) and ``alpha2`` (v to w), each (3,), the platform axes ``w_i⁰``
+    (3, 3, unit, platform frame = world at the reference) and the working mode each leg
+    is in at the reference."""
+
+    alpha1: FloatArray
+    alpha2: FloatArray
+    platform_axes: FloatArray
+    reference_modes: Modes
+
+    def cosines(self, rotation: FloatArray) -> FloatArray:
+        """``cos δ_i`` (3,) of the platform at ``rotation``: the leg reaches it where it is
+        in [−1, 1]."""
+        w = self.platform_axes @ np.asarray(rotation).T
+        rho = np.hypot(w[:, 0], w[:, 1])
+        return np.asarray(
+            (np.cos(self.alpha2) - np.cos(self.alpha1) * w[:, 2]) / (np.sin(self.alpha1) * rho)
+        )
+
+    def azimuths(self, rotation: FloatArray, modes: Modes) -> FloatArray:
+        """The azimuths θ_i of the intermediate axes in ``modes``: ``θ = φ − σ δ``."""
+        w = self.platform_axes @ np.asarray(rotation).T
+        phi = np.arctan2(w[:, 1], w[:, 0])
+        delta = np.arccos(np.clip(self.cosines(rotation), -1.0, 1.0))
+        return np.asarray(phi - np.array([SIGN[m] for m in modes]) * delta)
+
+    @property
+    def theta_ref(self) -> FloatArray:
+        """The azimuths of the ``v_i`` at the reference."""
+        return self.azimuths(np.eye(3), self.reference_modes)
+
+    def intermediate(self, theta: FloatArray) -> FloatArray:
+        """``v_i(θ_i) = (sin α1 cos θ, sin α1 sin θ, cos α1)``, shape (3, 3)."""
+        t = np.asarray(theta, dtype=float)
+        s1, c1 = np.sin(self.alpha1), np.cos(self.alpha1)
+        return np.stack([s1 * np.cos(t), s1 * np.sin(t), c1 * np.ones_like(t)], axis=-1)
+
+
 SPH_ALPHA1 = np.radians(60.0)  # u to v
 SPH_ALPHA2 = np.radians(85.0)  # v to w
 SPH_BETA2 = np.radians(100.0)  # platform axes from the platform z axis
@@ -131,6 +172,11 @@ SPH_PLATFORM_AXES = np.c_[
     np.sin(SPH_BETA2) * np.sin(SPH_AZIMUTHS),
     np.full(3, np.cos(SPH_BETA2)),
 ]  # w_i⁰, platform frame (world at the reference)
+SPH_REFERENCE_MODES: Modes = ("elbow-",) * 3  # θ = φ + δ: det[u, v, w] < 0
+SPH = SphGeometry(
+    np.full(3, SPH_ALPHA1), np.full(3, SPH_ALPHA2), SPH_PLATFORM_AXES, SPH_REFERENCE_MODES
+)
+"""The geometry of ``spherical-3rrr.yaml``."""
 SPH_DELTA_REF = float(
     np.arccos(
         (np.cos(SPH_ALPHA2) - np.cos(SPH_ALPHA1) * np.cos(SPH_BETA2))
@@ -138,90 +184,144 @@ SPH_DELTA_REF = float(
     )
 )
 SPH_THETA_REF = SPH_AZIMUTHS + SPH_DELTA_REF  # azimuth of v_i at the reference
-SPH_REFERENCE_MODES: Modes = ("elbow-",) * 3  # θ = φ + δ: det[u, v, w] < 0
 
 
-def sph_intermediate(theta: FloatArray) -> FloatArray:
-    """``v(θ)``, shape (..., 3), the intermediate axis of azimuth θ."""
-    t = np.asarray(theta, dtype=float)
-    s1, c1 = np.sin(SPH_ALPHA1), np.cos(SPH_ALPHA1)
-    return np.stack([s1 * np.cos(t), s1 * np.sin(t), np.full_like(t, c1)], axis=-1)
+def sph_intermediate(theta: FloatArray, geometry: SphGeometry = SPH) -> FloatArray:
+    """``v(θ)``, the intermediate axes of azimuths θ (3,), shape (3, 3)."""
+    return geometry.intermediate(theta)
 
 
-def sph_platform_axes(rotation: FloatArray) -> FloatArray:
+def sph_platform_axes(rotation: FloatArray, geometry: SphGeometry = SPH) -> FloatArray:
     """``w_i = R w_i⁰``, shape (3, 3)."""
-    return np.asarray(SPH_PLATFORM_AXES @ np.asarray(rotation).T)
+    return np.asarray(geometry.platform_axes @ np.asarray(rotation).T)
 
 
-def sph_cosines(rotation: FloatArray) -> FloatArray:
-    """``cos δ_i`` of each leg, (3,): the leg reaches the pose where it is in [−1, 1]."""
-    w = sph_platform_axes(rotation)
-    rho = np.hypot(w[:, 0], w[:, 1])
-    return np.asarray(
-        (np.cos(SPH_ALPHA2) - np.cos(SPH_ALPHA1) * w[:, 2]) / (np.sin(SPH_ALPHA1) * rho)
-    )
+def sph_cosines(rotation: FloatArray, geometry: SphGeometry = SPH) -> FloatArray:
+    return geometry.cosines(rotation)
 
 
-def sph_reachable(rotation: FloatArray, margin: float = 0.0) -> bool:
-    return bool(np.all(np.abs(sph_cosines(rotation)) <= 1.0 - margin))
+def sph_reachable(rotation: FloatArray, margin: float = 0.0, geometry: SphGeometry = SPH) -> bool:
+    return bool(np.all(np.abs(geometry.cosines(rotation)) <= 1.0 - margin))
 
 
-def sph_azimuths(rotation: FloatArray, modes: Modes) -> FloatArray:
-    """The azimuths θ_i of the intermediate axes in ``modes``: ``θ = φ − σ δ``."""
-    w = sph_platform_axes(rotation)
-    phi = np.arctan2(w[:, 1], w[:, 0])
-    delta = np.arccos(np.clip(sph_cosines(rotation), -1.0, 1.0))
-    sigma = np.array([SIGN[m] for m in modes])
-    return np.asarray(phi - sigma * delta)
+def sph_azimuths(rotation: FloatArray, modes: Modes, geometry: SphGeometry = SPH) -> FloatArray:
+    return geometry.azimuths(rotation, modes)
 
 
-def sph_actuators(rotation: FloatArray, modes: Modes) -> FloatArray:
+def sph_actuators(rotation: FloatArray, modes: Modes, geometry: SphGeometry = SPH) -> FloatArray:
     """The motor angles (relative to the reference) of the platform at ``rotation``."""
-    return wrap(sph_azimuths(rotation, modes) - SPH_THETA_REF)
+    return wrap(geometry.azimuths(rotation, modes) - geometry.theta_ref)
 
 
-def sph_axes(rotation: FloatArray, modes: Modes) -> tuple[FloatArray, FloatArray, FloatArray]:
+def sph_axes(
+    rotation: FloatArray, modes: Modes, geometry: SphGeometry = SPH
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``u_i``, ``v_i``, ``w_i`` (each (3, 3)) of the legs in ``modes``."""
-    v = sph_intermediate(sph_azimuths(rotation, modes))
-    return np.tile(Z, (3, 1)), v, sph_platform_axes(rotation)
+    v = geometry.intermediate(geometry.azimuths(rotation, modes))
+    return np.tile(Z, (3, 1)), v, sph_platform_axes(rotation, geometry)
 
 
-def sph_mode_of(rotation: FloatArray, motors: FloatArray) -> Modes:
+def sph_mode_of(rotation: FloatArray, motors: FloatArray, geometry: SphGeometry = SPH) -> Modes:
     """The working mode of each leg with its motor at ``motors`` (relative): the sign
     of ``det[u, v, w]`` of its axes."""
-    v = sph_intermediate(SPH_THETA_REF + np.asarray(motors))
-    w = sph_platform_axes(rotation)
+    v = geometry.intermediate(geometry.theta_ref + np.asarray(motors))
+    w = sph_platform_axes(rotation, geometry)
     triple = np.einsum("ij,ij->i", np.tile(Z, (3, 1)), np.cross(v, w))
     return tuple("elbow+" if t > 0 else "elbow-" for t in triple)
 
 
-def sph_jacobians(rotation: FloatArray, modes: Modes) -> tuple[FloatArray, FloatArray]:
+def sph_jacobians(
+    rotation: FloatArray, modes: Modes, geometry: SphGeometry = SPH
+) -> tuple[FloatArray, FloatArray]:
     """Chablat and Wenger's ``A`` (rows ``w_i × v_i``) and ``B = diag(det[u, v_i, w_i])``:
     ``A ω + B θ̇ = 0``."""
-    u, v, w = sph_axes(rotation, modes)
+    u, v, w = sph_axes(rotation, modes, geometry)
     return np.cross(w, v), np.diag(np.einsum("ij,ij->i", u, np.cross(v, w)))
 
 
-def sph_serial(rotation: FloatArray, modes: Modes) -> FloatArray:
+def sph_serial(rotation: FloatArray, modes: Modes, geometry: SphGeometry = SPH) -> FloatArray:
     """``det[u_i, v_i, w_i]`` per leg, (3,): zero at leg i's serial singularity."""
-    u, v, w = sph_axes(rotation, modes)
+    u, v, w = sph_axes(rotation, modes, geometry)
     return np.asarray(np.einsum("ij,ij->i", u, np.cross(v, w)))
 
 
-def sph_type2(rotation: FloatArray, modes: Modes) -> float:
+def sph_type2(rotation: FloatArray, modes: Modes, geometry: SphGeometry = SPH) -> float:
     """``det[ŵ_i × v_i / |w_i × v_i|]``: zero at an actuation singularity."""
-    _, v, w = sph_axes(rotation, modes)
+    _, v, w = sph_axes(rotation, modes, geometry)
     return float(np.linalg.det(unit(np.cross(w, v))))
 
 
-def sph_matrix(rotation: FloatArray, modes: Modes) -> FloatArray:
+def sph_matrix(rotation: FloatArray, modes: Modes, geometry: SphGeometry = SPH) -> FloatArray:
     """The normalised 6×6: each leg's constraint forces through O (a 3-system, the same
     for every leg), and its actuation couple about ``v_i × w_i`` (reciprocal to the
     rotations about ``v_i`` and ``w_i`` through O)."""
-    _, v, w = sph_axes(rotation, modes)
+    _, v, w = sph_axes(rotation, modes, geometry)
     forces = np.hstack([np.eye(3), np.zeros((3, 3))])
     couples = np.hstack([np.zeros((3, 3)), unit(np.cross(v, w))])
     return normalised_matrix(forces, couples)
+
+
+def sph_description(geometry: SphGeometry, modes: Modes | None = None) -> dict[str, Any]:
+    """An explicit gcasing description of the coaxial spherical 3-RRR ``geometry`` (the
+    layout of ``spherical-3rrr.yaml``: joint points on the axes at ``SPH_R`` from O, the
+    v_i of the reference modes, rigid end, ``motion: spherical``), each leg in ``modes``
+    when given."""
+    v = geometry.intermediate(geometry.theta_ref)
+    legs = []
+    for i in range(3):
+        w = geometry.platform_axes[i]
+        k = i + 1
+        leg: dict[str, Any] = {
+            "name": f"leg{k}",
+            "joints": [
+                {
+                    "name": f"M{k}",
+                    "type": "R",
+                    "point": (SPH_R * Z).tolist(),
+                    "axis": Z.tolist(),
+                    "actuated": True,
+                },
+                {
+                    "name": f"V{k}",
+                    "type": "R",
+                    "point": (SPH_R * v[i]).tolist(),
+                    "axis": v[i].tolist(),
+                },
+                {"name": f"W{k}", "type": "R", "point": (SPH_R * w).tolist(), "axis": w.tolist()},
+            ],
+            "attachment": (SPH_R * w).tolist(),
+        }
+        if modes is not None:
+            leg["mode"] = modes[i]
+        legs.append(leg)
+    return {
+        "gcasing": 1,
+        "name": "spherical 3-RRR, coaxial motors (random geometry)",
+        "source": "tests/mode_oracles.py, sph_description",
+        "units": "m",
+        "task": ["rx", "ry", "rz"],
+        "home": {"rx": 0.0, "ry": 0.0, "rz": 0.0},
+        "motion": "spherical",
+        "legs": legs,
+    }
+
+
+def random_sph(rng: np.random.Generator) -> SphGeometry:
+    """A random coaxial spherical 3-RRR: link angles in [40°, 100°] per leg, platform axes
+    at random azimuths and polar angles in [60°, 120°], random reference modes; drawn
+    again until every leg reaches the reference with |cos δ| ≤ 0.8."""
+    while True:
+        alpha1 = np.radians(rng.uniform(40.0, 100.0, 3))
+        alpha2 = np.radians(rng.uniform(40.0, 100.0, 3))
+        azimuth = rng.uniform(-np.pi, np.pi, 3)
+        polar = np.radians(rng.uniform(60.0, 120.0, 3))
+        axes = np.c_[
+            np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth), np.cos(polar)
+        ]
+        modes = tuple(str(m) for m in rng.choice(ELBOWS, 3))
+        geometry = SphGeometry(alpha1, alpha2, axes, modes)
+        if np.all(np.abs(geometry.cosines(np.eye(3))) <= 0.8):
+            return geometry
 
 
 # --- planar 3-RPR -----------------------------------------------------------------------

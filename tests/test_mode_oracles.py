@@ -79,7 +79,7 @@ def test_sph_inverse_kinematics_closes_every_mode(k: int) -> None:
         # v is the motor's turn of the reference's v.
         turned = np.array(
             [
-                mo.rotation_about(mo.Z, motors[i]) @ mo.sph_intermediate(mo.SPH_THETA_REF[i])
+                mo.rotation_about(mo.Z, motors[i]) @ mo.sph_intermediate(mo.SPH_THETA_REF)[i]
                 for i in range(3)
             ]
         )
@@ -254,3 +254,46 @@ def test_rpr_description_is_the_file() -> None:
 
 def mo_path(name: str) -> Path:
     return Path(__file__).resolve().parent / "data" / "modes" / name
+
+
+def test_sph_description_is_the_file() -> None:
+    from tests.robotfiles import read_description
+
+    theirs = read_description(mo_path("spherical-3rrr.yaml"))
+    ours = mo.sph_description(mo.SPH)
+    assert theirs["motion"] == ours["motion"] and theirs["task"] == ours["task"]
+    np.testing.assert_allclose(mo.wrap(mo.SPH.theta_ref - mo.SPH_THETA_REF), 0.0, atol=1e-15)
+    for mine, file_leg in zip(ours["legs"], theirs["legs"], strict=True):
+        np.testing.assert_allclose(mine["attachment"], file_leg["attachment"], atol=1e-12)
+        for joint, file_joint in zip(mine["joints"], file_leg["joints"], strict=True):
+            assert (joint["name"], joint["type"]) == (file_joint["name"], file_joint["type"])
+            assert joint.get("actuated", False) == file_joint.get("actuated", False)
+            np.testing.assert_allclose(joint["point"], file_joint["point"], atol=1e-12)
+            np.testing.assert_allclose(joint["axis"], file_joint["axis"], atol=1e-12)
+
+
+@pytest.mark.parametrize("k", range(4))
+def test_random_sph_geometry_closes_and_differentiates(k: int) -> None:
+    """A random coaxial spherical 3-RRR: every mode closes its legs, is named by its
+    sign, satisfies A ω + B θ̇ = 0, and keeps |det A| under turns about z."""
+    rng = np.random.default_rng(SEED + 30 + k)
+    geometry = mo.random_sph(rng)
+    assert np.allclose(mo.sph_actuators(np.eye(3), geometry.reference_modes, geometry), 0.0)
+    omega = mo.unit(rng.normal(size=3))
+    for modes in mo.all_modes(mo.ELBOWS, 3):
+        rotation = mo.rotation_zyx(*rng.uniform(-0.1, 0.1, 3))
+        if not mo.sph_reachable(rotation, 0.05, geometry):
+            continue
+        _, v, w = mo.sph_axes(rotation, modes, geometry)
+        assert np.allclose(v @ mo.Z, np.cos(geometry.alpha1), atol=1e-14)
+        assert np.allclose(np.einsum("ij,ij->i", v, w), np.cos(geometry.alpha2), atol=1e-14)
+        motors = mo.sph_actuators(rotation, modes, geometry)
+        assert mo.sph_mode_of(rotation, motors, geometry) == modes
+        plus = mo.sph_actuators(mo.rotation_about(omega, FD_STEP) @ rotation, modes, geometry)
+        minus = mo.sph_actuators(mo.rotation_about(omega, -FD_STEP) @ rotation, modes, geometry)
+        A, B = mo.sph_jacobians(rotation, modes, geometry)
+        assert np.allclose(A @ omega + B @ (mo.wrap(plus - minus) / (2 * FD_STEP)), 0, atol=FD_TOL)
+        turned = mo.rotation_about(mo.Z, float(rng.uniform(-np.pi, np.pi))) @ rotation
+        assert mo.sph_type2(turned, modes, geometry) == pytest.approx(
+            mo.sph_type2(rotation, modes, geometry), abs=1e-13
+        )

@@ -906,3 +906,42 @@ def test_random_3rpr_geometries_in_every_mode(k: int) -> None:
                 assert result.det is not None and result.sigma_ratio is not None
                 assert abs(result.det) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
                 assert result.sigma_ratio == pytest.approx(mo.sigma_ratio(matrix), abs=AGREE)
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_random_spherical_geometries_in_every_mode(k: int) -> None:
+    """Random coaxial spherical 3-RRRs (``mo.random_sph``: link angles per leg, platform
+    axes at random azimuths, random reference elbows): gcasing names the reference's
+    modes as the oracle does; in every mode declared, at random orientations, the
+    oracle's motor angles, modes, |det| and σ-ratio, and |det| the same after a turn
+    about the motors' axis."""
+    rng = np.random.default_rng(SEED + 18 + k)
+    geometry = mo.random_sph(rng)
+    plain = load_description(mo.sph_description(geometry), SPHERICAL.file)
+    assert Kinematics(plain).declared_modes == geometry.reference_modes
+    tasks: list[np.ndarray] = []
+    while len(tasks) < 2:
+        task = rng.uniform(-0.3, 0.3, 3)
+        if mo.sph_reachable(sph_rotation(task), 0.05, geometry):
+            tasks.append(task)
+    for modes in mo.all_modes(mo.ELBOWS, 3):
+        robot = load_description(mo.sph_description(geometry, modes), SPHERICAL.file)
+        analyzer = Analyzer(robot)
+        for task in tasks:
+            result = analyzer.at_task(SPHERICAL.named(task))
+            info = (modes, describe(result))
+            assert result.status == "assembled", info
+            assert result.modes == dict(zip(SPHERICAL.legs, modes, strict=True)), info
+            rotation = sph_rotation(task)
+            want = mo.sph_actuators(rotation, modes, geometry)
+            assert_same_actuators(SPHERICAL, actuated_values(SPHERICAL, result), want, info)
+            matrix = mo.sph_matrix(rotation, modes, geometry)
+            if mo.sigma_ratio(matrix) <= 1e-6:
+                continue
+            assert result.kind == "none" and result.det is not None, info
+            assert abs(result.det) == pytest.approx(abs(np.linalg.det(matrix)), abs=AGREE)
+            assert result.sigma_ratio == pytest.approx(mo.sigma_ratio(matrix), abs=AGREE)
+            turned = np.array([task[0], task[1], task[2] + float(rng.uniform(-np.pi, np.pi))])
+            again = analyzer.at_task(SPHERICAL.named(turned))
+            assert again.det is not None, describe(again)
+            assert abs(again.det) == pytest.approx(abs(result.det), abs=AGREE), info
