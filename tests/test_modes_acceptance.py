@@ -17,7 +17,18 @@ among them is its own choice, so there only ∝ d is asserted); ``check`` and ``
 agree; every working mode of a pose is found and named; |det| of the coaxial spherical
 robot does not depend on rz within a mode; and a grid line of the 3-RPR that crosses
 an actuation singularity where a leg's length would change sign nearby reports the
-crossing with the modes unchanged.
+crossing with the modes unchanged. The assembly mode is the oracle's sign of
+det(−B⁻¹ A) against home's; the numeric solve keeps a declared mode as the closed forms
+do; random generic geometries of the 3-RPR and of the coaxial spherical robot (link
+angles per leg, platform axes anywhere, random reference elbows) are checked in every
+mode as well.
+
+Where the oracle and gcasing disagree (issue #24 findings, left failing on purpose):
+the five-bar's det solved alone has the other sign than along a scan at some regular
+poses (the canonical orientation of its 4-row constraint basis, against a fixed
+frame, turns over where det(N Fᵀ) passes 0), and its leg 1's serial singularity (A1,
+B1 and P aligned: leg 1's distal link is the platform, its chain never loses rank) is
+judged regular.
 
 Tolerances: ``AGREE`` = 1e-9 (gcasing closes loops to 1e-9 of the length scale at
 worst, the oracles are exact to rounding; joint values, det and σ-ratio are Lipschitz
