@@ -956,3 +956,29 @@ def test_random_spherical_geometries_in_every_mode(k: int) -> None:
             again = analyzer.at_task(SPHERICAL.named(turned))
             assert again.det is not None, describe(again)
             assert abs(again.det) == pytest.approx(abs(result.det), abs=AGREE), info
+
+
+def test_spherical_issue_scan_stays_in_the_reference_mode() -> None:
+    """The issue's scan of the coaxial spherical robot (rx, ry in ±1.2, 11 × 11; 57 of 61
+    assembled rows, home included, were in another mode): every assembled row is in the
+    reference mode, is the pose solved alone, and the unreachable ones are the oracle's."""
+    robot = load(SPHERICAL.file)
+    _, scan = cli_json(
+        "scan", str(SPHERICAL.file), "--range", "rx=-1.2:1.2:11", "--range", "ry=-1.2:1.2:11"
+    )
+    rows = scan["results"]
+    assert len(rows) == 121 and scan["summary"]["mode_changes"] == 0
+    tasks = [[row["task"][n] for n in SPHERICAL.task] for row in rows]
+    reference = dict(zip(SPHERICAL.legs, SPHERICAL.reference_modes, strict=True))
+    for row, alone, task in zip(rows, solved_alone(robot, SPHERICAL, tasks), tasks, strict=True):
+        assert_scan_row_is_the_pose_alone(row, alone, task)
+        reachable = SPHERICAL.reachable(np.array(task), 0.0)
+        assert (row["status"] == "assembled") == reachable, (task, row)
+        if reachable:
+            assert row["modes"] == reference, (task, row)
+            want = SPHERICAL.actuators(np.array(task), SPHERICAL.reference_modes)
+            assert_same_actuators(SPHERICAL, actuated_values(SPHERICAL, alone), want, task)
+    home = rows[60]
+    assert home["task"] == {"rx": 0.0, "ry": 0.0, "rz": 0.0}
+    _, checked = cli_json("check", str(SPHERICAL.file))
+    assert home["det"] == pytest.approx(checked["results"][0]["det"], abs=AGREE)
