@@ -20,12 +20,8 @@ from gcasing.classify import Classification, classify
 from gcasing.continua import free_motions
 from gcasing.errors import DescriptionError, GcasingError
 from gcasing.kinematics import Assembly, Kinematics, PoseError
-from gcasing.model import (
-    MOTION_FIXES,
-    POSE_COORDINATES,
-    Robot,
-    rotations_about,
-)
+from gcasing.model import MOTION_FIXES, POSE_COORDINATES, Robot, pose_twists
+from gcasing.screws import reciprocal_products
 from gcasing.wrenches import (
     DEFAULT_SINGULAR_TOL,
     Structure,
@@ -236,38 +232,6 @@ def modes_text(modes: Mapping[str, str | None]) -> str:
 _ASPECT_TOL = 1e-9  # |det| of the scaled actuation matrices below this: no sign
 
 
-def task_twists(pose: FloatArray, origin: FloatArray) -> FloatArray:
-    """The platform twists (N, 6, 6) (direction; moment about ``origin`` (N, 3)) of unit
-    rates of the pose coordinates x, y, z, rx, ry, rz at poses (N, 6): a translation
-    ``(0; e)``, a rotation ``(ω; (p − o) × ω)`` about the platform point p, with ω of the
-    ZYX angles, R = Rz(rz) Ry(ry) Rx(rx): ω = ṙx Rz Ry e_x + ṙy Rz e_y + ṙz e_z."""
-    n = pose.shape[0]
-    rz = rotations_about(np.array([0.0, 0.0, 1.0]), pose[:, 5])
-    ry = rotations_about(np.array([0.0, 1.0, 0.0]), pose[:, 4])
-    omegas = np.stack(
-        [
-            np.einsum("nij,njk,k->ni", rz, ry, np.array([1.0, 0.0, 0.0])),
-            rz[:, :, 1],
-            np.broadcast_to(np.array([0.0, 0.0, 1.0]), (n, 3)),
-        ],
-        axis=1,
-    )  # (N, 3, 3): ω of rx, ry, rz
-    out = np.zeros((n, 6, 6))
-    out[:, :3, 3:] = np.eye(3)
-    out[:, 3:, :3] = omegas
-    out[:, 3:, 3:] = np.cross((pose[:, :3] - origin)[:, None, :], omegas)
-    return out
-
-
-def _reciprocal(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
-    """Reciprocal products (N, W, T) of wrenches (N, W, 6) and twists (N, T, 6), direction
-    first: f · m_t + m_w · ω."""
-    return np.asarray(
-        np.einsum("nwi,nti->nwt", wrenches[..., :3], twists[..., 3:])
-        + np.einsum("nwi,nti->nwt", wrenches[..., 3:], twists[..., :3])
-    )
-
-
 def _row_scaled_det(m: FloatArray) -> FloatArray:
     """det of square matrices (N, k, k) with each row scaled by its largest |entry| (a
     positive factor: the sign stays); 1 for k = 0."""
@@ -303,7 +267,7 @@ def aspect_signs(
     n = pose.shape[0]
     if actuation.shape[1] != len(robot.task) or not len(robot.task):
         return np.zeros(n, dtype=np.int8)
-    twists = task_twists(pose, origin)
+    twists = pose_twists(pose, origin)
     task = twists[:, [POSE_COORDINATES.index(c) for c in robot.task]]
     ok = np.ones(n, dtype=bool)
     free = robot.free_pose()
@@ -311,19 +275,21 @@ def aspect_signs(
         if not constraint.shape[1]:
             return np.zeros(n, dtype=np.int8)
         # t_j = T_task e_j + T_free c_j with no constraint wrench doing work.
-        lhs = _reciprocal(constraint, twists[:, free])  # (N, c, f)
-        rhs = -_reciprocal(constraint, task)  # (N, c, task)
+        lhs = reciprocal_products(constraint, twists[:, free])  # (N, c, f)
+        rhs = -reciprocal_products(constraint, task)  # (N, c, task)
         c = np.linalg.pinv(lhs) @ rhs  # (N, f, task)
         ok &= np.max(np.abs(lhs @ c - rhs), axis=(1, 2)) <= 1e-9 * np.maximum(
             1.0, np.max(np.abs(rhs), axis=(1, 2))
         )
         task = task + np.einsum("nft,nfi->nti", c, twists[:, free])
-    det_a = _row_scaled_det(_reciprocal(actuation, task))
+    det_a = _row_scaled_det(reciprocal_products(actuation, task))
     det_b = np.ones(n)
     leg_of = np.asarray(legs)
     for leg in np.unique(leg_of):
         rows = np.flatnonzero(leg_of == leg)
-        det_b = det_b * _row_scaled_det(_reciprocal(actuation[:, rows], joint_screws[:, rows]))
+        det_b = det_b * _row_scaled_det(
+            reciprocal_products(actuation[:, rows], joint_screws[:, rows])
+        )
     ok &= (np.abs(det_a) > _ASPECT_TOL) & (np.abs(det_b) > _ASPECT_TOL)
     return np.where(ok, np.sign(det_a) * np.sign(det_b), 0).astype(np.int8)
 
@@ -399,10 +365,10 @@ def motion_twists(robot: Robot) -> FloatArray:
     in the coordinates (L ω, v) with v the velocity of the platform's reference point
     and L the length scale: the twists of unit rates of the pose coordinates the motion
     leaves (:data:`gcasing.model.MOTION_FIXES`) at the reference pose
-    (:func:`task_twists`: a translation (0, e_i), a turn about the axis its angle turns
-    about). Planar: ωx = ωy = v_z = 0; spherical: v = 0."""
+    (:func:`gcasing.model.pose_twists`: a translation (0, e_i), a turn about the axis
+    its angle turns about). Planar: ωx = ωy = v_z = 0; spherical: v = 0."""
     fixed = MOTION_FIXES[robot.motion]
-    twists = task_twists(robot.reference[None], robot.reference[None, :3])[0]  # (ω; v at p)
+    twists = pose_twists(robot.reference[None], robot.reference[None, :3])[0]  # (ω; v at p)
     rows = [k for k, name in enumerate(POSE_COORDINATES) if name not in fixed]
     if not rows:
         return np.zeros((0, 6))

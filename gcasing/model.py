@@ -304,6 +304,27 @@ def rotations_from_poses(poses: FloatArray) -> FloatArray:
     return np.asarray(about[:, 2] @ about[:, 1] @ about[:, 0], dtype=float)
 
 
+def pose_twists(pose: FloatArray, origin: FloatArray) -> FloatArray:
+    """The platform twists (N, 6, 6) (direction; moment about ``origin`` (N, 3)) of unit
+    rates of the pose coordinates x, y, z, rx, ry, rz at poses (N, 6): a translation
+    ``(0; e)``, a rotation ``(a; (p − o) × a)`` about the platform point p, about the
+    axis ``a`` of :func:`turning_axes`.
+
+    Examples
+    --------
+    >>> t = pose_twists(np.array([[1.0, 0, 0, 0, 0, 0]]), np.zeros((1, 3)))[0]
+    >>> t[5].tolist()  # rz: about e_z through (1, 0, 0)
+    [0.0, 0.0, 1.0, 0.0, -1.0, 0.0]
+    """
+    n = pose.shape[0]
+    axes = turning_axes(rotations_from_poses(pose), pose[:, 5])
+    out = np.zeros((n, 6, 6))
+    out[:, :3, 3:] = np.eye(3)
+    out[:, 3:, :3] = axes
+    out[:, 3:, 3:] = np.cross((pose[:, :3] - origin)[:, None, :], axes)
+    return out
+
+
 def turning_axes(rotations: FloatArray, rz: FloatArray) -> FloatArray:
     """The world axes (N, 3, 3), one a row, each pose angle of ``R = Rz Ry Rx`` turns
     about, for rotations (N, 3, 3) and their ``rz`` (N,): a_rx = Rz Ry e_x (R's first

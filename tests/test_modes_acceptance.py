@@ -400,8 +400,12 @@ def assert_scan_row_is_the_pose_alone(row: dict[str, Any], alone: PoseResult, in
         return
     assert row["kind"] == alone.kind, (info, row, describe(alone))
     assert row["modes"] == alone.modes, (info, row, describe(alone))
+    assert row["assembly"] == alone.assembly_mode, (info, row, describe(alone))
     assert alone.det is not None and alone.sigma_ratio is not None
-    assert row["det"] == pytest.approx(alone.det, abs=AGREE), (info, row, describe(alone))
+    # A scan orients det to follow its walk, a pose alone canonically (docs/conventions.md,
+    # "Continuity"): the size agrees; the assembly mode above is the sign that means
+    # something (det dq_a/dtask against the reference pose's).
+    assert abs(row["det"]) == pytest.approx(abs(alone.det), abs=AGREE), (info, row)
     assert row["sigma_ratio"] == pytest.approx(alone.sigma_ratio, abs=AGREE), (info, row)
 
 
