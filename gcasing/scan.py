@@ -66,6 +66,7 @@ from gcasing.wrenches import (
     Verdict,
     _centred_chain,
     _moved_screws,
+    free_coordinate_sigma,
     governing_lines,
     leg_pivots,
     leg_stack,
@@ -337,6 +338,13 @@ class BatchEvaluator:
             )
             regular &= clear & settled(relative, k)
             constraints = [basis[:, i] for i in range(k)]
+        if constraints:
+            # The task's serial singularity (free coordinates no longer fixed by the
+            # constraints) is decided per pose near it.
+            fixed = free_coordinate_sigma(
+                normalised(np.stack(constraints, axis=1), scale), pose, self.robot.free_pose()
+            )
+            regular &= fixed >= _FALLBACK_CONDITION
         lines = [governing_lines(w, scale) for w in constraints + actuations]
         for line in lines:
             regular &= line["clear"]

@@ -33,7 +33,7 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray, cross
 from gcasing.continua import FreeMotion
 from gcasing.kinematics import Assembly, ChainScrews
-from gcasing.model import Robot, rotations_from_poses
+from gcasing.model import POSE_COORDINATES, Robot, pose_twists, rotations_from_poses
 from gcasing.screws import (
     combine,
     independent_rows,
@@ -56,6 +56,7 @@ __all__ = [
     "Wrench",
     "chain_transmission",
     "evaluate",
+    "free_coordinate_sigma",
     "governing_line",
     "leg_pivots",
     "leg_system",
@@ -736,6 +737,25 @@ def normalised_rows(rows: FloatArray, origin: FloatArray, length_scale: float) -
     return normalised(_moved_screws(rows, -origin), length_scale)
 
 
+def free_coordinate_sigma(rows: FloatArray, pose: FloatArray, free: Sequence[int]) -> FloatArray:
+    """How firmly the constraint wrenches fix the pose coordinates the task leaves free:
+    the smallest singular value (N,) of the work ``rows`` (N, c, 6), normalised lines
+    about the platform point (:func:`normalised`), do on unit rates of the ``free``
+    coordinates at poses (N, 6) (:func:`gcasing.model.pose_twists`, rotations about the
+    platform point): 1 where there are none or the rows are fewer (they cannot fix them:
+    not this test's to judge). Where it
+    vanishes with the governing lines independent, some rate of the task coordinates
+    needs an unbounded rate of a free coordinate: the task point at the edge of its
+    reach (a five-bar whose platform is its first leg's distal link, that leg
+    stretched), the task's serial singularity."""
+    n = pose.shape[0]
+    if not free or rows.shape[1] < len(free):
+        return np.ones(n)
+    twists = pose_twists(pose, pose[:, :3])[:, list(free)]
+    work = reciprocal_products(rows, twists)  # (N, c, f)
+    return np.asarray(np.linalg.svd(work, compute_uv=False)[:, -1])
+
+
 def leg_pivots(robot: Robot, poses: FloatArray) -> FloatArray:
     """Each leg's platform pivot (N, legs, 3) at poses (N, 6), about the platform point:
     where the leg meets the far body, the mean of its branches' attachments (for a leg
@@ -1353,6 +1373,36 @@ def _oriented_rows(
     return [*rows[:-1], turned]
 
 
+def _free_sigma(robot: Robot, rows: Sequence[Wrench], pose: FloatArray, scale: float) -> float:
+    """:func:`free_coordinate_sigma` of one pose's constraint rows (about the platform point)."""
+    lines = normalised(np.array([w.screw for w in rows]).reshape(1, -1, 6), scale)
+    return float(free_coordinate_sigma(lines, pose[None], robot.free_pose())[0])
+
+
+def _free_reason(
+    robot: Robot, legs: Sequence[LegWrenches], assembly: Assembly, scale: float, sigma: float
+) -> str:
+    """Why the task's serial singularity holds, naming the chains of the legs whose
+    constraint wrenches resist the task's motion (those doing work on its twists)."""
+    pose = assembly.pose[None]
+    task = pose_twists(pose, pose[:, :3])[:, [POSE_COORDINATES.index(c) for c in robot.task]]
+    free = ", ".join(POSE_COORDINATES[k] for k in robot.free_pose())
+    named = []
+    for lw in legs:
+        if not lw.constraint:
+            continue
+        lines = normalised(np.array([w.screw for w in lw.constraint])[None], scale)
+        if np.max(np.abs(reciprocal_products(lines, task))) > 1e-6:
+            named += [f"{c.leg}/{c.branch}" for c in assembly.chains if c.leg == lw.leg]
+    chains = ", ".join(f"chain {c}" for c in named) or "the legs"
+    return (
+        f"{chains}: the task coordinates {', '.join(robot.task)} do not move freely here: "
+        f"the constraint wrenches do no work on the free coordinates {free} "
+        f"(sigma {sigma:.3g}), so some task rate needs an unbounded rate of them (the task "
+        "point at the edge of its reach: a serial singularity of the task)"
+    )
+
+
 def _twist_words(twist: FloatArray, scale: float) -> Twist:
     omega, v = twist[:3], twist[3:]
     if np.linalg.norm(omega) * scale <= 1e-9 * np.linalg.norm(v):
@@ -1505,6 +1555,9 @@ def evaluate(
             f"the actuation wrenches are dependent with the constraints intact "
             f"(sigma_min/sigma_max = {sigma_ratio:.3g})"
         )
+    elif (free_sigma := _free_sigma(robot, constraint_rows, assembly.pose, scale)) <= tol:
+        kind = "leg"
+        reason = _free_reason(robot, centred_legs, assembly, scale, free_sigma)
     else:
         kind = "none"
         reason = f"the {len(rows)} governing lines are independent (sigma ratio {sigma_ratio:.3g})"
