@@ -174,11 +174,9 @@ class BatchEvaluator:
         principal = None
         if len(every_constraint) > expected:
             # Overconstrained: the matrix takes an orthonormal basis of the constraints'
-            # principal span (wrenches.principal_rows). The batch follows it where that
-            # span is of couples (any orthonormal basis of it gives the same |det|, and
-            # the walk sets its orientation) and its rows are chosen clearly at home.
-            if not all(w.type == "couple" for w in verdict.rows if w.role == "constraint"):
-                return None
+            # principal span (wrenches.principal_rows), the same kernel on both paths
+            # (couples only, as the SMG's, or with forces, as a planar or spherical
+            # robot's); the batch follows it where its rows are chosen clearly at home.
             about = np.array([_moved_screws(w.screw, -origin) for w in every_constraint])[None]
             _, _, principal, clear = principal_rows(about, expected, scale)
             if not clear[0]:

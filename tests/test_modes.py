@@ -237,3 +237,41 @@ def test_a_scan_reports_each_crossing_of_the_3upu_constraint_cylinder() -> None:
         assert min(radii) < 0.3 < max(radii)
     modes = {r["modes"]["leg1"] for r in json.loads(scanned.stdout)["results"]}
     assert modes == {"U-"}
+
+
+@pytest.mark.parametrize(
+    ("name", "ranges"),
+    [
+        ("planar-3rpr", ["x=0.12:0.32:7", "y=0.1:0.3:7", "rz=0.1:0.1:1"]),
+        ("spherical-3rrr", ["rx=-0.6:0.6:7", "ry=-0.6:0.6:7", "rz=0.3:0.3:1"]),
+        ("five-bar", ["x=0.0:0.2:7", "y=0.25:0.4:7"]),
+    ],
+)
+def test_the_batch_of_a_planar_or_spherical_robot_is_the_per_pose_path(
+    name: str, ranges: list[str]
+) -> None:
+    """Their constraint spans hold forces (a planar platform's Fz, a spherical one's
+    three forces through the centre), repeated by every leg: the batch takes the same
+    principal basis as the per-pose path, and gives its |det|, σ, kind and assembly
+    mode at every pose of a grid."""
+    from gcasing.poses import grid_from_ranges
+    from gcasing.scan import BatchEvaluator
+
+    robot = load(Path(__file__).resolve().parent / "data" / "modes" / f"{name}.yaml")
+    evaluator = BatchEvaluator(robot)
+    assert evaluator.supported
+    grid = grid_from_ranges(ranges, robot)
+    blocks = list(evaluator.workspace_blocks(grid, workers=1))
+    assert sum(int(b.regular.sum()) for b in blocks) > 0  # the batch did the work
+    for row in (r for b in blocks for r in b.rows()):
+        alone = evaluator.analyzer.at_task(row.task)
+        assert (row.status, row.kind, row.assembly_mode, row.modes) == (
+            alone.status,
+            alone.kind,
+            alone.assembly_mode,
+            alone.modes,
+        )
+        if alone.det is not None and row.det is not None:
+            assert abs(abs(row.det) - abs(alone.det)) <= 1e-12
+            assert row.sigma_ratio is not None and alone.sigma_ratio is not None
+            assert abs(row.sigma_ratio - alone.sigma_ratio) <= 1e-12
