@@ -431,6 +431,8 @@ def referenced(
     absolute = os.path.isabs(value) or value.startswith(("/", "\\"))
     if "\x00" in value:
         raise refused("holds a NUL character: not a path")
+    if any("\ud800" <= c <= "\udfff" for c in value):
+        raise refused("holds a lone surrogate (not text a file system can name): not a path")
     if absolute and top is None:
         raise refused(f"is an absolute path (paths in a file are relative to its folder{hint})")
     candidate = here / value  # an absolute value: itself, allowed only inside the root

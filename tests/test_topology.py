@@ -257,8 +257,8 @@ def test_a_closed_loop_scan_streams_the_gca_result_of_each_closed_row() -> None:
 
 POINT_SETS = [
     ("parallel", -0.7, "actuation", True),
-    ("serial1", -1.0, "none", False),
-    ("serial1", -0.4, "none", False),
+    ("serial1", -1.0, "leg", False),
+    ("serial1", -0.4, "leg", False),
     ("serial2", 0.3, "leg", False),
     ("serial2", 2.0, "leg", False),
 ]
@@ -271,10 +271,12 @@ def test_fivebar_with_the_cut_point_as_platform_point(  # type: ignore[no-untype
     """With the cut point named as the platform's reference point (closedloop1_A, on
     the idle pin of rod_2), the task is the point's two in-plane coordinates. On the
     parallel set the GCA verdict is an actuation singularity; on leg 2's serial set a
-    leg singularity; on leg 1's serial set rod_2's pose stays regular (leg 1 is its
-    serial chain) but it turns about the cut point, whose coordinates then no longer
-    determine its motion: ``task_determined`` says so on both serial sets, as the
-    closure verdict's cut frames stop. d = 1e-3 off each set all is regular."""
+    leg singularity; on leg 1's serial set rod_2's screws stay independent (leg 1 is
+    its serial chain) but it turns about the cut point, whose coordinates then no
+    longer determine its motion: the constraint wrenches stop fixing the free
+    coordinate (wrenches.free_coordinate_sigma), a leg singularity of the task, and
+    ``task_determined`` says so on both serial sets, as the closure verdict's cut
+    frames stop. d = 1e-3 off each set all is regular."""
     bar, session, _ = fivebar
     lm = session.model
     topo = find_topology(lm, point="closedloop1_A")

@@ -326,3 +326,15 @@ def test_a_workspace_coordinate_the_robot_lacks_names_the_line_not_a_range(repo:
     line = one_line("gate", path)
     assert line.startswith(f"gcasing: {path}:4: workspace.q: 'q' is not a task coordinate")
     assert "range" not in line and "1e1" not in line and "10" not in line
+
+
+@pytest.mark.parametrize("value", ["urdf/\udc80x.urdf", "a\x00b.urdf"])
+def test_a_path_no_file_system_can_name_is_one_refusal(value: str) -> None:
+    """A lone surrogate (a YAML escape "\\udc80") or a NUL in a path is refused by the
+    resolver before the file system sees it (resolving it raised UnicodeEncodeError,
+    found by tests/test_mutation.py)."""
+    from gcasing.errors import RefusedPathError
+    from gcasing.inputs import referenced
+
+    with pytest.raises(RefusedPathError, match="not a path"):
+        referenced(value, file="tests/data/x.yaml", key="file")
