@@ -606,6 +606,8 @@ class Analyzer:
         if verdict.free_motions:
             return None  # a continuum of assemblies: each member has its own sign
         sign = aspect_sign(self.robot, assembly, verdict)
+        if self._reference_aspect is None and np.array_equal(assembly.pose, self.robot.reference):
+            self._reference_aspect = sign  # the reference pose itself: no second solve
         if sign == 0 or self.reference_aspect == 0:
             return None
         return "reference" if sign == self.reference_aspect else "other"
