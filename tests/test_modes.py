@@ -162,6 +162,12 @@ def test_a_mode_the_leg_does_not_have_is_one_line_exit_2(tmp_path: Path) -> None
     assert none.returncode == 2 and "closed-form" in none.stderr
 
 
+def _scan_3upu(*ranges: str) -> subprocess.CompletedProcess[str]:
+    """``gcasing scan robots/3-upu.yaml --range ... --format json``."""
+    grid = [part for r in ranges for part in ("--range", r)]
+    return _cli("scan", str(ROBOTS / "3-upu.yaml"), *grid, "--format", "json")
+
+
 def test_the_mirrored_3upu_is_the_other_assembly_mode_in_check_and_scan() -> None:
     """Tsai's 3-UPU has its base and platform joints in the planes z = 0 of their frames,
     so the translated platform at (x, y, z) and at (x, y, −z) has the same leg lengths:
@@ -182,18 +188,7 @@ def test_the_mirrored_3upu_is_the_other_assembly_mode_in_check_and_scan() -> Non
             _actuated(analyzer, {"x": x, "y": y, "z": -z}),
             atol=1e-12,
         )
-    scanned = _cli(
-        "scan",
-        str(ROBOTS / "3-upu.yaml"),
-        "--range",
-        "x=0.013:0.013:1",
-        "--range",
-        "y=-0.021:-0.021:1",
-        "--range",
-        "z=-0.35:0.35:8",
-        "--format",
-        "json",
-    )
+    scanned = _scan_3upu("x=0.013:0.013:1", "y=-0.021:-0.021:1", "z=-0.35:0.35:8")
     assert scanned.returncode == 0, scanned.stderr
     rows = json.loads(scanned.stdout)["results"]
     for row in rows:
@@ -216,18 +211,7 @@ def test_a_scan_reports_each_crossing_of_the_3upu_constraint_cylinder() -> None:
     counts exactly those crossings, each pair of poses reported brackets the circle, and
     the working modes stay the declared ones."""
     xs = np.linspace(-0.37, 0.37, 7)
-    scanned = _cli(
-        "scan",
-        str(ROBOTS / "3-upu.yaml"),
-        "--range",
-        "x=-0.37:0.37:7",
-        "--range",
-        "y=-0.41:0.43:29",
-        "--range",
-        "z=0.3:0.3:1",
-        "--format",
-        "json",
-    )
+    scanned = _scan_3upu("x=-0.37:0.37:7", "y=-0.41:0.43:29", "z=0.3:0.3:1")
     assert scanned.returncode == 0, scanned.stderr
     summary = json.loads(scanned.stdout)["summary"]
     assert summary["crossings"] == 2 * int(np.sum(np.abs(xs) < 0.3))
