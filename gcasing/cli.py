@@ -14,6 +14,7 @@ sweeps, the scans' plumbing) moves to the library in issue #25.)
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import os
@@ -1387,7 +1388,10 @@ def _emit(
                 report.print_results(
                     console, o.robot, listed, measure=measure, margin=margin, detailed=detailed
                 )
-            console.print(shown(_summary_line(o.tally.summary())), highlight=False, markup=False)
+            named = f"{o.robot.name}: " if len(outcomes) > 1 else ""  # several robots or modes
+            console.print(
+                shown(named + _summary_line(o.tally.summary())), highlight=False, markup=False
+            )
 
 
 def _summary_line(s: dict[str, Any]) -> str:
@@ -1436,6 +1440,19 @@ def _with_modes(robot: Robot, mode: Sequence[str] | None) -> Robot:
     from gcasing.modes import parse_modes, with_modes
 
     return with_modes(robot, parse_modes(mode))
+
+
+def _mode_variants(robot: Robot) -> list[Robot]:
+    """``robot`` in every combination of its legs' working modes (its own first), each
+    named with its modes (``scan --all-modes``: one outcome, one summary each)."""
+    from gcasing.modes import every_mode, with_modes
+
+    return [
+        dataclasses.replace(
+            with_modes(robot, modes), name=f"{robot.name} [{' '.join(modes.values())}]"
+        )
+        for modes in every_mode(robot)
+    ]
 
 
 def _evaluate_requests(
@@ -1617,6 +1634,7 @@ def scan(
     closure_tolerance: ClosureToleranceOpt = None,
     settings: SetOpt = None,
     mode: ModeOpt = None,
+    all_modes: AllModesOpt = False,
     root: RootOpt = None,
     debug: DebugOpt = False,
 ) -> None:
@@ -1633,7 +1651,7 @@ def scan(
         if any(_is_loop_file(p) for p in robots):
             _loop_files_only(robots)
             _no_set(settings, robots)
-            _no_modes(mode)
+            _no_modes(mode, all_modes)
             if bool(ranges) == (poses is not None):
                 raise PoseInputError(
                     "scan of a closed-loop file takes either --range ACTUATOR=A:B:N options "
@@ -1665,6 +1683,14 @@ def scan(
         measure_shown = plot_measure or "det"
         if bool(ranges) == (poses is not None):
             raise PoseInputError("scan takes either --range options or --poses FILE")
+        if mode and all_modes:
+            raise _fail("--mode and --all-modes: give one (--all-modes tries every mode)")
+        if all_modes and (plot is not None or (out is not None and out.suffix == ".parquet")):
+            option = "--plot" if plot is not None else "--out FILE.parquet"
+            raise _fail(
+                f"{option} draws or writes one mode's rows; --all-modes scans every "
+                "combination: use --out FILE.csv or .json (each row names its modes)"
+            )
         inputs = [*robots, poses]
         suffix = _check_out(out, inputs=inputs) if out is not None else None
         if out is not None and suffix == ".parquet":
@@ -1678,9 +1704,12 @@ def scan(
         outcomes: list[_Outcome] = []
         grids = []
         try:
+            variants = []
             for path in robots:
-                robot = _with_modes(_load(path, overrides), mode)
+                loaded = _with_modes(_load(path, overrides), mode)
                 outputs.check_claims()  # any file the robot's reading opened is an input too
+                variants += _mode_variants(loaded) if all_modes else [loaded]
+            for robot in variants:
                 grid = grid_from_ranges(ranges, robot) if ranges else None
                 if plot is not None:
                     _check_plot_grid(grid, ranges or [])

@@ -259,3 +259,48 @@ def test_the_batch_of_a_planar_or_spherical_robot_is_the_per_pose_path(
             assert abs(abs(row.det) - abs(alone.det)) <= 1e-12
             assert row.sigma_ratio is not None and alone.sigma_ratio is not None
             assert abs(row.sigma_ratio - alone.sigma_ratio) <= 1e-12
+
+
+def test_scan_all_modes_scans_every_combination_as_check_all_modes_sees_each_pose() -> None:
+    """scan --all-modes: one document per combination of the 3-RPS's working modes, each
+    row in its document's modes (no mode change), its |det| and σ those check
+    --all-modes gives at the same pose in the same modes; --plot is refused (one map
+    per run)."""
+    ranges = [
+        "--range",
+        "z=0.33:0.39:3",
+        "--range",
+        "rx=0.04:0.04:1",
+        "--range",
+        "ry=-0.02:-0.02:1",
+    ]
+    scanned = _cli("scan", str(ROBOTS / "3-rps.yaml"), *ranges, "--all-modes", "--format", "json")
+    assert scanned.returncode == 0, scanned.stderr
+    documents = json.loads(scanned.stdout)
+    assert len(documents) == 8
+    checked = json.loads(
+        _cli(
+            "check",
+            str(ROBOTS / "3-rps.yaml"),
+            "--pose",
+            "0.39,0.04,-0.02",
+            "--all-modes",
+            "--format",
+            "json",
+        ).stdout
+    )["results"]
+    seen = set()
+    for document in documents:
+        modes = {
+            r["modes"]["leg1"] + r["modes"]["leg2"] + r["modes"]["leg3"]
+            for r in document["results"]
+        }
+        assert len(modes) == 1 and document["summary"]["mode_changes"] == 0
+        seen |= modes
+        last = document["results"][-1]
+        alone = next(r for r in checked if r["modes"] == last["modes"])
+        assert abs(abs(alone["det"]) - abs(last["det"])) <= 1e-9
+        assert abs(alone["sigma_ratio"] - last["sigma_ratio"]) <= 1e-9
+    assert len(seen) == 8
+    refused = _cli("scan", str(ROBOTS / "3-rps.yaml"), *ranges, "--all-modes", "--plot", "m.png")
+    assert refused.returncode == 2 and "--all-modes" in refused.stderr
