@@ -27,7 +27,7 @@ import numpy as np
 
 from gcasing import legs
 from gcasing._arrays import FloatArray
-from gcasing.errors import DescriptionError, GcasingError
+from gcasing.errors import GcasingError
 from gcasing.legs import ClosedForm
 from gcasing.model import POSE_COORDINATES, Robot
 from gcasing.text import shown
@@ -229,12 +229,12 @@ class Kinematics:
         solved = [] if self.leg_modes is None else [s.leg.name for s in self.leg_modes.solvers]
         for leg in self.robot.legs:
             if leg.mode is not None and leg.name not in solved:
-                path, line = self.robot.path, leg.line
-                where = f"{path}:{line}: " if path and line else ""
-                raise DescriptionError(
-                    f"{where}leg {shown(leg.name)!r}, mode: {shown(leg.mode)!r} names a working "
-                    "mode, but this leg has no closed-form inverse kinematics, whose solutions "
-                    'the modes name (docs/conventions.md, "Closed-form legs")'
+                raise legs.mode_error(
+                    self.robot,
+                    leg,
+                    f"{shown(leg.mode)!r} names a working mode, but this leg has no "
+                    "closed-form inverse kinematics, whose solutions the modes name "
+                    '(docs/conventions.md, "Closed-form legs")',
                 )
         names = [leg.name for leg in self.robot.legs]
         return [names.index(n) for n in solved]

@@ -73,7 +73,7 @@ from gcasing.text import shown
 if TYPE_CHECKING:
     from gcasing.kinematics import Kinematics
 
-__all__ = ["ClosedForm", "closed_form", "leg_modes"]
+__all__ = ["ClosedForm", "closed_form", "leg_modes", "mode_error"]
 
 _GEOMETRY_TOL = 1e-9  # relative to the length scale (points) or absolute (unit vectors)
 _ROOT_TOL = 1e-12  # a discriminant above -this (relative) is a double root, not none
@@ -639,14 +639,11 @@ class ClosedForm:
         if leg.mode is None:
             return reference
         if leg.mode not in solver.modes:
-            known = f"(this leg's working modes: {', '.join(solver.modes)})"
-            if self.robot.path and leg.line:
-                raise InvalidValueError(
-                    f"{self.robot.path}:{leg.line}: leg {shown(leg.name)!r}, mode: unknown "
-                    f"working mode {shown(leg.mode)!r} {known}"
-                )
-            raise GcasingError(  # set for one run (--mode)
-                f"--mode {shown(leg.name)}={shown(leg.mode)}: unknown working mode {known}"
+            raise mode_error(
+                self.robot,
+                leg,
+                f"unknown working mode {shown(leg.mode)!r} (this leg's working modes: "
+                f"{', '.join(solver.modes)})",
             )
         return solver.modes.index(leg.mode)
 
@@ -900,6 +897,16 @@ class ClosedForm:
             # The chosen solution's distance from q itself.
             same &= self._nearest(columns, block, ok, q)[1][best, rows] <= 1e-9
         return same
+
+
+def mode_error(robot: Robot, leg: Leg, problem: str) -> GcasingError:
+    """The one-line error of a leg's ``mode``: at its line of the description, or, for a
+    mode set for one run (``--mode``, no line), naming the option."""
+    if leg.line is None:
+        return GcasingError(f"--mode {shown(leg.name)}={shown(leg.mode or '')}: {problem}")
+    return InvalidValueError(
+        problem, file=robot.path, line=leg.line, element=f"leg {shown(leg.name)!r}, mode"
+    )
 
 
 def leg_modes(kinematics: Kinematics) -> ClosedForm | None:

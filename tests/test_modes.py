@@ -304,3 +304,34 @@ def test_scan_all_modes_scans_every_combination_as_check_all_modes_sees_each_pos
     assert len(seen) == 8
     refused = _cli("scan", str(ROBOTS / "3-rps.yaml"), *ranges, "--all-modes", "--plot", "m.png")
     assert refused.returncode == 2 and "--all-modes" in refused.stderr
+
+
+def test_a_mode_the_file_gives_badly_is_one_line_at_its_line(tmp_path: Path) -> None:
+    """A `mode:` the leg does not have, or on a leg without a closed form, is one line
+    naming the file, the line and the leg (docs/robot-format.md's form), exit 2."""
+    rps = (ROBOTS / "3-rps.yaml").read_text(encoding="utf-8")
+    bad = tmp_path / "rps.yaml"
+    bad.write_text(
+        rps.replace("        end: spherical\n", "        end: spherical\n        mode: elbow+\n")
+    )
+    line = 1 + rps.splitlines().index('      - name: "leg{i}"')  # the pattern's leg
+    done = _cli("check", str(bad))
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert done.stderr == (
+        f"gcasing: {bad}:{line}: leg 'leg1', mode: unknown working mode 'elbow+' "
+        "(this leg's working modes: slider+, slider-)\n"
+    )
+    smg = (ROBOTS / "mcgill-smg.yaml").read_text(encoding="utf-8")
+    plain = tmp_path / "smg.yaml"
+    plain.write_text(
+        "\n".join(x for x in smg.splitlines() if not x.startswith("motion:")).replace(
+            "  - name: leg1\n", "  - name: leg1\n    mode: elbow+\n"
+        )
+    )
+    done = _cli("check", str(plain))
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert (
+        done.stderr.startswith(f"gcasing: {plain}:")
+        and "leg 'leg1', mode: 'elbow+'" in done.stderr
+    )
+    assert "no closed-form inverse kinematics" in done.stderr
