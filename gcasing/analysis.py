@@ -103,12 +103,6 @@ class PoseResult:
     assembly_mode: str | None = None
 
     @property
-    def modes_text(self) -> str:
-        """The working modes as one CSV field: ``leg=mode`` joined by ``;`` (legs without
-        a named mode left out; empty when no leg has one)."""
-        return modes_text(self.modes)
-
-    @property
     def kind(self) -> str:
         if self.status == "invalid":
             return "invalid"

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 
 from gcasing.errors import GcasingError
@@ -79,9 +80,7 @@ def every_mode(robot: Robot) -> list[dict[str, str]]:
         )
     legs = [s.leg.name for s in forms.solvers]
     choices = [s.modes for s in forms.solvers]
-    count = 1
-    for c in choices:
-        count *= len(c)
+    count = math.prod(len(c) for c in choices)
     if count > MAX_MODE_COMBINATIONS:
         raise GcasingError(
             f"--all-modes: {shown(robot.name)} has {count} combinations of working modes "

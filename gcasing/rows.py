@@ -59,6 +59,8 @@ CSV_FIXED = (
 ASSEMBLY_MODES = {1: "reference", -1: "other"}
 """A row's ``assembly`` field by the sign of its aspect against the reference pose's
 (:func:`gcasing.analysis.aspect_signs`); none where it is 0."""
+_ASSEMBLY_CODES = {mode: code for code, mode in ASSEMBLY_MODES.items()}
+_ASSEMBLY_TEXT = np.array([None, "reference", "other"], dtype=object)  # by code 0, 1, -1
 REGULAR_REASON = "the governing lines are independent"
 
 
@@ -266,6 +268,23 @@ class RowBlock:
     def _assembly(self, i: int) -> str | None:
         return None if self.aspect is None else ASSEMBLY_MODES.get(int(self.aspect[i]))
 
+    def dets(self) -> FloatArray:
+        """Every row's signed det in grid order: NaN where it has none."""
+        det = np.where(self.regular, self.det, np.nan)
+        for i, r in self.others.items():
+            if r.status == "assembled" and r.det is not None:
+                det[i] = r.det
+        return det
+
+    def aspects(self) -> npt.NDArray[np.int8]:
+        """Every row's assembly mode as a code of :data:`ASSEMBLY_MODES` (0: none)."""
+        out = np.zeros(len(self), dtype=np.int8)
+        if self.aspect is not None:
+            out[self.regular] = self.aspect[self.regular]
+        for i, r in self.others.items():
+            out[i] = _ASSEMBLY_CODES.get(getattr(r, "assembly_mode", None) or "", 0)
+        return out
+
     def rows(self) -> list[Any]:
         """Every row of the block as an object, in order."""
         return [self.row(i) for i in range(len(self))]
@@ -336,7 +355,7 @@ class RowBlock:
         """What a singularity map draws of this block's rows (see :class:`PlotData`)."""
         n = len(self)
         reg = self.regular
-        det = np.where(reg, self.det, np.nan)
+        det = self.dets()
         names = self.condition_names()
         conditions = {}
         for name in names:
@@ -349,8 +368,6 @@ class RowBlock:
             kinds[i] = r.kind
             if r.status != "assembled":
                 continue
-            if r.det is not None:
-                det[i] = r.det
             for name, (_, unit) in r.conditions().items():
                 conditions[name][i] = unit
         return PlotData(measure, self.plot_values(measure), det, conditions, kinds)
@@ -384,7 +401,7 @@ class RowBlock:
                     columns.append(written[id(column)])
             columns += [[_quoted(self.case)] * len(reg), [_quoted("")] * len(reg)]
             columns.append([_quoted(shown(modes_text(self.modes)))] * len(reg))
-            columns.append([self._assembly(i) or "" for i in reg.tolist()])
+            columns.append([t or "" for t in _ASSEMBLY_TEXT[self.aspects()[reg]].tolist()])
             for i, line in zip(
                 reg.tolist(), map(",".join, zip(*columns, strict=True)), strict=True
             ):
@@ -417,11 +434,7 @@ class RowBlock:
             return out
 
         conditions = {i: r.conditions() for i, r in others}
-        assembly = np.array(
-            [self._assembly(i) if reg[i] else None for i in range(n)], dtype=object
-        )
-        for i, r in others:
-            assembly[i] = getattr(r, "assembly_mode", None)
+        assembly = _ASSEMBLY_TEXT[self.aspects()]
 
         def condition(name: str, part: int) -> FloatArray:
             column = self.conditions[name][part] if name in self.conditions else None
@@ -526,21 +539,6 @@ def _quoted(text: str) -> str:
     return buffer.getvalue()
 
 
-def block_task(
-    block: RowBlock,
-    i: int,
-    previous: tuple[int, float, str | None, dict[str, float]] | None = None,
-) -> dict[str, float]:
-    """Row ``i``'s task coordinates (``i = -1``: the row before the block, ``previous``'s)."""
-    if i < 0:
-        assert previous is not None
-        return previous[3]
-    row = block.others.get(i) if not block.regular[i] else None
-    if row is not None:
-        return dict(row.task)
-    return dict(zip(block.task_names, block.task[i].tolist(), strict=True))
-
-
 class Tally:
     """Counts, smallest margin and failing rows of a scan, block by block.
 
@@ -569,7 +567,7 @@ class Tally:
         """Neighbouring rows (as for ``crossings``) in the reference and the other
         assembly mode: an actuation singularity crossed between them."""
         self.crossed: list[tuple[dict[str, float], dict[str, float]]] = []
-        self._last: tuple[int, float, str | None, dict[str, float]] | None = None
+        self._last: tuple[int, float, int, dict[str, float]] | None = None  # the row before
 
     def add(self, block: RowBlock) -> None:
         """Count the rows of ``block``."""
@@ -607,42 +605,27 @@ class Tally:
         before it) across which det or the assembly mode changes sign."""
         assert self.line is not None
         n = len(block)
-        det = np.where(block.regular, block.det, np.nan)
-        assembly: list[str | None] = [
-            block._assembly(i) if block.regular[i] else None for i in range(n)
-        ]
-        for i, r in block.others.items():
-            if r.status == "assembled" and r.det is not None:
-                det[i] = r.det
-            assembly[i] = getattr(r, "assembly_mode", None)
-        previous = self._last
-        for i in range(n):
-            index = block.start + i
-            here: tuple[int, float, str | None, dict[str, float]] = (
-                index,
-                float(det[i]),
-                assembly[i],
-                {},
-            )
-            if previous is not None and previous[0] == index - 1 and index % self.line:
-                a, b = previous[1], here[1]
-                if np.isfinite(a) and np.isfinite(b) and a * b < 0:
-                    self.crossings += 1
-                    if len(self.crossed) < 10:
-                        self.crossed.append(
-                            (block_task(block, i - 1, previous), block_task(block, i))
-                        )
-                if {previous[2], here[2]} == {"reference", "other"}:
-                    self.assembly_changes += 1
-            previous = here
-        if n:
-            last = n - 1
-            self._last = (
-                block.start + last,
-                float(det[last]),
-                assembly[last],
-                block_task(block, last),
-            )
+        if not n:
+            return
+        det, aspect = block.dets(), block.aspects()
+        index = block.start + np.arange(n)
+        last = self._last
+        joined = last is not None and last[0] == block.start - 1
+        if joined:
+            assert last is not None
+            det, aspect = np.r_[last[1], det], np.r_[np.int8(last[2]), aspect]
+            index = np.r_[last[0], index]
+        neighbours = index[1:] % self.line != 0
+        crossing = neighbours & (det[:-1] * det[1:] < 0)  # NaN compares false
+        self.crossings += int(np.count_nonzero(crossing))
+        self.assembly_changes += int(
+            np.count_nonzero(neighbours & (aspect[:-1].astype(int) * aspect[1:] == -1))
+        )
+        for k in np.flatnonzero(crossing)[: max(0, 10 - len(self.crossed))].tolist():
+            i = k + 1 - int(joined)  # the later pose's row in the block
+            before = last[3] if i == 0 and last is not None else block.row(i - 1).task
+            self.crossed.append((dict(before), dict(block.row(i).task)))
+        self._last = (int(index[-1]), float(det[-1]), int(aspect[-1]), block.row(n - 1).task)
 
     def add_rows(self, rows: Iterable[Any], task_names: Sequence[str]) -> Tally:
         """Count row objects; returns the tally."""

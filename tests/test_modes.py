@@ -221,6 +221,13 @@ def test_a_scan_reports_each_crossing_of_the_3upu_constraint_cylinder() -> None:
         assert min(radii) < 0.3 < max(radii)
     modes = {r["modes"]["leg1"] for r in json.loads(scanned.stdout)["results"]}
     assert modes == {"U-"}
+    # A line along the first axis, whose neighbours sit in different slabs (blocks).
+    along = _scan_3upu("x=-0.41:0.39:9", "y=0.013:0.013:1", "z=0.3:0.3:1")
+    summary = json.loads(along.stdout)["summary"]
+    assert summary["crossings"] == 2
+    for pair in summary["crossed"]:
+        radii = [np.hypot(pair[k]["x"], pair[k]["y"]) for k in ("from", "to")]
+        assert min(radii) < 0.3 < max(radii)
 
 
 @pytest.mark.parametrize(
