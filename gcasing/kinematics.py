@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing import legs
 from gcasing._arrays import FloatArray
@@ -252,13 +253,29 @@ class Kinematics:
         form, or where ``q`` is none of its solutions."""
         if self.leg_modes is None:
             return self._modes_by_leg(None)
-        index, gap = self.leg_modes.identify(pose[None], q[None])
-        labels = self.leg_modes.mode_names(index[0])
+        index = self.mode_indices(pose[None], q[None])[0]
         return self._modes_by_leg(
             tuple(
-                label if g <= _MODE_GAP else None for label, g in zip(labels, gap[0], strict=True)
+                s.modes[k] if k >= 0 else None
+                for s, k in zip(self.leg_modes.solvers, index.tolist(), strict=True)
             )
         )
+
+    def mode_indices(self, pose: FloatArray, q: FloatArray) -> npt.NDArray[np.intp]:
+        """The working mode (N, solvers) of each solver's leg of ``self.leg_modes`` at
+        configurations ``q`` (N, nq) of full platform poses ``pose`` (N, 6): the index of
+        the closed-form solution ``q`` is, to 1e-6 in the distance of
+        :meth:`gcasing.legs.ClosedForm.identify`; -1 where it is none of them."""
+        assert self.leg_modes is not None
+        index, gap = self.leg_modes.identify(pose, q)
+        return np.asarray(np.where(gap <= _MODE_GAP, index, -1), dtype=np.intp)
+
+    def in_declared_modes(self, pose: FloatArray, q: FloatArray) -> npt.NDArray[np.bool_]:
+        """Where configurations ``q`` (N, nq) at poses ``pose`` (N, 6) have every leg that
+        names its working modes in its declared one (:attr:`declared_modes`)."""
+        if self.leg_modes is None:
+            return np.ones(len(q), dtype=bool)
+        return np.asarray(np.all(self.mode_indices(pose, q) == self.leg_modes.mode, axis=1))
 
     def _in_mode(self, result: Assembly, tol: float) -> Assembly:
         """``result`` (a numeric solve) with its working modes named; where a leg is in

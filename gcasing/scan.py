@@ -1141,20 +1141,11 @@ class _Walker:
         out[at] = (
             np.asarray(again.ok, dtype=bool)
             & self._same_joints(again.q, again.pose, q, pose)
-            & self._in_declared_modes(q, pose)
+            # A numeric solve can reach another working mode: such a pose goes per pose,
+            # which solves it in the declared mode or says why not.
+            & self.evaluator.kinematics.in_declared_modes(pose, q)
         )
         return out
-
-    def _in_declared_modes(self, q: FloatArray, pose: FloatArray) -> BoolArray:
-        """Where configurations ``q`` (N, nq) at poses ``pose`` (N, 6) have every leg that
-        names its working modes in its declared one (a numeric solve can reach another:
-        such a pose goes per pose, which solves it in the declared mode or says why not)."""
-        kinematics = self.evaluator.kinematics
-        forms = kinematics.leg_modes
-        if forms is None:
-            return np.ones(len(q), dtype=bool)
-        index, gap = forms.identify(pose, q)
-        return np.asarray(np.all((index == forms.mode) & (gap <= 1e-6), axis=1), dtype=bool)
 
     def _state_pose(self) -> FloatArray:
         """The platform pose of the walk's last assembled pose (the reference's before any)."""
