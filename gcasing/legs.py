@@ -611,7 +611,10 @@ class ClosedForm:
         self._layout = {pj.joint.name: pj for pj in kinematics.joints}
         self._columns: dict[tuple[str, ...], _Columns] = {}
         self._leg_columns: dict[int, _Columns] = {}  # each solver's, once it has solved
-        self.reference_modes = self._reference_modes(kinematics.reference_q())
+        reference = self.robot.reference[None]
+        self.reference_modes = tuple(
+            self.identify(reference, kinematics.reference_q()[None])[0][0].tolist()
+        )
         """Each solver's solution (an index into its ``modes``) that is the reference
         configuration at the reference pose: its working mode there."""
         self.mode = np.array(
@@ -623,15 +626,6 @@ class ClosedForm:
         )
         """The working mode each solver's leg is solved in: the description's ``mode``
         of the leg, or the reference's (:attr:`reference_modes`)."""
-
-    def _reference_modes(self, q_ref: FloatArray) -> tuple[int, ...]:
-        platform = _Platform.of(self.robot.reference[None], self.robot.reference)
-        found = []
-        for solver in self.solvers:
-            columns, block, ok = self._solutions(solver, platform)
-            cost = self._nearest(columns, block, ok, q_ref[None])[1][:, 0]
-            found.append(int(np.argmin(cost)))
-        return tuple(found)
 
     def _declared(self, solver: _LegSolver, reference: int) -> int:
         """The index of the leg's declared working mode (``Leg.mode``), else ``reference``."""
@@ -745,7 +739,7 @@ class ClosedForm:
         An angle is written as ``start``'s plus the wrapped difference (mod 2π), so that
         joint values are continuous along a path.
         """
-        pose, settled = self.free_coordinates(pose, start, modes)
+        pose, settled = self.free_coordinates(pose, modes)
         q, ok_legs = self.place(pose, start, solutions, modes)
         return q, pose, ok_legs, settled
 
@@ -776,13 +770,12 @@ class ClosedForm:
         return q, ok_legs
 
     def free_coordinates(
-        self, pose: FloatArray, start: FloatArray, modes: npt.NDArray[np.intp] | None = None
+        self, pose: FloatArray, modes: npt.NDArray[np.intp] | None = None
     ) -> tuple[FloatArray, BoolArray]:
         """The free pose coordinates (``self.free``; none when the task fixes the pose) of
         poses (N, 6), solved from theirs so that every leg's conditions vanish, each leg
         in its working mode (:attr:`mode`, or ``modes`` (N, solvers)). Returns the poses
-        and ``settled`` (N,); ``start`` (N, nq) is not used (the signature of
-        :meth:`solve`).
+        and ``settled`` (N,).
 
         Newton's method on the m = len(free) conditions (:class:`_LegSolver`) in the
         free coordinates (lengths over the length scale, angles), with their analytic

@@ -792,7 +792,7 @@ def test_the_small_solve_starts_from_the_start_pose() -> None:
     got = kin.assemble({"z": 0.42, "rx": 0.2, "ry": -0.15})
     assert np.max(np.abs(got.pose[robot.free_pose()])) > 1e-3
     assert np.array_equal(kin.legs.task_pose(got.pose[None])[0], got.pose)
-    pose, settled = kin.legs.free_coordinates(got.pose[None], got.q[None])
+    pose, settled = kin.legs.free_coordinates(got.pose[None])
     assert settled[0] and np.array_equal(pose[0], got.pose)
     upu = Kinematics(load(ROBOTS_DIR / "3-upu.yaml")).legs
     assert upu is not None and upu.free == []
