@@ -518,6 +518,22 @@ def _plane_condition(
     return conditions
 
 
+def _turned_slider(
+    w: FloatArray, u: FloatArray, arm_p: FloatArray, now: FloatArray
+) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """An R (axis ω = ``w``) then a slider (``u``, normal to ω) carrying a point from
+    ``arm_p`` (its reference offset from the R axis, normal to ω) to ``now`` (N, 3),
+    both relative to a point of the axis: B = A + Rot(ω, θ) (B0 − A + s u) (product of
+    exponentials). In the plane normal to ω, |(B0 − A)' + s u| = |(B − A)'| (the slider's
+    line meets the circle of radius |(B − A)'| about the axis: two roots, the larger
+    first), then θ by subproblem 1. Returns θ, s (2, N) and ``ok`` (2, N)."""
+    now_p = now - _dot(now, w)[:, None] * w
+    s, ok = _slider_under_sphere(
+        u, np.broadcast_to(-arm_p, now.shape), np.linalg.norm(now_p, axis=1)
+    )  # (2, N)
+    return _subproblem1(w, arm_p + s[..., None] * u, now_p), s, ok
+
+
 def _rps_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``R P`` to a spherical end on the base, the slider normal to the R axis (3-RPS)."""
     found = _one_chain(leg, [JointType.R, JointType.P], True)
@@ -532,15 +548,7 @@ def _rps_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     arm_p = arm - (arm @ w) * w  # B0 − A normal to the R axis
 
     def candidates(platform: _Platform) -> Candidates:
-        # B = A + Rot(ω, θ) (B0 − A + s u) (product of exponentials, R then P): in the
-        # plane normal to ω, |(B0 − A)' + s u| = |(B − A)'| (the slider's line meets the
-        # circle of radius |(B − A)'| about the axis), then θ by subproblem 1.
-        now = platform.point(centre) - pivot.point
-        now_p = now - _dot(now, w)[:, None] * w
-        s, ok = _slider_under_sphere(
-            u, np.broadcast_to(-arm_p, now.shape), np.linalg.norm(now_p, axis=1)
-        )  # (2, N)
-        theta = _subproblem1(w, arm_p + s[..., None] * u, now_p)
+        theta, s, ok = _turned_slider(w, u, arm_p, platform.point(centre) - pivot.point)
         return {pivot.name: theta[..., None], slider.name: s[..., None]}, ok
 
     conditions = _plane_condition(w, pivot.point, centre, robot.length_scale)

@@ -70,10 +70,10 @@ from gcasing.legs import (
     _one_chain,
     _Platform,
     _rotation_angle_about,
-    _slider_under_sphere,
     _subproblem1,
     _subproblem2,
     _subproblem3,
+    _turned_slider,
 )
 from gcasing.model import Joint, JointType, Leg, Robot, rotations_about
 
@@ -125,15 +125,9 @@ def _rpr_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
 
     def candidates(platform: _Platform) -> Candidates:
         # C = A + Rot(ω, θ) (C0 − A + s u) (R, P; the last R keeps its own axis point):
-        # in the plane |(C0 − A)' + s u| = |(C − A)'|, the slider's line meeting the
-        # circle of that radius about A; ℓ = (C0 − A)'·u + s = ±√(discriminant), the
-        # larger root first (length+). Then θ by subproblem 1, the last angle from
-        # Rot(ω, θ) Rot(ω_top, θ_top) = R_rel.
-        now_p = _normal(platform.point(top.point) - base.point, w)
-        s, ok = _slider_under_sphere(
-            u, np.broadcast_to(-arm_p, now_p.shape), np.linalg.norm(now_p, axis=1)
-        )  # (2, N)
-        theta = _subproblem1(w, arm_p + s[..., None] * u, now_p)
+        # ℓ = (C0 − A)'·u + s = ±√(discriminant), the larger root first (length+); then
+        # the last angle from Rot(ω, θ) Rot(ω_top, θ_top) = R_rel.
+        theta, s, ok = _turned_slider(w, u, arm_p, platform.point(top.point) - base.point)
         rest = np.swapaxes(rotations_about(w, theta), -1, -2) @ platform.relative
         values = {
             base.name: theta[..., None],
@@ -237,7 +231,7 @@ class _Arm:
         return pick[0], pick[1], ok, pick[2]
 
 
-def _planar_arm(leg: Leg, robot: Robot, types: list[JointType]) -> tuple[Joint, ...] | None:
+def _planar_arm(leg: Leg, types: list[JointType]) -> tuple[Joint, ...] | None:
     """The joints of a leg of ``types`` (all R) to the platform frame, its axes parallel."""
     found = _one_chain(leg, types, False)
     if found is None:
@@ -254,7 +248,7 @@ def _planar_conditions(robot: Robot, axis: FloatArray) -> tuple[Conditions | Non
 
 def _rrr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``R R R`` to the platform frame, the three axes along z (planar 3-RRR)."""
-    joints = _planar_arm(leg, robot, [JointType.R] * 3)
+    joints = _planar_arm(leg, [JointType.R] * 3)
     if joints is None:
         return None
     first, second, third = joints
@@ -286,7 +280,7 @@ def _rr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     """``R R`` to the platform frame, the two axes along z: a 2R arm whose distal link is
     the platform (the five-bar's first leg), its end point the platform's reference
     point; one condition, the platform's turn about ω equal to the distal link's."""
-    joints = _planar_arm(leg, robot, [JointType.R] * 2)
+    joints = _planar_arm(leg, [JointType.R] * 2)
     if joints is None:
         return None
     first, second = joints

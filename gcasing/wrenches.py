@@ -743,11 +743,10 @@ def free_coordinate_sigma(rows: FloatArray, pose: FloatArray, free: Sequence[int
     about the platform point (:func:`normalised`), do on unit rates of the ``free``
     coordinates at poses (N, 6) (:func:`gcasing.model.pose_twists`, rotations about the
     platform point): 1 where there are none or the rows are fewer (they cannot fix them:
-    not this test's to judge). Where it
-    vanishes with the governing lines independent, some rate of the task coordinates
-    needs an unbounded rate of a free coordinate: the task point at the edge of its
-    reach (a five-bar whose platform is its first leg's distal link, that leg
-    stretched), the task's serial singularity."""
+    not this test's to judge). Where it vanishes with the governing lines independent,
+    some rate of the task coordinates needs an unbounded rate of a free coordinate: the
+    task point at the edge of its reach (a five-bar whose platform is its first leg's
+    distal link, that leg stretched), the task's serial singularity."""
     n = pose.shape[0]
     if not free or rows.shape[1] < len(free):
         return np.ones(n)
