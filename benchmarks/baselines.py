@@ -5,7 +5,7 @@ Delta-linear and the Orthoglide, each baseline solves the legs' inverse kinemati
 in closed form, builds the paper's 6 x 6 inverse Jacobian (constraint rows, then
 actuation rows) and returns ``|det|`` and ``sigma_min / sigma_max`` from numpy's
 batched ``det`` and SVD. Nothing of gcasing's kinematics or wrenches is used: the
-geometry is the numbers of ``gcasing.loader.expand(path)`` (joint points, axes,
+geometry is the numbers of ``gcasing.model.loader.expand(path)`` (joint points, axes,
 attachments, rod and link lengths) and the rows follow docs/conventions.md:
 
 - a force along unit ``s`` through ``x`` is the row ``[s; (x - p) x s / L]``, a couple
@@ -195,8 +195,8 @@ BASELINES: dict[str, tuple[Callable[[dict[str, Any]], dict[str, Any]], Any]] = {
 
 
 def geometry(name: str) -> dict[str, Any]:
-    """The baseline's numbers of ``robots/<name>.yaml`` (via ``gcasing.loader.expand``)."""
-    from gcasing.loader import expand
+    """The baseline's numbers of ``robots/<name>.yaml`` (via ``gcasing.model.loader.expand``)."""
+    from gcasing.model.loader import expand
 
     read, _ = BASELINES[name]
     return read(expand(ROOT / "robots" / f"{name}.yaml"))

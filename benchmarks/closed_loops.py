@@ -14,11 +14,11 @@ line, it runs the real command line, ``gcasing check FILE`` in a fresh process
 keeps it), ``--runs`` times after one warm-up, and prints the exit code, the median
 and the slowest wall time. Then, for the slowest file, one in-process run split by
 phase — ``import`` (``import gcasing.cli`` and every import done during the command,
-pinocchio's included), ``read`` (:func:`gcasing.loops.read_loop_model`), ``mount``
-(:func:`gcasing.loops.mount` at the file's configuration and at each pose),
-``generic ranks`` (:func:`gcasing.loopsing.generic_ranks`, its own mountings
-included), ``verdict`` (:func:`gcasing.loopsing.loop_verdict`), ``topology`` (the
-derived robot: :func:`gcasing.topology.find_topology`, ``sub_mechanism``, ``gca_walk``)
+pinocchio's included), ``read`` (:func:`gcasing.model.loops.read_loop_model`), ``mount``
+(:func:`gcasing.model.loops.mount` at the file's configuration and at each pose),
+``generic ranks`` (:func:`gcasing.verdict.loopsing.generic_ranks`, its own mountings
+included), ``verdict`` (:func:`gcasing.verdict.loopsing.loop_verdict`), ``topology`` (the
+derived robot: :func:`gcasing.model.topology.find_topology`, ``sub_mechanism``, ``gca_walk``)
 and the rest (option parsing, output) — each phase's time counted once, however its
 calls nest (an import during a phase is the import's), and the ten functions of
 largest own time from :mod:`cProfile`. The machine is shared: compare figures from one
@@ -165,16 +165,16 @@ def split(path: Path) -> dict[str, float]:
     try:
         sys.path.insert(0, str(ROOT))
         import gcasing.cli
-        import gcasing.loops
-        import gcasing.loopsing
-        import gcasing.topology
+        import gcasing.model.loops
+        import gcasing.model.topology
+        import gcasing.verdict.loopsing
 
-        phases.wrap(gcasing.loops, "read_loop_model", "read")
-        phases.wrap(gcasing.loopsing, "mount", "mount")
-        phases.wrap(gcasing.loopsing, "generic_ranks", "generic ranks")
-        phases.wrap(gcasing.loopsing, "loop_verdict", "verdict")
+        phases.wrap(gcasing.model.loops, "read_loop_model", "read")
+        phases.wrap(gcasing.verdict.loopsing, "mount", "mount")
+        phases.wrap(gcasing.verdict.loopsing, "generic_ranks", "generic ranks")
+        phases.wrap(gcasing.verdict.loopsing, "loop_verdict", "verdict")
         for name in ("find_topology", "sub_mechanism", "gca_walk"):
-            phases.wrap(gcasing.topology, name, "topology")
+            phases.wrap(gcasing.model.topology, name, "topology")
         with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):
             gcasing.cli.app(["check", str(path)])
     finally:

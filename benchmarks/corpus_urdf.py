@@ -52,7 +52,7 @@ def _check(urdf: Path) -> tuple[int, float, dict[str, Any] | None, str]:
 def _oracle(urdf: Path) -> tuple[str, str, str]:
     """(gcasing rank, oracle rank, agree) at the mounted configuration."""
     from gcasing.errors import GcasingError
-    from gcasing.loops import mount, read_loop_model
+    from gcasing.model.loops import mount, read_loop_model
     from tests import pin_constraints_oracle as oracle
 
     try:

@@ -35,7 +35,7 @@ GRIDS = {
 
 
 def _home(robot: str) -> dict[str, float]:
-    from gcasing.loader import load
+    from gcasing.model.loader import load
 
     r = load(ROOT / "robots" / f"{robot}.yaml")
     return r.home_task()

@@ -28,7 +28,7 @@ then the ratios issue #14 names (scan/baseline, scan/det-rate, 2 workers/1 worke
 a cProfile of one in-process ``--workers 1`` scan per robot (``--profile-side`` grid),
 as shares of the profiled time by what the code does: closure solve
 (``BatchKinematics.solve``), batched verdicts (``BatchEvaluator._verdicts``), the
-per-pose path (every ``gcasing.analysis`` call: home, structure, poses left aside), CSV
+per-pose path (every ``gcasing.verdict.analysis`` call: home, structure, poses left aside), CSV
 text and writes, file load, and the rest (grid, rows, orientation, pipeline, CLI). A
 share counts a function's time once, however deeply it nests within its category. The
 machine is shared: compare ratios from one run.
@@ -162,13 +162,16 @@ def check_seconds(repeats: int = 5, *, bytecode: bool = True) -> list[float]:
 
 Key = tuple[str, int, str]
 CATEGORIES: list[tuple[str, Callable[[Key], bool]]] = [
-    ("closure solve", lambda k: k[0].endswith("gcasing/batch.py") and k[2] == "solve"),
-    ("batched verdicts", lambda k: k[0].endswith("gcasing/scan.py") and k[2] == "_verdicts"),
-    ("per-pose path", lambda k: k[0].endswith("gcasing/analysis.py")),
+    ("closure solve", lambda k: k[0].endswith("gcasing/kinematics/batch.py") and k[2] == "solve"),
+    (
+        "batched verdicts",
+        lambda k: k[0].endswith("gcasing/engine/scan.py") and k[2] == "_verdicts",
+    ),
+    ("per-pose path", lambda k: k[0].endswith("gcasing/verdict/analysis.py")),
     (
         "CSV text and writes",
         lambda k: (
-            (k[0].endswith("gcasing/rows.py") and k[2] in ("csv_lines", "csv_header"))
+            (k[0].endswith("gcasing/io/rows.py") and k[2] in ("csv_lines", "csv_header"))
             or k[2]
             in (
                 "<method 'writerow' of '_csv.writer' objects>",
@@ -177,13 +180,13 @@ CATEGORIES: list[tuple[str, Callable[[Key], bool]]] = [
             )
         ),
     ),
-    ("file load", lambda k: k[0].endswith("gcasing/loader.py") and k[2] == "load"),
+    ("file load", lambda k: k[0].endswith("gcasing/model/loader.py") and k[2] == "load"),
 ]
 
 
 def profile(name: str, side: int, path: Path) -> tuple[float, dict[str, float]]:
     """cProfile of one ``--workers 1`` scan in this process: total seconds, shares."""
-    import gcasing.scan  # noqa: F401  (imported before: the profile is of the scan)
+    import gcasing.engine.scan  # noqa: F401  (imported before: the profile is of the scan)
     from gcasing.cli import app
 
     with tempfile.TemporaryDirectory() as tmp:

@@ -95,9 +95,9 @@ def end_to_end(name: str, side: int, workers: int = 0) -> tuple[float, float, in
 
 
 def per_pose(name: str, side: int, sample: int = 2000) -> float:
-    from gcasing.analysis import Analyzer
-    from gcasing.loader import load
-    from gcasing.poses import grid_from_ranges
+    from gcasing.io.poses import grid_from_ranges
+    from gcasing.model.loader import load
+    from gcasing.verdict.analysis import Analyzer
 
     robot = load(ROOT / "robots" / f"{name}.yaml")
     box = ROBOTS[name]

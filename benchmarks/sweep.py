@@ -6,7 +6,7 @@
 One sweep of Tsai 3-UPUs of base radius ``a`` and platform radius ``b`` (a Latin
 hypercube of ``a`` in [0.20, 0.36], ``b`` in [0.06, 0.18], seed 1), each design gated
 over the segment 0 ≤ x ≤ 0.3 of ``--poses`` poses (y = 0, z = 0.35), run three ways
-by :func:`gcasing.sweep.run_sweep`:
+by :func:`gcasing.engine.sweep.run_sweep`:
 
 (a) in this process (one design after another);
 (b) on two local processes (``--workers 2``; their start, a fork, is timed);
@@ -40,7 +40,7 @@ class Upu:
     def __call__(self, values: Mapping[str, float]) -> Any:
         import yaml
 
-        from gcasing.loader import load_text
+        from gcasing.model.loader import load_text
         from tests import oracles
 
         text = yaml.safe_dump(oracles.upu_description(values["a"], values["b"], 0.35))
@@ -55,8 +55,8 @@ def main() -> None:
 
     from distributed import Client, LocalCluster
 
-    from gcasing.design import Settings, Workspace
-    from gcasing.sweep import csv_fields, lhs_designs, run_sweep
+    from gcasing.engine.sweep import csv_fields, lhs_designs, run_sweep
+    from gcasing.model.design import Settings, Workspace
 
     values = lhs_designs([(0.20, 0.36), (0.06, 0.18)], args.designs, seed=1)
     designs = [{"a": a, "b": b} for a, b in values.tolist()]
@@ -80,7 +80,7 @@ def main() -> None:
         ) as cluster,
         Client(cluster) as client,
     ):
-        client.run(lambda: __import__("gcasing.sweep"))  # imports are not timed
+        client.run(lambda: __import__("gcasing.engine.sweep"))  # imports are not timed
         cluster_rate, rows_cluster = timed(client=client)
     same = rows_here == rows_local == rows_cluster
     print(f"{len(designs)} designs x {args.poses} poses (3-UPU, batched grid path)")

@@ -3,7 +3,7 @@
 The method is Kanaan, Wenger, Caro and Chablat, "Singularity analysis of
 lower-mobility parallel manipulators using Grassmann–Cayley algebra". The
 algebra lives in :mod:`gcasing.screws` (screws and lines in Plücker coordinates)
-and :mod:`gcasing.gca` (brackets, join and meet, the superbracket).
+and :mod:`gcasing.verdict.gca` (brackets, join and meet, the superbracket).
 """
 
 from typing import Any

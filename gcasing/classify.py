@@ -33,15 +33,15 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.gca import (
+from gcasing.model.robot import Robot
+from gcasing.screws import line_from_points, lines_from_points
+from gcasing.verdict.gca import (
     SUPERBRACKET_MONOMIALS,
     eq12s,
     meets_of_planes,
     superbracket,
     superbracket_terms,
 )
-from gcasing.model import Robot
-from gcasing.screws import line_from_points, lines_from_points
 from gcasing.wrenches import CLEAR_RANK, Structure, Verdict, Wrench
 
 __all__ = [
@@ -183,7 +183,7 @@ class Classification:
 # --- the class conditions on stacks -----------------------------------------------------
 #
 # One implementation of each condition: the per-pose classification below evaluates
-# them on stacks of one, the batched scan (gcasing.scan) on stacks of poses.
+# them on stacks of one, the batched scan (gcasing.engine.scan) on stacks of poses.
 
 
 def _triples(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:

@@ -39,9 +39,9 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")
 
 if TYPE_CHECKING:
-    from gcasing.analysis import PoseResult
-    from gcasing.model import Robot
-    from gcasing.rows import PlotData
+    from gcasing.io.rows import PlotData
+    from gcasing.model.robot import Robot
+    from gcasing.verdict.analysis import PoseResult
 
 # click's usage error (typer 0.28 vendors click, older versions import it): found from
 # typer's public BadParameter, so that every version is caught alike.
@@ -338,18 +338,18 @@ def _run(debug: bool, body: Any, root: Path | None = None) -> None:
     """Run ``body``; a GcasingError becomes one stderr line and exit code 2, Ctrl-C one
     line and exit code 130, SIGTERM one line and exit code 143, and a reader closing
     standard output early exit code 141 (as a process stopped by SIGPIPE). However it
-    ends, its temporary files are removed (:func:`gcasing.outputs.session`). Paths
-    written in files may lead into ``root`` (``--root``: :func:`gcasing.inputs.rooted`)."""
-    from gcasing import outputs
+    ends, its temporary files are removed (:func:`gcasing.io.outputs.session`). Paths
+    written in files may lead into ``root`` (``--root``: :func:`gcasing.io.inputs.rooted`)."""
+    from gcasing.io import outputs
 
     with outputs.session():
         _run_body(debug, body, root)
 
 
 def _run_body(debug: bool, body: Any, root: Path | None = None) -> None:
-    from gcasing import inputs
     from gcasing.errors import GcasingError
-    from gcasing.outputs import Terminated
+    from gcasing.io import inputs
+    from gcasing.io.outputs import Terminated
 
     try:
         with inputs.rooted(root):
@@ -392,8 +392,8 @@ def _problem(exc: OSError | ValueError) -> str:
 
 def _overrides(settings: Sequence[str] | None) -> dict[str, float]:
     """``--set NAME=VALUE[,NAME=VALUE...]`` options as a mapping; malformed is bad input."""
-    from gcasing import inputs
     from gcasing.errors import GcasingError
+    from gcasing.io import inputs
 
     out: dict[str, float] = {}
     for option in settings or []:
@@ -433,8 +433,8 @@ def _no_modes(mode: Sequence[str] | None, all_modes: bool = False) -> None:
 
 
 def _load(path: Path, overrides: Mapping[str, float] | None = None) -> Robot:
-    from gcasing.inputs import LOOP_SUFFIXES
-    from gcasing.loader import load
+    from gcasing.io.inputs import LOOP_SUFFIXES
+    from gcasing.model.loader import load
 
     if path.suffix.lower() in LOOP_SUFFIXES:
         from gcasing.errors import DescriptionError
@@ -449,16 +449,16 @@ def _load(path: Path, overrides: Mapping[str, float] | None = None) -> Robot:
 
 def _is_loop_file(path: Path) -> bool:
     """A closed-loop file (.urdf, .xml, .xacro) or a mechanism file naming one
-    (:mod:`gcasing.mechanism`)."""
-    from gcasing.inputs import LOOP_SUFFIXES
-    from gcasing.mechanism import is_mechanism_file
+    (:mod:`gcasing.model.mechanism`)."""
+    from gcasing.io.inputs import LOOP_SUFFIXES
+    from gcasing.model.mechanism import is_mechanism_file
 
     return path.suffix.lower() in LOOP_SUFFIXES or is_mechanism_file(path)
 
 
 @dataclass(frozen=True)
 class _LoopArgs:
-    """What the command line and a mechanism file (:mod:`gcasing.mechanism`) say about
+    """What the command line and a mechanism file (:mod:`gcasing.model.mechanism`) say about
     one closed-loop file: an option given on the command line wins over the file."""
 
     file: Path
@@ -487,7 +487,7 @@ def _loop_args(
 ) -> _LoopArgs:
     """The options for one closed-loop file, read with its mechanism file if it is one
     (a ``margin`` of None: not given on the command line)."""
-    from gcasing.mechanism import is_mechanism_file, read_mechanism
+    from gcasing.model.mechanism import is_mechanism_file, read_mechanism
 
     if not is_mechanism_file(path):
         given = 0.0 if margin is None else margin
@@ -525,17 +525,17 @@ def _loop_args(
 def _loop_session(
     args: _LoopArgs, tolerance: float, closure_tolerance: float | None = None
 ) -> Any:
-    """A closed-loop file read (:mod:`gcasing.loops`) and mounted nearest its
+    """A closed-loop file read (:mod:`gcasing.model.loops`) and mounted nearest its
     configuration (``--configuration``) to ``--closure-tolerance`` (default: the file's
-    printed precision, :mod:`gcasing.precision`), with its generic ranks; with
+    printed precision, :mod:`gcasing.model.precision`), with its generic ranks; with
     ``--base`` or ``--platform`` named, the sub-mechanism of that base and platform
-    alone (:func:`gcasing.topology.sub_mechanism`, actuated by ``--actuated`` when
+    alone (:func:`gcasing.model.topology.sub_mechanism`, actuated by ``--actuated`` when
     given)."""
-    from gcasing.loops import read_loop_model
-    from gcasing.loopsing import LoopSession
-    from gcasing.poses import PoseInputError, _values
-    from gcasing.precision import closure_tolerance as tolerance_of
-    from gcasing.topology import find_topology, sub_mechanism
+    from gcasing.io.poses import PoseInputError, _values
+    from gcasing.model.loops import read_loop_model
+    from gcasing.model.precision import closure_tolerance as tolerance_of
+    from gcasing.model.topology import find_topology, sub_mechanism
+    from gcasing.verdict.loopsing import LoopSession
 
     lm = read_loop_model(args.file, args.loops)
     for warning in lm.warnings:
@@ -549,7 +549,7 @@ def _loop_session(
                 f"declares none ({args.file.name} declares "
                 f"{', '.join(lm.actuator_names)}): give --base"
             )
-        from gcasing.loops import sub_model
+        from gcasing.model.loops import sub_model
 
         lm = sub_model(
             lm, lm.joints, lm.loops, [x.strip() for x in actuated.split(",") if x.strip()]
@@ -595,7 +595,7 @@ def _loop_options(
     command: str, pose: Any = None, poses: Any = None, loops: Path | None = None, **more: Any
 ) -> None:
     """Refuse options a closed-loop file does not take (and --loops for a YAML file)."""
-    from gcasing.poses import PoseInputError
+    from gcasing.io.poses import PoseInputError
 
     if pose or poses is not None:
         raise PoseInputError(
@@ -608,7 +608,7 @@ def _loop_options(
 
 
 def _loop_files_only(paths: list[Path]) -> None:
-    from gcasing.poses import PoseInputError
+    from gcasing.io.poses import PoseInputError
 
     if not all(_is_loop_file(p) for p in paths):
         raise PoseInputError(
@@ -627,7 +627,7 @@ def _yaml_options(
     closure_tolerance: float | None = None,
 ) -> None:
     """Refuse the options of closed-loop files for a robot description (.yaml)."""
-    from gcasing.poses import PoseInputError
+    from gcasing.io.poses import PoseInputError
 
     if keyframe is not None:
         raise PoseInputError("--keyframe is for MJCF closed-loop files (.xml)")
@@ -647,9 +647,9 @@ def _yaml_options(
 
 def _loop_topology(session: Any, args: _LoopArgs) -> tuple[Any, str]:
     """The base/platform/legs of a closed-loop file, or None and the note saying why
-    (:func:`gcasing.loopgroups.topology_or_note`; an error when a base, platform,
+    (:func:`gcasing.verdict.loopgroups.topology_or_note`; an error when a base, platform,
     reference point or task was asked for)."""
-    from gcasing.loopgroups import topology_or_note
+    from gcasing.verdict.loopgroups import topology_or_note
 
     asked = (args.base, args.platform, args.point, args.task)
     return topology_or_note(
@@ -662,8 +662,9 @@ def _loop_topology(session: Any, args: _LoopArgs) -> tuple[Any, str]:
 
 
 def _group_lines(result: Any, detailed: bool) -> list[str]:
-    """The text of one loop group analysed alone (:class:`gcasing.loopgroups.GroupResult`)."""
-    from gcasing.loopsing import pose_lines
+    """The text of one loop group analysed alone
+    (:class:`gcasing.verdict.loopgroups.GroupResult`)."""
+    from gcasing.verdict.loopsing import pose_lines
 
     g, lm, gen = result.group, result.session.model, result.session.generic
     out = [
@@ -686,7 +687,7 @@ def _group_lines(result: Any, detailed: bool) -> list[str]:
 
 def _group_document(result: Any) -> dict[str, Any]:
     """One loop group analysed alone as a JSON document's ``sub_mechanisms`` item."""
-    from gcasing.loopsing import pose_row
+    from gcasing.verdict.loopsing import pose_row
 
     gen, g = result.session.generic, result.group
     rows = [pose_row(p) for p in result.poses]
@@ -710,7 +711,7 @@ def _group_document(result: Any) -> dict[str, Any]:
 
 def _attach_gca(document: dict[str, Any], result: Any) -> None:
     """The derived robot's part of a closed-loop document: its ``topology`` and each
-    pose row's ``gca`` record (a :class:`gcasing.loopgroups.LoopCheck` or
+    pose row's ``gca`` record (a :class:`gcasing.verdict.loopgroups.LoopCheck` or
     ``GroupResult``; nothing without a derived robot)."""
     if result.first is None:
         return
@@ -789,10 +790,10 @@ def _loop_check(
     """``check`` of closed-loop files: the mounted configuration, or each
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
     verdict, and the Grassmann-Cayley result of the derived robot when the file has a
-    platform (:mod:`gcasing.topology`)."""
-    from gcasing.loopgroups import check_session
-    from gcasing.loopsing import GCA_NOTE, session_lines
-    from gcasing.poses import _values
+    platform (:mod:`gcasing.model.topology`)."""
+    from gcasing.io.poses import _values
+    from gcasing.verdict.loopgroups import check_session
+    from gcasing.verdict.loopsing import GCA_NOTE, session_lines
 
     if fmt is Format.github:
         return _loop_scan(
@@ -849,7 +850,7 @@ def _loop_check(
         for line in lines:
             _echo(line)
     if fmt is Format.json:
-        from gcasing import report
+        from gcasing.io import report
 
         payload = documents[0] if len(documents) == 1 else documents
         sys.stdout.write(json_text(report.json_safe(payload), indent=2) + "\n")
@@ -858,8 +859,8 @@ def _loop_check(
 
 def _check_document(args: _LoopArgs, result: Any) -> dict[str, Any]:
     """``check --format json`` of one closed-loop file
-    (:class:`gcasing.loopgroups.LoopCheck`)."""
-    from gcasing.loopsing import session_document
+    (:class:`gcasing.verdict.loopgroups.LoopCheck`)."""
+    from gcasing.verdict.loopsing import session_document
 
     document = session_document(result.session, list(result.poses))
     document["note"] = result.note or "closure-Jacobian verdict and Grassmann-Cayley result"
@@ -929,14 +930,14 @@ def _loop_scan(
 ) -> int:
     """A scan of closed-loop files over a grid of actuator values (``ranges``) or a list
     of them (``pose_list``), each pose mounted nearest a neighbour solved before it
-    (:func:`gcasing.loopsing.grid_poses`), streamed: the rows go to temporary files as
+    (:func:`gcasing.verdict.loopsing.grid_poses`), streamed: the rows go to temporary files as
     they come (standard output's in the temporary folder, ``--out``'s beside it), which
     are copied or renamed once every pose is done — nothing partially written, and
-    memory does not grow with the grid. With a platform (:mod:`gcasing.topology`), the
+    memory does not grow with the grid. With a platform (:mod:`gcasing.model.topology`), the
     derived robot's Grassmann-Cayley result at each closed pose too (in each row,
     ``gca``, and in the table's summary). With ``plot``, the singularity map of a 2-D
-    grid (:func:`gcasing.report.plot_map`, the drawing of robot files) over the
-    actuators, from :func:`gcasing.loopsing.map_row` of each pose, drawn once the rows
+    grid (:func:`gcasing.io.report.plot_map`, the drawing of robot files) over the
+    actuators, from :func:`gcasing.verdict.loopsing.map_row` of each pose, drawn once the rows
     are written."""
     import csv
     from typing import cast
@@ -944,10 +945,11 @@ def _loop_scan(
     from rich.markup import escape
     from rich.progress import Progress
 
-    from gcasing import loopsing, outputs, report
     from gcasing.errors import OutputError
-    from gcasing.loopgroups import gca_passes, gca_walker
-    from gcasing.poses import PoseInputError, _values, grid_from_ranges
+    from gcasing.io import outputs, report
+    from gcasing.io.poses import PoseInputError, _values, grid_from_ranges
+    from gcasing.verdict import loopsing
+    from gcasing.verdict.loopgroups import gca_passes, gca_walker
 
     if measure not in loopsing.LOOP_MEASURES:
         raise PoseInputError(
@@ -1011,7 +1013,7 @@ def _loop_scan(
                     )
             requests: Any = pose_list or []
             if poses_file is not None:
-                from gcasing.poses import read_poses
+                from gcasing.io.poses import read_poses
 
                 # Streamed; its columns must be actuators; a bad row is an invalid pose.
                 requests = read_poses(poses_file, cast("Robot", space))
@@ -1105,7 +1107,7 @@ def _loop_scan(
                             map_rows = []
                     bar.advance(task)
             if plot is not None:
-                from gcasing.rows import PlotData
+                from gcasing.io.rows import PlotData
 
                 map_parts.append(_map_part(map_rows, space, plot_measure))
                 data = PlotData.concatenate(map_parts, plot_measure or "sigma_ratio")
@@ -1162,7 +1164,7 @@ def _loop_scan(
         if out is not None:
             try:
                 if parquet:
-                    from gcasing.parquet import write_sections
+                    from gcasing.io.parquet import write_sections
 
                     partial = write_sections(sections, out.parent, "file")
                 else:
@@ -1190,10 +1192,10 @@ def _loop_scan(
 
 
 def _write_plot(target: Path, draw: Any, *args: Any, **kwargs: Any) -> None:
-    """``--plot``'s map drawn by ``draw`` (:func:`gcasing.report.plot_map` or
-    :func:`~gcasing.report.plot_design_map`) to ``target``, whole or not at all
-    (:func:`gcasing.outputs.write`)."""
-    from gcasing import outputs
+    """``--plot``'s map drawn by ``draw`` (:func:`gcasing.io.report.plot_map` or
+    :func:`~gcasing.io.report.plot_design_map`) to ``target``, whole or not at all
+    (:func:`gcasing.io.outputs.write`)."""
+    from gcasing.io import outputs
 
     kind = target.suffix.lower().lstrip(".")
     outputs.write(
@@ -1205,12 +1207,12 @@ _MAP_BLOCK = 4096  # poses of a closed-loop scan turned into map data at a time
 
 
 def _loop_parquet_rows(session: Any, out: Path | None) -> Any:
-    """The Parquet rows of one closed-loop file's scan (:class:`gcasing.parquet.ParquetRows`
-    with the CSV's columns, typed: :func:`gcasing.loopsing.column_types`), in a
+    """The Parquet rows of one closed-loop file's scan (:class:`gcasing.io.parquet.ParquetRows`
+    with the CSV's columns, typed: :func:`gcasing.verdict.loopsing.column_types`), in a
     temporary file beside ``out``."""
-    from gcasing import loopsing
     from gcasing.errors import OutputError
-    from gcasing.parquet import ParquetRows
+    from gcasing.io.parquet import ParquetRows
+    from gcasing.verdict import loopsing
 
     assert out is not None
     try:
@@ -1223,9 +1225,9 @@ def _loop_parquet_rows(session: Any, out: Path | None) -> Any:
 
 
 def _map_part(rows: list[Any], space: Any, plot_measure: str | None) -> Any:
-    """The map data (:class:`gcasing.rows.PlotData`) of :func:`gcasing.loopsing.map_row`
+    """The map data (:class:`gcasing.io.rows.PlotData`) of :func:`gcasing.verdict.loopsing.map_row`
     rows."""
-    from gcasing.rows import RowBlock
+    from gcasing.io.rows import RowBlock
 
     return RowBlock.from_rows(rows, space.task).plot_data(plot_measure or "sigma_ratio")
 
@@ -1235,7 +1237,7 @@ def _check_loop_plot_measure(session: Any, walker: Any, measure: str) -> None:
     show: ``sigma_ratio`` and ``log-sigma`` are the closure verdict's measure; ``det``,
     ``condition`` and a condition's name need the Grassmann-Cayley result of a derived
     robot (a platform)."""
-    from gcasing.poses import PoseInputError
+    from gcasing.io.poses import PoseInputError
 
     own = ["sigma_ratio", "log-sigma"]
     if measure in own:
@@ -1267,7 +1269,7 @@ class _Outcome:
         keep_failing: int | None,
         plot_measure: str | None = None,
     ) -> None:
-        from gcasing.rows import Tally
+        from gcasing.io.rows import Tally
 
         self.robot = robot
         self.tally = Tally(measure, margin, keep=keep_failing)
@@ -1280,7 +1282,7 @@ class _Outcome:
     @classmethod
     def of(cls, robot: Robot, results: list[Any], measure: str, margin: float) -> _Outcome:
         """The outcome of a list of results (``check``), every row kept."""
-        from gcasing.rows import RowBlock
+        from gcasing.io.rows import RowBlock
 
         outcome = cls(robot, measure, margin, keep_rows=True, keep_failing=None)
         outcome.add(RowBlock.from_rows(results, robot.task))
@@ -1299,8 +1301,8 @@ class _Outcome:
 
     def plot_data(self) -> PlotData:
         """The PlotData of every row so far, in grid order (a map must be asked for)."""
-        from gcasing.poses import PoseInputError
-        from gcasing.rows import PLOT_MEASURES, PlotData
+        from gcasing.io.poses import PoseInputError
+        from gcasing.io.rows import PLOT_MEASURES, PlotData
 
         assert self.plot_measure is not None
         data = PlotData.concatenate(self.plot_parts, self.plot_measure)
@@ -1333,7 +1335,7 @@ def _emit(
 ) -> None:
     """Print the results in ``fmt``; ``stdout_csv`` is the index of the CSV section of
     each outcome that holds its rows for standard output."""
-    from gcasing import report
+    from gcasing.io import report
 
     if fmt is Format.json:
         documents = [
@@ -1420,7 +1422,7 @@ def _requests(
     """("task" | "actuators" | "error", value) items in the order given. A malformed
     ``--pose`` or ``--actuators`` is bad input (PoseInputError, exit code 2); a bad row
     of a pose file is an "error" item, reported on its row."""
-    from gcasing.poses import PoseInputError, parse_actuators, parse_pose, read_poses
+    from gcasing.io.poses import PoseInputError, parse_actuators, parse_pose, read_poses
 
     items: list[tuple[str, Any]] = [
         ("task", parse_pose(t, robot, what="--pose")) for t in poses or []
@@ -1437,7 +1439,7 @@ def _requests(
 
 def _with_modes(robot: Robot, mode: Sequence[str] | None) -> Robot:
     """``robot`` with ``--mode LEG=MODE`` applied (bad input: exit 2)."""
-    from gcasing.modes import parse_modes, with_modes
+    from gcasing.kinematics.modes import parse_modes, with_modes
 
     return with_modes(robot, parse_modes(mode))
 
@@ -1445,7 +1447,7 @@ def _with_modes(robot: Robot, mode: Sequence[str] | None) -> Robot:
 def _mode_variants(robot: Robot) -> list[Robot]:
     """``robot`` in every combination of its legs' working modes (its own first), each
     named with its modes (``scan --all-modes``: one outcome, one summary each)."""
-    from gcasing.modes import every_mode, with_modes
+    from gcasing.kinematics.modes import every_mode, with_modes
 
     return [
         dataclasses.replace(
@@ -1460,8 +1462,8 @@ def _evaluate_requests(
 ) -> list[PoseResult]:
     """The results of the requests in order; with ``all_modes``, each request's in every
     combination of the legs' working modes (the robot's own first)."""
-    from gcasing.analysis import Analyzer
-    from gcasing.modes import every_mode, with_modes
+    from gcasing.kinematics.modes import every_mode, with_modes
+    from gcasing.verdict.analysis import Analyzer
 
     if not all_modes:
         return _evaluate_in_mode(Analyzer(robot, tol=tolerance), items)
@@ -1476,7 +1478,7 @@ def _evaluate_requests(
 
 
 def _evaluate_in_mode(analyzer: Any, items: list[tuple[str, Any]]) -> list[PoseResult]:
-    from gcasing.analysis import PoseResult
+    from gcasing.verdict.analysis import PoseResult
 
     results: list[PoseResult] = []
     previous = None
@@ -1645,8 +1647,8 @@ def scan(
     """
 
     def body() -> int:
-        from gcasing import outputs
-        from gcasing.poses import PoseInputError, grid_from_ranges, read_poses
+        from gcasing.io import outputs
+        from gcasing.io.poses import PoseInputError, grid_from_ranges, read_poses
 
         if any(_is_loop_file(p) for p in robots):
             _loop_files_only(robots)
@@ -1755,7 +1757,7 @@ def scan(
             for outcome in outcomes:
                 outcome.discard()
         if plot is not None:
-            from gcasing import report
+            from gcasing.io import report
 
             for outcome, grid in zip(outcomes, grids, strict=True):
                 target = (
@@ -1777,7 +1779,7 @@ def scan(
 def _check_parquet(out: Path, robots: Sequence[Path]) -> None:
     """``--out FILE.parquet``: pyarrow installed and one robot file (one table), checked
     before the scan."""
-    from gcasing.poses import PoseInputError
+    from gcasing.io.poses import PoseInputError
 
     if len(robots) > 1:
         raise PoseInputError(
@@ -1803,7 +1805,7 @@ def _check_out(
     .json, and .parquet unless ``parquet_refused_by`` names who writes CSV/JSON only),
     then the file itself (:func:`_check_output`, not one of ``inputs``). Returns the
     suffix, lower case."""
-    from gcasing.poses import PoseInputError
+    from gcasing.io.poses import PoseInputError
 
     suffix = out.suffix.lower()
     if parquet_refused_by is not None and suffix == ".parquet":
@@ -1823,16 +1825,16 @@ def _check_output(option: str, path: Path, inputs: Sequence[Path | None] = ()) -
     """Refuse, before any work, an output file that cannot be written (a directory, a
     missing directory, one where no file can be made, each named as the user wrote
     it), that is one of ``inputs``, or that another run is writing; else hold it for
-    this run (:func:`gcasing.outputs.claim`)."""
-    from gcasing import outputs
+    this run (:func:`gcasing.io.outputs.claim`)."""
+    from gcasing.io import outputs
 
     outputs.claim(option, path, [p for p in inputs if p is not None])
 
 
 def _check_plot_file(plot: Path, inputs: Sequence[Path | None] = ()) -> None:
     """A map's file: a format matplotlib writes, in a directory that can be written."""
-    from gcasing import report
     from gcasing.errors import OutputError
+    from gcasing.io import report
 
     kind = plot.suffix.lower().lstrip(".")
     if kind not in report.PLOT_FORMATS:
@@ -1846,8 +1848,8 @@ def _check_plot_file(plot: Path, inputs: Sequence[Path | None] = ()) -> None:
 def _check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
     """A map needs a 2-D grid (of ``ranges``) of more than one pose (one axis of one
     value draws a strip), at most ``report.MAX_MAP_SIDE`` values along each axis."""
-    from gcasing import report
-    from gcasing.poses import PoseInputError
+    from gcasing.io import report
+    from gcasing.io.poses import PoseInputError
 
     if grid is None or len(grid.shape) != 2:
         raise PoseInputError("--plot needs a 2-D scan: exactly two --range options")
@@ -1867,9 +1869,9 @@ def _check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
 def _check_plot_measure(robot: Robot, measure: str) -> None:
     """Refuse an unknown ``--plot-measure`` before the scan (and before ``--out`` is
     written): a measure, or a condition of the robot's class (at its home pose)."""
-    from gcasing.analysis import Analyzer
-    from gcasing.poses import PoseInputError
-    from gcasing.rows import PLOT_MEASURES
+    from gcasing.io.poses import PoseInputError
+    from gcasing.io.rows import PLOT_MEASURES
+    from gcasing.verdict.analysis import Analyzer
 
     if measure in PLOT_MEASURES:
         return
@@ -1896,9 +1898,9 @@ def _scan(
     from rich.markup import escape
     from rich.progress import Progress
 
-    from gcasing.poses import Grid, PoseInputError
-    from gcasing.rows import CsvSection, ParquetSection
-    from gcasing.scan import BatchEvaluator
+    from gcasing.engine.scan import BatchEvaluator
+    from gcasing.io.poses import Grid, PoseInputError
+    from gcasing.io.rows import CsvSection, ParquetSection
 
     robot = outcome.robot
     show = sys.stderr.isatty() if progress is None else progress
@@ -1969,11 +1971,11 @@ def _stderr_console() -> Any:
 
 def _write_rows(out: Path, outcomes: list[_Outcome], tolerance: float) -> None:
     """Every row to ``out`` (CSV, JSON or Parquet), through a temporary file: nothing
-    partially written (:mod:`gcasing.outputs`)."""
+    partially written (:mod:`gcasing.io.outputs`)."""
     import io
 
-    from gcasing import outputs, report
     from gcasing.errors import OutputError
+    from gcasing.io import outputs, report
 
     if out.suffix.lower() == ".parquet":
         (o,) = outcomes  # one robot file (_check_parquet)
@@ -2046,8 +2048,8 @@ def explain(
     the class and its conditions with the paper's equation numbers."""
 
     def body() -> int:
-        from gcasing import report
-        from gcasing.poses import PoseInputError
+        from gcasing.io import report
+        from gcasing.io.poses import PoseInputError
 
         if pose is not None and actuators is not None:
             raise PoseInputError("give --pose or --actuators, not both")
@@ -2106,7 +2108,7 @@ def gate(
     the design file's ``set`` values."""
 
     def body() -> int:
-        from gcasing.design import read_design
+        from gcasing.model.design import read_design
 
         spec = read_design(design)
         overrides = {**spec.overrides, **_overrides(settings)}
@@ -2279,14 +2281,14 @@ def sweep(
         import numpy as np
         from rich.progress import Progress
 
-        from gcasing import outputs, report
-        from gcasing import sweep as sweeping
+        from gcasing.engine import sweep as sweeping
         from gcasing.errors import OutputError
-        from gcasing.poses import Grid, PoseInputError
+        from gcasing.io import outputs, report
+        from gcasing.io.poses import Grid, PoseInputError
 
         address = cluster or None  # GCASING_CLUSTER set but empty: local
         if address is not None:
-            from gcasing.cluster import parse_address
+            from gcasing.engine.cluster import parse_address
 
             parse_address(address)  # a malformed address before any work
         spec = sweeping.read_sweep(design)
@@ -2501,8 +2503,8 @@ def sweep(
 
 def _cluster_client(address: str) -> Any:
     """A ``dask.distributed.Client`` of the scheduler at ``address``:
-    :func:`gcasing.cluster.connect` (the address checked first; one line on failure)."""
-    from gcasing.cluster import connect
+    :func:`gcasing.engine.cluster.connect` (the address checked first; one line on failure)."""
+    from gcasing.engine.cluster import connect
 
     return connect(address)
 

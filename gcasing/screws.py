@@ -397,7 +397,7 @@ def reciprocal_basis(
 #
 # The kernels below take stacks of screw matrices, shape (N, k, 6), and are the one
 # implementation of each computation: the per-pose verdict (gcasing.wrenches.evaluate)
-# calls them with N = 1, the batched scan (gcasing.scan.BatchEvaluator) with N poses.
+# calls them with N = 1, the batched scan (gcasing.engine.scan.BatchEvaluator) with N poses.
 # Ranks are relative to the largest singular value of the dimensionless, row-normalised
 # matrix (moments over ``scale``, each row of unit norm; a zero row stays zero).
 

@@ -31,9 +31,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.continua import FreeMotion
-from gcasing.kinematics import Assembly, ChainScrews
-from gcasing.model import POSE_COORDINATES, Robot, pose_twists, rotations_from_poses
+from gcasing.kinematics.assembly import Assembly, ChainScrews
+from gcasing.model.robot import POSE_COORDINATES, Robot, pose_twists, rotations_from_poses
 from gcasing.screws import (
     combine,
     independent_rows,
@@ -45,6 +44,7 @@ from gcasing.screws import (
     scaled_rows,
     unit_rows,
 )
+from gcasing.verdict.continua import FreeMotion
 
 __all__ = [
     "DEFAULT_LINE_TOL",
@@ -69,7 +69,7 @@ DEFAULT_SINGULAR_TOL = 1e-9
 
 SIGMA_SENSITIVITY = 10.0
 """The accuracy of a verdict's σ-ratio (and of every rank decision) is this times the
-accuracy of its assembly (:attr:`gcasing.kinematics.Assembly.accuracy`): the rows are
+accuracy of its assembly (:attr:`gcasing.kinematics.assembly.Assembly.accuracy`): the rows are
 unit lines and couples whose directions and moments move by about the error of the
 joint values and platform pose (radians, lengths over the length scale); the factor
 leaves a margin of ten over what the reference robots show."""
@@ -275,7 +275,7 @@ class Verdict:
 
 
 def with_free_motions(verdict: Verdict, motions: Sequence[FreeMotion]) -> Verdict:
-    """The verdict at a continuum of assemblies (:mod:`gcasing.continua`): a leg
+    """The verdict at a continuum of assemblies (:mod:`gcasing.verdict.continua`): a leg
     singularity whose legs ``motions`` move with the platform fixed. Along such a
     family every wrench of the moving leg turns, so ``det`` and ``sigma_ratio`` are one
     member's (the one the solve found): they are stated as no number (``None``, NaN),
@@ -338,7 +338,7 @@ class Structure:
 # --- governing lines and the verdict on stacks -------------------------------------------
 #
 # One implementation of each computation, on stacks (N, ...): the per-pose verdict
-# (:func:`evaluate`) calls these with N = 1, the batched scan (gcasing.scan) with N poses.
+# (:func:`evaluate`) calls these with N = 1, the batched scan (gcasing.engine.scan) with N poses.
 # Besides its values each returns where its decision is *clear*: far enough from its
 # threshold that no other threshold (the per-pose tolerance or its accuracy) or rounding
 # of the inputs decides otherwise (docs/conventions.md, "Fast scans"). The batch vouches
@@ -741,7 +741,7 @@ def free_coordinate_sigma(rows: FloatArray, pose: FloatArray, free: Sequence[int
     """How firmly the constraint wrenches fix the pose coordinates the task leaves free:
     the smallest singular value (N,) of the work ``rows`` (N, c, 6), normalised lines
     about the platform point (:func:`normalised`), do on unit rates of the ``free``
-    coordinates at poses (N, 6) (:func:`gcasing.model.pose_twists`, rotations about the
+    coordinates at poses (N, 6) (:func:`gcasing.model.robot.pose_twists`, rotations about the
     platform point): 1 where there are none or the rows are fewer (they cannot fix them:
     not this test's to judge). Where it vanishes with the governing lines independent,
     some rate of the task coordinates needs an unbounded rate of a free coordinate: the
@@ -861,7 +861,7 @@ def leg_system(
 @dataclass(frozen=True)
 class LegLayout:
     """Where a leg's joints sit in the screw rows of its chains (a chain's rows are its
-    joints' screws in order, :meth:`gcasing.kinematics.ChainScrews.stacked`)."""
+    joints' screws in order, :meth:`gcasing.kinematics.assembly.ChainScrews.stacked`)."""
 
     passive: tuple[tuple[int, ...], ...]  # per chain, the rows of its passive joints
     acting: tuple[tuple[tuple[int, ...], ...], ...]  # per chain, each actuated joint's rows
@@ -1440,7 +1440,7 @@ def evaluate(
     robot
         The robot.
     assembly
-        From :meth:`gcasing.kinematics.Kinematics.assemble` (any status).
+        From :meth:`gcasing.kinematics.assembly.Kinematics.assemble` (any status).
     tol
         Threshold on σ_min/σ_max of the normalised wrench matrix, and the
         relative rank tolerance of every screw system.

@@ -6,7 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from gcasing.classify import Classification, classify
-from gcasing.kinematics import Assembly, Kinematics
+from gcasing.kinematics.assembly import Assembly, Kinematics
 from gcasing.wrenches import Verdict, evaluate
 
 Path = Callable[[float], dict[str, float]]

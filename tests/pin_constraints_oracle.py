@@ -15,7 +15,7 @@ Jacobian is taken at the placements of the last ``calc``, the identity for a new
 ``RigidConstraintData``).
 
 This module is written from that description, not from gcasing's loader
-(``gcasing.loops``): it shares no code with it. Upstream's later ``simplifyModel``
+(``gcasing.model.loops``): it shares no code with it. Upstream's later ``simplifyModel``
 (three massless concurrent axis-aligned revolutes merged into a ball) is left out: it
 keeps the rank wherever the three axes are independent. gcasing's additions to the
 loop types (``5d``, ``cylindrical``, ``planar``) have no Pinocchio constraint model and

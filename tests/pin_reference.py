@@ -1,6 +1,7 @@
-"""Pinocchio model of a robot description: the independent reference of ``gcasing.tree``.
+"""Pinocchio model of a robot description: the independent reference of
+``gcasing.kinematics.tree``.
 
-This is the builder gcasing used before its numpy tree (``gcasing.tree.Tree``):
+This is the builder gcasing used before its numpy tree (``gcasing.kinematics.tree.Tree``):
 every joint frame world-aligned at the reference and at the joint's point; R, P, H
 unaligned Pinocchio joints, C a revolute then a prismatic, U two revolutes, S and SS
 ``JointModelSpherical``, Pa two revolutes coupled by ``[1, -1]``; one OP_FRAME per
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from gcasing.model import Joint, JointType, Robot, rotation_from_pose
+from gcasing.model.robot import Joint, JointType, Robot, rotation_from_pose
 
 
 @dataclass

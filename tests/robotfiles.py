@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from gcasing.loader import expand, load_text
-from gcasing.model import POSE_COORDINATES, Robot, rotation_from_pose
+from gcasing.model.loader import expand, load_text
+from gcasing.model.robot import POSE_COORDINATES, Robot, rotation_from_pose
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS_DIR = ROOT / "robots"

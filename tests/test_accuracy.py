@@ -15,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer
-from gcasing.closure import closure_check
-from gcasing.kinematics import Kinematics
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.verdict.analysis import Analyzer
+from gcasing.verdict.closure import closure_check
 from gcasing.wrenches import SIGMA_SENSITIVITY, evaluate
 from tests.robotfiles import ROBOTS_DIR, load_undeclared
 

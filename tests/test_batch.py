@@ -1,4 +1,4 @@
-"""The batched kinematics (gcasing.batch) on every robot: its Jacobian against central
+"""The batched kinematics (gcasing.kinematics.batch) on every robot: its Jacobian against central
 differences, its solve against the per-pose assembly, its predictor on polynomials."""
 
 from __future__ import annotations
@@ -7,10 +7,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from gcasing.batch import BatchKinematics
-from gcasing.kinematics import Kinematics
-from gcasing.loader import load
-from gcasing.model import POSE_COORDINATES
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.kinematics.batch import BatchKinematics
+from gcasing.model.loader import load
+from gcasing.model.robot import POSE_COORDINATES
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS
 
 
@@ -120,9 +120,9 @@ def test_large_stacks_are_evaluated_in_chunks_with_the_same_results(
     pair,  # type: ignore[no-untyped-def]
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """Stacks beyond ``gcasing.tree.CHUNK`` poses are cut and joined: every row equals the
-    pose evaluated alone (residual, both Jacobian parts, every chain's screws)."""
-    from gcasing import tree
+    """Stacks beyond ``gcasing.kinematics.tree.CHUNK`` poses are cut and joined: every row
+    equals the pose evaluated alone (residual, both Jacobian parts, every chain's screws)."""
+    from gcasing.kinematics import tree
 
     kinematics, batch = pair
     Q, poses, free = _random_states(kinematics, np.random.default_rng(9), 5)
@@ -150,7 +150,7 @@ def test_placements_given_give_what_placements_computed_afresh_give(
     """Residual and screws from placements computed once for a stack (as the closed
     forms' solve keeps them, BatchSolution.placements) are, bit for bit, those the tree
     computes afresh: for the whole stack, for a sub-stack (placements_at), across chunks."""
-    from gcasing import tree
+    from gcasing.kinematics import tree
 
     kinematics, batch = pair
     Q, poses, _ = _random_states(kinematics, np.random.default_rng(10), 5)
@@ -172,8 +172,8 @@ def test_closed_form_verdicts_take_the_placements_of_the_residual_check(
     """A batch of 3-UPU poses (closed-form legs) in the scan: the tree's placements are
     computed once, by the closed form's residual check, and the verdict columns from them
     equal those from placements computed afresh."""
-    from gcasing import tree as tree_module
-    from gcasing.scan import BatchEvaluator
+    from gcasing.engine.scan import BatchEvaluator
+    from gcasing.kinematics import tree as tree_module
     from tests.robotfiles import ROBOTS_DIR
 
     evaluator = BatchEvaluator(load(ROBOTS_DIR / "3-upu.yaml"))

@@ -25,8 +25,8 @@ import yaml
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.cluster import ClusterError, parse_address
-from gcasing.inputs import MAX_LINE_BYTES, MAX_POSE_FILE_BYTES
+from gcasing.engine.cluster import ClusterError, parse_address
+from gcasing.io.inputs import MAX_LINE_BYTES, MAX_POSE_FILE_BYTES
 
 ROOT = Path(__file__).resolve().parent.parent
 UPU = str(ROOT / "robots" / "3-upu.yaml")

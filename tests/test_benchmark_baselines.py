@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from gcasing.analysis import Analyzer
 from gcasing.cli import app
-from gcasing.loader import load
+from gcasing.model.loader import load
+from gcasing.verdict.analysis import Analyzer
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-9

@@ -131,8 +131,8 @@ _RUN_AND_LIST_PINOCCHIO = (
     ids=["check", "scan", "check-json", "closed-loop"],
 )
 def test_robot_files_run_without_pinocchio(args: list[str], loaded: str) -> None:
-    """Robot files are solved by gcasing's own tree (gcasing.tree); Pinocchio is imported
-    only by the closed-loop file path, which still works."""
+    """Robot files are solved by gcasing's own tree (gcasing.kinematics.tree); Pinocchio is
+    imported only by the closed-loop file path, which still works."""
     out = subprocess.run(
         [sys.executable, "-c", _RUN_AND_LIST_PINOCCHIO, *args],
         capture_output=True,
@@ -222,7 +222,7 @@ def test_bad_poses_are_reported_on_their_rows(tmp_path: Path) -> None:
     statuses = [r["status"] for r in doc["results"]]
     assert statuses == ["assembled", "invalid", "unreachable", "assembled"]
     assert doc["results"][1]["message"] == f"{poses}:3, y: 'oops' is not a decimal number"
-    # Delta-linear poses are closed-form (gcasing.legs): the message names the leg.
+    # Delta-linear poses are closed-form (gcasing.kinematics.legs): the message names the leg.
     assert "leg 'leg2' does not reach this pose" in doc["results"][2]["message"]
 
 

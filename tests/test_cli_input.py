@@ -155,7 +155,7 @@ def test_a_numeric_failure_at_one_pose_makes_only_its_row_invalid(
 ) -> None:
     # The one place: a failure of the numerics (here a LinAlgError the solver raises at
     # x = 0.02) is that pose's invalid row, in check (per pose) and scan --poses (batch).
-    from gcasing.kinematics import Kinematics
+    from gcasing.kinematics.assembly import Kinematics
 
     solve = Kinematics.assemble
 
@@ -180,9 +180,9 @@ def test_a_numeric_failure_at_one_pose_makes_only_its_row_invalid(
 def test_a_pose_list_streamed_in_chunks_gives_the_rows_of_the_whole_list() -> None:
     # Continuation (each pose from the one before) and the orientation of the constraint
     # rows go on across chunks: chunks of 2 give what one list gives.
-    from gcasing.loader import load
-    from gcasing.poses import PoseInputError
-    from gcasing.scan import BatchEvaluator
+    from gcasing.engine.scan import BatchEvaluator
+    from gcasing.io.poses import PoseInputError
+    from gcasing.model.loader import load
 
     robot = load(UPU)
     items: list[dict[str, float] | PoseInputError] = [

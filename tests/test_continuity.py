@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer, PoseResult
-from gcasing.kinematics import Kinematics
-from gcasing.loader import load
-from gcasing.model import Robot
-from gcasing.poses import grid_from_ranges
-from gcasing.scan import BatchEvaluator
+from gcasing.engine.scan import BatchEvaluator
+from gcasing.io.poses import grid_from_ranges
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.model.loader import load
+from gcasing.model.robot import Robot
+from gcasing.verdict.analysis import Analyzer, PoseResult
 from gcasing.wrenches import evaluate, normalised_rows
 from tests.robotfiles import ROBOT_FILES, ROBOTS_DIR
 

@@ -5,7 +5,11 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from gcasing import classify, closure, gca, kinematics, legs, precision, screws, wrenches
+from gcasing import classify, screws, wrenches
+from gcasing.kinematics import legs
+from gcasing.kinematics import assembly as kinematics
+from gcasing.model import precision
+from gcasing.verdict import closure, gca
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -43,7 +47,7 @@ def test_conventions_page_states_every_default_tolerance() -> None:
         (precision, "COMPOSED"),
         (precision, "MIN_DIGITS"),
     ):
-        key = f"{module.__name__.split('.')[-1]}.{name}"
+        key = f"{module.__name__.removeprefix('gcasing.')}.{name}"
         row = re.search(rf"^\| `{re.escape(key)}` \| ([^|]+) \|", page, re.MULTILINE)
         assert row is not None, f"docs/conventions.md has no row for {key}"
         assert float(row.group(1)) == getattr(module, name), key

@@ -1,4 +1,4 @@
-"""Tests of gcasing.gca: brackets, join and meet, the superbracket of Eq. (13)."""
+"""Tests of gcasing.verdict.gca: brackets, join and meet, the superbracket of Eq. (13)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from gcasing.errors import GeometryError
-from gcasing.gca import (
+from gcasing.screws import line_from_point_direction, line_from_points, reciprocal_product
+from gcasing.verdict.gca import (
     POINT_NAMES,
     SUPERBRACKET_MONOMIALS,
     are_concurrent,
@@ -27,7 +28,6 @@ from gcasing.gca import (
     superbracket,
     superbracket_terms,
 )
-from gcasing.screws import line_from_point_direction, line_from_points, reciprocal_product
 from tests.randomgeom import random_finite_point, random_point_at_infinity, random_points
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
@@ -312,8 +312,8 @@ def test_stacked_forms_equal_the_single_ones_row_by_row() -> None:
     """brackets, meets_of_planes, eq12s and lines_from_points (what the class conditions
     use on stacks) give, row by row of a stack, what bracket, meet_planes_of_points, eq12
     and line_from_points give for one set of points (points at infinity included)."""
-    from gcasing.gca import brackets, eq12s, meets_of_planes
     from gcasing.screws import lines_from_points
+    from gcasing.verdict.gca import brackets, eq12s, meets_of_planes
 
     rng = np.random.default_rng(12)
     stack = rng.normal(size=(8, 7, 4))  # eight points a ... h, seven rows

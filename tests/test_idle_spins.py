@@ -1,5 +1,5 @@
 """Idle spins (issue #22, item 8): a cluster of bodies held by two joints that turns
-about a line, every other body still, is idle (gcasing.loopsing.idle_basis); checked
+about a line, every other body still, is idle (gcasing.verdict.loopsing.idle_basis); checked
 against spins built by hand from the geometry of tests/data/synthetic-loops/cross_4bar
 (README there) and against the design mobility of Gepetto's files."""
 
@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcasing.loops import read_loop_model
-from gcasing.loopsing import LoopSession, idle_basis, loop_verdict
+from gcasing.model.loops import read_loop_model
+from gcasing.verdict.loopsing import LoopSession, idle_basis, loop_verdict
 
 SYNTHETIC = "tests/data/synthetic-loops"
 GEPETTO = "tests/data/example-parallel-robots"
@@ -18,7 +18,7 @@ GEPETTO = "tests/data/example-parallel-robots"
 def _in_span(lm, q, by_name: dict[str, float]) -> float:  # type: ignore[no-untyped-def]
     """The distance of a joint motion (unit norm, scaled coordinates) from the span
     of the idle basis at ``q``."""
-    from gcasing.loopsing import _scaled
+    from gcasing.verdict.loopsing import _scaled
 
     _, norms, cols = _scaled(lm, q)
     v = lm.velocity(by_name)[cols] * norms

@@ -1,4 +1,4 @@
-"""One YAML reader for robot, design and pose files (gcasing.inputs): YAML 1.2 numbers,
+"""One YAML reader for robot, design and pose files (gcasing.io.inputs): YAML 1.2 numbers,
 duplicate keys, alias bombs and deep nesting, each a one-line error with exit code 2.
 
 The hostile files are generated here, not stored."""
@@ -10,9 +10,9 @@ import time
 import pytest
 from typer.testing import CliRunner
 
-from gcasing import inputs
 from gcasing.errors import DescriptionError
-from gcasing.loader import load_text
+from gcasing.io import inputs
+from gcasing.model.loader import load_text
 from tests.robotfiles import ROBOTS_DIR
 
 runner = CliRunner()

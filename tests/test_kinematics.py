@@ -1,4 +1,4 @@
-"""Tests of gcasing.kinematics: assembly, forward kinematics, joint screws, invariance."""
+"""Tests of gcasing.kinematics.assembly: assembly, forward kinematics, joint screws, invariance."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing.kinematics import Assembly, Kinematics, PoseError
-from gcasing.loader import load
-from gcasing.model import POSE_COORDINATES, Robot
+from gcasing.kinematics.assembly import Assembly, Kinematics, PoseError
+from gcasing.model.loader import load
+from gcasing.model.robot import POSE_COORDINATES, Robot
 from gcasing.screws import adjoint_from_transform, rank
 from tests.randomgeom import random_rotation
 from tests.robotfiles import (
@@ -144,7 +144,7 @@ def test_assembly_is_invariant_under_a_rigid_motion(path: Path) -> None:
         b = transformed.assemble(dict(zip(("x", "y", "z"), position, strict=True)))
     else:
         pose = np.array([a.pose[POSE_COORDINATES.index(n)] for n in POSE_COORDINATES])
-        from gcasing.model import rotation_from_pose
+        from gcasing.model.robot import rotation_from_pose
         from tests.robotfiles import euler_zyx_from_rotation
 
         rx, ry, rz = euler_zyx_from_rotation(R @ rotation_from_pose(pose))

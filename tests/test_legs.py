@@ -1,4 +1,4 @@
-"""Closed-form legs (gcasing/legs.py) against the numeric closure solve.
+"""Closed-form legs (gcasing/kinematics/legs.py) against the numeric closure solve.
 
 Every bundled robot whose legs have closed forms and whose pose the task fixes — the
 3-UPU, Delta-linear and Orthoglide (declared ``motion: translational``), the
@@ -20,15 +20,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer
-from gcasing.batch import BatchKinematics
+from gcasing.engine.scan import BatchEvaluator
 from gcasing.errors import DescriptionError
-from gcasing.kinematics import Assembly, Kinematics
-from gcasing.legs import ClosedForm
-from gcasing.loader import expand, load, load_text
-from gcasing.model import POSE_COORDINATES, JointType, Robot
-from gcasing.poses import grid_from_ranges
-from gcasing.scan import BatchEvaluator
+from gcasing.io.poses import grid_from_ranges
+from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.batch import BatchKinematics
+from gcasing.kinematics.legs import ClosedForm
+from gcasing.model.loader import expand, load, load_text
+from gcasing.model.robot import POSE_COORDINATES, JointType, Robot
+from gcasing.verdict.analysis import Analyzer
 from tests.robotfiles import ROBOTS_DIR, load_description, load_undeclared, moved_description
 from tests.test_scan import assert_same_row
 
@@ -126,7 +126,7 @@ def test_closed_form_equals_the_numeric_solve_at_random_poses(name: str) -> None
 def _modes(legs: ClosedForm, pose: np.ndarray, start: np.ndarray) -> list[list[np.ndarray]]:
     """Per leg, the configuration of each of its closed-form solutions at ``pose`` (the
     other legs as ``start``'s)."""
-    from gcasing.legs import _Platform
+    from gcasing.kinematics.legs import _Platform
 
     robot = legs.robot
     platform = _Platform.of(pose[None], robot.reference)
@@ -379,7 +379,7 @@ def test_free_pose_coordinates_follow_task_and_motion() -> None:
     legs = Kinematics(robot).legs  # the task does not fix the pose: the small solve
     assert legs is not None and legs.free == robot.free_pose()
     # The SMG's R Pa Pa R legs have a closed form where its declared Schönflies motion
-    # fixes rx and ry (gcasing.legs_planar), none without it (four conditions on the two
+    # fixes rx and ry (gcasing.kinematics.legs_planar), none without it (four conditions on the two
     # free tilts).
     smg = Kinematics(load(ROBOTS_DIR / "mcgill-smg.yaml")).legs
     assert smg is not None and smg.free == []
@@ -433,7 +433,7 @@ def test_solo12_feet_beyond_the_legs_reach_are_unreachable() -> None:
 #
 # The 3-RPS, 3-PRS (task z, rx, ry; x, y, rz parasitic) and VERNE (task x, y, z; the
 # rotations parasitic) are assembled by their legs' closed forms once the free pose
-# coordinates are solved from the legs' conditions (gcasing/legs.py,
+# coordinates are solved from the legs' conditions (gcasing/kinematics/legs.py,
 # ClosedForm.free_coordinates); the reference is the numeric closure solve of all
 # unknowns at once (Kinematics(robot, closed_form=False)).
 
@@ -643,7 +643,7 @@ NEAR_SINGULAR_RADII = [0.15, 0.15, -0.3 + 1e-6]
 
 def _concurrency(pose: np.ndarray) -> float:
     """Σ_i r_i e_iᵀ R e_i at ``pose`` (zero on the constraint singularity)."""
-    from gcasing.model import rotation_from_pose
+    from gcasing.model.robot import rotation_from_pose
 
     R = rotation_from_pose(pose)
     total = 0.0
@@ -755,7 +755,7 @@ def test_conditions_jacobian_is_their_central_difference(name: str) -> None:
     robot = _parasitic_robot(name, rng)
     legs = Kinematics(robot).legs
     assert legs is not None
-    from gcasing.legs import _Platform
+    from gcasing.kinematics.legs import _Platform
 
     def at(pose: np.ndarray) -> _Platform:
         return _Platform.of(pose[None], robot.reference)
@@ -837,6 +837,6 @@ def test_follows_tells_the_declared_working_mode_with_or_without_the_solves_solu
 
 
 def _platform(legs: ClosedForm, poses: np.ndarray):  # type: ignore[no-untyped-def]
-    from gcasing.legs import _Platform
+    from gcasing.kinematics.legs import _Platform
 
     return _Platform.of(poses, legs.robot.reference)

@@ -1,6 +1,6 @@
-"""Closed-form planar and spherical legs (gcasing/legs_planar.py) against the numeric
+"""Closed-form planar and spherical legs (gcasing/kinematics/legs_planar.py) against the numeric
 closure solve, their working modes against the geometric sign that names them, and the
-declared motions ``planar`` and ``spherical`` (gcasing/analysis.py ``check_motion``).
+declared motions ``planar`` and ``spherical`` (gcasing/verdict/analysis.py ``check_motion``).
 
 The robots are tests/data/legs_planar/ (a planar 3-RPR, a planar 3-RRR, a five-bar and a
 spherical 3-RRR), loaded with random dimensions (every parameter moved). At random poses,
@@ -20,13 +20,13 @@ import numpy as np
 import pytest
 import yaml
 
-from gcasing.analysis import Analyzer, feasible_twists, motion_twists
 from gcasing.errors import DescriptionError
-from gcasing.kinematics import Assembly, Kinematics
-from gcasing.legs import ClosedForm, _Platform, closed_form
-from gcasing.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS
-from gcasing.loader import expand, load
-from gcasing.model import JointType, Robot, rotations_about
+from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.legs import ClosedForm, _Platform, closed_form
+from gcasing.kinematics.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS
+from gcasing.model.loader import expand, load
+from gcasing.model.robot import JointType, Robot, rotations_about
+from gcasing.verdict.analysis import Analyzer, feasible_twists, motion_twists
 from gcasing.wrenches import evaluate
 from tests.robotfiles import load_description
 from tests.test_legs import assert_batched_is_per_pose, assert_same_assembly, assert_same_verdict
@@ -73,7 +73,7 @@ def _point(screw: np.ndarray) -> np.ndarray:
 
 def geometric_modes(robot: Robot, assembly: Assembly) -> list[str]:
     """Each leg's working mode named from the sign of its formula (module docstring of
-    gcasing/legs_planar.py), evaluated on the assembly's joint screws at the pose."""
+    gcasing/kinematics/legs_planar.py), evaluated on the assembly's joint screws at the pose."""
     names = []
     for leg, chain in zip(robot.legs, assembly.chains, strict=True):
         types = [j.type for j in leg.joints]

@@ -1,4 +1,4 @@
-"""Tests of gcasing.loader: the YAML format, its schema, and every error path."""
+"""Tests of gcasing.model.loader: the YAML format, its schema, and every error path."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import yaml
 
-from gcasing import inputs
 from gcasing.errors import (
     BranchError,
     DescriptionError,
@@ -20,7 +19,8 @@ from gcasing.errors import (
     UnknownJointTypeError,
     UnknownKeyError,
 )
-from gcasing.loader import (
+from gcasing.io import inputs
+from gcasing.model.loader import (
     MAX_BRANCHES,
     MAX_CHAIN_JOINTS,
     MAX_LEGS,
@@ -29,7 +29,7 @@ from gcasing.loader import (
     load_text,
     schema,
 )
-from gcasing.model import JointType
+from gcasing.model.robot import JointType
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"
@@ -291,7 +291,7 @@ def test_non_finite_and_huge_numbers_are_refused_where_they_enter(
 def test_design_file_numbers_go_through_the_one_number_check(
     tmp_path: Path, line: str, message: str
 ) -> None:
-    from gcasing.design import read_design
+    from gcasing.model.design import read_design
 
     design = tmp_path / "design.yaml"
     design.write_text(f"robot: {ROOT / 'robots' / '3-upu.yaml'}\n{line}\n", encoding="utf-8")
@@ -383,7 +383,7 @@ def test_too_many_legs_branches_or_joints_is_one_line(text: str, message: str) -
 
 def maximal_files() -> dict[str, tuple[str, str]]:
     """Files just under the 8 MiB read limit: (text, the end of the error line)."""
-    from gcasing.inputs import MAX_FILE_BYTES
+    from gcasing.io.inputs import MAX_FILE_BYTES
 
     # About 60 000 legs. Composing its YAML took 12 s and 600 MB before the node limit
     # refused it; the count stops at the 65th leg as the file is parsed.
@@ -408,7 +408,7 @@ def test_a_maximal_file_is_refused_within_memory_and_time(tmp_path: Path, kind: 
     import subprocess
     import sys
 
-    from gcasing.inputs import MAX_FILE_BYTES
+    from gcasing.io.inputs import MAX_FILE_BYTES
 
     text, end = maximal_files()[kind]
     big = tmp_path / "big.yaml"

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from gcasing import report
 from gcasing.cli import app
+from gcasing.io import report
 from tests import loop_oracles as oracles
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -177,9 +177,9 @@ def test_poses_after_an_unreachable_stretch_start_beside_a_closed_neighbour() ->
     assert len(rows) > 25 and all(p["kind"] == "none" for p in rows)
     # The scan's own closed configurations (grid_poses, the walk the command runs):
     # one assembly branch of the oracle all over the window.
-    from gcasing.loops import read_loop_model
-    from gcasing.loopsing import LoopSession, grid_poses
-    from gcasing.poses import grid_from_ranges
+    from gcasing.io.poses import grid_from_ranges
+    from gcasing.model.loops import read_loop_model
+    from gcasing.verdict.loopsing import LoopSession, grid_poses
 
     session = LoopSession.open(read_loop_model(FIVEBAR))
     grid = grid_from_ranges(["mot1=0.36:0.6:5", "mot2=-1.2:-0.72:9"], session.actuator_space())

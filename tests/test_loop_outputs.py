@@ -1,6 +1,6 @@
 """``scan LOOPFILE --out rows.parquet`` and ``--plot``: the Parquet rows are the CSV
 rows, typed (read back with pyarrow), and agree with the JSON rows (written by
-:func:`gcasing.loopsing.pose_row`, not from the CSV fields); the map of a 2-actuator
+:func:`gcasing.verdict.loopsing.pose_row`, not from the CSV fields); the map of a 2-actuator
 scan of docs/examples/5bar_linkage marks exactly the rows' singular poses."""
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ import pyarrow.parquet as pq  # the test extra installs it: no skip hides a miss
 import pytest
 from typer.testing import CliRunner
 
-from gcasing import loopsing, report
 from gcasing.cli import app
+from gcasing.io import report
+from gcasing.verdict import loopsing
 from tests import loop_oracles as oracles
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -204,10 +205,10 @@ def test_without_pyarrow_parquet_is_a_one_line_error(
 
 
 def test_sections_of_other_columns_are_one_table_with_nulls(tmp_path: Path) -> None:
-    """:func:`gcasing.parquet.write_sections`: the union of the sections' columns in
+    """:func:`gcasing.io.parquet.write_sections`: the union of the sections' columns in
     the order they first appear, null where a section has no such column; the label
     column renamed when a section has a column of its name; row groups of 2 rows."""
-    from gcasing.parquet import ParquetRows, write_sections
+    from gcasing.io.parquet import ParquetRows, write_sections
 
     a = ParquetRows([("file", "float"), ("n", "int"), ("word", "text")], tmp_path, 2)
     b = ParquetRows([("x", "float"), ("word", "text")], tmp_path, 2)

@@ -22,8 +22,8 @@ from typer.testing import CliRunner
 
 from gcasing.cli import app
 from gcasing.errors import BrokenReferenceError, DescriptionError
-from gcasing.loops import MountingError, mount, read_loop_model
-from gcasing.loopsing import LoopSession, loop_verdict
+from gcasing.model.loops import MountingError, mount, read_loop_model
+from gcasing.verdict.loopsing import LoopSession, loop_verdict
 from tests import loop_oracles as oracles
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -93,7 +93,7 @@ def test_closure_jacobian_is_the_residual_derivative(
 def test_mjcf_jacobian_matches_pinocchio_constraints(sessions: dict[str, LoopSession]) -> None:
     """Pinocchio's own point-anchor constraint Jacobians (after ``calc``) give the same
     velocity of every loop's gap (up to the frame they are written in). (gcasing reads
-    the file with MuJoCo's compiler and rebuilds the tree, :mod:`gcasing.mjcf`: the same
+    the file with MuJoCo's compiler and rebuilds the tree, :mod:`gcasing.model.mjcf`: the same
     joints in the same order on this file; Pinocchio lists the constraints in another
     order, so each is matched to the loop joining the same two joints.)"""
     import pinocchio as pin
@@ -566,7 +566,7 @@ def test_mounting_is_a_local_minimum_of_the_distance(name: str) -> None:
     closure (first-order nearest) is never nearer."""
     import pinocchio as pin
 
-    from gcasing.loops import CLOSURE_TOL, distance
+    from gcasing.model.loops import CLOSURE_TOL, distance
 
     lm = read_loop_model(EPR / name / "robot.urdf")
     q0 = lm.file_configuration()
@@ -674,8 +674,8 @@ def test_grid_poses_stream() -> None:
     import itertools
     from typing import cast
 
-    from gcasing.loopsing import grid_poses
-    from gcasing.poses import grid_from_ranges
+    from gcasing.io.poses import grid_from_ranges
+    from gcasing.verdict.loopsing import grid_poses
 
     session = LoopSession.open(read_loop_model(FIVEBAR))
     ranges = ["mot1=-0.1:0.1:1000000", "mot2=-0.1:0.1:1000000"]

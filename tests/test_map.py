@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from gcasing import report
 from gcasing.cli import app
-from gcasing.rows import PlotData, RowBlock, ScanRow
+from gcasing.io import report
+from gcasing.io.rows import PlotData, RowBlock, ScanRow
 
 ROOT = Path(__file__).resolve().parent.parent
 UPU = str(ROOT / "robots" / "3-upu.yaml")

@@ -1,4 +1,4 @@
-"""Mechanism files (gcasing.mechanism): a gcasing YAML naming a closed-loop file."""
+"""Mechanism files (gcasing.model.mechanism): a gcasing YAML naming a closed-loop file."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from gcasing.errors import DescriptionError
-from gcasing.mechanism import is_mechanism_file, read_mechanism
+from gcasing.model.mechanism import is_mechanism_file, read_mechanism
 from tests import loop_oracles as oracles
 
 EXAMPLE = Path("docs/examples/5bar_linkage/5bar.yaml")

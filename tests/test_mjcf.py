@@ -1,4 +1,4 @@
-"""MJCF files compiled by MuJoCo and rebuilt as gcasing's model (gcasing/mjcf.py),
+"""MJCF files compiled by MuJoCo and rebuilt as gcasing's model (gcasing/model/mjcf.py),
 checked against MuJoCo's own computations:
 
 - kinematics: every body's and site's world pose (MuJoCo's ``mj_kinematics``:
@@ -26,9 +26,9 @@ import numpy as np
 import pytest
 
 from gcasing.errors import DescriptionError
-from gcasing.loops import LoopModel, mount, read_loop_model
-from gcasing.loopsing import LoopSession, generic_ranks, loop_verdict
-from gcasing.mjcf import MAX_BODIES, compile_mjcf
+from gcasing.model.loops import LoopModel, mount, read_loop_model
+from gcasing.model.mjcf import MAX_BODIES, compile_mjcf
+from gcasing.verdict.loopsing import LoopSession, generic_ranks, loop_verdict
 from tests.test_loops import _fd_jacobian
 
 DATA = Path(__file__).parent / "data"
@@ -227,7 +227,7 @@ def test_nullity_matches_mujocos_equality_jacobian(path: Path) -> None:
 
 
 def distance_moved(lm: LoopModel, q: np.ndarray) -> float:
-    from gcasing.loops import distance
+    from gcasing.model.loops import distance
 
     return distance(lm, lm.file_configuration(), q)
 

@@ -25,8 +25,8 @@ import numpy as np
 import pytest
 
 from gcasing.errors import DescriptionError
-from gcasing.loops import LoopModel, read_loop_model
-from gcasing.loopsing import LoopSession
+from gcasing.model.loops import LoopModel, read_loop_model
+from gcasing.verdict.loopsing import LoopSession
 from tests import mujoco_oracle as mo
 from tests.test_mjcf import _one_line
 
@@ -158,8 +158,8 @@ def test_include_tree_as_mujoco_reads_it(tmp_path: Path) -> None:
 def test_hostile_includes_are_one_line(tmp_path: Path) -> None:
     """Includes that leave the model's folder, a FIFO, cycles and too many: refused in
     one line naming the including file and the element, before anything is read
-    (paths through :func:`gcasing.inputs.referenced`, as every path written in a file)."""
-    import gcasing.mjcf
+    (paths through :func:`gcasing.io.inputs.referenced`, as every path written in a file)."""
+    import gcasing.model.mjcf
 
     inside = tmp_path / "model"
     inside.mkdir()
@@ -188,9 +188,9 @@ def test_hostile_includes_are_one_line(tmp_path: Path) -> None:
     (inside / "c12.xml").write_text("<mujoco/>")
     main.write_text("<mujoco><include file='c0.xml'/><worldbody/></mujoco>")
     assert "nested deeper than 8" in _one_line("check", main)
-    many = "".join("<include file='c12.xml'/>" for _ in range(gcasing.mjcf.MAX_INCLUDES + 1))
+    many = "".join("<include file='c12.xml'/>" for _ in range(gcasing.model.mjcf.MAX_INCLUDES + 1))
     main.write_text(f"<mujoco>{many}<worldbody/></mujoco>")
-    assert f"more than {gcasing.mjcf.MAX_INCLUDES} includes" in _one_line("check", main)
+    assert f"more than {gcasing.model.mjcf.MAX_INCLUDES} includes" in _one_line("check", main)
 
 
 def test_expanded_document_is_bounded(tmp_path: Path) -> None:
@@ -236,7 +236,7 @@ def test_degenerate_inertia_of_small_spheres(tmp_path: Path) -> None:
     lower bound, every body's mass is MuJoCo's own (the bound changes no mass)."""
     import mujoco
 
-    from gcasing.mjcf import MIN_INERTIA, compile_mjcf
+    from gcasing.model.mjcf import MIN_INERTIA, compile_mjcf
 
     geoms = "".join(f"<geom mesh='m{k}' density='0.7'/>" for k in range(3))
     xml = (

@@ -1,6 +1,6 @@
 """Working and assembly modes: named, asked for, kept by check and scan alike.
 
-The assembly mode's sign (gcasing.analysis.aspect_sign, from the actuation wrenches
+The assembly mode's sign (gcasing.verdict.analysis.aspect_sign, from the actuation wrenches
 and the actuated joint screws) is checked against finite differences of the actuated
 joint values that the closed forms give at neighbouring task poses in the same
 working modes: an independent computation of det(∂q_a/∂task).
@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer, aspect_sign
-from gcasing.loader import load
-from gcasing.model import POSE_COORDINATES
-from gcasing.modes import every_mode, with_modes
+from gcasing.kinematics.modes import every_mode, with_modes
+from gcasing.model.loader import load
+from gcasing.model.robot import POSE_COORDINATES
+from gcasing.verdict.analysis import Analyzer, aspect_sign
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 
@@ -151,7 +151,7 @@ def test_a_mode_the_leg_does_not_have_is_one_line_exit_2(tmp_path: Path) -> None
     unknown = _cli("check", str(ROBOTS / "3-rps.yaml"), "--mode", "leg9=slider+")
     assert unknown.returncode == 2 and "no leg 'leg9'" in unknown.stderr
     # The SMG without its declared Schönflies motion: its R Pa Pa R legs have no closed
-    # form then (gcasing.legs_planar covers them only where rx and ry are kept).
+    # form then (gcasing.kinematics.legs_planar covers them only where rx and ry are kept).
     text = (ROBOTS / "mcgill-smg.yaml").read_text(encoding="utf-8")
     undeclared = tmp_path / "smg-undeclared.yaml"
     undeclared.write_text(
@@ -245,8 +245,8 @@ def test_the_batch_of_a_planar_or_spherical_robot_is_the_per_pose_path(
     three forces through the centre), repeated by every leg: the batch takes the same
     principal basis as the per-pose path, and gives its |det|, σ, kind and assembly
     mode at every pose of a grid."""
-    from gcasing.poses import grid_from_ranges
-    from gcasing.scan import BatchEvaluator
+    from gcasing.engine.scan import BatchEvaluator
+    from gcasing.io.poses import grid_from_ranges
 
     robot = load(Path(__file__).resolve().parent / "data" / "modes" / f"{name}.yaml")
     evaluator = BatchEvaluator(robot)

@@ -48,11 +48,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from gcasing.analysis import Analyzer, PoseResult
 from gcasing.cli import app
-from gcasing.kinematics import Kinematics
-from gcasing.loader import load
-from gcasing.model import Robot
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.model.loader import load
+from gcasing.model.robot import Robot
+from gcasing.verdict.analysis import Analyzer, PoseResult
 from tests import mode_oracles as mo
 from tests.oracles import bisect, first_root
 from tests.robotfiles import load_description, read_description

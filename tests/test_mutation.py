@@ -6,7 +6,7 @@ one place at a time: a value replaced (by another type, 0, a negative, 1e308, Na
 infinity, a huge string, an empty or long list), a key deleted, renamed (to an unknown
 key or to another key of the format) or given twice, a value wrapped in a list or a
 mapping. The mutated document is written as YAML flow text by :func:`emit` (so a key can
-be given twice) and loaded with :func:`gcasing.loader.load_text`.
+be given twice) and loaded with :func:`gcasing.model.loader.load_text`.
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gcasing import inputs
 from gcasing.errors import GcasingError
-from gcasing.loader import load, load_text
-from gcasing.model import Robot
+from gcasing.io import inputs
+from gcasing.model.loader import load, load_text
+from gcasing.model.robot import Robot
 
 ROOT = Path(__file__).resolve().parent.parent
 # robots/ holds parametric files (their parameters, define names, expressions and leg

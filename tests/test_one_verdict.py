@@ -1,5 +1,5 @@
 """One implementation of the verdict: the per-pose path (gcasing.wrenches.evaluate) and
-the batched scan (gcasing.scan.BatchEvaluator._verdicts) run the same stack kernels, so on
+the batched scan (gcasing.engine.scan.BatchEvaluator._verdicts) run the same stack kernels, so on
 the same joint screws they give the same numbers, bit for bit, at generic regular poses
 of every robot the batch covers; a sub-stack gives what the whole stack gave."""
 
@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing.kinematics import Assembly
-from gcasing.loader import load
-from gcasing.scan import BatchEvaluator
+from gcasing.engine.scan import BatchEvaluator
+from gcasing.kinematics.assembly import Assembly
+from gcasing.model.loader import load
 from gcasing.screws import orthonormal_rows
 from gcasing.wrenches import matrix_verdict
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS, ROBOTS_DIR

@@ -35,12 +35,13 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from gcasing import expressions, inputs, parametric
-from gcasing.analysis import Analyzer, PoseResult
 from gcasing.cli import app
 from gcasing.errors import DescriptionError, GcasingError, InvalidValueError, UnknownKeyError
-from gcasing.expressions import ExpressionError, evaluate
-from gcasing.loader import MAX_LEGS, expand, load, load_text
+from gcasing.io import inputs
+from gcasing.model import expressions, parametric
+from gcasing.model.expressions import ExpressionError, evaluate
+from gcasing.model.loader import MAX_LEGS, expand, load, load_text
+from gcasing.verdict.analysis import Analyzer, PoseResult
 from tests import oracles
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -226,7 +227,7 @@ def test_scan_workers_use_the_overridden_robot(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Workers used to read the robot file again: they would scan the file's own design.
-    monkeypatch.setattr("gcasing.scan._PARALLEL_POSES", 10)
+    monkeypatch.setattr("gcasing.engine.scan._PARALLEL_POSES", 10)
     oracle = tmp_path / "oracle.yaml"
     oracle.write_text(yaml.safe_dump(oracles.upu_description(0.4, 0.1, 0.3)), encoding="utf-8")
     grid = ["--range", "x=-0.1:0.1:6", "--range", "y=-0.1:0.1:6", "--range", "z=0.25:0.3:3"]

@@ -1,4 +1,4 @@
-"""Files closed only to their printed precision (gcasing/precision.py, loops.mount).
+"""Files closed only to their printed precision (gcasing/model/precision.py, loops.mount).
 
 The double parallelogram of tests/data/precision/ (generate.py) is written twice: in
 full (it closes exactly) and to 6 significant digits, as exporters write it (no exact
@@ -21,20 +21,20 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.loops import CLOSURE_TOL, MountingError, mount, read_loop_model, sub_model
-from gcasing.loopsing import (
-    LoopSession,
-    generic_ranks,
-    session_document,
-    session_header,
-)
-from gcasing.precision import (
+from gcasing.model.loops import CLOSURE_TOL, MountingError, mount, read_loop_model, sub_model
+from gcasing.model.precision import (
     MIN_DIGITS,
     RANK_FACTOR,
     ClosureTolerance,
     closure_tolerance,
     file_precision,
     rank_tolerance,
+)
+from gcasing.verdict.loopsing import (
+    LoopSession,
+    generic_ranks,
+    session_document,
+    session_header,
 )
 from tests.precision_oracle import Oracle
 

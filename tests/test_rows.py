@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing import report
 from gcasing.cli import app
-from gcasing.loader import load
-from gcasing.poses import grid_from_ranges, serpentine
-from gcasing.rows import CsvSection, RowBlock, ScanRow, Tally
-from gcasing.scan import BatchEvaluator
+from gcasing.engine.scan import BatchEvaluator
+from gcasing.io import report
+from gcasing.io.poses import grid_from_ranges, serpentine
+from gcasing.io.rows import CsvSection, RowBlock, ScanRow, Tally
+from gcasing.model.loader import load
 from tests.robotfiles import ROBOTS_DIR
 
 # The 3-UPU across z = 0 (legs in the base plane: constraint singular, per-pose rows).

@@ -1,4 +1,4 @@
-"""Output files written safely (issue #23, item 2; :mod:`gcasing.outputs`).
+"""Output files written safely (issue #23, item 2; :mod:`gcasing.io.outputs`).
 
 Every writer — ``scan`` rows (CSV, JSON, Parquet, of robot and closed-loop files),
 ``sweep`` rows, ``--plot`` maps — goes through a ``mkstemp`` file beside the

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer
-from gcasing.loader import load
-from gcasing.poses import grid_from_ranges
-from gcasing.scan import BatchEvaluator, ScanRow, rows_per_pose
+from gcasing.engine.scan import BatchEvaluator, ScanRow, rows_per_pose
+from gcasing.io.poses import grid_from_ranges
+from gcasing.model.loader import load
+from gcasing.verdict.analysis import Analyzer
 from tests.robotfiles import ROBOTS_DIR
 
 # Grids that cross each robot's singularities (or reach its workspace boundary).
@@ -68,7 +68,7 @@ _EXPECTED: dict[str, list[ScanRow | None]] = {}
 def test_batched_scan_gives_the_per_pose_verdicts(
     name: str, slab_batch: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from gcasing import scan
+    from gcasing.engine import scan
 
     # Small slabs are closed in the calling process and evaluated in groups; large ones
     # are closed and evaluated slab by slab (a pool's way): both must agree per pose.
@@ -148,7 +148,7 @@ def test_batch_covers_the_paper_robots_and_says_which_it_does_not() -> None:
 
 
 def test_two_workers_give_the_same_rows_in_the_same_order() -> None:
-    from gcasing import scan
+    from gcasing.engine import scan
 
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     grid = grid_from_ranges(["x=-0.03:0.03:30", "y=-0.03:0.03:30", "z=0.32:0.36:24"], robot)
@@ -306,7 +306,7 @@ def _serpentine_reference(shape: tuple[int, ...]) -> list[int]:
 
 
 def test_serpentine_stretches_are_the_recursive_walk() -> None:
-    from gcasing.poses import serpentine
+    from gcasing.io.poses import serpentine
 
     rng = np.random.default_rng(11)
     for _ in range(200):
@@ -339,7 +339,7 @@ def test_grid_values_are_linspace_without_making_the_axes() -> None:
 
 @pytest.mark.parametrize("count", ["1e9", "10_000", "-3", "+5", "2.0", "0x10", "", "٣"])
 def test_a_range_count_is_digits(count: str) -> None:
-    from gcasing.poses import PoseInputError
+    from gcasing.io.poses import PoseInputError
 
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     with pytest.raises(PoseInputError, match=r"count .* is not a whole number written in digits"):
@@ -347,7 +347,7 @@ def test_a_range_count_is_digits(count: str) -> None:
 
 
 def test_a_grid_beyond_max_poses_is_refused() -> None:
-    from gcasing.poses import MAX_POSES, PoseInputError
+    from gcasing.io.poses import MAX_POSES, PoseInputError
 
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     grid_from_ranges([f"z=0.3:0.4:{MAX_POSES}"], robot)  # at the bound: a grid
@@ -375,7 +375,7 @@ def test_cut_slabs_give_the_per_pose_rows_along_their_walk(
     """Slabs cut to ``cap`` poses (a comb of slabs) give the per-pose path's rows along
     the same walk, and the verdicts of whole slabs in the same order (det up to its
     sign: past a singular pose the sign follows the walk)."""
-    from gcasing import scan
+    from gcasing.engine import scan
 
     robot = load(ROBOTS_DIR / f"{name}.yaml")
     grid = grid_from_ranges(ranges, robot)

@@ -16,11 +16,11 @@ import math
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer
-from gcasing.loader import load
-from gcasing.poses import grid_from_ranges
-from gcasing.rows import ScanRow
-from gcasing.scan import _FALLBACK_SIGMA, BatchEvaluator, rows_per_pose
+from gcasing.engine.scan import _FALLBACK_SIGMA, BatchEvaluator, rows_per_pose
+from gcasing.io.poses import grid_from_ranges
+from gcasing.io.rows import ScanRow
+from gcasing.model.loader import load
+from gcasing.verdict.analysis import Analyzer
 from tests.robotfiles import ROBOTS_DIR
 from tests.test_scan import assert_same_row, per_pose
 
@@ -224,7 +224,7 @@ def test_the_working_mode_check_ignores_an_idle_rod_spin() -> None:
     (scan._Walker._same_screws): the Verne's SS rods spin freely, which turns their
     spheres' screw rows but not the verdict; a moved platform is another input (another
     working mode's turned actuator axes: test_scan's 3-UPU grid through z = 0)."""
-    from gcasing import scan
+    from gcasing.engine import scan
 
     robot = load(ROBOTS_DIR / "verne.yaml")
     evaluator = BatchEvaluator(robot)

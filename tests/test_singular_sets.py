@@ -2,7 +2,7 @@
 
 For each set, generic points (seeded random azimuths, heights, tilts, dimensions)
 are placed *on* it by the oracle and gcasing is asked through its public API
-(:class:`gcasing.analysis.Analyzer`, and ``gcasing check`` for a few): the pose must
+(:class:`gcasing.verdict.analysis.Analyzer`, and ``gcasing check`` for a few): the pose must
 be singular, of the right kind, of the class of the home pose, with the vanishing
 condition and ``det`` ≈ 0. At a distance ``d`` off the set (along its normal) the
 pose must be regular, with σ-ratio and the vanishing condition proportional to
@@ -38,10 +38,10 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from gcasing.analysis import Analyzer, PoseResult
 from gcasing.cli import app
-from gcasing.loader import load
-from gcasing.model import Robot
+from gcasing.model.loader import load
+from gcasing.model.robot import Robot
+from gcasing.verdict.analysis import Analyzer, PoseResult
 from tests import oracles
 from tests.robotfiles import (
     ROBOT_FILES,
@@ -600,7 +600,7 @@ def test_orthoglide_batched_scan_across_its_parallel_singularity() -> None:
     and far from it: every row is the per-pose path's; |det| is the oracle's link
     triple |det[t̂_x; t̂_y; t̂_z]| (unit link forces, orthonormal couples) at every pose;
     det changes sign once along each ray, through the singular pose."""
-    from gcasing.scan import BatchEvaluator
+    from gcasing.engine.scan import BatchEvaluator
 
     robot = load(ORTHOGLIDE_FILE)
     evaluator = BatchEvaluator(robot)

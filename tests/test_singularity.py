@@ -1,6 +1,6 @@
 """Wrenches, verdicts and classes: every result against an independent computation.
 
-- the screw verdict against the closure-Jacobian rank (gcasing.closure), on every robot
+- the screw verdict against the closure-Jacobian rank (gcasing.verdict.closure), on every robot
   across its workspace and at singular poses found by a 1-D root search;
 - each class condition against the determinant of the very rows it is computed from;
 - the superbracket of the twelve GCA points against the Plücker determinant;
@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 
 from gcasing.classify import Classification, classify
-from gcasing.closure import closure_check
-from gcasing.gca import bracket, superbracket
-from gcasing.kinematics import Assembly, Kinematics
-from gcasing.loader import load
+from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.model.loader import load
 from gcasing.screws import line_from_points, reciprocal_product
+from gcasing.verdict.closure import closure_check
+from gcasing.verdict.gca import bracket, superbracket
 from gcasing.wrenches import Verdict, evaluate
 from tests.pathsearch import Evaluated, find_root
 from tests.randomgeom import random_rotation

@@ -26,14 +26,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer
-from gcasing.continua import free_motions
-from gcasing.kinematics import Kinematics
-from gcasing.loader import expand, load
-from gcasing.model import Robot
-from gcasing.poses import grid_from_ranges
-from gcasing.report import json_safe
-from gcasing.scan import BatchEvaluator
+from gcasing.engine.scan import BatchEvaluator
+from gcasing.io.poses import grid_from_ranges
+from gcasing.io.report import json_safe
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.model.loader import expand, load
+from gcasing.model.robot import Robot
+from gcasing.verdict.analysis import Analyzer
+from gcasing.verdict.continua import free_motions
 from gcasing.wrenches import evaluate
 
 ROOT = Path(__file__).resolve().parent.parent

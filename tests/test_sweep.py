@@ -1,8 +1,8 @@
-"""Design sweeps (``gcasing.sweep``, ``gcasing sweep``) against independent computations.
+"""Design sweeps (``gcasing.engine.sweep``, ``gcasing sweep``) against independent computations.
 
 Designs are Tsai 3-UPUs of base radius ``a`` and platform radius ``b``, built by
 :class:`UpuDesigns` from ``tests/oracles.upu_description`` (an independent generator
-of the robot file) through :func:`gcasing.loader.load_text`. The 3-UPU's
+of the robot file) through :func:`gcasing.model.loader.load_text`. The 3-UPU's
 constraint-singular set is the cylinder ``ρ = 2|a − b|`` about the z axis (any z), and
 its σ-ratio is that of ``oracles.upu_matrix``, built from the joint axes in numpy; so
 which designs pass and the smallest σ-ratio of each are known without gcasing.
@@ -26,12 +26,12 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from gcasing import sweep as sweeping
 from gcasing.cli import app
-from gcasing.design import Settings, Workspace
+from gcasing.engine import sweep as sweeping
 from gcasing.errors import DescriptionError
-from gcasing.loader import load_text
-from gcasing.model import Robot
+from gcasing.model.design import Settings, Workspace
+from gcasing.model.loader import load_text
+from gcasing.model.robot import Robot
 from tests import oracles
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -378,7 +378,7 @@ def test_plot_titles_and_labels_escape_names(
 ) -> None:
     import matplotlib.figure
 
-    from gcasing import report
+    from gcasing.io import report
 
     seen: list[str] = []
     real = report.plot_map
@@ -412,7 +412,7 @@ def test_plot_titles_and_labels_escape_names(
 def test_design_map_title_and_labels_escape_names(tmp_path: Path) -> None:
     import numpy as np
 
-    from gcasing import report
+    from gcasing.io import report
 
     points = np.array([[0.2, 0.1], [0.3, 0.1], [0.2, 0.2], [0.3, 0.2]])
     args = ((HOSTILE, "b" + HOSTILE), points, np.array([0.1, 0.2, np.nan, 0.3]))

@@ -1,4 +1,4 @@
-"""Base, platform and legs from a closed-loop file (gcasing.topology), against a hand
+"""Base, platform and legs from a closed-loop file (gcasing.model.topology), against a hand
 conversion (tests/data/cassie-knee.yaml) and the 5-bar's closed forms (loop_oracles)."""
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing.analysis import Analyzer
-from gcasing.loader import load
-from gcasing.loops import mount, read_loop_model
-from gcasing.loopsing import LoopSession, loop_verdict
-from gcasing.topology import TopologyError, find_topology, gca_walk, pose_of
+from gcasing.model.loader import load
+from gcasing.model.loops import mount, read_loop_model
+from gcasing.model.topology import TopologyError, find_topology, gca_walk, pose_of
+from gcasing.verdict.analysis import Analyzer
+from gcasing.verdict.loopsing import LoopSession, loop_verdict
 from tests import loop_oracles as oracles
 
 DATA = "tests/data/example-parallel-robots"

@@ -12,9 +12,9 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.loops import mount, read_loop_model
-from gcasing.loopsing import LoopSession, loop_verdict
-from gcasing.topology import GcaWalk, find_topology
+from gcasing.model.loops import mount, read_loop_model
+from gcasing.model.topology import GcaWalk, find_topology
+from gcasing.verdict.loopsing import LoopSession, loop_verdict
 
 SYNTHETIC = "tests/data/synthetic-loops"
 CRANK_5BAR = f"{SYNTHETIC}/crank_5bar.urdf"
@@ -200,7 +200,7 @@ def test_no_derived_robot_is_one_line_and_the_closure_exit_code() -> None:
 
 def test_a_derivation_error_names_the_file() -> None:
     """Every error of the derivation names the file (it said ``<robot>``)."""
-    from gcasing.topology import TopologyError, derive
+    from gcasing.model.topology import TopologyError, derive
 
     lm = read_loop_model(BRANCHED)
     session = LoopSession.open(lm)
@@ -214,7 +214,7 @@ def test_a_later_pose_without_a_derived_robot_does_not_fail(monkeypatch) -> None
     (its legs would meet differently there), that pose's GCA line says so and the
     exit code stays the closure verdict's (forced here: derive fails after its first
     call)."""
-    import gcasing.topology as topology
+    import gcasing.model.topology as topology
 
     real = topology.derive
     calls = []
@@ -238,7 +238,7 @@ def test_a_joint_a_coupling_ties_to_a_motor_is_actuated_on_its_leg() -> None:
     (it read ``GCA: SINGULAR actuation``, exit 1, at a regular pose), and the
     sub-mechanism keeps the motor free beside it: its own closure verdict (the
     independent check) is one motion, actuated, as the coupled pair has."""
-    from gcasing.topology import sub_mechanism
+    from gcasing.model.topology import sub_mechanism
 
     path = "tests/data/menagerie/toddlerbot_2xc/toddlerbot_2xc.xml"
     code, out, _ = _check(path)
@@ -267,13 +267,13 @@ def test_a_joint_a_coupling_ties_to_a_motor_is_actuated_on_its_leg() -> None:
     ],
 )
 def test_derived_descriptions_are_valid_robot_files(path: str) -> None:
-    """``gcasing.loader.load_description`` builds a derived robot without the schema
+    """``gcasing.model.loader.load_description`` builds a derived robot without the schema
     check a file from outside gets: every description ``derive`` writes satisfies the
     shipped JSON Schema (checked here with jsonschema itself), and loaded as a robot
     file it is the same robot."""
     import jsonschema
 
-    from gcasing.loader import load_text, schema
+    from gcasing.model.loader import load_text, schema
 
     lm = read_loop_model(path)
     session = LoopSession.open(lm)

@@ -1,4 +1,5 @@
-"""gcasing's numpy kinematic tree (gcasing.tree) against Pinocchio (tests/pin_reference.py).
+"""gcasing's numpy kinematic tree (gcasing.kinematics.tree) against Pinocchio
+(tests/pin_reference.py).
 
 For every bundled robot, at random dimensions (parameter overrides), after a random
 rigid motion of the whole description (a turned reference), and for a variant with
@@ -18,10 +19,10 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from gcasing.kinematics import Kinematics
-from gcasing.loader import load
-from gcasing.model import Robot
-from gcasing.tree import PRISMATIC, SPHERICAL, Tree, log3
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.kinematics.tree import PRISMATIC, SPHERICAL, Tree, log3
+from gcasing.model.loader import load
+from gcasing.model.robot import Robot
 from tests.pin_reference import PinReference
 from tests.randomgeom import random_rotation
 from tests.robotfiles import (

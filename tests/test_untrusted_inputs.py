@@ -18,13 +18,14 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from gcasing import inputs, schemas
+from gcasing import schemas
 from gcasing.cli import app
-from gcasing.design import read_design
+from gcasing.engine.sweep import read_sweep
 from gcasing.errors import DescriptionError, InvalidValueError, RefusedPathError
-from gcasing.loader import load_text
-from gcasing.mechanism import read_mechanism
-from gcasing.sweep import read_sweep
+from gcasing.io import inputs
+from gcasing.model.design import read_design
+from gcasing.model.loader import load_text
+from gcasing.model.mechanism import read_mechanism
 
 ROOT = Path(__file__).resolve().parent.parent
 UPU = ROOT / "tests" / "data" / "explicit" / "3-upu.yaml"  # no parameters: scaled below
@@ -334,7 +335,7 @@ def test_a_path_no_file_system_can_name_is_one_refusal(value: str) -> None:
     resolver before the file system sees it (resolving it raised UnicodeEncodeError,
     found by tests/test_mutation.py)."""
     from gcasing.errors import RefusedPathError
-    from gcasing.inputs import referenced
+    from gcasing.io.inputs import referenced
 
     with pytest.raises(RefusedPathError, match="not a path"):
         referenced(value, file="tests/data/x.yaml", key="file")

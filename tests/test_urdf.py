@@ -1,4 +1,4 @@
-"""Legs from URDF files: gcasing.urdf through the loader, the Solo-12 stance, round trips."""
+"""Legs from URDF files: gcasing.model.urdf through the loader, the Solo-12 stance, round trips."""
 
 from __future__ import annotations
 
@@ -20,9 +20,9 @@ from gcasing.errors import (
     UnsupportedJointError,
     URDFChainError,
 )
-from gcasing.kinematics import Assembly, ChainScrews, Kinematics
-from gcasing.loader import load, load_text
-from gcasing.model import JointType, Robot, rotation_from_pose
+from gcasing.kinematics.assembly import Assembly, ChainScrews, Kinematics
+from gcasing.model.loader import load, load_text
+from gcasing.model.robot import JointType, Robot, rotation_from_pose
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
@@ -130,7 +130,7 @@ def test_solo12_geometry_matches_pinocchio_urdf_parser() -> None:
     """Joint frames at the SRDF standing posture, from Pinocchio's own URDF parser."""
     import pinocchio as pin
 
-    from gcasing.urdf import _example_robot_data_dir
+    from gcasing.model.urdf import _example_robot_data_dir
 
     robots = _example_robot_data_dir()
     assert robots is not None
@@ -584,9 +584,9 @@ def test_error(block: dict[str, Any], error: type[DescriptionError], pattern: st
 
 
 def test_example_robot_data_missing(monkeypatch: pytest.MonkeyPatch) -> None:
-    import gcasing.urdf
+    import gcasing.model.urdf
 
-    monkeypatch.setattr(gcasing.urdf, "_example_robot_data_dir", lambda: None)
+    monkeypatch.setattr(gcasing.model.urdf, "_example_robot_data_dir", lambda: None)
     block = {"file": SOLO_URDF, "base_link": "base_link", "tip_link": "FL_FOOT"}
     with pytest.raises(
         BrokenReferenceError,

@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 
 from gcasing.cli import app
 from gcasing.errors import DescriptionError
-from gcasing.loops import MAX_VELOCITIES, mount, read_loop_model
+from gcasing.model.loops import MAX_VELOCITIES, mount, read_loop_model
 from tests import pin_constraints_oracle as oracle
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -306,8 +306,8 @@ def test_broken_tree_is_one_line_without_console_noise(
 _PROBE = """
 import sys
 from gcasing.errors import GcasingError
-from gcasing.loops import read_loop_model
-from gcasing.loopsing import LoopSession
+from gcasing.model.loops import read_loop_model
+from gcasing.verdict.loopsing import LoopSession
 try:
     session = LoopSession.open(read_loop_model(sys.argv[1]))
     print(session.generic.mobility)
@@ -398,7 +398,7 @@ def test_a_mimic_joint_is_a_coupling_not_a_free_joint(tmp_path: Path) -> None:
     free1 = 0.5·mot1 + 0.1. Checked against Pinocchio's own constraint models of the
     loop stacked with the mimic's row (e_free1 − 0.5 e_mot1, which the oracle reads from
     the XML itself), and the mounted values satisfy the URDF's equation."""
-    from gcasing.loopsing import LoopSession
+    from gcasing.verdict.loopsing import LoopSession
 
     urdf = _five_bar_with_mimic(tmp_path, '<mimic joint="mot1" multiplier="0.5" offset="0.1"/>')
     lm = read_loop_model(urdf)
