@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 from collections import Counter
 from pathlib import Path
@@ -86,6 +88,15 @@ def test_csv_section_adds_the_columns_a_per_pose_row_brings(tmp_path: Path) -> N
     assert (tmp_path / "out.csv").read_text(encoding="utf-8") == expected
     assert "eq27_unit" in expected.splitlines()[0]
     assert not section.path.exists()
+    # Read back by Python's csv module: every value the row's exactly, text unchanged.
+    back = list(csv.DictReader(io.StringIO(expected, newline="")))
+    for line, row in zip(back, block.rows(), strict=True):
+        assert [float(line[t]) for t in ("x", "y")] == [row.task["x"], row.task["y"]]
+        assert float(line["det"]) == row.det and float(line["sigma_ratio"]) == row.sigma_ratio
+        for name, (raw, unit) in row.conditions().items():
+            assert (float(line[name]), float(line[f"{name}_unit"])) == (raw, unit)
+        assert (line["case"], line["message"], line["class"]) == (row.case, row.message, row.klass)
+    assert back[0]["eq27"] == back[2]["eq27_unit"] == ""
 
 
 def test_tally_counts_like_the_rows_it_saw(upu_scan) -> None:  # type: ignore[no-untyped-def]

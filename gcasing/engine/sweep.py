@@ -405,29 +405,30 @@ def csv_header(names: Sequence[str], task: Sequence[str]) -> list[str]:
 
 
 def csv_fields(row: DesignRow, names: Sequence[str], task: Sequence[str]) -> list[str]:
-    """The CSV fields of a row: numbers in Python's shortest round-trip form, an empty
-    field where there is none."""
-    from gcasing.io.rows import _number
+    """The CSV fields of a row: numbers rendered as every CSV's
+    (:func:`gcasing.io.csvtext.number_texts`), an empty field where there is none."""
+    from gcasing.io.csvtext import number_texts
 
-    fields = [
+    numbers: list[float | None] = [row.parameters[n] for n in names]
+    numbers += [row.reachable, row.singular, *(row.fraction(k) for k in KINDS)]
+    numbers += [row.fraction("unreachable"), row.fraction("invalid")]
+    for m in MEASURES:
+        s = row.smallest.get(m)
+        numbers.append(s.value if s is not None else None)
+        numbers += [s.task.get(t) if s is not None else None for t in task]
+    text = number_texts(numbers)
+    k, fractions = len(names), 2 + len(KINDS) + 2
+    return [
         str(row.index),
-        *(_number(row.parameters[n]) for n in names),
+        *text[:k],
         row.status,
         "true" if row.passed else "false",
         str(row.poses),
-        _number(row.reachable),
-        _number(row.singular),
-        *(_number(row.fraction(k)) for k in KINDS),
-        _number(row.fraction("unreachable")),
-        _number(row.fraction("invalid")),
+        *text[k : k + fractions],
         str(row.failing),
+        *text[k + fractions :],
+        shown(row.message),  # the text sink, as every text output
     ]
-    for m in MEASURES:
-        s = row.smallest.get(m)
-        fields.append(_number(s.value if s is not None else None))
-        fields += [_number(s.task.get(t) if s is not None else None) for t in task]
-    fields.append(shown(row.message))  # the text sink, as every text output
-    return fields
 
 
 def evaluate_design(

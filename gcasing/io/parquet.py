@@ -60,11 +60,16 @@ class ParquetRows:
             raise
 
     def add(self, arrays: Sequence[Any]) -> None:
-        """Add a batch given as Arrow arrays, one per column, of the schema's types."""
+        """Add a batch given as Arrow arrays, one per column, of the schema's types (or
+        dictionary arrays of them, decoded here)."""
         import pyarrow as pa
 
         self._gather()
-        batch = pa.RecordBatch.from_arrays(list(arrays), schema=self.schema)
+        columns = [
+            a if a.type == f.type else a.cast(f.type)
+            for a, f in zip(arrays, self.schema, strict=True)
+        ]
+        batch = pa.RecordBatch.from_arrays(columns, schema=self.schema)
         self._queue(batch)
 
     def add_row(self, values: Sequence[Any]) -> None:

@@ -243,15 +243,17 @@ def _mode_lines(robot: Robot, result: PoseResult) -> list[str]:
 
 
 def csv_text(robot: Robot, results: Sequence[Row]) -> str:
-    """One CSV row per pose: task coordinates, status, kind, class, det, σ-ratio, conditions."""
-    from gcasing.io.rows import csv_fields, csv_header
+    """One CSV row per pose: task coordinates, status, kind, class, det, σ-ratio, conditions
+    (the columns and the rendering of a scan's CSV: :class:`gcasing.io.rows.RowBlock`,
+    :func:`gcasing.io.csvtext.csv_lines`)."""
+    from gcasing.io.csvtext import csv_lines
+    from gcasing.io.rows import RowBlock, csv_header
 
     names = sorted({n for r in results for n in r.conditions()})
     buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(csv_header(robot.task, names))
-    for r in results:
-        writer.writerow(csv_fields(robot.task, r, names))
+    csv.writer(buffer, lineterminator="\n").writerow(csv_header(robot.task, names))
+    block = RowBlock.from_rows(results, robot.task)
+    buffer.write(csv_lines(block.columns(names)).decode("utf-8"))
     return buffer.getvalue()
 
 

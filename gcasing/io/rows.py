@@ -12,11 +12,10 @@ stays flat however many poses are asked for.
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -39,7 +38,6 @@ __all__ = [
     "ScanRow",
     "Tally",
     "column_types",
-    "csv_fields",
     "csv_header",
 ]
 
@@ -60,7 +58,6 @@ ASSEMBLY_MODES = {1: "reference", -1: "other"}
 """A row's ``assembly`` field by the sign of its aspect against the reference pose's
 (:func:`gcasing.verdict.analysis.aspect_signs`); none where it is 0."""
 _ASSEMBLY_CODES = {mode: code for code, mode in ASSEMBLY_MODES.items()}
-_ASSEMBLY_TEXT = np.array([None, "reference", "other"], dtype=object)  # by code 0, 1, -1
 REGULAR_REASON = "the governing lines are independent"
 
 
@@ -379,72 +376,51 @@ class RowBlock:
             names.update(r.conditions())
         return names
 
-    def csv_lines(self, names: Sequence[str]) -> list[str]:
-        """The CSV lines of the block (no header), conditions in the columns ``names``."""
-        lines: list[str] = [""] * len(self)
-        reg = np.flatnonzero(self.regular)
-        if len(reg):
-            empty = [""] * len(reg)
-            # Task coordinates repeat across a grid: each distinct value is written once.
-            columns = [_numbers(self.task[reg, k], few=True) for k in range(len(self.task_names))]
-            columns += [[_quoted(t)] * len(reg) for t in ("assembled", "none", self.klass or "")]
-            columns += [_numbers(self.det[reg]), _numbers(self.sigma_ratio[reg])]
-            written: dict[int, list[str]] = {}  # a column given as both raw and unit
-            for part in (0, 1):
-                for n in names:
-                    if n not in self.conditions:
-                        columns.append(empty)
-                        continue
-                    column = self.conditions[n][part]
-                    if id(column) not in written:
-                        written[id(column)] = _numbers(column[reg])
-                    columns.append(written[id(column)])
-            columns += [[_quoted(self.case)] * len(reg), [_quoted("")] * len(reg)]
-            columns.append([_quoted(shown(modes_text(self.modes)))] * len(reg))
-            columns.append([t or "" for t in _ASSEMBLY_TEXT[self.aspects()[reg]].tolist()])
-            for i, line in zip(
-                reg.tolist(), map(",".join, zip(*columns, strict=True)), strict=True
-            ):
-                lines[i] = line
-        for i, r in self.others.items():
-            lines[i] = ",".join(_quoted(f) for f in csv_fields(self.task_names, r, names))
-        return lines
+    def columns(self, names: Sequence[str]) -> list[Any]:
+        """The block's values as Arrow arrays, in the order of :func:`csv_header` with the
+        conditions ``names``: float64 (null where the CSV field is empty) and text as
+        dictionary arrays (a block's regular rows share one value; null where the CSV
+        field is empty)."""
+        import pyarrow as pa
 
-    def columns(self, names: Sequence[str]) -> list[npt.NDArray[Any]]:
-        """The block's values as columns, in the order of :func:`csv_header` with the
-        conditions ``names``: floats (NaN where the CSV field is empty) and text (an
-        object array, ``None`` where the CSV field is empty)."""
         n = len(self)
         reg = self.regular
         others = sorted(self.others.items())
 
-        def floats(regular: FloatArray | None, value: Any) -> FloatArray:
+        def floats(regular: FloatArray | None, value: Any) -> Any:
             out = np.full(n, np.nan)
             if regular is not None:
                 out[reg] = regular[reg]
             for i, r in others:
                 v = value(r)
                 out[i] = np.nan if v is None else v
-            return np.where(np.isfinite(out), out, np.nan)
+            return pa.array(out, type=pa.float64(), mask=~np.isfinite(out))
 
-        def texts(regular: str, value: Any) -> npt.NDArray[np.object_]:
-            out = np.full(n, regular or None, dtype=object)
+        def texts(regular: str | None, value: Any) -> Any:
+            # Codes into the distinct values: 0 the regular rows' value.
+            values: list[str | None] = [regular or None]
+            codes = np.zeros(n, dtype=np.int32)
             for i, r in others:
-                out[i] = value(r) or None
-            return out
+                text = value(r) or None
+                if text not in values:
+                    values.append(text)
+                codes[i] = values.index(text)
+            null = np.array([v is None for v in values])[codes]
+            return pa.DictionaryArray.from_arrays(
+                pa.array(codes, mask=null), pa.array(values, type=pa.string())
+            )
 
         conditions = {i: r.conditions() for i, r in others}
-        assembly = _ASSEMBLY_TEXT[self.aspects()]
 
-        def condition(name: str, part: int) -> FloatArray:
+        def condition(name: str, part: int) -> Any:
             column = self.conditions[name][part] if name in self.conditions else None
-            out = floats(column, lambda r: None)
+            out = np.full(n, np.nan) if column is None else np.where(reg, column, np.nan)
             for i, _ in others:
                 if name in conditions[i]:
-                    v = conditions[i][name][part]
-                    out[i] = v if math.isfinite(v) else np.nan
-            return out
+                    out[i] = conditions[i][name][part]
+            return pa.array(out, type=pa.float64(), mask=~np.isfinite(out))
 
+        aspects = self.aspects()
         return [
             *(
                 floats(self.task[:, k], lambda r, t=t: r.task.get(t))
@@ -452,15 +428,18 @@ class RowBlock:
             ),
             texts("assembled", lambda r: r.status),
             texts("none", lambda r: r.kind),
-            texts(self.klass or "", lambda r: r.klass),
+            texts(self.klass, lambda r: r.klass),
             floats(self.det, lambda r: r.det),
             floats(self.sigma_ratio, lambda r: r.sigma_ratio),
             *(condition(name, 0) for name in names),
             *(condition(name, 1) for name in names),
             texts(self.case, lambda r: shown(r.case)),
-            texts("", lambda r: shown(r.message)),
+            texts(None, lambda r: shown(r.message)),
             texts(shown(modes_text(self.modes)), lambda r: shown(modes_text(r.modes))),
-            assembly,
+            pa.DictionaryArray.from_arrays(  # "other", none, "reference" by code -1, 0, 1
+                pa.array(aspects.astype(np.int32) + 1, mask=aspects == 0),
+                pa.array(["other", "", "reference"], type=pa.string()),
+            ),
         ]
 
 
@@ -488,55 +467,6 @@ def column_types(task_names: Sequence[str], names: Sequence[str]) -> list[tuple[
         (name, "text" if k >= width and name in TEXT_COLUMNS else "float")
         for k, name in enumerate(csv_header(task_names, names))
     ]
-
-
-def csv_fields(task_names: Sequence[str], r: Any, names: Sequence[str]) -> list[str]:
-    """The CSV fields of one row object (its text through :func:`gcasing.text.shown`:
-    a name from a file in a message is escaped, as in every text output)."""
-    conditions = r.conditions()
-    return [
-        *(_number(r.task.get(n)) for n in task_names),
-        r.status,
-        r.kind,
-        r.klass or "",
-        _number(r.det),
-        _number(r.sigma_ratio),
-        *(_number(conditions[n][0]) if n in conditions else "" for n in names),
-        *(_number(conditions[n][1]) if n in conditions else "" for n in names),
-        shown(r.case),
-        shown(r.message),
-        shown(modes_text(getattr(r, "modes", {}))),
-        getattr(r, "assembly_mode", None) or "",
-    ]
-
-
-def _number(value: float | None) -> str:
-    if value is None or not math.isfinite(value):
-        return ""
-    return repr(float(value))
-
-
-def _numbers(column: FloatArray, few: bool = False) -> list[str]:
-    """``_number`` of every value of a column (repr: the shortest round-trip text);
-    ``few`` when the column has few distinct values, each then formatted once."""
-    if few:
-        values, inverse = np.unique(column, return_inverse=True)
-        text = np.array([_number(v) for v in values.tolist()], dtype=object)
-        return list(text[inverse.ravel()].tolist())
-    out = list(map(repr, column.tolist()))
-    if not np.all(np.isfinite(column)):
-        for i in np.flatnonzero(~np.isfinite(column)).tolist():
-            out[i] = ""
-    return out
-
-
-def _quoted(text: str) -> str:
-    """One CSV field as :mod:`csv` writes it (quoted only when it must be)."""
-    if not any(c in text for c in ',"\r\n'):
-        return text
-    buffer = io.StringIO()
-    csv.writer(buffer, lineterminator="").writerow([text])
-    return buffer.getvalue()
 
 
 class Tally:
@@ -671,51 +601,62 @@ class CsvSection:
     """One robot's CSV rows, written block by block to a temporary file.
 
     The header needs every condition name, which the batch knows (``names``) but a
-    row evaluated per pose may add to. Lines go out with ``names``; rows that have
-    others are kept, and :meth:`write_to` then rewrites the lines with the full set.
+    row evaluated per pose may add to. Lines go out with ``names``
+    (:func:`gcasing.io.csvtext.csv_lines` of :meth:`RowBlock.columns`); rows that have
+    others are kept, and :meth:`write_to` then reads the lines back typed and writes them
+    with the full set, the new columns given as the Parquet rows' are (:func:`_widened`).
     """
 
     def __init__(self, task_names: Sequence[str], names: Iterable[str], directory: Path) -> None:
         self.task_names = tuple(task_names)
         self.names = sorted(set(names))
-        self._extra: dict[int, Any] = {}  # line number → row with conditions beyond names
-        self._lines = 0
+        self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
+        self._rows = 0
         fd, self.path = outputs.temporary(directory, ".csv.part")
-        self._file: IO[str] = os.fdopen(fd, "w", encoding="utf-8", newline="")
+        self._file: IO[bytes] = os.fdopen(fd, "wb")
 
     def add(self, block: RowBlock) -> None:
         """Write the lines of ``block``."""
+        from gcasing.io.csvtext import csv_lines
+
         for i, r in block.others.items():
             if not set(r.conditions()) <= set(self.names):
-                self._extra[self._lines + i] = r
-        lines = block.csv_lines(self.names)
-        if lines:
-            self._file.write("\n".join(lines) + "\n")
-        self._lines += len(lines)
+                self._extra[self._rows + i] = r
+        if len(block):
+            self._file.write(csv_lines(block.columns(self.names)))
+        self._rows += len(block)
 
     def write_to(self, out: IO[str]) -> None:
         """Write the header and every line to ``out``, and remove the temporary file."""
         self._file.close()
         names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
-        writer = csv.writer(out, lineterminator="\n")
-        writer.writerow(csv_header(self.task_names, names))
-        with open(self.path, encoding="utf-8", newline="") as body:
-            if names == self.names:
+        csv.writer(out, lineterminator="\n").writerow(csv_header(self.task_names, names))
+        if names == self.names:
+            with open(self.path, encoding="utf-8", newline="") as body:
                 for chunk in iter(lambda: body.read(1 << 20), ""):
                     out.write(chunk)
-            else:
-                width, old = len(self.task_names) + 5, len(self.names)
-                position = [names.index(n) for n in self.names]
-                for number, fields in enumerate(csv.reader(body)):
-                    if number in self._extra:
-                        writer.writerow(csv_fields(self.task_names, self._extra[number], names))
-                        continue
-                    raw, unit = ([""] * len(names) for _ in range(2))
-                    for k, p in enumerate(position):
-                        raw[p] = fields[width + k]
-                        unit[p] = fields[width + old + k]
-                    writer.writerow([*fields[:width], *raw, *unit, *fields[width + 2 * old :]])
+        elif self._rows:
+            self._widen_to(out, names)
         self.discard()
+
+    def _widen_to(self, out: IO[str], names: list[str]) -> None:
+        import pyarrow.csv as pcsv
+
+        from gcasing.io.csvtext import csv_lines
+
+        header = csv_header(self.task_names, self.names)
+        types = dict(zip(header, parquet_schema(self.task_names, self.names).types, strict=True))
+        reader = pcsv.open_csv(
+            self.path,
+            read_options=pcsv.ReadOptions(column_names=header),
+            parse_options=pcsv.ParseOptions(newlines_in_values=True),
+            convert_options=pcsv.ConvertOptions(column_types=types, strings_can_be_null=True),
+        )
+        schema, start = parquet_schema(self.task_names, names), 0
+        for batch in reader:
+            wide = _widened(batch, start, self.names, names, self._extra, schema)
+            out.write(csv_lines(wide.columns).decode("utf-8"))
+            start += batch.num_rows
 
     def discard(self) -> None:
         """Remove the temporary file (after an error, or once written)."""
@@ -758,7 +699,7 @@ class ParquetSection:
                 self._extra[self._rows.rows + i] = r
         if not len(block):
             return
-        self._rows.add([_arrow(c) for c in block.columns(self.names)])
+        self._rows.add(block.columns(self.names))
 
     def finish(self) -> Path:
         """The whole file, finished: a temporary file in the section's folder
@@ -778,7 +719,9 @@ class ParquetSection:
             with os.fdopen(fd, "wb") as f, pq.ParquetWriter(f, schema) as writer:
                 start = 0
                 for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
-                    writer.write_batch(self._widened(batch, start, names, schema))
+                    writer.write_batch(
+                        _widened(batch, start, self.names, names, self._extra, schema)
+                    )
                     start += batch.num_rows
         except BaseException:
             outputs.discard(wider)
@@ -786,25 +729,6 @@ class ParquetSection:
         finally:
             self.discard()
         return wider
-
-    def _widened(self, batch: Any, start: int, names: list[str], schema: Any) -> Any:
-        import pyarrow as pa
-
-        n = batch.num_rows
-        extra = [(i - start, r) for i, r in self._extra.items() if start <= i < start + n]
-        columns = {}
-        for part, suffix in ((0, ""), (1, "_unit")):
-            for name in names:
-                if name in self.names:
-                    continue
-                column = np.full(n, np.nan)
-                for i, r in extra:
-                    conditions = r.conditions()
-                    if name in conditions:
-                        column[i] = conditions[name][part]
-                columns[name + suffix] = _arrow(np.where(np.isfinite(column), column, np.nan))
-        arrays = [columns[f.name] if f.name in columns else batch.column(f.name) for f in schema]
-        return pa.RecordBatch.from_arrays(arrays, schema=schema)
 
     def discard(self) -> None:
         """Remove the temporary file (after an error, or once written)."""
@@ -816,6 +740,36 @@ def parquet_schema(task_names: Sequence[str], names: Sequence[str]) -> Any:
     from gcasing.io.parquet import schema
 
     return schema(column_types(task_names, names))
+
+
+def _widened(
+    batch: Any,
+    start: int,
+    names: Sequence[str],
+    wider: Sequence[str],
+    extra: Mapping[int, Any],
+    schema: Any,
+) -> Any:
+    """A record batch of rows from row ``start`` with the condition columns ``wider``
+    instead of ``names``: a new column is null but in the rows of ``extra`` (row number
+    → row) that have its condition."""
+    import pyarrow as pa
+
+    n = batch.num_rows
+    rows = [(i - start, r) for i, r in extra.items() if start <= i < start + n]
+    columns = {}
+    for part, suffix in ((0, ""), (1, "_unit")):
+        for name in wider:
+            if name in names:
+                continue
+            column = np.full(n, np.nan)
+            for i, r in rows:
+                conditions = r.conditions()
+                if name in conditions:
+                    column[i] = conditions[name][part]
+            columns[name + suffix] = _arrow(np.where(np.isfinite(column), column, np.nan))
+    arrays = [columns[f.name] if f.name in columns else batch.column(f.name) for f in schema]
+    return pa.RecordBatch.from_arrays(arrays, schema=schema)
 
 
 def _arrow(column: npt.NDArray[Any]) -> Any:
