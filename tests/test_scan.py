@@ -91,8 +91,12 @@ def test_batched_scan_gives_the_per_pose_verdicts(
         ("3-upu", ["z=0.3:-0.1:41"]),  # a line through the base-plane singularity
         ("verne", ["y=-0.05:0.3:30"]),  # a line across Eq. (27) = 0 and out of reach
         ("3-upu", ["x=-0.05:0.05:3", "z=0.1:-0.05:4", "y=-0.02:0.02:3"]),  # three axes
+        # Lines the closed forms solve as one stack, across the constraint cylinder
+        # x² + y² = 4(a − b)² and out of the Delta's reach.
+        ("3-upu", ["x=0.0:0.4:41"]),
+        ("delta-linear", ["x=-0.6:0.6:49"]),
     ],
-    ids=["3-upu-line", "verne-line", "3-upu-box"],
+    ids=["3-upu-line", "verne-line", "3-upu-box", "3-upu-cylinder-line", "delta-line"],
 )
 def test_lines_and_boxes_give_the_per_pose_verdicts(name: str, ranges: list[str]) -> None:
     robot = load(ROBOTS_DIR / f"{name}.yaml")

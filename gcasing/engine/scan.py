@@ -689,16 +689,29 @@ class BatchEvaluator:
         def task_of(i: int) -> Columns:
             return grid.task_values(np.arange(i * size, (i + 1) * size))
 
-        # Small slabs (a line or a thin grid): close slab after slab here, and
-        # compute the verdicts of several slabs at once.
+        # Small slabs (a line or a thin grid): close slab after slab here (or, where the
+        # legs' closed forms solve each pose by itself, a group of slabs as one stack),
+        # and compute the verdicts of several slabs at once.
         group = -(-_SLAB_BATCH // size)
+        legs = self.kinematics.legs
+        direct = legs is not None and not legs.free
         slabs = self._solve_slabs(shape, task_of)
         for begin in range(0, shape[0], group):
-            closed = [next(slabs) for _ in range(begin, min(begin + group, shape[0]))]
-            joined = {k: np.concatenate([c[k] for c in closed]) for k in closed[0]}
-            tasks = [task_of(i) for i in range(begin, begin + len(closed))]
+            tasks = [task_of(i) for i in range(begin, min(begin + group, shape[0]))]
             task = {k: np.concatenate([t[k] for t in tasks]) for k in self.robot.task}
-            slab_of = _slabs_of(self._evaluate_closed(joined, task, pool, workers), size)
+            if direct:
+                joined = self._solve_stack(task)
+            else:
+                closed = [next(slabs) for _ in tasks]
+                joined = {k: np.concatenate([c[k] for c in closed]) for k in closed[0]}
+            evaluated = self._evaluate_closed(joined, task, pool, workers)
+            if size == 1:
+                # A line: its slabs are single poses walked in order, one block.
+                yield walker.block(begin, task, evaluated, np.arange(len(tasks)))
+                if progress:
+                    progress(len(tasks))
+                continue
+            slab_of = _slabs_of(evaluated, size)
             for j, slab_task in enumerate(tasks):
                 i = begin + j
                 yield walker.block(
@@ -800,6 +813,17 @@ class BatchEvaluator:
             closed = {"q": solution.q, "pose": solution.pose, "ok": solution.ok}
             history = [closed, *history[:3]]
             yield closed
+
+    def _solve_stack(self, task: Columns) -> Columns:
+        """Closure only of poses the legs' closed forms solve each by itself (every leg in
+        its declared mode, the task fixing the pose: no start matters), as one stack."""
+        home = self.home.assembly
+        assert home is not None
+        n = len(next(iter(task.values())))
+        q0 = np.broadcast_to(home.q, (n, len(home.q))).copy()
+        p0 = np.broadcast_to(home.pose, (n, 6)).copy()
+        solution = self.batch.solve(q0, p0, task, tol=1e-9)
+        return {"q": solution.q, "pose": solution.pose, "ok": solution.ok}
 
     def _evaluate_closed(self, closed: Columns, task: Columns, pool: Any, workers: int) -> Columns:
         """The verdict columns of closed poses, in large batches, from their solutions
