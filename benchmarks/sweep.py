@@ -14,9 +14,12 @@ by :func:`gcasing.engine.sweep.run_sweep`:
     started here (its start-up is not timed; each worker builds the robots itself);
 
 with the ratios b/a and c/a, and a check that the three give the same rows. The
-designs are built from ``tests/oracles.upu_description`` by ``load_text`` (robot
-files with parameters, the other half of #13, are not needed for this). Figures vary
-with the machine's load: compare ratios from one run.
+designs are ``robots/3-upu.yaml`` with its parameters ``a`` and ``b`` set
+(:class:`gcasing.engine.sweep.RobotText`, as ``gcasing sweep`` loads them), so its legs'
+closed forms apply. ``--oracle`` builds them from ``tests/oracles.upu_description``
+instead (legs with an ``attachment``, which the closed forms do not recognise: the
+numeric solve, as a robot without closed forms has). Figures vary with the machine's
+load: compare ratios from one run.
 """
 
 from __future__ import annotations
@@ -51,11 +54,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=24)
     parser.add_argument("--poses", type=int, default=61)
+    parser.add_argument("--oracle", action="store_true", help="designs of tests/oracles.py")
     args = parser.parse_args()
 
     from distributed import Client, LocalCluster
 
-    from gcasing.engine.sweep import csv_fields, lhs_designs, run_sweep
+    from gcasing.engine.sweep import RobotText, csv_fields, lhs_designs, run_sweep
     from gcasing.model.design import Settings, Workspace
 
     values = lhs_designs([(0.20, 0.36), (0.06, 0.18)], args.designs, seed=1)
@@ -63,12 +67,13 @@ def main() -> None:
     workspace = Workspace(ranges=[f"x=0.0:0.3:{args.poses}"])
     settings = Settings(margin=0.004)
     task = ["x", "y", "z"]
+    factory = Upu() if args.oracle else RobotText.read(ROOT / "robots" / "3-upu.yaml")
 
     def timed(**how: Any) -> tuple[float, list[list[str]]]:
         start = time.perf_counter()
         rows = [
             csv_fields(r, ["a", "b"], task)
-            for r in run_sweep(Upu(), designs, workspace, settings, **how)
+            for r in run_sweep(factory, designs, workspace, settings, **how)
         ]
         return len(designs) / (time.perf_counter() - start), rows
 
