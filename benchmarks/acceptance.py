@@ -70,11 +70,16 @@ def _baseline_script(side: int) -> str:
     )
 
 
-def _timed(command: list[str], env: dict[str, str] | None = None) -> tuple[float, int]:
+# Child processes keep Python's bytecode cache, as a user's installation does (the
+# project's machines set PYTHONDONTWRITEBYTECODE; the first run writes the cache).
+_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
+def _timed(command: list[str]) -> tuple[float, int]:
     """Wall seconds and exit code of a fresh process."""
     start = time.perf_counter()
     done = subprocess.run(
-        command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=False
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_ENV, check=False
     )
     return time.perf_counter() - start, done.returncode
 
@@ -93,7 +98,9 @@ def _box_ranges(side: int) -> list[str]:
 def _peak_rss_mb(command: list[str]) -> float:
     """Maximum resident set of a child process (and its children), MiB."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    subprocess.run(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_ENV, check=False
+    )
     after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     return max(before, after) / 1024
 
@@ -135,6 +142,8 @@ def main() -> None:
             "scan csv 1w": _scan(upu, box, outs["csv"], 1),
             "scan csv 2w": _scan(upu, box, outs["csv"], 2),
         }
+        for command in runs.values():  # a warm-up: the bytecode cache written
+            _timed(command)
         for _ in range(args.runs):  # alternated, so the machine's load falls on all alike
             for label, command in runs.items():
                 seconds, code = _timed(command)
