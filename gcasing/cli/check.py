@@ -62,8 +62,14 @@ def check(
     """
 
     def body() -> int:
-        from gcasing.cli import options
         from gcasing.cli.loops import loop_check
+        from gcasing.cli.options import (
+            loop_files_only,
+            loop_options,
+            no_modes,
+            no_set,
+            yaml_options,
+        )
         from gcasing.engine.loopfile import LoopOptions, is_loop_file
 
         loop = LoopOptions(
@@ -72,12 +78,12 @@ def check(
         if fmt is Format.csv:
             raise fail("--format csv is for scans; use table, json or github")
         if any(is_loop_file(p) for p in robots):
-            options.loop_files_only(robots)
-            options.no_set(settings, robots)
-            options.no_modes(mode, all_modes)
-            options.loop_options("check", pose, poses)
+            loop_files_only(robots)
+            no_set(settings, robots)
+            no_modes(mode, all_modes)
+            loop_options("check", pose, poses)
             return loop_check(robots, actuators, loop, fmt, margin, tolerance)
-        options.yaml_options(loop)
+        yaml_options(loop)
         requests = (pose, poses, actuators)
         return _check_robots(
             robots, requests, fmt, margin, measure, tolerance, settings, mode, all_modes
@@ -100,7 +106,7 @@ def _check_robots(
     """``check`` of robot description files: the poses ``asked`` (``--pose``,
     ``--poses``, ``--actuators``) of each robot evaluated
     (:func:`gcasing.engine.requests.evaluate_requests`), rendered."""
-    from gcasing.cli.options import overrides
+    from gcasing.cli.options import parsed_settings
     from gcasing.cli.render import emit
     from gcasing.engine.outcome import Outcome, exit_code
     from gcasing.engine.requests import (
@@ -110,7 +116,7 @@ def _check_robots(
         with_modes_given,
     )
 
-    given = overrides(settings)
+    given = parsed_settings(settings)
     outcomes = []
     margin_value = 0.0 if margin is None else margin
     if mode and all_modes:

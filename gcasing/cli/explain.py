@@ -61,8 +61,8 @@ def explain(
     the class and its conditions with the paper's equation numbers."""
 
     def body() -> int:
-        from gcasing.cli import options
         from gcasing.cli.loops import loop_check
+        from gcasing.cli.options import loop_options, no_modes, no_set, yaml_options
         from gcasing.engine.loopfile import LoopOptions, is_loop_file
         from gcasing.io.poses import PoseInputError
 
@@ -72,13 +72,13 @@ def explain(
         if pose is not None and actuators is not None:
             raise PoseInputError("give --pose or --actuators, not both")
         if is_loop_file(robot_file):
-            options.no_set(settings, [robot_file])
-            options.no_modes(mode)
-            options.loop_options("explain", pose)
+            no_set(settings, [robot_file])
+            no_modes(mode)
+            loop_options("explain", pose)
             text = Format.json if fmt is ExplainFormat.json else Format.table
             asked = [actuators] if actuators is not None else None
             return loop_check([robot_file], asked, loop, text, 0.0, tolerance)
-        options.yaml_options(loop)
+        yaml_options(loop)
         return _explain_robot(robot_file, pose, actuators, fmt, tolerance, settings, mode)
 
     run(debug, body, root)
@@ -96,7 +96,7 @@ def _explain_robot(
     """``explain`` of a robot description: the pose evaluated
     (:func:`gcasing.engine.requests.evaluate_requests`), its report
     (:func:`gcasing.io.report.explain_text` or ``explain_document``)."""
-    from gcasing.cli.options import overrides
+    from gcasing.cli.options import parsed_settings
     from gcasing.engine.requests import (
         evaluate_requests,
         load_robot,
@@ -105,7 +105,7 @@ def _explain_robot(
     )
     from gcasing.io import report
 
-    robot = with_modes_given(load_robot(robot_file, overrides(settings)), mode)
+    robot = with_modes_given(load_robot(robot_file, parsed_settings(settings)), mode)
     items = requests(
         robot,
         [pose] if pose is not None else None,

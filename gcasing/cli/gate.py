@@ -31,16 +31,16 @@ def gate(
     the design file's ``set`` values."""
 
     def body() -> int:
-        from gcasing.cli import options
         from gcasing.cli.loops import scan_table
+        from gcasing.cli.options import no_set, parsed_settings
         from gcasing.engine.loopfile import is_loop_file
         from gcasing.engine.loopscan import scan_loop_design
         from gcasing.model.design import read_design
 
         spec = read_design(design)
-        overrides = {**spec.overrides, **options.overrides(settings)}
+        overrides = {**spec.overrides, **parsed_settings(settings)}
         if is_loop_file(spec.robot):
-            options.no_set(list(overrides), [spec.robot])
+            no_set(list(overrides), [spec.robot])
             table = fmt is Format.table
             return scan_loop_design(
                 spec,

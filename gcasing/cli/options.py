@@ -265,7 +265,7 @@ ScanWorkersOpt = Annotated[
 ]
 
 
-def overrides(settings: Sequence[str] | None) -> dict[str, float]:
+def parsed_settings(settings: Sequence[str] | None) -> dict[str, float]:
     """``--set NAME=VALUE[,NAME=VALUE...]`` options as a mapping; malformed is bad input."""
     from gcasing.errors import GcasingError
     from gcasing.io import inputs

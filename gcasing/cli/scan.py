@@ -95,19 +95,25 @@ def scan(
     )
 
     def body() -> int:
-        from gcasing.cli import options
+        from gcasing.cli.options import (
+            loop_files_only,
+            no_modes,
+            no_set,
+            parsed_settings,
+            yaml_options,
+        )
         from gcasing.engine.loopfile import LoopOptions, is_loop_file
 
         loop = LoopOptions(
             loops, configuration, base, platform, actuated, keyframe, closure_tolerance
         )
         if any(is_loop_file(p) for p in robots):
-            options.loop_files_only(robots)
-            options.no_set(settings, robots)
-            options.no_modes(mode, all_modes)
+            loop_files_only(robots)
+            no_set(settings, robots)
+            no_modes(mode, all_modes)
             return _scan_loops(asked, loop)
-        options.yaml_options(loop)
-        return _scan_robots(asked, options.overrides(settings), mode, all_modes, workers)
+        yaml_options(loop)
+        return _scan_robots(asked, parsed_settings(settings), mode, all_modes, workers)
 
     run(debug, body, root)
 

@@ -20,6 +20,8 @@ if TYPE_CHECKING:
     from gcasing.io.rows import PlotData
     from gcasing.model.robot import Robot
 
+_JSON_ROWS = 10**6  # rows of a grid scan's JSON output (the document is made in memory)
+
 
 class Outcome:
     """One robot's results as the outputs need them, gathered a block at a time: the
@@ -264,9 +266,6 @@ def scan_robots(
         scan_into(outcome, items, tolerance, progress, workers, csv_dirs, parquet_dir)
         grids.append(grid)
     return grids, len(csv_dirs) - 1 if stdout == "csv" else None
-
-
-_JSON_ROWS = 10**6  # rows of a grid scan's JSON output (the document is made in memory)
 
 
 def write_maps(plot: Path, outcomes: list[Outcome], grids: list[Grid | None]) -> None:
