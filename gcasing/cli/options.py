@@ -235,7 +235,7 @@ ScanOutOpt = Annotated[
     Path | None,
     typer.Option(
         "--out",
-        help="Write one row per pose: .csv, .json or .parquet (robot files; needs pyarrow).",
+        help="Write one row per pose: .csv, .json or .parquet (Parquet needs pyarrow).",
     ),
 ]
 ScanPlotOpt = Annotated[
