@@ -6,8 +6,8 @@ import re
 from pathlib import Path
 
 from gcasing import classify, screws, wrenches
-from gcasing.kinematics import legs
 from gcasing.kinematics import assembly as kinematics
+from gcasing.kinematics import legs
 from gcasing.model import precision
 from gcasing.verdict import closure, gca
 
