@@ -42,7 +42,8 @@ from gcasing.verdict.gca import (
     superbracket,
     superbracket_terms,
 )
-from gcasing.wrenches import CLEAR_RANK, Structure, Verdict, Wrench
+from gcasing.verdict.lines import CLEAR_RANK
+from gcasing.verdict.results import Structure, Verdict, Wrench
 
 __all__ = [
     "DEFAULT_CASE_TOL",
@@ -761,7 +762,7 @@ def classify(
 ) -> Classification:
     """Assign the class of Sec. IV and evaluate its conditions at an evaluated pose.
 
-    With the robot's ``structure`` (:class:`gcasing.wrenches.Structure`), the class
+    With the robot's ``structure`` (:class:`gcasing.verdict.results.Structure`), the class
     read at a regular pose is kept where the rows still have its shape, so a
     singular pose shows which of that class's conditions vanishes.
     """
@@ -800,7 +801,7 @@ def classify(
     equivalent = tuple(c for c in named[1:] if c != klass) if named else ()
     if verdict.free_motions:
         # A continuum of assemblies: the lines, and so every condition, are one member's
-        # of the family (wrenches.with_free_motions); the class is the structure's.
+        # of the family (results.with_free_motions); the class is the structure's.
         words = "; ".join(m.words for m in verdict.free_motions)
         return Classification(klass, equivalent, (), f"a continuum of assemblies: {words}")
     return Classification(klass, equivalent, tuple(representations))

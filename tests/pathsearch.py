@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 from gcasing.classify import Classification, classify
 from gcasing.kinematics.assembly import Assembly, Kinematics
-from gcasing.wrenches import Verdict, evaluate
+from gcasing.verdict.results import Verdict
+from gcasing.wrenches import evaluate
 
 Path = Callable[[float], dict[str, float]]
 Measure = Callable[[Verdict, Classification], float]

@@ -32,7 +32,8 @@ from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.loader import load
 from gcasing.model.robot import Robot
 from gcasing.verdict.analysis import Analyzer, PoseResult
-from gcasing.wrenches import evaluate, normalised_rows
+from gcasing.verdict.lines import normalised_rows
+from gcasing.wrenches import evaluate
 from tests.robotfiles import ROBOT_FILES, ROBOTS_DIR
 
 DATA = Path(__file__).resolve().parent / "data"

@@ -6,10 +6,10 @@ import re
 from pathlib import Path
 
 from gcasing import classify, screws, wrenches
-from gcasing.kinematics import legs
 from gcasing.kinematics import assembly as kinematics
+from gcasing.kinematics import legs
 from gcasing.model import precision
-from gcasing.verdict import closure, gca
+from gcasing.verdict import closure, gca, lines
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -38,7 +38,7 @@ def test_conventions_page_states_every_default_tolerance() -> None:
         (gca, "DEFAULT_INCIDENCE_TOL"),
         (kinematics, "DEFAULT_CLOSURE_TOL"),
         (wrenches, "DEFAULT_SINGULAR_TOL"),
-        (wrenches, "DEFAULT_LINE_TOL"),
+        (lines, "DEFAULT_LINE_TOL"),
         (closure, "DEFAULT_CLOSURE_RANK_TOL"),
         (classify, "DEFAULT_CASE_TOL"),
         (legs, "CONDITION_TOL"),

@@ -15,7 +15,7 @@ from gcasing.engine.scan import BatchEvaluator
 from gcasing.kinematics.assembly import Assembly
 from gcasing.model.loader import load
 from gcasing.screws import orthonormal_rows
-from gcasing.wrenches import matrix_verdict
+from gcasing.verdict.jacobian import matrix_verdict
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS, ROBOTS_DIR
 
 # The batch covers every bundled robot.
@@ -226,10 +226,10 @@ def oracles_unit(v: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize(("couples", "lines"), [(2, 0), (0, 2), (1, 1), (2, 1), (1, 2), (3, 0)])
 def test_constraint_lines_span_the_system_as_couples_then_lines(couples: int, lines: int) -> None:
-    """wrenches.constraint_lines (the per-pose path's with N = 1, the batch's on stacks):
+    """lines.constraint_lines (the per-pose path's with N = 1, the batch's on stacks):
     the rows span the system (projectors equal), its couples first, then zero-pitch lines,
     the orientation canonical; a stack gives what each system alone gives, bit for bit."""
-    from gcasing.wrenches import _REFERENCE_FRAME, constraint_lines, pitches
+    from gcasing.verdict.lines import _REFERENCE_FRAME, constraint_lines, pitches
 
     scale = 0.4
     rng = np.random.default_rng(couples * 10 + lines)
@@ -265,7 +265,7 @@ def test_constraint_lines_span_the_system_as_couples_then_lines(couples: int, li
 def test_constraint_lines_are_not_clear_where_the_rank_is_not_settled() -> None:
     """A system whose second row is within 1e-7 of the first's span: its structural rank 2
     is not vouched for (the per-pose path, at its tolerance or accuracy, may see 1)."""
-    from gcasing.wrenches import constraint_lines
+    from gcasing.verdict.lines import constraint_lines
 
     scale = 0.4
     rng = np.random.default_rng(5)
@@ -278,10 +278,11 @@ def test_constraint_lines_are_not_clear_where_the_rank_is_not_settled() -> None:
 
 
 def test_principal_rows_are_an_orthonormal_basis_of_the_principal_span() -> None:
-    """wrenches.principal_rows: orthonormal rows (dimensionless) spanning the k leading
+    """jacobian.principal_rows: orthonormal rows (dimensionless) spanning the k leading
     right singular vectors of the rows; the same on a stack as alone; for couples, |det|
     of a matrix built with them does not depend on the order of the rows given."""
-    from gcasing.wrenches import normalised, principal_rows
+    from gcasing.verdict.jacobian import principal_rows
+    from gcasing.verdict.lines import normalised
 
     scale = 0.3
     rng = np.random.default_rng(9)
@@ -328,7 +329,7 @@ def _assert_stage_vouches_only_for_its_own_ranks(
     """leg_stack on the stack with the home ranks is clear only at poses whose own ranks
     (leg_stack on each pose alone) are the home ones; there its lines are the pose's.
     Returns the clear mask."""
-    from gcasing.wrenches import leg_stack
+    from gcasing.verdict.leg_systems import leg_stack
 
     assert evaluator.plan is not None
     leg = evaluator.plan.legs[leg_index]
@@ -382,7 +383,7 @@ def test_leg_stack_is_not_clear_where_a_chain_degenerates(name: str) -> None:
     t = np.logspace(-16, 0, 120)[:, None]
     rows[:, acting] = (1 - t) * inside + t * rows[:, acting]
     clear = _assert_stage_vouches_only_for_its_own_ranks(evaluator, screws, leg_index)
-    from gcasing.wrenches import leg_stack
+    from gcasing.verdict.leg_systems import leg_stack
 
     on_leg = [screws[k] for k in leg.chains]
     scale, tol = evaluator.robot.length_scale, evaluator.tol

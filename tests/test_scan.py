@@ -240,8 +240,9 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     evaluator = BatchEvaluator(robot)
     assert evaluator.plan is not None
     from gcasing.screws import orthonormal_rows, reciprocal_rows
-    from gcasing.wrenches import CLEAR_RANK, _chain_rank_clear
-    from gcasing.wrenches import settled as _settled
+    from gcasing.verdict.leg_systems import _chain_rank_clear
+    from gcasing.verdict.lines import CLEAR_RANK
+    from gcasing.verdict.lines import settled as _settled
 
     leg = evaluator.plan.legs[0]
     home = evaluator.home.assembly

@@ -173,9 +173,9 @@ def test_batch_leaves_a_non_finite_pose_to_the_per_pose_path(robot) -> None:  # 
 
 
 def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> None:
-    from gcasing.wrenches import governing_lines as _lines
-    from gcasing.wrenches import lines_in_coset
-    from gcasing.wrenches import settled as _settled
+    from gcasing.verdict.lines import governing_lines as _lines
+    from gcasing.verdict.lines import lines_in_coset
+    from gcasing.verdict.lines import settled as _settled
 
     scale = 0.3
     # A force 10 length scales away is clear; 3e5 of them away it is nearly a couple
@@ -207,7 +207,7 @@ def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> 
     # A wrench that vanished (a degenerate least norm) gives no NaN (warnings are
     # errors here) and is never vouched for.
     from gcasing.screws import orthonormal_rows as _orthonormal
-    from gcasing.wrenches import normalised as _normalised
+    from gcasing.verdict.lines import normalised as _normalised
 
     zero = np.zeros((1, 6))
     assert not _lines(zero, scale)["clear"][0]

@@ -595,7 +595,7 @@ def test_orthoglide_parallel_singularity() -> None:
 
 def test_orthoglide_batched_scan_across_its_parallel_singularity() -> None:
     """The batched scan of the overconstrained Orthoglide (its six constraint couples
-    enter as an orthonormal basis of their span, wrenches.principal_rows on stacks) on
+    enter as an orthonormal basis of their span, jacobian.principal_rows on stacks) on
     rays crossing the parallel singular set at generic points, at the distances d off it
     and far from it: every row is the per-pose path's; |det| is the oracle's link
     triple |det[t̂_x; t̂_y; t̂_z]| (unit link forces, orthonormal couples) at every pose;

@@ -23,7 +23,8 @@ from gcasing.model.loader import load
 from gcasing.screws import line_from_points, reciprocal_product
 from gcasing.verdict.closure import closure_check
 from gcasing.verdict.gca import bracket, superbracket
-from gcasing.wrenches import Verdict, evaluate
+from gcasing.verdict.results import Verdict
+from gcasing.wrenches import evaluate
 from tests.pathsearch import Evaluated, find_root
 from tests.randomgeom import random_rotation
 from tests.robotfiles import (

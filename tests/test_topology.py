@@ -274,7 +274,7 @@ def test_fivebar_with_the_cut_point_as_platform_point(  # type: ignore[no-untype
     leg singularity; on leg 1's serial set rod_2's screws stay independent (leg 1 is
     its serial chain) but it turns about the cut point, whose coordinates then no
     longer determine its motion: the constraint wrenches stop fixing the free
-    coordinate (wrenches.free_coordinate_sigma), a leg singularity of the task, and
+    coordinate (verdict.jacobian.free_coordinate_sigma), a leg singularity of the task, and
     ``task_determined`` says so on both serial sets, as the closure verdict's cut
     frames stop. d = 1e-3 off each set all is regular."""
     bar, session, _ = fivebar

@@ -64,24 +64,18 @@ from gcasing.verdict.analysis import (
     aspect_signs,
     invalid_result,
 )
-from gcasing.wrenches import (
+from gcasing.verdict.jacobian import free_coordinate_sigma, matrix_verdict, principal_rows
+from gcasing.verdict.leg_systems import LegLayout, LegRanks, leg_pivots, leg_stack
+from gcasing.verdict.lines import (
     _REFERENCE_FRAME,
-    DEFAULT_SINGULAR_TOL,
-    LegLayout,
-    LegRanks,
-    Verdict,
-    _centred_chain,
     _moved_screws,
-    free_coordinate_sigma,
     governing_lines,
-    leg_pivots,
-    leg_stack,
-    matrix_verdict,
     normalised,
     orientation_signs,
-    principal_rows,
     settled,
 )
+from gcasing.verdict.results import Verdict
+from gcasing.wrenches import DEFAULT_SINGULAR_TOL, _centred_chain
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
 

@@ -22,15 +22,9 @@ from gcasing.kinematics.assembly import Assembly, Kinematics, PoseError
 from gcasing.model.robot import MOTION_FIXES, POSE_COORDINATES, Robot, pose_twists
 from gcasing.screws import reciprocal_products
 from gcasing.verdict.continua import free_motions
-from gcasing.wrenches import (
-    DEFAULT_SINGULAR_TOL,
-    Structure,
-    Verdict,
-    Wrench,
-    evaluate,
-    normalised_rows,
-    with_free_motions,
-)
+from gcasing.verdict.lines import normalised_rows
+from gcasing.verdict.results import Structure, Verdict, Wrench, with_free_motions
+from gcasing.wrenches import DEFAULT_SINGULAR_TOL, evaluate
 
 __all__ = [
     "NUMERIC_FAILURES",
@@ -534,7 +528,7 @@ class Analyzer:
     def evaluate(self, assembly: Assembly, previous: Verdict | None = None) -> Verdict:
         """The verdict of an assembly, with the robot's structure; at a leg singularity
         where a leg moves along a finite family with the platform fixed, the verdict of
-        a continuum of assemblies (:func:`gcasing.wrenches.with_free_motions`)."""
+        a continuum of assemblies (:func:`gcasing.verdict.results.with_free_motions`)."""
         verdict = evaluate(
             self.robot, assembly, tol=self.tol, previous=previous, structure=self.structure
         )
