@@ -36,7 +36,6 @@ import numpy as np
 from gcasing._arrays import FloatArray
 from gcasing.kinematics.assembly import Assembly, ChainScrews
 from gcasing.model.robot import POSE_COORDINATES, Robot, pose_twists
-from gcasing.screws import independent_rows, reciprocal_products
 from gcasing.verdict.jacobian import free_coordinate_sigma, matrix_verdict, principal_rows
 from gcasing.verdict.leg_systems import LegLayout, LegRanks, LegStack, leg_pivots, leg_stack
 from gcasing.verdict.lines import (
@@ -50,6 +49,7 @@ from gcasing.verdict.lines import (
     orientation_signs,
 )
 from gcasing.verdict.results import LegWrenches, Structure, Twist, Verdict, Wrench
+from gcasing.verdict.screw_systems import independent_rows, reciprocal_products
 from gcasing.verdict.twists import uncontrolled_twists
 
 __all__ = [

@@ -14,8 +14,8 @@ import pytest
 from gcasing.engine.scan import BatchEvaluator
 from gcasing.kinematics.assembly import Assembly
 from gcasing.model.loader import load
-from gcasing.screws import orthonormal_rows
 from gcasing.verdict.jacobian import matrix_verdict
+from gcasing.verdict.screw_systems import orthonormal_rows
 from tests.robotfiles import ROBOT_FILES, ROBOT_IDS, ROBOTS_DIR
 
 # The batch covers every bundled robot.

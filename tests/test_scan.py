@@ -178,7 +178,7 @@ def _rows(rng, n, k, near=0.0):  # type: ignore[no-untyped-def]
 
 
 def test_two_row_orthonormal_decides_rank_as_the_svd_and_spans_the_rows() -> None:
-    from gcasing.screws import orthonormal_rows, scaled_rows
+    from gcasing.verdict.screw_systems import orthonormal_rows, scaled_rows
 
     rng = np.random.default_rng(11)
     rows = np.concatenate([_rows(rng, 400, 2), _rows(rng, 400, 2, near=1.0)])
@@ -208,7 +208,7 @@ def test_reciprocal_rows_are_reciprocal_and_rank_is_the_svds(k: int) -> None:
     the unit screws: the same rank, bounds that hold, a reciprocal orthonormal system;
     screws from independent to dependent down to rounding, and structurally dependent
     ones (a repeated row, as a rod's idle spin repeats a sphere's)."""
-    from gcasing.screws import reciprocal_products, reciprocal_rows, scaled_rows
+    from gcasing.verdict.screw_systems import reciprocal_products, reciprocal_rows, scaled_rows
 
     rng = np.random.default_rng(12)
     rows = _rows(rng, 300, k, near=1.0)  # the last row nearly in the span of the others
@@ -239,10 +239,10 @@ def test_chain_rank_bound_agrees_with_the_svd_across_a_leg_singularity() -> None
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     evaluator = BatchEvaluator(robot)
     assert evaluator.plan is not None
-    from gcasing.screws import orthonormal_rows, reciprocal_rows
     from gcasing.verdict.leg_systems import _chain_rank_clear
     from gcasing.verdict.lines import CLEAR_RANK
     from gcasing.verdict.lines import settled as _settled
+    from gcasing.verdict.screw_systems import orthonormal_rows, reciprocal_rows
 
     leg = evaluator.plan.legs[0]
     home = evaluator.home.assembly

@@ -206,8 +206,8 @@ def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> 
     assert clear.tolist() == [False, False, True]
     # A wrench that vanished (a degenerate least norm) gives no NaN (warnings are
     # errors here) and is never vouched for.
-    from gcasing.screws import orthonormal_rows as _orthonormal
     from gcasing.verdict.lines import normalised as _normalised
+    from gcasing.verdict.screw_systems import orthonormal_rows as _orthonormal
 
     zero = np.zeros((1, 6))
     assert not _lines(zero, scale)["clear"][0]

@@ -56,7 +56,6 @@ from gcasing.io.rows import RowBlock, ScanRow
 from gcasing.kinematics.assembly import SAME_ASSEMBLY_GAP, Assembly
 from gcasing.kinematics.batch import PREDICTORS, BatchKinematics
 from gcasing.model.robot import POSE_COORDINATES, JointType, Robot, is_angle
-from gcasing.screws import scaled_rows, unit_rows
 from gcasing.verdict.analysis import (
     POSE_FAILURES,
     Analyzer,
@@ -75,6 +74,7 @@ from gcasing.verdict.lines import (
     settled,
 )
 from gcasing.verdict.results import Verdict
+from gcasing.verdict.screw_systems import scaled_rows, unit_rows
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL, _centred_chain
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]

@@ -20,10 +20,10 @@ from gcasing.classify import Classification, classify
 from gcasing.errors import DescriptionError, GcasingError
 from gcasing.kinematics.assembly import Assembly, Kinematics, PoseError
 from gcasing.model.robot import MOTION_FIXES, POSE_COORDINATES, Robot, pose_twists
-from gcasing.screws import reciprocal_products
 from gcasing.verdict.continua import free_motions
 from gcasing.verdict.lines import normalised_rows
 from gcasing.verdict.results import Structure, Verdict, Wrench, with_free_motions
+from gcasing.verdict.screw_systems import reciprocal_products
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL, evaluate
 
 __all__ = [

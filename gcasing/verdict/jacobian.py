@@ -19,8 +19,8 @@ import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.model.robot import pose_twists
-from gcasing.screws import reciprocal_products
 from gcasing.verdict.lines import normalised
+from gcasing.verdict.screw_systems import reciprocal_products
 
 __all__ = ["SIGMA_GRAM_GUARD", "free_coordinate_sigma", "matrix_verdict", "principal_rows"]
 

@@ -24,7 +24,15 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.kinematics.assembly import ChainScrews
 from gcasing.model.robot import Robot, rotations_from_poses
-from gcasing.screws import (
+from gcasing.verdict.lines import (
+    CLEAR_RANK,
+    ROUNDING,
+    constraint_lines,
+    lines_in_coset,
+    pitches,
+    settled,
+)
+from gcasing.verdict.screw_systems import (
     combine,
     least_norm,
     null_space_rows,
@@ -33,14 +41,6 @@ from gcasing.screws import (
     reciprocal_rows,
     scaled_rows,
     unit_rows,
-)
-from gcasing.verdict.lines import (
-    CLEAR_RANK,
-    ROUNDING,
-    constraint_lines,
-    lines_in_coset,
-    pitches,
-    settled,
 )
 
 __all__ = [
@@ -90,7 +90,7 @@ def chain_transmission(
     ``screws`` (N, rows, 6) are the chain's joint screws (moments about the platform
     point); ``passive`` the rows of its passive joints, ``acting`` the rows of each
     actuated joint. The wrenches reciprocal to the passive screws are the chain's
-    locked wrenches (:func:`gcasing.screws.reciprocal_rows` on ``subset``, the
+    locked wrenches (:func:`gcasing.verdict.screw_systems.reciprocal_rows` on ``subset``, the
     structure's independent rows); ``locked_rank`` is the passive screws' rank the
     caller expects (a scan's home rank), or ``None`` for the stack's own (one pose).
     Per actuated joint, its chain force is the least-norm locked wrench doing unit work
@@ -132,8 +132,9 @@ def leg_system(
     """A leg's wrench system and its actuation wrenches, on a stack of poses.
 
     ``transmitted``: every chain's locked wrenches (:func:`chain_transmission`), whose
-    span is the leg's system (an orthonormal basis, :func:`gcasing.screws.orthonormal_rows`;
-    ``system_rank`` as for ``locked_rank`` there); ``actuated`` (N, a, 6): the leg's
+    span is the leg's system (an orthonormal basis,
+    :func:`gcasing.verdict.screw_systems.orthonormal_rows`; ``system_rank`` as for
+    ``locked_rank`` there); ``actuated`` (N, a, 6): the leg's
     actuated joint screws. Returns the system (N, k, 6), its rank and relative singular
     values, G^T (N, a, k) (the reciprocal products of the actuated screws with the
     system), and per actuated joint the least-norm wrench of the system doing unit work
@@ -239,7 +240,7 @@ def _chain_rank_clear(
     tol: float,
 ) -> npt.NDArray[np.bool_]:
     """Where chain ``c`` has the rank ``ranks.chains[c]`` clearly (:func:`settled`), as
-    :func:`gcasing.screws.orthonormal_rows` of its screws shows.
+    :func:`gcasing.verdict.screw_systems.orthonormal_rows` of its screws shows.
 
     With one actuated screw a on passive screws P of rank r (rows normalised), the
     chain has rank r + 1 exactly when a leaves the span of P, and then
@@ -280,8 +281,8 @@ def leg_stack(
 
     ``screws``: each chain's joint screws (N, rows, 6), moments about the platform
     point; ``subsets``: per chain, the passive rows whose QR gives its locked wrenches
-    (:func:`gcasing.screws.reciprocal_rows`; ``None`` for its own pivots). Per chain,
-    its locked wrenches and, per actuated joint in it, its chain force
+    (:func:`gcasing.verdict.screw_systems.reciprocal_rows`; ``None`` for its own pivots).
+    Per chain, its locked wrenches and, per actuated joint in it, its chain force
     (:func:`chain_transmission`); their span is the leg's wrench system, and per
     actuated joint the least-norm wrench of it doing unit work on that joint only
     (:func:`leg_system`); the constraint system, the combinations doing no work on any

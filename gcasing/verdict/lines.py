@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.screws import orthonormal_rows, scaled_rows
+from gcasing.verdict.screw_systems import orthonormal_rows, scaled_rows
 
 __all__ = [
     "CLEAR_RANK",
@@ -304,8 +304,9 @@ def constraint_lines(
 ) -> tuple[FloatArray, int, int, npt.NDArray[np.bool_]]:
     """A basis of each screw system (N, k, 6) preferring lines, in its canonical form.
 
-    An orthonormal basis of the system (:func:`gcasing.screws.orthonormal_rows`); with
-    two rows or more, its couples first (the combinations with no direction part, from
+    An orthonormal basis of the system
+    (:func:`gcasing.verdict.screw_systems.orthonormal_rows`); with two rows or more, its
+    couples first (the combinations with no direction part, from
     the SVD of the direction parts), then each remaining screw replaced by a zero-pitch
     element of its coset (:func:`lines_in_coset`, against the rows after it and the
     lines found). Each row is signed canonically (:func:`canonical_signs`), and the

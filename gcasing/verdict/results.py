@@ -101,7 +101,7 @@ class LegWrenches:
     chain_forces_span: bool = False
     subsets: tuple[tuple[int, ...], ...] = ()
     """Per chain, the passive rows whose QR gave its reciprocal system
-    (:func:`gcasing.screws.independent_rows`)."""
+    (:func:`gcasing.verdict.screw_systems.independent_rows`)."""
 
 
 @dataclass(frozen=True)
