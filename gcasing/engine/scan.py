@@ -43,13 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.classify import (
-    DEFAULT_CASE_TOL,
-    class_one_conditions,
-    class_three_conditions,
-    class_two_conditions,
-    meeting_pairs,
-)
+from gcasing.classify import DEFAULT_CASE_TOL
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
@@ -62,6 +56,12 @@ from gcasing.verdict.analysis import (
     PoseResult,
     aspect_signs,
     invalid_result,
+)
+from gcasing.verdict.conditions import (
+    class_one_conditions,
+    class_three_conditions,
+    class_two_conditions,
+    meeting_pairs,
 )
 from gcasing.verdict.jacobian import free_coordinate_sigma, matrix_verdict, principal_rows
 from gcasing.verdict.leg_systems import LegLayout, LegRanks, leg_pivots, leg_stack
