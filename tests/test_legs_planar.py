@@ -1,6 +1,6 @@
 """Closed-form planar and spherical legs (gcasing/kinematics/legs_planar.py) against the numeric
 closure solve, their working modes against the geometric sign that names them, and the
-declared motions ``planar`` and ``spherical`` (gcasing/verdict/analysis.py ``check_motion``).
+declared motions ``planar`` and ``spherical`` (gcasing/verdict/motion.py ``check_motion``).
 
 The robots are tests/data/legs_planar/ (a planar 3-RPR, a planar 3-RRR, a five-bar and a
 spherical 3-RRR), loaded with random dimensions (every parameter moved). At random poses,
@@ -26,7 +26,8 @@ from gcasing.kinematics.legs import ClosedForm, _Platform, closed_form
 from gcasing.kinematics.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS
 from gcasing.model.loader import expand, load
 from gcasing.model.robot import JointType, Robot, rotations_about
-from gcasing.verdict.analysis import Analyzer, feasible_twists, motion_twists
+from gcasing.verdict.analysis import Analyzer
+from gcasing.verdict.motion import feasible_twists, motion_twists
 from gcasing.wrenches import evaluate
 from tests.robotfiles import load_description
 from tests.test_legs import assert_batched_is_per_pose, assert_same_assembly, assert_same_verdict

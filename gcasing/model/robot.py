@@ -240,7 +240,7 @@ class Robot:
         keep theirs) or ``"spherical"`` (it turns about its reference point: ``x``,
         ``y``, ``z`` keep theirs), :data:`MOTION_FIXES`; checked at the home assembly
         by :class:`gcasing.verdict.analysis.Analyzer`
-        (:func:`gcasing.verdict.analysis.check_motion`).
+        (:func:`gcasing.verdict.motion.check_motion`).
     motion_line
         Line of the ``motion`` key in the description file, when known.
     """
