@@ -936,7 +936,7 @@ def _loop_scan(
     memory does not grow with the grid. With a platform (:mod:`gcasing.model.topology`), the
     derived robot's Grassmann-Cayley result at each closed pose too (in each row,
     ``gca``, and in the table's summary). With ``plot``, the singularity map of a 2-D
-    grid (:func:`gcasing.io.report.plot_map`, the drawing of robot files) over the
+    grid (:func:`gcasing.io.plots.plot_map`, the drawing of robot files) over the
     actuators, from :func:`gcasing.verdict.loopsing.map_row` of each pose, drawn once the rows
     are written."""
     import csv
@@ -946,7 +946,7 @@ def _loop_scan(
     from rich.progress import Progress
 
     from gcasing.errors import OutputError
-    from gcasing.io import outputs, report
+    from gcasing.io import outputs, plots, report
     from gcasing.io.poses import PoseInputError, _values, grid_from_ranges
     from gcasing.verdict import loopsing
     from gcasing.verdict.loopgroups import gca_passes, gca_walker
@@ -1187,13 +1187,13 @@ def _loop_scan(
     for (name, grid, data, units), path in zip(maps, paths, strict=True) if maps else ():
         assert plot is not None
         target = plot if len(paths) == 1 else plot.with_stem(f"{plot.stem}-{path.stem}")
-        _write_plot(target, report.plot_map, name, grid, data, units)
+        _write_plot(target, plots.plot_map, name, grid, data, units)
     return 0 if passed else 1
 
 
 def _write_plot(target: Path, draw: Any, *args: Any, **kwargs: Any) -> None:
-    """``--plot``'s map drawn by ``draw`` (:func:`gcasing.io.report.plot_map` or
-    :func:`~gcasing.io.report.plot_design_map`) to ``target``, whole or not at all
+    """``--plot``'s map drawn by ``draw`` (:func:`gcasing.io.plots.plot_map` or
+    :func:`~gcasing.io.plots.plot_design_map`) to ``target``, whole or not at all
     (:func:`gcasing.io.outputs.write`)."""
     from gcasing.io import outputs
 
@@ -1757,7 +1757,7 @@ def scan(
             for outcome in outcomes:
                 outcome.discard()
         if plot is not None:
-            from gcasing.io import report
+            from gcasing.io import plots, report
 
             for outcome, grid in zip(outcomes, grids, strict=True):
                 target = (
@@ -1770,7 +1770,7 @@ def scan(
                 assert grid is not None
                 data = outcome.plot_data()
                 units = report.task_units(outcome.robot)
-                _write_plot(target, report.plot_map, outcome.robot.name, grid, data, units)
+                _write_plot(target, plots.plot_map, outcome.robot.name, grid, data, units)
         return _exit_code(outcomes)
 
     _run(debug, body, root)
@@ -1834,21 +1834,21 @@ def _check_output(option: str, path: Path, inputs: Sequence[Path | None] = ()) -
 def _check_plot_file(plot: Path, inputs: Sequence[Path | None] = ()) -> None:
     """A map's file: a format matplotlib writes, in a directory that can be written."""
     from gcasing.errors import OutputError
-    from gcasing.io import report
+    from gcasing.io import plots
 
     kind = plot.suffix.lower().lstrip(".")
-    if kind not in report.PLOT_FORMATS:
+    if kind not in plots.PLOT_FORMATS:
         raise OutputError(
             f"--plot {plot}: {plot.suffix or 'no extension'} is not a format a map is drawn "
-            f"in (expected one of: {', '.join(report.PLOT_FORMATS)})"
+            f"in (expected one of: {', '.join(plots.PLOT_FORMATS)})"
         )
     _check_output("--plot", plot, inputs)
 
 
 def _check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
     """A map needs a 2-D grid (of ``ranges``) of more than one pose (one axis of one
-    value draws a strip), at most ``report.MAX_MAP_SIDE`` values along each axis."""
-    from gcasing.io import report
+    value draws a strip), at most ``plots.MAX_MAP_SIDE`` values along each axis."""
+    from gcasing.io import plots
     from gcasing.io.poses import PoseInputError
 
     if grid is None or len(grid.shape) != 2:
@@ -1859,10 +1859,10 @@ def _check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
         )
     names = [item.partition("=")[0].strip() for item in ranges]
     for name, count in zip(names, grid.shape, strict=True):
-        if count > report.MAX_MAP_SIDE:
+        if count > plots.MAX_MAP_SIDE:
             raise PoseInputError(
                 f"--plot: the --range of {name} has {count} values; a map draws at most "
-                f"{report.MAX_MAP_SIDE} along each axis (scan without --plot, or use fewer)"
+                f"{plots.MAX_MAP_SIDE} along each axis (scan without --plot, or use fewer)"
             )
 
 
@@ -2283,7 +2283,7 @@ def sweep(
 
         from gcasing.engine import sweep as sweeping
         from gcasing.errors import OutputError
-        from gcasing.io import outputs, report
+        from gcasing.io import outputs, plots, report
         from gcasing.io.poses import Grid, PoseInputError
 
         address = cluster or None  # GCASING_CLUSTER set but empty: local
@@ -2487,7 +2487,7 @@ def sweep(
             data = np.array([p[:3] for p in plotted], dtype=float).reshape(-1, 3)
             _write_plot(
                 plot,
-                report.plot_design_map,
+                plots.plot_design_map,
                 axes,
                 data[:, :2],
                 data[:, 2],

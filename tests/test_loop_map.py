@@ -18,7 +18,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.io import report
+from gcasing.io import plots
 from tests import loop_oracles as oracles
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,13 +43,13 @@ def _scan(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, *options: str) -> Any
     """``gcasing scan`` of the 5-bar with ``--plot``: the exit code, and the grid, data
     and units the drawing was given (the drawing itself still runs)."""
     seen: dict[str, Any] = {}
-    draw = report.singularity_map
+    draw = plots.singularity_map
 
     def keep(mechanism: str, grid: Any, data: Any, units: Any) -> Any:
         seen.update(mechanism=mechanism, grid=grid, data=data, units=units)
         return draw(mechanism, grid, data, units)
 
-    monkeypatch.setattr(report, "singularity_map", keep)
+    monkeypatch.setattr(plots, "singularity_map", keep)
     result = runner.invoke(app, ["scan", str(FIVEBAR), *options, "--no-progress"])
     return result, seen
 

@@ -18,7 +18,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.io import report
+from gcasing.io import plots
 from gcasing.verdict import loopsing
 from tests import loop_oracles as oracles
 
@@ -168,14 +168,14 @@ def test_the_map_marks_the_rows_singular_poses(
         step = (b - a) / (n - 3)
         ranges += ["--range", f"{name}={a - step!r}:{b + step!r}:{n}"]
     seen: dict[str, Any] = {}
-    draw = report.singularity_map
+    draw = plots.singularity_map
 
     def keep(mechanism: str, grid: Any, data: Any, units: Any) -> Any:
         figure = draw(mechanism, grid, data, units)
         seen.update(grid=grid, data=data, units=units, figure=figure)
         return figure
 
-    monkeypatch.setattr(report, "singularity_map", keep)
+    monkeypatch.setattr(plots, "singularity_map", keep)
     plot, out = tmp_path / "5bar.png", tmp_path / "rows.parquet"
     code, err = scan(str(FIVEBAR), *ranges, "--plot", str(plot), "--out", str(out))
     assert code == 1, err  # two serial poses

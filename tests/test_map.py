@@ -16,7 +16,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.io import report
+from gcasing.io import plots
 from gcasing.io.rows import PlotData, RowBlock, ScanRow
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -28,13 +28,13 @@ runner = CliRunner()
 def draw(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, robot: str, *options: str) -> Any:
     """Run ``gcasing scan ROBOT OPTIONS --plot`` and return the figure it saved."""
     figures = []
-    build = report.singularity_map
+    build = plots.singularity_map
 
     def keep(*args: Any, **kwargs: Any) -> Any:
         figures.append(build(*args, **kwargs))
         return figures[-1]
 
-    monkeypatch.setattr(report, "singularity_map", keep)
+    monkeypatch.setattr(plots, "singularity_map", keep)
     plot = tmp_path / "map.png"
     result = runner.invoke(app, ["scan", robot, *options, "--plot", str(plot), "--no-progress"])
     assert result.exit_code in (0, 1), result.output
@@ -68,19 +68,19 @@ def zero_level(figure: Any, name: str) -> np.ndarray:
 def test_an_outlier_does_not_set_the_colour_limit() -> None:
     values = np.random.default_rng(3).uniform(-1.0, 1.0, 400)
     values[17] = 1e6
-    lo, hi, extend = report.colour_limits(values, signed=True)
+    lo, hi, extend = plots.colour_limits(values, signed=True)
     assert lo == -hi and 0.9 < hi <= 1.0 and extend == "both"
-    lo, hi, extend = report.colour_limits(np.abs(values), signed=False)
+    lo, hi, extend = plots.colour_limits(np.abs(values), signed=False)
     assert 0.0 <= lo < 0.05 and 0.9 < hi <= 1.0 and extend == "both"
     # One outlier among few values is clipped too: the quantile is taken at a value.
-    assert report.colour_limits(np.array([0.1, -0.2, 0.3, 1e6]), signed=True)[1] == 0.3
+    assert plots.colour_limits(np.array([0.1, -0.2, 0.3, 1e6]), signed=True)[1] == 0.3
 
 
 def test_colour_limits_without_outliers_or_values() -> None:
-    assert report.colour_limits(np.array([-0.5, 0.5]), signed=True) == (-0.5, 0.5, "neither")
-    assert report.colour_limits(np.array([np.nan]), signed=True) == (-1.0, 1.0, "neither")
-    assert report.colour_limits(np.zeros(3), signed=True) == (-1.0, 1.0, "neither")
-    assert report.colour_limits(np.full(4, 2.0), signed=False) == (1.5, 2.5, "neither")
+    assert plots.colour_limits(np.array([-0.5, 0.5]), signed=True) == (-0.5, 0.5, "neither")
+    assert plots.colour_limits(np.array([np.nan]), signed=True) == (-1.0, 1.0, "neither")
+    assert plots.colour_limits(np.zeros(3), signed=True) == (-1.0, 1.0, "neither")
+    assert plots.colour_limits(np.full(4, 2.0), signed=False) == (1.5, 2.5, "neither")
 
 
 # --- what a map of the 3-UPU shows --------------------------------------------------------

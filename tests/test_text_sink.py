@@ -378,21 +378,21 @@ def test_plot_titles_and_labels_escape_names(
 ) -> None:
     import matplotlib.figure
 
-    from gcasing.io import report
+    from gcasing.io import plots
 
     seen: list[str] = []
-    real = report.plot_map
+    real = plots.plot_map
 
     def capture(
         path: Any, mechanism: str, grid: Any, data: Any, units: Any, format: str | None = None
     ) -> None:
-        fig = report.singularity_map(mechanism, grid, data, units)
+        fig = plots.singularity_map(mechanism, grid, data, units)
         assert isinstance(fig, matplotlib.figure.Figure)
         for ax in fig.axes:
             seen.extend([ax.get_title(), ax.get_xlabel(), ax.get_ylabel()])
         real(path, mechanism, grid, data, units, format)  # draws: no mathtext from a name
 
-    monkeypatch.setattr(report, "plot_map", capture)
+    monkeypatch.setattr(plots, "plot_map", capture)
     plot = tmp_path / "map.png"
     code, _, err = _run(
         [
@@ -412,15 +412,15 @@ def test_plot_titles_and_labels_escape_names(
 def test_design_map_title_and_labels_escape_names(tmp_path: Path) -> None:
     import numpy as np
 
-    from gcasing.io import report
+    from gcasing.io import plots
 
     points = np.array([[0.2, 0.1], [0.3, 0.1], [0.2, 0.2], [0.3, 0.2]])
     args = ((HOSTILE, "b" + HOSTILE), points, np.array([0.1, 0.2, np.nan, 0.3]))
     kwargs: dict[str, Any] = {"measure": "sigma_ratio", "margin": 0.15, "title": HOSTILE}
-    fig = report.design_map(*args, np.array([True, True, False, False]), **kwargs)
+    fig = plots.design_map(*args, np.array([True, True, False, False]), **kwargs)
     (ax, *_) = fig.axes
     for text in (ax.get_title(), ax.get_xlabel(), ax.get_ylabel()):
         assert text.isprintable() and "\\x1b[31m" in text, repr(text)
     assert ax.get_title() == shown(HOSTILE).replace("$", "\\$")
-    report.plot_design_map(str(tmp_path / "designs.png"), *args, np.ones(4, bool), **kwargs)
+    plots.plot_design_map(str(tmp_path / "designs.png"), *args, np.ones(4, bool), **kwargs)
     assert (tmp_path / "designs.png").stat().st_size > 0  # a "$" is not mathtext
