@@ -167,12 +167,16 @@ def split(path: Path) -> dict[str, float]:
         import gcasing.cli
         import gcasing.model.loops
         import gcasing.model.topology
+        import gcasing.verdict.loopsession
         import gcasing.verdict.loopsing
 
         phases.wrap(gcasing.model.loops, "read_loop_model", "read")
-        phases.wrap(gcasing.verdict.loopsing, "mount", "mount")
-        phases.wrap(gcasing.verdict.loopsing, "generic_ranks", "generic ranks")
-        phases.wrap(gcasing.verdict.loopsing, "loop_verdict", "verdict")
+        # The session's mountings, and generic_ranks' own (loopsing); each name wrapped
+        # where it is called from.
+        for module in (gcasing.verdict.loopsing, gcasing.verdict.loopsession):
+            phases.wrap(module, "mount", "mount")
+            phases.wrap(module, "generic_ranks", "generic ranks")
+            phases.wrap(module, "loop_verdict", "verdict")
         for name in ("find_topology", "sub_mechanism", "gca_walk"):
             phases.wrap(gcasing.model.topology, name, "topology")
         with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):

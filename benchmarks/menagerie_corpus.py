@@ -14,8 +14,9 @@ not ``<include>``d by another file of the folder that is not a scene, and has a 
 its ``<worldbody>``.
 
 For each selected file it reports (a) gcasing's reader and closure verdict at the file's
-configuration (``gcasing.model.loops.read_loop_model``, ``gcasing.verdict.loopsing.LoopSession``,
-in a child process with a time and memory limit), (b) MuJoCo's count
+configuration (``gcasing.model.loops.read_loop_model``,
+``gcasing.verdict.loopsession.LoopSession``, in a child process with a time and memory
+limit), (b) MuJoCo's count
 (``tests/mujoco_oracle.py``: the nullity of the equality-constraint Jacobian, free-joint
 columns dropped, and ``nu``), whether they agree (gcasing's mobility + idle motions ==
 the oracle's nullity, and gcasing's actuator count == ``nu``) and the wall time of
@@ -191,7 +192,7 @@ def gcasing_row(path: Path) -> dict[str, Any]:
     """gcasing's reader and verdict at the file's configuration (in this process)."""
     from gcasing.errors import GcasingError
     from gcasing.model.loops import read_loop_model
-    from gcasing.verdict.loopsing import LoopSession
+    from gcasing.verdict.loopsession import LoopSession
 
     start = time.perf_counter()
     try:

@@ -535,7 +535,7 @@ def _loop_session(
     from gcasing.model.loops import read_loop_model
     from gcasing.model.precision import closure_tolerance as tolerance_of
     from gcasing.model.topology import find_topology, sub_mechanism
-    from gcasing.verdict.loopsing import LoopSession
+    from gcasing.verdict.loopsession import LoopSession
 
     lm = read_loop_model(args.file, args.loops)
     for warning in lm.warnings:
@@ -664,7 +664,7 @@ def _loop_topology(session: Any, args: _LoopArgs) -> tuple[Any, str]:
 def _group_lines(result: Any, detailed: bool) -> list[str]:
     """The text of one loop group analysed alone
     (:class:`gcasing.verdict.loopgroups.GroupResult`)."""
-    from gcasing.verdict.loopsing import pose_lines
+    from gcasing.io.loop_report import pose_lines
 
     g, lm, gen = result.group, result.session.model, result.session.generic
     out = [
@@ -687,7 +687,7 @@ def _group_lines(result: Any, detailed: bool) -> list[str]:
 
 def _group_document(result: Any) -> dict[str, Any]:
     """One loop group analysed alone as a JSON document's ``sub_mechanisms`` item."""
-    from gcasing.verdict.loopsing import pose_row
+    from gcasing.io.loop_report import pose_row
 
     gen, g = result.session.generic, result.group
     rows = [pose_row(p) for p in result.poses]
@@ -791,9 +791,9 @@ def _loop_check(
     ``--actuators`` value mounted nearest the previous one; the closure-Jacobian
     verdict, and the Grassmann-Cayley result of the derived robot when the file has a
     platform (:mod:`gcasing.model.topology`)."""
+    from gcasing.io.loop_report import GCA_NOTE, session_lines
     from gcasing.io.poses import _values
     from gcasing.verdict.loopgroups import check_session
-    from gcasing.verdict.loopsing import GCA_NOTE, session_lines
 
     if fmt is Format.github:
         return _loop_scan(
@@ -860,7 +860,7 @@ def _loop_check(
 def _check_document(args: _LoopArgs, result: Any) -> dict[str, Any]:
     """``check --format json`` of one closed-loop file
     (:class:`gcasing.verdict.loopgroups.LoopCheck`)."""
-    from gcasing.verdict.loopsing import session_document
+    from gcasing.io.loop_report import session_document
 
     document = session_document(result.session, list(result.poses))
     document["note"] = result.note or "closure-Jacobian verdict and Grassmann-Cayley result"
@@ -930,14 +930,14 @@ def _loop_scan(
 ) -> int:
     """A scan of closed-loop files over a grid of actuator values (``ranges``) or a list
     of them (``pose_list``), each pose mounted nearest a neighbour solved before it
-    (:func:`gcasing.verdict.loopsing.grid_poses`), streamed: the rows go to temporary files as
+    (:func:`gcasing.verdict.loopsession.grid_poses`), streamed: the rows go to temporary files as
     they come (standard output's in the temporary folder, ``--out``'s beside it), which
     are copied or renamed once every pose is done — nothing partially written, and
     memory does not grow with the grid. With a platform (:mod:`gcasing.model.topology`), the
     derived robot's Grassmann-Cayley result at each closed pose too (in each row,
     ``gca``, and in the table's summary). With ``plot``, the singularity map of a 2-D
     grid (:func:`gcasing.io.plots.plot_map`, the drawing of robot files) over the
-    actuators, from :func:`gcasing.verdict.loopsing.map_row` of each pose, drawn once the rows
+    actuators, from :func:`gcasing.io.loop_report.map_row` of each pose, drawn once the rows
     are written."""
     import csv
     from typing import cast
@@ -946,12 +946,12 @@ def _loop_scan(
     from rich.progress import Progress
 
     from gcasing.errors import OutputError
-    from gcasing.io import outputs, plots, report
+    from gcasing.io import loop_report, outputs, plots, report
     from gcasing.io.poses import PoseInputError, _values, grid_from_ranges
-    from gcasing.verdict import loopsing
+    from gcasing.verdict import loopsession
     from gcasing.verdict.loopgroups import gca_passes, gca_walker
 
-    if measure not in loopsing.LOOP_MEASURES:
+    if measure not in loopsession.LOOP_MEASURES:
         raise PoseInputError(
             f"--measure {measure}: a closed-loop file has sigma_ratio only (the smaller "
             "relative singular value of the closure verdict; det and condition need the "
@@ -1018,14 +1018,14 @@ def _loop_scan(
                 # Streamed; its columns must be actuators; a bad row is an invalid pose.
                 requests = read_poses(poses_file, cast("Robot", space))
             poses: Any = (
-                (p for _, p in loopsing.grid_poses(session, grid))
+                (p for _, p in loopsession.grid_poses(session, grid))
                 if grid is not None
-                else loopsing.list_poses(session, requests)
+                else loopsession.list_poses(session, requests)
             )
             # A grid's GCA verdicts are oriented after the grid neighbour its mounting
             # started from (the pose before in grid order is across the grid at a line's
             # start: the det's sign would flip there).
-            oriented = loopsing.GridAnchors(grid.shape) if grid is not None else None
+            oriented = loopsession.GridAnchors(grid.shape) if grid is not None else None
             topo, note = _loop_topology(session, args)
             walker, note = gca_walker(session, topo, tol=tolerance, task=args.task, note=note)
             if plot is not None:
@@ -1035,12 +1035,12 @@ def _loop_scan(
             gca_kinds: dict[str, int] = {}
             gca_least: tuple[float, dict[str, float]] | None = None
             undetermined = 0  # poses where the task does not determine the platform's motion
-            tally = loopsing.LoopTally(margin, _SCAN_ROWS)
+            tally = loop_report.LoopTally(margin, _SCAN_ROWS)
             file = report.annotation_path(session.model.path)
             writers = {}
             for kind, f in sinks:
                 if kind == "json":
-                    head = loopsing.document_head(session)
+                    head = loop_report.document_head(session)
                     head.update(margin=margin, measure=measure, **(extra or {}))
                     head.update(_mechanism_document(args))
                     if walker is not None:
@@ -1056,7 +1056,7 @@ def _loop_scan(
                     f.write(text[: -len("\n}")] + ',\n  "poses": [')
                 elif kind == "csv":
                     writers[id(f)] = csv.writer(f, lineterminator="\n")
-                    writers[id(f)].writerow(loopsing.csv_header(session))
+                    writers[id(f)].writerow(loop_report.csv_header(session))
             if parquet:
                 sections.append((shown(session.model.path), _loop_parquet_rows(session, out)))
             show = sys.stderr.isatty() if progress is None else progress
@@ -1067,7 +1067,7 @@ def _loop_scan(
                 )
                 for n, pose in enumerate(poses):
                     ok = tally.add(pose)
-                    record = loopsing.pose_row(pose)
+                    record = loop_report.pose_row(pose)
                     gca = None
                     if walker is not None and pose.status == "closed":
                         before = oriented.before(n) if oriented is not None else None
@@ -1095,13 +1095,13 @@ def _loop_scan(
                             row = json_text(report.json_safe(record), indent=2)
                             f.write(("\n" if n == 0 else ",\n") + textwrap.indent(row, "    "))
                         elif kind == "csv":
-                            writers[id(f)].writerow(loopsing.csv_fields(session, pose))
+                            writers[id(f)].writerow(loop_report.csv_fields(session, pose))
                         elif not ok:  # github
-                            f.write(loopsing.github_line(session, pose, margin, file) + "\n")
+                            f.write(loop_report.github_line(session, pose, margin, file) + "\n")
                     if parquet:
-                        sections[-1][1].add_row(loopsing.typed_fields(session, pose))
+                        sections[-1][1].add_row(loop_report.typed_fields(session, pose))
                     if plot is not None:
-                        map_rows.append(loopsing.map_row(pose, gca))
+                        map_rows.append(loop_report.map_row(pose, gca))
                         if len(map_rows) == _MAP_BLOCK:
                             map_parts.append(_map_part(map_rows, space, plot_measure))
                             map_rows = []
@@ -1152,7 +1152,7 @@ def _loop_scan(
                         "(--out FILE writes every row)"
                     )
                 for pose in tally.failing_poses:
-                    for line in loopsing.pose_lines(pose, detailed=False):
+                    for line in loop_report.pose_lines(pose, detailed=False):
                         _echo(line)
                     if pose.verdict is not None and not pose.verdict.singular:
                         _echo(
@@ -1208,15 +1208,15 @@ _MAP_BLOCK = 4096  # poses of a closed-loop scan turned into map data at a time
 
 def _loop_parquet_rows(session: Any, out: Path | None) -> Any:
     """The Parquet rows of one closed-loop file's scan (:class:`gcasing.io.parquet.ParquetRows`
-    with the CSV's columns, typed: :func:`gcasing.verdict.loopsing.column_types`), in a
+    with the CSV's columns, typed: :func:`gcasing.io.loop_report.column_types`), in a
     temporary file beside ``out``."""
     from gcasing.errors import OutputError
+    from gcasing.io import loop_report
     from gcasing.io.parquet import ParquetRows
-    from gcasing.verdict import loopsing
 
     assert out is not None
     try:
-        return ParquetRows(loopsing.column_types(session), out.parent)
+        return ParquetRows(loop_report.column_types(session), out.parent)
     except OSError as exc:
         raise OutputError(
             f"--out {out}: cannot make a temporary file for the Parquet rows in "
@@ -1225,7 +1225,7 @@ def _loop_parquet_rows(session: Any, out: Path | None) -> Any:
 
 
 def _map_part(rows: list[Any], space: Any, plot_measure: str | None) -> Any:
-    """The map data (:class:`gcasing.io.rows.PlotData`) of :func:`gcasing.verdict.loopsing.map_row`
+    """The map data (:class:`gcasing.io.rows.PlotData`) of :func:`gcasing.io.loop_report.map_row`
     rows."""
     from gcasing.io.rows import RowBlock
 

@@ -25,7 +25,8 @@ from gcasing.model.loader import load, load_text
 from gcasing.model.loops import LoopModel, read_loop_model
 from gcasing.model.topology import find_topology, gca_walk, pose_of, sub_mechanism
 from gcasing.verdict.analysis import Analyzer
-from gcasing.verdict.loopsing import LoopSession, _counts, loop_verdict
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import _counts, loop_verdict
 from tests import cassie_knee_oracle as oracle
 
 MJCF = "tests/data/pinocchio/closed_chain.xml"

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from gcasing.model.loops import read_loop_model
-from gcasing.verdict.loopsing import LoopSession, idle_basis, loop_verdict
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import idle_basis, loop_verdict
 
 SYNTHETIC = "tests/data/synthetic-loops"
 GEPETTO = "tests/data/example-parallel-robots"
@@ -18,7 +19,7 @@ GEPETTO = "tests/data/example-parallel-robots"
 def _in_span(lm, q, by_name: dict[str, float]) -> float:  # type: ignore[no-untyped-def]
     """The distance of a joint motion (unit norm, scaled coordinates) from the span
     of the idle basis at ``q``."""
-    from gcasing.verdict.loopsing import _scaled
+    from gcasing.verdict.loop_jacobian import _scaled
 
     _, norms, cols = _scaled(lm, q)
     v = lm.velocity(by_name)[cols] * norms

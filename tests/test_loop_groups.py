@@ -15,7 +15,8 @@ from typer.testing import CliRunner
 from gcasing.cli import app
 from gcasing.model.loops import MountingError, mount, read_loop_model
 from gcasing.model.topology import group_model, loop_groups
-from gcasing.verdict.loopsing import LoopSession, generic_ranks
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import generic_ranks
 
 GEPETTO = "tests/data/example-parallel-robots"
 CASSIE = f"{GEPETTO}/cassie_like/robot.urdf"

@@ -179,7 +179,7 @@ def test_poses_after_an_unreachable_stretch_start_beside_a_closed_neighbour() ->
     # one assembly branch of the oracle all over the window.
     from gcasing.io.poses import grid_from_ranges
     from gcasing.model.loops import read_loop_model
-    from gcasing.verdict.loopsing import LoopSession, grid_poses
+    from gcasing.verdict.loopsession import LoopSession, grid_poses
 
     session = LoopSession.open(read_loop_model(FIVEBAR))
     grid = grid_from_ranges(["mot1=0.36:0.6:5", "mot2=-1.2:-0.72:9"], session.actuator_space())

@@ -1,6 +1,6 @@
 """``scan LOOPFILE --out rows.parquet`` and ``--plot``: the Parquet rows are the CSV
 rows, typed (read back with pyarrow), and agree with the JSON rows (written by
-:func:`gcasing.verdict.loopsing.pose_row`, not from the CSV fields); the map of a 2-actuator
+:func:`gcasing.io.loop_report.pose_row`, not from the CSV fields); the map of a 2-actuator
 scan of docs/examples/5bar_linkage marks exactly the rows' singular poses."""
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.io import plots
-from gcasing.verdict import loopsing
+from gcasing.io import loop_report, plots
 from tests import loop_oracles as oracles
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -42,7 +41,7 @@ def csv_sections(path: Path) -> list[tuple[list[str], list[list[str]]]]:
     sections: list[tuple[list[str], list[list[str]]]] = []
     with path.open(newline="", encoding="utf-8") as f:
         for row in csv.reader(f):
-            if row and row[-len(loopsing.CSV_COLUMNS) :] == list(loopsing.CSV_COLUMNS):
+            if row and row[-len(loop_report.CSV_COLUMNS) :] == list(loop_report.CSV_COLUMNS):
                 sections.append((row, []))
             else:
                 sections[-1][1].append(row)
@@ -56,13 +55,13 @@ def parsed(cell: str, kind: str) -> Any:
 
 
 def kinds(header: list[str], actuators: int) -> list[str]:
-    return ["float" if k < actuators else loopsing.CSV_KINDS[n] for k, n in enumerate(header)]
+    return ["float" if k < actuators else loop_report.CSV_KINDS[n] for k, n in enumerate(header)]
 
 
 def test_every_csv_column_has_a_kind() -> None:
     """A column added to the CSV needs its Parquet kind (float, int or text)."""
-    assert list(loopsing.CSV_KINDS) == list(loopsing.CSV_COLUMNS)
-    assert set(loopsing.CSV_KINDS.values()) <= {"float", "int", "text"}
+    assert list(loop_report.CSV_KINDS) == list(loop_report.CSV_COLUMNS)
+    assert set(loop_report.CSV_KINDS.values()) <= {"float", "int", "text"}
 
 
 def test_parquet_rows_are_the_csv_rows_typed(tmp_path: Path) -> None:

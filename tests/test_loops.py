@@ -23,7 +23,8 @@ from typer.testing import CliRunner
 from gcasing.cli import app
 from gcasing.errors import BrokenReferenceError, DescriptionError
 from gcasing.model.loops import MountingError, mount, read_loop_model
-from gcasing.verdict.loopsing import LoopSession, loop_verdict
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import loop_verdict
 from tests import loop_oracles as oracles
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -675,7 +676,7 @@ def test_grid_poses_stream() -> None:
     from typing import cast
 
     from gcasing.io.poses import grid_from_ranges
-    from gcasing.verdict.loopsing import grid_poses
+    from gcasing.verdict.loopsession import grid_poses
 
     session = LoopSession.open(read_loop_model(FIVEBAR))
     ranges = ["mot1=-0.1:0.1:1000000", "mot2=-0.1:0.1:1000000"]

@@ -28,7 +28,8 @@ import pytest
 from gcasing.errors import DescriptionError
 from gcasing.model.loops import LoopModel, mount, read_loop_model
 from gcasing.model.mjcf import MAX_BODIES, compile_mjcf
-from gcasing.verdict.loopsing import LoopSession, generic_ranks, loop_verdict
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import generic_ranks, loop_verdict
 from tests.test_loops import _fd_jacobian
 
 DATA = Path(__file__).parent / "data"

@@ -26,7 +26,7 @@ import pytest
 
 from gcasing.errors import DescriptionError
 from gcasing.model.loops import LoopModel, read_loop_model
-from gcasing.verdict.loopsing import LoopSession
+from gcasing.verdict.loopsession import LoopSession
 from tests import mujoco_oracle as mo
 from tests.test_mjcf import _one_line
 

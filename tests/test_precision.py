@@ -21,6 +21,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
+from gcasing.io.loop_report import session_document, session_header
 from gcasing.model.loops import CLOSURE_TOL, MountingError, mount, read_loop_model, sub_model
 from gcasing.model.precision import (
     MIN_DIGITS,
@@ -30,12 +31,8 @@ from gcasing.model.precision import (
     file_precision,
     rank_tolerance,
 )
-from gcasing.verdict.loopsing import (
-    LoopSession,
-    generic_ranks,
-    session_document,
-    session_header,
-)
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import generic_ranks
 from tests.precision_oracle import Oracle
 
 DATA = Path(__file__).resolve().parent / "data" / "precision"

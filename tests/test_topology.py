@@ -14,7 +14,8 @@ from gcasing.model.loader import load
 from gcasing.model.loops import mount, read_loop_model
 from gcasing.model.topology import TopologyError, find_topology, gca_walk, pose_of
 from gcasing.verdict.analysis import Analyzer
-from gcasing.verdict.loopsing import LoopSession, loop_verdict
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import loop_verdict
 from tests import loop_oracles as oracles
 
 DATA = "tests/data/example-parallel-robots"

@@ -14,7 +14,8 @@ from typer.testing import CliRunner
 from gcasing.cli import app
 from gcasing.model.loops import mount, read_loop_model
 from gcasing.model.topology import GcaWalk, find_topology
-from gcasing.verdict.loopsing import LoopSession, loop_verdict
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import loop_verdict
 
 SYNTHETIC = "tests/data/synthetic-loops"
 CRANK_5BAR = f"{SYNTHETIC}/crank_5bar.urdf"

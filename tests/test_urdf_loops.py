@@ -398,7 +398,7 @@ def test_a_mimic_joint_is_a_coupling_not_a_free_joint(tmp_path: Path) -> None:
     free1 = 0.5·mot1 + 0.1. Checked against Pinocchio's own constraint models of the
     loop stacked with the mimic's row (e_free1 − 0.5 e_mot1, which the oracle reads from
     the XML itself), and the mounted values satisfy the URDF's equation."""
-    from gcasing.verdict.loopsing import LoopSession
+    from gcasing.verdict.loopsession import LoopSession
 
     urdf = _five_bar_with_mimic(tmp_path, '<mimic joint="mot1" multiplier="0.5" offset="0.1"/>')
     lm = read_loop_model(urdf)

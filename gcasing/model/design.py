@@ -134,7 +134,7 @@ class Workspace:
 
     def check_coordinates(self, robot: Any) -> None:
         """Each grid coordinate is one of ``robot.task`` (a robot's task coordinates, a
-        closed-loop file's actuators: :class:`gcasing.verdict.loopsing.ActuatorSpace`), else a
+        closed-loop file's actuators: :class:`gcasing.verdict.loopsession.ActuatorSpace`), else a
         one-line error in the file's words (its file, line and key), not a ``--range``'s."""
         from gcasing.io.inputs import excerpt
 

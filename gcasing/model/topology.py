@@ -6,7 +6,7 @@ serial chains between a base and a platform) needs the mechanism as a base, a
 platform and legs. The rules (``docs/closed-loops.md``, "Topology"):
 
 - the *side body* of a loop end is the body carrying its frame, less the cut bodies
-  and virtual links above it (:func:`gcasing.verdict.loopsing.cut_joints`): the body that
+  and virtual links above it (:func:`gcasing.verdict.loop_jacobian.cut_joints`): the body that
   cut is idly attached to;
 - the *platform* is a body that is a side body of every loop (the first loop's side
   ``a`` when both qualify) and no input link (one that the actuators alone place: a
@@ -182,7 +182,7 @@ def _side_body(lm: LoopModel, frame: str, cut: set[str]) -> int:
 
 def _sides(lm: LoopModel, named: int = 0) -> list[tuple[int, int]]:
     """Each loop's side bodies; a ``named`` (platform) body is never a cut body."""
-    from gcasing.verdict.loopsing import cut_joints
+    from gcasing.verdict.loop_jacobian import cut_joints
 
     cut = cut_joints(lm) - {str(lm.model.names[named])}
     return [(_side_body(lm, x.frame_a, cut), _side_body(lm, x.frame_b, cut)) for x in lm.loops]
@@ -763,7 +763,7 @@ def _platform_rates(
         if rows
         else np.zeros((0, len(cols)))
     )
-    from gcasing.verdict.loopsing import _null
+    from gcasing.verdict.loop_jacobian import _null
 
     N = _null(K, tol)
     geometry = _Geometry(lm, topo, q)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from gcasing.model.topology import GcaPose, GcaWalk, LoopGroup, Topology
-from gcasing.verdict.loopsing import LoopPose, LoopSession
+from gcasing.verdict.loopsession import LoopPose, LoopSession
 
 if TYPE_CHECKING:
     from gcasing.model.loops import LoopModel
@@ -129,7 +129,7 @@ def gca_walker(
     Parameters
     ----------
     session : LoopSession
-        The mounted mechanism (:class:`gcasing.verdict.loopsing.LoopSession`).
+        The mounted mechanism (:class:`gcasing.verdict.loopsession.LoopSession`).
     topo : Topology or None
         Its base, platform and legs (:func:`topology_or_note`), or None.
     tol : float
@@ -366,7 +366,7 @@ def check_session(
     requests : sequence of dict
         Actuator values (joint name to value, in the joint's unit); ``{}`` the mounted
         configuration. Each is mounted nearest the previous closed one
-        (:meth:`gcasing.verdict.loopsing.LoopSession.walk`).
+        (:meth:`gcasing.verdict.loopsession.LoopSession.walk`).
     tol : float
         The relative rank tolerance (``--tolerance``).
     base, platform, point : str or None
