@@ -107,7 +107,7 @@ def matrix_verdict(
         low = np.flatnonzero(~(ratio >= SIGMA_GRAM_GUARD))
         if len(low):
             sigma[low] = np.linalg.svd(matrix[low], compute_uv=False)
-        det = np.linalg.det(matrix)
+        det = np.linalg.det(matrix)  # Eq. (28): det [F1 F2 F3 M1 M2 M3], normalised
     else:
         sigma = np.linalg.svd(matrix, compute_uv=False)
         det = np.full(n, np.nan)

@@ -108,6 +108,7 @@ def chain_transmission(
         G = reciprocal_products(locked, screws[:, [*rows, *others]])
         target = np.zeros(G.shape[2])
         target[0] = 1.0
+        # Sec. III.B: unit work on its own joint, none on the chain's other actuated joints.
         coeffs, solved = least_norm(np.swapaxes(G, 1, 2), target)
         forces.append(combine(coeffs[:, None], locked)[:, 0])
         exact.append(solved)
@@ -148,7 +149,7 @@ def leg_system(
     for a in range(GT.shape[1]):
         target = np.zeros(GT.shape[1])
         target[a] = 1.0
-        coeffs, solved = least_norm(GT, target)  # least norm: outside the constraints
+        coeffs, solved = least_norm(GT, target)  # Sec. III.B: least norm, outside the constraints
         wrenches.append(combine(coeffs[:, None], system)[:, 0])
         exact.append(solved)
         sizes.append(np.linalg.norm(coeffs, axis=1))
@@ -429,6 +430,7 @@ def _constraint_source(
     work on any actuated joint (the null space of G^T; the whole system for a leg with no
     actuated joint), and where its dimension is the structure's clearly."""
     clear = np.ones(system.shape[0], dtype=bool)
+    # Sec. III.B: the constraint wrenches do no work on any actuated joint (null G^T).
     source = system  # a leg with no actuated joint: its whole system
     if GT.shape[1] and GT.shape[2]:
         largest = np.maximum(1.0, np.max(np.abs(GT), axis=(1, 2)))
