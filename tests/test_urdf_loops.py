@@ -307,7 +307,7 @@ _PROBE = """
 import sys
 from gcasing.errors import GcasingError
 from gcasing.model.loops import read_loop_model
-from gcasing.verdict.loopsing import LoopSession
+from gcasing.verdict.loopsession import LoopSession
 try:
     session = LoopSession.open(read_loop_model(sys.argv[1]))
     print(session.generic.mobility)
