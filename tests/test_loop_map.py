@@ -18,7 +18,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.io import report
+from gcasing.io import plots
 from tests import loop_oracles as oracles
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,13 +43,13 @@ def _scan(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, *options: str) -> Any
     """``gcasing scan`` of the 5-bar with ``--plot``: the exit code, and the grid, data
     and units the drawing was given (the drawing itself still runs)."""
     seen: dict[str, Any] = {}
-    draw = report.singularity_map
+    draw = plots.singularity_map
 
     def keep(mechanism: str, grid: Any, data: Any, units: Any) -> Any:
         seen.update(mechanism=mechanism, grid=grid, data=data, units=units)
         return draw(mechanism, grid, data, units)
 
-    monkeypatch.setattr(report, "singularity_map", keep)
+    monkeypatch.setattr(plots, "singularity_map", keep)
     result = runner.invoke(app, ["scan", str(FIVEBAR), *options, "--no-progress"])
     return result, seen
 
@@ -179,7 +179,7 @@ def test_poses_after_an_unreachable_stretch_start_beside_a_closed_neighbour() ->
     # one assembly branch of the oracle all over the window.
     from gcasing.io.poses import grid_from_ranges
     from gcasing.model.loops import read_loop_model
-    from gcasing.verdict.loopsing import LoopSession, grid_poses
+    from gcasing.verdict.loopsession import LoopSession, grid_poses
 
     session = LoopSession.open(read_loop_model(FIVEBAR))
     grid = grid_from_ranges(["mot1=0.36:0.6:5", "mot2=-1.2:-0.72:9"], session.actuator_space())

@@ -14,7 +14,8 @@ from gcasing.model.loader import load
 from gcasing.model.loops import mount, read_loop_model
 from gcasing.model.topology import TopologyError, find_topology, gca_walk, pose_of
 from gcasing.verdict.analysis import Analyzer
-from gcasing.verdict.loopsing import LoopSession, loop_verdict
+from gcasing.verdict.loopsession import LoopSession
+from gcasing.verdict.loopsing import loop_verdict
 from tests import loop_oracles as oracles
 
 DATA = "tests/data/example-parallel-robots"
@@ -274,7 +275,7 @@ def test_fivebar_with_the_cut_point_as_platform_point(  # type: ignore[no-untype
     leg singularity; on leg 1's serial set rod_2's screws stay independent (leg 1 is
     its serial chain) but it turns about the cut point, whose coordinates then no
     longer determine its motion: the constraint wrenches stop fixing the free
-    coordinate (wrenches.free_coordinate_sigma), a leg singularity of the task, and
+    coordinate (verdict.jacobian.free_coordinate_sigma), a leg singularity of the task, and
     ``task_determined`` says so on both serial sets, as the closure verdict's cut
     frames stop. d = 1e-3 off each set all is regular."""
     bar, session, _ = fivebar

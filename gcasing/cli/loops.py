@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 def _group_lines(result: Any, detailed: bool) -> list[str]:
     """The text of one loop group analysed alone
     (:class:`gcasing.verdict.loopgroups.GroupResult`)."""
-    from gcasing.verdict.loopsing import pose_lines
+    from gcasing.io.loop_report import pose_lines
 
     g, lm, gen = result.group, result.session.model, result.session.generic
     out = [
@@ -45,7 +45,7 @@ def _group_lines(result: Any, detailed: bool) -> list[str]:
 
 def _group_document(result: Any) -> dict[str, Any]:
     """One loop group analysed alone as a JSON document's ``sub_mechanisms`` item."""
-    from gcasing.verdict.loopsing import pose_row
+    from gcasing.io.loop_report import pose_row
 
     gen, g = result.session.generic, result.group
     rows = [pose_row(p) for p in result.poses]
@@ -169,7 +169,7 @@ def loop_check(
 
 def _check_lines(args: LoopArgs, result: Any, detailed: bool) -> list[str]:
     """``check``'s text of one closed-loop file (a ``LoopCheck``)."""
-    from gcasing.verdict.loopsing import GCA_NOTE, session_lines
+    from gcasing.io.loop_report import GCA_NOTE, session_lines
 
     lines = session_lines(result.session, list(result.poses), detailed=detailed)
     lines = [x for x in lines if x != f"note: {GCA_NOTE}"]
@@ -192,7 +192,7 @@ def scan_table(scan: LoopFileScan) -> None:
     """A closed-loop file's scan as a table (text): the tally's line, the mechanism
     file, the derived robot's topology and GCA summary (or the note saying why there is
     none), and the failing poses (the first ``SCAN_ROWS``)."""
-    from gcasing.verdict import loopsing
+    from gcasing.io import loop_report
 
     tally, walker = scan.tally, scan.walker
     echo(tally.line(scan.session.model.name))
@@ -219,7 +219,7 @@ def scan_table(scan: LoopFileScan) -> None:
             "(--out FILE writes every row)"
         )
     for pose in tally.failing_poses:
-        for line in loopsing.pose_lines(pose, detailed=False):
+        for line in loop_report.pose_lines(pose, detailed=False):
             echo(line)
         if pose.verdict is not None and not pose.verdict.singular:
             echo(f"  below the margin {scan.margin:g}: sigma_ratio {pose.verdict.measure:.4g}")
@@ -228,7 +228,7 @@ def scan_table(scan: LoopFileScan) -> None:
 def _check_document(args: LoopArgs, result: Any) -> dict[str, Any]:
     """``check --format json`` of one closed-loop file
     (:class:`gcasing.verdict.loopgroups.LoopCheck`)."""
-    from gcasing.verdict.loopsing import session_document
+    from gcasing.io.loop_report import session_document
 
     document = session_document(result.session, list(result.poses))
     document["note"] = result.note or "closure-Jacobian verdict and Grassmann-Cayley result"

@@ -142,16 +142,16 @@ def _table(plan: SweepPlan, result: SweepResult) -> None:
 
 
 def _design_map(plan: SweepPlan, result: SweepResult, plot: Path) -> None:
-    """``--plot``: the design-space map (:func:`gcasing.io.report.plot_design_map`)."""
+    """``--plot``: the design-space map (:func:`gcasing.io.plots.plot_design_map`)."""
     from gcasing.engine.runs import write_plot
-    from gcasing.io import report
+    from gcasing.io import plots
 
     assert plan.axes is not None
     spec, settings = plan.spec, plan.spec.settings
     points, scores, passed = result.design_map()
     write_plot(
         plot,
-        report.plot_design_map,
+        plots.plot_design_map,
         plan.axes,
         points,
         scores,

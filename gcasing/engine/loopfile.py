@@ -1,6 +1,6 @@
 """A closed-loop file as the commands read it: the options the command line and a
 mechanism file (:mod:`gcasing.model.mechanism`) give for it (:class:`LoopArgs`), the file
-read and mounted (:func:`open_session`, a :class:`gcasing.verdict.loopsing.LoopSession`),
+read and mounted (:func:`open_session`, a :class:`gcasing.verdict.loopsession.LoopSession`),
 its base, platform and legs (:func:`loop_topology`), and ``check``'s computation
 (:func:`check_loop_file`); the command line renders the results.
 """
@@ -119,7 +119,7 @@ def open_session(
     from gcasing.model.loops import read_loop_model
     from gcasing.model.precision import closure_tolerance as tolerance_of
     from gcasing.model.topology import find_topology, sub_mechanism
-    from gcasing.verdict.loopsing import LoopSession
+    from gcasing.verdict.loopsession import LoopSession
 
     lm = read_loop_model(args.file, args.loops)
     for warning in lm.warnings:

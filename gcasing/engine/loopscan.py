@@ -2,14 +2,14 @@
 URDF + sidecar, an MJCF file or a mechanism file naming one).
 
 Over a grid of actuator values or a list of them, each pose is mounted nearest a
-neighbour solved before it (:func:`gcasing.verdict.loopsing.grid_poses`), streamed:
+neighbour solved before it (:func:`gcasing.verdict.loopsession.grid_poses`), streamed:
 the rows go to temporary files as they come (standard output's in the temporary
 folder, ``--out``'s beside it), which are copied or renamed once every pose is done —
 nothing partially written, and memory does not grow with the grid. With a platform
 (:mod:`gcasing.model.topology`), the derived robot's Grassmann-Cayley result at each
 closed pose too (in each row, ``gca``, and in the table's summary). With ``plot``, the
-singularity map of a 2-D grid (:func:`gcasing.io.report.plot_map`, the drawing of
-robot files) over the actuators, from :func:`gcasing.verdict.loopsing.map_row` of each
+singularity map of a 2-D grid (:func:`gcasing.io.plots.plot_map`, the drawing of
+robot files) over the actuators, from :func:`gcasing.verdict.loop_report.map_row` of each
 pose, drawn once the rows are written. The table is the caller's: each file's
 :class:`LoopFileScan` is handed to ``render`` once its poses are done.
 """
@@ -141,9 +141,9 @@ def _check_outputs(
     cannot be written; whether ``out`` is a Parquet file."""
     from gcasing.engine.runs import check_out, check_parquet, check_plot_file
     from gcasing.io.poses import PoseInputError
-    from gcasing.verdict import loopsing
+    from gcasing.verdict import loopsession
 
-    if request.measure not in loopsing.LOOP_MEASURES:
+    if request.measure not in loopsession.LOOP_MEASURES:
         raise PoseInputError(
             f"--measure {request.measure}: a closed-loop file has sigma_ratio only (the "
             "smaller relative singular value of the closure verdict; det and condition need "
@@ -171,10 +171,10 @@ def _open_file(
 
     from gcasing.engine.loopfile import loop_topology, open_session
     from gcasing.engine.runs import check_loop_plot_measure, check_plot_grid
-    from gcasing.io import outputs
+    from gcasing.io import loop_report, outputs
     from gcasing.io.poses import grid_from_ranges
     from gcasing.model.robot import Robot
-    from gcasing.verdict import loopsing
+    from gcasing.verdict import loopsession
     from gcasing.verdict.loopgroups import gca_walker
 
     r, o = request, request.options
@@ -191,15 +191,15 @@ def _open_file(
         check_plot_grid(grid, r.ranges or [])
     requests = _requests(path, request, space)
     poses: Any = (
-        (p for _, p in loopsing.grid_poses(session, grid))
+        (p for _, p in loopsession.grid_poses(session, grid))
         if grid is not None
-        else loopsing.list_poses(session, requests)
+        else loopsession.list_poses(session, requests)
     )
     topo, note = loop_topology(session, args)
     walker, note = gca_walker(session, topo, tol=r.tolerance, task=args.task, note=note)
     if plot is not None:
         check_loop_plot_measure(session, walker, plot_measure or "sigma_ratio")
-    tally = loopsing.LoopTally(args.margin, r.listed)
+    tally = loop_report.LoopTally(args.margin, r.listed)
     return LoopFileScan(args, session, space, grid, poses, topo, walker, note, tally)
 
 
@@ -240,21 +240,22 @@ def _walk(
     """Every pose of ``scan``: tallied, its GCA result walked (a grid's oriented after
     the neighbour its mounting started from), written to the sinks and (``mapped``) to
     the map's rows."""
-    from gcasing.verdict import loopsing
+    from gcasing.io import loop_report
+    from gcasing.verdict import loopsession
 
     # A grid's GCA verdicts are oriented after the grid neighbour its mounting started
     # from (the pose before in grid order is across the grid at a line's start: the
     # det's sign would flip there).
-    oriented = loopsing.GridAnchors(scan.grid.shape) if scan.grid is not None else None
+    oriented = loopsession.GridAnchors(scan.grid.shape) if scan.grid is not None else None
     total = scan.grid.size if scan.grid else None
     with progress(f"scanning {shown(scan.session.model.name)}", total) as advance:
         for n, pose in enumerate(scan.poses):
             ok = scan.tally.add(pose)
-            record = loopsing.pose_row(pose)
+            record = loop_report.pose_row(pose)
             gca = _gca_step(scan, oriented, n, pose, record)
             sinks.pose(scan, n, pose, record, ok)
             if mapped:
-                scan.map_rows.append(loopsing.map_row(pose, gca))
+                scan.map_rows.append(loop_report.map_row(pose, gca))
                 if len(scan.map_rows) == _MAP_BLOCK:
                     scan.map_parts.append(_map_part(scan.map_rows, scan.space, plot_measure))
                     scan.map_rows = []
@@ -294,7 +295,7 @@ def _gca_step(scan: LoopFileScan, oriented: Any, n: int, pose: Any, record: Any)
 
 def _map_part(rows: list[Any], space: Any, plot_measure: str | None) -> Any:
     """The map data (:class:`gcasing.io.rows.PlotData`) of
-    :func:`gcasing.verdict.loopsing.map_row` rows."""
+    :func:`gcasing.verdict.loop_report.map_row` rows."""
     from gcasing.io.rows import RowBlock
 
     return RowBlock.from_rows(rows, space.task).plot_data(plot_measure or "sigma_ratio")
@@ -305,12 +306,12 @@ def _write_maps(
 ) -> None:
     """Each file's map to ``plot`` (one file) or ``plot`` with the file's stem appended."""
     from gcasing.engine.runs import write_plot
-    from gcasing.io import report
+    from gcasing.io import plots
 
     for (name, grid, data, units), path in zip(maps, paths, strict=True):
         assert plot is not None
         target = plot if len(paths) == 1 else plot.with_stem(f"{plot.stem}-{path.stem}")
-        write_plot(target, report.plot_map, name, grid, data, units)
+        write_plot(target, plots.plot_map, name, grid, data, units)
 
 
 class _Sinks:
@@ -345,14 +346,13 @@ class _Sinks:
         """The head of file ``k`` of ``count``: the JSON document's keys, the CSV header."""
         import csv
 
-        from gcasing.io import report
-        from gcasing.verdict import loopsing
+        from gcasing.io import loop_report, report
 
         session = scan.session
         self.annotation = report.annotation_path(session.model.path)
         for kind, f in self.files:
             if kind == "json":
-                head = loopsing.document_head(session)
+                head = loop_report.document_head(session)
                 head.update(margin=scan.margin, measure=request.measure, **(request.extra or {}))
                 head.update(mechanism_document(scan.args))
                 if scan.walker is not None:
@@ -368,23 +368,23 @@ class _Sinks:
                 f.write(text[: -len("\n}")] + ',\n  "poses": [')
             elif kind == "csv":
                 self.writers[id(f)] = csv.writer(f, lineterminator="\n")
-                self.writers[id(f)].writerow(loopsing.csv_header(session))
+                self.writers[id(f)].writerow(loop_report.csv_header(session))
         if self.parquet:
             self.sections.append((shown(session.model.path), self._parquet_rows(session)))
 
     def _parquet_rows(self, session: Any) -> Any:
         """The Parquet rows of one closed-loop file's scan
         (:class:`gcasing.io.parquet.ParquetRows` with the CSV's columns, typed:
-        :func:`gcasing.verdict.loopsing.column_types`), in a temporary file beside
+        :func:`gcasing.verdict.loop_report.column_types`), in a temporary file beside
         ``out``."""
         from gcasing.errors import OutputError
+        from gcasing.io import loop_report
         from gcasing.io.parquet import ParquetRows
-        from gcasing.verdict import loopsing
 
         out = self.out
         assert out is not None
         try:
-            return ParquetRows(loopsing.column_types(session), out.parent)
+            return ParquetRows(loop_report.column_types(session), out.parent)
         except OSError as exc:
             raise OutputError(
                 f"--out {out}: cannot make a temporary file for the Parquet rows in "
@@ -393,8 +393,7 @@ class _Sinks:
 
     def pose(self, scan: LoopFileScan, n: int, pose: Any, record: Any, ok: bool) -> None:
         """Pose ``n``'s row in every sink (a failing one only in GitHub's)."""
-        from gcasing.io import report
-        from gcasing.verdict import loopsing
+        from gcasing.io import loop_report, report
 
         session = scan.session
         for kind, f in self.files:
@@ -402,11 +401,13 @@ class _Sinks:
                 row = json_text(report.json_safe(record), indent=2)
                 f.write(("\n" if n == 0 else ",\n") + textwrap.indent(row, "    "))
             elif kind == "csv":
-                self.writers[id(f)].writerow(loopsing.csv_fields(session, pose))
+                self.writers[id(f)].writerow(loop_report.csv_fields(session, pose))
             elif not ok:  # github
-                f.write(loopsing.github_line(session, pose, scan.margin, self.annotation) + "\n")
+                f.write(
+                    loop_report.github_line(session, pose, scan.margin, self.annotation) + "\n"
+                )
         if self.parquet:
-            self.sections[-1][1].add_row(loopsing.typed_fields(session, pose))
+            self.sections[-1][1].add_row(loop_report.typed_fields(session, pose))
 
     def end(self, scan: LoopFileScan, k: int, count: int) -> None:
         """The tail of file ``k`` of ``count``: the JSON summary, GitHub's notice."""

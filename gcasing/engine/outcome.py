@@ -269,10 +269,10 @@ def scan_robots(
 
 
 def write_maps(plot: Path, outcomes: list[Outcome], grids: list[Grid | None]) -> None:
-    """``--plot``: each outcome's map (:func:`gcasing.io.report.plot_map`), to ``plot``
+    """``--plot``: each outcome's map (:func:`gcasing.io.plots.plot_map`), to ``plot``
     for one robot, else to ``plot`` with the robot file's stem appended."""
     from gcasing.engine.runs import write_plot
-    from gcasing.io import report
+    from gcasing.io import plots, report
 
     for outcome, grid in zip(outcomes, grids, strict=True):
         target = (
@@ -285,7 +285,7 @@ def write_maps(plot: Path, outcomes: list[Outcome], grids: list[Grid | None]) ->
         assert grid is not None
         data = outcome.plot_data()
         units = report.task_units(outcome.robot)
-        write_plot(target, report.plot_map, outcome.robot.name, grid, data, units)
+        write_plot(target, plots.plot_map, outcome.robot.name, grid, data, units)
 
 
 def exit_code(outcomes: list[Outcome]) -> int:

@@ -87,21 +87,21 @@ def check_output(option: str, path: Path, inputs: Sequence[Path | None] = ()) ->
 def check_plot_file(plot: Path, inputs: Sequence[Path | None] = ()) -> None:
     """A map's file: a format matplotlib writes, in a directory that can be written."""
     from gcasing.errors import OutputError
-    from gcasing.io import report
+    from gcasing.io import plots
 
     kind = plot.suffix.lower().lstrip(".")
-    if kind not in report.PLOT_FORMATS:
+    if kind not in plots.PLOT_FORMATS:
         raise OutputError(
             f"--plot {plot}: {plot.suffix or 'no extension'} is not a format a map is drawn "
-            f"in (expected one of: {', '.join(report.PLOT_FORMATS)})"
+            f"in (expected one of: {', '.join(plots.PLOT_FORMATS)})"
         )
     check_output("--plot", plot, inputs)
 
 
 def check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
     """A map needs a 2-D grid (of ``ranges``) of more than one pose (one axis of one
-    value draws a strip), at most ``report.MAX_MAP_SIDE`` values along each axis."""
-    from gcasing.io import report
+    value draws a strip), at most ``plots.MAX_MAP_SIDE`` values along each axis."""
+    from gcasing.io import plots
     from gcasing.io.poses import PoseInputError
 
     if grid is None or len(grid.shape) != 2:
@@ -112,10 +112,10 @@ def check_plot_grid(grid: Any, ranges: Sequence[str]) -> None:
         )
     names = [item.partition("=")[0].strip() for item in ranges]
     for name, count in zip(names, grid.shape, strict=True):
-        if count > report.MAX_MAP_SIDE:
+        if count > plots.MAX_MAP_SIDE:
             raise PoseInputError(
                 f"--plot: the --range of {name} has {count} values; a map draws at most "
-                f"{report.MAX_MAP_SIDE} along each axis (scan without --plot, or use fewer)"
+                f"{plots.MAX_MAP_SIDE} along each axis (scan without --plot, or use fewer)"
             )
 
 
@@ -159,8 +159,8 @@ def check_loop_plot_measure(session: Any, walker: Any, measure: str) -> None:
 
 
 def write_plot(target: Path, draw: Any, *args: Any, **kwargs: Any) -> None:
-    """``--plot``'s map drawn by ``draw`` (:func:`gcasing.io.report.plot_map` or
-    :func:`~gcasing.io.report.plot_design_map`) to ``target``, whole or not at all
+    """``--plot``'s map drawn by ``draw`` (:func:`gcasing.io.plots.plot_map` or
+    :func:`~gcasing.io.plots.plot_design_map`) to ``target``, whole or not at all
     (:func:`gcasing.io.outputs.write`)."""
     from gcasing.io import outputs
 

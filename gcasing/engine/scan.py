@@ -43,20 +43,13 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.classify import (
-    DEFAULT_CASE_TOL,
-    class_one_conditions,
-    class_three_conditions,
-    class_two_conditions,
-    meeting_pairs,
-)
+from gcasing.classify import DEFAULT_CASE_TOL
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
 from gcasing.kinematics.assembly import SAME_ASSEMBLY_GAP, Assembly
 from gcasing.kinematics.batch import PREDICTORS, BatchKinematics
 from gcasing.model.robot import POSE_COORDINATES, JointType, Robot, is_angle
-from gcasing.screws import scaled_rows, unit_rows
 from gcasing.verdict.analysis import (
     POSE_FAILURES,
     Analyzer,
@@ -64,24 +57,25 @@ from gcasing.verdict.analysis import (
     aspect_signs,
     invalid_result,
 )
-from gcasing.wrenches import (
+from gcasing.verdict.conditions import (
+    class_one_conditions,
+    class_three_conditions,
+    class_two_conditions,
+    meeting_pairs,
+)
+from gcasing.verdict.jacobian import free_coordinate_sigma, matrix_verdict, principal_rows
+from gcasing.verdict.leg_systems import LegLayout, LegRanks, leg_pivots, leg_stack
+from gcasing.verdict.lines import (
     _REFERENCE_FRAME,
-    DEFAULT_SINGULAR_TOL,
-    LegLayout,
-    LegRanks,
-    Verdict,
-    _centred_chain,
     _moved_screws,
-    free_coordinate_sigma,
     governing_lines,
-    leg_pivots,
-    leg_stack,
-    matrix_verdict,
     normalised,
     orientation_signs,
-    principal_rows,
     settled,
 )
+from gcasing.verdict.results import Verdict
+from gcasing.verdict.screw_systems import scaled_rows, unit_rows
+from gcasing.wrenches import DEFAULT_SINGULAR_TOL, _centred_chain
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
 
