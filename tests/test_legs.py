@@ -126,7 +126,7 @@ def test_closed_form_equals_the_numeric_solve_at_random_poses(name: str) -> None
 def _modes(legs: ClosedForm, pose: np.ndarray, start: np.ndarray) -> list[list[np.ndarray]]:
     """Per leg, the configuration of each of its closed-form solutions at ``pose`` (the
     other legs as ``start``'s)."""
-    from gcasing.kinematics.legs import _Platform
+    from gcasing.kinematics.legs_base import _Platform
 
     robot = legs.robot
     platform = _Platform.of(pose[None], robot.reference)
@@ -755,7 +755,7 @@ def test_conditions_jacobian_is_their_central_difference(name: str) -> None:
     robot = _parasitic_robot(name, rng)
     legs = Kinematics(robot).legs
     assert legs is not None
-    from gcasing.kinematics.legs import _Platform
+    from gcasing.kinematics.legs_base import _Platform
 
     def at(pose: np.ndarray) -> _Platform:
         return _Platform.of(pose[None], robot.reference)
@@ -837,6 +837,6 @@ def test_follows_tells_the_declared_working_mode_with_or_without_the_solves_solu
 
 
 def _platform(legs: ClosedForm, poses: np.ndarray):  # type: ignore[no-untyped-def]
-    from gcasing.kinematics.legs import _Platform
+    from gcasing.kinematics.legs_base import _Platform
 
     return _Platform.of(poses, legs.robot.reference)

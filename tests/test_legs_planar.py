@@ -22,7 +22,8 @@ import yaml
 
 from gcasing.errors import DescriptionError
 from gcasing.kinematics.assembly import Assembly, Kinematics
-from gcasing.kinematics.legs import ClosedForm, _Platform, closed_form
+from gcasing.kinematics.legs import ClosedForm, closed_form
+from gcasing.kinematics.legs_base import _Platform
 from gcasing.kinematics.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS
 from gcasing.model.loader import expand, load
 from gcasing.model.robot import JointType, Robot, rotations_about

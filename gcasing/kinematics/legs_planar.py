@@ -1,6 +1,7 @@
-"""Closed-form inverse kinematics of planar and spherical legs (registered in
-:data:`gcasing.kinematics.legs._RECOGNISERS`; the machinery,
-:class:`gcasing.kinematics.legs.ClosedForm`).
+"""Closed-form inverse kinematics of planar and spherical legs (:data:`RECOGNISERS`, read
+by :func:`gcasing.kinematics.legs.closed_form`; the machinery,
+:class:`gcasing.kinematics.legs.ClosedForm`; the shared pieces,
+:mod:`gcasing.kinematics.legs_base`).
 
 Recognised legs, each mounted on the base and ending on the platform frame (geometry
 read at the reference configuration, to ``1e-9`` of the length scale, as in
@@ -58,7 +59,7 @@ from collections.abc import Callable
 import numpy as np
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.kinematics.legs import (
+from gcasing.kinematics.legs_base import (
     _GEOMETRY_TOL,
     _ROOT_TOL,
     BoolArray,
