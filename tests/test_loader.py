@@ -20,16 +20,9 @@ from gcasing.errors import (
     UnknownKeyError,
 )
 from gcasing.io import inputs
-from gcasing.model.loader import (
-    MAX_BRANCHES,
-    MAX_CHAIN_JOINTS,
-    MAX_LEGS,
-    expand,
-    load,
-    load_text,
-    schema,
-)
+from gcasing.model.loader import expand, load, load_text
 from gcasing.model.robot import JointType
+from gcasing.model.source import MAX_BRANCHES, MAX_CHAIN_JOINTS, MAX_LEGS, schema
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"

@@ -40,7 +40,8 @@ from gcasing.errors import DescriptionError, GcasingError, InvalidValueError, Un
 from gcasing.io import inputs
 from gcasing.model import expressions, parametric
 from gcasing.model.expressions import ExpressionError, evaluate
-from gcasing.model.loader import MAX_LEGS, expand, load, load_text
+from gcasing.model.loader import expand, load, load_text
+from gcasing.model.source import MAX_LEGS
 from gcasing.verdict.analysis import Analyzer, PoseResult
 from tests import oracles
 

@@ -273,7 +273,8 @@ def test_derived_descriptions_are_valid_robot_files(path: str) -> None:
     file it is the same robot."""
     import jsonschema
 
-    from gcasing.model.loader import load_text, schema
+    from gcasing.model.loader import load_text
+    from gcasing.model.source import schema
 
     lm = read_loop_model(path)
     session = LoopSession.open(lm)

@@ -61,19 +61,9 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.errors import GcasingError, InvalidValueError
 from gcasing.kinematics import legs_planar, legs_spatial
-from gcasing.kinematics.legs_base import (
-    BoolArray,
-    _LegSolver,
-    _Platform,
-)
+from gcasing.kinematics.legs_base import BoolArray, _LegSolver, _Platform
 from gcasing.kinematics.tree import ModelJoint
-from gcasing.model.robot import (
-    POSE_COORDINATES,
-    JointType,
-    Leg,
-    Robot,
-    is_angle,
-)
+from gcasing.model.robot import POSE_COORDINATES, JointType, Leg, Robot, is_angle
 from gcasing.text import shown
 
 __all__ = ["ClosedForm", "closed_form", "leg_modes", "mode_error"]

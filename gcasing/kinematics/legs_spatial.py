@@ -40,14 +40,7 @@ from gcasing.kinematics.legs_base import (
     _subproblem3,
     _turned_slider,
 )
-from gcasing.model.robot import (
-    Joint,
-    JointType,
-    Leg,
-    Robot,
-    rotation_from_pose,
-    rotations_about,
-)
+from gcasing.model.robot import Joint, JointType, Leg, Robot, rotation_from_pose, rotations_about
 
 __all__ = ["RECOGNISERS"]
 

@@ -929,7 +929,7 @@ def _build_urdf(path: Path, text: str) -> tuple[Any, ET.Element]:
     output is captured and, when it fails, its first line is the error's."""
     import pinocchio as pin
 
-    from gcasing.model.urdf import _check_elements, _ReadError
+    from gcasing.model.urdf_tree import _check_elements, _ReadError
 
     try:
         _check_elements(text.encode("utf-8"))

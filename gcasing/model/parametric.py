@@ -17,7 +17,7 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -32,10 +32,9 @@ from gcasing.model.expressions import (
     UndefinedNameError,
     Value,
 )
-from gcasing.model.robot import POSE_COORDINATES, rotation_from_pose, rotations_about
-
-if TYPE_CHECKING:
-    from gcasing.model.loader import _Source
+from gcasing.model.pattern_copies import _reference_frame, _rotate_leg
+from gcasing.model.robot import rotations_about
+from gcasing.model.source import MAX_LEGS, _Source, schema
 
 __all__ = ["MAX_EXPRESSIONS", "PARAMETER_UNITS", "PATTERN_VARIABLES", "expand"]
 
@@ -84,8 +83,6 @@ def expand(source: _Source, overrides: Mapping[str, float] | None = None) -> Non
 
 class _Expander:
     def __init__(self, source: _Source) -> None:
-        from gcasing.model.loader import schema
-
         self.source = source
         self.schema = schema()
         self.names: dict[str, Value] = {}
@@ -305,8 +302,6 @@ class _Expander:
     # --- legs and patterns -------------------------------------------------------------
 
     def legs(self, raw: list[Any], data: dict[str, Any]) -> list[Any]:
-        from gcasing.model.loader import MAX_LEGS
-
         copies: list[_Copy] = []
         for j, item in enumerate(raw):
             if isinstance(item, dict) and "repeat" in item:
@@ -354,23 +349,7 @@ class _Expander:
                     f"the pattern variable {name!r} would hide the {self.kinds[name]} {name!r}",
                     where,
                 )
-        angles_raw = repeat.get("angles")
-        if angles_raw is not None:
-            if not isinstance(angles_raw, list) or not angles_raw:
-                raise self.fail(f"expected a list of angles, got {_show(angles_raw)}", where)
-            count = len(angles_raw)
-        if "count" in repeat:
-            value = self.scalar(repeat["count"], (*where, "count"), self.names)
-            number = self.number(value, (*where, "count"))
-            if not number.is_integer() or number < 1:
-                raise self.fail(
-                    f"a count is a positive integer, got {_show(value)}", (*where, "count")
-                )
-            if angles_raw is not None and int(number) != count:
-                raise self.fail(f"count {int(number)} but {count} angles", (*where, "count"))
-            count = int(number)
-        elif angles_raw is None:
-            raise self.fail("missing field 'count' (or 'angles')", where)
+        count, angles_raw = self.pattern_count(repeat, where)
         total = count * len(templates)
         if total > room:
             raise self.fail(
@@ -416,6 +395,30 @@ class _Expander:
                 data = self.renamed(_copy(template), origin, {**self.names, **names}, words, k)
                 copies.append(_Copy(data, origin, names, words, (rotations[k], point)))
         return copies
+
+    def pattern_count(
+        self, repeat: dict[str, Any], where: tuple[Any, ...]
+    ) -> tuple[int, list[Any] | None]:
+        """The number of copies of a pattern (its ``count``, or the number of its
+        ``angles``, which must agree when both are given) and its ``angles`` as written."""
+        angles_raw = repeat.get("angles")
+        if angles_raw is not None:
+            if not isinstance(angles_raw, list) or not angles_raw:
+                raise self.fail(f"expected a list of angles, got {_show(angles_raw)}", where)
+            count = len(angles_raw)
+        if "count" in repeat:
+            value = self.scalar(repeat["count"], (*where, "count"), self.names)
+            number = self.number(value, (*where, "count"))
+            if not number.is_integer() or number < 1:
+                raise self.fail(
+                    f"a count is a positive integer, got {_show(value)}", (*where, "count")
+                )
+            if angles_raw is not None and int(number) != count:
+                raise self.fail(f"count {int(number)} but {count} angles", (*where, "count"))
+            count = int(number)
+        elif angles_raw is None:
+            raise self.fail("missing field 'count' (or 'angles')", where)
+        return count, angles_raw
 
     def pattern_number(
         self, repeat: dict[str, Any], key: str, default: float, where: tuple[Any, ...]
@@ -548,90 +551,3 @@ def _size(value: Any, limit: int) -> int:
         elif isinstance(item, list):
             stack.extend(item)
     return count
-
-
-def _reference_frame(data: dict[str, Any]) -> tuple[FloatArray, FloatArray]:
-    """Rotation and position of the platform at the reference (where its numbers are
-    numbers; the loader reports the others)."""
-    pose = np.zeros(6)
-    raw = data.get("reference", data.get("home"))
-    if isinstance(raw, dict):
-        for key, value in raw.items():
-            if key in POSE_COORDINATES and _finite(value):
-                pose[POSE_COORDINATES.index(key)] = float(value)
-    return rotation_from_pose(pose), pose[:3]
-
-
-def _finite(value: Any) -> bool:
-    return (
-        isinstance(value, int | float)
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-        and abs(value) <= inputs.MAX_MAGNITUDE
-    )
-
-
-def _as_vector(value: Any) -> FloatArray | None:
-    if isinstance(value, list) and len(value) == 3 and all(_finite(x) for x in value):
-        return np.array(value, dtype=float)
-    return None
-
-
-def _rotate_leg(
-    leg: dict[str, Any],
-    R: FloatArray,
-    centre: FloatArray,
-    frame_rotation: FloatArray,
-    frame_position: FloatArray,
-) -> None:
-    """Move a pattern's copy by the rotation ``x ↦ centre + R (x − centre)`` of the world:
-    joint points and axes, parallelogram links and attachments, each in its frame (a
-    base leg's joints in the world and its attachments in the platform frame at the
-    reference; the other way round for a leg mounted on the platform)."""
-    Rr, pr = frame_rotation, frame_position
-
-    def world_point(x: FloatArray) -> FloatArray:
-        out: FloatArray = centre + R @ (x - centre)
-        return out
-
-    def platform_point(x: FloatArray) -> FloatArray:
-        out: FloatArray = Rr.T @ (world_point(Rr @ x + pr) - pr)
-        return out
-
-    def platform_vector(v: FloatArray) -> FloatArray:
-        out: FloatArray = Rr.T @ (R @ (Rr @ v))
-        return out
-
-    def world_vector(v: FloatArray) -> FloatArray:
-        out: FloatArray = R @ v
-        return out
-
-    on_base = leg.get("mount", "base") != "platform"
-    point, vector = (world_point, world_vector) if on_base else (platform_point, platform_vector)
-    attachment = platform_point if on_base else world_point
-
-    def moved(holder: dict[str, Any], key: str, how: Any) -> None:
-        v = _as_vector(holder.get(key))
-        if v is not None:
-            holder[key] = [float(x) for x in how(v)]
-
-    raw_branches = leg.get("branches")
-    branches = (
-        [b for b in raw_branches if isinstance(b, dict)] if isinstance(raw_branches, list) else []
-    )
-    chains = [leg.get("joints"), *(b.get("joints") for b in branches)]
-    for chain in chains:
-        for joint in chain if isinstance(chain, list) else []:
-            if not isinstance(joint, dict):
-                continue
-            moved(joint, "point", point)
-            moved(joint, "axis", vector)
-            moved(joint, "link", vector)
-            axes = joint.get("axes")
-            if isinstance(axes, list):
-                joint["axes"] = [
-                    [float(x) for x in vector(v)] if (v := _as_vector(a)) is not None else a
-                    for a in axes
-                ]
-    for holder in [leg, *branches]:
-        moved(holder, "attachment", attachment)

@@ -45,7 +45,7 @@ from gcasing._arrays import FloatArray
 from gcasing.errors import DescriptionError
 from gcasing.model.loops import Loop, LoopModel
 from gcasing.model.robot import POSE_COORDINATES, Robot, angles_from_rotation
-from gcasing.model.urdf import CONCURRENCY_TOL, _meeting_point
+from gcasing.model.urdf_merge import CONCURRENCY_TOL, _meeting_point
 
 __all__ = [
     "Derived",

@@ -32,22 +32,17 @@ platform frame for ``mount: platform``), where the block's ``placement`` puts
 description's unit. ``configuration`` values are URDF joint values (rad, or m
 for a prismatic joint), as in an SRDF.
 
-The file is parsed with yourdfpy (imported only when a URDF leg is loaded).
+The file is parsed with yourdfpy (imported only when a URDF leg is loaded) into a
+checked, cached tree (:mod:`gcasing.model.urdf_tree`); revolutes a ``merge`` entry names
+become one U or S joint (:mod:`gcasing.model.urdf_merge`).
 """
 
 from __future__ import annotations
 
-import contextlib
-import functools
-import importlib.metadata
-import io
-import logging
 import math
-import xml.etree.ElementTree as ET
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -63,221 +58,33 @@ from gcasing.errors import (
     did_you_mean,
 )
 from gcasing.io import inputs
-from gcasing.model.robot import Branch, Joint, JointType, Leg, rotation_from_pose
+from gcasing.model.robot import Branch, Joint, Leg, rotation_from_pose
+from gcasing.model.source import _Source
+from gcasing.model.urdf_merge import _Merge, _merged_joint, _merges
+from gcasing.model.urdf_tree import (
+    _MOVABLE,
+    _example_robot_data_dir,
+    _Lookup,
+    _names,
+    _read_tree,
+    _ReadError,
+    _UrdfJoint,
+    _UrdfTree,
+)
 
-if TYPE_CHECKING:
-    from gcasing.model.loader import _Source
-
-__all__ = ["CONCURRENCY_TOL", "EXAMPLE_ROBOT_DATA", "leg_from_urdf"]
+__all__ = ["EXAMPLE_ROBOT_DATA", "leg_from_urdf"]
 
 EXAMPLE_ROBOT_DATA = "example-robot-data:"
 """Prefix of a ``file`` found below example-robot-data's ``share/example-robot-data/robots``."""
 
-CONCURRENCY_TOL = 1e-6
-"""Merged revolute axes must meet within this fraction of the leg's size."""
 
-_ERD_ROBOTS = "share/example-robot-data/robots/"
-_MOVABLE = {"revolute": JointType.R, "continuous": JointType.R, "prismatic": JointType.P}
 _URDF_TYPES = frozenset({"revolute", "continuous", "prismatic", "fixed", "floating", "planar"})
 _UNSUPPORTED = frozenset({"floating", "planar"})
-_PARALLEL_TOL = 1e-9  # |u1 × u2| (U) or |det(u1, u2, u3)| (S) below this: degenerate merge
 _LIMIT_SLACK = 1e-12  # configuration values may exceed the URDF limits by rounding only
-_LISTED_NAMES = 8  # names listed in a "not found" message
 _QUOTED = 200  # characters of a file name shown in a message
-# The numbers of a URDF joint that gcasing reads, each checked by gcasing.io.inputs.number
-# (limits are only compared with configuration values: any finite one will do, and some
-# files write -1e16 for "none").
-_NUMBERS = (
-    ("origin", "xyz", inputs.MAX_MAGNITUDE),
-    ("origin", "rpy", inputs.MAX_MAGNITUDE),
-    ("axis", "xyz", inputs.MAX_MAGNITUDE),
-    ("limit", "lower", math.inf),
-    ("limit", "upper", math.inf),
-)
-
-
-_Lookup = Callable[[str, list[Any]], "_UrdfJoint"]
-"""Finds a joint of the chain by name, or raises BrokenReferenceError at a YAML path."""
-
-
-class _ReadError(Exception):
-    """The URDF file cannot be turned into a tree (message: what is wrong with it)."""
-
-
-@dataclass(frozen=True)
-class _UrdfJoint:
-    """What gcasing needs of one URDF joint (lengths in metres)."""
-
-    name: str
-    type: str
-    parent: str
-    child: str
-    origin: FloatArray  # (4, 4): parent link frame -> joint frame
-    axis: FloatArray  # (3,): in the joint frame, as written (not normalised)
-    mimic: str | None
-    lower: float | None
-    upper: float | None
-
-
-@dataclass(frozen=True)
-class _UrdfTree:
-    """Links and joints of a URDF file, with the parent joint of every child link."""
-
-    links: tuple[str, ...]
-    joints: dict[str, _UrdfJoint]
-    parent_joint: dict[str, str]
-
-
-@dataclass(frozen=True)
-class _Merge:
-    """A ``merge`` entry, checked."""
-
-    name: str
-    type: JointType
-    members: tuple[str, ...]
-    actuated: bool
-    path: list[Any]
 
 
 # --- reading -----------------------------------------------------------------------------
-
-
-@contextlib.contextmanager
-def _silenced(logger_name: str) -> Iterator[None]:
-    """Drop the records of one logger for the duration (yourdfpy logs parse failures)."""
-    logger = logging.getLogger(logger_name)
-    was_disabled = logger.disabled
-    logger.disabled = True
-    try:
-        yield
-    finally:
-        logger.disabled = was_disabled
-
-
-def _check_elements(data: bytes) -> None:
-    """Check the XML and the attributes yourdfpy reads without checking them."""
-    try:
-        root = ET.fromstring(data)
-    except ET.ParseError as exc:
-        raise _ReadError(f"is not valid XML ({exc})") from None
-    if root.tag != "robot":
-        raise _ReadError(f"is not a URDF: its root element is <{root.tag}>, not <robot>")
-    if not root.get("name"):
-        raise _ReadError("is not a URDF: <robot> has no name")
-    for k, link in enumerate(root.findall("link"), start=1):
-        if not link.get("name"):
-            raise _ReadError(f"is not a URDF: link #{k} has no name")
-    for k, joint in enumerate(root.findall("joint"), start=1):
-        name = joint.get("name")
-        if not name:
-            raise _ReadError(f"is not a URDF: joint #{k} has no name")
-        if not joint.get("type"):
-            raise _ReadError(f"is not a URDF: joint {name!r} has no type")
-        for end in ("parent", "child"):
-            element = joint.find(end)
-            if element is None or not element.get("link"):
-                raise _ReadError(f"is not a URDF: joint {name!r} has no <{end} link=...>")
-        for tag, attribute, bound in _NUMBERS:
-            element = joint.find(tag)
-            text = None if element is None else element.get(attribute)
-            if text is not None:
-                for word in text.split():
-                    try:
-                        inputs.number(word, f"joint {name!r}, <{tag} {attribute}>", bound=bound)
-                    except ValueError as exc:
-                        raise _ReadError(f"has an unusable number: {exc}") from None
-
-
-def _vector3(value: Any, what: str) -> FloatArray:
-    array = np.asarray(value, dtype=float).reshape(-1)
-    if array.shape != (3,) or not np.all(np.isfinite(array)):
-        raise _ReadError(f"is not a URDF: {what} must be three finite numbers")
-    return array
-
-
-def _tree_from_bytes(data: bytes) -> _UrdfTree:
-    """Parse URDF text with yourdfpy."""
-    _check_elements(data)
-    import yourdfpy
-
-    try:
-        with _silenced("yourdfpy.urdf"):
-            urdf = yourdfpy.URDF.load(
-                io.BytesIO(data),
-                load_meshes=False,
-                build_scene_graph=False,
-                load_collision_meshes=False,
-                build_collision_scene_graph=False,
-            )
-    except (ValueError, KeyError, AttributeError, TypeError, IndexError) as exc:
-        raise _ReadError(f"cannot be read ({type(exc).__name__}: {exc})") from None
-    links = tuple(str(link.name) for link in urdf.robot.links)
-    joints: dict[str, _UrdfJoint] = {}
-    parent_joint: dict[str, str] = {}
-    for raw in urdf.robot.joints:
-        name = str(raw.name)
-        if name in joints:
-            raise _ReadError(f"is not a URDF: two joints are named {name!r}")
-        origin = np.eye(4) if raw.origin is None else np.array(raw.origin, dtype=float)
-        if origin.shape != (4, 4) or not np.all(np.isfinite(origin)):
-            raise _ReadError(f"is not a URDF: the origin of joint {name!r} is not finite")
-        axis = _vector3([1.0, 0.0, 0.0] if raw.axis is None else raw.axis, f"axis of {name!r}")
-        limit = raw.limit
-        joint = _UrdfJoint(
-            name=name,
-            type=str(raw.type),
-            parent=str(raw.parent),
-            child=str(raw.child),
-            origin=origin,
-            axis=axis,
-            mimic=None if raw.mimic is None else str(raw.mimic.joint),
-            lower=None if limit is None or limit.lower is None else float(limit.lower),
-            upper=None if limit is None or limit.upper is None else float(limit.upper),
-        )
-        if joint.child in parent_joint:
-            raise _ReadError(
-                f"is not a tree: link {joint.child!r} is the child of joints "
-                f"{parent_joint[joint.child]!r} and {name!r}"
-            )
-        joints[name] = joint
-        parent_joint[joint.child] = name
-    for array in (j.origin for j in joints.values()):
-        array.setflags(write=False)
-    return _UrdfTree(links=links, joints=joints, parent_joint=parent_joint)
-
-
-@functools.lru_cache(maxsize=32)
-def _cached_tree(path: str, mtime_ns: int, size: int) -> _UrdfTree:
-    """The tree of a file, cached by path and modification stamp (legs share files)."""
-    del mtime_ns, size  # only part of the cache key
-    try:
-        text = inputs.read_text(path, what="URDF file")  # bounded, like every input file
-    except DescriptionError as exc:
-        raise _ReadError(exc.problem) from None
-    return _tree_from_bytes(text.encode("utf-8"))
-
-
-def _read_tree(path: Path) -> _UrdfTree:
-    try:
-        stat = path.stat()
-    except OSError as exc:
-        raise _ReadError(f"cannot be read ({exc.strerror})") from None
-    return _cached_tree(str(path), stat.st_mtime_ns, stat.st_size)
-
-
-@functools.cache
-def _example_robot_data_dir() -> Path | None:
-    """example-robot-data's ``robots`` folder, found from the distribution's file list."""
-    try:
-        distribution = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        return None
-    for file in distribution.files or ():
-        posix = file.as_posix()
-        index = posix.find(_ERD_ROBOTS)
-        if index >= 0:
-            return Path(str(distribution.locate_file(posix[: index + len(_ERD_ROBOTS)])))
-    return None
 
 
 def _resolve(source: _Source, spec: str, base_dir: Path, at: list[Any]) -> Path:
@@ -331,26 +138,7 @@ def _rpy(rpy: FloatArray) -> FloatArray:
     return rotation_from_pose(np.concatenate([np.zeros(3), rpy]))
 
 
-def _meeting_point(points: FloatArray, axes: FloatArray) -> tuple[FloatArray, float]:
-    """Point nearest (least squares) to the lines, and the largest distance to one of them."""
-    projectors = [np.eye(3) - np.outer(u, u) for u in axes]
-    lhs = np.sum(projectors, axis=0)
-    rhs = np.sum([P @ p for P, p in zip(projectors, points, strict=True)], axis=0)
-    centre = np.asarray(np.linalg.solve(lhs, rhs), dtype=float)
-    miss = max(
-        float(np.linalg.norm(P @ (centre - p))) for P, p in zip(projectors, points, strict=True)
-    )
-    return centre, miss
-
-
 # --- the leg -----------------------------------------------------------------------------
-
-
-def _names(names: Sequence[str]) -> str:
-    shown = ", ".join(names[:_LISTED_NAMES])
-    if len(names) > _LISTED_NAMES:
-        shown += f", ... ({len(names)} in all)"
-    return shown or "none"
 
 
 def _suggest(name: str, candidates: Sequence[str]) -> str:
@@ -413,6 +201,32 @@ def leg_from_urdf(
         raise source.error(DescriptionError, f"{label} {exc}", [*at, "file"]) from None
 
     base, tip = block["base_link"], block["tip_link"]
+    _check_links(source, tree, base, tip, label, at)
+    chain = _chain(source, tree, base, tip, label, [*at, "tip_link"])
+    movable = [j for j in chain if j.type != "fixed"]
+    movable_names = [j.name for j in movable]
+    chain_joint = _lookup(source, tree, chain, base, tip, label)
+    values = _configuration(source, block, chain_joint, label, [*at, "configuration"])
+    merges = _merges(source, block, chain_joint, movable_names, label, [*at, "merge"])
+    merged = {member: m for m in merges for member in m.members}
+    actuated = _actuated(source, block, chain_joint, merged, label, at)
+    lines, tip_point, extent = _posed(source, block, chain, values, label, at)
+    joints = _leg_joints(source, movable, merged, actuated, lines, extent, label, at)
+    if not joints:
+        raise source.error(
+            BranchError,
+            f"a leg needs at least one joint: {label} has only fixed joints from {base!r} "
+            f"to {tip!r}",
+            at,
+        )
+    leg = _urdf_leg(source, raw, path, joints, tip_point, reference, f"{spec}, {base} to {tip}")
+    return leg, tip_point
+
+
+def _check_links(
+    source: _Source, tree: _UrdfTree, base: str, tip: str, label: str, at: list[Any]
+) -> None:
+    """``base_link`` and ``tip_link`` are links of the file, or BrokenReferenceError."""
     for key, link in (("base_link", base), ("tip_link", tip)):
         if link not in tree.links:
             raise source.error(
@@ -421,10 +235,19 @@ def leg_from_urdf(
                 f"links: {_names(tree.links)})",
                 [*at, key],
             )
-    chain = _chain(source, tree, base, tip, label, [*at, "tip_link"])
+
+
+def _lookup(
+    source: _Source,
+    tree: _UrdfTree,
+    chain: list[_UrdfJoint],
+    base: str,
+    tip: str,
+    label: str,
+) -> _Lookup:
+    """The lookup of a joint of ``chain`` by name (a joint of the file off the chain, or
+    of no such name, is a BrokenReferenceError at the YAML path given)."""
     on_chain = {j.name: j for j in chain}
-    movable = [j for j in chain if j.type != "fixed"]
-    movable_names = [j.name for j in movable]
 
     def chain_joint(name: str, where: list[Any]) -> _UrdfJoint:
         if name in on_chain:
@@ -443,9 +266,18 @@ def leg_from_urdf(
             where,
         )
 
-    values = _configuration(source, block, chain_joint, label, [*at, "configuration"])
-    merges = _merges(source, block, chain_joint, movable_names, label, [*at, "merge"])
-    merged = {member: m for m in merges for member in m.members}
+    return chain_joint
+
+
+def _actuated(
+    source: _Source,
+    block: dict[str, Any],
+    chain_joint: _Lookup,
+    merged: dict[str, _Merge],
+    label: str,
+    at: list[Any],
+) -> set[str]:
+    """The block's ``actuated`` joints, each a movable joint of the chain, not merged."""
     actuated: set[str] = set()
     for i, name in enumerate(block.get("actuated", [])):
         where = [*at, "actuated", i]
@@ -464,8 +296,20 @@ def leg_from_urdf(
                 where,
             )
         actuated.add(name)
+    return actuated
 
-    # Pose the chain at the configuration, in the mount frame and the file's unit.
+
+def _posed(
+    source: _Source,
+    block: dict[str, Any],
+    chain: list[_UrdfJoint],
+    values: dict[str, float],
+    label: str,
+    at: list[Any],
+) -> tuple[dict[str, tuple[FloatArray, FloatArray]], FloatArray, float]:
+    """The chain posed at the configuration ``values``, in the mount frame and the file's
+    unit: each movable joint's (point, axis), the point of ``tip_link`` that meets the
+    far body, and the leg's extent (its farthest point from ``base_link``)."""
     scale = 1000.0 if source.data.get("units") == "mm" else 1.0
     placement = block.get("placement", {})
     frame = np.eye(4)
@@ -501,7 +345,21 @@ def leg_from_urdf(
         [float(np.linalg.norm(p - origin)) for p, _ in lines.values()]
         + [float(np.linalg.norm(tip_point - origin))]
     )
+    return lines, tip_point, extent
 
+
+def _leg_joints(
+    source: _Source,
+    movable: list[_UrdfJoint],
+    merged: dict[str, _Merge],
+    actuated: set[str],
+    lines: dict[str, tuple[FloatArray, FloatArray]],
+    extent: float,
+    label: str,
+    at: list[Any],
+) -> list[Joint]:
+    """The leg's joints: one per movable URDF joint at its posed line, and one per merge
+    at its first member's place."""
     line = source.line(at)
     joints: list[Joint] = []
     for joint in movable:
@@ -519,14 +377,20 @@ def leg_from_urdf(
             )
         elif merged[joint.name].members[0] == joint.name:
             joints.append(_merged_joint(source, merged[joint.name], lines, extent, label))
-    if not joints:
-        raise source.error(
-            BranchError,
-            f"a leg needs at least one joint: {label} has only fixed joints from {base!r} "
-            f"to {tip!r}",
-            at,
-        )
+    return joints
 
+
+def _urdf_leg(
+    source: _Source,
+    raw: dict[str, Any],
+    path: list[Any],
+    joints: list[Joint],
+    tip_point: FloatArray,
+    reference: FloatArray,
+    origin: str,
+) -> Leg:
+    """The leg of ``joints``: one branch attached at ``raw``'s ``attachment``, else where
+    the chain puts ``tip_point`` (in the far body's frame at the ``reference`` pose)."""
     R_ref, p_ref = rotation_from_pose(reference), reference[:3]
     mount = raw.get("mount", "base")
     if "attachment" in raw:
@@ -542,16 +406,15 @@ def leg_from_urdf(
         spherical_end=raw.get("end", "rigid") == "spherical",
         line=source.line(path),
     )
-    leg = Leg(
+    return Leg(
         name=raw["name"],
         joints=tuple(joints),
         branches=(branch,),
         mount=mount,
-        source=raw.get("source") or f"{spec}, {base} to {tip}",
+        source=raw.get("source") or origin,
         line=source.line(path),
         mode=raw.get("mode"),
     )
-    return leg, tip_point
 
 
 def _chain(
@@ -642,106 +505,3 @@ def _configuration(
             )
         values[name] = number
     return values
-
-
-def _merges(
-    source: _Source,
-    block: dict[str, Any],
-    chain_joint: _Lookup,
-    movable: list[str],
-    label: str,
-    at: list[Any],
-) -> list[_Merge]:
-    """The ``merge`` entries, checked for membership, type and order (not yet geometry)."""
-    merges: list[_Merge] = []
-    taken: dict[str, str] = {}
-    for k, entry in enumerate(block.get("merge", [])):
-        where = [*at, k]
-        kind = JointType(entry["type"])
-        members = tuple(entry["joints"])
-        count = 2 if kind is JointType.U else 3
-        if len(members) != count:
-            raise source.error(
-                InvalidValueError,
-                f"{'an S' if kind is JointType.S else 'a U'} merges {count} revolute joints, "
-                f"got {len(members)}: {', '.join(members)} of {label}",
-                [*where, "joints"],
-            )
-        for i, name in enumerate(members):
-            joint = chain_joint(name, [*where, "joints", i])
-            if _MOVABLE.get(joint.type) is not JointType.R:
-                raise source.error(
-                    InvalidValueError,
-                    f"joint {name!r} of {label} is {joint.type}: only revolute joints merge "
-                    f"into a {kind}",
-                    [*where, "joints", i],
-                )
-            if name in taken:
-                raise source.error(
-                    InvalidValueError,
-                    f"joint {name!r} of {label} is already merged into {taken[name]!r}",
-                    [*where, "joints", i],
-                )
-            taken[name] = entry["name"]
-        first = movable.index(members[0])
-        if list(members) != movable[first : first + count]:
-            raise source.error(
-                InvalidValueError,
-                f"joints {', '.join(members)} of {label} are not consecutive along the chain, "
-                f"listed from base to tip (its moving joints: {_names(movable)})",
-                [*where, "joints"],
-            )
-        merges.append(
-            _Merge(entry["name"], kind, members, bool(entry.get("actuated", False)), where)
-        )
-    return merges
-
-
-def _merged_joint(
-    source: _Source,
-    merge: _Merge,
-    lines: dict[str, tuple[FloatArray, FloatArray]],
-    extent: float,
-    label: str,
-) -> Joint:
-    """The U or S joint of a merge whose revolute axes meet in one point."""
-    points = np.array([lines[name][0] for name in merge.members])
-    axes = np.array([lines[name][1] for name in merge.members])
-    members = ", ".join(repr(name) for name in merge.members)
-    if merge.type is JointType.U:
-        degenerate = float(np.linalg.norm(np.cross(axes[0], axes[1]))) < _PARALLEL_TOL
-        shape, article = "are parallel", "a U"
-    else:
-        degenerate = abs(float(np.linalg.det(axes))) < _PARALLEL_TOL
-        shape, article = "have coplanar directions", "an S"
-    if degenerate:
-        raise source.error(
-            InvalidValueError,
-            f"the axes of joints {members} of {label} {shape} at the reference: they do "
-            f"not make {article}",
-            merge.path,
-        )
-    centre, miss = _meeting_point(points, axes)
-    tolerance = CONCURRENCY_TOL * (extent or 1.0)
-    if miss > tolerance:
-        units = source.data.get("units", "m")
-        if merge.type is JointType.U:
-            normal = np.cross(axes[0], axes[1])
-            gap = abs(float((points[1] - points[0]) @ normal)) / float(np.linalg.norm(normal))
-            how = f"they are {gap:.3g} {units} apart"
-        else:
-            how = f"one passes {miss:.3g} {units} from the point nearest to all three"
-        raise source.error(
-            InvalidValueError,
-            f"the axes of joints {members} of {label} do not meet in one point: {how} "
-            f"(tolerance {tolerance:.3g} {units} from a common point)",
-            merge.path,
-        )
-    return Joint(
-        name=merge.name,
-        type=merge.type,
-        point=centre,
-        axes=axes if merge.type is JointType.U else np.zeros((0, 3)),
-        actuated=merge.actuated,
-        line=source.line(merge.path),
-    )
