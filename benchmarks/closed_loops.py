@@ -14,8 +14,8 @@ line, it runs the real command line, ``gcasing check FILE`` in a fresh process
 keeps it), ``--runs`` times after one warm-up, and prints the exit code, the median
 and the slowest wall time. Then, for the slowest file, one in-process run split by
 phase — ``import`` (``import gcasing.cli`` and every import done during the command,
-pinocchio's included), ``read`` (:func:`gcasing.model.loops.read_loop_model`), ``mount``
-(:func:`gcasing.model.loops.mount` at the file's configuration and at each pose),
+pinocchio's included), ``read`` (:func:`gcasing.model.loop_files.read_loop_model`), ``mount``
+(:func:`gcasing.model.mounting.mount` at the file's configuration and at each pose),
 ``generic ranks`` (:func:`gcasing.verdict.loopsing.generic_ranks`, its own mountings
 included), ``verdict`` (:func:`gcasing.verdict.loopsing.loop_verdict`), ``topology`` (the
 derived robot: :func:`gcasing.model.topology.find_topology`, ``sub_mechanism``, ``gca_walk``)
@@ -165,11 +165,11 @@ def split(path: Path) -> dict[str, float]:
     try:
         sys.path.insert(0, str(ROOT))
         import gcasing.cli
-        import gcasing.model.loops
+        import gcasing.model.loop_files
         import gcasing.model.topology
         import gcasing.verdict.loopsing
 
-        phases.wrap(gcasing.model.loops, "read_loop_model", "read")
+        phases.wrap(gcasing.model.loop_files, "read_loop_model", "read")
         phases.wrap(gcasing.verdict.loopsing, "mount", "mount")
         phases.wrap(gcasing.verdict.loopsing, "generic_ranks", "generic ranks")
         phases.wrap(gcasing.verdict.loopsing, "loop_verdict", "verdict")

@@ -52,7 +52,8 @@ def _check(urdf: Path) -> tuple[int, float, dict[str, Any] | None, str]:
 def _oracle(urdf: Path) -> tuple[str, str, str]:
     """(gcasing rank, oracle rank, agree) at the mounted configuration."""
     from gcasing.errors import GcasingError
-    from gcasing.model.loops import mount, read_loop_model
+    from gcasing.model.loop_files import read_loop_model
+    from gcasing.model.mounting import mount
     from tests import pin_constraints_oracle as oracle
 
     try:

@@ -14,12 +14,13 @@ not ``<include>``d by another file of the folder that is not a scene, and has a 
 its ``<worldbody>``.
 
 For each selected file it reports (a) gcasing's reader and closure verdict at the file's
-configuration (``gcasing.model.loops.read_loop_model``, ``gcasing.verdict.loopsing.LoopSession``,
-in a child process with a time and memory limit), (b) MuJoCo's count
-(``tests/mujoco_oracle.py``: the nullity of the equality-constraint Jacobian, free-joint
-columns dropped, and ``nu``), whether they agree (gcasing's mobility + idle motions ==
-the oracle's nullity, and gcasing's actuator count == ``nu``) and the wall time of
-``gcasing check FILE`` (a fresh process, start-up included).
+configuration (``gcasing.model.loop_files.read_loop_model``,
+``gcasing.verdict.loopsing.LoopSession``, in a child process with a time and memory
+limit), (b) MuJoCo's count (``tests/mujoco_oracle.py``: the nullity of the
+equality-constraint Jacobian, free-joint columns dropped, and ``nu``), whether they
+agree (gcasing's mobility + idle motions == the oracle's nullity, and gcasing's actuator
+count == ``nu``) and the wall time of ``gcasing check FILE`` (a fresh process, start-up
+included).
 
 gcasing is imported from the current directory when it holds a ``gcasing`` package (so
 ``cd /work/wt-mjcf && python /work/wt-corpus/benchmarks/menagerie_corpus.py DIR`` runs
@@ -190,7 +191,7 @@ def oracle_row(path: Path, keyframe: str | None = None) -> dict[str, Any]:
 def gcasing_row(path: Path) -> dict[str, Any]:
     """gcasing's reader and verdict at the file's configuration (in this process)."""
     from gcasing.errors import GcasingError
-    from gcasing.model.loops import read_loop_model
+    from gcasing.model.loop_files import read_loop_model
     from gcasing.verdict.loopsing import LoopSession
 
     start = time.perf_counter()

@@ -532,7 +532,7 @@ def _loop_session(
     alone (:func:`gcasing.model.topology.sub_mechanism`, actuated by ``--actuated`` when
     given)."""
     from gcasing.io.poses import PoseInputError, _values
-    from gcasing.model.loops import read_loop_model
+    from gcasing.model.loop_files import read_loop_model
     from gcasing.model.precision import closure_tolerance as tolerance_of
     from gcasing.model.topology import find_topology, sub_mechanism
     from gcasing.verdict.loopsing import LoopSession
@@ -549,7 +549,7 @@ def _loop_session(
                 f"declares none ({args.file.name} declares "
                 f"{', '.join(lm.actuator_names)}): give --base"
             )
-        from gcasing.model.loops import sub_model
+        from gcasing.model.loop_actuation import sub_model
 
         lm = sub_model(
             lm, lm.joints, lm.loops, [x.strip() for x in actuated.split(",") if x.strip()]

@@ -22,7 +22,8 @@ import pinocchio as pin
 import pytest
 
 from gcasing.model.loader import load, load_text
-from gcasing.model.loops import LoopModel, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loops import LoopModel
 from gcasing.model.topology import find_topology, gca_walk, pose_of, sub_mechanism
 from gcasing.verdict.analysis import Analyzer
 from gcasing.verdict.loopsing import LoopSession, _counts, loop_verdict

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcasing.model.loops import read_loop_model
+from gcasing.model.loop_files import read_loop_model
 from gcasing.verdict.loopsing import LoopSession, idle_basis, loop_verdict
 
 SYNTHETIC = "tests/data/synthetic-loops"

@@ -13,7 +13,8 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.model.loops import MountingError, mount, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.mounting import MountingError, mount
 from gcasing.model.topology import group_model, loop_groups
 from gcasing.verdict.loopsing import LoopSession, generic_ranks
 

@@ -178,7 +178,7 @@ def test_poses_after_an_unreachable_stretch_start_beside_a_closed_neighbour() ->
     # The scan's own closed configurations (grid_poses, the walk the command runs):
     # one assembly branch of the oracle all over the window.
     from gcasing.io.poses import grid_from_ranges
-    from gcasing.model.loops import read_loop_model
+    from gcasing.model.loop_files import read_loop_model
     from gcasing.verdict.loopsing import LoopSession, grid_poses
 
     session = LoopSession.open(read_loop_model(FIVEBAR))

@@ -22,7 +22,8 @@ from typer.testing import CliRunner
 
 from gcasing.cli import app
 from gcasing.errors import BrokenReferenceError, DescriptionError
-from gcasing.model.loops import MountingError, mount, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.mounting import MountingError, mount
 from gcasing.verdict.loopsing import LoopSession, loop_verdict
 from tests import loop_oracles as oracles
 
@@ -566,7 +567,8 @@ def test_mounting_is_a_local_minimum_of_the_distance(name: str) -> None:
     closure (first-order nearest) is never nearer."""
     import pinocchio as pin
 
-    from gcasing.model.loops import CLOSURE_TOL, distance
+    from gcasing.model.loops import CLOSURE_TOL
+    from gcasing.model.mounting import distance
 
     lm = read_loop_model(EPR / name / "robot.urdf")
     q0 = lm.file_configuration()

@@ -26,8 +26,10 @@ import numpy as np
 import pytest
 
 from gcasing.errors import DescriptionError
-from gcasing.model.loops import LoopModel, mount, read_loop_model
-from gcasing.model.mjcf import MAX_BODIES, compile_mjcf
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loops import LoopModel
+from gcasing.model.mjcf_compile import MAX_BODIES, compile_mjcf
+from gcasing.model.mounting import mount
 from gcasing.verdict.loopsing import LoopSession, generic_ranks, loop_verdict
 from tests.test_loops import _fd_jacobian
 
@@ -227,7 +229,7 @@ def test_nullity_matches_mujocos_equality_jacobian(path: Path) -> None:
 
 
 def distance_moved(lm: LoopModel, q: np.ndarray) -> float:
-    from gcasing.model.loops import distance
+    from gcasing.model.mounting import distance
 
     return distance(lm, lm.file_configuration(), q)
 

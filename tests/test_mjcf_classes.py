@@ -25,7 +25,8 @@ import numpy as np
 import pytest
 
 from gcasing.errors import DescriptionError
-from gcasing.model.loops import LoopModel, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loops import LoopModel
 from gcasing.verdict.loopsing import LoopSession
 from tests import mujoco_oracle as mo
 from tests.test_mjcf import _one_line
@@ -159,7 +160,7 @@ def test_hostile_includes_are_one_line(tmp_path: Path) -> None:
     """Includes that leave the model's folder, a FIFO, cycles and too many: refused in
     one line naming the including file and the element, before anything is read
     (paths through :func:`gcasing.io.inputs.referenced`, as every path written in a file)."""
-    import gcasing.model.mjcf
+    import gcasing.model.mjcf_compile
 
     inside = tmp_path / "model"
     inside.mkdir()
@@ -188,9 +189,13 @@ def test_hostile_includes_are_one_line(tmp_path: Path) -> None:
     (inside / "c12.xml").write_text("<mujoco/>")
     main.write_text("<mujoco><include file='c0.xml'/><worldbody/></mujoco>")
     assert "nested deeper than 8" in _one_line("check", main)
-    many = "".join("<include file='c12.xml'/>" for _ in range(gcasing.model.mjcf.MAX_INCLUDES + 1))
+    many = "".join(
+        "<include file='c12.xml'/>" for _ in range(gcasing.model.mjcf_compile.MAX_INCLUDES + 1)
+    )
     main.write_text(f"<mujoco>{many}<worldbody/></mujoco>")
-    assert f"more than {gcasing.model.mjcf.MAX_INCLUDES} includes" in _one_line("check", main)
+    assert f"more than {gcasing.model.mjcf_compile.MAX_INCLUDES} includes" in _one_line(
+        "check", main
+    )
 
 
 def test_expanded_document_is_bounded(tmp_path: Path) -> None:
@@ -236,7 +241,7 @@ def test_degenerate_inertia_of_small_spheres(tmp_path: Path) -> None:
     lower bound, every body's mass is MuJoCo's own (the bound changes no mass)."""
     import mujoco
 
-    from gcasing.model.mjcf import MIN_INERTIA, compile_mjcf
+    from gcasing.model.mjcf_compile import MIN_INERTIA, compile_mjcf
 
     geoms = "".join(f"<geom mesh='m{k}' density='0.7'/>" for k in range(3))
     xml = (

@@ -1,4 +1,4 @@
-"""Files closed only to their printed precision (gcasing/model/precision.py, loops.mount).
+"""Files closed only to their printed precision (gcasing/model/precision.py, mounting.mount).
 
 The double parallelogram of tests/data/precision/ (generate.py) is written twice: in
 full (it closes exactly) and to 6 significant digits, as exporters write it (no exact
@@ -21,7 +21,10 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.model.loops import CLOSURE_TOL, MountingError, mount, read_loop_model, sub_model
+from gcasing.model.loop_actuation import sub_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loops import CLOSURE_TOL
+from gcasing.model.mounting import MountingError, mount
 from gcasing.model.precision import (
     MIN_DIGITS,
     RANK_FACTOR,

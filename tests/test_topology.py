@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from gcasing.model.loader import load
-from gcasing.model.loops import mount, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.mounting import mount
 from gcasing.model.topology import TopologyError, find_topology, gca_walk, pose_of
 from gcasing.verdict.analysis import Analyzer
 from gcasing.verdict.loopsing import LoopSession, loop_verdict

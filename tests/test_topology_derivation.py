@@ -12,7 +12,8 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.model.loops import mount, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.mounting import mount
 from gcasing.model.topology import GcaWalk, find_topology
 from gcasing.verdict.loopsing import LoopSession, loop_verdict
 

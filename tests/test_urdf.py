@@ -130,7 +130,7 @@ def test_solo12_geometry_matches_pinocchio_urdf_parser() -> None:
     """Joint frames at the SRDF standing posture, from Pinocchio's own URDF parser."""
     import pinocchio as pin
 
-    from gcasing.model.urdf_tree import _example_robot_data_dir
+    from gcasing.model.urdf import _example_robot_data_dir
 
     robots = _example_robot_data_dir()
     assert robots is not None

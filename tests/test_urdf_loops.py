@@ -19,7 +19,9 @@ from typer.testing import CliRunner
 
 from gcasing.cli import app
 from gcasing.errors import DescriptionError
-from gcasing.model.loops import MAX_VELOCITIES, mount, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loop_urdf import MAX_VELOCITIES
+from gcasing.model.mounting import mount
 from tests import pin_constraints_oracle as oracle
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -306,7 +308,7 @@ def test_broken_tree_is_one_line_without_console_noise(
 _PROBE = """
 import sys
 from gcasing.errors import GcasingError
-from gcasing.model.loops import read_loop_model
+from gcasing.model.loop_files import read_loop_model
 from gcasing.verdict.loopsing import LoopSession
 try:
     session = LoopSession.open(read_loop_model(sys.argv[1]))

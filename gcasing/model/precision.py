@@ -4,7 +4,7 @@ Exporters (onshape-to-robot, PlaCo, MuJoCo Menagerie's converters) round every
 coordinate to 6–8 digits and write a cut revolute as two point constraints, so a
 parallelogram or a spherical mechanism written by them has no exact closure: the best
 configuration leaves a residual of the size of the rounding (ToddlerBot's neck 1e-8 m,
-PlaCo's SPM 3e-7 m). :func:`gcasing.model.loops.mount` closes such a file to its
+PlaCo's SPM 3e-7 m). :func:`gcasing.model.mounting.mount` closes such a file to its
 least-squares configuration and accepts it when the residual is within what the
 printed digits allow (:class:`ClosureTolerance`):
 
@@ -55,10 +55,12 @@ import numpy as np
 
 from gcasing.errors import GcasingError
 from gcasing.io import inputs
+from gcasing.model.loop_parts import FilePrecision
+from gcasing.model.loops import CLOSURE_TOL, LoopModel
+from gcasing.model.mjcf_compile import expand_includes
 
 if TYPE_CHECKING:
     from gcasing._arrays import FloatArray
-    from gcasing.model.loops import LoopModel
 
 __all__ = [
     "COMPOSED",
@@ -66,7 +68,6 @@ __all__ = [
     "RANK_FACTOR",
     "ROTATION_FACTOR",
     "ClosureTolerance",
-    "FilePrecision",
     "closure_tolerance",
     "file_precision",
     "precision_of",
@@ -107,18 +108,6 @@ _URDF_PLACEMENTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "origin": (("xyz",), ("rpy",)),
     "axis": ((), ("xyz",)),
 }
-
-
-@dataclass(frozen=True)
-class FilePrecision:
-    """The rounding of a file's placement numbers: ``length_m`` (metres) and
-    ``rotation_rad`` (radians, or the unit of quaternion and axis components), half a
-    unit in the last place of the largest number printed with ``digits`` significant
-    digits (lengths, rotations)."""
-
-    length_m: float
-    rotation_rad: float
-    digits: tuple[int, int]
 
 
 def _digits(word: str) -> tuple[int, int] | None:
@@ -162,8 +151,6 @@ def file_precision(path: str | Path) -> FilePrecision | None:
     except ET.ParseError:
         return None
     if root.tag == "mujoco":
-        from gcasing.model.mjcf import expand_includes
-
         try:  # the placements of its included files too (the reader has checked them)
             root = expand_includes(path, text)
         except GcasingError:
@@ -220,8 +207,6 @@ class ClosureTolerance:
         """The largest loop position error (metres) and rotation error (radians) that
         count as closed at the configuration ``q`` (module docstring: the rounding's
         first-order bound over every loop; never below ``loops.CLOSURE_TOL``)."""
-        from gcasing.model.loops import CLOSURE_TOL
-
         floor = (CLOSURE_TOL * lm.length_scale, CLOSURE_TOL)
         if self.given is not None:
             return max(self.given, floor[0]), max(self.given, floor[1])
@@ -286,6 +271,4 @@ def rank_tolerance(tol: float, residual: float) -> float:
     >>> rank_tolerance(1e-9, 6e-6)  # PlaCo's SPM, closed to 6 digits
     0.0006
     """
-    from gcasing.model.loops import CLOSURE_TOL
-
     return tol if residual <= CLOSURE_TOL else max(tol, RANK_FACTOR * residual)

@@ -43,7 +43,8 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.errors import DescriptionError
-from gcasing.model.loops import Loop, LoopModel
+from gcasing.model.loop_parts import Loop
+from gcasing.model.loops import LoopModel
 from gcasing.model.robot import POSE_COORDINATES, Robot, angles_from_rotation
 from gcasing.model.urdf_merge import CONCURRENCY_TOL, _meeting_point
 
@@ -423,11 +424,11 @@ def loop_groups(lm: LoopModel) -> list[LoopGroup]:
 
 
 def group_model(lm: LoopModel, group: LoopGroup) -> LoopModel:
-    """The mechanism of ``group`` alone (:func:`gcasing.model.loops.sub_model`): its joints
-    less the springs (held rigid, as in a sub-mechanism named with ``--base``:
+    """The mechanism of ``group`` alone (:func:`gcasing.model.loop_actuation.sub_model`):
+    its joints less the springs (held rigid, as in a sub-mechanism named with ``--base``:
     :func:`sub_mechanism`), its loops, the file's actuated joints among its joints;
     every other joint held where it is."""
-    from gcasing.model.loops import sub_model
+    from gcasing.model.loop_actuation import sub_model
 
     joints = [j for j in group.joints if j not in lm.springs]
     return sub_model(lm, joints, group.loops, [j for j in lm.actuated if j in joints])
@@ -687,12 +688,12 @@ def _frame_id(lm: LoopModel, name: str) -> int:
 def sub_mechanism(
     lm: LoopModel, topo: Topology, actuated: Sequence[str] | None = None
 ) -> LoopModel:
-    """The mechanism of ``topo`` alone (:func:`gcasing.model.loops.sub_model`): the joints on
-    its legs (the tree path from the base to the platform, and each counted loop's
+    """The mechanism of ``topo`` alone (:func:`gcasing.model.loop_actuation.sub_model`):
+    the joints on its legs (the tree path from the base to the platform, and each counted loop's
     paths to its cut) less the springs (:attr:`LoopModel.springs`: the real robot's
     stiff springs, rigid where they are), its counted loops; every other joint held.
     ``actuated`` (default: the file's actuated joints on the legs)."""
-    from gcasing.model.loops import sub_model
+    from gcasing.model.loop_actuation import sub_model
 
     m = lm.model
     chains = [_path(lm, topo.base_joint, topo.platform_joint)]

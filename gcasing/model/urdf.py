@@ -39,6 +39,8 @@ become one U or S joint (:mod:`gcasing.model.urdf_merge`).
 
 from __future__ import annotations
 
+import functools
+import importlib.metadata
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -63,7 +65,6 @@ from gcasing.model.source import _Source
 from gcasing.model.urdf_merge import _Merge, _merged_joint, _merges
 from gcasing.model.urdf_tree import (
     _MOVABLE,
-    _example_robot_data_dir,
     _Lookup,
     _names,
     _read_tree,
@@ -85,6 +86,24 @@ _QUOTED = 200  # characters of a file name shown in a message
 
 
 # --- reading -----------------------------------------------------------------------------
+
+
+_ERD_ROBOTS = "share/example-robot-data/robots/"
+
+
+@functools.cache
+def _example_robot_data_dir() -> Path | None:
+    """example-robot-data's ``robots`` folder, found from the distribution's file list."""
+    try:
+        distribution = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    for file in distribution.files or ():
+        posix = file.as_posix()
+        index = posix.find(_ERD_ROBOTS)
+        if index >= 0:
+            return Path(str(distribution.locate_file(posix[: index + len(_ERD_ROBOTS)])))
+    return None
 
 
 def _resolve(source: _Source, spec: str, base_dir: Path, at: list[Any]) -> Path:

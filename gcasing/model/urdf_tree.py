@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import importlib.metadata
 import io
 import logging
 import math
@@ -31,7 +30,6 @@ from gcasing.errors import DescriptionError
 from gcasing.io import inputs
 from gcasing.model.robot import JointType
 
-_ERD_ROBOTS = "share/example-robot-data/robots/"
 _MOVABLE = {"revolute": JointType.R, "continuous": JointType.R, "prismatic": JointType.P}
 _LISTED_NAMES = 8  # names listed in a "not found" message
 
@@ -201,21 +199,6 @@ def _read_tree(path: Path) -> _UrdfTree:
     except OSError as exc:
         raise _ReadError(f"cannot be read ({exc.strerror})") from None
     return _cached_tree(str(path), stat.st_mtime_ns, stat.st_size)
-
-
-@functools.cache
-def _example_robot_data_dir() -> Path | None:
-    """example-robot-data's ``robots`` folder, found from the distribution's file list."""
-    try:
-        distribution = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        return None
-    for file in distribution.files or ():
-        posix = file.as_posix()
-        index = posix.find(_ERD_ROBOTS)
-        if index >= 0:
-            return Path(str(distribution.locate_file(posix[: index + len(_ERD_ROBOTS)])))
-    return None
 
 
 def _names(names: Sequence[str]) -> str:

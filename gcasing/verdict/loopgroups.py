@@ -88,7 +88,7 @@ def topology_or_note(
     --------
     >>> from pathlib import Path
     >>> import gcasing
-    >>> from gcasing.model.loops import read_loop_model
+    >>> from gcasing.model.loop_files import read_loop_model
     >>> data = Path(gcasing.__file__).parents[1] / "tests" / "data"
     >>> lm = read_loop_model(data / "example-parallel-robots" / "5bar_linkage" / "robot.urdf")
     >>> topo, note = topology_or_note(lm)
@@ -275,7 +275,7 @@ def analyse_groups(
     --------
     >>> from pathlib import Path
     >>> import gcasing
-    >>> from gcasing.model.loops import read_loop_model
+    >>> from gcasing.model.loop_files import read_loop_model
     >>> data = Path(gcasing.__file__).parents[1] / "tests" / "data"
     >>> lm = read_loop_model(data / "example-parallel-robots" / "cassie_like" / "robot.urdf")
     >>> session = LoopSession.open(lm)
@@ -393,14 +393,14 @@ def check_session(
     --------
     >>> from pathlib import Path
     >>> import gcasing
-    >>> from gcasing.model.loops import read_loop_model
+    >>> from gcasing.model.loop_files import read_loop_model
     >>> data = Path(gcasing.__file__).parents[1] / "tests" / "data"
     >>> lm = read_loop_model(data / "example-parallel-robots" / "5bar_linkage" / "robot.urdf")
     >>> check = check_session(LoopSession.open(lm), [{}], tol=1e-9)
     >>> check.first.derived.robot.name is not None, len(check.gca), check.groups
     (True, 1, ())
     """
-    from gcasing.model.loops import MountingError
+    from gcasing.model.mounting import MountingError
 
     poses = session.walk(list(requests))
     for pose in poses:

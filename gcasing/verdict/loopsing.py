@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.model.loops import CLOSURE_TOL, LoopModel, MountingError, mount
+from gcasing.model.loops import CLOSURE_TOL, LoopModel
+from gcasing.model.mounting import MountingError, mount
 from gcasing.model.precision import (
     RANK_FACTOR,
     ClosureTolerance,
@@ -724,7 +725,7 @@ def _follow(
     ``q0`` (with ``values`` set)."""
     import dataclasses
 
-    from gcasing.model.loops import distance
+    from gcasing.model.mounting import distance
 
     here = lm.joint_values(q0, list(values))
     scale = {k: 1.0 / lm.length_scale if lm.unit(k) == "m" else 1.0 for k in values}
@@ -811,7 +812,7 @@ class LoopSession:
         """Mount ``lm`` nearest ``q0`` (default the file's configuration; ``origin`` says
         what ``q0`` is, e.g. ``keyframe 'home'``) to ``closure`` (default: the file's
         printed precision, :func:`gcasing.model.precision.closure_tolerance`); a failure is a
-        :class:`~gcasing.model.loops.MountingError` (bad input)."""
+        :class:`~gcasing.model.mounting.MountingError` (bad input)."""
         closure = closure_tolerance(lm) if closure is None else closure
         start = mount(lm, lm.file_configuration() if q0 is None else q0, closure=closure)
         rank = rank_tolerance(tol, start.relative_residual)
