@@ -247,23 +247,7 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
             file=str(path),
         )
     actuators, contact, more = _actuators(mj, built, path)
-    coupled = {
-        int(mj.eq_obj1id[e])
-        for e in range(mj.neq)
-        if int(mj.eq_type[e]) == int(mujoco.mjtEq.mjEQ_TENDON)
-    } | {
-        int(mj.eq_obj2id[e])
-        for e in range(mj.neq)
-        if int(mj.eq_type[e]) == int(mujoco.mjtEq.mjEQ_TENDON)
-    }
-    for t in range(mj.ntendon):
-        if mj.tendon_limited[t] and t not in coupled:
-            label = _name(mj, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
-            low, high = (float(x) for x in mj.tendon_range[t])
-            more.append(
-                f"tendon {label!r} has a range [{low:g}, {high:g}] (a limit, not an "
-                "equality): not a constraint here"
-            )
+    more.extend(_limited_tendons(mj))
     actuated = tuple(dict.fromkeys(a.joints[0][0] for a in actuators if a.transmission == "joint"))
     springs = tuple(built.joint_names[j] for j in range(mj.njnt) if float(mj.jnt_stiffness[j]) > 0)
     keyframes = {}
@@ -285,21 +269,52 @@ def read_mjcf(path: Path, text: str) -> LoopModel:
         contact_actuators=tuple(contact),
     )
     if any(a.transmission == "spatial" for a in actuators):
-        # A spatial tendon's joints: the coefficients of its row at qpos0 (what it drives
-        # there: LoopModel.actuated_joints, sub_model; the rows themselves depend on q).
-        rows = result.actuator_rows(result.file_configuration())
-        result.actuators = tuple(
-            dataclasses.replace(
-                a,
-                joints=tuple(
-                    (name, float(rows[k, result.columns[name][0]]))
-                    for name in result.joints
-                    if result.columns[name][1] - result.columns[name][0] == 1
-                    and abs(float(rows[k, result.columns[name][0]])) > 1e-12
-                ),
-            )
-            if a.transmission == "spatial"
-            else a
-            for k, a in enumerate(actuators)
-        )
+        result.actuators = _spatial_joints(result, actuators)
     return result
+
+
+def _limited_tendons(mj: Any) -> list[str]:
+    """A note for each tendon with a range that no tendon equality couples: its range is
+    a limit, not a constraint of the mechanism."""
+    import mujoco
+
+    coupled = {
+        int(mj.eq_obj1id[e])
+        for e in range(mj.neq)
+        if int(mj.eq_type[e]) == int(mujoco.mjtEq.mjEQ_TENDON)
+    } | {
+        int(mj.eq_obj2id[e])
+        for e in range(mj.neq)
+        if int(mj.eq_type[e]) == int(mujoco.mjtEq.mjEQ_TENDON)
+    }
+    more: list[str] = []
+    for t in range(mj.ntendon):
+        if mj.tendon_limited[t] and t not in coupled:
+            label = _name(mj, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
+            low, high = (float(x) for x in mj.tendon_range[t])
+            more.append(
+                f"tendon {label!r} has a range [{low:g}, {high:g}] (a limit, not an "
+                "equality): not a constraint here"
+            )
+    return more
+
+
+def _spatial_joints(result: LoopModel, actuators: list[Actuator]) -> tuple[Actuator, ...]:
+    """``actuators`` with each spatial tendon's joints: the coefficients of its row at
+    qpos0 (what it drives there: LoopModel.actuated_joints, sub_model; the rows
+    themselves depend on q)."""
+    rows = result.actuator_rows(result.file_configuration())
+    return tuple(
+        dataclasses.replace(
+            a,
+            joints=tuple(
+                (name, float(rows[k, result.columns[name][0]]))
+                for name in result.joints
+                if result.columns[name][1] - result.columns[name][0] == 1
+                and abs(float(rows[k, result.columns[name][0]])) > 1e-12
+            ),
+        )
+        if a.transmission == "spatial"
+        else a
+        for k, a in enumerate(actuators)
+    )

@@ -165,6 +165,36 @@ class _Built:
     qpos_map: QposMap
 
 
+def _inertia(mj: Any, b: int) -> Any:
+    """The Pinocchio inertia of MuJoCo body ``b`` (``body_mass``, ``body_ipos``,
+    ``body_iquat``, ``body_inertia``)."""
+    import pinocchio as pin
+
+    return pin.Inertia(
+        float(mj.body_mass[b]),
+        np.array(mj.body_ipos[b]),
+        _rotation(mj.body_iquat[b]) @ np.diag(mj.body_inertia[b]) @ _rotation(mj.body_iquat[b]).T,
+    )
+
+
+def _add_sites(
+    mj: Any, model: Any, body_joint: list[int], body_frame: list[Any], frame_of: list[int]
+) -> None:
+    """An ``OP_FRAME`` per named site of ``mj``, on its body's joint and frame."""
+    import mujoco
+    import pinocchio as pin
+
+    for s in range(mj.nsite):
+        site = _name(mj, mujoco.mjtObj.mjOBJ_SITE, s)
+        b = int(mj.site_bodyid[s])
+        if site:
+            placement = body_frame[b] * _se3(_rotation(mj.site_quat[s]), mj.site_pos[s])
+            model.addFrame(
+                pin.Frame(site, body_joint[b], frame_of[b], placement, pin.FrameType.OP_FRAME),
+                False,
+            )
+
+
 def pinocchio_from_mujoco(mj: Any, path: Path, name: str) -> _Built:
     """The Pinocchio model of the compiled MuJoCo model ``mj``.
 
@@ -182,7 +212,6 @@ def pinocchio_from_mujoco(mj: Any, path: Path, name: str) -> _Built:
     (``jnt_range`` where ``jnt_limited``) are the position limits; the others are
     unbounded.
     """
-    import mujoco
     import pinocchio as pin
 
     model = pin.Model()
@@ -221,29 +250,14 @@ def pinocchio_from_mujoco(mj: Any, path: Path, name: str) -> _Built:
                 low, high = (float(x) for x in mj.jnt_range[j])
                 limits.append((int(model.joints[joint].idx_q), low, high))
         body_joint[b], body_frame[b] = joint, offset
-        inertia = pin.Inertia(
-            float(mj.body_mass[b]),
-            np.array(mj.body_ipos[b]),
-            _rotation(mj.body_iquat[b])
-            @ np.diag(mj.body_inertia[b])
-            @ _rotation(mj.body_iquat[b]).T,
-        )
-        model.appendBodyToJoint(joint, inertia, offset)
+        model.appendBodyToJoint(joint, _inertia(mj, b), offset)
         parent_frame = frame_of[parent] if parent else 0
         frame_of[b] = int(
             model.addFrame(
                 pin.Frame(bodies[b], joint, parent_frame, offset, pin.FrameType.BODY), False
             )
         )
-    for s in range(mj.nsite):
-        site = _name(mj, mujoco.mjtObj.mjOBJ_SITE, s)
-        b = int(mj.site_bodyid[s])
-        if site:
-            placement = body_frame[b] * _se3(_rotation(mj.site_quat[s]), mj.site_pos[s])
-            model.addFrame(
-                pin.Frame(site, body_joint[b], frame_of[b], placement, pin.FrameType.OP_FRAME),
-                False,
-            )
+    _add_sites(mj, model, body_joint, body_frame, frame_of)
     for iq, low, high in limits:
         model.lowerPositionLimit[iq] = low
         model.upperPositionLimit[iq] = high

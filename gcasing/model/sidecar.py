@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import re
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -21,7 +22,7 @@ from typing import Any
 from gcasing.errors import BrokenReferenceError, DescriptionError, InvalidValueError
 from gcasing.io import inputs
 from gcasing.model.loop_actuation import _check_actuated
-from gcasing.model.loop_parts import LOOP_ALIASES, LOOP_KINDS, MAX_LOOPS, Loop
+from gcasing.model.loop_parts import LOOP_ALIASES, LOOP_KINDS, MAX_LOOPS, FilePrecision, Loop
 from gcasing.model.loop_urdf import (
     _build_urdf,
     _no_loops,
@@ -30,6 +31,7 @@ from gcasing.model.loop_urdf import (
     mimic_couplings,
 )
 from gcasing.model.loops import LoopModel, _suggest
+from gcasing.model.precision import precision_of
 
 __all__ = ["check_loop_ends", "find_sidecar"]
 
@@ -88,29 +90,63 @@ def find_sidecar(path: Path) -> Path | None:
 
 
 def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
-    from gcasing.model.precision import precision_of
-
     model, root = _build_urdf(path, text)
     precision = precision_of(root)
     if sidecar is None:
-        loops = closing_loops(model, path)
-        if not loops:
-            raise DescriptionError(_no_loops(path, model), file=str(path))
-        if len(loops) > MAX_LOOPS:
-            raise DescriptionError(f"{len(loops)} loops: at most {MAX_LOOPS}", file=str(path))
-        motors = _transmission_joints(root)
-        check_loop_ends(model, loops, str(path))
-        result = LoopModel(
-            str(path),
-            model,
-            tuple(loops),
-            tuple(motors),
-            "urdf+closing",
-            couplings=mimic_couplings(path, root, model),
-            precision=precision,
+        return _read_closing(path, model, root, precision)
+    raw, loops = _sidecar_loops(path, model, sidecar)
+    where = str(sidecar)
+    motors = raw.get("name_mot", [])
+    if not isinstance(motors, list) or not all(isinstance(n, str) for n in motors):
+        raise InvalidValueError(
+            f"a list of joint names, got {motors!r}", file=where, element="name_mot"
         )
-        _check_actuated(result, str(path), "<transmission>")
-        return result
+    model, warnings = _retyped(model, raw, path, where)
+    check_loop_ends(model, loops, where)
+    result = LoopModel(
+        str(path),
+        model,
+        tuple(loops),
+        tuple(motors),
+        "urdf+sidecar",
+        where,
+        warnings=warnings,
+        couplings=mimic_couplings(path, root, model),
+        precision=precision,
+    )
+    _check_actuated(result, where, "name_mot")
+    return result
+
+
+def _read_closing(
+    path: Path, model: Any, root: ET.Element, precision: FilePrecision | None
+) -> LoopModel:
+    """A URDF without a sidecar: its loops are its ``closing_*`` frames
+    (:func:`gcasing.model.loop_urdf.closing_loops`), its actuated joints the
+    ``<transmission>`` joints."""
+    loops = closing_loops(model, path)
+    if not loops:
+        raise DescriptionError(_no_loops(path, model), file=str(path))
+    if len(loops) > MAX_LOOPS:
+        raise DescriptionError(f"{len(loops)} loops: at most {MAX_LOOPS}", file=str(path))
+    motors = _transmission_joints(root)
+    check_loop_ends(model, loops, str(path))
+    result = LoopModel(
+        str(path),
+        model,
+        tuple(loops),
+        tuple(motors),
+        "urdf+closing",
+        couplings=mimic_couplings(path, root, model),
+        precision=precision,
+    )
+    _check_actuated(result, str(path), "<transmission>")
+    return result
+
+
+def _sidecar_loops(path: Path, model: Any, sidecar: Path) -> tuple[dict[str, Any], list[Loop]]:
+    """The sidecar's mapping, checked, and its loops (``closed_loop`` pairs of frames of
+    ``model``, ``type`` one of :data:`gcasing.model.loop_parts.LOOP_KINDS` per loop)."""
     raw = inputs.load(inputs.read_text(sidecar, what="loop sidecar"), str(sidecar))
     where = str(sidecar)
     if not isinstance(raw, dict):
@@ -173,26 +209,7 @@ def _read_urdf(path: Path, text: str, sidecar: Path | None) -> LoopModel:
                     element=element,
                 )
         loops.append(Loop(f"loop{k}", str(kind), pair[0], pair[1]))
-    motors = raw.get("name_mot", [])
-    if not isinstance(motors, list) or not all(isinstance(n, str) for n in motors):
-        raise InvalidValueError(
-            f"a list of joint names, got {motors!r}", file=where, element="name_mot"
-        )
-    model, warnings = _retyped(model, raw, path, where)
-    check_loop_ends(model, loops, where)
-    result = LoopModel(
-        str(path),
-        model,
-        tuple(loops),
-        tuple(motors),
-        "urdf+sidecar",
-        where,
-        warnings=warnings,
-        couplings=mimic_couplings(path, root, model),
-        precision=precision,
-    )
-    _check_actuated(result, where, "name_mot")
-    return result
+    return raw, loops
 
 
 def check_loop_ends(model: Any, loops: Sequence[Loop], where: str) -> None:
@@ -240,8 +257,18 @@ def _retyped(
     frames follow ``NAME_B``); ``FIXED`` locked at its neutral value. Every frame keeps
     its name and placement. A named joint the URDF lacks is a warning naming the
     nearest joint (Gepetto's loader ignores it)."""
-    import pinocchio as pin
+    retype, warnings = _retypes(model, raw, path, where)
+    if not retype:
+        return model, tuple(warnings)
+    return _rebuilt(model, retype), tuple(warnings)
 
+
+def _retypes(
+    model: Any, raw: Mapping[str, Any], path: Path, where: str
+) -> tuple[dict[str, str], list[str]]:
+    """The sidecar's ``joint_name`` / ``joint_type`` lists, checked: each named joint of
+    the model and its new type (``CARDAN`` read as ``UJOINT_XY``), and a warning for each
+    named joint the URDF lacks."""
     names = raw.get("joint_name", [])
     types = raw.get("joint_type", [])
     for key, value in (("joint_name", names), ("joint_type", types)):
@@ -281,8 +308,15 @@ def _retyped(
                 file=where,
                 element=f"joint_type[{k}]",
             )
-    if not retype:
-        return model, tuple(warnings)
+    return retype, warnings
+
+
+def _rebuilt(model: Any, retype: Mapping[str, str]) -> Any:
+    """The Pinocchio model rebuilt joint by joint with the joints of ``retype`` turned
+    into their new types (:func:`_retyped`), every frame kept."""
+    import pinocchio as pin
+
+    joints = [str(n) for n in model.names]
     axes = {"X": pin.JointModelRX, "Y": pin.JointModelRY, "Z": pin.JointModelRZ}
     new = pin.Model()
     new.name = model.name
@@ -341,4 +375,4 @@ def _retyped(
     if fixed:
         ids = [int(new.getJointId(n)) for n in fixed]
         new = pin.buildReducedModel(new, ids, pin.neutral(new))
-    return new, tuple(warnings)
+    return new
