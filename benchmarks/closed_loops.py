@@ -167,14 +167,20 @@ def split(path: Path) -> dict[str, float]:
         import gcasing.cli
         import gcasing.model.loop_files
         import gcasing.model.topology
+        import gcasing.model.topology_task
+        import gcasing.model.topology_walk
         import gcasing.verdict.loopsing
 
         phases.wrap(gcasing.model.loop_files, "read_loop_model", "read")
         phases.wrap(gcasing.verdict.loopsing, "mount", "mount")
         phases.wrap(gcasing.verdict.loopsing, "generic_ranks", "generic ranks")
         phases.wrap(gcasing.verdict.loopsing, "loop_verdict", "verdict")
-        for name in ("find_topology", "sub_mechanism", "gca_walk"):
-            phases.wrap(gcasing.model.topology, name, "topology")
+        for owner, name in (
+            (gcasing.model.topology, "find_topology"),
+            (gcasing.model.topology_task, "sub_mechanism"),
+            (gcasing.model.topology_walk, "gca_walk"),
+        ):
+            phases.wrap(owner, name, "topology")
         with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):
             gcasing.cli.app(["check", str(path)])
     finally:

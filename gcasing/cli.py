@@ -529,12 +529,13 @@ def _loop_session(
     configuration (``--configuration``) to ``--closure-tolerance`` (default: the file's
     printed precision, :mod:`gcasing.model.precision`), with its generic ranks; with
     ``--base`` or ``--platform`` named, the sub-mechanism of that base and platform
-    alone (:func:`gcasing.model.topology.sub_mechanism`, actuated by ``--actuated`` when
+    alone (:func:`gcasing.model.topology_task.sub_mechanism`, actuated by ``--actuated`` when
     given)."""
     from gcasing.io.poses import PoseInputError, _values
     from gcasing.model.loop_files import read_loop_model
     from gcasing.model.precision import closure_tolerance as tolerance_of
-    from gcasing.model.topology import find_topology, sub_mechanism
+    from gcasing.model.topology import find_topology
+    from gcasing.model.topology_task import sub_mechanism
     from gcasing.verdict.loopsing import LoopSession
 
     lm = read_loop_model(args.file, args.loops)

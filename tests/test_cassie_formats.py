@@ -24,7 +24,9 @@ import pytest
 from gcasing.model.loader import load, load_text
 from gcasing.model.loop_files import read_loop_model
 from gcasing.model.loops import LoopModel
-from gcasing.model.topology import find_topology, gca_walk, pose_of, sub_mechanism
+from gcasing.model.topology import find_topology
+from gcasing.model.topology_task import pose_of, sub_mechanism
+from gcasing.model.topology_walk import gca_walk
 from gcasing.verdict.analysis import Analyzer
 from gcasing.verdict.loopsing import LoopSession, _counts, loop_verdict
 from tests import cassie_knee_oracle as oracle

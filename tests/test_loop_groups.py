@@ -1,5 +1,5 @@
 """Independent loop groups analysed alone (issue #22, item 7): loops that share no
-moving joint form separate groups (gcasing.model.topology.loop_groups), each with its
+moving joint form separate groups (gcasing.model.topology_groups.loop_groups), each with its
 closure verdict and, where it has a platform, its derived robot's GCA result; checked
 against the named sub-mechanism (--base/--platform), a mobility count over the tree,
 and a closed-form singular set (tests/data/synthetic-loops/README.md)."""
@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from gcasing.cli import app
 from gcasing.model.loop_files import read_loop_model
 from gcasing.model.mounting import MountingError, mount
-from gcasing.model.topology import group_model, loop_groups
+from gcasing.model.topology_groups import group_model, loop_groups
 from gcasing.verdict.loopsing import LoopSession, generic_ranks
 
 GEPETTO = "tests/data/example-parallel-robots"
@@ -101,7 +101,8 @@ def test_a_knee_four_bar_below_a_hip_motor() -> None:
     frames along the passive knee) both the group's verdicts are singular."""
     import pinocchio as pin
 
-    from gcasing.model.topology import GcaWalk, find_topology
+    from gcasing.model.topology import find_topology
+    from gcasing.model.topology_walk import GcaWalk
     from gcasing.verdict.loopsing import loop_verdict
 
     result = runner.invoke(app, ["check", BRANCHED])
@@ -186,7 +187,8 @@ def test_when_the_groups_are_analysed_alone() -> None:
     is analysed alone only when the whole file has no derived robot and the group's
     base is not the root (branched_knee's knee, below the thigh; never the 5-bar,
     whose loop hangs from the root); a named sub-mechanism has no groups."""
-    from gcasing.model.topology import TopologyError, find_topology, sub_mechanism
+    from gcasing.model.topology import TopologyError, find_topology
+    from gcasing.model.topology_task import sub_mechanism
     from gcasing.verdict.loopgroups import analyse_groups, check_session
 
     five = LoopSession.open(read_loop_model(f"{GEPETTO}/5bar_linkage/robot.urdf"))

@@ -13,7 +13,9 @@ import pytest
 from gcasing.model.loader import load
 from gcasing.model.loop_files import read_loop_model
 from gcasing.model.mounting import mount
-from gcasing.model.topology import TopologyError, find_topology, gca_walk, pose_of
+from gcasing.model.topology import TopologyError, find_topology
+from gcasing.model.topology_task import pose_of
+from gcasing.model.topology_walk import gca_walk
 from gcasing.verdict.analysis import Analyzer
 from gcasing.verdict.loopsing import LoopSession, loop_verdict
 from tests import loop_oracles as oracles

@@ -14,7 +14,8 @@ from typer.testing import CliRunner
 from gcasing.cli import app
 from gcasing.model.loop_files import read_loop_model
 from gcasing.model.mounting import mount
-from gcasing.model.topology import GcaWalk, find_topology
+from gcasing.model.topology import find_topology
+from gcasing.model.topology_walk import GcaWalk
 from gcasing.verdict.loopsing import LoopSession, loop_verdict
 
 SYNTHETIC = "tests/data/synthetic-loops"
@@ -201,7 +202,8 @@ def test_no_derived_robot_is_one_line_and_the_closure_exit_code() -> None:
 
 def test_a_derivation_error_names_the_file() -> None:
     """Every error of the derivation names the file (it said ``<robot>``)."""
-    from gcasing.model.topology import TopologyError, derive
+    from gcasing.model.topology import TopologyError
+    from gcasing.model.topology_robot import derive
 
     lm = read_loop_model(BRANCHED)
     session = LoopSession.open(lm)
@@ -215,7 +217,7 @@ def test_a_later_pose_without_a_derived_robot_does_not_fail(monkeypatch) -> None
     (its legs would meet differently there), that pose's GCA line says so and the
     exit code stays the closure verdict's (forced here: derive fails after its first
     call)."""
-    import gcasing.model.topology as topology
+    import gcasing.model.topology_walk as topology
 
     real = topology.derive
     calls = []
@@ -239,7 +241,7 @@ def test_a_joint_a_coupling_ties_to_a_motor_is_actuated_on_its_leg() -> None:
     (it read ``GCA: SINGULAR actuation``, exit 1, at a regular pose), and the
     sub-mechanism keeps the motor free beside it: its own closure verdict (the
     independent check) is one motion, actuated, as the coupled pair has."""
-    from gcasing.model.topology import sub_mechanism
+    from gcasing.model.topology_task import sub_mechanism
 
     path = "tests/data/menagerie/toddlerbot_2xc/toddlerbot_2xc.xml"
     code, out, _ = _check(path)

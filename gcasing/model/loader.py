@@ -549,7 +549,7 @@ def load_text(
 
 def load_description(description: Mapping[str, Any], *, file: str) -> Robot:
     """The robot of a description gcasing wrote itself (the Grassmann–Cayley robot
-    derived from a closed-loop file: :func:`gcasing.model.topology.derive`), built as
+    derived from a closed-loop file: :func:`gcasing.model.topology_robot.derive`), built as
     :func:`load_text` builds a file's (every number, size and geometry check), without
     the YAML text and the schema check that a file from outside needs
     (``tests/test_topology_derivation.py`` checks derived descriptions against the
