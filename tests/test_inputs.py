@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.errors import DescriptionError
-from gcasing.io import inputs
+from gcasing.io import yaml_reader
 from gcasing.model.loader import load_text
 from tests.robotfiles import ROBOTS_DIR
 
@@ -32,18 +32,18 @@ def billion_laughs(levels: int = 9) -> str:
     [("3e-1", 0.3), ("1E+3", 1000.0), ("-2.5e-2", -0.025), (".5e1", 5.0), ("1e308", 1e308)],
 )
 def test_scientific_notation_is_a_number(text: str, value: float) -> None:
-    assert inputs.load(f"x: {text}\n", "f.yaml") == {"x": value}
+    assert yaml_reader.load(f"x: {text}\n", "f.yaml") == {"x": value}
 
 
 def test_strings_and_yaml_11_numbers_are_unchanged() -> None:
-    data = inputs.load("a: 0.3\nb: 12\nc: e3\nd: 1e\ne: '1e-3'\nf: .inf\n", "f.yaml")
+    data = yaml_reader.load("a: 0.3\nb: 12\nc: e3\nd: 1e\ne: '1e-3'\nf: .inf\n", "f.yaml")
     assert data == {"a": 0.3, "b": 12, "c": "e3", "d": "1e", "e": "1e-3", "f": float("inf")}
 
 
 def test_yaml_11_only_scalars_are_read_as_yaml_12_core_does() -> None:
     # PyYAML's YAML 1.1 reads these as 3, 90, 8, True, False and a date.
     text = "a: 0_3\nb: 1:30\nc: 010\nd: yes\ne: off\nf: 2024-01-01\ng: 0o10\nh: 0x1F\ni: TRUE\n"
-    assert inputs.load(text, "f.yaml") == {
+    assert yaml_reader.load(text, "f.yaml") == {
         "a": "0_3",
         "b": "1:30",
         "c": 10,
@@ -69,21 +69,21 @@ def test_a_robot_file_may_write_its_numbers_in_scientific_notation() -> None:
 
 def test_a_key_given_twice_is_refused_with_its_line() -> None:
     with pytest.raises(DescriptionError, match=r"^f\.yaml:3: key 'axis' given twice"):
-        inputs.load("joint:\n  axis: [1, 0, 0]\n  axis: [0, 1, 0]\n", "f.yaml")
+        yaml_reader.load("joint:\n  axis: [1, 0, 0]\n  axis: [0, 1, 0]\n", "f.yaml")
 
 
 def test_an_alias_bomb_fails_fast() -> None:
     start = time.perf_counter()
     with pytest.raises(DescriptionError, match="more than 1000000 YAML nodes"):
-        inputs.load(billion_laughs(), "bomb.yaml")
+        yaml_reader.load(billion_laughs(), "bomb.yaml")
     assert time.perf_counter() - start < 10.0
     # Aliases used a few times are fine (and constructed as one shared object).
-    data = inputs.load("a: &p [1, 2, 3]\nb: *p\nc: *p\n", "ok.yaml")
+    data = yaml_reader.load("a: &p [1, 2, 3]\nb: *p\nc: *p\n", "ok.yaml")
     assert data["b"] is data["c"] and data["a"] == [1, 2, 3]
 
 
 def test_deep_nesting_is_one_line() -> None:
     with pytest.raises(DescriptionError, match="nested"):
-        inputs.load("[" * 1000 + "]" * 1000, "deep.yaml")
-    with pytest.raises(DescriptionError, match=f"nested deeper than {inputs.MAX_DEPTH}"):
-        inputs.load("[" * 150 + "]" * 150, "deep.yaml")
+        yaml_reader.load("[" * 1000 + "]" * 1000, "deep.yaml")
+    with pytest.raises(DescriptionError, match=f"nested deeper than {yaml_reader.MAX_DEPTH}"):
+        yaml_reader.load("[" * 150 + "]" * 150, "deep.yaml")

@@ -25,7 +25,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gcasing.errors import GcasingError
-from gcasing.io import inputs
+from gcasing.io import yaml_reader
 from gcasing.model.loader import load, load_text
 from gcasing.model.robot import Robot
 
@@ -100,7 +100,7 @@ def documents() -> tuple[tuple[Path, Any, tuple[tuple[Any, ...], ...]], ...]:
             load(path)
         except GcasingError:
             continue
-        data = inputs.load(path.read_text(encoding="utf-8"), str(path))
+        data = yaml_reader.load(path.read_text(encoding="utf-8"), str(path))
         found.append((path, data, tuple(paths(data))))
     return tuple(found)
 
@@ -191,5 +191,5 @@ def test_a_mutated_description_loads_or_raises_a_gcasing_error(
 
 @pytest.mark.parametrize("path", [p for p in CANDIDATES if p.parent.name == "robots"], ids=str)
 def test_emit_writes_the_same_document(path: Path) -> None:
-    data = inputs.load(path.read_text(encoding="utf-8"), str(path))
-    assert inputs.load(emit(data), "emitted") == data
+    data = yaml_reader.load(path.read_text(encoding="utf-8"), str(path))
+    assert yaml_reader.load(emit(data), "emitted") == data

@@ -37,7 +37,7 @@ from typer.testing import CliRunner
 
 from gcasing.cli import app
 from gcasing.errors import DescriptionError, GcasingError, InvalidValueError, UnknownKeyError
-from gcasing.io import inputs
+from gcasing.io import yaml_reader
 from gcasing.model import expressions, parametric
 from gcasing.model.expressions import ExpressionError, evaluate
 from gcasing.model.loader import expand, load, load_text
@@ -86,12 +86,12 @@ def _same_to_printed_digits(ours: Any, theirs: Any, path: tuple[Any, ...] = ()) 
 
 @pytest.mark.parametrize("name", PARAMETRIC)
 def test_parametric_file_prints_as_the_explicit_one(name: str) -> None:
-    explicit = inputs.load((EXPLICIT / f"{name}.yaml").read_text(encoding="utf-8"), name)
+    explicit = yaml_reader.load((EXPLICIT / f"{name}.yaml").read_text(encoding="utf-8"), name)
     _same_to_printed_digits(expand(ROBOTS / f"{name}.yaml"), explicit)
 
 
 def test_the_comparison_sees_a_difference_in_the_twelfth_digit() -> None:
-    explicit = inputs.load((EXPLICIT / "3-upu.yaml").read_text(encoding="utf-8"), "3-upu")
+    explicit = yaml_reader.load((EXPLICIT / "3-upu.yaml").read_text(encoding="utf-8"), "3-upu")
     ours = expand(ROBOTS / "3-upu.yaml", overrides={"h": 0.35 + 5e-12})
     with pytest.raises(AssertionError):
         _same_to_printed_digits(ours, explicit)

@@ -370,9 +370,9 @@ class RobotText:
         without one) is set, so that the loader refuses it with its own message. A
         design's values are not used: a design that cannot be built, the first as any
         other, is an ``invalid`` row (:func:`evaluate_design`)."""
-        from gcasing.io import inputs
+        from gcasing.io import yaml_reader
 
-        data = inputs.load(self.text, self.file)
+        data = yaml_reader.load(self.text, self.file)
         block = data.get("parameters") if isinstance(data, dict) else None
         known = block if isinstance(block, dict) else {}
         return self({name: 0.0 for name in names if name not in known})

@@ -4,22 +4,10 @@ Every file gcasing reads is read by :func:`read_text`, at most a documented size
 (``MAX_FILE_BYTES`` for robot and design files, ``MAX_POSE_FILE_BYTES`` for pose
 files), as UTF-8 text; ``/dev/zero`` or a directory is a one-line error, not an
 exhausted memory or an exception's name. Every YAML file (robot descriptions,
-design files, ``--poses`` YAML) goes through :func:`compose`, which gives what users
-expect and keeps a hostile file bounded:
-
-- scalars as YAML 1.2's core schema reads them: ``3e-1``, ``1E+3`` and ``.5e2`` are
-  floats (PyYAML follows YAML 1.1, which reads them as strings); ``0_3``, ``1:30`` and
-  ``010`` are not the numbers 3, 90 and 8, and ``yes``, ``no``, ``on``, ``off`` are
-  words, not booleans (only ``true`` and ``false`` are);
-- a key given twice in one mapping is an error (PyYAML silently keeps the last);
-- a document holds at most ``MAX_NODES`` nodes: counted on the parse events before
-  the node graph is built (8 MiB of numbers fails in seconds, not after 1.5 GB), then
-  with aliases counted each time they are used, so a "billion laughs" file fails at
-  once;
-- nesting deeper than ``MAX_DEPTH`` is an error, not a RecursionError;
-- an integer too large for a float (more than ``MAX_INTEGER_DIGITS`` digits, or
-  above 1.8e308) is an error naming its key, not an ``OverflowError`` or Python's
-  int-digits limit.
+design files, ``--poses`` YAML) is then read by :mod:`gcasing.io.yaml_reader` (YAML
+1.2 scalars, no duplicate keys, bounded nodes and nesting). Every number is read by
+:func:`number` (finite, decimal, of magnitude at most ``MAX_MAGNITUDE``; an integer of
+at most ``MAX_INTEGER_DIGITS`` digits: :func:`integer`).
 
 A path written in a file (a design's ``robot`` and ``poses_file``, a mechanism's
 ``urdf`` and ``loops``, a robot's URDF legs) is resolved by :func:`referenced`: relative
@@ -40,11 +28,9 @@ import math
 import os
 import re
 import stat
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, BinaryIO
-
-import yaml
 
 from gcasing.errors import DescriptionError, RefusedPathError
 from gcasing.io.outputs import note_input
@@ -52,21 +38,14 @@ from gcasing.text import shown
 
 __all__ = [
     "LOOP_SUFFIXES",
-    "MAX_DEPTH",
     "MAX_FILE_BYTES",
     "MAX_INTEGER_DIGITS",
     "MAX_LINE_BYTES",
     "MAX_MAGNITUDE",
-    "MAX_NODES",
     "MAX_POSE_FILE_BYTES",
-    "compose",
-    "construct",
     "count",
     "excerpt",
     "integer",
-    "line_of",
-    "load",
-    "load_located",
     "number",
     "read_lines",
     "read_text",
@@ -77,7 +56,7 @@ __all__ = [
 
 LOOP_SUFFIXES = (".urdf", ".xml", ".xacro")
 """File suffixes read as closed-loop mechanisms (URDF + sidecar, MJCF, xacro refused)
-by :mod:`gcasing.model.loops`; here so that telling a file's kind imports nothing more."""
+by :mod:`gcasing.model.loop_files`; here so that telling a file's kind imports nothing more."""
 
 MAX_FILE_BYTES = 8 * 1024**2
 """The largest robot or design file read (8 MiB; the largest in ``robots/`` is 10 kB)."""
@@ -88,11 +67,6 @@ MAX_POSE_FILE_BYTES = 256 * 1024**2
 MAX_LINE_BYTES = 1024**2
 """The longest line of a pose file read a line at a time (1 MiB; a pose is a few dozen bytes)."""
 
-MAX_NODES = 1_000_000
-"""The most YAML nodes a file may hold, each alias counted every time it is used."""
-
-MAX_DEPTH = 100
-"""The deepest nesting of mappings and sequences a file may have."""
 
 MAX_MAGNITUDE = 1e9
 """The largest magnitude of any number gcasing reads (a coordinate, a length, a pose
@@ -103,32 +77,11 @@ MAX_INTEGER_DIGITS = 309
 """The most digits of an integer read (1.8e308, the largest float, has 309): beyond it a
 number is refused before Python converts it (its int-digits limit is 4300)."""
 
-_INT_TAG = "tag:yaml.org,2002:int"
 _EXCERPT = 40  # characters of a value echoed in an error line
 
 # A decimal number as people type one: no underscores (Python's float() reads 0_3 as
 # 3), no hexadecimal, no words (nan, inf, infinity).
 _DECIMAL = re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$")
-
-# YAML 1.2's core schema (yaml.org/spec/1.2.2, section 10.3.2), in place of PyYAML's
-# YAML 1.1 resolvers for booleans, integers and floats: no underscores, no sexagesimal
-# numbers, no octal without 0o; yes/no/on/off and dates stay strings.
-_CORE_12 = [
-    ("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), "tTfF"),
-    (
-        "tag:yaml.org,2002:int",
-        re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"),
-        "-+0123456789",
-    ),
-    (
-        "tag:yaml.org,2002:float",
-        re.compile(
-            r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
-            r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
-        ),
-        "-+0123456789.",
-    ),
-]
 
 
 def _open(path: Path, what: str) -> BinaryIO:
@@ -455,200 +408,3 @@ def referenced(
         kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
         raise refused(f"is {kind}, not a regular {what}")
     return candidate
-
-
-def _loader(base: Any) -> Any:
-    class Loader(base):  # type: ignore[misc]
-        pass
-
-    replaced = {tag for tag, _, _ in _CORE_12} | {"tag:yaml.org,2002:timestamp"}
-    Loader.yaml_implicit_resolvers = {
-        first: [(tag, rx) for tag, rx in resolvers if tag not in replaced]
-        for first, resolvers in base.yaml_implicit_resolvers.items()
-    }
-    for tag, regexp, first in _CORE_12:
-        Loader.add_implicit_resolver(tag, regexp, list(first))
-    Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
-    return Loader
-
-
-def _construct_int(loader: Any, node: yaml.ScalarNode) -> int:
-    """A YAML 1.2 integer: decimal (``010`` is ten), ``0o`` octal or ``0x`` hexadecimal."""
-    text = str(loader.construct_scalar(node))
-    try:
-        return integer(text)
-    except ValueError as exc:  # refused by _check first, with its key, on compose's graph
-        raise yaml.constructor.ConstructorError(None, None, str(exc), node.start_mark) from None
-
-
-# libyaml's loader where PyYAML was built with it (several times faster), else Python's;
-# Python's always for PyYAML's own error messages.
-_FAST: Any = _loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-_SAFE: Any = _loader(yaml.SafeLoader)
-
-
-def _error(exc: yaml.YAMLError, file: str) -> DescriptionError:
-    if isinstance(exc, yaml.MarkedYAMLError):
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
-        return DescriptionError(f"not valid YAML: {exc.problem}", file=file, line=line)
-    return DescriptionError(f"not valid YAML: {exc}", file=file)
-
-
-def _count_nodes(text: str, file: str) -> None:
-    """Refuse a document of more than ``MAX_NODES`` nodes before it is composed (its
-    node graph takes about 8 µs and 400 bytes a node), counting parse events; aliases
-    are counted once here, every time they are used by :func:`_check`. A YAML error
-    stops the count: :func:`compose` reports it."""
-    count = 0
-    try:
-        for event in yaml.parse(text, Loader=_FAST):
-            if isinstance(event, yaml.NodeEvent):
-                count += 1
-                if count > MAX_NODES:
-                    mark = event.start_mark
-                    raise DescriptionError(
-                        f"more than {MAX_NODES} YAML nodes",
-                        file=file,
-                        line=mark.line + 1 if mark is not None else None,
-                    )
-    except yaml.YAMLError:
-        return
-
-
-@contextlib.contextmanager
-def _collector_paused() -> Iterator[None]:
-    """The cyclic garbage collector paused while a node graph or its data is built: it
-    traverses every live object each time it runs, and runs every few hundred objects
-    made, so a graph of 450 000 nodes took 16 s to compose instead of 3 (a 1.8 MB
-    design file). A node graph has no cycles the collector is needed for meanwhile."""
-    import gc
-
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
-
-
-def compose(text: str, file: str) -> yaml.Node | None:
-    """The node graph of a YAML document, checked (see the module docstring)."""
-    _count_nodes(text, file)
-    try:
-        try:
-            with _collector_paused():
-                root = yaml.compose(text, Loader=_FAST)
-        except yaml.YAMLError:
-            root = yaml.compose(text, Loader=_SAFE)
-    except yaml.YAMLError as exc:
-        raise _error(exc, file) from None
-    except RecursionError:
-        raise DescriptionError(
-            f"nested too deeply (at most {MAX_DEPTH} levels)", file=file
-        ) from None
-    if root is not None:
-        with _collector_paused():
-            _check(root, file)
-    return root
-
-
-def construct(root: yaml.Node | None, file: str) -> Any:
-    """The Python data of a checked node graph (an alias is one shared object); a tag
-    the safe loader does not know is a one-line error."""
-    if root is None:
-        return None
-    try:
-        with _collector_paused():
-            return _FAST("").construct_document(root)
-    except yaml.YAMLError as exc:
-        raise _error(exc, file) from None
-
-
-def load(text: str, file: str) -> Any:
-    """:func:`compose` then :func:`construct`."""
-    return construct(compose(text, file), file)
-
-
-def _check(root: yaml.Node, file: str) -> None:
-    """Count nodes (aliases each time), bound the depth, refuse duplicate keys and
-    integers a float cannot hold (:func:`integer`)."""
-    count = 0
-    stack: list[tuple[yaml.Node, int, tuple[Any, ...]]] = [(root, 1, ())]
-    while stack:
-        node, depth, path = stack.pop()
-        count += 1
-        if count > MAX_NODES:
-            raise DescriptionError(
-                f"more than {MAX_NODES} YAML nodes once aliases are expanded (an alias bomb?)",
-                file=file,
-                line=node.start_mark.line + 1,
-            )
-        if depth > MAX_DEPTH:
-            raise DescriptionError(
-                f"nested deeper than {MAX_DEPTH} levels", file=file, line=node.start_mark.line + 1
-            )
-        if isinstance(node, yaml.MappingNode):
-            seen: set[str] = set()
-            for key, value in node.value:
-                if isinstance(key, yaml.ScalarNode):
-                    if key.value in seen:
-                        raise DescriptionError(
-                            f"key {shown(key.value, limit=_EXCERPT)!r} given twice in one mapping",
-                            file=file,
-                            line=key.start_mark.line + 1,
-                        )
-                    seen.add(key.value)
-                stack.append((key, depth + 1, path))
-                stack.append((value, depth + 1, (*path, key.value)))
-        elif isinstance(node, yaml.SequenceNode):
-            stack.extend((item, depth + 1, (*path, i)) for i, item in enumerate(node.value))
-        elif node.tag == _INT_TAG:
-            try:
-                integer(node.value)
-            except ValueError as exc:
-                raise DescriptionError(
-                    str(exc),
-                    file=file,
-                    line=node.start_mark.line + 1,
-                    element=".".join(shown(p, limit=_EXCERPT) for p in path) or "document",
-                ) from None
-
-
-def load_located(text: str, file: str) -> tuple[Any, yaml.Node | None]:
-    """:func:`load`, and the checked node graph it was built from, where
-    :func:`line_of` finds the line of an element when an error needs it."""
-    root = compose(text, file)
-    return construct(root, file), root
-
-
-def line_of(root: yaml.Node | None, path: Sequence[Any]) -> int | None:
-    """The line of the element at ``path`` (keys and indices from the document's root,
-    ``("workspace", "z", 2)``) in the node graph ``root``: a mapping value's is its
-    key's; the nearest enclosing element's when the path goes no further."""
-    if root is None:
-        return None
-    node, line = root, root.start_mark.line + 1
-    for step in path:
-        if isinstance(node, yaml.MappingNode):
-            found = next(
-                (
-                    (k, v)
-                    for k, v in node.value
-                    if isinstance(k, yaml.ScalarNode)
-                    and (k.value == step or str(k.value) == str(step))
-                ),
-                None,
-            )
-            if found is None:
-                break
-            node, line = found[1], found[0].start_mark.line + 1
-        elif isinstance(node, yaml.SequenceNode) and isinstance(step, int):
-            if not 0 <= step < len(node.value):
-                break
-            node = node.value[step]
-            line = node.start_mark.line + 1
-        else:
-            break
-    return line

@@ -234,10 +234,10 @@ def _csv_pose(row: list[str], header: list[str], where: str) -> Pose | PoseInput
 
 def _poses_from_yaml(text: str, path: Path, robot: Robot) -> list[Pose | PoseInputError]:
     from gcasing.errors import DescriptionError
-    from gcasing.io import inputs
+    from gcasing.io import yaml_reader
 
     try:
-        data = inputs.load(text, str(path))
+        data = yaml_reader.load(text, str(path))
     except DescriptionError as exc:
         raise PoseInputError(str(exc)) from None
     if isinstance(data, dict) and "poses" in data:

@@ -321,12 +321,9 @@ def _rr_planar_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
     return _LegSolver(leg, candidates, ELBOW_MODES, conditions, 1, per_solution=True)
 
 
-def _smg_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
-    """``R Pa Pa R`` to the platform frame (McGill SMG): both R axes along the base z axis,
-    the two parallelograms of one axis u normal to z, hung one from the other (the
-    second's parent pivot the first's child pivot, the first's parent pivot on the
-    column's axis, the last R through the second's child pivot), in a robot declaring
-    ``motion: schoenflies`` (rx, ry at the reference's: the leg reaches every such pose)."""
+def _smg_chain(leg: Leg, robot: Robot) -> tuple[Joint, Joint, Joint, Joint] | None:
+    """The column, arm, forearm and top joints of an SMG leg (:func:`_smg_leg`), or
+    ``None`` for a leg of another geometry."""
     types = [JointType.R, JointType.PA, JointType.PA, JointType.R]
     found = _one_chain(leg, types, False)
     if found is None or robot.motion != "schoenflies":
@@ -340,13 +337,30 @@ def _smg_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
         return None
     if abs(float(u @ w)) > _GEOMETRY_TOL or max(abs(float(t1 @ u)), abs(float(t2 @ u))) > tol:
         return None  # the arms leave the leg's vertical plane
-    top_point = top.point
     if not (
         _on_line(arm.point, column.point, w, tol)
         and _close(forearm.point, arm.point + t1, tol)
-        and _close(forearm.point + t2, top_point, tol)
+        and _close(forearm.point + t2, top.point, tol)
     ):
         return None
+    return column, arm, forearm, top
+
+
+def _smg_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
+    """``R Pa Pa R`` to the platform frame (McGill SMG): both R axes along the base z axis,
+    the two parallelograms of one axis u normal to z, hung one from the other (the
+    second's parent pivot the first's child pivot, the first's parent pivot on the
+    column's axis, the last R through the second's child pivot), in a robot declaring
+    ``motion: schoenflies`` (rx, ry at the reference's: the leg reaches every such pose)."""
+    found = _smg_chain(leg, robot)
+    if found is None:
+        return None
+    column, arm, forearm, top = found
+    assert arm.link is not None and forearm.link is not None  # guaranteed by the loader
+    tol = _GEOMETRY_TOL * robot.length_scale
+    w, u = column.axes[0], arm.axes[0]
+    t1, t2 = arm.link, forearm.link
+    top_point = top.point
     # A point X of the last axis moves to C = B + Rot(ω, θ)(X − B + R1 t1 − t1 + R2 t2 − t2)
     # (R_k = Rot(u, φ_k): the parallelograms translate their output links on circles):
     # with t_k = t_k' + (t_k·u) u, C − B = Rot(ω, θ)(c + R1 t1' + R2 t2'), c = X − t1 − t2
@@ -409,4 +423,4 @@ def _smg_leg(leg: Leg, robot: Robot) -> _LegSolver | None:
 
 RECOGNISERS = (_rpr_leg, _spherical_rrr_leg, _rrr_planar_leg, _rr_planar_leg, _smg_leg)
 """This module's recognisers, in the order :func:`gcasing.kinematics.legs.closed_form` tries them
-(after those of :mod:`gcasing.kinematics.legs`)."""
+(after those of :mod:`gcasing.kinematics.legs_spatial`)."""

@@ -167,24 +167,24 @@ class Settings:
 @dataclass(frozen=True)
 class Located:
     """A design (or sweep) file's data and its node graph, where the line of each
-    element is found (:func:`gcasing.io.inputs.line_of`): every error it raises names the
+    element is found (:func:`gcasing.io.yaml_reader.line_of`): every error it raises names the
     file, the line and the key (``workspace.z.2``)."""
 
     path: Path
     data: Any
-    root: Any = None  # the YAML node graph (gcasing.io.inputs.line_of), None: no lines
+    root: Any = None  # the YAML node graph (gcasing.io.yaml_reader.line_of), None: no lines
 
     @classmethod
     def read(cls, path: Path, what: str) -> Located:
-        from gcasing.io import inputs
+        from gcasing.io import inputs, yaml_reader
 
-        data, root = inputs.load_located(inputs.read_text(path, what=what), str(path))
+        data, root = yaml_reader.load_located(inputs.read_text(path, what=what), str(path))
         return cls(path, data, root)
 
     def line(self, at: tuple[Any, ...]) -> int | None:
-        from gcasing.io import inputs
+        from gcasing.io import yaml_reader
 
-        return inputs.line_of(self.root, at)
+        return yaml_reader.line_of(self.root, at)
 
     def error(self, problem: str, at: tuple[Any, ...] = (), whole: str = "") -> DescriptionError:
         from gcasing.text import shown

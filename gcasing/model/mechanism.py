@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from gcasing.errors import DescriptionError
-from gcasing.io import inputs
+from gcasing.io import inputs, yaml_reader
 from gcasing.model.robot import POSE_COORDINATES
 
 __all__ = ["MECHANISM_SCHEMA", "Mechanism", "is_mechanism_file", "read_mechanism"]
@@ -123,7 +123,7 @@ def read_mechanism(path: str | Path) -> Mechanism:
     from gcasing.text import shown
 
     path = Path(path)
-    data, root = inputs.load_located(inputs.read_text(path, what="mechanism file"), str(path))
+    data, root = yaml_reader.load_located(inputs.read_text(path, what="mechanism file"), str(path))
     errors = sorted(first_errors(MECHANISM_SCHEMA, data), key=lambda e: list(e.absolute_path))
     if errors:
         error = errors[0]
@@ -152,7 +152,7 @@ def read_mechanism(path: str | Path) -> Mechanism:
             raise DescriptionError(str(exc), file=str(path), element=where) from None
 
     def referenced(name: str) -> Path:
-        line = inputs.line_of(root, (name,))
+        line = yaml_reader.line_of(root, (name,))
         return inputs.referenced(str(data[name]), file=path, key=name, line=line)
 
     configuration = data.get("configuration")

@@ -23,7 +23,7 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.errors import DescriptionError, InvalidValueError, UnknownKeyError, did_you_mean
-from gcasing.io import inputs
+from gcasing.io import inputs, yaml_reader
 from gcasing.model import expressions
 from gcasing.model.expressions import (
     CONSTANTS,
@@ -357,10 +357,11 @@ class _Expander:
                 f"and at most {room} more fit (a description has at most 64 legs)",
                 (*where, "count" if "count" in repeat else "angles"),
             )
-        budget = inputs.MAX_NODES // count
+        budget = yaml_reader.MAX_NODES // count
         if _size(templates, budget) > budget:
             raise self.fail(
-                f"the pattern's copies would hold more than {inputs.MAX_NODES} YAML nodes", path
+                f"the pattern's copies would hold more than {yaml_reader.MAX_NODES} YAML nodes",
+                path,
             )
         if angles_raw is not None:
             angles = [

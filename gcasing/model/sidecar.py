@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from gcasing.errors import BrokenReferenceError, DescriptionError, InvalidValueError
-from gcasing.io import inputs
+from gcasing.io import inputs, yaml_reader
 from gcasing.model.loop_actuation import _check_actuated
 from gcasing.model.loop_parts import LOOP_ALIASES, LOOP_KINDS, MAX_LOOPS, FilePrecision, Loop
 from gcasing.model.loop_urdf import (
@@ -147,7 +147,7 @@ def _read_closing(
 def _sidecar_loops(path: Path, model: Any, sidecar: Path) -> tuple[dict[str, Any], list[Loop]]:
     """The sidecar's mapping, checked, and its loops (``closed_loop`` pairs of frames of
     ``model``, ``type`` one of :data:`gcasing.model.loop_parts.LOOP_KINDS` per loop)."""
-    raw = inputs.load(inputs.read_text(sidecar, what="loop sidecar"), str(sidecar))
+    raw = yaml_reader.load(inputs.read_text(sidecar, what="loop sidecar"), str(sidecar))
     where = str(sidecar)
     if not isinstance(raw, dict):
         raise InvalidValueError(

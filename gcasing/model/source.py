@@ -23,7 +23,7 @@ import yaml
 
 from gcasing._arrays import FloatArray
 from gcasing.errors import DescriptionError, InvalidValueError, MissingFieldError, UnknownKeyError
-from gcasing.io import inputs
+from gcasing.io import inputs, yaml_reader
 from gcasing.text import shown
 
 __all__ = ["MAX_BRANCHES", "MAX_CHAIN_JOINTS", "MAX_JOINTS", "MAX_LEGS", "SCHEMA", "schema"]
@@ -102,7 +102,7 @@ def _check_sizes(text: str, file: str) -> None:
     joints = 0
     try:
         for count, event in enumerate(yaml.parse(text, Loader=_EVENTS)):
-            if count > inputs.MAX_NODES:
+            if count > yaml_reader.MAX_NODES:
                 return  # too many nodes in any case: gcasing.io.inputs refuses the file
             if isinstance(event, yaml.CollectionEndEvent):
                 closed = stack.pop()
@@ -160,8 +160,8 @@ class _Source:
             _check_sizes(text, file)
             # One reader for every YAML input (gcasing.io.inputs): YAML 1.2 numbers, no
             # duplicate keys, bounded aliases and nesting.
-            root = inputs.compose(text, file)
-            data = inputs.construct(root, file)
+            root = yaml_reader.compose(text, file)
+            data = yaml_reader.construct(root, file)
         self.data: Any = data  # ``data``: a description gcasing wrote (no lines then)
         self.lines: dict[tuple[Any, ...], int] = {}
         self.key_lines: dict[tuple[Any, ...], int] = {}
