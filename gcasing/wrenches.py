@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray, cross
-from gcasing.kinematics.assembly import Assembly, ChainScrews
+from gcasing.kinematics.assembled import Assembly, ChainScrews
 from gcasing.model.robot import POSE_COORDINATES, Robot, pose_twists, rotations_from_poses
 from gcasing.screws import (
     combine,
@@ -69,7 +69,7 @@ DEFAULT_SINGULAR_TOL = 1e-9
 
 SIGMA_SENSITIVITY = 10.0
 """The accuracy of a verdict's σ-ratio (and of every rank decision) is this times the
-accuracy of its assembly (:attr:`gcasing.kinematics.assembly.Assembly.accuracy`): the rows are
+accuracy of its assembly (:attr:`gcasing.kinematics.assembled.Assembly.accuracy`): the rows are
 unit lines and couples whose directions and moments move by about the error of the
 joint values and platform pose (radians, lengths over the length scale); the factor
 leaves a margin of ten over what the reference robots show."""
@@ -861,7 +861,7 @@ def leg_system(
 @dataclass(frozen=True)
 class LegLayout:
     """Where a leg's joints sit in the screw rows of its chains (a chain's rows are its
-    joints' screws in order, :meth:`gcasing.kinematics.assembly.ChainScrews.stacked`)."""
+    joints' screws in order, :meth:`gcasing.kinematics.assembled.ChainScrews.stacked`)."""
 
     passive: tuple[tuple[int, ...], ...]  # per chain, the rows of its passive joints
     acting: tuple[tuple[tuple[int, ...], ...], ...]  # per chain, each actuated joint's rows

@@ -6,7 +6,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from gcasing.classify import Classification, classify
-from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.assembled import Assembly
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.wrenches import Verdict, evaluate
 
 Path = Callable[[float], dict[str, float]]

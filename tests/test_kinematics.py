@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcasing.kinematics.assembly import Assembly, Kinematics, PoseError
+from gcasing.kinematics.assembled import Assembly, PoseError
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.loader import load
 from gcasing.model.robot import POSE_COORDINATES, Robot
 from gcasing.screws import adjoint_from_transform, rank

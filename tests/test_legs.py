@@ -23,7 +23,8 @@ import pytest
 from gcasing.engine.scan import BatchEvaluator
 from gcasing.errors import DescriptionError
 from gcasing.io.poses import grid_from_ranges
-from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.assembled import Assembly
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.kinematics.batch import BatchKinematics
 from gcasing.kinematics.legs import ClosedForm
 from gcasing.model.loader import expand, load, load_text

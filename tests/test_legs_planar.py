@@ -21,7 +21,8 @@ import pytest
 import yaml
 
 from gcasing.errors import DescriptionError
-from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.assembled import Assembly
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.kinematics.legs import ClosedForm, closed_form
 from gcasing.kinematics.legs_base import _Platform
 from gcasing.kinematics.legs_planar import ELBOW_MODES, LENGTH_MODES, RECOGNISERS

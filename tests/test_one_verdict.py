@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gcasing.engine.scan import BatchEvaluator
-from gcasing.kinematics.assembly import Assembly
+from gcasing.kinematics.assembled import Assembly
 from gcasing.model.loader import load
 from gcasing.screws import orthonormal_rows
 from gcasing.wrenches import matrix_verdict

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from gcasing.classify import Classification, classify
-from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.assembled import Assembly
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.loader import load
 from gcasing.screws import line_from_points, reciprocal_product
 from gcasing.verdict.closure import closure_check

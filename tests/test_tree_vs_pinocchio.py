@@ -20,7 +20,8 @@ import pytest
 import yaml
 
 from gcasing.kinematics.assembly import Kinematics
-from gcasing.kinematics.tree import PRISMATIC, SPHERICAL, Tree, log3
+from gcasing.kinematics.rotations import log3
+from gcasing.kinematics.tree import PRISMATIC, SPHERICAL, Tree
 from gcasing.model.loader import load
 from gcasing.model.robot import Robot
 from tests.pin_reference import PinReference

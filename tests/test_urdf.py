@@ -20,7 +20,8 @@ from gcasing.errors import (
     UnsupportedJointError,
     URDFChainError,
 )
-from gcasing.kinematics.assembly import Assembly, ChainScrews, Kinematics
+from gcasing.kinematics.assembled import Assembly, ChainScrews
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.loader import load, load_text
 from gcasing.model.robot import JointType, Robot, rotation_from_pose
 

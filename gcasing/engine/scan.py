@@ -53,8 +53,9 @@ from gcasing.classify import (
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
-from gcasing.kinematics.assembly import SAME_ASSEMBLY_GAP, Assembly
+from gcasing.kinematics.assembled import Assembly
 from gcasing.kinematics.batch import PREDICTORS, BatchKinematics
+from gcasing.kinematics.refine import SAME_ASSEMBLY_GAP
 from gcasing.model.robot import POSE_COORDINATES, JointType, Robot, is_angle
 from gcasing.screws import scaled_rows, unit_rows
 from gcasing.verdict.analysis import (

@@ -10,177 +10,53 @@ the platform pose. The tree's functions work on stacks of poses; this module
 calls them on stacks of one, and :mod:`gcasing.kinematics.batch` on many.
 
 Solving is damped least squares (Levenberg–Marquardt) from the reference
-assembly, or from a previous :class:`Assembly` so that scans follow one
-working mode by continuation — or, for a pose the task fixes and legs with
-closed forms, not solved at all (:mod:`gcasing.kinematics.legs`). A pose that cannot be
-assembled comes back with ``status == "unreachable"``; it never raises.
+assembly, or from a previous :class:`~gcasing.kinematics.assembled.Assembly` so that
+scans follow one working mode by continuation — or, for a pose the task fixes and legs
+with closed forms, not solved at all (:mod:`gcasing.kinematics.legs`). A pose that cannot
+be assembled comes back with ``status == "unreachable"``; it never raises.
+
+:class:`Kinematics` is this module's; its refinement and accuracy
+(:mod:`gcasing.kinematics.refine`) and its working modes
+(:mod:`gcasing.kinematics.working_modes`) are mixed in from their modules, and the
+results it returns are :mod:`gcasing.kinematics.assembled`'s.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.errors import GcasingError
 from gcasing.kinematics import legs
+from gcasing.kinematics.assembled import Assembly, ChainScrews, JointScrews, PoseError
 from gcasing.kinematics.legs import ClosedForm
+from gcasing.kinematics.refine import (
+    _STOP_TOL,
+    _TRUNCATION,
+    SAME_ASSEMBLY_GAP,
+    _Refinement,
+)
 from gcasing.kinematics.tree import Tree, platform_placements
+from gcasing.kinematics.working_modes import _WorkingModes
 from gcasing.model.robot import POSE_COORDINATES, Robot
-from gcasing.text import shown
 
-__all__ = [
-    "DEFAULT_CLOSURE_TOL",
-    "RESIDUAL_FLOOR",
-    "SAME_ASSEMBLY_GAP",
-    "Assembly",
-    "ChainScrews",
-    "JointScrews",
-    "Kinematics",
-    "PoseError",
-    "assemble",
-]
+__all__ = ["DEFAULT_CLOSURE_TOL", "Kinematics", "assemble"]
 
 DEFAULT_CLOSURE_TOL = 1e-9
 """An assembly is accepted when its closure residual is at most this fraction of the
 robot's length scale (positions; rotations are multiplied by the length scale)."""
 
-_STOP_TOL = 1e-13  # the solver stops when the scaled residual is below this
-_MAX_ITERATIONS = 200
-_MIN_DAMPING = 1e-9
-_TRUNCATION = 1e-8  # first pass: singular values below this (relative) are not stepped along
 
-RESIDUAL_FLOOR = 1e-15
-"""The smallest closure residual the accuracy model assumes (dimensionless): the
-rounding level of a residual evaluated in double precision."""
-
-_NEAR_SINGULAR = 1e-5  # a closure singular value below this (relative) may be a singular root
-_STRUCTURAL_NULL = 1e-8  # relative singular values below this at the reference are structural
-_SINGULAR_ROOT_TOL = 1e-10  # |J v| accepted at a refined singular root (dimensionless)
-_MAX_REFINE = 12
 _MODE_ACCURACY = 1e-10  # a start known less accurately than this is treated as singular
-SAME_ASSEMBLY_GAP = 1e-6
-"""Two assemblies closer than this (lengths over the length scale, radians) are one."""
 _HOMOTOPY_STEPS = 8  # steps from home when a solve from the reference fails
 _BRANCHES_NEAR = 1e-3  # closure singular values below this (relative): another branch near
 _MODE_GAP = 1e-6  # a configuration this near a closed-form solution is in its working mode
 
 
-class PoseError(GcasingError, ValueError):
-    """A pose request names unknown coordinates or joints, or lacks values."""
-
-
-@dataclass(frozen=True)
-class JointScrews:
-    """Screws of one joint at an assembled configuration.
-
-    ``screws`` has shape (k, 6), world frame, direction first; one row per
-    velocity coordinate of the joint (an SS rod has three: its first sphere), and
-    three for the spherical end of a branch (``joint == "<branch>:end"``).
-    """
-
-    joint: str
-    type: str
-    actuated: bool
-    screws: FloatArray
-
-
-@dataclass(frozen=True)
-class ChainScrews:
-    """The serial chain of one branch of a leg: its joints' screws, base to platform."""
-
-    leg: str
-    branch: str
-    joints: tuple[JointScrews, ...]
-
-    def stacked(self) -> FloatArray:
-        """All screws of the chain, shape (n, 6)."""
-        return np.vstack([j.screws for j in self.joints])
-
-
-@dataclass(frozen=True)
-class Assembly:
-    """The mechanism assembled (or not) at a pose.
-
-    Attributes
-    ----------
-    status
-        ``"assembled"`` or ``"unreachable"``.
-    pose
-        Shape (6,): platform pose (x, y, z, rx, ry, rz) found (or last tried).
-    q
-        Configuration of the whole tree (:class:`gcasing.kinematics.tree.Tree`: quaternions
-        (x, y, z, w) for spheres).
-    residual
-        Closure residual: the largest position error over the branches, or
-        length scale × rotation error, in the robot's length unit.
-    tolerance
-        Residual accepted, in the robot's length unit.
-    iterations
-        Solver iterations used.
-    joint_values
-        Name → coordinates of every joint relative to the reference (rad or
-        length; an S joint's is its rotation vector).
-    chains
-        Screws of every branch chain, in leg order.
-    message
-        Why an unreachable pose failed.
-    accuracy
-        Estimated error of the solved unknowns (column-scaled, dimensionless: about
-        radians, or lengths over the length scale) — see ``docs/conventions.md``,
-        "Accuracy of a verdict".
-    nullity
-        At a refined singular root, the dimension of the closure Jacobian's null
-        space beyond the mechanism's structural one (idle motions); 0 otherwise.
-    refinement
-        ``"newton"`` (a regular root polished by Newton steps) or ``"singular root"``
-        (converged on the augmented system of a singular solution).
-    working_mode
-        Empty, or a sentence when this assembly was asked to continue from a singular
-        one and continuation and a solve from the reference disagreed (see
-        :meth:`Kinematics.assemble`).
-    closure_sigma
-        The smallest singular value of the column-scaled closure Jacobian over its
-        largest (structural null directions left out), before refinement: small near
-        a constraint or leg singularity given by task coordinates.
-    modes
-        Per leg, the working mode the assembly is in (a name of its closed form's
-        solutions, :mod:`gcasing.kinematics.legs`); ``None`` for a leg without a closed form.
-        Empty when not assembled by :meth:`Kinematics.assemble`.
-    """
-
-    status: str
-    pose: FloatArray
-    q: FloatArray
-    residual: float
-    tolerance: float
-    iterations: int
-    joint_values: Mapping[str, tuple[float, ...]]
-    chains: tuple[ChainScrews, ...] = field(default=())
-    message: str = ""
-    accuracy: float = 0.0
-    nullity: int = 0
-    refinement: str = ""
-    working_mode: str = ""
-    closure_sigma: float = 1.0
-    modes: tuple[str | None, ...] = ()
-
-    @property
-    def ok(self) -> bool:
-        """True when the pose was assembled."""
-        return self.status == "assembled"
-
-    def task(self, robot: Robot) -> dict[str, float]:
-        """Task coordinates of the assembled pose."""
-        return {name: float(self.pose[POSE_COORDINATES.index(name)]) for name in robot.task}
-
-
-class Kinematics:
+class Kinematics(_WorkingModes, _Refinement):
     """The kinematic tree of a robot, built once and reused for every pose.
 
     Examples
@@ -221,109 +97,6 @@ class Kinematics:
         )
         """Per leg, the working mode it is solved in (the description's ``mode``, else
         the reference configuration's); ``None`` for a leg without a closed form."""
-
-    # --- working modes ------------------------------------------------------------------
-
-    def _mode_layout(self) -> list[int]:
-        """The robot leg of each solver of ``self.leg_modes``; a leg declaring a ``mode``
-        without a closed form is an error (it has no named working modes)."""
-        solved = [] if self.leg_modes is None else [s.leg.name for s in self.leg_modes.solvers]
-        for leg in self.robot.legs:
-            if leg.mode is not None and leg.name not in solved:
-                raise legs.mode_error(
-                    self.robot,
-                    leg,
-                    f"{shown(leg.mode)!r} names a working mode, but this leg has no "
-                    "closed-form inverse kinematics, whose solutions the modes name "
-                    '(docs/conventions.md, "Closed-form legs")',
-                )
-        names = [leg.name for leg in self.robot.legs]
-        return [names.index(n) for n in solved]
-
-    def _modes_by_leg(self, labels: Sequence[str | None] | None) -> tuple[str | None, ...]:
-        out: list[str | None] = [None] * len(self.robot.legs)
-        for leg, label in zip(self._mode_legs, labels or (), strict=False):
-            out[leg] = label
-        return tuple(out)
-
-    def modes_of(self, pose: FloatArray, q: FloatArray) -> tuple[str | None, ...]:
-        """Per leg, the working mode configuration ``q`` is in at the full platform pose
-        ``pose`` (the name of the closed-form solution it is, to 1e-6 in the distance of
-        :meth:`gcasing.kinematics.legs.ClosedForm.identify`); ``None`` for a leg without a closed
-        form, or where ``q`` is none of its solutions."""
-        if self.leg_modes is None:
-            return self._modes_by_leg(None)
-        index = self.mode_indices(pose[None], q[None])[0]
-        return self._modes_by_leg(
-            tuple(
-                s.modes[k] if k >= 0 else None
-                for s, k in zip(self.leg_modes.solvers, index.tolist(), strict=True)
-            )
-        )
-
-    def mode_indices(self, pose: FloatArray, q: FloatArray) -> npt.NDArray[np.intp]:
-        """The working mode (N, solvers) of each solver's leg of ``self.leg_modes`` at
-        configurations ``q`` (N, nq) of full platform poses ``pose`` (N, 6): the index of
-        the closed-form solution ``q`` is, to 1e-6 in the distance of
-        :meth:`gcasing.kinematics.legs.ClosedForm.identify`; -1 where it is none of them."""
-        assert self.leg_modes is not None
-        index, gap = self.leg_modes.identify(pose, q)
-        return np.asarray(np.where(gap <= _MODE_GAP, index, -1), dtype=np.intp)
-
-    def in_declared_modes(self, pose: FloatArray, q: FloatArray) -> npt.NDArray[np.bool_]:
-        """Where configurations ``q`` (N, nq) at poses ``pose`` (N, 6) have every leg that
-        names its working modes in its declared one (:attr:`declared_modes`)."""
-        if self.leg_modes is None:
-            return np.ones(len(q), dtype=bool)
-        return np.asarray(np.all(self.mode_indices(pose, q) == self.leg_modes.mode, axis=1))
-
-    def _in_mode(self, result: Assembly, tol: float) -> Assembly:
-        """``result`` (a numeric solve) with its working modes named; where a leg is in
-        another mode than its declared one, solved again from that leg's declared-mode
-        configuration at the same pose. Reported unreachable when the declared mode has
-        no real solution there; kept, with a note, when the solve from it does not stay
-        in it."""
-        if not result.ok:
-            return result
-        if self.leg_modes is None:
-            return dataclasses.replace(result, modes=self.declared_modes)
-        modes = self.modes_of(result.pose, result.q)
-        off = [i for i, m in enumerate(modes) if m != self.declared_modes[i]]
-        if not off:
-            return dataclasses.replace(result, modes=modes)
-        q, reached = self.leg_modes.place(result.pose[None], result.q[None])
-        solver_of = {leg: k for k, leg in enumerate(self._mode_legs)}
-        missing = [i for i in off if not reached[0, solver_of[i]]]
-        if missing:
-            leg = self.robot.legs[missing[0]]
-            return dataclasses.replace(
-                result,
-                status="unreachable",
-                chains=(),
-                modes=modes,
-                message=(
-                    f"leg {shown(leg.name)!r} does not reach this pose in its working mode "
-                    f"{self.declared_modes[missing[0]]} (it does in "
-                    f"{modes[missing[0]] or 'another'})"
-                ),
-            )
-        again = self.solve(
-            q[0], result.pose, free_pose=self.robot.free_pose(), fixed_columns=[], tol=tol
-        )
-        if again.ok:
-            now = self.modes_of(again.pose, again.q)
-            if now == self.declared_modes:
-                return dataclasses.replace(again, modes=now)
-        legs_off = ", ".join(
-            f"leg {shown(self.robot.legs[i].name)!r} in {modes[i] or 'none of its modes'} "
-            f"(declared {self.declared_modes[i]})"
-            for i in off
-        )
-        note = (
-            f"working mode: assembled with {legs_off}: the solve from the declared modes "
-            "does not stay in them"
-        )
-        return dataclasses.replace(result, modes=modes, working_mode=note)
 
     # --- configuration helpers --------------------------------------------------------
 
@@ -418,309 +191,6 @@ class Kinematics:
             )
         result = self._result(q, pose, iterations, tol, accuracy, nullity, refinement)
         return dataclasses.replace(result, closure_sigma=weakest)
-
-    # --- refinement and accuracy --------------------------------------------------------
-
-    def structural_nullity(self, free_pose: list[int], fixed_columns: list[int]) -> int:
-        """Null-space dimension of the closure Jacobian at the reference assembly.
-
-        These are the mechanism's idle motions (an SS rod's spin), present at every
-        pose; a singular root has more.
-        """
-        key = (tuple(free_pose), tuple(fixed_columns))
-        if key not in self._structural:
-            free_columns = [c for c in range(self.n_coordinates) if c not in set(fixed_columns)]
-            scaled, _ = self._scaled_jacobian(
-                self.reference_q(), self.robot.reference.copy(), free_pose, free_columns
-            )
-            sigma = _all_singular_values(scaled)
-            self._structural[key] = int(np.sum(sigma <= _STRUCTURAL_NULL * sigma[0]))
-        return self._structural[key]
-
-    def _refine(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        free_pose: list[int],
-        free_columns: list[int],
-        fixed_columns: list[int],
-    ) -> tuple[FloatArray, FloatArray, float, int, str, float]:
-        """Polish a closed assembly and estimate its accuracy.
-
-        Returns ``(q, pose, accuracy, nullity, refinement, weakest)``, ``weakest`` the
-        smallest relative singular value of the closure Jacobian before refinement.
-
-        The accuracy model: along a right singular direction of the column-scaled
-        closure Jacobian with singular value σ, a residual η leaves the unknowns
-        uncertain by ``min(η / σ, √η)`` (the second is a double root's, with unit
-        curvature in scaled unknowns); ``η`` is the residual, at least
-        ``RESIDUAL_FLOOR``. Structural null directions (idle motions) are left out.
-        """
-        q, pose, scaled, norms = self._newton_polish(q, pose, free_pose, free_columns)
-        structural = self.structural_nullity(free_pose, fixed_columns)
-        sigma = _all_singular_values(scaled)
-        active = sigma[: sigma.size - structural]
-        eta = max(self._scaled_residual(q, pose), RESIDUAL_FLOOR)
-        if active.size == 0:
-            return q, pose, eta, 0, "newton", 1.0
-        weakest = float(active[-1] / sigma[0])
-        accuracy = float(np.max(np.minimum(eta / np.maximum(active, 1e-300), np.sqrt(eta))))
-        weak = int(np.sum(active < _NEAR_SINGULAR * sigma[0]))
-        if weak == 0 or weak > 3:
-            return q, pose, accuracy, 0, "newton", weakest
-        for k in range(weak, 0, -1):
-            found = self._singular_root(q, pose, free_pose, free_columns, structural + k)
-            if found is None:
-                continue
-            q_s, pose_s, acc_s = found
-            # A singular root is the assembly only if it is as exact a solution as the
-            # polished one and lies within that one's uncertainty: a pose off the
-            # singular set by δ has a singular point at residual ~δ² and distance ~δ.
-            moved = self._distance(q, pose, q_s, pose_s, free_pose, free_columns, norms)
-            if self._scaled_residual(q_s, pose_s) <= 4 * eta and moved <= 10 * accuracy:
-                return q_s, pose_s, acc_s, k, "singular root", weakest
-        return q, pose, accuracy, 0, "newton", weakest
-
-    def _distance(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        q_other: FloatArray,
-        pose_other: FloatArray,
-        free_pose: list[int],
-        free_columns: list[int],
-        norms: FloatArray,
-    ) -> float:
-        """The distance between two assemblies (to first order) in unknowns scaled by the
-        closure Jacobian's column ``norms``."""
-        v_tree = self.tree.difference(q[None], q_other[None])[0]
-        v_model, *_ = np.linalg.lstsq(self.coupling, v_tree, rcond=None)
-        step = np.r_[v_model[free_columns], (pose_other - pose)[free_pose]]
-        return float(np.max(np.abs(step * norms), initial=0.0))
-
-    def _newton_polish(
-        self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """Undamped Gauss–Newton steps (well-determined directions only) while they help;
-        returns ``(q, pose)`` and the scaled Jacobian there with its column norms."""
-        r = self.residual(q, pose)
-        for _ in range(4):
-            scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
-            u, sigma, vt = np.linalg.svd(scaled, full_matrices=False)
-            kept = sigma > _TRUNCATION * (sigma[0] if sigma.size else 0.0)
-            step = -(vt[kept].T / sigma[kept]) @ (u[:, kept].T @ r) / norms
-            q_new, pose_new = self._moved(q, pose, step, free_pose, free_columns)
-            r_new = self.residual(q_new, pose_new)
-            if np.max(np.abs(r_new), initial=0.0) >= np.max(np.abs(r), initial=0.0):
-                return q, pose, scaled, norms  # the Jacobian is the one at (q, pose)
-            q, pose, r = q_new, pose_new, r_new
-        scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
-        return q, pose, scaled, norms
-
-    def _singular_root(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        free_pose: list[int],
-        free_columns: list[int],
-        k: int,
-    ) -> tuple[FloatArray, FloatArray, float] | None:
-        """Gauss–Newton on the augmented system of a singular root with a k-dimensional
-        null space: ``F(y) = 0``, ``J(y) V = 0``, ``V0ᵀ V = I`` (Griewank–Reddien
-        bordering). At a singular solution of ``F`` this system is regular, so it
-        converges quadratically to full precision where Newton on ``F`` alone converges
-        linearly. ``J V`` is differentiated by central differences of the (analytic)
-        Jacobian: an inexact step changes the rate, not the point converged to.
-
-        Returns ``None`` unless both ``F`` and ``J V`` vanish (the pose is a singular
-        solution to within ``_SINGULAR_ROOT_TOL``).
-        """
-        scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
-        m, n = scaled.shape
-        if k >= n:
-            return None
-        _, _, vt = np.linalg.svd(scaled, full_matrices=True)
-        V = vt[n - k :].T.copy()
-        V0 = V.copy()
-        h = 1e-6
-        identity = np.eye(k)
-
-        # The closure rows are weighted heavily: where the pose is off the singular set
-        # by rounding (a description written to 12 digits), the least-squares point keeps
-        # F at rounding level and leaves |J V| at what the pose allows.
-        weight = 1e3
-
-        def augmented(q_: FloatArray, pose_: FloatArray, V_: FloatArray) -> FloatArray:
-            J_ = self._closure_jacobian(q_, pose_, free_pose, free_columns) / norms
-            return np.concatenate(
-                [
-                    weight * self.residual(q_, pose_),
-                    (J_ @ V_).ravel(order="F"),
-                    (V0.T @ V_ - identity).ravel(),
-                ]
-            )
-
-        residual = augmented(q, pose, V)
-        step_norm = float("inf")
-        for _ in range(_MAX_REFINE):
-            J = self._closure_jacobian(q, pose, free_pose, free_columns) / norms
-            D = np.zeros((m * k, n))
-            for i in range(n):
-                e = np.zeros(n)
-                e[i] = h
-                q_p, pose_p = self._moved(q, pose, e / norms, free_pose, free_columns)
-                q_m, pose_m = self._moved(q, pose, -e / norms, free_pose, free_columns)
-                J_p = self._closure_jacobian(q_p, pose_p, free_pose, free_columns) / norms
-                J_m = self._closure_jacobian(q_m, pose_m, free_pose, free_columns) / norms
-                D[:, i] = ((J_p - J_m) @ V).ravel(order="F") / (2 * h)
-            A = np.block(
-                [
-                    [weight * J, np.zeros((m, n * k))],
-                    [D, np.kron(identity, J)],
-                    [np.zeros((k * k, n)), np.kron(identity, V0.T)],
-                ]
-            )
-            # Truncated: where the singular solutions form a family (a finite motion),
-            # the augmented system is itself singular along it; no step is taken there.
-            delta, *_ = np.linalg.lstsq(A, -residual, rcond=1e-10)
-            # The Newton correction at (q, pose): where it is not taken (no longer
-            # helping, down to rounding), it is that point's distance from the root.
-            step_norm = float(np.linalg.norm(delta))
-            q_new, pose_new = self._moved(q, pose, delta[:n] / norms, free_pose, free_columns)
-            V_new = V + delta[n:].reshape(n, k, order="F")
-            residual_new = augmented(q_new, pose_new, V_new)
-            if np.linalg.norm(residual_new) >= np.linalg.norm(residual):
-                break  # down to rounding
-            q, pose, V, residual = q_new, pose_new, V_new, residual_new
-            if step_norm <= 1e-14:
-                break
-        step_norm = 0.0 if step_norm == float("inf") else step_norm
-        J = self._closure_jacobian(q, pose, free_pose, free_columns) / norms
-        F_max = self._scaled_residual(q, pose)
-        JV_max = float(np.max(np.abs(J @ V), initial=0.0))
-        if F_max > 10 * _STOP_TOL or JV_max > _SINGULAR_ROOT_TOL:
-            return None
-        # Accuracy: the last step (the correction not taken, where the iteration stopped
-        # at rounding), and along the null directions |J V| itself (with unit curvature,
-        # an error e along v leaves |J v| of about e).
-        eta = max(F_max, RESIDUAL_FLOOR)
-        return q, pose, max(step_norm, eta, 2.0 * JV_max)
-
-    def _scaled_jacobian(
-        self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
-    ) -> tuple[FloatArray, FloatArray]:
-        """The closure Jacobian in the free unknowns, unit-norm columns, and their norms."""
-        J = self._closure_jacobian(q, pose, free_pose, free_columns)
-        norms = np.linalg.norm(J, axis=0)
-        norms[norms == 0] = 1.0
-        return J / norms, norms
-
-    def _closure_jacobian(
-        self, q: FloatArray, pose: FloatArray, free_pose: list[int], free_columns: list[int]
-    ) -> FloatArray:
-        """d residual / d free unknowns (joint coordinates, then pose coordinates)."""
-        joint_part, pose_part = self.tree.jacobian(q[None], pose[None], free_pose)
-        return np.hstack([joint_part[0][:, free_columns], pose_part[0]])
-
-    def _moved(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        step: FloatArray,
-        free_pose: list[int],
-        free_columns: list[int],
-    ) -> tuple[FloatArray, FloatArray]:
-        """``(q, pose)`` after a step in the free unknowns (joint coordinates, then pose)."""
-        v = np.zeros(self.n_coordinates)
-        v[free_columns] = step[: len(free_columns)]
-        moved_pose = pose.copy()
-        moved_pose[free_pose] += step[len(free_columns) :]
-        return self._integrate(q, v), moved_pose
-
-    def _scaled_residual(self, q: FloatArray, pose: FloatArray) -> float:
-        return float(np.max(np.abs(self.residual(q, pose)), initial=0.0))
-
-    def _levenberg_marquardt(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        free_pose: list[int],
-        free_columns: list[int],
-        *,
-        truncate: float,
-    ) -> tuple[FloatArray, FloatArray, int]:
-        """Damped least squares on column-scaled unknowns; singular values below
-        ``truncate`` times the largest are left out of every step."""
-        q, pose = q.copy(), pose.copy()
-        r = self.residual(q, pose)
-        cost = float(r @ r)
-        damping = 1e-3
-        iterations = 0
-        while iterations < _MAX_ITERATIONS and np.max(np.abs(r), initial=0.0) > _STOP_TOL:
-            iterations += 1
-            scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
-            u, sigma, vt = np.linalg.svd(scaled, full_matrices=False)
-            kept = sigma > truncate * (sigma[0] if sigma.size else 0.0)
-            while True:
-                # Damped least squares, dx = -V diag(σ / (σ² + λ²)) Uᵀ r, scaled unknowns.
-                gain = np.where(kept, sigma / (sigma**2 + damping**2), 0.0)
-                step = -(vt.T * gain) @ (u.T @ r) / norms
-                q_new, pose_new = self._moved(q, pose, step, free_pose, free_columns)
-                r_new = self.residual(q_new, pose_new)
-                cost_new = float(r_new @ r_new)
-                if cost_new < cost:
-                    q, pose, r, cost = q_new, pose_new, r_new, cost_new
-                    damping = max(damping / 3.0, _MIN_DAMPING)
-                    break
-                damping *= 4.0
-                if damping > 1e6:
-                    return q, pose, iterations
-        return q, pose, iterations
-
-    def _pull_back(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        free_pose: list[int],
-        free_columns: list[int],
-        start_pose: FloatArray,
-    ) -> tuple[FloatArray, FloatArray, int]:
-        """Move along the closure's null space towards the starting pose, then re-close.
-
-        At a pose the task coordinates do not determine (the 3-UPU with its legs in the
-        base plane may turn about the vertical), the solve may land anywhere on a family
-        of assemblies; this picks the one nearest the start, so results do not depend on
-        the solver's path. At a regular pose the null space holds no platform motion and
-        nothing moves. A starting coordinate within ``SAME_ASSEMBLY_GAP`` of the reference's is
-        taken at the reference's value, so that drift along such a family (of the size
-        of a near-singular solve's accuracy) does not accumulate along a path.
-        """
-        reference = self.robot.reference
-        snapped = self.pose_gap(start_pose, reference) <= SAME_ASSEMBLY_GAP
-        start_pose = np.where(snapped, reference, start_pose)
-        iterations = 0
-        # On a curved family each move is exact to first order only; the gap shrinks
-        # about quadratically, so a few rounds reach rounding.
-        for _ in range(8):
-            scaled, norms = self._scaled_jacobian(q, pose, free_pose, free_columns)
-            _, sigma, vt = np.linalg.svd(scaled, full_matrices=True)
-            rank = int(np.sum(sigma > _NEAR_SINGULAR * (sigma[0] if sigma.size else 0.0)))
-            null = vt[rank:].T / norms[:, None]  # null-space directions, unscaled unknowns
-            pose_part = null[len(free_columns) :]
-            wanted = start_pose[free_pose] - pose[free_pose]
-            if null.shape[1] == 0 or np.linalg.norm(pose_part.T @ wanted) <= 1e-12:
-                break
-            coefficients, *_ = np.linalg.lstsq(pose_part, wanted, rcond=None)
-            step = null @ coefficients
-            q_try, pose_try = self._moved(q, pose, step, free_pose, free_columns)
-            q_try, pose_try, more = self._levenberg_marquardt(
-                q_try, pose_try, free_pose, free_columns, truncate=_TRUNCATION
-            )
-            iterations += more + 1
-            if self._scaled_residual(q_try, pose_try) > _STOP_TOL * 10:
-                break
-            q, pose = q_try, pose_try
-        return q, pose, iterations
 
     def _result(
         self,
@@ -1042,14 +512,6 @@ class Kinematics:
 def _one(stack: FloatArray) -> FloatArray:
     """The only element of a stack of one."""
     out: FloatArray = stack[0]
-    return out
-
-
-def _all_singular_values(matrix: FloatArray) -> FloatArray:
-    """The singular values of an (m, n) matrix, padded with zeros to n, largest first."""
-    sigma = np.linalg.svd(matrix, compute_uv=False) if matrix.size else np.zeros(0)
-    out = np.zeros(matrix.shape[1])
-    out[: sigma.size] = sigma[: matrix.shape[1]]
     return out
 
 

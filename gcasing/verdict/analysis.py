@@ -18,7 +18,8 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.classify import Classification, classify
 from gcasing.errors import DescriptionError, GcasingError
-from gcasing.kinematics.assembly import Assembly, Kinematics, PoseError
+from gcasing.kinematics.assembled import Assembly, PoseError
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.robot import MOTION_FIXES, POSE_COORDINATES, Robot, pose_twists
 from gcasing.screws import reciprocal_products
 from gcasing.verdict.continua import free_motions
@@ -76,7 +77,7 @@ class PoseResult:
         ``"assembled"``, ``"unreachable"`` or ``"invalid"`` (a malformed request).
     message
         Why a pose is unreachable or invalid; for an assembled pose, the working-mode
-        note of its assembly (:attr:`gcasing.kinematics.assembly.Assembly.working_mode`).
+        note of its assembly (:attr:`gcasing.kinematics.assembled.Assembly.working_mode`).
     modes
         Leg name → the working mode the result is in (assembled), or was asked in (not
         assembled); ``None`` for a leg without named modes (docs/robot-format.md,

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.assembled import Assembly
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.robot import JointType
 
 __all__ = ["DEFAULT_CLOSURE_RANK_TOL", "ClosureCheck", "closure_check"]

@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.kinematics.assembly import Assembly, Kinematics
+from gcasing.kinematics.assembled import Assembly
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.robot import JointType
 
 __all__ = ["FINITE_STEP", "FreeMotion", "free_motions"]
