@@ -2,7 +2,9 @@
 
 The format is documented in ``docs/robot-format.md`` and fixed by the JSON
 Schema shipped as ``gcasing/schemas/robot.schema.json``. Files are read by
-:mod:`gcasing.io.inputs` (composed for line numbers, then constructed); every
+:mod:`gcasing.io.inputs` and :mod:`gcasing.io.yaml_reader` (composed for line numbers,
+then constructed) into a :class:`gcasing.model.source._Source`, expanded by
+:mod:`gcasing.model.parametric` (:func:`_read_source`); every
 problem raises a :class:`~gcasing.errors.DescriptionError` subclass whose
 one-line message names the file, the line, the leg/joint and the bad value.
 Nothing is returned until the whole file has been checked.

@@ -2,7 +2,7 @@
 
 :class:`_Source` is what the loader (:mod:`gcasing.model.loader`), the parametric
 expansion (:mod:`gcasing.model.parametric`) and the URDF legs (:mod:`gcasing.model.urdf`)
-read a description through: the data (composed by :mod:`gcasing.io.inputs`), the line
+read a description through: the data (composed by :mod:`gcasing.io.yaml_reader`), the line
 of every node and key, the human name of an element (``leg 'L1', joint 'p1', axis``),
 and its numbers, each checked. The size limits (:data:`MAX_LEGS`, :data:`MAX_BRANCHES`,
 :data:`MAX_CHAIN_JOINTS`, :data:`MAX_JOINTS`) are checked while the YAML is parsed,
