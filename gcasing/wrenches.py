@@ -34,7 +34,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.kinematics.assembly import Assembly, ChainScrews
+from gcasing.kinematics.assembled import Assembly, ChainScrews
 from gcasing.model.robot import POSE_COORDINATES, Robot, pose_twists
 from gcasing.verdict.jacobian import free_coordinate_sigma, matrix_verdict, principal_rows
 from gcasing.verdict.leg_systems import LegLayout, LegRanks, LegStack, leg_pivots, leg_stack

@@ -22,8 +22,11 @@ import pinocchio as pin
 import pytest
 
 from gcasing.model.loader import load, load_text
-from gcasing.model.loops import LoopModel, read_loop_model
-from gcasing.model.topology import find_topology, gca_walk, pose_of, sub_mechanism
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loops import LoopModel
+from gcasing.model.topology import find_topology
+from gcasing.model.topology_task import pose_of, sub_mechanism
+from gcasing.model.topology_walk import gca_walk
 from gcasing.verdict.analysis import Analyzer
 from gcasing.verdict.loopsession import LoopSession
 from gcasing.verdict.loopsing import _counts, loop_verdict

@@ -25,7 +25,8 @@ import numpy as np
 import pytest
 
 from gcasing.errors import DescriptionError
-from gcasing.model.loops import LoopModel, read_loop_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loops import LoopModel
 from gcasing.verdict.loopsession import LoopSession
 from tests import mujoco_oracle as mo
 from tests.test_mjcf import _one_line
@@ -236,7 +237,7 @@ def test_degenerate_inertia_of_small_spheres(tmp_path: Path) -> None:
     lower bound, every body's mass is MuJoCo's own (the bound changes no mass)."""
     import mujoco
 
-    from gcasing.model.mjcf import MIN_INERTIA, compile_mjcf
+    from gcasing.model.mjcf_compile import MIN_INERTIA, compile_mjcf
 
     geoms = "".join(f"<geom mesh='m{k}' density='0.7'/>" for k in range(3))
     xml = (

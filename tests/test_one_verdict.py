@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gcasing.engine.scan import BatchEvaluator
-from gcasing.kinematics.assembly import Assembly
+from gcasing.kinematics.assembled import Assembly
 from gcasing.model.loader import load
 from gcasing.verdict.jacobian import matrix_verdict
 from gcasing.verdict.screw_systems import orthonormal_rows

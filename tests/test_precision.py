@@ -22,7 +22,10 @@ from typer.testing import CliRunner
 
 from gcasing.cli import app
 from gcasing.io.loop_report import session_document, session_header
-from gcasing.model.loops import CLOSURE_TOL, MountingError, mount, read_loop_model, sub_model
+from gcasing.model.loop_actuation import sub_model
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.loops import CLOSURE_TOL
+from gcasing.model.mounting import MountingError, mount
 from gcasing.model.precision import (
     MIN_DIGITS,
     RANK_FACTOR,

@@ -11,8 +11,11 @@ import numpy as np
 import pytest
 
 from gcasing.model.loader import load
-from gcasing.model.loops import mount, read_loop_model
-from gcasing.model.topology import TopologyError, find_topology, gca_walk, pose_of
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.mounting import mount
+from gcasing.model.topology import TopologyError, find_topology
+from gcasing.model.topology_task import pose_of
+from gcasing.model.topology_walk import gca_walk
 from gcasing.verdict.analysis import Analyzer
 from gcasing.verdict.loopsession import LoopSession
 from gcasing.verdict.loopsing import loop_verdict

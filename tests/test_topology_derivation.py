@@ -12,8 +12,10 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.model.loops import mount, read_loop_model
-from gcasing.model.topology import GcaWalk, find_topology
+from gcasing.model.loop_files import read_loop_model
+from gcasing.model.mounting import mount
+from gcasing.model.topology import find_topology
+from gcasing.model.topology_walk import GcaWalk
 from gcasing.verdict.loopsession import LoopSession
 from gcasing.verdict.loopsing import loop_verdict
 
@@ -201,7 +203,8 @@ def test_no_derived_robot_is_one_line_and_the_closure_exit_code() -> None:
 
 def test_a_derivation_error_names_the_file() -> None:
     """Every error of the derivation names the file (it said ``<robot>``)."""
-    from gcasing.model.topology import TopologyError, derive
+    from gcasing.model.topology import TopologyError
+    from gcasing.model.topology_robot import derive
 
     lm = read_loop_model(BRANCHED)
     session = LoopSession.open(lm)
@@ -239,7 +242,7 @@ def test_a_joint_a_coupling_ties_to_a_motor_is_actuated_on_its_leg() -> None:
     (it read ``GCA: SINGULAR actuation``, exit 1, at a regular pose), and the
     sub-mechanism keeps the motor free beside it: its own closure verdict (the
     independent check) is one motion, actuated, as the coupled pair has."""
-    from gcasing.model.topology import sub_mechanism
+    from gcasing.model.topology_task import sub_mechanism
 
     path = "tests/data/menagerie/toddlerbot_2xc/toddlerbot_2xc.xml"
     code, out, _ = _check(path)

@@ -116,9 +116,10 @@ def open_session(
     alone (:func:`gcasing.model.topology.sub_mechanism`, actuated by ``--actuated`` when
     given). The file's warnings go to ``warn``."""
     from gcasing.io.poses import PoseInputError, _values
-    from gcasing.model.loops import read_loop_model
+    from gcasing.model.loop_files import read_loop_model
     from gcasing.model.precision import closure_tolerance as tolerance_of
-    from gcasing.model.topology import find_topology, sub_mechanism
+    from gcasing.model.topology import find_topology
+    from gcasing.model.topology_task import sub_mechanism
     from gcasing.verdict.loopsession import LoopSession
 
     lm = read_loop_model(args.file, args.loops)
@@ -133,7 +134,7 @@ def open_session(
                 f"declares none ({args.file.name} declares "
                 f"{', '.join(lm.actuator_names)}): give --base"
             )
-        from gcasing.model.loops import sub_model
+        from gcasing.model.loop_actuation import sub_model
 
         lm = sub_model(
             lm, lm.joints, lm.loops, [x.strip() for x in actuated.split(",") if x.strip()]

@@ -18,7 +18,8 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.classify import Classification, classify
 from gcasing.errors import GcasingError
-from gcasing.kinematics.assembly import Assembly, Kinematics, PoseError
+from gcasing.kinematics.assembled import Assembly, PoseError
+from gcasing.kinematics.assembly import Kinematics
 from gcasing.model.robot import POSE_COORDINATES, Robot, pose_twists
 from gcasing.verdict.continua import free_motions
 from gcasing.verdict.motion import check_motion

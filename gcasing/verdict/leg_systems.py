@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.kinematics.assembly import ChainScrews
+from gcasing.kinematics.assembled import ChainScrews
 from gcasing.model.robot import Robot, rotations_from_poses
 from gcasing.verdict.lines import (
     CLEAR_RANK,

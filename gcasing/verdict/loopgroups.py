@@ -27,7 +27,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from gcasing.model.topology import GcaPose, GcaWalk, LoopGroup, Topology
+from gcasing.model.topology import Topology
+from gcasing.model.topology_groups import LoopGroup
+from gcasing.model.topology_walk import GcaPose, GcaWalk
 from gcasing.verdict.loopsession import LoopPose, LoopSession
 
 if TYPE_CHECKING:
@@ -284,7 +286,7 @@ def analyse_groups(
     >>> [(g.index, g.count, g.group.base) for g in groups]
     [(1, 2, 'tarsus'), (2, 2, 'tigh')]
     """
-    from gcasing.model.topology import group_model, loop_groups
+    from gcasing.model.topology_groups import group_model, loop_groups
     from gcasing.verdict.loopsing import generic_ranks
 
     lm = session.model
@@ -400,7 +402,7 @@ def check_session(
     >>> check.first.derived.robot.name is not None, len(check.gca), check.groups
     (True, 1, ())
     """
-    from gcasing.model.loops import MountingError
+    from gcasing.model.mounting import MountingError
 
     poses = session.walk(list(requests))
     for pose in poses:

@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.model.loops import LoopModel, MountingError, mount
+from gcasing.model.loops import LoopModel
+from gcasing.model.mounting import MountingError, mount
 from gcasing.model.precision import ClosureTolerance, closure_tolerance, rank_tolerance
 from gcasing.verdict.loop_jacobian import DEFAULT_LOOP_TOL
 from gcasing.verdict.loopsing import GenericRanks, LoopVerdict, generic_ranks, loop_verdict
@@ -95,7 +96,7 @@ def _follow(
     ``q0`` (with ``values`` set)."""
     import dataclasses
 
-    from gcasing.model.loops import distance
+    from gcasing.model.mounting import distance
 
     here = lm.joint_values(q0, list(values))
     scale = {k: 1.0 / lm.length_scale if lm.unit(k) == "m" else 1.0 for k in values}

@@ -43,7 +43,8 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.model.loops import LoopModel, MountingError, mount
+from gcasing.model.loops import LoopModel
+from gcasing.model.mounting import MountingError, mount
 from gcasing.model.precision import (
     ClosureTolerance,
 )
