@@ -106,8 +106,9 @@ def _peak_rss_mb(command: list[str]) -> float:
 
 
 def sweep_rate() -> float:
-    from gcasing.engine.sweep import RobotText, lhs_designs, run_sweep
+    from gcasing.engine.sweep import RobotText, run_sweep
     from gcasing.model.design import Settings, Workspace
+    from gcasing.model.sweep_file import lhs_designs
 
     values = lhs_designs([(0.20, 0.36), (0.06, 0.18)], 25, seed=1)
     designs = [{"a": a, "b": b} for a, b in values.tolist()]

@@ -59,8 +59,9 @@ def main() -> None:
 
     from distributed import Client, LocalCluster
 
-    from gcasing.engine.sweep import RobotText, csv_fields, lhs_designs, run_sweep
+    from gcasing.engine.sweep import RobotText, csv_fields, run_sweep
     from gcasing.model.design import Settings, Workspace
+    from gcasing.model.sweep_file import lhs_designs
 
     values = lhs_designs([(0.20, 0.36), (0.06, 0.18)], args.designs, seed=1)
     designs = [{"a": a, "b": b} for a, b in values.tolist()]

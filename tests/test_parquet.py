@@ -11,7 +11,8 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.io.rows import CsvSection, ParquetSection, RowBlock, ScanRow, column_types
+from gcasing.io.rows import RowBlock, ScanRow, column_types
+from gcasing.io.sections import CsvSection, ParquetSection
 
 ROOT = Path(__file__).resolve().parent.parent
 UPU = str(ROOT / "robots" / "3-upu.yaml")

@@ -15,7 +15,9 @@ from gcasing.cli import app
 from gcasing.engine.scan import BatchEvaluator
 from gcasing.io import report
 from gcasing.io.poses import grid_from_ranges, serpentine
-from gcasing.io.rows import CsvSection, RowBlock, ScanRow, Tally
+from gcasing.io.rows import RowBlock, ScanRow
+from gcasing.io.sections import CsvSection
+from gcasing.io.tally import Tally
 from gcasing.model.loader import load
 from tests.robotfiles import ROBOTS_DIR
 

@@ -133,7 +133,7 @@ def test_ctrl_c_stops_the_workers_and_leaves_nothing(tmp_path: Path) -> None:
 
 def test_ctrl_c_while_the_file_is_written_removes_the_partial_file(tmp_path: Path) -> None:
     """An interrupt while ``--out`` is being written: its temporary file goes too."""
-    from gcasing.io.rows import CsvSection
+    from gcasing.io.sections import CsvSection
 
     def interrupted(self: CsvSection, out: object) -> None:
         assert any(p.name.endswith(".part") for p in tmp_path.iterdir())

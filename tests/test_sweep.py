@@ -29,6 +29,7 @@ from typer.testing import CliRunner
 from gcasing.cli import app
 from gcasing.engine import sweep as sweeping
 from gcasing.errors import DescriptionError
+from gcasing.model import sweep_file as sweep_spec
 from gcasing.model.design import Settings, Workspace
 from gcasing.model.loader import load_text
 from gcasing.model.robot import Robot
@@ -85,33 +86,33 @@ def test_grid_designs_are_the_product_of_linspaces_first_slowest() -> None:
     expected = list(
         itertools.product(*(np.linspace(lo, hi, n).tolist() for lo, hi, n in ranges.values()))
     )
-    assert sweeping.grid_designs(ranges).tolist() == [list(e) for e in expected]
+    assert sweep_spec.grid_designs(ranges).tolist() == [list(e) for e in expected]
 
 
 def test_latin_hypercube_puts_one_design_in_every_stratum_of_every_parameter() -> None:
     bounds = [(0.2, 0.4), (-1.0, 3.0), (5.0, 5.5)]
     for count, seed in ((1, 0), (7, 1), (50, 2)):
-        designs = sweeping.lhs_designs(bounds, count, seed)
+        designs = sweep_spec.lhs_designs(bounds, count, seed)
         assert designs.shape == (count, 3)
         for j, (lo, hi) in enumerate(bounds):
             strata = np.floor((designs[:, j] - lo) / (hi - lo) * count).astype(int)
             assert sorted(strata.tolist()) == list(range(count))
-        np.testing.assert_array_equal(designs, sweeping.lhs_designs(bounds, count, seed))
+        np.testing.assert_array_equal(designs, sweep_spec.lhs_designs(bounds, count, seed))
     assert not np.array_equal(
-        sweeping.lhs_designs(bounds, 50, 2), sweeping.lhs_designs(bounds, 50, 3)
+        sweep_spec.lhs_designs(bounds, 50, 2), sweep_spec.lhs_designs(bounds, 50, 3)
     )
 
 
 def test_random_designs_are_uniform_in_the_box_and_seeded() -> None:
     bounds = [(0.2, 0.4), (-1.0, 3.0)]
-    designs = sweeping.random_designs(bounds, 4000, 5)
+    designs = sweep_spec.random_designs(bounds, 4000, 5)
     low, high = np.array(bounds).T
     assert np.all(designs >= low) and np.all(designs < high)
     # Mean and variance of a uniform law, to 4 standard errors.
     u = (designs - low) / (high - low)
     assert np.all(np.abs(u.mean(axis=0) - 0.5) < 4 * np.sqrt(1 / 12 / 4000))
     np.testing.assert_allclose(u.var(axis=0), 1 / 12, rtol=0.05)
-    np.testing.assert_array_equal(designs, sweeping.random_designs(bounds, 4000, 5))
+    np.testing.assert_array_equal(designs, sweep_spec.random_designs(bounds, 4000, 5))
 
 
 # --- the engine against the closed form -------------------------------------------------
@@ -120,7 +121,7 @@ def test_random_designs_are_uniform_in_the_box_and_seeded() -> None:
 def test_sweep_finds_the_closed_form_constraint_cylinder_boundary() -> None:
     # Generic (a, b) of a Latin hypercube: a design fails exactly when the segment
     # 0 ≤ x ≤ W comes within the margin of the cylinder ρ = 2|a − b|.
-    values = sweeping.lhs_designs([(0.20, 0.36), (0.06, 0.18)], 8, seed=4)
+    values = sweep_spec.lhs_designs([(0.20, 0.36), (0.06, 0.18)], 8, seed=4)
     designs = [{"a": a, "b": b} for a, b in values.tolist()]
     settings = Settings(margin=MARGIN)
     rows = list(sweeping.run_sweep(UpuDesigns(), designs, SEGMENT, settings))
@@ -156,7 +157,7 @@ def test_sweep_finds_the_closed_form_constraint_cylinder_boundary() -> None:
 def test_designs_whose_cylinder_meets_a_pose_count_it_as_a_constraint_singularity() -> None:
     # a = 0.2 … 0.35 with b = 0.15: the cylinder's radius 0.1, 0.2, 0.3 falls on a pose of
     # x = 0, 0.025, …, 0.3 (to rounding); 0.4 misses the segment.
-    spec = sweeping.grid_designs({"a": (0.2, 0.35, 4)})
+    spec = sweep_spec.grid_designs({"a": (0.2, 0.35, 4)})
     designs = [{"a": a} for (a,) in spec.tolist()]
     workspace = Workspace(ranges=["x=0.0:0.3:13"])
     rows = list(sweeping.run_sweep(UpuDesigns(), designs, workspace, Settings()))
@@ -240,7 +241,7 @@ def test_sweep_command_writes_one_row_per_design_and_ranks_the_table(tmp_path: P
     )
     assert err == ""
     rows = list(csv.DictReader(io.StringIO(out.read_text(encoding="utf-8"))))
-    expected = sweeping.lhs_designs([(0.20, 0.36), (0.06, 0.18)], 6, seed=4)
+    expected = sweep_spec.lhs_designs([(0.20, 0.36), (0.06, 0.18)], 6, seed=4)
     assert [(float(r["a"]), float(r["b"])) for r in rows] == [tuple(e) for e in expected]
     assert [int(r["design"]) for r in rows] == list(range(6))
     passed = [r["passed"] == "true" for r in rows]
@@ -370,7 +371,7 @@ def test_bad_sweep_files_are_one_line_errors(
         del data["sample"]
         path.write_text(yaml.safe_dump(data), encoding="utf-8")
     with pytest.raises(DescriptionError, match=message):
-        sweeping.read_sweep(path)
+        sweep_spec.read_sweep(path)
     code, out, err = run("sweep", str(path))
     assert (code, out) == (2, "")
     assert err.startswith(f"gcasing: {path}") and err.count("\n") == 1, err

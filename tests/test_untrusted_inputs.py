@@ -20,12 +20,12 @@ from typer.testing import CliRunner
 
 from gcasing import schemas
 from gcasing.cli import app
-from gcasing.engine.sweep import read_sweep
 from gcasing.errors import DescriptionError, InvalidValueError, RefusedPathError
 from gcasing.io import inputs
 from gcasing.model.design import read_design
 from gcasing.model.loader import load_text
 from gcasing.model.mechanism import read_mechanism
+from gcasing.model.sweep_file import read_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 UPU = ROOT / "tests" / "data" / "explicit" / "3-upu.yaml"  # no parameters: scaled below

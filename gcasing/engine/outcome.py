@@ -38,7 +38,7 @@ class Outcome:
         keep_failing: int | None,
         plot_measure: str | None = None,
     ) -> None:
-        from gcasing.io.rows import Tally
+        from gcasing.io.tally import Tally
 
         self.robot = robot
         self.tally = Tally(measure, margin, keep=keep_failing)
@@ -105,7 +105,7 @@ def scan_into(
     ``csv_dirs`` and a Parquet section in ``parquet_dir``."""
     from gcasing.engine.scan import BatchEvaluator
     from gcasing.io.poses import Grid, PoseInputError
-    from gcasing.io.rows import CsvSection, ParquetSection
+    from gcasing.io.sections import CsvSection, ParquetSection
 
     robot = outcome.robot
     total = items.size if isinstance(items, Grid) else None  # a stream: not known

@@ -21,7 +21,8 @@ from gcasing.text import json_text
 if TYPE_CHECKING:
     import numpy as np
 
-    from gcasing.engine.sweep import DesignRow, RobotText, Sweep
+    from gcasing.engine.sweep import DesignRow, RobotText
+    from gcasing.model.sweep_file import Sweep
 
 JSON_DESIGNS = 10**5  # designs of a sweep's JSON output (the document is made in memory)
 
@@ -64,13 +65,14 @@ def plan_sweep(
     from gcasing.engine.loopfile import is_loop_file
     from gcasing.engine.runs import check_out, check_plot_file
     from gcasing.io.poses import Grid, PoseInputError
+    from gcasing.model import sweep_file
 
     address = cluster or None  # GCASING_CLUSTER set but empty: local
     if address is not None:
         from gcasing.engine.cluster import parse_address
 
         parse_address(address)  # a malformed address before any work
-    spec = sweeping.read_sweep(design)
+    spec = sweep_file.read_sweep(design)
     if is_loop_file(spec.robot):
         raise PoseInputError(
             f"{design}: robot {spec.robot}: a sweep reads robot description files "

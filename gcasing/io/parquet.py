@@ -1,7 +1,7 @@
 """Typed rows as a Parquet file, written a row group at a time (pyarrow, imported here).
 
 One writer for every scan that writes Parquet: the rows of a robot file
-(:class:`gcasing.io.rows.ParquetSection`, from the columns of its row blocks) and the rows
+(:class:`gcasing.io.sections.ParquetSection`, from the columns of its row blocks) and the rows
 of closed-loop files (:func:`gcasing.io.loop_report.typed_fields`, one file a section). The
 columns are ``(name, kind)`` pairs, the kinds of the CSV fields they hold: ``float``
 (float64), ``int`` (int64) and ``text`` (string); an empty CSV field is a null.

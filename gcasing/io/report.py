@@ -102,7 +102,7 @@ def _task_text(result: Row) -> str:
 
 def summary(results: Sequence[Row], measure: str) -> dict[str, Any]:
     """Counts by kind and the pose of smallest margin."""
-    from gcasing.io.rows import Tally
+    from gcasing.io.tally import Tally
 
     return Tally(measure, 0.0).add_rows(results, ()).summary()
 

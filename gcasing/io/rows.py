@@ -1,42 +1,34 @@
-"""Scan results as columns: blocks of rows, their tally, and their CSV text.
+"""Scan results as columns: rows, blocks of rows, and their CSV columns.
 
 A scan of 10^7 poses cannot keep a Python object a pose. The batched path
 (:mod:`gcasing.engine.scan`) hands out :class:`RowBlock` objects instead: consecutive
 rows in grid order, the regular ones as numpy columns and the few others (a
 singular pose, an unreachable one) as :class:`ScanRow` objects. Consumers
-reduce each block as it comes — :class:`Tally` keeps the summary, the exit code
-and the failing rows; :class:`CsvSection` writes the rows to a file — so memory
-stays flat however many poses are asked for.
+reduce each block as it comes — :class:`gcasing.io.tally.Tally` keeps the summary,
+the exit code and the failing rows; :class:`gcasing.io.sections.CsvSection` writes the
+rows to a file — so memory stays flat however many poses are asked for.
 """
 
 from __future__ import annotations
 
-import csv
 import math
-import os
-from collections import Counter
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.io import outputs
 from gcasing.text import shown
 from gcasing.verdict.analysis import PoseResult, margin_measure, modes_text, passes_margin
 
 __all__ = [
     "CSV_FIXED",
     "PLOT_MEASURES",
-    "CsvSection",
-    "ParquetSection",
     "PlotData",
     "RowBlock",
     "ScanRow",
-    "Tally",
     "column_types",
     "csv_header",
 ]
@@ -467,315 +459,3 @@ def column_types(task_names: Sequence[str], names: Sequence[str]) -> list[tuple[
         (name, "text" if k >= width and name in TEXT_COLUMNS else "float")
         for k, name in enumerate(csv_header(task_names, names))
     ]
-
-
-class Tally:
-    """Counts, smallest margin and failing rows of a scan, block by block.
-
-    ``keep`` caps how many failing rows are kept (``None``: all of them).
-    """
-
-    def __init__(self, measure: str, margin: float, keep: int | None = None) -> None:
-        self.measure = measure
-        self.margin = margin
-        self.keep = keep
-        self.poses = 0
-        self.kinds: Counter[str] = Counter()
-        self.failing = 0
-        self.failing_rows: list[Any] = []
-        self._smallest: tuple[float, Any] | None = None
-        self.mode_changes = 0
-        """Assembled rows in other working modes than the ones asked for."""
-        self.line: int | None = None
-        """The length of a grid's last axis of more than one value: rows ``i`` and
-        ``i + 1`` of one such line are neighbours (set by a grid scan; ``None``: no
-        neighbours, no crossings counted)."""
-        self.crossings = 0
-        """Neighbouring rows along a grid's last axis whose det has opposite signs: a
-        singular set crossed between them."""
-        self.assembly_changes = 0
-        """Neighbouring rows (as for ``crossings``) in the reference and the other
-        assembly mode: an actuation singularity crossed between them."""
-        self.crossed: list[tuple[dict[str, float], dict[str, float]]] = []
-        self._last: tuple[int, float, int, dict[str, float]] | None = None  # the row before
-
-    def add(self, block: RowBlock) -> None:
-        """Count the rows of ``block``."""
-        self.poses += len(block)
-        regular = int(np.count_nonzero(block.regular))
-        if regular:
-            self.kinds["none"] += regular
-        self.kinds.update(r.kind for r in block.others.values())
-        self.mode_changes += sum(
-            1
-            for r in block.others.values()
-            if r.status == "assembled"
-            and any(
-                r.modes.get(leg) != m
-                for leg, m in (getattr(r, "asked_modes", None) or block.modes).items()
-                if m is not None
-            )
-        )
-        if self.line is not None:
-            self._cross(block)
-        values = block.measures(self.measure)
-        finite = np.isfinite(values)
-        if np.any(finite):
-            i = int(np.argmin(np.where(finite, values, np.inf)))
-            if self._smallest is None or values[i] < self._smallest[0]:
-                self._smallest = (float(values[i]), block.row(i))
-        ok = block.passes(self.measure, self.margin, values)
-        bad = np.flatnonzero(~ok)
-        self.failing += len(bad)
-        room = len(bad) if self.keep is None else max(0, self.keep - len(self.failing_rows))
-        self.failing_rows += [block.row(int(i)) for i in bad[:room]]
-
-    def _cross(self, block: RowBlock) -> None:
-        """Count the neighbouring pairs of ``block`` (and of its first row with the row
-        before it) across which det or the assembly mode changes sign."""
-        assert self.line is not None
-        n = len(block)
-        if not n:
-            return
-        det, aspect = block.dets(), block.aspects()
-        index = block.start + np.arange(n)
-        last = self._last
-        joined = last is not None and last[0] == block.start - 1
-        if joined:
-            assert last is not None
-            det, aspect = np.r_[last[1], det], np.r_[np.int8(last[2]), aspect]
-            index = np.r_[last[0], index]
-        neighbours = index[1:] % self.line != 0
-        crossing = neighbours & (det[:-1] * det[1:] < 0)  # NaN compares false
-        self.crossings += int(np.count_nonzero(crossing))
-        self.assembly_changes += int(
-            np.count_nonzero(neighbours & (aspect[:-1].astype(int) * aspect[1:] == -1))
-        )
-        for k in np.flatnonzero(crossing)[: max(0, 10 - len(self.crossed))].tolist():
-            i = k + 1 - int(joined)  # the later pose's row in the block
-            before = last[3] if i == 0 and last is not None else block.row(i - 1).task
-            self.crossed.append((dict(before), dict(block.row(i).task)))
-        self._last = (int(index[-1]), float(det[-1]), int(aspect[-1]), block.row(n - 1).task)
-
-    def add_rows(self, rows: Iterable[Any], task_names: Sequence[str]) -> Tally:
-        """Count row objects; returns the tally."""
-        self.add(RowBlock.from_rows(list(rows), task_names))
-        return self
-
-    @property
-    def passed(self) -> bool:
-        """True when every row passes."""
-        return self.failing == 0
-
-    def summary(self) -> dict[str, Any]:
-        """Counts by kind and the pose of smallest margin (``docs/cli.md``)."""
-        kinds = self.kinds
-        smallest = None
-        if self._smallest is not None:
-            value, row = self._smallest
-            smallest = {"task": row.task, "value": value, "kind": row.kind}
-        return {
-            "poses": self.poses,
-            "by_kind": dict(sorted(kinds.items())),
-            "singular": sum(
-                n for k, n in kinds.items() if k in ("actuation", "constraint", "leg")
-            ),
-            "unreachable": kinds.get("unreachable", 0),
-            "invalid": kinds.get("invalid", 0),
-            "measure": self.measure,
-            "smallest_margin": smallest,
-            "mode_changes": self.mode_changes,
-            **(
-                {
-                    "crossings": self.crossings,
-                    "assembly_changes": self.assembly_changes,
-                    "crossed": [{"from": a, "to": b} for a, b in self.crossed],
-                }
-                if self.line is not None
-                else {}
-            ),
-        }
-
-
-class CsvSection:
-    """One robot's CSV rows, written block by block to a temporary file.
-
-    The header needs every condition name, which the batch knows (``names``) but a
-    row evaluated per pose may add to. Lines go out with ``names``
-    (:func:`gcasing.io.csvtext.csv_lines` of :meth:`RowBlock.columns`); rows that have
-    others are kept, and :meth:`write_to` then reads the lines back typed and writes them
-    with the full set, the new columns given as the Parquet rows' are (:func:`_widened`).
-    """
-
-    def __init__(self, task_names: Sequence[str], names: Iterable[str], directory: Path) -> None:
-        self.task_names = tuple(task_names)
-        self.names = sorted(set(names))
-        self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
-        self._rows = 0
-        fd, self.path = outputs.temporary(directory, ".csv.part")
-        self._file: IO[bytes] = os.fdopen(fd, "wb")
-
-    def add(self, block: RowBlock) -> None:
-        """Write the lines of ``block``."""
-        from gcasing.io.csvtext import csv_lines
-
-        for i, r in block.others.items():
-            if not set(r.conditions()) <= set(self.names):
-                self._extra[self._rows + i] = r
-        if len(block):
-            self._file.write(csv_lines(block.columns(self.names)))
-        self._rows += len(block)
-
-    def write_to(self, out: IO[str]) -> None:
-        """Write the header and every line to ``out``, and remove the temporary file."""
-        self._file.close()
-        names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
-        csv.writer(out, lineterminator="\n").writerow(csv_header(self.task_names, names))
-        if names == self.names:
-            with open(self.path, encoding="utf-8", newline="") as body:
-                for chunk in iter(lambda: body.read(1 << 20), ""):
-                    out.write(chunk)
-        elif self._rows:
-            self._widen_to(out, names)
-        self.discard()
-
-    def _widen_to(self, out: IO[str], names: list[str]) -> None:
-        import pyarrow.csv as pcsv
-
-        from gcasing.io.csvtext import csv_lines
-
-        header = csv_header(self.task_names, self.names)
-        types = dict(zip(header, parquet_schema(self.task_names, self.names).types, strict=True))
-        reader = pcsv.open_csv(
-            self.path,
-            read_options=pcsv.ReadOptions(column_names=header),
-            parse_options=pcsv.ParseOptions(newlines_in_values=True),
-            convert_options=pcsv.ConvertOptions(column_types=types, strings_can_be_null=True),
-        )
-        schema, start = parquet_schema(self.task_names, names), 0
-        for batch in reader:
-            wide = _widened(batch, start, self.names, names, self._extra, schema)
-            out.write(csv_lines(wide.columns).decode("utf-8"))
-            start += batch.num_rows
-
-    def discard(self) -> None:
-        """Remove the temporary file (after an error, or once written)."""
-        if not self._file.closed:
-            self._file.close()
-        outputs.discard(self.path)
-
-
-class ParquetSection:
-    """One robot's rows as a Parquet file, written block by block to a temporary file
-    (:class:`gcasing.io.parquet.ParquetRows`, the one Parquet writer).
-
-    The columns and their order are the CSV's (:func:`column_types`): floats as
-    float64, text as strings, an empty CSV field a null. As for :class:`CsvSection`,
-    a row evaluated per pose may have conditions beyond ``names``: its row is kept, and
-    :meth:`write_to` then adds their columns (null in the other rows). Blocks are
-    gathered into row groups of about ``group_rows`` rows, so memory stays flat.
-    """
-
-    def __init__(
-        self,
-        task_names: Sequence[str],
-        names: Iterable[str],
-        directory: Path,
-        group_rows: int = 1 << 17,
-    ) -> None:
-        from gcasing.io.parquet import ParquetRows
-
-        self.task_names = tuple(task_names)
-        self.names = sorted(set(names))
-        self.group_rows = group_rows
-        self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
-        self._rows = ParquetRows(column_types(self.task_names, self.names), directory, group_rows)
-        self.path = self._rows.path
-
-    def add(self, block: RowBlock) -> None:
-        """Write the rows of ``block`` (once a row group's worth is gathered)."""
-        for i, r in block.others.items():
-            if not set(r.conditions()) <= set(self.names):
-                self._extra[self._rows.rows + i] = r
-        if not len(block):
-            return
-        self._rows.add(block.columns(self.names))
-
-    def finish(self) -> Path:
-        """The whole file, finished: a temporary file in the section's folder
-        (:func:`gcasing.io.outputs.temporary`), for the caller to rename into place
-        (:func:`gcasing.io.outputs.commit`); the section's other temporary file is removed."""
-        import pyarrow.parquet as pq
-
-        self._rows.close()
-        names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
-        if names == self.names:
-            return self.path
-        # Conditions beyond the batch's: the new columns are added, null but in the
-        # rows that have them, a row group at a time.
-        schema = parquet_schema(self.task_names, names)
-        fd, wider = outputs.temporary(self.path.parent, ".parquet.part")
-        try:
-            with os.fdopen(fd, "wb") as f, pq.ParquetWriter(f, schema) as writer:
-                start = 0
-                for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
-                    writer.write_batch(
-                        _widened(batch, start, self.names, names, self._extra, schema)
-                    )
-                    start += batch.num_rows
-        except BaseException:
-            outputs.discard(wider)
-            raise
-        finally:
-            self.discard()
-        return wider
-
-    def discard(self) -> None:
-        """Remove the temporary file (after an error, or once written)."""
-        self._rows.discard()
-
-
-def parquet_schema(task_names: Sequence[str], names: Sequence[str]) -> Any:
-    """The Parquet schema of :func:`column_types`: float64 and string columns."""
-    from gcasing.io.parquet import schema
-
-    return schema(column_types(task_names, names))
-
-
-def _widened(
-    batch: Any,
-    start: int,
-    names: Sequence[str],
-    wider: Sequence[str],
-    extra: Mapping[int, Any],
-    schema: Any,
-) -> Any:
-    """A record batch of rows from row ``start`` with the condition columns ``wider``
-    instead of ``names``: a new column is null but in the rows of ``extra`` (row number
-    → row) that have its condition."""
-    import pyarrow as pa
-
-    n = batch.num_rows
-    rows = [(i - start, r) for i, r in extra.items() if start <= i < start + n]
-    columns = {}
-    for part, suffix in ((0, ""), (1, "_unit")):
-        for name in wider:
-            if name in names:
-                continue
-            column = np.full(n, np.nan)
-            for i, r in rows:
-                conditions = r.conditions()
-                if name in conditions:
-                    column[i] = conditions[name][part]
-            columns[name + suffix] = _arrow(np.where(np.isfinite(column), column, np.nan))
-    arrays = [columns[f.name] if f.name in columns else batch.column(f.name) for f in schema]
-    return pa.RecordBatch.from_arrays(arrays, schema=schema)
-
-
-def _arrow(column: npt.NDArray[Any]) -> Any:
-    """A column of :meth:`RowBlock.columns` as an Arrow array (NaN and ``None`` null)."""
-    import pyarrow as pa
-
-    if column.dtype == object:
-        return pa.array(column, type=pa.string())
-    return pa.array(column, type=pa.float64(), mask=np.isnan(column))

@@ -1,0 +1,208 @@
+"""A scan's rows as files: one robot's CSV or Parquet section, block by block.
+
+:class:`CsvSection` writes the CSV lines of each :class:`gcasing.io.rows.RowBlock` to a
+temporary file as it comes (:func:`gcasing.io.csvtext.csv_lines`); :class:`ParquetSection`
+writes the same typed columns as Parquet row groups (:mod:`gcasing.io.parquet`). Rows a
+per-pose evaluation gave conditions the batch did not know get their columns at the end
+(:func:`_widened`), the same way for both.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from gcasing.io import outputs
+from gcasing.io.rows import RowBlock, column_types, csv_header
+
+__all__ = ["CsvSection", "ParquetSection", "parquet_schema"]
+
+
+class CsvSection:
+    """One robot's CSV rows, written block by block to a temporary file.
+
+    The header needs every condition name, which the batch knows (``names``) but a
+    row evaluated per pose may add to. Lines go out with ``names``
+    (:func:`gcasing.io.csvtext.csv_lines` of :meth:`RowBlock.columns`); rows that have
+    others are kept, and :meth:`write_to` then reads the lines back typed and writes them
+    with the full set, the new columns given as the Parquet rows' are (:func:`_widened`).
+    """
+
+    def __init__(self, task_names: Sequence[str], names: Iterable[str], directory: Path) -> None:
+        self.task_names = tuple(task_names)
+        self.names = sorted(set(names))
+        self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
+        self._rows = 0
+        fd, self.path = outputs.temporary(directory, ".csv.part")
+        self._file: IO[bytes] = os.fdopen(fd, "wb")
+
+    def add(self, block: RowBlock) -> None:
+        """Write the lines of ``block``."""
+        from gcasing.io.csvtext import csv_lines
+
+        for i, r in block.others.items():
+            if not set(r.conditions()) <= set(self.names):
+                self._extra[self._rows + i] = r
+        if len(block):
+            self._file.write(csv_lines(block.columns(self.names)))
+        self._rows += len(block)
+
+    def write_to(self, out: IO[str]) -> None:
+        """Write the header and every line to ``out``, and remove the temporary file."""
+        self._file.close()
+        names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
+        csv.writer(out, lineterminator="\n").writerow(csv_header(self.task_names, names))
+        if names == self.names:
+            with open(self.path, encoding="utf-8", newline="") as body:
+                for chunk in iter(lambda: body.read(1 << 20), ""):
+                    out.write(chunk)
+        elif self._rows:
+            self._widen_to(out, names)
+        self.discard()
+
+    def _widen_to(self, out: IO[str], names: list[str]) -> None:
+        import pyarrow.csv as pcsv
+
+        from gcasing.io.csvtext import csv_lines
+
+        header = csv_header(self.task_names, self.names)
+        types = dict(zip(header, parquet_schema(self.task_names, self.names).types, strict=True))
+        reader = pcsv.open_csv(
+            self.path,
+            read_options=pcsv.ReadOptions(column_names=header),
+            parse_options=pcsv.ParseOptions(newlines_in_values=True),
+            convert_options=pcsv.ConvertOptions(column_types=types, strings_can_be_null=True),
+        )
+        schema, start = parquet_schema(self.task_names, names), 0
+        for batch in reader:
+            wide = _widened(batch, start, self.names, names, self._extra, schema)
+            out.write(csv_lines(wide.columns).decode("utf-8"))
+            start += batch.num_rows
+
+    def discard(self) -> None:
+        """Remove the temporary file (after an error, or once written)."""
+        if not self._file.closed:
+            self._file.close()
+        outputs.discard(self.path)
+
+
+class ParquetSection:
+    """One robot's rows as a Parquet file, written block by block to a temporary file
+    (:class:`gcasing.io.parquet.ParquetRows`, the one Parquet writer).
+
+    The columns and their order are the CSV's (:func:`column_types`): floats as
+    float64, text as strings, an empty CSV field a null. As for :class:`CsvSection`,
+    a row evaluated per pose may have conditions beyond ``names``: its row is kept, and
+    :meth:`write_to` then adds their columns (null in the other rows). Blocks are
+    gathered into row groups of about ``group_rows`` rows, so memory stays flat.
+    """
+
+    def __init__(
+        self,
+        task_names: Sequence[str],
+        names: Iterable[str],
+        directory: Path,
+        group_rows: int = 1 << 17,
+    ) -> None:
+        from gcasing.io.parquet import ParquetRows
+
+        self.task_names = tuple(task_names)
+        self.names = sorted(set(names))
+        self.group_rows = group_rows
+        self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
+        self._rows = ParquetRows(column_types(self.task_names, self.names), directory, group_rows)
+        self.path = self._rows.path
+
+    def add(self, block: RowBlock) -> None:
+        """Write the rows of ``block`` (once a row group's worth is gathered)."""
+        for i, r in block.others.items():
+            if not set(r.conditions()) <= set(self.names):
+                self._extra[self._rows.rows + i] = r
+        if not len(block):
+            return
+        self._rows.add(block.columns(self.names))
+
+    def finish(self) -> Path:
+        """The whole file, finished: a temporary file in the section's folder
+        (:func:`gcasing.io.outputs.temporary`), for the caller to rename into place
+        (:func:`gcasing.io.outputs.commit`); the section's other temporary file is removed."""
+        import pyarrow.parquet as pq
+
+        self._rows.close()
+        names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
+        if names == self.names:
+            return self.path
+        # Conditions beyond the batch's: the new columns are added, null but in the
+        # rows that have them, a row group at a time.
+        schema = parquet_schema(self.task_names, names)
+        fd, wider = outputs.temporary(self.path.parent, ".parquet.part")
+        try:
+            with os.fdopen(fd, "wb") as f, pq.ParquetWriter(f, schema) as writer:
+                start = 0
+                for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
+                    writer.write_batch(
+                        _widened(batch, start, self.names, names, self._extra, schema)
+                    )
+                    start += batch.num_rows
+        except BaseException:
+            outputs.discard(wider)
+            raise
+        finally:
+            self.discard()
+        return wider
+
+    def discard(self) -> None:
+        """Remove the temporary file (after an error, or once written)."""
+        self._rows.discard()
+
+
+def parquet_schema(task_names: Sequence[str], names: Sequence[str]) -> Any:
+    """The Parquet schema of :func:`column_types`: float64 and string columns."""
+    from gcasing.io.parquet import schema
+
+    return schema(column_types(task_names, names))
+
+
+def _widened(
+    batch: Any,
+    start: int,
+    names: Sequence[str],
+    wider: Sequence[str],
+    extra: Mapping[int, Any],
+    schema: Any,
+) -> Any:
+    """A record batch of rows from row ``start`` with the condition columns ``wider``
+    instead of ``names``: a new column is null but in the rows of ``extra`` (row number
+    → row) that have its condition."""
+    import pyarrow as pa
+
+    n = batch.num_rows
+    rows = [(i - start, r) for i, r in extra.items() if start <= i < start + n]
+    columns = {}
+    for part, suffix in ((0, ""), (1, "_unit")):
+        for name in wider:
+            if name in names:
+                continue
+            column = np.full(n, np.nan)
+            for i, r in rows:
+                conditions = r.conditions()
+                if name in conditions:
+                    column[i] = conditions[name][part]
+            columns[name + suffix] = _arrow(np.where(np.isfinite(column), column, np.nan))
+    arrays = [columns[f.name] if f.name in columns else batch.column(f.name) for f in schema]
+    return pa.RecordBatch.from_arrays(arrays, schema=schema)
+
+
+def _arrow(column: npt.NDArray[Any]) -> Any:
+    """A column of :meth:`RowBlock.columns` as an Arrow array (NaN and ``None`` null)."""
+    import pyarrow as pa
+
+    if column.dtype == object:
+        return pa.array(column, type=pa.string())
+    return pa.array(column, type=pa.float64(), mask=np.isnan(column))
