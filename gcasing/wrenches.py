@@ -64,7 +64,7 @@ DEFAULT_SINGULAR_TOL = 1e-9
 
 SIGMA_SENSITIVITY = 10.0
 """The accuracy of a verdict's σ-ratio (and of every rank decision) is this times the
-accuracy of its assembly (:attr:`gcasing.kinematics.assembly.Assembly.accuracy`): the rows are
+accuracy of its assembly (:attr:`gcasing.kinematics.assembled.Assembly.accuracy`): the rows are
 unit lines and couples whose directions and moments move by about the error of the
 joint values and platform pose (radians, lengths over the length scale); the factor
 leaves a margin of ten over what the reference robots show."""

@@ -1,5 +1,5 @@
 """Independent loop groups analysed alone (issue #22, item 7): loops that share no
-moving joint form separate groups (gcasing.model.topology.loop_groups), each with its
+moving joint form separate groups (gcasing.model.topology_groups.loop_groups), each with its
 closure verdict and, where it has a platform, its derived robot's GCA result; checked
 against the named sub-mechanism (--base/--platform), a mobility count over the tree,
 and a closed-form singular set (tests/data/synthetic-loops/README.md)."""

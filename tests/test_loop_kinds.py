@@ -14,8 +14,7 @@ import pytest
 from typer.testing import CliRunner
 
 from gcasing.cli import app
-from gcasing.io import report
-from gcasing.verdict import loopsing
+from gcasing.io import loop_report, plots
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "docs" / "examples" / "5bar_linkage"
@@ -63,13 +62,13 @@ def test_every_closed_loop_kind_writes_parquet_and_a_map(
 ) -> None:
     path = _file(kind, tmp_path)
     seen: dict[str, Any] = {}
-    draw = report.singularity_map
+    draw = plots.singularity_map
 
     def keep(mechanism: str, grid: Any, data: Any, units: Any) -> Any:
         seen.update(grid=grid, data=data)
         return draw(mechanism, grid, data, units)
 
-    monkeypatch.setattr(report, "singularity_map", keep)
+    monkeypatch.setattr(plots, "singularity_map", keep)
     runner = CliRunner()
     rows_csv, rows_parquet, plot = (tmp_path / n for n in ("rows.csv", "rows.parquet", "m.png"))
     codes = []
@@ -83,8 +82,8 @@ def test_every_closed_loop_kind_writes_parquet_and_a_map(
     assert codes[0] == codes[1]
     with rows_csv.open(newline="", encoding="utf-8") as f:
         header, *rows = list(csv.reader(f))
-    assert header == ["mot1", "mot2", *loopsing.CSV_COLUMNS] and len(rows) == 12
-    kinds = ["float", "float", *(loopsing.CSV_KINDS[n] for n in loopsing.CSV_COLUMNS)]
+    assert header == ["mot1", "mot2", *loop_report.CSV_COLUMNS] and len(rows) == 12
+    kinds = ["float", "float", *(loop_report.CSV_KINDS[n] for n in loop_report.CSV_COLUMNS)]
     table = pq.read_table(rows_parquet)
     assert table.column_names == header
     expected = [
@@ -92,7 +91,7 @@ def test_every_closed_loop_kind_writes_parquet_and_a_map(
     ]
     assert table.to_pylist() == expected
     assert {r["status"] for r in expected} == {"closed"}  # every pose mounted
-    # The map (RowBlock.plot_data of loopsing.map_row, not the CSV text): its grid, and
+    # The map (RowBlock.plot_data of loop_report.map_row, not the CSV text): its grid, and
     # the closure verdict's measure and kind at each pose, in the rows' order.
     assert plot.read_bytes()[:8] == PNG
     grid, data = seen["grid"], seen["data"]

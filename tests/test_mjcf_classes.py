@@ -189,9 +189,13 @@ def test_hostile_includes_are_one_line(tmp_path: Path) -> None:
     (inside / "c12.xml").write_text("<mujoco/>")
     main.write_text("<mujoco><include file='c0.xml'/><worldbody/></mujoco>")
     assert "nested deeper than 8" in _one_line("check", main)
-    many = "".join("<include file='c12.xml'/>" for _ in range(gcasing.model.mjcf.MAX_INCLUDES + 1))
+    many = "".join(
+        "<include file='c12.xml'/>" for _ in range(gcasing.model.mjcf_compile.MAX_INCLUDES + 1)
+    )
     main.write_text(f"<mujoco>{many}<worldbody/></mujoco>")
-    assert f"more than {gcasing.model.mjcf.MAX_INCLUDES} includes" in _one_line("check", main)
+    assert f"more than {gcasing.model.mjcf_compile.MAX_INCLUDES} includes" in _one_line(
+        "check", main
+    )
 
 
 def test_expanded_document_is_bounded(tmp_path: Path) -> None:

@@ -218,7 +218,7 @@ def test_a_later_pose_without_a_derived_robot_does_not_fail(monkeypatch) -> None
     (its legs would meet differently there), that pose's GCA line says so and the
     exit code stays the closure verdict's (forced here: derive fails after its first
     call)."""
-    import gcasing.model.topology as topology
+    import gcasing.model.topology_walk as topology
 
     real = topology.derive
     calls = []
@@ -277,7 +277,8 @@ def test_derived_descriptions_are_valid_robot_files(path: str) -> None:
     file it is the same robot."""
     import jsonschema
 
-    from gcasing.model.loader import load_text, schema
+    from gcasing.model.loader import load_text
+    from gcasing.model.source import schema
 
     lm = read_loop_model(path)
     session = LoopSession.open(lm)

@@ -113,7 +113,7 @@ def open_session(
     configuration (``--configuration``) to ``--closure-tolerance`` (default: the file's
     printed precision, :mod:`gcasing.model.precision`), with its generic ranks; with
     ``--base`` or ``--platform`` named, the sub-mechanism of that base and platform
-    alone (:func:`gcasing.model.topology.sub_mechanism`, actuated by ``--actuated`` when
+    alone (:func:`gcasing.model.topology_task.sub_mechanism`, actuated by ``--actuated`` when
     given). The file's warnings go to ``warn``."""
     from gcasing.io.poses import PoseInputError, _values
     from gcasing.model.loop_files import read_loop_model

@@ -2,7 +2,7 @@
 
 :class:`BatchEvaluator` runs the pipeline of :func:`gcasing.wrenches.evaluate` on
 stacks of poses with the very functions the per-pose path runs on stacks of one
-(a leg by :func:`gcasing.wrenches.leg_stack`; :mod:`gcasing.wrenches`'
+(a leg by :func:`gcasing.verdict.leg_systems.leg_stack`; :mod:`gcasing.wrenches`'
 ``principal_rows``, ``governing_lines``, ``matrix_verdict``; :mod:`gcasing.classify`'s
 class conditions), in the same order, so on the same joint screws its numbers are
 the per-pose ones (docs/conventions.md, "One verdict, on stacks"). What is its own

@@ -6,7 +6,7 @@ serial chains between a base and a platform) needs the mechanism as a base, a
 platform and legs. The rules (``docs/closed-loops.md``, "Topology"):
 
 - the *side body* of a loop end is the body carrying its frame, less the cut bodies
-  and virtual links above it (:func:`gcasing.verdict.loopsing.cut_joints`): the body that
+  and virtual links above it (:func:`gcasing.verdict.loop_jacobian.cut_joints`): the body that
   cut is idly attached to;
 - the *platform* is a body that is a side body of every loop (the first loop's side
   ``a`` when both qualify) and no input link (one that the actuators alone place: a

@@ -67,7 +67,7 @@ class PoseResult:
         ``"assembled"``, ``"unreachable"`` or ``"invalid"`` (a malformed request).
     message
         Why a pose is unreachable or invalid; for an assembled pose, the working-mode
-        note of its assembly (:attr:`gcasing.kinematics.assembly.Assembly.working_mode`).
+        note of its assembly (:attr:`gcasing.kinematics.assembled.Assembly.working_mode`).
     modes
         Leg name → the working mode the result is in (assembled), or was asked in (not
         assembled); ``None`` for a leg without named modes (docs/robot-format.md,

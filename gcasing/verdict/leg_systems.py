@@ -159,7 +159,7 @@ def leg_system(
 @dataclass(frozen=True)
 class LegLayout:
     """Where a leg's joints sit in the screw rows of its chains (a chain's rows are its
-    joints' screws in order, :meth:`gcasing.kinematics.assembly.ChainScrews.stacked`)."""
+    joints' screws in order, :meth:`gcasing.kinematics.assembled.ChainScrews.stacked`)."""
 
     passive: tuple[tuple[int, ...], ...]  # per chain, the rows of its passive joints
     acting: tuple[tuple[tuple[int, ...], ...], ...]  # per chain, each actuated joint's rows

@@ -3,7 +3,7 @@
 A closed-loop file has a closure-Jacobian verdict at every closed configuration
 (:mod:`gcasing.verdict.loopsing`); it has a Grassmann–Cayley result too where a base, a
 platform and legs are found (:func:`gcasing.model.topology.find_topology`) and a robot is
-derived from them with actuated joints (:class:`gcasing.model.topology.GcaWalk`). Where
+derived from them with actuated joints (:class:`gcasing.model.topology_walk.GcaWalk`). Where
 none is, this module says why in one line (a *note*), and the closure verdict stands
 alone (``docs/closed-loops.md``, "Topology").
 
@@ -11,10 +11,10 @@ alone (``docs/closed-loops.md``, "Topology").
 mounted one after the other, the closure verdict at each, the derived robot's result
 at each, and the loop groups alone.
 
-A file whose loops fall into independent groups (:func:`gcasing.model.topology.loop_groups`:
+A file whose loops fall into independent groups (:func:`gcasing.model.topology_groups.loop_groups`:
 the two ankles of a biped, the two fingers of a hand) has each group analysed alone
 too (:func:`analyse_groups`): the group's own mechanism
-(:func:`gcasing.model.topology.group_model`, its base the lowest body above its loops), its
+(:func:`gcasing.model.topology_groups.group_model`, its base the lowest body above its loops), its
 closure verdict at each configuration of the whole file's poses, and its derived
 robot's Grassmann–Cayley result where it has one (issue #22, item 7).
 
@@ -90,7 +90,7 @@ def topology_or_note(
     --------
     >>> from pathlib import Path
     >>> import gcasing
-    >>> from gcasing.model.loops import read_loop_model
+    >>> from gcasing.model.loop_files import read_loop_model
     >>> data = Path(gcasing.__file__).parents[1] / "tests" / "data"
     >>> lm = read_loop_model(data / "example-parallel-robots" / "5bar_linkage" / "robot.urdf")
     >>> topo, note = topology_or_note(lm)
@@ -124,7 +124,7 @@ def gca_walker(
     """The Grassmann–Cayley walk of ``topo``, or None and the one line saying why.
 
     The walk's robot is derived at the session's mounted configuration
-    (``session.start.q``, :class:`gcasing.model.topology.GcaWalk`); where no robot can be
+    (``session.start.q``, :class:`gcasing.model.topology_walk.GcaWalk`); where no robot can be
     derived (no ``topo``, no actuated joints, legs that make no robot) the closure
     verdict stands alone, and the exit code follows it.
 
@@ -139,7 +139,7 @@ def gca_walker(
         the session's, :attr:`LoopSession.tol`, where the file's precision raised it).
     task : sequence of str or None
         The user's task coordinates (default: the automatic choice,
-        :func:`gcasing.model.topology.task_choice`).
+        :func:`gcasing.model.topology_task.task_choice`).
     note : str
         The note returned when there is no ``topo`` (:func:`topology_or_note`'s).
 
@@ -188,7 +188,7 @@ def gca_passes(result: PoseResult, margin: float) -> bool:
     Parameters
     ----------
     result : PoseResult
-        :attr:`gcasing.model.topology.GcaPose.result`.
+        :attr:`gcasing.model.topology_walk.GcaPose.result`.
     margin : float
         The smallest σ ratio that passes (:meth:`gcasing.verdict.analysis.PoseResult.passes`).
 
@@ -211,9 +211,9 @@ class GroupResult:
     index, count : int
         The group's number (from 1) and the number of groups, in file order.
     group : LoopGroup
-        Its loops, base and joints (:class:`gcasing.model.topology.LoopGroup`).
+        Its loops, base and joints (:class:`gcasing.model.topology_groups.LoopGroup`).
     session : LoopSession
-        Its own mechanism (:func:`gcasing.model.topology.group_model`) mounted where the
+        Its own mechanism (:func:`gcasing.model.topology_groups.group_model`) mounted where the
         whole file was, with its own generic ranks.
     poses : tuple of LoopPose
         Its closure verdict at each configuration of the whole file's poses (one per
@@ -269,7 +269,7 @@ def analyse_groups(
     Returns
     -------
     list of GroupResult
-        One per group (:func:`gcasing.model.topology.loop_groups`, file order) when the file
+        One per group (:func:`gcasing.model.topology_groups.loop_groups`, file order) when the file
         has several, or one under ``underived``; else empty. The whole file's task and
         reference point are not the groups': each group's task is chosen for it.
 
@@ -277,7 +277,7 @@ def analyse_groups(
     --------
     >>> from pathlib import Path
     >>> import gcasing
-    >>> from gcasing.model.loops import read_loop_model
+    >>> from gcasing.model.loop_files import read_loop_model
     >>> data = Path(gcasing.__file__).parents[1] / "tests" / "data"
     >>> lm = read_loop_model(data / "example-parallel-robots" / "cassie_like" / "robot.urdf")
     >>> session = LoopSession.open(lm)
@@ -364,7 +364,7 @@ def check_session(
     ----------
     session : LoopSession
         The mounted mechanism (with ``base`` or ``platform`` named, the
-        sub-mechanism between them, :func:`gcasing.model.topology.sub_mechanism`).
+        sub-mechanism between them, :func:`gcasing.model.topology_task.sub_mechanism`).
     requests : sequence of dict
         Actuator values (joint name to value, in the joint's unit); ``{}`` the mounted
         configuration. Each is mounted nearest the previous closed one
@@ -395,7 +395,7 @@ def check_session(
     --------
     >>> from pathlib import Path
     >>> import gcasing
-    >>> from gcasing.model.loops import read_loop_model
+    >>> from gcasing.model.loop_files import read_loop_model
     >>> data = Path(gcasing.__file__).parents[1] / "tests" / "data"
     >>> lm = read_loop_model(data / "example-parallel-robots" / "5bar_linkage" / "robot.urdf")
     >>> check = check_session(LoopSession.open(lm), [{}], tol=1e-9)

@@ -183,7 +183,7 @@ class LoopSession:
         """Mount ``lm`` nearest ``q0`` (default the file's configuration; ``origin`` says
         what ``q0`` is, e.g. ``keyframe 'home'``) to ``closure`` (default: the file's
         printed precision, :func:`gcasing.model.precision.closure_tolerance`); a failure is a
-        :class:`~gcasing.model.loops.MountingError` (bad input)."""
+        :class:`~gcasing.model.mounting.MountingError` (bad input)."""
         closure = closure_tolerance(lm) if closure is None else closure
         start = mount(lm, lm.file_configuration() if q0 is None else q0, closure=closure)
         rank = rank_tolerance(tol, start.relative_residual)
