@@ -289,12 +289,23 @@ def _motion_field(values: dict[str, float]) -> str:
 
 
 def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
-    """One pose as CSV fields (numbers in full precision; motions ``name:rate ...``; text
-    through :func:`gcasing.text.shown`, as every text output)."""
+    """One pose as CSV fields (numbers rendered as every CSV's,
+    :func:`gcasing.io.csvtext.number_texts`; motions ``name:rate ...``; text through
+    :func:`gcasing.text.shown`, as every text output)."""
+    from gcasing.io.csvtext import number_texts
+
     where = pose.actuators or pose.request
-    head = [repr(float(where[a])) if a in where else "" for a in session.model.coordinates()]
+    coordinates = session.model.coordinates()
     v, m = pose.verdict, pose.mounting
-    if pose.status != "closed" or v is None:
+    closed = pose.status == "closed" and v is not None
+    numbers: list[float | None] = [float(where[a]) if a in where else None for a in coordinates]
+    if closed:
+        assert v is not None
+        numbers += [v.sigma_parallel, v.sigma_serial, v.measure]
+        numbers += [m.residual[0], m.residual[1], m.distance]
+    text = number_texts(numbers)
+    head = text[: len(coordinates)]
+    if not closed or v is None:
         return [*head, pose.status, pose.status, *[""] * 13, shown(pose.message), ""]
     return [
         *head,
@@ -304,12 +315,7 @@ def csv_fields(session: LoopSession, pose: LoopPose) -> list[str]:
         str(v.mobility),
         str(v.actuated_rank),
         str(v.idle),
-        repr(v.sigma_parallel),
-        repr(v.sigma_serial),
-        repr(v.measure),
-        repr(m.residual[0]),
-        repr(m.residual[1]),
-        repr(m.distance),
+        *text[len(coordinates) :],
         _motion_field(v.uncontrolled),
         _motion_field(v.blocked),
         _motion_field(v.held),
