@@ -145,3 +145,19 @@ def test_importing_gcasing_imports_no_compiler(statement: str) -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
     )
     assert out.stdout.strip() == "[]"
+
+
+def test_check_imports_no_compiler() -> None:
+    """``gcasing check`` of a robot file (the per-pose path) never pays for a compiler."""
+    robot = PACKAGE.parent / "robots" / "3-upu.yaml"
+    code = (
+        "import sys\n"
+        "from gcasing.cli import app\n"
+        f"sys.argv = ['gcasing', 'check', {str(robot)!r}]\n"
+        "try:\n    app()\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'llvmlite')))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.strip().splitlines()[-1] == "[]"
