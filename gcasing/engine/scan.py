@@ -35,8 +35,8 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -50,14 +50,17 @@ from gcasing.classify import (
     class_two_conditions,
     meeting_pairs,
 )
+from gcasing.engine import kernels
+from gcasing.engine.plan import CodedPlan, LegPlan, Plan, coded_plan, uncovered
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
 from gcasing.kinematics.assembly import SAME_ASSEMBLY_GAP, Assembly
 from gcasing.kinematics.batch import PREDICTORS, BatchKinematics
-from gcasing.model.robot import POSE_COORDINATES, JointType, Robot, is_angle
+from gcasing.model.robot import POSE_COORDINATES, JointType, Robot, is_angle, pose_twists
 from gcasing.screws import scaled_rows, unit_rows
 from gcasing.verdict.analysis import (
+    _ASPECT_TOL,
     POSE_FAILURES,
     Analyzer,
     PoseResult,
@@ -65,10 +68,16 @@ from gcasing.verdict.analysis import (
     invalid_result,
 )
 from gcasing.wrenches import (
+    _LINE_MARGIN,
+    _PITCH_TOL,
+    _REFERENCE,
     _REFERENCE_FRAME,
+    _TIE,
+    CLEAR_RANK,
     DEFAULT_SINGULAR_TOL,
+    ROUNDING,
+    SIGMA_GRAM_GUARD,
     LegLayout,
-    LegRanks,
     Verdict,
     _centred_chain,
     _moved_screws,
@@ -111,32 +120,6 @@ _SLAB_POSES = 1 << 16  # a slab of more poses is cut (a slab of the axes after t
 # --- the plan: the structure of the home verdict, which the batch must reproduce ------------
 
 
-@dataclass
-class _LegPlan:
-    name: str
-    chains: list[int]  # the leg's chains among the kinematics' tips
-    layout: LegLayout
-    subsets: list[tuple[int, ...] | None]  # per chain, the structure's independent rows
-    ranks: LegRanks  # as the home pose decides them (wrenches.leg_stack)
-
-
-@dataclass
-class _Plan:
-    legs: list[_LegPlan]
-    counts: tuple[int, int]  # constraint couples, actuation forces at home
-    klass: str
-    # Lines are indexed in one list: every leg's constraint and actuation wrenches, leg
-    # by leg (the governing lines), then every chain force (the chain forces).
-    three_order: list[int] | None  # the class-III representation's rows, in its order
-    six_forces: list[tuple[list[int], frozenset[tuple[int, int]]]]  # see _make_plan
-    # Overconstrained: the constraint rows (legs' rows, in order) the principal basis of
-    # their span is built from (wrenches.principal_rows); None otherwise.
-    principal: list[int] | None
-    # The constraint rows of the matrix in groups oriented as a whole along the walk:
-    # (leg, rows) per leg with constraints, or (None, rows) for the principal basis.
-    groups: list[tuple[str | None, list[int]]]
-
-
 class BatchEvaluator:
     """Evaluates scans of one robot in batches, and delicate poses one by one.
 
@@ -161,6 +144,10 @@ class BatchEvaluator:
         self.batch = BatchKinematics(self.kinematics)
         self.home = self.analyzer.at_task(robot.home_task())
         self.plan = self._make_plan()
+        self.coded = self._code_plan()
+        """The plan as the compiled verdict's tables, where it covers the plan and the
+        engine is not forced to numpy (``GCASING_ENGINE=numpy``); else ``None``, and the
+        batch's verdicts are numpy's (:meth:`_verdicts`)."""
         self.fallbacks = 0
 
     @property
@@ -168,7 +155,7 @@ class BatchEvaluator:
         """True when the batched path applies (otherwise every pose goes per pose)."""
         return self.plan is not None
 
-    def _make_plan(self) -> _Plan | None:
+    def _make_plan(self) -> Plan | None:
         home, verdict, classification = self.home, self.home.verdict, self.home.classification
         if home.kind != "none" or verdict is None or classification is None:
             return None
@@ -210,7 +197,7 @@ class BatchEvaluator:
                 subsets,
                 pivot=pivot[None],
             ).ranks
-            legs.append(_LegPlan(leg.name, chains, layout, subsets, home_ranks))
+            legs.append(LegPlan(leg.name, chains, layout, subsets, home_ranks))
         if classification.klass not in ("I", "II", "III", "general"):
             return None
         if classification.klass == "II":
@@ -258,7 +245,7 @@ class BatchEvaluator:
                 if lp.ranks.constraint:
                     groups.append((lp.name, list(range(at, at + lp.ranks.constraint))))
                     at += lp.ranks.constraint
-        return _Plan(
+        return Plan(
             legs=legs,
             counts=(
                 sum(w.role == "constraint" and w.type == "couple" for w in verdict.rows),
@@ -269,6 +256,26 @@ class BatchEvaluator:
             six_forces=six_forces,
             principal=principal,
             groups=groups,
+        )
+
+    def _code_plan(self) -> CodedPlan | None:
+        """The plan as tables for the compiled verdict (gcasing.engine.compiled), decided
+        once: ``None`` for a plan it does not cover yet (gcasing.engine.plan.uncovered)
+        or with ``GCASING_ENGINE=numpy``."""
+        plan, home = self.plan, self.home.assembly
+        if plan is None or home is None or uncovered(plan) is not None:
+            return None
+        if os.environ.get("GCASING_ENGINE", "compiled") == "numpy":
+            return None
+        return coded_plan(
+            plan,
+            [chain.stacked().shape[0] for chain in home.chains],
+            [j.name for j in self.robot.actuated_joints()],
+            [POSE_COORDINATES.index(name) for name in self.robot.task],
+            self.robot.free_pose(),
+            self.analyzer.reference_aspect,
+            _thresholds(),
+            np.concatenate([_REFERENCE[None], _REFERENCE_FRAME]),
         )
 
     # --- the batch ----------------------------------------------------------------------
@@ -283,6 +290,8 @@ class BatchEvaluator:
         structure is the home pose's and every decision is clear (elsewhere the per-pose
         path will decide). ``placements``: the tree's placements of ``q``, if the solve
         computed them (:attr:`gcasing.kinematics.batch.BatchSolution.placements`)."""
+        if self.coded is not None:
+            return self._compiled_verdicts(q, pose, placements)
         plan = self.plan
         assert plan is not None
         scale, tol = self.robot.length_scale, self.tol
@@ -464,6 +473,44 @@ class BatchEvaluator:
                 regular &= np.maximum(gap["ef.ab"], gap["ij.cd"]) >= _FALLBACK_CONDITION
         out["regular"] = regular
         return out
+
+    def _compiled_verdicts(
+        self,
+        q: FloatArray,
+        pose: FloatArray,
+        placements: tuple[FloatArray, FloatArray] | None = None,
+    ) -> Columns:
+        """:meth:`_verdicts` by the compiled kernels (gcasing.engine.pose_kernel), pose by
+        pose in one parallel loop: the same columns, from the same joint screws."""
+        from gcasing.engine.compiled import verdicts
+
+        coded = self.coded
+        assert coded is not None and self.home.assembly is not None
+        finite = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(pose), axis=1)
+        q = np.where(finite[:, None], q, self.home.assembly.q)
+        pose = np.where(finite[:, None], pose, self.home.assembly.pose)
+        known = placements if np.all(finite) else None
+        screws = np.concatenate(self.batch.screws(q, pose, known), axis=1)
+        out, regular = verdicts(
+            coded,
+            screws,
+            pose[:, :3],
+            leg_pivots(self.robot, pose),
+            pose_twists(pose, pose[:, :3]),
+            self.robot.length_scale,
+            self.tol,
+        )
+        n, n_c = len(q), coded.constraints
+        columns: Columns = {
+            "aspect": out[:, 2].copy(),
+            "sigma_ratio": out[:, 1].copy(),
+            "det": out[:, 0].copy(),
+            "constraints": out[:, 5:].reshape(n, n_c, 6).copy(),
+        }
+        if self.plan is not None and self.plan.klass == "I":
+            columns["actuation"], columns["constraint"] = out[:, 3].copy(), out[:, 4].copy()
+        columns["regular"] = regular & finite
+        return columns
 
     def _aspects(
         self,
@@ -904,6 +951,23 @@ class BatchEvaluator:
                 values[f"solutions.{i}"] = np.moveaxis(block, 0, 1)[ok]
                 values[f"solutions_ok.{i}"] = real.T[ok]
         return solution.q, solution.pose, solution.ok, values
+
+
+def _thresholds() -> FloatArray:
+    """The thresholds the compiled verdict reads (gcasing.engine.kernels' indices): the
+    constants of gcasing.wrenches and of this module, passed as data."""
+    th = np.zeros(kernels.THRESHOLDS)
+    th[kernels.CLEAR_RANK] = CLEAR_RANK
+    th[kernels.ROUNDING] = ROUNDING
+    th[kernels.TIE] = _TIE
+    th[kernels.LINE_MARGIN] = _LINE_MARGIN
+    th[kernels.PITCH_TOL] = _PITCH_TOL
+    th[kernels.GRAM_GUARD] = SIGMA_GRAM_GUARD
+    th[kernels.FALLBACK_SIGMA] = _FALLBACK_SIGMA
+    th[kernels.FALLBACK_CONDITION] = _FALLBACK_CONDITION
+    th[kernels.PARALLEL] = _PARALLEL
+    th[kernels.ASPECT_TOL] = _ASPECT_TOL
+    return th
 
 
 _CONDITIONS = {

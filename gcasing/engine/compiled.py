@@ -1,0 +1,158 @@
+"""The compiled verdict: the kernels of :mod:`gcasing.engine.pose_kernel` (and the
+modules it calls) compiled by numba on first use, run over a stack of poses in one
+parallel loop (threads; issue #25 item 2).
+
+Nothing here runs at import, and numba itself is imported only by :func:`verdicts`'s
+first call (``import gcasing`` and ``gcasing check`` never load a compiler). Each
+kernel is compiled from its own code with ``njit(cache=True, nogil=True,
+error_model="numpy")`` in a copy of its module's namespace where every kernel it calls
+is the compiled one, so the plain modules stay plain Python (the readable reference).
+A stack of one and a stack of N run the same per-pose function.
+
+The compiled code is cached on disk in ``$NUMBA_CACHE_DIR/gcasing-<digest>`` (else
+``$XDG_CACHE_HOME/gcasing/numba/<digest>``, ``~/.cache`` by default), ``<digest>`` a
+hash of the kernel modules' sources: numba keys a cached function by its own file
+only, so a change in a kernel it calls would otherwise leave it stale.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+import threading
+import types
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.engine import kernels, line_kernels, pose_kernel
+from gcasing.engine.plan import CodedPlan
+
+_MODULES = (kernels, line_kernels, pose_kernel)
+prange = range  # numba.prange where compiled
+pose_verdict = pose_kernel.pose_verdict
+_LOCK = threading.Lock()
+_DRIVER: Any = None
+
+
+def cache_dir() -> Path:
+    """Where the compiled kernels are cached (see the module docstring)."""
+    digest = hashlib.sha256()
+    for module in _MODULES:
+        digest.update(Path(str(module.__file__)).read_bytes())
+    tag = digest.hexdigest()[:16]
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    if given:
+        return Path(given) / f"gcasing-{tag}"
+    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(home) / "gcasing" / "numba" / tag
+
+
+def _compile() -> Any:
+    """Compile every kernel function and the parallel driver (lazily: numba compiles
+    each on its first call, or loads it from the cache)."""
+    import numba
+    from numba.core import config
+
+    jit: Any = numba.njit
+    settings: Any = config
+    options = {"cache": True, "nogil": True, "error_model": "numpy"}
+    functions = {
+        id(value): (module, name, value)
+        for module in _MODULES
+        for name, value in vars(module).items()
+        if isinstance(value, types.FunctionType) and value.__module__ == module.__name__
+    }
+    spaces = {module.__name__: dict(vars(module)) for module in _MODULES}
+    compiled: dict[int, Any] = {}
+    saved = settings.CACHE_DIR
+    settings.CACHE_DIR = str(cache_dir())
+    try:
+        for key, (module, name, f) in functions.items():
+            copy = types.FunctionType(
+                f.__code__, spaces[module.__name__], name, f.__defaults__, f.__closure__
+            )
+            copy.__qualname__, copy.__module__ = f.__qualname__, f.__module__
+            compiled[key] = jit(**options)(copy)
+        for space in spaces.values():  # callers see compiled callees
+            for name, value in list(space.items()):
+                if id(value) in compiled:
+                    space[name] = compiled[id(value)]
+        space = dict(vars(sys.modules[__name__]))
+        space["prange"] = numba.prange
+        space["pose_verdict"] = compiled[id(pose_kernel.pose_verdict)]
+        drive = types.FunctionType(_drive.__code__, space, "_drive")
+        drive.__qualname__, drive.__module__ = _drive.__qualname__, __name__
+        return jit(parallel=True, **options)(drive)
+    finally:
+        settings.CACHE_DIR = saved
+
+
+def _drive(
+    screws: FloatArray,
+    origin: FloatArray,
+    pivots: FloatArray,
+    twists: FloatArray,
+    tables: Any,
+    extra: Any,
+    scale: float,
+    tol: float,
+    th: FloatArray,
+    frame: FloatArray,
+    out: FloatArray,
+    regular: Any,
+) -> None:
+    """Every pose's verdict, one parallel loop over the poses (run as plain Python, a
+    serial reference of the compiled driver)."""
+    for i in prange(screws.shape[0]):
+        regular[i] = pose_verdict(
+            screws[i], origin[i], pivots[i], twists[i], tables, extra,
+            scale, tol, th, frame, out[i],
+        )  # fmt: skip
+
+
+def set_threads(count: int) -> None:
+    """Threads of the compiled verdict's parallel loop (at most numba's pool size)."""
+    import numba
+
+    pool: int = getattr(numba.config, "NUMBA_NUM_THREADS")  # noqa: B009 (untyped config)
+    numba.set_num_threads(max(1, min(count, pool)))
+
+
+def verdicts(
+    coded: CodedPlan,
+    screws: FloatArray,
+    origin: FloatArray,
+    pivots: FloatArray,
+    twists: FloatArray,
+    scale: float,
+    tol: float,
+) -> tuple[FloatArray, np.ndarray[Any, np.dtype[np.bool_]]]:
+    """The verdict columns (N, ``coded.width``) and ``regular`` (N,) of N poses from
+    their joint screws (N, R, 6), platform points (N, 3), leg pivots (N, L, 3) and pose
+    twists (N, 6, 6) (:func:`gcasing.engine.pose_kernel.pose_verdict`)."""
+    global _DRIVER
+    with _LOCK:
+        if _DRIVER is None:
+            _DRIVER = _compile()
+    n = screws.shape[0]
+    out = np.zeros((n, coded.width))
+    regular = np.zeros(n, dtype=np.bool_)
+    _DRIVER(
+        np.ascontiguousarray(screws, dtype=float),
+        np.ascontiguousarray(origin, dtype=float),
+        np.ascontiguousarray(pivots, dtype=float),
+        np.ascontiguousarray(twists, dtype=float),
+        coded.tables,
+        coded.extra,
+        float(scale),
+        float(tol),
+        coded.thresholds,
+        coded.frame,
+        out,
+        regular,
+    )
+    return out, regular

@@ -1,0 +1,279 @@
+"""Line kernels of one pose, for the compiled verdict: governing lines, lines in a coset,
+constraint lines, the matrix verdict (issue #25 item 2).
+
+One-pose forms of :mod:`gcasing.wrenches`' stacked functions (named in each
+docstring), written for numba's nopython mode like :mod:`gcasing.engine.kernels`,
+whose conventions (``th``, ``frame``) they share. No compiler is imported here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.engine.kernels import (
+    CLEAR_RANK,
+    GRAM_GUARD,
+    LINE_MARGIN,
+    PITCH_TOL,
+    TIE,
+    canonical,
+    count_above,
+    cross,
+    dot,
+    norm,
+    orientation,
+    orthonormal,
+    pinv,
+    pitch,
+    reciprocal,
+    scaled,
+    settled,
+    svd_full,
+    svd_values,
+)
+
+
+def governing_line(
+    w: FloatArray, scale: float, th: FloatArray
+) -> tuple[FloatArray, int, FloatArray, FloatArray, float, bool]:
+    """A screw (6,), moments about the platform point, as a force, couple or screw
+    (``wrenches.governing_lines``): the unit screw, the kind (0 force, 1 couple, 2 screw),
+    the unit direction, the axis point nearest the platform point, the pitch, and
+    whether the type is clear."""
+    h = pitch(w, scale, th)
+    couple = math.isinf(h)
+    size_s = norm(w[:3])
+    unit = w / (1.0 if couple or size_s == 0 else size_s)
+    s = unit[:3].copy()
+    hh = 0.0 if couple else h
+    foot = cross(s, unit[3:] - hh * s)
+    point = foot - s * dot(foot, s)
+    force = not couple and abs(h) <= th[PITCH_TOL] * scale
+    screw = unit.copy()
+    if force:
+        screw[3:] = cross(point, s)
+    size_m = norm(w[3:])
+    n = w[3:] / (size_m if size_m > 0 else 1.0)
+    if couple:
+        screw[:3] = 0.0
+        screw[3:] = n
+        clear = size_s * scale * th[LINE_MARGIN] <= th[PITCH_TOL] * size_m and size_m > 0
+    else:
+        clear = size_s * scale >= th[LINE_MARGIN] * th[PITCH_TOL] * size_m
+        if force:
+            clear = clear and abs(hh) * th[LINE_MARGIN] <= th[PITCH_TOL] * scale
+        else:
+            clear = clear and abs(hh) >= th[LINE_MARGIN] * th[PITCH_TOL] * scale
+        clear = clear and size_s > 0
+    kind = 1 if couple else (0 if force else 2)
+    direction = n.copy() if couple else s
+    return screw, kind, direction, point, 0.0 if force else h, clear
+
+
+def through_pivot(
+    w: FloatArray, couples: FloatArray, pivot: FloatArray, scale: float, th: FloatArray
+) -> FloatArray:
+    """``w`` moved by the couples (k, 6; zero rows no couple) to the least moment about
+    ``pivot`` (``wrenches._through_pivot``); a couple ``w`` is kept."""
+    if math.isinf(pitch(w, scale, th)):
+        return w.copy()
+    k = couples.shape[0]
+    axes = np.empty((3, k))
+    for j in range(k):
+        for i in range(3):
+            axes[i, j] = couples[j, 3 + i]
+    target = cross(pivot, w[:3]) - w[3:]
+    inverse = pinv(axes)
+    out = w.copy()
+    for j in range(k):
+        alpha = dot(inverse[j], target)
+        for i in range(6):
+            out[i] += alpha * couples[j, i]
+    return out
+
+
+def lines_in_coset(
+    w: FloatArray,
+    others: FloatArray,
+    scale: float,
+    th: FloatArray,
+    pivot: FloatArray,
+    by_pivot: bool,
+) -> tuple[FloatArray, bool]:
+    """An element of ``w + span(others)`` (others (k, 6)) of zero pitch near ``w``, and
+    whether the choice is clear (``wrenches.lines_in_coset``; through ``pivot`` first
+    where ``by_pivot``)."""
+    k = others.shape[0]
+    if k == 0:
+        return w.copy(), True
+    couple = np.zeros(k, dtype=np.bool_)
+    masked = np.zeros((k, 6))
+    for j in range(k):
+        couple[j] = math.isinf(pitch(others[j], scale, th))
+        if couple[j]:
+            masked[j] = others[j]
+    if by_pivot:
+        w = through_pivot(w, masked, pivot, scale, th)
+    h = pitch(w, scale, th)
+    done = math.isinf(h) or abs(h) <= th[PITCH_TOL] * scale
+    out = w.copy()
+    sw, mw = w[:3], w[3:]
+    along = np.zeros(k)
+    for j in range(k):
+        along[j] = dot(others[j, 3:], sw) * (1.0 if couple[j] else 0.0)
+    size = dot(along, along)
+    by_couples = not done and np.any(couple) and size > 0
+    if by_couples:
+        a0 = dot(sw, mw)
+        for j in range(k):
+            alpha = -a0 * along[j] / size
+            for i in range(6):
+                out[i] += alpha * masked[j, i]
+    # Each other screw alone: the pitch quadratic (s + λ sc)·(m + λ mc) = 0.
+    lam = np.zeros((k, 2))
+    best_size, best_j, best_r = math.inf, 0, 0
+    a2 = np.zeros(k)
+    a1 = np.zeros(k)
+    disc = np.zeros(k)
+    linear = np.zeros(k, dtype=np.bool_)
+    b0 = dot(sw, mw)
+    for j in range(k):
+        sc, mc = others[j, :3], others[j, 3:]
+        a2[j] = dot(sc, mc)
+        a1[j] = dot(sw, mc) + dot(sc, mw)
+        linear[j] = abs(a2[j]) <= 1e-14 * (abs(a1[j]) + abs(b0))
+        disc[j] = a1[j] * a1[j] - 4 * a2[j] * b0
+        root = math.sqrt(max(disc[j], 0.0))
+        safe = 1.0 if linear[j] else a2[j]
+        lam[j, 0] = (-a1[j] + root) / (2 * safe)
+        lam[j, 1] = (-a1[j] - root) / (2 * safe)
+        if linear[j]:
+            lam[j, 0] = -b0 / (1.0 if a1[j] == 0 else a1[j])
+        for r in range(2):
+            valid = (
+                (a1[j] != 0 if linear[j] else disc[j] >= 0)
+                if r == 0
+                else (not linear[j] and disc[j] >= 0)
+            )
+            found = valid and norm(sw + lam[j, r] * others[j, :3]) > 0
+            if found and abs(lam[j, r]) < best_size:
+                best_size, best_j, best_r = abs(lam[j, r]), j, r
+    if not done and not by_couples and math.isfinite(best_size):
+        out = w + lam[best_j, best_r] * others[best_j]
+    largest = 0.0
+    for j in range(k):
+        largest = max(largest, norm(others[j, 3:]))
+    couples_clear = math.sqrt(size) >= th[CLEAR_RANK] * largest * norm(sw)
+    if k > 1:
+        return out, bool(done or (np.all(couple) and couples_clear))
+    first, second = lam[0, 0], lam[0, 1]
+    if couple[0]:
+        conditioned = couples_clear
+    elif linear[0]:
+        conditioned = abs(a1[0]) >= th[CLEAR_RANK] * abs(b0)
+    else:
+        conditioned = abs(disc[0]) >= th[TIE] * (a1[0] * a1[0] + abs(4 * a2[0] * b0)) and abs(
+            abs(first) - abs(second)
+        ) >= th[TIE] * (abs(first) + abs(second))
+    return out, done or conditioned
+
+
+def constraint_lines(
+    system: FloatArray,
+    scale: float,
+    tol: float,
+    rank: int,
+    direction_rank: int,
+    th: FloatArray,
+    frame: FloatArray,
+) -> tuple[FloatArray, bool]:
+    """A basis (rank, 6) of the screw system (k, 6) preferring lines, canonical, with
+    the structure's ranks, and whether every decision is clear
+    (``wrenches.constraint_lines``)."""
+    basis, found_rank, rel = orthonormal(system, scale, tol)
+    clear = found_rank == rank and settled(rel, rank, th)
+    basis = basis[:rank].copy()
+    lines = basis
+    if rank >= 2:
+        direction = np.empty((3, rank))
+        for r in range(rank):
+            for i in range(3):
+                direction[i, r] = basis[r, i]
+        sigma, vt = svd_full(direction)
+        top = max(1.0, sigma[0])
+        clear = clear and settled(sigma / top, direction_rank, th)
+        if direction_rank > 0:
+            mixed = vt @ basis
+            lines = np.empty((rank, 6))
+            at = 0
+            for r in range(direction_rank, rank):  # the couples
+                lines[at] = mixed[r]
+                at += 1
+            for r in range(direction_rank):  # each other row, a line in its coset
+                others = np.empty((direction_rank - 1 - r + at, 6))
+                o = 0
+                for x in range(r + 1, direction_rank):
+                    others[o] = mixed[x]
+                    o += 1
+                for x in range(at):
+                    others[o] = lines[x]
+                    o += 1
+                line, ok = lines_in_coset(mixed[r], others, scale, th, np.zeros(3), False)
+                clear = clear and ok
+                lines[at] = line
+                at += 1
+    for r in range(rank):
+        sign = canonical(lines[r], scale, frame)
+        for i in range(6):
+            lines[r, i] *= sign
+    if rank >= 2:
+        turn = orientation(scaled(lines, scale), frame[1 : rank + 1])
+        for i in range(6):
+            lines[rank - 1, i] *= turn
+    return lines, clear
+
+
+def matrix_verdict(matrix: FloatArray, th: FloatArray) -> tuple[FloatArray, float, float]:
+    """Singular values, σ-ratio and determinant (NaN unless 6 × 6) of a normalised
+    matrix (k, 6) (``wrenches.matrix_verdict``: the Gram matrix's eigenvalues above
+    the guard, the SVD's values below)."""
+    k = matrix.shape[0]
+    if k == 0:
+        return np.zeros(0), 0.0, math.nan
+    if k == 6:
+        gram = np.empty((6, 6))
+        for a in range(6):
+            for b in range(6):
+                gram[a, b] = dot(matrix[a], matrix[b])
+        values = np.linalg.eigvalsh(gram)
+        sigma = np.empty(6)
+        for i in range(6):
+            sigma[i] = math.sqrt(max(values[5 - i], 0.0))
+        ratio = sigma[5] / sigma[0]
+        if not ratio >= th[GRAM_GUARD]:
+            sigma = svd_values(matrix)
+        det = np.linalg.det(np.ascontiguousarray(matrix))
+    else:
+        sigma = svd_values(matrix)
+        det = math.nan
+    top = sigma[0]
+    ratio = sigma[5] / (top if top > 0 else 1.0) if sigma.shape[0] >= 6 else 0.0
+    return sigma, ratio, det
+
+
+def free_sigma(rows: FloatArray, twists: FloatArray) -> float:
+    """How firmly normalised constraint lines (c, 6) fix the free coordinates' twists
+    (f, 6): the least singular value of their work, 1 with none or fewer rows
+    (``wrenches.free_coordinate_sigma``)."""
+    if twists.shape[0] == 0 or rows.shape[0] < twists.shape[0]:
+        return 1.0
+    sigma = svd_values(reciprocal(rows, twists))
+    return float(sigma[sigma.shape[0] - 1])
+
+
+def rank_of(sigma: FloatArray, tol: float) -> int:
+    """The rank of singular values at relative ``tol``."""
+    return count_above(sigma, tol * sigma[0]) if sigma.shape[0] else 0

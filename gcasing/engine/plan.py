@@ -1,0 +1,191 @@
+"""The home plan of a scan, and the same plan as integer tables for the compiled verdict.
+
+:class:`Plan` is the structure of the home pose's verdict that the batch assumes
+(:class:`gcasing.engine.scan.BatchEvaluator` makes it); :func:`coded_plan` writes it as
+the arrays :func:`gcasing.engine.pose_kernel.pose_verdict` reads (nothing generated per
+robot), or says why the compiled verdict does not cover it yet (those plans keep the
+numpy batch path; docs/performance.md, "#25 compiled engine").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.engine.kernels import IntArray
+from gcasing.engine.pose_kernel import (
+    M_ACTUATIONS,
+    M_CHAIN_FORCES,
+    M_CLASS,
+    M_CONSTRAINTS,
+    M_COUPLES,
+    M_FORCES,
+    M_REFERENCE,
+    META,
+)
+from gcasing.wrenches import LegLayout, LegRanks
+
+
+@dataclass
+class LegPlan:
+    name: str
+    chains: list[int]  # the leg's chains among the kinematics' tips
+    layout: LegLayout
+    subsets: list[tuple[int, ...] | None]  # per chain, the structure's independent rows
+    ranks: LegRanks  # as the home pose decides them (wrenches.leg_stack)
+
+
+@dataclass
+class Plan:
+    legs: list[LegPlan]
+    counts: tuple[int, int]  # constraint couples, actuation forces at home
+    klass: str
+    # Lines are indexed in one list: every leg's constraint and actuation wrenches, leg
+    # by leg (the governing lines), then every chain force (the chain forces).
+    three_order: list[int] | None  # the class-III representation's rows, in its order
+    six_forces: list[tuple[list[int], frozenset[tuple[int, int]]]]  # see BatchEvaluator
+    # Overconstrained: the constraint rows (legs' rows, in order) the principal basis of
+    # their span is built from (wrenches.principal_rows); None otherwise.
+    principal: list[int] | None
+    # The constraint rows of the matrix in groups oriented as a whole along the walk:
+    # (leg, rows) per leg with constraints, or (None, rows) for the principal basis.
+    groups: list[tuple[str | None, list[int]]]
+
+
+@dataclass(frozen=True)
+class CodedPlan:
+    """A :class:`Plan` as the compiled verdict's tables (see
+    :mod:`gcasing.engine.pose_kernel`), with the numbers it runs on."""
+
+    tables: tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray]
+    extra: tuple[IntArray, IntArray, IntArray]
+    constraints: int  # constraint rows of the matrix
+    width: int  # output columns a pose: det, σ-ratio, aspect, two conditions, lines
+    thresholds: FloatArray
+    frame: FloatArray
+
+
+_COVERED = ("I", "general")
+
+
+def uncovered(plan: Plan) -> str | None:
+    """Why the compiled verdict does not cover ``plan`` yet (``None``: it does)."""
+    if plan.klass not in _COVERED:
+        return f"class {plan.klass}"
+    if plan.principal is not None:
+        return "an overconstrained plan (principal basis)"
+    if plan.three_order is not None:
+        return "class III conditions"
+    for leg in plan.legs:
+        if any(subset is None for subset in leg.subsets):
+            return "a chain without a structure subset"
+        if any(len(rows) != 1 for chain in leg.layout.acting for rows in chain):
+            return "an actuated joint of several screw rows"
+        if len(set(leg.layout.names)) != len(leg.layout.names):
+            return "an actuated joint in several chains"
+    return None
+
+
+def coded_plan(
+    plan: Plan,
+    chain_rows: Sequence[int],
+    actuated: Sequence[str],
+    task: Sequence[int],
+    free: Sequence[int],
+    reference_aspect: int,
+    thresholds: FloatArray,
+    frame: FloatArray,
+) -> CodedPlan:
+    """``plan`` as tables: ``chain_rows`` the screw rows of every chain (the kinematics'
+    tips, in order); ``actuated`` the names of the robot's actuated joints in order;
+    ``task``, ``free`` pose-coordinate indices; the reference pose's aspect; the
+    thresholds (gcasing.engine.kernels' indices) and the reference frame (7, 6)."""
+    starts = np.concatenate([[0], np.cumsum(chain_rows)]).astype(np.int64)
+    pool: list[int] = []
+
+    def put(values: Sequence[int]) -> tuple[int, int]:
+        pool.extend(int(v) for v in values)
+        return len(pool) - len(values), len(values)
+
+    legs: list[list[int]] = []
+    chains: list[list[int]] = []
+    acts: list[list[int]] = []
+    where: dict[str, tuple[int, int, int]] = {}  # actuated joint: leg, actuation index, row
+    n_actuation = 0
+    for i, leg in enumerate(plan.legs):
+        first = len(chains)
+        for c, k in enumerate(leg.chains):
+            acting = [rows[0] for rows in leg.layout.acting[c]]
+            subset = leg.subsets[c]
+            assert subset is not None
+            chains.append(
+                [
+                    int(starts[k]),
+                    int(chain_rows[k]),
+                    *put(leg.layout.passive[c]),
+                    *put(subset),
+                    *put(acting),
+                    leg.ranks.chains[c],
+                    leg.ranks.locked[c],
+                ]
+            )
+        for a, (name, (c, rows)) in enumerate(
+            zip(leg.layout.names, leg.layout.actuated, strict=True)
+        ):
+            acts.append([first + c, rows[0]])
+            where[name] = (i, n_actuation + a, int(starts[leg.chains[c]]) + rows[0])
+        couples, _ = put([int(x) for x in leg.ranks.couples])
+        r = leg.ranks
+        legs.append(
+            [
+                first,
+                len(leg.chains),
+                len(acts) - len(leg.layout.names),
+                len(leg.layout.names),
+                r.system,
+                r.constraint,
+                r.direction,
+                r.chain_span,
+                couples,
+            ]
+        )
+        n_actuation += len(leg.layout.names)
+    n_c = sum(leg.ranks.constraint for leg in plan.legs)
+    meta = np.zeros(META, dtype=np.int64)
+    meta[M_CLASS] = 1 if plan.klass == "I" else 0
+    meta[M_CONSTRAINTS], meta[M_ACTUATIONS] = n_c, n_actuation
+    meta[M_COUPLES], meta[M_FORCES] = plan.counts
+    meta[M_CHAIN_FORCES] = sum(len(c) for leg in plan.legs for c in leg.layout.acting)
+    names = list(actuated)
+    aspect = np.zeros((0, 3), dtype=np.int64)
+    if reference_aspect != 0 and set(where) == set(names):
+        meta[M_REFERENCE] = reference_aspect
+        aspect = np.array([where[name] for name in names], dtype=np.int64).reshape(-1, 3)
+    six = np.array([order for order, _ in plan.six_forces], dtype=np.int64).reshape(-1, 6)
+    pairs = np.zeros((len(plan.six_forces), 6, 6), dtype=np.int64)
+    for s, (_, parallel) in enumerate(plan.six_forces):
+        for x, y in parallel:
+            pairs[s, x, y] = 1
+
+    def table(rows: list[list[int]], width: int) -> IntArray:
+        return np.array(rows, dtype=np.int64).reshape(-1, width)
+
+    return CodedPlan(
+        tables=(
+            table(legs, 9),
+            table(chains, 10),
+            table(acts, 2),
+            np.array(pool, dtype=np.int64),
+            meta,
+            np.array(free, dtype=np.int64),
+            np.array(task, dtype=np.int64),
+        ),
+        extra=(aspect, six, pairs),
+        constraints=n_c,
+        width=5 + 6 * n_c,
+        thresholds=np.ascontiguousarray(thresholds, dtype=float),
+        frame=np.ascontiguousarray(frame, dtype=float),
+    )

@@ -1,0 +1,406 @@
+"""The verdict of one pose from its joint screws, driven by the plan as arrays (issue #25
+item 2): what :meth:`gcasing.engine.scan.BatchEvaluator._verdicts` computes for a stack,
+for one pose, written for numba's nopython mode (:mod:`gcasing.engine.compiled` compiles
+it; no compiler is imported here).
+
+The plan (:class:`gcasing.engine.plan.CodedPlan`) is integer tables; every robot runs
+the same code:
+
+- ``chains`` (C, 10), one row a chain: its first screw row among the pose's rows, its
+  number of rows, then (offset, count) pairs into ``pool`` for its passive rows, the
+  structure's QR subset and its actuated rows (one row a joint), then its rank and its
+  passive rows' rank (the home pose's);
+- ``legs`` (L, 9), one row a leg: its first chain, number of chains, its first
+  actuated joint in ``acts``, their number, then the home ranks of its wrench system,
+  constraint system and its direction part, the chain forces' span, and the offset in
+  ``pool`` of its constraint lines' couple flags;
+- ``acts`` (A, 2): per actuated joint of a leg, leg by leg: its chain, its row;
+- ``meta``: see the ``M_*`` indices below; ``free``, ``task``: pose-coordinate indices;
+  ``aspect`` (n, 3): per actuated joint of the robot in its order, its leg, its index
+  among the actuation wrenches and its screw's row among the pose's rows; ``six``
+  (S, 6) and ``pairs`` (S, 6, 6): six actuation forces' indices among every leg's
+  lines (constraint then actuation, leg by leg, then every chain force), and which
+  pairs are parallel at home.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.engine.kernels import (
+    ASPECT_TOL,
+    CLEAR_RANK,
+    FALLBACK_CONDITION,
+    FALLBACK_SIGMA,
+    PARALLEL,
+    ROUNDING,
+    IntArray,
+    combine,
+    cross,
+    dot,
+    least_norm,
+    moved,
+    norm,
+    normalised,
+    null_space,
+    orthonormal,
+    pinv,
+    reciprocal,
+    reciprocal_system,
+    scaled,
+    settled,
+    unit,
+)
+from gcasing.engine.line_kernels import (
+    constraint_lines,
+    free_sigma,
+    governing_line,
+    lines_in_coset,
+    matrix_verdict,
+)
+
+# Indices into ``meta``.
+M_CLASS = 0  # 0: no class conditions, 1: class I
+M_CONSTRAINTS = 1  # constraint rows of the matrix
+M_ACTUATIONS = 2  # actuation rows of the matrix
+M_COUPLES = 3  # constraint couples at home
+M_FORCES = 4  # actuation forces at home
+M_REFERENCE = 5  # the reference pose's aspect (0: no aspect)
+M_CHAIN_FORCES = 6  # every chain force of every leg
+META = 7
+
+
+def chain_rank_clear(
+    rows: FloatArray,
+    acting: IntArray,
+    rank: int,
+    r: int,
+    locked: FloatArray,
+    smallest: float,
+    scale: float,
+    tol: float,
+    th: FloatArray,
+) -> bool:
+    """Whether a chain's screws (k, 6) have ``rank`` clearly, by the bound on one
+    actuated row beyond passive rows of rank ``r`` where it serves, else by their
+    orthonormal rows (``wrenches._chain_rank_clear``)."""
+    if acting.shape[0] == 1 and rank == r + 1:
+        a = rows[acting[0]]
+        size = norm(scaled(a.reshape(1, 6), scale)[0])
+        along = reciprocal(locked, a.reshape(1, 6))[:, 0] / (scale * size)
+        bound = norm(along) * min(smallest, 0.73) / (2 * math.sqrt(r + 1))
+        if bound >= th[CLEAR_RANK]:
+            return True
+    _, found, rel = orthonormal(rows, scale, tol)
+    return found == rank and settled(rel, rank, th)
+
+
+def chain_step(
+    rows: FloatArray,
+    chain: IntArray,
+    pool: IntArray,
+    scale: float,
+    tol: float,
+    th: FloatArray,
+    forces: FloatArray,
+    at: int,
+) -> tuple[FloatArray, bool]:
+    """One chain with its actuators locked (``wrenches.chain_transmission`` and the
+    clear tests ``leg_stack`` puts on it): its locked wrenches, its chain forces written
+    into ``forces`` from row ``at``, and whether every rank and solve is clear."""
+    passive = pool[chain[2] : chain[2] + chain[3]]
+    subset = pool[chain[4] : chain[4] + chain[5]]
+    acting = pool[chain[6] : chain[6] + chain[7]]
+    chain_rank, expected = chain[8], chain[9]
+    inputs = np.empty((passive.shape[0], 6))
+    for p in range(passive.shape[0]):
+        inputs[p] = rows[passive[p]]
+    basis, rank, floor, beyond = reciprocal_system(inputs, scale, tol, subset)
+    locked = basis[expected:].copy()
+    clear = True
+    n_acting = acting.shape[0]
+    for m in range(n_acting):
+        twists = np.empty((n_acting, 6))
+        twists[0] = rows[acting[m]]
+        o = 1
+        for other in range(n_acting):
+            if other != m:
+                twists[o] = rows[acting[other]]
+                o += 1
+        gt = reciprocal(locked, twists).T.copy()
+        target = np.zeros(n_acting)
+        target[0] = 1.0
+        x, exact = least_norm(gt, target)
+        forces[at + m] = combine(x.reshape(1, -1), locked)[0]
+        clear = clear and exact
+    clear = clear and rank == expected and floor >= th[CLEAR_RANK] and beyond <= th[ROUNDING]
+    return locked, clear and chain_rank_clear(
+        rows, acting, chain_rank, expected, locked, floor, scale, tol, th
+    )
+
+
+def leg_step(
+    screws: FloatArray,
+    leg: IntArray,
+    chains: IntArray,
+    acts: IntArray,
+    pool: IntArray,
+    pivot: FloatArray,
+    scale: float,
+    tol: float,
+    th: FloatArray,
+    frame: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
+    """One leg's constraint lines (c, 6), actuation lines (a, 6) and chain forces, and
+    whether every rank and choice is the home's clearly (``wrenches.leg_stack`` with the
+    home ranks)."""
+    first, n_chains, a0, n_act = leg[0], leg[1], leg[2], leg[3]
+    system_rank, n_constraint, direction, chain_span = leg[4], leg[5], leg[6], leg[7]
+    n_forces, n_locked = 0, 0
+    for c in range(first, first + n_chains):
+        n_forces += chains[c, 7]
+        n_locked += 6 - chains[c, 9]
+    forces = np.zeros((n_forces, 6))
+    transmitted = np.zeros((n_locked, 6))
+    clear, at, put = True, 0, 0
+    for c in range(first, first + n_chains):
+        rows = screws[chains[c, 0] : chains[c, 0] + chains[c, 1]]
+        locked, ok = chain_step(rows, chains[c], pool, scale, tol, th, forces, at)
+        transmitted[put : put + locked.shape[0]] = locked
+        put += locked.shape[0]
+        at += chains[c, 7]
+        clear = clear and ok
+    acting = np.empty((n_act, 6))
+    for a in range(n_act):
+        acting[a] = screws[chains[acts[a0 + a, 0], 0] + acts[a0 + a, 1]]
+    basis, rank, rel = orthonormal(transmitted, scale, tol)
+    system = basis[:system_rank].copy()
+    clear = clear and rank == system_rank and settled(rel, system_rank, th)
+    gt = reciprocal(system, acting).T.copy()
+    wrenches = np.zeros((n_act, 6))
+    for a in range(n_act):
+        target = np.zeros(n_act)
+        target[a] = 1.0
+        x, exact = least_norm(gt, target)  # least norm: outside the constraints
+        wrenches[a] = combine(x.reshape(1, -1), system)[0]
+        clear = clear and exact
+    if n_forces == system_rank:
+        _, found, rel = orthonormal(forces, scale, tol)
+        clear = clear and found == chain_span and settled(rel, chain_span, th)
+    source = system
+    if n_act and system_rank:
+        largest = 1.0
+        for a in range(n_act):
+            for k in range(system_rank):
+                largest = max(largest, abs(gt[a, k]))
+        sigma, vt = null_space(gt)
+        kept = system_rank - n_constraint
+        found = 0
+        for i in range(sigma.shape[0]):
+            if sigma[i] > 1e-9 * largest:
+                found += 1
+        clear = clear and found == kept and settled(sigma / largest, kept, th)
+        source = combine(vt[kept:].copy(), system)
+    constraint, ok = constraint_lines(source, scale, tol, n_constraint, direction, th, frame)
+    clear = clear and ok
+    units = unit(constraint, scale)
+    for i in range(n_constraint):
+        size = norm(units[i, :3])
+        if pool[leg[8] + i]:
+            clear = clear and size <= th[ROUNDING]
+        else:
+            clear = clear and size >= th[CLEAR_RANK]
+    actuation = np.empty((n_act, 6))
+    for a in range(n_act):
+        line, ok = lines_in_coset(wrenches[a], constraint, scale, th, pivot, True)
+        actuation[a] = line
+        clear = clear and ok
+    return constraint, actuation, forces, clear
+
+
+def row_scaled_det(m: FloatArray) -> float:
+    """det of a square matrix with each row over its largest |entry|, 1 for 0 × 0
+    (``verdict.analysis._row_scaled_det``)."""
+    k = m.shape[0]
+    if k == 0:
+        return 1.0
+    scaled_rows = m.copy()
+    for r in range(k):
+        size = 0.0
+        for c in range(k):
+            size = max(size, abs(m[r, c]))
+        for c in range(k):
+            scaled_rows[r, c] = m[r, c] / (size if size > 0 else 1.0)
+    return float(np.linalg.det(scaled_rows))
+
+
+def aspect_sign(
+    twists: FloatArray,
+    free: IntArray,
+    task: IntArray,
+    actuation: FloatArray,
+    joint_screws: FloatArray,
+    legs: IntArray,
+    constraint: FloatArray,
+    th: FloatArray,
+) -> float:
+    """The sign of det(∂q_a/∂task) at one pose, 0 where not defined
+    (``verdict.analysis.aspect_signs``): ``twists`` (6, 6) the pose twists about the
+    platform point; ``actuation`` (n, 6) every actuation wrench in the robot's order of
+    actuated joints, with their screws and legs; ``constraint`` (c, 6)."""
+    n, t = actuation.shape[0], task.shape[0]
+    if n != t or t == 0:
+        return 0.0
+    moving = np.empty((t, 6))
+    for j in range(t):
+        moving[j] = twists[task[j]]
+    ok = True
+    if free.shape[0]:
+        if constraint.shape[0] == 0:
+            return 0.0
+        loose = np.empty((free.shape[0], 6))
+        for f in range(free.shape[0]):
+            loose[f] = twists[free[f]]
+        lhs = reciprocal(constraint, loose)
+        rhs = -reciprocal(constraint, moving)
+        c = pinv(lhs) @ rhs
+        residual = lhs @ c - rhs
+        worst, big = 0.0, 0.0
+        for a in range(rhs.shape[0]):
+            for b in range(rhs.shape[1]):
+                worst = max(worst, abs(residual[a, b]))
+                big = max(big, abs(rhs[a, b]))
+        ok = worst <= 1e-9 * max(1.0, big)
+        moving = moving + c.T.copy() @ loose
+    det_a = row_scaled_det(reciprocal(actuation, moving))
+    det_b = 1.0
+    top = 0
+    for i in range(n):
+        top = max(top, legs[i])
+    for leg in range(top + 1):  # the legs in order, as np.unique
+        count = 0
+        for i in range(n):
+            if legs[i] == leg:
+                count += 1
+        if count == 0:
+            continue
+        mine = np.empty((count, 6))
+        screws = np.empty((count, 6))
+        at = 0
+        for i in range(n):
+            if legs[i] == leg:
+                mine[at], screws[at] = actuation[i], joint_screws[i]
+                at += 1
+        det_b = det_b * row_scaled_det(reciprocal(mine, screws))
+    ok = ok and abs(det_a) > th[ASPECT_TOL] and abs(det_b) > th[ASPECT_TOL]
+    if not ok:
+        return 0.0
+    return (1.0 if det_a > 0 else -1.0) * (1.0 if det_b > 0 else -1.0)
+
+
+def pose_verdict(
+    raw: FloatArray,
+    origin: FloatArray,
+    pivots: FloatArray,
+    twists: FloatArray,
+    tables: tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray],
+    extra: tuple[IntArray, IntArray, IntArray],
+    scale: float,
+    tol: float,
+    th: FloatArray,
+    frame: FloatArray,
+    out: FloatArray,
+) -> bool:
+    """The verdict columns of one pose from its joint screws ``raw`` (R, 6) (moments
+    about the world origin), platform point ``origin``, leg pivots (L, 3) and pose
+    twists (6, 6) (:func:`gcasing.model.robot.pose_twists`); written into ``out``: det,
+    σ-ratio, aspect, the class conditions (two for class I), then the constraint lines
+    (c × 6). Returns ``regular`` (``BatchEvaluator._verdicts``)."""
+    legs, chains, acts, pool, meta, free, task = tables
+    aspect_rows, six, pairs = extra
+    screws = np.empty_like(raw)
+    for r in range(raw.shape[0]):
+        screws[r] = moved(raw[r], -origin)
+    n_c, n_a = meta[M_CONSTRAINTS], meta[M_ACTUATIONS]
+    rows = np.empty((n_c + n_a, 6))
+    every = np.empty((n_c + n_a + meta[M_CHAIN_FORCES], 6))
+    chain_forces = np.empty((meta[M_CHAIN_FORCES], 6))
+    regular, at_c, at_a, at_e, at_f = True, 0, n_c, 0, 0
+    for i in range(legs.shape[0]):
+        constraint, actuation, forces, clear = leg_step(
+            screws, legs[i], chains, acts, pool, pivots[i], scale, tol, th, frame
+        )
+        regular = regular and clear
+        for r in range(constraint.shape[0]):
+            rows[at_c], every[at_e] = constraint[r], constraint[r]
+            at_c, at_e = at_c + 1, at_e + 1
+        for r in range(actuation.shape[0]):
+            rows[at_a], every[at_e] = actuation[r], actuation[r]
+            at_a, at_e = at_a + 1, at_e + 1
+        for r in range(forces.shape[0]):
+            chain_forces[at_f] = forces[r]
+            at_f += 1
+    every[at_e:] = chain_forces  # every leg's lines, then every chain force
+    if n_c:
+        # The task's serial singularity is decided per pose near it.
+        loose = np.empty((free.shape[0], 6))
+        for f in range(free.shape[0]):
+            loose[f] = twists[free[f]]
+        fixed = free_sigma(normalised(rows[:n_c], scale), loose)
+        regular = regular and fixed >= th[FALLBACK_CONDITION]
+    lines = np.empty((n_c + n_a, 6))
+    directions = np.empty((n_c + n_a, 3))
+    couples, n_forces = 0, 0
+    for r in range(n_c + n_a):
+        screw, kind, direction, _, _, clear = governing_line(rows[r], scale, th)
+        lines[r], directions[r] = screw, direction
+        regular = regular and clear
+        couples += 1 if r < n_c and kind == 1 else 0
+        n_forces += 1 if r >= n_c and kind == 0 else 0
+    regular = regular and couples == meta[M_COUPLES] and n_forces == meta[M_FORCES]
+    matrix = normalised(lines, scale)
+    if not np.all(np.isfinite(matrix)):
+        regular = False
+        matrix = np.eye(n_c + n_a, 6)  # a placeholder, never a row's value
+    sigma, ratio, det = matrix_verdict(matrix, th)
+    regular = regular and math.isfinite(ratio) and th[FALLBACK_SIGMA] <= ratio <= 1.0
+    if n_c + n_a == 6:
+        product = 1.0
+        for i in range(6):
+            product *= sigma[i]
+        regular = regular and math.isfinite(det) and abs(abs(det) - product) <= 1e-8 * product
+    out[0], out[1], out[2] = det, ratio, 0.0
+    if meta[M_REFERENCE] != 0:
+        acting = np.empty((aspect_rows.shape[0], 6))
+        joint = np.empty((aspect_rows.shape[0], 6))
+        for j in range(aspect_rows.shape[0]):
+            acting[j] = rows[n_c + aspect_rows[j, 1]]
+            joint[j] = screws[aspect_rows[j, 2]]
+        out[2] = meta[M_REFERENCE] * aspect_sign(
+            twists, free, task, acting, joint, aspect_rows[:, 0].copy(), rows[:n_c], th
+        )
+    out[3], out[4] = 0.0, 0.0
+    if meta[M_CLASS] == 1:
+        s, n = directions[n_c:], directions[:n_c]
+        out[3] = dot(cross(s[0], s[1]), s[2])  # Eq. (15a)
+        out[4] = dot(cross(n[0], n[1]), n[2])  # Eq. (15b)
+        regular = regular and min(abs(out[3]), abs(out[4])) >= th[FALLBACK_CONDITION]
+    for r in range(n_c):
+        out[5 + 6 * r : 11 + 6 * r] = lines[r]
+    for k in range(six.shape[0]):
+        chosen = np.empty((6, 3))
+        for x in range(6):
+            _, kind, direction, _, _, clear = governing_line(every[six[k, x]], scale, th)
+            chosen[x] = direction
+            regular = regular and kind == 0 and clear
+        for x in range(6):
+            for y in range(x + 1, 6):
+                gap = norm(cross(chosen[x], chosen[y]))
+                if pairs[k, x, y]:
+                    regular = regular and gap <= th[PARALLEL]
+                else:
+                    regular = regular and gap >= th[FALLBACK_CONDITION]
+    return regular
