@@ -1,0 +1,254 @@
+"""The compiled verdict (gcasing.engine.compiled, issue #25 item 2) against the numpy
+reference (``BatchEvaluator._verdicts`` with ``GCASING_ENGINE=numpy``): the same columns
+on every covered robot at grid poses and at random poses near them, a stack of one the
+same pose inside a stack of N, and the plain-Python kernels the compiled ones."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from functools import cache
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gcasing.engine import compiled, kernels, pose_kernel
+from gcasing.engine.plan import uncovered
+from gcasing.engine.scan import BatchEvaluator
+from gcasing.io.poses import grid_from_ranges
+from gcasing.model.loader import load
+from gcasing.model.robot import pose_twists
+from gcasing.wrenches import leg_pivots
+
+# Robot file → a grid around its home pose, wide enough to reach near-singular poses.
+COVERED = {
+    "robots/3-upu.yaml": ["x=-0.3:0.3:7", "y=-0.3:0.3:7", "z=-0.1:0.6:15"],
+    "robots/3-prs.yaml": ["z=0.1:0.5:7", "rx=-1.2:1.2:9", "ry=-1.2:1.2:9"],
+    "robots/3-rps.yaml": ["z=0.25:0.6:7", "rx=-0.6:0.6:9", "ry=-0.6:0.6:9"],
+    "robots/gough-stewart.yaml": ["x=-0.4:0.4:5", "z=0.2:0.9:5", "rx=-0.9:0.9:5", "rz=-1.5:1.5:5"],
+    "robots/solo12-stance.yaml": ["x=-0.1:0.1:5", "z=0.1:0.3:9", "ry=-0.6:0.6:5"],
+    "tests/data/upu-yaml.yaml": ["x=-0.2:0.2:7", "y=-0.2:0.2:7", "z=-0.1:0.5:13"],
+}
+# Those whose grids reach near-singular poses (σ-ratio below 1e-3: the per-pose path's).
+NEAR_SINGULAR = set(COVERED) - {"robots/solo12-stance.yaml"}
+# Plans the compiled verdict does not cover yet (the numpy batch path runs them).
+NOT_COVERED = {
+    "robots/delta-linear.yaml": "class III conditions",
+    "robots/orthoglide.yaml": "an overconstrained plan (principal basis)",
+    "robots/mcgill-smg.yaml": "class II",
+    "robots/verne.yaml": "class III",
+}
+_NEAR = 1e-9  # a margin this close to its threshold may decide either way (rounding)
+
+
+@cache
+def _evaluator(path: str) -> BatchEvaluator:
+    return BatchEvaluator(load(path))
+
+
+def _poses(evaluator: BatchEvaluator, specs: list[str]) -> tuple[Any, Any]:
+    """The closed poses (q, pose) of a grid, then of random poses near them."""
+    grid = grid_from_ranges(specs, evaluator.robot)
+    size = math.prod(grid.shape[1:])
+
+    def task_of(i: int) -> dict[str, Any]:
+        return grid.task_values(np.arange(i * size, (i + 1) * size))
+
+    slabs = list(evaluator._solve_slabs(grid.shape, task_of))
+    q = np.concatenate([s["q"][s["ok"]] for s in slabs])
+    pose = np.concatenate([s["pose"][s["ok"]] for s in slabs])
+    rng = np.random.default_rng(7)
+    task = {
+        name: pose[:, ["x", "y", "z", "rx", "ry", "rz"].index(name)]
+        + rng.normal(scale=0.01, size=len(pose))
+        for name in evaluator.robot.task
+    }
+    near = evaluator.batch.solve(q, pose, task, tol=1e-9)
+    ok = near.ok.astype(bool)
+    return np.concatenate([q, near.q[ok]]), np.concatenate([pose, near.pose[ok]])
+
+
+def _both(evaluator: BatchEvaluator, q: Any, pose: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    coded = evaluator.coded
+    assert coded is not None
+    try:
+        evaluator.coded = None
+        reference = evaluator._verdicts(q, pose)
+    finally:
+        evaluator.coded = coded
+    return reference, evaluator._verdicts(q, pose)
+
+
+def _margins(evaluator: BatchEvaluator, columns: dict[str, Any]) -> Any:
+    """Where a margin the batch tests is within ``_NEAR`` of its threshold."""
+    ratio = columns["sigma_ratio"]
+    near = np.abs(ratio - 1e-3) <= _NEAR
+    if evaluator.plan is not None and evaluator.plan.klass == "I":
+        units = np.minimum(np.abs(columns["actuation"]), np.abs(columns["constraint"]))
+        near |= np.abs(units - 1e-4) <= _NEAR
+    return near
+
+
+def test_coverage_is_the_listed_robots() -> None:
+    """The covered list cannot shrink silently: each listed robot runs compiled, each
+    other bundled robot says why not."""
+    for path in COVERED:
+        evaluator = _evaluator(path)
+        assert evaluator.plan is not None and uncovered(evaluator.plan) is None, path
+        assert evaluator.coded is not None, path
+    for path, reason in NOT_COVERED.items():
+        evaluator = _evaluator(path)
+        assert evaluator.plan is not None
+        assert uncovered(evaluator.plan) == reason
+        assert evaluator.coded is None
+
+
+@pytest.mark.parametrize("path", sorted(COVERED))
+def test_compiled_columns_are_numpys(path: str) -> None:
+    evaluator = _evaluator(path)
+    q, pose = _poses(evaluator, COVERED[path])
+    reference, ours = _both(evaluator, q, pose)
+    assert set(reference) == set(ours)
+    regular = reference["regular"]
+    # Some poses are near-singular (the batch leaves them to the per-pose path), most not.
+    assert np.count_nonzero(~regular) < len(q) // 4
+    assert (np.count_nonzero(reference["sigma_ratio"] < 1e-3) > 0) == (path in NEAR_SINGULAR)
+    doubt = _margins(evaluator, reference)
+    assert np.count_nonzero(doubt) <= max(1, len(q) // 1000)
+    differ = reference["regular"] != ours["regular"]
+    assert not np.any(differ & ~doubt), np.flatnonzero(differ & ~doubt)[:5]
+    both = reference["regular"] & ours["regular"]
+    for name in reference:
+        if name == "regular":
+            continue
+        a, b = np.asarray(reference[name], dtype=float), np.asarray(ours[name], dtype=float)
+        assert a.shape == b.shape, name
+        if name == "aspect":
+            assert np.array_equal(a, b), name
+            continue
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name  # det: NaN unless 6 × 6
+        a, b = np.nan_to_num(a), np.nan_to_num(b)
+        # The dimensionless values (|det|, σ-ratio, unit conditions, unit lines ≤ 1).
+        gap = np.abs(a - b)[both]
+        assert np.all(gap <= 1e-12 * np.maximum(1.0, np.abs(a[both]))), (name, gap.max())
+        # Where the batch leaves a pose to the per-pose path, the numbers still agree
+        # (a near-singular matrix's det and σ to rounding of its entries).
+        left = ~both
+        assert np.allclose(a[left], b[left], rtol=1e-8, atol=1e-10), name
+
+
+def test_a_stack_of_one_is_the_pose_in_a_stack_of_n() -> None:
+    evaluator = _evaluator("robots/3-upu.yaml")
+    q, pose = _poses(evaluator, ["x=-0.2:0.2:4", "y=-0.2:0.2:4", "z=0.2:0.5:4"])
+    whole = evaluator._verdicts(q, pose)
+    for i in (0, 17, len(q) - 1):
+        one = evaluator._verdicts(q[i : i + 1], pose[i : i + 1])
+        for name, column in whole.items():
+            assert np.array_equal(one[name][0], column[i], equal_nan=True), name
+
+
+def _kernel_inputs(evaluator: BatchEvaluator, q: Any, pose: Any) -> tuple[Any, ...]:
+    screws = np.concatenate(evaluator.batch.screws(q, pose), axis=1)
+    return (
+        screws,
+        pose[:, :3].copy(),
+        leg_pivots(evaluator.robot, pose),
+        pose_twists(pose, pose[:, :3]),
+    )
+
+
+def test_plain_kernels_are_the_compiled_ones() -> None:
+    """The kernel modules run as plain Python (numpy's LAPACK) give the compiled
+    driver's numbers (scipy's LAPACK inside numba), pose by pose."""
+    evaluator = _evaluator("robots/3-rps.yaml")
+    coded = evaluator.coded
+    assert coded is not None
+    q, pose = _poses(evaluator, ["z=0.3:0.5:3", "rx=-0.3:0.3:3", "ry=-0.3:0.3:2"])
+    q, pose = q[:12], pose[:12]
+    inputs = _kernel_inputs(evaluator, q, pose)
+    scale, tol = evaluator.robot.length_scale, evaluator.tol
+    ours, regular = compiled.verdicts(coded, *inputs, scale, tol)
+    plain = np.zeros_like(ours)
+    plain_regular = np.zeros(len(q), dtype=bool)
+    compiled._drive(
+        *inputs, coded.tables, coded.extra, scale, tol, coded.thresholds, coded.frame,
+        plain, plain_regular,
+    )  # fmt: skip
+    assert np.array_equal(regular, plain_regular)
+    assert np.allclose(ours, plain, rtol=0, atol=1e-13)
+
+
+def test_thresholds_are_data() -> None:
+    """A threshold moved in the data moves the verdict: the kernels read the plan's
+    thresholds, not constants of their own (here the σ-ratio fallback)."""
+    evaluator = _evaluator("robots/3-upu.yaml")
+    coded = evaluator.coded
+    assert coded is not None
+    q, pose = _poses(evaluator, ["x=-0.1:0.1:3", "y=-0.1:0.1:3", "z=0.3:0.4:3"])
+    inputs = _kernel_inputs(evaluator, q, pose)
+    scale, tol = evaluator.robot.length_scale, evaluator.tol
+    out, regular = compiled.verdicts(coded, *inputs, scale, tol)
+    assert np.all(regular)
+    strict = coded.thresholds.copy()
+    strict[kernels.FALLBACK_SIGMA] = float(np.median(out[:, 1]))
+    moved = type(coded)(
+        coded.tables, coded.extra, coded.constraints, coded.width, strict, coded.frame
+    )
+    _, fewer = compiled.verdicts(moved, *inputs, scale, tol)
+    assert np.array_equal(fewer, out[:, 1] >= strict[kernels.FALLBACK_SIGMA])
+
+
+def test_scan_rows_are_the_same_with_either_engine() -> None:
+    """A whole scan (walk, per-pose fallbacks, rows) gives the same rows compiled."""
+    evaluator = _evaluator("robots/3-upu.yaml")
+    grid = grid_from_ranges(["x=-0.2:0.2:3", "y=-0.2:0.2:3", "z=-0.1:0.5:13"], evaluator.robot)
+    ours = evaluator.evaluate_grid(grid)
+    coded = evaluator.coded
+    try:
+        evaluator.coded = None
+        reference = evaluator.evaluate_grid(grid)
+    finally:
+        evaluator.coded = coded
+
+    def words(rows: list[Any]) -> list[Any]:
+        return [(r.status, r.kind, r.klass, r.assembly_mode, r.case) for r in rows]
+
+    def numbers(rows: list[Any]) -> Any:
+        return np.array(
+            [
+                [
+                    np.nan if r.det is None else r.det,
+                    np.nan if r.sigma_ratio is None else r.sigma_ratio,
+                ]
+                + [v for pair in r.condition_values.values() for v in pair]
+                for r in rows
+            ]
+        )
+
+    assert words(ours) == words(reference)
+    assert len({r.kind for r in ours}) > 1  # the grid reaches singular poses
+    assert np.allclose(numbers(ours), numbers(reference), rtol=0, atol=1e-12, equal_nan=True)
+
+
+def test_import_loads_no_compiler() -> None:
+    """``import gcasing`` and the compiled module's import load no numba: only a scan's
+    first compiled verdict does."""
+    code = (
+        "import sys, gcasing, gcasing.engine.scan, gcasing.engine.compiled;"
+        "print('numba' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"
+
+
+def test_meta_layout_is_the_kernels() -> None:
+    """The plan's tables have the widths the kernel reads."""
+    coded = _evaluator("robots/3-upu.yaml").coded
+    assert coded is not None
+    legs, chains, acts, pool, meta, _, _ = coded.tables
+    assert legs.shape[1] == 9 and chains.shape[1] == 10 and acts.shape[1] == 2
+    assert meta.shape == (pose_kernel.META,)
+    assert meta[pose_kernel.M_CLASS] == 1 and meta[pose_kernel.M_REFERENCE] == 1
+    assert coded.width == 5 + 6 * 3 and pool.dtype == np.int64
