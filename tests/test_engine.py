@@ -252,3 +252,19 @@ def test_meta_layout_is_the_kernels() -> None:
     assert meta.shape == (pose_kernel.META,)
     assert meta[pose_kernel.M_CLASS] == 1 and meta[pose_kernel.M_REFERENCE] == 1
     assert coded.width == 5 + 6 * 3 and pool.dtype == np.int64
+
+
+def test_a_pool_of_workers_after_the_compiled_verdict_ran() -> None:
+    """``workers`` processes forked after this process ran the compiled verdict's
+    threads (numba's work queue is fork-safe; GNU OpenMP would abort) give the rows of
+    one worker."""
+    evaluator = BatchEvaluator(load("robots/3-upu.yaml"))
+    assert evaluator.coded is not None
+    home = evaluator.home.assembly
+    assert home is not None
+    evaluator._verdicts(np.repeat(home.q[None], 4, 0), np.repeat(home.pose[None], 4, 0))
+    grid = grid_from_ranges(["x=-0.1:0.1:28", "y=-0.1:0.1:28", "z=0.3:0.4:28"], evaluator.robot)
+    assert grid.size >= 20000  # a pool starts (scan._PARALLEL_POSES)
+    one = [block.det for block in evaluator.blocks(grid, workers=1)]
+    two = [block.det for block in evaluator.blocks(grid, workers=2)]
+    assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))

@@ -51,10 +51,23 @@ def cache_dir() -> Path:
     return Path(home) / "gcasing" / "numba" / tag
 
 
+def _numba() -> Any:
+    """numba, its threading layer chosen before its threads start: its own work queue,
+    safe in processes forked after it ran (a scan's pool of workers; GNU OpenMP aborts
+    there), unless ``NUMBA_THREADING_LAYER`` says otherwise. Calls from several threads
+    are serialised (:func:`verdicts`)."""
+    import numba
+
+    if not os.environ.get("NUMBA_THREADING_LAYER"):
+        settings: Any = numba.config
+        settings.THREADING_LAYER = "workqueue"
+    return numba
+
+
 def _compile() -> Any:
     """Compile every kernel function and the parallel driver (lazily: numba compiles
     each on its first call, or loads it from the cache)."""
-    import numba
+    numba = _numba()
     from numba.core import config
 
     jit: Any = numba.njit
@@ -116,9 +129,8 @@ def _drive(
 
 def set_threads(count: int) -> None:
     """Threads of the compiled verdict's parallel loop (at most numba's pool size)."""
-    import numba
-
-    pool: int = getattr(numba.config, "NUMBA_NUM_THREADS")  # noqa: B009 (untyped config)
+    numba = _numba()
+    pool: int = numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(max(1, min(count, pool)))
 
 
@@ -135,24 +147,24 @@ def verdicts(
     their joint screws (N, R, 6), platform points (N, 3), leg pivots (N, L, 3) and pose
     twists (N, 6, 6) (:func:`gcasing.engine.pose_kernel.pose_verdict`)."""
     global _DRIVER
-    with _LOCK:
-        if _DRIVER is None:
-            _DRIVER = _compile()
     n = screws.shape[0]
     out = np.zeros((n, coded.width))
     regular = np.zeros(n, dtype=np.bool_)
-    _DRIVER(
-        np.ascontiguousarray(screws, dtype=float),
-        np.ascontiguousarray(origin, dtype=float),
-        np.ascontiguousarray(pivots, dtype=float),
-        np.ascontiguousarray(twists, dtype=float),
-        coded.tables,
-        coded.extra,
-        float(scale),
-        float(tol),
-        coded.thresholds,
-        coded.frame,
-        out,
-        regular,
-    )
+    with _LOCK:  # one parallel loop at a time (the work queue runs one)
+        if _DRIVER is None:
+            _DRIVER = _compile()
+        _DRIVER(
+            np.ascontiguousarray(screws, dtype=float),
+            np.ascontiguousarray(origin, dtype=float),
+            np.ascontiguousarray(pivots, dtype=float),
+            np.ascontiguousarray(twists, dtype=float),
+            coded.tables,
+            coded.extra,
+            float(scale),
+            float(tol),
+            coded.thresholds,
+            coded.frame,
+            out,
+            regular,
+        )
     return out, regular

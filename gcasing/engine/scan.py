@@ -690,11 +690,16 @@ class BatchEvaluator:
         dimension down. With ``workers > 1`` (and a robot loaded from a file) the
         slabs of a large grid are shared among that many processes; every pose is
         computed by the same operations as with one, so the rows are the same, in
-        the same order.
+        the same order. ``workers`` is also the compiled verdict's thread count
+        (:func:`gcasing.engine.compiled.set_threads`; one in each pool process).
         """
         if not self.supported:
             yield from per_pose_blocks(self.analyzer, grid, progress)
             return
+        if self.coded is not None:
+            from gcasing.engine.compiled import set_threads
+
+            set_threads(workers)  # the compiled verdict's threads (the pool's: one each)
         pool = None
         if workers > 1 and self.robot.path is not None and grid.size >= _PARALLEL_POSES:
             import multiprocessing
@@ -1466,6 +1471,10 @@ def _start_worker(robot: Robot, tol: float) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the scan's handler (gcasing.io.outputs)
     global _WORKER
     _WORKER = BatchEvaluator(robot, tol=tol)
+    if _WORKER.coded is not None:
+        from gcasing.engine.compiled import set_threads
+
+        set_threads(1)  # as many processes as cores already
 
 
 def _worker_solve(
