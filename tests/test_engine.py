@@ -263,8 +263,9 @@ def test_a_pool_of_workers_after_the_compiled_verdict_ran() -> None:
     home = evaluator.home.assembly
     assert home is not None
     evaluator._verdicts(np.repeat(home.q[None], 4, 0), np.repeat(home.pose[None], 4, 0))
-    grid = grid_from_ranges(["x=-0.1:0.1:28", "y=-0.1:0.1:28", "z=0.3:0.4:28"], evaluator.robot)
-    assert grid.size >= 20000  # a pool starts (scan._PARALLEL_POSES)
+    grid = grid_from_ranges(["x=-0.1:0.1:6", "y=-0.1:0.1:60", "z=0.3:0.4:60"], evaluator.robot)
+    # A pool starts (scan._PARALLEL_POSES) and takes slabs (2 * scan._PARALLEL_BATCH).
+    assert grid.size >= 20000 and grid.size // 6 >= 1024
     one = [block.det for block in evaluator.blocks(grid, workers=1)]
     two = [block.det for block in evaluator.blocks(grid, workers=2)]
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))

@@ -36,6 +36,9 @@ prange = range  # numba.prange where compiled
 pose_verdict = pose_kernel.pose_verdict
 _LOCK = threading.Lock()
 _DRIVER: Any = None
+KERNELS: dict[str, Any] = {}
+"""Every compiled kernel by its module's and its own name, once compiled (to time or
+test one alone)."""
 
 
 def cache_dir() -> Path:
@@ -90,6 +93,7 @@ def _compile() -> Any:
             )
             copy.__qualname__, copy.__module__ = f.__qualname__, f.__module__
             compiled[key] = jit(**options)(copy)
+        KERNELS.update({f"{m.__name__}.{n}": compiled[k] for k, (m, n, _) in functions.items()})
         for space in spaces.values():  # callers see compiled callees
             for name, value in list(space.items()):
                 if id(value) in compiled:

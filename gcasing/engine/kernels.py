@@ -165,10 +165,21 @@ def svd_full(a: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def pinv(a: FloatArray) -> FloatArray:
     """The pseudo-inverse (n, m) of a matrix (m, n), as ``np.linalg.pinv`` (SVD, singular
-    values above 1e-15 of the largest inverted)."""
+    values above 1e-15 of the largest inverted; a single row or column in closed form)."""
     m, n = a.shape
     out = np.zeros((n, m))
     if m == 0 or n == 0:
+        return out
+    if m == 1 or n == 1:
+        # One row or column a: its SVD's pseudo-inverse in closed form, aᵀ / |a|².
+        size = 0.0
+        for r in range(m):
+            for c in range(n):
+                size += a[r, c] * a[r, c]
+        if size > 0:
+            for r in range(n):
+                for c in range(m):
+                    out[r, c] = a[c, r] / size
         return out
     u, sigma, vt = np.linalg.svd(np.ascontiguousarray(a), full_matrices=False)
     cut = 1e-15 * sigma[0]
@@ -404,6 +415,32 @@ def canonical(screw: FloatArray, scale: float, frame: FloatArray) -> float:
     return 1.0 if total >= 0 else -1.0
 
 
+def det(a: FloatArray) -> float:
+    """The determinant of a square matrix by LU with partial pivoting (LAPACK's
+    ``getrf``, as ``np.linalg.det``; the first largest pivot), 1 for 0 × 0."""
+    k = a.shape[0]
+    lu = a.copy()
+    value = 1.0
+    for j in range(k):
+        p = j
+        for i in range(j + 1, k):
+            if abs(lu[i, j]) > abs(lu[p, j]):
+                p = i
+        if p != j:
+            value = -value
+            for c in range(k):
+                lu[j, c], lu[p, c] = lu[p, c], lu[j, c]
+        pivot = float(lu[j, j])
+        value *= pivot
+        if pivot == 0.0:
+            return 0.0 * value
+        for i in range(j + 1, k):
+            factor = lu[i, j] / pivot
+            for c in range(j + 1, k):
+                lu[i, c] -= factor * lu[j, c]
+    return value
+
+
 def orientation(rows: FloatArray, reference: FloatArray) -> float:
     """+1 where det(rows · referenceᵀ) >= 0, else -1 (``wrenches.orientation_signs``)."""
     k = rows.shape[0]
@@ -413,4 +450,4 @@ def orientation(rows: FloatArray, reference: FloatArray) -> float:
     for a in range(k):
         for b in range(k):
             product[a, b] = dot(rows[a], reference[b])
-    return 1.0 if np.linalg.det(product) >= 0 else -1.0
+    return 1.0 if det(product) >= 0 else -1.0

@@ -22,6 +22,7 @@ from gcasing.engine.kernels import (
     canonical,
     count_above,
     cross,
+    det,
     dot,
     norm,
     orientation,
@@ -255,13 +256,13 @@ def matrix_verdict(matrix: FloatArray, th: FloatArray) -> tuple[FloatArray, floa
         ratio = sigma[5] / sigma[0]
         if not ratio >= th[GRAM_GUARD]:
             sigma = svd_values(matrix)
-        det = np.linalg.det(np.ascontiguousarray(matrix))
+        value = det(matrix)
     else:
         sigma = svd_values(matrix)
-        det = math.nan
+        value = math.nan
     top = sigma[0]
     ratio = sigma[5] / (top if top > 0 else 1.0) if sigma.shape[0] >= 6 else 0.0
-    return sigma, ratio, det
+    return sigma, ratio, value
 
 
 def free_sigma(rows: FloatArray, twists: FloatArray) -> float:

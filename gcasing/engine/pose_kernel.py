@@ -40,6 +40,7 @@ from gcasing.engine.kernels import (
     IntArray,
     combine,
     cross,
+    det,
     dot,
     least_norm,
     moved,
@@ -234,7 +235,7 @@ def row_scaled_det(m: FloatArray) -> float:
             size = max(size, abs(m[r, c]))
         for c in range(k):
             scaled_rows[r, c] = m[r, c] / (size if size > 0 else 1.0)
-    return float(np.linalg.det(scaled_rows))
+    return det(scaled_rows)
 
 
 def aspect_sign(
@@ -365,14 +366,18 @@ def pose_verdict(
     if not np.all(np.isfinite(matrix)):
         regular = False
         matrix = np.eye(n_c + n_a, 6)  # a placeholder, never a row's value
-    sigma, ratio, det = matrix_verdict(matrix, th)
+    sigma, ratio, determinant = matrix_verdict(matrix, th)
     regular = regular and math.isfinite(ratio) and th[FALLBACK_SIGMA] <= ratio <= 1.0
     if n_c + n_a == 6:
         product = 1.0
         for i in range(6):
             product *= sigma[i]
-        regular = regular and math.isfinite(det) and abs(abs(det) - product) <= 1e-8 * product
-    out[0], out[1], out[2] = det, ratio, 0.0
+        regular = (
+            regular
+            and math.isfinite(determinant)
+            and abs(abs(determinant) - product) <= 1e-8 * product
+        )
+    out[0], out[1], out[2] = determinant, ratio, 0.0
     if meta[M_REFERENCE] != 0:
         acting = np.empty((aspect_rows.shape[0], 6))
         joint = np.empty((aspect_rows.shape[0], 6))
