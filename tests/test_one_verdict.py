@@ -73,8 +73,14 @@ def test_the_batch_covers_every_bundled_robot(path: Path) -> None:
     assert BatchEvaluator(robot).supported is (path.stem in BATCHED)
 
 
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
 @pytest.mark.parametrize("name", BATCHED)
-def test_per_pose_verdict_is_the_batchs_on_the_same_screws(name: str) -> None:
+def test_per_pose_verdict_is_the_batchs_on_the_same_screws(
+    name: str, engine: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The numpy batch runs the per-pose path's operations; the compiled verdict
+    # (gcasing.engine.compiled, where it covers the plan) the same formulas in loops.
+    monkeypatch.setenv("GCASING_ENGINE", engine)
     evaluator = BatchEvaluator(load(ROBOTS_DIR / f"{name}.yaml"))
     assemblies = _generic_poses(evaluator, 12, seed=7)
     assert len(assemblies) >= 8
@@ -98,7 +104,7 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(name: str) -> None:
         else:
             assert abs(verdict.det - columns["det"][n]) <= 1e-14 * max(1.0, abs(verdict.det))
         assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 1e-14
-        if name in ("3-upu", "delta-linear", "gough-stewart", "verne"):
+        if name in ("3-upu", "delta-linear", "gough-stewart", "verne") and evaluator.coded is None:
             assert verdict.det == columns["det"][n]
             assert verdict.sigma_ratio == columns["sigma_ratio"][n]
         origin = pose[n, :3]
