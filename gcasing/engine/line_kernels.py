@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.engine.kernels import (
@@ -96,6 +97,23 @@ def through_pivot(
     return out
 
 
+def couples_of(
+    others: FloatArray, scale: float, th: FloatArray
+) -> tuple[npt.NDArray[np.bool_], FloatArray, float]:
+    """Which screws (k, 6) are couples, the screws with every other row zeroed, and the
+    largest moment part's norm among them all."""
+    k = others.shape[0]
+    couple = np.zeros(k, dtype=np.bool_)
+    masked = np.zeros((k, 6))
+    largest = 0.0
+    for j in range(k):
+        couple[j] = math.isinf(pitch(others[j], scale, th))
+        if couple[j]:
+            masked[j] = others[j]
+        largest = max(largest, norm(others[j, 3:]))
+    return couple, masked, largest
+
+
 def lines_in_coset(
     w: FloatArray,
     others: FloatArray,
@@ -110,12 +128,7 @@ def lines_in_coset(
     k = others.shape[0]
     if k == 0:
         return w.copy(), True
-    couple = np.zeros(k, dtype=np.bool_)
-    masked = np.zeros((k, 6))
-    for j in range(k):
-        couple[j] = math.isinf(pitch(others[j], scale, th))
-        if couple[j]:
-            masked[j] = others[j]
+    couple, masked, largest = couples_of(others, scale, th)
     if by_pivot:
         w = through_pivot(w, masked, pivot, scale, th)
     h = pitch(w, scale, th)
@@ -164,9 +177,6 @@ def lines_in_coset(
                 best_size, best_j, best_r = abs(lam[j, r]), j, r
     if not done and not by_couples and math.isfinite(best_size):
         out = w + lam[best_j, best_r] * others[best_j]
-    largest = 0.0
-    for j in range(k):
-        largest = max(largest, norm(others[j, 3:]))
     couples_clear = math.sqrt(size) >= th[CLEAR_RANK] * largest * norm(sw)
     if k > 1:
         return out, bool(done or (np.all(couple) and couples_clear))

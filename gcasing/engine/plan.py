@@ -89,6 +89,62 @@ def uncovered(plan: Plan) -> str | None:
     return None
 
 
+def _leg_tables(
+    plan: Plan, starts: IntArray, chain_rows: list[int], pool: list[int]
+) -> tuple[list[list[int]], list[list[int]], list[list[int]], dict[str, tuple[int, int, int]]]:
+    """The legs', chains' and actuated joints' tables of :func:`coded_plan` (their index
+    lists appended to ``pool``), and per actuated joint its leg, its index among the
+    actuation wrenches and its screw row."""
+
+    def put(values: Sequence[int]) -> tuple[int, int]:
+        pool.extend(int(v) for v in values)
+        return len(pool) - len(values), len(values)
+
+    legs: list[list[int]] = []
+    chains: list[list[int]] = []
+    acts: list[list[int]] = []
+    where: dict[str, tuple[int, int, int]] = {}
+    for i, leg in enumerate(plan.legs):
+        first = len(chains)
+        for c, k in enumerate(leg.chains):
+            acting = [rows[0] for rows in leg.layout.acting[c]]
+            subset = leg.subsets[c]
+            assert subset is not None
+            chains.append(
+                [
+                    int(starts[k]),
+                    chain_rows[k],
+                    *put(leg.layout.passive[c]),
+                    *put(subset),
+                    *put(acting),
+                    leg.ranks.chains[c],
+                    leg.ranks.locked[c],
+                ]
+            )
+        at = len(acts)
+        for a, (name, (c, rows)) in enumerate(
+            zip(leg.layout.names, leg.layout.actuated, strict=True)
+        ):
+            acts.append([first + c, rows[0]])
+            where[name] = (i, at + a, int(starts[leg.chains[c]]) + rows[0])
+        couples, _ = put([int(x) for x in leg.ranks.couples])
+        r = leg.ranks
+        legs.append(
+            [
+                first,
+                len(leg.chains),
+                at,
+                len(leg.layout.names),
+                r.system,
+                r.constraint,
+                r.direction,
+                r.chain_span,
+                couples,
+            ]
+        )
+    return legs, chains, acts, where
+
+
 def coded_plan(
     plan: Plan,
     chain_rows: Sequence[int],
@@ -105,54 +161,8 @@ def coded_plan(
     thresholds (gcasing.engine.kernels' indices) and the reference frame (7, 6)."""
     starts = np.concatenate([[0], np.cumsum(chain_rows)]).astype(np.int64)
     pool: list[int] = []
-
-    def put(values: Sequence[int]) -> tuple[int, int]:
-        pool.extend(int(v) for v in values)
-        return len(pool) - len(values), len(values)
-
-    legs: list[list[int]] = []
-    chains: list[list[int]] = []
-    acts: list[list[int]] = []
-    where: dict[str, tuple[int, int, int]] = {}  # actuated joint: leg, actuation index, row
-    n_actuation = 0
-    for i, leg in enumerate(plan.legs):
-        first = len(chains)
-        for c, k in enumerate(leg.chains):
-            acting = [rows[0] for rows in leg.layout.acting[c]]
-            subset = leg.subsets[c]
-            assert subset is not None
-            chains.append(
-                [
-                    int(starts[k]),
-                    int(chain_rows[k]),
-                    *put(leg.layout.passive[c]),
-                    *put(subset),
-                    *put(acting),
-                    leg.ranks.chains[c],
-                    leg.ranks.locked[c],
-                ]
-            )
-        for a, (name, (c, rows)) in enumerate(
-            zip(leg.layout.names, leg.layout.actuated, strict=True)
-        ):
-            acts.append([first + c, rows[0]])
-            where[name] = (i, n_actuation + a, int(starts[leg.chains[c]]) + rows[0])
-        couples, _ = put([int(x) for x in leg.ranks.couples])
-        r = leg.ranks
-        legs.append(
-            [
-                first,
-                len(leg.chains),
-                len(acts) - len(leg.layout.names),
-                len(leg.layout.names),
-                r.system,
-                r.constraint,
-                r.direction,
-                r.chain_span,
-                couples,
-            ]
-        )
-        n_actuation += len(leg.layout.names)
+    legs, chains, acts, where = _leg_tables(plan, starts, [int(n) for n in chain_rows], pool)
+    n_actuation = len(acts)
     n_c = sum(leg.ranks.constraint for leg in plan.legs)
     meta = np.zeros(META, dtype=np.int64)
     meta[M_CLASS] = 1 if plan.klass == "I" else 0

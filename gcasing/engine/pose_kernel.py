@@ -302,29 +302,19 @@ def aspect_sign(
     return (1.0 if det_a > 0 else -1.0) * (1.0 if det_b > 0 else -1.0)
 
 
-def pose_verdict(
-    raw: FloatArray,
-    origin: FloatArray,
+def legs_step(
+    screws: FloatArray,
     pivots: FloatArray,
-    twists: FloatArray,
     tables: tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray],
-    extra: tuple[IntArray, IntArray, IntArray],
     scale: float,
     tol: float,
     th: FloatArray,
     frame: FloatArray,
-    out: FloatArray,
-) -> bool:
-    """The verdict columns of one pose from its joint screws ``raw`` (R, 6) (moments
-    about the world origin), platform point ``origin``, leg pivots (L, 3) and pose
-    twists (6, 6) (:func:`gcasing.model.robot.pose_twists`); written into ``out``: det,
-    σ-ratio, aspect, the class conditions (two for class I), then the constraint lines
-    (c × 6). Returns ``regular`` (``BatchEvaluator._verdicts``)."""
-    legs, chains, acts, pool, meta, free, task = tables
-    aspect_rows, six, pairs = extra
-    screws = np.empty_like(raw)
-    for r in range(raw.shape[0]):
-        screws[r] = moved(raw[r], -origin)
+) -> tuple[FloatArray, FloatArray, bool]:
+    """Every leg (:func:`leg_step`): the matrix's rows (every leg's constraint lines, then
+    every actuation line), every line (each leg's constraint and actuation lines, leg by
+    leg, then every chain force) and whether every leg is clear."""
+    legs, chains, acts, pool, meta, _, _ = tables
     n_c, n_a = meta[M_CONSTRAINTS], meta[M_ACTUATIONS]
     rows = np.empty((n_c + n_a, 6))
     every = np.empty((n_c + n_a + meta[M_CHAIN_FORCES], 6))
@@ -344,18 +334,22 @@ def pose_verdict(
         for r in range(forces.shape[0]):
             chain_forces[at_f] = forces[r]
             at_f += 1
-    every[at_e:] = chain_forces  # every leg's lines, then every chain force
-    if n_c:
-        # The task's serial singularity is decided per pose near it.
-        loose = np.empty((free.shape[0], 6))
-        for f in range(free.shape[0]):
-            loose[f] = twists[free[f]]
-        fixed = free_sigma(normalised(rows[:n_c], scale), loose)
-        regular = regular and fixed >= th[FALLBACK_CONDITION]
-    lines = np.empty((n_c + n_a, 6))
-    directions = np.empty((n_c + n_a, 3))
-    couples, n_forces = 0, 0
-    for r in range(n_c + n_a):
+    every[at_e:] = chain_forces
+    return rows, every, regular
+
+
+def matrix_step(
+    rows: FloatArray, meta: IntArray, scale: float, th: FloatArray, out: FloatArray
+) -> tuple[FloatArray, FloatArray, bool]:
+    """The governing lines of the matrix's rows, det and σ-ratio into ``out[0:2]``, the
+    lines' unit screws and directions, and whether the lines' types, counts and the
+    σ-ratio are the home's clearly (``BatchEvaluator._verdicts``)."""
+    n_c = meta[M_CONSTRAINTS]
+    k = rows.shape[0]
+    lines = np.empty((k, 6))
+    directions = np.empty((k, 3))
+    regular, couples, n_forces = True, 0, 0
+    for r in range(k):
         screw, kind, direction, _, _, clear = governing_line(rows[r], scale, th)
         lines[r], directions[r] = screw, direction
         regular = regular and clear
@@ -365,10 +359,10 @@ def pose_verdict(
     matrix = normalised(lines, scale)
     if not np.all(np.isfinite(matrix)):
         regular = False
-        matrix = np.eye(n_c + n_a, 6)  # a placeholder, never a row's value
+        matrix = np.eye(k, 6)  # a placeholder, never a row's value
     sigma, ratio, determinant = matrix_verdict(matrix, th)
     regular = regular and math.isfinite(ratio) and th[FALLBACK_SIGMA] <= ratio <= 1.0
-    if n_c + n_a == 6:
+    if k == 6:
         product = 1.0
         for i in range(6):
             product *= sigma[i]
@@ -377,24 +371,30 @@ def pose_verdict(
             and math.isfinite(determinant)
             and abs(abs(determinant) - product) <= 1e-8 * product
         )
-    out[0], out[1], out[2] = determinant, ratio, 0.0
-    if meta[M_REFERENCE] != 0:
-        acting = np.empty((aspect_rows.shape[0], 6))
-        joint = np.empty((aspect_rows.shape[0], 6))
-        for j in range(aspect_rows.shape[0]):
-            acting[j] = rows[n_c + aspect_rows[j, 1]]
-            joint[j] = screws[aspect_rows[j, 2]]
-        out[2] = meta[M_REFERENCE] * aspect_sign(
-            twists, free, task, acting, joint, aspect_rows[:, 0].copy(), rows[:n_c], th
-        )
+    out[0], out[1] = determinant, ratio
+    return lines, directions, regular
+
+
+def class_step(
+    directions: FloatArray,
+    every: FloatArray,
+    meta: IntArray,
+    six: IntArray,
+    pairs: IntArray,
+    scale: float,
+    th: FloatArray,
+    out: FloatArray,
+) -> bool:
+    """Class I's conditions (Eq. (15)) into ``out[3:5]``, and whether they and the six
+    actuation forces' parallel pairs are the home's clearly."""
+    n_c = meta[M_CONSTRAINTS]
+    regular = True
     out[3], out[4] = 0.0, 0.0
     if meta[M_CLASS] == 1:
         s, n = directions[n_c:], directions[:n_c]
         out[3] = dot(cross(s[0], s[1]), s[2])  # Eq. (15a)
         out[4] = dot(cross(n[0], n[1]), n[2])  # Eq. (15b)
-        regular = regular and min(abs(out[3]), abs(out[4])) >= th[FALLBACK_CONDITION]
-    for r in range(n_c):
-        out[5 + 6 * r : 11 + 6 * r] = lines[r]
+        regular = min(abs(out[3]), abs(out[4])) >= th[FALLBACK_CONDITION]
     for k in range(six.shape[0]):
         chosen = np.empty((6, 3))
         for x in range(6):
@@ -408,4 +408,54 @@ def pose_verdict(
                     regular = regular and gap <= th[PARALLEL]
                 else:
                     regular = regular and gap >= th[FALLBACK_CONDITION]
+    return regular
+
+
+def pose_verdict(
+    raw: FloatArray,
+    origin: FloatArray,
+    pivots: FloatArray,
+    twists: FloatArray,
+    tables: tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray],
+    extra: tuple[IntArray, IntArray, IntArray],
+    scale: float,
+    tol: float,
+    th: FloatArray,
+    frame: FloatArray,
+    out: FloatArray,
+) -> bool:
+    """The verdict columns of one pose from its joint screws ``raw`` (R, 6) (moments
+    about the world origin), platform point ``origin``, leg pivots (L, 3) and pose
+    twists (6, 6) (:func:`gcasing.model.robot.pose_twists`); written into ``out``: det,
+    σ-ratio, aspect, the class conditions (two for class I), then the constraint lines
+    (c × 6). Returns ``regular`` (``BatchEvaluator._verdicts``)."""
+    meta, free, task = tables[4], tables[5], tables[6]
+    aspect_rows, six, pairs = extra
+    screws = np.empty_like(raw)
+    for r in range(raw.shape[0]):
+        screws[r] = moved(raw[r], -origin)
+    n_c = meta[M_CONSTRAINTS]
+    rows, every, regular = legs_step(screws, pivots, tables, scale, tol, th, frame)
+    if n_c:
+        # The task's serial singularity is decided per pose near it.
+        loose = np.empty((free.shape[0], 6))
+        for f in range(free.shape[0]):
+            loose[f] = twists[free[f]]
+        fixed = free_sigma(normalised(rows[:n_c], scale), loose)
+        regular = regular and fixed >= th[FALLBACK_CONDITION]
+    lines, directions, clear = matrix_step(rows, meta, scale, th, out)
+    regular = regular and clear
+    out[2] = 0.0
+    if meta[M_REFERENCE] != 0:
+        acting = np.empty((aspect_rows.shape[0], 6))
+        joint = np.empty((aspect_rows.shape[0], 6))
+        for j in range(aspect_rows.shape[0]):
+            acting[j] = rows[n_c + aspect_rows[j, 1]]
+            joint[j] = screws[aspect_rows[j, 2]]
+        out[2] = meta[M_REFERENCE] * aspect_sign(
+            twists, free, task, acting, joint, aspect_rows[:, 0].copy(), rows[:n_c], th
+        )
+    regular = class_step(directions, every, meta, six, pairs, scale, th, out) and regular
+    for r in range(n_c):
+        out[5 + 6 * r : 11 + 6 * r] = lines[r]
     return regular
