@@ -221,10 +221,10 @@ def test_line_and_root_decisions_near_their_thresholds_are_not_vouched_for() -> 
 
 def test_the_working_mode_check_ignores_an_idle_rod_spin() -> None:
     """After a per-pose pose the walk compares the per-pose assembly with the batch's
-    (scan._Walker._same_screws): the Verne's SS rods spin freely, which turns their
+    (walk.Walker._same_screws): the Verne's SS rods spin freely, which turns their
     spheres' screw rows but not the verdict; a moved platform is another input (another
     working mode's turned actuator axes: test_scan's 3-UPU grid through z = 0)."""
-    from gcasing.engine import scan
+    from gcasing.engine import walk
 
     robot = load(ROBOTS_DIR / "verne.yaml")
     evaluator = BatchEvaluator(robot)
@@ -244,7 +244,7 @@ def test_the_working_mode_check_ignores_an_idle_rod_spin() -> None:
     assert np.abs(evaluator.batch.residual(spun, pose)).max() < 1e-12
     rows = [r[0] for r in evaluator.batch.screws(spun, pose)]
     assert max(np.abs(c.stacked() - r).max() for c, r in zip(home.chains, rows, strict=True)) > 0.1
-    walker = scan._Walker(evaluator)
+    walker = walk.Walker(evaluator)
     assert walker._same_screws(home, spun[0], pose[0])
     moved = pose[0].copy()
     moved[robot.task.index("x") if "x" in robot.task else 0] += 1e-3

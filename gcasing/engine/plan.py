@@ -1,7 +1,8 @@
 """The home plan of a scan, and the same plan as integer tables for the compiled verdict.
 
-:class:`Plan` is the structure of the home pose's verdict that the batch assumes
-(:class:`gcasing.engine.scan.BatchEvaluator` makes it); :func:`coded_plan` writes it as
+:class:`Plan` is the structure of the home pose's verdict that the batch of
+:class:`gcasing.engine.scan.BatchEvaluator` assumes (:func:`make_plan` reads it off the
+home pose's per-pose result); :func:`coded_plan` writes it as
 the arrays :func:`gcasing.engine.pose_kernel.pose_verdict` reads (nothing generated per
 robot), or says why the compiled verdict does not cover it yet (those plans keep the
 numpy batch path; docs/performance.md, "#25 compiled engine").
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcasing._arrays import FloatArray
+from gcasing.classify import DEFAULT_CASE_TOL
 from gcasing.engine.kernels import IntArray
 from gcasing.engine.pose_kernel import (
     M_ACTUATIONS,
@@ -26,7 +28,16 @@ from gcasing.engine.pose_kernel import (
     M_REFERENCE,
     META,
 )
-from gcasing.wrenches import LegLayout, LegRanks
+from gcasing.verdict.analysis import Analyzer, PoseResult
+from gcasing.wrenches import (
+    LegLayout,
+    LegRanks,
+    _centred_chain,
+    _moved_screws,
+    leg_pivots,
+    leg_stack,
+    principal_rows,
+)
 
 
 @dataclass
@@ -53,6 +64,145 @@ class Plan:
     # The constraint rows of the matrix in groups oriented as a whole along the walk:
     # (leg, rows) per leg with constraints, or (None, rows) for the principal basis.
     groups: list[tuple[str | None, list[int]]]
+
+
+def make_plan(analyzer: Analyzer, result: PoseResult, tol: float) -> Plan | None:
+    """The plan of a robot's batch from its home pose's per-pose ``result`` (``None``
+    where the batch cannot follow it: a singular home, a leg singular there, an
+    unclear principal basis, a class-II pairing or representation rows it cannot
+    tell apart)."""
+    robot = analyzer.robot
+    home, verdict, classification = result, result.verdict, result.classification
+    if home.kind != "none" or verdict is None or classification is None:
+        return None
+    assert home.assembly is not None
+    scale = robot.length_scale
+    origin = home.assembly.pose[:3]
+    every_constraint = [w for lw in verdict.legs for w in lw.constraint]
+    expected = 6 - len(robot.task)
+    principal = None
+    if len(every_constraint) > expected:
+        # Overconstrained: the matrix takes an orthonormal basis of the constraints'
+        # principal span (wrenches.principal_rows), the same kernel on both paths
+        # (couples only, as the SMG's, or with forces, as a planar or spherical
+        # robot's); the batch follows it where its rows are chosen clearly at home.
+        about = np.array([_moved_screws(w.screw, -origin) for w in every_constraint])[None]
+        _, _, principal, clear = principal_rows(about, expected, scale)
+        if not clear[0]:
+            return None
+    legs = _leg_plans(analyzer, result, tol)
+    if legs is None:
+        return None
+    if classification.klass not in ("I", "II", "III", "general"):
+        return None
+    if classification.klass == "II":
+        # The batch takes the legs' forces in pairs as they come (f11 f12, f21 f22:
+        # the first arrangement classify tries); another pairing at home is refused.
+        forces = [w for w in verdict.rows if w.type == "force" and w.role == "actuation"]
+        primary = classification.representations[0]
+        if primary.klass != "II" or [(w.leg, w.joint) for w in primary.rows[:4]] != [
+            (w.leg, w.joint) for w in forces
+        ]:
+            return None
+    found = _representations(result)
+    if found is None:
+        return None
+    three_order, six_forces = found
+    if principal is not None:
+        groups: list[tuple[str | None, list[int]]] = [(None, list(range(expected)))]
+    else:
+        groups, at = [], 0
+        for lp in legs:
+            if lp.ranks.constraint:
+                groups.append((lp.name, list(range(at, at + lp.ranks.constraint))))
+                at += lp.ranks.constraint
+    return Plan(
+        legs=legs,
+        counts=(
+            sum(w.role == "constraint" and w.type == "couple" for w in verdict.rows),
+            sum(w.role == "actuation" and w.type == "force" for w in verdict.rows),
+        ),
+        klass=classification.klass,
+        three_order=three_order,
+        six_forces=six_forces,
+        principal=principal,
+        groups=groups,
+    )
+
+
+def _leg_plans(analyzer: Analyzer, result: PoseResult, tol: float) -> list[LegPlan] | None:
+    """Each leg's plan: its chains, layout, QR subsets and the ranks the home pose
+    decides (``None`` where a leg is singular at home)."""
+    robot = analyzer.robot
+    home, verdict = result, result.verdict
+    assert home.assembly is not None and verdict is not None
+    scale = robot.length_scale
+    origin = home.assembly.pose[:3]
+    legs: list[LegPlan] = []
+    structure = analyzer.structure
+    pivots = leg_pivots(robot, home.assembly.pose[None])[0]
+    for leg, lw, pivot in zip(robot.legs, verdict.legs, pivots, strict=True):
+        if lw.singular:
+            return None
+        # The per-pose path's QR rows (evaluate takes them from the structure).
+        hints = None if structure is None else structure.subsets_of(leg.name)
+        chains = [k for k, tip in enumerate(analyzer.kinematics.tips) if tip.leg == leg.name]
+        on_leg = [_centred_chain(home.assembly.chains[k], origin) for k in chains]
+        layout = LegLayout.of(on_leg)
+        subsets: list[tuple[int, ...] | None] = (
+            [None] * len(chains) if hints is None else list(hints)
+        )
+        # The ranks the home pose decides, which the batch assumes.
+        home_ranks = leg_stack(
+            [c.stacked()[None] for c in on_leg],
+            layout,
+            scale,
+            tol,
+            subsets,
+            pivot=pivot[None],
+        ).ranks
+        legs.append(LegPlan(leg.name, chains, layout, subsets, home_ranks))
+    return legs
+
+
+def _representations(
+    result: PoseResult,
+) -> tuple[list[int] | None, list[tuple[list[int], frozenset[tuple[int, int]]]]] | None:
+    """The class-III representation's rows and the six-force representations' rows
+    and parallel pairs, as indices into one list of lines (every leg's constraint and
+    actuation wrenches, leg by leg, then every chain force); ``None`` where a leg's
+    rows are not told apart by their keys."""
+    verdict, classification = result.verdict, result.classification
+    assert verdict is not None and classification is not None
+    # One list of lines: the governing lines leg by leg, then the chain forces.
+    source = [w for lw in verdict.legs for w in (*lw.constraint, *lw.actuation)]
+    source += [w for lw in verdict.legs for w in lw.chain_actuation]
+    keys = [(w.leg, w.branch, w.joint, w.role) for w in source]
+    three_order = None
+    six_forces = []
+    for rep in classification.representations:
+        if rep.klass != "III" and not all(w.type == "force" for w in rep.rows):
+            continue
+        if any(keys.count((w.leg, w.branch, w.joint, w.role)) != 1 for w in rep.rows):
+            return None  # a leg's constraint rows are not told apart by their keys
+        order = [keys.index((w.leg, w.branch, w.joint, w.role)) for w in rep.rows]
+        if rep.klass == "III" and three_order is None:
+            three_order = order
+        if len(rep.rows) == 6 and all(
+            w.type == "force" and w.role == "actuation" for w in rep.rows
+        ):
+            # Six actuation forces are class III wherever two pairs are parallel
+            # (classify, to DEFAULT_CASE_TOL): the pairs parallel at home must stay
+            # so, and no other pair may come near it.
+            pairs = frozenset(
+                (x, y)
+                for x in range(6)
+                for y in range(x + 1, 6)
+                if np.linalg.norm(np.cross(rep.rows[x].direction, rep.rows[y].direction))
+                <= DEFAULT_CASE_TOL
+            )
+            six_forces.append(([order[x] for x in range(6)], pairs))
+    return three_order, six_forces
 
 
 @dataclass(frozen=True)

@@ -28,12 +28,16 @@ converges), the first slab the same way one dimension down; a slab of more than
 along the scan's walk, as ``evaluate(previous=...)`` orients them, so ``det``
 changes sign only by crossing zero. With a process pool the next slab is solved
 while this one's rows are written.
+
+The parts live beside it: the plan (:mod:`gcasing.engine.plan`), the verdict stage in
+numpy (:mod:`gcasing.engine.batch_verdict`) and compiled (:mod:`gcasing.engine.compiled`
+over :mod:`gcasing.engine.pose_kernel`, for the plans it covers; ``GCASING_ENGINE=numpy``
+forces numpy), and the walk (:mod:`gcasing.engine.walk`).
 """
 
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -43,28 +47,26 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.classify import (
-    DEFAULT_CASE_TOL,
-    class_one_conditions,
-    class_three_conditions,
-    class_two_conditions,
-    meeting_pairs,
-)
 from gcasing.engine import kernels
-from gcasing.engine.plan import CodedPlan, LegPlan, Plan, coded_plan, uncovered
+from gcasing.engine.batch_verdict import (
+    _FALLBACK_CONDITION,
+    _FALLBACK_SIGMA,
+    _PARALLEL,
+    numpy_verdicts,
+)
+from gcasing.engine.plan import CodedPlan, coded_plan, make_plan, uncovered
+from gcasing.engine.walk import Walker
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
-from gcasing.kinematics.assembly import SAME_ASSEMBLY_GAP, Assembly
+from gcasing.kinematics.assembly import Assembly
 from gcasing.kinematics.batch import PREDICTORS, BatchKinematics
-from gcasing.model.robot import POSE_COORDINATES, JointType, Robot, is_angle, pose_twists
-from gcasing.screws import scaled_rows, unit_rows
+from gcasing.model.robot import POSE_COORDINATES, Robot, pose_twists
 from gcasing.verdict.analysis import (
     _ASPECT_TOL,
     POSE_FAILURES,
     Analyzer,
     PoseResult,
-    aspect_signs,
     invalid_result,
 )
 from gcasing.wrenches import (
@@ -77,19 +79,7 @@ from gcasing.wrenches import (
     DEFAULT_SINGULAR_TOL,
     ROUNDING,
     SIGMA_GRAM_GUARD,
-    LegLayout,
-    Verdict,
-    _centred_chain,
-    _moved_screws,
-    free_coordinate_sigma,
-    governing_lines,
     leg_pivots,
-    leg_stack,
-    matrix_verdict,
-    normalised,
-    orientation_signs,
-    principal_rows,
-    settled,
 )
 
 __all__ = ["BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
@@ -102,11 +92,7 @@ BoolArray = npt.NDArray[np.bool_]
 # (docs/conventions.md, "Fast scans"); any other pose is left to the per-pose path. The
 # per-pose path decides ranks at max(tol, its accuracy), up to ~3e-7 near a singularity,
 # and refines nearly singular assemblies: the margins keep the batch well away from both.
-_FALLBACK_SIGMA = 1e-3  # σ-ratio below this: near-singular, evaluated per pose
-_FALLBACK_CONDITION = 1e3 * DEFAULT_CASE_TOL  # unit class conditions, parallel-pair gaps
-_PARALLEL = 1e-10  # pairs parallel at home stay parallel within this (classes: 1e-7)
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
-_SAME_ASSEMBLY = SAME_ASSEMBLY_GAP  # joint screws closer than this: one assembly
 _CHUNK = 16384  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
@@ -143,7 +129,7 @@ class BatchEvaluator:
         """Leg → the working mode every batch row is solved in (``None``: not named)."""
         self.batch = BatchKinematics(self.kinematics)
         self.home = self.analyzer.at_task(robot.home_task())
-        self.plan = self._make_plan()
+        self.plan = make_plan(self.analyzer, self.home, tol)
         self.coded = self._code_plan()
         """The plan as the compiled verdict's tables, where it covers the plan and the
         engine is not forced to numpy (``GCASING_ENGINE=numpy``); else ``None``, and the
@@ -154,109 +140,6 @@ class BatchEvaluator:
     def supported(self) -> bool:
         """True when the batched path applies (otherwise every pose goes per pose)."""
         return self.plan is not None
-
-    def _make_plan(self) -> Plan | None:
-        home, verdict, classification = self.home, self.home.verdict, self.home.classification
-        if home.kind != "none" or verdict is None or classification is None:
-            return None
-        assert home.assembly is not None
-        scale = self.robot.length_scale
-        origin = home.assembly.pose[:3]
-        every_constraint = [w for lw in verdict.legs for w in lw.constraint]
-        expected = 6 - len(self.robot.task)
-        principal = None
-        if len(every_constraint) > expected:
-            # Overconstrained: the matrix takes an orthonormal basis of the constraints'
-            # principal span (wrenches.principal_rows), the same kernel on both paths
-            # (couples only, as the SMG's, or with forces, as a planar or spherical
-            # robot's); the batch follows it where its rows are chosen clearly at home.
-            about = np.array([_moved_screws(w.screw, -origin) for w in every_constraint])[None]
-            _, _, principal, clear = principal_rows(about, expected, scale)
-            if not clear[0]:
-                return None
-        legs = []
-        structure = self.analyzer.structure
-        pivots = leg_pivots(self.robot, home.assembly.pose[None])[0]
-        for leg, lw, pivot in zip(self.robot.legs, verdict.legs, pivots, strict=True):
-            if lw.singular:
-                return None
-            # The per-pose path's QR rows (evaluate takes them from the structure).
-            hints = None if structure is None else structure.subsets_of(leg.name)
-            chains = [k for k, tip in enumerate(self.kinematics.tips) if tip.leg == leg.name]
-            on_leg = [_centred_chain(home.assembly.chains[k], origin) for k in chains]
-            layout = LegLayout.of(on_leg)
-            subsets: list[tuple[int, ...] | None] = (
-                [None] * len(chains) if hints is None else list(hints)
-            )
-            # The ranks the home pose decides, which the batch assumes.
-            home_ranks = leg_stack(
-                [c.stacked()[None] for c in on_leg],
-                layout,
-                scale,
-                self.tol,
-                subsets,
-                pivot=pivot[None],
-            ).ranks
-            legs.append(LegPlan(leg.name, chains, layout, subsets, home_ranks))
-        if classification.klass not in ("I", "II", "III", "general"):
-            return None
-        if classification.klass == "II":
-            # The batch takes the legs' forces in pairs as they come (f11 f12, f21 f22:
-            # the first arrangement classify tries); another pairing at home is refused.
-            forces = [w for w in verdict.rows if w.type == "force" and w.role == "actuation"]
-            primary = classification.representations[0]
-            if primary.klass != "II" or [(w.leg, w.joint) for w in primary.rows[:4]] != [
-                (w.leg, w.joint) for w in forces
-            ]:
-                return None
-        # One list of lines: the governing lines leg by leg, then the chain forces.
-        source = [w for lw in verdict.legs for w in (*lw.constraint, *lw.actuation)]
-        source += [w for lw in verdict.legs for w in lw.chain_actuation]
-        keys = [(w.leg, w.branch, w.joint, w.role) for w in source]
-        three_order = None
-        six_forces = []
-        for rep in classification.representations:
-            if rep.klass != "III" and not all(w.type == "force" for w in rep.rows):
-                continue
-            if any(keys.count((w.leg, w.branch, w.joint, w.role)) != 1 for w in rep.rows):
-                return None  # a leg's constraint rows are not told apart by their keys
-            order = [keys.index((w.leg, w.branch, w.joint, w.role)) for w in rep.rows]
-            if rep.klass == "III" and three_order is None:
-                three_order = order
-            if len(rep.rows) == 6 and all(
-                w.type == "force" and w.role == "actuation" for w in rep.rows
-            ):
-                # Six actuation forces are class III wherever two pairs are parallel
-                # (classify, to DEFAULT_CASE_TOL): the pairs parallel at home must stay
-                # so, and no other pair may come near it.
-                pairs = frozenset(
-                    (x, y)
-                    for x in range(6)
-                    for y in range(x + 1, 6)
-                    if np.linalg.norm(np.cross(rep.rows[x].direction, rep.rows[y].direction))
-                    <= DEFAULT_CASE_TOL
-                )
-                six_forces.append(([order[x] for x in range(6)], pairs))
-        if principal is not None:
-            groups: list[tuple[str | None, list[int]]] = [(None, list(range(expected)))]
-        else:
-            groups, at = [], 0
-            for lp in legs:
-                if lp.ranks.constraint:
-                    groups.append((lp.name, list(range(at, at + lp.ranks.constraint))))
-                    at += lp.ranks.constraint
-        return Plan(
-            legs=legs,
-            counts=(
-                sum(w.role == "constraint" and w.type == "couple" for w in verdict.rows),
-                sum(w.role == "actuation" and w.type == "force" for w in verdict.rows),
-            ),
-            klass=classification.klass,
-            three_order=three_order,
-            six_forces=six_forces,
-            principal=principal,
-            groups=groups,
-        )
 
     def _code_plan(self) -> CodedPlan | None:
         """The plan as tables for the compiled verdict (gcasing.engine.compiled), decided
@@ -292,187 +175,7 @@ class BatchEvaluator:
         computed them (:attr:`gcasing.kinematics.batch.BatchSolution.placements`)."""
         if self.coded is not None:
             return self._compiled_verdicts(q, pose, placements)
-        plan = self.plan
-        assert plan is not None
-        scale, tol = self.robot.length_scale, self.tol
-        N = q.shape[0]
-        # A pose with non-finite values is not computed on (its row goes per pose): it
-        # would stop every LAPACK call of its batch.
-        finite = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(pose), axis=1)
-        home = self.home.assembly
-        assert home is not None
-        q = np.where(finite[:, None], q, home.q)
-        pose = np.where(finite[:, None], pose, home.pose)
-        origin = pose[:, :3]
-        known = placements if np.all(finite) else None  # those of q as given
-        centred = [
-            _moved_screws(rows, -origin[:, None, :]) for rows in self.batch.screws(q, pose, known)
-        ]
-        regular = finite.copy()
-        constraints: list[FloatArray] = []
-        actuations: list[FloatArray] = []
-        per_leg: list[FloatArray] = []  # every leg's constraint, then actuation wrenches
-        chain_forces: list[FloatArray] = []
-        acting: dict[str, tuple[FloatArray, FloatArray]] = {}  # actuated joint: wrench, screw
-        # Each leg by wrenches.leg_stack, as the per-pose path runs it, on the stack of
-        # poses with the home structure (the plan's ranks); ``regular`` keeps the poses
-        # where every rank and choice is the home's, clearly.
-        pivots = leg_pivots(self.robot, pose)
-        for i, leg in enumerate(plan.legs):
-            stack = leg_stack(
-                [centred[k] for k in leg.chains],
-                leg.layout,
-                scale,
-                tol,
-                leg.subsets,
-                leg.ranks,
-                pivots[:, i],
-            )
-            regular &= stack.clear
-            chain_forces.extend(stack.chain_forces)
-            rows = [stack.constraint[:, i] for i in range(stack.constraint.shape[1])]
-            constraints.extend(rows)
-            actuations.extend(stack.actuation)
-            per_leg.extend([*rows, *stack.actuation])
-            for name, (chain, joint_rows), wrench in zip(
-                leg.layout.names, leg.layout.actuated, stack.actuation, strict=True
-            ):
-                if len(joint_rows) == 1:
-                    acting[name] = (
-                        wrench,
-                        centred[leg.chains[chain]][:, joint_rows[0]],
-                    )
-        if plan.principal is not None:
-            # Overconstrained: an orthonormal basis of the constraints' principal span
-            # (wrenches.principal_rows), its orientation canonical (wrenches._oriented_rows).
-            k = len(plan.groups[0][1])
-            basis, relative, _, clear = principal_rows(
-                np.stack(constraints, axis=1), k, scale, plan.principal
-            )
-            regular &= clear & settled(relative, k)
-            constraints = [basis[:, i] for i in range(k)]
-        if constraints:
-            # The task's serial singularity (free coordinates no longer fixed by the
-            # constraints) is decided per pose near it.
-            fixed = free_coordinate_sigma(
-                normalised(np.stack(constraints, axis=1), scale), pose, self.robot.free_pose()
-            )
-            regular &= fixed >= _FALLBACK_CONDITION
-        lines = [governing_lines(w, scale) for w in constraints + actuations]
-        for line in lines:
-            regular &= line["clear"]
-        if plan.principal is not None:
-            k = len(constraints)
-            turn = orientation_signs(
-                normalised(np.stack([line["screw"] for line in lines[:k]], axis=1), scale),
-                _REFERENCE_FRAME[:k],
-            )
-            last = lines[k - 1]
-            last["screw"] = last["screw"] * turn[:, None]
-            last["direction"] = last["direction"] * turn[:, None]
-        # The class depends on how many actuation forces and constraint couples there are;
-        # those counts must be the home pose's (a constraint force may turn into a screw).
-        n_c = len(constraints)
-        couples = sum((line["kind"] == 1).astype(int) for line in lines[:n_c]) if n_c else 0
-        forces = sum((line["kind"] == 0).astype(int) for line in lines[n_c:])
-        regular &= (couples == plan.counts[0]) & (forces == plan.counts[1])
-        matrix = normalised(np.stack([line["screw"] for line in lines], axis=1), scale)
-        usable = np.all(np.isfinite(matrix), axis=(1, 2))
-        regular &= usable
-        matrix[~usable] = np.eye(matrix.shape[1], 6)  # a placeholder, never a row's value
-        sigma, ratio, _, det = matrix_verdict(matrix, tol)
-        # σ-ratio in [_FALLBACK_SIGMA, 1]; |det| the product of the singular values (both from
-        # the same six rows, so they agree to rounding unless a basis degenerated).
-        regular &= np.isfinite(ratio) & (ratio >= _FALLBACK_SIGMA) & (ratio <= 1.0)
-        if matrix.shape[1] == 6:
-            product = np.prod(sigma, axis=1)
-            regular &= np.isfinite(det) & (np.abs(np.abs(det) - product) <= 1e-8 * product)
-        out: Columns = {
-            "aspect": self._aspects(pose, acting, constraints),
-            "sigma_ratio": ratio,
-            "det": det,
-            "constraints": np.stack([line["screw"] for line in lines[: len(constraints)]], axis=1)
-            if constraints
-            else np.zeros((N, 0, 6)),
-        }
-        if plan.klass == "I":
-            out.update(
-                class_one_conditions(
-                    [line["direction"] for line in lines[n_c:]],
-                    [line["direction"] for line in lines[:n_c]],
-                )
-            )
-            units = np.minimum(np.abs(out["actuation"]), np.abs(out["constraint"]))
-            regular &= units >= _FALLBACK_CONDITION
-        if plan.klass == "II":
-            # classify._arrange's class II on stacks, dimensionless (about the platform
-            # point, over the length scale): each leg's two forces made to meet.
-            f = lines[n_c:]
-            normals = np.stack([line["direction"] for line in lines[:n_c]], axis=1)
-            met = []
-            for one, two in ((f[0], f[1]), (f[2], f[3])):
-                _, _, point, found, clear = meeting_pairs(
-                    (one["direction"], one["screw"][:, 3:] / scale, one["point"] / scale),
-                    (two["direction"], two["screw"][:, 3:] / scale, two["point"] / scale),
-                    normals,
-                    DEFAULT_CASE_TOL,
-                )
-                regular &= found & clear
-                met.append(point)
-            values = class_two_conditions(
-                met[0],
-                met[1],
-                [line["direction"] for line in f],
-                [line["direction"] for line in lines[:n_c]],
-            )
-            out.update({f"II.{name}": values[name] for name in _TWO})
-            # classify._class_two names the regular case only where neither Fig. 2 (i) nor
-            # (ii) holds: both kept clearly false.
-            regular &= values["degenerate_plane"] >= _FALLBACK_CONDITION
-            regular &= np.abs(values["planes_unit"]) >= _FALLBACK_CONDITION
-        if plan.six_forces or plan.three_order is not None:
-            every = [governing_lines(w, scale) for w in per_leg + chain_forces]
-            for order, pairs in plan.six_forces:
-                for x in range(6):
-                    regular &= (every[order[x]]["kind"] == 0) & every[order[x]]["clear"]
-                    for y in range(x + 1, 6):
-                        gap = np.linalg.norm(
-                            np.cross(every[order[x]]["direction"], every[order[y]]["direction"]),
-                            axis=1,
-                        )
-                        regular &= (
-                            (gap <= _PARALLEL) if (x, y) in pairs else (gap >= _FALLBACK_CONDITION)
-                        )
-            if plan.three_order is not None:
-                chosen = [every[k] for k in plan.three_order]
-                values = class_three_conditions(
-                    [line["point"] / scale for line in chosen],
-                    [line["direction"] for line in chosen],
-                )
-                out.update({f"III.{name}": value for name, value in values.items()})
-                # classify._case_three names the regular case only where none of Fig. 3's
-                # conditions holds: each is kept clearly false.
-                regular &= np.abs(values["eq27_unit"]) >= _FALLBACK_CONDITION
-                regular &= values["tu_unit"] >= _FALLBACK_CONDITION
-                regular &= values["N"] >= _FALLBACK_CONDITION
-                regular &= (
-                    np.maximum(np.abs(values["tuba"]), np.abs(values["tudc"]))
-                    >= _FALLBACK_CONDITION
-                )
-                ab, cd, ef, ij = (chosen[k]["direction"] for k in (0, 1, 2, 4))
-                gap = {
-                    name: np.linalg.norm(np.cross(u, v), axis=1)
-                    for name, (u, v) in {
-                        "ef.cd": (ef, cd),
-                        "ij.ab": (ij, ab),
-                        "ef.ab": (ef, ab),
-                        "ij.cd": (ij, cd),
-                    }.items()
-                }
-                regular &= np.maximum(gap["ef.cd"], gap["ij.ab"]) >= _FALLBACK_CONDITION
-                regular &= np.maximum(gap["ef.ab"], gap["ij.cd"]) >= _FALLBACK_CONDITION
-        out["regular"] = regular
-        return out
+        return numpy_verdicts(self, q, pose, placements)
 
     def _compiled_verdicts(
         self,
@@ -511,32 +214,6 @@ class BatchEvaluator:
             columns["actuation"], columns["constraint"] = out[:, 3].copy(), out[:, 4].copy()
         columns["regular"] = regular & finite
         return columns
-
-    def _aspects(
-        self,
-        pose: FloatArray,
-        acting: dict[str, tuple[FloatArray, FloatArray]],
-        constraints: list[FloatArray],
-    ) -> FloatArray:
-        """Each pose's assembly mode against the reference pose's: +1 the reference's, -1
-        the other, 0 not defined (gcasing.verdict.analysis.aspect_signs, as the per-pose path)."""
-        n = pose.shape[0]
-        actuated = [j.name for j in self.robot.actuated_joints()]
-        reference = self.analyzer.reference_aspect
-        if reference == 0 or set(acting) != set(actuated):
-            return np.zeros(n)
-        legs_of = {leg.name: k for k, leg in enumerate(self.robot.legs)}
-        owner = {j.name: legs_of[leg.name] for leg in self.robot.legs for j in leg.all_joints()}
-        signs = aspect_signs(
-            self.robot,
-            pose,
-            pose[:, :3],
-            np.stack([acting[j][0] for j in actuated], axis=1),
-            np.stack([acting[j][1] for j in actuated], axis=1),
-            [owner[j] for j in actuated],
-            np.stack(constraints, axis=1) if constraints else np.zeros((n, 0, 6)),
-        )
-        return np.asarray(signs * reference, dtype=float)
 
     # --- grids --------------------------------------------------------------------------
 
@@ -585,7 +262,7 @@ class BatchEvaluator:
                 yield RowBlock.from_rows(rows, self.robot.task, offset)
                 offset += len(rows)
             return
-        walker, start = _Walker(self), None
+        walker, start = Walker(self), None
         while part := list(islice(stream, chunk)):
             block, start = self._list_block(part, progress, walker, offset, start)
             yield block
@@ -607,13 +284,13 @@ class BatchEvaluator:
         if not self.supported:
             rows = rows_per_pose(self.analyzer, items, range(len(items)), progress)
             return RowBlock.from_rows(rows, self.robot.task)
-        return self._list_block(items, progress, _Walker(self), 0, None)[0]
+        return self._list_block(items, progress, Walker(self), 0, None)[0]
 
     def _list_block(
         self,
         items: Sequence[Mapping[str, float] | GcasingError],
         progress: Callable[[int], None] | None,
-        walker: _Walker,
+        walker: Walker,
         offset: int,
         previous: Assembly | None,
     ) -> tuple[RowBlock, Assembly | None]:
@@ -736,7 +413,7 @@ class BatchEvaluator:
             yield from self._comb(grid, depth, progress, pool, workers)
             return
         walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
-        walker = _Walker(self)
+        walker = Walker(self)
 
         def task_of(i: int) -> Columns:
             return grid.task_values(np.arange(i * size, (i + 1) * size))
@@ -797,7 +474,7 @@ class BatchEvaluator:
         # Per prefix axis, the last four closed slabs along it, newest first (only what
         # the predictor reads), and the walk's state after the newest.
         history: list[list[Columns]] = [[] for _ in prefix]
-        state: list[_Walker] = [_Walker(self) for _ in prefix]
+        state: list[Walker] = [Walker(self) for _ in prefix]
         walker = state[-1]
         for b in range(math.prod(prefix)):
             moved, backwards = step_of(b)
@@ -980,12 +657,6 @@ _CONDITIONS = {
     "II": ("planes", "degenerate_plane"),
     "III": ("eq27", "N", "tu", "tuba", "tudc"),
 }
-_TWO = ("planes", "planes_unit", "degenerate_plane", "degenerate_plane_unit")
-_CASES = {
-    "I": "Fig. 1 (a): regular: (s1 x s2) . s3 and (n1 x n2) . n3 are both non-zero",
-    "II": "regular: the four planes of Eq. (17) have no common point",
-    "III": "regular: Eq. (27) is non-zero",
-}
 
 
 def _depth(shape: Sequence[int]) -> int:
@@ -1017,396 +688,6 @@ def _put(target: Columns, rows: Indices, source: Columns, n: int) -> None:
         if name not in target:
             target[name] = np.zeros((n, *value.shape[1:]), dtype=value.dtype)
         target[name][rows] = value
-
-
-class _Walker:
-    """Rows of consecutive slabs along the scan's walk.
-
-    Constraint rows are oriented along the walk exactly as the per-pose path
-    orients them (``evaluate(previous=...)``, leg by leg), so det changes sign only
-    by crossing zero: between two batch poses that follow each other the relative
-    signs are multiplied up at once; a delicate pose is evaluated per pose,
-    continuing from the last assembled pose before it, with that pose's verdict as
-    ``previous``.
-    """
-
-    def __init__(self, evaluator: BatchEvaluator) -> None:
-        self.evaluator = evaluator
-        self.robot = evaluator.robot
-        self.scale = evaluator.robot.length_scale
-        assert evaluator.plan is not None
-        self.plan = evaluator.plan
-        self.groups = self.plan.groups
-        self.n_c = len(self.groups)  # the orientations the walk follows
-        # The last assembled pose, when it came from the batch: its raw constraint rows
-        # (about its origin), origin, q, pose, task, and the signs that orient its rows.
-        self.last: tuple[FloatArray, FloatArray, FloatArray, FloatArray, dict[str, float]] | None
-        self.last = None
-        self.orientation: FloatArray | None = None
-        self.last_verdict: Verdict | None = None  # its per-pose verdict, once made
-        # The last assembled pose, when it was evaluated per pose: verdict and assembly.
-        self.previous_verdict: Verdict | None = None
-        self.previous_assembly: Assembly | None = None
-        # After a pose evaluated per pose, the per-pose path may continue on another
-        # working mode than the batch (from a singular pose it takes the reference's):
-        # the walk stays per pose until its assembly is the batch's again.
-        self.checking = False
-        # The tree's velocity columns whose values an assembly determines (all but the
-        # idle spins of SS rods), which are angles, and each one's weight (lengths over
-        # the length scale): two solutions of one working mode agree in these.
-        determined, angular, weight = [], [], []
-        for mj in evaluator.kinematics.joints:
-            kind = mj.joint.type
-            if kind is JointType.SS:
-                continue
-            for i, v in enumerate(mj.v_index):
-                turns = is_angle(kind, i)
-                determined.append(v)
-                angular.append(turns)
-                weight.append(1.0 if turns else 1.0 / self.scale)
-        self._determined = np.array(determined, dtype=np.intp)
-        self._angular = np.array(angular, dtype=bool)
-        self._weight = np.array(weight)
-
-    def block(
-        self,
-        start: int,
-        task: Columns,
-        slab: Columns,
-        walk: Indices,
-        given: dict[int, ScanRow] | None = None,
-    ) -> RowBlock:
-        """The rows of one slab walked in ``walk`` order; ``given`` rows (poses that are
-        invalid or could not be assembled) are taken as they are and do not move the
-        walk's state."""
-        n = len(walk)
-        names = self.robot.task
-        regular = slab["regular"].copy()  # cleared below where the per-pose row is taken
-        flip = np.ones(n)
-        others: dict[int, Any] = {}
-        given = given or {}
-        on_walk = regular[walk] & self._continues(slab, walk, given)
-        at = 0
-        while at < n:
-            if on_walk[at] and not self.checking:
-                end = at + 1
-                while end < n and on_walk[end]:
-                    end += 1
-                flip[walk[at:end]] = self._run(slab, walk[at:end], task)
-                at = end
-                continue
-            k = int(walk[at])
-            if k in given:
-                others[k] = given[k]
-                at += 1
-                continue
-            pose = {name: float(task[name][k]) for name in names}
-            batch = (slab["q"][k], slab["pose"][k]) if on_walk[at] else None
-            row = self._per_pose(pose, batch)
-            if row is None:
-                continue  # the per-pose assembly is the batch's: the batch resumes here
-            others[k] = row
-            regular[k] = False
-            at += 1
-        klass = self.plan.klass
-        det = slab.get("det", np.full(n, np.nan)) * flip
-        conditions: dict[str, tuple[FloatArray, FloatArray]] = {}
-        if klass == "I":
-            actuation = slab.get("actuation", np.zeros(n))
-            constraint = slab.get("constraint", np.zeros(n)) * flip
-            conditions = {
-                "actuation": (actuation, actuation),
-                "constraint": (constraint, constraint),
-            }
-        elif klass == "II":
-            planes = slab.get("II.planes", np.zeros(n)) * flip
-            unit = slab.get("II.planes_unit", np.zeros(n)) * flip
-            conditions = {
-                "planes": (planes, unit),
-                "degenerate_plane": (
-                    slab.get("II.degenerate_plane", np.zeros(n)),
-                    slab.get("II.degenerate_plane_unit", np.zeros(n)),
-                ),
-            }
-        elif klass == "III":
-
-            def column(name: str) -> FloatArray:
-                return slab.get(f"III.{name}", np.zeros(n))
-
-            conditions = {
-                "eq27": (column("eq27"), column("eq27_unit")),
-                "N": (column("N"), column("N")),
-                "tu": (column("tu"), column("tu_unit")),
-                "tuba": (column("tuba"), column("tuba_unit")),
-                "tudc": (column("tudc"), column("tudc_unit")),
-            }
-        return RowBlock(
-            start=start,
-            task_names=tuple(names),
-            task=np.stack([task[name] for name in names], axis=1),
-            regular=regular,
-            det=det,
-            sigma_ratio=slab.get("sigma_ratio", np.full(n, np.nan)),
-            conditions=conditions,
-            klass=klass,
-            case=_CASES.get(klass, ""),
-            others=others,
-            modes=self.evaluator.declared_modes,
-            aspect=slab.get("aspect"),
-        )
-
-    def _continues(self, slab: Columns, walk: Indices, given: dict[int, ScanRow]) -> BoolArray:
-        """Where each batch pose of the walk is the continuation of the assembled pose
-        before it (the walk's state before the slab for the first): what the per-pose
-        path, assembling from that pose, gives. The batch's start is a predictor along
-        the comb, which may lie nearer another working mode (a coarse grid, or a walk
-        around a leg singularity); such a pose goes per pose. Closed-form legs at poses
-        the task fixes choose each leg's mode nearest a start
-        (gcasing.kinematics.legs.ClosedForm.follows); any other solve is run again from the walk's
-        last pose and must reach the same assembly (:meth:`_same_joints`)."""
-        legs = self.evaluator.kinematics.legs
-        out = np.ones(len(walk), dtype=bool)
-        if not len(walk):
-            return out
-        if self.last is not None:
-            before = self.last[2]
-        elif self.previous_assembly is not None:
-            before = self.previous_assembly.q
-        else:
-            before = self.evaluator.kinematics.reference_q()
-        # The poses the batch assembled (the others do not move the walk's state).
-        closed = slab["ok"][walk] & ~np.isin(walk, np.array(list(given), dtype=np.intp))
-        at = np.flatnonzero(closed)
-        if not len(at):
-            return out
-        q, pose = slab["q"][walk[at]], slab["pose"][walk[at]]
-        start = np.concatenate([before[None], q[:-1]])
-        if legs is not None and not legs.free:
-            # The solve's own solutions where the slab carries them (not computed again).
-            rows = walk[at]
-            kept = (
-                [
-                    (
-                        np.moveaxis(slab[f"solutions.{i}"][rows], 0, 1),
-                        slab[f"solutions_ok.{i}"][rows].T,
-                    )
-                    for i in range(len(legs.solvers))
-                ]
-                if "solutions.0" in slab
-                else None
-            )
-            out[at] = legs.follows(pose, q, start, kept)
-            return out
-        # A solve (numeric, or the closed forms' small solve of the free coordinates): the
-        # batch's from the walk's last pose must reach the same assembly (the per-pose
-        # solve continues from there; a grid's step may carry the predictor into another
-        # working mode).
-        previous = np.concatenate([self._state_pose()[None], pose[:-1]])
-        if legs is not None:
-            # The closed forms' small solve from the last pose (what the batch's solve
-            # runs; its residual check is the batch's own, already passed).
-            fixed = [POSE_COORDINATES.index(name) for name in self.robot.task]
-            previous[:, fixed] = pose[:, fixed]
-            q2, pose2, reached, settled = legs.solve(legs.task_pose(previous), start)
-            same = self._same_joints(q2, pose2, q, pose)
-            out[at] = settled & np.all(reached, axis=1) & same
-            return out
-        task = {name: pose[:, POSE_COORDINATES.index(name)] for name in self.robot.task}
-        again = self.evaluator.batch.solve(start, previous, task, tol=1e-9)
-        out[at] = (
-            np.asarray(again.ok, dtype=bool)
-            & self._same_joints(again.q, again.pose, q, pose)
-            # A numeric solve can reach another working mode: such a pose goes per pose,
-            # which solves it in the declared mode or says why not.
-            & self.evaluator.kinematics.in_declared_modes(pose, q)
-        )
-        return out
-
-    def _state_pose(self) -> FloatArray:
-        """The platform pose of the walk's last assembled pose (the reference's before any)."""
-        if self.last is not None:
-            return self.last[3]
-        if self.previous_assembly is not None:
-            return self.previous_assembly.pose
-        return np.asarray(self.robot.reference, dtype=float)
-
-    def _signs(
-        self, lines: FloatArray, origin: FloatArray, before: FloatArray, before_origin: FloatArray
-    ) -> FloatArray:
-        """Signs (n, groups) of each group of constraint rows against the rows before it:
-        the orientation of the one relative to the other, as wrenches._aligned (a leg's
-        rows) and wrenches._oriented_rows (the principal basis) compare them (in
-        dimensionless form, about the later pose)."""
-        moved = before.copy()
-        moved[..., 3:] -= np.cross((origin - before_origin)[:, None, :], moved[..., :3])
-        new, old = normalised(lines, self.scale), normalised(moved, self.scale)
-        return np.stack(
-            [orientation_signs(new[:, rows], old[:, rows]) for _, rows in self.groups], axis=1
-        ).reshape(len(lines), self.n_c)
-
-    def _run(self, slab: Columns, run: Indices, task: Columns) -> FloatArray:
-        """The det factors (±1) of a stretch of batch poses that follow each other."""
-        lines, origin = slab["constraints"][run], slab["pose"][run, :3]
-        m = len(run)
-        if self.n_c == 0:
-            orientation = np.ones((m, 0))
-        else:
-            first = np.ones(self.n_c)
-            if self.last is not None and self.orientation is not None:
-                first = (
-                    self.orientation
-                    * self._signs(lines[:1], origin[:1], self.last[0][None], self.last[1][None])[0]
-                )
-            elif self.previous_verdict is not None:
-                first = self._follow(lines[0], origin[0], self.previous_verdict)
-            steps = np.ones((m, self.n_c))
-            if m > 1:
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    steps[1:] = self._signs(lines[1:], origin[1:], lines[:-1], origin[:-1])
-            orientation = first * np.cumprod(steps, axis=0)
-        k = int(run[-1])
-        self.last = (
-            lines[-1].copy(),
-            origin[-1].copy(),
-            slab["q"][k].copy(),
-            slab["pose"][k].copy(),
-            {name: float(task[name][k]) for name in self.robot.task},
-        )
-        self.orientation = orientation[-1]
-        self.last_verdict = None
-        self.previous_verdict = None
-        return np.asarray(np.prod(orientation, axis=1))
-
-    def _follow(self, lines: FloatArray, origin: FloatArray, previous: Verdict) -> FloatArray:
-        """Signs turning a batch pose's canonical constraint rows (about ``origin``) as
-        ``evaluate(previous=...)`` turns them: each group follows the previous pose's
-        rows of that group (a leg's constraint rows, or the matrix's constraint rows)
-        when there are as many, and stays canonical otherwise."""
-        signs = np.ones(self.n_c)
-        for g, (leg, rows) in enumerate(self.groups):
-            if leg is None:
-                before = [w for w in previous.rows if w.role == "constraint"]
-            else:
-                before = next((list(lw.constraint) for lw in previous.legs if lw.leg == leg), [])
-            if len(before) != len(rows):
-                continue
-            old = np.array([_moved_screws(w.screw, -origin) for w in before])
-            signs[g] = orientation_signs(
-                normalised(lines[rows], self.scale)[None], normalised(old, self.scale)
-            )[0]
-        return signs
-
-    def _batch_verdict(self) -> Verdict:
-        """The per-pose verdict of the last batch pose, its constraint rows turned as the
-        walk has turned them (what the per-pose path would hold as ``previous``)."""
-        assert self.last is not None and self.orientation is not None
-        if self.last_verdict is None:
-            evaluator = self.evaluator
-            assembly = evaluator.kinematics.assemble(
-                self.last[4], start=_assembly(self.last[2], self.last[3])
-            )
-            verdict = evaluator.analyzer.evaluate(assembly)
-            # Each group turned by its last row, as the walk turned it.
-            sign = {
-                leg: s for (leg, _), s in zip(self.groups, self.orientation.tolist(), strict=True)
-            }
-            legs = []
-            for lw in verdict.legs:
-                if sign.get(lw.leg, 1.0) < 0 and lw.constraint:
-                    lw = dataclasses.replace(
-                        lw, constraint=(*lw.constraint[:-1], _turned(lw.constraint[-1]))
-                    )
-                legs.append(lw)
-            rows = list(verdict.rows)
-            if sign.get(None, 1.0) < 0:
-                last = max(i for i, w in enumerate(rows) if w.role == "constraint")
-                rows[last] = _turned(rows[last])
-            self.last_verdict = dataclasses.replace(verdict, legs=tuple(legs), rows=tuple(rows))
-        return self.last_verdict
-
-    def _per_pose(
-        self, task: dict[str, float], batch: tuple[FloatArray, FloatArray] | None = None
-    ) -> ScanRow | None:
-        """A delicate pose, by the per-pose path from the last assembled pose before it.
-
-        ``batch`` is the batch's own solution ``(q, pose)`` where it vouches for the
-        pose (the walk is checking the working mode after a per-pose pose): when the
-        per-pose assembly has the same joint screws, nothing is evaluated and ``None``
-        says the batch's row stands.
-        """
-        evaluator = self.evaluator
-        if self.last is not None:
-            start: Assembly | None = _assembly(self.last[2], self.last[3])
-            previous: Verdict | None = self._batch_verdict()
-        else:
-            start, previous = self.previous_assembly, self.previous_verdict
-        assembly = evaluator.kinematics.assemble(task, start=start)
-        if (
-            batch is not None
-            and assembly.ok
-            and not assembly.working_mode
-            and self._same_screws(assembly, *batch)
-        ):
-            self.checking = False
-            return None
-        evaluator.fallbacks += 1
-        self.checking = True
-        # The per-pose path's own result (what Analyzer.at_task makes of this assembly).
-        before = None if previous is None else PoseResult(task, "assembled", verdict=previous)
-        result = evaluator.analyzer.result_of(task, assembly, before)
-        if result.verdict is not None:
-            self.previous_verdict, self.previous_assembly = result.verdict, assembly
-            self.last, self.orientation, self.last_verdict = None, None, None
-        return ScanRow.from_result(result)
-
-    def _same_screws(self, assembly: Assembly, q: FloatArray, pose: FloatArray) -> bool:
-        """Whether an assembly and a batch solution give the verdict the same input
-        (:meth:`_same_inputs` on a stack of one)."""
-        return bool(
-            self._same_inputs(assembly.q[None], assembly.pose[None], q[None], pose[None])[0]
-        )
-
-    def _same_joints(
-        self, q: FloatArray, pose: FloatArray, q2: FloatArray, pose2: FloatArray
-    ) -> BoolArray:
-        """Where two stacks of solutions have the same platform pose and joint values, to
-        ``_SAME_ASSEMBLY`` (lengths over the length scale, angles mod 2π), the idle spins
-        of SS rods aside (a rod's direction follows from its two ends)."""
-        kinematics = self.evaluator.kinematics
-        same = np.max(kinematics.pose_gap(pose, pose2), axis=1) <= _SAME_ASSEMBLY
-        step = kinematics.tree.difference(q, q2)[:, self._determined]
-        step = np.where(self._angular, (step + np.pi) % (2 * np.pi) - np.pi, step)
-        return np.asarray(
-            same & (np.max(np.abs(step) * self._weight, axis=1, initial=0.0) <= _SAME_ASSEMBLY)
-        )
-
-    def _same_inputs(
-        self, q: FloatArray, pose: FloatArray, q2: FloatArray, pose2: FloatArray
-    ) -> BoolArray:
-        """Where two stacks of solutions are one assembly, to ``_SAME_ASSEMBLY`` (lengths
-        over the length scale): the platform pose, every joint value but the idle spins
-        of SS rods (two working modes may give one pose the same screws and the next
-        poses different verdicts), every chain's passive span (its projector: an idle
-        rod spin turns a sphere's rows, not their span) and its actuated screws, signed
-        (another working mode may turn an actuator's axis)."""
-        scale = self.scale
-        same = self._same_joints(q, pose, q2, pose2)
-        theirs, ours = self.evaluator.batch.screws(q, pose), self.evaluator.batch.screws(q2, pose2)
-        for leg in self.plan.legs:
-            for n, k in enumerate(leg.chains):
-                acting = [r for rows in leg.layout.acting[n] for r in rows]
-                gap = scaled_rows(theirs[k][:, acting] - ours[k][:, acting], scale)
-                same &= np.max(np.abs(gap), axis=(1, 2), initial=0.0) <= _SAME_ASSEMBLY
-                spans = []
-                for rows in (theirs[k], ours[k]):
-                    d = unit_rows(rows[:, list(leg.layout.passive[n])], scale)
-                    _, _, vt = np.linalg.svd(d, full_matrices=False)
-                    span = vt[:, : leg.ranks.locked[n]]
-                    spans.append(np.swapaxes(span, 1, 2) @ span)
-                same &= np.max(np.abs(spans[0] - spans[1]), axis=(1, 2), initial=0.0) <= (
-                    _SAME_ASSEMBLY
-                )
-        return np.asarray(same)
 
 
 def per_pose_blocks(
@@ -1482,13 +763,3 @@ def _worker_solve(
 ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
     assert _WORKER is not None
     return _WORKER._solve_part(q0, p0, task)
-
-
-def _turned(w: Any) -> Any:
-    """A wrench with its sign turned."""
-    return dataclasses.replace(w, screw=-w.screw, direction=-w.direction)
-
-
-def _assembly(q: FloatArray, pose: FloatArray) -> Assembly:
-    """A start for a per-pose solve: only ``q`` and ``pose`` are read."""
-    return Assembly("assembled", pose.copy(), q.copy(), 0.0, 0.0, 0, {})
