@@ -27,18 +27,36 @@ COVERED = {
     "robots/3-upu.yaml": ["x=-0.3:0.3:7", "y=-0.3:0.3:7", "z=-0.1:0.6:15"],
     "robots/3-prs.yaml": ["z=0.1:0.5:7", "rx=-1.2:1.2:9", "ry=-1.2:1.2:9"],
     "robots/3-rps.yaml": ["z=0.25:0.6:7", "rx=-0.6:0.6:9", "ry=-0.6:0.6:9"],
+    "robots/delta-linear.yaml": ["x=-0.2:0.2:9", "y=-0.2:0.2:9", "z=-0.2:0.2:9"],
     "robots/gough-stewart.yaml": ["x=-0.4:0.4:5", "z=0.2:0.9:5", "rx=-0.9:0.9:5", "rz=-1.5:1.5:5"],
+    "robots/orthoglide.yaml": ["x=-0.2:0.2:9", "y=-0.2:0.2:9", "z=-0.2:0.2:9"],
     "robots/solo12-stance.yaml": ["x=-0.1:0.1:5", "z=0.1:0.3:9", "ry=-0.6:0.6:5"],
+    "robots/verne.yaml": ["x=-0.3:0.3:9", "y=-0.3:0.3:9", "z=-0.3:0.3:9"],
     "tests/data/upu-yaml.yaml": ["x=-0.2:0.2:7", "y=-0.2:0.2:7", "z=-0.1:0.5:13"],
+    "tests/data/upu-urdf.yaml": ["x=-0.2:0.2:7", "y=-0.2:0.2:7", "z=-0.1:0.5:13"],
+    "tests/data/cassie-ankle.yaml": ["rz=2.2:3.8:81"],
+    "tests/data/cassie-knee.yaml": ["rz=2.2:3.6:81"],
+    "tests/data/legs_planar/3-rpr.yaml": ["x=0.1:0.5:9", "y=0.05:0.4:9", "rz=-0.4:0.8:9"],
+    "tests/data/legs_planar/3-rrr.yaml": ["x=0.1:0.5:9", "y=0.0:0.4:9", "rz=-0.6:0.4:9"],
+    "tests/data/legs_planar/five-bar.yaml": ["x=-0.2:0.4:25", "y=0.1:0.6:25"],
+    "tests/data/legs_planar/spherical-3rrr.yaml": [
+        "rx=-0.5:0.5:9",
+        "ry=-0.5:0.5:9",
+        "rz=-0.2:0.8:9",
+    ],
 }
 # Those whose grids reach near-singular poses (σ-ratio below 1e-3: the per-pose path's).
-NEAR_SINGULAR = set(COVERED) - {"robots/solo12-stance.yaml"}
+NEAR_SINGULAR = set(COVERED) - {
+    "robots/delta-linear.yaml",
+    "robots/solo12-stance.yaml",
+    "robots/orthoglide.yaml",
+    "tests/data/cassie-knee.yaml",
+    "tests/data/legs_planar/spherical-3rrr.yaml",
+}
 # Plans the compiled verdict does not cover yet (the numpy batch path runs them).
 NOT_COVERED = {
-    "robots/delta-linear.yaml": "class III conditions",
-    "robots/orthoglide.yaml": "an overconstrained plan (principal basis)",
     "robots/mcgill-smg.yaml": "class II",
-    "robots/verne.yaml": "class III",
+    "tests/data/mcgill-smg-parametric.yaml": "class II",
 }
 _NEAR = 1e-9  # a margin this close to its threshold may decide either way (rounding)
 
@@ -128,6 +146,12 @@ def test_compiled_columns_are_numpys(path: str) -> None:
         if name == "aspect":
             assert np.array_equal(a, b), name
             continue
+        if name == "constraints" and _chosen_by_lapack(evaluator):
+            for _, rows in evaluator.plan.groups:  # each oriented as a whole
+                _assert_same_spans(
+                    a[both][:, rows], b[both][:, rows], evaluator.robot.length_scale
+                )
+            continue
         assert np.array_equal(np.isnan(a), np.isnan(b)), name  # det: NaN unless 6 × 6
         a, b = np.nan_to_num(a), np.nan_to_num(b)
         # The dimensionless values (|det|, σ-ratio, unit conditions, unit lines ≤ 1).
@@ -137,6 +161,29 @@ def test_compiled_columns_are_numpys(path: str) -> None:
         # (a near-singular matrix's det and σ to rounding of its entries).
         left = ~both
         assert np.allclose(a[left], b[left], rtol=1e-8, atol=1e-10), name
+
+
+def _chosen_by_lapack(evaluator: BatchEvaluator) -> bool:
+    """Whether some constraint rows are one basis among many of a space that an SVD's
+    null space gives: a leg's couples where it has two or more (any orthonormal basis
+    of its couple space; LAPACK's choice, which numpy's and numba's builds may make
+    differently), and a principal basis made of such rows."""
+    plan = evaluator.plan
+    assert plan is not None
+    return plan.principal is not None or any(sum(leg.ranks.couples) >= 2 for leg in plan.legs)
+
+
+def _assert_same_spans(a: Any, b: Any, scale: float) -> None:
+    """Two stacks of constraint rows (N, k, 6) are the same up to an orthogonal change of
+    rows of determinant +1 (another basis of a couple space, the last row turned to keep
+    the orientation): equal Gram projectors AᵀA in (s, m / L) and det(A Bᵀ) > 0. Where
+    an SVD chose the rows (:func:`_chosen_by_lapack`) that is all that is defined."""
+    a, b = a.copy(), b.copy()
+    a[..., 3:] /= scale
+    b[..., 3:] /= scale
+    projector = np.swapaxes(a, 1, 2) @ a
+    assert np.allclose(projector, np.swapaxes(b, 1, 2) @ b, rtol=0, atol=1e-12)
+    assert np.all(np.linalg.det(a @ np.swapaxes(b, 1, 2)) > 0.5)
 
 
 def test_a_stack_of_one_is_the_pose_in_a_stack_of_n() -> None:
@@ -251,7 +298,7 @@ def test_meta_layout_is_the_kernels() -> None:
     assert legs.shape[1] == 9 and chains.shape[1] == 10 and acts.shape[1] == 2
     assert meta.shape == (pose_kernel.META,)
     assert meta[pose_kernel.M_CLASS] == 1 and meta[pose_kernel.M_REFERENCE] == 1
-    assert coded.width == 5 + 6 * 3 and pool.dtype == np.int64
+    assert coded.width == pose_kernel.O_LINES + 6 * 3 and pool.dtype == np.int64
 
 
 def test_a_pool_of_workers_after_the_compiled_verdict_ran() -> None:

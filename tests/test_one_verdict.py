@@ -98,12 +98,14 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(
         # The same operations on the same inputs: equal to the last bits. Bit for bit
         # on the robots below; on the 3-PRS, 3-RPS, Solo-12 and SMG some poses differ by
         # an ulp or a few (LAPACK on a stack against a stack of one; 4.4e-15 at worst
-        # over 12 poses of each).
+        # over 12 poses of each). The compiled verdict's operations are its own (loops, a
+        # Householder QR, an LU): to 1e-12 (2e-13 at worst on the VERNE's 12 poses).
+        bound = 1e-14 if evaluator.coded is None else 1e-12
         if verdict.det is None:  # not six rows (the Solo-12's twelve)
             assert np.isnan(columns["det"][n])
         else:
-            assert abs(verdict.det - columns["det"][n]) <= 1e-14 * max(1.0, abs(verdict.det))
-        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= 1e-14
+            assert abs(verdict.det - columns["det"][n]) <= bound * max(1.0, abs(verdict.det))
+        assert abs(verdict.sigma_ratio - columns["sigma_ratio"][n]) <= bound
         if name in ("3-upu", "delta-linear", "gough-stewart", "verne") and evaluator.coded is None:
             assert verdict.det == columns["det"][n]
             assert verdict.sigma_ratio == columns["sigma_ratio"][n]
@@ -112,7 +114,22 @@ def test_per_pose_verdict_is_the_batchs_on_the_same_screws(
         if rows:
             centred = np.array(rows)
             centred[:, 3:] -= np.cross(origin, centred[:, :3])
-            np.testing.assert_allclose(centred, columns["constraints"][n], rtol=0, atol=1e-14)
+            plan = evaluator.plan
+            assert plan is not None
+            chosen = plan.principal is not None or any(
+                sum(leg.ranks.couples) >= 2 for leg in plan.legs
+            )
+            if evaluator.coded is not None and chosen:
+                # The compiled verdict's rows of a couple space (an SVD's null space, any
+                # orthonormal basis: LAPACK's choice) may be another basis of it, with
+                # the same orientation (tests/test_engine.py, _assert_same_spans).
+                theirs = columns["constraints"][n].copy()
+                centred[:, 3:] /= evaluator.robot.length_scale
+                theirs[:, 3:] /= evaluator.robot.length_scale
+                np.testing.assert_allclose(centred.T @ centred, theirs.T @ theirs, atol=1e-13)
+                assert np.linalg.det(centred @ theirs.T) > 0.5
+            else:
+                np.testing.assert_allclose(centred, columns["constraints"][n], rtol=0, atol=1e-14)
         # And the class conditions the batch computes are the per-pose classification's.
         conditions = evaluator.analyzer.classify(verdict).conditions()
         # (The same formulas; the per-pose lines are moved to the world frame and back,

@@ -8,8 +8,9 @@ no compiler: run as plain Python it is a (slow) readable reference of the compil
 code, and ``import gcasing`` never pays for a compiler.
 
 Thresholds arrive as data, the float array ``th`` built by
-:func:`gcasing.engine.plan.thresholds` from the constants of :mod:`gcasing.wrenches`
-and :mod:`gcasing.engine.scan` (one definition of each); the indices are below.
+``gcasing.engine.scan._thresholds`` from the constants of :mod:`gcasing.wrenches`,
+:mod:`gcasing.engine.batch_verdict` and :mod:`gcasing.verdict.analysis` (one definition
+of each); the indices are below.
 ``frame`` (7, 6): row 0 the canonical sign's direction (``wrenches._REFERENCE``), rows
 1-6 the fixed generic frame (``wrenches._REFERENCE_FRAME``).
 """
@@ -32,9 +33,9 @@ TIE = 2  # wrenches._TIE
 LINE_MARGIN = 3  # wrenches._LINE_MARGIN
 PITCH_TOL = 4  # wrenches._PITCH_TOL (DEFAULT_LINE_TOL)
 GRAM_GUARD = 5  # wrenches.SIGMA_GRAM_GUARD
-FALLBACK_SIGMA = 6  # scan._FALLBACK_SIGMA
-FALLBACK_CONDITION = 7  # scan._FALLBACK_CONDITION
-PARALLEL = 8  # scan._PARALLEL
+FALLBACK_SIGMA = 6  # batch_verdict._FALLBACK_SIGMA
+FALLBACK_CONDITION = 7  # batch_verdict._FALLBACK_CONDITION
+PARALLEL = 8  # batch_verdict._PARALLEL
 ASPECT_TOL = 9  # verdict.analysis._ASPECT_TOL
 THRESHOLDS = 10
 
@@ -451,3 +452,53 @@ def orientation(rows: FloatArray, reference: FloatArray) -> float:
         for b in range(k):
             product[a, b] = dot(rows[a], reference[b])
     return 1.0 if det(product) >= 0 else -1.0
+
+
+def principal_rows(
+    rows: FloatArray, k: int, chosen: IntArray, scale: float, th: FloatArray
+) -> tuple[FloatArray, bool]:
+    """``k`` orthonormal rows spanning the principal k-dimensional subspace of the rows
+    (m, 6), built from the structure's ``chosen`` rows (projected onto it, then QR with a
+    positive diagonal), moments times ``scale``; and whether the choice is clear and the
+    rank ``k`` settled (``wrenches.principal_rows`` with ``chosen``, and ``settled``)."""
+    m = rows.shape[0]
+    d = normalised(rows, scale)
+    _, sigma, vt = np.linalg.svd(d, full_matrices=False)
+    span = vt[:k].copy()
+    clear = settled(relative(sigma), k, th)
+    picked = np.zeros(k, dtype=np.int64)
+    count = 0
+    for i in range(m):
+        if count == k:
+            break
+        trial = np.empty((count + 1, k))
+        for p in range(count + 1):
+            row = d[picked[p]] if p < count else d[i]
+            for c in range(k):
+                trial[p, c] = dot(row, span[c])
+        s = svd_values(trial)
+        ratio = s[s.shape[0] - 1] / (s[0] if s[0] > 0 else 1.0)
+        take = contains(chosen, i)
+        clear = clear and (ratio >= 1e-5 if take else ratio <= 1e-7)
+        if take:
+            picked[count] = i
+            count += 1
+    if count < k:  # fewer independent rows than k: the rest fill the basis
+        clear = False
+        for i in range(m):
+            if count < k and not contains(picked[:count], i):
+                picked[count] = i
+                count += 1
+    projected = np.zeros((6, k))  # columns: the chosen rows projected onto the span
+    for p in range(k):
+        for c in range(k):
+            along = dot(d[picked[p]], span[c])
+            for i in range(6):
+                projected[i, p] += along * span[c, i]
+    q, r = householder(projected)
+    out = np.empty((k, 6))
+    for p in range(k):
+        sign = -1.0 if r[p, p] < 0 else 1.0
+        for i in range(6):
+            out[p, i] = sign * q[i, p] * (scale if i >= 3 else 1.0)
+    return out, clear

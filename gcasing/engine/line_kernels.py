@@ -288,3 +288,56 @@ def free_sigma(rows: FloatArray, twists: FloatArray) -> float:
 def rank_of(sigma: FloatArray, tol: float) -> int:
     """The rank of singular values at relative ``tol``."""
     return count_above(sigma, tol * sigma[0]) if sigma.shape[0] else 0
+
+
+def bracket(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> float:
+    """[abcd] of four homogeneous points (4,): det of the matrix of columns a, b, c, d,
+    Eq. (1) (``gca.brackets``)."""
+    m = np.empty((4, 4))
+    for i in range(4):
+        m[i, 0], m[i, 1], m[i, 2], m[i, 3] = a[i], b[i], c[i], d[i]
+    return det(m)
+
+
+def line_of(p: FloatArray, q: FloatArray) -> FloatArray:
+    """The line (6,) joining two homogeneous points (``screws.lines_from_points``)."""
+    out = np.empty(6)
+    for i in range(3):
+        out[i] = p[3] * q[i] - q[3] * p[i]
+    out[3:] = cross(p[:3], q[:3])
+    return out
+
+
+def class_three(points: FloatArray, directions: FloatArray, out: FloatArray) -> None:
+    """Class III's conditions of its six lines ab, cd, ef, gh, ij, kl (ef ∥ gh, ij ∥ kl):
+    points (6, 3) and unit directions (6, 3), dimensionless; into ``out`` (9,): Eq. (27)
+    and over the lines' norms, |N|, |tu| and the planes' sine, [tuba], over max(1, |tu|),
+    [tudc], over it (``classify.class_three_conditions``)."""
+    dirs = directions.copy()
+    for first, second in ((2, 3), (4, 5)):
+        if dot(dirs[first], dirs[second]) < 0:
+            dirs[second] = -dirs[second]
+    h = np.ones((12, 4))
+    for m in range(6):
+        h[2 * m, :3] = points[m]
+        h[2 * m + 1, :3] = points[m] + dirs[m]
+    a, b, c, d, e, f, g, i, j, k = h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[8], h[9], h[10]
+    norms = 1.0
+    for m in range(6):
+        norms *= norm(line_of(h[2 * m], h[2 * m + 1]))
+    n = cross(f[:3] - e[:3], j[:3] - i[:3])  # Eq. (19): N = ef x ij
+    tu = (  # Eq. (8): (ijk) ∧ (feg)
+        bracket(i, f, e, g) * line_of(j, k)
+        - bracket(j, f, e, g) * line_of(i, k)
+        - bracket(k, f, e, g) * line_of(j, i)
+    )
+    tuba = bracket(f, e, g, b) * bracket(a, i, j, k) - bracket(f, e, g, a) * bracket(b, i, j, k)
+    tudc = bracket(f, e, g, d) * bracket(c, i, j, k) - bracket(f, e, g, c) * bracket(d, i, j, k)
+    value = dot(d[:3] - c[:3], n) * tuba - dot(b[:3] - a[:3], n) * tudc  # Eq. (26) = (27)
+    two = cross(f[:3] - e[:3], g[:3] - e[:3])
+    three = cross(j[:3] - i[:3], k[:3] - i[:3])
+    two, three = two / norm(two), three / norm(three)
+    size = max(1.0, norm(tu))
+    out[0], out[1], out[2] = value, value / norms, norm(n)
+    out[3], out[4] = norm(tu[:3]), norm(cross(two, three))
+    out[5], out[6], out[7], out[8] = tuba, tuba / size, tudc, tudc / size

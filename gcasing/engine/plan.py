@@ -21,12 +21,17 @@ from gcasing.engine.kernels import IntArray
 from gcasing.engine.pose_kernel import (
     M_ACTUATIONS,
     M_CHAIN_FORCES,
+    M_CHOSEN,
     M_CLASS,
     M_CONSTRAINTS,
     M_COUPLES,
     M_FORCES,
+    M_PRINCIPAL,
     M_REFERENCE,
+    M_THREE,
+    M_THREE_AT,
     META,
+    O_LINES,
 )
 from gcasing.verdict.analysis import Analyzer, PoseResult
 from gcasing.wrenches import (
@@ -213,22 +218,18 @@ class CodedPlan:
     tables: tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray]
     extra: tuple[IntArray, IntArray, IntArray]
     constraints: int  # constraint rows of the matrix
-    width: int  # output columns a pose: det, σ-ratio, aspect, two conditions, lines
+    width: int  # output columns a pose (gcasing.engine.pose_kernel's O_* layout)
     thresholds: FloatArray
     frame: FloatArray
 
 
-_COVERED = ("I", "general")
+_COVERED = ("I", "III", "general")
 
 
 def uncovered(plan: Plan) -> str | None:
     """Why the compiled verdict does not cover ``plan`` yet (``None``: it does)."""
     if plan.klass not in _COVERED:
         return f"class {plan.klass}"
-    if plan.principal is not None:
-        return "an overconstrained plan (principal basis)"
-    if plan.three_order is not None:
-        return "class III conditions"
     for leg in plan.legs:
         if any(subset is None for subset in leg.subsets):
             return "a chain without a structure subset"
@@ -319,6 +320,14 @@ def coded_plan(
     meta[M_CONSTRAINTS], meta[M_ACTUATIONS] = n_c, n_actuation
     meta[M_COUPLES], meta[M_FORCES] = plan.counts
     meta[M_CHAIN_FORCES] = sum(len(c) for leg in plan.legs for c in leg.layout.acting)
+    rows = n_c
+    if plan.principal is not None:
+        rows = len(plan.groups[0][1])  # the principal basis's rows in the matrix
+        meta[M_PRINCIPAL], meta[M_CHOSEN] = rows, len(pool)
+        pool.extend(int(i) for i in plan.principal)
+    if plan.three_order is not None:
+        meta[M_THREE], meta[M_THREE_AT] = 1, len(pool)
+        pool.extend(int(i) for i in plan.three_order)
     names = list(actuated)
     aspect = np.zeros((0, 3), dtype=np.int64)
     if reference_aspect != 0 and set(where) == set(names):
@@ -344,8 +353,8 @@ def coded_plan(
             np.array(task, dtype=np.int64),
         ),
         extra=(aspect, six, pairs),
-        constraints=n_c,
-        width=5 + 6 * n_c,
+        constraints=rows,
+        width=O_LINES + 6 * rows,
         thresholds=np.ascontiguousarray(thresholds, dtype=float),
         frame=np.ascontiguousarray(frame, dtype=float),
     )

@@ -47,8 +47,10 @@ from gcasing.engine.kernels import (
     norm,
     normalised,
     null_space,
+    orientation,
     orthonormal,
     pinv,
+    principal_rows,
     reciprocal,
     reciprocal_system,
     scaled,
@@ -56,6 +58,7 @@ from gcasing.engine.kernels import (
     unit,
 )
 from gcasing.engine.line_kernels import (
+    class_three,
     constraint_lines,
     free_sigma,
     governing_line,
@@ -65,13 +68,21 @@ from gcasing.engine.line_kernels import (
 
 # Indices into ``meta``.
 M_CLASS = 0  # 0: no class conditions, 1: class I
-M_CONSTRAINTS = 1  # constraint rows of the matrix
+M_CONSTRAINTS = 1  # every leg's constraint rows (the matrix's, but for a principal basis)
 M_ACTUATIONS = 2  # actuation rows of the matrix
 M_COUPLES = 3  # constraint couples at home
 M_FORCES = 4  # actuation forces at home
 M_REFERENCE = 5  # the reference pose's aspect (0: no aspect)
 M_CHAIN_FORCES = 6  # every chain force of every leg
-META = 7
+M_PRINCIPAL = 7  # overconstrained: the principal basis's rows (0: none)
+M_CHOSEN = 8  # its chosen constraint rows' offset in ``pool``
+M_THREE = 9  # 1 where the plan has a class-III representation
+M_THREE_AT = 10  # its six lines' offset in ``pool`` (indices among every line)
+META = 11
+
+# Columns of a pose's output row.
+O_THREE = 5  # class III's nine conditions (classify.class_three_conditions' order)
+O_LINES = 14  # then the matrix's constraint lines, six values each
 
 
 def chain_rank_clear(
@@ -339,22 +350,34 @@ def legs_step(
 
 
 def matrix_step(
-    rows: FloatArray, meta: IntArray, scale: float, th: FloatArray, out: FloatArray
+    rows: FloatArray,
+    n_c: int,
+    meta: IntArray,
+    scale: float,
+    th: FloatArray,
+    frame: FloatArray,
+    out: FloatArray,
 ) -> tuple[FloatArray, FloatArray, bool]:
-    """The governing lines of the matrix's rows, det and σ-ratio into ``out[0:2]``, the
-    lines' unit screws and directions, and whether the lines' types, counts and the
-    σ-ratio are the home's clearly (``BatchEvaluator._verdicts``)."""
-    n_c = meta[M_CONSTRAINTS]
+    """The governing lines of the matrix's rows (``n_c`` constraint rows first; a
+    principal basis oriented canonically), det and σ-ratio into ``out[0:2]``, the lines'
+    unit screws and directions, and whether the lines' types, counts and the σ-ratio
+    are the home's clearly (``BatchEvaluator._verdicts``)."""
     k = rows.shape[0]
     lines = np.empty((k, 6))
     directions = np.empty((k, 3))
+    kinds = np.empty(k, dtype=np.int64)
     regular, couples, n_forces = True, 0, 0
     for r in range(k):
         screw, kind, direction, _, _, clear = governing_line(rows[r], scale, th)
-        lines[r], directions[r] = screw, direction
+        lines[r], directions[r], kinds[r] = screw, direction, kind
         regular = regular and clear
-        couples += 1 if r < n_c and kind == 1 else 0
-        n_forces += 1 if r >= n_c and kind == 0 else 0
+    if meta[M_PRINCIPAL]:  # wrenches._oriented_rows: det(C F_rᵀ) >= 0, the last row turned
+        turn = orientation(normalised(lines[:n_c], scale), frame[1 : n_c + 1])
+        lines[n_c - 1] *= turn
+        directions[n_c - 1] *= turn
+    for r in range(k):
+        couples += 1 if r < n_c and kinds[r] == 1 else 0
+        n_forces += 1 if r >= n_c and kinds[r] == 0 else 0
     regular = regular and couples == meta[M_COUPLES] and n_forces == meta[M_FORCES]
     matrix = normalised(lines, scale)
     if not np.all(np.isfinite(matrix)):
@@ -375,19 +398,41 @@ def matrix_step(
     return lines, directions, regular
 
 
+def three_step(
+    every: FloatArray, rows: IntArray, scale: float, th: FloatArray, out: FloatArray
+) -> bool:
+    """Class III's conditions of the representation's six lines (``rows`` among every
+    line) into ``out`` (9,), and whether none of Fig. 3's conditions is near holding
+    (``BatchEvaluator._verdicts``'s class-III tests)."""
+    points = np.empty((6, 3))
+    directions = np.empty((6, 3))
+    for x in range(6):
+        _, _, direction, point, _, _ = governing_line(every[rows[x]], scale, th)
+        points[x], directions[x] = point / scale, direction
+    class_three(points, directions, out)
+    margin = th[FALLBACK_CONDITION]
+    regular = abs(out[1]) >= margin and out[4] >= margin and out[2] >= margin
+    regular = regular and max(abs(out[5]), abs(out[7])) >= margin
+    ab, cd, ef, ij = directions[0], directions[1], directions[2], directions[4]
+    regular = regular and max(norm(cross(ef, cd)), norm(cross(ij, ab))) >= margin
+    return bool(regular and max(norm(cross(ef, ab)), norm(cross(ij, cd))) >= margin)
+
+
 def class_step(
     directions: FloatArray,
+    n_c: int,
     every: FloatArray,
     meta: IntArray,
+    pool: IntArray,
     six: IntArray,
     pairs: IntArray,
     scale: float,
     th: FloatArray,
     out: FloatArray,
 ) -> bool:
-    """Class I's conditions (Eq. (15)) into ``out[3:5]``, and whether they and the six
-    actuation forces' parallel pairs are the home's clearly."""
-    n_c = meta[M_CONSTRAINTS]
+    """Class I's conditions (Eq. (15)) into ``out[3:5]`` (``n_c`` constraint lines
+    first), and whether they and the six actuation forces' parallel pairs are the
+    home's clearly."""
     regular = True
     out[3], out[4] = 0.0, 0.0
     if meta[M_CLASS] == 1:
@@ -395,6 +440,9 @@ def class_step(
         out[3] = dot(cross(s[0], s[1]), s[2])  # Eq. (15a)
         out[4] = dot(cross(n[0], n[1]), n[2])  # Eq. (15b)
         regular = min(abs(out[3]), abs(out[4])) >= th[FALLBACK_CONDITION]
+    if meta[M_THREE]:
+        rows = pool[meta[M_THREE_AT] : meta[M_THREE_AT] + 6]
+        regular = three_step(every, rows, scale, th, out[O_THREE : O_THREE + 9]) and regular
     for k in range(six.shape[0]):
         chosen = np.empty((6, 3))
         for x in range(6):
@@ -427,15 +475,24 @@ def pose_verdict(
     """The verdict columns of one pose from its joint screws ``raw`` (R, 6) (moments
     about the world origin), platform point ``origin``, leg pivots (L, 3) and pose
     twists (6, 6) (:func:`gcasing.model.robot.pose_twists`); written into ``out``: det,
-    σ-ratio, aspect, the class conditions (two for class I), then the constraint lines
-    (c × 6). Returns ``regular`` (``BatchEvaluator._verdicts``)."""
+    σ-ratio, aspect, class I's two conditions, class III's nine (from ``O_THREE``),
+    then the constraint lines (c × 6, from ``O_LINES``). Returns ``regular``
+    (``BatchEvaluator._verdicts``)."""
     meta, free, task = tables[4], tables[5], tables[6]
     aspect_rows, six, pairs = extra
     screws = np.empty_like(raw)
     for r in range(raw.shape[0]):
         screws[r] = moved(raw[r], -origin)
-    n_c = meta[M_CONSTRAINTS]
     rows, every, regular = legs_step(screws, pivots, tables, scale, tol, th, frame)
+    n_c = meta[M_CONSTRAINTS]
+    if meta[M_PRINCIPAL]:
+        # Overconstrained: an orthonormal basis of the constraints' principal span.
+        k = meta[M_PRINCIPAL]
+        chosen = tables[3][meta[M_CHOSEN] : meta[M_CHOSEN] + k]
+        basis, clear = principal_rows(rows[:n_c], k, chosen, scale, th)
+        regular = regular and clear
+        rows = np.concatenate((basis, rows[n_c:]))
+        n_c = k
     if n_c:
         # The task's serial singularity is decided per pose near it.
         loose = np.empty((free.shape[0], 6))
@@ -443,7 +500,7 @@ def pose_verdict(
             loose[f] = twists[free[f]]
         fixed = free_sigma(normalised(rows[:n_c], scale), loose)
         regular = regular and fixed >= th[FALLBACK_CONDITION]
-    lines, directions, clear = matrix_step(rows, meta, scale, th, out)
+    lines, directions, clear = matrix_step(rows, n_c, meta, scale, th, frame, out)
     regular = regular and clear
     out[2] = 0.0
     if meta[M_REFERENCE] != 0:
@@ -455,7 +512,8 @@ def pose_verdict(
         out[2] = meta[M_REFERENCE] * aspect_sign(
             twists, free, task, acting, joint, aspect_rows[:, 0].copy(), rows[:n_c], th
         )
-    regular = class_step(directions, every, meta, six, pairs, scale, th, out) and regular
+    clear = class_step(directions, n_c, every, meta, tables[3], six, pairs, scale, th, out)
+    regular = regular and clear
     for r in range(n_c):
-        out[5 + 6 * r : 11 + 6 * r] = lines[r]
+        out[O_LINES + 6 * r : O_LINES + 6 + 6 * r] = lines[r]
     return regular

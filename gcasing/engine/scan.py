@@ -55,6 +55,7 @@ from gcasing.engine.batch_verdict import (
     numpy_verdicts,
 )
 from gcasing.engine.plan import CodedPlan, coded_plan, make_plan, uncovered
+from gcasing.engine.pose_kernel import O_LINES, O_THREE
 from gcasing.engine.walk import Walker
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
@@ -208,10 +209,14 @@ class BatchEvaluator:
             "aspect": out[:, 2].copy(),
             "sigma_ratio": out[:, 1].copy(),
             "det": out[:, 0].copy(),
-            "constraints": out[:, 5:].reshape(n, n_c, 6).copy(),
+            "constraints": out[:, O_LINES:].reshape(n, n_c, 6).copy(),
         }
-        if self.plan is not None and self.plan.klass == "I":
+        assert self.plan is not None
+        if self.plan.klass == "I":
             columns["actuation"], columns["constraint"] = out[:, 3].copy(), out[:, 4].copy()
+        if self.plan.three_order is not None:
+            for k, name in enumerate(_THREE):
+                columns[f"III.{name}"] = out[:, O_THREE + k].copy()
         columns["regular"] = regular & finite
         return columns
 
@@ -633,6 +638,9 @@ class BatchEvaluator:
                 values[f"solutions.{i}"] = np.moveaxis(block, 0, 1)[ok]
                 values[f"solutions_ok.{i}"] = real.T[ok]
         return solution.q, solution.pose, solution.ok, values
+
+
+_THREE = ("eq27", "eq27_unit", "N", "tu", "tu_unit", "tuba", "tuba_unit", "tudc", "tudc_unit")
 
 
 def _thresholds() -> FloatArray:
