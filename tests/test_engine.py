@@ -5,6 +5,7 @@ same pose inside a stack of N, and the plain-Python kernels the compiled ones.""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -29,6 +30,7 @@ COVERED = {
     "robots/3-rps.yaml": ["z=0.25:0.6:7", "rx=-0.6:0.6:9", "ry=-0.6:0.6:9"],
     "robots/delta-linear.yaml": ["x=-0.2:0.2:9", "y=-0.2:0.2:9", "z=-0.2:0.2:9"],
     "robots/gough-stewart.yaml": ["x=-0.4:0.4:5", "z=0.2:0.9:5", "rx=-0.9:0.9:5", "rz=-1.5:1.5:5"],
+    "robots/mcgill-smg.yaml": ["x=-0.1:0.1:5", "y=0.2:0.4:5", "z=0.0:0.2:5", "rz=-0.6:0.6:5"],
     "robots/orthoglide.yaml": ["x=-0.2:0.2:9", "y=-0.2:0.2:9", "z=-0.2:0.2:9"],
     "robots/solo12-stance.yaml": ["x=-0.1:0.1:5", "z=0.1:0.3:9", "ry=-0.6:0.6:5"],
     "robots/verne.yaml": ["x=-0.3:0.3:9", "y=-0.3:0.3:9", "z=-0.3:0.3:9"],
@@ -54,10 +56,7 @@ NEAR_SINGULAR = set(COVERED) - {
     "tests/data/legs_planar/spherical-3rrr.yaml",
 }
 # Plans the compiled verdict does not cover yet (the numpy batch path runs them).
-NOT_COVERED = {
-    "robots/mcgill-smg.yaml": "class II",
-    "tests/data/mcgill-smg-parametric.yaml": "class II",
-}
+NOT_COVERED: dict[str, str] = {}
 _NEAR = 1e-9  # a margin this close to its threshold may decide either way (rounding)
 
 
@@ -121,6 +120,12 @@ def test_coverage_is_the_listed_robots() -> None:
         assert evaluator.plan is not None
         assert uncovered(evaluator.plan) == reason
         assert evaluator.coded is None
+    # What it does not cover is said (and such a plan keeps the numpy path).
+    plan = _evaluator("robots/3-upu.yaml").plan
+    assert plan is not None
+    assert uncovered(dataclasses.replace(plan, klass="IV")) == "class IV"
+    leg = dataclasses.replace(plan.legs[0], subsets=[None])
+    assert uncovered(dataclasses.replace(plan, legs=[leg])) == "a chain without a structure subset"
 
 
 @pytest.mark.parametrize("path", sorted(COVERED))

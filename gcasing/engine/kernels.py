@@ -37,7 +37,9 @@ FALLBACK_SIGMA = 6  # batch_verdict._FALLBACK_SIGMA
 FALLBACK_CONDITION = 7  # batch_verdict._FALLBACK_CONDITION
 PARALLEL = 8  # batch_verdict._PARALLEL
 ASPECT_TOL = 9  # verdict.analysis._ASPECT_TOL
-THRESHOLDS = 10
+CASE_TOL = 10  # classify.DEFAULT_CASE_TOL
+MEET_GAP = 11  # classify.MEET_GAP
+THRESHOLDS = 12
 
 
 def dot(a: FloatArray, b: FloatArray) -> float:

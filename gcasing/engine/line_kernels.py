@@ -15,9 +15,11 @@ import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.engine.kernels import (
+    CASE_TOL,
     CLEAR_RANK,
     GRAM_GUARD,
     LINE_MARGIN,
+    MEET_GAP,
     PITCH_TOL,
     TIE,
     canonical,
@@ -341,3 +343,77 @@ def class_three(points: FloatArray, directions: FloatArray, out: FloatArray) -> 
     out[0], out[1], out[2] = value, value / norms, norm(n)
     out[3], out[4] = norm(tu[:3]), norm(cross(two, three))
     out[5], out[6], out[7], out[8] = tuba, tuba / size, tudc, tudc / size
+
+
+def meets(
+    p1: FloatArray, s1: FloatArray, p2: FloatArray, s2: FloatArray, tol: float, th: FloatArray
+) -> tuple[FloatArray, bool, float, float]:
+    """Where two lines (points p, directions s (3,)) meet: their common point, whether
+    they do (not parallel to ``tol``, at most ``MEET_GAP`` apart), the distance between
+    them over max(1, |p2 - p1|) and |s1 × s2| (``classify.meets``)."""
+    normal = cross(s1, s2)
+    size = norm(normal)
+    d = p2 - p1
+    safe = size if size > 0 else 1.0
+    gap = abs(dot(d, normal)) / safe / max(1.0, norm(d))
+    t = dot(cross(d, s2), normal) / (safe * safe)
+    return p1 + t * s1, size > tol and gap <= th[MEET_GAP], gap, size
+
+
+def meeting_pair(
+    first: FloatArray, second: FloatArray, normals: FloatArray, th: FloatArray
+) -> tuple[FloatArray, bool, bool]:
+    """Two force lines (rows s, m, point: (3, 3) each) made to intersect, the first moved
+    by the couples of axes ``normals`` (k, 3) where they do not meet: the common point,
+    whether one is found and whether each decision is clear (``classify.meeting_pairs``
+    at ``DEFAULT_CASE_TOL``)."""
+    tol, gap_tol = th[CASE_TOL], th[MEET_GAP]
+    s1, m1, p1 = first[0], first[1], first[2]
+    s2, m2, p2 = second[0], second[1], second[2]
+    point, direct, gap, size = meets(p1, s1, p2, s2, tol, th)
+    clear = (gap <= gap_tol / 100 or gap >= gap_tol * 100) and size >= 10 * tol
+    mismatch = dot(s1, m2) + dot(s2, m1)
+    k = normals.shape[0]
+    system = np.empty((2, k))
+    for j in range(k):
+        system[0, j], system[1, j] = dot(normals[j], s1), dot(normals[j], s2)
+    target = np.zeros(2)
+    target[1] = -mismatch
+    inverse = pinv(system)
+    alpha = np.zeros(k)
+    for j in range(k):
+        alpha[j] = dot(inverse[j], target)
+    solvable = True
+    for e in range(2):
+        solvable = solvable and abs(dot(system[e], alpha) - target[e]) <= 1e-12 + 1e-5 * abs(
+            target[e]
+        )
+    moved = m1.copy()
+    for j in range(k):
+        moved += alpha[j] * normals[j]
+    near = cross(s1, moved)  # the moved line's point nearest the origin
+    near = near + s1 * dot(p1 - near, s1)
+    shifted, ok, gap2, _ = meets(near, s1, p2, s2, tol, th)
+    sigma = svd_values(system)
+    conditioned = sigma[sigma.shape[0] - 1] >= th[CLEAR_RANK] * max(sigma[0], 1e-300)
+    if direct:
+        return point, True, clear
+    return shifted, solvable and ok, clear and conditioned and solvable and gap2 <= gap_tol / 100
+
+
+def class_two(
+    b: FloatArray, e: FloatArray, forces: FloatArray, couples: FloatArray, out: FloatArray
+) -> None:
+    """Class II's conditions of the legs' meeting points b, e (3,), the forces' unit
+    directions s11, s12, s21, s22 (4, 3) and the couples' axes n1, n2 (2, 3),
+    dimensionless, into ``out`` (4,): Eq. (18)'s planes, over the normals' norms, the
+    degenerate plane's product and over max(1, |e - b|)
+    (``classify.class_two_conditions``)."""
+    h = cross(couples[0], couples[1])
+    m1, m2 = cross(forces[0], forces[1]), cross(forces[2], forces[3])
+    m3 = cross(e - b, h)
+    planes = dot(cross(m1, m2), m3)  # Eq. (18)
+    sizes = norm(m1) * norm(m2) * norm(m3)
+    degenerate = norm(h) * norm(m1) * norm(m2) * norm(m3)
+    out[0], out[1] = planes, planes / (sizes if sizes > 0 else 1.0)
+    out[2], out[3] = degenerate, degenerate / max(1.0, norm(e - b))

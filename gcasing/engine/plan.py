@@ -223,7 +223,7 @@ class CodedPlan:
     frame: FloatArray
 
 
-_COVERED = ("I", "III", "general")
+_COVERED = ("I", "II", "III", "general")
 
 
 def uncovered(plan: Plan) -> str | None:
@@ -316,7 +316,7 @@ def coded_plan(
     n_actuation = len(acts)
     n_c = sum(leg.ranks.constraint for leg in plan.legs)
     meta = np.zeros(META, dtype=np.int64)
-    meta[M_CLASS] = 1 if plan.klass == "I" else 0
+    meta[M_CLASS] = {"I": 1, "II": 2}.get(plan.klass, 0)
     meta[M_CONSTRAINTS], meta[M_ACTUATIONS] = n_c, n_actuation
     meta[M_COUPLES], meta[M_FORCES] = plan.counts
     meta[M_CHAIN_FORCES] = sum(len(c) for leg in plan.legs for c in leg.layout.acting)

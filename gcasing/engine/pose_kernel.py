@@ -59,15 +59,17 @@ from gcasing.engine.kernels import (
 )
 from gcasing.engine.line_kernels import (
     class_three,
+    class_two,
     constraint_lines,
     free_sigma,
     governing_line,
     lines_in_coset,
     matrix_verdict,
+    meeting_pair,
 )
 
 # Indices into ``meta``.
-M_CLASS = 0  # 0: no class conditions, 1: class I
+M_CLASS = 0  # 0: no class conditions, 1: class I, 2: class II
 M_CONSTRAINTS = 1  # every leg's constraint rows (the matrix's, but for a principal basis)
 M_ACTUATIONS = 2  # actuation rows of the matrix
 M_COUPLES = 3  # constraint couples at home
@@ -82,7 +84,8 @@ META = 11
 
 # Columns of a pose's output row.
 O_THREE = 5  # class III's nine conditions (classify.class_three_conditions' order)
-O_LINES = 14  # then the matrix's constraint lines, six values each
+O_TWO = 14  # class II's planes, planes_unit, degenerate_plane, degenerate_plane_unit
+O_LINES = 18  # then the matrix's constraint lines, six values each
 
 
 def chain_rank_clear(
@@ -357,19 +360,20 @@ def matrix_step(
     th: FloatArray,
     frame: FloatArray,
     out: FloatArray,
-) -> tuple[FloatArray, FloatArray, bool]:
+) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
     """The governing lines of the matrix's rows (``n_c`` constraint rows first; a
     principal basis oriented canonically), det and σ-ratio into ``out[0:2]``, the lines'
-    unit screws and directions, and whether the lines' types, counts and the σ-ratio
+    unit screws, directions and points, and whether the lines' types, counts and the σ-ratio
     are the home's clearly (``BatchEvaluator._verdicts``)."""
     k = rows.shape[0]
     lines = np.empty((k, 6))
     directions = np.empty((k, 3))
+    points = np.empty((k, 3))
     kinds = np.empty(k, dtype=np.int64)
     regular, couples, n_forces = True, 0, 0
     for r in range(k):
-        screw, kind, direction, _, _, clear = governing_line(rows[r], scale, th)
-        lines[r], directions[r], kinds[r] = screw, direction, kind
+        screw, kind, direction, point, _, clear = governing_line(rows[r], scale, th)
+        lines[r], directions[r], points[r], kinds[r] = screw, direction, point, kind
         regular = regular and clear
     if meta[M_PRINCIPAL]:  # wrenches._oriented_rows: det(C F_rᵀ) >= 0, the last row turned
         turn = orientation(normalised(lines[:n_c], scale), frame[1 : n_c + 1])
@@ -395,7 +399,37 @@ def matrix_step(
             and abs(abs(determinant) - product) <= 1e-8 * product
         )
     out[0], out[1] = determinant, ratio
-    return lines, directions, regular
+    return lines, directions, points, regular
+
+
+def two_step(
+    lines: FloatArray,
+    directions: FloatArray,
+    points: FloatArray,
+    n_c: int,
+    scale: float,
+    th: FloatArray,
+    out: FloatArray,
+) -> bool:
+    """Class II's conditions into ``out`` (4,): each leg's two actuation forces made to
+    meet (the first moved by the constraint couples), dimensionless; and whether the
+    meetings are clear and neither Fig. 2 (i) nor (ii) is near holding
+    (``BatchEvaluator._verdicts``'s class-II tests)."""
+    regular = True
+    met = np.empty((2, 3))
+    for pair in range(2):
+        ends = np.empty((2, 3, 3))  # per force: direction, moment, point (dimensionless)
+        for x in range(2):
+            r = n_c + 2 * pair + x
+            ends[x, 0] = directions[r]
+            ends[x, 1] = lines[r, 3:] / scale
+            ends[x, 2] = points[r] / scale
+        point, found, clear = meeting_pair(ends[0], ends[1], directions[:n_c], th)
+        regular = regular and found and clear
+        met[pair] = point
+    class_two(met[0], met[1], directions[n_c : n_c + 4], directions[:n_c], out)
+    margin = th[FALLBACK_CONDITION]
+    return regular and out[2] >= margin and abs(out[1]) >= margin
 
 
 def three_step(
@@ -476,7 +510,8 @@ def pose_verdict(
     about the world origin), platform point ``origin``, leg pivots (L, 3) and pose
     twists (6, 6) (:func:`gcasing.model.robot.pose_twists`); written into ``out``: det,
     σ-ratio, aspect, class I's two conditions, class III's nine (from ``O_THREE``),
-    then the constraint lines (c × 6, from ``O_LINES``). Returns ``regular``
+    class II's four (from ``O_TWO``), then the constraint lines (c × 6, from
+    ``O_LINES``). Returns ``regular``
     (``BatchEvaluator._verdicts``)."""
     meta, free, task = tables[4], tables[5], tables[6]
     aspect_rows, six, pairs = extra
@@ -500,7 +535,7 @@ def pose_verdict(
             loose[f] = twists[free[f]]
         fixed = free_sigma(normalised(rows[:n_c], scale), loose)
         regular = regular and fixed >= th[FALLBACK_CONDITION]
-    lines, directions, clear = matrix_step(rows, n_c, meta, scale, th, frame, out)
+    lines, directions, points, clear = matrix_step(rows, n_c, meta, scale, th, frame, out)
     regular = regular and clear
     out[2] = 0.0
     if meta[M_REFERENCE] != 0:
@@ -514,6 +549,9 @@ def pose_verdict(
         )
     clear = class_step(directions, n_c, every, meta, tables[3], six, pairs, scale, th, out)
     regular = regular and clear
+    if meta[M_CLASS] == 2:
+        clear = two_step(lines, directions, points, n_c, scale, th, out[O_TWO : O_TWO + 4])
+        regular = regular and clear
     for r in range(n_c):
         out[O_LINES + 6 * r : O_LINES + 6 + 6 * r] = lines[r]
     return regular

@@ -47,15 +47,17 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
+from gcasing.classify import DEFAULT_CASE_TOL, MEET_GAP
 from gcasing.engine import kernels
 from gcasing.engine.batch_verdict import (
     _FALLBACK_CONDITION,
     _FALLBACK_SIGMA,
     _PARALLEL,
+    _TWO,
     numpy_verdicts,
 )
 from gcasing.engine.plan import CodedPlan, coded_plan, make_plan, uncovered
-from gcasing.engine.pose_kernel import O_LINES, O_THREE
+from gcasing.engine.pose_kernel import O_LINES, O_THREE, O_TWO
 from gcasing.engine.walk import Walker
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
@@ -217,6 +219,9 @@ class BatchEvaluator:
         if self.plan.three_order is not None:
             for k, name in enumerate(_THREE):
                 columns[f"III.{name}"] = out[:, O_THREE + k].copy()
+        if self.plan.klass == "II":
+            for k, name in enumerate(_TWO):
+                columns[f"II.{name}"] = out[:, O_TWO + k].copy()
         columns["regular"] = regular & finite
         return columns
 
@@ -657,6 +662,8 @@ def _thresholds() -> FloatArray:
     th[kernels.FALLBACK_CONDITION] = _FALLBACK_CONDITION
     th[kernels.PARALLEL] = _PARALLEL
     th[kernels.ASPECT_TOL] = _ASPECT_TOL
+    th[kernels.CASE_TOL] = DEFAULT_CASE_TOL
+    th[kernels.MEET_GAP] = MEET_GAP
     return th
 
 
