@@ -2,7 +2,8 @@
 functions of a readable size, and no compiler imported by ``import gcasing``.
 
 Imports are read from the source (``ast``), those inside functions included: a
-function-level import is still a dependency. A module over :data:`MODULE_LINES` lines or a
+function-level import is still a dependency (an import under ``if TYPE_CHECKING:``, for
+the type checker alone, is not one: it never runs). A module over :data:`MODULE_LINES` lines or a
 function over :data:`FUNCTION_LINES` lines (its ``def`` line to its last, docstring
 included) must say why at its top: a comment line starting ``# Long: `` before the
 module's first ``def`` or ``class``, or among a function's first :data:`REASON_WITHIN`
@@ -37,10 +38,28 @@ def _modules() -> dict[str, Path]:
 MODULES = _modules()
 
 
+def _runtime_nodes(tree: ast.AST) -> list[ast.AST]:
+    """Every node of ``tree`` but those under ``if TYPE_CHECKING:`` (imports for the type
+    checker only, never run)."""
+    out: list[ast.AST] = []
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        out.append(node)
+        if isinstance(node, ast.If) and ast.unparse(node.test) in (
+            "TYPE_CHECKING",
+            "typing.TYPE_CHECKING",
+        ):
+            todo.extend(node.orelse)
+            continue
+        todo.extend(ast.iter_child_nodes(node))
+    return out
+
+
 def _imports(path: Path) -> set[str]:
-    """The gcasing modules ``path`` imports, anywhere in it."""
+    """The gcasing modules ``path`` imports when it runs, anywhere in it."""
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             if node.module in MODULES:
                 found.add(node.module)
@@ -89,10 +108,18 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return out
 
 
-def test_the_cycle_finder_finds_a_cycle() -> None:
+def test_the_cycle_finder_finds_a_cycle(tmp_path: Path) -> None:
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
     assert _cycles(graph) == [["a", "b", "c"]]
     assert _cycles({"a": {"b"}, "b": set()}) == []
+    source = tmp_path / "m.py"
+    source.write_text(
+        "from typing import TYPE_CHECKING\n"
+        "if TYPE_CHECKING:\n    from gcasing.engine.scan import BatchEvaluator\n"
+        "def f():\n    from gcasing.wrenches import evaluate\n",
+        encoding="utf-8",
+    )
+    assert _imports(source) == {"gcasing.wrenches"}
 
 
 def test_no_import_cycles() -> None:

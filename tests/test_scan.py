@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gcasing.engine.scan import BatchEvaluator, ScanRow, rows_per_pose
+from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
+from gcasing.engine.scan import BatchEvaluator, ScanRow
 from gcasing.io.poses import grid_from_ranges
 from gcasing.model.loader import load
 from gcasing.verdict.analysis import Analyzer
@@ -389,7 +390,8 @@ def test_cut_slabs_give_the_per_pose_rows_along_their_walk(
     monkeypatch.setattr(scan, "_SLAB_BATCH", 1)
     assert scan._depth(grid.shape) > 1
     cut = BatchEvaluator(robot).evaluate_grid(grid)
-    walked = [r for block in scan.per_pose_blocks(Analyzer(robot), grid) for r in block.rows()]
+    blocks = per_pose_blocks(Analyzer(robot), grid, depth=scan.slab_depth(grid.shape))
+    walked = [r for block in blocks for r in block.rows()]
     assert len(cut) == len(walked) == len(whole) == grid.size
     signs = {r.det > 0 for r in whole if r.det}
     kinds = {r.kind for r in whole} | {r.status for r in whole}

@@ -16,7 +16,8 @@ import math
 import numpy as np
 import pytest
 
-from gcasing.engine.scan import _FALLBACK_SIGMA, BatchEvaluator, rows_per_pose
+from gcasing.engine.per_pose import rows_per_pose
+from gcasing.engine.scan import _FALLBACK_SIGMA, BatchEvaluator
 from gcasing.io.poses import grid_from_ranges
 from gcasing.io.rows import ScanRow
 from gcasing.model.loader import load

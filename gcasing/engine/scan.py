@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
@@ -48,52 +47,26 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.classify import DEFAULT_CASE_TOL
-from gcasing.engine import kernels
 from gcasing.engine.batch_verdict import (
-    _FALLBACK_CONDITION,
-    _FALLBACK_SIGMA,
-    _PARALLEL,
-    _TWO,
     numpy_verdicts,
 )
-from gcasing.engine.plan import CodedPlan, coded_plan, make_plan, uncovered
-from gcasing.engine.pose_kernel import O_LINES, O_THREE, O_TWO
+from gcasing.engine.coded import ENGINE, code_plan, compiled_columns
+from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
+from gcasing.engine.plan import make_plan
+from gcasing.engine.pose_lists import CHUNK, list_block, put_rows
 from gcasing.engine.walk import Walker
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
-from gcasing.kinematics.assembled import Assembly
 from gcasing.kinematics.batch import PREDICTORS, BatchKinematics
-from gcasing.model.robot import POSE_COORDINATES, Robot, pose_twists
+from gcasing.model.robot import Robot
 from gcasing.verdict.analysis import (
-    _ASPECT_TOL,
-    POSE_FAILURES,
     Analyzer,
-    PoseResult,
-    invalid_result,
-)
-from gcasing.verdict.conditions import MEET_GAP
-from gcasing.verdict.jacobian import SIGMA_GRAM_GUARD
-from gcasing.verdict.leg_systems import leg_pivots
-from gcasing.verdict.lines import (
-    _LINE_MARGIN,
-    _PITCH_TOL,
-    _REFERENCE,
-    _REFERENCE_FRAME,
-    _TIE,
-    CLEAR_RANK,
-    ROUNDING,
 )
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL
 
-__all__ = ["ENGINE", "BatchEvaluator", "ScanRow", "per_pose_blocks", "rows_per_pose"]
+__all__ = ["ENGINE", "BatchEvaluator", "ScanRow", "slab_depth"]
 
-ENGINE = "numpy"
-"""The batch's verdict stage unless ``GCASING_ENGINE`` says otherwise: ``numpy``
-(:mod:`gcasing.engine.batch_verdict`) or ``compiled`` (:mod:`gcasing.engine.compiled`;
-numba, compiled on first use and cached). numpy stays the default until the compiled
-verdict is faster (docs/performance.md, "#25 compiled engine")."""
 
 Columns = dict[str, npt.NDArray[Any]]  # named columns of a batch, one row a pose
 Indices = npt.NDArray[Any]
@@ -104,7 +77,6 @@ BoolArray = npt.NDArray[np.bool_]
 # per-pose path decides ranks at max(tol, its accuracy), up to ~3e-7 near a singularity,
 # and refines nearly singular assemblies: the margins keep the batch well away from both.
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
-_CHUNK = 16384  # poses per batch, so memory stays flat however large the grid
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
 _SLAB_BATCH = 256  # slabs smaller than this are closed here and evaluated several at once
@@ -141,7 +113,7 @@ class BatchEvaluator:
         self.batch = BatchKinematics(self.kinematics)
         self.home = self.analyzer.at_task(robot.home_task())
         self.plan = make_plan(self.analyzer, self.home, tol)
-        self.coded = self._code_plan()
+        self.coded = code_plan(self)
         """The plan as the compiled verdict's tables, where it covers the plan and the
         compiled engine is asked for (``GCASING_ENGINE=compiled``); else ``None``, and the
         batch's verdicts are numpy's (:meth:`_verdicts`)."""
@@ -151,26 +123,6 @@ class BatchEvaluator:
     def supported(self) -> bool:
         """True when the batched path applies (otherwise every pose goes per pose)."""
         return self.plan is not None
-
-    def _code_plan(self) -> CodedPlan | None:
-        """The plan as tables for the compiled verdict (gcasing.engine.compiled), decided
-        once: ``None`` for a plan it does not cover yet (gcasing.engine.plan.uncovered)
-        or unless ``GCASING_ENGINE=compiled``."""
-        plan, home = self.plan, self.home.assembly
-        if plan is None or home is None or uncovered(plan) is not None:
-            return None
-        if os.environ.get("GCASING_ENGINE", ENGINE) != "compiled":
-            return None
-        return coded_plan(
-            plan,
-            [chain.stacked().shape[0] for chain in home.chains],
-            [j.name for j in self.robot.actuated_joints()],
-            [POSE_COORDINATES.index(name) for name in self.robot.task],
-            self.robot.free_pose(),
-            self.analyzer.reference_aspect,
-            _thresholds(),
-            np.concatenate([_REFERENCE[None], _REFERENCE_FRAME]),
-        )
 
     # --- the batch ----------------------------------------------------------------------
 
@@ -185,53 +137,8 @@ class BatchEvaluator:
         path will decide). ``placements``: the tree's placements of ``q``, if the solve
         computed them (:attr:`gcasing.kinematics.batch.BatchSolution.placements`)."""
         if self.coded is not None:
-            return self._compiled_verdicts(q, pose, placements)
+            return compiled_columns(self, q, pose, placements)
         return numpy_verdicts(self, q, pose, placements)
-
-    def _compiled_verdicts(
-        self,
-        q: FloatArray,
-        pose: FloatArray,
-        placements: tuple[FloatArray, FloatArray] | None = None,
-    ) -> Columns:
-        """:meth:`_verdicts` by the compiled kernels (gcasing.engine.pose_kernel), pose by
-        pose in one parallel loop: the same columns, from the same joint screws."""
-        from gcasing.engine.compiled import verdicts
-
-        coded = self.coded
-        assert coded is not None and self.home.assembly is not None
-        finite = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(pose), axis=1)
-        q = np.where(finite[:, None], q, self.home.assembly.q)
-        pose = np.where(finite[:, None], pose, self.home.assembly.pose)
-        known = placements if np.all(finite) else None
-        screws = np.concatenate(self.batch.screws(q, pose, known), axis=1)
-        out, regular = verdicts(
-            coded,
-            screws,
-            pose[:, :3],
-            leg_pivots(self.robot, pose),
-            pose_twists(pose, pose[:, :3]),
-            self.robot.length_scale,
-            self.tol,
-        )
-        n, n_c = len(q), coded.constraints
-        columns: Columns = {
-            "aspect": out[:, 2].copy(),
-            "sigma_ratio": out[:, 1].copy(),
-            "det": out[:, 0].copy(),
-            "constraints": out[:, O_LINES:].reshape(n, n_c, 6).copy(),
-        }
-        assert self.plan is not None
-        if self.plan.klass == "I":
-            columns["actuation"], columns["constraint"] = out[:, 3].copy(), out[:, 4].copy()
-        if self.plan.three_order is not None:
-            for k, name in enumerate(_THREE):
-                columns[f"III.{name}"] = out[:, O_THREE + k].copy()
-        if self.plan.klass == "II":
-            for k, name in enumerate(_TWO):
-                columns[f"II.{name}"] = out[:, O_TWO + k].copy()
-        columns["regular"] = regular & finite
-        return columns
 
     # --- grids --------------------------------------------------------------------------
 
@@ -262,7 +169,7 @@ class BatchEvaluator:
         items: Iterable[Mapping[str, float] | GcasingError],
         progress: Callable[[int], None] | None = None,
         *,
-        chunk: int = _CHUNK,
+        chunk: int = CHUNK,
     ) -> Iterator[RowBlock]:
         """The rows of a pose list of any length (a pose file read as it goes), a block
         of ``chunk`` poses at a time, as :meth:`evaluate_list` gives them for the whole
@@ -282,7 +189,7 @@ class BatchEvaluator:
             return
         walker, start = Walker(self), None
         while part := list(islice(stream, chunk)):
-            block, start = self._list_block(part, progress, walker, offset, start)
+            block, start = list_block(self, part, progress, walker, offset, start)
             yield block
             offset += len(part)
 
@@ -302,58 +209,7 @@ class BatchEvaluator:
         if not self.supported:
             rows = rows_per_pose(self.analyzer, items, range(len(items)), progress)
             return RowBlock.from_rows(rows, self.robot.task)
-        return self._list_block(items, progress, Walker(self), 0, None)[0]
-
-    def _list_block(
-        self,
-        items: Sequence[Mapping[str, float] | GcasingError],
-        progress: Callable[[int], None] | None,
-        walker: Walker,
-        offset: int,
-        previous: Assembly | None,
-    ) -> tuple[RowBlock, Assembly | None]:
-        """:meth:`evaluate_list`'s block of ``items`` (the list's poses from ``offset``),
-        the first assembled from ``previous``; and the last assembly, to go on from."""
-        n = len(items)
-        home = self.robot.home_task()
-        given: dict[int, ScanRow] = {}
-        task = {name: np.zeros(n) for name in self.robot.task}
-        closed: Columns = {
-            "q": np.zeros((n, self.kinematics.nq)),
-            "pose": np.zeros((n, 6)),
-            "ok": np.zeros(n, dtype=bool),
-        }
-        noted = np.zeros(n, dtype=bool)
-        for i, item in enumerate(items):
-            if progress:
-                progress(1)
-            if isinstance(item, GcasingError):
-                given[i] = ScanRow.from_result(PoseResult({}, "invalid", message=str(item)))
-                continue
-            requested = {k: float(v) for k, v in item.items()}
-            try:
-                assembly = self.kinematics.assemble(requested, start=previous)
-            except POSE_FAILURES as exc:
-                given[i] = ScanRow.from_result(invalid_result(requested, exc))
-                continue
-            full = {**home, **requested}
-            for name in self.robot.task:
-                task[name][i] = full[name]
-            if not assembly.ok:
-                given[i] = ScanRow.from_result(
-                    PoseResult(full, "unreachable", assembly, message=assembly.message)
-                )
-                continue
-            closed["q"][i], closed["pose"][i], closed["ok"][i] = assembly.q, assembly.pose, True
-            noted[i] = bool(assembly.working_mode)  # the per-pose row carries the note
-            previous = assembly
-        # The verdicts at the per-pose solutions themselves, in chunks.
-        done = np.flatnonzero(closed["ok"])
-        for begin in range(0, len(done), _CHUNK):
-            part = done[begin : begin + _CHUNK]
-            _put(closed, part, self._verdicts(closed["q"][part], closed["pose"][part]), n)
-        closed["regular"] = closed.get("regular", np.zeros(n, dtype=bool)) & closed["ok"] & ~noted
-        return walker.block(offset, task, closed, np.arange(n), given), previous
+        return list_block(self, items, progress, Walker(self), 0, None)[0]
 
     def workspace_blocks(
         self,
@@ -389,7 +245,7 @@ class BatchEvaluator:
         (:func:`gcasing.engine.compiled.set_threads`; one in each pool process).
         """
         if not self.supported:
-            yield from per_pose_blocks(self.analyzer, grid, progress)
+            yield from per_pose_blocks(self.analyzer, grid, progress, depth=slab_depth(grid.shape))
             return
         if self.coded is not None:
             from gcasing.engine.compiled import set_threads
@@ -589,7 +445,7 @@ class BatchEvaluator:
             "pose": closed["pose"].copy(),
             "ok": np.zeros(n, dtype=bool),
         }
-        _put(out, done, part, n)
+        put_rows(out, done, part, n)
         out["regular"] = out.get("regular", np.zeros(n, dtype=bool)) & out["ok"]
         return out
 
@@ -628,8 +484,8 @@ class BatchEvaluator:
         here, before returning)."""
         n = len(q0)
         pending: list[tuple[int, Callable[[], list[Any]]]] = []
-        for begin in range(0, n, _CHUNK):
-            part = slice(begin, begin + _CHUNK)
+        for begin in range(0, n, CHUNK):
+            part = slice(begin, begin + CHUNK)
             q, p, t = q0[part], p0[part], {k: v[part] for k, v in task.items()}
             if pool is None or len(q) < 2 * _PARALLEL_BATCH:
                 pending.append((begin, _done([self._solve_part(q, p, t)])))
@@ -649,7 +505,7 @@ class BatchEvaluator:
                 for q, pose, ok, values in get():
                     rows = slice(at, at + len(q))
                     out["q"][rows], out["pose"][rows], out["ok"][rows] = q, pose, ok
-                    _put(out, np.flatnonzero(ok) + at, values, n)
+                    put_rows(out, np.flatnonzero(ok) + at, values, n)
                     at += len(q)
             out["regular"] = out.get("regular", np.zeros(n, dtype=bool)) & out["ok"]
             return out
@@ -677,33 +533,18 @@ class BatchEvaluator:
         return solution.q, solution.pose, solution.ok, values
 
 
-_THREE = ("eq27", "eq27_unit", "N", "tu", "tu_unit", "tuba", "tuba_unit", "tudc", "tudc_unit")
-
-
-def _thresholds() -> FloatArray:
-    """The thresholds the compiled verdict reads (gcasing.engine.kernels' indices): the
-    constants of gcasing.wrenches and of this module, passed as data."""
-    th = np.zeros(kernels.THRESHOLDS)
-    th[kernels.CLEAR_RANK] = CLEAR_RANK
-    th[kernels.ROUNDING] = ROUNDING
-    th[kernels.TIE] = _TIE
-    th[kernels.LINE_MARGIN] = _LINE_MARGIN
-    th[kernels.PITCH_TOL] = _PITCH_TOL
-    th[kernels.GRAM_GUARD] = SIGMA_GRAM_GUARD
-    th[kernels.FALLBACK_SIGMA] = _FALLBACK_SIGMA
-    th[kernels.FALLBACK_CONDITION] = _FALLBACK_CONDITION
-    th[kernels.PARALLEL] = _PARALLEL
-    th[kernels.ASPECT_TOL] = _ASPECT_TOL
-    th[kernels.CASE_TOL] = DEFAULT_CASE_TOL
-    th[kernels.MEET_GAP] = MEET_GAP
-    return th
-
-
 _CONDITIONS = {
     "I": ("actuation", "constraint"),
     "II": ("planes", "degenerate_plane"),
     "III": ("eq27", "N", "tu", "tuba", "tudc"),
 }
+
+
+def slab_depth(shape: Sequence[int]) -> int:
+    """How many leading axes the slabs of a grid of ``shape`` fix, as
+    :meth:`BatchEvaluator.blocks` cuts them: one, or :func:`_depth` for slabs over
+    ``_SLAB_POSES`` poses."""
+    return _depth(shape) if math.prod(shape[1:]) > _SLAB_POSES else 1
 
 
 def _depth(shape: Sequence[int]) -> int:
@@ -727,64 +568,6 @@ def _slabs_of(columns: Columns, size: int) -> Callable[[int], Columns]:
         return {k: v[j * size : (j + 1) * size] for k, v in columns.items()}
 
     return slab
-
-
-def _put(target: Columns, rows: Indices, source: Columns, n: int) -> None:
-    """Scatter the columns of ``source`` into rows ``rows`` of ``target`` (``n`` rows)."""
-    for name, value in source.items():
-        if name not in target:
-            target[name] = np.zeros((n, *value.shape[1:]), dtype=value.dtype)
-        target[name][rows] = value
-
-
-def per_pose_blocks(
-    analyzer: Analyzer, grid: Grid, progress: Callable[[int], None] | None = None
-) -> Iterator[RowBlock]:
-    """The rows of a grid by the per-pose path along the walk of
-    :meth:`BatchEvaluator.blocks` (the comb of slabs), a slab a block."""
-    shape = grid.shape
-    depth = _depth(shape) if math.prod(shape[1:]) > _SLAB_POSES else 1
-    prefix, inner = shape[:depth], shape[depth:]
-    size = math.prod(inner)
-    walk = serpentine(inner) if inner else np.zeros(1, dtype=np.int64)
-    # Per prefix axis, the last assembled result of the walk after the newest slab
-    # whose digits after that axis are zero (where the next slab along it starts).
-    state: list[PoseResult | None] = [None for _ in prefix]
-    previous: PoseResult | None = None
-    for b in range(math.prod(prefix)):
-        digits = [int(d) for d in np.unravel_index(b, prefix)]
-        moved = max((k for k, d in enumerate(digits) if d), default=-1)
-        if 0 <= moved < depth - 1:
-            previous = state[moved]
-        task = grid.task_values(b * size + np.arange(size))
-        order = (walk[::-1] if sum(digits) % 2 else walk).tolist()
-        rows: list[Any] = [None] * size
-        for k in order:
-            result = analyzer.at_task({name: float(c[k]) for name, c in task.items()}, previous)
-            if result.status == "assembled":
-                previous = result
-            rows[k] = ScanRow.from_result(result)
-        state[max(moved, 0) :] = [previous for _ in prefix[max(moved, 0) :]]
-        if progress:
-            progress(size)
-        yield RowBlock.from_rows(
-            rows, analyzer.robot.task, start=b * size, modes=analyzer.modes_of()
-        )
-
-
-def rows_per_pose(
-    analyzer: Analyzer,
-    poses: Sequence[Any],
-    order: Sequence[int],
-    progress: Callable[[int], None] | None = None,
-) -> list[ScanRow]:
-    """Rows of ``poses`` (in their order) by the per-pose path, walking them in ``order``."""
-    rows: list[ScanRow | None] = [None] * len(poses)
-    for k, result in zip(order, analyzer.along([poses[i] for i in order]), strict=True):
-        rows[k] = ScanRow.from_result(result)
-        if progress:
-            progress(1)
-    return [r for r in rows if r is not None]
 
 
 _WORKER: BatchEvaluator | None = None

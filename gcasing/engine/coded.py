@@ -1,0 +1,142 @@
+"""The compiled verdict as a scan calls it: the home plan coded as tables, and the
+compiled kernels' output as the batch's columns (:mod:`gcasing.engine.compiled`,
+:mod:`gcasing.engine.pose_kernel`; opt-in, ``GCASING_ENGINE=compiled``).
+
+The thresholds the kernels read are the constants of the numpy path
+(:mod:`gcasing.verdict.lines`, :mod:`gcasing.verdict.jacobian`,
+:mod:`gcasing.verdict.conditions`, :mod:`gcasing.engine.batch_verdict`), passed as data.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.classify import DEFAULT_CASE_TOL
+from gcasing.engine import kernels
+from gcasing.engine.batch_verdict import (
+    _FALLBACK_CONDITION,
+    _FALLBACK_SIGMA,
+    _PARALLEL,
+    _TWO,
+)
+from gcasing.engine.plan import CodedPlan, coded_plan, uncovered
+from gcasing.engine.pose_kernel import O_LINES, O_THREE, O_TWO
+from gcasing.model.robot import POSE_COORDINATES, pose_twists
+from gcasing.verdict.analysis import _ASPECT_TOL
+from gcasing.verdict.conditions import MEET_GAP
+from gcasing.verdict.jacobian import SIGMA_GRAM_GUARD
+from gcasing.verdict.leg_systems import leg_pivots
+from gcasing.verdict.lines import (
+    _LINE_MARGIN,
+    _PITCH_TOL,
+    _REFERENCE,
+    _REFERENCE_FRAME,
+    _TIE,
+    CLEAR_RANK,
+    ROUNDING,
+)
+
+if TYPE_CHECKING:  # the type only: the scan calls this module
+    from gcasing.engine.scan import BatchEvaluator, Columns
+
+__all__ = ["ENGINE", "code_plan", "compiled_columns"]
+
+ENGINE = "numpy"
+"""The batch's verdict stage unless ``GCASING_ENGINE`` says otherwise: ``numpy``
+(:mod:`gcasing.engine.batch_verdict`) or ``compiled`` (:mod:`gcasing.engine.compiled`;
+numba, compiled on first use and cached). numpy stays the default until the compiled
+verdict is faster (docs/performance.md, "#25 compiled engine")."""
+
+
+def code_plan(self: BatchEvaluator) -> CodedPlan | None:
+    """The plan as tables for the compiled verdict (gcasing.engine.compiled), decided
+    once: ``None`` for a plan it does not cover yet (gcasing.engine.plan.uncovered)
+    or unless ``GCASING_ENGINE=compiled``."""
+    plan, home = self.plan, self.home.assembly
+    if plan is None or home is None or uncovered(plan) is not None:
+        return None
+    if os.environ.get("GCASING_ENGINE", ENGINE) != "compiled":
+        return None
+    return coded_plan(
+        plan,
+        [chain.stacked().shape[0] for chain in home.chains],
+        [j.name for j in self.robot.actuated_joints()],
+        [POSE_COORDINATES.index(name) for name in self.robot.task],
+        self.robot.free_pose(),
+        self.analyzer.reference_aspect,
+        _thresholds(),
+        np.concatenate([_REFERENCE[None], _REFERENCE_FRAME]),
+    )
+
+
+def compiled_columns(
+    self: BatchEvaluator,
+    q: FloatArray,
+    pose: FloatArray,
+    placements: tuple[FloatArray, FloatArray] | None = None,
+) -> Columns:
+    """:meth:`BatchEvaluator._verdicts` by the compiled kernels
+    (gcasing.engine.pose_kernel), pose by pose in one parallel loop: the same columns,
+    from the same joint screws."""
+    from gcasing.engine.compiled import verdicts
+
+    coded = self.coded
+    assert coded is not None and self.home.assembly is not None
+    finite = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(pose), axis=1)
+    q = np.where(finite[:, None], q, self.home.assembly.q)
+    pose = np.where(finite[:, None], pose, self.home.assembly.pose)
+    known = placements if np.all(finite) else None
+    screws = np.concatenate(self.batch.screws(q, pose, known), axis=1)
+    out, regular = verdicts(
+        coded,
+        screws,
+        pose[:, :3],
+        leg_pivots(self.robot, pose),
+        pose_twists(pose, pose[:, :3]),
+        self.robot.length_scale,
+        self.tol,
+    )
+    n, n_c = len(q), coded.constraints
+    columns: Columns = {
+        "aspect": out[:, 2].copy(),
+        "sigma_ratio": out[:, 1].copy(),
+        "det": out[:, 0].copy(),
+        "constraints": out[:, O_LINES:].reshape(n, n_c, 6).copy(),
+    }
+    assert self.plan is not None
+    if self.plan.klass == "I":
+        columns["actuation"], columns["constraint"] = out[:, 3].copy(), out[:, 4].copy()
+    if self.plan.three_order is not None:
+        for k, name in enumerate(_THREE):
+            columns[f"III.{name}"] = out[:, O_THREE + k].copy()
+    if self.plan.klass == "II":
+        for k, name in enumerate(_TWO):
+            columns[f"II.{name}"] = out[:, O_TWO + k].copy()
+    columns["regular"] = regular & finite
+    return columns
+
+
+_THREE = ("eq27", "eq27_unit", "N", "tu", "tu_unit", "tuba", "tuba_unit", "tudc", "tudc_unit")
+
+
+def _thresholds() -> FloatArray:
+    """The thresholds the compiled verdict reads (gcasing.engine.kernels' indices): the
+    constants of gcasing.wrenches and of this module, passed as data."""
+    th = np.zeros(kernels.THRESHOLDS)
+    th[kernels.CLEAR_RANK] = CLEAR_RANK
+    th[kernels.ROUNDING] = ROUNDING
+    th[kernels.TIE] = _TIE
+    th[kernels.LINE_MARGIN] = _LINE_MARGIN
+    th[kernels.PITCH_TOL] = _PITCH_TOL
+    th[kernels.GRAM_GUARD] = SIGMA_GRAM_GUARD
+    th[kernels.FALLBACK_SIGMA] = _FALLBACK_SIGMA
+    th[kernels.FALLBACK_CONDITION] = _FALLBACK_CONDITION
+    th[kernels.PARALLEL] = _PARALLEL
+    th[kernels.ASPECT_TOL] = _ASPECT_TOL
+    th[kernels.CASE_TOL] = DEFAULT_CASE_TOL
+    th[kernels.MEET_GAP] = MEET_GAP
+    return th
