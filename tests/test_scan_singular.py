@@ -16,8 +16,9 @@ import math
 import numpy as np
 import pytest
 
+from gcasing.engine.batch_verdict import _FALLBACK_SIGMA
 from gcasing.engine.per_pose import rows_per_pose
-from gcasing.engine.scan import _FALLBACK_SIGMA, BatchEvaluator
+from gcasing.engine.scan import BatchEvaluator
 from gcasing.io.poses import grid_from_ranges
 from gcasing.io.rows import ScanRow
 from gcasing.model.loader import load
