@@ -27,7 +27,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-# The compiled verdict is opt-in (gcasing.engine.scan.ENGINE): asked for here, in this
+# The compiled verdict is opt-in (gcasing.engine.coded.ENGINE): asked for here, in this
 # process and in the processes it starts.
 os.environ.setdefault("GCASING_ENGINE", "compiled")
 

@@ -43,7 +43,7 @@ from gcasing.verdict.lines import (
 if TYPE_CHECKING:  # the type only: the scan calls this module
     from gcasing.engine.scan import BatchEvaluator, Columns
 
-__all__ = ["ENGINE", "code_plan", "compiled_columns"]
+__all__ = ["ENGINE", "chosen_engine", "code_plan", "compiled_columns"]
 
 ENGINE = "numpy"
 """The batch's verdict stage unless ``GCASING_ENGINE`` says otherwise: ``numpy``
@@ -52,14 +52,19 @@ numba, compiled on first use and cached). numpy stays the default until the comp
 verdict is faster (docs/performance.md, "#25 compiled engine")."""
 
 
+def chosen_engine(engine: str | None = None) -> str:
+    """``engine`` if given, else ``GCASING_ENGINE``, else :data:`ENGINE`."""
+    return engine or os.environ.get("GCASING_ENGINE", ENGINE)
+
+
 def code_plan(self: BatchEvaluator) -> CodedPlan | None:
     """The plan as tables for the compiled verdict (gcasing.engine.compiled), decided
     once: ``None`` for a plan it does not cover yet (gcasing.engine.plan.uncovered)
-    or unless ``GCASING_ENGINE=compiled``."""
+    or unless the evaluator's engine is ``compiled``."""
     plan, home = self.plan, self.home.assembly
     if plan is None or home is None or uncovered(plan) is not None:
         return None
-    if os.environ.get("GCASING_ENGINE", ENGINE) != "compiled":
+    if self.engine != "compiled":
         return None
     return coded_plan(
         plan,

@@ -50,7 +50,7 @@ from gcasing._arrays import FloatArray
 from gcasing.engine.batch_verdict import (
     numpy_verdicts,
 )
-from gcasing.engine.coded import ENGINE, code_plan, compiled_columns
+from gcasing.engine.coded import chosen_engine, code_plan, compiled_columns
 from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
 from gcasing.engine.plan import make_plan
 from gcasing.engine.pose_lists import CHUNK, list_block, put_rows
@@ -65,7 +65,7 @@ from gcasing.verdict.analysis import (
 )
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL
 
-__all__ = ["ENGINE", "BatchEvaluator", "ScanRow", "slab_depth"]
+__all__ = ["BatchEvaluator", "ScanRow", "slab_depth"]
 
 
 Columns = dict[str, npt.NDArray[Any]]  # named columns of a batch, one row a pose
@@ -103,9 +103,14 @@ class BatchEvaluator:
     [('none', 'I'), ('none', 'I'), ('none', 'I')]
     """
 
-    def __init__(self, robot: Robot, *, tol: float = DEFAULT_SINGULAR_TOL) -> None:
+    def __init__(
+        self, robot: Robot, *, tol: float = DEFAULT_SINGULAR_TOL, engine: str | None = None
+    ) -> None:
+        """``engine``: ``"numpy"`` or ``"compiled"`` for the batch's verdict stage (default:
+        ``GCASING_ENGINE``, else :data:`gcasing.engine.coded.ENGINE`)."""
         self.robot = robot
         self.tol = tol
+        self.engine = chosen_engine(engine)
         self.analyzer = Analyzer(robot, tol=tol)
         self.kinematics = self.analyzer.kinematics
         self.declared_modes = self.analyzer.modes_of()
@@ -258,7 +263,8 @@ class BatchEvaluator:
             context = multiprocessing.get_context("fork")
             # Forked workers inherit the robot itself: a parametric file loaded with
             # overrides (--set) is not the file read again.
-            pool = context.Pool(workers, _start_worker, (self.robot, self.tol))
+            # The workers run the same engine as this process (the same rows).
+            pool = context.Pool(workers, _start_worker, (self.robot, self.tol, self.engine))
         try:
             yield from self._blocks(grid, progress, pool, workers)
         except BaseException:
@@ -573,7 +579,7 @@ def _slabs_of(columns: Columns, size: int) -> Callable[[int], Columns]:
 _WORKER: BatchEvaluator | None = None
 
 
-def _start_worker(robot: Robot, tol: float) -> None:
+def _start_worker(robot: Robot, tol: float, engine: str) -> None:
     """Process-pool initializer: every worker builds its own evaluator of the robot."""
     import signal
 
@@ -581,7 +587,7 @@ def _start_worker(robot: Robot, tol: float) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the scan's handler (gcasing.io.outputs)
     global _WORKER
-    _WORKER = BatchEvaluator(robot, tol=tol)
+    _WORKER = BatchEvaluator(robot, tol=tol, engine=engine)
     if _WORKER.coded is not None:
         from gcasing.engine.compiled import set_threads
 
