@@ -1,19 +1,9 @@
 """Design sweeps: one robot file, many designs, the same gate for each (``gcasing sweep``;
 the file: :mod:`gcasing.model.sweep_file`).
 
-.. code-block:: yaml
-
-    robot: 3-upu-parametric.yaml  # relative to this file; a file with parameters
-    parameters:                   # name -> [start, stop, count]: a grid of designs
-      a: [0.20, 0.40, 5]
-      b: [0.10, 0.20, 3]
-    workspace:                    # as a design file's (or poses, poses_file)
-      x: [0.0, 0.3, 31]
-    margin: 0.003
-    measure: sigma_ratio
-
-With ``sample: {method: random | lhs, count: N, seed: S}`` the parameters are
-ranges ``[low, high]`` sampled ``N`` times instead. Every design is evaluated by
+The designs of a sweep file (:func:`gcasing.model.sweep_file.read_sweep`: a grid of
+the parameters, or a random or Latin-hypercube sample of their ranges) are evaluated here.
+Every design is evaluated by
 :func:`evaluate_design`: its robot built by a *factory* (``values → Robot``; the
 command line's loads the file with ``overrides``), its workspace evaluated by
 :meth:`gcasing.engine.scan.BatchEvaluator.workspace_blocks` and reduced by
