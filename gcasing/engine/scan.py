@@ -29,11 +29,9 @@ along the scan's walk, as ``evaluate(previous=...)`` orients them, so ``det``
 changes sign only by crossing zero. With a process pool the next slab is solved
 while this one's rows are written.
 
-The parts live beside it: the plan (:mod:`gcasing.engine.plan`), the verdict stage in
-numpy (:mod:`gcasing.engine.batch_verdict`) and compiled (:mod:`gcasing.engine.compiled`
-over :mod:`gcasing.engine.pose_kernel`, for the plans it covers, with
-``GCASING_ENGINE=compiled``: not yet the default, it is not faster yet, docs/performance.md,
-"#25 compiled engine"), and the walk (:mod:`gcasing.engine.walk`).
+Beside it: the plan (:mod:`gcasing.engine.plan`), the verdict stage in numpy
+(:mod:`gcasing.engine.batch_verdict`) or compiled (:mod:`gcasing.engine.coded`, opt-in),
+the walk (:mod:`gcasing.engine.walk`), pose lists (:mod:`gcasing.engine.pose_lists`).
 """
 
 from __future__ import annotations
