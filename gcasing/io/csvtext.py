@@ -37,19 +37,14 @@ def csv_lines(arrays: Sequence[Any]) -> bytes:
     fields = []
     cast: list[tuple[Any, Any]] = []  # numeric columns and their text
     for array in arrays:
+        if pa.types.is_string(array.type):
+            array = pc.dictionary_encode(array)
         if pa.types.is_dictionary(array.type):
-            # A few distinct texts: each quoted once, then the column decoded.
+            # Text: each distinct value quoted once (:func:`_quoted`), then decoded.
             values = [_quoted(v) for v in array.dictionary.to_pylist()]
             array = pa.DictionaryArray.from_arrays(
                 array.indices, pa.array(values, type=pa.string())
             ).cast(pa.string())
-        elif pa.types.is_string(array.type):
-            needs = pc.match_substring_regex(array, _STRUCTURAL)
-            if pc.any(needs).as_py():
-                quoted = pc.binary_join_element_wise(
-                    '"', pc.replace_substring(array, '"', '""'), '"', ""
-                )
-                array = pc.if_else(needs, quoted, array)
         else:
             # A column equal to one already cast (a condition's raw and unit values
             # where they agree) is cast once.
