@@ -1,5 +1,7 @@
 """``check`` and ``scan`` give the same rows at the same poses, for every bundled robot
-(issue #25): status, kind, class, |det|, σ-ratio and the conditions' magnitudes.
+and every closed-loop test file (issue #25): status, kind, class, |det|, σ-ratio and the
+conditions' magnitudes (robot files); status, verdict, kind, ranks, the relative
+singular values and the Grassmann–Cayley row (closed-loop files).
 
 Both run through the command line (JSON output, in process). ``scan`` takes a grid
 (batched, with the per-pose path for delicate poses); ``check`` takes the grid's poses
@@ -91,3 +93,72 @@ def test_check_and_scan_give_the_same_rows(robot: str, tmp_path: Path) -> None:
                 for name, value in s[part].items():
                     assert _same(c[part][name], value), (where, part, name)
     assert ("assembled", "none") in kinds, robot
+
+
+# Closed-loop files → the actuators a 3 × 3 (or 3) grid spans, ±0.1 rad about their
+# mounted values: away from the singularities the files' homes are near (robot_delta's
+# home has σ_parallel 5e-4, where a neighbour's path may change assembly mode).
+LOOP_FILES: dict[str, list[str]] = {
+    "docs/examples/5bar_linkage/robot.urdf": ["mot1", "mot2"],
+    "docs/examples/5bar_linkage/5bar.yaml": ["mot1", "mot2"],
+    "mjcf 5-bar": ["mot1", "mot2"],
+    "tests/data/synthetic-loops/actuated_hip.urdf": ["mot_z", "mot_x"],
+    "tests/data/synthetic-loops/branched_knee.urdf": ["mot_hip", "mot_knee"],
+    "tests/data/synthetic-loops/crank_5bar.urdf": ["mot1", "mot2"],
+    "tests/data/synthetic-loops/cross_4bar_offset.urdf": ["mot"],
+    "tests/data/synthetic-loops/leaf_5bar.urdf": ["mot1", "mot2"],
+    "tests/data/synthetic-loops/pendulum_5bar.urdf": ["mot1", "mot2"],
+    "tests/data/cassie-mjcf-knee/knee.urdf": ["left-knee"],
+    "tests/data/example-parallel-robots/cassie_like/robot.urdf": ["motor_knee", "motor_ankle"],
+}
+# Both mount each pose to the closure tolerance (1e-10 of the length scale) with the
+# free motions at a stationary distance from the file's configuration: the measures
+# agree to 5e-10 relative (the 5-bars, the hip); 1e-8 leaves a margin. The scan used to
+# leave an idle spin where its neighbour's path put it: 5e-5 apart on the hip.
+_LOOP_REL = 1e-8
+
+
+def _close_enough(a: float | None, b: float | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return math.isclose(abs(a), abs(b), rel_tol=_LOOP_REL, abs_tol=1e-14)
+
+
+def _loop_file(name: str, tmp_path: Path) -> str:
+    if name != "mjcf 5-bar":
+        return str(ROOT / name)
+    from tests.test_loop_kinds import FIVEBAR_MJCF
+
+    path = tmp_path / "5bar.xml"
+    path.write_text(FIVEBAR_MJCF, encoding="utf-8")
+    return str(path)
+
+
+@pytest.mark.parametrize("name", sorted(LOOP_FILES))
+def test_check_and_scan_give_the_same_rows_on_closed_loop_files(name: str, tmp_path: Path) -> None:
+    """Each pose of a closed-loop scan, checked alone from the file's configuration
+    (``check --actuators``), gives the scan's row: status, verdict, kind, ranks, the
+    relative singular values, and where a platform is found the Grassmann–Cayley row."""
+    path = _loop_file(name, tmp_path)
+    home = _run(["check", path, "--format", "json"])["poses"][0]["actuators"]
+    args = ["scan", path, "--format", "json", "--no-progress"]
+    for actuator in LOOP_FILES[name]:
+        value = home[actuator]
+        args += ["--range", f"{actuator}={value - 0.1!r}:{value + 0.1!r}:3"]
+    scanned = _run(args)["poses"]
+    assert len(scanned) == 3 ** len(LOOP_FILES[name])
+    for s in scanned:
+        values = ",".join(f"{k}={v!r}" for k, v in s["actuators"].items())
+        c = _run(["check", path, "--actuators", values, "--format", "json"])["poses"][0]
+        where = (name, s["actuators"])
+        for key in ("status", "verdict", "kind", "actuation", "mobility", "actuated_rank", "idle"):
+            assert c[key] == s[key], (where, key)
+        for key in ("sigma_parallel", "sigma_serial", "measure"):
+            assert _close_enough(c[key], s[key]), (where, key, c[key], s[key])
+        assert (c.get("gca") is None) == (s.get("gca") is None), where
+        if s.get("gca"):
+            g, h = c["gca"], s["gca"]
+            for key in ("status", "kind", "class", "assembly", "modes"):
+                assert g[key] == h[key], (where, key)
+            for key in ("det", "sigma_ratio"):
+                assert _close_enough(g[key], h[key]), (where, key, g[key], h[key])

@@ -354,6 +354,7 @@ def mount(
     max_iterations: int = _MAX_ITERATIONS,
     nearest: bool = True,
     closure: ClosureTolerance | None = None,
+    anchor: FloatArray | None = None,
 ) -> Mounting:
     """The closed configuration nearest ``q0`` (joints of ``fixed`` held at their values;
     a held tendon of ``fixed``, :meth:`LoopModel.held_tendons`, held at its length by
@@ -367,7 +368,11 @@ def mount(
     (``nearest``) :func:`_pull_back` toward ``q0`` within the closed set, to a
     configuration where the :func:`distance` to ``q0`` is stationary along the closure's
     tangent space (a local minimum: a step along it and a new closure does not shorten
-    the distance).
+    the distance). With ``anchor``, the closure starts from ``q0`` but the pull-back is
+    toward ``anchor`` (with ``fixed`` set): a continuation's step closes from the last
+    configuration, and the motions left free with ``fixed`` held (idle spins,
+    uncontrolled motions) settle where they are nearest the anchor, whatever the path
+    (``Mounting.distance`` stays the distance from ``q0``).
 
     ``closure`` (:class:`gcasing.model.precision.ClosureTolerance`; default: ``tol`` length
     scales and radians, an exact closure) says which residual counts as closed, by
@@ -384,7 +389,8 @@ def mount(
             for k, v in lengths.items()
         )
         lm = dataclasses.replace(lm, couplings=(*lm.couplings, *holds))
-    start = lm.configuration({k: v for k, v in fixed.items() if k not in lengths}, q0)
+    held_values = {k: v for k, v in fixed.items() if k not in lengths}
+    start = lm.configuration(held_values, q0)
     held = set(fixed) - set(lengths)
     free = lm.dofs([j for j in lm.joints if j not in held])
     initial = _gaps(lm, lm.residual(start))
@@ -402,7 +408,8 @@ def mount(
         )
     pulls, gradient = 0, math.nan
     if nearest:
-        q, pulls, gradient = _pull_back(lm, q, start, free, tol, limits)
+        target = start if anchor is None else lm.configuration(held_values, anchor)
+        q, pulls, gradient = _pull_back(lm, q, target, free, tol, limits)
         residual = lm.residual(q)
     return Mounting(
         q,

@@ -89,11 +89,13 @@ def _follow(
     q0: FloatArray,
     values: dict[str, float],
     closure: ClosureTolerance | None = None,
+    anchor: FloatArray | None = None,
 ) -> Any:
     """The closed configuration with ``values`` held, reached from ``q0`` along the
     straight line of actuator values in steps of at most :data:`MAX_ACTUATOR_STEP`,
-    each mounted nearest the previous (:func:`_approach`); its ``distance`` is from
-    ``q0`` (with ``values`` set)."""
+    each closed from the previous and pulled back nearest ``anchor`` (default: the
+    previous; :func:`_approach`); its ``distance`` is from ``q0`` (with ``values``
+    set)."""
     import dataclasses
 
     from gcasing.model.mounting import distance
@@ -110,7 +112,7 @@ def _follow(
             values if i == steps else {k: here[k] + t * (v - here[k]) for k, v in values.items()}
         )
         try:
-            mounting = _approach(lm, q, target, _HALVINGS, closure)
+            mounting = _approach(lm, q, target, _HALVINGS, closure, anchor)
         except MountingError as exc:
             asked = ", ".join(f"{k}={v:.6g}" for k, v in values.items())
             reached = lm.joint_values(q, list(values))
@@ -134,13 +136,15 @@ def _approach(
     values: dict[str, float],
     depth: int,
     closure: ClosureTolerance | None = None,
+    anchor: FloatArray | None = None,
 ) -> Any:
-    """:func:`mount` with ``values`` held, nearest ``q0``; when Gauss–Newton does not
-    close from ``q0`` (a step too long near a singularity), the actuators are first
-    moved halfway from their values at ``q0`` and the rest approached from there, at
-    most ``depth`` levels deep (the error of the direct attempt is raised)."""
+    """:func:`mount` with ``values`` held, from ``q0`` and nearest ``anchor`` (default
+    ``q0``); when Gauss–Newton does not close from ``q0`` (a step too long near a
+    singularity), the actuators are first moved halfway from their values at ``q0`` and
+    the rest approached from there, at most ``depth`` levels deep (the error of the
+    direct attempt is raised)."""
     try:
-        return mount(lm, q0, values, closure=closure)
+        return mount(lm, q0, values, closure=closure, anchor=anchor)
     except MountingError as exc:
         if depth == 0:
             raise
@@ -148,8 +152,8 @@ def _approach(
     here = lm.joint_values(q0, list(values))
     middle = {k: (here[k] + v) / 2 for k, v in values.items()}
     try:
-        halfway = _approach(lm, q0, middle, depth - 1, closure)
-        return _approach(lm, halfway.q, values, depth - 1, closure)
+        halfway = _approach(lm, q0, middle, depth - 1, closure, anchor)
+        return _approach(lm, halfway.q, values, depth - 1, closure, anchor)
     except MountingError:
         raise direct from None
 
@@ -191,14 +195,18 @@ class LoopSession:
         return cls(lm, start, generic, rank, origin, closure, tol)
 
     def at(self, values: dict[str, float], previous: FloatArray | None = None) -> LoopPose:
-        """The configuration with the actuators at ``values``, mounted nearest
-        ``previous`` (default the file's closed configuration); when it does not close
-        from there, approached through the actuator values halfway (:func:`_approach`)."""
+        """The configuration with the actuators at ``values``, closed by continuation
+        from ``previous`` (default the file's closed configuration; when it does not
+        close from there, approached through the actuator values halfway,
+        :func:`_approach`), with the motions the actuators leave free (idle spins,
+        uncontrolled motions) nearest the file's closed configuration: so a pose's
+        configuration, and every measure of it, does not depend on the path that
+        reached it (``check`` at one pose and a scan through it agree)."""
         lm = self.model
         q0 = self.start.q if previous is None else previous
         if values:
             try:
-                mounting = _follow(lm, q0, values, self.closure)
+                mounting = _follow(lm, q0, values, self.closure, self.start.q)
             except MountingError as exc:
                 return LoopPose(dict(values), "unreachable", message=str(exc))
         else:
