@@ -28,14 +28,24 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.engine import kernels, line_kernels, pose_kernel
+from gcasing.engine import (
+    closure_kernel,
+    kernels,
+    leg_kernels,
+    line_kernels,
+    pose_kernel,
+    tree_kernels,
+)
 from gcasing.engine.plan import CodedPlan
+from gcasing.engine.tree_plan import CodedClosure, empty_outputs
 
-_MODULES = (kernels, line_kernels, pose_kernel)
+_MODULES = (kernels, line_kernels, pose_kernel, tree_kernels, leg_kernels, closure_kernel)
 prange = range  # numba.prange where compiled
 pose_verdict = pose_kernel.pose_verdict
+closure_block = closure_kernel.closure_block
 _LOCK = threading.Lock()
 _DRIVER: Any = None
+_CLOSURE: Any = None
 KERNELS: dict[str, Any] = {}
 """Every compiled kernel by its module's and its own name, once compiled (to time or
 test one alone)."""
@@ -172,3 +182,76 @@ def verdicts(
             regular,
         )
     return out, regular
+
+
+def _compile_closure() -> Any:
+    """The closure's parallel driver (:func:`_drive_closure`), its kernels compiled as
+    :func:`_compile` compiles every kernel (which it runs first, once)."""
+    global _DRIVER
+    if _DRIVER is None:
+        _DRIVER = _compile()
+    numba = _numba()
+    from numba.core import config
+
+    jit: Any = numba.njit
+    settings: Any = config
+    space = dict(vars(sys.modules[__name__]))
+    space["prange"] = numba.prange
+    space["closure_block"] = KERNELS[f"{closure_kernel.__name__}.closure_block"]
+    drive = types.FunctionType(_drive_closure.__code__, space, "_drive_closure")
+    drive.__qualname__, drive.__module__ = _drive_closure.__qualname__, __name__
+    saved = settings.CACHE_DIR
+    settings.CACHE_DIR = str(cache_dir())
+    try:
+        return jit(parallel=True, cache=True, nogil=True, error_model="numpy")(drive)
+    finally:
+        settings.CACHE_DIR = saved
+
+
+def _drive_closure(
+    blocks: Any, given: FloatArray, start: FloatArray, ints: Any, floats: Any, scale: float,
+    tol: float, q: FloatArray, pose: FloatArray, ok: Any, residual: FloatArray,
+    screws: FloatArray, pivots: FloatArray, twists: FloatArray, solutions: FloatArray,
+    solutions_ok: FloatArray,
+) -> None:  # fmt: skip
+    """Every pose's closure, one parallel loop over blocks of poses (``blocks``: their
+    bounds), each block's poses in turn on one scratch (run as plain Python, a serial
+    reference of the compiled driver)."""
+    for b in prange(blocks.shape[0] - 1):
+        closure_block(
+            blocks[b], blocks[b + 1], given, start, ints, floats, scale, tol, q, pose, ok,
+            residual, screws, pivots, twists, solutions, solutions_ok,
+        )  # fmt: skip
+
+
+def closures(
+    coded: CodedClosure, given: FloatArray, start: FloatArray, tol: float, *, plain: bool = False
+) -> tuple[FloatArray, ...]:
+    """The closure of N poses (:func:`gcasing.engine.closure_kernel.pose_closure`) from
+    platform poses ``given`` (N, 6; the task set) and starts (N, nq): q (N, nq), pose
+    (N, 6), ok (N,), residual (N,), the stacked screws (N, R, 6), leg pivots (N, L, 3),
+    pose twists (N, 6, 6), and each leg's solutions, flat (N, S) and their reality
+    (N, F). ``plain``: run the kernels as Python (the reference; slow)."""
+    global _CLOSURE
+    n = given.shape[0]
+    outputs = empty_outputs(coded, n)
+    pieces = max(1, min(n, 64))
+    blocks = np.linspace(0, n, pieces + 1).astype(np.int64)
+    arguments: tuple[Any, ...] = (
+        blocks,
+        np.ascontiguousarray(given, dtype=float),
+        np.ascontiguousarray(start, dtype=float),
+        coded.ints,
+        coded.floats,
+        float(coded.scale),
+        float(tol),
+        *outputs,
+    )
+    if plain:
+        _drive_closure(*arguments)
+        return outputs
+    with _LOCK:
+        if _CLOSURE is None:
+            _CLOSURE = _compile_closure()
+        _CLOSURE(*arguments)
+    return outputs

@@ -1,0 +1,312 @@
+"""The legs' closed forms at one full platform pose, per joint pattern, for the compiled
+closure (issue #25 item 2): :meth:`gcasing.kinematics.legs.ClosedForm.place` (each leg's
+``_LegSolver.candidates``, :mod:`gcasing.kinematics.legs_spatial`, from the pieces of
+:mod:`gcasing.kinematics.legs_base`) written on 3-vectors (tuples) and small scratch
+arrays with explicit loops, driven by tables (:func:`gcasing.engine.tree_plan.coded_closure`).
+A pattern is a kind of leg, never a robot:
+
+- :data:`UP`: ``U P`` to a sphere or ``U P U`` (UPS, UPU): two solutions, the base U's
+  intermediate direction on either side of ω1 × ω2 (``U+``, ``U-``);
+- :data:`RODS`: ``P`` then one ``SS`` rod a branch (Delta-linear): the slider's two roots
+  under the first rod, each rod's first sphere by the minimal rotation;
+- :data:`PARALLELOGRAM`: ``P R Pa R`` (Orthoglide): four solutions, ``2 g + r`` for the
+  sign ``g`` of the two-axis subproblem and the slider's root ``r``.
+
+Each leg's row of ``legs`` (L, 10) int: its pattern, its number of solutions K, of raw
+values W a solution, of configuration columns C, its first column in ``columns``, its
+working mode, its first parameter in ``parameters``, its first value and first flag in
+a pose's solutions, and a pattern flag (a UPU's wrist; a Delta leg's rods). ``columns``
+(C, 3) int: a column's configuration index, its raw value and whether it is an angle;
+``column_weights`` (C, 2): its sign and its weight in the distance to the start
+(``legs._Columns``). Plain Python here is the readable reference; numba compiles it
+(:mod:`gcasing.engine.compiled`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from gcasing._arrays import FloatArray
+
+IntArray = npt.NDArray[np.int64]
+Vector = tuple[float, float, float]
+
+UP, RODS, PARALLELOGRAM = 0, 1, 2  # patterns
+ROOT_TOL = 1e-12  # gcasing.kinematics.legs_base._ROOT_TOL
+
+# Columns of a leg's row of ``legs``.
+L_PATTERN, L_K, L_WIDTH, L_COLUMNS, L_COLUMN_AT, L_MODE = 0, 1, 2, 3, 4, 5
+L_PARAMETERS, L_SOLUTION_AT, L_OK_AT, L_FLAG = 6, 7, 8, 9
+LEG_ROW = 10
+# Parameters of an UP leg: the base U's axes, the slider's, the base U's centre, the
+# wrist centre at the reference, the leg's reference length, direction and sense, the
+# geometry tolerance, the wrist U's axes.
+UP_A1, UP_A2, UP_U, UP_BASE, UP_CENTRE, UP_LENGTH = 0, 3, 6, 9, 12, 15
+UP_DIRECTION, UP_SENSE, UP_TOL, UP_B1, UP_B2, UP_SIZE = 16, 19, 20, 21, 24, 27
+# Of a RODS leg: the slider's axis, then per rod its first sphere, its far sphere at the
+# reference, the reference rod (far - first) and its length.
+ROD_U, ROD_FIRST, ROD_POINT, ROD_FAR, ROD_REFERENCE, ROD_LENGTH, ROD_SIZE = 0, 3, 0, 3, 6, 9, 10
+# Of a PARALLELOGRAM leg: the slider's axis, the first R's, the Pa's, its link, the last
+# R's, the Pa's parent pivot, its child pivot at the reference, the link's length and a
+# unit vector normal to the last R axis (``legs_base._rotation_angle_about``).
+PA_U, PA_W, PA_V, PA_LINK, PA_LAST, PA_PIVOT, PA_CENTRE = 0, 3, 6, 9, 12, 15, 18
+PA_LENGTH, PA_NORMAL, PA_SIZE = 21, 22, 25
+
+
+def vec(f: FloatArray, at: int) -> Vector:
+    """``f[at : at + 3]`` as a 3-vector."""
+    return (f[at], f[at + 1], f[at + 2])
+
+
+def dot3(a: Vector, b: Vector) -> float:
+    """a · b."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross3(a: Vector, b: Vector) -> Vector:
+    """a × b (``gcasing._arrays.cross``)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def minus3(a: Vector, b: Vector) -> Vector:
+    """a - b."""
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def along3(a: Vector, s: float, b: Vector) -> Vector:
+    """a + s b."""
+    return (a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2])
+
+
+def turn3(R: FloatArray, v: Vector) -> Vector:
+    """R v for a rotation (3, 3)."""
+    return (
+        R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2],
+        R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2],
+        R[2, 0] * v[0] + R[2, 1] * v[1] + R[2, 2] * v[2],
+    )
+
+
+def rotation_about_into(axis: Vector, angle: float, out: FloatArray) -> None:
+    """``Rot(axis, angle)`` (3, 3) into ``out``: ``c I + s [a]x + (1 - c) a aᵀ``
+    (:func:`gcasing.model.robot.rotations_about`)."""
+    c, s = math.cos(angle), math.sin(angle)
+    a0, a1, a2 = axis
+    skew = ((0.0, -a2, a1), (a2, 0.0, -a0), (-a1, a0, 0.0))
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = (c if i == k else 0.0) + s * skew[i][k] + (1.0 - c) * axis[i] * axis[k]
+
+
+def product_into(A: FloatArray, B: FloatArray, out: FloatArray, transpose_a: bool) -> None:
+    """``A B`` (or ``Aᵀ B``) of 3 × 3 matrices into ``out`` (not ``A`` nor ``B``)."""
+    for i in range(3):
+        for k in range(3):
+            total = 0.0
+            for m in range(3):
+                total += (A[m, i] if transpose_a else A[i, m]) * B[m, k]
+            out[i, k] = total
+
+
+def platform_point(
+    relative: FloatArray, reference: FloatArray, pose: FloatArray, x: Vector
+) -> Vector:
+    """Where a world point ``x`` of the platform at the reference goes at ``pose``:
+    ``R_rel (x - p_ref) + p`` (``legs_base._Platform.point``)."""
+    moved = turn3(relative, (x[0] - reference[0], x[1] - reference[1], x[2] - reference[2]))
+    return (moved[0] + pose[0], moved[1] + pose[1], moved[2] + pose[2])
+
+
+def subproblem1(axis: Vector, u: Vector, v: Vector) -> float:
+    """θ with ``Rot(axis, θ) u = v``: Paden–Kahan subproblem 1
+    (``legs_base._subproblem1``), ``atan2(ω · (u' × v'), u' · v')``."""
+    ua, va = dot3(u, axis), dot3(v, axis)
+    u_p = (u[0] - ua * axis[0], u[1] - ua * axis[1], u[2] - ua * axis[2])
+    v_p = (v[0] - va * axis[0], v[1] - va * axis[1], v[2] - va * axis[2])
+    return math.atan2(dot3(axis, cross3(u_p, v_p)), dot3(u_p, v_p))
+
+
+def subproblem2(
+    first: Vector, second: Vector, p: Vector, q: Vector, sign: float
+) -> tuple[float, float, bool]:
+    """``(θ1, θ2, ok)`` with ``Rot(first, θ1) Rot(second, θ2) p = q``, the solution of
+    ``sign`` (+1 or -1: the intermediate point on that side of ω1 × ω2): Paden–Kahan
+    subproblem 2 (``legs_base._subproblem2``)."""
+    c = dot3(first, second)
+    normal = cross3(first, second)
+    den = c * c - 1.0
+    alpha = (c * dot3(second, p) - dot3(first, q)) / den
+    beta = (c * dot3(first, q) - dot3(second, p)) / den
+    pp = dot3(p, p)
+    gamma2 = (pp - alpha**2 - beta**2 - 2 * alpha * beta * c) / dot3(normal, normal)
+    ok = gamma2 >= -ROOT_TOL * max(pp, 1.0)
+    gamma = math.sqrt(max(gamma2, 0.0)) * sign
+    z = (
+        alpha * first[0] + beta * second[0] + gamma * normal[0],
+        alpha * first[1] + beta * second[1] + gamma * normal[1],
+        alpha * first[2] + beta * second[2] + gamma * normal[2],
+    )
+    return subproblem1(first, z, q), subproblem1(second, p, z), ok
+
+
+def slider_under_sphere(
+    axis: Vector, offset: Vector, length: float, sign: float
+) -> tuple[float, bool]:
+    """The slider value ``s = a·D ± √((a·D)² − |D|² + L²)`` (``sign``) at which
+    ``|offset − s·axis| = length``, and whether it is real
+    (``legs_base._slider_under_sphere``)."""
+    along = dot3(offset, axis)
+    disc = along**2 - dot3(offset, offset) + length**2
+    return along + sign * math.sqrt(max(disc, 0.0)), disc >= -ROOT_TOL * length**2
+
+
+def up_leg(
+    f: FloatArray, at: int, wrist: bool, relative: FloatArray, reference: FloatArray,
+    pose: FloatArray, work: FloatArray, raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """An UP leg's two solutions (``legs_spatial._up_leg``): the slider by the distance of
+    the two centres, the base U by subproblem 2 from the reference direction to the
+    current one, a wrist U from ``(Rot(a1, θ1) Rot(a2, θ2))ᵀ R_rel`` (subproblem 1 twice).
+    ``raw`` (2, W): θ1, θ2, s (then θ3, θ4); ``real`` (2,); ``work`` (3, 3, 3) scratch."""
+    a1, a2, base = vec(f, at + UP_A1), vec(f, at + UP_A2), vec(f, at + UP_BASE)
+    v = minus3(platform_point(relative, reference, pose, vec(f, at + UP_CENTRE)), base)
+    length = math.sqrt(dot3(v, v))
+    ok_length = length > f[at + UP_TOL]
+    s = (length - f[at + UP_LENGTH]) * f[at + UP_SENSE]
+    size = length if ok_length else 1.0
+    unit = (v[0] / size, v[1] / size, v[2] / size)
+    direction = vec(f, at + UP_DIRECTION)
+    for k in range(2):
+        t1, t2, ok = subproblem2(a1, a2, direction, unit, 1.0 - 2.0 * k)
+        raw[k, 0], raw[k, 1], raw[k, 2] = t1, t2, s
+        real[k] = 1.0 if ok and ok_length else 0.0
+        if not wrist:
+            continue
+        b1, b2 = vec(f, at + UP_B1), vec(f, at + UP_B2)
+        rotation_about_into(a1, t1, work[0])
+        rotation_about_into(a2, t2, work[1])
+        product_into(work[0], work[1], work[2], False)
+        product_into(work[2], relative, work[0], True)  # M = (Rot(a1) Rot(a2))ᵀ R_rel
+        t3 = subproblem1(b1, b2, turn3(work[0], b2))
+        rotation_about_into(b1, t3, work[1])
+        mb1 = turn3(work[0], b1)
+        back = (
+            work[1, 0, 0] * mb1[0] + work[1, 1, 0] * mb1[1] + work[1, 2, 0] * mb1[2],
+            work[1, 0, 1] * mb1[0] + work[1, 1, 1] * mb1[1] + work[1, 2, 1] * mb1[2],
+            work[1, 0, 2] * mb1[0] + work[1, 1, 2] * mb1[1] + work[1, 2, 2] * mb1[2],
+        )  # Rot(b1, θ3)ᵀ M b1
+        raw[k, 3], raw[k, 4] = t3, subproblem1(b2, b1, back)
+
+
+def quaternion_between_into(a: Vector, b: Vector, raw: FloatArray, k: int, at: int) -> None:
+    """The minimal rotation taking direction ``a`` to ``b``, a unit quaternion (x, y, z, w)
+    into ``raw[k, at : at + 4]``: ∝ (a × b, |a||b| + a·b)
+    (``legs_base._quaternion_between``)."""
+    axis = cross3(a, b)
+    w = math.sqrt(dot3(a, a)) * math.sqrt(dot3(b, b)) + dot3(a, b)
+    size = math.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2 + w**2)
+    raw[k, at], raw[k, at + 1], raw[k, at + 2] = axis[0] / size, axis[1] / size, axis[2] / size
+    raw[k, at + 3] = w / size
+
+
+def rods_leg(
+    f: FloatArray, at: int, rods: int, relative: FloatArray, reference: FloatArray,
+    pose: FloatArray, raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """A slider's leg of ``rods`` SS rods (``legs_spatial._slider_rods``): its two roots
+    under the first rod, then each rod's first sphere by the minimal rotation from its
+    reference direction to ``B − A − s u``. ``raw`` (2, W): s, then a quaternion a rod."""
+    u = vec(f, at + ROD_U)
+    first = at + ROD_FIRST
+    far0 = platform_point(relative, reference, pose, vec(f, first + ROD_FAR))
+    for k in range(2):
+        s, ok = slider_under_sphere(
+            u, minus3(far0, vec(f, first + ROD_POINT)), f[first + ROD_LENGTH], 1.0 - 2.0 * k
+        )
+        raw[k, 0] = s
+        real[k] = 1.0 if ok else 0.0
+        for r in range(rods):
+            rod = first + ROD_SIZE * r
+            far = platform_point(relative, reference, pose, vec(f, rod + ROD_FAR))
+            now = along3(minus3(far, vec(f, rod + ROD_POINT)), -s, u)
+            quaternion_between_into(vec(f, rod + ROD_REFERENCE), now, raw, k, 1 + 4 * r)
+
+
+def parallelogram_leg(
+    f: FloatArray, at: int, relative: FloatArray, reference: FloatArray, pose: FloatArray,
+    work: FloatArray, raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """A ``P R Pa R`` leg's four solutions (``legs_spatial._slider_parallelogram``): the
+    slider under the child pivot's sphere of the link's length, then ``Rot(w, θ) Rot(v,
+    φ) link = offset − s u`` (subproblem 2), the last R's angle from ``Rot(w, θ)ᵀ R_rel``.
+    ``raw`` (4, 4): s, θ, φ, θ_last; solution ``2 g + r``."""
+    u, w, v = vec(f, at + PA_U), vec(f, at + PA_W), vec(f, at + PA_V)
+    link, last = vec(f, at + PA_LINK), vec(f, at + PA_LAST)
+    offset = minus3(
+        platform_point(relative, reference, pose, vec(f, at + PA_CENTRE)), vec(f, at + PA_PIVOT)
+    )
+    x = vec(f, at + PA_NORMAL)
+    for r in range(2):
+        s, ok_s = slider_under_sphere(u, offset, f[at + PA_LENGTH], 1.0 - 2.0 * r)
+        y = along3(offset, -s, u)
+        for g in range(2):
+            k = 2 * g + r
+            theta, phi, ok = subproblem2(w, v, link, y, 1.0 - 2.0 * g)
+            rotation_about_into(w, theta, work[0])
+            product_into(work[0], relative, work[1], True)  # Rot(w, θ)ᵀ R_rel
+            raw[k, 0], raw[k, 1], raw[k, 2] = s, theta, phi
+            raw[k, 3] = subproblem1(last, x, turn3(work[1], x))
+            real[k] = 1.0 if ok and ok_s else 0.0
+
+
+def place_legs(
+    pose: FloatArray, relative: FloatArray, reference: FloatArray, start: FloatArray,
+    legs: IntArray, parameters: FloatArray, columns: IntArray, column_weights: FloatArray,
+    work: FloatArray, raw: FloatArray, real: FloatArray,
+    q: FloatArray, solutions: FloatArray, solutions_ok: FloatArray,
+) -> bool:  # fmt: skip
+    """``start`` (nq,) with each leg placed in its working mode at the full platform pose
+    ``pose`` (6,) (``relative`` R(pose) R(reference)ᵀ), into ``q``; ``True`` where every
+    leg reaches (:meth:`gcasing.kinematics.legs.ClosedForm.place`): a leg's angles are
+    ``start``'s plus the difference wrapped to [-π, π) (``ClosedForm._nearest``), and a
+    leg whose chosen solution is not real (or not finite) keeps ``start``'s values. Each
+    leg's solutions (K, C), before wrapping, go to ``solutions`` and their reality to
+    ``solutions_ok`` (what ``ClosedForm.follows`` reads)."""
+    for i in range(q.shape[0]):
+        q[i] = start[i]
+    reached = True
+    for leg in range(legs.shape[0]):
+        pattern, at = legs[leg, L_PATTERN], legs[leg, L_PARAMETERS]
+        if pattern == UP:
+            up_leg(
+                parameters, at, legs[leg, L_FLAG] == 1, relative, reference, pose, work, raw, real
+            )
+        elif pattern == RODS:
+            rods_leg(parameters, at, legs[leg, L_FLAG], relative, reference, pose, raw, real)
+        else:
+            parallelogram_leg(parameters, at, relative, reference, pose, work, raw, real)
+        n_k, n_c, first = legs[leg, L_K], legs[leg, L_COLUMNS], legs[leg, L_COLUMN_AT]
+        out, out_ok = legs[leg, L_SOLUTION_AT], legs[leg, L_OK_AT]
+        for k in range(n_k):
+            solutions_ok[out_ok + k] = real[k]
+            for c in range(n_c):
+                value = raw[k, columns[first + c, 1]] * column_weights[first + c, 0]
+                solutions[out + k * n_c + c] = value
+        best = legs[leg, L_MODE]
+        cost = 0.0
+        for c in range(n_c):
+            near = start[columns[first + c, 0]]
+            value = solutions[out + best * n_c + c]
+            if columns[first + c, 2]:
+                value = near + (value - near + math.pi) % (2 * math.pi) - math.pi
+            raw[best, c] = value  # the chosen solution, wrapped (its raw values are spent)
+            cost += abs(value - near) * column_weights[first + c, 1]
+        found = real[best] != 0.0 and math.isfinite(cost)
+        reached = reached and found
+        if found:
+            for c in range(n_c):
+                q[columns[first + c, 0]] = raw[best, c]
+    return reached

@@ -1,0 +1,256 @@
+"""A robot's kinematic tree and closed-form legs as the compiled closure's tables
+(issue #25 item 2): :func:`coded_closure` turns a
+:class:`gcasing.kinematics.assembly.Kinematics` (its :class:`Tree` and its
+:class:`ClosedForm`) into integer and float arrays once per robot, read by
+:func:`gcasing.engine.closure_kernel.pose_closure` (the layouts are its, and
+:mod:`gcasing.engine.tree_kernels`' and :mod:`gcasing.engine.leg_kernels`' docstrings);
+:func:`uncovered_closure` says why a robot's closure stays numpy's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gcasing._arrays import FloatArray
+from gcasing.engine import closure_kernel as ck
+from gcasing.engine import leg_kernels as lk
+from gcasing.engine import tree_kernels as tk
+from gcasing.errors import GcasingError
+from gcasing.kinematics import legs_planar, legs_spatial
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.kinematics.legs import ClosedForm
+from gcasing.kinematics.legs_base import (
+    _GEOMETRY_TOL,
+    _at_reference,
+    _one_chain,
+    _Platform,
+)
+from gcasing.kinematics.tree import PRISMATIC, Tree
+from gcasing.model.robot import POSE_COORDINATES, JointType, Leg, Robot, rotation_from_pose
+from gcasing.text import shown
+from gcasing.verdict.leg_systems import leg_pivots
+
+__all__ = ["PATTERNS", "CodedClosure", "coded_closure", "uncovered_closure"]
+
+PATTERNS = {
+    legs_spatial._up_leg: lk.UP,
+    legs_spatial._slider_rods: lk.RODS,
+    legs_spatial._slider_parallelogram: lk.PARALLELOGRAM,
+}
+"""The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
+
+
+@dataclass(frozen=True)
+class CodedClosure:
+    """A robot's closure as tables (:mod:`gcasing.engine.closure_kernel`), and the sizes
+    of its outputs: ``nq`` configuration values, ``rows`` stacked screw rows, ``legs``
+    leg pivots; each leg's K solutions of C columns (``solutions``), in order."""
+
+    ints: tuple[Any, ...]
+    floats: tuple[Any, ...]
+    scale: float
+    nq: int
+    rows: int
+    legs: int
+    solutions: tuple[tuple[int, int], ...]
+
+
+def _recogniser(leg: Leg, robot: Robot) -> Any:
+    """The recogniser whose closed form a leg is solved by (``legs._recognised``'s)."""
+    for recognise in (*legs_spatial.RECOGNISERS, *legs_planar.RECOGNISERS):
+        if recognise(leg, robot) is not None:
+            return recognise
+    return None
+
+
+def uncovered_closure(kinematics: Kinematics) -> str | None:
+    """Why the compiled closure does not cover ``kinematics``'s robot (its scans then close
+    poses with numpy, :class:`gcasing.kinematics.batch.BatchKinematics`), or ``None``."""
+    legs, robot = kinematics.legs, kinematics.robot
+    if legs is None:
+        return "a leg without a closed form (the numeric closure)"
+    if legs.free:
+        free = ", ".join(POSE_COORDINATES[k] for k in legs.free)
+        return f"pose coordinates the task leaves free ({free})"
+    for solver in legs.solvers:
+        recognise = _recogniser(solver.leg, robot)
+        if recognise not in PATTERNS:
+            name = recognise.__name__.lstrip("_") if recognise is not None else "none"
+            return f"leg {shown(solver.leg.name)}: closed form {name} not compiled"
+    for column in kinematics.tree.coupling.T:
+        if np.count_nonzero(column) > 2:
+            return "a model coordinate of more than two joint velocities"
+    return None
+
+
+def _tree_tables(tree: Tree) -> tuple[list[Any], list[Any]]:
+    """The tree's tables of :mod:`gcasing.engine.tree_kernels`."""
+    n = tree.n
+    joints = np.zeros((n, 3), dtype=np.int64)
+    geometry = np.zeros((n, 9))
+    for j in range(1, n):
+        kind = int(tree.kind[j])
+        joints[j] = (kind, tree.parent[j], tree.idx_q[j])
+        geometry[j, tk.G_AXIS : tk.G_AXIS + 3] = tree.axis[j]
+        geometry[j, tk.G_OFFSET : tk.G_OFFSET + 3] = tree.offset[j]
+        geometry[j, tk.G_TURN] = 1.0 if kind in (tk.REVOLUTE, tk.HELICAL) else 0.0
+        geometry[j, tk.G_SLIDE] = 1.0 if kind == PRISMATIC else tree.pitch[j]
+        geometry[j, tk.G_PITCH] = tree.pitch[j]
+    tips = np.zeros((len(tree.tips), 4), dtype=np.int64)
+    tip_geometry = np.zeros((len(tree.tips), 15))
+    row = 0
+    screw_rows: list[tuple[int, int, int]] = []
+    for k, tip in enumerate(tree.tips):
+        tips[k] = (tip.parent, tip.mount == "platform", tip.spherical, row)
+        row += 3 if tip.spherical else 6
+        tip_geometry[k, tk.T_OFFSET : tk.T_OFFSET + 3] = tip.offset
+        tip_geometry[k, tk.T_TARGET : tk.T_TARGET + 3] = tip.target_local
+        tip_geometry[k, tk.T_ROTATION :] = tip.target_rotation.reshape(9)
+        screw_rows += [(0, int(c), 0) for mj in tip.joints for c in mj.columns]
+        screw_rows += [(1, k, axis) for axis in range(3)] if tip.spherical else []
+    on_platform = {c for mj in tree.joints if mj.leg_mount == "platform" for c in mj.columns}
+    coordinates = np.full((tree.n_coordinates, 3), -1, dtype=np.int64)
+    coupling = np.zeros((tree.n_coordinates, 2))
+    for c, column in enumerate(tree.coupling.T):
+        (velocities,) = np.nonzero(column)
+        coordinates[c, : len(velocities)] = velocities
+        coupling[c, : len(velocities)] = column[velocities]
+        coordinates[c, 2] = c in on_platform
+    ints = [joints, tips, coordinates, np.array(screw_rows, dtype=np.int64).reshape(-1, 3)]
+    return ints, [geometry, tip_geometry, coupling]
+
+
+def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], int]:
+    """A leg's parameters (``leg_kernels``' layout of its pattern) and its flag, read from
+    its geometry at the reference as its recogniser reads it (``legs_spatial``)."""
+    if pattern == lk.UP:
+        found = _one_chain(leg, [JointType.U, JointType.P], True)
+        if found is not None:
+            branch, (base, slider) = found
+            wrist, centre = None, _at_reference(robot, branch.attachment)
+        else:
+            found = _one_chain(leg, [JointType.U, JointType.P, JointType.U], False)
+            assert found is not None  # recognised
+            _, (base, slider, wrist) = found
+            centre = wrist.point
+        arm = centre - base.point
+        length0 = float(np.linalg.norm(arm))
+        direction0 = arm / length0
+        u = slider.axes[0]
+        b1, b2 = (wrist.axes[0], wrist.axes[1]) if wrist is not None else (u, u)
+        values = [*base.axes[0], *base.axes[1], *u, *base.point, *centre, length0]
+        values += [*direction0, float(u @ direction0), _GEOMETRY_TOL * robot.length_scale]
+        return [*values, *b1, *b2], int(wrist is not None)
+    if pattern == lk.RODS:
+        (slider,) = leg.joints
+        values = list(slider.axes[0])
+        for b in leg.branches:
+            rod, far = b.joints[0], _at_reference(robot, b.attachment)
+            values += [
+                *rod.point,
+                *far,
+                *(far - rod.point),
+                float(np.linalg.norm(far - rod.point)),
+            ]
+        return values, len(leg.branches)
+    found = _one_chain(leg, [JointType.P, JointType.R, JointType.PA, JointType.R], False)
+    assert found is not None  # recognised
+    _, (slider, first, pa, last) = found
+    link = pa.link
+    assert link is not None
+    w_last = last.axes[0]
+    x = np.cross(w_last, np.eye(3)[int(np.argmin(np.abs(w_last)))])  # as _rotation_angle_about
+    values = [*slider.axes[0], *first.axes[0], *pa.axes[0], *link, *w_last, *pa.point]
+    values += [*last.point, float(np.linalg.norm(link)), *(x / np.linalg.norm(x))]
+    return values, 0
+
+
+def _leg_tables(closed: ClosedForm, robot: Robot) -> tuple[list[Any], list[Any], list[Any]]:
+    """The legs' tables of :mod:`gcasing.engine.leg_kernels` (ints, floats) and each
+    leg's (K, C)."""
+    reference = _Platform.of(robot.reference[None], robot.reference)
+    legs: list[list[int]] = []
+    columns: list[list[int]] = []
+    weights: list[list[float]] = []
+    parameters: list[float] = []
+    sizes: list[tuple[int, int]] = []
+    at_solution = at_ok = 0
+    for index, solver in enumerate(closed.solvers):
+        pattern = PATTERNS[_recogniser(solver.leg, robot)]
+        values, _ = solver.candidates(reference)
+        coded = closed._columns_of(tuple(values))
+        width = sum(int(np.shape(v)[-1]) for v in values.values())
+        k, c = len(solver.modes), len(coded.index)
+        own, flag = _leg_parameters(pattern, solver.leg, robot)
+        row = [pattern, k, width, c, len(columns), int(closed.mode[index]), len(parameters)]
+        legs.append([*row, at_solution, at_ok, flag])
+        parameters += own
+        columns += [
+            [int(i), int(s), int(a)]
+            for i, s, a in zip(coded.index, coded.source, coded.angular, strict=True)
+        ]
+        weights += [[float(s), float(w)] for s, w in zip(coded.sign, coded.weight, strict=True)]
+        sizes.append((k, c))
+        at_solution, at_ok = at_solution + k * c, at_ok + k
+    ints = [
+        np.array(legs, dtype=np.int64).reshape(-1, lk.LEG_ROW),
+        np.array(columns, dtype=np.int64).reshape(-1, 3),
+    ]
+    return ints, [np.array(parameters), np.array(weights).reshape(-1, 2)], sizes
+
+
+def coded_closure(kinematics: Kinematics) -> CodedClosure:
+    """The closure of ``kinematics`` as tables (:mod:`gcasing.engine.closure_kernel`); the
+    robot must be covered (:func:`uncovered_closure` is ``None``)."""
+    reason = uncovered_closure(kinematics)
+    if reason is not None:
+        raise GcasingError(f"the compiled closure does not cover this robot: {reason}")
+    robot, tree, closed = kinematics.robot, kinematics.tree, kinematics.legs
+    assert closed is not None
+    tree_ints, tree_floats = _tree_tables(tree)
+    leg_ints, leg_floats, sizes = _leg_tables(closed, robot)
+    fixed = np.ones(6, dtype=np.int64)
+    fixed[[POSE_COORDINATES.index(name) for name in robot.task]] = 0
+    fixed[closed.free] = 0
+    meta = np.zeros(ck.META + len(robot.legs), dtype=np.int64)
+    meta[ck.M_FIXED : ck.M_FIXED + 6] = fixed
+    meta[ck.M_NV] = tree.nv
+    meta[ck.M_ROWS] = sum(3 if tip.spherical else 6 for tip in tree.tips)
+    meta[ck.M_SOLUTIONS] = max(k for k, _ in sizes)
+    meta[ck.M_WIDTH] = max(int(max(row[lk.L_WIDTH], row[lk.L_COLUMNS])) for row in leg_ints[0])
+    meta[ck.M_PIVOT_MOUNT :] = [leg.mount == "platform" for leg in robot.legs]
+    # Each leg's mean attachment: its pivot at the zero pose (the identity rotation).
+    anchors = leg_pivots(robot, np.zeros((1, 6)))[0]
+    ints = (*tree_ints, *leg_ints, meta)
+    floats = (
+        *tree_floats,
+        *leg_floats,
+        np.array(robot.reference, dtype=float),
+        rotation_from_pose(robot.reference),
+        np.ascontiguousarray(anchors),
+    )
+    rows = len(ints[3])
+    return CodedClosure(
+        ints, floats, robot.length_scale, tree.nq, rows, len(robot.legs), tuple(sizes)
+    )
+
+
+def empty_outputs(coded: CodedClosure, n: int) -> tuple[FloatArray, ...]:
+    """The output arrays of :func:`gcasing.engine.closure_kernel.closure_block` for ``n``
+    poses: q, pose, ok, residual, screws, pivots, twists, solutions, solutions_ok."""
+    width = sum(k * c for k, c in coded.solutions)
+    flags = sum(k for k, _ in coded.solutions)
+    return (
+        np.zeros((n, coded.nq)),
+        np.zeros((n, 6)),
+        np.zeros(n, dtype=np.bool_),
+        np.zeros(n),
+        np.zeros((n, coded.rows, 6)),
+        np.zeros((n, coded.legs, 3)),
+        np.zeros((n, 6, 6)),
+        np.zeros((n, width)),
+        np.zeros((n, flags)),
+    )
