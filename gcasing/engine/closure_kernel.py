@@ -129,8 +129,9 @@ def pose_closure(
 def pose_twist_rows(pose: FloatArray, platform: FloatArray, out: FloatArray) -> None:
     """The platform twists (6, 6) of unit rates of x, y, z, rx, ry, rz, moments about the
     platform point (:func:`gcasing.model.robot.pose_twists` with ``origin`` the pose's
-    point): ``(0; e_k)``, then ``(a_k; 0)`` for the turning axes a_rx = R e_x,
-    a_ry = Rz e_y, a_rz = e_z (:func:`gcasing.model.robot.turning_axes`)."""
+    point): ``(0; e_k)``, then ``(a_k; (p - p) × a_k)`` (zero, or NaN for a pose not a
+    number) for the turning axes a_rx = R e_x, a_ry = Rz e_y, a_rz = e_z
+    (:func:`gcasing.model.robot.turning_axes`)."""
     for r in range(6):
         for i in range(6):
             out[r, i] = 0.0
@@ -139,6 +140,12 @@ def pose_twist_rows(pose: FloatArray, platform: FloatArray, out: FloatArray) -> 
         out[3, k] = platform[k, 0]
     out[4, 0], out[4, 1] = -math.sin(pose[5]), math.cos(pose[5])
     out[5, 2] = 1.0
+    d0, d1, d2 = pose[0] - pose[0], pose[1] - pose[1], pose[2] - pose[2]
+    for r in range(3, 6):
+        a0, a1, a2 = out[r, 0], out[r, 1], out[r, 2]
+        out[r, 3] = d1 * a2 - d2 * a1
+        out[r, 4] = d2 * a0 - d0 * a2
+        out[r, 5] = d0 * a1 - d1 * a0
 
 
 def closure_block(

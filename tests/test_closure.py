@@ -1,0 +1,277 @@
+"""The compiled closure (gcasing.engine.closure, issue #25 item 2) against the numpy
+reference: the tree kernels equal ``Tree.placements``/``residual``/``screws`` at random
+configurations of every covered robot, the closed forms equal ``BatchKinematics.solve``
+on grids that reach unreachable and singular poses (q, ok, residual, screws, pivots,
+pose twists and each leg's solutions), and the compiled driver is the plain kernels."""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gcasing.engine import leg_kernels as lk
+from gcasing.engine import tree_kernels as tk
+from gcasing.engine.closure import closure_inputs
+from gcasing.engine.tree_plan import _tree_tables, coded_closure, uncovered_closure
+from gcasing.errors import GcasingError
+from gcasing.io.poses import grid_from_ranges
+from gcasing.kinematics.assembly import Kinematics
+from gcasing.kinematics.batch import BatchKinematics
+from gcasing.kinematics.rotations import log3
+from gcasing.model.loader import load
+from gcasing.model.robot import POSE_COORDINATES, pose_twists, rotations_about
+from gcasing.verdict.leg_systems import leg_pivots
+from tests.test_engine import COVERED
+
+
+def _turned(degrees: float, radius: float) -> Any:
+    """``radius (cos, sin)`` of an angle in degrees: a Gough-Stewart joint's (x, y)."""
+    return radius * np.array([np.cos(np.radians(degrees)), np.sin(np.radians(degrees))])
+
+
+# Robots the compiled closure covers → grids through unreachable and singular poses, and
+# poses on a leg's singular set (a slider's double root, a leg of zero length).
+CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
+    # The 3-UPU: its leg 1 of zero length at p = (0.15, 0, 0) (unreachable), along its
+    # first U axis at p = (0.15, 0.1, 0) (the U's serial singularity).
+    "robots/3-upu.yaml": (
+        ["x=-0.3:0.3:9", "y=-0.3:0.3:9", "z=-0.1:0.6:15"],
+        [
+            [0.15, 0, 0],
+            [0.15, 0, 1e-12],
+            [0.15, 0.1, 0],
+            [0.15, 0.1, 1e-9],
+            [0.15, 0.1, -1e-9],
+            [np.nan, 0, 0.35],  # not a number: no leg reaches
+            [0, np.nan, np.nan],
+        ],
+    ),
+    # The Gough-Stewart: its architecture singularity at rz = ±π/2, leg 1 of zero length
+    # (its base and platform joints at one point: the platform level at z = 0).
+    "robots/gough-stewart.yaml": (
+        ["x=-0.6:0.6:5", "z=0.0:1.0:6", "rx=-1.2:1.2:5", "rz=-1.6:1.6:5"],
+        [
+            [0, 0, 0.5, 0, 0, np.pi / 2],
+            [0, 0, 0.5, 0, 0, -np.pi / 2],
+            [*(_turned(-15, 0.5) - _turned(-45, 0.3)), 0.0],
+            [*(_turned(-15, 0.5) - _turned(-45, 0.3)), 1e-13],
+        ],
+    ),
+    # Delta-linear: leg 1's rods horizontal at x = R - r - L = -0.1 (the slider's double
+    # root), beyond reach just past it.
+    "robots/delta-linear.yaml": (
+        ["x=-0.3:0.3:9", "y=-0.3:0.3:9", "z=-0.3:0.3:5"],
+        [
+            [-0.1, 0, 0],
+            [-0.1 + 1e-9, 0, 0],
+            [-0.1 - 1e-9, 0, 0],
+            [-0.1 - 1e-15, 0, 0.1],
+            [0, 0, np.nan],
+        ],
+    ),
+    # Orthoglide: leg x's link normal to its actuator at |(y, z)| = L (a double root).
+    "robots/orthoglide.yaml": (
+        ["x=-0.35:0.35:9", "y=-0.35:0.35:9", "z=-0.35:0.35:9"],
+        [[0, 0.31, 0], [0, 0.31 - 1e-10, 0], [0, 0.31 + 1e-10, 0], [0.1, 0, 0.31]],
+    ),
+}
+NOT_CLOSED = {
+    "robots/3-prs.yaml": "pose coordinates the task leaves free (x, y, rz)",
+    "robots/verne.yaml": "pose coordinates the task leaves free (rx, ry, rz)",
+    "robots/mcgill-smg.yaml": "leg leg1: closed form smg_leg not compiled",
+    "robots/solo12-stance.yaml": "leg FL: closed form rrr_to_point not compiled",
+    "tests/data/cassie-ankle.yaml": "a leg without a closed form (the numeric closure)",
+}
+
+
+@cache
+def _kinematics(path: str) -> Kinematics:
+    return Kinematics(load(path))
+
+
+def _random_q(kin: Kinematics, rng: Any, n: int) -> Any:
+    q = rng.normal(scale=2.0, size=(n, kin.nq))
+    for block in kin.tree.sphere_q:
+        q[:, block] /= np.linalg.norm(q[:, block], axis=1, keepdims=True)
+    return q
+
+
+@pytest.mark.parametrize("path", sorted(COVERED))
+def test_tree_kernels_are_the_trees(path: str) -> None:
+    """Placements, closure residual rows and stacked screws of the tree kernels equal
+    ``Tree``'s at random configurations and poses."""
+    kin = _kinematics(path)
+    tree = kin.tree
+    (joints, tips, coordinates, screw_rows), (geometry, tip_geometry, coupling) = _tree_tables(
+        tree
+    )
+    rng = np.random.default_rng(11)
+    n = 12
+    q = _random_q(kin, rng, n)
+    pose = np.concatenate([rng.normal(size=(n, 3)), rng.uniform(-3, 3, size=(n, 3))], axis=1)
+    rotations, origins = tree.placements(q)
+    residual = tree.residual(q, pose)
+    screws = np.concatenate(tree.screws(q, pose), axis=1)
+    world, local = np.empty((tree.n, 3, 4)), np.empty((3, 4))
+    platform, block, error = np.empty((3, 4)), np.empty((3, 4)), np.empty((3, 3))
+    position, rotation = np.empty((len(tree.tips), 3)), np.empty((len(tree.tips), 3, 3))
+    rows, velocity = np.empty(residual.shape[1]), np.empty((tree.nv, 6))
+    out = np.empty((len(screw_rows), 6))
+    assert out.shape == screws.shape[1:]
+    for i in range(n):
+        tk.placements(q[i], joints, geometry, local, world)
+        assert np.allclose(world[:, :, :3], rotations[i], rtol=0, atol=1e-12)
+        assert np.allclose(world[:, :, 3], origins[i], rtol=0, atol=1e-12)
+        tk.pose_rotation(pose[i], platform)
+        platform[:, 3] = pose[i, :3]
+        tk.tip_frames(world, tips, tip_geometry, platform, position, rotation, block)
+        tk.residual_rows(
+            tips, tip_geometry, platform, position, rotation, tree.scale, block, error, rows
+        )
+        assert np.allclose(rows, residual[i], rtol=0, atol=1e-12)
+        tk.joint_screws(
+            world, joints, geometry, coordinates, coupling, screw_rows, position, platform,
+            velocity, out,
+        )  # fmt: skip
+        assert np.allclose(out, screws[i], rtol=0, atol=1e-12)
+
+
+def test_log3_at_every_angle() -> None:
+    """The rotation vector kernel is ``log3`` at small angles, generic ones, near π and at π
+    (where the axis comes from the symmetric part)."""
+    rng = np.random.default_rng(5)
+    axes = rng.normal(size=(400, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.concatenate(
+        [rng.uniform(0, np.pi, 200), np.pi - 10.0 ** -rng.uniform(1, 12, 150), np.full(50, np.pi)]
+    )
+    angles[:10] = 10.0 ** -rng.uniform(6, 15, 10)
+    R = rotations_about(axes, angles)
+    expected = log3(R)
+    assert np.count_nonzero(0.5 * (np.trace(R, axis1=1, axis2=2) - 1) < -0.9) > 150
+    out = np.empty(3)
+    for i in range(len(R)):
+        tk.log3_into(R[i], out, 0)
+        assert np.allclose(out, expected[i], rtol=0, atol=1e-12), i
+
+
+def _closed_poses(path: str) -> tuple[Any, Any]:
+    """The grid's poses and the singular ones, with starts: the reference configuration,
+    its angles moved by whole turns and by noise (the wrap picks the nearest)."""
+    kin = _kinematics(path)
+    robot = kin.robot
+    specs, singular = CLOSED[path]
+    grid = grid_from_ranges(specs, robot)
+    task = grid.task_values(np.arange(int(np.prod(grid.shape))))
+    n = len(next(iter(task.values())))
+    pose = np.tile(robot.reference, (n + len(singular), 1))
+    for name, values in task.items():
+        pose[:n, POSE_COORDINATES.index(name)] = values
+    for i, point in enumerate(singular):
+        pose[n + i, : len(point)] = point
+    rng = np.random.default_rng(3)
+    start = np.tile(kin.reference_q(), (len(pose), 1))
+    start += rng.normal(scale=0.3, size=start.shape) + 2 * np.pi * rng.integers(-2, 3, start.shape)
+    for block in kin.tree.sphere_q:  # quaternions: unit, as any start
+        start[:, block] = kin.reference_q()[block]
+    return pose, start
+
+
+@pytest.mark.parametrize("path", sorted(CLOSED))
+def test_closed_forms_are_the_batch_solve(path: str) -> None:
+    """q, ok, residual, pose, screws, pivots, pose twists and each leg's solutions equal
+    numpy's (``BatchKinematics.solve`` then ``.screws``, ``leg_pivots``, ``pose_twists``),
+    on a grid reaching poses where legs do not reach and poses on legs' singular sets."""
+    kin = _kinematics(path)
+    assert uncovered_closure(kin) is None
+    coded = coded_closure(kin)
+    pose, start = _closed_poses(path)
+    batch = BatchKinematics(kin)
+    reference = batch.solve(start, pose, {}, tol=1e-9)
+    ours = closure_inputs(coded, pose, start, 1e-9, plain=True)
+    ok = reference.ok.astype(bool)
+    assert 0 < np.count_nonzero(ok) < len(ok)  # some poses are beyond reach
+    assert np.array_equal(ours.ok, ok)
+    assert np.allclose(ours.q, reference.q, rtol=0, atol=1e-12)
+    assert np.array_equal(ours.pose, reference.pose, equal_nan=True)
+    assert np.allclose(ours.residual[ok], reference.residual[ok], rtol=0, atol=1e-12)
+    screws = np.concatenate(batch.screws(reference.q, reference.pose), axis=1)
+    assert np.allclose(ours.screws, screws, rtol=0, atol=1e-12, equal_nan=True)
+    assert np.array_equal(ours.origin, reference.pose[:, :3], equal_nan=True)
+    pivots = leg_pivots(kin.robot, reference.pose)
+    assert np.allclose(ours.pivots, pivots, rtol=0, atol=1e-12, equal_nan=True)
+    twists = pose_twists(reference.pose, reference.pose[:, :3])
+    assert np.allclose(ours.twists, twists, rtol=0, atol=1e-12, equal_nan=True)
+    assert reference.solutions is not None
+    legs_table, columns = coded.ints[4], coded.ints[5]
+    pairs = zip(ours.solutions, reference.solutions, legs_table, strict=True)
+    for (values, real), (block, flags), row in pairs:
+        assert np.array_equal(real, flags.T)
+        expected = np.moveaxis(block, 0, 1)
+        assert np.array_equal(np.isnan(values), np.isnan(expected))
+        gap = np.nan_to_num(values) - np.nan_to_num(expected)
+        # Angles mod 2π: at the cut, ±π, the sign of a zero picks either.
+        angular = columns[row[lk.L_COLUMN_AT] : row[lk.L_COLUMN_AT] + row[lk.L_COLUMNS], 2] == 1
+        gap[..., angular] = (gap[..., angular] + np.pi) % (2 * np.pi) - np.pi
+        assert np.all(np.abs(gap) <= 1e-12)
+    # The walk's check reads the solutions: the same verdict from ours.
+    legs = kin.legs
+    assert legs is not None
+    kept = [(np.moveaxis(v[ok], 0, 1), r[ok].T) for v, r in ours.solutions]
+    theirs = [(b[:, ok], f[:, ok]) for b, f in reference.solutions]
+    follows = legs.follows(reference.pose[ok], reference.q[ok], start[ok], theirs)
+    assert np.array_equal(legs.follows(ours.pose[ok], ours.q[ok], start[ok], kept), follows)
+
+
+def test_a_mode_is_chosen_by_index() -> None:
+    """Each leg is solved in its working mode (``ClosedForm.mode``), by index: another
+    mode in the tables gives that mode's solution, as numpy's solve in it."""
+    kin = _kinematics("robots/orthoglide.yaml")
+    coded = coded_closure(kin)
+    pose, start = _closed_poses("robots/orthoglide.yaml")
+    legs = kin.legs
+    assert legs is not None
+    table = coded.ints[4].copy()
+    table[:, 5] = (table[:, 5] + 1) % 4
+    moved = type(coded)(
+        (*coded.ints[:4], table, *coded.ints[5:]), coded.floats, coded.scale, coded.nq,
+        coded.rows, coded.legs, coded.solutions,
+    )  # fmt: skip
+    modes = np.broadcast_to(table[:, 5], (len(pose), len(legs.solvers)))
+    q, ok = legs.place(legs.task_pose(pose), start, None, modes)
+    ours = closure_inputs(moved, pose, start, 1e-9, plain=True)
+    assert np.allclose(ours.q, q, rtol=0, atol=1e-12)
+    assert not np.allclose(ours.q, closure_inputs(coded, pose, start, 1e-9, plain=True).q)
+    assert np.array_equal(ours.ok, np.all(ok, axis=1) & (ours.residual <= 1e-9 * coded.scale))
+
+
+def test_what_is_not_covered_says_why() -> None:
+    for path, reason in NOT_CLOSED.items():
+        kin = _kinematics(path)
+        assert uncovered_closure(kin) == reason
+        with pytest.raises(GcasingError, match="does not cover this robot: " + reason[:20]):
+            coded_closure(kin)
+
+
+@pytest.mark.parametrize("path", sorted(CLOSED))
+def test_compiled_driver_is_the_plain_kernels(path: str) -> None:
+    """The compiled driver (numba, two threads' worth of blocks) gives the plain kernels'
+    numbers bit for bit, and a stack of one the pose in the stack."""
+    kin = _kinematics(path)
+    coded = coded_closure(kin)
+    pose, start = _closed_poses(path)
+    pick = np.r_[0 : len(pose) : max(1, len(pose) // 150), len(pose) - 6 : len(pose)]
+    pose, start = pose[pick], start[pick]
+    compiled = closure_inputs(coded, pose, start, 1e-9)
+    plain = closure_inputs(coded, pose, start, 1e-9, plain=True)
+    for name in ("q", "pose", "ok", "residual", "screws", "origin", "pivots", "twists"):
+        assert np.array_equal(getattr(compiled, name), getattr(plain, name), equal_nan=True), name
+    for (a, ra), (b, rb) in zip(compiled.solutions, plain.solutions, strict=True):
+        assert np.array_equal(a, b, equal_nan=True) and np.array_equal(ra, rb)
+    one = closure_inputs(coded, pose[-3:-2], start[-3:-2], 1e-9)
+    assert np.array_equal(one.q[0], compiled.q[-3]) and np.array_equal(
+        one.screws[0], compiled.screws[-3]
+    )
