@@ -66,5 +66,13 @@ def closure_inputs(
         solutions.append((values, flags[:, at_ok : at_ok + k] != 0.0))
         at, at_ok = at + k * c, at_ok + k
     return ClosureInputs(
-        q, closed, ok, residual, screws, closed[:, :3].copy(), pivots, twists, solutions
+        q,
+        closed,
+        np.asarray(ok, dtype=np.bool_),
+        residual,
+        screws,
+        closed[:, :3].copy(),
+        pivots,
+        twists,
+        solutions,
     )
