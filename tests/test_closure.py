@@ -265,13 +265,43 @@ def test_compiled_driver_is_the_plain_kernels(path: str) -> None:
     pose, start = _closed_poses(path)
     pick = np.r_[0 : len(pose) : max(1, len(pose) // 150), len(pose) - 6 : len(pose)]
     pose, start = pose[pick], start[pick]
-    compiled = closure_inputs(coded, pose, start, 1e-9)
-    plain = closure_inputs(coded, pose, start, 1e-9, plain=True)
-    for name in ("q", "pose", "ok", "residual", "screws", "origin", "pivots", "twists"):
-        assert np.array_equal(getattr(compiled, name), getattr(plain, name), equal_nan=True), name
-    for (a, ra), (b, rb) in zip(compiled.solutions, plain.solutions, strict=True):
-        assert np.array_equal(a, b, equal_nan=True) and np.array_equal(ra, rb)
+    for every in (True, False):
+        compiled = closure_inputs(coded, pose, start, 1e-9, every=every)
+        plain = closure_inputs(coded, pose, start, 1e-9, every=every, plain=True)
+        for name in ("q", "pose", "ok", "residual", "screws", "origin", "pivots", "twists"):
+            ours, theirs = getattr(compiled, name), getattr(plain, name)
+            assert np.array_equal(ours, theirs, equal_nan=True), name
+        for (a, ra), (b, rb) in zip(compiled.solutions, plain.solutions, strict=True):
+            assert np.array_equal(a, b, equal_nan=True) and np.array_equal(ra, rb)
     one = closure_inputs(coded, pose[-3:-2], start[-3:-2], 1e-9)
     assert np.array_equal(one.q[0], compiled.q[-3]) and np.array_equal(
         one.screws[0], compiled.screws[-3]
     )
+
+
+@pytest.mark.parametrize("path", ["robots/orthoglide.yaml", "robots/3-upu.yaml"])
+def test_the_working_modes_solution_alone(path: str) -> None:
+    """``every=False`` computes each leg's working mode's solution only: the same q, ok,
+    residual and screws, that solution as with every one, the others NaN and not real,
+    and the walk's check (``ClosedForm.follows``) the same."""
+    kin = _kinematics(path)
+    coded = coded_closure(kin)
+    pose, start = _closed_poses(path)
+    every = closure_inputs(coded, pose, start, 1e-9, plain=True)
+    alone = closure_inputs(coded, pose, start, 1e-9, every=False, plain=True)
+    for name in ("q", "pose", "ok", "residual", "screws", "pivots", "twists"):
+        assert np.array_equal(getattr(every, name), getattr(alone, name), equal_nan=True), name
+    legs = kin.legs
+    assert legs is not None
+    for (a, ra), (b, rb), mode in zip(every.solutions, alone.solutions, legs.mode, strict=True):
+        assert np.array_equal(a[:, mode], b[:, mode], equal_nan=True)
+        assert np.array_equal(ra[:, mode], rb[:, mode])
+        others = np.arange(a.shape[1]) != mode
+        assert np.all(np.isnan(b[:, others])) and not np.any(rb[:, others])
+    ok = every.ok
+    kept = [
+        [(np.moveaxis(v[ok], 0, 1), r[ok].T) for v, r in inputs.solutions]
+        for inputs in (every, alone)
+    ]
+    args = (every.pose[ok], every.q[ok], start[ok])
+    assert np.array_equal(legs.follows(*args, kept[0]), legs.follows(*args, kept[1]))

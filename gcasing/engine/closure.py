@@ -48,15 +48,24 @@ class ClosureInputs:
 
 
 def closure_inputs(
-    coded: CodedClosure, pose: FloatArray, start: FloatArray, tol: float, *, plain: bool = False
+    coded: CodedClosure,
+    pose: FloatArray,
+    start: FloatArray,
+    tol: float,
+    *,
+    every: bool = True,
+    plain: bool = False,
 ) -> ClosureInputs:
     """The closure of poses (N, 6) (the task's coordinates set, as ``BatchKinematics.solve``
     sets them) from starts (N, nq), ``tol`` relative to the length scale (the solve's):
-    :class:`ClosureInputs`. ``plain``: the kernels run as Python (the reference)."""
+    :class:`ClosureInputs`. ``every``: each leg's every solution (``BatchSolution``'s),
+    else its working mode's only (the others NaN and not real: all
+    ``ClosedForm.follows`` reads, at less cost). ``plain``: the kernels run as Python
+    (the reference)."""
     from gcasing.engine.compiled import closures
 
     q, closed, ok, residual, screws, pivots, twists, flat, flags = closures(
-        coded, pose, start, tol, plain=plain
+        coded, pose, start, tol, every=every, plain=plain
     )
     n = len(q)
     solutions: list[tuple[Any, Any]] = []

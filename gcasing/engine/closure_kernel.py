@@ -68,16 +68,18 @@ def closure_scratch(ints: Any) -> Any:
 
 def pose_closure(
     given: FloatArray, start: FloatArray, ints: Any, floats: Any, scale: float, tol: float,
-    scratch: Any, q: FloatArray, pose: FloatArray, screws: FloatArray, pivots: FloatArray,
-    twists: FloatArray, solutions: FloatArray, solutions_ok: FloatArray,
+    every: bool, scratch: Any, q: FloatArray, pose: FloatArray, screws: FloatArray,
+    pivots: FloatArray, twists: FloatArray, solutions: FloatArray, solutions_ok: FloatArray,
 ) -> tuple[bool, float]:  # fmt: skip
     """One pose's closure from the platform pose ``given`` (6; the task set) and the start
     ``start`` (nq,): writes the pose with the coordinates the task and motion fix
     (``pose``), the configuration ``q`` (each leg in its working mode, angles nearest the
     start's), the joint screws (R, 6), the leg pivots (L, 3), the pose twists (6, 6)
-    and each leg's solutions; returns ``(ok, residual)``: the closure residual's largest
-    row in the length unit (:meth:`BatchKinematics._solve_closed`), ``ok`` where every
-    leg reaches and it is within ``tol`` (relative to the length scale)."""
+    and each leg's solutions (``every`` solution, or its working mode's only:
+    :func:`gcasing.engine.leg_kernels.place_legs`); returns ``(ok, residual)``: the
+    closure residual's largest row in the length unit
+    (:meth:`BatchKinematics._solve_closed`), ``ok`` where every leg reaches and it is
+    within ``tol`` (relative to the length scale)."""
     joints, tips, coordinates, screw_rows, legs, columns, meta = ints
     geometry, tip_geometry, coupling, parameters, weights, reference, rotation0, anchors = floats
     world, local, platform, position, rotation, block, error, rows, velocity = scratch[:9]
@@ -94,7 +96,7 @@ def pose_closure(
                 + platform[i, 2] * rotation0[c, 2]
             )
     reached = place_legs(
-        pose, relative, reference, start, legs, parameters, columns, weights,
+        pose, relative, reference, start, legs, parameters, columns, weights, every,
         work, raw, real, q, solutions, solutions_ok,
     )  # fmt: skip
     placements(q, joints, geometry, local, world)
@@ -150,15 +152,15 @@ def pose_twist_rows(pose: FloatArray, platform: FloatArray, out: FloatArray) -> 
 
 def closure_block(
     begin: int, end: int, given: FloatArray, start: FloatArray, ints: Any, floats: Any,
-    scale: float, tol: float, q: FloatArray, pose: FloatArray, ok: Any, residual: FloatArray,
-    screws: FloatArray, pivots: FloatArray, twists: FloatArray, solutions: FloatArray,
-    solutions_ok: FloatArray,
+    scale: float, tol: float, every: bool, q: FloatArray, pose: FloatArray, ok: Any,
+    residual: FloatArray, screws: FloatArray, pivots: FloatArray, twists: FloatArray,
+    solutions: FloatArray, solutions_ok: FloatArray,
 ) -> None:  # fmt: skip
     """:func:`pose_closure` of the poses ``begin`` to ``end`` of a stack (the outputs'
     rows), one scratch for all."""
     scratch = closure_scratch(ints)
     for n in range(begin, end):
         ok[n], residual[n] = pose_closure(
-            given[n], start[n], ints, floats, scale, tol, scratch, q[n], pose[n], screws[n],
+            given[n], start[n], ints, floats, scale, tol, every, scratch, q[n], pose[n], screws[n],
             pivots[n], twists[n], solutions[n], solutions_ok[n],
         )  # fmt: skip

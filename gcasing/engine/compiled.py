@@ -210,7 +210,7 @@ def _compile_closure() -> Any:
 
 def _drive_closure(
     blocks: Any, given: FloatArray, start: FloatArray, ints: Any, floats: Any, scale: float,
-    tol: float, q: FloatArray, pose: FloatArray, ok: Any, residual: FloatArray,
+    tol: float, every: bool, q: FloatArray, pose: FloatArray, ok: Any, residual: FloatArray,
     screws: FloatArray, pivots: FloatArray, twists: FloatArray, solutions: FloatArray,
     solutions_ok: FloatArray,
 ) -> None:  # fmt: skip
@@ -219,19 +219,26 @@ def _drive_closure(
     reference of the compiled driver)."""
     for b in prange(blocks.shape[0] - 1):
         closure_block(
-            blocks[b], blocks[b + 1], given, start, ints, floats, scale, tol, q, pose, ok,
+            blocks[b], blocks[b + 1], given, start, ints, floats, scale, tol, every, q, pose, ok,
             residual, screws, pivots, twists, solutions, solutions_ok,
         )  # fmt: skip
 
 
 def closures(
-    coded: CodedClosure, given: FloatArray, start: FloatArray, tol: float, *, plain: bool = False
+    coded: CodedClosure,
+    given: FloatArray,
+    start: FloatArray,
+    tol: float,
+    *,
+    every: bool = True,
+    plain: bool = False,
 ) -> tuple[FloatArray, ...]:
     """The closure of N poses (:func:`gcasing.engine.closure_kernel.pose_closure`) from
     platform poses ``given`` (N, 6; the task set) and starts (N, nq): q (N, nq), pose
     (N, 6), ok (N,), residual (N,), the stacked screws (N, R, 6), leg pivots (N, L, 3),
     pose twists (N, 6, 6), and each leg's solutions, flat (N, S) and their reality
-    (N, F). ``plain``: run the kernels as Python (the reference; slow)."""
+    (N, F) (unless ``every``, its working mode's only). ``plain``: run the kernels as
+    Python (the reference; slow)."""
     global _CLOSURE
     n = given.shape[0]
     outputs = empty_outputs(coded, n)
@@ -245,6 +252,7 @@ def closures(
         coded.floats,
         float(coded.scale),
         float(tol),
+        bool(every),
         *outputs,
     )
     if plain:

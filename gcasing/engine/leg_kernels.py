@@ -95,10 +95,16 @@ def rotation_about_into(axis: Vector, angle: float, out: FloatArray) -> None:
     (:func:`gcasing.model.robot.rotations_about`)."""
     c, s = math.cos(angle), math.sin(angle)
     a0, a1, a2 = axis
-    skew = ((0.0, -a2, a1), (a2, 0.0, -a0), (-a1, a0, 0.0))
-    for i in range(3):
-        for k in range(3):
-            out[i, k] = (c if i == k else 0.0) + s * skew[i][k] + (1.0 - c) * axis[i] * axis[k]
+    d = 1.0 - c
+    out[0, 0] = c + s * 0.0 + d * (a0 * a0)
+    out[0, 1] = 0.0 + s * -a2 + d * (a0 * a1)
+    out[0, 2] = 0.0 + s * a1 + d * (a0 * a2)
+    out[1, 0] = 0.0 + s * a2 + d * (a1 * a0)
+    out[1, 1] = c + s * 0.0 + d * (a1 * a1)
+    out[1, 2] = 0.0 + s * -a0 + d * (a1 * a2)
+    out[2, 0] = 0.0 + s * -a1 + d * (a2 * a0)
+    out[2, 1] = 0.0 + s * a0 + d * (a2 * a1)
+    out[2, 2] = c + s * 0.0 + d * (a2 * a2)
 
 
 def product_into(A: FloatArray, B: FloatArray, out: FloatArray, transpose_a: bool) -> None:
@@ -165,12 +171,13 @@ def slider_under_sphere(
 
 def up_leg(
     f: FloatArray, at: int, wrist: bool, relative: FloatArray, reference: FloatArray,
-    pose: FloatArray, work: FloatArray, raw: FloatArray, real: FloatArray,
+    pose: FloatArray, only: int, work: FloatArray, raw: FloatArray, real: FloatArray,
 ) -> None:  # fmt: skip
     """An UP leg's two solutions (``legs_spatial._up_leg``): the slider by the distance of
     the two centres, the base U by subproblem 2 from the reference direction to the
     current one, a wrist U from ``(Rot(a1, θ1) Rot(a2, θ2))ᵀ R_rel`` (subproblem 1 twice).
-    ``raw`` (2, W): θ1, θ2, s (then θ3, θ4); ``real`` (2,); ``work`` (3, 3, 3) scratch."""
+    ``raw`` (2, W): θ1, θ2, s (then θ3, θ4); ``real`` (2,) (solution ``only`` alone
+    unless it is -1); ``work`` (3, 3, 3) scratch."""
     a1, a2, base = vec(f, at + UP_A1), vec(f, at + UP_A2), vec(f, at + UP_BASE)
     v = minus3(platform_point(relative, reference, pose, vec(f, at + UP_CENTRE)), base)
     length = math.sqrt(dot3(v, v))
@@ -180,6 +187,8 @@ def up_leg(
     unit = (v[0] / size, v[1] / size, v[2] / size)
     direction = vec(f, at + UP_DIRECTION)
     for k in range(2):
+        if only >= 0 and k != only:
+            continue
         t1, t2, ok = subproblem2(a1, a2, direction, unit, 1.0 - 2.0 * k)
         raw[k, 0], raw[k, 1], raw[k, 2] = t1, t2, s
         real[k] = 1.0 if ok and ok_length else 0.0
@@ -214,7 +223,7 @@ def quaternion_between_into(a: Vector, b: Vector, raw: FloatArray, k: int, at: i
 
 def rods_leg(
     f: FloatArray, at: int, rods: int, relative: FloatArray, reference: FloatArray,
-    pose: FloatArray, raw: FloatArray, real: FloatArray,
+    pose: FloatArray, only: int, raw: FloatArray, real: FloatArray,
 ) -> None:  # fmt: skip
     """A slider's leg of ``rods`` SS rods (``legs_spatial._slider_rods``): its two roots
     under the first rod, then each rod's first sphere by the minimal rotation from its
@@ -223,6 +232,8 @@ def rods_leg(
     first = at + ROD_FIRST
     far0 = platform_point(relative, reference, pose, vec(f, first + ROD_FAR))
     for k in range(2):
+        if only >= 0 and k != only:
+            continue
         s, ok = slider_under_sphere(
             u, minus3(far0, vec(f, first + ROD_POINT)), f[first + ROD_LENGTH], 1.0 - 2.0 * k
         )
@@ -237,7 +248,7 @@ def rods_leg(
 
 def parallelogram_leg(
     f: FloatArray, at: int, relative: FloatArray, reference: FloatArray, pose: FloatArray,
-    work: FloatArray, raw: FloatArray, real: FloatArray,
+    only: int, work: FloatArray, raw: FloatArray, real: FloatArray,
 ) -> None:  # fmt: skip
     """A ``P R Pa R`` leg's four solutions (``legs_spatial._slider_parallelogram``): the
     slider under the child pivot's sphere of the link's length, then ``Rot(w, θ) Rot(v,
@@ -250,10 +261,14 @@ def parallelogram_leg(
     )
     x = vec(f, at + PA_NORMAL)
     for r in range(2):
+        if only >= 0 and r != only % 2:
+            continue
         s, ok_s = slider_under_sphere(u, offset, f[at + PA_LENGTH], 1.0 - 2.0 * r)
         y = along3(offset, -s, u)
         for g in range(2):
             k = 2 * g + r
+            if only >= 0 and k != only:
+                continue
             theta, phi, ok = subproblem2(w, v, link, y, 1.0 - 2.0 * g)
             rotation_about_into(w, theta, work[0])
             product_into(work[0], relative, work[1], True)  # Rot(w, θ)ᵀ R_rel
@@ -265,7 +280,7 @@ def parallelogram_leg(
 def place_legs(
     pose: FloatArray, relative: FloatArray, reference: FloatArray, start: FloatArray,
     legs: IntArray, parameters: FloatArray, columns: IntArray, column_weights: FloatArray,
-    work: FloatArray, raw: FloatArray, real: FloatArray,
+    every: bool, work: FloatArray, raw: FloatArray, real: FloatArray,
     q: FloatArray, solutions: FloatArray, solutions_ok: FloatArray,
 ) -> bool:  # fmt: skip
     """``start`` (nq,) with each leg placed in its working mode at the full platform pose
@@ -274,28 +289,32 @@ def place_legs(
     ``start``'s plus the difference wrapped to [-π, π) (``ClosedForm._nearest``), and a
     leg whose chosen solution is not real (or not finite) keeps ``start``'s values. Each
     leg's solutions (K, C), before wrapping, go to ``solutions`` and their reality to
-    ``solutions_ok`` (what ``ClosedForm.follows`` reads)."""
+    ``solutions_ok`` (``BatchSolution.solutions``); unless ``every``, only the working
+    mode's is computed (the others NaN, not real), which is all ``ClosedForm.follows``
+    reads."""
     for i in range(q.shape[0]):
         q[i] = start[i]
     reached = True
     for leg in range(legs.shape[0]):
         pattern, at = legs[leg, L_PATTERN], legs[leg, L_PARAMETERS]
+        best = legs[leg, L_MODE]
+        only = -1 if every else best
         if pattern == UP:
-            up_leg(
-                parameters, at, legs[leg, L_FLAG] == 1, relative, reference, pose, work, raw, real
-            )
+            wrist = legs[leg, L_FLAG] == 1
+            up_leg(parameters, at, wrist, relative, reference, pose, only, work, raw, real)
         elif pattern == RODS:
-            rods_leg(parameters, at, legs[leg, L_FLAG], relative, reference, pose, raw, real)
+            rods = legs[leg, L_FLAG]
+            rods_leg(parameters, at, rods, relative, reference, pose, only, raw, real)
         else:
-            parallelogram_leg(parameters, at, relative, reference, pose, work, raw, real)
+            parallelogram_leg(parameters, at, relative, reference, pose, only, work, raw, real)
         n_k, n_c, first = legs[leg, L_K], legs[leg, L_COLUMNS], legs[leg, L_COLUMN_AT]
         out, out_ok = legs[leg, L_SOLUTION_AT], legs[leg, L_OK_AT]
         for k in range(n_k):
-            solutions_ok[out_ok + k] = real[k]
+            computed = every or k == best
+            solutions_ok[out_ok + k] = real[k] if computed else 0.0
             for c in range(n_c):
                 value = raw[k, columns[first + c, 1]] * column_weights[first + c, 0]
-                solutions[out + k * n_c + c] = value
-        best = legs[leg, L_MODE]
+                solutions[out + k * n_c + c] = value if computed else math.nan
         cost = 0.0
         for c in range(n_c):
             near = start[columns[first + c, 0]]

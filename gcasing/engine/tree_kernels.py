@@ -66,51 +66,21 @@ def pose_rotation(pose: FloatArray, out: FloatArray) -> None:
     out[2, 2] = cy * cx
 
 
-def turn_into(R: FloatArray, v: FloatArray, out: FloatArray) -> None:
-    """``R v`` (3,) into ``out`` (the columns summed in order, as ``rotations._turn``)."""
-    x, y, z = v[0], v[1], v[2]
-    for i in range(3):
-        out[i] = R[i, 0] * x + R[i, 1] * y + R[i, 2] * z
-
-
-def cross_into(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
-    """``a × b`` (3,) into ``out`` (as ``rotations._cross``)."""
-    x = a[1] * b[2] - a[2] * b[1]
-    y = a[2] * b[0] - a[0] * b[2]
-    z = a[0] * b[1] - a[1] * b[0]
-    out[0], out[1], out[2] = x, y, z
-
-
-def compose_into(A: FloatArray, B: FloatArray, out: FloatArray) -> None:
-    """``A B`` of blocks (3, 3) or (3, 4) ``[R | t]`` into ``out`` (not ``A`` nor ``B``):
-    ``[Ra Rb | Ra tb + ta]`` (``rotations._compose``, the products summed in order)."""
-    for i in range(3):
-        for b in range(B.shape[1]):
-            out[i, b] = A[i, 0] * B[0, b] + A[i, 1] * B[1, b] + A[i, 2] * B[2, b]
-        if A.shape[1] == 4:
-            out[i, 3] += A[i, 3]
-
-
 def rotation_from_quaternion_into(q: FloatArray, at: int, out: FloatArray) -> None:
     """The rotation (3, 3) of the unit quaternion ``q[at : at + 4]`` (x, y, z, w) into
     ``out``: ``(w² - |v|²) I + 2 v vᵀ + 2 w [v]x``
     (:func:`gcasing.kinematics.rotations.rotation_from_quaternion`)."""
     x, y, z, w = q[at], q[at + 1], q[at + 2], q[at + 3]
-    v = (x, y, z)
-    for i in range(3):
-        for k in range(3):
-            out[i, k] = 2.0 * v[i] * v[k]
-    trace = out[0, 0] + out[1, 1] + out[2, 2]
-    diagonal = w * w - 0.5 * trace
-    for i in range(3):
-        out[i, i] += diagonal
+    xx, yy, zz = 2.0 * x * x, 2.0 * y * y, 2.0 * z * z
+    diagonal = w * w - 0.5 * (xx + yy + zz)
     w2 = 2.0 * w
-    out[0, 1] += w2 * -z
-    out[0, 2] += w2 * y
-    out[1, 0] += w2 * z
-    out[1, 2] += w2 * -x
-    out[2, 0] += w2 * -y
-    out[2, 1] += w2 * x
+    out[0, 0], out[1, 1], out[2, 2] = xx + diagonal, yy + diagonal, zz + diagonal
+    out[0, 1] = 2.0 * x * y + w2 * -z
+    out[0, 2] = 2.0 * x * z + w2 * y
+    out[1, 0] = 2.0 * y * x + w2 * z
+    out[1, 2] = 2.0 * y * z + w2 * -x
+    out[2, 0] = 2.0 * z * x + w2 * -y
+    out[2, 1] = 2.0 * z * y + w2 * x
 
 
 def log3_into(R: FloatArray, out: FloatArray, at: int) -> None:
@@ -160,24 +130,40 @@ def placements(
         else:
             value = q[value_at]
             angle = value * geometry[j, G_TURN]
-            c, s = math.cos(angle), math.sin(angle)
-            a0, a1, a2 = geometry[j, G_AXIS], geometry[j, G_AXIS + 1], geometry[j, G_AXIS + 2]
-            a = (a0, a1, a2)
-            skew = ((0.0, -a2, a1), (a2, 0.0, -a0), (-a1, a0, 0.0))
             slide = value * geometry[j, G_SLIDE]
-            for i in range(3):
-                for k in range(3):
-                    outer = a[i] * a[k]
-                    eye = 1.0 if i == k else 0.0
-                    local[i, k] = outer + c * (eye - outer) + s * skew[i][k]
-                local[i, 3] = geometry[j, G_OFFSET + i] + a[i] * slide
+            a0, a1, a2 = geometry[j, G_AXIS], geometry[j, G_AXIS + 1], geometry[j, G_AXIS + 2]
+            rodrigues_into(a0, a1, a2, math.cos(angle), math.sin(angle), local)
+            local[0, 3] = geometry[j, G_OFFSET] + a0 * slide
+            local[1, 3] = geometry[j, G_OFFSET + 1] + a1 * slide
+            local[2, 3] = geometry[j, G_OFFSET + 2] + a2 * slide
         parent = joints[j, J_PARENT]
         if parent == 0:  # placed by its local motion alone
             for i in range(3):
                 for k in range(4):
                     world[j, i, k] = local[i, k]
-        else:
-            compose_into(world[parent], local, world[j])
+            continue
+        for i in range(3):  # [Rp | tp] [R | t] = [Rp R | Rp t + tp]
+            r0, r1, r2 = world[parent, i, 0], world[parent, i, 1], world[parent, i, 2]
+            for k in range(4):
+                world[j, i, k] = r0 * local[0, k] + r1 * local[1, k] + r2 * local[2, k]
+            world[j, i, 3] += world[parent, i, 3]
+
+
+def rodrigues_into(a0: float, a1: float, a2: float, c: float, s: float, out: FloatArray) -> None:
+    """The rotation about the unit axis (a0, a1, a2) by the angle of cosine ``c`` and sine
+    ``s`` into ``out[:3, :3]``: ``a aᵀ + c (I - a aᵀ) + s [a]x`` (``Tree.placements``)."""
+    o00, o11, o22 = a0 * a0, a1 * a1, a2 * a2
+    o01, o02, o10 = a0 * a1, a0 * a2, a1 * a0
+    o12, o20, o21 = a1 * a2, a2 * a0, a2 * a1
+    out[0, 0] = o00 + c * (1.0 - o00) + s * 0.0
+    out[0, 1] = o01 + c * (0.0 - o01) + s * -a2
+    out[0, 2] = o02 + c * (0.0 - o02) + s * a1
+    out[1, 0] = o10 + c * (0.0 - o10) + s * a2
+    out[1, 1] = o11 + c * (1.0 - o11) + s * 0.0
+    out[1, 2] = o12 + c * (0.0 - o12) + s * -a0
+    out[2, 0] = o20 + c * (0.0 - o20) + s * -a1
+    out[2, 1] = o21 + c * (0.0 - o21) + s * a0
+    out[2, 2] = o22 + c * (1.0 - o22) + s * 0.0
 
 
 def tip_frames(
@@ -194,15 +180,15 @@ def tip_frames(
     its placement ``platform`` (3, 4) (``Tree.frames`` then ``Tree.tip_frames``);
     ``block`` (3, 4) scratch."""
     for k in range(tips.shape[0]):
-        R = world[tips[k, T_JOINT]]
+        j = tips[k, T_JOINT]
         for i in range(3):
-            position[k, i] = R[i, 3] + (
-                R[i, 0] * tip_geometry[k, T_OFFSET]
-                + R[i, 1] * tip_geometry[k, T_OFFSET + 1]
-                + R[i, 2] * tip_geometry[k, T_OFFSET + 2]
+            position[k, i] = world[j, i, 3] + (
+                world[j, i, 0] * tip_geometry[k, T_OFFSET]
+                + world[j, i, 1] * tip_geometry[k, T_OFFSET + 1]
+                + world[j, i, 2] * tip_geometry[k, T_OFFSET + 2]
             )
             for c in range(3):
-                rotation[k, i, c] = R[i, c]
+                rotation[k, i, c] = world[j, i, c]
         if tips[k, T_PLATFORM]:
             for i in range(3):
                 block[i, 0] = position[k, i]
@@ -298,27 +284,25 @@ def joint_screws(
     R e_k]``."""
     v = 0
     for j in range(1, joints.shape[0]):
-        R = world[j]
+        t0, t1, t2 = world[j, 0, 3], world[j, 1, 3], world[j, 2, 3]
         if joints[j, J_KIND] == SPHERICAL:
             for k in range(3):
-                for i in range(3):
-                    velocity[v + k, i] = R[i, k]
-                t0, t1, t2 = R[0, 3], R[1, 3], R[2, 3]
-                c0, c1, c2 = R[0, k], R[1, k], R[2, k]
+                c0, c1, c2 = world[j, 0, k], world[j, 1, k], world[j, 2, k]
+                velocity[v + k, 0], velocity[v + k, 1], velocity[v + k, 2] = c0, c1, c2
                 velocity[v + k, 3] = t1 * c2 - t2 * c1
                 velocity[v + k, 4] = t2 * c0 - t0 * c2
                 velocity[v + k, 5] = t0 * c1 - t1 * c0
             v += 3
             continue
-        a0 = R[0, 0] * geometry[j, 0] + R[0, 1] * geometry[j, 1] + R[0, 2] * geometry[j, 2]
-        a1 = R[1, 0] * geometry[j, 0] + R[1, 1] * geometry[j, 1] + R[1, 2] * geometry[j, 2]
-        a2 = R[2, 0] * geometry[j, 0] + R[2, 1] * geometry[j, 1] + R[2, 2] * geometry[j, 2]
+        g0, g1, g2 = geometry[j, 0], geometry[j, 1], geometry[j, 2]
+        a0 = world[j, 0, 0] * g0 + world[j, 0, 1] * g1 + world[j, 0, 2] * g2
+        a1 = world[j, 1, 0] * g0 + world[j, 1, 1] * g1 + world[j, 1, 2] * g2
+        a2 = world[j, 2, 0] * g0 + world[j, 2, 1] * g1 + world[j, 2, 2] * g2
         turns = geometry[j, G_TURN]
         velocity[v, 0], velocity[v, 1], velocity[v, 2] = a0 * turns, a1 * turns, a2 * turns
         if joints[j, J_KIND] == PRISMATIC:
             velocity[v, 3], velocity[v, 4], velocity[v, 5] = a0, a1, a2
         else:
-            t0, t1, t2 = R[0, 3], R[1, 3], R[2, 3]
             h = geometry[j, G_PITCH]
             velocity[v, 3] = (t1 * a2 - t2 * a1) + h * a0
             velocity[v, 4] = (t2 * a0 - t0 * a2) + h * a1

@@ -243,14 +243,14 @@ def empty_outputs(coded: CodedClosure, n: int) -> tuple[FloatArray, ...]:
     poses: q, pose, ok, residual, screws, pivots, twists, solutions, solutions_ok."""
     width = sum(k * c for k, c in coded.solutions)
     flags = sum(k for k, _ in coded.solutions)
-    return (
-        np.zeros((n, coded.nq)),
-        np.zeros((n, 6)),
-        np.zeros(n, dtype=np.bool_),
-        np.zeros(n),
-        np.zeros((n, coded.rows, 6)),
-        np.zeros((n, coded.legs, 3)),
-        np.zeros((n, 6, 6)),
-        np.zeros((n, width)),
-        np.zeros((n, flags)),
+    return (  # the kernels write every entry
+        np.empty((n, coded.nq)),
+        np.empty((n, 6)),
+        np.empty(n, dtype=np.bool_),
+        np.empty(n),
+        np.empty((n, coded.rows, 6)),
+        np.empty((n, coded.legs, 3)),
+        np.empty((n, 6, 6)),
+        np.empty((n, width)),
+        np.empty((n, flags)),
     )
