@@ -278,36 +278,9 @@ def joint_screws(
     :meth:`gcasing.kinematics.tree.Tree.screws` gives them (each model coordinate's twist,
     ``Tree.twists`` with ``Tree.coupling``, turned into the world by the platform
     ``platform`` (3, 4) for a leg on it; a spherical end's three rotations about the
-    world axes through the tip's ``position`` (K, 3)). ``velocity`` (nv, 6) scratch:
-    each velocity coordinate's twist in the tree's frame, a revolute's ``[a; t × a]``, a
-    helical's ``[a; t × a + h a]``, a prismatic's ``[0; a]``, a sphere's ``[R e_k; t ×
-    R e_k]``."""
-    v = 0
-    for j in range(1, joints.shape[0]):
-        t0, t1, t2 = world[j, 0, 3], world[j, 1, 3], world[j, 2, 3]
-        if joints[j, J_KIND] == SPHERICAL:
-            for k in range(3):
-                c0, c1, c2 = world[j, 0, k], world[j, 1, k], world[j, 2, k]
-                velocity[v + k, 0], velocity[v + k, 1], velocity[v + k, 2] = c0, c1, c2
-                velocity[v + k, 3] = t1 * c2 - t2 * c1
-                velocity[v + k, 4] = t2 * c0 - t0 * c2
-                velocity[v + k, 5] = t0 * c1 - t1 * c0
-            v += 3
-            continue
-        g0, g1, g2 = geometry[j, 0], geometry[j, 1], geometry[j, 2]
-        a0 = world[j, 0, 0] * g0 + world[j, 0, 1] * g1 + world[j, 0, 2] * g2
-        a1 = world[j, 1, 0] * g0 + world[j, 1, 1] * g1 + world[j, 1, 2] * g2
-        a2 = world[j, 2, 0] * g0 + world[j, 2, 1] * g1 + world[j, 2, 2] * g2
-        turns = geometry[j, G_TURN]
-        velocity[v, 0], velocity[v, 1], velocity[v, 2] = a0 * turns, a1 * turns, a2 * turns
-        if joints[j, J_KIND] == PRISMATIC:
-            velocity[v, 3], velocity[v, 4], velocity[v, 5] = a0, a1, a2
-        else:
-            h = geometry[j, G_PITCH]
-            velocity[v, 3] = (t1 * a2 - t2 * a1) + h * a0
-            velocity[v, 4] = (t2 * a0 - t0 * a2) + h * a1
-            velocity[v, 5] = (t0 * a1 - t1 * a0) + h * a2
-        v += 1
+    world axes through the tip's ``position`` (K, 3)). ``velocity`` (nv, 6) scratch
+    (:func:`velocity_twists`)."""
+    velocity_twists(world, joints, geometry, velocity)
     for r in range(screw_rows.shape[0]):
         if screw_rows[r, 0] == 1:  # a spherical end's rotation about world axis e_k
             tip, k = screw_rows[r, 1], screw_rows[r, 2]
@@ -343,3 +316,38 @@ def joint_screws(
             out[r, 3] += p1 * o2 - p2 * o1
             out[r, 4] += p2 * o0 - p0 * o2
             out[r, 5] += p0 * o1 - p1 * o0
+
+
+def velocity_twists(
+    world: FloatArray, joints: IntArray, geometry: FloatArray, velocity: FloatArray
+) -> None:
+    """Each velocity coordinate's twist (nv, 6) in the tree's frame into ``velocity``
+    (``Tree.twists`` before the coupling): a revolute's ``[a; t × a]``, a helical's
+    ``[a; t × a + h a]``, a prismatic's ``[0; a]``, a sphere's ``[R e_k; t × R e_k]``, for
+    the joint's world axis ``a`` and origin ``t`` (``world``, :func:`placements`)."""
+    v = 0
+    for j in range(1, joints.shape[0]):
+        t0, t1, t2 = world[j, 0, 3], world[j, 1, 3], world[j, 2, 3]
+        if joints[j, J_KIND] == SPHERICAL:
+            for k in range(3):
+                c0, c1, c2 = world[j, 0, k], world[j, 1, k], world[j, 2, k]
+                velocity[v + k, 0], velocity[v + k, 1], velocity[v + k, 2] = c0, c1, c2
+                velocity[v + k, 3] = t1 * c2 - t2 * c1
+                velocity[v + k, 4] = t2 * c0 - t0 * c2
+                velocity[v + k, 5] = t0 * c1 - t1 * c0
+            v += 3
+            continue
+        g0, g1, g2 = geometry[j, 0], geometry[j, 1], geometry[j, 2]
+        a0 = world[j, 0, 0] * g0 + world[j, 0, 1] * g1 + world[j, 0, 2] * g2
+        a1 = world[j, 1, 0] * g0 + world[j, 1, 1] * g1 + world[j, 1, 2] * g2
+        a2 = world[j, 2, 0] * g0 + world[j, 2, 1] * g1 + world[j, 2, 2] * g2
+        turns = geometry[j, G_TURN]
+        velocity[v, 0], velocity[v, 1], velocity[v, 2] = a0 * turns, a1 * turns, a2 * turns
+        if joints[j, J_KIND] == PRISMATIC:
+            velocity[v, 3], velocity[v, 4], velocity[v, 5] = a0, a1, a2
+        else:
+            h = geometry[j, G_PITCH]
+            velocity[v, 3] = (t1 * a2 - t2 * a1) + h * a0
+            velocity[v, 4] = (t2 * a0 - t0 * a2) + h * a1
+            velocity[v, 5] = (t0 * a1 - t1 * a0) + h * a2
+        v += 1
