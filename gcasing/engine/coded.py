@@ -13,6 +13,7 @@ import os
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
 from gcasing.classify import DEFAULT_CASE_TOL
@@ -43,7 +44,7 @@ from gcasing.verdict.lines import (
 if TYPE_CHECKING:  # the type only: the scan calls this module
     from gcasing.engine.scan import BatchEvaluator, Columns
 
-__all__ = ["ENGINE", "chosen_engine", "code_plan", "compiled_columns"]
+__all__ = ["ENGINE", "chosen_engine", "code_plan", "compiled_columns", "verdict_columns"]
 
 ENGINE = "numpy"
 """The batch's verdict stage unless ``GCASING_ENGINE`` says otherwise: ``numpy``
@@ -87,25 +88,35 @@ def compiled_columns(
     """:meth:`BatchEvaluator._verdicts` by the compiled kernels
     (gcasing.engine.pose_kernel), pose by pose in one parallel loop: the same columns,
     from the same joint screws."""
-    from gcasing.engine.compiled import verdicts
-
-    coded = self.coded
-    assert coded is not None and self.home.assembly is not None
+    assert self.home.assembly is not None
     finite = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(pose), axis=1)
     q = np.where(finite[:, None], q, self.home.assembly.q)
     pose = np.where(finite[:, None], pose, self.home.assembly.pose)
     known = placements if np.all(finite) else None
     screws = np.concatenate(self.batch.screws(q, pose, known), axis=1)
+    pivots, twists = leg_pivots(self.robot, pose), pose_twists(pose, pose[:, :3])
+    return verdict_columns(self, screws, pose[:, :3], pivots, twists, finite)
+
+
+def verdict_columns(
+    self: BatchEvaluator,
+    screws: FloatArray,
+    origin: FloatArray,
+    pivots: FloatArray,
+    twists: FloatArray,
+    finite: npt.NDArray[np.bool_],
+) -> Columns:
+    """:func:`compiled_columns` from the verdict's inputs: the joint screws (N, R, 6),
+    platform points (N, 3), leg pivots (N, L, 3) and pose twists (N, 6, 6) of N poses
+    (``finite``: where their q and pose were finite; elsewhere not regular)."""
+    from gcasing.engine.compiled import verdicts
+
+    coded = self.coded
+    assert coded is not None
     out, regular = verdicts(
-        coded,
-        screws,
-        pose[:, :3],
-        leg_pivots(self.robot, pose),
-        pose_twists(pose, pose[:, :3]),
-        self.robot.length_scale,
-        self.tol,
+        coded, screws, origin, pivots, twists, self.robot.length_scale, self.tol
     )
-    n, n_c = len(q), coded.constraints
+    n, n_c = len(screws), coded.constraints
     columns: Columns = {
         "aspect": out[:, 2].copy(),
         "sigma_ratio": out[:, 1].copy(),
