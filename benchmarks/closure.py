@@ -11,10 +11,13 @@ closure + screws stage's µs a pose on one of the scan's 16 384-pose chunks:
   every solution computed (``BatchSolution.solutions``'s), and on 1 thread its working
   mode's only (``every=False``: all the walk's check reads);
 
-alternated in one run, best of ``rounds``; a control, a trivially parallel numba loop
-on 1 and 2 threads (whether the machine gave the process two cores: the 2-thread figures
-mean nothing where it did not); then the cold compile of the closure kernels (a fresh
-cache directory) and a warm start (cache hit), each a whole process.
+alternated in one run, best of ``rounds``; the whole slab (closure and verdict) of the
+3-UPU chunk with the compiled verdict: ``BatchEvaluator._solve_part`` (numpy's closure)
+against ``gcasing.engine.closure.solve_part`` (the compiled closure), 1 thread; a
+control, a trivially parallel numba loop on 1 and 2 threads (whether the machine gave
+the process two cores: the 2-thread figures mean nothing where it did not); then the
+cold compile of the closure kernels (a fresh cache directory) and a warm start (cache
+hit), each a whole process.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from gcasing.engine import compiled  # noqa: E402
-from gcasing.engine.closure import closure_inputs  # noqa: E402
+from gcasing.engine.closure import closure_inputs, code_closure, solve_part  # noqa: E402
+from gcasing.engine.scan import BatchEvaluator  # noqa: E402
 from gcasing.engine.tree_plan import coded_closure  # noqa: E402
 from gcasing.io.poses import grid_from_ranges  # noqa: E402
 from gcasing.kinematics.assembly import Kinematics  # noqa: E402
@@ -94,6 +98,23 @@ def _numpy(kin: Kinematics, batch: BatchKinematics, pose: Any, start: Any) -> in
     leg_pivots(kin.robot, closed)
     pose_twists(closed, closed[:, :3])
     return int(np.count_nonzero(ok))
+
+
+def _slab(rounds: int) -> tuple[float, float]:
+    """µs a pose of the 3-UPU chunk's slab, numpy's closure then the compiled one."""
+    os.environ["GCASING_ENGINE"] = "compiled"
+    evaluator = BatchEvaluator(load(str(ROOT / "robots/3-upu.yaml")))
+    coded = code_closure(evaluator)
+    assert coded is not None
+    pose, start = _chunk(evaluator.kinematics, GRIDS["robots/3-upu.yaml"])
+    task = {"x": pose[:, 0], "y": pose[:, 1], "z": pose[:, 2]}
+    compiled.set_threads(1)
+    evaluator._solve_part(start[:2], pose[:2], {k: v[:2] for k, v in task.items()})
+    times: list[list[float]] = [[], []]
+    for _ in range(rounds):
+        times[0].append(_timed(lambda: evaluator._solve_part(start, pose, task)))
+        times[1].append(_timed(lambda: solve_part(evaluator, coded, start, pose, task, 1e-12)))
+    return 1e6 * min(times[0]) / len(pose), 1e6 * min(times[1]) / len(pose)
 
 
 def _control() -> tuple[float, float]:
@@ -171,6 +192,11 @@ def main() -> None:
             f"{path:28} {len(pose):6d} {us['numpy']:8.2f} {us['1']:9.2f} {us['2']:9.2f}"
             f" {us['mode']:13.2f}"
         )
+    slab = _slab(args.rounds)
+    print(
+        f"3-UPU slab, closure + compiled verdict, 1 thread: numpy closure {slab[0]:.2f}, "
+        f"compiled closure {slab[1]:.2f} µs a pose"
+    )
     one, two = _control()
     print(f"control (parallel sines): 1 thread {one:.3f} s, 2 threads {two:.3f} s")
     with tempfile.TemporaryDirectory() as cache:
