@@ -108,7 +108,7 @@ def solve_part(
     p0: FloatArray,
     task: Columns,
     tight: float,
-) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_], Columns]:
+) -> tuple[FloatArray, FloatArray, npt.NDArray[Any], Columns]:
     """``BatchEvaluator._solve_part`` by the compiled closure and the compiled verdict:
     the configurations, poses and ``ok`` of poses ``p0`` (N, 6) with the task's
     coordinates set to ``task`` from starts ``q0`` (N, nq), and the verdict columns of

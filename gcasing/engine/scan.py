@@ -45,9 +45,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.engine.batch_verdict import (
-    numpy_verdicts,
-)
+from gcasing.engine.batch_verdict import numpy_verdicts
+from gcasing.engine.closure import code_closure, solve_part
 from gcasing.engine.coded import chosen_engine, code_plan, compiled_columns
 from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
 from gcasing.engine.plan import make_plan
@@ -58,9 +57,7 @@ from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
 from gcasing.kinematics.batch import PREDICTORS, BatchKinematics
 from gcasing.model.robot import Robot
-from gcasing.verdict.analysis import (
-    Analyzer,
-)
+from gcasing.verdict.analysis import Analyzer
 from gcasing.wrenches import DEFAULT_SINGULAR_TOL
 
 __all__ = ["BatchEvaluator", "ScanRow", "slab_depth"]
@@ -120,6 +117,7 @@ class BatchEvaluator:
         """The plan as the compiled verdict's tables, where it covers the plan and the
         compiled engine is asked for (``GCASING_ENGINE=compiled``); else ``None``, and the
         batch's verdicts are numpy's (:meth:`_verdicts`)."""
+        self.coded_closure = code_closure(self)  # the closure's, likewise (engine.closure)
         self.fallbacks = 0
 
     @property
@@ -519,6 +517,8 @@ class BatchEvaluator:
     def _solve_part(
         self, q0: FloatArray, p0: FloatArray, task: Columns
     ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
+        if self.coded is not None and self.coded_closure is not None:  # compiled closure
+            return solve_part(self, self.coded_closure, q0, p0, task, _TIGHT)
         solution = self.batch.solve(q0, p0, task, tol=1e-9)
         values: Columns = {}
         if np.any(solution.ok):
