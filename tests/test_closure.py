@@ -77,12 +77,16 @@ CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
         ["x=-0.35:0.35:9", "y=-0.35:0.35:9", "z=-0.35:0.35:9"],
         [[0, 0.31, 0], [0, 0.31 - 1e-10, 0], [0, 0.31 + 1e-10, 0], [0.1, 0, 0.31]],
     ),
+    # Solo-12 standing (legs on the platform, the body): feet beyond reach above z ≈ 0.33.
+    "robots/solo12-stance.yaml": (
+        ["x=-0.1:0.1:5", "z=0.1:0.4:13", "ry=-0.6:0.6:5", "rz=-0.3:0.3:3"],
+        [[0, 0, 0.6], [0, 0, np.nan]],
+    ),
 }
 NOT_CLOSED = {
     "robots/3-prs.yaml": "pose coordinates the task leaves free (x, y, rz)",
     "robots/verne.yaml": "pose coordinates the task leaves free (rx, ry, rz)",
     "robots/mcgill-smg.yaml": "leg leg1: closed form smg_leg not compiled",
-    "robots/solo12-stance.yaml": "leg FL: closed form rrr_to_point not compiled",
     "tests/data/cassie-ankle.yaml": "a leg without a closed form (the numeric closure)",
 }
 

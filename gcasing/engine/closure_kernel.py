@@ -96,7 +96,7 @@ def pose_closure(
                 + platform[i, 2] * rotation0[c, 2]
             )
     reached = place_legs(
-        pose, relative, reference, start, legs, parameters, columns, weights, every,
+        pose, platform, relative, reference, start, legs, parameters, columns, weights, every,
         work, raw, real, q, solutions, solutions_ok,
     )  # fmt: skip
     placements(q, joints, geometry, local, world)

@@ -10,7 +10,10 @@ A pattern is a kind of leg, never a robot:
 - :data:`RODS`: ``P`` then one ``SS`` rod a branch (Delta-linear): the slider's two roots
   under the first rod, each rod's first sphere by the minimal rotation;
 - :data:`PARALLELOGRAM`: ``P R Pa R`` (Orthoglide): four solutions, ``2 g + r`` for the
-  sign ``g`` of the two-axis subproblem and the slider's root ``r``.
+  sign ``g`` of the two-axis subproblem and the slider's root ``r``;
+- :data:`RRR`: ``R R R`` to a sphere, the first two axes meeting (Solo-12's legs, on the
+  base or the platform): four solutions, ``2 g + r`` for the hip's subproblem-2 sign and
+  the knee's subproblem-3 root.
 
 Each leg's row of ``legs`` (L, 10) int: its pattern, its number of solutions K, of raw
 values W a solution, of configuration columns C, its first column in ``columns``, its
@@ -34,7 +37,7 @@ from gcasing._arrays import FloatArray
 IntArray = npt.NDArray[np.int64]
 Vector = tuple[float, float, float]
 
-UP, RODS, PARALLELOGRAM = 0, 1, 2  # patterns
+UP, RODS, PARALLELOGRAM, RRR = 0, 1, 2, 3  # patterns
 ROOT_TOL = 1e-12  # gcasing.kinematics.legs_base._ROOT_TOL
 
 # Columns of a leg's row of ``legs``.
@@ -54,6 +57,12 @@ ROD_U, ROD_FIRST, ROD_POINT, ROD_FAR, ROD_REFERENCE, ROD_LENGTH, ROD_SIZE = 0, 3
 # unit vector normal to the last R axis (``legs_base._rotation_angle_about``).
 PA_U, PA_W, PA_V, PA_LINK, PA_LAST, PA_PIVOT, PA_CENTRE = 0, 3, 6, 9, 12, 15, 18
 PA_LENGTH, PA_NORMAL, PA_SIZE = 21, 22, 25
+# Of a RRR leg: the three axes, the hip (where the first two meet), a point of the knee
+# axis, the foot at the reference (in the chain's frame), the attachment, then subproblem
+# 3's constants: the reference angle from the foot to the hip about the knee, the two
+# arms' lengths normal to the knee axis, and the knee axis' component of foot − hip.
+RRR_A1, RRR_A2, RRR_A3, RRR_HIP, RRR_KNEE, RRR_FOOT, RRR_ATTACHMENT = 0, 3, 6, 9, 12, 15, 18
+RRR_THETA0, RRR_NU, RRR_NV, RRR_ALONG, RRR_SIZE = 21, 22, 23, 24, 25
 
 
 def vec(f: FloatArray, at: int) -> Vector:
@@ -277,14 +286,63 @@ def parallelogram_leg(
             real[k] = 1.0 if ok and ok_s else 0.0
 
 
+def rrr_leg(
+    f: FloatArray, at: int, on_platform: bool, relative: FloatArray, reference: FloatArray,
+    pose: FloatArray, platform: FloatArray, only: int, work: FloatArray, raw: FloatArray,
+    real: FloatArray,
+) -> None:  # fmt: skip
+    """A ``R R R`` leg's four solutions (``legs_spatial._rrr_to_point``): the knee by
+    subproblem 3 (the foot at the target's distance from the hip: θ0 ± acos((|u'|² +
+    |v'|² − δ'²) / (2 |u'| |v'|)), ``legs_base._subproblem3``), then the hip's two angles
+    by subproblem 2 from the turned foot to the target, both relative to the hip. The
+    target: the attachment in the platform frame, ``R(pose)ᵀ (x − p)``, for a leg on the
+    platform (``platform`` (3, 4) its placement), else the foot carried by the platform.
+    ``raw`` (4, 3): θ1, θ2, knee; solution ``2 g + r``."""
+    hip, knee_point, foot = vec(f, at + RRR_HIP), vec(f, at + RRR_KNEE), vec(f, at + RRR_FOOT)
+    if on_platform:
+        x = minus3(vec(f, at + RRR_ATTACHMENT), (pose[0], pose[1], pose[2]))
+        target = (
+            platform[0, 0] * x[0] + platform[1, 0] * x[1] + platform[2, 0] * x[2],
+            platform[0, 1] * x[0] + platform[1, 1] * x[1] + platform[2, 1] * x[2],
+            platform[0, 2] * x[0] + platform[1, 2] * x[1] + platform[2, 2] * x[2],
+        )
+    else:
+        target = platform_point(relative, reference, pose, foot)
+    d = minus3(target, hip)
+    reach = math.sqrt(dot3(d, d))
+    nu, nv, along = f[at + RRR_NU], f[at + RRR_NV], f[at + RRR_ALONG]
+    cosine = (nu**2 + nv**2 - (reach**2 - along**2)) / (2 * nu * nv)
+    ok_knee = abs(cosine) <= 1.0 + ROOT_TOL
+    spread = math.acos(min(max(cosine, -1.0), 1.0))
+    a1, a2, a3 = vec(f, at + RRR_A1), vec(f, at + RRR_A2), vec(f, at + RRR_A3)
+    for r in range(2):
+        if only >= 0 and r != only % 2:
+            continue
+        knee = f[at + RRR_THETA0] + spread if r == 0 else f[at + RRR_THETA0] - spread
+        rotation_about_into(a3, knee, work[0])
+        arm = turn3(work[0], minus3(foot, knee_point))
+        turned = minus3(
+            (knee_point[0] + arm[0], knee_point[1] + arm[1], knee_point[2] + arm[2]), hip
+        )
+        for g in range(2):
+            k = 2 * g + r
+            if only >= 0 and k != only:
+                continue
+            t1, t2, ok = subproblem2(a1, a2, turned, d, 1.0 - 2.0 * g)
+            raw[k, 0], raw[k, 1], raw[k, 2] = t1, t2, knee
+            real[k] = 1.0 if ok and ok_knee else 0.0
+
+
 def place_legs(
-    pose: FloatArray, relative: FloatArray, reference: FloatArray, start: FloatArray,
+    pose: FloatArray, platform: FloatArray, relative: FloatArray, reference: FloatArray,
+    start: FloatArray,
     legs: IntArray, parameters: FloatArray, columns: IntArray, column_weights: FloatArray,
     every: bool, work: FloatArray, raw: FloatArray, real: FloatArray,
     q: FloatArray, solutions: FloatArray, solutions_ok: FloatArray,
 ) -> bool:  # fmt: skip
     """``start`` (nq,) with each leg placed in its working mode at the full platform pose
-    ``pose`` (6,) (``relative`` R(pose) R(reference)ᵀ), into ``q``; ``True`` where every
+    ``pose`` (6,) (``platform`` its placement (3, 4), ``relative`` R(pose) R(reference)ᵀ),
+    into ``q``; ``True`` where every
     leg reaches (:meth:`gcasing.kinematics.legs.ClosedForm.place`): a leg's angles are
     ``start``'s plus the difference wrapped to [-π, π) (``ClosedForm._nearest``), and a
     leg whose chosen solution is not real (or not finite) keeps ``start``'s values. Each
@@ -305,8 +363,14 @@ def place_legs(
         elif pattern == RODS:
             rods = legs[leg, L_FLAG]
             rods_leg(parameters, at, rods, relative, reference, pose, only, raw, real)
-        else:
+        elif pattern == PARALLELOGRAM:
             parallelogram_leg(parameters, at, relative, reference, pose, only, work, raw, real)
+        else:
+            on_platform = legs[leg, L_FLAG] == 1
+            rrr_leg(
+                parameters, at, on_platform, relative, reference, pose, platform, only,
+                work, raw, real,
+            )  # fmt: skip
         n_k, n_c, first = legs[leg, L_K], legs[leg, L_COLUMNS], legs[leg, L_COLUMN_AT]
         out, out_ok = legs[leg, L_SOLUTION_AT], legs[leg, L_OK_AT]
         for k in range(n_k):

@@ -25,8 +25,10 @@ from gcasing.kinematics.legs import ClosedForm
 from gcasing.kinematics.legs_base import (
     _GEOMETRY_TOL,
     _at_reference,
+    _axes_meet,
     _one_chain,
     _Platform,
+    _subproblem1,
 )
 from gcasing.kinematics.tree import PRISMATIC, Tree
 from gcasing.model.robot import POSE_COORDINATES, JointType, Leg, Robot, rotation_from_pose
@@ -39,6 +41,7 @@ PATTERNS = {
     legs_spatial._up_leg: lk.UP,
     legs_spatial._slider_rods: lk.RODS,
     legs_spatial._slider_parallelogram: lk.PARALLELOGRAM,
+    legs_spatial._rrr_to_point: lk.RRR,
 }
 """The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
 
@@ -156,6 +159,8 @@ def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], 
                 float(np.linalg.norm(far - rod.point)),
             ]
         return values, len(leg.branches)
+    if pattern == lk.RRR:
+        return _rrr_parameters(leg, robot)
     found = _one_chain(leg, [JointType.P, JointType.R, JointType.PA, JointType.R], False)
     assert found is not None  # recognised
     _, (slider, first, pa, last) = found
@@ -166,6 +171,30 @@ def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], 
     values = [*slider.axes[0], *first.axes[0], *pa.axes[0], *link, *w_last, *pa.point]
     values += [*last.point, float(np.linalg.norm(link)), *(x / np.linalg.norm(x))]
     return values, 0
+
+
+def _rrr_parameters(leg: Leg, robot: Robot) -> tuple[list[float], int]:
+    """An ``R R R`` leg's parameters (``leg_kernels.RRR_*``), as
+    ``legs_spatial._rrr_to_point`` and ``legs_base._subproblem3`` read them."""
+    found = _one_chain(leg, [JointType.R] * 3, True, base_only=False)
+    assert found is not None  # recognised
+    branch, (first, second, third) = found
+    a1, a2, a3 = first.axes[0], second.axes[0], third.axes[0]
+    hip = _axes_meet(first.point, a1, second.point, a2, _GEOMETRY_TOL * robot.length_scale)
+    assert hip is not None  # recognised
+    on_platform = leg.mount == "platform"
+    R_ref, p_ref = rotation_from_pose(robot.reference), robot.reference[:3]
+    foot = (
+        R_ref.T @ (branch.attachment - p_ref)
+        if on_platform
+        else _at_reference(robot, branch.attachment)
+    )
+    u, v = foot - third.point, hip - third.point
+    u_p, v_p = u - (u @ a3) * a3, v - (v @ a3) * a3
+    theta0 = float(_subproblem1(a3, u, v))
+    values = [*a1, *a2, *a3, *hip, *third.point, *foot, *branch.attachment, theta0]
+    values += [float(np.linalg.norm(u_p)), float(np.linalg.norm(v_p)), float(a3 @ (foot - hip))]
+    return values, int(on_platform)
 
 
 def _leg_tables(closed: ClosedForm, robot: Robot) -> tuple[list[Any], list[Any], list[Any]]:
