@@ -82,6 +82,15 @@ CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
         ["x=-0.1:0.1:5", "z=0.1:0.4:13", "ry=-0.6:0.6:5", "rz=-0.3:0.3:3"],
         [[0, 0, 0.6], [0, 0, np.nan]],
     ),
+    # The planar 3-RPR reaches every pose of its plane (its sliders through their pivots).
+    "tests/data/legs_planar/3-rpr.yaml": (
+        ["x=-1:1.5:9", "y=-1:1.4:9", "rz=-1.4:1.8:9"],
+        [[np.nan, 0.22]],
+    ),
+    "tests/data/legs_planar/spherical-3rrr.yaml": (
+        ["rx=-1.5:1.5:9", "ry=-1.5:1.5:9", "rz=-1.2:1.8:9"],
+        [[0.05, -0.02, 0.3, np.nan]],
+    ),
 }
 NOT_CLOSED = {
     "robots/3-prs.yaml": "pose coordinates the task leaves free (x, y, rz)",

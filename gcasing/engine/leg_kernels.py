@@ -13,7 +13,10 @@ A pattern is a kind of leg, never a robot:
   sign ``g`` of the two-axis subproblem and the slider's root ``r``;
 - :data:`RRR`: ``R R R`` to a sphere, the first two axes meeting (Solo-12's legs, on the
   base or the platform): four solutions, ``2 g + r`` for the hip's subproblem-2 sign and
-  the knee's subproblem-3 root.
+  the knee's subproblem-3 root;
+- :data:`RPR`: planar ``R P R`` (3-RPR): the slider's two roots (``length±``);
+- :data:`SPHERICAL`: ``R R R``, the axes through one point (spherical 3-RRR): two
+  solutions, subproblem 2's signs (``elbow±``).
 
 Each leg's row of ``legs`` (L, 10) int: its pattern, its number of solutions K, of raw
 values W a solution, of configuration columns C, its first column in ``columns``, its
@@ -37,7 +40,7 @@ from gcasing._arrays import FloatArray
 IntArray = npt.NDArray[np.int64]
 Vector = tuple[float, float, float]
 
-UP, RODS, PARALLELOGRAM, RRR = 0, 1, 2, 3  # patterns
+UP, RODS, PARALLELOGRAM, RRR, RPR, SPHERICAL = 0, 1, 2, 3, 4, 5  # patterns
 ROOT_TOL = 1e-12  # gcasing.kinematics.legs_base._ROOT_TOL
 
 # Columns of a leg's row of ``legs``.
@@ -63,6 +66,13 @@ PA_LENGTH, PA_NORMAL, PA_SIZE = 21, 22, 25
 # arms' lengths normal to the knee axis, and the knee axis' component of foot − hip.
 RRR_A1, RRR_A2, RRR_A3, RRR_HIP, RRR_KNEE, RRR_FOOT, RRR_ATTACHMENT = 0, 3, 6, 9, 12, 15, 18
 RRR_THETA0, RRR_NU, RRR_NV, RRR_ALONG, RRR_SIZE = 21, 22, 23, 24, 25
+# Of a RPR leg: the R axis, the slider's, the base R's point, the top R's point at the
+# reference, its arm normal to the R axis, the top R's axis and a unit normal to it.
+RPR_W, RPR_U, RPR_BASE, RPR_TOP, RPR_ARM, RPR_LAST, RPR_NORMAL, RPR_SIZE = (
+    0, 3, 6, 9, 12, 15, 18, 21
+)  # fmt: skip
+# Of a SPHERICAL leg: its three axes and a unit normal to the last.
+SP_A1, SP_A2, SP_A3, SP_NORMAL, SP_SIZE = 0, 3, 6, 9, 12
 
 
 def vec(f: FloatArray, at: int) -> Vector:
@@ -333,6 +343,60 @@ def rrr_leg(
             real[k] = 1.0 if ok and ok_knee else 0.0
 
 
+def angle_about(axis: Vector, normal: Vector, rest: FloatArray) -> float:
+    """The angle θ of a rotation ``rest`` (3, 3) taken as ``Rot(axis, θ)``: subproblem 1 on
+    ``normal`` (a unit vector normal to the axis; ``legs_base._rotation_angle_about``)."""
+    return subproblem1(axis, normal, turn3(rest, normal))
+
+
+def rpr_leg(
+    f: FloatArray, at: int, relative: FloatArray, reference: FloatArray, pose: FloatArray,
+    only: int, work: FloatArray, raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """A planar ``R P R`` leg's two solutions (``legs_planar._rpr_leg``): in the plane
+    normal to ω, the slider's line meets the circle of the top pivot's distance about the
+    R axis (``legs_base._turned_slider``), θ by subproblem 1, the top R's angle from
+    ``Rot(ω, θ)ᵀ R_rel``. ``raw`` (2, 3): θ, s, θ_top."""
+    w, u, arm = vec(f, at + RPR_W), vec(f, at + RPR_U), vec(f, at + RPR_ARM)
+    now = minus3(
+        platform_point(relative, reference, pose, vec(f, at + RPR_TOP)), vec(f, at + RPR_BASE)
+    )
+    now_p = along3(now, -dot3(now, w), w)
+    reach = math.sqrt(dot3(now_p, now_p))
+    for k in range(2):
+        if only >= 0 and k != only:
+            continue
+        s, ok = slider_under_sphere(u, (-arm[0], -arm[1], -arm[2]), reach, 1.0 - 2.0 * k)
+        theta = subproblem1(w, along3(arm, s, u), now_p)
+        rotation_about_into(w, theta, work[0])
+        product_into(work[0], relative, work[1], True)  # Rot(ω, θ)ᵀ R_rel
+        raw[k, 0], raw[k, 1] = theta, s
+        raw[k, 2] = angle_about(vec(f, at + RPR_LAST), vec(f, at + RPR_NORMAL), work[1])
+        real[k] = 1.0 if ok else 0.0
+
+
+def spherical_leg(
+    f: FloatArray, at: int, relative: FloatArray, only: int, work: FloatArray,
+    raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """A spherical ``R R R`` leg's two solutions (``legs_planar._spherical_rrr_leg``): the
+    first two angles carry the last axis to ``R_rel a3`` (subproblem 2), the last from
+    ``(Rot(a1, θ1) Rot(a2, θ2))ᵀ R_rel``. ``raw`` (2, 3): θ1, θ2, θ3."""
+    a1, a2, a3 = vec(f, at + SP_A1), vec(f, at + SP_A2), vec(f, at + SP_A3)
+    w = turn3(relative, a3)
+    for k in range(2):
+        if only >= 0 and k != only:
+            continue
+        t1, t2, ok = subproblem2(a1, a2, a3, w, 1.0 - 2.0 * k)
+        rotation_about_into(a1, t1, work[0])
+        rotation_about_into(a2, t2, work[1])
+        product_into(work[0], work[1], work[2], False)
+        product_into(work[2], relative, work[0], True)
+        raw[k, 0], raw[k, 1] = t1, t2
+        raw[k, 2] = angle_about(a3, vec(f, at + SP_NORMAL), work[0])
+        real[k] = 1.0 if ok else 0.0
+
+
 def place_legs(
     pose: FloatArray, platform: FloatArray, relative: FloatArray, reference: FloatArray,
     start: FloatArray,
@@ -365,6 +429,10 @@ def place_legs(
             rods_leg(parameters, at, rods, relative, reference, pose, only, raw, real)
         elif pattern == PARALLELOGRAM:
             parallelogram_leg(parameters, at, relative, reference, pose, only, work, raw, real)
+        elif pattern == RPR:
+            rpr_leg(parameters, at, relative, reference, pose, only, work, raw, real)
+        elif pattern == SPHERICAL:
+            spherical_leg(parameters, at, relative, only, work, raw, real)
         else:
             on_platform = legs[leg, L_FLAG] == 1
             rrr_leg(

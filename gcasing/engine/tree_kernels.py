@@ -51,7 +51,13 @@ T_OFFSET, T_TARGET, T_ROTATION = 0, 3, 6
 
 def pose_rotation(pose: FloatArray, out: FloatArray) -> None:
     """``Rz(rz) Ry(ry) Rx(rx)`` (3, 3) of a pose (6,) into ``out``
-    (:func:`gcasing.model.robot.rotations_from_poses`, multiplied out)."""
+    (:func:`gcasing.model.robot.rotations_from_poses`, multiplied out); all NaN where an
+    angle is not finite (as there: a NaN factor spreads through the products)."""
+    if not math.isfinite(pose[3] + pose[4] + pose[5]):
+        for i in range(3):
+            for k in range(3):
+                out[i, k] = math.nan
+        return
     cx, sx = math.cos(pose[3]), math.sin(pose[3])
     cy, sy = math.cos(pose[4]), math.sin(pose[4])
     cz, sz = math.cos(pose[5]), math.sin(pose[5])

@@ -42,6 +42,8 @@ PATTERNS = {
     legs_spatial._slider_rods: lk.RODS,
     legs_spatial._slider_parallelogram: lk.PARALLELOGRAM,
     legs_spatial._rrr_to_point: lk.RRR,
+    legs_planar._rpr_leg: lk.RPR,
+    legs_planar._spherical_rrr_leg: lk.SPHERICAL,
 }
 """The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
 
@@ -161,16 +163,38 @@ def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], 
         return values, len(leg.branches)
     if pattern == lk.RRR:
         return _rrr_parameters(leg, robot)
+    if pattern in (lk.RPR, lk.SPHERICAL):
+        return _planar_parameters(pattern, leg), 0
     found = _one_chain(leg, [JointType.P, JointType.R, JointType.PA, JointType.R], False)
     assert found is not None  # recognised
     _, (slider, first, pa, last) = found
     link = pa.link
     assert link is not None
     w_last = last.axes[0]
-    x = np.cross(w_last, np.eye(3)[int(np.argmin(np.abs(w_last)))])  # as _rotation_angle_about
     values = [*slider.axes[0], *first.axes[0], *pa.axes[0], *link, *w_last, *pa.point]
-    values += [*last.point, float(np.linalg.norm(link)), *(x / np.linalg.norm(x))]
+    values += [*last.point, float(np.linalg.norm(link)), *_normal_to(w_last)]
     return values, 0
+
+
+def _normal_to(axis: FloatArray) -> FloatArray:
+    """The unit vector ``legs_base._rotation_angle_about`` turns about ``axis``."""
+    x = np.cross(axis, np.eye(3)[int(np.argmin(np.abs(axis)))])
+    return np.asarray(x / np.linalg.norm(x), dtype=float)
+
+
+def _planar_parameters(pattern: int, leg: Leg) -> list[float]:
+    """A ``R P R`` or spherical ``R R R`` leg's parameters (``leg_kernels.RPR_*``,
+    ``SP_*``), as ``legs_planar``'s recognisers read them."""
+    ((_, chain),) = leg.chains()
+    if pattern == lk.RPR:
+        base, slider, top = chain
+        w = base.axes[0]
+        arm = top.point - base.point
+        arm_p = arm - (arm @ w) * w  # legs_planar._normal
+        values = [*w, *slider.axes[0], *base.point, *top.point, *arm_p, *top.axes[0]]
+        return [*values, *_normal_to(top.axes[0])]
+    first, second, third = chain
+    return [*first.axes[0], *second.axes[0], *third.axes[0], *_normal_to(third.axes[0])]
 
 
 def _rrr_parameters(leg: Leg, robot: Robot) -> tuple[list[float], int]:
