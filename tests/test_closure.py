@@ -91,12 +91,17 @@ CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
         ["rx=-1.5:1.5:9", "ry=-1.5:1.5:9", "rz=-1.2:1.8:9"],
         [[0.05, -0.02, 0.3, np.nan]],
     ),
+    "tests/data/legs_planar/3-rrr.yaml": (
+        ["x=-0.3:0.9:9", "y=-0.4:0.8:9", "rz=-1.2:1.0:9"],
+        [[np.nan, 0.2]],
+    ),
 }
 NOT_CLOSED = {
     "robots/3-prs.yaml": "pose coordinates the task leaves free (x, y, rz)",
     "robots/verne.yaml": "pose coordinates the task leaves free (rx, ry, rz)",
     "robots/mcgill-smg.yaml": "leg leg1: closed form smg_leg not compiled",
     "tests/data/cassie-ankle.yaml": "a leg without a closed form (the numeric closure)",
+    "tests/data/legs_planar/five-bar.yaml": "pose coordinates the task leaves free (rz)",
 }
 
 

@@ -16,7 +16,9 @@ A pattern is a kind of leg, never a robot:
   the knee's subproblem-3 root;
 - :data:`RPR`: planar ``R P R`` (3-RPR): the slider's two roots (``length±``);
 - :data:`SPHERICAL`: ``R R R``, the axes through one point (spherical 3-RRR): two
-  solutions, subproblem 2's signs (``elbow±``).
+  solutions, subproblem 2's signs (``elbow±``);
+- :data:`PLANAR`: ``R R R``, the axes parallel (planar 3-RRR): two solutions ordered by
+  the elbow's sign (``elbow±``).
 
 Each leg's row of ``legs`` (L, 10) int: its pattern, its number of solutions K, of raw
 values W a solution, of configuration columns C, its first column in ``columns``, its
@@ -40,7 +42,7 @@ from gcasing._arrays import FloatArray
 IntArray = npt.NDArray[np.int64]
 Vector = tuple[float, float, float]
 
-UP, RODS, PARALLELOGRAM, RRR, RPR, SPHERICAL = 0, 1, 2, 3, 4, 5  # patterns
+UP, RODS, PARALLELOGRAM, RRR, RPR, SPHERICAL, PLANAR = 0, 1, 2, 3, 4, 5, 6  # patterns
 ROOT_TOL = 1e-12  # gcasing.kinematics.legs_base._ROOT_TOL
 
 # Columns of a leg's row of ``legs``.
@@ -73,6 +75,11 @@ RPR_W, RPR_U, RPR_BASE, RPR_TOP, RPR_ARM, RPR_LAST, RPR_NORMAL, RPR_SIZE = (
 )  # fmt: skip
 # Of a SPHERICAL leg: its three axes and a unit normal to the last.
 SP_A1, SP_A2, SP_A3, SP_NORMAL, SP_SIZE = 0, 3, 6, 9, 12
+# Of a PLANAR leg: the first axis, the second's, the three axis points at the reference
+# (base, elbow, tip), the last axis and a unit normal to it, then subproblem 3's
+# constants about the second axis (as RRR_THETA0 ...: from the tip to the base).
+PL_W, PL_A2, PL_BASE, PL_ELBOW, PL_TIP, PL_LAST, PL_NORMAL = 0, 3, 6, 9, 12, 15, 18
+PL_THETA0, PL_NU, PL_NV, PL_ALONG, PL_SIZE = 21, 22, 23, 24, 25
 
 
 def vec(f: FloatArray, at: int) -> Vector:
@@ -186,6 +193,14 @@ def slider_under_sphere(
     along = dot3(offset, axis)
     disc = along**2 - dot3(offset, offset) + length**2
     return along + sign * math.sqrt(max(disc, 0.0)), disc >= -ROOT_TOL * length**2
+
+
+def subproblem3_spread(nu: float, nv: float, along: float, distance: float) -> tuple[float, bool]:
+    """Paden–Kahan subproblem 3's spread ``acos((|u'|² + |v'|² − δ'²) / (2 |u'| |v'|))``,
+    δ'² = δ² − along², and whether it is real (``legs_base._subproblem3``; the solutions
+    are θ0 ± the spread)."""
+    cosine = (nu**2 + nv**2 - (distance**2 - along**2)) / (2 * nu * nv)
+    return math.acos(min(max(cosine, -1.0), 1.0)), abs(cosine) <= 1.0 + ROOT_TOL
 
 
 def up_leg(
@@ -320,10 +335,7 @@ def rrr_leg(
         target = platform_point(relative, reference, pose, foot)
     d = minus3(target, hip)
     reach = math.sqrt(dot3(d, d))
-    nu, nv, along = f[at + RRR_NU], f[at + RRR_NV], f[at + RRR_ALONG]
-    cosine = (nu**2 + nv**2 - (reach**2 - along**2)) / (2 * nu * nv)
-    ok_knee = abs(cosine) <= 1.0 + ROOT_TOL
-    spread = math.acos(min(max(cosine, -1.0), 1.0))
+    spread, ok_knee = subproblem3_spread(f[at + RRR_NU], f[at + RRR_NV], f[at + RRR_ALONG], reach)
     a1, a2, a3 = vec(f, at + RRR_A1), vec(f, at + RRR_A2), vec(f, at + RRR_A3)
     for r in range(2):
         if only >= 0 and r != only % 2:
@@ -397,6 +409,48 @@ def spherical_leg(
         real[k] = 1.0 if ok else 0.0
 
 
+def planar_leg(
+    f: FloatArray, at: int, relative: FloatArray, reference: FloatArray, pose: FloatArray,
+    work: FloatArray, raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """A planar ``R R R`` leg's two solutions (``legs_planar._rrr_planar_leg``, its 2R arm
+    ``legs_planar._Arm.solve``): the tip's target in its plane, the elbow angle by
+    subproblem 3 (the distance from the base), θ1 by subproblem 1, the two ordered by
+    the elbow's sign ω · ((B − A) × (C − B)) (the first root's: positive first), the last
+    angle from ``(Rot(ω, θ1) Rot(ω2, θ2))ᵀ R_rel``. ``raw`` (2, 3): θ1, θ2, θ3."""
+    w, a2 = vec(f, at + PL_W), vec(f, at + PL_A2)
+    base, elbow, tip = vec(f, at + PL_BASE), vec(f, at + PL_ELBOW), vec(f, at + PL_TIP)
+    target = platform_point(relative, reference, pose, tip)
+    target = along3(target, -dot3(minus3(target, tip), w), w)
+    to_target = minus3(target, base)
+    spread, ok = subproblem3_spread(
+        f[at + PL_NU], f[at + PL_NV], f[at + PL_ALONG], math.sqrt(dot3(to_target, to_target))
+    )
+    swap = False
+    for r in range(2):
+        t2 = f[at + PL_THETA0] + spread if r == 0 else f[at + PL_THETA0] - spread
+        rotation_about_into(a2, t2, work[0])
+        arm = turn3(work[0], minus3(tip, elbow))
+        turned = (
+            elbow[0] + arm[0] - base[0],
+            elbow[1] + arm[1] - base[1],
+            elbow[2] + arm[2] - base[2],
+        )
+        t1 = subproblem1(w, turned, to_target)
+        if r == 0:
+            rotation_about_into(w, t1, work[1])
+            link = turn3(work[1], minus3(elbow, base))  # B − A
+            point = (base[0] + link[0], base[1] + link[1], base[2] + link[2])
+            swap = dot3(w, cross3(minus3(point, base), minus3(target, point))) < 0
+        k = 1 - r if swap else r
+        rotation_about_into(w, t1, work[1])
+        product_into(work[1], work[0], work[2], False)
+        product_into(work[2], relative, work[1], True)
+        raw[k, 0], raw[k, 1] = t1, t2
+        raw[k, 2] = angle_about(vec(f, at + PL_LAST), vec(f, at + PL_NORMAL), work[1])
+        real[k] = 1.0 if ok else 0.0
+
+
 def place_legs(
     pose: FloatArray, platform: FloatArray, relative: FloatArray, reference: FloatArray,
     start: FloatArray,
@@ -433,6 +487,8 @@ def place_legs(
             rpr_leg(parameters, at, relative, reference, pose, only, work, raw, real)
         elif pattern == SPHERICAL:
             spherical_leg(parameters, at, relative, only, work, raw, real)
+        elif pattern == PLANAR:
+            planar_leg(parameters, at, relative, reference, pose, work, raw, real)
         else:
             on_platform = legs[leg, L_FLAG] == 1
             rrr_leg(

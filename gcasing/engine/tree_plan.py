@@ -31,7 +31,14 @@ from gcasing.kinematics.legs_base import (
     _subproblem1,
 )
 from gcasing.kinematics.tree import PRISMATIC, Tree
-from gcasing.model.robot import POSE_COORDINATES, JointType, Leg, Robot, rotation_from_pose
+from gcasing.model.robot import (
+    POSE_COORDINATES,
+    Joint,
+    JointType,
+    Leg,
+    Robot,
+    rotation_from_pose,
+)
 from gcasing.text import shown
 from gcasing.verdict.leg_systems import leg_pivots
 
@@ -44,6 +51,7 @@ PATTERNS = {
     legs_spatial._rrr_to_point: lk.RRR,
     legs_planar._rpr_leg: lk.RPR,
     legs_planar._spherical_rrr_leg: lk.SPHERICAL,
+    legs_planar._rrr_planar_leg: lk.PLANAR,
 }
 """The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
 
@@ -163,7 +171,7 @@ def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], 
         return values, len(leg.branches)
     if pattern == lk.RRR:
         return _rrr_parameters(leg, robot)
-    if pattern in (lk.RPR, lk.SPHERICAL):
+    if pattern in (lk.RPR, lk.SPHERICAL, lk.PLANAR):
         return _planar_parameters(pattern, leg), 0
     found = _one_chain(leg, [JointType.P, JointType.R, JointType.PA, JointType.R], False)
     assert found is not None  # recognised
@@ -194,7 +202,22 @@ def _planar_parameters(pattern: int, leg: Leg) -> list[float]:
         values = [*w, *slider.axes[0], *base.point, *top.point, *arm_p, *top.axes[0]]
         return [*values, *_normal_to(top.axes[0])]
     first, second, third = chain
+    if pattern == lk.PLANAR:
+        values = [*first.axes[0], *second.axes[0], *first.point, *second.point, *third.point]
+        values += [*third.axes[0], *_normal_to(third.axes[0])]
+        return values + _subproblem3_constants(second, third.point, first.point)
     return [*first.axes[0], *second.axes[0], *third.axes[0], *_normal_to(third.axes[0])]
+
+
+def _subproblem3_constants(joint: Joint, p: FloatArray, q: FloatArray) -> list[float]:
+    """``legs_base._subproblem3``'s constants for the point ``p`` turned about ``joint``'s
+    axis to a distance from ``q``: θ0, |u'|, |v'|, ω · (p − q)
+    (``leg_kernels.subproblem3_spread``)."""
+    axis = joint.axes[0]
+    u, v = p - joint.point, q - joint.point
+    u_p, v_p = u - (u @ axis) * axis, v - (v @ axis) * axis
+    theta0 = float(_subproblem1(axis, u, v))
+    return [theta0, float(np.linalg.norm(u_p)), float(np.linalg.norm(v_p)), float(axis @ (p - q))]
 
 
 def _rrr_parameters(leg: Leg, robot: Robot) -> tuple[list[float], int]:
@@ -213,12 +236,8 @@ def _rrr_parameters(leg: Leg, robot: Robot) -> tuple[list[float], int]:
         if on_platform
         else _at_reference(robot, branch.attachment)
     )
-    u, v = foot - third.point, hip - third.point
-    u_p, v_p = u - (u @ a3) * a3, v - (v @ a3) * a3
-    theta0 = float(_subproblem1(a3, u, v))
-    values = [*a1, *a2, *a3, *hip, *third.point, *foot, *branch.attachment, theta0]
-    values += [float(np.linalg.norm(u_p)), float(np.linalg.norm(v_p)), float(a3 @ (foot - hip))]
-    return values, int(on_platform)
+    values = [*a1, *a2, *a3, *hip, *third.point, *foot, *branch.attachment]
+    return values + _subproblem3_constants(third, foot, hip), int(on_platform)
 
 
 def _leg_tables(closed: ClosedForm, robot: Robot) -> tuple[list[Any], list[Any], list[Any]]:
