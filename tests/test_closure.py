@@ -95,11 +95,15 @@ CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
         ["x=-0.3:0.9:9", "y=-0.4:0.8:9", "rz=-1.2:1.0:9"],
         [[np.nan, 0.2]],
     ),
+    # The McGill SMG (Schönflies motion), through poses beyond reach.
+    "robots/mcgill-smg.yaml": (
+        ["x=-0.5:0.5:7", "y=-0.3:0.9:7", "z=-0.4:0.5:7", "rz=-0.8:0.8:5"],
+        [[np.nan, 0.3, 0.1]],
+    ),
 }
 NOT_CLOSED = {
     "robots/3-prs.yaml": "pose coordinates the task leaves free (x, y, rz)",
     "robots/verne.yaml": "pose coordinates the task leaves free (rx, ry, rz)",
-    "robots/mcgill-smg.yaml": "leg leg1: closed form smg_leg not compiled",
     "tests/data/cassie-ankle.yaml": "a leg without a closed form (the numeric closure)",
     "tests/data/legs_planar/five-bar.yaml": "pose coordinates the task leaves free (rz)",
 }

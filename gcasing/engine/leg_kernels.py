@@ -18,7 +18,9 @@ A pattern is a kind of leg, never a robot:
 - :data:`SPHERICAL`: ``R R R``, the axes through one point (spherical 3-RRR): two
   solutions, subproblem 2's signs (``elbow±``);
 - :data:`PLANAR`: ``R R R``, the axes parallel (planar 3-RRR): two solutions ordered by
-  the elbow's sign (``elbow±``).
+  the elbow's sign (``elbow±``);
+- :data:`SMG`: ``R Pa Pa R`` (McGill SMG): the column's turn facing the platform pivot,
+  then the two-link arm's two elbows (``elbow±``).
 
 Each leg's row of ``legs`` (L, 10) int: its pattern, its number of solutions K, of raw
 values W a solution, of configuration columns C, its first column in ``columns``, its
@@ -42,7 +44,7 @@ from gcasing._arrays import FloatArray
 IntArray = npt.NDArray[np.int64]
 Vector = tuple[float, float, float]
 
-UP, RODS, PARALLELOGRAM, RRR, RPR, SPHERICAL, PLANAR = 0, 1, 2, 3, 4, 5, 6  # patterns
+UP, RODS, PARALLELOGRAM, RRR, RPR, SPHERICAL, PLANAR, SMG = 0, 1, 2, 3, 4, 5, 6, 7  # patterns
 ROOT_TOL = 1e-12  # gcasing.kinematics.legs_base._ROOT_TOL
 
 # Columns of a leg's row of ``legs``.
@@ -80,6 +82,13 @@ SP_A1, SP_A2, SP_A3, SP_NORMAL, SP_SIZE = 0, 3, 6, 9, 12
 # constants about the second axis (as RRR_THETA0 ...: from the tip to the base).
 PL_W, PL_A2, PL_BASE, PL_ELBOW, PL_TIP, PL_LAST, PL_NORMAL = 0, 3, 6, 9, 12, 15, 18
 PL_THETA0, PL_NU, PL_NV, PL_ALONG, PL_SIZE = 21, 22, 23, 24, 25
+# Of a SMG leg: the column's axis, the parallelograms', their links, the top R's point
+# at the reference, the column's point, the fixed offset c, u normal to the column, the
+# leg plane's side, the top R's axis and a unit normal to it; then the geometry
+# tolerance, the links' lengths normal to u, u · c, u · ω and |u normal to ω|.
+SMG_W, SMG_U, SMG_T1, SMG_T2, SMG_TOP, SMG_COLUMN, SMG_OFFSET = 0, 3, 6, 9, 12, 15, 18
+SMG_UH, SMG_SIDE, SMG_LAST, SMG_NORMAL, SMG_TOL, SMG_L1, SMG_L2 = 21, 24, 27, 30, 33, 34, 35
+SMG_UO, SMG_UW, SMG_UHN, SMG_SIZE = 36, 37, 38, 39
 
 
 def vec(f: FloatArray, at: int) -> Vector:
@@ -451,6 +460,63 @@ def planar_leg(
         real[k] = 1.0 if ok else 0.0
 
 
+def smg_leg(
+    f: FloatArray, at: int, relative: FloatArray, reference: FloatArray, pose: FloatArray,
+    work: FloatArray, raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """A ``R Pa Pa R`` leg's two solutions (``legs_planar._smg_leg``): the column turns u
+    normal to ``Rot(ω, θ)ᵀ g − c`` (θ0 ± acos(k), the turn facing the platform pivot on
+    the reference's side; 0 with the pivot on the column's axis), then in the leg's
+    plane the elbow ``a D̂ ∓ h (u × D̂)`` of the two links, φ1, φ2 by subproblem 1, the
+    last R from ``Rot(ω, θ)ᵀ R_rel``. ``raw`` (2, 4): θ, φ1, φ2, θ_top."""
+    w, u, side = vec(f, at + SMG_W), vec(f, at + SMG_U), vec(f, at + SMG_SIDE)
+    g = minus3(
+        platform_point(relative, reference, pose, vec(f, at + SMG_TOP)), vec(f, at + SMG_COLUMN)
+    )
+    g_h = along3(g, -dot3(g, w), w)
+    norm_h = math.sqrt(dot3(g_h, g_h))
+    on_axis = norm_h <= f[at + SMG_TOL]
+    k = (f[at + SMG_UO] - f[at + SMG_UW] * dot3(g, w)) / (
+        f[at + SMG_UHN] * (1.0 if on_axis else norm_h)
+    )
+    ok_turn = abs(k) <= 1.0 or on_axis
+    spread = math.acos(min(max(k, -1.0), 1.0))
+    theta0 = subproblem1(w, vec(f, at + SMG_UH), g_h)
+    rotation_about_into(w, theta0 + spread, work[0])
+    rotation_about_into(w, theta0 - spread, work[1])
+    first, second = dot3(turn3(work[0], side), g_h), dot3(turn3(work[1], side), g_h)
+    theta = 0.0 if on_axis else (theta0 + spread if first >= second else theta0 - spread)
+    rotation_about_into(w, theta, work[0])
+    back_g = (
+        work[0, 0, 0] * g[0] + work[0, 1, 0] * g[1] + work[0, 2, 0] * g[2],
+        work[0, 0, 1] * g[0] + work[0, 1, 1] * g[1] + work[0, 2, 1] * g[2],
+        work[0, 0, 2] * g[0] + work[0, 1, 2] * g[1] + work[0, 2, 2] * g[2],
+    )  # Rot(ω, θ)ᵀ g
+    v = minus3(back_g, vec(f, at + SMG_OFFSET))
+    D = along3(v, -dot3(v, u), u)
+    d = math.sqrt(dot3(D, D))
+    safe = d if d > 0 else 1.0
+    l1, l2 = f[at + SMG_L1], f[at + SMG_L2]
+    along = (l1**2 - l2**2 + d**2) / (2 * safe)
+    h2 = l1**2 - along**2
+    ok = h2 >= -ROOT_TOL * l1**2 and d > 0 and ok_turn
+    unit = (D[0] / safe, D[1] / safe, D[2] / safe)
+    normal = cross3(u, unit)
+    product_into(work[0], relative, work[1], True)  # Rot(ω, θ)ᵀ R_rel
+    last = angle_about(vec(f, at + SMG_LAST), vec(f, at + SMG_NORMAL), work[1])
+    for m in range(2):
+        h = math.sqrt(max(h2, 0.0)) * (-1.0 if m == 0 else 1.0)
+        elbow = (
+            along * unit[0] + h * normal[0],
+            along * unit[1] + h * normal[1],
+            along * unit[2] + h * normal[2],
+        )
+        raw[m, 0], raw[m, 3] = theta, last
+        raw[m, 1] = subproblem1(u, vec(f, at + SMG_T1), elbow)
+        raw[m, 2] = subproblem1(u, vec(f, at + SMG_T2), minus3(D, elbow))
+        real[m] = 1.0 if ok else 0.0
+
+
 def place_legs(
     pose: FloatArray, platform: FloatArray, relative: FloatArray, reference: FloatArray,
     start: FloatArray,
@@ -489,6 +555,8 @@ def place_legs(
             spherical_leg(parameters, at, relative, only, work, raw, real)
         elif pattern == PLANAR:
             planar_leg(parameters, at, relative, reference, pose, work, raw, real)
+        elif pattern == SMG:
+            smg_leg(parameters, at, relative, reference, pose, work, raw, real)
         else:
             on_platform = legs[leg, L_FLAG] == 1
             rrr_leg(

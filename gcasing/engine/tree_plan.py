@@ -52,6 +52,7 @@ PATTERNS = {
     legs_planar._rpr_leg: lk.RPR,
     legs_planar._spherical_rrr_leg: lk.SPHERICAL,
     legs_planar._rrr_planar_leg: lk.PLANAR,
+    legs_planar._smg_leg: lk.SMG,
 }
 """The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
 
@@ -173,6 +174,8 @@ def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], 
         return _rrr_parameters(leg, robot)
     if pattern in (lk.RPR, lk.SPHERICAL, lk.PLANAR):
         return _planar_parameters(pattern, leg), 0
+    if pattern == lk.SMG:
+        return _smg_parameters(leg, robot), 0
     found = _one_chain(leg, [JointType.P, JointType.R, JointType.PA, JointType.R], False)
     assert found is not None  # recognised
     _, (slider, first, pa, last) = found
@@ -207,6 +210,26 @@ def _planar_parameters(pattern: int, leg: Leg) -> list[float]:
         values += [*third.axes[0], *_normal_to(third.axes[0])]
         return values + _subproblem3_constants(second, third.point, first.point)
     return [*first.axes[0], *second.axes[0], *third.axes[0], *_normal_to(third.axes[0])]
+
+
+def _smg_parameters(leg: Leg, robot: Robot) -> list[float]:
+    """A ``R Pa Pa R`` leg's parameters (``leg_kernels.SMG_*``), as
+    ``legs_planar._smg_leg`` reads them."""
+    found = legs_planar._smg_chain(leg, robot)
+    assert found is not None  # recognised
+    column, arm, forearm, top = found
+    assert arm.link is not None and forearm.link is not None  # guaranteed by the loader
+    w, u = column.axes[0], arm.axes[0]
+    t1, t2 = arm.link, forearm.link
+    offset = top.point - arm.link - forearm.link - column.point
+    offset = offset + float((t1 + t2) @ u) * u
+    u_h = u - (u @ w) * w
+    side = np.cross(w, u_h)
+    side = side if float(side @ (top.point - column.point)) > 0 else -side
+    lengths = [float(np.linalg.norm(t - (t @ u) * u)) for t in (t1, t2)]
+    values = [*w, *u, *t1, *t2, *top.point, *column.point, *offset, *u_h, *side, *top.axes[0]]
+    values += [*_normal_to(top.axes[0]), _GEOMETRY_TOL * robot.length_scale, *lengths]
+    return [*values, float(u @ offset), float(u @ w), float(np.linalg.norm(u_h))]
 
 
 def _subproblem3_constants(joint: Joint, p: FloatArray, q: FloatArray) -> list[float]:
