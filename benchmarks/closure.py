@@ -60,6 +60,22 @@ GRIDS = {
     ],
     "robots/delta-linear.yaml": ["x=-0.1:0.1:26", "y=-0.1:0.1:26", "z=-0.1:0.1:26"],
     "robots/orthoglide.yaml": ["x=-0.1:0.1:26", "y=-0.1:0.1:26", "z=-0.1:0.1:26"],
+    "robots/solo12-stance.yaml": [
+        "x=-0.05:0.05:5",
+        "y=-0.05:0.05:5",
+        "z=0.18:0.25:5",
+        "rx=-0.2:0.2:5",
+        "ry=-0.2:0.2:5",
+        "rz=-0.2:0.2:6",
+    ],
+    "robots/mcgill-smg.yaml": ["x=-0.1:0.1:12", "y=0.2:0.4:12", "z=0.0:0.2:12", "rz=-0.6:0.6:12"],
+    "tests/data/legs_planar/3-rpr.yaml": ["x=0.1:0.5:26", "y=0.05:0.4:26", "rz=-0.4:0.8:26"],
+    "tests/data/legs_planar/3-rrr.yaml": ["x=0.1:0.5:26", "y=0.0:0.4:26", "rz=-0.6:0.4:26"],
+    "tests/data/legs_planar/spherical-3rrr.yaml": [
+        "rx=-0.5:0.5:26",
+        "ry=-0.5:0.5:26",
+        "rz=-0.2:0.8:26",
+    ],
 }
 _COLD = """
 import time
@@ -183,13 +199,13 @@ def main() -> None:
         cases.append((path, kin, BatchKinematics(kin), coded, pose, start))
     print(f"closure + screws stage, µs a pose ({CHUNK}-pose chunks, best of {args.rounds})")
     print(
-        f"{'robot':28} {'poses':>6} {'numpy':>8} {'1 thread':>9} {'2 threads':>9}"
+        f"{'robot':42} {'poses':>6} {'numpy':>8} {'1 thread':>9} {'2 threads':>9}"
         f" {'1, mode only':>13}"
     )
     for path, kin, batch, coded, pose, start in cases:
         us = _measure(kin, batch, coded, pose, start, args.rounds)
         print(
-            f"{path:28} {len(pose):6d} {us['numpy']:8.2f} {us['1']:9.2f} {us['2']:9.2f}"
+            f"{path:42} {len(pose):6d} {us['numpy']:8.2f} {us['1']:9.2f} {us['2']:9.2f}"
             f" {us['mode']:13.2f}"
         )
     slab = _slab(args.rounds)
