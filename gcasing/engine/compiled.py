@@ -32,14 +32,19 @@ from gcasing.engine import (
     closure_kernel,
     kernels,
     leg_kernels,
+    leg_pieces,
     line_kernels,
+    planar_leg_kernels,
     pose_kernel,
     tree_kernels,
 )
 from gcasing.engine.plan import CodedPlan
 from gcasing.engine.tree_plan import CodedClosure, empty_outputs
 
-_MODULES = (kernels, line_kernels, pose_kernel, tree_kernels, leg_kernels, closure_kernel)
+_MODULES: tuple[types.ModuleType, ...] = (
+    kernels, line_kernels, pose_kernel,  # the verdict
+    tree_kernels, leg_pieces, planar_leg_kernels, leg_kernels, closure_kernel,  # the closure
+)  # fmt: skip
 prange = range  # numba.prange where compiled
 pose_verdict = pose_kernel.pose_verdict
 closure_block = closure_kernel.closure_block
