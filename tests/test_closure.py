@@ -15,6 +15,7 @@ import pytest
 from gcasing.engine import leg_kernels as lk
 from gcasing.engine import tree_kernels as tk
 from gcasing.engine.closure import closure_inputs, code_closure, solve_part
+from gcasing.engine.scan import BatchEvaluator
 from gcasing.engine.tree_plan import _tree_tables, coded_closure, uncovered_closure
 from gcasing.errors import GcasingError
 from gcasing.io.poses import grid_from_ranges
@@ -276,6 +277,18 @@ def test_what_is_not_covered_says_why() -> None:
         assert uncovered_closure(kin) == reason
         with pytest.raises(GcasingError, match="does not cover this robot: " + reason[:20]):
             coded_closure(kin)
+    # A scan closes with numpy unless its verdict is compiled too (GCASING_ENGINE).
+    assert code_closure(BatchEvaluator(load("robots/3-upu.yaml"), engine="numpy")) is None
+    assert code_closure(_evaluator("robots/3-upu.yaml")) is not None
+
+
+def test_an_empty_stack() -> None:
+    kin = _kinematics("robots/3-upu.yaml")
+    coded = coded_closure(kin)
+    for plain in (True, False):
+        empty = closure_inputs(coded, np.zeros((0, 6)), np.zeros((0, kin.nq)), 1e-9, plain=plain)
+        assert empty.q.shape == (0, kin.nq) and empty.screws.shape == (0, coded.rows, 6)
+        assert [values.shape for values, _ in empty.solutions] == [(0, 2, 5)] * 3
 
 
 @pytest.mark.parametrize("path", sorted(CLOSED))
