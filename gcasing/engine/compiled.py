@@ -28,12 +28,20 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
-from gcasing.engine import kernels, line_kernels, pose_kernel
+from gcasing.engine import (
+    condition_kernels,
+    kernels,
+    leg_kernels,
+    line_kernels,
+    pose_kernel,
+    small_linalg,
+)
 from gcasing.engine.plan import CodedPlan
 
-_MODULES = (kernels, line_kernels, pose_kernel)
+_MODULES = (small_linalg, kernels, line_kernels, condition_kernels, leg_kernels, pose_kernel)
 prange = range  # numba.prange where compiled
-pose_verdict = pose_kernel.pose_verdict
+verdict_chunk = pose_kernel.verdict_chunk
+CHUNK = pose_kernel.CHUNK
 _LOCK = threading.Lock()
 _DRIVER: Any = None
 KERNELS: dict[str, Any] = {}
@@ -100,7 +108,7 @@ def _compile() -> Any:
                     space[name] = compiled[id(value)]
         space = dict(vars(sys.modules[__name__]))
         space["prange"] = numba.prange
-        space["pose_verdict"] = compiled[id(pose_kernel.pose_verdict)]
+        space["verdict_chunk"] = compiled[id(pose_kernel.verdict_chunk)]
         drive = types.FunctionType(_drive.__code__, space, "_drive")
         drive.__qualname__, drive.__module__ = _drive.__qualname__, __name__
         return jit(parallel=True, **options)(drive)
@@ -122,12 +130,13 @@ def _drive(
     out: FloatArray,
     regular: Any,
 ) -> None:
-    """Every pose's verdict, one parallel loop over the poses (run as plain Python, a
-    serial reference of the compiled driver)."""
-    for i in prange(screws.shape[0]):
-        regular[i] = pose_verdict(
-            screws[i], origin[i], pivots[i], twists[i], tables, extra,
-            scale, tol, th, frame, out[i],
+    """Every pose's verdict, one parallel loop over runs of ``CHUNK`` poses, each with its
+    own workspace (run as plain Python, a serial reference of the compiled driver)."""
+    n = screws.shape[0]
+    for c in prange((n + CHUNK - 1) // CHUNK):
+        verdict_chunk(
+            c * CHUNK, min(n, (c + 1) * CHUNK), screws, origin, pivots, twists, tables,
+            extra, scale, tol, th, frame, out, regular,
         )  # fmt: skip
 
 

@@ -2,13 +2,16 @@
 
 Each function here is the one-pose form of a stacked numpy function of the verdict
 (named in its docstring): the same formulas, the same thresholds, in the same order,
-written on small 2-D ``float64`` arrays with explicit loops so that numba's nopython
-mode compiles them as they are (:mod:`gcasing.engine.compiled`). This module imports
-no compiler: run as plain Python it is a (slow) readable reference of the compiled
-code, and ``import gcasing`` never pays for a compiler.
+written with explicit loops on rows of one float workspace ``w`` (rows of six columns;
+:mod:`gcasing.engine.small_linalg` states the convention) so that numba's nopython mode
+compiles them as they are (:mod:`gcasing.engine.compiled`) into loops that allocate
+nothing. A kernel reads and writes the rows it is given by index (``src``, ``dst``: a
+first row; ``k``: a count) and may use every row from ``top`` on as scratch. This module
+imports no compiler: run as plain Python it is a (slow) readable reference of the
+compiled code, and ``import gcasing`` never pays for a compiler.
 
 Thresholds arrive as data, the float array ``th`` built by
-``gcasing.engine.scan._thresholds`` from the constants of :mod:`gcasing.wrenches`,
+``gcasing.engine.coded._thresholds`` from the constants of :mod:`gcasing.wrenches`,
 :mod:`gcasing.engine.batch_verdict` and :mod:`gcasing.verdict.analysis` (one definition
 of each); the indices are below.
 ``frame`` (7, 6): row 0 the canonical sign's direction (``verdict.lines._REFERENCE``), rows
@@ -23,6 +26,17 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
+from gcasing.engine.small_linalg import (
+    copy_rows,
+    det,
+    dot,
+    householder,
+    inverse_size,
+    norm,
+    pinv_apply,
+    svd,
+    svd_values,
+)
 
 IntArray = npt.NDArray[np.int64]
 
@@ -42,445 +56,313 @@ MEET_GAP = 11  # verdict.conditions.MEET_GAP
 THRESHOLDS = 12
 
 
-def dot(a: FloatArray, b: FloatArray) -> float:
-    """a · b of two vectors, summed in order."""
-    total = 0.0
-    for i in range(a.shape[0]):
-        total += a[i] * b[i]
-    return total
-
-
-def norm(a: FloatArray) -> float:
-    """|a|, as ``np.linalg.norm`` (the squares summed in order)."""
-    return math.sqrt(dot(a, a))
-
-
-def cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """a × b (3,), as :func:`gcasing._arrays.cross`."""
-    out = np.empty(3)
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
-
-
-def moved(screw: FloatArray, offset: FloatArray) -> FloatArray:
-    """A screw with the origin moved by ``-offset``: m ↦ m + offset × s
-    (``verdict.lines._moved_screws``)."""
-    out = screw.copy()
-    turn = cross(offset, screw[:3])
-    for i in range(3):
-        out[3 + i] += turn[i]
-    return out
-
-
-def scaled(rows: FloatArray, scale: float) -> FloatArray:
-    """Rows (k, 6) with moments over ``scale`` (``screws.scaled_rows``)."""
-    out = rows.copy()
-    for r in range(rows.shape[0]):
+def scale_rows(w: FloatArray, a: int, k: int, scale: float) -> None:
+    """Rows (k, 6) with moments over ``scale``, in place (``screws.scaled_rows``)."""
+    for r in range(k):
         for i in range(3, 6):
-            out[r, i] /= scale
-    return out
+            w[a + r, i] /= scale
 
 
-def unit(rows: FloatArray, scale: float) -> FloatArray:
-    """Rows scaled and normalised to unit norm, zero rows kept (``screws.unit_rows``)."""
-    out = scaled(rows, scale)
-    for r in range(rows.shape[0]):
-        size = norm(out[r])
+def unit_rows(w: FloatArray, a: int, k: int, scale: float) -> None:
+    """Rows scaled and normalised to unit norm, zero rows kept, in place
+    (``screws.unit_rows``)."""
+    scale_rows(w, a, k, scale)
+    for r in range(k):
+        size = norm(w, a + r, 0, 6)
         if size > 0:
             for i in range(6):
-                out[r, i] /= size
-    return out
+                w[a + r, i] /= size
 
 
-def normalised(rows: FloatArray, scale: float) -> FloatArray:
-    """Rows made dimensionless, forces and couples unit lines (``verdict.lines.normalised``)."""
-    out = scaled(rows, scale)
-    for r in range(rows.shape[0]):
-        s, m = norm(out[r, :3]), norm(out[r, 3:])
+def normalise_rows(w: FloatArray, a: int, k: int, scale: float) -> None:
+    """Rows made dimensionless, forces and couples unit lines, in place
+    (``verdict.lines.normalised``)."""
+    scale_rows(w, a, k, scale)
+    for r in range(k):
+        s, m = norm(w, a + r, 0, 3), norm(w, a + r, 3, 3)
         size = s if s > 1e-12 * m else m
         if size > 0:
             for i in range(6):
-                out[r, i] /= size
-    return out
+                w[a + r, i] /= size
 
 
-def reciprocal(wrenches: FloatArray, twists: FloatArray) -> FloatArray:
-    """(a, 6) wrenches and (b, 6) twists → (a, b) reciprocal products
-    (``screws.reciprocal_products``)."""
-    out = np.zeros((wrenches.shape[0], twists.shape[0]))
-    for a in range(wrenches.shape[0]):
-        for b in range(twists.shape[0]):
-            out[a, b] = dot(wrenches[a, :3], twists[b, 3:]) + dot(wrenches[a, 3:], twists[b, :3])
-    return out
+def reciprocal(w: FloatArray, wrenches: int, na: int, twists: int, nb: int, dst: int) -> None:
+    """(na, 6) wrenches and (nb, 6) twists → (na, nb) reciprocal products into rows
+    ``dst ..`` (``screws.reciprocal_products``; symmetric in its two sides)."""
+    for a in range(na):
+        for b in range(nb):
+            w[dst + a, b] = dot(w, wrenches + a, 0, twists + b, 3, 3) + dot(
+                w, wrenches + a, 3, twists + b, 0, 3
+            )
 
 
-def relative(sigma: FloatArray) -> FloatArray:
-    """Singular values over the largest, 0 for a zero matrix
-    (``screws.relative_singular_values``)."""
-    out = sigma.copy()
-    top = sigma[0] if sigma.shape[0] and sigma[0] > 0 else 1.0
-    for i in range(sigma.shape[0]):
-        out[i] = sigma[i] / top
-    return out
+def combine(w: FloatArray, x: int, k: int, basis: int, dst: int) -> None:
+    """The combination Σ x_j basis_j of k basis rows into row ``dst`` (``screws.combine``)."""
+    for i in range(6):
+        total = 0.0
+        for j in range(k):
+            total += w[x, j] * w[basis + j, i]
+        w[dst, i] = total
 
 
-def settled(rel: FloatArray, rank: int, th: FloatArray) -> bool:
-    """Whether relative singular values give ``rank`` clearly (``verdict.lines.settled``)."""
+def relative(w: FloatArray, sigma: int, n: int, dst: int) -> None:
+    """Singular values (row ``sigma``, n of them) over the largest into row ``dst``, 0 for a
+    zero matrix (``screws.relative_singular_values``)."""
+    top = w[sigma, 0] if n and w[sigma, 0] > 0 else 1.0
+    for i in range(n):
+        w[dst, i] = w[sigma, i] / top
+
+
+def settled(w: FloatArray, rel: int, n: int, rank: int, th: FloatArray) -> bool:
+    """Whether n relative singular values (row ``rel``) give ``rank`` clearly
+    (``verdict.lines.settled``)."""
     ok = True
-    if 0 < rank <= rel.shape[0]:
-        ok = ok and rel[rank - 1] >= th[CLEAR_RANK]
-    if rank < rel.shape[0]:
-        ok = ok and rel[rank] <= th[ROUNDING]
+    if 0 < rank <= n:
+        ok = ok and w[rel, rank - 1] >= th[CLEAR_RANK]
+    if rank < n:
+        ok = ok and w[rel, rank] <= th[ROUNDING]
     return ok
 
 
-def count_above(sigma: FloatArray, cut: float) -> int:
-    """How many singular values exceed ``cut``."""
+def count_above(w: FloatArray, sigma: int, n: int, cut: float) -> int:
+    """How many of n singular values (row ``sigma``) exceed ``cut``."""
     found = 0
-    for i in range(sigma.shape[0]):
-        if sigma[i] > cut:
+    for i in range(n):
+        if w[sigma, i] > cut:
             found += 1
     return found
 
 
-def contains(items: IntArray, value: int) -> bool:
-    """Whether ``value`` is among ``items`` (a loop: numba compiles no generator)."""
-    for i in range(items.shape[0]):  # noqa: SIM110
+def contains(items: IntArray, first: int, count: int, value: int) -> bool:
+    """Whether ``value`` is among ``items[first : first + count]`` (a loop, no view)."""
+    for i in range(first, first + count):  # noqa: SIM110
         if items[i] == value:
             return True
     return False
 
 
-def svd_values(a: FloatArray) -> FloatArray:
-    """Singular values of a matrix, largest first (LAPACK's, as ``np.linalg.svd``)."""
-    if a.shape[0] == 0 or a.shape[1] == 0:
-        return np.zeros(0)
-    return np.linalg.svd(np.ascontiguousarray(a), full_matrices=False)[1]
-
-
-def svd_full(a: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Singular values and all right singular vectors (rows) of a matrix (m, n)."""
-    _, sigma, vt = np.linalg.svd(np.ascontiguousarray(a), full_matrices=True)
-    return sigma, vt
-
-
-def pinv(a: FloatArray) -> FloatArray:
-    """The pseudo-inverse (n, m) of a matrix (m, n), as ``np.linalg.pinv`` (SVD, singular
-    values above 1e-15 of the largest inverted; a single row or column in closed form)."""
-    m, n = a.shape
-    out = np.zeros((n, m))
-    if m == 0 or n == 0:
-        return out
-    if m == 1 or n == 1:
-        # One row or column a: its SVD's pseudo-inverse in closed form, aᵀ / |a|².
-        size = 0.0
-        for r in range(m):
-            for c in range(n):
-                size += a[r, c] * a[r, c]
-        if size > 0:
-            for r in range(n):
-                for c in range(m):
-                    out[r, c] = a[c, r] / size
-        return out
-    u, sigma, vt = np.linalg.svd(np.ascontiguousarray(a), full_matrices=False)
-    cut = 1e-15 * sigma[0]
-    for j in range(sigma.shape[0]):
-        if sigma[j] > cut:
-            inverse = 1.0 / sigma[j]
-            for r in range(n):
-                for c in range(m):
-                    out[r, c] += vt[j, r] * inverse * u[c, j]
-    return out
-
-
-def combine(coefficients: FloatArray, basis: FloatArray) -> FloatArray:
-    """Combinations (c, 6) of basis rows (k, 6) (``screws.combine``)."""
-    out = np.zeros((coefficients.shape[0], 6))
-    for c in range(coefficients.shape[0]):
-        for k in range(basis.shape[0]):
-            for i in range(6):
-                out[c, i] += coefficients[c, k] * basis[k, i]
-    return out
-
-
-def orthonormal(rows: FloatArray, scale: float, tol: float) -> tuple[FloatArray, int, FloatArray]:
-    """An orthonormal basis of the rows' span, its rank and the relative singular values
-    (``screws.orthonormal_rows``: one row its own unit row, two rows in closed form,
-    more by the SVD)."""
-    k = rows.shape[0]
-    d = unit(rows, scale)
+def orthonormal(
+    w: FloatArray, src: int, k: int, scale: float, tol: float, dst: int, rel: int, top: int
+) -> int:
+    """An orthonormal basis of the span of the rows (k, 6) ``src ..`` into min(k, 6) rows
+    ``dst ..`` (moments times ``scale``), the relative singular values into row ``rel``,
+    and the rank (``screws.orthonormal_rows``: one row its own unit row, two rows in
+    closed form, more by the SVD). Scratch: k + 7 rows from ``top``."""
     if k == 0:
-        return np.zeros((0, 6)), 0, np.zeros(0)
+        return 0
+    d = top
+    copy_rows(w, src, d, k)
+    unit_rows(w, d, k, scale)
     if k == 1:
-        basis = d
-        rel = np.ones(1)
-        rank = 1 if norm(d[0]) > 0 else 0
+        copy_rows(w, d, dst, 1)
+        w[rel, 0] = 1.0
+        rank = 1 if norm(w, d, 0, 6) > 0 else 0
     elif k == 2:
-        sign = 1.0 if dot(d[0], d[1]) >= 0 else -1.0
-        plus = d[0] + sign * d[1]
-        minus = d[0] - sign * d[1]
-        big = norm(plus)
-        first = plus / (big if big > 0 else 1.0)
+        sign = 1.0 if dot(w, d, 0, d + 1, 0, 6) >= 0 else -1.0
+        for i in range(6):  # dst: plus, dst + 1: minus
+            w[dst, i], w[dst + 1, i] = w[d, i] + sign * w[d + 1, i], w[d, i] - sign * w[d + 1, i]
+        big = norm(w, dst, 0, 6)
+        for i in range(6):
+            w[dst, i] = w[dst, i] / (big if big > 0 else 1.0)
         for _ in range(2):
-            minus = minus - dot(minus, first) * first
-        small = norm(minus)
-        basis = np.empty((2, 6))
-        basis[0] = first
-        basis[1] = minus / (small if small > 0 else 1.0)
+            along = dot(w, dst + 1, 0, dst, 0, 6)
+            for i in range(6):
+                w[dst + 1, i] = w[dst + 1, i] - along * w[dst, i]
+        small = norm(w, dst + 1, 0, 6)
+        for i in range(6):
+            w[dst + 1, i] = w[dst + 1, i] / (small if small > 0 else 1.0)
         ratio = small / (big if big > 0 else 1.0)
-        rel = np.empty(2)
-        rel[0] = 1.0 if big > 0 else 0.0
-        rel[1] = ratio
+        w[rel, 0] = 1.0 if big > 0 else 0.0
+        w[rel, 1] = ratio
         rank = (2 if ratio > tol else 1) if big > 0 else 0
     else:
-        _, sigma, vt = np.linalg.svd(d, full_matrices=False)
-        basis = vt.copy()
-        rel = relative(sigma)
-        rank = count_above(sigma, tol * sigma[0])
-    for r in range(basis.shape[0]):
+        sigma, vt = d + k, d + k + 1
+        count = svd(w, d, k, 6, sigma, vt)
+        copy_rows(w, vt, dst, count)
+        relative(w, sigma, count, rel)
+        rank = count_above(w, sigma, count, tol * w[sigma, 0])
+    for r in range(min(k, 6)):
         for i in range(3, 6):
-            basis[r, i] *= scale
-    return basis, rank, rel
-
-
-def householder(a: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """The complete QR of a (n, m), m <= n, by Householder reflections (LAPACK's
-    ``geqrf``/``orgqr`` convention, R's diagonal -sign(alpha) |x|): Q (n, n), R (n, m)."""
-    n, m = a.shape
-    r = a.copy()
-    q = np.eye(n)
-    for j in range(m):
-        alpha = r[j, j]
-        rest = 0.0
-        for i in range(j + 1, n):
-            rest += r[i, j] * r[i, j]
-        if rest == 0.0:
-            continue  # H = I (LAPACK's tau = 0)
-        size = math.sqrt(alpha * alpha + rest)
-        beta = -size if alpha >= 0 else size
-        tau = (beta - alpha) / beta
-        v = np.zeros(n)
-        v[j] = 1.0
-        for i in range(j + 1, n):
-            v[i] = r[i, j] / (alpha - beta)
-        for c in range(j, m):  # R <- H R
-            s = 0.0
-            for i in range(j, n):
-                s += v[i] * r[i, c]
-            s *= tau
-            for i in range(j, n):
-                r[i, c] -= s * v[i]
-        for row in range(n):  # Q <- Q H
-            s = 0.0
-            for i in range(j, n):
-                s += q[row, i] * v[i]
-            s *= tau
-            for i in range(j, n):
-                q[row, i] -= s * v[i]
-        for i in range(j + 1, n):
-            r[i, j] = 0.0
-    return q, r
-
-
-def inverse_size(triangle: FloatArray) -> float:
-    """|R⁻¹|_F of an upper triangle (k, k) by back substitution, inf or NaN where a
-    diagonal entry is zero (``screws._inverse_size``)."""
-    k = triangle.shape[0]
-    x = np.zeros((k, k))
-    for j in range(k):
-        x[j, j] = 1.0 / triangle[j, j]
-        for i in range(j - 1, -1, -1):
-            partial = 0.0
-            for m in range(i + 1, j + 1):
-                partial += triangle[i, m] * x[m, j]
-            x[i, j] = -partial / triangle[i, i]
-    total = 0.0
-    for i in range(k):
-        for j in range(k):
-            total += x[i, j] * x[i, j]
-    return math.sqrt(total)
+            w[dst + r, i] *= scale
+    return rank
 
 
 def reciprocal_system(
-    screws: FloatArray, scale: float, tol: float, subset: IntArray
-) -> tuple[FloatArray, int, float, float]:
-    """Six orthonormal rows whose rows ``rank:`` span the system reciprocal to ``screws``
-    (k, 6), the rank, a lower bound of σ_rank/σ_1 and an upper bound of σ_rank+1/σ_1
-    (``screws.reciprocal_rows`` with the structure's ``subset``, an int array of rows:
-    the complete QR of those rows where it proves the rank, the SVD elsewhere)."""
-    k = screws.shape[0]
-    basis = np.zeros((6, 6))
+    w: FloatArray,
+    src: int,
+    k: int,
+    scale: float,
+    tol: float,
+    pool: IntArray,
+    subset: int,
+    m: int,
+    dst: int,
+    top: int,
+) -> tuple[int, float, float]:
+    """Six orthonormal rows into ``dst ..`` whose rows ``rank:`` span the system reciprocal
+    to the screws (k, 6) ``src ..``; the rank, a lower bound of σ_rank/σ_1 and an upper
+    bound of σ_rank+1/σ_1 (``screws.reciprocal_rows`` with the structure's subset, the
+    ``m`` rows ``pool[subset:]``: the complete QR of those rows where it proves the
+    rank, the SVD elsewhere). Scratch: 2k + 20 rows from ``top``."""
     if k == 0:
-        return np.eye(6), 0, 1.0, 0.0
-    d = unit(screws, scale)
-    swapped = np.empty((k, 6))
-    for r in range(k):
+        for r in range(6):
+            for i in range(6):
+                w[dst + r, i] = 1.0 if r == i else 0.0
+        return 0, 1.0, 0.0
+    d, a = top, top + k
+    q, v, t = a + 6, a + 12, a + 13
+    copy_rows(w, src, d, k)
+    unit_rows(w, d, k, scale)
+    for r in range(k):  # swapped: (m, s)
         for i in range(3):
-            swapped[r, i] = d[r, 3 + i]
-            swapped[r, 3 + i] = d[r, i]
-    m = subset.shape[0]
+            w[d + r, i], w[d + r, 3 + i] = w[d + r, 3 + i], w[d + r, i]
     rank, floor, beyond, proved = 0, 0.0, 0.0, False
     if m > 0:
-        chosen = np.empty((6, m))
         for c in range(m):
             for i in range(6):
-                chosen[i, c] = swapped[int(subset[c]), i]
-        q, upper = householder(chosen)
-        inverse = inverse_size(upper[:m, :m])
+                w[a + i, c] = w[d + pool[subset + c], i]
+        householder(w, a, 6, m, q, v)
+        inverse = inverse_size(w, a, m, t)
         smallest = 1.0 / inverse if math.isfinite(inverse) else 0.0
         gap = 0.0
         for row in range(k):
-            if contains(subset, row):  # only the rows left out
+            if contains(pool, subset, m, row):  # only the rows left out
                 continue
             for c in range(m, 6):
                 along = 0.0
                 for i in range(6):
-                    along += swapped[row, i] * q[i, c]
+                    along += w[d + row, i] * w[q + i, c]
                 gap += along * along
         gap = math.sqrt(gap)
         proved = smallest > tol * math.sqrt(k) and gap <= 1e-12
-        basis = q.T.copy()
+        for r in range(6):  # Qᵀ
+            for i in range(6):
+                w[dst + r, i] = w[q + i, r]
         rank, floor, beyond = m, smallest / math.sqrt(k), gap
     if not proved:
-        sigma, vt = svd_full(swapped)
-        rel = relative(sigma)
-        rank = count_above(sigma, tol * sigma[0])
-        basis = vt.copy()
-        padded = np.zeros(rel.shape[0] + 2)
-        padded[0] = 1.0
-        padded[1 : rel.shape[0] + 1] = rel
-        floor, beyond = padded[rank], padded[rank + 1]
+        copy_rows(w, d, t, k)
+        sigma = t + k
+        count = svd(w, t, k, 6, sigma, dst)
+        relative(w, sigma, count, sigma)
+        rank = count_above(w, sigma, count, tol * w[sigma, 0])
+        floor = 1.0 if rank == 0 else w[sigma, rank - 1]
+        beyond = w[sigma, rank] if rank < count else 0.0
     for r in range(6):
         for i in range(3, 6):
-            basis[r, i] *= scale
-    return basis, rank, floor, beyond
+            w[dst + r, i] *= scale
+    return rank, floor, beyond
 
 
-def least_norm(gt: FloatArray, target: FloatArray) -> tuple[FloatArray, bool]:
-    """Least-norm x with ``gt x = target`` (gt (m, k)) and whether it is exact to 1e-9
-    (``screws.least_norm``: one equation in closed form, more by the pseudo-inverse)."""
-    m, k = gt.shape
+def least_norm(w: FloatArray, gt: int, m: int, k: int, target: int, x: int, top: int) -> bool:
+    """Least-norm x (k,) into row ``x`` with ``gt x = target`` (gt (m, k) rows ``gt ..``,
+    target row ``target``) and whether it is exact to 1e-9 (``screws.least_norm``: one
+    equation in closed form, more by the pseudo-inverse). Scratch: m + k + 2 rows."""
     if k == 0:
-        x = np.zeros(0)
+        pass
     elif m == 1:
-        gg = dot(gt[0], gt[0])
-        x = gt[0] * (target[0] / (gg if gg > 0 else 1.0))
-        if gg == 0:
-            x[:] = 0.0
-    else:
-        inverse = pinv(gt)
-        x = np.zeros(k)
+        gg = dot(w, gt, 0, gt, 0, k)
         for i in range(k):
-            x[i] = dot(inverse[i], target)
+            w[x, i] = w[gt, i] * (w[target, 0] / (gg if gg > 0 else 1.0))
+            if gg == 0:
+                w[x, i] = 0.0
+    else:
+        pinv_apply(w, gt, m, k, target, 1, x, top)
     exact = True
     for e in range(m):
-        if not abs(dot(gt[e], x) - target[e]) <= 1e-9:
+        if not abs(dot(w, gt + e, 0, x, 0, k) - w[target, e]) <= 1e-9:
             exact = False
-    return x, exact
+    return exact
 
 
-def null_space(gt: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Singular values and right singular vectors (k, k) of gt (a, k), rows past the rank
-    spanning its null space (``screws.null_space_rows``; one row of two in closed form)."""
-    if gt.shape[0] == 1 and gt.shape[1] == 2:
-        size = norm(gt[0])
-        first = np.empty(2)
-        if size > 0:
-            first[0], first[1] = gt[0, 0] / size, gt[0, 1] / size
-        else:
-            first[0], first[1] = 1.0, 0.0
-        vt = np.empty((2, 2))
-        vt[0] = first
-        vt[1, 0], vt[1, 1] = -first[1], first[0]
-        sigma = np.empty(1)
-        sigma[0] = size
-        return sigma, vt
-    return svd_full(gt)
+def null_space(w: FloatArray, gt: int, a: int, k: int, sigma: int, vt: int, top: int) -> int:
+    """Singular values (row ``sigma``) and right singular vectors (k, k) (rows ``vt ..``)
+    of gt (a, k) (rows ``gt ..``), rows past the rank spanning its null space
+    (``screws.null_space_rows``; one row of two in closed form); returns the count of
+    singular values, min(a, k). Scratch: a rows."""
+    if a == 1 and k == 2:
+        size = norm(w, gt, 0, 2)
+        first, second = (w[gt, 0] / size, w[gt, 1] / size) if size > 0 else (1.0, 0.0)
+        w[vt, 0], w[vt, 1] = first, second
+        w[vt + 1, 0], w[vt + 1, 1] = -second, first
+        w[sigma, 0] = size
+        return 1
+    for r in range(a):
+        for j in range(k):
+            w[top + r, j] = w[gt + r, j]
+    return svd(w, top, a, k, sigma, vt)
 
 
-def pitch(w: FloatArray, scale: float, th: FloatArray) -> float:
-    """The pitch of a screw, ``inf`` for a couple (``verdict.lines.pitches``)."""
-    s, m = w[:3], w[3:]
-    if norm(s) * scale <= th[PITCH_TOL] * norm(m):
+def pitch(w: FloatArray, a: int, scale: float, th: FloatArray) -> float:
+    """The pitch of the screw in row ``a``, ``inf`` for a couple (``verdict.lines.pitches``)."""
+    if norm(w, a, 0, 3) * scale <= th[PITCH_TOL] * norm(w, a, 3, 3):
         return math.inf
-    ss = dot(s, s)
-    return dot(s, m) / (ss if ss > 0 else 1.0)
+    ss = dot(w, a, 0, a, 0, 3)
+    return dot(w, a, 0, a, 3, 3) / (ss if ss > 0 else 1.0)
 
 
-def canonical(screw: FloatArray, scale: float, frame: FloatArray) -> float:
-    """+1 or -1: the sign making the screw's dimensionless form point along
+def canonical(w: FloatArray, a: int, scale: float, frame: FloatArray) -> float:
+    """+1 or -1: the sign making the screw in row ``a``'s dimensionless form point along
     ``frame[0]`` (``verdict.lines.canonical_signs``)."""
     total = 0.0
     for i in range(6):
-        total += (screw[i] / scale if i >= 3 else screw[i]) * frame[0, i]
+        total += (w[a, i] / scale if i >= 3 else w[a, i]) * frame[0, i]
     return 1.0 if total >= 0 else -1.0
 
 
-def det(a: FloatArray) -> float:
-    """The determinant of a square matrix by LU with partial pivoting (LAPACK's
-    ``getrf``, as ``np.linalg.det``; the first largest pivot), 1 for 0 × 0."""
-    k = a.shape[0]
-    lu = a.copy()
-    value = 1.0
-    for j in range(k):
-        p = j
-        for i in range(j + 1, k):
-            if abs(lu[i, j]) > abs(lu[p, j]):
-                p = i
-        if p != j:
-            value = -value
-            for c in range(k):
-                lu[j, c], lu[p, c] = lu[p, c], lu[j, c]
-        pivot = float(lu[j, j])
-        value *= pivot
-        if pivot == 0.0:
-            return 0.0 * value
-        for i in range(j + 1, k):
-            factor = lu[i, j] / pivot
-            for c in range(j + 1, k):
-                lu[i, c] -= factor * lu[j, c]
-    return value
-
-
-def orientation(rows: FloatArray, reference: FloatArray) -> float:
-    """+1 where det(rows · referenceᵀ) >= 0, else -1 (``verdict.lines.orientation_signs``)."""
-    k = rows.shape[0]
+def orientation(w: FloatArray, a: int, k: int, frame: FloatArray, top: int) -> float:
+    """+1 where det(rows · referenceᵀ) >= 0 for the rows (k, 6) ``a ..`` and the reference
+    ``frame[1 : k + 1]``, else -1 (``verdict.lines.orientation_signs``). Scratch: 2k rows."""
     if k == 0:
         return 1.0
-    product = np.zeros((k, k))
-    for a in range(k):
-        for b in range(k):
-            product[a, b] = dot(rows[a], reference[b])
-    return 1.0 if det(product) >= 0 else -1.0
+    for x in range(k):
+        for y in range(k):
+            total = 0.0
+            for i in range(6):
+                total += w[a + x, i] * frame[1 + y, i]
+            w[top + x, y] = total
+    return 1.0 if det(w, top, k, top + k) >= 0 else -1.0
 
 
 def principal_rows(
-    rows: FloatArray, k: int, chosen: IntArray, scale: float, th: FloatArray
-) -> tuple[FloatArray, bool]:
-    """``k`` orthonormal rows spanning the principal k-dimensional subspace of the rows
-    (m, 6), built from the structure's ``chosen`` rows (projected onto it, then QR with a
-    positive diagonal), moments times ``scale``; and whether the choice is clear and the
-    rank ``k`` settled (``verdict.jacobian.principal_rows`` with ``chosen``, and ``settled``)."""
-    m = rows.shape[0]
-    d = normalised(rows, scale)
-    _, sigma, vt = np.linalg.svd(d, full_matrices=False)
-    span = vt[:k].copy()
-    clear = settled(relative(sigma), k, th)
-    picked = np.zeros(k, dtype=np.int64)
+    w: FloatArray,
+    src: int,
+    m: int,
+    k: int,
+    pool: IntArray,
+    chosen: int,
+    scale: float,
+    th: FloatArray,
+    dst: int,
+    picked: IntArray,
+    top: int,
+) -> bool:
+    """``k`` orthonormal rows into ``dst ..`` spanning the principal k-dimensional
+    subspace of the rows (m, 6) ``src ..``, built from the structure's chosen rows
+    (``pool[chosen : chosen + k]``; projected onto it, then QR with a positive
+    diagonal), moments times ``scale``; and whether the choice is clear and the rank
+    ``k`` settled (``verdict.jacobian.principal_rows`` with ``chosen``, and
+    ``settled``). ``picked``: k ints of scratch; rows: 2m + 3k + 21 from ``top``."""
+    d, u = top, top + m
+    sigma, span = u + m, u + m + 1
+    trial = span + 6
+    copy_rows(w, src, d, m)
+    normalise_rows(w, d, m, scale)
+    copy_rows(w, d, u, m)
+    count_s = svd(w, u, m, 6, sigma, span)
+    relative(w, sigma, count_s, sigma)
+    clear = settled(w, sigma, count_s, k, th)
     count = 0
     for i in range(m):
         if count == k:
             break
-        trial = np.empty((count + 1, k))
         for p in range(count + 1):
-            row = d[picked[p]] if p < count else d[i]
+            row = d + picked[p] if p < count else d + i
             for c in range(k):
-                trial[p, c] = dot(row, span[c])
-        s = svd_values(trial)
-        ratio = s[s.shape[0] - 1] / (s[0] if s[0] > 0 else 1.0)
-        take = contains(chosen, i)
+                w[trial + p, c] = dot(w, row, 0, span + c, 0, 6)
+        n_s = svd_values(w, trial, count + 1, k, trial + k, trial + k + 1)
+        top_s = w[trial + k, 0]
+        ratio = w[trial + k, n_s - 1] / (top_s if top_s > 0 else 1.0)
+        take = contains(pool, chosen, k, i)
         clear = clear and (ratio >= 1e-5 if take else ratio <= 1e-7)
         if take:
             picked[count] = i
@@ -488,19 +370,21 @@ def principal_rows(
     if count < k:  # fewer independent rows than k: the rest fill the basis
         clear = False
         for i in range(m):
-            if count < k and not contains(picked[:count], i):
+            if count < k and not contains(picked, 0, count, i):
                 picked[count] = i
                 count += 1
-    projected = np.zeros((6, k))  # columns: the chosen rows projected onto the span
+    projected, q, v = trial, trial + 6, trial + 12  # columns: the picked rows projected
+    for i in range(6):
+        for p in range(k):
+            w[projected + i, p] = 0.0
     for p in range(k):
         for c in range(k):
-            along = dot(d[picked[p]], span[c])
+            along = dot(w, d + picked[p], 0, span + c, 0, 6)
             for i in range(6):
-                projected[i, p] += along * span[c, i]
-    q, r = householder(projected)
-    out = np.empty((k, 6))
+                w[projected + i, p] += along * w[span + c, i]
+    householder(w, projected, 6, k, q, v)
     for p in range(k):
-        sign = -1.0 if r[p, p] < 0 else 1.0
+        sign = -1.0 if w[projected + p, p] < 0 else 1.0
         for i in range(6):
-            out[p, i] = sign * q[i, p] * (scale if i >= 3 else 1.0)
-    return out, clear
+            w[dst + p, i] = sign * w[q + i, p] * (scale if i >= 3 else 1.0)
+    return clear

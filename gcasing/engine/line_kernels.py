@@ -2,418 +2,318 @@
 constraint lines, the matrix verdict (issue #25 item 2).
 
 One-pose forms of :mod:`gcasing.wrenches`' stacked functions (named in each
-docstring), written for numba's nopython mode like :mod:`gcasing.engine.kernels`,
-whose conventions (``th``, ``frame``) they share. No compiler is imported here.
+docstring), written on workspace rows like :mod:`gcasing.engine.kernels`, whose
+conventions (``w``, ``top``, ``th``, ``frame``) they share. No compiler is imported here.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-import numpy.typing as npt
-
 from gcasing._arrays import FloatArray
 from gcasing.engine.kernels import (
-    CASE_TOL,
     CLEAR_RANK,
     GRAM_GUARD,
     LINE_MARGIN,
-    MEET_GAP,
     PITCH_TOL,
     TIE,
     canonical,
-    count_above,
-    cross,
+    orientation,
+    orthonormal,
+    pitch,
+    reciprocal,
+    scale_rows,
+    settled,
+)
+from gcasing.engine.small_linalg import (
+    copy_rows,
     det,
     dot,
     norm,
-    orientation,
-    orthonormal,
-    pinv,
-    pitch,
-    reciprocal,
-    scaled,
-    settled,
-    svd_full,
+    pinv_apply,
+    svd,
     svd_values,
+    symmetric_eigenvalues,
 )
 
 
 def governing_line(
-    w: FloatArray, scale: float, th: FloatArray
-) -> tuple[FloatArray, int, FloatArray, FloatArray, float, bool]:
-    """A screw (6,), moments about the platform point, as a force, couple or screw
-    (``verdict.lines.governing_lines``): the unit screw, the kind (0 force, 1 couple, 2 screw),
-    the unit direction, the axis point nearest the platform point, the pitch, and
-    whether the type is clear."""
-    h = pitch(w, scale, th)
+    w: FloatArray, src: int, scale: float, th: FloatArray, line: int, place: int
+) -> tuple[int, float, bool]:
+    """The screw in row ``src`` (moments about the platform point) as a force, couple or
+    screw (``verdict.lines.governing_lines``): its unit screw into row ``line``, its unit
+    direction and the axis point nearest the platform point into row ``place``
+    (columns 0-2, 3-5); returns the kind (0 force, 1 couple, 2 screw), the pitch (0 for
+    a force) and whether the type is clear."""
+    h = pitch(w, src, scale, th)
     couple = math.isinf(h)
-    size_s = norm(w[:3])
-    unit = w / (1.0 if couple or size_s == 0 else size_s)
-    s = unit[:3].copy()
+    size_s = norm(w, src, 0, 3)
+    size_m = norm(w, src, 3, 3)
+    by = 1.0 if couple or size_s == 0 else size_s
+    s0, s1, s2 = w[src, 0] / by, w[src, 1] / by, w[src, 2] / by
+    m0, m1, m2 = w[src, 3] / by, w[src, 4] / by, w[src, 5] / by
     hh = 0.0 if couple else h
-    foot = cross(s, unit[3:] - hh * s)
-    point = foot - s * dot(foot, s)
+    v0, v1, v2 = m0 - hh * s0, m1 - hh * s1, m2 - hh * s2
+    f0, f1, f2 = s1 * v2 - s2 * v1, s2 * v0 - s0 * v2, s0 * v1 - s1 * v0  # s × (m - h s)
+    along = f0 * s0 + f1 * s1 + f2 * s2
+    p0, p1, p2 = f0 - s0 * along, f1 - s1 * along, f2 - s2 * along
     force = not couple and abs(h) <= th[PITCH_TOL] * scale
-    screw = unit.copy()
     if force:
-        screw[3:] = cross(point, s)
-    size_m = norm(w[3:])
-    n = w[3:] / (size_m if size_m > 0 else 1.0)
+        m0, m1, m2 = p1 * s2 - p2 * s1, p2 * s0 - p0 * s2, p0 * s1 - p1 * s0  # p × s
+    by_m = size_m if size_m > 0 else 1.0
+    n0, n1, n2 = w[src, 3] / by_m, w[src, 4] / by_m, w[src, 5] / by_m
     if couple:
-        screw[:3] = 0.0
-        screw[3:] = n
+        w[line, 0], w[line, 1], w[line, 2] = 0.0, 0.0, 0.0
+        w[line, 3], w[line, 4], w[line, 5] = n0, n1, n2
+        w[place, 0], w[place, 1], w[place, 2] = n0, n1, n2
         clear = size_s * scale * th[LINE_MARGIN] <= th[PITCH_TOL] * size_m and size_m > 0
     else:
+        w[line, 0], w[line, 1], w[line, 2] = s0, s1, s2
+        w[line, 3], w[line, 4], w[line, 5] = m0, m1, m2
+        w[place, 0], w[place, 1], w[place, 2] = s0, s1, s2
         clear = size_s * scale >= th[LINE_MARGIN] * th[PITCH_TOL] * size_m
         if force:
             clear = clear and abs(hh) * th[LINE_MARGIN] <= th[PITCH_TOL] * scale
         else:
             clear = clear and abs(hh) >= th[LINE_MARGIN] * th[PITCH_TOL] * scale
         clear = clear and size_s > 0
+    w[place, 3], w[place, 4], w[place, 5] = p0, p1, p2
     kind = 1 if couple else (0 if force else 2)
-    direction = n.copy() if couple else s
-    return screw, kind, direction, point, 0.0 if force else h, clear
+    return kind, 0.0 if force else h, clear
 
 
 def through_pivot(
-    w: FloatArray, couples: FloatArray, pivot: FloatArray, scale: float, th: FloatArray
-) -> FloatArray:
-    """``w`` moved by the couples (k, 6; zero rows no couple) to the least moment about
-    ``pivot`` (``verdict.lines._through_pivot``); a couple ``w`` is kept."""
-    if math.isinf(pitch(w, scale, th)):
-        return w.copy()
-    k = couples.shape[0]
-    axes = np.empty((3, k))
+    w: FloatArray,
+    src: int,
+    couples: int,
+    k: int,
+    pivot: int,
+    scale: float,
+    th: FloatArray,
+    dst: int,
+    top: int,
+) -> None:
+    """The screw in row ``src`` moved by the couples (k, 6) ``couples ..`` (zero rows no
+    couple) to the least moment about ``pivot`` (row, columns 0-2) into row ``dst``
+    (``verdict.lines._through_pivot``); a couple is kept. Scratch: k + 9 rows."""
+    copy_rows(w, src, dst, 1)
+    if math.isinf(pitch(w, src, scale, th)):
+        return
+    axes, target, alpha = top, top + 3, top + 4
     for j in range(k):
         for i in range(3):
-            axes[i, j] = couples[j, 3 + i]
-    target = cross(pivot, w[:3]) - w[3:]
-    inverse = pinv(axes)
-    out = w.copy()
+            w[axes + i, j] = w[couples + j, 3 + i]
+    x = w[pivot, 1] * w[src, 2] - w[pivot, 2] * w[src, 1]
+    y = w[pivot, 2] * w[src, 0] - w[pivot, 0] * w[src, 2]
+    z = w[pivot, 0] * w[src, 1] - w[pivot, 1] * w[src, 0]
+    w[target, 0], w[target, 1], w[target, 2] = x - w[src, 3], y - w[src, 4], z - w[src, 5]
+    pinv_apply(w, axes, 3, k, target, 1, alpha, top + 5)
     for j in range(k):
-        alpha = dot(inverse[j], target)
         for i in range(6):
-            out[i] += alpha * couples[j, i]
-    return out
+            w[dst, i] += w[alpha, j] * w[couples + j, i]
 
 
-def couples_of(
-    others: FloatArray, scale: float, th: FloatArray
-) -> tuple[npt.NDArray[np.bool_], FloatArray, float]:
-    """Which screws (k, 6) are couples, the screws with every other row zeroed, and the
-    largest moment part's norm among them all."""
-    k = others.shape[0]
-    couple = np.zeros(k, dtype=np.bool_)
-    masked = np.zeros((k, 6))
+def _couples_of(
+    w: FloatArray, others: int, k: int, scale: float, th: FloatArray, flags: int, masked: int
+) -> float:
+    """Which screws (k, 6) ``others ..`` are couples (1.0 in row ``flags``), the screws with
+    every other row zeroed (rows ``masked ..``), and the largest moment part's norm among
+    them all."""
     largest = 0.0
     for j in range(k):
-        couple[j] = math.isinf(pitch(others[j], scale, th))
-        if couple[j]:
-            masked[j] = others[j]
-        largest = max(largest, norm(others[j, 3:]))
-    return couple, masked, largest
+        couple = math.isinf(pitch(w, others + j, scale, th))
+        w[flags, j] = 1.0 if couple else 0.0
+        for i in range(6):
+            w[masked + j, i] = w[others + j, i] if couple else 0.0
+        largest = max(largest, norm(w, others + j, 3, 3))
+    return largest
 
 
 def lines_in_coset(
     w: FloatArray,
-    others: FloatArray,
+    src: int,
+    others: int,
+    k: int,
     scale: float,
     th: FloatArray,
-    pivot: FloatArray,
+    pivot: int,
     by_pivot: bool,
-) -> tuple[FloatArray, bool]:
-    """An element of ``w + span(others)`` (others (k, 6)) of zero pitch near ``w``, and
-    whether the choice is clear (``verdict.lines.lines_in_coset``; through ``pivot`` first
-    where ``by_pivot``)."""
-    k = others.shape[0]
+    dst: int,
+    top: int,
+) -> bool:
+    """An element of ``w[src] + span(others)`` (others (k, 6), k <= 6) of zero pitch near
+    ``w[src]`` into row ``dst``, and whether the choice is clear
+    (``verdict.lines.lines_in_coset``; through ``pivot`` first where ``by_pivot``).
+    Scratch: 2k + 12 rows."""
     if k == 0:
-        return w.copy(), True
-    couple, masked, largest = couples_of(others, scale, th)
+        copy_rows(w, src, dst, 1)
+        return True
+    flags, along, screw, masked = top, top + 1, top + 2, top + 3
+    largest = _couples_of(w, others, k, scale, th, flags, masked)
     if by_pivot:
-        w = through_pivot(w, masked, pivot, scale, th)
-    h = pitch(w, scale, th)
-    done = math.isinf(h) or abs(h) <= th[PITCH_TOL] * scale
-    out = w.copy()
-    sw, mw = w[:3], w[3:]
-    along = np.zeros(k)
-    for j in range(k):
-        along[j] = dot(others[j, 3:], sw) * (1.0 if couple[j] else 0.0)
-    size = dot(along, along)
-    by_couples = not done and np.any(couple) and size > 0
-    if by_couples:
-        a0 = dot(sw, mw)
-        for j in range(k):
-            alpha = -a0 * along[j] / size
-            for i in range(6):
-                out[i] += alpha * masked[j, i]
-    # Each other screw alone: the pitch quadratic (s + λ sc)·(m + λ mc) = 0.
-    lam = np.zeros((k, 2))
-    best_size, best_j, best_r = math.inf, 0, 0
-    a2 = np.zeros(k)
-    a1 = np.zeros(k)
-    disc = np.zeros(k)
-    linear = np.zeros(k, dtype=np.bool_)
-    b0 = dot(sw, mw)
-    for j in range(k):
-        sc, mc = others[j, :3], others[j, 3:]
-        a2[j] = dot(sc, mc)
-        a1[j] = dot(sw, mc) + dot(sc, mw)
-        linear[j] = abs(a2[j]) <= 1e-14 * (abs(a1[j]) + abs(b0))
-        disc[j] = a1[j] * a1[j] - 4 * a2[j] * b0
-        root = math.sqrt(max(disc[j], 0.0))
-        safe = 1.0 if linear[j] else a2[j]
-        lam[j, 0] = (-a1[j] + root) / (2 * safe)
-        lam[j, 1] = (-a1[j] - root) / (2 * safe)
-        if linear[j]:
-            lam[j, 0] = -b0 / (1.0 if a1[j] == 0 else a1[j])
-        for r in range(2):
-            valid = (
-                (a1[j] != 0 if linear[j] else disc[j] >= 0)
-                if r == 0
-                else (not linear[j] and disc[j] >= 0)
-            )
-            found = valid and norm(sw + lam[j, r] * others[j, :3]) > 0
-            if found and abs(lam[j, r]) < best_size:
-                best_size, best_j, best_r = abs(lam[j, r]), j, r
-    if not done and not by_couples and math.isfinite(best_size):
-        out = w + lam[best_j, best_r] * others[best_j]
-    couples_clear = math.sqrt(size) >= th[CLEAR_RANK] * largest * norm(sw)
-    if k > 1:
-        return out, bool(done or (np.all(couple) and couples_clear))
-    first, second = lam[0, 0], lam[0, 1]
-    if couple[0]:
-        conditioned = couples_clear
-    elif linear[0]:
-        conditioned = abs(a1[0]) >= th[CLEAR_RANK] * abs(b0)
+        through_pivot(w, src, masked, k, pivot, scale, th, screw, masked + k)
     else:
-        conditioned = abs(disc[0]) >= th[TIE] * (a1[0] * a1[0] + abs(4 * a2[0] * b0)) and abs(
+        copy_rows(w, src, screw, 1)
+    h = pitch(w, screw, scale, th)
+    done = math.isinf(h) or abs(h) <= th[PITCH_TOL] * scale
+    copy_rows(w, screw, dst, 1)
+    any_couple, all_couples = False, True
+    for j in range(k):
+        w[along, j] = dot(w, others + j, 3, screw, 0, 3) * w[flags, j]
+        any_couple = any_couple or w[flags, j] == 1.0
+        all_couples = all_couples and w[flags, j] == 1.0
+    size = dot(w, along, 0, along, 0, k)
+    by_couples = not done and any_couple and size > 0
+    b0 = dot(w, screw, 0, screw, 3, 3)
+    if by_couples:
+        for j in range(k):
+            alpha = -b0 * w[along, j] / size
+            for i in range(6):
+                w[dst, i] += alpha * w[masked + j, i]
+    # Each other screw alone: the pitch quadratic (s + λ sc)·(m + λ mc) = 0.
+    best_size, best_j, best_lam = math.inf, 0, 0.0
+    a2_0, a1_0, disc_0, linear_0, first, second = 0.0, 0.0, 0.0, False, 0.0, 0.0
+    for j in range(k):
+        a2 = dot(w, others + j, 0, others + j, 3, 3)
+        a1 = dot(w, screw, 0, others + j, 3, 3) + dot(w, others + j, 0, screw, 3, 3)
+        linear = abs(a2) <= 1e-14 * (abs(a1) + abs(b0))
+        disc = a1 * a1 - 4 * a2 * b0
+        root = math.sqrt(max(disc, 0.0))
+        safe = 1.0 if linear else a2
+        lam0, lam1 = (-a1 + root) / (2 * safe), (-a1 - root) / (2 * safe)
+        if linear:
+            lam0 = -b0 / (1.0 if a1 == 0 else a1)
+        if j == 0:
+            a2_0, a1_0, disc_0, linear_0, first, second = a2, a1, disc, linear, lam0, lam1
+        for r in range(2):
+            lam = lam0 if r == 0 else lam1
+            valid = (a1 != 0 if linear else disc >= 0) if r == 0 else (not linear and disc >= 0)
+            if valid and abs(lam) < best_size:
+                x = w[screw, 0] + lam * w[others + j, 0]
+                y = w[screw, 1] + lam * w[others + j, 1]
+                z = w[screw, 2] + lam * w[others + j, 2]
+                if math.sqrt(x * x + y * y + z * z) > 0:
+                    best_size, best_j, best_lam = abs(lam), j, lam
+    if not done and not by_couples and math.isfinite(best_size):
+        for i in range(6):
+            w[dst, i] = w[screw, i] + best_lam * w[others + best_j, i]
+    couples_clear = math.sqrt(size) >= th[CLEAR_RANK] * largest * norm(w, screw, 0, 3)
+    if k > 1:
+        return bool(done or (all_couples and couples_clear))
+    if w[flags, 0] == 1.0:
+        conditioned = couples_clear
+    elif linear_0:
+        conditioned = abs(a1_0) >= th[CLEAR_RANK] * abs(b0)
+    else:
+        conditioned = abs(disc_0) >= th[TIE] * (a1_0 * a1_0 + abs(4 * a2_0 * b0)) and abs(
             abs(first) - abs(second)
         ) >= th[TIE] * (abs(first) + abs(second))
-    return out, done or conditioned
+    return done or conditioned
 
 
 def constraint_lines(
-    system: FloatArray,
+    w: FloatArray,
+    src: int,
+    k: int,
     scale: float,
     tol: float,
     rank: int,
     direction_rank: int,
     th: FloatArray,
     frame: FloatArray,
-) -> tuple[FloatArray, bool]:
-    """A basis (rank, 6) of the screw system (k, 6) preferring lines, canonical, with
-    the structure's ranks, and whether every decision is clear
-    (``verdict.lines.constraint_lines``)."""
-    basis, found_rank, rel = orthonormal(system, scale, tol)
-    clear = found_rank == rank and settled(rel, rank, th)
-    basis = basis[:rank].copy()
-    lines = basis
+    dst: int,
+    top: int,
+) -> bool:
+    """A basis (rank, 6) into rows ``dst ..`` of the screw system (k, 6) ``src ..``
+    preferring lines, canonical, with the structure's ranks, and whether every decision
+    is clear (``verdict.lines.constraint_lines``). Scratch: 2k + 4 rank + 40 rows."""
+    basis, rel = top, top + 6
+    found_rank = orthonormal(w, src, k, scale, tol, basis, rel, rel + 1)
+    clear = found_rank == rank and settled(w, rel, min(k, 6), rank, th)
+    direction, sigma, vt = rel + 1, rel + 4, rel + 5
+    mixed, others, scratch = vt + rank, vt + 2 * rank, vt + 3 * rank
     if rank >= 2:
-        direction = np.empty((3, rank))
         for r in range(rank):
             for i in range(3):
-                direction[i, r] = basis[r, i]
-        sigma, vt = svd_full(direction)
-        top = max(1.0, sigma[0])
-        clear = clear and settled(sigma / top, direction_rank, th)
-        if direction_rank > 0:
-            mixed = vt @ basis
-            lines = np.empty((rank, 6))
-            at = 0
-            for r in range(direction_rank, rank):  # the couples
-                lines[at] = mixed[r]
-                at += 1
-            for r in range(direction_rank):  # each other row, a line in its coset
-                others = np.empty((direction_rank - 1 - r + at, 6))
-                o = 0
-                for x in range(r + 1, direction_rank):
-                    others[o] = mixed[x]
-                    o += 1
-                for x in range(at):
-                    others[o] = lines[x]
-                    o += 1
-                line, ok = lines_in_coset(mixed[r], others, scale, th, np.zeros(3), False)
-                clear = clear and ok
-                lines[at] = line
-                at += 1
-    for r in range(rank):
-        sign = canonical(lines[r], scale, frame)
-        for i in range(6):
-            lines[r, i] *= sign
-    if rank >= 2:
-        turn = orientation(scaled(lines, scale), frame[1 : rank + 1])
-        for i in range(6):
-            lines[rank - 1, i] *= turn
-    return lines, clear
-
-
-def matrix_verdict(matrix: FloatArray, th: FloatArray) -> tuple[FloatArray, float, float]:
-    """Singular values, σ-ratio and determinant (NaN unless 6 × 6) of a normalised
-    matrix (k, 6) (``verdict.jacobian.matrix_verdict``: the Gram matrix's eigenvalues above
-    the guard, the SVD's values below)."""
-    k = matrix.shape[0]
-    if k == 0:
-        return np.zeros(0), 0.0, math.nan
-    if k == 6:
-        gram = np.empty((6, 6))
-        for a in range(6):
-            for b in range(6):
-                gram[a, b] = dot(matrix[a], matrix[b])
-        values = np.linalg.eigvalsh(gram)
-        sigma = np.empty(6)
-        for i in range(6):
-            sigma[i] = math.sqrt(max(values[5 - i], 0.0))
-        ratio = sigma[5] / sigma[0]
-        if not ratio >= th[GRAM_GUARD]:
-            sigma = svd_values(matrix)
-        value = det(matrix)
+                w[direction + i, r] = w[basis + r, i]
+        count = svd(w, direction, 3, rank, sigma, vt)
+        top_s = max(1.0, w[sigma, 0])
+        for j in range(count):
+            w[sigma, j] /= top_s
+        clear = clear and settled(w, sigma, count, direction_rank, th)
+    if rank >= 2 and direction_rank > 0:
+        for r in range(rank):  # mixed = vt @ basis
+            for i in range(6):
+                total = 0.0
+                for c in range(rank):
+                    total += w[vt + r, c] * w[basis + c, i]
+                w[mixed + r, i] = total
+        at = 0
+        for r in range(direction_rank, rank):  # the couples
+            copy_rows(w, mixed + r, dst + at, 1)
+            at += 1
+        for r in range(direction_rank):  # each other row, a line in its coset
+            o = 0
+            for x in range(r + 1, direction_rank):
+                copy_rows(w, mixed + x, others + o, 1)
+                o += 1
+            copy_rows(w, dst, others + o, at)
+            o += at
+            ok = lines_in_coset(w, mixed + r, others, o, scale, th, 0, False, dst + at, scratch)
+            clear = clear and ok
+            at += 1
     else:
-        sigma = svd_values(matrix)
+        copy_rows(w, basis, dst, rank)
+    for r in range(rank):
+        sign = canonical(w, dst + r, scale, frame)
+        for i in range(6):
+            w[dst + r, i] *= sign
+    if rank >= 2:
+        copy_rows(w, dst, scratch, rank)
+        scale_rows(w, scratch, rank, scale)
+        turn = orientation(w, scratch, rank, frame, scratch + rank)
+        for i in range(6):
+            w[dst + rank - 1, i] *= turn
+    return clear
+
+
+def matrix_verdict(
+    w: FloatArray, a: int, k: int, th: FloatArray, sigma: int, top: int
+) -> tuple[int, float, float]:
+    """Singular values (into row ``sigma``; their count returned), σ-ratio and
+    determinant (NaN unless 6 × 6) of the normalised matrix (k, 6) in rows ``a ..``
+    (``verdict.jacobian.matrix_verdict``: the Gram matrix's eigenvalues above the guard,
+    the SVD's values below). Scratch: 2k + 7 rows."""
+    if k == 0:
+        return 0, 0.0, math.nan
+    count = 6
+    if k == 6:
+        gram = top
+        for x in range(6):
+            for y in range(6):
+                w[gram + x, y] = dot(w, a + x, 0, a + y, 0, 6)
+        symmetric_eigenvalues(w, gram, 6, gram + 6)
+        for i in range(6):
+            w[sigma, i] = math.sqrt(max(w[gram + 6, 5 - i], 0.0))
+        ratio = w[sigma, 5] / w[sigma, 0]
+        if not ratio >= th[GRAM_GUARD]:
+            svd_values(w, a, 6, 6, sigma, top)
+        value = det(w, a, 6, top)
+    else:
+        count = svd_values(w, a, k, 6, sigma, top)
         value = math.nan
-    top = sigma[0]
-    ratio = sigma[5] / (top if top > 0 else 1.0) if sigma.shape[0] >= 6 else 0.0
-    return sigma, ratio, value
+    top_s = w[sigma, 0]
+    ratio = w[sigma, 5] / (top_s if top_s > 0 else 1.0) if count >= 6 else 0.0
+    return count, ratio, value
 
 
-def free_sigma(rows: FloatArray, twists: FloatArray) -> float:
-    """How firmly normalised constraint lines (c, 6) fix the free coordinates' twists
-    (f, 6): the least singular value of their work, 1 with none or fewer rows
-    (``verdict.jacobian.free_coordinate_sigma``)."""
-    if twists.shape[0] == 0 or rows.shape[0] < twists.shape[0]:
+def free_sigma(w: FloatArray, rows: int, c: int, twists: int, f: int, top: int) -> float:
+    """How firmly normalised constraint lines (c, 6) ``rows ..`` fix the free
+    coordinates' twists (f, 6) ``twists ..``: the least singular value of their work, 1
+    with none or fewer rows (``verdict.jacobian.free_coordinate_sigma``). Scratch:
+    2c + f + 2 rows."""
+    if f == 0 or c < f:
         return 1.0
-    sigma = svd_values(reciprocal(rows, twists))
-    return float(sigma[sigma.shape[0] - 1])
-
-
-def rank_of(sigma: FloatArray, tol: float) -> int:
-    """The rank of singular values at relative ``tol``."""
-    return count_above(sigma, tol * sigma[0]) if sigma.shape[0] else 0
-
-
-def bracket(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> float:
-    """[abcd] of four homogeneous points (4,): det of the matrix of columns a, b, c, d,
-    Eq. (1) (``gca.brackets``)."""
-    m = np.empty((4, 4))
-    for i in range(4):
-        m[i, 0], m[i, 1], m[i, 2], m[i, 3] = a[i], b[i], c[i], d[i]
-    return det(m)
-
-
-def line_of(p: FloatArray, q: FloatArray) -> FloatArray:
-    """The line (6,) joining two homogeneous points (``screws.lines_from_points``)."""
-    out = np.empty(6)
-    for i in range(3):
-        out[i] = p[3] * q[i] - q[3] * p[i]
-    out[3:] = cross(p[:3], q[:3])
-    return out
-
-
-def class_three(points: FloatArray, directions: FloatArray, out: FloatArray) -> None:
-    """Class III's conditions of its six lines ab, cd, ef, gh, ij, kl (ef ∥ gh, ij ∥ kl):
-    points (6, 3) and unit directions (6, 3), dimensionless; into ``out`` (9,): Eq. (27)
-    and over the lines' norms, |N|, |tu| and the planes' sine, [tuba], over max(1, |tu|),
-    [tudc], over it (``verdict.conditions.class_three_conditions``)."""
-    dirs = directions.copy()
-    for first, second in ((2, 3), (4, 5)):
-        if dot(dirs[first], dirs[second]) < 0:
-            dirs[second] = -dirs[second]
-    h = np.ones((12, 4))
-    for m in range(6):
-        h[2 * m, :3] = points[m]
-        h[2 * m + 1, :3] = points[m] + dirs[m]
-    a, b, c, d, e, f, g, i, j, k = h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[8], h[9], h[10]
-    norms = 1.0
-    for m in range(6):
-        norms *= norm(line_of(h[2 * m], h[2 * m + 1]))
-    n = cross(f[:3] - e[:3], j[:3] - i[:3])  # Eq. (19): N = ef x ij
-    tu = (  # Eq. (8): (ijk) ∧ (feg)
-        bracket(i, f, e, g) * line_of(j, k)
-        - bracket(j, f, e, g) * line_of(i, k)
-        - bracket(k, f, e, g) * line_of(j, i)
-    )
-    tuba = bracket(f, e, g, b) * bracket(a, i, j, k) - bracket(f, e, g, a) * bracket(b, i, j, k)
-    tudc = bracket(f, e, g, d) * bracket(c, i, j, k) - bracket(f, e, g, c) * bracket(d, i, j, k)
-    value = dot(d[:3] - c[:3], n) * tuba - dot(b[:3] - a[:3], n) * tudc  # Eq. (26) = (27)
-    two = cross(f[:3] - e[:3], g[:3] - e[:3])
-    three = cross(j[:3] - i[:3], k[:3] - i[:3])
-    two, three = two / norm(two), three / norm(three)
-    size = max(1.0, norm(tu))
-    out[0], out[1], out[2] = value, value / norms, norm(n)
-    out[3], out[4] = norm(tu[:3]), norm(cross(two, three))
-    out[5], out[6], out[7], out[8] = tuba, tuba / size, tudc, tudc / size
-
-
-def meets(
-    p1: FloatArray, s1: FloatArray, p2: FloatArray, s2: FloatArray, tol: float, th: FloatArray
-) -> tuple[FloatArray, bool, float, float]:
-    """Where two lines (points p, directions s (3,)) meet: their common point, whether
-    they do (not parallel to ``tol``, at most ``MEET_GAP`` apart), the distance between
-    them over max(1, |p2 - p1|) and |s1 × s2| (``verdict.conditions.meets``)."""
-    normal = cross(s1, s2)
-    size = norm(normal)
-    d = p2 - p1
-    safe = size if size > 0 else 1.0
-    gap = abs(dot(d, normal)) / safe / max(1.0, norm(d))
-    t = dot(cross(d, s2), normal) / (safe * safe)
-    return p1 + t * s1, size > tol and gap <= th[MEET_GAP], gap, size
-
-
-def meeting_pair(
-    first: FloatArray, second: FloatArray, normals: FloatArray, th: FloatArray
-) -> tuple[FloatArray, bool, bool]:
-    """Two force lines (rows s, m, point: (3, 3) each) made to intersect, the first moved
-    by the couples of axes ``normals`` (k, 3) where they do not meet: the common point,
-    whether one is found and whether each decision is clear (``verdict.conditions.meeting_pairs``
-    at ``DEFAULT_CASE_TOL``)."""
-    tol, gap_tol = th[CASE_TOL], th[MEET_GAP]
-    s1, m1, p1 = first[0], first[1], first[2]
-    s2, m2, p2 = second[0], second[1], second[2]
-    point, direct, gap, size = meets(p1, s1, p2, s2, tol, th)
-    clear = (gap <= gap_tol / 100 or gap >= gap_tol * 100) and size >= 10 * tol
-    mismatch = dot(s1, m2) + dot(s2, m1)
-    k = normals.shape[0]
-    system = np.empty((2, k))
-    for j in range(k):
-        system[0, j], system[1, j] = dot(normals[j], s1), dot(normals[j], s2)
-    target = np.zeros(2)
-    target[1] = -mismatch
-    inverse = pinv(system)
-    alpha = np.zeros(k)
-    for j in range(k):
-        alpha[j] = dot(inverse[j], target)
-    solvable = True
-    for e in range(2):
-        solvable = solvable and abs(dot(system[e], alpha) - target[e]) <= 1e-12 + 1e-5 * abs(
-            target[e]
-        )
-    moved = m1.copy()
-    for j in range(k):
-        moved += alpha[j] * normals[j]
-    near = cross(s1, moved)  # the moved line's point nearest the origin
-    near = near + s1 * dot(p1 - near, s1)
-    shifted, ok, gap2, _ = meets(near, s1, p2, s2, tol, th)
-    sigma = svd_values(system)
-    conditioned = sigma[sigma.shape[0] - 1] >= th[CLEAR_RANK] * max(sigma[0], 1e-300)
-    if direct:
-        return point, True, clear
-    return shifted, solvable and ok, clear and conditioned and solvable and gap2 <= gap_tol / 100
-
-
-def class_two(
-    b: FloatArray, e: FloatArray, forces: FloatArray, couples: FloatArray, out: FloatArray
-) -> None:
-    """Class II's conditions of the legs' meeting points b, e (3,), the forces' unit
-    directions s11, s12, s21, s22 (4, 3) and the couples' axes n1, n2 (2, 3),
-    dimensionless, into ``out`` (4,): Eq. (18)'s planes, over the normals' norms, the
-    degenerate plane's product and over max(1, |e - b|)
-    (``verdict.conditions.class_two_conditions``)."""
-    h = cross(couples[0], couples[1])
-    m1, m2 = cross(forces[0], forces[1]), cross(forces[2], forces[3])
-    m3 = cross(e - b, h)
-    planes = dot(cross(m1, m2), m3)  # Eq. (18)
-    sizes = norm(m1) * norm(m2) * norm(m3)
-    degenerate = norm(h) * norm(m1) * norm(m2) * norm(m3)
-    out[0], out[1] = planes, planes / (sizes if sizes > 0 else 1.0)
-    out[2], out[3] = degenerate, degenerate / max(1.0, norm(e - b))
+    reciprocal(w, rows, c, twists, f, top)
+    count = svd_values(w, top, c, f, top + c, top + c + 1)
+    return float(w[top + c, count - 1])

@@ -21,6 +21,10 @@ the same code:
   (S, 6) and ``pairs`` (S, 6, 6): six actuation forces' indices among every leg's
   lines (constraint then actuation, leg by leg, then every chain force), and which
   pairs are parallel at home.
+
+Every kernel works in one float workspace of rows of six (:mod:`gcasing.engine.small_linalg`),
+allocated once for a run of poses (:func:`verdict_chunk`, :func:`work_rows` its size)
+and laid out per pose by :func:`pose_verdict`; nothing is allocated pose by pose.
 """
 
 from __future__ import annotations
@@ -28,45 +32,26 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
+from gcasing.engine.condition_kernels import class_three, class_two, meeting_pair
 from gcasing.engine.kernels import (
     ASPECT_TOL,
-    CLEAR_RANK,
     FALLBACK_CONDITION,
     FALLBACK_SIGMA,
     PARALLEL,
-    ROUNDING,
     IntArray,
-    combine,
-    cross,
-    det,
-    dot,
-    least_norm,
-    moved,
-    norm,
-    normalised,
-    null_space,
+    normalise_rows,
     orientation,
-    orthonormal,
-    pinv,
     principal_rows,
     reciprocal,
-    reciprocal_system,
-    scaled,
-    settled,
-    unit,
 )
-from gcasing.engine.line_kernels import (
-    class_three,
-    class_two,
-    constraint_lines,
-    free_sigma,
-    governing_line,
-    lines_in_coset,
-    matrix_verdict,
-    meeting_pair,
-)
+from gcasing.engine.leg_kernels import leg_step
+from gcasing.engine.line_kernels import free_sigma, governing_line, matrix_verdict
+from gcasing.engine.small_linalg import copy_rows, cross, det, dot, norm, pinv_apply
+
+Tables = tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray]
 
 # Indices into ``meta``.
 M_CLASS = 0  # 0: no class conditions, 1: class I, 2: class II
@@ -86,406 +71,258 @@ META = 11
 O_THREE = 5  # class III's nine conditions (verdict.conditions.class_three_conditions' order)
 O_TWO = 14  # class II's planes, planes_unit, degenerate_plane, degenerate_plane_unit
 O_LINES = 18  # then the matrix's constraint lines, six values each
+CHUNK = 64  # poses a workspace serves in a row (one parallel task)
 
 
-def chain_rank_clear(
-    rows: FloatArray,
-    acting: IntArray,
-    rank: int,
-    r: int,
-    locked: FloatArray,
-    smallest: float,
-    scale: float,
-    tol: float,
-    th: FloatArray,
-) -> bool:
-    """Whether a chain's screws (k, 6) have ``rank`` clearly, by the bound on one
-    actuated row beyond passive rows of rank ``r`` where it serves, else by their
-    orthonormal rows (``verdict.leg_systems._chain_rank_clear``)."""
-    if acting.shape[0] == 1 and rank == r + 1:
-        a = rows[acting[0]]
-        size = norm(scaled(a.reshape(1, 6), scale)[0])
-        along = reciprocal(locked, a.reshape(1, 6))[:, 0] / (scale * size)
-        bound = norm(along) * min(smallest, 0.73) / (2 * math.sqrt(r + 1))
-        if bound >= th[CLEAR_RANK]:
-            return True
-    _, found, rel = orthonormal(rows, scale, tol)
-    return found == rank and settled(rel, rank, th)
-
-
-def chain_step(
-    rows: FloatArray,
-    chain: IntArray,
-    pool: IntArray,
-    scale: float,
-    tol: float,
-    th: FloatArray,
-    forces: FloatArray,
-    at: int,
-) -> tuple[FloatArray, bool]:
-    """One chain with its actuators locked (``verdict.leg_systems.chain_transmission`` and the
-    clear tests ``leg_stack`` puts on it): its locked wrenches, its chain forces written
-    into ``forces`` from row ``at``, and whether every rank and solve is clear."""
-    passive = pool[chain[2] : chain[2] + chain[3]]
-    subset = pool[chain[4] : chain[4] + chain[5]]
-    acting = pool[chain[6] : chain[6] + chain[7]]
-    chain_rank, expected = chain[8], chain[9]
-    inputs = np.empty((passive.shape[0], 6))
-    for p in range(passive.shape[0]):
-        inputs[p] = rows[passive[p]]
-    basis, rank, floor, beyond = reciprocal_system(inputs, scale, tol, subset)
-    locked = basis[expected:].copy()
-    clear = True
-    n_acting = acting.shape[0]
-    for m in range(n_acting):
-        twists = np.empty((n_acting, 6))
-        twists[0] = rows[acting[m]]
-        o = 1
-        for other in range(n_acting):
-            if other != m:
-                twists[o] = rows[acting[other]]
-                o += 1
-        gt = reciprocal(locked, twists).T.copy()
-        target = np.zeros(n_acting)
-        target[0] = 1.0
-        x, exact = least_norm(gt, target)
-        forces[at + m] = combine(x.reshape(1, -1), locked)[0]
-        clear = clear and exact
-    clear = clear and rank == expected and floor >= th[CLEAR_RANK] and beyond <= th[ROUNDING]
-    return locked, clear and chain_rank_clear(
-        rows, acting, chain_rank, expected, locked, floor, scale, tol, th
-    )
-
-
-def leg_step(
-    screws: FloatArray,
-    leg: IntArray,
-    chains: IntArray,
-    acts: IntArray,
-    pool: IntArray,
-    pivot: FloatArray,
-    scale: float,
-    tol: float,
-    th: FloatArray,
-    frame: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
-    """One leg's constraint lines (c, 6), actuation lines (a, 6) and chain forces, and
-    whether every rank and choice is the home's clearly (``verdict.leg_systems.leg_stack`` with the
-    home ranks)."""
-    first, n_chains, a0, n_act = leg[0], leg[1], leg[2], leg[3]
-    system_rank, n_constraint, direction, chain_span = leg[4], leg[5], leg[6], leg[7]
-    n_forces, n_locked = 0, 0
-    for c in range(first, first + n_chains):
-        n_forces += chains[c, 7]
-        n_locked += 6 - chains[c, 9]
-    forces = np.zeros((n_forces, 6))
-    transmitted = np.zeros((n_locked, 6))
-    clear, at, put = True, 0, 0
-    for c in range(first, first + n_chains):
-        rows = screws[chains[c, 0] : chains[c, 0] + chains[c, 1]]
-        locked, ok = chain_step(rows, chains[c], pool, scale, tol, th, forces, at)
-        transmitted[put : put + locked.shape[0]] = locked
-        put += locked.shape[0]
-        at += chains[c, 7]
-        clear = clear and ok
-    acting = np.empty((n_act, 6))
-    for a in range(n_act):
-        acting[a] = screws[chains[acts[a0 + a, 0], 0] + acts[a0 + a, 1]]
-    basis, rank, rel = orthonormal(transmitted, scale, tol)
-    system = basis[:system_rank].copy()
-    clear = clear and rank == system_rank and settled(rel, system_rank, th)
-    gt = reciprocal(system, acting).T.copy()
-    wrenches = np.zeros((n_act, 6))
-    for a in range(n_act):
-        target = np.zeros(n_act)
-        target[a] = 1.0
-        x, exact = least_norm(gt, target)  # least norm: outside the constraints
-        wrenches[a] = combine(x.reshape(1, -1), system)[0]
-        clear = clear and exact
-    if n_forces == system_rank:
-        _, found, rel = orthonormal(forces, scale, tol)
-        clear = clear and found == chain_span and settled(rel, chain_span, th)
-    source = system
-    if n_act and system_rank:
-        largest = 1.0
-        for a in range(n_act):
-            for k in range(system_rank):
-                largest = max(largest, abs(gt[a, k]))
-        sigma, vt = null_space(gt)
-        kept = system_rank - n_constraint
-        found = 0
-        for i in range(sigma.shape[0]):
-            if sigma[i] > 1e-9 * largest:
-                found += 1
-        clear = clear and found == kept and settled(sigma / largest, kept, th)
-        source = combine(vt[kept:].copy(), system)
-    constraint, ok = constraint_lines(source, scale, tol, n_constraint, direction, th, frame)
-    clear = clear and ok
-    units = unit(constraint, scale)
-    for i in range(n_constraint):
-        size = norm(units[i, :3])
-        if pool[leg[8] + i]:
-            clear = clear and size <= th[ROUNDING]
-        else:
-            clear = clear and size >= th[CLEAR_RANK]
-    actuation = np.empty((n_act, 6))
-    for a in range(n_act):
-        line, ok = lines_in_coset(wrenches[a], constraint, scale, th, pivot, True)
-        actuation[a] = line
-        clear = clear and ok
-    return constraint, actuation, forces, clear
-
-
-def row_scaled_det(m: FloatArray) -> float:
-    """det of a square matrix with each row over its largest |entry|, 1 for 0 × 0
-    (``verdict.analysis._row_scaled_det``)."""
-    k = m.shape[0]
+def row_scaled_det(w: FloatArray, a: int, k: int, top: int) -> float:
+    """det of the square matrix (k, k) in rows ``a ..`` with each row over its largest
+    |entry|, 1 for 0 × 0 (``verdict.analysis._row_scaled_det``). Scratch: 2k rows."""
     if k == 0:
         return 1.0
-    scaled_rows = m.copy()
     for r in range(k):
         size = 0.0
         for c in range(k):
-            size = max(size, abs(m[r, c]))
+            size = max(size, abs(w[a + r, c]))
         for c in range(k):
-            scaled_rows[r, c] = m[r, c] / (size if size > 0 else 1.0)
-    return det(scaled_rows)
+            w[top + r, c] = w[a + r, c] / (size if size > 0 else 1.0)
+    return det(w, top, k, top + k)
+
+
+def _free_motion(
+    w: FloatArray, twists: int, free: IntArray, task: IntArray, constraint: int, c: int,
+    moving: int, top: int,
+) -> bool:  # fmt: skip
+    """The task twists (rows ``moving ..``) moved along the free coordinates' twists so
+    that the constraints (c rows ``constraint ..``) do no work on them, and whether that
+    solve is exact (``verdict.analysis.aspect_signs``' least squares)."""
+    f, t = free.shape[0], task.shape[0]
+    loose, lhs, rhs, solved = top, top + f, top + f + c, top + f + c + t
+    for j in range(f):
+        copy_rows(w, twists + free[j], loose + j, 1)
+    reciprocal(w, constraint, c, loose, f, lhs)  # (c, f)
+    reciprocal(w, moving, t, constraint, c, rhs)  # rhs's columns as rows (t, c)
+    for b in range(t):
+        for a in range(c):
+            w[rhs + b, a] = -w[rhs + b, a]
+    pinv_apply(w, lhs, c, f, rhs, t, solved, solved + t)  # C's columns as rows (t, f)
+    worst, big = 0.0, 0.0
+    for a in range(c):
+        for b in range(t):
+            total = 0.0
+            for j in range(f):
+                total += w[lhs + a, j] * w[solved + b, j]
+            worst = max(worst, abs(total - w[rhs + b, a]))
+            big = max(big, abs(w[rhs + b, a]))
+    for b in range(t):  # moving + Cᵀ loose
+        for i in range(6):
+            total = 0.0
+            for j in range(f):
+                total += w[solved + b, j] * w[loose + j, i]
+            w[moving + b, i] = w[moving + b, i] + total
+    return worst <= 1e-9 * max(1.0, big)
 
 
 def aspect_sign(
-    twists: FloatArray,
+    w: FloatArray,
+    twists: int,
     free: IntArray,
     task: IntArray,
-    actuation: FloatArray,
-    joint_screws: FloatArray,
-    legs: IntArray,
-    constraint: FloatArray,
+    aspect: IntArray,
+    actuation: int,
+    screws: int,
+    constraint: int,
+    c: int,
     th: FloatArray,
+    top: int,
 ) -> float:
     """The sign of det(∂q_a/∂task) at one pose, 0 where not defined
-    (``verdict.analysis.aspect_signs``): ``twists`` (6, 6) the pose twists about the
-    platform point; ``actuation`` (n, 6) every actuation wrench in the robot's order of
-    actuated joints, with their screws and legs; ``constraint`` (c, 6)."""
-    n, t = actuation.shape[0], task.shape[0]
+    (``verdict.analysis.aspect_signs``): rows ``twists ..`` the pose twists about the
+    platform point; per actuated joint of the robot in its order (``aspect``), its
+    actuation wrench among the rows ``actuation ..``, its screw among ``screws ..`` and
+    its leg; the constraints (c rows ``constraint ..``)."""
+    n, t = aspect.shape[0], task.shape[0]
     if n != t or t == 0:
         return 0.0
-    moving = np.empty((t, 6))
+    moving, acting, joint, product = top, top + t, top + t + n, top + t + 2 * n
+    scratch = product + n
     for j in range(t):
-        moving[j] = twists[task[j]]
+        copy_rows(w, twists + task[j], moving + j, 1)
+    for j in range(n):
+        copy_rows(w, actuation + aspect[j, 1], acting + j, 1)
+        copy_rows(w, screws + aspect[j, 2], joint + j, 1)
     ok = True
     if free.shape[0]:
-        if constraint.shape[0] == 0:
+        if c == 0:
             return 0.0
-        loose = np.empty((free.shape[0], 6))
-        for f in range(free.shape[0]):
-            loose[f] = twists[free[f]]
-        lhs = reciprocal(constraint, loose)
-        rhs = -reciprocal(constraint, moving)
-        c = pinv(lhs) @ rhs
-        residual = lhs @ c - rhs
-        worst, big = 0.0, 0.0
-        for a in range(rhs.shape[0]):
-            for b in range(rhs.shape[1]):
-                worst = max(worst, abs(residual[a, b]))
-                big = max(big, abs(rhs[a, b]))
-        ok = worst <= 1e-9 * max(1.0, big)
-        moving = moving + c.T.copy() @ loose
-    det_a = row_scaled_det(reciprocal(actuation, moving))
+        ok = _free_motion(w, twists, free, task, constraint, c, moving, scratch)
+    reciprocal(w, acting, n, moving, t, product)
+    det_a = row_scaled_det(w, product, n, scratch)
     det_b = 1.0
-    top = 0
+    last = 0
     for i in range(n):
-        top = max(top, legs[i])
-    for leg in range(top + 1):  # the legs in order, as np.unique
+        last = max(last, aspect[i, 0])
+    for leg in range(last + 1):  # the legs in order, as np.unique
         count = 0
         for i in range(n):
-            if legs[i] == leg:
+            if aspect[i, 0] == leg:
+                copy_rows(w, acting + i, scratch + count, 1)
+                copy_rows(w, joint + i, scratch + n + count, 1)
                 count += 1
         if count == 0:
             continue
-        mine = np.empty((count, 6))
-        screws = np.empty((count, 6))
-        at = 0
-        for i in range(n):
-            if legs[i] == leg:
-                mine[at], screws[at] = actuation[i], joint_screws[i]
-                at += 1
-        det_b = det_b * row_scaled_det(reciprocal(mine, screws))
+        reciprocal(w, scratch, count, scratch + n, count, product)
+        det_b = det_b * row_scaled_det(w, product, count, scratch + 2 * n)
     ok = ok and abs(det_a) > th[ASPECT_TOL] and abs(det_b) > th[ASPECT_TOL]
     if not ok:
         return 0.0
     return (1.0 if det_a > 0 else -1.0) * (1.0 if det_b > 0 else -1.0)
 
 
-def legs_step(
-    screws: FloatArray,
-    pivots: FloatArray,
-    tables: tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray],
-    scale: float,
-    tol: float,
-    th: FloatArray,
-    frame: FloatArray,
-) -> tuple[FloatArray, FloatArray, bool]:
-    """Every leg (:func:`leg_step`): the matrix's rows (every leg's constraint lines, then
-    every actuation line), every line (each leg's constraint and actuation lines, leg by
-    leg, then every chain force) and whether every leg is clear."""
-    legs, chains, acts, pool, meta, _, _ = tables
-    n_c, n_a = meta[M_CONSTRAINTS], meta[M_ACTUATIONS]
-    rows = np.empty((n_c + n_a, 6))
-    every = np.empty((n_c + n_a + meta[M_CHAIN_FORCES], 6))
-    chain_forces = np.empty((meta[M_CHAIN_FORCES], 6))
-    regular, at_c, at_a, at_e, at_f = True, 0, n_c, 0, 0
-    for i in range(legs.shape[0]):
-        constraint, actuation, forces, clear = leg_step(
-            screws, legs[i], chains, acts, pool, pivots[i], scale, tol, th, frame
-        )
-        regular = regular and clear
-        for r in range(constraint.shape[0]):
-            rows[at_c], every[at_e] = constraint[r], constraint[r]
-            at_c, at_e = at_c + 1, at_e + 1
-        for r in range(actuation.shape[0]):
-            rows[at_a], every[at_e] = actuation[r], actuation[r]
-            at_a, at_e = at_a + 1, at_e + 1
-        for r in range(forces.shape[0]):
-            chain_forces[at_f] = forces[r]
-            at_f += 1
-    every[at_e:] = chain_forces
-    return rows, every, regular
-
-
 def matrix_step(
-    rows: FloatArray,
+    w: FloatArray,
+    rows: int,
+    k: int,
     n_c: int,
     meta: IntArray,
     scale: float,
     th: FloatArray,
     frame: FloatArray,
     out: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
-    """The governing lines of the matrix's rows (``n_c`` constraint rows first; a
-    principal basis oriented canonically), det and σ-ratio into ``out[0:2]``, the lines'
-    unit screws, directions and points, and whether the lines' types, counts and the σ-ratio
-    are the home's clearly (``BatchEvaluator._verdicts``)."""
-    k = rows.shape[0]
-    lines = np.empty((k, 6))
-    directions = np.empty((k, 3))
-    points = np.empty((k, 3))
-    kinds = np.empty(k, dtype=np.int64)
+    pose: int,
+    lines: int,
+    places: int,
+    top: int,
+) -> bool:
+    """The governing lines of the matrix's rows (k rows ``rows ..``, ``n_c`` constraint
+    rows first; a principal basis oriented canonically) into rows ``lines ..`` (unit
+    screws) and ``places ..`` (directions, points), det and σ-ratio into
+    ``out[pose, 0:2]``, and whether the lines' types, counts and the σ-ratio are the
+    home's clearly (``BatchEvaluator._verdicts``)."""
     regular, couples, n_forces = True, 0, 0
     for r in range(k):
-        screw, kind, direction, point, _, clear = governing_line(rows[r], scale, th)
-        lines[r], directions[r], points[r], kinds[r] = screw, direction, point, kind
+        kind, _, clear = governing_line(w, rows + r, scale, th, lines + r, places + r)
         regular = regular and clear
+        couples += 1 if r < n_c and kind == 1 else 0
+        n_forces += 1 if r >= n_c and kind == 0 else 0
     if meta[M_PRINCIPAL]:  # wrenches._oriented_rows: det(C F_rᵀ) >= 0, the last row turned
-        turn = orientation(normalised(lines[:n_c], scale), frame[1 : n_c + 1])
-        lines[n_c - 1] *= turn
-        directions[n_c - 1] *= turn
-    for r in range(k):
-        couples += 1 if r < n_c and kinds[r] == 1 else 0
-        n_forces += 1 if r >= n_c and kinds[r] == 0 else 0
+        copy_rows(w, lines, top, n_c)
+        normalise_rows(w, top, n_c, scale)
+        turn = orientation(w, top, n_c, frame, top + n_c)
+        for i in range(6):
+            w[lines + n_c - 1, i] *= turn
+        for i in range(3):
+            w[places + n_c - 1, i] *= turn
     regular = regular and couples == meta[M_COUPLES] and n_forces == meta[M_FORCES]
-    matrix = normalised(lines, scale)
-    if not np.all(np.isfinite(matrix)):
+    matrix, sigma = top, top + k
+    copy_rows(w, lines, matrix, k)
+    normalise_rows(w, matrix, k, scale)
+    finite = True
+    for r in range(k):
+        for i in range(6):
+            finite = finite and math.isfinite(w[matrix + r, i])
+    if not finite:
         regular = False
-        matrix = np.eye(k, 6)  # a placeholder, never a row's value
-    sigma, ratio, determinant = matrix_verdict(matrix, th)
+        for r in range(k):  # a placeholder, never a row's value
+            for i in range(6):
+                w[matrix + r, i] = 1.0 if r == i else 0.0
+    _, ratio, determinant = matrix_verdict(w, matrix, k, th, sigma, sigma + 1)
     regular = regular and math.isfinite(ratio) and th[FALLBACK_SIGMA] <= ratio <= 1.0
     if k == 6:
         product = 1.0
         for i in range(6):
-            product *= sigma[i]
+            product *= w[sigma, i]
         regular = (
             regular
             and math.isfinite(determinant)
             and abs(abs(determinant) - product) <= 1e-8 * product
         )
-    out[0], out[1] = determinant, ratio
-    return lines, directions, points, regular
+    out[pose, 0], out[pose, 1] = determinant, ratio
+    return regular
 
 
 def two_step(
-    lines: FloatArray,
-    directions: FloatArray,
-    points: FloatArray,
-    n_c: int,
-    scale: float,
-    th: FloatArray,
-    out: FloatArray,
-) -> bool:
-    """Class II's conditions into ``out`` (4,): each leg's two actuation forces made to
-    meet (the first moved by the constraint couples), dimensionless; and whether the
-    meetings are clear and neither Fig. 2 (i) nor (ii) is near holding
-    (``BatchEvaluator._verdicts``'s class-II tests)."""
+    w: FloatArray, lines: int, places: int, n_c: int, scale: float, th: FloatArray,
+    out: FloatArray, pose: int, top: int,
+) -> bool:  # fmt: skip
+    """Class II's conditions into ``out[pose, O_TWO : O_TWO + 4]``: each leg's two
+    actuation forces (rows ``lines ..``, ``places ..`` from ``n_c``) made to meet (the
+    first moved by the constraint couples, the first ``n_c`` places' directions),
+    dimensionless; and whether the meetings are clear and neither Fig. 2 (i) nor (ii) is
+    near holding (``BatchEvaluator._verdicts``'s class-II tests)."""
     regular = True
-    met = np.empty((2, 3))
+    met, ends, scratch = top, top + 2, top + 8
     for pair in range(2):
-        ends = np.empty((2, 3, 3))  # per force: direction, moment, point (dimensionless)
-        for x in range(2):
+        for x in range(2):  # per force: direction, moment, point (dimensionless)
             r = n_c + 2 * pair + x
-            ends[x, 0] = directions[r]
-            ends[x, 1] = lines[r, 3:] / scale
-            ends[x, 2] = points[r] / scale
-        point, found, clear = meeting_pair(ends[0], ends[1], directions[:n_c], th)
+            for i in range(3):
+                w[ends + 3 * x, i] = w[places + r, i]
+                w[ends + 3 * x + 1, i] = w[lines + r, 3 + i] / scale
+                w[ends + 3 * x + 2, i] = w[places + r, 3 + i] / scale
+        found, clear = meeting_pair(w, ends, places, n_c, th, met + pair, scratch)
         regular = regular and found and clear
-        met[pair] = point
-    class_two(met[0], met[1], directions[n_c : n_c + 4], directions[:n_c], out)
+    class_two(w, met, met + 1, places + n_c, places, out, pose, O_TWO, scratch)
     margin = th[FALLBACK_CONDITION]
-    return regular and out[2] >= margin and abs(out[1]) >= margin
+    return regular and out[pose, O_TWO + 2] >= margin and abs(out[pose, O_TWO + 1]) >= margin
+
+
+def _across(w: FloatArray, a: int, b: int, top: int) -> float:
+    """|w[a, :3] × w[b, :3]| (row ``top`` scratch)."""
+    cross(w, a, 0, b, 0, top, 0)
+    return norm(w, top, 0, 3)
 
 
 def three_step(
-    every: FloatArray, rows: IntArray, scale: float, th: FloatArray, out: FloatArray
-) -> bool:
-    """Class III's conditions of the representation's six lines (``rows`` among every
-    line) into ``out`` (9,), and whether none of Fig. 3's conditions is near holding
-    (``BatchEvaluator._verdicts``'s class-III tests)."""
-    points = np.empty((6, 3))
-    directions = np.empty((6, 3))
+    w: FloatArray, every: int, pool: IntArray, at: int, scale: float, th: FloatArray,
+    out: FloatArray, pose: int, top: int,
+) -> bool:  # fmt: skip
+    """Class III's conditions of the representation's six lines (``pool[at : at + 6]``
+    among every line, rows ``every ..``) into ``out[pose, O_THREE : O_THREE + 9]``, and
+    whether none of Fig. 3's conditions is near holding (``BatchEvaluator._verdicts``'s
+    class-III tests)."""
+    places, line, scratch = top, top + 6, top + 7
     for x in range(6):
-        _, _, direction, point, _, _ = governing_line(every[rows[x]], scale, th)
-        points[x], directions[x] = point / scale, direction
-    class_three(points, directions, out)
-    margin = th[FALLBACK_CONDITION]
-    regular = abs(out[1]) >= margin and out[4] >= margin and out[2] >= margin
-    regular = regular and max(abs(out[5]), abs(out[7])) >= margin
-    ab, cd, ef, ij = directions[0], directions[1], directions[2], directions[4]
-    regular = regular and max(norm(cross(ef, cd)), norm(cross(ij, ab))) >= margin
-    return bool(regular and max(norm(cross(ef, ab)), norm(cross(ij, cd))) >= margin)
+        governing_line(w, every + pool[at + x], scale, th, line, places + x)
+        for i in range(3, 6):
+            w[places + x, i] /= scale
+    class_three(w, places, out, pose, O_THREE, scratch)
+    o, margin = O_THREE, th[FALLBACK_CONDITION]
+    regular = abs(out[pose, o + 1]) >= margin and out[pose, o + 4] >= margin
+    regular = regular and out[pose, o + 2] >= margin
+    regular = regular and max(abs(out[pose, o + 5]), abs(out[pose, o + 7])) >= margin
+    ab, cd, ef, ij = places, places + 1, places + 2, places + 4
+    regular = regular and max(_across(w, ef, cd, line), _across(w, ij, ab, line)) >= margin
+    return bool(regular and max(_across(w, ef, ab, line), _across(w, ij, cd, line)) >= margin)
 
 
 def class_step(
-    directions: FloatArray,
-    n_c: int,
-    every: FloatArray,
-    meta: IntArray,
-    pool: IntArray,
-    six: IntArray,
-    pairs: IntArray,
-    scale: float,
-    th: FloatArray,
-    out: FloatArray,
-) -> bool:
-    """Class I's conditions (Eq. (15)) into ``out[3:5]`` (``n_c`` constraint lines
-    first), and whether they and the six actuation forces' parallel pairs are the
-    home's clearly."""
+    w: FloatArray, places: int, n_c: int, every: int, meta: IntArray, pool: IntArray,
+    six: IntArray, pairs: IntArray, scale: float, th: FloatArray, out: FloatArray,
+    pose: int, top: int,
+) -> bool:  # fmt: skip
+    """Class I's conditions (Eq. (15)) into ``out[pose, 3:5]`` (``n_c`` constraint lines'
+    directions first among the rows ``places ..``), class III's (:func:`three_step`),
+    and whether they and the six actuation forces' parallel pairs are the home's
+    clearly."""
     regular = True
-    out[3], out[4] = 0.0, 0.0
+    out[pose, 3], out[pose, 4] = 0.0, 0.0
     if meta[M_CLASS] == 1:
-        s, n = directions[n_c:], directions[:n_c]
-        out[3] = dot(cross(s[0], s[1]), s[2])  # Eq. (15a)
-        out[4] = dot(cross(n[0], n[1]), n[2])  # Eq. (15b)
-        regular = min(abs(out[3]), abs(out[4])) >= th[FALLBACK_CONDITION]
+        s, n = places + n_c, places
+        cross(w, s, 0, s + 1, 0, top, 0)
+        out[pose, 3] = dot(w, top, 0, s + 2, 0, 3)  # Eq. (15a)
+        cross(w, n, 0, n + 1, 0, top, 0)
+        out[pose, 4] = dot(w, top, 0, n + 2, 0, 3)  # Eq. (15b)
+        regular = min(abs(out[pose, 3]), abs(out[pose, 4])) >= th[FALLBACK_CONDITION]
     if meta[M_THREE]:
-        rows = pool[meta[M_THREE_AT] : meta[M_THREE_AT] + 6]
-        regular = three_step(every, rows, scale, th, out[O_THREE : O_THREE + 9]) and regular
+        clear = three_step(w, every, pool, meta[M_THREE_AT], scale, th, out, pose, top)
+        regular = clear and regular
+    chosen, line = top, top + 6
     for k in range(six.shape[0]):
-        chosen = np.empty((6, 3))
         for x in range(6):
-            _, kind, direction, _, _, clear = governing_line(every[six[k, x]], scale, th)
-            chosen[x] = direction
+            kind, _, clear = governing_line(w, every + six[k, x], scale, th, line, chosen + x)
             regular = regular and kind == 0 and clear
         for x in range(6):
             for y in range(x + 1, 6):
-                gap = norm(cross(chosen[x], chosen[y]))
+                gap = _across(w, chosen + x, chosen + y, line)
                 if pairs[k, x, y]:
                     regular = regular and gap <= th[PARALLEL]
                 else:
@@ -493,65 +330,158 @@ def class_step(
     return regular
 
 
+def work_rows(n_screws: int, n_legs: int, tables: Tables) -> int:
+    """Rows of the workspace :func:`pose_verdict` needs (a bound: the pose's blocks, then
+    the deepest kernel's scratch)."""
+    legs, chains, meta = tables[0], tables[1], tables[4]
+    widest = 6
+    for leg in range(legs.shape[0]):
+        locked = 0
+        for c in range(legs[leg, 0], legs[leg, 0] + legs[leg, 1]):
+            locked += 6 - chains[c, 9]
+            widest = max(widest, chains[c, 1])
+        widest = max(widest, locked, legs[leg, 3])
+    k = meta[M_CONSTRAINTS] + meta[M_ACTUATIONS] + meta[M_PRINCIPAL]
+    blocks = n_screws + n_legs + 6 + 5 * k + meta[M_CHAIN_FORCES]
+    return int(blocks + 12 * widest + 4 * k + 160)
+
+
+def _leg_lines(
+    w: FloatArray, screws: int, pivots: int, tables: Tables, scale: float, tol: float,
+    th: FloatArray, frame: FloatArray, rows: int, every: int, top: int,
+) -> bool:  # fmt: skip
+    """Every leg (:func:`gcasing.engine.leg_kernels.leg_step`): the matrix's rows (every
+    leg's constraint lines, then every actuation line) into rows ``rows ..``, every line
+    (each leg's constraint and actuation lines, leg by leg, then every chain force) into
+    rows ``every ..``, and whether every leg is clear."""
+    legs, meta = tables[0], tables[4]
+    n_c, n_a = meta[M_CONSTRAINTS], meta[M_ACTUATIONS]
+    forces = every + n_c + n_a
+    regular, at_c, at_a, at_e = True, rows, rows + n_c, every
+    for i in range(legs.shape[0]):
+        clear = leg_step(
+            w, screws, i, tables, pivots + i, scale, tol, th, frame, at_c, at_a, forces, top
+        )
+        regular = regular and clear
+        copy_rows(w, at_c, at_e, legs[i, 5])
+        copy_rows(w, at_a, at_e + legs[i, 5], legs[i, 3])
+        at_c, at_a, at_e = at_c + legs[i, 5], at_a + legs[i, 3], at_e + legs[i, 5] + legs[i, 3]
+        for c in range(legs[i, 0], legs[i, 0] + legs[i, 1]):
+            forces += tables[1][c, 7]
+    return regular
+
+
 def pose_verdict(
+    pose: int,
     raw: FloatArray,
     origin: FloatArray,
     pivots: FloatArray,
     twists: FloatArray,
-    tables: tuple[IntArray, IntArray, IntArray, IntArray, IntArray, IntArray, IntArray],
+    tables: Tables,
     extra: tuple[IntArray, IntArray, IntArray],
     scale: float,
     tol: float,
     th: FloatArray,
     frame: FloatArray,
     out: FloatArray,
+    w: FloatArray,
+    picked: IntArray,
 ) -> bool:
-    """The verdict columns of one pose from its joint screws ``raw`` (R, 6) (moments
-    about the world origin), platform point ``origin``, leg pivots (L, 3) and pose
-    twists (6, 6) (:func:`gcasing.model.robot.pose_twists`); written into ``out``: det,
-    σ-ratio, aspect, class I's two conditions, class III's nine (from ``O_THREE``),
-    class II's four (from ``O_TWO``), then the constraint lines (c × 6, from
-    ``O_LINES``). Returns ``regular``
-    (``BatchEvaluator._verdicts``)."""
-    meta, free, task = tables[4], tables[5], tables[6]
-    aspect_rows, six, pairs = extra
-    screws = np.empty_like(raw)
-    for r in range(raw.shape[0]):
-        screws[r] = moved(raw[r], -origin)
-    rows, every, regular = legs_step(screws, pivots, tables, scale, tol, th, frame)
-    n_c = meta[M_CONSTRAINTS]
+    """The verdict columns of pose ``pose`` from its joint screws ``raw[pose]`` (R, 6)
+    (moments about the world origin), platform point ``origin[pose]``, leg pivots
+    ``pivots[pose]`` (L, 3) and pose twists ``twists[pose]`` (6, 6)
+    (:func:`gcasing.model.robot.pose_twists`); written into ``out[pose]``: det, σ-ratio,
+    aspect, class I's two conditions, class III's nine (from ``O_THREE``), class II's
+    four (from ``O_TWO``), then the constraint lines (c × 6, from ``O_LINES``). Returns
+    ``regular`` (``BatchEvaluator._verdicts``). ``w`` (:func:`work_rows`, 6) and
+    ``picked`` (as many ints) are the workspace."""
+    meta, free = tables[4], tables[5]
+    n_r, n_l = raw.shape[1], pivots.shape[1]
+    n_c, n_a = meta[M_CONSTRAINTS], meta[M_ACTUATIONS]
+    screws, piv, tw, rows = 0, n_r, n_r + n_l, n_r + n_l + 6
+    every = rows + n_c + n_a
+    matrix = every + n_c + n_a + meta[M_CHAIN_FORCES]
+    ox, oy, oz = -origin[pose, 0], -origin[pose, 1], -origin[pose, 2]
+    for r in range(n_r):  # moments about the platform point: m + (-origin) × s
+        s0, s1, s2 = raw[pose, r, 0], raw[pose, r, 1], raw[pose, r, 2]
+        w[screws + r, 0], w[screws + r, 1], w[screws + r, 2] = s0, s1, s2
+        w[screws + r, 3] = raw[pose, r, 3] + (oy * s2 - oz * s1)
+        w[screws + r, 4] = raw[pose, r, 4] + (oz * s0 - ox * s2)
+        w[screws + r, 5] = raw[pose, r, 5] + (ox * s1 - oy * s0)
+    for leg in range(n_l):
+        for i in range(3):
+            w[piv + leg, i] = pivots[pose, leg, i]
+    for j in range(6):
+        for i in range(6):
+            w[tw + j, i] = twists[pose, j, i]
+    regular = _leg_lines(w, screws, piv, tables, scale, tol, th, frame, rows, every, matrix)
     if meta[M_PRINCIPAL]:
         # Overconstrained: an orthonormal basis of the constraints' principal span.
         k = meta[M_PRINCIPAL]
-        chosen = tables[3][meta[M_CHOSEN] : meta[M_CHOSEN] + k]
-        basis, clear = principal_rows(rows[:n_c], k, chosen, scale, th)
+        clear = principal_rows(
+            w, rows, n_c, k, tables[3], meta[M_CHOSEN], scale, th, matrix, picked,
+            matrix + k + n_a,
+        )  # fmt: skip
         regular = regular and clear
-        rows = np.concatenate((basis, rows[n_c:]))
+        copy_rows(w, rows + n_c, matrix + k, n_a)
         n_c = k
+    else:
+        copy_rows(w, rows, matrix, n_c + n_a)
+    k = n_c + n_a
+    lines, places, top = matrix + k, matrix + 2 * k, matrix + 3 * k
     if n_c:
         # The task's serial singularity is decided per pose near it.
-        loose = np.empty((free.shape[0], 6))
+        copy_rows(w, matrix, top, n_c)
+        normalise_rows(w, top, n_c, scale)
         for f in range(free.shape[0]):
-            loose[f] = twists[free[f]]
-        fixed = free_sigma(normalised(rows[:n_c], scale), loose)
+            copy_rows(w, tw + free[f], top + n_c + f, 1)
+        fixed = free_sigma(w, top, n_c, top + n_c, free.shape[0], top + n_c + free.shape[0])
         regular = regular and fixed >= th[FALLBACK_CONDITION]
-    lines, directions, points, clear = matrix_step(rows, n_c, meta, scale, th, frame, out)
+    clear = matrix_step(w, matrix, k, n_c, meta, scale, th, frame, out, pose, lines, places, top)
     regular = regular and clear
-    out[2] = 0.0
+    out[pose, 2] = 0.0
     if meta[M_REFERENCE] != 0:
-        acting = np.empty((aspect_rows.shape[0], 6))
-        joint = np.empty((aspect_rows.shape[0], 6))
-        for j in range(aspect_rows.shape[0]):
-            acting[j] = rows[n_c + aspect_rows[j, 1]]
-            joint[j] = screws[aspect_rows[j, 2]]
-        out[2] = meta[M_REFERENCE] * aspect_sign(
-            twists, free, task, acting, joint, aspect_rows[:, 0].copy(), rows[:n_c], th
+        out[pose, 2] = meta[M_REFERENCE] * aspect_sign(
+            w, tw, free, tables[6], extra[0], matrix + n_c, screws, matrix, n_c, th, top
         )
-    clear = class_step(directions, n_c, every, meta, tables[3], six, pairs, scale, th, out)
+    six, pairs = extra[1], extra[2]
+    clear = class_step(
+        w, places, n_c, every, meta, tables[3], six, pairs, scale, th, out, pose, top
+    )
     regular = regular and clear
     if meta[M_CLASS] == 2:
-        clear = two_step(lines, directions, points, n_c, scale, th, out[O_TWO : O_TWO + 4])
+        clear = two_step(w, lines, places, n_c, scale, th, out, pose, top)
         regular = regular and clear
     for r in range(n_c):
-        out[O_LINES + 6 * r : O_LINES + 6 + 6 * r] = lines[r]
+        for i in range(6):
+            out[pose, O_LINES + 6 * r + i] = w[lines + r, i]
     return regular
+
+
+def verdict_chunk(
+    first: int,
+    last: int,
+    raw: FloatArray,
+    origin: FloatArray,
+    pivots: FloatArray,
+    twists: FloatArray,
+    tables: Tables,
+    extra: tuple[IntArray, IntArray, IntArray],
+    scale: float,
+    tol: float,
+    th: FloatArray,
+    frame: FloatArray,
+    out: FloatArray,
+    regular: npt.NDArray[np.bool_],
+) -> None:
+    """:func:`pose_verdict` of the poses ``first .. last - 1`` into ``out`` and
+    ``regular``, with one workspace for them all (NaN at first: a row read before it is
+    written shows)."""
+    size = work_rows(raw.shape[1], pivots.shape[1], tables)
+    w = np.full((size, 6), np.nan)
+    picked = np.zeros(size, dtype=np.int64)
+    for pose in range(first, last):
+        regular[pose] = pose_verdict(
+            pose, raw, origin, pivots, twists, tables, extra, scale, tol, th, frame, out,
+            w, picked,
+        )  # fmt: skip

@@ -1,0 +1,330 @@
+"""Small dense linear algebra on workspace rows, for the compiled verdict (issue #25 item 2).
+
+Every matrix here lives in rows of one float workspace ``w`` (rows of six columns,
+:mod:`gcasing.engine.pose_kernel` hands it out): a matrix (m, n), n <= 6, is the rows
+``a .. a + m - 1`` of ``w`` and their first n columns; a vector of at most six values is
+one row. The functions take row indices and sizes, write their results into rows the
+caller names, and allocate nothing (no array views, no temporaries: numba then compiles
+them to plain loops, without reference counts or heap allocation). They replace LAPACK
+on these tiny matrices:
+
+- :func:`svd` — one-sided Jacobi (Hestenes) SVD: singular values largest first and the
+  right singular vectors (as ``np.linalg.svd``'s ``vt`` rows, all n of them);
+- :func:`pinv_apply` — ``np.linalg.pinv(A) @ b`` from that SVD (singular values above
+  1e-15 of the largest inverted; one row or column in closed form);
+- :func:`symmetric_eigenvalues` — cyclic Jacobi eigenvalues of a symmetric matrix,
+  ascending (as ``np.linalg.eigvalsh``);
+- :func:`householder` — the complete QR by Householder reflections (LAPACK's
+  ``geqrf``/``orgqr`` convention); :func:`det` — LU with partial pivoting (``getrf``).
+
+Plain Python runs the same algorithms (the readable reference); they agree with numpy's
+LAPACK to rounding (singular values and eigenvalues to ~1e-15 of the largest; a
+singular vector to its sign, a basis of a repeated singular value's space to a rotation:
+``tests/test_small_linalg.py``). No compiler is imported here.
+"""
+
+from __future__ import annotations
+
+import math
+
+from gcasing._arrays import FloatArray
+
+EPS = 2.220446049250313e-16  # numpy.finfo(float).eps
+SWEEPS = 40  # Jacobi sweeps at most (a 6-column matrix converges in 5-8)
+
+
+def dot(w: FloatArray, a: int, ca: int, b: int, cb: int, n: int) -> float:
+    """Σ w[a, ca + i] w[b, cb + i] over i < n, summed in order."""
+    total = 0.0
+    for i in range(n):
+        total += w[a, ca + i] * w[b, cb + i]
+    return total
+
+
+def norm(w: FloatArray, a: int, ca: int, n: int) -> float:
+    """|w[a, ca : ca + n]|, as ``np.linalg.norm`` (the squares summed in order)."""
+    return math.sqrt(dot(w, a, ca, a, ca, n))
+
+
+def cross(w: FloatArray, a: int, ca: int, b: int, cb: int, d: int, cd: int) -> None:
+    """w[d, cd : cd + 3] = w[a, ca : ca + 3] × w[b, cb : cb + 3] (either may be d)."""
+    x = w[a, ca + 1] * w[b, cb + 2] - w[a, ca + 2] * w[b, cb + 1]
+    y = w[a, ca + 2] * w[b, cb] - w[a, ca] * w[b, cb + 2]
+    z = w[a, ca] * w[b, cb + 1] - w[a, ca + 1] * w[b, cb]
+    w[d, cd], w[d, cd + 1], w[d, cd + 2] = x, y, z
+
+
+def copy_rows(w: FloatArray, src: int, dst: int, k: int) -> None:
+    """Rows ``src .. src + k - 1`` of ``w`` copied to ``dst ..`` (disjoint or dst <= src)."""
+    for r in range(k):
+        for i in range(6):
+            w[dst + r, i] = w[src + r, i]
+
+
+def zero_rows(w: FloatArray, dst: int, k: int) -> None:
+    """Rows ``dst .. dst + k - 1`` of ``w`` set to zero."""
+    for r in range(k):
+        for i in range(6):
+            w[dst + r, i] = 0.0
+
+
+def _rotate_columns(w: FloatArray, a: int, m: int, p: int, q: int, c: float, s: float) -> None:
+    """Columns p, q of the rows a .. a + m - 1 turned by the rotation (c, s)."""
+    for i in range(m):
+        x, y = w[a + i, p], w[a + i, q]
+        w[a + i, p] = c * x - s * y
+        w[a + i, q] = s * x + c * y
+
+
+def _rotate_rows(w: FloatArray, v: int, n: int, p: int, q: int, c: float, s: float) -> None:
+    """Rows v + p, v + q (first n columns) turned by the rotation (c, s)."""
+    for j in range(n):
+        x, y = w[v + p, j], w[v + q, j]
+        w[v + p, j] = c * x - s * y
+        w[v + q, j] = s * x + c * y
+
+
+def _tangent(difference: float, off: float) -> float:
+    """tan of the Jacobi rotation zeroing ``off`` between two diagonal entries (or
+    column norms²) ``difference`` apart: the smaller root of t² + 2ζt - 1 = 0,
+    ζ = difference / (2 off) (Golub and Van Loan, Alg. 8.5.1); t ≈ 1 / (2ζ) where ζ
+    would overflow."""
+    if abs(difference) > 1e150 * abs(off):
+        return off / difference
+    zeta = difference / (2.0 * off)
+    return (1.0 if zeta >= 0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+
+
+def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
+    """The SVD of the matrix A (m, n), n <= 6, in rows ``a ..`` of ``w``, by one-sided
+    Jacobi (Hestenes) rotations of its columns, in place: on return those rows are
+    A V (column j is σ_j u_j), row ``sigma`` holds σ_0 >= σ_1 >= ... (n values, the first
+    min(m, n) of them ``np.linalg.svd``'s), and rows ``vt .. vt + n - 1`` the right
+    singular vectors (as ``np.linalg.svd``'s ``vt``, all n rows: those past the rank span
+    A's null space). Returns min(m, n), the count ``np.linalg.svd`` gives."""
+    for r in range(n):
+        for j in range(n):
+            w[vt + r, j] = 1.0 if r == j else 0.0
+    for _ in range(SWEEPS):
+        turned = False
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                alpha, beta, gamma = 0.0, 0.0, 0.0
+                for i in range(m):
+                    x, y = w[a + i, p], w[a + i, q]
+                    alpha += x * x
+                    beta += y * y
+                    gamma += x * y
+                if gamma == 0.0 or abs(gamma) <= EPS * math.sqrt(alpha * beta):
+                    continue
+                turned = True
+                t = _tangent(beta - alpha, gamma)
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                _rotate_columns(w, a, m, p, q, c, s)
+                _rotate_rows(w, vt, n, p, q, c, s)
+        if not turned:
+            break
+    for j in range(n):
+        total = 0.0
+        for i in range(m):
+            total += w[a + i, j] * w[a + i, j]
+        w[sigma, j] = math.sqrt(total)
+    for j in range(n):  # largest first (selection: at most six values)
+        best = j
+        for x in range(j + 1, n):
+            if w[sigma, x] > w[sigma, best]:
+                best = x
+        if best != j:
+            w[sigma, j], w[sigma, best] = w[sigma, best], w[sigma, j]
+            for i in range(m):
+                w[a + i, j], w[a + i, best] = w[a + i, best], w[a + i, j]
+            for i in range(n):
+                w[vt + j, i], w[vt + best, i] = w[vt + best, i], w[vt + j, i]
+    return min(m, n)
+
+
+def svd_values(w: FloatArray, a: int, m: int, n: int, sigma: int, top: int) -> int:
+    """The singular values of the matrix (m, n) in rows ``a ..`` (left as they are) into
+    row ``sigma``, largest first, as ``np.linalg.svd(..., compute_uv=False)``: returns
+    their count min(m, n). A row or a column in closed form (its norm); rows from ``top`` scratch
+    (m + n + 1 rows)."""
+    if m == 0 or n == 0:
+        return 0
+    if n == 1:
+        w[sigma, 0] = norm_column(w, a, m, 0)
+        return 1
+    if m == 1:
+        w[sigma, 0] = norm(w, a, 0, n)
+        return 1
+    for r in range(m):
+        for j in range(n):
+            w[top + r, j] = w[a + r, j]
+    count = svd(w, top, m, n, top + m + n, top + m)
+    for j in range(count):
+        w[sigma, j] = w[top + m + n, j]
+    return count
+
+
+def norm_column(w: FloatArray, a: int, m: int, j: int) -> float:
+    """|column j| of the rows a .. a + m - 1 (squares summed in order)."""
+    total = 0.0
+    for i in range(m):
+        total += w[a + i, j] * w[a + i, j]
+    return math.sqrt(total)
+
+
+def pinv_apply(w: FloatArray, a: int, m: int, n: int, b: int, nb: int, x: int, top: int) -> None:
+    """x_j = pinv(A) b_j for nb right-hand sides: A (m, n) in rows ``a ..`` (m <= 6 and
+    n <= 6), b_j (m,) the rows ``b ..``, x_j (n,) into the rows ``x ..``
+    (``np.linalg.pinv(A) @ B`` with B's columns the rows b_j: singular values above 1e-15
+    of the largest inverted; a single row or column aᵀ / |a|² in closed form). Rows from
+    ``top`` scratch (m + n + 1 + nb)."""
+    out = top + m + n + 1
+    for r in range(nb):
+        for j in range(n):
+            w[out + r, j] = 0.0
+    if m == 1 or n == 1:
+        size = 0.0
+        for r in range(m):
+            for c in range(n):
+                size += w[a + r, c] * w[a + r, c]
+        if size > 0:
+            for h in range(nb):
+                for r in range(n):
+                    total = 0.0
+                    for c in range(m):
+                        total += w[a + c, r] / size * w[b + h, c]
+                    w[out + h, r] = total
+    elif m > 0 and n > 0:
+        u, vt, sigma = top, top + m, top + m + n
+        for r in range(m):
+            for c in range(n):
+                w[u + r, c] = w[a + r, c]
+        svd(w, u, m, n, sigma, vt)
+        cut = 1e-15 * w[sigma, 0]
+        for j in range(min(m, n)):
+            s = w[sigma, j]
+            if s > cut:
+                for h in range(nb):
+                    along = 0.0  # u_j · b, with column j of A V = σ_j u_j
+                    for c in range(m):
+                        along += w[u + c, j] / s * w[b + h, c]
+                    for r in range(n):
+                        w[out + h, r] += w[vt + j, r] * along / s
+    for h in range(nb):
+        for j in range(n):
+            w[x + h, j] = w[out + h, j]
+
+
+def symmetric_eigenvalues(w: FloatArray, a: int, n: int, values: int) -> None:
+    """The eigenvalues of the symmetric matrix (n, n) in rows ``a ..`` (destroyed) into
+    row ``values``, ascending, by cyclic Jacobi rotations (``np.linalg.eigvalsh``)."""
+    for _ in range(SWEEPS):
+        turned = False
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                apq = w[a + p, q]
+                if apq == 0.0 or abs(apq) <= EPS * math.sqrt(abs(w[a + p, p] * w[a + q, q])):
+                    continue
+                turned = True
+                t = _tangent(w[a + q, q] - w[a + p, p], apq)
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                _rotate_columns(w, a, n, p, q, c, s)  # A <- A J, then A <- Jᵀ A
+                _rotate_rows(w, a, n, p, q, c, s)
+                w[a + p, q], w[a + q, p] = 0.0, 0.0
+        if not turned:
+            break
+    for j in range(n):
+        w[values, j] = w[a + j, j]
+    for j in range(n):  # ascending (selection)
+        low = j
+        for x in range(j + 1, n):
+            if w[values, x] < w[values, low]:
+                low = x
+        w[values, j], w[values, low] = w[values, low], w[values, j]
+
+
+def householder(w: FloatArray, r: int, n: int, m: int, q: int, v: int) -> None:
+    """The complete QR of A (n, m), m <= n <= 6, in rows ``r ..`` by Householder
+    reflections (LAPACK's ``geqrf``/``orgqr`` convention, R's diagonal -sign(alpha) |x|):
+    R (n, m) in place, Q (n, n) into rows ``q ..``; row ``v`` scratch."""
+    for i in range(n):
+        for j in range(n):
+            w[q + i, j] = 1.0 if i == j else 0.0
+    for j in range(m):
+        alpha = w[r + j, j]
+        rest = 0.0
+        for i in range(j + 1, n):
+            rest += w[r + i, j] * w[r + i, j]
+        if rest == 0.0:
+            continue  # H = I (LAPACK's tau = 0)
+        size = math.sqrt(alpha * alpha + rest)
+        beta = -size if alpha >= 0 else size
+        tau = (beta - alpha) / beta
+        w[v, j] = 1.0
+        for i in range(j + 1, n):
+            w[v, i] = w[r + i, j] / (alpha - beta)
+        for c in range(j, m):  # R <- H R
+            s = 0.0
+            for i in range(j, n):
+                s += w[v, i] * w[r + i, c]
+            s *= tau
+            for i in range(j, n):
+                w[r + i, c] -= s * w[v, i]
+        for row in range(n):  # Q <- Q H
+            s = 0.0
+            for i in range(j, n):
+                s += w[q + row, i] * w[v, i]
+            s *= tau
+            for i in range(j, n):
+                w[q + row, i] -= s * w[v, i]
+        for i in range(j + 1, n):
+            w[r + i, j] = 0.0
+
+
+def det(w: FloatArray, a: int, k: int, top: int) -> float:
+    """The determinant of the square matrix (k, k), k <= 6, in rows ``a ..`` (left as it
+    is; rows ``top ..`` scratch) by LU with partial pivoting (LAPACK's ``getrf``, as
+    ``np.linalg.det``; the first largest pivot), 1 for 0 × 0."""
+    for r in range(k):
+        for c in range(k):
+            w[top + r, c] = w[a + r, c]
+    value = 1.0
+    for j in range(k):
+        p = j
+        for i in range(j + 1, k):
+            if abs(w[top + i, j]) > abs(w[top + p, j]):
+                p = i
+        if p != j:
+            value = -value
+            for c in range(k):
+                w[top + j, c], w[top + p, c] = w[top + p, c], w[top + j, c]
+        pivot = float(w[top + j, j])
+        value *= pivot
+        if pivot == 0.0:
+            return 0.0 * value
+        for i in range(j + 1, k):
+            factor = w[top + i, j] / pivot
+            for c in range(j + 1, k):
+                w[top + i, c] -= factor * w[top + j, c]
+    return value
+
+
+def inverse_size(w: FloatArray, a: int, k: int, top: int) -> float:
+    """|R⁻¹|_F of the upper triangle (k, k) in rows ``a ..`` by back substitution, inf
+    or NaN where a diagonal entry is zero (``screws._inverse_size``); rows ``top ..``
+    scratch."""
+    for j in range(k):
+        w[top + j, j] = 1.0 / w[a + j, j]
+        for i in range(j - 1, -1, -1):
+            partial = 0.0
+            for m in range(i + 1, j + 1):
+                partial += w[a + i, m] * w[top + m, j]
+            w[top + i, j] = -partial / w[a + i, i]
+    total = 0.0
+    for i in range(k):
+        for j in range(i, k):
+            total += w[top + i, j] * w[top + i, j]
+    return math.sqrt(total)
