@@ -1,14 +1,20 @@
-"""The compiled verdict against numpy's (issue #25 item 2), on the 3-UPU.
+"""The compiled verdict against numpy's (issue #25 item 2), on every covered robot.
 
-Run from the repository root: ``python benchmarks/engine.py [--side 60]``. Prints
+Run from the repository root: ``python benchmarks/engine.py [--copies 20] [--repeat 3]``.
+For every robot of ``tests/test_engine.py``'s ``COVERED`` list, on the closed poses of
+its grid there (repeated ``--copies`` times), it prints µs a pose, alternated in one
+run (best of ``--repeat``):
 
-- the verdict stage's µs a pose (``BatchEvaluator._verdicts`` from the closed poses'
-  ``q`` and ``pose``, joint screws included) on a ``side``³ grid (x, y in
-  [-0.1, 0.1], z in [0.3, 0.4]): numpy's, then compiled on 1 and 2 threads, alternated
-  in one run (best of three, in chunks of the scan's 16 384 poses);
-- the cold compile (a fresh cache directory) and a warm start (a new process:
-  ``import gcasing.engine.compiled`` and the first call, cache hit), both whole
-  processes.
+- ``numpy``: the batch's verdict stage (``BatchEvaluator._verdicts`` from ``q`` and
+  ``pose``, joint screws included, ``GCASING_ENGINE=numpy``), in the scan's chunks of
+  16 384 poses;
+- ``stage 1t``: the same stage compiled, on one thread (the same numpy work before the
+  compiled loop: joint screws, pivots, pose twists);
+- ``loop 1t`` / ``loop 2t``: the compiled loop alone (``gcasing.engine.compiled.verdicts``
+  on those inputs) on one and two threads;
+
+then the cold compile (a fresh cache directory) and a warm start (a new process:
+``import``, evaluator set-up and the first call, cache hit), both whole processes.
 """
 
 from __future__ import annotations
@@ -35,6 +41,9 @@ from gcasing.engine import compiled  # noqa: E402
 from gcasing.engine.scan import BatchEvaluator  # noqa: E402
 from gcasing.io.poses import grid_from_ranges  # noqa: E402
 from gcasing.model.loader import load  # noqa: E402
+from gcasing.model.robot import pose_twists  # noqa: E402
+from gcasing.verdict.leg_systems import leg_pivots  # noqa: E402
+from tests.test_engine import COVERED  # noqa: E402
 
 _FIRST_CALL = """
 import time
@@ -49,10 +58,11 @@ evaluator._verdicts(home.q[None], home.pose[None])
 t2 = time.perf_counter()
 print(f"{t1 - t0:.3f} {t2 - t1:.3f}")
 """
+_CHUNK = 16384
 
 
-def _closed(evaluator: BatchEvaluator, side: int) -> tuple[Any, Any]:
-    specs = [f"x=-0.1:0.1:{side}", f"y=-0.1:0.1:{side}", f"z=0.3:0.4:{side}"]
+def _closed(evaluator: BatchEvaluator, specs: list[str], copies: int) -> tuple[Any, Any]:
+    """The closed poses (q, pose) of a grid, ``copies`` times over."""
     grid = grid_from_ranges(specs, evaluator.robot)
     size = math.prod(grid.shape[1:])
 
@@ -62,14 +72,37 @@ def _closed(evaluator: BatchEvaluator, side: int) -> tuple[Any, Any]:
     slabs = list(evaluator._solve_slabs(grid.shape, task_of))
     q = np.concatenate([s["q"][s["ok"]] for s in slabs])
     pose = np.concatenate([s["pose"][s["ok"]] for s in slabs])
-    return q, pose
+    return np.tile(q, (copies, 1)), np.tile(pose, (copies, 1))
 
 
 def _stage(evaluator: BatchEvaluator, q: Any, pose: Any) -> float:
     """Seconds of the verdict stage over every pose, in the scan's chunks."""
     start = time.perf_counter()
-    for begin in range(0, len(q), 16384):
-        evaluator._verdicts(q[begin : begin + 16384], pose[begin : begin + 16384])
+    for begin in range(0, len(q), _CHUNK):
+        evaluator._verdicts(q[begin : begin + _CHUNK], pose[begin : begin + _CHUNK])
+    return time.perf_counter() - start
+
+
+def _inputs(evaluator: BatchEvaluator, q: Any, pose: Any) -> list[tuple[Any, ...]]:
+    """The compiled loop's inputs, chunk by chunk."""
+    out = []
+    for begin in range(0, len(q), _CHUNK):
+        qc, pc = q[begin : begin + _CHUNK], pose[begin : begin + _CHUNK]
+        screws = np.concatenate(evaluator.batch.screws(qc, pc), axis=1)
+        out.append(
+            (screws, pc[:, :3].copy(), leg_pivots(evaluator.robot, pc), pose_twists(pc, pc[:, :3]))
+        )
+    return out
+
+
+def _loop(evaluator: BatchEvaluator, chunks: list[tuple[Any, ...]]) -> float:
+    """Seconds of the compiled loop alone over every chunk."""
+    coded = evaluator.coded
+    assert coded is not None
+    scale, tol = evaluator.robot.length_scale, evaluator.tol
+    start = time.perf_counter()
+    for chunk in chunks:
+        compiled.verdicts(coded, *chunk, scale, tol)
     return time.perf_counter() - start
 
 
@@ -89,28 +122,46 @@ def _process(env: dict[str, str]) -> tuple[float, float, float]:
     return whole, setup, first
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--side", type=int, default=60)
-    parser.add_argument("--repeat", type=int, default=3)
-    args = parser.parse_args()
-    evaluator = BatchEvaluator(load(str(ROOT / "robots/3-upu.yaml")))
+def _robot(path: str, copies: int, repeat: int) -> dict[str, float]:
+    """µs a pose of each measure for one robot (best of ``repeat``, alternated)."""
+    evaluator = BatchEvaluator(load(str(ROOT / path)))
     coded = evaluator.coded
-    assert coded is not None, "the 3-UPU's plan is covered by the compiled verdict"
-    q, pose = _closed(evaluator, args.side)
-    n = len(q)
+    assert coded is not None, f"{path}: covered by the compiled verdict"
+    q, pose = _closed(evaluator, COVERED[path], copies)
+    chunks = _inputs(evaluator, q, pose)
     evaluator._verdicts(q[:2], pose[:2])  # compiled (or loaded from the cache)
     best: dict[str, float] = {}
-    for _ in range(args.repeat):
-        for name, threads in (("numpy", 0), ("compiled, 1 thread", 1), ("compiled, 2 threads", 2)):
-            evaluator.coded = None if threads == 0 else coded
-            if threads:
-                compiled.set_threads(threads)
-            seconds = _stage(evaluator, q, pose)
-            best[name] = min(best.get(name, math.inf), seconds)
-    print(f"3-UPU verdict stage, {n} poses ({args.side}^3 grid), best of {args.repeat}:")
-    for name, seconds in best.items():
-        print(f"  {name:22s} {seconds / n * 1e6:8.2f} µs/pose  ({seconds:.2f} s)")
+    for _ in range(repeat):
+        for name in ("numpy", "stage 1t", "loop 1t", "loop 2t"):
+            evaluator.coded = None if name == "numpy" else coded
+            compiled.set_threads(2 if name == "loop 2t" else 1)
+            seconds = (
+                _loop(evaluator, chunks) if name.startswith("loop") else _stage(evaluator, q, pose)
+            )
+            best[name] = min(best.get(name, math.inf), seconds / len(q) * 1e6)
+    best["poses"] = len(q)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--copies", type=int, default=20)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--robots", nargs="*", default=list(COVERED))
+    parser.add_argument("--no-compile", action="store_true", help="skip the start-up runs")
+    args = parser.parse_args()
+    print(f"µs a pose, best of {args.repeat}, alternated (see the module docstring)")
+    names = ("poses", "numpy", "stage 1t", "loop 1t", "loop 2t", "numpy/loop 1t")
+    print(f"{'robot':44s} " + " ".join(f"{name:>8s}" for name in names))
+    for path in args.robots:
+        b = _robot(path, args.copies, args.repeat)
+        print(
+            f"{path:44s} {int(b['poses']):8d} {b['numpy']:8.2f} {b['stage 1t']:8.2f} "
+            f"{b['loop 1t']:8.2f} {b['loop 2t']:8.2f} {b['numpy'] / b['loop 1t']:8.1f}",
+            flush=True,
+        )
+    if args.no_compile:
+        return
     with tempfile.TemporaryDirectory() as empty:
         for name in ("cold compile", "warm cache"):
             whole, setup, first = _process({"NUMBA_CACHE_DIR": empty})

@@ -292,7 +292,7 @@ def matrix_verdict(
         for x in range(6):
             for y in range(6):
                 w[gram + x, y] = dot(w, a + x, 0, a + y, 0, 6)
-        symmetric_eigenvalues(w, gram, 6, gram + 6)
+        symmetric_eigenvalues(w, gram, 6, gram + 6, gram + 7)
         for i in range(6):
             w[sigma, i] = math.sqrt(max(w[gram + 6, 5 - i], 0.0))
         ratio = w[sigma, 5] / w[sigma, 0]

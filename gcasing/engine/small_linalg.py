@@ -12,8 +12,8 @@ on these tiny matrices:
   right singular vectors (as ``np.linalg.svd``'s ``vt`` rows, all n of them);
 - :func:`pinv_apply` — ``np.linalg.pinv(A) @ b`` from that SVD (singular values above
   1e-15 of the largest inverted; one row or column in closed form);
-- :func:`symmetric_eigenvalues` — cyclic Jacobi eigenvalues of a symmetric matrix,
-  ascending (as ``np.linalg.eigvalsh``);
+- :func:`symmetric_eigenvalues` — eigenvalues of a symmetric matrix, ascending (as
+  ``np.linalg.eigvalsh``): Householder tridiagonalisation, then implicit QL;
 - :func:`householder` — the complete QR by Householder reflections (LAPACK's
   ``geqrf``/``orgqr`` convention); :func:`det` — LU with partial pivoting (``getrf``).
 
@@ -101,10 +101,17 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
     A V (column j is σ_j u_j), row ``sigma`` holds σ_0 >= σ_1 >= ... (n values, the first
     min(m, n) of them ``np.linalg.svd``'s), and rows ``vt .. vt + n - 1`` the right
     singular vectors (as ``np.linalg.svd``'s ``vt``, all n rows: those past the rank span
-    A's null space). Returns min(m, n), the count ``np.linalg.svd`` gives."""
+    A's null space). Returns min(m, n), the count ``np.linalg.svd`` gives. A column
+    below EPS |A|_F is left as it is (rounding: its singular value is that small, LAPACK's
+    too, and its vector is in the null space to that accuracy); every other pair of
+    columns is turned until orthogonal to EPS."""
+    size = 0.0  # |A|²_F: a column below EPS |A|_F is rounding, zero to the rotations
     for r in range(n):
         for j in range(n):
             w[vt + r, j] = 1.0 if r == j else 0.0
+        for i in range(m):
+            size += w[a + i, r] * w[a + i, r]
+    negligible = EPS * EPS * size
     for _ in range(SWEEPS):
         turned = False
         for p in range(n - 1):
@@ -116,6 +123,8 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
                     beta += y * y
                     gamma += x * y
                 if gamma == 0.0 or abs(gamma) <= EPS * math.sqrt(alpha * beta):
+                    continue
+                if min(alpha, beta) <= negligible:
                     continue
                 turned = True
                 t = _tangent(beta - alpha, gamma)
@@ -217,33 +226,97 @@ def pinv_apply(w: FloatArray, a: int, m: int, n: int, b: int, nb: int, x: int, t
             w[x + h, j] = w[out + h, j]
 
 
-def symmetric_eigenvalues(w: FloatArray, a: int, n: int, values: int) -> None:
-    """The eigenvalues of the symmetric matrix (n, n) in rows ``a ..`` (destroyed) into
-    row ``values``, ascending, by cyclic Jacobi rotations (``np.linalg.eigvalsh``)."""
-    for _ in range(SWEEPS):
-        turned = False
-        for p in range(n - 1):
-            for q in range(p + 1, n):
-                apq = w[a + p, q]
-                if apq == 0.0 or abs(apq) <= EPS * math.sqrt(abs(w[a + p, p] * w[a + q, q])):
-                    continue
-                turned = True
-                t = _tangent(w[a + q, q] - w[a + p, p], apq)
-                c = 1.0 / math.sqrt(1.0 + t * t)
-                s = c * t
-                _rotate_columns(w, a, n, p, q, c, s)  # A <- A J, then A <- Jᵀ A
-                _rotate_rows(w, a, n, p, q, c, s)
-                w[a + p, q], w[a + q, p] = 0.0, 0.0
-        if not turned:
-            break
-    for j in range(n):
-        w[values, j] = w[a + j, j]
+def symmetric_eigenvalues(w: FloatArray, a: int, n: int, values: int, top: int) -> None:
+    """The eigenvalues of the symmetric matrix (n, n), n <= 6, entries below 1e150
+    in size, in rows ``a ..`` (destroyed) into row ``values``, ascending
+    (``np.linalg.eigvalsh``, whose LAPACK ``syevd`` takes the same two steps): Householder reduction to a tridiagonal matrix,
+    then implicit QL iterations with Wilkinson shifts on it (``tql1``; Press et al.,
+    *Numerical Recipes*, ``tqli``, eigenvalues only). Rows ``top``, ``top + 1`` scratch."""
+    d, e = values, top
+    _tridiagonal(w, a, n, top + 1)
+    for i in range(n):
+        w[d, i] = w[a + i, i]
+        w[e, i] = w[a + i + 1, i] if i + 1 < n else 0.0
+    for first in range(n):
+        for _ in range(60):
+            m = first
+            while m < n - 1:
+                if abs(w[e, m]) <= EPS * (abs(w[d, m]) + abs(w[d, m + 1])):
+                    break
+                m += 1
+            if m == first:
+                break
+            _ql_step(w, d, e, first, m)
     for j in range(n):  # ascending (selection)
         low = j
         for x in range(j + 1, n):
-            if w[values, x] < w[values, low]:
+            if w[d, x] < w[d, low]:
                 low = x
-        w[values, j], w[values, low] = w[values, low], w[values, j]
+        w[d, j], w[d, low] = w[d, low], w[d, j]
+
+
+def _tridiagonal(w: FloatArray, a: int, n: int, v: int) -> None:
+    """The symmetric matrix (n, n) in rows ``a ..`` reduced in place to a tridiagonal one
+    with the same eigenvalues, A <- H A H by Householder reflections (LAPACK's
+    ``sytrd``, lower; only the diagonal and the subdiagonal are meaningful after);
+    rows ``v``, ``v + 1`` scratch."""
+    p = v + 1
+    for k in range(n - 2):
+        size = 0.0
+        for i in range(k + 1, n):
+            size += w[a + i, k] * w[a + i, k]
+        if size == 0.0:
+            continue
+        x0 = w[a + k + 1, k]
+        alpha = -math.sqrt(size) if x0 >= 0 else math.sqrt(size)
+        for i in range(k + 1, n):
+            w[v, i] = w[a + i, k]
+        w[v, k + 1] = x0 - alpha
+        vv = size - x0 * x0 + w[v, k + 1] * w[v, k + 1]  # |v|²
+        for i in range(k + 1, n):  # p = A v · 2 / |v|²
+            total = 0.0
+            for j in range(k + 1, n):
+                total += w[a + i, j] * w[v, j]
+            w[p, i] = total * 2.0 / vv
+        along = 0.0
+        for i in range(k + 1, n):
+            along += w[v, i] * w[p, i]
+        along /= vv
+        for i in range(k + 1, n):  # q = p - (vᵀp / |v|²) v; A <- A - v qᵀ - q vᵀ
+            w[p, i] -= along * w[v, i]
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                w[a + i, j] -= w[v, i] * w[p, j] + w[p, i] * w[v, j]
+        w[a + k + 1, k] = alpha
+        w[a + k, k + 1] = alpha
+
+
+def _ql_step(w: FloatArray, d: int, e: int, first: int, m: int) -> None:
+    """One implicit QL step with a Wilkinson shift on the unreduced tridiagonal block
+    ``first .. m`` (diagonal row ``d``, subdiagonal row ``e``), in place."""
+    g = (w[d, first + 1] - w[d, first]) / (2.0 * w[e, first])
+    r = math.sqrt(g * g + 1.0) if abs(g) < 1e150 else abs(g)
+    g = w[d, m] - w[d, first] + w[e, first] / (g + (r if g >= 0 else -r))
+    s, c, p = 1.0, 1.0, 0.0
+    i = m - 1
+    while i >= first:
+        f, b = s * w[e, i], c * w[e, i]
+        r = math.sqrt(f * f + g * g)  # entries below 1e150: no overflow
+        w[e, i + 1] = r
+        if r == 0.0:  # underflow: the block splits here
+            w[d, i + 1] -= p
+            w[e, m] = 0.0
+            return
+        s, c = f / r, g / r
+        g = w[d, i + 1] - p
+        r = (w[d, i] - g) * s + 2.0 * c * b
+        p = s * r
+        w[d, i + 1] = g + p
+        g = c * r - b
+        i -= 1
+    w[d, first] -= p
+    w[e, first] = g
+    w[e, m] = 0.0
 
 
 def householder(w: FloatArray, r: int, n: int, m: int, q: int, v: int) -> None:
