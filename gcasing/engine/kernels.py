@@ -197,10 +197,12 @@ def reciprocal_system(
     subset: int,
     m: int,
     dst: int,
+    first: int,
     top: int,
 ) -> tuple[int, float, float]:
-    """Six orthonormal rows into ``dst ..`` whose rows ``rank:`` span the system reciprocal
-    to the screws (k, 6) ``src ..``; the rank, a lower bound of σ_rank/σ_1 and an upper
+    """Six orthonormal rows whose rows ``rank:`` span the system reciprocal to the screws
+    (k, 6) ``src ..``, into ``dst ..`` from row ``first`` on (the rows a caller wants;
+    the others are not written); the rank, a lower bound of σ_rank/σ_1 and an upper
     bound of σ_rank+1/σ_1 (``screws.reciprocal_rows`` with the structure's subset, the
     ``m`` rows ``pool[subset:]``: the complete QR of those rows where it proves the
     rank, the SVD elsewhere). Scratch: 2k + 20 rows from ``top``."""
@@ -221,6 +223,7 @@ def reciprocal_system(
         for c in range(m):
             for i in range(6):
                 w[a + i, c] = w[d + pool[subset + c], i]
+        low = min(m, first)  # Qᵀ's rows past the rank, and those the caller wants
         householder(w, a, 6, m, q, v)
         inverse = inverse_size(w, a, m, t)
         smallest = 1.0 / inverse if math.isfinite(inverse) else 0.0
@@ -235,7 +238,7 @@ def reciprocal_system(
                 gap += along * along
         gap = math.sqrt(gap)
         proved = smallest > tol * math.sqrt(k) and gap <= 1e-12
-        for r in range(6):  # Qᵀ
+        for r in range(low, 6):  # Qᵀ
             for i in range(6):
                 w[dst + r, i] = w[q + i, r]
         rank, floor, beyond = m, smallest / math.sqrt(k), gap
@@ -247,7 +250,7 @@ def reciprocal_system(
         rank = count_above(w, sigma, count, tol * w[sigma, 0])
         floor = 1.0 if rank == 0 else w[sigma, rank - 1]
         beyond = w[sigma, rank] if rank < count else 0.0
-    for r in range(6):
+    for r in range(first, 6):
         for i in range(3, 6):
             w[dst + r, i] *= scale
     return rank, floor, beyond

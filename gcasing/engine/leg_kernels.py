@@ -96,7 +96,7 @@ def chain_step(
     for p in range(n_passive):
         copy_rows(w, rows + pool[passive + p], inputs + p, 1)
     rank, floor, beyond = reciprocal_system(
-        w, inputs, n_passive, scale, tol, pool, subset, n_subset, basis, scratch
+        w, inputs, n_passive, scale, tol, pool, subset, n_subset, basis, expected, scratch
     )
     n_locked = 6 - expected
     copy_rows(w, basis + expected, locked, n_locked)

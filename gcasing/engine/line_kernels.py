@@ -290,8 +290,9 @@ def matrix_verdict(
     if k == 6:
         gram = top
         for x in range(6):
-            for y in range(6):
+            for y in range(x, 6):  # symmetric: a · b is b · a to the bit
                 w[gram + x, y] = dot(w, a + x, 0, a + y, 0, 6)
+                w[gram + y, x] = w[gram + x, y]
         symmetric_eigenvalues(w, gram, 6, gram + 6, gram + 7)
         for i in range(6):
             w[sigma, i] = math.sqrt(max(w[gram + 6, 5 - i], 0.0))

@@ -229,9 +229,10 @@ def pinv_apply(w: FloatArray, a: int, m: int, n: int, b: int, nb: int, x: int, t
 def symmetric_eigenvalues(w: FloatArray, a: int, n: int, values: int, top: int) -> None:
     """The eigenvalues of the symmetric matrix (n, n), n <= 6, entries below 1e150
     in size, in rows ``a ..`` (destroyed) into row ``values``, ascending
-    (``np.linalg.eigvalsh``, whose LAPACK ``syevd`` takes the same two steps): Householder reduction to a tridiagonal matrix,
-    then implicit QL iterations with Wilkinson shifts on it (``tql1``; Press et al.,
-    *Numerical Recipes*, ``tqli``, eigenvalues only). Rows ``top``, ``top + 1`` scratch."""
+    (``np.linalg.eigvalsh``, whose LAPACK ``syevd`` takes the same two steps):
+    Householder reduction to a tridiagonal matrix, then implicit QL iterations with
+    Wilkinson shifts on it (``tql1``; Press et al., *Numerical Recipes*, ``tqli``,
+    eigenvalues only). Rows ``top``, ``top + 1`` scratch."""
     d, e = values, top
     _tridiagonal(w, a, n, top + 1)
     for i in range(n):
