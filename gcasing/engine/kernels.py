@@ -256,24 +256,29 @@ def reciprocal_system(
     return rank, floor, beyond
 
 
-def least_norm(w: FloatArray, gt: int, m: int, k: int, target: int, x: int, top: int) -> bool:
-    """Least-norm x (k,) into row ``x`` with ``gt x = target`` (gt (m, k) rows ``gt ..``,
-    target row ``target``) and whether it is exact to 1e-9 (``screws.least_norm``: one
-    equation in closed form, more by the pseudo-inverse). Scratch: m + k + 2 rows."""
+def least_norm(
+    w: FloatArray, gt: int, m: int, k: int, target: int, nb: int, x: int, top: int
+) -> bool:
+    """Least-norm x_j (k,) into the rows ``x ..`` with ``gt x_j = target_j`` for nb
+    targets (gt (m, k) rows ``gt ..``, the targets rows ``target ..``), and whether every
+    one is exact to 1e-9 (``screws.least_norm``: one equation in closed form, more by
+    the pseudo-inverse, one SVD for every target). Scratch: m + k + nb + 1 rows."""
     if k == 0:
         pass
     elif m == 1:
         gg = dot(w, gt, 0, gt, 0, k)
-        for i in range(k):
-            w[x, i] = w[gt, i] * (w[target, 0] / (gg if gg > 0 else 1.0))
-            if gg == 0:
-                w[x, i] = 0.0
+        for h in range(nb):
+            for i in range(k):
+                w[x + h, i] = w[gt, i] * (w[target + h, 0] / (gg if gg > 0 else 1.0))
+                if gg == 0:
+                    w[x + h, i] = 0.0
     else:
-        pinv_apply(w, gt, m, k, target, 1, x, top)
+        pinv_apply(w, gt, m, k, target, nb, x, top)
     exact = True
-    for e in range(m):
-        if not abs(dot(w, gt + e, 0, x, 0, k) - w[target, e]) <= 1e-9:
-            exact = False
+    for h in range(nb):
+        for e in range(m):
+            if not abs(dot(w, gt + e, 0, x + h, 0, k) - w[target + h, e]) <= 1e-9:
+                exact = False
     return exact
 
 

@@ -85,14 +85,15 @@ def chain_step(
     actuators locked (``verdict.leg_systems.chain_transmission`` and the clear tests
     ``leg_stack`` puts on it): its locked wrenches into rows ``locked ..``, its chain
     forces into rows ``forces ..``, and whether every rank and solve is clear.
-    Scratch: 3 passive + 2 acting + 40 rows."""
+    Scratch: 3 passive + 4 acting + 40 rows."""
     passive, n_passive = chains[chain, 2], chains[chain, 3]
     subset, n_subset = chains[chain, 4], chains[chain, 5]
     acting, n_acting = chains[chain, 6], chains[chain, 7]
     chain_rank, expected = chains[chain, 8], chains[chain, 9]
     inputs, basis = top, top + n_passive
     twists, gt = basis + 6, basis + 6 + n_acting
-    target, x, scratch = gt + n_acting, gt + n_acting + 1, gt + n_acting + 2
+    target, x = gt + n_acting, gt + 2 * n_acting
+    scratch = x + n_acting
     for p in range(n_passive):
         copy_rows(w, rows + pool[passive + p], inputs + p, 1)
     rank, floor, beyond = reciprocal_system(
@@ -100,20 +101,14 @@ def chain_step(
     )
     n_locked = 6 - expected
     copy_rows(w, basis + expected, locked, n_locked)
-    clear = True
     for m in range(n_acting):
-        copy_rows(w, rows + pool[acting + m], twists, 1)
-        o = 1
-        for other in range(n_acting):
-            if other != m:
-                copy_rows(w, rows + pool[acting + other], twists + o, 1)
-                o += 1
-        reciprocal(w, twists, n_acting, locked, n_locked, gt)  # gt = (locked · twists)ᵀ
-        for e in range(n_acting):
-            w[target, e] = 1.0 if e == 0 else 0.0
-        exact = least_norm(w, gt, n_acting, n_locked, target, x, scratch)
-        combine(w, x, n_locked, locked, forces + m)
-        clear = clear and exact
+        copy_rows(w, rows + pool[acting + m], twists + m, 1)
+        for e in range(n_acting):  # the force of actuator m: unit work on it alone
+            w[target + m, e] = 1.0 if e == m else 0.0
+    reciprocal(w, twists, n_acting, locked, n_locked, gt)  # gt = (locked · twists)ᵀ
+    clear = least_norm(w, gt, n_acting, n_locked, target, n_acting, x, scratch)
+    for m in range(n_acting):
+        combine(w, x + m, n_locked, locked, forces + m)
     clear = clear and rank == expected and floor >= th[CLEAR_RANK] and beyond <= th[ROUNDING]
     return clear and chain_rank_clear(
         w, rows, chains[chain, 1], acting, n_acting, pool, chain_rank, expected, locked,
@@ -138,16 +133,16 @@ def _leg_wrenches(
     actuated screws (rows ``acting ..``), and its constraint system (the system's part
     reciprocal to every actuated screw) into rows ``source ..``; whether the solves and
     the null space's rank are clear, and the constraint system's row count."""
-    gt, target, x = top, top + n_act, top + n_act + 1
-    sigma, vt, scratch = x + 1, x + 2, x + 2 + max(system_rank, 1)
+    gt, target, x = top, top + n_act, top + 2 * n_act
+    sigma, vt = x + n_act, x + n_act + 1
+    scratch = vt + max(system_rank, 1)
     reciprocal(w, acting, n_act, system, system_rank, gt)  # gt = (system · acting)ᵀ
-    clear = True
-    for a in range(n_act):
+    for a in range(n_act):  # the targets: unit work on one actuated joint each
         for e in range(n_act):
-            w[target, e] = 1.0 if e == a else 0.0
-        exact = least_norm(w, gt, n_act, system_rank, target, x, scratch)
-        combine(w, x, system_rank, system, wrenches + a)  # least norm: outside the constraints
-        clear = clear and exact
+            w[target + a, e] = 1.0 if e == a else 0.0
+    clear = least_norm(w, gt, n_act, system_rank, target, n_act, x, scratch)
+    for a in range(n_act):  # least norm: outside the constraints
+        combine(w, x + a, system_rank, system, wrenches + a)
     if not (n_act and system_rank):
         copy_rows(w, system, source, system_rank)
         return clear, system_rank
