@@ -15,6 +15,10 @@ run (best of ``--repeat``):
 
 then the cold compile (a fresh cache directory) and a warm start (a new process:
 ``import``, evaluator set-up and the first call, cache hit), both whole processes.
+
+``--tree DIR --loops-only`` times another checkout's compiled loop on the same poses
+(its ``gcasing`` imported instead of this one's: e.g. ``git archive 38106af | tar -x -C
+/tmp/base``), to compare two versions as whole processes alternated.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+if "--tree" in sys.argv:  # another checkout's gcasing, before this one's
+    sys.path.insert(0, str(Path(sys.argv[sys.argv.index("--tree") + 1]).resolve()))
 # The compiled verdict is opt-in (gcasing.engine.coded.ENGINE): asked for here, in this
 # process and in the processes it starts.
 os.environ.setdefault("GCASING_ENGINE", "compiled")
@@ -149,7 +155,20 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--robots", nargs="*", default=list(COVERED))
     parser.add_argument("--no-compile", action="store_true", help="skip the start-up runs")
+    parser.add_argument("--tree", help="time this checkout's gcasing instead (see above)")
+    parser.add_argument("--loops-only", action="store_true", help="the compiled loop, 1 thread")
     args = parser.parse_args()
+    if args.loops_only:
+        print(f"gcasing from {Path(compiled.__file__).parent.parent}")
+        for path in args.robots:
+            evaluator = BatchEvaluator(load(str(ROOT / path)))
+            q, pose = _closed(evaluator, COVERED[path], args.copies)
+            chunks = _inputs(evaluator, q, pose)
+            compiled.set_threads(1)
+            evaluator._verdicts(q[:2], pose[:2])  # compiled (or loaded from the cache)
+            best = min(_loop(evaluator, chunks) for _ in range(args.repeat)) / len(q) * 1e6
+            print(f"{path:44s} {len(q):8d} loop 1t {best:8.2f}", flush=True)
+        return
     print(f"µs a pose, best of {args.repeat}, alternated (see the module docstring)")
     names = ("poses", "numpy", "stage 1t", "loop 1t", "loop 2t", "numpy/loop 1t")
     print(f"{'robot':44s} " + " ".join(f"{name:>8s}" for name in names))

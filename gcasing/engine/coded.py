@@ -48,8 +48,8 @@ __all__ = ["ENGINE", "chosen_engine", "code_plan", "compiled_columns"]
 ENGINE = "numpy"
 """The batch's verdict stage unless ``GCASING_ENGINE`` says otherwise: ``numpy``
 (:mod:`gcasing.engine.batch_verdict`) or ``compiled`` (:mod:`gcasing.engine.compiled`;
-numba, compiled on first use and cached). numpy stays the default until the compiled
-verdict is faster (docs/performance.md, "#25 compiled engine")."""
+numba, compiled on first use and cached). numpy stays the default for now
+(docs/performance.md, "#25 compiled engine")."""
 
 
 def chosen_engine(engine: str | None = None) -> str:

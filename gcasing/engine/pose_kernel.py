@@ -371,6 +371,28 @@ def _leg_lines(
     return regular
 
 
+def _pose_rows(
+    pose: int, raw: FloatArray, origin: FloatArray, pivots: FloatArray, twists: FloatArray,
+    w: FloatArray, screws: int, piv: int, tw: int,
+) -> None:  # fmt: skip
+    """Pose ``pose``'s inputs into the workspace: its joint screws with moments about the
+    platform point (m + (-origin) × s, ``verdict.lines._moved_screws``) into rows
+    ``screws ..``, its leg pivots into ``piv ..``, its pose twists into ``tw ..``."""
+    ox, oy, oz = -origin[pose, 0], -origin[pose, 1], -origin[pose, 2]
+    for r in range(raw.shape[1]):
+        s0, s1, s2 = raw[pose, r, 0], raw[pose, r, 1], raw[pose, r, 2]
+        w[screws + r, 0], w[screws + r, 1], w[screws + r, 2] = s0, s1, s2
+        w[screws + r, 3] = raw[pose, r, 3] + (oy * s2 - oz * s1)
+        w[screws + r, 4] = raw[pose, r, 4] + (oz * s0 - ox * s2)
+        w[screws + r, 5] = raw[pose, r, 5] + (ox * s1 - oy * s0)
+    for leg in range(pivots.shape[1]):
+        for i in range(3):
+            w[piv + leg, i] = pivots[pose, leg, i]
+    for j in range(6):
+        for i in range(6):
+            w[tw + j, i] = twists[pose, j, i]
+
+
 def pose_verdict(
     pose: int,
     raw: FloatArray,
@@ -401,19 +423,7 @@ def pose_verdict(
     screws, piv, tw, rows = 0, n_r, n_r + n_l, n_r + n_l + 6
     every = rows + n_c + n_a
     matrix = every + n_c + n_a + meta[M_CHAIN_FORCES]
-    ox, oy, oz = -origin[pose, 0], -origin[pose, 1], -origin[pose, 2]
-    for r in range(n_r):  # moments about the platform point: m + (-origin) × s
-        s0, s1, s2 = raw[pose, r, 0], raw[pose, r, 1], raw[pose, r, 2]
-        w[screws + r, 0], w[screws + r, 1], w[screws + r, 2] = s0, s1, s2
-        w[screws + r, 3] = raw[pose, r, 3] + (oy * s2 - oz * s1)
-        w[screws + r, 4] = raw[pose, r, 4] + (oz * s0 - ox * s2)
-        w[screws + r, 5] = raw[pose, r, 5] + (ox * s1 - oy * s0)
-    for leg in range(n_l):
-        for i in range(3):
-            w[piv + leg, i] = pivots[pose, leg, i]
-    for j in range(6):
-        for i in range(6):
-            w[tw + j, i] = twists[pose, j, i]
+    _pose_rows(pose, raw, origin, pivots, twists, w, screws, piv, tw)
     regular = _leg_lines(w, screws, piv, tables, scale, tol, th, frame, rows, every, matrix)
     if meta[M_PRINCIPAL]:
         # Overconstrained: an orthonormal basis of the constraints' principal span.
