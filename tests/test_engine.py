@@ -250,6 +250,30 @@ def test_plain_kernels_are_the_compiled_ones() -> None:
     assert np.allclose(ours, plain, rtol=0, atol=1e-13)
 
 
+@pytest.mark.parametrize("path", sorted(COVERED))
+def test_plain_kernels_fit_their_workspace(path: str) -> None:
+    """On every covered robot, the kernels run as plain Python (numpy arrays: a row read
+    or written past the workspace ``pose_kernel.work_rows`` sizes raises, and a row read
+    before it is written is NaN) give the compiled driver's columns, on a few poses of
+    its grid."""
+    evaluator = _evaluator(path)
+    coded = evaluator.coded
+    assert coded is not None
+    q, pose = _poses(evaluator, COVERED[path])
+    pick = np.linspace(0, len(q) - 1, 6).astype(int)
+    inputs = _kernel_inputs(evaluator, q[pick], pose[pick])
+    scale, tol = evaluator.robot.length_scale, evaluator.tol
+    ours, regular = compiled.verdicts(coded, *inputs, scale, tol)
+    plain = np.zeros_like(ours)
+    plain_regular = np.zeros(len(pick), dtype=bool)
+    compiled._drive(
+        *inputs, coded.tables, coded.extra, scale, tol, coded.thresholds, coded.frame,
+        plain, plain_regular,
+    )  # fmt: skip
+    assert np.array_equal(regular, plain_regular)
+    assert np.allclose(ours, plain, rtol=0, atol=1e-13, equal_nan=True)
+
+
 def test_thresholds_are_data() -> None:
     """A threshold moved in the data moves the verdict: the kernels read the plan's
     thresholds, not constants of their own (here the σ-ratio fallback)."""
