@@ -30,23 +30,28 @@ import numpy as np
 from gcasing._arrays import FloatArray
 from gcasing.engine import (
     closure_kernel,
+    condition_kernels,
     kernels,
     leg_kernels,
     leg_pieces,
+    leg_system_kernels,
     line_kernels,
     planar_leg_kernels,
     pose_kernel,
+    small_linalg,
     tree_kernels,
 )
 from gcasing.engine.plan import CodedPlan
 from gcasing.engine.tree_plan import CodedClosure, empty_outputs
 
 _MODULES: tuple[types.ModuleType, ...] = (
-    kernels, line_kernels, pose_kernel,  # the verdict
+    small_linalg, kernels, line_kernels, condition_kernels, leg_system_kernels,
+    pose_kernel,  # the verdict
     tree_kernels, leg_pieces, planar_leg_kernels, leg_kernels, closure_kernel,  # the closure
 )  # fmt: skip
 prange = range  # numba.prange where compiled
-pose_verdict = pose_kernel.pose_verdict
+verdict_chunk = pose_kernel.verdict_chunk
+CHUNK = pose_kernel.CHUNK
 closure_block = closure_kernel.closure_block
 _LOCK = threading.Lock()
 _DRIVER: Any = None
@@ -115,7 +120,7 @@ def _compile() -> Any:
                     space[name] = compiled[id(value)]
         space = dict(vars(sys.modules[__name__]))
         space["prange"] = numba.prange
-        space["pose_verdict"] = compiled[id(pose_kernel.pose_verdict)]
+        space["verdict_chunk"] = compiled[id(pose_kernel.verdict_chunk)]
         drive = types.FunctionType(_drive.__code__, space, "_drive")
         drive.__qualname__, drive.__module__ = _drive.__qualname__, __name__
         return jit(parallel=True, **options)(drive)
@@ -137,12 +142,13 @@ def _drive(
     out: FloatArray,
     regular: Any,
 ) -> None:
-    """Every pose's verdict, one parallel loop over the poses (run as plain Python, a
-    serial reference of the compiled driver)."""
-    for i in prange(screws.shape[0]):
-        regular[i] = pose_verdict(
-            screws[i], origin[i], pivots[i], twists[i], tables, extra,
-            scale, tol, th, frame, out[i],
+    """Every pose's verdict, one parallel loop over runs of ``CHUNK`` poses, each with its
+    own workspace (run as plain Python, a serial reference of the compiled driver)."""
+    n = screws.shape[0]
+    for c in prange((n + CHUNK - 1) // CHUNK):
+        verdict_chunk(
+            c * CHUNK, min(n, (c + 1) * CHUNK), screws, origin, pivots, twists, tables,
+            extra, scale, tol, th, frame, out, regular,
         )  # fmt: skip
 
 
