@@ -78,6 +78,9 @@ def main() -> None:
         ]
         return len(designs) / (time.perf_counter() - start), rows
 
+    # One design first, untimed: imports, and a compiled engine's load from its cache
+    # (GCASING_ENGINE=compiled), are the process's start-up, not a design's cost.
+    list(run_sweep(factory, designs[:1], workspace, settings, workers=1))
     here, rows_here = timed(workers=1)
     local, rows_local = timed(workers=2)
     with (

@@ -176,7 +176,7 @@ def test_closed_form_verdicts_take_the_placements_of_the_residual_check(
     from gcasing.kinematics import tree as tree_module
     from tests.robotfiles import ROBOTS_DIR
 
-    evaluator = BatchEvaluator(load(ROBOTS_DIR / "3-upu.yaml"))
+    evaluator = BatchEvaluator(load(ROBOTS_DIR / "3-upu.yaml"), engine="numpy")  # its closure
     robot = evaluator.robot
     home = evaluator.home.assembly
     assert home is not None and evaluator.kinematics.legs is not None

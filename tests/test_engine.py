@@ -1,5 +1,5 @@
 """The compiled verdict (gcasing.engine.compiled, issue #25 item 2) against the numpy
-reference (``BatchEvaluator._verdicts``, the default ``GCASING_ENGINE=numpy``): the same columns
+reference (``BatchEvaluator._verdicts`` with ``GCASING_ENGINE=numpy``): the same columns
 on every covered robot at grid poses and at random poses near them, a stack of one the
 same pose inside a stack of N, and the plain-Python kernels the compiled ones."""
 
@@ -65,7 +65,8 @@ _NEAR = 1e-9  # a margin this close to its threshold may decide either way (roun
 
 @contextlib.contextmanager
 def _compiled() -> Iterator[None]:
-    """``GCASING_ENGINE=compiled`` while an evaluator is made (numpy is the default)."""
+    """``GCASING_ENGINE=compiled`` while an evaluator is made (the default, unless the
+    environment running the tests asks for numpy)."""
     before = os.environ.get("GCASING_ENGINE")
     os.environ["GCASING_ENGINE"] = "compiled"
     try:
@@ -364,3 +365,20 @@ def test_a_pool_of_workers_after_the_compiled_verdict_ran() -> None:
     one = [block.det for block in evaluator.blocks(grid, workers=1)]
     two = [block.det for block in evaluator.blocks(grid, workers=2)]
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))
+
+
+def test_a_cold_compile_is_announced(
+    tmp_path: Any, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Before compiling with no cache for these kernels, one line on stderr says why the
+    first scan pauses and where the cache goes; with a cache there, nothing."""
+    empty = tmp_path / "cold"
+    monkeypatch.setattr(compiled, "cache_dir", lambda: empty)
+    compiled._announce()
+    said = capsys.readouterr().err
+    assert said.startswith("gcasing: compiling the scan engine once") and str(empty) in said
+    assert said.count("\n") == 1
+    empty.mkdir()
+    (empty / "index.nbi").write_bytes(b"")
+    compiled._announce()
+    assert capsys.readouterr().err == ""

@@ -1,7 +1,7 @@
 """The batch's verdict stage in numpy, on stacks of poses (split from
 :mod:`gcasing.engine.scan`): what :meth:`gcasing.engine.scan.BatchEvaluator._verdicts`
-computes for plans the compiled verdict does not cover (gcasing.engine.plan.uncovered),
-and the tests' reference for those it does (``GCASING_ENGINE=numpy``).
+computes for plans the compiled verdict does not cover (gcasing.engine.plan.uncovered)
+or with ``GCASING_ENGINE=numpy``, and the tests' reference for those it covers.
 
 It runs the very functions the per-pose path runs on stacks of one (a leg by
 :func:`gcasing.verdict.leg_systems.leg_stack`; ``principal_rows``, ``governing_lines``,

@@ -1,6 +1,6 @@
 """The compiled verdict as a scan calls it: the home plan coded as tables, and the
 compiled kernels' output as the batch's columns (:mod:`gcasing.engine.compiled`,
-:mod:`gcasing.engine.pose_kernel`; opt-in, ``GCASING_ENGINE=compiled``).
+:mod:`gcasing.engine.pose_kernel`; the default, ``GCASING_ENGINE=numpy`` asks for numpy's).
 
 The thresholds the kernels read are the constants of the numpy path
 (:mod:`gcasing.verdict.lines`, :mod:`gcasing.verdict.jacobian`,
@@ -46,10 +46,13 @@ if TYPE_CHECKING:  # the type only: the scan calls this module
 
 __all__ = ["ENGINE", "chosen_engine", "code_plan", "compiled_columns", "verdict_columns"]
 
-ENGINE = "numpy"
-"""The batch's verdict stage unless ``GCASING_ENGINE`` says otherwise: ``numpy``
-(:mod:`gcasing.engine.batch_verdict`) or ``compiled`` (:mod:`gcasing.engine.compiled`;
-numba, compiled on first use and cached). numpy stays the default for now
+ENGINE = "compiled"
+"""The batch's engine unless ``GCASING_ENGINE`` says otherwise: ``compiled``
+(:mod:`gcasing.engine.compiled`: the verdict, and the closure where
+:func:`gcasing.engine.tree_plan.uncovered_closure` covers the robot, pose by pose; numba,
+compiled on first use and cached on disk) or ``numpy`` (:mod:`gcasing.engine.batch_verdict`
+and :mod:`gcasing.kinematics.batch`: the reference the tests compare it with, and the
+engine of plans the compiled one does not cover). The same rows either way, to rounding
 (docs/performance.md, "#25 compiled engine")."""
 
 

@@ -87,9 +87,23 @@ def _numba() -> Any:
     return numba
 
 
+def _announce() -> None:
+    """One line on stderr before a cold compile (no cache yet for these kernels: a new
+    installation or a changed kernel), so that a first scan's pause is explained."""
+    where = cache_dir()
+    if where.is_dir() and any(where.iterdir()):
+        return
+    sys.stderr.write(
+        "gcasing: compiling the scan engine once (about 2 minutes on 2 cores; cached in "
+        f"{where}; GCASING_ENGINE=numpy skips it)\n"
+    )
+    sys.stderr.flush()
+
+
 def _compile() -> Any:
     """Compile every kernel function and the parallel driver (lazily: numba compiles
     each on its first call, or loads it from the cache)."""
+    _announce()
     numba = _numba()
     from numba.core import config
 

@@ -115,8 +115,8 @@ class BatchEvaluator:
         self.plan = make_plan(self.analyzer, self.home, tol)
         self.coded = code_plan(self)
         """The plan as the compiled verdict's tables, where it covers the plan and the
-        compiled engine is asked for (``GCASING_ENGINE=compiled``); else ``None``, and the
-        batch's verdicts are numpy's (:meth:`_verdicts`)."""
+        engine is ``compiled`` (the default; ``GCASING_ENGINE=numpy`` asks for numpy's); else
+        ``None``, and the batch's verdicts are numpy's (:meth:`_verdicts`)."""
         self.coded_closure = code_closure(self)  # the closure's, likewise (engine.closure)
         self.fallbacks = 0
 
