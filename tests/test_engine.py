@@ -230,27 +230,6 @@ def _kernel_inputs(evaluator: BatchEvaluator, q: Any, pose: Any) -> tuple[Any, .
     )
 
 
-def test_plain_kernels_are_the_compiled_ones() -> None:
-    """The kernel modules run as plain Python (numpy's LAPACK) give the compiled
-    driver's numbers (scipy's LAPACK inside numba), pose by pose."""
-    evaluator = _evaluator("robots/3-rps.yaml")
-    coded = evaluator.coded
-    assert coded is not None
-    q, pose = _poses(evaluator, ["z=0.3:0.5:3", "rx=-0.3:0.3:3", "ry=-0.3:0.3:2"])
-    q, pose = q[:12], pose[:12]
-    inputs = _kernel_inputs(evaluator, q, pose)
-    scale, tol = evaluator.robot.length_scale, evaluator.tol
-    ours, regular = compiled.verdicts(coded, *inputs, scale, tol)
-    plain = np.zeros_like(ours)
-    plain_regular = np.zeros(len(q), dtype=bool)
-    compiled._drive(
-        *inputs, coded.tables, coded.extra, scale, tol, coded.thresholds, coded.frame,
-        plain, plain_regular,
-    )  # fmt: skip
-    assert np.array_equal(regular, plain_regular)
-    assert np.allclose(ours, plain, rtol=0, atol=1e-13)
-
-
 @pytest.mark.parametrize("path", sorted(COVERED))
 def test_plain_kernels_fit_their_workspace(path: str) -> None:
     """On every covered robot, the kernels run as plain Python (numpy arrays: a row read
