@@ -279,12 +279,16 @@ def test_scan_rows_are_the_same_with_either_engine() -> None:
     evaluator = _evaluator("robots/3-upu.yaml")
     grid = grid_from_ranges(["x=-0.2:0.2:3", "y=-0.2:0.2:3", "z=-0.1:0.5:13"], evaluator.robot)
     ours = evaluator.evaluate_grid(grid)
-    coded = evaluator.coded
-    try:
-        evaluator.coded = None
-        reference = evaluator.evaluate_grid(grid)
-    finally:
-        evaluator.coded = coded
+    assert evaluator.coded is not None and evaluator.coded_closure is not None
+    numpy = BatchEvaluator(evaluator.robot, engine="numpy")
+    reference = numpy.evaluate_grid(grid)
+    assert numpy.coded is None and numpy.coded_closure is None
+    _assert_same_rows(ours, reference)
+    assert len({r.kind for r in ours}) > 1  # the grid reaches singular poses
+
+
+def _assert_same_rows(ours: list[Any], reference: list[Any]) -> None:
+    """Two scans' rows: the same words, the same numbers to 1e-12."""
 
     def words(rows: list[Any]) -> list[Any]:
         return [(r.status, r.kind, r.klass, r.assembly_mode, r.case) for r in rows]
@@ -302,8 +306,28 @@ def test_scan_rows_are_the_same_with_either_engine() -> None:
         )
 
     assert words(ours) == words(reference)
-    assert len({r.kind for r in ours}) > 1  # the grid reaches singular poses
     assert np.allclose(numbers(ours), numbers(reference), rtol=0, atol=1e-12, equal_nan=True)
+
+
+def test_auto_runs_numpy_below_the_threshold_and_compiled_from_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``engine="auto"`` (the default) runs numpy for a grid below ``AUTO_POSES`` poses
+    and the compiled closure and verdict from it (a pool's workers too), the same rows."""
+    from gcasing.engine import scan
+
+    robot = load("robots/3-upu.yaml")
+    grid = grid_from_ranges(["x=-0.2:0.2:3", "y=-0.2:0.2:3", "z=0.1:0.5:5"], robot)
+    evaluator = BatchEvaluator(robot, engine="auto")
+    below = evaluator.evaluate_grid(grid)
+    assert evaluator.coded is None and evaluator.coded_closure is None
+    monkeypatch.setattr(scan, "AUTO_POSES", grid.size)
+    at = evaluator.evaluate_grid(grid)
+    assert evaluator.coded is not None and evaluator.coded_closure is not None
+    _assert_same_rows(at, below)
+    monkeypatch.setattr(scan, "AUTO_POSES", grid.size + 1)
+    evaluator.evaluate_grid(grid)
+    assert evaluator.coded is None
 
 
 def test_import_loads_no_compiler() -> None:

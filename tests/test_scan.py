@@ -381,16 +381,16 @@ def test_cut_slabs_give_the_per_pose_rows_along_their_walk(
     """Slabs cut to ``cap`` poses (a comb of slabs) give the per-pose path's rows along
     the same walk, and the verdicts of whole slabs in the same order (det up to its
     sign: past a singular pose the sign follows the walk)."""
-    from gcasing.engine import scan
+    from gcasing.engine import scan, slabs
 
     robot = load(ROBOTS_DIR / f"{name}.yaml")
     grid = grid_from_ranges(ranges, robot)
     whole = BatchEvaluator(robot).evaluate_grid(grid)
-    monkeypatch.setattr(scan, "_SLAB_POSES", cap)
+    monkeypatch.setattr(slabs, "SLAB_POSES", cap)
     monkeypatch.setattr(scan, "_SLAB_BATCH", 1)
-    assert scan._depth(grid.shape) > 1
+    assert slabs.depth_of(grid.shape) > 1
     cut = BatchEvaluator(robot).evaluate_grid(grid)
-    blocks = per_pose_blocks(Analyzer(robot), grid, depth=scan.slab_depth(grid.shape))
+    blocks = per_pose_blocks(Analyzer(robot), grid, depth=slabs.slab_depth(grid.shape))
     walked = [r for block in blocks for r in block.rows()]
     assert len(cut) == len(walked) == len(whole) == grid.size
     signs = {r.det > 0 for r in whole if r.det}

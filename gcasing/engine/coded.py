@@ -44,16 +44,29 @@ from gcasing.verdict.lines import (
 if TYPE_CHECKING:  # the type only: the scan calls this module
     from gcasing.engine.scan import BatchEvaluator, Columns
 
-__all__ = ["ENGINE", "chosen_engine", "code_plan", "compiled_columns", "verdict_columns"]
+__all__ = [
+    "AUTO_POSES",
+    "ENGINE",
+    "chosen_engine",
+    "code_plan",
+    "compiled_columns",
+    "verdict_columns",
+]
 
-ENGINE = "compiled"
+ENGINE = "auto"
 """The batch's engine unless ``GCASING_ENGINE`` says otherwise: ``compiled``
 (:mod:`gcasing.engine.compiled`: the verdict, and the closure where
 :func:`gcasing.engine.tree_plan.uncovered_closure` covers the robot, pose by pose; numba,
-compiled on first use and cached on disk) or ``numpy`` (:mod:`gcasing.engine.batch_verdict`
+compiled on first use and cached on disk), ``numpy`` (:mod:`gcasing.engine.batch_verdict`
 and :mod:`gcasing.kinematics.batch`: the reference the tests compare it with, and the
-engine of plans the compiled one does not cover). The same rows either way, to rounding
-(docs/performance.md, "#25 compiled engine")."""
+engine of plans the compiled one does not cover), or ``auto``: compiled for a workload of
+at least :data:`AUTO_POSES` poses, numpy below. The same rows either way, to rounding
+(docs/performance.md, "#25 at the end of session 13")."""
+
+AUTO_POSES = 32_768
+"""Where ``auto`` turns to the compiled engine: loading it (numba's import and its cache)
+costs a process about 0.7 s, and it saves about 22 µs a 3-UPU pose against numpy
+(docs/performance.md, "#25 at the end of session 13"): even from about 32 000 poses."""
 
 
 def chosen_engine(engine: str | None = None) -> str:
@@ -64,11 +77,11 @@ def chosen_engine(engine: str | None = None) -> str:
 def code_plan(self: BatchEvaluator) -> CodedPlan | None:
     """The plan as tables for the compiled verdict (gcasing.engine.compiled), decided
     once: ``None`` for a plan it does not cover yet (gcasing.engine.plan.uncovered)
-    or unless the evaluator's engine is ``compiled``."""
+    or unless the evaluator's engine is ``compiled`` or ``auto``."""
     plan, home = self.plan, self.home.assembly
     if plan is None or home is None or uncovered(plan) is not None:
         return None
-    if self.engine != "compiled":
+    if self.engine not in ("compiled", "auto"):
         return None
     return coded_plan(
         plan,

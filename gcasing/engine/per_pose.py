@@ -26,7 +26,7 @@ def per_pose_blocks(
 ) -> Iterator[RowBlock]:
     """The rows of a grid by the per-pose path along the walk of
     :meth:`gcasing.engine.scan.BatchEvaluator.blocks` (the comb of slabs of the grid's
-    axes from ``depth`` on, :func:`gcasing.engine.scan.slab_depth`), a slab a block."""
+    axes from ``depth`` on, :func:`gcasing.engine.slabs.slab_depth`), a slab a block."""
     shape = grid.shape
     prefix, inner = shape[:depth], shape[depth:]
     size = math.prod(inner)

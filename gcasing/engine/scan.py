@@ -22,7 +22,7 @@ path may take another working mode).
 A grid is solved a slab of its first axis at a time, so memory stays flat: slab
 ``i`` starts from the cubic through the four slabs before it (one Newton step then
 converges), the first slab the same way one dimension down; a slab of more than
-``_SLAB_POSES`` poses is cut into slabs of the later axes, walked as a comb
+``gcasing.engine.slabs.SLAB_POSES`` poses is cut into slabs of the later axes, walked as a comb
 (:meth:`BatchEvaluator._comb`). Rows leave as
 :class:`gcasing.io.rows.RowBlock` objects, one a slab, with constraint rows oriented
 along the scan's walk, as ``evaluate(previous=...)`` orients them, so ``det``
@@ -45,12 +45,14 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
+from gcasing.engine import slabs as cuts  # SLAB_POSES read at run time (tests set it)
 from gcasing.engine.batch_verdict import numpy_verdicts
 from gcasing.engine.closure import code_closure, solve_part
-from gcasing.engine.coded import chosen_engine, code_plan, compiled_columns
+from gcasing.engine.coded import AUTO_POSES, chosen_engine, code_plan, compiled_columns
 from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
 from gcasing.engine.plan import make_plan
 from gcasing.engine.pose_lists import CHUNK, list_block, put_rows
+from gcasing.engine.slabs import depth_of, done, slab_depth, slabs_of
 from gcasing.engine.walk import Walker
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
@@ -75,7 +77,6 @@ _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton st
 _PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
 _SLAB_BATCH = 256  # slabs smaller than this are closed here and evaluated several at once
-_SLAB_POSES = 1 << 16  # a slab of more poses is cut (a slab of the axes after the first few)
 
 
 # --- the batch's own decisions: where the shared kernels' answers are clear -----------------
@@ -101,7 +102,8 @@ class BatchEvaluator:
     def __init__(
         self, robot: Robot, *, tol: float = DEFAULT_SINGULAR_TOL, engine: str | None = None
     ) -> None:
-        """``engine``: ``"numpy"`` or ``"compiled"`` for the batch's verdict stage (default:
+        """``engine``: ``"numpy"``, ``"compiled"`` or ``"auto"`` (by the workload,
+        :meth:`engine_for`) for the batch's closure and verdicts (default:
         ``GCASING_ENGINE``, else :data:`gcasing.engine.coded.ENGINE`)."""
         self.robot = robot
         self.tol = tol
@@ -118,7 +120,17 @@ class BatchEvaluator:
         engine is ``compiled`` (the default; ``GCASING_ENGINE=numpy`` asks for numpy's); else
         ``None``, and the batch's verdicts are numpy's (:meth:`_verdicts`)."""
         self.coded_closure = code_closure(self)  # the closure's, likewise (engine.closure)
+        self._tables = (self.coded, self.coded_closure)  # whatever the workload
+        if self.engine == "auto":
+            self.engine_for(0)
         self.fallbacks = 0
+
+    def engine_for(self, poses: int) -> None:
+        """Run the compiled engine's tables (where the plan has them) for a workload of
+        ``poses`` poses when the engine is ``compiled``, or ``auto`` and ``poses`` is at
+        least :data:`gcasing.engine.coded.AUTO_POSES`; numpy's otherwise."""
+        on = self.engine == "compiled" or (self.engine == "auto" and poses >= AUTO_POSES)
+        self.coded, self.coded_closure = self._tables if on else (None, None)
 
     @property
     def supported(self) -> bool:
@@ -210,6 +222,7 @@ class BatchEvaluator:
         if not self.supported:
             rows = rows_per_pose(self.analyzer, items, range(len(items)), progress)
             return RowBlock.from_rows(rows, self.robot.task)
+        self.engine_for(len(items))
         return list_block(self, items, progress, Walker(self), 0, None)[0]
 
     def workspace_blocks(
@@ -248,6 +261,7 @@ class BatchEvaluator:
         if not self.supported:
             yield from per_pose_blocks(self.analyzer, grid, progress, depth=slab_depth(grid.shape))
             return
+        self.engine_for(grid.size)
         if self.coded is not None:
             from gcasing.engine.compiled import set_threads
 
@@ -260,7 +274,8 @@ class BatchEvaluator:
             # Forked workers inherit the robot itself: a parametric file loaded with
             # overrides (--set) is not the file read again.
             # The workers run the same engine as this process (the same rows).
-            pool = context.Pool(workers, _start_worker, (self.robot, self.tol, self.engine))
+            engine = "compiled" if self.coded is not None else "numpy"
+            pool = context.Pool(workers, _start_worker, (self.robot, self.tol, engine))
         try:
             yield from self._blocks(grid, progress, pool, workers)
         except BaseException:
@@ -283,9 +298,9 @@ class BatchEvaluator:
     ) -> Iterator[RowBlock]:
         shape = grid.shape
         size = math.prod(shape[1:])
-        if size >= _SLAB_BATCH or size > _SLAB_POSES:
+        if size >= _SLAB_BATCH or size > cuts.SLAB_POSES:
             # Large slabs of the first axis are cut (slabs of the axes after a few).
-            depth = _depth(shape) if size > _SLAB_POSES else 1
+            depth = depth_of(shape) if size > cuts.SLAB_POSES else 1
             yield from self._comb(grid, depth, progress, pool, workers)
             return
         walk = serpentine(shape[1:]) if len(shape) > 1 else np.zeros(1, dtype=np.int64)
@@ -316,7 +331,7 @@ class BatchEvaluator:
                 if progress:
                     progress(len(tasks))
                 continue
-            slab_of = _slabs_of(evaluated, size)
+            slab_of = slabs_of(evaluated, size)
             for j, slab_task in enumerate(tasks):
                 i = begin + j
                 yield walker.block(
@@ -407,7 +422,7 @@ class BatchEvaluator:
             elif len(shape) > 1:
                 inner = shape[1:]
                 sub = math.prod(inner[1:])
-                parts = list(self._solve_slabs(inner, _slabs_of(task, sub)))
+                parts = list(self._solve_slabs(inner, slabs_of(task, sub)))
                 closed = {k: np.concatenate([c[k] for c in parts]) for k in parts[0]}
                 history = [closed]
                 yield closed
@@ -490,7 +505,7 @@ class BatchEvaluator:
             part = slice(begin, begin + CHUNK)
             q, p, t = q0[part], p0[part], {k: v[part] for k, v in task.items()}
             if pool is None or len(q) < 2 * _PARALLEL_BATCH:
-                pending.append((begin, _done([self._solve_part(q, p, t)])))
+                pending.append((begin, done([self._solve_part(q, p, t)])))
                 continue
             pieces = np.array_split(np.arange(len(q)), workers)
             jobs = [(q[i], p[i], {k: v[i] for k, v in t.items()}) for i in pieces]
@@ -542,36 +557,6 @@ _CONDITIONS = {
     "II": ("planes", "degenerate_plane"),
     "III": ("eq27", "N", "tu", "tuba", "tudc"),
 }
-
-
-def slab_depth(shape: Sequence[int]) -> int:
-    """How many leading axes the slabs of a grid of ``shape`` fix, as
-    :meth:`BatchEvaluator.blocks` cuts them: one, or :func:`_depth` for slabs over
-    ``_SLAB_POSES`` poses."""
-    return _depth(shape) if math.prod(shape[1:]) > _SLAB_POSES else 1
-
-
-def _depth(shape: Sequence[int]) -> int:
-    """How many leading axes a grid's slabs fix: the fewest (at least one) leaving a
-    slab of at most ``_SLAB_POSES`` poses."""
-    depth = 1
-    while depth < len(shape) and math.prod(shape[depth:]) > _SLAB_POSES:
-        depth += 1
-    return depth
-
-
-def _done(value: list[Any]) -> Callable[[], list[Any]]:
-    """A result already there, collected like a pool's."""
-    return lambda: value
-
-
-def _slabs_of(columns: Columns, size: int) -> Callable[[int], Columns]:
-    """Slab ``j`` (``size`` rows) of named columns, as a function of ``j``."""
-
-    def slab(j: int) -> Columns:
-        return {k: v[j * size : (j + 1) * size] for k, v in columns.items()}
-
-    return slab
 
 
 _WORKER: BatchEvaluator | None = None
