@@ -50,10 +50,10 @@ def _run(args: list[str]) -> dict[str, Any]:
     return document
 
 
-def _same(a: float | None, b: float | None) -> bool:
+def _same(a: float | None, b: float | None, rel: float = 1e-9) -> bool:
     if a is None or b is None:
         return a is b
-    return math.isclose(abs(a), abs(b), rel_tol=1e-9, abs_tol=1e-14)
+    return math.isclose(abs(a), abs(b), rel_tol=rel, abs_tol=1e-14)
 
 
 def test_every_bundled_robot_has_a_grid() -> None:
@@ -118,12 +118,6 @@ LOOP_FILES: dict[str, list[str]] = {
 _LOOP_REL = 1e-8
 
 
-def _close_enough(a: float | None, b: float | None) -> bool:
-    if a is None or b is None:
-        return a is b
-    return math.isclose(abs(a), abs(b), rel_tol=_LOOP_REL, abs_tol=1e-14)
-
-
 def _loop_file(name: str, tmp_path: Path) -> str:
     if name != "mjcf 5-bar":
         return str(ROOT / name)
@@ -154,11 +148,11 @@ def test_check_and_scan_give_the_same_rows_on_closed_loop_files(name: str, tmp_p
         for key in ("status", "verdict", "kind", "actuation", "mobility", "actuated_rank", "idle"):
             assert c[key] == s[key], (where, key)
         for key in ("sigma_parallel", "sigma_serial", "measure"):
-            assert _close_enough(c[key], s[key]), (where, key, c[key], s[key])
+            assert _same(c[key], s[key], _LOOP_REL), (where, key, c[key], s[key])
         assert (c.get("gca") is None) == (s.get("gca") is None), where
         if s.get("gca"):
             g, h = c["gca"], s["gca"]
             for key in ("status", "kind", "class", "assembly", "modes"):
                 assert g[key] == h[key], (where, key)
             for key in ("det", "sigma_ratio"):
-                assert _close_enough(g[key], h[key]), (where, key, g[key], h[key])
+                assert _same(g[key], h[key], _LOOP_REL), (where, key, g[key], h[key])

@@ -370,18 +370,15 @@ def test_a_pool_of_workers_after_the_compiled_verdict_ran() -> None:
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))
 
 
-def test_a_cold_compile_is_announced(
-    tmp_path: Any, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_a_cold_compile_is_announced(tmp_path: Any, capsys: pytest.CaptureFixture[str]) -> None:
     """Before compiling with no cache for these kernels, one line on stderr says why the
     first scan pauses and where the cache goes; with a cache there, nothing."""
     empty = tmp_path / "cold"
-    monkeypatch.setattr(compiled, "cache_dir", lambda: empty)
-    compiled._announce()
+    compiled._announce(empty)
     said = capsys.readouterr().err
     assert said.startswith("gcasing: compiling the scan engine once") and str(empty) in said
     assert said.count("\n") == 1
     empty.mkdir()
     (empty / "index.nbi").write_bytes(b"")
-    compiled._announce()
+    compiled._announce(empty)
     assert capsys.readouterr().err == ""

@@ -87,10 +87,10 @@ def _numba() -> Any:
     return numba
 
 
-def _announce() -> None:
-    """One line on stderr before a cold compile (no cache yet for these kernels: a new
-    installation or a changed kernel), so that a first scan's pause is explained."""
-    where = cache_dir()
+def _announce(where: Path) -> None:
+    """One line on stderr before a cold compile (no cache yet for these kernels in
+    ``where``: a new installation or a changed kernel), so that a first scan's pause is
+    explained."""
     if where.is_dir() and any(where.iterdir()):
         return
     sys.stderr.write(
@@ -103,7 +103,8 @@ def _announce() -> None:
 def _compile() -> Any:
     """Compile every kernel function and the parallel driver (lazily: numba compiles
     each on its first call, or loads it from the cache)."""
-    _announce()
+    where = cache_dir()
+    _announce(where)
     numba = _numba()
     from numba.core import config
 
@@ -119,7 +120,7 @@ def _compile() -> Any:
     spaces = {module.__name__: dict(vars(module)) for module in _MODULES}
     compiled: dict[int, Any] = {}
     saved = settings.CACHE_DIR
-    settings.CACHE_DIR = str(cache_dir())
+    settings.CACHE_DIR = str(where)
     try:
         for key, (module, name, f) in functions.items():
             copy = types.FunctionType(

@@ -50,9 +50,10 @@ from gcasing.engine.batch_verdict import numpy_verdicts
 from gcasing.engine.closure import code_closure, solve_part
 from gcasing.engine.coded import AUTO_POSES, chosen_engine, code_plan, compiled_columns
 from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
-from gcasing.engine.plan import make_plan
+from gcasing.engine.plan import CodedPlan, make_plan
 from gcasing.engine.pose_lists import CHUNK, list_block, put_rows
 from gcasing.engine.slabs import depth_of, done, slab_depth, slabs_of
+from gcasing.engine.tree_plan import CodedClosure
 from gcasing.engine.walk import Walker
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
@@ -115,22 +116,27 @@ class BatchEvaluator:
         self.batch = BatchKinematics(self.kinematics)
         self.home = self.analyzer.at_task(robot.home_task())
         self.plan = make_plan(self.analyzer, self.home, tol)
-        self.coded = code_plan(self)
-        """The plan as the compiled verdict's tables, where it covers the plan and the
-        engine is ``compiled`` (the default; ``GCASING_ENGINE=numpy`` asks for numpy's); else
-        ``None``, and the batch's verdicts are numpy's (:meth:`_verdicts`)."""
-        self.coded_closure = code_closure(self)  # the closure's, likewise (engine.closure)
-        self._tables = (self.coded, self.coded_closure)  # whatever the workload
-        if self.engine == "auto":
-            self.engine_for(0)
+        self.coded: CodedPlan | None = None
+        """The plan as the compiled verdict's tables while the compiled engine runs
+        (:meth:`engine_for`: always for ``compiled``, for large workloads with ``auto``, the
+        default), where it covers the plan; else ``None``, and the batch's verdicts are
+        numpy's (:meth:`_verdicts`)."""
+        self.coded_closure: CodedClosure | None = None  # the closure's, likewise
+        self._tables: tuple[CodedPlan | None, CodedClosure | None] | None = None
+        self.engine_for(0)
         self.fallbacks = 0
 
     def engine_for(self, poses: int) -> None:
         """Run the compiled engine's tables (where the plan has them) for a workload of
         ``poses`` poses when the engine is ``compiled``, or ``auto`` and ``poses`` is at
-        least :data:`gcasing.engine.coded.AUTO_POSES`; numpy's otherwise."""
+        least :data:`gcasing.engine.coded.AUTO_POSES`; numpy's otherwise. The tables are
+        coded on the first workload that runs compiled (a small scan never codes them)."""
         on = self.engine == "compiled" or (self.engine == "auto" and poses >= AUTO_POSES)
-        self.coded, self.coded_closure = self._tables if on else (None, None)
+        if on and self._tables is None:
+            self.coded = code_plan(self)
+            self.coded_closure = code_closure(self)  # reads self.coded
+            self._tables = (self.coded, self.coded_closure)
+        self.coded, self.coded_closure = self._tables if on and self._tables else (None, None)
 
     @property
     def supported(self) -> bool:
