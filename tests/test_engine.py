@@ -382,3 +382,33 @@ def test_a_cold_compile_is_announced(tmp_path: Any, capsys: pytest.CaptureFixtur
     (empty / "index.nbi").write_bytes(b"")
     compiled._announce(empty)
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["scan", "robots/3-upu.yaml", "--range", "z=0.3:0.4:3", "--no-progress"],
+        ["sweep", "docs/examples/3-upu-sweep.yaml", "--root", "."],
+    ],
+)
+def test_an_unknown_engine_is_one_line_and_exit_2(
+    command: list[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An unknown ``GCASING_ENGINE`` (its text escaped) is bad input before any work:
+    exit 2 and one line naming it, for a scan and for a sweep (not an invalid row per
+    design); set but empty, it is unset (the default engine)."""
+    from typer.testing import CliRunner
+
+    from gcasing.cli import app
+
+    monkeypatch.setenv("GCASING_ENGINE", "fast\x1b[31m")
+    result = CliRunner().invoke(app, command)
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        "gcasing: GCASING_ENGINE: unknown engine 'fast\\x1b[31m' "
+        "(expected auto, compiled or numpy)\n"
+    )
+    assert result.stdout == ""
+    monkeypatch.setenv("GCASING_ENGINE", "")
+    ran = CliRunner().invoke(app, command)
+    assert ran.exit_code in (0, 1) and "engine" not in ran.stderr  # the sweep's 1: failing designs

@@ -26,7 +26,9 @@ from gcasing.engine.batch_verdict import (
 )
 from gcasing.engine.plan import CodedPlan, coded_plan, uncovered
 from gcasing.engine.pose_kernel import O_LINES, O_THREE, O_TWO
+from gcasing.errors import GcasingError
 from gcasing.model.robot import POSE_COORDINATES, pose_twists
+from gcasing.text import shown
 from gcasing.verdict.analysis import _ASPECT_TOL
 from gcasing.verdict.conditions import MEET_GAP
 from gcasing.verdict.jacobian import SIGMA_GRAM_GUARD
@@ -47,6 +49,7 @@ if TYPE_CHECKING:  # the type only: the scan calls this module
 __all__ = [
     "AUTO_POSES",
     "ENGINE",
+    "ENGINES",
     "chosen_engine",
     "code_plan",
     "compiled_columns",
@@ -69,9 +72,19 @@ costs a process about 0.7 s, and it saves about 22 µs a 3-UPU pose against nump
 (docs/performance.md, "#25 at the end of session 13"): even from about 32 000 poses."""
 
 
+ENGINES = ("auto", "compiled", "numpy")
+
+
 def chosen_engine(engine: str | None = None) -> str:
-    """``engine`` if given, else ``GCASING_ENGINE``, else :data:`ENGINE`."""
-    return engine or os.environ.get("GCASING_ENGINE", ENGINE)
+    """``engine`` if given, else ``GCASING_ENGINE``, else :data:`ENGINE`; anything but
+    :data:`ENGINES` is a :class:`~gcasing.errors.GcasingError` naming it."""
+    chosen = engine or os.environ.get("GCASING_ENGINE") or ENGINE  # set but empty: unset
+    if chosen not in ENGINES:
+        where = "engine" if engine else "GCASING_ENGINE"
+        raise GcasingError(
+            f"{where}: unknown engine '{shown(chosen, 40)}' (expected auto, compiled or numpy)"
+        )
+    return chosen
 
 
 def code_plan(self: BatchEvaluator) -> CodedPlan | None:

@@ -55,13 +55,14 @@ def plan_sweep(
     cluster: str | None,
 ) -> SweepPlan:
     """Read the sweep file ``design`` and refuse, before any work, what cannot run: a
-    malformed cluster address, a closed-loop robot, an ``--out`` or ``--plot`` that
-    cannot be written, a map's parameters the sweep has not, a JSON output too large,
-    ``--workers`` with ``--cluster``; the robot file built with its own values (a file
-    that cannot be loaded, a parameter it does not have, a workspace that does not fit
-    it, are bad input; a design that cannot be built, the first included, is an invalid
-    row)."""
+    malformed cluster address, an unknown ``GCASING_ENGINE``, a closed-loop robot, an
+    ``--out`` or ``--plot`` that cannot be written, a map's parameters the sweep has not,
+    a JSON output too large, ``--workers`` with ``--cluster``; the robot file built with
+    its own values (a file that cannot be loaded, a parameter it does not have, a
+    workspace that does not fit it, are bad input; a design that cannot be built, the
+    first included, is an invalid row)."""
     from gcasing.engine import sweep as sweeping
+    from gcasing.engine.coded import chosen_engine
     from gcasing.engine.loopfile import is_loop_file
     from gcasing.engine.runs import check_out, check_plot_file
     from gcasing.io.poses import Grid, PoseInputError
@@ -72,6 +73,7 @@ def plan_sweep(
         from gcasing.engine.cluster import parse_address
 
         parse_address(address)  # a malformed address before any work
+    chosen_engine()  # an unknown GCASING_ENGINE before any work, not a design's error
     spec = sweep_file.read_sweep(design)
     if is_loop_file(spec.robot):
         raise PoseInputError(
