@@ -19,14 +19,12 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.engine.coded import verdict_columns
 from gcasing.engine.tree_plan import CodedClosure, coded_closure, uncovered_closure
-from gcasing.model.robot import POSE_COORDINATES
 
 if TYPE_CHECKING:  # the type only: the scan calls this module
-    from gcasing.engine.scan import BatchEvaluator, Columns
+    from gcasing.engine.scan import BatchEvaluator
 
-__all__ = ["ClosureInputs", "closure_inputs", "code_closure", "solve_part"]
+__all__ = ["ClosureInputs", "closure_inputs", "code_closure"]
 
 
 @dataclass(frozen=True)
@@ -99,40 +97,3 @@ def code_closure(evaluator: BatchEvaluator) -> CodedClosure | None:
     if evaluator.coded is None or uncovered_closure(evaluator.kinematics) is not None:
         return None
     return coded_closure(evaluator.kinematics)
-
-
-def solve_part(
-    evaluator: BatchEvaluator,
-    coded: CodedClosure,
-    q0: FloatArray,
-    p0: FloatArray,
-    task: Columns,
-    tight: float,
-) -> tuple[FloatArray, FloatArray, npt.NDArray[Any], Columns]:
-    """``BatchEvaluator._solve_part`` by the compiled closure and the compiled verdict:
-    the configurations, poses and ``ok`` of poses ``p0`` (N, 6) with the task's
-    coordinates set to ``task`` from starts ``q0`` (N, nq), and the verdict columns of
-    those that closed (regular only where the scaled closure residual is within
-    ``tight``, the scan's ``_TIGHT``), with each leg's working-mode solution for the walk's check
-    (``solutions.i``, ``solutions_ok.i``: :func:`closure_inputs` with ``every=False``)."""
-    pose = p0.copy()
-    for name, column in task.items():
-        pose[:, POSE_COORDINATES.index(name)] = column
-    inputs = closure_inputs(coded, pose, q0, 1e-9, every=False)
-    ok = inputs.ok
-    values: Columns = {}
-    if np.any(ok):
-        values = verdict_columns(
-            evaluator,
-            inputs.screws[ok],
-            inputs.origin[ok],
-            inputs.pivots[ok],
-            inputs.twists[ok],
-            np.ones(int(np.count_nonzero(ok)), dtype=bool),
-        )
-        closed = inputs.residual[ok] <= tight * evaluator.robot.length_scale
-        values["regular"] = values["regular"] & closed
-        for i, (block, real) in enumerate(inputs.solutions):
-            values[f"solutions.{i}"] = block[ok]
-            values[f"solutions_ok.{i}"] = real[ok]
-    return inputs.q, inputs.pose, ok, values

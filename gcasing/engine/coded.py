@@ -53,6 +53,7 @@ __all__ = [
     "chosen_engine",
     "code_plan",
     "compiled_columns",
+    "named_columns",
     "verdict_columns",
 ]
 
@@ -145,23 +146,33 @@ def verdict_columns(
     out, regular = verdicts(
         coded, screws, origin, pivots, twists, self.robot.length_scale, self.tol
     )
-    n, n_c = len(screws), coded.constraints
-    columns: Columns = {
-        "aspect": out[:, 2].copy(),
-        "sigma_ratio": out[:, 1].copy(),
-        "det": out[:, 0].copy(),
-        "constraints": out[:, O_LINES:].reshape(n, n_c, 6).copy(),
-    }
-    assert self.plan is not None
-    if self.plan.klass == "I":
-        columns["actuation"], columns["constraint"] = out[:, 3].copy(), out[:, 4].copy()
-    if self.plan.three_order is not None:
-        for k, name in enumerate(_THREE):
-            columns[f"III.{name}"] = out[:, O_THREE + k].copy()
-    if self.plan.klass == "II":
-        for k, name in enumerate(_TWO):
-            columns[f"II.{name}"] = out[:, O_TWO + k].copy()
+    columns = named_columns(self, out)
     columns["regular"] = regular & finite
+    return columns
+
+
+def named_columns(self: BatchEvaluator, out: FloatArray) -> Columns:
+    """The verdict columns of the compiled verdict's output ``out`` (N, ``coded.width``;
+    :func:`gcasing.engine.pose_kernel.pose_verdict`'s layout) by the batch's names, as
+    views of it (no copies): det, σ-ratio, aspect, the constraint lines (N, c, 6) and the
+    conditions of the plan's class."""
+    coded, plan = self.coded, self.plan
+    assert coded is not None and plan is not None
+    n, n_c = len(out), coded.constraints
+    columns: Columns = {
+        "aspect": out[:, 2],
+        "sigma_ratio": out[:, 1],
+        "det": out[:, 0],
+        "constraints": out[:, O_LINES:].reshape(n, n_c, 6),
+    }
+    if plan.klass == "I":
+        columns["actuation"], columns["constraint"] = out[:, 3], out[:, 4]
+    if plan.three_order is not None:
+        for k, name in enumerate(_THREE):
+            columns[f"III.{name}"] = out[:, O_THREE + k]
+    if plan.klass == "II":
+        for k, name in enumerate(_TWO):
+            columns[f"II.{name}"] = out[:, O_TWO + k]
     return columns
 
 

@@ -31,6 +31,7 @@ from gcasing._arrays import FloatArray
 from gcasing.engine import (
     closure_kernel,
     condition_kernels,
+    fused_kernel,
     kernels,
     leg_kernels,
     leg_pieces,
@@ -48,14 +49,18 @@ _MODULES: tuple[types.ModuleType, ...] = (
     small_linalg, kernels, line_kernels, condition_kernels, leg_system_kernels,
     pose_kernel,  # the verdict
     tree_kernels, leg_pieces, planar_leg_kernels, leg_kernels, closure_kernel,  # the closure
+    fused_kernel,  # closure, verdict and the walk's per-pose checks in one pass
 )  # fmt: skip
 prange = range  # numba.prange where compiled
 verdict_chunk = pose_kernel.verdict_chunk
 CHUNK = pose_kernel.CHUNK
 closure_block = closure_kernel.closure_block
+fused_block = fused_kernel.fused_block
+walk_signs = fused_kernel.walk_signs
 _LOCK = threading.Lock()
 _DRIVER: Any = None
 _CLOSURE: Any = None
+_FUSED: Any = None
 KERNELS: dict[str, Any] = {}
 """Every compiled kernel by its module's and its own name, once compiled (to time or
 test one alone)."""
@@ -210,8 +215,9 @@ def verdicts(
     return out, regular
 
 
-def _compile_closure() -> Any:
-    """The closure's parallel driver (:func:`_drive_closure`), its kernels compiled as
+def _compile_driver(driver: Any, callees: tuple[types.ModuleType, ...]) -> Any:
+    """A parallel driver of this module (:func:`_drive_closure`, :func:`_drive_fused`)
+    compiled, the kernels it calls (by name, from the modules ``callees``) compiled as
     :func:`_compile` compiles every kernel (which it runs first, once)."""
     global _DRIVER
     if _DRIVER is None:
@@ -223,9 +229,12 @@ def _compile_closure() -> Any:
     settings: Any = config
     space = dict(vars(sys.modules[__name__]))
     space["prange"] = numba.prange
-    space["closure_block"] = KERNELS[f"{closure_kernel.__name__}.closure_block"]
-    drive = types.FunctionType(_drive_closure.__code__, space, "_drive_closure")
-    drive.__qualname__, drive.__module__ = _drive_closure.__qualname__, __name__
+    for module in callees:
+        for name in driver.__code__.co_names:
+            if f"{module.__name__}.{name}" in KERNELS:
+                space[name] = KERNELS[f"{module.__name__}.{name}"]
+    drive = types.FunctionType(driver.__code__, space, driver.__name__)
+    drive.__qualname__, drive.__module__ = driver.__qualname__, __name__
     saved = settings.CACHE_DIR
     settings.CACHE_DIR = str(cache_dir())
     try:
@@ -286,6 +295,48 @@ def closures(
         return outputs
     with _LOCK:
         if _CLOSURE is None:
-            _CLOSURE = _compile_closure()
+            _CLOSURE = _compile_driver(_drive_closure, (closure_kernel,))
         _CLOSURE(*arguments)
     return outputs
+
+
+def _drive_fused(
+    blocks: Any, walk: Any, given: FloatArray, start: FloatArray, ints: Any, floats: Any,
+    closure_scale: float, tables: Any, extra: Any, scale: float, tol: float, th: FloatArray,
+    frame: FloatArray, tight: float, n_rows: int, n_legs: int, n_c: int, group_rows: Any,
+    group_at: Any, q: FloatArray, pose: FloatArray, ok: Any, residual: FloatArray,
+    out: FloatArray, regular: Any, follows: Any, forward: FloatArray, backward: FloatArray,
+) -> None:  # fmt: skip
+    """A slab's poses in one pass (:func:`gcasing.engine.fused_kernel.fused_block`), one
+    parallel loop over blocks of poses, then the signs of each step of its walk
+    (:func:`gcasing.engine.fused_kernel.walk_signs`), one parallel loop over blocks of
+    positions (run as plain Python, a serial reference of the compiled driver)."""
+    for b in prange(blocks.shape[0] - 1):
+        fused_block(
+            blocks[b], blocks[b + 1], given, start, ints, floats, closure_scale, tables, extra,
+            scale, tol, th, frame, tight, n_rows, n_legs, q, pose, ok, residual, out, regular,
+            follows,
+        )  # fmt: skip
+    for b in prange(blocks.shape[0] - 1):
+        walk_signs(
+            blocks[b], blocks[b + 1], walk, out, pose, n_c, group_rows, group_at, scale,
+            forward, backward,
+        )  # fmt: skip
+
+
+def fused(arguments: tuple[Any, ...], threads: int, *, plain: bool = False) -> None:
+    """Run :func:`_drive_fused` on ``arguments`` (its parameters, in order) with
+    ``threads`` threads, the blocks handed out one at a time (numba's
+    ``parallel_chunksize`` 1: a thread that the scan's own thread slows takes fewer);
+    ``plain``: as Python (the reference; slow). Releases the GIL while it runs."""
+    global _FUSED
+    if plain:
+        _drive_fused(*arguments)
+        return
+    with _LOCK:
+        if _FUSED is None:
+            _FUSED = _compile_driver(_drive_fused, (fused_kernel,))
+        numba = _numba()
+        set_threads(threads)  # numba's thread count is the calling thread's
+        with numba.parallel_chunksize(1):
+            _FUSED(*arguments)

@@ -47,8 +47,9 @@ import numpy.typing as npt
 from gcasing._arrays import FloatArray
 from gcasing.engine import slabs as cuts  # SLAB_POSES read at run time (tests set it)
 from gcasing.engine.batch_verdict import numpy_verdicts
-from gcasing.engine.closure import code_closure, solve_part
+from gcasing.engine.closure import code_closure
 from gcasing.engine.coded import AUTO_POSES, chosen_engine, code_plan, compiled_columns
+from gcasing.engine.fused import SlabThread, submit_fused
 from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
 from gcasing.engine.plan import CodedPlan, make_plan
 from gcasing.engine.pose_lists import CHUNK, list_block, put_rows
@@ -272,8 +273,10 @@ class BatchEvaluator:
             from gcasing.engine.compiled import set_threads
 
             set_threads(workers)  # the compiled verdict's threads (the pool's: one each)
-        pool = None
-        if workers > 1 and self.robot.path is not None and grid.size >= _PARALLEL_POSES:
+        pool: Any = None
+        if workers > 1 and self.coded_closure is not None:
+            pool = SlabThread(workers)  # the fused pass: threads, beside this one
+        elif workers > 1 and self.robot.path is not None and grid.size >= _PARALLEL_POSES:
             import multiprocessing
 
             context = multiprocessing.get_context("fork")
@@ -287,11 +290,13 @@ class BatchEvaluator:
         except BaseException:
             # Stopped early (an error, Ctrl-C, the consumer closing the generator):
             # slabs still being solved are not wanted.
-            if pool is not None:
+            if pool is not None and not isinstance(pool, SlabThread):
                 pool.terminate()
             raise
         finally:
-            if pool is not None:
+            if isinstance(pool, SlabThread):
+                pool.close()
+            elif pool is not None:
                 pool.close()
                 pool.join()
 
@@ -402,7 +407,7 @@ class BatchEvaluator:
             if b + 1 < math.prod(prefix):
                 following = task_of(b + 1)
                 q0, p0 = self._predict(history[step_of(b + 1)[0]])
-                collect = self._submit(q0, p0, following, pool, workers)
+                collect = self._submit(q0, p0, following, pool, workers, walk)
             yield walker.block(b * size, task, slab, walk[::-1] if backwards else walk)
             if progress:
                 progress(size)
@@ -500,11 +505,17 @@ class BatchEvaluator:
         task: Columns,
         pool: Any,
         workers: int,
+        walk: Indices | None = None,
     ) -> Callable[[], Columns]:
         """Start closing and evaluating poses from ``(q0, p0)``, in chunks: with a pool the
         chunks are sent to its processes at once and the call returned collects the
         columns, so this process can work meanwhile (without a pool the work is done
-        here, before returning)."""
+        here, before returning). Where the compiled closure covers the robot, the
+        poses go through the fused pass at once (gcasing.engine.fused; ``pool`` its
+        thread, if any), with the walk's checks along ``walk``."""
+        if self.coded_closure is not None:
+            closure = self.coded_closure
+            return submit_fused(self, closure, q0, p0, task, _TIGHT, walk, pool, workers)
         n = len(q0)
         pending: list[tuple[int, Callable[[], list[Any]]]] = []
         for begin in range(0, n, CHUNK):
@@ -538,8 +549,6 @@ class BatchEvaluator:
     def _solve_part(
         self, q0: FloatArray, p0: FloatArray, task: Columns
     ) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
-        if self.coded is not None and self.coded_closure is not None:  # compiled closure
-            return solve_part(self, self.coded_closure, q0, p0, task, _TIGHT)
         solution = self.batch.solve(q0, p0, task, tol=1e-9)
         values: Columns = {}
         if np.any(solution.ok):

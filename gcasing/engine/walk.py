@@ -98,13 +98,14 @@ class Walker:
         others: dict[int, Any] = {}
         given = given or {}
         on_walk = regular[walk] & self._continues(slab, walk, given)
+        stepped = _steps_along(slab, walk)
         at = 0
         while at < n:
             if on_walk[at] and not self.checking:
                 end = at + 1
                 while end < n and on_walk[end]:
                     end += 1
-                flip[walk[at:end]] = self._run(slab, walk[at:end], task)
+                flip[walk[at:end]] = self._run(slab, walk[at:end], task, stepped)
                 at = end
                 continue
             k = int(walk[at])
@@ -165,6 +166,9 @@ class Walker:
         q, pose = slab["q"][walk[at]], slab["pose"][walk[at]]
         start = np.concatenate([before[None], q[:-1]])
         if legs is not None and not legs.free:
+            if "follows" in slab:  # computed with the slab (gcasing.engine.fused_kernel)
+                out[at] = slab["follows"][walk[at]]
+                return out
             # The solve's own solutions where the slab carries them (not computed again).
             rows = walk[at]
             kept = (
@@ -227,8 +231,12 @@ class Walker:
             [orientation_signs(new[:, rows], old[:, rows]) for _, rows in self.groups], axis=1
         ).reshape(len(lines), self.n_c)
 
-    def _run(self, slab: Columns, run: Indices, task: Columns) -> FloatArray:
-        """The det factors (±1) of a stretch of batch poses that follow each other."""
+    def _run(
+        self, slab: Columns, run: Indices, task: Columns, stepped: FloatArray | None = None
+    ) -> FloatArray:
+        """The det factors (±1) of a stretch of batch poses that follow each other;
+        ``stepped``: each pose's signs against the pose before it along the walk, if the
+        slab carries them (:func:`_steps_along`), else :meth:`_signs` computes them."""
         lines, origin = slab["constraints"][run], slab["pose"][run, :3]
         m = len(run)
         if self.n_c == 0:
@@ -243,7 +251,9 @@ class Walker:
             elif self.previous_verdict is not None:
                 first = self._follow(lines[0], origin[0], self.previous_verdict)
             steps = np.ones((m, self.n_c))
-            if m > 1:
+            if m > 1 and stepped is not None:
+                steps[1:] = stepped[run[1:]]
+            elif m > 1:
                 with np.errstate(invalid="ignore", divide="ignore"):
                     steps[1:] = self._signs(lines[1:], origin[1:], lines[:-1], origin[:-1])
             orientation = first * np.cumprod(steps, axis=0)
@@ -429,6 +439,20 @@ def _conditions(
             "tudc": (column("tudc"), column("tudc_unit")),
         }
     return conditions
+
+
+def _steps_along(slab: Columns, walk: Indices) -> FloatArray | None:
+    """The slab's signs of each pose against the pose before it along ``walk``, where the
+    slab carries them for its walk (``steps.forward``) or that walk reversed
+    (``steps.backward``; gcasing.engine.fused); else ``None``."""
+    if "walk" not in slab:
+        return None
+    order = slab["walk"]
+    if np.array_equal(walk, order):
+        return np.asarray(slab["steps.forward"])
+    if np.array_equal(walk, order[::-1]):
+        return np.asarray(slab["steps.backward"])
+    return None
 
 
 def _turned(w: Any) -> Any:
