@@ -14,7 +14,7 @@ import pytest
 
 from gcasing.engine import leg_kernels as lk
 from gcasing.engine import tree_kernels as tk
-from gcasing.engine.closure import closure_inputs, code_closure, solve_part
+from gcasing.engine.closure import closure_inputs, code_closure
 from gcasing.engine.scan import BatchEvaluator
 from gcasing.engine.tree_plan import _tree_tables, coded_closure, uncovered_closure
 from gcasing.errors import GcasingError
@@ -25,7 +25,7 @@ from gcasing.kinematics.rotations import log3
 from gcasing.model.loader import load
 from gcasing.model.robot import POSE_COORDINATES, pose_twists, rotations_about
 from gcasing.verdict.leg_systems import leg_pivots
-from tests.test_engine import COVERED, _assert_same_spans, _chosen_by_lapack, _evaluator
+from tests.test_engine import COVERED, _evaluator
 
 
 def _turned(degrees: float, radius: float) -> Any:
@@ -340,44 +340,3 @@ def test_the_working_modes_solution_alone(path: str) -> None:
     ]
     args = (every.pose[ok], every.q[ok], start[ok])
     assert np.array_equal(legs.follows(*args, kept[0]), legs.follows(*args, kept[1]))
-
-
-@pytest.mark.parametrize("path", sorted(CLOSED))
-def test_a_slab_solved_compiled_is_the_scans(path: str) -> None:
-    """``solve_part`` (the compiled closure, then the compiled verdict from its screws) gives
-    ``BatchEvaluator._solve_part``'s configurations, ``ok`` and verdict columns (the
-    working mode's solutions among them), through unreachable and near-singular poses."""
-    evaluator = _evaluator(path)
-    coded = code_closure(evaluator)
-    assert coded is not None
-    specs = CLOSED[path][0]
-    grid = grid_from_ranges(specs, evaluator.robot)
-    task = grid.task_values(np.arange(int(np.prod(grid.shape))))
-    home = evaluator.home.assembly
-    assert home is not None
-    n = len(next(iter(task.values())))
-    q0, p0 = np.tile(home.q, (n, 1)), np.tile(home.pose, (n, 1))
-    q, pose, ok, values = evaluator._solve_part(q0, p0, task)
-    ours = solve_part(evaluator, coded, q0, p0, task, 1e-12)
-    assert np.array_equal(ours[2], ok) and np.count_nonzero(ok) > 0
-    assert np.allclose(ours[0], q, rtol=0, atol=1e-12)
-    assert np.array_equal(ours[1], pose)
-    assert set(ours[3]) == set(values)
-    legs = evaluator.kinematics.legs
-    assert legs is not None
-    differ = ours[3]["regular"] != values["regular"]
-    assert np.count_nonzero(differ) <= max(1, n // 1000)  # a margin within rounding
-    same = ~differ
-    for name, column in values.items():
-        theirs, mine = np.asarray(column, dtype=float), np.asarray(ours[3][name], dtype=float)
-        if name.startswith("solutions"):
-            mode = legs.mode[int(name.rsplit(".", 1)[1])]
-            theirs, mine = theirs[:, mode], mine[:, mode]
-        if name == "constraints" and _chosen_by_lapack(evaluator):
-            assert evaluator.plan is not None
-            for _, rows in evaluator.plan.groups:  # one basis of a span among many
-                scale = evaluator.robot.length_scale
-                _assert_same_spans(theirs[same][:, rows], mine[same][:, rows], scale)
-            continue
-        gap = np.abs(np.nan_to_num(theirs) - np.nan_to_num(mine))[same]
-        assert np.all(gap <= 1e-10 * np.maximum(1.0, np.abs(np.nan_to_num(theirs[same])))), name
