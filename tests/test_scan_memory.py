@@ -100,16 +100,18 @@ def test_a_huge_grid_scans_in_flat_memory(ranges: list[str], tmp_path: Path) -> 
     assert 0 < peak < PEAK_MB, peak
 
 
-def test_ctrl_c_stops_the_workers_and_leaves_nothing(tmp_path: Path) -> None:
-    """A pool scan writing a CSV file and CSV to stdout (temporary sections in TMPDIR and
-    beside the file), interrupted: one line, exit 130, no process and no file left."""
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_ctrl_c_stops_the_workers_and_leaves_nothing(engine: str, tmp_path: Path) -> None:
+    """A two-worker scan writing a CSV file and CSV to stdout (temporary sections in TMPDIR
+    and beside the file), interrupted: one line, exit 130, no process and no file left.
+    numpy's engine runs a pool of two processes; the compiled one, threads of its own."""
     out = tmp_path / "out"
     out.mkdir()
     args = ["scan", UPU, "--no-progress", "--workers", "2", "--format", "csv"]
     args += ["--out", str(out / "rows.csv")]
     for axis, (lo, hi) in zip("xyz", [(-0.05, 0.05), (-0.05, 0.05), (0.3, 0.4)], strict=True):
         args += ["--range", f"{axis}={lo}:{hi}:300"]
-    env = dict(os.environ, TMPDIR=str(tmp_path))
+    env = dict(os.environ, TMPDIR=str(tmp_path), GCASING_ENGINE=engine)
     process = subprocess.Popen(
         [sys.executable, "-c", "from gcasing.cli import app; app()", *args],
         stdout=subprocess.PIPE,
@@ -120,7 +122,8 @@ def test_ctrl_c_stops_the_workers_and_leaves_nothing(tmp_path: Path) -> None:
     )
     time.sleep(4.0)
     assert process.poll() is None
-    assert len(_session(process.pid)) == 3  # the scan and its two workers
+    # The scan and its two workers (or its threads).
+    assert len(_session(process.pid)) == (3 if engine == "numpy" else 1)
     # Being written: the rows, and the marker holding rows.csv for this run.
     assert sorted(p.suffix for p in out.iterdir()) == [".lock", ".part"]
     os.killpg(process.pid, signal.SIGINT)
