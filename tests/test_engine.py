@@ -364,7 +364,7 @@ def test_a_pool_of_workers_after_the_compiled_verdict_ran() -> None:
     assert home is not None
     evaluator._verdicts(np.repeat(home.q[None], 4, 0), np.repeat(home.pose[None], 4, 0))
     grid = grid_from_ranges(["z=0.2:0.4:6", "rx=-0.3:0.3:60", "ry=-0.3:0.3:60"], evaluator.robot)
-    # A pool starts (scan._PARALLEL_POSES) and takes slabs (2 * scan._PARALLEL_BATCH).
+    # A pool starts (workers.PARALLEL_POSES) and takes slabs (2 * scan._PARALLEL_BATCH).
     assert grid.size >= 20000 and grid.size // 6 >= 1024
     one = [block.det for block in evaluator.blocks(grid, workers=1)]
     two = [block.det for block in evaluator.blocks(grid, workers=2)]

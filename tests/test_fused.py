@@ -197,7 +197,7 @@ def test_threads_start_no_process(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(multiprocessing, "get_context", refuse)
     evaluator = _evaluator("robots/3-upu.yaml")
     grid = grid_from_ranges(["x=-0.1:0.1:4", "y=-0.1:0.1:80", "z=0.3:0.4:70"], evaluator.robot)
-    assert grid.size >= 20000  # scan._PARALLEL_POSES: a pool would start
+    assert grid.size >= 20000  # workers.PARALLEL_POSES: a pool would start
     one = [block.det for block in evaluator.blocks(grid, workers=1)]
     two = [block.det for block in evaluator.blocks(grid, workers=2)]
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))

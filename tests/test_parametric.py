@@ -228,7 +228,7 @@ def test_scan_workers_use_the_overridden_robot(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Workers used to read the robot file again: they would scan the file's own design.
-    monkeypatch.setattr("gcasing.engine.scan._PARALLEL_POSES", 10)
+    monkeypatch.setattr("gcasing.engine.workers.PARALLEL_POSES", 10)
     oracle = tmp_path / "oracle.yaml"
     oracle.write_text(yaml.safe_dump(oracles.upu_description(0.4, 0.1, 0.3)), encoding="utf-8")
     grid = ["--range", "x=-0.1:0.1:6", "--range", "y=-0.1:0.1:6", "--range", "z=0.25:0.3:3"]

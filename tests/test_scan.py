@@ -153,11 +153,11 @@ def test_batch_covers_the_paper_robots_and_says_which_it_does_not() -> None:
 
 
 def test_two_workers_give_the_same_rows_in_the_same_order() -> None:
-    from gcasing.engine import scan
+    from gcasing.engine import workers
 
     robot = load(ROBOTS_DIR / "3-upu.yaml")
     grid = grid_from_ranges(["x=-0.03:0.03:30", "y=-0.03:0.03:30", "z=0.32:0.36:24"], robot)
-    assert len(grid.poses) >= scan._PARALLEL_POSES
+    assert len(grid.poses) >= workers.PARALLEL_POSES
     evaluator = BatchEvaluator(robot)
     one = evaluator.evaluate_grid(grid, workers=1)
     two = evaluator.evaluate_grid(grid, workers=2)

@@ -27,7 +27,8 @@ converges), the first slab the same way one dimension down; a slab of more than
 :class:`gcasing.io.rows.RowBlock` objects, one a slab, with constraint rows oriented
 along the scan's walk, as ``evaluate(previous=...)`` orients them, so ``det``
 changes sign only by crossing zero. With a process pool the next slab is solved
-while this one's rows are written.
+while this one's rows are written; so is it by the compiled engine's slab thread
+(:mod:`gcasing.engine.fused`, :mod:`gcasing.engine.workers`).
 
 Beside it: the plan (:mod:`gcasing.engine.plan`), the verdict stage in numpy
 (:mod:`gcasing.engine.batch_verdict`) or compiled (:mod:`gcasing.engine.coded`, opt-in),
@@ -49,13 +50,14 @@ from gcasing.engine import slabs as cuts  # SLAB_POSES read at run time (tests s
 from gcasing.engine.batch_verdict import numpy_verdicts
 from gcasing.engine.closure import code_closure
 from gcasing.engine.coded import AUTO_POSES, chosen_engine, code_plan, compiled_columns
-from gcasing.engine.fused import SlabThread, submit_fused
+from gcasing.engine.fused import submit_fused
 from gcasing.engine.per_pose import per_pose_blocks, rows_per_pose
 from gcasing.engine.plan import CodedPlan, make_plan
 from gcasing.engine.pose_lists import CHUNK, list_block, put_rows
 from gcasing.engine.slabs import depth_of, done, slab_depth, slabs_of
 from gcasing.engine.tree_plan import CodedClosure
 from gcasing.engine.walk import Walker
+from gcasing.engine.workers import close_workers, start_workers, worker_solve
 from gcasing.errors import GcasingError
 from gcasing.io.poses import Grid, serpentine
 from gcasing.io.rows import RowBlock, ScanRow
@@ -76,7 +78,6 @@ BoolArray = npt.NDArray[np.bool_]
 # per-pose path decides ranks at max(tol, its accuracy), up to ~3e-7 near a singularity,
 # and refines nearly singular assemblies: the margins keep the batch well away from both.
 _TIGHT = 1e-12  # scaled closure residual a batch pose must reach (its Newton stops at 1e-13)
-_PARALLEL_POSES = 20000  # smaller grids are not worth starting processes for
 _PARALLEL_BATCH = 512  # nor are smaller batches worth sending to them
 _SLAB_BATCH = 256  # slabs smaller than this are closed here and evaluated several at once
 
@@ -259,10 +260,13 @@ class BatchEvaluator:
 
         Slab ``i`` starts from the cubic through the slabs before it (from slab
         ``i - 1`` alone at first); the first slab is solved the same way one
-        dimension down. With ``workers > 1`` (and a robot loaded from a file) the
-        slabs of a large grid are shared among that many processes; every pose is
-        computed by the same operations as with one, so the rows are the same, in
-        the same order. ``workers`` is also the compiled verdict's thread count
+        dimension down. With ``workers > 1`` the compiled closure's fused pass runs
+        on that many threads beside this one (the next slab while this one's rows
+        are made and written); else (and a robot loaded from a file) the slabs of a
+        large grid are shared among that many processes
+        (:func:`gcasing.engine.workers.start_workers`). Every pose is computed by the
+        same operations as with one, so the rows are the same, in the same order.
+        ``workers`` is also the compiled verdict's thread count
         (:func:`gcasing.engine.compiled.set_threads`; one in each pool process).
         """
         if not self.supported:
@@ -273,32 +277,15 @@ class BatchEvaluator:
             from gcasing.engine.compiled import set_threads
 
             set_threads(workers)  # the compiled verdict's threads (the pool's: one each)
-        pool: Any = None
-        if workers > 1 and self.coded_closure is not None:
-            pool = SlabThread(workers)  # the fused pass: threads, beside this one
-        elif workers > 1 and self.robot.path is not None and grid.size >= _PARALLEL_POSES:
-            import multiprocessing
-
-            context = multiprocessing.get_context("fork")
-            # Forked workers inherit the robot itself: a parametric file loaded with
-            # overrides (--set) is not the file read again.
-            # The workers run the same engine as this process (the same rows).
-            engine = "compiled" if self.coded is not None else "numpy"
-            pool = context.Pool(workers, _start_worker, (self.robot, self.tol, engine))
+        pool = start_workers(self, grid.size, workers)
+        stopped = False
         try:
             yield from self._blocks(grid, progress, pool, workers)
         except BaseException:
-            # Stopped early (an error, Ctrl-C, the consumer closing the generator):
-            # slabs still being solved are not wanted.
-            if pool is not None and not isinstance(pool, SlabThread):
-                pool.terminate()
+            stopped = True
             raise
         finally:
-            if isinstance(pool, SlabThread):
-                pool.close()
-            elif pool is not None:
-                pool.close()
-                pool.join()
+            close_workers(pool, stopped=stopped)
 
     def _blocks(
         self,
@@ -526,7 +513,7 @@ class BatchEvaluator:
                 continue
             pieces = np.array_split(np.arange(len(q)), workers)
             jobs = [(q[i], p[i], {k: v[i] for k, v in t.items()}) for i in pieces]
-            pending.append((begin, pool.starmap_async(_worker_solve, jobs).get))
+            pending.append((begin, pool.starmap_async(worker_solve, jobs).get))
 
         def collect() -> Columns:
             out: Columns = {
@@ -572,28 +559,3 @@ _CONDITIONS = {
     "II": ("planes", "degenerate_plane"),
     "III": ("eq27", "N", "tu", "tuba", "tudc"),
 }
-
-
-_WORKER: BatchEvaluator | None = None
-
-
-def _start_worker(robot: Robot, tol: float, engine: str) -> None:
-    """Process-pool initializer: every worker builds its own evaluator of the robot."""
-    import signal
-
-    # Ctrl-C reaches the whole process group: the scan's process stops the pool.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the scan's handler (gcasing.io.outputs)
-    global _WORKER
-    _WORKER = BatchEvaluator(robot, tol=tol, engine=engine)
-    if _WORKER.coded is not None:
-        from gcasing.engine.compiled import set_threads
-
-        set_threads(1)  # as many processes as cores already
-
-
-def _worker_solve(
-    q0: FloatArray, p0: FloatArray, task: Columns
-) -> tuple[FloatArray, FloatArray, FloatArray, Columns]:
-    assert _WORKER is not None
-    return _WORKER._solve_part(q0, p0, task)
