@@ -13,7 +13,8 @@ closure + screws stage's µs a pose on one of the scan's 16 384-pose chunks:
 
 alternated in one run, best of ``rounds``; the whole slab (closure and verdict) of the
 3-UPU chunk with the compiled verdict: ``BatchEvaluator._solve_part`` by numpy's closure
-and by the compiled one (``gcasing.engine.closure.solve_part``), 1 thread; a
+and the fused pass (``gcasing.engine.fused.fused_slab``: the compiled closure, verdict and
+the walk's checks), 1 thread; a
 control, a trivially parallel numba loop on 1 and 2 threads (whether the machine gave
 the process two cores: the 2-thread figures mean nothing where it did not); then the
 cold compile of the closure kernels (a fresh cache directory) and a warm start (cache
@@ -38,6 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 from gcasing.engine import compiled  # noqa: E402
 from gcasing.engine.closure import closure_inputs, code_closure  # noqa: E402
+from gcasing.engine.fused import fused_slab  # noqa: E402
 from gcasing.engine.scan import BatchEvaluator  # noqa: E402
 from gcasing.engine.tree_plan import coded_closure  # noqa: E402
 from gcasing.io.poses import grid_from_ranges  # noqa: E402
@@ -126,12 +128,15 @@ def _slab(rounds: int) -> tuple[float, float]:
     task = {"x": pose[:, 0], "y": pose[:, 1], "z": pose[:, 2]}
     compiled.set_threads(1)
     evaluator._solve_part(start[:2], pose[:2], {k: v[:2] for k, v in task.items()})
+    fused_slab(
+        evaluator, coded, start[:2], pose[:2], {k: v[:2] for k, v in task.items()}, 1e-12, None
+    )
     times: list[list[float]] = [[], []]
     for _ in range(rounds):
-        evaluator.coded_closure = None  # _solve_part by numpy's closure
         times[0].append(_timed(lambda: evaluator._solve_part(start, pose, task)))
-        evaluator.coded_closure = coded
-        times[1].append(_timed(lambda: evaluator._solve_part(start, pose, task)))
+        times[1].append(
+            _timed(lambda: fused_slab(evaluator, coded, start, pose, task, 1e-12, None))
+        )
     return 1e6 * min(times[0]) / len(pose), 1e6 * min(times[1]) / len(pose)
 
 
