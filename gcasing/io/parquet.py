@@ -21,10 +21,14 @@ from typing import Any
 
 from gcasing.io import outputs
 
-__all__ = ["KINDS", "ParquetRows", "schema", "write_sections"]
+__all__ = ["COMPRESSION", "KINDS", "ParquetRows", "physical", "schema", "write_sections", "writer"]
 
 KINDS = ("float", "int", "text")
 """The column kinds: float64, int64 and string."""
+COMPRESSION = "snappy"
+"""The pages' compression (docs/performance.md, "#25 rows at the engine's speed": zstd
+makes a scan's file about a fifth smaller and its writing about twice as slow, none is
+no faster and larger)."""
 
 
 def schema(columns: Sequence[tuple[str, str]]) -> Any:
@@ -35,41 +39,79 @@ def schema(columns: Sequence[tuple[str, str]]) -> Any:
     return pa.schema([(name, types[kind]) for name, kind in columns])
 
 
+def writer(where: Any, logical: Any, repeated: Sequence[str] = (), coded: bool = True) -> Any:
+    """A ``pyarrow.parquet.ParquetWriter`` of the schema ``logical`` (:func:`schema`) to
+    ``where`` (a path or a binary file), the one set of options of every file written:
+    text columns and the columns ``repeated`` (values that repeat, as a grid's task
+    coordinates) dictionary-encoded, every other column plain (a dictionary of values
+    that do not repeat costs time and space), :data:`COMPRESSION`. With ``coded`` the
+    batches it is given hold text as dictionary arrays (:func:`physical`), written as
+    they are; else as strings. No Arrow schema is stored in the file: its columns are
+    Parquet's own types (double, int64, string), and readers read a text column as
+    strings however it came."""
+    import pyarrow.parquet as pq
+
+    names = set(logical.names)
+    dictionary = [f.name for f in logical if str(f.type) == "string"]
+    dictionary += [name for name in repeated if name in names and name not in dictionary]
+    return pq.ParquetWriter(
+        where,
+        physical(logical) if coded else logical,
+        use_dictionary=dictionary,
+        compression=COMPRESSION,
+        store_schema=False,
+    )
+
+
+def physical(logical: Any) -> Any:
+    """The schema the writer is given: ``logical``'s with each string column a dictionary
+    of strings (int32 indices), the form :meth:`gcasing.io.rows.RowBlock.columns` makes."""
+    import pyarrow as pa
+
+    text = pa.dictionary(pa.int32(), pa.string())
+    return pa.schema([(f.name, text if f.type == pa.string() else f.type) for f in logical])
+
+
 class ParquetRows:
     """Typed rows written to a temporary Parquet file in ``directory`` (``mkstemp``),
-    a row group of about ``group_rows`` rows at a time; :meth:`close` finishes it."""
+    a row group of about ``group_rows`` rows at a time (:func:`writer`, the columns
+    ``repeated`` dictionary-encoded too); :meth:`close` finishes it."""
 
     def __init__(
-        self, columns: Sequence[tuple[str, str]], directory: Path, group_rows: int = 1 << 17
+        self,
+        columns: Sequence[tuple[str, str]],
+        directory: Path,
+        group_rows: int = 1 << 17,
+        repeated: Sequence[str] = (),
     ) -> None:
-        import pyarrow.parquet as pq
-
         self.columns = list(columns)
         self.group_rows = group_rows
+        self.repeated = tuple(repeated)
         self.rows = 0
         self.schema = schema(self.columns)
+        self._physical = physical(self.schema)
         self._pending: list[Any] = []  # record batches not yet written
         self._pending_rows = 0
         self._values: list[Sequence[Any]] = []  # rows of Python values not yet a batch
         fd, self.path = outputs.temporary(directory, ".parquet.part")
         self._file = os.fdopen(fd, "wb")
         try:
-            self._writer: Any = pq.ParquetWriter(self._file, self.schema)
+            self._writer: Any = writer(self._file, self.schema, self.repeated)
         except BaseException:
             self.discard()
             raise
 
     def add(self, arrays: Sequence[Any]) -> None:
-        """Add a batch given as Arrow arrays, one per column, of the schema's types (or
-        dictionary arrays of them, decoded here)."""
+        """Add a batch given as Arrow arrays, one per column, of the schema's types (text
+        as strings or as dictionary arrays of strings)."""
         import pyarrow as pa
 
         self._gather()
         columns = [
             a if a.type == f.type else a.cast(f.type)
-            for a, f in zip(arrays, self.schema, strict=True)
+            for a, f in zip(arrays, self._physical, strict=True)
         ]
-        batch = pa.RecordBatch.from_arrays(columns, schema=self.schema)
+        batch = pa.RecordBatch.from_arrays(columns, schema=self._physical)
         self._queue(batch)
 
     def add_row(self, values: Sequence[Any]) -> None:
@@ -89,7 +131,7 @@ class ParquetRows:
             for k, field in enumerate(self.schema)
         ]
         self._values = []
-        self._queue(pa.RecordBatch.from_arrays(arrays, schema=self.schema))
+        self.add(arrays)
 
     def _queue(self, batch: Any) -> None:
         if not batch.num_rows:
@@ -104,7 +146,9 @@ class ParquetRows:
         import pyarrow as pa
 
         if self._pending:
-            table = pa.Table.from_batches(self._pending, schema=self.schema)
+            # One dictionary a text column (the writer writes it as it is, no re-encoding).
+            table = pa.Table.from_batches(self._pending, schema=self._physical)
+            table = table.unify_dictionaries()
             self._writer.write_table(table, row_group_size=max(len(table), 1))
         self._pending, self._pending_rows = [], 0
 
@@ -151,7 +195,8 @@ def write_sections(
             for name, kind in rows.columns:
                 columns.setdefault(name, kind)
         whole = schema(list(columns.items()))
-        with os.fdopen(fd, "wb") as f, pq.ParquetWriter(f, whole) as writer:
+        repeated = [r for _, rows in sections for r in rows.repeated]
+        with os.fdopen(fd, "wb") as f, writer(f, whole, repeated, coded=False) as w:
             for name, rows in sections:
                 for batch in pq.ParquetFile(rows.close()).iter_batches(batch_size=rows.group_rows):
                     n = batch.num_rows
@@ -163,7 +208,7 @@ def write_sections(
                         else pa.nulls(n, type=field.type)
                         for field in whole
                     ]
-                    writer.write_batch(pa.RecordBatch.from_arrays(arrays, schema=whole))
+                    w.write_batch(pa.RecordBatch.from_arrays(arrays, schema=whole))
     except BaseException:
         outputs.discard(out)
         raise

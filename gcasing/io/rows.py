@@ -370,69 +370,127 @@ class RowBlock:
 
     def columns(self, names: Sequence[str]) -> list[Any]:
         """The block's values as Arrow arrays, in the order of :func:`csv_header` with the
-        conditions ``names``: float64 (null where the CSV field is empty) and text as
-        dictionary arrays (a block's regular rows share one value; null where the CSV
-        field is empty)."""
+        conditions ``names``: float64 (null where the CSV field is empty: NaN, an
+        infinity, none) and text as dictionary arrays of strings (the regular rows share
+        one value; null where the CSV field is empty; the dictionary holds no null).
+        Whole columns: Python runs a row only for the rows of ``others``."""
         import pyarrow as pa
 
         n = len(self)
         reg = self.regular
+        every = bool(reg.all())
         others = sorted(self.others.items())
 
-        def floats(regular: FloatArray | None, value: Any) -> Any:
-            out = np.full(n, np.nan)
-            if regular is not None:
-                out[reg] = regular[reg]
-            for i, r in others:
-                v = value(r)
-                out[i] = np.nan if v is None else v
-            return pa.array(out, type=pa.float64(), mask=~np.isfinite(out))
+        def arrow(out: FloatArray) -> Any:
+            finite = np.isfinite(out)
+            return pa.array(out, type=pa.float64(), mask=None if finite.all() else ~finite)
 
-        def texts(regular: str | None, value: Any) -> Any:
-            # Codes into the distinct values: 0 the regular rows' value.
-            values: list[str | None] = [regular or None]
-            codes = np.zeros(n, dtype=np.int32)
+        def floats(regular: FloatArray | None, value: Any) -> Any:
+            if regular is None:
+                out = np.full(n, np.nan)
+            else:
+                out = regular if every else np.where(reg, regular, np.nan)
+            if others:
+                out = out.copy() if out is regular else out  # the block's own is kept
+                for i, r in others:
+                    v = value(i, r)
+                    out[i] = np.nan if v is None else v
+            return arrow(out)
+
+        def texts(regular: str | None, value: Any, escaped: bool = False) -> Any:
+            # ``escaped``: each distinct text through :func:`gcasing.text.shown`, once.
+            index = {regular: 0} if regular else {}  # field → code; an empty one is null
+            seen: dict[str, int] = {}  # a row's text → code
+            codes = np.full(n, 0 if regular else -1, dtype=np.int32)
             for i, r in others:
-                text = value(r) or None
-                if text not in values:
-                    values.append(text)
-                codes[i] = values.index(text)
-            null = np.array([v is None for v in values])[codes]
+                text = value(r)
+                code = seen.get(text)
+                if code is None:
+                    field = shown(text) if escaped else text
+                    code = seen[text] = index.setdefault(field, len(index)) if field else -1
+                codes[i] = code
             return pa.DictionaryArray.from_arrays(
-                pa.array(codes, mask=null), pa.array(values, type=pa.string())
+                pa.array(codes, mask=codes < 0), pa.array(list(index), type=pa.string())
             )
 
         conditions = {i: r.conditions() for i, r in others}
 
         def condition(name: str, part: int) -> Any:
             column = self.conditions[name][part] if name in self.conditions else None
-            out = np.full(n, np.nan) if column is None else np.where(reg, column, np.nan)
-            for i, _ in others:
-                if name in conditions[i]:
-                    out[i] = conditions[i][name][part]
-            return pa.array(out, type=pa.float64(), mask=~np.isfinite(out))
+            return floats(column, lambda i, r: conditions[i].get(name, (None, None))[part])
 
         aspects = self.aspects()
         return [
             *(
-                floats(self.task[:, k], lambda r, t=t: r.task.get(t))
+                floats(self.task[:, k], lambda i, r, t=t: r.task.get(t))
                 for k, t in enumerate(self.task_names)
             ),
             texts("assembled", lambda r: r.status),
             texts("none", lambda r: r.kind),
             texts(self.klass, lambda r: r.klass),
-            floats(self.det, lambda r: r.det),
-            floats(self.sigma_ratio, lambda r: r.sigma_ratio),
+            floats(self.det, lambda i, r: r.det),
+            floats(self.sigma_ratio, lambda i, r: r.sigma_ratio),
             *(condition(name, 0) for name in names),
             *(condition(name, 1) for name in names),
-            texts(self.case, lambda r: shown(r.case)),
-            texts(None, lambda r: shown(r.message)),
-            texts(shown(modes_text(self.modes)), lambda r: shown(modes_text(r.modes))),
+            texts(self.case, lambda r: r.case, escaped=True),
+            texts(None, lambda r: r.message, escaped=True),
+            texts(shown(modes_text(self.modes)), lambda r: modes_text(r.modes), escaped=True),
             pa.DictionaryArray.from_arrays(  # "other", none, "reference" by code -1, 0, 1
                 pa.array(aspects.astype(np.int32) + 1, mask=aspects == 0),
                 pa.array(["other", "", "reference"], type=pa.string()),
             ),
         ]
+
+    def joins(self, other: RowBlock) -> bool:
+        """True when ``other`` can follow this block in one (:meth:`concatenate`): the
+        same task coordinates, class, case, working modes and condition columns."""
+        return (
+            self.task_names == other.task_names
+            and self.klass == other.klass
+            and self.case == other.case
+            and self.modes == other.modes
+            and self.conditions.keys() == other.conditions.keys()
+        )
+
+    @classmethod
+    def concatenate(cls, blocks: Sequence[RowBlock]) -> RowBlock:
+        """The rows of ``blocks`` (each :meth:`joins` the first) one after the other, as
+        one block from the first one's ``start`` (``numpy.concatenate`` of the columns)."""
+        first = blocks[0]
+        if len(blocks) == 1:
+            return first
+        others: dict[int, Any] = {}
+        at = 0
+        for b in blocks:
+            others.update((at + i, r) for i, r in b.others.items())
+            at += len(b)
+
+        def joined(column: Any) -> Any:
+            return np.concatenate([column(b) for b in blocks])
+
+        aspect = None
+        if any(b.aspect is not None for b in blocks):
+            aspect = joined(lambda b: np.zeros(len(b)) if b.aspect is None else b.aspect)
+        return cls(
+            start=first.start,
+            task_names=first.task_names,
+            task=joined(lambda b: b.task),
+            regular=joined(lambda b: b.regular),
+            det=joined(lambda b: b.det),
+            sigma_ratio=joined(lambda b: b.sigma_ratio),
+            conditions={
+                name: (
+                    joined(lambda b, name=name: b.conditions[name][0]),
+                    joined(lambda b, name=name: b.conditions[name][1]),
+                )
+                for name in first.conditions
+            },
+            klass=first.klass,
+            case=first.case,
+            others=others,
+            modes=first.modes,
+            aspect=aspect,
+        )
 
 
 TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message", "modes", "assembly"))

@@ -1,7 +1,7 @@
 """A scan's rows as files: one robot's CSV or Parquet section, block by block.
 
 :class:`CsvSection` writes the CSV lines of each :class:`gcasing.io.rows.RowBlock` to a
-temporary file as it comes (:func:`gcasing.io.csvtext.csv_lines`); :class:`ParquetSection`
+temporary file as it comes (:func:`gcasing.io.csvtext.csv_buffer`); :class:`ParquetSection`
 writes the same typed columns as Parquet row groups (:mod:`gcasing.io.parquet`). Rows a
 per-pose evaluation gave conditions the batch did not know get their columns at the end
 (:func:`_widened`), the same way for both.
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import os
+import shutil
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
@@ -21,7 +22,37 @@ import numpy.typing as npt
 from gcasing.io import outputs
 from gcasing.io.rows import RowBlock, column_types, csv_header
 
-__all__ = ["CsvSection", "ParquetSection", "parquet_schema"]
+__all__ = ["CsvSection", "Joined", "ParquetSection", "parquet_schema"]
+
+UTF8 = ("utf-8", "utf8")
+
+
+JOIN_ROWS = 1 << 14
+"""Blocks are gathered into one of at least this many rows before their columns are made
+(:class:`Joined`): Arrow's kernels then run a few times a scan, not a few per slab."""
+
+
+class Joined:
+    """Consecutive blocks gathered into blocks of at least ``rows`` rows
+    (:meth:`RowBlock.concatenate`; a block that does not :meth:`RowBlock.joins` the
+    gathered ones starts a new one)."""
+
+    def __init__(self, rows: int = JOIN_ROWS) -> None:
+        self.rows = rows
+        self._blocks: list[RowBlock] = []
+        self._count = 0
+
+    def add(self, block: RowBlock) -> list[RowBlock]:
+        """The blocks ready with ``block`` added (none, one or two)."""
+        ready = self.flush() if self._blocks and not self._blocks[0].joins(block) else []
+        self._blocks.append(block)
+        self._count += len(block)
+        return ready + self.flush() if self._count >= self.rows else ready
+
+    def flush(self) -> list[RowBlock]:
+        """The gathered blocks as one (none if there are none)."""
+        blocks, self._blocks, self._count = self._blocks, [], 0
+        return [RowBlock.concatenate(blocks)] if blocks else []
 
 
 class CsvSection:
@@ -29,9 +60,10 @@ class CsvSection:
 
     The header needs every condition name, which the batch knows (``names``) but a
     row evaluated per pose may add to. Lines go out with ``names``
-    (:func:`gcasing.io.csvtext.csv_lines` of :meth:`RowBlock.columns`); rows that have
-    others are kept, and :meth:`write_to` then reads the lines back typed and writes them
-    with the full set, the new columns given as the Parquet rows' are (:func:`_widened`).
+    (:func:`gcasing.io.csvtext.csv_buffer` of :meth:`RowBlock.columns`, blocks gathered by
+    :class:`Joined`); rows that have others are kept, and :meth:`write_to` then reads the
+    lines back typed and writes them with the full set, the new columns given as the
+    Parquet rows' are (:func:`_widened`).
     """
 
     def __init__(self, task_names: Sequence[str], names: Iterable[str], directory: Path) -> None:
@@ -39,31 +71,44 @@ class CsvSection:
         self.names = sorted(set(names))
         self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
         self._rows = 0
+        self._joined = Joined()
         fd, self.path = outputs.temporary(directory, ".csv.part")
         self._file: IO[bytes] = os.fdopen(fd, "wb")
 
     def add(self, block: RowBlock) -> None:
-        """Write the lines of ``block``."""
-        from gcasing.io.csvtext import csv_lines
-
+        """Add the rows of ``block`` (written once enough are gathered)."""
         for i, r in block.others.items():
             if not set(r.conditions()) <= set(self.names):
                 self._extra[self._rows + i] = r
-        if len(block):
-            self._file.write(csv_lines(block.columns(self.names)))
         self._rows += len(block)
+        if len(block):
+            self._write(self._joined.add(block))
+
+    def _write(self, blocks: list[RowBlock]) -> None:
+        from gcasing.io.csvtext import csv_buffer
+
+        for block in blocks:
+            self._file.write(csv_buffer(block.columns(self.names)))
 
     def write_to(self, out: IO[str]) -> None:
-        """Write the header and every line to ``out``, and remove the temporary file."""
+        """Write the header and every line to ``out``, and remove the temporary file (the
+        lines go to ``out``'s binary buffer when it has one and is UTF-8: no decoding)."""
+        self._write(self._joined.flush())
         self._file.close()
         names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
         csv.writer(out, lineterminator="\n").writerow(csv_header(self.task_names, names))
-        if names == self.names:
+        binary = getattr(out, "buffer", None)
+        if names != self.names:
+            if self._rows:
+                self._widen_to(out, names)
+        elif binary is not None and str(getattr(out, "encoding", "")).lower() in UTF8:
+            out.flush()
+            with open(self.path, "rb") as body:
+                shutil.copyfileobj(body, binary, 1 << 20)
+        else:
             with open(self.path, encoding="utf-8", newline="") as body:
                 for chunk in iter(lambda: body.read(1 << 20), ""):
                     out.write(chunk)
-        elif self._rows:
-            self._widen_to(out, names)
         self.discard()
 
     def _widen_to(self, out: IO[str], names: list[str]) -> None:
@@ -116,17 +161,21 @@ class ParquetSection:
         self.names = sorted(set(names))
         self.group_rows = group_rows
         self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
-        self._rows = ParquetRows(column_types(self.task_names, self.names), directory, group_rows)
+        self._joined = Joined(min(group_rows, JOIN_ROWS))
+        columns = column_types(self.task_names, self.names)
+        self._rows = ParquetRows(columns, directory, group_rows, repeated=self.task_names)
         self.path = self._rows.path
+        self._added = 0
 
     def add(self, block: RowBlock) -> None:
         """Write the rows of ``block`` (once a row group's worth is gathered)."""
         for i, r in block.others.items():
             if not set(r.conditions()) <= set(self.names):
-                self._extra[self._rows.rows + i] = r
-        if not len(block):
-            return
-        self._rows.add(block.columns(self.names))
+                self._extra[self._added + i] = r
+        self._added += len(block)
+        if len(block):
+            for ready in self._joined.add(block):
+                self._rows.add(ready.columns(self.names))
 
     def finish(self) -> Path:
         """The whole file, finished: a temporary file in the section's folder
@@ -134,6 +183,10 @@ class ParquetSection:
         (:func:`gcasing.io.outputs.commit`); the section's other temporary file is removed."""
         import pyarrow.parquet as pq
 
+        from gcasing.io.parquet import writer
+
+        for ready in self._joined.flush():
+            self._rows.add(ready.columns(self.names))
         self._rows.close()
         names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
         if names == self.names:
@@ -143,12 +196,10 @@ class ParquetSection:
         schema = parquet_schema(self.task_names, names)
         fd, wider = outputs.temporary(self.path.parent, ".parquet.part")
         try:
-            with os.fdopen(fd, "wb") as f, pq.ParquetWriter(f, schema) as writer:
+            with os.fdopen(fd, "wb") as f, writer(f, schema, self.task_names, False) as w:
                 start = 0
                 for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
-                    writer.write_batch(
-                        _widened(batch, start, self.names, names, self._extra, schema)
-                    )
+                    w.write_batch(_widened(batch, start, self.names, names, self._extra, schema))
                     start += batch.num_rows
         except BaseException:
             outputs.discard(wider)
