@@ -5,6 +5,7 @@ Run from the repository root::
     python benchmarks/rows.py                          # this tree's writers
     python benchmarks/rows.py --against /work/main     # and another tree's, alternated
     python benchmarks/rows.py --blocks /tmp/b.pickle   # keep the blocks for the next run
+    python benchmarks/rows.py --compressions none,zstd # and Parquet pages compressed so
 
 The rows are real: the :class:`gcasing.io.rows.RowBlock` objects of two scans, made once
 by this tree's engine (``BatchEvaluator.blocks``) and pickled — the 3-UPU on the issue's
@@ -18,6 +19,7 @@ words, the text, the writes), and ``ParquetSection.add`` of every block then ``f
 The trees alternate, ``--rounds`` rounds; a figure is the best round's (the machine is
 shared). Printed: µs a row, the file sizes, and whether the trees' files agree — the CSV
 bytes identical, the Parquet tables equal as read back by pyarrow (names, types, values).
+``--compressions`` adds runs of this tree with ``gcasing.io.parquet.COMPRESSION`` replaced.
 """
 
 from __future__ import annotations
@@ -62,12 +64,17 @@ def make_blocks(path: Path, z: int) -> None:
         pickle.dump(scans, f, protocol=pickle.HIGHEST_PROTOCOL)
 
 
-def time_tree(blocks_path: Path, out_dir: Path) -> dict[str, Any]:
+def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict[str, Any]:
     """Time the rows stage of this process's ``gcasing`` (imported from ``sys.path``) on
-    the pickled blocks: seconds and output of each scan and format."""
+    the pickled blocks: seconds and output of each scan and format (``compression``: the
+    Parquet pages', instead of ``gcasing.io.parquet.COMPRESSION``)."""
     import pyarrow.parquet as pq
 
+    from gcasing.io import parquet
     from gcasing.io.sections import CsvSection, ParquetSection
+
+    if compression is not None:
+        parquet.COMPRESSION = compression  # type: ignore[attr-defined]
 
     with blocks_path.open("rb") as f:
         scans = pickle.load(f)
@@ -106,11 +113,14 @@ def time_tree(blocks_path: Path, out_dir: Path) -> dict[str, Any]:
     return figures
 
 
-def run_tree(tree: Path, blocks_path: Path, out_dir: Path) -> dict[str, Any]:
+def run_tree(
+    tree: Path, blocks_path: Path, out_dir: Path, compression: str | None = None
+) -> dict[str, Any]:
     """:func:`time_tree` in a fresh process importing ``tree``'s ``gcasing``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, PYTHONPATH=str(tree))
     command = [sys.executable, __file__, "--time", str(blocks_path), "--out-dir", str(out_dir)]
+    command += ["--compression", compression] if compression else []
     done = subprocess.run(command, env=env, cwd=tree, capture_output=True, text=True, check=True)
     figures: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
     if Path(figures["gcasing"]).resolve() != (tree / "gcasing").resolve():
@@ -131,13 +141,21 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--z", type=int, default=30, help="the 3-UPU grid's points along z")
     parser.add_argument("--blocks", type=Path, help="the pickled blocks (made if missing)")
+    parser.add_argument(
+        "--compressions",
+        default="",
+        help="also this tree with these Parquet compressions, e.g. none,zstd (comma-separated)",
+    )
+    parser.add_argument("--compression", help=argparse.SUPPRESS)
     parser.add_argument("--time", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--out-dir", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.time is not None:
-        print(json.dumps(time_tree(args.time, args.out_dir)))
+        print(json.dumps(time_tree(args.time, args.out_dir, args.compression)))
         return
-    trees = [ROOT, *(t.resolve() for t in args.against)]
+    runs: list[tuple[Path, str | None]] = [(ROOT, None)]
+    runs += [(t.resolve(), None) for t in args.against]
+    runs += [(ROOT, c) for c in args.compressions.split(",") if c]
     with tempfile.TemporaryDirectory() as tmp:
         blocks = args.blocks or Path(tmp) / "blocks.pickle"
         if not blocks.exists():
@@ -145,9 +163,9 @@ def main() -> None:
         best: dict[tuple[int, str], dict[str, float]] = {}
         last: dict[int, dict[str, Any]] = {}
         for r in range(args.rounds):
-            order = range(len(trees)) if r % 2 == 0 else reversed(range(len(trees)))
+            order = range(len(runs)) if r % 2 == 0 else reversed(range(len(runs)))
             for t in order:
-                figures = run_tree(trees[t], blocks, Path(tmp) / f"tree{t}")
+                figures = run_tree(runs[t][0], blocks, Path(tmp) / f"tree{t}", runs[t][1])
                 last[t] = figures
                 for name in SCANS:
                     b = best.setdefault((t, name), {"csv_us": 1e9, "parquet_us": 1e9})
@@ -157,7 +175,8 @@ def main() -> None:
             f"{'tree':<24}{'scan':<12}{'rows':>8}{'CSV µs':>8}{'Parquet µs':>11}"
             f"{'CSV MB':>8}{'Parquet MB':>11}{'groups':>7}  same as first"
         )
-        for t, tree in enumerate(trees):
+        for t, (tree, compression) in enumerate(runs):
+            label = str(tree)[-24:] if compression is None else f"{str(tree)[-14:]} {compression}"
             for name in SCANS:
                 f, b = last[t][name], best[(t, name)]
                 csv_same = f["csv_sha"] == last[0][name]["csv_sha"]
@@ -166,7 +185,7 @@ def main() -> None:
                     Path(tmp) / "tree0" / f"{name}.parquet",
                 )
                 print(
-                    f"{str(tree)[-24:]:<24}{name:<12}{f['rows']:>8}{b['csv_us']:>8.3f}"
+                    f"{label:<24}{name:<12}{f['rows']:>8}{b['csv_us']:>8.3f}"
                     f"{b['parquet_us']:>11.3f}{f['csv_bytes'] / 1e6:>8.2f}"
                     f"{f['parquet_bytes'] / 1e6:>11.2f}{f['row_groups']:>7}"
                     f"  csv {csv_same}, parquet {pq_same}",

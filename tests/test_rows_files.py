@@ -227,17 +227,23 @@ def blocks() -> list[RowBlock]:
 def written(
     blocks: list[RowBlock], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> tuple[bytes, Path]:
+    """The CSV (by :meth:`CsvSection.write_to`, and the same by :meth:`CsvSection.finish`)
+    and the Parquet file of ``blocks``."""
     monkeypatch.setattr(sections, "JOIN_ROWS", 500)  # blocks joined, and several per file
-    csv_section, parquet_section = (
-        CsvSection(TASK, NAMES, tmp_path),
-        ParquetSection(TASK, NAMES, tmp_path, 700),
-    )
+    csv_sections = [CsvSection(TASK, NAMES, tmp_path) for _ in range(2)]
+    parquet_section = ParquetSection(TASK, NAMES, tmp_path, 700)
     for block in blocks:
-        csv_section.add(block)
-        parquet_section.add(block)
+        for section in [*csv_sections, parquet_section]:
+            section.add(block)
     with (tmp_path / "rows.csv").open("w", encoding="utf-8", newline="") as f:
-        csv_section.write_to(f)
-    return (tmp_path / "rows.csv").read_bytes(), parquet_section.finish()
+        csv_sections[0].write_to(f)
+    csv = (tmp_path / "rows.csv").read_bytes()
+    finished = csv_sections[1].finish()
+    assert finished.read_bytes() == csv
+    finished.unlink()
+    path = parquet_section.finish()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, "rows.csv"])
+    return csv, path
 
 
 def test_the_csv_is_the_reference_rendering(blocks, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
@@ -266,7 +272,17 @@ def test_the_parquet_file_holds_the_reference_values(blocks, tmp_path, monkeypat
     assert table.column_names == header(names)
     kinds = {str(f.type) for f in table.schema}
     assert kinds == {"double", "string"}
-    assert pq.ParquetFile(path).num_row_groups > 1
+    metadata = pq.ParquetFile(path).metadata
+    assert metadata.num_row_groups > 1
+    for g in range(metadata.num_row_groups):
+        # Text and the task coordinates dictionary-encoded, the other numbers plain.
+        group = metadata.row_group(g)
+        coded = {
+            group.column(k).path_in_schema
+            for k in range(group.num_columns)
+            if "RLE_DICTIONARY" in group.column(k).encodings
+        }
+        assert coded == {*TASK, "status", "kind", "class", "case", "message", "modes", "assembly"}
     for k, name in enumerate(table.column_names):
         got, want = table.column(name).to_pylist(), [row[k] for row in rows]
         assert [None if v is None else repr(v) for v in got] == [

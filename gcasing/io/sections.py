@@ -59,11 +59,12 @@ class CsvSection:
     """One robot's CSV rows, written block by block to a temporary file.
 
     The header needs every condition name, which the batch knows (``names``) but a
-    row evaluated per pose may add to. Lines go out with ``names``
-    (:func:`gcasing.io.csvtext.csv_buffer` of :meth:`RowBlock.columns`, blocks gathered by
-    :class:`Joined`); rows that have others are kept, and :meth:`write_to` then reads the
-    lines back typed and writes them with the full set, the new columns given as the
-    Parquet rows' are (:func:`_widened`).
+    row evaluated per pose may add to. The file starts with the header of ``names``, and
+    lines go out with them (:func:`gcasing.io.csvtext.csv_buffer` of
+    :meth:`RowBlock.columns`, blocks gathered by :class:`Joined`); rows that have others
+    are kept, and :meth:`finish` (or :meth:`write_to`) then reads the lines back typed
+    and writes them again with the full set, the new columns given as the Parquet rows'
+    are (:func:`_widened`).
     """
 
     def __init__(self, task_names: Sequence[str], names: Iterable[str], directory: Path) -> None:
@@ -74,6 +75,7 @@ class CsvSection:
         self._joined = Joined()
         fd, self.path = outputs.temporary(directory, ".csv.part")
         self._file: IO[bytes] = os.fdopen(fd, "wb")
+        self._file.write(_header_line(self.task_names, self.names))
 
     def add(self, block: RowBlock) -> None:
         """Add the rows of ``block`` (written once enough are gathered)."""
@@ -90,26 +92,50 @@ class CsvSection:
         for block in blocks:
             self._file.write(csv_buffer(block.columns(self.names)))
 
-    def write_to(self, out: IO[str]) -> None:
-        """Write the header and every line to ``out``, and remove the temporary file (the
-        lines go to ``out``'s binary buffer when it has one and is UTF-8: no decoding)."""
+    def _names(self) -> list[str]:
+        """Every condition of the rows: the batch's and those of the rows kept."""
+        return sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
+
+    def finish(self) -> Path:
+        """The whole CSV (header and rows), finished: a temporary file in the section's
+        folder (:func:`gcasing.io.outputs.temporary`) for the caller to rename into place
+        (:func:`gcasing.io.outputs.commit`), as :meth:`ParquetSection.finish` — no copy of
+        the lines unless the columns are widened; the section's other temporary file is
+        removed."""
         self._write(self._joined.flush())
         self._file.close()
-        names = sorted(set(self.names).union(*(r.conditions() for r in self._extra.values())))
-        csv.writer(out, lineterminator="\n").writerow(csv_header(self.task_names, names))
-        binary = getattr(out, "buffer", None)
-        if names != self.names:
-            if self._rows:
+        names = self._names()
+        if names == self.names:
+            return self.path
+        fd, wider = outputs.temporary(self.path.parent, ".csv.part")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as out:
+                out.write(_header_line(self.task_names, names).decode("utf-8"))
                 self._widen_to(out, names)
-        elif binary is not None and str(getattr(out, "encoding", "")).lower() in UTF8:
-            out.flush()
-            with open(self.path, "rb") as body:
-                shutil.copyfileobj(body, binary, 1 << 20)
-        else:
-            with open(self.path, encoding="utf-8", newline="") as body:
-                for chunk in iter(lambda: body.read(1 << 20), ""):
-                    out.write(chunk)
-        self.discard()
+        except BaseException:
+            outputs.discard(wider)
+            raise
+        finally:
+            self.discard()
+        return wider
+
+    def write_to(self, out: IO[str]) -> None:
+        """Write the header and every line to ``out`` (the file of :meth:`finish` copied:
+        to ``out``'s binary buffer when it has one and is UTF-8, else as text), and remove
+        the temporary files."""
+        path = self.finish()
+        try:
+            binary = getattr(out, "buffer", None)
+            if binary is not None and str(getattr(out, "encoding", "")).lower() in UTF8:
+                out.flush()
+                with open(path, "rb") as body:
+                    shutil.copyfileobj(body, binary, 1 << 20)
+            else:
+                with open(path, encoding="utf-8", newline="") as body:
+                    for chunk in iter(lambda: body.read(1 << 20), ""):
+                        out.write(chunk)
+        finally:
+            outputs.discard(path)
 
     def _widen_to(self, out: IO[str], names: list[str]) -> None:
         import pyarrow.csv as pcsv
@@ -120,7 +146,7 @@ class CsvSection:
         types = dict(zip(header, parquet_schema(self.task_names, self.names).types, strict=True))
         reader = pcsv.open_csv(
             self.path,
-            read_options=pcsv.ReadOptions(column_names=header),
+            read_options=pcsv.ReadOptions(column_names=header, skip_rows=1),
             parse_options=pcsv.ParseOptions(newlines_in_values=True),
             convert_options=pcsv.ConvertOptions(column_types=types, strings_can_be_null=True),
         )
@@ -211,6 +237,15 @@ class ParquetSection:
     def discard(self) -> None:
         """Remove the temporary file (after an error, or once written)."""
         self._rows.discard()
+
+
+def _header_line(task_names: Sequence[str], names: Sequence[str]) -> bytes:
+    """The CSV header's line (:func:`csv_header`, written by :mod:`csv`), UTF-8."""
+    import io
+
+    text = io.StringIO()
+    csv.writer(text, lineterminator="\n").writerow(csv_header(task_names, names))
+    return text.getvalue().encode("utf-8")
 
 
 def parquet_schema(task_names: Sequence[str], names: Sequence[str]) -> Any:
