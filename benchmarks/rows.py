@@ -15,9 +15,13 @@ them per-pose rows: unreachable poses and rows the walk took per pose). Each tre
 writers then run in a fresh process (its ``gcasing`` imported, pyarrow imported and
 warmed up before the clock), a scan's whole rows stage as ``scan --out`` runs it:
 ``CsvSection.add`` of every block then ``write_to`` a file (the columns, the verdict
-words, the text, the writes), and ``ParquetSection.add`` of every block then ``finish``.
+words, the text, the writes: "CSV µs"), ``ParquetSection.add`` of every block then
+``finish``, and, where the tree has it, ``CsvSection.finish`` instead of ``write_to``
+("finish": the finished file itself, not copied into another; ``inf`` where there is none).
 The trees alternate, ``--rounds`` rounds; a figure is the best round's (the machine is
-shared). Printed: µs a row, the file sizes, and whether the trees' files agree — the CSV
+shared). Printed: the first pass's seconds (the imports and Arrow's first calls, 2 blocks
+of each scan in each format: paid once a process), µs a row, the file sizes, the row
+groups, and whether the trees' files agree — the CSV
 bytes identical, the Parquet tables equal as read back by pyarrow (names, types, values).
 ``--compressions`` adds runs of this tree with ``gcasing.io.parquet.COMPRESSION`` replaced.
 """
@@ -27,6 +31,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import os
 import pickle
 import subprocess
@@ -79,7 +84,10 @@ def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict
     with blocks_path.open("rb") as f:
         scans = pickle.load(f)
     figures: dict[str, Any] = {"gcasing": str(Path(sys.modules["gcasing"].__file__).parent)}
+    figures["warm_s"] = time.perf_counter()
     for warm in (True, False):  # a first pass imports and warms pyarrow's kernels
+        if not warm:
+            figures["warm_s"] = time.perf_counter() - figures["warm_s"]
         for name, (task, names, blocks) in scans.items():
             use = blocks[:2] if warm else blocks
             rows = sum(len(b) for b in use)
@@ -99,11 +107,20 @@ def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict
             parquet_seconds = time.perf_counter() - start
             final = out_dir / f"{name}.parquet"
             os.replace(parquet_path, final)
+            finish_seconds = math.inf  # CSV by CsvSection.finish, where there is one
+            if hasattr(CsvSection, "finish"):
+                start = time.perf_counter()
+                section = CsvSection(task, names, out_dir)
+                for block in use:
+                    section.add(block)
+                os.replace(section.finish(), out_dir / f"{name}.finished.csv")
+                finish_seconds = time.perf_counter() - start
             if warm:
                 continue
             figures[name] = {
                 "rows": rows,
                 "csv_us": csv_seconds / rows * 1e6,
+                "csv_finish_us": finish_seconds / rows * 1e6,
                 "parquet_us": parquet_seconds / rows * 1e6,
                 "csv_bytes": csv_path.stat().st_size,
                 "parquet_bytes": final.stat().st_size,
@@ -168,11 +185,18 @@ def main() -> None:
                 figures = run_tree(runs[t][0], blocks, Path(tmp) / f"tree{t}", runs[t][1])
                 last[t] = figures
                 for name in SCANS:
-                    b = best.setdefault((t, name), {"csv_us": 1e9, "parquet_us": 1e9})
+                    b = best.setdefault(
+                        (t, name), {"csv_us": 1e9, "csv_finish_us": 1e9, "parquet_us": 1e9}
+                    )
                     for key in b:
                         b[key] = min(b[key], figures[name][key])
+        for t, (tree, compression) in enumerate(runs):
+            warm = last[t]["warm_s"]
+            print(
+                f"{tree} {compression or ''}: the first pass (imports, 2 blocks each) {warm:.3f} s"
+            )
         print(
-            f"{'tree':<24}{'scan':<12}{'rows':>8}{'CSV µs':>8}{'Parquet µs':>11}"
+            f"{'tree':<24}{'scan':<12}{'rows':>8}{'CSV µs':>8}{'finish':>8}{'Parquet µs':>11}"
             f"{'CSV MB':>8}{'Parquet MB':>11}{'groups':>7}  same as first"
         )
         for t, (tree, compression) in enumerate(runs):
@@ -185,7 +209,7 @@ def main() -> None:
                     Path(tmp) / "tree0" / f"{name}.parquet",
                 )
                 print(
-                    f"{label:<24}{name:<12}{f['rows']:>8}{b['csv_us']:>8.3f}"
+                    f"{label:<24}{name:<12}{f['rows']:>8}{b['csv_us']:>8.3f}{b['csv_finish_us']:>8.3f}"
                     f"{b['parquet_us']:>11.3f}{f['csv_bytes'] / 1e6:>8.2f}"
                     f"{f['parquet_bytes'] / 1e6:>11.2f}{f['row_groups']:>7}"
                     f"  csv {csv_same}, parquet {pq_same}",
