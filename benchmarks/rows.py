@@ -84,10 +84,8 @@ def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict
     with blocks_path.open("rb") as f:
         scans = pickle.load(f)
     figures: dict[str, Any] = {"gcasing": str(Path(sys.modules["gcasing"].__file__).parent)}
-    figures["warm_s"] = time.perf_counter()
+    figures["warm_s"] = 0.0
     for warm in (True, False):  # a first pass imports and warms pyarrow's kernels
-        if not warm:
-            figures["warm_s"] = time.perf_counter() - figures["warm_s"]
         for name, (task, names, blocks) in scans.items():
             use = blocks[:2] if warm else blocks
             rows = sum(len(b) for b in use)
@@ -116,6 +114,7 @@ def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict
                 os.replace(section.finish(), out_dir / f"{name}.finished.csv")
                 finish_seconds = time.perf_counter() - start
             if warm:
+                figures["warm_s"] += csv_seconds + parquet_seconds
                 continue
             figures[name] = {
                 "rows": rows,
@@ -186,7 +185,8 @@ def main() -> None:
                 last[t] = figures
                 for name in SCANS:
                     b = best.setdefault(
-                        (t, name), {"csv_us": 1e9, "csv_finish_us": 1e9, "parquet_us": 1e9}
+                        (t, name),
+                        {"csv_us": math.inf, "csv_finish_us": math.inf, "parquet_us": math.inf},
                     )
                     for key in b:
                         b[key] = min(b[key], figures[name][key])
