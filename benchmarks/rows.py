@@ -11,7 +11,8 @@ The rows are real: the :class:`gcasing.io.rows.RowBlock` objects of two scans, m
 by this tree's engine (``BatchEvaluator.blocks``) and pickled — the 3-UPU on the issue's
 x, y ∈ [−0.1, 0.1] × 100, z ∈ [0.3, 0.4] × ``--z`` grid (every row regular) and the McGill SMG
 on x ∈ [−0.1, 0.35] × 60, y ∈ [0.2, 0.4] × 50, z ∈ [0.05, 0.15] × 10 (30 000 rows, 3 % of
-them per-pose rows: unreachable poses and rows the walk took per pose). Each tree's
+them per-pose rows: unreachable poses and rows the walk took per pose; written four times
+over, 120 000 rows, so that a file's fixed costs weigh as in a larger scan). Each tree's
 writers then run in a fresh process (its ``gcasing`` imported, pyarrow imported and
 warmed up before the clock), a scan's whole rows stage as ``scan --out`` runs it:
 ``CsvSection.add`` of every block then ``write_to`` a file (the columns, the verdict
@@ -47,6 +48,9 @@ SCANS = {
     "3-upu": ["x=-0.1:0.1:100", "y=-0.1:0.1:100", "z=0.3:0.4:{z}"],
     "mcgill-smg": ["x=-0.1:0.35:60", "y=0.2:0.4:50", "z=0.05:0.15:10"],
 }
+TIMES = {"3-upu": 1, "mcgill-smg": 4}
+"""How many times a scan's blocks are written one after the other (the SMG's 30 000 rows
+four times over: a file's fixed costs, a few milliseconds, weigh as in a larger scan)."""
 
 
 def make_blocks(path: Path, z: int) -> None:
@@ -87,7 +91,7 @@ def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict
     figures["warm_s"] = 0.0
     for warm in (True, False):  # a first pass imports and warms pyarrow's kernels
         for name, (task, names, blocks) in scans.items():
-            use = blocks[:2] if warm else blocks
+            use = blocks[:2] if warm else blocks * TIMES[name]
             rows = sum(len(b) for b in use)
             csv_path = out_dir / f"{name}.csv"
             start = time.perf_counter()

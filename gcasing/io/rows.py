@@ -373,73 +373,67 @@ class RowBlock:
         conditions ``names``: float64 (null where the CSV field is empty: NaN, an
         infinity, none) and text as dictionary arrays of strings (the regular rows share
         one value; null where the CSV field is empty; the dictionary holds no null).
-        Whole columns: Python runs a row only for the rows of ``others``."""
+        Whole columns: Python runs a row only for the rows of ``others``, once each
+        (:func:`_fields`)."""
         import pyarrow as pa
 
         n = len(self)
         reg = self.regular
         every = bool(reg.all())
-        others = sorted(self.others.items())
+        keys = sorted(self.others)
+        at = np.array(keys, dtype=np.intp)
+        fields = [_fields(self.others[i], self.task_names, names) for i in keys]
+        table = list(zip(*fields, strict=True))  # table[k]: column k of the others
 
-        def arrow(out: FloatArray) -> Any:
-            finite = np.isfinite(out)
-            return pa.array(out, type=pa.float64(), mask=None if finite.all() else ~finite)
-
-        def floats(regular: FloatArray | None, value: Any) -> Any:
+        def floats(regular: FloatArray | None, k: int) -> Any:
             if regular is None:
                 out = np.full(n, np.nan)
             else:
                 out = regular if every else np.where(reg, regular, np.nan)
-            if others:
+            if len(at):
                 out = out.copy() if out is regular else out  # the block's own is kept
-                for i, r in others:
-                    v = value(i, r)
-                    out[i] = np.nan if v is None else v
-            return arrow(out)
+                out[at] = np.array(table[k], dtype=float)  # None: NaN
+            finite = np.isfinite(out)
+            return pa.array(out, type=pa.float64(), mask=None if finite.all() else ~finite)
 
-        def texts(regular: str | None, value: Any, escaped: bool = False) -> Any:
+        def texts(regular: str | None, k: int, escaped: bool = False) -> Any:
             # ``escaped``: each distinct text through :func:`gcasing.text.shown`, once.
             index = {regular: 0} if regular else {}  # field → code; an empty one is null
-            seen: dict[str, int] = {}  # a row's text → code
+            seen: dict[Any, int] = {}  # a row's text → code
             codes = np.full(n, 0 if regular else -1, dtype=np.int32)
-            for i, r in others:
-                text = value(r)
-                code = seen.get(text)
-                if code is None:
-                    field = shown(text) if escaped else text
-                    code = seen[text] = index.setdefault(field, len(index)) if field else -1
-                codes[i] = code
+            if len(at):
+                for text in table[k]:
+                    if text not in seen:
+                        field = shown(text) if escaped else text
+                        seen[text] = index.setdefault(field, len(index)) if field else -1
+                codes[at] = [seen[text] for text in table[k]]
             return pa.DictionaryArray.from_arrays(
                 pa.array(codes, mask=codes < 0), pa.array(list(index), type=pa.string())
             )
 
-        conditions = {i: r.conditions() for i, r in others}
-
-        def condition(name: str, part: int) -> Any:
-            column = self.conditions[name][part] if name in self.conditions else None
-            return floats(column, lambda i, r: conditions[i].get(name, (None, None))[part])
-
+        t, c = len(self.task_names), len(names)
         aspects = self.aspects()
         return [
-            *(
-                floats(self.task[:, k], lambda i, r, t=t: r.task.get(t))
-                for k, t in enumerate(self.task_names)
-            ),
-            texts("assembled", lambda r: r.status),
-            texts("none", lambda r: r.kind),
-            texts(self.klass, lambda r: r.klass),
-            floats(self.det, lambda i, r: r.det),
-            floats(self.sigma_ratio, lambda i, r: r.sigma_ratio),
-            *(condition(name, 0) for name in names),
-            *(condition(name, 1) for name in names),
-            texts(self.case, lambda r: r.case, escaped=True),
-            texts(None, lambda r: r.message, escaped=True),
-            texts(shown(modes_text(self.modes)), lambda r: modes_text(r.modes), escaped=True),
+            *(floats(self.task[:, k], k) for k in range(t)),
+            texts("assembled", t),
+            texts("none", t + 1),
+            texts(self.klass, t + 2),
+            floats(self.det, t + 3),
+            floats(self.sigma_ratio, t + 4),
+            *(floats(self._condition(name, 0), t + 5 + k) for k, name in enumerate(names)),
+            *(floats(self._condition(name, 1), t + 5 + c + k) for k, name in enumerate(names)),
+            texts(self.case, t + 5 + 2 * c, escaped=True),
+            texts(None, t + 6 + 2 * c, escaped=True),
+            texts(shown(modes_text(self.modes)), t + 7 + 2 * c, escaped=True),
             pa.DictionaryArray.from_arrays(  # "other", none, "reference" by code -1, 0, 1
                 pa.array(aspects.astype(np.int32) + 1, mask=aspects == 0),
                 pa.array(["other", "", "reference"], type=pa.string()),
             ),
         ]
+
+    def _condition(self, name: str, part: int) -> FloatArray | None:
+        """The regular rows' raw (``part`` 0) or unit (1) values of a condition, if any."""
+        return self.conditions[name][part] if name in self.conditions else None
 
     def joins(self, other: RowBlock) -> bool:
         """True when ``other`` can follow this block in one (:meth:`concatenate`): the
@@ -491,6 +485,25 @@ class RowBlock:
             modes=first.modes,
             aspect=aspect,
         )
+
+
+def _fields(row: Any, task_names: Sequence[str], names: Sequence[str]) -> tuple[Any, ...]:
+    """A row object's values in the order of :meth:`RowBlock.columns` but the last
+    (``None`` where there is none; texts as the row has them, not yet escaped)."""
+    conditions = row.conditions()
+    return (
+        *(row.task.get(t) for t in task_names),
+        row.status,
+        row.kind,
+        row.klass,
+        row.det,
+        row.sigma_ratio,
+        *(conditions[n][0] if n in conditions else None for n in names),
+        *(conditions[n][1] if n in conditions else None for n in names),
+        row.case,
+        row.message,
+        modes_text(row.modes),
+    )
 
 
 TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message", "modes", "assembly"))
