@@ -487,23 +487,20 @@ class RowBlock:
         )
 
 
-def _fields(row: Any, task_names: Sequence[str], names: Sequence[str]) -> tuple[Any, ...]:
+def _fields(row: Any, task_names: Sequence[str], names: Sequence[str]) -> list[Any]:
     """A row object's values in the order of :meth:`RowBlock.columns` but the last
     (``None`` where there is none; texts as the row has them, not yet escaped)."""
-    conditions = row.conditions()
-    return (
-        *(row.task.get(t) for t in task_names),
-        row.status,
-        row.kind,
-        row.klass,
-        row.det,
-        row.sigma_ratio,
-        *(conditions[n][0] if n in conditions else None for n in names),
-        *(conditions[n][1] if n in conditions else None for n in names),
-        row.case,
-        row.message,
-        modes_text(row.modes),
-    )
+    task, conditions = row.task, row.conditions()
+    pairs = [conditions.get(n, _NO_VALUES) for n in names]
+    out = [task.get(t) for t in task_names]
+    out += (row.status, row.kind, row.klass, row.det, row.sigma_ratio)
+    out += [raw for raw, _ in pairs]
+    out += [unit for _, unit in pairs]
+    out += (row.case, row.message, modes_text(row.modes))
+    return out
+
+
+_NO_VALUES = (None, None)  # a condition a row does not have: no raw, no unit value
 
 
 TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message", "modes", "assembly"))

@@ -70,6 +70,7 @@ class CsvSection:
     def __init__(self, task_names: Sequence[str], names: Iterable[str], directory: Path) -> None:
         self.task_names = tuple(task_names)
         self.names = sorted(set(names))
+        self._known = frozenset(self.names)
         self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
         self._rows = 0
         self._joined = Joined()
@@ -80,7 +81,7 @@ class CsvSection:
     def add(self, block: RowBlock) -> None:
         """Add the rows of ``block`` (written once enough are gathered)."""
         for i, r in block.others.items():
-            if not set(r.conditions()) <= set(self.names):
+            if not r.conditions().keys() <= self._known:
                 self._extra[self._rows + i] = r
         self._rows += len(block)
         if len(block):
@@ -185,6 +186,7 @@ class ParquetSection:
 
         self.task_names = tuple(task_names)
         self.names = sorted(set(names))
+        self._known = frozenset(self.names)
         self.group_rows = group_rows
         self._extra: dict[int, Any] = {}  # row number → row with conditions beyond names
         self._joined = Joined(min(group_rows, JOIN_ROWS))
@@ -196,7 +198,7 @@ class ParquetSection:
     def add(self, block: RowBlock) -> None:
         """Write the rows of ``block`` (once a row group's worth is gathered)."""
         for i, r in block.others.items():
-            if not set(r.conditions()) <= set(self.names):
+            if not r.conditions().keys() <= self._known:
                 self._extra[self._added + i] = r
         self._added += len(block)
         if len(block):
