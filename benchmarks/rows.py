@@ -18,7 +18,9 @@ warmed up before the clock), a scan's whole rows stage as ``scan --out`` runs it
 ``CsvSection.add`` of every block then ``write_to`` a file (the columns, the verdict
 words, the text, the writes: "CSV µs"), ``ParquetSection.add`` of every block then
 ``finish``, and, where the tree has it, ``CsvSection.finish`` instead of ``write_to``
-("finish": the finished file itself, not copied into another; ``inf`` where there is none).
+("finish": the finished file itself, not copied into another; ``inf`` where there is none),
+each as elapsed time and as the process's CPU time (user and system: less disturbed by
+the other processes of a shared machine).
 The trees alternate, ``--rounds`` rounds; a figure is the best round's (the machine is
 shared). Printed: the first pass's seconds (the imports and Arrow's first calls, 2 blocks
 of each scan in each format: paid once a process), µs a row, the file sizes, the row
@@ -39,6 +41,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +51,7 @@ SCANS = {
     "3-upu": ["x=-0.1:0.1:100", "y=-0.1:0.1:100", "z=0.3:0.4:{z}"],
     "mcgill-smg": ["x=-0.1:0.35:60", "y=0.2:0.4:50", "z=0.05:0.15:10"],
 }
+KEYS = ("csv_us", "csv_cpu_us", "finish_cpu_us", "parquet_us", "parquet_cpu_us")
 TIMES = {"3-upu": 1, "mcgill-smg": 4}
 """How many times a scan's blocks are written one after the other (the SMG's 30 000 rows
 four times over: a file's fixed costs, a few milliseconds, weigh as in a larger scan)."""
@@ -80,7 +84,7 @@ def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict
     import pyarrow.parquet as pq
 
     from gcasing.io import parquet
-    from gcasing.io.sections import CsvSection, ParquetSection
+    from gcasing.io.sections import CsvSection
 
     if compression is not None:
         parquet.COMPRESSION = compression  # type: ignore[attr-defined]
@@ -93,44 +97,52 @@ def time_tree(blocks_path: Path, out_dir: Path, compression: str | None) -> dict
         for name, (task, names, blocks) in scans.items():
             use = blocks[:2] if warm else blocks * TIMES[name]
             rows = sum(len(b) for b in use)
-            csv_path = out_dir / f"{name}.csv"
-            start = time.perf_counter()
-            section: Any = CsvSection(task, names, out_dir)
-            for block in use:
-                section.add(block)
-            with csv_path.open("w", encoding="utf-8", newline="") as f:
-                section.write_to(f)
-            csv_seconds = time.perf_counter() - start
-            start = time.perf_counter()
-            section = ParquetSection(task, names, out_dir)
-            for block in use:
-                section.add(block)
-            parquet_path = section.finish()
-            parquet_seconds = time.perf_counter() - start
-            final = out_dir / f"{name}.parquet"
-            os.replace(parquet_path, final)
-            finish_seconds = math.inf  # CSV by CsvSection.finish, where there is one
+            csv_path, final = out_dir / f"{name}.csv", out_dir / f"{name}.parquet"
+
+            times = {
+                "csv": clocked(partial(write, "csv", task, names, use, csv_path)),
+                "parquet": clocked(partial(write, "parquet", task, names, use, final)),
+            }
             if hasattr(CsvSection, "finish"):
-                start = time.perf_counter()
-                section = CsvSection(task, names, out_dir)
-                for block in use:
-                    section.add(block)
-                os.replace(section.finish(), out_dir / f"{name}.finished.csv")
-                finish_seconds = time.perf_counter() - start
+                finished = out_dir / f"{name}.finished.csv"
+                times["finish"] = clocked(partial(write, "finish", task, names, use, finished))
             if warm:
-                figures["warm_s"] += csv_seconds + parquet_seconds
+                figures["warm_s"] += times["csv"][0] + times["parquet"][0]
                 continue
             figures[name] = {
                 "rows": rows,
-                "csv_us": csv_seconds / rows * 1e6,
-                "csv_finish_us": finish_seconds / rows * 1e6,
-                "parquet_us": parquet_seconds / rows * 1e6,
                 "csv_bytes": csv_path.stat().st_size,
                 "parquet_bytes": final.stat().st_size,
                 "csv_sha": hashlib.sha256(csv_path.read_bytes()).hexdigest(),
                 "row_groups": pq.ParquetFile(final).num_row_groups,
             }
+            for key in ("csv", "finish", "parquet"):
+                wall, cpu = times.get(key, (math.inf, math.inf))
+                figures[name][f"{key}_us"] = wall / rows * 1e6
+                figures[name][f"{key}_cpu_us"] = cpu / rows * 1e6
     return figures
+
+
+def write(how: str, task: Any, names: Any, blocks: list[Any], path: Path) -> None:
+    """``blocks`` written to ``path`` as a scan writes them: ``csv`` (``CsvSection.add``,
+    ``write_to``), ``finish`` (``CsvSection.add``, ``finish``) or ``parquet``."""
+    from gcasing.io.sections import CsvSection, ParquetSection
+
+    section: Any = (ParquetSection if how == "parquet" else CsvSection)(task, names, path.parent)
+    for block in blocks:
+        section.add(block)
+    if how == "csv":
+        with path.open("w", encoding="utf-8", newline="") as f:
+            section.write_to(f)
+    else:
+        os.replace(section.finish(), path)
+
+
+def clocked(f: Any) -> tuple[float, float]:
+    """The wall and CPU seconds (this process's, user and system) of ``f()``."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    f()
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
 def run_tree(
@@ -188,10 +200,7 @@ def main() -> None:
                 figures = run_tree(runs[t][0], blocks, Path(tmp) / f"tree{t}", runs[t][1])
                 last[t] = figures
                 for name in SCANS:
-                    b = best.setdefault(
-                        (t, name),
-                        {"csv_us": math.inf, "csv_finish_us": math.inf, "parquet_us": math.inf},
-                    )
+                    b = best.setdefault((t, name), dict.fromkeys(KEYS, math.inf))
                     for key in b:
                         b[key] = min(b[key], figures[name][key])
         for t, (tree, compression) in enumerate(runs):
@@ -199,9 +208,10 @@ def main() -> None:
             print(
                 f"{tree} {compression or ''}: the first pass (imports, 2 blocks each) {warm:.3f} s"
             )
+        print("µs a row, best round; wall: elapsed, cpu: this process's CPU (user + system)")
         print(
-            f"{'tree':<24}{'scan':<12}{'rows':>8}{'CSV µs':>8}{'finish':>8}{'Parquet µs':>11}"
-            f"{'CSV MB':>8}{'Parquet MB':>11}{'groups':>7}  same as first"
+            f"{'tree':<24}{'scan':<12}{'rows':>8}{'CSV':>7}{'cpu':>7}{'finish':>7}"
+            f"{'Parquet':>8}{'cpu':>7}{'CSV MB':>8}{'Parquet MB':>11}{'groups':>7}  same as first"
         )
         for t, (tree, compression) in enumerate(runs):
             label = str(tree)[-24:] if compression is None else f"{str(tree)[-14:]} {compression}"
@@ -213,8 +223,10 @@ def main() -> None:
                     Path(tmp) / "tree0" / f"{name}.parquet",
                 )
                 print(
-                    f"{label:<24}{name:<12}{f['rows']:>8}{b['csv_us']:>8.3f}{b['csv_finish_us']:>8.3f}"
-                    f"{b['parquet_us']:>11.3f}{f['csv_bytes'] / 1e6:>8.2f}"
+                    f"{label:<24}{name:<12}{f['rows']:>8}"
+                    + "".join(f"{b[k]:>7.3f}" for k in KEYS[:3])
+                    + f" {b['parquet_us']:>7.3f}{b['parquet_cpu_us']:>7.3f}"
+                    f"{f['csv_bytes'] / 1e6:>8.2f}"
                     f"{f['parquet_bytes'] / 1e6:>11.2f}{f['row_groups']:>7}"
                     f"  csv {csv_same}, parquet {pq_same}",
                     flush=True,
