@@ -139,7 +139,9 @@ def write(how: str, task: Any, names: Any, blocks: list[Any], path: Path) -> Non
 
 
 def clocked(f: Any) -> tuple[float, float]:
-    """The wall and CPU seconds (this process's, user and system) of ``f()``."""
+    """The wall and CPU seconds (this process's, user and system) of ``f()``, the file it
+    writes removed before (not replaced: a new file, as a first scan writes it)."""
+    f.args[-1].unlink(missing_ok=True)
     wall, cpu = time.perf_counter(), time.process_time()
     f()
     return time.perf_counter() - wall, time.process_time() - cpu
