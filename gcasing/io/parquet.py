@@ -4,7 +4,9 @@ One writer for every scan that writes Parquet: the rows of a robot file
 (:class:`gcasing.io.sections.ParquetSection`, from the columns of its row blocks) and the rows
 of closed-loop files (:func:`gcasing.io.loop_report.typed_fields`, one file a section). The
 columns are ``(name, kind)`` pairs, the kinds of the CSV fields they hold: ``float``
-(float64), ``int`` (int64) and ``text`` (string); an empty CSV field is a null.
+(float64), ``int`` (int64) and ``text`` (string); an empty CSV field is a null. Every
+file is written with the same options (:func:`writer`: text and repeating columns
+dictionary-encoded, text handed over as dictionary arrays and written as they are).
 Rows go to a temporary file in the destination's folder as they come
 (:func:`gcasing.io.outputs.temporary`, written through its descriptor), gathered into
 row groups of about ``group_rows`` rows, so memory stays flat; the caller renames the

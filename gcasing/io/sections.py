@@ -171,8 +171,9 @@ class ParquetSection:
     The columns and their order are the CSV's (:func:`column_types`): floats as
     float64, text as strings, an empty CSV field a null. As for :class:`CsvSection`,
     a row evaluated per pose may have conditions beyond ``names``: its row is kept, and
-    :meth:`write_to` then adds their columns (null in the other rows). Blocks are
-    gathered into row groups of about ``group_rows`` rows, so memory stays flat.
+    :meth:`finish` then adds their columns (null in the other rows). Blocks are joined
+    (:class:`Joined`) and gathered into row groups of about ``group_rows`` rows, so memory
+    stays flat; the task coordinates are dictionary-encoded in the file, as the text is.
     """
 
     def __init__(
