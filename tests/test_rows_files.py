@@ -225,13 +225,14 @@ def blocks() -> list[RowBlock]:
 
 
 def written(
-    blocks: list[RowBlock], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    blocks: list[RowBlock], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, group: int = 700
 ) -> tuple[bytes, Path]:
     """The CSV (by :meth:`CsvSection.write_to`, and the same by :meth:`CsvSection.finish`)
     and the Parquet file of ``blocks``."""
+    tmp_path.mkdir(exist_ok=True)
     monkeypatch.setattr(sections, "JOIN_ROWS", 500)  # blocks joined, and several per file
     csv_sections = [CsvSection(TASK, NAMES, tmp_path) for _ in range(2)]
-    parquet_section = ParquetSection(TASK, NAMES, tmp_path, 700)
+    parquet_section = ParquetSection(TASK, NAMES, tmp_path, group)
     for block in blocks:
         for section in [*csv_sections, parquet_section]:
             section.add(block)
@@ -254,19 +255,25 @@ def test_the_csv_is_the_reference_rendering(blocks, tmp_path, monkeypatch) -> No
     assert csv == expected
 
 
-def test_the_narrow_csv_is_the_reference_rendering(blocks, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    # Without the row that widens the columns: the lines are copied as rendered.
+def narrow_blocks(blocks: list[RowBlock]) -> list[RowBlock]:
+    """The class I blocks without the row that widens the columns (a copy)."""
     narrow = [b for b in copy.deepcopy(blocks) if b.klass == "I"]
     for b in narrow:
         b.others.pop(len(b) - 1, None)
         b.regular[len(b) - 1 :] = True
+    return narrow
+
+
+def test_the_narrow_csv_is_the_reference_rendering(blocks, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    # Without the row that widens the columns: the lines are copied as rendered.
+    narrow = narrow_blocks(blocks)
     csv, _ = written(narrow, tmp_path, monkeypatch)
     assert csv == reference_csv(reference_rows(narrow, NAMES), NAMES)
 
 
-def test_the_parquet_file_holds_the_reference_values(blocks, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    names = [*NAMES, "planes"]
-    _, path = written(blocks, tmp_path, monkeypatch)
+def assert_reference_parquet(path: Path, blocks: list[RowBlock], names: list[str]) -> None:
+    """The file read back: the header's names, double and string columns (never
+    dictionaries), the reference's values, and the encodings docs/cli.md states."""
     table = pq.read_table(path)
     rows = reference_rows(blocks, names)
     assert table.column_names == header(names)
@@ -288,6 +295,15 @@ def test_the_parquet_file_holds_the_reference_values(blocks, tmp_path, monkeypat
         assert [None if v is None else repr(v) for v in got] == [
             None if v is None else repr(v) for v in want
         ], name
+
+
+def test_the_parquet_file_holds_the_reference_values(blocks, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    # With the widened columns (the file written again) and without (as written first).
+    _, path = written(blocks, tmp_path, monkeypatch)
+    assert_reference_parquet(path, blocks, [*NAMES, "planes"])
+    narrow = narrow_blocks(blocks)
+    _, path = written(narrow, tmp_path / "narrow", monkeypatch, group=300)
+    assert_reference_parquet(path, narrow, NAMES)
 
 
 def test_the_parquet_file_of_one_block_is_the_csv_s_values(blocks, tmp_path) -> None:  # type: ignore[no-untyped-def]
