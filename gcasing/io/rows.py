@@ -370,69 +370,137 @@ class RowBlock:
 
     def columns(self, names: Sequence[str]) -> list[Any]:
         """The block's values as Arrow arrays, in the order of :func:`csv_header` with the
-        conditions ``names``: float64 (null where the CSV field is empty) and text as
-        dictionary arrays (a block's regular rows share one value; null where the CSV
-        field is empty)."""
+        conditions ``names``: float64 (null where the CSV field is empty: NaN, an
+        infinity, none) and text as dictionary arrays of strings (the regular rows share
+        one value; null where the CSV field is empty; the dictionary holds no null).
+        Whole columns: Python runs a row only for the rows of ``others``, once each
+        (:func:`_fields`)."""
         import pyarrow as pa
 
         n = len(self)
         reg = self.regular
-        others = sorted(self.others.items())
+        every = bool(reg.all())
+        keys = sorted(self.others)
+        at = np.array(keys, dtype=np.intp)
+        fields = [_fields(self.others[i], self.task_names, names) for i in keys]
+        table = list(zip(*fields, strict=True))  # table[k]: column k of the others
 
-        def floats(regular: FloatArray | None, value: Any) -> Any:
-            out = np.full(n, np.nan)
-            if regular is not None:
-                out[reg] = regular[reg]
-            for i, r in others:
-                v = value(r)
-                out[i] = np.nan if v is None else v
-            return pa.array(out, type=pa.float64(), mask=~np.isfinite(out))
+        def floats(regular: FloatArray | None, k: int) -> Any:
+            if regular is None:
+                out = np.full(n, np.nan)
+            else:
+                out = regular if every else np.where(reg, regular, np.nan)
+            if len(at):
+                out = out.copy() if out is regular else out  # the block's own is kept
+                out[at] = np.array(table[k], dtype=float)  # None: NaN
+            finite = np.isfinite(out)
+            return pa.array(out, type=pa.float64(), mask=None if finite.all() else ~finite)
 
-        def texts(regular: str | None, value: Any) -> Any:
-            # Codes into the distinct values: 0 the regular rows' value.
-            values: list[str | None] = [regular or None]
-            codes = np.zeros(n, dtype=np.int32)
-            for i, r in others:
-                text = value(r) or None
-                if text not in values:
-                    values.append(text)
-                codes[i] = values.index(text)
-            null = np.array([v is None for v in values])[codes]
+        def texts(regular: str | None, k: int, escaped: bool = False) -> Any:
+            # ``escaped``: each distinct text through :func:`gcasing.text.shown`, once.
+            index = {regular: 0} if regular else {}  # field → code; an empty one is null
+            seen: dict[Any, int] = {}  # a row's text → code
+            codes = np.full(n, 0 if regular else -1, dtype=np.int32)
+            if len(at):
+                for text in table[k]:
+                    if text not in seen:
+                        field = shown(text) if escaped else text
+                        seen[text] = index.setdefault(field, len(index)) if field else -1
+                codes[at] = [seen[text] for text in table[k]]
             return pa.DictionaryArray.from_arrays(
-                pa.array(codes, mask=null), pa.array(values, type=pa.string())
+                pa.array(codes, mask=codes < 0), pa.array(list(index), type=pa.string())
             )
 
-        conditions = {i: r.conditions() for i, r in others}
-
-        def condition(name: str, part: int) -> Any:
-            column = self.conditions[name][part] if name in self.conditions else None
-            out = np.full(n, np.nan) if column is None else np.where(reg, column, np.nan)
-            for i, _ in others:
-                if name in conditions[i]:
-                    out[i] = conditions[i][name][part]
-            return pa.array(out, type=pa.float64(), mask=~np.isfinite(out))
-
+        t, c = len(self.task_names), len(names)
         aspects = self.aspects()
         return [
-            *(
-                floats(self.task[:, k], lambda r, t=t: r.task.get(t))
-                for k, t in enumerate(self.task_names)
-            ),
-            texts("assembled", lambda r: r.status),
-            texts("none", lambda r: r.kind),
-            texts(self.klass, lambda r: r.klass),
-            floats(self.det, lambda r: r.det),
-            floats(self.sigma_ratio, lambda r: r.sigma_ratio),
-            *(condition(name, 0) for name in names),
-            *(condition(name, 1) for name in names),
-            texts(self.case, lambda r: shown(r.case)),
-            texts(None, lambda r: shown(r.message)),
-            texts(shown(modes_text(self.modes)), lambda r: shown(modes_text(r.modes))),
+            *(floats(self.task[:, k], k) for k in range(t)),
+            texts("assembled", t),
+            texts("none", t + 1),
+            texts(self.klass, t + 2),
+            floats(self.det, t + 3),
+            floats(self.sigma_ratio, t + 4),
+            *(floats(self._condition(name, 0), t + 5 + k) for k, name in enumerate(names)),
+            *(floats(self._condition(name, 1), t + 5 + c + k) for k, name in enumerate(names)),
+            texts(self.case, t + 5 + 2 * c, escaped=True),
+            texts(None, t + 6 + 2 * c, escaped=True),
+            texts(shown(modes_text(self.modes)), t + 7 + 2 * c, escaped=True),
             pa.DictionaryArray.from_arrays(  # "other", none, "reference" by code -1, 0, 1
                 pa.array(aspects.astype(np.int32) + 1, mask=aspects == 0),
                 pa.array(["other", "", "reference"], type=pa.string()),
             ),
         ]
+
+    def _condition(self, name: str, part: int) -> FloatArray | None:
+        """The regular rows' raw (``part`` 0) or unit (1) values of a condition, if any."""
+        return self.conditions[name][part] if name in self.conditions else None
+
+    def joins(self, other: RowBlock) -> bool:
+        """True when ``other`` can follow this block in one (:meth:`concatenate`): the
+        same task coordinates, class, case, working modes and condition columns."""
+        return (
+            self.task_names == other.task_names
+            and self.klass == other.klass
+            and self.case == other.case
+            and self.modes == other.modes
+            and self.conditions.keys() == other.conditions.keys()
+        )
+
+    @classmethod
+    def concatenate(cls, blocks: Sequence[RowBlock]) -> RowBlock:
+        """The rows of ``blocks`` (each :meth:`joins` the first) one after the other, as
+        one block from the first one's ``start`` (``numpy.concatenate`` of the columns)."""
+        first = blocks[0]
+        if len(blocks) == 1:
+            return first
+        others: dict[int, Any] = {}
+        at = 0
+        for b in blocks:
+            others.update((at + i, r) for i, r in b.others.items())
+            at += len(b)
+
+        def joined(column: Any) -> Any:
+            return np.concatenate([column(b) for b in blocks])
+
+        aspect = None
+        if any(b.aspect is not None for b in blocks):
+            aspect = joined(lambda b: np.zeros(len(b)) if b.aspect is None else b.aspect)
+        return cls(
+            start=first.start,
+            task_names=first.task_names,
+            task=joined(lambda b: b.task),
+            regular=joined(lambda b: b.regular),
+            det=joined(lambda b: b.det),
+            sigma_ratio=joined(lambda b: b.sigma_ratio),
+            conditions={
+                name: (
+                    joined(lambda b, name=name: b.conditions[name][0]),
+                    joined(lambda b, name=name: b.conditions[name][1]),
+                )
+                for name in first.conditions
+            },
+            klass=first.klass,
+            case=first.case,
+            others=others,
+            modes=first.modes,
+            aspect=aspect,
+        )
+
+
+def _fields(row: Any, task_names: Sequence[str], names: Sequence[str]) -> list[Any]:
+    """A row object's values in the order of :meth:`RowBlock.columns` but the last
+    (``None`` where there is none; texts as the row has them, not yet escaped)."""
+    task, conditions = row.task, row.conditions()
+    pairs = [conditions.get(n, _NO_VALUES) for n in names]
+    out = [task.get(t) for t in task_names]
+    out += (row.status, row.kind, row.klass, row.det, row.sigma_ratio)
+    out += [raw for raw, _ in pairs]
+    out += [unit for _, unit in pairs]
+    out += (row.case, row.message, modes_text(row.modes))
+    return out
+
+
+_NO_VALUES = (None, None)  # a condition a row does not have: no raw, no unit value
 
 
 TEXT_COLUMNS = frozenset(("status", "kind", "class", "case", "message", "modes", "assembly"))
