@@ -227,7 +227,9 @@ def test_an_output_that_is_a_special_file_is_refused(tmp_path: Path) -> None:
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
 
 
-def _scan_process(out: Path, side: int, workers: int = 1) -> subprocess.Popen[str]:
+def _scan_process(
+    out: Path, side: int, workers: int = 1, engine: str = "auto"
+) -> subprocess.Popen[str]:
     args = ["scan", str(UPU), "--no-progress", "--workers", str(workers), "--out", str(out)]
     args += ["--range", f"x=-0.1:0.1:{side}", "--range", f"y=-0.1:0.1:{side}"]
     return subprocess.Popen(
@@ -236,6 +238,7 @@ def _scan_process(out: Path, side: int, workers: int = 1) -> subprocess.Popen[st
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        env=dict(os.environ, GCASING_ENGINE=engine),
     )
 
 
@@ -246,18 +249,26 @@ def _wait_for(condition: Callable[[], bool], timeout: float = 60.0) -> None:
         time.sleep(0.02)
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_sigterm_exits_143_and_leaves_no_temporary_file(tmp_path: Path, workers: int) -> None:
+@pytest.mark.parametrize(
+    ("workers", "engine", "forked"),
+    [(1, "auto", 0), (2, "numpy", 2), (2, "compiled", 0)],
+    ids=["one", "pool", "threads"],
+)
+def test_sigterm_exits_143_and_leaves_no_temporary_file(
+    tmp_path: Path, workers: int, engine: str, forked: int
+) -> None:
     """A long scan, stopped by SIGTERM while its rows go to their temporary file: one
-    line, exit code 143, and nothing left in the folder (nor any worker)."""
+    line, exit code 143, and nothing left in the folder (nor any worker). Two workers
+    are a pool of ``forked`` processes with numpy's engine, threads of the scan's own
+    process with the compiled one (docs/cli.md, "The scan engine")."""
     out = tmp_path / "rows.csv"
-    process = _scan_process(out, 3000, workers)
+    process = _scan_process(out, 3000, workers, engine)
     children = Path(f"/proc/{process.pid}/task/{process.pid}/children")
     try:
         _wait_for(
             lambda: (
                 any(p.name.endswith(".csv.part") for p in tmp_path.iterdir())
-                and len(children.read_text().split()) == (workers if workers > 1 else 0)
+                and len(children.read_text().split()) == forked
             )
         )
         pool = children.read_text().split()

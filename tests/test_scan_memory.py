@@ -135,16 +135,18 @@ def test_ctrl_c_stops_the_workers_and_leaves_nothing(engine: str, tmp_path: Path
 
 
 def test_ctrl_c_while_the_file_is_written_removes_the_partial_file(tmp_path: Path) -> None:
-    """An interrupt while ``--out`` is being written: its temporary file goes too."""
-    from gcasing.io.sections import CsvSection
+    """An interrupt while ``--out`` is being put in place (its finished temporary file
+    renamed, :func:`gcasing.io.outputs.commit`): that temporary file goes too."""
+    from gcasing.io import outputs
 
-    def interrupted(self: CsvSection, out: object) -> None:
-        assert any(p.name.endswith(".part") for p in tmp_path.iterdir())
+    def interrupted(option: str, temporary_file: Path, path: Path) -> None:
+        assert temporary_file.parent == tmp_path and temporary_file.exists()
+        assert temporary_file.name.endswith(".part")
         raise KeyboardInterrupt
 
     target = tmp_path / "rows.csv"
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(CsvSection, "write_to", interrupted)
+        patch.setattr(outputs, "commit", interrupted)
         result = CliRunner().invoke(
             app, ["scan", UPU, "--range", "z=0.3:0.4:5", "--out", str(target)]
         )

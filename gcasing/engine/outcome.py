@@ -157,6 +157,15 @@ def write_rows(out: Path, outcomes: list[Outcome], tolerance: float) -> None:
             raise OutputError(f"--out {out}: cannot write it ({why(exc)})") from None
         outputs.commit("--out", finished, out)
         return
+    if out.suffix.lower() == ".csv" and len(outcomes) == 1:
+        # One robot file: its section's finished file (in --out's folder) is renamed into
+        # place, as Parquet's is, not copied.
+        try:
+            finished = outcomes[0].csv[0].finish()
+        except OSError as exc:
+            raise OutputError(f"--out {out}: cannot write it ({why(exc)})") from None
+        outputs.commit("--out", finished, out)
+        return
 
     def fill(binary: Any) -> None:
         f = io.TextIOWrapper(binary, encoding="utf-8", newline="")
