@@ -34,8 +34,8 @@ from gcasing.engine.small_linalg import (
     inverse_size,
     norm,
     pinv_apply,
-    svd,
     svd_values,
+    svd_wide,
 )
 
 IntArray = npt.NDArray[np.int64]
@@ -147,7 +147,7 @@ def orthonormal(
     """An orthonormal basis of the span of the rows (k, 6) ``src ..`` into min(k, 6) rows
     ``dst ..`` (moments times ``scale``), the relative singular values into row ``rel``,
     and the rank (``screws.orthonormal_rows``: one row its own unit row, two rows in
-    closed form, more by the SVD). Scratch: k + 7 rows from ``top``."""
+    closed form, more by the SVD). Scratch: 2k + 14 rows from ``top``."""
     if k == 0:
         return 0
     d = top
@@ -177,7 +177,7 @@ def orthonormal(
         rank = (2 if ratio > tol else 1) if big > 0 else 0
     else:
         sigma, vt = d + k, d + k + 1
-        count = svd(w, d, k, 6, sigma, vt)
+        count = svd_wide(w, d, k, 6, sigma, vt, vt + 6)
         copy_rows(w, vt, dst, count)
         relative(w, sigma, count, rel)
         rank = count_above(w, sigma, count, tol * w[sigma, 0])
@@ -185,6 +185,23 @@ def orthonormal(
         for i in range(3, 6):
             w[dst + r, i] *= scale
     return rank
+
+
+def orthonormal_rank(
+    w: FloatArray, src: int, k: int, scale: float, tol: float, rel: int, top: int
+) -> int:
+    """:func:`orthonormal`'s rank and relative singular values (row ``rel``) alone, the
+    basis not built (the same closed forms; more rows by their singular values, which
+    :func:`gcasing.engine.small_linalg.svd_values` finds without the vectors).
+    Scratch: 2k + 14 rows from ``top``."""
+    if k <= 2:
+        return orthonormal(w, src, k, scale, tol, top, rel, top + 2)
+    d, sigma = top, top + k
+    copy_rows(w, src, d, k)
+    unit_rows(w, d, k, scale)
+    count = svd_values(w, d, k, 6, sigma, sigma + 1)
+    relative(w, sigma, count, rel)
+    return count_above(w, sigma, count, tol * w[sigma, 0])
 
 
 def reciprocal_system(
@@ -205,7 +222,7 @@ def reciprocal_system(
     the others are not written); the rank, a lower bound of σ_rank/σ_1 and an upper
     bound of σ_rank+1/σ_1 (``screws.reciprocal_rows`` with the structure's subset, the
     ``m`` rows ``pool[subset:]``: the complete QR of those rows where it proves the
-    rank, the SVD elsewhere). Scratch: 2k + 20 rows from ``top``."""
+    rank, the SVD elsewhere). Scratch: 2k + 28 rows from ``top``."""
     if k == 0:
         for r in range(6):
             for i in range(6):
@@ -245,7 +262,7 @@ def reciprocal_system(
     if not proved:
         copy_rows(w, d, t, k)
         sigma = t + k
-        count = svd(w, t, k, 6, sigma, dst)
+        count = svd_wide(w, t, k, 6, sigma, dst, sigma + 1)
         relative(w, sigma, count, sigma)
         rank = count_above(w, sigma, count, tol * w[sigma, 0])
         floor = 1.0 if rank == 0 else w[sigma, rank - 1]
@@ -286,7 +303,7 @@ def null_space(w: FloatArray, gt: int, a: int, k: int, sigma: int, vt: int, top:
     """Singular values (row ``sigma``) and right singular vectors (k, k) (rows ``vt ..``)
     of gt (a, k) (rows ``gt ..``), rows past the rank spanning its null space
     (``screws.null_space_rows``; one row of two in closed form); returns the count of
-    singular values, min(a, k). Scratch: a rows."""
+    singular values, min(a, k). Scratch: 2a + k + 1 rows."""
     if a == 1 and k == 2:
         size = norm(w, gt, 0, 2)
         first, second = (w[gt, 0] / size, w[gt, 1] / size) if size > 0 else (1.0, 0.0)
@@ -297,7 +314,7 @@ def null_space(w: FloatArray, gt: int, a: int, k: int, sigma: int, vt: int, top:
     for r in range(a):
         for j in range(k):
             w[top + r, j] = w[gt + r, j]
-    return svd(w, top, a, k, sigma, vt)
+    return svd_wide(w, top, a, k, sigma, vt, top + a)
 
 
 def pitch(w: FloatArray, a: int, scale: float, th: FloatArray) -> float:
@@ -356,7 +373,7 @@ def principal_rows(
     copy_rows(w, src, d, m)
     normalise_rows(w, d, m, scale)
     copy_rows(w, d, u, m)
-    count_s = svd(w, u, m, 6, sigma, span)
+    count_s = svd_wide(w, u, m, 6, sigma, span, trial)
     relative(w, sigma, count_s, sigma)
     clear = settled(w, sigma, count_s, k, th)
     count = 0

@@ -20,6 +20,7 @@ from gcasing.engine.kernels import (
     least_norm,
     null_space,
     orthonormal,
+    orthonormal_rank,
     reciprocal,
     reciprocal_system,
     scale_rows,
@@ -63,8 +64,8 @@ def chain_rank_clear(
         bound = math.sqrt(total) * min(smallest, 0.73) / (2 * math.sqrt(r + 1))
         if bound >= th[CLEAR_RANK]:
             return True
-    basis, rel = top, top + 6
-    found = orthonormal(w, rows, k, scale, tol, basis, rel, rel + 1)
+    rel = top
+    found = orthonormal_rank(w, rows, k, scale, tol, rel, rel + 1)
     return found == rank and settled(w, rel, min(k, 6), rank, th)
 
 
@@ -215,7 +216,7 @@ def leg_step(
     )
     clear = clear and ok
     if n_forces == system_rank:
-        found = orthonormal(w, forces, n_forces, scale, tol, scratch, rel, scratch + 6)
+        found = orthonormal_rank(w, forces, n_forces, scale, tol, rel, scratch)
         clear = clear and found == chain_span and settled(w, rel, min(n_forces, 6), chain_span, th)
     ok = constraint_lines(
         w, source, n_source, scale, tol, n_constraint, direction, th, frame, constraint, scratch

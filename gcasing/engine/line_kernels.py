@@ -31,8 +31,8 @@ from gcasing.engine.small_linalg import (
     dot,
     norm,
     pinv_apply,
-    svd,
     svd_values,
+    svd_wide,
     symmetric_eigenvalues,
 )
 
@@ -236,7 +236,7 @@ def constraint_lines(
         for r in range(rank):
             for i in range(3):
                 w[direction + i, r] = w[basis + r, i]
-        count = svd(w, direction, 3, rank, sigma, vt)
+        count = svd_wide(w, direction, 3, rank, sigma, vt, scratch)
         top_s = max(1.0, w[sigma, 0])
         for j in range(count):
             w[sigma, j] /= top_s

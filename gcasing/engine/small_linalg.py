@@ -10,8 +10,13 @@ on these tiny matrices:
 
 - :func:`svd` — one-sided Jacobi (Hestenes) SVD: singular values largest first and the
   right singular vectors (as ``np.linalg.svd``'s ``vt`` rows, all n of them);
-- :func:`pinv_apply` — ``np.linalg.pinv(A) @ b`` from that SVD (singular values above
-  1e-15 of the largest inverted; one row or column in closed form);
+  :func:`svd_wide` the same for a matrix with fewer rows than columns, through its LQ
+  factorisation (Jacobi on n columns of m < n entries turns n - m columns down to
+  rounding, sweep after sweep: five to six times the work);
+- :func:`svd_values` — the singular values alone (a wide matrix's by its transpose);
+- :func:`pinv_apply` — ``np.linalg.pinv(A) @ b`` from that SVD (of Aᵀ where A is wide;
+  singular values above 1e-15 of the largest inverted; one row or column in closed
+  form);
 - :func:`symmetric_eigenvalues` — eigenvalues of a symmetric matrix, ascending (as
   ``np.linalg.eigvalsh``): Householder tridiagonalisation, then implicit QL;
 - :func:`householder` — the complete QR by Householder reflections (LAPACK's
@@ -95,6 +100,20 @@ def _tangent(difference: float, off: float) -> float:
     return (1.0 if zeta >= 0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
 
 
+def _pair(turn: int, k: int, slots: int) -> tuple[int, int]:
+    """Pair ``k`` of round ``turn`` of a round-robin on ``slots`` (even) columns, p < q:
+    slot 0 stays, the others turn (each pair once in slots - 1 rounds, the pairs of a
+    round disjoint)."""
+    if k == 0:
+        return 0, 1 + turn
+    p, q = turn + k, turn - k
+    if p >= slots - 1:
+        p -= slots - 1
+    if q < 0:
+        q += slots - 1
+    return (p + 1, q + 1) if p < q else (q + 1, p + 1)
+
+
 def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
     """The SVD of the matrix A (m, n), n <= 6, in rows ``a ..`` of ``w``, by one-sided
     Jacobi (Hestenes) rotations of its columns, in place: on return those rows are
@@ -104,18 +123,25 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
     A's null space). Returns min(m, n), the count ``np.linalg.svd`` gives. A column
     below EPS |A|_F is left as it is (rounding: its singular value is that small, LAPACK's
     too, and its vector is in the null space to that accuracy); every other pair of
-    columns is turned until orthogonal to EPS."""
+    columns is turned until orthogonal to EPS, sweep by sweep, each sweep's pairs in
+    rounds of disjoint ones (their rotations independent: they overlap in the
+    processor; a cyclic order by rows chains every rotation on the one before).
+    ``vt < 0``: the values and A V alone (the rotations not accumulated)."""
     size = 0.0  # |A|²_F: a column below EPS |A|_F is rounding, zero to the rotations
     for r in range(n):
-        for j in range(n):
+        for j in range(n if vt >= 0 else 0):
             w[vt + r, j] = 1.0 if r == j else 0.0
         for i in range(m):
             size += w[a + i, r] * w[a + i, r]
     negligible = EPS * EPS * size
+    slots = n + n % 2  # the pairs of a sweep in round-robin order (the circle method)
     for _ in range(SWEEPS):
         turned = False
-        for p in range(n - 1):
-            for q in range(p + 1, n):
+        for turn in range(slots - 1):  # rounds of disjoint pairs: independent rotations
+            for k in range(slots // 2):
+                p, q = _pair(turn, k, slots)
+                if q >= n:
+                    continue  # the odd column's rest
                 alpha, beta, gamma = 0.0, 0.0, 0.0
                 for i in range(m):
                     x, y = w[a + i, p], w[a + i, q]
@@ -131,7 +157,8 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
                 c = 1.0 / math.sqrt(1.0 + t * t)
                 s = c * t
                 _rotate_columns(w, a, m, p, q, c, s)
-                _rotate_rows(w, vt, n, p, q, c, s)
+                if vt >= 0:
+                    _rotate_rows(w, vt, n, p, q, c, s)
         if not turned:
             break
     for j in range(n):
@@ -148,7 +175,7 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
             w[sigma, j], w[sigma, best] = w[sigma, best], w[sigma, j]
             for i in range(m):
                 w[a + i, j], w[a + i, best] = w[a + i, best], w[a + i, j]
-            for i in range(n):
+            for i in range(n if vt >= 0 else 0):
                 w[vt + j, i], w[vt + best, i] = w[vt + best, i], w[vt + j, i]
     return min(m, n)
 
@@ -156,8 +183,10 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
 def svd_values(w: FloatArray, a: int, m: int, n: int, sigma: int, top: int) -> int:
     """The singular values of the matrix (m, n) in rows ``a ..`` (left as they are) into
     row ``sigma``, largest first, as ``np.linalg.svd(..., compute_uv=False)``: returns
-    their count min(m, n). A row or a column in closed form (its norm); rows from ``top`` scratch
-    (m + n + 1 rows)."""
+    their count min(m, n). A row or a column in closed form (its norm), a wide matrix's
+    (m < n) as its transpose's (the same values; Jacobi then turns m columns, not n),
+    the rotations not accumulated (:func:`svd` without ``vt``); rows from ``top``
+    scratch (m + n + 1 rows)."""
     if m == 0 or n == 0:
         return 0
     if n == 1:
@@ -166,13 +195,56 @@ def svd_values(w: FloatArray, a: int, m: int, n: int, sigma: int, top: int) -> i
     if m == 1:
         w[sigma, 0] = norm(w, a, 0, n)
         return 1
-    for r in range(m):
-        for j in range(n):
-            w[top + r, j] = w[a + r, j]
-    count = svd(w, top, m, n, top + m + n, top + m)
+    if m < n:
+        for r in range(n):
+            for j in range(m):
+                w[top + r, j] = w[a + j, r]
+        count = svd(w, top, n, m, top + m + n, -1)
+    else:
+        for r in range(m):
+            for j in range(n):
+                w[top + r, j] = w[a + r, j]
+        count = svd(w, top, m, n, top + m + n, -1)
     for j in range(count):
         w[sigma, j] = w[top + m + n, j]
     return count
+
+
+def svd_wide(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int, top: int) -> int:
+    """:func:`svd` of the matrix A (m, n), n <= 6, in rows ``a ..``, with the same
+    results (A V in place, σ into row ``sigma``, Vᵀ into rows ``vt ..``, the count
+    min(m, n) returned), a wide one (m < n) through its LQ factorisation: Aᵀ = Q R
+    (:func:`householder`), so A = R₁ᵀ Q₁ᵀ with R₁ (m, m) and Q = [Q₁ Q₂]; then
+    :func:`svd` of B = R₁ᵀ (m, m): B V_B = U Σ. A's right singular vectors are
+    Q₁ V_B (rows ``vt .. vt + m - 1``) and Q₂ (its null space: rows past m, σ 0
+    there); A V = [B V_B, 0] (A Q₂ = 0). Rows from ``top`` scratch (m + n + 1)."""
+    if m >= n:
+        return svd(w, a, m, n, sigma, vt)
+    t, v = top, top + n
+    for r in range(n):  # Aᵀ (n, m)
+        for j in range(m):
+            w[t + r, j] = w[a + j, r]
+    householder(w, t, n, m, vt, v)  # R (n, m) into rows t .., Q (n, n) into rows vt ..
+    for i in range(m):  # B = R₁ᵀ, lower triangular; A V's columns past m are zero
+        for j in range(n):
+            w[a + i, j] = w[t + j, i] if j <= i else 0.0
+    svd(w, a, m, m, sigma, t)  # V_Bᵀ (m, m) into rows t ..
+    out = t + m
+    for j in range(m):  # row j of Vᵀ: Σ_i V_Bᵀ[j, i] Q[:, i]
+        for c in range(n):
+            total = 0.0
+            for i in range(m):
+                total += w[t + j, i] * w[vt + c, i]
+            w[out + j, c] = total
+    for j in range(m, n):  # Q₂ᵀ
+        for c in range(n):
+            w[out + j, c] = w[vt + c, j]
+    for j in range(n):
+        for c in range(n):
+            w[vt + j, c] = w[out + j, c]
+    for j in range(m, n):
+        w[sigma, j] = 0.0
+    return m
 
 
 def norm_column(w: FloatArray, a: int, m: int, j: int) -> float:
@@ -187,8 +259,9 @@ def pinv_apply(w: FloatArray, a: int, m: int, n: int, b: int, nb: int, x: int, t
     """x_j = pinv(A) b_j for nb right-hand sides: A (m, n) in rows ``a ..`` (m <= 6 and
     n <= 6), b_j (m,) the rows ``b ..``, x_j (n,) into the rows ``x ..``
     (``np.linalg.pinv(A) @ B`` with B's columns the rows b_j: singular values above 1e-15
-    of the largest inverted; a single row or column aᵀ / |a|² in closed form). Rows from
-    ``top`` scratch (m + n + 1 + nb)."""
+    of the largest inverted; a single row or column aᵀ / |a|² in closed form). A wide A
+    (m < n) by the SVD of its transpose (:func:`svd` on m columns: Aᵀ Z = W Σ, so
+    pinv(A) = W Σ⁻¹ Zᵀ). Rows from ``top`` scratch (m + n + 1 + nb)."""
     out = top + m + n + 1
     for r in range(nb):
         for j in range(n):
@@ -205,6 +278,22 @@ def pinv_apply(w: FloatArray, a: int, m: int, n: int, b: int, nb: int, x: int, t
                     for c in range(m):
                         total += w[a + c, r] / size * w[b + h, c]
                     w[out + h, r] = total
+    elif 0 < m < n:
+        u, z, sigma = top, top + n, top + m + n
+        for r in range(n):
+            for c in range(m):
+                w[u + r, c] = w[a + c, r]
+        svd(w, u, n, m, sigma, z)
+        cut = 1e-15 * w[sigma, 0]
+        for j in range(m):
+            s = w[sigma, j]
+            if s > cut:
+                for h in range(nb):
+                    along = 0.0  # z_j · b; column j of Aᵀ Z is σ_j w_j
+                    for c in range(m):
+                        along += w[z + j, c] * w[b + h, c]
+                    for r in range(n):
+                        w[out + h, r] += w[u + r, j] / s * along / s
     elif m > 0 and n > 0:
         u, vt, sigma = top, top + m, top + m + n
         for r in range(m):
