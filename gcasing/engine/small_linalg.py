@@ -217,8 +217,21 @@ def svd_wide(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int, top: in
     (:func:`householder`), so A = R₁ᵀ Q₁ᵀ with R₁ (m, m) and Q = [Q₁ Q₂]; then
     :func:`svd` of B = R₁ᵀ (m, m): B V_B = U Σ. A's right singular vectors are
     Q₁ V_B (rows ``vt .. vt + m - 1``) and Q₂ (its null space: rows past m, σ 0
-    there); A V = [B V_B, 0] (A Q₂ = 0). Rows from ``top`` scratch (m + n + 1)."""
-    if m >= n:
+    there); A V = [B V_B, 0] (A Q₂ = 0). Where at most m columns are above :func:`svd`'s
+    negligible size (a planar screw system's zero columns), :func:`svd` itself: it
+    skips those columns, and the LQ would only add its cost. Rows from ``top`` scratch
+    (m + n + 1)."""
+    size = 0.0  # |A|²_F, summed as svd sums it
+    for j in range(n):
+        for i in range(m):
+            size += w[a + i, j] * w[a + i, j]
+    turning = 0  # the columns svd would turn
+    for j in range(n):
+        column = 0.0
+        for i in range(m):
+            column += w[a + i, j] * w[a + i, j]
+        turning += 1 if column > EPS * EPS * size else 0
+    if m >= n or turning <= m:
         return svd(w, a, m, n, sigma, vt)
     t, v = top, top + n
     for r in range(n):  # Aᵀ (n, m)
