@@ -147,7 +147,7 @@ def orthonormal(
     """An orthonormal basis of the span of the rows (k, 6) ``src ..`` into min(k, 6) rows
     ``dst ..`` (moments times ``scale``), the relative singular values into row ``rel``,
     and the rank (``screws.orthonormal_rows``: one row its own unit row, two rows in
-    closed form, more by the SVD). Scratch: 2k + 14 rows from ``top``."""
+    closed form, more by the SVD). Scratch: 3k + 14 rows from ``top``."""
     if k == 0:
         return 0
     d = top
@@ -193,7 +193,7 @@ def orthonormal_rank(
     """:func:`orthonormal`'s rank and relative singular values (row ``rel``) alone, the
     basis not built (the same closed forms; more rows by their singular values, which
     :func:`gcasing.engine.small_linalg.svd_values` finds without the vectors).
-    Scratch: 2k + 14 rows from ``top``."""
+    Scratch: 3k + 14 rows from ``top``."""
     if k <= 2:
         return orthonormal(w, src, k, scale, tol, top, rel, top + 2)
     d, sigma = top, top + k
@@ -222,7 +222,7 @@ def reciprocal_system(
     the others are not written); the rank, a lower bound of σ_rank/σ_1 and an upper
     bound of σ_rank+1/σ_1 (``screws.reciprocal_rows`` with the structure's subset, the
     ``m`` rows ``pool[subset:]``: the complete QR of those rows where it proves the
-    rank, the SVD elsewhere). Scratch: 2k + 28 rows from ``top``."""
+    rank, the SVD elsewhere). Scratch: 3k + 28 rows from ``top``."""
     if k == 0:
         for r in range(6):
             for i in range(6):
@@ -303,7 +303,7 @@ def null_space(w: FloatArray, gt: int, a: int, k: int, sigma: int, vt: int, top:
     """Singular values (row ``sigma``) and right singular vectors (k, k) (rows ``vt ..``)
     of gt (a, k) (rows ``gt ..``), rows past the rank spanning its null space
     (``screws.null_space_rows``; one row of two in closed form); returns the count of
-    singular values, min(a, k). Scratch: 2a + k + 1 rows."""
+    singular values, min(a, k). Scratch: 3a + k + 1 rows."""
     if a == 1 and k == 2:
         size = norm(w, gt, 0, 2)
         first, second = (w[gt, 0] / size, w[gt, 1] / size) if size > 0 else (1.0, 0.0)

@@ -36,6 +36,7 @@ from gcasing._arrays import FloatArray
 
 EPS = 2.220446049250313e-16  # numpy.finfo(float).eps
 SWEEPS = 40  # Jacobi sweeps at most (a 6-column matrix converges in 5-8)
+EASY = 3  # sweeps svd_wide grants Jacobi on a wide matrix before its LQ
 
 
 def dot(w: FloatArray, a: int, ca: int, b: int, cb: int, n: int) -> float:
@@ -127,6 +128,13 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
     rounds of disjoint ones (their rotations independent: they overlap in the
     processor; a cyclic order by rows chains every rotation on the one before).
     ``vt < 0``: the values and A V alone (the rotations not accumulated)."""
+    _jacobi(w, a, m, n, sigma, vt, SWEEPS)
+    return min(m, n)
+
+
+def _jacobi(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int, sweeps: int) -> bool:
+    """:func:`svd`'s rotations, at most ``sweeps`` sweeps; whether the last one turned
+    nothing (converged)."""
     size = 0.0  # |A|²_F: a column below EPS |A|_F is rounding, zero to the rotations
     for r in range(n):
         for j in range(n if vt >= 0 else 0):
@@ -135,7 +143,8 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
             size += w[a + i, r] * w[a + i, r]
     negligible = EPS * EPS * size
     slots = n + n % 2  # the pairs of a sweep in round-robin order (the circle method)
-    for _ in range(SWEEPS):
+    turned = True
+    for _ in range(sweeps):
         turned = False
         for turn in range(slots - 1):  # rounds of disjoint pairs: independent rotations
             for k in range(slots // 2):
@@ -177,14 +186,15 @@ def svd(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int) -> int:
                 w[a + i, j], w[a + i, best] = w[a + i, best], w[a + i, j]
             for i in range(n if vt >= 0 else 0):
                 w[vt + j, i], w[vt + best, i] = w[vt + best, i], w[vt + j, i]
-    return min(m, n)
+    return not turned
 
 
 def svd_values(w: FloatArray, a: int, m: int, n: int, sigma: int, top: int) -> int:
     """The singular values of the matrix (m, n) in rows ``a ..`` (left as they are) into
     row ``sigma``, largest first, as ``np.linalg.svd(..., compute_uv=False)``: returns
     their count min(m, n). A row or a column in closed form (its norm), a wide matrix's
-    (m < n) as its transpose's (the same values; Jacobi then turns m columns, not n),
+    (m < n, more than m columns to turn: :func:`turning`) as its transpose's (the same
+    values; Jacobi then turns m columns, not n),
     the rotations not accumulated (:func:`svd` without ``vt``); rows from ``top``
     scratch (m + n + 1 rows)."""
     if m == 0 or n == 0:
@@ -195,7 +205,7 @@ def svd_values(w: FloatArray, a: int, m: int, n: int, sigma: int, top: int) -> i
     if m == 1:
         w[sigma, 0] = norm(w, a, 0, n)
         return 1
-    if m < n:
+    if m < n and turning(w, a, m, n) > m:
         for r in range(n):
             for j in range(m):
                 w[top + r, j] = w[a + j, r]
@@ -210,6 +220,24 @@ def svd_values(w: FloatArray, a: int, m: int, n: int, sigma: int, top: int) -> i
     return count
 
 
+def turning(w: FloatArray, a: int, m: int, n: int) -> int:
+    """How many columns of the matrix (m, n) in rows ``a ..`` :func:`svd` turns: those
+    above its negligible size, EPS |A|_F (|A|²_F summed as it sums it). A wide matrix
+    with at most m of them is as cheap to it as a square one (a planar screw system's
+    zero columns): its transpose or its LQ would only add work."""
+    size = 0.0
+    for j in range(n):
+        for i in range(m):
+            size += w[a + i, j] * w[a + i, j]
+    found = 0
+    for j in range(n):
+        column = 0.0
+        for i in range(m):
+            column += w[a + i, j] * w[a + i, j]
+        found += 1 if column > EPS * EPS * size else 0
+    return found
+
+
 def svd_wide(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int, top: int) -> int:
     """:func:`svd` of the matrix A (m, n), n <= 6, in rows ``a ..``, with the same
     results (A V in place, σ into row ``sigma``, Vᵀ into rows ``vt ..``, the count
@@ -217,23 +245,17 @@ def svd_wide(w: FloatArray, a: int, m: int, n: int, sigma: int, vt: int, top: in
     (:func:`householder`), so A = R₁ᵀ Q₁ᵀ with R₁ (m, m) and Q = [Q₁ Q₂]; then
     :func:`svd` of B = R₁ᵀ (m, m): B V_B = U Σ. A's right singular vectors are
     Q₁ V_B (rows ``vt .. vt + m - 1``) and Q₂ (its null space: rows past m, σ 0
-    there); A V = [B V_B, 0] (A Q₂ = 0). Where at most m columns are above :func:`svd`'s
-    negligible size (a planar screw system's zero columns), :func:`svd` itself: it
-    skips those columns, and the LQ would only add its cost. Rows from ``top`` scratch
-    (m + n + 1)."""
-    size = 0.0  # |A|²_F, summed as svd sums it
-    for j in range(n):
-        for i in range(m):
-            size += w[a + i, j] * w[a + i, j]
-    turning = 0  # the columns svd would turn
-    for j in range(n):
-        column = 0.0
-        for i in range(m):
-            column += w[a + i, j] * w[a + i, j]
-        turning += 1 if column > EPS * EPS * size else 0
-    if m >= n or turning <= m:
+    there); A V = [B V_B, 0] (A Q₂ = 0). Where :func:`svd` turns at most m columns
+    (:func:`turning`), :func:`svd` itself; else :func:`svd` where it converges in
+    ``EASY`` sweeps (rows nearly orthogonal already: the LQ costs more than that), the
+    LQ where not. Rows from ``top`` scratch (2m + n + 1)."""
+    if m >= n or turning(w, a, m, n) <= m:
         return svd(w, a, m, n, sigma, vt)
-    t, v = top, top + n
+    t, v, kept = top, top + n, top + m + n + 1
+    copy_rows(w, a, kept, m)
+    if _jacobi(w, a, m, n, sigma, vt, EASY):
+        return m
+    copy_rows(w, kept, a, m)
     for r in range(n):  # Aᵀ (n, m)
         for j in range(m):
             w[t + r, j] = w[a + j, r]
@@ -273,8 +295,9 @@ def pinv_apply(w: FloatArray, a: int, m: int, n: int, b: int, nb: int, x: int, t
     n <= 6), b_j (m,) the rows ``b ..``, x_j (n,) into the rows ``x ..``
     (``np.linalg.pinv(A) @ B`` with B's columns the rows b_j: singular values above 1e-15
     of the largest inverted; a single row or column aᵀ / |a|² in closed form). A wide A
-    (m < n) by the SVD of its transpose (:func:`svd` on m columns: Aᵀ Z = W Σ, so
-    pinv(A) = W Σ⁻¹ Zᵀ). Rows from ``top`` scratch (m + n + 1 + nb)."""
+    (m < n, more than m columns to turn: :func:`turning`) by the SVD of its transpose
+    (:func:`svd` on m columns: Aᵀ Z = W Σ, so pinv(A) = W Σ⁻¹ Zᵀ). Rows from ``top``
+    scratch (m + n + 1 + nb)."""
     out = top + m + n + 1
     for r in range(nb):
         for j in range(n):
@@ -291,7 +314,7 @@ def pinv_apply(w: FloatArray, a: int, m: int, n: int, b: int, nb: int, x: int, t
                     for c in range(m):
                         total += w[a + c, r] / size * w[b + h, c]
                     w[out + h, r] = total
-    elif 0 < m < n:
+    elif 0 < m < n and turning(w, a, m, n) > m:
         u, z, sigma = top, top + n, top + m + n
         for r in range(n):
             for c in range(m):
