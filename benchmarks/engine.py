@@ -18,7 +18,9 @@ then the cold compile (a fresh cache directory) and a warm start (a new process:
 
 ``--tree DIR --loops-only`` times another checkout's compiled loop on the same poses
 (its ``gcasing`` imported instead of this one's: e.g. ``git archive 38106af | tar -x -C
-/tmp/base``), to compare two versions as whole processes alternated.
+/tmp/base``), to compare two versions as whole processes alternated; ``--cpu`` times it
+by the process's CPU time instead of the wall clock (on a loaded machine the wall clock
+counts the time other processes hold the core).
 """
 
 from __future__ import annotations
@@ -101,15 +103,16 @@ def _inputs(evaluator: BatchEvaluator, q: Any, pose: Any) -> list[tuple[Any, ...
     return out
 
 
-def _loop(evaluator: BatchEvaluator, chunks: list[tuple[Any, ...]]) -> float:
-    """Seconds of the compiled loop alone over every chunk."""
+def _loop(evaluator: BatchEvaluator, chunks: list[tuple[Any, ...]], cpu: bool = False) -> float:
+    """Seconds of the compiled loop alone over every chunk (CPU seconds with ``cpu``)."""
     coded = evaluator.coded
     assert coded is not None
     scale, tol = evaluator.robot.length_scale, evaluator.tol
-    start = time.perf_counter()
+    clock = time.process_time if cpu else time.perf_counter
+    start = clock()
     for chunk in chunks:
         compiled.verdicts(coded, *chunk, scale, tol)
-    return time.perf_counter() - start
+    return clock() - start
 
 
 def _process(env: dict[str, str]) -> tuple[float, float, float]:
@@ -157,6 +160,7 @@ def main() -> None:
     parser.add_argument("--no-compile", action="store_true", help="skip the start-up runs")
     parser.add_argument("--tree", help="time this checkout's gcasing instead (see above)")
     parser.add_argument("--loops-only", action="store_true", help="the compiled loop, 1 thread")
+    parser.add_argument("--cpu", action="store_true", help="--loops-only by CPU time")
     args = parser.parse_args()
     if args.loops_only:
         print(f"gcasing from {Path(compiled.__file__).parent.parent}")
@@ -166,7 +170,8 @@ def main() -> None:
             chunks = _inputs(evaluator, q, pose)
             compiled.set_threads(1)
             evaluator._verdicts(q[:2], pose[:2])  # compiled (or loaded from the cache)
-            best = min(_loop(evaluator, chunks) for _ in range(args.repeat)) / len(q) * 1e6
+            runs = (_loop(evaluator, chunks, args.cpu) for _ in range(args.repeat))
+            best = min(runs) / len(q) * 1e6
             print(f"{path:44s} {len(q):8d} loop 1t {best:8.2f}", flush=True)
         return
     print(f"µs a pose, best of {args.repeat}, alternated (see the module docstring)")
