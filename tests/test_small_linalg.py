@@ -52,25 +52,33 @@ def test_svd_is_lapacks(seed: int) -> None:
         m, n = a.shape
         w = _put(a)
         count = la.svd(w, 0, m, n, 12, 13)
-        sigma, vt = w[12, :n], w[13 : 13 + n, :n]
-        reference = np.linalg.svd(a, compute_uv=False)
-        assert count == min(m, n) == len(reference)
-        top = max(reference[0], 1e-300)
-        # Values: LAPACK's to rounding of the largest, largest first, the rest rounding.
-        assert np.all(np.abs(sigma[:count] - reference) <= 1e-14 * top), (a, sigma, reference)
-        assert np.all(np.diff(sigma) <= 0) and np.all(sigma[count:] <= 1e-14 * top)
-        # Vectors: orthonormal, A V = the rotated columns, σ_j = |A v_j|.
-        assert np.allclose(vt @ vt.T, np.eye(n), rtol=0, atol=1e-14)
-        assert np.allclose(a @ vt.T, w[:m, :n], rtol=0, atol=1e-14 * top)
-        assert np.allclose(np.linalg.norm(a @ vt.T, axis=0), sigma, rtol=0, atol=1e-14 * top)
-        # Rows past min(m, n) span the null space; the first rank ones, LAPACK's span.
-        assert np.all(np.linalg.norm(a @ vt[count:].T, axis=0) <= 1e-14 * top)
-        rank = int(np.count_nonzero(reference > 1e-6 * top))
-        gap = reference[rank] / reference[rank - 1] if 0 < rank < count else 0.0
-        if rank and gap < 1e-3:  # a clear gap: the span is defined to rounding
-            v = np.linalg.svd(a)[2]
-            ours, theirs = vt[:rank].T @ vt[:rank], v[:rank].T @ v[:rank]
-            assert np.allclose(ours, theirs, rtol=0, atol=1e-8)
+        assert_svd_is_lapacks(a, w, count)
+
+
+def assert_svd_is_lapacks(a: Any, w: Any, count: int) -> None:
+    """The SVD of ``a`` (m, n) left in the workspace ``w`` (A V in rows 0.., σ in row 12,
+    Vᵀ in rows 13..) is LAPACK's: values to rounding of the largest, vectors orthonormal
+    spanning its null space and, across a clear gap, its span."""
+    m, n = a.shape
+    sigma, vt = w[12, :n], w[13 : 13 + n, :n]
+    reference = np.linalg.svd(a, compute_uv=False)
+    assert count == min(m, n) == len(reference)
+    top = max(reference[0], 1e-300)
+    # Values: LAPACK's to rounding of the largest, largest first, the rest rounding.
+    assert np.all(np.abs(sigma[:count] - reference) <= 1e-14 * top), (a, sigma, reference)
+    assert np.all(np.diff(sigma) <= 0) and np.all(sigma[count:] <= 1e-14 * top)
+    # Vectors: orthonormal, A V = the rotated columns, σ_j = |A v_j|.
+    assert np.allclose(vt @ vt.T, np.eye(n), rtol=0, atol=1e-14)
+    assert np.allclose(a @ vt.T, w[:m, :n], rtol=0, atol=1e-14 * top)
+    assert np.allclose(np.linalg.norm(a @ vt.T, axis=0), sigma, rtol=0, atol=1e-14 * top)
+    # Rows past min(m, n) span the null space; the first rank ones, LAPACK's span.
+    assert np.all(np.linalg.norm(a @ vt[count:].T, axis=0) <= 1e-14 * top)
+    rank = int(np.count_nonzero(reference > 1e-6 * top))
+    gap = reference[rank] / reference[rank - 1] if 0 < rank < count else 0.0
+    if rank and gap < 1e-3:  # a clear gap: the span is defined to rounding
+        v = np.linalg.svd(a)[2]
+        ours, theirs = vt[:rank].T @ vt[:rank], v[:rank].T @ v[:rank]
+        assert np.allclose(ours, theirs, rtol=0, atol=1e-8)
 
 
 def test_svd_values_leave_the_matrix() -> None:

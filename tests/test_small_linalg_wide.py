@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gcasing.engine import small_linalg as la
-from tests.test_small_linalg import _matrices, _put
+from tests.test_small_linalg import _matrices, _put, assert_svd_is_lapacks
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -23,22 +23,7 @@ def test_svd_wide_is_svds(seed: int) -> None:
         wide += m < n
         w = _put(a)
         count = la.svd_wide(w, 0, m, n, 12, 13, 20)
-        sigma, vt = w[12, :n], w[13 : 13 + n, :n]
-        reference = np.linalg.svd(a, compute_uv=False)
-        assert count == min(m, n) == len(reference)
-        top = max(reference[0], 1e-300)
-        assert np.all(np.abs(sigma[:count] - reference) <= 1e-14 * top), (a, sigma, reference)
-        assert np.all(np.diff(sigma) <= 0) and np.all(sigma[count:] <= 1e-14 * top)
-        assert np.allclose(vt @ vt.T, np.eye(n), rtol=0, atol=1e-14)
-        assert np.allclose(a @ vt.T, w[:m, :n], rtol=0, atol=1e-14 * top)
-        assert np.allclose(np.linalg.norm(a @ vt.T, axis=0), sigma, rtol=0, atol=1e-14 * top)
-        assert np.all(np.linalg.norm(a @ vt[count:].T, axis=0) <= 1e-14 * top)
-        rank = int(np.count_nonzero(reference > 1e-6 * top))
-        gap = reference[rank] / reference[rank - 1] if 0 < rank < count else 0.0
-        if rank and gap < 1e-3:
-            v = np.linalg.svd(a)[2]
-            ours, theirs = vt[:rank].T @ vt[:rank], v[:rank].T @ v[:rank]
-            assert np.allclose(ours, theirs, rtol=0, atol=1e-8)
+        assert_svd_is_lapacks(a, w, count)
     assert wide > 50  # the LQ path ran
 
 

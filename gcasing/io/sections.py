@@ -9,10 +9,11 @@ per-pose evaluation gave conditions the batch did not know get their columns at 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 import shutil
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
@@ -108,16 +109,9 @@ class CsvSection:
         names = self._names()
         if names == self.names:
             return self.path
-        fd, wider = outputs.temporary(self.path.parent, ".csv.part")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8", newline="") as out:
-                out.write(_header_line(self.task_names, names).decode("utf-8"))
-                self._widen_to(out, names)
-        except BaseException:
-            outputs.discard(wider)
-            raise
-        finally:
-            self.discard()
+        with _replacing(self, ".csv.part", "w", encoding="utf-8", newline="") as (out, wider):
+            out.write(_header_line(self.task_names, names).decode("utf-8"))
+            self._widen_to(out, names)
         return wider
 
     def write_to(self, out: IO[str]) -> None:
@@ -223,23 +217,37 @@ class ParquetSection:
         # Conditions beyond the batch's: the new columns are added, null but in the
         # rows that have them, a row group at a time.
         schema = parquet_schema(self.task_names, names)
-        fd, wider = outputs.temporary(self.path.parent, ".parquet.part")
-        try:
-            with os.fdopen(fd, "wb") as f, writer(f, schema, self.task_names, False) as w:
-                start = 0
-                for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
-                    w.write_batch(_widened(batch, start, self.names, names, self._extra, schema))
-                    start += batch.num_rows
-        except BaseException:
-            outputs.discard(wider)
-            raise
-        finally:
-            self.discard()
+        with (
+            _replacing(self, ".parquet.part", "wb") as (f, wider),
+            writer(f, schema, self.task_names, False) as w,
+        ):
+            start = 0
+            for batch in pq.ParquetFile(self.path).iter_batches(batch_size=self.group_rows):
+                w.write_batch(_widened(batch, start, self.names, names, self._extra, schema))
+                start += batch.num_rows
         return wider
 
     def discard(self) -> None:
         """Remove the temporary file (after an error, or once written)."""
         self._rows.discard()
+
+
+@contextlib.contextmanager
+def _replacing(
+    section: CsvSection | ParquetSection, suffix: str, mode: str, **how: Any
+) -> Iterator[tuple[Any, Path]]:
+    """A new temporary file beside ``section``'s, open in ``mode`` (``how``: ``open``'s
+    other arguments), and its path, for its rows with wider columns: removed if writing
+    it fails; the section's own file removed either way."""
+    fd, wider = outputs.temporary(section.path.parent, suffix)
+    try:
+        with os.fdopen(fd, mode, **how) as file:
+            yield file, wider
+    except BaseException:
+        outputs.discard(wider)
+        raise
+    finally:
+        section.discard()
 
 
 def _header_line(task_names: Sequence[str], names: Sequence[str]) -> bytes:
