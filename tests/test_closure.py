@@ -33,6 +33,17 @@ def _turned(degrees: float, radius: float) -> Any:
     return radius * np.array([np.cos(np.radians(degrees)), np.sin(np.radians(degrees))])
 
 
+# Poses whose free coordinates numpy's small solve does not settle (3-RPS and 3-PRS),
+# and poses not a number (in a task or a free coordinate).
+_UNSETTLED = [
+    [0.5914, 0.488, -0.2607, 0.0454, -3.1298, 1.9056],
+    [0.1462, -0.3253, 0.0776, -0.5414, -0.1542, -1.528],
+    [0.7689, -0.0092, -0.0762, 0.297, 2.3223, -1.2505],
+    [0.4196, 0.0312, -0.4666, -0.0011, 3.1489, -1.0019],
+    [0, 0, np.nan, 0, 0, 0],
+    [np.nan, 0, 0.4, 0, 0, 0],
+    [0, 0, 0.4, 0, 0, np.nan],
+]
 # Robots the compiled closure covers → grids through unreachable and singular poses, and
 # poses on a leg's singular set (a slider's double root, a leg of zero length).
 CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
@@ -101,12 +112,17 @@ CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
         ["x=-0.5:0.5:7", "y=-0.3:0.9:7", "z=-0.4:0.5:7", "rz=-0.8:0.8:5"],
         [[np.nan, 0.3, 0.1]],
     ),
+    # Free x, y, rz (the small solve, from the pose's): flipped platforms, poses where
+    # the small solve does not settle (its Jacobian ill-conditioned on the way) and
+    # legs beyond reach (3-PRS), NaN.
+    "robots/3-rps.yaml": (["z=-0.2:0.8:6", "rx=-3:3:9", "ry=-3:3:9"], _UNSETTLED),
+    "robots/3-prs.yaml": (["z=-0.2:0.6:5", "rx=-3:3:9", "ry=-3:3:9"], _UNSETTLED),
 }
 NOT_CLOSED = {
-    "robots/3-prs.yaml": "pose coordinates the task leaves free (x, y, rz)",
-    "robots/verne.yaml": "pose coordinates the task leaves free (rx, ry, rz)",
+    "robots/verne.yaml": "pose coordinates the task leaves free (rx, ry, rz): the conditions "
+    "of leg legI (slider_rods) not compiled",
     "tests/data/cassie-ankle.yaml": "a leg without a closed form (the numeric closure)",
-    "tests/data/legs_planar/five-bar.yaml": "pose coordinates the task leaves free (rz)",
+    "tests/data/legs_planar/five-bar.yaml": "leg leg1: closed form rr_planar_leg not compiled",
 }
 
 
@@ -213,27 +229,34 @@ def test_closed_forms_are_the_batch_solve(path: str) -> None:
     coded = coded_closure(kin)
     pose, start = _closed_poses(path)
     batch = BatchKinematics(kin)
-    reference = batch.solve(start, pose, {}, tol=1e-9)
+    reference = _reference(batch, start, pose)
     ours = closure_inputs(coded, pose, start, 1e-9, plain=True)
     ok = reference.ok.astype(bool)
     assert 0 < np.count_nonzero(ok) < len(ok)  # some poses are beyond reach
     assert np.array_equal(ours.ok, ok)
     assert np.allclose(ours.q, reference.q, rtol=0, atol=1e-12)
-    assert np.array_equal(ours.pose, reference.pose, equal_nan=True)
+    # Where coordinates are free, the poses solved agree to rounding (unsettled: iterates).
+    free = kin.legs is not None and bool(kin.legs.free)
+    if free:
+        assert np.allclose(ours.pose[ok], reference.pose[ok], rtol=0, atol=1e-12)
+        assert np.allclose(ours.pose, reference.pose, rtol=0, atol=1e-9, equal_nan=True)
+    else:
+        assert np.array_equal(ours.pose, reference.pose, equal_nan=True)
+    rows = ok if free else np.ones(len(ok), dtype=bool)
     assert np.allclose(ours.residual[ok], reference.residual[ok], rtol=0, atol=1e-12)
     screws = np.concatenate(batch.screws(reference.q, reference.pose), axis=1)
-    assert np.allclose(ours.screws, screws, rtol=0, atol=1e-12, equal_nan=True)
-    assert np.array_equal(ours.origin, reference.pose[:, :3], equal_nan=True)
+    assert np.allclose(ours.screws[rows], screws[rows], rtol=0, atol=1e-12, equal_nan=True)
+    assert np.array_equal(ours.origin, ours.pose[:, :3], equal_nan=True)
     pivots = leg_pivots(kin.robot, reference.pose)
-    assert np.allclose(ours.pivots, pivots, rtol=0, atol=1e-12, equal_nan=True)
+    assert np.allclose(ours.pivots[rows], pivots[rows], rtol=0, atol=1e-12, equal_nan=True)
     twists = pose_twists(reference.pose, reference.pose[:, :3])
-    assert np.allclose(ours.twists, twists, rtol=0, atol=1e-12, equal_nan=True)
+    assert np.allclose(ours.twists[rows], twists[rows], rtol=0, atol=1e-12, equal_nan=True)
     assert reference.solutions is not None
     legs_table, columns = coded.ints[4], coded.ints[5]
     pairs = zip(ours.solutions, reference.solutions, legs_table, strict=True)
     for (values, real), (block, flags), row in pairs:
-        assert np.array_equal(real, flags.T)
-        expected = np.moveaxis(block, 0, 1)
+        assert np.array_equal(real[rows], flags.T[rows])
+        values, expected = values[rows], np.moveaxis(block, 0, 1)[rows]
         assert np.array_equal(np.isnan(values), np.isnan(expected))
         gap = np.nan_to_num(values) - np.nan_to_num(expected)
         # Angles mod 2π: at the cut, ±π, the sign of a zero picks either.
@@ -247,6 +270,59 @@ def test_closed_forms_are_the_batch_solve(path: str) -> None:
     theirs = [(b[:, ok], f[:, ok]) for b, f in reference.solutions]
     follows = legs.follows(reference.pose[ok], reference.q[ok], start[ok], theirs)
     assert np.array_equal(legs.follows(ours.pose[ok], ours.q[ok], start[ok], kept), follows)
+
+
+def _reference(batch: BatchKinematics, start: Any, pose: Any) -> Any:
+    """numpy's closure of the poses, each leg's solutions with it: ``BatchKinematics.solve``
+    where the task fixes the pose; where it leaves coordinates free, its closed forms'
+    part (``_solve_closed``: the small solve, or a closing start kept), which the
+    compiled closure is — the Newton solve of the poses it leaves is numpy's in a scan
+    too (``fused._newton_rest``) — with the solutions at its poses (``ClosedForm.place``),
+    and where it closes ``solve``'s answer is that."""
+    legs = batch.kin.legs
+    assert legs is not None
+    full = batch.solve(start, pose, {}, tol=1e-9)
+    if not legs.free:
+        return full
+    closed = batch._solve_closed(start, pose, 1e-9)
+    solutions: list[Any] = []
+    legs.place(closed.pose, start, solutions)
+    ok = closed.ok
+    assert np.array_equal(full.q[ok], closed.q[ok]) and np.all(full.ok[ok])
+    return type(closed)(closed.q, closed.pose, closed.residual, ok, 0, None, solutions)
+
+
+@pytest.mark.parametrize("path", ["robots/3-rps.yaml", "robots/3-prs.yaml"])
+def test_free_coordinates_are_the_small_solve(path: str) -> None:
+    """The kernel of the free coordinates' small solve gives numpy's
+    (``ClosedForm.free_coordinates``): the same ``settled``, the solved poses to 1e-12
+    where settled (and where not: the same steps, to 1e-9), from the grid's poses and
+    free coordinates started far off, unsettled and NaN ones."""
+    from gcasing.engine import free_kernels as fk
+
+    kin = _kinematics(path)
+    legs = kin.legs
+    assert legs is not None
+    coded = coded_closure(kin)
+    pose, _ = _closed_poses(path)
+    rng = np.random.default_rng(8)
+    pose[: len(pose) // 2, legs.free] += rng.normal(scale=0.3, size=(len(pose) // 2, 3))
+    pose = legs.task_pose(pose)
+    expected, settled = legs.free_coordinates(pose)
+    assert 0 < np.count_nonzero(~settled) < 20
+    conditions, free = coded.ints[7], coded.ints[8]
+    parameters, units = coded.floats[8], coded.floats[9]
+    platform, relative, w = np.empty((3, 4)), np.empty((3, 3)), np.empty((fk.FREE_ROWS, 8))
+    for n in range(len(pose)):
+        ours = pose[n].copy()
+        fk.place_platform(ours, coded.floats[6], platform, relative)
+        done = fk.free_coordinates(
+            ours, platform, relative, kin.robot.reference, coded.floats[6], conditions,
+            parameters, free, units, w,
+        )  # fmt: skip
+        assert done == settled[n], n
+        gap = 1e-12 if done else 1e-9
+        assert np.allclose(ours, expected[n], rtol=0, atol=gap, equal_nan=True), n
 
 
 def test_a_mode_is_chosen_by_index() -> None:

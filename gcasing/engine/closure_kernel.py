@@ -8,9 +8,10 @@ fixes the pose), :meth:`~gcasing.kinematics.batch.BatchKinematics.screws`,
 
 Driven by the robot's tables (:class:`gcasing.engine.tree_plan.CodedClosure`), the same
 code for every robot: ``ints`` = (joints, tips, coordinates, screw_rows, legs, columns,
-meta) and ``floats`` = (joint_geometry, tip_geometry, coupling, parameters,
-column_weights, reference, reference_rotation, pivot_points); the tables of
-:mod:`gcasing.engine.tree_kernels` and :mod:`gcasing.engine.leg_kernels`, ``meta`` as
+meta, conditions, free) and ``floats`` = (joint_geometry, tip_geometry, coupling,
+parameters, column_weights, reference, reference_rotation, pivot_points,
+condition_parameters, units); the tables of :mod:`gcasing.engine.tree_kernels`,
+:mod:`gcasing.engine.leg_kernels` and :mod:`gcasing.engine.free_kernels`, ``meta`` as
 the ``M_*`` indices below, ``reference`` the reference pose (6,), ``reference_rotation``
 its rotation (3, 3), ``pivot_points`` (L, 3) each leg's mean attachment. Plain Python
 here is the readable reference; numba compiles it (:mod:`gcasing.engine.compiled`).
@@ -24,14 +25,9 @@ from typing import Any
 import numpy as np
 
 from gcasing._arrays import FloatArray
+from gcasing.engine.free_kernels import FREE_ROWS, free_coordinates, place_platform
 from gcasing.engine.leg_kernels import place_legs
-from gcasing.engine.tree_kernels import (
-    joint_screws,
-    placements,
-    pose_rotation,
-    residual_rows,
-    tip_frames,
-)
+from gcasing.engine.tree_kernels import joint_screws, placements, residual_rows, tip_frames
 
 # Indices into ``meta``: the pose coordinates neither the task nor a free coordinate
 # sets (1: kept at the reference's, ``ClosedForm.task_pose``), then sizes.
@@ -42,6 +38,7 @@ M_SOLUTIONS = 8  # most solutions of a leg
 M_WIDTH = 9  # most raw values (or columns) of a solution
 M_PIVOT_MOUNT = 10  # then one flag a leg: 1 on the platform
 META = 10
+STOP = 1e-13  # gcasing.kinematics.batch._STOP: a start closing within this is kept
 
 
 def closure_scratch(ints: Any) -> Any:
@@ -63,42 +60,18 @@ def closure_scratch(ints: Any) -> Any:
         np.empty((3, 3, 3)),  # the legs' work
         np.empty((meta[M_SOLUTIONS], meta[M_WIDTH])),  # a leg's raw solutions
         np.empty(meta[M_SOLUTIONS]),  # their reality
+        np.empty((FREE_ROWS, 8)),  # the small solve of the free coordinates
     )
 
 
-def pose_closure(
-    given: FloatArray, start: FloatArray, ints: Any, floats: Any, scale: float, tol: float,
-    every: bool, scratch: Any, q: FloatArray, pose: FloatArray, screws: FloatArray,
-    pivots: FloatArray, twists: FloatArray, solutions: FloatArray, solutions_ok: FloatArray,
-) -> tuple[bool, float]:  # fmt: skip
-    """One pose's closure from the platform pose ``given`` (6; the task set) and the start
-    ``start`` (nq,): writes the pose with the coordinates the task and motion fix
-    (``pose``), the configuration ``q`` (each leg in its working mode, angles nearest the
-    start's), the joint screws (R, 6), the leg pivots (L, 3), the pose twists (6, 6)
-    and each leg's solutions (``every`` solution, or its working mode's only:
-    :func:`gcasing.engine.leg_kernels.place_legs`); returns ``(ok, residual)``: the
-    closure residual's largest row in the length unit
-    (:meth:`BatchKinematics._solve_closed`), ``ok`` where every leg reaches and it is
-    within ``tol`` (relative to the length scale)."""
-    joints, tips, coordinates, screw_rows, legs, columns, meta = ints
-    geometry, tip_geometry, coupling, parameters, weights, reference, rotation0, anchors = floats
-    world, local, platform, position, rotation, block, error, rows, velocity = scratch[:9]
-    relative, work, raw, real = scratch[9:]
-    for i in range(6):
-        pose[i] = reference[i] if meta[M_FIXED + i] else given[i]
-    pose_rotation(pose, platform)
-    for i in range(3):
-        platform[i, 3] = pose[i]
-        for c in range(3):  # R(pose) R(reference)ᵀ
-            relative[i, c] = (
-                platform[i, 0] * rotation0[c, 0]
-                + platform[i, 1] * rotation0[c, 1]
-                + platform[i, 2] * rotation0[c, 2]
-            )
-    reached = place_legs(
-        pose, platform, relative, reference, start, legs, parameters, columns, weights, every,
-        work, raw, real, q, solutions, solutions_ok,
-    )  # fmt: skip
+def tree_residual(
+    q: FloatArray, ints: Any, floats: Any, scale: float, scratch: Any, platform: FloatArray
+) -> float:
+    """The closure residual's largest row (dimensionless; NaN spreads, as ``np.max``) of
+    the configuration ``q`` at the platform placement ``platform`` (3, 4), the tree
+    placed into the scratch (``BatchKinematics._solve_closed``'s ``tree.residual``)."""
+    joints, tips, geometry, tip_geometry = ints[0], ints[1], floats[0], floats[1]
+    world, local, _, position, rotation, block, error, rows = scratch[:8]
     placements(q, joints, geometry, local, world)
     tip_frames(world, tips, tip_geometry, platform, position, rotation, block)
     residual_rows(tips, tip_geometry, platform, position, rotation, scale, block, error, rows)
@@ -109,7 +82,50 @@ def pose_closure(
             largest = size
             if size != size:
                 break
-    residual = largest * scale
+    return largest
+
+
+def pose_closure(
+    given: FloatArray, start: FloatArray, ints: Any, floats: Any, scale: float, tol: float,
+    every: bool, scratch: Any, q: FloatArray, pose: FloatArray, screws: FloatArray,
+    pivots: FloatArray, twists: FloatArray, solutions: FloatArray, solutions_ok: FloatArray,
+) -> tuple[bool, float]:  # fmt: skip
+    """One pose's closure from the platform pose ``given`` (6; the task set) and the start
+    ``start`` (nq,): writes the pose with the coordinates the task and motion fix
+    (``pose``; free ones solved by :func:`gcasing.engine.free_kernels.free_coordinates`
+    unless the start closes already, within ``STOP``, when it is kept), the configuration
+    ``q`` (each leg in its working mode, angles nearest the start's), the joint screws
+    (R, 6), the leg pivots (L, 3), the pose twists (6, 6) and each leg's solutions
+    (``every`` solution, or its working mode's only:
+    :func:`gcasing.engine.leg_kernels.place_legs`); returns ``(ok, residual)``: the
+    closure residual's largest row in the length unit
+    (:meth:`BatchKinematics._solve_closed`), ``ok`` where the start was kept or the free
+    coordinates settled and every leg reaches, and it is within ``tol`` (relative to
+    the length scale)."""
+    joints, _, coordinates, screw_rows, legs, columns, meta, conditions, free = ints
+    geometry, _, coupling, parameters, weights, reference, rotation0, anchors = floats[:8]
+    condition_parameters, units = floats[8], floats[9]
+    world, _, platform, position, _, _, _, _, velocity = scratch[:9]
+    relative, work, raw, real, free_work = scratch[9:]
+    for i in range(6):
+        pose[i] = reference[i] if meta[M_FIXED + i] else given[i]
+    place_platform(pose, rotation0, platform, relative)
+    kept, settled = False, True
+    if free.shape[0] > 0:  # a closing start is kept (not NaN: not above STOP, as numpy's)
+        kept = not tree_residual(start, ints, floats, scale, scratch, platform) > STOP
+        if not kept:
+            settled = free_coordinates(
+                pose, platform, relative, reference, rotation0, conditions,
+                condition_parameters, free, units, free_work,
+            )  # fmt: skip
+    reached = place_legs(
+        pose, platform, relative, reference, start, legs, parameters, columns, weights, every,
+        work, raw, real, q, solutions, solutions_ok,
+    )  # fmt: skip
+    if kept:
+        for i in range(q.shape[0]):
+            q[i] = start[i]
+    residual = tree_residual(q, ints, floats, scale, scratch, platform) * scale
     joint_screws(
         world, joints, geometry, coordinates, coupling, screw_rows, position, platform,
         velocity, screws,
@@ -125,7 +141,7 @@ def pose_closure(
                     + platform[i, 2] * anchors[leg, 2]
                 )
     pose_twist_rows(pose, platform, twists)
-    return reached and residual <= tol * scale, residual
+    return (kept or (reached and settled)) and residual <= tol * scale, residual
 
 
 def pose_twist_rows(pose: FloatArray, platform: FloatArray, out: FloatArray) -> None:

@@ -31,6 +31,7 @@ from gcasing._arrays import FloatArray
 from gcasing.engine import (
     closure_kernel,
     condition_kernels,
+    free_kernels,
     fused_kernel,
     kernels,
     leg_kernels,
@@ -48,7 +49,8 @@ from gcasing.engine.tree_plan import CodedClosure, empty_outputs
 _MODULES: tuple[types.ModuleType, ...] = (
     small_linalg, kernels, line_kernels, condition_kernels, leg_system_kernels,
     pose_kernel,  # the verdict
-    tree_kernels, leg_pieces, planar_leg_kernels, leg_kernels, closure_kernel,  # the closure
+    tree_kernels, leg_pieces, planar_leg_kernels, leg_kernels, free_kernels,  # the closure
+    closure_kernel,
     fused_kernel,  # closure, verdict and the walk's per-pose checks in one pass
 )  # fmt: skip
 prange = range  # numba.prange where compiled

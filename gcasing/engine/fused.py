@@ -18,6 +18,7 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.engine.coded import named_columns
+from gcasing.engine.pose_lists import put_rows
 from gcasing.engine.tree_plan import CodedClosure
 from gcasing.model.robot import POSE_COORDINATES
 
@@ -98,7 +99,43 @@ def fused_slab(
     )
     if walk is not None:
         columns.update({"steps.forward": forward, "steps.backward": backward, "walk": order})
+    _newton_rest(evaluator, coded, columns, q0, p0, task)
     return columns
+
+
+def _newton_rest(
+    evaluator: BatchEvaluator,
+    coded: CodedClosure,
+    columns: Columns,
+    q0: FloatArray,
+    p0: FloatArray,
+    task: Columns,
+) -> None:
+    """Where the task leaves pose coordinates free, the poses the compiled closure did not
+    close (its small solve did not settle, a leg did not reach) solved again as
+    :meth:`gcasing.kinematics.batch.BatchKinematics.solve` retries them, by Newton
+    (``BatchEvaluator._solve_part``, numpy): their ``q``, ``pose``, ``ok``, verdict
+    columns and ``follows`` (``ClosedForm.follows``) replaced in ``columns``; the walk's
+    steps, computed against the poses the kernels left, are then dropped (the walk
+    computes its own, ``Walker._signs``)."""
+    if coded.ints[8].size == 0:
+        return
+    rest = np.flatnonzero(np.logical_not(columns["ok"]))
+    if rest.size == 0:
+        return
+    part = {name: values[rest] for name, values in task.items()}
+    q, pose, solved, values = evaluator._solve_part(q0[rest], p0[rest], part)
+    ok = np.asarray(solved, dtype=bool)
+    columns["q"][rest], columns["pose"][rest], columns["ok"][rest] = q, pose, ok
+    closed = rest[ok]
+    if closed.size == 0:
+        return
+    put_rows(columns, closed, values, len(q0))
+    legs = evaluator.kinematics.legs
+    assert legs is not None  # a robot the compiled closure covers
+    columns["follows"][closed] = legs.follows(pose[ok], q[ok], q0[closed])
+    columns.pop("steps.forward", None)
+    columns.pop("steps.backward", None)
 
 
 class SlabThread:

@@ -20,7 +20,9 @@ A pattern is a kind of leg, never a robot:
 - :data:`PLANAR`: ``R R R``, the axes parallel (planar 3-RRR): two solutions ordered by
   the elbow's sign (``elbow±``);
 - :data:`SMG`: ``R Pa Pa R`` (McGill SMG): the column's turn facing the platform pivot,
-  then the two-link arm's two elbows (``elbow±``).
+  then the two-link arm's two elbows (``elbow±``);
+- :data:`RPS`, :data:`PRS`: ``R P`` and ``P R`` to a sphere, the slider normal to the R
+  axis (3-RPS, 3-PRS): the slider's two roots (``slider±``).
 
 Each leg's row of ``legs`` (L, 10) int: its pattern, its number of solutions K, of raw
 values W a solution, of configuration columns C, its first column in ``columns``, its
@@ -61,7 +63,7 @@ from gcasing.engine.planar_leg_kernels import planar_leg, rpr_leg, smg_leg, sphe
 
 IntArray = npt.NDArray[np.int64]
 
-UP, RODS, PARALLELOGRAM, RRR, RPR, SPHERICAL, PLANAR, SMG = 0, 1, 2, 3, 4, 5, 6, 7  # patterns
+UP, RODS, PARALLELOGRAM, RRR, RPR, SPHERICAL, PLANAR, SMG, RPS, PRS = range(10)  # patterns
 
 # Columns of a leg's row of ``legs``.
 L_PATTERN, L_K, L_WIDTH, L_COLUMNS, L_COLUMN_AT, L_MODE = 0, 1, 2, 3, 4, 5
@@ -86,6 +88,10 @@ PA_LENGTH, PA_NORMAL, PA_SIZE = 21, 22, 25
 # arms' lengths normal to the knee axis, and the knee axis' component of foot − hip.
 RRR_A1, RRR_A2, RRR_A3, RRR_HIP, RRR_KNEE, RRR_FOOT, RRR_ATTACHMENT = 0, 3, 6, 9, 12, 15, 18
 RRR_THETA0, RRR_NU, RRR_NV, RRR_ALONG, RRR_SIZE = 21, 22, 23, 24, 25
+# Of a RPS or PRS leg: the R axis, the slider's, the R's point, the sphere centre at the
+# reference (world), its arm from the R's point (RPS: normal to the R axis) and, for a
+# PRS, the arm's length normal to the R axis.
+RS_W, RS_U, RS_POINT, RS_CENTRE, RS_ARM, RS_REACH, RS_SIZE = 0, 3, 6, 9, 12, 15, 16
 
 
 def up_leg(
@@ -229,6 +235,34 @@ def rrr_leg(
             real[k] = 1.0 if ok and ok_knee else 0.0
 
 
+def sphere_leg(
+    f: FloatArray, at: int, turned_first: bool, relative: FloatArray, reference: FloatArray,
+    pose: FloatArray, only: int, raw: FloatArray, real: FloatArray,
+) -> None:  # fmt: skip
+    """A ``R P`` (``turned_first``) or ``P R`` leg's two solutions to a sphere centre B,
+    the slider normal to ω, in the plane normal to ω: RPS, the slider's line meets the
+    circle of radius |(B − A)'| about the axis, θ by subproblem 1 from (B0 − A)' + s u
+    (``legs_spatial._rps_leg``, ``legs_base._turned_slider``); PRS, the line meets the
+    circle of the arm's length about B', θ from B0 − A to B − A − s u
+    (``legs_spatial._prs_leg``). ``raw`` (2, 2): θ, s (RPS) or s, θ (PRS)."""
+    w, u, arm = vec(f, at + RS_W), vec(f, at + RS_U), vec(f, at + RS_ARM)
+    now = minus3(
+        platform_point(relative, reference, pose, vec(f, at + RS_CENTRE)), vec(f, at + RS_POINT)
+    )
+    now_p = along3(now, -dot3(now, w), w)
+    for k in range(2):
+        if only >= 0 and k != only:
+            continue
+        if turned_first:
+            reach = math.sqrt(dot3(now_p, now_p))
+            s, ok = slider_under_sphere(u, (-arm[0], -arm[1], -arm[2]), reach, 1.0 - 2.0 * k)
+            raw[k, 0], raw[k, 1] = subproblem1(w, along3(arm, s, u), now_p), s
+        else:
+            s, ok = slider_under_sphere(u, now_p, f[at + RS_REACH], 1.0 - 2.0 * k)
+            raw[k, 0], raw[k, 1] = s, subproblem1(w, arm, along3(now, -s, u))
+        real[k] = 1.0 if ok else 0.0
+
+
 def place_legs(
     pose: FloatArray, platform: FloatArray, relative: FloatArray, reference: FloatArray,
     start: FloatArray,
@@ -269,6 +303,9 @@ def place_legs(
             planar_leg(parameters, at, relative, reference, pose, work, raw, real)
         elif pattern == SMG:
             smg_leg(parameters, at, relative, reference, pose, work, raw, real)
+        elif pattern in (RPS, PRS):
+            turned = pattern == RPS
+            sphere_leg(parameters, at, turned, relative, reference, pose, only, raw, real)
         else:
             on_platform = legs[leg, L_FLAG] == 1
             rrr_leg(

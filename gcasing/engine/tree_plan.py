@@ -16,6 +16,7 @@ import numpy as np
 
 from gcasing._arrays import FloatArray
 from gcasing.engine import closure_kernel as ck
+from gcasing.engine import free_kernels as fk
 from gcasing.engine import leg_kernels as lk
 from gcasing.engine import tree_kernels as tk
 from gcasing.errors import GcasingError
@@ -53,8 +54,13 @@ PATTERNS = {
     legs_planar._spherical_rrr_leg: lk.SPHERICAL,
     legs_planar._rrr_planar_leg: lk.PLANAR,
     legs_planar._smg_leg: lk.SMG,
+    legs_spatial._rps_leg: lk.RPS,
+    legs_spatial._prs_leg: lk.PRS,
 }
 """The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
+CONDITIONS = {legs_spatial._rps_leg: fk.PLANE, legs_spatial._prs_leg: fk.PLANE}
+"""The legs' conditions compiled (:mod:`gcasing.engine.free_kernels`), by recogniser: a
+robot whose task leaves pose coordinates free is covered where every leg's are."""
 
 
 @dataclass(frozen=True)
@@ -86,14 +92,17 @@ def uncovered_closure(kinematics: Kinematics) -> str | None:
     legs, robot = kinematics.legs, kinematics.robot
     if legs is None:
         return "a leg without a closed form (the numeric closure)"
-    if legs.free:
-        free = ", ".join(POSE_COORDINATES[k] for k in legs.free)
-        return f"pose coordinates the task leaves free ({free})"
     for solver in legs.solvers:
         recognise = _recogniser(solver.leg, robot)
+        name = recognise.__name__.lstrip("_") if recognise is not None else "none"
         if recognise not in PATTERNS:
-            name = recognise.__name__.lstrip("_") if recognise is not None else "none"
             return f"leg {shown(solver.leg.name)}: closed form {name} not compiled"
+        if legs.free and recognise not in CONDITIONS:
+            free = ", ".join(POSE_COORDINATES[k] for k in legs.free)
+            return (
+                f"pose coordinates the task leaves free ({free}): the conditions of "
+                f"leg {shown(solver.leg.name)} ({name}) not compiled"
+            )
     for column in kinematics.tree.coupling.T:
         if np.count_nonzero(column) > 2:
             return "a model coordinate of more than two joint velocities"
@@ -172,6 +181,8 @@ def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], 
         return values, len(leg.branches)
     if pattern == lk.RRR:
         return _rrr_parameters(leg, robot)
+    if pattern in (lk.RPS, lk.PRS):
+        return _sphere_parameters(pattern, leg, robot), 0
     if pattern in (lk.RPR, lk.SPHERICAL, lk.PLANAR):
         return _planar_parameters(pattern, leg), 0
     if pattern == lk.SMG:
@@ -185,6 +196,35 @@ def _leg_parameters(pattern: int, leg: Leg, robot: Robot) -> tuple[list[float], 
     values = [*slider.axes[0], *first.axes[0], *pa.axes[0], *link, *w_last, *pa.point]
     values += [*last.point, float(np.linalg.norm(link)), *_normal_to(w_last)]
     return values, 0
+
+
+def _sphere_parameters(pattern: int, leg: Leg, robot: Robot) -> list[float]:
+    """A ``R P`` or ``P R`` leg's parameters (``leg_kernels.RS_*``), as
+    ``legs_spatial._rps_leg`` and ``_prs_leg`` read them."""
+    ((branch, chain),) = leg.chains()
+    pivot, slider = chain if pattern == lk.RPS else chain[::-1]
+    w, u = pivot.axes[0], slider.axes[0]
+    centre = _at_reference(robot, branch.attachment)
+    arm = centre - pivot.point
+    arm_p = arm - (arm @ w) * w
+    reach = float(np.linalg.norm(arm_p))
+    return [*w, *u, *pivot.point, *centre, *(arm_p if pattern == lk.RPS else arm), reach]
+
+
+def _condition_tables(closed: ClosedForm, robot: Robot) -> tuple[list[Any], list[Any]]:
+    """The free coordinates' tables of :mod:`gcasing.engine.free_kernels`: (conditions,
+    free) and (condition_parameters, units); empty where the task fixes the pose."""
+    rows: list[list[int]] = []
+    values: list[float] = []
+    for index, solver in enumerate(closed.solvers if closed.free else []):
+        ((branch, chain),) = solver.leg.chains()
+        pivot = next(j for j in chain if j.type == JointType.R)
+        w, centre = pivot.axes[0], _at_reference(robot, branch.attachment)
+        rows.append([fk.PLANE, len(values), index])
+        offset = float(w @ (centre - pivot.point))  # legs_base._plane_condition
+        values += [*w, *pivot.point, *centre, offset, robot.length_scale]
+    ints = [np.array(rows, dtype=np.int64).reshape(-1, 3), np.array(closed.free, dtype=np.int64)]
+    return ints, [np.array(values, dtype=float), np.array(closed._units, dtype=float)]
 
 
 def _normal_to(axis: FloatArray) -> FloatArray:
@@ -319,13 +359,15 @@ def coded_closure(kinematics: Kinematics) -> CodedClosure:
     meta[ck.M_PIVOT_MOUNT :] = [leg.mount == "platform" for leg in robot.legs]
     # Each leg's mean attachment: its pivot at the zero pose (the identity rotation).
     anchors = leg_pivots(robot, np.zeros((1, 6)))[0]
-    ints = (*tree_ints, *leg_ints, meta)
+    condition_ints, condition_floats = _condition_tables(closed, robot)
+    ints = (*tree_ints, *leg_ints, meta, *condition_ints)
     floats = (
         *tree_floats,
         *leg_floats,
         np.array(robot.reference, dtype=float),
         rotation_from_pose(robot.reference),
         np.ascontiguousarray(anchors),
+        *condition_floats,
     )
     rows = len(ints[3])
     return CodedClosure(
