@@ -6,6 +6,7 @@ walked as a comb through singular poses, on one thread and with the slab thread.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -20,6 +21,7 @@ from gcasing.engine.scan import _TIGHT, BatchEvaluator
 from gcasing.engine.walk import Walker
 from gcasing.io.poses import grid_from_ranges, serpentine
 from gcasing.model.loader import load
+from gcasing.model.robot import POSE_COORDINATES
 from tests.test_closure import CLOSED, _closed_poses
 from tests.test_engine import _assert_same_rows, _chosen_by_lapack, _evaluator
 
@@ -48,8 +50,12 @@ def test_the_fused_pass_is_the_closure_then_the_verdict(path: str) -> None:
     closed = closure_inputs(coded, pose, start, 1e-9, every=False)
     ok = closed.ok
     assert 0 < np.count_nonzero(ok) < len(ok)
+    # Where the task leaves coordinates free, the poses the closure left are numpy's
+    # Newton solve's (fused._newton_rest): tests/test_fused's comparison with numpy.
+    rows = ok if coded.ints[8].size else np.ones(len(ok), dtype=bool)
     for name in ("q", "pose", "ok"):
-        assert np.array_equal(ours[name], getattr(closed, name), equal_nan=True), name
+        ours_rows, theirs = ours[name][rows], getattr(closed, name)[rows]
+        assert np.array_equal(ours_rows, theirs, equal_nan=True), name
     verdict = verdict_columns(
         evaluator, closed.screws[ok], closed.origin[ok], closed.pivots[ok], closed.twists[ok],
         np.ones(np.count_nonzero(ok), dtype=bool),
@@ -57,7 +63,7 @@ def test_the_fused_pass_is_the_closure_then_the_verdict(path: str) -> None:
     verdict["regular"] &= closed.residual[ok] <= _TIGHT * evaluator.robot.length_scale
     for name, column in verdict.items():
         assert np.array_equal(ours[name][ok], column, equal_nan=True), name
-        assert not np.any(ours[name][~ok]), name
+        assert not np.any(ours[name][~ours["ok"]]), name
     legs = evaluator.kinematics.legs
     assert legs is not None
     kept = [(np.moveaxis(v[ok], 0, 1), r[ok].T) for v, r in closed.solutions]
@@ -65,6 +71,9 @@ def test_the_fused_pass_is_the_closure_then_the_verdict(path: str) -> None:
     assert np.array_equal(ours["follows"][ok], follows)
     walker = Walker(evaluator)
     if walker.n_c == 0:
+        return
+    if "steps.forward" not in ours:  # poses closed by numpy's Newton: the walk's own steps
+        assert coded.ints[8].size and np.any(ours["ok"] & ~ok)
         return
     a, b = walk[1:], walk[:-1]
     both = ours["regular"][a] & ours["regular"][b]
@@ -96,8 +105,12 @@ def test_the_fused_pass_is_numpys_closure_and_verdict(path: str) -> None:
     assert "steps.forward" not in ours and "walk" not in ours
     assert np.array_equal(ours["ok"], ok) and np.count_nonzero(ok) > 0
     assert np.allclose(ours["q"], q, rtol=0, atol=1e-12)
-    assert np.array_equal(ours["pose"], pose)
     ok = ok.astype(bool)
+    if evaluator.coded_closure.ints[8].size:  # free coordinates solved: to rounding
+        assert np.allclose(ours["pose"][ok], pose[ok], rtol=0, atol=1e-12)
+        assert np.allclose(ours["pose"], pose, rtol=0, atol=1e-9, equal_nan=True)
+    else:
+        assert np.array_equal(ours["pose"], pose)
     differ = ours["regular"][ok] != values["regular"]
     assert np.count_nonzero(differ) <= max(1, n // 1000)  # a margin within rounding
     same = values["regular"] & ~differ
@@ -201,3 +214,41 @@ def test_threads_start_no_process(monkeypatch: pytest.MonkeyPatch) -> None:
     one = [block.det for block in evaluator.blocks(grid, workers=1)]
     two = [block.det for block in evaluator.blocks(grid, workers=2)]
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))
+
+
+def test_poses_the_small_solve_leaves_are_numpys_newton() -> None:
+    """Where the compiled small solve of the free coordinates leaves poses (here every
+    one: its steps made zero, ``units``), the fused pass solves them as
+    ``BatchKinematics.solve`` retries them, by Newton (``fused._newton_rest``): numpy's
+    engine's q, pose, ok and verdict columns, ``follows`` as ``ClosedForm.follows``, and
+    no steps (the walk computes its own)."""
+    evaluator = _evaluator("robots/3-rps.yaml")
+    coded = evaluator.coded_closure
+    legs = evaluator.kinematics.legs
+    assert coded is not None and legs is not None and legs.free
+    units = coded.floats[9]
+    stalled = dataclasses.replace(coded, floats=(*coded.floats[:9], np.zeros_like(units)))
+    grid = grid_from_ranges(["z=0.3:0.5:4", "rx=-0.4:0.4:4", "ry=-0.4:0.4:4"], evaluator.robot)
+    task = grid.task_values(np.arange(grid.size))
+    home = evaluator.home.assembly
+    assert home is not None
+    q0, p0 = np.tile(home.q, (grid.size, 1)), np.tile(home.pose, (grid.size, 1))
+    given = p0.copy()
+    for name, values in task.items():
+        given[:, POSE_COORDINATES.index(name)] = values
+    left = ~closure_inputs(stalled, given, q0, 1e-9).ok
+    assert np.all(left)  # (the home pose, not on this grid, would keep its start)
+    ours = fused_slab(evaluator, stalled, q0, p0, task, _TIGHT, np.arange(grid.size))
+    numpy = BatchEvaluator(evaluator.robot, engine="numpy")
+    q, pose, ok, values = numpy._solve_part(q0, p0, task)
+    assert np.all(ok) and np.array_equal(ours["ok"], ok)
+    assert np.allclose(ours["q"], q, rtol=0, atol=1e-12)
+    assert np.allclose(ours["pose"], pose, rtol=0, atol=1e-12)
+    assert "steps.forward" not in ours and "steps.backward" not in ours
+    assert np.array_equal(ours["follows"], legs.follows(pose, q, q0))
+    assert np.array_equal(ours["regular"], values["regular"])
+    for name, column in values.items():
+        if name == "regular" or (name == "constraints" and _chosen_by_lapack(evaluator)):
+            continue
+        gap = np.abs(np.nan_to_num(column) - np.nan_to_num(ours[name]))
+        assert np.all(gap <= 1e-10 * np.maximum(1.0, np.abs(np.nan_to_num(column)))), name
