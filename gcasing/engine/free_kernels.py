@@ -7,7 +7,10 @@ small scratch rows with explicit loops, driven by tables
 of a robot:
 
 - :data:`PLANE`: a sphere centre turned about one R axis and otherwise moved normal to
-  it stays in its plane (``legs_base._plane_condition``: the 3-RPS's and 3-PRS's legs).
+  it stays in its plane (``legs_base._plane_condition``: the 3-RPS's and 3-PRS's legs);
+- :data:`RODS`: a slider's rod after the first keeps its length with the slider where
+  the first rod puts it, in the leg's working mode (``legs_spatial._slider_rods``'
+  conditions: VERNE's legs).
 
 ``conditions`` (m, 3) int: a condition's kind, its first parameter in
 ``condition_parameters`` and its leg; ``free`` (m,) int: the free pose coordinates;
@@ -24,16 +27,29 @@ import numpy as np
 import numpy.typing as npt
 
 from gcasing._arrays import FloatArray
-from gcasing.engine.leg_pieces import dot3, minus3, platform_point, vec
+from gcasing.engine.leg_pieces import (
+    Vector,
+    along3,
+    dot3,
+    minus3,
+    platform_point,
+    slider_under_sphere,
+    vec,
+)
 from gcasing.engine.small_linalg import svd_values
 from gcasing.engine.tree_kernels import pose_rotation
 
 IntArray = npt.NDArray[np.int64]
 
-PLANE = 0  # condition kinds
+PLANE, RODS = 0, 1  # condition kinds
 # Of a PLANE condition: the R axis ω, a point A of it, the sphere centre B0 at the
 # reference (world), ω · (B0 − A) and the length scale.
 PC_AXIS, PC_POINT, PC_CENTRE, PC_OFFSET, PC_SCALE, PC_SIZE = 0, 3, 6, 9, 10, 11
+# Of a RODS condition: the slider's axis u, the first rod's first sphere A0, its far
+# sphere at the reference (world) and length, then this rod's, the length scale and the
+# sign of the slider's root (the leg's working mode: + for its first).
+RC_U, RC_POINT0, RC_FAR0, RC_LENGTH0, RC_POINT, RC_FAR, RC_LENGTH = 0, 3, 6, 9, 10, 13, 16
+RC_SCALE, RC_SIGN, RC_SIZE = 17, 18, 19
 
 CONDITION_TOL = 1e-13  # gcasing.kinematics.legs.CONDITION_TOL
 CONDITION_SINGULAR = 1e-5  # gcasing.kinematics.legs.CONDITION_SINGULAR
@@ -84,6 +100,46 @@ def plane_condition(
     return float(value)
 
 
+def _motion(platform: FloatArray, pose: FloatArray, moved: Vector, k: int) -> Vector:
+    """∂B/∂(pose coordinate k) of a platform point now at ``moved``: e_k, then a_k × (B − p)
+    for the turning axes a_rx = R e_x, a_ry = Rz e_y, a_rz = e_z (``_Platform.motion``)."""
+    if k < 3:
+        return (1.0 if k == 0 else 0.0, 1.0 if k == 1 else 0.0, 1.0 if k == 2 else 0.0)
+    d = (moved[0] - pose[0], moved[1] - pose[1], moved[2] - pose[2])
+    if k == 3:
+        a = (platform[0, 0], platform[1, 0], platform[2, 0])
+    elif k == 4:
+        a = (-math.sin(pose[5]), math.cos(pose[5]), 0.0)
+    else:
+        a = (0.0, 0.0, 1.0)
+    return (a[1] * d[2] - a[2] * d[1], a[2] * d[0] - a[0] * d[2], a[0] * d[1] - a[1] * d[0])
+
+
+def rods_condition(
+    f: FloatArray, at: int, pose: FloatArray, platform: FloatArray, relative: FloatArray,
+    reference: FloatArray, gradient: FloatArray,
+) -> float:  # fmt: skip
+    """A RODS condition's value ``(|v| − L) / scale``, v = B − A − s u with the slider's s
+    under the first rod (its root of ``RC_SIGN``), and its derivative into ``gradient``
+    (6,): ``v · (∂B − u ∂s) / (|v| scale)``, ∂s = v0 · ∂B0 / (v0 · u)
+    (``legs_spatial._slider_rods``' conditions; not finite where v0 · u or |v| is 0)."""
+    u, scale = vec(f, at + RC_U), f[at + RC_SCALE]
+    far0 = platform_point(relative, reference, pose, vec(f, at + RC_FAR0))
+    offset0 = minus3(far0, vec(f, at + RC_POINT0))
+    s, _ = slider_under_sphere(u, offset0, f[at + RC_LENGTH0], f[at + RC_SIGN])
+    far = platform_point(relative, reference, pose, vec(f, at + RC_FAR))
+    v0, v = along3(offset0, -s, u), along3(minus3(far, vec(f, at + RC_POINT)), -s, u)
+    size = math.sqrt(dot3(v, v))
+    along0, along = dot3(v0, u), dot3(v, u)
+    for k in range(6):
+        if along0 == 0.0 or size == 0.0:  # numpy's x / 0: not finite
+            gradient[k] = math.nan
+            continue
+        ds = dot3(v0, _motion(platform, pose, far0, k)) / along0
+        gradient[k] = (dot3(v, _motion(platform, pose, far, k)) - along * ds) / (size * scale)
+    return float((size - f[at + RC_LENGTH]) / scale)
+
+
 def lu_solve(w: FloatArray, m: int, b: int, x: int, lu: int) -> None:
     """x = A⁻¹ b for the matrix A (m, m) in rows 0 .. m - 1 of ``w`` (left as it is), b
     in row ``b``, x into row ``x``: LU with partial pivoting (``np.linalg.solve``'s
@@ -120,9 +176,14 @@ def condition_rows(
     whether all are finite."""
     finite = True
     for i in range(conditions.shape[0]):
-        w[W_VALUES, i] = plane_condition(
-            f, conditions[i, 1], pose, platform, relative, reference, w[W_GRADIENT]
-        )
+        if conditions[i, 0] == PLANE:
+            w[W_VALUES, i] = plane_condition(
+                f, conditions[i, 1], pose, platform, relative, reference, w[W_GRADIENT]
+            )
+        else:
+            w[W_VALUES, i] = rods_condition(
+                f, conditions[i, 1], pose, platform, relative, reference, w[W_GRADIENT]
+            )
         finite = finite and math.isfinite(w[W_VALUES, i])
         for j in range(free.shape[0]):
             w[i, j] = w[W_GRADIENT, free[j]] * units[j]

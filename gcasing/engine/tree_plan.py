@@ -58,7 +58,11 @@ PATTERNS = {
     legs_spatial._prs_leg: lk.PRS,
 }
 """The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
-CONDITIONS = {legs_spatial._rps_leg: fk.PLANE, legs_spatial._prs_leg: fk.PLANE}
+CONDITIONS = {
+    legs_spatial._rps_leg: fk.PLANE,
+    legs_spatial._prs_leg: fk.PLANE,
+    legs_spatial._slider_rods: fk.RODS,
+}
 """The legs' conditions compiled (:mod:`gcasing.engine.free_kernels`), by recogniser: a
 robot whose task leaves pose coordinates free is covered where every leg's are."""
 
@@ -217,6 +221,10 @@ def _condition_tables(closed: ClosedForm, robot: Robot) -> tuple[list[Any], list
     rows: list[list[int]] = []
     values: list[float] = []
     for index, solver in enumerate(closed.solvers if closed.free else []):
+        if _recogniser(solver.leg, robot) is legs_spatial._slider_rods:
+            mode = int(closed.mode[index])
+            values += _rods_conditions(solver.leg, robot, mode, rows, index, len(values))
+            continue
         ((branch, chain),) = solver.leg.chains()
         pivot = next(j for j in chain if j.type == JointType.R)
         w, centre = pivot.axes[0], _at_reference(robot, branch.attachment)
@@ -225,6 +233,24 @@ def _condition_tables(closed: ClosedForm, robot: Robot) -> tuple[list[Any], list
         values += [*w, *pivot.point, *centre, offset, robot.length_scale]
     ints = [np.array(rows, dtype=np.int64).reshape(-1, 3), np.array(closed.free, dtype=np.int64)]
     return ints, [np.array(values, dtype=float), np.array(closed._units, dtype=float)]
+
+
+def _rods_conditions(
+    leg: Leg, robot: Robot, mode: int, rows: list[list[int]], index: int, at: int
+) -> list[float]:
+    """A ``P`` + SS rods leg's RODS conditions (``free_kernels.RC_*``), one a rod after
+    the first, in its working mode ``mode``: their rows (leg ``index``) appended to
+    ``rows``, their parameters returned (to be written from ``at``)."""
+    (slider,) = leg.joints
+    rods = [(b.joints[0].point, _at_reference(robot, b.attachment)) for b in leg.branches]
+    lengths = [float(np.linalg.norm(far - point)) for point, far in rods]
+    sign = 1.0 - 2.0 * min(mode, 1)  # ClosedForm.conditions' min(best, K - 1)
+    values: list[float] = []
+    for r in range(1, len(rods)):
+        rows.append([fk.RODS, at + len(values), index])
+        values += [*slider.axes[0], *rods[0][0], *rods[0][1], lengths[0]]
+        values += [*rods[r][0], *rods[r][1], lengths[r], robot.length_scale, sign]
+    return values
 
 
 def _normal_to(axis: FloatArray) -> FloatArray:
