@@ -16,14 +16,24 @@ from gcasing.engine import leg_kernels as lk
 from gcasing.engine import tree_kernels as tk
 from gcasing.engine.closure import closure_inputs, code_closure
 from gcasing.engine.scan import BatchEvaluator
-from gcasing.engine.tree_plan import _tree_tables, coded_closure, uncovered_closure
+from gcasing.engine.tree_plan import (
+    _condition_tables,
+    _tree_tables,
+    coded_closure,
+    uncovered_closure,
+)
 from gcasing.errors import GcasingError
 from gcasing.io.poses import grid_from_ranges
 from gcasing.kinematics.assembly import Kinematics
 from gcasing.kinematics.batch import BatchKinematics
 from gcasing.kinematics.rotations import log3
 from gcasing.model.loader import load
-from gcasing.model.robot import POSE_COORDINATES, pose_twists, rotations_about
+from gcasing.model.robot import (
+    POSE_COORDINATES,
+    pose_twists,
+    rotation_from_pose,
+    rotations_about,
+)
 from gcasing.verdict.leg_systems import leg_pivots
 from tests.test_engine import COVERED, _evaluator
 
@@ -117,14 +127,10 @@ CLOSED: dict[str, tuple[list[str], list[list[float]]]] = {
     # legs beyond reach (3-PRS), NaN.
     "robots/3-rps.yaml": (["z=-0.2:0.8:6", "rx=-3:3:9", "ry=-3:3:9"], _UNSETTLED),
     "robots/3-prs.yaml": (["z=-0.2:0.6:5", "rx=-3:3:9", "ry=-3:3:9"], _UNSETTLED),
-    # VERNE's free rx, ry, rz (the rods' conditions, per working mode): legs beyond reach
-    # off the centre, NaN.
-    "robots/verne.yaml": (
-        ["x=-0.3:0.3:9", "y=-0.3:0.3:9", "z=-0.3:0.3:9"],
-        [[0, 0, np.nan], [np.nan, 0, 0], [0, 0, 0, 0, 0, np.nan]],
-    ),
 }
 NOT_CLOSED = {
+    "robots/verne.yaml": "pose coordinates the task leaves free (rx, ry, rz): the conditions "
+    "of leg legI (slider_rods) not compiled",
     "tests/data/cassie-ankle.yaml": "a leg without a closed form (the numeric closure)",
     "tests/data/legs_planar/five-bar.yaml": "leg leg1: closed form rr_planar_leg not compiled",
 }
@@ -201,12 +207,19 @@ def test_log3_at_every_angle() -> None:
         assert np.allclose(out, expected[i], rtol=0, atol=1e-12), i
 
 
+# VERNE: its rods' conditions are compiled (free_kernels.RODS), its closure not covered
+# (tree_plan.CONDITIONS); its grid, through poses beyond reach.
+FREE_ONLY = {
+    "robots/verne.yaml": (["x=-0.3:0.3:9", "y=-0.3:0.3:9", "z=-0.3:0.3:9"], [[0, 0, np.nan]])
+}
+
+
 def _closed_poses(path: str) -> tuple[Any, Any]:
     """The grid's poses and the singular ones, with starts: the reference configuration,
     its angles moved by whole turns and by noise (the wrap picks the nearest)."""
     kin = _kinematics(path)
     robot = kin.robot
-    specs, singular = CLOSED[path]
+    specs, singular = CLOSED[path] if path in CLOSED else FREE_ONLY[path]
     grid = grid_from_ranges(specs, robot)
     task = grid.task_values(np.arange(int(np.prod(grid.shape))))
     n = len(next(iter(task.values())))
@@ -307,21 +320,20 @@ def test_free_coordinates_are_the_small_solve(path: str) -> None:
     kin = _kinematics(path)
     legs = kin.legs
     assert legs is not None
-    coded = coded_closure(kin)
+    (conditions, free), (parameters, units) = _condition_tables(legs, kin.robot)
     pose, _ = _closed_poses(path)
     rng = np.random.default_rng(8)
     pose[: len(pose) // 2, legs.free] += rng.normal(scale=0.3, size=(len(pose) // 2, 3))
     pose = legs.task_pose(pose)
     expected, settled = legs.free_coordinates(pose)
     assert 0 < np.count_nonzero(~settled) < len(pose) - 20
-    conditions, free = coded.ints[7], coded.ints[8]
-    parameters, units = coded.floats[8], coded.floats[9]
+    rotation0 = rotation_from_pose(kin.robot.reference)
     platform, relative, w = np.empty((3, 4)), np.empty((3, 3)), np.empty((fk.FREE_ROWS, 8))
     for n in range(len(pose)):
         ours = pose[n].copy()
-        fk.place_platform(ours, coded.floats[6], platform, relative)
+        fk.place_platform(ours, rotation0, platform, relative)
         done = fk.free_coordinates(
-            ours, platform, relative, kin.robot.reference, coded.floats[6], conditions,
+            ours, platform, relative, kin.robot.reference, rotation0, conditions,
             parameters, free, units, w,
         )  # fmt: skip
         assert done == settled[n], n

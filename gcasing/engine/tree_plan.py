@@ -58,13 +58,12 @@ PATTERNS = {
     legs_spatial._prs_leg: lk.PRS,
 }
 """The closed forms compiled (:mod:`gcasing.engine.leg_kernels`), by recogniser."""
-CONDITIONS = {
-    legs_spatial._rps_leg: fk.PLANE,
-    legs_spatial._prs_leg: fk.PLANE,
-    legs_spatial._slider_rods: fk.RODS,
-}
+CONDITIONS = {legs_spatial._rps_leg: fk.PLANE, legs_spatial._prs_leg: fk.PLANE}
 """The legs' conditions compiled (:mod:`gcasing.engine.free_kernels`), by recogniser: a
-robot whose task leaves pose coordinates free is covered where every leg's are."""
+robot whose task leaves pose coordinates free is covered where every leg's are. The
+slider rods' (``fk.RODS``, VERNE) are coded and match numpy's small solve
+(tests/test_closure.py), but VERNE's scan with them was far slower than numpy's in
+session 14 (not yet understood): not covered until it is."""
 
 
 @dataclass(frozen=True)
