@@ -62,8 +62,9 @@ CONDITIONS = {legs_spatial._rps_leg: fk.PLANE, legs_spatial._prs_leg: fk.PLANE}
 """The legs' conditions compiled (:mod:`gcasing.engine.free_kernels`), by recogniser: a
 robot whose task leaves pose coordinates free is covered where every leg's are. The
 slider rods' (``fk.RODS``, VERNE) are coded and match numpy's small solve
-(tests/test_closure.py), but VERNE's scan with them was far slower than numpy's in
-session 14 (not yet understood): not covered until it is."""
+(tests/test_closure.py), but VERNE's scans with them were not timed against numpy's in
+session 14 (a 4·10⁵-pose scan did not end in 10 min; 8 000 poses took over 200 s with
+the numpy closure too): not covered until they are."""
 
 
 @dataclass(frozen=True)
