@@ -356,14 +356,14 @@ def test_a_pool_of_workers_after_the_compiled_verdict_ran() -> None:
     """``workers`` processes forked after this process ran the compiled verdict's
     threads (numba's work queue is fork-safe; GNU OpenMP would abort) give the rows of
     one worker: a robot whose verdict is compiled and whose closure is numpy's (the
-    3-PRS: its task leaves pose coordinates free) keeps the pool."""
+    3-UPU of tests/data/upu-yaml.yaml: its legs are solved numerically) keeps the pool."""
     with _compiled():
-        evaluator = BatchEvaluator(load("robots/3-prs.yaml"))
+        evaluator = BatchEvaluator(load("tests/data/upu-yaml.yaml"))
     assert evaluator.coded is not None and evaluator.coded_closure is None
     home = evaluator.home.assembly
     assert home is not None
     evaluator._verdicts(np.repeat(home.q[None], 4, 0), np.repeat(home.pose[None], 4, 0))
-    grid = grid_from_ranges(["z=0.2:0.4:6", "rx=-0.3:0.3:60", "ry=-0.3:0.3:60"], evaluator.robot)
+    grid = grid_from_ranges(["z=0.3:0.4:6", "x=-0.05:0.05:60", "y=-0.05:0.05:60"], evaluator.robot)
     # A pool starts (workers.PARALLEL_POSES) and takes slabs (2 * scan._PARALLEL_BATCH).
     assert grid.size >= 20000 and grid.size // 6 >= 1024
     one = [block.det for block in evaluator.blocks(grid, workers=1)]
