@@ -118,7 +118,7 @@ def _newton_rest(
     columns and ``follows`` (``ClosedForm.follows``) replaced in ``columns``; the walk's
     steps, computed against the poses the kernels left, are then dropped (the walk
     computes its own, ``Walker._signs``)."""
-    if coded.ints[8].size == 0:
+    if coded.free.size == 0:
         return
     rest = np.flatnonzero(np.logical_not(columns["ok"]))
     if rest.size == 0:

@@ -81,6 +81,12 @@ class CodedClosure:
     legs: int
     solutions: tuple[tuple[int, int], ...]
 
+    @property
+    def free(self) -> Any:
+        """The pose coordinates the small solve sets (indices; empty where the task fixes
+        the pose): the last of ``ints``, :func:`_condition_tables`' ``free``."""
+        return self.ints[-1]
+
 
 def _recogniser(leg: Leg, robot: Robot) -> Any:
     """The recogniser whose closed form a leg is solved by (``legs._recognised``'s)."""
